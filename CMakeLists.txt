@@ -1,0 +1,51 @@
+cmake_minimum_required(VERSION 3.20)
+# C is enabled because VTK's exported targets need it (VTK::mpi fails to configure otherwise).
+project(volclip C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+    set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(VOLCLIP_WERROR "Treat warnings as errors" OFF)
+option(VOLCLIP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(VOLCLIP_SHADERS_FROM_SOURCE "Read shaders from the source tree at run time (hot reload)" OFF)
+option(VOLCLIP_BUILD_TESTS "Build the test suite" ON)
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+add_library(volclip_warnings INTERFACE)
+target_compile_options(volclip_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
+if(VOLCLIP_WERROR)
+    target_compile_options(volclip_warnings INTERFACE -Werror)
+endif()
+if(VOLCLIP_SANITIZE)
+    add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+    add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(PkgConfig REQUIRED)
+find_package(glm REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
+pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
+pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
+find_package(VTK REQUIRED COMPONENTS
+    CommonCore CommonDataModel RenderingCore RenderingOpenGL2 RenderingVolume
+    RenderingVolumeOpenGL2 InteractionStyle)
+
+add_subdirectory(io)
+add_subdirectory(render)
+add_subdirectory(app)
+
+if(VOLCLIP_BUILD_TESTS)
+    enable_testing()
+    find_package(GTest REQUIRED)
+    add_subdirectory(tests)
+endif()

@@ -1,0 +1,177 @@
+#include "Commands.h"
+#include "Scene.h"
+#include "VtkPeer.h"
+
+#include "volclip/gl/Context.h"
+#include "volclip/io/AtomicFile.h"
+#include "volclip/io/Error.h"
+#include "volclip/io/Image.h"
+#include "volclip/render/RayCaster.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <thread>
+
+namespace volclip::app {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double secondsSince(Clock::time_point start)
+{
+    return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+double median(std::vector<double> values)
+{
+    if (values.empty()) return 0.0;
+    std::sort(values.begin(), values.end());
+    const std::size_t middle = values.size() / 2;
+    return values.size() % 2 ? values[middle] : 0.5 * (values[middle - 1] + values[middle]);
+}
+
+struct Row {
+    std::string scene;
+    std::string renderer;
+    std::string compositor;
+    glm::ivec2 size;
+    int frames;
+    double fps;
+};
+
+nlohmann::json toJson(const Row& row)
+{
+    return {{"scene", row.scene},       {"renderer", row.renderer},
+            {"compositor", row.compositor}, {"size", {row.size.x, row.size.y}},
+            {"frames", row.frames},     {"fps", row.fps}};
+}
+
+} // namespace
+
+CommandRunner addBenchCommand(CLI::App& root)
+{
+    struct Options {
+        SceneOptions scene;
+        int frames = 30;
+        std::string json;
+        bool vsVtk = false;
+        bool noVtk = false;
+        double azimuthStepDeg = 5.0;
+        std::string saveFrames;
+    };
+    auto options = std::make_shared<Options>();
+    CLI::App* command = root.add_subcommand(
+        "bench", "Frames per second of volclip and of VTK's GPU ray caster, side by side");
+    addSceneOptions(*command, options->scene);
+    command->add_option("--frames", options->frames, "timed frames per row (default 30)")
+        ->check(CLI::Range(1, 100000));
+    command->add_option("--json", options->json, "write the table as JSON");
+    command->add_flag("--vs-vtk", options->vsVtk, "also render with VTK (the default)");
+    command->add_flag("--no-vtk", options->noVtk, "volclip only");
+    command->add_option("--orbit", options->azimuthStepDeg, "azimuth step per frame, degrees");
+    command->add_option("--save-frames", options->saveFrames,
+                        "folder for the last frame of each renderer (to check they agree)")
+        ->check(CLI::ExistingDirectory);
+
+    return [options] {
+        if (!options->json.empty() && std::filesystem::path(options->json).extension() != ".json")
+            throw Error("--json " + options->json + ": must end in .json");
+        if (options->vsVtk && options->noVtk) throw Error("--vs-vtk and --no-vtk exclude each other");
+        const auto loadStart = Clock::now();
+        const Scene scene = loadScene(options->scene);
+        const double loadSeconds = secondsSince(loadStart);
+
+        const auto context = gl::createHeadlessContext();
+        const std::string glRenderer = context->renderer();
+        const auto uploadStart = Clock::now();
+        render::RayCaster rayCaster(scene.volume);
+        rayCaster.setTransferFunction(scene.tf);
+        glFinish();
+        const double uploadSeconds = secondsSince(uploadStart);
+
+        const auto firstStart = Clock::now();
+        rayCaster.renderAndWait(scene.camera, scene.settings); // compiles the shaders too
+        const double firstFrameSeconds = secondsSince(firstStart);
+
+        std::vector<double> seconds;
+        render::OrbitCamera camera = scene.camera;
+        for (int frame = 0; frame < options->frames; ++frame) {
+            camera.azimuthDeg = scene.camera.azimuthDeg + frame * options->azimuthStepDeg;
+            const auto start = Clock::now();
+            rayCaster.renderAndWait(camera, scene.settings);
+            seconds.push_back(secondsSince(start));
+        }
+        if (!options->saveFrames.empty())
+            io::writePng(rayCaster.render(camera, scene.settings),
+                         std::filesystem::path(options->saveFrames) / "volclip-last-frame.png");
+        std::vector<Row> rows;
+        rows.push_back({"no-clip", "volclip", "raycast", scene.settings.size, options->frames,
+                        1.0 / median(seconds)});
+
+        std::string vtkRenderer;
+        if (!options->noVtk) {
+            // One thread cannot hold an EGL and a GLX context at once.
+            context->releaseCurrent();
+            const PeerRun peer = renderWithVtk(scene.volume, scene.tf, scene.camera, scene.settings,
+                                               options->frames, options->azimuthStepDeg);
+            context->makeCurrent();
+            vtkRenderer = peer.glRenderer;
+            if (!options->saveFrames.empty())
+                io::writePng(peer.lastFrame,
+                             std::filesystem::path(options->saveFrames) / "vtk-last-frame.png");
+            rows.push_back({"vtk-no-clip", "vtk", "raycast", scene.settings.size, options->frames,
+                            1.0 / median(peer.frameSeconds)});
+        }
+
+        std::printf("volume     %s (%d x %d x %d)\n", scene.volumeName.c_str(),
+                    scene.volume.grid.dims.x, scene.volume.grid.dims.y, scene.volume.grid.dims.z);
+        std::printf("machine    %s, %u CPUs%s%s\n", glRenderer.c_str(),
+                    std::thread::hardware_concurrency(), vtkRenderer.empty() ? "" : "; VTK on ",
+                    vtkRenderer.c_str());
+        std::printf("settings   tf %s, step %.2f voxels, shading %s, orbit %.1f deg/frame\n",
+                    options->scene.tfName.c_str(), scene.settings.stepVoxels,
+                    scene.settings.shading ? "on" : "off", options->azimuthStepDeg);
+        std::printf("pipeline   load %.3f s, upload %.3f s, first frame %.3f s, GPU memory %.1f MiB\n",
+                    loadSeconds, uploadSeconds, firstFrameSeconds,
+                    double(rayCaster.gpuBytes()) / (1024.0 * 1024.0));
+        std::printf("\n%-14s %-9s %-10s %-11s %7s %9s\n", "scene", "renderer", "compositor", "size",
+                    "frames", "fps");
+        for (const Row& row : rows)
+            std::printf("%-14s %-9s %-10s %-11s %7d %9.2f\n", row.scene.c_str(),
+                        row.renderer.c_str(), row.compositor.c_str(),
+                        (std::to_string(row.size.x) + "x" + std::to_string(row.size.y)).c_str(),
+                        row.frames, row.fps);
+        if (rows.size() > 1)
+            std::printf("\nvolclip / vtk: %.2fx\n", rows[0].fps / rows[1].fps);
+
+        if (!options->json.empty()) {
+            nlohmann::json json = {
+                {"machine", {{"gl_renderer", glRenderer},
+                             {"vtk_gl_renderer", vtkRenderer},
+                             {"cpus", std::thread::hardware_concurrency()}}},
+                {"volume", scene.volumeName},
+                {"pipeline", {{"load_s", loadSeconds},
+                              {"upload_s", uploadSeconds},
+                              {"first_frame_s", firstFrameSeconds},
+                              {"gpu_bytes", rayCaster.gpuBytes()}}},
+                {"rows", nlohmann::json::array()},
+            };
+            for (const Row& row : rows) json["rows"].push_back(toJson(row));
+            if (rows.size() > 1) json["volclip_over_vtk"] = rows[0].fps / rows[1].fps;
+            io::writeAtomically(options->json, [&](const std::filesystem::path& temporary) {
+                std::ofstream out(temporary);
+                out << json.dump(2) << '\n';
+                if (!out) throw Error(options->json + ": cannot write");
+            });
+        }
+        return 0;
+    };
+}
+
+} // namespace volclip::app

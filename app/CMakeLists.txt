@@ -1,0 +1,15 @@
+add_executable(volclip
+    main.cpp
+    Scene.cpp
+    InfoCommand.cpp
+    RenderCommand.cpp
+    DemoCommand.cpp
+    BenchCommand.cpp
+    ViewCommand.cpp
+    Viewer.cpp
+    VtkPeer.cpp
+)
+target_link_libraries(volclip PRIVATE
+    volclip::render volclip::reference volclip::io
+    CLI11::CLI11 nlohmann_json::nlohmann_json PkgConfig::GLFW ${VTK_LIBRARIES} volclip_warnings)
+vtk_module_autoinit(TARGETS volclip MODULES ${VTK_LIBRARIES})

@@ -1,0 +1,74 @@
+#include "Commands.h"
+#include "Scene.h"
+#include "Viewer.h"
+
+#include "volclip/gl/Context.h"
+#include "volclip/io/Image.h"
+#include "volclip/render/RayCaster.h"
+
+#include <cstdio>
+#include <memory>
+
+namespace volclip::app {
+
+namespace {
+
+struct DemoView {
+    const char* file;
+    const char* tf;
+    double azimuthDeg;
+    double elevationDeg;
+};
+
+// The head from the front and the side, the brain through the scalp, and a MIP.
+constexpr DemoView kDemoViews[] = {
+    {"demo-anterior.png", "mr-default", 0.0, 0.0},
+    {"demo-left.png", "mr-default", 90.0, 10.0},
+    {"demo-oblique.png", "mr-default", 35.0, 25.0},
+    {"demo-translucent.png", "mr-translucent", 30.0, 15.0},
+    {"demo-mip.png", "mip", 90.0, 0.0},
+};
+
+int renderDemoPictures(const std::filesystem::path& folder)
+{
+    std::filesystem::create_directories(folder);
+    SceneOptions options;
+    const Scene base = loadScene(options);
+    std::fprintf(stderr, "volclip demo: no display; rendering %s to %s/\n",
+                 base.volumeName.c_str(), folder.string().c_str());
+    const auto context = gl::createHeadlessContext();
+    render::RayCaster rayCaster(base.volume);
+    for (const DemoView& view : kDemoViews) {
+        Scene scene = base;
+        scene.tf = render::transferFunctionPreset(view.tf, scene.window);
+        scene.settings.shading = scene.tf.shading;
+        scene.camera.azimuthDeg = view.azimuthDeg;
+        scene.camera.elevationDeg = view.elevationDeg;
+        rayCaster.setTransferFunction(scene.tf);
+        const auto path = folder / view.file;
+        io::writePng(rayCaster.render(scene.camera, scene.settings), path);
+        std::printf("%s\n", path.string().c_str());
+    }
+    return 0;
+}
+
+} // namespace
+
+CommandRunner addDemoCommand(CLI::App& root)
+{
+    struct Options {
+        std::string output = "out";
+        bool headless = false;
+    };
+    auto options = std::make_shared<Options>();
+    CLI::App* command = root.add_subcommand(
+        "demo", "Viewer on the demo data; without a display, demo pictures under out/");
+    command->add_option("--output", options->output, "folder for the pictures (default out)");
+    command->add_flag("--headless", options->headless, "render the pictures even with a display");
+    return [options] {
+        if (displayAvailable() && !options->headless) return runViewer(loadScene({}), {});
+        return renderDemoPictures(options->output);
+    };
+}
+
+} // namespace volclip::app

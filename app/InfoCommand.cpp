@@ -1,0 +1,144 @@
+#include "Commands.h"
+
+#include "volclip/io/Error.h"
+#include "volclip/io/LabelTable.h"
+#include "volclip/io/RawImage.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <set>
+
+namespace volclip::app {
+
+namespace {
+
+struct ImageSummary {
+    io::RawImage image;
+    double minValue = 0.0;
+    double maxValue = 0.0;
+    std::vector<std::uint32_t> labels; // distinct non-zero values of an integer image
+    std::optional<io::LabelTable> table;
+};
+
+ImageSummary summarize(const std::filesystem::path& path)
+{
+    ImageSummary summary{io::readImage(path), 0.0, 0.0, {}, std::nullopt};
+    const io::RawImage& image = summary.image;
+    const std::size_t count = image.grid.voxelCount();
+    double lo = std::numeric_limits<double>::infinity();
+    double hi = -lo;
+    for (std::size_t i = 0; i < count; ++i) {
+        const double v = image.value(i);
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+    }
+    summary.minValue = count ? lo : 0.0;
+    summary.maxValue = count ? hi : 0.0;
+    if (io::isIntegerType(image.type)) {
+        std::set<std::uint32_t> distinct;
+        for (std::size_t i = 0; i < count && distinct.size() <= 65536; ++i) {
+            const double v = image.storedValue(i);
+            if (v != 0.0) distinct.insert(std::uint32_t(std::int64_t(v)));
+        }
+        summary.labels.assign(distinct.begin(), distinct.end());
+        summary.table = io::findLabelTableBeside(path);
+    }
+    return summary;
+}
+
+nlohmann::json toJson(const std::filesystem::path& path, const ImageSummary& summary)
+{
+    const io::RawImage& image = summary.image;
+    const glm::dvec3 spacing = image.grid.spacingMm();
+    nlohmann::json worldFromVoxel = nlohmann::json::array();
+    for (int row = 0; row < 4; ++row)
+        for (int column = 0; column < 4; ++column)
+            worldFromVoxel.push_back(image.grid.worldFromVoxel[column][row]);
+    nlohmann::json json = {
+        {"file", path.string()},
+        {"format", io::imageFormatName(image.format)},
+        {"dims", {image.grid.dims.x, image.grid.dims.y, image.grid.dims.z}},
+        {"spacing", {spacing.x, spacing.y, spacing.z}},
+        {"world_from_voxel", worldFromVoxel},
+        {"geometry_source", image.geometrySource},
+        {"type", io::scalarTypeName(image.type)},
+        {"range", {summary.minValue, summary.maxValue}},
+        {"frames", image.frames},
+    };
+    if (io::isIntegerType(image.type)) {
+        json["labels"] = summary.labels.size();
+        if (summary.table) {
+            nlohmann::json names = nlohmann::json::object();
+            for (const auto& [id, entry] : summary.table->entries)
+                names[std::to_string(id)] = entry.name;
+            json["label_names"] = names;
+        }
+    }
+    return json;
+}
+
+void printText(const std::filesystem::path& path, const ImageSummary& summary)
+{
+    const io::RawImage& image = summary.image;
+    const glm::dvec3 spacing = image.grid.spacingMm();
+    std::printf("%s\n", path.string().c_str());
+    std::printf("  format      %s\n", io::imageFormatName(image.format));
+    std::printf("  dims        %d x %d x %d%s\n", image.grid.dims.x, image.grid.dims.y,
+                image.grid.dims.z,
+                image.frames > 1 ? (" (" + std::to_string(image.frames) + " frames, first shown)").c_str()
+                                 : "");
+    std::printf("  spacing     %.4g x %.4g x %.4g mm\n", spacing.x, spacing.y, spacing.z);
+    std::printf("  type        %s\n", io::scalarTypeName(image.type));
+    std::printf("  range       %.6g .. %.6g\n", summary.minValue, summary.maxValue);
+    std::printf("  worldFromVoxel (from %s)\n", image.geometrySource.c_str());
+    for (int row = 0; row < 4; ++row)
+        std::printf("    %10.4f %10.4f %10.4f %10.4f\n", image.grid.worldFromVoxel[0][row],
+                    image.grid.worldFromVoxel[1][row], image.grid.worldFromVoxel[2][row],
+                    image.grid.worldFromVoxel[3][row]);
+    if (!io::isIntegerType(image.type)) return;
+    std::printf("  labels      %zu distinct non-zero values\n", summary.labels.size());
+    if (!summary.table) return;
+    std::printf("  label table %zu names\n", summary.table->entries.size());
+    for (std::uint32_t id : summary.labels) {
+        const auto it = summary.table->entries.find(std::uint16_t(id));
+        if (id <= 65535 && it != summary.table->entries.end())
+            std::printf("    %5u %s\n", id, it->second.name.c_str());
+    }
+}
+
+} // namespace
+
+CommandRunner addInfoCommand(CLI::App& root)
+{
+    struct Options {
+        std::vector<std::string> files;
+        bool json = false;
+    };
+    auto options = std::make_shared<Options>();
+    CLI::App* command = root.add_subcommand("info", "Print grid, type, range and labels of images");
+    command->add_option("FILE", options->files, "images (NIfTI, NRRD, MetaImage)")->required();
+    command->add_flag("--json", options->json, "one JSON object per file");
+    return [options] {
+        int exitCode = 0;
+        for (const auto& file : options->files) {
+            try {
+                const ImageSummary summary = summarize(file);
+                if (options->json)
+                    std::cout << toJson(file, summary).dump() << '\n';
+                else
+                    printText(file, summary);
+            } catch (const Error& e) {
+                std::cout.flush();
+                std::cerr << "volclip: " << e.what() << '\n';
+                exitCode = 2;
+            }
+        }
+        return exitCode;
+    };
+}
+
+} // namespace volclip::app

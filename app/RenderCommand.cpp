@@ -1,0 +1,125 @@
+#include "Commands.h"
+#include "Scene.h"
+
+#include "volclip/gl/Context.h"
+#include "volclip/io/AtomicFile.h"
+#include "volclip/io/Error.h"
+#include "volclip/io/Image.h"
+#include "volclip/reference/ReferenceRenderer.h"
+#include "volclip/render/RayCaster.h"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <fstream>
+#include <iostream>
+#include <memory>
+
+namespace volclip::app {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double secondsSince(Clock::time_point start)
+{
+    return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+void checkOutputPath(const std::filesystem::path& path, const std::string& extension,
+                     const std::string& flag)
+{
+    if (path.extension() != extension)
+        throw Error(flag + " " + path.string() + ": must end in " + extension);
+    const auto folder = path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
+    if (!std::filesystem::is_directory(folder))
+        throw Error(flag + " " + path.string() + ": folder " + folder.string() + " does not exist");
+}
+
+} // namespace
+
+CommandRunner addRenderCommand(CLI::App& root)
+{
+    struct Options {
+        SceneOptions scene;
+        std::string output;
+        std::string renderer = "gpu";
+        std::string compositor = "raycast";
+        std::string stats;
+    };
+    auto options = std::make_shared<Options>();
+    CLI::App* command = root.add_subcommand("render", "Render a volume to a PNG, headless");
+    addSceneOptions(*command, options->scene);
+    command->add_option("--output", options->output, "PNG file to write")->required();
+    command->add_option("--renderer", options->renderer, "gpu (default) or reference (CPU)")
+        ->check(CLI::IsMember({"gpu", "reference"}));
+    command->add_option("--compositor", options->compositor, "raycast (default)")
+        ->check(CLI::IsMember({"raycast"}));
+    command->add_option("--stats", options->stats, "JSON file with timings and settings");
+
+    return [options] {
+        checkOutputPath(options->output, ".png", "--output");
+        if (!options->stats.empty()) checkOutputPath(options->stats, ".json", "--stats");
+        const auto loadStart = Clock::now();
+        const Scene scene = loadScene(options->scene);
+        const double loadSeconds = secondsSince(loadStart);
+
+        double prepareSeconds = 0.0;
+        double renderSeconds = 0.0;
+        std::string rendererName = "reference (CPU)";
+        io::Image image;
+        if (options->renderer == "gpu") {
+            const auto prepareStart = Clock::now();
+            const auto context = gl::createHeadlessContext();
+            rendererName = context->description();
+            render::RayCaster rayCaster(scene.volume);
+            rayCaster.setTransferFunction(scene.tf);
+            prepareSeconds = secondsSince(prepareStart);
+            const auto renderStart = Clock::now();
+            image = rayCaster.render(scene.camera, scene.settings);
+            renderSeconds = secondsSince(renderStart);
+        } else {
+            const auto renderStart = Clock::now();
+            image = reference::renderReference(scene.volume, scene.tf, scene.camera, scene.settings);
+            renderSeconds = secondsSince(renderStart);
+        }
+        io::writePng(image, options->output);
+        std::cout << options->output << '\n';
+
+        if (!options->stats.empty()) {
+            const nlohmann::json stats = {
+                {"volume", scene.volumeName},
+                {"dims", {scene.volume.grid.dims.x, scene.volume.grid.dims.y,
+                          scene.volume.grid.dims.z}},
+                {"renderer", rendererName},
+                {"compositor", options->compositor},
+                {"tf", options->scene.tfName},
+                {"window", {scene.window.low, scene.window.high}},
+                {"size", {scene.settings.size.x, scene.settings.size.y}},
+                {"step_voxels", scene.settings.stepVoxels},
+                {"shading", scene.settings.shading},
+                {"azimuth", scene.camera.azimuthDeg},
+                {"elevation", scene.camera.elevationDeg},
+                {"zoom", scene.camera.zoom},
+                {"load_s", loadSeconds},
+                {"prepare_s", prepareSeconds},
+                {"render_s", renderSeconds},
+            };
+            io::writeAtomically(options->stats, [&](const std::filesystem::path& temporary) {
+                std::ofstream out(temporary);
+                out << stats.dump(2) << '\n';
+                if (!out) throw Error(options->stats + ": cannot write");
+            });
+        }
+        return 0;
+    };
+}
+
+bool displayAvailable()
+{
+    const char* x = std::getenv("DISPLAY");
+    const char* wayland = std::getenv("WAYLAND_DISPLAY");
+    return (x && *x) || (wayland && *wayland);
+}
+
+} // namespace volclip::app

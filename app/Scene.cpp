@@ -1,0 +1,91 @@
+#include "Scene.h"
+
+#include "volclip/io/Error.h"
+#include "volclip/io/Phantom.h"
+
+#include <charconv>
+
+namespace volclip::app {
+
+void addSceneOptions(CLI::App& command, SceneOptions& options)
+{
+    command.add_option("--volume", options.volumePath,
+                       "MR volume (NIfTI, NRRD, MetaImage); default: the demo volume");
+    command.add_option("--tf", options.tfName, "transfer function preset")
+        ->check(CLI::IsMember(render::transferFunctionPresetNames()));
+    command.add_option("--window", options.window, "intensity window width, scanner units")
+        ->check(CLI::PositiveNumber);
+    command.add_option("--level", options.level, "intensity window centre, scanner units");
+    command.add_option("--size", options.size, "image size WxH (default 512x512)");
+    command.add_option("--azimuth", options.azimuthDeg, "camera azimuth, degrees");
+    command.add_option("--elevation", options.elevationDeg, "camera elevation, degrees")
+        ->check(CLI::Range(-90.0, 90.0));
+    command.add_option("--zoom", options.zoom, "camera zoom factor")->check(CLI::PositiveNumber);
+    command.add_option("--step", options.stepVoxels, "sample distance in voxels (default 0.5)")
+        ->check(CLI::Range(0.01, 8.0));
+    command.add_option("--shading", options.shading, "gradient shading on|off")
+        ->check(CLI::IsMember({"on", "off"}));
+}
+
+std::filesystem::path demoVolumePath()
+{
+    const std::filesystem::path colin = "/usr/share/mricron/templates/ch2.nii.gz";
+    return std::filesystem::exists(colin) ? colin : std::filesystem::path{};
+}
+
+glm::ivec2 parseSize(const std::string& text, const std::string& flag)
+{
+    const auto x = text.find_first_of("xX");
+    glm::ivec2 size{0};
+    bool ok = x != std::string::npos;
+    if (ok) {
+        const char* begin = text.data();
+        const char* end = begin + text.size();
+        const auto w = std::from_chars(begin, begin + x, size.x);
+        const auto h = std::from_chars(begin + x + 1, end, size.y);
+        ok = w.ec == std::errc{} && w.ptr == begin + x && h.ec == std::errc{} && h.ptr == end;
+    }
+    if (!ok) throw Error(flag + " " + text + ": expected WIDTHxHEIGHT, for example 512x512");
+    if (size.x < 1 || size.y < 1 || size.x > 16384 || size.y > 16384)
+        throw Error(flag + " " + text + ": width and height must be between 1 and 16384");
+    return size;
+}
+
+render::Window defaultWindow(const io::Volume& volume)
+{
+    render::Window window{volume.minValue, volume.percentile(0.999)};
+    if (!(window.high > window.low)) window.high = std::max(volume.maxValue, window.low + 1.0);
+    return window;
+}
+
+Scene loadScene(const SceneOptions& options)
+{
+    Scene scene;
+    const glm::ivec2 size = parseSize(options.size, "--size");
+    std::filesystem::path path = options.volumePath;
+    if (path.empty()) path = demoVolumePath();
+    if (path.empty()) {
+        scene.volume = io::makePhantom().volume;
+        scene.volumeName = "phantom";
+    } else {
+        scene.volume = io::readVolume(path);
+        scene.volumeName = path.string();
+    }
+    scene.window = defaultWindow(scene.volume);
+    if (options.window || options.level) {
+        const double width = options.window.value_or(scene.window.high - scene.window.low);
+        const double level = options.level.value_or(0.5 * (scene.window.low + scene.window.high));
+        scene.window = render::Window::fromWidthLevel(width, level);
+    }
+    scene.tf = render::transferFunctionPreset(options.tfName, scene.window);
+    scene.camera = render::OrbitCamera::framing(scene.volume.grid);
+    scene.camera.azimuthDeg = options.azimuthDeg;
+    scene.camera.elevationDeg = options.elevationDeg;
+    scene.camera.zoom = options.zoom;
+    scene.settings.size = size;
+    scene.settings.stepVoxels = options.stepVoxels;
+    scene.settings.shading = options.shading.empty() ? scene.tf.shading : options.shading == "on";
+    return scene;
+}
+
+} // namespace volclip::app

@@ -1,0 +1,54 @@
+#pragma once
+
+#include "volclip/io/Volume.h"
+#include "volclip/render/Camera.h"
+#include "volclip/render/RenderSettings.h"
+#include "volclip/render/TransferFunction.h"
+
+#include <CLI/CLI.hpp>
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+namespace volclip::app {
+
+/// The scene flags that `render`, `view` and `bench` share (CLI.md).
+struct SceneOptions {
+    std::string volumePath; // empty: the demo volume
+    std::string tfName = "mr-default";
+    std::optional<double> window;
+    std::optional<double> level;
+    std::string size = "512x512";
+    double azimuthDeg = 0.0;
+    double elevationDeg = 0.0;
+    double zoom = 1.0;
+    float stepVoxels = 0.5f;
+    std::string shading; // "on", "off", or empty: the transfer function preset's choice
+};
+
+void addSceneOptions(CLI::App& command, SceneOptions& options);
+
+/// A volume ready to render, with the transfer function, camera and settings the flags ask for.
+struct Scene {
+    io::Volume volume;
+    std::string volumeName; // the file, or "phantom"
+    render::TransferFunction tf;
+    render::Window window;
+    render::OrbitCamera camera;
+    render::RenderSettings settings;
+};
+
+/// Load the volume (or the demo volume) and resolve the flags. Throws Error on bad input.
+Scene loadScene(const SceneOptions& options);
+
+/// Colin27 from mricron-data when installed, else empty (the phantom stands in).
+std::filesystem::path demoVolumePath();
+
+/// "512x512" -> (512, 512); throws Error naming `flag` when malformed or out of range.
+glm::ivec2 parseSize(const std::string& text, const std::string& flag);
+
+/// The default intensity window of a volume: from its darkest voxels to the 99.9th percentile.
+render::Window defaultWindow(const io::Volume& volume);
+
+} // namespace volclip::app

@@ -1,0 +1,33 @@
+#include "Commands.h"
+#include "Scene.h"
+#include "Viewer.h"
+
+#include <memory>
+
+namespace volclip::app {
+
+CommandRunner addViewCommand(CLI::App& root)
+{
+    struct Options {
+        SceneOptions scene;
+        std::string file;
+        int frames = 0;
+        std::string screenshot;
+    };
+    auto options = std::make_shared<Options>();
+    CLI::App* command = root.add_subcommand("view", "Open the interactive viewer (needs a display)");
+    command->add_option("FILE", options->file, "MR volume; default: the demo volume");
+    addSceneOptions(*command, options->scene);
+    command->add_option("--frames", options->frames, "quit after N frames (scripted runs)")
+        ->check(CLI::NonNegativeNumber);
+    command->add_option("--screenshot", options->screenshot, "save the last frame as PNG on quit");
+    return [options] {
+        if (!options->file.empty()) options->scene.volumePath = options->file;
+        ViewerOptions viewer;
+        viewer.maxFrames = options->frames;
+        if (!options->screenshot.empty()) viewer.screenshotOnExit = options->screenshot;
+        return runViewer(loadScene(options->scene), viewer);
+    };
+}
+
+} // namespace volclip::app

@@ -1,0 +1,20 @@
+add_library(volclip_io
+    src/Error.cpp
+    src/AtomicFile.cpp
+    src/RawImage.cpp
+    src/ReaderSupport.cpp
+    src/NiftiReader.cpp
+    src/NiftiWriter.cpp
+    src/NrrdReader.cpp
+    src/MetaImageReader.cpp
+    src/Volume.cpp
+    src/LabelMap.cpp
+    src/LabelTable.cpp
+    src/Png.cpp
+    src/Phantom.cpp
+)
+add_library(volclip::io ALIAS volclip_io)
+target_include_directories(volclip_io PUBLIC include PRIVATE src)
+target_link_libraries(volclip_io
+    PUBLIC glm::glm
+    PRIVATE volclip_warnings ZLIB::ZLIB opencv_core opencv_imgcodecs)

@@ -1,0 +1,27 @@
+#pragma once
+
+#include "volclip/io/Grid.h"
+#include "volclip/io/RawImage.h"
+
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+namespace volclip::io {
+
+/// A label map (segmentation, atlas): one integer ID per voxel, 0 = background, up to 65 535.
+struct LabelMap {
+    Grid grid;
+    std::vector<std::uint16_t> labels;
+
+    /// The distinct non-zero IDs, ascending.
+    std::vector<std::uint16_t> distinctLabels() const;
+};
+
+/// Convert a raw image to a label map. Throws Error when the type is not an integer type (a float
+/// image whose values are all integral is accepted), or a value is negative or above 65 535.
+LabelMap labelMapFromRaw(const RawImage& raw, const std::string& nameForErrors);
+
+LabelMap readLabelMap(const std::filesystem::path& path);
+
+} // namespace volclip::io

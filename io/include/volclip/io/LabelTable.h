@@ -1,0 +1,33 @@
+#pragma once
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+
+namespace volclip::io {
+
+struct LabelEntry {
+    std::string name;
+    glm::u8vec3 colour{200, 200, 200};
+    bool hasColour = false;
+};
+
+/// Names and colours of label IDs.
+struct LabelTable {
+    std::map<std::uint16_t, LabelEntry> entries;
+};
+
+/// Read a label table: mricron names (.txt: "ID Name [group]" lines) or mricron colour
+/// lookup table (.lut: binary 768 bytes, 256 R then 256 G then 256 B; or text "ID R G B").
+/// Throws Error naming the file on bad input.
+LabelTable readLabelTable(const std::filesystem::path& path);
+
+/// The label table that sits beside a label map (aal.nii.gz -> aal.nii.txt names merged with
+/// aal.nii.lut colours), if any.
+std::optional<LabelTable> findLabelTableBeside(const std::filesystem::path& labelMapPath);
+
+} // namespace volclip::io

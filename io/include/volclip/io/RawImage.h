@@ -1,0 +1,48 @@
+#pragma once
+
+#include "volclip/io/Grid.h"
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace volclip::io {
+
+enum class ScalarType { UInt8, Int8, UInt16, Int16, UInt32, Int32, Float32, Float64 };
+
+const char* scalarTypeName(ScalarType type);
+std::size_t scalarTypeSize(ScalarType type);
+bool isIntegerType(ScalarType type);
+
+enum class ImageFormat { Nifti1, Nifti2, Nrrd, MetaImage };
+const char* imageFormatName(ImageFormat format);
+
+/// An image as stored in its file: one scalar per voxel (the first frame of a 4D file), values
+/// after the file's own scaling (NIfTI scl_slope/scl_inter) are given by `value(i)`.
+struct RawImage {
+    ImageFormat format = ImageFormat::Nifti1;
+    Grid grid;
+    ScalarType type = ScalarType::UInt8;
+    /// Native-endian voxel values, x fastest, grid.voxelCount() * scalarTypeSize(type) bytes.
+    std::vector<std::uint8_t> bytes;
+    /// Intensity in scanner units = slope * stored + intercept (1, 0 when the file has none).
+    double slope = 1.0;
+    double intercept = 0.0;
+    /// Frames in the file along the 4th dimension; only the first is loaded.
+    int frames = 1;
+    /// Which transform gave worldFromVoxel: "sform", "qform", "pixdim", "space directions", ...
+    std::string geometrySource;
+
+    /// Stored value of voxel `index` converted to double, before slope/intercept.
+    double storedValue(std::size_t index) const;
+    /// Value of voxel `index` in scanner units.
+    double value(std::size_t index) const { return slope * storedValue(index) + intercept; }
+};
+
+/// Read any supported image (NIfTI-1/2 .nii/.nii.gz/.hdr, NRRD .nrrd/.nhdr, MetaImage .mha/.mhd),
+/// chosen by extension and checked by magic. Throws volclip::Error naming the file on bad input.
+/// Never modifies the file.
+RawImage readImage(const std::filesystem::path& path);
+
+} // namespace volclip::io

@@ -1,0 +1,78 @@
+#include "volclip/io/LabelMap.h"
+
+#include "ReaderSupport.h"
+
+#include "volclip/io/Error.h"
+
+#include <cmath>
+#include <sstream>
+
+namespace volclip::io {
+
+namespace {
+
+std::string voxelText(const Grid& grid, std::size_t index)
+{
+    const std::size_t nx = std::size_t(grid.dims.x);
+    const std::size_t ny = std::size_t(grid.dims.y);
+    return "(" + std::to_string(index % nx) + ", " + std::to_string((index / nx) % ny) + ", " +
+           std::to_string(index / (nx * ny)) + ")";
+}
+
+std::string numberText(double value)
+{
+    std::ostringstream text;
+    text.precision(10);
+    text << value;
+    return text.str();
+}
+
+} // namespace
+
+std::vector<std::uint16_t> LabelMap::distinctLabels() const
+{
+    std::vector<bool> present(65536, false);
+    for (std::uint16_t label : labels) present[label] = true;
+    std::vector<std::uint16_t> distinct;
+    for (std::size_t id = 1; id < present.size(); ++id)
+        if (present[id]) distinct.push_back(std::uint16_t(id));
+    return distinct;
+}
+
+LabelMap labelMapFromRaw(const RawImage& raw, const std::string& nameForErrors)
+{
+    VOLCLIP_CHECK(raw.bytes.size() == raw.grid.voxelCount() * scalarTypeSize(raw.type));
+    LabelMap map;
+    map.grid = raw.grid;
+    map.labels.resize(raw.grid.voxelCount());
+    const double slope = raw.slope;
+    const double intercept = raw.intercept;
+    detail::forEachStored(raw, [&](std::size_t i, double stored) {
+        const double value = slope * stored + intercept;
+        if (!std::isfinite(value)) {
+            throw Error(nameForErrors + ": label map contains NaN or Inf at voxel " +
+                        voxelText(raw.grid, i));
+        }
+        if (value != std::floor(value)) {
+            throw Error(nameForErrors + ": not a label map: non-integral label value " +
+                        numberText(value) + " at voxel " + voxelText(raw.grid, i));
+        }
+        if (value < 0.0) {
+            throw Error(nameForErrors + ": negative label value " + numberText(value) +
+                        " at voxel " + voxelText(raw.grid, i));
+        }
+        if (value > 65535.0) {
+            throw Error(nameForErrors + ": label value " + numberText(value) + " at voxel " +
+                        voxelText(raw.grid, i) + " is above the maximum 65535");
+        }
+        map.labels[i] = std::uint16_t(value);
+    });
+    return map;
+}
+
+LabelMap readLabelMap(const std::filesystem::path& path)
+{
+    return labelMapFromRaw(readImage(path), path.string());
+}
+
+} // namespace volclip::io

@@ -1,0 +1,177 @@
+#include "volclip/io/LabelTable.h"
+
+#include "ReaderSupport.h"
+
+#include "volclip/io/Error.h"
+
+#include <charconv>
+#include <fstream>
+#include <sstream>
+#include <system_error>
+#include <vector>
+
+namespace fs = std::filesystem;
+
+namespace volclip::io {
+
+namespace {
+
+// mricron's binary colour table: 256 reds, then 256 greens, then 256 blues.
+constexpr std::size_t kBinaryLutBytes = 768;
+
+std::vector<std::string> tokens(const std::string& line)
+{
+    std::vector<std::string> result;
+    std::istringstream stream(line);
+    for (std::string token; stream >> token;) result.push_back(token);
+    return result;
+}
+
+bool parseUnsigned(const std::string& token, long maximum, long& value)
+{
+    const auto result = std::from_chars(token.data(), token.data() + token.size(), value);
+    return result.ec == std::errc() && result.ptr == token.data() + token.size() && value >= 0 &&
+           value <= maximum;
+}
+
+bool isCommentOrBlank(const std::string& line)
+{
+    const std::string text = detail::trim(line);
+    return text.empty() || text.front() == '#' || text.rfind("//", 0) == 0 || text.front() == ';';
+}
+
+std::vector<std::string> readLines(const fs::path& path)
+{
+    detail::requireRegularFile(path);
+    std::ifstream file(path, std::ios::binary);
+    if (!file) detail::fail(path, "cannot open");
+    std::vector<std::string> lines;
+    for (std::string line; std::getline(file, line);) {
+        if (line.find('\0') != std::string::npos) detail::fail(path, "not a text label table");
+        if (!line.empty() && line.back() == '\r') line.pop_back();
+        lines.push_back(line);
+    }
+    return lines;
+}
+
+[[noreturn]] void badLine(const fs::path& path, std::size_t number, const std::string& expected,
+                          const std::string& line)
+{
+    detail::fail(path, "line " + std::to_string(number) + ": expected '" + expected + "', got '" +
+                           detail::trim(line) + "'");
+}
+
+/// "ID Name [extra...]"; FreeSurfer's "ID Name R G B A" also gives colours.
+LabelTable readNames(const fs::path& path)
+{
+    LabelTable table;
+    const std::vector<std::string> lines = readLines(path);
+    for (std::size_t n = 0; n < lines.size(); ++n) {
+        if (isCommentOrBlank(lines[n])) continue;
+        const std::vector<std::string> fields = tokens(lines[n]);
+        long id = 0;
+        if (fields.size() < 2 || !parseUnsigned(fields[0], 65535, id))
+            badLine(path, n + 1, "ID Name", lines[n]);
+        LabelEntry entry;
+        entry.name = fields[1];
+        long r = 0, g = 0, b = 0, a = 0;
+        if (fields.size() == 6 && parseUnsigned(fields[2], 255, r) &&
+            parseUnsigned(fields[3], 255, g) && parseUnsigned(fields[4], 255, b) &&
+            parseUnsigned(fields[5], 255, a)) {
+            entry.colour = glm::u8vec3(r, g, b);
+            entry.hasColour = true;
+        }
+        table.entries[std::uint16_t(id)] = entry;
+    }
+    return table;
+}
+
+LabelTable readColours(const fs::path& path)
+{
+    detail::requireRegularFile(path);
+    std::error_code error;
+    const auto size = fs::file_size(path, error);
+    if (error) detail::fail(path, "cannot read: " + error.message());
+    LabelTable table;
+    if (size == kBinaryLutBytes) {
+        std::ifstream file(path, std::ios::binary);
+        std::vector<char> bytes(kBinaryLutBytes);
+        if (!file.read(bytes.data(), std::streamsize(bytes.size())))
+            detail::fail(path, "cannot read the colour table");
+        for (std::size_t id = 0; id < 256; ++id) {
+            LabelEntry entry;
+            entry.colour = glm::u8vec3(static_cast<unsigned char>(bytes[id]),
+                                       static_cast<unsigned char>(bytes[256 + id]),
+                                       static_cast<unsigned char>(bytes[512 + id]));
+            entry.hasColour = true;
+            table.entries[std::uint16_t(id)] = entry;
+        }
+        return table;
+    }
+    const std::vector<std::string> lines = readLines(path);
+    for (std::size_t n = 0; n < lines.size(); ++n) {
+        if (isCommentOrBlank(lines[n])) continue;
+        const std::vector<std::string> fields = tokens(lines[n]);
+        long id = 0, r = 0, g = 0, b = 0;
+        if (fields.size() < 4 || !parseUnsigned(fields[0], 65535, id) ||
+            !parseUnsigned(fields[1], 255, r) || !parseUnsigned(fields[2], 255, g) ||
+            !parseUnsigned(fields[3], 255, b))
+            badLine(path, n + 1, "ID R G B", lines[n]);
+        LabelEntry entry;
+        entry.colour = glm::u8vec3(r, g, b);
+        entry.hasColour = true;
+        table.entries[std::uint16_t(id)] = entry;
+    }
+    if (table.entries.empty()) detail::fail(path, "empty colour table");
+    return table;
+}
+
+std::optional<fs::path> firstExisting(const std::vector<fs::path>& candidates)
+{
+    for (const fs::path& candidate : candidates) {
+        std::error_code error;
+        if (fs::is_regular_file(candidate, error)) return candidate;
+    }
+    return std::nullopt;
+}
+
+} // namespace
+
+LabelTable readLabelTable(const fs::path& path)
+{
+    const std::string extension = detail::toLower(path.extension().string());
+    if (extension == ".lut") return readColours(path);
+    detail::requireRegularFile(path);
+    return readNames(path);
+}
+
+std::optional<LabelTable> findLabelTableBeside(const fs::path& labelMapPath)
+{
+    // aal.nii.gz -> aal.nii.{txt,lut}, then aal.{txt,lut}.
+    fs::path withoutGz = labelMapPath;
+    if (detail::toLower(withoutGz.extension().string()) == ".gz") withoutGz.replace_extension();
+    std::vector<fs::path> stems{withoutGz};
+    if (withoutGz.has_extension()) stems.push_back(fs::path(withoutGz).replace_extension());
+    std::vector<fs::path> nameFiles, colourFiles;
+    for (const fs::path& stem : stems) {
+        nameFiles.push_back(fs::path(stem) += ".txt");
+        colourFiles.push_back(fs::path(stem) += ".lut");
+    }
+    const auto namesPath = firstExisting(nameFiles);
+    const auto coloursPath = firstExisting(colourFiles);
+    if (!namesPath && !coloursPath) return std::nullopt;
+    if (!namesPath) return readColours(*coloursPath);
+    LabelTable table = readNames(*namesPath);
+    if (coloursPath) {
+        const LabelTable colours = readColours(*coloursPath);
+        for (auto& [id, entry] : table.entries) {
+            const auto found = colours.entries.find(id);
+            if (found == colours.entries.end() || entry.hasColour) continue;
+            entry.colour = found->second.colour;
+            entry.hasColour = true;
+        }
+    }
+    return table;
+}
+
+} // namespace volclip::io

@@ -1,0 +1,347 @@
+#include "ReaderSupport.h"
+
+#include <zlib.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <limits>
+#include <new>
+#include <system_error>
+
+namespace fs = std::filesystem;
+
+namespace volclip::io::detail {
+
+namespace {
+
+constexpr std::size_t kInputChunk = std::size_t(1) << 18;
+// deflate cannot expand data by more than about 1032:1; a little slack covers headers.
+constexpr std::uint64_t kMaxDeflateRatio = 1100;
+constexpr std::uint64_t kMaxTextHeaderBytes = std::uint64_t(1) << 20;
+
+} // namespace
+
+std::string displayName(const fs::path& path)
+{
+    return path.string();
+}
+
+void fail(const fs::path& path, const std::string& message)
+{
+    throw Error(displayName(path) + ": " + message);
+}
+
+void requireRegularFile(const fs::path& path)
+{
+    std::error_code error;
+    const auto status = fs::status(path, error);
+    if (status.type() == fs::file_type::not_found) fail(path, "no such file");
+    if (error) fail(path, "cannot open: " + error.message());
+    if (status.type() == fs::file_type::directory) fail(path, "is a directory, not an image file");
+    if (status.type() != fs::file_type::regular) fail(path, "not a regular file");
+}
+
+std::string toLower(std::string_view text)
+{
+    std::string lower(text);
+    for (char& c : lower) c = char(std::tolower(static_cast<unsigned char>(c)));
+    return lower;
+}
+
+std::string trim(std::string_view text)
+{
+    const auto isSpace = [](char c) { return std::isspace(static_cast<unsigned char>(c)) != 0; };
+    while (!text.empty() && isSpace(text.front())) text.remove_prefix(1);
+    while (!text.empty() && isSpace(text.back())) text.remove_suffix(1);
+    return std::string(text);
+}
+
+std::string lowerExtension(const fs::path& path)
+{
+    std::string last = toLower(path.extension().string());
+    if (last == ".gz") return toLower(path.stem().extension().string()) + last;
+    return last;
+}
+
+bool hasGzipMagic(const fs::path& path)
+{
+    std::FILE* file = std::fopen(path.c_str(), "rb");
+    if (!file) return false;
+    unsigned char magic[2] = {0, 0};
+    const std::size_t got = std::fread(magic, 1, 2, file);
+    std::fclose(file);
+    return got == 2 && magic[0] == 0x1f && magic[1] == 0x8b;
+}
+
+struct FileInput::Inflater {
+    z_stream stream{};
+    std::vector<std::uint8_t> input = std::vector<std::uint8_t>(kInputChunk);
+    bool finished = false;
+    bool initialised = false;
+
+    ~Inflater()
+    {
+        if (initialised) inflateEnd(&stream);
+    }
+};
+
+FileInput::FileInput(const fs::path& path, std::uint64_t offset, Compression compression)
+    : mPath(path), mCompression(compression)
+{
+    requireRegularFile(path);
+    mFile = std::fopen(path.c_str(), "rb");
+    if (!mFile) fail(path, std::string("cannot open: ") + std::strerror(errno));
+    std::error_code error;
+    const std::uint64_t size = fs::file_size(path, error);
+    if (error) {
+        std::fclose(mFile);
+        fail(path, "cannot read: " + error.message());
+    }
+    mFileBytesLeft = offset < size ? size - offset : 0;
+    if (offset > 0 && offset < size && fseeko(mFile, off_t(offset), SEEK_SET) != 0) {
+        std::fclose(mFile);
+        fail(path, std::string("cannot seek: ") + std::strerror(errno));
+    }
+    if (compression == Compression::Deflate) {
+        mInflater = std::make_unique<Inflater>();
+        // 15 + 32: accept zlib and gzip wrappers alike.
+        if (inflateInit2(&mInflater->stream, 15 + 32) != Z_OK) {
+            std::fclose(mFile);
+            fail(path, "cannot initialise zlib");
+        }
+        mInflater->initialised = true;
+    }
+}
+
+FileInput::~FileInput()
+{
+    if (mFile) std::fclose(mFile);
+}
+
+std::uint64_t FileInput::maxRemaining() const
+{
+    if (mCompression == Compression::None) return mFileBytesLeft;
+    if (mInflater->finished) return 0;
+    return (mFileBytesLeft + mInflater->stream.avail_in) * kMaxDeflateRatio + (1 << 16);
+}
+
+std::size_t FileInput::read(void* destination, std::size_t count)
+{
+    auto* out = static_cast<std::uint8_t*>(destination);
+    if (mCompression == Compression::Deflate) return readCompressed(out, count);
+    const std::size_t wanted = std::size_t(std::min<std::uint64_t>(count, mFileBytesLeft));
+    const std::size_t got = std::fread(out, 1, wanted, mFile);
+    if (got < wanted && std::ferror(mFile))
+        fail(mPath, std::string("read error: ") + std::strerror(errno));
+    mFileBytesLeft -= got;
+    return got;
+}
+
+std::size_t FileInput::readCompressed(std::uint8_t* destination, std::size_t count)
+{
+    Inflater& z = *mInflater;
+    std::size_t produced = 0;
+    while (produced < count && !z.finished) {
+        if (z.stream.avail_in == 0) {
+            const std::size_t wanted =
+                std::size_t(std::min<std::uint64_t>(z.input.size(), mFileBytesLeft));
+            const std::size_t got = std::fread(z.input.data(), 1, wanted, mFile);
+            if (got < wanted && std::ferror(mFile))
+                fail(mPath, std::string("read error: ") + std::strerror(errno));
+            mFileBytesLeft -= got;
+            if (got == 0) break; // the stream ended early: the caller reports the truncation
+            z.stream.next_in = z.input.data();
+            z.stream.avail_in = uInt(got);
+        }
+        // uInt is 32-bit: feed large requests in slices.
+        const std::size_t slice = std::min<std::size_t>(count - produced, 1u << 30);
+        z.stream.next_out = destination + produced;
+        z.stream.avail_out = uInt(slice);
+        const int status = inflate(&z.stream, Z_NO_FLUSH);
+        produced += slice - z.stream.avail_out;
+        if (status == Z_STREAM_END) {
+            // gzip allows concatenated members; anything else after the end is ignored.
+            if (z.stream.avail_in == 0 && mFileBytesLeft > 0) {
+                const std::size_t got = std::fread(
+                    z.input.data(), 1,
+                    std::size_t(std::min<std::uint64_t>(z.input.size(), mFileBytesLeft)), mFile);
+                mFileBytesLeft -= got;
+                z.stream.next_in = z.input.data();
+                z.stream.avail_in = uInt(got);
+            }
+            if (z.stream.avail_in >= 2 && z.stream.next_in[0] == 0x1f &&
+                z.stream.next_in[1] == 0x8b) {
+                inflateReset(&z.stream);
+            } else {
+                z.finished = true;
+            }
+        } else if (status == Z_NEED_DICT || status == Z_DATA_ERROR || status == Z_MEM_ERROR) {
+            fail(mPath, std::string("corrupt compressed data: ") +
+                            (z.stream.msg ? z.stream.msg : "inflate failed"));
+        } else if (status == Z_BUF_ERROR && z.stream.avail_in > 0) {
+            fail(mPath, "corrupt compressed data");
+        }
+    }
+    return produced;
+}
+
+void FileInput::readExactly(void* destination, std::size_t count, const std::string& what)
+{
+    const std::size_t got = read(destination, count);
+    if (got < count) {
+        fail(mPath, "truncated: expected " + std::to_string(count) + " bytes of " + what +
+                        ", got " + std::to_string(got));
+    }
+}
+
+void FileInput::skip(std::uint64_t count, const std::string& what)
+{
+    std::vector<std::uint8_t> scratch(std::size_t(std::min<std::uint64_t>(count, kInputChunk)));
+    std::uint64_t left = count;
+    while (left > 0) {
+        const std::size_t step = std::size_t(std::min<std::uint64_t>(left, scratch.size()));
+        const std::size_t got = read(scratch.data(), step);
+        if (got < step) {
+            fail(mPath, "truncated: expected " + std::to_string(count) + " bytes of " + what +
+                            ", got " + std::to_string(count - left + got));
+        }
+        left -= got;
+    }
+}
+
+std::uint64_t checkedVoxelCount(const fs::path& path, const std::array<std::int64_t, 3>& dims)
+{
+    std::uint64_t count = 1;
+    for (std::int64_t d : dims) {
+        if (d <= 0) {
+            fail(path, "invalid dimensions " + std::to_string(dims[0]) + "x" +
+                           std::to_string(dims[1]) + "x" + std::to_string(dims[2]) +
+                           " (each must be positive)");
+        }
+        // Both factors are below 2^31 here, so the product cannot overflow.
+        if (std::uint64_t(d) > kMaxVoxels || count * std::uint64_t(d) > kMaxVoxels) {
+            fail(path, "dimensions " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) +
+                           "x" + std::to_string(dims[2]) + " are too large (more than " +
+                           std::to_string(kMaxVoxels) + " voxels)");
+        }
+        count *= std::uint64_t(d);
+    }
+    return count;
+}
+
+std::vector<std::uint8_t> readVoxelBytes(FileInput& input, std::uint64_t bytes,
+                                         const fs::path& path)
+{
+    const std::uint64_t available = input.maxRemaining();
+    if (bytes > available && input.isCompressed()) {
+        fail(path, "truncated or corrupt: the header declares " + std::to_string(bytes) +
+                       " bytes of voxel data, more than the compressed file can hold");
+    }
+    if (bytes > available) {
+        fail(path, "truncated: expected " + std::to_string(bytes) + " bytes of voxel data, got " +
+                       std::to_string(available));
+    }
+    std::vector<std::uint8_t> data;
+    try {
+        data.resize(std::size_t(bytes));
+    } catch (const std::bad_alloc&) {
+        fail(path, "not enough memory for " + std::to_string(bytes) + " bytes of voxel data");
+    }
+    input.readExactly(data.data(), data.size(), "voxel data");
+    return data;
+}
+
+void swapBytes(std::vector<std::uint8_t>& bytes, std::size_t elementSize)
+{
+    if (elementSize <= 1) return;
+    for (std::size_t i = 0; i + elementSize <= bytes.size(); i += elementSize)
+        std::reverse(bytes.begin() + std::ptrdiff_t(i),
+                     bytes.begin() + std::ptrdiff_t(i + elementSize));
+}
+
+TextHeader readTextHeader(const fs::path& path, bool stopAtBlankLine,
+                          const std::string& stopAfterKeyPrefix)
+{
+    FileInput input(path, 0, Compression::None);
+    TextHeader header;
+    std::string line;
+    std::uint64_t offset = 0;
+    const std::string stopKey = toLower(stopAfterKeyPrefix);
+    char buffer[4096];
+    for (;;) {
+        const std::size_t got = input.read(buffer, sizeof buffer);
+        if (got == 0) break;
+        for (std::size_t i = 0; i < got; ++i) {
+            const char c = buffer[i];
+            ++offset;
+            if (c == '\0') fail(path, "not a text header (binary data before the header ends)");
+            if (c != '\n') {
+                line.push_back(c);
+                continue;
+            }
+            if (!line.empty() && line.back() == '\r') line.pop_back();
+            if (stopAtBlankLine && trim(line).empty()) {
+                header.dataOffset = offset;
+                header.endedByBlankLine = true;
+                return header;
+            }
+            header.lines.push_back(line);
+            if (!stopKey.empty() && toLower(trim(line)).rfind(stopKey, 0) == 0) {
+                header.dataOffset = offset;
+                return header;
+            }
+            line.clear();
+        }
+        if (offset > kMaxTextHeaderBytes) {
+            fail(path, "header is longer than " + std::to_string(kMaxTextHeaderBytes) +
+                           " bytes (not a valid header)");
+        }
+    }
+    if (!line.empty()) {
+        if (line.back() == '\r') line.pop_back();
+        header.lines.push_back(line);
+    }
+    header.dataOffset = offset;
+    return header;
+}
+
+std::vector<double> parseNumbers(const fs::path& path, const std::string& field,
+                                 std::string_view text)
+{
+    std::vector<double> numbers;
+    std::size_t i = 0;
+    while (i < text.size()) {
+        while (i < text.size() && std::isspace(static_cast<unsigned char>(text[i]))) ++i;
+        if (i == text.size()) break;
+        std::size_t end = i;
+        while (end < text.size() && !std::isspace(static_cast<unsigned char>(text[end]))) ++end;
+        const std::string token(text.substr(i, end - i));
+        const std::string lower = toLower(token);
+        double value = 0.0;
+        if (lower == "nan") {
+            value = std::numeric_limits<double>::quiet_NaN();
+        } else {
+            const auto result = std::from_chars(token.data(), token.data() + token.size(), value);
+            if (result.ec != std::errc() || result.ptr != token.data() + token.size())
+                fail(path, "invalid number '" + token + "' in " + field);
+        }
+        numbers.push_back(value);
+        i = end;
+    }
+    return numbers;
+}
+
+std::int64_t parseInteger(const fs::path& path, const std::string& field, std::string_view text)
+{
+    const std::string token = trim(text);
+    std::int64_t value = 0;
+    const auto result = std::from_chars(token.data(), token.data() + token.size(), value);
+    if (token.empty() || result.ec != std::errc() || result.ptr != token.data() + token.size())
+        fail(path, "invalid integer '" + token + "' in " + field);
+    return value;
+}
+
+} // namespace volclip::io::detail

@@ -1,0 +1,142 @@
+#pragma once
+
+// Shared plumbing of the image readers: bounded, read-only file input (plain or deflate), size
+// checks done before any allocation, byte order and scalar conversion. Not public API.
+
+#include "volclip/io/Error.h"
+#include "volclip/io/RawImage.h"
+
+#include <array>
+#include <bit>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace volclip::io::detail {
+
+/// Largest voxel count a reader accepts: far beyond any MR volume, small enough that a lying
+/// header cannot make us allocate without bound.
+inline constexpr std::uint64_t kMaxVoxels = std::uint64_t(1) << 31;
+
+/// How a file's name reads in messages.
+std::string displayName(const std::filesystem::path& path);
+
+/// Throw Error("<path>: <message>").
+[[noreturn]] void fail(const std::filesystem::path& path, const std::string& message);
+
+/// Throw a clear Error when `path` is missing or is not a regular file.
+void requireRegularFile(const std::filesystem::path& path);
+
+std::string toLower(std::string_view text);
+std::string trim(std::string_view text);
+/// Lower-case name of the file with all its extensions, e.g. ".nii.gz" for "A.b.nii.gz" gives
+/// the last two when the last is ".gz", otherwise the last one.
+std::string lowerExtension(const std::filesystem::path& path);
+
+/// Whether the file starts with the gzip magic bytes.
+bool hasGzipMagic(const std::filesystem::path& path);
+
+enum class Compression { None, Deflate };
+
+/// Sequential read-only input from a file starting at a byte offset, optionally inflating a zlib
+/// or gzip stream (concatenated gzip members included).
+class FileInput {
+public:
+    FileInput(const std::filesystem::path& path, std::uint64_t offset, Compression compression);
+    ~FileInput();
+    FileInput(const FileInput&) = delete;
+    FileInput& operator=(const FileInput&) = delete;
+
+    /// Reads up to `count` bytes; fewer only at the end of the data. Throws Error on a corrupt
+    /// compressed stream or a read error.
+    std::size_t read(void* destination, std::size_t count);
+    /// Reads exactly `count` bytes or throws Error("<path>: truncated: expected ... of <what>").
+    void readExactly(void* destination, std::size_t count, const std::string& what);
+    void skip(std::uint64_t count, const std::string& what);
+    /// Upper bound of the bytes still readable: what is left of the file, times deflate's
+    /// maximum expansion when compressed. Lets a header be checked before allocating.
+    std::uint64_t maxRemaining() const;
+    bool isCompressed() const { return mCompression == Compression::Deflate; }
+
+private:
+    std::size_t readCompressed(std::uint8_t* destination, std::size_t count);
+
+    std::filesystem::path mPath;
+    std::FILE* mFile = nullptr;
+    std::uint64_t mFileBytesLeft = 0;
+    Compression mCompression;
+    struct Inflater;
+    std::unique_ptr<Inflater> mInflater;
+};
+
+/// Voxel count of `dims`, or Error when a dimension is not positive or the count is absurd.
+std::uint64_t checkedVoxelCount(const std::filesystem::path& path,
+                                const std::array<std::int64_t, 3>& dims);
+
+/// Read `bytes` bytes of voxel data into a new buffer after checking that the input can hold
+/// them; the message of a short read says how many bytes were found.
+std::vector<std::uint8_t> readVoxelBytes(FileInput& input, std::uint64_t bytes,
+                                         const std::filesystem::path& path);
+
+/// Reverse the byte order of each `elementSize`-byte element.
+void swapBytes(std::vector<std::uint8_t>& bytes, std::size_t elementSize);
+
+/// Text header of an attached-or-detached header format: the lines up to the first empty line
+/// (or the end of the file) and the byte offset just after that empty line. Refuses headers
+/// above a sane size and binary content.
+struct TextHeader {
+    std::vector<std::string> lines;
+    std::uint64_t dataOffset = 0;
+    bool endedByBlankLine = false;
+};
+TextHeader readTextHeader(const std::filesystem::path& path, bool stopAtBlankLine,
+                          const std::string& stopAfterKeyPrefix = {});
+
+/// Parse whitespace-separated numbers; Error naming `field` when one is not a number.
+std::vector<double> parseNumbers(const std::filesystem::path& path, const std::string& field,
+                                 std::string_view text);
+std::int64_t parseInteger(const std::filesystem::path& path, const std::string& field,
+                          std::string_view text);
+
+template <typename T>
+T loadScalar(const std::uint8_t* bytes)
+{
+    T value;
+    std::memcpy(&value, bytes, sizeof(T));
+    return value;
+}
+
+/// Call `visit(index, storedValue)` for each voxel, converting from the image's scalar type
+/// once per image instead of once per voxel.
+template <typename Visit>
+void forEachStored(const RawImage& raw, Visit&& visit)
+{
+    auto run = [&](auto tag) {
+        using T = decltype(tag);
+        const std::size_t count = raw.bytes.size() / sizeof(T);
+        const std::uint8_t* data = raw.bytes.data();
+        for (std::size_t i = 0; i < count; ++i)
+            visit(i, double(loadScalar<T>(data + i * sizeof(T))));
+    };
+    switch (raw.type) {
+    case ScalarType::UInt8: run(std::uint8_t{}); break;
+    case ScalarType::Int8: run(std::int8_t{}); break;
+    case ScalarType::UInt16: run(std::uint16_t{}); break;
+    case ScalarType::Int16: run(std::int16_t{}); break;
+    case ScalarType::UInt32: run(std::uint32_t{}); break;
+    case ScalarType::Int32: run(std::int32_t{}); break;
+    case ScalarType::Float32: run(float{}); break;
+    case ScalarType::Float64: run(double{}); break;
+    }
+}
+
+RawImage readNifti(const std::filesystem::path& path);
+RawImage readNrrd(const std::filesystem::path& path);
+RawImage readMetaImage(const std::filesystem::path& path);
+
+} // namespace volclip::io::detail

@@ -1,0 +1,39 @@
+#pragma once
+
+#include "volclip/io/Grid.h"
+#include "volclip/render/Camera.h"
+
+#include <glm/glm.hpp>
+
+namespace volclip::render {
+
+/// One viewing ray in voxel index space: samples at originVoxel + t * directionVoxel for
+/// t = tEnter + (k + 0.5) * step, k = 0, 1, ... while t < tExit. directionVoxel has unit length
+/// in voxel units, so t counts voxels.
+struct VoxelRay {
+    glm::vec3 originVoxel{0.0f};
+    glm::vec3 directionVoxel{0.0f, 0.0f, 1.0f};
+    /// The same direction in world mm, unit length (for lighting).
+    glm::vec3 directionWorld{0.0f, 0.0f, 1.0f};
+    float tEnter = 0.0f;
+    float tExit = 0.0f;
+    bool hitsVolume() const { return tExit > tEnter; }
+};
+
+/// The per-frame transforms the ray caster needs, in float as the GPU has them; the GPU ray
+/// caster gets the same matrices as uniforms and runs the same arithmetic as `ray`.
+struct RayGeometry {
+    glm::mat4 worldFromClip{1.0f};
+    glm::mat4 voxelFromWorld{1.0f};
+    /// voxel-space gradient -> world-space gradient.
+    glm::mat3 worldGradientFromVoxelGradient{1.0f};
+    glm::ivec3 dims{0};
+    glm::ivec2 size{0};
+
+    static RayGeometry make(const io::Grid& grid, const OrbitCamera& camera, glm::ivec2 size);
+
+    /// The ray through the centre of pixel (x, y), rows counted from the top.
+    VoxelRay ray(int x, int y) const;
+};
+
+} // namespace volclip::render

@@ -1,0 +1,52 @@
+#include "volclip/render/RayGeometry.h"
+
+#include <algorithm>
+
+namespace volclip::render {
+
+RayGeometry RayGeometry::make(const io::Grid& grid, const OrbitCamera& camera, glm::ivec2 size)
+{
+    RayGeometry geometry;
+    const double aspect = double(size.x) / double(size.y);
+    const glm::dmat4 clipFromWorld =
+        camera.clipFromView(aspect, boundingRadiusMm(grid) + glm::length(camera.target -
+                                                                          grid.centreWorld())) *
+        camera.viewFromWorld();
+    geometry.worldFromClip = glm::mat4(glm::inverse(clipFromWorld));
+    const glm::dmat4 voxelFromWorld = grid.voxelFromWorld();
+    geometry.voxelFromWorld = glm::mat4(voxelFromWorld);
+    geometry.worldGradientFromVoxelGradient = glm::mat3(glm::transpose(glm::dmat3(voxelFromWorld)));
+    geometry.dims = grid.dims;
+    geometry.size = size;
+    return geometry;
+}
+
+VoxelRay RayGeometry::ray(int x, int y) const
+{
+    // Pixel centres in normalized device coordinates; row 0 is the top of the picture, as
+    // gl_FragCoord.y = size.y - y - 0.5 is after the read-back flip.
+    const glm::vec2 ndc{(float(x) + 0.5f) / float(size.x) * 2.0f - 1.0f,
+                        (float(size.y - y) - 0.5f) / float(size.y) * 2.0f - 1.0f};
+    const glm::vec4 nearH = worldFromClip * glm::vec4(ndc, -1.0f, 1.0f);
+    const glm::vec4 farH = worldFromClip * glm::vec4(ndc, 1.0f, 1.0f);
+    const glm::vec3 nearWorld = glm::vec3(nearH) / nearH.w;
+    const glm::vec3 farWorld = glm::vec3(farH) / farH.w;
+
+    VoxelRay ray;
+    ray.directionWorld = glm::normalize(farWorld - nearWorld);
+    ray.originVoxel = glm::vec3(voxelFromWorld * glm::vec4(nearWorld, 1.0f));
+    const glm::vec3 farVoxel = glm::vec3(voxelFromWorld * glm::vec4(farWorld, 1.0f));
+    ray.directionVoxel = glm::normalize(farVoxel - ray.originVoxel);
+
+    // Slabs of the box from voxel -0.5 to dims - 0.5 (the outer faces of the border voxels).
+    const glm::vec3 inverse = 1.0f / ray.directionVoxel;
+    const glm::vec3 t0 = (glm::vec3(-0.5f) - ray.originVoxel) * inverse;
+    const glm::vec3 t1 = (glm::vec3(dims) - 0.5f - ray.originVoxel) * inverse;
+    const glm::vec3 tMin = glm::min(t0, t1);
+    const glm::vec3 tMax = glm::max(t0, t1);
+    ray.tEnter = std::max({tMin.x, tMin.y, tMin.z, 0.0f});
+    ray.tExit = std::min({tMax.x, tMax.y, tMax.z, glm::length(farVoxel - ray.originVoxel)});
+    return ray;
+}
+
+} // namespace volclip::render

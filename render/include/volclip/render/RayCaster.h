@@ -1,0 +1,64 @@
+#pragma once
+
+#include "volclip/gl/GlObject.h"
+#include "volclip/io/Image.h"
+#include "volclip/io/Volume.h"
+#include "volclip/render/BlockGrid.h"
+#include "volclip/render/Camera.h"
+#include "volclip/render/RenderSettings.h"
+#include "volclip/render/TransferFunction.h"
+
+#include <glm/glm.hpp>
+
+#include <cstddef>
+#include <map>
+#include <utility>
+
+namespace volclip::render {
+
+/// The GPU ray caster (OpenGL 4.5 core): entry and exit from the volume box, a fixed step in
+/// voxel units, front-to-back compositing with early ray termination, empty-space skipping
+/// over a min-max block grid, optional gradient shading, or maximum intensity projection.
+/// Every member function requires the context current at construction to be current.
+class RayCaster {
+public:
+    /// Uploads the volume (16-bit normalized 3D texture) and its block grid.
+    explicit RayCaster(const io::Volume& volume);
+
+    /// Re-bakes the transfer table and the block occupancy (cheap; no volume upload).
+    void setTransferFunction(const TransferFunction& tf);
+
+    /// Render into the bound draw framebuffer, inside `viewport` (x, y, width, height).
+    void draw(const OrbitCamera& camera, const RenderSettings& settings, glm::ivec4 viewport);
+
+    /// Render offscreen at settings.size and read the picture back.
+    io::Image render(const OrbitCamera& camera, const RenderSettings& settings);
+
+    /// Render offscreen without reading back, and wait until the GPU has finished (for timing).
+    void renderAndWait(const OrbitCamera& camera, const RenderSettings& settings);
+
+    /// Bytes of GPU memory held by textures and framebuffers of this ray caster.
+    std::size_t gpuBytes() const;
+
+private:
+    void bindOffscreenTarget(glm::ivec2 size);
+    const gl::Program& programFor(const RenderSettings& settings);
+
+    io::Grid grid_;
+    double scale_ = 1.0;
+    double offset_ = 0.0;
+    BlockGrid blocks_;
+    TransferFunction tf_;
+    TransferTable table_;
+    float tableStep_ = -1.0f;
+    gl::Texture volumeTexture_;
+    gl::Texture transferTexture_;
+    gl::Texture occupancyTexture_;
+    gl::VertexArray emptyVertexArray_;
+    gl::Framebuffer framebuffer_;
+    gl::Renderbuffer colourBuffer_;
+    glm::ivec2 framebufferSize_{0};
+    std::map<std::pair<bool, bool>, gl::Program> programs_;
+};
+
+} // namespace volclip::render

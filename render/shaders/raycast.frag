@@ -1,0 +1,73 @@
+#version 450 core
+// Variants: MIP (maximum intensity projection), SHADING (gradient lighting).
+
+#include "volume.glsl"
+#include "transfer_function.glsl"
+#include "shading.glsl"
+#include "compositing.glsl"
+
+uniform float stepVoxels;
+uniform vec3 background;
+uniform float earlyTerminationAlpha;
+
+// Empty-space skipping: 1 per block of blockSize^3 voxels that the transfer function can make
+// visible, 0 where every sample is transparent.
+layout(binding = 2) uniform usampler3D occupancyTexture;
+uniform int blockSize;
+
+out vec4 fragColour;
+
+void main()
+{
+    const VoxelRay ray = pixelRay(gl_FragCoord.xy);
+    if (!(ray.tExit > ray.tEnter)) {
+        fragColour = vec4(background, 1.0);
+        return;
+    }
+
+#ifdef MIP
+    float maximum = 0.0;
+    for (int k = 0;; ++k) {
+        const float t = ray.tEnter + (float(k) + 0.5) * stepVoxels;
+        if (!(t < ray.tExit)) break;
+        maximum = max(maximum, sampleVolume(ray.originVoxel + t * ray.directionVoxel));
+    }
+    const vec4 sampleColour = classify(maximum);
+    fragColour = vec4(sampleColour.rgb * sampleColour.a + (1.0 - sampleColour.a) * background, 1.0);
+#else
+    const ivec3 lastBlock = textureSize(occupancyTexture, 0) - 1;
+    const vec3 inverseDirection = 1.0 / ray.directionVoxel;
+    vec4 accumulated = vec4(0.0);
+    int k = 0;
+    while (true) {
+        const float t = ray.tEnter + (float(k) + 0.5) * stepVoxels;
+        if (!(t < ray.tExit)) break;
+        const vec3 voxel = ray.originVoxel + t * ray.directionVoxel;
+        const ivec3 block = clamp(ivec3(floor(voxel / float(blockSize))), ivec3(0), lastBlock);
+        if (texelFetch(occupancyTexture, block, 0).r == 0u) {
+            // Jump to the first sample of the same lattice past this block: every sample in
+            // between is transparent, so the picture is unchanged.
+            const vec3 low = vec3(block * blockSize);
+            const vec3 bound = mix(low, low + float(blockSize), greaterThan(ray.directionVoxel, vec3(0.0)));
+            // Axes the ray runs parallel to never end the block (and would give 0 * inf).
+            const vec3 tBlock = mix(vec3(1e30), (bound - voxel) * inverseDirection,
+                                    notEqual(ray.directionVoxel, vec3(0.0)));
+            const float tOut = min(min(tBlock.x, tBlock.y), tBlock.z);
+            k += max(1, int(ceil(tOut / stepVoxels)));
+            continue;
+        }
+        const vec4 sampleColour = classify(sampleVolume(voxel));
+        if (sampleColour.a > 0.0) {
+#ifdef SHADING
+            const vec3 colour = shade(sampleColour.rgb, worldGradient(voxel), ray.directionWorld);
+#else
+            const vec3 colour = sampleColour.rgb;
+#endif
+            compositeFrontToBack(accumulated, colour, sampleColour.a);
+            if (accumulated.a >= earlyTerminationAlpha) break;
+        }
+        ++k;
+    }
+    fragColour = vec4(accumulated.rgb + (1.0 - accumulated.a) * background, 1.0);
+#endif
+}

@@ -1,0 +1,22 @@
+include(GoogleTest)
+
+add_library(volclip_test_support STATIC support/ImageCompare.cpp support/TestData.cpp)
+target_include_directories(volclip_test_support PUBLIC support)
+target_link_libraries(volclip_test_support PUBLIC volclip::io GTest::gtest PRIVATE volclip_warnings)
+target_compile_definitions(volclip_test_support PUBLIC
+    VOLCLIP_TEST_OUTPUT_DIR="${CMAKE_BINARY_DIR}/test-output")
+
+# volclip_add_test(NAME source... LIBS lib...): one GoogleTest executable, each test case a CTest
+# test. Names ending in GLTest need a headless GL context (ctest -R GLTest selects them).
+function(volclip_add_test name)
+    cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+    add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
+    target_link_libraries(${name} PRIVATE volclip_test_support GTest::gtest_main volclip_warnings
+        ${ARG_LIBS})
+    set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+add_subdirectory(unit/io)
+add_subdirectory(unit/render)
+add_subdirectory(cli)

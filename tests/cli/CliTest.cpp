@@ -1,0 +1,217 @@
+#include "ImageCompare.h"
+#include "TestData.h"
+
+#include "volclip/io/Image.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <sys/wait.h>
+
+namespace fs = std::filesystem;
+namespace io = volclip::io;
+namespace test = volclip::test;
+
+namespace {
+
+struct CliRun {
+    int exitCode = -1;
+    std::string out;
+    std::string err;
+};
+
+std::string readText(const fs::path& path)
+{
+    std::ifstream in(path);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+}
+
+/// CliRun volclip with `arguments` (shell words) in `folder`, without a display unless `prefix`
+/// provides one.
+CliRun runVolclip(const fs::path& folder, const std::string& arguments, const std::string& prefix = "")
+{
+    const std::string command = "cd '" + folder.string() + "' && env -u DISPLAY -u WAYLAND_DISPLAY " +
+                                prefix + " '" VOLCLIP_BINARY "' " + arguments + " >stdout.txt 2>stderr.txt";
+    const int status = std::system(command.c_str());
+    CliRun run;
+    run.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    run.out = readText(folder / "stdout.txt");
+    run.err = readText(folder / "stderr.txt");
+    return run;
+}
+
+bool contains(const std::string& text, const std::string& part)
+{
+    return text.find(part) != std::string::npos;
+}
+
+/// One line on stderr, exit code 2.
+void expectCleanError(const CliRun& run, const std::string& mention)
+{
+    EXPECT_EQ(run.exitCode, 2) << run.err;
+    EXPECT_TRUE(contains(run.err, mention)) << "stderr: " << run.err;
+    EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
+}
+
+} // namespace
+
+TEST(CliTest, MissingVolumeIsExit2AndWritesNothing)
+{
+    const fs::path dir = test::scratchDir("cli-missing");
+    const CliRun run = runVolclip(dir, "render --volume nothere.nii.gz --output out.png");
+    expectCleanError(run, "nothere.nii.gz");
+    EXPECT_FALSE(fs::exists(dir / "out.png"));
+}
+
+TEST(CliTest, TruncatedVolumeIsExit2AndWritesNothing)
+{
+    VOLCLIP_REQUIRE_MRICRON(ch2, "ch2.nii.gz");
+    const fs::path dir = test::scratchDir("cli-truncated");
+    {
+        std::ifstream in(ch2, std::ios::binary);
+        std::string bytes((std::istreambuf_iterator<char>(in)), {});
+        std::ofstream(dir / "cut.nii.gz", std::ios::binary).write(bytes.data(), long(bytes.size() / 2));
+    }
+    const CliRun run = runVolclip(dir, "render --volume cut.nii.gz --output out.png");
+    expectCleanError(run, "cut.nii.gz");
+    EXPECT_FALSE(fs::exists(dir / "out.png"));
+    const CliRun info = runVolclip(dir, "info cut.nii.gz");
+    expectCleanError(info, "cut.nii.gz");
+}
+
+TEST(CliTest, GarbageFileIsExit2)
+{
+    const fs::path dir = test::scratchDir("cli-garbage");
+    std::ofstream(dir / "junk.nii") << "this is not a NIfTI header at all";
+    expectCleanError(runVolclip(dir, "info junk.nii"), "junk.nii");
+    std::ofstream(dir / "picture.jpg") << "jpeg";
+    expectCleanError(runVolclip(dir, "info picture.jpg"), "picture.jpg");
+}
+
+TEST(CliTest, BadFlagsAreExit2WithTheFlagNamed)
+{
+    const fs::path dir = test::scratchDir("cli-flags");
+    expectCleanError(runVolclip(dir, "render --output a.png --frobnicate 3"), "--frobnicate");
+    expectCleanError(runVolclip(dir, "render --output a.png --size 12"), "--size");
+    expectCleanError(runVolclip(dir, "render --output a.png --size 0x100"), "--size");
+    expectCleanError(runVolclip(dir, "render --output a.png --tf ct-lung"), "--tf");
+    expectCleanError(runVolclip(dir, "render --output a.png --shading maybe"), "--shading");
+    expectCleanError(runVolclip(dir, "render --output a.png --step -1"), "--step");
+    expectCleanError(runVolclip(dir, "render --output a.jpg"), "a.jpg");
+    expectCleanError(runVolclip(dir, "render --output nofolder/a.png"), "nofolder");
+    expectCleanError(runVolclip(dir, "frobnicate"), "frobnicate");
+    EXPECT_FALSE(fs::exists(dir / "a.png"));
+}
+
+TEST(CliTest, EverySubcommandPrintsHelp)
+{
+    const fs::path dir = test::scratchDir("cli-help");
+    for (const std::string command : {"info", "render", "demo", "bench", "view"}) {
+        const CliRun run = runVolclip(dir, command + " --help");
+        EXPECT_EQ(run.exitCode, 0) << command;
+        EXPECT_TRUE(contains(run.out, "Usage")) << command << ": " << run.out;
+    }
+}
+
+TEST(CliTest, InfoJsonGivesTheGridOfColin27)
+{
+    VOLCLIP_REQUIRE_MRICRON(ch2, "ch2.nii.gz");
+    const fs::path dir = test::scratchDir("cli-info");
+    const CliRun run = runVolclip(dir, "info --json " + ch2.string());
+    ASSERT_EQ(run.exitCode, 0) << run.err;
+    const auto json = nlohmann::json::parse(run.out);
+    EXPECT_EQ(json["dims"], nlohmann::json({181, 217, 181}));
+    EXPECT_EQ(json["spacing"][0].get<double>(), 1.0);
+    ASSERT_EQ(json["world_from_voxel"].size(), 16u);
+    EXPECT_EQ(json["world_from_voxel"][3].get<double>(), -90.0);
+    EXPECT_EQ(json["type"], "uint8");
+    EXPECT_GT(json["range"][1].get<double>(), json["range"][0].get<double>());
+}
+
+TEST(CliTest, InfoCountsAalLabelsAndNamesThem)
+{
+    VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
+    const fs::path dir = test::scratchDir("cli-info-aal");
+    const CliRun json = runVolclip(dir, "info --json " + aal.string());
+    ASSERT_EQ(json.exitCode, 0) << json.err;
+    EXPECT_EQ(nlohmann::json::parse(json.out)["labels"], 116);
+    const CliRun text = runVolclip(dir, "info " + aal.string());
+    EXPECT_TRUE(contains(text.out, "Hippocampus_L")) << text.out;
+}
+
+TEST(CliTest, RenderWritesAHeadWithoutADisplay)
+{
+    VOLCLIP_REQUIRE_MRICRON(ch2, "ch2.nii.gz");
+    const fs::path dir = test::scratchDir("cli-render");
+    const CliRun run = runVolclip(dir, "render --volume " + ch2.string() +
+                                     " --size 96x80 --azimuth 30 --output head.png --stats stats.json");
+    ASSERT_EQ(run.exitCode, 0) << run.err;
+    const io::Image image = io::readPng(dir / "head.png");
+    EXPECT_EQ(image.width, 96);
+    EXPECT_EQ(image.height, 80);
+    // The camera frames the whole 181x217x181 box, so the head covers about a fifth.
+    EXPECT_GT(test::coverage(image), 0.15) << "a head fills a good part of the frame";
+    const auto stats = nlohmann::json::parse(readText(dir / "stats.json"));
+    EXPECT_EQ(stats["size"], nlohmann::json({96, 80}));
+    EXPECT_GT(stats["render_s"].get<double>(), 0.0);
+}
+
+TEST(CliTest, ReferenceRendererAgreesWithTheGpuThroughTheCli)
+{
+    const fs::path dir = test::scratchDir("cli-reference");
+    const std::string scene = "render --size 64x64 --azimuth 20 --elevation 10 ";
+    ASSERT_EQ(runVolclip(dir, scene + "--output gpu.png").exitCode, 0);
+    ASSERT_EQ(runVolclip(dir, scene + "--renderer reference --output cpu.png").exitCode, 0);
+    const io::Image gpu = io::readPng(dir / "gpu.png");
+    const io::Image cpu = io::readPng(dir / "cpu.png");
+    EXPECT_GT(test::coverage(cpu), 0.2);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("cli-gpu-vs-reference", gpu, cpu, 40.0);
+}
+
+TEST(CliTest, DemoWithoutDisplayWritesPictures)
+{
+    const fs::path dir = test::scratchDir("cli-demo");
+    const CliRun run = runVolclip(dir, "demo");
+    ASSERT_EQ(run.exitCode, 0) << run.err;
+    std::istringstream lines(run.out);
+    std::string line;
+    int pictures = 0;
+    while (std::getline(lines, line)) {
+        const io::Image image = io::readPng(dir / line);
+        EXPECT_GT(test::coverage(image), 0.1) << line;
+        ++pictures;
+    }
+    EXPECT_GE(pictures, 4);
+    EXPECT_TRUE(fs::exists(dir / "out"));
+}
+
+TEST(CliTest, BenchWritesItsJsonTable)
+{
+    const fs::path dir = test::scratchDir("cli-bench");
+    const CliRun run = runVolclip(dir, "bench --frames 2 --size 48x48 --no-vtk --json bench.json");
+    ASSERT_EQ(run.exitCode, 0) << run.err;
+    const auto json = nlohmann::json::parse(readText(dir / "bench.json"));
+    ASSERT_EQ(json["rows"].size(), 1u);
+    EXPECT_EQ(json["rows"][0]["scene"], "no-clip");
+    EXPECT_EQ(json["rows"][0]["renderer"], "volclip");
+    EXPECT_GT(json["rows"][0]["fps"].get<double>(), 0.0);
+    EXPECT_FALSE(json["machine"]["gl_renderer"].get<std::string>().empty());
+}
+
+TEST(CliTest, ViewerOpensAWindowUnderXvfbAndSavesAScreenshot)
+{
+    if (std::system("command -v xvfb-run >/dev/null 2>&1") != 0)
+        GTEST_SKIP() << "xvfb-run not installed";
+    const fs::path dir = test::scratchDir("cli-view");
+    const CliRun run = runVolclip(dir, "view --size 96x96 --frames 3 --screenshot shot.png",
+                            "xvfb-run -a -s '-screen 0 640x480x24'");
+    ASSERT_EQ(run.exitCode, 0) << run.err;
+    const io::Image image = io::readPng(dir / "shot.png");
+    EXPECT_EQ(image.width, 96);
+    EXPECT_GT(test::coverage(image), 0.1);
+}

@@ -1,0 +1,165 @@
+#include "IoTestUtil.h"
+#include "TestData.h"
+
+#include "volclip/io/LabelMap.h"
+#include "volclip/io/NiftiWriter.h"
+#include "volclip/io/RawImage.h"
+#include "volclip/io/Volume.h"
+
+#include <gtest/gtest.h>
+
+#include <limits>
+
+namespace volclip::test {
+namespace {
+
+namespace fs = std::filesystem;
+using io::RawImage;
+using io::ScalarType;
+
+RawImage cube(int n, ScalarType type)
+{
+    RawImage raw;
+    raw.grid.dims = glm::ivec3(n);
+    raw.type = type;
+    raw.bytes.resize(raw.grid.voxelCount() * io::scalarTypeSize(type));
+    for (std::size_t i = 0; i < raw.bytes.size(); ++i) raw.bytes[i] = std::uint8_t((i * 131) >> 3);
+    return raw;
+}
+
+TEST(BadInputTest, TruncatedGzipFileSaysTruncated)
+{
+    const auto dir = scratchDir("BadTruncatedGz");
+    io::writeNifti(cube(40, ScalarType::Int16), dir / "whole.nii.gz");
+    Bytes bytes = readBytes(dir / "whole.nii.gz");
+    bytes.resize(bytes.size() / 2);
+    const auto path = dir / "half.nii.gz";
+    writeBytes(path, bytes);
+    expectError([&] { io::readImage(path); }, path.string(), "truncated");
+}
+
+TEST(BadInputTest, TruncatedRealFile)
+{
+    VOLCLIP_REQUIRE_MRICRON(real, "ch2.nii.gz");
+    const auto dir = scratchDir("BadTruncatedReal");
+    Bytes bytes = readBytes(real);
+    bytes.resize(bytes.size() / 2);
+    const auto path = dir / "ch2-half.nii.gz";
+    writeBytes(path, bytes);
+    expectError([&] { io::readVolume(path); }, path.string(), "truncated: expected 7109137 bytes");
+}
+
+TEST(BadInputTest, TruncatedPlainFileSaysHowMuch)
+{
+    const auto dir = scratchDir("BadTruncatedPlain");
+    const auto path = dir / "short.nii";
+    writeBytes(path, concat(nifti1Header(10, 10, 10, 2, false).bytes(), Bytes(1000, 7)));
+    EXPECT_EQ(io::readImage(path).bytes, Bytes(1000, 7));
+    writeBytes(path, concat(nifti1Header(10, 10, 20, 2, false).bytes(), Bytes(1000, 7)));
+    expectError([&] { io::readImage(path); }, path.string(),
+                "expected 2000 bytes of voxel data, got 1000");
+}
+
+TEST(BadInputTest, GarbageIsNotAnImage)
+{
+    const auto dir = scratchDir("BadGarbage");
+    Bytes garbage(5000);
+    for (std::size_t i = 0; i < garbage.size(); ++i) garbage[i] = std::uint8_t(i * 7919 >> 5);
+    for (const char* name : {"g.nii", "g.hdr", "g.nrrd", "g.mha"}) {
+        writeBytes(dir / name, garbage);
+        expectError([&] { io::readImage(dir / name); }, (dir / name).string(), "not a");
+    }
+    // Valid gzip magic, corrupt deflate data.
+    Bytes fakeGzip{0x1f, 0x8b, 8, 0, 0, 0, 0, 0, 0, 3};
+    fakeGzip.insert(fakeGzip.end(), garbage.begin(), garbage.end());
+    writeBytes(dir / "z.nii.gz", fakeGzip);
+    expectError([&] { io::readImage(dir / "z.nii.gz"); }, "z.nii.gz", "corrupt");
+    writeBytes(dir / "empty.nii", {});
+    expectError([&] { io::readImage(dir / "empty.nii"); }, "empty.nii", "not a NIfTI");
+}
+
+TEST(BadInputTest, UnknownExtensionMissingFileAndDirectory)
+{
+    const auto dir = scratchDir("BadPaths");
+    writeText(dir / "image.foo", "x");
+    expectError([&] { io::readImage(dir / "image.foo"); }, "image.foo", "supported: .nii");
+    expectError([&] { io::readImage(dir / "absent.nii.gz"); }, "absent.nii.gz", "no such file");
+    fs::create_directories(dir / "folder.nii");
+    expectError([&] { io::readImage(dir / "folder.nii"); }, "folder.nii", "directory");
+}
+
+TEST(BadInputTest, AbsurdDimensionsAreRefusedBeforeAllocating)
+{
+    const auto dir = scratchDir("BadDims");
+    const auto huge = dir / "huge.nii";
+    writeBytes(huge, concat(nifti1Header(32767, 32767, 32767, 64, false).bytes(), Bytes(16, 0)));
+    expectError([&] { io::readImage(huge); }, huge.string(), "too large");
+    // Allowed voxel count, but far more data than a small gzip file can inflate to.
+    const auto lying = dir / "lying.nii.gz";
+    writeBytes(
+        lying,
+        deflateBytes(concat(nifti1Header(1000, 1000, 1000, 2, false).bytes(), Bytes(64, 0)), true));
+    expectError([&] { io::readImage(lying); }, lying.string(), "truncated or corrupt");
+    const auto negative = dir / "negative.nii";
+    writeBytes(negative, concat(nifti1Header(4, -4, 4, 2, false).bytes(), Bytes(64, 0)));
+    expectError([&] { io::readImage(negative); }, negative.string(), "invalid dimensions");
+    const auto nrrd = dir / "huge.nrrd";
+    writeText(nrrd, "NRRD0004\ntype: double\ndimension: 3\nsizes: 4000000000 4000000000 "
+                    "4000000000\nencoding: raw\n\n");
+    expectError([&] { io::readImage(nrrd); }, nrrd.string(), "too large");
+}
+
+TEST(BadInputTest, UnsupportedDatatypeIsNamed)
+{
+    const auto dir = scratchDir("BadDatatype");
+    const auto path = dir / "rgb.nii";
+    writeBytes(path, concat(nifti1Header(2, 2, 2, 128, false).bytes(), Bytes(24, 0)));
+    expectError([&] { io::readImage(path); }, path.string(), "unsupported datatype 128 (rgb24)");
+}
+
+TEST(BadInputTest, ZeroPixdimWithoutTransformIsRefused)
+{
+    const auto dir = scratchDir("BadPixdim");
+    const auto path = dir / "zero.nii";
+    HeaderWriter h = nifti1Header(2, 2, 2, 2, false);
+    h.put<float>(84, 0.0f);
+    writeBytes(path, concat(h.bytes(), Bytes(8, 0)));
+    expectError([&] { io::readImage(path); }, path.string(), "pixdim");
+}
+
+TEST(BadInputTest, NanVolumeAndBadLabelFilesNameTheFile)
+{
+    const auto dir = scratchDir("BadValues");
+    RawImage floats;
+    floats.grid.dims = {2, 2, 1};
+    floats.type = ScalarType::Float32;
+    floats.bytes = bytesOf(std::vector<float>{1.0f, std::numeric_limits<float>::quiet_NaN(), 2, 3});
+    io::writeNifti(floats, dir / "nan.nii.gz");
+    expectError([&] { io::readVolume(dir / "nan.nii.gz"); }, (dir / "nan.nii.gz").string(), "NaN");
+
+    floats.bytes = bytesOf(std::vector<float>{1.0f, 2.0f, 2.5f, 3.0f});
+    io::writeNifti(floats, dir / "half.nii");
+    expectError([&] { io::readLabelMap(dir / "half.nii"); }, (dir / "half.nii").string(),
+                "non-integral");
+
+    RawImage shorts;
+    shorts.grid.dims = {2, 1, 1};
+    shorts.type = ScalarType::Int16;
+    shorts.bytes = bytesOf(std::vector<std::int16_t>{4, -3});
+    io::writeNifti(shorts, dir / "negative.nii");
+    expectError([&] { io::readLabelMap(dir / "negative.nii"); }, (dir / "negative.nii").string(),
+                "negative label value -3");
+}
+
+TEST(BadInputTest, InputFilesAreNotModified)
+{
+    VOLCLIP_REQUIRE_MRICRON(path, "aal.nii.gz");
+    const auto before = fs::last_write_time(path);
+    const auto size = fs::file_size(path);
+    io::readLabelMap(path);
+    EXPECT_EQ(fs::last_write_time(path), before);
+    EXPECT_EQ(fs::file_size(path), size);
+}
+
+} // namespace
+} // namespace volclip::test

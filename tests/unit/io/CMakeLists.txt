@@ -1,0 +1,10 @@
+volclip_add_test(IoTest
+    NiftiTest.cpp
+    NrrdTest.cpp
+    MetaImageTest.cpp
+    LabelTableTest.cpp
+    VolumeTest.cpp
+    PhantomTest.cpp
+    PngTest.cpp
+    BadInputTest.cpp
+    LIBS volclip::io ZLIB::ZLIB)

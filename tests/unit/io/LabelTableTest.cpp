@@ -1,0 +1,118 @@
+#include "IoTestUtil.h"
+#include "TestData.h"
+
+#include "volclip/io/LabelMap.h"
+#include "volclip/io/LabelTable.h"
+
+#include <gtest/gtest.h>
+
+namespace volclip::test {
+namespace {
+
+using io::LabelTable;
+
+Bytes binaryLut(const std::vector<std::pair<int, glm::u8vec3>>& colours)
+{
+    Bytes lut(768, 0);
+    for (const auto& [id, c] : colours) {
+        lut[std::size_t(id)] = c.r;
+        lut[256 + std::size_t(id)] = c.g;
+        lut[512 + std::size_t(id)] = c.b;
+    }
+    return lut;
+}
+
+TEST(LabelTableTest, NamesSkipBlankAndCommentLinesAndCrlf)
+{
+    const auto dir = scratchDir("LabelNames");
+    writeText(dir / "n.txt", "# names\r\n1 Precentral_L 2001\r\n\r\n  2\tPrecentral_R\r\n"
+                             "   \n40 Hippocampus_L 4101 extra\n");
+    const LabelTable table = io::readLabelTable(dir / "n.txt");
+    ASSERT_EQ(table.entries.size(), 3u);
+    EXPECT_EQ(table.entries.at(1).name, "Precentral_L");
+    EXPECT_EQ(table.entries.at(2).name, "Precentral_R");
+    EXPECT_EQ(table.entries.at(40).name, "Hippocampus_L");
+    EXPECT_FALSE(table.entries.at(1).hasColour);
+}
+
+TEST(LabelTableTest, FreeSurferLinesCarryColours)
+{
+    const auto dir = scratchDir("LabelFreeSurfer");
+    writeText(dir / "FreeSurferColorLUT.txt", "#No. Label Name: R G B A\n"
+                                              "0   Unknown    0   0   0   0\n"
+                                              "17  Left-Hippocampus  220 216 20  0\n");
+    const LabelTable table = io::readLabelTable(dir / "FreeSurferColorLUT.txt");
+    EXPECT_EQ(table.entries.at(17).name, "Left-Hippocampus");
+    EXPECT_TRUE(table.entries.at(17).hasColour);
+    EXPECT_EQ(table.entries.at(17).colour, glm::u8vec3(220, 216, 20));
+}
+
+TEST(LabelTableTest, MalformedLineNamesFileAndLine)
+{
+    const auto dir = scratchDir("LabelMalformed");
+    const auto path = dir / "bad.txt";
+    writeText(path, "1 A\n2 B\nthree C\n");
+    expectError([&] { io::readLabelTable(path); }, path.string(), "line 3");
+    const auto lut = dir / "bad.lut";
+    writeText(lut, "1 255 0 0\n2 300 0 0\n");
+    expectError([&] { io::readLabelTable(lut); }, lut.string(), "line 2");
+}
+
+TEST(LabelTableTest, BinaryAndTextColourTables)
+{
+    const auto dir = scratchDir("LabelLut");
+    writeBytes(dir / "b.lut", binaryLut({{1, {10, 20, 30}}, {255, {1, 2, 3}}}));
+    const LabelTable binary = io::readLabelTable(dir / "b.lut");
+    EXPECT_EQ(binary.entries.size(), 256u);
+    EXPECT_EQ(binary.entries.at(1).colour, glm::u8vec3(10, 20, 30));
+    EXPECT_EQ(binary.entries.at(255).colour, glm::u8vec3(1, 2, 3));
+    EXPECT_TRUE(binary.entries.at(255).hasColour);
+
+    writeText(dir / "t.lut", "# id r g b\n5 100 150 200\n300 1 2 3\n");
+    const LabelTable text = io::readLabelTable(dir / "t.lut");
+    EXPECT_EQ(text.entries.size(), 2u);
+    EXPECT_EQ(text.entries.at(300).colour, glm::u8vec3(1, 2, 3));
+}
+
+TEST(LabelTableTest, BesideMergesNamesWithColours)
+{
+    const auto dir = scratchDir("LabelBeside");
+    writeText(dir / "atlas.nii.txt", "1 One\n3 Three\n");
+    writeBytes(dir / "atlas.nii.lut",
+               binaryLut({{1, {200, 0, 0}}, {2, {0, 200, 0}}, {3, {0, 0, 9}}}));
+    const auto table = io::findLabelTableBeside(dir / "atlas.nii.gz");
+    ASSERT_TRUE(table.has_value());
+    // Colours only for the IDs that have names.
+    ASSERT_EQ(table->entries.size(), 2u);
+    EXPECT_EQ(table->entries.at(1).name, "One");
+    EXPECT_EQ(table->entries.at(1).colour, glm::u8vec3(200, 0, 0));
+    EXPECT_EQ(table->entries.at(3).colour, glm::u8vec3(0, 0, 9));
+    EXPECT_TRUE(table->entries.at(3).hasColour);
+
+    writeText(dir / "plain.txt", "7 Seven\n");
+    const auto plain = io::findLabelTableBeside(dir / "plain.nii");
+    ASSERT_TRUE(plain.has_value());
+    EXPECT_EQ(plain->entries.at(7).name, "Seven");
+    EXPECT_FALSE(plain->entries.at(7).hasColour);
+
+    EXPECT_FALSE(io::findLabelTableBeside(dir / "nothing.nii.gz").has_value());
+}
+
+TEST(LabelTableTest, AalNamesAndColours)
+{
+    VOLCLIP_REQUIRE_MRICRON(path, "aal.nii.gz");
+    const auto table = io::findLabelTableBeside(path);
+    ASSERT_TRUE(table.has_value());
+    ASSERT_EQ(table->entries.size(), 116u);
+    EXPECT_EQ(table->entries.at(1).name, "Precentral_L");
+    EXPECT_EQ(table->entries.at(116).name, "Vermis_10");
+    // aal.nii.lut bytes at index 1 and 3 (red, green, blue planes).
+    EXPECT_TRUE(table->entries.at(1).hasColour);
+    EXPECT_EQ(table->entries.at(1).colour, glm::u8vec3(204, 204, 204));
+    EXPECT_EQ(table->entries.at(3).colour, glm::u8vec3(203, 149, 149));
+    for (std::uint16_t id : io::readLabelMap(path).distinctLabels())
+        EXPECT_TRUE(table->entries.count(id)) << "label " << id << " has no name";
+}
+
+} // namespace
+} // namespace volclip::test

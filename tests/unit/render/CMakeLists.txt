@@ -1,0 +1,10 @@
+volclip_add_test(RenderCoreTest
+    ShaderSourceTest.cpp
+    TransferFunctionTest.cpp
+    CameraTest.cpp
+    BlockGridTest.cpp
+    LIBS volclip::render_core volclip::reference)
+
+volclip_add_test(RayCasterGLTest
+    RayCasterGLTest.cpp
+    LIBS volclip::render volclip::reference)

@@ -1,0 +1,145 @@
+#include "ImageCompare.h"
+#include "TestData.h"
+
+#include "volclip/gl/Context.h"
+#include "volclip/io/Phantom.h"
+#include "volclip/reference/ReferenceRenderer.h"
+#include "volclip/render/RayCaster.h"
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <gtest/gtest.h>
+
+using namespace volclip;
+using namespace volclip::render;
+
+namespace {
+
+class RayCasterGLTest : public ::testing::Test {
+protected:
+    void SetUp() override { context_ = gl::createHeadlessContext(); }
+    void TearDown() override { context_.reset(); }
+
+    /// GPU picture and reference picture of the same scene.
+    std::pair<io::Image, io::Image> renderBoth(const io::Volume& volume, const TransferFunction& tf,
+                                               const OrbitCamera& camera,
+                                               const RenderSettings& settings)
+    {
+        RayCaster rayCaster(volume);
+        rayCaster.setTransferFunction(tf);
+        return {rayCaster.render(camera, settings),
+                reference::renderReference(volume, tf, camera, settings)};
+    }
+
+    std::unique_ptr<gl::Context> context_;
+};
+
+struct PhantomScene {
+    io::Phantom phantom = io::makePhantom(64);
+    Window window{phantom.volume.minValue, phantom.volume.maxValue};
+    OrbitCamera camera = OrbitCamera::framing(phantom.volume.grid);
+    RenderSettings settings;
+    PhantomScene()
+    {
+        settings.size = {128, 128};
+        camera.azimuthDeg = 30.0;
+        camera.elevationDeg = 20.0;
+    }
+};
+
+} // namespace
+
+TEST_F(RayCasterGLTest, ContextIsOpenGl45Core)
+{
+    GLint major = 0;
+    GLint minor = 0;
+    glGetIntegerv(GL_MAJOR_VERSION, &major);
+    glGetIntegerv(GL_MINOR_VERSION, &minor);
+    EXPECT_GE(major * 10 + minor, 45) << context_->description();
+}
+
+TEST_F(RayCasterGLTest, ShadedCompositeMatchesTheReference)
+{
+    PhantomScene scene;
+    const auto tf = transferFunctionPreset("mr-default", scene.window);
+    const auto [gpu, cpu] = renderBoth(scene.phantom.volume, tf, scene.camera, scene.settings);
+    EXPECT_GT(test::coverage(cpu), 0.12) << "the phantom must fill a good part of the picture";
+    VOLCLIP_EXPECT_IMAGES_CLOSE("shaded-composite", gpu, cpu, 40.0);
+}
+
+TEST_F(RayCasterGLTest, TranslucentUnshadedMatchesTheReference)
+{
+    PhantomScene scene;
+    scene.settings.shading = false;
+    scene.settings.background = {0.1f, 0.2f, 0.3f};
+    const auto tf = transferFunctionPreset("mr-translucent", scene.window);
+    const auto [gpu, cpu] = renderBoth(scene.phantom.volume, tf, scene.camera, scene.settings);
+    EXPECT_GT(test::coverage(cpu), 0.12);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("translucent-unshaded", gpu, cpu, 40.0);
+}
+
+TEST_F(RayCasterGLTest, MaximumIntensityProjectionMatchesTheReference)
+{
+    PhantomScene scene;
+    const auto tf = transferFunctionPreset("mip", scene.window);
+    const auto [gpu, cpu] = renderBoth(scene.phantom.volume, tf, scene.camera, scene.settings);
+    EXPECT_GT(test::meanBrightness(cpu), 20.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("mip", gpu, cpu, 40.0);
+}
+
+TEST_F(RayCasterGLTest, ObliqueAnisotropicGridMatchesTheReference)
+{
+    PhantomScene scene;
+    io::Volume volume = scene.phantom.volume;
+    // Rotated, mirrored and anisotropic, as scanner grids are: the world transform must be
+    // honoured by sampling, gradients and the box.
+    glm::dmat4 rotation = glm::rotate(glm::dmat4(1.0), glm::radians(25.0), glm::dvec3(0.3, 1.0, 0.2));
+    volume.grid.worldFromVoxel = glm::translate(glm::dmat4(1.0), glm::dvec3(10.0, -20.0, 5.0)) *
+                                 rotation * glm::scale(glm::dmat4(1.0), glm::dvec3(-1.3, 0.9, 1.6));
+    const OrbitCamera camera = OrbitCamera::framing(volume.grid);
+    const auto tf = transferFunctionPreset("mr-default", scene.window);
+    const auto [gpu, cpu] = renderBoth(volume, tf, camera, scene.settings);
+    EXPECT_GT(test::coverage(cpu), 0.12);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("oblique-grid", gpu, cpu, 40.0);
+}
+
+TEST_F(RayCasterGLTest, EmptySpaceSkippingLeavesThePictureAsItIs)
+{
+    // With a transfer function that starts high, most blocks are empty and skipped; the GPU
+    // picture must still equal the reference, which samples every step.
+    PhantomScene scene;
+    const io::Volume& volume = scene.phantom.volume;
+    TransferFunction tf;
+    const double low = volume.minValue + 0.7 * (volume.maxValue - volume.minValue);
+    tf.points = {{low, {1.0, 0.8, 0.6}, 0.0}, {volume.maxValue, {1.0, 1.0, 1.0}, 0.6}};
+    const auto [gpu, cpu] = renderBoth(volume, tf, scene.camera, scene.settings);
+    EXPECT_GT(test::coverage(cpu), 0.02);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("empty-space-skipping", gpu, cpu, 40.0);
+}
+
+TEST_F(RayCasterGLTest, Colin27MatchesTheReference)
+{
+    VOLCLIP_REQUIRE_MRICRON(path, "ch2.nii.gz");
+    const io::Volume volume = io::readVolume(path);
+    const auto tf = transferFunctionPreset("mr-default", {volume.minValue, volume.percentile(0.999)});
+    OrbitCamera camera = OrbitCamera::framing(volume.grid);
+    camera.azimuthDeg = 40.0;
+    RenderSettings settings;
+    settings.size = {128, 128};
+    const auto [gpu, cpu] = renderBoth(volume, tf, camera, settings);
+    EXPECT_GT(test::coverage(cpu), 0.2);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("colin27", gpu, cpu, 40.0);
+}
+
+TEST_F(RayCasterGLTest, SmallerStepsKeepTheSameOpacity)
+{
+    // Opacity is per voxel length: halving the step must not make the volume more opaque.
+    PhantomScene scene;
+    scene.settings.shading = false;
+    const auto tf = transferFunctionPreset("mr-translucent", scene.window);
+    RayCaster rayCaster(scene.phantom.volume);
+    rayCaster.setTransferFunction(tf);
+    const io::Image half = rayCaster.render(scene.camera, scene.settings);
+    scene.settings.stepVoxels = 0.25f;
+    const io::Image quarter = rayCaster.render(scene.camera, scene.settings);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("step-invariance", quarter, half, 33.0);
+}
