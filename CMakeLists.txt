@@ -20,7 +20,9 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 add_library(volclip_warnings INTERFACE)
 target_compile_options(volclip_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
 if(VOLCLIP_WERROR)
-    target_compile_options(volclip_warnings INTERFACE -Werror)
+    # GCC 12 reports -Wrestrict inside libstdc++'s std::string operator+ at -O3, a known false
+    # positive (GCC bug 105329); it stays a warning so real warnings still fail CI.
+    target_compile_options(volclip_warnings INTERFACE -Werror -Wno-error=restrict)
 endif()
 if(VOLCLIP_SANITIZE)
     add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)

@@ -98,6 +98,8 @@ CommandRunner addRenderCommand(CLI::App& root)
                 {"size", {scene.settings.size.x, scene.settings.size.y}},
                 {"step_voxels", scene.settings.stepVoxels},
                 {"shading", scene.settings.shading},
+                {"background", {scene.settings.background.r, scene.settings.background.g,
+                                scene.settings.background.b}},
                 {"azimuth", scene.camera.azimuthDeg},
                 {"elevation", scene.camera.elevationDeg},
                 {"zoom", scene.camera.zoom},

@@ -25,6 +25,8 @@ void addSceneOptions(CLI::App& command, SceneOptions& options)
         ->check(CLI::Range(0.01, 8.0));
     command.add_option("--shading", options.shading, "gradient shading on|off")
         ->check(CLI::IsMember({"on", "off"}));
+    command.add_option("--background", options.background,
+                       "background colour R,G,B in 0..1 or #rrggbb (default black)");
 }
 
 std::filesystem::path demoVolumePath()
@@ -49,6 +51,39 @@ glm::ivec2 parseSize(const std::string& text, const std::string& flag)
     if (size.x < 1 || size.y < 1 || size.x > 16384 || size.y > 16384)
         throw Error(flag + " " + text + ": width and height must be between 1 and 16384");
     return size;
+}
+
+glm::vec3 parseColour(const std::string& text, const std::string& flag)
+{
+    const auto fail = [&] {
+        return Error(flag + " " + text + ": expected R,G,B with each in 0..1, or #rrggbb");
+    };
+    glm::vec3 colour{0.0f};
+    if (text.size() == 7 && text[0] == '#') {
+        for (int c = 0; c < 3; ++c) {
+            unsigned value = 0;
+            const char* begin = text.data() + 1 + 2 * c;
+            const auto result = std::from_chars(begin, begin + 2, value, 16);
+            if (result.ec != std::errc{} || result.ptr != begin + 2) throw fail();
+            colour[c] = float(value) / 255.0f;
+        }
+        return colour;
+    }
+    std::size_t start = 0;
+    for (int c = 0; c < 3; ++c) {
+        const std::size_t end = c < 2 ? text.find(',', start) : text.size();
+        if (end == std::string::npos) throw fail();
+        const std::string part = text.substr(start, end - start);
+        std::size_t used = 0;
+        try {
+            colour[c] = std::stof(part, &used);
+        } catch (const std::exception&) {
+            throw fail();
+        }
+        if (used != part.size() || !(colour[c] >= 0.0f && colour[c] <= 1.0f)) throw fail();
+        start = end + 1;
+    }
+    return colour;
 }
 
 render::Window defaultWindow(const io::Volume& volume)
@@ -85,6 +120,7 @@ Scene loadScene(const SceneOptions& options)
     scene.settings.size = size;
     scene.settings.stepVoxels = options.stepVoxels;
     scene.settings.shading = options.shading.empty() ? scene.tf.shading : options.shading == "on";
+    scene.settings.background = parseColour(options.background, "--background");
     return scene;
 }
 

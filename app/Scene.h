@@ -25,6 +25,7 @@ struct SceneOptions {
     double zoom = 1.0;
     float stepVoxels = 0.5f;
     std::string shading; // "on", "off", or empty: the transfer function preset's choice
+    std::string background = "0,0,0";
 };
 
 void addSceneOptions(CLI::App& command, SceneOptions& options);
@@ -47,6 +48,9 @@ std::filesystem::path demoVolumePath();
 
 /// "512x512" -> (512, 512); throws Error naming `flag` when malformed or out of range.
 glm::ivec2 parseSize(const std::string& text, const std::string& flag);
+
+/// "0.1,0.2,0.3" (each 0..1) or "#1a334d" -> colour; throws Error naming `flag` when malformed.
+glm::vec3 parseColour(const std::string& text, const std::string& flag);
 
 /// The default intensity window of a volume: from its darkest voxels to the 99.9th percentile.
 render::Window defaultWindow(const io::Volume& volume);

@@ -102,6 +102,8 @@ TEST(CliTest, BadFlagsAreExit2WithTheFlagNamed)
     expectCleanError(runVolclip(dir, "render --output a.png --tf ct-lung"), "--tf");
     expectCleanError(runVolclip(dir, "render --output a.png --shading maybe"), "--shading");
     expectCleanError(runVolclip(dir, "render --output a.png --step -1"), "--step");
+    expectCleanError(runVolclip(dir, "render --output a.png --background 1,2"), "--background");
+    expectCleanError(runVolclip(dir, "render --output a.png --background '#12345z'"), "--background");
     expectCleanError(runVolclip(dir, "render --output a.jpg"), "a.jpg");
     expectCleanError(runVolclip(dir, "render --output nofolder/a.png"), "nofolder");
     expectCleanError(runVolclip(dir, "frobnicate"), "frobnicate");
@@ -154,6 +156,7 @@ TEST(CliTest, RenderWritesAHeadWithoutADisplay)
     const io::Image image = io::readPng(dir / "head.png");
     EXPECT_EQ(image.width, 96);
     EXPECT_EQ(image.height, 80);
+    EXPECT_EQ(int(image.pixel(0, 0)[2]), 0x99) << "the corner shows the background";
     // The camera frames the whole 181x217x181 box, so the head covers about a fifth.
     EXPECT_GT(test::coverage(image), 0.15) << "a head fills a good part of the frame";
     const auto stats = nlohmann::json::parse(readText(dir / "stats.json"));
