@@ -151,7 +151,8 @@ TEST(CliTest, RenderWritesAHeadWithoutADisplay)
     VOLCLIP_REQUIRE_MRICRON(ch2, "ch2.nii.gz");
     const fs::path dir = test::scratchDir("cli-render");
     const CliRun run = runVolclip(dir, "render --volume " + ch2.string() +
-                                     " --size 96x80 --azimuth 30 --output head.png --stats stats.json");
+                                        " --size 96x80 --azimuth 30 --background '#336699'"
+                                        " --output head.png --stats stats.json");
     ASSERT_EQ(run.exitCode, 0) << run.err;
     const io::Image image = io::readPng(dir / "head.png");
     EXPECT_EQ(image.width, 96);
@@ -162,6 +163,7 @@ TEST(CliTest, RenderWritesAHeadWithoutADisplay)
     const auto stats = nlohmann::json::parse(readText(dir / "stats.json"));
     EXPECT_EQ(stats["size"], nlohmann::json({96, 80}));
     EXPECT_GT(stats["render_s"].get<double>(), 0.0);
+    EXPECT_NEAR(stats["background"][2].get<double>(), 0.6, 1e-6);
 }
 
 TEST(CliTest, ReferenceRendererAgreesWithTheGpuThroughTheCli)
