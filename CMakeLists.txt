@@ -38,11 +38,14 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
 pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
 pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
+find_package(Threads REQUIRED)
+find_package(OpenMesh REQUIRED)
 find_package(VTK REQUIRED COMPONENTS
-    CommonCore CommonDataModel RenderingCore RenderingOpenGL2 RenderingVolume
-    RenderingVolumeOpenGL2 InteractionStyle)
+    CommonCore CommonDataModel FiltersCore FiltersGeneral RenderingCore RenderingOpenGL2
+    RenderingVolume RenderingVolumeOpenGL2 InteractionStyle)
 
 add_subdirectory(io)
+add_subdirectory(segmentation)
 add_subdirectory(render)
 add_subdirectory(app)
 

@@ -1,5 +1,6 @@
 #include "Commands.h"
 #include "Scene.h"
+#include "SegmentationBench.h"
 #include "VtkPeer.h"
 
 #include "volclip/gl/Context.h"
@@ -64,6 +65,7 @@ CommandRunner addBenchCommand(CLI::App& root)
         bool noVtk = false;
         double azimuthStepDeg = 5.0;
         std::string saveFrames;
+        bool segmentation = false;
     };
     auto options = std::make_shared<Options>();
     CLI::App* command = root.add_subcommand(
@@ -75,6 +77,8 @@ CommandRunner addBenchCommand(CLI::App& root)
     command->add_flag("--vs-vtk", options->vsVtk, "also render with VTK (the default)");
     command->add_flag("--no-vtk", options->noVtk, "volclip only");
     command->add_option("--orbit", options->azimuthStepDeg, "azimuth step per frame, degrees");
+    command->add_flag("--segmentation", options->segmentation,
+                      "time label map -> mesh and -> distance field instead of rendering");
     command->add_option("--save-frames", options->saveFrames,
                         "folder for the last frame of each renderer (to check they agree)")
         ->check(CLI::ExistingDirectory);
@@ -83,6 +87,7 @@ CommandRunner addBenchCommand(CLI::App& root)
         if (!options->json.empty() && std::filesystem::path(options->json).extension() != ".json")
             throw Error("--json " + options->json + ": must end in .json");
         if (options->vsVtk && options->noVtk) throw Error("--vs-vtk and --no-vtk exclude each other");
+        if (options->segmentation) return runSegmentationBench(options->json);
         const auto loadStart = Clock::now();
         const Scene scene = loadScene(options->scene);
         const double loadSeconds = secondsSince(loadStart);

@@ -1,6 +1,10 @@
 add_executable(volclip
     main.cpp
     Scene.cpp
+    LabelOptions.cpp
+    MeshCommand.cpp
+    SegmentationBench.cpp
+    VoxelizeCommand.cpp
     InfoCommand.cpp
     RenderCommand.cpp
     DemoCommand.cpp
@@ -10,6 +14,6 @@ add_executable(volclip
     VtkPeer.cpp
 )
 target_link_libraries(volclip PRIVATE
-    volclip::render volclip::reference volclip::io
+    volclip::render volclip::reference volclip::segmentation volclip::io
     CLI11::CLI11 nlohmann_json::nlohmann_json PkgConfig::GLFW ${VTK_LIBRARIES} volclip_warnings)
 vtk_module_autoinit(TARGETS volclip MODULES ${VTK_LIBRARIES})

@@ -14,6 +14,8 @@ CommandRunner addRenderCommand(CLI::App& root);
 CommandRunner addDemoCommand(CLI::App& root);
 CommandRunner addBenchCommand(CLI::App& root);
 CommandRunner addViewCommand(CLI::App& root);
+CommandRunner addMeshCommand(CLI::App& root);
+CommandRunner addVoxelizeCommand(CLI::App& root);
 
 /// Whether a window can be opened (an X or Wayland display is set).
 bool displayAvailable();

@@ -21,6 +21,8 @@ int main(int argc, char** argv)
     };
     add(addInfoCommand);
     add(addRenderCommand);
+    add(addMeshCommand);
+    add(addVoxelizeCommand);
     add(addDemoCommand);
     add(addBenchCommand);
     add(addViewCommand);

@@ -12,9 +12,10 @@ add_library(volclip_io
     src/LabelTable.cpp
     src/Png.cpp
     src/Phantom.cpp
+    src/MeshIo.cpp
 )
 add_library(volclip::io ALIAS volclip_io)
 target_include_directories(volclip_io PUBLIC include PRIVATE src)
 target_link_libraries(volclip_io
     PUBLIC glm::glm
-    PRIVATE volclip_warnings ZLIB::ZLIB opencv_core opencv_imgcodecs)
+    PRIVATE volclip_warnings ZLIB::ZLIB opencv_core opencv_imgcodecs OpenMeshCore)

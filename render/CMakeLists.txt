@@ -62,6 +62,5 @@ target_link_libraries(volclip_render PUBLIC volclip::gl volclip::render_core PRI
 add_library(volclip_reference reference/src/ReferenceRenderer.cpp)
 add_library(volclip::reference ALIAS volclip_reference)
 target_include_directories(volclip_reference PUBLIC reference/include)
-find_package(Threads REQUIRED)
 target_link_libraries(volclip_reference PUBLIC volclip::render_core
     PRIVATE volclip_warnings Threads::Threads)

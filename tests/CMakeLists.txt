@@ -18,5 +18,6 @@ function(volclip_add_test name)
 endfunction()
 
 add_subdirectory(unit/io)
+add_subdirectory(unit/segmentation)
 add_subdirectory(unit/render)
 add_subdirectory(cli)

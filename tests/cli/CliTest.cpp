@@ -113,7 +113,7 @@ TEST(CliTest, BadFlagsAreExit2WithTheFlagNamed)
 TEST(CliTest, EverySubcommandPrintsHelp)
 {
     const fs::path dir = test::scratchDir("cli-help");
-    for (const std::string command : {"info", "render", "demo", "bench", "view"}) {
+    for (const std::string command : {"info", "render", "mesh", "voxelize", "demo", "bench", "view"}) {
         const CliRun run = runVolclip(dir, command + " --help");
         EXPECT_EQ(run.exitCode, 0) << command;
         EXPECT_TRUE(contains(run.out, "Usage")) << command << ": " << run.out;
@@ -219,4 +219,71 @@ TEST(CliTest, ViewerOpensAWindowUnderXvfbAndSavesAScreenshot)
     const io::Image image = io::readPng(dir / "shot.png");
     EXPECT_EQ(image.width, 96);
     EXPECT_GT(test::coverage(image), 0.1);
+}
+
+TEST(CliTest, MeshOfTheHippocampiIsClosedAndMatchesTheVoxelVolume)
+{
+    VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
+    const fs::path dir = test::scratchDir("cli-mesh");
+    const CliRun run = runVolclip(dir, "mesh --labels " + aal.string() +
+                                           " --names Hippocampus_L,Hippocampus_R --output hippo.stl");
+    ASSERT_EQ(run.exitCode, 0) << run.err;
+    EXPECT_TRUE(contains(run.out, "closed      yes")) << run.out;
+    EXPECT_TRUE(contains(run.out, "manifold    yes")) << run.out;
+    EXPECT_TRUE(contains(run.out, "components  2")) << run.out;
+    EXPECT_GT(fs::file_size(dir / "hippo.stl"), 10000u);
+}
+
+TEST(CliTest, MeshAndVoxelizeRejectBadSelections)
+{
+    VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
+    VOLCLIP_REQUIRE_MRICRON(ch2, "ch2.nii.gz");
+    VOLCLIP_REQUIRE_MRICRON(inia, "inia19-t1-brain.nii.gz");
+    const fs::path dir = test::scratchDir("cli-mesh-bad");
+    expectCleanError(runVolclip(dir, "mesh --labels " + aal.string() + " --ids 500 --output a.stl"),
+                     "500 not present");
+    expectCleanError(runVolclip(dir, "mesh --labels " + aal.string() + " --output a.stl"), "--ids");
+    expectCleanError(runVolclip(dir, "mesh --labels " + aal.string() + " --ids 3-1 --output a.stl"),
+                     "--ids");
+    expectCleanError(runVolclip(dir, "mesh --labels " + aal.string() +
+                                         " --names Hipocampus_L --output a.stl"),
+                     "Hippocampus_L");
+    // A float MR image is no label map.
+    expectCleanError(runVolclip(dir, "mesh --labels " + inia.string() + " --ids 1 --output a.stl"),
+                     "inia19-t1-brain.nii.gz");
+    expectCleanError(runVolclip(dir, "mesh --labels " + aal.string() + " --ids 37 --output a.vtk"),
+                     "a.vtk");
+    expectCleanError(runVolclip(dir, "voxelize --labels " + aal.string() + " --ids 999 --like " +
+                                         ch2.string() + " --output f.nii.gz"),
+                     "999");
+    expectCleanError(runVolclip(dir, "voxelize --mesh missing.stl --like " + ch2.string() +
+                                         " --output f.nii.gz"),
+                     "missing.stl");
+    EXPECT_FALSE(fs::exists(dir / "a.stl"));
+    EXPECT_FALSE(fs::exists(dir / "f.nii.gz"));
+}
+
+TEST(CliTest, VoxelizeWritesADistanceFieldOnTheVolumeGrid)
+{
+    VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
+    VOLCLIP_REQUIRE_MRICRON(ch2, "ch2.nii.gz");
+    const fs::path dir = test::scratchDir("cli-voxelize");
+    const CliRun mesh = runVolclip(dir, "mesh --labels " + aal.string() + " --ids 37 --output h.ply");
+    ASSERT_EQ(mesh.exitCode, 0) << mesh.err;
+    for (const std::string source : {std::string("--mesh h.ply"), "--labels " + aal.string() + " --ids 37"}) {
+        const CliRun run = runVolclip(dir, "voxelize " + source + " --like " + ch2.string() +
+                                               " --output field.nii.gz");
+        ASSERT_EQ(run.exitCode, 0) << run.err;
+        const CliRun info = runVolclip(dir, "info --json field.nii.gz");
+        ASSERT_EQ(info.exitCode, 0) << info.err;
+        const auto json = nlohmann::json::parse(info.out);
+        EXPECT_EQ(json["dims"], nlohmann::json({181, 217, 181})) << source;
+        EXPECT_EQ(json["world_from_voxel"][3].get<double>(), -90.0) << source;
+        EXPECT_EQ(json["range"], nlohmann::json({0, 255})) << source;
+    }
+    const CliRun coarse = runVolclip(dir, "voxelize --mesh h.ply --like " + ch2.string() +
+                                              " --resolution 64 --kind binary --output b.nii");
+    ASSERT_EQ(coarse.exitCode, 0) << coarse.err;
+    const auto json = nlohmann::json::parse(runVolclip(dir, "info --json b.nii").out);
+    EXPECT_EQ(json["dims"][1], 64) << "the longest side (217 mm) gets 64 voxels";
 }

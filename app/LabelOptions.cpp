@@ -1,0 +1,46 @@
+#include "LabelOptions.h"
+
+#include "volclip/io/Error.h"
+#include "volclip/io/LabelTable.h"
+#include "volclip/segmentation/LabelSelection.h"
+
+#include <set>
+
+namespace volclip::app {
+
+void addLabelOptions(CLI::App& command, LabelOptions& options, bool required)
+{
+    auto* labels = command.add_option("--labels", options.labelsPath, "label map (NIfTI, NRRD, MetaImage)");
+    if (required) labels->required();
+    command.add_option("--ids", options.ids, "label IDs and ranges, e.g. 37,38,41-44");
+    command.add_option("--names", options.names, "label names, e.g. Hippocampus_L,Hippocampus_R");
+    command.add_option("--label-table", options.labelTable,
+                       "label table for --names (default: the one beside the label map)");
+}
+
+SelectedLabels loadSelectedLabels(const LabelOptions& options)
+{
+    if (options.ids.empty() && options.names.empty())
+        throw Error("--labels " + options.labelsPath + ": give --ids or --names to select labels");
+    SelectedLabels selected{io::readLabelMap(options.labelsPath), {}};
+    std::set<std::uint16_t> ids;
+    if (!options.ids.empty())
+        for (std::uint16_t id : segmentation::parseLabelIds(options.ids, "--ids")) ids.insert(id);
+    if (!options.names.empty()) {
+        std::optional<io::LabelTable> table;
+        if (!options.labelTable.empty())
+            table = io::readLabelTable(options.labelTable);
+        else
+            table = io::findLabelTableBeside(options.labelsPath);
+        if (!table)
+            throw Error("--names: no label table beside " + options.labelsPath +
+                        "; give one with --label-table");
+        for (std::uint16_t id : segmentation::labelIdsByName(options.names, *table, "--names"))
+            ids.insert(id);
+    }
+    selected.ids.assign(ids.begin(), ids.end());
+    segmentation::requirePresent(selected.ids, selected.labels, options.labelsPath);
+    return selected;
+}
+
+} // namespace volclip::app

@@ -1,0 +1,32 @@
+#pragma once
+
+#include "volclip/io/LabelMap.h"
+
+#include <CLI/CLI.hpp>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace volclip::app {
+
+/// A label map and a selection of its labels, by ID (`--ids 37,38,41-44`) or by name
+/// (`--names Hippocampus_L,Hippocampus_R`, from `--label-table` or the table beside the file).
+struct LabelOptions {
+    std::string labelsPath;
+    std::string ids;
+    std::string names;
+    std::string labelTable;
+};
+
+void addLabelOptions(CLI::App& command, LabelOptions& options, bool required);
+
+struct SelectedLabels {
+    io::LabelMap labels;
+    std::vector<std::uint16_t> ids;
+};
+
+/// Read the label map and resolve the selection; throws Error for an empty or absent selection.
+SelectedLabels loadSelectedLabels(const LabelOptions& options);
+
+} // namespace volclip::app

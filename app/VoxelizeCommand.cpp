@@ -1,0 +1,90 @@
+#include "Commands.h"
+#include "LabelOptions.h"
+
+#include "volclip/io/Error.h"
+#include "volclip/io/Mesh.h"
+#include "volclip/io/NiftiWriter.h"
+#include "volclip/io/RawImage.h"
+#include "volclip/segmentation/ClipField.h"
+#include "volclip/segmentation/Mask.h"
+#include "volclip/segmentation/MeshCheck.h"
+#include "volclip/segmentation/Resample.h"
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+
+namespace volclip::app {
+
+CommandRunner addVoxelizeCommand(CLI::App& root)
+{
+    struct Options {
+        std::string mesh;
+        LabelOptions labels;
+        std::string like;
+        int resolution = 0;
+        std::string kind = "distance";
+        float bandMm = 0.0f;
+        std::string output;
+    };
+    auto options = std::make_shared<Options>();
+    CLI::App* command = root.add_subcommand(
+        "voxelize", "Clip field (binary or signed distance) of a mesh or labels on a grid");
+    command->add_option("--mesh", options->mesh, "closed mesh in world mm (.stl .obj .ply .off)");
+    addLabelOptions(*command, options->labels, false);
+    command->add_option("--like", options->like, "image whose grid the field takes")->required();
+    command->add_option("--resolution", options->resolution,
+                        "voxels along the longest side instead of --like's own grid")
+        ->check(CLI::Range(2, 2048));
+    command->add_option("--kind", options->kind, "binary or distance (default)")
+        ->check(CLI::IsMember({"binary", "distance"}));
+    command->add_option("--band", options->bandMm,
+                        "distance band in mm (default: 4 voxels of the output grid)")
+        ->check(CLI::PositiveNumber);
+    command->add_option("--output", options->output, "NIfTI file (.nii or .nii.gz)")->required();
+    return [options] {
+        const std::string output = options->output;
+        const bool nifti = output.size() > 4 && (output.ends_with(".nii") || output.ends_with(".nii.gz"));
+        if (!nifti) throw Error("--output " + output + ": must end in .nii or .nii.gz");
+        if (options->mesh.empty() == options->labels.labelsPath.empty())
+            throw Error("voxelize: give either --mesh or --labels");
+        const auto start = std::chrono::steady_clock::now();
+        io::Grid grid = io::readImage(options->like).grid;
+        if (options->resolution > 0) grid = segmentation::gridWithResolution(grid, options->resolution);
+        const glm::dvec3 spacing = grid.spacingMm();
+        const float band = options->bandMm > 0.0f
+                               ? options->bandMm
+                               : float(4.0 * std::min({spacing.x, spacing.y, spacing.z}));
+        segmentation::DistanceField field;
+        if (!options->mesh.empty()) {
+            const io::Mesh mesh = io::readMesh(options->mesh);
+            segmentation::requireClosedManifold(mesh, options->mesh);
+            field = segmentation::distanceFromMesh(mesh, grid, band);
+        } else {
+            const SelectedLabels selected = loadSelectedLabels(options->labels);
+            const io::LabelMap onGrid = segmentation::resampleNearest(selected.labels, grid);
+            field = segmentation::distanceFromMask(segmentation::maskOfLabels(onGrid, selected.ids),
+                                                   band);
+        }
+        const segmentation::ClipField clip = segmentation::clipFieldFrom(
+            field, options->kind == "binary" ? segmentation::ClipFieldKind::Binary
+                                             : segmentation::ClipFieldKind::Distance);
+        io::RawImage image;
+        image.grid = clip.grid;
+        image.type = io::ScalarType::UInt8;
+        image.bytes = clip.values;
+        io::writeNifti(image, output);
+        const double seconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        std::size_t inside = 0;
+        for (float d : field.distanceMm) inside += d < 0.0f;
+        std::printf("%s\n  grid        %d x %d x %d, %.3g mm\n  kind        %s, band %.3g mm\n"
+                    "  inside      %zu voxels\n  time        %.3f s\n",
+                    output.c_str(), grid.dims.x, grid.dims.y, grid.dims.z, spacing.x,
+                    options->kind.c_str(), band, inside, seconds);
+        return 0;
+    };
+}
+
+} // namespace volclip::app

@@ -1,0 +1,47 @@
+#pragma once
+
+#include "volclip/io/Grid.h"
+#include "volclip/io/Mesh.h"
+#include "volclip/segmentation/Mask.h"
+
+#include <cstdint>
+#include <vector>
+
+namespace volclip::segmentation {
+
+/// Signed Euclidean distance to a clip surface in mm on a grid: negative inside, positive
+/// outside. Exact within +-bandMm of the surface; beyond it the sign is right and the magnitude
+/// is clamped to bandMm.
+struct DistanceField {
+    io::Grid grid;
+    std::vector<float> distanceMm;
+    float bandMm = 0.0f;
+};
+
+/// From a closed mesh (exact point-triangle distances in the band; inside by ray parity).
+DistanceField distanceFromMesh(const io::Mesh& mesh, const io::Grid& grid, float bandMm);
+
+/// From a mask directly, no mesh: Euclidean distance transforms of the inside and the outside
+/// (spacing-aware), the surface taken half a voxel past the boundary voxel centres. On the
+/// mask's grid.
+DistanceField distanceFromMask(const Mask& mask, float bandMm);
+
+enum class ClipFieldKind { Binary, Distance };
+
+/// A clip volume as the GPU samples it (paper §6), 1 byte per voxel: Binary holds 255 inside
+/// and 0 outside (nearest sampling); Distance holds 0.5 - d / (2 bandMm) mapped to 0..255, so
+/// 0.5 is the surface and larger is inside (trilinear sampling, compared with 0.5).
+struct ClipField {
+    io::Grid grid;
+    ClipFieldKind kind = ClipFieldKind::Distance;
+    float bandMm = 0.0f;
+    std::vector<std::uint8_t> values;
+};
+
+ClipField clipFieldFrom(const DistanceField& field, ClipFieldKind kind);
+
+/// A grid over the same box as `like` with `longestAxis` voxels along its longest side (in mm)
+/// and cubic voxels: the clip texture resolution is independent of the volume's (paper §7).
+io::Grid gridWithResolution(const io::Grid& like, int longestAxis);
+
+} // namespace volclip::segmentation

@@ -1,0 +1,26 @@
+#pragma once
+
+#include "volclip/io/LabelMap.h"
+#include "volclip/io/LabelTable.h"
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace volclip::segmentation {
+
+/// "37,38,41-44" -> {37, 38, 41, 42, 43, 44}, sorted and unique. Throws volclip::Error naming
+/// `flag` for malformed text, IDs outside 1..65535, or reversed ranges.
+std::vector<std::uint16_t> parseLabelIds(const std::string& text, const std::string& flag = "--ids");
+
+/// "Hippocampus_L,Hippocampus_R" -> their IDs in `table` (exact, then case-insensitive match).
+/// An unknown name throws volclip::Error listing the closest names of the table.
+std::vector<std::uint16_t> labelIdsByName(const std::string& names, const io::LabelTable& table,
+                                          const std::string& flag = "--names");
+
+/// Throw volclip::Error when `ids` is empty or an ID does not occur in `labels` (the message
+/// lists the absent IDs and the closest present ones).
+void requirePresent(const std::vector<std::uint16_t>& ids, const io::LabelMap& labels,
+                    const std::string& labelsName);
+
+} // namespace volclip::segmentation

@@ -1,0 +1,152 @@
+#include "volclip/segmentation/LabelSelection.h"
+
+#include "volclip/io/Error.h"
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cstdlib>
+#include <optional>
+#include <set>
+
+namespace volclip::segmentation {
+
+namespace {
+
+std::string lower(std::string text)
+{
+    std::transform(text.begin(), text.end(), text.begin(),
+                   [](unsigned char c) { return char(std::tolower(c)); });
+    return text;
+}
+
+/// Levenshtein distance, case-insensitive, for "did you mean" lists.
+std::size_t editDistance(const std::string& a, const std::string& b)
+{
+    const std::string x = lower(a);
+    const std::string y = lower(b);
+    std::vector<std::size_t> previous(y.size() + 1);
+    std::vector<std::size_t> current(y.size() + 1);
+    for (std::size_t j = 0; j <= y.size(); ++j) previous[j] = j;
+    for (std::size_t i = 1; i <= x.size(); ++i) {
+        current[0] = i;
+        for (std::size_t j = 1; j <= y.size(); ++j)
+            current[j] = std::min({previous[j] + 1, current[j - 1] + 1,
+                                   previous[j - 1] + (x[i - 1] == y[j - 1] ? 0 : 1)});
+        std::swap(previous, current);
+    }
+    return previous[y.size()];
+}
+
+std::vector<std::string> split(const std::string& text, char separator)
+{
+    std::vector<std::string> parts;
+    std::size_t start = 0;
+    while (true) {
+        const std::size_t end = text.find(separator, start);
+        parts.push_back(text.substr(start, end == std::string::npos ? end : end - start));
+        if (end == std::string::npos) return parts;
+        start = end + 1;
+    }
+}
+
+std::string trim(const std::string& text)
+{
+    const auto first = text.find_first_not_of(" \t");
+    if (first == std::string::npos) return "";
+    return text.substr(first, text.find_last_not_of(" \t") - first + 1);
+}
+
+} // namespace
+
+std::vector<std::uint16_t> parseLabelIds(const std::string& text, const std::string& flag)
+{
+    std::set<std::uint16_t> ids;
+    const auto fail = [&](const std::string& why) {
+        return Error(flag + " " + text + ": " + why +
+                     " (expected IDs and ranges such as 37,38,41-44)");
+    };
+    const auto number = [&](const std::string& part) {
+        long value = 0;
+        const auto result = std::from_chars(part.data(), part.data() + part.size(), value);
+        if (part.empty() || result.ec != std::errc{} || result.ptr != part.data() + part.size())
+            throw fail("'" + part + "' is not a label ID");
+        if (value < 1 || value > 65535) throw fail(part + " is outside 1..65535");
+        return std::uint16_t(value);
+    };
+    if (trim(text).empty()) throw fail("no IDs");
+    for (const std::string& raw : split(text, ',')) {
+        const std::string part = trim(raw);
+        const auto dash = part.find('-', 1);
+        if (dash == std::string::npos) {
+            ids.insert(number(part));
+            continue;
+        }
+        const std::uint16_t first = number(trim(part.substr(0, dash)));
+        const std::uint16_t last = number(trim(part.substr(dash + 1)));
+        if (last < first) throw fail("range " + part + " runs backwards");
+        for (unsigned id = first; id <= last; ++id) ids.insert(std::uint16_t(id));
+    }
+    return {ids.begin(), ids.end()};
+}
+
+std::vector<std::uint16_t> labelIdsByName(const std::string& names, const io::LabelTable& table,
+                                          const std::string& flag)
+{
+    std::set<std::uint16_t> ids;
+    for (const std::string& raw : split(names, ',')) {
+        const std::string name = trim(raw);
+        if (name.empty()) throw Error(flag + " " + names + ": empty name");
+        std::optional<std::uint16_t> found;
+        for (const auto& [id, entry] : table.entries)
+            if (entry.name == name) found = id;
+        if (!found)
+            for (const auto& [id, entry] : table.entries)
+                if (lower(entry.name) == lower(name)) found = id;
+        if (found) {
+            ids.insert(*found);
+            continue;
+        }
+        std::vector<std::pair<std::size_t, std::string>> candidates;
+        for (const auto& [id, entry] : table.entries)
+            candidates.emplace_back(editDistance(name, entry.name), entry.name);
+        std::sort(candidates.begin(), candidates.end());
+        std::string closest;
+        for (std::size_t c = 0; c < std::min<std::size_t>(5, candidates.size()); ++c)
+            closest += (c ? ", " : "") + candidates[c].second;
+        throw Error(flag + " " + name + ": no such label" +
+                    (closest.empty() ? std::string(" (the label table is empty)")
+                                     : " (closest: " + closest + ")"));
+    }
+    return {ids.begin(), ids.end()};
+}
+
+void requirePresent(const std::vector<std::uint16_t>& ids, const io::LabelMap& labels,
+                    const std::string& labelsName)
+{
+    if (ids.empty()) throw Error(labelsName + ": the label selection is empty");
+    const std::vector<std::uint16_t> present = labels.distinctLabels();
+    std::vector<std::uint16_t> absent;
+    for (std::uint16_t id : ids)
+        if (!std::binary_search(present.begin(), present.end(), id)) absent.push_back(id);
+    if (absent.empty()) return;
+    std::string absentText;
+    for (std::uint16_t id : absent) absentText += (absentText.empty() ? "" : ",") + std::to_string(id);
+    std::string closest;
+    if (present.empty()) {
+        closest = "the label map has no labels";
+    } else {
+        // The present IDs nearest to the first absent one.
+        std::vector<std::uint16_t> byNearness = present;
+        std::sort(byNearness.begin(), byNearness.end(), [&](std::uint16_t a, std::uint16_t b) {
+            return std::abs(int(a) - int(absent.front())) < std::abs(int(b) - int(absent.front()));
+        });
+        byNearness.resize(std::min<std::size_t>(5, byNearness.size()));
+        std::sort(byNearness.begin(), byNearness.end());
+        closest = "closest present:";
+        for (std::uint16_t id : byNearness) closest += " " + std::to_string(id);
+    }
+    throw Error(labelsName + ": label " + absentText + " not present (" + closest + ")");
+}
+
+} // namespace volclip::segmentation

@@ -1,0 +1,258 @@
+#include "volclip/segmentation/MeshCheck.h"
+
+#include "volclip/io/Error.h"
+
+#include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
+#include <OpenMesh/Tools/Decimater/DecimaterT.hh>
+#include <OpenMesh/Tools/Decimater/ModNormalFlippingT.hh>
+#include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <numeric>
+#include <vector>
+
+namespace volclip::segmentation {
+
+namespace {
+
+using OmMesh = OpenMesh::TriMesh_ArrayKernelT<>;
+
+/// OpenMesh's complaints go to its own streams; ours is the Error thrown. Restores the
+/// previous state.
+class QuietOpenMesh {
+public:
+    QuietOpenMesh() : mErr(::omerr().is_enabled()), mLog(::omlog().is_enabled())
+    {
+        ::omerr().disable();
+        ::omlog().disable();
+    }
+    ~QuietOpenMesh()
+    {
+        if (mErr) ::omerr().enable();
+        if (mLog) ::omlog().enable();
+    }
+    QuietOpenMesh(const QuietOpenMesh&) = delete;
+    QuietOpenMesh& operator=(const QuietOpenMesh&) = delete;
+
+private:
+    bool mErr;
+    bool mLog;
+};
+
+class UnionFind {
+public:
+    explicit UnionFind(std::size_t n) : mParent(n) { std::iota(mParent.begin(), mParent.end(), 0); }
+
+    std::uint32_t find(std::uint32_t x)
+    {
+        while (mParent[x] != x) {
+            mParent[x] = mParent[mParent[x]];
+            x = mParent[x];
+        }
+        return x;
+    }
+    void join(std::uint32_t a, std::uint32_t b) { mParent[find(a)] = find(b); }
+
+private:
+    std::vector<std::uint32_t> mParent;
+};
+
+/// Everything checkMesh and requireClosedManifold need, counted once.
+struct Topology {
+    std::size_t boundaryEdges = 0;       // one triangle
+    std::size_t nonManifoldEdges = 0;    // three or more triangles
+    std::size_t nonManifoldVertices = 0; // incident triangles form more than one fan
+    std::size_t degenerateTriangles = 0; // a repeated corner
+    int components = 0;
+    double signedVolumeMm3 = 0.0;
+};
+
+bool isDegenerate(const glm::uvec3& t)
+{
+    return t.x == t.y || t.y == t.z || t.z == t.x;
+}
+
+void countEdges(const io::Mesh& mesh, Topology& topology)
+{
+    std::vector<std::uint64_t> edges;
+    edges.reserve(3 * mesh.triangles.size());
+    for (const glm::uvec3& t : mesh.triangles) {
+        if (isDegenerate(t)) continue;
+        for (int i = 0; i < 3; ++i) {
+            const std::uint64_t a = t[i];
+            const std::uint64_t b = t[(i + 1) % 3];
+            edges.push_back(std::min(a, b) << 32 | std::max(a, b));
+        }
+    }
+    // Sorting puts the triangles of one undirected edge side by side: a run's length is the
+    // number of triangles at that edge.
+    std::sort(edges.begin(), edges.end());
+    for (std::size_t begin = 0; begin < edges.size();) {
+        std::size_t end = begin + 1;
+        while (end < edges.size() && edges[end] == edges[begin]) ++end;
+        if (end - begin == 1) ++topology.boundaryEdges;
+        if (end - begin > 2) ++topology.nonManifoldEdges;
+        begin = end;
+    }
+}
+
+/// A vertex is a 2-manifold point when the triangles around it are one fan: joined through
+/// the edges they share at that vertex. Two cones touching at their tips (a bow tie) are two.
+void countFans(const io::Mesh& mesh, Topology& topology)
+{
+    const std::size_t n = mesh.positions.size();
+    std::vector<std::uint32_t> start(n + 1, 0);
+    for (const glm::uvec3& t : mesh.triangles) {
+        if (isDegenerate(t)) continue;
+        for (int i = 0; i < 3; ++i) ++start[t[i] + 1];
+    }
+    std::partial_sum(start.begin(), start.end(), start.begin());
+    // For each vertex, the opposite edge (the other two corners) of each incident triangle.
+    std::vector<glm::uvec2> links(start[n]);
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (const glm::uvec3& t : mesh.triangles) {
+        if (isDegenerate(t)) continue;
+        for (int i = 0; i < 3; ++i) links[fill[t[i]]++] = {t[(i + 1) % 3], t[(i + 2) % 3]};
+    }
+
+    std::vector<std::uint32_t> ring;
+    for (std::size_t v = 0; v < n; ++v) {
+        if (start[v] == start[v + 1]) continue;
+        ring.clear();
+        for (std::uint32_t l = start[v]; l < start[v + 1]; ++l) {
+            ring.push_back(links[l].x);
+            ring.push_back(links[l].y);
+        }
+        std::sort(ring.begin(), ring.end());
+        ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
+        const auto local = [&](std::uint32_t u) {
+            return std::uint32_t(std::lower_bound(ring.begin(), ring.end(), u) - ring.begin());
+        };
+        UnionFind fans(ring.size());
+        for (std::uint32_t l = start[v]; l < start[v + 1]; ++l)
+            fans.join(local(links[l].x), local(links[l].y));
+        std::size_t roots = 0;
+        for (std::uint32_t u = 0; u < ring.size(); ++u) roots += fans.find(u) == u ? 1 : 0;
+        if (roots > 1) ++topology.nonManifoldVertices;
+    }
+}
+
+Topology topologyOf(const io::Mesh& mesh)
+{
+    Topology topology;
+    for (const glm::uvec3& t : mesh.triangles) {
+        VOLCLIP_CHECK(t.x < mesh.positions.size() && t.y < mesh.positions.size() &&
+                      t.z < mesh.positions.size());
+        if (isDegenerate(t)) ++topology.degenerateTriangles;
+    }
+    countEdges(mesh, topology);
+    countFans(mesh, topology);
+
+    UnionFind parts(mesh.positions.size());
+    std::vector<bool> used(mesh.positions.size(), false);
+    double volume = 0.0;
+    for (const glm::uvec3& t : mesh.triangles) {
+        parts.join(t.x, t.y);
+        parts.join(t.y, t.z);
+        used[t.x] = used[t.y] = used[t.z] = true;
+        // Tetrahedra from the origin; summed in double so that big meshes far from the origin
+        // keep their digits.
+        const glm::dvec3 a(mesh.positions[t.x]);
+        const glm::dvec3 b(mesh.positions[t.y]);
+        const glm::dvec3 c(mesh.positions[t.z]);
+        volume += glm::dot(a, glm::cross(b, c));
+    }
+    topology.signedVolumeMm3 = volume / 6.0;
+    // Vertices no triangle uses are not a part of the surface.
+    for (std::uint32_t v = 0; v < mesh.positions.size(); ++v)
+        if (used[v] && parts.find(v) == v) ++topology.components;
+    return topology;
+}
+
+} // namespace
+
+MeshReport checkMesh(const io::Mesh& mesh)
+{
+    const Topology topology = topologyOf(mesh);
+    MeshReport report;
+    report.vertices = mesh.positions.size();
+    report.triangles = mesh.triangles.size();
+    const bool any = !mesh.triangles.empty();
+    report.closed = any && topology.boundaryEdges == 0 && topology.nonManifoldEdges == 0 &&
+                    topology.degenerateTriangles == 0;
+    report.manifold = any && topology.nonManifoldEdges == 0 && topology.nonManifoldVertices == 0 &&
+                      topology.degenerateTriangles == 0;
+    report.outward = topology.signedVolumeMm3 > 0.0;
+    report.components = topology.components;
+    report.volumeMm3 = std::abs(topology.signedVolumeMm3);
+    return report;
+}
+
+void requireClosedManifold(const io::Mesh& mesh, const std::string& name)
+{
+    if (mesh.triangles.empty()) throw Error(name + ": mesh has no triangles");
+    const Topology topology = topologyOf(mesh);
+    if (topology.boundaryEdges > 0)
+        throw Error(name + ": mesh is not closed (" + std::to_string(topology.boundaryEdges) +
+                    " boundary edges)");
+    if (topology.nonManifoldEdges > 0 || topology.nonManifoldVertices > 0 ||
+        topology.degenerateTriangles > 0)
+        throw Error(
+            name + ": mesh is not 2-manifold (" + std::to_string(topology.nonManifoldEdges) +
+            " edges with more than two triangles, " + std::to_string(topology.nonManifoldVertices) +
+            " vertices where separate sheets touch, " +
+            std::to_string(topology.degenerateTriangles) + " degenerate triangles)");
+}
+
+io::Mesh decimateMesh(const io::Mesh& mesh, double keepFraction)
+{
+    VOLCLIP_CHECK(keepFraction > 0.0);
+    if (keepFraction >= 1.0 || mesh.triangles.empty()) return mesh;
+
+    const QuietOpenMesh quiet;
+    OmMesh om;
+    om.reserve(mesh.positions.size(), 3 * mesh.triangles.size(), mesh.triangles.size());
+    for (const glm::vec3& p : mesh.positions) om.add_vertex(OmMesh::Point(p.x, p.y, p.z));
+    for (const glm::uvec3& t : mesh.triangles) {
+        const auto face =
+            om.add_face(OmMesh::VertexHandle(int(t.x)), OmMesh::VertexHandle(int(t.y)),
+                        OmMesh::VertexHandle(int(t.z)));
+        // Collapsing edges needs a halfedge structure, which only a 2-manifold mesh has.
+        if (!face.is_valid()) throw Error("cannot decimate a mesh that is not 2-manifold");
+    }
+    // The normal flipping module compares face normals before and after each collapse.
+    om.request_face_normals();
+    om.update_face_normals();
+
+    using Decimater = OpenMesh::Decimater::DecimaterT<OmMesh>;
+    Decimater decimater(om);
+    OpenMesh::Decimater::ModQuadricT<OmMesh>::Handle quadric;
+    OpenMesh::Decimater::ModNormalFlippingT<OmMesh>::Handle normalFlipping;
+    decimater.add(quadric);
+    // A flipped triangle would fold the surface through itself and spoil the inside test.
+    decimater.add(normalFlipping);
+    decimater.initialize();
+    const auto targetTriangles = std::max<std::size_t>(
+        4, std::size_t(std::lround(keepFraction * double(mesh.triangles.size()))));
+    decimater.decimate_to_faces(0, targetTriangles);
+    om.garbage_collection();
+
+    io::Mesh result;
+    result.positions.reserve(om.n_vertices());
+    for (const auto vh : om.vertices()) {
+        const OmMesh::Point& p = om.point(vh);
+        result.positions.emplace_back(p[0], p[1], p[2]);
+    }
+    result.triangles.reserve(om.n_faces());
+    for (const auto fh : om.faces()) {
+        auto corner = om.cfv_begin(fh);
+        glm::uvec3 t;
+        for (int i = 0; i < 3; ++i, ++corner) t[i] = unsigned(corner->idx());
+        result.triangles.push_back(t);
+    }
+    return result;
+}
+
+} // namespace volclip::segmentation
