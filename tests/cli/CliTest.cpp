@@ -270,7 +270,8 @@ TEST(CliTest, VoxelizeWritesADistanceFieldOnTheVolumeGrid)
     const fs::path dir = test::scratchDir("cli-voxelize");
     const CliRun mesh = runVolclip(dir, "mesh --labels " + aal.string() + " --ids 37 --output h.ply");
     ASSERT_EQ(mesh.exitCode, 0) << mesh.err;
-    for (const std::string source : {std::string("--mesh h.ply"), "--labels " + aal.string() + " --ids 37"}) {
+    for (const std::string& source :
+         {std::string("--mesh h.ply"), "--labels " + aal.string() + " --ids 37"}) {
         const CliRun run = runVolclip(dir, "voxelize " + source + " --like " + ch2.string() +
                                                " --output field.nii.gz");
         ASSERT_EQ(run.exitCode, 0) << run.err;
