@@ -44,13 +44,47 @@ struct Row {
     glm::ivec2 size;
     int frames;
     double fps;
+    double ratio = 0.0; // over the no-clip row; 0 for no-clip and peer rows
 };
 
 nlohmann::json toJson(const Row& row)
 {
-    return {{"scene", row.scene},       {"renderer", row.renderer},
-            {"compositor", row.compositor}, {"size", {row.size.x, row.size.y}},
-            {"frames", row.frames},     {"fps", row.fps}};
+    nlohmann::json json = {{"scene", row.scene},       {"renderer", row.renderer},
+                           {"compositor", row.compositor}, {"size", {row.size.x, row.size.y}},
+                           {"frames", row.frames},     {"fps", row.fps}};
+    if (row.ratio > 0.0) json["ratio"] = row.ratio;
+    return json;
+}
+
+/// Median fps of `frames` frames orbiting by `stepDeg`, after one untimed frame.
+double medianFps(render::RayCaster& rayCaster, const Scene& scene, int frames, double stepDeg)
+{
+    rayCaster.renderAndWait(scene.camera, scene.settings);
+    std::vector<double> seconds;
+    render::OrbitCamera camera = scene.camera;
+    for (int frame = 0; frame < frames; ++frame) {
+        camera.azimuthDeg = scene.camera.azimuthDeg + frame * stepDeg;
+        const auto start = Clock::now();
+        rayCaster.renderAndWait(camera, scene.settings);
+        seconds.push_back(secondsSince(start));
+    }
+    return 1.0 / median(seconds);
+}
+
+/// The clip objects of the clip rows: what the flags ask for, else the AAL hippocampi (the
+/// phantom's when mricron-data is missing).
+ClipOptions benchClipOptions(const SceneOptions& options, const Scene& scene)
+{
+    if (options.clip.any()) return options.clip;
+    ClipOptions clip;
+    const std::filesystem::path aal = "/usr/share/mricron/templates/aal.nii.gz";
+    if (scene.volumeName != "phantom" && std::filesystem::exists(aal)) {
+        clip.labelsPath = aal.string();
+        clip.clipLabels = "37,38";
+    } else {
+        clip.clipShapes = {"sphere:-20,-5,-12,9"};
+    }
+    return clip;
 }
 
 } // namespace
@@ -66,6 +100,7 @@ CommandRunner addBenchCommand(CLI::App& root)
         double azimuthStepDeg = 5.0;
         std::string saveFrames;
         bool segmentation = false;
+        bool clip = false;
     };
     auto options = std::make_shared<Options>();
     CLI::App* command = root.add_subcommand(
@@ -77,6 +112,9 @@ CommandRunner addBenchCommand(CLI::App& root)
     command->add_flag("--vs-vtk", options->vsVtk, "also render with VTK (the default)");
     command->add_flag("--no-vtk", options->noVtk, "volclip only");
     command->add_option("--orbit", options->azimuthStepDeg, "azimuth step per frame, degrees");
+    command->add_flag("--clip", options->clip,
+                      "rows for every clip technique, probe and cut (default object: the AAL "
+                      "hippocampi)");
     command->add_flag("--segmentation", options->segmentation,
                       "time label map -> mesh and -> distance field instead of rendering");
     command->add_option("--save-frames", options->saveFrames,
@@ -104,20 +142,28 @@ CommandRunner addBenchCommand(CLI::App& root)
         rayCaster.renderAndWait(scene.camera, scene.settings); // compiles the shaders too
         const double firstFrameSeconds = secondsSince(firstStart);
 
-        std::vector<double> seconds;
-        render::OrbitCamera camera = scene.camera;
-        for (int frame = 0; frame < options->frames; ++frame) {
-            camera.azimuthDeg = scene.camera.azimuthDeg + frame * options->azimuthStepDeg;
-            const auto start = Clock::now();
-            rayCaster.renderAndWait(camera, scene.settings);
-            seconds.push_back(secondsSince(start));
-        }
-        if (!options->saveFrames.empty())
-            io::writePng(rayCaster.render(camera, scene.settings),
-                         std::filesystem::path(options->saveFrames) / "volclip-last-frame.png");
         std::vector<Row> rows;
+        const double noClipFps = medianFps(rayCaster, scene, options->frames, options->azimuthStepDeg);
         rows.push_back({"no-clip", "volclip", "raycast", scene.settings.size, options->frames,
-                        1.0 / median(seconds)});
+                        noClipFps});
+        if (!options->saveFrames.empty())
+            io::writePng(rayCaster.render(scene.camera, scene.settings),
+                         std::filesystem::path(options->saveFrames) / "volclip-last-frame.png");
+        if (options->clip) {
+            ClipOptions clip = benchClipOptions(options->scene, scene);
+            for (const char* technique :
+                 {"depth-single", "depth-pair", "depth-peel", "voxel-binary", "voxel-distance"})
+                for (const char* mode : {"probe", "cut"}) {
+                    clip.technique = technique;
+                    clip.mode = mode;
+                    rayCaster.setClipSet(buildClipSet(clip, scene.volume));
+                    const double fps =
+                        medianFps(rayCaster, scene, options->frames, options->azimuthStepDeg);
+                    rows.push_back({std::string(technique) + "-" + mode, "volclip", "raycast",
+                                    scene.settings.size, options->frames, fps, fps / noClipFps});
+                }
+            rayCaster.setClipSet({});
+        }
 
         std::string vtkRenderer;
         if (!options->noVtk) {
@@ -145,15 +191,16 @@ CommandRunner addBenchCommand(CLI::App& root)
         std::printf("pipeline   load %.3f s, upload %.3f s, first frame %.3f s, GPU memory %.1f MiB\n",
                     loadSeconds, uploadSeconds, firstFrameSeconds,
                     double(rayCaster.gpuBytes()) / (1024.0 * 1024.0));
-        std::printf("\n%-14s %-9s %-10s %-11s %7s %9s\n", "scene", "renderer", "compositor", "size",
-                    "frames", "fps");
+        std::printf("\n%-20s %-9s %-10s %-11s %7s %9s %7s\n", "scene", "renderer", "compositor",
+                    "size", "frames", "fps", "ratio");
         for (const Row& row : rows)
-            std::printf("%-14s %-9s %-10s %-11s %7d %9.2f\n", row.scene.c_str(),
+            std::printf("%-20s %-9s %-10s %-11s %7d %9.2f %7s\n", row.scene.c_str(),
                         row.renderer.c_str(), row.compositor.c_str(),
                         (std::to_string(row.size.x) + "x" + std::to_string(row.size.y)).c_str(),
-                        row.frames, row.fps);
-        if (rows.size() > 1)
-            std::printf("\nvolclip / vtk: %.2fx\n", rows[0].fps / rows[1].fps);
+                        row.frames, row.fps,
+                        row.ratio > 0.0 ? (std::to_string(row.ratio).substr(0, 4) + "x").c_str() : "");
+        if (!vtkRenderer.empty())
+            std::printf("\nvolclip / vtk: %.2fx\n", rows[0].fps / rows.back().fps);
 
         if (!options->json.empty()) {
             nlohmann::json json = {
@@ -168,7 +215,7 @@ CommandRunner addBenchCommand(CLI::App& root)
                 {"rows", nlohmann::json::array()},
             };
             for (const Row& row : rows) json["rows"].push_back(toJson(row));
-            if (rows.size() > 1) json["volclip_over_vtk"] = rows[0].fps / rows[1].fps;
+            if (!vtkRenderer.empty()) json["volclip_over_vtk"] = rows[0].fps / rows.back().fps;
             io::writeAtomically(options->json, [&](const std::filesystem::path& temporary) {
                 std::ofstream out(temporary);
                 out << json.dump(2) << '\n';

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -68,26 +69,35 @@ CommandRunner addRenderCommand(CLI::App& root)
         double renderSeconds = 0.0;
         std::string rendererName = "reference (CPU)";
         io::Image image;
+        std::vector<int> clipLayers;
         if (options->renderer == "gpu") {
             const auto prepareStart = Clock::now();
             const auto context = gl::createHeadlessContext();
             rendererName = context->description();
             render::RayCaster rayCaster(scene.volume);
             rayCaster.setTransferFunction(scene.tf);
+            rayCaster.setClipSet(scene.clips);
             prepareSeconds = secondsSince(prepareStart);
             const auto renderStart = Clock::now();
             image = rayCaster.render(scene.camera, scene.settings);
             renderSeconds = secondsSince(renderStart);
+            clipLayers = rayCaster.clipLayerCounts();
+            if (rayCaster.clipPeelCapReached())
+                std::fprintf(stderr,
+                             "volclip: warning: depth-peel stopped at its cap of %d layers; "
+                             "raise --clip-peel-layers for exact clipping\n",
+                             scene.clips.maxPeelLayers);
         } else {
             const auto renderStart = Clock::now();
-            image = reference::renderReference(scene.volume, scene.tf, scene.camera, scene.settings);
+            image = reference::renderReference(scene.volume, scene.tf, scene.camera, scene.settings,
+                                               scene.clips);
             renderSeconds = secondsSince(renderStart);
         }
         io::writePng(image, options->output);
         std::cout << options->output << '\n';
 
         if (!options->stats.empty()) {
-            const nlohmann::json stats = {
+            nlohmann::json stats = {
                 {"volume", scene.volumeName},
                 {"dims", {scene.volume.grid.dims.x, scene.volume.grid.dims.y,
                           scene.volume.grid.dims.z}},
@@ -107,6 +117,14 @@ CommandRunner addRenderCommand(CLI::App& root)
                 {"prepare_s", prepareSeconds},
                 {"render_s", renderSeconds},
             };
+            if (!scene.clips.empty()) {
+                stats["clip"] = {
+                    {"objects", scene.clips.objects.size()},
+                    {"technique", render::clipTechniqueName(scene.clips.objects[0].technique)},
+                    {"mode", scene.clips.mode == render::ClipMode::Probe ? "probe" : "cut"},
+                    {"depth_layers", clipLayers},
+                };
+            }
             io::writeAtomically(options->stats, [&](const std::filesystem::path& temporary) {
                 std::ofstream out(temporary);
                 out << stats.dump(2) << '\n';

@@ -27,6 +27,7 @@ void addSceneOptions(CLI::App& command, SceneOptions& options)
         ->check(CLI::IsMember({"on", "off"}));
     command.add_option("--background", options.background,
                        "background colour R,G,B in 0..1 or #rrggbb (default black)");
+    addClipOptions(command, options.clip);
 }
 
 std::filesystem::path demoVolumePath()
@@ -121,6 +122,7 @@ Scene loadScene(const SceneOptions& options)
     scene.settings.stepVoxels = options.stepVoxels;
     scene.settings.shading = options.shading.empty() ? scene.tf.shading : options.shading == "on";
     scene.settings.background = parseColour(options.background, "--background");
+    scene.clips = buildClipSet(options.clip, scene.volume);
     return scene;
 }
 

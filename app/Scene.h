@@ -1,5 +1,7 @@
 #pragma once
 
+#include "ClipSetup.h"
+
 #include "volclip/io/Volume.h"
 #include "volclip/render/Camera.h"
 #include "volclip/render/RenderSettings.h"
@@ -13,7 +15,7 @@
 
 namespace volclip::app {
 
-/// The scene flags that `render`, `view` and `bench` share (CLI.md).
+/// The scene flags that `render`, `view` and `bench` share (CLI.md), clipping included.
 struct SceneOptions {
     std::string volumePath; // empty: the demo volume
     std::string tfName = "mr-default";
@@ -26,6 +28,7 @@ struct SceneOptions {
     float stepVoxels = 0.5f;
     std::string shading; // "on", "off", or empty: the transfer function preset's choice
     std::string background = "0,0,0";
+    ClipOptions clip;
 };
 
 void addSceneOptions(CLI::App& command, SceneOptions& options);
@@ -38,6 +41,7 @@ struct Scene {
     render::Window window;
     render::OrbitCamera camera;
     render::RenderSettings settings;
+    render::ClipSet clips;
 };
 
 /// Load the volume (or the demo volume) and resolve the flags. Throws Error on bad input.

@@ -90,6 +90,7 @@ int runViewer(Scene scene, const ViewerOptions& options)
     std::fprintf(stderr, "volclip: viewer on %s\n", context.description().c_str());
     render::RayCaster rayCaster(scene.volume);
     rayCaster.setTransferFunction(scene.tf);
+    rayCaster.setClipSet(scene.clips);
 
     ViewerState state;
     state.camera = scene.camera;

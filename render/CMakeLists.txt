@@ -6,6 +6,11 @@ set(VOLCLIP_SHADER_FILES
     include/transfer_function.glsl
     include/shading.glsl
     include/compositing.glsl
+    include/clip.glsl
+    clip_layer.vert
+    clip_layer.frag
+    clip_fragments.frag
+    clip_sort.comp
 )
 list(TRANSFORM VOLCLIP_SHADER_FILES PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/shaders/" OUTPUT_VARIABLE shaderPaths)
 set(embedded ${CMAKE_CURRENT_BINARY_DIR}/EmbeddedShaders.cpp)
@@ -30,6 +35,8 @@ add_library(volclip_render_core
     core/src/TransferFunction.cpp
     core/src/BlockGrid.cpp
     core/src/RayGeometry.cpp
+    core/src/ClipObject.cpp
+    core/src/RayMeshIntersector.cpp
     core/src/ShaderSource.cpp
     ${shaderProvider}
 )
@@ -53,9 +60,9 @@ target_link_libraries(volclip_gl PUBLIC PkgConfig::EPOXY volclip::render_core
     PRIVATE volclip_warnings PkgConfig::GLFW)
 
 # render: the GPU ray caster.
-add_library(volclip_render src/RayCaster.cpp)
+add_library(volclip_render src/RayCaster.cpp src/ClipRenderer.cpp)
 add_library(volclip::render ALIAS volclip_render)
-target_include_directories(volclip_render PUBLIC include)
+target_include_directories(volclip_render PUBLIC include PRIVATE src)
 target_link_libraries(volclip_render PUBLIC volclip::gl volclip::render_core PRIVATE volclip_warnings)
 
 # render/reference: the CPU reference renderer, the oracle of the tests (no GL).

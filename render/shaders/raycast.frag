@@ -1,10 +1,13 @@
 #version 450 core
-// Variants: MIP (maximum intensity projection), SHADING (gradient lighting).
+// Variants: MIP (maximum intensity projection), SHADING (gradient lighting), CLIP (clip objects).
 
 #include "volume.glsl"
 #include "transfer_function.glsl"
 #include "shading.glsl"
 #include "compositing.glsl"
+#ifdef CLIP
+#include "clip.glsl"
+#endif
 
 uniform float stepVoxels;
 uniform vec3 background;
@@ -17,31 +20,16 @@ uniform int blockSize;
 
 out vec4 fragColour;
 
-void main()
+#ifndef MIP
+// March the samples k, k+1, ... with t < tEnd, compositing front to back. Returns true when
+// the ray is opaque (early ray termination).
+bool marchSegment(VoxelRay ray, float tEnd, inout int k, inout vec4 accumulated)
 {
-    const VoxelRay ray = pixelRay(gl_FragCoord.xy);
-    if (!(ray.tExit > ray.tEnter)) {
-        fragColour = vec4(background, 1.0);
-        return;
-    }
-
-#ifdef MIP
-    float maximum = 0.0;
-    for (int k = 0;; ++k) {
-        const float t = ray.tEnter + (float(k) + 0.5) * stepVoxels;
-        if (!(t < ray.tExit)) break;
-        maximum = max(maximum, sampleVolume(ray.originVoxel + t * ray.directionVoxel));
-    }
-    const vec4 sampleColour = classify(maximum);
-    fragColour = vec4(sampleColour.rgb * sampleColour.a + (1.0 - sampleColour.a) * background, 1.0);
-#else
     const ivec3 lastBlock = textureSize(occupancyTexture, 0) - 1;
     const vec3 inverseDirection = 1.0 / ray.directionVoxel;
-    vec4 accumulated = vec4(0.0);
-    int k = 0;
     while (true) {
         const float t = ray.tEnter + (float(k) + 0.5) * stepVoxels;
-        if (!(t < ray.tExit)) break;
+        if (!(t < tEnd)) return false;
         const vec3 voxel = ray.originVoxel + t * ray.directionVoxel;
         const ivec3 block = clamp(ivec3(floor(voxel / float(blockSize))), ivec3(0), lastBlock);
         if (texelFetch(occupancyTexture, block, 0).r == 0u) {
@@ -64,10 +52,68 @@ void main()
             const vec3 colour = sampleColour.rgb;
 #endif
             compositeFrontToBack(accumulated, colour, sampleColour.a);
-            if (accumulated.a >= earlyTerminationAlpha) break;
+            if (accumulated.a >= earlyTerminationAlpha) return true;
         }
         ++k;
     }
+}
+#endif
+
+void main()
+{
+    const vec2 ndc = pixelNdc(gl_FragCoord.xy);
+    const VoxelRay ray = pixelRay(ndc);
+    if (!(ray.tExit > ray.tEnter)) {
+        fragColour = vec4(background, 1.0);
+        return;
+    }
+#ifdef CLIP
+    ClipState clip = beginClip(ray, ndc);
+#endif
+
+#ifdef MIP
+    float maximum = 0.0;
+    for (int k = 0;; ++k) {
+        const float t = ray.tEnter + (float(k) + 0.5) * stepVoxels;
+        if (!(t < ray.tExit)) break;
+        const vec3 voxel = ray.originVoxel + t * ray.directionVoxel;
+#ifdef CLIP
+        advanceClip(clip, ray, ndc, t);
+        if (!clipVisible(clip, t, voxel)) continue;
+#endif
+        maximum = max(maximum, sampleVolume(voxel));
+    }
+    const vec4 sampleColour = classify(maximum);
+    fragColour = vec4(sampleColour.rgb * sampleColour.a + (1.0 - sampleColour.a) * background, 1.0);
+#else
+    vec4 accumulated = vec4(0.0);
+    int k = 0;
+#ifdef CLIP
+    // Visibility is evaluated where it can change only; between those places the ray marches
+    // a segment exactly as without clipping, and invisible stretches are jumped over: the ray
+    // marches only inside the visible intervals (probing gets faster than no clipping).
+    while (true) {
+        const float t = ray.tEnter + (float(k) + 0.5) * stepVoxels;
+        if (!(t < ray.tExit)) break;
+        advanceClip(clip, ray, ndc, t);
+        const bool visible = clipVisible(clip, t, ray.originVoxel + t * ray.directionVoxel);
+        const float change = nextClipChange(clip, t);
+        if (!visible) {
+            if (change > t) {
+                if (!(change < ray.tExit)) break;
+                k = max(k + 1, int(ceil((change - ray.tEnter) / stepVoxels - 0.5)));
+            } else {
+                ++k;
+            }
+            continue;
+        }
+        // Up to the change, or this one sample where a voxel object decides per sample.
+        const float segmentEnd = change > t ? min(change, ray.tExit) : t + 0.5 * stepVoxels;
+        if (marchSegment(ray, segmentEnd, k, accumulated)) break;
+    }
+#else
+    marchSegment(ray, ray.tExit, k, accumulated);
+#endif
     fragColour = vec4(accumulated.rgb + (1.0 - accumulated.a) * background, 1.0);
 #endif
 }

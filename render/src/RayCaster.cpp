@@ -1,5 +1,7 @@
 #include "volclip/render/RayCaster.h"
 
+#include "ClipRenderer.h"
+
 #include "volclip/gl/Program.h"
 #include "volclip/io/Error.h"
 #include "volclip/render/RayGeometry.h"
@@ -51,8 +53,28 @@ RayCaster::RayCaster(const io::Volume& volume)
     glTextureParameteri(occupancyTexture_.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
 
     emptyVertexArray_ = gl::createVertexArray();
+    clip_ = std::make_unique<ClipRenderer>();
     gl::throwOnGlError("creating the ray caster");
 }
+
+RayCaster::~RayCaster() = default;
+
+void RayCaster::setClipSet(const ClipSet& clips)
+{
+    clipSet_ = clips;
+    clip_->setClipSet(clips);
+}
+
+void RayCaster::setClipTransform(std::size_t object, const glm::dmat4& worldFromObject)
+{
+    VOLCLIP_CHECK(object < clipSet_.objects.size());
+    clipSet_.objects[object].worldFromObject = worldFromObject;
+    clip_->setTransform(object, worldFromObject);
+}
+
+std::vector<int> RayCaster::clipLayerCounts() const { return clip_->layerCounts(); }
+
+bool RayCaster::clipPeelCapReached() const { return clip_->peelCapReached(); }
 
 void RayCaster::setTransferFunction(const TransferFunction& tf)
 {
@@ -70,11 +92,16 @@ const gl::Program& RayCaster::programFor(const RenderSettings& settings)
 {
     const bool mip = tf_.mode == RenderMode::MaximumIntensity;
     const bool shading = settings.shading && !mip;
-    auto& program = programs_[{mip, shading}];
+    const int clipCount = clip_->active() ? int(clipSet_.objects.size()) : 0;
+    auto& program = programs_[{mip, shading, clipCount}];
     if (!program) {
         std::vector<std::string> defines;
         if (mip) defines.emplace_back("MIP");
         if (shading) defines.emplace_back("SHADING");
+        if (clipCount > 0) {
+            defines.emplace_back("CLIP");
+            defines.emplace_back("CLIP_COUNT " + std::to_string(clipCount));
+        }
         program = gl::buildProgram({{GL_VERTEX_SHADER, "fullscreen.vert"},
                                     {GL_FRAGMENT_SHADER, "raycast.frag"}},
                                    defines);
@@ -97,6 +124,10 @@ void RayCaster::draw(const OrbitCamera& camera, const RenderSettings& settings, 
     const gl::Program& program = programFor(settings);
     const RayGeometry geometry = RayGeometry::make(grid_, camera, {viewport.z, viewport.w});
     const GLuint id = program.id();
+    if (clip_->active()) {
+        clip_->prepare(geometry.clipFromWorld, camera.eyeWorld(), {viewport.z, viewport.w});
+        clip_->bind(id, grid_);
+    }
     glProgramUniformMatrix4fv(id, location(program, "worldFromClip"), 1, GL_FALSE,
                               glm::value_ptr(geometry.worldFromClip));
     glProgramUniformMatrix4fv(id, location(program, "voxelFromWorld"), 1, GL_FALSE,
@@ -182,7 +213,7 @@ std::size_t RayCaster::gpuBytes() const
     return std::size_t(dims.x) * dims.y * dims.z * 2 +
            std::size_t(blockDims.x) * blockDims.y * blockDims.z +
            std::size_t(kTransferTableSize) * 16 +
-           std::size_t(framebufferSize_.x) * framebufferSize_.y * 4;
+           std::size_t(framebufferSize_.x) * framebufferSize_.y * 4 + clip_->gpuBytes();
 }
 
 } // namespace volclip::render

@@ -12,6 +12,7 @@ RayGeometry RayGeometry::make(const io::Grid& grid, const OrbitCamera& camera, g
         camera.clipFromView(aspect, boundingRadiusMm(grid) + glm::length(camera.target -
                                                                           grid.centreWorld())) *
         camera.viewFromWorld();
+    geometry.clipFromWorld = clipFromWorld;
     geometry.worldFromClip = glm::mat4(glm::inverse(clipFromWorld));
     const glm::dmat4 voxelFromWorld = grid.voxelFromWorld();
     geometry.voxelFromWorld = glm::mat4(voxelFromWorld);

@@ -16,9 +16,13 @@ struct VoxelRay {
     float tExit;
 };
 
-VoxelRay pixelRay(vec2 fragCoord)
+vec2 pixelNdc(vec2 fragCoord)
 {
-    const vec2 ndc = (fragCoord - viewport.xy) / viewport.zw * 2.0 - 1.0;
+    return (fragCoord - viewport.xy) / viewport.zw * 2.0 - 1.0;
+}
+
+VoxelRay pixelRay(vec2 ndc)
+{
     const vec4 nearH = worldFromClip * vec4(ndc, -1.0, 1.0);
     const vec4 farH = worldFromClip * vec4(ndc, 1.0, 1.0);
     const vec3 nearWorld = nearH.xyz / nearH.w;

@@ -8,3 +8,7 @@ volclip_add_test(RenderCoreTest
 volclip_add_test(RayCasterGLTest
     RayCasterGLTest.cpp
     LIBS volclip::render volclip::reference)
+
+volclip_add_test(ClipGLTest
+    ClipGLTest.cpp
+    LIBS volclip::render volclip::reference volclip::segmentation)

@@ -5,6 +5,7 @@
 #include "volclip/io/Volume.h"
 #include "volclip/render/BlockGrid.h"
 #include "volclip/render/Camera.h"
+#include "volclip/render/ClipObject.h"
 #include "volclip/render/RenderSettings.h"
 #include "volclip/render/TransferFunction.h"
 
@@ -12,9 +13,12 @@
 
 #include <cstddef>
 #include <map>
-#include <utility>
+#include <memory>
+#include <tuple>
 
 namespace volclip::render {
+
+class ClipRenderer;
 
 /// The GPU ray caster (OpenGL 4.5 core): entry and exit from the volume box, a fixed step in
 /// voxel units, front-to-back compositing with early ray termination, empty-space skipping
@@ -24,9 +28,21 @@ class RayCaster {
 public:
     /// Uploads the volume (16-bit normalized 3D texture) and its block grid.
     explicit RayCaster(const io::Volume& volume);
+    ~RayCaster();
+    RayCaster(const RayCaster&) = delete;
+    RayCaster& operator=(const RayCaster&) = delete;
 
     /// Re-bakes the transfer table and the block occupancy (cheap; no volume upload).
     void setTransferFunction(const TransferFunction& tf);
+
+    /// Clip objects for the following frames (uploads meshes and clip volumes; a change of
+    /// transform alone is cheap: call again, or use setClipTransform). Empty: no clipping.
+    void setClipSet(const ClipSet& clips);
+    /// Move one clip object without re-uploading anything (§6 affine clip transform).
+    void setClipTransform(std::size_t object, const glm::dmat4& worldFromObject);
+    /// Depth-peel layers per object in the last frame, and whether the cap was reached.
+    std::vector<int> clipLayerCounts() const;
+    bool clipPeelCapReached() const;
 
     /// Render into the bound draw framebuffer, inside `viewport` (x, y, width, height).
     void draw(const OrbitCamera& camera, const RenderSettings& settings, glm::ivec4 viewport);
@@ -58,7 +74,9 @@ private:
     gl::Framebuffer framebuffer_;
     gl::Renderbuffer colourBuffer_;
     glm::ivec2 framebufferSize_{0};
-    std::map<std::pair<bool, bool>, gl::Program> programs_;
+    std::map<std::tuple<bool, bool, int>, gl::Program> programs_;
+    std::unique_ptr<ClipRenderer> clip_;
+    ClipSet clipSet_;
 };
 
 } // namespace volclip::render

@@ -23,6 +23,8 @@ struct VoxelRay {
 /// The per-frame transforms the ray caster needs, in float as the GPU has them; the GPU ray
 /// caster gets the same matrices as uniforms and runs the same arithmetic as `ray`.
 struct RayGeometry {
+    /// In double, for rendering clip meshes with exactly this projection.
+    glm::dmat4 clipFromWorld{1.0};
     glm::mat4 worldFromClip{1.0f};
     glm::mat4 voxelFromWorld{1.0f};
     /// voxel-space gradient -> world-space gradient.

@@ -3,6 +3,7 @@
 #include "volclip/io/Image.h"
 #include "volclip/io/Volume.h"
 #include "volclip/render/Camera.h"
+#include "volclip/render/ClipObject.h"
 #include "volclip/render/RenderSettings.h"
 #include "volclip/render/TransferFunction.h"
 
@@ -14,5 +15,21 @@ namespace volclip::reference {
 io::Image renderReference(const io::Volume& volume, const render::TransferFunction& tf,
                           const render::OrbitCamera& camera,
                           const render::RenderSettings& settings);
+
+/// How the reference decides clip visibility.
+enum class ReferenceClipping {
+    /// Mesh objects (depth techniques) exactly, by ray-mesh intersection and parity; voxel
+    /// objects by the same clip volume lookups as the GPU (nearest or trilinear).
+    AsTechniques,
+    /// Every object that has a mesh exactly, voxel objects included: the ground truth against
+    /// which the paper's artefacts are measured.
+    ExactMeshes,
+};
+
+/// The same with clip objects (CSG region, probe or cut).
+io::Image renderReference(const io::Volume& volume, const render::TransferFunction& tf,
+                          const render::OrbitCamera& camera, const render::RenderSettings& settings,
+                          const render::ClipSet& clips,
+                          ReferenceClipping clipping = ReferenceClipping::AsTechniques);
 
 } // namespace volclip::reference

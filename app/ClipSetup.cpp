@@ -1,0 +1,208 @@
+#include "ClipSetup.h"
+
+#include "volclip/io/Error.h"
+#include "volclip/io/LabelMap.h"
+#include "volclip/io/Mesh.h"
+#include "volclip/segmentation/ClipField.h"
+#include "volclip/segmentation/LabelSelection.h"
+#include "volclip/segmentation/Mask.h"
+#include "volclip/segmentation/MeshCheck.h"
+#include "volclip/segmentation/Resample.h"
+#include "volclip/segmentation/Shape.h"
+#include "volclip/segmentation/Surface.h"
+
+#include <cstdio>
+#include <limits>
+
+namespace volclip::app {
+
+namespace {
+
+/// One clip object's source before it becomes meshes and fields.
+struct Source {
+    std::string name;
+    std::shared_ptr<const io::Mesh> mesh;
+    // Exactly one of these gives the field.
+    std::optional<segmentation::Mask> maskOnClipGrid;
+    std::optional<segmentation::Shape> shape;
+};
+
+void boundsOf(const io::Mesh& mesh, glm::dvec3& lo, glm::dvec3& hi)
+{
+    for (const glm::vec3& p : mesh.positions) {
+        lo = glm::min(lo, glm::dvec3(p));
+        hi = glm::max(hi, glm::dvec3(p));
+    }
+}
+
+} // namespace
+
+glm::dvec3 parseVector(const std::string& text, const std::string& flag)
+{
+    glm::dvec3 v{0.0};
+    std::size_t start = 0;
+    for (int c = 0; c < 3; ++c) {
+        const std::size_t end = c < 2 ? text.find(',', start) : text.size();
+        bool ok = end != std::string::npos;
+        if (ok) {
+            const std::string part = text.substr(start, end - start);
+            std::size_t used = 0;
+            try {
+                v[c] = std::stod(part, &used);
+            } catch (const std::exception&) {
+                ok = false;
+            }
+            ok = ok && used == part.size() && std::isfinite(v[c]);
+        }
+        if (!ok) throw Error(flag + " " + text + ": expected three numbers X,Y,Z");
+        start = end + 1;
+    }
+    return v;
+}
+
+void addClipOptions(CLI::App& command, ClipOptions& options)
+{
+    command.add_option("--labels", options.labelsPath, "label map (for --clip-labels)");
+    command.add_option("--clip-labels", options.clipLabels,
+                       "clip object from these labels, e.g. 37,38 or 41-44");
+    command.add_option("--clip-mesh", options.clipMeshes,
+                       "clip object from a closed mesh in world mm (.stl .obj .ply .off)");
+    command.add_option("--clip-shape", options.clipShapes,
+                       "sphere:CX,CY,CZ,R | box:X0,Y0,Z0,X1,Y1,Z1 | cylinder:CX,CY,CZ,R,AXIS");
+    command.add_option("--clip-op", options.operations,
+                       "union|intersection|difference: how each further clip object joins the "
+                       "region (CSG; default union)")
+        ->check(CLI::IsMember({"union", "intersection", "difference"}));
+    command.add_option("--clip-technique", options.technique,
+                       "depth-single|depth-pair|depth-peel|voxel-binary|voxel-distance")
+        ->check(CLI::IsMember({"depth-single", "depth-pair", "depth-peel", "voxel-binary",
+                               "voxel-distance"}));
+    command.add_option("--clip-mode", options.mode, "probe keeps the inside, cut removes it")
+        ->check(CLI::IsMember({"probe", "cut"}));
+    command.add_option("--clip-translate", options.translate, "move the clip object, mm X,Y,Z");
+    command.add_option("--clip-rotate", options.rotate, "turn the clip object, degrees AX,AY,AZ");
+    command.add_option("--clip-scale", options.scale, "scale the clip object about its centre")
+        ->check(CLI::PositiveNumber);
+    command.add_option("--clip-resolution", options.resolution,
+                       "voxel techniques: voxels along the clip volume's longest side")
+        ->check(CLI::Range(4, 1024));
+    command.add_option("--clip-decimate", options.decimate,
+                       "fraction of a label surface's triangles kept for clipping (default: "
+                       "automatic)")
+        ->check(CLI::Range(0.001, 1.0));
+    command.add_option("--clip-peel-layers", options.peelLayers,
+                       "depth-peel: most layers per pixel (default 16)")
+        ->check(CLI::Range(2, 64));
+}
+
+render::ClipSet buildClipSet(const ClipOptions& options, const io::Volume& volume)
+{
+    render::ClipSet clips;
+    if (!options.any()) return clips;
+    const render::ClipTechnique technique = render::parseClipTechnique(options.technique);
+    const bool voxel = !render::isDepthTechnique(technique);
+    clips.mode = options.mode == "probe" ? render::ClipMode::Probe : render::ClipMode::Cut;
+    clips.maxPeelLayers = options.peelLayers;
+    const io::Grid clipGrid = options.resolution > 0
+                                  ? segmentation::gridWithResolution(volume.grid, options.resolution)
+                                  : volume.grid;
+
+    std::vector<Source> sources;
+    if (!options.clipLabels.empty()) {
+        if (options.labelsPath.empty()) throw Error("--clip-labels needs --labels FILE");
+        const io::LabelMap labels = io::readLabelMap(options.labelsPath);
+        const auto ids = segmentation::parseLabelIds(options.clipLabels, "--clip-labels");
+        segmentation::requirePresent(ids, labels, options.labelsPath);
+        Source source;
+        source.name = "--clip-labels " + options.clipLabels;
+        segmentation::SurfaceOptions surface;
+        surface.smoothIterations = options.smooth;
+        // The mesh comes from the label map's own grid; the field from the labels resampled
+        // onto the clip grid, so both sit where the labels are in the world.
+        io::Mesh mesh =
+            segmentation::surfaceFromMask(segmentation::maskOfLabels(labels, ids), surface);
+        double keep = options.decimate;
+        const std::size_t triangles = mesh.triangles.size();
+        if (keep == 0.0 && triangles > kAutomaticClipTriangles &&
+            triangles <= kLargestAutomaticDecimation)
+            keep = double(kAutomaticClipTriangles) / double(triangles);
+        if (keep > 0.0 && keep < 1.0) mesh = segmentation::decimateMesh(mesh, keep);
+        source.mesh = std::make_shared<io::Mesh>(std::move(mesh));
+        if (voxel)
+            source.maskOnClipGrid = segmentation::maskOfLabels(
+                segmentation::resampleNearest(labels, clipGrid), ids);
+        sources.push_back(std::move(source));
+    }
+    for (const std::string& path : options.clipMeshes) {
+        Source source;
+        source.name = path;
+        auto mesh = std::make_shared<io::Mesh>(io::readMesh(path));
+        segmentation::requireClosedManifold(*mesh, path);
+        source.mesh = std::move(mesh);
+        sources.push_back(std::move(source));
+    }
+    for (const std::string& text : options.clipShapes) {
+        Source source;
+        source.name = "--clip-shape " + text;
+        source.shape = segmentation::Shape::parse(text);
+        source.mesh = std::make_shared<io::Mesh>(source.shape->mesh(96));
+        sources.push_back(std::move(source));
+    }
+    if (int(sources.size()) > render::kMaxClipObjects)
+        throw Error("at most " + std::to_string(render::kMaxClipObjects) + " clip objects");
+    if (!options.operations.empty() && options.operations.size() + 1 != sources.size())
+        throw Error("--clip-op: give one operation for each clip object after the first (" +
+                    std::to_string(sources.size() - 1) + ")");
+
+    // The clip transform turns and scales about the centre of all clip objects.
+    glm::dvec3 lo(std::numeric_limits<double>::infinity());
+    glm::dvec3 hi(-std::numeric_limits<double>::infinity());
+    for (const Source& source : sources) boundsOf(*source.mesh, lo, hi);
+    const glm::dmat4 worldFromObject = render::transformAboutCentre(
+        0.5 * (lo + hi), parseVector(options.translate, "--clip-translate"),
+        parseVector(options.rotate, "--clip-rotate"), options.scale);
+
+    const glm::dvec3 spacing = clipGrid.spacingMm();
+    const float band = float(4.0 * std::min({spacing.x, spacing.y, spacing.z}));
+    const glm::dmat4 voxelFromWorld = volume.grid.voxelFromWorld();
+    for (std::size_t i = 0; i < sources.size(); ++i) {
+        const Source& source = sources[i];
+        render::ClipObject object;
+        object.technique = technique;
+        object.mesh = source.mesh;
+        object.worldFromObject = worldFromObject;
+        if (i > 0 && !options.operations.empty())
+            object.operation = render::parseClipOperation(options.operations[i - 1]);
+        if (voxel) {
+            segmentation::DistanceField field;
+            if (source.maskOnClipGrid)
+                field = segmentation::distanceFromMask(*source.maskOnClipGrid, band);
+            else if (source.shape)
+                field = segmentation::distanceFromShape(*source.shape, clipGrid, band);
+            else
+                field = segmentation::distanceFromMesh(*source.mesh, clipGrid, band);
+            const auto clip = segmentation::clipFieldFrom(
+                field, technique == render::ClipTechnique::VoxelBinary
+                           ? segmentation::ClipFieldKind::Binary
+                           : segmentation::ClipFieldKind::Distance);
+            object.volume = std::make_shared<render::ClipVolume>(render::ClipVolume{
+                clip.grid, clip.values, technique == render::ClipTechnique::VoxelDistance});
+        }
+        // A clip object that misses the volume box is allowed, but almost surely a mistake.
+        glm::dvec3 objectLo(std::numeric_limits<double>::infinity());
+        glm::dvec3 objectHi(-std::numeric_limits<double>::infinity());
+        io::Mesh moved = *source.mesh;
+        for (glm::vec3& p : moved.positions)
+            p = glm::vec3(voxelFromWorld * worldFromObject * glm::dvec4(glm::dvec3(p), 1.0));
+        boundsOf(moved, objectLo, objectHi);
+        const glm::dvec3 boxHi = glm::dvec3(volume.grid.dims) - 0.5;
+        if (glm::any(glm::lessThan(objectHi, glm::dvec3(-0.5))) ||
+            glm::any(glm::greaterThan(objectLo, boxHi)))
+            std::fprintf(stderr, "volclip: warning: clip object %s lies outside the volume\n",
+                         source.name.c_str());
+        clips.objects.push_back(std::move(object));
+    }
+    return clips;
+}
+
+} // namespace volclip::app

@@ -1,0 +1,52 @@
+#pragma once
+
+#include "volclip/io/Volume.h"
+#include "volclip/render/ClipObject.h"
+
+#include <CLI/CLI.hpp>
+
+#include <string>
+#include <vector>
+
+namespace volclip::app {
+
+/// Label surfaces of up to this many triangles are decimated to it for clipping: each depth
+/// layer renders the whole mesh, and a smoothed surface has far more triangles than its shape
+/// needs (AAL hippocampi: 19 216 -> 6 000 changes the volume by 0.3 %).
+constexpr std::size_t kAutomaticClipTriangles = 6000;
+constexpr std::size_t kLargestAutomaticDecimation = 60000;
+
+/// The clipping flags of CLI.md: clip objects from labels, meshes and analytic shapes, the
+/// technique, probe or cut, the affine clip transform and the clip volume resolution.
+struct ClipOptions {
+    std::string labelsPath;    // --labels
+    std::string clipLabels;    // --clip-labels IDS
+    std::vector<std::string> clipMeshes;
+    std::vector<std::string> clipShapes;
+    std::vector<std::string> operations; // --clip-op, one per object after the first
+    std::string technique = "depth-peel";
+    std::string mode = "cut";
+    std::string translate = "0,0,0";
+    std::string rotate = "0,0,0";
+    double scale = 1.0;
+    int resolution = 0;        // 0: the volume's grid
+    int peelLayers = render::kDefaultPeelLayers;
+    int smooth = 20;
+    /// Fraction of the triangles of a label surface kept for clipping; 0: automatic (at most
+    /// kAutomaticClipTriangles for surfaces small enough to decimate quickly).
+    double decimate = 0.0;
+
+    bool any() const { return !clipLabels.empty() || !clipMeshes.empty() || !clipShapes.empty(); }
+};
+
+void addClipOptions(CLI::App& command, ClipOptions& options);
+
+/// Build the clip objects for a volume: meshes for the depth techniques (and the exact
+/// reference), clip volumes for the voxel techniques, the transform about the objects' centre.
+/// Throws Error for bad input; prints a warning when an object lies outside the volume.
+render::ClipSet buildClipSet(const ClipOptions& options, const io::Volume& volume);
+
+/// "1,2,3" -> vector; throws Error naming `flag`.
+glm::dvec3 parseVector(const std::string& text, const std::string& flag);
+
+} // namespace volclip::app

@@ -1,0 +1,75 @@
+#pragma once
+
+#include "volclip/io/Grid.h"
+#include "volclip/io/Mesh.h"
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace volclip::render {
+
+/// How a clip object decides which volume samples are visible (DESIGN.md §1).
+enum class ClipTechnique {
+    DepthSingle,   ///< paper §3: one depth layer, the nearest surface
+    DepthPair,     ///< paper §4/§5: nearest front face and nearest back face
+    DepthPeel,     ///< beyond the paper: all depth layers, visibility by parity (concave meshes)
+    VoxelBinary,   ///< paper §6: binary clip volume, nearest sampling
+    VoxelDistance, ///< paper §6: signed distance clip volume, trilinear, compared with 0.5
+};
+
+/// Probe keeps the inside of the clip object, cut removes it (paper §6: 1 - v).
+enum class ClipMode { Probe, Cut };
+
+ClipTechnique parseClipTechnique(const std::string& name); ///< throws volclip::Error
+const char* clipTechniqueName(ClipTechnique technique);
+bool isDepthTechnique(ClipTechnique technique);
+
+/// A clip volume as the GPU samples it: 1 byte per voxel on its own grid (independent of the
+/// volume's, paper §7). Binary: 255 inside. Distance: 0.5 - d / (2 band) mapped to 0..255.
+struct ClipVolume {
+    io::Grid grid;
+    std::vector<std::uint8_t> values;
+    bool distance = true;
+};
+
+/// How a clip object joins the region of the objects before it (CSG, paper §1): the clip
+/// region is ((o0 op1 o1) op2 o2) ...; the first object's operation is ignored.
+enum class ClipOperation { Union, Intersection, Difference };
+
+ClipOperation parseClipOperation(const std::string& name); ///< union|intersection|difference
+
+/// The most clip objects one render combines.
+constexpr int kMaxClipObjects = 4;
+/// The most depth layers depth-peel extracts per object and pixel unless asked otherwise.
+constexpr int kDefaultPeelLayers = 16;
+
+/// One clip object: its geometry at identity transform (a closed mesh in world mm for the depth
+/// techniques and the exact reference, and/or a clip volume for the voxel techniques), the
+/// technique and mode, and an affine transform applied per frame without re-voxelizing (§6).
+struct ClipObject {
+    ClipTechnique technique = ClipTechnique::DepthPeel;
+    ClipOperation operation = ClipOperation::Union;
+    std::shared_ptr<const io::Mesh> mesh;
+    std::shared_ptr<const ClipVolume> volume;
+    glm::dmat4 worldFromObject{1.0};
+};
+
+/// Clip objects and how their region is used: probe keeps the region, cut removes it.
+struct ClipSet {
+    std::vector<ClipObject> objects;
+    ClipMode mode = ClipMode::Cut;
+    /// Cap of depth-peel layers per object and pixel.
+    int maxPeelLayers = kDefaultPeelLayers;
+    bool empty() const { return objects.empty(); }
+};
+
+/// The transform that moves, turns (degrees, about x then y then z) and scales an object about
+/// `centreWorld`: what `--clip-translate`, `--clip-rotate` and `--clip-scale` ask for.
+glm::dmat4 transformAboutCentre(const glm::dvec3& centreWorld, const glm::dvec3& translateMm,
+                                const glm::dvec3& rotateDeg, double scale);
+
+} // namespace volclip::render

@@ -1,0 +1,44 @@
+#pragma once
+
+#include "volclip/io/Mesh.h"
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <vector>
+
+namespace volclip::render {
+
+/// Exact ray-mesh intersection over a bounding volume hierarchy, for the reference renderer's
+/// clipping: every crossing of a ray with a closed mesh, so visibility follows from parity.
+class RayMeshIntersector {
+public:
+    /// Copies the mesh's triangles (world mm).
+    explicit RayMeshIntersector(const io::Mesh& mesh);
+
+    /// Ray parameters t (origin + t * direction) of all crossings with t in [tMin, tMax],
+    /// sorted ascending, appended to `crossings` after clearing it.
+    void intersect(const glm::dvec3& origin, const glm::dvec3& direction, double tMin,
+                   double tMax, std::vector<double>& crossings) const;
+
+    /// Whether a point is inside the closed mesh (parity of crossings along +x).
+    bool contains(const glm::dvec3& point) const;
+
+private:
+    struct Node {
+        glm::dvec3 boxMin;
+        glm::dvec3 boxMax;
+        std::uint32_t first; // leaf: first triangle; inner: index of the left child
+        std::uint32_t count; // leaf: number of triangles; inner: 0
+        std::uint32_t right; // inner: index of the right child
+    };
+    std::uint32_t build(std::uint32_t first, std::uint32_t count);
+
+    std::vector<glm::dvec3> a_;
+    std::vector<glm::dvec3> b_;
+    std::vector<glm::dvec3> c_;
+    std::vector<std::uint32_t> order_;
+    std::vector<Node> nodes_;
+};
+
+} // namespace volclip::render

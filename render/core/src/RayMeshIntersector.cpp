@@ -1,0 +1,121 @@
+#include "volclip/render/RayMeshIntersector.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace volclip::render {
+
+namespace {
+
+constexpr std::uint32_t kLeafSize = 4;
+
+} // namespace
+
+RayMeshIntersector::RayMeshIntersector(const io::Mesh& mesh)
+{
+    const std::size_t count = mesh.triangles.size();
+    a_.reserve(count);
+    b_.reserve(count);
+    c_.reserve(count);
+    for (const glm::uvec3& t : mesh.triangles) {
+        a_.push_back(glm::dvec3(mesh.positions[t.x]));
+        b_.push_back(glm::dvec3(mesh.positions[t.y]));
+        c_.push_back(glm::dvec3(mesh.positions[t.z]));
+    }
+    order_.resize(count);
+    for (std::uint32_t i = 0; i < count; ++i) order_[i] = i;
+    nodes_.reserve(2 * count / kLeafSize + 1);
+    if (count > 0) build(0, std::uint32_t(count));
+}
+
+std::uint32_t RayMeshIntersector::build(std::uint32_t first, std::uint32_t count)
+{
+    glm::dvec3 lo(std::numeric_limits<double>::infinity());
+    glm::dvec3 hi(-std::numeric_limits<double>::infinity());
+    glm::dvec3 centreLo = lo;
+    glm::dvec3 centreHi = hi;
+    for (std::uint32_t i = first; i < first + count; ++i) {
+        const std::uint32_t t = order_[i];
+        lo = glm::min(lo, glm::min(a_[t], glm::min(b_[t], c_[t])));
+        hi = glm::max(hi, glm::max(a_[t], glm::max(b_[t], c_[t])));
+        const glm::dvec3 centre = (a_[t] + b_[t] + c_[t]) / 3.0;
+        centreLo = glm::min(centreLo, centre);
+        centreHi = glm::max(centreHi, centre);
+    }
+    const std::uint32_t index = std::uint32_t(nodes_.size());
+    nodes_.push_back({lo, hi, first, count, 0});
+    if (count <= kLeafSize) return index;
+    // Median split along the widest spread of triangle centres.
+    const glm::dvec3 extent = centreHi - centreLo;
+    const int axis = extent.x >= extent.y && extent.x >= extent.z ? 0 : (extent.y >= extent.z ? 1 : 2);
+    const std::uint32_t half = count / 2;
+    std::nth_element(order_.begin() + first, order_.begin() + first + half,
+                     order_.begin() + first + count, [&](std::uint32_t p, std::uint32_t q) {
+                         return a_[p][axis] + b_[p][axis] + c_[p][axis] <
+                                a_[q][axis] + b_[q][axis] + c_[q][axis];
+                     });
+    const std::uint32_t left = build(first, half);
+    const std::uint32_t right = build(first + half, count - half);
+    nodes_[index].first = left;
+    nodes_[index].count = 0;
+    nodes_[index].right = right;
+    return index;
+}
+
+void RayMeshIntersector::intersect(const glm::dvec3& origin, const glm::dvec3& direction,
+                                   double tMin, double tMax, std::vector<double>& crossings) const
+{
+    crossings.clear();
+    if (nodes_.empty()) return;
+    const glm::dvec3 inverse = 1.0 / direction;
+    std::uint32_t stack[64];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+        const Node& node = nodes_[stack[--top]];
+        const glm::dvec3 t0 = (node.boxMin - origin) * inverse;
+        const glm::dvec3 t1 = (node.boxMax - origin) * inverse;
+        const glm::dvec3 near = glm::min(t0, t1);
+        const glm::dvec3 far = glm::max(t0, t1);
+        // NaN (0 * inf on a slab the ray lies in) must not reject the box: fmax/fmin skip it.
+        const double enter = std::fmax(std::fmax(near.x, near.y), std::fmax(near.z, tMin));
+        const double exit = std::fmin(std::fmin(far.x, far.y), std::fmin(far.z, tMax));
+        if (enter > exit) continue;
+        if (node.count == 0) {
+            stack[top++] = node.first;
+            stack[top++] = node.right;
+            continue;
+        }
+        for (std::uint32_t i = node.first; i < node.first + node.count; ++i) {
+            const std::uint32_t t = order_[i];
+            // Möller-Trumbore, double precision, no culling: both orientations count.
+            const glm::dvec3 e1 = b_[t] - a_[t];
+            const glm::dvec3 e2 = c_[t] - a_[t];
+            const glm::dvec3 p = glm::cross(direction, e2);
+            const double det = glm::dot(e1, p);
+            if (det == 0.0) continue;
+            const double invDet = 1.0 / det;
+            const glm::dvec3 s = origin - a_[t];
+            const double u = glm::dot(s, p) * invDet;
+            if (u < 0.0 || u > 1.0) continue;
+            const glm::dvec3 q = glm::cross(s, e1);
+            const double v = glm::dot(direction, q) * invDet;
+            if (v < 0.0 || u + v > 1.0) continue;
+            const double hit = glm::dot(e2, q) * invDet;
+            if (hit >= tMin && hit <= tMax) crossings.push_back(hit);
+        }
+    }
+    std::sort(crossings.begin(), crossings.end());
+}
+
+bool RayMeshIntersector::contains(const glm::dvec3& point) const
+{
+    std::vector<double> crossings;
+    // An irrational-ish direction avoids grazing edges and vertices of axis-aligned meshes.
+    intersect(point, glm::normalize(glm::dvec3(1.0, 0.000123456789, 0.000987654321)), 0.0,
+              std::numeric_limits<double>::infinity(), crossings);
+    return crossings.size() % 2 == 1;
+}
+
+} // namespace volclip::render

@@ -1,0 +1,21 @@
+#version 450 core
+
+// Depth-peel in one pass (beyond the paper): every fragment of the clip mesh appends its depth
+// to its pixel's list of layers (an A-buffer, Carpenter 1984), so a mesh of any depth
+// complexity costs one rasterization; clip_sort.comp then orders each pixel's layers.
+layout(binding = 0, r32ui) uniform coherent uimage2D fragmentCounts;
+layout(binding = 1, r32f) uniform writeonly image2DArray layerImage;
+layout(std430, binding = 0) buffer DepthComplexity {
+    uint maxFragments;
+};
+uniform int layerFirst;
+uniform int layerCap;
+
+void main()
+{
+    const ivec2 pixel = ivec2(gl_FragCoord.xy);
+    const uint slot = imageAtomicAdd(fragmentCounts, pixel, 1u);
+    atomicMax(maxFragments, slot + 1u);
+    if (slot < uint(layerCap))
+        imageStore(layerImage, ivec3(pixel, layerFirst + int(slot)), vec4(gl_FragCoord.z));
+}

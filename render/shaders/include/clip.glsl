@@ -1,0 +1,153 @@
+// Clip objects (DESIGN.md §1): each decides per sample whether it is inside; the region is their
+// CSG combination, probe keeps it and cut removes it. Depth objects give sorted crossings along
+// the ray from their depth layers (§3 single, §4/§5 pair, peel beyond the paper), voxel objects
+// look their clip volume up (§6), through a matrix that carries the clip transform for free.
+
+#define MAX_CLIP_OBJECTS 4
+#define CLIP_DEPTH_SINGLE 0
+#define CLIP_DEPTH_PAIR 1
+#define CLIP_DEPTH_PEEL 2
+#define CLIP_VOXEL_BINARY 3
+#define CLIP_VOXEL_DISTANCE 4
+#define CLIP_UNION 0
+#define CLIP_INTERSECTION 1
+#define CLIP_DIFFERENCE 2
+#define NO_CROSSING 1e30
+
+// CLIP_COUNT (1..MAX_CLIP_OBJECTS) is prepended as a #define, so the loops below unroll.
+uniform int clipProbe;
+uniform int clipTechnique[MAX_CLIP_OBJECTS];
+uniform int clipOperation[MAX_CLIP_OBJECTS];
+uniform int clipLayerFirst[MAX_CLIP_OBJECTS];
+uniform int clipLayerCount[MAX_CLIP_OBJECTS];
+uniform int clipEyeInside[MAX_CLIP_OBJECTS];
+// Depth objects: the pixels (x0, y0, x1, y1) their layers were rendered in; none outside.
+uniform ivec4 clipLayerRect[MAX_CLIP_OBJECTS];
+uniform mat4 clipTextureFromVoxel[MAX_CLIP_OBJECTS];
+// Voxel objects: the box (texture coordinates) outside which the clip volume is all outside.
+uniform vec3 clipInsideLow[MAX_CLIP_OBJECTS];
+uniform vec3 clipInsideHigh[MAX_CLIP_OBJECTS];
+
+layout(binding = 3) uniform sampler2DArray clipLayers;
+layout(binding = 4) uniform sampler3D clipVolumes[MAX_CLIP_OBJECTS];
+
+struct ClipState {
+    int next[MAX_CLIP_OBJECTS];       // layer index of the next crossing
+    int last[MAX_CLIP_OBJECTS];       // one past the object's last layer
+    float nextT[MAX_CLIP_OBJECTS];    // ray parameter of that crossing
+    bool inside[MAX_CLIP_OBJECTS];    // for depth objects: inside before nextT
+    float boxIn[MAX_CLIP_OBJECTS];    // voxel objects: the ray's stretch through the inside box
+    float boxOut[MAX_CLIP_OBJECTS];
+};
+
+// Ray parameter (voxel units) of a window depth on this pixel's ray.
+float crossingT(VoxelRay ray, vec2 ndc, float depth)
+{
+    if (depth >= 1.0) return NO_CROSSING;
+    const vec4 worldH = worldFromClip * vec4(ndc, 2.0 * depth - 1.0, 1.0);
+    const vec3 voxel = (voxelFromWorld * vec4(worldH.xyz / worldH.w, 1.0)).xyz;
+    return dot(voxel - ray.originVoxel, ray.directionVoxel);
+}
+
+float layerT(VoxelRay ray, vec2 ndc, int layer)
+{
+    return crossingT(ray, ndc, texelFetch(clipLayers, ivec3(gl_FragCoord.xy, layer), 0).r);
+}
+
+ClipState beginClip(VoxelRay ray, vec2 ndc)
+{
+    ClipState state;
+    for (int i = 0; i < CLIP_COUNT; ++i) {
+        state.next[i] = 0;
+        state.last[i] = 0;
+        state.nextT[i] = NO_CROSSING;
+        state.inside[i] = false;
+        state.boxIn[i] = NO_CROSSING;
+        state.boxOut[i] = -NO_CROSSING;
+        if (clipTechnique[i] >= CLIP_VOXEL_BINARY) {
+            // Slabs of the inside box in clip texture space; the map from voxel space is affine,
+            // so the ray parameter carries over.
+            const vec3 origin = (clipTextureFromVoxel[i] * vec4(ray.originVoxel, 1.0)).xyz;
+            const vec3 direction = mat3(clipTextureFromVoxel[i]) * ray.directionVoxel;
+            const vec3 inverseDirection = 1.0 / direction;
+            const vec3 t0 = (clipInsideLow[i] - origin) * inverseDirection;
+            const vec3 t1 = (clipInsideHigh[i] - origin) * inverseDirection;
+            const vec3 tMin = min(t0, t1);
+            const vec3 tMax = max(t0, t1);
+            const float tIn = max(max(tMin.x, tMin.y), tMin.z);
+            const float tOut = min(min(tMax.x, tMax.y), tMax.z);
+            // An empty inside (low above high) must not turn into a box by the min/max above.
+            if (tIn < tOut && all(lessThan(clipInsideLow[i], clipInsideHigh[i]))) {
+                state.boxIn[i] = tIn;
+                state.boxOut[i] = tOut;
+            }
+            continue;
+        }
+        state.inside[i] = clipEyeInside[i] != 0;
+        const ivec2 pixel = ivec2(gl_FragCoord.xy);
+        const ivec4 rect = clipLayerRect[i];
+        if (any(lessThan(pixel, rect.xy)) || any(greaterThanEqual(pixel, rect.zw))) continue;
+        state.next[i] = clipLayerFirst[i];
+        state.last[i] = clipLayerFirst[i] + clipLayerCount[i];
+        if (clipTechnique[i] == CLIP_DEPTH_PAIR &&
+            layerT(ray, ndc, clipLayerFirst[i]) >= NO_CROSSING &&
+            layerT(ray, ndc, clipLayerFirst[i] + 1) < NO_CROSSING) {
+            // A back face but no front face: the eye is inside the (convex) object up to it.
+            state.inside[i] = true;
+            state.next[i] += 1;
+        }
+        state.nextT[i] = state.next[i] < state.last[i] ? layerT(ray, ndc, state.next[i]) : NO_CROSSING;
+    }
+    return state;
+}
+
+// Step the depth objects past every crossing at or before t.
+void advanceClip(inout ClipState state, VoxelRay ray, vec2 ndc, float t)
+{
+    for (int i = 0; i < CLIP_COUNT; ++i) {
+        while (state.nextT[i] <= t) {
+            state.inside[i] = !state.inside[i];
+            state.next[i] += 1;
+            state.nextT[i] = state.next[i] < state.last[i] ? layerT(ray, ndc, state.next[i])
+                                                           : NO_CROSSING;
+        }
+    }
+}
+
+bool insideObject(ClipState state, int i, float t, vec3 voxel)
+{
+    if (clipTechnique[i] < CLIP_VOXEL_BINARY) return state.inside[i];
+    if (!(t >= state.boxIn[i] && t < state.boxOut[i])) return false;
+    const vec3 coordinate = (clipTextureFromVoxel[i] * vec4(voxel, 1.0)).xyz;
+    return texture(clipVolumes[i], coordinate).r > 0.5;
+}
+
+bool clipVisible(ClipState state, float t, vec3 voxel)
+{
+    bool region = insideObject(state, 0, t, voxel);
+    for (int i = 1; i < CLIP_COUNT; ++i) {
+        const bool inside = insideObject(state, i, t, voxel);
+        if (clipOperation[i] == CLIP_UNION) region = region || inside;
+        else if (clipOperation[i] == CLIP_INTERSECTION) region = region && inside;
+        else region = region && !inside;
+    }
+    return (clipProbe != 0) == region;
+}
+
+// Past t, where visibility can change next: the nearest pending crossing of a depth object or
+// box entry of a voxel object; t itself while a voxel object's box holds t (it can change at
+// every sample there).
+float nextClipChange(ClipState state, float t)
+{
+    float change = NO_CROSSING;
+    for (int i = 0; i < CLIP_COUNT; ++i) {
+        if (clipTechnique[i] < CLIP_VOXEL_BINARY) {
+            change = min(change, state.nextT[i]);
+        } else if (t < state.boxIn[i]) {
+            change = min(change, state.boxIn[i]);
+        } else if (t < state.boxOut[i]) {
+            return t;
+        }
+    }
+    return change;
+}

@@ -1,0 +1,388 @@
+#include "ClipRenderer.h"
+
+#include "volclip/gl/Program.h"
+#include "volclip/io/Error.h"
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/type_ptr.hpp>
+
+#include <string>
+
+namespace volclip::render {
+
+namespace {
+
+/// Pixels (x0, y0, x1, y1) the projection of a box can cover; the whole viewport when part of
+/// the box is at or behind the eye.
+glm::ivec4 screenRect(const glm::dmat4& clipFromObject, const glm::dvec3& low,
+                      const glm::dvec3& high, glm::ivec2 size)
+{
+    glm::dvec2 lo(1e300);
+    glm::dvec2 hi(-1e300);
+    for (int corner = 0; corner < 8; ++corner) {
+        const glm::dvec3 p{(corner & 1) ? high.x : low.x, (corner & 2) ? high.y : low.y,
+                           (corner & 4) ? high.z : low.z};
+        const glm::dvec4 clip = clipFromObject * glm::dvec4(p, 1.0);
+        if (clip.w <= 1e-9) return {0, 0, size.x, size.y};
+        const glm::dvec2 window = (glm::dvec2(clip) / clip.w * 0.5 + 0.5) * glm::dvec2(size);
+        lo = glm::min(lo, window);
+        hi = glm::max(hi, window);
+    }
+    // One pixel of margin for rasterization at the rectangle's edge.
+    const glm::ivec2 first = glm::clamp(glm::ivec2(glm::floor(lo)) - 1, glm::ivec2(0), size);
+    const glm::ivec2 last = glm::clamp(glm::ivec2(glm::ceil(hi)) + 1, glm::ivec2(0), size);
+    return {first.x, first.y, last.x, last.y};
+}
+
+int shaderTechnique(ClipTechnique technique)
+{
+    // The CLIP_* numbers of clip.glsl.
+    switch (technique) {
+    case ClipTechnique::DepthSingle: return 0;
+    case ClipTechnique::DepthPair: return 1;
+    case ClipTechnique::DepthPeel: return 2;
+    case ClipTechnique::VoxelBinary: return 3;
+    case ClipTechnique::VoxelDistance: return 4;
+    }
+    return 2;
+}
+
+int shaderOperation(ClipOperation operation)
+{
+    switch (operation) {
+    case ClipOperation::Union: return 0;
+    case ClipOperation::Intersection: return 1;
+    case ClipOperation::Difference: return 2;
+    }
+    return 0;
+}
+
+GLint location(GLuint program, const std::string& name)
+{
+    return glGetUniformLocation(program, name.c_str());
+}
+
+} // namespace
+
+void ClipRenderer::setClipSet(const ClipSet& clips)
+{
+    VOLCLIP_CHECK(int(clips.objects.size()) <= kMaxClipObjects);
+    clips_ = clips;
+    gpu_.clear();
+    gpu_.resize(clips.objects.size());
+    for (std::size_t i = 0; i < clips.objects.size(); ++i) {
+        const ClipObject& object = clips.objects[i];
+        GpuObject& gpu = gpu_[i];
+        if (isDepthTechnique(object.technique)) {
+            if (!object.mesh || object.mesh->triangles.empty())
+                throw Error(std::string(clipTechniqueName(object.technique)) +
+                            " needs a clip mesh with triangles");
+            const io::Mesh& mesh = *object.mesh;
+            gpu.positions = gl::createBuffer();
+            glNamedBufferStorage(gpu.positions.id(), GLsizeiptr(mesh.positions.size() * sizeof(glm::vec3)),
+                                 mesh.positions.data(), 0);
+            gpu.triangles = gl::createBuffer();
+            glNamedBufferStorage(gpu.triangles.id(), GLsizeiptr(mesh.triangles.size() * sizeof(glm::uvec3)),
+                                 mesh.triangles.data(), 0);
+            gpu.indexCount = GLsizei(mesh.triangles.size() * 3);
+            gpu.vertexArray = gl::createVertexArray();
+            const GLuint vao = gpu.vertexArray.id();
+            glVertexArrayVertexBuffer(vao, 0, gpu.positions.id(), 0, sizeof(glm::vec3));
+            glVertexArrayElementBuffer(vao, gpu.triangles.id());
+            glEnableVertexArrayAttrib(vao, 0);
+            glVertexArrayAttribFormat(vao, 0, 3, GL_FLOAT, GL_FALSE, 0);
+            glVertexArrayAttribBinding(vao, 0, 0);
+            gpu.intersector = std::make_unique<RayMeshIntersector>(mesh);
+            gpu.boxLow = glm::dvec3(mesh.positions.front());
+            gpu.boxHigh = gpu.boxLow;
+            for (const glm::vec3& p : mesh.positions) {
+                gpu.boxLow = glm::min(gpu.boxLow, glm::dvec3(p));
+                gpu.boxHigh = glm::max(gpu.boxHigh, glm::dvec3(p));
+            }
+        } else {
+            if (!object.volume || object.volume->values.empty())
+                throw Error(std::string(clipTechniqueName(object.technique)) +
+                            " needs a clip volume");
+            const ClipVolume& volume = *object.volume;
+            const glm::ivec3 dims = volume.grid.dims;
+            gpu.volume = gl::createTexture(GL_TEXTURE_3D);
+            glTextureStorage3D(gpu.volume.id(), 1, GL_R8, dims.x, dims.y, dims.z);
+            glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+            glTextureSubImage3D(gpu.volume.id(), 0, 0, 0, 0, dims.x, dims.y, dims.z, GL_RED,
+                                GL_UNSIGNED_BYTE, volume.values.data());
+            // §6: nearest sampling for the binary volume, trilinear for the distance field.
+            const GLint filter = object.technique == ClipTechnique::VoxelBinary ? GL_NEAREST : GL_LINEAR;
+            glTextureParameteri(gpu.volume.id(), GL_TEXTURE_MIN_FILTER, filter);
+            glTextureParameteri(gpu.volume.id(), GL_TEXTURE_MAG_FILTER, filter);
+            // Outside the clip volume's box is outside the clip object.
+            const float border[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+            glTextureParameterfv(gpu.volume.id(), GL_TEXTURE_BORDER_COLOR, border);
+            for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
+                glTextureParameteri(gpu.volume.id(), wrap, GL_CLAMP_TO_BORDER);
+            // The box of the voxels above 0.5, grown by one voxel for trilinear neighbours:
+            // outside it the clip volume is outside everywhere, and no lookup is needed.
+            glm::ivec3 lo = dims;
+            glm::ivec3 hi(-1);
+            for (int z = 0; z < dims.z; ++z)
+                for (int y = 0; y < dims.y; ++y) {
+                    const std::uint8_t* row = &volume.values[volume.grid.index(0, y, z)];
+                    for (int x = 0; x < dims.x; ++x)
+                        if (row[x] >= 128) {
+                            lo = glm::min(lo, glm::ivec3(x, y, z));
+                            hi = glm::max(hi, glm::ivec3(x, y, z));
+                        }
+                }
+            if (glm::all(glm::lessThanEqual(lo, hi))) {
+                gpu.insideLow = glm::vec3(lo - 1) / glm::vec3(dims);
+                gpu.insideHigh = glm::vec3(hi + 2) / glm::vec3(dims);
+            }
+        }
+    }
+    gl::throwOnGlError("uploading clip objects");
+    if (!layerProgram_ && !clips.objects.empty()) {
+        layerProgram_ = gl::buildProgram(
+            {{GL_VERTEX_SHADER, "clip_layer.vert"}, {GL_FRAGMENT_SHADER, "clip_layer.frag"}}, {});
+        fragmentsProgram_ = gl::buildProgram({{GL_VERTEX_SHADER, "clip_layer.vert"},
+                                              {GL_FRAGMENT_SHADER, "clip_fragments.frag"}},
+                                             {});
+        depthComplexity_ = gl::createBuffer();
+        glNamedBufferStorage(depthComplexity_.id(), sizeof(GLuint), nullptr,
+                             GL_DYNAMIC_STORAGE_BIT);
+    }
+    // The sort's local array is sized by the cap.
+    sortProgram_ = gl::buildProgram({{GL_COMPUTE_SHADER, "clip_sort.comp"}},
+                                    {"MAX_LAYERS " + std::to_string(clips.maxPeelLayers)});
+}
+
+int ClipRenderer::layerCapacity(const ClipObject& object) const
+{
+    switch (object.technique) {
+    case ClipTechnique::DepthSingle: return 1;
+    case ClipTechnique::DepthPair: return 2;
+    case ClipTechnique::DepthPeel: return clips_.maxPeelLayers;
+    default: return 0;
+    }
+}
+
+void ClipRenderer::ensureTargets(glm::ivec2 size, int layers)
+{
+    if (size != size_) {
+        framebuffer_ = gl::createFramebuffer();
+        nearest_ = gl::createTexture(GL_TEXTURE_2D);
+        glTextureStorage2D(nearest_.id(), 1, GL_R32F, size.x, size.y);
+        glNamedFramebufferTexture(framebuffer_.id(), GL_COLOR_ATTACHMENT0, nearest_.id(), 0);
+        fragmentCounts_ = gl::createTexture(GL_TEXTURE_2D);
+        glTextureStorage2D(fragmentCounts_.id(), 1, GL_R32UI, size.x, size.y);
+        depthBuffer_ = gl::createRenderbuffer();
+        glNamedRenderbufferStorage(depthBuffer_.id(), GL_DEPTH_COMPONENT32F, size.x, size.y);
+        glNamedFramebufferRenderbuffer(framebuffer_.id(), GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
+                                       depthBuffer_.id());
+        layersAllocated_ = 0;
+        size_ = size;
+    }
+    if (layers > layersAllocated_) {
+        layers_ = gl::createTexture(GL_TEXTURE_2D_ARRAY);
+        glTextureStorage3D(layers_.id(), 1, GL_R32F, size.x, size.y, layers);
+        glTextureParameteri(layers_.id(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+        glTextureParameteri(layers_.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+        layersAllocated_ = layers;
+    }
+}
+
+void ClipRenderer::renderLayer(const GpuObject& gpu, const glm::mat4& clipFromObject, GLenum cull,
+                               bool frontIsClockwise)
+{
+    const float noCrossing = 1.0f;
+    const float farDepth = 1.0f;
+    glClearNamedFramebufferfv(framebuffer_.id(), GL_COLOR, 0, &noCrossing);
+    glClearNamedFramebufferfv(framebuffer_.id(), GL_DEPTH, 0, &farDepth);
+    const GLuint program = layerProgram_.id();
+    glProgramUniformMatrix4fv(program, location(program, "clipFromObject"), 1, GL_FALSE,
+                              glm::value_ptr(clipFromObject));
+    if (cull == GL_NONE) {
+        glDisable(GL_CULL_FACE);
+    } else {
+        glEnable(GL_CULL_FACE);
+        glCullFace(cull);
+    }
+    glFrontFace(frontIsClockwise ? GL_CW : GL_CCW);
+    glBindVertexArray(gpu.vertexArray.id());
+    glDrawElements(GL_TRIANGLES, gpu.indexCount, GL_UNSIGNED_INT, nullptr);
+}
+
+void ClipRenderer::peelInOnePass(const GpuObject& gpu, const glm::mat4& clipFromObject,
+                                 const glm::ivec4& rect, int layerFirst, int& layers)
+{
+    const GLuint zero = 0;
+    glClearTexSubImage(fragmentCounts_.id(), 0, rect.x, rect.y, 0, rect.z - rect.x,
+                       rect.w - rect.y, 1, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+    glNamedBufferSubData(depthComplexity_.id(), 0, sizeof(GLuint), &zero);
+    const GLuint program = fragmentsProgram_.id();
+    glUseProgram(program);
+    glProgramUniformMatrix4fv(program, location(program, "clipFromObject"), 1, GL_FALSE,
+                              glm::value_ptr(clipFromObject));
+    glProgramUniform1i(program, location(program, "layerFirst"), layerFirst);
+    glProgramUniform1i(program, location(program, "layerCap"), clips_.maxPeelLayers);
+    glBindImageTexture(0, fragmentCounts_.id(), 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
+    glBindImageTexture(1, layers_.id(), 0, GL_TRUE, 0, GL_READ_WRITE, GL_R32F);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, depthComplexity_.id());
+    // Every fragment counts, front or back facing, hidden or not.
+    glDisable(GL_DEPTH_TEST);
+    glDisable(GL_CULL_FACE);
+    glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+    glBindVertexArray(gpu.vertexArray.id());
+    glDrawElements(GL_TRIANGLES, gpu.indexCount, GL_UNSIGNED_INT, nullptr);
+    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    glEnable(GL_DEPTH_TEST);
+    glMemoryBarrier(GL_SHADER_IMAGE_ACCESS_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
+    GLuint maxFragments = 0;
+    glGetNamedBufferSubData(depthComplexity_.id(), 0, sizeof(GLuint), &maxFragments);
+    if (int(maxFragments) > clips_.maxPeelLayers) capReached_ = true;
+    layers = std::min(int(maxFragments), clips_.maxPeelLayers);
+    if (layers > 0) {
+        const GLuint sort = sortProgram_.id();
+        glUseProgram(sort);
+        glProgramUniform4i(sort, location(sort, "rect"), rect.x, rect.y, rect.z, rect.w);
+        glProgramUniform1i(sort, location(sort, "layerFirst"), layerFirst);
+        glProgramUniform1i(sort, location(sort, "layerCount"), layers);
+        glDispatchCompute(GLuint((rect.z - rect.x + 7) / 8), GLuint((rect.w - rect.y + 7) / 8), 1);
+    }
+    glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
+    glUseProgram(layerProgram_.id());
+}
+
+void ClipRenderer::prepare(const glm::dmat4& clipFromWorld, const glm::dvec3& eyeWorld,
+                           glm::ivec2 size)
+{
+    const std::size_t count = clips_.objects.size();
+    layerFirst_.assign(count, 0);
+    layerCount_.assign(count, 0);
+    eyeInside_.assign(count, 0);
+    layerRect_.assign(count, glm::ivec4(0));
+    capReached_ = false;
+    int totalLayers = 0;
+    for (const ClipObject& object : clips_.objects) totalLayers += layerCapacity(object);
+    if (totalLayers == 0) return;
+
+    GLint previousFramebuffer = 0;
+    glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &previousFramebuffer);
+    ensureTargets(size, totalLayers);
+    glBindFramebuffer(GL_FRAMEBUFFER, framebuffer_.id());
+    glViewport(0, 0, size.x, size.y);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glDepthMask(GL_TRUE);
+    // Surfaces between the eye and the near plane still count for the parity: clamp them to
+    // the near plane instead of clipping them away.
+    glEnable(GL_DEPTH_CLAMP);
+    glUseProgram(layerProgram_.id());
+
+    int nextLayer = 0;
+    for (std::size_t i = 0; i < count; ++i) {
+        const ClipObject& object = clips_.objects[i];
+        const int capacity = layerCapacity(object);
+        if (capacity == 0) continue;
+        const GpuObject& gpu = gpu_[i];
+        const glm::mat4 clipFromObject = glm::mat4(clipFromWorld * object.worldFromObject);
+        // Clears, rasterization and copies stay inside the object's screen rectangle.
+        const glm::ivec4 rect =
+            screenRect(clipFromWorld * object.worldFromObject, gpu.boxLow, gpu.boxHigh, size);
+        layerRect_[i] = rect;
+        if (rect.z <= rect.x || rect.w <= rect.y) continue;
+        glEnable(GL_SCISSOR_TEST);
+        glScissor(rect.x, rect.y, rect.z - rect.x, rect.w - rect.y);
+        // A mirroring transform turns counter-clockwise triangles clockwise.
+        const bool mirrored = glm::determinant(glm::dmat3(object.worldFromObject)) < 0.0;
+        layerFirst_[i] = nextLayer;
+        const auto keep = [&] {
+            glCopyImageSubData(nearest_.id(), GL_TEXTURE_2D, 0, rect.x, rect.y, 0,
+                               layers_.id(), GL_TEXTURE_2D_ARRAY, 0, rect.x, rect.y, nextLayer,
+                               rect.z - rect.x, rect.w - rect.y, 1);
+            ++nextLayer;
+            ++layerCount_[i];
+        };
+        if (object.technique == ClipTechnique::DepthSingle) {
+            renderLayer(gpu, clipFromObject, GL_NONE, mirrored);
+            keep();
+        } else if (object.technique == ClipTechnique::DepthPair) {
+            renderLayer(gpu, clipFromObject, GL_BACK, mirrored); // front faces
+            keep();
+            renderLayer(gpu, clipFromObject, GL_FRONT, mirrored); // back faces
+            keep();
+        } else {
+            const glm::dvec3 eyeObject =
+                glm::dvec3(glm::inverse(object.worldFromObject) * glm::dvec4(eyeWorld, 1.0));
+            eyeInside_[i] = gpu.intersector->contains(eyeObject) ? 1 : 0;
+            int layers = 0;
+            peelInOnePass(gpu, clipFromObject, rect, nextLayer, layers);
+            nextLayer += layers;
+            layerCount_[i] = layers;
+        }
+    }
+    glBindVertexArray(0);
+    glUseProgram(0);
+    glDisable(GL_SCISSOR_TEST);
+    glDisable(GL_DEPTH_CLAMP);
+    glDisable(GL_DEPTH_TEST);
+    glDisable(GL_CULL_FACE);
+    glFrontFace(GL_CCW);
+    glBindFramebuffer(GL_FRAMEBUFFER, GLuint(previousFramebuffer));
+    gl::throwOnGlError("rendering clip depth layers");
+}
+
+void ClipRenderer::bind(GLuint program, const io::Grid& volumeGrid) const
+{
+    const int count = int(clips_.objects.size());
+    glProgramUniform1i(program, location(program, "clipProbe"), clips_.mode == ClipMode::Probe ? 1 : 0);
+    for (int i = 0; i < count; ++i) {
+        const ClipObject& object = clips_.objects[std::size_t(i)];
+        const std::string index = "[" + std::to_string(i) + "]";
+        glProgramUniform1i(program, location(program, "clipTechnique" + index),
+                           shaderTechnique(object.technique));
+        glProgramUniform1i(program, location(program, "clipOperation" + index),
+                           shaderOperation(object.operation));
+        const std::size_t u = std::size_t(i);
+        glProgramUniform1i(program, location(program, "clipLayerFirst" + index),
+                           u < layerFirst_.size() ? layerFirst_[u] : 0);
+        glProgramUniform1i(program, location(program, "clipLayerCount" + index),
+                           u < layerCount_.size() ? layerCount_[u] : 0);
+        glProgramUniform1i(program, location(program, "clipEyeInside" + index),
+                           u < eyeInside_.size() ? eyeInside_[u] : 0);
+        const glm::ivec4 rect = u < layerRect_.size() ? layerRect_[u] : glm::ivec4(0);
+        glProgramUniform4i(program, location(program, "clipLayerRect" + index), rect.x, rect.y,
+                           rect.z, rect.w);
+        if (object.volume && !isDepthTechnique(object.technique)) {
+            const io::Grid& clipGrid = object.volume->grid;
+            // texture <- clip voxel <- object <- world <- volume voxel: the clip transform is
+            // part of one matrix, so moving the object never re-voxelizes (§6).
+            const glm::dmat4 textureFromClipVoxel =
+                glm::scale(glm::dmat4(1.0), 1.0 / glm::dvec3(clipGrid.dims)) *
+                glm::translate(glm::dmat4(1.0), glm::dvec3(0.5));
+            const glm::mat4 clipTextureFromVoxel = glm::mat4(
+                textureFromClipVoxel * clipGrid.voxelFromWorld() *
+                glm::inverse(object.worldFromObject) * volumeGrid.worldFromVoxel);
+            glProgramUniformMatrix4fv(program, location(program, "clipTextureFromVoxel" + index),
+                                      1, GL_FALSE, glm::value_ptr(clipTextureFromVoxel));
+            glBindTextureUnit(GLuint(4 + i), gpu_[u].volume.id());
+            glProgramUniform3fv(program, location(program, "clipInsideLow" + index), 1,
+                                glm::value_ptr(gpu_[u].insideLow));
+            glProgramUniform3fv(program, location(program, "clipInsideHigh" + index), 1,
+                                glm::value_ptr(gpu_[u].insideHigh));
+        }
+    }
+    if (layers_) glBindTextureUnit(3, layers_.id());
+}
+
+std::size_t ClipRenderer::gpuBytes() const
+{
+    // Nearest-layer target, depth buffer, fragment counts, and the layers.
+    std::size_t bytes = std::size_t(size_.x) * size_.y * 4 * (3 + std::size_t(layersAllocated_));
+    for (const ClipObject& object : clips_.objects) {
+        if (object.mesh)
+            bytes += object.mesh->positions.size() * 12 + object.mesh->triangles.size() * 12;
+        if (object.volume) bytes += object.volume->values.size();
+    }
+    return bytes;
+}
+
+} // namespace volclip::render

@@ -1,0 +1,83 @@
+#pragma once
+
+#include "volclip/gl/GlObject.h"
+#include "volclip/io/Grid.h"
+#include "volclip/render/ClipObject.h"
+#include "volclip/render/RayMeshIntersector.h"
+
+#include <glm/glm.hpp>
+
+#include <memory>
+#include <vector>
+
+namespace volclip::render {
+
+/// GPU side of the clip objects: mesh buffers and clip volume textures, the per-frame depth
+/// layers of the depth techniques, and the ray caster's clip uniforms. Needs a current context.
+class ClipRenderer {
+public:
+    /// Upload the objects' meshes and clip volumes (once per clip set, not per frame).
+    void setClipSet(const ClipSet& clips);
+    bool active() const { return !clips_.empty(); }
+    void setTransform(std::size_t object, const glm::dmat4& worldFromObject)
+    {
+        clips_.objects[object].worldFromObject = worldFromObject;
+    }
+
+    /// Render the depth layers of this frame at `size` (the ray caster's viewport) and leave
+    /// the previously bound draw framebuffer bound again.
+    void prepare(const glm::dmat4& clipFromWorld, const glm::dvec3& eyeWorld, glm::ivec2 size);
+
+    /// Set the clip uniforms of the ray caster program and bind the clip textures, for a volume
+    /// on `volumeGrid`.
+    void bind(GLuint program, const io::Grid& volumeGrid) const;
+
+    /// Layers each object had in the last frame (depth-peel: its depth complexity, capped) for each object in the last frame, and whether the cap ended
+    /// the peeling for any.
+    const std::vector<int>& layerCounts() const { return layerCount_; }
+    bool peelCapReached() const { return capReached_; }
+
+    std::size_t gpuBytes() const;
+
+private:
+    struct GpuObject {
+        gl::VertexArray vertexArray;
+        gl::Buffer positions;
+        gl::Buffer triangles;
+        GLsizei indexCount = 0;
+        gl::Texture volume;
+        glm::vec3 insideLow{1.0f};   // texture coordinates of the clip volume's inside box
+        glm::vec3 insideHigh{0.0f};
+        std::unique_ptr<RayMeshIntersector> intersector;
+        glm::dvec3 boxLow{0.0}; // the mesh's bounding box, object space
+        glm::dvec3 boxHigh{0.0};
+    };
+    int layerCapacity(const ClipObject& object) const;
+    void ensureTargets(glm::ivec2 size, int layers);
+    void renderLayer(const GpuObject& gpu, const glm::mat4& clipFromObject, GLenum cull,
+                     bool frontIsClockwise);
+
+    ClipSet clips_;
+    std::vector<GpuObject> gpu_;
+    std::vector<int> layerFirst_;
+    std::vector<int> layerCount_;
+    std::vector<int> eyeInside_;
+    std::vector<glm::ivec4> layerRect_;
+    bool capReached_ = false;
+    void peelInOnePass(const GpuObject& gpu, const glm::mat4& clipFromObject,
+                       const glm::ivec4& rect, int layerFirst, int& layers);
+
+    gl::Program layerProgram_;
+    gl::Program fragmentsProgram_;
+    gl::Program sortProgram_;
+    gl::Texture fragmentCounts_;
+    gl::Buffer depthComplexity_;
+    gl::Framebuffer framebuffer_;
+    gl::Texture nearest_;
+    gl::Renderbuffer depthBuffer_;
+    gl::Texture layers_;
+    glm::ivec2 size_{0};
+    int layersAllocated_ = 0;
+};
+
+} // namespace volclip::render

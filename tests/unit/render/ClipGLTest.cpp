@@ -1,0 +1,264 @@
+#include "ImageCompare.h"
+#include "TestData.h"
+
+#include "volclip/gl/Context.h"
+#include "volclip/io/Phantom.h"
+#include "volclip/reference/ReferenceRenderer.h"
+#include "volclip/render/RayCaster.h"
+#include "volclip/segmentation/ClipField.h"
+#include "volclip/segmentation/Shape.h"
+
+#include <glm/gtc/constants.hpp>
+#include <gtest/gtest.h>
+
+using namespace volclip;
+using namespace volclip::render;
+
+namespace {
+
+/// A closed, outward torus around the z axis: concave, depth complexity 4.
+io::Mesh torus(const glm::dvec3& centre, double major, double minor, int segments = 96)
+{
+    io::Mesh mesh;
+    const int rings = segments / 2;
+    for (int i = 0; i < segments; ++i)
+        for (int j = 0; j < rings; ++j) {
+            const double u = 2.0 * glm::pi<double>() * i / segments;
+            const double v = 2.0 * glm::pi<double>() * j / rings;
+            const double r = major + minor * std::cos(v);
+            mesh.positions.push_back(
+                glm::vec3(centre + glm::dvec3(r * std::cos(u), r * std::sin(u), minor * std::sin(v))));
+        }
+    for (int i = 0; i < segments; ++i)
+        for (int j = 0; j < rings; ++j) {
+            const auto index = [&](int a, int b) {
+                return unsigned((a % segments) * rings + (b % rings));
+            };
+            const unsigned p00 = index(i, j), p10 = index(i + 1, j);
+            const unsigned p01 = index(i, j + 1), p11 = index(i + 1, j + 1);
+            mesh.triangles.push_back({p00, p10, p11});
+            mesh.triangles.push_back({p00, p11, p01});
+        }
+    return mesh;
+}
+
+std::shared_ptr<const ClipVolume> clipVolumeOf(const segmentation::Shape& shape, const io::Grid& like,
+                                               int resolution, bool distance)
+{
+    const io::Grid grid = segmentation::gridWithResolution(like, resolution);
+    const glm::dvec3 spacing = grid.spacingMm();
+    const auto field = segmentation::distanceFromShape(shape, grid, float(4.0 * spacing.x));
+    const auto clip = segmentation::clipFieldFrom(
+        field, distance ? segmentation::ClipFieldKind::Distance : segmentation::ClipFieldKind::Binary);
+    return std::make_shared<ClipVolume>(ClipVolume{clip.grid, clip.values, distance});
+}
+
+ClipSet single(ClipTechnique technique, ClipMode mode, std::shared_ptr<const io::Mesh> mesh,
+               std::shared_ptr<const ClipVolume> volume = nullptr)
+{
+    ClipSet set;
+    set.mode = mode;
+    ClipObject object;
+    object.technique = technique;
+    object.mesh = std::move(mesh);
+    object.volume = std::move(volume);
+    set.objects.push_back(object);
+    return set;
+}
+
+class ClipGLTest : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        context_ = gl::createHeadlessContext();
+        tf_ = transferFunctionPreset("mr-default", {volume_.minValue, volume_.maxValue});
+        camera_ = OrbitCamera::framing(volume_.grid);
+        camera_.azimuthDeg = 35.0;
+        camera_.elevationDeg = 25.0;
+        settings_.size = {128, 128};
+    }
+
+    io::Image gpu(const ClipSet& clips)
+    {
+        RayCaster rayCaster(volume_);
+        rayCaster.setTransferFunction(tf_);
+        rayCaster.setClipSet(clips);
+        return rayCaster.render(camera_, settings_);
+    }
+    io::Image reference(const ClipSet& clips,
+                        reference::ReferenceClipping how = reference::ReferenceClipping::AsTechniques)
+    {
+        return reference::renderReference(volume_, tf_, camera_, settings_, clips, how);
+    }
+    double psnr(const io::Image& a, const io::Image& b) { return test::compareImages(a, b, 8).psnrDb; }
+
+    const io::Phantom phantom_ = io::makePhantom(64);
+    const io::Volume& volume_ = phantom_.volume;
+    std::unique_ptr<gl::Context> context_;
+    TransferFunction tf_;
+    OrbitCamera camera_;
+    RenderSettings settings_;
+    // The phantom's head is centred on the world origin, 32 mm in radius; both objects reach
+    // out of it, so cutting them away shows.
+    const segmentation::Shape sphere_ = segmentation::Shape::parse("sphere:10,14,12,18");
+    const segmentation::Shape cube_ = segmentation::Shape::parse("box:-6,-2,-4,26,28,24");
+};
+
+} // namespace
+
+TEST_F(ClipGLTest, DepthPeelIsExactForConvexAndConcaveMeshes)
+{
+    const auto sphereMesh = std::make_shared<io::Mesh>(sphere_.mesh(48));
+    const auto torusMesh = std::make_shared<io::Mesh>(torus({0, 0, 4}, 16.0, 7.0));
+    for (const auto& [name, mesh] : {std::pair{"sphere", sphereMesh}, std::pair{"torus", torusMesh}})
+        for (ClipMode mode : {ClipMode::Probe, ClipMode::Cut}) {
+            const ClipSet clips = single(ClipTechnique::DepthPeel, mode, mesh);
+            const io::Image expected = reference(clips);
+            const io::Image actual = gpu(clips);
+            const std::string label =
+                std::string("peel-") + name + (mode == ClipMode::Probe ? "-probe" : "-cut");
+            EXPECT_GT(test::coverage(expected), 0.05) << label;
+            VOLCLIP_EXPECT_IMAGES_CLOSE(label, actual, expected, 35.0);
+        }
+}
+
+TEST_F(ClipGLTest, DepthPairIsExactForConvexMeshesButNotForATorus)
+{
+    const auto sphereMesh = std::make_shared<io::Mesh>(sphere_.mesh(48));
+    for (ClipMode mode : {ClipMode::Probe, ClipMode::Cut}) {
+        const ClipSet clips = single(ClipTechnique::DepthPair, mode, sphereMesh);
+        VOLCLIP_EXPECT_IMAGES_CLOSE(mode == ClipMode::Probe ? "pair-probe" : "pair-cut", gpu(clips),
+                                    reference(clips), 35.0);
+    }
+    // The paper's own limit: two depth layers cannot describe a torus seen at an angle.
+    const auto torusMesh = std::make_shared<io::Mesh>(torus({0, 0, 4}, 16.0, 7.0));
+    const ClipSet pair = single(ClipTechnique::DepthPair, ClipMode::Probe, torusMesh);
+    const ClipSet peel = single(ClipTechnique::DepthPeel, ClipMode::Probe, torusMesh);
+    const io::Image exact = reference(peel);
+    EXPECT_LT(psnr(gpu(pair), exact) + 5.0, psnr(gpu(peel), exact));
+}
+
+TEST_F(ClipGLTest, DepthSingleIsWrongBehindACube)
+{
+    // Fig. 7h: one depth layer keeps everything behind the cube's front faces.
+    const auto cubeMesh = std::make_shared<io::Mesh>(cube_.mesh());
+    const ClipSet singleProbe = single(ClipTechnique::DepthSingle, ClipMode::Probe, cubeMesh);
+    const ClipSet pairProbe = single(ClipTechnique::DepthPair, ClipMode::Probe, cubeMesh);
+    const io::Image exact = reference(pairProbe);
+    const double singlePsnr = psnr(gpu(singleProbe), exact);
+    const double pairPsnr = psnr(gpu(pairProbe), exact);
+    std::cout << "[ artefact ] cube probe: depth-single " << singlePsnr << " dB, depth-pair "
+              << pairPsnr << " dB\n";
+    EXPECT_GE(pairPsnr, 35.0);
+    EXPECT_LT(singlePsnr, pairPsnr - 10.0);
+}
+
+TEST_F(ClipGLTest, VoxelTechniquesMatchTheirReferenceLookups)
+{
+    for (bool distance : {false, true})
+        for (ClipMode mode : {ClipMode::Probe, ClipMode::Cut}) {
+            const ClipSet clips = single(distance ? ClipTechnique::VoxelDistance : ClipTechnique::VoxelBinary,
+                                         mode, nullptr, clipVolumeOf(sphere_, volume_.grid, 48, distance));
+            const std::string label = std::string(distance ? "voxel-distance" : "voxel-binary") +
+                                      (mode == ClipMode::Probe ? "-probe" : "-cut");
+            VOLCLIP_EXPECT_IMAGES_CLOSE(label, gpu(clips), reference(clips), 35.0);
+        }
+}
+
+TEST_F(ClipGLTest, NearestBinaryVolumeErrsMoreThanTheDistanceField)
+{
+    // Fig. 7a/b: at the same clip resolution the binary volume's staircase is further from the
+    // exact sphere than the trilinear distance field's smooth surface.
+    const auto sphereMesh = std::make_shared<io::Mesh>(sphere_.mesh(96));
+    ClipSet binary = single(ClipTechnique::VoxelBinary, ClipMode::Cut, sphereMesh,
+                            clipVolumeOf(sphere_, volume_.grid, 24, false));
+    ClipSet distance = single(ClipTechnique::VoxelDistance, ClipMode::Cut, sphereMesh,
+                              clipVolumeOf(sphere_, volume_.grid, 24, true));
+    const io::Image exact = reference(distance, reference::ReferenceClipping::ExactMeshes);
+    const double binaryPsnr = psnr(gpu(binary), exact);
+    const double distancePsnr = psnr(gpu(distance), exact);
+    std::cout << "[ artefact ] sphere cut at 24^3: voxel-binary " << binaryPsnr
+              << " dB, voxel-distance " << distancePsnr << " dB\n";
+    EXPECT_LT(binaryPsnr + 3.0, distancePsnr);
+}
+
+TEST_F(ClipGLTest, DistanceFieldRoundsTheCornersOfACube)
+{
+    // Fig. 8: where the 0.5 level of the trilinear distance field crosses the cube's diagonal
+    // lies inside the corner, while across a face it is where the face is.
+    const io::Grid grid = segmentation::gridWithResolution(volume_.grid, 24);
+    const float band = float(4.0 * grid.spacingMm().x);
+    const auto clip = segmentation::clipFieldFrom(segmentation::distanceFromShape(cube_, grid, band),
+                                                  segmentation::ClipFieldKind::Distance);
+    const auto field = [&](const glm::dvec3& world) {
+        // Trilinear at a world point, as GL_LINEAR samples it.
+        const glm::dvec3 u = glm::dvec3(grid.voxelFromWorld() * glm::dvec4(world, 1.0));
+        const glm::ivec3 base{glm::floor(u)};
+        const glm::dvec3 w = u - glm::floor(u);
+        double value = 0.0;
+        for (int corner = 0; corner < 8; ++corner) {
+            const glm::ivec3 o{corner & 1, (corner >> 1) & 1, (corner >> 2) & 1};
+            const glm::ivec3 i = glm::clamp(base + o, glm::ivec3(0), grid.dims - 1);
+            value += (o.x ? w.x : 1 - w.x) * (o.y ? w.y : 1 - w.y) * (o.z ? w.z : 1 - w.z) *
+                     clip.values[grid.index(i.x, i.y, i.z)] / 255.0;
+        }
+        return value;
+    };
+    const auto crossing = [&](const glm::dvec3& inside, const glm::dvec3& outside) {
+        // Distance from `outside` to where the field rises through 0.5 along the segment.
+        for (double s = 0.0; s <= 1.0; s += 1e-4)
+            if (field(glm::mix(outside, inside, s)) > 0.5) return s * glm::length(inside - outside);
+        return glm::length(inside - outside);
+    };
+    const glm::dvec3 corner = cube_.boxMax;
+    const glm::dvec3 diagonal = glm::normalize(glm::dvec3(1.0));
+    const double h = grid.spacingMm().x;
+    const double cornerInset = crossing(corner - 2.0 * h * diagonal, corner + 2.0 * h * diagonal) - 2.0 * h;
+    const glm::dvec3 faceCentre{0.5 * (cube_.boxMin.x + cube_.boxMax.x), 0.5 * (cube_.boxMin.y + cube_.boxMax.y), cube_.boxMax.z};
+    const double faceInset = crossing(faceCentre - glm::dvec3(0, 0, 2 * h), faceCentre + glm::dvec3(0, 0, 2 * h)) - 2.0 * h;
+    std::cout << "[ artefact ] cube corner inset " << cornerInset / h << " voxels, face " << faceInset / h << "\n";
+    EXPECT_LT(std::abs(faceInset), 0.25 * h);
+    EXPECT_GT(cornerInset, 0.3 * h);
+}
+
+TEST_F(ClipGLTest, MovingTheClipObjectNeedsNoNewGeometry)
+{
+    // §6: the affine transform moves the clip object; rendering it equals clipping with a
+    // mesh or field built at the new place.
+    const auto mesh = std::make_shared<io::Mesh>(sphere_.mesh(48));
+    const glm::dmat4 move = transformAboutCentre(sphere_.centre, {-9.0, 5.0, -6.0}, {10, 20, 30}, 0.8);
+    const segmentation::Shape moved = segmentation::Shape::parse("sphere:1,19,6,14.4");
+    for (ClipTechnique technique : {ClipTechnique::DepthPeel, ClipTechnique::VoxelDistance}) {
+        ClipSet clips = single(technique, ClipMode::Cut, mesh, clipVolumeOf(sphere_, volume_.grid, 48, true));
+        RayCaster rayCaster(volume_);
+        rayCaster.setTransferFunction(tf_);
+        rayCaster.setClipSet(clips);
+        const io::Image before = rayCaster.render(camera_, settings_);
+        rayCaster.setClipTransform(0, move);
+        const io::Image after = rayCaster.render(camera_, settings_);
+        const ClipSet rebuilt = single(technique, ClipMode::Cut, std::make_shared<io::Mesh>(moved.mesh(48)),
+                                       clipVolumeOf(moved, volume_.grid, 48, true));
+        const io::Image expected = reference(rebuilt, reference::ReferenceClipping::ExactMeshes);
+        EXPECT_LT(psnr(before, expected), 30.0) << "the move must change the picture";
+        // The field was resampled at the new place for `expected`; 30 dB allows for that.
+        VOLCLIP_EXPECT_IMAGES_CLOSE(std::string("moved-") + clipTechniqueName(technique), after, expected, 30.0);
+    }
+}
+
+TEST_F(ClipGLTest, CsgCombinesClipObjects)
+{
+    const auto sphereMesh = std::make_shared<io::Mesh>(sphere_.mesh(48));
+    const auto cubeMesh = std::make_shared<io::Mesh>(cube_.mesh());
+    for (ClipOperation operation : {ClipOperation::Union, ClipOperation::Intersection, ClipOperation::Difference}) {
+        ClipSet clips = single(ClipTechnique::DepthPeel, ClipMode::Probe, cubeMesh);
+        ClipObject second;
+        second.technique = ClipTechnique::VoxelDistance;
+        second.operation = operation;
+        second.mesh = sphereMesh;
+        second.volume = clipVolumeOf(sphere_, volume_.grid, 64, true);
+        clips.objects.push_back(second);
+        const io::Image expected = reference(clips);
+        EXPECT_GT(test::coverage(expected), 0.01);
+        VOLCLIP_EXPECT_IMAGES_CLOSE("csg-" + std::to_string(int(operation)), gpu(clips), expected, 35.0);
+    }
+}
