@@ -156,11 +156,16 @@ CommandRunner addBenchCommand(CLI::App& root)
                 for (const char* mode : {"probe", "cut"}) {
                     clip.technique = technique;
                     clip.mode = mode;
+                    // The ratio is over a no-clip run right before, so slow drifts of a shared
+                    // machine do not land on one row.
+                    rayCaster.setClipSet({});
+                    const double baseline =
+                        medianFps(rayCaster, scene, options->frames, options->azimuthStepDeg);
                     rayCaster.setClipSet(buildClipSet(clip, scene.volume));
                     const double fps =
                         medianFps(rayCaster, scene, options->frames, options->azimuthStepDeg);
                     rows.push_back({std::string(technique) + "-" + mode, "volclip", "raycast",
-                                    scene.settings.size, options->frames, fps, fps / noClipFps});
+                                    scene.settings.size, options->frames, fps, fps / baseline});
                 }
             rayCaster.setClipSet({});
         }

@@ -90,6 +90,16 @@ void addClipOptions(CLI::App& command, ClipOptions& options)
                        "fraction of a label surface's triangles kept for clipping (default: "
                        "automatic)")
         ->check(CLI::Range(0.001, 1.0));
+    command.add_option("--clip-shading", options.surfaceShading,
+                       "light the cut face with the clip surface's normal (on, default) or the "
+                       "volume gradient (off)")
+        ->check(CLI::IsMember({"on", "off"}));
+    command.add_option("--clip-overlay", options.overlay,
+                       "draw the clip mesh as a translucent surface (on|off, default off)")
+        ->check(CLI::IsMember({"on", "off"}));
+    command.add_option("--clip-overlay-opacity", options.overlayOpacity,
+                       "opacity of the clip overlay (default 0.3)")
+        ->check(CLI::Range(0.01, 1.0));
     command.add_option("--clip-peel-layers", options.peelLayers,
                        "depth-peel: most layers per pixel (default 16)")
         ->check(CLI::Range(2, 64));
@@ -103,6 +113,8 @@ render::ClipSet buildClipSet(const ClipOptions& options, const io::Volume& volum
     const bool voxel = !render::isDepthTechnique(technique);
     clips.mode = options.mode == "probe" ? render::ClipMode::Probe : render::ClipMode::Cut;
     clips.maxPeelLayers = options.peelLayers;
+    clips.surfaceShadingVoxels = options.surfaceShading == "on" ? 3.0f : 0.0f;
+    clips.overlayOpacity = options.overlay == "on" ? options.overlayOpacity : 0.0f;
     const io::Grid clipGrid = options.resolution > 0
                                   ? segmentation::gridWithResolution(volume.grid, options.resolution)
                                   : volume.grid;

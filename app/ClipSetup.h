@@ -32,6 +32,9 @@ struct ClipOptions {
     int resolution = 0;        // 0: the volume's grid
     int peelLayers = render::kDefaultPeelLayers;
     int smooth = 20;
+    std::string surfaceShading = "on";
+    std::string overlay = "off";
+    float overlayOpacity = 0.3f;
     /// Fraction of the triangles of a label surface kept for clipping; 0: automatic (at most
     /// kAutomaticClipTriangles for surfaces small enough to decimate quickly).
     double decimate = 0.0;

@@ -5,17 +5,23 @@
 // complexity costs one rasterization; clip_sort.comp then orders each pixel's layers.
 layout(binding = 0, r32ui) uniform coherent uimage2D fragmentCounts;
 layout(binding = 1, r32f) uniform writeonly image2DArray layerImage;
+layout(binding = 2, rgba16f) uniform writeonly image2DArray normalImage;
 layout(std430, binding = 0) buffer DepthComplexity {
     uint maxFragments;
 };
 uniform int layerFirst;
 uniform int layerCap;
+in vec3 positionWorld;
 
 void main()
 {
     const ivec2 pixel = ivec2(gl_FragCoord.xy);
     const uint slot = imageAtomicAdd(fragmentCounts, pixel, 1u);
     atomicMax(maxFragments, slot + 1u);
-    if (slot < uint(layerCap))
+    // Computed before the branch: derivatives need the whole quad.
+    const vec3 normal = normalize(cross(dFdx(positionWorld), dFdy(positionWorld)));
+    if (slot < uint(layerCap)) {
         imageStore(layerImage, ivec3(pixel, layerFirst + int(slot)), vec4(gl_FragCoord.z));
+        imageStore(normalImage, ivec3(pixel, layerFirst + int(slot)), vec4(normal, 0.0));
+    }
 }

@@ -1,10 +1,14 @@
 #version 450 core
 
 // The nearest depth of a clip mesh (depth-single: all faces; depth-pair: front faces, then back
-// faces, by culling).
+// faces, by culling), and its world normal for clip-surface shading and the overlay.
+in vec3 positionWorld;
 layout(location = 0) out float layerDepth;
+layout(location = 1) out vec4 layerNormal;
 
 void main()
 {
     layerDepth = gl_FragCoord.z;
+    // The triangle's plane; its sign does not matter, lighting is two-sided.
+    layerNormal = vec4(normalize(cross(dFdx(positionWorld), dFdy(positionWorld))), 0.0);
 }

@@ -5,6 +5,7 @@
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(binding = 0, r32ui) uniform readonly uimage2D fragmentCounts;
 layout(binding = 1, r32f) uniform image2DArray layerImage;
+layout(binding = 2, rgba16f) uniform image2DArray normalImage;
 uniform ivec4 rect; // x0, y0, x1, y1
 uniform int layerFirst;
 uniform int layerCount;
@@ -15,16 +16,23 @@ void main()
     if (any(greaterThanEqual(pixel, rect.zw))) return;
     const int count = min(int(imageLoad(fragmentCounts, pixel).r), layerCount);
     float depth[MAX_LAYERS];
+    vec3 normal[MAX_LAYERS];
     for (int i = 0; i < count; ++i) {
         // Insertion sort: a pixel holds a handful of layers.
         const float d = imageLoad(layerImage, ivec3(pixel, layerFirst + i)).r;
+        const vec3 n = imageLoad(normalImage, ivec3(pixel, layerFirst + i)).xyz;
         int j = i;
         while (j > 0 && depth[j - 1] > d) {
             depth[j] = depth[j - 1];
+            normal[j] = normal[j - 1];
             --j;
         }
         depth[j] = d;
+        normal[j] = n;
     }
-    for (int i = 0; i < layerCount; ++i)
+    for (int i = 0; i < layerCount; ++i) {
         imageStore(layerImage, ivec3(pixel, layerFirst + i), vec4(i < count ? depth[i] : 1.0));
+        imageStore(normalImage, ivec3(pixel, layerFirst + i),
+                   vec4(i < count ? normal[i] : vec3(0.0), 0.0));
+    }
 }

@@ -23,7 +23,10 @@ out vec4 fragColour;
 #ifndef MIP
 // March the samples k, k+1, ... with t < tEnd, compositing front to back. Returns true when
 // the ray is opaque (early ray termination).
-bool marchSegment(VoxelRay ray, float tEnd, inout int k, inout vec4 accumulated)
+// Samples less than `surfaceShading` voxels behind surfaceT are lit with surfaceNormal (the clip
+// surface's) instead of the volume gradient.
+bool marchSegment(VoxelRay ray, float tEnd, inout int k, inout vec4 accumulated, float surfaceT,
+                  vec3 surfaceNormal, float surfaceShading)
 {
     const ivec3 lastBlock = textureSize(occupancyTexture, 0) - 1;
     const vec3 inverseDirection = 1.0 / ray.directionVoxel;
@@ -47,7 +50,8 @@ bool marchSegment(VoxelRay ray, float tEnd, inout int k, inout vec4 accumulated)
         const vec4 sampleColour = classify(sampleVolume(voxel));
         if (sampleColour.a > 0.0) {
 #ifdef SHADING
-            const vec3 colour = shade(sampleColour.rgb, worldGradient(voxel), ray.directionWorld);
+            const vec3 normal = t - surfaceT < surfaceShading ? surfaceNormal : worldGradient(voxel);
+            const vec3 colour = shade(sampleColour.rgb, normal, ray.directionWorld);
 #else
             const vec3 colour = sampleColour.rgb;
 #endif
@@ -78,7 +82,8 @@ void main()
         if (!(t < ray.tExit)) break;
         const vec3 voxel = ray.originVoxel + t * ray.directionVoxel;
 #ifdef CLIP
-        advanceClip(clip, ray, ndc, t);
+        vec4 noOverlay = vec4(0.0); // MIP draws no overlay
+        advanceClip(clip, ray, ndc, t, noOverlay);
         if (!clipVisible(clip, t, voxel)) continue;
 #endif
         maximum = max(maximum, sampleVolume(voxel));
@@ -92,13 +97,22 @@ void main()
     // Visibility is evaluated where it can change only; between those places the ray marches
     // a segment exactly as without clipping, and invisible stretches are jumped over: the ray
     // marches only inside the visible intervals (probing gets faster than no clipping).
+    // A visible first sample is not behind a clip surface: only invisible-to-visible steps are.
+    float tInvisible = ray.tEnter;
+    bool wasVisible = true;
+    float surfaceT = -NO_CROSSING;
+    vec3 surfaceNormal = vec3(0.0);
     while (true) {
         const float t = ray.tEnter + (float(k) + 0.5) * stepVoxels;
         if (!(t < ray.tExit)) break;
-        advanceClip(clip, ray, ndc, t);
-        const bool visible = clipVisible(clip, t, ray.originVoxel + t * ray.directionVoxel);
+        advanceClip(clip, ray, ndc, t, accumulated);
+        if (accumulated.a >= earlyTerminationAlpha) break;
+        const vec3 voxel = ray.originVoxel + t * ray.directionVoxel;
+        const bool visible = clipVisible(clip, t, voxel);
         const float change = nextClipChange(clip, t);
         if (!visible) {
+            wasVisible = false;
+            tInvisible = t;
             if (change > t) {
                 if (!(change < ray.tExit)) break;
                 k = max(k + 1, int(ceil((change - ray.tEnter) / stepVoxels - 0.5)));
@@ -107,12 +121,20 @@ void main()
             }
             continue;
         }
+        if (!wasVisible && clipSurfaceShading > 0.0) {
+            surfaceNormal = enteredSurfaceNormal(clip, tInvisible, t, voxel);
+            surfaceT = max(clip.lastT, tInvisible);
+            if (surfaceNormal == vec3(0.0)) surfaceT = -NO_CROSSING;
+        }
+        wasVisible = true;
         // Up to the change, or this one sample where a voxel object decides per sample.
         const float segmentEnd = change > t ? min(change, ray.tExit) : t + 0.5 * stepVoxels;
-        if (marchSegment(ray, segmentEnd, k, accumulated)) break;
+        if (marchSegment(ray, segmentEnd, k, accumulated, surfaceT, surfaceNormal,
+                         clipSurfaceShading))
+            break;
     }
 #else
-    marchSegment(ray, ray.tExit, k, accumulated);
+    marchSegment(ray, ray.tExit, k, accumulated, -1e30, vec3(0.0), 0.0);
 #endif
     fragColour = vec4(accumulated.rgb + (1.0 - accumulated.a) * background, 1.0);
 #endif

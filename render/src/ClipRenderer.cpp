@@ -171,6 +171,11 @@ void ClipRenderer::ensureTargets(glm::ivec2 size, int layers)
         nearest_ = gl::createTexture(GL_TEXTURE_2D);
         glTextureStorage2D(nearest_.id(), 1, GL_R32F, size.x, size.y);
         glNamedFramebufferTexture(framebuffer_.id(), GL_COLOR_ATTACHMENT0, nearest_.id(), 0);
+        nearestNormal_ = gl::createTexture(GL_TEXTURE_2D);
+        glTextureStorage2D(nearestNormal_.id(), 1, GL_RGBA16F, size.x, size.y);
+        glNamedFramebufferTexture(framebuffer_.id(), GL_COLOR_ATTACHMENT1, nearestNormal_.id(), 0);
+        const GLenum drawBuffers[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+        glNamedFramebufferDrawBuffers(framebuffer_.id(), 2, drawBuffers);
         fragmentCounts_ = gl::createTexture(GL_TEXTURE_2D);
         glTextureStorage2D(fragmentCounts_.id(), 1, GL_R32UI, size.x, size.y);
         depthBuffer_ = gl::createRenderbuffer();
@@ -185,6 +190,10 @@ void ClipRenderer::ensureTargets(glm::ivec2 size, int layers)
         glTextureStorage3D(layers_.id(), 1, GL_R32F, size.x, size.y, layers);
         glTextureParameteri(layers_.id(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
         glTextureParameteri(layers_.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+        layerNormals_ = gl::createTexture(GL_TEXTURE_2D_ARRAY);
+        glTextureStorage3D(layerNormals_.id(), 1, GL_RGBA16F, size.x, size.y, layers);
+        glTextureParameteri(layerNormals_.id(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+        glTextureParameteri(layerNormals_.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
         layersAllocated_ = layers;
     }
 }
@@ -192,9 +201,12 @@ void ClipRenderer::ensureTargets(glm::ivec2 size, int layers)
 void ClipRenderer::renderLayer(const GpuObject& gpu, const glm::mat4& clipFromObject, GLenum cull,
                                bool frontIsClockwise)
 {
+    // worldFromObject is set by prepare() for both layer programs.
     const float noCrossing = 1.0f;
     const float farDepth = 1.0f;
+    const float noNormal[4] = {0.0f, 0.0f, 0.0f, 0.0f};
     glClearNamedFramebufferfv(framebuffer_.id(), GL_COLOR, 0, &noCrossing);
+    glClearNamedFramebufferfv(framebuffer_.id(), GL_COLOR, 1, noNormal);
     glClearNamedFramebufferfv(framebuffer_.id(), GL_DEPTH, 0, &farDepth);
     const GLuint program = layerProgram_.id();
     glProgramUniformMatrix4fv(program, location(program, "clipFromObject"), 1, GL_FALSE,
@@ -225,6 +237,7 @@ void ClipRenderer::peelInOnePass(const GpuObject& gpu, const glm::mat4& clipFrom
     glProgramUniform1i(program, location(program, "layerCap"), clips_.maxPeelLayers);
     glBindImageTexture(0, fragmentCounts_.id(), 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
     glBindImageTexture(1, layers_.id(), 0, GL_TRUE, 0, GL_READ_WRITE, GL_R32F);
+    glBindImageTexture(2, layerNormals_.id(), 0, GL_TRUE, 0, GL_READ_WRITE, GL_RGBA16F);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, depthComplexity_.id());
     // Every fragment counts, front or back facing, hidden or not.
     glDisable(GL_DEPTH_TEST);
@@ -284,6 +297,10 @@ void ClipRenderer::prepare(const glm::dmat4& clipFromWorld, const glm::dvec3& ey
         if (capacity == 0) continue;
         const GpuObject& gpu = gpu_[i];
         const glm::mat4 clipFromObject = glm::mat4(clipFromWorld * object.worldFromObject);
+        const glm::mat4 worldFromObject = glm::mat4(object.worldFromObject);
+        for (const gl::Program* program : {&layerProgram_, &fragmentsProgram_})
+            glProgramUniformMatrix4fv(program->id(), location(program->id(), "worldFromObject"), 1,
+                                      GL_FALSE, glm::value_ptr(worldFromObject));
         // Clears, rasterization and copies stay inside the object's screen rectangle.
         const glm::ivec4 rect =
             screenRect(clipFromWorld * object.worldFromObject, gpu.boxLow, gpu.boxHigh, size);
@@ -298,6 +315,9 @@ void ClipRenderer::prepare(const glm::dmat4& clipFromWorld, const glm::dvec3& ey
             glCopyImageSubData(nearest_.id(), GL_TEXTURE_2D, 0, rect.x, rect.y, 0,
                                layers_.id(), GL_TEXTURE_2D_ARRAY, 0, rect.x, rect.y, nextLayer,
                                rect.z - rect.x, rect.w - rect.y, 1);
+            glCopyImageSubData(nearestNormal_.id(), GL_TEXTURE_2D, 0, rect.x, rect.y, 0,
+                               layerNormals_.id(), GL_TEXTURE_2D_ARRAY, 0, rect.x, rect.y,
+                               nextLayer, rect.z - rect.x, rect.w - rect.y, 1);
             ++nextLayer;
             ++layerCount_[i];
         };
@@ -363,6 +383,11 @@ void ClipRenderer::bind(GLuint program, const io::Grid& volumeGrid) const
                 glm::inverse(object.worldFromObject) * volumeGrid.worldFromVoxel);
             glProgramUniformMatrix4fv(program, location(program, "clipTextureFromVoxel" + index),
                                       1, GL_FALSE, glm::value_ptr(clipTextureFromVoxel));
+            const glm::mat3 worldGradientFromTexture = glm::mat3(glm::transpose(
+                glm::dmat3(glm::dmat4(clipTextureFromVoxel) * volumeGrid.voxelFromWorld())));
+            glProgramUniformMatrix3fv(program,
+                                      location(program, "clipWorldGradientFromTexture" + index), 1,
+                                      GL_FALSE, glm::value_ptr(worldGradientFromTexture));
             glBindTextureUnit(GLuint(4 + i), gpu_[u].volume.id());
             glProgramUniform3fv(program, location(program, "clipInsideLow" + index), 1,
                                 glm::value_ptr(gpu_[u].insideLow));
@@ -371,12 +396,16 @@ void ClipRenderer::bind(GLuint program, const io::Grid& volumeGrid) const
         }
     }
     if (layers_) glBindTextureUnit(3, layers_.id());
+    if (layerNormals_) glBindTextureUnit(8, layerNormals_.id());
+    glProgramUniform1f(program, location(program, "clipSurfaceShading"), clips_.surfaceShadingVoxels);
+    glProgramUniform4f(program, location(program, "clipOverlay"), clips_.overlayColour.r,
+                       clips_.overlayColour.g, clips_.overlayColour.b, clips_.overlayOpacity);
 }
 
 std::size_t ClipRenderer::gpuBytes() const
 {
     // Nearest-layer target, depth buffer, fragment counts, and the layers.
-    std::size_t bytes = std::size_t(size_.x) * size_.y * 4 * (3 + std::size_t(layersAllocated_));
+    std::size_t bytes = std::size_t(size_.x) * size_.y * (4 * 3 + 8 + 12 * std::size_t(layersAllocated_));
     for (const ClipObject& object : clips_.objects) {
         if (object.mesh)
             bytes += object.mesh->positions.size() * 12 + object.mesh->triangles.size() * 12;

@@ -74,6 +74,8 @@ private:
     gl::Buffer depthComplexity_;
     gl::Framebuffer framebuffer_;
     gl::Texture nearest_;
+    gl::Texture nearestNormal_;
+    gl::Texture layerNormals_;
     gl::Renderbuffer depthBuffer_;
     gl::Texture layers_;
     glm::ivec2 size_{0};

@@ -288,3 +288,53 @@ TEST(CliTest, VoxelizeWritesADistanceFieldOnTheVolumeGrid)
     const auto json = nlohmann::json::parse(runVolclip(dir, "info --json b.nii").out);
     EXPECT_EQ(json["dims"][1], 64) << "the longest side (217 mm) gets 64 voxels";
 }
+
+TEST(CliTest, ClipFlagsRejectBadInputAndWarnAboutMisplacedObjects)
+{
+    const fs::path dir = test::scratchDir("cli-clip-bad");
+    std::ofstream(dir / "open.obj") << "v 0 0 0\nv 10 0 0\nv 0 10 0\nf 1 2 3\n";
+    expectCleanError(runVolclip(dir, "render --size 32x32 --clip-mesh open.obj --output a.png"),
+                     "not closed");
+    expectCleanError(runVolclip(dir, "render --size 32x32 --clip-labels 37 --output a.png"),
+                     "--labels");
+    expectCleanError(runVolclip(dir, "render --size 32x32 --clip-shape sphere:1,2 --output a.png"),
+                     "--clip-shape");
+    expectCleanError(runVolclip(dir, "render --size 32x32 --clip-shape sphere:0,0,0,9 "
+                                     "--clip-technique depth-magic --output a.png"),
+                     "--clip-technique");
+    expectCleanError(runVolclip(dir, "render --size 32x32 --clip-shape sphere:0,0,0,9 "
+                                     "--clip-translate 1,2 --output a.png"),
+                     "--clip-translate");
+    EXPECT_FALSE(fs::exists(dir / "a.png"));
+    const CliRun outside = runVolclip(dir, "render --size 32x32 --clip-shape sphere:900,900,900,5 "
+                                           "--output far.png");
+    EXPECT_EQ(outside.exitCode, 0) << outside.err;
+    EXPECT_TRUE(contains(outside.err, "lies outside the volume")) << outside.err;
+    EXPECT_TRUE(fs::exists(dir / "far.png"));
+}
+
+TEST(CliTest, ProbingTheHippocampiShowsOnlyThem)
+{
+    VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
+    const fs::path dir = test::scratchDir("cli-clip-probe");
+    expectCleanError(runVolclip(dir, "render --labels " + aal.string() +
+                                         " --clip-labels 500 --output p.png"),
+                     "500 not present");
+    const std::string scene = "render --size 96x96 --azimuth 60 --elevation 20 ";
+    ASSERT_EQ(runVolclip(dir, scene + "--output head.png").exitCode, 0);
+    for (const std::string technique : {"depth-peel", "voxel-distance"}) {
+        const CliRun run = runVolclip(dir, scene + "--labels " + aal.string() +
+                                               " --clip-labels 37,38 --clip-mode probe "
+                                               "--clip-technique " + technique +
+                                               " --output probe.png --stats probe.json");
+        ASSERT_EQ(run.exitCode, 0) << run.err;
+        const double head = test::coverage(io::readPng(dir / "head.png"));
+        const double probe = test::coverage(io::readPng(dir / "probe.png"));
+        // Two hippocampi of about 7.5 cm^3 each in a head of about 1.5 l.
+        EXPECT_GT(probe, 0.002) << technique;
+        EXPECT_LT(probe, 0.1 * head) << technique;
+        const auto stats = nlohmann::json::parse(readText(dir / "probe.json"));
+        EXPECT_EQ(stats["clip"]["technique"], technique);
+        EXPECT_EQ(stats["clip"]["mode"], "probe");
+    }
+}

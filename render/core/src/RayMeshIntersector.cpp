@@ -66,6 +66,16 @@ std::uint32_t RayMeshIntersector::build(std::uint32_t first, std::uint32_t count
 void RayMeshIntersector::intersect(const glm::dvec3& origin, const glm::dvec3& direction,
                                    double tMin, double tMax, std::vector<double>& crossings) const
 {
+    std::vector<Hit> hits;
+    intersectWithNormals(origin, direction, tMin, tMax, hits);
+    crossings.clear();
+    for (const Hit& hit : hits) crossings.push_back(hit.t);
+}
+
+void RayMeshIntersector::intersectWithNormals(const glm::dvec3& origin,
+                                              const glm::dvec3& direction, double tMin,
+                                              double tMax, std::vector<Hit>& crossings) const
+{
     crossings.clear();
     if (nodes_.empty()) return;
     const glm::dvec3 inverse = 1.0 / direction;
@@ -103,10 +113,11 @@ void RayMeshIntersector::intersect(const glm::dvec3& origin, const glm::dvec3& d
             const double v = glm::dot(direction, q) * invDet;
             if (v < 0.0 || u + v > 1.0) continue;
             const double hit = glm::dot(e2, q) * invDet;
-            if (hit >= tMin && hit <= tMax) crossings.push_back(hit);
+            if (hit >= tMin && hit <= tMax) crossings.push_back({hit, glm::normalize(glm::cross(e1, e2))});
         }
     }
-    std::sort(crossings.begin(), crossings.end());
+    std::sort(crossings.begin(), crossings.end(),
+              [](const Hit& a, const Hit& b) { return a.t < b.t; });
 }
 
 bool RayMeshIntersector::contains(const glm::dvec3& point) const

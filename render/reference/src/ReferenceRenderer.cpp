@@ -45,17 +45,20 @@ private:
 
 /// Per-ray clip visibility with the GPU's rules: crossings at or before t flip a depth object's
 /// inside state; voxel objects sample their clip volume like GL_NEAREST / GL_LINEAR with a zero
-/// border; the region is the CSG combination; probe keeps it, cut removes it.
+/// border, only inside the box of their inside voxels; the region is the CSG combination; probe
+/// keeps it, cut removes it. It also tracks the latest crossing for clip-surface shading.
 class ClipEvaluator {
 public:
     ClipEvaluator(const render::ClipSet& clips, const io::Grid& volumeGrid,
                   const render::OrbitCamera& camera, ReferenceClipping clipping)
-        : clips_(clips)
+        : clips_(&clips)
     {
         const glm::dvec3 eyeWorld = camera.eyeWorld();
         for (const render::ClipObject& object : clips.objects) {
             Object o;
             o.objectFromVoxel = glm::inverse(object.worldFromObject) * volumeGrid.worldFromVoxel;
+            o.worldNormalFromObject =
+                glm::transpose(glm::inverse(glm::dmat3(object.worldFromObject)));
             o.exact = object.mesh && (render::isDepthTechnique(object.technique) ||
                                       clipping == ReferenceClipping::ExactMeshes);
             if (o.exact) {
@@ -64,42 +67,102 @@ public:
                 o.eyeInside = o.intersector->contains(o.eyeObject);
             } else {
                 VOLCLIP_CHECK(object.volume != nullptr);
-                const io::Grid& clipGrid = object.volume->grid;
+                const render::ClipVolume& volume = *object.volume;
+                const io::Grid& clipGrid = volume.grid;
                 const glm::dmat4 textureFromClipVoxel =
                     glm::scale(glm::dmat4(1.0), 1.0 / glm::dvec3(clipGrid.dims)) *
                     glm::translate(glm::dmat4(1.0), glm::dvec3(0.5));
-                o.clipTextureFromVoxel = glm::mat4(textureFromClipVoxel * clipGrid.voxelFromWorld() *
-                                                   glm::inverse(object.worldFromObject) *
-                                                   volumeGrid.worldFromVoxel);
+                const glm::dmat4 clipTextureFromVoxel = textureFromClipVoxel * clipGrid.voxelFromWorld() *
+                                                        glm::inverse(object.worldFromObject) *
+                                                        volumeGrid.worldFromVoxel;
+                o.clipTextureFromVoxel = glm::mat4(clipTextureFromVoxel);
+                o.worldGradientFromTexture = glm::mat3(glm::transpose(
+                    glm::dmat3(glm::dmat4(o.clipTextureFromVoxel) * volumeGrid.voxelFromWorld())));
                 o.nearest = object.technique == render::ClipTechnique::VoxelBinary;
+                // The same inside box as the GPU's (ClipRenderer): voxels >= 128, grown by one.
+                const glm::ivec3 dims = clipGrid.dims;
+                glm::ivec3 lo = dims;
+                glm::ivec3 hi(-1);
+                for (int z = 0; z < dims.z; ++z)
+                    for (int y = 0; y < dims.y; ++y)
+                        for (int x = 0; x < dims.x; ++x)
+                            if (volume.values[clipGrid.index(x, y, z)] >= 128) {
+                                lo = glm::min(lo, glm::ivec3(x, y, z));
+                                hi = glm::max(hi, glm::ivec3(x, y, z));
+                            }
+                if (glm::all(glm::lessThanEqual(lo, hi))) {
+                    o.insideLow = glm::vec3(lo - 1) / glm::vec3(dims);
+                    o.insideHigh = glm::vec3(hi + 2) / glm::vec3(dims);
+                }
             }
             objects_.push_back(std::move(o));
         }
     }
 
-    /// Start a ray: find every crossing of the exact objects.
+    /// Start a ray: find every crossing of the exact objects, and the voxel objects' boxes.
     void begin(const render::VoxelRay& ray)
     {
         state_.resize(objects_.size());
+        lastT_ = -1e30;
+        lastNormal_ = glm::vec3(0.0f);
         for (std::size_t i = 0; i < objects_.size(); ++i) {
             const Object& o = objects_[i];
             State& s = state_[i];
             s.next = 0;
-            s.crossings.clear();
-            if (!o.exact) continue;
+            s.hits.clear();
+            s.boxIn = 1e30f;
+            s.boxOut = -1e30f;
+            if (!o.exact) {
+                const glm::vec3 origin = glm::vec3(o.clipTextureFromVoxel * glm::vec4(ray.originVoxel, 1.0f));
+                const glm::vec3 direction = glm::mat3(o.clipTextureFromVoxel) * ray.directionVoxel;
+                const glm::vec3 t0 = (o.insideLow - origin) / direction;
+                const glm::vec3 t1 = (o.insideHigh - origin) / direction;
+                const glm::vec3 tMin = glm::min(t0, t1);
+                const glm::vec3 tMax = glm::max(t0, t1);
+                const float tIn = std::max({tMin.x, tMin.y, tMin.z});
+                const float tOut = std::min({tMax.x, tMax.y, tMax.z});
+                if (tIn < tOut && glm::all(glm::lessThan(o.insideLow, o.insideHigh))) {
+                    s.boxIn = tIn;
+                    s.boxOut = tOut;
+                }
+                continue;
+            }
             const glm::dvec3 origin =
                 glm::dvec3(o.objectFromVoxel * glm::dvec4(glm::dvec3(ray.originVoxel), 1.0));
             const glm::dvec3 direction =
                 glm::dmat3(o.objectFromVoxel) * glm::dvec3(ray.directionVoxel);
             // From the eye on: surfaces between the eye and the near plane flip the parity
-            // before the first sample, as the GPU's clamped depth layers do.
+            // before the first sample, as the GPU's unclipped depth layers do.
             const double tEye = glm::dot(o.eyeObject - origin, direction) / glm::dot(direction, direction);
-            o.intersector->intersect(origin, direction, std::min(tEye, 0.0), 1e30, s.crossings);
+            o.intersector->intersectWithNormals(origin, direction, std::min(tEye, 0.0), 1e30, s.hits);
             s.inside = o.eyeInside;
         }
     }
 
-    bool visible(float t, const glm::vec3& voxel)
+    /// Pass every crossing at or before t; `overlay(normal)` is called for each crossing
+    /// inside [tEnter, tExit).
+    template <class Overlay>
+    void advance(float t, const render::VoxelRay& ray, const Overlay& overlay)
+    {
+        for (std::size_t i = 0; i < objects_.size(); ++i) {
+            if (!objects_[i].exact) continue;
+            State& s = state_[i];
+            while (s.next < s.hits.size() && float(s.hits[s.next].t) <= t) {
+                const float crossing = float(s.hits[s.next].t);
+                const glm::vec3 normal =
+                    glm::vec3(glm::normalize(objects_[i].worldNormalFromObject * s.hits[s.next].normal));
+                if (crossing > lastT_) {
+                    lastT_ = crossing;
+                    lastNormal_ = normal;
+                }
+                if (crossing >= ray.tEnter && crossing < ray.tExit) overlay(normal);
+                s.inside = !s.inside;
+                ++s.next;
+            }
+        }
+    }
+
+    bool visible(float t, const glm::vec3& voxel) const
     {
         bool region = false;
         for (std::size_t i = 0; i < objects_.size(); ++i) {
@@ -108,44 +171,55 @@ public:
                 region = inside;
                 continue;
             }
-            switch (clips_.objects[i].operation) {
+            switch (clips_->objects[i].operation) {
             case render::ClipOperation::Union: region = region || inside; break;
             case render::ClipOperation::Intersection: region = region && inside; break;
             case render::ClipOperation::Difference: region = region && !inside; break;
             }
         }
-        return (clips_.mode == render::ClipMode::Probe) == region;
+        return (clips_->mode == render::ClipMode::Probe) == region;
     }
+
+    /// As the GPU's enteredSurfaceNormal: the latest crossing after tBefore, else the gradient
+    /// of the voxel object whose box holds tBefore or t; zero when there is none.
+    glm::vec3 enteredSurfaceNormal(float tBefore, float t, const glm::vec3& voxel) const
+    {
+        if (lastT_ > tBefore) return lastNormal_;
+        for (std::size_t i = 0; i < objects_.size(); ++i) {
+            const State& s = state_[i];
+            if (objects_[i].exact) continue;
+            const bool holds = (t >= s.boxIn && t < s.boxOut) || (tBefore >= s.boxIn && tBefore < s.boxOut);
+            if (holds) return volumeNormal(i, voxel);
+        }
+        return glm::vec3(0.0f);
+    }
+    float lastCrossing() const { return lastT_; }
 
 private:
     struct Object {
         glm::dmat4 objectFromVoxel{1.0};
+        glm::dmat3 worldNormalFromObject{1.0};
         bool exact = false;
         std::shared_ptr<render::RayMeshIntersector> intersector;
         glm::dvec3 eyeObject{0.0};
         bool eyeInside = false;
         glm::mat4 clipTextureFromVoxel{1.0f};
+        glm::mat3 worldGradientFromTexture{1.0f};
+        glm::vec3 insideLow{1.0f};
+        glm::vec3 insideHigh{0.0f};
         bool nearest = false;
     };
     struct State {
-        std::vector<double> crossings;
+        std::vector<render::RayMeshIntersector::Hit> hits;
         std::size_t next = 0;
         bool inside = false;
+        float boxIn = 1e30f;
+        float boxOut = -1e30f;
     };
 
-    bool insideObject(std::size_t i, float t, const glm::vec3& voxel)
+    float lookup(std::size_t i, const glm::vec3& coordinate) const
     {
-        const Object& o = objects_[i];
-        if (o.exact) {
-            State& s = state_[i];
-            while (s.next < s.crossings.size() && float(s.crossings[s.next]) <= t) {
-                s.inside = !s.inside;
-                ++s.next;
-            }
-            return s.inside;
-        }
-        const render::ClipVolume& volume = *clips_.objects[i].volume;
-        const glm::vec3 coordinate = glm::vec3(o.clipTextureFromVoxel * glm::vec4(voxel, 1.0f));
+        const render::ClipVolume& volume = *clips_->objects[i].volume;
         const glm::ivec3 dims = volume.grid.dims;
         const auto texel = [&](const glm::ivec3& index) -> float {
             if (glm::any(glm::lessThan(index, glm::ivec3(0))) ||
@@ -154,7 +228,7 @@ private:
             return volume.values[volume.grid.index(index.x, index.y, index.z)] / 255.0f;
         };
         const glm::vec3 u = coordinate * glm::vec3(dims);
-        if (o.nearest) return texel(glm::ivec3(glm::floor(u))) > 0.5f;
+        if (objects_[i].nearest) return texel(glm::ivec3(glm::floor(u)));
         const glm::vec3 shifted = u - 0.5f;
         const glm::vec3 base = glm::floor(shifted);
         const glm::vec3 w = shifted - base;
@@ -165,12 +239,35 @@ private:
                                  (offset.z ? w.z : 1.0f - w.z);
             value += weight * texel(glm::ivec3(base) + offset);
         }
-        return value > 0.5f;
+        return value;
     }
 
-    const render::ClipSet& clips_;
+    glm::vec3 volumeNormal(std::size_t i, const glm::vec3& voxel) const
+    {
+        const Object& o = objects_[i];
+        const glm::vec3 coordinate = glm::vec3(o.clipTextureFromVoxel * glm::vec4(voxel, 1.0f));
+        const glm::vec3 h = 1.0f / glm::vec3(clips_->objects[i].volume->grid.dims);
+        const glm::vec3 gradient =
+            0.5f * glm::vec3(lookup(i, coordinate + glm::vec3(h.x, 0, 0)) - lookup(i, coordinate - glm::vec3(h.x, 0, 0)),
+                             lookup(i, coordinate + glm::vec3(0, h.y, 0)) - lookup(i, coordinate - glm::vec3(0, h.y, 0)),
+                             lookup(i, coordinate + glm::vec3(0, 0, h.z)) - lookup(i, coordinate - glm::vec3(0, 0, h.z)));
+        return o.worldGradientFromTexture * gradient;
+    }
+
+    bool insideObject(std::size_t i, float t, const glm::vec3& voxel) const
+    {
+        const Object& o = objects_[i];
+        if (o.exact) return state_[i].inside;
+        const State& s = state_[i];
+        if (!(t >= s.boxIn && t < s.boxOut)) return false;
+        return lookup(i, glm::vec3(o.clipTextureFromVoxel * glm::vec4(voxel, 1.0f))) > 0.5f;
+    }
+
+    const render::ClipSet* clips_;
     std::vector<Object> objects_;
     std::vector<State> state_;
+    float lastT_ = -1e30f;
+    glm::vec3 lastNormal_{0.0f};
 };
 
 glm::vec3 shade(const glm::vec3& colour, const glm::vec3& gradient, const glm::vec3& direction,
@@ -232,36 +329,68 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
                         const float t = ray.tEnter + (float(k) + 0.5f) * step;
                         if (!(t < ray.tExit)) break;
                         const glm::vec3 voxel = ray.originVoxel + t * ray.directionVoxel;
-                        if (hasClip && !clip.visible(t, voxel)) continue;
+                        if (hasClip) {
+                            clip.advance(t, ray, [](const glm::vec3&) {});
+                            if (!clip.visible(t, voxel)) continue;
+                        }
                         maximum = std::max(maximum, sample(voxel));
                     }
                     const glm::vec4 c = classify(maximum);
                     colour = glm::vec3(c) * c.a + (1.0f - c.a) * background;
                 } else {
                     glm::vec4 accumulated(0.0f);
+                    const auto composite = [&](const glm::vec3& c, float alpha) {
+                        const float weight = (1.0f - accumulated.a) * alpha;
+                        accumulated += glm::vec4(weight * c, weight);
+                    };
+                    const auto overlay = [&](const glm::vec3& normal) {
+                        if (clips.overlayOpacity > 0.0f)
+                            composite(shade(clips.overlayColour, normal, ray.directionWorld,
+                                            settings.lighting),
+                                      clips.overlayOpacity);
+                    };
+                    bool wasVisible = true;
+                    float tInvisible = ray.tEnter;
+                    float surfaceT = -1e30f;
+                    glm::vec3 surfaceNormal(0.0f);
                     for (int k = 0;; ++k) {
                         const float t = ray.tEnter + (float(k) + 0.5f) * step;
                         if (!(t < ray.tExit)) break;
                         const glm::vec3 voxel = ray.originVoxel + t * ray.directionVoxel;
-                        if (hasClip && !clip.visible(t, voxel)) continue;
+                        if (hasClip) {
+                            clip.advance(t, ray, overlay);
+                            if (accumulated.a >= settings.earlyTerminationAlpha) break;
+                            if (!clip.visible(t, voxel)) {
+                                wasVisible = false;
+                                tInvisible = t;
+                                continue;
+                            }
+                            if (!wasVisible && clips.surfaceShadingVoxels > 0.0f) {
+                                surfaceNormal = clip.enteredSurfaceNormal(tInvisible, t, voxel);
+                                surfaceT = std::max(clip.lastCrossing(), tInvisible);
+                                if (surfaceNormal == glm::vec3(0.0f)) surfaceT = -1e30f;
+                            }
+                            wasVisible = true;
+                        }
                         const glm::vec4 c = classify(sample(voxel));
                         if (!(c.a > 0.0f)) continue;
                         glm::vec3 sampleColour(c);
                         if (settings.shading) {
-                            const glm::vec3 gradientVoxel =
-                                0.5f * glm::vec3(sample(voxel + glm::vec3(1, 0, 0)) -
-                                                     sample(voxel - glm::vec3(1, 0, 0)),
-                                                 sample(voxel + glm::vec3(0, 1, 0)) -
-                                                     sample(voxel - glm::vec3(0, 1, 0)),
-                                                 sample(voxel + glm::vec3(0, 0, 1)) -
-                                                     sample(voxel - glm::vec3(0, 0, 1)));
-                            sampleColour = shade(sampleColour,
-                                                 geometry.worldGradientFromVoxelGradient *
-                                                     gradientVoxel,
-                                                 ray.directionWorld, settings.lighting);
+                            glm::vec3 normal = surfaceNormal;
+                            if (!(t - surfaceT < clips.surfaceShadingVoxels)) {
+                                const glm::vec3 gradientVoxel =
+                                    0.5f * glm::vec3(sample(voxel + glm::vec3(1, 0, 0)) -
+                                                         sample(voxel - glm::vec3(1, 0, 0)),
+                                                     sample(voxel + glm::vec3(0, 1, 0)) -
+                                                         sample(voxel - glm::vec3(0, 1, 0)),
+                                                     sample(voxel + glm::vec3(0, 0, 1)) -
+                                                         sample(voxel - glm::vec3(0, 0, 1)));
+                                normal = geometry.worldGradientFromVoxelGradient * gradientVoxel;
+                            }
+                            sampleColour = shade(sampleColour, normal, ray.directionWorld,
+                                                 settings.lighting);
                         }
-                        const float weight = (1.0f - accumulated.a) * c.a;
-                        accumulated += glm::vec4(weight * sampleColour, weight);
+                        composite(sampleColour, c.a);
                         if (accumulated.a >= settings.earlyTerminationAlpha) break;
                     }
                     colour = glm::vec3(accumulated) + (1.0f - accumulated.a) * background;

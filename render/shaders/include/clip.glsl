@@ -29,15 +29,22 @@ uniform vec3 clipInsideLow[MAX_CLIP_OBJECTS];
 uniform vec3 clipInsideHigh[MAX_CLIP_OBJECTS];
 
 layout(binding = 3) uniform sampler2DArray clipLayers;
+layout(binding = 8) uniform sampler2DArray clipLayerNormals;
+uniform float clipSurfaceShading; // voxels behind a clip surface lit with its normal; 0: off
+uniform vec4 clipOverlay;         // colour and opacity of the clip mesh overlay; 0: off
+uniform mat3 clipWorldGradientFromTexture[MAX_CLIP_OBJECTS];
 layout(binding = 4) uniform sampler3D clipVolumes[MAX_CLIP_OBJECTS];
 
+// Sized by CLIP_COUNT: the state lives in registers through the whole ray.
 struct ClipState {
-    int next[MAX_CLIP_OBJECTS];       // layer index of the next crossing
-    int last[MAX_CLIP_OBJECTS];       // one past the object's last layer
-    float nextT[MAX_CLIP_OBJECTS];    // ray parameter of that crossing
-    bool inside[MAX_CLIP_OBJECTS];    // for depth objects: inside before nextT
-    float boxIn[MAX_CLIP_OBJECTS];    // voxel objects: the ray's stretch through the inside box
-    float boxOut[MAX_CLIP_OBJECTS];
+    int next[CLIP_COUNT];       // layer index of the next crossing
+    int last[CLIP_COUNT];       // one past the object's last layer
+    float nextT[CLIP_COUNT];    // ray parameter of that crossing
+    bool inside[CLIP_COUNT];    // for depth objects: inside before nextT
+    float boxIn[CLIP_COUNT];    // voxel objects: the ray's stretch through the inside box
+    float boxOut[CLIP_COUNT];
+    float lastT;        // the latest crossing passed (any depth object) and its normal
+    vec3 lastNormal;
 };
 
 // Ray parameter (voxel units) of a window depth on this pixel's ray.
@@ -57,6 +64,8 @@ float layerT(VoxelRay ray, vec2 ndc, int layer)
 ClipState beginClip(VoxelRay ray, vec2 ndc)
 {
     ClipState state;
+    state.lastT = -NO_CROSSING;
+    state.lastNormal = vec3(0.0);
     for (int i = 0; i < CLIP_COUNT; ++i) {
         state.next[i] = 0;
         state.last[i] = 0;
@@ -101,17 +110,53 @@ ClipState beginClip(VoxelRay ray, vec2 ndc)
     return state;
 }
 
-// Step the depth objects past every crossing at or before t.
-void advanceClip(inout ClipState state, VoxelRay ray, vec2 ndc, float t)
+// Step the depth objects past every crossing at or before t; each crossing passed is drawn
+// as the translucent overlay surface when that is on (paper Fig. 7d), in front-to-back order
+// because every sample before it has been composited already.
+void advanceClip(inout ClipState state, VoxelRay ray, vec2 ndc, float t, inout vec4 accumulated)
 {
     for (int i = 0; i < CLIP_COUNT; ++i) {
         while (state.nextT[i] <= t) {
+            const vec3 normal = texelFetch(clipLayerNormals, ivec3(gl_FragCoord.xy, state.next[i]), 0).xyz;
+            if (state.nextT[i] > state.lastT) {
+                state.lastT = state.nextT[i];
+                state.lastNormal = normal;
+            }
+            if (clipOverlay.a > 0.0 && state.nextT[i] >= ray.tEnter && state.nextT[i] < ray.tExit)
+                compositeFrontToBack(accumulated, shade(clipOverlay.rgb, normal, ray.directionWorld),
+                                     clipOverlay.a);
             state.inside[i] = !state.inside[i];
             state.next[i] += 1;
             state.nextT[i] = state.next[i] < state.last[i] ? layerT(ray, ndc, state.next[i])
                                                            : NO_CROSSING;
         }
     }
+}
+
+// World-space gradient of a voxel object's clip volume (its surface normal, up to sign).
+vec3 clipVolumeNormal(int i, vec3 voxel)
+{
+    const vec3 coordinate = (clipTextureFromVoxel[i] * vec4(voxel, 1.0)).xyz;
+    const vec3 h = 1.0 / vec3(textureSize(clipVolumes[i], 0));
+    const vec3 gradient = 0.5 * vec3(
+        texture(clipVolumes[i], coordinate + vec3(h.x, 0.0, 0.0)).r - texture(clipVolumes[i], coordinate - vec3(h.x, 0.0, 0.0)).r,
+        texture(clipVolumes[i], coordinate + vec3(0.0, h.y, 0.0)).r - texture(clipVolumes[i], coordinate - vec3(0.0, h.y, 0.0)).r,
+        texture(clipVolumes[i], coordinate + vec3(0.0, 0.0, h.z)).r - texture(clipVolumes[i], coordinate - vec3(0.0, 0.0, h.z)).r);
+    return clipWorldGradientFromTexture[i] * gradient;
+}
+
+// The normal of the clip surface a ray came through into a visible stretch starting at t,
+// after invisible samples up to tBefore: a depth object's crossing in between, else the voxel
+// object whose box holds t or tBefore.
+vec3 enteredSurfaceNormal(ClipState state, float tBefore, float t, vec3 voxel)
+{
+    if (state.lastT > tBefore) return state.lastNormal;
+    for (int i = 0; i < CLIP_COUNT; ++i)
+        if (clipTechnique[i] >= CLIP_VOXEL_BINARY &&
+            ((t >= state.boxIn[i] && t < state.boxOut[i]) ||
+             (tBefore >= state.boxIn[i] && tBefore < state.boxOut[i])))
+            return clipVolumeNormal(i, voxel);
+    return vec3(0.0);
 }
 
 bool insideObject(ClipState state, int i, float t, vec3 voxel)

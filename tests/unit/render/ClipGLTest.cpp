@@ -130,7 +130,11 @@ TEST_F(ClipGLTest, DepthPairIsExactForConvexMeshesButNotForATorus)
         VOLCLIP_EXPECT_IMAGES_CLOSE(mode == ClipMode::Probe ? "pair-probe" : "pair-cut", gpu(clips),
                                     reference(clips), 35.0);
     }
-    // The paper's own limit: two depth layers cannot describe a torus seen at an angle.
+    // The paper's own limit: two depth layers cannot describe a torus seen at an angle. With an
+    // opaque transfer function the second pass through the torus is hidden anyway, so look
+    // through it with a translucent one.
+    tf_ = transferFunctionPreset("mr-translucent", {volume_.minValue, volume_.maxValue});
+    settings_.shading = false;
     const auto torusMesh = std::make_shared<io::Mesh>(torus({0, 0, 4}, 16.0, 7.0));
     const ClipSet pair = single(ClipTechnique::DepthPair, ClipMode::Probe, torusMesh);
     const ClipSet peel = single(ClipTechnique::DepthPeel, ClipMode::Probe, torusMesh);
@@ -261,4 +265,63 @@ TEST_F(ClipGLTest, CsgCombinesClipObjects)
         EXPECT_GT(test::coverage(expected), 0.01);
         VOLCLIP_EXPECT_IMAGES_CLOSE("csg-" + std::to_string(int(operation)), gpu(clips), expected, 35.0);
     }
+}
+
+namespace {
+
+/// Mean absolute difference of each pixel's brightness to its right and lower neighbours, over
+/// the pixels where `mask` differs from `other`: how grainy a region looks.
+double roughness(const io::Image& image, const io::Image& a, const io::Image& b)
+{
+    double sum = 0.0;
+    int count = 0;
+    const auto brightness = [](const io::Image& im, int x, int y) {
+        const std::uint8_t* p = im.pixel(x, y);
+        return (p[0] + p[1] + p[2]) / 3.0;
+    };
+    for (int y = 0; y + 1 < image.height; ++y)
+        for (int x = 0; x + 1 < image.width; ++x) {
+            if (std::abs(brightness(a, x, y) - brightness(b, x, y)) < 8.0) continue;
+            sum += std::abs(brightness(image, x, y) - brightness(image, x + 1, y)) +
+                   std::abs(brightness(image, x, y) - brightness(image, x, y + 1));
+            ++count;
+        }
+    return count ? sum / count : 0.0;
+}
+
+} // namespace
+
+TEST_F(ClipGLTest, ClipSurfaceShadingCalmsTheCutFace)
+{
+    // TVCG 2003: lit with the clip surface's normal, a cut face shows the tissue's colours
+    // instead of the noise of the volume gradient on a surface the data does not have.
+    const auto cubeMesh = std::make_shared<io::Mesh>(cube_.mesh());
+    ClipSet clips = single(ClipTechnique::DepthPeel, ClipMode::Cut, cubeMesh);
+    settings_.size = {192, 192};
+    const io::Image uncut = gpu({});
+    const io::Image calm = gpu(clips);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("surface-shading-on", calm, reference(clips), 35.0);
+    clips.surfaceShadingVoxels = 0.0f;
+    const io::Image noisy = gpu(clips);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("surface-shading-off", noisy, reference(clips), 35.0);
+    const double calmRoughness = roughness(calm, calm, uncut);
+    const double noisyRoughness = roughness(noisy, noisy, uncut);
+    std::cout << "[ shading  ] cut face roughness: gradient " << noisyRoughness
+              << ", clip surface normal " << calmRoughness << "\n";
+    EXPECT_LT(calmRoughness, 0.8 * noisyRoughness);
+}
+
+TEST_F(ClipGLTest, OverlayDrawsTheClipMeshTranslucently)
+{
+    const auto sphereMesh = std::make_shared<io::Mesh>(sphere_.mesh(48));
+    ClipSet clips = single(ClipTechnique::DepthPeel, ClipMode::Probe, sphereMesh);
+    const io::Image plain = gpu(clips);
+    clips.overlayOpacity = 0.35f;
+    const io::Image overlaid = gpu(clips);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("overlay", overlaid, reference(clips), 35.0);
+    // The overlay colour is light blue: the picture turns bluer where the sphere is.
+    double blueGain = 0.0;
+    for (std::size_t p = 0; p < plain.rgba.size(); p += 4)
+        blueGain += double(overlaid.rgba[p + 2]) - double(plain.rgba[p + 2]);
+    EXPECT_GT(blueGain / double(plain.width * plain.height), 3.0);
 }

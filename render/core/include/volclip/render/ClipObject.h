@@ -64,6 +64,13 @@ struct ClipSet {
     ClipMode mode = ClipMode::Cut;
     /// Cap of depth-peel layers per object and pixel.
     int maxPeelLayers = kDefaultPeelLayers;
+    /// Clip-surface shading (Weiskopf et al., TVCG 2003): samples this deep (voxels) behind a
+    /// clip surface are lit with the surface's normal instead of the volume gradient; 0: off.
+    float surfaceShadingVoxels = 3.0f;
+    /// Clip-surface overlay (paper Fig. 7d): the clip meshes of depth objects drawn as a
+    /// translucent surface of this colour and opacity; opacity 0: off.
+    glm::vec3 overlayColour{0.45f, 0.75f, 1.0f};
+    float overlayOpacity = 0.0f;
     bool empty() const { return objects.empty(); }
 };
 

@@ -21,6 +21,15 @@ public:
     void intersect(const glm::dvec3& origin, const glm::dvec3& direction, double tMin,
                    double tMax, std::vector<double>& crossings) const;
 
+    /// A crossing and the (unit) normal of the triangle crossed, in the mesh's space.
+    struct Hit {
+        double t;
+        glm::dvec3 normal;
+    };
+    /// The same as `intersect`, with the normal of each crossing.
+    void intersectWithNormals(const glm::dvec3& origin, const glm::dvec3& direction, double tMin,
+                              double tMax, std::vector<Hit>& hits) const;
+
     /// Whether a point is inside the closed mesh (parity of crossings along +x).
     bool contains(const glm::dvec3& point) const;
 
