@@ -27,6 +27,8 @@ void addSceneOptions(CLI::App& command, SceneOptions& options)
         ->check(CLI::IsMember({"on", "off"}));
     command.add_option("--background", options.background,
                        "background colour R,G,B in 0..1 or #rrggbb (default black)");
+    command.add_option("--view-up", options.viewUp,
+                       "world direction shown up, X,Y,Z (default 0,0,1: superior)");
     addClipOptions(command, options.clip);
 }
 
@@ -118,6 +120,13 @@ Scene loadScene(const SceneOptions& options)
     scene.camera.azimuthDeg = options.azimuthDeg;
     scene.camera.elevationDeg = options.elevationDeg;
     scene.camera.zoom = options.zoom;
+    const glm::dvec3 up = parseVector(options.viewUp, "--view-up");
+    // The view direction at azimuth 0 is anterior; an up along it leaves no picture plane.
+    if (glm::length(glm::cross(up, scene.camera.front)) < 1e-6 * glm::length(up) ||
+        glm::length(up) == 0.0)
+        throw Error("--view-up " + options.viewUp + ": must not be zero or point along the " +
+                    "view direction (0,1,0)");
+    scene.camera.viewUp = up;
     scene.settings.size = size;
     scene.settings.stepVoxels = options.stepVoxels;
     scene.settings.shading = options.shading.empty() ? scene.tf.shading : options.shading == "on";

@@ -28,6 +28,7 @@ struct SceneOptions {
     float stepVoxels = 0.5f;
     std::string shading; // "on", "off", or empty: the transfer function preset's choice
     std::string background = "0,0,0";
+    std::string viewUp = "0,0,1";
     ClipOptions clip;
 };
 

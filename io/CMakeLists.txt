@@ -13,6 +13,7 @@ add_library(volclip_io
     src/Png.cpp
     src/Phantom.cpp
     src/MeshIo.cpp
+    src/QuietOpenMesh.cpp
 )
 add_library(volclip::io ALIAS volclip_io)
 target_include_directories(volclip_io PUBLIC include PRIVATE src)

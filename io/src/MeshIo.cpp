@@ -1,5 +1,6 @@
 #include "volclip/io/Mesh.h"
 
+#include "volclip/io/QuietOpenMesh.h"
 #include "volclip/io/AtomicFile.h"
 #include "volclip/io/Error.h"
 
@@ -24,28 +25,6 @@ enum class MeshFormat { Stl, Obj, Ply, Off };
 
 /// Enough digits that a float survives the text formats (OBJ, OFF) bit for bit.
 constexpr std::streamsize kTextPrecision = 9;
-
-/// OpenMesh reports problems on its own streams; we turn them into Error, so its chatter
-/// would only repeat them on stderr. Restores the previous state, whatever it was.
-class QuietOpenMesh {
-public:
-    QuietOpenMesh() : mErr(::omerr().is_enabled()), mLog(::omlog().is_enabled())
-    {
-        ::omerr().disable();
-        ::omlog().disable();
-    }
-    ~QuietOpenMesh()
-    {
-        if (mErr) ::omerr().enable();
-        if (mLog) ::omlog().enable();
-    }
-    QuietOpenMesh(const QuietOpenMesh&) = delete;
-    QuietOpenMesh& operator=(const QuietOpenMesh&) = delete;
-
-private:
-    bool mErr;
-    bool mLog;
-};
 
 [[noreturn]] void fail(const fs::path& path, const std::string& problem)
 {

@@ -29,7 +29,7 @@ std::int32_t byteSwapped(std::int32_t value)
 class HeaderBytes {
 public:
     HeaderBytes(const std::vector<std::uint8_t>& bytes, bool swapped)
-        : mBytes(bytes), mSwapped(swapped)
+        : bytes_(bytes), swapped_(swapped)
     {
     }
 
@@ -37,20 +37,20 @@ public:
     T at(std::size_t offset) const
     {
         std::uint8_t raw[sizeof(T)];
-        std::memcpy(raw, mBytes.data() + offset, sizeof(T));
-        if (mSwapped) std::reverse(raw, raw + sizeof(T));
+        std::memcpy(raw, bytes_.data() + offset, sizeof(T));
+        if (swapped_) std::reverse(raw, raw + sizeof(T));
         return loadScalar<T>(raw);
     }
 
     std::string text(std::size_t offset, std::size_t length) const
     {
-        std::string value(reinterpret_cast<const char*>(mBytes.data() + offset), length);
+        std::string value(reinterpret_cast<const char*>(bytes_.data() + offset), length);
         return value.substr(0, value.find('\0'));
     }
 
 private:
-    const std::vector<std::uint8_t>& mBytes;
-    bool mSwapped;
+    const std::vector<std::uint8_t>& bytes_;
+    bool swapped_;
 };
 
 /// The header fields volclip uses, the same for both versions.

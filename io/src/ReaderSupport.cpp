@@ -89,69 +89,69 @@ struct FileInput::Inflater {
 };
 
 FileInput::FileInput(const fs::path& path, std::uint64_t offset, Compression compression)
-    : mPath(path), mCompression(compression)
+    : path_(path), compression_(compression)
 {
     requireRegularFile(path);
-    mFile = std::fopen(path.c_str(), "rb");
-    if (!mFile) fail(path, std::string("cannot open: ") + std::strerror(errno));
+    file_ = std::fopen(path.c_str(), "rb");
+    if (!file_) fail(path, std::string("cannot open: ") + std::strerror(errno));
     std::error_code error;
     const std::uint64_t size = fs::file_size(path, error);
     if (error) {
-        std::fclose(mFile);
+        std::fclose(file_);
         fail(path, "cannot read: " + error.message());
     }
-    mFileBytesLeft = offset < size ? size - offset : 0;
-    if (offset > 0 && offset < size && fseeko(mFile, off_t(offset), SEEK_SET) != 0) {
-        std::fclose(mFile);
+    fileBytesLeft_ = offset < size ? size - offset : 0;
+    if (offset > 0 && offset < size && fseeko(file_, off_t(offset), SEEK_SET) != 0) {
+        std::fclose(file_);
         fail(path, std::string("cannot seek: ") + std::strerror(errno));
     }
     if (compression == Compression::Deflate) {
-        mInflater = std::make_unique<Inflater>();
+        inflater_ = std::make_unique<Inflater>();
         // 15 + 32: accept zlib and gzip wrappers alike.
-        if (inflateInit2(&mInflater->stream, 15 + 32) != Z_OK) {
-            std::fclose(mFile);
+        if (inflateInit2(&inflater_->stream, 15 + 32) != Z_OK) {
+            std::fclose(file_);
             fail(path, "cannot initialise zlib");
         }
-        mInflater->initialised = true;
+        inflater_->initialised = true;
     }
 }
 
 FileInput::~FileInput()
 {
-    if (mFile) std::fclose(mFile);
+    if (file_) std::fclose(file_);
 }
 
 std::uint64_t FileInput::maxRemaining() const
 {
-    if (mCompression == Compression::None) return mFileBytesLeft;
-    if (mInflater->finished) return 0;
-    return (mFileBytesLeft + mInflater->stream.avail_in) * kMaxDeflateRatio + (1 << 16);
+    if (compression_ == Compression::None) return fileBytesLeft_;
+    if (inflater_->finished) return 0;
+    return (fileBytesLeft_ + inflater_->stream.avail_in) * kMaxDeflateRatio + (1 << 16);
 }
 
 std::size_t FileInput::read(void* destination, std::size_t count)
 {
     auto* out = static_cast<std::uint8_t*>(destination);
-    if (mCompression == Compression::Deflate) return readCompressed(out, count);
-    const std::size_t wanted = std::size_t(std::min<std::uint64_t>(count, mFileBytesLeft));
-    const std::size_t got = std::fread(out, 1, wanted, mFile);
-    if (got < wanted && std::ferror(mFile))
-        fail(mPath, std::string("read error: ") + std::strerror(errno));
-    mFileBytesLeft -= got;
+    if (compression_ == Compression::Deflate) return readCompressed(out, count);
+    const std::size_t wanted = std::size_t(std::min<std::uint64_t>(count, fileBytesLeft_));
+    const std::size_t got = std::fread(out, 1, wanted, file_);
+    if (got < wanted && std::ferror(file_))
+        fail(path_, std::string("read error: ") + std::strerror(errno));
+    fileBytesLeft_ -= got;
     return got;
 }
 
 std::size_t FileInput::readCompressed(std::uint8_t* destination, std::size_t count)
 {
-    Inflater& z = *mInflater;
+    Inflater& z = *inflater_;
     std::size_t produced = 0;
     while (produced < count && !z.finished) {
         if (z.stream.avail_in == 0) {
             const std::size_t wanted =
-                std::size_t(std::min<std::uint64_t>(z.input.size(), mFileBytesLeft));
-            const std::size_t got = std::fread(z.input.data(), 1, wanted, mFile);
-            if (got < wanted && std::ferror(mFile))
-                fail(mPath, std::string("read error: ") + std::strerror(errno));
-            mFileBytesLeft -= got;
+                std::size_t(std::min<std::uint64_t>(z.input.size(), fileBytesLeft_));
+            const std::size_t got = std::fread(z.input.data(), 1, wanted, file_);
+            if (got < wanted && std::ferror(file_))
+                fail(path_, std::string("read error: ") + std::strerror(errno));
+            fileBytesLeft_ -= got;
             if (got == 0) break; // the stream ended early: the caller reports the truncation
             z.stream.next_in = z.input.data();
             z.stream.avail_in = uInt(got);
@@ -164,11 +164,11 @@ std::size_t FileInput::readCompressed(std::uint8_t* destination, std::size_t cou
         produced += slice - z.stream.avail_out;
         if (status == Z_STREAM_END) {
             // gzip allows concatenated members; anything else after the end is ignored.
-            if (z.stream.avail_in == 0 && mFileBytesLeft > 0) {
+            if (z.stream.avail_in == 0 && fileBytesLeft_ > 0) {
                 const std::size_t got = std::fread(
                     z.input.data(), 1,
-                    std::size_t(std::min<std::uint64_t>(z.input.size(), mFileBytesLeft)), mFile);
-                mFileBytesLeft -= got;
+                    std::size_t(std::min<std::uint64_t>(z.input.size(), fileBytesLeft_)), file_);
+                fileBytesLeft_ -= got;
                 z.stream.next_in = z.input.data();
                 z.stream.avail_in = uInt(got);
             }
@@ -179,10 +179,10 @@ std::size_t FileInput::readCompressed(std::uint8_t* destination, std::size_t cou
                 z.finished = true;
             }
         } else if (status == Z_NEED_DICT || status == Z_DATA_ERROR || status == Z_MEM_ERROR) {
-            fail(mPath, std::string("corrupt compressed data: ") +
+            fail(path_, std::string("corrupt compressed data: ") +
                             (z.stream.msg ? z.stream.msg : "inflate failed"));
         } else if (status == Z_BUF_ERROR && z.stream.avail_in > 0) {
-            fail(mPath, "corrupt compressed data");
+            fail(path_, "corrupt compressed data");
         }
     }
     return produced;
@@ -192,7 +192,7 @@ void FileInput::readExactly(void* destination, std::size_t count, const std::str
 {
     const std::size_t got = read(destination, count);
     if (got < count) {
-        fail(mPath, "truncated: expected " + std::to_string(count) + " bytes of " + what +
+        fail(path_, "truncated: expected " + std::to_string(count) + " bytes of " + what +
                         ", got " + std::to_string(got));
     }
 }
@@ -205,7 +205,7 @@ void FileInput::skip(std::uint64_t count, const std::string& what)
         const std::size_t step = std::size_t(std::min<std::uint64_t>(left, scratch.size()));
         const std::size_t got = read(scratch.data(), step);
         if (got < step) {
-            fail(mPath, "truncated: expected " + std::to_string(count) + " bytes of " + what +
+            fail(path_, "truncated: expected " + std::to_string(count) + " bytes of " + what +
                             ", got " + std::to_string(count - left + got));
         }
         left -= got;

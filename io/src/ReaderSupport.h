@@ -61,17 +61,17 @@ public:
     /// Upper bound of the bytes still readable: what is left of the file, times deflate's
     /// maximum expansion when compressed. Lets a header be checked before allocating.
     std::uint64_t maxRemaining() const;
-    bool isCompressed() const { return mCompression == Compression::Deflate; }
+    bool isCompressed() const { return compression_ == Compression::Deflate; }
 
 private:
     std::size_t readCompressed(std::uint8_t* destination, std::size_t count);
 
-    std::filesystem::path mPath;
-    std::FILE* mFile = nullptr;
-    std::uint64_t mFileBytesLeft = 0;
-    Compression mCompression;
+    std::filesystem::path path_;
+    std::FILE* file_ = nullptr;
+    std::uint64_t fileBytesLeft_ = 0;
+    Compression compression_;
     struct Inflater;
-    std::unique_ptr<Inflater> mInflater;
+    std::unique_ptr<Inflater> inflater_;
 };
 
 /// Voxel count of `dims`, or Error when a dimension is not positive or the count is absurd.

@@ -1,5 +1,6 @@
 #include "volclip/segmentation/MeshCheck.h"
 
+#include "volclip/io/QuietOpenMesh.h"
 #include "volclip/io/Error.h"
 
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
@@ -19,44 +20,22 @@ namespace {
 
 using OmMesh = OpenMesh::TriMesh_ArrayKernelT<>;
 
-/// OpenMesh's complaints go to its own streams; ours is the Error thrown. Restores the
-/// previous state.
-class QuietOpenMesh {
-public:
-    QuietOpenMesh() : mErr(::omerr().is_enabled()), mLog(::omlog().is_enabled())
-    {
-        ::omerr().disable();
-        ::omlog().disable();
-    }
-    ~QuietOpenMesh()
-    {
-        if (mErr) ::omerr().enable();
-        if (mLog) ::omlog().enable();
-    }
-    QuietOpenMesh(const QuietOpenMesh&) = delete;
-    QuietOpenMesh& operator=(const QuietOpenMesh&) = delete;
-
-private:
-    bool mErr;
-    bool mLog;
-};
-
 class UnionFind {
 public:
-    explicit UnionFind(std::size_t n) : mParent(n) { std::iota(mParent.begin(), mParent.end(), 0); }
+    explicit UnionFind(std::size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), 0); }
 
     std::uint32_t find(std::uint32_t x)
     {
-        while (mParent[x] != x) {
-            mParent[x] = mParent[mParent[x]];
-            x = mParent[x];
+        while (parent_[x] != x) {
+            parent_[x] = parent_[parent_[x]];
+            x = parent_[x];
         }
         return x;
     }
-    void join(std::uint32_t a, std::uint32_t b) { mParent[find(a)] = find(b); }
+    void join(std::uint32_t a, std::uint32_t b) { parent_[find(a)] = find(b); }
 
 private:
-    std::vector<std::uint32_t> mParent;
+    std::vector<std::uint32_t> parent_;
 };
 
 /// Everything checkMesh and requireClosedManifold need, counted once.
@@ -211,7 +190,7 @@ io::Mesh decimateMesh(const io::Mesh& mesh, double keepFraction)
     VOLCLIP_CHECK(keepFraction > 0.0);
     if (keepFraction >= 1.0 || mesh.triangles.empty()) return mesh;
 
-    const QuietOpenMesh quiet;
+    const io::QuietOpenMesh quiet;
     OmMesh om;
     om.reserve(mesh.positions.size(), 3 * mesh.triangles.size(), mesh.triangles.size());
     for (const glm::vec3& p : mesh.positions) om.add_vertex(OmMesh::Point(p.x, p.y, p.z));

@@ -104,6 +104,7 @@ TEST(CliTest, BadFlagsAreExit2WithTheFlagNamed)
     expectCleanError(runVolclip(dir, "render --output a.png --step -1"), "--step");
     expectCleanError(runVolclip(dir, "render --output a.png --background 1,2"), "--background");
     expectCleanError(runVolclip(dir, "render --output a.png --background '#12345z'"), "--background");
+    expectCleanError(runVolclip(dir, "render --output a.png --view-up 0,2,0"), "--view-up");
     expectCleanError(runVolclip(dir, "render --output a.jpg"), "a.jpg");
     expectCleanError(runVolclip(dir, "render --output nofolder/a.png"), "nofolder");
     expectCleanError(runVolclip(dir, "frobnicate"), "frobnicate");
