@@ -97,24 +97,12 @@ void main()
     // Visibility is evaluated where it can change only; between those places the ray marches
     // a segment exactly as without clipping, and invisible stretches are jumped over: the ray
     // marches only inside the visible intervals (probing gets faster than no clipping).
-    // The first visible stretch has no clip surface behind it, so it takes the plain march
-    // (for a small clip object that is where most rays end, and the plain march compiles to
-    // a tighter loop than the general one below).
-    bool opaque = false;
-    {
-        const float tFirst = ray.tEnter + 0.5 * stepVoxels;
-        advanceClip(clip, ray, ndc, tFirst, accumulated);
-        const float change = nextClipChange(clip, tFirst);
-        if (change > tFirst &&
-            clipVisible(clip, tFirst, ray.originVoxel + tFirst * ray.directionVoxel))
-            opaque = marchSegment(ray, min(change, ray.tExit), k, accumulated, -1e30, vec3(0.0), 0.0);
-    }
     // A visible first sample is not behind a clip surface: only invisible-to-visible steps are.
     float tInvisible = ray.tEnter;
     bool wasVisible = true;
     float surfaceT = -NO_CROSSING;
     vec3 surfaceNormal = vec3(0.0);
-    while (!opaque) {
+    while (true) {
         const float t = ray.tEnter + (float(k) + 0.5) * stepVoxels;
         if (!(t < ray.tExit)) break;
         advanceClip(clip, ray, ndc, t, accumulated);
