@@ -1,4 +1,5 @@
 #include "Commands.h"
+#include "OutputFiles.h"
 #include "Scene.h"
 #include "SegmentationBench.h"
 #include "VtkPeer.h"
@@ -21,13 +22,6 @@
 namespace volclip::app {
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double secondsSince(Clock::time_point start)
-{
-    return std::chrono::duration<double>(Clock::now() - start).count();
-}
 
 double median(std::vector<double> values)
 {
@@ -122,8 +116,7 @@ CommandRunner addBenchCommand(CLI::App& root)
         ->check(CLI::ExistingDirectory);
 
     return [options] {
-        if (!options->json.empty() && std::filesystem::path(options->json).extension() != ".json")
-            throw Error("--json " + options->json + ": must end in .json");
+        if (!options->json.empty()) checkOutputPath(options->json, {".json"}, "--json");
         if (options->vsVtk && options->noVtk) throw Error("--vs-vtk and --no-vtk exclude each other");
         if (options->segmentation) return runSegmentationBench(options->json);
         const auto loadStart = Clock::now();
@@ -221,11 +214,7 @@ CommandRunner addBenchCommand(CLI::App& root)
             };
             for (const Row& row : rows) json["rows"].push_back(toJson(row));
             if (!vtkRenderer.empty()) json["volclip_over_vtk"] = rows[0].fps / rows.back().fps;
-            io::writeAtomically(options->json, [&](const std::filesystem::path& temporary) {
-                std::ofstream out(temporary);
-                out << json.dump(2) << '\n';
-                if (!out) throw Error(options->json + ": cannot write");
-            });
+            writeJsonFile(options->json, json);
         }
         return 0;
     };

@@ -1,6 +1,7 @@
 add_executable(volclip
     main.cpp
     Scene.cpp
+    OutputFiles.cpp
     ClipSetup.cpp
     LabelOptions.cpp
     MeshCommand.cpp

@@ -1,5 +1,6 @@
 #include "Commands.h"
 #include "LabelOptions.h"
+#include "OutputFiles.h"
 
 #include "volclip/io/Error.h"
 #include "volclip/io/Mesh.h"
@@ -12,20 +13,6 @@
 #include <memory>
 
 namespace volclip::app {
-
-namespace {
-
-void checkMeshOutput(const std::filesystem::path& path)
-{
-    const std::string extension = path.extension().string();
-    if (extension != ".stl" && extension != ".obj" && extension != ".ply" && extension != ".off")
-        throw Error("--output " + path.string() + ": must end in .stl, .obj, .ply or .off");
-    const auto folder = path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
-    if (!std::filesystem::is_directory(folder))
-        throw Error("--output " + path.string() + ": folder " + folder.string() + " does not exist");
-}
-
-} // namespace
 
 CommandRunner addMeshCommand(CLI::App& root)
 {
@@ -46,7 +33,7 @@ CommandRunner addMeshCommand(CLI::App& root)
                         "fraction of triangles kept (default 1)")
         ->check(CLI::Range(0.001, 1.0));
     return [options] {
-        checkMeshOutput(options->output);
+        checkOutputPath(options->output, {".stl", ".obj", ".ply", ".off"}, "--output");
         const auto start = std::chrono::steady_clock::now();
         const SelectedLabels selected = loadSelectedLabels(options->labels);
         const segmentation::Mask mask = segmentation::maskOfLabels(selected.labels, selected.ids);

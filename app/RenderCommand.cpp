@@ -1,4 +1,5 @@
 #include "Commands.h"
+#include "OutputFiles.h"
 #include "Scene.h"
 
 #include "volclip/gl/Context.h"
@@ -17,27 +18,6 @@
 #include <memory>
 
 namespace volclip::app {
-
-namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double secondsSince(Clock::time_point start)
-{
-    return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-void checkOutputPath(const std::filesystem::path& path, const std::string& extension,
-                     const std::string& flag)
-{
-    if (path.extension() != extension)
-        throw Error(flag + " " + path.string() + ": must end in " + extension);
-    const auto folder = path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
-    if (!std::filesystem::is_directory(folder))
-        throw Error(flag + " " + path.string() + ": folder " + folder.string() + " does not exist");
-}
-
-} // namespace
 
 CommandRunner addRenderCommand(CLI::App& root)
 {
@@ -59,8 +39,8 @@ CommandRunner addRenderCommand(CLI::App& root)
     command->add_option("--stats", options->stats, "JSON file with timings and settings");
 
     return [options] {
-        checkOutputPath(options->output, ".png", "--output");
-        if (!options->stats.empty()) checkOutputPath(options->stats, ".json", "--stats");
+        checkOutputPath(options->output, {".png"}, "--output");
+        if (!options->stats.empty()) checkOutputPath(options->stats, {".json"}, "--stats");
         const auto loadStart = Clock::now();
         const Scene scene = loadScene(options->scene);
         const double loadSeconds = secondsSince(loadStart);
@@ -125,11 +105,7 @@ CommandRunner addRenderCommand(CLI::App& root)
                     {"depth_layers", clipLayers},
                 };
             }
-            io::writeAtomically(options->stats, [&](const std::filesystem::path& temporary) {
-                std::ofstream out(temporary);
-                out << stats.dump(2) << '\n';
-                if (!out) throw Error(options->stats + ": cannot write");
-            });
+            writeJsonFile(options->stats, stats);
         }
         return 0;
     };

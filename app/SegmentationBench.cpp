@@ -1,5 +1,7 @@
 #include "SegmentationBench.h"
 
+#include "OutputFiles.h"
+
 #include "volclip/io/AtomicFile.h"
 #include "volclip/io/Error.h"
 #include "volclip/io/Phantom.h"
@@ -104,11 +106,7 @@ int runSegmentationBench(const std::string& jsonPath)
                                {"rows", nlohmann::json::array()}};
         for (const Timing& t : timings)
             json["rows"].push_back({{"step", t.step}, {"input", t.detail}, {"seconds", t.seconds}});
-        io::writeAtomically(jsonPath, [&](const std::filesystem::path& temporary) {
-            std::ofstream out(temporary);
-            out << json.dump(2) << '\n';
-            if (!out) throw Error(jsonPath + ": cannot write");
-        });
+        writeJsonFile(jsonPath, json);
     }
     return 0;
 }

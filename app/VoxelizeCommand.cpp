@@ -1,5 +1,6 @@
 #include "Commands.h"
 #include "LabelOptions.h"
+#include "OutputFiles.h"
 
 #include "volclip/io/Error.h"
 #include "volclip/io/Mesh.h"
@@ -45,8 +46,7 @@ CommandRunner addVoxelizeCommand(CLI::App& root)
     command->add_option("--output", options->output, "NIfTI file (.nii or .nii.gz)")->required();
     return [options] {
         const std::string output = options->output;
-        const bool nifti = output.size() > 4 && (output.ends_with(".nii") || output.ends_with(".nii.gz"));
-        if (!nifti) throw Error("--output " + output + ": must end in .nii or .nii.gz");
+        checkOutputPath(output, {".nii", ".nii.gz"}, "--output");
         if (options->mesh.empty() == options->labels.labelsPath.empty())
             throw Error("voxelize: give either --mesh or --labels");
         const auto start = std::chrono::steady_clock::now();

@@ -119,23 +119,7 @@ void ClipRenderer::setClipSet(const ClipSet& clips)
             glTextureParameterfv(gpu.volume.id(), GL_TEXTURE_BORDER_COLOR, border);
             for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
                 glTextureParameteri(gpu.volume.id(), wrap, GL_CLAMP_TO_BORDER);
-            // The box of the voxels above 0.5, grown by one voxel for trilinear neighbours:
-            // outside it the clip volume is outside everywhere, and no lookup is needed.
-            glm::ivec3 lo = dims;
-            glm::ivec3 hi(-1);
-            for (int z = 0; z < dims.z; ++z)
-                for (int y = 0; y < dims.y; ++y) {
-                    const std::uint8_t* row = &volume.values[volume.grid.index(0, y, z)];
-                    for (int x = 0; x < dims.x; ++x)
-                        if (row[x] >= 128) {
-                            lo = glm::min(lo, glm::ivec3(x, y, z));
-                            hi = glm::max(hi, glm::ivec3(x, y, z));
-                        }
-                }
-            if (glm::all(glm::lessThanEqual(lo, hi))) {
-                gpu.insideLow = glm::vec3(lo - 1) / glm::vec3(dims);
-                gpu.insideHigh = glm::vec3(hi + 2) / glm::vec3(dims);
-            }
+            clipVolumeInsideBox(volume, gpu.insideLow, gpu.insideHigh);
         }
     }
     gl::throwOnGlError("uploading clip objects");

@@ -52,6 +52,27 @@ bool isDepthTechnique(ClipTechnique technique)
            technique == ClipTechnique::DepthPeel;
 }
 
+void clipVolumeInsideBox(const ClipVolume& volume, glm::vec3& low, glm::vec3& high)
+{
+    const glm::ivec3 dims = volume.grid.dims;
+    glm::ivec3 lo = dims;
+    glm::ivec3 hi(-1);
+    for (int z = 0; z < dims.z; ++z)
+        for (int y = 0; y < dims.y; ++y) {
+            const std::uint8_t* row = &volume.values[volume.grid.index(0, y, z)];
+            for (int x = 0; x < dims.x; ++x)
+                if (row[x] >= 128) {
+                    lo = glm::min(lo, glm::ivec3(x, y, z));
+                    hi = glm::max(hi, glm::ivec3(x, y, z));
+                }
+        }
+    low = glm::vec3(1.0f);
+    high = glm::vec3(0.0f);
+    if (!glm::all(glm::lessThanEqual(lo, hi))) return;
+    low = glm::vec3(lo - 1) / glm::vec3(dims);
+    high = glm::vec3(hi + 2) / glm::vec3(dims);
+}
+
 glm::dmat4 transformAboutCentre(const glm::dvec3& centreWorld, const glm::dvec3& translateMm,
                                 const glm::dvec3& rotateDeg, double scale)
 {

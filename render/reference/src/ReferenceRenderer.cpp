@@ -79,21 +79,7 @@ public:
                 o.worldGradientFromTexture = glm::mat3(glm::transpose(
                     glm::dmat3(glm::dmat4(o.clipTextureFromVoxel) * volumeGrid.voxelFromWorld())));
                 o.nearest = object.technique == render::ClipTechnique::VoxelBinary;
-                // The same inside box as the GPU's (ClipRenderer): voxels >= 128, grown by one.
-                const glm::ivec3 dims = clipGrid.dims;
-                glm::ivec3 lo = dims;
-                glm::ivec3 hi(-1);
-                for (int z = 0; z < dims.z; ++z)
-                    for (int y = 0; y < dims.y; ++y)
-                        for (int x = 0; x < dims.x; ++x)
-                            if (volume.values[clipGrid.index(x, y, z)] >= 128) {
-                                lo = glm::min(lo, glm::ivec3(x, y, z));
-                                hi = glm::max(hi, glm::ivec3(x, y, z));
-                            }
-                if (glm::all(glm::lessThanEqual(lo, hi))) {
-                    o.insideLow = glm::vec3(lo - 1) / glm::vec3(dims);
-                    o.insideHigh = glm::vec3(hi + 2) / glm::vec3(dims);
-                }
+                render::clipVolumeInsideBox(volume, o.insideLow, o.insideHigh);
             }
             objects_.push_back(std::move(o));
         }

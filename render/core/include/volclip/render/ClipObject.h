@@ -47,6 +47,11 @@ constexpr int kMaxClipObjects = 4;
 /// The most depth layers depth-peel extracts per object and pixel unless asked otherwise.
 constexpr int kDefaultPeelLayers = 16;
 
+/// The box, in the volume's texture coordinates, outside which a clip volume is outside
+/// everywhere: its voxels above 0.5 (>= 128), grown by one voxel for trilinear neighbours.
+/// low > high when no voxel is inside. GPU and reference skip lookups outside it.
+void clipVolumeInsideBox(const ClipVolume& volume, glm::vec3& low, glm::vec3& high);
+
 /// One clip object: its geometry at identity transform (a closed mesh in world mm for the depth
 /// techniques and the exact reference, and/or a clip volume for the voxel techniques), the
 /// technique and mode, and an affine transform applied per frame without re-voxelizing (§6).
