@@ -49,6 +49,24 @@ int renderDemoPictures(const std::filesystem::path& folder)
         io::writePng(rayCaster.render(scene.camera, scene.settings), path);
         std::printf("%s\n", path.string().c_str());
     }
+
+    // The upper right quarter of the head cut away (exact depth-peel clipping of a box), the
+    // cut face lit with the box's normal.
+    Scene cut = base;
+    const glm::dvec3 centre = base.volume.grid.centreWorld();
+    const double reach = 2.0 * render::boundingRadiusMm(base.volume.grid);
+    ClipOptions clip;
+    clip.clipShapes = {"box:" + std::to_string(centre.x) + "," + std::to_string(centre.y - reach) +
+                       "," + std::to_string(centre.z) + "," + std::to_string(centre.x + reach) +
+                       "," + std::to_string(centre.y + reach) + "," +
+                       std::to_string(centre.z + reach)};
+    rayCaster.setTransferFunction(cut.tf);
+    rayCaster.setClipSet(buildClipSet(clip, cut.volume));
+    cut.camera.azimuthDeg = -50.0;
+    cut.camera.elevationDeg = 25.0;
+    const auto path = folder / "demo-cutaway.png";
+    io::writePng(rayCaster.render(cut.camera, cut.settings), path);
+    std::printf("%s\n", path.string().c_str());
     return 0;
 }
 
