@@ -63,20 +63,20 @@ int runSegmentationBench(const std::string& jsonPath)
     const int repeats = 3;
     std::vector<Timing> timings;
 
-    io::Mesh pairMesh;
-    timings.push_back({"mesh", std::to_string(pair.size()) + " labels, smoothed",
-                       bestSeconds(repeats, [&] {
-                           pairMesh = segmentation::surfaceFromMask(
-                               segmentation::maskOfLabels(labels, pair));
-                       })});
-    timings.back().detail += ", " + std::to_string(pairMesh.triangles.size()) + " triangles";
-    io::Mesh allMesh;
-    timings.push_back({"mesh", std::to_string(all.size()) + " labels (union), smoothed",
-                       bestSeconds(repeats, [&] {
-                           allMesh = segmentation::surfaceFromMask(
-                               segmentation::maskOfLabels(labels, all));
-                       })});
-    timings.back().detail += ", " + std::to_string(allMesh.triangles.size()) + " triangles";
+    // Label map -> smoothed mesh, the mask included in the time.
+    const auto timeMesh = [&](const std::vector<std::uint16_t>& ids, const std::string& what) {
+        io::Mesh mesh;
+        const double seconds = bestSeconds(repeats, [&] {
+            mesh = segmentation::surfaceFromMask(segmentation::maskOfLabels(labels, ids));
+        });
+        timings.push_back({"mesh",
+                           std::to_string(ids.size()) + what + ", smoothed, " +
+                               std::to_string(mesh.triangles.size()) + " triangles",
+                           seconds});
+        return mesh;
+    };
+    timeMesh(pair, " labels");
+    const io::Mesh allMesh = timeMesh(all, " labels (union)");
 
     const double keep = std::min(1.0, 100000.0 / double(std::max<std::size_t>(1, allMesh.triangles.size())));
     const io::Mesh mesh100k = segmentation::decimateMesh(allMesh, keep);
