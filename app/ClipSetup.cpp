@@ -95,8 +95,8 @@ void addClipOptions(CLI::App& command, ClipOptions& options)
                        "volume gradient (off)")
         ->check(CLI::IsMember({"on", "off"}));
     command.add_option("--clip-overlay", options.overlay,
-                       "draw the clip mesh as a translucent surface (on|off, default off)")
-        ->check(CLI::IsMember({"on", "off"}));
+                       "draw the clip mesh: translucent (or on), wireframe, or off (default)")
+        ->check(CLI::IsMember({"on", "off", "translucent", "wireframe"}));
     command.add_option("--clip-overlay-opacity", options.overlayOpacity,
                        "opacity of the clip overlay (default 0.3)")
         ->check(CLI::Range(0.01, 1.0));
@@ -114,7 +114,8 @@ render::ClipSet buildClipSet(const ClipOptions& options, const io::Volume& volum
     clips.mode = options.mode == "probe" ? render::ClipMode::Probe : render::ClipMode::Cut;
     clips.maxPeelLayers = options.peelLayers;
     clips.surfaceShadingVoxels = options.surfaceShading == "on" ? 3.0f : 0.0f;
-    clips.overlayOpacity = options.overlay == "on" ? options.overlayOpacity : 0.0f;
+    clips.overlayOpacity = options.overlay == "off" ? 0.0f : options.overlayOpacity;
+    clips.overlayWireframe = options.overlay == "wireframe";
     const io::Grid clipGrid = options.resolution > 0
                                   ? segmentation::gridWithResolution(volume.grid, options.resolution)
                                   : volume.grid;

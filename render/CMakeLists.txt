@@ -7,6 +7,7 @@ set(VOLCLIP_SHADER_FILES
     include/shading.glsl
     include/compositing.glsl
     include/clip.glsl
+    include/wireframe.glsl
     clip_layer.vert
     clip_layer.frag
     clip_fragments.frag

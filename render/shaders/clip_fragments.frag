@@ -9,6 +9,8 @@ layout(binding = 2, rgba16f) uniform writeonly image2DArray normalImage;
 layout(std430, binding = 0) buffer DepthComplexity {
     uint maxFragments;
 };
+#include "wireframe.glsl"
+
 uniform int layerFirst;
 uniform int layerCap;
 in vec3 positionWorld;
@@ -19,9 +21,10 @@ void main()
     const uint slot = imageAtomicAdd(fragmentCounts, pixel, 1u);
     atomicMax(maxFragments, slot + 1u);
     // Computed before the branch: derivatives need the whole quad.
-    const vec3 normal = normalize(cross(dFdx(positionWorld), dFdy(positionWorld)));
+    const vec4 normal = vec4(normalize(cross(dFdx(positionWorld), dFdy(positionWorld))),
+                             wireCoverage());
     if (slot < uint(layerCap)) {
         imageStore(layerImage, ivec3(pixel, layerFirst + int(slot)), vec4(gl_FragCoord.z));
-        imageStore(normalImage, ivec3(pixel, layerFirst + int(slot)), vec4(normal, 0.0));
+        imageStore(normalImage, ivec3(pixel, layerFirst + int(slot)), normal);
     }
 }

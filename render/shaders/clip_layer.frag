@@ -1,7 +1,10 @@
 #version 450 core
 
 // The nearest depth of a clip mesh (depth-single: all faces; depth-pair: front faces, then back
-// faces, by culling), and its world normal for clip-surface shading and the overlay.
+// faces, by culling), its world normal for clip-surface shading and the overlay, and in alpha
+// its wireframe coverage.
+#include "wireframe.glsl"
+
 in vec3 positionWorld;
 layout(location = 0) out float layerDepth;
 layout(location = 1) out vec4 layerNormal;
@@ -10,5 +13,5 @@ void main()
 {
     layerDepth = gl_FragCoord.z;
     // The triangle's plane; its sign does not matter, lighting is two-sided.
-    layerNormal = vec4(normalize(cross(dFdx(positionWorld), dFdy(positionWorld))), 0.0);
+    layerNormal = vec4(normalize(cross(dFdx(positionWorld), dFdy(positionWorld))), wireCoverage());
 }

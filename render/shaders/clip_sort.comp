@@ -16,11 +16,11 @@ void main()
     if (any(greaterThanEqual(pixel, rect.zw))) return;
     const int count = min(int(imageLoad(fragmentCounts, pixel).r), layerCount);
     float depth[MAX_LAYERS];
-    vec3 normal[MAX_LAYERS];
+    vec4 normal[MAX_LAYERS]; // world normal, wireframe coverage
     for (int i = 0; i < count; ++i) {
         // Insertion sort: a pixel holds a handful of layers.
         const float d = imageLoad(layerImage, ivec3(pixel, layerFirst + i)).r;
-        const vec3 n = imageLoad(normalImage, ivec3(pixel, layerFirst + i)).xyz;
+        const vec4 n = imageLoad(normalImage, ivec3(pixel, layerFirst + i));
         int j = i;
         while (j > 0 && depth[j - 1] > d) {
             depth[j] = depth[j - 1];
@@ -33,6 +33,6 @@ void main()
     for (int i = 0; i < layerCount; ++i) {
         imageStore(layerImage, ivec3(pixel, layerFirst + i), vec4(i < count ? depth[i] : 1.0));
         imageStore(normalImage, ivec3(pixel, layerFirst + i),
-                   vec4(i < count ? normal[i] : vec3(0.0), 0.0));
+                   i < count ? normal[i] : vec4(0.0));
     }
 }

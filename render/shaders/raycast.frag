@@ -109,28 +109,27 @@ void main()
         if (accumulated.a >= earlyTerminationAlpha) break;
         const vec3 voxel = ray.originVoxel + t * ray.directionVoxel;
         const bool visible = clipVisible(clip, t, voxel);
-        const float change = nextClipChange(clip, t);
+        const float change = nextClipChange(clip, ray, k, t, visible, stepVoxels);
         if (!visible) {
             wasVisible = false;
-            tInvisible = t;
-            if (change > t) {
-                if (!(change < ray.tExit)) break;
-                k = max(k + 1, int(ceil((change - ray.tEnter) / stepVoxels - 0.5)));
-            } else {
-                ++k;
-            }
+            if (!(change < ray.tExit)) break;
+            k = max(k + 1, int(ceil((change - ray.tEnter) / stepVoxels - 0.5)));
+            tInvisible = ray.tEnter + (float(k) - 0.5) * stepVoxels; // the last invisible sample
             continue;
         }
-        if (!wasVisible && clipSurfaceShading > 0.0) {
+#ifdef CLIP_SURFACE_SHADING
+        if (!wasVisible) {
             surfaceNormal = enteredSurfaceNormal(clip, tInvisible, t, voxel);
             surfaceT = max(clip.lastT, tInvisible);
             if (surfaceNormal == vec3(0.0)) surfaceT = -NO_CROSSING;
         }
+        const float surfaceShading = clipSurfaceShading;
+#else
+        const float surfaceShading = 0.0;
+#endif
         wasVisible = true;
-        // Up to the change, or this one sample where a voxel object decides per sample.
-        const float segmentEnd = change > t ? min(change, ray.tExit) : t + 0.5 * stepVoxels;
-        if (marchSegment(ray, segmentEnd, k, accumulated, surfaceT, surfaceNormal,
-                         clipSurfaceShading))
+        if (marchSegment(ray, min(change, ray.tExit), k, accumulated, surfaceT, surfaceNormal,
+                         surfaceShading))
             break;
     }
 #else

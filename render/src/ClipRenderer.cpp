@@ -182,6 +182,13 @@ void ClipRenderer::ensureTargets(glm::ivec2 size, int layers)
     }
 }
 
+void ClipRenderer::bindMeshBuffers(const GpuObject& gpu)
+{
+    // For the wireframe: the layer shaders look up their triangle's corners (wireframe.glsl).
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, gpu.positions.id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, gpu.triangles.id());
+}
+
 void ClipRenderer::renderLayer(const GpuObject& gpu, const glm::mat4& clipFromObject, GLenum cull,
                                bool frontIsClockwise)
 {
@@ -202,6 +209,7 @@ void ClipRenderer::renderLayer(const GpuObject& gpu, const glm::mat4& clipFromOb
         glCullFace(cull);
     }
     glFrontFace(frontIsClockwise ? GL_CW : GL_CCW);
+    bindMeshBuffers(gpu);
     glBindVertexArray(gpu.vertexArray.id());
     glDrawElements(GL_TRIANGLES, gpu.indexCount, GL_UNSIGNED_INT, nullptr);
 }
@@ -227,6 +235,7 @@ void ClipRenderer::peelInOnePass(const GpuObject& gpu, const glm::mat4& clipFrom
     glDisable(GL_DEPTH_TEST);
     glDisable(GL_CULL_FACE);
     glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+    bindMeshBuffers(gpu);
     glBindVertexArray(gpu.vertexArray.id());
     glDrawElements(GL_TRIANGLES, gpu.indexCount, GL_UNSIGNED_INT, nullptr);
     glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
@@ -282,9 +291,14 @@ void ClipRenderer::prepare(const glm::dmat4& clipFromWorld, const glm::dvec3& ey
         const GpuObject& gpu = gpu_[i];
         const glm::mat4 clipFromObject = glm::mat4(clipFromWorld * object.worldFromObject);
         const glm::mat4 worldFromObject = glm::mat4(object.worldFromObject);
-        for (const gl::Program* program : {&layerProgram_, &fragmentsProgram_})
-            glProgramUniformMatrix4fv(program->id(), location(program->id(), "worldFromObject"), 1,
-                                      GL_FALSE, glm::value_ptr(worldFromObject));
+        for (const gl::Program* program : {&layerProgram_, &fragmentsProgram_}) {
+            const GLuint id = program->id();
+            glProgramUniformMatrix4fv(id, location(id, "worldFromObject"), 1, GL_FALSE,
+                                      glm::value_ptr(worldFromObject));
+            glProgramUniform1i(id, location(id, "wireframe"),
+                               clips_.overlayOpacity > 0.0f && clips_.overlayWireframe ? 1 : 0);
+            glProgramUniform2f(id, location(id, "layerViewport"), float(size.x), float(size.y));
+        }
         // Clears, rasterization and copies stay inside the object's screen rectangle.
         const glm::ivec4 rect =
             screenRect(clipFromWorld * object.worldFromObject, gpu.boxLow, gpu.boxHigh, size);
@@ -334,17 +348,42 @@ void ClipRenderer::prepare(const glm::dmat4& clipFromWorld, const glm::dvec3& ey
     gl::throwOnGlError("rendering clip depth layers");
 }
 
+std::vector<std::string> ClipRenderer::shaderDefines(bool shading) const
+{
+    std::string techniques;
+    std::string operations;
+    bool anyDepth = false;
+    bool anyVoxel = false;
+    for (const ClipObject& object : clips_.objects) {
+        const std::string separator = techniques.empty() ? "" : ",";
+        techniques += separator + std::to_string(shaderTechnique(object.technique));
+        operations += separator + std::to_string(shaderOperation(object.operation));
+        (isDepthTechnique(object.technique) ? anyDepth : anyVoxel) = true;
+    }
+    std::vector<std::string> defines = {
+        "CLIP",
+        "CLIP_COUNT " + std::to_string(clips_.objects.size()),
+        "CLIP_TECHNIQUES " + techniques,
+        "CLIP_OPERATIONS " + operations,
+        std::string("CLIP_PROBE ") + (clips_.mode == ClipMode::Probe ? "1" : "0"),
+    };
+    if (anyDepth) defines.emplace_back("CLIP_ANY_DEPTH");
+    if (anyVoxel) defines.emplace_back("CLIP_ANY_VOXEL");
+    // The overlay is drawn at depth-layer crossings only.
+    if (anyDepth && clips_.overlayOpacity > 0.0f) {
+        defines.emplace_back("CLIP_OVERLAY");
+        if (clips_.overlayWireframe) defines.emplace_back("CLIP_WIREFRAME");
+    }
+    if (shading && clips_.surfaceShadingVoxels > 0.0f) defines.emplace_back("CLIP_SURFACE_SHADING");
+    return defines;
+}
+
 void ClipRenderer::bind(GLuint program, const io::Grid& volumeGrid) const
 {
     const int count = int(clips_.objects.size());
-    glProgramUniform1i(program, location(program, "clipProbe"), clips_.mode == ClipMode::Probe ? 1 : 0);
     for (int i = 0; i < count; ++i) {
         const ClipObject& object = clips_.objects[std::size_t(i)];
         const std::string index = "[" + std::to_string(i) + "]";
-        glProgramUniform1i(program, location(program, "clipTechnique" + index),
-                           shaderTechnique(object.technique));
-        glProgramUniform1i(program, location(program, "clipOperation" + index),
-                           shaderOperation(object.operation));
         const std::size_t u = std::size_t(i);
         glProgramUniform1i(program, location(program, "clipLayerFirst" + index),
                            u < layerFirst_.size() ? layerFirst_[u] : 0);

@@ -8,6 +8,7 @@
 #include <glm/glm.hpp>
 
 #include <memory>
+#include <string>
 #include <vector>
 
 namespace volclip::render {
@@ -27,6 +28,11 @@ public:
     /// Render the depth layers of this frame at `size` (the ray caster's viewport) and leave
     /// the previously bound draw framebuffer bound again.
     void prepare(const glm::dmat4& clipFromWorld, const glm::dvec3& eyeWorld, glm::ivec2 size);
+
+    /// The #defines that compile the clip set's shape into the ray caster (clip.glsl): object
+    /// count, techniques, operations, mode and the features in use. `shading`: the program
+    /// lights samples (clip-surface shading needs it).
+    std::vector<std::string> shaderDefines(bool shading) const;
 
     /// Set the clip uniforms of the ray caster program and bind the clip textures, for a volume
     /// on `volumeGrid`.
@@ -54,6 +60,7 @@ private:
     };
     int layerCapacity(const ClipObject& object) const;
     void ensureTargets(glm::ivec2 size, int layers);
+    static void bindMeshBuffers(const GpuObject& gpu);
     void renderLayer(const GpuObject& gpu, const glm::mat4& clipFromObject, GLenum cull,
                      bool frontIsClockwise);
 

@@ -92,16 +92,15 @@ const gl::Program& RayCaster::programFor(const RenderSettings& settings)
 {
     const bool mip = tf_.mode == RenderMode::MaximumIntensity;
     const bool shading = settings.shading && !mip;
-    const int clipCount = clip_->active() ? int(clipSet_.objects.size()) : 0;
-    auto& program = programs_[{mip, shading, clipCount}];
+    std::vector<std::string> defines;
+    if (mip) defines.emplace_back("MIP");
+    if (shading) defines.emplace_back("SHADING");
+    if (clip_->active()) {
+        const std::vector<std::string> clipDefines = clip_->shaderDefines(shading);
+        defines.insert(defines.end(), clipDefines.begin(), clipDefines.end());
+    }
+    auto& program = programs_[defines];
     if (!program) {
-        std::vector<std::string> defines;
-        if (mip) defines.emplace_back("MIP");
-        if (shading) defines.emplace_back("SHADING");
-        if (clipCount > 0) {
-            defines.emplace_back("CLIP");
-            defines.emplace_back("CLIP_COUNT " + std::to_string(clipCount));
-        }
         program = gl::buildProgram({{GL_VERTEX_SHADER, "fullscreen.vert"},
                                     {GL_FRAGMENT_SHADER, "raycast.frag"}},
                                    defines);

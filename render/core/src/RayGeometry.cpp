@@ -1,6 +1,7 @@
 #include "volclip/render/RayGeometry.h"
 
 #include <algorithm>
+#include <cmath>
 
 namespace volclip::render {
 
@@ -48,6 +49,31 @@ VoxelRay RayGeometry::ray(int x, int y) const
     ray.tEnter = std::max({tMin.x, tMin.y, tMin.z, 0.0f});
     ray.tExit = std::min({tMax.x, tMax.y, tMax.z, glm::length(farVoxel - ray.originVoxel)});
     return ray;
+}
+
+double wireCoverage(const glm::dmat4& clipFromObject, glm::ivec2 size,
+                    const glm::dvec3 (&corners)[3], glm::dvec2 pixel)
+{
+    glm::dvec2 window[3];
+    for (int i = 0; i < 3; ++i) {
+        const glm::dvec4 clip = clipFromObject * glm::dvec4(corners[i], 1.0);
+        if (clip.w <= 1e-6) return 0.0;
+        window[i] = (glm::dvec2(clip) / clip.w * 0.5 + 0.5) * glm::dvec2(size);
+    }
+    double distance = 1e300;
+    for (int i = 0; i < 3; ++i) {
+        const glm::dvec2 a = window[i];
+        const glm::dvec2 edge = window[(i + 1) % 3] - a;
+        const glm::dvec2 offset = pixel - a;
+        const double length2 = glm::dot(edge, edge);
+        distance = std::min(distance, length2 < 1e-12
+                                          ? glm::length(offset)
+                                          : std::abs(edge.x * offset.y - edge.y * offset.x) /
+                                                std::sqrt(length2));
+    }
+    // smoothstep(0.5, 1.5, distance), as GLSL's.
+    const double x = std::clamp(distance - 0.5, 0.0, 1.0);
+    return 1.0 - x * x * (3.0 - 2.0 * x);
 }
 
 } // namespace volclip::render

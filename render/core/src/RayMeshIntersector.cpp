@@ -113,7 +113,7 @@ void RayMeshIntersector::intersectWithNormals(const glm::dvec3& origin,
             const double v = glm::dot(direction, q) * invDet;
             if (v < 0.0 || u + v > 1.0) continue;
             const double hit = glm::dot(e2, q) * invDet;
-            if (hit >= tMin && hit <= tMax) crossings.push_back({hit, glm::normalize(glm::cross(e1, e2))});
+            if (hit >= tMin && hit <= tMax) crossings.push_back({hit, glm::normalize(glm::cross(e1, e2)), t});
         }
     }
     std::sort(crossings.begin(), crossings.end(),

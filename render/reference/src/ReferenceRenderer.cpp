@@ -50,8 +50,9 @@ private:
 class ClipEvaluator {
 public:
     ClipEvaluator(const render::ClipSet& clips, const io::Grid& volumeGrid,
-                  const render::OrbitCamera& camera, ReferenceClipping clipping)
-        : clips_(&clips)
+                  const render::OrbitCamera& camera, const render::RayGeometry& geometry,
+                  ReferenceClipping clipping)
+        : clips_(&clips), size_(geometry.size)
     {
         const glm::dvec3 eyeWorld = camera.eyeWorld();
         for (const render::ClipObject& object : clips.objects) {
@@ -59,6 +60,7 @@ public:
             o.objectFromVoxel = glm::inverse(object.worldFromObject) * volumeGrid.worldFromVoxel;
             o.worldNormalFromObject =
                 glm::transpose(glm::inverse(glm::dmat3(object.worldFromObject)));
+            o.clipFromObject = geometry.clipFromWorld * object.worldFromObject;
             o.exact = object.mesh && (render::isDepthTechnique(object.technique) ||
                                       clipping == ReferenceClipping::ExactMeshes);
             if (o.exact) {
@@ -85,9 +87,11 @@ public:
         }
     }
 
-    /// Start a ray: find every crossing of the exact objects, and the voxel objects' boxes.
-    void begin(const render::VoxelRay& ray)
+    /// Start the ray of pixel (x, y), rows from the top: find every crossing of the exact
+    /// objects, and the voxel objects' boxes.
+    void begin(const render::VoxelRay& ray, int x, int y)
     {
+        pixel_ = {double(x) + 0.5, double(size_.y - y) - 0.5};
         state_.resize(objects_.size());
         lastT_ = -1e30;
         lastNormal_ = glm::vec3(0.0f);
@@ -125,8 +129,9 @@ public:
         }
     }
 
-    /// Pass every crossing at or before t; `overlay(normal)` is called for each crossing
-    /// inside [tEnter, tExit).
+    /// Pass every crossing at or before t; `overlay(normal, wire)` is called for each crossing
+    /// inside [tEnter, tExit), with the wireframe coverage of the triangle crossed when the
+    /// overlay is a wireframe.
     template <class Overlay>
     void advance(float t, const render::VoxelRay& ray, const Overlay& overlay)
     {
@@ -141,7 +146,15 @@ public:
                     lastT_ = crossing;
                     lastNormal_ = normal;
                 }
-                if (crossing >= ray.tEnter && crossing < ray.tExit) overlay(normal);
+                if (crossing >= ray.tEnter && crossing < ray.tExit) {
+                    double wire = 0.0;
+                    if (clips_->overlayWireframe && clips_->overlayOpacity > 0.0f) {
+                        glm::dvec3 corners[3];
+                        objects_[i].intersector->corners(s.hits[s.next].triangle, corners);
+                        wire = render::wireCoverage(objects_[i].clipFromObject, size_, corners, pixel_);
+                    }
+                    overlay(normal, float(wire));
+                }
                 s.inside = !s.inside;
                 ++s.next;
             }
@@ -185,6 +198,7 @@ private:
     struct Object {
         glm::dmat4 objectFromVoxel{1.0};
         glm::dmat3 worldNormalFromObject{1.0};
+        glm::dmat4 clipFromObject{1.0};
         bool exact = false;
         std::shared_ptr<render::RayMeshIntersector> intersector;
         glm::dvec3 eyeObject{0.0};
@@ -250,6 +264,8 @@ private:
     }
 
     const render::ClipSet* clips_;
+    glm::ivec2 size_;
+    glm::dvec2 pixel_{0.0}; // window position of the ray's pixel centre
     std::vector<Object> objects_;
     std::vector<State> state_;
     float lastT_ = -1e30f;
@@ -301,14 +317,14 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
     io::Image image(settings.size.x, settings.size.y);
     const bool hasClip = !clips.empty();
     // Built once (meshes' hierarchies); each row works on its own copy of the per-ray state.
-    const ClipEvaluator clipPrototype(clips, volume.grid, camera, clipping);
+    const ClipEvaluator clipPrototype(clips, volume.grid, camera, geometry, clipping);
     const auto renderRow = [&](int y) {
         ClipEvaluator clip = clipPrototype;
         for (int x = 0; x < settings.size.x; ++x) {
             const render::VoxelRay ray = geometry.ray(x, y);
             glm::vec3 colour = background;
             if (ray.hitsVolume()) {
-                if (hasClip) clip.begin(ray);
+                if (hasClip) clip.begin(ray, x, y);
                 if (mip) {
                     float maximum = 0.0f;
                     for (int k = 0;; ++k) {
@@ -316,7 +332,7 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
                         if (!(t < ray.tExit)) break;
                         const glm::vec3 voxel = ray.originVoxel + t * ray.directionVoxel;
                         if (hasClip) {
-                            clip.advance(t, ray, [](const glm::vec3&) {});
+                            clip.advance(t, ray, [](const glm::vec3&, float) {});
                             if (!clip.visible(t, voxel)) continue;
                         }
                         maximum = std::max(maximum, sample(voxel));
@@ -329,11 +345,12 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
                         const float weight = (1.0f - accumulated.a) * alpha;
                         accumulated += glm::vec4(weight * c, weight);
                     };
-                    const auto overlay = [&](const glm::vec3& normal) {
-                        if (clips.overlayOpacity > 0.0f)
+                    const auto overlay = [&](const glm::vec3& normal, float wire) {
+                        const float opacity = clips.overlayOpacity * (clips.overlayWireframe ? wire : 1.0f);
+                        if (opacity > 0.0f)
                             composite(shade(clips.overlayColour, normal, ray.directionWorld,
                                             settings.lighting),
-                                      clips.overlayOpacity);
+                                      opacity);
                     };
                     bool wasVisible = true;
                     float tInvisible = ray.tEnter;

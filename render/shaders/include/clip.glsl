@@ -14,10 +14,13 @@
 #define CLIP_DIFFERENCE 2
 #define NO_CROSSING 1e30
 
-// CLIP_COUNT (1..MAX_CLIP_OBJECTS) is prepended as a #define, so the loops below unroll.
-uniform int clipProbe;
-uniform int clipTechnique[MAX_CLIP_OBJECTS];
-uniform int clipOperation[MAX_CLIP_OBJECTS];
+// The clip set's shape is compiled in, so the loops below unroll and every branch on a
+// technique folds away (llvmpipe pays for shader code it never runs). Prepended as #defines:
+//   CLIP_COUNT (1..MAX_CLIP_OBJECTS), CLIP_TECHNIQUES and CLIP_OPERATIONS (one number each,
+//   comma separated), CLIP_PROBE (0 or 1), and CLIP_ANY_DEPTH, CLIP_ANY_VOXEL, CLIP_OVERLAY,
+//   CLIP_WIREFRAME and CLIP_SURFACE_SHADING when the clip set has them.
+const int clipTechnique[CLIP_COUNT] = int[CLIP_COUNT](CLIP_TECHNIQUES);
+const int clipOperation[CLIP_COUNT] = int[CLIP_COUNT](CLIP_OPERATIONS);
 uniform int clipLayerFirst[MAX_CLIP_OBJECTS];
 uniform int clipLayerCount[MAX_CLIP_OBJECTS];
 uniform int clipEyeInside[MAX_CLIP_OBJECTS];
@@ -30,8 +33,8 @@ uniform vec3 clipInsideHigh[MAX_CLIP_OBJECTS];
 
 layout(binding = 3) uniform sampler2DArray clipLayers;
 layout(binding = 8) uniform sampler2DArray clipLayerNormals;
-uniform float clipSurfaceShading; // voxels behind a clip surface lit with its normal; 0: off
-uniform vec4 clipOverlay;         // colour and opacity of the clip mesh overlay; 0: off
+uniform float clipSurfaceShading; // voxels behind a clip surface lit with its normal
+uniform vec4 clipOverlay;         // colour and opacity of the clip mesh overlay
 uniform mat3 clipWorldGradientFromTexture[MAX_CLIP_OBJECTS];
 layout(binding = 4) uniform sampler3D clipVolumes[MAX_CLIP_OBJECTS];
 
@@ -61,6 +64,8 @@ float layerT(VoxelRay ray, vec2 ndc, int layer)
     return crossingT(ray, ndc, texelFetch(clipLayers, ivec3(gl_FragCoord.xy, layer), 0).r);
 }
 
+bool isVoxelObject(int i) { return clipTechnique[i] >= CLIP_VOXEL_BINARY; }
+
 ClipState beginClip(VoxelRay ray, vec2 ndc)
 {
     ClipState state;
@@ -73,7 +78,7 @@ ClipState beginClip(VoxelRay ray, vec2 ndc)
         state.inside[i] = false;
         state.boxIn[i] = NO_CROSSING;
         state.boxOut[i] = -NO_CROSSING;
-        if (clipTechnique[i] >= CLIP_VOXEL_BINARY) {
+        if (isVoxelObject(i)) {
             // Slabs of the inside box in clip texture space; the map from voxel space is affine,
             // so the ray parameter carries over.
             const vec3 origin = (clipTextureFromVoxel[i] * vec4(ray.originVoxel, 1.0)).xyz;
@@ -111,26 +116,41 @@ ClipState beginClip(VoxelRay ray, vec2 ndc)
 }
 
 // Step the depth objects past every crossing at or before t; each crossing passed is drawn
-// as the translucent overlay surface when that is on (paper Fig. 7d), in front-to-back order
-// because every sample before it has been composited already.
+// as the overlay surface when that is on (paper Fig. 7d), in front-to-back order because
+// every sample before it has been composited already. The wireframe overlay takes its
+// coverage from the layer's alpha (clip_layer.frag).
 void advanceClip(inout ClipState state, VoxelRay ray, vec2 ndc, float t, inout vec4 accumulated)
 {
+#ifdef CLIP_ANY_DEPTH
     for (int i = 0; i < CLIP_COUNT; ++i) {
+        if (isVoxelObject(i)) continue;
         while (state.nextT[i] <= t) {
-            const vec3 normal = texelFetch(clipLayerNormals, ivec3(gl_FragCoord.xy, state.next[i]), 0).xyz;
+#if defined(CLIP_SURFACE_SHADING) || defined(CLIP_OVERLAY)
+            const vec4 normal = texelFetch(clipLayerNormals, ivec3(gl_FragCoord.xy, state.next[i]), 0);
+#endif
+#ifdef CLIP_SURFACE_SHADING
             if (state.nextT[i] > state.lastT) {
                 state.lastT = state.nextT[i];
-                state.lastNormal = normal;
+                state.lastNormal = normal.xyz;
             }
-            if (clipOverlay.a > 0.0 && state.nextT[i] >= ray.tEnter && state.nextT[i] < ray.tExit)
-                compositeFrontToBack(accumulated, shade(clipOverlay.rgb, normal, ray.directionWorld),
-                                     clipOverlay.a);
+#endif
+#ifdef CLIP_OVERLAY
+#ifdef CLIP_WIREFRAME
+            const float opacity = clipOverlay.a * normal.w;
+#else
+            const float opacity = clipOverlay.a;
+#endif
+            if (opacity > 0.0 && state.nextT[i] >= ray.tEnter && state.nextT[i] < ray.tExit)
+                compositeFrontToBack(accumulated, shade(clipOverlay.rgb, normal.xyz, ray.directionWorld),
+                                     opacity);
+#endif
             state.inside[i] = !state.inside[i];
             state.next[i] += 1;
             state.nextT[i] = state.next[i] < state.last[i] ? layerT(ray, ndc, state.next[i])
                                                            : NO_CROSSING;
         }
     }
+#endif
 }
 
 // World-space gradient of a voxel object's clip volume (its surface normal, up to sign).
@@ -151,17 +171,19 @@ vec3 clipVolumeNormal(int i, vec3 voxel)
 vec3 enteredSurfaceNormal(ClipState state, float tBefore, float t, vec3 voxel)
 {
     if (state.lastT > tBefore) return state.lastNormal;
+#ifdef CLIP_ANY_VOXEL
     for (int i = 0; i < CLIP_COUNT; ++i)
-        if (clipTechnique[i] >= CLIP_VOXEL_BINARY &&
+        if (isVoxelObject(i) &&
             ((t >= state.boxIn[i] && t < state.boxOut[i]) ||
              (tBefore >= state.boxIn[i] && tBefore < state.boxOut[i])))
             return clipVolumeNormal(i, voxel);
+#endif
     return vec3(0.0);
 }
 
 bool insideObject(ClipState state, int i, float t, vec3 voxel)
 {
-    if (clipTechnique[i] < CLIP_VOXEL_BINARY) return state.inside[i];
+    if (!isVoxelObject(i)) return state.inside[i];
     if (!(t >= state.boxIn[i] && t < state.boxOut[i])) return false;
     const vec3 coordinate = (clipTextureFromVoxel[i] * vec4(voxel, 1.0)).xyz;
     return texture(clipVolumes[i], coordinate).r > 0.5;
@@ -176,23 +198,37 @@ bool clipVisible(ClipState state, float t, vec3 voxel)
         else if (clipOperation[i] == CLIP_INTERSECTION) region = region && inside;
         else region = region && !inside;
     }
-    return (clipProbe != 0) == region;
+    return (CLIP_PROBE != 0) == region;
 }
 
-// Past t, where visibility can change next: the nearest pending crossing of a depth object or
-// box entry of a voxel object; t itself while a voxel object's box holds t (it can change at
-// every sample there).
-float nextClipChange(ClipState state, float t)
+// Past sample k (at t, visibility `visible`), where visibility can change next: the nearest
+// pending crossing of a depth object, box entry or exit of a voxel object, or, while a voxel
+// object's box holds t, half a step before the first later sample whose visibility differs
+// (found by looking up the clip volumes alone, much cheaper than marching sample by sample).
+float nextClipChange(ClipState state, VoxelRay ray, int k, float t, bool visible, float step)
 {
     float change = NO_CROSSING;
+    bool inBox = false;
     for (int i = 0; i < CLIP_COUNT; ++i) {
-        if (clipTechnique[i] < CLIP_VOXEL_BINARY) {
+        if (!isVoxelObject(i)) {
             change = min(change, state.nextT[i]);
         } else if (t < state.boxIn[i]) {
             change = min(change, state.boxIn[i]);
         } else if (t < state.boxOut[i]) {
-            return t;
+            change = min(change, state.boxOut[i]);
+            inBox = true;
         }
     }
+#ifdef CLIP_ANY_VOXEL
+    if (inBox) {
+        const float end = min(change, ray.tExit);
+        for (int j = k + 1;; ++j) {
+            const float tj = ray.tEnter + (float(j) + 0.5) * step;
+            if (!(tj < end)) break;
+            if (clipVisible(state, tj, ray.originVoxel + tj * ray.directionVoxel) != visible)
+                return tj - 0.5 * step;
+        }
+    }
+#endif
     return change;
 }

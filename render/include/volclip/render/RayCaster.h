@@ -14,7 +14,8 @@
 #include <cstddef>
 #include <map>
 #include <memory>
-#include <tuple>
+#include <string>
+#include <vector>
 
 namespace volclip::render {
 
@@ -74,7 +75,7 @@ private:
     gl::Framebuffer framebuffer_;
     gl::Renderbuffer colourBuffer_;
     glm::ivec2 framebufferSize_{0};
-    std::map<std::tuple<bool, bool, int>, gl::Program> programs_;
+    std::map<std::vector<std::string>, gl::Program> programs_; // by #defines
     std::unique_ptr<ClipRenderer> clip_;
     ClipSet clipSet_;
 };

@@ -73,9 +73,11 @@ struct ClipSet {
     /// clip surface are lit with the surface's normal instead of the volume gradient; 0: off.
     float surfaceShadingVoxels = 3.0f;
     /// Clip-surface overlay (paper Fig. 7d): the clip meshes of depth objects drawn as a
-    /// translucent surface of this colour and opacity; opacity 0: off.
+    /// translucent surface of this colour and opacity; opacity 0: off. `overlayWireframe`
+    /// draws only the mesh's edges (about one pixel wide) instead of its faces.
     glm::vec3 overlayColour{0.45f, 0.75f, 1.0f};
     float overlayOpacity = 0.0f;
+    bool overlayWireframe = false;
     bool empty() const { return objects.empty(); }
 };
 

@@ -38,4 +38,11 @@ struct RayGeometry {
     VoxelRay ray(int x, int y) const;
 };
 
+/// Wireframe coverage of a triangle at a window position `pixel` (pixels, origin bottom left):
+/// 1 on an edge of the triangle's projection, fading to 0 at 1.5 pixels, 0 when a corner is at
+/// or behind the eye. The clip-surface overlay's wireframe; render/shaders/include/wireframe.glsl
+/// computes the same on the GPU.
+double wireCoverage(const glm::dmat4& clipFromObject, glm::ivec2 size,
+                    const glm::dvec3 (&corners)[3], glm::dvec2 pixel);
+
 } // namespace volclip::render

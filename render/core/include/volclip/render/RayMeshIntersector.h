@@ -25,10 +25,19 @@ public:
     struct Hit {
         double t;
         glm::dvec3 normal;
+        std::uint32_t triangle; // index into the mesh's triangles
     };
     /// The same as `intersect`, with the normal of each crossing.
     void intersectWithNormals(const glm::dvec3& origin, const glm::dvec3& direction, double tMin,
                               double tMax, std::vector<Hit>& hits) const;
+
+    /// The corners of a triangle of the mesh.
+    void corners(std::uint32_t triangle, glm::dvec3 (&out)[3]) const
+    {
+        out[0] = a_[triangle];
+        out[1] = b_[triangle];
+        out[2] = c_[triangle];
+    }
 
     /// Whether a point is inside the closed mesh (parity of crossings along +x).
     bool contains(const glm::dvec3& point) const;
