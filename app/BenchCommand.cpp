@@ -65,6 +65,27 @@ double medianFps(render::RayCaster& rayCaster, const Scene& scene, int frames, d
     return 1.0 / median(seconds);
 }
 
+/// Median fps without and with the ray caster's clip set, frames interleaved at the same camera
+/// (no-clip, clip, no-clip, ...), so that a shared machine's drifts land on both alike.
+std::pair<double, double> interleavedFps(render::RayCaster& rayCaster, const Scene& scene,
+                                         int frames, double stepDeg)
+{
+    std::vector<double> seconds[2];
+    render::OrbitCamera camera = scene.camera;
+    for (int frame = -1; frame < frames; ++frame) {
+        camera.azimuthDeg = scene.camera.azimuthDeg + std::max(frame, 0) * stepDeg;
+        for (int clipped = 0; clipped < 2; ++clipped) {
+            rayCaster.setClipEnabled(clipped == 1);
+            const auto start = Clock::now();
+            rayCaster.renderAndWait(camera, scene.settings);
+            // Frame -1 compiles the shaders and is not timed.
+            if (frame >= 0) seconds[clipped].push_back(secondsSince(start));
+        }
+    }
+    rayCaster.setClipEnabled(true);
+    return {1.0 / median(seconds[0]), 1.0 / median(seconds[1])};
+}
+
 /// The clip objects of the clip rows: what the flags ask for, else the AAL hippocampi (the
 /// phantom's when mricron-data is missing).
 ClipOptions benchClipOptions(const SceneOptions& options, const Scene& scene)
@@ -149,14 +170,10 @@ CommandRunner addBenchCommand(CLI::App& root)
                 for (const char* mode : {"probe", "cut"}) {
                     clip.technique = technique;
                     clip.mode = mode;
-                    // The ratio is over a no-clip run right before, so slow drifts of a shared
-                    // machine do not land on one row.
-                    rayCaster.setClipSet({});
-                    const double baseline =
-                        medianFps(rayCaster, scene, options->frames, options->azimuthStepDeg);
+                    // The ratio is over no-clip frames interleaved with the clip frames.
                     rayCaster.setClipSet(buildClipSet(clip, scene.volume));
-                    const double fps =
-                        medianFps(rayCaster, scene, options->frames, options->azimuthStepDeg);
+                    const auto [baseline, fps] = interleavedFps(rayCaster, scene, options->frames,
+                                                                options->azimuthStepDeg);
                     rows.push_back({std::string(technique) + "-" + mode, "volclip", "raycast",
                                     scene.settings.size, options->frames, fps, fps / baseline});
                 }

@@ -199,7 +199,8 @@ render::ClipSet buildClipSet(const ClipOptions& options, const io::Volume& volum
                            ? segmentation::ClipFieldKind::Binary
                            : segmentation::ClipFieldKind::Distance);
             object.volume = std::make_shared<render::ClipVolume>(render::ClipVolume{
-                clip.grid, clip.values, technique == render::ClipTechnique::VoxelDistance});
+                clip.grid, clip.values, technique == render::ClipTechnique::VoxelDistance,
+                clip.bandMm});
         }
         // A clip object that misses the volume box is allowed, but almost surely a mistake.
         glm::dvec3 objectLo(std::numeric_limits<double>::infinity());

@@ -44,6 +44,12 @@ bool marchSegment(VoxelRay ray, float tEnd, inout int k, inout vec4 accumulated,
             const vec3 tBlock = mix(vec3(1e30), (bound - voxel) * inverseDirection,
                                     notEqual(ray.directionVoxel, vec3(0.0)));
             const float tOut = min(min(tBlock.x, tBlock.y), tBlock.z);
+            // Not past tEnd, where a clip event (a surface to shade behind, an overlay to draw)
+            // may wait: land on the first sample at or after it instead.
+            if (t + tOut >= tEnd) {
+                k = max(k + 1, int(ceil((tEnd - ray.tEnter) / stepVoxels - 0.5)));
+                return false;
+            }
             k += max(1, int(ceil(tOut / stepVoxels)));
             continue;
         }

@@ -6,6 +6,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
+#include <cmath>
 #include <string>
 
 namespace volclip::render {
@@ -55,6 +56,31 @@ int shaderOperation(ClipOperation operation)
     case ClipOperation::Difference: return 2;
     }
     return 0;
+}
+
+/// For the sphere tracing of clip.glsl: the ray parameter (volume voxels) along which a distance
+/// volume's value can change by 1 at most. The value is 0.5 - d / (2 bandMm), so it changes by
+/// 1 over 2 bandMm of object distance; the trilinear interpolant of a distance field changes by
+/// at most one spacing per spacing along each axis, so by sqrt(3) times the distance moved at
+/// most; one volume voxel of t moves at most the largest singular value of objectFromVoxel.
+double safeTPerValue(const ClipObject& object, const io::Grid& volumeGrid)
+{
+    if (object.technique != ClipTechnique::VoxelDistance || !object.volume ||
+        !(object.volume->bandMm > 0.0f))
+        return 0.0;
+    const glm::dmat3 m = glm::dmat3(glm::inverse(object.worldFromObject) * volumeGrid.worldFromVoxel);
+    // Largest singular value by power iteration on m^T m, then 1 % to spare.
+    const glm::dmat3 mtm = glm::transpose(m) * m;
+    glm::dvec3 v(1.0, 0.7, 0.3);
+    double eigen = 0.0;
+    for (int iteration = 0; iteration < 64; ++iteration) {
+        const glm::dvec3 w = mtm * v;
+        eigen = glm::length(w);
+        if (!(eigen > 0.0)) return 0.0;
+        v = w / eigen;
+    }
+    const double sigmaMax = std::sqrt(eigen) * 1.01;
+    return 2.0 * double(object.volume->bandMm) / (std::sqrt(3.0) * sigmaMax);
 }
 
 GLint location(GLuint program, const std::string& name)
@@ -369,6 +395,12 @@ std::vector<std::string> ClipRenderer::shaderDefines(bool shading) const
     };
     if (anyDepth) defines.emplace_back("CLIP_ANY_DEPTH");
     if (anyVoxel) defines.emplace_back("CLIP_ANY_VOXEL");
+    for (const ClipObject& object : clips_.objects)
+        if (object.technique == ClipTechnique::VoxelDistance && object.volume &&
+            object.volume->bandMm > 0.0f) {
+            defines.emplace_back("CLIP_ANY_DISTANCE");
+            break;
+        }
     // The overlay is drawn at depth-layer crossings only.
     if (anyDepth && clips_.overlayOpacity > 0.0f) {
         defines.emplace_back("CLIP_OVERLAY");
@@ -412,6 +444,8 @@ void ClipRenderer::bind(GLuint program, const io::Grid& volumeGrid) const
                                       location(program, "clipWorldGradientFromTexture" + index), 1,
                                       GL_FALSE, glm::value_ptr(worldGradientFromTexture));
             glBindTextureUnit(GLuint(4 + i), gpu_[u].volume.id());
+            glProgramUniform1f(program, location(program, "clipSafeTPerValue" + index),
+                               float(safeTPerValue(object, volumeGrid)));
             glProgramUniform3fv(program, location(program, "clipInsideLow" + index), 1,
                                 glm::value_ptr(gpu_[u].insideLow));
             glProgramUniform3fv(program, location(program, "clipInsideHigh" + index), 1,

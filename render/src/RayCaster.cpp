@@ -72,6 +72,8 @@ void RayCaster::setClipTransform(std::size_t object, const glm::dmat4& worldFrom
     clip_->setTransform(object, worldFromObject);
 }
 
+bool RayCaster::clipping() const { return clipEnabled_ && clip_->active(); }
+
 std::vector<int> RayCaster::clipLayerCounts() const { return clip_->layerCounts(); }
 
 bool RayCaster::clipPeelCapReached() const { return clip_->peelCapReached(); }
@@ -95,7 +97,7 @@ const gl::Program& RayCaster::programFor(const RenderSettings& settings)
     std::vector<std::string> defines;
     if (mip) defines.emplace_back("MIP");
     if (shading) defines.emplace_back("SHADING");
-    if (clip_->active()) {
+    if (clipping()) {
         const std::vector<std::string> clipDefines = clip_->shaderDefines(shading);
         defines.insert(defines.end(), clipDefines.begin(), clipDefines.end());
     }
@@ -123,7 +125,7 @@ void RayCaster::draw(const OrbitCamera& camera, const RenderSettings& settings, 
     const gl::Program& program = programFor(settings);
     const RayGeometry geometry = RayGeometry::make(grid_, camera, {viewport.z, viewport.w});
     const GLuint id = program.id();
-    if (clip_->active()) {
+    if (clipping()) {
         clip_->prepare(geometry.clipFromWorld, camera.eyeWorld(), {viewport.z, viewport.w});
         clip_->bind(id, grid_);
     }

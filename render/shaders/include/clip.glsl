@@ -18,7 +18,7 @@
 // technique folds away (llvmpipe pays for shader code it never runs). Prepended as #defines:
 //   CLIP_COUNT (1..MAX_CLIP_OBJECTS), CLIP_TECHNIQUES and CLIP_OPERATIONS (one number each,
 //   comma separated), CLIP_PROBE (0 or 1), and CLIP_ANY_DEPTH, CLIP_ANY_VOXEL, CLIP_OVERLAY,
-//   CLIP_WIREFRAME and CLIP_SURFACE_SHADING when the clip set has them.
+//   CLIP_WIREFRAME, CLIP_SURFACE_SHADING and CLIP_ANY_DISTANCE when the clip set has them.
 const int clipTechnique[CLIP_COUNT] = int[CLIP_COUNT](CLIP_TECHNIQUES);
 const int clipOperation[CLIP_COUNT] = int[CLIP_COUNT](CLIP_OPERATIONS);
 uniform int clipLayerFirst[MAX_CLIP_OBJECTS];
@@ -36,6 +36,9 @@ layout(binding = 8) uniform sampler2DArray clipLayerNormals;
 uniform float clipSurfaceShading; // voxels behind a clip surface lit with its normal
 uniform vec4 clipOverlay;         // colour and opacity of the clip mesh overlay
 uniform mat3 clipWorldGradientFromTexture[MAX_CLIP_OBJECTS];
+// Distance volumes: ray parameter (volume voxels) the field's value can move by 1 along a ray at
+// most, so |value - 0.5| times it is a stretch without a surface; 0: no skipping.
+uniform float clipSafeTPerValue[MAX_CLIP_OBJECTS];
 layout(binding = 4) uniform sampler3D clipVolumes[MAX_CLIP_OBJECTS];
 
 // Sized by CLIP_COUNT: the state lives in registers through the whole ray.
@@ -222,11 +225,26 @@ float nextClipChange(ClipState state, VoxelRay ray, int k, float t, bool visible
 #ifdef CLIP_ANY_VOXEL
     if (inBox) {
         const float end = min(change, ray.tExit);
-        for (int j = k + 1;; ++j) {
+        for (int j = k + 1;;) {
             const float tj = ray.tEnter + (float(j) + 0.5) * step;
             if (!(tj < end)) break;
-            if (clipVisible(state, tj, ray.originVoxel + tj * ray.directionVoxel) != visible)
-                return tj - 0.5 * step;
+            const vec3 voxel = ray.originVoxel + tj * ray.directionVoxel;
+            if (clipVisible(state, tj, voxel) != visible) return tj - 0.5 * step;
+#ifdef CLIP_ANY_DISTANCE
+            // Sphere tracing (Hart 1996) on the distance volumes: no object's surface is nearer
+            // than its distance, so the samples up to there keep this visibility.
+            float safeT = NO_CROSSING;
+            for (int i = 0; i < CLIP_COUNT; ++i) {
+                if (!isVoxelObject(i) || !(tj >= state.boxIn[i] && tj < state.boxOut[i])) continue;
+                const vec3 coordinate = (clipTextureFromVoxel[i] * vec4(voxel, 1.0)).xyz;
+                // Less one quantization level of the 8-bit field.
+                const float margin = max(abs(texture(clipVolumes[i], coordinate).r - 0.5) - 1.0 / 255.0, 0.0);
+                safeT = min(safeT, margin * clipSafeTPerValue[i]);
+            }
+            j += max(1, int(safeT / step));
+#else
+            ++j;
+#endif
         }
     }
 #endif

@@ -50,7 +50,7 @@ std::shared_ptr<const ClipVolume> clipVolumeOf(const segmentation::Shape& shape,
     const auto field = segmentation::distanceFromShape(shape, grid, float(4.0 * spacing.x));
     const auto clip = segmentation::clipFieldFrom(
         field, distance ? segmentation::ClipFieldKind::Distance : segmentation::ClipFieldKind::Binary);
-    return std::make_shared<ClipVolume>(ClipVolume{clip.grid, clip.values, distance});
+    return std::make_shared<ClipVolume>(ClipVolume{clip.grid, clip.values, distance, clip.bandMm});
 }
 
 ClipSet single(ClipTechnique technique, ClipMode mode, std::shared_ptr<const io::Mesh> mesh,

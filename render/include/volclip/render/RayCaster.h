@@ -39,6 +39,9 @@ public:
     /// Clip objects for the following frames (uploads meshes and clip volumes; a change of
     /// transform alone is cheap: call again, or use setClipTransform). Empty: no clipping.
     void setClipSet(const ClipSet& clips);
+    /// Render with or without the clip set, keeping it uploaded (default: with). For side by
+    /// side timings, and for a viewer's "clipping off" switch.
+    void setClipEnabled(bool enabled) { clipEnabled_ = enabled; }
     /// Move one clip object without re-uploading anything (§6 affine clip transform).
     void setClipTransform(std::size_t object, const glm::dmat4& worldFromObject);
     /// Depth-peel layers per object in the last frame, and whether the cap was reached.
@@ -78,6 +81,8 @@ private:
     std::map<std::vector<std::string>, gl::Program> programs_; // by #defines
     std::unique_ptr<ClipRenderer> clip_;
     ClipSet clipSet_;
+    bool clipEnabled_ = true;
+    bool clipping() const;
 };
 
 } // namespace volclip::render

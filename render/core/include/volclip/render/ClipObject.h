@@ -34,6 +34,9 @@ struct ClipVolume {
     io::Grid grid;
     std::vector<std::uint8_t> values;
     bool distance = true;
+    /// Distance volumes: values are 0.5 - d / (2 bandMm) (d in object mm), so the GPU can skip
+    /// ahead by the distance to the surface; 0: unknown, no skipping.
+    float bandMm = 0.0f;
 };
 
 /// How a clip object joins the region of the objects before it (CSG, paper §1): the clip
