@@ -23,10 +23,11 @@ out vec4 fragColour;
 #ifndef MIP
 // March the samples k, k+1, ... with t < tEnd, compositing front to back. Returns true when
 // the ray is opaque (early ray termination).
-// Samples less than `surfaceShading` voxels behind surfaceT are lit with surfaceNormal (the clip
-// surface's) instead of the volume gradient.
-bool marchSegment(VoxelRay ray, float tEnd, inout int k, inout vec4 accumulated, float surfaceT,
-                  vec3 surfaceNormal, float surfaceShading)
+// Samples before surfaceEnd are lit as facing the ray by surfaceFacing (the clip surface they
+// lie just behind) instead of by the volume gradient: one float each keeps the loop's registers
+// few.
+bool marchSegment(VoxelRay ray, float tEnd, inout int k, inout vec4 accumulated, float surfaceEnd,
+                  float surfaceFacing)
 {
     const ivec3 lastBlock = textureSize(occupancyTexture, 0) - 1;
     const vec3 inverseDirection = 1.0 / ray.directionVoxel;
@@ -56,8 +57,9 @@ bool marchSegment(VoxelRay ray, float tEnd, inout int k, inout vec4 accumulated,
         const vec4 sampleColour = classify(sampleVolume(voxel));
         if (sampleColour.a > 0.0) {
 #ifdef SHADING
-            const vec3 normal = t - surfaceT < surfaceShading ? surfaceNormal : worldGradient(voxel);
-            const vec3 colour = shade(sampleColour.rgb, normal, ray.directionWorld);
+            const float facing = t < surfaceEnd ? surfaceFacing
+                                                : facingOf(worldGradient(voxel), ray.directionWorld);
+            const vec3 colour = shadeFacing(sampleColour.rgb, facing);
 #else
             const vec3 colour = sampleColour.rgb;
 #endif
@@ -106,8 +108,8 @@ void main()
     // A visible first sample is not behind a clip surface: only invisible-to-visible steps are.
     float tInvisible = ray.tEnter;
     bool wasVisible = true;
-    float surfaceT = -NO_CROSSING;
-    vec3 surfaceNormal = vec3(0.0);
+    float surfaceEnd = -NO_CROSSING;
+    float surfaceFacing = 1.0;
     while (true) {
         const float t = ray.tEnter + (float(k) + 0.5) * stepVoxels;
         if (!(t < ray.tExit)) break;
@@ -125,21 +127,19 @@ void main()
         }
 #ifdef CLIP_SURFACE_SHADING
         if (!wasVisible) {
-            surfaceNormal = enteredSurfaceNormal(clip, tInvisible, t, voxel);
-            surfaceT = max(clip.lastT, tInvisible);
-            if (surfaceNormal == vec3(0.0)) surfaceT = -NO_CROSSING;
+            // Lit with the normal of the surface the ray came in through, this deep behind it.
+            const vec3 surfaceNormal = enteredSurfaceNormal(clip, tInvisible, t, voxel);
+            surfaceEnd = surfaceNormal == vec3(0.0) ? -NO_CROSSING
+                                                    : max(clip.lastT, tInvisible) + clipSurfaceShading;
+            surfaceFacing = facingOf(surfaceNormal, ray.directionWorld);
         }
-        const float surfaceShading = clipSurfaceShading;
-#else
-        const float surfaceShading = 0.0;
 #endif
         wasVisible = true;
-        if (marchSegment(ray, min(change, ray.tExit), k, accumulated, surfaceT, surfaceNormal,
-                         surfaceShading))
+        if (marchSegment(ray, min(change, ray.tExit), k, accumulated, surfaceEnd, surfaceFacing))
             break;
     }
 #else
-    marchSegment(ray, ray.tExit, k, accumulated, -1e30, vec3(0.0), 0.0);
+    marchSegment(ray, ray.tExit, k, accumulated, -1e30, 1.0);
 #endif
     fragColour = vec4(accumulated.rgb + (1.0 - accumulated.a) * background, 1.0);
 #endif
