@@ -116,8 +116,8 @@ void main()
         advanceClip(clip, ray, ndc, t, accumulated);
         if (accumulated.a >= earlyTerminationAlpha) break;
         const vec3 voxel = ray.originVoxel + t * ray.directionVoxel;
-        const bool visible = clipVisible(clip, t, voxel);
-        const float change = nextClipChange(clip, ray, k, t, visible, stepVoxels);
+        bool visible;
+        const float change = nextClipChange(clip, ray, k, t, stepVoxels, visible);
         if (!visible) {
             wasVisible = false;
             if (!(change < ray.tExit)) break;

@@ -148,6 +148,15 @@ void ClipRenderer::setClipSet(const ClipSet& clips)
             clipVolumeInsideBox(volume, gpu.insideLow, gpu.insideHigh);
         }
     }
+    if (!linearSampler_) {
+        linearSampler_ = gl::createSampler();
+        glSamplerParameteri(linearSampler_.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        glSamplerParameteri(linearSampler_.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        const float border[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+        glSamplerParameterfv(linearSampler_.id(), GL_TEXTURE_BORDER_COLOR, border);
+        for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
+            glSamplerParameteri(linearSampler_.id(), wrap, GL_CLAMP_TO_BORDER);
+    }
     gl::throwOnGlError("uploading clip objects");
     if (!layerProgram_ && !clips.objects.empty()) {
         layerProgram_ = gl::buildProgram(
@@ -444,6 +453,8 @@ void ClipRenderer::bind(GLuint program, const io::Grid& volumeGrid) const
                                       location(program, "clipWorldGradientFromTexture" + index), 1,
                                       GL_FALSE, glm::value_ptr(worldGradientFromTexture));
             glBindTextureUnit(GLuint(4 + i), gpu_[u].volume.id());
+            glBindTextureUnit(GLuint(9 + i), gpu_[u].volume.id());
+            glBindSampler(GLuint(9 + i), linearSampler_.id());
             glProgramUniform1f(program, location(program, "clipSafeTPerValue" + index),
                                float(safeTPerValue(object, volumeGrid)));
             glProgramUniform3fv(program, location(program, "clipInsideLow" + index), 1,

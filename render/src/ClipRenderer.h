@@ -74,6 +74,7 @@ private:
     void peelInOnePass(const GpuObject& gpu, const glm::mat4& clipFromObject,
                        const glm::ivec4& rect, int layerFirst, int& layers);
 
+    gl::Sampler linearSampler_; // trilinear, zero border: clip volume normals
     gl::Program layerProgram_;
     gl::Program fragmentsProgram_;
     gl::Program sortProgram_;

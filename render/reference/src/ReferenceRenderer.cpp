@@ -219,6 +219,10 @@ private:
 
     float lookup(std::size_t i, const glm::vec3& coordinate) const
     {
+        return lookup(i, coordinate, objects_[i].nearest);
+    }
+    float lookup(std::size_t i, const glm::vec3& coordinate, bool nearest) const
+    {
         const render::ClipVolume& volume = *clips_->objects[i].volume;
         const glm::ivec3 dims = volume.grid.dims;
         const auto texel = [&](const glm::ivec3& index) -> float {
@@ -228,7 +232,7 @@ private:
             return volume.values[volume.grid.index(index.x, index.y, index.z)] / 255.0f;
         };
         const glm::vec3 u = coordinate * glm::vec3(dims);
-        if (objects_[i].nearest) return texel(glm::ivec3(glm::floor(u)));
+        if (nearest) return texel(glm::ivec3(glm::floor(u)));
         const glm::vec3 shifted = u - 0.5f;
         const glm::vec3 base = glm::floor(shifted);
         const glm::vec3 w = shifted - base;
@@ -246,11 +250,14 @@ private:
     {
         const Object& o = objects_[i];
         const glm::vec3 coordinate = glm::vec3(o.clipTextureFromVoxel * glm::vec4(voxel, 1.0f));
-        const glm::vec3 h = 1.0f / glm::vec3(clips_->objects[i].volume->grid.dims);
-        const glm::vec3 gradient =
-            0.5f * glm::vec3(lookup(i, coordinate + glm::vec3(h.x, 0, 0)) - lookup(i, coordinate - glm::vec3(h.x, 0, 0)),
-                             lookup(i, coordinate + glm::vec3(0, h.y, 0)) - lookup(i, coordinate - glm::vec3(0, h.y, 0)),
-                             lookup(i, coordinate + glm::vec3(0, 0, h.z)) - lookup(i, coordinate - glm::vec3(0, 0, h.z)));
+        // As clip.glsl: central differences of the trilinear volume, 1.5 voxels to each side.
+        const glm::vec3 h = 1.5f / glm::vec3(clips_->objects[i].volume->grid.dims);
+        glm::vec3 gradient;
+        for (int axis = 0; axis < 3; ++axis) {
+            glm::vec3 offset(0.0f);
+            offset[axis] = h[axis];
+            gradient[axis] = lookup(i, coordinate + offset, false) - lookup(i, coordinate - offset, false);
+        }
         return o.worldGradientFromTexture * gradient;
     }
 

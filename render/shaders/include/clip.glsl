@@ -36,10 +36,13 @@ layout(binding = 8) uniform sampler2DArray clipLayerNormals;
 uniform float clipSurfaceShading; // voxels behind a clip surface lit with its normal
 uniform vec4 clipOverlay;         // colour and opacity of the clip mesh overlay
 uniform mat3 clipWorldGradientFromTexture[MAX_CLIP_OBJECTS];
-// Distance volumes: ray parameter (volume voxels) the field's value can move by 1 along a ray at
-// most, so |value - 0.5| times it is a stretch without a surface; 0: no skipping.
+// Voxel objects: ray parameter (volume voxels) along which the field's value can move by 1 at
+// most, so |value - 0.5| times it is a stretch without a surface; 0: no skipping (binary).
 uniform float clipSafeTPerValue[MAX_CLIP_OBJECTS];
 layout(binding = 4) uniform sampler3D clipVolumes[MAX_CLIP_OBJECTS];
+// The same clip volumes, always trilinear: the surface normals for clip-surface shading, smooth
+// on binary volumes too.
+layout(binding = 9) uniform sampler3D clipVolumesLinear[MAX_CLIP_OBJECTS];
 
 // Sized by CLIP_COUNT: the state lives in registers through the whole ray.
 struct ClipState {
@@ -156,15 +159,21 @@ void advanceClip(inout ClipState state, VoxelRay ray, vec2 ndc, float t, inout v
 #endif
 }
 
-// World-space gradient of a voxel object's clip volume (its surface normal, up to sign).
+// World-space gradient of a voxel object's clip volume (its surface normal, up to sign and
+// length): central differences of the trilinear volume, CLIP_NORMAL_VOXELS to each side, wide
+// enough to smooth the steps of a binary volume.
+#define CLIP_NORMAL_VOXELS 1.5
 vec3 clipVolumeNormal(int i, vec3 voxel)
 {
     const vec3 coordinate = (clipTextureFromVoxel[i] * vec4(voxel, 1.0)).xyz;
-    const vec3 h = 1.0 / vec3(textureSize(clipVolumes[i], 0));
-    const vec3 gradient = 0.5 * vec3(
-        texture(clipVolumes[i], coordinate + vec3(h.x, 0.0, 0.0)).r - texture(clipVolumes[i], coordinate - vec3(h.x, 0.0, 0.0)).r,
-        texture(clipVolumes[i], coordinate + vec3(0.0, h.y, 0.0)).r - texture(clipVolumes[i], coordinate - vec3(0.0, h.y, 0.0)).r,
-        texture(clipVolumes[i], coordinate + vec3(0.0, 0.0, h.z)).r - texture(clipVolumes[i], coordinate - vec3(0.0, 0.0, h.z)).r);
+    const vec3 h = CLIP_NORMAL_VOXELS / vec3(textureSize(clipVolumesLinear[i], 0));
+    vec3 gradient;
+    for (int axis = 0; axis < 3; ++axis) {
+        vec3 offset = vec3(0.0);
+        offset[axis] = h[axis];
+        gradient[axis] = texture(clipVolumesLinear[i], coordinate + offset).r -
+                         texture(clipVolumesLinear[i], coordinate - offset).r;
+    }
     return clipWorldGradientFromTexture[i] * gradient;
 }
 
@@ -184,19 +193,25 @@ vec3 enteredSurfaceNormal(ClipState state, float tBefore, float t, vec3 voxel)
     return vec3(0.0);
 }
 
-bool insideObject(ClipState state, int i, float t, vec3 voxel)
+// Whether object i holds the sample at t; for voxel objects also how far (ray parameter) the
+// sample is at least from its surface (sphere tracing, Hart 1996: distance volumes only, 0
+// for the others).
+bool insideObject(ClipState state, int i, float t, vec3 voxel, inout float safeT)
 {
     if (!isVoxelObject(i)) return state.inside[i];
     if (!(t >= state.boxIn[i] && t < state.boxOut[i])) return false;
     const vec3 coordinate = (clipTextureFromVoxel[i] * vec4(voxel, 1.0)).xyz;
-    return texture(clipVolumes[i], coordinate).r > 0.5;
+    const float value = texture(clipVolumes[i], coordinate).r;
+    // Less one quantization level of the 8-bit field.
+    safeT = min(safeT, max(abs(value - 0.5) - 1.0 / 255.0, 0.0) * clipSafeTPerValue[i]);
+    return value > 0.5;
 }
 
-bool clipVisible(ClipState state, float t, vec3 voxel)
+bool clipVisible(ClipState state, float t, vec3 voxel, inout float safeT)
 {
-    bool region = insideObject(state, 0, t, voxel);
+    bool region = insideObject(state, 0, t, voxel, safeT);
     for (int i = 1; i < CLIP_COUNT; ++i) {
-        const bool inside = insideObject(state, i, t, voxel);
+        const bool inside = insideObject(state, i, t, voxel, safeT);
         if (clipOperation[i] == CLIP_UNION) region = region || inside;
         else if (clipOperation[i] == CLIP_INTERSECTION) region = region && inside;
         else region = region && !inside;
@@ -204,11 +219,18 @@ bool clipVisible(ClipState state, float t, vec3 voxel)
     return (CLIP_PROBE != 0) == region;
 }
 
-// Past sample k (at t, visibility `visible`), where visibility can change next: the nearest
+bool clipVisible(ClipState state, float t, vec3 voxel)
+{
+    float safeT = NO_CROSSING;
+    return clipVisible(state, t, voxel, safeT);
+}
+
+// The visibility of sample k (at t), and past it where visibility can change next: the nearest
 // pending crossing of a depth object, box entry or exit of a voxel object, or, while a voxel
-// object's box holds t, half a step before the first later sample whose visibility differs
-// (found by looking up the clip volumes alone, much cheaper than marching sample by sample).
-float nextClipChange(ClipState state, VoxelRay ray, int k, float t, bool visible, float step)
+// object's box holds t, half a step before the first later sample whose visibility differs,
+// found by looking up the clip volumes alone (much cheaper than marching sample by sample),
+// with sphere tracing on distance volumes. One call site of the lookups keeps the shader small.
+float nextClipChange(ClipState state, VoxelRay ray, int k, float t, float step, out bool visible)
 {
     float change = NO_CROSSING;
     bool inBox = false;
@@ -222,31 +244,21 @@ float nextClipChange(ClipState state, VoxelRay ray, int k, float t, bool visible
             inBox = true;
         }
     }
-#ifdef CLIP_ANY_VOXEL
-    if (inBox) {
-        const float end = min(change, ray.tExit);
-        for (int j = k + 1;;) {
-            const float tj = ray.tEnter + (float(j) + 0.5) * step;
-            if (!(tj < end)) break;
-            const vec3 voxel = ray.originVoxel + tj * ray.directionVoxel;
-            if (clipVisible(state, tj, voxel) != visible) return tj - 0.5 * step;
+    // Outside every box, sample k alone.
+    const float end = inBox ? min(change, ray.tExit) : t;
+    visible = true;
+    for (int j = k;;) {
+        const float tj = ray.tEnter + (float(j) + 0.5) * step;
+        float safeT = NO_CROSSING;
+        const bool v = clipVisible(state, tj, ray.originVoxel + tj * ray.directionVoxel, safeT);
+        if (j == k) visible = v;
+        else if (v != visible) return tj - 0.5 * step;
 #ifdef CLIP_ANY_DISTANCE
-            // Sphere tracing (Hart 1996) on the distance volumes: no object's surface is nearer
-            // than its distance, so the samples up to there keep this visibility.
-            float safeT = NO_CROSSING;
-            for (int i = 0; i < CLIP_COUNT; ++i) {
-                if (!isVoxelObject(i) || !(tj >= state.boxIn[i] && tj < state.boxOut[i])) continue;
-                const vec3 coordinate = (clipTextureFromVoxel[i] * vec4(voxel, 1.0)).xyz;
-                // Less one quantization level of the 8-bit field.
-                const float margin = max(abs(texture(clipVolumes[i], coordinate).r - 0.5) - 1.0 / 255.0, 0.0);
-                safeT = min(safeT, margin * clipSafeTPerValue[i]);
-            }
-            j += max(1, int(safeT / step));
+        j += max(1, int(safeT / step));
 #else
-            ++j;
+        ++j;
 #endif
-        }
+        if (!(ray.tEnter + (float(j) + 0.5) * step < end)) break;
     }
-#endif
     return change;
 }

@@ -311,6 +311,58 @@ TEST_F(ClipGLTest, ClipSurfaceShadingCalmsTheCutFace)
     EXPECT_LT(calmRoughness, 0.8 * noisyRoughness);
 }
 
+TEST_F(ClipGLTest, VoxelClipSurfaceNormalsAreSmooth)
+{
+    // The normals of a voxel object's cut face come from the trilinear clip volume, also for a
+    // binary (nearest-sampled) one. On a volume of one constant intensity the cut face shows
+    // nothing but its lighting, so it can be held against the exact sphere mesh's normals
+    // (depth-peel); a binary volume's own nearest steps would light it as a staircase.
+    // The phantom's head, filled with one intensity (the sphere reaches out of it).
+    io::Volume flat = volume_;
+    const std::uint16_t tissue = volume_.stored[volume_.grid.index(32, 32, 32)];
+    for (std::uint16_t& value : flat.stored) value = value > tissue / 8 ? tissue : 0;
+    const auto render = [&](const ClipSet& clips) {
+        RayCaster rayCaster(flat);
+        rayCaster.setTransferFunction(tf_);
+        rayCaster.setClipSet(clips);
+        return rayCaster.render(camera_, settings_);
+    };
+    settings_.size = {160, 160};
+    camera_.azimuthDeg = -35.0; // looking into the cavity: from the sphere's centre's direction
+    camera_.elevationDeg = 35.0;
+    const auto sphereMesh = std::make_shared<io::Mesh>(sphere_.mesh(96));
+    const io::Image uncut = render({});
+    const io::Image exact = render(single(ClipTechnique::DepthPeel, ClipMode::Cut, sphereMesh));
+    // Mean brightness error against the exact normals over the pixels the cut changes.
+    const auto faceError = [&](const io::Image& image) {
+        double sum = 0.0;
+        int count = 0;
+        for (std::size_t p = 0; p < exact.rgba.size(); p += 4) {
+            if (std::abs(int(exact.rgba[p]) - int(uncut.rgba[p])) < 8) continue;
+            sum += std::abs(int(image.rgba[p]) - int(exact.rgba[p]));
+            ++count;
+        }
+        EXPECT_GT(count, 500);
+        return count ? sum / count : 0.0;
+    };
+    for (ClipTechnique technique : {ClipTechnique::VoxelBinary, ClipTechnique::VoxelDistance}) {
+        ClipSet clips = single(technique, ClipMode::Cut, sphereMesh);
+        clips.objects[0].volume =
+            clipVolumeOf(sphere_, volume_.grid, 64, technique == ClipTechnique::VoxelDistance);
+        const double lit = faceError(render(clips));
+        clips.surfaceShadingVoxels = 0.0f;
+        const double unlit = faceError(render(clips));
+        std::cout << "[ shading  ] " << clipTechniqueName(technique)
+                  << " sphere cut face, mean error against exact normals: " << lit
+                  << " levels, without clip-surface shading " << unlit << "\n";
+        EXPECT_LT(lit, 0.5 * unlit);
+        // Measured 14.7 (binary) and 4.2 (distance) levels; the binary volume's own nearest
+        // lookups gave 26.6 for binary. What is left for binary is mostly the staircase of the
+        // surface itself.
+        EXPECT_LT(lit, technique == ClipTechnique::VoxelBinary ? 20.0 : 6.0);
+    }
+}
+
 TEST_F(ClipGLTest, OverlayDrawsTheClipMeshTranslucently)
 {
     const auto sphereMesh = std::make_shared<io::Mesh>(sphere_.mesh(48));
@@ -324,4 +376,35 @@ TEST_F(ClipGLTest, OverlayDrawsTheClipMeshTranslucently)
     for (std::size_t p = 0; p < plain.rgba.size(); p += 4)
         blueGain += double(overlaid.rgba[p + 2]) - double(plain.rgba[p + 2]);
     EXPECT_GT(blueGain / double(plain.width * plain.height), 3.0);
+}
+
+TEST_F(ClipGLTest, WireframeOverlayDrawsTheClipMeshEdges)
+{
+    // A coarse sphere, so its edges are far apart on screen.
+    const auto sphereMesh = std::make_shared<io::Mesh>(sphere_.mesh(8));
+    ClipSet clips = single(ClipTechnique::DepthPeel, ClipMode::Probe, sphereMesh);
+    settings_.size = {256, 256};
+    const io::Image plain = gpu(clips);
+    clips.overlayOpacity = 0.8f;
+    const io::Image faces = gpu(clips);
+    clips.overlayWireframe = true;
+    const io::Image wire = gpu(clips);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("wireframe", wire, reference(clips), 35.0);
+    const auto changed = [&](const io::Image& image) {
+        int count = 0;
+        for (std::size_t p = 0; p < plain.rgba.size(); p += 4)
+            for (int c = 0; c < 3; ++c)
+                if (std::abs(int(image.rgba[p + c]) - int(plain.rgba[p + c])) > 8) {
+                    ++count;
+                    break;
+                }
+        return count;
+    };
+    const int wirePixels = changed(wire);
+    const int facePixels = changed(faces);
+    std::cout << "[ overlay  ] pixels changed: wireframe " << wirePixels << ", translucent faces "
+              << facePixels << "\n";
+    // The faces overlay changes the whole sphere; the wireframe only lines across it.
+    EXPECT_GT(wirePixels, facePixels / 20);
+    EXPECT_LT(wirePixels, facePixels * 7 / 10);
 }

@@ -52,6 +52,9 @@ struct FramebufferTraits {
 struct RenderbufferTraits {
     static void destroy(GLuint id) { glDeleteRenderbuffers(1, &id); }
 };
+struct SamplerTraits {
+    static void destroy(GLuint id) { glDeleteSamplers(1, &id); }
+};
 struct VertexArrayTraits {
     static void destroy(GLuint id) { glDeleteVertexArrays(1, &id); }
 };
@@ -70,6 +73,7 @@ using Texture = GlObject<TextureTraits>;
 using Framebuffer = GlObject<FramebufferTraits>;
 using Renderbuffer = GlObject<RenderbufferTraits>;
 using VertexArray = GlObject<VertexArrayTraits>;
+using Sampler = GlObject<SamplerTraits>;
 using Shader = GlObject<ShaderTraits>;
 using Program = GlObject<ProgramTraits>;
 using Query = GlObject<QueryTraits>;
@@ -104,6 +108,12 @@ inline VertexArray createVertexArray()
     GLuint id = 0;
     glCreateVertexArrays(1, &id);
     return VertexArray(id);
+}
+inline Sampler createSampler()
+{
+    GLuint id = 0;
+    glCreateSamplers(1, &id);
+    return Sampler(id);
 }
 inline Query createQuery(GLenum target)
 {
