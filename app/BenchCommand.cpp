@@ -208,12 +208,14 @@ CommandRunner addBenchCommand(CLI::App& root)
                     double(rayCaster.gpuBytes()) / (1024.0 * 1024.0));
         std::printf("\n%-20s %-9s %-10s %-11s %7s %9s %7s\n", "scene", "renderer", "compositor",
                     "size", "frames", "fps", "ratio");
-        for (const Row& row : rows)
+        for (const Row& row : rows) {
+            char ratio[32] = "";
+            if (row.ratio > 0.0) std::snprintf(ratio, sizeof ratio, "%.2fx", row.ratio);
             std::printf("%-20s %-9s %-10s %-11s %7d %9.2f %7s\n", row.scene.c_str(),
                         row.renderer.c_str(), row.compositor.c_str(),
                         (std::to_string(row.size.x) + "x" + std::to_string(row.size.y)).c_str(),
-                        row.frames, row.fps,
-                        row.ratio > 0.0 ? (std::to_string(row.ratio).substr(0, 4) + "x").c_str() : "");
+                        row.frames, row.fps, ratio);
+        }
         if (!vtkRenderer.empty())
             std::printf("\nvolclip / vtk: %.2fx\n", rows[0].fps / rows.back().fps);
 
