@@ -61,13 +61,43 @@ std::vector<std::string> readLines(const fs::path& path)
                            detail::trim(line) + "'");
 }
 
-/// "ID Name [extra...]"; FreeSurfer's "ID Name R G B A" also gives colours.
+void addEntry(LabelTable& table, long id, LabelEntry entry, const fs::path& path, std::size_t line)
+{
+    if (!table.entries.emplace(std::uint16_t(id), std::move(entry)).second)
+        detail::fail(path, "line " + std::to_string(line) + ": label " + std::to_string(id) +
+                               " is listed twice");
+}
+
+/// ITK-SNAP label description: IDX R G B A VIS MSH "LABEL" (A in 0..1, the name quoted).
+void readItkSnapLine(LabelTable& table, const fs::path& path, std::size_t n, const std::string& line)
+{
+    const std::size_t open = line.find('"');
+    const std::size_t close = line.find('"', open + 1);
+    const std::vector<std::string> fields = tokens(line.substr(0, open));
+    long id = 0, r = 0, g = 0, b = 0;
+    if (close == std::string::npos || fields.size() != 7 || !parseUnsigned(fields[0], 65535, id) ||
+        !parseUnsigned(fields[1], 255, r) || !parseUnsigned(fields[2], 255, g) ||
+        !parseUnsigned(fields[3], 255, b))
+        badLine(path, n + 1, "IDX R G B A VIS MSH \"LABEL\"", line);
+    LabelEntry entry;
+    entry.name = line.substr(open + 1, close - open - 1);
+    entry.colour = glm::u8vec3(r, g, b);
+    entry.hasColour = true;
+    addEntry(table, id, std::move(entry), path, n + 1);
+}
+
+/// "ID Name [extra...]" (mricron); "ID Name R G B A" (FreeSurfer *LUT.txt, 3D Slicer .ctbl) also
+/// gives colours; a line with a quoted name is ITK-SNAP's label description.
 LabelTable readNames(const fs::path& path)
 {
     LabelTable table;
     const std::vector<std::string> lines = readLines(path);
     for (std::size_t n = 0; n < lines.size(); ++n) {
         if (isCommentOrBlank(lines[n])) continue;
+        if (lines[n].find('"') != std::string::npos) {
+            readItkSnapLine(table, path, n, lines[n]);
+            continue;
+        }
         const std::vector<std::string> fields = tokens(lines[n]);
         long id = 0;
         if (fields.size() < 2 || !parseUnsigned(fields[0], 65535, id))
@@ -81,7 +111,7 @@ LabelTable readNames(const fs::path& path)
             entry.colour = glm::u8vec3(r, g, b);
             entry.hasColour = true;
         }
-        table.entries[std::uint16_t(id)] = entry;
+        addEntry(table, id, std::move(entry), path, n + 1);
     }
     return table;
 }
@@ -120,7 +150,7 @@ LabelTable readColours(const fs::path& path)
         LabelEntry entry;
         entry.colour = glm::u8vec3(r, g, b);
         entry.hasColour = true;
-        table.entries[std::uint16_t(id)] = entry;
+        addEntry(table, id, std::move(entry), path, n + 1);
     }
     if (table.entries.empty()) detail::fail(path, "empty colour table");
     return table;

@@ -98,6 +98,48 @@ TEST(LabelTableTest, BesideMergesNamesWithColours)
     EXPECT_FALSE(io::findLabelTableBeside(dir / "nothing.nii.gz").has_value());
 }
 
+TEST(LabelTableTest, ItkSnapAndSlicerTables)
+{
+    const auto dir = scratchDir("LabelItkSnapSlicer");
+    writeText(dir / "labels.txt",
+              "################################################\n"
+              "# ITK-SnAP Label Description File\n"
+              "#    IDX   -R-  -G-  -B-  -A--  VIS MSH  LABEL\n"
+              "    0     0    0    0        0  0  0    \"Clear Label\"\n"
+              "    1   255    0    0        1  1  1    \"Left hippocampus\"\n"
+              "  1605   0  128  255      0.5  1  1    \"Area 1605\"\n");
+    const LabelTable snap = io::readLabelTable(dir / "labels.txt");
+    ASSERT_EQ(snap.entries.size(), 3u);
+    EXPECT_EQ(snap.entries.at(1).name, "Left hippocampus");
+    EXPECT_EQ(snap.entries.at(1).colour, glm::u8vec3(255, 0, 0));
+    EXPECT_EQ(snap.entries.at(1605).name, "Area 1605");
+    EXPECT_EQ(snap.entries.at(1605).colour, glm::u8vec3(0, 128, 255));
+
+    writeText(dir / "brain.ctbl", "# Color table file brain.ctbl\n# 3 values\n"
+                                  "0 Background 0 0 0 0\n1 grey_matter 128 174 128 255\n"
+                                  "2 white_matter 241 214 145 255\n");
+    const LabelTable slicer = io::readLabelTable(dir / "brain.ctbl");
+    ASSERT_EQ(slicer.entries.size(), 3u);
+    EXPECT_EQ(slicer.entries.at(2).name, "white_matter");
+    EXPECT_EQ(slicer.entries.at(2).colour, glm::u8vec3(241, 214, 145));
+    EXPECT_TRUE(slicer.entries.at(2).hasColour);
+
+    const auto broken = dir / "broken.txt";
+    writeText(broken, "    1   255    0    0        1  1    \"Missing a column\"\n");
+    expectError([&] { io::readLabelTable(broken); }, broken.string(), "line 1");
+}
+
+TEST(LabelTableTest, DuplicateIdsAreAnError)
+{
+    const auto dir = scratchDir("LabelDuplicates");
+    const auto names = dir / "dup.txt";
+    writeText(names, "1 A\n2 B\n1 C\n");
+    expectError([&] { io::readLabelTable(names); }, names.string(), "listed twice");
+    const auto colours = dir / "dup.lut";
+    writeText(colours, "4 1 2 3\n4 1 2 3\n");
+    expectError([&] { io::readLabelTable(colours); }, colours.string(), "line 2");
+}
+
 TEST(LabelTableTest, AalNamesAndColours)
 {
     VOLCLIP_REQUIRE_MRICRON(path, "aal.nii.gz");

@@ -21,9 +21,11 @@ struct LabelTable {
     std::map<std::uint16_t, LabelEntry> entries;
 };
 
-/// Read a label table: mricron names (.txt: "ID Name [group]" lines) or mricron colour
-/// lookup table (.lut: binary 768 bytes, 256 R then 256 G then 256 B; or text "ID R G B").
-/// Throws Error naming the file on bad input.
+/// Read a label table: mricron names (.txt: "ID Name [group]" lines), FreeSurfer (*LUT.txt) and
+/// 3D Slicer (.ctbl) colour tables ("ID Name R G B A"), ITK-SNAP label descriptions
+/// (IDX R G B A VIS MSH "LABEL"), or a mricron colour lookup table (.lut: binary 768 bytes,
+/// 256 R then 256 G then 256 B; or text "ID R G B"). Throws Error naming the file on bad input,
+/// including an ID listed twice.
 LabelTable readLabelTable(const std::filesystem::path& path);
 
 /// The label table that sits beside a label map (aal.nii.gz -> aal.nii.txt names merged with
