@@ -8,6 +8,7 @@ set(VOLCLIP_SHADER_FILES
     include/compositing.glsl
     include/clip.glsl
     include/wireframe.glsl
+    include/tags.glsl
     clip_layer.vert
     clip_layer.frag
     clip_fragments.frag
@@ -36,6 +37,7 @@ add_library(volclip_render_core
     core/src/TransferFunction.cpp
     core/src/BlockGrid.cpp
     core/src/RayGeometry.cpp
+    core/src/Tags.cpp
     core/src/ClipObject.cpp
     core/src/RayMeshIntersector.cpp
     core/src/ShaderSource.cpp

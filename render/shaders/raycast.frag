@@ -8,6 +8,9 @@
 #ifdef CLIP
 #include "clip.glsl"
 #endif
+#ifdef TAGS
+#include "tags.glsl"
+#endif
 
 uniform float stepVoxels;
 uniform vec3 background;
@@ -26,8 +29,9 @@ out vec4 fragColour;
 // Samples before surfaceEnd are lit as facing the ray by surfaceFacing (the clip surface they
 // lie just behind) instead of by the volume gradient: one float each keeps the loop's registers
 // few.
+// `onlyUnclipped`: the stretch is clipped away; only tags that clip objects leave alone show.
 bool marchSegment(VoxelRay ray, float tEnd, inout int k, inout vec4 accumulated, float surfaceEnd,
-                  float surfaceFacing)
+                  float surfaceFacing, bool onlyUnclipped)
 {
     const ivec3 lastBlock = textureSize(occupancyTexture, 0) - 1;
     const vec3 inverseDirection = 1.0 / ray.directionVoxel;
@@ -54,7 +58,15 @@ bool marchSegment(VoxelRay ray, float tEnd, inout int k, inout vec4 accumulated,
             k += max(1, int(ceil(tOut / stepVoxels)));
             continue;
         }
+#ifdef TAGS
+        const uint tag = sampleTag(voxel);
+        vec4 sampleColour = classifyTagged(sampleVolume(voxel), tag);
+#ifdef TAG_CLIP_EXEMPT
+        if (onlyUnclipped && !tagUnclipped(tag)) sampleColour.a = 0.0;
+#endif
+#else
         const vec4 sampleColour = classify(sampleVolume(voxel));
+#endif
         if (sampleColour.a > 0.0) {
 #ifdef SHADING
             const float facing = t < surfaceEnd ? surfaceFacing
@@ -120,26 +132,33 @@ void main()
         const float change = nextClipChange(clip, ray, k, t, stepVoxels, visible);
         if (!visible) {
             wasVisible = false;
+#ifndef TAG_CLIP_EXEMPT
             if (!(change < ray.tExit)) break;
             k = max(k + 1, int(ceil((change - ray.tEnter) / stepVoxels - 0.5)));
             tInvisible = ray.tEnter + (float(k) - 0.5) * stepVoxels; // the last invisible sample
             continue;
-        }
-#ifdef CLIP_SURFACE_SHADING
-        if (!wasVisible) {
-            // Lit with the normal of the surface the ray came in through, this deep behind it.
-            const vec3 surfaceNormal = enteredSurfaceNormal(clip, tInvisible, t, voxel);
-            surfaceEnd = surfaceNormal == vec3(0.0) ? -NO_CROSSING
-                                                    : max(clip.lastT, tInvisible) + clipSurfaceShading;
-            surfaceFacing = facingOf(surfaceNormal, ray.directionWorld);
-        }
 #endif
-        wasVisible = true;
-        if (marchSegment(ray, min(change, ray.tExit), k, accumulated, surfaceEnd, surfaceFacing))
+        } else {
+#ifdef CLIP_SURFACE_SHADING
+            if (!wasVisible) {
+                // Lit with the normal of the surface the ray came in through, this deep behind it.
+                const vec3 surfaceNormal = enteredSurfaceNormal(clip, tInvisible, t, voxel);
+                surfaceEnd = surfaceNormal == vec3(0.0) ? -NO_CROSSING
+                                                        : max(clip.lastT, tInvisible) + clipSurfaceShading;
+                surfaceFacing = facingOf(surfaceNormal, ray.directionWorld);
+            }
+#endif
+            wasVisible = true;
+        }
+        // Clipped-away stretches reach here only when some tags are exempt from clipping: they
+        // are marched for those tags alone.
+        if (marchSegment(ray, min(change, ray.tExit), k, accumulated, surfaceEnd, surfaceFacing,
+                         !visible))
             break;
+        if (!visible) tInvisible = ray.tEnter + (float(k) - 0.5) * stepVoxels;
     }
 #else
-    marchSegment(ray, ray.tExit, k, accumulated, -1e30, 1.0);
+    marchSegment(ray, ray.tExit, k, accumulated, -1e30, 1.0, false);
 #endif
     fragColour = vec4(accumulated.rgb + (1.0 - accumulated.a) * background, 1.0);
 #endif

@@ -82,8 +82,102 @@ void RayCaster::setTransferFunction(const TransferFunction& tf)
 {
     tf_ = tf;
     tableStep_ = -1.0f;
-    const TransferTable table = bakeTransferFunction(tf, kTransferTableSize);
-    const std::vector<std::uint8_t> occupied = blocks_.occupancy(scale_, offset_, table);
+    tagTablesStep_ = -1.0f;
+    updateOccupancy();
+}
+
+bool RayCaster::tagging() const
+{
+    return tagsEnabled_ && !tagSet_.empty() && tf_.mode != RenderMode::MaximumIntensity;
+}
+
+void RayCaster::setTagSet(const TagSet& tags)
+{
+    tagSet_ = tags;
+    tagTablesStep_ = -1.0f;
+    tagTexture_ = {};
+    tagTablesTexture_ = {};
+    if (tags.empty()) {
+        updateOccupancy();
+        return;
+    }
+    const io::LabelMap& map = *tags.tags;
+    VOLCLIP_CHECK(map.grid.dims == grid_.dims);
+    const int count = int(tags.styles.size());
+    GLint maxLayers = 0;
+    glGetIntegerv(GL_MAX_ARRAY_TEXTURE_LAYERS, &maxLayers);
+    if (count > kMaxTags || count + 1 > maxLayers)
+        throw Error(std::to_string(count) + " tags are more than this GPU can hold (" +
+                    std::to_string(std::min(kMaxTags, int(maxLayers) - 1)) + ")");
+    // Tags that clip objects leave alone get the last rows, so one comparison tells them apart.
+    gpuTagOf_.assign(std::size_t(count) + 1, 0);
+    firstUnclippedRow_ = 0;
+    std::uint16_t row = 1;
+    for (int pass = 0; pass < 2; ++pass)
+        for (int tag = 1; tag <= count; ++tag)
+            if (tags.styles[std::size_t(tag - 1)].clipped == (pass == 0)) {
+                if (pass == 1 && firstUnclippedRow_ == 0) firstUnclippedRow_ = row;
+                gpuTagOf_[std::size_t(tag)] = row++;
+            }
+    if (firstUnclippedRow_ == 0) firstUnclippedRow_ = row;
+    // Texels: the tag's row, and bit 15 where the cell from this voxel to the next in x, y and
+    // z holds more than one tag (or runs past the volume): only there a sample needs the
+    // smooth boundary's vote over 8 voxels.
+    const glm::ivec3 dims = grid_.dims;
+    std::vector<std::uint16_t> texels(map.labels.size());
+    for (int z = 0; z < dims.z; ++z)
+        for (int y = 0; y < dims.y; ++y)
+            for (int x = 0; x < dims.x; ++x) {
+                const std::uint16_t tag = map.labels[grid_.index(x, y, z)];
+                VOLCLIP_CHECK(tag <= count);
+                bool boundary = x + 1 >= dims.x || y + 1 >= dims.y || z + 1 >= dims.z;
+                for (int c = 1; c < 8 && !boundary; ++c)
+                    boundary = map.labels[grid_.index(x + (c & 1), y + ((c >> 1) & 1), z + ((c >> 2) & 1))] != tag;
+                texels[grid_.index(x, y, z)] =
+                    std::uint16_t(gpuTagOf_[tag] | (boundary ? 0x8000u : 0u));
+            }
+    tagTexture_ = gl::createTexture(GL_TEXTURE_3D);
+    glTextureStorage3D(tagTexture_.id(), 1, GL_R16UI, dims.x, dims.y, dims.z);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glTextureSubImage3D(tagTexture_.id(), 0, 0, 0, 0, dims.x, dims.y, dims.z, GL_RED_INTEGER,
+                        GL_UNSIGNED_SHORT, texels.data());
+    glTextureParameteri(tagTexture_.id(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTextureParameteri(tagTexture_.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    tagTablesTexture_ = gl::createTexture(GL_TEXTURE_1D_ARRAY);
+    glTextureStorage2D(tagTablesTexture_.id(), 1, GL_RGBA32F, kTransferTableSize, count + 1);
+    glTextureParameteri(tagTablesTexture_.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTextureParameteri(tagTablesTexture_.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTextureParameteri(tagTablesTexture_.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    gl::throwOnGlError("uploading the tag volume");
+    updateOccupancy();
+}
+
+void RayCaster::uploadTagTables(float step)
+{
+    const TagTables tables = bakeTagTables(tf_, tagSet_, kTransferTableSize);
+    tagMapping_ = tables.rows[0].coordinateMapping(scale_, offset_);
+    for (std::size_t tag = 0; tag < tables.rows.size(); ++tag) {
+        const TransferTable corrected = correctedForStep(tables.rows[tag], step);
+        glTextureSubImage2D(tagTablesTexture_.id(), 0, 0, GLint(gpuTagOf_[tag]), kTransferTableSize,
+                            1, GL_RGBA, GL_FLOAT, corrected.rgba.data());
+    }
+    tagTablesStep_ = step;
+}
+
+void RayCaster::updateOccupancy()
+{
+    std::vector<std::uint8_t> occupied =
+        blocks_.occupancy(scale_, offset_, bakeTransferFunction(tf_, kTransferTableSize));
+    if (!tagSet_.empty()) {
+        // Also occupied where any tag's table can make a block visible (the base table's blocks
+        // stay, for rendering with tags off): the tables' largest opacity per entry says so.
+        TagTables tables = bakeTagTables(tf_, tagSet_, kTransferTableSize);
+        TransferTable& any = tables.rows[0];
+        for (const TransferTable& row : tables.rows)
+            for (std::size_t i = 0; i < row.rgba.size(); ++i) any.rgba[i].a = std::max(any.rgba[i].a, row.rgba[i].a);
+        const std::vector<std::uint8_t> tagged = blocks_.occupancy(scale_, offset_, any);
+        for (std::size_t b = 0; b < occupied.size(); ++b) occupied[b] |= tagged[b];
+    }
     const glm::ivec3 blockDims = blocks_.blockDims;
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
     glTextureSubImage3D(occupancyTexture_.id(), 0, 0, 0, 0, blockDims.x, blockDims.y, blockDims.z,
@@ -97,6 +191,13 @@ const gl::Program& RayCaster::programFor(const RenderSettings& settings)
     std::vector<std::string> defines;
     if (mip) defines.emplace_back("MIP");
     if (shading) defines.emplace_back("SHADING");
+    if (tagging()) {
+        defines.emplace_back("TAGS");
+        if (tagSet_.smoothBoundaries) defines.emplace_back("TAG_SMOOTH");
+        const bool someUnclipped = !tagSet_.untagged.clipped ||
+                                   firstUnclippedRow_ <= std::uint16_t(tagSet_.styles.size());
+        if (clipping() && someUnclipped) defines.emplace_back("TAG_CLIP_EXEMPT");
+    }
     if (clipping()) {
         const std::vector<std::string> clipDefines = clip_->shaderDefines(shading);
         defines.insert(defines.end(), clipDefines.begin(), clipDefines.end());
@@ -121,6 +222,8 @@ void RayCaster::draw(const OrbitCamera& camera, const RenderSettings& settings, 
                             table_.rgba.data());
         tableStep_ = step;
     }
+
+    if (tagging() && step != tagTablesStep_) uploadTagTables(step);
 
     const gl::Program& program = programFor(settings);
     const RayGeometry geometry = RayGeometry::make(grid_, camera, {viewport.z, viewport.w});
@@ -150,6 +253,16 @@ void RayCaster::draw(const OrbitCamera& camera, const RenderSettings& settings, 
     glProgramUniform1f(id, location(program, "earlyTerminationAlpha"),
                        settings.earlyTerminationAlpha);
     glProgramUniform1i(id, location(program, "blockSize"), blocks_.blockSize);
+    if (tagging()) {
+        glProgramUniform1f(id, location(program, "tagTransferScale"), float(tagMapping_.x));
+        glProgramUniform1f(id, location(program, "tagTransferOffset"), float(tagMapping_.y));
+        glProgramUniform1i(id, location(program, "tagCorners"), 8);
+        glProgramUniform1ui(id, location(program, "tagFirstUnclipped"), firstUnclippedRow_);
+        glProgramUniform1i(id, location(program, "tagUntaggedUnclipped"),
+                           tagSet_.untagged.clipped ? 0 : 1);
+        glBindTextureUnit(13, tagTexture_.id());
+        glBindTextureUnit(14, tagTablesTexture_.id());
+    }
 
     glViewport(viewport.x, viewport.y, viewport.z, viewport.w);
     glDisable(GL_DEPTH_TEST);
@@ -214,7 +327,10 @@ std::size_t RayCaster::gpuBytes() const
     return std::size_t(dims.x) * dims.y * dims.z * 2 +
            std::size_t(blockDims.x) * blockDims.y * blockDims.z +
            std::size_t(kTransferTableSize) * 16 +
-           std::size_t(framebufferSize_.x) * framebufferSize_.y * 4 + clip_->gpuBytes();
+           std::size_t(framebufferSize_.x) * framebufferSize_.y * 4 + clip_->gpuBytes() +
+           (tagSet_.empty() ? 0
+                            : std::size_t(dims.x) * dims.y * dims.z * 2 +
+                                  (tagSet_.styles.size() + 1) * kTransferTableSize * 16);
 }
 
 } // namespace volclip::render

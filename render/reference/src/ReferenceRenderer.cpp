@@ -306,7 +306,23 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
                           const render::OrbitCamera& camera, const render::RenderSettings& settings,
                           const render::ClipSet& clips, ReferenceClipping clipping)
 {
+    return renderReference(volume, tf, camera, settings, clips, render::TagSet{}, clipping);
+}
+
+io::Image renderReference(const io::Volume& volume, const render::TransferFunction& tf,
+                          const render::OrbitCamera& camera, const render::RenderSettings& settings,
+                          const render::ClipSet& clips, const render::TagSet& tags,
+                          ReferenceClipping clipping)
+{
     const bool mip = tf.mode == render::RenderMode::MaximumIntensity;
+    const bool tagged = !tags.empty() && !mip;
+    if (tagged) VOLCLIP_CHECK(tags.tags->grid.dims == volume.grid.dims);
+    std::vector<render::TransferTable> tagTables;
+    if (tagged)
+        for (const render::TransferTable& row : render::bakeTagTables(tf, tags, kTransferTableSize).rows)
+            tagTables.push_back(render::correctedForStep(row, settings.stepVoxels));
+    const glm::dvec2 tagMapping =
+        tagged ? tagTables[0].coordinateMapping(volume.scale, volume.offset) : glm::dvec2(0.0);
     const float step = settings.stepVoxels;
     const render::TransferTable table = render::correctedForStep(
         render::bakeTransferFunction(tf, kTransferTableSize), mip ? 1.0f : step);
@@ -367,22 +383,35 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
                         const float t = ray.tEnter + (float(k) + 0.5f) * step;
                         if (!(t < ray.tExit)) break;
                         const glm::vec3 voxel = ray.originVoxel + t * ray.directionVoxel;
+                        bool visible = true;
                         if (hasClip) {
                             clip.advance(t, ray, overlay);
                             if (accumulated.a >= settings.earlyTerminationAlpha) break;
-                            if (!clip.visible(t, voxel)) {
+                            visible = clip.visible(t, voxel);
+                            if (!visible) {
                                 wasVisible = false;
                                 tInvisible = t;
-                                continue;
+                                if (!tagged) continue;
+                            } else {
+                                if (!wasVisible && clips.surfaceShadingVoxels > 0.0f) {
+                                    surfaceNormal = clip.enteredSurfaceNormal(tInvisible, t, voxel);
+                                    surfaceT = std::max(clip.lastCrossing(), tInvisible);
+                                    if (surfaceNormal == glm::vec3(0.0f)) surfaceT = -1e30f;
+                                }
+                                wasVisible = true;
                             }
-                            if (!wasVisible && clips.surfaceShadingVoxels > 0.0f) {
-                                surfaceNormal = clip.enteredSurfaceNormal(tInvisible, t, voxel);
-                                surfaceT = std::max(clip.lastCrossing(), tInvisible);
-                                if (surfaceNormal == glm::vec3(0.0f)) surfaceT = -1e30f;
-                            }
-                            wasVisible = true;
                         }
-                        const glm::vec4 c = classify(sample(voxel));
+                        glm::vec4 c;
+                        if (tagged) {
+                            const std::uint16_t tag =
+                                render::tagAt(*tags.tags, voxel, tags.smoothBoundaries);
+                            // Clipped away: only tags that clip objects leave alone show.
+                            if (!visible && tags.style(tag).clipped) continue;
+                            c = tagTables[tag].lookupAt(double(sample(voxel) * float(tagMapping.x) +
+                                                               float(tagMapping.y)));
+                        } else {
+                            c = classify(sample(voxel));
+                        }
                         if (!(c.a > 0.0f)) continue;
                         glm::vec3 sampleColour(c);
                         if (settings.shading) {

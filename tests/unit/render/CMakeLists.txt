@@ -3,6 +3,7 @@ volclip_add_test(RenderCoreTest
     TransferFunctionTest.cpp
     CameraTest.cpp
     BlockGridTest.cpp
+    TagsTest.cpp
     LIBS volclip::render_core volclip::reference)
 
 volclip_add_test(RayCasterGLTest
@@ -11,4 +12,8 @@ volclip_add_test(RayCasterGLTest
 
 volclip_add_test(ClipGLTest
     ClipGLTest.cpp
+    LIBS volclip::render volclip::reference volclip::segmentation)
+
+volclip_add_test(TagGLTest
+    TagGLTest.cpp
     LIBS volclip::render volclip::reference volclip::segmentation)

@@ -7,6 +7,7 @@
 #include "volclip/render/Camera.h"
 #include "volclip/render/ClipObject.h"
 #include "volclip/render/RenderSettings.h"
+#include "volclip/render/Tags.h"
 #include "volclip/render/TransferFunction.h"
 
 #include <glm/glm.hpp>
@@ -39,6 +40,12 @@ public:
     /// Clip objects for the following frames (uploads meshes and clip volumes; a change of
     /// transform alone is cheap: call again, or use setClipTransform). Empty: no clipping.
     void setClipSet(const ClipSet& clips);
+    /// Volume tagging (paper §7): each sample takes its tag's transfer function (uploads the
+    /// tag volume, 2 bytes per voxel). Empty: no tags. MIP ignores tags.
+    void setTagSet(const TagSet& tags);
+    /// Render with or without the tags, keeping them uploaded (default: with).
+    void setTagsEnabled(bool enabled) { tagsEnabled_ = enabled; }
+
     /// Render with or without the clip set, keeping it uploaded (default: with). For side by
     /// side timings, and for a viewer's "clipping off" switch.
     void setClipEnabled(bool enabled) { clipEnabled_ = enabled; }
@@ -83,6 +90,18 @@ private:
     ClipSet clipSet_;
     bool clipEnabled_ = true;
     bool clipping() const;
+
+    void updateOccupancy();
+    void uploadTagTables(float step);
+    bool tagging() const;
+    TagSet tagSet_;
+    bool tagsEnabled_ = true;
+    std::vector<std::uint16_t> gpuTagOf_; // tag -> its row on the GPU: clip-exempt tags last
+    std::uint16_t firstUnclippedRow_ = 0;
+    gl::Texture tagTexture_;
+    gl::Texture tagTablesTexture_;
+    glm::dvec2 tagMapping_{0.0};
+    float tagTablesStep_ = -1.0f;
 };
 
 } // namespace volclip::render

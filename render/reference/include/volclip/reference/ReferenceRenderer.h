@@ -4,6 +4,7 @@
 #include "volclip/io/Volume.h"
 #include "volclip/render/Camera.h"
 #include "volclip/render/ClipObject.h"
+#include "volclip/render/Tags.h"
 #include "volclip/render/RenderSettings.h"
 #include "volclip/render/TransferFunction.h"
 
@@ -30,6 +31,13 @@ enum class ReferenceClipping {
 io::Image renderReference(const io::Volume& volume, const render::TransferFunction& tf,
                           const render::OrbitCamera& camera, const render::RenderSettings& settings,
                           const render::ClipSet& clips,
+                          ReferenceClipping clipping = ReferenceClipping::AsTechniques);
+
+/// The same with tags (paper §7): each sample's tag (render::tagAt) picks its transfer table;
+/// clipped-away samples of tags exempt from clipping still show. MIP ignores tags.
+io::Image renderReference(const io::Volume& volume, const render::TransferFunction& tf,
+                          const render::OrbitCamera& camera, const render::RenderSettings& settings,
+                          const render::ClipSet& clips, const render::TagSet& tags,
                           ReferenceClipping clipping = ReferenceClipping::AsTechniques);
 
 } // namespace volclip::reference

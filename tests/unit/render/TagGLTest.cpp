@@ -1,0 +1,113 @@
+#include "ImageCompare.h"
+
+#include "volclip/gl/Context.h"
+#include "volclip/io/Phantom.h"
+#include "volclip/reference/ReferenceRenderer.h"
+#include "volclip/render/RayCaster.h"
+#include "volclip/segmentation/Shape.h"
+
+#include <gtest/gtest.h>
+
+namespace volclip::test {
+namespace {
+
+using namespace volclip::render;
+
+class TagGLTest : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        context_ = gl::createHeadlessContext();
+        tf_ = transferFunctionPreset("mr-default", {volume_.minValue, volume_.maxValue});
+        camera_ = OrbitCamera::framing(volume_.grid);
+        camera_.azimuthDeg = 35.0;
+        camera_.elevationDeg = 25.0;
+        settings_.size = {128, 128};
+        // The phantom's 9 labels as tags 1..9, each tinted by its colour, the untagged skin
+        // and background hidden so the tags show.
+        tags_.tags = std::make_shared<io::LabelMap>(phantom_.labels);
+        for (int label = 1; label <= 9; ++label) {
+            TagStyle style;
+            const auto entry = phantom_.table.entries.find(std::uint16_t(label));
+            if (entry != phantom_.table.entries.end())
+                style.colour = glm::vec3(entry->second.colour) / 255.0f;
+            tags_.styles.push_back(style);
+        }
+        tags_.untagged.visible = false;
+    }
+
+    io::Image gpu(const ClipSet& clips, const TagSet& tags)
+    {
+        RayCaster rayCaster(volume_);
+        rayCaster.setTransferFunction(tf_);
+        rayCaster.setClipSet(clips);
+        rayCaster.setTagSet(tags);
+        return rayCaster.render(camera_, settings_);
+    }
+    io::Image reference(const ClipSet& clips, const TagSet& tags)
+    {
+        return reference::renderReference(volume_, tf_, camera_, settings_, clips, tags);
+    }
+    ClipSet cutBox(const std::string& box)
+    {
+        ClipSet clips;
+        ClipObject object;
+        object.technique = ClipTechnique::DepthPeel;
+        object.mesh = std::make_shared<io::Mesh>(segmentation::Shape::parse(box).mesh());
+        clips.objects.push_back(object);
+        return clips;
+    }
+
+    const io::Phantom phantom_ = io::makePhantom(64);
+    const io::Volume& volume_ = phantom_.volume;
+    std::unique_ptr<gl::Context> context_;
+    TransferFunction tf_;
+    OrbitCamera camera_;
+    RenderSettings settings_;
+    TagSet tags_;
+};
+
+TEST_F(TagGLTest, TaggedRenderMatchesTheReference)
+{
+    tags_.styles[2].visible = false;
+    tags_.styles[4].opacity = 0.3f;
+    tags_.styles[6].tf = transferFunctionPreset("mr-translucent", {volume_.minValue, volume_.maxValue});
+    for (bool smooth : {true, false}) {
+        tags_.smoothBoundaries = smooth;
+        const io::Image expected = reference({}, tags_);
+        EXPECT_GT(coverage(expected), 0.05);
+        VOLCLIP_EXPECT_IMAGES_CLOSE(smooth ? "tags-smooth" : "tags-nearest", gpu({}, tags_),
+                                    expected, 35.0);
+    }
+    // Tags change the picture: without them the skin hides everything inside.
+    EXPECT_LT(compareImages(gpu({}, tags_), gpu({}, {}), 8).psnrDb, 25.0);
+}
+
+TEST_F(TagGLTest, UntaggedWithTheBaseTransferFunctionLooksAsWithoutTags)
+{
+    TagSet plain = tags_;
+    plain.untagged.visible = true;
+    for (TagStyle& style : plain.styles) style.colour = glm::vec3(1.0f);
+    plain.styles.clear();
+    plain.tags = std::make_shared<io::LabelMap>(io::LabelMap{volume_.grid, std::vector<std::uint16_t>(
+                                                                               volume_.stored.size(), 0)});
+    // One table row over the base domain: the same picture as without tags.
+    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-none", gpu({}, plain), gpu({}, {}), 45.0);
+}
+
+TEST_F(TagGLTest, ClipObjectsLeaveUnclippedTagsAlone)
+{
+    // "Keep the tumour while cutting away the skull": a box cuts the head open; tag 4 is
+    // exempt and stays inside the cut-away part.
+    tags_.untagged.visible = true;
+    const ClipSet clips = cutBox("box:-40,-40,0,40,40,40");
+    const io::Image allCut = gpu(clips, tags_);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-all-clipped", allCut, reference(clips, tags_), 35.0);
+    tags_.styles[3].clipped = false;
+    const io::Image kept = gpu(clips, tags_);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-one-unclipped", kept, reference(clips, tags_), 35.0);
+    EXPECT_LT(compareImages(kept, allCut, 8).psnrDb, 40.0);
+}
+
+} // namespace
+} // namespace volclip::test
