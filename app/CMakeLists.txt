@@ -3,6 +3,7 @@ add_executable(volclip
     Scene.cpp
     OutputFiles.cpp
     ClipSetup.cpp
+    TagSetup.cpp
     LabelOptions.cpp
     MeshCommand.cpp
     SegmentationBench.cpp

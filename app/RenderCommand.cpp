@@ -57,6 +57,7 @@ CommandRunner addRenderCommand(CLI::App& root)
             render::RayCaster rayCaster(scene.volume);
             rayCaster.setTransferFunction(scene.tf);
             rayCaster.setClipSet(scene.clips);
+            rayCaster.setTagSet(scene.tags);
             prepareSeconds = secondsSince(prepareStart);
             const auto renderStart = Clock::now();
             image = rayCaster.render(scene.camera, scene.settings);
@@ -70,7 +71,7 @@ CommandRunner addRenderCommand(CLI::App& root)
         } else {
             const auto renderStart = Clock::now();
             image = reference::renderReference(scene.volume, scene.tf, scene.camera, scene.settings,
-                                               scene.clips);
+                                               scene.clips, scene.tags);
             renderSeconds = secondsSince(renderStart);
         }
         io::writePng(image, options->output);

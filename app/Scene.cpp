@@ -30,6 +30,7 @@ void addSceneOptions(CLI::App& command, SceneOptions& options)
     command.add_option("--view-up", options.viewUp,
                        "world direction shown up, X,Y,Z (default 0,0,1: superior)");
     addClipOptions(command, options.clip);
+    addTagOptions(command, options.tags);
 }
 
 std::filesystem::path demoVolumePath()
@@ -132,6 +133,7 @@ Scene loadScene(const SceneOptions& options)
     scene.settings.shading = options.shading.empty() ? scene.tf.shading : options.shading == "on";
     scene.settings.background = parseColour(options.background, "--background");
     scene.clips = buildClipSet(options.clip, scene.volume);
+    scene.tags = buildTagSet(options.tags, options.clip.labelsPath, scene.volume);
     return scene;
 }
 

@@ -1,6 +1,7 @@
 #pragma once
 
 #include "ClipSetup.h"
+#include "TagSetup.h"
 
 #include "volclip/io/Volume.h"
 #include "volclip/render/Camera.h"
@@ -30,6 +31,7 @@ struct SceneOptions {
     std::string background = "0,0,0";
     std::string viewUp = "0,0,1";
     ClipOptions clip;
+    TagOptions tags;
 };
 
 void addSceneOptions(CLI::App& command, SceneOptions& options);
@@ -43,6 +45,7 @@ struct Scene {
     render::OrbitCamera camera;
     render::RenderSettings settings;
     render::ClipSet clips;
+    render::TagSet tags;
 };
 
 /// Load the volume (or the demo volume) and resolve the flags. Throws Error on bad input.

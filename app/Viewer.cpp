@@ -91,6 +91,7 @@ int runViewer(Scene scene, const ViewerOptions& options)
     render::RayCaster rayCaster(scene.volume);
     rayCaster.setTransferFunction(scene.tf);
     rayCaster.setClipSet(scene.clips);
+    rayCaster.setTagSet(scene.tags);
 
     ViewerState state;
     state.camera = scene.camera;
