@@ -8,6 +8,7 @@
 #include "volclip/io/AtomicFile.h"
 #include "volclip/io/Error.h"
 #include "volclip/io/Image.h"
+#include "volclip/io/Phantom.h"
 #include "volclip/render/RayCaster.h"
 
 #include <nlohmann/json.hpp>
@@ -16,6 +17,7 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <thread>
 
@@ -65,25 +67,43 @@ double medianFps(render::RayCaster& rayCaster, const Scene& scene, int frames, d
     return 1.0 / median(seconds);
 }
 
-/// Median fps without and with the ray caster's clip set, frames interleaved at the same camera
-/// (no-clip, clip, no-clip, ...), so that a shared machine's drifts land on both alike.
+/// Median fps without and with a feature (`enable(false)`, `enable(true)`), frames interleaved
+/// at the same camera (without, with, without, ...), so that a shared machine's drifts land on
+/// both alike. Leaves the feature enabled.
 std::pair<double, double> interleavedFps(render::RayCaster& rayCaster, const Scene& scene,
-                                         int frames, double stepDeg)
+                                         int frames, double stepDeg,
+                                         const std::function<void(bool)>& enable)
 {
     std::vector<double> seconds[2];
     render::OrbitCamera camera = scene.camera;
     for (int frame = -1; frame < frames; ++frame) {
         camera.azimuthDeg = scene.camera.azimuthDeg + std::max(frame, 0) * stepDeg;
-        for (int clipped = 0; clipped < 2; ++clipped) {
-            rayCaster.setClipEnabled(clipped == 1);
+        for (int with = 0; with < 2; ++with) {
+            enable(with == 1);
             const auto start = Clock::now();
             rayCaster.renderAndWait(camera, scene.settings);
             // Frame -1 compiles the shaders and is not timed.
-            if (frame >= 0) seconds[clipped].push_back(secondsSince(start));
+            if (frame >= 0) seconds[with].push_back(secondsSince(start));
         }
     }
-    rayCaster.setClipEnabled(true);
+    enable(true);
     return {1.0 / median(seconds[0]), 1.0 / median(seconds[1])};
+}
+
+/// The tags of the tag row (`--tags on`): the labels of `--labels`, else every label of AAL (the
+/// phantom's labels when mricron-data is missing).
+render::TagSet benchTagSet(const SceneOptions& options, const Scene& scene)
+{
+    const std::filesystem::path aal = "/usr/share/mricron/templates/aal.nii.gz";
+    if (!options.clip.labelsPath.empty())
+        return buildTagSet(options.tags, options.clip.labelsPath, scene.volume);
+    if (scene.volumeName != "phantom" && std::filesystem::exists(aal))
+        return buildTagSet(options.tags, aal.string(), scene.volume);
+    render::TagSet set;
+    const io::Phantom phantom = io::makePhantom(scene.volume.grid.dims.x);
+    set.tags = std::make_shared<io::LabelMap>(phantom.labels);
+    set.styles.resize(phantom.labels.distinctLabels().size());
+    return set;
 }
 
 /// The clip objects of the clip rows: what the flags ask for, else the AAL hippocampi (the
@@ -141,7 +161,11 @@ CommandRunner addBenchCommand(CLI::App& root)
         if (options->vsVtk && options->noVtk) throw Error("--vs-vtk and --no-vtk exclude each other");
         if (options->segmentation) return runSegmentationBench(options->json);
         const auto loadStart = Clock::now();
-        const Scene scene = loadScene(options->scene);
+        // The tags are a row of their own (against the same render without them).
+        SceneOptions sceneOptions = options->scene;
+        const bool tagRow = sceneOptions.tags.tags == "on";
+        sceneOptions.tags = {};
+        const Scene scene = loadScene(sceneOptions);
         const double loadSeconds = secondsSince(loadStart);
 
         const auto context = gl::createHeadlessContext();
@@ -172,12 +196,23 @@ CommandRunner addBenchCommand(CLI::App& root)
                     clip.mode = mode;
                     // The ratio is over no-clip frames interleaved with the clip frames.
                     rayCaster.setClipSet(buildClipSet(clip, scene.volume));
-                    const auto [baseline, fps] = interleavedFps(rayCaster, scene, options->frames,
-                                                                options->azimuthStepDeg);
+                    const auto [baseline, fps] =
+                        interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,
+                                       [&](bool on) { rayCaster.setClipEnabled(on); });
                     rows.push_back({std::string(technique) + "-" + mode, "volclip", "raycast",
                                     scene.settings.size, options->frames, fps, fps / baseline});
                 }
             rayCaster.setClipSet({});
+        }
+        if (tagRow) {
+            const render::TagSet tags = benchTagSet(options->scene, scene);
+            rayCaster.setTagSet(tags);
+            const auto [baseline, fps] =
+                interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,
+                               [&](bool on) { rayCaster.setTagsEnabled(on); });
+            rows.push_back({"tags-" + std::to_string(tags.styles.size()), "volclip", "raycast",
+                            scene.settings.size, options->frames, fps, fps / baseline});
+            rayCaster.setTagSet({});
         }
 
         std::string vtkRenderer;

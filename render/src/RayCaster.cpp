@@ -136,13 +136,16 @@ void RayCaster::setTagSet(const TagSet& tags)
                 texels[grid_.index(x, y, z)] =
                     std::uint16_t(gpuTagOf_[tag] | (boundary ? 0x8000u : 0u));
             }
-    tagTexture_ = gl::createTexture(GL_TEXTURE_3D);
+    // A 2D array (the slices as layers): the shader gathers 2 x 2 voxels at once (tags.glsl).
+    tagTexture_ = gl::createTexture(GL_TEXTURE_2D_ARRAY);
     glTextureStorage3D(tagTexture_.id(), 1, GL_R16UI, dims.x, dims.y, dims.z);
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
     glTextureSubImage3D(tagTexture_.id(), 0, 0, 0, 0, dims.x, dims.y, dims.z, GL_RED_INTEGER,
                         GL_UNSIGNED_SHORT, texels.data());
     glTextureParameteri(tagTexture_.id(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
     glTextureParameteri(tagTexture_.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glTextureParameteri(tagTexture_.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTextureParameteri(tagTexture_.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
     tagTablesTexture_ = gl::createTexture(GL_TEXTURE_1D_ARRAY);
     glTextureStorage2D(tagTablesTexture_.id(), 1, GL_RGBA32F, kTransferTableSize, count + 1);
     glTextureParameteri(tagTablesTexture_.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
@@ -256,7 +259,6 @@ void RayCaster::draw(const OrbitCamera& camera, const RenderSettings& settings, 
     if (tagging()) {
         glProgramUniform1f(id, location(program, "tagTransferScale"), float(tagMapping_.x));
         glProgramUniform1f(id, location(program, "tagTransferOffset"), float(tagMapping_.y));
-        glProgramUniform1i(id, location(program, "tagCorners"), 8);
         glProgramUniform1ui(id, location(program, "tagFirstUnclipped"), firstUnclippedRow_);
         glProgramUniform1i(id, location(program, "tagUntaggedUnclipped"),
                            tagSet_.untagged.clipped ? 0 : 1);
