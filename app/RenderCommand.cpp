@@ -106,6 +106,9 @@ CommandRunner addRenderCommand(CLI::App& root)
                     {"depth_layers", clipLayers},
                 };
             }
+            if (!scene.tags.empty())
+                stats["tags"] = {{"count", scene.tags.styles.size()},
+                                 {"boundaries", scene.tags.smoothBoundaries ? "smooth" : "nearest"}};
             writeJsonFile(options->stats, stats);
         }
         return 0;

@@ -8,6 +8,7 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <sys/wait.h>
 
@@ -338,4 +339,44 @@ TEST(CliTest, ProbingTheHippocampiShowsOnlyThem)
         EXPECT_EQ(stats["clip"]["technique"], technique);
         EXPECT_EQ(stats["clip"]["mode"], "probe");
     }
+}
+
+TEST(CliTest, TagsColourTheLabelsOfAalAndOfInia19)
+{
+    VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
+    VOLCLIP_REQUIRE_MRICRON(inia, "inia19-NeuroMaps.nii.gz");
+    VOLCLIP_REQUIRE_MRICRON(iniaT1, "inia19-t1-brain.nii.gz");
+    const fs::path dir = test::scratchDir("cli-tags");
+    expectCleanError(runVolclip(dir, "render --size 32x32 --tags on --output t.png"), "--labels");
+    expectCleanError(runVolclip(dir, "render --size 32x32 --tag-labels 37 --output t.png"),
+                     "--tags on");
+    expectCleanError(runVolclip(dir, "render --size 32x32 --labels " + aal.string() +
+                                         " --tags on --tag-labels 37 --tag-unclipped 38 --output t.png"),
+                     "not tagged");
+    EXPECT_FALSE(fs::exists(dir / "t.png"));
+    // The brain in AAL's colours, skin and everything untagged hidden.
+    const std::string scene = "render --size 96x96 --azimuth 60 --elevation 20 --untagged hidden ";
+    ASSERT_EQ(runVolclip(dir, scene + "--output head.png").exitCode, 0);
+    const CliRun aalRun = runVolclip(dir, scene + "--labels " + aal.string() + " --tags on --output aal.png");
+    ASSERT_EQ(aalRun.exitCode, 0) << aalRun.err;
+    const io::Image head = io::readPng(dir / "head.png");
+    const io::Image brain = io::readPng(dir / "aal.png");
+    EXPECT_GT(test::coverage(brain), 0.05);
+    EXPECT_LT(test::coverage(brain), test::coverage(head));
+    // inia19-NeuroMaps: 724 labels with IDs up to 1605 (VTK's label masks stop at 256).
+    const CliRun iniaRun = runVolclip(dir, "render --size 96x96 --azimuth 60 --volume " +
+                                               iniaT1.string() + " --labels " + inia.string() +
+                                               " --tags on --untagged hidden --output inia.png "
+                                               "--stats inia.json");
+    ASSERT_EQ(iniaRun.exitCode, 0) << iniaRun.err;
+    const io::Image monkey = io::readPng(dir / "inia.png");
+    EXPECT_GT(test::coverage(monkey), 0.05);
+    // Many distinct colours: the labels are told apart.
+    std::set<std::uint32_t> colours;
+    for (std::size_t p = 0; p < monkey.rgba.size(); p += 4)
+        colours.insert(std::uint32_t(monkey.rgba[p] >> 4) << 8 | std::uint32_t(monkey.rgba[p + 1] >> 4) << 4 |
+                       std::uint32_t(monkey.rgba[p + 2] >> 4));
+    EXPECT_GT(colours.size(), 100u);
+    const auto stats = nlohmann::json::parse(readText(dir / "inia.json"));
+    EXPECT_EQ(stats["tags"]["count"], 724);
 }
