@@ -1,4 +1,5 @@
 #include "ImageCompare.h"
+#include "PhantomScene.h"
 #include "TestData.h"
 
 #include "volclip/gl/Context.h"
@@ -66,38 +67,10 @@ ClipSet single(ClipTechnique technique, ClipMode mode, std::shared_ptr<const io:
     return set;
 }
 
-class ClipGLTest : public ::testing::Test {
+class ClipGLTest : public test::PhantomSceneTest {
 protected:
-    void SetUp() override
-    {
-        context_ = gl::createHeadlessContext();
-        tf_ = transferFunctionPreset("mr-default", {volume_.minValue, volume_.maxValue});
-        camera_ = OrbitCamera::framing(volume_.grid);
-        camera_.azimuthDeg = 35.0;
-        camera_.elevationDeg = 25.0;
-        settings_.size = {128, 128};
-    }
-
-    io::Image gpu(const ClipSet& clips)
-    {
-        RayCaster rayCaster(volume_);
-        rayCaster.setTransferFunction(tf_);
-        rayCaster.setClipSet(clips);
-        return rayCaster.render(camera_, settings_);
-    }
-    io::Image reference(const ClipSet& clips,
-                        reference::ReferenceClipping how = reference::ReferenceClipping::AsTechniques)
-    {
-        return reference::renderReference(volume_, tf_, camera_, settings_, clips, how);
-    }
     double psnr(const io::Image& a, const io::Image& b) { return test::compareImages(a, b, 8).psnrDb; }
 
-    const io::Phantom phantom_ = io::makePhantom(64);
-    const io::Volume& volume_ = phantom_.volume;
-    std::unique_ptr<gl::Context> context_;
-    TransferFunction tf_;
-    OrbitCamera camera_;
-    RenderSettings settings_;
     // The phantom's head is centred on the world origin, 32 mm in radius; both objects reach
     // out of it, so cutting them away shows.
     const segmentation::Shape sphere_ = segmentation::Shape::parse("sphere:10,14,12,18");
@@ -178,7 +151,7 @@ TEST_F(ClipGLTest, NearestBinaryVolumeErrsMoreThanTheDistanceField)
                             clipVolumeOf(sphere_, volume_.grid, 24, false));
     ClipSet distance = single(ClipTechnique::VoxelDistance, ClipMode::Cut, sphereMesh,
                               clipVolumeOf(sphere_, volume_.grid, 24, true));
-    const io::Image exact = reference(distance, reference::ReferenceClipping::ExactMeshes);
+    const io::Image exact = reference(distance, {}, reference::ReferenceClipping::ExactMeshes);
     const double binaryPsnr = psnr(gpu(binary), exact);
     const double distancePsnr = psnr(gpu(distance), exact);
     std::cout << "[ artefact ] sphere cut at 24^3: voxel-binary " << binaryPsnr
@@ -242,7 +215,7 @@ TEST_F(ClipGLTest, MovingTheClipObjectNeedsNoNewGeometry)
         const io::Image after = rayCaster.render(camera_, settings_);
         const ClipSet rebuilt = single(technique, ClipMode::Cut, std::make_shared<io::Mesh>(moved.mesh(48)),
                                        clipVolumeOf(moved, volume_.grid, 48, true));
-        const io::Image expected = reference(rebuilt, reference::ReferenceClipping::ExactMeshes);
+        const io::Image expected = reference(rebuilt, {}, reference::ReferenceClipping::ExactMeshes);
         EXPECT_LT(psnr(before, expected), 30.0) << "the move must change the picture";
         // The field was resampled at the new place for `expected`; 30 dB allows for that.
         VOLCLIP_EXPECT_IMAGES_CLOSE(std::string("moved-") + clipTechniqueName(technique), after, expected, 30.0);
@@ -321,12 +294,7 @@ TEST_F(ClipGLTest, VoxelClipSurfaceNormalsAreSmooth)
     io::Volume flat = volume_;
     const std::uint16_t tissue = volume_.stored[volume_.grid.index(32, 32, 32)];
     for (std::uint16_t& value : flat.stored) value = value > tissue / 8 ? tissue : 0;
-    const auto render = [&](const ClipSet& clips) {
-        RayCaster rayCaster(flat);
-        rayCaster.setTransferFunction(tf_);
-        rayCaster.setClipSet(clips);
-        return rayCaster.render(camera_, settings_);
-    };
+    const auto render = [&](const ClipSet& clips) { return gpuOf(flat, clips); };
     settings_.size = {160, 160};
     camera_.azimuthDeg = -35.0; // looking into the cavity: from the sphere's centre's direction
     camera_.elevationDeg = 35.0;

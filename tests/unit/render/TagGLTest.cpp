@@ -1,9 +1,6 @@
 #include "ImageCompare.h"
+#include "PhantomScene.h"
 
-#include "volclip/gl/Context.h"
-#include "volclip/io/Phantom.h"
-#include "volclip/reference/ReferenceRenderer.h"
-#include "volclip/render/RayCaster.h"
 #include "volclip/segmentation/Shape.h"
 
 #include <gtest/gtest.h>
@@ -13,16 +10,11 @@ namespace {
 
 using namespace volclip::render;
 
-class TagGLTest : public ::testing::Test {
+class TagGLTest : public PhantomSceneTest {
 protected:
     void SetUp() override
     {
-        context_ = gl::createHeadlessContext();
-        tf_ = transferFunctionPreset("mr-default", {volume_.minValue, volume_.maxValue});
-        camera_ = OrbitCamera::framing(volume_.grid);
-        camera_.azimuthDeg = 35.0;
-        camera_.elevationDeg = 25.0;
-        settings_.size = {128, 128};
+        PhantomSceneTest::SetUp();
         // The phantom's 9 labels as tags 1..9, each tinted by its colour, the untagged skin
         // and background hidden so the tags show.
         tags_.tags = std::make_shared<io::LabelMap>(phantom_.labels);
@@ -36,18 +28,6 @@ protected:
         tags_.untagged.visible = false;
     }
 
-    io::Image gpu(const ClipSet& clips, const TagSet& tags)
-    {
-        RayCaster rayCaster(volume_);
-        rayCaster.setTransferFunction(tf_);
-        rayCaster.setClipSet(clips);
-        rayCaster.setTagSet(tags);
-        return rayCaster.render(camera_, settings_);
-    }
-    io::Image reference(const ClipSet& clips, const TagSet& tags)
-    {
-        return reference::renderReference(volume_, tf_, camera_, settings_, clips, tags);
-    }
     ClipSet cutBox(const std::string& box)
     {
         ClipSet clips;
@@ -58,12 +38,6 @@ protected:
         return clips;
     }
 
-    const io::Phantom phantom_ = io::makePhantom(64);
-    const io::Volume& volume_ = phantom_.volume;
-    std::unique_ptr<gl::Context> context_;
-    TransferFunction tf_;
-    OrbitCamera camera_;
-    RenderSettings settings_;
     TagSet tags_;
 };
 
@@ -87,7 +61,6 @@ TEST_F(TagGLTest, UntaggedWithTheBaseTransferFunctionLooksAsWithoutTags)
 {
     TagSet plain = tags_;
     plain.untagged.visible = true;
-    for (TagStyle& style : plain.styles) style.colour = glm::vec3(1.0f);
     plain.styles.clear();
     plain.tags = std::make_shared<io::LabelMap>(io::LabelMap{volume_.grid, std::vector<std::uint16_t>(
                                                                                volume_.stored.size(), 0)});
