@@ -466,7 +466,6 @@ void ClipRenderer::bind(GLuint program, const io::Grid& volumeGrid) const
     if (layers_) glBindTextureUnit(3, layers_.id());
     if (layerNormals_) glBindTextureUnit(8, layerNormals_.id());
     glProgramUniform1f(program, location(program, "clipSurfaceShading"), clips_.surfaceShadingVoxels);
-    glProgramUniform1i(program, location(program, "clipNormalTaps"), 6);
     glProgramUniform4f(program, location(program, "clipOverlay"), clips_.overlayColour.r,
                        clips_.overlayColour.g, clips_.overlayColour.b, clips_.overlayOpacity);
 }

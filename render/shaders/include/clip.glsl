@@ -43,7 +43,6 @@ layout(binding = 4) uniform sampler3D clipVolumes[MAX_CLIP_OBJECTS];
 // The same clip volumes, always trilinear: the surface normals for clip-surface shading, smooth
 // on binary volumes too.
 layout(binding = 9) uniform sampler3D clipVolumesLinear[MAX_CLIP_OBJECTS];
-uniform int clipNormalTaps; // 6
 
 // Sized by CLIP_COUNT: the state lives in registers through the whole ray.
 struct ClipState {
@@ -168,13 +167,12 @@ vec3 clipVolumeNormal(int i, vec3 voxel)
 {
     const vec3 coordinate = (clipTextureFromVoxel[i] * vec4(voxel, 1.0)).xyz;
     const vec3 h = CLIP_NORMAL_VOXELS / vec3(textureSize(clipVolumesLinear[i], 0));
-    // A loop the compiler cannot unroll (clipNormalTaps is 6): one lookup in the code instead
-    // of six, as llvmpipe pays for the size of the shader.
-    vec3 gradient = vec3(0.0);
-    for (int tap = 0; tap < clipNormalTaps; ++tap) {
-        const vec3 axis = vec3(equal(ivec3(tap >> 1), ivec3(0, 1, 2)));
-        const float sign = (tap & 1) == 0 ? 1.0 : -1.0;
-        gradient += sign * axis * texture(clipVolumesLinear[i], coordinate + sign * h * axis).r;
+    vec3 gradient;
+    for (int axis = 0; axis < 3; ++axis) {
+        vec3 offset = vec3(0.0);
+        offset[axis] = h[axis];
+        gradient[axis] = texture(clipVolumesLinear[i], coordinate + offset).r -
+                         texture(clipVolumesLinear[i], coordinate - offset).r;
     }
     return clipWorldGradientFromTexture[i] * gradient;
 }
