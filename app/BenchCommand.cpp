@@ -96,9 +96,9 @@ render::TagSet benchTagSet(const SceneOptions& options, const Scene& scene)
 {
     const std::filesystem::path aal = "/usr/share/mricron/templates/aal.nii.gz";
     if (!options.clip.labelsPath.empty())
-        return buildTagSet(options.tags, options.clip.labelsPath, scene.volume);
+        return buildTagSet(options.tags, options.clip.labelsPath, scene.volume, scene.window);
     if (scene.volumeName != "phantom" && std::filesystem::exists(aal))
-        return buildTagSet(options.tags, aal.string(), scene.volume);
+        return buildTagSet(options.tags, aal.string(), scene.volume, scene.window);
     render::TagSet set;
     const io::Phantom phantom = io::makePhantom(scene.volume.grid.dims.x);
     set.tags = std::make_shared<io::LabelMap>(phantom.labels);
@@ -165,6 +165,7 @@ CommandRunner addBenchCommand(CLI::App& root)
         SceneOptions sceneOptions = options->scene;
         const bool tagRow = sceneOptions.tags.tags == "on";
         sceneOptions.tags = {};
+        sceneOptions.fade = {};
         const Scene scene = loadScene(sceneOptions);
         const double loadSeconds = secondsSince(loadStart);
 
@@ -214,6 +215,16 @@ CommandRunner addBenchCommand(CLI::App& root)
                             scene.settings.size, options->frames, fps, fps / baseline});
             rayCaster.setTagSet({});
         }
+        if (!options->scene.fade.labels.empty()) {
+            rayCaster.setFade(
+                buildFadeField(options->scene.fade, options->scene.clip.labelsPath, scene.volume));
+            const auto [baseline, fps] =
+                interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,
+                               [&](bool on) { rayCaster.setFadeEnabled(on); });
+            rows.push_back({"fade", "volclip", "raycast", scene.settings.size, options->frames, fps,
+                            fps / baseline});
+            rayCaster.setFade({});
+        }
 
         std::string vtkRenderer;
         if (!options->noVtk) {
@@ -236,7 +247,7 @@ CommandRunner addBenchCommand(CLI::App& root)
                     std::thread::hardware_concurrency(), vtkRenderer.empty() ? "" : "; VTK on ",
                     vtkRenderer.c_str());
         std::printf("settings   tf %s, step %.2f voxels, shading %s, orbit %.1f deg/frame\n",
-                    options->scene.tfName.c_str(), scene.settings.stepVoxels,
+                    (options->scene.tf.custom ? "custom" : options->scene.tf.preset.c_str()), scene.settings.stepVoxels,
                     scene.settings.shading ? "on" : "off", options->azimuthStepDeg);
         std::printf("pipeline   load %.3f s, upload %.3f s, first frame %.3f s, GPU memory %.1f MiB\n",
                     loadSeconds, uploadSeconds, firstFrameSeconds,

@@ -4,6 +4,9 @@ add_executable(volclip
     OutputFiles.cpp
     ClipSetup.cpp
     TagSetup.cpp
+    FadeSetup.cpp
+    TfChoice.cpp
+    Preset.cpp
     LabelOptions.cpp
     MeshCommand.cpp
     SegmentationBench.cpp
@@ -19,4 +22,5 @@ add_executable(volclip
 target_link_libraries(volclip PRIVATE
     volclip::render volclip::reference volclip::segmentation volclip::io
     CLI11::CLI11 nlohmann_json::nlohmann_json PkgConfig::GLFW ${VTK_LIBRARIES} volclip_warnings)
+target_compile_definitions(volclip PRIVATE VOLCLIP_SOURCE_PRESETS="${PROJECT_SOURCE_DIR}/presets")
 vtk_module_autoinit(TARGETS volclip MODULES ${VTK_LIBRARIES})

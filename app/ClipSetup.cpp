@@ -105,12 +105,27 @@ void addClipOptions(CLI::App& command, ClipOptions& options)
         ->check(CLI::Range(2, 64));
 }
 
+std::vector<ClipObjectOptions> ClipOptions::objectList() const
+{
+    if (!anyFlagObjects()) return objects;
+    std::vector<ClipObjectOptions> list;
+    if (!clipLabels.empty()) list.push_back({clipLabels, "", "", "union", ""});
+    for (const std::string& path : clipMeshes) list.push_back({"", path, "", "union", ""});
+    for (const std::string& text : clipShapes) list.push_back({"", "", text, "union", ""});
+    if (!operations.empty() && operations.size() + 1 != list.size())
+        throw Error("--clip-op: give one operation for each clip object after the first (" +
+                    std::to_string(list.size() - 1) + ")");
+    for (std::size_t i = 0; i < operations.size(); ++i) list[i + 1].operation = operations[i];
+    return list;
+}
+
 render::ClipSet buildClipSet(const ClipOptions& options, const io::Volume& volume)
 {
     render::ClipSet clips;
     if (!options.any()) return clips;
-    const render::ClipTechnique technique = render::parseClipTechnique(options.technique);
-    const bool voxel = !render::isDepthTechnique(technique);
+    const std::vector<ClipObjectOptions> objects = options.objectList();
+    if (int(objects.size()) > render::kMaxClipObjects)
+        throw Error("at most " + std::to_string(render::kMaxClipObjects) + " clip objects");
     clips.mode = options.mode == "probe" ? render::ClipMode::Probe : render::ClipMode::Cut;
     clips.maxPeelLayers = options.peelLayers;
     clips.surfaceShadingVoxels = options.surfaceShading == "on" ? 3.0f : 0.0f;
@@ -121,51 +136,47 @@ render::ClipSet buildClipSet(const ClipOptions& options, const io::Volume& volum
                                   : volume.grid;
 
     std::vector<Source> sources;
-    if (!options.clipLabels.empty()) {
-        if (options.labelsPath.empty()) throw Error("--clip-labels needs --labels FILE");
-        const io::LabelMap labels = io::readLabelMap(options.labelsPath);
-        const auto ids = segmentation::parseLabelIds(options.clipLabels, "--clip-labels");
-        segmentation::requirePresent(ids, labels, options.labelsPath);
+    std::vector<render::ClipTechnique> techniques;
+    for (const ClipObjectOptions& spec : objects) {
+        const render::ClipTechnique technique = render::parseClipTechnique(
+            spec.technique.empty() ? options.technique : spec.technique);
+        techniques.push_back(technique);
+        const bool voxel = !render::isDepthTechnique(technique);
         Source source;
-        source.name = "--clip-labels " + options.clipLabels;
-        segmentation::SurfaceOptions surface;
-        surface.smoothIterations = options.smooth;
-        // The mesh comes from the label map's own grid; the field from the labels resampled
-        // onto the clip grid, so both sit where the labels are in the world.
-        io::Mesh mesh =
-            segmentation::surfaceFromMask(segmentation::maskOfLabels(labels, ids), surface);
-        double keep = options.decimate;
-        const std::size_t triangles = mesh.triangles.size();
-        if (keep == 0.0 && triangles > kAutomaticClipTriangles &&
-            triangles <= kLargestAutomaticDecimation)
-            keep = double(kAutomaticClipTriangles) / double(triangles);
-        if (keep > 0.0 && keep < 1.0) mesh = segmentation::decimateMesh(mesh, keep);
-        source.mesh = std::make_shared<io::Mesh>(std::move(mesh));
-        if (voxel)
-            source.maskOnClipGrid = segmentation::maskOfLabels(
-                segmentation::resampleNearest(labels, clipGrid), ids);
+        if (!spec.labels.empty()) {
+            if (options.labelsPath.empty()) throw Error("--clip-labels needs --labels FILE");
+            const io::LabelMap labels = io::readLabelMap(options.labelsPath);
+            const auto ids = segmentation::parseLabelIds(spec.labels, "--clip-labels");
+            segmentation::requirePresent(ids, labels, options.labelsPath);
+            source.name = "--clip-labels " + spec.labels;
+            segmentation::SurfaceOptions surface;
+            surface.smoothIterations = options.smooth;
+            // The mesh comes from the label map's own grid; the field from the labels resampled
+            // onto the clip grid, so both sit where the labels are in the world.
+            io::Mesh mesh =
+                segmentation::surfaceFromMask(segmentation::maskOfLabels(labels, ids), surface);
+            double keep = options.decimate;
+            const std::size_t triangles = mesh.triangles.size();
+            if (keep == 0.0 && triangles > kAutomaticClipTriangles &&
+                triangles <= kLargestAutomaticDecimation)
+                keep = double(kAutomaticClipTriangles) / double(triangles);
+            if (keep > 0.0 && keep < 1.0) mesh = segmentation::decimateMesh(mesh, keep);
+            source.mesh = std::make_shared<io::Mesh>(std::move(mesh));
+            if (voxel)
+                source.maskOnClipGrid = segmentation::maskOfLabels(
+                    segmentation::resampleNearest(labels, clipGrid), ids);
+        } else if (!spec.mesh.empty()) {
+            source.name = spec.mesh;
+            auto mesh = std::make_shared<io::Mesh>(io::readMesh(spec.mesh));
+            segmentation::requireClosedManifold(*mesh, spec.mesh);
+            source.mesh = std::move(mesh);
+        } else {
+            source.name = "--clip-shape " + spec.shape;
+            source.shape = segmentation::Shape::parse(spec.shape);
+            source.mesh = std::make_shared<io::Mesh>(source.shape->mesh(96));
+        }
         sources.push_back(std::move(source));
     }
-    for (const std::string& path : options.clipMeshes) {
-        Source source;
-        source.name = path;
-        auto mesh = std::make_shared<io::Mesh>(io::readMesh(path));
-        segmentation::requireClosedManifold(*mesh, path);
-        source.mesh = std::move(mesh);
-        sources.push_back(std::move(source));
-    }
-    for (const std::string& text : options.clipShapes) {
-        Source source;
-        source.name = "--clip-shape " + text;
-        source.shape = segmentation::Shape::parse(text);
-        source.mesh = std::make_shared<io::Mesh>(source.shape->mesh(96));
-        sources.push_back(std::move(source));
-    }
-    if (int(sources.size()) > render::kMaxClipObjects)
-        throw Error("at most " + std::to_string(render::kMaxClipObjects) + " clip objects");
-    if (!options.operations.empty() && options.operations.size() + 1 != sources.size())
-        throw Error("--clip-op: give one operation for each clip object after the first (" +
-                    std::to_string(sources.size() - 1) + ")");
 
     // The clip transform turns and scales about the centre of all clip objects.
     glm::dvec3 lo(std::numeric_limits<double>::infinity());
@@ -180,13 +191,13 @@ render::ClipSet buildClipSet(const ClipOptions& options, const io::Volume& volum
     const glm::dmat4 voxelFromWorld = volume.grid.voxelFromWorld();
     for (std::size_t i = 0; i < sources.size(); ++i) {
         const Source& source = sources[i];
+        const render::ClipTechnique technique = techniques[i];
         render::ClipObject object;
         object.technique = technique;
         object.mesh = source.mesh;
         object.worldFromObject = worldFromObject;
-        if (i > 0 && !options.operations.empty())
-            object.operation = render::parseClipOperation(options.operations[i - 1]);
-        if (voxel) {
+        object.operation = render::parseClipOperation(objects[i].operation);
+        if (!render::isDepthTechnique(technique)) {
             segmentation::DistanceField field;
             if (source.maskOnClipGrid)
                 field = segmentation::distanceFromMask(*source.maskOnClipGrid, band);

@@ -16,6 +16,17 @@ namespace volclip::app {
 constexpr std::size_t kAutomaticClipTriangles = 6000;
 constexpr std::size_t kLargestAutomaticDecimation = 60000;
 
+/// One clip object as a preset lists it: exactly one of labels (IDS of the label map), mesh
+/// (a file) and shape (as --clip-shape); how it joins the objects before it; its technique
+/// (empty: the clip set's).
+struct ClipObjectOptions {
+    std::string labels;
+    std::string mesh;
+    std::string shape;
+    std::string operation = "union";
+    std::string technique;
+};
+
 /// The clipping flags of CLI.md: clip objects from labels, meshes and analytic shapes, the
 /// technique, probe or cut, the affine clip transform and the clip volume resolution.
 struct ClipOptions {
@@ -38,8 +49,18 @@ struct ClipOptions {
     /// Fraction of the triangles of a label surface kept for clipping; 0: automatic (at most
     /// kAutomaticClipTriangles for surfaces small enough to decimate quickly).
     double decimate = 0.0;
+    /// Clip objects of a preset, in CSG order; the --clip-labels, --clip-mesh and --clip-shape
+    /// flags replace them.
+    std::vector<ClipObjectOptions> objects;
 
-    bool any() const { return !clipLabels.empty() || !clipMeshes.empty() || !clipShapes.empty(); }
+    bool anyFlagObjects() const
+    {
+        return !clipLabels.empty() || !clipMeshes.empty() || !clipShapes.empty();
+    }
+    bool any() const { return anyFlagObjects() || !objects.empty(); }
+    /// The clip objects in CSG order: those of the flags (labels, then meshes, then shapes, with
+    /// --clip-op), else the preset's. Throws Error when --clip-op does not fit.
+    std::vector<ClipObjectOptions> objectList() const;
 };
 
 void addClipOptions(CLI::App& command, ClipOptions& options);

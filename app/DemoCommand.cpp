@@ -1,4 +1,5 @@
 #include "Commands.h"
+#include "Preset.h"
 #include "Scene.h"
 #include "Viewer.h"
 
@@ -6,6 +7,7 @@
 #include "volclip/io/Image.h"
 #include "volclip/render/RayCaster.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <memory>
 
@@ -28,6 +30,8 @@ constexpr DemoView kDemoViews[] = {
     {"demo-translucent.png", "mr-translucent", 30.0, 15.0},
     {"demo-mip.png", "mip", 90.0, 0.0},
 };
+
+constexpr const char* kViewerPreset = "left-hemisphere-cut";
 
 int renderDemoPictures(const std::filesystem::path& folder)
 {
@@ -67,7 +71,33 @@ int renderDemoPictures(const std::filesystem::path& folder)
     const auto path = folder / "demo-cutaway.png";
     io::writePng(rayCaster.render(cut.camera, cut.settings), path);
     std::printf("%s\n", path.string().c_str());
+
+    // The shipped presets show what the tool is for; they need the atlas data.
+    if (base.volumeName == "phantom") {
+        std::fprintf(stderr, "volclip demo: mricron-data is not installed; skipping the presets\n");
+        return 0;
+    }
+    for (const std::string& name : shippedPresetNames()) {
+        SceneOptions presetOptions;
+        applyPreset(findPreset(name), presetOptions);
+        const Scene scene = loadScene(presetOptions);
+        render::RayCaster presetCaster(scene.volume);
+        uploadScene(presetCaster, scene);
+        const auto presetPath = folder / ("preset-" + name + ".png");
+        io::writePng(presetCaster.render(scene.camera, scene.settings), presetPath);
+        std::printf("%s\n", presetPath.string().c_str());
+    }
     return 0;
+}
+
+/// The scene the viewer opens on: a shipped preset with the demo data, else the phantom.
+Scene demoScene()
+{
+    SceneOptions options;
+    const std::vector<std::string> names = shippedPresetNames();
+    const bool shipped = std::find(names.begin(), names.end(), kViewerPreset) != names.end();
+    if (!demoVolumePath().empty() && shipped) applyPreset(findPreset(kViewerPreset), options);
+    return loadScene(options);
 }
 
 } // namespace
@@ -84,7 +114,7 @@ CommandRunner addDemoCommand(CLI::App& root)
     command->add_option("--output", options->output, "folder for the pictures (default out)");
     command->add_flag("--headless", options->headless, "render the pictures even with a display");
     return [options] {
-        if (displayAvailable() && !options->headless) return runViewer(loadScene({}), {});
+        if (displayAvailable() && !options->headless) return runViewer(demoScene(), {});
         return renderDemoPictures(options->output);
     };
 }

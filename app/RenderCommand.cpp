@@ -1,5 +1,6 @@
 #include "Commands.h"
 #include "OutputFiles.h"
+#include "Preset.h"
 #include "Scene.h"
 
 #include "volclip/gl/Context.h"
@@ -27,6 +28,7 @@ CommandRunner addRenderCommand(CLI::App& root)
         std::string renderer = "gpu";
         std::string compositor = "raycast";
         std::string stats;
+        std::string savePreset;
     };
     auto options = std::make_shared<Options>();
     CLI::App* command = root.add_subcommand("render", "Render a volume to a PNG, headless");
@@ -37,10 +39,14 @@ CommandRunner addRenderCommand(CLI::App& root)
     command->add_option("--compositor", options->compositor, "raycast (default)")
         ->check(CLI::IsMember({"raycast"}));
     command->add_option("--stats", options->stats, "JSON file with timings and settings");
+    command->add_option("--save-preset", options->savePreset,
+                        "also write the scene as a preset (JSON) to load with --preset");
 
     return [options] {
         checkOutputPath(options->output, {".png"}, "--output");
         if (!options->stats.empty()) checkOutputPath(options->stats, {".json"}, "--stats");
+        if (!options->savePreset.empty())
+            checkOutputPath(options->savePreset, {".json"}, "--save-preset");
         const auto loadStart = Clock::now();
         const Scene scene = loadScene(options->scene);
         const double loadSeconds = secondsSince(loadStart);
@@ -55,9 +61,7 @@ CommandRunner addRenderCommand(CLI::App& root)
             const auto context = gl::createHeadlessContext();
             rendererName = context->description();
             render::RayCaster rayCaster(scene.volume);
-            rayCaster.setTransferFunction(scene.tf);
-            rayCaster.setClipSet(scene.clips);
-            rayCaster.setTagSet(scene.tags);
+            uploadScene(rayCaster, scene);
             prepareSeconds = secondsSince(prepareStart);
             const auto renderStart = Clock::now();
             image = rayCaster.render(scene.camera, scene.settings);
@@ -71,20 +75,24 @@ CommandRunner addRenderCommand(CLI::App& root)
         } else {
             const auto renderStart = Clock::now();
             image = reference::renderReference(scene.volume, scene.tf, scene.camera, scene.settings,
-                                               scene.clips, scene.tags);
+                                               scene.clips, scene.tags, scene.fade);
             renderSeconds = secondsSince(renderStart);
         }
         io::writePng(image, options->output);
         std::cout << options->output << '\n';
+        if (!options->savePreset.empty())
+            writeJsonFile(options->savePreset,
+                          presetFromOptions(options->scene, options->savePreset));
 
         if (!options->stats.empty()) {
             nlohmann::json stats = {
                 {"volume", scene.volumeName},
+                {"preset", options->scene.presetPath},
                 {"dims", {scene.volume.grid.dims.x, scene.volume.grid.dims.y,
                           scene.volume.grid.dims.z}},
                 {"renderer", rendererName},
                 {"compositor", options->compositor},
-                {"tf", options->scene.tfName},
+                {"tf", options->scene.tf.custom ? "custom" : options->scene.tf.preset},
                 {"window", {scene.window.low, scene.window.high}},
                 {"size", {scene.settings.size.x, scene.settings.size.y}},
                 {"step_voxels", scene.settings.stepVoxels},
@@ -109,6 +117,12 @@ CommandRunner addRenderCommand(CLI::App& root)
             if (!scene.tags.empty())
                 stats["tags"] = {{"count", scene.tags.styles.size()},
                                  {"boundaries", scene.tags.smoothBoundaries ? "smooth" : "nearest"}};
+            if (!scene.fade.empty())
+                stats["fade"] = {{"labels", options->scene.fade.labels},
+                                 {"width_mm", options->scene.fade.widthMm},
+                                 {"context", options->scene.fade.context},
+                                 {"dims", {scene.fade.grid.dims.x, scene.fade.grid.dims.y,
+                                           scene.fade.grid.dims.z}}};
             writeJsonFile(options->stats, stats);
         }
         return 0;

@@ -1,7 +1,9 @@
 #include "Scene.h"
+#include "Preset.h"
 
 #include "volclip/io/Error.h"
 #include "volclip/io/Phantom.h"
+#include "volclip/render/RayCaster.h"
 
 #include <charconv>
 
@@ -9,13 +11,22 @@ namespace volclip::app {
 
 void addSceneOptions(CLI::App& command, SceneOptions& options)
 {
+    command.add_option_function<std::string>(
+        "--preset",
+        [&options](const std::string& value) {
+            const std::filesystem::path file = findPreset(value);
+            applyPreset(file, options);
+            options.presetPath = file.string();
+        },
+        "a saved scene (JSON, docs/presets.md) or the name of a shipped one; flags given "
+        "besides it override its values");
     command.add_option("--volume", options.volumePath,
                        "MR volume (NIfTI, NRRD, MetaImage); default: the demo volume");
-    command.add_option("--tf", options.tfName, "transfer function preset")
+    command.add_option("--tf", options.tf.preset, "transfer function preset")
         ->check(CLI::IsMember(render::transferFunctionPresetNames()));
-    command.add_option("--window", options.window, "intensity window width, scanner units")
+    command.add_option("--window", options.tf.window, "intensity window width, scanner units")
         ->check(CLI::PositiveNumber);
-    command.add_option("--level", options.level, "intensity window centre, scanner units");
+    command.add_option("--level", options.tf.level, "intensity window centre, scanner units");
     command.add_option("--size", options.size, "image size WxH (default 512x512)");
     command.add_option("--azimuth", options.azimuthDeg, "camera azimuth, degrees");
     command.add_option("--elevation", options.elevationDeg, "camera elevation, degrees")
@@ -31,6 +42,15 @@ void addSceneOptions(CLI::App& command, SceneOptions& options)
                        "world direction shown up, X,Y,Z (default 0,0,1: superior)");
     addClipOptions(command, options.clip);
     addTagOptions(command, options.tags);
+    addFadeOptions(command, options.fade);
+}
+
+void uploadScene(render::RayCaster& rayCaster, const Scene& scene)
+{
+    rayCaster.setTransferFunction(scene.tf);
+    rayCaster.setClipSet(scene.clips);
+    rayCaster.setTagSet(scene.tags);
+    rayCaster.setFade(scene.fade);
 }
 
 std::filesystem::path demoVolumePath()
@@ -111,12 +131,12 @@ Scene loadScene(const SceneOptions& options)
         scene.volumeName = path.string();
     }
     scene.window = defaultWindow(scene.volume);
-    if (options.window || options.level) {
-        const double width = options.window.value_or(scene.window.high - scene.window.low);
-        const double level = options.level.value_or(0.5 * (scene.window.low + scene.window.high));
+    if (options.tf.window || options.tf.level) {
+        const double width = options.tf.window.value_or(scene.window.high - scene.window.low);
+        const double level = options.tf.level.value_or(0.5 * (scene.window.low + scene.window.high));
         scene.window = render::Window::fromWidthLevel(width, level);
     }
-    scene.tf = render::transferFunctionPreset(options.tfName, scene.window);
+    scene.tf = options.tf.resolve(scene.window, "--tf");
     scene.camera = render::OrbitCamera::framing(scene.volume.grid);
     scene.camera.azimuthDeg = options.azimuthDeg;
     scene.camera.elevationDeg = options.elevationDeg;
@@ -133,7 +153,8 @@ Scene loadScene(const SceneOptions& options)
     scene.settings.shading = options.shading.empty() ? scene.tf.shading : options.shading == "on";
     scene.settings.background = parseColour(options.background, "--background");
     scene.clips = buildClipSet(options.clip, scene.volume);
-    scene.tags = buildTagSet(options.tags, options.clip.labelsPath, scene.volume);
+    scene.tags = buildTagSet(options.tags, options.clip.labelsPath, scene.volume, scene.window);
+    scene.fade = buildFadeField(options.fade, options.clip.labelsPath, scene.volume);
     return scene;
 }
 

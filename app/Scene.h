@@ -1,7 +1,9 @@
 #pragma once
 
 #include "ClipSetup.h"
+#include "FadeSetup.h"
 #include "TagSetup.h"
+#include "TfChoice.h"
 
 #include "volclip/io/Volume.h"
 #include "volclip/render/Camera.h"
@@ -14,14 +16,18 @@
 #include <optional>
 #include <string>
 
+namespace volclip::render {
+class RayCaster;
+}
+
 namespace volclip::app {
 
 /// The scene flags that `render`, `view` and `bench` share (CLI.md), clipping included.
 struct SceneOptions {
+    std::string presetPath; // the --preset file laid under the flags, if any
     std::string volumePath; // empty: the demo volume
-    std::string tfName = "mr-default";
-    std::optional<double> window;
-    std::optional<double> level;
+    /// --tf, --window, --level; a preset may give control points instead.
+    TfChoice tf;
     std::string size = "512x512";
     double azimuthDeg = 0.0;
     double elevationDeg = 0.0;
@@ -32,8 +38,11 @@ struct SceneOptions {
     std::string viewUp = "0,0,1";
     ClipOptions clip;
     TagOptions tags;
+    FadeOptions fade;
 };
 
+/// The scene flags, `--preset` first: CLI11 runs option callbacks in the order the options were
+/// added, so the preset is laid over the defaults and the other flags given then override it.
 void addSceneOptions(CLI::App& command, SceneOptions& options);
 
 /// A volume ready to render, with the transfer function, camera and settings the flags ask for.
@@ -46,10 +55,14 @@ struct Scene {
     render::RenderSettings settings;
     render::ClipSet clips;
     render::TagSet tags;
+    render::FadeField fade;
 };
 
 /// Load the volume (or the demo volume) and resolve the flags. Throws Error on bad input.
 Scene loadScene(const SceneOptions& options);
+
+/// Give the ray caster the scene's transfer function, clip objects, tags and fade field.
+void uploadScene(render::RayCaster& rayCaster, const Scene& scene);
 
 /// Colin27 from mricron-data when installed, else empty (the phantom stands in).
 std::filesystem::path demoVolumePath();

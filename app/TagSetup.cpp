@@ -5,6 +5,8 @@
 #include "volclip/segmentation/LabelSelection.h"
 #include "volclip/segmentation/Resample.h"
 
+#include "Scene.h"
+
 #include <cmath>
 #include <set>
 
@@ -23,7 +25,41 @@ glm::vec3 paletteColour(std::uint16_t id)
     return glm::vec3(0.35 + 0.65 * rgb);
 }
 
+/// "37,38=mr-brain" -> ("37,38", "mr-brain"); throws Error naming `flag`.
+std::pair<std::string, std::string> splitAssignment(const std::string& text, const std::string& flag,
+                                                    const char* valueName)
+{
+    const auto equals = text.find('=');
+    if (equals == std::string::npos || equals == 0 || equals + 1 == text.size())
+        throw Error(flag + " " + text + ": expected IDS=" + valueName + ", for example 37,38=" +
+                    (std::string(valueName) == "NAME" ? "mr-brain" : "#ffcc00"));
+    return {text.substr(0, equals), text.substr(equals + 1)};
+}
+
 } // namespace
+
+std::vector<TagStyleOptions> TagOptions::allStyles() const
+{
+    std::vector<TagStyleOptions> all = styles;
+    for (const std::string& text : tfFlags) {
+        const auto [which, name] = splitAssignment(text, "--tag-tf", "NAME");
+        TagStyleOptions style;
+        style.labels = which;
+        style.tf.emplace();
+        style.tf->preset = name;
+        style.origin = "--tag-tf";
+        all.push_back(style);
+    }
+    for (const std::string& text : colourFlags) {
+        const auto [which, colour] = splitAssignment(text, "--tag-colour", "COLOUR");
+        TagStyleOptions style;
+        style.labels = which;
+        style.colour = parseColour(colour, "--tag-colour " + which + "=");
+        style.origin = "--tag-colour";
+        all.push_back(style);
+    }
+    return all;
+}
 
 void addTagOptions(CLI::App& command, TagOptions& options)
 {
@@ -43,18 +79,26 @@ void addTagOptions(CLI::App& command, TagOptions& options)
                        "tagged labels the clip objects leave alone, e.g. 37,38");
     command.add_option("--tag-opacity", options.opacity, "opacity scale of the tags (default 1)")
         ->check(CLI::Range(0.0, 10.0));
+    command.add_option("--tag-tf", options.tfFlags,
+                       "a transfer function preset for some tags, IDS=NAME, e.g. 37,38=mr-brain "
+                       "(repeatable; default: the base one tinted by the label colour)");
+    command.add_option("--tag-colour", options.colourFlags,
+                       "a colour for some tags, IDS=R,G,B or IDS=#rrggbb (repeatable)");
     command.add_option("--label-table", options.labelTable,
                        "label names and colours (default: the table beside --labels)");
 }
 
 render::TagSet buildTagSet(const TagOptions& options, const std::string& labelsPath,
-                           const io::Volume& volume)
+                           const io::Volume& volume, const render::Window& window)
 {
     render::TagSet set;
     if (options.tags != "on") {
-        for (const auto& [value, flag] : {std::pair{options.tagLabels, "--tag-labels"},
-                                          std::pair{options.unclipped, "--tag-unclipped"}})
-            if (!value.empty()) throw Error(std::string(flag) + " needs --tags on");
+        for (const auto& [given, flag] :
+             {std::pair{!options.tagLabels.empty(), "--tag-labels"},
+              std::pair{!options.unclipped.empty(), "--tag-unclipped"},
+              std::pair{!options.tfFlags.empty(), "--tag-tf"},
+              std::pair{!options.colourFlags.empty(), "--tag-colour"}})
+            if (given) throw Error(std::string(flag) + " needs --tags on");
         return set;
     }
     if (labelsPath.empty()) throw Error("--tags on needs --labels FILE");
@@ -101,6 +145,23 @@ render::TagSet buildTagSet(const TagOptions& options, const std::string& labelsP
         style.opacity = options.opacity;
         style.clipped = !unclipped.count(ids[i]);
         set.styles.push_back(style);
+    }
+    // Styles, then the flags: later entries win.
+    for (const TagStyleOptions& style : options.allStyles()) {
+        const std::string& where = style.origin;
+        render::TransferFunction tf;
+        if (style.tf) tf = style.tf->resolve(window, where);
+        for (std::uint16_t id : segmentation::parseLabelIds(style.labels, where)) {
+            if (tagOf[id] == 0)
+                throw Error(where + " " + style.labels + ": label " + std::to_string(id) +
+                            " is not tagged");
+            render::TagStyle& target = set.styles[tagOf[id] - 1];
+            if (style.colour) target.colour = *style.colour;
+            if (style.opacity) target.opacity = *style.opacity;
+            if (style.visible) target.visible = *style.visible;
+            if (style.clipped) target.clipped = *style.clipped;
+            if (style.tf) target.tf = tf;
+        }
     }
     if (!segmentation::sameGrid(labels.grid, volume.grid))
         labels = segmentation::resampleNearest(labels, volume.grid);

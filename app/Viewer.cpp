@@ -89,9 +89,7 @@ int runViewer(Scene scene, const ViewerOptions& options)
     gl::WindowContext context(scene.settings.size, "volclip — " + scene.volumeName);
     std::fprintf(stderr, "volclip: viewer on %s\n", context.description().c_str());
     render::RayCaster rayCaster(scene.volume);
-    rayCaster.setTransferFunction(scene.tf);
-    rayCaster.setClipSet(scene.clips);
-    rayCaster.setTagSet(scene.tags);
+    uploadScene(rayCaster, scene);
 
     ViewerState state;
     state.camera = scene.camera;

@@ -45,6 +45,9 @@ int main(int argc, char** argv)
         if (e.get_exit_code() == 0) return root.exit(e); // --help
         std::cerr << "volclip: " << e.what() << '\n';
         return 2;
+    } catch (const volclip::Error& e) { // from a --preset callback
+        std::cerr << "volclip: " << e.what() << '\n';
+        return 2;
     }
     try {
         for (auto& [command, run] : commands)

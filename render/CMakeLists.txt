@@ -38,6 +38,7 @@ add_library(volclip_render_core
     core/src/BlockGrid.cpp
     core/src/RayGeometry.cpp
     core/src/Tags.cpp
+    core/src/Fade.cpp
     core/src/ClipObject.cpp
     core/src/RayMeshIntersector.cpp
     core/src/ShaderSource.cpp

@@ -11,6 +11,11 @@
 #ifdef TAGS
 #include "tags.glsl"
 #endif
+#ifdef FADE
+// Smooth fading (paper §7): a weight per voxel of the fade field scales each sample's opacity.
+layout(binding = 15) uniform sampler3D fadeTexture;
+uniform mat4 fadeTextureFromVoxel;
+#endif
 
 uniform float stepVoxels;
 uniform vec3 background;
@@ -65,7 +70,10 @@ bool marchSegment(VoxelRay ray, float tEnd, inout int k, inout vec4 accumulated,
         if (onlyUnclipped && !tagUnclipped(tag)) sampleColour.a = 0.0;
 #endif
 #else
-        const vec4 sampleColour = classify(sampleVolume(voxel));
+        vec4 sampleColour = classify(sampleVolume(voxel));
+#endif
+#ifdef FADE
+        sampleColour.a *= texture(fadeTexture, (fadeTextureFromVoxel * vec4(voxel, 1.0)).xyz).r;
 #endif
         if (sampleColour.a > 0.0) {
 #ifdef SHADING

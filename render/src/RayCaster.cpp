@@ -155,6 +155,32 @@ void RayCaster::setTagSet(const TagSet& tags)
     updateOccupancy();
 }
 
+bool RayCaster::fading() const
+{
+    return fadeEnabled_ && fadeTexture_ && tf_.mode != RenderMode::MaximumIntensity;
+}
+
+void RayCaster::setFade(const FadeField& fade)
+{
+    fadeTexture_ = {};
+    fadeDims_ = glm::ivec3(0);
+    if (fade.empty()) return;
+    VOLCLIP_CHECK(fade.weights.size() == fade.grid.voxelCount());
+    const glm::ivec3 dims = fade.grid.dims;
+    fadeTexture_ = gl::createTexture(GL_TEXTURE_3D);
+    glTextureStorage3D(fadeTexture_.id(), 1, GL_R8, dims.x, dims.y, dims.z);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glTextureSubImage3D(fadeTexture_.id(), 0, 0, 0, 0, dims.x, dims.y, dims.z, GL_RED,
+                        GL_UNSIGNED_BYTE, fade.weights.data());
+    glTextureParameteri(fadeTexture_.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTextureParameteri(fadeTexture_.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
+        glTextureParameteri(fadeTexture_.id(), wrap, GL_CLAMP_TO_EDGE);
+    gl::throwOnGlError("uploading the fade field");
+    fadeDims_ = dims;
+    fadeTextureFromVoxel_ = glm::mat4(fadeTextureFromVoxel(fade, grid_));
+}
+
 void RayCaster::uploadTagTables(float step)
 {
     const TagTables tables = bakeTagTables(tf_, tagSet_, kTransferTableSize);
@@ -201,6 +227,7 @@ const gl::Program& RayCaster::programFor(const RenderSettings& settings)
                                    firstUnclippedRow_ <= std::uint16_t(tagSet_.styles.size());
         if (clipping() && someUnclipped) defines.emplace_back("TAG_CLIP_EXEMPT");
     }
+    if (fading()) defines.emplace_back("FADE");
     if (clipping()) {
         const std::vector<std::string> clipDefines = clip_->shaderDefines(shading);
         defines.insert(defines.end(), clipDefines.begin(), clipDefines.end());
@@ -264,6 +291,11 @@ void RayCaster::draw(const OrbitCamera& camera, const RenderSettings& settings, 
                            tagSet_.untagged.clipped ? 0 : 1);
         glBindTextureUnit(13, tagTexture_.id());
         glBindTextureUnit(14, tagTablesTexture_.id());
+    }
+    if (fading()) {
+        glProgramUniformMatrix4fv(id, location(program, "fadeTextureFromVoxel"), 1, GL_FALSE,
+                                  glm::value_ptr(fadeTextureFromVoxel_));
+        glBindTextureUnit(15, fadeTexture_.id());
     }
 
     glViewport(viewport.x, viewport.y, viewport.z, viewport.w);
@@ -332,7 +364,8 @@ std::size_t RayCaster::gpuBytes() const
            std::size_t(framebufferSize_.x) * framebufferSize_.y * 4 + clip_->gpuBytes() +
            (tagSet_.empty() ? 0
                             : std::size_t(dims.x) * dims.y * dims.z * 2 +
-                                  (tagSet_.styles.size() + 1) * kTransferTableSize * 16);
+                                  (tagSet_.styles.size() + 1) * kTransferTableSize * 16) +
+           std::size_t(fadeDims_.x) * fadeDims_.y * fadeDims_.z;
 }
 
 } // namespace volclip::render

@@ -188,12 +188,19 @@ TEST(CliTest, DemoWithoutDisplayWritesPictures)
     std::istringstream lines(run.out);
     std::string line;
     int pictures = 0;
+    int presets = 0;
     while (std::getline(lines, line)) {
         const io::Image image = io::readPng(dir / line);
-        EXPECT_GT(test::coverage(image), 0.1) << line;
+        // A preset may show a small structure alone (the hippocampi probed out).
+        const bool preset = contains(line, "preset-");
+        EXPECT_GT(test::coverage(image), preset ? 0.01 : 0.1) << line;
         ++pictures;
+        presets += preset;
     }
     EXPECT_GE(pictures, 4);
+    if (fs::exists(test::kMricronTemplates / "aal.nii.gz")) {
+        EXPECT_GE(presets, 4);
+    }
     EXPECT_TRUE(fs::exists(dir / "out"));
 }
 
@@ -379,4 +386,162 @@ TEST(CliTest, TagsColourTheLabelsOfAalAndOfInia19)
     EXPECT_GT(colours.size(), 100u);
     const auto stats = nlohmann::json::parse(readText(dir / "inia.json"));
     EXPECT_EQ(stats["tags"]["count"], 724);
+}
+
+namespace {
+
+nlohmann::json readJson(const fs::path& path)
+{
+    return nlohmann::json::parse(readText(path));
+}
+
+void writeText(const fs::path& path, const std::string& text)
+{
+    std::ofstream(path) << text;
+}
+
+/// Pixels far more green or blue than red: no skin or brain tone of `mr-default` is, the
+/// AAL colours of the deep grey matter are.
+std::size_t greenOrBluePixels(const io::Image& image)
+{
+    std::size_t count = 0;
+    for (std::size_t p = 0; p < image.rgba.size(); p += 4)
+        count += std::max(image.rgba[p + 1], image.rgba[p + 2]) > image.rgba[p] + 40;
+    return count;
+}
+
+double brightness(const io::Image& image)
+{
+    double sum = 0.0;
+    for (std::size_t p = 0; p < image.rgba.size(); p += 4)
+        sum += image.rgba[p] + image.rgba[p + 1] + image.rgba[p + 2];
+    return sum;
+}
+
+} // namespace
+
+TEST(CliTest, ShippedPresetsRenderWhatTheySay)
+{
+    VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
+    const fs::path dir = test::scratchDir("cli-presets");
+    std::vector<std::string> names;
+    for (const auto& entry : fs::directory_iterator(VOLCLIP_PRESETS_DIR))
+        if (entry.path().extension() == ".json") names.push_back(entry.path().stem().string());
+    std::sort(names.begin(), names.end());
+    ASSERT_GE(names.size(), 4u);
+    for (const std::string& name : names) {
+        SCOPED_TRACE(name);
+        const nlohmann::json preset = readJson(fs::path(VOLCLIP_PRESETS_DIR) / (name + ".json"));
+        EXPECT_EQ(preset["volclip_preset"], 1);
+        EXPECT_TRUE(preset.contains("description"));
+        // By name, as users call them; the size made small for the test.
+        const CliRun run = runVolclip(dir, "render --preset " + name + " --size 96x96 --output " +
+                                               name + ".png");
+        ASSERT_EQ(run.exitCode, 0) << run.err;
+        EXPECT_EQ(run.err, ""); // no warnings: every clip object lies in the volume
+        // The same volume and camera without clip objects, tags or fading.
+        nlohmann::json plain = preset;
+        for (const char* key : {"clip", "tags", "fade"}) plain.erase(key);
+        writeText(dir / "plain.json", plain.dump());
+        ASSERT_EQ(runVolclip(dir, "render --preset plain.json --size 96x96 --output plain.png").exitCode, 0);
+        const io::Image image = io::readPng(dir / (name + ".png"));
+        const io::Image reference = io::readPng(dir / "plain.png");
+        EXPECT_EQ(image.width, 96);
+        EXPECT_GT(test::coverage(image), 0.01);
+        EXPECT_LT(test::compareImages(image, reference, 8).psnrDb, 30.0) << "looks as without the preset";
+        if (name == "hippocampi-probe") { // only the hippocampi are left
+            EXPECT_LT(test::coverage(image), 0.3 * test::coverage(reference));
+        } else if (name == "left-hemisphere-cut") { // the deep grey matter in atlas colours
+            EXPECT_GT(greenOrBluePixels(image), 100u);
+            EXPECT_GT(greenOrBluePixels(image), 10 * greenOrBluePixels(reference));
+        } else if (name == "hippocampi-focus-context") { // the context fades
+            EXPECT_LT(brightness(image), 0.7 * brightness(reference));
+        }
+    }
+}
+
+TEST(CliTest, FlagsOverrideAPresetAndASavedPresetRendersTheSame)
+{
+    VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
+    const fs::path dir = test::scratchDir("cli-preset-save");
+    const std::string preset = fs::path(VOLCLIP_PRESETS_DIR) / "left-hemisphere-cut.json";
+    // Flags win over the preset wherever they stand on the command line.
+    ASSERT_EQ(runVolclip(dir, "render --size 64x48 --preset " + preset + " --output a.png").exitCode, 0);
+    EXPECT_EQ(io::readPng(dir / "a.png").width, 64);
+    EXPECT_EQ(io::readPng(dir / "a.png").height, 48);
+    ASSERT_EQ(runVolclip(dir, "render --preset " + preset +
+                                  " --size 64x48 --clip-shape box:0,-160,-100,120,120,140 "
+                                  "--tag-colour '71-78=#00ff00' --output b.png --save-preset saved.json")
+                  .exitCode,
+              0);
+    EXPECT_LT(test::compareImages(io::readPng(dir / "a.png"), io::readPng(dir / "b.png"), 8).psnrDb, 30.0);
+    // The saved preset holds every setting: it renders the same picture again.
+    const nlohmann::json saved = readJson(dir / "saved.json");
+    EXPECT_EQ(saved["volclip_preset"], 1);
+    EXPECT_EQ(saved["volume"], "ch2.nii.gz"); // a bare name: found in the data folder
+    EXPECT_EQ(saved["clip"]["objects"][0]["shape"], "box:0,-160,-100,120,120,140");
+    EXPECT_EQ(saved["tags"]["styles"].size(), 2u);
+    ASSERT_EQ(runVolclip(dir, "render --preset saved.json --output c.png").exitCode, 0);
+    const test::ImageDifference same =
+        test::compareImages(io::readPng(dir / "b.png"), io::readPng(dir / "c.png"), 0);
+    EXPECT_EQ(same.maxChannelDelta, 0);
+}
+
+TEST(CliTest, InvalidPresetsAreExit2NamingTheKey)
+{
+    const fs::path dir = test::scratchDir("cli-preset-bad");
+    const auto expectRejected = [&](const std::string& json, const std::string& mention) {
+        writeText(dir / "bad.json", json);
+        expectCleanError(runVolclip(dir, "render --preset bad.json --size 32x32 --output t.png"), mention);
+        EXPECT_FALSE(fs::exists(dir / "t.png")) << json;
+    };
+    expectRejected(R"({"volclip_preset": 1, "camera": {"azimut": 30}})", "camera.azimut: unknown key");
+    expectRejected(R"({"volclip_preset": 1, "clip": {"technique": "depth-foo", "objects": [{"labels": "37"}]}})",
+                   "clip.technique: \"depth-foo\" is not one of");
+    expectRejected(R"({"volclip_preset": 1, "clip": {"objects": [{"labels": "37", "shape": "sphere:0,0,0,5"}]}})",
+                   "clip.objects[0]: give exactly one of");
+    expectRejected(R"({"volclip_preset": 1, "volume": "missing.nii.gz"})", "volume: missing.nii.gz not found");
+    expectRejected(R"({"volclip_preset": 2})", "volclip_preset: version 2 is newer");
+    expectRejected(R"({"camera": {}})", "not a volclip preset");
+    expectRejected(R"({"volclip_preset": 1, "render": {"step": "fine"}})", "render.step: expected a number");
+    expectRejected(R"({"volclip_preset": 1, "tags": {"styles": [{"labels": "37", "colour": [2, 0, 0]}]}})",
+                   "tags.styles[0].colour");
+    expectRejected(R"({"volclip_preset": 1, "transfer_function": {"points": [{"value": 5, "opacity": 0.1}, {"value": 1, "opacity": 0.2}]}})",
+                   "transfer_function.points[1]: values must increase");
+    expectRejected("{\"volclip_preset\": 1,", "not valid JSON");
+    expectCleanError(runVolclip(dir, "render --preset no-such-preset --output t.png"), "shipped:");
+}
+
+TEST(CliTest, FadeAndTagStylesFromFlags)
+{
+    VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
+    const fs::path dir = test::scratchDir("cli-fade");
+    expectCleanError(runVolclip(dir, "render --size 32x32 --fade-labels 37 --output t.png"), "--labels");
+    expectCleanError(runVolclip(dir, "render --size 32x32 --labels " + aal.string() +
+                                         " --fade-labels 999 --output t.png"),
+                     "999");
+    expectCleanError(runVolclip(dir, "render --size 32x32 --labels " + aal.string() +
+                                         " --tags on --tag-labels 37 --tag-tf 37=nope --output t.png"),
+                     "nope");
+    expectCleanError(runVolclip(dir, "render --size 32x32 --labels " + aal.string() +
+                                         " --tags on --tag-colour 37 --output t.png"),
+                     "IDS=COLOUR");
+    EXPECT_FALSE(fs::exists(dir / "t.png"));
+    const std::string scene = "render --size 96x96 --azimuth 60 --labels " + aal.string();
+    ASSERT_EQ(runVolclip(dir, scene + " --output plain.png").exitCode, 0);
+    const CliRun faded = runVolclip(dir, scene + " --fade-labels 37,38 --fade-width 6 --fade-context 0.02 "
+                                                 "--output faded.png --stats faded.json");
+    ASSERT_EQ(faded.exitCode, 0) << faded.err;
+    EXPECT_LT(brightness(io::readPng(dir / "faded.png")), 0.7 * brightness(io::readPng(dir / "plain.png")));
+    EXPECT_EQ(readJson(dir / "faded.json")["fade"]["labels"], "37,38");
+    // Deep grey matter through the scalp in green: the colour flag reaches the tags.
+    const std::string tagged = scene + " --tags on --tag-labels 71-78 --untagged hidden ";
+    ASSERT_EQ(runVolclip(dir, tagged + "--tag-colour '71-78=#00ff00' --output green.png").exitCode, 0);
+    ASSERT_EQ(runVolclip(dir, tagged + "--tag-tf 71-78=mr-translucent --output own.png").exitCode, 0);
+    const io::Image green = io::readPng(dir / "green.png");
+    std::size_t greenish = 0;
+    for (std::size_t p = 0; p < green.rgba.size(); p += 4)
+        greenish += green.rgba[p + 1] > 40 && green.rgba[p + 1] > 2 * std::max(green.rgba[p], green.rgba[p + 2]);
+    EXPECT_GT(greenish, 40u);
+    EXPECT_LT(test::compareImages(green, io::readPng(dir / "own.png"), 8).psnrDb, 30.0);
 }

@@ -13,7 +13,7 @@ namespace volclip::test {
 
 /// A GL test on the 64^3 phantom: a headless context, `mr-default` over the phantom's range,
 /// a camera at azimuth 35 and elevation 25, 128 x 128; GPU and reference renders of clip and
-/// tag sets with those settings.
+/// tag sets with those settings (and the fade field `fade_`).
 class PhantomSceneTest : public ::testing::Test {
 protected:
     void SetUp() override
@@ -34,6 +34,7 @@ protected:
         rayCaster.setTransferFunction(tf_);
         rayCaster.setClipSet(clips);
         rayCaster.setTagSet(tags);
+        rayCaster.setFade(fade_);
         return rayCaster.render(camera_, settings_);
     }
     io::Image gpu(const render::ClipSet& clips, const render::TagSet& tags = {})
@@ -43,7 +44,7 @@ protected:
     io::Image reference(const render::ClipSet& clips, const render::TagSet& tags = {},
                         reference::ReferenceClipping how = reference::ReferenceClipping::AsTechniques)
     {
-        return reference::renderReference(volume_, tf_, camera_, settings_, clips, tags, how);
+        return reference::renderReference(volume_, tf_, camera_, settings_, clips, tags, fade_, how);
     }
 
     const io::Phantom phantom_ = io::makePhantom(64);
@@ -52,6 +53,7 @@ protected:
     render::TransferFunction tf_;
     render::OrbitCamera camera_;
     render::RenderSettings settings_;
+    render::FadeField fade_; ///< smooth fading of every render; none unless a test sets it
 };
 
 } // namespace volclip::test

@@ -314,6 +314,14 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
                           const render::ClipSet& clips, const render::TagSet& tags,
                           ReferenceClipping clipping)
 {
+    return renderReference(volume, tf, camera, settings, clips, tags, render::FadeField{}, clipping);
+}
+
+io::Image renderReference(const io::Volume& volume, const render::TransferFunction& tf,
+                          const render::OrbitCamera& camera, const render::RenderSettings& settings,
+                          const render::ClipSet& clips, const render::TagSet& tags,
+                          const render::FadeField& fade, ReferenceClipping clipping)
+{
     const bool mip = tf.mode == render::RenderMode::MaximumIntensity;
     const bool tagged = !tags.empty() && !mip;
     if (tagged) VOLCLIP_CHECK(tags.tags->grid.dims == volume.grid.dims);
@@ -336,6 +344,10 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
         return table.lookupAt(double(normalized * transferScale + transferOffset));
     };
     const glm::vec3 background = settings.background;
+    const bool faded = !fade.empty() && !mip;
+    // In float, as the GPU's uniform.
+    const glm::mat4 fadeFromVoxel =
+        faded ? glm::mat4(render::fadeTextureFromVoxel(fade, volume.grid)) : glm::mat4(1.0f);
 
     io::Image image(settings.size.x, settings.size.y);
     const bool hasClip = !clips.empty();
@@ -412,6 +424,8 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
                         } else {
                             c = classify(sample(voxel));
                         }
+                        if (faded)
+                            c.a *= render::fadeWeightAt(fade, glm::vec3(fadeFromVoxel * glm::vec4(voxel, 1.0f)));
                         if (!(c.a > 0.0f)) continue;
                         glm::vec3 sampleColour(c);
                         if (settings.shading) {

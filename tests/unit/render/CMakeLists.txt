@@ -16,4 +16,5 @@ volclip_add_test(ClipGLTest
 
 volclip_add_test(TagGLTest
     TagGLTest.cpp
+    FadeGLTest.cpp
     LIBS volclip::render volclip::reference volclip::segmentation)

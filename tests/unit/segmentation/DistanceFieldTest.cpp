@@ -422,6 +422,27 @@ TEST(ClipField, DistanceMappingAndBinary)
     EXPECT_EQ(binary.values, expected);
 }
 
+TEST(ClipField, FadeWeightsFallSmoothlyFromTheFocusToTheContext)
+{
+    DistanceField field;
+    field.grid.dims = {8, 1, 1};
+    field.bandMm = 10.0f;
+    field.distanceMm = {-3.0f, 0.0f, 2.5f, 5.0f, 7.5f, 10.0f, 10.0f, 1.0f};
+    const float context = 0.2f;
+    const std::vector<std::uint8_t> w = fadeWeights(field, 10.0f, context);
+    ASSERT_EQ(w.size(), 8u);
+    EXPECT_EQ(w[0], 255); // inside the focus
+    EXPECT_EQ(w[1], 255); // on its surface
+    // Half way, smoothstep is 1/2: the weight is half way between 1 and the context.
+    EXPECT_EQ(w[3], std::lround(255.0 * (0.2 + 0.8 * 0.5)));
+    // smoothstep(0.25) = 0.15625: 1 - 0.8 * 0.15625 = 0.875
+    EXPECT_EQ(w[2], std::lround(255.0 * 0.875));
+    EXPECT_EQ(w[5], std::lround(255.0 * context)); // at the width and beyond: the context
+    for (int i = 1; i < 5; ++i) EXPECT_GT(w[i], w[i + 1]) << i; // strictly falling in between
+    // Smooth at the focus: 1 mm out it has fallen by under 3 %.
+    EXPECT_GT(w[7], 0.97 * 255);
+}
+
 glm::dvec3 boxCorner(const io::Grid& grid, int corner)
 {
     const glm::dvec3 v{(corner & 1) ? grid.dims.x - 0.5 : -0.5,

@@ -6,6 +6,7 @@
 #include "volclip/render/BlockGrid.h"
 #include "volclip/render/Camera.h"
 #include "volclip/render/ClipObject.h"
+#include "volclip/render/Fade.h"
 #include "volclip/render/RenderSettings.h"
 #include "volclip/render/Tags.h"
 #include "volclip/render/TransferFunction.h"
@@ -45,6 +46,11 @@ public:
     void setTagSet(const TagSet& tags);
     /// Render with or without the tags, keeping them uploaded (default: with).
     void setTagsEnabled(bool enabled) { tagsEnabled_ = enabled; }
+
+    /// Smooth fading (paper §7): every sample's opacity scaled by the fade field's weight
+    /// (uploads it, 1 byte per voxel of its own grid). Empty: no fading. MIP ignores it.
+    void setFade(const FadeField& fade);
+    void setFadeEnabled(bool enabled) { fadeEnabled_ = enabled; }
 
     /// Render with or without the clip set, keeping it uploaded (default: with). For side by
     /// side timings, and for a viewer's "clipping off" switch.
@@ -102,6 +108,12 @@ private:
     gl::Texture tagTablesTexture_;
     glm::dvec2 tagMapping_{0.0};
     float tagTablesStep_ = -1.0f;
+
+    bool fading() const;
+    gl::Texture fadeTexture_;
+    glm::ivec3 fadeDims_{0};
+    glm::mat4 fadeTextureFromVoxel_{1.0f};
+    bool fadeEnabled_ = true;
 };
 
 } // namespace volclip::render

@@ -40,6 +40,11 @@ struct ClipField {
 
 ClipField clipFieldFrom(const DistanceField& field, ClipFieldKind kind);
 
+/// Focus + context fading (paper §7, smooth fading): per voxel of the field's grid an opacity
+/// weight, 1 inside the focus structure (d <= 0) falling smoothly (smoothstep) to `context`
+/// at `widthMm` outside it and beyond; as bytes, 255 for 1. Needs field.bandMm >= widthMm.
+std::vector<std::uint8_t> fadeWeights(const DistanceField& field, float widthMm, float context);
+
 /// A grid over the same box as `like` with `longestAxis` voxels along its longest side (in mm)
 /// and cubic voxels: the clip texture resolution is independent of the volume's (paper §7).
 io::Grid gridWithResolution(const io::Grid& like, int longestAxis);

@@ -4,6 +4,7 @@
 #include "volclip/io/Volume.h"
 #include "volclip/render/Camera.h"
 #include "volclip/render/ClipObject.h"
+#include "volclip/render/Fade.h"
 #include "volclip/render/Tags.h"
 #include "volclip/render/RenderSettings.h"
 #include "volclip/render/TransferFunction.h"
@@ -38,6 +39,14 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
 io::Image renderReference(const io::Volume& volume, const render::TransferFunction& tf,
                           const render::OrbitCamera& camera, const render::RenderSettings& settings,
                           const render::ClipSet& clips, const render::TagSet& tags,
+                          ReferenceClipping clipping = ReferenceClipping::AsTechniques);
+
+/// The same with smooth fading: each sample's opacity scaled by the fade field's trilinear
+/// weight (render::fadeWeightAt). MIP ignores fading.
+io::Image renderReference(const io::Volume& volume, const render::TransferFunction& tf,
+                          const render::OrbitCamera& camera, const render::RenderSettings& settings,
+                          const render::ClipSet& clips, const render::TagSet& tags,
+                          const render::FadeField& fade,
                           ReferenceClipping clipping = ReferenceClipping::AsTechniques);
 
 } // namespace volclip::reference
