@@ -1,5 +1,6 @@
 #include "Commands.h"
 #include "Scene.h"
+#include "OutputFiles.h"
 #include "Viewer.h"
 
 #include <memory>
@@ -13,6 +14,7 @@ CommandRunner addViewCommand(CLI::App& root)
         std::string file;
         int frames = 0;
         std::string screenshot;
+        std::string savePreset;
     };
     auto options = std::make_shared<Options>();
     CLI::App* command = root.add_subcommand("view", "Open the interactive viewer (needs a display)");
@@ -21,11 +23,18 @@ CommandRunner addViewCommand(CLI::App& root)
     command->add_option("--frames", options->frames, "quit after N frames (scripted runs)")
         ->check(CLI::NonNegativeNumber);
     command->add_option("--screenshot", options->screenshot, "save the last frame as PNG on quit");
+    command->add_option("--save-preset", options->savePreset,
+                        "save the scene, with the camera as left, as a preset on quit");
     return [options] {
         if (!options->file.empty()) options->scene.volumePath = options->file;
         ViewerOptions viewer;
         viewer.maxFrames = options->frames;
         if (!options->screenshot.empty()) viewer.screenshotOnExit = options->screenshot;
+        if (!options->savePreset.empty()) {
+            checkOutputPath(options->savePreset, {".json"}, "--save-preset");
+            viewer.presetOnExit = options->savePreset;
+        }
+        viewer.sceneOptions = options->scene;
         return runViewer(loadScene(options->scene), viewer);
     };
 }

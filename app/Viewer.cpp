@@ -1,4 +1,6 @@
 #include "Viewer.h"
+#include "OutputFiles.h"
+#include "Preset.h"
 
 #include "volclip/gl/Context.h"
 #include "volclip/io/Error.h"
@@ -23,6 +25,7 @@ struct ViewerState {
     bool dirty = true;
     bool interacting = false;
     bool screenshotRequested = false;
+    bool presetRequested = false;
 };
 
 ViewerState& stateOf(GLFWwindow* window)
@@ -70,16 +73,28 @@ void installCallbacks(GLFWwindow* window)
             state.dirty = true;
         }
         if (key == GLFW_KEY_S) state.screenshotRequested = true;
+        if (key == GLFW_KEY_P) state.presetRequested = true;
     });
     glfwSetFramebufferSizeCallback(window, [](GLFWwindow* w, int, int) { stateOf(w).dirty = true; });
 }
 
-std::filesystem::path nextScreenshotPath()
+std::filesystem::path nextFreePath(const std::string& stem, const std::string& extension)
 {
     for (int n = 1;; ++n) {
-        std::filesystem::path path = "volclip-screenshot-" + std::to_string(n) + ".png";
+        std::filesystem::path path = stem + std::to_string(n) + extension;
         if (!std::filesystem::exists(path)) return path;
     }
+}
+
+void savePreset(SceneOptions options, const render::OrbitCamera& camera,
+                const std::filesystem::path& path)
+{
+    options.azimuthDeg = camera.azimuthDeg;
+    options.elevationDeg = camera.elevationDeg;
+    options.zoom = camera.zoom;
+    writeJsonFile(path, presetFromOptions(options, path));
+    std::printf("%s\n", path.string().c_str());
+    std::fflush(stdout);
 }
 
 } // namespace
@@ -118,12 +133,17 @@ int runViewer(Scene scene, const ViewerOptions& options)
             ++frames;
             if (state.screenshotRequested) {
                 settings.stepVoxels = scene.settings.stepVoxels;
-                const auto path = nextScreenshotPath();
+                const auto path = nextFreePath("volclip-screenshot-", ".png");
                 io::writePng(rayCaster.render(state.camera, settings), path);
                 std::printf("%s\n", path.string().c_str());
                 std::fflush(stdout);
                 state.screenshotRequested = false;
             }
+        }
+        if (state.presetRequested) {
+            if (options.sceneOptions)
+                savePreset(*options.sceneOptions, state.camera, nextFreePath("volclip-preset-", ".json"));
+            state.presetRequested = false;
         }
         if (options.maxFrames > 0 && frames >= options.maxFrames) break;
         if (options.maxFrames > 0)
@@ -138,6 +158,8 @@ int runViewer(Scene scene, const ViewerOptions& options)
         io::writePng(rayCaster.render(state.camera, settings), *options.screenshotOnExit);
         std::printf("%s\n", options.screenshotOnExit->string().c_str());
     }
+    if (options.presetOnExit && options.sceneOptions)
+        savePreset(*options.sceneOptions, state.camera, *options.presetOnExit);
     return 0;
 }
 

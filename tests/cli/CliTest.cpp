@@ -228,6 +228,18 @@ TEST(CliTest, ViewerOpensAWindowUnderXvfbAndSavesAScreenshot)
     const io::Image image = io::readPng(dir / "shot.png");
     EXPECT_EQ(image.width, 96);
     EXPECT_GT(test::coverage(image), 0.1);
+    if (!fs::exists(test::kMricronTemplates / "aal.nii.gz")) return;
+    // The viewer loads a preset and saves the scene as one on quit; it renders the same.
+    const CliRun presetRun = runVolclip(dir, "view --preset left-hemisphere-cut --size 64x64 --frames 2 "
+                                             "--azimuth 75 --screenshot viewed.png --save-preset viewed.json",
+                                        "xvfb-run -a -s '-screen 0 640x480x24'");
+    ASSERT_EQ(presetRun.exitCode, 0) << presetRun.err;
+    const auto saved = nlohmann::json::parse(readText(dir / "viewed.json"));
+    EXPECT_EQ(saved["camera"]["azimuth"], 75.0);
+    EXPECT_EQ(saved["clip"]["objects"][0]["shape"], "box:-120,-160,-100,0,120,140");
+    ASSERT_EQ(runVolclip(dir, "render --preset viewed.json --output rendered.png").exitCode, 0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-preset", io::readPng(dir / "viewed.png"),
+                                io::readPng(dir / "rendered.png"), 40.0);
 }
 
 TEST(CliTest, MeshOfTheHippocampiIsClosedAndMatchesTheVoxelVolume)
