@@ -21,10 +21,16 @@ uniform float stepVoxels;
 uniform vec3 background;
 uniform float earlyTerminationAlpha;
 
-// Empty-space skipping: 1 per block of blockSize^3 voxels that the transfer function can make
-// visible, 0 where every sample is transparent.
+// Empty-space skipping, per block of blockSize^3 voxels: bit 0 set where the transfer function
+// can make it visible, bit 1 the same for the tags' transfer functions, bit 2 where it holds a
+// tag other than 0 (RayCaster::updateOccupancy).
 layout(binding = 2) uniform usampler3D occupancyTexture;
 uniform int blockSize;
+#ifdef TAGS
+#define OCCUPIED 2u
+#else
+#define OCCUPIED 1u
+#endif
 
 out vec4 fragColour;
 
@@ -45,7 +51,8 @@ bool marchSegment(VoxelRay ray, float tEnd, inout int k, inout vec4 accumulated,
         if (!(t < tEnd)) return false;
         const vec3 voxel = ray.originVoxel + t * ray.directionVoxel;
         const ivec3 block = clamp(ivec3(floor(voxel / float(blockSize))), ivec3(0), lastBlock);
-        if (texelFetch(occupancyTexture, block, 0).r == 0u) {
+        const uint occupancy = texelFetch(occupancyTexture, block, 0).r;
+        if ((occupancy & OCCUPIED) == 0u) {
             // Jump to the first sample of the same lattice past this block: every sample in
             // between is transparent, so the picture is unchanged.
             const vec3 low = vec3(block * blockSize);
@@ -64,7 +71,9 @@ bool marchSegment(VoxelRay ray, float tEnd, inout int k, inout vec4 accumulated,
             continue;
         }
 #ifdef TAGS
-        const uint tag = sampleTag(voxel);
+        // Only blocks that hold tags look them up (a GPU skips the lookup elsewhere; llvmpipe
+        // runs both sides of a branch for its SIMD lanes all the same).
+        const uint tag = (occupancy & 4u) != 0u ? sampleTag(voxel) : 0u;
         vec4 sampleColour = classifyTagged(sampleVolume(voxel), tag);
 #ifdef TAG_CLIP_EXEMPT
         if (onlyUnclipped && !tagUnclipped(tag)) sampleColour.a = 0.0;

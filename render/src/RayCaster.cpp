@@ -97,6 +97,7 @@ void RayCaster::setTagSet(const TagSet& tags)
     tagTablesStep_ = -1.0f;
     tagTexture_ = {};
     tagTablesTexture_ = {};
+    tagsPerBlock_.clear();
     if (tags.empty()) {
         updateOccupancy();
         return;
@@ -120,9 +121,10 @@ void RayCaster::setTagSet(const TagSet& tags)
                 gpuTagOf_[std::size_t(tag)] = row++;
             }
     if (firstUnclippedRow_ == 0) firstUnclippedRow_ = row;
-    // Texels: the tag's row, and bit 15 where the cell from this voxel to the next in x, y and
-    // z holds more than one tag (or runs past the volume): only there a sample needs the
-    // smooth boundary's vote over 8 voxels.
+    // Texels: the tag's row; for smooth boundaries with up to 255 tags, in bits 8-15 also the
+    // row of the voxel one slice up (the last slice repeats itself, as clamping to the edge
+    // would), so that one gather reads a whole cell (tags.glsl).
+    slicePairs_ = tags.smoothBoundaries && count <= 255;
     const glm::ivec3 dims = grid_.dims;
     std::vector<std::uint16_t> texels(map.labels.size());
     for (int z = 0; z < dims.z; ++z)
@@ -130,11 +132,12 @@ void RayCaster::setTagSet(const TagSet& tags)
             for (int x = 0; x < dims.x; ++x) {
                 const std::uint16_t tag = map.labels[grid_.index(x, y, z)];
                 VOLCLIP_CHECK(tag <= count);
-                bool boundary = x + 1 >= dims.x || y + 1 >= dims.y || z + 1 >= dims.z;
-                for (int c = 1; c < 8 && !boundary; ++c)
-                    boundary = map.labels[grid_.index(x + (c & 1), y + ((c >> 1) & 1), z + ((c >> 2) & 1))] != tag;
-                texels[grid_.index(x, y, z)] =
-                    std::uint16_t(gpuTagOf_[tag] | (boundary ? 0x8000u : 0u));
+                std::uint16_t texel = gpuTagOf_[tag];
+                if (slicePairs_) {
+                    const std::uint16_t up = map.labels[grid_.index(x, y, std::min(z + 1, dims.z - 1))];
+                    texel = std::uint16_t(texel | gpuTagOf_[up] << 8);
+                }
+                texels[grid_.index(x, y, z)] = texel;
             }
     // A 2D array (the slices as layers): the shader gathers 2 x 2 voxels at once (tags.glsl).
     tagTexture_ = gl::createTexture(GL_TEXTURE_2D_ARRAY);
@@ -152,6 +155,7 @@ void RayCaster::setTagSet(const TagSet& tags)
     glTextureParameteri(tagTablesTexture_.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
     glTextureParameteri(tagTablesTexture_.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
     gl::throwOnGlError("uploading the tag volume");
+    tagsPerBlock_ = blocks_.tagsPerBlock(map);
     updateOccupancy();
 }
 
@@ -195,17 +199,23 @@ void RayCaster::uploadTagTables(float step)
 
 void RayCaster::updateOccupancy()
 {
+    // Bit 0: a block the base table can make visible (rendering without tags); bit 1: one the
+    // tables of the tags present in it can (with tags); bit 2: it holds a tag other than 0, so
+    // its samples look their tag up (tags.glsl), else their tag is 0.
     std::vector<std::uint8_t> occupied =
         blocks_.occupancy(scale_, offset_, bakeTransferFunction(tf_, kTransferTableSize));
     if (!tagSet_.empty()) {
-        // Also occupied where any tag's table can make a block visible (the base table's blocks
-        // stay, for rendering with tags off): the tables' largest opacity per entry says so.
-        TagTables tables = bakeTagTables(tf_, tagSet_, kTransferTableSize);
-        TransferTable& any = tables.rows[0];
-        for (const TransferTable& row : tables.rows)
-            for (std::size_t i = 0; i < row.rgba.size(); ++i) any.rgba[i].a = std::max(any.rgba[i].a, row.rgba[i].a);
-        const std::vector<std::uint8_t> tagged = blocks_.occupancy(scale_, offset_, any);
-        for (std::size_t b = 0; b < occupied.size(); ++b) occupied[b] |= tagged[b];
+        const TagTables tables = bakeTagTables(tf_, tagSet_, kTransferTableSize);
+        const std::vector<std::uint8_t> tagged =
+            blocks_.occupancy(scale_, offset_, tables.rows, tagsPerBlock_);
+        for (std::size_t b = 0; b < occupied.size(); ++b) {
+            const std::vector<std::uint16_t>& present = tagsPerBlock_[b];
+            const bool anyTag = !present.empty() && present.back() != 0;
+            occupied[b] = std::uint8_t(occupied[b] | tagged[b] << 1 | (anyTag ? 4u : 0u));
+        }
+    } else {
+        // Without a tag set every block reads as without tags.
+        for (std::uint8_t& o : occupied) o = std::uint8_t(o | o << 1);
     }
     const glm::ivec3 blockDims = blocks_.blockDims;
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
@@ -223,6 +233,7 @@ const gl::Program& RayCaster::programFor(const RenderSettings& settings)
     if (tagging()) {
         defines.emplace_back("TAGS");
         if (tagSet_.smoothBoundaries) defines.emplace_back("TAG_SMOOTH");
+        if (slicePairs_) defines.emplace_back("TAG_SLICE_PAIRS");
         const bool someUnclipped = !tagSet_.untagged.clipped ||
                                    firstUnclippedRow_ <= std::uint16_t(tagSet_.styles.size());
         if (clipping() && someUnclipped) defines.emplace_back("TAG_CLIP_EXEMPT");

@@ -1,5 +1,5 @@
-// Volume tagging (paper §7): a tag volume (R16UI: a tag's row in tagTransfer, bit 15 set
-// where the cell from this voxel to the next in x, y and z holds more than one tag) selects the
+// Volume tagging (paper §7): a tag volume (R16UI: a tag's row in tagTransfer; with
+// TAG_SLICE_PAIRS the rows of this voxel and of the next slice's, 8 bits each) selects the
 // transfer table of each sample. TAG_SMOOTH picks the tag by trilinear weights (render/core
 // Tags.h tagAt, which the reference runs too), else the nearest voxel's.
 
@@ -18,34 +18,44 @@ uint sampleTag(vec3 voxel)
 #ifdef TAG_SMOOTH
     const vec3 floorVoxel = floor(voxel);
     const ivec3 base = ivec3(floorVoxel);
-    const uint lower = texelFetch(tagTexture, clamp(base, ivec3(0), last), 0).r;
-    // One tag in the whole cell (most samples): no vote needed.
-    if ((lower & 0x8000u) == 0u && all(greaterThanEqual(base, ivec3(0)))) return lower;
     const vec3 f = voxel - floorVoxel;
-    // The cell's 8 voxels, by two gathers (clamp to edge clamps like the indices would):
-    // gather's x, y, z, w are the texels (0, 1), (1, 1), (1, 0), (0, 0) of the 2 x 2 footprint.
+    // The cell's 8 voxels (clamp to edge clamps like the indices would): gather's x, y, z, w
+    // are the texels (0, 1), (1, 1), (1, 0), (0, 0) of the 2 x 2 footprint.
     const vec2 centre = (vec2(base.xy) + 1.0) / vec2(dims.xy);
-    const uvec4 near = textureGather(tagTexture, vec3(centre, float(clamp(base.z, 0, last.z)))) & 0x7FFFu;
-    const uvec4 far = textureGather(tagTexture, vec3(centre, float(clamp(base.z + 1, 0, last.z)))) & 0x7FFFu;
+#ifdef TAG_SLICE_PAIRS
+    // Up to 255 tags: each texel holds its voxel's tag and the next slice's, so one gather
+    // reads all 8.
+    const uvec4 pairs = textureGather(tagTexture, vec3(centre, float(clamp(base.z, 0, last.z))));
+    const uvec4 near = pairs & 0xFFu;
+    const uvec4 far = pairs >> 8u;
+#else
+    const uvec4 near = textureGather(tagTexture, vec3(centre, float(clamp(base.z, 0, last.z))));
+    const uvec4 far = textureGather(tagTexture, vec3(centre, float(clamp(base.z + 1, 0, last.z))));
+#endif
+    // One tag in the whole cell (most samples): no vote needed.
+    if (all(equal(near, uvec4(near.w))) && all(equal(far, uvec4(near.w)))) return near.w;
     // Trilinear weights in gather order, then each corner's tag's total weight by two dot
     // products; candidates in x, then y, then z order, so ties go as in Tags.cpp.
     const vec4 wxy = vec4(1.0 - f.x, f.x, f.x, 1.0 - f.x) * vec4(f.y, f.y, 1.0 - f.y, 1.0 - f.y);
     const vec4 nearWeight = wxy * (1.0 - f.z);
     const vec4 farWeight = wxy * f.z;
-    const uint candidates[8] = uint[8](near.w, near.z, near.x, near.y, far.w, far.z, far.x, far.y);
-    uint best = candidates[0];
-    float bestWeight = -1.0;
-    for (int c = 0; c < 8; ++c) {
-        const uvec4 tag = uvec4(candidates[c]);
-        const float sum = dot(vec4(equal(near, tag)), nearWeight) + dot(vec4(equal(far, tag)), farWeight);
-        if (sum > bestWeight) {
-            bestWeight = sum;
-            best = candidates[c];
-        }
+    // Each corner's tag's total weight; a later corner wins only with more (ties as Tags.cpp).
+    uint best = near.w;
+    float bestWeight = dot(vec4(equal(near, uvec4(best))), nearWeight) +
+                       dot(vec4(equal(far, uvec4(best))), farWeight);
+#define TAG_VOTE(candidate)                                                                     \
+    {                                                                                           \
+        const float sum = dot(vec4(equal(near, uvec4(candidate))), nearWeight) +                \
+                          dot(vec4(equal(far, uvec4(candidate))), farWeight);                   \
+        best = sum > bestWeight ? candidate : best;                                             \
+        bestWeight = max(sum, bestWeight);                                                      \
     }
+    TAG_VOTE(near.z) TAG_VOTE(near.x) TAG_VOTE(near.y)
+    TAG_VOTE(far.w) TAG_VOTE(far.z) TAG_VOTE(far.x) TAG_VOTE(far.y)
+#undef TAG_VOTE
     return best;
 #else
-    return texelFetch(tagTexture, clamp(ivec3(floor(voxel + 0.5)), ivec3(0), last), 0).r & 0x7FFFu;
+    return texelFetch(tagTexture, clamp(ivec3(floor(voxel + 0.5)), ivec3(0), last), 0).r;
 #endif
 }
 

@@ -51,3 +51,32 @@ TEST(BlockGridTest, OccupancyMarksAirEmptyAndTissueOccupied)
     const glm::ivec3 mid = blocks.blockDims / 2;
     EXPECT_EQ(occupied[(std::size_t(mid.z) * blocks.blockDims.y + mid.y) * blocks.blockDims.x + mid.x], 1);
 }
+
+TEST(BlockGridTest, TagsPerBlockIncludeTheTrilinearMarginAndDriveTaggedOccupancy)
+{
+    const io::Phantom phantom = io::makePhantom(32);
+    const io::Volume& volume = phantom.volume;
+    const BlockGrid blocks = BlockGrid::build(volume, 8);
+    io::LabelMap tags{volume.grid, std::vector<std::uint16_t>(volume.stored.size(), 0)};
+    // Tag 2 in the one voxel (8, 3, 3): the first voxel of block x = 1, and the trilinear
+    // margin of block x = 0, which reads voxels 0 .. 8.
+    tags.labels[volume.grid.index(8, 3, 3)] = 2;
+    const auto present = blocks.tagsPerBlock(tags);
+    ASSERT_EQ(present.size(), blocks.minStored.size());
+    const auto blockIndex = [&](int x, int y, int z) {
+        return (std::size_t(z) * blocks.blockDims.y + y) * blocks.blockDims.x + x;
+    };
+    EXPECT_EQ(present[blockIndex(0, 0, 0)], (std::vector<std::uint16_t>{0, 2}));
+    EXPECT_EQ(present[blockIndex(1, 0, 0)], (std::vector<std::uint16_t>{0, 2}));
+    EXPECT_EQ(present[blockIndex(2, 0, 0)], (std::vector<std::uint16_t>{0}));
+    // Rows: 0 transparent everywhere (untagged hidden), 1 and 2 opaque everywhere: only the
+    // blocks holding tag 2 are occupied.
+    TransferTable clear;
+    clear.rgba.assign(16, glm::vec4(0.0f));
+    TransferTable opaque;
+    opaque.rgba.assign(16, glm::vec4(1.0f));
+    const auto occupied = blocks.occupancy(volume.scale, volume.offset, {clear, opaque, opaque}, present);
+    EXPECT_EQ(std::count(occupied.begin(), occupied.end(), std::uint8_t(1)), 2);
+    EXPECT_EQ(occupied[blockIndex(0, 0, 0)], 1);
+    EXPECT_EQ(occupied[blockIndex(1, 0, 0)], 1);
+}

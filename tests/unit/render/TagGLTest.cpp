@@ -82,5 +82,38 @@ TEST_F(TagGLTest, ClipObjectsLeaveUnclippedTagsAlone)
     EXPECT_LT(compareImages(kept, allCut, 8).psnrDb, 40.0);
 }
 
+TEST_F(TagGLTest, SmoothVoteMatchesTheReferenceWithFewAndManyTags)
+{
+    // Cells of three and more tags everywhere: a noise of 9 tags fills the middle of the head.
+    auto noisy = std::make_shared<io::LabelMap>(phantom_.labels);
+    std::uint32_t state = 12345u;
+    const glm::ivec3 dims = volume_.grid.dims;
+    for (int z = dims.z / 4; z < 3 * dims.z / 4; ++z)
+        for (int y = dims.y / 4; y < 3 * dims.y / 4; ++y)
+            for (int x = 0; x < dims.x / 2; ++x) {
+                state = state * 1664525u + 1013904223u;
+                noisy->labels[volume_.grid.index(x, y, z)] = std::uint16_t(1 + (state >> 16) % 9);
+            }
+    tags_.tags = noisy;
+    tags_.styles[0].visible = false; // skin and skull, so the noise inside shows
+    tags_.styles[1].visible = false;
+    const io::Image few = gpu({}, tags_);
+    TagSet smooth = tags_;
+    smooth.tags = std::make_shared<io::LabelMap>(phantom_.labels);
+    EXPECT_LT(compareImages(few, gpu({}, smooth), 8).psnrDb, 30.0); // the noise shows
+    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-vote-9", few, reference({}, tags_), 35.0);
+    // The same picture with 300 tags, 291 of them unused: more than 255 tags take the texture
+    // layout with one tag per texel and two gathers (RayCaster.cpp, tags.glsl).
+    TagSet many = tags_;
+    auto spread = std::make_shared<io::LabelMap>(*noisy);
+    for (std::uint16_t& tag : spread->labels) tag = std::uint16_t(tag * 33);
+    many.tags = spread;
+    many.styles.assign(300, TagStyle{});
+    for (int label = 1; label <= 9; ++label) many.styles[std::size_t(label * 33 - 1)] = tags_.styles[std::size_t(label - 1)];
+    const io::Image manyImage = gpu({}, many);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-vote-300", manyImage, reference({}, many), 35.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-vote-9-vs-300", manyImage, few, 45.0);
+}
+
 } // namespace
 } // namespace volclip::test

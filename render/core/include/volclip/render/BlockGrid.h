@@ -1,5 +1,6 @@
 #pragma once
 
+#include "volclip/io/LabelMap.h"
 #include "volclip/io/Volume.h"
 #include "volclip/render/TransferFunction.h"
 
@@ -26,6 +27,15 @@ struct BlockGrid {
     /// `scale` and `offset` map stored values to intensity (io::Volume's).
     std::vector<std::uint8_t> occupancy(double scale, double offset,
                                         const TransferTable& table) const;
+
+    /// The tags (values of `tags`, on the volume's grid) in each block's voxel range, sorted.
+    std::vector<std::vector<std::uint16_t>> tagsPerBlock(const io::LabelMap& tags) const;
+
+    /// The same for tagged rendering: 1 where the table of some tag present in the block
+    /// (`rows[tag]`) gives opacity.
+    std::vector<std::uint8_t> occupancy(double scale, double offset,
+                                        const std::vector<TransferTable>& rows,
+                                        const std::vector<std::vector<std::uint16_t>>& tags) const;
 };
 
 } // namespace volclip::render

@@ -26,9 +26,10 @@ struct TagStyle {
     bool clipped = true;
 };
 
-/// The most tags one render holds: 15 bits of the GPU's 16-bit tag texture (the 16th marks
-/// cells whose corners differ).
-constexpr int kMaxTags = 32767;
+/// The most tags one render holds: the GPU's 16-bit tag texture holds tag 0 (untagged) and
+/// these (a GPU also limits them to its GL_MAX_ARRAY_TEXTURE_LAYERS - 1). Label IDs up to
+/// 65 535 map onto tags, so any label map fits as long as it has no more labels than this.
+constexpr int kMaxTags = 65535;
 
 /// A tag volume and its styles.
 struct TagSet {
