@@ -136,6 +136,7 @@ CommandRunner addBenchCommand(CLI::App& root)
         std::string saveFrames;
         bool segmentation = false;
         bool clip = false;
+        std::vector<std::string> clipRows;
     };
     auto options = std::make_shared<Options>();
     CLI::App* command = root.add_subcommand(
@@ -150,6 +151,8 @@ CommandRunner addBenchCommand(CLI::App& root)
     command->add_flag("--clip", options->clip,
                       "rows for every clip technique, probe and cut (default object: the AAL "
                       "hippocampi)");
+    command->add_option("--clip-rows", options->clipRows,
+                        "with --clip, only these rows, e.g. voxel-binary-cut depth-pair-probe");
     command->add_flag("--segmentation", options->segmentation,
                       "time label map -> mesh and -> distance field instead of rendering");
     command->add_option("--save-frames", options->saveFrames,
@@ -193,6 +196,11 @@ CommandRunner addBenchCommand(CLI::App& root)
             for (const char* technique :
                  {"depth-single", "depth-pair", "depth-peel", "voxel-binary", "voxel-distance"})
                 for (const char* mode : {"probe", "cut"}) {
+                    const std::string row = std::string(technique) + "-" + mode;
+                    if (!options->clipRows.empty() &&
+                        std::find(options->clipRows.begin(), options->clipRows.end(), row) ==
+                            options->clipRows.end())
+                        continue;
                     clip.technique = technique;
                     clip.mode = mode;
                     // The ratio is over no-clip frames interleaved with the clip frames.

@@ -146,16 +146,23 @@ void ClipRenderer::setClipSet(const ClipSet& clips)
             for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
                 glTextureParameteri(gpu.volume.id(), wrap, GL_CLAMP_TO_BORDER);
             clipVolumeInsideBox(volume, gpu.insideLow, gpu.insideHigh);
+            const ClipNormalField normals =
+                clips.surfaceShadingVoxels > 0.0f ? clipNormalField(volume) : ClipNormalField{};
+            if (!normals.empty()) {
+                const glm::ivec3 n = normals.dims;
+                gpu.normals = gl::createTexture(GL_TEXTURE_3D);
+                glTextureStorage3D(gpu.normals.id(), 1, GL_RGBA8_SNORM, n.x, n.y, n.z);
+                glTextureSubImage3D(gpu.normals.id(), 0, 0, 0, 0, n.x, n.y, n.z, GL_RGBA, GL_BYTE,
+                                    normals.normals.data());
+                glTextureParameteri(gpu.normals.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+                glTextureParameteri(gpu.normals.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+                for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
+                    glTextureParameteri(gpu.normals.id(), wrap, GL_CLAMP_TO_EDGE);
+                gpu.normalScale = normals.scale;
+                gpu.normalOffset = normals.offset;
+                gpu.normalBytes = normals.normals.size() * 4;
+            }
         }
-    }
-    if (!linearSampler_) {
-        linearSampler_ = gl::createSampler();
-        glSamplerParameteri(linearSampler_.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-        glSamplerParameteri(linearSampler_.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-        const float border[4] = {0.0f, 0.0f, 0.0f, 0.0f};
-        glSamplerParameterfv(linearSampler_.id(), GL_TEXTURE_BORDER_COLOR, border);
-        for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
-            glSamplerParameteri(linearSampler_.id(), wrap, GL_CLAMP_TO_BORDER);
     }
     gl::throwOnGlError("uploading clip objects");
     if (!layerProgram_ && !clips.objects.empty()) {
@@ -453,8 +460,11 @@ void ClipRenderer::bind(GLuint program, const io::Grid& volumeGrid) const
                                       location(program, "clipWorldGradientFromTexture" + index), 1,
                                       GL_FALSE, glm::value_ptr(worldGradientFromTexture));
             glBindTextureUnit(GLuint(4 + i), gpu_[u].volume.id());
-            glBindTextureUnit(GLuint(9 + i), gpu_[u].volume.id());
-            glBindSampler(GLuint(9 + i), linearSampler_.id());
+            if (gpu_[u].normals) glBindTextureUnit(GLuint(9 + i), gpu_[u].normals.id());
+            glProgramUniform3fv(program, location(program, "clipNormalScale" + index), 1,
+                                glm::value_ptr(gpu_[u].normalScale));
+            glProgramUniform3fv(program, location(program, "clipNormalOffset" + index), 1,
+                                glm::value_ptr(gpu_[u].normalOffset));
             glProgramUniform1f(program, location(program, "clipSafeTPerValue" + index),
                                float(safeTPerValue(object, volumeGrid)));
             glProgramUniform3fv(program, location(program, "clipInsideLow" + index), 1,
@@ -479,6 +489,7 @@ std::size_t ClipRenderer::gpuBytes() const
             bytes += object.mesh->positions.size() * 12 + object.mesh->triangles.size() * 12;
         if (object.volume) bytes += object.volume->values.size();
     }
+    for (const GpuObject& gpu : gpu_) bytes += gpu.normalBytes;
     return bytes;
 }
 

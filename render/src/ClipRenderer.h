@@ -54,6 +54,10 @@ private:
         gl::Texture volume;
         glm::vec3 insideLow{1.0f};   // texture coordinates of the clip volume's inside box
         glm::vec3 insideHigh{0.0f};
+        gl::Texture normals; // the clip-surface normals (ClipNormalField), with surface shading
+        glm::vec3 normalScale{1.0f};
+        glm::vec3 normalOffset{0.0f};
+        std::size_t normalBytes = 0;
         std::unique_ptr<RayMeshIntersector> intersector;
         glm::dvec3 boxLow{0.0}; // the mesh's bounding box, object space
         glm::dvec3 boxHigh{0.0};
@@ -74,7 +78,6 @@ private:
     void peelInOnePass(const GpuObject& gpu, const glm::mat4& clipFromObject,
                        const glm::ivec4& rect, int layerFirst, int& layers);
 
-    gl::Sampler linearSampler_; // trilinear, zero border: clip volume normals
     gl::Program layerProgram_;
     gl::Program fragmentsProgram_;
     gl::Program sortProgram_;

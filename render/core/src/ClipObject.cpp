@@ -73,6 +73,84 @@ void clipVolumeInsideBox(const ClipVolume& volume, glm::vec3& low, glm::vec3& hi
     high = glm::vec3(hi + 2) / glm::vec3(dims);
 }
 
+float clipVolumeAt(const ClipVolume& volume, const glm::vec3& coordinate, bool nearest)
+{
+    const glm::ivec3 dims = volume.grid.dims;
+    const auto texel = [&](const glm::ivec3& index) -> float {
+        if (glm::any(glm::lessThan(index, glm::ivec3(0))) || glm::any(glm::greaterThanEqual(index, dims)))
+            return 0.0f; // GL_CLAMP_TO_BORDER with a zero border
+        return volume.values[volume.grid.index(index.x, index.y, index.z)] / 255.0f;
+    };
+    const glm::vec3 u = coordinate * glm::vec3(dims);
+    if (nearest) return texel(glm::ivec3(glm::floor(u)));
+    const glm::vec3 shifted = u - 0.5f;
+    const glm::vec3 base = glm::floor(shifted);
+    const glm::vec3 w = shifted - base;
+    float value = 0.0f;
+    for (int corner = 0; corner < 8; ++corner) {
+        const glm::ivec3 offset{corner & 1, (corner >> 1) & 1, (corner >> 2) & 1};
+        const float weight = (offset.x ? w.x : 1.0f - w.x) * (offset.y ? w.y : 1.0f - w.y) *
+                             (offset.z ? w.z : 1.0f - w.z);
+        value += weight * texel(glm::ivec3(base) + offset);
+    }
+    return value;
+}
+
+ClipNormalField clipNormalField(const ClipVolume& volume)
+{
+    ClipNormalField field;
+    glm::vec3 low, high;
+    clipVolumeInsideBox(volume, low, high);
+    if (!glm::all(glm::lessThan(low, high))) return field;
+    const glm::ivec3 dims = volume.grid.dims;
+    // The box's voxels and one more on each side, so the lookups inside the box interpolate.
+    field.first = glm::clamp(glm::ivec3(glm::floor(low * glm::vec3(dims))) - 1, glm::ivec3(0), dims - 1);
+    const glm::ivec3 last =
+        glm::clamp(glm::ivec3(glm::ceil(high * glm::vec3(dims))) + 1, glm::ivec3(0), dims - 1);
+    field.dims = last - field.first + 1;
+    field.scale = glm::vec3(dims) / glm::vec3(field.dims);
+    field.offset = -glm::vec3(field.first) / glm::vec3(field.dims);
+    field.normals.resize(std::size_t(field.dims.x) * field.dims.y * field.dims.z);
+    const glm::vec3 h = 1.5f / glm::vec3(dims);
+    std::size_t n = 0;
+    for (int z = 0; z < field.dims.z; ++z)
+        for (int y = 0; y < field.dims.y; ++y)
+            for (int x = 0; x < field.dims.x; ++x) {
+                const glm::vec3 centre = (glm::vec3(field.first + glm::ivec3(x, y, z)) + 0.5f) / glm::vec3(dims);
+                glm::vec3 gradient;
+                for (int axis = 0; axis < 3; ++axis) {
+                    glm::vec3 step(0.0f);
+                    step[axis] = h[axis];
+                    gradient[axis] = clipVolumeAt(volume, centre + step, false) -
+                                     clipVolumeAt(volume, centre - step, false);
+                }
+                const float length = glm::length(gradient);
+                const glm::vec3 unit = length > 0.0f ? gradient / length : glm::vec3(0.0f);
+                field.normals[n++] = glm::i8vec4(glm::i8vec3(glm::round(unit * 127.0f)), 0);
+            }
+    return field;
+}
+
+glm::vec3 clipNormalAt(const ClipNormalField& field, const glm::vec3& clipCoordinate)
+{
+    const glm::ivec3 dims = field.dims;
+    const glm::vec3 shifted = (clipCoordinate * field.scale + field.offset) * glm::vec3(dims) - 0.5f;
+    const glm::vec3 base = glm::floor(shifted);
+    const glm::vec3 w = shifted - base;
+    glm::vec3 value(0.0f);
+    for (int corner = 0; corner < 8; ++corner) {
+        const glm::ivec3 offset{corner & 1, (corner >> 1) & 1, (corner >> 2) & 1};
+        const glm::ivec3 index = glm::clamp(glm::ivec3(base) + offset, glm::ivec3(0), dims - 1);
+        const float weight = (offset.x ? w.x : 1.0f - w.x) * (offset.y ? w.y : 1.0f - w.y) *
+                             (offset.z ? w.z : 1.0f - w.z);
+        const glm::i8vec4 texel =
+            field.normals[(std::size_t(index.z) * dims.y + index.y) * dims.x + index.x];
+        // GL's signed normalized conversion: max(c / 127, -1).
+        value += weight * glm::max(glm::vec3(texel) / 127.0f, glm::vec3(-1.0f));
+    }
+    return value;
+}
+
 glm::dmat4 transformAboutCentre(const glm::dvec3& centreWorld, const glm::dvec3& translateMm,
                                 const glm::dvec3& rotateDeg, double scale)
 {

@@ -82,6 +82,7 @@ public:
                     glm::dmat3(glm::dmat4(o.clipTextureFromVoxel) * volumeGrid.voxelFromWorld())));
                 o.nearest = object.technique == render::ClipTechnique::VoxelBinary;
                 render::clipVolumeInsideBox(volume, o.insideLow, o.insideHigh);
+                if (clips.surfaceShadingVoxels > 0.0f) o.normals = render::clipNormalField(volume);
             }
             objects_.push_back(std::move(o));
         }
@@ -208,6 +209,7 @@ private:
         glm::vec3 insideLow{1.0f};
         glm::vec3 insideHigh{0.0f};
         bool nearest = false;
+        render::ClipNormalField normals;
     };
     struct State {
         std::vector<render::RayMeshIntersector::Hit> hits;
@@ -223,42 +225,16 @@ private:
     }
     float lookup(std::size_t i, const glm::vec3& coordinate, bool nearest) const
     {
-        const render::ClipVolume& volume = *clips_->objects[i].volume;
-        const glm::ivec3 dims = volume.grid.dims;
-        const auto texel = [&](const glm::ivec3& index) -> float {
-            if (glm::any(glm::lessThan(index, glm::ivec3(0))) ||
-                glm::any(glm::greaterThanEqual(index, dims)))
-                return 0.0f; // GL_CLAMP_TO_BORDER with a zero border
-            return volume.values[volume.grid.index(index.x, index.y, index.z)] / 255.0f;
-        };
-        const glm::vec3 u = coordinate * glm::vec3(dims);
-        if (nearest) return texel(glm::ivec3(glm::floor(u)));
-        const glm::vec3 shifted = u - 0.5f;
-        const glm::vec3 base = glm::floor(shifted);
-        const glm::vec3 w = shifted - base;
-        float value = 0.0f;
-        for (int corner = 0; corner < 8; ++corner) {
-            const glm::ivec3 offset{corner & 1, (corner >> 1) & 1, (corner >> 2) & 1};
-            const float weight = (offset.x ? w.x : 1.0f - w.x) * (offset.y ? w.y : 1.0f - w.y) *
-                                 (offset.z ? w.z : 1.0f - w.z);
-            value += weight * texel(glm::ivec3(base) + offset);
-        }
-        return value;
+        return render::clipVolumeAt(*clips_->objects[i].volume, coordinate, nearest);
     }
 
     glm::vec3 volumeNormal(std::size_t i, const glm::vec3& voxel) const
     {
         const Object& o = objects_[i];
+        if (o.normals.empty()) return glm::vec3(0.0f);
         const glm::vec3 coordinate = glm::vec3(o.clipTextureFromVoxel * glm::vec4(voxel, 1.0f));
-        // As clip.glsl: central differences of the trilinear volume, 1.5 voxels to each side.
-        const glm::vec3 h = 1.5f / glm::vec3(clips_->objects[i].volume->grid.dims);
-        glm::vec3 gradient;
-        for (int axis = 0; axis < 3; ++axis) {
-            glm::vec3 offset(0.0f);
-            offset[axis] = h[axis];
-            gradient[axis] = lookup(i, coordinate + offset, false) - lookup(i, coordinate - offset, false);
-        }
-        return o.worldGradientFromTexture * gradient;
+        // As clip.glsl: the clip volume's normal field, trilinear.
+        return o.worldGradientFromTexture * render::clipNormalAt(o.normals, coordinate);
     }
 
     bool insideObject(std::size_t i, float t, const glm::vec3& voxel) const

@@ -40,9 +40,12 @@ uniform mat3 clipWorldGradientFromTexture[MAX_CLIP_OBJECTS];
 // most, so |value - 0.5| times it is a stretch without a surface; 0: no skipping (binary).
 uniform float clipSafeTPerValue[MAX_CLIP_OBJECTS];
 layout(binding = 4) uniform sampler3D clipVolumes[MAX_CLIP_OBJECTS];
-// The same clip volumes, always trilinear: the surface normals for clip-surface shading, smooth
-// on binary volumes too.
-layout(binding = 9) uniform sampler3D clipVolumesLinear[MAX_CLIP_OBJECTS];
+// The clip volumes' surface normals for clip-surface shading over their inside boxes
+// (render::ClipNormalField: central differences of the trilinear volume, smooth on binary
+// volumes too), and their texture coordinates from the clip volumes'.
+layout(binding = 9) uniform sampler3D clipNormals[MAX_CLIP_OBJECTS];
+uniform vec3 clipNormalScale[MAX_CLIP_OBJECTS];
+uniform vec3 clipNormalOffset[MAX_CLIP_OBJECTS];
 
 // Sized by CLIP_COUNT: the state lives in registers through the whole ray.
 struct ClipState {
@@ -160,21 +163,13 @@ void advanceClip(inout ClipState state, VoxelRay ray, vec2 ndc, float t, inout v
 }
 
 // World-space gradient of a voxel object's clip volume (its surface normal, up to sign and
-// length): central differences of the trilinear volume, CLIP_NORMAL_VOXELS to each side, wide
-// enough to smooth the steps of a binary volume.
-#define CLIP_NORMAL_VOXELS 1.5
+// length), from its normal field: one lookup, where six of the clip volume would cost every ray
+// on llvmpipe (which runs both sides of a branch).
 vec3 clipVolumeNormal(int i, vec3 voxel)
 {
     const vec3 coordinate = (clipTextureFromVoxel[i] * vec4(voxel, 1.0)).xyz;
-    const vec3 h = CLIP_NORMAL_VOXELS / vec3(textureSize(clipVolumesLinear[i], 0));
-    vec3 gradient;
-    for (int axis = 0; axis < 3; ++axis) {
-        vec3 offset = vec3(0.0);
-        offset[axis] = h[axis];
-        gradient[axis] = texture(clipVolumesLinear[i], coordinate + offset).r -
-                         texture(clipVolumesLinear[i], coordinate - offset).r;
-    }
-    return clipWorldGradientFromTexture[i] * gradient;
+    return clipWorldGradientFromTexture[i] *
+           texture(clipNormals[i], coordinate * clipNormalScale[i] + clipNormalOffset[i]).xyz;
 }
 
 // The normal of the clip surface a ray came through into a visible stretch starting at t,

@@ -4,6 +4,7 @@
 #include "volclip/io/Mesh.h"
 
 #include <glm/glm.hpp>
+#include <glm/gtc/type_precision.hpp>
 
 #include <cstdint>
 #include <memory>
@@ -54,6 +55,30 @@ constexpr int kDefaultPeelLayers = 16;
 /// everywhere: its voxels above 0.5 (>= 128), grown by one voxel for trilinear neighbours.
 /// low > high when no voxel is inside. GPU and reference skip lookups outside it.
 void clipVolumeInsideBox(const ClipVolume& volume, glm::vec3& low, glm::vec3& high);
+
+/// The value (0..1) of a clip volume at a texture coordinate as the GPU samples it: GL_NEAREST
+/// or GL_LINEAR, with a zero border (outside the volume is outside the object).
+float clipVolumeAt(const ClipVolume& volume, const glm::vec3& coordinate, bool nearest);
+
+/// The clip-surface normals of a clip volume, for clip-surface shading: the gradient of its
+/// trilinear interpolant by central differences 1.5 voxels to each side (wide enough to smooth
+/// the steps of a binary volume), at the voxel centres of its inside box and a margin, unit
+/// length in texture space, as signed normalized bytes (GL_RGBA8_SNORM). Sampled trilinearly,
+/// clamped to the edge: one lookup where a ray enters a visible stretch instead of six.
+struct ClipNormalField {
+    glm::ivec3 first{0}; ///< the clip volume voxel of texel 0
+    glm::ivec3 dims{0};
+    std::vector<glm::i8vec4> normals;
+    /// Texture coordinate of the field from the clip volume's: coordinate * scale + offset.
+    glm::vec3 scale{1.0f};
+    glm::vec3 offset{0.0f};
+    bool empty() const { return normals.empty(); }
+};
+ClipNormalField clipNormalField(const ClipVolume& volume);
+
+/// The field's gradient (texture space of the clip volume) at a clip volume texture coordinate,
+/// as the GPU's GL_LINEAR lookup of the GL_RGBA8_SNORM texture computes it.
+glm::vec3 clipNormalAt(const ClipNormalField& field, const glm::vec3& clipCoordinate);
 
 /// One clip object: its geometry at identity transform (a closed mesh in world mm for the depth
 /// techniques and the exact reference, and/or a clip volume for the voxel techniques), the
