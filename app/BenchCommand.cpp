@@ -67,27 +67,41 @@ double medianFps(render::RayCaster& rayCaster, const Scene& scene, int frames, d
     return 1.0 / median(seconds);
 }
 
-/// Median fps without and with a feature (`enable(false)`, `enable(true)`), frames interleaved
-/// at the same camera (without, with, without, ...), so that a shared machine's drifts land on
-/// both alike. Leaves the feature enabled.
-std::pair<double, double> interleavedFps(render::RayCaster& rayCaster, const Scene& scene,
-                                         int frames, double stepDeg,
-                                         const std::function<void(bool)>& enable)
+/// Fps without and with a feature (`enable(false)`, `enable(true)`) at the same cameras, and
+/// the ratio of the two.
+struct PairedFps {
+    double baseline = 0.0; ///< median fps without
+    double fps = 0.0;      ///< median fps with
+    double ratio = 0.0;    ///< median over the frame pairs of (time without) / (time with)
+};
+
+/// Frames interleaved in pairs at the same camera, the pair's order alternating (without, with;
+/// with, without; ...), so that a shared machine's drifts, and whatever a frame inherits from
+/// the one before it, land on both alike. Leaves the feature enabled.
+PairedFps interleavedFps(render::RayCaster& rayCaster, const Scene& scene, int frames,
+                         double stepDeg, const std::function<void(bool)>& enable)
 {
     std::vector<double> seconds[2];
+    std::vector<double> ratios;
     render::OrbitCamera camera = scene.camera;
     for (int frame = -1; frame < frames; ++frame) {
         camera.azimuthDeg = scene.camera.azimuthDeg + std::max(frame, 0) * stepDeg;
-        for (int with = 0; with < 2; ++with) {
+        double pair[2] = {0.0, 0.0};
+        for (int turn = 0; turn < 2; ++turn) {
+            const int with = (turn + std::max(frame, 0)) % 2;
             enable(with == 1);
             const auto start = Clock::now();
             rayCaster.renderAndWait(camera, scene.settings);
-            // Frame -1 compiles the shaders and is not timed.
-            if (frame >= 0) seconds[with].push_back(secondsSince(start));
+            pair[with] = secondsSince(start);
         }
+        // Frame -1 compiles the shaders and is not timed.
+        if (frame < 0) continue;
+        seconds[0].push_back(pair[0]);
+        seconds[1].push_back(pair[1]);
+        ratios.push_back(pair[0] / pair[1]);
     }
     enable(true);
-    return {1.0 / median(seconds[0]), 1.0 / median(seconds[1])};
+    return {1.0 / median(seconds[0]), 1.0 / median(seconds[1]), median(ratios)};
 }
 
 /// The tags of the tag row (`--tags on`): the labels of `--labels`, else every label of AAL (the
@@ -205,32 +219,32 @@ CommandRunner addBenchCommand(CLI::App& root)
                     clip.mode = mode;
                     // The ratio is over no-clip frames interleaved with the clip frames.
                     rayCaster.setClipSet(buildClipSet(clip, scene.volume));
-                    const auto [baseline, fps] =
+                    const PairedFps paired =
                         interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,
                                        [&](bool on) { rayCaster.setClipEnabled(on); });
-                    rows.push_back({std::string(technique) + "-" + mode, "volclip", "raycast",
-                                    scene.settings.size, options->frames, fps, fps / baseline});
+                    rows.push_back({row, "volclip", "raycast", scene.settings.size,
+                                    options->frames, paired.fps, paired.ratio});
                 }
             rayCaster.setClipSet({});
         }
         if (tagRow) {
             const render::TagSet tags = benchTagSet(options->scene, scene);
             rayCaster.setTagSet(tags);
-            const auto [baseline, fps] =
+            const PairedFps paired =
                 interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,
                                [&](bool on) { rayCaster.setTagsEnabled(on); });
             rows.push_back({"tags-" + std::to_string(tags.styles.size()), "volclip", "raycast",
-                            scene.settings.size, options->frames, fps, fps / baseline});
+                            scene.settings.size, options->frames, paired.fps, paired.ratio});
             rayCaster.setTagSet({});
         }
         if (!options->scene.fade.labels.empty()) {
             rayCaster.setFade(
                 buildFadeField(options->scene.fade, options->scene.clip.labelsPath, scene.volume));
-            const auto [baseline, fps] =
+            const PairedFps paired =
                 interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,
                                [&](bool on) { rayCaster.setFadeEnabled(on); });
-            rows.push_back({"fade", "volclip", "raycast", scene.settings.size, options->frames, fps,
-                            fps / baseline});
+            rows.push_back({"fade", "volclip", "raycast", scene.settings.size, options->frames,
+                            paired.fps, paired.ratio});
             rayCaster.setFade({});
         }
 
