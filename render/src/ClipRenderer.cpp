@@ -130,37 +130,53 @@ void ClipRenderer::setClipSet(const ClipSet& clips)
                 throw Error(std::string(clipTechniqueName(object.technique)) +
                             " needs a clip volume");
             const ClipVolume& volume = *object.volume;
-            const glm::ivec3 dims = volume.grid.dims;
-            gpu.volume = gl::createTexture(GL_TEXTURE_3D);
-            glTextureStorage3D(gpu.volume.id(), 1, GL_R8, dims.x, dims.y, dims.z);
-            glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-            glTextureSubImage3D(gpu.volume.id(), 0, 0, 0, 0, dims.x, dims.y, dims.z, GL_RED,
-                                GL_UNSIGNED_BYTE, volume.values.data());
-            // §6: nearest sampling for the binary volume, trilinear for the distance field.
-            const GLint filter = object.technique == ClipTechnique::VoxelBinary ? GL_NEAREST : GL_LINEAR;
-            glTextureParameteri(gpu.volume.id(), GL_TEXTURE_MIN_FILTER, filter);
-            glTextureParameteri(gpu.volume.id(), GL_TEXTURE_MAG_FILTER, filter);
-            // Outside the clip volume's box is outside the clip object.
-            const float border[4] = {0.0f, 0.0f, 0.0f, 0.0f};
-            glTextureParameterfv(gpu.volume.id(), GL_TEXTURE_BORDER_COLOR, border);
-            for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
-                glTextureParameteri(gpu.volume.id(), wrap, GL_CLAMP_TO_BORDER);
             clipVolumeInsideBox(volume, gpu.insideLow, gpu.insideHigh);
-            const ClipNormalField normals =
-                clips.surfaceShadingVoxels > 0.0f ? clipNormalField(volume) : ClipNormalField{};
-            if (!normals.empty()) {
-                const glm::ivec3 n = normals.dims;
-                gpu.normals = gl::createTexture(GL_TEXTURE_3D);
-                glTextureStorage3D(gpu.normals.id(), 1, GL_RGBA8_SNORM, n.x, n.y, n.z);
-                glTextureSubImage3D(gpu.normals.id(), 0, 0, 0, 0, n.x, n.y, n.z, GL_RGBA, GL_BYTE,
-                                    normals.normals.data());
-                glTextureParameteri(gpu.normals.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-                glTextureParameteri(gpu.normals.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-                for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
-                    glTextureParameteri(gpu.normals.id(), wrap, GL_CLAMP_TO_EDGE);
-                gpu.normalScale = normals.scale;
-                gpu.normalOffset = normals.offset;
-                gpu.normalBytes = normals.normals.size() * 4;
+            const bool distance = object.technique == ClipTechnique::VoxelDistance;
+            const ClipNormalField field = distance || clips.surfaceShadingVoxels > 0.0f
+                                              ? clipNormalField(volume)
+                                              : ClipNormalField{};
+            const auto upload = [](gl::Texture& texture, glm::ivec3 dims, GLenum format,
+                                   GLenum pixelFormat, const void* data, GLint filter, GLenum wrap) {
+                texture = gl::createTexture(GL_TEXTURE_3D);
+                glTextureStorage3D(texture.id(), 1, format, dims.x, dims.y, dims.z);
+                glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+                glTextureSubImage3D(texture.id(), 0, 0, 0, 0, dims.x, dims.y, dims.z, pixelFormat,
+                                    GL_UNSIGNED_BYTE, data);
+                glTextureParameteri(texture.id(), GL_TEXTURE_MIN_FILTER, filter);
+                glTextureParameteri(texture.id(), GL_TEXTURE_MAG_FILTER, filter);
+                // Outside the clip volume's box is outside the clip object.
+                const float border[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+                glTextureParameterfv(texture.id(), GL_TEXTURE_BORDER_COLOR, border);
+                for (GLenum axis : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
+                    glTextureParameteri(texture.id(), axis, GLint(wrap));
+            };
+            if (distance) {
+                // §6 distance volume, trilinear: only its inside box, each texel with its normal
+                // (clip.glsl), so the lookups that find a visible stretch bring its normal along.
+                if (!field.empty()) {
+                    upload(gpu.volume, field.dims, GL_RGBA8, GL_RGBA, field.texels.data(), GL_LINEAR,
+                           GL_CLAMP_TO_BORDER);
+                    gpu.volumeScale = field.scale;
+                    gpu.volumeOffset = field.offset;
+                    gpu.volumeBytes = field.texels.size() * 4;
+                } else { // nothing inside: a texel of outside
+                    const glm::u8vec4 outside(0);
+                    upload(gpu.volume, glm::ivec3(1), GL_RGBA8, GL_RGBA, &outside, GL_LINEAR,
+                           GL_CLAMP_TO_BORDER);
+                    gpu.volumeBytes = 4;
+                }
+            } else {
+                // §6 binary volume, nearest; its normals from the normal field.
+                upload(gpu.volume, volume.grid.dims, GL_R8, GL_RED, volume.values.data(), GL_NEAREST,
+                       GL_CLAMP_TO_BORDER);
+                gpu.volumeBytes = volume.values.size();
+                if (!field.empty()) {
+                    upload(gpu.normals, field.dims, GL_RGBA8, GL_RGBA, field.texels.data(), GL_LINEAR,
+                           GL_CLAMP_TO_EDGE);
+                    gpu.normalScale = field.scale;
+                    gpu.normalOffset = field.offset;
+                    gpu.volumeBytes += field.texels.size() * 4;
+                }
             }
         }
     }
@@ -452,8 +468,13 @@ void ClipRenderer::bind(GLuint program, const io::Grid& volumeGrid) const
             const glm::mat4 clipTextureFromVoxel = glm::mat4(
                 textureFromClipVoxel * clipGrid.voxelFromWorld() *
                 glm::inverse(object.worldFromObject) * volumeGrid.worldFromVoxel);
+            // The texture may hold only the inside box (distance objects): its coordinates.
+            const GpuObject& g = gpu_[u];
+            const glm::mat4 lookupFromClipTexture =
+                glm::translate(glm::mat4(1.0f), g.volumeOffset) * glm::scale(glm::mat4(1.0f), g.volumeScale);
+            const glm::mat4 lookupFromVoxel = lookupFromClipTexture * clipTextureFromVoxel;
             glProgramUniformMatrix4fv(program, location(program, "clipTextureFromVoxel" + index),
-                                      1, GL_FALSE, glm::value_ptr(clipTextureFromVoxel));
+                                      1, GL_FALSE, glm::value_ptr(lookupFromVoxel));
             const glm::mat3 worldGradientFromTexture = glm::mat3(glm::transpose(
                 glm::dmat3(glm::dmat4(clipTextureFromVoxel) * volumeGrid.voxelFromWorld())));
             glProgramUniformMatrix3fv(program,
@@ -461,16 +482,20 @@ void ClipRenderer::bind(GLuint program, const io::Grid& volumeGrid) const
                                       GL_FALSE, glm::value_ptr(worldGradientFromTexture));
             glBindTextureUnit(GLuint(4 + i), gpu_[u].volume.id());
             if (gpu_[u].normals) glBindTextureUnit(GLuint(9 + i), gpu_[u].normals.id());
+            // The normal field from the lookup coordinates (binary objects' lookups are the clip
+            // volume's own).
             glProgramUniform3fv(program, location(program, "clipNormalScale" + index), 1,
                                 glm::value_ptr(gpu_[u].normalScale));
             glProgramUniform3fv(program, location(program, "clipNormalOffset" + index), 1,
                                 glm::value_ptr(gpu_[u].normalOffset));
             glProgramUniform1f(program, location(program, "clipSafeTPerValue" + index),
                                float(safeTPerValue(object, volumeGrid)));
+            const glm::vec3 insideLow = g.insideLow * g.volumeScale + g.volumeOffset;
+            const glm::vec3 insideHigh = g.insideHigh * g.volumeScale + g.volumeOffset;
             glProgramUniform3fv(program, location(program, "clipInsideLow" + index), 1,
-                                glm::value_ptr(gpu_[u].insideLow));
+                                glm::value_ptr(insideLow));
             glProgramUniform3fv(program, location(program, "clipInsideHigh" + index), 1,
-                                glm::value_ptr(gpu_[u].insideHigh));
+                                glm::value_ptr(insideHigh));
         }
     }
     if (layers_) glBindTextureUnit(3, layers_.id());
@@ -487,9 +512,8 @@ std::size_t ClipRenderer::gpuBytes() const
     for (const ClipObject& object : clips_.objects) {
         if (object.mesh)
             bytes += object.mesh->positions.size() * 12 + object.mesh->triangles.size() * 12;
-        if (object.volume) bytes += object.volume->values.size();
     }
-    for (const GpuObject& gpu : gpu_) bytes += gpu.normalBytes;
+    for (const GpuObject& gpu : gpu_) bytes += gpu.volumeBytes;
     return bytes;
 }
 

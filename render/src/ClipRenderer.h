@@ -54,10 +54,12 @@ private:
         gl::Texture volume;
         glm::vec3 insideLow{1.0f};   // texture coordinates of the clip volume's inside box
         glm::vec3 insideHigh{0.0f};
-        gl::Texture normals; // the clip-surface normals (ClipNormalField), with surface shading
+        glm::vec3 volumeScale{1.0f}; // lookup coordinates from the clip volume's texture's
+        glm::vec3 volumeOffset{0.0f};
+        gl::Texture normals; // binary objects with surface shading: the ClipNormalField
         glm::vec3 normalScale{1.0f};
         glm::vec3 normalOffset{0.0f};
-        std::size_t normalBytes = 0;
+        std::size_t volumeBytes = 0;
         std::unique_ptr<RayMeshIntersector> intersector;
         glm::dvec3 boxLow{0.0}; // the mesh's bounding box, object space
         glm::dvec3 boxHigh{0.0};

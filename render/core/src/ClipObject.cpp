@@ -110,7 +110,7 @@ ClipNormalField clipNormalField(const ClipVolume& volume)
     field.dims = last - field.first + 1;
     field.scale = glm::vec3(dims) / glm::vec3(field.dims);
     field.offset = -glm::vec3(field.first) / glm::vec3(field.dims);
-    field.normals.resize(std::size_t(field.dims.x) * field.dims.y * field.dims.z);
+    field.texels.resize(std::size_t(field.dims.x) * field.dims.y * field.dims.z);
     const glm::vec3 h = 1.5f / glm::vec3(dims);
     std::size_t n = 0;
     for (int z = 0; z < field.dims.z; ++z)
@@ -126,7 +126,10 @@ ClipNormalField clipNormalField(const ClipVolume& volume)
                 }
                 const float length = glm::length(gradient);
                 const glm::vec3 unit = length > 0.0f ? gradient / length : glm::vec3(0.0f);
-                field.normals[n++] = glm::i8vec4(glm::i8vec3(glm::round(unit * 127.0f)), 0);
+                const glm::ivec3 voxel = field.first + glm::ivec3(x, y, z);
+                field.texels[n++] = glm::u8vec4(
+                    volume.values[volume.grid.index(voxel.x, voxel.y, voxel.z)],
+                    glm::u8vec3(glm::round((0.5f + 0.5f * unit) * 255.0f)));
             }
     return field;
 }
@@ -143,12 +146,11 @@ glm::vec3 clipNormalAt(const ClipNormalField& field, const glm::vec3& clipCoordi
         const glm::ivec3 index = glm::clamp(glm::ivec3(base) + offset, glm::ivec3(0), dims - 1);
         const float weight = (offset.x ? w.x : 1.0f - w.x) * (offset.y ? w.y : 1.0f - w.y) *
                              (offset.z ? w.z : 1.0f - w.z);
-        const glm::i8vec4 texel =
-            field.normals[(std::size_t(index.z) * dims.y + index.y) * dims.x + index.x];
-        // GL's signed normalized conversion: max(c / 127, -1).
-        value += weight * glm::max(glm::vec3(texel) / 127.0f, glm::vec3(-1.0f));
+        const glm::u8vec4 texel =
+            field.texels[(std::size_t(index.z) * dims.y + index.y) * dims.x + index.x];
+        value += weight * glm::vec3(texel.g, texel.b, texel.a) / 255.0f;
     }
-    return value;
+    return value * 2.0f - 1.0f;
 }
 
 glm::dmat4 transformAboutCentre(const glm::dvec3& centreWorld, const glm::dvec3& translateMm,

@@ -60,24 +60,24 @@ void clipVolumeInsideBox(const ClipVolume& volume, glm::vec3& low, glm::vec3& hi
 /// or GL_LINEAR, with a zero border (outside the volume is outside the object).
 float clipVolumeAt(const ClipVolume& volume, const glm::vec3& coordinate, bool nearest);
 
-/// The clip-surface normals of a clip volume, for clip-surface shading: the gradient of its
-/// trilinear interpolant by central differences 1.5 voxels to each side (wide enough to smooth
-/// the steps of a binary volume), at the voxel centres of its inside box and a margin, unit
-/// length in texture space, as signed normalized bytes (GL_RGBA8_SNORM). Sampled trilinearly,
-/// clamped to the edge: one lookup where a ray enters a visible stretch instead of six.
+/// A clip volume's inside box (and a margin) with its clip-surface normals, for clip-surface
+/// shading and as the distance technique's texture: per voxel the value (r) and the gradient of
+/// the trilinear interpolant by central differences 1.5 voxels to each side (wide enough to
+/// smooth the steps of a binary volume), unit length in texture space, as g, b, a = 0.5 + 0.5 n
+/// (GL_RGBA8). Sampled trilinearly: one lookup where a ray enters a visible stretch, not six.
 struct ClipNormalField {
     glm::ivec3 first{0}; ///< the clip volume voxel of texel 0
     glm::ivec3 dims{0};
-    std::vector<glm::i8vec4> normals;
+    std::vector<glm::u8vec4> texels;
     /// Texture coordinate of the field from the clip volume's: coordinate * scale + offset.
     glm::vec3 scale{1.0f};
     glm::vec3 offset{0.0f};
-    bool empty() const { return normals.empty(); }
+    bool empty() const { return texels.empty(); }
 };
 ClipNormalField clipNormalField(const ClipVolume& volume);
 
 /// The field's gradient (texture space of the clip volume) at a clip volume texture coordinate,
-/// as the GPU's GL_LINEAR lookup of the GL_RGBA8_SNORM texture computes it.
+/// as the GPU's GL_LINEAR lookup (clamped to the edge) decodes it.
 glm::vec3 clipNormalAt(const ClipNormalField& field, const glm::vec3& clipCoordinate);
 
 /// One clip object: its geometry at identity transform (a closed mesh in world mm for the depth
