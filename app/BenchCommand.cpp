@@ -177,6 +177,17 @@ CommandRunner addBenchCommand(CLI::App& root)
         if (!options->json.empty()) checkOutputPath(options->json, {".json"}, "--json");
         if (options->vsVtk && options->noVtk) throw Error("--vs-vtk and --no-vtk exclude each other");
         if (options->segmentation) return runSegmentationBench(options->json);
+        for (const std::string& row : options->clipRows) {
+            bool known = false;
+            for (const char* technique :
+                 {"depth-single", "depth-pair", "depth-peel", "voxel-binary", "voxel-distance"})
+                for (const char* mode : {"probe", "cut"})
+                    known = known || row == std::string(technique) + "-" + mode;
+            if (!known)
+                throw Error("--clip-rows " + row + ": not a clip row (TECHNIQUE-probe or "
+                            "TECHNIQUE-cut, e.g. voxel-binary-cut)");
+        }
+        if (!options->clipRows.empty() && !options->clip) throw Error("--clip-rows needs --clip");
         const auto loadStart = Clock::now();
         // The tags are a row of their own (against the same render without them).
         SceneOptions sceneOptions = options->scene;

@@ -73,8 +73,15 @@ void addClipOptions(CLI::App& command, ClipOptions& options)
                        "union|intersection|difference: how each further clip object joins the "
                        "region (CSG; default union)")
         ->check(CLI::IsMember({"union", "intersection", "difference"}));
-    command.add_option("--clip-technique", options.technique,
-                       "depth-single|depth-pair|depth-peel|voxel-binary|voxel-distance")
+    command
+        .add_option_function<std::string>(
+            "--clip-technique",
+            [&options](const std::string& name) {
+                options.technique = name;
+                for (ClipObjectOptions& object : options.objects) object.technique.clear();
+            },
+            "depth-single|depth-pair|depth-peel|voxel-binary|voxel-distance (for every clip "
+            "object, a preset's too)")
         ->check(CLI::IsMember({"depth-single", "depth-pair", "depth-peel", "voxel-binary",
                                "voxel-distance"}));
     command.add_option("--clip-mode", options.mode, "probe keeps the inside, cut removes it")
@@ -107,7 +114,12 @@ void addClipOptions(CLI::App& command, ClipOptions& options)
 
 std::vector<ClipObjectOptions> ClipOptions::objectList() const
 {
-    if (!anyFlagObjects()) return objects;
+    if (!anyFlagObjects()) {
+        if (!operations.empty())
+            throw Error("--clip-op needs --clip-labels, --clip-mesh or --clip-shape (a preset's clip "
+                        "objects carry their own operations)");
+        return objects;
+    }
     std::vector<ClipObjectOptions> list;
     if (!clipLabels.empty()) list.push_back({clipLabels, "", "", "union", ""});
     for (const std::string& path : clipMeshes) list.push_back({"", path, "", "union", ""});

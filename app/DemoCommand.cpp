@@ -90,14 +90,15 @@ int renderDemoPictures(const std::filesystem::path& folder)
     return 0;
 }
 
-/// The scene the viewer opens on: a shipped preset with the demo data, else the phantom.
-Scene demoScene()
+/// The scene options the viewer opens on: a shipped preset with the demo data, else the
+/// phantom's defaults.
+SceneOptions demoSceneOptions()
 {
     SceneOptions options;
     const std::vector<std::string> names = shippedPresetNames();
     const bool shipped = std::find(names.begin(), names.end(), kViewerPreset) != names.end();
     if (!demoVolumePath().empty() && shipped) applyPreset(findPreset(kViewerPreset), options);
-    return loadScene(options);
+    return options;
 }
 
 } // namespace
@@ -114,7 +115,11 @@ CommandRunner addDemoCommand(CLI::App& root)
     command->add_option("--output", options->output, "folder for the pictures (default out)");
     command->add_flag("--headless", options->headless, "render the pictures even with a display");
     return [options] {
-        if (displayAvailable() && !options->headless) return runViewer(demoScene(), {});
+        if (displayAvailable() && !options->headless) {
+            ViewerOptions viewer;
+            viewer.sceneOptions = demoSceneOptions();
+            return runViewer(loadScene(*viewer.sceneOptions), viewer);
+        }
         return renderDemoPictures(options->output);
     };
 }

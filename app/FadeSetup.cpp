@@ -30,7 +30,13 @@ render::FadeField buildFadeField(const FadeOptions& options, const std::string& 
                                  const io::Volume& volume)
 {
     render::FadeField fade;
-    if (options.labels.empty()) return fade;
+    if (options.labels.empty()) {
+        const FadeOptions defaults;
+        if (options.widthMm != defaults.widthMm || options.context != defaults.context ||
+            options.resolution != defaults.resolution)
+            throw Error("--fade-width, --fade-context and --fade-resolution need --fade-labels");
+        return fade;
+    }
     if (labelsPath.empty()) throw Error("--fade-labels needs --labels FILE");
     const io::LabelMap labels = io::readLabelMap(labelsPath);
     const auto ids = segmentation::parseLabelIds(options.labels, "--fade-labels");

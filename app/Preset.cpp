@@ -162,8 +162,9 @@ public:
             candidates.push_back(file_.parent_path() / given);
             for (const fs::path& folder : dataFolders()) candidates.push_back(folder / given);
         }
+        std::error_code error;
         for (const fs::path& candidate : candidates)
-            if (fs::is_regular_file(candidate)) return candidate.lexically_normal().string();
+            if (fs::is_regular_file(candidate, error)) return candidate.lexically_normal().string();
         std::string looked;
         for (const fs::path& candidate : candidates)
             looked += (looked.empty() ? "" : ", ") + candidate.lexically_normal().string();
@@ -221,6 +222,8 @@ TfChoice readTransferFunction(Reader r)
         if (r.has("mode")) r.fail("mode", "only with points (a preset has its own mode)");
         if (r.has("preset")) tf.preset = r.choice("preset", render::transferFunctionPresetNames());
     }
+    for (const char* key : {"window", "level"})
+        if (tf.custom && r.has(key)) r.fail(key, "only with a preset (points are in scanner units)");
     if (r.has("window")) tf.window = r.number("window", 1e-9, 1e30);
     if (r.has("level")) tf.level = r.number("level", -1e30, 1e30);
     r.finish();
@@ -294,6 +297,11 @@ void readClip(Reader r, ClipOptions& clip)
     if (r.has("overlay_opacity")) clip.overlayOpacity = float(r.number("overlay_opacity", 0.01, 1.0));
     if (r.has("resolution")) clip.resolution = r.integer("resolution", 0, 1024);
     if (r.has("peel_layers")) clip.peelLayers = r.integer("peel_layers", 2, 64);
+    if (r.has("decimate")) {
+        clip.decimate = r.number("decimate", 0.0, 1.0);
+        if (clip.decimate > 0.0 && clip.decimate < 0.001)
+            r.fail("decimate", "0 (automatic) or a fraction of the triangles, 0.001 .. 1");
+    }
     r.finish();
 }
 
@@ -377,7 +385,8 @@ std::vector<std::string> shippedPresetNames()
 {
     for (const fs::path& folder : presetFolders()) {
         std::vector<std::string> names;
-        for (const auto& entry : fs::directory_iterator(folder))
+        std::error_code error;
+        for (const auto& entry : fs::directory_iterator(folder, error))
             if (entry.is_regular_file() && entry.path().extension() == ".json")
                 names.push_back(entry.path().stem().string());
         if (!names.empty()) {
@@ -390,12 +399,14 @@ std::vector<std::string> shippedPresetNames()
 
 fs::path findPreset(const std::string& fileOrName)
 {
-    if (fs::is_regular_file(fileOrName)) return fileOrName;
+    std::error_code error;
+    if (fs::is_regular_file(fileOrName, error)) return fileOrName;
     const bool isName = fileOrName.find('/') == std::string::npos &&
                         fs::path(fileOrName).extension() != ".json" && !fileOrName.empty();
     if (isName)
         for (const fs::path& folder : presetFolders())
-            if (fs::is_regular_file(folder / (fileOrName + ".json"))) return folder / (fileOrName + ".json");
+            if (fs::is_regular_file(folder / (fileOrName + ".json"), error))
+                return folder / (fileOrName + ".json");
     std::string names;
     for (const std::string& name : shippedPresetNames()) names += (names.empty() ? "" : ", ") + name;
     throw Error("--preset " + fileOrName + ": no such file" +
@@ -410,7 +421,7 @@ void applyPreset(const fs::path& file, SceneOptions& options)
     json root;
     try {
         root = json::parse(in);
-    } catch (const json::parse_error& e) {
+    } catch (const json::exception& e) { // parse errors, and numbers out of range (1e999)
         throw Error(file.string() + ": not valid JSON (" + e.what() + ")");
     }
     Reader r(root, "", file);
@@ -512,6 +523,7 @@ json presetFromOptions(const SceneOptions& options, const fs::path& presetFile)
             {"overlay_opacity", clip.overlayOpacity},
             {"resolution", clip.resolution},
             {"peel_layers", clip.peelLayers},
+            {"decimate", clip.decimate},
         };
     }
     const TagOptions& tags = options.tags;

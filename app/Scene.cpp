@@ -22,7 +22,14 @@ void addSceneOptions(CLI::App& command, SceneOptions& options)
         "besides it override its values");
     command.add_option("--volume", options.volumePath,
                        "MR volume (NIfTI, NRRD, MetaImage); default: the demo volume");
-    command.add_option("--tf", options.tf.preset, "transfer function preset")
+    command
+        .add_option_function<std::string>(
+            "--tf",
+            [&options](const std::string& name) {
+                options.tf.preset = name;
+                options.tf.custom.reset(); // over a preset's control points too
+            },
+            "transfer function preset")
         ->check(CLI::IsMember(render::transferFunctionPresetNames()));
     command.add_option("--window", options.tf.window, "intensity window width, scanner units")
         ->check(CLI::PositiveNumber);
@@ -136,6 +143,9 @@ Scene loadScene(const SceneOptions& options)
         const double level = options.tf.level.value_or(0.5 * (scene.window.low + scene.window.high));
         scene.window = render::Window::fromWidthLevel(width, level);
     }
+    if (options.tf.custom && (options.tf.window || options.tf.level))
+        throw Error("--window/--level: the preset's transfer function has control points in "
+                    "scanner units; give --tf NAME too to lay a preset over a window");
     scene.tf = options.tf.resolve(scene.window, "--tf");
     scene.camera = render::OrbitCamera::framing(scene.volume.grid);
     scene.camera.azimuthDeg = options.azimuthDeg;

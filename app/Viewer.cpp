@@ -9,6 +9,7 @@
 #include <GLFW/glfw3.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <string>
 
@@ -89,7 +90,10 @@ std::filesystem::path nextFreePath(const std::string& stem, const std::string& e
 void savePreset(SceneOptions options, const render::OrbitCamera& camera,
                 const std::filesystem::path& path)
 {
-    options.azimuthDeg = camera.azimuthDeg;
+    // Dragging turns the azimuth without bound: saved in (-180, 180].
+    options.azimuthDeg = 180.0 - std::fmod(180.0 - camera.azimuthDeg, 360.0);
+    if (options.azimuthDeg <= -180.0) options.azimuthDeg += 360.0;
+    if (options.azimuthDeg > 180.0) options.azimuthDeg -= 360.0;
     options.elevationDeg = camera.elevationDeg;
     options.zoom = camera.zoom;
     writeJsonFile(path, presetFromOptions(options, path));
@@ -141,9 +145,14 @@ int runViewer(Scene scene, const ViewerOptions& options)
             }
         }
         if (state.presetRequested) {
-            if (options.sceneOptions)
-                savePreset(*options.sceneOptions, state.camera, nextFreePath("volclip-preset-", ".json"));
             state.presetRequested = false;
+            try {
+                if (options.sceneOptions)
+                    savePreset(*options.sceneOptions, state.camera,
+                               nextFreePath("volclip-preset-", ".json"));
+            } catch (const Error& e) { // the viewer goes on
+                std::fprintf(stderr, "volclip: warning: %s\n", e.what());
+            }
         }
         if (options.maxFrames > 0 && frames >= options.maxFrames) break;
         if (options.maxFrames > 0)

@@ -48,6 +48,9 @@ int main(int argc, char** argv)
     } catch (const volclip::Error& e) { // from a --preset callback
         std::cerr << "volclip: " << e.what() << '\n';
         return 2;
+    } catch (const std::exception& e) {
+        std::cerr << "volclip: internal error: " << e.what() << '\n';
+        return 1;
     }
     try {
         for (auto& [command, run] : commands)

@@ -135,8 +135,9 @@ void ClipRenderer::setClipSet(const ClipSet& clips)
             const ClipNormalField field = distance || clips.surfaceShadingVoxels > 0.0f
                                               ? clipNormalField(volume)
                                               : ClipNormalField{};
+            // Outside the texture: outside the clip object, with no normal (0.5 decodes to 0).
             const auto upload = [](gl::Texture& texture, glm::ivec3 dims, GLenum format,
-                                   GLenum pixelFormat, const void* data, GLint filter, GLenum wrap) {
+                                   GLenum pixelFormat, const void* data, GLint filter) {
                 texture = gl::createTexture(GL_TEXTURE_3D);
                 glTextureStorage3D(texture.id(), 1, format, dims.x, dims.y, dims.z);
                 glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
@@ -144,35 +145,30 @@ void ClipRenderer::setClipSet(const ClipSet& clips)
                                     GL_UNSIGNED_BYTE, data);
                 glTextureParameteri(texture.id(), GL_TEXTURE_MIN_FILTER, filter);
                 glTextureParameteri(texture.id(), GL_TEXTURE_MAG_FILTER, filter);
-                // Outside the clip volume's box is outside the clip object.
-                const float border[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+                const float border[4] = {0.0f, 0.5f, 0.5f, 0.5f};
                 glTextureParameterfv(texture.id(), GL_TEXTURE_BORDER_COLOR, border);
                 for (GLenum axis : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
-                    glTextureParameteri(texture.id(), axis, GLint(wrap));
+                    glTextureParameteri(texture.id(), axis, GL_CLAMP_TO_BORDER);
             };
             if (distance) {
                 // §6 distance volume, trilinear: only its inside box, each texel with its normal
                 // (clip.glsl), so the lookups that find a visible stretch bring its normal along.
                 if (!field.empty()) {
-                    upload(gpu.volume, field.dims, GL_RGBA8, GL_RGBA, field.texels.data(), GL_LINEAR,
-                           GL_CLAMP_TO_BORDER);
+                    upload(gpu.volume, field.dims, GL_RGBA8, GL_RGBA, field.texels.data(), GL_LINEAR);
                     gpu.volumeScale = field.scale;
                     gpu.volumeOffset = field.offset;
                     gpu.volumeBytes = field.texels.size() * 4;
                 } else { // nothing inside: a texel of outside
                     const glm::u8vec4 outside(0);
-                    upload(gpu.volume, glm::ivec3(1), GL_RGBA8, GL_RGBA, &outside, GL_LINEAR,
-                           GL_CLAMP_TO_BORDER);
+                    upload(gpu.volume, glm::ivec3(1), GL_RGBA8, GL_RGBA, &outside, GL_LINEAR);
                     gpu.volumeBytes = 4;
                 }
             } else {
                 // §6 binary volume, nearest; its normals from the normal field.
-                upload(gpu.volume, volume.grid.dims, GL_R8, GL_RED, volume.values.data(), GL_NEAREST,
-                       GL_CLAMP_TO_BORDER);
+                upload(gpu.volume, volume.grid.dims, GL_R8, GL_RED, volume.values.data(), GL_NEAREST);
                 gpu.volumeBytes = volume.values.size();
                 if (!field.empty()) {
-                    upload(gpu.normals, field.dims, GL_RGBA8, GL_RGBA, field.texels.data(), GL_LINEAR,
-                           GL_CLAMP_TO_EDGE);
+                    upload(gpu.normals, field.dims, GL_RGBA8, GL_RGBA, field.texels.data(), GL_LINEAR);
                     gpu.normalScale = field.scale;
                     gpu.normalOffset = field.offset;
                     gpu.volumeBytes += field.texels.size() * 4;

@@ -521,6 +521,20 @@ TEST(CliTest, InvalidPresetsAreExit2NamingTheKey)
     expectRejected(R"({"volclip_preset": 1, "transfer_function": {"points": [{"value": 5, "opacity": 0.1}, {"value": 1, "opacity": 0.2}]}})",
                    "transfer_function.points[1]: values must increase");
     expectRejected("{\"volclip_preset\": 1,", "not valid JSON");
+    expectRejected(R"({"volclip_preset": 1, "render": {"step": 1e999}})", "not valid JSON");
+    expectRejected(R"({"volclip_preset": 1, "transfer_function": {"points": [{"value": 5, "opacity": 0.1}], "window": 9}})",
+                   "transfer_function.window: only with a preset");
+    // Flags that do not fit the preset's scene are errors too, not silently dropped.
+    writeText(dir / "points.json",
+              R"({"volclip_preset": 1, "transfer_function": {"points": [{"value": 5, "opacity": 0.1}]},
+                  "clip": {"objects": [{"shape": "sphere:0,0,0,20"}]}})");
+    expectCleanError(runVolclip(dir, "render --preset points.json --window 50 --output t.png"), "--window");
+    expectCleanError(runVolclip(dir, "render --preset points.json --clip-op union --output t.png"), "--clip-op");
+    expectCleanError(runVolclip(dir, "render --fade-width 5 --output t.png"), "--fade-labels");
+    expectCleanError(runVolclip(dir, "bench --clip --clip-rows voxel-cut"), "--clip-rows voxel-cut");
+    EXPECT_FALSE(fs::exists(dir / "t.png"));
+    // --tf NAME replaces the preset's control points.
+    ASSERT_EQ(runVolclip(dir, "render --preset points.json --tf mip --size 32x32 --output mip.png").exitCode, 0);
     expectCleanError(runVolclip(dir, "render --preset no-such-preset --output t.png"), "shipped:");
 }
 

@@ -121,8 +121,10 @@ ClipNormalField clipNormalField(const ClipVolume& volume)
                 for (int axis = 0; axis < 3; ++axis) {
                     glm::vec3 step(0.0f);
                     step[axis] = h[axis];
-                    gradient[axis] = clipVolumeAt(volume, centre + step, false) -
-                                     clipVolumeAt(volume, centre - step, false);
+                    // Per texture coordinate (over 2 h, up to the common factor 3): the gradient
+                    // that clipWorldGradientFromTexture turns into world space.
+                    gradient[axis] = float(dims[axis]) * (clipVolumeAt(volume, centre + step, false) -
+                                                          clipVolumeAt(volume, centre - step, false));
                 }
                 const float length = glm::length(gradient);
                 const glm::vec3 unit = length > 0.0f ? gradient / length : glm::vec3(0.0f);
@@ -143,9 +145,14 @@ glm::vec3 clipNormalAt(const ClipNormalField& field, const glm::vec3& clipCoordi
     glm::vec3 value(0.0f);
     for (int corner = 0; corner < 8; ++corner) {
         const glm::ivec3 offset{corner & 1, (corner >> 1) & 1, (corner >> 2) & 1};
-        const glm::ivec3 index = glm::clamp(glm::ivec3(base) + offset, glm::ivec3(0), dims - 1);
+        const glm::ivec3 index = glm::ivec3(base) + offset;
         const float weight = (offset.x ? w.x : 1.0f - w.x) * (offset.y ? w.y : 1.0f - w.y) *
                              (offset.z ? w.z : 1.0f - w.z);
+        // GL_CLAMP_TO_BORDER with a border of 0.5: no normal outside the field.
+        if (glm::any(glm::lessThan(index, glm::ivec3(0))) || glm::any(glm::greaterThanEqual(index, dims))) {
+            value += weight * glm::vec3(0.5f);
+            continue;
+        }
         const glm::u8vec4 texel =
             field.texels[(std::size_t(index.z) * dims.y + index.y) * dims.x + index.x];
         value += weight * glm::vec3(texel.g, texel.b, texel.a) / 255.0f;

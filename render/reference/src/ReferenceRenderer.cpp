@@ -181,15 +181,14 @@ public:
     }
 
     /// As the GPU's enteredSurfaceNormal: the latest crossing after tBefore, else the gradient
-    /// of the voxel object whose box holds tBefore or t; zero when there is none.
+    /// of the voxel object whose box holds t; zero when there is none.
     glm::vec3 enteredSurfaceNormal(float tBefore, float t, const glm::vec3& voxel) const
     {
         if (lastT_ > tBefore) return lastNormal_;
         for (std::size_t i = 0; i < objects_.size(); ++i) {
             const State& s = state_[i];
             if (objects_[i].exact) continue;
-            const bool holds = (t >= s.boxIn && t < s.boxOut) || (tBefore >= s.boxIn && tBefore < s.boxOut);
-            if (holds) return volumeNormal(i, voxel);
+            if (t >= s.boxIn && t < s.boxOut) return volumeNormal(i, voxel);
         }
         return glm::vec3(0.0f);
     }

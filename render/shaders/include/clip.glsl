@@ -181,15 +181,14 @@ vec3 clipVolumeNormal(int i, vec3 voxel)
 
 // The normal of the clip surface a ray came through into a visible stretch starting at t,
 // after invisible samples up to tBefore: a depth object's crossing in between, else the voxel
-// object whose box holds t or tBefore.
+// object whose box holds t (its normal at t: scanned along for distance objects, which is
+// fresh only there; a sample past the box is a voxel or more behind the surface).
 vec3 enteredSurfaceNormal(ClipState state, float tBefore, float t, vec3 voxel)
 {
     if (state.lastT > tBefore) return state.lastNormal;
 #ifdef CLIP_ANY_VOXEL
     for (int i = 0; i < CLIP_COUNT; ++i)
-        if (isVoxelObject(i) &&
-            ((t >= state.boxIn[i] && t < state.boxOut[i]) ||
-             (tBefore >= state.boxIn[i] && tBefore < state.boxOut[i])))
+        if (isVoxelObject(i) && t >= state.boxIn[i] && t < state.boxOut[i])
             return clipTechnique[i] == CLIP_VOXEL_DISTANCE
                        ? clipWorldGradientFromTexture[i] * state.scanNormal[i]
                        : clipVolumeNormal(i, voxel);

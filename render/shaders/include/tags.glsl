@@ -27,7 +27,8 @@ uint sampleTag(vec3 voxel)
     // reads all 8.
     const uvec4 pairs = textureGather(tagTexture, vec3(centre, float(clamp(base.z, 0, last.z))));
     const uvec4 near = pairs & 0xFFu;
-    const uvec4 far = pairs >> 8u;
+    // Below the first slice both clamp to it (the texel's second tag is the next slice's).
+    const uvec4 far = base.z < 0 ? near : pairs >> 8u;
 #else
     const uvec4 near = textureGather(tagTexture, vec3(centre, float(clamp(base.z, 0, last.z))));
     const uvec4 far = textureGather(tagTexture, vec3(centre, float(clamp(base.z + 1, 0, last.z))));

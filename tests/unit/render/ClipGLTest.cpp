@@ -329,6 +329,25 @@ TEST_F(ClipGLTest, VoxelClipSurfaceNormalsAreSmooth)
         // surface itself.
         EXPECT_LT(lit, technique == ClipTechnique::VoxelBinary ? 20.0 : 6.0);
     }
+    // A clip grid of other voxel counts per axis (and voxels that are not cubes) over the same
+    // box: the normals must not lean towards the axes with fewer voxels.
+    io::Grid skewed = volume_.grid;
+    skewed.dims = {40, 64, 24};
+    const glm::dvec4 corner = volume_.grid.worldFromVoxel * glm::dvec4(-0.5, -0.5, -0.5, 1.0);
+    for (int axis = 0; axis < 3; ++axis)
+        skewed.worldFromVoxel[axis] *= double(volume_.grid.dims[axis]) / skewed.dims[axis];
+    skewed.worldFromVoxel[3] = glm::dvec4(0.0, 0.0, 0.0, 1.0);
+    skewed.worldFromVoxel[3] = corner - skewed.worldFromVoxel * glm::dvec4(-0.5, -0.5, -0.5, 0.0);
+    const double band = 4.0 * std::max({skewed.spacingMm().x, skewed.spacingMm().y, skewed.spacingMm().z});
+    const auto field = segmentation::clipFieldFrom(segmentation::distanceFromShape(sphere_, skewed, float(band)),
+                                                   segmentation::ClipFieldKind::Distance);
+    ClipSet clips = single(ClipTechnique::VoxelDistance, ClipMode::Cut, sphereMesh,
+                           std::make_shared<ClipVolume>(ClipVolume{field.grid, field.values, true, field.bandMm}));
+    const double lit = faceError(render(clips));
+    std::cout << "[ shading  ] voxel-distance on a 40 x 64 x 24 clip grid: " << lit << " levels\n";
+    EXPECT_LT(lit, 8.0); // coarser on two axes than the 64^3 grid above
+    VOLCLIP_EXPECT_IMAGES_CLOSE("voxel-distance-skewed-grid", render(clips), reference::renderReference(
+        flat, tf_, camera_, settings_, clips), 35.0);
 }
 
 TEST_F(ClipGLTest, OverlayDrawsTheClipMeshTranslucently)

@@ -102,17 +102,72 @@ TEST_F(TagGLTest, SmoothVoteMatchesTheReferenceWithFewAndManyTags)
     smooth.tags = std::make_shared<io::LabelMap>(phantom_.labels);
     EXPECT_LT(compareImages(few, gpu({}, smooth), 8).psnrDb, 30.0); // the noise shows
     VOLCLIP_EXPECT_IMAGES_CLOSE("tags-vote-9", few, reference({}, tags_), 35.0);
-    // The same picture with 300 tags, 291 of them unused: more than 255 tags take the texture
-    // layout with one tag per texel and two gathers (RayCaster.cpp, tags.glsl).
-    TagSet many = tags_;
-    auto spread = std::make_shared<io::LabelMap>(*noisy);
-    for (std::uint16_t& tag : spread->labels) tag = std::uint16_t(tag * 33);
-    many.tags = spread;
-    many.styles.assign(300, TagStyle{});
-    for (int label = 1; label <= 9; ++label) many.styles[std::size_t(label * 33 - 1)] = tags_.styles[std::size_t(label - 1)];
-    const io::Image manyImage = gpu({}, many);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-vote-300", manyImage, reference({}, many), 35.0);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-vote-9-vs-300", manyImage, few, 45.0);
+    // The same picture with 200 and 300 tags, most of them unused: up to 255 tags take the
+    // texture layout with two slices per texel, more than that one tag per texel and two
+    // gathers (RayCaster.cpp, tags.glsl).
+    for (const int count : {200, 300}) {
+        const int spacing = count / 9;
+        TagSet many = tags_;
+        auto spread = std::make_shared<io::LabelMap>(*noisy);
+        for (std::uint16_t& tag : spread->labels) tag = std::uint16_t(tag * spacing);
+        many.tags = spread;
+        many.styles.assign(std::size_t(count), TagStyle{});
+        for (int label = 1; label <= 9; ++label)
+            many.styles[std::size_t(label * spacing - 1)] = tags_.styles[std::size_t(label - 1)];
+        const io::Image manyImage = gpu({}, many);
+        const std::string name = "tags-vote-" + std::to_string(count);
+        VOLCLIP_EXPECT_IMAGES_CLOSE(name, manyImage, reference({}, many), 35.0);
+        VOLCLIP_EXPECT_IMAGES_CLOSE(name + "-vs-9", manyImage, few, 45.0);
+    }
+}
+
+TEST_F(TagGLTest, SmoothTagsBelowTheFirstSliceClampToIt)
+{
+    // Samples in the half voxel below slice 0 clamp to it (Tags.cpp tagAt): the texel's second
+    // tag, slice 1's, must not take part. An opaque block seen from below: slice 0 red, the
+    // rest green, so the picture is the colour of the samples in that half voxel.
+    io::Volume block;
+    block.grid.dims = {16, 16, 16};
+    block.stored.assign(16 * 16 * 16, 40000);
+    block.minValue = block.maxValue = 40000;
+    TransferFunction opaque;
+    opaque.points = {{0.0, {1, 1, 1}, 0.0}, {1000.0, {1, 1, 1}, 0.9}};
+    TagSet tags;
+    auto map = std::make_shared<io::LabelMap>(io::LabelMap{block.grid, std::vector<std::uint16_t>(block.stored.size(), 2)});
+    for (int y = 0; y < 16; ++y)
+        for (int x = 0; x < 16; ++x) map->labels[block.grid.index(x, y, 0)] = 1;
+    tags.tags = map;
+    tags.styles.resize(2);
+    tags.styles[0].colour = {1.0f, 0.0f, 0.0f};
+    tags.styles[1].colour = {0.0f, 1.0f, 0.0f};
+    render::OrbitCamera below = render::OrbitCamera::framing(block.grid);
+    below.elevationDeg = -89.0;
+    settings_.shading = false;
+    render::RayCaster rayCaster(block);
+    rayCaster.setTransferFunction(opaque);
+    rayCaster.setTagSet(tags);
+    const io::Image image = rayCaster.render(below, settings_);
+    const io::Image expected = reference::renderReference(block, opaque, below, settings_, {}, tags);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-first-slice", image, expected, 35.0);
+    const std::uint8_t* centre = image.pixel(settings_.size.x / 2, settings_.size.y / 2);
+    EXPECT_GT(int(centre[0]), 2 * int(centre[1])); // red: slice 0 seen first
+}
+
+TEST_F(TagGLTest, ATransferFunctionChangedAfterTheTagsTakesEffect)
+{
+    // The blocks' occupancy with tags comes from the tags each block holds: a new transfer
+    // function must update it, else blocks it makes visible stay skipped.
+    render::RayCaster rayCaster(volume_);
+    rayCaster.setTransferFunction(tf_);
+    rayCaster.setTagSet(tags_);
+    rayCaster.render(camera_, settings_);
+    const TransferFunction other =
+        transferFunctionPreset("mr-translucent", {volume_.minValue, volume_.maxValue});
+    rayCaster.setTransferFunction(other);
+    const io::Image changed = rayCaster.render(camera_, settings_);
+    const io::Image expected = reference::renderReference(volume_, other, camera_, settings_, {}, tags_);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-new-tf", changed, expected, 35.0);
+    EXPECT_LT(compareImages(changed, gpu({}, tags_), 8).psnrDb, 30.0); // a different picture
 }
 
 } // namespace

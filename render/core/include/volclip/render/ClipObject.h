@@ -77,7 +77,7 @@ struct ClipNormalField {
 ClipNormalField clipNormalField(const ClipVolume& volume);
 
 /// The field's gradient (texture space of the clip volume) at a clip volume texture coordinate,
-/// as the GPU's GL_LINEAR lookup (clamped to the edge) decodes it.
+/// as the GPU's GL_LINEAR lookup decodes it (outside the field: no normal, as a border of 0.5).
 glm::vec3 clipNormalAt(const ClipNormalField& field, const glm::vec3& clipCoordinate);
 
 /// One clip object: its geometry at identity transform (a closed mesh in world mm for the depth
