@@ -55,6 +55,7 @@ endif()
 # render/gl: RAII GL objects and contexts (headless EGL, GLFW window).
 add_library(volclip_gl
     gl/src/Program.cpp
+    gl/src/Texture3D.cpp
     gl/src/HeadlessContext.cpp
     gl/src/WindowContext.cpp
 )

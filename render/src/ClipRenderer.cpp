@@ -1,6 +1,7 @@
 #include "ClipRenderer.h"
 
 #include "volclip/gl/Program.h"
+#include "volclip/gl/Texture3D.h"
 #include "volclip/io/Error.h"
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -138,17 +139,8 @@ void ClipRenderer::setClipSet(const ClipSet& clips)
             // Outside the texture: outside the clip object, with no normal (0.5 decodes to 0).
             const auto upload = [](gl::Texture& texture, glm::ivec3 dims, GLenum format,
                                    GLenum pixelFormat, const void* data, GLint filter) {
-                texture = gl::createTexture(GL_TEXTURE_3D);
-                glTextureStorage3D(texture.id(), 1, format, dims.x, dims.y, dims.z);
-                glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-                glTextureSubImage3D(texture.id(), 0, 0, 0, 0, dims.x, dims.y, dims.z, pixelFormat,
-                                    GL_UNSIGNED_BYTE, data);
-                glTextureParameteri(texture.id(), GL_TEXTURE_MIN_FILTER, filter);
-                glTextureParameteri(texture.id(), GL_TEXTURE_MAG_FILTER, filter);
-                const float border[4] = {0.0f, 0.5f, 0.5f, 0.5f};
-                glTextureParameterfv(texture.id(), GL_TEXTURE_BORDER_COLOR, border);
-                for (GLenum axis : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
-                    glTextureParameteri(texture.id(), axis, GL_CLAMP_TO_BORDER);
+                texture = gl::createTexture3D(dims, format, pixelFormat, GL_UNSIGNED_BYTE, data,
+                                              {filter, GL_CLAMP_TO_BORDER, {0.0f, 0.5f, 0.5f, 0.5f}});
             };
             if (distance) {
                 // §6 distance volume, trilinear: only its inside box, each texel with its normal

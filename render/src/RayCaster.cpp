@@ -3,6 +3,7 @@
 #include "ClipRenderer.h"
 
 #include "volclip/gl/Program.h"
+#include "volclip/gl/Texture3D.h"
 #include "volclip/io/Error.h"
 #include "volclip/render/RayGeometry.h"
 
@@ -28,15 +29,8 @@ RayCaster::RayCaster(const io::Volume& volume)
       blocks_(BlockGrid::build(volume))
 {
     const glm::ivec3 dims = volume.grid.dims;
-    volumeTexture_ = gl::createTexture(GL_TEXTURE_3D);
-    glTextureStorage3D(volumeTexture_.id(), 1, GL_R16, dims.x, dims.y, dims.z);
-    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-    glTextureSubImage3D(volumeTexture_.id(), 0, 0, 0, 0, dims.x, dims.y, dims.z, GL_RED,
-                        GL_UNSIGNED_SHORT, volume.stored.data());
-    glTextureParameteri(volumeTexture_.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-    glTextureParameteri(volumeTexture_.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-    for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
-        glTextureParameteri(volumeTexture_.id(), wrap, GL_CLAMP_TO_EDGE);
+    volumeTexture_ = gl::createTexture3D(dims, GL_R16, GL_RED, GL_UNSIGNED_SHORT,
+                                         volume.stored.data(), {GL_LINEAR, GL_CLAMP_TO_EDGE});
     gl::throwOnGlError("uploading the volume texture");
 
     transferTexture_ = gl::createTexture(GL_TEXTURE_1D);
@@ -171,15 +165,8 @@ void RayCaster::setFade(const FadeField& fade)
     if (fade.empty()) return;
     VOLCLIP_CHECK(fade.weights.size() == fade.grid.voxelCount());
     const glm::ivec3 dims = fade.grid.dims;
-    fadeTexture_ = gl::createTexture(GL_TEXTURE_3D);
-    glTextureStorage3D(fadeTexture_.id(), 1, GL_R8, dims.x, dims.y, dims.z);
-    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-    glTextureSubImage3D(fadeTexture_.id(), 0, 0, 0, 0, dims.x, dims.y, dims.z, GL_RED,
-                        GL_UNSIGNED_BYTE, fade.weights.data());
-    glTextureParameteri(fadeTexture_.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-    glTextureParameteri(fadeTexture_.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-    for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
-        glTextureParameteri(fadeTexture_.id(), wrap, GL_CLAMP_TO_EDGE);
+    fadeTexture_ = gl::createTexture3D(dims, GL_R8, GL_RED, GL_UNSIGNED_BYTE, fade.weights.data(),
+                                       {GL_LINEAR, GL_CLAMP_TO_EDGE});
     gl::throwOnGlError("uploading the fade field");
     fadeDims_ = dims;
     fadeTextureFromVoxel_ = glm::mat4(fadeTextureFromVoxel(fade, grid_));
