@@ -1,6 +1,7 @@
 #include "volclip/render/ClipObject.h"
 
 #include "volclip/io/Error.h"
+#include "volclip/render/Trilinear.h"
 
 #include <glm/gtc/matrix_transform.hpp>
 
@@ -83,17 +84,7 @@ float clipVolumeAt(const ClipVolume& volume, const glm::vec3& coordinate, bool n
     };
     const glm::vec3 u = coordinate * glm::vec3(dims);
     if (nearest) return texel(glm::ivec3(glm::floor(u)));
-    const glm::vec3 shifted = u - 0.5f;
-    const glm::vec3 base = glm::floor(shifted);
-    const glm::vec3 w = shifted - base;
-    float value = 0.0f;
-    for (int corner = 0; corner < 8; ++corner) {
-        const glm::ivec3 offset{corner & 1, (corner >> 1) & 1, (corner >> 2) & 1};
-        const float weight = (offset.x ? w.x : 1.0f - w.x) * (offset.y ? w.y : 1.0f - w.y) *
-                             (offset.z ? w.z : 1.0f - w.z);
-        value += weight * texel(glm::ivec3(base) + offset);
-    }
-    return value;
+    return trilinearAt(u - 0.5f, texel);
 }
 
 ClipNormalField clipNormalField(const ClipVolume& volume)
@@ -139,25 +130,15 @@ ClipNormalField clipNormalField(const ClipVolume& volume)
 glm::vec3 clipNormalAt(const ClipNormalField& field, const glm::vec3& clipCoordinate)
 {
     const glm::ivec3 dims = field.dims;
-    const glm::vec3 shifted = (clipCoordinate * field.scale + field.offset) * glm::vec3(dims) - 0.5f;
-    const glm::vec3 base = glm::floor(shifted);
-    const glm::vec3 w = shifted - base;
-    glm::vec3 value(0.0f);
-    for (int corner = 0; corner < 8; ++corner) {
-        const glm::ivec3 offset{corner & 1, (corner >> 1) & 1, (corner >> 2) & 1};
-        const glm::ivec3 index = glm::ivec3(base) + offset;
-        const float weight = (offset.x ? w.x : 1.0f - w.x) * (offset.y ? w.y : 1.0f - w.y) *
-                             (offset.z ? w.z : 1.0f - w.z);
+    const auto texel = [&](const glm::ivec3& index) {
         // GL_CLAMP_TO_BORDER with a border of 0.5: no normal outside the field.
-        if (glm::any(glm::lessThan(index, glm::ivec3(0))) || glm::any(glm::greaterThanEqual(index, dims))) {
-            value += weight * glm::vec3(0.5f);
-            continue;
-        }
-        const glm::u8vec4 texel =
-            field.texels[(std::size_t(index.z) * dims.y + index.y) * dims.x + index.x];
-        value += weight * glm::vec3(texel.g, texel.b, texel.a) / 255.0f;
-    }
-    return value * 2.0f - 1.0f;
+        if (glm::any(glm::lessThan(index, glm::ivec3(0))) || glm::any(glm::greaterThanEqual(index, dims)))
+            return glm::vec3(0.5f);
+        const glm::u8vec4 t = field.texels[(std::size_t(index.z) * dims.y + index.y) * dims.x + index.x];
+        return glm::vec3(t.g, t.b, t.a) / 255.0f;
+    };
+    const glm::vec3 position = (clipCoordinate * field.scale + field.offset) * glm::vec3(dims) - 0.5f;
+    return trilinearAt(position, texel) * 2.0f - 1.0f;
 }
 
 glm::dmat4 transformAboutCentre(const glm::dvec3& centreWorld, const glm::dvec3& translateMm,

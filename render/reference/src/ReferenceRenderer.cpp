@@ -3,6 +3,7 @@
 #include "volclip/io/Error.h"
 #include "volclip/render/RayGeometry.h"
 #include "volclip/render/RayMeshIntersector.h"
+#include "volclip/render/Trilinear.h"
 
 #include <glm/gtc/matrix_transform.hpp>
 
@@ -24,18 +25,11 @@ public:
 
     float operator()(const glm::vec3& voxel) const
     {
-        const glm::vec3 floorVoxel = glm::floor(voxel);
-        const glm::vec3 w = voxel - floorVoxel;
-        const glm::ivec3 base{floorVoxel};
-        float result = 0.0f;
-        for (int corner = 0; corner < 8; ++corner) {
-            const glm::ivec3 offset{corner & 1, (corner >> 1) & 1, (corner >> 2) & 1};
-            const glm::ivec3 index = glm::clamp(base + offset, glm::ivec3(0), dims_ - 1);
-            const float weight = (offset.x ? w.x : 1.0f - w.x) * (offset.y ? w.y : 1.0f - w.y) *
-                                 (offset.z ? w.z : 1.0f - w.z);
-            result += weight * float(volume_.stored[volume_.grid.index(index.x, index.y, index.z)]);
-        }
-        return result / 65535.0f;
+        const auto texel = [&](const glm::ivec3& index) { // GL_CLAMP_TO_EDGE
+            const glm::ivec3 i = glm::clamp(index, glm::ivec3(0), dims_ - 1);
+            return float(volume_.stored[volume_.grid.index(i.x, i.y, i.z)]);
+        };
+        return render::trilinearAt(voxel, texel) / 65535.0f;
     }
 
 private:
