@@ -177,13 +177,11 @@ CommandRunner addBenchCommand(CLI::App& root)
         if (!options->json.empty()) checkOutputPath(options->json, {".json"}, "--json");
         if (options->vsVtk && options->noVtk) throw Error("--vs-vtk and --no-vtk exclude each other");
         if (options->segmentation) return runSegmentationBench(options->json);
+        std::vector<std::string> clipRowNames;
+        for (const std::string& technique : render::clipTechniqueNames())
+            for (const char* mode : {"probe", "cut"}) clipRowNames.push_back(technique + "-" + mode);
         for (const std::string& row : options->clipRows) {
-            bool known = false;
-            for (const char* technique :
-                 {"depth-single", "depth-pair", "depth-peel", "voxel-binary", "voxel-distance"})
-                for (const char* mode : {"probe", "cut"})
-                    known = known || row == std::string(technique) + "-" + mode;
-            if (!known)
+            if (std::find(clipRowNames.begin(), clipRowNames.end(), row) == clipRowNames.end())
                 throw Error("--clip-rows " + row + ": not a clip row (TECHNIQUE-probe or "
                             "TECHNIQUE-cut, e.g. voxel-binary-cut)");
         }
@@ -218,10 +216,9 @@ CommandRunner addBenchCommand(CLI::App& root)
                          std::filesystem::path(options->saveFrames) / "volclip-last-frame.png");
         if (options->clip) {
             ClipOptions clip = benchClipOptions(options->scene, scene);
-            for (const char* technique :
-                 {"depth-single", "depth-pair", "depth-peel", "voxel-binary", "voxel-distance"})
+            for (const std::string& technique : render::clipTechniqueNames())
                 for (const char* mode : {"probe", "cut"}) {
-                    const std::string row = std::string(technique) + "-" + mode;
+                    const std::string row = technique + "-" + mode;
                     if (!options->clipRows.empty() &&
                         std::find(options->clipRows.begin(), options->clipRows.end(), row) ==
                             options->clipRows.end())

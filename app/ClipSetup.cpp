@@ -82,8 +82,7 @@ void addClipOptions(CLI::App& command, ClipOptions& options)
             },
             "depth-single|depth-pair|depth-peel|voxel-binary|voxel-distance (for every clip "
             "object, a preset's too)")
-        ->check(CLI::IsMember({"depth-single", "depth-pair", "depth-peel", "voxel-binary",
-                               "voxel-distance"}));
+        ->check(CLI::IsMember(render::clipTechniqueNames()));
     command.add_option("--clip-mode", options.mode, "probe keeps the inside, cut removes it")
         ->check(CLI::IsMember({"probe", "cut"}));
     command.add_option("--clip-translate", options.translate, "move the clip object, mm X,Y,Z");

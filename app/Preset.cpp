@@ -18,9 +18,6 @@ using nlohmann::json;
 
 namespace {
 
-const std::vector<std::string> kTechniques{"depth-single", "depth-pair", "depth-peel",
-                                           "voxel-binary", "voxel-distance"};
-
 /// Where a bare file name of a preset is looked up after the preset's own folder.
 std::vector<fs::path> dataFolders()
 {
@@ -251,7 +248,7 @@ json transferFunctionJson(const TfChoice& tf)
 
 void readClip(Reader r, ClipOptions& clip)
 {
-    if (r.has("technique")) clip.technique = r.choice("technique", kTechniques);
+    if (r.has("technique")) clip.technique = r.choice("technique", render::clipTechniqueNames());
     if (r.has("mode")) clip.mode = r.choice("mode", {"probe", "cut"});
     if (!r.has("objects")) r.failHere("needs \"objects\": [ {\"labels\": \"37,38\"}, ... ]");
     clip.objects.clear();
@@ -272,7 +269,7 @@ void readClip(Reader r, ClipOptions& clip)
         if (sources != 1) o.failHere("give exactly one of labels, mesh and shape");
         if (o.has("operation"))
             object.operation = o.choice("operation", {"union", "intersection", "difference"});
-        if (o.has("technique")) object.technique = o.choice("technique", kTechniques);
+        if (o.has("technique")) object.technique = o.choice("technique", render::clipTechniqueNames());
         o.finish();
         clip.objects.push_back(object);
     }

@@ -39,6 +39,16 @@ const char* clipTechniqueName(ClipTechnique technique)
     return "?";
 }
 
+const std::vector<std::string>& clipTechniqueNames()
+{
+    static const std::vector<std::string> names = [] {
+        std::vector<std::string> list;
+        for (const auto& entry : kTechniques) list.emplace_back(entry.name);
+        return list;
+    }();
+    return names;
+}
+
 ClipOperation parseClipOperation(const std::string& name)
 {
     if (name == "union") return ClipOperation::Union;

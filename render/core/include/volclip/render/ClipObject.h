@@ -27,6 +27,8 @@ enum class ClipMode { Probe, Cut };
 
 ClipTechnique parseClipTechnique(const std::string& name); ///< throws volclip::Error
 const char* clipTechniqueName(ClipTechnique technique);
+/// Every technique's name, in the order of ClipTechnique.
+const std::vector<std::string>& clipTechniqueNames();
 bool isDepthTechnique(ClipTechnique technique);
 
 /// A clip volume as the GPU samples it: 1 byte per voxel on its own grid (independent of the
