@@ -27,12 +27,12 @@ glm::vec3 paletteColour(std::uint16_t id)
 
 /// "37,38=mr-brain" -> ("37,38", "mr-brain"); throws Error naming `flag`.
 std::pair<std::string, std::string> splitAssignment(const std::string& text, const std::string& flag,
-                                                    const char* valueName)
+                                                    const char* valueName, const char* example)
 {
     const auto equals = text.find('=');
     if (equals == std::string::npos || equals == 0 || equals + 1 == text.size())
         throw Error(flag + " " + text + ": expected IDS=" + valueName + ", for example 37,38=" +
-                    (std::string(valueName) == "NAME" ? "mr-brain" : "#ffcc00"));
+                    example);
     return {text.substr(0, equals), text.substr(equals + 1)};
 }
 
@@ -42,7 +42,7 @@ std::vector<TagStyleOptions> TagOptions::allStyles() const
 {
     std::vector<TagStyleOptions> all = styles;
     for (const std::string& text : tfFlags) {
-        const auto [which, name] = splitAssignment(text, "--tag-tf", "NAME");
+        const auto [which, name] = splitAssignment(text, "--tag-tf", "NAME", "mr-brain");
         TagStyleOptions style;
         style.labels = which;
         style.tf.emplace();
@@ -51,7 +51,7 @@ std::vector<TagStyleOptions> TagOptions::allStyles() const
         all.push_back(style);
     }
     for (const std::string& text : colourFlags) {
-        const auto [which, colour] = splitAssignment(text, "--tag-colour", "COLOUR");
+        const auto [which, colour] = splitAssignment(text, "--tag-colour", "COLOUR", "#ffcc00");
         TagStyleOptions style;
         style.labels = which;
         style.colour = parseColour(colour, "--tag-colour " + which + "=");

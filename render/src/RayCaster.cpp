@@ -80,6 +80,11 @@ void RayCaster::setTransferFunction(const TransferFunction& tf)
     updateOccupancy();
 }
 
+bool RayCaster::slicePairs() const
+{
+    return tagSet_.smoothBoundaries && tagSet_.styles.size() <= 255;
+}
+
 bool RayCaster::tagging() const
 {
     return tagsEnabled_ && !tagSet_.empty() && tf_.mode != RenderMode::MaximumIntensity;
@@ -118,8 +123,8 @@ void RayCaster::setTagSet(const TagSet& tags)
     // Texels: the tag's row; for smooth boundaries with up to 255 tags, in bits 8-15 also the
     // row of the voxel one slice up (the last slice repeats itself, as clamping to the edge
     // would), so that one gather reads a whole cell (tags.glsl).
-    slicePairs_ = tags.smoothBoundaries && count <= 255;
     const glm::ivec3 dims = grid_.dims;
+    const bool pairs = slicePairs();
     std::vector<std::uint16_t> texels(map.labels.size());
     for (int z = 0; z < dims.z; ++z)
         for (int y = 0; y < dims.y; ++y)
@@ -127,7 +132,7 @@ void RayCaster::setTagSet(const TagSet& tags)
                 const std::uint16_t tag = map.labels[grid_.index(x, y, z)];
                 VOLCLIP_CHECK(tag <= count);
                 std::uint16_t texel = gpuTagOf_[tag];
-                if (slicePairs_) {
+                if (pairs) {
                     const std::uint16_t up = map.labels[grid_.index(x, y, std::min(z + 1, dims.z - 1))];
                     texel = std::uint16_t(texel | gpuTagOf_[up] << 8);
                 }
@@ -200,9 +205,6 @@ void RayCaster::updateOccupancy()
             const bool anyTag = !present.empty() && present.back() != 0;
             occupied[b] = std::uint8_t(occupied[b] | tagged[b] << 1 | (anyTag ? 4u : 0u));
         }
-    } else {
-        // Without a tag set every block reads as without tags.
-        for (std::uint8_t& o : occupied) o = std::uint8_t(o | o << 1);
     }
     const glm::ivec3 blockDims = blocks_.blockDims;
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
@@ -220,7 +222,7 @@ const gl::Program& RayCaster::programFor(const RenderSettings& settings)
     if (tagging()) {
         defines.emplace_back("TAGS");
         if (tagSet_.smoothBoundaries) defines.emplace_back("TAG_SMOOTH");
-        if (slicePairs_) defines.emplace_back("TAG_SLICE_PAIRS");
+        if (slicePairs()) defines.emplace_back("TAG_SLICE_PAIRS");
         const bool someUnclipped = !tagSet_.untagged.clipped ||
                                    firstUnclippedRow_ <= std::uint16_t(tagSet_.styles.size());
         if (clipping() && someUnclipped) defines.emplace_back("TAG_CLIP_EXEMPT");

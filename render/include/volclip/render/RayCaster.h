@@ -104,7 +104,7 @@ private:
     bool tagsEnabled_ = true;
     std::vector<std::uint16_t> gpuTagOf_; // tag -> its row on the GPU: clip-exempt tags last
     std::uint16_t firstUnclippedRow_ = 0;
-    bool slicePairs_ = false; // texels hold two slices' tags (tags.glsl)
+    bool slicePairs() const; // texels hold two slices' tags (tags.glsl)
     std::vector<std::vector<std::uint16_t>> tagsPerBlock_;
     gl::Texture tagTexture_;
     gl::Texture tagTablesTexture_;
