@@ -13,6 +13,7 @@
 
 #include <cstdio>
 #include <limits>
+#include <optional>
 
 namespace volclip::app {
 
@@ -130,7 +131,8 @@ std::vector<ClipObjectOptions> ClipOptions::objectList() const
     return list;
 }
 
-render::ClipSet buildClipSet(const ClipOptions& options, const io::Volume& volume)
+render::ClipSet buildClipSet(const ClipOptions& options, const io::Volume& volume,
+                             const io::LabelMap* labelMap)
 {
     render::ClipSet clips;
     if (!options.any()) return clips;
@@ -148,6 +150,7 @@ render::ClipSet buildClipSet(const ClipOptions& options, const io::Volume& volum
 
     std::vector<Source> sources;
     std::vector<render::ClipTechnique> techniques;
+    std::optional<io::LabelMap> read; // --labels, read once for every label object
     for (const ClipObjectOptions& spec : objects) {
         const render::ClipTechnique technique = render::parseClipTechnique(
             spec.technique.empty() ? options.technique : spec.technique);
@@ -156,7 +159,8 @@ render::ClipSet buildClipSet(const ClipOptions& options, const io::Volume& volum
         Source source;
         if (!spec.labels.empty()) {
             if (options.labelsPath.empty()) throw Error("--clip-labels needs --labels FILE");
-            const io::LabelMap labels = io::readLabelMap(options.labelsPath);
+            if (!labelMap) labelMap = &read.emplace(io::readLabelMap(options.labelsPath));
+            const io::LabelMap& labels = *labelMap;
             const auto ids = segmentation::parseLabelIds(spec.labels, "--clip-labels");
             segmentation::requirePresent(ids, labels, options.labelsPath);
             source.name = "--clip-labels " + spec.labels;

@@ -1,5 +1,6 @@
 #pragma once
 
+#include "volclip/io/LabelMap.h"
 #include "volclip/io/Volume.h"
 #include "volclip/render/ClipObject.h"
 
@@ -67,8 +68,11 @@ void addClipOptions(CLI::App& command, ClipOptions& options);
 
 /// Build the clip objects for a volume: meshes for the depth techniques (and the exact
 /// reference), clip volumes for the voxel techniques, the transform about the objects' centre.
-/// Throws Error for bad input; prints a warning when an object lies outside the volume.
-render::ClipSet buildClipSet(const ClipOptions& options, const io::Volume& volume);
+/// `labelMap`: the label map of --labels when the caller has read it already, else it is read
+/// here if a clip object needs it. Throws Error for bad input; prints a warning when an object
+/// lies outside the volume.
+render::ClipSet buildClipSet(const ClipOptions& options, const io::Volume& volume,
+                             const io::LabelMap* labelMap = nullptr);
 
 /// "1,2,3" -> vector; throws Error naming `flag`.
 glm::dvec3 parseVector(const std::string& text, const std::string& flag);

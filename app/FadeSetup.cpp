@@ -7,6 +7,7 @@
 #include "volclip/segmentation/Resample.h"
 
 #include <algorithm>
+#include <optional>
 
 namespace volclip::app {
 
@@ -27,7 +28,7 @@ void addFadeOptions(CLI::App& command, FadeOptions& options)
 }
 
 render::FadeField buildFadeField(const FadeOptions& options, const std::string& labelsPath,
-                                 const io::Volume& volume)
+                                 const io::Volume& volume, const io::LabelMap* labelMap)
 {
     render::FadeField fade;
     if (options.labels.empty()) {
@@ -38,7 +39,9 @@ render::FadeField buildFadeField(const FadeOptions& options, const std::string& 
         return fade;
     }
     if (labelsPath.empty()) throw Error("--fade-labels needs --labels FILE");
-    const io::LabelMap labels = io::readLabelMap(labelsPath);
+    std::optional<io::LabelMap> read;
+    if (!labelMap) labelMap = &read.emplace(io::readLabelMap(labelsPath));
+    const io::LabelMap& labels = *labelMap;
     const auto ids = segmentation::parseLabelIds(options.labels, "--fade-labels");
     segmentation::requirePresent(ids, labels, labelsPath);
     // Fading is smooth by nature: a coarser grid than the volume's is enough (and small).

@@ -1,5 +1,6 @@
 #pragma once
 
+#include "volclip/io/LabelMap.h"
 #include "volclip/io/Volume.h"
 #include "volclip/render/Fade.h"
 
@@ -21,8 +22,9 @@ struct FadeOptions {
 void addFadeOptions(CLI::App& command, FadeOptions& options);
 
 /// The fade field the flags ask for over the volume's box, from the label map at `labelsPath`.
-/// Empty without --fade-labels. Throws Error on bad input.
+/// Empty without --fade-labels. `labelMap`: the map at `labelsPath` when the caller has read it
+/// already. Throws Error on bad input.
 render::FadeField buildFadeField(const FadeOptions& options, const std::string& labelsPath,
-                                 const io::Volume& volume);
+                                 const io::Volume& volume, const io::LabelMap* labelMap = nullptr);
 
 } // namespace volclip::app

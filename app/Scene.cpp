@@ -162,9 +162,19 @@ Scene loadScene(const SceneOptions& options)
     scene.settings.stepVoxels = options.stepVoxels;
     scene.settings.shading = options.shading.empty() ? scene.tf.shading : options.shading == "on";
     scene.settings.background = parseColour(options.background, "--background");
-    scene.clips = buildClipSet(options.clip, scene.volume);
-    scene.tags = buildTagSet(options.tags, options.clip.labelsPath, scene.volume, scene.window);
-    scene.fade = buildFadeField(options.fade, options.clip.labelsPath, scene.volume);
+    // The label map once for every part of the scene that reads it.
+    const std::string& labelsPath = options.clip.labelsPath;
+    bool labelClip = false;
+    if (options.clip.any())
+        for (const ClipObjectOptions& object : options.clip.objectList())
+            labelClip = labelClip || !object.labels.empty();
+    std::optional<io::LabelMap> labels;
+    if (!labelsPath.empty() && (labelClip || options.tags.tags == "on" || !options.fade.labels.empty()))
+        labels = io::readLabelMap(labelsPath);
+    const io::LabelMap* labelMap = labels ? &*labels : nullptr;
+    scene.clips = buildClipSet(options.clip, scene.volume, labelMap);
+    scene.tags = buildTagSet(options.tags, labelsPath, scene.volume, scene.window, labelMap);
+    scene.fade = buildFadeField(options.fade, labelsPath, scene.volume, labelMap);
     return scene;
 }
 

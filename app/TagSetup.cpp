@@ -89,7 +89,8 @@ void addTagOptions(CLI::App& command, TagOptions& options)
 }
 
 render::TagSet buildTagSet(const TagOptions& options, const std::string& labelsPath,
-                           const io::Volume& volume, const render::Window& window)
+                           const io::Volume& volume, const render::Window& window,
+                           const io::LabelMap* labelMap)
 {
     render::TagSet set;
     if (options.tags != "on") {
@@ -102,7 +103,7 @@ render::TagSet buildTagSet(const TagOptions& options, const std::string& labelsP
         return set;
     }
     if (labelsPath.empty()) throw Error("--tags on needs --labels FILE");
-    io::LabelMap labels = io::readLabelMap(labelsPath);
+    io::LabelMap labels = labelMap ? *labelMap : io::readLabelMap(labelsPath);
     std::vector<std::uint16_t> ids;
     if (options.tagLabels.empty()) {
         ids = labels.distinctLabels();

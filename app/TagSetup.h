@@ -47,8 +47,10 @@ void addTagOptions(CLI::App& command, TagOptions& options);
 
 /// The tag set the flags ask for, on the volume's grid, from the label map at `labelsPath`
 /// (resampled when its grid differs). Empty when --tags is off. Transfer functions of presets
-/// without a window of their own take `window`. Throws Error on bad input.
+/// without a window of their own take `window`. `labelMap`: the map at `labelsPath` when the
+/// caller has read it already. Throws Error on bad input.
 render::TagSet buildTagSet(const TagOptions& options, const std::string& labelsPath,
-                           const io::Volume& volume, const render::Window& window);
+                           const io::Volume& volume, const render::Window& window,
+                           const io::LabelMap* labelMap = nullptr);
 
 } // namespace volclip::app
