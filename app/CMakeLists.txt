@@ -1,5 +1,5 @@
-add_executable(volclip
-    main.cpp
+# Everything but main(): the volclip binary, and the tests of the viewer session.
+add_library(volclip_app STATIC
     Scene.cpp
     OutputFiles.cpp
     ClipSetup.cpp
@@ -17,10 +17,19 @@ add_executable(volclip
     BenchCommand.cpp
     ViewCommand.cpp
     Viewer.cpp
+    ViewerSession.cpp
+    ViewerPanels.cpp
+    ViewerScript.cpp
+    SliceView.cpp
     VtkPeer.cpp
 )
-target_link_libraries(volclip PRIVATE
-    volclip::render volclip::reference volclip::segmentation volclip::io
-    CLI11::CLI11 nlohmann_json::nlohmann_json PkgConfig::GLFW ${VTK_LIBRARIES} volclip_warnings)
-target_compile_definitions(volclip PRIVATE VOLCLIP_SOURCE_PRESETS="${PROJECT_SOURCE_DIR}/presets")
-vtk_module_autoinit(TARGETS volclip MODULES ${VTK_LIBRARIES})
+target_include_directories(volclip_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(volclip_app
+    PUBLIC volclip::render volclip::reference volclip::segmentation volclip::io
+        CLI11::CLI11 nlohmann_json::nlohmann_json
+    PRIVATE PkgConfig::GLFW PkgConfig::IMGUI PkgConfig::EPOXY ${VTK_LIBRARIES} volclip_warnings)
+target_compile_definitions(volclip_app PRIVATE VOLCLIP_SOURCE_PRESETS="${PROJECT_SOURCE_DIR}/presets")
+vtk_module_autoinit(TARGETS volclip_app MODULES ${VTK_LIBRARIES})
+
+add_executable(volclip main.cpp)
+target_link_libraries(volclip PRIVATE volclip_app volclip_warnings)

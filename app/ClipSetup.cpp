@@ -245,4 +245,16 @@ render::ClipSet buildClipSet(const ClipOptions& options, const io::Volume& volum
     return clips;
 }
 
+glm::dmat4 clipTransform(const ClipOptions& options, const render::ClipSet& clips)
+{
+    glm::dvec3 lo(std::numeric_limits<double>::infinity());
+    glm::dvec3 hi(-std::numeric_limits<double>::infinity());
+    for (const render::ClipObject& object : clips.objects)
+        if (object.mesh) boundsOf(*object.mesh, lo, hi);
+    if (!(lo.x <= hi.x)) return glm::dmat4(1.0);
+    return render::transformAboutCentre(0.5 * (lo + hi),
+                                        parseVector(options.translate, "--clip-translate"),
+                                        parseVector(options.rotate, "--clip-rotate"), options.scale);
+}
+
 } // namespace volclip::app

@@ -74,6 +74,10 @@ void addClipOptions(CLI::App& command, ClipOptions& options);
 render::ClipSet buildClipSet(const ClipOptions& options, const io::Volume& volume,
                              const io::LabelMap* labelMap = nullptr);
 
+/// The transform --clip-translate, --clip-rotate and --clip-scale of `options` ask for, about the
+/// centre of the clip objects' meshes (as buildClipSet places them). Throws Error when malformed.
+glm::dmat4 clipTransform(const ClipOptions& options, const render::ClipSet& clips);
+
 /// "1,2,3" -> vector; throws Error naming `flag`.
 glm::dvec3 parseVector(const std::string& text, const std::string& flag);
 

@@ -118,7 +118,7 @@ CommandRunner addDemoCommand(CLI::App& root)
         if (displayAvailable() && !options->headless) {
             ViewerOptions viewer;
             viewer.sceneOptions = demoSceneOptions();
-            return runViewer(loadScene(*viewer.sceneOptions), viewer);
+            return runViewer(loadScene(viewer.sceneOptions), viewer);
         }
         return renderDemoPictures(options->output);
     };

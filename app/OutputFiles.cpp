@@ -33,4 +33,12 @@ void writeJsonFile(const std::filesystem::path& path, const nlohmann::json& json
     });
 }
 
+std::filesystem::path nextFreePath(const std::string& stem, const std::string& extension)
+{
+    for (int n = 1;; ++n) {
+        std::filesystem::path path = stem + std::to_string(n) + extension;
+        if (!std::filesystem::exists(path)) return path;
+    }
+}
+
 } // namespace volclip::app

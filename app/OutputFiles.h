@@ -21,6 +21,9 @@ inline double secondsSince(Clock::time_point start)
 void checkOutputPath(const std::filesystem::path& path, const std::vector<std::string>& extensions,
                      const std::string& flag);
 
+/// STEMN.EXTENSION in the current folder for the first N >= 1 that does not exist yet.
+std::filesystem::path nextFreePath(const std::string& stem, const std::string& extension);
+
 /// Write `json` (indented) atomically; throws Error when it cannot be written.
 void writeJsonFile(const std::filesystem::path& path, const nlohmann::json& json);
 

@@ -164,14 +164,13 @@ Scene loadScene(const SceneOptions& options)
     scene.settings.background = parseColour(options.background, "--background");
     // The label map once for every part of the scene that reads it.
     const std::string& labelsPath = options.clip.labelsPath;
-    bool labelClip = false;
-    if (options.clip.any())
-        for (const ClipObjectOptions& object : options.clip.objectList())
-            labelClip = labelClip || !object.labels.empty();
-    std::optional<io::LabelMap> labels;
-    if (!labelsPath.empty() && (labelClip || options.tags.tags == "on" || !options.fade.labels.empty()))
-        labels = io::readLabelMap(labelsPath);
-    const io::LabelMap* labelMap = labels ? &*labels : nullptr;
+    if (!labelsPath.empty()) {
+        scene.labelMap = std::make_shared<const io::LabelMap>(io::readLabelMap(labelsPath));
+        scene.labelTable = options.tags.labelTable.empty()
+                               ? io::findLabelTableBeside(labelsPath)
+                               : io::readLabelTable(options.tags.labelTable);
+    }
+    const io::LabelMap* labelMap = scene.labelMap.get();
     scene.clips = buildClipSet(options.clip, scene.volume, labelMap);
     scene.tags = buildTagSet(options.tags, labelsPath, scene.volume, scene.window, labelMap);
     scene.fade = buildFadeField(options.fade, labelsPath, scene.volume, labelMap);

@@ -5,6 +5,8 @@
 #include "TagSetup.h"
 #include "TfChoice.h"
 
+#include "volclip/io/LabelMap.h"
+#include "volclip/io/LabelTable.h"
 #include "volclip/io/Volume.h"
 #include "volclip/render/Camera.h"
 #include "volclip/render/RenderSettings.h"
@@ -13,6 +15,7 @@
 #include <CLI/CLI.hpp>
 
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -56,6 +59,10 @@ struct Scene {
     render::ClipSet clips;
     render::TagSet tags;
     render::FadeField fade;
+    /// The label map of --labels and its table (--label-table, or the one beside the map), when
+    /// --labels is given: for the viewer's slices and label list.
+    std::shared_ptr<const io::LabelMap> labelMap;
+    std::optional<io::LabelTable> labelTable;
 };
 
 /// Load the volume (or the demo volume) and resolve the flags. Throws Error on bad input.

@@ -15,6 +15,7 @@ CommandRunner addViewCommand(CLI::App& root)
         int frames = 0;
         std::string screenshot;
         std::string savePreset;
+        std::string script;
     };
     auto options = std::make_shared<Options>();
     CLI::App* command = root.add_subcommand("view", "Open the interactive viewer (needs a display)");
@@ -25,6 +26,9 @@ CommandRunner addViewCommand(CLI::App& root)
     command->add_option("--screenshot", options->screenshot, "save the last frame as PNG on quit");
     command->add_option("--save-preset", options->savePreset,
                         "save the scene, with the camera as left, as a preset on quit");
+    command->add_option("--script", options->script,
+                        "run the viewer actions in FILE, one per line, then quit (docs/viewer.md)")
+        ->check(CLI::ExistingFile);
     return [options] {
         if (!options->file.empty()) options->scene.volumePath = options->file;
         ViewerOptions viewer;
@@ -34,6 +38,7 @@ CommandRunner addViewCommand(CLI::App& root)
             checkOutputPath(options->savePreset, {".json"}, "--save-preset");
             viewer.presetOnExit = options->savePreset;
         }
+        if (!options->script.empty()) viewer.script = options->script;
         viewer.sceneOptions = options->scene;
         return runViewer(loadScene(options->scene), viewer);
     };

@@ -1,14 +1,24 @@
 #include "Viewer.h"
 #include "OutputFiles.h"
 #include "Preset.h"
+#include "SliceView.h"
+#include "ViewerPanels.h"
+#include "ViewerScript.h"
+#include "ViewerSession.h"
 
 #include "volclip/gl/Context.h"
+#include "volclip/gl/GlObject.h"
 #include "volclip/io/Error.h"
-#include "volclip/render/RayCaster.h"
+#include "volclip/render/Camera.h"
 
 #include <GLFW/glfw3.h>
+#include <backends/imgui_impl_glfw.h>
+#include <backends/imgui_impl_opengl3.h>
+#include <epoxy/gl.h>
+#include <imgui.h>
 
-#include <chrono>
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -17,159 +27,473 @@ namespace volclip::app {
 
 namespace {
 
-struct ViewerState {
-    render::OrbitCamera camera;
-    render::OrbitCamera home;
-    bool leftDown = false;
-    bool rightDown = false;
-    glm::dvec2 lastCursor{0.0};
-    bool dirty = true;
-    bool interacting = false;
-    bool screenshotRequested = false;
-    bool presetRequested = false;
+constexpr float kPanelWidth = 360.0f;
+
+/// A GL texture showing an RGBA8 picture (row 0 = top) through ImGui::Image.
+class PictureTexture {
+public:
+    void upload(glm::ivec2 size, const void* rgba)
+    {
+        if (size != size_) {
+            texture_ = gl::createTexture(GL_TEXTURE_2D);
+            glTextureStorage2D(texture_.id(), 1, GL_RGBA8, size.x, size.y);
+            glTextureParameteri(texture_.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+            glTextureParameteri(texture_.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+            glTextureParameteri(texture_.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+            glTextureParameteri(texture_.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+            size_ = size;
+        }
+        glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+        glTextureSubImage2D(texture_.id(), 0, 0, 0, size.x, size.y, GL_RGBA, GL_UNSIGNED_BYTE, rgba);
+    }
+    ImTextureID id() const { return reinterpret_cast<ImTextureID>(std::uintptr_t(texture_.id())); }
+    glm::ivec2 size() const { return size_; }
+    bool empty() const { return size_.x == 0; }
+
+private:
+    gl::Texture texture_;
+    glm::ivec2 size_{0};
 };
 
-ViewerState& stateOf(GLFWwindow* window)
+/// One of the three slice views: what it last drew, so it redraws only on change.
+struct SliceViewState {
+    SliceAxis axis = SliceAxis::Axial;
+    SliceFrame frame;
+    PictureTexture texture;
+    std::string drawnKey;
+};
+
+std::array<SliceViewState, 3> sliceViews()
 {
-    return *static_cast<ViewerState*>(glfwGetWindowUserPointer(window));
+    std::array<SliceViewState, 3> views;
+    views[0].axis = SliceAxis::Axial;
+    views[1].axis = SliceAxis::Coronal;
+    views[2].axis = SliceAxis::Sagittal;
+    return views;
 }
 
-void installCallbacks(GLFWwindow* window)
+struct Viewer {
+    Viewer(ViewerSession& s, const ViewerOptions& o) : session(s), options(o) {}
+    ViewerSession& session;
+    const ViewerOptions& options;
+    PanelState panel;
+    PictureTexture view3D;
+    int drawnVersion = -1;
+    glm::ivec2 drawnSize{0};
+    bool drawnInteracting = false;
+    glm::ivec2 viewSize{1};
+    bool interacting = false;
+    std::array<SliceViewState, 3> slices = sliceViews();
+    bool quit = false;
+};
+
+void saveWindowScreenshot(const glm::ivec2 size, const std::filesystem::path& path)
 {
-    glfwSetMouseButtonCallback(window, [](GLFWwindow* w, int button, int action, int) {
-        ViewerState& state = stateOf(w);
-        const bool down = action == GLFW_PRESS;
-        if (button == GLFW_MOUSE_BUTTON_LEFT) state.leftDown = down;
-        if (button == GLFW_MOUSE_BUTTON_RIGHT) state.rightDown = down;
-        glfwGetCursorPos(w, &state.lastCursor.x, &state.lastCursor.y);
-        state.interacting = state.leftDown || state.rightDown;
-        state.dirty = true;
-    });
-    glfwSetCursorPosCallback(window, [](GLFWwindow* w, double x, double y) {
-        ViewerState& state = stateOf(w);
-        const glm::dvec2 delta = glm::dvec2(x, y) - state.lastCursor;
-        state.lastCursor = {x, y};
-        if (state.leftDown) {
-            // Half a degree per pixel, as a trackball camera feels in VTK and Slicer.
-            state.camera.azimuthDeg -= 0.5 * delta.x;
-            state.camera.elevationDeg =
-                glm::clamp(state.camera.elevationDeg + 0.5 * delta.y, -89.0, 89.0);
-            state.dirty = true;
-        } else if (state.rightDown) {
-            state.camera.zoom = glm::clamp(state.camera.zoom * std::exp(-0.005 * delta.y), 0.1, 20.0);
-            state.dirty = true;
-        }
-    });
-    glfwSetScrollCallback(window, [](GLFWwindow* w, double, double yOffset) {
-        ViewerState& state = stateOf(w);
-        state.camera.zoom = glm::clamp(state.camera.zoom * std::pow(1.1, yOffset), 0.1, 20.0);
-        state.dirty = true;
-    });
-    glfwSetKeyCallback(window, [](GLFWwindow* w, int key, int, int action, int) {
-        if (action != GLFW_PRESS) return;
-        ViewerState& state = stateOf(w);
-        if (key == GLFW_KEY_ESCAPE || key == GLFW_KEY_Q) glfwSetWindowShouldClose(w, GLFW_TRUE);
-        if (key == GLFW_KEY_R) {
-            state.camera = state.home;
-            state.dirty = true;
-        }
-        if (key == GLFW_KEY_S) state.screenshotRequested = true;
-        if (key == GLFW_KEY_P) state.presetRequested = true;
-    });
-    glfwSetFramebufferSizeCallback(window, [](GLFWwindow* w, int, int) { stateOf(w).dirty = true; });
+    checkOutputPath(path, {".png"}, "window-screenshot");
+    io::Image image(size.x, size.y);
+    std::vector<std::uint8_t> bottomUp(image.rgba.size());
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
+    glReadBuffer(GL_BACK);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glReadPixels(0, 0, size.x, size.y, GL_RGBA, GL_UNSIGNED_BYTE, bottomUp.data());
+    const std::size_t row = std::size_t(size.x) * 4;
+    for (int y = 0; y < size.y; ++y)
+        std::copy_n(&bottomUp[std::size_t(size.y - 1 - y) * row], row, &image.rgba[std::size_t(y) * row]);
+    io::writePng(image, path);
 }
 
-std::filesystem::path nextFreePath(const std::string& stem, const std::string& extension)
+/// The 3D view: the ray caster's picture, mouse camera and clip dragging, the crosshair, the
+/// frame time and the worker's progress.
+void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
 {
-    for (int n = 1;; ++n) {
-        std::filesystem::path path = stem + std::to_string(n) + extension;
-        if (!std::filesystem::exists(path)) return path;
+    ViewerSession& session = viewer.session;
+    ImGui::SetNextWindowPos(origin);
+    ImGui::SetNextWindowSize(size);
+    ImGui::PushStyleVar(ImGuiStyleVar_WindowPadding, ImVec2(0, 0));
+    ImGui::Begin("3D view", nullptr,
+                 ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove |
+                     ImGuiWindowFlags_NoBringToFrontOnFocus | ImGuiWindowFlags_NoScrollWithMouse);
+    viewer.viewSize = glm::max(glm::ivec2(int(size.x), int(size.y)), glm::ivec2(1));
+    const ImVec2 topLeft = ImGui::GetCursorScreenPos();
+    ImGui::InvisibleButton("3d", size,
+                           ImGuiButtonFlags_MouseButtonLeft | ImGuiButtonFlags_MouseButtonRight |
+                               ImGuiButtonFlags_MouseButtonMiddle);
+    const ImGuiIO& io = ImGui::GetIO();
+    viewer.interacting = ImGui::IsItemActive();
+    if (viewer.interacting && (io.MouseDelta.x != 0.0f || io.MouseDelta.y != 0.0f)) {
+        const glm::dvec2 delta(io.MouseDelta.x, io.MouseDelta.y);
+        if (ImGui::IsMouseDown(ImGuiMouseButton_Left) && io.KeyCtrl)
+            session.dragClip(delta, viewer.viewSize.y);
+        else if (ImGui::IsMouseDown(ImGuiMouseButton_Middle) ||
+                 (ImGui::IsMouseDown(ImGuiMouseButton_Left) && io.KeyShift))
+            session.pan(delta, viewer.viewSize.y);
+        else if (ImGui::IsMouseDown(ImGuiMouseButton_Left))
+            session.orbit(delta);
+        else if (ImGui::IsMouseDown(ImGuiMouseButton_Right))
+            session.zoomBy(std::exp(-0.005 * delta.y));
+    }
+    if (ImGui::IsItemHovered() && io.MouseWheel != 0.0f) session.zoomBy(std::pow(1.1, io.MouseWheel));
+
+    // Full quality when still; half the samples while the mouse moves the scene.
+    if (session.version() != viewer.drawnVersion || viewer.viewSize != viewer.drawnSize ||
+        viewer.drawnInteracting != viewer.interacting) {
+        const io::Image image = session.render3D(viewer.viewSize, viewer.interacting);
+        viewer.view3D.upload({image.width, image.height}, image.rgba.data());
+        viewer.drawnVersion = session.version();
+        viewer.drawnSize = viewer.viewSize;
+        viewer.drawnInteracting = viewer.interacting;
+    }
+    ImDrawList* draw = ImGui::GetWindowDrawList();
+    draw->AddImage(viewer.view3D.id(), topLeft, ImVec2(topLeft.x + size.x, topLeft.y + size.y));
+
+    // The crosshair of the slice views, projected.
+    const render::OrbitCamera& camera = session.camera();
+    const glm::dmat4 clipFromWorld =
+        camera.clipFromView(double(size.x) / size.y, render::boundingRadiusMm(session.scene().volume.grid)) *
+        camera.viewFromWorld();
+    const glm::dvec4 p = clipFromWorld * glm::dvec4(session.crosshairWorld, 1.0);
+    if (p.w > 0.0) {
+        const ImVec2 at(topLeft.x + float((p.x / p.w * 0.5 + 0.5) * size.x),
+                        topLeft.y + float((0.5 - p.y / p.w * 0.5) * size.y));
+        const ImU32 yellow = IM_COL32(255, 220, 0, 220);
+        draw->AddLine(ImVec2(at.x - 8, at.y), ImVec2(at.x + 8, at.y), yellow, 1.5f);
+        draw->AddLine(ImVec2(at.x, at.y - 8), ImVec2(at.x, at.y + 8), yellow, 1.5f);
+    }
+
+    // Orientation: the patient axes as seen from the camera, lettered at their tips.
+    const glm::dmat3 viewRotation(camera.viewFromWorld());
+    const ImVec2 base(topLeft.x + 36, topLeft.y + size.y - 36);
+    const std::pair<glm::dvec3, const char*> axes[] = {
+        {{1, 0, 0}, "R"}, {{0, 1, 0}, "A"}, {{0, 0, 1}, "S"}};
+    const ImU32 axisColours[] = {IM_COL32(255, 90, 90, 255), IM_COL32(90, 255, 90, 255),
+                                 IM_COL32(110, 140, 255, 255)};
+    for (int i = 0; i < 3; ++i) {
+        const glm::dvec3 v = viewRotation * axes[i].first;
+        const ImVec2 tip(base.x + float(24.0 * v.x), base.y - float(24.0 * v.y));
+        draw->AddLine(base, tip, axisColours[i], 2.0f);
+        draw->AddText(ImVec2(tip.x - 4, tip.y - 7), axisColours[i], axes[i].second);
+    }
+
+    char readout[128];
+    std::snprintf(readout, sizeof readout, "%.0f ms  %dx%d%s", session.lastFrameMs(),
+                  viewer.viewSize.x, viewer.viewSize.y, viewer.interacting ? "  (preview)" : "");
+    draw->AddText(ImVec2(topLeft.x + 8, topLeft.y + 6), IM_COL32(255, 255, 255, 200), readout);
+    if (session.busy()) {
+        ImGui::SetCursorScreenPos(ImVec2(topLeft.x + 8, topLeft.y + size.y - 30));
+        char label[160];
+        std::snprintf(label, sizeof label, "%s ... %.1f s", session.busyLabel().c_str(),
+                      session.busySeconds());
+        // The builds report no fraction: the bar sweeps to show the worker is alive.
+        const float sweep = float(std::fmod(ImGui::GetTime() * 0.5, 1.0));
+        ImGui::ProgressBar(sweep, ImVec2(std::min(size.x - 16.0f, 360.0f), 0), label);
+    }
+    if (!session.lastError().empty())
+        draw->AddText(ImVec2(topLeft.x + 8, topLeft.y + 24), IM_COL32(255, 90, 90, 255),
+                      session.lastError().c_str());
+    ImGui::End();
+    ImGui::PopStyleVar();
+}
+
+/// One slice view: the picture with the label overlay, the clip objects' cross-sections, the
+/// crosshair and orientation letters. Left drag moves the crosshair, right drag sets the window
+/// (horizontal: width, vertical: level) as radiology viewers do, the wheel steps through slices.
+void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 size)
+{
+    ViewerSession& session = viewer.session;
+    const Scene& scene = session.scene();
+    const int axisIndex = view.axis == SliceAxis::Sagittal ? 0 : view.axis == SliceAxis::Coronal ? 1 : 2;
+    ImGui::SetNextWindowPos(origin);
+    ImGui::SetNextWindowSize(size);
+    ImGui::PushStyleVar(ImGuiStyleVar_WindowPadding, ImVec2(0, 0));
+    ImGui::Begin(sliceAxisName(view.axis), nullptr,
+                 ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove |
+                     ImGuiWindowFlags_NoBringToFrontOnFocus | ImGuiWindowFlags_NoScrollWithMouse);
+    view.frame = sliceFrame(scene.volume.grid, view.axis, session.crosshairWorld[axisIndex]);
+    char key[256];
+    std::snprintf(key, sizeof key, "%d %.4f %.6g %.6g %d %d %.3f", session.sceneVersion(),
+                  view.frame.positionMm, session.sliceWindow.low, session.sliceWindow.high,
+                  session.sliceVersion(), viewer.panel.overlayOn ? (session.overlayOutline ? 2 : 1) : 0,
+                  double(session.overlayOpacity));
+    if (key != view.drawnKey || view.texture.empty()) {
+        LabelOverlay overlay;
+        if (scene.labelMap && viewer.panel.overlayOn) {
+            overlay.labels = scene.labelMap.get();
+            overlay.colourOfLabel.assign(65536, glm::u8vec4(0));
+            for (const LabelState& label : session.labels())
+                if (label.shown) overlay.colourOfLabel[label.id] = glm::u8vec4(label.colour, 255);
+            overlay.opacity = session.overlayOpacity;
+            overlay.outline = session.overlayOutline;
+        }
+        const SliceImage image =
+            renderSlice(scene.volume, view.frame, session.sliceWindow, overlay.labels ? &overlay : nullptr);
+        view.texture.upload(image.size, image.rgba.data());
+        view.drawnKey = key;
+    }
+    // Fit the square-pixel picture into the view, centred.
+    const ImVec2 topLeft = ImGui::GetCursorScreenPos();
+    const glm::dvec2 picture(view.frame.size);
+    const double scale = std::min(size.x / picture.x, size.y / picture.y);
+    const ImVec2 imageOrigin(topLeft.x + float(0.5 * (size.x - scale * picture.x)),
+                             topLeft.y + float(0.5 * (size.y - scale * picture.y)));
+    const auto screenOf = [&](glm::dvec2 pixel) {
+        return ImVec2(imageOrigin.x + float((pixel.x + 0.5) * scale),
+                      imageOrigin.y + float((pixel.y + 0.5) * scale));
+    };
+    ImGui::InvisibleButton("slice", size, ImGuiButtonFlags_MouseButtonLeft | ImGuiButtonFlags_MouseButtonRight);
+    const ImGuiIO& io = ImGui::GetIO();
+    if (ImGui::IsItemActive() && ImGui::IsMouseDown(ImGuiMouseButton_Left)) {
+        const glm::dvec2 pixel((io.MousePos.x - imageOrigin.x) / scale - 0.5,
+                               (io.MousePos.y - imageOrigin.y) / scale - 0.5);
+        session.crosshairWorld = worldOfPixel(view.frame, pixel);
+    } else if (ImGui::IsItemActive() && ImGui::IsMouseDown(ImGuiMouseButton_Right)) {
+        const render::Window& window = session.sliceWindow;
+        const double range = std::max(scene.volume.maxValue - scene.volume.minValue, 1e-6);
+        double width = window.high - window.low, level = 0.5 * (window.high + window.low);
+        width = std::max(width + io.MouseDelta.x * range / 400.0, range * 1e-3);
+        level -= io.MouseDelta.y * range / 400.0;
+        session.sliceWindow = render::Window::fromWidthLevel(width, level);
+    }
+    if (ImGui::IsItemHovered() && io.MouseWheel != 0.0f)
+        session.crosshairWorld[axisIndex] = std::clamp(
+            view.frame.positionMm + io.MouseWheel * view.frame.pixelMm, view.frame.minPositionMm,
+            view.frame.maxPositionMm);
+
+    ImDrawList* draw = ImGui::GetWindowDrawList();
+    draw->PushClipRect(topLeft, ImVec2(topLeft.x + size.x, topLeft.y + size.y), true);
+    draw->AddImage(view.texture.id(), imageOrigin,
+                   ImVec2(imageOrigin.x + float(scale * picture.x), imageOrigin.y + float(scale * picture.y)));
+    if (viewer.panel.clipOutline && session.clipEnabled())
+        for (const render::ClipObject& object : scene.clips.objects) {
+            if (!object.mesh) continue;
+            for (const Segment2& segment : meshCrossSection(*object.mesh, object.worldFromObject, view.frame))
+                draw->AddLine(screenOf(segment.a), screenOf(segment.b), IM_COL32(80, 200, 255, 255), 1.5f);
+        }
+    const ImVec2 cross = screenOf(pixelOfWorld(view.frame, session.crosshairWorld));
+    const ImU32 yellow = IM_COL32(255, 220, 0, 160);
+    draw->AddLine(ImVec2(topLeft.x, cross.y), ImVec2(topLeft.x + size.x, cross.y), yellow);
+    draw->AddLine(ImVec2(cross.x, topLeft.y), ImVec2(cross.x, topLeft.y + size.y), yellow);
+    const ImU32 letters = IM_COL32(255, 255, 120, 255);
+    const auto letter = [&](int i) { return std::string(1, view.frame.orientation[std::size_t(i)]); };
+    draw->AddText(ImVec2(topLeft.x + 4, topLeft.y + 0.5f * size.y - 7), letters, letter(0).c_str());
+    draw->AddText(ImVec2(topLeft.x + size.x - 12, topLeft.y + 0.5f * size.y - 7), letters, letter(1).c_str());
+    draw->AddText(ImVec2(topLeft.x + 0.5f * size.x - 4, topLeft.y + 2), letters, letter(2).c_str());
+    draw->AddText(ImVec2(topLeft.x + 0.5f * size.x - 4, topLeft.y + size.y - 16), letters, letter(3).c_str());
+    char title[64];
+    std::snprintf(title, sizeof title, "%s %.1f mm", sliceAxisName(view.axis), view.frame.positionMm);
+    draw->AddText(ImVec2(topLeft.x + 4, topLeft.y + size.y - 16), IM_COL32(255, 255, 255, 200), title);
+    draw->PopClipRect();
+    ImGui::End();
+    ImGui::PopStyleVar();
+}
+
+void saveScreenshot(Viewer& viewer)
+{
+    const std::filesystem::path path = nextFreePath("volclip-screenshot-", ".png");
+    viewer.session.saveScreenshot(path, viewer.viewSize, viewer.panel.screenshotMultiplier);
+    viewer.panel.lastScreenshot = path.string();
+    std::printf("%s\n", path.string().c_str());
+    std::fflush(stdout);
+}
+
+void handleKeys(Viewer& viewer)
+{
+    if (ImGui::GetIO().WantCaptureKeyboard) return;
+    ViewerSession& session = viewer.session;
+    if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Escape)) || ImGui::IsKeyPressed('Q'))
+        viewer.quit = true;
+    if (ImGui::IsKeyPressed('R')) session.resetCamera();
+    for (int i = 0; i < 6; ++i)
+        if (ImGui::IsKeyPressed('1' + i)) session.showStandardView(StandardView(i));
+    if (ImGui::IsKeyPressed('S')) saveScreenshot(viewer);
+    if (ImGui::IsKeyPressed('P')) {
+        const auto path = nextFreePath("volclip-preset-", ".json");
+        session.savePreset(path);
+        std::printf("%s\n", path.string().c_str());
+        std::fflush(stdout);
     }
 }
 
-void savePreset(SceneOptions options, const render::OrbitCamera& camera,
-                const std::filesystem::path& path)
+bool onOff(const ViewerScript& script, const ScriptStep& step, const std::string& word)
 {
-    // Dragging turns the azimuth without bound: saved in (-180, 180].
-    options.azimuthDeg = 180.0 - std::fmod(180.0 - camera.azimuthDeg, 360.0);
-    if (options.azimuthDeg <= -180.0) options.azimuthDeg += 360.0;
-    if (options.azimuthDeg > 180.0) options.azimuthDeg -= 360.0;
-    options.elevationDeg = camera.elevationDeg;
-    options.zoom = camera.zoom;
-    writeJsonFile(path, presetFromOptions(options, path));
-    std::printf("%s\n", path.string().c_str());
-    std::fflush(stdout);
+    if (word == "on") return true;
+    if (word == "off") return false;
+    throw Error(script.where(step) + step.verb + ": expected on or off, got " + word);
+}
+
+double number(const ViewerScript& script, const ScriptStep& step, const std::string& word)
+{
+    std::size_t used = 0;
+    double value = 0.0;
+    try {
+        value = std::stod(word, &used);
+    } catch (const std::exception&) {
+        used = 0;
+    }
+    if (used != word.size() || !std::isfinite(value))
+        throw Error(script.where(step) + step.verb + ": expected a number, got " + word);
+    return value;
+}
+
+/// One step of a script, through the same session calls the panels and the mouse make.
+/// Returns the frames to wait before the next step.
+int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
+{
+    ViewerSession& session = viewer.session;
+    const auto& a = step.args;
+    const std::string& verb = step.verb;
+    const auto vec = [&](const std::string& word) {
+        try {
+            return parseVector(word, verb);
+        } catch (const Error& e) {
+            throw Error(script.where(step) + e.what());
+        }
+    };
+    const auto delta = [&] { return glm::dvec2(number(script, step, a[0]), number(script, step, a[1])); };
+    try {
+        if (verb == "preset") session.loadPreset(a[0]);
+        else if (verb == "technique") session.setTechnique(a[0]);
+        else if (verb == "mode") session.setMode(a[0]);
+        else if (verb == "clipping") session.setClipEnabled(onOff(script, step, a[0]));
+        else if (verb == "clip-label")
+            session.setLabelClips(std::uint16_t(number(script, step, a[0])), onOff(script, step, a[1]));
+        else if (verb == "clip-translate") session.setClipTranslate(vec(a[0]));
+        else if (verb == "clip-rotate") session.setClipRotate(vec(a[0]));
+        else if (verb == "clip-scale") session.setClipScale(number(script, step, a[0]));
+        else if (verb == "drag-clip") session.dragClip(delta(), viewer.viewSize.y);
+        else if (verb == "orbit") session.orbit(delta());
+        else if (verb == "pan") session.pan(delta(), viewer.viewSize.y);
+        else if (verb == "zoom") session.zoomBy(number(script, step, a[0]));
+        else if (verb == "view") session.showStandardView(parseStandardView(a[0]));
+        else if (verb == "reset") session.resetCamera();
+        else if (verb == "tf") session.setTfPreset(a[0]);
+        else if (verb == "window") session.setWindow(number(script, step, a[0]), number(script, step, a[1]));
+        else if (verb == "tags") session.setTagsOn(onOff(script, step, a[0]));
+        else if (verb == "label") {
+            const double id = number(script, step, a[0]);
+            auto label = std::find_if(session.labels().begin(), session.labels().end(),
+                                      [&](const LabelState& l) { return l.id == id; });
+            if (label == session.labels().end())
+                throw Error("label " + a[0] + ": not in the label map");
+            LabelState state = *label;
+            const std::string& what = a[1];
+            if (what == "shown" || what == "hidden") state.shown = what == "shown";
+            else if (what == "tagged" || what == "untagged") state.tagged = what == "tagged";
+            else if (what == "kept" || what == "clipped") state.keptInCut = what == "kept";
+            else throw Error("label: expected shown, hidden, tagged, untagged, kept or clipped, got " + what);
+            session.setLabel(state);
+        } else if (verb == "crosshair") session.crosshairWorld = vec(a[0]);
+        else if (verb == "screenshot") {
+            const int multiplier = a.size() > 1 ? int(number(script, step, a[1])) : 1;
+            session.waitIdle();
+            session.saveScreenshot(a[0], viewer.viewSize, multiplier);
+            std::printf("%s\n", a[0].c_str());
+        } else if (verb == "window-screenshot") {
+            viewer.panel.windowScreenshot = a[0];
+            return 1; // taken after the next frame is drawn
+        } else if (verb == "save-preset") {
+            checkOutputPath(a[0], {".json"}, "save-preset");
+            session.savePreset(a[0]);
+        } else if (verb == "frames") return std::max(int(number(script, step, a[0])), 0);
+        else if (verb == "quit") viewer.quit = true;
+    } catch (const Error& e) {
+        const std::string message = e.what();
+        if (message.rfind(script.file.string() + ":", 0) == 0) throw;
+        throw Error(script.where(step) + message);
+    }
+    // Scripts are deterministic: each step's work is done before the next.
+    session.waitIdle();
+    if (!session.lastError().empty()) throw Error(script.where(step) + session.lastError());
+    return 1;
 }
 
 } // namespace
 
 int runViewer(Scene scene, const ViewerOptions& options)
 {
-    gl::WindowContext context(scene.settings.size, "volclip — " + scene.volumeName);
+    std::optional<ViewerScript> script;
+    if (options.script) script = readViewerScript(*options.script);
+    // The window fits the 3D view at --size, the slice column beside it and the panel.
+    const glm::ivec2 viewSize = scene.settings.size;
+    const int sliceColumn = std::max(viewSize.y / 3, 120);
+    const glm::ivec2 windowSize(int(kPanelWidth) + viewSize.x + sliceColumn, std::max(viewSize.y, 360));
+    gl::WindowContext context(windowSize, "volclip — " + scene.volumeName);
     std::fprintf(stderr, "volclip: viewer on %s\n", context.description().c_str());
-    render::RayCaster rayCaster(scene.volume);
-    uploadScene(rayCaster, scene);
+    ViewerSession session(options.sceneOptions, std::move(scene));
 
-    ViewerState state;
-    state.camera = scene.camera;
-    state.home = scene.camera;
-    glfwSetWindowUserPointer(context.window(), &state);
-    installCallbacks(context.window());
+    IMGUI_CHECKVERSION();
+    ImGui::CreateContext();
+    ImGui::GetIO().IniFilename = nullptr; // nothing written to the user's folder unasked
+    ImGui::StyleColorsDark();
+    ImGui_ImplGlfw_InitForOpenGL(context.window(), true);
+    ImGui_ImplOpenGL3_Init("#version 450");
 
+    Viewer viewer(session, options);
     int frames = 0;
-    while (!context.shouldClose()) {
-        // Redraw only when something changed: a still volume costs nothing.
-        if (state.dirty || state.screenshotRequested) {
-            render::RenderSettings settings = scene.settings;
-            settings.size = context.framebufferSize();
-            if (state.interacting) settings.stepVoxels *= 2.0f;
+    std::size_t nextStep = 0;
+    int waitFrames = 0;
+    int status = 0;
+    try {
+        while (!context.shouldClose() && !viewer.quit) {
+            const bool animate = session.busy() || viewer.interacting || script || options.maxFrames > 0;
+            if (animate)
+                glfwPollEvents();
+            else
+                glfwWaitEventsTimeout(0.25);
+            session.poll();
+
+            ImGui_ImplOpenGL3_NewFrame();
+            ImGui_ImplGlfw_NewFrame();
+            ImGui::NewFrame();
+            const glm::ivec2 framebuffer = context.framebufferSize();
+            const float width = float(framebuffer.x), height = float(framebuffer.y);
+            const float slice = std::min(height / 3.0f, std::max(120.0f, (width - kPanelWidth) * 0.3f));
+            drawPanels(session, viewer.panel, ImVec2(0, 0), ImVec2(kPanelWidth, height), viewer.viewSize);
+            draw3DView(viewer, ImVec2(kPanelWidth, 0),
+                       ImVec2(std::max(width - kPanelWidth - slice, 1.0f), height));
+            for (int i = 0; i < 3; ++i)
+                drawSliceView(viewer, viewer.slices[std::size_t(i)], ImVec2(width - slice, slice * float(i)),
+                              ImVec2(slice, slice));
+            handleKeys(viewer);
+            if (viewer.panel.screenshotRequested) {
+                viewer.panel.screenshotRequested = false;
+                saveScreenshot(viewer);
+            }
+            ImGui::Render();
             glBindFramebuffer(GL_FRAMEBUFFER, 0);
-            const auto start = std::chrono::steady_clock::now();
-            rayCaster.draw(state.camera, settings, {0, 0, settings.size.x, settings.size.y});
+            glViewport(0, 0, framebuffer.x, framebuffer.y);
+            glClearColor(0.08f, 0.08f, 0.09f, 1.0f);
+            glClear(GL_COLOR_BUFFER_BIT);
+            ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+            if (!viewer.panel.windowScreenshot.empty()) {
+                saveWindowScreenshot(framebuffer, viewer.panel.windowScreenshot);
+                std::printf("%s\n", viewer.panel.windowScreenshot.c_str());
+                viewer.panel.windowScreenshot.clear();
+            }
             context.swapBuffers();
-            const double ms = std::chrono::duration<double, std::milli>(
-                                  std::chrono::steady_clock::now() - start)
-                                  .count();
-            glfwSetWindowTitle(context.window(), ("volclip — " + scene.volumeName + " — " +
-                                                  std::to_string(int(ms)) + " ms")
-                                                     .c_str());
-            state.dirty = false;
             ++frames;
-            if (state.screenshotRequested) {
-                settings.stepVoxels = scene.settings.stepVoxels;
-                const auto path = nextFreePath("volclip-screenshot-", ".png");
-                io::writePng(rayCaster.render(state.camera, settings), path);
-                std::printf("%s\n", path.string().c_str());
-                std::fflush(stdout);
-                state.screenshotRequested = false;
+            if (options.maxFrames > 0 && frames >= options.maxFrames) break;
+            if (script && --waitFrames <= 0) {
+                if (nextStep == script->steps.size()) break;
+                waitFrames = runStep(viewer, *script, script->steps[nextStep++]);
             }
         }
-        if (state.presetRequested) {
-            state.presetRequested = false;
-            try {
-                if (options.sceneOptions)
-                    savePreset(*options.sceneOptions, state.camera,
-                               nextFreePath("volclip-preset-", ".json"));
-            } catch (const Error& e) { // the viewer goes on
-                std::fprintf(stderr, "volclip: warning: %s\n", e.what());
-            }
+        session.waitIdle();
+        if (options.screenshotOnExit) {
+            session.saveScreenshot(*options.screenshotOnExit, session.scene().settings.size, 1);
+            std::printf("%s\n", options.screenshotOnExit->string().c_str());
         }
-        if (options.maxFrames > 0 && frames >= options.maxFrames) break;
-        if (options.maxFrames > 0)
-            glfwPollEvents();
-        else
-            glfwWaitEvents();
-        if (state.interacting == false && options.maxFrames > 0) state.dirty = true;
+        if (options.presetOnExit) session.savePreset(*options.presetOnExit);
+    } catch (...) {
+        ImGui_ImplOpenGL3_Shutdown();
+        ImGui_ImplGlfw_Shutdown();
+        ImGui::DestroyContext();
+        throw;
     }
-    if (options.screenshotOnExit) {
-        render::RenderSettings settings = scene.settings;
-        settings.size = context.framebufferSize();
-        io::writePng(rayCaster.render(state.camera, settings), *options.screenshotOnExit);
-        std::printf("%s\n", options.screenshotOnExit->string().c_str());
-    }
-    if (options.presetOnExit && options.sceneOptions)
-        savePreset(*options.sceneOptions, state.camera, *options.presetOnExit);
-    return 0;
+    std::fflush(stdout);
+    ImGui_ImplOpenGL3_Shutdown();
+    ImGui_ImplGlfw_Shutdown();
+    ImGui::DestroyContext();
+    return status;
 }
 
 } // namespace volclip::app

@@ -10,18 +10,23 @@ namespace volclip::app {
 struct ViewerOptions {
     /// Quit after this many frames (scripted runs and tests); 0 runs until the window closes.
     int maxFrames = 0;
-    /// Save the last frame here before quitting.
+    /// Save the 3D view here before quitting.
     std::optional<std::filesystem::path> screenshotOnExit;
-    /// The options the scene came from: P saves them, with the current camera, as a preset
-    /// (volclip-preset-N.json in the current folder), and so does quitting to `presetOnExit`.
-    std::optional<SceneOptions> sceneOptions;
+    /// The options the scene came from: the session edits them, P saves them with the current
+    /// camera as a preset (volclip-preset-N.json in the current folder), and so does quitting
+    /// to `presetOnExit`.
+    SceneOptions sceneOptions;
     std::optional<std::filesystem::path> presetOnExit;
+    /// A script of viewer actions (ViewerScript.h) run one per frame; the viewer quits after
+    /// its last step.
+    std::optional<std::filesystem::path> script;
 };
 
-/// The interactive viewer: a GLFW window showing the volume. Left drag orbits, wheel or right
-/// drag zooms, R resets the camera, S saves a screenshot (PNG in the current folder), P saves
-/// the scene as a preset, Q or Esc quits. While the user drags, the step doubles so the picture follows the mouse; the next
-/// still frame is full quality. Throws Error when no window can be opened.
+/// The interactive viewer: a GLFW window with Dear ImGui panels (data, transfer function,
+/// labels, clip, presets, screenshot), the 3D view and three slice views (docs/viewer.md).
+/// 3D view: left drag orbits, Shift+left or middle drag pans, right drag or the wheel zooms,
+/// Ctrl+left drag moves the clip object. Keys: R reset, 1-6 standard views, S screenshot,
+/// P save preset, Q or Esc quit. Throws Error when no window can be opened or a script is bad.
 int runViewer(Scene scene, const ViewerOptions& options);
 
 } // namespace volclip::app

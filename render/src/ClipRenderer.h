@@ -19,6 +19,13 @@ class ClipRenderer {
 public:
     /// Upload the objects' meshes and clip volumes (once per clip set, not per frame).
     void setClipSet(const ClipSet& clips);
+    /// Probe or cut and the overlay only: no upload.
+    void setAppearance(ClipMode mode, float overlayOpacity, bool overlayWireframe)
+    {
+        clips_.mode = mode;
+        clips_.overlayOpacity = overlayOpacity;
+        clips_.overlayWireframe = overlayWireframe;
+    }
     bool active() const { return !clips_.empty(); }
     void setTransform(std::size_t object, const glm::dmat4& worldFromObject)
     {

@@ -59,6 +59,14 @@ void RayCaster::setClipSet(const ClipSet& clips)
     clip_->setClipSet(clips);
 }
 
+void RayCaster::setClipAppearance(ClipMode mode, float overlayOpacity, bool overlayWireframe)
+{
+    clipSet_.mode = mode;
+    clipSet_.overlayOpacity = overlayOpacity;
+    clipSet_.overlayWireframe = overlayWireframe;
+    clip_->setAppearance(mode, overlayOpacity, overlayWireframe);
+}
+
 void RayCaster::setClipTransform(std::size_t object, const glm::dmat4& worldFromObject)
 {
     VOLCLIP_CHECK(object < clipSet_.objects.size());

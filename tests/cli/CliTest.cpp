@@ -8,6 +8,7 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 #include <sys/wait.h>
@@ -240,6 +241,76 @@ TEST(CliTest, ViewerOpensAWindowUnderXvfbAndSavesAScreenshot)
     ASSERT_EQ(runVolclip(dir, "render --preset viewed.json --output rendered.png").exitCode, 0);
     VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-preset", io::readPng(dir / "viewed.png"),
                                 io::readPng(dir / "rendered.png"), 40.0);
+}
+
+TEST(CliTest, AScriptedViewerSessionUnderXvfbSwitchesDragsAndSavesScreenshots)
+{
+    if (std::system("command -v xvfb-run >/dev/null 2>&1") != 0)
+        GTEST_SKIP() << "xvfb-run not installed";
+    VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
+    const fs::path dir = test::scratchDir("cli-view-script");
+    std::ofstream(dir / "session.txt") << "# a clinician's session, as the viewer's own actions\n"
+                                          "frames 2\n"
+                                          "screenshot 1-peel.png\n"
+                                          "technique voxel-distance\n"
+                                          "screenshot 2-voxel.png\n"
+                                          "drag-clip 60 0   # Ctrl+left drag in the 3D view\n"
+                                          "screenshot 3-dragged.png\n"
+                                          "preset hippocampi-probe\n"
+                                          "screenshot 4-hippocampi.png 2\n"
+                                          "view left\n"
+                                          "screenshot 5-left.png\n"
+                                          "window-screenshot window.png\n"
+                                          "quit\n";
+    const std::string display = "xvfb-run -a -s '-screen 0 1280x800x24'";
+    const CliRun run = runVolclip(dir, "view --preset left-hemisphere-cut --size 200x200 --script session.txt", display);
+    ASSERT_EQ(run.exitCode, 0) << run.err;
+    EXPECT_FALSE(contains(run.err, "warning")) << run.err;
+    std::map<std::string, io::Image> shots;
+    for (const std::string name : {"1-peel", "2-voxel", "3-dragged", "4-hippocampi", "5-left"}) {
+        ASSERT_TRUE(fs::exists(dir / (name + ".png"))) << name;
+        shots[name] = io::readPng(dir / (name + ".png"));
+        // Each shows the volume (the probed hippocampi cover about 2 % of the picture), and
+        // carries the scene it shows.
+        EXPECT_GT(test::coverage(shots[name]), 0.01) << name;
+        const auto sidecar = nlohmann::json::parse(readText(dir / (name + ".json")));
+        EXPECT_EQ(sidecar["image"], name + ".png");
+        EXPECT_TRUE(sidecar["scene"].contains("clip")) << name;
+    }
+    EXPECT_EQ(shots["1-peel"].width, 200);
+    EXPECT_EQ(shots["4-hippocampi"].width, 400); // resolution multiplier 2
+    const auto scene = [&](const std::string& name) {
+        return nlohmann::json::parse(readText(dir / (name + ".json")))["scene"];
+    };
+    EXPECT_EQ(scene("1-peel")["clip"]["technique"], "depth-peel");
+    EXPECT_EQ(scene("2-voxel")["clip"]["technique"], "voxel-distance");
+    // Another technique cuts the same box: nearly the same picture.
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-script-technique", shots["2-voxel"], shots["1-peel"], 24.0);
+    // The drag moved the cut: the picture and the clip translation change.
+    EXPECT_GT(test::compareImages(shots["3-dragged"], shots["2-voxel"], 16).failingFraction, 0.05);
+    EXPECT_NE(scene("3-dragged")["clip"]["transform"]["translate"],
+              scene("2-voxel")["clip"]["transform"]["translate"]);
+    // The preset replaced the scene; the standard view turned the camera.
+    EXPECT_EQ(scene("4-hippocampi")["clip"]["mode"], "probe");
+    const io::Image hippocampiAtOne = io::readPng(dir / "4-hippocampi.png");
+    EXPECT_LT(test::coverage(hippocampiAtOne), test::coverage(shots["3-dragged"]));
+    EXPECT_EQ(scene("5-left")["camera"]["azimuth"], 90.0);
+    // The window shows the panels and the views around the 3D view.
+    const io::Image window = io::readPng(dir / "window.png");
+    EXPECT_GT(window.width, 200 + 300);
+    EXPECT_GT(test::coverage(window), 0.2);
+
+    // A bad script is refused before any window opens: file, line and what is wrong.
+    std::ofstream(dir / "bad.txt") << "frames 1\ntechnique\n";
+    expectCleanError(runVolclip(dir, "view --script bad.txt"), "bad.txt:2: technique: expected 1 values, got 0");
+    std::ofstream(dir / "bad2.txt") << "fly-to 3\n";
+    expectCleanError(runVolclip(dir, "view --script bad2.txt"), "bad2.txt:1: unknown action 'fly-to'");
+    // An action the session refuses names its line, and exits 2.
+    std::ofstream(dir / "bad3.txt") << "frames 1\ntechnique voxel-magic\nscreenshot never.png\n";
+    const CliRun refused = runVolclip(dir, "view --size 64x64 --script bad3.txt", display);
+    EXPECT_EQ(refused.exitCode, 2) << refused.err;
+    EXPECT_TRUE(contains(refused.err, "bad3.txt:2:")) << refused.err;
+    EXPECT_FALSE(fs::exists(dir / "never.png"));
 }
 
 TEST(CliTest, MeshOfTheHippocampiIsClosedAndMatchesTheVoxelVolume)

@@ -55,6 +55,8 @@ public:
     /// Render with or without the clip set, keeping it uploaded (default: with). For side by
     /// side timings, and for a viewer's "clipping off" switch.
     void setClipEnabled(bool enabled) { clipEnabled_ = enabled; }
+    /// Probe or cut, and the clip surface overlay, without re-uploading anything.
+    void setClipAppearance(ClipMode mode, float overlayOpacity, bool overlayWireframe);
     /// Move one clip object without re-uploading anything (§6 affine clip transform).
     void setClipTransform(std::size_t object, const glm::dmat4& worldFromObject);
     /// Depth-peel layers per object in the last frame, and whether the cap was reached.

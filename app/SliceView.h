@@ -1,0 +1,102 @@
+#pragma once
+
+#include "volclip/io/Grid.h"
+#include "volclip/io/LabelMap.h"
+#include "volclip/io/LabelTable.h"
+#include "volclip/io/Mesh.h"
+#include "volclip/io/Volume.h"
+#include "volclip/render/TransferFunction.h"
+
+#include <glm/glm.hpp>
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace volclip::app {
+
+/// The viewer's three slice views (CPU only: no GL, no ImGui). World coordinates are RAS mm:
+/// +x towards the patient's right, +y anterior, +z superior.
+enum class SliceAxis { Axial, Coronal, Sagittal };
+
+/// "axial", "coronal", "sagittal".
+const char* sliceAxisName(SliceAxis axis);
+
+/// A world-aligned slice plane through a grid's world bounding box, as a pixel raster, oriented
+/// as 3D Slicer shows it (radiological convention):
+/// - axial (plane z = positionMm): u towards -x (patient's right on the image's left), v towards
+///   -y (anterior on top); orientation R L A P.
+/// - coronal (plane y = positionMm): u towards -x, v towards -z (superior on top); R L S I.
+/// - sagittal (plane x = positionMm): u towards +y (anterior on the right), v towards -z; P A S I.
+struct SliceFrame {
+    SliceAxis axis = SliceAxis::Axial;
+    glm::ivec2 size{0};   // pixels (width, height)
+    double pixelMm = 1.0; // square pixels
+    /// Pixel (u, v, 0, 1) -> world; u right, v down, row 0 = top; pixel centres at integer u, v.
+    /// The third column is the plane's normal (+x, +y or +z) times pixelMm.
+    glm::dmat4 worldFromPixel{1.0};
+    std::array<char, 4> orientation{}; // letters at the image's left, right, top, bottom edges
+    double positionMm = 0.0;           // the plane's world coordinate along its normal axis
+    double minPositionMm = 0.0, maxPositionMm = 0.0; // the range covering the grid's box
+};
+
+/// The slice of `grid`'s world bounding box (of voxel corners, i.e. centres +-0.5 voxel, after
+/// worldFromVoxel, so oblique grids work too) on the plane at positionMm, clamped into
+/// [minPositionMm, maxPositionMm]. Pixel size: the smallest voxel spacing. The raster is the
+/// smallest whole number of pixels covering the box's extent, centred on it.
+SliceFrame sliceFrame(const io::Grid& grid, SliceAxis axis, double positionMm);
+
+/// World position of a pixel coordinate (pixel centres at integers).
+glm::dvec3 worldOfPixel(const SliceFrame& frame, glm::dvec2 pixel);
+
+/// Pixel coordinate of a world position, projected orthogonally onto the plane.
+glm::dvec2 pixelOfWorld(const SliceFrame& frame, const glm::dvec3& world);
+
+/// How a label map is drawn over a slice: colour and alpha per label ID (index = ID, 65 536
+/// entries; alpha 0 hides the label, an ID past the end is hidden too), fill or outline, and an
+/// overall opacity in 0..1. Does not own `labels`.
+struct LabelOverlay {
+    const io::LabelMap* labels = nullptr;
+    std::vector<glm::u8vec4> colourOfLabel;
+    float opacity = 0.4f;
+    /// Outline: only pixels with a 4-neighbour (in the slice raster) of a different label are
+    /// drawn, at the same opacity a fill would have (opacity * alpha / 255), so thin outlines
+    /// are not fainter than fills.
+    bool outline = false;
+};
+
+/// colourOfLabel from a table (which may be null): the table's colour where it has one, else a
+/// fixed, distinct colour derived from the ID (deterministic); alpha 255 for every ID present in
+/// `ids`, 0 for others and for 0. Always 65 536 entries.
+std::vector<glm::u8vec4> labelColours(const io::LabelTable* table,
+                                      const std::vector<std::uint16_t>& ids);
+
+/// An RGBA8 picture, row 0 = top, alpha 255.
+struct SliceImage {
+    glm::ivec2 size{0};
+    std::vector<glm::u8vec4> rgba;
+};
+
+/// The slice as a picture: intensity by trilinear interpolation of the volume (clamped to the
+/// edge voxels, as GL_CLAMP_TO_EDGE samples) mapped through the window (grey, low -> 0,
+/// high -> 255), black outside the volume's box; the label overlay (nearest label at the pixel's
+/// world position, through labels->grid; 0 outside its box) blended on top. `overlay` may be
+/// null.
+SliceImage renderSlice(const io::Volume& volume, const SliceFrame& frame,
+                       const render::Window& window, const LabelOverlay* overlay);
+
+/// A line segment in pixel coordinates.
+struct Segment2 {
+    glm::dvec2 a, b;
+};
+
+/// The cross-section of a closed mesh (moved by worldFromObject) with the slice plane: line
+/// segments in pixel coordinates, one for each triangle that straddles the plane. A vertex
+/// exactly on the plane counts as above it (as if the plane were a hair lower), so the contour
+/// has no gap there; the zero-length segments this gives where only one vertex touches the
+/// plane are dropped. An edge's crossing is computed the same way for both of its triangles, so
+/// for a consistently oriented mesh the segments chain exactly, each b being the next one's a.
+std::vector<Segment2> meshCrossSection(const io::Mesh& mesh, const glm::dmat4& worldFromObject,
+                                       const SliceFrame& frame);
+
+} // namespace volclip::app

@@ -1,0 +1,351 @@
+#include "ViewerPanels.h"
+#include "OutputFiles.h"
+#include "Preset.h"
+
+#include "volclip/io/Error.h"
+#include "volclip/render/ClipObject.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace volclip::app {
+
+namespace {
+
+/// Run a panel action; a refused one (bad value, unwritable file) is shown, not fatal.
+template <class Action>
+void attempt(PanelState& panel, Action&& action)
+{
+    try {
+        action();
+        panel.message.clear();
+    } catch (const Error& e) {
+        panel.message = e.what();
+        std::fprintf(stderr, "volclip: warning: %s\n", e.what());
+    }
+}
+
+void dataPanel(const ViewerSession& session)
+{
+    const Scene& scene = session.scene();
+    const io::Grid& grid = scene.volume.grid;
+    const glm::dvec3 spacing = grid.spacingMm();
+    ImGui::TextWrapped("Volume: %s", scene.volumeName.c_str());
+    ImGui::Text("Dims %d x %d x %d", grid.dims.x, grid.dims.y, grid.dims.z);
+    ImGui::Text("Spacing %.3g x %.3g x %.3g mm", spacing.x, spacing.y, spacing.z);
+    ImGui::Text("Range %.6g .. %.6g", scene.volume.minValue, scene.volume.maxValue);
+    const std::string& labels = session.options().clip.labelsPath;
+    if (labels.empty()) {
+        ImGui::TextDisabled("No label map (--labels)");
+    } else {
+        ImGui::TextWrapped("Labels: %s", labels.c_str());
+        ImGui::Text("%zu labels%s", session.labels().size(),
+                    scene.labelTable ? ", with a label table" : "");
+    }
+}
+
+void buildHistogram(const Scene& scene, int sceneVersion, PanelState& panel)
+{
+    constexpr int kBins = 128;
+    std::vector<double> counts(kBins, 0.0);
+    for (std::uint16_t value : scene.volume.stored) counts[std::size_t(value) * kBins / 65536] += 1.0;
+    double top = 1.0;
+    for (double& c : counts) top = std::max(top, c = std::log1p(c));
+    panel.histogram.assign(kBins, 0.0f);
+    for (int i = 0; i < kBins; ++i) panel.histogram[std::size_t(i)] = float(counts[std::size_t(i)] / top);
+    panel.histogramScene = sceneVersion;
+    panel.curveMaxOpacity = 0.0;
+}
+
+/// The opacity curve over the intensity histogram: drag a point to move it, double-click to add
+/// one, right-click a point to remove it.
+void opacityCurve(ViewerSession& session, PanelState& panel)
+{
+    const Scene& scene = session.scene();
+    if (panel.histogramScene != session.sceneVersion()) buildHistogram(scene, session.sceneVersion(), panel);
+    std::vector<render::TfPoint> points = scene.tf.points;
+    if (points.size() < 2 || scene.tf.mode != render::RenderMode::Composite) {
+        ImGui::TextDisabled("(no opacity curve for this transfer function)");
+        return;
+    }
+    const double low = scene.volume.minValue;
+    const double high = std::max(scene.volume.maxValue, low + 1e-6);
+    if (panel.curveMaxOpacity <= 0.0) {
+        for (const render::TfPoint& p : points) panel.curveMaxOpacity = std::max(panel.curveMaxOpacity, p.opacity);
+        panel.curveMaxOpacity = std::max(panel.curveMaxOpacity * 1.5, 0.01);
+    }
+    const double maxOpacity = panel.curveMaxOpacity;
+    const ImVec2 size(ImGui::GetContentRegionAvail().x, 120.0f);
+    const ImVec2 origin = ImGui::GetCursorScreenPos();
+    ImGui::InvisibleButton("curve", size, ImGuiButtonFlags_MouseButtonLeft | ImGuiButtonFlags_MouseButtonRight);
+    ImDrawList* draw = ImGui::GetWindowDrawList();
+    draw->AddRectFilled(origin, ImVec2(origin.x + size.x, origin.y + size.y), IM_COL32(25, 25, 30, 255));
+    const float bar = size.x / float(panel.histogram.size());
+    for (std::size_t i = 0; i < panel.histogram.size(); ++i)
+        draw->AddRectFilled(ImVec2(origin.x + bar * float(i), origin.y + size.y * (1.0f - panel.histogram[i])),
+                            ImVec2(origin.x + bar * float(i + 1), origin.y + size.y), IM_COL32(90, 90, 100, 255));
+    const auto screenOf = [&](const render::TfPoint& p) {
+        return ImVec2(origin.x + float((p.value - low) / (high - low)) * size.x,
+                      origin.y + size.y * (1.0f - float(std::min(p.opacity / maxOpacity, 1.0))));
+    };
+    for (std::size_t i = 0; i + 1 < points.size(); ++i)
+        draw->AddLine(screenOf(points[i]), screenOf(points[i + 1]), IM_COL32(255, 255, 255, 220), 1.5f);
+    const ImGuiIO& io = ImGui::GetIO();
+    int hovered = -1;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        const ImVec2 at = screenOf(points[i]);
+        const glm::dvec3 c = glm::clamp(points[i].colour, 0.0, 1.0);
+        draw->AddCircleFilled(at, 5.0f, IM_COL32(int(c.r * 255), int(c.g * 255), int(c.b * 255), 255));
+        draw->AddCircle(at, 5.0f, IM_COL32(255, 255, 255, 255));
+        if (std::hypot(io.MousePos.x - at.x, io.MousePos.y - at.y) < 7.0f) hovered = int(i);
+    }
+    const double valueAtMouse = low + double((io.MousePos.x - origin.x) / size.x) * (high - low);
+    const double opacityAtMouse =
+        std::clamp(double(1.0f - (io.MousePos.y - origin.y) / size.y), 0.0, 1.0) * maxOpacity;
+    bool edited = false;
+    if (ImGui::IsItemActivated() && ImGui::IsMouseDown(ImGuiMouseButton_Left)) panel.draggedPoint = hovered;
+    if (!ImGui::IsItemActive()) panel.draggedPoint = -1;
+    if (panel.draggedPoint >= 0 && panel.draggedPoint < int(points.size()) &&
+        (io.MouseDelta.x != 0.0f || io.MouseDelta.y != 0.0f)) {
+        render::TfPoint& p = points[std::size_t(panel.draggedPoint)];
+        // A point stays between its neighbours, so dragging never reorders the curve.
+        const double left = panel.draggedPoint > 0 ? points[std::size_t(panel.draggedPoint - 1)].value : low - (high - low);
+        const double right = panel.draggedPoint + 1 < int(points.size())
+                                 ? points[std::size_t(panel.draggedPoint + 1)].value
+                                 : high + (high - low);
+        p.value = std::clamp(valueAtMouse, left, right);
+        p.opacity = opacityAtMouse;
+        edited = true;
+    }
+    if (ImGui::IsItemHovered() && ImGui::IsMouseDoubleClicked(ImGuiMouseButton_Left) && hovered < 0) {
+        const glm::dvec4 colour = scene.tf.evaluate(valueAtMouse);
+        points.push_back({valueAtMouse, glm::dvec3(colour), opacityAtMouse});
+        edited = true;
+    }
+    if (ImGui::IsItemHovered() && ImGui::IsMouseClicked(ImGuiMouseButton_Right) && hovered >= 0 && points.size() > 2) {
+        points.erase(points.begin() + hovered);
+        edited = true;
+    }
+    if (edited) attempt(panel, [&] { session.setTfPoints(points); });
+    ImGui::TextDisabled("drag points; double-click adds, right-click removes");
+}
+
+void transferFunctionPanel(ViewerSession& session, PanelState& panel)
+{
+    const SceneOptions& options = session.options();
+    const std::string current = options.tf.custom ? "(edited)" : options.tf.preset;
+    if (ImGui::BeginCombo("preset", current.c_str())) {
+        for (const std::string& name : render::transferFunctionPresetNames())
+            if (ImGui::Selectable(name.c_str(), name == current))
+                attempt(panel, [&] { session.setTfPreset(name); });
+        ImGui::EndCombo();
+    }
+    const render::Window& window = session.window();
+    double width = window.high - window.low, level = 0.5 * (window.high + window.low);
+    const float speed = float(std::max(width, 1.0) / 200.0);
+    bool changed = ImGui::DragScalar("window", ImGuiDataType_Double, &width, speed);
+    changed = ImGui::DragScalar("level", ImGuiDataType_Double, &level, speed) || changed;
+    if (changed) attempt(panel, [&] { session.setWindow(width, level); });
+    opacityCurve(session, panel);
+}
+
+void labelsPanel(ViewerSession& session, PanelState& panel)
+{
+    if (session.labels().empty()) {
+        ImGui::TextDisabled("No label map");
+        return;
+    }
+    bool tags = session.tagsOn();
+    if (ImGui::Checkbox("tags (own transfer function per label)", &tags))
+        attempt(panel, [&] { session.setTagsOn(tags); });
+    ImGui::Checkbox("overlay on slices", &panel.overlayOn);
+    ImGui::SameLine();
+    ImGui::Checkbox("outline", &session.overlayOutline);
+    ImGui::SliderFloat("overlay opacity", &session.overlayOpacity, 0.0f, 1.0f);
+    panel.labelFilter.Draw("search");
+    const ImGuiTableFlags flags = ImGuiTableFlags_ScrollY | ImGuiTableFlags_RowBg | ImGuiTableFlags_BordersInnerV;
+    if (!ImGui::BeginTable("labels", 6, flags, ImVec2(0, 260))) return;
+    ImGui::TableSetupScrollFreeze(0, 1);
+    ImGui::TableSetupColumn("label", ImGuiTableColumnFlags_WidthStretch);
+    for (const char* column : {"show", "tag", "keep", "clip"})
+        ImGui::TableSetupColumn(column, ImGuiTableColumnFlags_WidthFixed);
+    ImGui::TableSetupColumn("opacity", ImGuiTableColumnFlags_WidthFixed, 60.0f);
+    ImGui::TableHeadersRow();
+    std::vector<std::size_t> rows;
+    for (std::size_t i = 0; i < session.labels().size(); ++i) {
+        const LabelState& label = session.labels()[i];
+        const std::string text = std::to_string(label.id) + " " + label.name;
+        if (panel.labelFilter.PassFilter(text.c_str())) rows.push_back(i);
+    }
+    ImGuiListClipper clipper;
+    clipper.Begin(int(rows.size()));
+    while (clipper.Step())
+        for (int row = clipper.DisplayStart; row < clipper.DisplayEnd; ++row) {
+            LabelState label = session.labels()[rows[std::size_t(row)]];
+            ImGui::PushID(label.id);
+            ImGui::TableNextRow();
+            ImGui::TableNextColumn();
+            const ImVec4 colour(label.colour.r / 255.0f, label.colour.g / 255.0f, label.colour.b / 255.0f, 1.0f);
+            ImGui::ColorButton("##colour", colour, ImGuiColorEditFlags_NoTooltip, ImVec2(12, 12));
+            ImGui::SameLine();
+            ImGui::Text("%u %s", unsigned(label.id), label.name.c_str());
+            bool edited = false;
+            ImGui::TableNextColumn();
+            edited = ImGui::Checkbox("##show", &label.shown) || edited;
+            ImGui::TableNextColumn();
+            edited = ImGui::Checkbox("##tag", &label.tagged) || edited;
+            if (ImGui::IsItemHovered()) ImGui::SetTooltip("own transfer function (its colour)");
+            ImGui::TableNextColumn();
+            edited = ImGui::Checkbox("##keep", &label.keptInCut) || edited;
+            if (ImGui::IsItemHovered()) ImGui::SetTooltip("kept while the clip cuts around it");
+            ImGui::TableNextColumn();
+            bool clips = session.labelClips(label.id);
+            if (ImGui::Checkbox("##clip", &clips))
+                attempt(panel, [&] { session.setLabelClips(label.id, clips); });
+            if (ImGui::IsItemHovered()) ImGui::SetTooltip("use as clip object");
+            ImGui::TableNextColumn();
+            ImGui::SetNextItemWidth(-1);
+            ImGui::SliderFloat("##opacity", &label.opacity, 0.0f, 1.0f, "%.2f");
+            edited = ImGui::IsItemDeactivatedAfterEdit() || edited;
+            if (edited) attempt(panel, [&] { session.setLabel(label); });
+            ImGui::PopID();
+        }
+    ImGui::EndTable();
+}
+
+std::string describe(const ClipObjectOptions& object)
+{
+    if (!object.labels.empty()) return "labels " + object.labels;
+    if (!object.mesh.empty()) return "mesh " + std::filesystem::path(object.mesh).filename().string();
+    return object.shape;
+}
+
+void clipPanel(ViewerSession& session, PanelState& panel)
+{
+    bool enabled = session.clipEnabled();
+    if (ImGui::Checkbox("clipping", &enabled)) session.setClipEnabled(enabled);
+    const SceneOptions& options = session.options();
+    if (ImGui::BeginCombo("technique", options.clip.technique.c_str())) {
+        for (const std::string& name : render::clipTechniqueNames())
+            if (ImGui::Selectable(name.c_str(), name == options.clip.technique))
+                attempt(panel, [&] { session.setTechnique(name); });
+        ImGui::EndCombo();
+    }
+    int probe = options.clip.mode == "probe" ? 1 : 0;
+    bool modeChanged = ImGui::RadioButton("cut", &probe, 0);
+    ImGui::SameLine();
+    modeChanged = ImGui::RadioButton("probe", &probe, 1) || modeChanged;
+    if (modeChanged) attempt(panel, [&] { session.setMode(probe ? "probe" : "cut"); });
+    bool shading = options.clip.surfaceShading == "on";
+    bool overlay = options.clip.overlay != "off";
+    bool surfaceChanged = ImGui::Checkbox("shade clip surface", &shading);
+    ImGui::SameLine();
+    surfaceChanged = ImGui::Checkbox("show clip surface", &overlay) || surfaceChanged;
+    if (surfaceChanged) attempt(panel, [&] { session.setClipSurface(shading, overlay); });
+    ImGui::Checkbox("cross-section on slices", &panel.clipOutline);
+
+    glm::dvec3 translate = session.clipTranslate();
+    glm::dvec3 rotate = session.clipRotate();
+    double scale = options.clip.scale;
+    if (ImGui::DragScalarN("move mm", ImGuiDataType_Double, &translate.x, 3, 0.5f))
+        attempt(panel, [&] { session.setClipTranslate(translate); });
+    if (ImGui::DragScalarN("turn deg", ImGuiDataType_Double, &rotate.x, 3, 0.5f))
+        attempt(panel, [&] { session.setClipRotate(rotate); });
+    const double minScale = 0.05, maxScale = 10.0;
+    if (ImGui::DragScalar("scale", ImGuiDataType_Double, &scale, 0.01f, &minScale, &maxScale))
+        attempt(panel, [&] { session.setClipScale(scale); });
+    ImGui::TextDisabled("Ctrl + left drag in the 3D view moves the clip");
+
+    ImGui::Separator();
+    ImGui::Text("Clip objects (CSG, in order)");
+    std::vector<ClipObjectOptions> objects = session.clipObjects();
+    bool edited = false;
+    static const char* kOperations[] = {"union", "intersection", "difference"};
+    for (std::size_t i = 0; i < objects.size(); ++i) {
+        ImGui::PushID(int(i));
+        if (i > 0) {
+            int op = int(std::find(std::begin(kOperations), std::end(kOperations), objects[i].operation) -
+                         std::begin(kOperations));
+            ImGui::SetNextItemWidth(110);
+            if (ImGui::Combo("##op", &op, kOperations, 3)) {
+                objects[i].operation = kOperations[op];
+                edited = true;
+            }
+            ImGui::SameLine();
+        }
+        ImGui::TextWrapped("%s", describe(objects[i]).c_str());
+        ImGui::SameLine();
+        if (ImGui::SmallButton("remove")) {
+            objects.erase(objects.begin() + std::ptrdiff_t(i));
+            edited = true;
+            ImGui::PopID();
+            break;
+        }
+        ImGui::PopID();
+    }
+    ImGui::InputText("shape", panel.shape, sizeof panel.shape);
+    ImGui::SameLine();
+    if (ImGui::Button("add")) {
+        objects.push_back({"", "", panel.shape, "union", ""});
+        edited = true;
+    }
+    if (edited) attempt(panel, [&] { session.setClipObjects(objects); });
+}
+
+void presetsPanel(ViewerSession& session, PanelState& panel)
+{
+    for (const std::string& name : shippedPresetNames())
+        if (ImGui::Button(name.c_str(), ImVec2(-1, 0))) attempt(panel, [&] { session.loadPreset(name); });
+    ImGui::InputText("file##load", panel.presetFile, sizeof panel.presetFile);
+    ImGui::SameLine();
+    if (ImGui::Button("load")) attempt(panel, [&] { session.loadPreset(panel.presetFile); });
+    ImGui::InputText("file##save", panel.savePresetFile, sizeof panel.savePresetFile);
+    ImGui::SameLine();
+    if (ImGui::Button("save"))
+        attempt(panel, [&] {
+            checkOutputPath(panel.savePresetFile, {".json"}, "preset");
+            session.savePreset(panel.savePresetFile);
+            panel.message = std::string("saved ") + panel.savePresetFile;
+        });
+}
+
+void screenshotPanel(PanelState& panel, glm::ivec2 viewSize)
+{
+    ImGui::SliderInt("resolution x", &panel.screenshotMultiplier, 1, 4);
+    ImGui::Text("%d x %d pixels", viewSize.x * panel.screenshotMultiplier,
+                viewSize.y * panel.screenshotMultiplier);
+    if (ImGui::Button("save screenshot (S)")) panel.screenshotRequested = true;
+    if (!panel.lastScreenshot.empty()) ImGui::TextWrapped("%s (+ .json)", panel.lastScreenshot.c_str());
+}
+
+void viewPanel(ViewerSession& session)
+{
+    const auto& names = standardViewNames();
+    for (std::size_t i = 0; i < names.size(); ++i) {
+        if (i % 3) ImGui::SameLine();
+        if (ImGui::Button(names[i].c_str(), ImVec2(100, 0))) session.showStandardView(StandardView(i));
+    }
+    if (ImGui::Button("reset (R)")) session.resetCamera();
+    ImGui::TextDisabled("left drag orbits, Shift/middle drag pans, right drag or wheel zooms");
+}
+
+} // namespace
+
+void drawPanels(ViewerSession& session, PanelState& panel, ImVec2 origin, ImVec2 size, glm::ivec2 viewSize)
+{
+    ImGui::SetNextWindowPos(origin);
+    ImGui::SetNextWindowSize(size);
+    ImGui::Begin("volclip", nullptr, ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse);
+    if (!panel.message.empty()) ImGui::TextColored(ImVec4(1.0f, 0.5f, 0.4f, 1.0f), "%s", panel.message.c_str());
+    if (ImGui::CollapsingHeader("Data")) dataPanel(session);
+    if (ImGui::CollapsingHeader("View", ImGuiTreeNodeFlags_DefaultOpen)) viewPanel(session);
+    if (ImGui::CollapsingHeader("Transfer function")) transferFunctionPanel(session, panel);
+    if (ImGui::CollapsingHeader("Labels", ImGuiTreeNodeFlags_DefaultOpen)) labelsPanel(session, panel);
+    if (ImGui::CollapsingHeader("Clip", ImGuiTreeNodeFlags_DefaultOpen)) clipPanel(session, panel);
+    if (ImGui::CollapsingHeader("Presets")) presetsPanel(session, panel);
+    if (ImGui::CollapsingHeader("Screenshot", ImGuiTreeNodeFlags_DefaultOpen)) screenshotPanel(panel, viewSize);
+    ImGui::End();
+}
+
+} // namespace volclip::app

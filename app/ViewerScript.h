@@ -1,0 +1,35 @@
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace volclip::app {
+
+/// One line of a viewer script: a verb and its words.
+struct ScriptStep {
+    int line = 0;
+    std::string verb;
+    std::vector<std::string> args;
+};
+
+/// A scripted viewer session (`volclip view --script FILE`): one action per line, `#` starts a
+/// comment. The verbs are the viewer's own actions (docs/viewer.md lists them):
+///   preset NAME|FILE, technique NAME, mode probe|cut, clipping on|off, clip-label ID on|off,
+///   clip-translate X,Y,Z, clip-rotate AX,AY,AZ, clip-scale S, drag-clip DX DY (pixels, as a
+///   Ctrl+left drag in the 3D view), orbit DX DY, pan DX DY, zoom F, view SIDE, reset,
+///   tf NAME, window WIDTH LEVEL, tags on|off, label ID shown|hidden|tagged|untagged|kept|clipped,
+///   crosshair X,Y,Z, screenshot FILE.png [MULTIPLIER], window-screenshot FILE.png,
+///   save-preset FILE.json, frames N, quit.
+struct ViewerScript {
+    std::filesystem::path file;
+    std::vector<ScriptStep> steps;
+    /// "FILE:LINE: " for messages about a step.
+    std::string where(const ScriptStep& step) const;
+};
+
+/// Read and check a script (verbs and the number of their words) before any window opens.
+/// Throws Error "FILE:LINE: problem".
+ViewerScript readViewerScript(const std::filesystem::path& file);
+
+} // namespace volclip::app

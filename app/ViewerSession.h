@@ -1,0 +1,174 @@
+#pragma once
+
+#include "OutputFiles.h"
+#include "Scene.h"
+
+#include "volclip/io/Image.h"
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <future>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace volclip::render {
+class RayCaster;
+}
+
+namespace volclip::app {
+
+/// The six views radiology and 3D Slicer offer: the camera looks at the patient from that side.
+enum class StandardView { Anterior, Posterior, Left, Right, Superior, Inferior };
+const std::vector<std::string>& standardViewNames(); ///< "anterior", ... in enum order
+StandardView parseStandardView(const std::string& name); ///< throws Error
+
+/// What the viewer shows of one label: in the slices' overlay and, when tagged, in 3D with its
+/// own transfer function (paper §7).
+struct LabelState {
+    std::uint16_t id = 0;
+    std::string name;
+    glm::u8vec3 colour{200, 200, 200};
+    bool shown = true;
+    float opacity = 1.0f;
+    bool tagged = false;
+    bool keptInCut = false; // clipping leaves it alone ("keep the tumour while cutting the skull")
+};
+
+/// The interactive viewer's state and every action its panels, mouse and script take, without
+/// a window: the scene options stay the truth (so a preset saved from here renders the same
+/// with `volclip render`), and each action redoes only what it changes. Moving the clip object
+/// or the camera re-renders only; new clip geometry, tags and presets are built on a worker
+/// thread while the old ones stay on screen, and applied by poll(). Requires the GL context that
+/// was current at construction to be current in every member function.
+class ViewerSession {
+public:
+    ViewerSession(SceneOptions options, Scene scene);
+    ~ViewerSession();
+    ViewerSession(const ViewerSession&) = delete;
+    ViewerSession& operator=(const ViewerSession&) = delete;
+
+    const SceneOptions& options() const { return options_; }
+    const Scene& scene() const { return *scene_; }
+    const render::OrbitCamera& camera() const { return camera_; }
+    /// The options with the current camera, as a preset would hold them.
+    SceneOptions currentOptions() const;
+
+    // Camera (trackball as in VTK and 3D Slicer).
+    void orbit(glm::dvec2 deltaPixels);
+    void pan(glm::dvec2 deltaPixels, int viewHeightPixels);
+    void zoomBy(double factor);
+    void showStandardView(StandardView view);
+    void resetCamera();
+
+    // Transfer function of the untagged volume.
+    void setTfPreset(const std::string& name);
+    void setWindow(double width, double level);
+    /// Explicit control points (scanner units) from the opacity curve editor.
+    void setTfPoints(std::vector<render::TfPoint> points);
+    const render::Window& window() const { return scene_->window; }
+
+    // Clipping.
+    void setClipEnabled(bool enabled);
+    bool clipEnabled() const { return clipEnabled_; }
+    void setTechnique(const std::string& name);
+    void setMode(const std::string& mode);
+    void setClipTranslate(const glm::dvec3& mm);
+    void setClipRotate(const glm::dvec3& degrees);
+    void setClipScale(double scale);
+    glm::dvec3 clipTranslate() const;
+    glm::dvec3 clipRotate() const;
+    /// Move the clip objects in the view plane by a mouse drag (pixels, y down) in a 3D view of
+    /// that height: the object follows the cursor at the depth of the camera's target.
+    void dragClip(glm::dvec2 deltaPixels, int viewHeightPixels);
+    /// The clip objects in CSG order (rebuilt on the worker).
+    std::vector<ClipObjectOptions> clipObjects() const { return options_.clip.objectList(); }
+    void setClipObjects(std::vector<ClipObjectOptions> objects);
+    /// Add the label to the clip object of labels (making one) or take it out.
+    void setLabelClips(std::uint16_t id, bool clips);
+    bool labelClips(std::uint16_t id) const;
+    void setClipSurface(bool shading, bool overlay);
+
+    // Labels and tags.
+    const std::vector<LabelState>& labels() const { return labels_; }
+    /// Per-label state from the panel; re-tags on the worker when tags change.
+    void setLabel(const LabelState& state);
+    void setTagsOn(bool on);
+    bool tagsOn() const { return options_.tags.tags == "on"; }
+
+    // Slices: the crosshair (world mm) the three slice views go through, their window.
+    glm::dvec3 crosshairWorld{0.0};
+    render::Window sliceWindow;
+    bool overlayOutline = false;
+    float overlayOpacity = 0.4f;
+    /// Bumped whatever the slices show changes (labels, clip), so the views know to redraw.
+    int sliceVersion() const { return sliceVersion_; }
+
+    // Presets and screenshots.
+    /// Load a preset (file or shipped name) on the worker; the scene is replaced when it is done.
+    void loadPreset(const std::string& fileOrName);
+    void savePreset(const std::filesystem::path& path) const;
+    /// The 3D view at `viewSize` times `multiplier`, full quality, as PNG, and beside it
+    /// (same name, .json) the scene as a preset plus the image facts. Returns the PNG's path.
+    void saveScreenshot(const std::filesystem::path& path, glm::ivec2 viewSize,
+                        int multiplier) const;
+
+    /// The 3D view; `interacting` halves the sampling rate so it follows the mouse.
+    io::Image render3D(glm::ivec2 size, bool interacting) const;
+    /// Bumped whenever a new scene (a preset) replaces the old one.
+    int sceneVersion() const { return sceneVersion_; }
+    /// Bumped whenever the 3D view would change.
+    int version() const { return version_; }
+    double lastFrameMs() const { return lastFrameMs_; }
+
+    // The worker.
+    /// Apply the work the worker has finished (main thread); true when something changed.
+    bool poll();
+    bool busy() const { return running_.valid() || !pending_.empty(); }
+    std::string busyLabel() const { return runningLabel_; }
+    double busySeconds() const;
+    /// Block until the worker is idle (scripts, shutdown), applying what it finishes.
+    void waitIdle();
+    /// The last worker error, empty if none; the scene stays as it was.
+    const std::string& lastError() const { return lastError_; }
+
+private:
+    using Apply = std::function<void(ViewerSession&)>;
+    struct Work {
+        std::string label;
+        std::function<Apply()> run;
+    };
+    void submit(const std::string& kind, Work work);
+    void startNext();
+    void rebuildClips();
+    void rebuildTags();
+    void applyScene(SceneOptions options, Scene scene);
+    void updateTransferFunction();
+    void applyClipTransform();
+    void labelsFromOptions();
+    void optionsFromLabels();
+    void changed() { ++version_; }
+
+    SceneOptions options_;
+    std::shared_ptr<Scene> scene_;
+    std::unique_ptr<render::RayCaster> rayCaster_;
+    render::OrbitCamera camera_;
+    render::OrbitCamera home_;
+    bool clipEnabled_ = true;
+    std::vector<LabelState> labels_;
+    int version_ = 0;
+    int sliceVersion_ = 0;
+    int sceneVersion_ = 0;
+    mutable double lastFrameMs_ = 0.0;
+
+    std::future<Apply> running_;
+    std::string runningLabel_;
+    Clock::time_point runningSince_;
+    std::map<std::string, Work> pending_; // by kind: the newest request of each kind
+    std::string lastError_;
+};
+
+} // namespace volclip::app

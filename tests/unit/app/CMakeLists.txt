@@ -1,0 +1,8 @@
+volclip_add_test(SliceViewTest
+    SliceViewTest.cpp
+    LIBS volclip_app)
+
+# The viewer's session without a window: a headless context is enough.
+volclip_add_test(ViewerSessionGLTest
+    ViewerSessionGLTest.cpp
+    LIBS volclip_app)

@@ -1,0 +1,234 @@
+#include "ImageCompare.h"
+#include "TestData.h"
+
+#include "Preset.h"
+#include "ViewerSession.h"
+
+#include "volclip/gl/Context.h"
+#include "volclip/io/Error.h"
+#include "volclip/io/NiftiWriter.h"
+#include "volclip/io/Phantom.h"
+#include "volclip/render/RayCaster.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cstring>
+#include <fstream>
+
+namespace fs = std::filesystem;
+namespace io = volclip::io;
+namespace test = volclip::test;
+using namespace volclip::app;
+
+namespace {
+
+constexpr std::uint16_t kVentricleL = 6;
+constexpr std::uint16_t kHippocampusL = 8;
+constexpr std::uint16_t kHippocampusR = 9;
+
+template <class T>
+io::RawImage rawOf(const io::Grid& grid, const std::vector<T>& values)
+{
+    io::RawImage raw;
+    raw.grid = grid;
+    raw.type = io::ScalarType::UInt16;
+    raw.bytes.resize(values.size() * sizeof(T));
+    std::memcpy(raw.bytes.data(), values.data(), raw.bytes.size());
+    return raw;
+}
+
+/// The 64^3 phantom as files (volume, label map, label table beside it), seen from the
+/// front-left, 128 x 128, cut by the left hippocampus.
+class ViewerSessionGLTest : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        context_ = volclip::gl::createHeadlessContext();
+        dir_ = test::scratchDir(::testing::UnitTest::GetInstance()->current_test_info()->name());
+        const io::Phantom phantom = io::makePhantom(64);
+        io::RawImage volume = rawOf(phantom.volume.grid, phantom.volume.stored);
+        volume.slope = phantom.volume.scale;
+        volume.intercept = phantom.volume.offset;
+        io::writeNifti(volume, dir_ / "phantom.nii.gz");
+        io::writeNifti(rawOf(phantom.labels.grid, phantom.labels.labels), dir_ / "labels.nii.gz");
+        std::ofstream table(dir_ / "labels.nii.txt");
+        for (const auto& [id, entry] : phantom.table.entries) table << id << " " << entry.name << "\n";
+        options_.volumePath = (dir_ / "phantom.nii.gz").string();
+        options_.clip.labelsPath = (dir_ / "labels.nii.gz").string();
+        options_.clip.clipLabels = std::to_string(kHippocampusL);
+        options_.clip.mode = "probe";
+        options_.size = "128x128";
+        options_.azimuthDeg = 35.0;
+        options_.elevationDeg = 25.0;
+    }
+
+    std::unique_ptr<ViewerSession> open() { return std::make_unique<ViewerSession>(options_, loadScene(options_)); }
+
+    /// What `volclip render` makes of the session's options: the same picture when the options
+    /// are the truth.
+    io::Image renderedFromOptions(const SceneOptions& options)
+    {
+        const Scene scene = loadScene(options);
+        volclip::render::RayCaster rayCaster(scene.volume);
+        uploadScene(rayCaster, scene);
+        return rayCaster.render(scene.camera, scene.settings);
+    }
+
+    std::unique_ptr<volclip::gl::Context> context_;
+    fs::path dir_;
+    SceneOptions options_;
+    const glm::ivec2 size_{128, 128};
+};
+
+TEST_F(ViewerSessionGLTest, DraggingTheClipMovesItInThePictureAndReRendersOnly)
+{
+    options_.clip.clipLabels.clear();
+    options_.clip.clipShapes = {"sphere:0,0,0,18"};
+    auto session = open();
+    const io::Image before = session->render3D(size_, false);
+    session->dragClip({30.0, 0.0}, size_.y);
+    EXPECT_FALSE(session->busy()) << "a move must not rebuild the clip geometry";
+    // 30 px to the right of the picture; at azimuth 35 the picture's right is mostly -x.
+    const volclip::render::OrbitCamera& camera = session->camera();
+    const double mmPerPixel = 2.0 * camera.distanceMm *
+                              std::tan(glm::radians(0.5 * camera.effectiveViewAngleDeg())) / size_.y;
+    const glm::dvec3 forward = glm::normalize(camera.target - camera.eyeWorld());
+    const glm::dvec3 right = glm::normalize(glm::cross(forward, camera.upWorld()));
+    const glm::dvec3 moved = session->clipTranslate();
+    EXPECT_NEAR(glm::length(moved), 30.0 * mmPerPixel, 1e-6);
+    EXPECT_NEAR(glm::dot(moved, right), 30.0 * mmPerPixel, 1e-6);
+    EXPECT_LT(right.x, 0.0);
+    const io::Image after = session->render3D(size_, false);
+    EXPECT_GT(test::compareImages(after, before, 8).failingFraction, 0.05);
+    // The moved clip is what the options say: a render of them shows the same.
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-drag", after, renderedFromOptions(session->currentOptions()), 45.0);
+}
+
+TEST_F(ViewerSessionGLTest, NewClipLabelsAreBuiltOnTheWorkerWhileTheOldClipStaysOnScreen)
+{
+    auto session = open();
+    const io::Image hippocampus = session->render3D(size_, false);
+    session->setLabelClips(kHippocampusR, true);
+    EXPECT_TRUE(session->busy());
+    EXPECT_EQ(session->options().clip.objects.at(0).labels, "8-9");
+    // Until the worker's result is applied, the old clip object is what renders.
+    const io::Image meanwhile = session->render3D(size_, false);
+    EXPECT_EQ(test::compareImages(meanwhile, hippocampus, 0).maxChannelDelta, 0);
+    session->waitIdle();
+    EXPECT_FALSE(session->busy());
+    EXPECT_TRUE(session->lastError().empty()) << session->lastError();
+    EXPECT_TRUE(session->labelClips(kHippocampusR));
+    const io::Image both = session->render3D(size_, false);
+    EXPECT_GT(test::coverage(both), test::coverage(hippocampus) * 1.5);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-labels", both, renderedFromOptions(session->currentOptions()), 45.0);
+    // Taking both out leaves no clip object, and an unclipped phantom.
+    session->setLabelClips(kHippocampusL, false);
+    session->setLabelClips(kHippocampusR, false);
+    session->waitIdle();
+    EXPECT_TRUE(session->clipObjects().empty());
+    EXPECT_TRUE(session->scene().clips.empty());
+}
+
+TEST_F(ViewerSessionGLTest, DepthTechniquesSwitchAtOnceAndVoxelTechniquesOnTheWorker)
+{
+    auto session = open();
+    const io::Image peel = session->render3D(size_, false);
+    session->setTechnique("depth-pair");
+    EXPECT_FALSE(session->busy());
+    EXPECT_EQ(session->scene().clips.objects.at(0).technique, volclip::render::ClipTechnique::DepthPair);
+    session->setTechnique("voxel-distance");
+    EXPECT_TRUE(session->busy());
+    session->waitIdle();
+    ASSERT_TRUE(session->scene().clips.objects.at(0).volume);
+    // Same object, another technique: nearly the same picture (the voxel surface is smoother).
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-technique", session->render3D(size_, false), peel, 24.0);
+    session->setMode("cut");
+    const io::Image cut = session->render3D(size_, false);
+    EXPECT_GT(test::coverage(cut), 2.0 * test::coverage(peel));
+    EXPECT_THROW(session->setTechnique("voxel-magic"), volclip::Error);
+}
+
+TEST_F(ViewerSessionGLTest, LabelPanelChoicesBecomeTagOptionsThatRenderTheSame)
+{
+    options_.clip.clipLabels.clear();
+    auto session = open();
+    ASSERT_EQ(session->labels().size(), 9u);
+    EXPECT_EQ(session->labels()[kHippocampusL - 1].name, "Hippocampus_L");
+    const io::Image plain = session->render3D(size_, false);
+    // Hiding the skin (label 1) shows what is under it.
+    LabelState skin = session->labels()[0];
+    skin.shown = false;
+    session->setLabel(skin);
+    session->waitIdle();
+    EXPECT_EQ(session->options().tags.tags, "on");
+    EXPECT_EQ(session->options().tags.tagLabels, "1");
+    const io::Image hidden = session->render3D(size_, false);
+    EXPECT_GT(test::compareImages(hidden, plain, 8).failingFraction, 0.1);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-tags", hidden, renderedFromOptions(session->currentOptions()), 45.0);
+    // Kept in a cut: a tag that clipping leaves alone.
+    LabelState ventricle = session->labels()[kVentricleL - 1];
+    ventricle.keptInCut = true;
+    session->setLabel(ventricle);
+    session->waitIdle();
+    EXPECT_EQ(session->options().tags.unclipped, "6");
+    EXPECT_EQ(session->options().tags.tagLabels, "1,6");
+}
+
+TEST_F(ViewerSessionGLTest, StandardViewsLookFromTheirSide)
+{
+    auto session = open();
+    const auto eyeDirection = [&] {
+        return glm::normalize(session->camera().eyeWorld() - session->camera().target);
+    };
+    // RAS: the patient's left is -x, anterior +y, superior +z.
+    const std::pair<StandardView, glm::dvec3> sides[] = {
+        {StandardView::Anterior, {0, 1, 0}}, {StandardView::Posterior, {0, -1, 0}},
+        {StandardView::Left, {-1, 0, 0}},    {StandardView::Right, {1, 0, 0}},
+        {StandardView::Superior, {0, 0, 1}}, {StandardView::Inferior, {0, 0, -1}}};
+    for (const auto& [view, direction] : sides) {
+        session->showStandardView(view);
+        EXPECT_GT(glm::dot(eyeDirection(), direction), 0.999) << standardViewNames()[int(view)];
+    }
+    EXPECT_EQ(parseStandardView("left"), StandardView::Left);
+    EXPECT_THROW(parseStandardView("lateral"), volclip::Error);
+}
+
+TEST_F(ViewerSessionGLTest, ScreenshotsAtAMultiplierCarryASidecarThatRendersTheSame)
+{
+    auto session = open();
+    session->orbit({40.0, -10.0});
+    const fs::path png = dir_ / "shot.png";
+    session->saveScreenshot(png, {64, 48}, 2);
+    const io::Image shot = io::readPng(png);
+    EXPECT_EQ(shot.width, 128);
+    EXPECT_EQ(shot.height, 96);
+    std::ifstream in(dir_ / "shot.json");
+    const nlohmann::json sidecar = nlohmann::json::parse(in);
+    EXPECT_EQ(sidecar["multiplier"], 2);
+    EXPECT_EQ(sidecar["size"][0], 128);
+    EXPECT_NEAR(sidecar["scene"]["camera"]["azimuth"].get<double>(), 35.0 - 20.0, 1e-9);
+    // The sidecar's scene is a preset: rendered at the screenshot's size it gives the shot.
+    std::ofstream(dir_ / "scene.json") << sidecar["scene"].dump();
+    SceneOptions options;
+    applyPreset(dir_ / "scene.json", options);
+    options.size = "128x96";
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-sidecar", shot, renderedFromOptions(options), 45.0);
+    // A screenshot that cannot be written leaves nothing behind.
+    EXPECT_THROW(session->saveScreenshot(dir_ / "missing" / "shot.png", {64, 48}, 1), volclip::Error);
+    EXPECT_THROW(session->saveScreenshot(dir_ / "big.png", {64, 48}, 9), volclip::Error);
+    EXPECT_FALSE(fs::exists(dir_ / "big.png"));
+}
+
+TEST_F(ViewerSessionGLTest, AnUnreadablePresetKeepsTheSceneAndReportsWhy)
+{
+    auto session = open();
+    std::ofstream(dir_ / "bad.json") << R"({"volclip_preset": 1, "camera": {"azimut": 3}})";
+    session->loadPreset((dir_ / "bad.json").string());
+    session->waitIdle();
+    EXPECT_NE(session->lastError().find("camera.azimut"), std::string::npos) << session->lastError();
+    EXPECT_EQ(session->options().volumePath, options_.volumePath);
+    EXPECT_THROW(session->loadPreset((dir_ / "absent.json").string()), volclip::Error);
+}
+
+} // namespace
