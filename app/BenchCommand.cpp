@@ -43,6 +43,13 @@ struct Row {
     double ratio = 0.0; // over the no-clip row; 0 for no-clip and peer rows
 };
 
+/// One scene rendered by both: volclip's fps over VTK's.
+struct VersusRow {
+    std::string scene;
+    double volclipFps = 0.0;
+    double vtkFps = 0.0;
+};
+
 nlohmann::json toJson(const Row& row)
 {
     nlohmann::json json = {{"scene", row.scene},       {"renderer", row.renderer},
@@ -159,7 +166,9 @@ CommandRunner addBenchCommand(CLI::App& root)
     command->add_option("--frames", options->frames, "timed frames per row (default 30)")
         ->check(CLI::Range(1, 100000));
     command->add_option("--json", options->json, "write the table as JSON");
-    command->add_flag("--vs-vtk", options->vsVtk, "also render with VTK (the default)");
+    command->add_flag("--vs-vtk", options->vsVtk,
+                      "with VTK, also one clip plane and every label with its own transfer "
+                      "function (VTK's label-map mask); without it, VTK renders the no-clip scene");
     command->add_flag("--no-vtk", options->noVtk, "volclip only");
     command->add_option("--orbit", options->azimuthStepDeg, "azimuth step per frame, degrees");
     command->add_flag("--clip", options->clip,
@@ -270,6 +279,76 @@ CommandRunner addBenchCommand(CLI::App& root)
             rows.push_back({"vtk-no-clip", "vtk", "raycast", scene.settings.size, options->frames,
                             1.0 / median(peer.frameSeconds)});
         }
+        // --vs-vtk: two more scenes both ways, volclip's rows with their ratios over no clipping
+        // and each scene's fps over VTK's.
+        std::vector<VersusRow> versus;
+        if (!vtkRenderer.empty())
+            versus.push_back({"no-clip", rows.front().fps, rows.back().fps});
+        if (options->vsVtk) {
+            const auto vtkRow = [&](const std::string& name, const PeerClipping& clipping) {
+                context->releaseCurrent();
+                const PeerRun peer = renderWithVtk(scene.volume, scene.tf, scene.camera, scene.settings,
+                                                   options->frames, options->azimuthStepDeg, clipping);
+                context->makeCurrent();
+                if (!options->saveFrames.empty())
+                    io::writePng(peer.lastFrame, std::filesystem::path(options->saveFrames) /
+                                                     ("vtk-" + name + "-last-frame.png"));
+                rows.push_back({"vtk-" + name, "vtk", "raycast", scene.settings.size, options->frames,
+                                1.0 / median(peer.frameSeconds)});
+                return rows.back().fps;
+            };
+            const auto saveVolclipFrame = [&](const std::string& name) {
+                if (!options->saveFrames.empty())
+                    io::writePng(rayCaster.render(scene.camera, scene.settings),
+                                 std::filesystem::path(options->saveFrames) /
+                                     ("volclip-" + name + "-last-frame.png"));
+            };
+            // One clip plane through the centre, the patient's right half (x > centre) cut
+            // away: a box with one face on the plane for volclip, a vtkPlane for VTK.
+            const glm::dvec3 centre = scene.volume.grid.centreWorld();
+            // Past the volume on every other side, yet short of the orbiting camera.
+            const double far = 1.5 * render::boundingRadiusMm(scene.volume.grid);
+            ClipOptions plane;
+            char box[256];
+            std::snprintf(box, sizeof box, "box:%.6f,%.6f,%.6f,%.6f,%.6f,%.6f", centre.x,
+                          centre.y - far, centre.z - far, centre.x + far, centre.y + far, centre.z + far);
+            plane.clipShapes = {box};
+            plane.technique = "depth-pair";
+            plane.mode = "cut";
+            rayCaster.setClipSet(buildClipSet(plane, scene.volume));
+            const PairedFps planeFps =
+                interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,
+                               [&](bool on) { rayCaster.setClipEnabled(on); });
+            saveVolclipFrame("clip-plane");
+            rayCaster.setClipSet({});
+            rows.push_back({"clip-plane", "volclip", "raycast", scene.settings.size, options->frames,
+                            planeFps.fps, planeFps.ratio});
+            PeerClipping vtkPlane;
+            vtkPlane.planeOriginMm = centre;
+            vtkPlane.planeNormal = {-1.0, 0.0, 0.0};
+            versus.push_back({"clip-plane", planeFps.fps, vtkRow("clip-plane", vtkPlane)});
+
+            // Every label of the label map with its own transfer function: volclip's tags,
+            // VTK's label-map mask.
+            SceneOptions tagged = options->scene;
+            tagged.tags.tags = "on";
+            render::TagSet tags = benchTagSet(tagged, scene);
+            tags.smoothBoundaries = options->scene.tags.boundaries != "nearest";
+            rayCaster.setTagSet(tags);
+            const PairedFps tagFps =
+                interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,
+                               [&](bool on) { rayCaster.setTagsEnabled(on); });
+            saveVolclipFrame("tags");
+            rayCaster.setTagSet({});
+            const std::string tagScene = "tags-" + std::to_string(tags.styles.size());
+            rows.push_back({tagScene, "volclip", "raycast", scene.settings.size, options->frames,
+                            tagFps.fps, tagFps.ratio});
+            PeerClipping vtkMask;
+            vtkMask.labels = tags.tags.get();
+            for (const render::TagStyle& style : tags.styles)
+                vtkMask.labelTfs.push_back(render::tagTransferFunction(scene.tf, style));
+            versus.push_back({tagScene, tagFps.fps, vtkRow(tagScene, vtkMask)});
+        }
 
         std::printf("volume     %s (%d x %d x %d)\n", scene.volumeName.c_str(),
                     scene.volume.grid.dims.x, scene.volume.grid.dims.y, scene.volume.grid.dims.z);
@@ -292,8 +371,10 @@ CommandRunner addBenchCommand(CLI::App& root)
                         (std::to_string(row.size.x) + "x" + std::to_string(row.size.y)).c_str(),
                         row.frames, row.fps, ratio);
         }
-        if (!vtkRenderer.empty())
-            std::printf("\nvolclip / vtk: %.2fx\n", rows[0].fps / rows.back().fps);
+        if (!versus.empty()) std::printf("\n%-20s %12s %9s %9s\n", "volclip / vtk", "volclip fps", "vtk fps", "ratio");
+        for (const VersusRow& row : versus)
+            std::printf("%-20s %12.2f %9.2f %8.2fx\n", row.scene.c_str(), row.volclipFps, row.vtkFps,
+                        row.volclipFps / row.vtkFps);
 
         if (!options->json.empty()) {
             nlohmann::json json = {
@@ -308,7 +389,13 @@ CommandRunner addBenchCommand(CLI::App& root)
                 {"rows", nlohmann::json::array()},
             };
             for (const Row& row : rows) json["rows"].push_back(toJson(row));
-            if (!vtkRenderer.empty()) json["volclip_over_vtk"] = rows[0].fps / rows.back().fps;
+            if (!versus.empty()) json["volclip_over_vtk"] = versus.front().volclipFps / versus.front().vtkFps;
+            json["vs_vtk"] = nlohmann::json::array();
+            for (const VersusRow& row : versus)
+                json["vs_vtk"].push_back({{"scene", row.scene},
+                                          {"volclip_fps", row.volclipFps},
+                                          {"vtk_fps", row.vtkFps},
+                                          {"ratio", row.volclipFps / row.vtkFps}});
             writeJsonFile(options->json, json);
         }
         return 0;

@@ -12,6 +12,7 @@
 #include <vtkOpenGLRenderWindow.h>
 #include <vtkOutputWindow.h>
 #include <vtkPiecewiseFunction.h>
+#include <vtkPlane.h>
 #include <vtkPointData.h>
 #include <vtkRenderWindow.h>
 #include <vtkRenderer.h>
@@ -41,6 +42,7 @@
 #include <cstring>
 #include <filesystem>
 #include <mutex>
+#include <type_traits>
 #include <sstream>
 
 // The object factories that make vtkRenderWindow/vtkGPUVolumeRayCastMapper::New() return the
@@ -265,16 +267,18 @@ private:
 // ---------------------------------------------------------------------------------------------
 // Scene
 
-/// The volume as VTK image data with the same voxel-centre geometry as volume.grid.
-vtkSmartPointer<vtkImageData> imageFromVolume(const io::Volume& volume)
+/// Voxels on `grid` as VTK image data with the same voxel-centre geometry, in an array of
+/// `Array` (vtkUnsignedShortArray, vtkUnsignedCharArray) converted from `values`. `share`: VTK
+/// reads `values` in place, which must then outlive the image (no copy of a big volume).
+template <class Array, class T>
+vtkSmartPointer<vtkImageData> imageOnGrid(const io::Grid& grid, const std::vector<T>& values, bool share)
 {
-    const io::Grid& grid = volume.grid;
-    if (grid.dims.x <= 0 || grid.dims.y <= 0 || grid.dims.z <= 0 ||
-        volume.stored.size() != grid.voxelCount())
-        throw Error("VTK peer: the volume's voxel count does not match its grid");
+    using Stored = typename Array::ValueType;
+    if (grid.dims.x <= 0 || grid.dims.y <= 0 || grid.dims.z <= 0 || values.size() != grid.voxelCount())
+        throw Error("VTK peer: the voxel count does not match the grid");
     const glm::dvec3 spacing = grid.spacingMm();
     if (spacing.x <= 0.0 || spacing.y <= 0.0 || spacing.z <= 0.0)
-        throw Error("VTK peer: the volume's grid has a zero spacing");
+        throw Error("VTK peer: the grid has a zero spacing");
 
     // VTK 9.1's GPU ray caster draws nothing for a mirroring direction matrix (its proxy box
     // turns inside out), so a left-handed grid is handed over with its i axis reversed: the
@@ -300,21 +304,22 @@ vtkSmartPointer<vtkImageData> imageFromVolume(const io::Volume& volume)
     }
     image->SetDirectionMatrix(direction);
 
-    vtkNew<vtkUnsignedShortArray> scalars;
+    vtkNew<Array> scalars;
     scalars->SetNumberOfComponents(1);
-    scalars->SetName("intensity");
-    if (mirrored) {
-        scalars->SetNumberOfTuples(vtkIdType(volume.stored.size()));
-        std::uint16_t* target = scalars->GetPointer(0);
-        const std::size_t rowLength = std::size_t(grid.dims.x);
-        for (std::size_t row = 0; row < volume.stored.size() / rowLength; ++row) {
-            const std::uint16_t* source = volume.stored.data() + row * rowLength;
-            std::reverse_copy(source, source + rowLength, target + row * rowLength);
-        }
+    if (share && !mirrored && std::is_same_v<Stored, T>) {
+        // save = 1: VTK only reads the voxels and does not own them.
+        scalars->SetArray(const_cast<Stored*>(reinterpret_cast<const Stored*>(values.data())),
+                          vtkIdType(values.size()), /*save=*/1);
     } else {
-        // VTK only reads the voxels (save = 1: it does not own them); no copy of a big volume.
-        scalars->SetArray(const_cast<std::uint16_t*>(volume.stored.data()),
-                          vtkIdType(volume.stored.size()), /*save=*/1);
+        scalars->SetNumberOfTuples(vtkIdType(values.size()));
+        Stored* target = scalars->GetPointer(0);
+        const std::size_t rowLength = std::size_t(grid.dims.x);
+        for (std::size_t row = 0; row < values.size() / rowLength; ++row) {
+            const T* source = values.data() + row * rowLength;
+            Stored* out = target + row * rowLength;
+            for (std::size_t i = 0; i < rowLength; ++i)
+                out[mirrored ? rowLength - 1 - i : i] = Stored(source[i]);
+        }
     }
     image->GetPointData()->SetScalars(scalars);
     return image;
@@ -376,7 +381,7 @@ void ensureXDisplay()
 
 PeerRun renderWithVtk(const io::Volume& volume, const render::TransferFunction& tf,
                       const render::OrbitCamera& camera, const render::RenderSettings& settings,
-                      int frames, double azimuthStepDeg)
+                      int frames, double azimuthStepDeg, const PeerClipping& clipping)
 {
     if (frames < 1) throw Error("VTK peer: --frames must be at least 1");
     if (settings.size.x < 1 || settings.size.y < 1)
@@ -384,7 +389,8 @@ PeerRun renderWithVtk(const io::Volume& volume, const render::TransferFunction& 
     ensureXDisplay();
     ScopedOutputWindow messages;
 
-    const vtkSmartPointer<vtkImageData> image = imageFromVolume(volume);
+    const vtkSmartPointer<vtkImageData> image =
+        imageOnGrid<vtkUnsignedShortArray>(volume.grid, volume.stored, /*share=*/true);
     const glm::dvec3 spacing = volume.grid.spacingMm();
     const double minSpacing = std::min({spacing.x, spacing.y, spacing.z});
 
@@ -416,6 +422,35 @@ PeerRun renderWithVtk(const io::Volume& volume, const render::TransferFunction& 
     property->SetSpecular(settings.lighting.specular);
     property->SetSpecularPower(settings.lighting.shininess);
     property->IndependentComponentsOn();
+
+    if (clipping.planeOriginMm) {
+        vtkNew<vtkPlane> plane;
+        plane->SetOrigin(clipping.planeOriginMm->x, clipping.planeOriginMm->y, clipping.planeOriginMm->z);
+        plane->SetNormal(clipping.planeNormal.x, clipping.planeNormal.y, clipping.planeNormal.z);
+        mapper->AddClippingPlane(plane);
+    }
+    // The label-map mask and its transfer functions stay alive until the frames are drawn.
+    vtkSmartPointer<vtkImageData> mask;
+    std::vector<vtkSmartPointer<vtkColorTransferFunction>> labelColours;
+    std::vector<vtkSmartPointer<vtkPiecewiseFunction>> labelOpacities;
+    if (clipping.labels) {
+        if (clipping.labels->grid.dims != volume.grid.dims)
+            throw Error("VTK peer: the label map is not on the volume's grid");
+        if (clipping.labelTfs.size() > 255)
+            throw Error("VTK peer: VTK's label-map masks hold at most 255 labels, not " +
+                        std::to_string(clipping.labelTfs.size()));
+        mask = imageOnGrid<vtkUnsignedCharArray>(clipping.labels->grid, clipping.labels->labels,
+                                                 /*share=*/false);
+        mapper->SetMaskInput(mask);
+        mapper->SetMaskTypeToLabelMap();
+        for (std::size_t i = 0; i < clipping.labelTfs.size(); ++i) {
+            labelColours.push_back(vtkSmartPointer<vtkColorTransferFunction>::New());
+            labelOpacities.push_back(vtkSmartPointer<vtkPiecewiseFunction>::New());
+            addTransferFunction(volume, clipping.labelTfs[i], *labelColours.back(), *labelOpacities.back());
+            property->SetLabelColor(int(i + 1), labelColours.back());
+            property->SetLabelScalarOpacity(int(i + 1), labelOpacities.back());
+        }
+    }
 
     vtkNew<vtkVolume> actor;
     actor->SetMapper(mapper);

@@ -6,6 +6,9 @@
 #include "volclip/render/RenderSettings.h"
 #include "volclip/render/TransferFunction.h"
 
+#include "volclip/io/LabelMap.h"
+
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,6 +23,20 @@ struct PeerRun {
     std::string glRenderer;
     /// RGBA8 read back from the last timed frame, rows top to bottom, alpha 255.
     io::Image lastFrame;
+};
+
+/// What VTK clips or masks beyond the plain scene (the rows of `bench --vs-vtk`).
+struct PeerClipping {
+    /// A clipping plane through `planeOriginMm` (world): VTK keeps the side `planeNormal`
+    /// points to.
+    std::optional<glm::dvec3> planeOriginMm;
+    glm::dvec3 planeNormal{1.0, 0.0, 0.0};
+    /// A label-map mask on the volume's grid (vtkGPUVolumeRayCastMapper::SetMaskTypeToLabelMap,
+    /// at most 255 labels: VTK's masks are 8-bit): voxels of label i > 0 are classified by
+    /// labelTfs[i - 1] (vtkVolumeProperty::SetLabelColor, SetLabelScalarOpacity), those of 0 by
+    /// the base transfer function.
+    const io::LabelMap* labels = nullptr;
+    std::vector<render::TransferFunction> labelTfs;
 };
 
 /// Make sure an X display exists for VTK (Debian's VTK renders through GLX only). When DISPLAY
@@ -39,6 +56,6 @@ void ensureXDisplay();
 /// usable context or reports an error while rendering.
 PeerRun renderWithVtk(const io::Volume& volume, const render::TransferFunction& tf,
                       const render::OrbitCamera& camera, const render::RenderSettings& settings,
-                      int frames, double azimuthStepDeg);
+                      int frames, double azimuthStepDeg, const PeerClipping& clipping = {});
 
 } // namespace volclip::app

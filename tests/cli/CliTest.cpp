@@ -218,6 +218,41 @@ TEST(CliTest, BenchWritesItsJsonTable)
     EXPECT_FALSE(json["machine"]["gl_renderer"].get<std::string>().empty());
 }
 
+TEST(CliTest, BenchVsVtkRendersEachSceneBothWays)
+{
+    if (std::system("command -v Xvfb >/dev/null 2>&1") != 0) GTEST_SKIP() << "Xvfb not installed";
+    VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
+    const fs::path dir = test::scratchDir("cli-bench-vs-vtk");
+    fs::create_directories(dir / "frames");
+    const CliRun run = runVolclip(dir, "bench --vs-vtk --frames 1 --size 64x64 --json vs.json --save-frames frames");
+    ASSERT_EQ(run.exitCode, 0) << run.err;
+    const auto json = nlohmann::json::parse(readText(dir / "vs.json"));
+    std::set<std::string> scenes;
+    for (const auto& row : json["rows"]) scenes.insert(row["scene"].get<std::string>());
+    for (const char* scene : {"no-clip", "vtk-no-clip", "clip-plane", "vtk-clip-plane", "tags-116", "vtk-tags-116"})
+        EXPECT_TRUE(scenes.count(scene)) << scene;
+    ASSERT_EQ(json["vs_vtk"].size(), 3u);
+    for (const auto& row : json["vs_vtk"]) {
+        EXPECT_GT(row["ratio"].get<double>(), 0.0) << row.dump();
+        EXPECT_NEAR(row["ratio"].get<double>(), row["volclip_fps"].get<double>() / row["vtk_fps"].get<double>(), 1e-9);
+    }
+    // Both cut the same half away: from the front, the patient's right (the picture's left).
+    const auto covered = [](const io::Image& image, int x0, int x1) {
+        int count = 0;
+        for (int y = 0; y < image.height; ++y)
+            for (int x = x0; x < x1; ++x) {
+                const std::uint8_t* p = image.pixel(x, y);
+                count += std::max({p[0], p[1], p[2]}) > 16;
+            }
+        return double(count) / double((x1 - x0) * image.height);
+    };
+    for (const char* frame : {"volclip-clip-plane-last-frame.png", "vtk-clip-plane-last-frame.png"}) {
+        const io::Image image = io::readPng(dir / "frames" / frame);
+        EXPECT_LT(covered(image, 0, 28), 0.01) << frame;
+        EXPECT_GT(covered(image, 34, 64), 0.15) << frame; // the kept half of the head
+    }
+}
+
 TEST(CliTest, ViewerOpensAWindowUnderXvfbAndSavesAScreenshot)
 {
     if (std::system("command -v xvfb-run >/dev/null 2>&1") != 0)

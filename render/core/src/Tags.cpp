@@ -53,6 +53,19 @@ TagTables bakeTagTables(const TransferFunction& base, const TagSet& tags, int si
     return tables;
 }
 
+TransferFunction tagTransferFunction(const TransferFunction& base, const TagStyle& style)
+{
+    TransferFunction tf = style.tf ? *style.tf : base;
+    for (TfPoint& point : tf.points) {
+        if (!style.tf) {
+            const double luminance = 0.299 * point.colour.r + 0.587 * point.colour.g + 0.114 * point.colour.b;
+            point.colour = glm::dvec3(style.colour) * luminance;
+        }
+        point.opacity = style.visible ? std::min(point.opacity * style.opacity, 1.0) : 0.0;
+    }
+    return tf;
+}
+
 std::uint16_t tagAt(const io::LabelMap& tags, const glm::vec3& voxel, bool smooth)
 {
     const glm::ivec3 last = tags.grid.dims - 1;

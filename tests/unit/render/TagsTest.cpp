@@ -91,5 +91,35 @@ TEST(TagsTest, TablesTintHideAndScale)
     EXPECT_NEAR(tables.rows[3].lookup(-50.0).b, 1.0f, 1e-6f);
 }
 
+TEST(TagsTest, PerTagTransferFunctionsClassifyAsTheTagTables)
+{
+    TransferFunction base;
+    base.points = {{0.0, glm::dvec3(0.2, 0.4, 0.9), 0.0},
+                   {60.0, glm::dvec3(0.9, 0.6, 0.3), 0.3},
+                   {100.0, glm::dvec3(1.0, 1.0, 1.0), 0.8}};
+    TagSet tags;
+    tags.styles.resize(3);
+    tags.styles[0].colour = {0.2f, 0.9f, 0.4f};
+    tags.styles[0].opacity = 0.5f;
+    tags.styles[1].visible = false;
+    TransferFunction own = base;
+    own.points = {{10.0, glm::dvec3(0.0, 0.0, 1.0), 0.2}, {90.0, glm::dvec3(1.0, 0.0, 0.0), 0.6}};
+    tags.styles[2].tf = own;
+    const TagTables tables = bakeTagTables(base, tags, 1024);
+    for (std::size_t tag = 1; tag <= 3; ++tag) {
+        const TransferFunction tf = tagTransferFunction(base, tags.styles[tag - 1]);
+        for (double value = 0.0; value <= 100.0; value += 2.5) {
+            const glm::dvec4 expected(tables.rows[tag].lookup(value));
+            const glm::dvec4 actual = tf.evaluate(value);
+            // The tables are 1024 entries over the domain: linear interpolation of a sampled
+            // function, within a table step's change of the steepest segment.
+            EXPECT_NEAR(actual.r, expected.r, 2e-3) << tag << " at " << value;
+            EXPECT_NEAR(actual.g, expected.g, 2e-3) << tag << " at " << value;
+            EXPECT_NEAR(actual.b, expected.b, 2e-3) << tag << " at " << value;
+            EXPECT_NEAR(actual.a, expected.a, 2e-3) << tag << " at " << value;
+        }
+    }
+}
+
 } // namespace
 } // namespace volclip::render

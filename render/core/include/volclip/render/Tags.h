@@ -53,6 +53,12 @@ struct TagTables {
 };
 TagTables bakeTagTables(const TransferFunction& base, const TagSet& tags, int size = 1024);
 
+/// One tag's transfer function as control points: its own, or the base one tinted by its colour,
+/// with its opacity scale and visibility applied (for renderers that take a transfer function
+/// per label, such as VTK's label-map masks). Tinting is linear in the colour, so it commutes
+/// with the interpolation between points.
+TransferFunction tagTransferFunction(const TransferFunction& base, const TagStyle& style);
+
 /// The tag at a sample position (voxel index space: voxel centres at integers). Nearest: the
 /// closest voxel's. Smooth: the tag whose voxels among the 8 trilinear neighbours have the
 /// largest sum of trilinear weights (ties: the first such corner in x, then y, then z order).
