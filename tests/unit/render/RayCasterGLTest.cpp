@@ -143,3 +143,24 @@ TEST_F(RayCasterGLTest, SmallerStepsKeepTheSameOpacity)
     const io::Image quarter = rayCaster.render(scene.camera, scene.settings);
     VOLCLIP_EXPECT_IMAGES_CLOSE("step-invariance", quarter, half, 33.0);
 }
+
+namespace {
+
+TEST(RayCasterBigVolumeGLTest, A512CubedVolumeRendersInTwoBytesPerVoxel)
+{
+    const auto context = gl::createHeadlessContext();
+    const io::Volume volume = io::makePhantom(512).volume; // 256 MiB of voxels
+    RayCaster rayCaster(volume);
+    rayCaster.setTransferFunction(transferFunctionPreset("mr-default", {volume.minValue, volume.maxValue}));
+    RenderSettings settings;
+    settings.size = {96, 96};
+    const io::Image image = rayCaster.render(OrbitCamera::framing(volume.grid), settings);
+    EXPECT_GT(test::coverage(image), 0.1); // the head, framed: about 17 % of the picture
+    // The volume at 2 bytes per voxel; the block grid, tables and framebuffer on top of it are
+    // small (issue: nothing else proportional to the volume).
+    const double perVoxel = double(rayCaster.gpuBytes()) / double(volume.grid.voxelCount());
+    EXPECT_GE(perVoxel, 2.0);
+    EXPECT_LT(perVoxel, 2.01);
+}
+
+} // namespace
