@@ -10,6 +10,7 @@
 #include "volclip/io/Image.h"
 #include "volclip/io/Phantom.h"
 #include "volclip/render/RayCaster.h"
+#include "volclip/render/Trilinear.h"
 
 #include <nlohmann/json.hpp>
 
@@ -143,6 +144,96 @@ ClipOptions benchClipOptions(const SceneOptions& options, const Scene& scene)
     return clip;
 }
 
+void printRows(const std::vector<Row>& rows)
+{
+    std::printf("\n%-20s %-9s %-10s %-11s %7s %9s %7s\n", "scene", "renderer", "compositor",
+                "size", "frames", "fps", "ratio");
+    for (const Row& row : rows) {
+        char ratio[32] = "";
+        if (row.ratio > 0.0) std::snprintf(ratio, sizeof ratio, "%.2fx", row.ratio);
+        std::printf("%-20s %-9s %-10s %-11s %7d %9.2f %7s\n", row.scene.c_str(),
+                    row.renderer.c_str(), row.compositor.c_str(),
+                    (std::to_string(row.size.x) + "x" + std::to_string(row.size.y)).c_str(),
+                    row.frames, row.fps, ratio);
+    }
+}
+
+/// The volume resampled trilinearly onto `dims` voxels over the same box (the paper's 256^3).
+io::Volume resampledVolume(const io::Volume& volume, glm::ivec3 dims)
+{
+    io::Volume out;
+    out.scale = volume.scale;
+    out.offset = volume.offset;
+    out.minValue = volume.minValue;
+    out.maxValue = volume.maxValue;
+    out.sourceType = volume.sourceType;
+    out.grid.dims = dims;
+    // Voxel corners stay on the box: new voxel v sits at old voxel (v + 0.5) * old / new - 0.5.
+    const glm::dvec3 ratio = glm::dvec3(volume.grid.dims) / glm::dvec3(dims);
+    glm::dmat4 oldFromNew(1.0);
+    for (int axis = 0; axis < 3; ++axis) {
+        oldFromNew[axis][axis] = ratio[axis];
+        oldFromNew[3][axis] = 0.5 * ratio[axis] - 0.5;
+    }
+    out.grid.worldFromVoxel = volume.grid.worldFromVoxel * oldFromNew;
+    out.stored.resize(out.grid.voxelCount());
+    const glm::ivec3 last = volume.grid.dims - 1;
+    const auto texel = [&](glm::ivec3 v) {
+        v = glm::clamp(v, glm::ivec3(0), last);
+        return float(volume.stored[volume.grid.index(v.x, v.y, v.z)]);
+    };
+    for (int z = 0; z < dims.z; ++z)
+        for (int y = 0; y < dims.y; ++y)
+            for (int x = 0; x < dims.x; ++x) {
+                const glm::vec3 at(oldFromNew * glm::dvec4(x, y, z, 1.0));
+                out.stored[out.grid.index(x, y, z)] =
+                    std::uint16_t(std::lround(render::trilinearAt(at, texel)));
+            }
+    return out;
+}
+
+/// The rows of the paper's Table 1 (no clipping, the voxelized clip object, depth-based probing
+/// and cutting) and depth-peel, on the volume resampled to 256^3, at 512^2 and 1024^2.
+std::vector<Row> table1Rows(const Scene& scene, const ClipOptions& clip, int frames, double stepDeg)
+{
+    Scene paper;
+    paper.volume = resampledVolume(scene.volume, {256, 256, 256});
+    paper.volumeName = scene.volumeName + " at 256^3";
+    paper.tf = scene.tf;
+    paper.camera = scene.camera;
+    paper.settings = scene.settings;
+    render::RayCaster rayCaster(paper.volume);
+    rayCaster.setTransferFunction(paper.tf);
+    const std::pair<const char*, const char*> clipRows[] = {
+        {"voxel-binary", "cut"}, {"voxel-distance", "cut"}, {"depth-pair", "probe"},
+        {"depth-pair", "cut"},   {"depth-peel", "probe"},   {"depth-peel", "cut"}};
+    // Each clip set is built once, for both sizes.
+    std::vector<render::ClipSet> clipSets;
+    for (const auto& [technique, mode] : clipRows) {
+        ClipOptions options = clip;
+        options.technique = technique;
+        options.mode = mode;
+        clipSets.push_back(buildClipSet(options, paper.volume));
+    }
+    std::vector<Row> rows;
+    for (const int side : {512, 1024}) {
+        paper.settings.size = {side, side};
+        rayCaster.setClipSet({});
+        rayCaster.renderAndWait(paper.camera, paper.settings); // shaders, framebuffer
+        rows.push_back({"no-clip", "volclip", "raycast", paper.settings.size, frames,
+                        medianFps(rayCaster, paper, frames, stepDeg)});
+        for (std::size_t i = 0; i < clipSets.size(); ++i) {
+            const auto& [technique, mode] = clipRows[i];
+            rayCaster.setClipSet(clipSets[i]);
+            const PairedFps paired = interleavedFps(rayCaster, paper, frames, stepDeg,
+                                                    [&](bool on) { rayCaster.setClipEnabled(on); });
+            rows.push_back({std::string(technique) + "-" + mode, "volclip", "raycast",
+                            paper.settings.size, frames, paired.fps, paired.ratio});
+        }
+    }
+    return rows;
+}
+
 } // namespace
 
 CommandRunner addBenchCommand(CLI::App& root)
@@ -152,6 +243,8 @@ CommandRunner addBenchCommand(CLI::App& root)
         int frames = 30;
         std::string json;
         bool vsVtk = false;
+        bool table1 = false;
+        std::string compositor = "raycast";
         bool noVtk = false;
         double azimuthStepDeg = 5.0;
         std::string saveFrames;
@@ -166,6 +259,12 @@ CommandRunner addBenchCommand(CLI::App& root)
     command->add_option("--frames", options->frames, "timed frames per row (default 30)")
         ->check(CLI::Range(1, 100000));
     command->add_option("--json", options->json, "write the table as JSON");
+    command->add_flag("--table1", options->table1,
+                      "the rows of the paper's Table 1 and depth-peel on the volume resampled to "
+                      "256^3, at 512x512 and 1024x1024");
+    command->add_option("--compositor", options->compositor,
+                        "raycast (default); slices, the paper's view-aligned slicing, is not built yet")
+        ->check(CLI::IsMember({"raycast", "slices"}));
     command->add_flag("--vs-vtk", options->vsVtk,
                       "with VTK, also one clip plane and every label with its own transfer "
                       "function (VTK's label-map mask); without it, VTK renders the no-clip scene");
@@ -212,6 +311,29 @@ CommandRunner addBenchCommand(CLI::App& root)
         glFinish();
         const double uploadSeconds = secondsSince(uploadStart);
 
+        if (options->compositor == "slices")
+            throw Error("--compositor slices: the view-aligned slicing compositor is not built "
+                        "yet; only raycast is");
+        if (options->table1) {
+            const std::vector<Row> rows = table1Rows(scene, benchClipOptions(options->scene, scene),
+                                                     options->frames, options->azimuthStepDeg);
+            std::printf("volume     %s (%d x %d x %d) resampled to 256 x 256 x 256\n",
+                        scene.volumeName.c_str(), scene.volume.grid.dims.x,
+                        scene.volume.grid.dims.y, scene.volume.grid.dims.z);
+            std::printf("machine    %s, %u CPUs\n", glRenderer.c_str(), std::thread::hardware_concurrency());
+            printRows(rows);
+            if (!options->json.empty()) {
+                nlohmann::json json = {
+                    {"machine", {{"gl_renderer", glRenderer}, {"cpus", std::thread::hardware_concurrency()}}},
+                    {"volume", scene.volumeName},
+                    {"table1", true},
+                    {"rows", nlohmann::json::array()},
+                };
+                for (const Row& row : rows) json["rows"].push_back(toJson(row));
+                writeJsonFile(options->json, json);
+            }
+            return 0;
+        }
         const auto firstStart = Clock::now();
         rayCaster.renderAndWait(scene.camera, scene.settings); // compiles the shaders too
         const double firstFrameSeconds = secondsSince(firstStart);
@@ -361,16 +483,7 @@ CommandRunner addBenchCommand(CLI::App& root)
         std::printf("pipeline   load %.3f s, upload %.3f s, first frame %.3f s, GPU memory %.1f MiB\n",
                     loadSeconds, uploadSeconds, firstFrameSeconds,
                     double(rayCaster.gpuBytes()) / (1024.0 * 1024.0));
-        std::printf("\n%-20s %-9s %-10s %-11s %7s %9s %7s\n", "scene", "renderer", "compositor",
-                    "size", "frames", "fps", "ratio");
-        for (const Row& row : rows) {
-            char ratio[32] = "";
-            if (row.ratio > 0.0) std::snprintf(ratio, sizeof ratio, "%.2fx", row.ratio);
-            std::printf("%-20s %-9s %-10s %-11s %7d %9.2f %7s\n", row.scene.c_str(),
-                        row.renderer.c_str(), row.compositor.c_str(),
-                        (std::to_string(row.size.x) + "x" + std::to_string(row.size.y)).c_str(),
-                        row.frames, row.fps, ratio);
-        }
+        printRows(rows);
         if (!versus.empty()) std::printf("\n%-20s %12s %9s %9s\n", "volclip / vtk", "volclip fps", "vtk fps", "ratio");
         for (const VersusRow& row : versus)
             std::printf("%-20s %12.2f %9.2f %8.2fx\n", row.scene.c_str(), row.volclipFps, row.vtkFps,

@@ -218,6 +218,29 @@ TEST(CliTest, BenchWritesItsJsonTable)
     EXPECT_FALSE(json["machine"]["gl_renderer"].get<std::string>().empty());
 }
 
+TEST(CliTest, BenchTable1HasThePapersRowsAtBothSizes)
+{
+    const fs::path dir = test::scratchDir("cli-bench-table1");
+    const CliRun run = runVolclip(dir, "bench --table1 --frames 1 --json t1.json");
+    ASSERT_EQ(run.exitCode, 0) << run.err;
+    EXPECT_TRUE(contains(run.out, "resampled to 256 x 256 x 256")) << run.out;
+    const auto json = nlohmann::json::parse(readText(dir / "t1.json"));
+    ASSERT_EQ(json["rows"].size(), 14u);
+    std::map<std::string, int> sizes;
+    for (const auto& row : json["rows"]) {
+        sizes[row["scene"].get<std::string>()] += 1;
+        EXPECT_GT(row["fps"].get<double>(), 0.0) << row.dump();
+        const int side = row["size"][0];
+        EXPECT_TRUE(side == 512 || side == 1024) << row.dump();
+        if (row["scene"] != "no-clip") {
+            EXPECT_GT(row["ratio"].get<double>(), 0.0) << row.dump();
+        }
+    }
+    for (const char* scene : {"no-clip", "voxel-binary-cut", "depth-pair-probe", "depth-pair-cut", "depth-peel-cut"})
+        EXPECT_EQ(sizes[scene], 2) << scene;
+    expectCleanError(runVolclip(dir, "bench --table1 --compositor slices"), "--compositor slices");
+}
+
 TEST(CliTest, BenchVsVtkRendersEachSceneBothWays)
 {
     if (std::system("command -v Xvfb >/dev/null 2>&1") != 0) GTEST_SKIP() << "Xvfb not installed";
