@@ -194,7 +194,9 @@ io::Volume resampledVolume(const io::Volume& volume, glm::ivec3 dims)
 
 /// The rows of the paper's Table 1 (no clipping, the voxelized clip object, depth-based probing
 /// and cutting) and depth-peel, on the volume resampled to 256^3, at 512^2 and 1024^2.
-std::vector<Row> table1Rows(const Scene& scene, const ClipOptions& clip, int frames, double stepDeg)
+std::vector<Row> table1Rows(const Scene& scene, const ClipOptions& clip, int frames, double stepDeg,
+                            const std::vector<glm::ivec2>& sizes,
+                            const std::vector<std::string>& compositors)
 {
     Scene paper;
     paper.volume = resampledVolume(scene.volume, {256, 256, 256});
@@ -216,18 +218,21 @@ std::vector<Row> table1Rows(const Scene& scene, const ClipOptions& clip, int fra
         clipSets.push_back(buildClipSet(options, paper.volume));
     }
     std::vector<Row> rows;
-    for (const int side : {512, 1024}) {
-        paper.settings.size = {side, side};
+    for (const std::string& compositor : compositors)
+    for (const glm::ivec2 size : sizes) {
+        paper.settings.size = size;
+        paper.settings.compositor =
+            compositor == "slices" ? render::Compositor::Slices : render::Compositor::RayCast;
         rayCaster.setClipSet({});
         rayCaster.renderAndWait(paper.camera, paper.settings); // shaders, framebuffer
-        rows.push_back({"no-clip", "volclip", "raycast", paper.settings.size, frames,
+        rows.push_back({"no-clip", "volclip", compositor, paper.settings.size, frames,
                         medianFps(rayCaster, paper, frames, stepDeg)});
         for (std::size_t i = 0; i < clipSets.size(); ++i) {
             const auto& [technique, mode] = clipRows[i];
             rayCaster.setClipSet(clipSets[i]);
             const PairedFps paired = interleavedFps(rayCaster, paper, frames, stepDeg,
                                                     [&](bool on) { rayCaster.setClipEnabled(on); });
-            rows.push_back({std::string(technique) + "-" + mode, "volclip", "raycast",
+            rows.push_back({std::string(technique) + "-" + mode, "volclip", compositor,
                             paper.settings.size, frames, paired.fps, paired.ratio});
         }
     }
@@ -261,9 +266,10 @@ CommandRunner addBenchCommand(CLI::App& root)
     command->add_option("--json", options->json, "write the table as JSON");
     command->add_flag("--table1", options->table1,
                       "the rows of the paper's Table 1 and depth-peel on the volume resampled to "
-                      "256^3, at 512x512 and 1024x1024");
+                      "256^3, at 512x512 and 1024x1024 (or --size), both compositors");
     command->add_option("--compositor", options->compositor,
-                        "raycast (default); slices, the paper's view-aligned slicing, is not built yet")
+                        "raycast (default) or slices (the paper's view-aligned 3D-texture "
+                        "slicing); --table1 runs both unless given")
         ->check(CLI::IsMember({"raycast", "slices"}));
     command->add_flag("--vs-vtk", options->vsVtk,
                       "with VTK, also one clip plane and every label with its own transfer "
@@ -281,7 +287,7 @@ CommandRunner addBenchCommand(CLI::App& root)
                         "folder for the last frame of each renderer (to check they agree)")
         ->check(CLI::ExistingDirectory);
 
-    return [options] {
+    return [options, command] {
         if (!options->json.empty()) checkOutputPath(options->json, {".json"}, "--json");
         if (options->vsVtk && options->noVtk) throw Error("--vs-vtk and --no-vtk exclude each other");
         if (options->segmentation) return runSegmentationBench(options->json);
@@ -300,7 +306,9 @@ CommandRunner addBenchCommand(CLI::App& root)
         const bool tagRow = sceneOptions.tags.tags == "on";
         sceneOptions.tags = {};
         sceneOptions.fade = {};
-        const Scene scene = loadScene(sceneOptions);
+        Scene scene = loadScene(sceneOptions);
+        scene.settings.compositor =
+            options->compositor == "slices" ? render::Compositor::Slices : render::Compositor::RayCast;
         const double loadSeconds = secondsSince(loadStart);
 
         const auto context = gl::createHeadlessContext();
@@ -311,12 +319,17 @@ CommandRunner addBenchCommand(CLI::App& root)
         glFinish();
         const double uploadSeconds = secondsSince(uploadStart);
 
-        if (options->compositor == "slices")
-            throw Error("--compositor slices: the view-aligned slicing compositor is not built "
-                        "yet; only raycast is");
         if (options->table1) {
+            // The paper's sizes, and both compositors, unless asked for others.
+            const std::vector<glm::ivec2> sizes =
+                command->count("--size") > 0 ? std::vector<glm::ivec2>{scene.settings.size}
+                                             : std::vector<glm::ivec2>{{512, 512}, {1024, 1024}};
+            const std::vector<std::string> compositors =
+                command->count("--compositor") > 0 ? std::vector<std::string>{options->compositor}
+                                                   : std::vector<std::string>{"slices", "raycast"};
             const std::vector<Row> rows = table1Rows(scene, benchClipOptions(options->scene, scene),
-                                                     options->frames, options->azimuthStepDeg);
+                                                     options->frames, options->azimuthStepDeg,
+                                                     sizes, compositors);
             std::printf("volume     %s (%d x %d x %d) resampled to 256 x 256 x 256\n",
                         scene.volumeName.c_str(), scene.volume.grid.dims.x,
                         scene.volume.grid.dims.y, scene.volume.grid.dims.z);
@@ -340,7 +353,7 @@ CommandRunner addBenchCommand(CLI::App& root)
 
         std::vector<Row> rows;
         const double noClipFps = medianFps(rayCaster, scene, options->frames, options->azimuthStepDeg);
-        rows.push_back({"no-clip", "volclip", "raycast", scene.settings.size, options->frames,
+        rows.push_back({"no-clip", "volclip", options->compositor, scene.settings.size, options->frames,
                         noClipFps});
         if (!options->saveFrames.empty())
             io::writePng(rayCaster.render(scene.camera, scene.settings),
@@ -361,7 +374,7 @@ CommandRunner addBenchCommand(CLI::App& root)
                     const PairedFps paired =
                         interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,
                                        [&](bool on) { rayCaster.setClipEnabled(on); });
-                    rows.push_back({row, "volclip", "raycast", scene.settings.size,
+                    rows.push_back({row, "volclip", options->compositor, scene.settings.size,
                                     options->frames, paired.fps, paired.ratio});
                 }
             rayCaster.setClipSet({});
@@ -372,7 +385,7 @@ CommandRunner addBenchCommand(CLI::App& root)
             const PairedFps paired =
                 interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,
                                [&](bool on) { rayCaster.setTagsEnabled(on); });
-            rows.push_back({"tags-" + std::to_string(tags.styles.size()), "volclip", "raycast",
+            rows.push_back({"tags-" + std::to_string(tags.styles.size()), "volclip", options->compositor,
                             scene.settings.size, options->frames, paired.fps, paired.ratio});
             rayCaster.setTagSet({});
         }
@@ -382,7 +395,7 @@ CommandRunner addBenchCommand(CLI::App& root)
             const PairedFps paired =
                 interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,
                                [&](bool on) { rayCaster.setFadeEnabled(on); });
-            rows.push_back({"fade", "volclip", "raycast", scene.settings.size, options->frames,
+            rows.push_back({"fade", "volclip", options->compositor, scene.settings.size, options->frames,
                             paired.fps, paired.ratio});
             rayCaster.setFade({});
         }
@@ -443,7 +456,7 @@ CommandRunner addBenchCommand(CLI::App& root)
                                [&](bool on) { rayCaster.setClipEnabled(on); });
             saveVolclipFrame("clip-plane");
             rayCaster.setClipSet({});
-            rows.push_back({"clip-plane", "volclip", "raycast", scene.settings.size, options->frames,
+            rows.push_back({"clip-plane", "volclip", options->compositor, scene.settings.size, options->frames,
                             planeFps.fps, planeFps.ratio});
             PeerClipping vtkPlane;
             vtkPlane.planeOriginMm = centre;
@@ -463,7 +476,7 @@ CommandRunner addBenchCommand(CLI::App& root)
             saveVolclipFrame("tags");
             rayCaster.setTagSet({});
             const std::string tagScene = "tags-" + std::to_string(tags.styles.size());
-            rows.push_back({tagScene, "volclip", "raycast", scene.settings.size, options->frames,
+            rows.push_back({tagScene, "volclip", options->compositor, scene.settings.size, options->frames,
                             tagFps.fps, tagFps.ratio});
             PeerClipping vtkMask;
             vtkMask.labels = tags.tags.get();

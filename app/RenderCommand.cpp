@@ -36,8 +36,10 @@ CommandRunner addRenderCommand(CLI::App& root)
     command->add_option("--output", options->output, "PNG file to write")->required();
     command->add_option("--renderer", options->renderer, "gpu (default) or reference (CPU)")
         ->check(CLI::IsMember({"gpu", "reference"}));
-    command->add_option("--compositor", options->compositor, "raycast (default)")
-        ->check(CLI::IsMember({"raycast"}));
+    command->add_option("--compositor", options->compositor,
+                        "raycast (default) or slices: the paper's view-aligned 3D-texture slicing "
+                        "(GPU only; MIP is always ray cast)")
+        ->check(CLI::IsMember({"raycast", "slices"}));
     command->add_option("--stats", options->stats, "JSON file with timings and settings");
     command->add_option("--save-preset", options->savePreset,
                         "also write the scene as a preset (JSON) to load with --preset");
@@ -48,7 +50,10 @@ CommandRunner addRenderCommand(CLI::App& root)
         if (!options->savePreset.empty())
             checkOutputPath(options->savePreset, {".json"}, "--save-preset");
         const auto loadStart = Clock::now();
-        const Scene scene = loadScene(options->scene);
+        if (options->compositor == "slices" && options->renderer == "reference")
+            throw Error("--compositor slices: the reference renderer casts rays only");
+        Scene scene = loadScene(options->scene);
+        if (options->compositor == "slices") scene.settings.compositor = render::Compositor::Slices;
         const double loadSeconds = secondsSince(loadStart);
 
         double prepareSeconds = 0.0;

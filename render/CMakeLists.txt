@@ -2,6 +2,9 @@
 set(VOLCLIP_SHADER_FILES
     fullscreen.vert
     raycast.frag
+    slices.vert
+    slices.frag
+    slices_compose.frag
     include/volume.glsl
     include/transfer_function.glsl
     include/shading.glsl

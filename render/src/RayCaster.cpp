@@ -9,6 +9,7 @@
 
 #include <glm/gtc/type_ptr.hpp>
 
+#include <algorithm>
 #include <cstring>
 
 namespace volclip::render {
@@ -240,10 +241,12 @@ const gl::Program& RayCaster::programFor(const RenderSettings& settings)
         const std::vector<std::string> clipDefines = clip_->shaderDefines(shading);
         defines.insert(defines.end(), clipDefines.begin(), clipDefines.end());
     }
+    const bool slices = settings.compositor == Compositor::Slices && !mip;
+    if (slices) defines.emplace_back("SLICES");
     auto& program = programs_[defines];
     if (!program) {
-        program = gl::buildProgram({{GL_VERTEX_SHADER, "fullscreen.vert"},
-                                    {GL_FRAGMENT_SHADER, "raycast.frag"}},
+        program = gl::buildProgram({{GL_VERTEX_SHADER, slices ? "slices.vert" : "fullscreen.vert"},
+                                    {GL_FRAGMENT_SHADER, slices ? "slices.frag" : "raycast.frag"}},
                                    defines);
     }
     return program;
@@ -266,10 +269,13 @@ void RayCaster::draw(const OrbitCamera& camera, const RenderSettings& settings, 
     const gl::Program& program = programFor(settings);
     const RayGeometry geometry = RayGeometry::make(grid_, camera, {viewport.z, viewport.w});
     const GLuint id = program.id();
+    const bool slices = settings.compositor == Compositor::Slices && !mip;
     if (clipping()) {
         clip_->prepare(geometry.clipFromWorld, camera.eyeWorld(), {viewport.z, viewport.w});
         clip_->bind(id, grid_);
     }
+    // Slices are summed in a framebuffer of their own, from its origin.
+    const glm::ivec4 shaderViewport = slices ? glm::ivec4(0, 0, viewport.z, viewport.w) : viewport;
     glProgramUniformMatrix4fv(id, location(program, "worldFromClip"), 1, GL_FALSE,
                               glm::value_ptr(geometry.worldFromClip));
     glProgramUniformMatrix4fv(id, location(program, "voxelFromWorld"), 1, GL_FALSE,
@@ -277,8 +283,8 @@ void RayCaster::draw(const OrbitCamera& camera, const RenderSettings& settings, 
     glProgramUniformMatrix3fv(id, location(program, "worldGradientFromVoxelGradient"), 1, GL_FALSE,
                               glm::value_ptr(geometry.worldGradientFromVoxelGradient));
     glProgramUniform3i(id, location(program, "dims"), grid_.dims.x, grid_.dims.y, grid_.dims.z);
-    glProgramUniform4f(id, location(program, "viewport"), float(viewport.x), float(viewport.y),
-                       float(viewport.z), float(viewport.w));
+    glProgramUniform4f(id, location(program, "viewport"), float(shaderViewport.x),
+                       float(shaderViewport.y), float(shaderViewport.z), float(shaderViewport.w));
     const glm::dvec2 mapping = table_.coordinateMapping(scale_, offset_);
     glProgramUniform1f(id, location(program, "transferScale"), float(mapping.x));
     glProgramUniform1f(id, location(program, "transferOffset"), float(mapping.y));
@@ -306,17 +312,82 @@ void RayCaster::draw(const OrbitCamera& camera, const RenderSettings& settings, 
         glBindTextureUnit(15, fadeTexture_.id());
     }
 
-    glViewport(viewport.x, viewport.y, viewport.z, viewport.w);
     glDisable(GL_DEPTH_TEST);
     glDisable(GL_BLEND);
-    glUseProgram(id);
     glBindTextureUnit(0, volumeTexture_.id());
     glBindTextureUnit(1, transferTexture_.id());
     glBindTextureUnit(2, occupancyTexture_.id());
     glBindVertexArray(emptyVertexArray_.id());
-    glDrawArrays(GL_TRIANGLES, 0, 3);
+    if (slices) {
+        drawSlices(program, camera, settings, viewport);
+    } else {
+        glViewport(viewport.x, viewport.y, viewport.z, viewport.w);
+        glUseProgram(id);
+        glDrawArrays(GL_TRIANGLES, 0, 3);
+    }
     glBindVertexArray(0);
     glUseProgram(0);
+}
+
+void RayCaster::drawSlices(const gl::Program& program, const OrbitCamera& camera,
+                           const RenderSettings& settings, glm::ivec4 viewport)
+{
+    GLint target = 0;
+    glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &target);
+    const glm::ivec2 size(viewport.z, viewport.w);
+    if (size != slicesSize_) {
+        slicesTexture_ = gl::createTexture(GL_TEXTURE_2D);
+        glTextureStorage2D(slicesTexture_.id(), 1, GL_RGBA16F, size.x, size.y);
+        slicesFramebuffer_ = gl::createFramebuffer();
+        glNamedFramebufferTexture(slicesFramebuffer_.id(), GL_COLOR_ATTACHMENT0, slicesTexture_.id(), 0);
+        if (glCheckNamedFramebufferStatus(slicesFramebuffer_.id(), GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+            throw Error("slice framebuffer " + std::to_string(size.x) + "x" + std::to_string(size.y) +
+                        " is incomplete");
+        slicesSize_ = size;
+    }
+    if (!slicesCompose_)
+        slicesCompose_ = gl::buildProgram({{GL_VERTEX_SHADER, "fullscreen.vert"},
+                                           {GL_FRAGMENT_SHADER, "slices_compose.frag"}}, {});
+
+    // Planes orthogonal to the view direction through the volume's bounding sphere, the
+    // sample distance apart (stepVoxels of the finest voxel spacing), nearest first.
+    const glm::dvec3 eye = camera.eyeWorld();
+    const glm::dvec3 forward = glm::normalize(camera.target - eye);
+    const double radius = boundingRadiusMm(grid_);
+    const glm::dvec3 spacing = grid_.spacingMm();
+    const double spacingMm = settings.stepVoxels * std::min({spacing.x, spacing.y, spacing.z});
+    const double centreDepth = glm::dot(grid_.centreWorld() - eye, forward);
+    const double nearest = std::max(centreDepth - radius, 0.0);
+    const int count = std::max(int(std::ceil((centreDepth + radius - nearest) / spacingMm)), 1);
+    const GLuint id = program.id();
+    glProgramUniform3f(id, location(program, "eyeWorld"), float(eye.x), float(eye.y), float(eye.z));
+    glProgramUniform3f(id, location(program, "forwardWorld"), float(forward.x), float(forward.y),
+                       float(forward.z));
+    glProgramUniform1f(id, location(program, "firstSliceMm"), float(nearest + 0.5 * spacingMm));
+    glProgramUniform1f(id, location(program, "sliceSpacingMm"), float(spacingMm));
+
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, slicesFramebuffer_.id());
+    glViewport(0, 0, size.x, size.y);
+    const float transparent[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+    glClearBufferfv(GL_COLOR, 0, transparent);
+    // Front to back: each slice goes under what is in front of it (premultiplied colours).
+    glEnable(GL_BLEND);
+    glBlendFuncSeparate(GL_ONE_MINUS_DST_ALPHA, GL_ONE, GL_ONE_MINUS_DST_ALPHA, GL_ONE);
+    glUseProgram(id);
+    glDrawArraysInstanced(GL_TRIANGLES, 0, 3, count);
+    glDisable(GL_BLEND);
+
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, GLuint(target));
+    glViewport(viewport.x, viewport.y, viewport.z, viewport.w);
+    const GLuint compose = slicesCompose_.id();
+    glProgramUniform3f(compose, location(slicesCompose_, "background"), settings.background.r,
+                       settings.background.g, settings.background.b);
+    glProgramUniform2i(compose, location(slicesCompose_, "viewportOrigin"), viewport.x, viewport.y);
+    glBindTextureUnit(0, slicesTexture_.id());
+    glUseProgram(compose);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    // The volume goes back on unit 0 for whoever draws next.
+    glBindTextureUnit(0, volumeTexture_.id());
 }
 
 void RayCaster::bindOffscreenTarget(glm::ivec2 size)
@@ -373,7 +444,8 @@ std::size_t RayCaster::gpuBytes() const
            (tagSet_.empty() ? 0
                             : std::size_t(dims.x) * dims.y * dims.z * 2 +
                                   (tagSet_.styles.size() + 1) * kTransferTableSize * 16) +
-           std::size_t(fadeDims_.x) * fadeDims_.y * fadeDims_.z;
+           std::size_t(fadeDims_.x) * fadeDims_.y * fadeDims_.z +
+           std::size_t(slicesSize_.x) * slicesSize_.y * 8;
 }
 
 } // namespace volclip::render

@@ -218,27 +218,29 @@ TEST(CliTest, BenchWritesItsJsonTable)
     EXPECT_FALSE(json["machine"]["gl_renderer"].get<std::string>().empty());
 }
 
-TEST(CliTest, BenchTable1HasThePapersRowsAtBothSizes)
+TEST(CliTest, BenchTable1HasThePapersRowsForBothCompositors)
 {
+    // The paper's sizes are 512^2 and 1024^2; --size picks one smaller, to keep the test short.
     const fs::path dir = test::scratchDir("cli-bench-table1");
-    const CliRun run = runVolclip(dir, "bench --table1 --frames 1 --json t1.json");
+    const CliRun run = runVolclip(dir, "bench --table1 --size 64x64 --frames 1 --json t1.json");
     ASSERT_EQ(run.exitCode, 0) << run.err;
     EXPECT_TRUE(contains(run.out, "resampled to 256 x 256 x 256")) << run.out;
     const auto json = nlohmann::json::parse(readText(dir / "t1.json"));
     ASSERT_EQ(json["rows"].size(), 14u);
-    std::map<std::string, int> sizes;
+    std::map<std::string, int> rows;
     for (const auto& row : json["rows"]) {
-        sizes[row["scene"].get<std::string>()] += 1;
+        rows[row["compositor"].get<std::string>() + " " + row["scene"].get<std::string>()] += 1;
         EXPECT_GT(row["fps"].get<double>(), 0.0) << row.dump();
-        const int side = row["size"][0];
-        EXPECT_TRUE(side == 512 || side == 1024) << row.dump();
+        EXPECT_EQ(row["size"][0], 64) << row.dump();
         if (row["scene"] != "no-clip") {
             EXPECT_GT(row["ratio"].get<double>(), 0.0) << row.dump();
         }
     }
-    for (const char* scene : {"no-clip", "voxel-binary-cut", "depth-pair-probe", "depth-pair-cut", "depth-peel-cut"})
-        EXPECT_EQ(sizes[scene], 2) << scene;
-    expectCleanError(runVolclip(dir, "bench --table1 --compositor slices"), "--compositor slices");
+    for (const char* compositor : {"slices", "raycast"})
+        for (const char* scene : {"no-clip", "voxel-binary-cut", "depth-pair-probe", "depth-pair-cut", "depth-peel-cut"})
+            EXPECT_EQ(rows[std::string(compositor) + " " + scene], 1) << compositor << " " << scene;
+    expectCleanError(runVolclip(dir, "render --compositor slices --renderer reference --output a.png"),
+                     "--compositor slices");
 }
 
 TEST(CliTest, BenchVsVtkRendersEachSceneBothWays)

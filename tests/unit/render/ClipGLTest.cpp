@@ -395,3 +395,25 @@ TEST_F(ClipGLTest, WireframeOverlayDrawsTheClipMeshEdges)
     EXPECT_GT(wirePixels, facePixels / 20);
     EXPECT_LT(wirePixels, facePixels * 7 / 10);
 }
+
+TEST_F(ClipGLTest, SlicingCompositorMatchesTheRayCastReference)
+{
+    // The paper's pipeline: view-aligned slices blended front to back, clipped per fragment.
+    // Slices sample other points of each ray than the reference's ray lattice and skip the
+    // clip-surface shading, so both pictures are compared without it.
+    const auto torusMesh = std::make_shared<io::Mesh>(torus({0, 0, 4}, 16.0, 7.0));
+    ClipSet peel = single(ClipTechnique::DepthPeel, ClipMode::Cut, torusMesh);
+    ClipSet voxel = single(ClipTechnique::VoxelDistance, ClipMode::Probe, nullptr,
+                           clipVolumeOf(sphere_, volume_.grid, 48, true));
+    peel.surfaceShadingVoxels = 0.0f;
+    voxel.surfaceShadingVoxels = 0.0f;
+    const std::pair<const char*, ClipSet> cases[] = {{"none", {}}, {"peel-torus-cut", peel}, {"voxel-sphere-probe", voxel}};
+    for (const auto& [name, clips] : cases) {
+        const io::Image expected = reference(clips);
+        settings_.compositor = Compositor::Slices;
+        const io::Image sliced = gpu(clips);
+        settings_.compositor = Compositor::RayCast;
+        EXPECT_GT(test::coverage(expected), 0.05) << name;
+        VOLCLIP_EXPECT_IMAGES_CLOSE(std::string("slices-") + name, sliced, expected, 33.0);
+    }
+}

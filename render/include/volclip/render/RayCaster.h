@@ -77,6 +77,8 @@ public:
 
 private:
     void bindOffscreenTarget(glm::ivec2 size);
+    void drawSlices(const gl::Program& program, const OrbitCamera& camera,
+                    const RenderSettings& settings, glm::ivec4 viewport);
     const gl::Program& programFor(const RenderSettings& settings);
 
     io::Grid grid_;
@@ -92,6 +94,11 @@ private:
     gl::VertexArray emptyVertexArray_;
     gl::Framebuffer framebuffer_;
     gl::Renderbuffer colourBuffer_;
+    // The slicing compositor's front-to-back sum (RGBA16F: hundreds of slices blend into it).
+    gl::Framebuffer slicesFramebuffer_;
+    gl::Texture slicesTexture_;
+    glm::ivec2 slicesSize_{0};
+    gl::Program slicesCompose_;
     glm::ivec2 framebufferSize_{0};
     std::map<std::vector<std::string>, gl::Program> programs_; // by #defines
     std::unique_ptr<ClipRenderer> clip_;

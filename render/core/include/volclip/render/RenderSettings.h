@@ -12,6 +12,11 @@ struct Lighting {
     float shininess = 24.0f;
 };
 
+/// How samples become a picture: rays marched per pixel, or view-aligned slices of the volume
+/// blended front to back (the paper's 3D-texture slicing; no empty-space skipping, no early
+/// termination, composite only: MIP is always ray cast).
+enum class Compositor { RayCast, Slices };
+
 /// How a frame is sampled and composited; shared by the GPU ray caster and the reference.
 struct RenderSettings {
     glm::ivec2 size{512, 512};
@@ -22,6 +27,7 @@ struct RenderSettings {
     glm::vec3 background{0.0f, 0.0f, 0.0f};
     /// Rays stop once accumulated opacity reaches this.
     float earlyTerminationAlpha = 0.99f;
+    Compositor compositor = Compositor::RayCast;
 };
 
 } // namespace volclip::render

@@ -1,0 +1,72 @@
+#version 450 core
+// View-aligned 3D-texture slicing, the compositor of Weiskopf et al. 2002: planes orthogonal to
+// the view direction, front to back, each fragment classified, clipped per fragment (§3-§6)
+// and blended under what is in front of it. Variants: SHADING, CLIP, TAGS, FADE.
+
+#include "volume.glsl"
+#include "transfer_function.glsl"
+#include "shading.glsl"
+#include "compositing.glsl"
+#ifdef CLIP
+#include "clip.glsl"
+#endif
+#ifdef TAGS
+#include "tags.glsl"
+#endif
+#ifdef FADE
+layout(binding = 15) uniform sampler3D fadeTexture;
+uniform mat4 fadeTextureFromVoxel;
+#endif
+
+uniform float stepVoxels;    // the sample distance the transfer table is corrected for
+uniform vec3 eyeWorld;
+uniform vec3 forwardWorld;   // the view direction
+uniform float firstSliceMm;  // distance of slice 0 from the eye along forwardWorld
+uniform float sliceSpacingMm;
+
+flat in int slice;
+out vec4 fragColour; // premultiplied, blended front to back under the slices before
+
+void main()
+{
+    const vec2 ndc = pixelNdc(gl_FragCoord.xy);
+    const VoxelRay ray = pixelRay(ndc);
+    const float cosine = dot(ray.directionWorld, forwardWorld);
+    const vec3 world = eyeWorld + ray.directionWorld * ((firstSliceMm + float(slice) * sliceSpacingMm) / cosine);
+    const vec3 voxel = (voxelFromWorld * vec4(world, 1.0)).xyz;
+    const float t = dot(voxel - ray.originVoxel, ray.directionVoxel);
+    if (!(t >= ray.tEnter && t < ray.tExit)) discard;
+#ifdef CLIP
+    // Per fragment: the depth objects' layers up to this depth, the voxel objects' volumes here.
+    ClipState clip = beginClip(ray, ndc);
+    vec4 noOverlay = vec4(0.0); // slices draw no overlay
+    advanceClip(clip, ray, ndc, t, noOverlay);
+    const bool visible = clipVisible(clip, t, voxel);
+#ifndef TAG_CLIP_EXEMPT
+    if (!visible) discard;
+#endif
+#endif
+#ifdef TAGS
+    const uint tag = sampleTag(voxel);
+    vec4 sampleColour = classifyTagged(sampleVolume(voxel), tag);
+#if defined(CLIP) && defined(TAG_CLIP_EXEMPT)
+    if (!visible && !tagUnclipped(tag)) discard;
+#endif
+#else
+    vec4 sampleColour = classify(sampleVolume(voxel));
+#endif
+#ifdef FADE
+    sampleColour.a *= texture(fadeTexture, (fadeTextureFromVoxel * vec4(voxel, 1.0)).xyz).r;
+#endif
+    if (!(sampleColour.a > 0.0)) discard;
+    // The slices are sliceSpacingMm apart along the view direction, further along an oblique
+    // ray: opacity corrected for this fragment's own sample distance.
+    const float stepHere = sliceSpacingMm / cosine * length(mat3(voxelFromWorld) * ray.directionWorld);
+    const float alpha = 1.0 - pow(1.0 - min(sampleColour.a, 0.999999), stepHere / stepVoxels);
+#ifdef SHADING
+    const vec3 colour = shade(sampleColour.rgb, worldGradient(voxel), ray.directionWorld);
+#else
+    const vec3 colour = sampleColour.rgb;
+#endif
+    fragColour = vec4(colour * alpha, alpha);
+}
