@@ -18,6 +18,16 @@ layout(binding = 15) uniform sampler3D fadeTexture;
 uniform mat4 fadeTextureFromVoxel;
 #endif
 
+// Empty-space skipping per fragment: blocks the transfer function leaves transparent
+// (RayCaster::updateOccupancy; bit 1 for the tags' transfer functions) are not classified.
+layout(binding = 2) uniform usampler3D occupancyTexture;
+uniform int blockSize;
+#ifdef TAGS
+#define OCCUPIED 2u
+#else
+#define OCCUPIED 1u
+#endif
+
 uniform float stepVoxels;    // the sample distance the transfer table is corrected for
 uniform vec3 eyeWorld;
 uniform vec3 forwardWorld;   // the view direction
@@ -36,6 +46,9 @@ void main()
     const vec3 voxel = (voxelFromWorld * vec4(world, 1.0)).xyz;
     const float t = dot(voxel - ray.originVoxel, ray.directionVoxel);
     if (!(t >= ray.tEnter && t < ray.tExit)) discard;
+    const ivec3 block = clamp(ivec3(floor(voxel / float(blockSize))), ivec3(0),
+                              textureSize(occupancyTexture, 0) - 1);
+    if ((texelFetch(occupancyTexture, block, 0).r & OCCUPIED) == 0u) discard;
 #ifdef CLIP
     // Per fragment: the depth objects' layers up to this depth, the voxel objects' volumes here.
     ClipState clip = beginClip(ray, ndc);

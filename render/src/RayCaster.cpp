@@ -319,7 +319,7 @@ void RayCaster::draw(const OrbitCamera& camera, const RenderSettings& settings, 
     glBindTextureUnit(2, occupancyTexture_.id());
     glBindVertexArray(emptyVertexArray_.id());
     if (slices) {
-        drawSlices(program, camera, settings, viewport);
+        drawSlices(program, camera, glm::dmat4(geometry.clipFromWorld), settings, viewport);
     } else {
         glViewport(viewport.x, viewport.y, viewport.z, viewport.w);
         glUseProgram(id);
@@ -330,7 +330,8 @@ void RayCaster::draw(const OrbitCamera& camera, const RenderSettings& settings, 
 }
 
 void RayCaster::drawSlices(const gl::Program& program, const OrbitCamera& camera,
-                           const RenderSettings& settings, glm::ivec4 viewport)
+                           const glm::dmat4& clipFromWorld, const RenderSettings& settings,
+                           glm::ivec4 viewport)
 {
     GLint target = 0;
     glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &target);
@@ -365,6 +366,25 @@ void RayCaster::drawSlices(const gl::Program& program, const OrbitCamera& camera
                        float(forward.z));
     glProgramUniform1f(id, location(program, "firstSliceMm"), float(nearest + 0.5 * spacingMm));
     glProgramUniform1f(id, location(program, "sliceSpacingMm"), float(spacingMm));
+    // Fragments only where the box can be: the screen bounds of its corners (all of the
+    // screen when the eye is inside the box or a corner behind it).
+    glm::dvec2 low(-1.0), high(1.0);
+    bool inFront = true;
+    glm::dvec2 cornersLow(1e30), cornersHigh(-1e30);
+    for (int corner = 0; corner < 8; ++corner) {
+        const glm::dvec3 voxel(corner & 1 ? grid_.dims.x - 0.5 : -0.5, corner & 2 ? grid_.dims.y - 0.5 : -0.5,
+                               corner & 4 ? grid_.dims.z - 0.5 : -0.5);
+        const glm::dvec4 clip = clipFromWorld * grid_.worldFromVoxel * glm::dvec4(voxel, 1.0);
+        inFront = inFront && clip.w > 1e-6;
+        cornersLow = glm::min(cornersLow, glm::dvec2(clip) / clip.w);
+        cornersHigh = glm::max(cornersHigh, glm::dvec2(clip) / clip.w);
+    }
+    if (inFront) {
+        low = glm::clamp(cornersLow, -1.0, 1.0);
+        high = glm::clamp(cornersHigh, -1.0, 1.0);
+    }
+    glProgramUniform4f(id, location(program, "proxyRect"), float(low.x), float(low.y), float(high.x),
+                       float(high.y));
 
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, slicesFramebuffer_.id());
     glViewport(0, 0, size.x, size.y);
@@ -374,7 +394,7 @@ void RayCaster::drawSlices(const gl::Program& program, const OrbitCamera& camera
     glEnable(GL_BLEND);
     glBlendFuncSeparate(GL_ONE_MINUS_DST_ALPHA, GL_ONE, GL_ONE_MINUS_DST_ALPHA, GL_ONE);
     glUseProgram(id);
-    glDrawArraysInstanced(GL_TRIANGLES, 0, 3, count);
+    glDrawArraysInstanced(GL_TRIANGLES, 0, 6, count);
     glDisable(GL_BLEND);
 
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, GLuint(target));

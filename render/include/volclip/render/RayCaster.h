@@ -78,7 +78,8 @@ public:
 private:
     void bindOffscreenTarget(glm::ivec2 size);
     void drawSlices(const gl::Program& program, const OrbitCamera& camera,
-                    const RenderSettings& settings, glm::ivec4 viewport);
+                    const glm::dmat4& clipFromWorld, const RenderSettings& settings,
+                    glm::ivec4 viewport);
     const gl::Program& programFor(const RenderSettings& settings);
 
     io::Grid grid_;
