@@ -468,6 +468,10 @@ void applyPreset(const fs::path& file, SceneOptions& options)
             const auto v = c.numbers("view_up", 3);
             options.viewUp = formatNumbers({v[0], v[1], v[2]});
         }
+        if (c.has("target")) {
+            const auto v = c.numbers("target", 3);
+            options.target = formatNumbers({v[0], v[1], v[2]});
+        }
         c.finish();
     }
     if (r.has("clip")) readClip(r.object("clip"), options.clip);
@@ -496,6 +500,7 @@ json presetFromOptions(const SceneOptions& options, const fs::path& presetFile)
                         {"elevation", options.elevationDeg},
                         {"zoom", options.zoom},
                         {"view_up", vectorJson(options.viewUp, "--view-up")}};
+    if (!options.target.empty()) preset["camera"]["target"] = vectorJson(options.target, "--camera-target");
     const ClipOptions& clip = options.clip;
     if (clip.any()) {
         json objects = json::array();

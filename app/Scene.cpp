@@ -45,6 +45,9 @@ void addSceneOptions(CLI::App& command, SceneOptions& options)
         ->check(CLI::IsMember({"on", "off"}));
     command.add_option("--background", options.background,
                        "background colour R,G,B in 0..1 or #rrggbb (default black)");
+    command.add_option("--camera-target", options.target,
+                       "the point the camera orbits and looks at, X,Y,Z world mm (default: the "
+                       "volume's centre)");
     command.add_option("--view-up", options.viewUp,
                        "world direction shown up, X,Y,Z (default 0,0,1: superior)");
     addClipOptions(command, options.clip);
@@ -158,6 +161,7 @@ Scene loadScene(const SceneOptions& options)
         throw Error("--view-up " + options.viewUp + ": must not be zero or point along the " +
                     "view direction (0,1,0)");
     scene.camera.viewUp = up;
+    if (!options.target.empty()) scene.camera.target = parseVector(options.target, "--camera-target");
     scene.settings.size = size;
     scene.settings.stepVoxels = options.stepVoxels;
     scene.settings.shading = options.shading.empty() ? scene.tf.shading : options.shading == "on";

@@ -39,6 +39,7 @@ struct SceneOptions {
     std::string shading; // "on", "off", or empty: the transfer function preset's choice
     std::string background = "0,0,0";
     std::string viewUp = "0,0,1";
+    std::string target; // --camera-target X,Y,Z (world mm); empty: the volume's centre
     ClipOptions clip;
     TagOptions tags;
     FadeOptions fade;

@@ -27,7 +27,8 @@ PlaneAxes planeAxes(SliceAxis axis)
     switch (axis) {
     case SliceAxis::Axial: return {2, {-1.0, 0.0, 0.0}, {0.0, -1.0, 0.0}, {'R', 'L', 'A', 'P'}};
     case SliceAxis::Coronal: return {1, {-1.0, 0.0, 0.0}, {0.0, 0.0, -1.0}, {'R', 'L', 'S', 'I'}};
-    case SliceAxis::Sagittal: return {0, {0.0, 1.0, 0.0}, {0.0, 0.0, -1.0}, {'P', 'A', 'S', 'I'}};
+    // Sagittal as 3D Slicer's SetOrientationToSagittal: anterior on the left.
+    case SliceAxis::Sagittal: return {0, {0.0, -1.0, 0.0}, {0.0, 0.0, -1.0}, {'A', 'P', 'S', 'I'}};
     }
     VOLCLIP_CHECK(false && "unknown SliceAxis");
 }

@@ -27,7 +27,7 @@ const char* sliceAxisName(SliceAxis axis);
 /// - axial (plane z = positionMm): u towards -x (patient's right on the image's left), v towards
 ///   -y (anterior on top); orientation R L A P.
 /// - coronal (plane y = positionMm): u towards -x, v towards -z (superior on top); R L S I.
-/// - sagittal (plane x = positionMm): u towards +y (anterior on the right), v towards -z; P A S I.
+/// - sagittal (plane x = positionMm): u towards -y (anterior on the left), v towards -z; A P S I.
 struct SliceFrame {
     SliceAxis axis = SliceAxis::Axial;
     glm::ivec2 size{0};   // pixels (width, height)

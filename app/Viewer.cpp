@@ -119,7 +119,8 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
                            ImGuiButtonFlags_MouseButtonLeft | ImGuiButtonFlags_MouseButtonRight |
                                ImGuiButtonFlags_MouseButtonMiddle);
     const ImGuiIO& io = ImGui::GetIO();
-    viewer.interacting = ImGui::IsItemActive();
+    // Dragging anything (the view, a slider, the curve) previews at half the samples.
+    viewer.interacting = ImGui::IsItemActive() || ImGui::IsAnyItemActive();
     if (viewer.interacting && (io.MouseDelta.x != 0.0f || io.MouseDelta.y != 0.0f)) {
         const glm::dvec2 delta(io.MouseDelta.x, io.MouseDelta.y);
         if (ImGui::IsMouseDown(ImGuiMouseButton_Left) && io.KeyCtrl)
@@ -280,19 +281,36 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
     draw->AddText(ImVec2(topLeft.x + 0.5f * size.x - 4, topLeft.y + size.y - 16), letters, letter(3).c_str());
     char title[64];
     std::snprintf(title, sizeof title, "%s %.1f mm", sliceAxisName(view.axis), view.frame.positionMm);
-    draw->AddText(ImVec2(topLeft.x + 4, topLeft.y + size.y - 16), IM_COL32(255, 255, 255, 200), title);
+    // Below the top letter's line, clear of the letters at the edges' middles.
+    draw->AddText(ImVec2(topLeft.x + 4, topLeft.y + 18), IM_COL32(255, 255, 255, 200), title);
     draw->PopClipRect();
     ImGui::End();
     ImGui::PopStyleVar();
 }
 
+/// A file the user asked for from the window; a refusal (a folder that cannot be written) is
+/// shown in the panel, and the session goes on.
+template <class Save>
+void saveFromWindow(Viewer& viewer, const std::string& stem, const std::string& extension, Save&& save)
+{
+    try {
+        const std::filesystem::path path = nextFreePath(stem, extension);
+        save(path);
+        viewer.panel.message = "saved " + path.string();
+        std::printf("%s\n", path.string().c_str());
+        std::fflush(stdout);
+    } catch (const std::exception& e) {
+        viewer.panel.message = e.what();
+        std::fprintf(stderr, "volclip: warning: %s\n", e.what());
+    }
+}
+
 void saveScreenshot(Viewer& viewer)
 {
-    const std::filesystem::path path = nextFreePath("volclip-screenshot-", ".png");
-    viewer.session.saveScreenshot(path, viewer.viewSize, viewer.panel.screenshotMultiplier);
-    viewer.panel.lastScreenshot = path.string();
-    std::printf("%s\n", path.string().c_str());
-    std::fflush(stdout);
+    saveFromWindow(viewer, "volclip-screenshot-", ".png", [&](const std::filesystem::path& path) {
+        viewer.session.saveScreenshot(path, viewer.viewSize, viewer.panel.screenshotMultiplier);
+        viewer.panel.lastScreenshot = path.string();
+    });
 }
 
 void handleKeys(Viewer& viewer)
@@ -305,12 +323,9 @@ void handleKeys(Viewer& viewer)
     for (int i = 0; i < 6; ++i)
         if (ImGui::IsKeyPressed('1' + i)) session.showStandardView(StandardView(i));
     if (ImGui::IsKeyPressed('S')) saveScreenshot(viewer);
-    if (ImGui::IsKeyPressed('P')) {
-        const auto path = nextFreePath("volclip-preset-", ".json");
-        session.savePreset(path);
-        std::printf("%s\n", path.string().c_str());
-        std::fflush(stdout);
-    }
+    if (ImGui::IsKeyPressed('P'))
+        saveFromWindow(viewer, "volclip-preset-", ".json",
+                       [&](const std::filesystem::path& path) { session.savePreset(path); });
 }
 
 bool onOff(const ViewerScript& script, const ScriptStep& step, const std::string& word)

@@ -20,7 +20,7 @@ void attempt(PanelState& panel, Action&& action)
     try {
         action();
         panel.message.clear();
-    } catch (const Error& e) {
+    } catch (const std::exception& e) { // volclip::Error, and filesystem or JSON errors
         panel.message = e.what();
         std::fprintf(stderr, "volclip: warning: %s\n", e.what());
     }
@@ -49,7 +49,14 @@ void buildHistogram(const Scene& scene, int sceneVersion, PanelState& panel)
 {
     constexpr int kBins = 128;
     std::vector<double> counts(kBins, 0.0);
-    for (std::uint16_t value : scene.volume.stored) counts[std::size_t(value) * kBins / 65536] += 1.0;
+    // By intensity over the volume's range: integer volumes are stored as they are (ch2 spans
+    // 0..255 of the 16-bit range), others spread over it.
+    const double low = scene.volume.minValue;
+    const double perBin = std::max(scene.volume.maxValue - low, 1e-12) / kBins;
+    for (std::uint16_t value : scene.volume.stored) {
+        const int bin = int((scene.volume.intensity(value) - low) / perBin);
+        counts[std::size_t(std::clamp(bin, 0, kBins - 1))] += 1.0;
+    }
     double top = 1.0;
     for (double& c : counts) top = std::max(top, c = std::log1p(c));
     panel.histogram.assign(kBins, 0.0f);
@@ -206,8 +213,9 @@ void labelsPanel(ViewerSession& session, PanelState& panel)
             if (ImGui::IsItemHovered()) ImGui::SetTooltip("use as clip object");
             ImGui::TableNextColumn();
             ImGui::SetNextItemWidth(-1);
-            ImGui::SliderFloat("##opacity", &label.opacity, 0.0f, 1.0f, "%.2f");
-            edited = ImGui::IsItemDeactivatedAfterEdit() || edited;
+            // Each change goes to the session at once (the row is a copy made every frame);
+            // the tag builds it asks for coalesce on the worker.
+            edited = ImGui::SliderFloat("##opacity", &label.opacity, 0.0f, 4.0f, "%.2f") || edited;
             if (edited) attempt(panel, [&] { session.setLabel(label); });
             ImGui::PopID();
         }

@@ -7,6 +7,7 @@
 #include "volclip/io/Error.h"
 #include "volclip/render/RayCaster.h"
 #include "volclip/segmentation/LabelSelection.h"
+#include "volclip/segmentation/Shape.h"
 
 #include <algorithm>
 #include <chrono>
@@ -98,17 +99,23 @@ ViewerSession::~ViewerSession()
 void ViewerSession::applyScene(SceneOptions options, Scene scene)
 {
     listClipObjects(options.clip);
+    // Everything that can fail first: a scene the GPU refuses leaves the old one as it was.
+    auto next = std::make_shared<Scene>(std::move(scene));
+    auto rayCaster = std::make_unique<render::RayCaster>(next->volume);
+    uploadScene(*rayCaster, *next);
+    rayCaster->setClipEnabled(clipEnabled_);
+    rayCaster_ = std::move(rayCaster);
     options_ = std::move(options);
-    scene_ = std::make_shared<Scene>(std::move(scene));
-    rayCaster_.reset();
-    rayCaster_ = std::make_unique<render::RayCaster>(scene_->volume);
-    uploadScene(*rayCaster_, *scene_);
-    rayCaster_->setClipEnabled(clipEnabled_);
+    scene_ = std::move(next);
+    builtClip_ = options_.clip;
+    builtTags_ = options_.tags;
     camera_ = scene_->camera;
     home_ = scene_->camera;
     crosshairWorld = scene_->volume.grid.centreWorld();
     sliceWindow = scene_->window;
     labelsFromOptions();
+    // Requests about the old scene are moot.
+    pending_.clear();
     ++sceneVersion_;
     ++sliceVersion_;
     changed();
@@ -123,6 +130,13 @@ SceneOptions ViewerSession::currentOptions() const
     if (options.azimuthDeg > 180.0) options.azimuthDeg -= 360.0;
     options.elevationDeg = camera_.elevationDeg;
     options.zoom = camera_.zoom;
+    // A panned camera orbits another point.
+    if (glm::length(camera_.target - scene_->volume.grid.centreWorld()) > 1e-6)
+        options.target = vectorText(camera_.target);
+    else
+        options.target.clear();
+    // Clipping switched off: the scene shown has no clip objects.
+    if (!clipEnabled_) options.clip.objects.clear();
     return options;
 }
 
@@ -195,6 +209,8 @@ void ViewerSession::setWindow(double width, double level)
     options_.tf.custom.reset();
     scene_->window = render::Window::fromWidthLevel(width, level);
     updateTransferFunction();
+    // Tags whose transfer function is a preset lie over the scene's window too.
+    if (tagsOn()) rebuildTags();
 }
 
 void ViewerSession::setTfPoints(std::vector<render::TfPoint> points)
@@ -225,9 +241,12 @@ void ViewerSession::setTechnique(const std::string& name)
     options_.clip.technique = name;
     for (ClipObjectOptions& object : options_.clip.objects) object.technique.clear();
     // Between depth techniques the meshes stay: no rebuild.
-    bool meshes = render::isDepthTechnique(technique);
+    // (Not while a build runs: it would bring the technique it was asked for.)
+    bool meshes = render::isDepthTechnique(technique) && !clipBuildActive();
     for (const render::ClipObject& object : scene_->clips.objects) meshes = meshes && object.mesh;
     if (meshes) {
+        builtClip_.technique = name;
+        builtClip_.objects = options_.clip.objects;
         for (render::ClipObject& object : scene_->clips.objects) object.technique = technique;
         rayCaster_->setClipSet(scene_->clips);
         changed();
@@ -315,6 +334,19 @@ void ViewerSession::setClipObjects(std::vector<ClipObjectOptions> objects)
 {
     if (int(objects.size()) > render::kMaxClipObjects)
         throw Error("at most " + std::to_string(render::kMaxClipObjects) + " clip objects");
+    // Checked here, so that a bad entry is refused before it reaches the options.
+    for (const ClipObjectOptions& object : objects) {
+        if (!object.labels.empty()) {
+            if (options_.clip.labelsPath.empty()) throw Error("no label map: give --labels");
+            segmentation::parseLabelIds(object.labels, "clip labels");
+        } else if (!object.mesh.empty()) {
+            if (!std::filesystem::is_regular_file(object.mesh))
+                throw Error(object.mesh + ": no such mesh file");
+        } else {
+            segmentation::Shape::parse(object.shape);
+        }
+        render::parseClipOperation(object.operation);
+    }
     options_.clip.objects = std::move(objects);
     rebuildClips();
 }
@@ -332,41 +364,102 @@ bool ViewerSession::labelClips(std::uint16_t id) const
 void ViewerSession::setLabelClips(std::uint16_t id, bool clips)
 {
     if (options_.clip.labelsPath.empty()) throw Error("no label map: give --labels");
+    if (clips == labelClips(id)) return;
     std::vector<ClipObjectOptions> objects = options_.clip.objects;
-    auto labelObject = std::find_if(objects.begin(), objects.end(),
-                                    [](const ClipObjectOptions& o) { return !o.labels.empty(); });
-    std::vector<std::uint16_t> ids;
-    if (labelObject != objects.end())
-        ids = segmentation::parseLabelIds(labelObject->labels, "clip labels");
-    const auto at = std::find(ids.begin(), ids.end(), id);
-    if (clips == (at != ids.end())) return;
-    if (clips)
-        ids.push_back(id);
-    else
-        ids.erase(at);
-    if (labelObject == objects.end())
-        objects.push_back({idList(ids), "", "", "union", ""});
-    else if (ids.empty())
-        objects.erase(labelObject);
-    else
-        labelObject->labels = idList(ids);
+    if (clips) {
+        auto labelObject = std::find_if(objects.begin(), objects.end(),
+                                        [](const ClipObjectOptions& o) { return !o.labels.empty(); });
+        if (labelObject == objects.end())
+            objects.push_back({std::to_string(id), "", "", "union", ""});
+        else
+            labelObject->labels += "," + std::to_string(id);
+    } else {
+        // Out of every label object that holds it; an object left without labels goes.
+        for (auto object = objects.begin(); object != objects.end();) {
+            if (object->labels.empty()) {
+                ++object;
+                continue;
+            }
+            auto ids = segmentation::parseLabelIds(object->labels, "clip labels");
+            std::erase(ids, id);
+            if (ids.empty()) {
+                object = objects.erase(object);
+            } else {
+                object->labels = idList(ids);
+                ++object;
+            }
+        }
+    }
+    for (ClipObjectOptions& object : objects)
+        if (!object.labels.empty())
+            object.labels = idList(segmentation::parseLabelIds(object.labels, "clip labels"));
     setClipObjects(std::move(objects));
+}
+
+namespace {
+
+/// Whether two clip option sets give the same clip geometry (what the worker builds): the
+/// transform, mode and look are applied without a build.
+bool sameClipGeometry(const ClipOptions& a, const ClipOptions& b)
+{
+    const auto key = [](const ClipOptions& c) {
+        std::string text = c.labelsPath + "|" + c.technique + "|" + std::to_string(c.resolution) + "|" +
+                           std::to_string(c.peelLayers) + "|" + std::to_string(c.smooth) + "|" +
+                           std::to_string(c.decimate);
+        for (const ClipObjectOptions& o : c.objects)
+            text += "|" + o.labels + ";" + o.mesh + ";" + o.shape + ";" + o.operation + ";" + o.technique;
+        return text;
+    };
+    return key(a) == key(b);
+}
+
+} // namespace
+
+bool ViewerSession::clipBuildActive() const
+{
+    return runningKind_ == "clip" || pending_.count("clip") > 0;
 }
 
 void ViewerSession::rebuildClips()
 {
     const ClipOptions clip = options_.clip;
     const std::shared_ptr<const Scene> scene = scene_;
-    submit("clip", {"building the clip objects", [clip, scene]() -> Apply {
-                        auto clips = std::make_shared<render::ClipSet>(
-                            buildClipSet(clip, scene->volume, scene->labelMap.get()));
-                        return [clips](ViewerSession& session) {
-                            session.scene_->clips = std::move(*clips);
-                            session.rayCaster_->setClipSet(session.scene_->clips);
-                            // The transform may have moved on while the objects were built.
-                            session.applyClipTransform();
-                        };
-                    }});
+    Work work;
+    work.label = "building the clip objects";
+    work.run = [clip, scene]() -> Apply {
+        auto clips = std::make_shared<render::ClipSet>(
+            buildClipSet(clip, scene->volume, scene->labelMap.get()));
+        return [clip, clips](ViewerSession& session) {
+            // Asked for other geometry meanwhile (a fast technique switch): build that.
+            if (!sameClipGeometry(clip, session.options_.clip)) {
+                session.rebuildClips();
+                return;
+            }
+            // The mode and the look as they are now, not as they were asked for.
+            const ClipOptions& now = session.options_.clip;
+            clips->mode = now.mode == "probe" ? render::ClipMode::Probe : render::ClipMode::Cut;
+            clips->overlayOpacity = now.overlay == "off" ? 0.0f : now.overlayOpacity;
+            clips->overlayWireframe = now.overlay == "wireframe";
+            clips->surfaceShadingVoxels = now.surfaceShading == "on" ? 3.0f : 0.0f;
+            session.rayCaster_->setClipSet(*clips); // may throw: the scene keeps its clip
+            session.scene_->clips = std::move(*clips);
+            session.builtClip_ = clip;
+            // The transform may have moved on while the objects were built.
+            session.applyClipTransform();
+        };
+    };
+    work.rollback = [](ViewerSession& session) {
+        // The geometry back as it was built; what applies without a build stays.
+        ClipOptions restored = session.builtClip_;
+        const ClipOptions& now = session.options_.clip;
+        restored.translate = now.translate;
+        restored.rotate = now.rotate;
+        restored.scale = now.scale;
+        restored.mode = now.mode;
+        restored.overlay = now.overlay;
+        session.options_.clip = restored;
+    };
+    submit("clip", std::move(work));
 }
 
 // Labels and tags --------------------------------------------------------------------------------
@@ -431,6 +524,15 @@ void ViewerSession::optionsFromLabels()
     // The panel's choices replace the preset's visibility and opacity of each label (later
     // styles override earlier ones); its transfer functions and colours stay.
     std::erase_if(tags.styles, [](const TagStyleOptions& s) { return s.origin == "viewer"; });
+    // A preset's styles keep only the labels still tagged (a style of an untagged label is an
+    // error to the tag builder).
+    const std::set<std::uint16_t> taggedSet(tagged.begin(), tagged.end());
+    for (TagStyleOptions& style : tags.styles) {
+        std::vector<std::uint16_t> ids = segmentation::parseLabelIds(style.labels, style.origin);
+        std::erase_if(ids, [&](std::uint16_t id) { return !taggedSet.count(id); });
+        style.labels = idList(ids);
+    }
+    std::erase_if(tags.styles, [](const TagStyleOptions& s) { return s.labels.empty(); });
     for (const LabelState& label : labels_) {
         if (!label.tagged) continue;
         TagStyleOptions style;
@@ -450,8 +552,15 @@ void ViewerSession::setLabel(const LabelState& changedLabel)
     if (at == labels_.end()) throw Error("label " + std::to_string(changedLabel.id) + ": not in the label map");
     const LabelState before = *at;
     *at = changedLabel;
-    // Hiding a label in 3D or keeping it through a cut needs its own tag.
-    if (!at->shown || at->keptInCut || at->opacity != 1.0f) at->tagged = true;
+    if (before.tagged && !at->tagged) {
+        // Untagged, a label looks as the base transfer function says.
+        at->shown = true;
+        at->opacity = 1.0f;
+        at->keptInCut = false;
+    } else if (!at->shown || at->keptInCut || at->opacity != 1.0f) {
+        // Hiding a label in 3D, its own opacity or keeping it through a cut needs a tag.
+        at->tagged = true;
+    }
     ++sliceVersion_;
     if (before.tagged != at->tagged || before.shown != at->shown || before.opacity != at->opacity ||
         before.keptInCut != at->keptInCut) {
@@ -462,7 +571,10 @@ void ViewerSession::setLabel(const LabelState& changedLabel)
 
 void ViewerSession::setTagsOn(bool on)
 {
-    for (LabelState& label : labels_) label.tagged = on;
+    for (LabelState& label : labels_) {
+        label.tagged = on;
+        if (!on) label = LabelState{label.id, label.name, label.colour};
+    }
     if (on && labels_.empty()) throw Error("no label map: give --labels");
     optionsFromLabels();
     rebuildTags();
@@ -474,15 +586,24 @@ void ViewerSession::rebuildTags()
     const std::string labelsPath = options_.clip.labelsPath;
     const std::shared_ptr<const Scene> scene = scene_;
     const render::Window window = scene_->window;
-    submit("tags", {"tagging the labels", [tags, labelsPath, scene, window]() -> Apply {
-                        auto set = std::make_shared<render::TagSet>(buildTagSet(
-                            tags, labelsPath, scene->volume, window, scene->labelMap.get()));
-                        return [set](ViewerSession& session) {
-                            session.scene_->tags = std::move(*set);
-                            session.rayCaster_->setTagSet(session.scene_->tags);
-                            session.changed();
-                        };
-                    }});
+    Work work;
+    work.label = "tagging the labels";
+    work.run = [tags, labelsPath, scene, window]() -> Apply {
+        auto set = std::make_shared<render::TagSet>(
+            buildTagSet(tags, labelsPath, scene->volume, window, scene->labelMap.get()));
+        return [tags, set](ViewerSession& session) {
+            session.rayCaster_->setTagSet(*set); // may throw: the scene keeps its tags
+            session.scene_->tags = std::move(*set);
+            session.builtTags_ = tags;
+            session.changed();
+        };
+    };
+    work.rollback = [](ViewerSession& session) {
+        session.options_.tags = session.builtTags_;
+        session.labelsFromOptions();
+        ++session.sliceVersion_;
+    };
+    submit("tags", std::move(work));
 }
 
 // Presets and screenshots --------------------------------------------------------------------
@@ -490,15 +611,19 @@ void ViewerSession::rebuildTags()
 void ViewerSession::loadPreset(const std::string& fileOrName)
 {
     const std::filesystem::path file = findPreset(fileOrName);
-    submit("preset", {"loading " + file.filename().string(), [file]() -> Apply {
-                          auto options = std::make_shared<SceneOptions>();
-                          applyPreset(file, *options);
-                          options->presetPath = file.string();
-                          auto scene = std::make_shared<Scene>(loadScene(*options));
-                          return [options, scene](ViewerSession& session) {
-                              session.applyScene(std::move(*options), std::move(*scene));
-                          };
-                      }});
+    Work work;
+    work.label = "loading " + file.filename().string();
+    work.run = [file]() -> Apply {
+        auto options = std::make_shared<SceneOptions>();
+        applyPreset(file, *options);
+        options->presetPath = file.string();
+        auto scene = std::make_shared<Scene>(loadScene(*options));
+        return [options, scene](ViewerSession& session) {
+            session.applyScene(std::move(*options), std::move(*scene));
+        };
+    };
+    work.rollback = [](ViewerSession&) {}; // the options change only with the new scene
+    submit("preset", std::move(work));
 }
 
 void ViewerSession::savePreset(const std::filesystem::path& path) const
@@ -546,6 +671,7 @@ void ViewerSession::submit(const std::string& kind, Work work)
 {
     // A new scene makes every other request about the old one moot.
     if (kind == "preset") pending_.clear();
+    work.sceneVersion = sceneVersion_;
     pending_[kind] = std::move(work);
     if (!running_.valid()) startNext();
 }
@@ -555,19 +681,18 @@ void ViewerSession::startNext()
     if (pending_.empty()) return;
     auto next = pending_.find("preset");
     if (next == pending_.end()) next = pending_.begin();
+    runningKind_ = next->first;
     Work work = std::move(next->second);
     pending_.erase(next);
     runningLabel_ = work.label;
+    runningRollback_ = std::move(work.rollback);
+    runningSceneVersion_ = work.sceneVersion;
     runningSince_ = Clock::now();
-    running_ = std::async(std::launch::async, [run = std::move(work.run)]() -> Apply {
+    running_ = std::async(std::launch::async, [run = std::move(work.run)]() -> Result {
         try {
-            return run();
+            return {run(), ""};
         } catch (const std::exception& e) {
-            const std::string message = e.what();
-            return [message](ViewerSession& session) {
-                session.lastError_ = message;
-                std::fprintf(stderr, "volclip: warning: %s\n", message.c_str());
-            };
+            return {nullptr, e.what()};
         }
     });
 }
@@ -584,16 +709,28 @@ bool ViewerSession::poll()
         return false;
     }
     if (running_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return false;
-    Apply apply = running_.get();
+    Result result = running_.get();
+    const bool current = runningSceneVersion_ == sceneVersion_;
+    // Cleared before applying: applying may start the next build.
+    const Apply rollback = std::move(runningRollback_);
+    runningKind_.clear();
+    runningLabel_.clear();
+    runningRollback_ = nullptr;
     lastError_.clear();
     try {
-        apply(*this);
-    } catch (const Error& e) { // an upload the GPU refuses: the old state stays
+        if (!result.error.empty()) {
+            lastError_ = result.error;
+            std::fprintf(stderr, "volclip: warning: %s\n", result.error.c_str());
+            if (current && rollback) rollback(*this);
+        } else if (current) {
+            result.apply(*this); // results for a scene since replaced are dropped
+        }
+    } catch (const std::exception& e) { // an upload the GPU refuses: the old state stays
         lastError_ = e.what();
         std::fprintf(stderr, "volclip: warning: %s\n", e.what());
+        if (current && rollback) rollback(*this);
     }
-    runningLabel_.clear();
-    startNext();
+    if (!running_.valid()) startNext();
     return true;
 }
 

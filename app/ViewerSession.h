@@ -139,9 +139,16 @@ private:
     using Apply = std::function<void(ViewerSession&)>;
     struct Work {
         std::string label;
-        std::function<Apply()> run;
+        std::function<Apply()> run; // on the worker; what it returns is applied by poll()
+        Apply rollback;             // on the main thread when `run` fails: the options back
+        int sceneVersion = 0;       // the scene it was asked for; results for another are dropped
+    };
+    struct Result {
+        Apply apply;
+        std::string error;
     };
     void submit(const std::string& kind, Work work);
+    bool clipBuildActive() const;
     void startNext();
     void rebuildClips();
     void rebuildTags();
@@ -164,8 +171,15 @@ private:
     int sceneVersion_ = 0;
     mutable double lastFrameMs_ = 0.0;
 
-    std::future<Apply> running_;
+    std::future<Result> running_;
+    std::string runningKind_;
     std::string runningLabel_;
+    Apply runningRollback_;
+    int runningSceneVersion_ = 0;
+    // The options the scene's clip objects and tags were last built from, restored when a
+    // build from newer ones fails.
+    ClipOptions builtClip_;
+    TagOptions builtTags_;
     Clock::time_point runningSince_;
     std::map<std::string, Work> pending_; // by kind: the newest request of each kind
     std::string lastError_;

@@ -271,7 +271,7 @@ TEST(SliceViewTest, OrientationLettersFollowSlicer)
     };
     EXPECT_EQ(letters(SliceAxis::Axial), "RLAP");
     EXPECT_EQ(letters(SliceAxis::Coronal), "RLSI");
-    EXPECT_EQ(letters(SliceAxis::Sagittal), "PASI");
+    EXPECT_EQ(letters(SliceAxis::Sagittal), "APSI"); // anterior on the left, as Slicer
 }
 
 /// RAS: +x is the patient's right, shown on the image's left (radiological, 'R' at the left
@@ -666,7 +666,7 @@ TEST(SliceViewTest, TranslatedMeshMovesItsSegmentsByTheMatchingPixels)
         glm::dvec2 shiftPixels;
     } cases[] = {{SliceAxis::Axial, glm::dvec2(-shiftMm.x, -shiftMm.y) / 0.5},
                  {SliceAxis::Coronal, glm::dvec2(-shiftMm.x, -shiftMm.z) / 0.5},
-                 {SliceAxis::Sagittal, glm::dvec2(shiftMm.y, -shiftMm.z) / 0.5}};
+                 {SliceAxis::Sagittal, glm::dvec2(-shiftMm.y, -shiftMm.z) / 0.5}};
     for (const auto& c : cases) {
         SCOPED_TRACE(sliceAxisName(c.axis));
         const int normal = normalAxisOf(c.axis);

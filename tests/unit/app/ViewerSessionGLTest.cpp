@@ -231,4 +231,96 @@ TEST_F(ViewerSessionGLTest, AnUnreadablePresetKeepsTheSceneAndReportsWhy)
     EXPECT_THROW(session->loadPreset((dir_ / "absent.json").string()), volclip::Error);
 }
 
+// A review found each of these: requests racing the worker, and options that stopped saying
+// what the viewer shows.
+
+TEST_F(ViewerSessionGLTest, RequestsDuringABuildEndAsTheOptionsSay)
+{
+    auto session = open();
+    // A mode change while a voxel technique builds is not undone by the build.
+    session->setTechnique("voxel-distance");
+    session->setMode("cut");
+    session->waitIdle();
+    EXPECT_EQ(session->scene().clips.mode, volclip::render::ClipMode::Cut);
+    // A fast switch between depth techniques while a build runs: the build makes way for it.
+    session->setTechnique("voxel-binary");
+    session->setTechnique("depth-single");
+    session->waitIdle();
+    EXPECT_EQ(session->scene().clips.objects.at(0).technique, volclip::render::ClipTechnique::DepthSingle);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-race-technique", session->render3D(size_, false),
+                                renderedFromOptions(session->currentOptions()), 45.0);
+    // A clip request made while a preset loads belongs to the old scene and is dropped.
+    SceneOptions sphere = options_;
+    sphere.clip.clipLabels.clear();
+    sphere.clip.clipShapes = {"sphere:0,0,0,20"};
+    ViewerSession(sphere, loadScene(sphere)).savePreset(dir_ / "sphere.json");
+    session->loadPreset((dir_ / "sphere.json").string());
+    session->setLabelClips(kHippocampusR, true);
+    session->waitIdle();
+    ASSERT_EQ(session->clipObjects().size(), 1u);
+    EXPECT_EQ(session->clipObjects()[0].shape, "sphere:0,0,0,20");
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-race-preset", session->render3D(size_, false),
+                                renderedFromOptions(session->currentOptions()), 45.0);
+}
+
+TEST_F(ViewerSessionGLTest, ABadClipObjectIsRefusedAndAFailedBuildRollsTheOptionsBack)
+{
+    auto session = open();
+    const auto before = session->clipObjects();
+    std::vector<ClipObjectOptions> objects = before;
+    objects.push_back({"", "", "sphere:0,0", "union", ""});
+    EXPECT_THROW(session->setClipObjects(objects), volclip::Error);
+    EXPECT_EQ(session->clipObjects().size(), before.size());
+    // A file that exists but is no mesh fails on the worker: the options go back.
+    std::ofstream(dir_ / "not-a-mesh.stl") << "solid nothing\nendsolid\n";
+    objects = before;
+    objects.push_back({"", (dir_ / "not-a-mesh.stl").string(), "", "union", ""});
+    session->setClipObjects(objects);
+    session->waitIdle();
+    EXPECT_FALSE(session->lastError().empty());
+    EXPECT_EQ(session->clipObjects().size(), before.size());
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-rollback", session->render3D(size_, false),
+                                renderedFromOptions(session->currentOptions()), 45.0);
+}
+
+TEST_F(ViewerSessionGLTest, AVolumeTheGpuRefusesLeavesTheSceneWorking)
+{
+    auto session = open();
+    const io::Image before = session->render3D(size_, false);
+    io::Grid tooLong;
+    tooLong.dims = {30000, 2, 2}; // past GL_MAX_3D_TEXTURE_SIZE (llvmpipe 2048, GPUs 16384)
+    io::writeNifti(rawOf(tooLong, std::vector<std::uint16_t>(tooLong.voxelCount(), 100)), dir_ / "long.nii.gz");
+    std::ofstream(dir_ / "long.json") << R"({"volclip_preset": 1, "volume": "long.nii.gz"})";
+    session->loadPreset((dir_ / "long.json").string());
+    session->waitIdle();
+    EXPECT_FALSE(session->lastError().empty());
+    EXPECT_EQ(session->options().volumePath, options_.volumePath);
+    EXPECT_EQ(test::compareImages(session->render3D(size_, false), before, 0).maxChannelDelta, 0);
+}
+
+TEST_F(ViewerSessionGLTest, PanClippingOffAndUntaggingAreWhatASavedPresetShows)
+{
+    auto session = open();
+    session->pan({25.0, -10.0}, size_.y);
+    EXPECT_FALSE(session->currentOptions().target.empty());
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-pan", session->render3D(size_, false),
+                                renderedFromOptions(session->currentOptions()), 45.0);
+    session->setClipEnabled(false);
+    EXPECT_TRUE(session->currentOptions().clip.objects.empty());
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-clipping-off", session->render3D(size_, false),
+                                renderedFromOptions(session->currentOptions()), 45.0);
+    // A label with its own opacity, untagged again, looks as the base transfer function says.
+    LabelState skin = session->labels()[0];
+    skin.opacity = 0.3f;
+    session->setLabel(skin);
+    EXPECT_TRUE(session->labels()[0].tagged);
+    skin = session->labels()[0];
+    skin.tagged = false;
+    session->setLabel(skin);
+    session->waitIdle();
+    EXPECT_FALSE(session->labels()[0].tagged);
+    EXPECT_EQ(session->labels()[0].opacity, 1.0f);
+    EXPECT_EQ(session->options().tags.tags, "off");
+}
+
 } // namespace
