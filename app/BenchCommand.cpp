@@ -42,6 +42,9 @@ struct Row {
     int frames;
     double fps;
     double ratio = 0.0; // over the no-clip row; 0 for no-clip and peer rows
+    /// Clip rows: seconds to build the clip objects (label map -> mesh, decimation, and for the
+    /// voxel techniques the distance field) and to upload them; 0 for the others.
+    double buildSeconds = 0.0;
 };
 
 /// One scene rendered by both: volclip's fps over VTK's.
@@ -57,6 +60,7 @@ nlohmann::json toJson(const Row& row)
                            {"compositor", row.compositor}, {"size", {row.size.x, row.size.y}},
                            {"frames", row.frames},     {"fps", row.fps}};
     if (row.ratio > 0.0) json["ratio"] = row.ratio;
+    if (row.buildSeconds > 0.0) json["build_s"] = row.buildSeconds;
     return json;
 }
 
@@ -146,15 +150,17 @@ ClipOptions benchClipOptions(const SceneOptions& options, const Scene& scene)
 
 void printRows(const std::vector<Row>& rows)
 {
-    std::printf("\n%-20s %-9s %-10s %-11s %7s %9s %7s\n", "scene", "renderer", "compositor",
-                "size", "frames", "fps", "ratio");
+    std::printf("\n%-20s %-9s %-10s %-11s %7s %9s %7s %9s\n", "scene", "renderer", "compositor",
+                "size", "frames", "fps", "ratio", "build s");
     for (const Row& row : rows) {
         char ratio[32] = "";
         if (row.ratio > 0.0) std::snprintf(ratio, sizeof ratio, "%.2fx", row.ratio);
-        std::printf("%-20s %-9s %-10s %-11s %7d %9.2f %7s\n", row.scene.c_str(),
+        char build[32] = "";
+        if (row.buildSeconds > 0.0) std::snprintf(build, sizeof build, "%.3f", row.buildSeconds);
+        std::printf("%-20s %-9s %-10s %-11s %7d %9.2f %7s %9s\n", row.scene.c_str(),
                     row.renderer.c_str(), row.compositor.c_str(),
                     (std::to_string(row.size.x) + "x" + std::to_string(row.size.y)).c_str(),
-                    row.frames, row.fps, ratio);
+                    row.frames, row.fps, ratio, build);
     }
 }
 
@@ -211,11 +217,14 @@ std::vector<Row> table1Rows(const Scene& scene, const ClipOptions& clip, int fra
         {"depth-pair", "cut"},   {"depth-peel", "probe"},   {"depth-peel", "cut"}};
     // Each clip set is built once, for both sizes.
     std::vector<render::ClipSet> clipSets;
+    std::vector<double> buildSeconds;
     for (const auto& [technique, mode] : clipRows) {
         ClipOptions options = clip;
         options.technique = technique;
         options.mode = mode;
+        const auto buildStart = Clock::now();
         clipSets.push_back(buildClipSet(options, paper.volume));
+        buildSeconds.push_back(secondsSince(buildStart));
     }
     std::vector<Row> rows;
     for (const std::string& compositor : compositors)
@@ -233,7 +242,7 @@ std::vector<Row> table1Rows(const Scene& scene, const ClipOptions& clip, int fra
             const PairedFps paired = interleavedFps(rayCaster, paper, frames, stepDeg,
                                                     [&](bool on) { rayCaster.setClipEnabled(on); });
             rows.push_back({std::string(technique) + "-" + mode, "volclip", compositor,
-                            paper.settings.size, frames, paired.fps, paired.ratio});
+                            paper.settings.size, frames, paired.fps, paired.ratio, buildSeconds[i]});
         }
     }
     return rows;
@@ -370,12 +379,15 @@ CommandRunner addBenchCommand(CLI::App& root)
                     clip.technique = technique;
                     clip.mode = mode;
                     // The ratio is over no-clip frames interleaved with the clip frames.
+                    const auto buildStart = Clock::now();
                     rayCaster.setClipSet(buildClipSet(clip, scene.volume));
+                    glFinish();
+                    const double buildSeconds = secondsSince(buildStart);
                     const PairedFps paired =
                         interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,
                                        [&](bool on) { rayCaster.setClipEnabled(on); });
                     rows.push_back({row, "volclip", options->compositor, scene.settings.size,
-                                    options->frames, paired.fps, paired.ratio});
+                                    options->frames, paired.fps, paired.ratio, buildSeconds});
                 }
             rayCaster.setClipSet({});
         }

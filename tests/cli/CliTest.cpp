@@ -234,6 +234,7 @@ TEST(CliTest, BenchTable1HasThePapersRowsForBothCompositors)
         EXPECT_EQ(row["size"][0], 64) << row.dump();
         if (row["scene"] != "no-clip") {
             EXPECT_GT(row["ratio"].get<double>(), 0.0) << row.dump();
+            EXPECT_GT(row["build_s"].get<double>(), 0.0) << row.dump(); // pipeline timing
         }
     }
     for (const char* compositor : {"slices", "raycast"})
