@@ -451,17 +451,12 @@ CommandRunner addBenchCommand(CLI::App& root)
                                      ("volclip-" + name + "-last-frame.png"));
             };
             // One clip plane through the centre, the patient's right half (x > centre) cut
-            // away: a box with one face on the plane for volclip, a vtkPlane for VTK.
+            // away: analytic in both (the rays' intervals end at the plane).
             const glm::dvec3 centre = scene.volume.grid.centreWorld();
-            // Past the volume on every other side, yet short of the orbiting camera.
-            const double far = 1.5 * render::boundingRadiusMm(scene.volume.grid);
             ClipOptions plane;
-            char box[256];
-            std::snprintf(box, sizeof box, "box:%.6f,%.6f,%.6f,%.6f,%.6f,%.6f", centre.x,
-                          centre.y - far, centre.z - far, centre.x + far, centre.y + far, centre.z + far);
-            plane.clipShapes = {box};
-            plane.technique = "depth-pair";
-            plane.mode = "cut";
+            char planeText[160];
+            std::snprintf(planeText, sizeof planeText, "%.6f,%.6f,%.6f,-1,0,0", centre.x, centre.y, centre.z);
+            plane.planes = {planeText};
             rayCaster.setClipSet(buildClipSet(plane, scene.volume));
             const PairedFps planeFps =
                 interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,

@@ -88,6 +88,9 @@ void addClipOptions(CLI::App& command, ClipOptions& options)
         ->check(CLI::IsMember({"probe", "cut"}));
     command.add_option("--clip-translate", options.translate, "move the clip object, mm X,Y,Z");
     command.add_option("--clip-rotate", options.rotate, "turn the clip object, degrees AX,AY,AZ");
+    command.add_option("--clip-plane", options.planes,
+                       "X,Y,Z,NX,NY,NZ: a clip plane through the point (mm) keeping the side the "
+                       "normal points to (repeatable, on top of the clip objects)");
     command.add_option("--clip-scale", options.scale, "scale the clip object about its centre")
         ->check(CLI::PositiveNumber);
     command.add_option("--clip-resolution", options.resolution,
@@ -135,6 +138,9 @@ render::ClipSet buildClipSet(const ClipOptions& options, const io::Volume& volum
                              const io::LabelMap* labelMap)
 {
     render::ClipSet clips;
+    if (int(options.planes.size()) > render::kMaxClipPlanes)
+        throw Error("--clip-plane: at most " + std::to_string(render::kMaxClipPlanes) + " clip planes");
+    for (const std::string& text : options.planes) clips.planes.push_back(parseClipPlane(text, "--clip-plane"));
     if (!options.any()) return clips;
     const std::vector<ClipObjectOptions> objects = options.objectList();
     if (int(objects.size()) > render::kMaxClipObjects)
@@ -243,6 +249,31 @@ render::ClipSet buildClipSet(const ClipOptions& options, const io::Volume& volum
         clips.objects.push_back(std::move(object));
     }
     return clips;
+}
+
+render::ClipPlane parseClipPlane(const std::string& text, const std::string& flag)
+{
+    std::vector<double> values;
+    std::size_t start = 0;
+    bool ok = true;
+    while (ok && start <= text.size()) {
+        const std::size_t end = std::min(text.find(',', start), text.size());
+        const std::string part = text.substr(start, end - start);
+        std::size_t used = 0;
+        try {
+            values.push_back(std::stod(part, &used));
+        } catch (const std::exception&) {
+            ok = false;
+        }
+        ok = ok && used == part.size() && std::isfinite(values.back());
+        start = end + 1;
+    }
+    if (!ok || values.size() != 6)
+        throw Error(flag + " " + text + ": expected X,Y,Z,NX,NY,NZ (a point in mm and the normal of "
+                    "the side kept)");
+    render::ClipPlane plane{{values[0], values[1], values[2]}, {values[3], values[4], values[5]}};
+    if (glm::length(plane.normalWorld) == 0.0) throw Error(flag + " " + text + ": the normal is zero");
+    return plane;
 }
 
 glm::dmat4 clipTransform(const ClipOptions& options, const render::ClipSet& clips)

@@ -36,6 +36,7 @@ struct ClipOptions {
     std::vector<std::string> clipMeshes;
     std::vector<std::string> clipShapes;
     std::vector<std::string> operations; // --clip-op, one per object after the first
+    std::vector<std::string> planes;     // --clip-plane X,Y,Z,NX,NY,NZ: on top of the objects
     std::string technique = "depth-peel";
     std::string mode = "cut";
     std::string translate = "0,0,0";
@@ -77,6 +78,10 @@ render::ClipSet buildClipSet(const ClipOptions& options, const io::Volume& volum
 /// The transform --clip-translate, --clip-rotate and --clip-scale of `options` ask for, about the
 /// centre of the clip objects' meshes (as buildClipSet places them). Throws Error when malformed.
 glm::dmat4 clipTransform(const ClipOptions& options, const render::ClipSet& clips);
+
+/// "X,Y,Z,NX,NY,NZ" (world mm; the side the normal points to is kept) -> plane; throws Error
+/// naming `flag`.
+render::ClipPlane parseClipPlane(const std::string& text, const std::string& flag);
 
 /// "1,2,3" -> vector; throws Error naming `flag`.
 glm::dvec3 parseVector(const std::string& text, const std::string& flag);

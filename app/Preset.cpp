@@ -250,9 +250,22 @@ void readClip(Reader r, ClipOptions& clip)
 {
     if (r.has("technique")) clip.technique = r.choice("technique", render::clipTechniqueNames());
     if (r.has("mode")) clip.mode = r.choice("mode", {"probe", "cut"});
-    if (!r.has("objects")) r.failHere("needs \"objects\": [ {\"labels\": \"37,38\"}, ... ]");
+    clip.planes.clear();
+    if (r.has("planes"))
+        for (Reader p : r.objects("planes")) {
+            const auto point = p.numbers("point", 3);
+            const auto normal = p.numbers("normal", 3);
+            if (normal[0] == 0.0 && normal[1] == 0.0 && normal[2] == 0.0)
+                p.fail("normal", "must not be zero");
+            p.finish();
+            clip.planes.push_back(formatNumbers({point[0], point[1], point[2], normal[0], normal[1], normal[2]}));
+        }
+    if (int(clip.planes.size()) > render::kMaxClipPlanes)
+        r.fail("planes", "at most " + std::to_string(render::kMaxClipPlanes) + " clip planes");
+    if (!r.has("objects") && clip.planes.empty())
+        r.failHere("needs \"objects\": [ {\"labels\": \"37,38\"}, ... ] or \"planes\"");
     clip.objects.clear();
-    for (Reader o : r.objects("objects")) {
+    if (r.has("objects")) for (Reader o : r.objects("objects")) {
         ClipObjectOptions object;
         int sources = 0;
         if (o.has("labels")) object.labels = o.labelIds("labels"), ++sources;
@@ -273,7 +286,7 @@ void readClip(Reader r, ClipOptions& clip)
         o.finish();
         clip.objects.push_back(object);
     }
-    if (clip.objects.empty()) r.fail("objects", "needs at least one clip object");
+    if (clip.objects.empty() && clip.planes.empty()) r.fail("objects", "needs at least one clip object");
     if (int(clip.objects.size()) > render::kMaxClipObjects)
         r.fail("objects", "at most " + std::to_string(render::kMaxClipObjects) + " clip objects");
     if (r.has("transform")) {
@@ -502,9 +515,9 @@ json presetFromOptions(const SceneOptions& options, const fs::path& presetFile)
                         {"view_up", vectorJson(options.viewUp, "--view-up")}};
     if (!options.target.empty()) preset["camera"]["target"] = vectorJson(options.target, "--camera-target");
     const ClipOptions& clip = options.clip;
-    if (clip.any()) {
+    if (clip.any() || !clip.planes.empty()) {
         json objects = json::array();
-        for (const ClipObjectOptions& o : clip.objectList()) {
+        for (const ClipObjectOptions& o : clip.any() ? clip.objectList() : std::vector<ClipObjectOptions>{}) {
             json object = json::object();
             if (!o.labels.empty()) object["labels"] = o.labels;
             if (!o.mesh.empty()) object["mesh"] = pathForPreset(o.mesh, presetFile);
@@ -527,6 +540,16 @@ json presetFromOptions(const SceneOptions& options, const fs::path& presetFile)
             {"peel_layers", clip.peelLayers},
             {"decimate", clip.decimate},
         };
+        if (objects.empty()) preset["clip"].erase("objects");
+        if (!clip.planes.empty()) {
+            json planes = json::array();
+            for (const std::string& text : clip.planes) {
+                const render::ClipPlane p = parseClipPlane(text, "--clip-plane");
+                planes.push_back({{"point", {p.pointWorld.x, p.pointWorld.y, p.pointWorld.z}},
+                                  {"normal", {p.normalWorld.x, p.normalWorld.y, p.normalWorld.z}}});
+            }
+            preset["clip"]["planes"] = planes;
+        }
     }
     const TagOptions& tags = options.tags;
     if (tags.tags == "on") {

@@ -136,7 +136,10 @@ SceneOptions ViewerSession::currentOptions() const
     else
         options.target.clear();
     // Clipping switched off: the scene shown has no clip objects.
-    if (!clipEnabled_) options.clip.objects.clear();
+    if (!clipEnabled_) {
+        options.clip.objects.clear();
+        options.clip.planes.clear();
+    }
     return options;
 }
 
@@ -406,6 +409,7 @@ bool sameClipGeometry(const ClipOptions& a, const ClipOptions& b)
         std::string text = c.labelsPath + "|" + c.technique + "|" + std::to_string(c.resolution) + "|" +
                            std::to_string(c.peelLayers) + "|" + std::to_string(c.smooth) + "|" +
                            std::to_string(c.decimate);
+        for (const std::string& plane : c.planes) text += "|plane " + plane;
         for (const ClipObjectOptions& o : c.objects)
             text += "|" + o.labels + ";" + o.mesh + ";" + o.shape + ";" + o.operation + ";" + o.technique;
         return text;

@@ -56,6 +56,8 @@ RayCaster::~RayCaster() = default;
 
 void RayCaster::setClipSet(const ClipSet& clips)
 {
+    if (int(clips.planes.size()) > kMaxClipPlanes)
+        throw Error("at most " + std::to_string(kMaxClipPlanes) + " clip planes");
     clipSet_ = clips;
     clip_->setClipSet(clips);
 }
@@ -283,6 +285,12 @@ void RayCaster::draw(const OrbitCamera& camera, const RenderSettings& settings, 
     glProgramUniformMatrix3fv(id, location(program, "worldGradientFromVoxelGradient"), 1, GL_FALSE,
                               glm::value_ptr(geometry.worldGradientFromVoxelGradient));
     glProgramUniform3i(id, location(program, "dims"), grid_.dims.x, grid_.dims.y, grid_.dims.z);
+    const std::vector<glm::vec4> planes =
+        clipEnabled_ ? voxelPlanes(clipSet_.planes, grid_) : std::vector<glm::vec4>{};
+    glProgramUniform1i(id, location(program, "clipPlaneCount"), GLint(planes.size()));
+    if (!planes.empty())
+        glProgramUniform4fv(id, location(program, "clipPlanesVoxel"), GLsizei(planes.size()),
+                            glm::value_ptr(planes[0]));
     glProgramUniform4f(id, location(program, "viewport"), float(shaderViewport.x),
                        float(shaderViewport.y), float(shaderViewport.z), float(shaderViewport.w));
     const glm::dvec2 mapping = table_.coordinateMapping(scale_, offset_);

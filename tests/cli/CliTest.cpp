@@ -604,6 +604,36 @@ TEST(CliTest, ShippedPresetsRenderWhatTheySay)
     }
 }
 
+TEST(CliTest, ClipPlanesCutAndTravelThroughPresets)
+{
+    const fs::path dir = test::scratchDir("cli-clip-plane");
+    // The demo volume (Colin27, or the phantom without mricron-data), centred near x = 0: the
+    // right half cut away, seen from the front.
+    ASSERT_EQ(runVolclip(dir, "render --size 96x96 --output whole.png").exitCode, 0);
+    const CliRun run = runVolclip(dir, "render --size 96x96 --clip-plane 0,0,0,-1,0,0 --output cut.png "
+                                       "--save-preset cut.json");
+    ASSERT_EQ(run.exitCode, 0) << run.err;
+    const io::Image whole = io::readPng(dir / "whole.png");
+    const io::Image cut = io::readPng(dir / "cut.png");
+    const auto litIn = [](const io::Image& image, int x0, int x1) {
+        int count = 0;
+        for (int y = 0; y < image.height; ++y)
+            for (int x = x0; x < x1; ++x) count += image.pixel(x, y)[0] > 16;
+        return count;
+    };
+    // From the front the patient's right is the picture's left: gone; the left half stays.
+    EXPECT_GT(litIn(whole, 0, 44), 500);
+    EXPECT_EQ(litIn(cut, 0, 44), 0);
+    EXPECT_EQ(litIn(cut, 52, 96), litIn(whole, 52, 96));
+    const auto preset = nlohmann::json::parse(readText(dir / "cut.json"));
+    EXPECT_EQ(preset["clip"]["planes"][0]["normal"][0], -1.0);
+    ASSERT_EQ(runVolclip(dir, "render --preset cut.json --output again.png").exitCode, 0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("clip-plane-preset", io::readPng(dir / "again.png"), cut, 60.0);
+    expectCleanError(runVolclip(dir, "render --clip-plane 1,2,3 --output bad.png"), "--clip-plane 1,2,3");
+    expectCleanError(runVolclip(dir, "render --clip-plane 0,0,0,0,0,0 --output bad.png"), "normal is zero");
+    EXPECT_FALSE(fs::exists(dir / "bad.png"));
+}
+
 TEST(CliTest, FlagsOverrideAPresetAndASavedPresetRendersTheSame)
 {
     VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");

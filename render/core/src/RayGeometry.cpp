@@ -48,7 +48,36 @@ VoxelRay RayGeometry::ray(int x, int y) const
     const glm::vec3 tMax = glm::max(t0, t1);
     ray.tEnter = std::max({tMin.x, tMin.y, tMin.z, 0.0f});
     ray.tExit = std::min({tMax.x, tMax.y, tMax.z, glm::length(farVoxel - ray.originVoxel)});
+    clipRayToPlanes(ray, planesVoxel);
     return ray;
+}
+
+std::vector<glm::vec4> voxelPlanes(const std::vector<ClipPlane>& planes, const io::Grid& grid)
+{
+    // n . (A v + b) + d = (A^T n) . v + (n . b + d), with d = -n . point.
+    const glm::dmat3 linear(grid.worldFromVoxel);
+    const glm::dvec3 offset(grid.worldFromVoxel[3]);
+    std::vector<glm::vec4> result;
+    for (const ClipPlane& plane : planes) {
+        const glm::dvec3 n = glm::normalize(plane.normalWorld);
+        const glm::dvec3 nVoxel = glm::transpose(linear) * n;
+        result.emplace_back(glm::vec3(nVoxel), float(glm::dot(n, offset) - glm::dot(n, plane.pointWorld)));
+    }
+    return result;
+}
+
+void clipRayToPlanes(VoxelRay& ray, const std::vector<glm::vec4>& planesVoxel)
+{
+    for (const glm::vec4& plane : planesVoxel) {
+        const float along = glm::dot(glm::vec3(plane), ray.directionVoxel);
+        const float at = glm::dot(glm::vec3(plane), ray.originVoxel) + plane.w;
+        if (along > 0.0f)
+            ray.tEnter = std::max(ray.tEnter, -at / along);
+        else if (along < 0.0f)
+            ray.tExit = std::min(ray.tExit, -at / along);
+        else if (at < 0.0f)
+            ray.tExit = ray.tEnter; // parallel, on the cut side
+    }
 }
 
 double wireCoverage(const glm::dmat4& clipFromObject, glm::ivec2 size,

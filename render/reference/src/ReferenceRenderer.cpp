@@ -303,8 +303,8 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
     const float step = settings.stepVoxels;
     const render::TransferTable table = render::correctedForStep(
         render::bakeTransferFunction(tf, kTransferTableSize), mip ? 1.0f : step);
-    const render::RayGeometry geometry =
-        render::RayGeometry::make(volume.grid, camera, settings.size);
+    render::RayGeometry geometry = render::RayGeometry::make(volume.grid, camera, settings.size);
+    geometry.planesVoxel = render::voxelPlanes(clips.planes, volume.grid);
     const Sampler sample(volume);
     const glm::dvec2 mapping = table.coordinateMapping(volume.scale, volume.offset);
     const float transferScale = float(mapping.x);

@@ -8,6 +8,11 @@ uniform vec4 viewport; // x, y, width, height in window pixels
 
 layout(binding = 0) uniform sampler3D volumeTexture;
 
+// Clip planes in voxel space, (n, d) keeping n . voxel + d >= 0 (render::voxelPlanes).
+#define MAX_CLIP_PLANES 6
+uniform int clipPlaneCount;
+uniform vec4 clipPlanesVoxel[MAX_CLIP_PLANES];
+
 struct VoxelRay {
     vec3 originVoxel;
     vec3 directionVoxel;
@@ -41,6 +46,13 @@ VoxelRay pixelRay(vec2 ndc)
     const vec3 tMax = max(t0, t1);
     ray.tEnter = max(max(tMin.x, tMin.y), max(tMin.z, 0.0));
     ray.tExit = min(min(tMax.x, tMax.y), min(tMax.z, length(farVoxel - ray.originVoxel)));
+    for (int i = 0; i < clipPlaneCount; ++i) {
+        const float along = dot(clipPlanesVoxel[i].xyz, ray.directionVoxel);
+        const float at = dot(clipPlanesVoxel[i].xyz, ray.originVoxel) + clipPlanesVoxel[i].w;
+        if (along > 0.0) ray.tEnter = max(ray.tEnter, -at / along);
+        else if (along < 0.0) ray.tExit = min(ray.tExit, -at / along);
+        else if (at < 0.0) ray.tExit = ray.tEnter;
+    }
     return ray;
 }
 

@@ -417,3 +417,24 @@ TEST_F(ClipGLTest, SlicingCompositorMatchesTheRayCastReference)
         VOLCLIP_EXPECT_IMAGES_CLOSE(std::string("slices-") + name, sliced, expected, 33.0);
     }
 }
+
+TEST_F(ClipGLTest, ClipPlanesNarrowEveryRayAsTheReferenceDoes)
+{
+    // Two planes: x < 4 kept and z > -10 kept (the normal points to the side kept).
+    ClipSet planes;
+    planes.planes = {{{4.0, 0.0, 0.0}, {-1.0, 0.0, 0.0}}, {{0.0, 0.0, -10.0}, {0.0, 0.0, 2.0}}};
+    const io::Image expected = reference(planes);
+    const io::Image unclipped = reference({});
+    EXPECT_GT(test::compareImages(expected, unclipped, 8).failingFraction, 0.03) << "the planes must cut"; // 4.8 %
+    VOLCLIP_EXPECT_IMAGES_CLOSE("planes", gpu(planes), expected, 40.0);
+    settings_.compositor = Compositor::Slices;
+    VOLCLIP_EXPECT_IMAGES_CLOSE("planes-slices", gpu(planes), expected, 33.0);
+    settings_.compositor = Compositor::RayCast;
+    // The same half-space as a box's depth layers (the paper's way) gives nearly the same picture.
+    ClipSet box = single(ClipTechnique::DepthPair, ClipMode::Cut,
+                         std::make_shared<io::Mesh>(segmentation::Shape::parse("box:4,-200,-200,200,200,200").mesh(2)));
+    box.surfaceShadingVoxels = 0.0f;
+    ClipSet plane;
+    plane.planes = {{{4.0, 0.0, 0.0}, {-1.0, 0.0, 0.0}}};
+    VOLCLIP_EXPECT_IMAGES_CLOSE("plane-vs-box", gpu(plane), gpu(box), 30.0);
+}

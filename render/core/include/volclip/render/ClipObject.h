@@ -93,9 +93,20 @@ struct ClipObject {
     glm::dmat4 worldFromObject{1.0};
 };
 
+/// A clip plane through `pointWorld`: the half-space `normalWorld` points into is kept, the
+/// other cut away. Applied analytically, as the ray's interval (VTK's clipping planes do the
+/// same), to every sample whatever the clip objects, their mode and the tags say.
+struct ClipPlane {
+    glm::dvec3 pointWorld{0.0};
+    glm::dvec3 normalWorld{1.0, 0.0, 0.0};
+};
+constexpr int kMaxClipPlanes = 6;
+
 /// Clip objects and how their region is used: probe keeps the region, cut removes it.
 struct ClipSet {
     std::vector<ClipObject> objects;
+    /// Planes on top of the objects (at most kMaxClipPlanes).
+    std::vector<ClipPlane> planes;
     ClipMode mode = ClipMode::Cut;
     /// Cap of depth-peel layers per object and pixel.
     int maxPeelLayers = kDefaultPeelLayers;

@@ -2,8 +2,11 @@
 
 #include "volclip/io/Grid.h"
 #include "volclip/render/Camera.h"
+#include "volclip/render/ClipObject.h"
 
 #include <glm/glm.hpp>
+
+#include <vector>
 
 namespace volclip::render {
 
@@ -31,12 +34,22 @@ struct RayGeometry {
     glm::mat3 worldGradientFromVoxelGradient{1.0f};
     glm::ivec3 dims{0};
     glm::ivec2 size{0};
+    /// Clip planes in voxel space, (n, d) keeping n . voxel + d >= 0 (voxelPlanes); each
+    /// narrows every ray's [tEnter, tExit).
+    std::vector<glm::vec4> planesVoxel;
 
     static RayGeometry make(const io::Grid& grid, const OrbitCamera& camera, glm::ivec2 size);
 
     /// The ray through the centre of pixel (x, y), rows counted from the top.
     VoxelRay ray(int x, int y) const;
 };
+
+/// World clip planes as voxel-space (n, d), n . voxel + d >= 0 on the kept side.
+std::vector<glm::vec4> voxelPlanes(const std::vector<ClipPlane>& planes, const io::Grid& grid);
+
+/// Narrow [tEnter, tExit) of a ray to the kept side of each plane (GLSL: volume.glsl does the
+/// same arithmetic in float).
+void clipRayToPlanes(VoxelRay& ray, const std::vector<glm::vec4>& planesVoxel);
 
 /// Wireframe coverage of a triangle at a window position `pixel` (pixels, origin bottom left):
 /// 1 on an edge of the triangle's projection, fading to 0 at 1.5 pixels, 0 when a corner is at
