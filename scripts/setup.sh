@@ -9,7 +9,7 @@ packages=(
     libvtk9-dev libopenmesh-dev libglfw3-dev libglm-dev libopencv-dev libimgui-dev
     libepoxy-dev libegl-dev libgl-dev libegl1 libegl-mesa0 libgl1-mesa-dri
     nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev
-    xvfb xauth mricron-data
+    xvfb xauth libxtst-dev mricron-data
 )
 missing=()
 for package in "${packages[@]}"; do

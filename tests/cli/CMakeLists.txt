@@ -4,3 +4,13 @@ add_dependencies(CliTest volclip)
 target_compile_definitions(CliTest PRIVATE VOLCLIP_BINARY="$<TARGET_FILE:volclip>"
     VOLCLIP_PRESETS_DIR="${PROJECT_SOURCE_DIR}/presets")
 target_link_libraries(CliTest PRIVATE nlohmann_json::nlohmann_json)
+
+# Real mouse and key events (XTest) for the viewer's window test.
+find_package(X11 REQUIRED)
+if(X11_XTest_FOUND)
+    add_executable(volclip-xinput XInput.cpp)
+    target_link_libraries(volclip-xinput PRIVATE X11::X11 X11::Xtst volclip_warnings)
+    set_target_properties(volclip-xinput PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+    add_dependencies(CliTest volclip-xinput)
+    target_compile_definitions(CliTest PRIVATE VOLCLIP_XINPUT="$<TARGET_FILE:volclip-xinput>")
+endif()

@@ -374,6 +374,48 @@ TEST(CliTest, AScriptedViewerSessionUnderXvfbSwitchesDragsAndSavesScreenshots)
     EXPECT_FALSE(fs::exists(dir / "never.png"));
 }
 
+#ifdef VOLCLIP_XINPUT
+TEST(CliTest, TheViewerAnswersRealMouseAndKeysUnderXvfb)
+{
+    if (std::system("command -v xvfb-run >/dev/null 2>&1") != 0)
+        GTEST_SKIP() << "xvfb-run not installed";
+    const fs::path dir = test::scratchDir("cli-view-input");
+    // Window: the panel (360 px), the 3D view (200 x 360) from x = 360, the slices (120 px)
+    // from x = 560, axial on top. A user drags the 3D view, clicks the axial slice, saves a
+    // screenshot (S) and a preset (P), and quits (Q).
+    std::ofstream(dir / "session.sh")
+        << "timeout 300 '" VOLCLIP_BINARY "' view --size 200x200 --azimuth 0 >viewer.out 2>viewer.err &\n"
+           "viewer=$!\n"
+           "'" VOLCLIP_XINPUT "' wait-window volclip 120 sleep 3000 drag 400 180 480 180 1 8 sleep 3000 "
+           "click 590 30 1 sleep 1500 key s sleep 3000 key p sleep 1500 key q >xinput.out 2>&1\n"
+           "injected=$?\n"
+           "if [ $injected -ne 0 ]; then kill $viewer; fi\n"
+           "wait $viewer\n"
+           "echo \"$? $injected\" >codes.txt\n";
+    const std::string command = "cd '" + dir.string() +
+                                "' && env -u DISPLAY xvfb-run -a -s '-screen 0 1280x800x24' sh session.sh";
+    ASSERT_EQ(std::system(command.c_str()), 0);
+    EXPECT_EQ(readText(dir / "codes.txt"), "0 0\n") << readText(dir / "viewer.err") << readText(dir / "xinput.out");
+    // The drag orbited the camera: half a degree per pixel, 80 px to the right, -40 degrees.
+    ASSERT_TRUE(fs::exists(dir / "volclip-preset-1.json")) << readText(dir / "viewer.err");
+    const auto preset = nlohmann::json::parse(readText(dir / "volclip-preset-1.json"));
+    // (ImGui reads the cursor once a frame: on a machine slow enough that the last step lands
+    // in the release's frame, that step's 5 degrees are not applied, hence the range.)
+    EXPECT_GE(preset["camera"]["azimuth"].get<double>(), -41.0) << preset["camera"].dump();
+    EXPECT_LE(preset["camera"]["azimuth"].get<double>(), -30.0) << preset["camera"].dump();
+    // The screenshot shows the orbited volume; its sidecar says so.
+    ASSERT_TRUE(fs::exists(dir / "volclip-screenshot-1.png"));
+    EXPECT_GT(test::coverage(io::readPng(dir / "volclip-screenshot-1.png")), 0.05);
+    const auto sidecar = nlohmann::json::parse(readText(dir / "volclip-screenshot-1.json"));
+    EXPECT_EQ(sidecar["scene"]["camera"]["azimuth"], preset["camera"]["azimuth"]);
+    // The click near the axial slice's top-left corner moved the crosshair there: radiological
+    // orientation puts the patient's right (+x) on the left and anterior (+y) on top.
+    const auto crosshair = sidecar["crosshair_mm"];
+    EXPECT_GT(crosshair[0].get<double>(), 20.0) << crosshair.dump();
+    EXPECT_GT(crosshair[1].get<double>(), 20.0) << crosshair.dump();
+}
+#endif
+
 TEST(CliTest, MeshOfTheHippocampiIsClosedAndMatchesTheVoxelVolume)
 {
     VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
