@@ -102,32 +102,6 @@ void blendLabelOverlay(SliceImage& image, const SliceFrame& frame, const LabelOv
     }
 }
 
-/// A deterministic colour for a label ID without one: hues a golden-ratio step apart, so nearby
-/// IDs (which are often neighbouring structures) get clearly different hues; saturation and
-/// value vary by other irrational steps to separate IDs whose hues nearly repeat.
-glm::u8vec3 generatedColour(std::uint16_t id)
-{
-    const auto fraction = [](double x) { return x - std::floor(x); };
-    const double hue = fraction(double(id) * 0.6180339887498949) * 6.0;
-    const double saturation = 0.55 + 0.35 * fraction(double(id) * 0.4142135623730950);
-    const double value = 0.75 + 0.25 * fraction(double(id) * 0.7320508075688772);
-    const int sector = std::min(int(hue), 5);
-    const double f = hue - sector;
-    const double p = value * (1.0 - saturation);
-    const double q = value * (1.0 - saturation * f);
-    const double t = value * (1.0 - saturation * (1.0 - f));
-    glm::dvec3 rgb;
-    switch (sector) {
-    case 0: rgb = {value, t, p}; break;
-    case 1: rgb = {q, value, p}; break;
-    case 2: rgb = {p, value, t}; break;
-    case 3: rgb = {p, q, value}; break;
-    case 4: rgb = {t, p, value}; break;
-    default: rgb = {value, p, q}; break;
-    }
-    return glm::u8vec3(glm::round(rgb * 255.0));
-}
-
 } // namespace
 
 const char* sliceAxisName(SliceAxis axis)
@@ -209,7 +183,7 @@ std::vector<glm::u8vec4> labelColours(const io::LabelTable* table,
     // Every ID gets its colour, alpha 0, so a viewer can show a hidden label by its alpha alone.
     std::vector<glm::u8vec4> colours(65536);
     for (std::size_t id = 0; id < colours.size(); ++id)
-        colours[id] = glm::u8vec4(generatedColour(std::uint16_t(id)), 0);
+        colours[id] = glm::u8vec4(glm::u8vec3(glm::round(io::paletteColour(std::uint16_t(id)) * 255.0f)), 0);
     if (table) {
         for (const auto& [id, entry] : table->entries)
             if (entry.hasColour) colours[id] = glm::u8vec4(entry.colour, 0);

@@ -66,7 +66,7 @@ struct LabelOverlay {
 };
 
 /// colourOfLabel from a table (which may be null): the table's colour where it has one, else a
-/// fixed, distinct colour derived from the ID (deterministic); alpha 255 for every ID present in
+/// io::paletteColour (the colour its tag gets in 3D); alpha 255 for every ID present in
 /// `ids`, 0 for others and for 0. Always 65 536 entries.
 std::vector<glm::u8vec4> labelColours(const io::LabelTable* table,
                                       const std::vector<std::uint16_t>& ids);

@@ -14,17 +14,6 @@ namespace volclip::app {
 
 namespace {
 
-/// A colour for a label without one in its table: hues spread by the golden angle.
-glm::vec3 paletteColour(std::uint16_t id)
-{
-    const double hue = std::fmod(double(id) * 0.618033988749895, 1.0) * 6.0;
-    const double x = 1.0 - std::abs(std::fmod(hue, 2.0) - 1.0);
-    const glm::dvec3 rgb = hue < 1 ? glm::dvec3(1, x, 0) : hue < 2 ? glm::dvec3(x, 1, 0)
-                         : hue < 3 ? glm::dvec3(0, 1, x) : hue < 4 ? glm::dvec3(0, x, 1)
-                         : hue < 5 ? glm::dvec3(x, 0, 1) : glm::dvec3(1, 0, x);
-    return glm::vec3(0.35 + 0.65 * rgb);
-}
-
 /// "37,38=mr-brain" -> ("37,38", "mr-brain"); throws Error naming `flag`.
 std::pair<std::string, std::string> splitAssignment(const std::string& text, const std::string& flag,
                                                     const char* valueName, const char* example)
@@ -134,7 +123,7 @@ render::TagSet buildTagSet(const TagOptions& options, const std::string& labelsP
     for (std::size_t i = 0; i < ids.size(); ++i) {
         tagOf[ids[i]] = std::uint16_t(i + 1);
         render::TagStyle style;
-        style.colour = paletteColour(ids[i]);
+        style.colour = io::paletteColour(ids[i]);
         if (table) {
             const auto entry = table->entries.find(ids[i]);
             if (entry != table->entries.end()) {

@@ -4,6 +4,7 @@
 
 #include "volclip/io/Error.h"
 
+#include <cmath>
 #include <charconv>
 #include <fstream>
 #include <sstream>
@@ -13,6 +14,17 @@
 namespace fs = std::filesystem;
 
 namespace volclip::io {
+
+glm::vec3 paletteColour(std::uint16_t id)
+{
+    const double hue = std::fmod(double(id) * 0.618033988749895, 1.0) * 6.0;
+    const double x = 1.0 - std::abs(std::fmod(hue, 2.0) - 1.0);
+    const glm::dvec3 rgb = hue < 1 ? glm::dvec3(1, x, 0) : hue < 2 ? glm::dvec3(x, 1, 0)
+                         : hue < 3 ? glm::dvec3(0, 1, x) : hue < 4 ? glm::dvec3(0, x, 1)
+                         : hue < 5 ? glm::dvec3(x, 0, 1) : glm::dvec3(1, 0, x);
+    return glm::vec3(0.35 + 0.65 * rgb);
+}
+
 
 namespace {
 

@@ -21,6 +21,11 @@ struct LabelTable {
     std::map<std::uint16_t, LabelEntry> entries;
 };
 
+/// The colour of a label its table gives none (0..1): hues a golden-angle step apart, so
+/// neighbouring IDs differ clearly, never darker than 0.35. Tags and the viewer's label
+/// overlay both use it, so a label looks the same in 3D and on the slices.
+glm::vec3 paletteColour(std::uint16_t id);
+
 /// Read a label table: mricron names (.txt: "ID Name [group]" lines), FreeSurfer (*LUT.txt) and
 /// 3D Slicer (.ctbl) colour tables ("ID Name R G B A"), ITK-SNAP label descriptions
 /// (IDX R G B A VIS MSH "LABEL"), or a mricron colour lookup table (.lut: binary 768 bytes,
