@@ -11,6 +11,8 @@
 #include "volclip/segmentation/Shape.h"
 #include "volclip/segmentation/Surface.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <limits>
 #include <optional>
@@ -36,29 +38,33 @@ void boundsOf(const io::Mesh& mesh, glm::dvec3& lo, glm::dvec3& hi)
     }
 }
 
+/// "1,2.5,-3" -> its finite numbers, or nothing when a part is not one.
+std::optional<std::vector<double>> numberList(const std::string& text)
+{
+    std::vector<double> values;
+    for (std::size_t start = 0; start <= text.size();) {
+        const std::size_t end = std::min(text.find(',', start), text.size());
+        const std::string part = text.substr(start, end - start);
+        std::size_t used = 0;
+        try {
+            values.push_back(std::stod(part, &used));
+        } catch (const std::exception&) {
+            return std::nullopt;
+        }
+        if (used != part.size() || !std::isfinite(values.back())) return std::nullopt;
+        start = end + 1;
+    }
+    return values;
+}
+
 } // namespace
 
 glm::dvec3 parseVector(const std::string& text, const std::string& flag)
 {
-    glm::dvec3 v{0.0};
-    std::size_t start = 0;
-    for (int c = 0; c < 3; ++c) {
-        const std::size_t end = c < 2 ? text.find(',', start) : text.size();
-        bool ok = end != std::string::npos;
-        if (ok) {
-            const std::string part = text.substr(start, end - start);
-            std::size_t used = 0;
-            try {
-                v[c] = std::stod(part, &used);
-            } catch (const std::exception&) {
-                ok = false;
-            }
-            ok = ok && used == part.size() && std::isfinite(v[c]);
-        }
-        if (!ok) throw Error(flag + " " + text + ": expected three numbers X,Y,Z");
-        start = end + 1;
-    }
-    return v;
+    const auto values = numberList(text);
+    if (!values || values->size() != 3)
+        throw Error(flag + " " + text + ": expected three numbers X,Y,Z");
+    return {(*values)[0], (*values)[1], (*values)[2]};
 }
 
 void addClipOptions(CLI::App& command, ClipOptions& options)
@@ -253,25 +259,12 @@ render::ClipSet buildClipSet(const ClipOptions& options, const io::Volume& volum
 
 render::ClipPlane parseClipPlane(const std::string& text, const std::string& flag)
 {
-    std::vector<double> values;
-    std::size_t start = 0;
-    bool ok = true;
-    while (ok && start <= text.size()) {
-        const std::size_t end = std::min(text.find(',', start), text.size());
-        const std::string part = text.substr(start, end - start);
-        std::size_t used = 0;
-        try {
-            values.push_back(std::stod(part, &used));
-        } catch (const std::exception&) {
-            ok = false;
-        }
-        ok = ok && used == part.size() && std::isfinite(values.back());
-        start = end + 1;
-    }
-    if (!ok || values.size() != 6)
+    const auto values = numberList(text);
+    if (!values || values->size() != 6)
         throw Error(flag + " " + text + ": expected X,Y,Z,NX,NY,NZ (a point in mm and the normal of "
                     "the side kept)");
-    render::ClipPlane plane{{values[0], values[1], values[2]}, {values[3], values[4], values[5]}};
+    const std::vector<double>& v = *values;
+    render::ClipPlane plane{{v[0], v[1], v[2]}, {v[3], v[4], v[5]}};
     if (glm::length(plane.normalWorld) == 0.0) throw Error(flag + " " + text + ": the normal is zero");
     return plane;
 }
