@@ -8,6 +8,7 @@
 
 #include "volclip/gl/Context.h"
 #include "volclip/gl/GlObject.h"
+#include "volclip/gl/Readback.h"
 #include "volclip/io/Error.h"
 #include "volclip/render/Camera.h"
 
@@ -90,16 +91,9 @@ struct Viewer {
 void saveWindowScreenshot(const glm::ivec2 size, const std::filesystem::path& path)
 {
     checkOutputPath(path, {".png"}, "window-screenshot");
-    io::Image image(size.x, size.y);
-    std::vector<std::uint8_t> bottomUp(image.rgba.size());
     glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
     glReadBuffer(GL_BACK);
-    glPixelStorei(GL_PACK_ALIGNMENT, 1);
-    glReadPixels(0, 0, size.x, size.y, GL_RGBA, GL_UNSIGNED_BYTE, bottomUp.data());
-    const std::size_t row = std::size_t(size.x) * 4;
-    for (int y = 0; y < size.y; ++y)
-        std::copy_n(&bottomUp[std::size_t(size.y - 1 - y) * row], row, &image.rgba[std::size_t(y) * row]);
-    io::writePng(image, path);
+    io::writePng(gl::readPixels(size), path);
 }
 
 /// The 3D view: the ray caster's picture, mouse camera and clip dragging, the crosshair, the

@@ -59,6 +59,7 @@ endif()
 add_library(volclip_gl
     gl/src/Program.cpp
     gl/src/Texture3D.cpp
+    gl/src/Readback.cpp
     gl/src/HeadlessContext.cpp
     gl/src/WindowContext.cpp
 )

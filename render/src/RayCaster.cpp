@@ -3,6 +3,7 @@
 #include "ClipRenderer.h"
 
 #include "volclip/gl/Program.h"
+#include "volclip/gl/Readback.h"
 #include "volclip/gl/Texture3D.h"
 #include "volclip/io/Error.h"
 #include "volclip/render/RayGeometry.h"
@@ -10,7 +11,6 @@
 #include <glm/gtc/type_ptr.hpp>
 
 #include <algorithm>
-#include <cstring>
 
 namespace volclip::render {
 
@@ -439,17 +439,9 @@ io::Image RayCaster::render(const OrbitCamera& camera, const RenderSettings& set
 {
     bindOffscreenTarget(settings.size);
     draw(camera, settings, {0, 0, settings.size.x, settings.size.y});
-    io::Image image(settings.size.x, settings.size.y);
-    std::vector<std::uint8_t> bottomUp(image.rgba.size());
-    glPixelStorei(GL_PACK_ALIGNMENT, 1);
-    glReadPixels(0, 0, settings.size.x, settings.size.y, GL_RGBA, GL_UNSIGNED_BYTE,
-                 bottomUp.data());
+    io::Image image = gl::readPixels(settings.size);
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
     gl::throwOnGlError("rendering the volume");
-    const std::size_t rowBytes = std::size_t(settings.size.x) * 4;
-    for (int y = 0; y < settings.size.y; ++y)
-        std::memcpy(&image.rgba[std::size_t(y) * rowBytes],
-                    &bottomUp[std::size_t(settings.size.y - 1 - y) * rowBytes], rowBytes);
     return image;
 }
 
