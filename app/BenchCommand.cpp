@@ -454,9 +454,7 @@ CommandRunner addBenchCommand(CLI::App& root)
             // away: analytic in both (the rays' intervals end at the plane).
             const glm::dvec3 centre = scene.volume.grid.centreWorld();
             ClipOptions plane;
-            char planeText[160];
-            std::snprintf(planeText, sizeof planeText, "%.6f,%.6f,%.6f,-1,0,0", centre.x, centre.y, centre.z);
-            plane.planes = {planeText};
+            plane.planes = {formatNumbers({centre.x, centre.y, centre.z, -1.0, 0.0, 0.0})};
             rayCaster.setClipSet(buildClipSet(plane, scene.volume));
             const PairedFps planeFps =
                 interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,

@@ -59,6 +59,17 @@ std::optional<std::vector<double>> numberList(const std::string& text)
 
 } // namespace
 
+std::string formatNumbers(std::initializer_list<double> values)
+{
+    std::string text;
+    for (double v : values) {
+        char buffer[32];
+        std::snprintf(buffer, sizeof buffer, "%.9g", v);
+        text += (text.empty() ? "" : ",") + std::string(buffer);
+    }
+    return text;
+}
+
 glm::dvec3 parseVector(const std::string& text, const std::string& flag)
 {
     const auto values = numberList(text);

@@ -6,6 +6,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -82,6 +83,10 @@ glm::dmat4 clipTransform(const ClipOptions& options, const render::ClipSet& clip
 /// "X,Y,Z,NX,NY,NZ" (world mm; the side the normal points to is kept) -> plane; throws Error
 /// naming `flag`.
 render::ClipPlane parseClipPlane(const std::string& text, const std::string& flag);
+
+/// Numbers as the flags take them, "1,2.5,-3" (9 significant digits): what parseVector and
+/// parseClipPlane read back.
+std::string formatNumbers(std::initializer_list<double> values);
 
 /// "1,2,3" -> vector; throws Error naming `flag`.
 glm::dvec3 parseVector(const std::string& text, const std::string& flag);

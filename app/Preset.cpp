@@ -31,17 +31,6 @@ std::vector<fs::path> dataFolders()
     return folders;
 }
 
-std::string formatNumbers(std::initializer_list<double> values)
-{
-    std::string text;
-    for (double v : values) {
-        char buffer[32];
-        std::snprintf(buffer, sizeof buffer, "%.9g", v);
-        text += (text.empty() ? "" : ",") + std::string(buffer);
-    }
-    return text;
-}
-
 /// Reads one JSON object of a preset, naming every key it complains about by its path
 /// (`clip.objects[1].technique`); `finish` rejects the keys it was not asked for.
 class Reader {

@@ -35,13 +35,6 @@ std::string idList(std::vector<std::uint16_t> ids)
     return text;
 }
 
-std::string vectorText(const glm::dvec3& v)
-{
-    char text[96];
-    std::snprintf(text, sizeof text, "%.10g,%.10g,%.10g", v.x, v.y, v.z);
-    return text;
-}
-
 /// The scene's clip objects as an explicit list, so the panel can edit each one.
 void listClipObjects(ClipOptions& clip)
 {
@@ -132,7 +125,7 @@ SceneOptions ViewerSession::currentOptions() const
     options.zoom = camera_.zoom;
     // A panned camera orbits another point.
     if (glm::length(camera_.target - scene_->volume.grid.centreWorld()) > 1e-6)
-        options.target = vectorText(camera_.target);
+        options.target = formatNumbers({camera_.target.x, camera_.target.y, camera_.target.z});
     else
         options.target.clear();
     // Clipping switched off: the scene shown has no clip objects.
@@ -308,13 +301,13 @@ void ViewerSession::applyClipTransform()
 
 void ViewerSession::setClipTranslate(const glm::dvec3& mm)
 {
-    options_.clip.translate = vectorText(mm);
+    options_.clip.translate = formatNumbers({mm.x, mm.y, mm.z});
     applyClipTransform();
 }
 
 void ViewerSession::setClipRotate(const glm::dvec3& degrees)
 {
-    options_.clip.rotate = vectorText(degrees);
+    options_.clip.rotate = formatNumbers({degrees.x, degrees.y, degrees.z});
     applyClipTransform();
 }
 
