@@ -35,68 +35,115 @@ uniform int blockSize;
 out vec4 fragColour;
 
 #ifndef MIP
-// March the samples k, k+1, ... with t < tEnd, compositing front to back. Returns true when
-// the ray is opaque (early ray termination).
-// Samples before surfaceEnd are lit as facing the ray by surfaceFacing (the clip surface they
-// lie just behind) instead of by the volume gradient: one float each keeps the loop's registers
-// few.
-// `onlyUnclipped`: the stretch is clipped away; only tags that clip objects leave alone show.
-bool marchSegment(VoxelRay ray, float tEnd, inout int k, inout vec4 accumulated, float surfaceEnd,
-                  float surfaceFacing, bool onlyUnclipped)
+// The next sample to composite at or after sample k, skipping blocks the transfer function
+// (with tags: the tags' tables) leaves empty. False when none is left before tEnd.
+bool nextOccupiedSample(VoxelRay ray, float tEnd, inout int k, out float t, out vec3 voxel,
+                        out uint occupancy)
 {
     const ivec3 lastBlock = textureSize(occupancyTexture, 0) - 1;
     const vec3 inverseDirection = 1.0 / ray.directionVoxel;
     while (true) {
-        const float t = ray.tEnter + (float(k) + 0.5) * stepVoxels;
+        t = ray.tEnter + (float(k) + 0.5) * stepVoxels;
         if (!(t < tEnd)) return false;
-        const vec3 voxel = ray.originVoxel + t * ray.directionVoxel;
+        voxel = ray.originVoxel + t * ray.directionVoxel;
         const ivec3 block = clamp(ivec3(floor(voxel / float(blockSize))), ivec3(0), lastBlock);
-        const uint occupancy = texelFetch(occupancyTexture, block, 0).r;
-        if ((occupancy & OCCUPIED) == 0u) {
-            // Jump to the first sample of the same lattice past this block: every sample in
-            // between is transparent, so the picture is unchanged.
-            const vec3 low = vec3(block * blockSize);
-            const vec3 bound = mix(low, low + float(blockSize), greaterThan(ray.directionVoxel, vec3(0.0)));
-            // Axes the ray runs parallel to never end the block (and would give 0 * inf).
-            const vec3 tBlock = mix(vec3(1e30), (bound - voxel) * inverseDirection,
-                                    notEqual(ray.directionVoxel, vec3(0.0)));
-            const float tOut = min(min(tBlock.x, tBlock.y), tBlock.z);
-            // Not past tEnd, where a clip event (a surface to shade behind, an overlay to draw)
-            // may wait: land on the first sample at or after it instead.
-            if (t + tOut >= tEnd) {
-                k = max(k + 1, int(ceil((tEnd - ray.tEnter) / stepVoxels - 0.5)));
-                return false;
-            }
-            k += max(1, int(ceil(tOut / stepVoxels)));
-            continue;
+        occupancy = texelFetch(occupancyTexture, block, 0).r;
+        if ((occupancy & OCCUPIED) != 0u) return true;
+        // Jump to the first sample of the same lattice past this block: every sample in
+        // between is transparent, so the picture is unchanged.
+        const vec3 low = vec3(block * blockSize);
+        const vec3 bound = mix(low, low + float(blockSize), greaterThan(ray.directionVoxel, vec3(0.0)));
+        // Axes the ray runs parallel to never end the block (and would give 0 * inf).
+        const vec3 tBlock = mix(vec3(1e30), (bound - voxel) * inverseDirection,
+                                notEqual(ray.directionVoxel, vec3(0.0)));
+        const float tOut = min(min(tBlock.x, tBlock.y), tBlock.z);
+        // Not past tEnd, where a clip event (a surface to shade behind, an overlay to draw)
+        // may wait: land on the first sample at or after it instead.
+        if (t + tOut >= tEnd) {
+            k = max(k + 1, int(ceil((tEnd - ray.tEnter) / stepVoxels - 0.5)));
+            return false;
         }
-#ifdef TAGS
-        // Only blocks that hold tags look them up (a GPU skips the lookup elsewhere; llvmpipe
-        // runs both sides of a branch for its SIMD lanes all the same).
-        const uint tag = (occupancy & 4u) != 0u ? sampleTag(voxel) : 0u;
-        vec4 sampleColour = classifyTagged(sampleVolume(voxel), tag);
-#ifdef TAG_CLIP_EXEMPT
-        if (onlyUnclipped && !tagUnclipped(tag)) sampleColour.a = 0.0;
-#endif
-#else
-        vec4 sampleColour = classify(sampleVolume(voxel));
-#endif
+        k += max(1, int(ceil(tOut / stepVoxels)));
+    }
+}
+
+// Composites one classified sample at t; true when the ray is then opaque.
+// Samples before surfaceEnd are lit as facing the ray by surfaceFacing (the clip surface they
+// lie just behind) instead of by the volume gradient: one float each keeps the loop's registers
+// few.
+bool compositeSample(VoxelRay ray, float t, vec3 voxel, vec4 sampleColour, inout vec4 accumulated,
+                     float surfaceEnd, float surfaceFacing)
+{
 #ifdef FADE
-        sampleColour.a *= texture(fadeTexture, (fadeTextureFromVoxel * vec4(voxel, 1.0)).xyz).r;
+    sampleColour.a *= texture(fadeTexture, (fadeTextureFromVoxel * vec4(voxel, 1.0)).xyz).r;
 #endif
-        if (sampleColour.a > 0.0) {
+    if (sampleColour.a > 0.0) {
 #ifdef SHADING
-            const float facing = t < surfaceEnd ? surfaceFacing
-                                                : facingOf(worldGradient(voxel), ray.directionWorld);
-            const vec3 colour = shadeFacing(sampleColour.rgb, facing);
+        const float facing = t < surfaceEnd ? surfaceFacing
+                                            : facingOf(worldGradient(voxel), ray.directionWorld);
+        const vec3 colour = shadeFacing(sampleColour.rgb, facing);
 #else
-            const vec3 colour = sampleColour.rgb;
+        const vec3 colour = sampleColour.rgb;
 #endif
-            compositeFrontToBack(accumulated, colour, sampleColour.a);
-            if (accumulated.a >= earlyTerminationAlpha) return true;
+        compositeFrontToBack(accumulated, colour, sampleColour.a);
+        if (accumulated.a >= earlyTerminationAlpha) return true;
+    }
+    return false;
+}
+
+#ifdef TAGS
+// A sample's colour from its tag's table; `onlyUnclipped`: the stretch is clipped away, and only
+// tags that clip objects leave alone show.
+vec4 classifyTagSample(vec3 voxel, uint tag, bool onlyUnclipped)
+{
+    vec4 sampleColour = classifyTagged(sampleVolume(voxel), tag);
+#ifdef TAG_CLIP_EXEMPT
+    if (onlyUnclipped && !tagUnclipped(tag)) sampleColour.a = 0.0;
+#endif
+    return sampleColour;
+}
+#endif
+
+// March the samples k, k+1, ... with t < tEnd, compositing front to back. Returns true when
+// the ray is opaque (early ray termination).
+bool marchSegment(VoxelRay ray, float tEnd, inout int k, inout vec4 accumulated, float surfaceEnd,
+                  float surfaceFacing, bool onlyUnclipped)
+{
+    float t;
+    vec3 voxel;
+    uint occupancy;
+#ifdef TAGS
+    // Runs of samples in blocks without tags (tag 0, no lookup) alternate with runs in blocks
+    // with tags, each in a loop of its own: llvmpipe runs both sides of a per-sample branch for
+    // all its SIMD lanes, but a loop only while one of its lanes is still in it, so a ray that
+    // meets no tag (the skin stops it) pays nothing for the tag lookup. A GPU branches either way.
+    while (true) {
+        while (true) {
+            if (!nextOccupiedSample(ray, tEnd, k, t, voxel, occupancy)) return false;
+            if ((occupancy & 4u) != 0u) break;
+            if (compositeSample(ray, t, voxel, classifyTagSample(voxel, 0u, onlyUnclipped),
+                                accumulated, surfaceEnd, surfaceFacing))
+                return true;
+            ++k;
         }
+        while (true) {
+            if (!nextOccupiedSample(ray, tEnd, k, t, voxel, occupancy)) return false;
+            if ((occupancy & 4u) == 0u) break;
+            if (compositeSample(ray, t, voxel, classifyTagSample(voxel, sampleTag(voxel), onlyUnclipped),
+                                accumulated, surfaceEnd, surfaceFacing))
+                return true;
+            ++k;
+        }
+    }
+#else
+    while (true) {
+        if (!nextOccupiedSample(ray, tEnd, k, t, voxel, occupancy)) return false;
+        if (compositeSample(ray, t, voxel, classify(sampleVolume(voxel)), accumulated, surfaceEnd,
+                            surfaceFacing))
+            return true;
         ++k;
     }
+#endif
 }
 #endif
 
