@@ -113,27 +113,27 @@ bool marchSegment(VoxelRay ray, float tEnd, inout int k, inout vec4 accumulated,
     vec3 voxel;
     uint occupancy;
 #ifdef TAGS
-    // Runs of samples in blocks without tags (tag 0, no lookup) alternate with runs in blocks
-    // with tags, each in a loop of its own: llvmpipe runs both sides of a per-sample branch for
-    // all its SIMD lanes, but a loop only while one of its lanes is still in it, so a ray that
-    // meets no tag (the skin stops it) pays nothing for the tag lookup. A GPU branches either way.
+    // Samples up to the first block with tags (tag 0, no lookup) march in a loop of their own:
+    // llvmpipe runs both sides of a per-sample branch for all its SIMD lanes, but a loop only
+    // while one of its lanes is still in it, so a ray that meets no tag (the skin stops it) pays
+    // nothing for the tag lookup. Once a ray meets tags it stays in the second loop, which
+    // branches per sample (a GPU skips the lookup there; switching back and forth would cost
+    // llvmpipe more than it saves when rays cross the brain).
     while (true) {
-        while (true) {
-            if (!nextOccupiedSample(ray, tEnd, k, t, voxel, occupancy)) return false;
-            if ((occupancy & 4u) != 0u) break;
-            if (compositeSample(ray, t, voxel, classifyTagSample(voxel, 0u, onlyUnclipped),
-                                accumulated, surfaceEnd, surfaceFacing))
-                return true;
-            ++k;
-        }
-        while (true) {
-            if (!nextOccupiedSample(ray, tEnd, k, t, voxel, occupancy)) return false;
-            if ((occupancy & 4u) == 0u) break;
-            if (compositeSample(ray, t, voxel, classifyTagSample(voxel, sampleTag(voxel), onlyUnclipped),
-                                accumulated, surfaceEnd, surfaceFacing))
-                return true;
-            ++k;
-        }
+        if (!nextOccupiedSample(ray, tEnd, k, t, voxel, occupancy)) return false;
+        if ((occupancy & 4u) != 0u) break;
+        if (compositeSample(ray, t, voxel, classifyTagSample(voxel, 0u, onlyUnclipped), accumulated,
+                            surfaceEnd, surfaceFacing))
+            return true;
+        ++k;
+    }
+    while (true) {
+        const uint tag = (occupancy & 4u) != 0u ? sampleTag(voxel) : 0u;
+        if (compositeSample(ray, t, voxel, classifyTagSample(voxel, tag, onlyUnclipped), accumulated,
+                            surfaceEnd, surfaceFacing))
+            return true;
+        ++k;
+        if (!nextOccupiedSample(ray, tEnd, k, t, voxel, occupancy)) return false;
     }
 #else
     while (true) {
