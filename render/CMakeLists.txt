@@ -60,6 +60,7 @@ add_library(volclip_gl
     gl/src/Program.cpp
     gl/src/Texture3D.cpp
     gl/src/Readback.cpp
+    gl/src/Memory.cpp
     gl/src/HeadlessContext.cpp
     gl/src/WindowContext.cpp
 )

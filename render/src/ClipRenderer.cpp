@@ -132,41 +132,40 @@ void ClipRenderer::setClipSet(const ClipSet& clips)
                             " needs a clip volume");
             const ClipVolume& volume = *object.volume;
             clipVolumeInsideBox(volume, gpu.insideLow, gpu.insideHigh);
-            const bool distance = object.technique == ClipTechnique::VoxelDistance;
-            const ClipNormalField field = distance || clips.surfaceShadingVoxels > 0.0f
-                                              ? clipNormalField(volume)
-                                              : ClipNormalField{};
-            // Outside the texture: outside the clip object, with no normal (0.5 decodes to 0).
-            const auto upload = [](gl::Texture& texture, glm::ivec3 dims, GLenum format,
-                                   GLenum pixelFormat, const void* data, GLint filter) {
-                texture = gl::createTexture3D(dims, format, pixelFormat, GL_UNSIGNED_BYTE, data,
-                                              {filter, GL_CLAMP_TO_BORDER, {0.0f, 0.5f, 0.5f, 0.5f}});
+            // Outside the texture: outside the clip object.
+            const auto upload = [](gl::Texture& texture, glm::ivec3 dims, const void* data, GLint filter) {
+                texture = gl::createTexture3D(dims, GL_R8, GL_RED, GL_UNSIGNED_BYTE, data,
+                                              {filter, GL_CLAMP_TO_BORDER, glm::vec4(0.0f)});
             };
-            if (distance) {
-                // §6 distance volume, trilinear: only its inside box, each texel with its normal
-                // (clip.glsl), so the lookups that find a visible stretch bring its normal along.
+            if (object.technique == ClipTechnique::VoxelDistance) {
+                // §6 distance volume, trilinear: only its inside box (and a margin).
+                const ClipBoxField field = clipBoxField(volume);
                 if (!field.empty()) {
-                    upload(gpu.volume, field.dims, GL_RGBA8, GL_RGBA, field.texels.data(), GL_LINEAR);
+                    upload(gpu.volume, field.dims, field.values.data(), GL_LINEAR);
                     gpu.volumeScale = field.scale;
                     gpu.volumeOffset = field.offset;
-                    gpu.volumeBytes = field.texels.size() * 4;
+                    gpu.volumeBytes = field.values.size();
                 } else { // nothing inside: a texel of outside
-                    const glm::u8vec4 outside(0);
-                    upload(gpu.volume, glm::ivec3(1), GL_RGBA8, GL_RGBA, &outside, GL_LINEAR);
-                    gpu.volumeBytes = 4;
+                    const std::uint8_t outside = 0;
+                    upload(gpu.volume, glm::ivec3(1), &outside, GL_LINEAR);
+                    gpu.volumeBytes = 1;
                 }
             } else {
-                // §6 binary volume, nearest; its normals from the normal field.
-                upload(gpu.volume, volume.grid.dims, GL_R8, GL_RED, volume.values.data(), GL_NEAREST);
+                // §6 binary volume, nearest.
+                upload(gpu.volume, volume.grid.dims, volume.values.data(), GL_NEAREST);
                 gpu.volumeBytes = volume.values.size();
-                if (!field.empty()) {
-                    upload(gpu.normals, field.dims, GL_RGBA8, GL_RGBA, field.texels.data(), GL_LINEAR);
-                    gpu.normalScale = field.scale;
-                    gpu.normalOffset = field.offset;
-                    gpu.volumeBytes += field.texels.size() * 4;
-                }
             }
         }
+    }
+    if (!linearSampler_) {
+        linearSampler_ = gl::createSampler();
+        const GLuint sampler = linearSampler_.id();
+        glSamplerParameteri(sampler, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        glSamplerParameteri(sampler, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
+            glSamplerParameteri(sampler, wrap, GL_CLAMP_TO_BORDER);
+        const float border[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+        glSamplerParameterfv(sampler, GL_TEXTURE_BORDER_COLOR, border);
     }
     gl::throwOnGlError("uploading clip objects");
     if (!layerProgram_ && !clips.objects.empty()) {
@@ -469,13 +468,16 @@ void ClipRenderer::bind(GLuint program, const io::Grid& volumeGrid) const
                                       location(program, "clipWorldGradientFromTexture" + index), 1,
                                       GL_FALSE, glm::value_ptr(worldGradientFromTexture));
             glBindTextureUnit(GLuint(4 + i), gpu_[u].volume.id());
-            if (gpu_[u].normals) glBindTextureUnit(GLuint(9 + i), gpu_[u].normals.id());
-            // The normal field from the lookup coordinates (binary objects' lookups are the clip
-            // volume's own).
-            glProgramUniform3fv(program, location(program, "clipNormalScale" + index), 1,
-                                glm::value_ptr(gpu_[u].normalScale));
-            glProgramUniform3fv(program, location(program, "clipNormalOffset" + index), 1,
-                                glm::value_ptr(gpu_[u].normalOffset));
+            glBindTextureUnit(GLuint(9 + i), gpu_[u].volume.id());
+            glBindSampler(GLuint(9 + i), linearSampler_.id());
+            // Central differences kClipGradientReach clip voxels to each side, in lookup
+            // coordinates, and the factor that makes them per clip texture coordinate.
+            const glm::vec3 clipDims(clipGrid.dims);
+            const glm::vec3 gradientStep = kClipGradientReach / clipDims * g.volumeScale;
+            glProgramUniform3fv(program, location(program, "clipGradientStep" + index), 1,
+                                glm::value_ptr(gradientStep));
+            glProgramUniform3fv(program, location(program, "clipGradientScale" + index), 1,
+                                glm::value_ptr(clipDims));
             glProgramUniform1f(program, location(program, "clipSafeTPerValue" + index),
                                float(safeTPerValue(object, volumeGrid)));
             const glm::vec3 insideLow = g.insideLow * g.volumeScale + g.volumeOffset;

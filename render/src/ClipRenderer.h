@@ -63,9 +63,6 @@ private:
         glm::vec3 insideHigh{0.0f};
         glm::vec3 volumeScale{1.0f}; // lookup coordinates from the clip volume's texture's
         glm::vec3 volumeOffset{0.0f};
-        gl::Texture normals; // binary objects with surface shading: the ClipNormalField
-        glm::vec3 normalScale{1.0f};
-        glm::vec3 normalOffset{0.0f};
         std::size_t volumeBytes = 0;
         std::unique_ptr<RayMeshIntersector> intersector;
         glm::dvec3 boxLow{0.0}; // the mesh's bounding box, object space
@@ -98,6 +95,8 @@ private:
     gl::Texture layerNormals_;
     gl::Renderbuffer depthBuffer_;
     gl::Texture layers_;
+    // The voxel objects' clip volumes, trilinear, for their gradients (binary ones are nearest).
+    gl::Sampler linearSampler_;
     glm::ivec2 size_{0};
     int layersAllocated_ = 0;
 };

@@ -97,58 +97,41 @@ float clipVolumeAt(const ClipVolume& volume, const glm::vec3& coordinate, bool n
     return trilinearAt(u - 0.5f, texel);
 }
 
-ClipNormalField clipNormalField(const ClipVolume& volume)
+ClipBoxField clipBoxField(const ClipVolume& volume)
 {
-    ClipNormalField field;
+    ClipBoxField field;
     glm::vec3 low, high;
     clipVolumeInsideBox(volume, low, high);
     if (!glm::all(glm::lessThan(low, high))) return field;
     const glm::ivec3 dims = volume.grid.dims;
-    // The box's voxels and one more on each side, so the lookups inside the box interpolate.
-    field.first = glm::clamp(glm::ivec3(glm::floor(low * glm::vec3(dims))) - 1, glm::ivec3(0), dims - 1);
-    const glm::ivec3 last =
-        glm::clamp(glm::ivec3(glm::ceil(high * glm::vec3(dims))) + 1, glm::ivec3(0), dims - 1);
+    field.first = glm::clamp(glm::ivec3(glm::floor(low * glm::vec3(dims))) - kClipBoxMargin,
+                             glm::ivec3(0), dims - 1);
+    const glm::ivec3 last = glm::clamp(glm::ivec3(glm::ceil(high * glm::vec3(dims))) + kClipBoxMargin,
+                                       glm::ivec3(0), dims - 1);
     field.dims = last - field.first + 1;
     field.scale = glm::vec3(dims) / glm::vec3(field.dims);
     field.offset = -glm::vec3(field.first) / glm::vec3(field.dims);
-    field.texels.resize(std::size_t(field.dims.x) * field.dims.y * field.dims.z);
-    const glm::vec3 h = 1.5f / glm::vec3(dims);
-    std::size_t n = 0;
-    for (int z = 0; z < field.dims.z; ++z)
-        for (int y = 0; y < field.dims.y; ++y)
-            for (int x = 0; x < field.dims.x; ++x) {
-                const glm::vec3 centre = (glm::vec3(field.first + glm::ivec3(x, y, z)) + 0.5f) / glm::vec3(dims);
-                glm::vec3 gradient;
-                for (int axis = 0; axis < 3; ++axis) {
-                    glm::vec3 step(0.0f);
-                    step[axis] = h[axis];
-                    // Per texture coordinate (over 2 h, up to the common factor 3): the gradient
-                    // that clipWorldGradientFromTexture turns into world space.
-                    gradient[axis] = float(dims[axis]) * (clipVolumeAt(volume, centre + step, false) -
-                                                          clipVolumeAt(volume, centre - step, false));
-                }
-                const float length = glm::length(gradient);
-                const glm::vec3 unit = length > 0.0f ? gradient / length : glm::vec3(0.0f);
-                const glm::ivec3 voxel = field.first + glm::ivec3(x, y, z);
-                field.texels[n++] = glm::u8vec4(
-                    volume.values[volume.grid.index(voxel.x, voxel.y, voxel.z)],
-                    glm::u8vec3(glm::round((0.5f + 0.5f * unit) * 255.0f)));
-            }
+    field.values.reserve(std::size_t(field.dims.x) * field.dims.y * field.dims.z);
+    for (int z = field.first.z; z <= last.z; ++z)
+        for (int y = field.first.y; y <= last.y; ++y) {
+            const std::uint8_t* row = &volume.values[volume.grid.index(field.first.x, y, z)];
+            field.values.insert(field.values.end(), row, row + field.dims.x);
+        }
     return field;
 }
 
-glm::vec3 clipNormalAt(const ClipNormalField& field, const glm::vec3& clipCoordinate)
+glm::vec3 clipVolumeGradient(const ClipVolume& volume, const glm::vec3& coordinate)
 {
-    const glm::ivec3 dims = field.dims;
-    const auto texel = [&](const glm::ivec3& index) {
-        // GL_CLAMP_TO_BORDER with a border of 0.5: no normal outside the field.
-        if (glm::any(glm::lessThan(index, glm::ivec3(0))) || glm::any(glm::greaterThanEqual(index, dims)))
-            return glm::vec3(0.5f);
-        const glm::u8vec4 t = field.texels[(std::size_t(index.z) * dims.y + index.y) * dims.x + index.x];
-        return glm::vec3(t.g, t.b, t.a) / 255.0f;
-    };
-    const glm::vec3 position = (clipCoordinate * field.scale + field.offset) * glm::vec3(dims) - 0.5f;
-    return trilinearAt(position, texel) * 2.0f - 1.0f;
+    const glm::vec3 dims(volume.grid.dims);
+    glm::vec3 gradient;
+    for (int axis = 0; axis < 3; ++axis) {
+        glm::vec3 step(0.0f);
+        step[axis] = kClipGradientReach / dims[axis];
+        // Per texture coordinate, up to the common factor 2 kClipGradientReach.
+        gradient[axis] = dims[axis] * (clipVolumeAt(volume, coordinate + step, false) -
+                                       clipVolumeAt(volume, coordinate - step, false));
+    }
+    return gradient;
 }
 
 glm::dmat4 transformAboutCentre(const glm::dvec3& centreWorld, const glm::dvec3& translateMm,

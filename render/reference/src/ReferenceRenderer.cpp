@@ -76,7 +76,7 @@ public:
                     glm::dmat3(glm::dmat4(o.clipTextureFromVoxel) * volumeGrid.voxelFromWorld())));
                 o.nearest = object.technique == render::ClipTechnique::VoxelBinary;
                 render::clipVolumeInsideBox(volume, o.insideLow, o.insideHigh);
-                if (clips.surfaceShadingVoxels > 0.0f) o.normals = render::clipNormalField(volume);
+                o.shadeSurface = clips.surfaceShadingVoxels > 0.0f;
             }
             objects_.push_back(std::move(o));
         }
@@ -202,7 +202,7 @@ private:
         glm::vec3 insideLow{1.0f};
         glm::vec3 insideHigh{0.0f};
         bool nearest = false;
-        render::ClipNormalField normals;
+        bool shadeSurface = false; // clip-surface shading: the clip volume's gradient
     };
     struct State {
         std::vector<render::RayMeshIntersector::Hit> hits;
@@ -224,10 +224,10 @@ private:
     glm::vec3 volumeNormal(std::size_t i, const glm::vec3& voxel) const
     {
         const Object& o = objects_[i];
-        if (o.normals.empty()) return glm::vec3(0.0f);
+        if (!o.shadeSurface) return glm::vec3(0.0f);
         const glm::vec3 coordinate = glm::vec3(o.clipTextureFromVoxel * glm::vec4(voxel, 1.0f));
-        // As clip.glsl: the clip volume's normal field, trilinear.
-        return o.worldGradientFromTexture * render::clipNormalAt(o.normals, coordinate);
+        // As clip.glsl: central differences of the trilinear clip volume.
+        return o.worldGradientFromTexture * render::clipVolumeGradient(*clips_->objects[i].volume, coordinate);
     }
 
     bool insideObject(std::size_t i, float t, const glm::vec3& voxel) const

@@ -39,16 +39,15 @@ uniform mat3 clipWorldGradientFromTexture[MAX_CLIP_OBJECTS];
 // Voxel objects: ray parameter (volume voxels) along which the field's value can move by 1 at
 // most, so |value - 0.5| times it is a stretch without a surface; 0: no skipping (binary).
 uniform float clipSafeTPerValue[MAX_CLIP_OBJECTS];
-// Binary objects: the clip volume. Distance objects: their inside box of it, each texel the
-// value (r) and the normal field's unit normal (g, b, a as 0.5 + 0.5 n), so the lookup that
-// finds where a ray enters a visible stretch also brings the surface normal there.
+// Binary objects: the clip volume (nearest). Distance objects: their inside box of it and a
+// margin (render::ClipBoxField, trilinear). One byte per voxel either way.
 layout(binding = 4) uniform sampler3D clipVolumes[MAX_CLIP_OBJECTS];
-// The clip volumes' surface normals for clip-surface shading over their inside boxes
-// (render::ClipNormalField: central differences of the trilinear volume, smooth on binary
-// volumes too), and their texture coordinates from the clip volumes'.
-layout(binding = 9) uniform sampler3D clipNormals[MAX_CLIP_OBJECTS];
-uniform vec3 clipNormalScale[MAX_CLIP_OBJECTS];
-uniform vec3 clipNormalOffset[MAX_CLIP_OBJECTS];
+// The same textures, trilinear, for the clip surface normal (render::clipVolumeGradient): the
+// central differences' offsets in lookup coordinates, and the factor per axis that makes the
+// differences a gradient per clip texture coordinate.
+layout(binding = 9) uniform sampler3D clipLinear[MAX_CLIP_OBJECTS];
+uniform vec3 clipGradientStep[MAX_CLIP_OBJECTS];
+uniform vec3 clipGradientScale[MAX_CLIP_OBJECTS];
 
 // Sized by CLIP_COUNT: the state lives in registers through the whole ray.
 struct ClipState {
@@ -60,9 +59,6 @@ struct ClipState {
     float boxOut[CLIP_COUNT];
     float lastT;        // the latest crossing passed (any depth object) and its normal
     vec3 lastNormal;
-    // Distance objects: the clip surface normal (clip texture space) at the first sample of the
-    // last scan (their texels carry it, see clipVolumes).
-    vec3 scanNormal[CLIP_COUNT];
 };
 
 // Ray parameter (voxel units) of a window depth on this pixel's ray.
@@ -93,7 +89,6 @@ ClipState beginClip(VoxelRay ray, vec2 ndc)
         state.inside[i] = false;
         state.boxIn[i] = NO_CROSSING;
         state.boxOut[i] = -NO_CROSSING;
-        state.scanNormal[i] = vec3(0.0);
         if (isVoxelObject(i)) {
             // Slabs of the inside box in clip texture space; the map from voxel space is affine,
             // so the ray parameter carries over.
@@ -170,28 +165,28 @@ void advanceClip(inout ClipState state, VoxelRay ray, vec2 ndc, float t, inout v
 }
 
 // World-space gradient of a voxel object's clip volume (its surface normal, up to sign and
-// length), from its normal field: one lookup, where six of the clip volume would cost every ray
-// on llvmpipe (which runs both sides of a branch).
+// length) at a sample: six trilinear lookups, made only where a ray enters a visible stretch.
 vec3 clipVolumeNormal(int i, vec3 voxel)
 {
-    const vec3 coordinate = (clipTextureFromVoxel[i] * vec4(voxel, 1.0)).xyz;
-    return clipWorldGradientFromTexture[i] *
-           (texture(clipNormals[i], coordinate * clipNormalScale[i] + clipNormalOffset[i]).gba * 2.0 - 1.0);
+    const vec3 c = (clipTextureFromVoxel[i] * vec4(voxel, 1.0)).xyz;
+    const vec3 h = clipGradientStep[i];
+    const vec3 difference = vec3(
+        texture(clipLinear[i], c + vec3(h.x, 0.0, 0.0)).r - texture(clipLinear[i], c - vec3(h.x, 0.0, 0.0)).r,
+        texture(clipLinear[i], c + vec3(0.0, h.y, 0.0)).r - texture(clipLinear[i], c - vec3(0.0, h.y, 0.0)).r,
+        texture(clipLinear[i], c + vec3(0.0, 0.0, h.z)).r - texture(clipLinear[i], c - vec3(0.0, 0.0, h.z)).r);
+    return clipWorldGradientFromTexture[i] * (difference * clipGradientScale[i]);
 }
 
 // The normal of the clip surface a ray came through into a visible stretch starting at t,
 // after invisible samples up to tBefore: a depth object's crossing in between, else the voxel
-// object whose box holds t (its normal at t: scanned along for distance objects, which is
-// fresh only there; a sample past the box is a voxel or more behind the surface).
+// object whose box holds t (a sample past the box is a voxel or more behind the surface).
 vec3 enteredSurfaceNormal(ClipState state, float tBefore, float t, vec3 voxel)
 {
     if (state.lastT > tBefore) return state.lastNormal;
 #ifdef CLIP_ANY_VOXEL
     for (int i = 0; i < CLIP_COUNT; ++i)
         if (isVoxelObject(i) && t >= state.boxIn[i] && t < state.boxOut[i])
-            return clipTechnique[i] == CLIP_VOXEL_DISTANCE
-                       ? clipWorldGradientFromTexture[i] * state.scanNormal[i]
-                       : clipVolumeNormal(i, voxel);
+            return clipVolumeNormal(i, voxel);
 #endif
     return vec3(0.0);
 }
@@ -199,25 +194,22 @@ vec3 enteredSurfaceNormal(ClipState state, float tBefore, float t, vec3 voxel)
 // Whether object i holds the sample at t; for voxel objects also how far (ray parameter) the
 // sample is at least from its surface (sphere tracing, Hart 1996: distance volumes only, 0
 // for the others).
-bool insideObject(ClipState state, int i, float t, vec3 voxel, inout float safeT, inout vec3 normal)
+bool insideObject(ClipState state, int i, float t, vec3 voxel, inout float safeT)
 {
     if (!isVoxelObject(i)) return state.inside[i];
     if (!(t >= state.boxIn[i] && t < state.boxOut[i])) return false;
     const vec3 coordinate = (clipTextureFromVoxel[i] * vec4(voxel, 1.0)).xyz;
-    const vec4 texel = texture(clipVolumes[i], coordinate);
-    const float value = texel.r;
-    if (clipTechnique[i] == CLIP_VOXEL_DISTANCE) normal = texel.gba * 2.0 - 1.0;
+    const float value = texture(clipVolumes[i], coordinate).r;
     // Less one quantization level of the 8-bit field.
     safeT = min(safeT, max(abs(value - 0.5) - 1.0 / 255.0, 0.0) * clipSafeTPerValue[i]);
     return value > 0.5;
 }
 
-bool clipVisible(ClipState state, float t, vec3 voxel, inout float safeT,
-                 inout vec3 normals[CLIP_COUNT])
+bool clipVisible(ClipState state, float t, vec3 voxel, inout float safeT)
 {
-    bool region = insideObject(state, 0, t, voxel, safeT, normals[0]);
+    bool region = insideObject(state, 0, t, voxel, safeT);
     for (int i = 1; i < CLIP_COUNT; ++i) {
-        const bool inside = insideObject(state, i, t, voxel, safeT, normals[i]);
+        const bool inside = insideObject(state, i, t, voxel, safeT);
         if (clipOperation[i] == CLIP_UNION) region = region || inside;
         else if (clipOperation[i] == CLIP_INTERSECTION) region = region && inside;
         else region = region && !inside;
@@ -228,8 +220,7 @@ bool clipVisible(ClipState state, float t, vec3 voxel, inout float safeT,
 bool clipVisible(ClipState state, float t, vec3 voxel)
 {
     float safeT = NO_CROSSING;
-    vec3 normals[CLIP_COUNT] = state.scanNormal;
-    return clipVisible(state, t, voxel, safeT, normals);
+    return clipVisible(state, t, voxel, safeT);
 }
 
 // The visibility of sample k (at t), and past it where visibility can change next: the nearest
@@ -237,9 +228,7 @@ bool clipVisible(ClipState state, float t, vec3 voxel)
 // object's box holds t, half a step before the first later sample whose visibility differs,
 // found by looking up the clip volumes alone (much cheaper than marching sample by sample),
 // with sphere tracing on distance volumes. One call site of the lookups keeps the shader small.
-// Keeps the distance objects' normals at sample k in state.scanNormal (where a visible stretch
-// starts, they are the normals of the clip surface it starts behind).
-float nextClipChange(inout ClipState state, VoxelRay ray, int k, float t, float step, out bool visible)
+float nextClipChange(ClipState state, VoxelRay ray, int k, float t, float step, out bool visible)
 {
     float change = NO_CROSSING;
     bool inBox = false;
@@ -259,11 +248,9 @@ float nextClipChange(inout ClipState state, VoxelRay ray, int k, float t, float 
     for (int j = k;;) {
         const float tj = ray.tEnter + (float(j) + 0.5) * step;
         float safeT = NO_CROSSING;
-        vec3 normals[CLIP_COUNT] = state.scanNormal;
-        const bool v = clipVisible(state, tj, ray.originVoxel + tj * ray.directionVoxel, safeT, normals);
+        const bool v = clipVisible(state, tj, ray.originVoxel + tj * ray.directionVoxel, safeT);
         if (j == k) {
             visible = v;
-            state.scanNormal = normals;
         } else if (v != visible) {
             return tj - 0.5 * step;
         }

@@ -3,6 +3,7 @@
 #include "TestData.h"
 
 #include "volclip/gl/Context.h"
+#include "volclip/gl/Memory.h"
 #include "volclip/io/Phantom.h"
 #include "volclip/reference/ReferenceRenderer.h"
 #include "volclip/render/RayCaster.h"
@@ -10,6 +11,7 @@
 #include "volclip/segmentation/Shape.h"
 
 #include <glm/gtc/constants.hpp>
+#include <algorithm>
 #include <gtest/gtest.h>
 
 using namespace volclip;
@@ -437,4 +439,60 @@ TEST_F(ClipGLTest, ClipPlanesNarrowEveryRayAsTheReferenceDoes)
     ClipSet plane;
     plane.planes = {{{4.0, 0.0, 0.0}, {-1.0, 0.0, 0.0}}};
     VOLCLIP_EXPECT_IMAGES_CLOSE("plane-vs-box", gpu(plane), gpu(box), 30.0);
+}
+
+TEST(GpuMemoryGLTest, VolumeAndLabelsTakeTwoBytesPerVoxelAndAClipFieldOne)
+{
+    // The budget: volume 2 bytes per voxel, labels 2, a clip field 1, and nothing else
+    // that grows with the volume but the block grid. Measured by what the GL reports for every
+    // live texture and buffer (gl::allocatedBytes), and held against the ray caster's own
+    // account (RayCaster::gpuBytes, printed by the bench).
+    const auto context = gl::createHeadlessContext();
+    const io::Phantom phantom = io::makePhantom(160);
+    const double voxels = double(phantom.volume.grid.voxelCount());
+    RenderSettings settings;
+    settings.size = {64, 64};
+    const OrbitCamera camera = OrbitCamera::framing(phantom.volume.grid);
+    const std::size_t idle = gl::allocatedBytes();
+    RayCaster rayCaster(phantom.volume);
+    rayCaster.setTransferFunction(
+        transferFunctionPreset("mr-default", {phantom.volume.minValue, phantom.volume.maxValue}));
+    rayCaster.render(camera, settings);
+    const auto used = [&] { return double(gl::allocatedBytes() - idle); };
+    const double plain = used();
+    EXPECT_NEAR(plain / voxels, 2.0, 0.01);
+    EXPECT_NEAR(double(rayCaster.gpuBytes()), plain, 0.005 * plain);
+
+    TagSet tags;
+    tags.tags = std::make_shared<io::LabelMap>(phantom.labels);
+    const int maxLabel = *std::max_element(phantom.labels.labels.begin(), phantom.labels.labels.end());
+    tags.styles.resize(std::size_t(maxLabel));
+    rayCaster.setTagSet(tags);
+    rayCaster.render(camera, settings);
+    const double tagged = used();
+    // On top of the labels: a table per tag (and tag 0) of 1024 RGBA floats, whatever the volume.
+    const double tagTables = double(tags.styles.size() + 1) * 1024.0 * 16.0;
+    EXPECT_NEAR((tagged - plain - tagTables) / voxels, 2.0, 0.01);
+    EXPECT_NEAR(double(rayCaster.gpuBytes()), tagged, 0.005 * tagged);
+    rayCaster.setTagSet({});
+
+    // A clip field over the whole volume, at its resolution: the sphere fills a good part of it.
+    const segmentation::Shape sphere = segmentation::Shape::parse("sphere:0,0,0,60");
+    for (const bool distance : {false, true}) {
+        SCOPED_TRACE(distance ? "voxel-distance" : "voxel-binary");
+        ClipSet clips = single(distance ? ClipTechnique::VoxelDistance : ClipTechnique::VoxelBinary,
+                               ClipMode::Cut, nullptr, clipVolumeOf(sphere, phantom.volume.grid, 160, distance));
+        const double clipVoxels = double(clips.objects[0].volume->grid.voxelCount());
+        rayCaster.setClipSet(clips);
+        rayCaster.render(camera, settings);
+        const double clipped = used();
+        // The clip object's targets per pixel (64 x 64 here) are not proportional to the volume.
+        const double perPixel = 64.0 * 64.0 * 64.0;
+        EXPECT_LE(clipped - plain, clipVoxels + perPixel);
+        EXPECT_GT(clipped - plain, (distance ? 0.4 : 1.0) * clipVoxels); // the box, or all of it
+        EXPECT_NEAR(double(rayCaster.gpuBytes()), clipped, 0.005 * clipped);
+        std::cout << "[ memory   ] " << (distance ? "voxel-distance" : "voxel-binary") << ": "
+                  << (clipped - plain) / clipVoxels << " bytes per clip voxel, "
+                  << clipped / voxels << " bytes per volume voxel in all\n";
+    }
 }

@@ -62,25 +62,30 @@ void clipVolumeInsideBox(const ClipVolume& volume, glm::vec3& low, glm::vec3& hi
 /// or GL_LINEAR, with a zero border (outside the volume is outside the object).
 float clipVolumeAt(const ClipVolume& volume, const glm::vec3& coordinate, bool nearest);
 
-/// A clip volume's inside box (and a margin) with its clip-surface normals, for clip-surface
-/// shading and as the distance technique's texture: per voxel the value (r) and the gradient of
-/// the trilinear interpolant by central differences 1.5 voxels to each side (wide enough to
-/// smooth the steps of a binary volume), unit length in texture space, as g, b, a = 0.5 + 0.5 n
-/// (GL_RGBA8). Sampled trilinearly: one lookup where a ray enters a visible stretch, not six.
-struct ClipNormalField {
+/// The voxels of a clip volume's inside box and a margin of kClipBoxMargin voxels: the
+/// distance technique's texture (GL_R8, one byte per voxel), sampled trilinearly through
+/// coordinate * scale + offset from the clip volume's texture coordinates. The margin holds
+/// every texel clipVolumeGradient reads at a point of the box.
+struct ClipBoxField {
     glm::ivec3 first{0}; ///< the clip volume voxel of texel 0
     glm::ivec3 dims{0};
-    std::vector<glm::u8vec4> texels;
-    /// Texture coordinate of the field from the clip volume's: coordinate * scale + offset.
+    std::vector<std::uint8_t> values;
     glm::vec3 scale{1.0f};
     glm::vec3 offset{0.0f};
-    bool empty() const { return texels.empty(); }
+    bool empty() const { return values.empty(); }
 };
-ClipNormalField clipNormalField(const ClipVolume& volume);
+inline constexpr int kClipBoxMargin = 3;
+ClipBoxField clipBoxField(const ClipVolume& volume);
 
-/// The field's gradient (texture space of the clip volume) at a clip volume texture coordinate,
-/// as the GPU's GL_LINEAR lookup decodes it (outside the field: no normal, as a border of 0.5).
-glm::vec3 clipNormalAt(const ClipNormalField& field, const glm::vec3& clipCoordinate);
+/// Half the distance, in clip volume voxels, of the central differences of clipVolumeGradient:
+/// wide enough to smooth the steps of a binary volume.
+inline constexpr float kClipGradientReach = 1.5f;
+
+/// The clip surface normal (up to sign and length) at a clip volume texture coordinate: the
+/// gradient per texture coordinate of the trilinear interpolant, by central differences
+/// kClipGradientReach voxels to each side, up to a common factor. clip.glsl computes the same
+/// from six trilinear lookups, only where a ray enters a visible stretch.
+glm::vec3 clipVolumeGradient(const ClipVolume& volume, const glm::vec3& coordinate);
 
 /// One clip object: its geometry at identity transform (a closed mesh in world mm for the depth
 /// techniques and the exact reference, and/or a clip volume for the voxel techniques), the
