@@ -20,8 +20,10 @@ void checkOutputPath(const std::filesystem::path& path, const std::vector<std::s
     }
     if (!known) throw Error(flag + " " + path.string() + ": must end in " + list);
     const auto folder = path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
-    if (!std::filesystem::is_directory(folder))
+    if (!std::filesystem::exists(folder))
         throw Error(flag + " " + path.string() + ": folder " + folder.string() + " does not exist");
+    if (!std::filesystem::is_directory(folder))
+        throw Error(flag + " " + path.string() + ": " + folder.string() + " is not a folder");
 }
 
 void writeJsonFile(const std::filesystem::path& path, const nlohmann::json& json)

@@ -435,6 +435,7 @@ void applyPreset(const fs::path& file, SceneOptions& options)
     if (r.has("name")) r.string("name");
     if (r.has("description")) r.string("description");
     if (r.has("volume")) options.volumePath = r.file("volume");
+    if (r.has("volume_frame")) options.frame = r.integer("volume_frame", 0, 1 << 30);
     if (r.has("labels")) options.clip.labelsPath = r.file("labels");
     if (r.has("label_table")) options.tags.labelTable = r.file("label_table");
     if (r.has("transfer_function")) options.tf = readTransferFunction(r.object("transfer_function"));
@@ -487,6 +488,7 @@ json presetFromOptions(const SceneOptions& options, const fs::path& presetFile)
     json preset = {{"volclip_preset", kPresetVersion}};
     preset["name"] = presetFile.stem().string();
     if (!options.volumePath.empty()) preset["volume"] = pathForPreset(options.volumePath, presetFile);
+    if (options.frame) preset["volume_frame"] = *options.frame;
     if (!options.clip.labelsPath.empty())
         preset["labels"] = pathForPreset(options.clip.labelsPath, presetFile);
     if (!options.tags.labelTable.empty())

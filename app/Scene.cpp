@@ -4,8 +4,10 @@
 #include "volclip/io/Error.h"
 #include "volclip/io/Phantom.h"
 #include "volclip/render/RayCaster.h"
+#include "volclip/segmentation/Resample.h"
 
 #include <charconv>
+#include <cstdio>
 
 namespace volclip::app {
 
@@ -22,6 +24,10 @@ void addSceneOptions(CLI::App& command, SceneOptions& options)
         "besides it override its values");
     command.add_option("--volume", options.volumePath,
                        "MR volume (NIfTI, NRRD, MetaImage); default: the demo volume");
+    command.add_option("--frame", options.frame,
+                       "of a 4D volume (time series, diffusion), the frame to show, from 0 "
+                       "(default 0, with a warning)")
+        ->check(CLI::NonNegativeNumber);
     command
         .add_option_function<std::string>(
             "--tf",
@@ -127,6 +133,21 @@ render::Window defaultWindow(const io::Volume& volume)
     return window;
 }
 
+/// A label map that lies wholly outside the volume cannot clip, tag or fade any of it: most
+/// likely a map of another subject or space, so it is refused rather than ignored.
+void requireOverlap(const io::Grid& volume, const io::Grid& labels, const std::string& labelsPath)
+{
+    glm::dvec3 volumeLow, volumeHigh, labelsLow, labelsHigh;
+    volume.worldBox(volumeLow, volumeHigh);
+    labels.worldBox(labelsLow, labelsHigh);
+    if (glm::all(glm::lessThan(labelsLow, volumeHigh)) && glm::all(glm::lessThan(volumeLow, labelsHigh)))
+        return;
+    throw Error(labelsPath + ": the label map's grid (world box " + formatNumbers({labelsLow.x, labelsLow.y, labelsLow.z}) + " to " +
+                formatNumbers({labelsHigh.x, labelsHigh.y, labelsHigh.z}) + " mm) does not overlap the volume's (" +
+                formatNumbers({volumeLow.x, volumeLow.y, volumeLow.z}) + " to " + formatNumbers({volumeHigh.x, volumeHigh.y, volumeHigh.z}) +
+                " mm): is it of another subject or space?");
+}
+
 Scene loadScene(const SceneOptions& options)
 {
     Scene scene;
@@ -137,8 +158,24 @@ Scene loadScene(const SceneOptions& options)
         scene.volume = io::makePhantom().volume;
         scene.volumeName = "phantom";
     } else {
-        scene.volume = io::readVolume(path);
+        const io::RawImage raw = io::readImage(path, options.frame.value_or(0));
+        if (raw.frames > 1 && !options.frame)
+            std::fprintf(stderr,
+                         "volclip: warning: %s has %d frames (4D); showing frame 0 (--frame N "
+                         "picks another)\n",
+                         path.c_str(), raw.frames);
+        scene.volume = io::volumeFromRaw(raw, path.string());
         scene.volumeName = path.string();
+        const glm::ivec3 dims = scene.volume.grid.dims;
+        if (glm::any(glm::greaterThan(dims, glm::ivec3(kMaxVolumeSide)))) {
+            scene.volume = segmentation::downsampledToFit(scene.volume, kMaxVolumeSide);
+            const glm::ivec3 fit = scene.volume.grid.dims;
+            std::fprintf(stderr,
+                         "volclip: warning: %s has %dx%dx%d voxels, more than %d along an axis "
+                         "(the largest 3D texture every OpenGL 4.5 GPU holds); showing it "
+                         "downsampled to %dx%dx%d (blocks of voxels averaged)\n",
+                         path.c_str(), dims.x, dims.y, dims.z, kMaxVolumeSide, fit.x, fit.y, fit.z);
+        }
     }
     scene.window = defaultWindow(scene.volume);
     if (options.tf.window || options.tf.level) {
@@ -170,6 +207,7 @@ Scene loadScene(const SceneOptions& options)
     const std::string& labelsPath = options.clip.labelsPath;
     if (!labelsPath.empty()) {
         scene.labelMap = std::make_shared<const io::LabelMap>(io::readLabelMap(labelsPath));
+        requireOverlap(scene.volume.grid, scene.labelMap->grid, labelsPath);
         scene.labelTable = options.tags.labelTable.empty()
                                ? io::findLabelTableBeside(labelsPath)
                                : io::readLabelTable(options.tags.labelTable);

@@ -29,6 +29,7 @@ namespace volclip::app {
 struct SceneOptions {
     std::string presetPath; // the --preset file laid under the flags, if any
     std::string volumePath; // empty: the demo volume
+    std::optional<int> frame; // --frame: of a 4D volume, this frame (default 0, with a warning)
     /// --tf, --window, --level; a preset may give control points instead.
     TfChoice tf;
     std::string size = "512x512";
@@ -66,7 +67,13 @@ struct Scene {
     std::optional<io::LabelTable> labelTable;
 };
 
-/// Load the volume (or the demo volume) and resolve the flags. Throws Error on bad input.
+/// The most voxels along an axis of a volume the renderers take: GL_MAX_3D_TEXTURE_SIZE is at
+/// least this on every OpenGL 4.5 GPU (llvmpipe's is this; NVIDIA's 16384). A fixed limit, not
+/// this GPU's, so that a scene renders alike everywhere.
+inline constexpr int kMaxVolumeSide = 2048;
+
+/// Load the volume (or the demo volume) and resolve the flags; a volume longer than
+/// kMaxVolumeSide along an axis is downsampled to fit, with a warning. Throws Error on bad input.
 Scene loadScene(const SceneOptions& options);
 
 /// Give the ray caster the scene's transfer function, clip objects, tags and fade field.

@@ -269,7 +269,7 @@ fs::path pairedImageFile(const fs::path& headerPath)
 
 } // namespace
 
-RawImage readNifti(const fs::path& path)
+RawImage readNifti(const fs::path& path, int frame)
 {
     const Compression compression = hasGzipMagic(path) ? Compression::Deflate : Compression::None;
     FileInput input(path, 0, compression);
@@ -303,6 +303,9 @@ RawImage readNifti(const fs::path& path)
     const std::int64_t frames = rank >= 4 ? header.dim[4] : 1;
     if (frames < 1 || frames > std::numeric_limits<int>::max())
         fail(path, "invalid number of frames dim[4] = " + std::to_string(frames));
+    if (frame >= frames)
+        fail(path, "frame " + std::to_string(frame) + " asked for, the file has " + std::to_string(frames) +
+                       (frames == 1 ? " frame" : " frames (0 to " + std::to_string(frames - 1) + ")"));
 
     const auto type = scalarTypeOf(header.datatype);
     if (!type) {
@@ -314,6 +317,7 @@ RawImage readNifti(const fs::path& path)
     raw.format = header.version == 1 ? ImageFormat::Nifti1 : ImageFormat::Nifti2;
     raw.type = *type;
     raw.frames = int(frames);
+    raw.frame = frame;
     raw.grid.dims = glm::ivec3(int(dims[0]), int(dims[1]), int(dims[2]));
     if (std::isfinite(header.sclSlope) && header.sclSlope != 0.0) {
         raw.slope = header.sclSlope;
@@ -336,22 +340,24 @@ RawImage readNifti(const fs::path& path)
         voxOffset != std::floor(voxOffset))
         fail(path, "invalid vox_offset " + std::to_string(voxOffset));
     const std::uint64_t dataBytes = voxels * scalarTypeSize(raw.type);
+    // The frames one after another, each a whole 3D volume (a frame's voxels fit in memory, so
+    // this product does not overflow: frames < 2^31, dataBytes < 2^35).
+    const std::uint64_t frameOffset = std::uint64_t(frame) * dataBytes;
     if (header.singleFile) {
         if (voxOffset < double(sizeofHdr)) {
             fail(path, "invalid vox_offset " + std::to_string(voxOffset) + " (inside the header)");
         }
         input.skip(std::uint64_t(voxOffset) - std::uint64_t(sizeofHdr), "header extensions");
+        if (frameOffset > 0) input.skip(frameOffset, "frames before frame " + std::to_string(frame));
         raw.bytes = readVoxelBytes(input, dataBytes, path);
     } else {
         const fs::path imagePath = pairedImageFile(path);
         const Compression imageCompression =
             hasGzipMagic(imagePath) ? Compression::Deflate : Compression::None;
         // Inflated data cannot be seeked into: skip the offset by reading through it.
-        FileInput image(imagePath,
-                        imageCompression == Compression::None ? std::uint64_t(voxOffset) : 0,
-                        imageCompression);
-        if (imageCompression == Compression::Deflate)
-            image.skip(std::uint64_t(voxOffset), "offset");
+        const std::uint64_t start = std::uint64_t(voxOffset) + frameOffset;
+        FileInput image(imagePath, imageCompression == Compression::None ? start : 0, imageCompression);
+        if (imageCompression == Compression::Deflate) image.skip(start, "offset");
         raw.bytes = readVoxelBytes(image, dataBytes, imagePath);
     }
     if (swapped) swapBytes(raw.bytes, scalarTypeSize(raw.type));

@@ -72,15 +72,21 @@ double RawImage::storedValue(std::size_t index) const
     return 0.0;
 }
 
-RawImage readImage(const fs::path& path)
+RawImage readImage(const fs::path& path, int frame)
 {
     detail::requireRegularFile(path);
+    if (frame < 0) detail::fail(path, "frame " + std::to_string(frame) + " asked for (frames count from 0)");
     const std::string extension = detail::lowerExtension(path);
+    const auto singleFrame = [&](RawImage raw) {
+        // NRRD and MetaImage volumes here are 3D (their readers refuse more axes).
+        if (frame > 0) detail::fail(path, "frame " + std::to_string(frame) + " asked for, the file has 1 frame");
+        return raw;
+    };
     if (extension == ".nii" || extension == ".nii.gz" || extension == ".hdr" ||
         extension == ".hdr.gz")
-        return detail::readNifti(path);
-    if (extension == ".nrrd" || extension == ".nhdr") return detail::readNrrd(path);
-    if (extension == ".mha" || extension == ".mhd") return detail::readMetaImage(path);
+        return detail::readNifti(path, frame);
+    if (extension == ".nrrd" || extension == ".nhdr") return singleFrame(detail::readNrrd(path));
+    if (extension == ".mha" || extension == ".mhd") return singleFrame(detail::readMetaImage(path));
     detail::fail(path,
                  "unsupported file type " +
                      (extension.empty() ? std::string("(no extension)") : "'" + extension + "'") +

@@ -7,9 +7,13 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <new>
 #include <system_error>
+
+#include <sys/resource.h>
+#include <unistd.h>
 
 namespace fs = std::filesystem;
 
@@ -232,6 +236,21 @@ std::uint64_t checkedVoxelCount(const fs::path& path, const std::array<std::int6
     return count;
 }
 
+std::uint64_t memoryLimitBytes()
+{
+    std::uint64_t limit = std::numeric_limits<std::uint64_t>::max();
+    const long pages = sysconf(_SC_PHYS_PAGES);
+    const long pageSize = sysconf(_SC_PAGE_SIZE);
+    if (pages > 0 && pageSize > 0) limit = std::uint64_t(pages) * std::uint64_t(pageSize);
+    // ulimit -d / -v (batch jobs, clusters).
+    for (int resource : {RLIMIT_DATA, RLIMIT_AS}) {
+        rlimit bound{};
+        if (getrlimit(resource, &bound) == 0 && bound.rlim_cur != RLIM_INFINITY)
+            limit = std::min<std::uint64_t>(limit, bound.rlim_cur);
+    }
+    return limit;
+}
+
 std::vector<std::uint8_t> readVoxelBytes(FileInput& input, std::uint64_t bytes,
                                          const fs::path& path)
 {
@@ -243,6 +262,16 @@ std::vector<std::uint8_t> readVoxelBytes(FileInput& input, std::uint64_t bytes,
     if (bytes > available) {
         fail(path, "truncated: expected " + std::to_string(bytes) + " bytes of voxel data, got " +
                        std::to_string(available));
+    }
+    // Linux hands out more memory than it has and kills the process later: ask first.
+    const std::uint64_t limit = memoryLimitBytes();
+    if (bytes > limit) {
+        const double gib = 1024.0 * 1024.0 * 1024.0;
+        char text[160];
+        std::snprintf(text, sizeof text,
+                      "the voxel data needs %.1f GiB, more than the %.1f GiB of memory this process may use",
+                      double(bytes) / gib, double(limit) / gib);
+        fail(path, text);
     }
     std::vector<std::uint8_t> data;
     try {

@@ -87,9 +87,9 @@ Volume volumeFromRaw(const RawImage& raw, const std::string& nameForErrors)
     return volume;
 }
 
-Volume readVolume(const std::filesystem::path& path)
+Volume readVolume(const std::filesystem::path& path, int frame)
 {
-    return volumeFromRaw(readImage(path), path.string());
+    return volumeFromRaw(readImage(path, frame), path.string());
 }
 
 } // namespace volclip::io

@@ -30,6 +30,12 @@ RayCaster::RayCaster(const io::Volume& volume)
       blocks_(BlockGrid::build(volume))
 {
     const glm::ivec3 dims = volume.grid.dims;
+    GLint maxSide = 0;
+    glGetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &maxSide);
+    if (glm::any(glm::greaterThan(dims, glm::ivec3(maxSide))))
+        throw Error("the volume's " + std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" +
+                    std::to_string(dims.z) + " voxels do not fit this GPU's largest 3D texture (" +
+                    std::to_string(maxSide) + " per axis); downsample it first");
     volumeTexture_ = gl::createTexture3D(dims, GL_R16, GL_RED, GL_UNSIGNED_SHORT,
                                          volume.stored.data(), {GL_LINEAR, GL_CLAMP_TO_EDGE});
     gl::throwOnGlError("uploading the volume texture");

@@ -1,5 +1,6 @@
 #include "volclip/segmentation/Resample.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace volclip::segmentation {
@@ -39,6 +40,40 @@ io::LabelMap resampleNearest(const io::LabelMap& labels, const io::Grid& target)
                 row[i] = labels.labels[labels.grid.index(nearest.x, nearest.y, nearest.z)];
             }
         }
+    return out;
+}
+
+io::Volume downsampledToFit(const io::Volume& volume, int maxSide)
+{
+    const glm::ivec3 dims = volume.grid.dims;
+    glm::ivec3 factor(1);
+    for (int axis = 0; axis < 3; ++axis)
+        factor[axis] = (dims[axis] + maxSide - 1) / maxSide;
+    if (factor == glm::ivec3(1)) return volume;
+    io::Volume out = volume;
+    out.grid.dims = (dims + factor - 1) / factor;
+    // New voxel v is the block of old voxels f v .. f v + f - 1, centred at f v + (f - 1) / 2.
+    glm::dmat4 oldFromNew(1.0);
+    for (int axis = 0; axis < 3; ++axis) {
+        oldFromNew[axis][axis] = factor[axis];
+        oldFromNew[3][axis] = 0.5 * (factor[axis] - 1);
+    }
+    out.grid.worldFromVoxel = volume.grid.worldFromVoxel * oldFromNew;
+    out.stored.assign(out.grid.voxelCount(), 0);
+    const glm::ivec3 last = dims - 1;
+    const double count = double(factor.x) * factor.y * factor.z;
+    for (int z = 0; z < out.grid.dims.z; ++z)
+        for (int y = 0; y < out.grid.dims.y; ++y)
+            for (int x = 0; x < out.grid.dims.x; ++x) {
+                double sum = 0.0;
+                for (int k = 0; k < factor.z; ++k)
+                    for (int j = 0; j < factor.y; ++j)
+                        for (int i = 0; i < factor.x; ++i) {
+                            const glm::ivec3 v = glm::min(glm::ivec3(x, y, z) * factor + glm::ivec3(i, j, k), last);
+                            sum += volume.stored[volume.grid.index(v.x, v.y, v.z)];
+                        }
+                out.stored[out.grid.index(x, y, z)] = std::uint16_t(std::lround(sum / count));
+            }
     return out;
 }
 

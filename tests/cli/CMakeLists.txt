@@ -14,3 +14,8 @@ if(X11_XTest_FOUND)
     add_dependencies(CliTest volclip-xinput)
     target_compile_definitions(CliTest PRIVATE VOLCLIP_XINPUT="$<TARGET_FILE:volclip-xinput>")
 endif()
+
+# Issue 8's catalogue of bad input, through the binary.
+volclip_add_test(BadInputCatalogueTest BadInputCatalogueTest.cpp)
+add_dependencies(BadInputCatalogueTest volclip)
+target_compile_definitions(BadInputCatalogueTest PRIVATE VOLCLIP_BINARY="$<TARGET_FILE:volclip>")

@@ -10,6 +10,7 @@
 #include "volclip/io/Phantom.h"
 #include "volclip/render/RayCaster.h"
 
+#include <epoxy/gl.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -283,18 +284,27 @@ TEST_F(ViewerSessionGLTest, ABadClipObjectIsRefusedAndAFailedBuildRollsTheOption
                                 renderedFromOptions(session->currentOptions()), 45.0);
 }
 
-TEST_F(ViewerSessionGLTest, AVolumeTheGpuRefusesLeavesTheSceneWorking)
+TEST_F(ViewerSessionGLTest, APresetTheGpuRefusesLeavesTheSceneWorking)
 {
     auto session = open();
     const io::Image before = session->render3D(size_, false);
-    io::Grid tooLong;
-    tooLong.dims = {30000, 2, 2}; // past GL_MAX_3D_TEXTURE_SIZE (llvmpipe 2048, GPUs 16384)
-    io::writeNifti(rawOf(tooLong, std::vector<std::uint16_t>(tooLong.voxelCount(), 100)), dir_ / "long.nii.gz");
-    std::ofstream(dir_ / "long.json") << R"({"volclip_preset": 1, "volume": "long.nii.gz"})";
-    session->loadPreset((dir_ / "long.json").string());
+    // More tags than the GPU's array textures have layers: the scene builds on the worker, and
+    // the GPU refuses it at upload. (A volume too long for a 3D texture no longer does: it is
+    // downsampled when loaded.)
+    GLint maxLayers = 0;
+    glGetIntegerv(GL_MAX_ARRAY_TEXTURE_LAYERS, &maxLayers);
+    ASSERT_LT(maxLayers, 65000);
+    const io::Phantom phantom = io::makePhantom(64);
+    std::vector<std::uint16_t> many(phantom.labels.labels.size());
+    for (std::size_t i = 0; i < many.size(); ++i) many[i] = std::uint16_t(1 + i % std::size_t(maxLayers + 10));
+    io::writeNifti(rawOf(phantom.labels.grid, many), dir_ / "many.nii.gz");
+    std::ofstream(dir_ / "many.json") << R"({"volclip_preset": 1, "volume": "phantom.nii.gz", )"
+                                      << R"("labels": "many.nii.gz", "tags": {}})";
+    session->loadPreset((dir_ / "many.json").string());
     session->waitIdle();
-    EXPECT_FALSE(session->lastError().empty());
-    EXPECT_EQ(session->options().volumePath, options_.volumePath);
+    EXPECT_NE(session->lastError().find("more than this GPU can hold"), std::string::npos)
+        << session->lastError();
+    EXPECT_EQ(session->options().clip.labelsPath, options_.clip.labelsPath);
     EXPECT_EQ(test::compareImages(session->render3D(size_, false), before, 0).maxChannelDelta, 0);
 }
 

@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
+
 #include <limits>
 
 namespace volclip::test {
@@ -107,6 +109,39 @@ TEST(BadInputTest, AbsurdDimensionsAreRefusedBeforeAllocating)
     writeText(nrrd, "NRRD0004\ntype: double\ndimension: 3\nsizes: 4000000000 4000000000 "
                     "4000000000\nencoding: raw\n\n");
     expectError([&] { io::readImage(nrrd); }, nrrd.string(), "too large");
+}
+
+TEST(BadInputTest, DataLargerThanTheMemoryAllowedIsRefusedBeforeAllocating)
+{
+#if defined(__SANITIZE_ADDRESS__)
+    GTEST_SKIP() << "AddressSanitizer's own allocations do not run under a lowered RLIMIT_DATA";
+#else
+    // A file as large as its header says, with more voxel data than the process may have:
+    // sparse, so it takes no disk. Allocating would succeed (Linux overcommits) and the process
+    // be killed while reading; it must be refused first. The memory the process may have is
+    // lowered to 1 GiB (ulimit -d) for the read; the machine's physical memory counts alike.
+    const auto dir = scratchDir("BadMemory");
+    const auto path = dir / "vast.nii";
+    writeBytes(path, nifti1Header(1024, 1024, 256, 64, false).bytes()); // float64: 2 GiB
+    std::filesystem::resize_file(path, 352 + 1024ull * 1024ull * 256ull * 8ull);
+    rlimit before{};
+    ASSERT_EQ(getrlimit(RLIMIT_DATA, &before), 0);
+    rlimit lowered = before;
+    lowered.rlim_cur = std::min<rlim_t>(before.rlim_max, rlim_t(1) << 30);
+    ASSERT_EQ(setrlimit(RLIMIT_DATA, &lowered), 0);
+    std::string message;
+    try {
+        io::readImage(path);
+    } catch (const volclip::Error& e) {
+        message = e.what();
+    }
+    setrlimit(RLIMIT_DATA, &before);
+    std::filesystem::remove(path);
+    EXPECT_NE(message.find(path.string()), std::string::npos) << message;
+    EXPECT_NE(message.find("needs 2.0 GiB, more than the 1.0 GiB of memory this process may use"),
+              std::string::npos)
+        << message;
+#endif
 }
 
 TEST(BadInputTest, UnsupportedDatatypeIsNamed)

@@ -196,6 +196,41 @@ TEST(NiftiTest, Nifti2BothByteOrdersFirstFrame)
     }
 }
 
+TEST(NiftiTest, AFrameOfA4DFileIsReadAsAskedAndAMissingFrameIsNamed)
+{
+    const auto dir = scratchDir("NiftiFrames");
+    // Three frames of 2 x 2 x 1, frame f holding 100 f + voxel; plain, gzipped, and .hdr/.img.
+    HeaderWriter h = nifti1Header(2, 2, 1, 512, false);
+    h.put<std::int16_t>(40, 4).put<std::int16_t>(48, 3);
+    std::vector<std::uint16_t> values;
+    for (std::uint16_t f = 0; f < 3; ++f)
+        for (std::uint16_t v = 0; v < 4; ++v) values.push_back(std::uint16_t(100 * f + v));
+    const Bytes file = concat(h.bytes(), bytesOf(values));
+    writeBytes(dir / "series.nii", file);
+    writeBytes(dir / "series.nii.gz", deflateBytes(file, true));
+    HeaderWriter pair = nifti1Header(2, 2, 1, 512, false);
+    pair.put<std::int16_t>(40, 4).put<std::int16_t>(48, 3).put<float>(108, 0.0f).text(344, std::string("ni1\0", 4));
+    Bytes header = pair.bytes();
+    header.resize(348);
+    writeBytes(dir / "pair.hdr", header);
+    writeBytes(dir / "pair.img", bytesOf(values));
+    for (const char* name : {"series.nii", "series.nii.gz", "pair.hdr"}) {
+        SCOPED_TRACE(name);
+        for (int frame = 0; frame < 3; ++frame) {
+            const RawImage raw = io::readImage(dir / name, frame);
+            EXPECT_EQ(raw.frames, 3);
+            EXPECT_EQ(raw.frame, frame);
+            ASSERT_EQ(raw.bytes.size(), 8u);
+            EXPECT_EQ(raw.storedValue(0), 100.0 * frame);
+            EXPECT_EQ(raw.storedValue(3), 100.0 * frame + 3);
+        }
+        expectError([&] { io::readImage(dir / name, 3); }, name, "frame 3 asked for, the file has 3 frames (0 to 2)");
+    }
+    // A frame that the header promises but the file lacks: truncated, not garbage.
+    writeBytes(dir / "short.nii", concat(h.bytes(), bytesOf(std::vector<std::uint16_t>(values.begin(), values.begin() + 6))));
+    expectError([&] { io::readImage(dir / "short.nii", 2); }, "short.nii", "truncated");
+}
+
 TEST(NiftiTest, HeaderAndImagePair)
 {
     const auto dir = scratchDir("NiftiPair");

@@ -93,3 +93,37 @@ TEST(ResampleTest, SameGridIsReturnedAsIs)
     labels.labels = {1, 2, 3, 4, 5, 6, 7, 8};
     EXPECT_EQ(resampleNearest(labels, labels.grid).labels, labels.labels);
 }
+
+TEST(ResampleTest, DownsampledToFitAveragesBlocksAndKeepsTheWorldBox)
+{
+    io::Volume volume;
+    volume.grid.dims = {10, 3, 2};
+    volume.grid.worldFromVoxel = glm::translate(glm::dmat4(1.0), glm::dvec3(5.0, -2.0, 1.0)) *
+                                 glm::scale(glm::dmat4(1.0), glm::dvec3(0.5, 2.0, 1.0));
+    volume.scale = 2.0;
+    volume.offset = -7.0;
+    volume.stored.resize(volume.grid.voxelCount());
+    for (int z = 0; z < 2; ++z)
+        for (int y = 0; y < 3; ++y)
+            for (int x = 0; x < 10; ++x) volume.stored[volume.grid.index(x, y, z)] = std::uint16_t(10 * x + 1000 * z + y);
+    // Nothing to do when every axis fits.
+    EXPECT_EQ(segmentation::downsampledToFit(volume, 10).stored, volume.stored);
+    // x in blocks of 3 (the last one, voxel 9 alone, repeats it); y and z fit and are kept.
+    const io::Volume out = segmentation::downsampledToFit(volume, 4);
+    ASSERT_EQ(out.grid.dims, glm::ivec3(4, 3, 2));
+    EXPECT_EQ(out.scale, volume.scale);
+    EXPECT_EQ(out.offset, volume.offset);
+    // Voxel value 10 x + 1000 z + y: a block's mean is 10 (mean x) + 1000 z + y.
+    EXPECT_EQ(out.stored[out.grid.index(0, 0, 0)], 10);
+    EXPECT_EQ(out.stored[out.grid.index(1, 1, 1)], 1041);
+    EXPECT_EQ(out.stored[out.grid.index(3, 2, 0)], 92); // x 9 only
+    // Along y and z too: blocks of 2 (3 voxels -> 2, the last repeating y = 2).
+    const io::Volume small = segmentation::downsampledToFit(volume, 2);
+    ASSERT_EQ(small.grid.dims, glm::ivec3(2, 2, 2));
+    EXPECT_EQ(small.stored[small.grid.index(0, 0, 0)], 21);   // 10 * 2 + 0.5, rounded
+    EXPECT_EQ(small.stored[small.grid.index(1, 1, 1)], 1072); // 10 * 7 + 1000 + 2
+    // New voxel (i, j, k) is centred on its block: old voxel (3 i + 1, j, k).
+    const glm::dvec4 centre = out.grid.worldFromVoxel * glm::dvec4(1.0, 1.0, 1.0, 1.0);
+    const glm::dvec4 expected = volume.grid.worldFromVoxel * glm::dvec4(4.0, 1.0, 1.0, 1.0);
+    for (int axis = 0; axis < 3; ++axis) EXPECT_NEAR(centre[axis], expected[axis], 1e-12);
+}

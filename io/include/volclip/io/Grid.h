@@ -34,6 +34,19 @@ struct Grid {
     {
         return glm::dvec3(worldFromVoxel * glm::dvec4(0.5 * (glm::dvec3(dims) - 1.0), 1.0));
     }
+    /// The world box (low, high corners, mm) around the voxels' cubes.
+    void worldBox(glm::dvec3& low, glm::dvec3& high) const
+    {
+        low = glm::dvec3(1e300);
+        high = glm::dvec3(-1e300);
+        for (int corner = 0; corner < 8; ++corner) {
+            const glm::dvec3 voxel((corner & 1) ? dims.x - 0.5 : -0.5, (corner & 2) ? dims.y - 0.5 : -0.5,
+                                   (corner & 4) ? dims.z - 0.5 : -0.5);
+            const glm::dvec3 world(worldFromVoxel * glm::dvec4(voxel, 1.0));
+            low = glm::min(low, world);
+            high = glm::max(high, world);
+        }
+    }
 };
 
 } // namespace volclip::io

@@ -29,8 +29,10 @@ struct RawImage {
     /// Intensity in scanner units = slope * stored + intercept (1, 0 when the file has none).
     double slope = 1.0;
     double intercept = 0.0;
-    /// Frames in the file along the 4th dimension; only the first is loaded.
+    /// Frames in the file along the 4th dimension (a time series, diffusion directions); one of
+    /// them is loaded, `frame`.
     int frames = 1;
+    int frame = 0;
     /// Which transform gave worldFromVoxel: "sform", "qform", "pixdim", "space directions", ...
     std::string geometrySource;
 
@@ -41,8 +43,9 @@ struct RawImage {
 };
 
 /// Read any supported image (NIfTI-1/2 .nii/.nii.gz/.hdr, NRRD .nrrd/.nhdr, MetaImage .mha/.mhd),
-/// chosen by extension and checked by magic. Throws volclip::Error naming the file on bad input.
+/// chosen by extension and checked by magic; of a 4D file, frame `frame` (0: the first). Throws
+/// volclip::Error naming the file on bad input, a frame the file does not have included.
 /// Never modifies the file.
-RawImage readImage(const std::filesystem::path& path);
+RawImage readImage(const std::filesystem::path& path, int frame = 0);
 
 } // namespace volclip::io

@@ -33,6 +33,6 @@ struct Volume {
 Volume volumeFromRaw(const RawImage& raw, const std::string& nameForErrors);
 
 /// readImage + volumeFromRaw.
-Volume readVolume(const std::filesystem::path& path);
+Volume readVolume(const std::filesystem::path& path, int frame = 0);
 
 } // namespace volclip::io

@@ -1,0 +1,258 @@
+// Issue 8's catalogue of bad input, each case through the real binary: a clear message naming
+// the file and the problem, exit code 2, no crash, and nothing written. Cases the program can
+// still show (a 4D file, a volume too long for a 3D texture) render with a warning instead.
+
+#include "TestData.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <set>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+#include <vector>
+
+namespace fs = std::filesystem;
+namespace test = volclip::test;
+
+namespace {
+
+struct CliRun {
+    int exitCode = -1;
+    std::string err;
+};
+
+/// volclip with `arguments` in `folder`, without a display; `prefix` goes before it (env ...).
+CliRun runVolclip(const fs::path& folder, const std::string& arguments, const std::string& prefix = "")
+{
+    const std::string command = "cd '" + folder.string() + "' && env -u DISPLAY -u WAYLAND_DISPLAY " +
+                                prefix + " '" VOLCLIP_BINARY "' " + arguments + " >/dev/null 2>stderr.txt";
+    const int status = std::system(command.c_str());
+    std::ifstream in(folder / "stderr.txt");
+    std::stringstream text;
+    text << in.rdbuf();
+    fs::remove(folder / "stderr.txt");
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text.str()};
+}
+
+std::set<std::string> filesIn(const fs::path& folder)
+{
+    std::set<std::string> names;
+    for (const auto& entry : fs::directory_iterator(folder)) names.insert(entry.path().filename().string());
+    return names;
+}
+
+void put16(std::vector<char>& h, std::size_t at, std::int16_t v) { std::memcpy(&h[at], &v, 2); }
+void putFloat(std::vector<char>& h, std::size_t at, float v) { std::memcpy(&h[at], &v, 4); }
+
+/// A single-file NIfTI-1 (little endian, pixdim geometry) of `dims` (up to 4) voxels of
+/// `datatype`, then `data` (which may be shorter or longer than the header says).
+void writeNifti(const fs::path& path, std::vector<int> dims, std::int16_t datatype, std::int16_t bitpix,
+                const std::vector<char>& data, std::vector<float> spacing = {1, 1, 1})
+{
+    std::vector<char> h(352, 0);
+    const std::int32_t size = 348;
+    std::memcpy(&h[0], &size, 4);
+    put16(h, 40, std::int16_t(dims.size()));
+    for (std::size_t i = 0; i < 7; ++i) put16(h, 42 + 2 * i, std::int16_t(i < dims.size() ? dims[i] : 1));
+    put16(h, 70, datatype);
+    put16(h, 72, bitpix);
+    putFloat(h, 76, 1.0f);
+    for (std::size_t i = 0; i < 3; ++i) putFloat(h, 80 + 4 * i, spacing[i]);
+    putFloat(h, 108, 352.0f);
+    putFloat(h, 112, 1.0f);
+    std::memcpy(&h[344], "n+1\0", 4);
+    std::ofstream out(path, std::ios::binary);
+    out.write(h.data(), long(h.size()));
+    out.write(data.data(), long(data.size()));
+}
+
+template <typename T>
+std::vector<char> bytesOf(const std::vector<T>& values)
+{
+    std::vector<char> bytes(values.size() * sizeof(T));
+    std::memcpy(bytes.data(), values.data(), bytes.size());
+    return bytes;
+}
+
+/// A 16^3 int16 head-like blob: 0 outside a ball, 800 inside.
+std::vector<char> ball(int n = 16, int frames = 1)
+{
+    std::vector<std::int16_t> values;
+    for (int f = 0; f < frames; ++f)
+        for (int z = 0; z < n; ++z)
+            for (int y = 0; y < n; ++y)
+                for (int x = 0; x < n; ++x) {
+                    const double r = std::hypot(x - n / 2.0, y - n / 2.0, z - n / 2.0);
+                    values.push_back(std::int16_t(r < n / 3.0 ? 800 + 50 * f : 0));
+                }
+    return bytesOf(values);
+}
+
+class BadInputCatalogueTest : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        dir_ = test::scratchDir(::testing::UnitTest::GetInstance()->current_test_info()->name());
+        writeNifti(dir_ / "head.nii", {16, 16, 16}, 4, 16, ball());
+    }
+
+    /// Exit code 2, one line on stderr naming `file` and `problem`, and no file added to the
+    /// folder (no output, no temporary left behind); inputs unchanged.
+    void expectRefused(const std::string& arguments, const std::string& file, const std::string& problem,
+                       const std::string& prefix = "")
+    {
+        SCOPED_TRACE(arguments);
+        const std::set<std::string> before = filesIn(dir_);
+        const CliRun run = runVolclip(dir_, arguments, prefix);
+        EXPECT_EQ(run.exitCode, 2) << run.err;
+        EXPECT_NE(run.err.find(file), std::string::npos) << run.err;
+        EXPECT_NE(run.err.find(problem), std::string::npos) << run.err;
+        EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
+        EXPECT_EQ(filesIn(dir_), before);
+    }
+
+    /// Exit code 0, a warning naming `file` and `problem`, and the picture written.
+    void expectShownWithWarning(const std::string& arguments, const std::string& file,
+                                const std::string& problem)
+    {
+        SCOPED_TRACE(arguments);
+        fs::remove(dir_ / "out.png");
+        const CliRun run = runVolclip(dir_, arguments + " --output out.png");
+        EXPECT_EQ(run.exitCode, 0) << run.err;
+        EXPECT_NE(run.err.find("warning: " + file), std::string::npos) << run.err;
+        EXPECT_NE(run.err.find(problem), std::string::npos) << run.err;
+        EXPECT_TRUE(fs::exists(dir_ / "out.png"));
+        fs::remove(dir_ / "out.png");
+    }
+
+    fs::path dir_;
+};
+
+} // namespace
+
+TEST_F(BadInputCatalogueTest, TruncatedGzippedVolume)
+{
+    writeNifti(dir_ / "full.nii", {16, 16, 16}, 4, 16, ball());
+    ASSERT_EQ(std::system(("gzip -f '" + (dir_ / "full.nii").string() + "'").c_str()), 0);
+    std::ifstream in(dir_ / "full.nii.gz", std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    std::ofstream(dir_ / "cut.nii.gz", std::ios::binary).write(bytes.data(), long(bytes.size() / 2));
+    expectRefused("render --volume cut.nii.gz --output out.png", "cut.nii.gz", "truncated");
+}
+
+TEST_F(BadInputCatalogueTest, DimensionsNeedingMoreMemoryThanThereIs)
+{
+    // 32767^3 int16 voxels (70 TB): refused from the header, before anything is allocated.
+    writeNifti(dir_ / "vast.nii", {32767, 32767, 32767}, 4, 16, {});
+    expectRefused("render --volume vast.nii --output out.png", "vast.nii", "too large");
+    // Under the voxel cap, but 8 GiB of float64 with the process allowed 1 GiB (ulimit -d):
+    // a sparse file, so the size is real and the check is the memory one.
+    writeNifti(dir_ / "big.nii", {1024, 1024, 1024}, 64, 64, {});
+    fs::resize_file(dir_ / "big.nii", 352 + 1024ull * 1024ull * 1024ull * 8ull);
+    expectRefused("render --volume big.nii --output out.png", "big.nii", "more than the 1.0 GiB of memory",
+                  "sh -c 'ulimit -d 1048576 && exec \"$0\" \"$@\"'");
+    fs::remove(dir_ / "big.nii");
+}
+
+TEST_F(BadInputCatalogueTest, NanAndInfIntensities)
+{
+    for (const float bad : {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
+        std::vector<float> values(16 * 16 * 16, 100.0f);
+        values[1234] = bad;
+        writeNifti(dir_ / "float.nii", {16, 16, 16}, 16, 32, bytesOf(values));
+        expectRefused("render --volume float.nii --output out.png", "float.nii", "NaN or Inf");
+    }
+}
+
+TEST_F(BadInputCatalogueTest, ZeroOrNegativeSpacing)
+{
+    for (const float spacing : {0.0f, -1.0f}) {
+        writeNifti(dir_ / "flat.nii", {16, 16, 16}, 4, 16, ball(), {1.0f, spacing, 1.0f});
+        expectRefused("render --volume flat.nii --output out.png", "flat.nii", "each must be positive");
+    }
+}
+
+TEST_F(BadInputCatalogueTest, FourDimensionalVolumes)
+{
+    writeNifti(dir_ / "series.nii", {16, 16, 16, 3}, 4, 16, ball(16, 3));
+    expectShownWithWarning("render --volume series.nii", "series.nii", "has 3 frames (4D); showing frame 0");
+    // A frame asked for: no warning; one the file lacks: refused.
+    const CliRun run = runVolclip(dir_, "render --volume series.nii --frame 2 --output out.png");
+    EXPECT_EQ(run.exitCode, 0) << run.err;
+    EXPECT_EQ(run.err, "");
+    fs::remove(dir_ / "out.png");
+    expectRefused("render --volume series.nii --frame 3 --output out.png", "series.nii",
+                  "frame 3 asked for, the file has 3 frames (0 to 2)");
+}
+
+TEST_F(BadInputCatalogueTest, LabelMapOutsideTheVolume)
+{
+    // The label map's sform puts it a metre away from the volume.
+    writeNifti(dir_ / "far.nii", {16, 16, 16}, 4, 16, ball());
+    {
+        std::fstream file(dir_ / "far.nii", std::ios::in | std::ios::out | std::ios::binary);
+        std::vector<char> h(352);
+        file.read(h.data(), 352);
+        put16(h, 254, 1); // sform_code
+        const float rows[12] = {1, 0, 0, 1000, 0, 1, 0, 1000, 0, 0, 1, 1000};
+        std::memcpy(&h[280], rows, sizeof rows);
+        file.seekp(0);
+        file.write(h.data(), 352);
+    }
+    expectRefused("render --volume head.nii --labels far.nii --clip-labels 1 --output out.png", "far.nii",
+                  "does not overlap the volume's");
+}
+
+TEST_F(BadInputCatalogueTest, LabelTableWithDuplicateIds)
+{
+    writeNifti(dir_ / "labels.nii", {16, 16, 16}, 4, 16, ball());
+    std::ofstream(dir_ / "table.txt") << "1 Left\n2 Right\n1 Again\n";
+    expectRefused("render --volume head.nii --labels labels.nii --label-table table.txt --tags on --output out.png",
+                  "table.txt", "label 1 is listed twice");
+}
+
+TEST_F(BadInputCatalogueTest, MeshWithHolesAndEmptyMesh)
+{
+    std::ofstream(dir_ / "open.obj") << "v 0 0 0\nv 10 0 0\nv 0 10 0\nv 0 0 10\nf 1 3 2\nf 1 2 4\nf 1 4 3\n";
+    expectRefused("render --volume head.nii --clip-mesh open.obj --output out.png", "open.obj", "not closed");
+    std::ofstream(dir_ / "empty.obj") << "";
+    expectRefused("render --volume head.nii --clip-mesh empty.obj --output out.png", "empty.obj", "no triangles");
+}
+
+TEST_F(BadInputCatalogueTest, PresetPointingToMissingFiles)
+{
+    std::ofstream(dir_ / "scene.json") << R"({"volclip_preset": 1, "volume": "gone.nii.gz"})";
+    expectRefused("render --preset scene.json --output out.png", "gone.nii.gz", "volume: gone.nii.gz not found");
+    std::ofstream(dir_ / "scene.json") << R"({"volclip_preset": 1, "volume": "head.nii", "labels": "gone.nii"})";
+    expectRefused("render --preset scene.json --output out.png", "gone.nii", "labels: gone.nii not found");
+}
+
+TEST_F(BadInputCatalogueTest, OutputPathsThatCannotBeWritten)
+{
+    expectRefused("render --volume head.nii --output missing/out.png", "missing", "does not exist");
+    std::ofstream(dir_ / "plain.txt") << "a file, not a folder\n";
+    expectRefused("render --volume head.nii --output plain.txt/out.png", "plain.txt", "not a folder");
+    expectRefused("render --volume head.nii --output /proc/out.png", "/proc/out.png", "cannot write");
+}
+
+TEST_F(BadInputCatalogueTest, VolumeLongerThanA3DTexture)
+{
+    // 3000 voxels along x: past GL_MAX_3D_TEXTURE_SIZE of llvmpipe (and of the GL 4.5 minimum).
+    std::vector<std::int16_t> values(3000 * 8 * 8);
+    for (std::size_t i = 0; i < values.size(); ++i) values[i] = std::int16_t(100 + i % 3000 / 10);
+    writeNifti(dir_ / "long.nii", {3000, 8, 8}, 4, 16, bytesOf(values));
+    expectShownWithWarning("render --volume long.nii --zoom 8", "long.nii", "downsampled to 1500x8x8");
+}
+
+TEST_F(BadInputCatalogueTest, NoOpenGlContext)
+{
+    // No EGL vendor library (as on a machine without Mesa's EGL): the message says what to install.
+    expectRefused("render --volume head.nii --output out.png", "OpenGL", "apt-get install",
+                  "__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent.json");
+}
