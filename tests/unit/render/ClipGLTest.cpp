@@ -11,7 +11,11 @@
 #include "volclip/segmentation/Shape.h"
 
 #include <glm/gtc/constants.hpp>
+#include <glm/gtc/matrix_transform.hpp>
 #include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <unistd.h>
 #include <gtest/gtest.h>
 
 using namespace volclip;
@@ -495,4 +499,68 @@ TEST(GpuMemoryGLTest, VolumeAndLabelsTakeTwoBytesPerVoxelAndAClipFieldOne)
                   << (clipped - plain) / clipVoxels << " bytes per clip voxel, "
                   << clipped / voxels << " bytes per volume voxel in all\n";
     }
+}
+
+namespace {
+
+/// Resident host memory of this process, bytes (/proc/self/statm).
+std::size_t residentBytes()
+{
+    std::ifstream statm("/proc/self/statm");
+    std::size_t pages = 0, resident = 0;
+    statm >> pages >> resident;
+    return resident * std::size_t(sysconf(_SC_PAGE_SIZE));
+}
+
+} // namespace
+
+TEST(GpuMemoryGLTest, AThousandFramesWithAMovingClipObjectHoldMemorySteady)
+{
+    // A long session: the clip objects move every frame (a depth-peel mesh and a distance
+    // volume), and are built anew every 100 frames, as the viewer does on a technique switch.
+    const auto context = gl::createHeadlessContext();
+    const io::Phantom phantom = io::makePhantom(64);
+    RayCaster rayCaster(phantom.volume);
+    rayCaster.setTransferFunction(
+        transferFunctionPreset("mr-default", {phantom.volume.minValue, phantom.volume.maxValue}));
+    const segmentation::Shape sphere = segmentation::Shape::parse("sphere:10,14,12,18");
+    const auto mesh = std::make_shared<io::Mesh>(sphere.mesh(48));
+    const auto volume = clipVolumeOf(sphere, phantom.volume.grid, 48, true);
+    const auto clipSet = [&] {
+        ClipSet clips = single(ClipTechnique::DepthPeel, ClipMode::Cut, mesh);
+        ClipObject distance;
+        distance.technique = ClipTechnique::VoxelDistance;
+        distance.operation = ClipOperation::Union;
+        distance.volume = volume;
+        clips.objects.push_back(distance);
+        return clips;
+    };
+    RenderSettings settings;
+    settings.size = {48, 48};
+    OrbitCamera camera = OrbitCamera::framing(phantom.volume.grid);
+    std::size_t gpuAt100 = 0, hostAt100 = 0;
+    io::Image first;
+    for (int frame = 0; frame < 1000; ++frame) {
+        if (frame % 100 == 0) rayCaster.setClipSet(clipSet());
+        const double t = frame * 0.05;
+        for (std::size_t object = 0; object < 2; ++object)
+            rayCaster.setClipTransform(object, glm::translate(glm::dmat4(1.0),
+                                                              glm::dvec3(8.0 * std::sin(t), 6.0 * std::cos(t), 0.0)));
+        camera.azimuthDeg = frame * 0.36;
+        const io::Image image = rayCaster.render(camera, settings);
+        if (frame == 0) first = image;
+        if (frame == 100) {
+            gpuAt100 = gl::allocatedBytes();
+            hostAt100 = residentBytes();
+        }
+    }
+    const std::size_t gpuAt1000 = gl::allocatedBytes();
+    const std::size_t hostAt1000 = residentBytes();
+    std::cout << "[ memory   ] after 100 and 1000 frames: GPU " << gpuAt100 << " and " << gpuAt1000
+              << " bytes, host " << hostAt100 / 1024 << " and " << hostAt1000 / 1024 << " KiB\n";
+    EXPECT_GT(test::coverage(first), 0.05); // the frames show the head
+    EXPECT_EQ(gpuAt1000, gpuAt100);
+    // Host: no growth beyond what allocators keep in reserve. One leaked copy of the clip objects
+    // per rebuild (9 of them) or one small buffer per frame would add well over this.
+    EXPECT_LT(double(hostAt1000), double(hostAt100) + 4.0 * 1024.0 * 1024.0);
 }
