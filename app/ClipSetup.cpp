@@ -158,6 +158,9 @@ render::ClipSet buildClipSet(const ClipOptions& options, const io::Volume& volum
     if (int(options.planes.size()) > render::kMaxClipPlanes)
         throw Error("--clip-plane: at most " + std::to_string(render::kMaxClipPlanes) + " clip planes");
     for (const std::string& text : options.planes) clips.planes.push_back(parseClipPlane(text, "--clip-plane"));
+    // Checked with or without clip objects: a malformed value is a mistake either way.
+    const glm::dvec3 translate = parseVector(options.translate, "--clip-translate");
+    const glm::dvec3 rotate = parseVector(options.rotate, "--clip-rotate");
     if (!options.any()) return clips;
     const std::vector<ClipObjectOptions> objects = options.objectList();
     if (int(objects.size()) > render::kMaxClipObjects)
@@ -221,8 +224,7 @@ render::ClipSet buildClipSet(const ClipOptions& options, const io::Volume& volum
     glm::dvec3 hi(-std::numeric_limits<double>::infinity());
     for (const Source& source : sources) boundsOf(*source.mesh, lo, hi);
     const glm::dmat4 worldFromObject = render::transformAboutCentre(
-        0.5 * (lo + hi), parseVector(options.translate, "--clip-translate"),
-        parseVector(options.rotate, "--clip-rotate"), options.scale);
+        0.5 * (lo + hi), translate, rotate, options.scale);
 
     const glm::dvec3 spacing = clipGrid.spacingMm();
     const float band = float(4.0 * std::min({spacing.x, spacing.y, spacing.z}));

@@ -500,6 +500,9 @@ TEST(CliTest, ClipFlagsRejectBadInputAndWarnAboutMisplacedObjects)
     expectCleanError(runVolclip(dir, "render --size 32x32 --clip-shape sphere:0,0,0,9 "
                                      "--clip-translate 1,2 --output a.png"),
                      "--clip-translate");
+    // Without a clip object too.
+    expectCleanError(runVolclip(dir, "render --size 32x32 --clip-rotate 0,x,0 --output a.png"),
+                     "--clip-rotate");
     EXPECT_FALSE(fs::exists(dir / "a.png"));
     const CliRun outside = runVolclip(dir, "render --size 32x32 --clip-shape sphere:900,900,900,5 "
                                            "--output far.png");
