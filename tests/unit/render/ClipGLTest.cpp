@@ -562,5 +562,10 @@ TEST(GpuMemoryGLTest, AThousandFramesWithAMovingClipObjectHoldMemorySteady)
     EXPECT_EQ(gpuAt1000, gpuAt100);
     // Host: no growth beyond what allocators keep in reserve. One leaked copy of the clip objects
     // per rebuild (9 of them) or one small buffer per frame would add well over this.
+#if defined(__SANITIZE_ADDRESS__)
+    // AddressSanitizer holds freed memory in quarantine (up to 256 MiB), so the resident size
+    // grows by design there; its leak checker covers the host side in that build instead.
+#else
     EXPECT_LT(double(hostAt1000), double(hostAt100) + 4.0 * 1024.0 * 1024.0);
+#endif
 }
