@@ -4,25 +4,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-packages=(
-    cmake ninja-build g++ pkg-config zlib1g-dev
-    libvtk9-dev libopenmesh-dev libglfw3-dev libglm-dev libopencv-dev libimgui-dev
-    libepoxy-dev libegl-dev libgl-dev libegl1 libegl-mesa0 libgl1-mesa-dri
-    nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev
-    xvfb xauth libxtst-dev mricron-data
-)
-missing=()
-for package in "${packages[@]}"; do
-    dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed" ||
-        missing+=("$package")
-done
-if ((${#missing[@]})); then
-    echo "setup: installing ${missing[*]}"
-    sudo=""
-    if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
-    $sudo apt-get update -q
-    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends "${missing[@]}"
-fi
+source scripts/packages.sh
+install_missing "${volclip_packages[@]}"
 
 werror=OFF
 if [ "${CI:-}" = "true" ]; then werror=ON; fi
