@@ -14,6 +14,7 @@ option(VOLCLIP_WERROR "Treat warnings as errors" OFF)
 option(VOLCLIP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(VOLCLIP_SHADERS_FROM_SOURCE "Read shaders from the source tree at run time (hot reload)" OFF)
 option(VOLCLIP_BUILD_TESTS "Build the test suite" ON)
+option(VOLCLIP_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang, own build folder)" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
@@ -26,6 +27,16 @@ if(VOLCLIP_WERROR)
 endif()
 if(VOLCLIP_SANITIZE)
     add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+    add_link_options(-fsanitize=address,undefined)
+endif()
+if(VOLCLIP_FUZZ)
+    if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+        message(FATAL_ERROR "VOLCLIP_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++)")
+    endif()
+    # Every library the harnesses link gets coverage feedback and ASan/UBSan; tests/fuzz adds
+    # libFuzzer's main to the harnesses alone.
+    add_compile_options(-fsanitize=fuzzer-no-link,address,undefined
+        -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
     add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -54,4 +65,7 @@ if(VOLCLIP_BUILD_TESTS)
     enable_testing()
     find_package(GTest REQUIRED)
     add_subdirectory(tests)
+endif()
+if(VOLCLIP_FUZZ)
+    add_subdirectory(tests/fuzz)
 endif()

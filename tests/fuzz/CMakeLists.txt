@@ -1,0 +1,67 @@
+# libFuzzer harnesses of the readers (docs/robustness.md): opt-in with VOLCLIP_FUZZ, clang only,
+# in a build folder of their own (scripts/fuzz.sh):
+#   cmake -S . -B build-fuzz -G Ninja -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
+#       -DVOLCLIP_FUZZ=ON -DVOLCLIP_BUILD_TESTS=OFF && cmake --build build-fuzz --target fuzzers
+# The top-level CMakeLists.txt instruments every library for coverage and ASan/UBSan; here each
+# harness gets libFuzzer's main(). The seed corpora are written at build time into
+# build-fuzz/fuzz-seeds/<Fuzzer>/ by MakeFuzzSeeds, from generators, the shipped presets and
+# mricron-data's files.
+
+set(VOLCLIP_MRICRON_TEMPLATES "/usr/share/mricron/templates" CACHE PATH
+    "mricron-data's templates folder, where the real-file seeds come from")
+
+add_library(volclip_fuzz_input STATIC FuzzInput.cpp)
+target_include_directories(volclip_fuzz_input PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(volclip_fuzz_input PRIVATE volclip_warnings)
+
+add_custom_target(fuzzers)
+
+# volclip_add_fuzzer(NAME SOURCES file... [LIBS lib...] [DEFINITIONS def...])
+function(volclip_add_fuzzer name)
+    cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;DEFINITIONS" ${ARGN})
+    add_executable(${name} ${ARG_SOURCES})
+    target_link_libraries(${name} PRIVATE volclip_fuzz_input volclip_warnings ${ARG_LIBS})
+    target_compile_definitions(${name} PRIVATE ${ARG_DEFINITIONS})
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+    add_dependencies(fuzzers ${name})
+endfunction()
+
+# io::readImage goes by the file name; the NIfTI harness names its input .hdr, which reads
+# single files (n+1), .hdr/.img pairs (ni1, the .img beside it) and Analyze headers alike.
+volclip_add_fuzzer(NiftiFuzzer SOURCES ImageFuzzer.cpp LIBS volclip::io
+    DEFINITIONS VOLCLIP_FUZZ_HEADER_FILE="input.hdr")
+volclip_add_fuzzer(NrrdFuzzer SOURCES ImageFuzzer.cpp LIBS volclip::io
+    DEFINITIONS VOLCLIP_FUZZ_HEADER_FILE="input.nrrd")
+volclip_add_fuzzer(MetaImageFuzzer SOURCES ImageFuzzer.cpp LIBS volclip::io
+    DEFINITIONS VOLCLIP_FUZZ_HEADER_FILE="input.mha")
+volclip_add_fuzzer(MeshFuzzer SOURCES MeshFuzzer.cpp LIBS volclip::io)
+volclip_add_fuzzer(LabelTableFuzzer SOURCES LabelTableFuzzer.cpp LIBS volclip::io)
+
+# The preset reader without the rest of volclip_app (the viewer's ImGui and GLFW, VTK's
+# rendering, the benchmarks): Preset.cpp and the option files whose parsers it calls. A new
+# dependency of these files is added here.
+set(app ${PROJECT_SOURCE_DIR}/app)
+add_library(volclip_fuzz_preset STATIC
+    ${app}/Preset.cpp ${app}/Scene.cpp ${app}/ClipSetup.cpp ${app}/TagSetup.cpp
+    ${app}/FadeSetup.cpp ${app}/TfChoice.cpp)
+target_include_directories(volclip_fuzz_preset PUBLIC ${app})
+target_link_libraries(volclip_fuzz_preset
+    PUBLIC volclip::render volclip::segmentation volclip::io CLI11::CLI11
+        nlohmann_json::nlohmann_json
+    PRIVATE volclip_warnings)
+volclip_add_fuzzer(PresetFuzzer SOURCES PresetFuzzer.cpp LIBS volclip_fuzz_preset)
+
+add_executable(MakeFuzzSeeds MakeFuzzSeeds.cpp)
+target_link_libraries(MakeFuzzSeeds PRIVATE volclip_fuzz_input volclip::io ZLIB::ZLIB
+    volclip_warnings)
+file(GLOB presetFiles CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/presets/*.json)
+set(seedsStamp ${CMAKE_CURRENT_BINARY_DIR}/fuzz-seeds.stamp)
+add_custom_command(OUTPUT ${seedsStamp}
+    COMMAND MakeFuzzSeeds ${CMAKE_BINARY_DIR}/fuzz-seeds ${PROJECT_SOURCE_DIR}/presets
+        ${VOLCLIP_MRICRON_TEMPLATES}
+    COMMAND ${CMAKE_COMMAND} -E touch ${seedsStamp}
+    DEPENDS MakeFuzzSeeds ${presetFiles}
+    COMMENT "Writing the fuzz seed corpora"
+    VERBATIM)
+add_custom_target(fuzz_seeds DEPENDS ${seedsStamp})
+add_dependencies(fuzzers fuzz_seeds)
