@@ -5,7 +5,6 @@
 #include "volclip/io/Error.h"
 
 #include <cmath>
-#include <sstream>
 
 namespace volclip::io {
 
@@ -17,14 +16,6 @@ std::string voxelText(const Grid& grid, std::size_t index)
     const std::size_t ny = std::size_t(grid.dims.y);
     return "(" + std::to_string(index % nx) + ", " + std::to_string((index / nx) % ny) + ", " +
            std::to_string(index / (nx * ny)) + ")";
-}
-
-std::string numberText(double value)
-{
-    std::ostringstream text;
-    text.precision(10);
-    text << value;
-    return text.str();
 }
 
 } // namespace
@@ -55,15 +46,15 @@ LabelMap labelMapFromRaw(const RawImage& raw, const std::string& nameForErrors)
         }
         if (value != std::floor(value)) {
             throw Error(nameForErrors + ": not a label map: non-integral label value " +
-                        numberText(value) + " at voxel " + voxelText(raw.grid, i));
+                        detail::numberText(value) + " at voxel " + voxelText(raw.grid, i));
         }
         if (value < 0.0) {
-            throw Error(nameForErrors + ": negative label value " + numberText(value) +
+            throw Error(nameForErrors + ": negative label value " + detail::numberText(value) +
                         " at voxel " + voxelText(raw.grid, i));
         }
         if (value > 65535.0) {
-            throw Error(nameForErrors + ": label value " + numberText(value) + " at voxel " +
-                        voxelText(raw.grid, i) + " is above the maximum 65535");
+            throw Error(nameForErrors + ": label value " + detail::numberText(value) +
+                        " at voxel " + voxelText(raw.grid, i) + " is above the maximum 65535");
         }
         map.labels[i] = std::uint16_t(value);
     });

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 #include <new>
+#include <sstream>
 #include <system_error>
 
 namespace fs = std::filesystem;
@@ -42,6 +43,14 @@ void requireRegularFile(const fs::path& path)
     if (error) fail(path, "cannot open: " + error.message());
     if (status.type() == fs::file_type::directory) fail(path, "is a directory, not an image file");
     if (status.type() != fs::file_type::regular) fail(path, "not a regular file");
+}
+
+std::string numberText(double value)
+{
+    std::ostringstream text;
+    text.precision(10);
+    text << value;
+    return text.str();
 }
 
 std::string toLower(std::string_view text)

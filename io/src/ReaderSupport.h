@@ -32,6 +32,9 @@ std::string displayName(const std::filesystem::path& path);
 /// Throw a clear Error when `path` is missing or is not a regular file.
 void requireRegularFile(const std::filesystem::path& path);
 
+/// A number as messages show it: 10 significant digits, exponent when large or small.
+std::string numberText(double value);
+
 std::string toLower(std::string_view text);
 std::string trim(std::string_view text);
 /// Lower-case name of the file with all its extensions, e.g. ".nii.gz" for "A.b.nii.gz" gives

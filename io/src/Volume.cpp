@@ -71,15 +71,20 @@ Volume volumeFromRaw(const RawImage& raw, const std::string& nameForErrors)
         return volume;
     }
     const double range = volume.maxValue - volume.minValue;
+    if (!std::isfinite(range))
+        throw Error(nameForErrors + ": intensities from " + detail::numberText(volume.minValue) +
+                    " to " + detail::numberText(volume.maxValue) +
+                    " span more than a double can hold");
     volume.offset = volume.minValue;
-    if (!(range > 0.0)) {
-        // Constant image: any positive scale maps every voxel to stored 0.
+    const double toStored = kStoredMax / range;
+    if (!std::isfinite(toStored)) {
+        // Constant image, or a range too small to divide by (below 65535 / DBL_MAX): any
+        // positive scale maps every voxel to stored 0.
         volume.scale = 1.0;
         std::fill(volume.stored.begin(), volume.stored.end(), std::uint16_t(0));
         return volume;
     }
     volume.scale = range / kStoredMax;
-    const double toStored = kStoredMax / range;
     detail::forEachStored(raw, [&](std::size_t i, double s) {
         const double t = std::round((slope * s + intercept - volume.minValue) * toStored);
         volume.stored[i] = std::uint16_t(std::clamp(t, 0.0, kStoredMax));

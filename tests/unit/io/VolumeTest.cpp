@@ -101,6 +101,32 @@ TEST(VolumeTest, NanAndInfAreRefused)
         "i.nii", "Inf");
 }
 
+// Found by the NIfTI fuzzer: a huge scl_slope made max - min overflow to Inf, the
+// quantization produced NaN and converted it to uint16 (undefined behaviour).
+TEST(VolumeTest, RangeWiderThanADoubleIsRefused)
+{
+    expectError(
+        [&] {
+            io::volumeFromRaw(rawOf(ScalarType::Float64, std::vector<double>{-1e308, 0, 1e308}),
+                              "wide.nii");
+        },
+        "wide.nii", "span more than a double can hold");
+    RawImage scaled = rawOf(ScalarType::Float32, std::vector<float>{-1e4f, 1e4f, 70.0f});
+    scaled.slope = 1e304;
+    expectError([&] { io::volumeFromRaw(scaled, "slope.nii"); }, "slope.nii", "span more");
+}
+
+// The same NaN from the other end: a range so small that 65535 / range is Inf.
+TEST(VolumeTest, RangeTooSmallToDivideByIsConstant)
+{
+    const io::Volume volume =
+        io::volumeFromRaw(rawOf(ScalarType::Float64, std::vector<double>{0, 1e-310, 0}), "tiny");
+    EXPECT_EQ(volume.minValue, 0.0);
+    EXPECT_EQ(volume.maxValue, 1e-310);
+    EXPECT_EQ(volume.scale, 1.0);
+    EXPECT_EQ(volume.stored, std::vector<std::uint16_t>(3, 0));
+}
+
 TEST(VolumeTest, PercentileFollowsTheHistogram)
 {
     std::vector<std::uint8_t> values;
