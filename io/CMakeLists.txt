@@ -13,6 +13,7 @@ add_library(volclip_io
     src/Png.cpp
     src/Phantom.cpp
     src/MeshIo.cpp
+    src/MeshReaders.cpp
     src/QuietOpenMesh.cpp
 )
 add_library(volclip::io ALIAS volclip_io)

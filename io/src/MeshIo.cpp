@@ -1,5 +1,7 @@
 #include "volclip/io/Mesh.h"
 
+#include "MeshReaders.h"
+
 #include "volclip/io/QuietOpenMesh.h"
 #include "volclip/io/AtomicFile.h"
 #include "volclip/io/Error.h"
@@ -101,12 +103,19 @@ Mesh fromOpenMesh(const OmMesh& om)
 Mesh readMesh(const fs::path& path)
 {
     // An unknown extension is reported even for a missing file: it is the first thing wrong.
-    formatOf(path);
+    const MeshFormat format = formatOf(path);
     std::error_code error;
     const auto status = fs::status(path, error);
     if (status.type() == fs::file_type::not_found) fail(path, "no such file");
     if (status.type() == fs::file_type::directory) fail(path, "is a directory");
     if (error) fail(path, "cannot read: " + error.message());
+
+    if (format == MeshFormat::Ply || format == MeshFormat::Off) {
+        // OpenMesh's readers of these two cannot take bad input (MeshReaders.cpp).
+        Mesh mesh = format == MeshFormat::Ply ? detail::readPly(path) : detail::readOff(path);
+        if (mesh.triangles.empty()) fail(path, "no triangles");
+        return mesh;
+    }
 
     const QuietOpenMesh quiet;
     OmMesh om;

@@ -2,6 +2,7 @@
 #include "TestData.h"
 
 #include "volclip/io/LabelMap.h"
+#include "volclip/io/Mesh.h"
 #include "volclip/io/NiftiWriter.h"
 #include "volclip/io/RawImage.h"
 #include "volclip/io/Volume.h"
@@ -149,6 +150,76 @@ TEST(BadInputTest, NanVolumeAndBadLabelFilesNameTheFile)
     io::writeNifti(shorts, dir / "negative.nii");
     expectError([&] { io::readLabelMap(dir / "negative.nii"); }, (dir / "negative.nii").string(),
                 "negative label value -3");
+}
+
+// Found by the mesh fuzzer in OpenMesh's PLY reader, which volclip used: a malformed element
+// line looped forever growing memory, a property before any element crashed, a header without
+// end_header hung, and counts from the file were reserved or looped over as given.
+TEST(BadInputTest, MalformedPlyIsRefused)
+{
+    const auto dir = scratchDir("BadPly");
+    const auto expectRefused = [&](const std::string& name, const Bytes& bytes,
+                                   const std::string& mention) {
+        writeBytes(dir / name, bytes);
+        expectError([&] { io::readMesh(dir / name); }, (dir / name).string(), mention);
+    };
+    const std::string vertices = "element vertex 3\nproperty float x\nproperty float y\n"
+                                 "property float z\n";
+    const std::string faces = "element face 1\nproperty list uchar int vertex_indices\n";
+    const std::string data = "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+    expectRefused("count.ply",
+                  textBytes("ply\nformat ascii 1.0\n" + vertices +
+                            "element fa ec\nproperty list uchar int vertex_indices\n"
+                            "end_header\n" +
+                            data),
+                  "expected 'element NAME COUNT'");
+    expectRefused("orphan.ply",
+                  textBytes("ply\nformat binary_little_endian 1.0\nproperty float x\n" + vertices +
+                            faces + "end_header\n"),
+                  "a property before any element");
+    expectRefused("endless.ply", textBytes("ply\nformat ascii 1.0\n" + vertices), "no end_header");
+    expectRefused("vertices.ply",
+                  textBytes("ply\nformat ascii 1.0\nelement vertex 4000000000\n"
+                            "property float x\nproperty float y\nproperty float z\n" +
+                            faces + "end_header\n" + data),
+                  "claims 4000000000 entries");
+    // A binary face whose int count says 2^31 - 1 corners.
+    Bytes list = textBytes("ply\nformat binary_little_endian 1.0\n" + vertices +
+                           "element face 1\nproperty list int int vertex_indices\nend_header\n");
+    list = concat(list, bytesOf(std::vector<float>{0, 0, 0, 1, 0, 0, 0, 1, 0}));
+    list = concat(list, bytesOf(std::vector<std::int32_t>{0x7fffffff, 0, 1, 2}));
+    expectRefused("corners.ply", list, "claims 2147483647 values");
+    expectRefused("range.ply",
+                  textBytes("ply\nformat ascii 1.0\n" + vertices + faces +
+                            "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n"),
+                  "vertex 7 is not one of the 3 vertices");
+    expectRefused(
+        "truncated.ply",
+        textBytes("ply\nformat ascii 1.0\n" + vertices + faces + "end_header\n0 0 0\n1 0 0\n0 1\n"),
+        "truncated");
+}
+
+// The same in OpenMesh's OFF reader (found by reading it after the PLY findings, then confirmed
+// through the fuzzer's harness): the vertex count was reserved as given, the face loop ran its
+// count without checking for the end of the file, and a face's corner count was believed.
+TEST(BadInputTest, MalformedOffIsRefused)
+{
+    const auto dir = scratchDir("BadOff");
+    const auto expectRefused = [&](const std::string& name, const std::string& text,
+                                   const std::string& mention) {
+        writeText(dir / name, text);
+        expectError([&] { io::readMesh(dir / name); }, (dir / name).string(), mention);
+    };
+    const std::string triangle = "0 0 0\n1 0 0\n0 1 0\n";
+    expectRefused("vertices.off", "OFF\n4000000000 1 0\n0 0 0\n", "more than the file can hold");
+    expectRefused("faces.off", "OFF\n3 3 0\n" + triangle + "3 0 1 2\n", "truncated: 1 of 3 faces");
+    expectRefused("corners.off", "OFF\n3 1 0\n" + triangle + "4000000000 0 1 2\n",
+                  "fewer corners than its count");
+    expectRefused("range.off", "OFF\n3 1 0\n" + triangle + "3 0 1 3\n",
+                  "vertex 3 is not one of the 3 vertices");
+    expectRefused("binary.off", "OFF BINARY\n", "binary OFF is not supported");
+    expectRefused("huge.off", "OFF\n3 1 0\n0 0 0\n1e300 0 0\n0 1 0\n3 0 1 2\n",
+                  "finite x, y and z");
 }
 
 TEST(BadInputTest, InputFilesAreNotModified)

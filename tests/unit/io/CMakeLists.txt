@@ -7,4 +7,5 @@ volclip_add_test(IoTest
     PhantomTest.cpp
     PngTest.cpp
     BadInputTest.cpp
+    MeshFileTest.cpp
     LIBS volclip::io ZLIB::ZLIB)

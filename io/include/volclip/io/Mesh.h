@@ -14,8 +14,10 @@ struct Mesh {
     std::vector<glm::uvec3> triangles;
 };
 
-/// Read STL (ASCII or binary), OBJ, PLY or OFF, chosen by extension. Throws volclip::Error
-/// naming the file when it is missing, unreadable, or holds no triangles.
+/// Read STL (ASCII or binary), OBJ, PLY (ASCII or binary) or OFF (ASCII), chosen by extension;
+/// polygons become fans of triangles. Throws volclip::Error naming the file when it is missing,
+/// unreadable, malformed (counts the file cannot hold, corners that are not vertices), or holds
+/// no triangles.
 Mesh readMesh(const std::filesystem::path& path);
 
 /// Write STL (binary), OBJ, PLY (binary) or OFF by extension, atomically. Throws volclip::Error.
