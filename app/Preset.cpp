@@ -55,6 +55,8 @@ public:
 
     const json& take(const char* key)
     {
+        // Callers ask has() first for optional keys: a key taken without is required.
+        if (!value_.contains(key)) fail(key, "missing (required here)");
         used_.insert(key);
         return value_.at(key);
     }

@@ -6,3 +6,7 @@ volclip_add_test(SliceViewTest
 volclip_add_test(ViewerSessionGLTest
     ViewerSessionGLTest.cpp
     LIBS volclip_app)
+
+volclip_add_test(PresetTest
+    PresetTest.cpp
+    LIBS volclip_app)
