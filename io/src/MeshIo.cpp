@@ -110,9 +110,11 @@ Mesh readMesh(const fs::path& path)
     if (status.type() == fs::file_type::directory) fail(path, "is a directory");
     if (error) fail(path, "cannot read: " + error.message());
 
-    if (format == MeshFormat::Ply || format == MeshFormat::Off) {
-        // OpenMesh's readers of these two cannot take bad input (MeshReaders.cpp).
-        Mesh mesh = format == MeshFormat::Ply ? detail::readPly(path) : detail::readOff(path);
+    if (format != MeshFormat::Stl) {
+        // OpenMesh's readers of these cannot take bad input (MeshReaders.cpp).
+        Mesh mesh = format == MeshFormat::Ply   ? detail::readPly(path)
+                    : format == MeshFormat::Off ? detail::readOff(path)
+                                                : detail::readObj(path);
         if (mesh.triangles.empty()) fail(path, "no triangles");
         return mesh;
     }

@@ -510,4 +510,55 @@ Mesh readOff(const fs::path& path)
     return mesh;
 }
 
+Mesh readObj(const fs::path& path)
+{
+    const std::vector<std::uint8_t> bytes = readWholeFile(path);
+    const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+    if (text.find('\0') != std::string_view::npos) fail(path, "not an OBJ file (binary data)");
+    Mesh mesh;
+    TriangleCollector triangles(path, mesh);
+    std::vector<std::uint64_t> corners;
+    std::uint64_t faceNumber = 0;
+    std::size_t lineNumber = 0;
+    for (std::size_t offset = 0; offset < text.size();) {
+        const std::size_t end = std::min(text.find('\n', offset), text.size());
+        std::string_view line = text.substr(offset, end - offset);
+        offset = end + 1;
+        ++lineNumber;
+        line = line.substr(0, line.find('#'));
+        const std::vector<std::string_view> words = splitWords(line);
+        const std::string where = "line " + std::to_string(lineNumber);
+        // Texture coordinates, normals, groups, materials and the rest are not kept.
+        if (words.empty() || (words[0] != "v" && words[0] != "f")) continue;
+        if (words[0] == "v") {
+            const std::vector<double> values = parseNumbers(
+                path, where, line.substr(std::size_t(words[0].data() + 1 - line.data())));
+            if (values.size() < 3 || !fitsFloat(values[0]) || !fitsFloat(values[1]) ||
+                !fitsFloat(values[2]))
+                fail(path, where + ": a vertex needs a finite x, y and z");
+            mesh.positions.emplace_back(float(values[0]), float(values[1]), float(values[2]));
+            continue;
+        }
+        // Corners are v, v/vt, v//vn or v/vt/vn; v counts from 1, or back from the last vertex
+        // when negative.
+        corners.clear();
+        for (std::size_t i = 1; i < words.size(); ++i) {
+            const std::string_view vertex = words[i].substr(0, words[i].find('/'));
+            std::int64_t index = 0;
+            const auto parsed =
+                std::from_chars(vertex.data(), vertex.data() + vertex.size(), index);
+            if (parsed.ec != std::errc() || parsed.ptr != vertex.data() + vertex.size() ||
+                index == 0)
+                fail(path, where + ": '" + std::string(words[i]) + "' is not a face corner");
+            const auto count = std::int64_t(mesh.positions.size());
+            const std::int64_t zeroBased = index > 0 ? index - 1 : count + index;
+            // Out of range either way: addPolygon names it.
+            corners.push_back(zeroBased < 0 ? std::numeric_limits<std::uint64_t>::max()
+                                            : std::uint64_t(zeroBased));
+        }
+        triangles.addPolygon(corners, faceNumber++);
+    }
+    return mesh;
+}
+
 } // namespace volclip::io::detail

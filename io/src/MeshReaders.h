@@ -14,6 +14,10 @@ namespace volclip::io::detail {
 /// property is read past. Throws Error naming the file on bad input.
 Mesh readPly(const std::filesystem::path& path);
 
+/// Wavefront OBJ: the "v" and "f" statements (corners v, v/vt, v//vn, v/vt/vn, negative ones
+/// counting back); every other statement is ignored. Throws Error naming the file on bad input.
+Mesh readObj(const std::filesystem::path& path);
+
 /// ASCII OFF (and COFF, NOFF, STOFF and their combinations: what follows a vertex's x, y, z or
 /// a face's corners on its line is ignored). Throws Error naming the file on bad input.
 Mesh readOff(const std::filesystem::path& path);

@@ -222,6 +222,22 @@ TEST(BadInputTest, MalformedOffIsRefused)
                   "finite x, y and z");
 }
 
+// Found by the mesh fuzzer in OpenMesh's OBJ reader: a face corner without a vertex number
+// ("/1") failed an assertion, which aborted volclip.
+TEST(BadInputTest, MalformedObjIsRefused)
+{
+    const auto dir = scratchDir("BadObj");
+    const auto expectRefused = [&](const std::string& name, const std::string& face,
+                                   const std::string& mention) {
+        writeText(dir / name, "v 0 0 0\nv 1 0 0\nv 0 1 0\n" + face + "\n");
+        expectError([&] { io::readMesh(dir / name); }, (dir / name).string(), mention);
+    };
+    expectRefused("slash.obj", "f /1 2 3", "'/1' is not a face corner");
+    expectRefused("zero.obj", "f 0 1 2", "'0' is not a face corner");
+    expectRefused("range.obj", "f 1 2 9", "vertex 8 is not one of the 3 vertices");
+    expectRefused("back.obj", "f -1 -2 -4", "is not one of the 3 vertices");
+}
+
 TEST(BadInputTest, InputFilesAreNotModified)
 {
     VOLCLIP_REQUIRE_MRICRON(path, "aal.nii.gz");

@@ -71,6 +71,20 @@ TEST(MeshFileTest, BigEndianPlyReadsEveryType)
     EXPECT_EQ(mesh.triangles, triangles({{2, 1, 0}}));
 }
 
+TEST(MeshFileTest, ObjKeepsPositionsAndFansPolygons)
+{
+    const auto path = scratchDir("MeshObj") / "quad.obj";
+    writeText(path, "# corners of every form\nmtllib none.mtl\no quad\n"
+                    "v 0 0 0\nv 1 0 0 0.5 0.5 0.5\nv 1 1 0\r\nv 0 1 0 1\n"
+                    "vt 0 0\nvn 0 0 1\ng side\ns off\nusemtl red\n"
+                    "f 1/1/1 2/1/1 3//1 4\nf 1 1 2\nf 1 2\nv 0 0 5\nf -5 -4 -1 # relative\n");
+    const io::Mesh mesh = io::readMesh(path);
+    ASSERT_EQ(mesh.positions.size(), 5u);
+    EXPECT_EQ(mesh.positions[1], glm::vec3(1, 0, 0));
+    EXPECT_EQ(mesh.positions[4], glm::vec3(0, 0, 5));
+    EXPECT_EQ(mesh.triangles, triangles({{0, 1, 2}, {0, 2, 3}, {0, 1, 4}}));
+}
+
 TEST(MeshFileTest, OffWithColoursAndCommentsKeepsPositionsAndFansPolygons)
 {
     const auto path = scratchDir("MeshOff") / "pentagon.off";
