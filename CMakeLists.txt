@@ -26,7 +26,9 @@ if(VOLCLIP_WERROR)
     target_compile_options(volclip_warnings INTERFACE -Werror -Wno-error=restrict)
 endif()
 if(VOLCLIP_SANITIZE)
-    add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+    # No recovery: a UBSan report ends the test with an error instead of scrolling past.
+    add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+        -fno-omit-frame-pointer)
     add_link_options(-fsanitize=address,undefined)
 endif()
 if(VOLCLIP_FUZZ)
