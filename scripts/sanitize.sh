@@ -2,8 +2,7 @@
 # The unit tests of the libraries that read and turn input into scenes (io, segmentation,
 # render core: tests/unit/io, tests/unit/segmentation, RenderCoreTest) built by GCC with
 # AddressSanitizer and UndefinedBehaviorSanitizer into build-asan/ and run. Any sanitizer report
-# fails its test, and so this script. The GL tests are left out: on llvmpipe under ASan one of
-# them takes minutes, which the 2-core CI machine cannot spare (docs/robustness.md).
+# fails its test, and so this script. The GL tests are left out for CI time (docs/robustness.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
