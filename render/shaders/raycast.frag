@@ -106,6 +106,10 @@ vec4 classifyTagSample(vec3 voxel, uint tag, bool onlyUnclipped)
 
 // March the samples k, k+1, ... with t < tEnd, compositing front to back. Returns true when
 // the ray is opaque (early ray termination).
+// The loops here and in main() test whether to go on at the end of their body, not at its top:
+// llvmpipe runs a loop's body again while one of its SIMD lanes is still in it, so a test at the
+// top runs one more body, masked, after every lane is done; for the clip loop that is a whole
+// segment's set-up per ray (measured: voxel cuts 0.82-0.88x -> 0.89-0.90x of no clipping).
 bool marchSegment(VoxelRay ray, float tEnd, inout int k, inout vec4 accumulated, float surfaceEnd,
                   float surfaceFacing, bool onlyUnclipped)
 {
@@ -119,13 +123,14 @@ bool marchSegment(VoxelRay ray, float tEnd, inout int k, inout vec4 accumulated,
     // nothing for the tag lookup. Once a ray meets tags it stays in the second loop, which
     // branches per sample (a GPU skips the lookup there; switching back and forth would cost
     // llvmpipe more than it saves when rays cross the brain).
-    while (true) {
-        if (!nextOccupiedSample(ray, tEnd, k, t, voxel, occupancy)) return false;
-        if ((occupancy & 4u) != 0u) break;
+    if (!nextOccupiedSample(ray, tEnd, k, t, voxel, occupancy)) return false;
+    while ((occupancy & 4u) == 0u) {
         if (compositeSample(ray, t, voxel, classifyTagSample(voxel, 0u, onlyUnclipped), accumulated,
                             surfaceEnd, surfaceFacing))
             return true;
         ++k;
+        if (!nextOccupiedSample(ray, tEnd, k, t, voxel, occupancy)) return false;
+        if ((occupancy & 4u) != 0u) break;
     }
     while (true) {
         const uint tag = (occupancy & 4u) != 0u ? sampleTag(voxel) : 0u;
@@ -136,12 +141,13 @@ bool marchSegment(VoxelRay ray, float tEnd, inout int k, inout vec4 accumulated,
         if (!nextOccupiedSample(ray, tEnd, k, t, voxel, occupancy)) return false;
     }
 #else
+    if (!nextOccupiedSample(ray, tEnd, k, t, voxel, occupancy)) return false;
     while (true) {
-        if (!nextOccupiedSample(ray, tEnd, k, t, voxel, occupancy)) return false;
         if (compositeSample(ray, t, voxel, classify(sampleVolume(voxel)), accumulated, surfaceEnd,
                             surfaceFacing))
             return true;
         ++k;
+        if (!nextOccupiedSample(ray, tEnd, k, t, voxel, occupancy)) return false;
     }
 #endif
 }
@@ -186,9 +192,8 @@ void main()
     bool wasVisible = true;
     float surfaceEnd = -NO_CROSSING;
     float surfaceFacing = 1.0;
-    while (true) {
-        const float t = ray.tEnter + (float(k) + 0.5) * stepVoxels;
-        if (!(t < ray.tExit)) break;
+    float t = ray.tEnter + 0.5 * stepVoxels;
+    while (t < ray.tExit) {
         advanceClip(clip, ray, ndc, t, accumulated);
         if (accumulated.a >= earlyTerminationAlpha) break;
         const vec3 voxel = ray.originVoxel + t * ray.directionVoxel;
@@ -200,7 +205,6 @@ void main()
             if (!(change < ray.tExit)) break;
             k = max(k + 1, int(ceil((change - ray.tEnter) / stepVoxels - 0.5)));
             tInvisible = ray.tEnter + (float(k) - 0.5) * stepVoxels; // the last invisible sample
-            continue;
 #endif
         } else {
 #ifdef CLIP_SURFACE_SHADING
@@ -214,12 +218,19 @@ void main()
 #endif
             wasVisible = true;
         }
-        // Clipped-away stretches reach here only when some tags are exempt from clipping: they
-        // are marched for those tags alone.
+#ifdef TAG_CLIP_EXEMPT
+        // Clipped-away stretches are marched for the tags that clip objects leave alone.
         if (marchSegment(ray, min(change, ray.tExit), k, accumulated, surfaceEnd, surfaceFacing,
                          !visible))
             break;
         if (!visible) tInvisible = ray.tEnter + (float(k) - 0.5) * stepVoxels;
+#else
+        if (visible && marchSegment(ray, min(change, ray.tExit), k, accumulated, surfaceEnd,
+                                    surfaceFacing, false))
+            break;
+#endif
+        t = ray.tEnter + (float(k) + 0.5) * stepVoxels;
+        if (!(t < ray.tExit)) break;
     }
 #else
     marchSegment(ray, ray.tExit, k, accumulated, -1e30, 1.0, false);
