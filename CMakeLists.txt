@@ -54,6 +54,9 @@ pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
 pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
 find_package(Threads REQUIRED)
 find_package(OpenMesh REQUIRED)
+# DICOM (libgdcm-dev): the plain GDCM libraries, not its VTK classes.
+set(GDCM_SKIP_USE_VTK ON)
+find_package(GDCM REQUIRED)
 find_package(VTK REQUIRED COMPONENTS
     CommonCore CommonDataModel FiltersCore FiltersGeneral RenderingCore RenderingOpenGL2
     RenderingVolume RenderingVolumeOpenGL2 InteractionStyle)

@@ -1,5 +1,6 @@
 #include "Commands.h"
 
+#include "volclip/io/DicomSeries.h"
 #include "volclip/io/Error.h"
 #include "volclip/io/LabelTable.h"
 #include "volclip/io/RawImage.h"
@@ -24,9 +25,9 @@ struct ImageSummary {
     std::optional<io::LabelTable> table;
 };
 
-ImageSummary summarize(const std::filesystem::path& path)
+ImageSummary summarize(const std::filesystem::path& path, const std::string& series)
 {
-    ImageSummary summary{io::readImage(path), 0.0, 0.0, {}, std::nullopt};
+    ImageSummary summary{io::readImage(path, io::ImageReadOptions{0, series}), 0.0, 0.0, {}, std::nullopt};
     const io::RawImage& image = summary.image;
     const std::size_t count = image.grid.voxelCount();
     double lo = std::numeric_limits<double>::infinity();
@@ -50,6 +51,27 @@ ImageSummary summarize(const std::filesystem::path& path)
     return summary;
 }
 
+nlohmann::json seriesJson(const io::DicomSeries& series)
+{
+    return {{"number", series.number},           {"uid", series.uid},
+            {"description", series.description}, {"modality", series.modality},
+            {"series_number", series.seriesNumber}, {"slices", series.slices}};
+}
+
+/// A DICOM folder with several series: the list, for --series to choose from.
+void printSeriesList(const std::filesystem::path& path, const std::vector<io::DicomSeries>& list, bool json)
+{
+    if (json) {
+        nlohmann::json all = nlohmann::json::array();
+        for (const io::DicomSeries& series : list) all.push_back(seriesJson(series));
+        std::cout << nlohmann::json{{"file", path.string()}, {"format", "DICOM"}, {"series", all}}.dump() << '\n';
+        return;
+    }
+    std::printf("%s\n  format      DICOM, %zu series (pick one with --series N or UID)\n", path.string().c_str(),
+                list.size());
+    for (const io::DicomSeries& series : list) std::printf("    %s\n", io::describeSeries(series).c_str());
+}
+
 nlohmann::json toJson(const std::filesystem::path& path, const ImageSummary& summary)
 {
     const io::RawImage& image = summary.image;
@@ -69,6 +91,7 @@ nlohmann::json toJson(const std::filesystem::path& path, const ImageSummary& sum
         {"range", {summary.minValue, summary.maxValue}},
         {"frames", image.frames},
     };
+    if (image.series) json["series"] = seriesJson(*image.series);
     if (io::isIntegerType(image.type)) {
         json["labels"] = summary.labels.size();
         if (summary.table) {
@@ -87,6 +110,7 @@ void printText(const std::filesystem::path& path, const ImageSummary& summary)
     const glm::dvec3 spacing = image.grid.spacingMm();
     std::printf("%s\n", path.string().c_str());
     std::printf("  format      %s\n", io::imageFormatName(image.format));
+    if (image.series) std::printf("  series      %s\n", io::describeSeries(*image.series).c_str());
     std::printf("  dims        %d x %d x %d%s\n", image.grid.dims.x, image.grid.dims.y,
                 image.grid.dims.z,
                 image.frames > 1 ? (" (" + std::to_string(image.frames) + " frames, first shown)").c_str()
@@ -117,16 +141,28 @@ CommandRunner addInfoCommand(CLI::App& root)
     struct Options {
         std::vector<std::string> files;
         bool json = false;
+        std::string series;
     };
     auto options = std::make_shared<Options>();
     CLI::App* command = root.add_subcommand("info", "Print grid, type, range and labels of images");
-    command->add_option("FILE", options->files, "images (NIfTI, NRRD, MetaImage)")->required();
+    command->add_option("FILE", options->files, "images (NIfTI, NRRD, MetaImage, DICOM file or folder)")
+        ->required();
+    command->add_option("--series", options->series,
+                        "of a DICOM folder with several series (listed without it), the one to "
+                        "show: N (from 1) or its SeriesInstanceUID");
     command->add_flag("--json", options->json, "one JSON object per file");
     return [options] {
         int exitCode = 0;
         for (const auto& file : options->files) {
             try {
-                const ImageSummary summary = summarize(file);
+                if (options->series.empty() && std::filesystem::is_directory(file)) {
+                    const std::vector<io::DicomSeries> list = io::listDicomSeries(file);
+                    if (list.size() > 1) {
+                        printSeriesList(file, list, options->json);
+                        continue;
+                    }
+                }
+                const ImageSummary summary = summarize(file, options->series);
                 if (options->json)
                     std::cout << toJson(file, summary).dump() << '\n';
                 else

@@ -140,7 +140,7 @@ public:
         return v;
     }
     /// An existing file: absolute, beside the preset, or in a data folder.
-    std::string file(const char* key)
+    std::string file(const char* key, bool folderAllowed = false)
     {
         const fs::path given = string(key);
         std::vector<fs::path> candidates;
@@ -152,7 +152,8 @@ public:
         }
         std::error_code error;
         for (const fs::path& candidate : candidates)
-            if (fs::is_regular_file(candidate, error)) return candidate.lexically_normal().string();
+            if (fs::is_regular_file(candidate, error) || (folderAllowed && fs::is_directory(candidate, error)))
+                return candidate.lexically_normal().string();
         std::string looked;
         for (const fs::path& candidate : candidates)
             looked += (looked.empty() ? "" : ", ") + candidate.lexically_normal().string();
@@ -436,8 +437,10 @@ void applyPreset(const fs::path& file, SceneOptions& options)
                                      std::to_string(kPresetVersion) + ")");
     if (r.has("name")) r.string("name");
     if (r.has("description")) r.string("description");
-    if (r.has("volume")) options.volumePath = r.file("volume");
+    // A DICOM series is a folder.
+    if (r.has("volume")) options.volumePath = r.file("volume", true);
     if (r.has("volume_frame")) options.frame = r.integer("volume_frame", 0, 1 << 30);
+    if (r.has("volume_series")) options.series = r.string("volume_series");
     if (r.has("labels")) options.clip.labelsPath = r.file("labels");
     if (r.has("label_table")) options.tags.labelTable = r.file("label_table");
     if (r.has("transfer_function")) options.tf = readTransferFunction(r.object("transfer_function"));
@@ -491,6 +494,7 @@ json presetFromOptions(const SceneOptions& options, const fs::path& presetFile)
     preset["name"] = presetFile.stem().string();
     if (!options.volumePath.empty()) preset["volume"] = pathForPreset(options.volumePath, presetFile);
     if (options.frame) preset["volume_frame"] = *options.frame;
+    if (!options.series.empty()) preset["volume_series"] = options.series;
     if (!options.clip.labelsPath.empty())
         preset["labels"] = pathForPreset(options.clip.labelsPath, presetFile);
     if (!options.tags.labelTable.empty())

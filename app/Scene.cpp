@@ -23,11 +23,15 @@ void addSceneOptions(CLI::App& command, SceneOptions& options)
         "a saved scene (JSON, docs/presets.md) or the name of a shipped one; flags given "
         "besides it override its values");
     command.add_option("--volume", options.volumePath,
-                       "MR volume (NIfTI, NRRD, MetaImage); default: the demo volume");
+                       "MR volume (NIfTI, NRRD, MetaImage, DICOM file or folder); default: the demo "
+                       "volume");
     command.add_option("--frame", options.frame,
                        "of a 4D volume (time series, diffusion), the frame to show, from 0 "
                        "(default 0, with a warning)")
         ->check(CLI::NonNegativeNumber);
+    command.add_option("--series", options.series,
+                       "of a DICOM folder with several series, the one to show: N (from 1, as "
+                       "`volclip info FOLDER` lists them) or its SeriesInstanceUID");
     command
         .add_option_function<std::string>(
             "--tf",
@@ -158,7 +162,7 @@ Scene loadScene(const SceneOptions& options)
         scene.volume = io::makePhantom().volume;
         scene.volumeName = "phantom";
     } else {
-        const io::RawImage raw = io::readImage(path, options.frame.value_or(0));
+        const io::RawImage raw = io::readImage(path, io::ImageReadOptions{options.frame.value_or(0), options.series});
         if (raw.frames > 1 && !options.frame)
             std::fprintf(stderr,
                          "volclip: warning: %s has %d frames (4D); showing frame 0 (--frame N "

@@ -30,6 +30,7 @@ struct SceneOptions {
     std::string presetPath; // the --preset file laid under the flags, if any
     std::string volumePath; // empty: the demo volume
     std::optional<int> frame; // --frame: of a 4D volume, this frame (default 0, with a warning)
+    std::string series; // --series: of a DICOM folder with several series, "N" (from 1) or a UID
     /// --tf, --window, --level; a preset may give control points instead.
     TfChoice tf;
     std::string size = "512x512";

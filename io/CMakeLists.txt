@@ -7,6 +7,7 @@ add_library(volclip_io
     src/NiftiWriter.cpp
     src/NrrdReader.cpp
     src/MetaImageReader.cpp
+    src/DicomReader.cpp
     src/Volume.cpp
     src/LabelMap.cpp
     src/LabelTable.cpp
@@ -20,4 +21,4 @@ add_library(volclip::io ALIAS volclip_io)
 target_include_directories(volclip_io PUBLIC include PRIVATE src)
 target_link_libraries(volclip_io
     PUBLIC glm::glm
-    PRIVATE volclip_warnings ZLIB::ZLIB opencv_core opencv_imgcodecs OpenMeshCore)
+    PRIVATE volclip_warnings ZLIB::ZLIB opencv_core opencv_imgcodecs OpenMeshCore gdcmMSFF)

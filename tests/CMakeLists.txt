@@ -6,6 +6,11 @@ target_link_libraries(volclip_test_support PUBLIC volclip::io GTest::gtest PRIVA
 target_compile_definitions(volclip_test_support PUBLIC
     VOLCLIP_TEST_OUTPUT_DIR="${CMAKE_BINARY_DIR}/test-output")
 
+# DICOM series written with GDCM, for the tests of the DICOM reader.
+add_library(volclip_test_dicom STATIC support/DicomWriter.cpp)
+target_include_directories(volclip_test_dicom PUBLIC support)
+target_link_libraries(volclip_test_dicom PUBLIC glm::glm GTest::gtest PRIVATE gdcmMSFF volclip_warnings)
+
 # volclip_add_test(NAME source... LIBS lib...): one GoogleTest executable, each test case a CTest
 # test. Names ending in GLTest need a headless GL context (ctest -R GLTest selects them).
 function(volclip_add_test name)

@@ -50,6 +50,7 @@ const char* imageFormatName(ImageFormat format)
     case ImageFormat::Nifti2: return "NIfTI-2";
     case ImageFormat::Nrrd: return "NRRD";
     case ImageFormat::MetaImage: return "MetaImage";
+    case ImageFormat::Dicom: return "DICOM";
     }
     return "unknown";
 }
@@ -74,7 +75,20 @@ double RawImage::storedValue(std::size_t index) const
 
 RawImage readImage(const fs::path& path, int frame)
 {
+    return readImage(path, ImageReadOptions{frame, {}});
+}
+
+RawImage readImage(const fs::path& path, const ImageReadOptions& options)
+{
+    const int frame = options.frame;
+    // DICOM first: a folder is a series, and a DICOM file may have any name.
+    if (isDicomPath(path)) {
+        if (frame > 0) detail::fail(path, "frame " + std::to_string(frame) + " asked for, DICOM images here have 1 frame");
+        return detail::readDicom(path, options.series);
+    }
     detail::requireRegularFile(path);
+    if (!options.series.empty())
+        detail::fail(path, "series " + options.series + " asked for, but this is not a DICOM folder or file");
     if (frame < 0) detail::fail(path, "frame " + std::to_string(frame) + " asked for (frames count from 0)");
     const std::string extension = detail::lowerExtension(path);
     const auto singleFrame = [&](RawImage raw) {
@@ -90,7 +104,7 @@ RawImage readImage(const fs::path& path, int frame)
     detail::fail(path,
                  "unsupported file type " +
                      (extension.empty() ? std::string("(no extension)") : "'" + extension + "'") +
-                     " (supported: .nii, .nii.gz, .hdr/.img, .nrrd, .nhdr, .mha, .mhd)");
+                     " (supported: .nii, .nii.gz, .hdr/.img, .nrrd, .nhdr, .mha, .mhd, DICOM .dcm files and folders)");
 }
 
 } // namespace volclip::io

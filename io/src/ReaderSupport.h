@@ -146,5 +146,7 @@ std::uint64_t memoryLimitBytes();
 RawImage readNifti(const std::filesystem::path& path, int frame);
 RawImage readNrrd(const std::filesystem::path& path);
 RawImage readMetaImage(const std::filesystem::path& path);
+/// A DICOM folder's series (`series` as ImageReadOptions::series) or a single DICOM file.
+RawImage readDicom(const std::filesystem::path& path, const std::string& series);
 
 } // namespace volclip::io::detail

@@ -8,4 +8,5 @@ volclip_add_test(IoTest
     PngTest.cpp
     BadInputTest.cpp
     MeshFileTest.cpp
-    LIBS volclip::io ZLIB::ZLIB)
+    DicomTest.cpp
+    LIBS volclip::io ZLIB::ZLIB volclip_test_dicom gdcmMSFF)

@@ -1,9 +1,11 @@
 #pragma once
 
+#include "volclip/io/DicomSeries.h"
 #include "volclip/io/Grid.h"
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,7 +17,7 @@ const char* scalarTypeName(ScalarType type);
 std::size_t scalarTypeSize(ScalarType type);
 bool isIntegerType(ScalarType type);
 
-enum class ImageFormat { Nifti1, Nifti2, Nrrd, MetaImage };
+enum class ImageFormat { Nifti1, Nifti2, Nrrd, MetaImage, Dicom };
 const char* imageFormatName(ImageFormat format);
 
 /// An image as stored in its file: one scalar per voxel (the first frame of a 4D file), values
@@ -35,6 +37,8 @@ struct RawImage {
     int frame = 0;
     /// Which transform gave worldFromVoxel: "sform", "qform", "pixdim", "space directions", ...
     std::string geometrySource;
+    /// Of a DICOM image: the series it is (uid, description, modality, slices).
+    std::optional<DicomSeries> series;
 
     /// Stored value of voxel `index` converted to double, before slope/intercept.
     double storedValue(std::size_t index) const;
@@ -42,10 +46,21 @@ struct RawImage {
     double value(std::size_t index) const { return slope * storedValue(index) + intercept; }
 };
 
-/// Read any supported image (NIfTI-1/2 .nii/.nii.gz/.hdr, NRRD .nrrd/.nhdr, MetaImage .mha/.mhd),
-/// chosen by extension and checked by magic; of a 4D file, frame `frame` (0: the first). Throws
-/// volclip::Error naming the file on bad input, a frame the file does not have included.
-/// Never modifies the file.
+/// What to read of a file that holds more than one image.
+struct ImageReadOptions {
+    /// Of a 4D file, this frame (0: the first).
+    int frame = 0;
+    /// Of a DICOM folder with several series: "N" (1-based, listDicomSeries' numbering) or a
+    /// SeriesInstanceUID. Empty: the folder's only series (several: Error listing them).
+    std::string series;
+};
+
+/// Read any supported image (NIfTI-1/2 .nii/.nii.gz/.hdr, NRRD .nrrd/.nhdr, MetaImage .mha/.mhd,
+/// DICOM: a folder holding a series, or one file, see isDicomPath), chosen by extension and
+/// checked by magic. Throws volclip::Error naming the file on bad input, a frame or series the
+/// file does not have included. Never modifies the file.
+RawImage readImage(const std::filesystem::path& path, const ImageReadOptions& options);
+/// readImage of frame `frame` (0: the first), no series chosen.
 RawImage readImage(const std::filesystem::path& path, int frame = 0);
 
 } // namespace volclip::io
