@@ -19,7 +19,7 @@ CommandRunner addViewCommand(CLI::App& root)
     };
     auto options = std::make_shared<Options>();
     CLI::App* command = root.add_subcommand("view", "Open the interactive viewer (needs a display)");
-    command->add_option("FILE", options->file, "MR volume; default: the demo volume");
+    command->add_option("FILE", options->file, "MR volume (a file, or a DICOM folder); default: the demo volume");
     addSceneOptions(*command, options->scene);
     command->add_option("--frames", options->frames, "quit after N frames (scripted runs)")
         ->check(CLI::NonNegativeNumber);

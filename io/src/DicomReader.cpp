@@ -40,7 +40,6 @@ struct SliceHeader {
     std::string seriesUid;
     std::string seriesDescription;
     int seriesNumber = -1;
-    int instanceNumber = 0;
     int rows = 0;
     int columns = 0;
     int samplesPerPixel = 1;
@@ -126,6 +125,17 @@ std::optional<double> numberValue(const fs::path& path, const gdcm::DataSet& dat
     return numbers[0];
 }
 
+/// An IS value as an int; Error when it does not fit.
+std::optional<int> integerValue(const fs::path& path, const gdcm::DataSet& dataSet, const gdcm::Tag& tag,
+                                const char* name)
+{
+    const std::optional<double> value = numberValue(path, dataSet, tag, name);
+    if (!value) return std::nullopt;
+    if (!(std::abs(*value) < 2e9) || *value != std::floor(*value))
+        detail::fail(path, std::string("invalid ") + name + " " + tagName(tag) + " " + detail::numberText(*value));
+    return int(*value);
+}
+
 template <std::uint16_t Group, std::uint16_t Element>
 int unsignedShort(const gdcm::DataSet& dataSet, int fallback)
 {
@@ -173,16 +183,13 @@ std::optional<SliceHeader> readHeader(const fs::path& path)
     h.modality = stringValue(ds, gdcm::Tag(0x0008, 0x0060));
     h.seriesUid = stringValue(ds, gdcm::Tag(0x0020, 0x000e));
     h.seriesDescription = stringValue(ds, gdcm::Tag(0x0008, 0x103e));
-    if (const auto n = numberValue(path, ds, gdcm::Tag(0x0020, 0x0011), "SeriesNumber")) h.seriesNumber = int(*n);
-    if (const auto n = numberValue(path, ds, gdcm::Tag(0x0020, 0x0013), "InstanceNumber")) h.instanceNumber = int(*n);
+    h.seriesNumber = integerValue(path, ds, gdcm::Tag(0x0020, 0x0011), "SeriesNumber").value_or(-1);
     h.rows = unsignedShort<0x0028, 0x0010>(ds, 0);
     h.columns = unsignedShort<0x0028, 0x0011>(ds, 0);
     h.samplesPerPixel = unsignedShort<0x0028, 0x0002>(ds, 1);
     h.photometric = stringValue(ds, gdcm::Tag(0x0028, 0x0004));
-    if (const auto n = numberValue(path, ds, gdcm::Tag(0x0028, 0x0008), "NumberOfFrames")) {
-        if (!(*n >= 1.0 && *n < 1e9)) detail::fail(path, "invalid NumberOfFrames " + detail::numberText(*n));
-        h.frames = int(*n);
-    }
+    h.frames = integerValue(path, ds, gdcm::Tag(0x0028, 0x0008), "NumberOfFrames").value_or(1);
+    if (h.frames < 1) detail::fail(path, "invalid NumberOfFrames " + std::to_string(h.frames));
     h.bitsAllocated = unsignedShort<0x0028, 0x0100>(ds, 0);
     h.bitsStored = unsignedShort<0x0028, 0x0101>(ds, h.bitsAllocated);
     h.highBit = unsignedShort<0x0028, 0x0102>(ds, h.bitsStored - 1);

@@ -2,6 +2,7 @@
 // the file and the problem, exit code 2, no crash, and nothing written. Cases the program can
 // still show (a 4D file, a volume too long for a 3D texture) render with a warning instead.
 
+#include "DicomWriter.h"
 #include "TestData.h"
 
 #include <gtest/gtest.h>
@@ -255,4 +256,36 @@ TEST_F(BadInputCatalogueTest, NoOpenGlContext)
     // No EGL vendor library (as on a machine without Mesa's EGL): the message says what to install.
     expectRefused("render --volume head.nii --output out.png", "OpenGL", "apt-get install",
                   "__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent.json");
+}
+
+TEST_F(BadInputCatalogueTest, DicomThatIsNotOneGreyscaleVolume)
+{
+    // Two files of one series with different image sizes.
+    test::DicomSeriesSpec spec;
+    spec.dims = {8, 8, 2};
+    spec.worldFromVoxel[2] = glm::dvec4(0, 0, 2, 0);
+    spec.stored.assign(128, 500);
+    fs::create_directories(dir_ / "mixed");
+    test::writeDicomSeries(dir_ / "mixed", spec, "a");
+    test::DicomSeriesSpec wider = spec;
+    wider.dims = {9, 8, 1};
+    wider.stored.assign(72, 500);
+    wider.worldFromVoxel[3] = glm::dvec4(0, 0, 4, 1);
+    test::writeDicomSeries(dir_ / "mixed", wider, "b");
+    expectRefused("render --volume mixed --output out.png", "b000.dcm", "image size 9x8 differs from a000.dcm's");
+    // A slice cut short.
+    fs::create_directories(dir_ / "cut");
+    const auto files = test::writeDicomSeries(dir_ / "cut", spec);
+    fs::resize_file(files[1], fs::file_size(files[1]) - 40);
+    expectRefused("render --volume cut --output out.png", "slice001.dcm", "truncated");
+    // A folder without DICOM files.
+    fs::create_directories(dir_ / "notes");
+    std::ofstream(dir_ / "notes" / "readme.txt") << "no images";
+    expectRefused("render --volume notes --output out.png", "notes", "no DICOM files in the folder");
+    // A colour image (pydicom's test data).
+    const fs::path rgb = "/usr/lib/python3/dist-packages/pydicom/data/test_files/SC_rgb_small_odd.dcm";
+    if (!fs::exists(rgb)) GTEST_SKIP() << rgb << " not installed (python3-pydicom)";
+    fs::copy_file(rgb, dir_ / "rgb.dcm");
+    expectRefused("render --volume rgb.dcm --output out.png", "rgb.dcm", "colour image");
+    expectRefused("info rgb.dcm", "rgb.dcm", "only greyscale (MONOCHROME1/2) is supported");
 }

@@ -3,7 +3,7 @@ volclip_add_test(CliTest CliTest.cpp)
 add_dependencies(CliTest volclip)
 target_compile_definitions(CliTest PRIVATE VOLCLIP_BINARY="$<TARGET_FILE:volclip>"
     VOLCLIP_PRESETS_DIR="${PROJECT_SOURCE_DIR}/presets")
-target_link_libraries(CliTest PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(CliTest PRIVATE nlohmann_json::nlohmann_json volclip_test_dicom)
 
 # Real mouse and key events (XTest) for the viewer's window test.
 find_package(X11 REQUIRED)
@@ -19,3 +19,4 @@ endif()
 volclip_add_test(BadInputCatalogueTest BadInputCatalogueTest.cpp)
 add_dependencies(BadInputCatalogueTest volclip)
 target_compile_definitions(BadInputCatalogueTest PRIVATE VOLCLIP_BINARY="$<TARGET_FILE:volclip>")
+target_link_libraries(BadInputCatalogueTest PRIVATE volclip_test_dicom)

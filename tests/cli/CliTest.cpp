@@ -1,3 +1,4 @@
+#include "DicomWriter.h"
 #include "ImageCompare.h"
 #include "TestData.h"
 
@@ -6,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <map>
@@ -777,4 +779,94 @@ TEST(CliTest, FadeAndTagStylesFromFlags)
         greenish += green.rgba[p + 1] > 40 && green.rgba[p + 1] > 2 * std::max(green.rgba[p], green.rgba[p + 2]);
     EXPECT_GT(greenish, 40u);
     EXPECT_LT(test::compareImages(green, io::readPng(dir / "own.png"), 8).psnrDb, 30.0);
+}
+
+namespace {
+
+/// A DICOM series of a 24^3 ball (800 inside, 0 outside), 1 x 1 x 1.5 mm, slices written in
+/// reverse file order.
+test::DicomSeriesSpec ballSeries(const std::string& uid, const std::string& description, int seriesNumber)
+{
+    test::DicomSeriesSpec spec;
+    spec.seriesUid = uid;
+    spec.description = description;
+    spec.seriesNumber = seriesNumber;
+    spec.dims = {24, 24, 24};
+    spec.worldFromVoxel = glm::dmat4(glm::dvec4(1, 0, 0, 0), glm::dvec4(0, 1, 0, 0), glm::dvec4(0, 0, 1.5, 0),
+                                     glm::dvec4(-12, -12, -18, 1));
+    for (int z = 0; z < 24; ++z)
+        for (int y = 0; y < 24; ++y)
+            for (int x = 0; x < 24; ++x)
+                spec.stored.push_back(std::int16_t(std::hypot(x - 12.0, y - 12.0, z - 12.0) < 9.0 ? 800 : 0));
+    for (int k = 0; k < 24; ++k) spec.fileOfSlice.push_back(23 - k);
+    return spec;
+}
+
+} // namespace
+
+TEST(CliTest, RenderShowsADicomFolder)
+{
+    const fs::path dir = test::scratchDir("cli-dicom-render");
+    fs::create_directories(dir / "series");
+    test::writeDicomSeries(dir / "series", ballSeries("1.2.826.0.1.3680043.9.7433.5.1", "ball", 1));
+    const CliRun run = runVolclip(dir, "render --volume series --size 64x64 --output ball.png");
+    ASSERT_EQ(run.exitCode, 0) << run.err;
+    EXPECT_EQ(run.err, "");
+    const io::Image image = io::readPng(dir / "ball.png");
+    EXPECT_EQ(image.width, 64);
+    // The ball (diameter 18 of the box's 24 to 36 mm) fills a good part of the frame.
+    EXPECT_GT(test::coverage(image), 0.1);
+    const CliRun info = runVolclip(dir, "info --json series");
+    ASSERT_EQ(info.exitCode, 0) << info.err;
+    const auto json = nlohmann::json::parse(info.out);
+    EXPECT_EQ(json["format"], "DICOM");
+    EXPECT_EQ(json["dims"], nlohmann::json({24, 24, 24}));
+    EXPECT_EQ(json["spacing"], nlohmann::json({1.0, 1.0, 1.5}));
+    EXPECT_EQ(json["range"], nlohmann::json({0.0, 800.0}));
+    EXPECT_EQ(json["series"]["description"], "ball");
+    EXPECT_EQ(json["series"]["modality"], "MR");
+}
+
+TEST(CliTest, SeveralDicomSeriesAreListedAndChosenWithSeries)
+{
+    const fs::path dir = test::scratchDir("cli-dicom-series");
+    fs::create_directories(dir / "study");
+    const std::string uid1 = "1.2.826.0.1.3680043.9.7433.6.1", uid2 = "1.2.826.0.1.3680043.9.7433.6.2";
+    test::writeDicomSeries(dir / "study", ballSeries(uid1, "first", 3), "a");
+    test::DicomSeriesSpec second = ballSeries(uid2, "second", 4);
+    second.dims.z = 20;
+    second.stored.resize(24 * 24 * 20);
+    second.fileOfSlice.clear();
+    test::writeDicomSeries(dir / "study", second, "b");
+
+    const CliRun list = runVolclip(dir, "info study");
+    ASSERT_EQ(list.exitCode, 0) << list.err;
+    EXPECT_TRUE(contains(list.out, "2 series")) << list.out;
+    EXPECT_TRUE(contains(list.out, "1: " + uid1 + " \"first\" (MR, 24 slices)")) << list.out;
+    EXPECT_TRUE(contains(list.out, "2: " + uid2 + " \"second\" (MR, 20 slices)")) << list.out;
+    const auto listJson = nlohmann::json::parse(runVolclip(dir, "info --json study").out);
+    ASSERT_EQ(listJson["series"].size(), 2u);
+    EXPECT_EQ(listJson["series"][1]["uid"], uid2);
+    EXPECT_EQ(listJson["series"][1]["slices"], 20);
+    const CliRun chosen = runVolclip(dir, "info --json --series 2 study");
+    ASSERT_EQ(chosen.exitCode, 0) << chosen.err;
+    EXPECT_EQ(nlohmann::json::parse(chosen.out)["dims"], nlohmann::json({24, 24, 20}));
+    EXPECT_EQ(nlohmann::json::parse(runVolclip(dir, "info --json --series " + uid1 + " study").out)["dims"][2], 24);
+
+    // Without a choice, render refuses and lists them; with one it renders.
+    const CliRun refused = runVolclip(dir, "render --volume study --size 32x32 --output out.png");
+    expectCleanError(refused, "study: 2 DICOM series here, choose one with --series N or --series UID: 1: " + uid1);
+    EXPECT_FALSE(fs::exists(dir / "out.png"));
+    const CliRun shown = runVolclip(dir, "render --volume study --series 2 --size 32x32 --output out.png");
+    EXPECT_EQ(shown.exitCode, 0) << shown.err;
+    EXPECT_TRUE(fs::exists(dir / "out.png"));
+    expectCleanError(runVolclip(dir, "render --volume study --series 7 --size 32x32 --output seven.png"),
+                     "series 7 asked for, there are 2");
+    EXPECT_FALSE(fs::exists(dir / "seven.png"));
+    // The preset key, and a folder as the preset's volume.
+    std::ofstream(dir / "scene.json") << R"({"volclip_preset": 1, "volume": "study", "volume_series": ")" << uid1
+                                      << R"("})";
+    const CliRun preset = runVolclip(dir, "render --preset scene.json --size 32x32 --output preset.png");
+    EXPECT_EQ(preset.exitCode, 0) << preset.err;
+    EXPECT_TRUE(fs::exists(dir / "preset.png"));
 }
