@@ -318,9 +318,9 @@ std::vector<SeriesFiles> scanSeries(const fs::path& path)
         std::error_code error;
         if (!fs::is_directory(path, error)) detail::fail(path, "DICOM file without pixel data (not an image)");
         if (files.empty())
-            detail::fail(path, "no DICOM files in the folder (" + std::to_string(others) +
+            detail::fail(path, "a directory without DICOM files (" + std::to_string(others) +
                                    " other files; DICOM files have the DICM marker or a .dcm name)");
-        detail::fail(path, "no DICOM images in the folder (" + std::to_string(withoutPixels) +
+        detail::fail(path, "a directory without DICOM images (" + std::to_string(withoutPixels) +
                                " DICOM files without pixel data)");
     }
     std::vector<SeriesFiles> list;

@@ -281,7 +281,7 @@ TEST_F(BadInputCatalogueTest, DicomThatIsNotOneGreyscaleVolume)
     // A folder without DICOM files.
     fs::create_directories(dir_ / "notes");
     std::ofstream(dir_ / "notes" / "readme.txt") << "no images";
-    expectRefused("render --volume notes --output out.png", "notes", "no DICOM files in the folder");
+    expectRefused("render --volume notes --output out.png", "notes", "a directory without DICOM files");
     // A colour image (pydicom's test data).
     const fs::path rgb = "/usr/lib/python3/dist-packages/pydicom/data/test_files/SC_rgb_small_odd.dcm";
     if (!fs::exists(rgb)) GTEST_SKIP() << rgb << " not installed (python3-pydicom)";

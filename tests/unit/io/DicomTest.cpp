@@ -347,7 +347,7 @@ TEST(DicomTest, SeriesThatAreNotOneVolumeAreRefusedNamingTheFile)
         const fs::path dir = root / "empty";
         fs::create_directories(dir);
         test::writeText(dir / "readme.txt", "no images here");
-        expectError([&] { io::readImage(dir); }, "empty: no DICOM files in the folder", "1 other files");
+        expectError([&] { io::readImage(dir); }, "empty: a directory without DICOM files", "1 other files");
     }
 }
 
