@@ -11,6 +11,7 @@ add_library(volclip_app STATIC
     MeshCommand.cpp
     SegmentationBench.cpp
     VoxelizeCommand.cpp
+    ExportCommand.cpp
     InfoCommand.cpp
     RenderCommand.cpp
     DemoCommand.cpp

@@ -16,6 +16,7 @@ CommandRunner addBenchCommand(CLI::App& root);
 CommandRunner addViewCommand(CLI::App& root);
 CommandRunner addMeshCommand(CLI::App& root);
 CommandRunner addVoxelizeCommand(CLI::App& root);
+CommandRunner addExportCommand(CLI::App& root);
 
 /// Whether a window can be opened (an X or Wayland display is set).
 bool displayAvailable();

@@ -3,10 +3,12 @@
 #include "volclip/io/Error.h"
 #include "volclip/io/LabelTable.h"
 #include "volclip/io/RawImage.h"
+#include "volclip/io/SlicerSegmentation.h"
 
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cstring>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -110,6 +112,59 @@ void printText(const std::filesystem::path& path, const ImageSummary& summary)
     }
 }
 
+/// A 3D Slicer segmentation: its flattened label map described like any label map, then its
+/// segments (ID in volclip, name, colour, layer and LabelValue in the file).
+void describeSegmentation(const std::filesystem::path& path, bool json)
+{
+    const io::SlicerSegmentation segmentation = io::readSlicerSegmentation(path);
+    ImageSummary summary;
+    summary.image.format = io::ImageFormat::Nrrd;
+    summary.image.grid = segmentation.labels.grid;
+    summary.image.type = io::ScalarType::UInt16;
+    summary.image.geometrySource = segmentation.geometrySource;
+    summary.image.bytes.resize(segmentation.labels.labels.size() * 2);
+    std::memcpy(summary.image.bytes.data(), segmentation.labels.labels.data(),
+                summary.image.bytes.size());
+    const auto& labels = segmentation.labels.labels;
+    summary.minValue = labels.empty() ? 0.0 : *std::min_element(labels.begin(), labels.end());
+    summary.maxValue = labels.empty() ? 0.0 : *std::max_element(labels.begin(), labels.end());
+    for (std::uint16_t id : segmentation.labels.distinctLabels()) summary.labels.push_back(id);
+    summary.table = segmentation.table();
+    if (json) {
+        nlohmann::json out = toJson(path, summary);
+        out["format"] = "NRRD (3D Slicer segmentation)";
+        out["layers"] = segmentation.layers;
+        out["overlap_voxels"] = segmentation.overlapVoxels;
+        nlohmann::json segments = nlohmann::json::array();
+        for (const io::SlicerSegment& segment : segmentation.segments) {
+            const glm::u8vec3 colour = summary.table->entries.at(segment.label).colour;
+            segments.push_back({{"id", segment.label},
+                                {"segment_id", segment.id},
+                                {"name", segment.name},
+                                {"colour", {colour.r, colour.g, colour.b}},
+                                {"layer", segment.layer},
+                                {"label_value", segment.labelValue}});
+        }
+        out["segments"] = segments;
+        std::cout << out.dump() << '\n';
+        return;
+    }
+    printText(path, summary);
+    std::printf("  segments    %zu in %d layer(s)%s\n", segmentation.segments.size(),
+                segmentation.layers,
+                segmentation.overlapVoxels
+                    ? (", " + std::to_string(segmentation.overlapVoxels) +
+                       " voxels in several (the last segment wins)")
+                          .c_str()
+                    : "");
+    for (const io::SlicerSegment& segment : segmentation.segments) {
+        const glm::u8vec3 colour = summary.table->entries.at(segment.label).colour;
+        std::printf("    %5u %-24s #%02x%02x%02x  layer %d value %d (%s)\n", unsigned(segment.label),
+                    segment.name.c_str(), colour.r, colour.g, colour.b, segment.layer,
+                    segment.labelValue, segment.id.c_str());
+    }
+}
+
 } // namespace
 
 CommandRunner addInfoCommand(CLI::App& root)
@@ -120,12 +175,16 @@ CommandRunner addInfoCommand(CLI::App& root)
     };
     auto options = std::make_shared<Options>();
     CLI::App* command = root.add_subcommand("info", "Print grid, type, range and labels of images");
-    command->add_option("FILE", options->files, "images (NIfTI, NRRD, MetaImage)")->required();
+    command->add_option("FILE", options->files, "images (NIfTI, NRRD, MetaImage, 3D Slicer .seg.nrrd)")->required();
     command->add_flag("--json", options->json, "one JSON object per file");
     return [options] {
         int exitCode = 0;
         for (const auto& file : options->files) {
             try {
+                if (io::isSlicerSegmentation(file)) {
+                    describeSegmentation(file, options->json);
+                    continue;
+                }
                 const ImageSummary summary = summarize(file);
                 if (options->json)
                     std::cout << toJson(file, summary).dump() << '\n';

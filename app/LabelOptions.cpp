@@ -2,6 +2,7 @@
 
 #include "volclip/io/Error.h"
 #include "volclip/io/LabelTable.h"
+#include "volclip/io/SlicerSegmentation.h"
 #include "volclip/segmentation/LabelSelection.h"
 
 #include <set>
@@ -10,12 +11,25 @@ namespace volclip::app {
 
 void addLabelOptions(CLI::App& command, LabelOptions& options, bool required)
 {
-    auto* labels = command.add_option("--labels", options.labelsPath, "label map (NIfTI, NRRD, MetaImage)");
+    auto* labels = command.add_option("--labels", options.labelsPath, "label map (NIfTI, NRRD, MetaImage, 3D Slicer .seg.nrrd)");
     if (required) labels->required();
     command.add_option("--ids", options.ids, "label IDs and ranges, e.g. 37,38,41-44");
     command.add_option("--names", options.names, "label names, e.g. Hippocampus_L,Hippocampus_R");
     command.add_option("--label-table", options.labelTable,
                        "label table for --names (default: the one beside the label map)");
+}
+
+std::optional<io::LabelTable> labelTableFor(const std::string& labelsPath,
+                                            const std::string& labelTable)
+{
+    if (!labelTable.empty()) return io::readLabelTable(labelTable);
+    return io::findLabelTableBeside(labelsPath);
+}
+
+io::Grid gridOfImage(const std::string& path)
+{
+    if (io::isSlicerSegmentation(path)) return io::readSlicerSegmentation(path).labels.grid;
+    return io::readImage(path).grid;
 }
 
 SelectedLabels loadSelectedLabels(const LabelOptions& options)
@@ -27,11 +41,8 @@ SelectedLabels loadSelectedLabels(const LabelOptions& options)
     if (!options.ids.empty())
         for (std::uint16_t id : segmentation::parseLabelIds(options.ids, "--ids")) ids.insert(id);
     if (!options.names.empty()) {
-        std::optional<io::LabelTable> table;
-        if (!options.labelTable.empty())
-            table = io::readLabelTable(options.labelTable);
-        else
-            table = io::findLabelTableBeside(options.labelsPath);
+        const std::optional<io::LabelTable> table =
+            labelTableFor(options.labelsPath, options.labelTable);
         if (!table)
             throw Error("--names: no label table beside " + options.labelsPath +
                         "; give one with --label-table");

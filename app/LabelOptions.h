@@ -1,10 +1,12 @@
 #pragma once
 
 #include "volclip/io/LabelMap.h"
+#include "volclip/io/LabelTable.h"
 
 #include <CLI/CLI.hpp>
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,6 +27,14 @@ struct SelectedLabels {
     io::LabelMap labels;
     std::vector<std::uint16_t> ids;
 };
+
+/// The label table of `labelTable` (--label-table) when given, else the one beside the label map
+/// (a .seg.nrrd's own segments included); nullopt when there is none. Throws Error.
+std::optional<io::LabelTable> labelTableFor(const std::string& labelsPath,
+                                            const std::string& labelTable);
+
+/// The grid of an image, or of a 3D Slicer segmentation (whose 4D layout readImage refuses).
+io::Grid gridOfImage(const std::string& path);
 
 /// Read the label map and resolve the selection; throws Error for an empty or absent selection.
 SelectedLabels loadSelectedLabels(const LabelOptions& options);

@@ -4,7 +4,7 @@
 
 #include "volclip/io/Error.h"
 #include "volclip/io/Mesh.h"
-#include "volclip/io/NiftiWriter.h"
+#include "volclip/io/ImageWriter.h"
 #include "volclip/io/RawImage.h"
 #include "volclip/segmentation/ClipField.h"
 #include "volclip/segmentation/Mask.h"
@@ -43,14 +43,15 @@ CommandRunner addVoxelizeCommand(CLI::App& root)
     command->add_option("--band", options->bandMm,
                         "distance band in mm (default: 4 voxels of the output grid)")
         ->check(CLI::PositiveNumber);
-    command->add_option("--output", options->output, "NIfTI file (.nii or .nii.gz)")->required();
+    command->add_option("--output", options->output, "NIfTI or NRRD file (.nii, .nii.gz, .nrrd, .nhdr)")
+        ->required();
     return [options] {
         const std::string output = options->output;
-        checkOutputPath(output, {".nii", ".nii.gz"}, "--output");
+        checkOutputPath(output, io::kImageWriteExtensions, "--output");
         if (options->mesh.empty() == options->labels.labelsPath.empty())
             throw Error("voxelize: give either --mesh or --labels");
         const auto start = std::chrono::steady_clock::now();
-        io::Grid grid = io::readImage(options->like).grid;
+        io::Grid grid = gridOfImage(options->like);
         if (options->resolution > 0) grid = segmentation::gridWithResolution(grid, options->resolution);
         const glm::dvec3 spacing = grid.spacingMm();
         const float band = options->bandMm > 0.0f
@@ -74,7 +75,7 @@ CommandRunner addVoxelizeCommand(CLI::App& root)
         image.grid = clip.grid;
         image.type = io::ScalarType::UInt8;
         image.bytes = clip.values;
-        io::writeNifti(image, output);
+        io::writeImage(image, output);
         const double seconds =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         std::size_t inside = 0;

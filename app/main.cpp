@@ -23,6 +23,7 @@ int main(int argc, char** argv)
     add(addRenderCommand);
     add(addMeshCommand);
     add(addVoxelizeCommand);
+    add(addExportCommand);
     add(addDemoCommand);
     add(addBenchCommand);
     add(addViewCommand);

@@ -14,7 +14,10 @@ add_library(volclip_io
     src/Phantom.cpp
     src/MeshIo.cpp
     src/MeshReaders.cpp
+    src/MeshWriters.cpp
     src/QuietOpenMesh.cpp
+    src/NrrdWriter.cpp
+    src/SlicerSegmentation.cpp
 )
 add_library(volclip::io ALIAS volclip_io)
 target_include_directories(volclip_io PUBLIC include PRIVATE src)

@@ -10,6 +10,7 @@ add_library(volclip_segmentation
     src/DistanceFromMask.cpp
     src/ClipField.cpp
     src/Shape.cpp
+    src/SurfaceLabels.cpp
 )
 add_library(volclip::segmentation ALIAS volclip_segmentation)
 target_include_directories(volclip_segmentation PUBLIC include PRIVATE src)

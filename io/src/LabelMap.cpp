@@ -3,8 +3,10 @@
 #include "ReaderSupport.h"
 
 #include "volclip/io/Error.h"
+#include "volclip/io/SlicerSegmentation.h"
 
 #include <cmath>
+#include <cstdio>
 
 namespace volclip::io {
 
@@ -63,6 +65,15 @@ LabelMap labelMapFromRaw(const RawImage& raw, const std::string& nameForErrors)
 
 LabelMap readLabelMap(const std::filesystem::path& path)
 {
+    if (isSlicerSegmentation(path)) {
+        SlicerSegmentation segmentation = readSlicerSegmentation(path);
+        if (segmentation.overlapVoxels > 0)
+            std::fprintf(stderr,
+                         "volclip: warning: %s: %zu voxels lie in more than one segment; each "
+                         "takes the segment that comes last in the file\n",
+                         path.c_str(), segmentation.overlapVoxels);
+        return std::move(segmentation.labels);
+    }
     return labelMapFromRaw(readImage(path), path.string());
 }
 

@@ -2,8 +2,11 @@
 
 #include "ReaderSupport.h"
 
+#include "volclip/io/AtomicFile.h"
 #include "volclip/io/Error.h"
+#include "volclip/io/SlicerSegmentation.h"
 
+#include <cctype>
 #include <cmath>
 #include <charconv>
 #include <fstream>
@@ -189,7 +192,15 @@ LabelTable readLabelTable(const fs::path& path)
 
 std::optional<LabelTable> findLabelTableBeside(const fs::path& labelMapPath)
 {
-    // aal.nii.gz -> aal.nii.{txt,lut}, then aal.{txt,lut}.
+    // A segmentation names and colours its segments itself.
+    if (isSlicerSegmentation(labelMapPath)) {
+        SlicerSegmentation header;
+        header.segments = readSlicerSegments(labelMapPath);
+        return header.table();
+    }
+    // aal.nii.gz -> aal.nii.{txt,lut}, then aal.{txt,lut}; names also from 3D Slicer's colour
+    // tables: aal.nii.ctbl, aal.ctbl, and aal_ColorTable.ctbl (the colour node Slicer makes
+    // when it exports a segmentation to the label map "aal").
     fs::path withoutGz = labelMapPath;
     if (detail::toLower(withoutGz.extension().string()) == ".gz") withoutGz.replace_extension();
     std::vector<fs::path> stems{withoutGz};
@@ -199,6 +210,8 @@ std::optional<LabelTable> findLabelTableBeside(const fs::path& labelMapPath)
         nameFiles.push_back(fs::path(stem) += ".txt");
         colourFiles.push_back(fs::path(stem) += ".lut");
     }
+    for (const fs::path& stem : stems) nameFiles.push_back(fs::path(stem) += ".ctbl");
+    nameFiles.push_back(fs::path(stems.back()) += "_ColorTable.ctbl");
     const auto namesPath = firstExisting(nameFiles);
     const auto coloursPath = firstExisting(colourFiles);
     if (!namesPath && !coloursPath) return std::nullopt;
@@ -214,6 +227,26 @@ std::optional<LabelTable> findLabelTableBeside(const fs::path& labelMapPath)
         }
     }
     return table;
+}
+
+void writeColourTable(const LabelTable& table, const fs::path& path)
+{
+    writeAtomically(path, [&](const fs::path& temporary) {
+        std::ofstream out(temporary);
+        out << "# Color table file " << path.filename().string() << "\n# " << table.entries.size()
+            << " values\n";
+        for (const auto& [id, entry] : table.entries) {
+            std::string name = entry.name.empty() ? "label_" + std::to_string(id) : entry.name;
+            for (char& c : name)
+                if (std::isspace(static_cast<unsigned char>(c))) c = '_';
+            const glm::u8vec3 colour =
+                entry.hasColour ? entry.colour : glm::u8vec3(glm::round(paletteColour(id) * 255.0f));
+            out << id << ' ' << name << ' ' << int(colour.r) << ' ' << int(colour.g) << ' '
+                << int(colour.b) << " 255\n";
+        }
+        out.close();
+        if (!out) throw Error(path.string() + ": cannot write");
+    });
 }
 
 } // namespace volclip::io

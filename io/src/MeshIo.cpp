@@ -98,6 +98,33 @@ Mesh fromOpenMesh(const OmMesh& om)
     return mesh;
 }
 
+void writeColoured(const Mesh& mesh, const fs::path& path, MeshFormat format)
+{
+    if (format != MeshFormat::Obj) {
+        writeAtomically(path, [&](const fs::path& temporary) {
+            if (format == MeshFormat::Ply) detail::writeColouredPly(mesh, path, temporary);
+            if (format == MeshFormat::Stl) detail::writeColouredStl(mesh, path, temporary);
+            if (format == MeshFormat::Off) detail::writeColouredOff(mesh, path, temporary);
+        });
+        return;
+    }
+    const fs::path mtl = fs::path(path).replace_extension(".mtl");
+    std::error_code error;
+    const bool mtlExisted = fs::exists(mtl, error);
+    writeAtomically(mtl, [&](const fs::path& temporary) {
+        detail::writeObjMaterials(mesh, mtl, temporary);
+    });
+    try {
+        writeAtomically(path, [&](const fs::path& temporary) {
+            detail::writeColouredObj(mesh, path, temporary, mtl.filename().string());
+        });
+    } catch (...) {
+        // Materials without their OBJ are half a mesh.
+        if (!mtlExisted) fs::remove(mtl, error);
+        throw;
+    }
+}
+
 } // namespace
 
 Mesh readMesh(const fs::path& path)
@@ -132,6 +159,11 @@ void writeMesh(const Mesh& mesh, const fs::path& path)
 {
     const MeshFormat format = formatOf(path);
     if (mesh.triangles.empty()) fail(path, "cannot write: the mesh has no triangles");
+    // OBJ keeps colours as materials of parts only; vertex colours alone it writes plain.
+    if (mesh.hasColours() && (format != MeshFormat::Obj || !mesh.trianglePart.empty())) {
+        writeColoured(mesh, path, format);
+        return;
+    }
     const QuietOpenMesh quiet;
     OmMesh om = toOpenMesh(mesh);
     OpenMesh::IO::Options options;

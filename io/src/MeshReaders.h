@@ -23,3 +23,21 @@ Mesh readObj(const std::filesystem::path& path);
 Mesh readOff(const std::filesystem::path& path);
 
 } // namespace volclip::io::detail
+
+namespace volclip::io::detail {
+
+/// Writers of a mesh with colours (Mesh.h says what each format keeps), to `temporary`; the
+/// messages name `target`. writeColouredObj also writes `mtlTemporary`, the material library
+/// named `mtlName` in the OBJ. Throw Error when a file cannot be written.
+void writeColouredPly(const Mesh& mesh, const std::filesystem::path& target,
+                      const std::filesystem::path& temporary);
+void writeColouredStl(const Mesh& mesh, const std::filesystem::path& target,
+                      const std::filesystem::path& temporary);
+void writeColouredOff(const Mesh& mesh, const std::filesystem::path& target,
+                      const std::filesystem::path& temporary);
+void writeColouredObj(const Mesh& mesh, const std::filesystem::path& target,
+                      const std::filesystem::path& temporary, const std::string& mtlName);
+void writeObjMaterials(const Mesh& mesh, const std::filesystem::path& target,
+                       const std::filesystem::path& temporary);
+
+} // namespace volclip::io::detail

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <map>
 #include <optional>
+#include <sstream>
 #include <system_error>
 
 namespace fs = std::filesystem;
@@ -117,17 +118,23 @@ std::uint64_t offsetAfterLines(const fs::path& path, std::uint64_t start, std::i
 
 } // namespace
 
-RawImage readNrrd(const fs::path& path)
+NrrdContents readNrrdContents(const fs::path& path, const NrrdReadOptions& options)
 {
     const TextHeader header = readTextHeader(path, true);
     if (header.lines.empty() || header.lines.front().rfind("NRRD000", 0) != 0)
         fail(path, "not a NRRD file (missing NRRD000x magic)");
 
+    NrrdContents contents;
     std::map<std::string, std::string> fields;
     for (std::size_t n = 1; n < header.lines.size(); ++n) {
         const std::string& line = header.lines[n];
         if (line.empty() || line.front() == '#') continue;
-        if (line.find(":=") != std::string::npos) continue; // key/value pairs carry no geometry
+        const std::size_t assign = line.find(":=");
+        if (assign != std::string::npos) {
+            // Key/value pairs carry no geometry; 3D Slicer keeps its segments in them.
+            contents.keyValues[line.substr(0, assign)] = line.substr(assign + 2);
+            continue;
+        }
         const std::size_t colon = line.find(": ");
         if (colon == std::string::npos)
             fail(path, "line " + std::to_string(n + 1) + ": expected 'field: value'");
@@ -165,15 +172,28 @@ RawImage readNrrd(const fs::path& path)
         fail(path, "space directions has " + std::to_string(directions.size()) +
                        " entries for dimension " + std::to_string(dimension));
 
+    if (const auto text = field({"kinds"})) {
+        std::istringstream words(toLower(*text));
+        for (std::string kind; words >> kind;) contents.kinds.push_back(kind);
+    }
+
     // Find the three spatial axes; a single non-spatial axis of size 1 (a list of one value) may
-    // stand anywhere, as it does not change the data layout.
+    // stand anywhere, as it does not change the data layout. A leading list of more values (the
+    // layers of a 3D Slicer segmentation) is read only when the caller asks for it.
     std::vector<int> spatial;
     for (int axis = 0; axis < int(dimension); ++axis) {
-        const bool isList = directions.empty() ? (dimension == 4 && sizes[std::size_t(axis)] == 1 &&
-                                                  spatial.size() == std::size_t(axis))
-                                               : !directions[std::size_t(axis)].has_value();
+        const bool leadingList = options.allowLeadingList && axis == 0 && dimension == 4;
+        const bool isList = directions.empty()
+                                ? (dimension == 4 && (sizes[std::size_t(axis)] == 1 || leadingList) &&
+                                   spatial.size() == std::size_t(axis))
+                                : !directions[std::size_t(axis)].has_value();
         if (!isList) {
             spatial.push_back(axis);
+        } else if (leadingList) {
+            const double size = sizes[0];
+            if (size != std::floor(size) || size < 1 || size > 65535)
+                fail(path, "invalid size " + numberText(size) + " of the list axis");
+            contents.listSize = std::int64_t(size);
         } else if (sizes[std::size_t(axis)] != 1) {
             fail(path, "only 3D scalar images are supported (axis " + std::to_string(axis) +
                            " is a list of more than one value)");
@@ -191,8 +211,11 @@ RawImage readNrrd(const fs::path& path)
         dims[std::size_t(i)] = std::int64_t(size);
     }
     const std::uint64_t voxels = checkedVoxelCount(path, dims);
+    if (voxels * std::uint64_t(contents.listSize) > kMaxVoxels)
+        fail(path, "too large: " + std::to_string(voxels) + " voxels x " +
+                       std::to_string(contents.listSize) + " layers");
 
-    RawImage raw;
+    RawImage& raw = contents.image;
     raw.format = ImageFormat::Nrrd;
     raw.type = *type;
     raw.grid.dims = glm::ivec3(int(dims[0]), int(dims[1]), int(dims[2]));
@@ -269,7 +292,8 @@ RawImage readNrrd(const fs::path& path)
         if (lines < 0) fail(path, "invalid line skip");
         offset = offsetAfterLines(dataPath, offset, lines);
     }
-    const std::uint64_t dataBytes = voxels * elementSize;
+    if (!options.readVoxels) return contents;
+    const std::uint64_t dataBytes = voxels * std::uint64_t(contents.listSize) * elementSize;
     std::int64_t byteSkip = 0;
     if (const auto text = field({"byte skip", "byteskip"})) {
         byteSkip = parseInteger(path, "byte skip", *text);
@@ -292,7 +316,12 @@ RawImage readNrrd(const fs::path& path)
         input.skip(std::uint64_t(byteSkip), "byte skip");
     raw.bytes = readVoxelBytes(input, dataBytes, dataPath);
     if (bigEndian != (std::endian::native == std::endian::big)) swapBytes(raw.bytes, elementSize);
-    return raw;
+    return contents;
+}
+
+RawImage readNrrd(const fs::path& path)
+{
+    return readNrrdContents(path, {}).image;
 }
 
 } // namespace volclip::io::detail

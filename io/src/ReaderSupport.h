@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -145,6 +146,23 @@ std::uint64_t memoryLimitBytes();
 
 RawImage readNifti(const std::filesystem::path& path, int frame);
 RawImage readNrrd(const std::filesystem::path& path);
+
+struct NrrdReadOptions {
+    /// Accept a leading axis without space direction (kind `list`) of any size in a 4D file: the
+    /// layers of a 3D Slicer segmentation. Otherwise only 3D scalar images are read.
+    bool allowLeadingList = false;
+    /// false: parse the header only (image.bytes stays empty).
+    bool readVoxels = true;
+};
+/// A NRRD file as stored: the image (with `listSize` values per voxel, interleaved, when the
+/// file has a leading list axis), the axis kinds in lower case, and the `key:=value` pairs.
+struct NrrdContents {
+    RawImage image;
+    std::int64_t listSize = 1;
+    std::vector<std::string> kinds;
+    std::map<std::string, std::string> keyValues;
+};
+NrrdContents readNrrdContents(const std::filesystem::path& path, const NrrdReadOptions& options);
 RawImage readMetaImage(const std::filesystem::path& path);
 
 } // namespace volclip::io::detail

@@ -22,6 +22,8 @@ struct LabelMap {
 /// image whose values are all integral is accepted), or a value is negative or above 65 535.
 LabelMap labelMapFromRaw(const RawImage& raw, const std::string& nameForErrors);
 
+/// Read a label map: any image readImage reads, or a 3D Slicer segmentation (.seg.nrrd, see
+/// readSlicerSegmentation; a warning on stderr when segments overlap). Throws Error.
 LabelMap readLabelMap(const std::filesystem::path& path);
 
 } // namespace volclip::io

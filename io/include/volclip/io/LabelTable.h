@@ -34,7 +34,13 @@ glm::vec3 paletteColour(std::uint16_t id);
 LabelTable readLabelTable(const std::filesystem::path& path);
 
 /// The label table that sits beside a label map (aal.nii.gz -> aal.nii.txt names merged with
-/// aal.nii.lut colours), if any.
+/// aal.nii.lut colours; then aal.txt/aal.lut; then 3D Slicer colour tables aal.nii.ctbl,
+/// aal.ctbl, aal_ColorTable.ctbl), if any. For a 3D Slicer segmentation (.seg.nrrd): the
+/// segments' names and colours from its header.
 std::optional<LabelTable> findLabelTableBeside(const std::filesystem::path& labelMapPath);
+
+/// Write a 3D Slicer colour table (.ctbl: "ID Name R G B A" lines, spaces in names as
+/// underscores), atomically; readLabelTable reads it back. Throws Error when it cannot be written.
+void writeColourTable(const LabelTable& table, const std::filesystem::path& path);
 
 } // namespace volclip::io

@@ -2,7 +2,9 @@
 
 #include <glm/glm.hpp>
 
+#include <cstdint>
 #include <filesystem>
+#include <string>
 #include <vector>
 
 namespace volclip::io {
@@ -12,6 +14,19 @@ namespace volclip::io {
 struct Mesh {
     std::vector<glm::vec3> positions;
     std::vector<glm::uvec3> triangles;
+
+    /// A named, coloured part of the surface (the label it bounds).
+    struct Part {
+        std::string name;
+        glm::u8vec3 colour{200, 200, 200};
+    };
+    /// Optional colours: the part of each triangle (an index into `parts`) and one colour per
+    /// vertex. Empty when the mesh has none; the readers leave them empty.
+    std::vector<Part> parts;
+    std::vector<std::uint32_t> trianglePart;
+    std::vector<glm::u8vec3> vertexColours;
+
+    bool hasColours() const { return !trianglePart.empty() || !vertexColours.empty(); }
 };
 
 /// Read STL (ASCII or binary), OBJ, PLY (ASCII or binary) or OFF (ASCII), chosen by extension;
@@ -21,6 +36,13 @@ struct Mesh {
 Mesh readMesh(const std::filesystem::path& path);
 
 /// Write STL (binary), OBJ, PLY (binary) or OFF by extension, atomically. Throws volclip::Error.
+/// A mesh with colours keeps them where the format can:
+/// - PLY: `uchar red green blue` per vertex (vertexColours) and per face (its part's colour);
+/// - STL: each facet's part colour in its attribute bytes, VisCAM/SolidView's 15-bit
+///   convention (bit 15 set: valid; red in bits 10-14, green 5-9, blue 0-4);
+/// - OBJ: a material per part in `<stem>.mtl` beside it (`Kd` its colour), the faces grouped
+///   by `usemtl`; both files written atomically, the .mtl first;
+/// - OFF: `COFF`, a vertex's colour after its position (R G B A, 0-255).
 void writeMesh(const Mesh& mesh, const std::filesystem::path& path);
 
 } // namespace volclip::io
