@@ -60,8 +60,8 @@ io::RawImage rawFromLabels(const io::LabelMap& labels)
     return image;
 }
 
-/// The image, and its colour table beside it (written first); when the image cannot be written,
-/// a table that was not there before is removed again, so nothing is left half done.
+/// The image, then its colour table beside it; when the table cannot be written, an image that
+/// was not there before is removed again, so nothing is left half done.
 fs::path writeImageWithTable(const io::LabelMap& labels, const io::LabelTable& table,
                              const fs::path& output)
 {
@@ -71,12 +71,12 @@ fs::path writeImageWithTable(const io::LabelMap& labels, const io::LabelTable& t
     }
     const fs::path tablePath = colourTableBeside(output);
     std::error_code error;
-    const bool tableExisted = fs::exists(tablePath, error);
-    io::writeColourTable(table, tablePath);
+    const bool imageExisted = fs::exists(output, error);
+    io::writeImage(rawFromLabels(labels), output);
     try {
-        io::writeImage(rawFromLabels(labels), output);
+        io::writeColourTable(table, tablePath);
     } catch (...) {
-        if (!tableExisted) fs::remove(tablePath, error);
+        if (!imageExisted) fs::remove(output, error);
         throw;
     }
     return tablePath;

@@ -1,9 +1,9 @@
 # The CLI as users script it: the real binary, its exit codes, messages and files.
-volclip_add_test(CliTest CliTest.cpp)
+volclip_add_test(CliTest CliTest.cpp ExportTest.cpp)
 add_dependencies(CliTest volclip)
 target_compile_definitions(CliTest PRIVATE VOLCLIP_BINARY="$<TARGET_FILE:volclip>"
     VOLCLIP_PRESETS_DIR="${PROJECT_SOURCE_DIR}/presets")
-target_link_libraries(CliTest PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(CliTest PRIVATE nlohmann_json::nlohmann_json volclip::segmentation)
 
 # Real mouse and key events (XTest) for the viewer's window test.
 find_package(X11 REQUIRED)

@@ -8,4 +8,6 @@ volclip_add_test(IoTest
     PngTest.cpp
     BadInputTest.cpp
     MeshFileTest.cpp
+    SlicerSegmentationTest.cpp
+    MeshColourTest.cpp
     LIBS volclip::io ZLIB::ZLIB)
