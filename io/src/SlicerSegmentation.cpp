@@ -209,12 +209,18 @@ SlicerSegmentation readSlicerSegmentation(const fs::path& path)
     result.labels.grid = raw.grid;
     result.geometrySource = raw.geometrySource;
 
-    // Per layer, the segment index of each stored value (-1: none).
+    // Per layer, (stored value, segment index) sorted by value: a few entries each, and no
+    // memory a header's layer count or label values could inflate.
     const std::size_t layers = std::size_t(parsed.layers);
-    std::vector<std::vector<int>> segmentOf(layers, std::vector<int>(65536, -1));
+    std::vector<std::vector<std::pair<int, int>>> byLayer(layers);
     for (std::size_t i = 0; i < parsed.segments.size(); ++i)
-        segmentOf[std::size_t(parsed.segments[i].layer)][std::size_t(parsed.segments[i].labelValue)] =
-            int(i);
+        byLayer[std::size_t(parsed.segments[i].layer)].emplace_back(parsed.segments[i].labelValue, int(i));
+    for (auto& entries : byLayer) std::sort(entries.begin(), entries.end());
+    const auto segmentOf = [&](std::size_t layer, double stored) {
+        const auto& entries = byLayer[layer];
+        const auto found = std::lower_bound(entries.begin(), entries.end(), std::pair<int, int>(int(stored), -1));
+        return found != entries.end() && double(found->first) == stored ? found->second : -1;
+    };
     const std::size_t voxels = raw.grid.voxelCount();
     result.labels.labels.assign(voxels, 0);
     std::vector<int> winner(voxels, -1);
@@ -223,7 +229,7 @@ SlicerSegmentation readSlicerSegmentation(const fs::path& path)
         if (stored == 0.0) return;
         const std::size_t voxel = index / layers;
         const std::size_t layer = index % layers;
-        const int segment = stored > 0.0 && stored <= 65535.0 ? segmentOf[layer][std::size_t(stored)] : -1;
+        const int segment = stored > 0.0 && stored <= 65535.0 ? segmentOf(layer, stored) : -1;
         if (segment < 0) {
             const std::size_t nx = std::size_t(raw.grid.dims.x), ny = std::size_t(raw.grid.dims.y);
             fail(path, "value " + detail::numberText(stored) + " in layer " + std::to_string(layer) +

@@ -27,7 +27,7 @@ namespace test = volclip::test;
 
 namespace {
 
-struct Run {
+struct CliResult {
     int exitCode = -1;
     std::string out;
     std::string err;
@@ -41,22 +41,22 @@ std::string fileText(const fs::path& path)
     return text.str();
 }
 
-Run volclip(const fs::path& folder, const std::string& arguments)
+CliResult runCli(const fs::path& folder, const std::string& arguments)
 {
     const std::string command = "cd '" + folder.string() + "' && env -u DISPLAY -u WAYLAND_DISPLAY '" +
                                 VOLCLIP_BINARY "' " + arguments + " >stdout.txt 2>stderr.txt";
     const int status = std::system(command.c_str());
-    Run run;
+    CliResult run;
     run.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
     run.out = fileText(folder / "stdout.txt");
     run.err = fileText(folder / "stderr.txt");
     return run;
 }
 
-void expectOk(const Run& run) { EXPECT_EQ(run.exitCode, 0) << run.err; }
+void expectOk(const CliResult& run) { EXPECT_EQ(run.exitCode, 0) << run.err; }
 
 /// Exit 2 and one line on stderr that names `file` and says `problem`.
-void expectOneLineError(const Run& run, const std::string& file, const std::string& problem)
+void expectOneLineError(const CliResult& run, const std::string& file, const std::string& problem)
 {
     EXPECT_EQ(run.exitCode, 2) << run.err;
     EXPECT_NE(run.err.find(file), std::string::npos) << run.err;
@@ -108,7 +108,7 @@ TEST(ExportCliTest, SegmentationIsALabelMapEverywhere)
     const io::Phantom phantom = writePhantom(dir);
     const std::vector<std::uint16_t> ids = phantom.labels.distinctLabels();
 
-    const Run info = volclip(dir, "info --json s.seg.nrrd");
+    const CliResult info = runCli(dir, "info --json s.seg.nrrd");
     expectOk(info);
     const nlohmann::json json = nlohmann::json::parse(info.out);
     EXPECT_EQ(json["dims"], nlohmann::json({32, 32, 32}));
@@ -120,7 +120,7 @@ TEST(ExportCliTest, SegmentationIsALabelMapEverywhere)
     EXPECT_EQ(first["name"], entry.name);
     EXPECT_EQ(first["colour"], nlohmann::json({entry.colour.r, entry.colour.g, entry.colour.b}));
     EXPECT_EQ(json["label_names"][std::to_string(ids[0])], entry.name);
-    const Run text = volclip(dir, "info s.seg.nrrd");
+    const CliResult text = runCli(dir, "info s.seg.nrrd");
     expectOk(text);
     EXPECT_NE(text.out.find("segments    " + std::to_string(ids.size()) + " in 1 layer(s)"),
               std::string::npos) << text.out;
@@ -128,17 +128,17 @@ TEST(ExportCliTest, SegmentationIsALabelMapEverywhere)
     // Tags from the segmentation's own names and colours render as the same labels in NIfTI
     // with their Slicer colour table beside them.
     const std::string common = "render --volume v.nii.gz --tags on --untagged hidden --size 64x64 ";
-    expectOk(volclip(dir, common + "--labels s.seg.nrrd --output seg.png"));
-    expectOk(volclip(dir, common + "--labels l.nii.gz --output nifti.png"));
-    expectOk(volclip(dir, "render --volume v.nii.gz --size 64x64 --output plain.png"));
+    expectOk(runCli(dir, common + "--labels s.seg.nrrd --output seg.png"));
+    expectOk(runCli(dir, common + "--labels l.nii.gz --output nifti.png"));
+    expectOk(runCli(dir, "render --volume v.nii.gz --size 64x64 --output plain.png"));
     const io::Image seg = io::readPng(dir / "seg.png");
     EXPECT_EQ(seg.rgba, io::readPng(dir / "nifti.png").rgba);
     EXPECT_NE(seg.rgba, io::readPng(dir / "plain.png").rgba);
 
     // Selection by segment name, and clipping by segment ID.
-    const Run mesh = volclip(dir, "mesh --labels s.seg.nrrd --names '" + entry.name + "' --output m.stl");
+    const CliResult mesh = runCli(dir, "mesh --labels s.seg.nrrd --names '" + entry.name + "' --output m.stl");
     expectOk(mesh);
-    expectOk(volclip(dir, "render --volume v.nii.gz --labels s.seg.nrrd --clip-labels " +
+    expectOk(runCli(dir, "render --volume v.nii.gz --labels s.seg.nrrd --clip-labels " +
                               std::to_string(ids[0]) + " --size 64x64 --output clip.png"));
 }
 
@@ -152,7 +152,7 @@ TEST(ExportCliTest, ResampledLabelMapsReadBackOnTheirGridInEveryFormat)
     for (const std::string output : {"r.nrrd", "r.nhdr", "r.nii.gz", "r.nii", "r.seg.nrrd"}) {
         SCOPED_TRACE(output);
         fs::remove(dir / "r.ctbl");
-        const Run run = volclip(dir, "export labels --labels s.seg.nrrd --like v.nii.gz "
+        const CliResult run = runCli(dir, "export labels --labels s.seg.nrrd --like v.nii.gz "
                                      "--resolution 20 --output " + output);
         expectOk(run);
         const io::LabelMap back = io::readLabelMap(dir / output);
@@ -171,7 +171,7 @@ TEST(ExportCliTest, ResampledLabelMapsReadBackOnTheirGridInEveryFormat)
     }
     // --ids keeps those labels only; without --like the label map's own grid.
     const std::uint16_t keep = phantom.labels.distinctLabels().front();
-    expectOk(volclip(dir, "export labels --labels l.nii.gz --ids " + std::to_string(keep) +
+    expectOk(runCli(dir, "export labels --labels l.nii.gz --ids " + std::to_string(keep) +
                               " --output one.nrrd"));
     const io::LabelMap one = io::readLabelMap(dir / "one.nrrd");
     ASSERT_EQ(one.labels.size(), phantom.labels.labels.size());
@@ -186,7 +186,7 @@ TEST(ExportCliTest, TagVolumeHoldsTheRenderersTagsAndTheirColours)
     const std::vector<std::uint16_t> ids = phantom.labels.distinctLabels();
     ASSERT_GE(ids.size(), 3u);
     const std::uint16_t a = ids[1], b = ids[2];
-    const Run run = volclip(dir, "export tags --volume v.nii.gz --labels s.seg.nrrd --tag-labels " +
+    const CliResult run = runCli(dir, "export tags --volume v.nii.gz --labels s.seg.nrrd --tag-labels " +
                                      std::to_string(a) + "," + std::to_string(b) + " --tag-colour " +
                                      std::to_string(b) + "=#ff0000 --output t.nii.gz");
     expectOk(run);
@@ -206,7 +206,7 @@ TEST(ExportCliTest, TagVolumeHoldsTheRenderersTagsAndTheirColours)
     EXPECT_EQ(table.entries.at(1).colour, phantom.table.entries.at(a).colour);
     EXPECT_EQ(table.entries.at(2).colour, glm::u8vec3(255, 0, 0));
     // info finds the table beside the tag volume.
-    const Run info = volclip(dir, "info --json t.nii.gz");
+    const CliResult info = runCli(dir, "info --json t.nii.gz");
     expectOk(info);
     EXPECT_EQ(nlohmann::json::parse(info.out)["label_names"]["2"],
               ctblName(phantom.table.entries.at(b).name));
@@ -218,7 +218,7 @@ TEST(ExportCliTest, VoxelizeWritesNrrdWithTheNiftisValues)
     const io::Phantom phantom = writePhantom(dir);
     const std::string id = std::to_string(phantom.labels.distinctLabels().back());
     for (const std::string output : {"c.nii.gz", "c.nrrd"})
-        expectOk(volclip(dir, "voxelize --labels s.seg.nrrd --ids " + id +
+        expectOk(runCli(dir, "voxelize --labels s.seg.nrrd --ids " + id +
                                   " --like v.nii.gz --kind distance --output " + output));
     const io::RawImage nifti = io::readImage(dir / "c.nii.gz");
     const io::RawImage nrrd = io::readImage(dir / "c.nrrd");
@@ -247,7 +247,7 @@ TEST(ExportCliTest, MeshOfTwoLabelsIsColouredByTheLabelItBounds)
     io::writeColourTable(table, dir / "two.ctbl");
 
     for (const std::string output : {"m.ply", "m.stl", "m.obj", "m.off"})
-        expectOk(volclip(dir, "mesh --labels two.nii.gz --ids 1,2 --output " + output));
+        expectOk(runCli(dir, "mesh --labels two.nii.gz --ids 1,2 --output " + output));
 
     // PLY: per face, count (1), three int32 corners, red green blue.
     const std::string ply = fileText(dir / "m.ply");
@@ -294,7 +294,7 @@ TEST(ExportCliTest, MeshOfTwoLabelsIsColouredByTheLabelItBounds)
     EXPECT_EQ(io::readMesh(dir / "m.off").triangles.size(), mesh.triangles.size());
 
     // --colours off: plain files as before.
-    expectOk(volclip(dir, "mesh --labels two.nii.gz --ids 1,2 --colours off --output plain.ply"));
+    expectOk(runCli(dir, "mesh --labels two.nii.gz --ids 1,2 --colours off --output plain.ply"));
     EXPECT_EQ(fileText(dir / "plain.ply").find("red"), std::string::npos);
 }
 
@@ -319,20 +319,20 @@ TEST(ExportCliTest, BadSegmentationsAndUnwritableOutputsAreExit2AndWriteNothing)
           "Segment0_ID:=a\nSegment0_LabelValue:=1\nSegment0_Layer:=0\nSegment1_ID:=b\nSegment1_Layer:=1\n");
     write("kinds.seg.nrrd", "domain domain domain domain", twoSegments);
     write("good.seg.nrrd", "list domain domain domain", twoSegments);
-    expectOk(volclip(dir, "info good.seg.nrrd"));
+    expectOk(runCli(dir, "info good.seg.nrrd"));
 
     for (const auto& [file, problem] : std::vector<std::pair<std::string, std::string>>{
              {"dup.seg.nrrd", "is also Segment0's"},
              {"nolabel.seg.nrrd", "Segment1_LabelValue is missing"},
              {"kinds.seg.nrrd", "axis kinds"}}) {
         SCOPED_TRACE(file);
-        expectOneLineError(volclip(dir, "info " + file), file, problem);
-        expectOneLineError(volclip(dir, "render --volume v.nii.gz --labels " + file +
+        expectOneLineError(runCli(dir, "info " + file), file, problem);
+        expectOneLineError(runCli(dir, "render --volume v.nii.gz --labels " + file +
                                             " --tags on --size 32x32 --output r.png"),
                            file, problem);
-        expectOneLineError(volclip(dir, "mesh --labels " + file + " --ids 1 --output m.ply"), file,
+        expectOneLineError(runCli(dir, "mesh --labels " + file + " --ids 1 --output m.ply"), file,
                            problem);
-        expectOneLineError(volclip(dir, "export labels --labels " + file + " --output o.nrrd"), file,
+        expectOneLineError(runCli(dir, "export labels --labels " + file + " --output o.nrrd"), file,
                            problem);
     }
     EXPECT_FALSE(fs::exists(dir / "r.png"));
@@ -347,14 +347,14 @@ TEST(ExportCliTest, BadSegmentationsAndUnwritableOutputsAreExit2AndWriteNothing)
           "voxelize --labels l.nii.gz --ids 1 --like v.nii.gz --output /proc/volclip-o.nhdr",
           "mesh --labels l.nii.gz --ids 1 --output /proc/volclip-o.obj"}) {
         SCOPED_TRACE(command);
-        expectOneLineError(volclip(dir, command), "/proc/volclip-o", "cannot write");
+        expectOneLineError(runCli(dir, command), "/proc/volclip-o", "cannot write");
     }
     for (const std::string left : {"volclip-o.nrrd", "volclip-o.ctbl", "volclip-o.mtl", "volclip-o.raw.gz"})
         EXPECT_FALSE(fs::exists(fs::path("/proc") / left)) << left;
-    expectOneLineError(volclip(dir, "export labels --labels l.nii.gz --output o.png"), "o.png", "must end in");
-    expectOneLineError(volclip(dir, "export tags --labels l.nii.gz --volume v.nii.gz --output t.seg.nrrd"),
+    expectOneLineError(runCli(dir, "export labels --labels l.nii.gz --output o.png"), "o.png", "must end in");
+    expectOneLineError(runCli(dir, "export tags --labels l.nii.gz --volume v.nii.gz --output t.seg.nrrd"),
                        "t.seg.nrrd", ".nii");
-    EXPECT_EQ(volclip(dir, "export").exitCode, 2);
-    expectOk(volclip(dir, "export labels --help"));
-    expectOk(volclip(dir, "export tags --help"));
+    EXPECT_EQ(runCli(dir, "export").exitCode, 2);
+    expectOk(runCli(dir, "export labels --help"));
+    expectOk(runCli(dir, "export tags --help"));
 }

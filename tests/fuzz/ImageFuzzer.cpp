@@ -7,6 +7,7 @@
 #include "volclip/io/Error.h"
 #include "volclip/io/LabelMap.h"
 #include "volclip/io/RawImage.h"
+#include "volclip/io/SlicerSegmentation.h"
 #include "volclip/io/Volume.h"
 
 #include <cstddef>
@@ -43,6 +44,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         }
     } catch (const Error& error) {
         // Bad input is normal: only crashes, sanitizer reports, hangs and runaway memory count.
+        fuzz::refused(error);
+    }
+    // NRRD with 3D Slicer's segment keys: label maps read it through its own reader.
+    try {
+        if (io::isSlicerSegmentation(path)) {
+            const io::SlicerSegmentation segmentation = io::readSlicerSegmentation(path);
+            VOLCLIP_CHECK(segmentation.labels.labels.size() == segmentation.labels.grid.voxelCount());
+            VOLCLIP_CHECK(!segmentation.table().entries.empty());
+        }
+    } catch (const Error& error) {
         fuzz::refused(error);
     }
     return 0;

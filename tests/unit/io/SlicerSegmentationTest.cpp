@@ -42,7 +42,8 @@ std::string headerText(const fs::path& path)
 {
     const Bytes bytes = readBytes(path);
     const std::string text(bytes.begin(), bytes.end());
-    return text.substr(0, text.find("\n\n") + 1);
+    const std::size_t blank = text.find("\n\n");
+    return blank == std::string::npos ? text : text.substr(0, blank + 1); // detached: all of it
 }
 
 TEST(NrrdWriterTest, AttachedAndDetachedRawAndGzipReadBackTheSame)
