@@ -80,7 +80,7 @@ glm::dvec3 parseVector(const std::string& text, const std::string& flag)
 
 void addClipOptions(CLI::App& command, ClipOptions& options)
 {
-    command.add_option("--labels", options.labelsPath, "label map (for --clip-labels and --tags)");
+    command.add_option("--labels", options.labelsPath, "label map, or a 3D Slicer .seg.nrrd (for --clip-labels and --tags)");
     command.add_option("--clip-labels", options.clipLabels,
                        "clip object from these labels, e.g. 37,38 or 41-44");
     command.add_option("--clip-mesh", options.clipMeshes,
