@@ -118,7 +118,8 @@ TEST(CliTest, BadFlagsAreExit2WithTheFlagNamed)
 TEST(CliTest, EverySubcommandPrintsHelp)
 {
     const fs::path dir = test::scratchDir("cli-help");
-    for (const std::string command : {"info", "render", "mesh", "voxelize", "demo", "bench", "view"}) {
+    for (const std::string command :
+         {"info", "render", "mesh", "voxelize", "export", "demo", "bench", "view"}) {
         const CliRun run = runVolclip(dir, command + " --help");
         EXPECT_EQ(run.exitCode, 0) << command;
         EXPECT_TRUE(contains(run.out, "Usage")) << command << ": " << run.out;

@@ -9,4 +9,6 @@ volclip_add_test(IoTest
     BadInputTest.cpp
     MeshFileTest.cpp
     DicomTest.cpp
+    SlicerSegmentationTest.cpp
+    MeshColourTest.cpp
     LIBS volclip::io ZLIB::ZLIB volclip_test_dicom gdcmMSFF)
