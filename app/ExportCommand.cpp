@@ -60,8 +60,19 @@ io::RawImage rawFromLabels(const io::LabelMap& labels)
     return image;
 }
 
-/// The image, then its colour table beside it; when the table cannot be written, an image that
-/// was not there before is removed again, so nothing is left half done.
+/// The files writeImageWithTable writes for `output`: the image's (a .nhdr's data file too) and
+/// the colour table beside it.
+std::vector<fs::path> filesWritten(const fs::path& output)
+{
+    if (endsWith(output.filename().string(), ".seg.nrrd")) return {output};
+    std::vector<fs::path> files = io::imageFilesWritten(output);
+    files.push_back(colourTableBeside(output));
+    return files;
+}
+
+/// The image, then its colour table beside it; when the table cannot be written, the image's
+/// files (a .nhdr's data file too) that were not there before are removed again, so nothing is
+/// left half done.
 fs::path writeImageWithTable(const io::LabelMap& labels, const io::LabelTable& table,
                              const fs::path& output)
 {
@@ -71,12 +82,19 @@ fs::path writeImageWithTable(const io::LabelMap& labels, const io::LabelTable& t
     }
     const fs::path tablePath = colourTableBeside(output);
     std::error_code error;
-    const bool imageExisted = fs::exists(output, error);
+    // The one failure of the table that is known before anything is written.
+    if (fs::is_directory(tablePath, error))
+        throw Error(tablePath.string() + ": cannot write the colour table: is a directory");
+    const std::vector<fs::path> imageFiles = io::imageFilesWritten(output);
+    std::vector<bool> existed;
+    for (const fs::path& file : imageFiles)
+        existed.push_back(fs::exists(fs::symlink_status(file, error)));
     io::writeImage(rawFromLabels(labels), output);
     try {
         io::writeColourTable(table, tablePath);
     } catch (...) {
-        if (!imageExisted) fs::remove(output, error);
+        for (std::size_t i = 0; i < imageFiles.size(); ++i)
+            if (!existed[i]) fs::remove(imageFiles[i], error);
         throw;
     }
     return tablePath;
@@ -122,6 +140,9 @@ CommandRunner addExportLabels(CLI::App& parent)
         const fs::path output = options->output;
         checkOutputPath(output, io::kImageWriteExtensions, "--output");
         const LabelOptions& labelOptions = options->labels;
+        std::vector<CommandInput> inputs = labelInputs(labelOptions);
+        inputs.push_back({"--like", options->like});
+        refuseOverwritingInputs(filesWritten(output), inputs);
         io::LabelMap labels;
         if (labelOptions.ids.empty() && labelOptions.names.empty()) {
             labels = io::readLabelMap(labelOptions.labelsPath);
@@ -184,6 +205,15 @@ CommandRunner addExportTags(CLI::App& parent)
                         ": a tag volume is written as .nii, .nii.gz, .nrrd or .nhdr");
         if (options->scene.tags.tags != "on")
             throw Error("export tags: --tags off leaves no tag volume to export");
+        const SceneOptions& given = options->scene;
+        LabelOptions sceneLabels;
+        sceneLabels.labelsPath = given.clip.labelsPath;
+        sceneLabels.labelTable = given.tags.labelTable;
+        std::vector<CommandInput> inputs = labelInputs(sceneLabels);
+        inputs.push_back({"--volume", given.volumePath});
+        inputs.push_back({"--preset", given.presetPath});
+        for (const std::string& mesh : given.clip.clipMeshes) inputs.push_back({"--clip-mesh", mesh});
+        refuseOverwritingInputs(filesWritten(output), inputs);
         const Scene scene = loadScene(options->scene);
         VOLCLIP_CHECK(!scene.tags.empty());
         io::LabelTable table;

@@ -1,4 +1,5 @@
 #include "Commands.h"
+#include "OutputFiles.h"
 
 #include "volclip/io/DicomSeries.h"
 #include "volclip/io/Error.h"
@@ -14,6 +15,7 @@
 #include <iostream>
 #include <memory>
 #include <set>
+#include <system_error>
 
 namespace volclip::app {
 
@@ -66,7 +68,7 @@ void printSeriesList(const std::filesystem::path& path, const std::vector<io::Di
     if (json) {
         nlohmann::json all = nlohmann::json::array();
         for (const io::DicomSeries& series : list) all.push_back(seriesJson(series));
-        std::cout << nlohmann::json{{"file", path.string()}, {"format", "DICOM"}, {"series", all}}.dump() << '\n';
+        std::cout << dumpJson({{"file", path.string()}, {"format", "DICOM"}, {"series", all}}) << '\n';
         return;
     }
     std::printf("%s\n  format      DICOM, %zu series (pick one with --series N or UID)\n", path.string().c_str(),
@@ -170,7 +172,7 @@ void describeSegmentation(const std::filesystem::path& path, bool json)
                                 {"label_value", segment.labelValue}});
         }
         out["segments"] = segments;
-        std::cout << out.dump() << '\n';
+        std::cout << dumpJson(out) << '\n';
         return;
     }
     printText(path, summary);
@@ -211,7 +213,8 @@ CommandRunner addInfoCommand(CLI::App& root)
         int exitCode = 0;
         for (const auto& file : options->files) {
             try {
-                if (options->series.empty() && std::filesystem::is_directory(file)) {
+                std::error_code error;
+                if (options->series.empty() && std::filesystem::is_directory(file, error)) {
                     const std::vector<io::DicomSeries> list = io::listDicomSeries(file);
                     if (list.size() > 1) {
                         printSeriesList(file, list, options->json);
@@ -224,7 +227,7 @@ CommandRunner addInfoCommand(CLI::App& root)
                 }
                 const ImageSummary summary = summarize(file, options->series);
                 if (options->json)
-                    std::cout << toJson(file, summary).dump() << '\n';
+                    std::cout << dumpJson(toJson(file, summary)) << '\n';
                 else
                     printText(file, summary);
             } catch (const Error& e) {

@@ -26,6 +26,18 @@ std::optional<io::LabelTable> labelTableFor(const std::string& labelsPath,
     return io::findLabelTableBeside(labelsPath);
 }
 
+std::vector<CommandInput> labelInputs(const LabelOptions& options)
+{
+    std::vector<CommandInput> inputs{{"--labels", options.labelsPath}};
+    if (!options.labelTable.empty()) {
+        inputs.push_back({"--label-table", options.labelTable});
+    } else if (!options.labelsPath.empty()) {
+        for (const std::filesystem::path& file : io::labelTableFilesBeside(options.labelsPath))
+            inputs.push_back({"the label table of --labels", file});
+    }
+    return inputs;
+}
+
 io::Grid gridOfImage(const std::string& path)
 {
     if (io::isSlicerSegmentation(path)) return io::readSlicerSegmentation(path).labels.grid;

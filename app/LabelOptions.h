@@ -1,5 +1,6 @@
 #pragma once
 
+#include "OutputFiles.h"
 #include "volclip/io/LabelMap.h"
 #include "volclip/io/LabelTable.h"
 
@@ -32,6 +33,10 @@ struct SelectedLabels {
 /// (a .seg.nrrd's own segments included); nullopt when there is none. Throws Error.
 std::optional<io::LabelTable> labelTableFor(const std::string& labelsPath,
                                             const std::string& labelTable);
+
+/// What the label options make a command read: --labels, and --label-table or the table files
+/// beside the label map (for refuseOverwritingInputs).
+std::vector<CommandInput> labelInputs(const LabelOptions& options);
 
 /// The grid of an image, or of a 3D Slicer segmentation (whose 4D layout readImage refuses).
 io::Grid gridOfImage(const std::string& path);

@@ -9,6 +9,7 @@
 #include "volclip/segmentation/Surface.h"
 #include "volclip/segmentation/SurfaceLabels.h"
 
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <memory>
@@ -75,6 +76,13 @@ CommandRunner addMeshCommand(CLI::App& root)
         ->check(CLI::IsMember({"on", "off"}));
     return [options] {
         checkOutputPath(options->output, {".stl", ".obj", ".ply", ".off"}, "--output");
+        std::vector<std::filesystem::path> outputs{options->output};
+        const std::filesystem::path output = options->output;
+        std::string extension = output.extension().string();
+        for (char& c : extension) c = char(std::tolower(static_cast<unsigned char>(c)));
+        if (extension == ".obj")
+            outputs.push_back(io::objMaterialsPath(output));
+        refuseOverwritingInputs(outputs, labelInputs(options->labels));
         const auto start = std::chrono::steady_clock::now();
         const SelectedLabels selected = loadSelectedLabels(options->labels);
         const segmentation::Mask mask = segmentation::maskOfLabels(selected.labels, selected.ids);

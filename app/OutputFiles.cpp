@@ -4,6 +4,7 @@
 #include "volclip/io/Error.h"
 
 #include <fstream>
+#include <system_error>
 
 namespace volclip::app {
 
@@ -20,17 +21,41 @@ void checkOutputPath(const std::filesystem::path& path, const std::vector<std::s
     }
     if (!known) throw Error(flag + " " + path.string() + ": must end in " + list);
     const auto folder = path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
-    if (!std::filesystem::exists(folder))
+    std::error_code error;
+    const auto status = std::filesystem::status(folder, error);
+    if (status.type() == std::filesystem::file_type::not_found)
         throw Error(flag + " " + path.string() + ": folder " + folder.string() + " does not exist");
-    if (!std::filesystem::is_directory(folder))
+    if (error)
+        throw Error(flag + " " + path.string() + ": folder " + folder.string() + ": " +
+                    error.message());
+    if (status.type() != std::filesystem::file_type::directory)
         throw Error(flag + " " + path.string() + ": " + folder.string() + " is not a folder");
+}
+
+void refuseOverwritingInputs(const std::vector<std::filesystem::path>& outputs,
+                             const std::vector<CommandInput>& inputs)
+{
+    for (const std::filesystem::path& output : outputs)
+        for (const CommandInput& input : inputs) {
+            if (input.path.empty()) continue;
+            std::error_code error;
+            // false with an error when either does not exist: nothing to overwrite then.
+            if (std::filesystem::equivalent(output, input.path, error) && !error)
+                throw Error(output.string() + " is an input of this command (" + input.flag + " " +
+                            input.path.string() + "); choose another --output");
+        }
+}
+
+std::string dumpJson(const nlohmann::json& json, int indent)
+{
+    return json.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 void writeJsonFile(const std::filesystem::path& path, const nlohmann::json& json)
 {
     io::writeAtomically(path, [&](const std::filesystem::path& temporary) {
         std::ofstream out(temporary);
-        out << json.dump(2) << '\n';
+        out << dumpJson(json, 2) << '\n';
         if (!out) throw Error(path.string() + ": cannot write");
     });
 }
@@ -39,7 +64,8 @@ std::filesystem::path nextFreePath(const std::string& stem, const std::string& e
 {
     for (int n = 1;; ++n) {
         std::filesystem::path path = stem + std::to_string(n) + extension;
-        if (!std::filesystem::exists(path)) return path;
+        std::error_code error;
+        if (!std::filesystem::exists(std::filesystem::symlink_status(path, error))) return path;
     }
 }
 

@@ -21,6 +21,22 @@ inline double secondsSince(Clock::time_point start)
 void checkOutputPath(const std::filesystem::path& path, const std::vector<std::string>& extensions,
                      const std::string& flag);
 
+/// An input of a command: the flag that named it (for the message) and its path.
+struct CommandInput {
+    std::string flag;
+    std::filesystem::path path;
+};
+
+/// Throw Error "OUTPUT is an input of this command (FLAG INPUT)" when one of `outputs` (the
+/// output and every side file the command would write) is the same existing file as one of
+/// `inputs`: checked before any work, so a command never overwrites what it reads.
+void refuseOverwritingInputs(const std::vector<std::filesystem::path>& outputs,
+                             const std::vector<CommandInput>& inputs);
+
+/// Dump JSON built from file contents: invalid UTF-8 there (a Latin-1 DICOM description, a
+/// segment name) becomes U+FFFD instead of an exception.
+std::string dumpJson(const nlohmann::json& json, int indent = -1);
+
 /// STEMN.EXTENSION in the current folder for the first N >= 1 that does not exist yet.
 std::filesystem::path nextFreePath(const std::string& stem, const std::string& extension);
 

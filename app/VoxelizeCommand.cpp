@@ -50,6 +50,10 @@ CommandRunner addVoxelizeCommand(CLI::App& root)
         checkOutputPath(output, io::kImageWriteExtensions, "--output");
         if (options->mesh.empty() == options->labels.labelsPath.empty())
             throw Error("voxelize: give either --mesh or --labels");
+        std::vector<CommandInput> inputs = labelInputs(options->labels);
+        inputs.push_back({"--mesh", options->mesh});
+        inputs.push_back({"--like", options->like});
+        refuseOverwritingInputs(io::imageFilesWritten(output), inputs);
         const auto start = std::chrono::steady_clock::now();
         io::Grid grid = gridOfImage(options->like);
         if (options->resolution > 0) grid = segmentation::gridWithResolution(grid, options->resolution);

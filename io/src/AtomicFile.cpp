@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <cstring>
 #include <string>
+#include <vector>
 #include <system_error>
 
 namespace fs = std::filesystem;
@@ -41,10 +42,8 @@ void removeQuietly(const fs::path& path)
     fs::remove(path, ignored);
 }
 
-} // namespace
-
-void writeAtomically(const fs::path& path,
-                     const std::function<void(const fs::path& temporary)>& write)
+/// Error unless `path` can be a file in an existing folder.
+void requireWritablePlace(const fs::path& path)
 {
     if (path.filename().empty()) cannotWrite(path, "not a file name");
     const fs::path folder = path.parent_path().empty() ? fs::path(".") : path.parent_path();
@@ -55,24 +54,55 @@ void writeAtomically(const fs::path& path,
     if (folderStatus.type() != fs::file_type::directory)
         cannotWrite(path, folder.string() + " is not a folder");
     if (fs::is_directory(path, error)) cannotWrite(path, "is a directory");
+}
 
+/// A new, empty temporary beside `path`. Created first so that an unwritable folder is reported
+/// with the target's name rather than as a failure deep inside some encoder.
+fs::path createTemporary(const fs::path& path)
+{
     const fs::path temporary = temporaryBeside(path);
-    // Create the temporary first so that an unwritable folder is reported with the target's name
-    // rather than as a failure deep inside some encoder.
     const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
     if (fd < 0) cannotWrite(path, std::strerror(errno));
     ::close(fd);
+    return temporary;
+}
 
+} // namespace
+
+void writeAtomically(const fs::path& path,
+                     const std::function<void(const fs::path& temporary)>& write)
+{
+    writeAtomicallyTogether({path}, [&](const std::vector<fs::path>& temporaries) {
+        write(temporaries.front());
+    });
+}
+
+void writeAtomicallyTogether(const std::vector<fs::path>& paths,
+                             const std::function<void(const std::vector<fs::path>& temporaries)>& write)
+{
+    for (const fs::path& path : paths) requireWritablePlace(path);
+    std::vector<fs::path> temporaries;
+    std::vector<bool> existed;
     try {
-        write(temporary);
+        for (const fs::path& path : paths) {
+            std::error_code error;
+            existed.push_back(fs::exists(fs::symlink_status(path, error)));
+            temporaries.push_back(createTemporary(path));
+        }
+        write(temporaries);
     } catch (...) {
-        removeQuietly(temporary);
+        for (const fs::path& temporary : temporaries) removeQuietly(temporary);
         throw;
     }
-    fs::rename(temporary, path, error);
-    if (error) {
-        removeQuietly(temporary);
-        cannotWrite(path, error.message());
+    for (std::size_t i = 0; i < paths.size(); ++i) {
+        std::error_code error;
+        fs::rename(temporaries[i], paths[i], error);
+        if (!error) continue;
+        // Half of a set of files is worse than none: undo what this call added.
+        for (std::size_t j = i; j < paths.size(); ++j) removeQuietly(temporaries[j]);
+        for (std::size_t j = 0; j < i; ++j)
+            if (!existed[j]) removeQuietly(paths[j]);
+        cannotWrite(paths[i], error.message());
     }
 }
 

@@ -19,7 +19,9 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstring>
 #include <map>
+#include <new>
 #include <optional>
 #include <set>
 #include <system_error>
@@ -136,14 +138,39 @@ std::optional<int> integerValue(const fs::path& path, const gdcm::DataSet& dataS
     return int(*value);
 }
 
-template <std::uint16_t Group, std::uint16_t Element>
-int unsignedShort(const gdcm::DataSet& dataSet, int fallback)
+/// A US value (Rows, BitsAllocated, ...), or `fallback` when the element is absent or empty;
+/// Error naming the field when its value is not one 2-byte number (a 1-byte value, a sequence).
+/// Read from the bytes rather than through gdcm::Attribute, which leaves its value
+/// uninitialised, or asserts, on such input.
+int unsignedShort(const fs::path& path, const gdcm::DataSet& dataSet, const gdcm::Tag& tag,
+                  const char* name, int fallback)
 {
-    gdcm::Attribute<Group, Element> attribute;
-    if (!dataSet.FindDataElement(attribute.GetTag()) || dataSet.GetDataElement(attribute.GetTag()).IsEmpty())
-        return fallback;
-    attribute.SetFromDataSet(dataSet);
-    return int(attribute.GetValue());
+    if (!dataSet.FindDataElement(tag)) return fallback;
+    const gdcm::DataElement& element = dataSet.GetDataElement(tag);
+    if (element.IsEmpty()) return fallback;
+    const gdcm::ByteValue* value = element.GetByteValue();
+    if (!value || value->GetLength() != 2 || !value->GetPointer())
+        detail::fail(path, std::string("has no valid ") + name + " " + tagName(tag) +
+                               " (expected one 2-byte unsigned value)");
+    // GDCM's reader swaps binary values of a big-endian file: the bytes are in native order.
+    std::uint16_t number = 0;
+    std::memcpy(&number, value->GetPointer(), 2);
+    return int(number);
+}
+
+/// What GDCM throws (std::exception, from its parsers and decoders) as Error naming the file.
+template <class Read>
+auto guardGdcm(const fs::path& path, Read&& read) -> decltype(read())
+{
+    try {
+        return read();
+    } catch (const Error&) {
+        throw;
+    } catch (const std::bad_alloc&) {
+        throw;
+    } catch (const std::exception& e) {
+        detail::fail(path, std::string("not a readable DICOM file (") + e.what() + ")");
+    }
 }
 
 bool hasDicmMarker(const fs::path& path)
@@ -184,16 +211,16 @@ std::optional<SliceHeader> readHeader(const fs::path& path)
     h.seriesUid = stringValue(ds, gdcm::Tag(0x0020, 0x000e));
     h.seriesDescription = stringValue(ds, gdcm::Tag(0x0008, 0x103e));
     h.seriesNumber = integerValue(path, ds, gdcm::Tag(0x0020, 0x0011), "SeriesNumber").value_or(-1);
-    h.rows = unsignedShort<0x0028, 0x0010>(ds, 0);
-    h.columns = unsignedShort<0x0028, 0x0011>(ds, 0);
-    h.samplesPerPixel = unsignedShort<0x0028, 0x0002>(ds, 1);
+    h.rows = unsignedShort(path, ds, gdcm::Tag(0x0028, 0x0010), "Rows", 0);
+    h.columns = unsignedShort(path, ds, gdcm::Tag(0x0028, 0x0011), "Columns", 0);
+    h.samplesPerPixel = unsignedShort(path, ds, gdcm::Tag(0x0028, 0x0002), "SamplesPerPixel", 1);
     h.photometric = stringValue(ds, gdcm::Tag(0x0028, 0x0004));
     h.frames = integerValue(path, ds, gdcm::Tag(0x0028, 0x0008), "NumberOfFrames").value_or(1);
     if (h.frames < 1) detail::fail(path, "invalid NumberOfFrames " + std::to_string(h.frames));
-    h.bitsAllocated = unsignedShort<0x0028, 0x0100>(ds, 0);
-    h.bitsStored = unsignedShort<0x0028, 0x0101>(ds, h.bitsAllocated);
-    h.highBit = unsignedShort<0x0028, 0x0102>(ds, h.bitsStored - 1);
-    h.pixelRepresentation = unsignedShort<0x0028, 0x0103>(ds, 0);
+    h.bitsAllocated = unsignedShort(path, ds, gdcm::Tag(0x0028, 0x0100), "BitsAllocated", 0);
+    h.bitsStored = unsignedShort(path, ds, gdcm::Tag(0x0028, 0x0101), "BitsStored", h.bitsAllocated);
+    h.highBit = unsignedShort(path, ds, gdcm::Tag(0x0028, 0x0102), "HighBit", h.bitsStored - 1);
+    h.pixelRepresentation = unsignedShort(path, ds, gdcm::Tag(0x0028, 0x0103), "PixelRepresentation", 0);
     const auto position = numbersValue(path, ds, gdcm::Tag(0x0020, 0x0032), "ImagePositionPatient", 3);
     if (!position.empty()) h.position = glm::dvec3(position[0], position[1], position[2]);
     const auto orientation = numbersValue(path, ds, gdcm::Tag(0x0020, 0x0037), "ImageOrientationPatient", 6);
@@ -276,13 +303,17 @@ std::vector<fs::path> candidateFiles(const fs::path& path, std::size_t& othersSe
     std::vector<fs::path> files;
     fs::directory_iterator it(path, error);
     if (error) detail::fail(path, "cannot list the folder: " + error.message());
-    for (const fs::directory_entry& entry : it) {
+    // increment(error), not a range-for: the iterator's operator++ throws on a failed read.
+    for (; it != fs::directory_iterator(); it.increment(error)) {
+        if (error) break;
+        const fs::directory_entry& entry = *it;
         if (!entry.is_regular_file(error)) continue;
         if (hasDicomExtension(entry.path()) || hasDicmMarker(entry.path()))
             files.push_back(entry.path());
         else
             ++othersSeen;
     }
+    if (error) detail::fail(path, "cannot list the folder: " + error.message());
     std::sort(files.begin(), files.end());
     return files;
 }
@@ -300,7 +331,7 @@ std::vector<SeriesFiles> scanSeries(const fs::path& path)
     std::map<std::string, SeriesFiles> byUid;
     std::size_t withoutPixels = 0;
     for (const fs::path& file : files) {
-        std::optional<SliceHeader> header = readHeader(file);
+        std::optional<SliceHeader> header = guardGdcm(file, [&] { return readHeader(file); });
         if (!header) {
             ++withoutPixels;
             continue;
@@ -446,7 +477,11 @@ void readPixels(const SliceHeader& h, std::uint8_t* destination, std::size_t byt
                                  std::to_string(h.rows) + ", " + std::to_string(h.bitsAllocated) + " bits)");
     if (!image.GetBuffer(reinterpret_cast<char*>(destination)))
         detail::fail(h.path, "cannot decode the pixel data (" + syntaxName + "; truncated or damaged?)");
-    if (h.bitsStored == h.bitsAllocated) return;
+    // MONOCHROME1 shows its minimum white: inverted within the BitsStored range, so that a
+    // larger value means brighter as in MONOCHROME2 (unsigned: (2^BitsStored - 1) - stored;
+    // signed: -1 - stored, i.e. min + max - stored). The rescale then applies to these values.
+    const bool invert = h.photometric == "MONOCHROME1";
+    if (h.bitsStored == h.bitsAllocated && !invert) return;
     const auto clean = [&](auto tag) {
         using T = decltype(tag);
         using U = std::make_unsigned_t<T>;
@@ -455,6 +490,8 @@ void readPixels(const SliceHeader& h, std::uint8_t* destination, std::size_t byt
         for (std::size_t i = 0; i < bytes / sizeof(T); ++i) {
             U value = detail::loadScalar<U>(destination + i * sizeof(T));
             value &= mask;
+            // Within the BitsStored bits both are the bitwise complement.
+            if (invert) value = U(~value) & mask;
             if (std::is_signed_v<T> && (value & signBit)) value |= U(~mask);
             std::memcpy(destination + i * sizeof(T), &value, sizeof(T));
         }
@@ -566,7 +603,8 @@ RawImage readDicom(const fs::path& path, const std::string& seriesChoice)
     if (totalBytes > memoryLimitBytes())
         fail(path, "the voxel data needs " + std::to_string(totalBytes) + " bytes, more than this process may use");
     std::vector<std::uint8_t> bytes(std::size_t(voxels) * scalarTypeSize(stored));
-    for (std::size_t k = 0; k < count; ++k) readPixels(slices[k], bytes.data() + k * sliceBytes, sliceBytes);
+    for (std::size_t k = 0; k < count; ++k)
+        guardGdcm(slices[k].path, [&] { readPixels(slices[k], bytes.data() + k * sliceBytes, sliceBytes); });
 
     const bool sameRescale = std::all_of(slices.begin(), slices.end(), [&](const SliceHeader& h) {
         return h.slope == first.slope && h.intercept == first.intercept;
@@ -577,7 +615,13 @@ RawImage readDicom(const fs::path& path, const std::string& seriesChoice)
         raw.slope = first.slope;
         raw.intercept = first.intercept;
     } else {
-        // One slope and intercept per slice: values in scanner units, as float32.
+        // One slope and intercept per slice: values in scanner units, as float32, beside the
+        // stored values until they are converted.
+        const std::uint64_t floatBytes = voxels * sizeof(float);
+        if (totalBytes + floatBytes > memoryLimitBytes())
+            fail(path, "the voxel data needs " + std::to_string(totalBytes + floatBytes) +
+                           " bytes (stored, and as float32 for the per-slice rescale), more than this "
+                           "process may use");
         RawImage storedImage;
         storedImage.type = stored;
         storedImage.bytes = std::move(bytes);

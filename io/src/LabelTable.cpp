@@ -180,7 +180,41 @@ std::optional<fs::path> firstExisting(const std::vector<fs::path>& candidates)
     return std::nullopt;
 }
 
+struct TableFiles {
+    std::optional<fs::path> names;
+    std::optional<fs::path> colours;
+};
+
+TableFiles tableFilesBeside(const fs::path& labelMapPath)
+{
+    // aal.nii.gz -> aal.nii.{txt,lut}, then aal.{txt,lut}; names also from 3D Slicer's colour
+    // tables: aal.nii.ctbl, aal.ctbl, and aal_ColorTable.ctbl (the colour node Slicer makes
+    // when it exports a segmentation to the label map "aal").
+    fs::path withoutGz = labelMapPath;
+    if (detail::toLower(withoutGz.extension().string()) == ".gz") withoutGz.replace_extension();
+    std::vector<fs::path> stems{withoutGz};
+    if (withoutGz.has_extension()) stems.push_back(fs::path(withoutGz).replace_extension());
+    std::vector<fs::path> nameFiles, colourFiles;
+    for (const fs::path& stem : stems) {
+        nameFiles.push_back(fs::path(stem) += ".txt");
+        colourFiles.push_back(fs::path(stem) += ".lut");
+    }
+    for (const fs::path& stem : stems) nameFiles.push_back(fs::path(stem) += ".ctbl");
+    nameFiles.push_back(fs::path(stems.back()) += "_ColorTable.ctbl");
+    return {firstExisting(nameFiles), firstExisting(colourFiles)};
+}
+
 } // namespace
+
+std::vector<fs::path> labelTableFilesBeside(const fs::path& labelMapPath)
+{
+    if (isSlicerSegmentation(labelMapPath)) return {};
+    const TableFiles files = tableFilesBeside(labelMapPath);
+    std::vector<fs::path> result;
+    if (files.names) result.push_back(*files.names);
+    if (files.colours) result.push_back(*files.colours);
+    return result;
+}
 
 LabelTable readLabelTable(const fs::path& path)
 {
@@ -198,22 +232,7 @@ std::optional<LabelTable> findLabelTableBeside(const fs::path& labelMapPath)
         header.segments = readSlicerSegments(labelMapPath);
         return header.table();
     }
-    // aal.nii.gz -> aal.nii.{txt,lut}, then aal.{txt,lut}; names also from 3D Slicer's colour
-    // tables: aal.nii.ctbl, aal.ctbl, and aal_ColorTable.ctbl (the colour node Slicer makes
-    // when it exports a segmentation to the label map "aal").
-    fs::path withoutGz = labelMapPath;
-    if (detail::toLower(withoutGz.extension().string()) == ".gz") withoutGz.replace_extension();
-    std::vector<fs::path> stems{withoutGz};
-    if (withoutGz.has_extension()) stems.push_back(fs::path(withoutGz).replace_extension());
-    std::vector<fs::path> nameFiles, colourFiles;
-    for (const fs::path& stem : stems) {
-        nameFiles.push_back(fs::path(stem) += ".txt");
-        colourFiles.push_back(fs::path(stem) += ".lut");
-    }
-    for (const fs::path& stem : stems) nameFiles.push_back(fs::path(stem) += ".ctbl");
-    nameFiles.push_back(fs::path(stems.back()) += "_ColorTable.ctbl");
-    const auto namesPath = firstExisting(nameFiles);
-    const auto coloursPath = firstExisting(colourFiles);
+    const auto [namesPath, coloursPath] = tableFilesBeside(labelMapPath);
     if (!namesPath && !coloursPath) return std::nullopt;
     if (!namesPath) return readColours(*coloursPath);
     LabelTable table = readNames(*namesPath);
@@ -237,8 +256,12 @@ void writeColourTable(const LabelTable& table, const fs::path& path)
             << " values\n";
         for (const auto& [id, entry] : table.entries) {
             std::string name = entry.name.empty() ? "label_" + std::to_string(id) : entry.name;
-            for (char& c : name)
-                if (std::isspace(static_cast<unsigned char>(c))) c = '_';
+            // One token that readNames reads back: no blank, no quote (which would make the line
+            // ITK-SNAP's), no control character.
+            for (char& c : name) {
+                const auto u = static_cast<unsigned char>(c);
+                if (std::isspace(u) || u < 0x20 || u == 0x7f || c == '"') c = '_';
+            }
             const glm::u8vec3 colour =
                 entry.hasColour ? entry.colour : glm::u8vec3(glm::round(paletteColour(id) * 255.0f));
             out << id << ' ' << name << ' ' << int(colour.r) << ' ' << int(colour.g) << ' '

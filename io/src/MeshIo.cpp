@@ -108,24 +108,23 @@ void writeColoured(const Mesh& mesh, const fs::path& path, MeshFormat format)
         });
         return;
     }
-    const fs::path mtl = fs::path(path).replace_extension(".mtl");
-    std::error_code error;
-    const bool mtlExisted = fs::exists(mtl, error);
-    writeAtomically(mtl, [&](const fs::path& temporary) {
-        detail::writeObjMaterials(mesh, mtl, temporary);
+    const fs::path mtl = objMaterialsPath(path);
+    writeAtomicallyTogether({mtl, path}, [&](const std::vector<fs::path>& temporaries) {
+        detail::writeObjMaterials(mesh, mtl, temporaries[0]);
+        detail::writeColouredObj(mesh, path, temporaries[1], mtl.filename().string());
     });
-    try {
-        writeAtomically(path, [&](const fs::path& temporary) {
-            detail::writeColouredObj(mesh, path, temporary, mtl.filename().string());
-        });
-    } catch (...) {
-        // Materials without their OBJ are half a mesh.
-        if (!mtlExisted) fs::remove(mtl, error);
-        throw;
-    }
 }
 
 } // namespace
+
+fs::path objMaterialsPath(const fs::path& objPath)
+{
+    // `mtllib` takes file names separated by blanks: the .mtl's name has none.
+    std::string name = fs::path(objPath).replace_extension(".mtl").filename().string();
+    for (char& c : name)
+        if (std::isspace(static_cast<unsigned char>(c))) c = '_';
+    return objPath.parent_path() / name;
+}
 
 Mesh readMesh(const fs::path& path)
 {

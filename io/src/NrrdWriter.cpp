@@ -155,26 +155,24 @@ void writeNrrd(const RawImage& image, const fs::path& path, const NrrdWriteOptio
         });
         return;
     }
-    std::string stem = path.filename().string();
-    stem.resize(stem.size() - 5);
-    const fs::path dataPath = path.parent_path() / (stem + (options.gzip ? ".raw.gz" : ".raw"));
+    const fs::path dataPath = imageFilesWritten(path, options.gzip).back();
     header += "data file: " + dataPath.filename().string() + "\n";
     for (const auto& [key, value] : options.keyValues)
         header += oneLine(key) + ":=" + oneLine(value) + "\n";
-    std::error_code error;
-    const bool dataExisted = fs::exists(dataPath, error);
-    writeAtomically(dataPath, [&](const fs::path& temporary) {
-        writeBytes(dataPath, temporary, "", data, options.gzip);
+    // Both to temporaries, then renamed data first: an existing pair is never left with one
+    // file replaced and the other not, and a data file without its header is never left behind.
+    writeAtomicallyTogether({dataPath, path}, [&](const std::vector<fs::path>& temporaries) {
+        writeBytes(dataPath, temporaries[0], "", data, options.gzip);
+        writeBytes(path, temporaries[1], header, {}, false);
     });
-    try {
-        writeAtomically(path, [&](const fs::path& temporary) {
-            writeBytes(path, temporary, header, {}, false);
-        });
-    } catch (...) {
-        // A data file without its header is half an image.
-        if (!dataExisted) fs::remove(dataPath, error);
-        throw;
-    }
+}
+
+std::vector<fs::path> imageFilesWritten(const fs::path& path, bool gzip)
+{
+    const std::string name = path.filename().string();
+    if (detail::lowerExtension(path) != ".nhdr") return {path};
+    const std::string stem = name.substr(0, name.size() - 5);
+    return {path, path.parent_path() / (stem + (gzip ? ".raw.gz" : ".raw"))};
 }
 
 void writeImage(const RawImage& image, const fs::path& path)

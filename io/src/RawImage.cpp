@@ -81,6 +81,7 @@ RawImage readImage(const fs::path& path, int frame)
 RawImage readImage(const fs::path& path, const ImageReadOptions& options)
 {
     const int frame = options.frame;
+    if (frame < 0) detail::fail(path, "frame " + std::to_string(frame) + " asked for (frames count from 0)");
     // DICOM first: a folder is a series, and a DICOM file may have any name.
     if (isDicomPath(path)) {
         if (frame > 0) detail::fail(path, "frame " + std::to_string(frame) + " asked for, DICOM images here have 1 frame");
@@ -89,7 +90,6 @@ RawImage readImage(const fs::path& path, const ImageReadOptions& options)
     detail::requireRegularFile(path);
     if (!options.series.empty())
         detail::fail(path, "series " + options.series + " asked for, but this is not a DICOM folder or file");
-    if (frame < 0) detail::fail(path, "frame " + std::to_string(frame) + " asked for (frames count from 0)");
     const std::string extension = detail::lowerExtension(path);
     const auto singleFrame = [&](RawImage raw) {
         // NRRD and MetaImage volumes here are 3D (their readers refuse more axes).

@@ -94,6 +94,10 @@ ParsedHeader parseHeader(const fs::path& path, bool readVoxels)
         count = std::max(count, std::stoi(digits) + 1);
     }
     if (count == 0) fail(path, "no Segment0_ID: not a 3D Slicer segmentation");
+    // Segments become 16-bit labels 1..65535.
+    if (count > 65535)
+        fail(path, std::to_string(count) + " segments (Segment" + std::to_string(count - 1) +
+                       "_ID): at most 65535 are supported");
     int withLabelValue = 0;
     for (int i = 0; i < count; ++i)
         withLabelValue += keyValue(contents, "Segment" + std::to_string(i) + "_LabelValue").has_value();
@@ -103,6 +107,8 @@ ParsedHeader parseHeader(const fs::path& path, bool readVoxels)
                        " layer(s) for " + std::to_string(count) +
                        " segments (old files hold one layer per segment)");
 
+    // (layer, LabelValue) -> the segment that has it.
+    std::map<std::pair<int, int>, int> valueOwners;
     for (int i = 0; i < count; ++i) {
         const std::string prefix = "Segment" + std::to_string(i) + "_";
         SlicerSegment segment;
@@ -137,13 +143,12 @@ ParsedHeader parseHeader(const fs::path& path, bool readVoxels)
                 fail(path, prefix + "Layer " + std::to_string(segment.layer) + ": the file has " +
                                std::to_string(parsed.layers) + " layer(s)");
         }
-        for (int j = 0; j < i; ++j) {
-            const SlicerSegment& other = parsed.segments[std::size_t(j)];
-            if (other.layer == segment.layer && other.labelValue == segment.labelValue)
-                fail(path, prefix + "LabelValue " + std::to_string(segment.labelValue) +
-                               " is also Segment" + std::to_string(j) + "'s in layer " +
-                               std::to_string(segment.layer));
-        }
+        const auto [previous, isNew] =
+            valueOwners.emplace(std::make_pair(segment.layer, segment.labelValue), i);
+        if (!isNew)
+            fail(path, prefix + "LabelValue " + std::to_string(segment.labelValue) +
+                           " is also Segment" + std::to_string(previous->second) + "'s in layer " +
+                           std::to_string(segment.layer));
         parsed.segments.push_back(segment);
     }
     // Label values keep the IDs a user sees in Slicer when they tell the segments apart.

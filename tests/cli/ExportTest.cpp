@@ -358,3 +358,84 @@ TEST(ExportCliTest, BadSegmentationsAndUnwritableOutputsAreExit2AndWriteNothing)
     expectOk(runCli(dir, "export labels --help"));
     expectOk(runCli(dir, "export tags --help"));
 }
+
+TEST(ExportCliTest, InfoJsonOfLatin1NamesIsValidJson)
+{
+    const fs::path dir = test::scratchDir("export-latin1");
+    io::Phantom phantom = io::makePhantom(16);
+    const std::uint16_t id = phantom.labels.distinctLabels().front();
+    // "Gyrus" with a Latin-1 e-acute (0xe9): not UTF-8, as older tools write it.
+    phantom.table.entries[id].name = "Gyr\xe9us";
+    io::writeSlicerSegmentation(phantom.labels, phantom.table, dir / "s.seg.nrrd");
+    const CliResult info = runCli(dir, "info --json s.seg.nrrd");
+    expectOk(info);
+    const nlohmann::json json = nlohmann::json::parse(info.out, nullptr, false);
+    ASSERT_FALSE(json.is_discarded()) << info.out;
+    // Invalid UTF-8 becomes U+FFFD.
+    int found = 0;
+    for (const nlohmann::json& segment : json["segments"])
+        found += segment["name"] == "Gyr\xef\xbf\xbdus";
+    EXPECT_EQ(found, 1) << info.out;
+    EXPECT_EQ(json["label_names"][std::to_string(id)], "Gyr\xef\xbf\xbdus");
+}
+
+TEST(ExportCliTest, OutputsThatAreInputsAreRefusedAndLeftAlone)
+{
+    const fs::path dir = test::scratchDir("export-inputs");
+    writePhantom(dir);
+    const std::string labels = fileText(dir / "l.nii.gz");
+    const std::string table = fileText(dir / "l.ctbl");
+    const std::string volume = fileText(dir / "v.nii.gz");
+    // The output itself, and the colour table written beside it (l.nrrd -> l.ctbl, read as the
+    // table beside l.nii.gz or given with --label-table).
+    expectOneLineError(runCli(dir, "export labels --labels l.nii.gz --output l.nii.gz"), "l.nii.gz",
+                       "is an input of this command");
+    expectOneLineError(runCli(dir, "export labels --labels l.nii.gz --output l.nrrd"), "l.ctbl",
+                       "is an input of this command");
+    expectOneLineError(runCli(dir, "export labels --labels s.seg.nrrd --label-table l.ctbl "
+                                   "--output l.nhdr"),
+                       "l.ctbl", "is an input of this command");
+    expectOneLineError(runCli(dir, "export labels --labels l.nii.gz --like v.nii.gz --output v.nii.gz"),
+                       "v.nii.gz", "is an input of this command");
+    expectOneLineError(runCli(dir, "export tags --volume v.nii.gz --labels l.nii.gz --output l.nii"),
+                       "l.ctbl", "is an input of this command");
+    expectOneLineError(runCli(dir, "voxelize --labels l.nii.gz --ids 1 --like v.nii.gz --output v.nii.gz"),
+                       "v.nii.gz", "is an input of this command");
+    // mesh X.obj writes X.mtl.
+    std::ofstream(dir / "l.mtl") << "1 one\n";
+    expectOneLineError(runCli(dir, "mesh --labels l.nii.gz --ids 1 --label-table l.mtl --output l.obj"),
+                       "l.mtl", "is an input of this command");
+    EXPECT_EQ(fileText(dir / "l.nii.gz"), labels);
+    EXPECT_EQ(fileText(dir / "l.ctbl"), table);
+    EXPECT_EQ(fileText(dir / "v.nii.gz"), volume);
+    EXPECT_FALSE(fs::exists(dir / "l.nrrd"));
+    EXPECT_FALSE(fs::exists(dir / "l.nhdr"));
+    EXPECT_FALSE(fs::exists(dir / "l.raw.gz"));
+    EXPECT_FALSE(fs::exists(dir / "l.nii"));
+    EXPECT_FALSE(fs::exists(dir / "l.obj"));
+    // Another name is fine.
+    expectOk(runCli(dir, "export labels --labels l.nii.gz --output o.nrrd"));
+    EXPECT_TRUE(fs::exists(dir / "o.ctbl"));
+}
+
+TEST(ExportCliTest, FailedNhdrExportLeavesNoDataFile)
+{
+    const fs::path dir = test::scratchDir("export-nhdr-fail");
+    writePhantom(dir);
+    // The colour table cannot be written where a folder has its name.
+    fs::create_directory(dir / "o.ctbl");
+    expectOneLineError(runCli(dir, "export labels --labels l.nii.gz --output o.nhdr"), "o.ctbl",
+                       "cannot write");
+    EXPECT_FALSE(fs::exists(dir / "o.nhdr"));
+    EXPECT_FALSE(fs::exists(dir / "o.raw.gz"));
+}
+
+TEST(ExportCliTest, ObjWithABlankInItsNameGetsAnMtlWithout)
+{
+    const fs::path dir = test::scratchDir("export-obj-blank");
+    writePhantom(dir);
+    expectOk(runCli(dir, "mesh --labels l.nii.gz --ids 1 --smooth 0 --output 'my mesh.obj'"));
+    EXPECT_TRUE(fs::exists(dir / "my_mesh.mtl"));
+    EXPECT_FALSE(fs::exists(dir / "my mesh.mtl"));
+    EXPECT_NE(fileText(dir / "my mesh.obj").find("mtllib my_mesh.mtl\n"), std::string::npos);
+}

@@ -6,8 +6,12 @@
 #include "volclip/io/RawImage.h"
 #include "volclip/io/Volume.h"
 
+#include <gdcmDataElement.h>
 #include <gdcmDataSet.h>
+#include <gdcmFile.h>
 #include <gdcmReader.h>
+#include <gdcmTransferSyntax.h>
+#include <gdcmWriter.h>
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
@@ -361,4 +365,112 @@ TEST(DicomTest, UnsupportedFilesAreRefusedNamingTheFileAndWhy)
     expectError([&] { io::readImage(kPydicomFiles / "MR_truncated.dcm"); }, "MR_truncated.dcm", "truncated");
     // A DICOM file that is no image.
     expectError([&] { io::readImage(kPydicomFiles / "rtplan.dcm"); }, "rtplan.dcm", "without pixel data");
+}
+
+namespace {
+
+/// One slice written with GDCM itself (not tests/support/DicomWriter), 5 columns x 3 rows of
+/// unsigned 16-bit values: value(x, y) = 10 * y + x, except (x=4, y=0) = 1234.
+struct HandBuiltSlice {
+    std::string photometric = "MONOCHROME2";
+    int bitsStored = 16;
+    std::string rowsBytes = std::string("\x03\x00", 2); // Rows = 3, little-endian US
+};
+
+void putElement(gdcm::DataSet& ds, std::uint16_t group, std::uint16_t element, gdcm::VR vr,
+                std::string value)
+{
+    if (value.size() % 2) value.push_back(vr == gdcm::VR::UI ? '\0' : ' ');
+    gdcm::DataElement data(gdcm::Tag(group, element));
+    data.SetVR(vr);
+    data.SetByteValue(value.data(), std::uint32_t(value.size()));
+    ds.Replace(data);
+}
+
+std::string us(std::uint16_t value) { return std::string{char(value & 0xff), char(value >> 8)}; }
+
+fs::path writeHandBuilt(const fs::path& path, const HandBuiltSlice& slice)
+{
+    gdcm::Writer writer;
+    gdcm::File& file = writer.GetFile();
+    file.GetHeader().SetDataSetTransferSyntax(gdcm::TransferSyntax::ExplicitVRLittleEndian);
+    gdcm::DataSet& ds = file.GetDataSet();
+    putElement(ds, 0x0008, 0x0016, gdcm::VR::UI, "1.2.840.10008.5.1.4.1.1.4");
+    putElement(ds, 0x0008, 0x0018, gdcm::VR::UI, "1.2.826.0.1.3680043.9.7433.3.1");
+    putElement(ds, 0x0008, 0x0060, gdcm::VR::CS, "MR");
+    putElement(ds, 0x0020, 0x000e, gdcm::VR::UI, "1.2.826.0.1.3680043.9.7433.3");
+    putElement(ds, 0x0018, 0x0050, gdcm::VR::DS, "3");
+    putElement(ds, 0x0020, 0x0032, gdcm::VR::DS, "10\\-20\\30");
+    putElement(ds, 0x0020, 0x0037, gdcm::VR::DS, "0.6\\0.8\\0\\-0.48\\0.36\\-0.8");
+    putElement(ds, 0x0028, 0x0030, gdcm::VR::DS, "2\\0.5");
+    putElement(ds, 0x0028, 0x0002, gdcm::VR::US, us(1));
+    putElement(ds, 0x0028, 0x0004, gdcm::VR::CS, slice.photometric);
+    putElement(ds, 0x0028, 0x0010, gdcm::VR::US, slice.rowsBytes);
+    putElement(ds, 0x0028, 0x0011, gdcm::VR::US, us(5));
+    putElement(ds, 0x0028, 0x0100, gdcm::VR::US, us(16));
+    putElement(ds, 0x0028, 0x0101, gdcm::VR::US, us(std::uint16_t(slice.bitsStored)));
+    putElement(ds, 0x0028, 0x0102, gdcm::VR::US, us(std::uint16_t(slice.bitsStored - 1)));
+    putElement(ds, 0x0028, 0x0103, gdcm::VR::US, us(0));
+    std::string pixels;
+    for (int y = 0; y < 3; ++y)
+        for (int x = 0; x < 5; ++x) pixels += us(x == 4 && y == 0 ? 1234 : std::uint16_t(10 * y + x));
+    gdcm::DataElement data(gdcm::Tag(0x7fe0, 0x0010));
+    data.SetVR(gdcm::VR::OW);
+    data.SetByteValue(pixels.data(), std::uint32_t(pixels.size()));
+    ds.Replace(data);
+    writer.SetFileName(path.c_str());
+    EXPECT_TRUE(writer.Write()) << path;
+    return path;
+}
+
+} // namespace
+
+TEST(DicomTest, NonSquareJpeg2000OfPydicomHasColumnsAlongXAndRowsAlongY)
+{
+    // Rows 1024, Columns 256 (pydicom: d.Rows, d.Columns), PixelSpacing 2.26\2.26.
+    VOLCLIP_REQUIRE_FILE(kPydicomFiles / "JPEG2000.dcm");
+    const io::RawImage image = io::readImage(kPydicomFiles / "JPEG2000.dcm");
+    EXPECT_EQ(image.grid.dims, glm::ivec3(256, 1024, 1));
+    EXPECT_NEAR(image.grid.spacingMm().x, 2.26, 1e-9);
+    EXPECT_NEAR(image.grid.spacingMm().y, 2.26, 1e-9);
+}
+
+TEST(DicomTest, HandBuiltObliqueNonSquareSliceHasTheStandardsGeometryAndMemoryOrder)
+{
+    const fs::path dir = test::scratchDir("dicom-hand-built");
+    const io::RawImage image = io::readImage(writeHandBuilt(dir / "slice.dcm", {}));
+    ASSERT_EQ(image.grid.dims, glm::ivec3(5, 3, 1));
+    // From PS3.3 C.7.6.2.1.1, typed out: LPS column 0 = row cosine (0.6, 0.8, 0) x 0.5 (the
+    // spacing between columns, PixelSpacing's second value); column 1 = column cosine
+    // (-0.48, 0.36, -0.8) x 2 (between rows, the first); column 2 = row x column cosine
+    // (-0.64, 0.48, 0.6) x SliceThickness 3; origin = IPP (10, -20, 30). RAS = diag(-1, -1, 1) LPS.
+    const glm::dmat4 expected(glm::dvec4(-0.3, -0.4, 0.0, 0.0), glm::dvec4(0.96, -0.72, -1.6, 0.0),
+                              glm::dvec4(1.92, -1.44, 1.8, 0.0), glm::dvec4(-10.0, 20.0, 30.0, 1.0));
+    expectMatrixNear(image.grid.worldFromVoxel, expected, 1e-9);
+    // Column x = 4 of row y = 0 is voxel 4 (x fastest); (x = 2, y = 1) is 12.
+    EXPECT_EQ(image.value(4), 1234.0);
+    EXPECT_EQ(image.value(std::size_t(2 + 1 * 5)), 12.0);
+    EXPECT_EQ(image.value(std::size_t(0 + 2 * 5)), 20.0);
+}
+
+TEST(DicomTest, Monochrome1IsInvertedWithinBitsStored)
+{
+    const fs::path dir = test::scratchDir("dicom-monochrome1");
+    HandBuiltSlice slice;
+    slice.photometric = "MONOCHROME1";
+    slice.bitsStored = 12;
+    const io::RawImage image = io::readImage(writeHandBuilt(dir / "slice.dcm", slice));
+    EXPECT_EQ(image.value(4), 4095.0 - 1234.0);
+    EXPECT_EQ(image.value(std::size_t(2 + 1 * 5)), 4095.0 - 12.0);
+}
+
+TEST(DicomTest, MalformedUnsignedShortsAndNegativeFramesAreRefused)
+{
+    const fs::path dir = test::scratchDir("dicom-bad-us");
+    HandBuiltSlice slice;
+    slice.rowsBytes = us(3) + us(3); // two values where Rows has one
+    const fs::path file = writeHandBuilt(dir / "rows.dcm", slice);
+    expectError([&] { io::readImage(file); }, "rows.dcm", "has no valid Rows (0028,0010)");
+    const fs::path good = writeHandBuilt(dir / "good.dcm", {});
+    expectError([&] { io::readImage(good, io::ImageReadOptions{-1, {}}); }, "good.dcm", "frame -1");
 }

@@ -35,6 +35,23 @@ TEST(LabelTableTest, NamesSkipBlankAndCommentLinesAndCrlf)
     EXPECT_FALSE(table.entries.at(1).hasColour);
 }
 
+TEST(LabelTableTest, WrittenNamesWithQuotesAndControlCharactersReadBack)
+{
+    const auto dir = scratchDir("LabelWriteOdd");
+    LabelTable table;
+    table.entries[3] = io::LabelEntry{"the \"left\" one", glm::u8vec3(1, 2, 3), true};
+    table.entries[7] = io::LabelEntry{"tab\there\x01\x7f", glm::u8vec3(4, 5, 6), true};
+    table.entries[9] = io::LabelEntry{"Gyr\xc3\xa9", glm::u8vec3(7, 8, 9), true};
+    io::writeColourTable(table, dir / "odd.ctbl");
+    const LabelTable back = io::readLabelTable(dir / "odd.ctbl");
+    ASSERT_EQ(back.entries.size(), 3u);
+    EXPECT_EQ(back.entries.at(3).name, "the__left__one");
+    EXPECT_EQ(back.entries.at(3).colour, glm::u8vec3(1, 2, 3));
+    EXPECT_EQ(back.entries.at(7).name, "tab_here__");
+    EXPECT_EQ(back.entries.at(7).colour, glm::u8vec3(4, 5, 6));
+    EXPECT_EQ(back.entries.at(9).name, "Gyr\xc3\xa9"); // UTF-8 is kept
+}
+
 TEST(LabelTableTest, FreeSurferLinesCarryColours)
 {
     const auto dir = scratchDir("LabelFreeSurfer");

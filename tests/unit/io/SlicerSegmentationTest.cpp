@@ -142,6 +142,30 @@ const char* kSlicer3dHeader =
 
 const Bytes k3dVoxels{0, 1, 1, 0, 3, 3, 1, 0, 0, 0, 0, 0, 1, 1, 1, 1, 0, 3, 0, 0, 0, 0, 0, 1};
 
+TEST(NrrdWriterTest, DetachedHeaderThatCannotBeWrittenLeavesTheOldDataFile)
+{
+    const auto dir = scratchDir("NrrdDetachedAtomic");
+    const io::RawImage image = shortImage(obliqueGrid({3, 2, 2}));
+    // The header's place is taken by a folder: nothing may be replaced, the data file neither.
+    fs::create_directory(dir / "x.nhdr");
+    writeText(dir / "x.raw.gz", "old data");
+    expectError([&] { io::writeNrrd(image, dir / "x.nhdr"); }, "x.nhdr", "is a directory");
+    EXPECT_EQ(readBytes(dir / "x.raw.gz"), textBytes("old data"));
+    // A fresh pair: no data file is left when the header fails, and no temporaries either.
+    fs::create_directory(dir / "y.nhdr");
+    expectError([&] { io::writeNrrd(image, dir / "y.nhdr"); }, "y.nhdr", "is a directory");
+    EXPECT_FALSE(fs::exists(dir / "y.raw.gz"));
+    std::size_t entries = 0;
+    for (const auto& entry : fs::directory_iterator(dir)) entries += bool(entry.path().filename().string()[0] == '.');
+    EXPECT_EQ(entries, 0u) << "temporaries left behind";
+    // And with room for both, both are written and read back.
+    fs::remove(dir / "x.nhdr");
+    io::writeNrrd(image, dir / "x.nhdr");
+    EXPECT_EQ(io::readImage(dir / "x.nhdr").bytes, image.bytes);
+    EXPECT_EQ(io::imageFilesWritten(dir / "x.nhdr"),
+              (std::vector<fs::path>{dir / "x.nhdr", dir / "x.raw.gz"}));
+}
+
 TEST(SlicerSegmentationTest, Reads3dLayoutWithNamesColoursAndRasGeometry)
 {
     const auto dir = scratchDir("Seg3d");
@@ -264,6 +288,11 @@ TEST(SlicerSegmentationTest, BadHeadersAreErrorsNamingTheFileAndProblem)
               fourD(segmentKeys(0, "a", 0, 1) + segmentKeys(1, "b", 1, 1), 2,
                     {1, 0, 0, 1, 5, 0, 0, 0}, "list domain domain domain"),
               "value 5 in layer 0");
+    // Labels are 16-bit: segment 65536 would wrap to 0.
+    expectBad("many.seg.nrrd",
+              fourD(segmentKeys(0, "a", 0, 1) + segmentKeys(65535, "b", 1, 1), 2, voxels,
+                    "list domain domain domain"),
+              "65536 segments (Segment65535_ID): at most 65535 are supported");
     expectBad("gap.seg.nrrd",
               fourD(segmentKeys(0, "a", 0, 1) + segmentKeys(2, "b", 1, 1), 2, voxels,
                     "list domain domain domain"),

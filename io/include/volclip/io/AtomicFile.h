@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <vector>
 
 namespace volclip::io {
 
@@ -10,5 +11,14 @@ namespace volclip::io {
 /// rethrown. Throws Error when the folder is not writable.
 void writeAtomically(const std::filesystem::path& path,
                      const std::function<void(const std::filesystem::path& temporary)>& write);
+
+/// Write several files that belong together (a .nhdr and its data file, an .obj and its .mtl):
+/// `write` gets a temporary beside each of `paths`, in the same order, and fills them; when it
+/// returns, the temporaries are renamed onto `paths` in that order. On any exception, or when a
+/// rename fails, every temporary is removed, and so is each file already renamed into place
+/// that did not exist before, then the exception is rethrown (Error for a failed rename).
+void writeAtomicallyTogether(
+    const std::vector<std::filesystem::path>& paths,
+    const std::function<void(const std::vector<std::filesystem::path>& temporaries)>& write);
 
 } // namespace volclip::io

@@ -25,6 +25,11 @@ struct NrrdWriteOptions {
 void writeNrrd(const RawImage& image, const std::filesystem::path& path,
                const NrrdWriteOptions& options = {});
 
+/// The files writeImage (writeNrrd with `gzip`) writes for `path`: the path itself and, for a
+/// `.nhdr`, its data file `<stem>.raw.gz` (`<stem>.raw`), last.
+std::vector<std::filesystem::path> imageFilesWritten(const std::filesystem::path& path,
+                                                     bool gzip = true);
+
 /// The image extensions writeImage takes.
 inline const std::vector<std::string> kImageWriteExtensions = {".nii", ".nii.gz", ".nrrd",
                                                                ".nhdr"};

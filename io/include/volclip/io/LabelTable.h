@@ -7,6 +7,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace volclip::io {
 
@@ -38,6 +39,10 @@ LabelTable readLabelTable(const std::filesystem::path& path);
 /// aal.ctbl, aal_ColorTable.ctbl), if any. For a 3D Slicer segmentation (.seg.nrrd): the
 /// segments' names and colours from its header.
 std::optional<LabelTable> findLabelTableBeside(const std::filesystem::path& labelMapPath);
+
+/// The files findLabelTableBeside reads for `labelMapPath` (none for a .seg.nrrd, which holds
+/// its own table): what a command must not overwrite while it reads them.
+std::vector<std::filesystem::path> labelTableFilesBeside(const std::filesystem::path& labelMapPath);
 
 /// Write a 3D Slicer colour table (.ctbl: "ID Name R G B A" lines, spaces in names as
 /// underscores), atomically; readLabelTable reads it back. Throws Error when it cannot be written.

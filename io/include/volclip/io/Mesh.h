@@ -40,9 +40,13 @@ Mesh readMesh(const std::filesystem::path& path);
 /// - PLY: `uchar red green blue` per vertex (vertexColours) and per face (its part's colour);
 /// - STL: each facet's part colour in its attribute bytes, VisCAM/SolidView's 15-bit
 ///   convention (bit 15 set: valid; red in bits 10-14, green 5-9, blue 0-4);
-/// - OBJ: a material per part in `<stem>.mtl` beside it (`Kd` its colour), the faces grouped
-///   by `usemtl`; both files written atomically, the .mtl first;
+/// - OBJ: a material per part in objMaterialsPath(path) beside it (`Kd` its colour), the faces
+///   grouped by `usemtl`; both files written to temporaries, then renamed, the .mtl first;
 /// - OFF: `COFF`, a vertex's colour after its position (R G B A, 0-255).
 void writeMesh(const Mesh& mesh, const std::filesystem::path& path);
+
+/// The materials file writeMesh writes beside a coloured OBJ: `<stem>.mtl`, blanks in its name
+/// replaced by '_' (`mtllib` separates names by blanks): `my mesh.obj` -> `my_mesh.mtl`.
+std::filesystem::path objMaterialsPath(const std::filesystem::path& objPath);
 
 } // namespace volclip::io
