@@ -2,6 +2,7 @@
 // the file and the problem, exit code 2, no crash, and nothing written. Cases the program can
 // still show (a 4D file, a volume too long for a 3D texture) render with a warning instead.
 
+#include "CliRun.h"
 #include "DicomWriter.h"
 #include "TestData.h"
 
@@ -23,23 +24,8 @@ namespace test = volclip::test;
 
 namespace {
 
-struct CliRun {
-    int exitCode = -1;
-    std::string err;
-};
-
-/// volclip with `arguments` in `folder`, without a display; `prefix` goes before it (env ...).
-CliRun runVolclip(const fs::path& folder, const std::string& arguments, const std::string& prefix = "")
-{
-    const std::string command = "cd '" + folder.string() + "' && env -u DISPLAY -u WAYLAND_DISPLAY " +
-                                prefix + " '" VOLCLIP_BINARY "' " + arguments + " >/dev/null 2>stderr.txt";
-    const int status = std::system(command.c_str());
-    std::ifstream in(folder / "stderr.txt");
-    std::stringstream text;
-    text << in.rdbuf();
-    fs::remove(folder / "stderr.txt");
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text.str()};
-}
+using test::CliRun;
+using test::runVolclip;
 
 std::set<std::string> filesIn(const fs::path& folder)
 {

@@ -1,5 +1,5 @@
 # The CLI as users script it: the real binary, its exit codes, messages and files.
-volclip_add_test(CliTest CliTest.cpp ExportTest.cpp)
+volclip_add_test(CliTest CliTest.cpp ExportTest.cpp CliRun.cpp)
 add_dependencies(CliTest volclip)
 target_compile_definitions(CliTest PRIVATE VOLCLIP_BINARY="$<TARGET_FILE:volclip>"
     VOLCLIP_PRESETS_DIR="${PROJECT_SOURCE_DIR}/presets")
@@ -17,7 +17,7 @@ if(X11_XTest_FOUND)
 endif()
 
 # Issue 8's catalogue of bad input, through the binary.
-volclip_add_test(BadInputCatalogueTest BadInputCatalogueTest.cpp)
+volclip_add_test(BadInputCatalogueTest BadInputCatalogueTest.cpp CliRun.cpp)
 add_dependencies(BadInputCatalogueTest volclip)
 target_compile_definitions(BadInputCatalogueTest PRIVATE VOLCLIP_BINARY="$<TARGET_FILE:volclip>")
 target_link_libraries(BadInputCatalogueTest PRIVATE volclip_test_dicom)

@@ -1,3 +1,4 @@
+#include "CliRun.h"
 #include "DicomWriter.h"
 #include "ImageCompare.h"
 #include "TestData.h"
@@ -21,33 +22,9 @@ namespace test = volclip::test;
 
 namespace {
 
-struct CliRun {
-    int exitCode = -1;
-    std::string out;
-    std::string err;
-};
-
-std::string readText(const fs::path& path)
-{
-    std::ifstream in(path);
-    std::stringstream text;
-    text << in.rdbuf();
-    return text.str();
-}
-
-/// CliRun volclip with `arguments` (shell words) in `folder`, without a display unless `prefix`
-/// provides one.
-CliRun runVolclip(const fs::path& folder, const std::string& arguments, const std::string& prefix = "")
-{
-    const std::string command = "cd '" + folder.string() + "' && env -u DISPLAY -u WAYLAND_DISPLAY " +
-                                prefix + " '" VOLCLIP_BINARY "' " + arguments + " >stdout.txt 2>stderr.txt";
-    const int status = std::system(command.c_str());
-    CliRun run;
-    run.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    run.out = readText(folder / "stdout.txt");
-    run.err = readText(folder / "stderr.txt");
-    return run;
-}
+using test::CliRun;
+using test::readText;
+using test::runVolclip;
 
 bool contains(const std::string& text, const std::string& part)
 {
@@ -385,11 +362,13 @@ TEST(CliTest, TheViewerAnswersRealMouseAndKeysUnderXvfb)
     const fs::path dir = test::scratchDir("cli-view-input");
     // Window: the panel (360 px), the 3D view (200 x 360) from x = 360, the slices (120 px)
     // from x = 560, axial on top. A user drags the 3D view, clicks the axial slice, saves a
-    // screenshot (S) and a preset (P), and quits (Q).
+    // screenshot (S) and a preset (P), and quits (Q). The first event waits 8 s after the window
+    // appears: with 3 s, a run that started beside other tests on 2 cores had its drag land
+    // before the viewer's first frame had laid the window out, and it moved a panel slider.
     std::ofstream(dir / "session.sh")
         << "timeout 300 '" VOLCLIP_BINARY "' view --size 200x200 --azimuth 0 >viewer.out 2>viewer.err &\n"
            "viewer=$!\n"
-           "'" VOLCLIP_XINPUT "' wait-window volclip 120 sleep 3000 drag 400 180 480 180 1 8 sleep 3000 "
+           "'" VOLCLIP_XINPUT "' wait-window volclip 120 sleep 8000 drag 400 180 480 180 1 8 sleep 3000 "
            "click 590 30 1 sleep 1500 key s sleep 3000 key p sleep 1500 key q >xinput.out 2>&1\n"
            "injected=$?\n"
            "if [ $injected -ne 0 ]; then kill $viewer; fi\n"

@@ -1,5 +1,6 @@
 // 3D Slicer segmentations, colour tables and the exports (issue 9, parts 2-4), through the binary.
 
+#include "CliRun.h"
 #include "TestData.h"
 
 #include "volclip/io/Image.h"
@@ -27,36 +28,19 @@ namespace test = volclip::test;
 
 namespace {
 
-struct CliResult {
-    int exitCode = -1;
-    std::string out;
-    std::string err;
-};
+using test::CliRun;
 
-std::string fileText(const fs::path& path)
+std::string fileText(const fs::path& path) { return test::readText(path); }
+
+CliRun runCli(const fs::path& folder, const std::string& arguments)
 {
-    std::ifstream in(path, std::ios::binary);
-    std::stringstream text;
-    text << in.rdbuf();
-    return text.str();
+    return test::runVolclip(folder, arguments);
 }
 
-CliResult runCli(const fs::path& folder, const std::string& arguments)
-{
-    const std::string command = "cd '" + folder.string() + "' && env -u DISPLAY -u WAYLAND_DISPLAY '" +
-                                VOLCLIP_BINARY "' " + arguments + " >stdout.txt 2>stderr.txt";
-    const int status = std::system(command.c_str());
-    CliResult run;
-    run.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    run.out = fileText(folder / "stdout.txt");
-    run.err = fileText(folder / "stderr.txt");
-    return run;
-}
-
-void expectOk(const CliResult& run) { EXPECT_EQ(run.exitCode, 0) << run.err; }
+void expectOk(const CliRun& run) { EXPECT_EQ(run.exitCode, 0) << run.err; }
 
 /// Exit 2 and one line on stderr that names `file` and says `problem`.
-void expectOneLineError(const CliResult& run, const std::string& file, const std::string& problem)
+void expectOneLineError(const CliRun& run, const std::string& file, const std::string& problem)
 {
     EXPECT_EQ(run.exitCode, 2) << run.err;
     EXPECT_NE(run.err.find(file), std::string::npos) << run.err;
@@ -108,7 +92,7 @@ TEST(ExportCliTest, SegmentationIsALabelMapEverywhere)
     const io::Phantom phantom = writePhantom(dir);
     const std::vector<std::uint16_t> ids = phantom.labels.distinctLabels();
 
-    const CliResult info = runCli(dir, "info --json s.seg.nrrd");
+    const CliRun info = runCli(dir, "info --json s.seg.nrrd");
     expectOk(info);
     const nlohmann::json json = nlohmann::json::parse(info.out);
     EXPECT_EQ(json["dims"], nlohmann::json({32, 32, 32}));
@@ -120,7 +104,7 @@ TEST(ExportCliTest, SegmentationIsALabelMapEverywhere)
     EXPECT_EQ(first["name"], entry.name);
     EXPECT_EQ(first["colour"], nlohmann::json({entry.colour.r, entry.colour.g, entry.colour.b}));
     EXPECT_EQ(json["label_names"][std::to_string(ids[0])], entry.name);
-    const CliResult text = runCli(dir, "info s.seg.nrrd");
+    const CliRun text = runCli(dir, "info s.seg.nrrd");
     expectOk(text);
     EXPECT_NE(text.out.find("segments    " + std::to_string(ids.size()) + " in 1 layer(s)"),
               std::string::npos) << text.out;
@@ -136,7 +120,7 @@ TEST(ExportCliTest, SegmentationIsALabelMapEverywhere)
     EXPECT_NE(seg.rgba, io::readPng(dir / "plain.png").rgba);
 
     // Selection by segment name, and clipping by segment ID.
-    const CliResult mesh = runCli(dir, "mesh --labels s.seg.nrrd --names '" + entry.name + "' --output m.stl");
+    const CliRun mesh = runCli(dir, "mesh --labels s.seg.nrrd --names '" + entry.name + "' --output m.stl");
     expectOk(mesh);
     expectOk(runCli(dir, "render --volume v.nii.gz --labels s.seg.nrrd --clip-labels " +
                               std::to_string(ids[0]) + " --size 64x64 --output clip.png"));
@@ -152,7 +136,7 @@ TEST(ExportCliTest, ResampledLabelMapsReadBackOnTheirGridInEveryFormat)
     for (const std::string output : {"r.nrrd", "r.nhdr", "r.nii.gz", "r.nii", "r.seg.nrrd"}) {
         SCOPED_TRACE(output);
         fs::remove(dir / "r.ctbl");
-        const CliResult run = runCli(dir, "export labels --labels s.seg.nrrd --like v.nii.gz "
+        const CliRun run = runCli(dir, "export labels --labels s.seg.nrrd --like v.nii.gz "
                                      "--resolution 20 --output " + output);
         expectOk(run);
         const io::LabelMap back = io::readLabelMap(dir / output);
@@ -186,7 +170,7 @@ TEST(ExportCliTest, TagVolumeHoldsTheRenderersTagsAndTheirColours)
     const std::vector<std::uint16_t> ids = phantom.labels.distinctLabels();
     ASSERT_GE(ids.size(), 3u);
     const std::uint16_t a = ids[1], b = ids[2];
-    const CliResult run = runCli(dir, "export tags --volume v.nii.gz --labels s.seg.nrrd --tag-labels " +
+    const CliRun run = runCli(dir, "export tags --volume v.nii.gz --labels s.seg.nrrd --tag-labels " +
                                      std::to_string(a) + "," + std::to_string(b) + " --tag-colour " +
                                      std::to_string(b) + "=#ff0000 --output t.nii.gz");
     expectOk(run);
@@ -206,7 +190,7 @@ TEST(ExportCliTest, TagVolumeHoldsTheRenderersTagsAndTheirColours)
     EXPECT_EQ(table.entries.at(1).colour, phantom.table.entries.at(a).colour);
     EXPECT_EQ(table.entries.at(2).colour, glm::u8vec3(255, 0, 0));
     // info finds the table beside the tag volume.
-    const CliResult info = runCli(dir, "info --json t.nii.gz");
+    const CliRun info = runCli(dir, "info --json t.nii.gz");
     expectOk(info);
     EXPECT_EQ(nlohmann::json::parse(info.out)["label_names"]["2"],
               ctblName(phantom.table.entries.at(b).name));
@@ -367,7 +351,7 @@ TEST(ExportCliTest, InfoJsonOfLatin1NamesIsValidJson)
     // "Gyrus" with a Latin-1 e-acute (0xe9): not UTF-8, as older tools write it.
     phantom.table.entries[id].name = "Gyr\xe9us";
     io::writeSlicerSegmentation(phantom.labels, phantom.table, dir / "s.seg.nrrd");
-    const CliResult info = runCli(dir, "info --json s.seg.nrrd");
+    const CliRun info = runCli(dir, "info --json s.seg.nrrd");
     expectOk(info);
     const nlohmann::json json = nlohmann::json::parse(info.out, nullptr, false);
     ASSERT_FALSE(json.is_discarded()) << info.out;

@@ -1,0 +1,25 @@
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+namespace volclip::test {
+
+/// What one run of the volclip binary did.
+struct CliRun {
+    int exitCode = -1;
+    std::string out;
+    std::string err;
+};
+
+/// Run the volclip binary (VOLCLIP_BINARY) with `arguments` (shell words) in `folder`, without a
+/// display unless `prefix` (words before the binary, e.g. "xvfb-run -a") provides one. Its
+/// stdout and stderr are captured through files in `folder` that are removed again, so the
+/// folder afterwards holds exactly what volclip wrote.
+CliRun runVolclip(const std::filesystem::path& folder, const std::string& arguments,
+                  const std::string& prefix = "");
+
+/// The whole content of a file ("" when it cannot be read).
+std::string readText(const std::filesystem::path& path);
+
+} // namespace volclip::test
