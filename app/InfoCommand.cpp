@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <cstdio>
 #include <iostream>
@@ -83,7 +84,7 @@ nlohmann::json toJson(const std::filesystem::path& path, const ImageSummary& sum
     nlohmann::json worldFromVoxel = nlohmann::json::array();
     for (int row = 0; row < 4; ++row)
         for (int column = 0; column < 4; ++column)
-            worldFromVoxel.push_back(image.grid.worldFromVoxel[column][row]);
+            worldFromVoxel.push_back(image.grid.worldFromVoxel[column][row] + 0.0); // no -0
     nlohmann::json json = {
         {"file", path.string()},
         {"format", io::imageFormatName(image.format)},
@@ -108,6 +109,10 @@ nlohmann::json toJson(const std::filesystem::path& path, const ImageSummary& sum
     return json;
 }
 
+/// A value as "%.4f" shows it, without "-0.0000" for the negative zeros (and round-offs) that
+/// an LPS to RAS flip of a zero leaves.
+double shownFixed4(double value) { return std::abs(value) < 5e-5 ? 0.0 : value; }
+
 void printText(const std::filesystem::path& path, const ImageSummary& summary)
 {
     const io::RawImage& image = summary.image;
@@ -124,9 +129,10 @@ void printText(const std::filesystem::path& path, const ImageSummary& summary)
     std::printf("  range       %.6g .. %.6g\n", summary.minValue, summary.maxValue);
     std::printf("  worldFromVoxel (from %s)\n", image.geometrySource.c_str());
     for (int row = 0; row < 4; ++row)
-        std::printf("    %10.4f %10.4f %10.4f %10.4f\n", image.grid.worldFromVoxel[0][row],
-                    image.grid.worldFromVoxel[1][row], image.grid.worldFromVoxel[2][row],
-                    image.grid.worldFromVoxel[3][row]);
+        std::printf("    %10.4f %10.4f %10.4f %10.4f\n", shownFixed4(image.grid.worldFromVoxel[0][row]),
+                    shownFixed4(image.grid.worldFromVoxel[1][row]),
+                    shownFixed4(image.grid.worldFromVoxel[2][row]),
+                    shownFixed4(image.grid.worldFromVoxel[3][row]));
     if (!io::isIntegerType(image.type)) return;
     std::printf("  labels      %zu distinct non-zero values\n", summary.labels.size());
     if (!summary.table) return;
