@@ -19,7 +19,9 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <map>
 #include <new>
 #include <optional>
@@ -173,6 +175,193 @@ auto guardGdcm(const fs::path& path, Read&& read) -> decltype(read())
     }
 }
 
+/// Walks a DICOM file's element structure without GDCM: every length must stay inside the file.
+/// GDCM as Debian builds it keeps its assertions, which abort the process on some damaged files,
+/// and it allocates whatever a damaged length field says; so volclip refuses such a file itself
+/// before GDCM reads it. The walk reads tags and lengths only (PS3.5 §7: explicit VR elements
+/// with 2- or 4-byte lengths, implicit VR with 4-byte lengths, undefined lengths closed by
+/// delimitation items) and stops after the pixel data.
+class StructureWalk {
+public:
+    explicit StructureWalk(const fs::path& path) : path_(path), in_(path, std::ios::binary)
+    {
+        std::error_code error;
+        size_ = fs::file_size(path, error);
+        if (error || !in_) detail::fail(path, "cannot be read");
+    }
+
+    void run()
+    {
+        std::uint64_t at = 0;
+        bool explicitVr = true;
+        bool bigEndian = false;
+        char marker[4] = {};
+        if (size_ >= 132 && readAt(128, marker, 4) && std::equal(marker, marker + 4, "DICM")) {
+            at = 132;
+            std::string syntax;
+            // File meta information: group 0002, always explicit VR little endian.
+            while (at + 8 <= size_ && number(at, 2, false) == 0x0002) {
+                const Element e = element(at, true, false);
+                if (e.undefinedLength) damaged(e, "has an undefined length in the file meta information");
+                if (e.group == 0x0002 && e.element == 0x0010) syntax = text(e.valueAt, e.length);
+                at = e.valueAt + e.length;
+            }
+            if (syntax == "1.2.840.10008.1.2.1.99") return; // deflated: the rest is a zlib stream
+            explicitVr = syntax != "1.2.840.10008.1.2";
+            bigEndian = syntax == "1.2.840.10008.1.2.2";
+            walkDataSet(at, size_, explicitVr, bigEndian, 0, false);
+        }
+        // A file without the preamble and meta information (a legacy file named .dcm) says
+        // nothing of its encoding: GDCM guesses it, and it is not walked here.
+    }
+
+private:
+    struct Element {
+        std::uint16_t group = 0;
+        std::uint16_t element = 0;
+        std::uint64_t valueAt = 0;
+        std::uint64_t length = 0;
+        bool undefinedLength = false;
+        bool sequenceLike = false; // SQ, UN or an item: an undefined length holds items
+        bool unknownVr = false;    // UN
+    };
+
+    bool readAt(std::uint64_t at, char* out, std::size_t count)
+    {
+        in_.clear();
+        in_.seekg(std::streamoff(at));
+        in_.read(out, std::streamsize(count));
+        return std::size_t(in_.gcount()) == count;
+    }
+
+    std::uint32_t number(std::uint64_t at, std::size_t bytes, bool bigEndian)
+    {
+        unsigned char raw[4] = {};
+        if (!readAt(at, reinterpret_cast<char*>(raw), bytes)) truncated(at);
+        std::uint32_t value = 0;
+        for (std::size_t i = 0; i < bytes; ++i)
+            value |= std::uint32_t(raw[bigEndian ? bytes - 1 - i : i]) << (8 * i);
+        return value;
+    }
+
+    std::string text(std::uint64_t at, std::uint64_t length)
+    {
+        std::string value(std::size_t(std::min<std::uint64_t>(length, 64)), '\0');
+        if (!value.empty() && !readAt(at, value.data(), value.size())) truncated(at);
+        while (!value.empty() && (value.back() == '\0' || value.back() == ' ')) value.pop_back();
+        return value;
+    }
+
+    static bool isVr(const char* vr)
+    {
+        return vr[0] >= 'A' && vr[0] <= 'Z' && vr[1] >= 'A' && vr[1] <= 'Z';
+    }
+
+    Element element(std::uint64_t at, bool explicitVr, bool bigEndian)
+    {
+        Element e;
+        if (at + 8 > size_) truncated(at);
+        e.group = std::uint16_t(number(at, 2, bigEndian));
+        e.element = std::uint16_t(number(at + 2, 2, bigEndian));
+        std::uint64_t length = 0;
+        if (e.group == 0xfffe) { // items and delimiters: always a 4-byte length, no VR
+            length = number(at + 4, 4, bigEndian);
+            e.valueAt = at + 8;
+            e.sequenceLike = true;
+        } else if (explicitVr) {
+            char vr[2] = {};
+            readAt(at + 4, vr, 2);
+            if (!isVr(vr)) damaged(e, "has no value representation");
+            const std::string code(vr, 2);
+            static const std::set<std::string> longForm = {"OB", "OD", "OF", "OL", "OV", "OW", "SQ",
+                                                            "SV", "UC", "UN", "UR", "UT", "UV"};
+            if (longForm.count(code)) {
+                if (at + 12 > size_) truncated(at);
+                length = number(at + 8, 4, bigEndian);
+                e.valueAt = at + 12;
+            } else {
+                length = number(at + 6, 2, bigEndian);
+                e.valueAt = at + 8;
+            }
+            e.sequenceLike = code == "SQ" || code == "UN";
+            e.unknownVr = code == "UN";
+        } else {
+            length = number(at + 4, 4, bigEndian);
+            e.valueAt = at + 8;
+            e.sequenceLike = true; // implicit VR: an undefined length is a sequence
+        }
+        e.undefinedLength = length == 0xffffffffu;
+        e.length = e.undefinedLength ? 0 : length;
+        if (!e.undefinedLength && e.valueAt + e.length > size_)
+            damaged(e, "says " + std::to_string(e.length) + " bytes, the file (truncated?) has " +
+                           std::to_string(size_ > e.valueAt ? size_ - e.valueAt : 0) + " left");
+        return e;
+    }
+
+    /// Elements from `at` until `end`, or with `untilDelimiter` until an item delimitation
+    /// item; returns the position after the last. Stops after the top-level pixel data.
+    std::uint64_t walkDataSet(std::uint64_t at, std::uint64_t end, bool explicitVr, bool bigEndian,
+                              int depth, bool untilDelimiter)
+    {
+        if (depth > 32) detail::fail(path_, "damaged DICOM: sequences nested more than 32 deep");
+        while (at < end) {
+            const Element e = element(at, explicitVr, bigEndian);
+            if (e.group == 0xfffe) {
+                if (untilDelimiter && e.element == 0xe00d) return e.valueAt;
+                damaged(e, "is an item outside a sequence");
+            }
+            const bool pixelData = depth == 0 && e.group == 0x7fe0 && e.element == 0x0010;
+            if (e.undefinedLength) {
+                if (!e.sequenceLike && !pixelData) damaged(e, "has an undefined length");
+                // An undefined-length UN holds implicit VR little endian (PS3.5 §6.2.2).
+                at = walkItems(e.valueAt, explicitVr && !e.unknownVr, bigEndian && !e.unknownVr, depth + 1,
+                               pixelData);
+            } else {
+                at = e.valueAt + e.length;
+            }
+            if (pixelData) return at;
+        }
+        if (untilDelimiter) truncated(at);
+        return at;
+    }
+
+    /// The items of an undefined-length sequence (or encapsulated pixel data's fragments) up to
+    /// the sequence delimitation item; returns the position after it.
+    std::uint64_t walkItems(std::uint64_t at, bool explicitVr, bool bigEndian, int depth, bool fragments)
+    {
+        if (depth > 32) detail::fail(path_, "damaged DICOM: sequences nested more than 32 deep");
+        while (true) {
+            const Element item = element(at, explicitVr, bigEndian);
+            if (item.group != 0xfffe) damaged(item, "stands where a sequence item belongs");
+            if (item.element == 0xe0dd) return item.valueAt;
+            if (item.element != 0xe000) damaged(item, "stands where a sequence item belongs");
+            if (item.undefinedLength) {
+                if (fragments) damaged(item, "is a pixel data fragment of undefined length");
+                at = walkDataSet(item.valueAt, size_, explicitVr, bigEndian, depth + 1, true);
+            } else {
+                at = item.valueAt + item.length;
+            }
+        }
+    }
+
+    [[noreturn]] void truncated(std::uint64_t at)
+    {
+        detail::fail(path_, "damaged DICOM: the file ends inside an element header (byte " +
+                                std::to_string(at) + ")");
+    }
+
+    [[noreturn]] void damaged(const Element& e, const std::string& problem)
+    {
+        char tag[16];
+        std::snprintf(tag, sizeof tag, "(%04x,%04x)", e.group, e.element);
+        detail::fail(path_, std::string("damaged DICOM: element ") + tag + " " + problem);
+    }
+
+    const fs::path& path_;
+    std::ifstream in_;
+    std::uint64_t size_ = 0;
+};
+
 bool hasDicmMarker(const fs::path& path)
 {
     std::FILE* file = std::fopen(path.c_str(), "rb");
@@ -190,11 +379,22 @@ bool hasDicomExtension(const fs::path& path)
     return extension == ".dcm" || extension == ".dicom" || extension == ".ima";
 }
 
+/// A DICOM name, or the DICM marker in a file whose name is not that of another image format (a
+/// .nii, .nrrd or .mha file is read as what its name says, whatever its byte 128 holds).
+bool mayBeDicomFile(const fs::path& path)
+{
+    if (hasDicomExtension(path)) return true;
+    static const std::set<std::string> others = {".nii", ".nii.gz", ".hdr", ".hdr.gz", ".img", ".img.gz",
+                                                 ".nrrd", ".nhdr", ".mha", ".mhd", ".raw", ".gz"};
+    return !others.count(detail::lowerExtension(path)) && hasDicmMarker(path);
+}
+
 /// The header of one file, read up to the pixel data; nullopt for a DICOM file without pixel
 /// data (DICOMDIR, structured reports). Error when the file is not readable DICOM.
 std::optional<SliceHeader> readHeader(const fs::path& path)
 {
     detail::requireRegularFile(path);
+    StructureWalk(path).run();
     gdcm::Reader reader;
     reader.SetFileName(path.c_str());
     if (!reader.ReadUpToTag(kPixelData)) detail::fail(path, "not a readable DICOM file (damaged or truncated header)");
@@ -207,6 +407,10 @@ std::optional<SliceHeader> readHeader(const fs::path& path)
     SliceHeader h;
     h.path = path;
     h.sopClass = stringValue(ds, gdcm::Tag(0x0008, 0x0016));
+    // GDCM's image reader asserts (aborts) on pydicom's single-frame RT Dose files; a dose grid
+    // is no MR or CT volume either.
+    if (h.sopClass == "1.2.840.10008.5.1.4.1.1.481.2")
+        detail::fail(path, "RT Dose (SOP class 1.2.840.10008.5.1.4.1.1.481.2) is not supported: MR, CT and other greyscale images are");
     h.modality = stringValue(ds, gdcm::Tag(0x0008, 0x0060));
     h.seriesUid = stringValue(ds, gdcm::Tag(0x0020, 0x000e));
     h.seriesDescription = stringValue(ds, gdcm::Tag(0x0008, 0x103e));
@@ -308,7 +512,7 @@ std::vector<fs::path> candidateFiles(const fs::path& path, std::size_t& othersSe
         if (error) break;
         const fs::directory_entry& entry = *it;
         if (!entry.is_regular_file(error)) continue;
-        if (hasDicomExtension(entry.path()) || hasDicmMarker(entry.path()))
+        if (mayBeDicomFile(entry.path()))
             files.push_back(entry.path());
         else
             ++othersSeen;
@@ -515,7 +719,7 @@ bool isDicomPath(const fs::path& path)
     const auto status = fs::status(path, error);
     if (error) return false;
     if (status.type() == fs::file_type::directory) return true;
-    return status.type() == fs::file_type::regular && (hasDicomExtension(path) || hasDicmMarker(path));
+    return status.type() == fs::file_type::regular && mayBeDicomFile(path);
 }
 
 std::vector<DicomSeries> listDicomSeries(const fs::path& path)

@@ -18,6 +18,8 @@
 
 #include <cmath>
 #include <cstring>
+#include <fstream>
+#include <iterator>
 
 namespace fs = std::filesystem;
 namespace io = volclip::io;
@@ -360,8 +362,11 @@ TEST(DicomTest, UnsupportedFilesAreRefusedNamingTheFileAndWhy)
     VOLCLIP_REQUIRE_FILE(kPydicomFiles / "SC_rgb_small_odd.dcm");
     expectError([&] { io::readImage(kPydicomFiles / "SC_rgb_small_odd.dcm"); }, "SC_rgb_small_odd.dcm",
                 "colour image (PhotometricInterpretation RGB, 3 samples per pixel)");
-    expectError([&] { io::readImage(kPydicomFiles / "rtdose.dcm"); }, "rtdose.dcm",
-                "multi-frame image (15 frames in one file) is not supported");
+    expectError([&] { io::readImage(kPydicomFiles / "SC_rgb_rle_2frame.dcm"); }, "SC_rgb_rle_2frame.dcm",
+                "multi-frame image (2 frames in one file) is not supported");
+    // GDCM's image reader aborts on the single-frame RT Dose files: refused before it reads.
+    expectError([&] { io::readImage(kPydicomFiles / "rtdose_1frame.dcm"); }, "rtdose_1frame.dcm",
+                "RT Dose");
     expectError([&] { io::readImage(kPydicomFiles / "MR_truncated.dcm"); }, "MR_truncated.dcm", "truncated");
     // A DICOM file that is no image.
     expectError([&] { io::readImage(kPydicomFiles / "rtplan.dcm"); }, "rtplan.dcm", "without pixel data");
@@ -473,4 +478,42 @@ TEST(DicomTest, MalformedUnsignedShortsAndNegativeFramesAreRefused)
     expectError([&] { io::readImage(file); }, "rows.dcm", "has no valid Rows (0028,0010)");
     const fs::path good = writeHandBuilt(dir / "good.dcm", {});
     expectError([&] { io::readImage(good, io::ImageReadOptions{-1, {}}); }, "good.dcm", "frame -1");
+}
+
+// Element lengths that run past the end of the file are refused before GDCM reads the file (it
+// asserts on some damaged files and allocates what a damaged length says); a file named as
+// another format is read as that format even with the DICM marker.
+TEST(DicomTest, DamagedLengthsAreRefusedAndOtherFormatsKeepTheirReader)
+{
+    VOLCLIP_REQUIRE_FILE(kPydicomFiles / "MR_small.dcm");
+    const fs::path dir = test::scratchDir("dicom-damaged");
+    std::ifstream in(kPydicomFiles / "MR_small.dcm", std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    ASSERT_GT(bytes.size(), 400u);
+    // Cut inside the data set, well before the pixel data.
+    std::ofstream(dir / "cut.dcm", std::ios::binary).write(bytes.data(), 400);
+    expectError([&] { io::readImage(dir / "cut.dcm"); }, "cut.dcm", "damaged DICOM");
+    // The first data set element's 2-byte length (explicit VR little endian) made huge.
+    std::string huge = bytes;
+    std::size_t at = 132;
+    while (at + 8 <= huge.size() && huge[at] == 0x02 && huge[at + 1] == 0x00) {
+        const std::string vr = huge.substr(at + 4, 2);
+        const bool longForm = vr == "OB" || vr == "UN" || vr == "SQ" || vr == "UT" || vr == "OW";
+        const std::size_t length = longForm ? std::size_t(std::uint8_t(huge[at + 8])) | std::size_t(std::uint8_t(huge[at + 9])) << 8
+                                            : std::size_t(std::uint8_t(huge[at + 6])) | std::size_t(std::uint8_t(huge[at + 7])) << 8;
+        at += (longForm ? 12 : 8) + length;
+    }
+    ASSERT_LT(at + 8, huge.size());
+    huge[at + 6] = char(0xff);
+    huge[at + 7] = char(0x7f);
+    std::ofstream(dir / "huge.dcm", std::ios::binary) << huge;
+    expectError([&] { io::readImage(dir / "huge.dcm"); }, "huge.dcm", "bytes, the file (truncated?) has");
+    // The DICM marker in a .mha: a MetaImage error, not a DICOM one.
+    std::ofstream(dir / "marker.mha", std::ios::binary) << bytes;
+    try {
+        io::readImage(dir / "marker.mha");
+        ADD_FAILURE() << "marker.mha was read";
+    } catch (const volclip::Error& e) {
+        EXPECT_EQ(std::string(e.what()).find("DICOM"), std::string::npos) << e.what();
+    }
 }
