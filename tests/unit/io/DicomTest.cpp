@@ -1,3 +1,4 @@
+#include "DicomElements.h"
 #include "DicomWriter.h"
 #include "IoTestUtil.h"
 #include "TestData.h"
@@ -382,16 +383,6 @@ struct HandBuiltSlice {
     std::string rowsBytes = std::string("\x03\x00", 2); // Rows = 3, little-endian US
 };
 
-void putElement(gdcm::DataSet& ds, std::uint16_t group, std::uint16_t element, gdcm::VR vr,
-                std::string value)
-{
-    if (value.size() % 2) value.push_back(vr == gdcm::VR::UI ? '\0' : ' ');
-    gdcm::DataElement data(gdcm::Tag(group, element));
-    data.SetVR(vr);
-    data.SetByteValue(value.data(), std::uint32_t(value.size()));
-    ds.Replace(data);
-}
-
 std::string us(std::uint16_t value) { return std::string{char(value & 0xff), char(value >> 8)}; }
 
 fs::path writeHandBuilt(const fs::path& path, const HandBuiltSlice& slice)
@@ -400,22 +391,22 @@ fs::path writeHandBuilt(const fs::path& path, const HandBuiltSlice& slice)
     gdcm::File& file = writer.GetFile();
     file.GetHeader().SetDataSetTransferSyntax(gdcm::TransferSyntax::ExplicitVRLittleEndian);
     gdcm::DataSet& ds = file.GetDataSet();
-    putElement(ds, 0x0008, 0x0016, gdcm::VR::UI, "1.2.840.10008.5.1.4.1.1.4");
-    putElement(ds, 0x0008, 0x0018, gdcm::VR::UI, "1.2.826.0.1.3680043.9.7433.3.1");
-    putElement(ds, 0x0008, 0x0060, gdcm::VR::CS, "MR");
-    putElement(ds, 0x0020, 0x000e, gdcm::VR::UI, "1.2.826.0.1.3680043.9.7433.3");
-    putElement(ds, 0x0018, 0x0050, gdcm::VR::DS, "3");
-    putElement(ds, 0x0020, 0x0032, gdcm::VR::DS, "10\\-20\\30");
-    putElement(ds, 0x0020, 0x0037, gdcm::VR::DS, "0.6\\0.8\\0\\-0.48\\0.36\\-0.8");
-    putElement(ds, 0x0028, 0x0030, gdcm::VR::DS, "2\\0.5");
-    putElement(ds, 0x0028, 0x0002, gdcm::VR::US, us(1));
-    putElement(ds, 0x0028, 0x0004, gdcm::VR::CS, slice.photometric);
-    putElement(ds, 0x0028, 0x0010, gdcm::VR::US, slice.rowsBytes);
-    putElement(ds, 0x0028, 0x0011, gdcm::VR::US, us(5));
-    putElement(ds, 0x0028, 0x0100, gdcm::VR::US, us(16));
-    putElement(ds, 0x0028, 0x0101, gdcm::VR::US, us(std::uint16_t(slice.bitsStored)));
-    putElement(ds, 0x0028, 0x0102, gdcm::VR::US, us(std::uint16_t(slice.bitsStored - 1)));
-    putElement(ds, 0x0028, 0x0103, gdcm::VR::US, us(0));
+    test::putDicomElement(ds, 0x0008, 0x0016, gdcm::VR::UI, "1.2.840.10008.5.1.4.1.1.4");
+    test::putDicomElement(ds, 0x0008, 0x0018, gdcm::VR::UI, "1.2.826.0.1.3680043.9.7433.3.1");
+    test::putDicomElement(ds, 0x0008, 0x0060, gdcm::VR::CS, "MR");
+    test::putDicomElement(ds, 0x0020, 0x000e, gdcm::VR::UI, "1.2.826.0.1.3680043.9.7433.3");
+    test::putDicomElement(ds, 0x0018, 0x0050, gdcm::VR::DS, "3");
+    test::putDicomElement(ds, 0x0020, 0x0032, gdcm::VR::DS, "10\\-20\\30");
+    test::putDicomElement(ds, 0x0020, 0x0037, gdcm::VR::DS, "0.6\\0.8\\0\\-0.48\\0.36\\-0.8");
+    test::putDicomElement(ds, 0x0028, 0x0030, gdcm::VR::DS, "2\\0.5");
+    test::putDicomElement(ds, 0x0028, 0x0002, gdcm::VR::US, us(1));
+    test::putDicomElement(ds, 0x0028, 0x0004, gdcm::VR::CS, slice.photometric);
+    test::putDicomElement(ds, 0x0028, 0x0010, gdcm::VR::US, slice.rowsBytes);
+    test::putDicomElement(ds, 0x0028, 0x0011, gdcm::VR::US, us(5));
+    test::putDicomElement(ds, 0x0028, 0x0100, gdcm::VR::US, us(16));
+    test::putDicomElement(ds, 0x0028, 0x0101, gdcm::VR::US, us(std::uint16_t(slice.bitsStored)));
+    test::putDicomElement(ds, 0x0028, 0x0102, gdcm::VR::US, us(std::uint16_t(slice.bitsStored - 1)));
+    test::putDicomElement(ds, 0x0028, 0x0103, gdcm::VR::US, us(0));
     std::string pixels;
     for (int y = 0; y < 3; ++y)
         for (int x = 0; x < 5; ++x) pixels += us(x == 4 && y == 0 ? 1234 : std::uint16_t(10 * y + x));
