@@ -29,13 +29,8 @@ namespace test = volclip::test;
 namespace {
 
 using test::CliRun;
-
-std::string fileText(const fs::path& path) { return test::readText(path); }
-
-CliRun runCli(const fs::path& folder, const std::string& arguments)
-{
-    return test::runVolclip(folder, arguments);
-}
+using test::readText;
+using test::runVolclip;
 
 void expectOk(const CliRun& run) { EXPECT_EQ(run.exitCode, 0) << run.err; }
 
@@ -92,7 +87,7 @@ TEST(ExportCliTest, SegmentationIsALabelMapEverywhere)
     const io::Phantom phantom = writePhantom(dir);
     const std::vector<std::uint16_t> ids = phantom.labels.distinctLabels();
 
-    const CliRun info = runCli(dir, "info --json s.seg.nrrd");
+    const CliRun info = runVolclip(dir, "info --json s.seg.nrrd");
     expectOk(info);
     const nlohmann::json json = nlohmann::json::parse(info.out);
     EXPECT_EQ(json["dims"], nlohmann::json({32, 32, 32}));
@@ -104,7 +99,7 @@ TEST(ExportCliTest, SegmentationIsALabelMapEverywhere)
     EXPECT_EQ(first["name"], entry.name);
     EXPECT_EQ(first["colour"], nlohmann::json({entry.colour.r, entry.colour.g, entry.colour.b}));
     EXPECT_EQ(json["label_names"][std::to_string(ids[0])], entry.name);
-    const CliRun text = runCli(dir, "info s.seg.nrrd");
+    const CliRun text = runVolclip(dir, "info s.seg.nrrd");
     expectOk(text);
     EXPECT_NE(text.out.find("segments    " + std::to_string(ids.size()) + " in 1 layer(s)"),
               std::string::npos) << text.out;
@@ -112,17 +107,17 @@ TEST(ExportCliTest, SegmentationIsALabelMapEverywhere)
     // Tags from the segmentation's own names and colours render as the same labels in NIfTI
     // with their Slicer colour table beside them.
     const std::string common = "render --volume v.nii.gz --tags on --untagged hidden --size 64x64 ";
-    expectOk(runCli(dir, common + "--labels s.seg.nrrd --output seg.png"));
-    expectOk(runCli(dir, common + "--labels l.nii.gz --output nifti.png"));
-    expectOk(runCli(dir, "render --volume v.nii.gz --size 64x64 --output plain.png"));
+    expectOk(runVolclip(dir, common + "--labels s.seg.nrrd --output seg.png"));
+    expectOk(runVolclip(dir, common + "--labels l.nii.gz --output nifti.png"));
+    expectOk(runVolclip(dir, "render --volume v.nii.gz --size 64x64 --output plain.png"));
     const io::Image seg = io::readPng(dir / "seg.png");
     EXPECT_EQ(seg.rgba, io::readPng(dir / "nifti.png").rgba);
     EXPECT_NE(seg.rgba, io::readPng(dir / "plain.png").rgba);
 
     // Selection by segment name, and clipping by segment ID.
-    const CliRun mesh = runCli(dir, "mesh --labels s.seg.nrrd --names '" + entry.name + "' --output m.stl");
+    const CliRun mesh = runVolclip(dir, "mesh --labels s.seg.nrrd --names '" + entry.name + "' --output m.stl");
     expectOk(mesh);
-    expectOk(runCli(dir, "render --volume v.nii.gz --labels s.seg.nrrd --clip-labels " +
+    expectOk(runVolclip(dir, "render --volume v.nii.gz --labels s.seg.nrrd --clip-labels " +
                               std::to_string(ids[0]) + " --size 64x64 --output clip.png"));
 }
 
@@ -136,7 +131,7 @@ TEST(ExportCliTest, ResampledLabelMapsReadBackOnTheirGridInEveryFormat)
     for (const std::string output : {"r.nrrd", "r.nhdr", "r.nii.gz", "r.nii", "r.seg.nrrd"}) {
         SCOPED_TRACE(output);
         fs::remove(dir / "r.ctbl");
-        const CliRun run = runCli(dir, "export labels --labels s.seg.nrrd --like v.nii.gz "
+        const CliRun run = runVolclip(dir, "export labels --labels s.seg.nrrd --like v.nii.gz "
                                      "--resolution 20 --output " + output);
         expectOk(run);
         const io::LabelMap back = io::readLabelMap(dir / output);
@@ -155,7 +150,7 @@ TEST(ExportCliTest, ResampledLabelMapsReadBackOnTheirGridInEveryFormat)
     }
     // --ids keeps those labels only; without --like the label map's own grid.
     const std::uint16_t keep = phantom.labels.distinctLabels().front();
-    expectOk(runCli(dir, "export labels --labels l.nii.gz --ids " + std::to_string(keep) +
+    expectOk(runVolclip(dir, "export labels --labels l.nii.gz --ids " + std::to_string(keep) +
                               " --output one.nrrd"));
     const io::LabelMap one = io::readLabelMap(dir / "one.nrrd");
     ASSERT_EQ(one.labels.size(), phantom.labels.labels.size());
@@ -170,7 +165,7 @@ TEST(ExportCliTest, TagVolumeHoldsTheRenderersTagsAndTheirColours)
     const std::vector<std::uint16_t> ids = phantom.labels.distinctLabels();
     ASSERT_GE(ids.size(), 3u);
     const std::uint16_t a = ids[1], b = ids[2];
-    const CliRun run = runCli(dir, "export tags --volume v.nii.gz --labels s.seg.nrrd --tag-labels " +
+    const CliRun run = runVolclip(dir, "export tags --volume v.nii.gz --labels s.seg.nrrd --tag-labels " +
                                      std::to_string(a) + "," + std::to_string(b) + " --tag-colour " +
                                      std::to_string(b) + "=#ff0000 --output t.nii.gz");
     expectOk(run);
@@ -190,7 +185,7 @@ TEST(ExportCliTest, TagVolumeHoldsTheRenderersTagsAndTheirColours)
     EXPECT_EQ(table.entries.at(1).colour, phantom.table.entries.at(a).colour);
     EXPECT_EQ(table.entries.at(2).colour, glm::u8vec3(255, 0, 0));
     // info finds the table beside the tag volume.
-    const CliRun info = runCli(dir, "info --json t.nii.gz");
+    const CliRun info = runVolclip(dir, "info --json t.nii.gz");
     expectOk(info);
     EXPECT_EQ(nlohmann::json::parse(info.out)["label_names"]["2"],
               ctblName(phantom.table.entries.at(b).name));
@@ -202,7 +197,7 @@ TEST(ExportCliTest, VoxelizeWritesNrrdWithTheNiftisValues)
     const io::Phantom phantom = writePhantom(dir);
     const std::string id = std::to_string(phantom.labels.distinctLabels().back());
     for (const std::string output : {"c.nii.gz", "c.nrrd"})
-        expectOk(runCli(dir, "voxelize --labels s.seg.nrrd --ids " + id +
+        expectOk(runVolclip(dir, "voxelize --labels s.seg.nrrd --ids " + id +
                                   " --like v.nii.gz --kind distance --output " + output));
     const io::RawImage nifti = io::readImage(dir / "c.nii.gz");
     const io::RawImage nrrd = io::readImage(dir / "c.nrrd");
@@ -231,10 +226,10 @@ TEST(ExportCliTest, MeshOfTwoLabelsIsColouredByTheLabelItBounds)
     io::writeColourTable(table, dir / "two.ctbl");
 
     for (const std::string output : {"m.ply", "m.stl", "m.obj", "m.off"})
-        expectOk(runCli(dir, "mesh --labels two.nii.gz --ids 1,2 --output " + output));
+        expectOk(runVolclip(dir, "mesh --labels two.nii.gz --ids 1,2 --output " + output));
 
     // PLY: per face, count (1), three int32 corners, red green blue.
-    const std::string ply = fileText(dir / "m.ply");
+    const std::string ply = readText(dir / "m.ply");
     const std::size_t end = ply.find("end_header\n") + 11;
     const io::Mesh mesh = io::readMesh(dir / "m.ply");
     ASSERT_GT(mesh.triangles.size(), 100u);
@@ -254,7 +249,7 @@ TEST(ExportCliTest, MeshOfTwoLabelsIsColouredByTheLabelItBounds)
     EXPECT_EQ(wrong, 0u);
 
     // STL: every facet has a valid VisCAM colour, red or blue.
-    const std::string stl = fileText(dir / "m.stl");
+    const std::string stl = readText(dir / "m.stl");
     std::size_t valid = 0, redFacets = 0;
     const std::size_t facets = stl.size() >= 84 ? (stl.size() - 84) / 50 : 0;
     for (std::size_t f = 0; f < facets; ++f) {
@@ -270,16 +265,16 @@ TEST(ExportCliTest, MeshOfTwoLabelsIsColouredByTheLabelItBounds)
     EXPECT_EQ(io::readMesh(dir / "m.stl").triangles.size(), facets);
 
     // OBJ with its materials, OFF as COFF, both readable.
-    const std::string mtl = fileText(dir / "m.mtl");
+    const std::string mtl = readText(dir / "m.mtl");
     EXPECT_NE(mtl.find("newmtl left\nKa 0 0 0\nKd 1 0 0\n"), std::string::npos) << mtl;
     EXPECT_NE(mtl.find("newmtl right\nKa 0 0 0\nKd 0 0 1\n"), std::string::npos) << mtl;
     EXPECT_EQ(io::readMesh(dir / "m.obj").triangles.size(), mesh.triangles.size());
-    EXPECT_EQ(fileText(dir / "m.off").rfind("COFF\n", 0), 0u);
+    EXPECT_EQ(readText(dir / "m.off").rfind("COFF\n", 0), 0u);
     EXPECT_EQ(io::readMesh(dir / "m.off").triangles.size(), mesh.triangles.size());
 
     // --colours off: plain files as before.
-    expectOk(runCli(dir, "mesh --labels two.nii.gz --ids 1,2 --colours off --output plain.ply"));
-    EXPECT_EQ(fileText(dir / "plain.ply").find("red"), std::string::npos);
+    expectOk(runVolclip(dir, "mesh --labels two.nii.gz --ids 1,2 --colours off --output plain.ply"));
+    EXPECT_EQ(readText(dir / "plain.ply").find("red"), std::string::npos);
 }
 
 TEST(ExportCliTest, BadSegmentationsAndUnwritableOutputsAreExit2AndWriteNothing)
@@ -303,20 +298,20 @@ TEST(ExportCliTest, BadSegmentationsAndUnwritableOutputsAreExit2AndWriteNothing)
           "Segment0_ID:=a\nSegment0_LabelValue:=1\nSegment0_Layer:=0\nSegment1_ID:=b\nSegment1_Layer:=1\n");
     write("kinds.seg.nrrd", "domain domain domain domain", twoSegments);
     write("good.seg.nrrd", "list domain domain domain", twoSegments);
-    expectOk(runCli(dir, "info good.seg.nrrd"));
+    expectOk(runVolclip(dir, "info good.seg.nrrd"));
 
     for (const auto& [file, problem] : std::vector<std::pair<std::string, std::string>>{
              {"dup.seg.nrrd", "is also Segment0's"},
              {"nolabel.seg.nrrd", "Segment1_LabelValue is missing"},
              {"kinds.seg.nrrd", "axis kinds"}}) {
         SCOPED_TRACE(file);
-        expectOneLineError(runCli(dir, "info " + file), file, problem);
-        expectOneLineError(runCli(dir, "render --volume v.nii.gz --labels " + file +
+        expectOneLineError(runVolclip(dir, "info " + file), file, problem);
+        expectOneLineError(runVolclip(dir, "render --volume v.nii.gz --labels " + file +
                                             " --tags on --size 32x32 --output r.png"),
                            file, problem);
-        expectOneLineError(runCli(dir, "mesh --labels " + file + " --ids 1 --output m.ply"), file,
+        expectOneLineError(runVolclip(dir, "mesh --labels " + file + " --ids 1 --output m.ply"), file,
                            problem);
-        expectOneLineError(runCli(dir, "export labels --labels " + file + " --output o.nrrd"), file,
+        expectOneLineError(runVolclip(dir, "export labels --labels " + file + " --output o.nrrd"), file,
                            problem);
     }
     EXPECT_FALSE(fs::exists(dir / "r.png"));
@@ -331,16 +326,16 @@ TEST(ExportCliTest, BadSegmentationsAndUnwritableOutputsAreExit2AndWriteNothing)
           "voxelize --labels l.nii.gz --ids 1 --like v.nii.gz --output /proc/volclip-o.nhdr",
           "mesh --labels l.nii.gz --ids 1 --output /proc/volclip-o.obj"}) {
         SCOPED_TRACE(command);
-        expectOneLineError(runCli(dir, command), "/proc/volclip-o", "cannot write");
+        expectOneLineError(runVolclip(dir, command), "/proc/volclip-o", "cannot write");
     }
     for (const std::string left : {"volclip-o.nrrd", "volclip-o.ctbl", "volclip-o.mtl", "volclip-o.raw.gz"})
         EXPECT_FALSE(fs::exists(fs::path("/proc") / left)) << left;
-    expectOneLineError(runCli(dir, "export labels --labels l.nii.gz --output o.png"), "o.png", "must end in");
-    expectOneLineError(runCli(dir, "export tags --labels l.nii.gz --volume v.nii.gz --output t.seg.nrrd"),
+    expectOneLineError(runVolclip(dir, "export labels --labels l.nii.gz --output o.png"), "o.png", "must end in");
+    expectOneLineError(runVolclip(dir, "export tags --labels l.nii.gz --volume v.nii.gz --output t.seg.nrrd"),
                        "t.seg.nrrd", ".nii");
-    EXPECT_EQ(runCli(dir, "export").exitCode, 2);
-    expectOk(runCli(dir, "export labels --help"));
-    expectOk(runCli(dir, "export tags --help"));
+    EXPECT_EQ(runVolclip(dir, "export").exitCode, 2);
+    expectOk(runVolclip(dir, "export labels --help"));
+    expectOk(runVolclip(dir, "export tags --help"));
 }
 
 TEST(ExportCliTest, InfoJsonOfLatin1NamesIsValidJson)
@@ -351,7 +346,7 @@ TEST(ExportCliTest, InfoJsonOfLatin1NamesIsValidJson)
     // "Gyrus" with a Latin-1 e-acute (0xe9): not UTF-8, as older tools write it.
     phantom.table.entries[id].name = "Gyr\xe9us";
     io::writeSlicerSegmentation(phantom.labels, phantom.table, dir / "s.seg.nrrd");
-    const CliRun info = runCli(dir, "info --json s.seg.nrrd");
+    const CliRun info = runVolclip(dir, "info --json s.seg.nrrd");
     expectOk(info);
     const nlohmann::json json = nlohmann::json::parse(info.out, nullptr, false);
     ASSERT_FALSE(json.is_discarded()) << info.out;
@@ -367,38 +362,38 @@ TEST(ExportCliTest, OutputsThatAreInputsAreRefusedAndLeftAlone)
 {
     const fs::path dir = test::scratchDir("export-inputs");
     writePhantom(dir);
-    const std::string labels = fileText(dir / "l.nii.gz");
-    const std::string table = fileText(dir / "l.ctbl");
-    const std::string volume = fileText(dir / "v.nii.gz");
+    const std::string labels = readText(dir / "l.nii.gz");
+    const std::string table = readText(dir / "l.ctbl");
+    const std::string volume = readText(dir / "v.nii.gz");
     // The output itself, and the colour table written beside it (l.nrrd -> l.ctbl, read as the
     // table beside l.nii.gz or given with --label-table).
-    expectOneLineError(runCli(dir, "export labels --labels l.nii.gz --output l.nii.gz"), "l.nii.gz",
+    expectOneLineError(runVolclip(dir, "export labels --labels l.nii.gz --output l.nii.gz"), "l.nii.gz",
                        "is an input of this command");
-    expectOneLineError(runCli(dir, "export labels --labels l.nii.gz --output l.nrrd"), "l.ctbl",
+    expectOneLineError(runVolclip(dir, "export labels --labels l.nii.gz --output l.nrrd"), "l.ctbl",
                        "is an input of this command");
-    expectOneLineError(runCli(dir, "export labels --labels s.seg.nrrd --label-table l.ctbl "
+    expectOneLineError(runVolclip(dir, "export labels --labels s.seg.nrrd --label-table l.ctbl "
                                    "--output l.nhdr"),
                        "l.ctbl", "is an input of this command");
-    expectOneLineError(runCli(dir, "export labels --labels l.nii.gz --like v.nii.gz --output v.nii.gz"),
+    expectOneLineError(runVolclip(dir, "export labels --labels l.nii.gz --like v.nii.gz --output v.nii.gz"),
                        "v.nii.gz", "is an input of this command");
-    expectOneLineError(runCli(dir, "export tags --volume v.nii.gz --labels l.nii.gz --output l.nii"),
+    expectOneLineError(runVolclip(dir, "export tags --volume v.nii.gz --labels l.nii.gz --output l.nii"),
                        "l.ctbl", "is an input of this command");
-    expectOneLineError(runCli(dir, "voxelize --labels l.nii.gz --ids 1 --like v.nii.gz --output v.nii.gz"),
+    expectOneLineError(runVolclip(dir, "voxelize --labels l.nii.gz --ids 1 --like v.nii.gz --output v.nii.gz"),
                        "v.nii.gz", "is an input of this command");
     // mesh X.obj writes X.mtl.
     std::ofstream(dir / "l.mtl") << "1 one\n";
-    expectOneLineError(runCli(dir, "mesh --labels l.nii.gz --ids 1 --label-table l.mtl --output l.obj"),
+    expectOneLineError(runVolclip(dir, "mesh --labels l.nii.gz --ids 1 --label-table l.mtl --output l.obj"),
                        "l.mtl", "is an input of this command");
-    EXPECT_EQ(fileText(dir / "l.nii.gz"), labels);
-    EXPECT_EQ(fileText(dir / "l.ctbl"), table);
-    EXPECT_EQ(fileText(dir / "v.nii.gz"), volume);
+    EXPECT_EQ(readText(dir / "l.nii.gz"), labels);
+    EXPECT_EQ(readText(dir / "l.ctbl"), table);
+    EXPECT_EQ(readText(dir / "v.nii.gz"), volume);
     EXPECT_FALSE(fs::exists(dir / "l.nrrd"));
     EXPECT_FALSE(fs::exists(dir / "l.nhdr"));
     EXPECT_FALSE(fs::exists(dir / "l.raw.gz"));
     EXPECT_FALSE(fs::exists(dir / "l.nii"));
     EXPECT_FALSE(fs::exists(dir / "l.obj"));
     // Another name is fine.
-    expectOk(runCli(dir, "export labels --labels l.nii.gz --output o.nrrd"));
+    expectOk(runVolclip(dir, "export labels --labels l.nii.gz --output o.nrrd"));
     EXPECT_TRUE(fs::exists(dir / "o.ctbl"));
 }
 
@@ -408,7 +403,7 @@ TEST(ExportCliTest, FailedNhdrExportLeavesNoDataFile)
     writePhantom(dir);
     // The colour table cannot be written where a folder has its name.
     fs::create_directory(dir / "o.ctbl");
-    expectOneLineError(runCli(dir, "export labels --labels l.nii.gz --output o.nhdr"), "o.ctbl",
+    expectOneLineError(runVolclip(dir, "export labels --labels l.nii.gz --output o.nhdr"), "o.ctbl",
                        "cannot write");
     EXPECT_FALSE(fs::exists(dir / "o.nhdr"));
     EXPECT_FALSE(fs::exists(dir / "o.raw.gz"));
@@ -418,8 +413,8 @@ TEST(ExportCliTest, ObjWithABlankInItsNameGetsAnMtlWithout)
 {
     const fs::path dir = test::scratchDir("export-obj-blank");
     writePhantom(dir);
-    expectOk(runCli(dir, "mesh --labels l.nii.gz --ids 1 --smooth 0 --output 'my mesh.obj'"));
+    expectOk(runVolclip(dir, "mesh --labels l.nii.gz --ids 1 --smooth 0 --output 'my mesh.obj'"));
     EXPECT_TRUE(fs::exists(dir / "my_mesh.mtl"));
     EXPECT_FALSE(fs::exists(dir / "my mesh.mtl"));
-    EXPECT_NE(fileText(dir / "my mesh.obj").find("mtllib my_mesh.mtl\n"), std::string::npos);
+    EXPECT_NE(readText(dir / "my mesh.obj").find("mtllib my_mesh.mtl\n"), std::string::npos);
 }
