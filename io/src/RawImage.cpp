@@ -82,7 +82,8 @@ RawImage readImage(const fs::path& path, const ImageReadOptions& options)
 {
     const int frame = options.frame;
     if (frame < 0) detail::fail(path, "frame " + std::to_string(frame) + " asked for (frames count from 0)");
-    // DICOM first: a folder is a series, and a DICOM file may have any name.
+    // DICOM first: a folder is a series, and a DICOM file may have any name but that of another
+    // format (isDicomPath).
     if (isDicomPath(path)) {
         if (frame > 0) detail::fail(path, "frame " + std::to_string(frame) + " asked for, DICOM images here have 1 frame");
         return detail::readDicom(path, options.series);
