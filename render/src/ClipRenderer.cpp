@@ -429,6 +429,35 @@ std::vector<std::string> ClipRenderer::shaderDefines(bool shading) const
     return defines;
 }
 
+glm::ivec4 ClipRenderer::cutFootprint(const glm::dmat4& clipFromWorld, glm::ivec2 size) const
+{
+    const glm::ivec4 whole(0, 0, size.x, size.y);
+    if (clips_.mode != ClipMode::Cut) return whole;
+    glm::ivec4 footprint(size.x, size.y, 0, 0); // empty
+    for (std::size_t i = 0; i < clips_.objects.size(); ++i) {
+        const ClipObject& object = clips_.objects[i];
+        glm::ivec4 rect(0);
+        if (isDepthTechnique(object.technique)) {
+            // Outside its layers' rectangle a depth object holds a sample when the eye is inside.
+            if (i >= layerRect_.size() || eyeInside_[i] != 0) return whole;
+            rect = layerRect_[i];
+        } else if (object.volume) {
+            const GpuObject& gpu = gpu_[i];
+            if (!glm::all(glm::lessThan(gpu.insideLow, gpu.insideHigh))) continue; // all outside
+            // The inside box in clip voxels (texture coordinates are voxel corners).
+            const glm::dvec3 dims(object.volume->grid.dims);
+            const glm::dvec3 low = glm::dvec3(gpu.insideLow) * dims - 0.5;
+            const glm::dvec3 high = glm::dvec3(gpu.insideHigh) * dims - 0.5;
+            rect = screenRect(clipFromWorld * object.worldFromObject * object.volume->grid.worldFromVoxel,
+                              low, high, size);
+        }
+        if (rect.z <= rect.x || rect.w <= rect.y) continue;
+        footprint = glm::ivec4(glm::min(glm::ivec2(footprint), glm::ivec2(rect)),
+                               glm::max(glm::ivec2(footprint.z, footprint.w), glm::ivec2(rect.z, rect.w)));
+    }
+    return footprint;
+}
+
 void ClipRenderer::bind(GLuint program, const io::Grid& volumeGrid) const
 {
     const int count = int(clips_.objects.size());

@@ -23,6 +23,16 @@ GLint location(const gl::Program& program, const char* name)
     return glGetUniformLocation(program.id(), name);
 }
 
+/// The parts of `whole` outside `inner` (both x0, y0, x1, y1): up to four bands.
+std::vector<glm::ivec4> complementRects(glm::ivec4 whole, glm::ivec4 inner)
+{
+    if (inner.z <= inner.x || inner.w <= inner.y) return {whole};
+    return {{whole.x, whole.y, whole.z, inner.y},  // below
+            {whole.x, inner.w, whole.z, whole.w},  // above
+            {whole.x, inner.y, inner.x, inner.w},  // left
+            {inner.z, inner.y, whole.z, inner.w}}; // right
+}
+
 } // namespace
 
 RayCaster::RayCaster(const io::Volume& volume)
@@ -229,7 +239,7 @@ void RayCaster::updateOccupancy()
                         GL_RED_INTEGER, GL_UNSIGNED_BYTE, occupied.data());
 }
 
-const gl::Program& RayCaster::programFor(const RenderSettings& settings)
+const gl::Program& RayCaster::programFor(const RenderSettings& settings, bool withClip)
 {
     const bool mip = tf_.mode == RenderMode::MaximumIntensity;
     const bool shading = settings.shading && !mip;
@@ -242,10 +252,10 @@ const gl::Program& RayCaster::programFor(const RenderSettings& settings)
         if (slicePairs()) defines.emplace_back("TAG_SLICE_PAIRS");
         const bool someUnclipped = !tagSet_.untagged.clipped ||
                                    firstUnclippedRow_ <= std::uint16_t(tagSet_.styles.size());
-        if (clipping() && someUnclipped) defines.emplace_back("TAG_CLIP_EXEMPT");
+        if (withClip && someUnclipped) defines.emplace_back("TAG_CLIP_EXEMPT");
     }
     if (fading()) defines.emplace_back("FADE");
-    if (clipping()) {
+    if (withClip) {
         const std::vector<std::string> clipDefines = clip_->shaderDefines(shading);
         defines.insert(defines.end(), clipDefines.begin(), clipDefines.end());
     }
@@ -274,16 +284,69 @@ void RayCaster::draw(const OrbitCamera& camera, const RenderSettings& settings, 
 
     if (tagging() && step != tagTablesStep_) uploadTagTables(step);
 
-    const gl::Program& program = programFor(settings);
     const RayGeometry geometry = RayGeometry::make(grid_, camera, {viewport.z, viewport.w});
-    const GLuint id = program.id();
     const bool slices = settings.compositor == Compositor::Slices && !mip;
+    const gl::Program& program = programFor(settings, clipping());
     if (clipping()) {
         clip_->prepare(geometry.clipFromWorld, camera.eyeWorld(), {viewport.z, viewport.w});
-        clip_->bind(id, grid_);
+        clip_->bind(program.id(), grid_);
     }
     // Slices are summed in a framebuffer of their own, from its origin.
     const glm::ivec4 shaderViewport = slices ? glm::ivec4(0, 0, viewport.z, viewport.w) : viewport;
+    setFrameUniforms(program, geometry, settings, shaderViewport);
+
+    glDisable(GL_DEPTH_TEST);
+    glDisable(GL_BLEND);
+    glBindTextureUnit(0, volumeTexture_.id());
+    glBindTextureUnit(1, transferTexture_.id());
+    glBindTextureUnit(2, occupancyTexture_.id());
+    glBindVertexArray(emptyVertexArray_.id());
+    lastCutFootprint_ = {0, 0, viewport.z, viewport.w};
+    if (slices) {
+        drawSlices(program, camera, glm::dmat4(geometry.clipFromWorld), settings, viewport);
+    } else {
+        glViewport(viewport.x, viewport.y, viewport.z, viewport.w);
+        if (clipping() && cutFootprintEnabled_)
+            lastCutFootprint_ = clip_->cutFootprint(geometry.clipFromWorld, {viewport.z, viewport.w});
+        const glm::ivec4 whole(0, 0, viewport.z, viewport.w);
+        if (lastCutFootprint_ == whole) {
+            glUseProgram(program.id());
+            glDrawArrays(GL_TRIANGLES, 0, 3);
+        } else {
+            // A cut changes no pixel whose ray misses every clip object: those pixels take the
+            // program without clipping, and the per-ray work of the clip march (llvmpipe runs
+            // all of it for every ray) is spent on the footprint alone. Same pictures.
+            const gl::Program& unclipped = programFor(settings, false);
+            setFrameUniforms(unclipped, geometry, settings, shaderViewport);
+            drawInRects(program, {lastCutFootprint_}, viewport);
+            drawInRects(unclipped, complementRects(whole, lastCutFootprint_), viewport);
+        }
+    }
+    glBindVertexArray(0);
+    glUseProgram(0);
+}
+
+void RayCaster::drawInRects(const gl::Program& program, const std::vector<glm::ivec4>& rects,
+                            glm::ivec4 viewport)
+{
+    GLint previousScissor[4];
+    glGetIntegerv(GL_SCISSOR_BOX, previousScissor);
+    const bool scissorWasOn = glIsEnabled(GL_SCISSOR_TEST) == GL_TRUE;
+    glEnable(GL_SCISSOR_TEST);
+    glUseProgram(program.id());
+    for (const glm::ivec4& rect : rects) {
+        if (rect.z <= rect.x || rect.w <= rect.y) continue;
+        glScissor(viewport.x + rect.x, viewport.y + rect.y, rect.z - rect.x, rect.w - rect.y);
+        glDrawArrays(GL_TRIANGLES, 0, 3);
+    }
+    glScissor(previousScissor[0], previousScissor[1], previousScissor[2], previousScissor[3]);
+    if (!scissorWasOn) glDisable(GL_SCISSOR_TEST);
+}
+
+void RayCaster::setFrameUniforms(const gl::Program& program, const RayGeometry& geometry,
+                                 const RenderSettings& settings, glm::ivec4 shaderViewport)
+{
+    const GLuint id = program.id();
     glProgramUniformMatrix4fv(id, location(program, "worldFromClip"), 1, GL_FALSE,
                               glm::value_ptr(geometry.worldFromClip));
     glProgramUniformMatrix4fv(id, location(program, "voxelFromWorld"), 1, GL_FALSE,
@@ -325,22 +388,6 @@ void RayCaster::draw(const OrbitCamera& camera, const RenderSettings& settings, 
                                   glm::value_ptr(fadeTextureFromVoxel_));
         glBindTextureUnit(15, fadeTexture_.id());
     }
-
-    glDisable(GL_DEPTH_TEST);
-    glDisable(GL_BLEND);
-    glBindTextureUnit(0, volumeTexture_.id());
-    glBindTextureUnit(1, transferTexture_.id());
-    glBindTextureUnit(2, occupancyTexture_.id());
-    glBindVertexArray(emptyVertexArray_.id());
-    if (slices) {
-        drawSlices(program, camera, glm::dmat4(geometry.clipFromWorld), settings, viewport);
-    } else {
-        glViewport(viewport.x, viewport.y, viewport.z, viewport.w);
-        glUseProgram(id);
-        glDrawArrays(GL_TRIANGLES, 0, 3);
-    }
-    glBindVertexArray(0);
-    glUseProgram(0);
 }
 
 void RayCaster::drawSlices(const gl::Program& program, const OrbitCamera& camera,

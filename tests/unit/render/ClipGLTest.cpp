@@ -290,6 +290,109 @@ TEST_F(ClipGLTest, ClipSurfaceShadingCalmsTheCutFace)
     EXPECT_LT(calmRoughness, 0.8 * noisyRoughness);
 }
 
+TEST_F(ClipGLTest, ACutDrawsThePixelsThatMissEveryObjectWithoutClipping)
+{
+    // A cut changes no pixel whose ray misses every clip object, and those pixels take the
+    // program without clipping (RayCaster::setCutFootprintEnabled): not one byte of the picture
+    // may change. The footprint must also be smaller than the picture, or this tests nothing.
+    settings_.size = {160, 120};
+    const auto sphereMesh = std::make_shared<io::Mesh>(sphere_.mesh(48));
+    RayCaster rayCaster(volume_);
+    rayCaster.setTransferFunction(tf_);
+    const io::Image uncut = rayCaster.render(camera_, settings_);
+    const int pixels = settings_.size.x * settings_.size.y;
+    const glm::ivec4 whole(0, 0, settings_.size.x, settings_.size.y);
+    const auto bothWays = [&](const ClipSet& clips, const std::string& label) {
+        rayCaster.setClipSet(clips);
+        rayCaster.setCutFootprintEnabled(true);
+        const io::Image split = rayCaster.render(camera_, settings_);
+        const glm::ivec4 footprint = rayCaster.lastCutFootprint();
+        rayCaster.setCutFootprintEnabled(false);
+        const io::Image unsplit = rayCaster.render(camera_, settings_);
+        EXPECT_EQ(rayCaster.lastCutFootprint(), whole) << label;
+        EXPECT_TRUE(split.rgba == unsplit.rgba) << label;
+        EXPECT_FALSE(split.rgba == uncut.rgba) << label << ": the cut shows";
+        return footprint;
+    };
+    for (ClipTechnique technique : {ClipTechnique::DepthSingle, ClipTechnique::DepthPair,
+                                    ClipTechnique::DepthPeel, ClipTechnique::VoxelBinary,
+                                    ClipTechnique::VoxelDistance}) {
+        const bool voxel = !isDepthTechnique(technique);
+        const bool distance = technique == ClipTechnique::VoxelDistance;
+        ClipSet clips = single(technique, ClipMode::Cut, sphereMesh,
+                               voxel ? clipVolumeOf(sphere_, volume_.grid, 64, distance) : nullptr);
+        const std::string label = clipTechniqueName(technique);
+        const glm::ivec4 footprint = bothWays(clips, label);
+        const int area = (footprint.z - footprint.x) * (footprint.w - footprint.y);
+        EXPECT_GT(area, pixels / 20) << label;
+        EXPECT_LT(area, pixels / 2) << label;
+        // Two objects: the footprint holds both. The second is the sphere moved down and left.
+        ClipObject moved = clips.objects[0];
+        moved.worldFromObject = glm::translate(glm::dmat4(1.0), glm::dvec3(-24.0, -6.0, -14.0));
+        moved.operation = ClipOperation::Union;
+        clips.objects.push_back(moved);
+        const glm::ivec4 both = bothWays(clips, label + " and another");
+        EXPECT_LE(both.x, footprint.x) << label;
+        EXPECT_LE(both.y, footprint.y) << label;
+        EXPECT_GE(both.z, footprint.z) << label;
+        EXPECT_GE(both.w, footprint.w) << label;
+        EXPECT_GT((both.z - both.x) * (both.w - both.y), area) << label;
+    }
+    // Through a translucent head a box inside it changes pixels out to its silhouette, whose
+    // corners make the footprint: it may be no larger than what changes by more than its margin
+    // of a pixel, and for the voxel object the inside box's rounding out to whole clip voxels
+    // (measured: 3 to 5 pixels per side, depth-peel 0 to 3).
+    tf_ = transferFunctionPreset("mr-translucent", {volume_.minValue, volume_.maxValue});
+    rayCaster.setTransferFunction(tf_);
+    rayCaster.setClipSet({});
+    const io::Image translucent = rayCaster.render(camera_, settings_);
+    const segmentation::Shape box = segmentation::Shape::parse("box:-12,-12,-12,12,12,12");
+    const auto boxMesh = std::make_shared<io::Mesh>(box.mesh());
+    for (ClipTechnique technique : {ClipTechnique::DepthPeel, ClipTechnique::VoxelBinary}) {
+        const std::string label = std::string("box, ") + clipTechniqueName(technique);
+        const glm::ivec4 footprint = bothWays(
+            single(technique, ClipMode::Cut, boxMesh,
+                   isDepthTechnique(technique) ? nullptr : clipVolumeOf(box, volume_.grid, 64, false)),
+            label);
+        rayCaster.setCutFootprintEnabled(true);
+        const io::Image cut = rayCaster.render(camera_, settings_);
+        glm::ivec4 changed(settings_.size.x, settings_.size.y, 0, 0);
+        for (int y = 0; y < settings_.size.y; ++y)
+            for (int x = 0; x < settings_.size.x; ++x) {
+                const std::size_t p = 4 * std::size_t(y * settings_.size.x + x);
+                if (std::equal(&cut.rgba[p], &cut.rgba[p] + 3, &translucent.rgba[p])) continue;
+                changed = glm::ivec4(glm::min(glm::ivec2(changed), glm::ivec2(x, y)),
+                                     glm::max(glm::ivec2(changed.z, changed.w), glm::ivec2(x + 1, y + 1)));
+            }
+        std::cout << "[ footprint] " << label << ": changed pixels " << changed.x << ".." << changed.z
+                  << " x " << changed.y << ".." << changed.w << ", footprint " << footprint.x << ".."
+                  << footprint.z << " x " << footprint.y << ".." << footprint.w << "\n";
+        for (int side = 0; side < 2; ++side) {
+            EXPECT_LE(footprint[side], changed[side]) << label;
+            EXPECT_GE(footprint[side], changed[side] - 6) << label;
+            EXPECT_GE(footprint[side + 2], changed[side + 2]) << label;
+            EXPECT_LE(footprint[side + 2], changed[side + 2] + 6) << label;
+        }
+    }
+    // A probe keeps nothing outside its objects: the clip program draws everything.
+    rayCaster.setCutFootprintEnabled(true);
+    rayCaster.setClipSet(single(ClipTechnique::DepthPeel, ClipMode::Probe, sphereMesh));
+    rayCaster.render(camera_, settings_);
+    EXPECT_EQ(rayCaster.lastCutFootprint(), whole);
+    // The eye inside the object: it holds samples on every ray.
+    const OrbitCamera outside = camera_;
+    camera_.target = glm::dvec3(10, 14, 12);
+    camera_.distanceMm = 6.0;
+    for (ClipTechnique technique : {ClipTechnique::DepthPeel, ClipTechnique::VoxelBinary}) {
+        rayCaster.setClipSet(single(technique, ClipMode::Cut, sphereMesh,
+                                    isDepthTechnique(technique) ? nullptr
+                                                                : clipVolumeOf(sphere_, volume_.grid, 64, false)));
+        rayCaster.render(camera_, settings_);
+        EXPECT_EQ(rayCaster.lastCutFootprint(), whole) << clipTechniqueName(technique);
+    }
+    camera_ = outside;
+}
+
 TEST_F(ClipGLTest, VoxelClipSurfaceNormalsAreSmooth)
 {
     // The normals of a voxel object's cut face come from the trilinear clip volume, also for a

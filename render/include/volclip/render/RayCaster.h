@@ -6,6 +6,7 @@
 #include "volclip/render/BlockGrid.h"
 #include "volclip/render/Camera.h"
 #include "volclip/render/ClipObject.h"
+#include "volclip/render/RayGeometry.h"
 #include "volclip/render/Fade.h"
 #include "volclip/render/RenderSettings.h"
 #include "volclip/render/Tags.h"
@@ -55,6 +56,11 @@ public:
     /// Render with or without the clip set, keeping it uploaded (default: with). For side by
     /// side timings, and for a viewer's "clipping off" switch.
     void setClipEnabled(bool enabled) { clipEnabled_ = enabled; }
+    /// Cut: render the pixels whose rays miss every clip object with the program without
+    /// clipping (default: on; the pictures are the same, off is for checking that).
+    void setCutFootprintEnabled(bool enabled) { cutFootprintEnabled_ = enabled; }
+    /// The pixels (x0, y0, x1, y1) of the last frame's viewport that took the clip program.
+    glm::ivec4 lastCutFootprint() const { return lastCutFootprint_; }
     /// Probe or cut, and the clip surface overlay, without re-uploading anything.
     void setClipAppearance(ClipMode mode, float overlayOpacity, bool overlayWireframe);
     /// Move one clip object without re-uploading anything (§6 affine clip transform).
@@ -80,7 +86,11 @@ private:
     void drawSlices(const gl::Program& program, const OrbitCamera& camera,
                     const glm::dmat4& clipFromWorld, const RenderSettings& settings,
                     glm::ivec4 viewport);
-    const gl::Program& programFor(const RenderSettings& settings);
+    const gl::Program& programFor(const RenderSettings& settings, bool withClip);
+    void setFrameUniforms(const gl::Program& program, const RayGeometry& geometry,
+                          const RenderSettings& settings, glm::ivec4 shaderViewport);
+    static void drawInRects(const gl::Program& program, const std::vector<glm::ivec4>& rects,
+                            glm::ivec4 viewport);
 
     io::Grid grid_;
     double scale_ = 1.0;
@@ -105,6 +115,8 @@ private:
     std::unique_ptr<ClipRenderer> clip_;
     ClipSet clipSet_;
     bool clipEnabled_ = true;
+    bool cutFootprintEnabled_ = true;
+    glm::ivec4 lastCutFootprint_{0};
     bool clipping() const;
 
     void updateOccupancy();
