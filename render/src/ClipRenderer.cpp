@@ -429,10 +429,9 @@ std::vector<std::string> ClipRenderer::shaderDefines(bool shading) const
     return defines;
 }
 
-glm::ivec4 ClipRenderer::cutFootprint(const glm::dmat4& clipFromWorld, glm::ivec2 size) const
+glm::ivec4 ClipRenderer::footprint(const glm::dmat4& clipFromWorld, glm::ivec2 size) const
 {
     const glm::ivec4 whole(0, 0, size.x, size.y);
-    if (clips_.mode != ClipMode::Cut) return whole;
     glm::ivec4 footprint(size.x, size.y, 0, 0); // empty
     for (std::size_t i = 0; i < clips_.objects.size(); ++i) {
         const ClipObject& object = clips_.objects[i];

@@ -36,11 +36,12 @@ public:
     /// the previously bound draw framebuffer bound again.
     void prepare(const glm::dmat4& clipFromWorld, const glm::dvec3& eyeWorld, glm::ivec2 size);
 
-    /// Pixels (x0, y0, x1, y1) of a `size` viewport outside which a cut changes nothing: there
-    /// every ray misses every object (the screen rectangles of their bounding boxes, after
-    /// prepare() for that frame), so no object holds a sample and the cut keeps them all. The
-    /// whole viewport for a probe, or when the eye is inside an object (or its box).
-    glm::ivec4 cutFootprint(const glm::dmat4& clipFromWorld, glm::ivec2 size) const;
+    /// Pixels (x0, y0, x1, y1) of a `size` viewport outside which every ray misses every object
+    /// (the screen rectangles of their bounding boxes, after prepare() for that frame): there no
+    /// object holds a sample, so a cut keeps them all and a probe none. The whole viewport when
+    /// the eye is inside an object (or its box).
+    glm::ivec4 footprint(const glm::dmat4& clipFromWorld, glm::ivec2 size) const;
+    ClipMode mode() const { return clips_.mode; }
 
     /// The #defines that compile the clip set's shape into the ray caster (clip.glsl): object
     /// count, techniques, operations, mode and the features in use. `shading`: the program

@@ -23,6 +23,24 @@ GLint location(const gl::Program& program, const char* name)
     return glGetUniformLocation(program.id(), name);
 }
 
+/// `draw` once for each non-empty rectangle (x0, y0, x1, y1 inside `viewport`), scissored to
+/// it; the scissor state is left as it was.
+template <typename Draw>
+void forEachScissored(const std::vector<glm::ivec4>& rects, glm::ivec4 viewport, Draw&& draw)
+{
+    GLint previous[4];
+    glGetIntegerv(GL_SCISSOR_BOX, previous);
+    const bool wasOn = glIsEnabled(GL_SCISSOR_TEST) == GL_TRUE;
+    glEnable(GL_SCISSOR_TEST);
+    for (const glm::ivec4& rect : rects) {
+        if (rect.z <= rect.x || rect.w <= rect.y) continue;
+        glScissor(viewport.x + rect.x, viewport.y + rect.y, rect.z - rect.x, rect.w - rect.y);
+        draw();
+    }
+    glScissor(previous[0], previous[1], previous[2], previous[3]);
+    if (!wasOn) glDisable(GL_SCISSOR_TEST);
+}
+
 /// The parts of `whole` outside `inner` (both x0, y0, x1, y1): up to four bands.
 std::vector<glm::ivec4> complementRects(glm::ivec4 whole, glm::ivec4 inner)
 {
@@ -94,6 +112,12 @@ void RayCaster::setClipTransform(std::size_t object, const glm::dmat4& worldFrom
 }
 
 bool RayCaster::clipping() const { return clipEnabled_ && clip_->active(); }
+
+bool RayCaster::exemptTags() const
+{
+    return tagging() && (!tagSet_.untagged.clipped ||
+                         firstUnclippedRow_ <= std::uint16_t(tagSet_.styles.size()));
+}
 
 std::vector<int> RayCaster::clipLayerCounts() const { return clip_->layerCounts(); }
 
@@ -250,9 +274,7 @@ const gl::Program& RayCaster::programFor(const RenderSettings& settings, bool wi
         defines.emplace_back("TAGS");
         if (tagSet_.smoothBoundaries) defines.emplace_back("TAG_SMOOTH");
         if (slicePairs()) defines.emplace_back("TAG_SLICE_PAIRS");
-        const bool someUnclipped = !tagSet_.untagged.clipped ||
-                                   firstUnclippedRow_ <= std::uint16_t(tagSet_.styles.size());
-        if (withClip && someUnclipped) defines.emplace_back("TAG_CLIP_EXEMPT");
+        if (withClip && exemptTags()) defines.emplace_back("TAG_CLIP_EXEMPT");
     }
     if (fading()) defines.emplace_back("FADE");
     if (withClip) {
@@ -301,25 +323,34 @@ void RayCaster::draw(const OrbitCamera& camera, const RenderSettings& settings, 
     glBindTextureUnit(1, transferTexture_.id());
     glBindTextureUnit(2, occupancyTexture_.id());
     glBindVertexArray(emptyVertexArray_.id());
-    lastCutFootprint_ = {0, 0, viewport.z, viewport.w};
+    // Where every ray misses every clip object, a cut keeps all samples and a probe none: those
+    // pixels take the program without clipping, or nothing (llvmpipe runs all of the clip
+    // march's per-ray work for every ray; the pictures stay the same). A probe still needs its
+    // outside for tags exempt from clipping, and MIP shows the transfer function's colour at 0.
+    const glm::ivec4 whole(0, 0, viewport.z, viewport.w);
+    lastClipFootprint_ = whole;
+    const bool cut = clipping() && clip_->mode() == ClipMode::Cut;
+    const bool emptyOutside = clipping() && !cut && !mip && !exemptTags();
+    if (clipFootprintEnabled_ && (cut || emptyOutside))
+        lastClipFootprint_ = clip_->footprint(geometry.clipFromWorld, {viewport.z, viewport.w});
+    const gl::Program* unclipped = nullptr;
+    if (cut && lastClipFootprint_ != whole) {
+        unclipped = &programFor(settings, false);
+        setFrameUniforms(*unclipped, geometry, settings, shaderViewport);
+    }
     if (slices) {
-        drawSlices(program, camera, glm::dmat4(geometry.clipFromWorld), settings, viewport);
+        drawSlices(program, unclipped, lastClipFootprint_, camera,
+                   glm::dmat4(geometry.clipFromWorld), settings, viewport);
     } else {
         glViewport(viewport.x, viewport.y, viewport.z, viewport.w);
-        if (clipping() && cutFootprintEnabled_)
-            lastCutFootprint_ = clip_->cutFootprint(geometry.clipFromWorld, {viewport.z, viewport.w});
-        const glm::ivec4 whole(0, 0, viewport.z, viewport.w);
-        if (lastCutFootprint_ == whole) {
-            glUseProgram(program.id());
-            glDrawArrays(GL_TRIANGLES, 0, 3);
+        drawInRects(program, {lastClipFootprint_}, viewport, 3, 1);
+        const std::vector<glm::ivec4> outside = complementRects(whole, lastClipFootprint_);
+        if (unclipped) {
+            drawInRects(*unclipped, outside, viewport, 3, 1);
         } else {
-            // A cut changes no pixel whose ray misses every clip object: those pixels take the
-            // program without clipping, and the per-ray work of the clip march (llvmpipe runs
-            // all of it for every ray) is spent on the footprint alone. Same pictures.
-            const gl::Program& unclipped = programFor(settings, false);
-            setFrameUniforms(unclipped, geometry, settings, shaderViewport);
-            drawInRects(program, {lastCutFootprint_}, viewport);
-            drawInRects(unclipped, complementRects(whole, lastCutFootprint_), viewport);
+            const float background[4] = {settings.background.r, settings.background.g,
+                                         settings.background.b, 1.0f};
+            forEachScissored(outside, viewport, [&] { glClearBufferfv(GL_COLOR, 0, background); });
         }
     }
     glBindVertexArray(0);
@@ -327,20 +358,11 @@ void RayCaster::draw(const OrbitCamera& camera, const RenderSettings& settings, 
 }
 
 void RayCaster::drawInRects(const gl::Program& program, const std::vector<glm::ivec4>& rects,
-                            glm::ivec4 viewport)
+                            glm::ivec4 viewport, GLsizei vertices, GLsizei instances)
 {
-    GLint previousScissor[4];
-    glGetIntegerv(GL_SCISSOR_BOX, previousScissor);
-    const bool scissorWasOn = glIsEnabled(GL_SCISSOR_TEST) == GL_TRUE;
-    glEnable(GL_SCISSOR_TEST);
     glUseProgram(program.id());
-    for (const glm::ivec4& rect : rects) {
-        if (rect.z <= rect.x || rect.w <= rect.y) continue;
-        glScissor(viewport.x + rect.x, viewport.y + rect.y, rect.z - rect.x, rect.w - rect.y);
-        glDrawArrays(GL_TRIANGLES, 0, 3);
-    }
-    glScissor(previousScissor[0], previousScissor[1], previousScissor[2], previousScissor[3]);
-    if (!scissorWasOn) glDisable(GL_SCISSOR_TEST);
+    forEachScissored(rects, viewport,
+                     [&] { glDrawArraysInstanced(GL_TRIANGLES, 0, vertices, instances); });
 }
 
 void RayCaster::setFrameUniforms(const gl::Program& program, const RayGeometry& geometry,
@@ -390,7 +412,8 @@ void RayCaster::setFrameUniforms(const gl::Program& program, const RayGeometry& 
     }
 }
 
-void RayCaster::drawSlices(const gl::Program& program, const OrbitCamera& camera,
+void RayCaster::drawSlices(const gl::Program& program, const gl::Program* unclipped,
+                           glm::ivec4 footprint, const OrbitCamera& camera,
                            const glm::dmat4& clipFromWorld, const RenderSettings& settings,
                            glm::ivec4 viewport)
 {
@@ -421,12 +444,6 @@ void RayCaster::drawSlices(const gl::Program& program, const OrbitCamera& camera
     const double centreDepth = glm::dot(grid_.centreWorld() - eye, forward);
     const double nearest = std::max(centreDepth - radius, 0.0);
     const int count = std::max(int(std::ceil((centreDepth + radius - nearest) / spacingMm)), 1);
-    const GLuint id = program.id();
-    glProgramUniform3f(id, location(program, "eyeWorld"), float(eye.x), float(eye.y), float(eye.z));
-    glProgramUniform3f(id, location(program, "forwardWorld"), float(forward.x), float(forward.y),
-                       float(forward.z));
-    glProgramUniform1f(id, location(program, "firstSliceMm"), float(nearest + 0.5 * spacingMm));
-    glProgramUniform1f(id, location(program, "sliceSpacingMm"), float(spacingMm));
     // Fragments only where the box can be: the screen bounds of its corners (all of the
     // screen when the eye is inside the box or a corner behind it).
     glm::dvec2 low(-1.0), high(1.0);
@@ -444,8 +461,18 @@ void RayCaster::drawSlices(const gl::Program& program, const OrbitCamera& camera
         low = glm::clamp(cornersLow, -1.0, 1.0);
         high = glm::clamp(cornersHigh, -1.0, 1.0);
     }
-    glProgramUniform4f(id, location(program, "proxyRect"), float(low.x), float(low.y), float(high.x),
-                       float(high.y));
+    for (const gl::Program* slicing : {&program, unclipped}) {
+        if (!slicing) continue;
+        const GLuint id = slicing->id();
+        glProgramUniform3f(id, location(*slicing, "eyeWorld"), float(eye.x), float(eye.y),
+                           float(eye.z));
+        glProgramUniform3f(id, location(*slicing, "forwardWorld"), float(forward.x),
+                           float(forward.y), float(forward.z));
+        glProgramUniform1f(id, location(*slicing, "firstSliceMm"), float(nearest + 0.5 * spacingMm));
+        glProgramUniform1f(id, location(*slicing, "sliceSpacingMm"), float(spacingMm));
+        glProgramUniform4f(id, location(*slicing, "proxyRect"), float(low.x), float(low.y),
+                           float(high.x), float(high.y));
+    }
 
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, slicesFramebuffer_.id());
     glViewport(0, 0, size.x, size.y);
@@ -454,8 +481,11 @@ void RayCaster::drawSlices(const gl::Program& program, const OrbitCamera& camera
     // Front to back: each slice goes under what is in front of it (premultiplied colours).
     glEnable(GL_BLEND);
     glBlendFuncSeparate(GL_ONE_MINUS_DST_ALPHA, GL_ONE, GL_ONE_MINUS_DST_ALPHA, GL_ONE);
-    glUseProgram(id);
-    glDrawArraysInstanced(GL_TRIANGLES, 0, 6, count);
+    // Every pixel takes one program for all its slices, so the order of the two draws does not
+    // matter.
+    const glm::ivec4 origin(0, 0, size.x, size.y);
+    drawInRects(program, {footprint}, origin, 6, count);
+    if (unclipped) drawInRects(*unclipped, complementRects(origin, footprint), origin, 6, count);
     glDisable(GL_BLEND);
 
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, GLuint(target));

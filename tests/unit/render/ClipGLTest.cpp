@@ -290,54 +290,65 @@ TEST_F(ClipGLTest, ClipSurfaceShadingCalmsTheCutFace)
     EXPECT_LT(calmRoughness, 0.8 * noisyRoughness);
 }
 
-TEST_F(ClipGLTest, ACutDrawsThePixelsThatMissEveryObjectWithoutClipping)
+TEST_F(ClipGLTest, PixelsThatMissEveryObjectAreDrawnWithoutTheClipProgram)
 {
-    // A cut changes no pixel whose ray misses every clip object, and those pixels take the
-    // program without clipping (RayCaster::setCutFootprintEnabled): not one byte of the picture
-    // may change. The footprint must also be smaller than the picture, or this tests nothing.
+    // Where every ray misses every clip object, a cut keeps all samples and a probe none: those
+    // pixels take the program without clipping, or show the background
+    // (RayCaster::setClipFootprintEnabled). Not one byte of the picture may change, with either
+    // compositor, and the footprint must be smaller than the picture, or this tests nothing.
     settings_.size = {160, 120};
     const auto sphereMesh = std::make_shared<io::Mesh>(sphere_.mesh(48));
     RayCaster rayCaster(volume_);
     rayCaster.setTransferFunction(tf_);
-    const io::Image uncut = rayCaster.render(camera_, settings_);
     const int pixels = settings_.size.x * settings_.size.y;
     const glm::ivec4 whole(0, 0, settings_.size.x, settings_.size.y);
     const auto bothWays = [&](const ClipSet& clips, const std::string& label) {
         rayCaster.setClipSet(clips);
-        rayCaster.setCutFootprintEnabled(true);
+        rayCaster.setClipFootprintEnabled(true);
         const io::Image split = rayCaster.render(camera_, settings_);
-        const glm::ivec4 footprint = rayCaster.lastCutFootprint();
-        rayCaster.setCutFootprintEnabled(false);
+        const glm::ivec4 footprint = rayCaster.lastClipFootprint();
+        rayCaster.setClipFootprintEnabled(false);
         const io::Image unsplit = rayCaster.render(camera_, settings_);
-        EXPECT_EQ(rayCaster.lastCutFootprint(), whole) << label;
+        EXPECT_EQ(rayCaster.lastClipFootprint(), whole) << label;
         EXPECT_TRUE(split.rgba == unsplit.rgba) << label;
-        EXPECT_FALSE(split.rgba == uncut.rgba) << label << ": the cut shows";
-        return footprint;
+        return std::pair{footprint, split};
     };
-    for (ClipTechnique technique : {ClipTechnique::DepthSingle, ClipTechnique::DepthPair,
-                                    ClipTechnique::DepthPeel, ClipTechnique::VoxelBinary,
-                                    ClipTechnique::VoxelDistance}) {
-        const bool voxel = !isDepthTechnique(technique);
-        const bool distance = technique == ClipTechnique::VoxelDistance;
-        ClipSet clips = single(technique, ClipMode::Cut, sphereMesh,
-                               voxel ? clipVolumeOf(sphere_, volume_.grid, 64, distance) : nullptr);
-        const std::string label = clipTechniqueName(technique);
-        const glm::ivec4 footprint = bothWays(clips, label);
-        const int area = (footprint.z - footprint.x) * (footprint.w - footprint.y);
-        EXPECT_GT(area, pixels / 20) << label;
-        EXPECT_LT(area, pixels / 2) << label;
-        // Two objects: the footprint holds both. The second is the sphere moved down and left.
-        ClipObject moved = clips.objects[0];
-        moved.worldFromObject = glm::translate(glm::dmat4(1.0), glm::dvec3(-24.0, -6.0, -14.0));
-        moved.operation = ClipOperation::Union;
-        clips.objects.push_back(moved);
-        const glm::ivec4 both = bothWays(clips, label + " and another");
-        EXPECT_LE(both.x, footprint.x) << label;
-        EXPECT_LE(both.y, footprint.y) << label;
-        EXPECT_GE(both.z, footprint.z) << label;
-        EXPECT_GE(both.w, footprint.w) << label;
-        EXPECT_GT((both.z - both.x) * (both.w - both.y), area) << label;
+    for (const Compositor compositor : {Compositor::RayCast, Compositor::Slices}) {
+        settings_.compositor = compositor;
+        rayCaster.setClipSet({});
+        const io::Image uncut = rayCaster.render(camera_, settings_);
+        for (const ClipMode mode : {ClipMode::Cut, ClipMode::Probe})
+            for (ClipTechnique technique : {ClipTechnique::DepthSingle, ClipTechnique::DepthPair,
+                                            ClipTechnique::DepthPeel, ClipTechnique::VoxelBinary,
+                                            ClipTechnique::VoxelDistance}) {
+                const bool voxel = !isDepthTechnique(technique);
+                const bool distance = technique == ClipTechnique::VoxelDistance;
+                ClipSet clips = single(technique, mode, sphereMesh,
+                                       voxel ? clipVolumeOf(sphere_, volume_.grid, 64, distance) : nullptr);
+                const std::string label = std::string(compositor == Compositor::Slices ? "slices " : "") +
+                                          clipTechniqueName(technique) +
+                                          (mode == ClipMode::Cut ? " cut" : " probe");
+                const auto [footprint, picture] = bothWays(clips, label);
+                EXPECT_FALSE(picture.rgba == uncut.rgba) << label << ": the clip shows";
+                const int area = (footprint.z - footprint.x) * (footprint.w - footprint.y);
+                EXPECT_GT(area, pixels / 20) << label;
+                EXPECT_LT(area, pixels / 2) << label;
+                // Two objects: the footprint holds both. The second is the sphere moved down
+                // and left.
+                ClipObject moved = clips.objects[0];
+                moved.worldFromObject = glm::translate(glm::dmat4(1.0), glm::dvec3(-24.0, -6.0, -14.0));
+                moved.operation = ClipOperation::Union;
+                clips.objects.push_back(moved);
+                const glm::ivec4 both = bothWays(clips, label + " and another").first;
+                EXPECT_LE(both.x, footprint.x) << label;
+                EXPECT_LE(both.y, footprint.y) << label;
+                EXPECT_GE(both.z, footprint.z) << label;
+                EXPECT_GE(both.w, footprint.w) << label;
+                EXPECT_GT((both.z - both.x) * (both.w - both.y), area) << label;
+            }
     }
+    settings_.compositor = Compositor::RayCast;
+
     // Through a translucent head a box inside it changes pixels out to its silhouette, whose
     // corners make the footprint: it may be no larger than what changes by more than its margin
     // of a pixel, and for the voxel object the inside box's rounding out to whole clip voxels
@@ -350,12 +361,10 @@ TEST_F(ClipGLTest, ACutDrawsThePixelsThatMissEveryObjectWithoutClipping)
     const auto boxMesh = std::make_shared<io::Mesh>(box.mesh());
     for (ClipTechnique technique : {ClipTechnique::DepthPeel, ClipTechnique::VoxelBinary}) {
         const std::string label = std::string("box, ") + clipTechniqueName(technique);
-        const glm::ivec4 footprint = bothWays(
+        const auto [footprint, cut] = bothWays(
             single(technique, ClipMode::Cut, boxMesh,
                    isDepthTechnique(technique) ? nullptr : clipVolumeOf(box, volume_.grid, 64, false)),
             label);
-        rayCaster.setCutFootprintEnabled(true);
-        const io::Image cut = rayCaster.render(camera_, settings_);
         glm::ivec4 changed(settings_.size.x, settings_.size.y, 0, 0);
         for (int y = 0; y < settings_.size.y; ++y)
             for (int x = 0; x < settings_.size.x; ++x) {
@@ -374,12 +383,24 @@ TEST_F(ClipGLTest, ACutDrawsThePixelsThatMissEveryObjectWithoutClipping)
             EXPECT_LE(footprint[side + 2], changed[side + 2] + 6) << label;
         }
     }
-    // A probe keeps nothing outside its objects: the clip program draws everything.
-    rayCaster.setCutFootprintEnabled(true);
-    rayCaster.setClipSet(single(ClipTechnique::DepthPeel, ClipMode::Probe, sphereMesh));
+
+    // The clip program draws everything where the outside needs it: tags exempt from a probe,
+    // MIP (the transfer function's colour at 0 where nothing is kept), the eye inside the object.
+    rayCaster.setClipFootprintEnabled(true);
+    const ClipSet probe = single(ClipTechnique::DepthPeel, ClipMode::Probe, sphereMesh);
+    TagSet exempt;
+    exempt.tags = std::make_shared<io::LabelMap>(phantom_.labels);
+    exempt.styles.resize(*std::max_element(phantom_.labels.labels.begin(), phantom_.labels.labels.end()));
+    exempt.untagged.clipped = false;
+    rayCaster.setTagSet(exempt);
+    rayCaster.setClipSet(probe);
     rayCaster.render(camera_, settings_);
-    EXPECT_EQ(rayCaster.lastCutFootprint(), whole);
-    // The eye inside the object: it holds samples on every ray.
+    EXPECT_EQ(rayCaster.lastClipFootprint(), whole) << "exempt tags";
+    rayCaster.setTagSet({});
+    rayCaster.setTransferFunction(transferFunctionPreset("mip", {volume_.minValue, volume_.maxValue}));
+    rayCaster.render(camera_, settings_);
+    EXPECT_EQ(rayCaster.lastClipFootprint(), whole) << "MIP";
+    rayCaster.setTransferFunction(tf_);
     const OrbitCamera outside = camera_;
     camera_.target = glm::dvec3(10, 14, 12);
     camera_.distanceMm = 6.0;
@@ -388,7 +409,7 @@ TEST_F(ClipGLTest, ACutDrawsThePixelsThatMissEveryObjectWithoutClipping)
                                     isDepthTechnique(technique) ? nullptr
                                                                 : clipVolumeOf(sphere_, volume_.grid, 64, false)));
         rayCaster.render(camera_, settings_);
-        EXPECT_EQ(rayCaster.lastCutFootprint(), whole) << clipTechniqueName(technique);
+        EXPECT_EQ(rayCaster.lastClipFootprint(), whole) << clipTechniqueName(technique);
     }
     camera_ = outside;
 }

@@ -56,11 +56,13 @@ public:
     /// Render with or without the clip set, keeping it uploaded (default: with). For side by
     /// side timings, and for a viewer's "clipping off" switch.
     void setClipEnabled(bool enabled) { clipEnabled_ = enabled; }
-    /// Cut: render the pixels whose rays miss every clip object with the program without
-    /// clipping (default: on; the pictures are the same, off is for checking that).
-    void setCutFootprintEnabled(bool enabled) { cutFootprintEnabled_ = enabled; }
+    /// Pixels whose rays miss every clip object (outside the screen rectangles of their boxes)
+    /// are drawn, in a cut, by the program without clipping, and in a probe not at all (they
+    /// show the background), unless tags exempt from clipping or MIP need them. Default on; the
+    /// pictures are the same, and off is for checking that.
+    void setClipFootprintEnabled(bool enabled) { clipFootprintEnabled_ = enabled; }
     /// The pixels (x0, y0, x1, y1) of the last frame's viewport that took the clip program.
-    glm::ivec4 lastCutFootprint() const { return lastCutFootprint_; }
+    glm::ivec4 lastClipFootprint() const { return lastClipFootprint_; }
     /// Probe or cut, and the clip surface overlay, without re-uploading anything.
     void setClipAppearance(ClipMode mode, float overlayOpacity, bool overlayWireframe);
     /// Move one clip object without re-uploading anything (§6 affine clip transform).
@@ -83,14 +85,15 @@ public:
 
 private:
     void bindOffscreenTarget(glm::ivec2 size);
-    void drawSlices(const gl::Program& program, const OrbitCamera& camera,
-                    const glm::dmat4& clipFromWorld, const RenderSettings& settings,
-                    glm::ivec4 viewport);
+    /// The slicing compositor: `program` inside `footprint`, `unclipped` (when given) outside.
+    void drawSlices(const gl::Program& program, const gl::Program* unclipped, glm::ivec4 footprint,
+                    const OrbitCamera& camera, const glm::dmat4& clipFromWorld,
+                    const RenderSettings& settings, glm::ivec4 viewport);
     const gl::Program& programFor(const RenderSettings& settings, bool withClip);
     void setFrameUniforms(const gl::Program& program, const RayGeometry& geometry,
                           const RenderSettings& settings, glm::ivec4 shaderViewport);
     static void drawInRects(const gl::Program& program, const std::vector<glm::ivec4>& rects,
-                            glm::ivec4 viewport);
+                            glm::ivec4 viewport, GLsizei vertices, GLsizei instances);
 
     io::Grid grid_;
     double scale_ = 1.0;
@@ -115,13 +118,15 @@ private:
     std::unique_ptr<ClipRenderer> clip_;
     ClipSet clipSet_;
     bool clipEnabled_ = true;
-    bool cutFootprintEnabled_ = true;
-    glm::ivec4 lastCutFootprint_{0};
+    bool clipFootprintEnabled_ = true;
+    glm::ivec4 lastClipFootprint_{0};
     bool clipping() const;
 
     void updateOccupancy();
     void uploadTagTables(float step);
     bool tagging() const;
+    /// Some tags show where clip objects cut the volume away (TAG_CLIP_EXEMPT).
+    bool exemptTags() const;
     TagSet tagSet_;
     bool tagsEnabled_ = true;
     std::vector<std::uint16_t> gpuTagOf_; // tag -> its row on the GPU: clip-exempt tags last
