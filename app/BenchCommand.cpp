@@ -45,6 +45,9 @@ struct Row {
     /// Clip rows: seconds to build the clip objects (label map -> mesh, decimation, and for the
     /// voxel techniques the distance field) and to upload them; 0 for the others.
     double buildSeconds = 0.0;
+    /// Clip rows: the share of the picture's pixels the clip program drew (the rest miss every
+    /// clip object: RayCaster::lastClipFootprint), averaged over the timed frames.
+    double clipPixels = 0.0;
 };
 
 /// One scene rendered by both: volclip's fps over VTK's.
@@ -61,6 +64,7 @@ nlohmann::json toJson(const Row& row)
                            {"frames", row.frames},     {"fps", row.fps}};
     if (row.ratio > 0.0) json["ratio"] = row.ratio;
     if (row.buildSeconds > 0.0) json["build_s"] = row.buildSeconds;
+    if (row.clipPixels > 0.0) json["clip_pixels"] = row.clipPixels;
     return json;
 }
 
@@ -85,6 +89,8 @@ struct PairedFps {
     double baseline = 0.0; ///< median fps without
     double fps = 0.0;      ///< median fps with
     double ratio = 0.0;    ///< median over the frame pairs of (time without) / (time with)
+    /// Share of the pixels the clip program drew in the frames with (1 without clipping).
+    double clipPixels = 0.0;
 };
 
 /// Frames interleaved in pairs at the same camera, the pair's order alternating (without, with;
@@ -95,6 +101,7 @@ PairedFps interleavedFps(render::RayCaster& rayCaster, const Scene& scene, int f
 {
     std::vector<double> seconds[2];
     std::vector<double> ratios;
+    double clipPixels = 0.0;
     render::OrbitCamera camera = scene.camera;
     for (int frame = -1; frame < frames; ++frame) {
         camera.azimuthDeg = scene.camera.azimuthDeg + std::max(frame, 0) * stepDeg;
@@ -105,6 +112,11 @@ PairedFps interleavedFps(render::RayCaster& rayCaster, const Scene& scene, int f
             const auto start = Clock::now();
             rayCaster.renderAndWait(camera, scene.settings);
             pair[with] = secondsSince(start);
+            if (with == 1 && frame >= 0) {
+                const glm::ivec4 drawn = rayCaster.lastClipFootprint();
+                clipPixels += double(drawn.z - drawn.x) * double(drawn.w - drawn.y) /
+                              (double(scene.settings.size.x) * scene.settings.size.y) / frames;
+            }
         }
         // Frame -1 compiles the shaders and is not timed.
         if (frame < 0) continue;
@@ -113,7 +125,7 @@ PairedFps interleavedFps(render::RayCaster& rayCaster, const Scene& scene, int f
         ratios.push_back(pair[0] / pair[1]);
     }
     enable(true);
-    return {1.0 / median(seconds[0]), 1.0 / median(seconds[1]), median(ratios)};
+    return {1.0 / median(seconds[0]), 1.0 / median(seconds[1]), median(ratios), clipPixels};
 }
 
 /// The tags of the tag row (`--tags on`): the labels of `--labels`, else every label of AAL (the
@@ -150,17 +162,19 @@ ClipOptions benchClipOptions(const SceneOptions& options, const Scene& scene)
 
 void printRows(const std::vector<Row>& rows)
 {
-    std::printf("\n%-20s %-9s %-10s %-11s %7s %9s %7s %9s\n", "scene", "renderer", "compositor",
-                "size", "frames", "fps", "ratio", "build s");
+    std::printf("\n%-20s %-9s %-10s %-11s %7s %9s %7s %9s %8s\n", "scene", "renderer",
+                "compositor", "size", "frames", "fps", "ratio", "build s", "clip px");
     for (const Row& row : rows) {
         char ratio[32] = "";
         if (row.ratio > 0.0) std::snprintf(ratio, sizeof ratio, "%.2fx", row.ratio);
         char build[32] = "";
         if (row.buildSeconds > 0.0) std::snprintf(build, sizeof build, "%.3f", row.buildSeconds);
-        std::printf("%-20s %-9s %-10s %-11s %7d %9.2f %7s %9s\n", row.scene.c_str(),
+        char pixels[32] = "";
+        if (row.clipPixels > 0.0) std::snprintf(pixels, sizeof pixels, "%.0f%%", 100.0 * row.clipPixels);
+        std::printf("%-20s %-9s %-10s %-11s %7d %9.2f %7s %9s %8s\n", row.scene.c_str(),
                     row.renderer.c_str(), row.compositor.c_str(),
                     (std::to_string(row.size.x) + "x" + std::to_string(row.size.y)).c_str(),
-                    row.frames, row.fps, ratio, build);
+                    row.frames, row.fps, ratio, build, pixels);
     }
 }
 
@@ -242,7 +256,8 @@ std::vector<Row> table1Rows(const Scene& scene, const ClipOptions& clip, int fra
             const PairedFps paired = interleavedFps(rayCaster, paper, frames, stepDeg,
                                                     [&](bool on) { rayCaster.setClipEnabled(on); });
             rows.push_back({std::string(technique) + "-" + mode, "volclip", compositor,
-                            paper.settings.size, frames, paired.fps, paired.ratio, buildSeconds[i]});
+                            paper.settings.size, frames, paired.fps, paired.ratio, buildSeconds[i],
+                            paired.clipPixels});
         }
     }
     return rows;
@@ -387,7 +402,8 @@ CommandRunner addBenchCommand(CLI::App& root)
                         interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,
                                        [&](bool on) { rayCaster.setClipEnabled(on); });
                     rows.push_back({row, "volclip", options->compositor, scene.settings.size,
-                                    options->frames, paired.fps, paired.ratio, buildSeconds});
+                                    options->frames, paired.fps, paired.ratio, buildSeconds,
+                                    paired.clipPixels});
                 }
             rayCaster.setClipSet({});
         }

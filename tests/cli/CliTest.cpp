@@ -215,6 +215,9 @@ TEST(CliTest, BenchTable1HasThePapersRowsForBothCompositors)
         if (row["scene"] != "no-clip") {
             EXPECT_GT(row["ratio"].get<double>(), 0.0) << row.dump();
             EXPECT_GT(row["build_s"].get<double>(), 0.0) << row.dump(); // pipeline timing
+            // The hippocampi cover part of the picture: only there runs the clip program.
+            EXPECT_GT(row["clip_pixels"].get<double>(), 0.0) << row.dump();
+            EXPECT_LT(row["clip_pixels"].get<double>(), 0.8) << row.dump();
         }
     }
     for (const char* compositor : {"slices", "raycast"})
