@@ -36,6 +36,38 @@ glm::ivec4 screenRect(const glm::dmat4& clipFromObject, const glm::dvec3& low,
     return {first.x, first.y, last.x, last.y};
 }
 
+/// Binary clip volumes: per block of kClipBlockVoxels^3 voxels, 0 where the block and the voxels
+/// around it are all outside, 1 all inside, 2 both. A march through the clip volume jumps over
+/// the blocks of one state (clip.glsl, uniformBlockT); the border of one voxel keeps the state
+/// true for every lookup that lands in the block, however its coordinates round. Voxels past
+/// the grid count as outside (the texture's border).
+constexpr int kClipBlockVoxels = 8;
+
+std::vector<std::uint8_t> binaryClipBlocks(const ClipVolume& volume, glm::ivec3& blockDims)
+{
+    const glm::ivec3 dims = volume.grid.dims;
+    blockDims = (dims + kClipBlockVoxels - 1) / kClipBlockVoxels;
+    std::vector<std::uint8_t> blocks(std::size_t(blockDims.x) * blockDims.y * blockDims.z);
+    for (int bz = 0; bz < blockDims.z; ++bz)
+        for (int by = 0; by < blockDims.y; ++by)
+            for (int bx = 0; bx < blockDims.x; ++bx) {
+                const glm::ivec3 first = glm::ivec3(bx, by, bz) * kClipBlockVoxels - 1;
+                const glm::ivec3 last = first + kClipBlockVoxels + 1;
+                bool inside = false;
+                bool outside = glm::any(glm::lessThan(first, glm::ivec3(0))) ||
+                               glm::any(glm::greaterThanEqual(last, dims));
+                const glm::ivec3 low = glm::max(first, glm::ivec3(0));
+                const glm::ivec3 high = glm::min(last, dims - 1);
+                for (int z = low.z; z <= high.z && !(inside && outside); ++z)
+                    for (int y = low.y; y <= high.y; ++y)
+                        for (int x = low.x; x <= high.x; ++x)
+                            (volume.values[volume.grid.index(x, y, z)] > 127 ? inside : outside) = true;
+                blocks[(std::size_t(bz) * blockDims.y + by) * blockDims.x + bx] =
+                    std::uint8_t(inside && outside ? 2 : inside ? 1 : 0);
+            }
+    return blocks;
+}
+
 int shaderTechnique(ClipTechnique technique)
 {
     // The CLIP_* numbers of clip.glsl.
@@ -151,9 +183,13 @@ void ClipRenderer::setClipSet(const ClipSet& clips)
                     gpu.volumeBytes = 1;
                 }
             } else {
-                // §6 binary volume, nearest.
+                // §6 binary volume, nearest, and its blocks of one state.
                 upload(gpu.volume, volume.grid.dims, volume.values.data(), GL_NEAREST);
-                gpu.volumeBytes = volume.values.size();
+                glm::ivec3 blockDims;
+                const std::vector<std::uint8_t> blocks = binaryClipBlocks(volume, blockDims);
+                gpu.blocks = gl::createTexture3D(blockDims, GL_R8UI, GL_RED_INTEGER, GL_UNSIGNED_BYTE,
+                                                 blocks.data(), {GL_NEAREST, GL_CLAMP_TO_EDGE});
+                gpu.volumeBytes = volume.values.size() + blocks.size();
             }
         }
     }
@@ -415,6 +451,12 @@ std::vector<std::string> ClipRenderer::shaderDefines(bool shading) const
     if (anyDepth) defines.emplace_back("CLIP_ANY_DEPTH");
     if (anyVoxel) defines.emplace_back("CLIP_ANY_VOXEL");
     for (const ClipObject& object : clips_.objects)
+        if (object.technique == ClipTechnique::VoxelBinary) {
+            defines.emplace_back("CLIP_ANY_BINARY");
+            defines.emplace_back("CLIP_BLOCK_VOXELS " + std::to_string(kClipBlockVoxels));
+            break;
+        }
+    for (const ClipObject& object : clips_.objects)
         if (object.technique == ClipTechnique::VoxelDistance && object.volume &&
             object.volume->bandMm > 0.0f) {
             defines.emplace_back("CLIP_ANY_DISTANCE");
@@ -498,6 +540,12 @@ void ClipRenderer::bind(GLuint program, const io::Grid& volumeGrid) const
             glBindTextureUnit(GLuint(4 + i), gpu_[u].volume.id());
             glBindTextureUnit(GLuint(9 + i), gpu_[u].volume.id());
             glBindSampler(GLuint(9 + i), linearSampler_.id());
+            if (object.technique == ClipTechnique::VoxelBinary) {
+                glBindTextureUnit(GLuint(16 + i), gpu_[u].blocks.id());
+                const glm::vec3 texels(clipGrid.dims);
+                glProgramUniform3fv(program, location(program, "clipTexels" + index), 1,
+                                    glm::value_ptr(texels));
+            }
             // Central differences kClipGradientReach clip voxels to each side, in lookup
             // coordinates, and the factor that makes them per clip texture coordinate.
             const glm::vec3 clipDims(clipGrid.dims);

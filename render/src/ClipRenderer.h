@@ -66,6 +66,7 @@ private:
         gl::Buffer triangles;
         GLsizei indexCount = 0;
         gl::Texture volume;
+        gl::Texture blocks; // binary objects: the state of each block (binaryClipBlocks)
         glm::vec3 insideLow{1.0f};   // texture coordinates of the clip volume's inside box
         glm::vec3 insideHigh{0.0f};
         glm::vec3 volumeScale{1.0f}; // lookup coordinates from the clip volume's texture's

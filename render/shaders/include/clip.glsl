@@ -48,6 +48,12 @@ layout(binding = 4) uniform sampler3D clipVolumes[MAX_CLIP_OBJECTS];
 layout(binding = 9) uniform sampler3D clipLinear[MAX_CLIP_OBJECTS];
 uniform vec3 clipGradientStep[MAX_CLIP_OBJECTS];
 uniform vec3 clipGradientScale[MAX_CLIP_OBJECTS];
+#ifdef CLIP_ANY_BINARY
+// Binary objects: per block of CLIP_BLOCK_VOXELS^3 clip voxels 0 (all outside), 1 (all inside)
+// or 2 (both), a voxel around it included (render::binaryClipBlocks); the voxels per axis.
+layout(binding = 16) uniform usampler3D clipBlocks[MAX_CLIP_OBJECTS];
+uniform vec3 clipTexels[MAX_CLIP_OBJECTS];
+#endif
 
 // Sized by CLIP_COUNT: the state lives in registers through the whole ray.
 struct ClipState {
@@ -191,25 +197,50 @@ vec3 enteredSurfaceNormal(ClipState state, float tBefore, float t, vec3 voxel)
     return vec3(0.0);
 }
 
-// Whether object i holds the sample at t; for voxel objects also how far (ray parameter) the
-// sample is at least from its surface (sphere tracing, Hart 1996: distance volumes only, 0
-// for the others).
-bool insideObject(ClipState state, int i, float t, vec3 voxel, inout float safeT)
+#ifdef CLIP_ANY_BINARY
+// Binary object i at lookup coordinate c on a ray along `directionVoxel`: how far (ray
+// parameter) the ray stays in the clip block that holds c when the whole block is in one state,
+// else 0.
+float uniformBlockT(int i, vec3 c, vec3 directionVoxel)
+{
+    const vec3 texel = c * clipTexels[i];
+    const vec3 low = floor(texel / float(CLIP_BLOCK_VOXELS)) * float(CLIP_BLOCK_VOXELS);
+    const ivec3 block = clamp(ivec3(low) / CLIP_BLOCK_VOXELS, ivec3(0), textureSize(clipBlocks[i], 0) - 1);
+    if (texelFetch(clipBlocks[i], block, 0).r == 2u) return 0.0;
+    const vec3 direction = clipTexels[i] * (mat3(clipTextureFromVoxel[i]) * directionVoxel);
+    const vec3 bound = mix(low, low + float(CLIP_BLOCK_VOXELS), greaterThan(direction, vec3(0.0)));
+    // Axes the ray runs parallel to never end the block (and would give 0 * inf).
+    const vec3 tBlock = mix(vec3(NO_CROSSING), (bound - texel) / direction, notEqual(direction, vec3(0.0)));
+    return max(min(min(tBlock.x, tBlock.y), tBlock.z), 0.0);
+}
+#endif
+
+// Whether object i holds the sample at t (on a ray along directionVoxel); for voxel objects
+// also how far (ray parameter) the ray goes on at least before it can leave or enter the
+// object: sphere tracing (Hart 1996) on distance volumes, the rest of a block of one state on
+// binary ones.
+bool insideObject(ClipState state, int i, float t, vec3 voxel, vec3 directionVoxel, inout float safeT)
 {
     if (!isVoxelObject(i)) return state.inside[i];
     if (!(t >= state.boxIn[i] && t < state.boxOut[i])) return false;
     const vec3 coordinate = (clipTextureFromVoxel[i] * vec4(voxel, 1.0)).xyz;
     const float value = texture(clipVolumes[i], coordinate).r;
+#ifdef CLIP_ANY_BINARY
+    if (clipTechnique[i] == CLIP_VOXEL_BINARY) {
+        safeT = min(safeT, uniformBlockT(i, coordinate, directionVoxel));
+        return value > 0.5;
+    }
+#endif
     // Less one quantization level of the 8-bit field.
     safeT = min(safeT, max(abs(value - 0.5) - 1.0 / 255.0, 0.0) * clipSafeTPerValue[i]);
     return value > 0.5;
 }
 
-bool clipVisible(ClipState state, float t, vec3 voxel, inout float safeT)
+bool clipVisible(ClipState state, float t, vec3 voxel, vec3 directionVoxel, inout float safeT)
 {
-    bool region = insideObject(state, 0, t, voxel, safeT);
+    bool region = insideObject(state, 0, t, voxel, directionVoxel, safeT);
     for (int i = 1; i < CLIP_COUNT; ++i) {
-        const bool inside = insideObject(state, i, t, voxel, safeT);
+        const bool inside = insideObject(state, i, t, voxel, directionVoxel, safeT);
         if (clipOperation[i] == CLIP_UNION) region = region || inside;
         else if (clipOperation[i] == CLIP_INTERSECTION) region = region && inside;
         else region = region && !inside;
@@ -220,14 +251,14 @@ bool clipVisible(ClipState state, float t, vec3 voxel, inout float safeT)
 bool clipVisible(ClipState state, float t, vec3 voxel)
 {
     float safeT = NO_CROSSING;
-    return clipVisible(state, t, voxel, safeT);
+    return clipVisible(state, t, voxel, vec3(0.0), safeT);
 }
 
 // The visibility of sample k (at t), and past it where visibility can change next: the nearest
 // pending crossing of a depth object, box entry or exit of a voxel object, or, while a voxel
 // object's box holds t, half a step before the first later sample whose visibility differs,
 // found by looking up the clip volumes alone (much cheaper than marching sample by sample),
-// with sphere tracing on distance volumes. One call site of the lookups keeps the shader small.
+// with sphere tracing on distance volumes and blocks of one state on binary ones. One call site of the lookups keeps the shader small.
 float nextClipChange(ClipState state, VoxelRay ray, int k, float t, float step, out bool visible)
 {
     float change = NO_CROSSING;
@@ -248,13 +279,15 @@ float nextClipChange(ClipState state, VoxelRay ray, int k, float t, float step, 
     for (int j = k;;) {
         const float tj = ray.tEnter + (float(j) + 0.5) * step;
         float safeT = NO_CROSSING;
-        const bool v = clipVisible(state, tj, ray.originVoxel + tj * ray.directionVoxel, safeT);
+        const bool v = clipVisible(state, tj, ray.originVoxel + tj * ray.directionVoxel,
+                                   ray.directionVoxel, safeT);
         if (j == k) {
             visible = v;
         } else if (v != visible) {
             return tj - 0.5 * step;
         }
-#ifdef CLIP_ANY_DISTANCE
+#if defined(CLIP_ANY_DISTANCE) || defined(CLIP_ANY_BINARY)
+        // Every sample before t + safeT looks as sample j does.
         j += max(1, int(safeT / step));
 #else
         ++j;
