@@ -7,8 +7,10 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 
 namespace volclip::render {
 
@@ -36,18 +38,23 @@ glm::ivec4 screenRect(const glm::dmat4& clipFromObject, const glm::dvec3& low,
     return {first.x, first.y, last.x, last.y};
 }
 
-/// Binary clip volumes: per block of kClipBlockVoxels^3 voxels, 0 where the block and the voxels
-/// around it are all outside, 1 all inside, 2 both. A march through the clip volume jumps over
-/// the blocks of one state (clip.glsl, uniformBlockT); the border of one voxel keeps the state
-/// true for every lookup that lands in the block, however its coordinates round. Voxels past
-/// the grid count as outside (the texture's border).
+/// Binary clip volumes, per block of kClipBlockVoxels^3 voxels: 0 where the block holds both
+/// states, else its Chebyshev distance in blocks to the nearest such block (at most 255). A
+/// block's state counts a voxel of border, so that any lookup in the block agrees with it however
+/// its coordinates round, and so that two neighbouring blocks of one state each share it: all
+/// blocks less than the distance away are of this block's state, and a march through the clip
+/// volume jumps over that cube of blocks (clip.glsl, uniformBlockT). Voxels past the grid count
+/// as outside (the texture's border).
 constexpr int kClipBlockVoxels = 8;
 
 std::vector<std::uint8_t> binaryClipBlocks(const ClipVolume& volume, glm::ivec3& blockDims)
 {
     const glm::ivec3 dims = volume.grid.dims;
     blockDims = (dims + kClipBlockVoxels - 1) / kClipBlockVoxels;
-    std::vector<std::uint8_t> blocks(std::size_t(blockDims.x) * blockDims.y * blockDims.z);
+    const auto at = [&](int x, int y, int z) {
+        return (std::size_t(z) * blockDims.y + y) * blockDims.x + x;
+    };
+    std::vector<int> distance(std::size_t(blockDims.x) * blockDims.y * blockDims.z);
     for (int bz = 0; bz < blockDims.z; ++bz)
         for (int by = 0; by < blockDims.y; ++by)
             for (int bx = 0; bx < blockDims.x; ++bx) {
@@ -62,10 +69,32 @@ std::vector<std::uint8_t> binaryClipBlocks(const ClipVolume& volume, glm::ivec3&
                     for (int y = low.y; y <= high.y; ++y)
                         for (int x = low.x; x <= high.x; ++x)
                             (volume.values[volume.grid.index(x, y, z)] > 127 ? inside : outside) = true;
-                blocks[(std::size_t(bz) * blockDims.y + by) * blockDims.x + bx] =
-                    std::uint8_t(inside && outside ? 2 : inside ? 1 : 0);
+                distance[at(bx, by, bz)] = inside && outside ? 0 : 255;
             }
-    return blocks;
+    // The Chebyshev distance transform in two raster passes, each over the 13 neighbours already
+    // visited (exact for unit steps to all 26 neighbours).
+    for (const int pass : {1, -1}) {
+        const auto range = [&](int n) { return pass > 0 ? std::pair{0, n} : std::pair{n - 1, -1}; };
+        const auto [z0, z1] = range(blockDims.z);
+        const auto [y0, y1] = range(blockDims.y);
+        const auto [x0, x1] = range(blockDims.x);
+        for (int z = z0; z != z1; z += pass)
+            for (int y = y0; y != y1; y += pass)
+                for (int x = x0; x != x1; x += pass) {
+                    int& d = distance[at(x, y, z)];
+                    for (int dz = -1; dz <= 0; ++dz)
+                        for (int dy = -1; dy <= 1; ++dy)
+                            for (int dx = -1; dx <= 1; ++dx) {
+                                if (dz == 0 && (dy > 0 || (dy == 0 && dx >= 0))) continue;
+                                const glm::ivec3 n(x + pass * dx, y + pass * dy, z + pass * dz);
+                                if (glm::any(glm::lessThan(n, glm::ivec3(0))) ||
+                                    glm::any(glm::greaterThanEqual(n, blockDims)))
+                                    continue;
+                                d = std::min(d, distance[at(n.x, n.y, n.z)] + 1);
+                            }
+                }
+    }
+    return std::vector<std::uint8_t>(distance.begin(), distance.end());
 }
 
 int shaderTechnique(ClipTechnique technique)

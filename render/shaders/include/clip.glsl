@@ -49,8 +49,9 @@ layout(binding = 9) uniform sampler3D clipLinear[MAX_CLIP_OBJECTS];
 uniform vec3 clipGradientStep[MAX_CLIP_OBJECTS];
 uniform vec3 clipGradientScale[MAX_CLIP_OBJECTS];
 #ifdef CLIP_ANY_BINARY
-// Binary objects: per block of CLIP_BLOCK_VOXELS^3 clip voxels 0 (all outside), 1 (all inside)
-// or 2 (both), a voxel around it included (render::binaryClipBlocks); the voxels per axis.
+// Binary objects: per block of CLIP_BLOCK_VOXELS^3 clip voxels 0 where it holds both states (a
+// voxel around it included), else its Chebyshev distance in blocks to the nearest such block
+// (render::binaryClipBlocks); the voxels per axis.
 layout(binding = 16) uniform usampler3D clipBlocks[MAX_CLIP_OBJECTS];
 uniform vec3 clipTexels[MAX_CLIP_OBJECTS];
 #endif
@@ -199,19 +200,22 @@ vec3 enteredSurfaceNormal(ClipState state, float tBefore, float t, vec3 voxel)
 
 #ifdef CLIP_ANY_BINARY
 // Binary object i at lookup coordinate c on a ray along `directionVoxel`: how far (ray
-// parameter) the ray stays in the clip block that holds c when the whole block is in one state,
-// else 0.
+// parameter) the ray stays in blocks of the state of the block that holds c (the cube of blocks
+// closer to it than its distance to a block of both states), 0 when that block holds both.
 float uniformBlockT(int i, vec3 c, vec3 directionVoxel)
 {
     const vec3 texel = c * clipTexels[i];
-    const vec3 low = floor(texel / float(CLIP_BLOCK_VOXELS)) * float(CLIP_BLOCK_VOXELS);
-    const ivec3 block = clamp(ivec3(low) / CLIP_BLOCK_VOXELS, ivec3(0), textureSize(clipBlocks[i], 0) - 1);
-    if (texelFetch(clipBlocks[i], block, 0).r == 2u) return 0.0;
+    const ivec3 block = clamp(ivec3(floor(texel / float(CLIP_BLOCK_VOXELS))), ivec3(0),
+                              textureSize(clipBlocks[i], 0) - 1);
+    const int distance = int(texelFetch(clipBlocks[i], block, 0).r);
+    if (distance == 0) return 0.0;
+    const vec3 low = vec3(block - (distance - 1)) * float(CLIP_BLOCK_VOXELS);
+    const vec3 high = vec3(block + distance) * float(CLIP_BLOCK_VOXELS);
     const vec3 direction = clipTexels[i] * (mat3(clipTextureFromVoxel[i]) * directionVoxel);
-    const vec3 bound = mix(low, low + float(CLIP_BLOCK_VOXELS), greaterThan(direction, vec3(0.0)));
-    // Axes the ray runs parallel to never end the block (and would give 0 * inf).
-    const vec3 tBlock = mix(vec3(NO_CROSSING), (bound - texel) / direction, notEqual(direction, vec3(0.0)));
-    return max(min(min(tBlock.x, tBlock.y), tBlock.z), 0.0);
+    const vec3 bound = mix(low, high, greaterThan(direction, vec3(0.0)));
+    // Axes the ray runs parallel to never end the cube (and would give 0 * inf).
+    const vec3 tCube = mix(vec3(NO_CROSSING), (bound - texel) / direction, notEqual(direction, vec3(0.0)));
+    return max(min(min(tCube.x, tCube.y), tCube.z), 0.0);
 }
 #endif
 
