@@ -569,12 +569,8 @@ void ClipRenderer::bind(GLuint program, const io::Grid& volumeGrid) const
             glBindTextureUnit(GLuint(4 + i), gpu_[u].volume.id());
             glBindTextureUnit(GLuint(9 + i), gpu_[u].volume.id());
             glBindSampler(GLuint(9 + i), linearSampler_.id());
-            if (object.technique == ClipTechnique::VoxelBinary) {
+            if (object.technique == ClipTechnique::VoxelBinary)
                 glBindTextureUnit(GLuint(16 + i), gpu_[u].blocks.id());
-                const glm::vec3 texels(clipGrid.dims);
-                glProgramUniform3fv(program, location(program, "clipTexels" + index), 1,
-                                    glm::value_ptr(texels));
-            }
             // Central differences kClipGradientReach clip voxels to each side, in lookup
             // coordinates, and the factor that makes them per clip texture coordinate.
             const glm::vec3 clipDims(clipGrid.dims);

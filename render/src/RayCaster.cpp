@@ -23,17 +23,20 @@ GLint location(const gl::Program& program, const char* name)
     return glGetUniformLocation(program.id(), name);
 }
 
+bool isEmpty(glm::ivec4 rect) { return rect.z <= rect.x || rect.w <= rect.y; }
+
 /// `draw` once for each non-empty rectangle (x0, y0, x1, y1 inside `viewport`), scissored to
 /// it; the scissor state is left as it was.
 template <typename Draw>
 void forEachScissored(const std::vector<glm::ivec4>& rects, glm::ivec4 viewport, Draw&& draw)
 {
+    if (std::all_of(rects.begin(), rects.end(), isEmpty)) return;
     GLint previous[4];
     glGetIntegerv(GL_SCISSOR_BOX, previous);
     const bool wasOn = glIsEnabled(GL_SCISSOR_TEST) == GL_TRUE;
     glEnable(GL_SCISSOR_TEST);
     for (const glm::ivec4& rect : rects) {
-        if (rect.z <= rect.x || rect.w <= rect.y) continue;
+        if (isEmpty(rect)) continue;
         glScissor(viewport.x + rect.x, viewport.y + rect.y, rect.z - rect.x, rect.w - rect.y);
         draw();
     }
@@ -41,10 +44,11 @@ void forEachScissored(const std::vector<glm::ivec4>& rects, glm::ivec4 viewport,
     if (!wasOn) glDisable(GL_SCISSOR_TEST);
 }
 
-/// The parts of `whole` outside `inner` (both x0, y0, x1, y1): up to four bands.
+/// The parts of `whole` outside `inner` (both x0, y0, x1, y1, inner inside whole): up to four
+/// bands, empty ones among them when inner touches whole's edges.
 std::vector<glm::ivec4> complementRects(glm::ivec4 whole, glm::ivec4 inner)
 {
-    if (inner.z <= inner.x || inner.w <= inner.y) return {whole};
+    if (isEmpty(inner)) return {whole};
     return {{whole.x, whole.y, whole.z, inner.y},  // below
             {whole.x, inner.w, whole.z, whole.w},  // above
             {whole.x, inner.y, inner.x, inner.w},  // left
@@ -361,8 +365,13 @@ void RayCaster::drawInRects(const gl::Program& program, const std::vector<glm::i
                             glm::ivec4 viewport, GLsizei vertices, GLsizei instances)
 {
     glUseProgram(program.id());
-    forEachScissored(rects, viewport,
-                     [&] { glDrawArraysInstanced(GL_TRIANGLES, 0, vertices, instances); });
+    const auto draw = [&] { glDrawArraysInstanced(GL_TRIANGLES, 0, vertices, instances); };
+    // The whole viewport needs no scissor (and keeps a caller's own).
+    if (rects.size() == 1 && rects[0] == glm::ivec4(0, 0, viewport.z, viewport.w)) {
+        draw();
+        return;
+    }
+    forEachScissored(rects, viewport, draw);
 }
 
 void RayCaster::setFrameUniforms(const gl::Program& program, const RayGeometry& geometry,

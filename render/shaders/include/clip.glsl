@@ -51,9 +51,8 @@ uniform vec3 clipGradientScale[MAX_CLIP_OBJECTS];
 #ifdef CLIP_ANY_BINARY
 // Binary objects: per block of CLIP_BLOCK_VOXELS^3 clip voxels 0 where it holds both states (a
 // voxel around it included), else its Chebyshev distance in blocks to the nearest such block
-// (render::binaryClipBlocks); the voxels per axis.
+// (render::binaryClipBlocks).
 layout(binding = 16) uniform usampler3D clipBlocks[MAX_CLIP_OBJECTS];
-uniform vec3 clipTexels[MAX_CLIP_OBJECTS];
 #endif
 
 // Sized by CLIP_COUNT: the state lives in registers through the whole ray.
@@ -204,14 +203,16 @@ vec3 enteredSurfaceNormal(ClipState state, float tBefore, float t, vec3 voxel)
 // closer to it than its distance to a block of both states), 0 when that block holds both.
 float uniformBlockT(int i, vec3 c, vec3 directionVoxel)
 {
-    const vec3 texel = c * clipTexels[i];
+    // A binary object's texture is its whole clip grid: lookup coordinates are its own.
+    const vec3 texels = vec3(textureSize(clipVolumes[i], 0));
+    const vec3 texel = c * texels;
     const ivec3 block = clamp(ivec3(floor(texel / float(CLIP_BLOCK_VOXELS))), ivec3(0),
                               textureSize(clipBlocks[i], 0) - 1);
     const int distance = int(texelFetch(clipBlocks[i], block, 0).r);
     if (distance == 0) return 0.0;
     const vec3 low = vec3(block - (distance - 1)) * float(CLIP_BLOCK_VOXELS);
     const vec3 high = vec3(block + distance) * float(CLIP_BLOCK_VOXELS);
-    const vec3 direction = clipTexels[i] * (mat3(clipTextureFromVoxel[i]) * directionVoxel);
+    const vec3 direction = texels * (mat3(clipTextureFromVoxel[i]) * directionVoxel);
     const vec3 bound = mix(low, high, greaterThan(direction, vec3(0.0)));
     // Axes the ray runs parallel to never end the cube (and would give 0 * inf).
     const vec3 tCube = mix(vec3(NO_CROSSING), (bound - texel) / direction, notEqual(direction, vec3(0.0)));
@@ -262,7 +263,8 @@ bool clipVisible(ClipState state, float t, vec3 voxel)
 // pending crossing of a depth object, box entry or exit of a voxel object, or, while a voxel
 // object's box holds t, half a step before the first later sample whose visibility differs,
 // found by looking up the clip volumes alone (much cheaper than marching sample by sample),
-// with sphere tracing on distance volumes and blocks of one state on binary ones. One call site of the lookups keeps the shader small.
+// with sphere tracing on distance volumes and blocks of one state on binary ones. One call site
+// of the lookups keeps the shader small.
 float nextClipChange(ClipState state, VoxelRay ray, int k, float t, float step, out bool visible)
 {
     float change = NO_CROSSING;
