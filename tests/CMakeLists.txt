@@ -18,6 +18,9 @@ function(volclip_add_test name)
     add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
     target_link_libraries(${name} PRIVATE volclip_test_support GTest::gtest_main volclip_warnings
         ${ARG_LIBS})
+    # Image tolerances are written with designated initializers that leave the other bounds at
+    # their defaults; GCC 12 warns about every such member (-Wextra), which is their point.
+    target_compile_options(${name} PRIVATE -Wno-missing-field-initializers)
     set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()
@@ -27,3 +30,8 @@ add_subdirectory(unit/segmentation)
 add_subdirectory(unit/render)
 add_subdirectory(unit/app)
 add_subdirectory(cli)
+
+# .ci/run itself: a failing step, a skipped test and a deliberately broken build must each fail
+# it (tests/ci/CiRunTest.sh; about 10 s, the broken build stops at its first compile).
+add_test(NAME CiRunTest COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/ci/CiRunTest.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(CiRunTest PROPERTIES TIMEOUT 600)

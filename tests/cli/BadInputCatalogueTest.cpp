@@ -270,7 +270,7 @@ TEST_F(BadInputCatalogueTest, DicomThatIsNotOneGreyscaleVolume)
     expectRefused("render --volume notes --output out.png", "notes", "a directory without DICOM files");
     // A colour image (pydicom's test data).
     const fs::path rgb = "/usr/lib/python3/dist-packages/pydicom/data/test_files/SC_rgb_small_odd.dcm";
-    if (!fs::exists(rgb)) GTEST_SKIP() << rgb << " not installed (python3-pydicom)";
+    VOLCLIP_REQUIRE_FILE(rgb, "python3-pydicom");
     fs::copy_file(rgb, dir_ / "rgb.dcm");
     expectRefused("render --volume rgb.dcm --output out.png", "rgb.dcm", "colour image");
     expectRefused("info rgb.dcm", "rgb.dcm", "only greyscale (MONOCHROME1/2) is supported");

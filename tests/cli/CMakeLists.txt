@@ -14,6 +14,10 @@ if(X11_XTest_FOUND)
     set_target_properties(volclip-xinput PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
     add_dependencies(CliTest volclip-xinput)
     target_compile_definitions(CliTest PRIVATE VOLCLIP_XINPUT="$<TARGET_FILE:volclip-xinput>")
+else()
+    # The test still runs, and says what is missing: a failure on CI, a skip for a user.
+    message(WARNING "XTest not found (libxtst-dev): CliTest.TheViewerAnswersRealMouseAndKeysUnderXvfb cannot run")
+    target_compile_definitions(CliTest PRIVATE VOLCLIP_XINPUT="")
 endif()
 
 # Issue 8's catalogue of bad input, through the binary.

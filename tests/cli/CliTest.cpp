@@ -1,6 +1,7 @@
 #include "CliRun.h"
 #include "DicomWriter.h"
 #include "ImageCompare.h"
+#include "Tolerances.h"
 #include "TestData.h"
 
 #include "volclip/io/Image.h"
@@ -158,7 +159,7 @@ TEST(CliTest, ReferenceRendererAgreesWithTheGpuThroughTheCli)
     const io::Image gpu = io::readPng(dir / "gpu.png");
     const io::Image cpu = io::readPng(dir / "cpu.png");
     EXPECT_GT(test::coverage(cpu), 0.2);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("cli-gpu-vs-reference", gpu, cpu, 40.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("cli-gpu-vs-reference", gpu, cpu, test::kRoundingOnly);
 }
 
 TEST(CliTest, DemoWithoutDisplayWritesPictures)
@@ -229,7 +230,7 @@ TEST(CliTest, BenchTable1HasThePapersRowsForBothCompositors)
 
 TEST(CliTest, BenchVsVtkRendersEachSceneBothWays)
 {
-    if (std::system("command -v Xvfb >/dev/null 2>&1") != 0) GTEST_SKIP() << "Xvfb not installed";
+    VOLCLIP_REQUIRE(std::system("command -v Xvfb >/dev/null 2>&1") == 0, "Xvfb (Debian package xvfb)");
     VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
     const fs::path dir = test::scratchDir("cli-bench-vs-vtk");
     fs::create_directories(dir / "frames");
@@ -264,8 +265,7 @@ TEST(CliTest, BenchVsVtkRendersEachSceneBothWays)
 
 TEST(CliTest, ViewerOpensAWindowUnderXvfbAndSavesAScreenshot)
 {
-    if (std::system("command -v xvfb-run >/dev/null 2>&1") != 0)
-        GTEST_SKIP() << "xvfb-run not installed";
+    VOLCLIP_REQUIRE(std::system("command -v xvfb-run >/dev/null 2>&1") == 0, "xvfb-run (Debian package xvfb)");
     const fs::path dir = test::scratchDir("cli-view");
     const CliRun run = runVolclip(dir, "view --size 96x96 --frames 3 --screenshot shot.png",
                             "xvfb-run -a -s '-screen 0 640x480x24'");
@@ -273,7 +273,7 @@ TEST(CliTest, ViewerOpensAWindowUnderXvfbAndSavesAScreenshot)
     const io::Image image = io::readPng(dir / "shot.png");
     EXPECT_EQ(image.width, 96);
     EXPECT_GT(test::coverage(image), 0.1);
-    if (!fs::exists(test::kMricronTemplates / "aal.nii.gz")) return;
+    VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
     // The viewer loads a preset and saves the scene as one on quit; it renders the same.
     const CliRun presetRun = runVolclip(dir, "view --preset left-hemisphere-cut --size 64x64 --frames 2 "
                                              "--azimuth 75 --screenshot viewed.png --save-preset viewed.json",
@@ -284,13 +284,12 @@ TEST(CliTest, ViewerOpensAWindowUnderXvfbAndSavesAScreenshot)
     EXPECT_EQ(saved["clip"]["objects"][0]["shape"], "box:-120,-160,-100,0,120,140");
     ASSERT_EQ(runVolclip(dir, "render --preset viewed.json --output rendered.png").exitCode, 0);
     VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-preset", io::readPng(dir / "viewed.png"),
-                                io::readPng(dir / "rendered.png"), 40.0);
+                                io::readPng(dir / "rendered.png"), test::kSameScene);
 }
 
 TEST(CliTest, AScriptedViewerSessionUnderXvfbSwitchesDragsAndSavesScreenshots)
 {
-    if (std::system("command -v xvfb-run >/dev/null 2>&1") != 0)
-        GTEST_SKIP() << "xvfb-run not installed";
+    VOLCLIP_REQUIRE(std::system("command -v xvfb-run >/dev/null 2>&1") == 0, "xvfb-run (Debian package xvfb)");
     VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
     const fs::path dir = test::scratchDir("cli-view-script");
     std::ofstream(dir / "session.txt") << "# a clinician's session, as the viewer's own actions\n"
@@ -328,8 +327,13 @@ TEST(CliTest, AScriptedViewerSessionUnderXvfbSwitchesDragsAndSavesScreenshots)
     };
     EXPECT_EQ(scene("1-peel")["clip"]["technique"], "depth-peel");
     EXPECT_EQ(scene("2-voxel")["clip"]["technique"], "voxel-distance");
-    // Another technique cuts the same box: nearly the same picture.
-    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-script-technique", shots["2-voxel"], shots["1-peel"], 24.0);
+    // Another technique cuts the same box: the same pixels covered, and nearly the same picture
+    // (the distance field lights the cut face with its own gradient and rounds the box's
+    // edges). Measured: overlap 0.993; max delta 117, 0.73 % of the object's pixels off by more
+    // than 24, 34.1 dB.
+    EXPECT_GT(test::coverageOverlap(shots["2-voxel"], shots["1-peel"]), 0.97);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-script-technique", shots["2-voxel"], shots["1-peel"],
+                                {.maxChannelDelta = 160, .maxFailingFraction = 0.015, .minPsnrDb = 31.0, .pixelDelta = 24});
     // The drag moved the cut: the picture and the clip translation change.
     EXPECT_GT(test::compareImages(shots["3-dragged"], shots["2-voxel"], 16).failingFraction, 0.05);
     EXPECT_NE(scene("3-dragged")["clip"]["transform"]["translate"],
@@ -357,11 +361,11 @@ TEST(CliTest, AScriptedViewerSessionUnderXvfbSwitchesDragsAndSavesScreenshots)
     EXPECT_FALSE(fs::exists(dir / "never.png"));
 }
 
-#ifdef VOLCLIP_XINPUT
 TEST(CliTest, TheViewerAnswersRealMouseAndKeysUnderXvfb)
 {
-    if (std::system("command -v xvfb-run >/dev/null 2>&1") != 0)
-        GTEST_SKIP() << "xvfb-run not installed";
+    VOLCLIP_REQUIRE(std::string(VOLCLIP_XINPUT) != "",
+                    "tests/volclip-xinput, built when CMake finds XTest (Debian package libxtst-dev)");
+    VOLCLIP_REQUIRE(std::system("command -v xvfb-run >/dev/null 2>&1") == 0, "xvfb-run (Debian package xvfb)");
     const fs::path dir = test::scratchDir("cli-view-input");
     // Window: the panel (360 px), the 3D view (200 x 360) from x = 360, the slices (120 px)
     // from x = 560, axial on top. A user drags the 3D view, clicks the axial slice, saves a
@@ -399,7 +403,6 @@ TEST(CliTest, TheViewerAnswersRealMouseAndKeysUnderXvfb)
     EXPECT_GT(crosshair[0].get<double>(), 20.0) << crosshair.dump();
     EXPECT_GT(crosshair[1].get<double>(), 20.0) << crosshair.dump();
 }
-#endif
 
 TEST(CliTest, MeshOfTheHippocampiIsClosedAndMatchesTheVoxelVolume)
 {
@@ -658,7 +661,7 @@ TEST(CliTest, ClipPlanesCutAndTravelThroughPresets)
     const auto preset = nlohmann::json::parse(readText(dir / "cut.json"));
     EXPECT_EQ(preset["clip"]["planes"][0]["normal"][0], -1.0);
     ASSERT_EQ(runVolclip(dir, "render --preset cut.json --output again.png").exitCode, 0);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("clip-plane-preset", io::readPng(dir / "again.png"), cut, 60.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("clip-plane-preset", io::readPng(dir / "again.png"), cut, test::kSameScene);
     expectCleanError(runVolclip(dir, "render --clip-plane 1,2,3 --output bad.png"), "--clip-plane 1,2,3");
     expectCleanError(runVolclip(dir, "render --clip-plane 0,0,0,0,0,0 --output bad.png"), "normal is zero");
     EXPECT_FALSE(fs::exists(dir / "bad.png"));

@@ -1,5 +1,7 @@
 #include "TestData.h"
 
+#include <cstdlib>
+
 namespace volclip::test {
 
 std::filesystem::path mricronFile(const std::string& name)
@@ -14,6 +16,12 @@ std::filesystem::path scratchDir(const std::string& testName)
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir);
     return dir;
+}
+
+bool prerequisitesRequired()
+{
+    const char* value = std::getenv("VOLCLIP_TEST_REQUIRE_ALL");
+    return value != nullptr && *value != '\0' && std::string(value) != "0";
 }
 
 } // namespace volclip::test

@@ -14,10 +14,29 @@ std::filesystem::path mricronFile(const std::string& name);
 /// A fresh, empty folder under the build tree for one test's files.
 std::filesystem::path scratchDir(const std::string& testName);
 
+/// Whether a missing prerequisite (a data package, a program) fails a test instead of skipping
+/// it: when VOLCLIP_TEST_REQUIRE_ALL is set to anything but 0, as CI (.ci/run) sets it, since
+/// its set-up installs every package the tests use.
+bool prerequisitesRequired();
+
 } // namespace volclip::test
 
-/// Skip the current test when a mricron-data file is missing (the package is installed by the
-/// set-up, so CI runs these; a skip says why).
+/// End the current test when `condition` does not hold: a failure under
+/// VOLCLIP_TEST_REQUIRE_ALL (CI), else a skip; either way the message says what is missing.
+#define VOLCLIP_REQUIRE(condition, what)                                                           \
+    if (condition) {                                                                               \
+    } else if (::volclip::test::prerequisitesRequired())                                          \
+        GTEST_FAIL() << "missing prerequisite (VOLCLIP_TEST_REQUIRE_ALL is set): " << what;       \
+    else                                                                                           \
+        GTEST_SKIP() << "missing prerequisite: " << what
+
+/// Require a file that a Debian package installs, naming both when it is missing.
+#define VOLCLIP_REQUIRE_FILE(path, package)                                                        \
+    VOLCLIP_REQUIRE(::std::filesystem::exists(path),                                               \
+                    (path) << " not found (Debian package " << (package) << ")")
+
+/// Require a mricron-data file; `var` is its path.
 #define VOLCLIP_REQUIRE_MRICRON(var, name)                                                         \
     const auto var = ::volclip::test::mricronFile(name);                                           \
-    if (var.empty()) GTEST_SKIP() << "mricron-data not installed: " << (name)
+    VOLCLIP_REQUIRE(!var.empty(), ::volclip::test::kMricronTemplates / (name)                      \
+                                      << " not found (Debian package mricron-data)")

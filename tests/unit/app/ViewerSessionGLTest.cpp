@@ -1,5 +1,6 @@
 #include "ImageCompare.h"
 #include "TestData.h"
+#include "Tolerances.h"
 
 #include "Preset.h"
 #include "ViewerSession.h"
@@ -103,7 +104,7 @@ TEST_F(ViewerSessionGLTest, DraggingTheClipMovesItInThePictureAndReRendersOnly)
     const io::Image after = session->render3D(size_, false);
     EXPECT_GT(test::compareImages(after, before, 8).failingFraction, 0.05);
     // The moved clip is what the options say: a render of them shows the same.
-    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-drag", after, renderedFromOptions(session->currentOptions()), 45.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-drag", after, renderedFromOptions(session->currentOptions()), test::kSameScene);
 }
 
 TEST_F(ViewerSessionGLTest, NewClipLabelsAreBuiltOnTheWorkerWhileTheOldClipStaysOnScreen)
@@ -122,7 +123,7 @@ TEST_F(ViewerSessionGLTest, NewClipLabelsAreBuiltOnTheWorkerWhileTheOldClipStays
     EXPECT_TRUE(session->labelClips(kHippocampusR));
     const io::Image both = session->render3D(size_, false);
     EXPECT_GT(test::coverage(both), test::coverage(hippocampus) * 1.5);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-labels", both, renderedFromOptions(session->currentOptions()), 45.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-labels", both, renderedFromOptions(session->currentOptions()), test::kSameScene);
     // Taking both out leaves no clip object, and an unclipped phantom.
     session->setLabelClips(kHippocampusL, false);
     session->setLabelClips(kHippocampusR, false);
@@ -142,8 +143,13 @@ TEST_F(ViewerSessionGLTest, DepthTechniquesSwitchAtOnceAndVoxelTechniquesOnTheWo
     EXPECT_TRUE(session->busy());
     session->waitIdle();
     ASSERT_TRUE(session->scene().clips.objects.at(0).volume);
-    // Same object, another technique: nearly the same picture (the voxel surface is smoother).
-    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-technique", session->render3D(size_, false), peel, 24.0);
+    // Same object, another technique: what the options say, and the same pixels covered but for
+    // the rim (the distance field rounds the small hippocampus).
+    const io::Image voxel = session->render3D(size_, false);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-technique", voxel, renderedFromOptions(session->currentOptions()),
+                                test::kSameScene);
+    std::cout << "[ overlap  ] depth-peel and voxel-distance probes: " << test::coverageOverlap(voxel, peel) << "\n";
+    EXPECT_GT(test::coverageOverlap(voxel, peel), 0.85); // measured 0.94
     session->setMode("cut");
     const io::Image cut = session->render3D(size_, false);
     EXPECT_GT(test::coverage(cut), 2.0 * test::coverage(peel));
@@ -166,7 +172,7 @@ TEST_F(ViewerSessionGLTest, LabelPanelChoicesBecomeTagOptionsThatRenderTheSame)
     EXPECT_EQ(session->options().tags.tagLabels, "1");
     const io::Image hidden = session->render3D(size_, false);
     EXPECT_GT(test::compareImages(hidden, plain, 8).failingFraction, 0.1);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-tags", hidden, renderedFromOptions(session->currentOptions()), 45.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-tags", hidden, renderedFromOptions(session->currentOptions()), test::kSameScene);
     // Kept in a cut: a tag that clipping leaves alone.
     LabelState ventricle = session->labels()[kVentricleL - 1];
     ventricle.keptInCut = true;
@@ -214,7 +220,7 @@ TEST_F(ViewerSessionGLTest, ScreenshotsAtAMultiplierCarryASidecarThatRendersTheS
     SceneOptions options;
     applyPreset(dir_ / "scene.json", options);
     options.size = "128x96";
-    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-sidecar", shot, renderedFromOptions(options), 45.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-sidecar", shot, renderedFromOptions(options), test::kSameScene);
     // A screenshot that cannot be written leaves nothing behind.
     EXPECT_THROW(session->saveScreenshot(dir_ / "missing" / "shot.png", {64, 48}, 1), volclip::Error);
     EXPECT_THROW(session->saveScreenshot(dir_ / "big.png", {64, 48}, 9), volclip::Error);
@@ -249,7 +255,7 @@ TEST_F(ViewerSessionGLTest, RequestsDuringABuildEndAsTheOptionsSay)
     session->waitIdle();
     EXPECT_EQ(session->scene().clips.objects.at(0).technique, volclip::render::ClipTechnique::DepthSingle);
     VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-race-technique", session->render3D(size_, false),
-                                renderedFromOptions(session->currentOptions()), 45.0);
+                                renderedFromOptions(session->currentOptions()), test::kSameScene);
     // A clip request made while a preset loads belongs to the old scene and is dropped.
     SceneOptions sphere = options_;
     sphere.clip.clipLabels.clear();
@@ -261,7 +267,7 @@ TEST_F(ViewerSessionGLTest, RequestsDuringABuildEndAsTheOptionsSay)
     ASSERT_EQ(session->clipObjects().size(), 1u);
     EXPECT_EQ(session->clipObjects()[0].shape, "sphere:0,0,0,20");
     VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-race-preset", session->render3D(size_, false),
-                                renderedFromOptions(session->currentOptions()), 45.0);
+                                renderedFromOptions(session->currentOptions()), test::kSameScene);
 }
 
 TEST_F(ViewerSessionGLTest, ABadClipObjectIsRefusedAndAFailedBuildRollsTheOptionsBack)
@@ -281,7 +287,7 @@ TEST_F(ViewerSessionGLTest, ABadClipObjectIsRefusedAndAFailedBuildRollsTheOption
     EXPECT_FALSE(session->lastError().empty());
     EXPECT_EQ(session->clipObjects().size(), before.size());
     VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-rollback", session->render3D(size_, false),
-                                renderedFromOptions(session->currentOptions()), 45.0);
+                                renderedFromOptions(session->currentOptions()), test::kSameScene);
 }
 
 TEST_F(ViewerSessionGLTest, APresetTheGpuRefusesLeavesTheSceneWorking)
@@ -314,11 +320,11 @@ TEST_F(ViewerSessionGLTest, PanClippingOffAndUntaggingAreWhatASavedPresetShows)
     session->pan({25.0, -10.0}, size_.y);
     EXPECT_FALSE(session->currentOptions().target.empty());
     VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-pan", session->render3D(size_, false),
-                                renderedFromOptions(session->currentOptions()), 45.0);
+                                renderedFromOptions(session->currentOptions()), test::kSameScene);
     session->setClipEnabled(false);
     EXPECT_TRUE(session->currentOptions().clip.objects.empty());
     VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-clipping-off", session->render3D(size_, false),
-                                renderedFromOptions(session->currentOptions()), 45.0);
+                                renderedFromOptions(session->currentOptions()), test::kSameScene);
     // A label with its own opacity, untagged again, looks as the base transfer function says.
     LabelState skin = session->labels()[0];
     skin.opacity = 0.3f;

@@ -33,8 +33,9 @@ namespace {
 const fs::path kPydicomFiles = "/usr/lib/python3/dist-packages/pydicom/data/test_files";
 const fs::path kDicom3toolsExample = "/usr/share/doc/dicom3tools/examples/0051.dcm";
 
-#define VOLCLIP_REQUIRE_FILE(path)                                                                 \
-    if (!fs::exists(path)) GTEST_SKIP() << (path) << " not installed (python3-pydicom, dicom3tools)"
+// pydicom's test files, and dicom3tools' example, which lies under /usr/share/doc: slim images
+// drop that folder (dpkg's path-exclude), so its test names the file when it is missing.
+#define VOLCLIP_REQUIRE_PYDICOM_FILE(path) VOLCLIP_REQUIRE_FILE(path, "python3-pydicom")
 
 /// An oblique RAS grid: rotated 20 degrees about (1, 2, 3), anisotropic voxels, off-centre.
 glm::dmat4 obliqueWorldFromVoxel()
@@ -132,7 +133,7 @@ TEST(DicomTest, SlicesWithTheirOwnRescaleBecomeFloatValues)
 TEST(DicomTest, AxialSliceOfPydicomGivesTheRasMatrixOfItsPositionAndOrientation)
 {
     const fs::path file = kPydicomFiles / "MR_small.dcm";
-    VOLCLIP_REQUIRE_FILE(file);
+    VOLCLIP_REQUIRE_PYDICOM_FILE(file);
     const io::RawImage raw = io::readImage(file);
     EXPECT_EQ(raw.grid.dims, glm::ivec3(64, 64, 1));
     EXPECT_EQ(raw.type, io::ScalarType::Int16);
@@ -149,7 +150,7 @@ TEST(DicomTest, AxialSliceOfPydicomGivesTheRasMatrixOfItsPositionAndOrientation)
 
 TEST(DicomTest, ObliqueDicom3toolsExampleGivesTheRasMatrixOfItsTags)
 {
-    VOLCLIP_REQUIRE_FILE(kDicom3toolsExample);
+    VOLCLIP_REQUIRE_FILE(kDicom3toolsExample, "dicom3tools; /usr/share/doc may be stripped on slim images");
     const io::RawImage raw = io::readImage(kDicom3toolsExample);
     EXPECT_EQ(raw.grid.dims, glm::ivec3(360, 360, 1));
     EXPECT_EQ(raw.type, io::ScalarType::UInt16);
@@ -169,7 +170,7 @@ TEST(DicomTest, ObliqueDicom3toolsExampleGivesTheRasMatrixOfItsTags)
 TEST(DicomTest, CtSmallIsInHounsfieldUnitsFromItsOwnRescale)
 {
     const fs::path file = kPydicomFiles / "CT_small.dcm";
-    VOLCLIP_REQUIRE_FILE(file);
+    VOLCLIP_REQUIRE_PYDICOM_FILE(file);
     // The oracle, read independently of volclip's reader: the rescale strings and the raw
     // (uncompressed, little-endian, 16-bit signed) pixel data element.
     gdcm::Reader reader;
@@ -214,7 +215,7 @@ TEST_P(DicomEncodingTest, DecodesToTheSamePixelsAsTheUncompressedFile)
 {
     const fs::path reference = kPydicomFiles / "MR_small.dcm";
     const fs::path file = kPydicomFiles / GetParam();
-    VOLCLIP_REQUIRE_FILE(file);
+    VOLCLIP_REQUIRE_PYDICOM_FILE(file);
     const io::RawImage expected = io::readImage(reference);
     const io::RawImage raw = io::readImage(file);
     ASSERT_EQ(raw.grid.dims, expected.grid.dims);
@@ -275,7 +276,7 @@ TEST(DicomTest, AFolderWithTwoSeriesIsRefusedListingThemAndEachCanBeChosen)
 TEST(DicomTest, AFileWithTheMarkerButNoExtensionIsDicom)
 {
     const fs::path source = kPydicomFiles / "MR_small.dcm";
-    VOLCLIP_REQUIRE_FILE(source);
+    VOLCLIP_REQUIRE_PYDICOM_FILE(source);
     const fs::path dir = test::scratchDir("dicom-no-extension");
     fs::copy_file(source, dir / "IM0001");
     test::writeText(dir / "notes.txt", "not an image");
@@ -360,7 +361,7 @@ TEST(DicomTest, SeriesThatAreNotOneVolumeAreRefusedNamingTheFile)
 
 TEST(DicomTest, UnsupportedFilesAreRefusedNamingTheFileAndWhy)
 {
-    VOLCLIP_REQUIRE_FILE(kPydicomFiles / "SC_rgb_small_odd.dcm");
+    VOLCLIP_REQUIRE_PYDICOM_FILE(kPydicomFiles / "SC_rgb_small_odd.dcm");
     expectError([&] { io::readImage(kPydicomFiles / "SC_rgb_small_odd.dcm"); }, "SC_rgb_small_odd.dcm",
                 "colour image (PhotometricInterpretation RGB, 3 samples per pixel)");
     expectError([&] { io::readImage(kPydicomFiles / "SC_rgb_rle_2frame.dcm"); }, "SC_rgb_rle_2frame.dcm",
@@ -424,7 +425,7 @@ fs::path writeHandBuilt(const fs::path& path, const HandBuiltSlice& slice)
 TEST(DicomTest, NonSquareJpeg2000OfPydicomHasColumnsAlongXAndRowsAlongY)
 {
     // Rows 1024, Columns 256 (pydicom: d.Rows, d.Columns), PixelSpacing 2.26\2.26.
-    VOLCLIP_REQUIRE_FILE(kPydicomFiles / "JPEG2000.dcm");
+    VOLCLIP_REQUIRE_PYDICOM_FILE(kPydicomFiles / "JPEG2000.dcm");
     const io::RawImage image = io::readImage(kPydicomFiles / "JPEG2000.dcm");
     EXPECT_EQ(image.grid.dims, glm::ivec3(256, 1024, 1));
     EXPECT_NEAR(image.grid.spacingMm().x, 2.26, 1e-9);
@@ -476,7 +477,7 @@ TEST(DicomTest, MalformedUnsignedShortsAndNegativeFramesAreRefused)
 // another format is read as that format even with the DICM marker.
 TEST(DicomTest, DamagedLengthsAreRefusedAndOtherFormatsKeepTheirReader)
 {
-    VOLCLIP_REQUIRE_FILE(kPydicomFiles / "MR_small.dcm");
+    VOLCLIP_REQUIRE_PYDICOM_FILE(kPydicomFiles / "MR_small.dcm");
     const fs::path dir = test::scratchDir("dicom-damaged");
     std::ifstream in(kPydicomFiles / "MR_small.dcm", std::ios::binary);
     std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

@@ -18,3 +18,7 @@ volclip_add_test(TagGLTest
     TagGLTest.cpp
     FadeGLTest.cpp
     LIBS volclip::render volclip::reference volclip::segmentation)
+
+volclip_add_test(OracleGLTest
+    OracleGLTest.cpp
+    LIBS volclip::render volclip::reference volclip::segmentation)

@@ -1,6 +1,7 @@
 #include "ImageCompare.h"
 #include "PhantomScene.h"
 #include "TestData.h"
+#include "Tolerances.h"
 
 #include "volclip/gl/Context.h"
 #include "volclip/gl/Memory.h"
@@ -73,6 +74,25 @@ ClipSet single(ClipTechnique technique, ClipMode mode, std::shared_ptr<const io:
     return set;
 }
 
+/// Voxel clip objects against the reference's lookups of the same clip volume: where a sample
+/// lies within rounding of the 0.5 level the two can decide differently, and the ray's colour
+/// changes there. Measured: max delta 8-20, 0-0.52 % of the object's pixels off by more than 8,
+/// object PSNR 48.5-61.8 dB (sphere probes and cuts, CSG with a distance object, a skewed
+/// clip grid).
+const test::ImageTolerance kVoxelLookups{.maxChannelDelta = 32, .maxFailingFraction = 0.01, .minPsnrDb = 45.0};
+
+/// A concave mesh whose silhouette rays graze it: the GPU's depth layers are rasterized at
+/// pixel centres in float, the reference intersects in double. Measured on the torus probe:
+/// max delta 15, 0.16 % of the object's pixels off by more than 8, 53.5 dB.
+const test::ImageTolerance kGrazingMesh{.maxChannelDelta = 32, .maxFailingFraction = 0.005, .minPsnrDb = 49.0};
+
+/// The slicing compositor against the ray-cast reference: a slice meets each ray at other
+/// depths than the ray's own samples, and slices are not lit at the clip surface, so where the
+/// skin rises steeply along a ray the two sample other intensities. Measured (4 pictures):
+/// max delta 46-84, 3.0-4.1 % of the object's pixels off by more than 24, 28.5-30.2 dB.
+const test::ImageTolerance kSlicesAgainstRays{
+    .maxChannelDelta = 100, .maxFailingFraction = 0.06, .minPsnrDb = 27.0, .pixelDelta = 24};
+
 class ClipGLTest : public test::PhantomSceneTest {
 protected:
     double psnr(const io::Image& a, const io::Image& b) { return test::compareImages(a, b, 8).psnrDb; }
@@ -97,7 +117,8 @@ TEST_F(ClipGLTest, DepthPeelIsExactForConvexAndConcaveMeshes)
             const std::string label =
                 std::string("peel-") + name + (mode == ClipMode::Probe ? "-probe" : "-cut");
             EXPECT_GT(test::coverage(expected), 0.05) << label;
-            VOLCLIP_EXPECT_IMAGES_CLOSE(label, actual, expected, 35.0);
+            VOLCLIP_EXPECT_IMAGES_CLOSE(label, actual, expected,
+                                        label == "peel-torus-probe" ? kGrazingMesh : test::kRoundingOnly);
         }
 }
 
@@ -107,7 +128,7 @@ TEST_F(ClipGLTest, DepthPairIsExactForConvexMeshesButNotForATorus)
     for (ClipMode mode : {ClipMode::Probe, ClipMode::Cut}) {
         const ClipSet clips = single(ClipTechnique::DepthPair, mode, sphereMesh);
         VOLCLIP_EXPECT_IMAGES_CLOSE(mode == ClipMode::Probe ? "pair-probe" : "pair-cut", gpu(clips),
-                                    reference(clips), 35.0);
+                                    reference(clips), test::kRoundingOnly);
     }
     // The paper's own limit: two depth layers cannot describe a torus seen at an angle. With an
     // opaque transfer function the second pass through the torus is hidden anyway, so look
@@ -144,7 +165,7 @@ TEST_F(ClipGLTest, VoxelTechniquesMatchTheirReferenceLookups)
                                          mode, nullptr, clipVolumeOf(sphere_, volume_.grid, 48, distance));
             const std::string label = std::string(distance ? "voxel-distance" : "voxel-binary") +
                                       (mode == ClipMode::Probe ? "-probe" : "-cut");
-            VOLCLIP_EXPECT_IMAGES_CLOSE(label, gpu(clips), reference(clips), 35.0);
+            VOLCLIP_EXPECT_IMAGES_CLOSE(label, gpu(clips), reference(clips), kVoxelLookups);
         }
 }
 
@@ -223,8 +244,12 @@ TEST_F(ClipGLTest, MovingTheClipObjectNeedsNoNewGeometry)
                                        clipVolumeOf(moved, volume_.grid, 48, true));
         const io::Image expected = reference(rebuilt, {}, reference::ReferenceClipping::ExactMeshes);
         EXPECT_LT(psnr(before, expected), 30.0) << "the move must change the picture";
-        // The field was resampled at the new place for `expected`; 30 dB allows for that.
-        VOLCLIP_EXPECT_IMAGES_CLOSE(std::string("moved-") + clipTechniqueName(technique), after, expected, 30.0);
+        // `expected` clips with a mesh tessellated at the new place, exactly: the moved mesh's
+        // facets, or the moved field's voxels, lie elsewhere along the rim. Measured: max delta
+        // 20 (depth-peel) and 30 (voxel-distance), 3.6 % and 2.0 % of the object's pixels off
+        // by more than 8, 39.9 and 41.3 dB.
+        VOLCLIP_EXPECT_IMAGES_CLOSE(std::string("moved-") + clipTechniqueName(technique), after, expected,
+                                    {.maxChannelDelta = 40, .maxFailingFraction = 0.05, .minPsnrDb = 37.0});
     }
 }
 
@@ -242,7 +267,7 @@ TEST_F(ClipGLTest, CsgCombinesClipObjects)
         clips.objects.push_back(second);
         const io::Image expected = reference(clips);
         EXPECT_GT(test::coverage(expected), 0.01);
-        VOLCLIP_EXPECT_IMAGES_CLOSE("csg-" + std::to_string(int(operation)), gpu(clips), expected, 35.0);
+        VOLCLIP_EXPECT_IMAGES_CLOSE("csg-" + std::to_string(int(operation)), gpu(clips), expected, kVoxelLookups);
     }
 }
 
@@ -279,10 +304,10 @@ TEST_F(ClipGLTest, ClipSurfaceShadingCalmsTheCutFace)
     settings_.size = {192, 192};
     const io::Image uncut = gpu({});
     const io::Image calm = gpu(clips);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("surface-shading-on", calm, reference(clips), 35.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("surface-shading-on", calm, reference(clips), test::kRoundingOnly);
     clips.surfaceShadingVoxels = 0.0f;
     const io::Image noisy = gpu(clips);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("surface-shading-off", noisy, reference(clips), 35.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("surface-shading-off", noisy, reference(clips), test::kRoundingOnly);
     const double calmRoughness = roughness(calm, calm, uncut);
     const double noisyRoughness = roughness(noisy, noisy, uncut);
     std::cout << "[ shading  ] cut face roughness: gradient " << noisyRoughness
@@ -477,7 +502,7 @@ TEST_F(ClipGLTest, VoxelClipSurfaceNormalsAreSmooth)
     std::cout << "[ shading  ] voxel-distance on a 40 x 64 x 24 clip grid: " << lit << " levels\n";
     EXPECT_LT(lit, 8.0); // coarser on two axes than the 64^3 grid above
     VOLCLIP_EXPECT_IMAGES_CLOSE("voxel-distance-skewed-grid", render(clips), reference::renderReference(
-        flat, tf_, camera_, settings_, clips), 35.0);
+        flat, tf_, camera_, settings_, clips), kVoxelLookups);
 }
 
 TEST_F(ClipGLTest, OverlayDrawsTheClipMeshTranslucently)
@@ -487,7 +512,7 @@ TEST_F(ClipGLTest, OverlayDrawsTheClipMeshTranslucently)
     const io::Image plain = gpu(clips);
     clips.overlayOpacity = 0.35f;
     const io::Image overlaid = gpu(clips);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("overlay", overlaid, reference(clips), 35.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("overlay", overlaid, reference(clips), test::kRoundingOnly);
     // The overlay colour is light blue: the picture turns bluer where the sphere is.
     double blueGain = 0.0;
     for (std::size_t p = 0; p < plain.rgba.size(); p += 4)
@@ -506,7 +531,7 @@ TEST_F(ClipGLTest, WireframeOverlayDrawsTheClipMeshEdges)
     const io::Image faces = gpu(clips);
     clips.overlayWireframe = true;
     const io::Image wire = gpu(clips);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("wireframe", wire, reference(clips), 35.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("wireframe", wire, reference(clips), test::kRoundingOnly);
     const auto changed = [&](const io::Image& image) {
         int count = 0;
         for (std::size_t p = 0; p < plain.rgba.size(); p += 4)
@@ -544,7 +569,7 @@ TEST_F(ClipGLTest, SlicingCompositorMatchesTheRayCastReference)
         const io::Image sliced = gpu(clips);
         settings_.compositor = Compositor::RayCast;
         EXPECT_GT(test::coverage(expected), 0.05) << name;
-        VOLCLIP_EXPECT_IMAGES_CLOSE(std::string("slices-") + name, sliced, expected, 33.0);
+        VOLCLIP_EXPECT_IMAGES_CLOSE(std::string("slices-") + name, sliced, expected, kSlicesAgainstRays);
     }
 }
 
@@ -556,9 +581,9 @@ TEST_F(ClipGLTest, ClipPlanesNarrowEveryRayAsTheReferenceDoes)
     const io::Image expected = reference(planes);
     const io::Image unclipped = reference({});
     EXPECT_GT(test::compareImages(expected, unclipped, 8).failingFraction, 0.03) << "the planes must cut"; // 4.8 %
-    VOLCLIP_EXPECT_IMAGES_CLOSE("planes", gpu(planes), expected, 40.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("planes", gpu(planes), expected, test::kRoundingOnly);
     settings_.compositor = Compositor::Slices;
-    VOLCLIP_EXPECT_IMAGES_CLOSE("planes-slices", gpu(planes), expected, 33.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("planes-slices", gpu(planes), expected, kSlicesAgainstRays);
     settings_.compositor = Compositor::RayCast;
     // The same half-space as a box's depth layers (the paper's way) gives nearly the same picture.
     ClipSet box = single(ClipTechnique::DepthPair, ClipMode::Cut,
@@ -566,7 +591,11 @@ TEST_F(ClipGLTest, ClipPlanesNarrowEveryRayAsTheReferenceDoes)
     box.surfaceShadingVoxels = 0.0f;
     ClipSet plane;
     plane.planes = {{{4.0, 0.0, 0.0}, {-1.0, 0.0, 0.0}}};
-    VOLCLIP_EXPECT_IMAGES_CLOSE("plane-vs-box", gpu(plane), gpu(box), 30.0);
+    // The box's faces are rasterized into depth layers at pixel centres, the plane is met
+    // analytically: along the cut edge some pixels differ. Measured: max delta 47, 0.037 % of
+    // the object's pixels off by more than 8, 50.1 dB.
+    VOLCLIP_EXPECT_IMAGES_CLOSE("plane-vs-box", gpu(plane), gpu(box),
+                                {.maxChannelDelta = 64, .maxFailingFraction = 0.002, .minPsnrDb = 46.0});
 }
 
 TEST(GpuMemoryGLTest, VolumeAndLabelsTakeTwoBytesPerVoxelAndAClipFieldOne)

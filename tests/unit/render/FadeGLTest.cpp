@@ -1,4 +1,5 @@
 #include "ImageCompare.h"
+#include "Tolerances.h"
 #include "PhantomScene.h"
 
 #include "volclip/segmentation/ClipField.h"
@@ -36,7 +37,7 @@ TEST_F(FadeGLTest, FadedRenderMatchesTheReference)
 {
     fade_ = focusOnHippocampi(12.0f, 0.05f);
     const io::Image expected = reference({});
-    VOLCLIP_EXPECT_IMAGES_CLOSE("fade", gpu({}), expected, 35.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("fade", gpu({}), expected, test::kRoundingOnly);
     // Fading changes the picture: without it the skin hides the hippocampi.
     const io::Image faded = gpu({});
     fade_ = {};
@@ -60,7 +61,7 @@ TEST_F(FadeGLTest, ContextFadesAwayAndTheWidthBringsItBack)
     fade_ = focusOnHippocampi(15.0f, 1.0f);
     const io::Image unfaded = gpu({});
     fade_ = {};
-    VOLCLIP_EXPECT_IMAGES_CLOSE("fade-context-one", unfaded, gpu({}), 45.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("fade-context-one", unfaded, gpu({}), test::kSameScene);
 }
 
 TEST_F(FadeGLTest, FadesTagsAndClippedScenesToo)
@@ -74,7 +75,7 @@ TEST_F(FadeGLTest, FadesTagsAndClippedScenesToo)
     object.mesh = std::make_shared<io::Mesh>(segmentation::Shape::parse("box:-40,-40,10,40,40,40").mesh());
     clips.objects.push_back(object);
     fade_ = focusOnHippocampi(10.0f, 0.1f);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("fade-tags-clip", gpu(clips, tags), reference(clips, tags), 35.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("fade-tags-clip", gpu(clips, tags), reference(clips, tags), test::kRoundingOnly);
 }
 
 } // namespace

@@ -1,5 +1,6 @@
 #include "ImageCompare.h"
 #include "TestData.h"
+#include "Tolerances.h"
 
 #include "volclip/gl/Context.h"
 #include "volclip/io/Phantom.h"
@@ -63,7 +64,7 @@ TEST_F(RayCasterGLTest, ShadedCompositeMatchesTheReference)
     const auto tf = transferFunctionPreset("mr-default", scene.window);
     const auto [gpu, cpu] = renderBoth(scene.phantom.volume, tf, scene.camera, scene.settings);
     EXPECT_GT(test::coverage(cpu), 0.12) << "the phantom must fill a good part of the picture";
-    VOLCLIP_EXPECT_IMAGES_CLOSE("shaded-composite", gpu, cpu, 40.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("shaded-composite", gpu, cpu, test::kRoundingOnly);
 }
 
 TEST_F(RayCasterGLTest, TranslucentUnshadedMatchesTheReference)
@@ -74,7 +75,7 @@ TEST_F(RayCasterGLTest, TranslucentUnshadedMatchesTheReference)
     const auto tf = transferFunctionPreset("mr-translucent", scene.window);
     const auto [gpu, cpu] = renderBoth(scene.phantom.volume, tf, scene.camera, scene.settings);
     EXPECT_GT(test::coverage(cpu), 0.12);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("translucent-unshaded", gpu, cpu, 40.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("translucent-unshaded", gpu, cpu, test::kRoundingOnly);
 }
 
 TEST_F(RayCasterGLTest, MaximumIntensityProjectionMatchesTheReference)
@@ -83,7 +84,7 @@ TEST_F(RayCasterGLTest, MaximumIntensityProjectionMatchesTheReference)
     const auto tf = transferFunctionPreset("mip", scene.window);
     const auto [gpu, cpu] = renderBoth(scene.phantom.volume, tf, scene.camera, scene.settings);
     EXPECT_GT(test::meanBrightness(cpu), 20.0);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("mip", gpu, cpu, 40.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("mip", gpu, cpu, test::kRoundingOnly);
 }
 
 TEST_F(RayCasterGLTest, ObliqueAnisotropicGridMatchesTheReference)
@@ -99,7 +100,7 @@ TEST_F(RayCasterGLTest, ObliqueAnisotropicGridMatchesTheReference)
     const auto tf = transferFunctionPreset("mr-default", scene.window);
     const auto [gpu, cpu] = renderBoth(volume, tf, camera, scene.settings);
     EXPECT_GT(test::coverage(cpu), 0.12);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("oblique-grid", gpu, cpu, 40.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("oblique-grid", gpu, cpu, test::kRoundingOnly);
 }
 
 TEST_F(RayCasterGLTest, EmptySpaceSkippingLeavesThePictureAsItIs)
@@ -113,7 +114,7 @@ TEST_F(RayCasterGLTest, EmptySpaceSkippingLeavesThePictureAsItIs)
     tf.points = {{low, {1.0, 0.8, 0.6}, 0.0}, {volume.maxValue, {1.0, 1.0, 1.0}, 0.6}};
     const auto [gpu, cpu] = renderBoth(volume, tf, scene.camera, scene.settings);
     EXPECT_GT(test::coverage(cpu), 0.02);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("empty-space-skipping", gpu, cpu, 40.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("empty-space-skipping", gpu, cpu, test::kRoundingOnly);
 }
 
 TEST_F(RayCasterGLTest, Colin27MatchesTheReference)
@@ -127,7 +128,7 @@ TEST_F(RayCasterGLTest, Colin27MatchesTheReference)
     settings.size = {128, 128};
     const auto [gpu, cpu] = renderBoth(volume, tf, camera, settings);
     EXPECT_GT(test::coverage(cpu), 0.2);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("colin27", gpu, cpu, 40.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("colin27", gpu, cpu, test::kRoundingOnly);
 }
 
 TEST_F(RayCasterGLTest, SmallerStepsKeepTheSameOpacity)
@@ -141,7 +142,10 @@ TEST_F(RayCasterGLTest, SmallerStepsKeepTheSameOpacity)
     const io::Image half = rayCaster.render(scene.camera, scene.settings);
     scene.settings.stepVoxels = 0.25f;
     const io::Image quarter = rayCaster.render(scene.camera, scene.settings);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("step-invariance", quarter, half, 33.0);
+    // Measured: max delta 1, object PSNR 56.7 dB; without the opacity correction the quarter
+    // step's picture is far more opaque (OracleGLTest checks the correction in closed form).
+    VOLCLIP_EXPECT_IMAGES_CLOSE("step-invariance", quarter, half,
+                                {.maxChannelDelta = 3, .maxFailingFraction = 0.0, .minPsnrDb = 52.0});
 }
 
 namespace {

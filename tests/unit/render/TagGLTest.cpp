@@ -1,4 +1,5 @@
 #include "ImageCompare.h"
+#include "Tolerances.h"
 #include "PhantomScene.h"
 
 #include "volclip/segmentation/Shape.h"
@@ -51,7 +52,7 @@ TEST_F(TagGLTest, TaggedRenderMatchesTheReference)
         const io::Image expected = reference({}, tags_);
         EXPECT_GT(coverage(expected), 0.05);
         VOLCLIP_EXPECT_IMAGES_CLOSE(smooth ? "tags-smooth" : "tags-nearest", gpu({}, tags_),
-                                    expected, 35.0);
+                                    expected, test::kRoundingOnly);
     }
     // Tags change the picture: without them the skin hides everything inside.
     EXPECT_LT(compareImages(gpu({}, tags_), gpu({}, {}), 8).psnrDb, 25.0);
@@ -65,7 +66,7 @@ TEST_F(TagGLTest, UntaggedWithTheBaseTransferFunctionLooksAsWithoutTags)
     plain.tags = std::make_shared<io::LabelMap>(io::LabelMap{volume_.grid, std::vector<std::uint16_t>(
                                                                                volume_.stored.size(), 0)});
     // One table row over the base domain: the same picture as without tags.
-    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-none", gpu({}, plain), gpu({}, {}), 45.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-none", gpu({}, plain), gpu({}, {}), test::kSameScene);
 }
 
 TEST_F(TagGLTest, ClipObjectsLeaveUnclippedTagsAlone)
@@ -75,10 +76,10 @@ TEST_F(TagGLTest, ClipObjectsLeaveUnclippedTagsAlone)
     tags_.untagged.visible = true;
     const ClipSet clips = cutBox("box:-40,-40,0,40,40,40");
     const io::Image allCut = gpu(clips, tags_);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-all-clipped", allCut, reference(clips, tags_), 35.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-all-clipped", allCut, reference(clips, tags_), test::kRoundingOnly);
     tags_.styles[3].clipped = false;
     const io::Image kept = gpu(clips, tags_);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-one-unclipped", kept, reference(clips, tags_), 35.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-one-unclipped", kept, reference(clips, tags_), test::kRoundingOnly);
     EXPECT_LT(compareImages(kept, allCut, 8).psnrDb, 40.0);
 }
 
@@ -101,7 +102,7 @@ TEST_F(TagGLTest, SmoothVoteMatchesTheReferenceWithFewAndManyTags)
     TagSet smooth = tags_;
     smooth.tags = std::make_shared<io::LabelMap>(phantom_.labels);
     EXPECT_LT(compareImages(few, gpu({}, smooth), 8).psnrDb, 30.0); // the noise shows
-    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-vote-9", few, reference({}, tags_), 35.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-vote-9", few, reference({}, tags_), test::kRoundingOnly);
     // The same picture with 200 and 300 tags, most of them unused: up to 255 tags take the
     // texture layout with two slices per texel, more than that one tag per texel and two
     // gathers (RayCaster.cpp, tags.glsl).
@@ -116,8 +117,8 @@ TEST_F(TagGLTest, SmoothVoteMatchesTheReferenceWithFewAndManyTags)
             many.styles[std::size_t(label * spacing - 1)] = tags_.styles[std::size_t(label - 1)];
         const io::Image manyImage = gpu({}, many);
         const std::string name = "tags-vote-" + std::to_string(count);
-        VOLCLIP_EXPECT_IMAGES_CLOSE(name, manyImage, reference({}, many), 35.0);
-        VOLCLIP_EXPECT_IMAGES_CLOSE(name + "-vs-9", manyImage, few, 45.0);
+        VOLCLIP_EXPECT_IMAGES_CLOSE(name, manyImage, reference({}, many), test::kRoundingOnly);
+        VOLCLIP_EXPECT_IMAGES_CLOSE(name + "-vs-9", manyImage, few, test::kSameScene);
     }
 }
 
@@ -148,7 +149,7 @@ TEST_F(TagGLTest, SmoothTagsBelowTheFirstSliceClampToIt)
     rayCaster.setTagSet(tags);
     const io::Image image = rayCaster.render(below, settings_);
     const io::Image expected = reference::renderReference(block, opaque, below, settings_, {}, tags);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-first-slice", image, expected, 35.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-first-slice", image, expected, test::kRoundingOnly);
     const std::uint8_t* centre = image.pixel(settings_.size.x / 2, settings_.size.y / 2);
     EXPECT_GT(int(centre[0]), 2 * int(centre[1])); // red: slice 0 seen first
 }
@@ -166,7 +167,7 @@ TEST_F(TagGLTest, ATransferFunctionChangedAfterTheTagsTakesEffect)
     rayCaster.setTransferFunction(other);
     const io::Image changed = rayCaster.render(camera_, settings_);
     const io::Image expected = reference::renderReference(volume_, other, camera_, settings_, {}, tags_);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-new-tf", changed, expected, 35.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-new-tf", changed, expected, test::kRoundingOnly);
     EXPECT_LT(compareImages(changed, gpu({}, tags_), 8).psnrDb, 30.0); // a different picture
 }
 
