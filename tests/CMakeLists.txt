@@ -25,6 +25,9 @@ function(volclip_add_test name)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()
 
+# The image checks themselves (tests/support/ImageCompare).
+volclip_add_test(ImageCompareTest unit/support/ImageCompareTest.cpp)
+
 add_subdirectory(unit/io)
 add_subdirectory(unit/segmentation)
 add_subdirectory(unit/render)

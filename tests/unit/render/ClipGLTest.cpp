@@ -169,6 +169,42 @@ TEST_F(ClipGLTest, VoxelTechniquesMatchTheirReferenceLookups)
         }
 }
 
+TEST_F(ClipGLTest, TheImageChecksFailForAClipObjectShiftedByOneVoxel)
+{
+    // A seeded defect: the GPU's clip object one volume voxel off along x (its transform), the
+    // reference's where it belongs. Each comparison above, with its own tolerance, must fail.
+    const glm::dmat4 shift = glm::translate(glm::dmat4(1.0), glm::dvec3(volume_.grid.spacingMm().x, 0.0, 0.0));
+    const auto sphereMesh = std::make_shared<io::Mesh>(sphere_.mesh(48));
+    const auto torusMesh = std::make_shared<io::Mesh>(torus({0, 0, 4}, 16.0, 7.0));
+    struct Case {
+        std::string name;
+        ClipSet clips;
+        test::ImageTolerance tolerance;
+    };
+    std::vector<Case> cases;
+    for (ClipMode mode : {ClipMode::Probe, ClipMode::Cut}) {
+        const std::string suffix = mode == ClipMode::Probe ? "-probe" : "-cut";
+        cases.push_back({"peel-sphere" + suffix, single(ClipTechnique::DepthPeel, mode, sphereMesh), test::kRoundingOnly});
+        cases.push_back({"peel-torus" + suffix, single(ClipTechnique::DepthPeel, mode, torusMesh),
+                         mode == ClipMode::Probe ? kGrazingMesh : test::kRoundingOnly});
+        cases.push_back({"pair-sphere" + suffix, single(ClipTechnique::DepthPair, mode, sphereMesh), test::kRoundingOnly});
+        for (bool distance : {false, true})
+            cases.push_back({std::string(distance ? "voxel-distance" : "voxel-binary") + suffix,
+                             single(distance ? ClipTechnique::VoxelDistance : ClipTechnique::VoxelBinary, mode, nullptr,
+                                    clipVolumeOf(sphere_, volume_.grid, 48, distance)),
+                             kVoxelLookups});
+    }
+    for (const Case& c : cases) {
+        const io::Image expected = reference(c.clips);
+        ASSERT_TRUE(test::imagesWithin(gpu(c.clips), expected, c.tolerance)) << c.name;
+        ClipSet shifted = c.clips;
+        shifted.objects[0].worldFromObject = shift;
+        const auto result = test::imagesWithin(gpu(shifted), expected, c.tolerance);
+        std::cout << "[ mutation ] " << c.name << " shifted by one voxel: " << result.message() << "\n";
+        EXPECT_FALSE(result) << c.name;
+    }
+}
+
 TEST_F(ClipGLTest, NearestBinaryVolumeErrsMoreThanTheDistanceField)
 {
     // Fig. 7a/b: at the same clip resolution the binary volume's staircase is further from the

@@ -3,12 +3,15 @@
 #include "Tolerances.h"
 
 #include "volclip/gl/Context.h"
+#include "volclip/gl/Memory.h"
 #include "volclip/io/Phantom.h"
 #include "volclip/reference/ReferenceRenderer.h"
 #include "volclip/render/RayCaster.h"
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
+
+#include <iostream>
 
 using namespace volclip;
 using namespace volclip::render;
@@ -65,6 +68,18 @@ TEST_F(RayCasterGLTest, ShadedCompositeMatchesTheReference)
     const auto [gpu, cpu] = renderBoth(scene.phantom.volume, tf, scene.camera, scene.settings);
     EXPECT_GT(test::coverage(cpu), 0.12) << "the phantom must fill a good part of the picture";
     VOLCLIP_EXPECT_IMAGES_CLOSE("shaded-composite", gpu, cpu, test::kRoundingOnly);
+}
+
+TEST_F(RayCasterGLTest, TheImageCheckFailsOnAFlippedOrMirroredPicture)
+{
+    // Seeded defects: the GPU picture upside down (a read-back in GL's row order) or mirrored
+    // (an x axis taken the wrong way round) must fail the check that the tests above pass.
+    PhantomScene scene;
+    const auto tf = transferFunctionPreset("mr-default", scene.window);
+    const auto [gpu, cpu] = renderBoth(scene.phantom.volume, tf, scene.camera, scene.settings);
+    ASSERT_TRUE(test::imagesWithin(gpu, cpu, test::kRoundingOnly));
+    EXPECT_FALSE(test::imagesWithin(test::flippedRows(gpu), cpu, test::kRoundingOnly));
+    EXPECT_FALSE(test::imagesWithin(test::mirroredColumns(gpu), cpu, test::kRoundingOnly));
 }
 
 TEST_F(RayCasterGLTest, TranslucentUnshadedMatchesTheReference)
@@ -154,6 +169,7 @@ TEST(RayCasterBigVolumeGLTest, A512CubedVolumeRendersInTwoBytesPerVoxel)
 {
     const auto context = gl::createHeadlessContext();
     const io::Volume volume = io::makePhantom(512).volume; // 256 MiB of voxels
+    const std::size_t idle = gl::allocatedBytes();
     RayCaster rayCaster(volume);
     rayCaster.setTransferFunction(transferFunctionPreset("mr-default", {volume.minValue, volume.maxValue}));
     RenderSettings settings;
@@ -161,10 +177,15 @@ TEST(RayCasterBigVolumeGLTest, A512CubedVolumeRendersInTwoBytesPerVoxel)
     const io::Image image = rayCaster.render(OrbitCamera::framing(volume.grid), settings);
     EXPECT_GT(test::coverage(image), 0.1); // the head, framed: about 17 % of the picture
     // The volume at 2 bytes per voxel; the block grid, tables and framebuffer on top of it are
-    // small (issue: nothing else proportional to the volume).
-    const double perVoxel = double(rayCaster.gpuBytes()) / double(volume.grid.voxelCount());
+    // small (nothing else proportional to the volume). Measured by what the GL reports for every
+    // live texture, buffer and renderbuffer, not by the ray caster's own account, which must
+    // agree with it (the bench prints that account).
+    const std::size_t used = gl::allocatedBytes() - idle;
+    const double perVoxel = double(used) / double(volume.grid.voxelCount());
+    std::cout << "[ memory   ] 512^3: " << perVoxel << " bytes per voxel as the GL reports them\n";
     EXPECT_GE(perVoxel, 2.0);
     EXPECT_LT(perVoxel, 2.01);
+    EXPECT_NEAR(double(rayCaster.gpuBytes()), double(used), 0.005 * double(used));
 }
 
 } // namespace

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <iostream>
+
 namespace volclip::test {
 namespace {
 
@@ -56,6 +58,37 @@ TEST_F(TagGLTest, TaggedRenderMatchesTheReference)
     }
     // Tags change the picture: without them the skin hides everything inside.
     EXPECT_LT(compareImages(gpu({}, tags_), gpu({}, {}), 8).psnrDb, 25.0);
+}
+
+TEST_F(TagGLTest, TheImageCheckFailsWhenOneTagLosesItsColour)
+{
+    // A seeded defect: one tag drawn with the base transfer function's own colours (white tint)
+    // instead of its label's colour. Whenever the tag shows, the check of the test above must
+    // catch it. The skin (tag 1) hides most others, so the tags are seen with it and without it.
+    std::vector<std::size_t> shown;
+    for (const bool skin : {true, false}) {
+        TagSet tags = tags_;
+        tags.styles[0].visible = skin;
+        const io::Image expected = reference({}, tags);
+        const io::Image intact = gpu({}, tags);
+        ASSERT_TRUE(imagesWithin(intact, expected, kRoundingOnly));
+        for (std::size_t tag = 0; tag < tags.styles.size(); ++tag) {
+            if (!tags.styles[tag].visible) continue;
+            TagSet dropped = tags;
+            dropped.styles[tag].colour = glm::vec3(1.0f);
+            const io::Image defective = gpu({}, dropped);
+            // Pixels the defect changes by more than 8 levels: none when the tag is hidden
+            // inside others.
+            const ImageDifference change = compareImages(defective, intact, 8);
+            if (change.failingFraction * double(change.maskPixels) < 10.0) continue;
+            shown.push_back(tag + 1);
+            EXPECT_FALSE(imagesWithin(defective, expected, kRoundingOnly)) << "tag " << tag + 1;
+        }
+    }
+    std::cout << "[ mutation ] tags whose colour was dropped where they show:";
+    for (std::size_t tag : shown) std::cout << " " << tag;
+    std::cout << "\n";
+    EXPECT_GE(shown.size(), 6u) << "(tag, picture) pairs where the tag shows"; // measured: tags 1-4, then 2-4
 }
 
 TEST_F(TagGLTest, UntaggedWithTheBaseTransferFunctionLooksAsWithoutTags)
