@@ -72,12 +72,51 @@ void RayMeshIntersector::intersect(const glm::dvec3& origin, const glm::dvec3& d
     for (const Hit& hit : hits) crossings.push_back(hit.t);
 }
 
+namespace {
+
+/// The ray in the space of Woop, Benthin and Wald, "Watertight Ray/Triangle Intersection"
+/// (JCGT 2(1), 2013): axes permuted so that z is the direction's largest component, and
+/// sheared so that the ray runs along +z from the origin.
+struct ShearedRay {
+    int kx = 0, ky = 1, kz = 2;
+    double sx = 0.0, sy = 0.0, sz = 1.0;
+
+    explicit ShearedRay(const glm::dvec3& direction)
+    {
+        const glm::dvec3 a = glm::abs(direction);
+        kz = a.x >= a.y && a.x >= a.z ? 0 : (a.y >= a.z ? 1 : 2);
+        kx = (kz + 1) % 3;
+        ky = (kx + 1) % 3;
+        if (direction[kz] < 0.0) std::swap(kx, ky); // keeps the triangles' winding
+        sx = direction[kx] / direction[kz];
+        sy = direction[ky] / direction[kz];
+        sz = 1.0 / direction[kz];
+    }
+
+    /// A vertex relative to the ray's origin: (x, y) in the plane across the ray, and the
+    /// scaled depth z.
+    glm::dvec3 vertex(const glm::dvec3& p, const glm::dvec3& origin) const
+    {
+        const glm::dvec3 r = p - origin;
+        return {r[kx] - sx * r[kz], r[ky] - sy * r[kz], sz * r[kz]};
+    }
+};
+
+/// Whether a point that lies on a triangle's edge (its edge function is exactly 0) belongs to
+/// the triangle: for one of any two triangles that share the edge and face the same way along
+/// the ray, whose edge runs the other way round. `edge` is the edge's direction in the sheared
+/// plane, in the order of the triangle's corners turned to face the ray.
+bool ownsEdge(const glm::dvec2& edge) { return edge.y < 0.0 || (edge.y == 0.0 && edge.x > 0.0); }
+
+} // namespace
+
 void RayMeshIntersector::intersectWithNormals(const glm::dvec3& origin,
                                               const glm::dvec3& direction, double tMin,
                                               double tMax, std::vector<Hit>& crossings) const
 {
     crossings.clear();
     if (nodes_.empty()) return;
+    const ShearedRay ray(direction);
     const glm::dvec3 inverse = 1.0 / direction;
     std::uint32_t stack[64];
     int top = 0;
@@ -99,21 +138,31 @@ void RayMeshIntersector::intersectWithNormals(const glm::dvec3& origin,
         }
         for (std::uint32_t i = node.first; i < node.first + node.count; ++i) {
             const std::uint32_t t = order_[i];
-            // Möller-Trumbore, double precision, no culling: both orientations count.
-            const glm::dvec3 e1 = b_[t] - a_[t];
-            const glm::dvec3 e2 = c_[t] - a_[t];
-            const glm::dvec3 p = glm::cross(direction, e2);
-            const double det = glm::dot(e1, p);
-            if (det == 0.0) continue;
-            const double invDet = 1.0 / det;
-            const glm::dvec3 s = origin - a_[t];
-            const double u = glm::dot(s, p) * invDet;
-            if (u < 0.0 || u > 1.0) continue;
-            const glm::dvec3 q = glm::cross(s, e1);
-            const double v = glm::dot(direction, q) * invDet;
-            if (v < 0.0 || u + v > 1.0) continue;
-            const double hit = glm::dot(e2, q) * invDet;
-            if (hit >= tMin && hit <= tMax) crossings.push_back({hit, glm::normalize(glm::cross(e1, e2)), t});
+            // Watertight (Woop et al. 2013): each edge function is computed from the two
+            // corners of its edge alone, so a triangle sharing the edge gets exactly its
+            // negation, and no ray passes between two triangles. Both orientations count.
+            const glm::dvec3 a = ray.vertex(a_[t], origin);
+            const glm::dvec3 b = ray.vertex(b_[t], origin);
+            const glm::dvec3 c = ray.vertex(c_[t], origin);
+            const double u = c.x * b.y - c.y * b.x; // edge b -> c
+            const double v = a.x * c.y - a.y * c.x; // edge c -> a
+            const double w = b.x * a.y - b.y * a.x; // edge a -> b
+            if ((u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0)) continue;
+            const double det = u + v + w;
+            if (det == 0.0) continue; // the ray lies in the triangle's plane
+            // A crossing on an edge or a corner shared by several triangles counts once (the
+            // top-left rule of rasterization: a GPU draws such a pixel once), so that parity
+            // decides inside and outside as the depth layers do.
+            const double facing = det > 0.0 ? 1.0 : -1.0;
+            const auto edge = [&](const glm::dvec3& from, const glm::dvec3& to) {
+                return facing * glm::dvec2(to.x - from.x, to.y - from.y);
+            };
+            if ((u == 0.0 && !ownsEdge(edge(b, c))) || (v == 0.0 && !ownsEdge(edge(c, a))) ||
+                (w == 0.0 && !ownsEdge(edge(a, b))))
+                continue;
+            const double hit = (u * a.z + v * b.z + w * c.z) / det;
+            if (hit >= tMin && hit <= tMax)
+                crossings.push_back({hit, glm::normalize(glm::cross(b_[t] - a_[t], c_[t] - a_[t])), t});
         }
     }
     std::sort(crossings.begin(), crossings.end(),

@@ -4,7 +4,10 @@ volclip_add_test(RenderCoreTest
     CameraTest.cpp
     BlockGridTest.cpp
     TagsTest.cpp
-    LIBS volclip::render_core volclip::reference)
+    ClipVolumeTest.cpp
+    RayGeometryTest.cpp
+    RayMeshIntersectorTest.cpp
+    LIBS volclip::render_core volclip::reference volclip::segmentation)
 
 volclip_add_test(RayCasterGLTest
     RayCasterGLTest.cpp

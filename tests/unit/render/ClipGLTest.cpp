@@ -139,7 +139,11 @@ TEST_F(ClipGLTest, DepthPairIsExactForConvexMeshesButNotForATorus)
     const ClipSet pair = single(ClipTechnique::DepthPair, ClipMode::Probe, torusMesh);
     const ClipSet peel = single(ClipTechnique::DepthPeel, ClipMode::Probe, torusMesh);
     const io::Image exact = reference(peel);
-    EXPECT_LT(psnr(gpu(pair), exact) + 5.0, psnr(gpu(peel), exact));
+    const double pairPsnr = psnr(gpu(pair), exact);
+    std::cout << "[ artefact ] torus probe, translucent: depth-pair " << pairPsnr << " dB against the exact picture\n";
+    // Measured 25.5 dB; depth-peel draws the same picture (measured: identical).
+    EXPECT_LT(pairPsnr, 30.0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("peel-torus-translucent", gpu(peel), exact, test::kRoundingOnly);
 }
 
 TEST_F(ClipGLTest, DepthSingleIsWrongBehindACube)
@@ -153,8 +157,10 @@ TEST_F(ClipGLTest, DepthSingleIsWrongBehindACube)
     const double pairPsnr = psnr(gpu(pairProbe), exact);
     std::cout << "[ artefact ] cube probe: depth-single " << singlePsnr << " dB, depth-pair "
               << pairPsnr << " dB\n";
-    EXPECT_GE(pairPsnr, 35.0);
-    EXPECT_LT(singlePsnr, pairPsnr - 10.0);
+    // Measured: depth-single 18.9 dB; depth-pair identical within the object (its cube is
+    // convex, so two layers are exact).
+    EXPECT_TRUE(test::imagesWithin(gpu(pairProbe), exact, test::kRoundingOnly));
+    EXPECT_LT(singlePsnr, 25.0);
 }
 
 TEST_F(ClipGLTest, VoxelTechniquesMatchTheirReferenceLookups)

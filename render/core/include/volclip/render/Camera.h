@@ -9,7 +9,9 @@ namespace volclip::render {
 /// An orbit camera around a target, in world mm (RAS). At azimuth 0 and elevation 0 it looks at
 /// the patient from the front (anterior, +Y) with superior (+Z) up, so the patient's left is on
 /// the right of the picture. Azimuth turns about viewUp (positive: towards the patient's left),
-/// elevation tilts towards viewUp. Zoom narrows the view angle (as vtkCamera::Zoom does).
+/// elevation tilts towards viewUp. Zoom z magnifies the picture z times: the tangent of half the
+/// view angle is divided by z (vtkCamera::Zoom divides the angle itself, nearly the same for
+/// small angles).
 struct OrbitCamera {
     glm::dvec3 target{0.0};
     double distanceMm = 500.0;
