@@ -59,7 +59,9 @@ set(GDCM_SKIP_USE_VTK ON)
 find_package(GDCM REQUIRED)
 find_package(VTK REQUIRED COMPONENTS
     CommonCore CommonDataModel FiltersCore FiltersGeneral RenderingCore RenderingOpenGL2
-    RenderingVolume RenderingVolumeOpenGL2 InteractionStyle)
+    RenderingVolume RenderingVolumeOpenGL2 InteractionStyle
+    # Only for tests/unit/io's VtkCrossReadTest: VTK's own readers of the files volclip writes.
+    IOImage IOGeometry IOPLY)
 
 add_subdirectory(io)
 add_subdirectory(segmentation)

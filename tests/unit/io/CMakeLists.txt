@@ -12,3 +12,8 @@ volclip_add_test(IoTest
     SlicerSegmentationTest.cpp
     MeshColourTest.cpp
     LIBS volclip::io ZLIB::ZLIB volclip_test_dicom gdcmMSFF)
+
+# The files volclip writes (NIfTI, NRRD, STL, OBJ, PLY) read back with VTK's own readers.
+volclip_add_test(VtkCrossReadTest
+    VtkCrossReadTest.cpp
+    LIBS volclip::io VTK::CommonCore VTK::CommonDataModel VTK::IOImage VTK::IOGeometry VTK::IOPLY)
