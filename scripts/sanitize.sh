@@ -1,13 +1,18 @@
 #!/usr/bin/env bash
-# The unit tests of the libraries that read and turn input into scenes (io, segmentation,
-# render core: tests/unit/io, tests/unit/segmentation, RenderCoreTest) built by GCC with
-# AddressSanitizer and UndefinedBehaviorSanitizer into build-asan/ and run. Any sanitizer report
-# fails its test, and so this script. The GL tests are left out for CI time (docs/robustness.md).
+# The unit tests, GL unit tests included, built by GCC with AddressSanitizer and
+# UndefinedBehaviorSanitizer into build-asan/ and run, the GL tests on llvmpipe where there is no
+# GPU. Any sanitizer report, a leak included, fails its test, and so this script
+# (docs/robustness.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 source scripts/packages.sh
 install_missing "${volclip_packages[@]}"
+
+# Every test executable of tests/unit and tests/support; not the CLI tests, which run the
+# release binary, nor CiRunTest.
+tests=(IoTest VtkCrossReadTest SegmentationTest RenderCoreTest ImageCompareTest SliceViewTest PresetTest
+    RayCasterGLTest ClipGLTest TagGLTest OracleGLTest ViewerSessionGLTest)
 
 build=build-asan
 start=$SECONDS
@@ -15,14 +20,20 @@ cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMP
     -DCMAKE_CXX_COMPILER=g++ -DVOLCLIP_SANITIZE=ON >/dev/null
 # A build folder that git ignores by itself.
 echo '*' >"$build/.gitignore"
-cmake --build "$build" --target IoTest SegmentationTest RenderCoreTest --parallel "$(nproc)"
+cmake --build "$build" --target "${tests[@]}" --parallel "$(nproc)"
 echo "sanitize: built in $((SECONDS - start)) s"
 
 # halt_on_error: the first report ends the test. UBSan is built without recovery already.
-export ASAN_OPTIONS=halt_on_error=1:strict_string_checks=1
+# Leak checking is on (LeakSanitizer, ASan's default on Linux).
+export ASAN_OPTIONS=halt_on_error=1:strict_string_checks=1:detect_leaks=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 
 start=$SECONDS
-# Only those three executables are built: the other tests' entries (NOT_BUILT) are left out.
-ctest --test-dir "$build" --exclude-regex 'NOT_BUILT|GLTest' --output-on-failure -j2 --timeout 600
+# Each test carries its executable's name as its label. Left out: the test of memory limits,
+# which lowers RLIMIT_DATA, where AddressSanitizer's own allocations cannot run (it skips
+# itself in this build, and CI counts a skip as a failure).
+labels=$(IFS='|'; echo "${tests[*]}")
+ctest --test-dir "$build" --label-regex "^($labels)\$" \
+    --exclude-regex 'DataLargerThanTheMemoryAllowedIsRefusedBeforeAllocating' \
+    --output-on-failure -j2 --timeout 600 --output-junit ctest-junit.xml
 echo "sanitize: tested in $((SECONDS - start)) s"

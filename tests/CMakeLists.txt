@@ -11,8 +11,28 @@ add_library(volclip_test_dicom STATIC support/DicomWriter.cpp)
 target_include_directories(volclip_test_dicom PUBLIC support)
 target_link_libraries(volclip_test_dicom PUBLIC glm::glm GTest::gtest PRIVATE gdcmMSFF volclip_warnings)
 
+# Under the sanitizers, Mesa's driver is kept loaded for the whole life of a GL test's process.
+# EGL loads it for each context and unloads it when the context goes; what it allocated for its
+# own global state is then unreachable, and LeakSanitizer reports it as leaked from an unknown
+# module (the driver is no longer mapped when the leak check runs), so no suppression by library
+# name could apply. Loaded once more at start-up, it stays mapped and those allocations stay
+# reachable, while leak checks stay on for everything else. The ASan runtime must come first.
+if(VOLCLIP_SANITIZE)
+    find_file(VOLCLIP_MESA_DRIVER swrast_dri.so
+        PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/dri /usr/lib/dri NO_DEFAULT_PATH)
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
+        OUTPUT_VARIABLE VOLCLIP_ASAN_RUNTIME OUTPUT_STRIP_TRAILING_WHITESPACE)
+    if(VOLCLIP_MESA_DRIVER AND EXISTS "${VOLCLIP_ASAN_RUNTIME}")
+        set(VOLCLIP_GL_TEST_ENVIRONMENT "LD_PRELOAD=${VOLCLIP_ASAN_RUNTIME}:${VOLCLIP_MESA_DRIVER}")
+    else()
+        message(WARNING "Mesa's swrast_dri.so or the ASan runtime not found: GL tests may report "
+            "the driver's unloaded allocations as leaks")
+    endif()
+endif()
+
 # volclip_add_test(NAME source... LIBS lib...): one GoogleTest executable, each test case a CTest
-# test. Names ending in GLTest need a headless GL context (ctest -R GLTest selects them).
+# test labelled with the executable's name (ctest -L NAME). Names ending in GLTest need a
+# headless GL context (ctest -R GLTest selects them).
 function(volclip_add_test name)
     cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
     add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
@@ -22,7 +42,11 @@ function(volclip_add_test name)
     # their defaults; GCC 12 warns about every such member (-Wextra), which is their point.
     target_compile_options(${name} PRIVATE -Wno-missing-field-initializers)
     set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+    set(environment "")
+    if(name MATCHES "GLTest$" AND VOLCLIP_GL_TEST_ENVIRONMENT)
+        set(environment ENVIRONMENT "${VOLCLIP_GL_TEST_ENVIRONMENT}")
+    endif()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS ${name} ${environment})
 endfunction()
 
 # The image checks themselves (tests/support/ImageCompare).
