@@ -42,6 +42,17 @@ glm::vec3 box(const ClipVolume& volume, bool high)
     return high ? up : low;
 }
 
+/// Expect the inside box to be exactly [low, high] (texture coordinates).
+void expectBox(const ClipVolume& volume, const glm::vec3& low, const glm::vec3& high)
+{
+    const glm::vec3 actualLow = box(volume, false);
+    const glm::vec3 actualHigh = box(volume, true);
+    for (int axis = 0; axis < 3; ++axis) {
+        EXPECT_FLOAT_EQ(actualLow[axis], low[axis]) << "low, axis " << axis;
+        EXPECT_FLOAT_EQ(actualHigh[axis], high[axis]) << "high, axis " << axis;
+    }
+}
+
 // The texture coordinate of the centre of texel i of n: GL puts texel centres at (i + 0.5) / n.
 float centre(int i, int n) { return (float(i) + 0.5f) / float(n); }
 
@@ -88,28 +99,14 @@ TEST(ClipVolumeTest, InsideBoxIsTheInsideVoxelsGrownByOne)
     set(volume, 8, 1, 3, 100);
     // Voxel i covers texture coordinates [i / n, (i + 1) / n]; grown by one voxel the box of
     // voxels lo..hi is [(lo - 1) / n, (hi + 2) / n]: x [2/10, 7/10], y [1/7, 6/7], z [0, 4/5].
-    const glm::vec3 low = box(volume, false);
-    const glm::vec3 high = box(volume, true);
-    EXPECT_FLOAT_EQ(low.x, 0.2f);
-    EXPECT_FLOAT_EQ(low.y, 1.0f / 7.0f);
-    EXPECT_FLOAT_EQ(low.z, 0.0f);
-    EXPECT_FLOAT_EQ(high.x, 0.7f);
-    EXPECT_FLOAT_EQ(high.y, 6.0f / 7.0f);
-    EXPECT_FLOAT_EQ(high.z, 0.8f);
+    expectBox(volume, {0.2f, 1.0f / 7.0f, 0.0f}, {0.7f, 6.0f / 7.0f, 0.8f});
 }
 
 TEST(ClipVolumeTest, InsideBoxOfOneVoxelIsThreeVoxelsWide)
 {
     ClipVolume volume = emptyVolume();
     set(volume, 4, 3, 2, 128); // the threshold itself is inside
-    const glm::vec3 low = box(volume, false);
-    const glm::vec3 high = box(volume, true);
-    EXPECT_FLOAT_EQ(low.x, 0.3f);
-    EXPECT_FLOAT_EQ(low.y, 2.0f / 7.0f);
-    EXPECT_FLOAT_EQ(low.z, 0.2f);
-    EXPECT_FLOAT_EQ(high.x, 0.6f);
-    EXPECT_FLOAT_EQ(high.y, 5.0f / 7.0f);
-    EXPECT_FLOAT_EQ(high.z, 0.8f);
+    expectBox(volume, {0.3f, 2.0f / 7.0f, 0.2f}, {0.6f, 5.0f / 7.0f, 0.8f});
 }
 
 TEST(ClipVolumeTest, InsideBoxIsEmptyWhenNoVoxelReachesTheThreshold)
@@ -131,14 +128,7 @@ TEST(ClipVolumeTest, InsideBoxOfTheWholeGridReachesOneVoxelBeyondEveryFace)
     volume.values.assign(volume.values.size(), 255);
     // Voxels 0..n-1 grown by one: [-1/n, (n + 1)/n] on each axis. Beyond [0, 1] is harmless
     // (the zero border is outside) but is what the header promises.
-    const glm::vec3 low = box(volume, false);
-    const glm::vec3 high = box(volume, true);
-    EXPECT_FLOAT_EQ(low.x, -0.1f);
-    EXPECT_FLOAT_EQ(low.y, -1.0f / 7.0f);
-    EXPECT_FLOAT_EQ(low.z, -0.2f);
-    EXPECT_FLOAT_EQ(high.x, 1.1f);
-    EXPECT_FLOAT_EQ(high.y, 8.0f / 7.0f);
-    EXPECT_FLOAT_EQ(high.z, 1.2f);
+    expectBox(volume, {-0.1f, -1.0f / 7.0f, -0.2f}, {1.1f, 8.0f / 7.0f, 1.2f});
 }
 
 TEST(ClipVolumeTest, InsideBoxOfABlockTouchingTheBorderGrowsPastIt)
@@ -146,14 +136,7 @@ TEST(ClipVolumeTest, InsideBoxOfABlockTouchingTheBorderGrowsPastIt)
     ClipVolume volume = emptyVolume();
     // x 0..2 (low face), y 4..6 (high face), z 0..4 (both faces).
     fillBlock(volume, {0, 4, 0}, {2, 6, 4}, 255);
-    const glm::vec3 low = box(volume, false);
-    const glm::vec3 high = box(volume, true);
-    EXPECT_FLOAT_EQ(low.x, -0.1f);
-    EXPECT_FLOAT_EQ(low.y, 3.0f / 7.0f);
-    EXPECT_FLOAT_EQ(low.z, -0.2f);
-    EXPECT_FLOAT_EQ(high.x, 0.4f);
-    EXPECT_FLOAT_EQ(high.y, 8.0f / 7.0f);
-    EXPECT_FLOAT_EQ(high.z, 1.2f);
+    expectBox(volume, {-0.1f, 3.0f / 7.0f, -0.2f}, {0.4f, 8.0f / 7.0f, 1.2f});
 }
 
 TEST(ClipVolumeTest, OutsideTheInsideBoxEveryLookupIsOutside)

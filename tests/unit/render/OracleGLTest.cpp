@@ -252,8 +252,12 @@ TEST_F(OracleGLTest, TheProjectionCheckFailsOnAFlippedOrMirroredPicture)
         SCOPED_TRACE(c.name);
         const io::Image picture = gpu(c.volume, brightVoxelTf(), c.camera, c.settings);
         ASSERT_TRUE(spotsAt(picture, c.expected, kSpotPixels));
-        EXPECT_FALSE(spotsAt(flippedRows(picture), c.expected, kSpotPixels)) << "rows flipped";
-        EXPECT_FALSE(spotsAt(mirroredColumns(picture), c.expected, kSpotPixels)) << "x mirrored";
+        const auto flipped = spotsAt(flippedRows(picture), c.expected, kSpotPixels);
+        const auto mirrored = spotsAt(mirroredColumns(picture), c.expected, kSpotPixels);
+        std::cout << "[ mutation ] " << c.name << ": rows flipped: " << flipped.message()
+                  << "\n             x mirrored: " << mirrored.message() << "\n";
+        EXPECT_FALSE(flipped) << "rows flipped";
+        EXPECT_FALSE(mirrored) << "x mirrored";
     }
 }
 
@@ -346,7 +350,9 @@ TEST_F(OracleGLTest, TheClosedFormCheckFailsWithoutOpacityCorrection)
         const double perSample = linearTfAt(medium.tf, 500.0).a;
         uncorrected.points[1].opacity = 2.0 * (1.0 - std::pow(1.0 - perSample, 1.0 / step)); // at 500: half of it
         const io::Image picture = gpu(medium.volume, uncorrected, medium.cameraAlong(1), medium.settings(step));
-        EXPECT_FALSE(pixelNear(picture, 16, 16, medium.expected(medium.volume.grid.dims[1]), 1.0));
+        const auto result = pixelNear(picture, 16, 16, medium.expected(medium.volume.grid.dims[1]), 1.0);
+        std::cout << "[ mutation ] no opacity correction at step " << step << ": " << result.message() << "\n";
+        EXPECT_FALSE(result);
     }
 }
 
@@ -457,12 +463,18 @@ TEST_F(OracleGLTest, TheMipCheckFailsOnAMirroredPictureAndOnCompositing)
     std::array<int, 3> known{};
     const io::Image picture = gpu(scene.volume, scene.tf, scene.camera, scene.settings);
     ASSERT_TRUE(scene.check(picture, known));
-    EXPECT_FALSE(scene.check(mirroredColumns(picture), known)) << "x mirrored";
-    EXPECT_FALSE(scene.check(flippedRows(picture), known)) << "rows flipped";
     // Composited front to back instead: the samples of 200 in front of a block hide its maximum.
     TransferFunction composite = scene.tf;
     composite.mode = RenderMode::Composite;
-    EXPECT_FALSE(scene.check(gpu(scene.volume, composite, scene.camera, scene.settings), known)) << "composited";
+    const std::pair<const char*, io::Image> defects[] = {
+        {"x mirrored", mirroredColumns(picture)},
+        {"rows flipped", flippedRows(picture)},
+        {"composited", gpu(scene.volume, composite, scene.camera, scene.settings)}};
+    for (const auto& [defect, image] : defects) {
+        const auto result = scene.check(image, known);
+        std::cout << "[ mutation ] MIP " << defect << ": " << result.message() << "\n";
+        EXPECT_FALSE(result) << defect;
+    }
 }
 
 // --- Clipping against exact geometry ------------------------------------------------------
@@ -686,8 +698,12 @@ TEST_F(OracleGLTest, TheClipCheckFailsForAClipObjectShiftedByOneVoxel)
                 clips.objects[0].worldFromObject = glm::translate(glm::dmat4(1.0), glm::dvec3(ClippedMedium::kVoxelMm, 0.0, 0.0));
                 const io::Image shifted = gpu(medium.volume, medium.tf, medium.camera, medium.settings, clips);
                 const double samples = mode == ClipMode::Probe ? 1.0 : 2.0;
-                EXPECT_FALSE(clippedAsTheShapeSays(shifted, medium, c.analytic, mode, toleranceMm(technique, clipVoxelMm(clips)),
-                                                   samples, maxOutsideFor(technique)));
+                const auto result = clippedAsTheShapeSays(shifted, medium, c.analytic, mode,
+                                                          toleranceMm(technique, clipVoxelMm(clips)), samples,
+                                                          maxOutsideFor(technique));
+                std::cout << "[ mutation ] " << c.name << "/" << clipTechniqueName(technique)
+                          << (mode == ClipMode::Probe ? "/probe" : "/cut") << " shifted: " << result.message() << "\n";
+                EXPECT_FALSE(result);
             }
 }
 
