@@ -50,6 +50,10 @@ add_library(volclip_render_core
 add_library(volclip::render_core ALIAS volclip_render_core)
 target_include_directories(volclip_render_core PUBLIC core/include)
 target_link_libraries(volclip_render_core PUBLIC volclip::io PRIVATE volclip_warnings)
+# The watertight ray-triangle test relies on each product being rounded on its own, so that two
+# triangles sharing an edge compute exact negations of one edge function; a fused multiply-add
+# (the default contraction on targets that have one) breaks that.
+set_source_files_properties(core/src/RayMeshIntersector.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 if(VOLCLIP_SHADERS_FROM_SOURCE)
     target_compile_definitions(volclip_render_core PRIVATE
         VOLCLIP_SHADER_DIR="${CMAKE_CURRENT_SOURCE_DIR}/shaders")

@@ -9,18 +9,15 @@ cd "$(dirname "$0")/.."
 source scripts/packages.sh
 install_missing "${volclip_packages[@]}"
 
-# Every test executable of tests/unit and tests/support; not the CLI tests, which run the
-# release binary, nor CiRunTest.
-tests=(IoTest VtkCrossReadTest SegmentationTest RenderCoreTest ImageCompareTest SliceViewTest PresetTest
-    RayCasterGLTest ClipGLTest TagGLTest OracleGLTest ViewerSessionGLTest)
-
 build=build-asan
 start=$SECONDS
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=gcc \
     -DCMAKE_CXX_COMPILER=g++ -DVOLCLIP_SANITIZE=ON >/dev/null
 # A build folder that git ignores by itself.
 echo '*' >"$build/.gitignore"
-cmake --build "$build" --target "${tests[@]}" --parallel "$(nproc)"
+# Every unit test executable, GL tests included (the target unit-tests, tests/CMakeLists.txt);
+# not the CLI tests, which run the release binary, nor CiRunTest.
+cmake --build "$build" --target unit-tests --parallel "$(nproc)"
 echo "sanitize: built in $((SECONDS - start)) s"
 
 # halt_on_error: the first report ends the test. UBSan is built without recovery already.
@@ -29,11 +26,10 @@ export ASAN_OPTIONS=halt_on_error=1:strict_string_checks=1:detect_leaks=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 
 start=$SECONDS
-# Each test carries its executable's name as its label. Left out: the test of memory limits,
-# which lowers RLIMIT_DATA, where AddressSanitizer's own allocations cannot run (it skips
-# itself in this build, and CI counts a skip as a failure).
-labels=$(IFS='|'; echo "${tests[*]}")
-ctest --test-dir "$build" --label-regex "^($labels)\$" \
+# The unit tests (label `unit`). Left out: the test of memory limits, which lowers RLIMIT_DATA,
+# where AddressSanitizer's own allocations cannot run (it skips itself in this build, and CI
+# counts a skip as a failure). No test found is an error, not a pass.
+ctest --test-dir "$build" --label-regex '^unit$' \
     --exclude-regex 'DataLargerThanTheMemoryAllowedIsRefusedBeforeAllocating' \
-    --output-on-failure -j2 --timeout 600 --output-junit ctest-junit.xml
+    --no-tests=error --output-on-failure -j2 --output-junit ctest-junit.xml
 echo "sanitize: tested in $((SECONDS - start)) s"

@@ -30,9 +30,13 @@ if(VOLCLIP_SANITIZE)
     endif()
 endif()
 
+# Every unit test executable (all but the CLI tests): what scripts/sanitize.sh builds and runs.
+add_custom_target(unit-tests)
+
 # volclip_add_test(NAME source... LIBS lib...): one GoogleTest executable, each test case a CTest
-# test labelled with the executable's name (ctest -L NAME). Names ending in GLTest need a
-# headless GL context (ctest -R GLTest selects them).
+# test labelled with the executable's name (ctest -L NAME) and with `unit` or `cli` (the CLI
+# tests, under tests/cli, run the release binary). Names ending in GLTest need a headless GL
+# context (ctest -R GLTest selects them).
 function(volclip_add_test name)
     cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
     add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
@@ -42,11 +46,23 @@ function(volclip_add_test name)
     # their defaults; GCC 12 warns about every such member (-Wextra), which is their point.
     target_compile_options(${name} PRIVATE -Wno-missing-field-initializers)
     set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+    if(CMAKE_CURRENT_SOURCE_DIR MATCHES "/tests/cli$")
+        set(kind cli)
+    else()
+        set(kind unit)
+        add_dependencies(unit-tests ${name})
+    endif()
     set(environment "")
     if(name MATCHES "GLTest$" AND VOLCLIP_GL_TEST_ENVIRONMENT)
         set(environment ENVIRONMENT "${VOLCLIP_GL_TEST_ENVIRONMENT}")
     endif()
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS ${name} ${environment})
+    # The sanitizers slow the GL tests' own code (the reference renderer) about threefold.
+    set(timeout 300)
+    if(VOLCLIP_SANITIZE)
+        set(timeout 900)
+    endif()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+        PROPERTIES TIMEOUT ${timeout} LABELS "${name};${kind}" ${environment})
 endfunction()
 
 # The image checks themselves (tests/support/ImageCompare).
@@ -60,5 +76,6 @@ add_subdirectory(cli)
 
 # .ci/run itself: a failing step, a skipped test and a deliberately broken build must each fail
 # it (tests/ci/CiRunTest.sh; about 10 s, the broken build stops at its first compile).
-add_test(NAME CiRunTest COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/ci/CiRunTest.sh ${PROJECT_SOURCE_DIR})
+add_test(NAME CiRunTest COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/ci/CiRunTest.sh ${PROJECT_SOURCE_DIR}
+    ${CMAKE_BINARY_DIR}/test-output/ci-run)
 set_tests_properties(CiRunTest PROPERTIES TIMEOUT 600)

@@ -2,17 +2,20 @@
 # The test of .ci/run itself: the failure of any of its steps must make it exit non-zero, and no
 # step after the failed one may run.
 #   1. Each step in turn fails, in a copy of .ci/run whose steps are stand-ins that say they ran
-#      (scripts/setup.sh, ctest, scripts/sanitize.sh, scripts/fuzz.sh), and a ctest run that
-#      passes but skips a test fails it too. With no step failing, every step runs, in order,
-#      and the run passes.
+#      (scripts/setup.sh, ctest, scripts/sanitize.sh, scripts/fuzz.sh); a test run that passes
+#      but skips a test (the README's run or the sanitizer run), finds no tests, or leaves no
+#      report fails it too. With no step failing, every step runs, in order, and the run passes.
 #   2. A deliberately broken build: a copy of the repository with a compile error in a header
-#      that every library includes, run through the real scripts/setup.sh. The build must fail
-#      and the run with it; the sanitizer and fuzzing steps (stand-ins) must not run.
-# Usage: CiRunTest.sh SOURCE_DIR
+#      that every library includes, run through the real scripts/setup.sh (which installs
+#      nothing when the README's set-up has run). The build must fail and the run with it; the
+#      sanitizer and fuzzing steps (stand-ins) must not run.
+# Usage: CiRunTest.sh SOURCE_DIR WORK_DIR (a folder of the build tree: what a killed run leaves
+# behind stays there).
 set -uo pipefail
 
 source_dir=$(cd "$1" && pwd)
-work=$(mktemp -d "${TMPDIR:-/tmp}/volclip-ci-test.XXXXXX")
+mkdir -p "$2"
+work=$(mktemp -d "$2/run.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 failures=0
 
@@ -37,8 +40,8 @@ EOF
     chmod +x "$path"
 }
 
-# A stand-in for ctest: records that it ran and writes the JUnit report .ci/run reads, with one
-# skipped test when the case asks for it.
+# A stand-in for ctest: records that it ran and writes the JUnit report .ci/run reads: one test
+# that ran, or one skipped, no test at all, or no report, as the case asks.
 write_fake_ctest() {
     local root=$1
     mkdir -p "$root/ctest-bin"
@@ -55,12 +58,16 @@ while (($#)); do
     esac
     shift
 done
-if [ -n "$report" ]; then
+if [ -n "$report" ] && [ ! -f "$root/no-report" ]; then
     mkdir -p "$dir"
-    status=run
-    [ -f "$root/skip-a-test" ] && status=notrun
-    printf '<testsuite>\n\t<testcase name="A.Test" classname="A.Test" time="0" status="%s">\n\t</testcase>\n</testsuite>\n' \
-        "$status" >"$dir/$report"
+    if [ -f "$root/no-tests" ]; then
+        printf '<testsuite tests="0">\n</testsuite>\n' >"$dir/$report"
+    else
+        status=run
+        [ -f "$root/skip-a-test" ] && status=notrun
+        printf '<testsuite>\n\t<testcase name="A.Test" classname="A.Test" time="0" status="%s">\n\t</testcase>\n</testsuite>\n' \
+            "$status" >"$dir/$report"
+    fi
 fi
 code=0
 [ -f "$root/exit-ctest" ] && code=$(cat "$root/exit-ctest")
@@ -76,10 +83,13 @@ run_stand_in_case() {
     cp "$source_dir/.ci/run" "$root/.ci/run"
     for step in setup sanitize fuzz; do write_stand_in "$root/scripts/$step.sh" "$step"; done
     write_fake_ctest "$root"
-    # The reports of the runs before the sanitizer run and after it: the stand-ins write none
-    # for sanitize.sh, so one is put where the real script writes it.
+    # The stand-in for sanitize.sh runs no ctest: its report is put where the real script
+    # writes it, with a skipped test when the case asks for one.
     mkdir -p "$root/build-asan"
-    printf '<testsuite>\n</testsuite>\n' >"$root/build-asan/ctest-junit.xml"
+    local status=run
+    [ -f "$root/sanitizer-skips" ] && status=notrun
+    printf '<testsuite>\n\t<testcase name="B.Test" classname="B.Test" time="0" status="%s">\n\t</testcase>\n</testsuite>\n' \
+        "$status" >"$root/build-asan/ctest-junit.xml"
     : >"$root/steps.log"
     local code=0
     (cd "$root" && PATH="$root/ctest-bin:$PATH" bash .ci/run >"$root/out.log" 2>&1) || code=$?
@@ -93,6 +103,9 @@ expect_case() {
     setup-fails) echo 1 >"$root/exit-setup" ;;
     ctest-fails) echo 8 >"$root/exit-ctest" ;;
     ctest-skips) touch "$root/skip-a-test" ;;
+    ctest-finds-no-tests) touch "$root/no-tests" ;;
+    ctest-writes-no-report) touch "$root/no-report" ;;
+    sanitizer-run-skips) touch "$root/sanitizer-skips" ;;
     sanitize-fails) echo 1 >"$root/exit-sanitize" ;;
     fuzz-fails) echo 1 >"$root/exit-fuzz" ;;
     esac
@@ -116,6 +129,9 @@ expect_case all-pass "setup ctest sanitize fuzz" no
 expect_case setup-fails "setup" yes
 expect_case ctest-fails "setup ctest" yes
 expect_case ctest-skips "setup ctest" yes
+expect_case ctest-finds-no-tests "setup ctest" yes
+expect_case ctest-writes-no-report "setup ctest" yes
+expect_case sanitizer-run-skips "setup ctest sanitize" yes
 expect_case sanitize-fails "setup ctest sanitize" yes
 expect_case fuzz-fails "setup ctest sanitize fuzz" yes
 

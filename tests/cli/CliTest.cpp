@@ -335,7 +335,7 @@ TEST(CliTest, AScriptedViewerSessionUnderXvfbSwitchesDragsAndSavesScreenshots)
     VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-script-technique", shots["2-voxel"], shots["1-peel"],
                                 {.maxChannelDelta = 160, .maxFailingFraction = 0.015, .minPsnrDb = 31.0, .pixelDelta = 24});
     // The drag moved the cut: the picture and the clip translation change.
-    EXPECT_GT(test::compareImages(shots["3-dragged"], shots["2-voxel"], 16).failingFraction, 0.05);
+    EXPECT_GT(test::compareImages(shots["3-dragged"], shots["2-voxel"], 16).failingFraction, 0.5); // measured 0.79
     EXPECT_NE(scene("3-dragged")["clip"]["transform"]["translate"],
               scene("2-voxel")["clip"]["transform"]["translate"]);
     // The preset replaced the scene; the standard view turned the camera.
@@ -625,7 +625,8 @@ TEST(CliTest, ShippedPresetsRenderWhatTheySay)
         const io::Image reference = io::readPng(dir / "plain.png");
         EXPECT_EQ(image.width, 96);
         EXPECT_GT(test::coverage(image), 0.01);
-        EXPECT_LT(test::compareImages(image, reference, 8).psnrDb, 30.0) << "looks as without the preset";
+        // Measured 5.9-12.1 dB over the four presets.
+        EXPECT_LT(test::compareImages(image, reference, 8).psnrDb, 20.0) << "looks as without the preset";
         if (name == "hippocampi-probe") { // only the hippocampi are left
             EXPECT_LT(test::coverage(image), 0.3 * test::coverage(reference));
         } else if (name == "left-hemisphere-cut") { // the deep grey matter in atlas colours
@@ -681,7 +682,7 @@ TEST(CliTest, FlagsOverrideAPresetAndASavedPresetRendersTheSame)
                                   "--tag-colour '71-78=#00ff00' --output b.png --save-preset saved.json")
                   .exitCode,
               0);
-    EXPECT_LT(test::compareImages(io::readPng(dir / "a.png"), io::readPng(dir / "b.png"), 8).psnrDb, 30.0);
+    EXPECT_LT(test::compareImages(io::readPng(dir / "a.png"), io::readPng(dir / "b.png"), 8).psnrDb, 15.0); // measured 9.4 dB
     // The saved preset holds every setting: it renders the same picture again.
     const nlohmann::json saved = readJson(dir / "saved.json");
     EXPECT_EQ(saved["volclip_preset"], 1);
@@ -764,7 +765,7 @@ TEST(CliTest, FadeAndTagStylesFromFlags)
     for (std::size_t p = 0; p < green.rgba.size(); p += 4)
         greenish += green.rgba[p + 1] > 40 && green.rgba[p + 1] > 2 * std::max(green.rgba[p], green.rgba[p + 2]);
     EXPECT_GT(greenish, 40u);
-    EXPECT_LT(test::compareImages(green, io::readPng(dir / "own.png"), 8).psnrDb, 30.0);
+    EXPECT_LT(test::compareImages(green, io::readPng(dir / "own.png"), 8).psnrDb, 15.0); // measured 9.9 dB
 }
 
 namespace {

@@ -79,6 +79,7 @@ ImageDifference compareImages(const io::Image& actual, const io::Image& expected
                                              << " against " << expected.width << "x" << expected.height;
     const ImageDifference d = compareImages(actual, expected, tolerance.pixelDelta, tolerance.background);
     std::ostringstream broken;
+    if (d.maskPixels == 0 && !tolerance.allowEmptyMask) broken << " both pictures are background alone;";
     if (d.maxChannelDelta > tolerance.maxChannelDelta)
         broken << " max delta " << d.maxChannelDelta << " > " << tolerance.maxChannelDelta << ";";
     if (d.failingFraction > tolerance.maxFailingFraction)

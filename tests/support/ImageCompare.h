@@ -24,6 +24,9 @@ struct ImageTolerance {
     /// The background colour that the mask leaves out; default: the expected picture's top-left
     /// pixel.
     std::optional<glm::ivec3> background;
+    /// Whether two pictures of background alone pass; by default they fail, since a comparison
+    /// of two empty pictures says nothing of what should be drawn.
+    bool allowEmptyMask = false;
 };
 
 /// How two pictures differ. The mask (the object) is every pixel where either picture differs

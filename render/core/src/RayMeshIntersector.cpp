@@ -118,19 +118,30 @@ void RayMeshIntersector::intersectWithNormals(const glm::dvec3& origin,
     if (nodes_.empty()) return;
     const ShearedRay ray(direction);
     const glm::dvec3 inverse = 1.0 / direction;
+    // Whether the ray's stretch [tMin, tMax] meets a node's box. Along an axis the direction
+    // does not move on, the box is met everywhere or nowhere: the slab arithmetic would give
+    // 0 * inf = NaN where the ray lies in a face's plane (an axis-aligned ray through the pole
+    // of a sphere, a view's central column), and must not decide there.
+    const auto meets = [&](const Node& node) {
+        double enter = tMin, exit = tMax;
+        for (int axis = 0; axis < 3; ++axis) {
+            if (direction[axis] == 0.0) {
+                if (origin[axis] < node.boxMin[axis] || origin[axis] > node.boxMax[axis]) return false;
+                continue;
+            }
+            const double t0 = (node.boxMin[axis] - origin[axis]) * inverse[axis];
+            const double t1 = (node.boxMax[axis] - origin[axis]) * inverse[axis];
+            enter = std::max(enter, std::min(t0, t1));
+            exit = std::min(exit, std::max(t0, t1));
+        }
+        return enter <= exit;
+    };
     std::uint32_t stack[64];
     int top = 0;
     stack[top++] = 0;
     while (top > 0) {
         const Node& node = nodes_[stack[--top]];
-        const glm::dvec3 t0 = (node.boxMin - origin) * inverse;
-        const glm::dvec3 t1 = (node.boxMax - origin) * inverse;
-        const glm::dvec3 near = glm::min(t0, t1);
-        const glm::dvec3 far = glm::max(t0, t1);
-        // NaN (0 * inf on a slab the ray lies in) must not reject the box: fmax/fmin skip it.
-        const double enter = std::fmax(std::fmax(near.x, near.y), std::fmax(near.z, tMin));
-        const double exit = std::fmin(std::fmin(far.x, far.y), std::fmin(far.z, tMax));
-        if (enter > exit) continue;
+        if (!meets(node)) continue;
         if (node.count == 0) {
             stack[top++] = node.first;
             stack[top++] = node.right;
@@ -141,6 +152,8 @@ void RayMeshIntersector::intersectWithNormals(const glm::dvec3& origin,
             // Watertight (Woop et al. 2013): each edge function is computed from the two
             // corners of its edge alone, so a triangle sharing the edge gets exactly its
             // negation, and no ray passes between two triangles. Both orientations count.
+            // Exact negation needs each product rounded on its own: this file is compiled
+            // without floating-point contraction (no fused multiply-add; render/CMakeLists.txt).
             const glm::dvec3 a = ray.vertex(a_[t], origin);
             const glm::dvec3 b = ray.vertex(b_[t], origin);
             const glm::dvec3 c = ray.vertex(c_[t], origin);

@@ -102,7 +102,7 @@ TEST_F(ViewerSessionGLTest, DraggingTheClipMovesItInThePictureAndReRendersOnly)
     EXPECT_NEAR(glm::dot(moved, right), 30.0 * mmPerPixel, 1e-6);
     EXPECT_LT(right.x, 0.0);
     const io::Image after = session->render3D(size_, false);
-    EXPECT_GT(test::compareImages(after, before, 8).failingFraction, 0.05);
+    EXPECT_GT(test::compareImages(after, before, 8).failingFraction, 0.9); // measured 0.996
     // The moved clip is what the options say: a render of them shows the same.
     VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-drag", after, renderedFromOptions(session->currentOptions()), test::kSameScene);
 }
@@ -171,7 +171,7 @@ TEST_F(ViewerSessionGLTest, LabelPanelChoicesBecomeTagOptionsThatRenderTheSame)
     EXPECT_EQ(session->options().tags.tags, "on");
     EXPECT_EQ(session->options().tags.tagLabels, "1");
     const io::Image hidden = session->render3D(size_, false);
-    EXPECT_GT(test::compareImages(hidden, plain, 8).failingFraction, 0.1);
+    EXPECT_GT(test::compareImages(hidden, plain, 8).failingFraction, 0.8); // measured 0.94
     VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-tags", hidden, renderedFromOptions(session->currentOptions()), test::kSameScene);
     // Kept in a cut: a tag that clipping leaves alone.
     LabelState ventricle = session->labels()[kVentricleL - 1];

@@ -307,9 +307,9 @@ glm::dvec3 lpsFromRas(const glm::dvec3& ras)
     return {-ras.x, -ras.y, ras.z};
 }
 
-// vtkNrrdReader (VTK 9.1, ReadHeader) takes a first axis of 9 samples or fewer for vector
-// components, whatever its kind (see FirstAxisOfNineOrFewerBecomesComponents below), so the
-// NRRD images have 11 samples along i: 11 x 7 x 4, still non-cubic.
+/// vtkNrrdReader (VTK 9.1, ReadHeader) takes a first axis of 9 samples or fewer for vector
+/// components, whatever its kind (see FirstAxisOfNineOrFewerBecomesComponents below), so the
+/// NRRD images have 11 samples along i: 11 x 7 x 4, still non-cubic.
 const glm::ivec3 kNrrdDims(11, 7, 4);
 
 /// Axis-aligned in LPS (the directions volclip writes are +0.9, +1.1, +1.5 along L, P, S),

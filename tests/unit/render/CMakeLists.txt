@@ -25,3 +25,16 @@ volclip_add_test(TagGLTest
 volclip_add_test(OracleGLTest
     OracleGLTest.cpp
     LIBS volclip::render volclip::reference volclip::segmentation)
+
+# Under the sanitizers only: leak checking must report a leak of volclip's own in a GL process
+# (SeededLeakGLTest.cpp says why). Passes only on a report that names the leaking file.
+if(VOLCLIP_SANITIZE)
+    add_executable(SeededLeakGLTest SeededLeakGLTest.cpp)
+    target_link_libraries(SeededLeakGLTest PRIVATE volclip::render volclip_warnings)
+    set_target_properties(SeededLeakGLTest PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+    add_dependencies(unit-tests SeededLeakGLTest)
+    add_test(NAME SeededLeakGLTest COMMAND SeededLeakGLTest)
+    set_tests_properties(SeededLeakGLTest PROPERTIES LABELS "SeededLeakGLTest;unit"
+        ENVIRONMENT "${VOLCLIP_GL_TEST_ENVIRONMENT}"
+        PASS_REGULAR_EXPRESSION "LeakSanitizer: detected memory leaks.*leakSixtyFourBytes.*SeededLeakGLTest.cpp")
+endif()

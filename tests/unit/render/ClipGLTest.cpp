@@ -225,7 +225,8 @@ TEST_F(ClipGLTest, NearestBinaryVolumeErrsMoreThanTheDistanceField)
     const double distancePsnr = psnr(gpu(distance), exact);
     std::cout << "[ artefact ] sphere cut at 24^3: voxel-binary " << binaryPsnr
               << " dB, voxel-distance " << distancePsnr << " dB\n";
-    EXPECT_LT(binaryPsnr + 3.0, distancePsnr);
+    // Measured 26.5 and 36.8 dB.
+    EXPECT_LT(binaryPsnr + 8.0, distancePsnr);
 }
 
 TEST_F(ClipGLTest, DistanceFieldRoundsTheCornersOfACube)
@@ -263,8 +264,10 @@ TEST_F(ClipGLTest, DistanceFieldRoundsTheCornersOfACube)
     const glm::dvec3 faceCentre{0.5 * (cube_.boxMin.x + cube_.boxMax.x), 0.5 * (cube_.boxMin.y + cube_.boxMax.y), cube_.boxMax.z};
     const double faceInset = crossing(faceCentre - glm::dvec3(0, 0, 2 * h), faceCentre + glm::dvec3(0, 0, 2 * h)) - 2.0 * h;
     std::cout << "[ artefact ] cube corner inset " << cornerInset / h << " voxels, face " << faceInset / h << "\n";
-    EXPECT_LT(std::abs(faceInset), 0.25 * h);
-    EXPECT_GT(cornerInset, 0.3 * h);
+    // Measured 0.0004 voxel off the face and 0.58 voxel inside the corner.
+    EXPECT_LT(std::abs(faceInset), 0.05 * h);
+    EXPECT_GT(cornerInset, 0.45 * h);
+    EXPECT_LT(cornerInset, 0.7 * h);
 }
 
 TEST_F(ClipGLTest, MovingTheClipObjectNeedsNoNewGeometry)
@@ -285,7 +288,7 @@ TEST_F(ClipGLTest, MovingTheClipObjectNeedsNoNewGeometry)
         const ClipSet rebuilt = single(technique, ClipMode::Cut, std::make_shared<io::Mesh>(moved.mesh(48)),
                                        clipVolumeOf(moved, volume_.grid, 48, true));
         const io::Image expected = reference(rebuilt, {}, reference::ReferenceClipping::ExactMeshes);
-        EXPECT_LT(psnr(before, expected), 30.0) << "the move must change the picture";
+        EXPECT_LT(psnr(before, expected), 24.0) << "the move must change the picture"; // measured 18.6 dB
         // `expected` clips with a mesh tessellated at the new place, exactly: the moved mesh's
         // facets, or the moved field's voxels, lie elsewhere along the rim. Measured: max delta
         // 20 (depth-peel) and 30 (voxel-distance), 3.6 % and 2.0 % of the object's pixels off
@@ -622,7 +625,8 @@ TEST_F(ClipGLTest, ClipPlanesNarrowEveryRayAsTheReferenceDoes)
     planes.planes = {{{4.0, 0.0, 0.0}, {-1.0, 0.0, 0.0}}, {{0.0, 0.0, -10.0}, {0.0, 0.0, 2.0}}};
     const io::Image expected = reference(planes);
     const io::Image unclipped = reference({});
-    EXPECT_GT(test::compareImages(expected, unclipped, 8).failingFraction, 0.03) << "the planes must cut"; // 4.8 %
+    // Measured: 25.7 % of the object's pixels change.
+    EXPECT_GT(test::compareImages(expected, unclipped, 8).failingFraction, 0.2) << "the planes must cut";
     VOLCLIP_EXPECT_IMAGES_CLOSE("planes", gpu(planes), expected, test::kRoundingOnly);
     settings_.compositor = Compositor::Slices;
     VOLCLIP_EXPECT_IMAGES_CLOSE("planes-slices", gpu(planes), expected, kSlicesAgainstRays);

@@ -11,7 +11,7 @@ using namespace volclip::render;
 
 namespace {
 
-// Different sizes on every axis, so a swapped axis or a divisor taken from the wrong axis shows.
+/// Different sizes on every axis, so a swapped axis or a divisor taken from the wrong axis shows.
 constexpr glm::ivec3 kDims{10, 7, 5};
 
 ClipVolume emptyVolume(glm::ivec3 dims = kDims)
@@ -53,7 +53,7 @@ void expectBox(const ClipVolume& volume, const glm::vec3& low, const glm::vec3& 
     }
 }
 
-// The texture coordinate of the centre of texel i of n: GL puts texel centres at (i + 0.5) / n.
+/// The texture coordinate of the centre of texel i of n: GL puts texel centres at (i + 0.5) / n.
 float centre(int i, int n) { return (float(i) + 0.5f) / float(n); }
 
 glm::vec3 centreOf(int x, int y, int z)
@@ -61,9 +61,9 @@ glm::vec3 centreOf(int x, int y, int z)
     return {centre(x, kDims.x), centre(y, kDims.y), centre(z, kDims.z)};
 }
 
-// GL_LINEAR with a zero border written as a sum of tent filters: every texel of the grid weighted
-// by max(0, 1 - |u - centre|) per axis, with u = coordinate * n in texel units. Nothing outside
-// the grid is summed, which is the zero border. It shares no code with the renderer's lookup.
+/// GL_LINEAR with a zero border written as a sum of tent filters: every texel of the grid weighted
+/// by max(0, 1 - |u - centre|) per axis, with u = coordinate * n in texel units. Nothing outside
+/// the grid is summed, which is the zero border. It shares no code with the renderer's lookup.
 double tentOracle(const ClipVolume& volume, const glm::dvec3& coordinate)
 {
     const glm::ivec3 n = volume.grid.dims;

@@ -41,7 +41,7 @@ TEST_F(FadeGLTest, FadedRenderMatchesTheReference)
     // Fading changes the picture: without it the skin hides the hippocampi.
     const io::Image faded = gpu({});
     fade_ = {};
-    EXPECT_LT(compareImages(faded, gpu({}), 8).psnrDb, 25.0);
+    EXPECT_LT(compareImages(faded, gpu({}), 8).psnrDb, 18.0); // measured 12.7 dB
 }
 
 TEST_F(FadeGLTest, ContextFadesAwayAndTheWidthBringsItBack)

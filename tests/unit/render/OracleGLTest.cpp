@@ -331,11 +331,15 @@ TEST_F(OracleGLTest, CompositingThroughAConstantMediumFollowsEmissionAbsorption)
             const OrbitCamera camera = medium.cameraAlong(axis);
             const RenderSettings settings = medium.settings(step);
             const glm::dvec3 expected = medium.expected(medium.volume.grid.dims[axis]);
-            // Rounding to 8 bits, and the float arithmetic of the table and the march: one level.
-            EXPECT_TRUE(pixelNear(gpu(medium.volume, medium.tf, camera, settings), 16, 16, expected, 1.0)) << "GPU";
-            EXPECT_TRUE(pixelNear(reference::renderReference(medium.volume, medium.tf, camera, settings), 16,
-                                  16, expected, 1.0))
-                << "reference";
+            // The rounding to 8 bits alone, and a little float arithmetic: measured at most 0.43
+            // level.
+            const auto onGpu = pixelNear(gpu(medium.volume, medium.tf, camera, settings), 16, 16, expected, 0.6);
+            const auto onCpu = pixelNear(reference::renderReference(medium.volume, medium.tf, camera, settings), 16,
+                                         16, expected, 0.6);
+            std::cout << "[ oracle   ] axis " << axis << ", step " << step << ": GPU " << onGpu.message()
+                      << "; reference " << onCpu.message() << "\n";
+            EXPECT_TRUE(onGpu) << "GPU";
+            EXPECT_TRUE(onCpu) << "reference";
         }
 }
 
@@ -350,7 +354,7 @@ TEST_F(OracleGLTest, TheClosedFormCheckFailsWithoutOpacityCorrection)
         const double perSample = linearTfAt(medium.tf, 500.0).a;
         uncorrected.points[1].opacity = 2.0 * (1.0 - std::pow(1.0 - perSample, 1.0 / step)); // at 500: half of it
         const io::Image picture = gpu(medium.volume, uncorrected, medium.cameraAlong(1), medium.settings(step));
-        const auto result = pixelNear(picture, 16, 16, medium.expected(medium.volume.grid.dims[1]), 1.0);
+        const auto result = pixelNear(picture, 16, 16, medium.expected(medium.volume.grid.dims[1]), 0.6);
         std::cout << "[ mutation ] no opacity correction at step " << step << ": " << result.message() << "\n";
         EXPECT_FALSE(result);
     }
@@ -398,7 +402,10 @@ struct KnownMaxima {
         return 255.0 * (glm::dvec3(c) * c.a + background * (1.0 - c.a));
     }
 
-    /// Whether every pixel whose ray's maximum is known shows it, within one level; `known`
+    /// The rounding to 8 bits and a little float arithmetic (measured: at most 0.45 level).
+    static constexpr double kMipLevels = 0.6;
+
+    /// Whether every pixel whose ray's maximum is known shows it, within kMipLevels; `known`
     /// counts those pixels for 900, 650 and 200.
     ::testing::AssertionResult check(const io::Image& image, std::array<int, 3>& known) const
     {
@@ -432,7 +439,7 @@ struct KnownMaxima {
                 if (kind < 0) continue;
                 ++known[kind];
                 const double maximum = kind == 0 ? 900.0 : kind == 1 ? 650.0 : 200.0;
-                const auto near = pixelNear(image, x, y, shown(maximum), 1.0);
+                const auto near = pixelNear(image, x, y, shown(maximum), kMipLevels);
                 if (!near && wrong++ == 0) first = std::string(near.message()) + " (maximum " + std::to_string(maximum) + ")";
             }
         std::ostringstream text;
@@ -448,9 +455,9 @@ TEST_F(OracleGLTest, MaximumIntensityProjectionShowsTheKnownMaximumAlongEachRay)
     std::array<int, 3> known{};
     EXPECT_TRUE(scene.check(gpu(scene.volume, scene.tf, scene.camera, scene.settings), known)) << "GPU";
     // Each kind of ray is there to check.
-    EXPECT_GT(known[0], 20);
-    EXPECT_GT(known[1], 20);
-    EXPECT_GT(known[2], 1000);
+    EXPECT_GT(known[0], 20);   // measured 26
+    EXPECT_GT(known[1], 20);   // measured 25
+    EXPECT_GT(known[2], 2000); // measured 2860
     EXPECT_TRUE(scene.check(reference::renderReference(scene.volume, scene.tf, scene.camera, scene.settings), known))
         << "reference";
     std::cout << "[ oracle   ] MIP: pixels of known maximum 900, 650, 200: " << known[0] << ", " << known[1] << ", "
@@ -655,8 +662,9 @@ double clipVoxelMm(const ClipSet& clips)
     return std::max({spacing.x, spacing.y, spacing.z});
 }
 
-/// Pixels outside the shape's colours, at most (measured in ClipGLTest's run on llvmpipe:
-/// see the comments where they are used).
+/// Pixels outside the shape's colours, at most. Measured on llvmpipe, GPU and reference alike:
+/// none for every technique and shape, but for the distance field's box probe, 0.31 % (8
+/// pixels at the box's rounded edges, by at most 1.9 levels).
 double maxOutsideFor(ClipTechnique technique) { return technique == ClipTechnique::DepthPeel ? 0.002 : 0.01; }
 
 TEST_F(OracleGLTest, ClipObjectsLeaveWhatTheirExactGeometryLeaves)
@@ -684,6 +692,34 @@ TEST_F(OracleGLTest, ClipObjectsLeaveWhatTheirExactGeometryLeaves)
                     std::cout << "[ oracle   ] GPU and reference pictures in " << writeComparison(file, onGpu, onCpu) << "\n";
                 }
             }
+}
+
+TEST_F(OracleGLTest, ASphereCentredInTheViewClipsExactlyAtAnOddSize)
+{
+    // Head on, at an odd size, the central column's rays run through the centre of a sphere
+    // centred on the volume: in the planes of its poles and seams, and of the faces of the
+    // reference's search boxes.
+    ClippedMedium medium;
+    medium.camera.azimuthDeg = 0.0;
+    medium.camera.elevationDeg = 0.0;
+    medium.settings.size = {65, 49};
+    const glm::dvec3 centre = medium.camera.target;
+    const segmentation::Shape shape = segmentation::Shape::parse(
+        "sphere:" + std::to_string(centre.x) + "," + std::to_string(centre.y) + "," + std::to_string(centre.z) + ",12");
+    const AnalyticShape analytic{true, centre, 12.0, {}, {}};
+    for (const ClipMode mode : {ClipMode::Probe, ClipMode::Cut}) {
+        SCOPED_TRACE(mode == ClipMode::Probe ? "probe" : "cut");
+        const ClipSet clips = clipSetOf(shape, ClipTechnique::DepthPeel, mode, medium.volume.grid, kClipResolution);
+        const double samples = mode == ClipMode::Probe ? 1.0 : 2.0;
+        const double tolerance = toleranceMm(ClipTechnique::DepthPeel, 0.0);
+        EXPECT_TRUE(clippedAsTheShapeSays(gpu(medium.volume, medium.tf, medium.camera, medium.settings, clips), medium,
+                                          analytic, mode, tolerance, samples, maxOutsideFor(ClipTechnique::DepthPeel)))
+            << "GPU";
+        EXPECT_TRUE(clippedAsTheShapeSays(
+            reference::renderReference(medium.volume, medium.tf, medium.camera, medium.settings, clips), medium, analytic,
+            mode, tolerance, samples, maxOutsideFor(ClipTechnique::DepthPeel)))
+            << "reference";
+    }
 }
 
 TEST_F(OracleGLTest, TheClipCheckFailsForAClipObjectShiftedByOneVoxel)

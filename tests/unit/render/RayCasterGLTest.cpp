@@ -184,7 +184,7 @@ TEST(RayCasterBigVolumeGLTest, A512CubedVolumeRendersInTwoBytesPerVoxel)
     const double perVoxel = double(used) / double(volume.grid.voxelCount());
     std::cout << "[ memory   ] 512^3: " << perVoxel << " bytes per voxel as the GL reports them\n";
     EXPECT_GE(perVoxel, 2.0);
-    EXPECT_LT(perVoxel, 2.01);
+    EXPECT_LT(perVoxel, 2.01); // measured 2.0023
     EXPECT_NEAR(double(rayCaster.gpuBytes()), double(used), 0.005 * double(used));
 }
 

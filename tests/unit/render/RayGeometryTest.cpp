@@ -17,9 +17,9 @@ using volclip::test::Pinhole;
 
 namespace {
 
-// A grid turned about an oblique axis, flipped along voxel y and anisotropic (0.8 x 1.3 x 2.5 mm),
-// away from the origin: every shortcut that holds only for axis-aligned, isotropic or
-// right-handed grids shows here.
+/// A grid turned about an oblique axis, flipped along voxel y and anisotropic (0.8 x 1.3 x 2.5 mm),
+/// away from the origin: every shortcut that holds only for axis-aligned, isotropic or
+/// right-handed grids shows here.
 io::Grid obliqueGrid()
 {
     io::Grid grid;
@@ -40,7 +40,7 @@ glm::dvec3 voxelOf(const io::Grid& grid, const glm::dvec3& world)
     return glm::dvec3(grid.voxelFromWorld() * glm::dvec4(world, 1.0));
 }
 
-// Two unit vectors spanning the plane orthogonal to n.
+/// Two unit vectors spanning the plane orthogonal to n.
 void planeAxes(const glm::dvec3& n, glm::dvec3& u, glm::dvec3& v)
 {
     const glm::dvec3 unit = glm::normalize(n);
@@ -49,7 +49,7 @@ void planeAxes(const glm::dvec3& n, glm::dvec3& u, glm::dvec3& v)
     v = glm::cross(unit, u);
 }
 
-// World planes through and around the grid, with normals of any length and direction.
+/// World planes through and around the grid, with normals of any length and direction.
 std::vector<ClipPlane> worldPlanes(const io::Grid& grid)
 {
     const glm::dvec3 c = grid.centreWorld();
@@ -73,7 +73,7 @@ double planeValue(const glm::vec4& plane, const glm::dvec3& voxel)
     return glm::dot(glm::dvec3(plane), voxel) + double(plane.w);
 }
 
-// A ray in voxel space through `fromVoxel` towards `toVoxel`, as RayGeometry::ray hands it over.
+/// A ray in voxel space through `fromVoxel` towards `toVoxel`, as RayGeometry::ray hands it over.
 VoxelRay voxelRay(const glm::dvec3& fromVoxel, const glm::dvec3& toVoxel, float tEnter, float tExit)
 {
     VoxelRay ray;
@@ -84,8 +84,8 @@ VoxelRay voxelRay(const glm::dvec3& fromVoxel, const glm::dvec3& toVoxel, float 
     return ray;
 }
 
-// The ray parameter where the ray's world point crosses the plane, solved in world mm: the
-// world point moves linearly with t, so is its signed distance.
+/// The ray parameter where the ray's world point crosses the plane, solved in world mm: the
+/// world point moves linearly with t, so is its signed distance.
 double worldCrossing(const io::Grid& grid, const ClipPlane& plane, const VoxelRay& ray, double& slope)
 {
     const glm::dvec3 o = glm::dvec3(ray.originVoxel);
@@ -138,8 +138,8 @@ std::vector<CameraCase> cameraCases(const io::Grid& grid)
     return cases;
 }
 
-// Pixels to check: the four corners of the picture, the centre, the middles of the edges and a
-// lattice over the rest.
+/// Pixels to check: the four corners of the picture, the centre, the middles of the edges and a
+/// lattice over the rest.
 std::vector<glm::ivec2> pixelsOf(glm::ivec2 size)
 {
     std::vector<glm::ivec2> pixels{{0, 0},

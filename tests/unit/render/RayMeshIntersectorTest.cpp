@@ -22,16 +22,16 @@ namespace {
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
-// The box of every cube test: dyadic bounds, so the grazing rays below hit edges and vertices
-// exactly in double arithmetic, and a different size along each axis.
+/// The box of every cube test: dyadic bounds, so the grazing rays below hit edges and vertices
+/// exactly in double arithmetic, and a different size along each axis.
 const glm::dvec3 kLow{-1.0, -2.0, 0.0};
 const glm::dvec3 kHigh{3.0, 2.0, 4.0};
 
-// 12 triangles, counter-clockwise seen from outside when `outward` (clockwise when not). Face
-// of axis a spans the two other axes b = a + 1, c = a + 2 (cyclic); its quad runs (b, c) =
-// (0, 0), (1, 0), (1, 1), (0, 1), whose normal e_b x e_c is +e_a, and is split along the
-// diagonal from (0, 0) to (1, 1). Each face has its own four corners: the intersector takes
-// triangles, not shared vertices, and coincident corners are still a closed surface.
+/// 12 triangles, counter-clockwise seen from outside when `outward` (clockwise when not). Face
+/// of axis a spans the two other axes b = a + 1, c = a + 2 (cyclic); its quad runs (b, c) =
+/// (0, 0), (1, 0), (1, 1), (0, 1), whose normal e_b x e_c is +e_a, and is split along the
+/// diagonal from (0, 0) to (1, 1). Each face has its own four corners: the intersector takes
+/// triangles, not shared vertices, and coincident corners are still a closed surface.
 io::Mesh cubeMesh(const glm::dvec3& low, const glm::dvec3& high, bool outward = true)
 {
     io::Mesh mesh;
@@ -78,8 +78,8 @@ glm::dvec3 triangleCentre(const io::Mesh& mesh, const glm::uvec3& t)
     return (a + b + c) / 3.0;
 }
 
-// A torus about the z axis through `centre`: major radius R, tube radius r, vertices on the
-// surface at half-step angles (so no vertex lies in the planes y = 0 or z = 0 of the centre).
+/// A torus about the z axis through `centre`: major radius R, tube radius r, vertices on the
+/// surface at half-step angles (so no vertex lies in the planes y = 0 or z = 0 of the centre).
 struct Torus {
     glm::dvec3 centre{0.5, -0.25, 1.0};
     double major = 3.0;
@@ -496,5 +496,66 @@ TEST(RayMeshIntersectorTest, RaysOfAnAxisAlignedViewCrossABoxShapeTwice)
                 first = "pixel " + std::to_string(x) + ", " + std::to_string(y) + ": " + testing::PrintToString(t);
         }
     EXPECT_GT(hitting, 100);
+    EXPECT_EQ(wrong, 0) << "first: " << first;
+}
+
+TEST(RayMeshIntersectorTest, AxisAlignedRaysThroughThePolesOfASphereCrossItTwice)
+{
+    // A sphere mesh has its poles and the seams of its rings on the planes through its centre,
+    // and the boxes of the search tree have faces there: a ray along an axis through the centre
+    // lies in those planes. Each such ray must still cross the sphere exactly twice, at the
+    // sphere's surface (the poles are vertices of the mesh).
+    const glm::dvec3 centre{8.0, -4.0, 10.0};
+    const double radius = 12.0;
+    for (const int segments : {16, 48, 96}) {
+        const RayMeshIntersector sphere(
+            segmentation::Shape::parse("sphere:8,-4,10,12").mesh(segments));
+        for (int axis = 0; axis < 3; ++axis)
+            for (const double sign : {1.0, -1.0}) {
+                glm::dvec3 direction(0.0);
+                direction[axis] = sign;
+                const std::vector<double> t =
+                    crossings(sphere, centre - 30.0 * direction, direction);
+                ASSERT_EQ(t.size(), 2u) << segments << " segments, axis " << axis << ", sign " << sign
+                                        << ": " << testing::PrintToString(t);
+                // The surface is within the tessellation's chord error of the sphere.
+                EXPECT_NEAR(t[0], 30.0 - radius, 0.2) << segments;
+                EXPECT_NEAR(t[1], 30.0 + radius, 0.2) << segments;
+            }
+    }
+}
+
+TEST(RayMeshIntersectorTest, RaysOfAnOddSizedFrontViewCrossACentredSphereWhereTheSphereIs)
+{
+    // The reference renderer's rays for a sphere centred in a cubic grid, seen from the front
+    // at an odd size: the central column's rays lie in the sphere's meridian plane. A ray that
+    // meets a slightly smaller sphere must cross the mesh twice; one that misses the sphere
+    // (the mesh lies inside it) not at all.
+    io::Grid grid;
+    grid.dims = glm::ivec3(33);
+    const glm::dvec3 centre(16.0);
+    const double radius = 10.0;
+    const RayMeshIntersector sphere(segmentation::Shape::parse("sphere:16,16,16,10").mesh(48));
+    // A mesh of 48 segments lies within r (1 - cos(pi / 24)) = 0.09 mm inside the sphere.
+    const double inset = 0.1;
+    const OrbitCamera camera = OrbitCamera::framing(grid);
+    const RayGeometry geometry = RayGeometry::make(grid, camera, {65, 49});
+    int inside = 0, wrong = 0;
+    std::string first;
+    std::vector<double> t;
+    for (int y = 0; y < 49; ++y)
+        for (int x = 0; x < 65; ++x) {
+            const VoxelRay ray = geometry.ray(x, y);
+            const glm::dvec3 origin(grid.worldFromVoxel * glm::dvec4(glm::dvec3(ray.originVoxel), 1.0));
+            const glm::dvec3 direction = glm::normalize(glm::dmat3(grid.worldFromVoxel) * glm::dvec3(ray.directionVoxel));
+            sphere.intersect(origin, direction, -kInfinity, kInfinity, t);
+            const bool meetsInner = test::sphereInterval(origin, direction, centre, radius - inset).has_value();
+            const bool meetsOuter = test::sphereInterval(origin, direction, centre, radius).has_value();
+            inside += meetsInner;
+            const bool ok = meetsInner ? (t.size() == 2 && t[0] < t[1]) : !meetsOuter ? t.empty() : t.size() % 2 == 0;
+            if (!ok && wrong++ == 0)
+                first = "pixel " + std::to_string(x) + ", " + std::to_string(y) + ": " + testing::PrintToString(t);
+        }
+    EXPECT_GT(inside, 200); // measured 221 rays that must cross
     EXPECT_EQ(wrong, 0) << "first: " << first;
 }

@@ -57,7 +57,7 @@ TEST_F(TagGLTest, TaggedRenderMatchesTheReference)
                                     expected, test::kRoundingOnly);
     }
     // Tags change the picture: without them the skin hides everything inside.
-    EXPECT_LT(compareImages(gpu({}, tags_), gpu({}, {}), 8).psnrDb, 25.0);
+    EXPECT_LT(compareImages(gpu({}, tags_), gpu({}, {}), 8).psnrDb, 22.0); // measured 16.3 dB
 }
 
 TEST_F(TagGLTest, TheImageCheckFailsWhenOneTagLosesItsColour)
@@ -77,10 +77,14 @@ TEST_F(TagGLTest, TheImageCheckFailsWhenOneTagLosesItsColour)
             TagSet dropped = tags;
             dropped.styles[tag].colour = glm::vec3(1.0f);
             const io::Image defective = gpu({}, dropped);
-            // Pixels the defect changes by more than 8 levels: none when the tag is hidden
-            // inside others.
-            const ImageDifference change = compareImages(defective, intact, 8);
-            if (change.failingFraction * double(change.maskPixels) < 10.0) continue;
+            // The defect's own size: the most it changes a pixel. A tag hidden inside others
+            // changes nothing, and one seen through them can change the picture by 1 level,
+            // the rounding by which the GPU and the reference differ (measured), which no
+            // check can tell from a correct render. Every larger change must fail the check:
+            // changes of 4 to 104 levels are measured, so the check's bound of 3 levels is what
+            // this guards.
+            const int change = compareImages(defective, intact, 0).maxChannelDelta;
+            if (change <= 1) continue;
             shown.push_back(tag + 1);
             EXPECT_FALSE(imagesWithin(defective, expected, kRoundingOnly)) << "tag " << tag + 1;
         }
@@ -88,7 +92,7 @@ TEST_F(TagGLTest, TheImageCheckFailsWhenOneTagLosesItsColour)
     std::cout << "[ mutation ] tags whose colour was dropped where they show:";
     for (std::size_t tag : shown) std::cout << " " << tag;
     std::cout << "\n";
-    EXPECT_GE(shown.size(), 6u) << "(tag, picture) pairs where the tag shows"; // measured: tags 1-4, then 2-4
+    EXPECT_GE(shown.size(), 6u) << "(tag, picture) pairs where the tag shows"; // measured 7
 }
 
 TEST_F(TagGLTest, UntaggedWithTheBaseTransferFunctionLooksAsWithoutTags)
@@ -113,7 +117,7 @@ TEST_F(TagGLTest, ClipObjectsLeaveUnclippedTagsAlone)
     tags_.styles[3].clipped = false;
     const io::Image kept = gpu(clips, tags_);
     VOLCLIP_EXPECT_IMAGES_CLOSE("tags-one-unclipped", kept, reference(clips, tags_), test::kRoundingOnly);
-    EXPECT_LT(compareImages(kept, allCut, 8).psnrDb, 40.0);
+    EXPECT_LT(compareImages(kept, allCut, 8).psnrDb, 22.0); // measured 16.0 dB
 }
 
 TEST_F(TagGLTest, SmoothVoteMatchesTheReferenceWithFewAndManyTags)
@@ -134,7 +138,7 @@ TEST_F(TagGLTest, SmoothVoteMatchesTheReferenceWithFewAndManyTags)
     const io::Image few = gpu({}, tags_);
     TagSet smooth = tags_;
     smooth.tags = std::make_shared<io::LabelMap>(phantom_.labels);
-    EXPECT_LT(compareImages(few, gpu({}, smooth), 8).psnrDb, 30.0); // the noise shows
+    EXPECT_LT(compareImages(few, gpu({}, smooth), 8).psnrDb, 25.0); // the noise shows: measured 19.0 dB
     VOLCLIP_EXPECT_IMAGES_CLOSE("tags-vote-9", few, reference({}, tags_), test::kRoundingOnly);
     // The same picture with 200 and 300 tags, most of them unused: up to 255 tags take the
     // texture layout with two slices per texel, more than that one tag per texel and two
@@ -201,7 +205,7 @@ TEST_F(TagGLTest, ATransferFunctionChangedAfterTheTagsTakesEffect)
     const io::Image changed = rayCaster.render(camera_, settings_);
     const io::Image expected = reference::renderReference(volume_, other, camera_, settings_, {}, tags_);
     VOLCLIP_EXPECT_IMAGES_CLOSE("tags-new-tf", changed, expected, test::kRoundingOnly);
-    EXPECT_LT(compareImages(changed, gpu({}, tags_), 8).psnrDb, 30.0); // a different picture
+    EXPECT_LT(compareImages(changed, gpu({}, tags_), 8).psnrDb, 20.0); // a different picture: measured 14.3 dB
 }
 
 } // namespace

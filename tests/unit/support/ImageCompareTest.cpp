@@ -85,6 +85,23 @@ TEST(ImageCompareTest, TheFailingFractionCountsPixelsBeyondThePixelTolerance)
     EXPECT_NEAR(d.psnrDb, 10.0 * std::log10(255.0 * 255.0 / (469.0 / 300.0)), 1e-9);
 }
 
+TEST(ImageCompareTest, TwoPicturesOfBackgroundAloneFailUnlessAllowed)
+{
+    const io::Image empty = pictureWithSquare(0, 0, 0);
+    EXPECT_EQ(compareImages(empty, empty).maskPixels, 0u);
+    EXPECT_FALSE(imagesWithin(empty, empty, {.maxChannelDelta = 255}));
+    EXPECT_TRUE(imagesWithin(empty, empty, {.maxChannelDelta = 0, .allowEmptyMask = true}));
+}
+
+TEST(ImageCompareTest, PicturesOfDifferentSizesFail)
+{
+    const io::Image a = pictureWithSquare(10, 10, 10, 128, 96);
+    const io::Image b = pictureWithSquare(10, 10, 10, 96, 128);
+    EXPECT_FALSE(imagesWithin(a, b, {.maxChannelDelta = 255}));
+    EXPECT_EQ(compareImages(a, b).failingFraction, 1.0);
+    EXPECT_EQ(compareImages(a, b).maxChannelDelta, 255);
+}
+
 TEST(ImageCompareTest, FlippedAndMirroredPicturesAreTheirOwnInverse)
 {
     const io::Image a = pictureWithSquare(3, 70, 9);
