@@ -11,8 +11,11 @@ install_missing "${volclip_packages[@]}"
 
 build=build-asan
 start=$SECONDS
+# -O1 and line tables only (-g1): what the sanitizers' reports need (functions, files, lines),
+# at about half the compile time of -O2 -g on the 2-core CI machine.
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=gcc \
-    -DCMAKE_CXX_COMPILER=g++ -DVOLCLIP_SANITIZE=ON >/dev/null
+    -DCMAKE_CXX_COMPILER=g++ -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DVOLCLIP_SANITIZE=ON >/dev/null
 # A build folder that git ignores by itself.
 echo '*' >"$build/.gitignore"
 # Every unit test executable, GL tests included (the target unit-tests, tests/CMakeLists.txt);
