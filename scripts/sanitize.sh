@@ -28,6 +28,18 @@ echo "sanitize: built in $((SECONDS - start)) s"
 export ASAN_OPTIONS=halt_on_error=1:strict_string_checks=1:detect_leaks=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 
+# The label must select tests of every unit test executable: a label lost on the way would
+# leave a whole executable out of this run without a word.
+selected=$(ctest --test-dir "$build" -N -V --label-regex '^unit$' |
+    sed -n 's|.*Test command: [^ ]*/\([^/ ]*\) .*|\1|p; s|.*Test command: [^ ]*/\([^/ ]*\)$|\1|p' | sort -u)
+while read -r executable; do
+    if ! grep -qx "$executable" <<<"$selected"; then
+        echo "sanitize: no test of $executable carries the label unit"
+        exit 1
+    fi
+done <"$build/unit-test-executables.txt"
+echo "sanitize: $(wc -l <"$build/unit-test-executables.txt") unit test executables"
+
 start=$SECONDS
 # The unit tests (label `unit`). Left out: the test of memory limits, which lowers RLIMIT_DATA,
 # where AddressSanitizer's own allocations cannot run (it skips itself in this build, and CI

@@ -34,9 +34,9 @@ endif()
 add_custom_target(unit-tests)
 
 # volclip_add_test(NAME source... LIBS lib...): one GoogleTest executable, each test case a CTest
-# test labelled with the executable's name (ctest -L NAME) and with `unit` or `cli` (the CLI
-# tests, under tests/cli, run the release binary). Names ending in GLTest need a headless GL
-# context (ctest -R GLTest selects them).
+# test labelled `unit`, or `cli` for the CLI tests under tests/cli, which run the release binary
+# (one label: gtest_discover_tests passes a property's value on only when it is not a list).
+# Names ending in GLTest need a headless GL context (ctest -R GLTest selects them).
 function(volclip_add_test name)
     cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
     add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
@@ -51,6 +51,7 @@ function(volclip_add_test name)
     else()
         set(kind unit)
         add_dependencies(unit-tests ${name})
+        set_property(GLOBAL APPEND PROPERTY VOLCLIP_UNIT_TEST_EXECUTABLES ${name})
     endif()
     set(environment "")
     if(name MATCHES "GLTest$" AND VOLCLIP_GL_TEST_ENVIRONMENT)
@@ -62,7 +63,7 @@ function(volclip_add_test name)
         set(timeout 900)
     endif()
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-        PROPERTIES TIMEOUT ${timeout} LABELS "${name};${kind}" ${environment})
+        PROPERTIES TIMEOUT ${timeout} LABELS ${kind} ${environment})
 endfunction()
 
 # The image checks themselves (tests/support/ImageCompare).
@@ -79,3 +80,9 @@ add_subdirectory(cli)
 add_test(NAME CiRunTest COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/ci/CiRunTest.sh ${PROJECT_SOURCE_DIR}
     ${CMAKE_BINARY_DIR}/test-output/ci-run)
 set_tests_properties(CiRunTest PROPERTIES TIMEOUT 600)
+
+# The unit test executables, one per line, for scripts/sanitize.sh to check that the label
+# `unit` selects tests of every one of them.
+get_property(unitTestExecutables GLOBAL PROPERTY VOLCLIP_UNIT_TEST_EXECUTABLES)
+list(JOIN unitTestExecutables "\n" unitTestLines)
+file(WRITE ${CMAKE_BINARY_DIR}/unit-test-executables.txt "${unitTestLines}\n")

@@ -34,7 +34,8 @@ if(VOLCLIP_SANITIZE)
     set_target_properties(SeededLeakGLTest PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
     add_dependencies(unit-tests SeededLeakGLTest)
     add_test(NAME SeededLeakGLTest COMMAND SeededLeakGLTest)
-    set_tests_properties(SeededLeakGLTest PROPERTIES LABELS "SeededLeakGLTest;unit"
+    set_property(GLOBAL APPEND PROPERTY VOLCLIP_UNIT_TEST_EXECUTABLES SeededLeakGLTest)
+    set_tests_properties(SeededLeakGLTest PROPERTIES LABELS unit
         ENVIRONMENT "${VOLCLIP_GL_TEST_ENVIRONMENT}"
         PASS_REGULAR_EXPRESSION "LeakSanitizer: detected memory leaks.*leakSixtyFourBytes.*SeededLeakGLTest.cpp")
 endif()
