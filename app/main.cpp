@@ -49,6 +49,9 @@ int main(int argc, char** argv)
     } catch (const volclip::Error& e) { // from a --preset callback
         std::cerr << "volclip: " << e.what() << '\n';
         return 2;
+    } catch (const volclip::InternalError& e) {
+        std::cerr << "volclip: internal error: " << e.what() << '\n';
+        return 3;
     } catch (const std::exception& e) {
         std::cerr << "volclip: internal error: " << e.what() << '\n';
         return 1;
@@ -59,6 +62,9 @@ int main(int argc, char** argv)
     } catch (const volclip::Error& e) {
         std::cerr << "volclip: " << e.what() << '\n';
         return 2;
+    } catch (const volclip::InternalError& e) { // a bug or a GPU driver limit, not bad input
+        std::cerr << "volclip: internal error: " << e.what() << '\n';
+        return 3;
     } catch (const std::bad_alloc&) {
         std::cerr << "volclip: out of memory (is the input much larger than this machine?)\n";
         return 2;
