@@ -61,6 +61,7 @@ endif()
 
 # render/gl: RAII GL objects and contexts (headless EGL, GLFW window).
 add_library(volclip_gl
+    gl/src/Debug.cpp
     gl/src/Program.cpp
     gl/src/Texture3D.cpp
     gl/src/Readback.cpp

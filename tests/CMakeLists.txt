@@ -53,6 +53,12 @@ function(volclip_add_test name)
         add_dependencies(unit-tests ${name})
         set_property(GLOBAL APPEND PROPERTY VOLCLIP_UNIT_TEST_EXECUTABLES ${name})
     endif()
+    # GL tests make debug contexts, and each test fails on a GL error their debug output
+    # records (unit/render/GlDebugCheck.cpp).
+    if(name MATCHES "GLTest$")
+        target_sources(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit/render/GlDebugCheck.cpp)
+        target_link_libraries(${name} PRIVATE volclip::gl)
+    endif()
     set(environment "")
     if(name MATCHES "GLTest$" AND VOLCLIP_GL_TEST_ENVIRONMENT)
         set(environment ENVIRONMENT "${VOLCLIP_GL_TEST_ENVIRONMENT}")

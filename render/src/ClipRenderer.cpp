@@ -276,6 +276,10 @@ void ClipRenderer::ensureTargets(glm::ivec2 size, int layers)
         glNamedRenderbufferStorage(depthBuffer_.id(), GL_DEPTH_COMPONENT32F, size.x, size.y);
         glNamedFramebufferRenderbuffer(framebuffer_.id(), GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
                                        depthBuffer_.id());
+        const std::string name =
+            "clip layer framebuffer " + std::to_string(size.x) + "x" + std::to_string(size.y);
+        gl::throwOnGlError(("allocating the " + name).c_str());
+        gl::throwIfIncomplete(framebuffer_.id(), name.c_str());
         layersAllocated_ = 0;
         size_ = size;
     }
@@ -288,6 +292,10 @@ void ClipRenderer::ensureTargets(glm::ivec2 size, int layers)
         glTextureStorage3D(layerNormals_.id(), 1, GL_RGBA16F, size.x, size.y, layers);
         glTextureParameteri(layerNormals_.id(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
         glTextureParameteri(layerNormals_.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+        // size.x * size.y * layers * 12 bytes: with many peel layers, the largest allocation.
+        gl::throwOnGlError(("allocating " + std::to_string(layers) + " clip depth layers of " +
+                            std::to_string(size.x) + "x" + std::to_string(size.y))
+                               .c_str());
         layersAllocated_ = layers;
     }
 }

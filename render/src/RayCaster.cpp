@@ -434,9 +434,10 @@ void RayCaster::drawSlices(const gl::Program& program, const gl::Program* unclip
         glTextureStorage2D(slicesTexture_.id(), 1, GL_RGBA16F, size.x, size.y);
         slicesFramebuffer_ = gl::createFramebuffer();
         glNamedFramebufferTexture(slicesFramebuffer_.id(), GL_COLOR_ATTACHMENT0, slicesTexture_.id(), 0);
-        if (glCheckNamedFramebufferStatus(slicesFramebuffer_.id(), GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
-            throw Error("slice framebuffer " + std::to_string(size.x) + "x" + std::to_string(size.y) +
-                        " is incomplete");
+        const std::string name =
+            "slice framebuffer " + std::to_string(size.x) + "x" + std::to_string(size.y);
+        gl::throwOnGlError(("allocating the " + name).c_str());
+        gl::throwIfIncomplete(slicesFramebuffer_.id(), name.c_str());
         slicesSize_ = size;
     }
     if (!slicesCompose_)
@@ -518,10 +519,10 @@ void RayCaster::bindOffscreenTarget(glm::ivec2 size)
         glNamedRenderbufferStorage(colourBuffer_.id(), GL_RGBA8, size.x, size.y);
         glNamedFramebufferRenderbuffer(framebuffer_.id(), GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
                                        colourBuffer_.id());
-        if (glCheckNamedFramebufferStatus(framebuffer_.id(), GL_FRAMEBUFFER) !=
-            GL_FRAMEBUFFER_COMPLETE)
-            throw Error("offscreen framebuffer " + std::to_string(size.x) + "x" +
-                        std::to_string(size.y) + " is incomplete");
+        const std::string name =
+            "offscreen framebuffer " + std::to_string(size.x) + "x" + std::to_string(size.y);
+        gl::throwOnGlError(("allocating the " + name).c_str());
+        gl::throwIfIncomplete(framebuffer_.id(), name.c_str());
         framebufferSize_ = size;
     }
     glBindFramebuffer(GL_FRAMEBUFFER, framebuffer_.id());

@@ -1,5 +1,6 @@
 #include "volclip/gl/Context.h"
 
+#include "volclip/gl/Debug.h"
 #include "volclip/io/Error.h"
 
 #include <epoxy/egl.h>
@@ -91,12 +92,28 @@ std::unique_ptr<Context> contextOn(EGLDisplay display, std::string& why)
         eglTerminate(display);
         return nullptr;
     }
+    // A debug context when asked for (EGL 1.5's attribute, or EGL_KHR_create_context's flag on
+    // older displays); where the driver refuses one, an ordinary context, whose debug output
+    // (core in 4.5) still reports errors.
+    const bool debug = debugContextsWanted();
+    const bool egl15 = major > 1 || (major == 1 && minor >= 5);
+    const EGLint debugAttribute = egl15 ? EGL_CONTEXT_OPENGL_DEBUG : EGL_CONTEXT_FLAGS_KHR;
+    const EGLint debugValue = egl15 ? EGL_TRUE : EGL_CONTEXT_OPENGL_DEBUG_BIT_KHR;
     const EGLint contextAttributes[] = {EGL_CONTEXT_MAJOR_VERSION, 4,
                                         EGL_CONTEXT_MINOR_VERSION, 5,
                                         EGL_CONTEXT_OPENGL_PROFILE_MASK,
                                         EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+                                        debug ? debugAttribute : EGL_NONE, debugValue,
                                         EGL_NONE};
     EGLContext context = eglCreateContext(display, config, EGL_NO_CONTEXT, contextAttributes);
+    if (context == EGL_NO_CONTEXT && debug) {
+        const EGLint plainAttributes[] = {EGL_CONTEXT_MAJOR_VERSION, 4,
+                                          EGL_CONTEXT_MINOR_VERSION, 5,
+                                          EGL_CONTEXT_OPENGL_PROFILE_MASK,
+                                          EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+                                          EGL_NONE};
+        context = eglCreateContext(display, config, EGL_NO_CONTEXT, plainAttributes);
+    }
     if (context == EGL_NO_CONTEXT) {
         why = "the EGL driver offers no OpenGL 4.5 core context";
         eglTerminate(display);
@@ -108,7 +125,9 @@ std::unique_ptr<Context> contextOn(EGLDisplay display, std::string& why)
         eglTerminate(display);
         return nullptr;
     }
-    return std::make_unique<EglContext>(display, context);
+    auto made = std::make_unique<EglContext>(display, context);
+    if (debug) installDebugCallback();
+    return made;
 }
 
 } // namespace

@@ -25,16 +25,34 @@ std::string programLog(GLuint program)
     return log.c_str();
 }
 
+/// `log` without the line breaks and spaces it ends with.
+std::string trimmed(std::string log)
+{
+    while (!log.empty() && (log.back() == '\n' || log.back() == ' ')) log.pop_back();
+    return log;
+}
+
 } // namespace
 
 Program buildProgram(const std::vector<ShaderStage>& stages, const std::vector<std::string>& defines)
 {
-    const auto files = render::builtinShaderFiles();
+    return buildProgram(stages, defines, render::builtinShaderFiles());
+}
+
+Program buildProgram(const std::vector<ShaderStage>& stages,
+                     const std::vector<std::string>& defines,
+                     const render::ShaderFileProvider& files)
+{
     Program program(glCreateProgram());
     std::vector<Shader> shaders;
     std::string names;
     for (const auto& stage : stages) {
-        const render::ShaderSource source = render::preprocessShader(stage.file, defines, files);
+        render::ShaderSource source;
+        try {
+            source = render::preprocessShader(stage.file, defines, files);
+        } catch (const Error& e) { // a built-in file missing or malformed: volclip's own fault
+            throw InternalError(e.what());
+        }
         Shader shader(glCreateShader(stage.type));
         const char* text = source.text.c_str();
         glShaderSource(shader.id(), 1, &text, nullptr);
@@ -42,8 +60,8 @@ Program buildProgram(const std::vector<ShaderStage>& stages, const std::vector<s
         GLint ok = GL_FALSE;
         glGetShaderiv(shader.id(), GL_COMPILE_STATUS, &ok);
         if (ok != GL_TRUE)
-            throw Error("shader " + stage.file + " does not compile:\n" +
-                        source.translateLog(shaderLog(shader.id())));
+            throw InternalError("shader " + stage.file + " does not compile",
+                                trimmed(source.translateLog(shaderLog(shader.id()))));
         glAttachShader(program.id(), shader.id());
         shaders.push_back(std::move(shader));
         names += (names.empty() ? "" : " + ") + stage.file;
@@ -52,28 +70,10 @@ Program buildProgram(const std::vector<ShaderStage>& stages, const std::vector<s
     GLint linked = GL_FALSE;
     glGetProgramiv(program.id(), GL_LINK_STATUS, &linked);
     if (linked != GL_TRUE)
-        throw Error("shader program " + names + " does not link:\n" + programLog(program.id()));
+        throw InternalError("shader program " + names + " does not link",
+                            trimmed(programLog(program.id())));
     for (const auto& shader : shaders) glDetachShader(program.id(), shader.id());
     return program;
-}
-
-void throwOnGlError(const char* what)
-{
-    const GLenum error = glGetError();
-    if (error == GL_NO_ERROR) return;
-    const char* name = "unknown";
-    switch (error) {
-    case GL_INVALID_ENUM: name = "GL_INVALID_ENUM"; break;
-    case GL_INVALID_VALUE: name = "GL_INVALID_VALUE"; break;
-    case GL_INVALID_OPERATION: name = "GL_INVALID_OPERATION"; break;
-    case GL_OUT_OF_MEMORY: name = "GL_OUT_OF_MEMORY"; break;
-    case GL_INVALID_FRAMEBUFFER_OPERATION: name = "GL_INVALID_FRAMEBUFFER_OPERATION"; break;
-    default: break;
-    }
-    // Drain the rest so the next check reports its own error.
-    while (glGetError() != GL_NO_ERROR) {
-    }
-    throw Error(std::string(what) + ": OpenGL error " + name);
 }
 
 } // namespace volclip::gl

@@ -1,5 +1,9 @@
 #include "volclip/gl/Texture3D.h"
 
+#include "volclip/gl/Debug.h"
+
+#include <string>
+
 namespace volclip::gl {
 
 Texture createTexture3D(glm::ivec3 dims, GLenum internalFormat, GLenum pixelFormat, GLenum pixelType,
@@ -7,6 +11,10 @@ Texture createTexture3D(glm::ivec3 dims, GLenum internalFormat, GLenum pixelForm
 {
     Texture texture = createTexture(GL_TEXTURE_3D);
     glTextureStorage3D(texture.id(), 1, internalFormat, dims.x, dims.y, dims.z);
+    // The largest allocations volclip makes: GL_OUT_OF_MEMORY shows up here.
+    const std::string what = "allocating a " + std::to_string(dims.x) + "x" +
+                             std::to_string(dims.y) + "x" + std::to_string(dims.z) + " 3D texture";
+    throwOnGlError(what.c_str());
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
     glTextureSubImage3D(texture.id(), 0, 0, 0, 0, dims.x, dims.y, dims.z, pixelFormat, pixelType, data);
     glTextureParameteri(texture.id(), GL_TEXTURE_MIN_FILTER, sampling.filter);

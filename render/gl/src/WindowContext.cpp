@@ -1,5 +1,6 @@
 #include "volclip/gl/Context.h"
 
+#include "volclip/gl/Debug.h"
 #include "volclip/io/Error.h"
 
 #include <GLFW/glfw3.h>
@@ -20,6 +21,8 @@ WindowContext::WindowContext(glm::ivec2 size, const std::string& title, bool vis
     glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
     glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
     glfwWindowHint(GLFW_VISIBLE, visible ? GLFW_TRUE : GLFW_FALSE);
+    const bool debug = debugContextsWanted();
+    glfwWindowHint(GLFW_OPENGL_DEBUG_CONTEXT, debug ? GLFW_TRUE : GLFW_FALSE);
     window_ = glfwCreateWindow(size.x, size.y, title.c_str(), nullptr, nullptr);
     if (!window_) {
         const char* description = nullptr;
@@ -30,6 +33,7 @@ WindowContext::WindowContext(glm::ivec2 size, const std::string& title, bool vis
     }
     glfwMakeContextCurrent(window_);
     glfwSwapInterval(1);
+    if (debug) installDebugCallback();
 }
 
 WindowContext::~WindowContext()

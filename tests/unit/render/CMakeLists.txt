@@ -26,6 +26,11 @@ volclip_add_test(OracleGLTest
     OracleGLTest.cpp
     LIBS volclip::render volclip::reference volclip::segmentation)
 
+# Internal and GL failures (volclip::InternalError), and the debug output check of the GL tests.
+volclip_add_test(GlErrorGLTest
+    GlErrorGLTest.cpp
+    LIBS volclip::gl)
+
 # Under the sanitizers only: leak checking must report a leak of volclip's own in a GL process
 # (SeededLeakGLTest.cpp says why). Passes only on a report that names the leaking file.
 if(VOLCLIP_SANITIZE)

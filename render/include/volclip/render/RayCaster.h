@@ -28,6 +28,10 @@ class ClipRenderer;
 /// voxel units, front-to-back compositing with early ray termination, empty-space skipping
 /// over a min-max block grid, optional gradient shading, or maximum intensity projection.
 /// Every member function requires the context current at construction to be current.
+/// Input the GPU cannot take by its stated limits (a volume larger than its largest 3D texture,
+/// more tags than texture layers) throws volclip::Error; a shader that does not build, a GL
+/// error such as GL_OUT_OF_MEMORY after an upload or allocation, or an incomplete framebuffer
+/// throws volclip::InternalError (a bug or a driver limit; the CLI's exit code 3).
 class RayCaster {
 public:
     /// Uploads the volume (16-bit normalized 3D texture) and its block grid.

@@ -24,11 +24,13 @@ public:
 
 /// A context without any window or display: EGL on a GPU device (EGL_EXT_platform_device) when
 /// one is present, else Mesa's surfaceless platform (llvmpipe). Made current on return. Throws
-/// volclip::Error with what to install when none can be made.
+/// volclip::Error with what to install when none can be made. A debug context recording its
+/// errors when gl::debugContextsWanted() (volclip/gl/Debug.h).
 std::unique_ptr<Context> createHeadlessContext();
 
 /// A GLFW window with its own context (needs a display; under X use Xvfb when headless). Made
-/// current on return. Throws volclip::Error when no window can be opened.
+/// current on return. Throws volclip::Error when no window can be opened. A debug context
+/// recording its errors when gl::debugContextsWanted() (volclip/gl/Debug.h).
 class WindowContext final : public Context {
 public:
     WindowContext(glm::ivec2 size, const std::string& title, bool visible = true);

@@ -1,6 +1,8 @@
 #pragma once
 
+#include "volclip/gl/Debug.h"
 #include "volclip/gl/GlObject.h"
+#include "volclip/render/ShaderSource.h"
 
 #include <string>
 #include <vector>
@@ -15,12 +17,14 @@ struct ShaderStage {
 };
 
 /// Compile and link a program from the built-in shader files with `defines` prepended to every
-/// stage. A compile or link error throws volclip::Error whose message names `file:line` of the
-/// original source. Requires a current context.
+/// stage. A compile or link error is a bug in volclip or a limit of the driver, never bad input:
+/// it throws volclip::InternalError whose message names the stage's file and has the driver's
+/// log, its lines as `file:line` of the original source. Requires a current context.
 Program buildProgram(const std::vector<ShaderStage>& stages, const std::vector<std::string>& defines);
 
-/// Throw volclip::Error naming `what` when glGetError reports an error (used after uploads and
-/// in tests).
-void throwOnGlError(const char* what);
+/// The same from the shader files that `files` provides (tests build broken shaders with it).
+Program buildProgram(const std::vector<ShaderStage>& stages,
+                     const std::vector<std::string>& defines,
+                     const render::ShaderFileProvider& files);
 
 } // namespace volclip::gl
