@@ -66,6 +66,7 @@ find_package(VTK REQUIRED COMPONENTS
 add_subdirectory(io)
 add_subdirectory(segmentation)
 add_subdirectory(render)
+add_subdirectory(scene)
 add_subdirectory(app)
 
 if(VOLCLIP_BUILD_TESTS)

@@ -1,6 +1,6 @@
 #include "Commands.h"
 #include "OutputFiles.h"
-#include "Scene.h"
+#include "SceneFlags.h"
 #include "SegmentationBench.h"
 #include "VtkPeer.h"
 
@@ -11,6 +11,7 @@
 #include "volclip/io/Phantom.h"
 #include "volclip/render/RayCaster.h"
 #include "volclip/render/Trilinear.h"
+#include "volclip/segmentation/LabelSelection.h"
 
 #include <nlohmann/json.hpp>
 
@@ -128,36 +129,68 @@ PairedFps interleavedFps(render::RayCaster& rayCaster, const Scene& scene, int f
     return {1.0 / median(seconds[0]), 1.0 / median(seconds[1]), median(ratios), clipPixels};
 }
 
+/// A label map a bench row reads, with its name and table.
+struct BenchLabels {
+    std::shared_ptr<const io::LabelMap> map;
+    std::string name;
+    std::optional<io::LabelTable> table;
+    scene::LabelInput input() const { return {map.get(), name}; }
+};
+
+BenchLabels readBenchLabels(const std::filesystem::path& path, const std::filesystem::path& table = {})
+{
+    BenchLabels labels;
+    labels.map = std::make_shared<const io::LabelMap>(io::readLabelMap(path));
+    labels.name = path.string();
+    labels.table = table.empty() ? io::findLabelTableBeside(path) : io::readLabelTable(table);
+    return labels;
+}
+
+const std::filesystem::path kAal = "/usr/share/mricron/templates/aal.nii.gz";
+
 /// The tags of the tag row (`--tags on`): the labels of `--labels`, else every label of AAL (the
 /// phantom's labels when mricron-data is missing).
-render::TagSet benchTagSet(const SceneOptions& options, const Scene& scene)
+render::TagSet benchTagSet(const scene::SceneSpec& spec, const Scene& scene)
 {
-    const std::filesystem::path aal = "/usr/share/mricron/templates/aal.nii.gz";
-    if (!options.clip.labelsPath.empty())
-        return buildTagSet(options.tags, options.clip.labelsPath, scene.volume, scene.window);
-    if (scene.volumeName != "phantom" && std::filesystem::exists(aal))
-        return buildTagSet(options.tags, aal.string(), scene.volume, scene.window);
+    scene::TagSpec tags = spec.tags;
+    tags.enabled = true;
+    if (!spec.labels.empty()) {
+        const BenchLabels labels = readBenchLabels(spec.labels, spec.labelTable);
+        return scene::buildTagSet(tags, *scene.volume, labels.input(), labels.table, scene.window);
+    }
+    if (scene.volumeName != "phantom" && std::filesystem::exists(kAal)) {
+        const BenchLabels labels = readBenchLabels(kAal, spec.labelTable);
+        return scene::buildTagSet(tags, *scene.volume, labels.input(), labels.table, scene.window);
+    }
     render::TagSet set;
-    const io::Phantom phantom = io::makePhantom(scene.volume.grid.dims.x);
+    const io::Phantom phantom = io::makePhantom(scene.volume->grid.dims.x);
     set.tags = std::make_shared<io::LabelMap>(phantom.labels);
     set.styles.resize(phantom.labels.distinctLabels().size());
     return set;
 }
 
-/// The clip objects of the clip rows: what the flags ask for, else the AAL hippocampi (the
-/// phantom's when mricron-data is missing).
-ClipOptions benchClipOptions(const SceneOptions& options, const Scene& scene)
+/// The clip objects of the clip rows and the label map they read: what the flags ask for, else
+/// the AAL hippocampi (the phantom's when mricron-data is missing).
+struct BenchClip {
+    scene::ClipSpec clip;
+    BenchLabels labels;
+};
+
+BenchClip benchClip(const scene::SceneSpec& spec, const Scene& scene)
 {
-    if (options.clip.any()) return options.clip;
-    ClipOptions clip;
-    const std::filesystem::path aal = "/usr/share/mricron/templates/aal.nii.gz";
-    if (scene.volumeName != "phantom" && std::filesystem::exists(aal)) {
-        clip.labelsPath = aal.string();
-        clip.clipLabels = "37,38";
-    } else {
-        clip.clipShapes = {"sphere:-20,-5,-12,9"};
+    BenchClip bench;
+    if (spec.clip.any()) {
+        bench.clip = spec.clip;
+        if (!spec.labels.empty()) bench.labels = readBenchLabels(spec.labels, spec.labelTable);
+        return bench;
     }
-    return clip;
+    if (scene.volumeName != "phantom" && std::filesystem::exists(kAal)) {
+        bench.labels = readBenchLabels(kAal);
+        bench.clip.objects = {scene::ClipObjectSpec::ofLabels({37, 38})};
+    } else {
+        bench.clip.objects = {scene::ClipObjectSpec::ofShape(segmentation::Shape::parse("sphere:-20,-5,-12,9"))};
+    }
+    return bench;
 }
 
 void printRows(const std::vector<Row>& rows)
@@ -214,30 +247,33 @@ io::Volume resampledVolume(const io::Volume& volume, glm::ivec3 dims)
 
 /// The rows of the paper's Table 1 (no clipping, the voxelized clip object, depth-based probing
 /// and cutting) and depth-peel, on the volume resampled to 256^3, at 512^2 and 1024^2.
-std::vector<Row> table1Rows(const Scene& scene, const ClipOptions& clip, int frames, double stepDeg,
+std::vector<Row> table1Rows(const Scene& scene, const BenchClip& clip, int frames, double stepDeg,
                             const std::vector<glm::ivec2>& sizes,
                             const std::vector<std::string>& compositors)
 {
     Scene paper;
-    paper.volume = resampledVolume(scene.volume, {256, 256, 256});
+    paper.volume = std::make_shared<const io::Volume>(resampledVolume(*scene.volume, {256, 256, 256}));
     paper.volumeName = scene.volumeName + " at 256^3";
     paper.tf = scene.tf;
     paper.camera = scene.camera;
     paper.settings = scene.settings;
-    render::RayCaster rayCaster(paper.volume);
+    render::RayCaster rayCaster(*paper.volume);
     rayCaster.setTransferFunction(paper.tf);
-    const std::pair<const char*, const char*> clipRows[] = {
-        {"voxel-binary", "cut"}, {"voxel-distance", "cut"}, {"depth-pair", "probe"},
-        {"depth-pair", "cut"},   {"depth-peel", "probe"},   {"depth-peel", "cut"}};
+    using render::ClipMode;
+    using render::ClipTechnique;
+    const std::pair<ClipTechnique, ClipMode> clipRows[] = {
+        {ClipTechnique::VoxelBinary, ClipMode::Cut}, {ClipTechnique::VoxelDistance, ClipMode::Cut},
+        {ClipTechnique::DepthPair, ClipMode::Probe}, {ClipTechnique::DepthPair, ClipMode::Cut},
+        {ClipTechnique::DepthPeel, ClipMode::Probe}, {ClipTechnique::DepthPeel, ClipMode::Cut}};
     // Each clip set is built once, for both sizes.
     std::vector<render::ClipSet> clipSets;
     std::vector<double> buildSeconds;
     for (const auto& [technique, mode] : clipRows) {
-        ClipOptions options = clip;
-        options.technique = technique;
-        options.mode = mode;
+        scene::ClipSpec spec = clip.clip;
+        spec.technique = technique;
+        spec.mode = mode;
         const auto buildStart = Clock::now();
-        clipSets.push_back(buildClipSet(options, paper.volume));
+        clipSets.push_back(scene::buildClipSet(spec, *paper.volume, clip.labels.input()));
         buildSeconds.push_back(secondsSince(buildStart));
     }
     std::vector<Row> rows;
@@ -255,7 +291,7 @@ std::vector<Row> table1Rows(const Scene& scene, const ClipOptions& clip, int fra
             rayCaster.setClipSet(clipSets[i]);
             const PairedFps paired = interleavedFps(rayCaster, paper, frames, stepDeg,
                                                     [&](bool on) { rayCaster.setClipEnabled(on); });
-            rows.push_back({std::string(technique) + "-" + mode, "volclip", compositor,
+            rows.push_back({std::string(nameOf(technique)) + "-" + nameOf(mode), "volclip", compositor,
                             paper.settings.size, frames, paired.fps, paired.ratio, buildSeconds[i],
                             paired.clipPixels});
         }
@@ -268,7 +304,7 @@ std::vector<Row> table1Rows(const Scene& scene, const ClipOptions& clip, int fra
 CommandRunner addBenchCommand(CLI::App& root)
 {
     struct Options {
-        SceneOptions scene;
+        SceneFlags scene;
         int frames = 30;
         std::string json;
         bool vsVtk = false;
@@ -284,7 +320,7 @@ CommandRunner addBenchCommand(CLI::App& root)
     auto options = std::make_shared<Options>();
     CLI::App* command = root.add_subcommand(
         "bench", "Frames per second of volclip and of VTK's GPU ray caster, side by side");
-    addSceneOptions(*command, options->scene);
+    addSceneFlags(*command, options->scene);
     command->add_option("--frames", options->frames, "timed frames per row (default 30)")
         ->check(CLI::Range(1, 100000));
     command->add_option("--json", options->json, "write the table as JSON");
@@ -316,8 +352,8 @@ CommandRunner addBenchCommand(CLI::App& root)
         if (options->vsVtk && options->noVtk) throw Error("--vs-vtk and --no-vtk exclude each other");
         if (options->segmentation) return runSegmentationBench(options->json);
         std::vector<std::string> clipRowNames;
-        for (const std::string& technique : render::clipTechniqueNames())
-            for (const char* mode : {"probe", "cut"}) clipRowNames.push_back(technique + "-" + mode);
+        for (const std::string& technique : namesOf<render::ClipTechnique>())
+            for (const std::string& mode : namesOf<render::ClipMode>()) clipRowNames.push_back(technique + "-" + mode);
         for (const std::string& row : options->clipRows) {
             if (std::find(clipRowNames.begin(), clipRowNames.end(), row) == clipRowNames.end())
                 throw Error("--clip-rows " + row + ": not a clip row (TECHNIQUE-probe or "
@@ -326,11 +362,12 @@ CommandRunner addBenchCommand(CLI::App& root)
         if (!options->clipRows.empty() && !options->clip) throw Error("--clip-rows needs --clip");
         const auto loadStart = Clock::now();
         // The tags are a row of their own (against the same render without them).
-        SceneOptions sceneOptions = options->scene;
-        const bool tagRow = sceneOptions.tags.tags == "on";
-        sceneOptions.tags = {};
-        sceneOptions.fade = {};
-        Scene scene = loadScene(sceneOptions);
+        const scene::SceneSpec spec = options->scene.finish();
+        scene::SceneSpec sceneSpec = spec;
+        const bool tagRow = sceneSpec.tags.enabled;
+        sceneSpec.tags = {};
+        sceneSpec.fade = {};
+        Scene scene = buildScene(sceneSpec);
         scene.settings.compositor =
             options->compositor == "slices" ? render::Compositor::Slices : render::Compositor::RayCast;
         const double loadSeconds = secondsSince(loadStart);
@@ -338,7 +375,7 @@ CommandRunner addBenchCommand(CLI::App& root)
         const auto context = gl::createHeadlessContext();
         const std::string glRenderer = context->renderer();
         const auto uploadStart = Clock::now();
-        render::RayCaster rayCaster(scene.volume);
+        render::RayCaster rayCaster(*scene.volume);
         rayCaster.setTransferFunction(scene.tf);
         glFinish();
         const double uploadSeconds = secondsSince(uploadStart);
@@ -351,12 +388,12 @@ CommandRunner addBenchCommand(CLI::App& root)
             const std::vector<std::string> compositors =
                 command->count("--compositor") > 0 ? std::vector<std::string>{options->compositor}
                                                    : std::vector<std::string>{"slices", "raycast"};
-            const std::vector<Row> rows = table1Rows(scene, benchClipOptions(options->scene, scene),
+            const std::vector<Row> rows = table1Rows(scene, benchClip(spec, scene),
                                                      options->frames, options->azimuthStepDeg,
                                                      sizes, compositors);
             std::printf("volume     %s (%d x %d x %d) resampled to 256 x 256 x 256\n",
-                        scene.volumeName.c_str(), scene.volume.grid.dims.x,
-                        scene.volume.grid.dims.y, scene.volume.grid.dims.z);
+                        scene.volumeName.c_str(), scene.volume->grid.dims.x,
+                        scene.volume->grid.dims.y, scene.volume->grid.dims.z);
             std::printf("machine    %s, %u CPUs\n", glRenderer.c_str(), std::thread::hardware_concurrency());
             printRows(rows);
             if (!options->json.empty()) {
@@ -383,19 +420,19 @@ CommandRunner addBenchCommand(CLI::App& root)
             io::writePng(rayCaster.render(scene.camera, scene.settings),
                          std::filesystem::path(options->saveFrames) / "volclip-last-frame.png");
         if (options->clip) {
-            ClipOptions clip = benchClipOptions(options->scene, scene);
-            for (const std::string& technique : render::clipTechniqueNames())
-                for (const char* mode : {"probe", "cut"}) {
-                    const std::string row = technique + "-" + mode;
+            BenchClip bench = benchClip(spec, scene);
+            for (const auto& [technique, techniqueName] : NameTable<render::ClipTechnique>::entries)
+                for (const auto& [mode, modeName] : NameTable<render::ClipMode>::entries) {
+                    const std::string row = std::string(techniqueName) + "-" + modeName;
                     if (!options->clipRows.empty() &&
                         std::find(options->clipRows.begin(), options->clipRows.end(), row) ==
                             options->clipRows.end())
                         continue;
-                    clip.technique = technique;
-                    clip.mode = mode;
+                    bench.clip.technique = technique;
+                    bench.clip.mode = mode;
                     // The ratio is over no-clip frames interleaved with the clip frames.
                     const auto buildStart = Clock::now();
-                    rayCaster.setClipSet(buildClipSet(clip, scene.volume));
+                    rayCaster.setClipSet(scene::buildClipSet(bench.clip, *scene.volume, bench.labels.input()));
                     glFinish();
                     const double buildSeconds = secondsSince(buildStart);
                     const PairedFps paired =
@@ -408,7 +445,7 @@ CommandRunner addBenchCommand(CLI::App& root)
             rayCaster.setClipSet({});
         }
         if (tagRow) {
-            const render::TagSet tags = benchTagSet(options->scene, scene);
+            const render::TagSet tags = benchTagSet(spec, scene);
             rayCaster.setTagSet(tags);
             const PairedFps paired =
                 interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,
@@ -417,9 +454,9 @@ CommandRunner addBenchCommand(CLI::App& root)
                             scene.settings.size, options->frames, paired.fps, paired.ratio});
             rayCaster.setTagSet({});
         }
-        if (!options->scene.fade.labels.empty()) {
-            rayCaster.setFade(
-                buildFadeField(options->scene.fade, options->scene.clip.labelsPath, scene.volume));
+        if (!spec.fade.labels.empty()) {
+            const BenchLabels labels = readBenchLabels(spec.labels);
+            rayCaster.setFade(scene::buildFadeField(spec.fade, *scene.volume, labels.input()));
             const PairedFps paired =
                 interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,
                                [&](bool on) { rayCaster.setFadeEnabled(on); });
@@ -432,7 +469,7 @@ CommandRunner addBenchCommand(CLI::App& root)
         if (!options->noVtk) {
             // One thread cannot hold an EGL and a GLX context at once.
             context->releaseCurrent();
-            const PeerRun peer = renderWithVtk(scene.volume, scene.tf, scene.camera, scene.settings,
+            const PeerRun peer = renderWithVtk(*scene.volume, scene.tf, scene.camera, scene.settings,
                                                options->frames, options->azimuthStepDeg);
             context->makeCurrent();
             vtkRenderer = peer.glRenderer;
@@ -450,7 +487,7 @@ CommandRunner addBenchCommand(CLI::App& root)
         if (options->vsVtk) {
             const auto vtkRow = [&](const std::string& name, const PeerClipping& clipping) {
                 context->releaseCurrent();
-                const PeerRun peer = renderWithVtk(scene.volume, scene.tf, scene.camera, scene.settings,
+                const PeerRun peer = renderWithVtk(*scene.volume, scene.tf, scene.camera, scene.settings,
                                                    options->frames, options->azimuthStepDeg, clipping);
                 context->makeCurrent();
                 if (!options->saveFrames.empty())
@@ -468,10 +505,10 @@ CommandRunner addBenchCommand(CLI::App& root)
             };
             // One clip plane through the centre, the patient's right half (x > centre) cut
             // away: analytic in both (the rays' intervals end at the plane).
-            const glm::dvec3 centre = scene.volume.grid.centreWorld();
-            ClipOptions plane;
-            plane.planes = {formatNumbers({centre.x, centre.y, centre.z, -1.0, 0.0, 0.0})};
-            rayCaster.setClipSet(buildClipSet(plane, scene.volume));
+            const glm::dvec3 centre = scene.volume->grid.centreWorld();
+            scene::ClipSpec plane;
+            plane.planes = {render::ClipPlane{centre, {-1.0, 0.0, 0.0}}};
+            rayCaster.setClipSet(scene::buildClipSet(plane, *scene.volume, {}));
             const PairedFps planeFps =
                 interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,
                                [&](bool on) { rayCaster.setClipEnabled(on); });
@@ -486,10 +523,8 @@ CommandRunner addBenchCommand(CLI::App& root)
 
             // Every label of the label map with its own transfer function: volclip's tags,
             // VTK's label-map mask.
-            SceneOptions tagged = options->scene;
-            tagged.tags.tags = "on";
-            render::TagSet tags = benchTagSet(tagged, scene);
-            tags.smoothBoundaries = options->scene.tags.boundaries != "nearest";
+            render::TagSet tags = benchTagSet(spec, scene);
+            tags.smoothBoundaries = spec.tags.boundaries != scene::TagBoundaries::Nearest;
             rayCaster.setTagSet(tags);
             const PairedFps tagFps =
                 interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,
@@ -507,12 +542,12 @@ CommandRunner addBenchCommand(CLI::App& root)
         }
 
         std::printf("volume     %s (%d x %d x %d)\n", scene.volumeName.c_str(),
-                    scene.volume.grid.dims.x, scene.volume.grid.dims.y, scene.volume.grid.dims.z);
+                    scene.volume->grid.dims.x, scene.volume->grid.dims.y, scene.volume->grid.dims.z);
         std::printf("machine    %s, %u CPUs%s%s\n", glRenderer.c_str(),
                     std::thread::hardware_concurrency(), vtkRenderer.empty() ? "" : "; VTK on ",
                     vtkRenderer.c_str());
         std::printf("settings   tf %s, step %.2f voxels, shading %s, orbit %.1f deg/frame\n",
-                    (options->scene.tf.custom ? "custom" : options->scene.tf.preset.c_str()), scene.settings.stepVoxels,
+                    (spec.tf.points ? "custom" : nameOf(spec.tf.preset)), scene.settings.stepVoxels,
                     scene.settings.shading ? "on" : "off", options->azimuthStepDeg);
         std::printf("pipeline   load %.3f s, upload %.3f s, first frame %.3f s, GPU memory %.1f MiB\n",
                     loadSeconds, uploadSeconds, firstFrameSeconds,

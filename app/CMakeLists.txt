@@ -1,12 +1,7 @@
 # Everything but main(): the volclip binary, and the tests of the viewer session.
 add_library(volclip_app STATIC
-    Scene.cpp
+    SceneFlags.cpp
     OutputFiles.cpp
-    ClipSetup.cpp
-    TagSetup.cpp
-    FadeSetup.cpp
-    TfChoice.cpp
-    Preset.cpp
     LabelOptions.cpp
     MeshCommand.cpp
     SegmentationBench.cpp
@@ -26,10 +21,9 @@ add_library(volclip_app STATIC
 )
 target_include_directories(volclip_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(volclip_app
-    PUBLIC volclip::render volclip::reference volclip::segmentation volclip::io
+    PUBLIC volclip::scene volclip::render volclip::reference volclip::segmentation volclip::io
         CLI11::CLI11 nlohmann_json::nlohmann_json
     PRIVATE PkgConfig::GLFW PkgConfig::IMGUI PkgConfig::EPOXY ${VTK_LIBRARIES} volclip_warnings)
-target_compile_definitions(volclip_app PRIVATE VOLCLIP_SOURCE_PRESETS="${PROJECT_SOURCE_DIR}/presets")
 vtk_module_autoinit(TARGETS volclip_app MODULES ${VTK_LIBRARIES})
 
 add_executable(volclip main.cpp)

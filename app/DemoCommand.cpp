@@ -1,11 +1,12 @@
 #include "Commands.h"
-#include "Preset.h"
-#include "Scene.h"
+#include "SceneFlags.h"
+#include "SceneGpu.h"
 #include "Viewer.h"
 
 #include "volclip/gl/Context.h"
 #include "volclip/io/Image.h"
 #include "volclip/render/RayCaster.h"
+#include "volclip/scene/Preset.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -36,12 +37,11 @@ constexpr const char* kViewerPreset = "left-hemisphere-cut";
 int renderDemoPictures(const std::filesystem::path& folder)
 {
     std::filesystem::create_directories(folder);
-    SceneOptions options;
-    const Scene base = loadScene(options);
+    const Scene base = buildScene({});
     std::fprintf(stderr, "volclip demo: no display; rendering %s to %s/\n",
                  base.volumeName.c_str(), folder.string().c_str());
     const auto context = gl::createHeadlessContext();
-    render::RayCaster rayCaster(base.volume);
+    render::RayCaster rayCaster(*base.volume);
     for (const DemoView& view : kDemoViews) {
         Scene scene = base;
         scene.tf = render::transferFunctionPreset(view.tf, scene.window);
@@ -57,15 +57,16 @@ int renderDemoPictures(const std::filesystem::path& folder)
     // The upper right quarter of the head cut away (exact depth-peel clipping of a box), the
     // cut face lit with the box's normal.
     Scene cut = base;
-    const glm::dvec3 centre = base.volume.grid.centreWorld();
-    const double reach = 2.0 * render::boundingRadiusMm(base.volume.grid);
-    ClipOptions clip;
-    clip.clipShapes = {"box:" + std::to_string(centre.x) + "," + std::to_string(centre.y - reach) +
-                       "," + std::to_string(centre.z) + "," + std::to_string(centre.x + reach) +
-                       "," + std::to_string(centre.y + reach) + "," +
-                       std::to_string(centre.z + reach)};
+    const glm::dvec3 centre = base.volume->grid.centreWorld();
+    const double reach = 2.0 * render::boundingRadiusMm(base.volume->grid);
+    segmentation::Shape box;
+    box.kind = segmentation::Shape::Kind::Box;
+    box.boxMin = {centre.x, centre.y - reach, centre.z};
+    box.boxMax = centre + reach;
+    scene::ClipSpec clip;
+    clip.objects = {scene::ClipObjectSpec::ofShape(box)};
     rayCaster.setTransferFunction(cut.tf);
-    rayCaster.setClipSet(buildClipSet(clip, cut.volume));
+    rayCaster.setClipSet(scene::buildClipSet(clip, *cut.volume, {}));
     cut.camera.azimuthDeg = -50.0;
     cut.camera.elevationDeg = 25.0;
     const auto path = folder / "demo-cutaway.png";
@@ -77,11 +78,9 @@ int renderDemoPictures(const std::filesystem::path& folder)
         std::fprintf(stderr, "volclip demo: mricron-data is not installed; skipping the presets\n");
         return 0;
     }
-    for (const std::string& name : shippedPresetNames()) {
-        SceneOptions presetOptions;
-        applyPreset(findPreset(name), presetOptions);
-        const Scene scene = loadScene(presetOptions);
-        render::RayCaster presetCaster(scene.volume);
+    for (const std::string& name : scene::shippedPresetNames()) {
+        const Scene scene = buildScene(scene::loadPreset(scene::findPreset(name)));
+        render::RayCaster presetCaster(*scene.volume);
         uploadScene(presetCaster, scene);
         const auto presetPath = folder / ("preset-" + name + ".png");
         io::writePng(presetCaster.render(scene.camera, scene.settings), presetPath);
@@ -90,15 +89,14 @@ int renderDemoPictures(const std::filesystem::path& folder)
     return 0;
 }
 
-/// The scene options the viewer opens on: a shipped preset with the demo data, else the
-/// phantom's defaults.
-SceneOptions demoSceneOptions()
+/// The scene the viewer opens on: a shipped preset with the demo data, else the phantom's
+/// defaults.
+scene::SceneSpec demoSceneSpec()
 {
-    SceneOptions options;
-    const std::vector<std::string> names = shippedPresetNames();
+    const std::vector<std::string> names = scene::shippedPresetNames();
     const bool shipped = std::find(names.begin(), names.end(), kViewerPreset) != names.end();
-    if (!demoVolumePath().empty() && shipped) applyPreset(findPreset(kViewerPreset), options);
-    return options;
+    if (!scene::demoVolumePath().empty() && shipped) return scene::loadPreset(scene::findPreset(kViewerPreset));
+    return {};
 }
 
 } // namespace
@@ -117,8 +115,8 @@ CommandRunner addDemoCommand(CLI::App& root)
     return [options] {
         if (displayAvailable() && !options->headless) {
             ViewerOptions viewer;
-            viewer.sceneOptions = demoSceneOptions();
-            return runViewer(loadScene(viewer.sceneOptions), viewer);
+            viewer.spec = demoSceneSpec();
+            return runViewer(buildScene(viewer.spec), viewer);
         }
         return renderDemoPictures(options->output);
     };

@@ -4,7 +4,7 @@
 #include "Commands.h"
 #include "LabelOptions.h"
 #include "OutputFiles.h"
-#include "Scene.h"
+#include "SceneFlags.h"
 
 #include "volclip/io/Error.h"
 #include "volclip/io/ImageWriter.h"
@@ -184,15 +184,15 @@ CommandRunner addExportLabels(CLI::App& parent)
 CommandRunner addExportTags(CLI::App& parent)
 {
     struct Options {
-        SceneOptions scene;
+        SceneFlags scene;
         std::string output;
     };
     auto options = std::make_shared<Options>();
-    options->scene.tags.tags = "on";
+    options->scene.spec.tags.enabled = true;
     CLI::App* command = parent.add_subcommand(
         "tags", "The tag volume the renderer uses (paper §7): per voxel of the volume's grid, 0 "
                 "untagged or the tag index i, tag i's name and colour in X.ctbl beside it");
-    addSceneOptions(*command, options->scene);
+    addSceneFlags(*command, options->scene);
     command->add_option("--output", options->output, kOutputHelp)->required();
     command->footer("Takes render's scene flags (--volume, --labels, --label-table, --tag-labels, "
                     "--tag-colour, --preset, ...); --tags is on. The grid is the rendered "
@@ -203,18 +203,19 @@ CommandRunner addExportTags(CLI::App& parent)
         if (endsWith(output.filename().string(), ".seg.nrrd"))
             throw Error("--output " + output.string() +
                         ": a tag volume is written as .nii, .nii.gz, .nrrd or .nhdr");
-        if (options->scene.tags.tags != "on")
+        const SceneFlags& given = options->scene;
+        if (!given.spec.tags.enabled)
             throw Error("export tags: --tags off leaves no tag volume to export");
-        const SceneOptions& given = options->scene;
+        const scene::SceneSpec spec = given.finish();
         LabelOptions sceneLabels;
-        sceneLabels.labelsPath = given.clip.labelsPath;
-        sceneLabels.labelTable = given.tags.labelTable;
+        sceneLabels.labelsPath = spec.labels.string();
+        sceneLabels.labelTable = spec.labelTable.string();
         std::vector<CommandInput> inputs = labelInputs(sceneLabels);
-        inputs.push_back({"--volume", given.volumePath});
+        inputs.push_back({"--volume", spec.volume.string()});
         inputs.push_back({"--preset", given.presetPath});
-        for (const std::string& mesh : given.clip.clipMeshes) inputs.push_back({"--clip-mesh", mesh});
+        for (const std::string& mesh : given.clipMeshes) inputs.push_back({"--clip-mesh", mesh});
         refuseOverwritingInputs(filesWritten(output), inputs);
-        const Scene scene = loadScene(options->scene);
+        const Scene scene = buildScene(spec);
         VOLCLIP_CHECK(!scene.tags.empty());
         io::LabelTable table;
         for (std::size_t i = 0; i < scene.tags.styles.size(); ++i) {

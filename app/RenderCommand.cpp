@@ -1,7 +1,7 @@
 #include "Commands.h"
 #include "OutputFiles.h"
-#include "Preset.h"
-#include "Scene.h"
+#include "SceneFlags.h"
+#include "SceneGpu.h"
 
 #include "volclip/gl/Context.h"
 #include "volclip/io/AtomicFile.h"
@@ -9,6 +9,8 @@
 #include "volclip/io/Image.h"
 #include "volclip/reference/ReferenceRenderer.h"
 #include "volclip/render/RayCaster.h"
+#include "volclip/scene/Preset.h"
+#include "volclip/segmentation/LabelSelection.h"
 
 #include <nlohmann/json.hpp>
 
@@ -23,7 +25,7 @@ namespace volclip::app {
 CommandRunner addRenderCommand(CLI::App& root)
 {
     struct Options {
-        SceneOptions scene;
+        SceneFlags scene;
         std::string output;
         std::string renderer = "gpu";
         std::string compositor = "raycast";
@@ -32,7 +34,7 @@ CommandRunner addRenderCommand(CLI::App& root)
     };
     auto options = std::make_shared<Options>();
     CLI::App* command = root.add_subcommand("render", "Render a volume to a PNG, headless");
-    addSceneOptions(*command, options->scene);
+    addSceneFlags(*command, options->scene);
     command->add_option("--output", options->output, "PNG file to write")->required();
     command->add_option("--renderer", options->renderer, "gpu (default) or reference (CPU)")
         ->check(CLI::IsMember({"gpu", "reference"}));
@@ -52,7 +54,8 @@ CommandRunner addRenderCommand(CLI::App& root)
         const auto loadStart = Clock::now();
         if (options->compositor == "slices" && options->renderer == "reference")
             throw Error("--compositor slices: the reference renderer casts rays only");
-        Scene scene = loadScene(options->scene);
+        const scene::SceneSpec spec = options->scene.finish();
+        Scene scene = buildScene(spec);
         if (options->compositor == "slices") scene.settings.compositor = render::Compositor::Slices;
         const double loadSeconds = secondsSince(loadStart);
 
@@ -65,7 +68,7 @@ CommandRunner addRenderCommand(CLI::App& root)
             const auto prepareStart = Clock::now();
             const auto context = gl::createHeadlessContext();
             rendererName = context->description();
-            render::RayCaster rayCaster(scene.volume);
+            render::RayCaster rayCaster(*scene.volume);
             uploadScene(rayCaster, scene);
             prepareSeconds = secondsSince(prepareStart);
             const auto renderStart = Clock::now();
@@ -79,7 +82,7 @@ CommandRunner addRenderCommand(CLI::App& root)
                              scene.clips.maxPeelLayers);
         } else {
             const auto renderStart = Clock::now();
-            image = reference::renderReference(scene.volume, scene.tf, scene.camera, scene.settings,
+            image = reference::renderReference(*scene.volume, scene.tf, scene.camera, scene.settings,
                                                scene.clips, scene.tags, scene.fade);
             renderSeconds = secondsSince(renderStart);
         }
@@ -87,17 +90,17 @@ CommandRunner addRenderCommand(CLI::App& root)
         std::cout << options->output << '\n';
         if (!options->savePreset.empty())
             writeJsonFile(options->savePreset,
-                          presetFromOptions(options->scene, options->savePreset));
+                          scene::presetJson(spec, options->savePreset));
 
         if (!options->stats.empty()) {
             nlohmann::json stats = {
                 {"volume", scene.volumeName},
                 {"preset", options->scene.presetPath},
-                {"dims", {scene.volume.grid.dims.x, scene.volume.grid.dims.y,
-                          scene.volume.grid.dims.z}},
+                {"dims", {scene.volume->grid.dims.x, scene.volume->grid.dims.y,
+                          scene.volume->grid.dims.z}},
                 {"renderer", rendererName},
                 {"compositor", options->compositor},
-                {"tf", options->scene.tf.custom ? "custom" : options->scene.tf.preset},
+                {"tf", spec.tf.points ? "custom" : nameOf(spec.tf.preset)},
                 {"window", {scene.window.low, scene.window.high}},
                 {"size", {scene.settings.size.x, scene.settings.size.y}},
                 {"step_voxels", scene.settings.stepVoxels},
@@ -115,7 +118,7 @@ CommandRunner addRenderCommand(CLI::App& root)
                 stats["clip"] = {
                     {"objects", scene.clips.objects.size()},
                     {"technique", render::clipTechniqueName(scene.clips.objects[0].technique)},
-                    {"mode", scene.clips.mode == render::ClipMode::Probe ? "probe" : "cut"},
+                    {"mode", nameOf(scene.clips.mode)},
                     {"depth_layers", clipLayers},
                 };
             }
@@ -123,9 +126,9 @@ CommandRunner addRenderCommand(CLI::App& root)
                 stats["tags"] = {{"count", scene.tags.styles.size()},
                                  {"boundaries", scene.tags.smoothBoundaries ? "smooth" : "nearest"}};
             if (!scene.fade.empty())
-                stats["fade"] = {{"labels", options->scene.fade.labels},
-                                 {"width_mm", options->scene.fade.widthMm},
-                                 {"context", options->scene.fade.context},
+                stats["fade"] = {{"labels", segmentation::formatLabelIds(spec.fade.labels)},
+                                 {"width_mm", spec.fade.widthMm},
+                                 {"context", spec.fade.context},
                                  {"dims", {scene.fade.grid.dims.x, scene.fade.grid.dims.y,
                                            scene.fade.grid.dims.z}}};
             writeJsonFile(options->stats, stats);

@@ -1,5 +1,5 @@
 #include "Commands.h"
-#include "Scene.h"
+#include "SceneFlags.h"
 #include "OutputFiles.h"
 #include "Viewer.h"
 
@@ -10,7 +10,7 @@ namespace volclip::app {
 CommandRunner addViewCommand(CLI::App& root)
 {
     struct Options {
-        SceneOptions scene;
+        SceneFlags scene;
         std::string file;
         int frames = 0;
         std::string screenshot;
@@ -20,7 +20,7 @@ CommandRunner addViewCommand(CLI::App& root)
     auto options = std::make_shared<Options>();
     CLI::App* command = root.add_subcommand("view", "Open the interactive viewer (needs a display)");
     command->add_option("FILE", options->file, "MR volume (a file, or a DICOM folder); default: the demo volume");
-    addSceneOptions(*command, options->scene);
+    addSceneFlags(*command, options->scene);
     command->add_option("--frames", options->frames, "quit after N frames (scripted runs)")
         ->check(CLI::NonNegativeNumber);
     command->add_option("--screenshot", options->screenshot, "save the last frame as PNG on quit");
@@ -30,7 +30,7 @@ CommandRunner addViewCommand(CLI::App& root)
                         "run the viewer actions in FILE, one per line, then quit (docs/viewer.md)")
         ->check(CLI::ExistingFile);
     return [options] {
-        if (!options->file.empty()) options->scene.volumePath = options->file;
+        if (!options->file.empty()) options->scene.spec.volume = options->file;
         ViewerOptions viewer;
         viewer.maxFrames = options->frames;
         if (!options->screenshot.empty()) viewer.screenshotOnExit = options->screenshot;
@@ -39,8 +39,8 @@ CommandRunner addViewCommand(CLI::App& root)
             viewer.presetOnExit = options->savePreset;
         }
         if (!options->script.empty()) viewer.script = options->script;
-        viewer.sceneOptions = options->scene;
-        return runViewer(loadScene(options->scene), viewer);
+        viewer.spec = options->scene.finish();
+        return runViewer(buildScene(viewer.spec), viewer);
     };
 }
 

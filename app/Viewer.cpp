@@ -1,6 +1,7 @@
 #include "Viewer.h"
 #include "OutputFiles.h"
-#include "Preset.h"
+#include "volclip/scene/Preset.h"
+#include "volclip/scene/Text.h"
 #include "SliceView.h"
 #include "ViewerPanels.h"
 #include "ViewerScript.h"
@@ -144,7 +145,7 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
     // The crosshair of the slice views, projected.
     const render::OrbitCamera& camera = session.camera();
     const glm::dmat4 clipFromWorld =
-        camera.clipFromView(double(size.x) / size.y, render::boundingRadiusMm(session.scene().volume.grid)) *
+        camera.clipFromView(double(size.x) / size.y, render::boundingRadiusMm(session.scene().volume->grid)) *
         camera.viewFromWorld();
     const glm::dvec4 p = clipFromWorld * glm::dvec4(session.crosshairWorld, 1.0);
     if (p.w > 0.0) {
@@ -195,7 +196,7 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
 void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 size)
 {
     ViewerSession& session = viewer.session;
-    const Scene& scene = session.scene();
+    const scene::Scene& scene = session.scene();
     const int axisIndex = view.axis == SliceAxis::Sagittal ? 0 : view.axis == SliceAxis::Coronal ? 1 : 2;
     ImGui::SetNextWindowPos(origin);
     ImGui::SetNextWindowSize(size);
@@ -203,7 +204,7 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
     ImGui::Begin(sliceAxisName(view.axis), nullptr,
                  ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove |
                      ImGuiWindowFlags_NoBringToFrontOnFocus | ImGuiWindowFlags_NoScrollWithMouse);
-    view.frame = sliceFrame(scene.volume.grid, view.axis, session.crosshairWorld[axisIndex]);
+    view.frame = sliceFrame(scene.volume->grid, view.axis, session.crosshairWorld[axisIndex]);
     char key[256];
     std::snprintf(key, sizeof key, "%d %.4f %.6g %.6g %d %d %.3f", session.sceneVersion(),
                   view.frame.positionMm, session.sliceWindow.low, session.sliceWindow.high,
@@ -220,7 +221,7 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
             overlay.outline = session.overlayOutline;
         }
         const SliceImage image =
-            renderSlice(scene.volume, view.frame, session.sliceWindow, overlay.labels ? &overlay : nullptr);
+            renderSlice(*scene.volume, view.frame, session.sliceWindow, overlay.labels ? &overlay : nullptr);
         view.texture.upload(image.size, image.rgba.data());
         view.drawnKey = key;
     }
@@ -242,7 +243,7 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
         session.crosshairWorld = worldOfPixel(view.frame, pixel);
     } else if (ImGui::IsItemActive() && ImGui::IsMouseDown(ImGuiMouseButton_Right)) {
         const render::Window& window = session.sliceWindow;
-        const double range = std::max(scene.volume.maxValue - scene.volume.minValue, 1e-6);
+        const double range = std::max(scene.volume->maxValue - scene.volume->minValue, 1e-6);
         double width = window.high - window.low, level = 0.5 * (window.high + window.low);
         width = std::max(width + io.MouseDelta.x * range / 400.0, range * 1e-3);
         level -= io.MouseDelta.y * range / 400.0;
@@ -352,7 +353,7 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
     const std::string& verb = step.verb;
     const auto vec = [&](const std::string& word) {
         try {
-            return parseVector(word, verb);
+            return scene::parseVector(word, verb);
         } catch (const Error& e) {
             throw Error(script.where(step) + e.what());
         }
@@ -417,7 +418,7 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
 
 } // namespace
 
-int runViewer(Scene scene, const ViewerOptions& options)
+int runViewer(scene::Scene scene, const ViewerOptions& options)
 {
     std::optional<ViewerScript> script;
     if (options.script) script = readViewerScript(*options.script);
@@ -427,7 +428,7 @@ int runViewer(Scene scene, const ViewerOptions& options)
     const glm::ivec2 windowSize(int(kPanelWidth) + viewSize.x + sliceColumn, std::max(viewSize.y, 360));
     gl::WindowContext context(windowSize, "volclip — " + scene.volumeName);
     std::fprintf(stderr, "volclip: viewer on %s\n", context.description().c_str());
-    ViewerSession session(options.sceneOptions, std::move(scene));
+    ViewerSession session(options.spec, std::move(scene));
 
     IMGUI_CHECKVERSION();
     ImGui::CreateContext();

@@ -1,6 +1,6 @@
 #pragma once
 
-#include "Scene.h"
+#include "volclip/scene/Scene.h"
 
 #include <filesystem>
 #include <optional>
@@ -12,10 +12,10 @@ struct ViewerOptions {
     int maxFrames = 0;
     /// Save the 3D view here before quitting.
     std::optional<std::filesystem::path> screenshotOnExit;
-    /// The options the scene came from: the session edits them, P saves them with the current
-    /// camera as a preset (volclip-preset-N.json in the current folder), and so does quitting
-    /// to `presetOnExit`.
-    SceneOptions sceneOptions;
+    /// The spec the scene came from: the session edits it, P saves it with the current camera
+    /// as a preset (volclip-preset-N.json in the current folder), and so does quitting to
+    /// `presetOnExit`.
+    scene::SceneSpec spec;
     std::optional<std::filesystem::path> presetOnExit;
     /// A script of viewer actions (ViewerScript.h) run one per frame; the viewer quits after
     /// its last step.
@@ -27,6 +27,6 @@ struct ViewerOptions {
 /// 3D view: left drag orbits, Shift+left or middle drag pans, right drag or the wheel zooms,
 /// Ctrl+left drag moves the clip object. Keys: R reset, 1-6 standard views, S screenshot,
 /// P save preset, Q or Esc quit. Throws Error when no window can be opened or a script is bad.
-int runViewer(Scene scene, const ViewerOptions& options);
+int runViewer(scene::Scene scene, const ViewerOptions& options);
 
 } // namespace volclip::app

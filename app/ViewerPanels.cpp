@@ -1,11 +1,12 @@
 #include "ViewerPanels.h"
 #include "OutputFiles.h"
-#include "Preset.h"
+#include "volclip/scene/Preset.h"
 
 #include "volclip/io/Error.h"
 #include "volclip/render/ClipObject.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 
@@ -28,14 +29,14 @@ void attempt(PanelState& panel, Action&& action)
 
 void dataPanel(const ViewerSession& session)
 {
-    const Scene& scene = session.scene();
-    const io::Grid& grid = scene.volume.grid;
+    const scene::Scene& scene = session.scene();
+    const io::Grid& grid = scene.volume->grid;
     const glm::dvec3 spacing = grid.spacingMm();
     ImGui::TextWrapped("Volume: %s", scene.volumeName.c_str());
     ImGui::Text("Dims %d x %d x %d", grid.dims.x, grid.dims.y, grid.dims.z);
     ImGui::Text("Spacing %.3g x %.3g x %.3g mm", spacing.x, spacing.y, spacing.z);
-    ImGui::Text("Range %.6g .. %.6g", scene.volume.minValue, scene.volume.maxValue);
-    const std::string& labels = session.options().clip.labelsPath;
+    ImGui::Text("Range %.6g .. %.6g", scene.volume->minValue, scene.volume->maxValue);
+    const std::string labels = session.spec().labels.string();
     if (labels.empty()) {
         ImGui::TextDisabled("No label map (--labels)");
     } else {
@@ -45,16 +46,16 @@ void dataPanel(const ViewerSession& session)
     }
 }
 
-void buildHistogram(const Scene& scene, int sceneVersion, PanelState& panel)
+void buildHistogram(const scene::Scene& scene, int sceneVersion, PanelState& panel)
 {
     constexpr int kBins = 128;
     std::vector<double> counts(kBins, 0.0);
     // By intensity over the volume's range: integer volumes are stored as they are (ch2 spans
     // 0..255 of the 16-bit range), others spread over it.
-    const double low = scene.volume.minValue;
-    const double perBin = std::max(scene.volume.maxValue - low, 1e-12) / kBins;
-    for (std::uint16_t value : scene.volume.stored) {
-        const int bin = int((scene.volume.intensity(value) - low) / perBin);
+    const double low = scene.volume->minValue;
+    const double perBin = std::max(scene.volume->maxValue - low, 1e-12) / kBins;
+    for (std::uint16_t value : scene.volume->stored) {
+        const int bin = int((scene.volume->intensity(value) - low) / perBin);
         counts[std::size_t(std::clamp(bin, 0, kBins - 1))] += 1.0;
     }
     double top = 1.0;
@@ -69,15 +70,15 @@ void buildHistogram(const Scene& scene, int sceneVersion, PanelState& panel)
 /// one, right-click a point to remove it.
 void opacityCurve(ViewerSession& session, PanelState& panel)
 {
-    const Scene& scene = session.scene();
+    const scene::Scene& scene = session.scene();
     if (panel.histogramScene != session.sceneVersion()) buildHistogram(scene, session.sceneVersion(), panel);
     std::vector<render::TfPoint> points = scene.tf.points;
     if (points.size() < 2 || scene.tf.mode != render::RenderMode::Composite) {
         ImGui::TextDisabled("(no opacity curve for this transfer function)");
         return;
     }
-    const double low = scene.volume.minValue;
-    const double high = std::max(scene.volume.maxValue, low + 1e-6);
+    const double low = scene.volume->minValue;
+    const double high = std::max(scene.volume->maxValue, low + 1e-6);
     if (panel.curveMaxOpacity <= 0.0) {
         for (const render::TfPoint& p : points) panel.curveMaxOpacity = std::max(panel.curveMaxOpacity, p.opacity);
         panel.curveMaxOpacity = std::max(panel.curveMaxOpacity * 1.5, 0.01);
@@ -140,8 +141,8 @@ void opacityCurve(ViewerSession& session, PanelState& panel)
 
 void transferFunctionPanel(ViewerSession& session, PanelState& panel)
 {
-    const SceneOptions& options = session.options();
-    const std::string current = options.tf.custom ? "(edited)" : options.tf.preset;
+    const scene::TransferFunctionSpec& tf = session.spec().tf;
+    const std::string current = tf.points ? "(edited)" : nameOf(tf.preset);
     if (ImGui::BeginCombo("preset", current.c_str())) {
         for (const std::string& name : render::transferFunctionPresetNames())
             if (ImGui::Selectable(name.c_str(), name == current))
@@ -222,31 +223,32 @@ void labelsPanel(ViewerSession& session, PanelState& panel)
     ImGui::EndTable();
 }
 
-std::string describe(const ClipObjectOptions& object)
+std::string describe(const scene::ClipObjectSpec& object)
 {
-    if (!object.labels.empty()) return "labels " + object.labels;
-    if (!object.mesh.empty()) return "mesh " + std::filesystem::path(object.mesh).filename().string();
-    return object.shape;
+    if (object.source == scene::ClipSource::Mesh) return "mesh " + object.mesh.filename().string();
+    if (object.source == scene::ClipSource::Shape) return object.shape.text();
+    return object.describe();
 }
 
 void clipPanel(ViewerSession& session, PanelState& panel)
 {
     bool enabled = session.clipEnabled();
     if (ImGui::Checkbox("clipping", &enabled)) session.setClipEnabled(enabled);
-    const SceneOptions& options = session.options();
-    if (ImGui::BeginCombo("technique", options.clip.technique.c_str())) {
-        for (const std::string& name : render::clipTechniqueNames())
-            if (ImGui::Selectable(name.c_str(), name == options.clip.technique))
-                attempt(panel, [&] { session.setTechnique(name); });
+    const scene::ClipSpec& clip = session.spec().clip;
+    if (ImGui::BeginCombo("technique", nameOf(clip.technique))) {
+        for (const auto& [technique, name] : NameTable<render::ClipTechnique>::entries)
+            if (ImGui::Selectable(name, technique == clip.technique))
+                attempt(panel, [&, technique = technique] { session.setTechnique(technique); });
         ImGui::EndCombo();
     }
-    int probe = options.clip.mode == "probe" ? 1 : 0;
+    int probe = clip.mode == render::ClipMode::Probe ? 1 : 0;
     bool modeChanged = ImGui::RadioButton("cut", &probe, 0);
     ImGui::SameLine();
     modeChanged = ImGui::RadioButton("probe", &probe, 1) || modeChanged;
-    if (modeChanged) attempt(panel, [&] { session.setMode(probe ? "probe" : "cut"); });
-    bool shading = options.clip.surfaceShading == "on";
-    bool overlay = options.clip.overlay != "off";
+    if (modeChanged)
+        attempt(panel, [&] { session.setMode(probe ? render::ClipMode::Probe : render::ClipMode::Cut); });
+    bool shading = clip.surfaceShading;
+    bool overlay = clip.overlay != scene::OverlayStyle::Off;
     bool surfaceChanged = ImGui::Checkbox("shade clip surface", &shading);
     ImGui::SameLine();
     surfaceChanged = ImGui::Checkbox("show clip surface", &overlay) || surfaceChanged;
@@ -255,7 +257,7 @@ void clipPanel(ViewerSession& session, PanelState& panel)
 
     glm::dvec3 translate = session.clipTranslate();
     glm::dvec3 rotate = session.clipRotate();
-    double scale = options.clip.scale;
+    double scale = clip.scale;
     if (ImGui::DragScalarN("move mm", ImGuiDataType_Double, &translate.x, 3, 0.5f))
         attempt(panel, [&] { session.setClipTranslate(translate); });
     if (ImGui::DragScalarN("turn deg", ImGuiDataType_Double, &rotate.x, 3, 0.5f))
@@ -267,17 +269,18 @@ void clipPanel(ViewerSession& session, PanelState& panel)
 
     ImGui::Separator();
     ImGui::Text("Clip objects (CSG, in order)");
-    std::vector<ClipObjectOptions> objects = session.clipObjects();
+    std::vector<scene::ClipObjectSpec> objects = session.clipObjects();
     bool edited = false;
-    static const char* kOperations[] = {"union", "intersection", "difference"};
+    const auto& operations = NameTable<render::ClipOperation>::entries;
+    std::array<const char*, NameTable<render::ClipOperation>::entries.size()> operationNames{};
+    for (std::size_t o = 0; o < operations.size(); ++o) operationNames[o] = operations[o].name;
     for (std::size_t i = 0; i < objects.size(); ++i) {
         ImGui::PushID(int(i));
         if (i > 0) {
-            int op = int(std::find(std::begin(kOperations), std::end(kOperations), objects[i].operation) -
-                         std::begin(kOperations));
+            int op = int(objects[i].operation);
             ImGui::SetNextItemWidth(110);
-            if (ImGui::Combo("##op", &op, kOperations, 3)) {
-                objects[i].operation = kOperations[op];
+            if (ImGui::Combo("##op", &op, operationNames.data(), int(operations.size()))) {
+                objects[i].operation = operations[std::size_t(op)].value;
                 edited = true;
             }
             ImGui::SameLine();
@@ -295,15 +298,17 @@ void clipPanel(ViewerSession& session, PanelState& panel)
     ImGui::InputText("shape", panel.shape, sizeof panel.shape);
     ImGui::SameLine();
     if (ImGui::Button("add")) {
-        objects.push_back({"", "", panel.shape, "union", ""});
-        edited = true;
+        attempt(panel, [&] {
+            objects.push_back(scene::ClipObjectSpec::ofShape(segmentation::Shape::parse(panel.shape, "shape")));
+            session.setClipObjects(objects);
+        });
     }
     if (edited) attempt(panel, [&] { session.setClipObjects(objects); });
 }
 
 void presetsPanel(ViewerSession& session, PanelState& panel)
 {
-    for (const std::string& name : shippedPresetNames())
+    for (const std::string& name : scene::shippedPresetNames())
         if (ImGui::Button(name.c_str(), ImVec2(-1, 0))) attempt(panel, [&] { session.loadPreset(name); });
     ImGui::InputText("file##load", panel.presetFile, sizeof panel.presetFile);
     ImGui::SameLine();

@@ -1,11 +1,13 @@
 #include "ViewerSession.h"
 #include "OutputFiles.h"
-#include "Preset.h"
+#include "SceneGpu.h"
 #include "SliceView.h"
 
 #include "volclip/gl/Context.h"
 #include "volclip/io/Error.h"
 #include "volclip/render/RayCaster.h"
+#include "volclip/scene/Preset.h"
+#include "volclip/scene/Text.h"
 #include "volclip/segmentation/LabelSelection.h"
 #include "volclip/segmentation/Shape.h"
 
@@ -18,32 +20,6 @@
 namespace volclip::app {
 
 namespace {
-
-/// "1,2,3,5" for {1, 2, 3, 5} as "1-3,5": the label lists the flags and presets take.
-std::string idList(std::vector<std::uint16_t> ids)
-{
-    std::sort(ids.begin(), ids.end());
-    std::string text;
-    for (std::size_t i = 0; i < ids.size();) {
-        std::size_t j = i;
-        while (j + 1 < ids.size() && ids[j + 1] == ids[j] + 1) ++j;
-        if (!text.empty()) text += ",";
-        text += std::to_string(ids[i]);
-        if (j > i) text += "-" + std::to_string(ids[j]);
-        i = j + 1;
-    }
-    return text;
-}
-
-/// The scene's clip objects as an explicit list, so the panel can edit each one.
-void listClipObjects(ClipOptions& clip)
-{
-    clip.objects = clip.any() ? clip.objectList() : std::vector<ClipObjectOptions>{};
-    clip.clipLabels.clear();
-    clip.clipMeshes.clear();
-    clip.clipShapes.clear();
-    clip.operations.clear();
-}
 
 double mmPerPixel(const render::OrbitCamera& camera, int viewHeightPixels)
 {
@@ -78,9 +54,9 @@ StandardView parseStandardView(const std::string& name)
     return StandardView(found - names.begin());
 }
 
-ViewerSession::ViewerSession(SceneOptions options, Scene scene)
+ViewerSession::ViewerSession(scene::SceneSpec spec, scene::Scene scene)
 {
-    applyScene(std::move(options), std::move(scene));
+    applyScene(std::move(spec), std::move(scene));
 }
 
 ViewerSession::~ViewerSession()
@@ -89,24 +65,25 @@ ViewerSession::~ViewerSession()
     if (running_.valid()) running_.wait();
 }
 
-void ViewerSession::applyScene(SceneOptions options, Scene scene)
+void ViewerSession::applyScene(scene::SceneSpec spec, scene::Scene scene)
 {
-    listClipObjects(options.clip);
     // Everything that can fail first: a scene the GPU refuses leaves the old one as it was.
-    auto next = std::make_shared<Scene>(std::move(scene));
-    auto rayCaster = std::make_unique<render::RayCaster>(next->volume);
+    auto next = std::make_shared<scene::Scene>(std::move(scene));
+    auto rayCaster = std::make_unique<render::RayCaster>(*next->volume);
     uploadScene(*rayCaster, *next);
     rayCaster->setClipEnabled(clipEnabled_);
     rayCaster_ = std::move(rayCaster);
-    options_ = std::move(options);
+    spec_ = std::move(spec);
+    givenTagStyles_ = spec_.tags.styles;
     scene_ = std::move(next);
-    builtClip_ = options_.clip;
-    builtTags_ = options_.tags;
+    builtClip_ = spec_.clip;
+    builtTags_ = spec_.tags;
+    builtGivenTagStyles_ = givenTagStyles_;
     camera_ = scene_->camera;
     home_ = scene_->camera;
-    crosshairWorld = scene_->volume.grid.centreWorld();
+    crosshairWorld = scene_->volume->grid.centreWorld();
     sliceWindow = scene_->window;
-    labelsFromOptions();
+    labelsFromSpec();
     // Requests about the old scene are moot.
     pending_.clear();
     ++sceneVersion_;
@@ -114,26 +91,27 @@ void ViewerSession::applyScene(SceneOptions options, Scene scene)
     changed();
 }
 
-SceneOptions ViewerSession::currentOptions() const
+scene::SceneSpec ViewerSession::currentSpec() const
 {
-    SceneOptions options = options_;
+    scene::SceneSpec spec = spec_;
+    scene::CameraSpec& camera = spec.camera;
     // Dragging turns the azimuth without bound: saved in (-180, 180].
-    options.azimuthDeg = 180.0 - std::fmod(180.0 - camera_.azimuthDeg, 360.0);
-    if (options.azimuthDeg <= -180.0) options.azimuthDeg += 360.0;
-    if (options.azimuthDeg > 180.0) options.azimuthDeg -= 360.0;
-    options.elevationDeg = camera_.elevationDeg;
-    options.zoom = camera_.zoom;
+    camera.azimuthDeg = 180.0 - std::fmod(180.0 - camera_.azimuthDeg, 360.0);
+    if (camera.azimuthDeg <= -180.0) camera.azimuthDeg += 360.0;
+    if (camera.azimuthDeg > 180.0) camera.azimuthDeg -= 360.0;
+    camera.elevationDeg = camera_.elevationDeg;
+    camera.zoom = camera_.zoom;
     // A panned camera orbits another point.
-    if (glm::length(camera_.target - scene_->volume.grid.centreWorld()) > 1e-6)
-        options.target = formatNumbers({camera_.target.x, camera_.target.y, camera_.target.z});
+    if (glm::length(camera_.target - scene_->volume->grid.centreWorld()) > 1e-6)
+        camera.targetMm = camera_.target;
     else
-        options.target.clear();
+        camera.targetMm.reset();
     // Clipping switched off: the scene shown has no clip objects.
     if (!clipEnabled_) {
-        options.clip.objects.clear();
-        options.clip.planes.clear();
+        spec.clip.objects.clear();
+        spec.clip.planes.clear();
     }
-    return options;
+    return spec;
 }
 
 // Camera -------------------------------------------------------------------------------------
@@ -184,25 +162,30 @@ void ViewerSession::resetCamera()
 
 void ViewerSession::updateTransferFunction()
 {
-    scene_->tf = options_.tf.resolve(scene_->window, "--tf");
-    scene_->settings.shading = options_.shading.empty() ? scene_->tf.shading : options_.shading == "on";
+    scene_->tf = spec_.tf.resolve(scene_->window);
+    scene_->settings.shading = spec_.render.shading.value_or(scene_->tf.shading);
     rayCaster_->setTransferFunction(scene_->tf);
     changed();
 }
 
+void ViewerSession::setTfPreset(render::TfPreset preset)
+{
+    spec_.tf.preset = preset;
+    spec_.tf.points.reset();
+    updateTransferFunction();
+}
+
 void ViewerSession::setTfPreset(const std::string& name)
 {
-    options_.tf.preset = name;
-    options_.tf.custom.reset();
-    updateTransferFunction();
+    setTfPreset(scene::parseNamed<render::TfPreset>(name, "tf"));
 }
 
 void ViewerSession::setWindow(double width, double level)
 {
     width = std::max(width, 1e-6);
-    options_.tf.window = width;
-    options_.tf.level = level;
-    options_.tf.custom.reset();
+    spec_.tf.window = width;
+    spec_.tf.level = level;
+    spec_.tf.points.reset();
     scene_->window = render::Window::fromWidthLevel(width, level);
     updateTransferFunction();
     // Tags whose transfer function is a preset lie over the scene's window too.
@@ -216,9 +199,9 @@ void ViewerSession::setTfPoints(std::vector<render::TfPoint> points)
     render::TransferFunction tf = scene_->tf;
     tf.points = std::move(points);
     tf.mode = render::RenderMode::Composite;
-    options_.tf.custom = tf;
-    options_.tf.window.reset();
-    options_.tf.level.reset();
+    spec_.tf.points = tf;
+    spec_.tf.window.reset();
+    spec_.tf.level.reset();
     updateTransferFunction();
 }
 
@@ -233,16 +216,20 @@ void ViewerSession::setClipEnabled(bool enabled)
 
 void ViewerSession::setTechnique(const std::string& name)
 {
-    const render::ClipTechnique technique = render::parseClipTechnique(name);
-    options_.clip.technique = name;
-    for (ClipObjectOptions& object : options_.clip.objects) object.technique.clear();
+    setTechnique(scene::parseNamed<render::ClipTechnique>(name, "technique"));
+}
+
+void ViewerSession::setTechnique(render::ClipTechnique technique)
+{
+    spec_.clip.technique = technique;
+    for (scene::ClipObjectSpec& object : spec_.clip.objects) object.technique.reset();
     // Between depth techniques the meshes stay: no rebuild.
     // (Not while a build runs: it would bring the technique it was asked for.)
     bool meshes = render::isDepthTechnique(technique) && !clipBuildActive();
     for (const render::ClipObject& object : scene_->clips.objects) meshes = meshes && object.mesh;
     if (meshes) {
-        builtClip_.technique = name;
-        builtClip_.objects = options_.clip.objects;
+        builtClip_.technique = technique;
+        builtClip_.objects = spec_.clip.objects;
         for (render::ClipObject& object : scene_->clips.objects) object.technique = technique;
         rayCaster_->setClipSet(scene_->clips);
         changed();
@@ -251,11 +238,15 @@ void ViewerSession::setTechnique(const std::string& name)
     }
 }
 
-void ViewerSession::setMode(const std::string& mode)
+void ViewerSession::setMode(const std::string& name)
 {
-    if (mode != "probe" && mode != "cut") throw Error("mode " + mode + ": expected probe or cut");
-    options_.clip.mode = mode;
-    scene_->clips.mode = mode == "probe" ? render::ClipMode::Probe : render::ClipMode::Cut;
+    setMode(scene::parseNamed<render::ClipMode>(name, "mode"));
+}
+
+void ViewerSession::setMode(render::ClipMode mode)
+{
+    spec_.clip.mode = mode;
+    scene_->clips.mode = mode;
     rayCaster_->setClipAppearance(scene_->clips.mode, scene_->clips.overlayOpacity,
                                   scene_->clips.overlayWireframe);
     changed();
@@ -263,13 +254,15 @@ void ViewerSession::setMode(const std::string& mode)
 
 void ViewerSession::setClipSurface(bool shading, bool overlay)
 {
-    const bool shadingChanged = (options_.clip.surfaceShading == "on") != shading;
-    options_.clip.surfaceShading = shading ? "on" : "off";
-    if (overlay != (options_.clip.overlay != "off")) options_.clip.overlay = overlay ? "on" : "off";
+    scene::ClipSpec& clip = spec_.clip;
+    const bool shadingChanged = clip.surfaceShading != shading;
+    clip.surfaceShading = shading;
+    if (overlay != (clip.overlay != scene::OverlayStyle::Off))
+        clip.overlay = overlay ? scene::OverlayStyle::Translucent : scene::OverlayStyle::Off;
     render::ClipSet& clips = scene_->clips;
     clips.surfaceShadingVoxels = shading ? 3.0f : 0.0f;
-    clips.overlayOpacity = overlay ? options_.clip.overlayOpacity : 0.0f;
-    clips.overlayWireframe = options_.clip.overlay == "wireframe";
+    clips.overlayOpacity = overlay ? clip.overlayOpacity : 0.0f;
+    clips.overlayWireframe = clip.overlay == scene::OverlayStyle::Wireframe;
     // Shading needs the normal fields of binary clip volumes: a re-upload.
     if (shadingChanged)
         rayCaster_->setClipSet(clips);
@@ -278,19 +271,9 @@ void ViewerSession::setClipSurface(bool shading, bool overlay)
     changed();
 }
 
-glm::dvec3 ViewerSession::clipTranslate() const
-{
-    return parseVector(options_.clip.translate, "--clip-translate");
-}
-
-glm::dvec3 ViewerSession::clipRotate() const
-{
-    return parseVector(options_.clip.rotate, "--clip-rotate");
-}
-
 void ViewerSession::applyClipTransform()
 {
-    const glm::dmat4 worldFromObject = clipTransform(options_.clip, scene_->clips);
+    const glm::dmat4 worldFromObject = scene::clipTransform(spec_.clip, scene_->clips);
     for (std::size_t i = 0; i < scene_->clips.objects.size(); ++i) {
         scene_->clips.objects[i].worldFromObject = worldFromObject;
         rayCaster_->setClipTransform(i, worldFromObject);
@@ -301,20 +284,20 @@ void ViewerSession::applyClipTransform()
 
 void ViewerSession::setClipTranslate(const glm::dvec3& mm)
 {
-    options_.clip.translate = formatNumbers({mm.x, mm.y, mm.z});
+    spec_.clip.translateMm = mm;
     applyClipTransform();
 }
 
 void ViewerSession::setClipRotate(const glm::dvec3& degrees)
 {
-    options_.clip.rotate = formatNumbers({degrees.x, degrees.y, degrees.z});
+    spec_.clip.rotateDeg = degrees;
     applyClipTransform();
 }
 
 void ViewerSession::setClipScale(double scale)
 {
     if (!(scale > 0.0)) throw Error("clip scale " + std::to_string(scale) + ": must be positive");
-    options_.clip.scale = scale;
+    spec_.clip.scale = scale;
     applyClipTransform();
 }
 
@@ -326,91 +309,64 @@ void ViewerSession::dragClip(glm::dvec2 deltaPixels, int viewHeightPixels)
     setClipTranslate(clipTranslate() + mm * (deltaPixels.x * right - deltaPixels.y * up));
 }
 
-void ViewerSession::setClipObjects(std::vector<ClipObjectOptions> objects)
+void ViewerSession::setClipObjects(std::vector<scene::ClipObjectSpec> objects)
 {
     if (int(objects.size()) > render::kMaxClipObjects)
         throw Error("at most " + std::to_string(render::kMaxClipObjects) + " clip objects");
-    // Checked here, so that a bad entry is refused before it reaches the options.
-    for (const ClipObjectOptions& object : objects) {
-        if (!object.labels.empty()) {
-            if (options_.clip.labelsPath.empty()) throw Error("no label map: give --labels");
-            segmentation::parseLabelIds(object.labels, "clip labels");
-        } else if (!object.mesh.empty()) {
+    // Checked here, so that a bad entry is refused before it reaches the spec.
+    for (const scene::ClipObjectSpec& object : objects) {
+        switch (object.source) {
+        case scene::ClipSource::Labels:
+            if (spec_.labels.empty()) throw Error("no label map: give --labels");
+            if (object.labels.empty()) throw Error("clip labels: none given");
+            break;
+        case scene::ClipSource::Mesh:
             if (!std::filesystem::is_regular_file(object.mesh))
-                throw Error(object.mesh + ": no such mesh file");
-        } else {
-            segmentation::Shape::parse(object.shape);
+                throw Error(object.mesh.string() + ": no such mesh file");
+            break;
+        case scene::ClipSource::Shape: break;
         }
-        render::parseClipOperation(object.operation);
     }
-    options_.clip.objects = std::move(objects);
+    spec_.clip.objects = std::move(objects);
     rebuildClips();
 }
 
 bool ViewerSession::labelClips(std::uint16_t id) const
 {
-    for (const ClipObjectOptions& object : options_.clip.objects) {
-        if (object.labels.empty()) continue;
-        const auto ids = segmentation::parseLabelIds(object.labels, "clip labels");
-        if (std::binary_search(ids.begin(), ids.end(), id)) return true;
-    }
+    for (const scene::ClipObjectSpec& object : spec_.clip.objects)
+        if (object.source == scene::ClipSource::Labels &&
+            std::binary_search(object.labels.begin(), object.labels.end(), id))
+            return true;
     return false;
 }
 
 void ViewerSession::setLabelClips(std::uint16_t id, bool clips)
 {
-    if (options_.clip.labelsPath.empty()) throw Error("no label map: give --labels");
+    if (spec_.labels.empty()) throw Error("no label map: give --labels");
     if (clips == labelClips(id)) return;
-    std::vector<ClipObjectOptions> objects = options_.clip.objects;
+    std::vector<scene::ClipObjectSpec> objects = spec_.clip.objects;
+    const auto isLabels = [](const scene::ClipObjectSpec& o) { return o.source == scene::ClipSource::Labels; };
     if (clips) {
-        auto labelObject = std::find_if(objects.begin(), objects.end(),
-                                        [](const ClipObjectOptions& o) { return !o.labels.empty(); });
-        if (labelObject == objects.end())
-            objects.push_back({std::to_string(id), "", "", "union", ""});
-        else
-            labelObject->labels += "," + std::to_string(id);
+        auto labelObject = std::find_if(objects.begin(), objects.end(), isLabels);
+        if (labelObject == objects.end()) {
+            objects.push_back(scene::ClipObjectSpec::ofLabels({id}));
+        } else {
+            labelObject->labels.push_back(id);
+            std::sort(labelObject->labels.begin(), labelObject->labels.end());
+        }
     } else {
         // Out of every label object that holds it; an object left without labels goes.
         for (auto object = objects.begin(); object != objects.end();) {
-            if (object->labels.empty()) {
+            if (!isLabels(*object)) {
                 ++object;
                 continue;
             }
-            auto ids = segmentation::parseLabelIds(object->labels, "clip labels");
-            std::erase(ids, id);
-            if (ids.empty()) {
-                object = objects.erase(object);
-            } else {
-                object->labels = idList(ids);
-                ++object;
-            }
+            std::erase(object->labels, id);
+            object = object->labels.empty() ? objects.erase(object) : object + 1;
         }
     }
-    for (ClipObjectOptions& object : objects)
-        if (!object.labels.empty())
-            object.labels = idList(segmentation::parseLabelIds(object.labels, "clip labels"));
     setClipObjects(std::move(objects));
 }
-
-namespace {
-
-/// Whether two clip option sets give the same clip geometry (what the worker builds): the
-/// transform, mode and look are applied without a build.
-bool sameClipGeometry(const ClipOptions& a, const ClipOptions& b)
-{
-    const auto key = [](const ClipOptions& c) {
-        std::string text = c.labelsPath + "|" + c.technique + "|" + std::to_string(c.resolution) + "|" +
-                           std::to_string(c.peelLayers) + "|" + std::to_string(c.smooth) + "|" +
-                           std::to_string(c.decimate);
-        for (const std::string& plane : c.planes) text += "|plane " + plane;
-        for (const ClipObjectOptions& o : c.objects)
-            text += "|" + o.labels + ";" + o.mesh + ";" + o.shape + ";" + o.operation + ";" + o.technique;
-        return text;
-    };
-    return key(a) == key(b);
-}
-
-} // namespace
 
 bool ViewerSession::clipBuildActive() const
 {
@@ -419,25 +375,21 @@ bool ViewerSession::clipBuildActive() const
 
 void ViewerSession::rebuildClips()
 {
-    const ClipOptions clip = options_.clip;
-    const std::shared_ptr<const Scene> scene = scene_;
+    const scene::ClipSpec clip = spec_.clip;
+    const std::shared_ptr<const scene::Scene> scene = scene_;
+    const scene::LabelInput labels{scene->labelMap.get(), spec_.labels.string()};
     Work work;
     work.label = "building the clip objects";
-    work.run = [clip, scene]() -> Apply {
-        auto clips = std::make_shared<render::ClipSet>(
-            buildClipSet(clip, scene->volume, scene->labelMap.get()));
+    work.run = [clip, scene, labels]() -> Apply {
+        auto clips = std::make_shared<render::ClipSet>(scene::buildClipSet(clip, *scene->volume, labels));
         return [clip, clips](ViewerSession& session) {
             // Asked for other geometry meanwhile (a fast technique switch): build that.
-            if (!sameClipGeometry(clip, session.options_.clip)) {
+            if (!clip.sameGeometry(session.spec_.clip)) {
                 session.rebuildClips();
                 return;
             }
             // The mode and the look as they are now, not as they were asked for.
-            const ClipOptions& now = session.options_.clip;
-            clips->mode = now.mode == "probe" ? render::ClipMode::Probe : render::ClipMode::Cut;
-            clips->overlayOpacity = now.overlay == "off" ? 0.0f : now.overlayOpacity;
-            clips->overlayWireframe = now.overlay == "wireframe";
-            clips->surfaceShadingVoxels = now.surfaceShading == "on" ? 3.0f : 0.0f;
+            scene::applyClipAppearance(session.spec_.clip, *clips);
             session.rayCaster_->setClipSet(*clips); // may throw: the scene keeps its clip
             session.scene_->clips = std::move(*clips);
             session.builtClip_ = clip;
@@ -447,39 +399,36 @@ void ViewerSession::rebuildClips()
     };
     work.rollback = [](ViewerSession& session) {
         // The geometry back as it was built; what applies without a build stays.
-        ClipOptions restored = session.builtClip_;
-        const ClipOptions& now = session.options_.clip;
-        restored.translate = now.translate;
-        restored.rotate = now.rotate;
+        scene::ClipSpec restored = session.builtClip_;
+        const scene::ClipSpec& now = session.spec_.clip;
+        restored.translateMm = now.translateMm;
+        restored.rotateDeg = now.rotateDeg;
         restored.scale = now.scale;
         restored.mode = now.mode;
         restored.overlay = now.overlay;
-        session.options_.clip = restored;
+        session.spec_.clip = restored;
     };
     submit("clip", std::move(work));
 }
 
 // Labels and tags --------------------------------------------------------------------------------
 
-void ViewerSession::labelsFromOptions()
+void ViewerSession::labelsFromSpec()
 {
     labels_.clear();
     if (!scene_->labelMap) return;
     const std::vector<std::uint16_t> ids = scene_->labelMap->distinctLabels();
     const io::LabelTable* table = scene_->labelTable ? &*scene_->labelTable : nullptr;
     const std::vector<glm::u8vec4> colours = labelColours(table, ids);
+    const scene::TagSpec& tags = spec_.tags;
     std::set<std::uint16_t> tagged;
     if (tagsOn()) {
-        if (options_.tags.tagLabels.empty())
+        if (tags.labels.empty())
             tagged.insert(ids.begin(), ids.end());
         else
-            for (std::uint16_t id : segmentation::parseLabelIds(options_.tags.tagLabels, "--tag-labels"))
-                tagged.insert(id);
+            tagged.insert(tags.labels.begin(), tags.labels.end());
     }
-    std::set<std::uint16_t> unclipped;
-    if (!options_.tags.unclipped.empty())
-        for (std::uint16_t id : segmentation::parseLabelIds(options_.tags.unclipped, "--tag-unclipped"))
-            unclipped.insert(id);
+    const std::set<std::uint16_t> unclipped(tags.unclipped.begin(), tags.unclipped.end());
     std::map<std::uint16_t, std::size_t> indexOf;
     for (std::uint16_t id : ids) {
         LabelState state;
@@ -495,8 +444,8 @@ void ViewerSession::labelsFromOptions()
         indexOf[id] = labels_.size();
         labels_.push_back(state);
     }
-    for (const TagStyleOptions& style : options_.tags.allStyles()) {
-        for (std::uint16_t id : segmentation::parseLabelIds(style.labels, style.origin)) {
+    for (const scene::TagStyleSpec& style : tags.styles) {
+        for (std::uint16_t id : style.labels) {
             const auto at = indexOf.find(id);
             if (at == indexOf.end()) continue;
             LabelState& state = labels_[at->second];
@@ -507,37 +456,33 @@ void ViewerSession::labelsFromOptions()
     }
 }
 
-void ViewerSession::optionsFromLabels()
+void ViewerSession::specFromLabels()
 {
     std::vector<std::uint16_t> tagged, unclipped;
     for (const LabelState& label : labels_) {
         if (label.tagged) tagged.push_back(label.id);
         if (label.tagged && label.keptInCut) unclipped.push_back(label.id);
     }
-    TagOptions& tags = options_.tags;
-    tags.tags = tagged.empty() ? "off" : "on";
-    tags.tagLabels = tagged.size() == labels_.size() ? "" : idList(tagged);
-    tags.unclipped = idList(unclipped);
+    scene::TagSpec& tags = spec_.tags;
+    tags.enabled = !tagged.empty();
+    tags.labels = tagged.size() == labels_.size() ? scene::LabelIds{} : tagged;
+    tags.unclipped = unclipped;
     // The panel's choices replace the preset's visibility and opacity of each label (later
-    // styles override earlier ones); its transfer functions and colours stay.
-    std::erase_if(tags.styles, [](const TagStyleOptions& s) { return s.origin == "viewer"; });
-    // A preset's styles keep only the labels still tagged (a style of an untagged label is an
-    // error to the tag builder).
+    // styles override earlier ones); its transfer functions and colours stay. The preset's
+    // styles keep only the labels still tagged (a style of an untagged label is an error to
+    // the tag builder).
     const std::set<std::uint16_t> taggedSet(tagged.begin(), tagged.end());
-    for (TagStyleOptions& style : tags.styles) {
-        std::vector<std::uint16_t> ids = segmentation::parseLabelIds(style.labels, style.origin);
-        std::erase_if(ids, [&](std::uint16_t id) { return !taggedSet.count(id); });
-        style.labels = idList(ids);
-    }
-    std::erase_if(tags.styles, [](const TagStyleOptions& s) { return s.labels.empty(); });
+    for (scene::TagStyleSpec& style : givenTagStyles_)
+        std::erase_if(style.labels, [&](std::uint16_t id) { return !taggedSet.count(id); });
+    std::erase_if(givenTagStyles_, [](const scene::TagStyleSpec& s) { return s.labels.empty(); });
+    tags.styles = givenTagStyles_;
     for (const LabelState& label : labels_) {
         if (!label.tagged) continue;
-        TagStyleOptions style;
-        style.labels = std::to_string(label.id);
+        scene::TagStyleSpec style;
+        style.labels = {label.id};
         style.visible = label.shown;
         style.opacity = label.opacity;
         style.clipped = !label.keptInCut;
-        style.origin = "viewer";
         tags.styles.push_back(style);
     }
 }
@@ -561,7 +506,7 @@ void ViewerSession::setLabel(const LabelState& changedLabel)
     ++sliceVersion_;
     if (before.tagged != at->tagged || before.shown != at->shown || before.opacity != at->opacity ||
         before.keptInCut != at->keptInCut) {
-        optionsFromLabels();
+        specFromLabels();
         rebuildTags();
     }
 }
@@ -573,31 +518,34 @@ void ViewerSession::setTagsOn(bool on)
         if (!on) label = LabelState{label.id, label.name, label.colour};
     }
     if (on && labels_.empty()) throw Error("no label map: give --labels");
-    optionsFromLabels();
+    specFromLabels();
     rebuildTags();
 }
 
 void ViewerSession::rebuildTags()
 {
-    const TagOptions tags = options_.tags;
-    const std::string labelsPath = options_.clip.labelsPath;
-    const std::shared_ptr<const Scene> scene = scene_;
+    const scene::TagSpec tags = spec_.tags;
+    const std::vector<scene::TagStyleSpec> given = givenTagStyles_;
+    const std::shared_ptr<const scene::Scene> scene = scene_;
+    const scene::LabelInput labels{scene->labelMap.get(), spec_.labels.string()};
     const render::Window window = scene_->window;
     Work work;
     work.label = "tagging the labels";
-    work.run = [tags, labelsPath, scene, window]() -> Apply {
+    work.run = [tags, given, scene, labels, window]() -> Apply {
         auto set = std::make_shared<render::TagSet>(
-            buildTagSet(tags, labelsPath, scene->volume, window, scene->labelMap.get()));
-        return [tags, set](ViewerSession& session) {
+            scene::buildTagSet(tags, *scene->volume, labels, scene->labelTable, window));
+        return [tags, given, set](ViewerSession& session) {
             session.rayCaster_->setTagSet(*set); // may throw: the scene keeps its tags
             session.scene_->tags = std::move(*set);
             session.builtTags_ = tags;
+            session.builtGivenTagStyles_ = given;
             session.changed();
         };
     };
     work.rollback = [](ViewerSession& session) {
-        session.options_.tags = session.builtTags_;
-        session.labelsFromOptions();
+        session.spec_.tags = session.builtTags_;
+        session.givenTagStyles_ = session.builtGivenTagStyles_;
+        session.labelsFromSpec();
         ++session.sliceVersion_;
     };
     submit("tags", std::move(work));
@@ -607,25 +555,25 @@ void ViewerSession::rebuildTags()
 
 void ViewerSession::loadPreset(const std::string& fileOrName)
 {
-    const std::filesystem::path file = findPreset(fileOrName);
+    const std::filesystem::path file = scene::findPreset(fileOrName);
     Work work;
     work.label = "loading " + file.filename().string();
     work.run = [file]() -> Apply {
-        auto options = std::make_shared<SceneOptions>();
-        applyPreset(file, *options);
-        options->presetPath = file.string();
-        auto scene = std::make_shared<Scene>(loadScene(*options));
-        return [options, scene](ViewerSession& session) {
-            session.applyScene(std::move(*options), std::move(*scene));
+        auto spec = std::make_shared<scene::SceneSpec>(scene::loadPreset(file));
+        auto built = std::make_shared<scene::Scene>(scene::build(*spec));
+        for (const std::string& warning : built->warnings)
+            std::fprintf(stderr, "volclip: warning: %s\n", warning.c_str());
+        return [spec, built](ViewerSession& session) {
+            session.applyScene(std::move(*spec), std::move(*built));
         };
     };
-    work.rollback = [](ViewerSession&) {}; // the options change only with the new scene
+    work.rollback = [](ViewerSession&) {}; // the spec changes only with the new scene
     submit("preset", std::move(work));
 }
 
 void ViewerSession::savePreset(const std::filesystem::path& path) const
 {
-    writeJsonFile(path, presetFromOptions(currentOptions(), path));
+    writeJsonFile(path, scene::presetJson(currentSpec(), path));
 }
 
 void ViewerSession::saveScreenshot(const std::filesystem::path& path, glm::ivec2 viewSize,
@@ -646,7 +594,7 @@ void ViewerSession::saveScreenshot(const std::filesystem::path& path, glm::ivec2
     facts["multiplier"] = multiplier;
     facts["clipping"] = clipEnabled_;
     facts["crosshair_mm"] = {crosshairWorld.x, crosshairWorld.y, crosshairWorld.z};
-    facts["scene"] = presetFromOptions(currentOptions(), sidecar);
+    facts["scene"] = scene::presetJson(currentSpec(), sidecar);
     io::writePng(image, path);
     writeJsonFile(sidecar, facts);
 }

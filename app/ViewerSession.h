@@ -1,7 +1,9 @@
 #pragma once
 
 #include "OutputFiles.h"
-#include "Scene.h"
+
+#include "volclip/scene/Scene.h"
+#include "volclip/scene/SceneSpec.h"
 
 #include "volclip/io/Image.h"
 
@@ -39,23 +41,23 @@ struct LabelState {
 };
 
 /// The interactive viewer's state and every action its panels, mouse and script take, without
-/// a window: the scene options stay the truth (so a preset saved from here renders the same
-/// with `volclip render`), and each action redoes only what it changes. Moving the clip object
+/// a window: the scene spec stays the truth (so a preset saved from here renders the same with
+/// `volclip render`), and each action redoes only what it changes. Moving the clip object
 /// or the camera re-renders only; new clip geometry, tags and presets are built on a worker
 /// thread while the old ones stay on screen, and applied by poll(). Requires the GL context that
 /// was current at construction to be current in every member function.
 class ViewerSession {
 public:
-    ViewerSession(SceneOptions options, Scene scene);
+    ViewerSession(scene::SceneSpec spec, scene::Scene scene);
     ~ViewerSession();
     ViewerSession(const ViewerSession&) = delete;
     ViewerSession& operator=(const ViewerSession&) = delete;
 
-    const SceneOptions& options() const { return options_; }
-    const Scene& scene() const { return *scene_; }
+    const scene::SceneSpec& spec() const { return spec_; }
+    const scene::Scene& scene() const { return *scene_; }
     const render::OrbitCamera& camera() const { return camera_; }
-    /// The options with the current camera, as a preset would hold them.
-    SceneOptions currentOptions() const;
+    /// The spec with the current camera, as a preset would hold it.
+    scene::SceneSpec currentSpec() const;
 
     // Camera (trackball as in VTK and 3D Slicer).
     void orbit(glm::dvec2 deltaPixels);
@@ -65,7 +67,8 @@ public:
     void resetCamera();
 
     // Transfer function of the untagged volume.
-    void setTfPreset(const std::string& name);
+    void setTfPreset(render::TfPreset preset);
+    void setTfPreset(const std::string& name); ///< throws Error for an unknown name
     void setWindow(double width, double level);
     /// Explicit control points (scanner units) from the opacity curve editor.
     void setTfPoints(std::vector<render::TfPoint> points);
@@ -74,19 +77,21 @@ public:
     // Clipping.
     void setClipEnabled(bool enabled);
     bool clipEnabled() const { return clipEnabled_; }
-    void setTechnique(const std::string& name);
-    void setMode(const std::string& mode);
+    void setTechnique(render::ClipTechnique technique);
+    void setTechnique(const std::string& name); ///< throws Error for an unknown name
+    void setMode(render::ClipMode mode);
+    void setMode(const std::string& name); ///< throws Error for an unknown name
     void setClipTranslate(const glm::dvec3& mm);
     void setClipRotate(const glm::dvec3& degrees);
     void setClipScale(double scale);
-    glm::dvec3 clipTranslate() const;
-    glm::dvec3 clipRotate() const;
+    glm::dvec3 clipTranslate() const { return spec_.clip.translateMm; }
+    glm::dvec3 clipRotate() const { return spec_.clip.rotateDeg; }
     /// Move the clip objects in the view plane by a mouse drag (pixels, y down) in a 3D view of
     /// that height: the object follows the cursor at the depth of the camera's target.
     void dragClip(glm::dvec2 deltaPixels, int viewHeightPixels);
     /// The clip objects in CSG order (rebuilt on the worker).
-    std::vector<ClipObjectOptions> clipObjects() const { return options_.clip.objectList(); }
-    void setClipObjects(std::vector<ClipObjectOptions> objects);
+    const std::vector<scene::ClipObjectSpec>& clipObjects() const { return spec_.clip.objects; }
+    void setClipObjects(std::vector<scene::ClipObjectSpec> objects);
     /// Add the label to the clip object of labels (making one) or take it out.
     void setLabelClips(std::uint16_t id, bool clips);
     bool labelClips(std::uint16_t id) const;
@@ -97,7 +102,7 @@ public:
     /// Per-label state from the panel; re-tags on the worker when tags change.
     void setLabel(const LabelState& state);
     void setTagsOn(bool on);
-    bool tagsOn() const { return options_.tags.tags == "on"; }
+    bool tagsOn() const { return spec_.tags.enabled; }
 
     // Slices: the crosshair (world mm) the three slice views go through, their window.
     glm::dvec3 crosshairWorld{0.0};
@@ -140,7 +145,7 @@ private:
     struct Work {
         std::string label;
         std::function<Apply()> run; // on the worker; what it returns is applied by poll()
-        Apply rollback;             // on the main thread when `run` fails: the options back
+        Apply rollback;             // on the main thread when `run` fails: the spec back
         int sceneVersion = 0;       // the scene it was asked for; results for another are dropped
     };
     struct Result {
@@ -152,15 +157,18 @@ private:
     void startNext();
     void rebuildClips();
     void rebuildTags();
-    void applyScene(SceneOptions options, Scene scene);
+    void applyScene(scene::SceneSpec spec, scene::Scene scene);
     void updateTransferFunction();
     void applyClipTransform();
-    void labelsFromOptions();
-    void optionsFromLabels();
+    void labelsFromSpec();
+    void specFromLabels();
     void changed() { ++version_; }
 
-    SceneOptions options_;
-    std::shared_ptr<Scene> scene_;
+    scene::SceneSpec spec_;
+    /// The tag styles of the preset and the flags, without the label panel's: specFromLabels
+    /// lays the panel's choices over them.
+    std::vector<scene::TagStyleSpec> givenTagStyles_;
+    std::shared_ptr<scene::Scene> scene_;
     std::unique_ptr<render::RayCaster> rayCaster_;
     render::OrbitCamera camera_;
     render::OrbitCamera home_;
@@ -176,10 +184,11 @@ private:
     std::string runningLabel_;
     Apply runningRollback_;
     int runningSceneVersion_ = 0;
-    // The options the scene's clip objects and tags were last built from, restored when a
-    // build from newer ones fails.
-    ClipOptions builtClip_;
-    TagOptions builtTags_;
+    // The spec the scene's clip objects and tags were last built from, restored when a build
+    // from a newer one fails.
+    scene::ClipSpec builtClip_;
+    scene::TagSpec builtTags_;
+    std::vector<scene::TagStyleSpec> builtGivenTagStyles_;
     Clock::time_point runningSince_;
     std::map<std::string, Work> pending_; // by kind: the newest request of each kind
     std::string lastError_;

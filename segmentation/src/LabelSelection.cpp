@@ -59,6 +59,24 @@ std::string trim(const std::string& text)
 
 } // namespace
 
+std::string formatLabelIds(std::vector<std::uint16_t> ids)
+{
+    std::sort(ids.begin(), ids.end());
+    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+    std::string text;
+    for (std::size_t i = 0; i < ids.size();) {
+        std::size_t j = i;
+        while (j + 1 < ids.size() && ids[j + 1] == ids[j] + 1) ++j;
+        // Runs of three or more as ranges; a pair stays a pair ("37,38").
+        if (j < i + 2) j = i;
+        if (!text.empty()) text += ",";
+        text += std::to_string(ids[i]);
+        if (j > i) text += "-" + std::to_string(ids[j]);
+        i = j + 1;
+    }
+    return text;
+}
+
 std::vector<std::uint16_t> parseLabelIds(const std::string& text, const std::string& flag)
 {
     std::set<std::uint16_t> ids;

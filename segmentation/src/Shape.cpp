@@ -2,6 +2,7 @@
 
 #include "volclip/io/Error.h"
 
+#include <cstdio>
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -177,6 +178,33 @@ io::Mesh cylinderMesh(const glm::dvec3& centre, double radius, double halfLength
 }
 
 } // namespace
+
+std::string Shape::text() const
+{
+    std::string out;
+    const auto add = [&out](double value) {
+        char buffer[32];
+        std::snprintf(buffer, sizeof buffer, "%.9g", value);
+        if (out.back() != ':') out += ',';
+        out += buffer;
+    };
+    switch (kind) {
+    case Kind::Sphere:
+        out = "sphere:";
+        for (double v : {centre.x, centre.y, centre.z, radiusMm}) add(v);
+        break;
+    case Kind::Box:
+        out = "box:";
+        for (double v : {boxMin.x, boxMin.y, boxMin.z, boxMax.x, boxMax.y, boxMax.z}) add(v);
+        break;
+    case Kind::Cylinder:
+        out = "cylinder:";
+        for (double v : {centre.x, centre.y, centre.z, radiusMm}) add(v);
+        out += std::string(",") + "xyz"[axis];
+        break;
+    }
+    return out;
+}
 
 Shape Shape::parse(const std::string& text, const std::string& flag)
 {

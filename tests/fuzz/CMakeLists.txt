@@ -37,19 +37,8 @@ volclip_add_fuzzer(MetaImageFuzzer SOURCES ImageFuzzer.cpp LIBS volclip::io
 volclip_add_fuzzer(MeshFuzzer SOURCES MeshFuzzer.cpp LIBS volclip::io)
 volclip_add_fuzzer(LabelTableFuzzer SOURCES LabelTableFuzzer.cpp LIBS volclip::io)
 
-# The preset reader without the rest of volclip_app (the viewer's ImGui and GLFW, VTK's
-# rendering, the benchmarks): Preset.cpp and the option files whose parsers it calls. A new
-# dependency of these files is added here.
-set(app ${PROJECT_SOURCE_DIR}/app)
-add_library(volclip_fuzz_preset STATIC
-    ${app}/Preset.cpp ${app}/Scene.cpp ${app}/ClipSetup.cpp ${app}/TagSetup.cpp
-    ${app}/FadeSetup.cpp ${app}/TfChoice.cpp)
-target_include_directories(volclip_fuzz_preset PUBLIC ${app})
-target_link_libraries(volclip_fuzz_preset
-    PUBLIC volclip::render volclip::segmentation volclip::io CLI11::CLI11
-        nlohmann_json::nlohmann_json
-    PRIVATE volclip_warnings)
-volclip_add_fuzzer(PresetFuzzer SOURCES PresetFuzzer.cpp LIBS volclip_fuzz_preset)
+# The preset reader: the scene library (no GL, no ImGui, no VTK rendering).
+volclip_add_fuzzer(PresetFuzzer SOURCES PresetFuzzer.cpp LIBS volclip::scene)
 
 add_executable(MakeFuzzSeeds MakeFuzzSeeds.cpp)
 target_link_libraries(MakeFuzzSeeds PRIVATE volclip_fuzz_input volclip::io ZLIB::ZLIB

@@ -1,11 +1,11 @@
-// Preset JSON: app::applyPreset over the default scene options. A preset it accepts must also
-// save (the viewer's "save preset" writes app::presetFromOptions) and load again to the same
+// Preset JSON: scene::applyPreset over the default scene spec. A preset it accepts must also
+// save (the viewer's "save preset" writes scene::presetJson) and load again to the same
 // scene: a saved preset that fails to load, or loads to another scene, is a bug as much as a
 // crash is, so the harness aborts on it.
 
 #include "FuzzInput.h"
 
-#include "Preset.h"
+#include "volclip/scene/Preset.h"
 
 #include "volclip/io/Error.h"
 
@@ -30,9 +30,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 {
     using namespace volclip;
     const auto path = fuzz::writeScratchFile("input.json", {data, size});
-    app::SceneOptions options;
+    scene::SceneSpec options;
     try {
-        app::applyPreset(path, options);
+        scene::applyPreset(path, options);
     } catch (const Error& error) {
         // Bad input is normal: only crashes, sanitizer reports, hangs and runaway memory count.
         fuzz::refused(error);
@@ -43,20 +43,20 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const auto savedPath = fuzz::scratchFolder() / "saved.json";
     std::string saved;
     try {
-        saved = app::presetFromOptions(options, savedPath).dump(2);
+        saved = scene::presetJson(options, savedPath).dump(2);
     } catch (const Error& error) {
         roundTripFailed(std::string("saving: ") + error.what(), "");
     }
     fuzz::writeScratchFile(savedPath.filename().string(),
                            {reinterpret_cast<const std::uint8_t*>(saved.data()), saved.size()});
-    app::SceneOptions reloaded;
+    scene::SceneSpec reloaded;
     try {
-        app::applyPreset(savedPath, reloaded);
+        scene::applyPreset(savedPath, reloaded);
     } catch (const Error& error) {
         roundTripFailed(std::string("loading the saved preset: ") + error.what(), saved);
     }
     try {
-        const std::string again = app::presetFromOptions(reloaded, savedPath).dump(2);
+        const std::string again = scene::presetJson(reloaded, savedPath).dump(2);
         if (again != saved) roundTripFailed("saved again, it reads\n" + again, saved);
     } catch (const Error& error) {
         roundTripFailed(std::string("saving the reloaded preset: ") + error.what(), saved);

@@ -7,56 +7,6 @@
 
 namespace volclip::render {
 
-namespace {
-
-struct TechniqueName {
-    ClipTechnique technique;
-    const char* name;
-};
-
-constexpr TechniqueName kTechniques[] = {
-    {ClipTechnique::DepthSingle, "depth-single"},   {ClipTechnique::DepthPair, "depth-pair"},
-    {ClipTechnique::DepthPeel, "depth-peel"},       {ClipTechnique::VoxelBinary, "voxel-binary"},
-    {ClipTechnique::VoxelDistance, "voxel-distance"},
-};
-
-} // namespace
-
-ClipTechnique parseClipTechnique(const std::string& name)
-{
-    std::string known;
-    for (const auto& entry : kTechniques) {
-        if (name == entry.name) return entry.technique;
-        known += std::string(known.empty() ? "" : ", ") + entry.name;
-    }
-    throw Error("--clip-technique " + name + ": unknown technique (known: " + known + ")");
-}
-
-const char* clipTechniqueName(ClipTechnique technique)
-{
-    for (const auto& entry : kTechniques)
-        if (entry.technique == technique) return entry.name;
-    return "?";
-}
-
-const std::vector<std::string>& clipTechniqueNames()
-{
-    static const std::vector<std::string> names = [] {
-        std::vector<std::string> list;
-        for (const auto& entry : kTechniques) list.emplace_back(entry.name);
-        return list;
-    }();
-    return names;
-}
-
-ClipOperation parseClipOperation(const std::string& name)
-{
-    if (name == "union") return ClipOperation::Union;
-    if (name == "intersection") return ClipOperation::Intersection;
-    if (name == "difference") return ClipOperation::Difference;
-    throw Error("--clip-op " + name + ": unknown operation (known: union, intersection, difference)");
-}
-
 bool isDepthTechnique(ClipTechnique technique)
 {
     return technique == ClipTechnique::DepthSingle || technique == ClipTechnique::DepthPair ||

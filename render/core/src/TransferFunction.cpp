@@ -57,7 +57,6 @@ struct PresetPoint {
 };
 
 struct Preset {
-    const char* name;
     RenderMode mode;
     bool shading;
     std::vector<PresetPoint> points;
@@ -67,26 +66,27 @@ const std::vector<Preset>& presets()
 {
     // Opacities are per voxel length; a T1 head: air and noise transparent, skin and fat
     // opaque enough to show the face, brighter tissue whiter.
+    // In TfPreset's order (NameTable<TfPreset> names them).
     static const std::vector<Preset> kPresets = {
-        {"mr-default", RenderMode::Composite, true,
+        {RenderMode::Composite, true,
          {{0.00, {0.0, 0.0, 0.0}, 0.0},
           {0.15, {0.55, 0.30, 0.22}, 0.0},
           {0.30, {0.88, 0.64, 0.52}, 0.30},
           {0.55, {0.96, 0.86, 0.76}, 0.55},
           {1.00, {1.0, 1.0, 1.0}, 0.80}}},
-        {"mr-brain", RenderMode::Composite, true,
+        {RenderMode::Composite, true,
          {{0.00, {0.0, 0.0, 0.0}, 0.0},
           {0.30, {0.45, 0.20, 0.18}, 0.0},
           {0.45, {0.85, 0.50, 0.42}, 0.04},
           {0.65, {0.95, 0.82, 0.72}, 0.25},
           {1.00, {1.0, 1.0, 0.96}, 0.60}}},
-        {"mr-translucent", RenderMode::Composite, true,
+        {RenderMode::Composite, true,
          {{0.00, {0.0, 0.0, 0.0}, 0.0},
           {0.15, {0.30, 0.35, 0.70}, 0.0},
           {0.35, {0.55, 0.65, 0.95}, 0.02},
           {0.70, {0.95, 0.85, 0.60}, 0.06},
           {1.00, {1.0, 1.0, 1.0}, 0.12}}},
-        {"mip", RenderMode::MaximumIntensity, false,
+        {RenderMode::MaximumIntensity, false,
          {{0.00, {1.0, 1.0, 1.0}, 0.0}, {1.00, {1.0, 1.0, 1.0}, 1.0}}},
     };
     return kPresets;
@@ -94,28 +94,24 @@ const std::vector<Preset>& presets()
 
 } // namespace
 
-std::vector<std::string> transferFunctionPresetNames()
+std::vector<std::string> transferFunctionPresetNames() { return namesOf<TfPreset>(); }
+
+TransferFunction transferFunctionPreset(TfPreset which, const Window& window)
 {
-    std::vector<std::string> names;
-    for (const auto& preset : presets()) names.emplace_back(preset.name);
-    return names;
+    const Preset& preset = presets().at(std::size_t(which));
+    TransferFunction tf;
+    tf.mode = preset.mode;
+    tf.shading = preset.shading;
+    const double width = std::max(window.high - window.low, 1e-6);
+    for (const auto& p : preset.points)
+        tf.points.push_back({window.low + p.position * width, p.colour, p.opacity});
+    return tf;
 }
 
 TransferFunction transferFunctionPreset(const std::string& name, const Window& window)
 {
-    for (const auto& preset : presets()) {
-        if (name != preset.name) continue;
-        TransferFunction tf;
-        tf.mode = preset.mode;
-        tf.shading = preset.shading;
-        const double width = std::max(window.high - window.low, 1e-6);
-        for (const auto& p : preset.points)
-            tf.points.push_back({window.low + p.position * width, p.colour, p.opacity});
-        return tf;
-    }
-    std::string known;
-    for (const auto& preset : presets()) known += std::string(known.empty() ? "" : ", ") + preset.name;
-    throw Error("--tf " + name + ": unknown transfer function (known: " + known + ")");
+    if (const auto preset = valueNamed<TfPreset>(name)) return transferFunctionPreset(*preset, window);
+    throw Error(name + ": unknown transfer function (known: " + nameList<TfPreset>() + ")");
 }
 
 } // namespace volclip::render

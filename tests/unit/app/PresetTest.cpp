@@ -1,4 +1,4 @@
-#include "Preset.h"
+#include "volclip/scene/Preset.h"
 
 #include "TestData.h"
 
@@ -19,9 +19,9 @@ std::string presetError(const std::string& json)
 {
     const auto path = test::scratchDir("PresetTest") / "bad.json";
     std::ofstream(path) << json;
-    app::SceneOptions options;
+    scene::SceneSpec options;
     try {
-        app::applyPreset(path, options);
+        scene::applyPreset(path, options);
     } catch (const Error& error) {
         return error.what();
     } catch (const std::exception& other) {

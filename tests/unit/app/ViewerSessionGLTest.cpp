@@ -2,7 +2,7 @@
 #include "TestData.h"
 #include "Tolerances.h"
 
-#include "Preset.h"
+#include "SceneGpu.h"
 #include "ViewerSession.h"
 
 #include "volclip/gl/Context.h"
@@ -10,6 +10,7 @@
 #include "volclip/io/NiftiWriter.h"
 #include "volclip/io/Phantom.h"
 #include "volclip/render/RayCaster.h"
+#include "volclip/scene/Preset.h"
 
 #include <epoxy/gl.h>
 #include <gtest/gtest.h>
@@ -22,6 +23,10 @@ namespace fs = std::filesystem;
 namespace io = volclip::io;
 namespace test = volclip::test;
 using namespace volclip::app;
+namespace scene = volclip::scene;
+using scene::ClipObjectSpec;
+using scene::LabelIds;
+using volclip::segmentation::Shape;
 
 namespace {
 
@@ -56,37 +61,36 @@ protected:
         io::writeNifti(rawOf(phantom.labels.grid, phantom.labels.labels), dir_ / "labels.nii.gz");
         std::ofstream table(dir_ / "labels.nii.txt");
         for (const auto& [id, entry] : phantom.table.entries) table << id << " " << entry.name << "\n";
-        options_.volumePath = (dir_ / "phantom.nii.gz").string();
-        options_.clip.labelsPath = (dir_ / "labels.nii.gz").string();
-        options_.clip.clipLabels = std::to_string(kHippocampusL);
-        options_.clip.mode = "probe";
-        options_.size = "128x128";
-        options_.azimuthDeg = 35.0;
-        options_.elevationDeg = 25.0;
+        options_.volume = dir_ / "phantom.nii.gz";
+        options_.labels = dir_ / "labels.nii.gz";
+        options_.clip.objects = {ClipObjectSpec::ofLabels({kHippocampusL})};
+        options_.clip.mode = volclip::render::ClipMode::Probe;
+        options_.render.size = {128, 128};
+        options_.camera.azimuthDeg = 35.0;
+        options_.camera.elevationDeg = 25.0;
     }
 
-    std::unique_ptr<ViewerSession> open() { return std::make_unique<ViewerSession>(options_, loadScene(options_)); }
+    std::unique_ptr<ViewerSession> open() { return std::make_unique<ViewerSession>(options_, scene::build(options_)); }
 
-    /// What `volclip render` makes of the session's options: the same picture when the options
-    /// are the truth.
-    io::Image renderedFromOptions(const SceneOptions& options)
+    /// What `volclip render` makes of the session's spec: the same picture when the spec is the
+    /// truth.
+    io::Image renderedFromOptions(const scene::SceneSpec& options)
     {
-        const Scene scene = loadScene(options);
-        volclip::render::RayCaster rayCaster(scene.volume);
+        const scene::Scene scene = scene::build(options);
+        volclip::render::RayCaster rayCaster(*scene.volume);
         uploadScene(rayCaster, scene);
         return rayCaster.render(scene.camera, scene.settings);
     }
 
     std::unique_ptr<volclip::gl::Context> context_;
     fs::path dir_;
-    SceneOptions options_;
+    scene::SceneSpec options_;
     const glm::ivec2 size_{128, 128};
 };
 
 TEST_F(ViewerSessionGLTest, DraggingTheClipMovesItInThePictureAndReRendersOnly)
 {
-    options_.clip.clipLabels.clear();
-    options_.clip.clipShapes = {"sphere:0,0,0,18"};
+    options_.clip.objects = {ClipObjectSpec::ofShape(Shape::parse("sphere:0,0,0,18"))};
     auto session = open();
     const io::Image before = session->render3D(size_, false);
     session->dragClip({30.0, 0.0}, size_.y);
@@ -104,7 +108,7 @@ TEST_F(ViewerSessionGLTest, DraggingTheClipMovesItInThePictureAndReRendersOnly)
     const io::Image after = session->render3D(size_, false);
     EXPECT_GT(test::compareImages(after, before, 8).failingFraction, 0.9); // measured 0.996
     // The moved clip is what the options say: a render of them shows the same.
-    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-drag", after, renderedFromOptions(session->currentOptions()), test::kSameScene);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-drag", after, renderedFromOptions(session->currentSpec()), test::kSameScene);
 }
 
 TEST_F(ViewerSessionGLTest, NewClipLabelsAreBuiltOnTheWorkerWhileTheOldClipStaysOnScreen)
@@ -113,7 +117,7 @@ TEST_F(ViewerSessionGLTest, NewClipLabelsAreBuiltOnTheWorkerWhileTheOldClipStays
     const io::Image hippocampus = session->render3D(size_, false);
     session->setLabelClips(kHippocampusR, true);
     EXPECT_TRUE(session->busy());
-    EXPECT_EQ(session->options().clip.objects.at(0).labels, "8-9");
+    EXPECT_EQ(session->spec().clip.objects.at(0).labels, (LabelIds{8, 9}));
     // Until the worker's result is applied, the old clip object is what renders.
     const io::Image meanwhile = session->render3D(size_, false);
     EXPECT_EQ(test::compareImages(meanwhile, hippocampus, 0).maxChannelDelta, 0);
@@ -123,7 +127,7 @@ TEST_F(ViewerSessionGLTest, NewClipLabelsAreBuiltOnTheWorkerWhileTheOldClipStays
     EXPECT_TRUE(session->labelClips(kHippocampusR));
     const io::Image both = session->render3D(size_, false);
     EXPECT_GT(test::coverage(both), test::coverage(hippocampus) * 1.5);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-labels", both, renderedFromOptions(session->currentOptions()), test::kSameScene);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-labels", both, renderedFromOptions(session->currentSpec()), test::kSameScene);
     // Taking both out leaves no clip object, and an unclipped phantom.
     session->setLabelClips(kHippocampusL, false);
     session->setLabelClips(kHippocampusR, false);
@@ -146,7 +150,7 @@ TEST_F(ViewerSessionGLTest, DepthTechniquesSwitchAtOnceAndVoxelTechniquesOnTheWo
     // Same object, another technique: what the options say, and the same pixels covered but for
     // the rim (the distance field rounds the small hippocampus).
     const io::Image voxel = session->render3D(size_, false);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-technique", voxel, renderedFromOptions(session->currentOptions()),
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-technique", voxel, renderedFromOptions(session->currentSpec()),
                                 test::kSameScene);
     std::cout << "[ overlap  ] depth-peel and voxel-distance probes: " << test::coverageOverlap(voxel, peel) << "\n";
     EXPECT_GT(test::coverageOverlap(voxel, peel), 0.85); // measured 0.94
@@ -158,7 +162,7 @@ TEST_F(ViewerSessionGLTest, DepthTechniquesSwitchAtOnceAndVoxelTechniquesOnTheWo
 
 TEST_F(ViewerSessionGLTest, LabelPanelChoicesBecomeTagOptionsThatRenderTheSame)
 {
-    options_.clip.clipLabels.clear();
+    options_.clip.objects.clear();
     auto session = open();
     ASSERT_EQ(session->labels().size(), 9u);
     EXPECT_EQ(session->labels()[kHippocampusL - 1].name, "Hippocampus_L");
@@ -168,18 +172,18 @@ TEST_F(ViewerSessionGLTest, LabelPanelChoicesBecomeTagOptionsThatRenderTheSame)
     skin.shown = false;
     session->setLabel(skin);
     session->waitIdle();
-    EXPECT_EQ(session->options().tags.tags, "on");
-    EXPECT_EQ(session->options().tags.tagLabels, "1");
+    EXPECT_EQ(session->spec().tags.enabled, true);
+    EXPECT_EQ(session->spec().tags.labels, (LabelIds{1}));
     const io::Image hidden = session->render3D(size_, false);
     EXPECT_GT(test::compareImages(hidden, plain, 8).failingFraction, 0.8); // measured 0.94
-    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-tags", hidden, renderedFromOptions(session->currentOptions()), test::kSameScene);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-tags", hidden, renderedFromOptions(session->currentSpec()), test::kSameScene);
     // Kept in a cut: a tag that clipping leaves alone.
     LabelState ventricle = session->labels()[kVentricleL - 1];
     ventricle.keptInCut = true;
     session->setLabel(ventricle);
     session->waitIdle();
-    EXPECT_EQ(session->options().tags.unclipped, "6");
-    EXPECT_EQ(session->options().tags.tagLabels, "1,6");
+    EXPECT_EQ(session->spec().tags.unclipped, (LabelIds{6}));
+    EXPECT_EQ(session->spec().tags.labels, (LabelIds{1, 6}));
 }
 
 TEST_F(ViewerSessionGLTest, StandardViewsLookFromTheirSide)
@@ -217,9 +221,9 @@ TEST_F(ViewerSessionGLTest, ScreenshotsAtAMultiplierCarryASidecarThatRendersTheS
     EXPECT_NEAR(sidecar["scene"]["camera"]["azimuth"].get<double>(), 35.0 - 20.0, 1e-9);
     // The sidecar's scene is a preset: rendered at the screenshot's size it gives the shot.
     std::ofstream(dir_ / "scene.json") << sidecar["scene"].dump();
-    SceneOptions options;
-    applyPreset(dir_ / "scene.json", options);
-    options.size = "128x96";
+    scene::SceneSpec options;
+    scene::applyPreset(dir_ / "scene.json", options);
+    options.render.size = {128, 96};
     VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-sidecar", shot, renderedFromOptions(options), test::kSameScene);
     // A screenshot that cannot be written leaves nothing behind.
     EXPECT_THROW(session->saveScreenshot(dir_ / "missing" / "shot.png", {64, 48}, 1), volclip::Error);
@@ -234,7 +238,7 @@ TEST_F(ViewerSessionGLTest, AnUnreadablePresetKeepsTheSceneAndReportsWhy)
     session->loadPreset((dir_ / "bad.json").string());
     session->waitIdle();
     EXPECT_NE(session->lastError().find("camera.azimut"), std::string::npos) << session->lastError();
-    EXPECT_EQ(session->options().volumePath, options_.volumePath);
+    EXPECT_EQ(session->spec().volume, options_.volume);
     EXPECT_THROW(session->loadPreset((dir_ / "absent.json").string()), volclip::Error);
 }
 
@@ -255,39 +259,41 @@ TEST_F(ViewerSessionGLTest, RequestsDuringABuildEndAsTheOptionsSay)
     session->waitIdle();
     EXPECT_EQ(session->scene().clips.objects.at(0).technique, volclip::render::ClipTechnique::DepthSingle);
     VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-race-technique", session->render3D(size_, false),
-                                renderedFromOptions(session->currentOptions()), test::kSameScene);
+                                renderedFromOptions(session->currentSpec()), test::kSameScene);
     // A clip request made while a preset loads belongs to the old scene and is dropped.
-    SceneOptions sphere = options_;
-    sphere.clip.clipLabels.clear();
-    sphere.clip.clipShapes = {"sphere:0,0,0,20"};
-    ViewerSession(sphere, loadScene(sphere)).savePreset(dir_ / "sphere.json");
+    scene::SceneSpec sphere = options_;
+    sphere.clip.objects = {ClipObjectSpec::ofShape(Shape::parse("sphere:0,0,0,20"))};
+    ViewerSession(sphere, scene::build(sphere)).savePreset(dir_ / "sphere.json");
     session->loadPreset((dir_ / "sphere.json").string());
     session->setLabelClips(kHippocampusR, true);
     session->waitIdle();
     ASSERT_EQ(session->clipObjects().size(), 1u);
-    EXPECT_EQ(session->clipObjects()[0].shape, "sphere:0,0,0,20");
+    EXPECT_EQ(session->clipObjects()[0].shape.text(), "sphere:0,0,0,20");
     VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-race-preset", session->render3D(size_, false),
-                                renderedFromOptions(session->currentOptions()), test::kSameScene);
+                                renderedFromOptions(session->currentSpec()), test::kSameScene);
 }
 
 TEST_F(ViewerSessionGLTest, ABadClipObjectIsRefusedAndAFailedBuildRollsTheOptionsBack)
 {
     auto session = open();
     const auto before = session->clipObjects();
-    std::vector<ClipObjectOptions> objects = before;
-    objects.push_back({"", "", "sphere:0,0", "union", ""});
+    std::vector<ClipObjectSpec> objects = before;
+    // A malformed shape is refused as it is read (the panel's "add"); an object of no labels by
+    // the session.
+    EXPECT_THROW(Shape::parse("sphere:0,0"), volclip::Error);
+    objects.push_back(ClipObjectSpec::ofLabels({}));
     EXPECT_THROW(session->setClipObjects(objects), volclip::Error);
     EXPECT_EQ(session->clipObjects().size(), before.size());
     // A file that exists but is no mesh fails on the worker: the options go back.
     std::ofstream(dir_ / "not-a-mesh.stl") << "solid nothing\nendsolid\n";
     objects = before;
-    objects.push_back({"", (dir_ / "not-a-mesh.stl").string(), "", "union", ""});
+    objects.push_back(ClipObjectSpec::ofMesh(dir_ / "not-a-mesh.stl"));
     session->setClipObjects(objects);
     session->waitIdle();
     EXPECT_FALSE(session->lastError().empty());
     EXPECT_EQ(session->clipObjects().size(), before.size());
     VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-rollback", session->render3D(size_, false),
-                                renderedFromOptions(session->currentOptions()), test::kSameScene);
+                                renderedFromOptions(session->currentSpec()), test::kSameScene);
 }
 
 TEST_F(ViewerSessionGLTest, APresetTheGpuRefusesLeavesTheSceneWorking)
@@ -310,7 +316,7 @@ TEST_F(ViewerSessionGLTest, APresetTheGpuRefusesLeavesTheSceneWorking)
     session->waitIdle();
     EXPECT_NE(session->lastError().find("more than this GPU can hold"), std::string::npos)
         << session->lastError();
-    EXPECT_EQ(session->options().clip.labelsPath, options_.clip.labelsPath);
+    EXPECT_EQ(session->spec().labels, options_.labels);
     EXPECT_EQ(test::compareImages(session->render3D(size_, false), before, 0).maxChannelDelta, 0);
 }
 
@@ -318,13 +324,13 @@ TEST_F(ViewerSessionGLTest, PanClippingOffAndUntaggingAreWhatASavedPresetShows)
 {
     auto session = open();
     session->pan({25.0, -10.0}, size_.y);
-    EXPECT_FALSE(session->currentOptions().target.empty());
+    EXPECT_TRUE(session->currentSpec().camera.targetMm.has_value());
     VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-pan", session->render3D(size_, false),
-                                renderedFromOptions(session->currentOptions()), test::kSameScene);
+                                renderedFromOptions(session->currentSpec()), test::kSameScene);
     session->setClipEnabled(false);
-    EXPECT_TRUE(session->currentOptions().clip.objects.empty());
+    EXPECT_TRUE(session->currentSpec().clip.objects.empty());
     VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-clipping-off", session->render3D(size_, false),
-                                renderedFromOptions(session->currentOptions()), test::kSameScene);
+                                renderedFromOptions(session->currentSpec()), test::kSameScene);
     // A label with its own opacity, untagged again, looks as the base transfer function says.
     LabelState skin = session->labels()[0];
     skin.opacity = 0.3f;
@@ -336,7 +342,7 @@ TEST_F(ViewerSessionGLTest, PanClippingOffAndUntaggingAreWhatASavedPresetShows)
     session->waitIdle();
     EXPECT_FALSE(session->labels()[0].tagged);
     EXPECT_EQ(session->labels()[0].opacity, 1.0f);
-    EXPECT_EQ(session->options().tags.tags, "off");
+    EXPECT_EQ(session->spec().tags.enabled, false);
 }
 
 } // namespace

@@ -13,6 +13,10 @@ namespace volclip::segmentation {
 /// `flag` for malformed text, IDs outside 1..65535, or reversed ranges.
 std::vector<std::uint16_t> parseLabelIds(const std::string& text, const std::string& flag = "--ids");
 
+/// {1, 2, 3, 5, 6} -> "1-3,5,6": what parseLabelIds reads back (sorted; runs of three or
+/// more as ranges).
+std::string formatLabelIds(std::vector<std::uint16_t> ids);
+
 /// "Hippocampus_L,Hippocampus_R" -> their IDs in `table` (exact, then case-insensitive match).
 /// An unknown name throws volclip::Error listing the closest names of the table.
 std::vector<std::uint16_t> labelIdsByName(const std::string& names, const io::LabelTable& table,

@@ -20,10 +20,13 @@ struct Shape {
     glm::dvec3 boxMax{1.0};   // box
     int axis = 2;             // cylinder axis: 0 x, 1 y, 2 z; the cylinder spans the whole scene
     double halfLengthMm = 1e4;
+    bool operator==(const Shape&) const = default;
 
     /// "sphere:CX,CY,CZ,R", "box:X0,Y0,Z0,X1,Y1,Z1", "cylinder:CX,CY,CZ,R,AXIS" (AXIS x|y|z);
     /// throws volclip::Error naming `flag` when malformed.
     static Shape parse(const std::string& text, const std::string& flag = "--clip-shape");
+    /// The text parse reads back ("sphere:0,0,20,40"), with 9 significant digits.
+    std::string text() const;
 
     /// Exact signed distance in mm, negative inside.
     double signedDistanceMm(const glm::dvec3& world) const;

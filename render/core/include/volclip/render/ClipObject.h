@@ -2,6 +2,7 @@
 
 #include "volclip/io/Grid.h"
 #include "volclip/io/Mesh.h"
+#include "volclip/render/Names.h"
 
 #include <glm/glm.hpp>
 #include <glm/gtc/type_precision.hpp>
@@ -25,10 +26,7 @@ enum class ClipTechnique {
 /// Probe keeps the inside of the clip object, cut removes it (paper §6: 1 - v).
 enum class ClipMode { Probe, Cut };
 
-ClipTechnique parseClipTechnique(const std::string& name); ///< throws volclip::Error
-const char* clipTechniqueName(ClipTechnique technique);
-/// Every technique's name, in the order of ClipTechnique.
-const std::vector<std::string>& clipTechniqueNames();
+inline const char* clipTechniqueName(ClipTechnique technique) { return nameOf(technique); }
 bool isDepthTechnique(ClipTechnique technique);
 
 /// A clip volume as the GPU samples it: 1 byte per voxel on its own grid (independent of the
@@ -46,7 +44,6 @@ struct ClipVolume {
 /// region is ((o0 op1 o1) op2 o2) ...; the first object's operation is ignored.
 enum class ClipOperation { Union, Intersection, Difference };
 
-ClipOperation parseClipOperation(const std::string& name); ///< union|intersection|difference
 
 /// The most clip objects one render combines.
 constexpr int kMaxClipObjects = 4;
@@ -104,6 +101,7 @@ struct ClipObject {
 struct ClipPlane {
     glm::dvec3 pointWorld{0.0};
     glm::dvec3 normalWorld{1.0, 0.0, 0.0};
+    bool operator==(const ClipPlane&) const = default;
 };
 constexpr int kMaxClipPlanes = 6;
 
@@ -133,3 +131,35 @@ glm::dmat4 transformAboutCentre(const glm::dvec3& centreWorld, const glm::dvec3&
                                 const glm::dvec3& rotateDeg, double scale);
 
 } // namespace volclip::render
+
+namespace volclip {
+
+template <>
+struct NameTable<render::ClipTechnique> {
+    static constexpr std::array<NamedValue<render::ClipTechnique>, 5> entries{{
+        {render::ClipTechnique::DepthSingle, "depth-single"},
+        {render::ClipTechnique::DepthPair, "depth-pair"},
+        {render::ClipTechnique::DepthPeel, "depth-peel"},
+        {render::ClipTechnique::VoxelBinary, "voxel-binary"},
+        {render::ClipTechnique::VoxelDistance, "voxel-distance"},
+    }};
+};
+
+template <>
+struct NameTable<render::ClipMode> {
+    static constexpr std::array<NamedValue<render::ClipMode>, 2> entries{{
+        {render::ClipMode::Probe, "probe"},
+        {render::ClipMode::Cut, "cut"},
+    }};
+};
+
+template <>
+struct NameTable<render::ClipOperation> {
+    static constexpr std::array<NamedValue<render::ClipOperation>, 3> entries{{
+        {render::ClipOperation::Union, "union"},
+        {render::ClipOperation::Intersection, "intersection"},
+        {render::ClipOperation::Difference, "difference"},
+    }};
+};
+
+} // namespace volclip

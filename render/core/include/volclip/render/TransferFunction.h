@@ -1,5 +1,7 @@
 #pragma once
 
+#include "volclip/render/Names.h"
+
 #include <glm/glm.hpp>
 
 #include <string>
@@ -13,6 +15,7 @@ struct TfPoint {
     double value = 0.0;
     glm::dvec3 colour{1.0};
     double opacity = 0.0;
+    bool operator==(const TfPoint&) const = default;
 };
 
 enum class RenderMode { Composite, MaximumIntensity };
@@ -28,6 +31,7 @@ struct TransferFunction {
     glm::dvec4 evaluate(double value) const;
     double minValue() const { return points.empty() ? 0.0 : points.front().value; }
     double maxValue() const { return points.empty() ? 1.0 : points.back().value; }
+    bool operator==(const TransferFunction&) const = default;
 };
 
 /// The transfer function sampled into a table of `size` entries: entry i holds the TF at
@@ -70,16 +74,36 @@ struct Window {
     {
         return {level - 0.5 * width, level + 0.5 * width};
     }
+    bool operator==(const Window&) const = default;
 };
 
-/// Names of the built-in presets (`mr-default`, `mr-brain`, `mip`, ...).
+/// The built-in transfer functions, for T1-weighted MR.
+enum class TfPreset { MrDefault, MrBrain, MrTranslucent, Mip };
+
+/// Names of the built-in presets (`mr-default`, `mr-brain`, `mip`, ...), in TfPreset's order.
 std::vector<std::string> transferFunctionPresetNames();
 
-/// A built-in preset laid over an intensity window. Throws volclip::Error for an unknown name
-/// (the message lists the known ones).
+/// A built-in preset laid over an intensity window.
+TransferFunction transferFunctionPreset(TfPreset preset, const Window& window);
+/// The same by name. Throws volclip::Error for an unknown name (the message lists the known
+/// ones).
 TransferFunction transferFunctionPreset(const std::string& name, const Window& window);
 
 } // namespace volclip::render
+
+namespace volclip {
+
+template <>
+struct NameTable<render::TfPreset> {
+    static constexpr std::array<NamedValue<render::TfPreset>, 4> entries{{
+        {render::TfPreset::MrDefault, "mr-default"},
+        {render::TfPreset::MrBrain, "mr-brain"},
+        {render::TfPreset::MrTranslucent, "mr-translucent"},
+        {render::TfPreset::Mip, "mip"},
+    }};
+};
+
+} // namespace volclip
 
 namespace volclip::render {
 

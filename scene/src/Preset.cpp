@@ -1,6 +1,7 @@
-#include "Preset.h"
+#include "volclip/scene/Preset.h"
 
 #include "volclip/io/Error.h"
+#include "volclip/scene/Text.h"
 #include "volclip/segmentation/LabelSelection.h"
 #include "volclip/segmentation/Shape.h"
 
@@ -11,7 +12,7 @@
 #include <set>
 #include <sstream>
 
-namespace volclip::app {
+namespace volclip::scene {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -75,6 +76,11 @@ public:
         for (const std::string& a : allowed) list += (list.empty() ? "" : ", ") + a;
         fail(key, "\"" + v + "\" is not one of " + list);
     }
+    template <class Enum>
+    Enum named(const char* key)
+    {
+        return *valueNamed<Enum>(choice(key, namesOf<Enum>()));
+    }
     double number(const char* key, double lo, double hi)
     {
         const json& v = take(key);
@@ -128,16 +134,20 @@ public:
             if (!(x >= 0.0 && x <= 1.0)) fail(key, "each of r, g, b must be in 0..1");
         return glm::vec3(glm::dvec3(c[0], c[1], c[2]));
     }
-    /// Label IDs as --clip-labels takes them ("37,38,41-44"), checked.
-    std::string labelIds(const char* key)
+    /// Label IDs, "37,38,41-44".
+    LabelIds labelIds(const char* key)
     {
         const std::string v = string(key);
         try {
-            segmentation::parseLabelIds(v, pathOf(key));
+            return segmentation::parseLabelIds(v, pathOf(key));
         } catch (const Error& e) {
             throw Error(file_.string() + ": " + e.what());
         }
-        return v;
+    }
+    glm::dvec3 vector(const char* key)
+    {
+        const auto v = numbers(key, 3);
+        return {v[0], v[1], v[2]};
     }
     /// An existing file: absolute, beside the preset, or in a data folder.
     std::string file(const char* key, bool folderAllowed = false)
@@ -185,117 +195,108 @@ private:
     std::set<std::string> used_;
 };
 
-TfChoice readTransferFunction(Reader r)
+TransferFunctionSpec readTransferFunction(Reader r)
 {
-    TfChoice tf;
+    TransferFunctionSpec tf;
     if (r.has("points")) {
         if (r.has("preset")) r.fail("preset", "give a preset or points, not both");
-        render::TransferFunction custom;
+        render::TransferFunction points;
         for (Reader point : r.objects("points")) {
             render::TfPoint p;
             p.value = point.number("value", -1e30, 1e30);
             p.colour = point.has("colour") ? glm::dvec3(point.colour("colour")) : glm::dvec3(1.0);
             p.opacity = point.number("opacity", 0.0, 1.0);
             point.finish();
-            if (!custom.points.empty() && !(p.value > custom.points.back().value))
+            if (!points.points.empty() && !(p.value > points.points.back().value))
                 point.failHere("values must increase from point to point");
-            custom.points.push_back(p);
+            points.points.push_back(p);
         }
-        if (custom.points.empty()) r.fail("points", "needs at least one point");
+        if (points.points.empty()) r.fail("points", "needs at least one point");
         if (r.has("mode"))
-            custom.mode = r.choice("mode", {"composite", "mip"}) == "mip"
-                              ? render::RenderMode::MaximumIntensity
-                              : render::RenderMode::Composite;
-        tf.custom = custom;
+            points.mode = r.choice("mode", {"composite", "mip"}) == "mip" ? render::RenderMode::MaximumIntensity
+                                                                          : render::RenderMode::Composite;
+        tf.points = points;
     } else {
         if (r.has("mode")) r.fail("mode", "only with points (a preset has its own mode)");
-        if (r.has("preset")) tf.preset = r.choice("preset", render::transferFunctionPresetNames());
+        if (r.has("preset")) tf.preset = r.named<render::TfPreset>("preset");
     }
     for (const char* key : {"window", "level"})
-        if (tf.custom && r.has(key)) r.fail(key, "only with a preset (points are in scanner units)");
+        if (tf.points && r.has(key)) r.fail(key, "only with a preset (points are in scanner units)");
     if (r.has("window")) tf.window = r.number("window", 1e-9, 1e30);
     if (r.has("level")) tf.level = r.number("level", -1e30, 1e30);
     r.finish();
     return tf;
 }
 
-json transferFunctionJson(const TfChoice& tf)
+json transferFunctionJson(const TransferFunctionSpec& tf)
 {
     json out = json::object();
-    if (tf.custom) {
+    if (tf.points) {
         json points = json::array();
-        for (const render::TfPoint& p : tf.custom->points)
+        for (const render::TfPoint& p : tf.points->points)
             points.push_back({{"value", p.value},
                               {"colour", {p.colour.r, p.colour.g, p.colour.b}},
                               {"opacity", p.opacity}});
         out["points"] = points;
-        out["mode"] = tf.custom->mode == render::RenderMode::MaximumIntensity ? "mip" : "composite";
+        out["mode"] = tf.points->mode == render::RenderMode::MaximumIntensity ? "mip" : "composite";
     } else {
-        out["preset"] = tf.preset;
+        out["preset"] = nameOf(tf.preset);
     }
     if (tf.window) out["window"] = *tf.window;
     if (tf.level) out["level"] = *tf.level;
     return out;
 }
 
-void readClip(Reader r, ClipOptions& clip)
+void readClip(Reader r, ClipSpec& clip)
 {
-    if (r.has("technique")) clip.technique = r.choice("technique", render::clipTechniqueNames());
-    if (r.has("mode")) clip.mode = r.choice("mode", {"probe", "cut"});
+    if (r.has("technique")) clip.technique = r.named<render::ClipTechnique>("technique");
+    if (r.has("mode")) clip.mode = r.named<render::ClipMode>("mode");
     clip.planes.clear();
     if (r.has("planes"))
         for (Reader p : r.objects("planes")) {
-            const auto point = p.numbers("point", 3);
-            const auto normal = p.numbers("normal", 3);
-            if (normal[0] == 0.0 && normal[1] == 0.0 && normal[2] == 0.0)
-                p.fail("normal", "must not be zero");
+            const glm::dvec3 point = p.vector("point");
+            const glm::dvec3 normal = p.vector("normal");
+            if (normal == glm::dvec3(0.0)) p.fail("normal", "must not be zero");
             p.finish();
-            clip.planes.push_back(formatNumbers({point[0], point[1], point[2], normal[0], normal[1], normal[2]}));
+            clip.planes.push_back({point, normal});
         }
     if (int(clip.planes.size()) > render::kMaxClipPlanes)
         r.fail("planes", "at most " + std::to_string(render::kMaxClipPlanes) + " clip planes");
     if (!r.has("objects") && clip.planes.empty())
         r.failHere("needs \"objects\": [ {\"labels\": \"37,38\"}, ... ] or \"planes\"");
     clip.objects.clear();
-    if (r.has("objects")) for (Reader o : r.objects("objects")) {
-        ClipObjectOptions object;
-        int sources = 0;
-        if (o.has("labels")) object.labels = o.labelIds("labels"), ++sources;
-        if (o.has("mesh")) object.mesh = o.file("mesh"), ++sources;
-        if (o.has("shape")) {
-            object.shape = o.string("shape");
-            try {
-                segmentation::Shape::parse(object.shape, o.pathOf("shape"));
-            } catch (const Error& e) {
-                throw Error(o.presetFile().string() + ": " + e.what());
+    if (r.has("objects"))
+        for (Reader o : r.objects("objects")) {
+            ClipObjectSpec object;
+            int sources = 0;
+            if (o.has("labels")) object = ClipObjectSpec::ofLabels(o.labelIds("labels")), ++sources;
+            if (o.has("mesh")) object = ClipObjectSpec::ofMesh(o.file("mesh")), ++sources;
+            if (o.has("shape")) {
+                try {
+                    object = ClipObjectSpec::ofShape(segmentation::Shape::parse(o.string("shape"), o.pathOf("shape")));
+                } catch (const Error& e) {
+                    throw Error(o.presetFile().string() + ": " + e.what());
+                }
+                ++sources;
             }
-            ++sources;
+            if (sources != 1) o.failHere("give exactly one of labels, mesh and shape");
+            if (o.has("operation")) object.operation = o.named<render::ClipOperation>("operation");
+            if (o.has("technique")) object.technique = o.named<render::ClipTechnique>("technique");
+            o.finish();
+            clip.objects.push_back(object);
         }
-        if (sources != 1) o.failHere("give exactly one of labels, mesh and shape");
-        if (o.has("operation"))
-            object.operation = o.choice("operation", {"union", "intersection", "difference"});
-        if (o.has("technique")) object.technique = o.choice("technique", render::clipTechniqueNames());
-        o.finish();
-        clip.objects.push_back(object);
-    }
     if (clip.objects.empty() && clip.planes.empty()) r.fail("objects", "needs at least one clip object");
     if (int(clip.objects.size()) > render::kMaxClipObjects)
         r.fail("objects", "at most " + std::to_string(render::kMaxClipObjects) + " clip objects");
     if (r.has("transform")) {
         Reader t = r.object("transform");
-        if (t.has("translate")) {
-            const auto v = t.numbers("translate", 3);
-            clip.translate = formatNumbers({v[0], v[1], v[2]});
-        }
-        if (t.has("rotate")) {
-            const auto v = t.numbers("rotate", 3);
-            clip.rotate = formatNumbers({v[0], v[1], v[2]});
-        }
+        if (t.has("translate")) clip.translateMm = t.vector("translate");
+        if (t.has("rotate")) clip.rotateDeg = t.vector("rotate");
         if (t.has("scale")) clip.scale = t.number("scale", 1e-6, 1e6);
         t.finish();
     }
-    if (r.has("surface_shading")) clip.surfaceShading = r.boolean("surface_shading") ? "on" : "off";
-    if (r.has("overlay")) clip.overlay = r.choice("overlay", {"off", "translucent", "wireframe"});
+    if (r.has("surface_shading")) clip.surfaceShading = r.boolean("surface_shading");
+    if (r.has("overlay")) clip.overlay = r.named<OverlayStyle>("overlay");
     if (r.has("overlay_opacity")) clip.overlayOpacity = float(r.number("overlay_opacity", 0.01, 1.0));
     if (r.has("resolution")) clip.resolution = r.integer("resolution", 0, 1024);
     if (r.has("peel_layers")) clip.peelLayers = r.integer("peel_layers", 2, 64);
@@ -307,33 +308,32 @@ void readClip(Reader r, ClipOptions& clip)
     r.finish();
 }
 
-void readTags(Reader r, TagOptions& tags)
+void readTags(Reader r, TagSpec& tags)
 {
-    tags.tags = !r.has("enabled") || r.boolean("enabled") ? "on" : "off";
-    if (r.has("labels")) tags.tagLabels = r.labelIds("labels");
-    if (r.has("untagged")) tags.untagged = r.choice("untagged", {"shown", "hidden"});
-    if (r.has("boundaries")) tags.boundaries = r.choice("boundaries", {"smooth", "nearest"});
+    tags.enabled = !r.has("enabled") || r.boolean("enabled");
+    if (r.has("labels")) tags.labels = r.labelIds("labels");
+    if (r.has("untagged")) tags.untagged = r.named<Untagged>("untagged");
+    if (r.has("boundaries")) tags.boundaries = r.named<TagBoundaries>("boundaries");
     if (r.has("unclipped")) tags.unclipped = r.labelIds("unclipped");
     if (r.has("opacity")) tags.opacity = float(r.number("opacity", 0.0, 10.0));
     tags.styles.clear();
     if (r.has("styles"))
         for (Reader s : r.objects("styles")) {
-            TagStyleOptions style;
+            TagStyleSpec style;
             if (!s.has("labels")) s.failHere("needs \"labels\": the tagged labels it styles");
             style.labels = s.labelIds("labels");
             if (s.has("colour")) style.colour = s.colour("colour");
             if (s.has("opacity")) style.opacity = float(s.number("opacity", 0.0, 10.0));
             if (s.has("visible")) style.visible = s.boolean("visible");
             if (s.has("clipped")) style.clipped = s.boolean("clipped");
-            if (s.has("transfer_function"))
-                style.tf = readTransferFunction(s.object("transfer_function"));
+            if (s.has("transfer_function")) style.tf = readTransferFunction(s.object("transfer_function"));
             s.finish();
             tags.styles.push_back(style);
         }
     r.finish();
 }
 
-void readFade(Reader r, FadeOptions& fade)
+void readFade(Reader r, FadeSpec& fade)
 {
     if (!r.has("labels")) r.failHere("needs \"labels\": the focus labels");
     fade.labels = r.labelIds("labels");
@@ -359,11 +359,6 @@ std::string pathForPreset(const std::string& path, const fs::path& presetFile)
     return relative.empty() ? file.string() : relative.generic_string();
 }
 
-json vectorJson(const std::string& text, const std::string& flag)
-{
-    const glm::dvec3 v = parseVector(text, flag);
-    return {v.x, v.y, v.z};
-}
 
 } // namespace
 
@@ -399,7 +394,7 @@ std::vector<std::string> shippedPresetNames()
     return {};
 }
 
-fs::path findPreset(const std::string& fileOrName)
+fs::path findPreset(const std::string& fileOrName, const std::string& what)
 {
     std::error_code error;
     if (fs::is_regular_file(fileOrName, error)) return fileOrName;
@@ -411,12 +406,12 @@ fs::path findPreset(const std::string& fileOrName)
                 return folder / (fileOrName + ".json");
     std::string names;
     for (const std::string& name : shippedPresetNames()) names += (names.empty() ? "" : ", ") + name;
-    throw Error("--preset " + fileOrName + ": no such file" +
+    throw Error(what + " " + fileOrName + ": no such file" +
                 (isName ? " or shipped preset (shipped: " + (names.empty() ? "none found" : names) + ")"
                         : ""));
 }
 
-void applyPreset(const fs::path& file, SceneOptions& options)
+void applyPreset(const fs::path& file, SceneSpec& spec)
 {
     std::ifstream in(file, std::ios::binary);
     if (!in) throw Error(file.string() + ": cannot be read");
@@ -438,12 +433,12 @@ void applyPreset(const fs::path& file, SceneOptions& options)
     if (r.has("name")) r.string("name");
     if (r.has("description")) r.string("description");
     // A DICOM series is a folder.
-    if (r.has("volume")) options.volumePath = r.file("volume", true);
-    if (r.has("volume_frame")) options.frame = r.integer("volume_frame", 0, 1 << 30);
-    if (r.has("volume_series")) options.series = r.string("volume_series");
-    if (r.has("labels")) options.clip.labelsPath = r.file("labels");
-    if (r.has("label_table")) options.tags.labelTable = r.file("label_table");
-    if (r.has("transfer_function")) options.tf = readTransferFunction(r.object("transfer_function"));
+    if (r.has("volume")) spec.volume = r.file("volume", true);
+    if (r.has("volume_frame")) spec.frame = r.integer("volume_frame", 0, 1 << 30);
+    if (r.has("volume_series")) spec.series = r.string("volume_series");
+    if (r.has("labels")) spec.labels = r.file("labels");
+    if (r.has("label_table")) spec.labelTable = r.file("label_table");
+    if (r.has("transfer_function")) spec.tf = readTransferFunction(r.object("transfer_function"));
     if (r.has("render")) {
         Reader s = r.object("render");
         if (s.has("size")) {
@@ -451,87 +446,86 @@ void applyPreset(const fs::path& file, SceneOptions& options)
             if (!size.is_array() || size.size() != 2 || !size[0].is_number_integer() ||
                 !size[1].is_number_integer())
                 s.fail("size", "expected [width, height]");
-            options.size = std::to_string(size[0].get<long long>()) + "x" +
-                           std::to_string(size[1].get<long long>());
             try {
-                parseSize(options.size, s.pathOf("size"));
+                spec.render.size = parseSize(std::to_string(size[0].get<long long>()) + "x" +
+                                                 std::to_string(size[1].get<long long>()),
+                                             s.pathOf("size"));
             } catch (const Error& e) {
                 throw Error(file.string() + ": " + e.what());
             }
         }
-        if (s.has("step")) options.stepVoxels = float(s.number("step", 0.01, 8.0));
-        if (s.has("shading")) options.shading = s.boolean("shading") ? "on" : "off";
-        if (s.has("background")) {
-            const glm::vec3 c = s.colour("background");
-            options.background = formatNumbers({c.r, c.g, c.b});
-        }
+        if (s.has("step")) spec.render.stepVoxels = float(s.number("step", 0.01, 8.0));
+        if (s.has("shading")) spec.render.shading = s.boolean("shading");
+        if (s.has("background")) spec.render.background = s.colour("background");
         s.finish();
     }
     if (r.has("camera")) {
         Reader c = r.object("camera");
-        if (c.has("azimuth")) options.azimuthDeg = c.number("azimuth", -3600.0, 3600.0);
-        if (c.has("elevation")) options.elevationDeg = c.number("elevation", -90.0, 90.0);
-        if (c.has("zoom")) options.zoom = c.number("zoom", 1e-3, 1e3);
-        if (c.has("view_up")) {
-            const auto v = c.numbers("view_up", 3);
-            options.viewUp = formatNumbers({v[0], v[1], v[2]});
-        }
-        if (c.has("target")) {
-            const auto v = c.numbers("target", 3);
-            options.target = formatNumbers({v[0], v[1], v[2]});
-        }
+        if (c.has("azimuth")) spec.camera.azimuthDeg = c.number("azimuth", -3600.0, 3600.0);
+        if (c.has("elevation")) spec.camera.elevationDeg = c.number("elevation", -90.0, 90.0);
+        if (c.has("zoom")) spec.camera.zoom = c.number("zoom", 1e-3, 1e3);
+        if (c.has("view_up")) spec.camera.viewUp = c.vector("view_up");
+        if (c.has("target")) spec.camera.targetMm = c.vector("target");
         c.finish();
     }
-    if (r.has("clip")) readClip(r.object("clip"), options.clip);
-    if (r.has("tags")) readTags(r.object("tags"), options.tags);
-    if (r.has("fade")) readFade(r.object("fade"), options.fade);
+    if (r.has("clip")) readClip(r.object("clip"), spec.clip);
+    if (r.has("tags")) readTags(r.object("tags"), spec.tags);
+    if (r.has("fade")) readFade(r.object("fade"), spec.fade);
     r.finish();
 }
 
-json presetFromOptions(const SceneOptions& options, const fs::path& presetFile)
+SceneSpec loadPreset(const fs::path& file)
+{
+    SceneSpec spec;
+    applyPreset(file, spec);
+    return spec;
+}
+
+json presetJson(const SceneSpec& spec, const fs::path& presetFile)
 {
     json preset = {{"volclip_preset", kPresetVersion}};
     preset["name"] = presetFile.stem().string();
-    if (!options.volumePath.empty()) preset["volume"] = pathForPreset(options.volumePath, presetFile);
-    if (options.frame) preset["volume_frame"] = *options.frame;
-    if (!options.series.empty()) preset["volume_series"] = options.series;
-    if (!options.clip.labelsPath.empty())
-        preset["labels"] = pathForPreset(options.clip.labelsPath, presetFile);
-    if (!options.tags.labelTable.empty())
-        preset["label_table"] = pathForPreset(options.tags.labelTable, presetFile);
-    preset["transfer_function"] = transferFunctionJson(options.tf);
-    const glm::ivec2 size = parseSize(options.size, "--size");
-    const glm::vec3 background = parseColour(options.background, "--background");
-    preset["render"] = {{"size", {size.x, size.y}},
-                        {"step", options.stepVoxels},
-                        {"background", {background.r, background.g, background.b}}};
-    if (!options.shading.empty()) preset["render"]["shading"] = options.shading == "on";
-    preset["camera"] = {{"azimuth", options.azimuthDeg},
-                        {"elevation", options.elevationDeg},
-                        {"zoom", options.zoom},
-                        {"view_up", vectorJson(options.viewUp, "--view-up")}};
-    if (!options.target.empty()) preset["camera"]["target"] = vectorJson(options.target, "--camera-target");
-    const ClipOptions& clip = options.clip;
+    if (!spec.volume.empty()) preset["volume"] = pathForPreset(spec.volume.string(), presetFile);
+    if (spec.frame) preset["volume_frame"] = *spec.frame;
+    if (!spec.series.empty()) preset["volume_series"] = spec.series;
+    if (!spec.labels.empty()) preset["labels"] = pathForPreset(spec.labels.string(), presetFile);
+    if (!spec.labelTable.empty()) preset["label_table"] = pathForPreset(spec.labelTable.string(), presetFile);
+    preset["transfer_function"] = transferFunctionJson(spec.tf);
+    const RenderSpec& render = spec.render;
+    preset["render"] = {{"size", {render.size.x, render.size.y}},
+                        {"step", render.stepVoxels},
+                        {"background", {render.background.r, render.background.g, render.background.b}}};
+    if (render.shading) preset["render"]["shading"] = *render.shading;
+    const CameraSpec& camera = spec.camera;
+    preset["camera"] = {{"azimuth", camera.azimuthDeg},
+                        {"elevation", camera.elevationDeg},
+                        {"zoom", camera.zoom},
+                        {"view_up", {camera.viewUp.x, camera.viewUp.y, camera.viewUp.z}}};
+    if (camera.targetMm)
+        preset["camera"]["target"] = {camera.targetMm->x, camera.targetMm->y, camera.targetMm->z};
+    const ClipSpec& clip = spec.clip;
     if (clip.any() || !clip.planes.empty()) {
         json objects = json::array();
-        for (const ClipObjectOptions& o : clip.any() ? clip.objectList() : std::vector<ClipObjectOptions>{}) {
+        for (const ClipObjectSpec& o : clip.objects) {
             json object = json::object();
-            if (!o.labels.empty()) object["labels"] = o.labels;
-            if (!o.mesh.empty()) object["mesh"] = pathForPreset(o.mesh, presetFile);
-            if (!o.shape.empty()) object["shape"] = o.shape;
-            object["operation"] = o.operation;
-            if (!o.technique.empty()) object["technique"] = o.technique;
+            switch (o.source) {
+            case ClipSource::Labels: object["labels"] = segmentation::formatLabelIds(o.labels); break;
+            case ClipSource::Mesh: object["mesh"] = pathForPreset(o.mesh.string(), presetFile); break;
+            case ClipSource::Shape: object["shape"] = o.shape.text(); break;
+            }
+            object["operation"] = nameOf(o.operation);
+            if (o.technique) object["technique"] = nameOf(*o.technique);
             objects.push_back(object);
         }
         preset["clip"] = {
-            {"technique", clip.technique},
-            {"mode", clip.mode},
+            {"technique", nameOf(clip.technique)},
+            {"mode", nameOf(clip.mode)},
             {"objects", objects},
-            {"transform", {{"translate", vectorJson(clip.translate, "--clip-translate")},
-                           {"rotate", vectorJson(clip.rotate, "--clip-rotate")},
+            {"transform", {{"translate", {clip.translateMm.x, clip.translateMm.y, clip.translateMm.z}},
+                           {"rotate", {clip.rotateDeg.x, clip.rotateDeg.y, clip.rotateDeg.z}},
                            {"scale", clip.scale}}},
-            {"surface_shading", clip.surfaceShading == "on"},
-            {"overlay", clip.overlay == "on" ? "translucent" : clip.overlay},
+            {"surface_shading", clip.surfaceShading},
+            {"overlay", nameOf(clip.overlay)},
             {"overlay_opacity", clip.overlayOpacity},
             {"resolution", clip.resolution},
             {"peel_layers", clip.peelLayers},
@@ -540,25 +534,23 @@ json presetFromOptions(const SceneOptions& options, const fs::path& presetFile)
         if (objects.empty()) preset["clip"].erase("objects");
         if (!clip.planes.empty()) {
             json planes = json::array();
-            for (const std::string& text : clip.planes) {
-                const render::ClipPlane p = parseClipPlane(text, "--clip-plane");
+            for (const render::ClipPlane& p : clip.planes)
                 planes.push_back({{"point", {p.pointWorld.x, p.pointWorld.y, p.pointWorld.z}},
                                   {"normal", {p.normalWorld.x, p.normalWorld.y, p.normalWorld.z}}});
-            }
             preset["clip"]["planes"] = planes;
         }
     }
-    const TagOptions& tags = options.tags;
-    if (tags.tags == "on") {
+    const TagSpec& tags = spec.tags;
+    if (tags.enabled) {
         json t = {{"enabled", true},
-                  {"untagged", tags.untagged},
-                  {"boundaries", tags.boundaries},
+                  {"untagged", nameOf(tags.untagged)},
+                  {"boundaries", nameOf(tags.boundaries)},
                   {"opacity", tags.opacity}};
-        if (!tags.tagLabels.empty()) t["labels"] = tags.tagLabels;
-        if (!tags.unclipped.empty()) t["unclipped"] = tags.unclipped;
+        if (!tags.labels.empty()) t["labels"] = segmentation::formatLabelIds(tags.labels);
+        if (!tags.unclipped.empty()) t["unclipped"] = segmentation::formatLabelIds(tags.unclipped);
         json styles = json::array();
-        for (const TagStyleOptions& style : tags.allStyles()) {
-            json s = {{"labels", style.labels}};
+        for (const TagStyleSpec& style : tags.styles) {
+            json s = {{"labels", segmentation::formatLabelIds(style.labels)}};
             if (style.colour) s["colour"] = {style.colour->r, style.colour->g, style.colour->b};
             if (style.opacity) s["opacity"] = *style.opacity;
             if (style.visible) s["visible"] = *style.visible;
@@ -569,12 +561,12 @@ json presetFromOptions(const SceneOptions& options, const fs::path& presetFile)
         if (!styles.empty()) t["styles"] = styles;
         preset["tags"] = t;
     }
-    if (!options.fade.labels.empty())
-        preset["fade"] = {{"labels", options.fade.labels},
-                          {"width_mm", options.fade.widthMm},
-                          {"context", options.fade.context},
-                          {"resolution", options.fade.resolution}};
+    if (!spec.fade.labels.empty())
+        preset["fade"] = {{"labels", segmentation::formatLabelIds(spec.fade.labels)},
+                          {"width_mm", spec.fade.widthMm},
+                          {"context", spec.fade.context},
+                          {"resolution", spec.fade.resolution}};
     return preset;
 }
 
-} // namespace volclip::app
+} // namespace volclip::scene

@@ -1,0 +1,48 @@
+#pragma once
+
+#include "volclip/scene/Scene.h"
+#include "volclip/scene/SceneSpec.h"
+
+#include <CLI/CLI.hpp>
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace volclip::app {
+
+using scene::Scene;
+
+/// The scene flags that `render`, `view`, `export tags` and `bench` share (docs/cli.md), mapped
+/// onto a SceneSpec. `--preset` comes first: CLI11 runs option callbacks in the order the options
+/// were added, so the preset is laid over the defaults and the flags given then override it.
+struct SceneFlags {
+    scene::SceneSpec spec;
+    std::string presetPath; ///< the --preset file laid under the flags, if any
+
+    // Flags that combine after parsing (finish()).
+    std::string clipLabels; ///< --clip-labels IDS
+    std::vector<std::string> clipMeshes;
+    std::vector<std::string> clipShapes;
+    std::vector<std::string> clipOperations; ///< --clip-op, one per object after the first
+    std::vector<std::string> tagTfs;         ///< --tag-tf IDS=NAME
+    std::vector<std::string> tagColours;     ///< --tag-colour IDS=COLOUR
+    bool tagLabelsGiven = false;
+    bool tagUnclippedGiven = false;
+
+    /// The spec the flags ask for, the preset's under them. Throws Error naming the flag for
+    /// flags that do not fit (--clip-op without objects, --tag-labels without --tags on, ...).
+    scene::SceneSpec finish() const;
+};
+
+void addSceneFlags(CLI::App& command, SceneFlags& flags);
+
+/// Build the scene of `spec` (finish()'s), printing its warnings; an error about a part of the
+/// spec names the flag that sets it.
+Scene buildScene(const scene::SceneSpec& spec);
+
+/// The flag that sets the spec field of a SpecError ("tags.unclipped" -> "--tag-unclipped"), or
+/// the field itself when no flag does.
+std::string flagForField(const std::string& field);
+
+} // namespace volclip::app

@@ -1,0 +1,148 @@
+#pragma once
+
+#include "volclip/io/Error.h"
+#include "volclip/io/LabelMap.h"
+#include "volclip/io/LabelTable.h"
+#include "volclip/io/Volume.h"
+#include "volclip/render/Camera.h"
+#include "volclip/render/ClipObject.h"
+#include "volclip/render/Fade.h"
+#include "volclip/render/RenderSettings.h"
+#include "volclip/render/Tags.h"
+#include "volclip/render/TransferFunction.h"
+#include "volclip/scene/SceneSpec.h"
+
+#include <atomic>
+#include <exception>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace volclip::scene {
+
+/// A scene ready to render: what build() makes of a SceneSpec.
+struct Scene {
+    std::shared_ptr<const io::Volume> volume;
+    std::string volumeName; ///< the file, or "phantom"
+    render::Window window;  ///< the intensity window presets are laid over
+    render::TransferFunction tf;
+    render::OrbitCamera camera;
+    render::RenderSettings settings;
+    render::ClipSet clips;
+    render::TagSet tags;
+    render::FadeField fade;
+    /// The label map and its table, when the spec names a label map: for slices and label lists.
+    std::shared_ptr<const io::LabelMap> labelMap;
+    std::optional<io::LabelTable> labelTable;
+    /// What the user should hear about (a 4D volume shown at frame 0, a downsampled volume, a
+    /// clip object outside the volume), for the front end to show.
+    std::vector<std::string> warnings;
+};
+
+/// Bad input about one part of a spec: `field` is its key path as presets spell it
+/// ("tags.unclipped", "clip.objects[1]"), so a front end can name its own flag for it instead.
+class SpecError : public Error {
+public:
+    SpecError(std::string field, std::string problem)
+        : Error(field + ": " + problem), field_(std::move(field)), problem_(std::move(problem))
+    {
+    }
+    const std::string& field() const { return field_; }
+    const std::string& problem() const { return problem_; }
+
+private:
+    std::string field_;
+    std::string problem_;
+};
+
+/// Thrown by build() when its Progress asks it to stop. Not bad input: no Error.
+class Cancelled : public std::exception {
+public:
+    const char* what() const noexcept override { return "cancelled"; }
+};
+
+/// How a build reports on itself and learns that it should stop.
+struct Progress {
+    /// Called from the building thread with the name of the stage starting ("reading the volume",
+    /// "clip object 2 of 3") and the fraction of the whole build done before it (0..1).
+    std::function<void(std::string_view stage, double fraction)> report;
+    /// When set (from any thread) the build throws Cancelled at its next stage.
+    const std::atomic<bool>* cancel = nullptr;
+};
+
+/// The most voxels along an axis of a volume the renderers take: GL_MAX_3D_TEXTURE_SIZE is at
+/// least this on every OpenGL 4.5 GPU (llvmpipe's is this; NVIDIA's 16384). A fixed limit, not
+/// this GPU's, so that a scene renders alike everywhere. Longer volumes are downsampled.
+inline constexpr int kMaxVolumeSide = 2048;
+
+/// Colin27 from mricron-data when installed, else empty (the phantom stands in).
+std::filesystem::path demoVolumePath();
+
+/// The default intensity window of a volume: from its darkest voxels to the 99.9th percentile.
+render::Window defaultWindow(const io::Volume& volume);
+
+/// Builds scenes, keeping what it read and computed for the next build: a spec that differs
+/// only in camera, render settings, clip transform or mode rebuilds nothing but the cheap
+/// parts. Not thread-safe itself; one builder runs on one thread at a time (any thread).
+class SceneBuilder {
+public:
+    SceneBuilder();
+    ~SceneBuilder();
+    SceneBuilder(const SceneBuilder&) = delete;
+    SceneBuilder& operator=(const SceneBuilder&) = delete;
+
+    /// Load the files and build the clip set, tags and fade field. Throws Error (often
+    /// SpecError) on bad input, Cancelled when asked to stop; a failed or cancelled build keeps
+    /// what the builder had.
+    Scene build(const SceneSpec& spec, const Progress& progress = {});
+
+    /// What the last builds had to compute: for tests of re-use.
+    struct Counts {
+        int volumeReads = 0;
+        int labelReads = 0;
+        int clipBuilds = 0;
+        int tagBuilds = 0;
+        int fadeBuilds = 0;
+    };
+    const Counts& counts() const { return counts_; }
+
+private:
+    struct Cache;
+    std::unique_ptr<Cache> cache_;
+    Counts counts_;
+};
+
+/// One build without re-use.
+Scene build(const SceneSpec& spec, const Progress& progress = {});
+
+/// A label map and the name of its file (for messages); `map` null when the scene has none.
+struct LabelInput {
+    const io::LabelMap* map = nullptr;
+    std::string name;
+};
+
+/// The parts of a scene, for front ends that rebuild one of them (the viewer's worker). A clip
+/// object that misses the volume adds a warning to `warnings` when given.
+render::ClipSet buildClipSet(const ClipSpec& clip, const io::Volume& volume, const LabelInput& labels,
+                             const Progress& progress = {}, std::vector<std::string>* warnings = nullptr);
+render::TagSet buildTagSet(const TagSpec& tags, const io::Volume& volume, const LabelInput& labels,
+                           const std::optional<io::LabelTable>& table, const render::Window& window);
+render::FadeField buildFadeField(const FadeSpec& fade, const io::Volume& volume,
+                                 const LabelInput& labels);
+
+/// Lay the spec's transform, mode, peel layers, surface shading and overlay over clip geometry
+/// built from a spec of the same geometry (ClipSpec::sameGeometry): no rebuild.
+void applyClipAppearance(const ClipSpec& clip, render::ClipSet& clips);
+
+/// The transform the spec's translate, rotate and scale ask for, about the centre of the clip
+/// objects' meshes (as buildClipSet places them).
+glm::dmat4 clipTransform(const ClipSpec& clip, const render::ClipSet& clips);
+
+/// The camera of the spec for a volume grid.
+render::OrbitCamera cameraFor(const CameraSpec& camera, const io::Grid& grid);
+
+} // namespace volclip::scene

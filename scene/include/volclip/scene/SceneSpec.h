@@ -1,0 +1,204 @@
+#pragma once
+
+#include "volclip/render/ClipObject.h"
+#include "volclip/render/Names.h"
+#include "volclip/render/TransferFunction.h"
+#include "volclip/segmentation/Shape.h"
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+/// What a scene is made of, as values: the volume and label files, the transfer function, the
+/// camera, the clip objects with their technique, mode and transform, the tags and the fading.
+/// Every front end (the command line, presets, the viewer, scripts) fills a SceneSpec; build()
+/// (Scene.h) turns it into something to render. Fields left at their defaults mean what the
+/// defaults of the command line mean.
+namespace volclip::scene {
+
+using LabelIds = std::vector<std::uint16_t>;
+
+/// Which voxels a tag takes at a boundary between labels.
+enum class TagBoundaries {
+    Smooth,  ///< the trilinear vote of the 8 neighbouring voxels' tags
+    Nearest, ///< the nearest voxel's tag (blocky steps)
+};
+
+/// The voxels of no tag: shown with the base transfer function, or hidden.
+enum class Untagged { Shown, Hidden };
+
+/// How the clip meshes of depth objects are drawn over the picture (paper Fig. 7d).
+enum class OverlayStyle { Off, Translucent, Wireframe };
+
+/// A transfer function: a built-in preset over a window (the volume's unless given), or control
+/// points in scanner units.
+struct TransferFunctionSpec {
+    render::TfPreset preset = render::TfPreset::MrDefault;
+    std::optional<double> window; ///< width, scanner units
+    std::optional<double> level;  ///< centre
+    std::optional<render::TransferFunction> points; ///< when set, preset and window are unused
+
+    /// The transfer function over `volumeWindow` for a preset without a window of its own.
+    render::TransferFunction resolve(const render::Window& volumeWindow) const;
+    bool operator==(const TransferFunctionSpec&) const = default;
+};
+
+/// Where a clip object's geometry comes from.
+enum class ClipSource { Labels, Mesh, Shape };
+
+/// One clip object: labels of the scene's label map, a closed mesh file, or an analytic shape;
+/// how it joins the objects before it (CSG); its own technique, else the clip set's.
+struct ClipObjectSpec {
+    ClipSource source = ClipSource::Shape;
+    LabelIds labels;
+    std::filesystem::path mesh;
+    segmentation::Shape shape;
+    render::ClipOperation operation = render::ClipOperation::Union;
+    std::optional<render::ClipTechnique> technique;
+
+    static ClipObjectSpec ofLabels(LabelIds ids);
+    static ClipObjectSpec ofMesh(std::filesystem::path file);
+    static ClipObjectSpec ofShape(const segmentation::Shape& shape);
+    /// "labels 37,38", "mesh FILE", "shape sphere:0,0,0,9": for messages.
+    std::string describe() const;
+    bool operator==(const ClipObjectSpec&) const = default;
+};
+
+/// The clip objects (in CSG order), the planes on top of them, and how they clip.
+struct ClipSpec {
+    std::vector<ClipObjectSpec> objects;
+    std::vector<render::ClipPlane> planes;
+    render::ClipTechnique technique = render::ClipTechnique::DepthPeel;
+    render::ClipMode mode = render::ClipMode::Cut;
+    /// The affine clip transform about the centre of the objects (paper §6: moved without
+    /// re-voxelizing).
+    glm::dvec3 translateMm{0.0};
+    glm::dvec3 rotateDeg{0.0};
+    double scale = 1.0;
+    int resolution = 0; ///< voxel techniques: voxels along the clip volume's longest side; 0: the volume's grid
+    int peelLayers = render::kDefaultPeelLayers;
+    int smoothIterations = 20; ///< of label surfaces
+    bool surfaceShading = true;
+    OverlayStyle overlay = OverlayStyle::Off;
+    float overlayOpacity = 0.3f;
+    /// Fraction of a label surface's triangles kept for clipping; 0: automatic.
+    double decimate = 0.0;
+
+    bool any() const { return !objects.empty(); }
+    /// The parts that make geometry (meshes, clip volumes): what the transform, mode, peel
+    /// layers, shading and overlay leave alone.
+    bool sameGeometry(const ClipSpec& other) const;
+    bool operator==(const ClipSpec&) const = default;
+};
+
+/// How some tagged labels look, overriding the defaults; later styles override earlier ones.
+struct TagStyleSpec {
+    LabelIds labels;
+    std::optional<glm::vec3> colour;
+    std::optional<float> opacity;
+    std::optional<bool> visible;
+    std::optional<bool> clipped;
+    std::optional<TransferFunctionSpec> tf;
+    bool operator==(const TagStyleSpec&) const = default;
+};
+
+/// Volume tagging (paper §7): each tagged label gets a transfer function of its own.
+struct TagSpec {
+    bool enabled = false;
+    LabelIds labels; ///< empty: every label of the map
+    Untagged untagged = Untagged::Shown;
+    TagBoundaries boundaries = TagBoundaries::Smooth;
+    LabelIds unclipped; ///< tagged labels the clip objects leave alone
+    float opacity = 1.0f;
+    std::vector<TagStyleSpec> styles;
+    bool operator==(const TagSpec&) const = default;
+};
+
+/// Smooth fading (paper §7, focus + context): samples inside the focus labels keep their opacity;
+/// outside, it falls smoothly to the context weight over the width.
+struct FadeSpec {
+    LabelIds labels; ///< empty: no fading
+    float widthMm = 15.0f;
+    float context = 0.15f;
+    int resolution = 128; ///< voxels along the fade field's longest side
+    bool operator==(const FadeSpec&) const = default;
+};
+
+/// The orbit camera (render::OrbitCamera) about the volume's centre or a target.
+struct CameraSpec {
+    double azimuthDeg = 0.0;
+    double elevationDeg = 0.0;
+    double zoom = 1.0;
+    glm::dvec3 viewUp{0.0, 0.0, 1.0};
+    std::optional<glm::dvec3> targetMm; ///< world mm; default: the volume's centre
+    bool operator==(const CameraSpec&) const = default;
+};
+
+/// How a frame is sampled.
+struct RenderSpec {
+    glm::ivec2 size{512, 512};
+    float stepVoxels = 0.5f;
+    std::optional<bool> shading; ///< default: the transfer function preset's choice
+    glm::vec3 background{0.0f};
+    bool operator==(const RenderSpec&) const = default;
+};
+
+/// A whole scene.
+struct SceneSpec {
+    std::filesystem::path volume;    ///< empty: the demo volume (Colin27, else a phantom)
+    std::optional<int> frame;        ///< of a 4D volume (default 0, with a warning)
+    std::string series;              ///< of a DICOM folder with several: "N" (from 1) or a UID
+    std::filesystem::path labels;    ///< the label map clip objects, tags and fading read
+    std::filesystem::path labelTable; ///< default: the table beside the label map
+    TransferFunctionSpec tf;
+    RenderSpec render;
+    CameraSpec camera;
+    ClipSpec clip;
+    TagSpec tags;
+    FadeSpec fade;
+    bool operator==(const SceneSpec&) const = default;
+};
+
+} // namespace volclip::scene
+
+namespace volclip {
+
+template <>
+struct NameTable<scene::TagBoundaries> {
+    static constexpr std::array<NamedValue<scene::TagBoundaries>, 2> entries{{
+        {scene::TagBoundaries::Smooth, "smooth"},
+        {scene::TagBoundaries::Nearest, "nearest"},
+    }};
+};
+
+template <>
+struct NameTable<scene::Untagged> {
+    static constexpr std::array<NamedValue<scene::Untagged>, 2> entries{{
+        {scene::Untagged::Shown, "shown"},
+        {scene::Untagged::Hidden, "hidden"},
+    }};
+};
+
+template <>
+struct NameTable<scene::OverlayStyle> {
+    static constexpr std::array<NamedValue<scene::OverlayStyle>, 3> entries{{
+        {scene::OverlayStyle::Off, "off"},
+        {scene::OverlayStyle::Translucent, "translucent"},
+        {scene::OverlayStyle::Wireframe, "wireframe"},
+    }};
+};
+
+template <>
+struct NameTable<scene::ClipSource> {
+    static constexpr std::array<NamedValue<scene::ClipSource>, 3> entries{{
+        {scene::ClipSource::Labels, "labels"},
+        {scene::ClipSource::Mesh, "mesh"},
+        {scene::ClipSource::Shape, "shape"},
+    }};
+};
+
+} // namespace volclip
