@@ -78,6 +78,7 @@ volclip_add_test(ImageCompareTest unit/support/ImageCompareTest.cpp)
 add_subdirectory(unit/io)
 add_subdirectory(unit/segmentation)
 add_subdirectory(unit/render)
+add_subdirectory(unit/scene)
 add_subdirectory(unit/app)
 add_subdirectory(cli)
 

@@ -1,0 +1,260 @@
+// Building scenes without GL: what a spec builds, the progress a build reports, cancellation,
+// re-use of what did not change, and errors that name the part of the spec at fault.
+
+#include "SceneTestData.h"
+
+#include "volclip/scene/Scene.h"
+#include "volclip/segmentation/Shape.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <string>
+#include <thread>
+#include <vector>
+
+using namespace volclip;
+namespace fs = std::filesystem;
+
+namespace {
+
+class SceneBuilderTest : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        dir_ = test::scratchDir(std::string("SceneBuilderTest-") +
+                                ::testing::UnitTest::GetInstance()->current_test_info()->name());
+        files_ = test::writePhantomFiles(dir_);
+        spec_.volume = files_.volume;
+        spec_.labels = files_.labels;
+        spec_.render.size = {64, 64};
+        spec_.clip.objects = {scene::ClipObjectSpec::ofLabels({8}),
+                              scene::ClipObjectSpec::ofShape(segmentation::Shape::parse("sphere:0,0,0,12"))};
+        spec_.clip.technique = render::ClipTechnique::VoxelDistance;
+        spec_.tags.enabled = true;
+        spec_.tags.labels = {1, 8, 9};
+        spec_.fade.labels = {9};
+    }
+
+    fs::path dir_;
+    test::PhantomFiles files_;
+    scene::SceneSpec spec_;
+};
+
+/// Every report a build makes.
+struct Report {
+    std::string stage;
+    double fraction;
+};
+
+TEST_F(SceneBuilderTest, ASpecBuildsWhatItSays)
+{
+    const scene::Scene built = scene::build(spec_);
+    ASSERT_TRUE(built.volume);
+    EXPECT_EQ(built.volume->grid.dims, glm::ivec3(48));
+    EXPECT_EQ(built.volumeName, files_.volume.string());
+    ASSERT_EQ(built.clips.objects.size(), 2u);
+    for (const render::ClipObject& object : built.clips.objects) {
+        EXPECT_EQ(object.technique, render::ClipTechnique::VoxelDistance);
+        ASSERT_TRUE(object.mesh);
+        ASSERT_TRUE(object.volume) << "a voxel technique's object has a clip volume";
+        EXPECT_TRUE(object.volume->distance);
+    }
+    ASSERT_TRUE(built.tags.tags);
+    EXPECT_EQ(built.tags.styles.size(), 3u);
+    EXPECT_EQ(built.tags.styles[1].name, "Hippocampus_L") << "names from the table beside the labels";
+    EXPECT_FALSE(built.fade.empty());
+    ASSERT_TRUE(built.labelMap);
+    ASSERT_TRUE(built.labelTable);
+    EXPECT_EQ(built.settings.size, glm::ivec2(64, 64));
+    EXPECT_TRUE(built.warnings.empty());
+}
+
+TEST_F(SceneBuilderTest, ProgressGrowsFromZeroToOneThroughNamedStages)
+{
+    std::vector<Report> reports;
+    scene::Progress progress;
+    progress.report = [&](std::string_view stage, double fraction) {
+        reports.push_back({std::string(stage), fraction});
+    };
+    scene::build(spec_, progress);
+    ASSERT_GE(reports.size(), 6u);
+    EXPECT_EQ(reports.front().stage, "reading the volume");
+    EXPECT_EQ(reports.front().fraction, 0.0);
+    EXPECT_EQ(reports.back().stage, "done");
+    EXPECT_EQ(reports.back().fraction, 1.0);
+    std::vector<std::string> stages;
+    for (std::size_t i = 0; i < reports.size(); ++i) {
+        stages.push_back(reports[i].stage);
+        if (i > 0) {
+            EXPECT_GE(reports[i].fraction, reports[i - 1].fraction) << reports[i].stage;
+        }
+        EXPECT_LE(reports[i].fraction, 1.0);
+    }
+    for (const std::string stage : {"reading the label map", "clip object 1 of 2", "clip object 2 of 2",
+                                    "tagging the labels", "fading"})
+        EXPECT_NE(std::find(stages.begin(), stages.end(), stage), stages.end()) << stage;
+    // The clip objects' stages lie inside the clip stage's share, after the label map.
+    const auto at = [&](const std::string& stage) {
+        return std::find_if(reports.begin(), reports.end(), [&](const Report& r) { return r.stage == stage; })->fraction;
+    };
+    EXPECT_GT(at("clip object 2 of 2"), at("clip object 1 of 2"));
+    EXPECT_GT(at("clip object 1 of 2"), at("reading the label map"));
+    EXPECT_LT(at("clip object 2 of 2"), at("tagging the labels"));
+}
+
+TEST_F(SceneBuilderTest, ACancelledBuildThrowsAndLeavesTheBuilderAsItWas)
+{
+    scene::SceneBuilder builder;
+    std::atomic<bool> cancel{false};
+    scene::Progress progress;
+    progress.cancel = &cancel;
+    // Cancelled from another thread while the first clip object builds.
+    progress.report = [&](std::string_view stage, double) {
+        if (stage == "clip object 1 of 2") std::thread([&] { cancel = true; }).join();
+    };
+    EXPECT_THROW(builder.build(spec_, progress), scene::Cancelled);
+    EXPECT_EQ(builder.counts().volumeReads, 0) << "nothing of a cancelled build is kept";
+    EXPECT_EQ(builder.counts().clipBuilds, 0);
+    cancel = false;
+    progress.report = nullptr;
+    const scene::Scene built = builder.build(spec_, progress);
+    EXPECT_EQ(built.clips.objects.size(), 2u);
+    EXPECT_EQ(builder.counts().volumeReads, 1);
+    // Cancelled before it starts.
+    cancel = true;
+    EXPECT_THROW(builder.build(spec_, progress), scene::Cancelled);
+    const scene::Cancelled cancelled;
+    EXPECT_EQ(dynamic_cast<const Error*>(static_cast<const std::exception*>(&cancelled)), nullptr)
+        << "a cancelled build is not bad input";
+}
+
+TEST_F(SceneBuilderTest, ANewCameraOrClipTransformRebuildsNothing)
+{
+    scene::SceneBuilder builder;
+    const scene::Scene first = builder.build(spec_);
+    const scene::SceneBuilder::Counts once = builder.counts();
+    EXPECT_EQ(once.volumeReads, 1);
+    EXPECT_EQ(once.labelReads, 1);
+    EXPECT_EQ(once.clipBuilds, 1);
+    EXPECT_EQ(once.tagBuilds, 1);
+    EXPECT_EQ(once.fadeBuilds, 1);
+
+    scene::SceneSpec moved = spec_;
+    moved.camera.azimuthDeg = 60.0;
+    moved.camera.zoom = 2.0;
+    moved.render.size = {32, 48};
+    moved.clip.translateMm = {5.0, 0.0, 0.0};
+    moved.clip.rotateDeg = {0.0, 0.0, 45.0};
+    moved.clip.mode = render::ClipMode::Probe;
+    moved.clip.planes = {{{0.0, 0.0, 0.0}, {1.0, 0.0, 0.0}}};
+    const scene::Scene second = builder.build(moved);
+    EXPECT_EQ(builder.counts().volumeReads, 1);
+    EXPECT_EQ(builder.counts().clipBuilds, 1);
+    EXPECT_EQ(builder.counts().tagBuilds, 1);
+    EXPECT_EQ(builder.counts().fadeBuilds, 1);
+    EXPECT_EQ(second.volume, first.volume) << "the same volume, not a copy";
+    EXPECT_EQ(second.clips.objects[0].volume, first.clips.objects[0].volume);
+    EXPECT_EQ(second.tags.tags, first.tags.tags);
+    // ... and what changed is as a build from nothing makes it.
+    const scene::Scene fresh = scene::build(moved);
+    EXPECT_EQ(second.camera.azimuthDeg, 60.0);
+    EXPECT_EQ(second.settings.size, glm::ivec2(32, 48));
+    EXPECT_EQ(second.clips.mode, render::ClipMode::Probe);
+    EXPECT_EQ(second.clips.planes, fresh.clips.planes);
+    EXPECT_EQ(second.clips.objects[0].worldFromObject, fresh.clips.objects[0].worldFromObject);
+    EXPECT_NE(second.clips.objects[0].worldFromObject, first.clips.objects[0].worldFromObject);
+    EXPECT_EQ(second.camera.eyeWorld(), fresh.camera.eyeWorld());
+}
+
+TEST_F(SceneBuilderTest, EachPartIsRebuiltWhenWhatItIsMadeOfChanges)
+{
+    scene::SceneBuilder builder;
+    builder.build(spec_);
+    scene::SceneSpec next = spec_;
+    next.clip.technique = render::ClipTechnique::DepthPeel;
+    const scene::Scene depth = builder.build(next);
+    EXPECT_EQ(builder.counts().clipBuilds, 2);
+    EXPECT_EQ(builder.counts().tagBuilds, 1) << "tags do not depend on the clip technique";
+    EXPECT_FALSE(depth.clips.objects[0].volume) << "depth-peel needs no clip volume";
+
+    next.tags.labels = {1, 9};
+    EXPECT_EQ(builder.build(next).tags.styles.size(), 2u);
+    EXPECT_EQ(builder.counts().tagBuilds, 2);
+    EXPECT_EQ(builder.counts().clipBuilds, 2);
+
+    next.fade.widthMm = 4.0f;
+    builder.build(next);
+    EXPECT_EQ(builder.counts().fadeBuilds, 2);
+    EXPECT_EQ(builder.counts().tagBuilds, 2);
+
+    // The window changes the tags' preset transfer functions: they are rebuilt.
+    next.tf.window = 300.0;
+    builder.build(next);
+    EXPECT_EQ(builder.counts().tagBuilds, 3);
+    EXPECT_EQ(builder.counts().clipBuilds, 2);
+
+    // Another volume: everything.
+    fs::create_directories(dir_ / "other");
+    const test::PhantomFiles other = test::writePhantomFiles(dir_ / "other");
+    next.volume = other.volume;
+    builder.build(next);
+    EXPECT_EQ(builder.counts().volumeReads, 2);
+    EXPECT_EQ(builder.counts().clipBuilds, 3);
+    EXPECT_EQ(builder.counts().tagBuilds, 4);
+    EXPECT_EQ(builder.counts().fadeBuilds, 3);
+}
+
+TEST_F(SceneBuilderTest, ErrorsNameThePartOfTheSpec)
+{
+    const auto fieldOf = [](const scene::SceneSpec& spec) -> std::string {
+        try {
+            scene::build(spec);
+        } catch (const scene::SpecError& e) {
+            return e.field();
+        } catch (const std::exception& e) {
+            return std::string("not a SpecError: ") + e.what();
+        }
+        return "accepted";
+    };
+    scene::SceneSpec noLabels = spec_;
+    noLabels.labels.clear();
+    noLabels.tags = {};
+    noLabels.fade = {};
+    EXPECT_EQ(fieldOf(noLabels), "clip.objects[0].labels");
+    scene::SceneSpec untagged = spec_;
+    untagged.tags.unclipped = {2};
+    EXPECT_EQ(fieldOf(untagged), "tags.unclipped");
+    scene::SceneSpec styled = spec_;
+    styled.tags.styles = {scene::TagStyleSpec{{1}}, scene::TagStyleSpec{{4}}};
+    EXPECT_EQ(fieldOf(styled), "tags.styles[1]");
+    scene::SceneSpec up = spec_;
+    up.camera.viewUp = {0.0, 2.0, 0.0};
+    EXPECT_EQ(fieldOf(up), "camera.view_up");
+    scene::SceneSpec planes = spec_;
+    planes.clip.planes.assign(render::kMaxClipPlanes + 1, render::ClipPlane{});
+    EXPECT_EQ(fieldOf(planes), "clip.planes");
+    scene::SceneSpec windowed = spec_;
+    windowed.tf.points = render::TransferFunction{{{0.0, glm::dvec3(1.0), 0.5}}};
+    windowed.tf.window = 100.0;
+    EXPECT_EQ(fieldOf(windowed), "transfer_function.window");
+    // Bad files stay plain errors naming the file.
+    scene::SceneSpec missing = spec_;
+    missing.volume = dir_ / "absent.nii.gz";
+    try {
+        scene::build(missing);
+        FAIL() << "accepted";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("absent.nii.gz"), std::string::npos) << e.what();
+    }
+}
+
+TEST_F(SceneBuilderTest, AClipObjectOutsideTheVolumeIsAWarning)
+{
+    spec_.clip.objects = {scene::ClipObjectSpec::ofShape(segmentation::Shape::parse("sphere:900,900,900,5"))};
+    const scene::Scene built = scene::build(spec_);
+    ASSERT_EQ(built.warnings.size(), 1u);
+    EXPECT_EQ(built.warnings[0], "clip object shape sphere:900,900,900,5 lies outside the volume");
+}
+
+} // namespace
