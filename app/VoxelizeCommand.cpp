@@ -72,7 +72,7 @@ CommandRunner addVoxelizeCommand(CLI::App& root)
             field = segmentation::distanceFromMask(segmentation::maskOfLabels(onGrid, selected.ids),
                                                    band);
         }
-        const segmentation::ClipField clip = segmentation::clipFieldFrom(
+        const io::ClipVolume clip = segmentation::clipFieldFrom(
             field, options->kind == "binary" ? segmentation::ClipFieldKind::Binary
                                              : segmentation::ClipFieldKind::Distance);
         io::RawImage image;

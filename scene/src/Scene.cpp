@@ -10,9 +10,11 @@
 #include "volclip/segmentation/MeshCheck.h"
 #include "volclip/segmentation/Resample.h"
 #include "volclip/segmentation/Surface.h"
+#include "volclip/segmentation/TagVolume.h"
 
 #include <algorithm>
 #include <limits>
+#include <map>
 #include <set>
 
 namespace volclip::scene {
@@ -315,10 +317,8 @@ render::ClipSet buildClipSet(const ClipSpec& spec, const io::Volume& volume, con
             else
                 distances = segmentation::distanceFromMesh(*clip.mesh, clipGrid, band);
             const bool distance = clip.technique == render::ClipTechnique::VoxelDistance;
-            const auto made = segmentation::clipFieldFrom(
-                distances, distance ? segmentation::ClipFieldKind::Distance : segmentation::ClipFieldKind::Binary);
-            clip.volume = std::make_shared<render::ClipVolume>(
-                render::ClipVolume{made.grid, made.values, distance, made.bandMm});
+            clip.volume = std::make_shared<io::ClipVolume>(segmentation::clipFieldFrom(
+                distances, distance ? segmentation::ClipFieldKind::Distance : segmentation::ClipFieldKind::Binary));
         }
         clips.objects.push_back(std::move(clip));
     }
@@ -368,8 +368,10 @@ render::TagSet buildTagSet(const TagSpec& spec, const io::Volume& volume, const 
 
     // Tag i + 1 for ids[i]; every other label untagged.
     std::vector<std::uint16_t> tagOf(65536, 0);
+    std::map<std::uint16_t, std::uint16_t> groupOf;
     for (std::size_t i = 0; i < ids.size(); ++i) {
         tagOf[ids[i]] = std::uint16_t(i + 1);
+        groupOf[ids[i]] = std::uint16_t(i + 1);
         render::TagStyle style;
         style.colour = io::paletteColour(ids[i]);
         if (table) {
@@ -402,11 +404,7 @@ render::TagSet buildTagSet(const TagSpec& spec, const io::Volume& volume, const 
             if (style.tf) target.tf = tf;
         }
     }
-    io::LabelMap tags = segmentation::sameGrid(map.grid, volume.grid)
-                            ? map
-                            : segmentation::resampleNearest(map, volume.grid);
-    for (std::uint16_t& value : tags.labels) value = tagOf[value];
-    set.tags = std::make_shared<io::LabelMap>(std::move(tags));
+    set.tags = std::make_shared<io::LabelMap>(segmentation::makeTagVolume(map, volume.grid, groupOf));
     set.untagged.visible = spec.untagged == Untagged::Shown;
     set.smoothBoundaries = spec.boundaries == TagBoundaries::Smooth;
     return set;

@@ -7,13 +7,13 @@
 
 namespace volclip::segmentation {
 
-ClipField clipFieldFrom(const DistanceField& field, ClipFieldKind kind)
+io::ClipVolume clipFieldFrom(const DistanceField& field, ClipFieldKind kind)
 {
     VOLCLIP_CHECK(field.distanceMm.size() == field.grid.voxelCount());
     VOLCLIP_CHECK(kind == ClipFieldKind::Binary || field.bandMm > 0.0f);
-    ClipField clip;
+    io::ClipVolume clip;
     clip.grid = field.grid;
-    clip.kind = kind;
+    clip.distance = kind == ClipFieldKind::Distance;
     clip.bandMm = field.bandMm;
     clip.values.resize(field.distanceMm.size());
     if (kind == ClipFieldKind::Binary) {

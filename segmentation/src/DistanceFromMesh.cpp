@@ -1,6 +1,6 @@
 #include "volclip/segmentation/ClipField.h"
 
-#include "ParallelFor.h"
+#include "volclip/io/ParallelFor.h"
 #include "volclip/io/Error.h"
 
 #include <algorithm>

@@ -1,6 +1,7 @@
 #include "volclip/reference/ReferenceRenderer.h"
 
 #include "volclip/io/Error.h"
+#include "volclip/io/ParallelFor.h"
 #include "volclip/render/RayGeometry.h"
 #include "volclip/render/RayMeshIntersector.h"
 #include "volclip/render/Trilinear.h"
@@ -9,7 +10,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <thread>
 #include <vector>
 
 namespace volclip::reference {
@@ -427,13 +427,9 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
     };
 
     // Rows are independent; split them over the cores (the reference must stay quick in tests).
-    const int threadCount = int(std::max(1u, std::thread::hardware_concurrency()));
-    std::vector<std::thread> threads;
-    for (int t = 0; t < threadCount; ++t)
-        threads.emplace_back([&, t] {
-            for (int y = t; y < settings.size.y; y += threadCount) renderRow(y);
-        });
-    for (auto& thread : threads) thread.join();
+    parallelForChunks(settings.size.y, 1, [&](int begin, int end) {
+        for (int y = begin; y < end; ++y) renderRow(y);
+    });
     return image;
 }
 

@@ -407,8 +407,8 @@ TEST(ClipField, DistanceMappingAndBinary)
     field.grid.dims = {7, 1, 1};
     field.bandMm = 4.0f;
     field.distanceMm = {0.0f, -4.0f, 4.0f, -2.0f, 2.0f, -100.0f, -1e-4f};
-    const ClipField distance = clipFieldFrom(field, ClipFieldKind::Distance);
-    EXPECT_EQ(distance.kind, ClipFieldKind::Distance);
+    const io::ClipVolume distance = clipFieldFrom(field, ClipFieldKind::Distance);
+    EXPECT_TRUE(distance.distance);
     EXPECT_EQ(distance.bandMm, 4.0f);
     ASSERT_EQ(distance.values.size(), 7u);
     EXPECT_EQ(distance.values[0], 128); // 127.5 rounds half up: the surface reads as 128 / 255
@@ -417,7 +417,8 @@ TEST(ClipField, DistanceMappingAndBinary)
     EXPECT_EQ(distance.values[3], 191); // 255 * 0.75 = 191.25
     EXPECT_EQ(distance.values[4], 64);  // 255 * 0.25 = 63.75
     EXPECT_EQ(distance.values[5], 255);
-    const ClipField binary = clipFieldFrom(field, ClipFieldKind::Binary);
+    const io::ClipVolume binary = clipFieldFrom(field, ClipFieldKind::Binary);
+    EXPECT_FALSE(binary.distance);
     const std::vector<std::uint8_t> expected{0, 255, 0, 255, 0, 255, 255};
     EXPECT_EQ(binary.values, expected);
 }

@@ -1,5 +1,6 @@
 #pragma once
 
+#include "volclip/io/ClipVolume.h"
 #include "volclip/io/Grid.h"
 #include "volclip/io/Mesh.h"
 #include "volclip/segmentation/Mask.h"
@@ -28,17 +29,8 @@ DistanceField distanceFromMask(const Mask& mask, float bandMm);
 
 enum class ClipFieldKind { Binary, Distance };
 
-/// A clip volume as the GPU samples it (paper §6), 1 byte per voxel: Binary holds 255 inside
-/// and 0 outside (nearest sampling); Distance holds 0.5 - d / (2 bandMm) mapped to 0..255, so
-/// 0.5 is the surface and larger is inside (trilinear sampling, compared with 0.5).
-struct ClipField {
-    io::Grid grid;
-    ClipFieldKind kind = ClipFieldKind::Distance;
-    float bandMm = 0.0f;
-    std::vector<std::uint8_t> values;
-};
-
-ClipField clipFieldFrom(const DistanceField& field, ClipFieldKind kind);
+/// The clip volume (io::ClipVolume) of a distance field: binary or distance-mapped.
+io::ClipVolume clipFieldFrom(const DistanceField& field, ClipFieldKind kind);
 
 /// Focus + context fading (paper §7, smooth fading): per voxel of the field's grid an opacity
 /// weight, 1 inside the focus structure (d <= 0) falling smoothly (smoothstep) to `context`

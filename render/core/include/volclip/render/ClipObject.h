@@ -1,7 +1,9 @@
 #pragma once
 
+#include "volclip/io/ClipVolume.h"
 #include "volclip/io/Grid.h"
 #include "volclip/io/Mesh.h"
+#include "volclip/render/Bindings.h"
 #include "volclip/render/Names.h"
 
 #include <glm/glm.hpp>
@@ -29,26 +31,15 @@ enum class ClipMode { Probe, Cut };
 inline const char* clipTechniqueName(ClipTechnique technique) { return nameOf(technique); }
 bool isDepthTechnique(ClipTechnique technique);
 
-/// A clip volume as the GPU samples it: 1 byte per voxel on its own grid (independent of the
-/// volume's, paper §7). Binary: 255 inside. Distance: 0.5 - d / (2 band) mapped to 0..255.
-struct ClipVolume {
-    io::Grid grid;
-    std::vector<std::uint8_t> values;
-    bool distance = true;
-    /// Distance volumes: values are 0.5 - d / (2 bandMm) (d in object mm), so the GPU can skip
-    /// ahead by the distance to the surface; 0: unknown, no skipping.
-    float bandMm = 0.0f;
-};
+/// The clip volume type the segmentation makes (one type for producer and renderer).
+using ClipVolume = io::ClipVolume;
 
 /// How a clip object joins the region of the objects before it (CSG, paper §1): the clip
 /// region is ((o0 op1 o1) op2 o2) ...; the first object's operation is ignored.
 enum class ClipOperation { Union, Intersection, Difference };
 
 
-/// The most clip objects one render combines.
-constexpr int kMaxClipObjects = 4;
-/// The most depth layers depth-peel extracts per object and pixel unless asked otherwise.
-constexpr int kDefaultPeelLayers = 16;
+// kMaxClipObjects, kMaxClipPlanes and kDefaultPeelLayers: Bindings.h, the table of limits.
 
 /// The box, in the volume's texture coordinates, outside which a clip volume is outside
 /// everywhere: its voxels above 0.5 (>= 128), grown by one voxel for trilinear neighbours.
@@ -103,7 +94,6 @@ struct ClipPlane {
     glm::dvec3 normalWorld{1.0, 0.0, 0.0};
     bool operator==(const ClipPlane&) const = default;
 };
-constexpr int kMaxClipPlanes = 6;
 
 /// Clip objects and how their region is used: probe keeps the region, cut removes it.
 struct ClipSet {

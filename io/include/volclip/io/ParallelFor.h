@@ -5,11 +5,12 @@
 #include <thread>
 #include <vector>
 
-namespace volclip::segmentation {
+namespace volclip {
 
 /// Run body(begin, end) over [0, count) in chunks of `chunk`, handed out on demand to one thread
 /// per core, so that uneven work (slabs that cut a surface and slabs that do not) still balances.
-/// The body must only write data that no other chunk writes.
+/// The body must only write data that no other chunk writes. The project's one parallel loop:
+/// the segmentation's distance fields and the reference renderer's rows use it.
 template <typename Body>
 void parallelForChunks(int count, int chunk, const Body& body)
 {
@@ -29,4 +30,4 @@ void parallelForChunks(int count, int chunk, const Body& body)
     for (auto& thread : pool) thread.join();
 }
 
-} // namespace volclip::segmentation
+} // namespace volclip
