@@ -45,6 +45,7 @@ add_library(volclip_render_core
     core/src/ClipObject.cpp
     core/src/RayMeshIntersector.cpp
     core/src/ShaderSource.cpp
+    core/src/Bindings.cpp
     ${shaderProvider}
 )
 add_library(volclip::render_core ALIAS volclip_render_core)

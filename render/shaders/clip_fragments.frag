@@ -3,10 +3,10 @@
 // Depth-peel in one pass (beyond the paper): every fragment of the clip mesh appends its depth
 // to its pixel's list of layers (an A-buffer, Carpenter 1984), so a mesh of any depth
 // complexity costs one rasterization; clip_sort.comp then orders each pixel's layers.
-layout(binding = 0, r32ui) uniform coherent uimage2D fragmentCounts;
-layout(binding = 1, r32f) uniform writeonly image2DArray layerImage;
-layout(binding = 2, rgba16f) uniform writeonly image2DArray normalImage;
-layout(std430, binding = 0) buffer DepthComplexity {
+layout(binding = VOLCLIP_IMAGE_FRAGMENT_COUNTS, r32ui) uniform coherent uimage2D fragmentCounts;
+layout(binding = VOLCLIP_IMAGE_LAYER_DEPTHS, r32f) uniform writeonly image2DArray layerImage;
+layout(binding = VOLCLIP_IMAGE_LAYER_NORMALS, rgba16f) uniform writeonly image2DArray normalImage;
+layout(std430, binding = VOLCLIP_BUFFER_DEPTH_COMPLEXITY) buffer DepthComplexity {
     uint maxFragments;
 };
 #include "wireframe.glsl"

@@ -6,8 +6,8 @@
 #include "wireframe.glsl"
 
 in vec3 positionWorld;
-layout(location = 0) out float layerDepth;
-layout(location = 1) out vec4 layerNormal;
+layout(location = VOLCLIP_OUTPUT_LAYER_DEPTH) out float layerDepth;
+layout(location = VOLCLIP_OUTPUT_LAYER_NORMAL) out vec4 layerNormal;
 
 void main()
 {

@@ -1,7 +1,7 @@
 #version 450 core
 
 // A clip mesh in object space, drawn for its depth layers.
-layout(location = 0) in vec3 positionObject;
+layout(location = VOLCLIP_ATTRIBUTE_POSITION) in vec3 positionObject;
 uniform mat4 clipFromObject;
 uniform mat4 worldFromObject;
 out vec3 positionWorld;

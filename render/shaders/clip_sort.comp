@@ -2,10 +2,10 @@
 
 // Orders each pixel's depth layers front to back and pads the rest with 1.0 (no crossing), so
 // the ray caster reads layer k as the k-th crossing. MAX_LAYERS is prepended as a #define.
-layout(local_size_x = 8, local_size_y = 8) in;
-layout(binding = 0, r32ui) uniform readonly uimage2D fragmentCounts;
-layout(binding = 1, r32f) uniform image2DArray layerImage;
-layout(binding = 2, rgba16f) uniform image2DArray normalImage;
+layout(local_size_x = VOLCLIP_LAYER_SORT_GROUP_SIZE, local_size_y = VOLCLIP_LAYER_SORT_GROUP_SIZE) in;
+layout(binding = VOLCLIP_IMAGE_FRAGMENT_COUNTS, r32ui) uniform readonly uimage2D fragmentCounts;
+layout(binding = VOLCLIP_IMAGE_LAYER_DEPTHS, r32f) uniform image2DArray layerImage;
+layout(binding = VOLCLIP_IMAGE_LAYER_NORMALS, rgba16f) uniform image2DArray normalImage;
 uniform ivec4 rect; // x0, y0, x1, y1
 uniform int layerFirst;
 uniform int layerCount;

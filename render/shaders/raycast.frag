@@ -13,7 +13,7 @@
 #endif
 #ifdef FADE
 // Smooth fading (paper §7): a weight per voxel of the fade field scales each sample's opacity.
-layout(binding = 15) uniform sampler3D fadeTexture;
+layout(binding = VOLCLIP_UNIT_FADE) uniform sampler3D fadeTexture;
 uniform mat4 fadeTextureFromVoxel;
 #endif
 
@@ -24,12 +24,12 @@ uniform float earlyTerminationAlpha;
 // Empty-space skipping, per block of blockSize^3 voxels: bit 0 set where the transfer function
 // can make it visible, bit 1 the same for the tags' transfer functions, bit 2 where it holds a
 // tag other than 0 (RayCaster::updateOccupancy).
-layout(binding = 2) uniform usampler3D occupancyTexture;
+layout(binding = VOLCLIP_UNIT_OCCUPANCY) uniform usampler3D occupancyTexture;
 uniform int blockSize;
 #ifdef TAGS
-#define OCCUPIED 2u
+#define OCCUPIED VOLCLIP_OCCUPIED_TAGGED
 #else
-#define OCCUPIED 1u
+#define OCCUPIED VOLCLIP_OCCUPIED_UNTAGGED
 #endif
 
 out vec4 fragColour;
@@ -124,16 +124,16 @@ bool marchSegment(VoxelRay ray, float tEnd, inout int k, inout vec4 accumulated,
     // branches per sample (a GPU skips the lookup there; switching back and forth would cost
     // llvmpipe more than it saves when rays cross the brain).
     if (!nextOccupiedSample(ray, tEnd, k, t, voxel, occupancy)) return false;
-    while ((occupancy & 4u) == 0u) {
+    while ((occupancy & VOLCLIP_OCCUPIED_HAS_TAG) == 0u) {
         if (compositeSample(ray, t, voxel, classifyTagSample(voxel, 0u, onlyUnclipped), accumulated,
                             surfaceEnd, surfaceFacing))
             return true;
         ++k;
         if (!nextOccupiedSample(ray, tEnd, k, t, voxel, occupancy)) return false;
-        if ((occupancy & 4u) != 0u) break;
+        if ((occupancy & VOLCLIP_OCCUPIED_HAS_TAG) != 0u) break;
     }
     while (true) {
-        const uint tag = (occupancy & 4u) != 0u ? sampleTag(voxel) : 0u;
+        const uint tag = (occupancy & VOLCLIP_OCCUPIED_HAS_TAG) != 0u ? sampleTag(voxel) : 0u;
         if (compositeSample(ray, t, voxel, classifyTagSample(voxel, tag, onlyUnclipped), accumulated,
                             surfaceEnd, surfaceFacing))
             return true;

@@ -14,18 +14,18 @@
 #include "tags.glsl"
 #endif
 #ifdef FADE
-layout(binding = 15) uniform sampler3D fadeTexture;
+layout(binding = VOLCLIP_UNIT_FADE) uniform sampler3D fadeTexture;
 uniform mat4 fadeTextureFromVoxel;
 #endif
 
 // Empty-space skipping per fragment: blocks the transfer function leaves transparent
 // (RayCaster::updateOccupancy; bit 1 for the tags' transfer functions) are not classified.
-layout(binding = 2) uniform usampler3D occupancyTexture;
+layout(binding = VOLCLIP_UNIT_OCCUPANCY) uniform usampler3D occupancyTexture;
 uniform int blockSize;
 #ifdef TAGS
-#define OCCUPIED 2u
+#define OCCUPIED VOLCLIP_OCCUPIED_TAGGED
 #else
-#define OCCUPIED 1u
+#define OCCUPIED VOLCLIP_OCCUPIED_UNTAGGED
 #endif
 
 uniform float stepVoxels;    // the sample distance the transfer table is corrected for

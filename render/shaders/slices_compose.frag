@@ -1,7 +1,7 @@
 #version 450 core
 
 // The slices' front-to-back sum over the background.
-layout(binding = 0) uniform sampler2D slicesTexture;
+layout(binding = VOLCLIP_UNIT_SLICES) uniform sampler2D slicesTexture;
 uniform vec3 background;
 uniform ivec2 viewportOrigin;
 out vec4 fragColour;

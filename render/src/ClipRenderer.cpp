@@ -44,8 +44,7 @@ glm::ivec4 screenRect(const glm::dmat4& clipFromObject, const glm::dvec3& low,
 /// its coordinates round, and so that two neighbouring blocks of one state each share it: all
 /// blocks less than the distance away are of this block's state, and a march through the clip
 /// volume jumps over that cube of blocks (clip.glsl, uniformBlockT). Voxels past the grid count
-/// as outside (the texture's border).
-constexpr int kClipBlockVoxels = 8;
+/// as outside (the texture's border). kClipBlockVoxels: Bindings.h.
 
 std::vector<std::uint8_t> binaryClipBlocks(const ClipVolume& volume, glm::ivec3& blockDims)
 {
@@ -95,29 +94,6 @@ std::vector<std::uint8_t> binaryClipBlocks(const ClipVolume& volume, glm::ivec3&
                 }
     }
     return std::vector<std::uint8_t>(distance.begin(), distance.end());
-}
-
-int shaderTechnique(ClipTechnique technique)
-{
-    // The CLIP_* numbers of clip.glsl.
-    switch (technique) {
-    case ClipTechnique::DepthSingle: return 0;
-    case ClipTechnique::DepthPair: return 1;
-    case ClipTechnique::DepthPeel: return 2;
-    case ClipTechnique::VoxelBinary: return 3;
-    case ClipTechnique::VoxelDistance: return 4;
-    }
-    return 2;
-}
-
-int shaderOperation(ClipOperation operation)
-{
-    switch (operation) {
-    case ClipOperation::Union: return 0;
-    case ClipOperation::Intersection: return 1;
-    case ClipOperation::Difference: return 2;
-    }
-    return 0;
 }
 
 /// For the sphere tracing of clip.glsl: the ray parameter (volume voxels) along which a distance
@@ -177,9 +153,10 @@ void ClipRenderer::setClipSet(const ClipSet& clips)
             const GLuint vao = gpu.vertexArray.id();
             glVertexArrayVertexBuffer(vao, 0, gpu.positions.id(), 0, sizeof(glm::vec3));
             glVertexArrayElementBuffer(vao, gpu.triangles.id());
-            glEnableVertexArrayAttrib(vao, 0);
-            glVertexArrayAttribFormat(vao, 0, 3, GL_FLOAT, GL_FALSE, 0);
-            glVertexArrayAttribBinding(vao, 0, 0);
+            const GLuint position = bindingNumber(Binding::MeshPosition);
+            glEnableVertexArrayAttrib(vao, position);
+            glVertexArrayAttribFormat(vao, position, 3, GL_FLOAT, GL_FALSE, 0);
+            glVertexArrayAttribBinding(vao, position, 0);
             gpu.intersector = std::make_unique<RayMeshIntersector>(mesh);
             gpu.boxLow = glm::dvec3(mesh.positions.front());
             gpu.boxHigh = gpu.boxLow;
@@ -264,10 +241,13 @@ void ClipRenderer::ensureTargets(glm::ivec2 size, int layers)
         framebuffer_ = gl::createFramebuffer();
         nearest_ = gl::createTexture(GL_TEXTURE_2D);
         glTextureStorage2D(nearest_.id(), 1, GL_R32F, size.x, size.y);
-        glNamedFramebufferTexture(framebuffer_.id(), GL_COLOR_ATTACHMENT0, nearest_.id(), 0);
+        // Attachment n takes the layer shader's output n.
+        const GLenum depthAttachment = GL_COLOR_ATTACHMENT0 + bindingNumber(Binding::LayerDepth);
+        const GLenum normalAttachment = GL_COLOR_ATTACHMENT0 + bindingNumber(Binding::LayerNormal);
+        glNamedFramebufferTexture(framebuffer_.id(), depthAttachment, nearest_.id(), 0);
         nearestNormal_ = gl::createTexture(GL_TEXTURE_2D);
         glTextureStorage2D(nearestNormal_.id(), 1, GL_RGBA16F, size.x, size.y);
-        glNamedFramebufferTexture(framebuffer_.id(), GL_COLOR_ATTACHMENT1, nearestNormal_.id(), 0);
+        glNamedFramebufferTexture(framebuffer_.id(), normalAttachment, nearestNormal_.id(), 0);
         const GLenum drawBuffers[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
         glNamedFramebufferDrawBuffers(framebuffer_.id(), 2, drawBuffers);
         fragmentCounts_ = gl::createTexture(GL_TEXTURE_2D);
@@ -303,8 +283,8 @@ void ClipRenderer::ensureTargets(glm::ivec2 size, int layers)
 void ClipRenderer::bindMeshBuffers(const GpuObject& gpu)
 {
     // For the wireframe: the layer shaders look up their triangle's corners (wireframe.glsl).
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, gpu.positions.id());
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, gpu.triangles.id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, bindingNumber(Binding::MeshPositions), gpu.positions.id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, bindingNumber(Binding::MeshTriangles), gpu.triangles.id());
 }
 
 void ClipRenderer::renderLayer(const GpuObject& gpu, const glm::mat4& clipFromObject, GLenum cull,
@@ -314,8 +294,8 @@ void ClipRenderer::renderLayer(const GpuObject& gpu, const glm::mat4& clipFromOb
     const float noCrossing = 1.0f;
     const float farDepth = 1.0f;
     const float noNormal[4] = {0.0f, 0.0f, 0.0f, 0.0f};
-    glClearNamedFramebufferfv(framebuffer_.id(), GL_COLOR, 0, &noCrossing);
-    glClearNamedFramebufferfv(framebuffer_.id(), GL_COLOR, 1, noNormal);
+    glClearNamedFramebufferfv(framebuffer_.id(), GL_COLOR, GLint(bindingNumber(Binding::LayerDepth)), &noCrossing);
+    glClearNamedFramebufferfv(framebuffer_.id(), GL_COLOR, GLint(bindingNumber(Binding::LayerNormal)), noNormal);
     glClearNamedFramebufferfv(framebuffer_.id(), GL_DEPTH, 0, &farDepth);
     const GLuint program = layerProgram_.id();
     glProgramUniformMatrix4fv(program, location(program, "clipFromObject"), 1, GL_FALSE,
@@ -345,10 +325,14 @@ void ClipRenderer::peelInOnePass(const GpuObject& gpu, const glm::mat4& clipFrom
                               glm::value_ptr(clipFromObject));
     glProgramUniform1i(program, location(program, "layerFirst"), layerFirst);
     glProgramUniform1i(program, location(program, "layerCap"), clips_.maxPeelLayers);
-    glBindImageTexture(0, fragmentCounts_.id(), 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
-    glBindImageTexture(1, layers_.id(), 0, GL_TRUE, 0, GL_READ_WRITE, GL_R32F);
-    glBindImageTexture(2, layerNormals_.id(), 0, GL_TRUE, 0, GL_READ_WRITE, GL_RGBA16F);
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, depthComplexity_.id());
+    glBindImageTexture(bindingNumber(Binding::FragmentCounts), fragmentCounts_.id(), 0, GL_FALSE, 0,
+                       GL_READ_WRITE, GL_R32UI);
+    glBindImageTexture(bindingNumber(Binding::LayerDepthImage), layers_.id(), 0, GL_TRUE, 0,
+                       GL_READ_WRITE, GL_R32F);
+    glBindImageTexture(bindingNumber(Binding::LayerNormalImage), layerNormals_.id(), 0, GL_TRUE, 0,
+                       GL_READ_WRITE, GL_RGBA16F);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, bindingNumber(Binding::DepthComplexity),
+                     depthComplexity_.id());
     // Every fragment counts, front or back facing, hidden or not.
     glDisable(GL_DEPTH_TEST);
     glDisable(GL_CULL_FACE);
@@ -369,7 +353,9 @@ void ClipRenderer::peelInOnePass(const GpuObject& gpu, const glm::mat4& clipFrom
         glProgramUniform4i(sort, location(sort, "rect"), rect.x, rect.y, rect.z, rect.w);
         glProgramUniform1i(sort, location(sort, "layerFirst"), layerFirst);
         glProgramUniform1i(sort, location(sort, "layerCount"), layers);
-        glDispatchCompute(GLuint((rect.z - rect.x + 7) / 8), GLuint((rect.w - rect.y + 7) / 8), 1);
+        const int group = kLayerSortGroupSize;
+        glDispatchCompute(GLuint((rect.z - rect.x + group - 1) / group),
+                          GLuint((rect.w - rect.y + group - 1) / group), 1);
     }
     glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
     glUseProgram(layerProgram_.id());
@@ -474,8 +460,9 @@ std::vector<std::string> ClipRenderer::shaderDefines(bool shading) const
     bool anyVoxel = false;
     for (const ClipObject& object : clips_.objects) {
         const std::string separator = techniques.empty() ? "" : ",";
-        techniques += separator + std::to_string(shaderTechnique(object.technique));
-        operations += separator + std::to_string(shaderOperation(object.operation));
+        // The shaders' VOLCLIP_TECHNIQUE_* and VOLCLIP_OPERATION_* are the enums' values.
+        techniques += separator + std::to_string(int(object.technique));
+        operations += separator + std::to_string(int(object.operation));
         (isDepthTechnique(object.technique) ? anyDepth : anyVoxel) = true;
     }
     std::vector<std::string> defines = {
@@ -490,7 +477,6 @@ std::vector<std::string> ClipRenderer::shaderDefines(bool shading) const
     for (const ClipObject& object : clips_.objects)
         if (object.technique == ClipTechnique::VoxelBinary) {
             defines.emplace_back("CLIP_ANY_BINARY");
-            defines.emplace_back("CLIP_BLOCK_VOXELS " + std::to_string(kClipBlockVoxels));
             break;
         }
     for (const ClipObject& object : clips_.objects)
@@ -574,11 +560,11 @@ void ClipRenderer::bind(GLuint program, const io::Grid& volumeGrid) const
             glProgramUniformMatrix3fv(program,
                                       location(program, "clipWorldGradientFromTexture" + index), 1,
                                       GL_FALSE, glm::value_ptr(worldGradientFromTexture));
-            glBindTextureUnit(GLuint(4 + i), gpu_[u].volume.id());
-            glBindTextureUnit(GLuint(9 + i), gpu_[u].volume.id());
-            glBindSampler(GLuint(9 + i), linearSampler_.id());
+            glBindTextureUnit(bindingNumber(Binding::ClipVolumes, u), gpu_[u].volume.id());
+            glBindTextureUnit(bindingNumber(Binding::ClipLinear, u), gpu_[u].volume.id());
+            glBindSampler(bindingNumber(Binding::ClipLinear, u), linearSampler_.id());
             if (object.technique == ClipTechnique::VoxelBinary)
-                glBindTextureUnit(GLuint(16 + i), gpu_[u].blocks.id());
+                glBindTextureUnit(bindingNumber(Binding::ClipBlocks, u), gpu_[u].blocks.id());
             // Central differences kClipGradientReach clip voxels to each side, in lookup
             // coordinates, and the factor that makes them per clip texture coordinate.
             const glm::vec3 clipDims(clipGrid.dims);
@@ -597,8 +583,8 @@ void ClipRenderer::bind(GLuint program, const io::Grid& volumeGrid) const
                                 glm::value_ptr(insideHigh));
         }
     }
-    if (layers_) glBindTextureUnit(3, layers_.id());
-    if (layerNormals_) glBindTextureUnit(8, layerNormals_.id());
+    if (layers_) glBindTextureUnit(bindingNumber(Binding::ClipLayers), layers_.id());
+    if (layerNormals_) glBindTextureUnit(bindingNumber(Binding::ClipLayerNormals), layerNormals_.id());
     glProgramUniform1f(program, location(program, "clipSurfaceShading"), clips_.surfaceShadingVoxels);
     glProgramUniform4f(program, location(program, "clipOverlay"), clips_.overlayColour.r,
                        clips_.overlayColour.g, clips_.overlayColour.b, clips_.overlayOpacity);

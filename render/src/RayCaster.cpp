@@ -137,7 +137,7 @@ void RayCaster::setTransferFunction(const TransferFunction& tf)
 
 bool RayCaster::slicePairs() const
 {
-    return tagSet_.smoothBoundaries && tagSet_.styles.size() <= 255;
+    return tagSet_.smoothBoundaries && tagSet_.styles.size() <= std::size_t(kMaxSlicePairTags);
 }
 
 bool RayCaster::tagging() const
@@ -189,7 +189,7 @@ void RayCaster::setTagSet(const TagSet& tags)
                 std::uint16_t texel = gpuTagOf_[tag];
                 if (pairs) {
                     const std::uint16_t up = map.labels[grid_.index(x, y, std::min(z + 1, dims.z - 1))];
-                    texel = std::uint16_t(texel | gpuTagOf_[up] << 8);
+                    texel = std::uint16_t(texel | gpuTagOf_[up] << kTagPairBits);
                 }
                 texels[grid_.index(x, y, z)] = texel;
             }
@@ -246,11 +246,15 @@ void RayCaster::uploadTagTables(float step)
 
 void RayCaster::updateOccupancy()
 {
-    // Bit 0: a block the base table can make visible (rendering without tags); bit 1: one the
-    // tables of the tags present in it can (with tags); bit 2: it holds a tag other than 0, so
-    // its samples look their tag up (tags.glsl), else their tag is 0.
-    std::vector<std::uint8_t> occupied =
+    // kOccupiedUntagged: a block the base table can make visible (rendering without tags);
+    // kOccupiedTagged: one the tables of the tags present in it can (with tags); kOccupiedHasTag:
+    // it holds a tag other than 0, so its samples look their tag up (tags.glsl), else their tag
+    // is 0.
+    const std::vector<std::uint8_t> visible =
         blocks_.occupancy(scale_, offset_, bakeTransferFunction(tf_, kTransferTableSize));
+    std::vector<std::uint8_t> occupied(visible.size());
+    for (std::size_t b = 0; b < occupied.size(); ++b)
+        occupied[b] = std::uint8_t(visible[b] != 0 ? kOccupiedUntagged : 0u);
     if (!tagSet_.empty()) {
         const TagTables tables = bakeTagTables(tf_, tagSet_, kTransferTableSize);
         const std::vector<std::uint8_t> tagged =
@@ -258,7 +262,8 @@ void RayCaster::updateOccupancy()
         for (std::size_t b = 0; b < occupied.size(); ++b) {
             const std::vector<std::uint16_t>& present = tagsPerBlock_[b];
             const bool anyTag = !present.empty() && present.back() != 0;
-            occupied[b] = std::uint8_t(occupied[b] | tagged[b] << 1 | (anyTag ? 4u : 0u));
+            occupied[b] = std::uint8_t(occupied[b] | (tagged[b] != 0 ? kOccupiedTagged : 0u) |
+                                       (anyTag ? kOccupiedHasTag : 0u));
         }
     }
     const glm::ivec3 blockDims = blocks_.blockDims;
@@ -323,9 +328,9 @@ void RayCaster::draw(const OrbitCamera& camera, const RenderSettings& settings, 
 
     glDisable(GL_DEPTH_TEST);
     glDisable(GL_BLEND);
-    glBindTextureUnit(0, volumeTexture_.id());
-    glBindTextureUnit(1, transferTexture_.id());
-    glBindTextureUnit(2, occupancyTexture_.id());
+    glBindTextureUnit(bindingNumber(Binding::Volume), volumeTexture_.id());
+    glBindTextureUnit(bindingNumber(Binding::Transfer), transferTexture_.id());
+    glBindTextureUnit(bindingNumber(Binding::Occupancy), occupancyTexture_.id());
     glBindVertexArray(emptyVertexArray_.id());
     // Where every ray misses every clip object, a cut keeps all samples and a probe none: those
     // pixels take the program without clipping, or nothing (llvmpipe runs all of the clip
@@ -411,13 +416,13 @@ void RayCaster::setFrameUniforms(const gl::Program& program, const RayGeometry& 
         glProgramUniform1ui(id, location(program, "tagFirstUnclipped"), firstUnclippedRow_);
         glProgramUniform1i(id, location(program, "tagUntaggedUnclipped"),
                            tagSet_.untagged.clipped ? 0 : 1);
-        glBindTextureUnit(13, tagTexture_.id());
-        glBindTextureUnit(14, tagTablesTexture_.id());
+        glBindTextureUnit(bindingNumber(Binding::TagVolume), tagTexture_.id());
+        glBindTextureUnit(bindingNumber(Binding::TagTransfer), tagTablesTexture_.id());
     }
     if (fading()) {
         glProgramUniformMatrix4fv(id, location(program, "fadeTextureFromVoxel"), 1, GL_FALSE,
                                   glm::value_ptr(fadeTextureFromVoxel_));
-        glBindTextureUnit(15, fadeTexture_.id());
+        glBindTextureUnit(bindingNumber(Binding::Fade), fadeTexture_.id());
     }
 }
 
@@ -504,11 +509,12 @@ void RayCaster::drawSlices(const gl::Program& program, const gl::Program* unclip
     glProgramUniform3f(compose, location(slicesCompose_, "background"), settings.background.r,
                        settings.background.g, settings.background.b);
     glProgramUniform2i(compose, location(slicesCompose_, "viewportOrigin"), viewport.x, viewport.y);
-    glBindTextureUnit(0, slicesTexture_.id());
+    glBindTextureUnit(bindingNumber(Binding::Slices), slicesTexture_.id());
     glUseProgram(compose);
     glDrawArrays(GL_TRIANGLES, 0, 3);
-    // The volume goes back on unit 0 for whoever draws next.
-    glBindTextureUnit(0, volumeTexture_.id());
+    // The volume goes back on its unit (the compose program's may be the same) for whoever
+    // draws next.
+    glBindTextureUnit(bindingNumber(Binding::Volume), volumeTexture_.id());
 }
 
 void RayCaster::bindOffscreenTarget(glm::ivec2 size)

@@ -1,5 +1,7 @@
 #include "volclip/render/ShaderSource.h"
 
+#include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -17,6 +19,16 @@ ShaderFileProvider builtinShaderFiles()
         text << in.rdbuf();
         return text.str();
     };
+}
+
+std::vector<std::string> builtinShaderNames()
+{
+    std::vector<std::string> names;
+    for (const char* folder : {"", "/include"})
+        for (const auto& entry : std::filesystem::directory_iterator(std::string(VOLCLIP_SHADER_DIR) + folder))
+            if (entry.is_regular_file()) names.push_back(entry.path().filename().string());
+    std::sort(names.begin(), names.end());
+    return names;
 }
 
 } // namespace volclip::render

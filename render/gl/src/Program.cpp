@@ -1,6 +1,7 @@
 #include "volclip/gl/Program.h"
 
 #include "volclip/io/Error.h"
+#include "volclip/render/Bindings.h"
 #include "volclip/render/ShaderSource.h"
 
 namespace volclip::gl {
@@ -43,13 +44,16 @@ Program buildProgram(const std::vector<ShaderStage>& stages,
                      const std::vector<std::string>& defines,
                      const render::ShaderFileProvider& files)
 {
+    // The table's VOLCLIP_* numbers first, so every shader can use them.
+    std::vector<std::string> allDefines = render::shaderPrelude();
+    allDefines.insert(allDefines.end(), defines.begin(), defines.end());
     Program program(glCreateProgram());
     std::vector<Shader> shaders;
     std::string names;
     for (const auto& stage : stages) {
         render::ShaderSource source;
         try {
-            source = render::preprocessShader(stage.file, defines, files);
+            source = render::preprocessShader(stage.file, allDefines, files);
         } catch (const Error& e) { // a built-in file missing or malformed: volclip's own fault
             throw InternalError(e.what());
         }

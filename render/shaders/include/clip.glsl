@@ -3,56 +3,49 @@
 // the ray from their depth layers (§3 single, §4/§5 pair, peel beyond the paper), voxel objects
 // look their clip volume up (§6), through a matrix that carries the clip transform for free.
 
-#define MAX_CLIP_OBJECTS 4
-#define CLIP_DEPTH_SINGLE 0
-#define CLIP_DEPTH_PAIR 1
-#define CLIP_DEPTH_PEEL 2
-#define CLIP_VOXEL_BINARY 3
-#define CLIP_VOXEL_DISTANCE 4
-#define CLIP_UNION 0
-#define CLIP_INTERSECTION 1
-#define CLIP_DIFFERENCE 2
+// Limits, bindings, technique and operation numbers: the prelude of VOLCLIP names that every
+// shader gets (render/core Bindings.h).
 #define NO_CROSSING 1e30
 
 // The clip set's shape is compiled in, so the loops below unroll and every branch on a
 // technique folds away (llvmpipe pays for shader code it never runs). Prepended as #defines:
-//   CLIP_COUNT (1..MAX_CLIP_OBJECTS), CLIP_TECHNIQUES and CLIP_OPERATIONS (one number each,
+//   CLIP_COUNT (1..VOLCLIP_MAX_CLIP_OBJECTS), CLIP_TECHNIQUES and CLIP_OPERATIONS (one number each,
 //   comma separated), CLIP_PROBE (0 or 1), and CLIP_ANY_DEPTH, CLIP_ANY_VOXEL, CLIP_OVERLAY,
 //   CLIP_WIREFRAME, CLIP_SURFACE_SHADING and CLIP_ANY_DISTANCE when the clip set has them.
 const int clipTechnique[CLIP_COUNT] = int[CLIP_COUNT](CLIP_TECHNIQUES);
 const int clipOperation[CLIP_COUNT] = int[CLIP_COUNT](CLIP_OPERATIONS);
-uniform int clipLayerFirst[MAX_CLIP_OBJECTS];
-uniform int clipLayerCount[MAX_CLIP_OBJECTS];
-uniform int clipEyeInside[MAX_CLIP_OBJECTS];
+uniform int clipLayerFirst[VOLCLIP_MAX_CLIP_OBJECTS];
+uniform int clipLayerCount[VOLCLIP_MAX_CLIP_OBJECTS];
+uniform int clipEyeInside[VOLCLIP_MAX_CLIP_OBJECTS];
 // Depth objects: the pixels (x0, y0, x1, y1) their layers were rendered in; none outside.
-uniform ivec4 clipLayerRect[MAX_CLIP_OBJECTS];
-uniform mat4 clipTextureFromVoxel[MAX_CLIP_OBJECTS];
+uniform ivec4 clipLayerRect[VOLCLIP_MAX_CLIP_OBJECTS];
+uniform mat4 clipTextureFromVoxel[VOLCLIP_MAX_CLIP_OBJECTS];
 // Voxel objects: the box (texture coordinates) outside which the clip volume is all outside.
-uniform vec3 clipInsideLow[MAX_CLIP_OBJECTS];
-uniform vec3 clipInsideHigh[MAX_CLIP_OBJECTS];
+uniform vec3 clipInsideLow[VOLCLIP_MAX_CLIP_OBJECTS];
+uniform vec3 clipInsideHigh[VOLCLIP_MAX_CLIP_OBJECTS];
 
-layout(binding = 3) uniform sampler2DArray clipLayers;
-layout(binding = 8) uniform sampler2DArray clipLayerNormals;
+layout(binding = VOLCLIP_UNIT_CLIP_LAYERS) uniform sampler2DArray clipLayers;
+layout(binding = VOLCLIP_UNIT_CLIP_LAYER_NORMALS) uniform sampler2DArray clipLayerNormals;
 uniform float clipSurfaceShading; // voxels behind a clip surface lit with its normal
 uniform vec4 clipOverlay;         // colour and opacity of the clip mesh overlay
-uniform mat3 clipWorldGradientFromTexture[MAX_CLIP_OBJECTS];
+uniform mat3 clipWorldGradientFromTexture[VOLCLIP_MAX_CLIP_OBJECTS];
 // Voxel objects: ray parameter (volume voxels) along which the field's value can move by 1 at
 // most, so |value - 0.5| times it is a stretch without a surface; 0: no skipping (binary).
-uniform float clipSafeTPerValue[MAX_CLIP_OBJECTS];
+uniform float clipSafeTPerValue[VOLCLIP_MAX_CLIP_OBJECTS];
 // Binary objects: the clip volume (nearest). Distance objects: their inside box of it and a
 // margin (render::ClipBoxField, trilinear). One byte per voxel either way.
-layout(binding = 4) uniform sampler3D clipVolumes[MAX_CLIP_OBJECTS];
+layout(binding = VOLCLIP_UNIT_CLIP_VOLUMES) uniform sampler3D clipVolumes[VOLCLIP_MAX_CLIP_OBJECTS];
 // The same textures, trilinear, for the clip surface normal (render::clipVolumeGradient): the
 // central differences' offsets in lookup coordinates, and the factor per axis that makes the
 // differences a gradient per clip texture coordinate.
-layout(binding = 9) uniform sampler3D clipLinear[MAX_CLIP_OBJECTS];
-uniform vec3 clipGradientStep[MAX_CLIP_OBJECTS];
-uniform vec3 clipGradientScale[MAX_CLIP_OBJECTS];
+layout(binding = VOLCLIP_UNIT_CLIP_LINEAR) uniform sampler3D clipLinear[VOLCLIP_MAX_CLIP_OBJECTS];
+uniform vec3 clipGradientStep[VOLCLIP_MAX_CLIP_OBJECTS];
+uniform vec3 clipGradientScale[VOLCLIP_MAX_CLIP_OBJECTS];
 #ifdef CLIP_ANY_BINARY
-// Binary objects: per block of CLIP_BLOCK_VOXELS^3 clip voxels 0 where it holds both states (a
+// Binary objects: per block of VOLCLIP_CLIP_BLOCK_VOXELS^3 clip voxels 0 where it holds both states (a
 // voxel around it included), else its Chebyshev distance in blocks to the nearest such block
 // (render::binaryClipBlocks).
-layout(binding = 16) uniform usampler3D clipBlocks[MAX_CLIP_OBJECTS];
+layout(binding = VOLCLIP_UNIT_CLIP_BLOCKS) uniform usampler3D clipBlocks[VOLCLIP_MAX_CLIP_OBJECTS];
 #endif
 
 // Sized by CLIP_COUNT: the state lives in registers through the whole ray.
@@ -81,7 +74,7 @@ float layerT(VoxelRay ray, vec2 ndc, int layer)
     return crossingT(ray, ndc, texelFetch(clipLayers, ivec3(gl_FragCoord.xy, layer), 0).r);
 }
 
-bool isVoxelObject(int i) { return clipTechnique[i] >= CLIP_VOXEL_BINARY; }
+bool isVoxelObject(int i) { return clipTechnique[i] >= VOLCLIP_TECHNIQUE_VOXEL_BINARY; }
 
 ClipState beginClip(VoxelRay ray, vec2 ndc)
 {
@@ -120,7 +113,7 @@ ClipState beginClip(VoxelRay ray, vec2 ndc)
         if (any(lessThan(pixel, rect.xy)) || any(greaterThanEqual(pixel, rect.zw))) continue;
         state.next[i] = clipLayerFirst[i];
         state.last[i] = clipLayerFirst[i] + clipLayerCount[i];
-        if (clipTechnique[i] == CLIP_DEPTH_PAIR &&
+        if (clipTechnique[i] == VOLCLIP_TECHNIQUE_DEPTH_PAIR &&
             layerT(ray, ndc, clipLayerFirst[i]) >= NO_CROSSING &&
             layerT(ray, ndc, clipLayerFirst[i] + 1) < NO_CROSSING) {
             // A back face but no front face: the eye is inside the (convex) object up to it.
@@ -206,12 +199,12 @@ float uniformBlockT(int i, vec3 c, vec3 directionVoxel)
     // A binary object's texture is its whole clip grid: lookup coordinates are its own.
     const vec3 texels = vec3(textureSize(clipVolumes[i], 0));
     const vec3 texel = c * texels;
-    const ivec3 block = clamp(ivec3(floor(texel / float(CLIP_BLOCK_VOXELS))), ivec3(0),
+    const ivec3 block = clamp(ivec3(floor(texel / float(VOLCLIP_CLIP_BLOCK_VOXELS))), ivec3(0),
                               textureSize(clipBlocks[i], 0) - 1);
     const int distance = int(texelFetch(clipBlocks[i], block, 0).r);
     if (distance == 0) return 0.0;
-    const vec3 low = vec3(block - (distance - 1)) * float(CLIP_BLOCK_VOXELS);
-    const vec3 high = vec3(block + distance) * float(CLIP_BLOCK_VOXELS);
+    const vec3 low = vec3(block - (distance - 1)) * float(VOLCLIP_CLIP_BLOCK_VOXELS);
+    const vec3 high = vec3(block + distance) * float(VOLCLIP_CLIP_BLOCK_VOXELS);
     const vec3 direction = texels * (mat3(clipTextureFromVoxel[i]) * directionVoxel);
     const vec3 bound = mix(low, high, greaterThan(direction, vec3(0.0)));
     // Axes the ray runs parallel to never end the cube (and would give 0 * inf).
@@ -231,7 +224,7 @@ bool insideObject(ClipState state, int i, float t, vec3 voxel, vec3 directionVox
     const vec3 coordinate = (clipTextureFromVoxel[i] * vec4(voxel, 1.0)).xyz;
     const float value = texture(clipVolumes[i], coordinate).r;
 #ifdef CLIP_ANY_BINARY
-    if (clipTechnique[i] == CLIP_VOXEL_BINARY) {
+    if (clipTechnique[i] == VOLCLIP_TECHNIQUE_VOXEL_BINARY) {
         safeT = min(safeT, uniformBlockT(i, coordinate, directionVoxel));
         return value > 0.5;
     }
@@ -246,8 +239,8 @@ bool clipVisible(ClipState state, float t, vec3 voxel, vec3 directionVoxel, inou
     bool region = insideObject(state, 0, t, voxel, directionVoxel, safeT);
     for (int i = 1; i < CLIP_COUNT; ++i) {
         const bool inside = insideObject(state, i, t, voxel, directionVoxel, safeT);
-        if (clipOperation[i] == CLIP_UNION) region = region || inside;
-        else if (clipOperation[i] == CLIP_INTERSECTION) region = region && inside;
+        if (clipOperation[i] == VOLCLIP_OPERATION_UNION) region = region || inside;
+        else if (clipOperation[i] == VOLCLIP_OPERATION_INTERSECTION) region = region && inside;
         else region = region && !inside;
     }
     return (CLIP_PROBE != 0) == region;

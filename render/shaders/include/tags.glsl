@@ -1,12 +1,12 @@
 // Volume tagging (paper §7): a tag volume (R16UI: a tag's row in tagTransfer; with
-// TAG_SLICE_PAIRS the rows of this voxel and of the next slice's, 8 bits each) selects the
+// TAG_SLICE_PAIRS the rows of this voxel and of the next slice's, VOLCLIP_TAG_PAIR_BITS each) selects the
 // transfer table of each sample. TAG_SMOOTH picks the tag by trilinear weights (render/core
 // Tags.h tagAt, which the reference runs too), else the nearest voxel's.
 
 // Slices of the tag volume as the layers of a 2D array, so one textureGather reads the four
 // voxels of a cell's face.
-layout(binding = 13) uniform usampler2DArray tagTexture;
-layout(binding = 14) uniform sampler1DArray tagTransfer;
+layout(binding = VOLCLIP_UNIT_TAG_VOLUME) uniform usampler2DArray tagTexture;
+layout(binding = VOLCLIP_UNIT_TAG_TRANSFER) uniform sampler1DArray tagTransfer;
 uniform float tagTransferScale; // as transferScale/transferOffset, for the tag tables' domain
 uniform float tagTransferOffset;
 uniform uint tagFirstUnclipped; // rows from here on are tags clip objects leave alone
@@ -26,9 +26,9 @@ uint sampleTag(vec3 voxel)
     // Up to 255 tags: each texel holds its voxel's tag and the next slice's, so one gather
     // reads all 8.
     const uvec4 pairs = textureGather(tagTexture, vec3(centre, float(clamp(base.z, 0, last.z))));
-    const uvec4 near = pairs & 0xFFu;
+    const uvec4 near = pairs & VOLCLIP_TAG_PAIR_MASK;
     // Below the first slice both clamp to it (the texel's second tag is the next slice's).
-    const uvec4 far = base.z < 0 ? near : pairs >> 8u;
+    const uvec4 far = base.z < 0 ? near : pairs >> VOLCLIP_TAG_PAIR_BITS;
 #else
     const uvec4 near = textureGather(tagTexture, vec3(centre, float(clamp(base.z, 0, last.z))));
     const uvec4 far = textureGather(tagTexture, vec3(centre, float(clamp(base.z + 1, 0, last.z))));

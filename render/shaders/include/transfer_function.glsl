@@ -1,7 +1,7 @@
 // The baked transfer table as a linearly filtered 1D texture (TransferTable::coordinateMapping
 // gives the affine map from a normalized volume sample to its texture coordinate).
 
-layout(binding = 1) uniform sampler1D transferTexture;
+layout(binding = VOLCLIP_UNIT_TRANSFER) uniform sampler1D transferTexture;
 uniform float transferScale;  // table coordinate per normalized intensity
 uniform float transferOffset;
 

@@ -6,12 +6,11 @@ uniform mat3 worldGradientFromVoxelGradient;
 uniform ivec3 dims;
 uniform vec4 viewport; // x, y, width, height in window pixels
 
-layout(binding = 0) uniform sampler3D volumeTexture;
+layout(binding = VOLCLIP_UNIT_VOLUME) uniform sampler3D volumeTexture;
 
 // Clip planes in voxel space, (n, d) keeping n . voxel + d >= 0 (render::voxelPlanes).
-#define MAX_CLIP_PLANES 6
 uniform int clipPlaneCount;
-uniform vec4 clipPlanesVoxel[MAX_CLIP_PLANES];
+uniform vec4 clipPlanesVoxel[VOLCLIP_MAX_CLIP_PLANES];
 
 struct VoxelRay {
     vec3 originVoxel;

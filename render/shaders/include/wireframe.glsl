@@ -2,8 +2,8 @@
 // triangle, fading to 0 about one pixel away. The distance to the edges is measured in window
 // space, as in single-pass wireframe rendering (Baerentzen et al., 2006), here from the mesh
 // buffers and gl_PrimitiveID instead of a geometry shader.
-layout(std430, binding = 1) readonly buffer MeshPositions { float meshPositions[]; };
-layout(std430, binding = 2) readonly buffer MeshTriangles { uint meshTriangles[]; };
+layout(std430, binding = VOLCLIP_BUFFER_MESH_POSITIONS) readonly buffer MeshPositions { float meshPositions[]; };
+layout(std430, binding = VOLCLIP_BUFFER_MESH_TRIANGLES) readonly buffer MeshTriangles { uint meshTriangles[]; };
 uniform mat4 clipFromObject;
 uniform int wireframe;      // 0: no wireframe (coverage 0)
 uniform vec2 layerViewport; // width, height in pixels

@@ -1,5 +1,6 @@
 volclip_add_test(RenderCoreTest
     ShaderSourceTest.cpp
+    BindingsTest.cpp
     TransferFunctionTest.cpp
     CameraTest.cpp
     BlockGridTest.cpp

@@ -39,5 +39,7 @@ ShaderSource preprocessShader(const std::string& name, const std::vector<std::st
 /// The shader files built into the binary (or read from the source tree when built with
 /// VOLCLIP_SHADERS_FROM_SOURCE).
 ShaderFileProvider builtinShaderFiles();
+/// The names of those files ("raycast.frag", "clip.glsl"), as builtinShaderFiles takes them.
+std::vector<std::string> builtinShaderNames();
 
 } // namespace volclip::render

@@ -1,6 +1,7 @@
 #pragma once
 
 #include "volclip/io/LabelMap.h"
+#include "volclip/render/Bindings.h"
 #include "volclip/render/TransferFunction.h"
 
 #include <glm/glm.hpp>
@@ -26,10 +27,7 @@ struct TagStyle {
     bool clipped = true;
 };
 
-/// The most tags one render holds: the GPU's 16-bit tag texture holds tag 0 (untagged) and
-/// these (a GPU also limits them to its GL_MAX_ARRAY_TEXTURE_LAYERS - 1). Label IDs up to
-/// 65 535 map onto tags, so any label map fits as long as it has no more labels than this.
-constexpr int kMaxTags = 65535;
+// kMaxTags, the most tags one render holds: Bindings.h, the table of limits.
 
 /// A tag volume and its styles.
 struct TagSet {
