@@ -43,6 +43,7 @@ add_library(volclip_render_core
     core/src/Tags.cpp
     core/src/Fade.cpp
     core/src/ClipObject.cpp
+    core/src/ClipTransforms.cpp
     core/src/RayMeshIntersector.cpp
     core/src/ShaderSource.cpp
     core/src/Bindings.cpp

@@ -3,6 +3,7 @@
 #include "volclip/gl/Program.h"
 #include "volclip/gl/Texture3D.h"
 #include "volclip/io/Error.h"
+#include "volclip/render/ClipTransforms.h"
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
@@ -101,12 +102,12 @@ std::vector<std::uint8_t> binaryClipBlocks(const ClipVolume& volume, glm::ivec3&
 /// 1 over 2 bandMm of object distance; the trilinear interpolant of a distance field changes by
 /// at most one spacing per spacing along each axis, so by sqrt(3) times the distance moved at
 /// most; one volume voxel of t moves at most the largest singular value of objectFromVoxel.
-double safeTPerValue(const ClipObject& object, const io::Grid& volumeGrid)
+double safeTPerValue(const ClipObject& object, const glm::dmat4& objectFromVoxel)
 {
     if (object.technique != ClipTechnique::VoxelDistance || !object.volume ||
         !(object.volume->bandMm > 0.0f))
         return 0.0;
-    const glm::dmat3 m = glm::dmat3(glm::inverse(object.worldFromObject) * volumeGrid.worldFromVoxel);
+    const glm::dmat3 m = glm::dmat3(objectFromVoxel);
     // Largest singular value by power iteration on m^T m, then 1 % to spare.
     const glm::dmat3 mtm = glm::transpose(m) * m;
     glm::dvec3 v(1.0, 0.7, 0.3);
@@ -540,14 +541,9 @@ void ClipRenderer::bind(GLuint program, const io::Grid& volumeGrid) const
                            rect.z, rect.w);
         if (object.volume && !isDepthTechnique(object.technique)) {
             const io::Grid& clipGrid = object.volume->grid;
-            // texture <- clip voxel <- object <- world <- volume voxel: the clip transform is
-            // part of one matrix, so moving the object never re-voxelizes (§6).
-            const glm::dmat4 textureFromClipVoxel =
-                glm::scale(glm::dmat4(1.0), 1.0 / glm::dvec3(clipGrid.dims)) *
-                glm::translate(glm::dmat4(1.0), glm::dvec3(0.5));
-            const glm::mat4 clipTextureFromVoxel = glm::mat4(
-                textureFromClipVoxel * clipGrid.voxelFromWorld() *
-                glm::inverse(object.worldFromObject) * volumeGrid.worldFromVoxel);
+            // The same matrices as the reference's (render/core ClipTransforms.h).
+            const ClipObjectTransforms transforms = clipObjectTransforms(object, volumeGrid);
+            const glm::mat4& clipTextureFromVoxel = transforms.clipTextureFromVoxel;
             // The texture may hold only the inside box (distance objects): its coordinates.
             const GpuObject& g = gpu_[u];
             const glm::mat4 lookupFromClipTexture =
@@ -555,11 +551,9 @@ void ClipRenderer::bind(GLuint program, const io::Grid& volumeGrid) const
             const glm::mat4 lookupFromVoxel = lookupFromClipTexture * clipTextureFromVoxel;
             glProgramUniformMatrix4fv(program, location(program, "clipTextureFromVoxel" + index),
                                       1, GL_FALSE, glm::value_ptr(lookupFromVoxel));
-            const glm::mat3 worldGradientFromTexture = glm::mat3(glm::transpose(
-                glm::dmat3(glm::dmat4(clipTextureFromVoxel) * volumeGrid.voxelFromWorld())));
             glProgramUniformMatrix3fv(program,
                                       location(program, "clipWorldGradientFromTexture" + index), 1,
-                                      GL_FALSE, glm::value_ptr(worldGradientFromTexture));
+                                      GL_FALSE, glm::value_ptr(transforms.worldGradientFromTexture));
             glBindTextureUnit(bindingNumber(Binding::ClipVolumes, u), gpu_[u].volume.id());
             glBindTextureUnit(bindingNumber(Binding::ClipLinear, u), gpu_[u].volume.id());
             glBindSampler(bindingNumber(Binding::ClipLinear, u), linearSampler_.id());
@@ -574,7 +568,7 @@ void ClipRenderer::bind(GLuint program, const io::Grid& volumeGrid) const
             glProgramUniform3fv(program, location(program, "clipGradientScale" + index), 1,
                                 glm::value_ptr(clipDims));
             glProgramUniform1f(program, location(program, "clipSafeTPerValue" + index),
-                               float(safeTPerValue(object, volumeGrid)));
+                               float(safeTPerValue(object, transforms.objectFromVoxel)));
             const glm::vec3 insideLow = g.insideLow * g.volumeScale + g.volumeOffset;
             const glm::vec3 insideHigh = g.insideHigh * g.volumeScale + g.volumeOffset;
             glProgramUniform3fv(program, location(program, "clipInsideLow" + index), 1,

@@ -2,6 +2,7 @@
 
 #include "volclip/io/Error.h"
 #include "volclip/io/ParallelFor.h"
+#include "volclip/render/ClipTransforms.h"
 #include "volclip/render/RayGeometry.h"
 #include "volclip/render/RayMeshIntersector.h"
 #include "volclip/render/Trilinear.h"
@@ -51,7 +52,8 @@ public:
         const glm::dvec3 eyeWorld = camera.eyeWorld();
         for (const render::ClipObject& object : clips.objects) {
             Object o;
-            o.objectFromVoxel = glm::inverse(object.worldFromObject) * volumeGrid.worldFromVoxel;
+            const render::ClipObjectTransforms transforms = render::clipObjectTransforms(object, volumeGrid);
+            o.objectFromVoxel = transforms.objectFromVoxel;
             o.worldNormalFromObject =
                 glm::transpose(glm::inverse(glm::dmat3(object.worldFromObject)));
             o.clipFromObject = geometry.clipFromWorld * object.worldFromObject;
@@ -59,21 +61,13 @@ public:
                                       clipping == ReferenceClipping::ExactMeshes);
             if (o.exact) {
                 o.intersector = std::make_shared<render::RayMeshIntersector>(*object.mesh);
-                o.eyeObject = glm::dvec3(glm::inverse(object.worldFromObject) * glm::dvec4(eyeWorld, 1.0));
+                o.eyeObject = glm::dvec3(transforms.objectFromWorld * glm::dvec4(eyeWorld, 1.0));
                 o.eyeInside = o.intersector->contains(o.eyeObject);
             } else {
                 VOLCLIP_CHECK(object.volume != nullptr);
                 const render::ClipVolume& volume = *object.volume;
-                const io::Grid& clipGrid = volume.grid;
-                const glm::dmat4 textureFromClipVoxel =
-                    glm::scale(glm::dmat4(1.0), 1.0 / glm::dvec3(clipGrid.dims)) *
-                    glm::translate(glm::dmat4(1.0), glm::dvec3(0.5));
-                const glm::dmat4 clipTextureFromVoxel = textureFromClipVoxel * clipGrid.voxelFromWorld() *
-                                                        glm::inverse(object.worldFromObject) *
-                                                        volumeGrid.worldFromVoxel;
-                o.clipTextureFromVoxel = glm::mat4(clipTextureFromVoxel);
-                o.worldGradientFromTexture = glm::mat3(glm::transpose(
-                    glm::dmat3(glm::dmat4(o.clipTextureFromVoxel) * volumeGrid.voxelFromWorld())));
+                o.clipTextureFromVoxel = transforms.clipTextureFromVoxel;
+                o.worldGradientFromTexture = transforms.worldGradientFromTexture;
                 o.nearest = object.technique == render::ClipTechnique::VoxelBinary;
                 render::clipVolumeInsideBox(volume, o.insideLow, o.insideHigh);
                 o.shadeSurface = clips.surfaceShadingVoxels > 0.0f;

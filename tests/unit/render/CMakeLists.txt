@@ -6,6 +6,7 @@ volclip_add_test(RenderCoreTest
     BlockGridTest.cpp
     TagsTest.cpp
     ClipVolumeTest.cpp
+    ClipTransformsTest.cpp
     RayGeometryTest.cpp
     RayMeshIntersectorTest.cpp
     LIBS volclip::render_core volclip::reference volclip::segmentation)
