@@ -1,30 +1,56 @@
-# Everything but main(): the volclip binary, and the tests of the viewer session.
-add_library(volclip_app STATIC
-    SceneFlags.cpp
-    OutputFiles.cpp
-    LabelOptions.cpp
-    MeshCommand.cpp
-    SegmentationBench.cpp
-    VoxelizeCommand.cpp
-    ExportCommand.cpp
-    InfoCommand.cpp
-    RenderCommand.cpp
-    DemoCommand.cpp
-    BenchCommand.cpp
-    ViewCommand.cpp
-    Viewer.cpp
-    ViewerSession.cpp
-    ViewerPanels.cpp
-    ViewerScript.cpp
-    SliceView.cpp
-    VtkPeer.cpp
+# The front ends over the libraries: the command line (cli/), the interactive viewer (viewer/),
+# the benchmarks (bench/, the only target that links VTK's rendering), and what they share
+# (common/: output files, giving a scene to the ray caster).
+add_library(volclip_app_common STATIC
+    common/OutputFiles.cpp
 )
-target_include_directories(volclip_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(volclip_app
-    PUBLIC volclip::scene volclip::render volclip::reference volclip::segmentation volclip::io
-        CLI11::CLI11 nlohmann_json::nlohmann_json
-    PRIVATE PkgConfig::GLFW PkgConfig::IMGUI PkgConfig::EPOXY ${VTK_LIBRARIES} volclip_warnings)
-vtk_module_autoinit(TARGETS volclip_app MODULES ${VTK_LIBRARIES})
+target_include_directories(volclip_app_common PUBLIC common)
+target_link_libraries(volclip_app_common
+    PUBLIC volclip::scene volclip::render volclip::io nlohmann_json::nlohmann_json
+    PRIVATE volclip_warnings)
 
-add_executable(volclip main.cpp)
-target_link_libraries(volclip PRIVATE volclip_app volclip_warnings)
+add_library(volclip_viewer STATIC
+    viewer/Viewer.cpp
+    viewer/ViewerSession.cpp
+    viewer/ViewerPanels.cpp
+    viewer/ViewerScript.cpp
+    viewer/SliceView.cpp
+)
+target_include_directories(volclip_viewer PUBLIC viewer)
+target_link_libraries(volclip_viewer
+    PUBLIC volclip_app_common volclip::scene volclip::render
+    PRIVATE PkgConfig::GLFW PkgConfig::IMGUI PkgConfig::EPOXY volclip_warnings)
+
+# The commands and the flags they map onto a SceneSpec.
+add_library(volclip_cli STATIC
+    cli/SceneFlags.cpp
+    cli/LabelOptions.cpp
+    cli/InfoCommand.cpp
+    cli/RenderCommand.cpp
+    cli/MeshCommand.cpp
+    cli/VoxelizeCommand.cpp
+    cli/ExportCommand.cpp
+    cli/DemoCommand.cpp
+    cli/ViewCommand.cpp
+)
+target_include_directories(volclip_cli PUBLIC cli)
+target_link_libraries(volclip_cli
+    PUBLIC volclip_app_common volclip_viewer volclip::scene volclip::render volclip::reference
+        volclip::segmentation volclip::io CLI11::CLI11 nlohmann_json::nlohmann_json
+    PRIVATE volclip_warnings)
+
+set(vtkRendering VTK::RenderingCore VTK::RenderingOpenGL2 VTK::RenderingVolume
+    VTK::RenderingVolumeOpenGL2 VTK::InteractionStyle VTK::CommonCore VTK::CommonDataModel)
+add_library(volclip_bench STATIC
+    bench/BenchCommand.cpp
+    bench/SegmentationBench.cpp
+    bench/VtkPeer.cpp
+)
+target_include_directories(volclip_bench PUBLIC bench)
+target_link_libraries(volclip_bench
+    PUBLIC volclip_cli
+    PRIVATE ${vtkRendering} PkgConfig::EPOXY volclip_warnings)
+vtk_module_autoinit(TARGETS volclip_bench MODULES ${vtkRendering})
+
+add_executable(volclip cli/main.cpp)
+target_link_libraries(volclip PRIVATE volclip_cli volclip_bench volclip_warnings)

@@ -19,8 +19,11 @@ add_library(volclip_io
     src/QuietOpenMesh.cpp
     src/NrrdWriter.cpp
     src/SlicerSegmentation.cpp
+    src/Folders.cpp
 )
 add_library(volclip::io ALIAS volclip_io)
+set_source_files_properties(src/Folders.cpp PROPERTIES
+    COMPILE_DEFINITIONS VOLCLIP_SOURCE_PRESETS="${PROJECT_SOURCE_DIR}/presets")
 target_include_directories(volclip_io PUBLIC include PRIVATE src)
 target_link_libraries(volclip_io
     PUBLIC glm::glm

@@ -1,4 +1,4 @@
-# The scene model: typed specs, presets, and building a scene from files (no CLI, no GL).
+# The scene model: typed specs, presets, and building a scene from files (no command line, no GL).
 add_library(volclip_scene
     src/Text.cpp
     src/Scene.cpp
@@ -9,4 +9,3 @@ target_include_directories(volclip_scene PUBLIC include)
 target_link_libraries(volclip_scene
     PUBLIC volclip::render_core volclip::segmentation volclip::io nlohmann_json::nlohmann_json
     PRIVATE volclip_warnings)
-target_compile_definitions(volclip_scene PRIVATE VOLCLIP_SOURCE_PRESETS="${PROJECT_SOURCE_DIR}/presets")

@@ -1,16 +1,15 @@
 #include "volclip/scene/Preset.h"
 
 #include "volclip/io/Error.h"
+#include "volclip/io/Folders.h"
 #include "volclip/scene/Text.h"
 #include "volclip/segmentation/LabelSelection.h"
 #include "volclip/segmentation/Shape.h"
 
 #include <algorithm>
 #include <cstdio>
-#include <cstdlib>
 #include <fstream>
 #include <set>
-#include <sstream>
 
 namespace volclip::scene {
 
@@ -18,19 +17,6 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
-
-/// Where a bare file name of a preset is looked up after the preset's own folder.
-std::vector<fs::path> dataFolders()
-{
-    std::vector<fs::path> folders;
-    if (const char* env = std::getenv("VOLCLIP_DATA")) {
-        std::stringstream list(env);
-        for (std::string folder; std::getline(list, folder, ':');)
-            if (!folder.empty()) folders.emplace_back(folder);
-    }
-    folders.emplace_back("/usr/share/mricron/templates");
-    return folders;
-}
 
 /// Reads one JSON object of a preset, naming every key it complains about by its path
 /// (`clip.objects[1].technique`); `finish` rejects the keys it was not asked for.
@@ -158,7 +144,7 @@ public:
             candidates.push_back(given);
         } else {
             candidates.push_back(file_.parent_path() / given);
-            for (const fs::path& folder : dataFolders()) candidates.push_back(folder / given);
+            for (const fs::path& folder : io::dataFolders()) candidates.push_back(folder / given);
         }
         std::error_code error;
         for (const fs::path& candidate : candidates)
@@ -350,7 +336,7 @@ std::string pathForPreset(const std::string& path, const fs::path& presetFile)
     if (path.empty()) return path;
     std::error_code error;
     const fs::path file = fs::weakly_canonical(path, error);
-    for (const fs::path& folder : dataFolders()) {
+    for (const fs::path& folder : io::dataFolders()) {
         const fs::path canonicalFolder = fs::weakly_canonical(folder, error);
         if (!error && file.parent_path() == canonicalFolder) return file.filename().string();
     }
@@ -362,25 +348,9 @@ std::string pathForPreset(const std::string& path, const fs::path& presetFile)
 
 } // namespace
 
-std::vector<fs::path> presetFolders()
-{
-    std::vector<fs::path> candidates;
-    if (const char* env = std::getenv("VOLCLIP_PRESETS")) candidates.emplace_back(env);
-    std::error_code error;
-    const fs::path exe = fs::read_symlink("/proc/self/exe", error);
-    if (!error) candidates.push_back(exe.parent_path() / "../share/volclip/presets");
-#ifdef VOLCLIP_SOURCE_PRESETS
-    candidates.emplace_back(VOLCLIP_SOURCE_PRESETS);
-#endif
-    std::vector<fs::path> folders;
-    for (const fs::path& folder : candidates)
-        if (fs::is_directory(folder, error)) folders.push_back(folder.lexically_normal());
-    return folders;
-}
-
 std::vector<std::string> shippedPresetNames()
 {
-    for (const fs::path& folder : presetFolders()) {
+    for (const fs::path& folder : io::presetFolders()) {
         std::vector<std::string> names;
         std::error_code error;
         for (const auto& entry : fs::directory_iterator(folder, error))
@@ -401,7 +371,7 @@ fs::path findPreset(const std::string& fileOrName, const std::string& what)
     const bool isName = fileOrName.find('/') == std::string::npos &&
                         fs::path(fileOrName).extension() != ".json" && !fileOrName.empty();
     if (isName)
-        for (const fs::path& folder : presetFolders())
+        for (const fs::path& folder : io::presetFolders())
             if (fs::is_regular_file(folder / (fileOrName + ".json"), error))
                 return folder / (fileOrName + ".json");
     std::string names;

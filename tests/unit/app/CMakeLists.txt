@@ -1,12 +1,12 @@
 volclip_add_test(SliceViewTest
     SliceViewTest.cpp
-    LIBS volclip_app)
+    LIBS volclip_viewer)
 
 # The viewer's session without a window: a headless context is enough.
 volclip_add_test(ViewerSessionGLTest
     ViewerSessionGLTest.cpp
-    LIBS volclip_app)
+    LIBS volclip_viewer)
 
 volclip_add_test(PresetTest
     PresetTest.cpp
-    LIBS volclip_app)
+    LIBS volclip::scene)

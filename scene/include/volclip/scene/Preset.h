@@ -14,20 +14,17 @@ namespace volclip::scene {
 /// The preset schema version this build reads and writes.
 constexpr int kPresetVersion = 1;
 
-/// Folders where shipped presets are found by name: $VOLCLIP_PRESETS, the install's
-/// share/volclip/presets, and the source tree's presets/.
-std::vector<std::filesystem::path> presetFolders();
-
 /// A preset file from a path to a file or the name of a shipped preset. Throws Error when
 /// neither exists (listing the shipped names); `what` names the flag or field that asked.
 std::filesystem::path findPreset(const std::string& fileOrName, const std::string& what = "preset");
 
-/// Names of the shipped presets (files NAME.json in the first preset folder that has any).
+/// Names of the shipped presets (files NAME.json in the first of io::presetFolders() that has
+/// any).
 std::vector<std::string> shippedPresetNames();
 
 /// Lay the preset in `file` over `spec`: every key it names replaces the field, the rest keep
 /// their values. Relative paths are taken from the preset's folder, then from the data folders
-/// ($VOLCLIP_DATA, then mricron-data's templates). Throws Error "FILE: KEY: problem" for an
+/// (io::dataFolders()). Throws Error "FILE: KEY: problem" for an
 /// unknown key, a value of the wrong type or range, a newer version, or a missing file.
 void applyPreset(const std::filesystem::path& file, SceneSpec& spec);
 
