@@ -176,12 +176,15 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
     draw->AddText(ImVec2(topLeft.x + 8, topLeft.y + 6), IM_COL32(255, 255, 255, 200), readout);
     if (session.busy()) {
         ImGui::SetCursorScreenPos(ImVec2(topLeft.x + 8, topLeft.y + size.y - 30));
-        char label[160];
-        std::snprintf(label, sizeof label, "%s ... %.1f s", session.busyLabel().c_str(),
-                      session.busySeconds());
-        // The builds report no fraction: the bar sweeps to show the worker is alive.
-        const float sweep = float(std::fmod(ImGui::GetTime() * 0.5, 1.0));
-        ImGui::ProgressBar(sweep, ImVec2(std::min(size.x - 16.0f, 360.0f), 0), label);
+        char label[200];
+        const std::string stage = session.busyStage();
+        std::snprintf(label, sizeof label, "%s%s%s ... %.1f s", session.busyLabel().c_str(),
+                      stage.empty() ? "" : ": ", stage.c_str(), session.busySeconds());
+        // The scene builder reports how far it is; a build that reports nothing sweeps, to show
+        // the worker is alive.
+        const double fraction = session.busyFraction();
+        const float shown = fraction >= 0.0 ? float(fraction) : float(std::fmod(ImGui::GetTime() * 0.5, 1.0));
+        ImGui::ProgressBar(shown, ImVec2(std::min(size.x - 16.0f, 420.0f), 0), label);
     }
     if (!session.lastError().empty())
         draw->AddText(ImVec2(topLeft.x + 8, topLeft.y + 24), IM_COL32(255, 90, 90, 255),

@@ -380,8 +380,8 @@ void ViewerSession::rebuildClips()
     const scene::LabelInput labels{scene->labelMap.get(), spec_.labels.string()};
     Work work;
     work.label = "building the clip objects";
-    work.run = [clip, scene, labels]() -> Apply {
-        auto clips = std::make_shared<render::ClipSet>(scene::buildClipSet(clip, *scene->volume, labels));
+    work.run = [clip, scene, labels](const scene::Progress& progress) -> Apply {
+        auto clips = std::make_shared<render::ClipSet>(scene::buildClipSet(clip, *scene->volume, labels, progress));
         return [clip, clips](ViewerSession& session) {
             // Asked for other geometry meanwhile (a fast technique switch): build that.
             if (!clip.sameGeometry(session.spec_.clip)) {
@@ -531,7 +531,7 @@ void ViewerSession::rebuildTags()
     const render::Window window = scene_->window;
     Work work;
     work.label = "tagging the labels";
-    work.run = [tags, given, scene, labels, window]() -> Apply {
+    work.run = [tags, given, scene, labels, window](const scene::Progress&) -> Apply {
         auto set = std::make_shared<render::TagSet>(
             scene::buildTagSet(tags, *scene->volume, labels, scene->labelTable, window));
         return [tags, given, set](ViewerSession& session) {
@@ -558,9 +558,9 @@ void ViewerSession::loadPreset(const std::string& fileOrName)
     const std::filesystem::path file = scene::findPreset(fileOrName);
     Work work;
     work.label = "loading " + file.filename().string();
-    work.run = [file]() -> Apply {
+    work.run = [file](const scene::Progress& progress) -> Apply {
         auto spec = std::make_shared<scene::SceneSpec>(scene::loadPreset(file));
-        auto built = std::make_shared<scene::Scene>(scene::build(*spec));
+        auto built = std::make_shared<scene::Scene>(scene::build(*spec, progress));
         for (const std::string& warning : built->warnings)
             std::fprintf(stderr, "volclip: warning: %s\n", warning.c_str());
         return [spec, built](ViewerSession& session) {
@@ -614,8 +614,11 @@ io::Image ViewerSession::render3D(glm::ivec2 size, bool interacting) const
 
 void ViewerSession::submit(const std::string& kind, Work work)
 {
-    // A new scene makes every other request about the old one moot.
+    // A new scene makes every other request about the old one moot, and so does newer clip
+    // geometry the one being built: the running build stops at its next stage.
     if (kind == "preset") pending_.clear();
+    if (runningProgress_ && (kind == "preset" || (kind == "clip" && runningKind_ == "clip")))
+        runningProgress_->cancel = true;
     work.sceneVersion = sceneVersion_;
     pending_[kind] = std::move(work);
     if (!running_.valid()) startNext();
@@ -633,9 +636,21 @@ void ViewerSession::startNext()
     runningRollback_ = std::move(work.rollback);
     runningSceneVersion_ = work.sceneVersion;
     runningSince_ = Clock::now();
-    running_ = std::async(std::launch::async, [run = std::move(work.run)]() -> Result {
+    runningProgress_ = std::make_shared<BuildProgress>();
+    running_ = std::async(std::launch::async, [run = std::move(work.run), state = runningProgress_]() -> Result {
+        scene::Progress progress;
+        progress.cancel = &state->cancel;
+        progress.report = [&state](std::string_view stage, double fraction) {
+            {
+                const std::lock_guard lock(state->mutex);
+                state->stage = stage;
+            }
+            state->fraction = fraction;
+        };
         try {
-            return {run(), ""};
+            return {run(progress), ""};
+        } catch (const scene::Cancelled&) {
+            return {nullptr, "", true};
         } catch (const std::exception& e) {
             return {nullptr, e.what()};
         }
@@ -645,6 +660,18 @@ void ViewerSession::startNext()
 double ViewerSession::busySeconds() const
 {
     return running_.valid() ? secondsSince(runningSince_) : 0.0;
+}
+
+double ViewerSession::busyFraction() const
+{
+    return running_.valid() && runningProgress_ ? runningProgress_->fraction.load() : -1.0;
+}
+
+std::string ViewerSession::busyStage() const
+{
+    if (!running_.valid() || !runningProgress_) return {};
+    const std::lock_guard lock(runningProgress_->mutex);
+    return runningProgress_->stage;
 }
 
 bool ViewerSession::poll()
@@ -661,9 +688,12 @@ bool ViewerSession::poll()
     runningKind_.clear();
     runningLabel_.clear();
     runningRollback_ = nullptr;
+    runningProgress_.reset();
     lastError_.clear();
     try {
-        if (!result.error.empty()) {
+        if (result.cancelled) {
+            // Superseded by a newer request, which is pending: nothing to apply or undo.
+        } else if (!result.error.empty()) {
             lastError_ = result.error;
             std::fprintf(stderr, "volclip: warning: %s\n", result.error.c_str());
             if (current && rollback) rollback(*this);

@@ -11,7 +11,9 @@
 #include <filesystem>
 #include <functional>
 #include <future>
+#include <atomic>
 #include <map>
+#include <mutex>
 #include <memory>
 #include <optional>
 #include <string>
@@ -135,6 +137,10 @@ public:
     bool busy() const { return running_.valid() || !pending_.empty(); }
     std::string busyLabel() const { return runningLabel_; }
     double busySeconds() const;
+    /// How far the running build is (0..1) and its stage, as the scene builder reports them;
+    /// a negative fraction when it reports none.
+    double busyFraction() const;
+    std::string busyStage() const;
     /// Block until the worker is idle (scripts, shutdown), applying what it finishes.
     void waitIdle();
     /// The last worker error, empty if none; the scene stays as it was.
@@ -144,13 +150,23 @@ private:
     using Apply = std::function<void(ViewerSession&)>;
     struct Work {
         std::string label;
-        std::function<Apply()> run; // on the worker; what it returns is applied by poll()
+        // On the worker, reporting to the progress it is given; what it returns is applied by
+        // poll(). A build cancelled through that progress applies and rolls back nothing.
+        std::function<Apply(const scene::Progress&)> run;
         Apply rollback;             // on the main thread when `run` fails: the spec back
         int sceneVersion = 0;       // the scene it was asked for; results for another are dropped
     };
     struct Result {
         Apply apply;
         std::string error;
+        bool cancelled = false;
+    };
+    /// What the running build last reported, written by the worker, read by the main thread.
+    struct BuildProgress {
+        std::atomic<double> fraction{-1.0};
+        std::atomic<bool> cancel{false};
+        mutable std::mutex mutex;
+        std::string stage;
     };
     void submit(const std::string& kind, Work work);
     bool clipBuildActive() const;
@@ -180,6 +196,7 @@ private:
     mutable double lastFrameMs_ = 0.0;
 
     std::future<Result> running_;
+    std::shared_ptr<BuildProgress> runningProgress_;
     std::string runningKind_;
     std::string runningLabel_;
     Apply runningRollback_;

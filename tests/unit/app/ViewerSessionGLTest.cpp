@@ -16,8 +16,11 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <chrono>
 #include <cstring>
 #include <fstream>
+#include <set>
+#include <thread>
 
 namespace fs = std::filesystem;
 namespace io = volclip::io;
@@ -240,6 +243,43 @@ TEST_F(ViewerSessionGLTest, AnUnreadablePresetKeepsTheSceneAndReportsWhy)
     EXPECT_NE(session->lastError().find("camera.azimut"), std::string::npos) << session->lastError();
     EXPECT_EQ(session->spec().volume, options_.volume);
     EXPECT_THROW(session->loadPreset((dir_ / "absent.json").string()), volclip::Error);
+}
+
+TEST_F(ViewerSessionGLTest, APresetBuildReportsHowFarItIsAndANewerOneSupersedesIt)
+{
+    auto session = open();
+    // Slow enough to watch: a fine distance volume of the labels.
+    scene::SceneSpec slow = options_;
+    slow.clip.technique = volclip::render::ClipTechnique::VoxelDistance;
+    slow.clip.resolution = 192;
+    ViewerSession(options_, scene::build(options_)).savePreset(dir_ / "fast.json");
+    {
+        std::ofstream(dir_ / "slow.json") << scene::presetJson(slow, dir_ / "slow.json").dump();
+    }
+    session->loadPreset((dir_ / "slow.json").string());
+    std::vector<double> fractions;
+    std::set<std::string> stages;
+    while (session->busy()) {
+        const double fraction = session->busyFraction();
+        if (fraction >= 0.0) fractions.push_back(fraction);
+        if (!session->busyStage().empty()) stages.insert(session->busyStage());
+        session->poll();
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    ASSERT_FALSE(fractions.empty()) << "the bar can fill: the build reports a fraction";
+    for (std::size_t i = 1; i < fractions.size(); ++i) EXPECT_GE(fractions[i], fractions[i - 1]);
+    EXPECT_LE(fractions.back(), 1.0);
+    EXPECT_TRUE(stages.count("clip object 1 of 1") || stages.count("building the clip objects"))
+        << "the stage is the builder's";
+    EXPECT_EQ(session->spec().clip.resolution, 192);
+    // A preset asked for while another builds: the newer one is the scene, with no error.
+    session->loadPreset((dir_ / "slow.json").string());
+    session->loadPreset((dir_ / "fast.json").string());
+    session->waitIdle();
+    EXPECT_TRUE(session->lastError().empty()) << session->lastError();
+    EXPECT_EQ(session->spec().clip.resolution, 0);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-superseded", session->render3D(size_, false),
+                                renderedFromOptions(session->currentSpec()), test::kSameScene);
 }
 
 // A review found each of these: requests racing the worker, and options that stopped saying
