@@ -1,4 +1,4 @@
-// Issue 8's catalogue of bad input, each case through the real binary: a clear message naming
+// The catalogue of bad input (docs/robustness.md), each case through the real binary: a clear message naming
 // the file and the problem, exit code 2, no crash, and nothing written. Cases the program can
 // still show (a 4D file, a volume too long for a 3D texture) render with a warning instead.
 

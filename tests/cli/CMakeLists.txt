@@ -20,7 +20,7 @@ else()
     target_compile_definitions(CliTest PRIVATE VOLCLIP_XINPUT="")
 endif()
 
-# Issue 8's catalogue of bad input, through the binary.
+# The catalogue of bad input (docs/robustness.md), through the binary.
 volclip_add_test(BadInputCatalogueTest BadInputCatalogueTest.cpp CliRun.cpp)
 add_dependencies(BadInputCatalogueTest volclip)
 target_compile_definitions(BadInputCatalogueTest PRIVATE VOLCLIP_BINARY="$<TARGET_FILE:volclip>")

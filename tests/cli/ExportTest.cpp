@@ -1,4 +1,4 @@
-// 3D Slicer segmentations, colour tables and the exports (issue 9, parts 2-4), through the binary.
+// 3D Slicer segmentations, colour tables and the exports, through the binary.
 
 #include "CliRun.h"
 #include "TestData.h"

@@ -32,8 +32,8 @@ std::string presetError(const std::string& json)
     return {};
 }
 
-// Found by the preset fuzzer: a required key left out of a control point or a clip plane threw
-// nlohmann's out_of_range past the CLI's handler (std::terminate) instead of an Error.
+// A required key left out of a control point or a clip plane is an Error naming the key, not
+// nlohmann's out_of_range past the command line's handler (std::terminate); a preset fuzzer case.
 TEST(PresetTest, MissingRequiredKeysAreErrorsNamingTheKey)
 {
     EXPECT_NE(presetError(R"({"volclip_preset": 1,

@@ -282,8 +282,7 @@ TEST_F(ViewerSessionGLTest, APresetBuildReportsHowFarItIsAndANewerOneSupersedesI
                                 renderedFromOptions(session->currentSpec()), test::kSameScene);
 }
 
-// A review found each of these: requests racing the worker, and options that stopped saying
-// what the viewer shows.
+// Requests racing the worker, and a spec that must keep saying what the viewer shows.
 
 TEST_F(ViewerSessionGLTest, RequestsDuringABuildEndAsTheOptionsSay)
 {
@@ -341,7 +340,7 @@ TEST_F(ViewerSessionGLTest, APresetTheGpuRefusesLeavesTheSceneWorking)
     auto session = open();
     const io::Image before = session->render3D(size_, false);
     // More tags than the GPU's array textures have layers: the scene builds on the worker, and
-    // the GPU refuses it at upload. (A volume too long for a 3D texture no longer does: it is
+    // the GPU refuses it at upload. (A volume too long for a 3D texture does not: it is
     // downsampled when loaded.)
     GLint maxLayers = 0;
     glGetIntegerv(GL_MAX_ARRAY_TEXTURE_LAYERS, &maxLayers);

@@ -187,9 +187,9 @@ TEST(BadInputTest, NanVolumeAndBadLabelFilesNameTheFile)
                 "negative label value -3");
 }
 
-// Found by the mesh fuzzer in OpenMesh's PLY reader, which volclip used: a malformed element
-// line looped forever growing memory, a property before any element crashed, a header without
-// end_header hung, and counts from the file were reserved or looped over as given.
+// Malformed PLY that OpenMesh's PLY reader mishandles (the mesh fuzzer's cases): an element
+// line that would loop forever growing memory, a property before any element, a header without
+// end_header, and counts from the file that must not be reserved or looped over as given.
 TEST(BadInputTest, MalformedPlyIsRefused)
 {
     const auto dir = scratchDir("BadPly");
@@ -234,9 +234,8 @@ TEST(BadInputTest, MalformedPlyIsRefused)
         "truncated");
 }
 
-// The same in OpenMesh's OFF reader (found by reading it after the PLY findings, then confirmed
-// through the fuzzer's harness): the vertex count was reserved as given, the face loop ran its
-// count without checking for the end of the file, and a face's corner count was believed.
+// The same for OFF, which OpenMesh's OFF reader mishandles: a vertex count reserved as given, a
+// face loop that runs its count past the end of the file, and a face's corner count believed.
 TEST(BadInputTest, MalformedOffIsRefused)
 {
     const auto dir = scratchDir("BadOff");
@@ -257,8 +256,8 @@ TEST(BadInputTest, MalformedOffIsRefused)
                   "finite x, y and z");
 }
 
-// Found by the mesh fuzzer in OpenMesh's OBJ reader: a face corner without a vertex number
-// ("/1") failed an assertion, which aborted volclip.
+// A face corner without a vertex number ("/1"), on which OpenMesh's OBJ reader fails an
+// assertion (a mesh fuzzer case): refused, not aborted.
 TEST(BadInputTest, MalformedObjIsRefused)
 {
     const auto dir = scratchDir("BadObj");

@@ -101,8 +101,8 @@ TEST(VolumeTest, NanAndInfAreRefused)
         "i.nii", "Inf");
 }
 
-// Found by the NIfTI fuzzer: a huge scl_slope made max - min overflow to Inf, the
-// quantization produced NaN and converted it to uint16 (undefined behaviour).
+// A huge scl_slope makes max - min overflow to Inf, and quantizing would convert the NaN to
+// uint16 (undefined behaviour): refused (a NIfTI fuzzer case).
 TEST(VolumeTest, RangeWiderThanADoubleIsRefused)
 {
     expectError(
