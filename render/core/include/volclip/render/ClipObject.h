@@ -16,7 +16,7 @@
 
 namespace volclip::render {
 
-/// How a clip object decides which volume samples are visible (DESIGN.md §1).
+/// How a clip object decides which volume samples are visible (docs/clipping.md).
 enum class ClipTechnique {
     DepthSingle,   ///< paper §3: one depth layer, the nearest surface
     DepthPair,     ///< paper §4/§5: nearest front face and nearest back face
@@ -28,7 +28,6 @@ enum class ClipTechnique {
 /// Probe keeps the inside of the clip object, cut removes it (paper §6: 1 - v).
 enum class ClipMode { Probe, Cut };
 
-inline const char* clipTechniqueName(ClipTechnique technique) { return nameOf(technique); }
 bool isDepthTechnique(ClipTechnique technique);
 
 /// The clip volume type the segmentation makes (one type for producer and renderer).
@@ -153,3 +152,10 @@ struct NameTable<render::ClipOperation> {
 };
 
 } // namespace volclip
+
+namespace volclip::render {
+
+/// The technique's name (NameTable<ClipTechnique>).
+inline const char* clipTechniqueName(ClipTechnique technique) { return nameOf(technique); }
+
+} // namespace volclip::render
