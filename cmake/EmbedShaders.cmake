@@ -1,7 +1,7 @@
 # cmake -DOUTPUT=file.cpp -DSOURCE_DIR=dir -DFILES="a|b" -P EmbedShaders.cmake
-# Writes a C++ file defining volclip::render::builtinShaderFiles() over the given files as byte
+# Writes a C++ file defining volclip::render::storedShaderFiles() over the given files as byte
 # arrays (byte arrays, not raw strings, so no shader text can end the literal), and
-# builtinShaderNames() listing them.
+# storedShaderNames() listing them.
 string(REPLACE "|" ";" FILES "${FILES}")
 set(body "")
 set(table "")
@@ -29,7 +29,7 @@ namespace {
 ${body}
 } // namespace
 
-ShaderFileProvider builtinShaderFiles()
+ShaderFileProvider storedShaderFiles()
 {
     static const std::map<std::string, std::string_view> kFiles = {
 ${table}    };
@@ -40,7 +40,7 @@ ${table}    };
     };
 }
 
-std::vector<std::string> builtinShaderNames()
+std::vector<std::string> storedShaderNames()
 {
     return {${names}};
 }

@@ -12,6 +12,11 @@ set(VOLCLIP_SHADER_FILES
     include/clip.glsl
     include/wireframe.glsl
     include/tags.glsl
+    include/clip_depth_single.glsl
+    include/clip_depth_pair.glsl
+    include/clip_depth_peel.glsl
+    include/clip_voxel_binary.glsl
+    include/clip_voxel_distance.glsl
     clip_layer.vert
     clip_layer.frag
     clip_fragments.frag
@@ -47,6 +52,7 @@ add_library(volclip_render_core
     core/src/RayMeshIntersector.cpp
     core/src/ShaderSource.cpp
     core/src/Bindings.cpp
+    core/src/BuiltinShaders.cpp
     ${shaderProvider}
 )
 add_library(volclip::render_core ALIAS volclip_render_core)
@@ -77,7 +83,20 @@ target_link_libraries(volclip_gl PUBLIC PkgConfig::EPOXY volclip::render_core
     PRIVATE volclip_warnings PkgConfig::GLFW)
 
 # render: the GPU ray caster.
-add_library(volclip_render src/RayCaster.cpp src/ClipRenderer.cpp)
+add_library(volclip_render
+    src/RayCaster.cpp
+    src/ClipRenderer.cpp
+    src/clip/ClipTechniques.cpp
+    src/clip/ScreenRect.cpp
+    src/clip/LayerTargets.cpp
+    src/clip/DepthLayers.cpp
+    src/clip/DepthSingle.cpp
+    src/clip/DepthPair.cpp
+    src/clip/DepthPeel.cpp
+    src/clip/VoxelVolume.cpp
+    src/clip/VoxelBinary.cpp
+    src/clip/VoxelDistance.cpp
+)
 add_library(volclip::render ALIAS volclip_render)
 target_include_directories(volclip_render PUBLIC include PRIVATE src)
 target_link_libraries(volclip_render PUBLIC volclip::gl volclip::render_core PRIVATE volclip_warnings)

@@ -1,9 +1,11 @@
 #pragma once
 
+#include "clip/ClipPart.h"
+#include "clip/LayerTargets.h"
+
 #include "volclip/gl/GlObject.h"
 #include "volclip/io/Grid.h"
 #include "volclip/render/ClipObject.h"
-#include "volclip/render/RayMeshIntersector.h"
 
 #include <glm/glm.hpp>
 
@@ -13,8 +15,10 @@
 
 namespace volclip::render {
 
-/// GPU side of the clip objects: mesh buffers and clip volume textures, the per-frame depth
-/// layers of the depth techniques, and the ray caster's clip uniforms. Needs a current context.
+/// GPU side of the clip objects: one part per object, of its technique (render/src/clip), which
+/// holds its uploads, renders its depth layers per frame, and adds its #defines and uniforms to
+/// the ray caster; the layer targets the depth techniques share; and the clip set's own shape
+/// in the ray caster (clip.glsl). Knows no technique by name. Needs a current context.
 class ClipRenderer {
 public:
     /// Upload the objects' meshes and clip volumes (once per clip set, not per frame).
@@ -52,61 +56,21 @@ public:
     /// on `volumeGrid`.
     void bind(GLuint program, const io::Grid& volumeGrid) const;
 
-    /// Layers each object had in the last frame (depth-peel: its depth complexity, capped) for each object in the last frame, and whether the cap ended
-    /// the peeling for any.
+    /// Layers each object had in the last frame (depth-peel: its depth complexity, capped; 0
+    /// for voxel objects), and whether the cap ended the peeling for any.
     const std::vector<int>& layerCounts() const { return layerCount_; }
-    bool peelCapReached() const { return capReached_; }
+    bool peelCapReached() const { return targets_.capReached(); }
 
     std::size_t gpuBytes() const;
 
 private:
-    struct GpuObject {
-        gl::VertexArray vertexArray;
-        gl::Buffer positions;
-        gl::Buffer triangles;
-        GLsizei indexCount = 0;
-        gl::Texture volume;
-        gl::Texture blocks; // binary objects: the state of each block (binaryClipBlocks)
-        glm::vec3 insideLow{1.0f};   // texture coordinates of the clip volume's inside box
-        glm::vec3 insideHigh{0.0f};
-        glm::vec3 volumeScale{1.0f}; // lookup coordinates from the clip volume's texture's
-        glm::vec3 volumeOffset{0.0f};
-        std::size_t volumeBytes = 0;
-        std::unique_ptr<RayMeshIntersector> intersector;
-        glm::dvec3 boxLow{0.0}; // the mesh's bounding box, object space
-        glm::dvec3 boxHigh{0.0};
-    };
-    int layerCapacity(const ClipObject& object) const;
-    void ensureTargets(glm::ivec2 size, int layers);
-    static void bindMeshBuffers(const GpuObject& gpu);
-    void renderLayer(const GpuObject& gpu, const glm::mat4& clipFromObject, GLenum cull,
-                     bool frontIsClockwise);
-
     ClipSet clips_;
-    std::vector<GpuObject> gpu_;
-    std::vector<int> layerFirst_;
+    /// One per object: its technique's part (ClipTechniques.cpp).
+    std::vector<std::unique_ptr<ClipPart>> parts_;
     std::vector<int> layerCount_;
-    std::vector<int> eyeInside_;
-    std::vector<glm::ivec4> layerRect_;
-    bool capReached_ = false;
-    void peelInOnePass(const GpuObject& gpu, const glm::mat4& clipFromObject,
-                       const glm::ivec4& rect, int layerFirst, int& layers);
-
-    gl::Program layerProgram_;
-    gl::Program fragmentsProgram_;
-    gl::Program sortProgram_;
-    gl::Texture fragmentCounts_;
-    gl::Buffer depthComplexity_;
-    gl::Framebuffer framebuffer_;
-    gl::Texture nearest_;
-    gl::Texture nearestNormal_;
-    gl::Texture layerNormals_;
-    gl::Renderbuffer depthBuffer_;
-    gl::Texture layers_;
+    LayerTargets targets_;
     // The voxel objects' clip volumes, trilinear, for their gradients (binary ones are nearest).
     gl::Sampler linearSampler_;
-    glm::ivec2 size_{0};
-    int layersAllocated_ = 0;
 };
 
 } // namespace volclip::render

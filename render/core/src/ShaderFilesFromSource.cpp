@@ -9,7 +9,7 @@ namespace volclip::render {
 
 // Built with VOLCLIP_SHADERS_FROM_SOURCE: shaders are read from the source tree at every load,
 // so an edited shader takes effect without rebuilding.
-ShaderFileProvider builtinShaderFiles()
+ShaderFileProvider storedShaderFiles()
 {
     return [](const std::string& name) -> std::optional<std::string> {
         std::ifstream in(std::string(VOLCLIP_SHADER_DIR) + "/" + name, std::ios::binary);
@@ -21,7 +21,7 @@ ShaderFileProvider builtinShaderFiles()
     };
 }
 
-std::vector<std::string> builtinShaderNames()
+std::vector<std::string> storedShaderNames()
 {
     std::vector<std::string> names;
     for (const char* folder : {"", "/include"})

@@ -8,12 +8,27 @@
 #define NO_CROSSING 1e30
 
 // The clip set's shape is compiled in, so the loops below unroll and every branch on a
-// technique folds away (llvmpipe pays for shader code it never runs). Prepended as #defines:
-//   CLIP_COUNT (1..VOLCLIP_MAX_CLIP_OBJECTS), CLIP_TECHNIQUES and CLIP_OPERATIONS (one number each,
-//   comma separated), CLIP_PROBE (0 or 1), and CLIP_ANY_DEPTH, CLIP_ANY_VOXEL, CLIP_OVERLAY,
-//   CLIP_WIREFRAME, CLIP_SURFACE_SHADING and CLIP_ANY_DISTANCE when the clip set has them.
+// technique folds away (llvmpipe pays for shader code it never runs). Prepended as #defines
+// (render/src ClipRenderer and the clip parts):
+//   CLIP_COUNT (1..VOLCLIP_MAX_CLIP_OBJECTS), CLIP_TECHNIQUES and CLIP_OPERATIONS (one number
+//   each, comma separated), CLIP_VOXEL_OBJECTS (true for an object of the voxel-volume family,
+//   false for one of the depth-layer family), CLIP_PROBE (0 or 1);
+//   CLIP_HAS_<NAME> for each technique present (the name of its number in the prelude), and
+//   per family the list of them, CLIP_DEPTH_TECHNIQUES(X) and CLIP_VOXEL_TECHNIQUES(X), as
+//   X(NAME) X(NAME)...;
+//   CLIP_ANY_DEPTH, CLIP_ANY_VOXEL, CLIP_OVERLAY, CLIP_WIREFRAME, CLIP_SURFACE_SHADING and
+//   CLIP_VOXEL_SKIPS (a voxel technique may skip samples) when the clip set has them.
+// A technique's own code is in clip_<name>.glsl (included from clip_techniques.glsl, which
+// render/core makes from the technique names), guarded by CLIP_HAS_<NAME>. It implements its
+// family's hooks, which the family code below calls for the objects of that technique:
+//   depth layers:  void clipDepthBegin_<NAME>(inout ClipState state, int i, VoxelRay ray, vec2 ndc)
+//                  once the object's layers on this pixel are set up (next, last, inside);
+//   voxel volumes: float clipVoxelSafeT_<NAME>(int i, vec3 coordinate, float value,
+//                  vec3 directionVoxel): how far (ray parameter) a ray may go on from a lookup
+//                  of `value` at lookup `coordinate` without its visibility changing (0: none).
 const int clipTechnique[CLIP_COUNT] = int[CLIP_COUNT](CLIP_TECHNIQUES);
 const int clipOperation[CLIP_COUNT] = int[CLIP_COUNT](CLIP_OPERATIONS);
+const bool clipVoxelObject[CLIP_COUNT] = bool[CLIP_COUNT](CLIP_VOXEL_OBJECTS);
 uniform int clipLayerFirst[VOLCLIP_MAX_CLIP_OBJECTS];
 uniform int clipLayerCount[VOLCLIP_MAX_CLIP_OBJECTS];
 uniform int clipEyeInside[VOLCLIP_MAX_CLIP_OBJECTS];
@@ -29,9 +44,6 @@ layout(binding = VOLCLIP_UNIT_CLIP_LAYER_NORMALS) uniform sampler2DArray clipLay
 uniform float clipSurfaceShading; // voxels behind a clip surface lit with its normal
 uniform vec4 clipOverlay;         // colour and opacity of the clip mesh overlay
 uniform mat3 clipWorldGradientFromTexture[VOLCLIP_MAX_CLIP_OBJECTS];
-// Voxel objects: ray parameter (volume voxels) along which the field's value can move by 1 at
-// most, so |value - 0.5| times it is a stretch without a surface; 0: no skipping (binary).
-uniform float clipSafeTPerValue[VOLCLIP_MAX_CLIP_OBJECTS];
 // Binary objects: the clip volume (nearest). Distance objects: their inside box of it and a
 // margin (render::ClipBoxField, trilinear). One byte per voxel either way.
 layout(binding = VOLCLIP_UNIT_CLIP_VOLUMES) uniform sampler3D clipVolumes[VOLCLIP_MAX_CLIP_OBJECTS];
@@ -41,12 +53,6 @@ layout(binding = VOLCLIP_UNIT_CLIP_VOLUMES) uniform sampler3D clipVolumes[VOLCLI
 layout(binding = VOLCLIP_UNIT_CLIP_LINEAR) uniform sampler3D clipLinear[VOLCLIP_MAX_CLIP_OBJECTS];
 uniform vec3 clipGradientStep[VOLCLIP_MAX_CLIP_OBJECTS];
 uniform vec3 clipGradientScale[VOLCLIP_MAX_CLIP_OBJECTS];
-#ifdef CLIP_ANY_BINARY
-// Binary objects: per block of VOLCLIP_CLIP_BLOCK_VOXELS^3 clip voxels 0 where it holds both states (a
-// voxel around it included), else its Chebyshev distance in blocks to the nearest such block
-// (render::binaryClipBlocks).
-layout(binding = VOLCLIP_UNIT_CLIP_BLOCKS) uniform usampler3D clipBlocks[VOLCLIP_MAX_CLIP_OBJECTS];
-#endif
 
 // Sized by CLIP_COUNT: the state lives in registers through the whole ray.
 struct ClipState {
@@ -74,7 +80,10 @@ float layerT(VoxelRay ray, vec2 ndc, int layer)
     return crossingT(ray, ndc, texelFetch(clipLayers, ivec3(gl_FragCoord.xy, layer), 0).r);
 }
 
-bool isVoxelObject(int i) { return clipTechnique[i] >= VOLCLIP_TECHNIQUE_VOXEL_BINARY; }
+bool isVoxelObject(int i) { return clipVoxelObject[i]; }
+
+// Each technique's own code (its family's hooks).
+#include "clip_techniques.glsl"
 
 ClipState beginClip(VoxelRay ray, vec2 ndc)
 {
@@ -113,13 +122,10 @@ ClipState beginClip(VoxelRay ray, vec2 ndc)
         if (any(lessThan(pixel, rect.xy)) || any(greaterThanEqual(pixel, rect.zw))) continue;
         state.next[i] = clipLayerFirst[i];
         state.last[i] = clipLayerFirst[i] + clipLayerCount[i];
-        if (clipTechnique[i] == VOLCLIP_TECHNIQUE_DEPTH_PAIR &&
-            layerT(ray, ndc, clipLayerFirst[i]) >= NO_CROSSING &&
-            layerT(ray, ndc, clipLayerFirst[i] + 1) < NO_CROSSING) {
-            // A back face but no front face: the eye is inside the (convex) object up to it.
-            state.inside[i] = true;
-            state.next[i] += 1;
-        }
+#define CLIP_DEPTH_BEGIN(NAME)                                                                  \
+        if (clipTechnique[i] == VOLCLIP_TECHNIQUE_##NAME) clipDepthBegin_##NAME(state, i, ray, ndc);
+        CLIP_DEPTH_TECHNIQUES(CLIP_DEPTH_BEGIN)
+#undef CLIP_DEPTH_BEGIN
         state.nextT[i] = state.next[i] < state.last[i] ? layerT(ray, ndc, state.next[i]) : NO_CROSSING;
     }
     return state;
@@ -190,47 +196,21 @@ vec3 enteredSurfaceNormal(ClipState state, float tBefore, float t, vec3 voxel)
     return vec3(0.0);
 }
 
-#ifdef CLIP_ANY_BINARY
-// Binary object i at lookup coordinate c on a ray along `directionVoxel`: how far (ray
-// parameter) the ray stays in blocks of the state of the block that holds c (the cube of blocks
-// closer to it than its distance to a block of both states), 0 when that block holds both.
-float uniformBlockT(int i, vec3 c, vec3 directionVoxel)
-{
-    // A binary object's texture is its whole clip grid: lookup coordinates are its own.
-    const vec3 texels = vec3(textureSize(clipVolumes[i], 0));
-    const vec3 texel = c * texels;
-    const ivec3 block = clamp(ivec3(floor(texel / float(VOLCLIP_CLIP_BLOCK_VOXELS))), ivec3(0),
-                              textureSize(clipBlocks[i], 0) - 1);
-    const int distance = int(texelFetch(clipBlocks[i], block, 0).r);
-    if (distance == 0) return 0.0;
-    const vec3 low = vec3(block - (distance - 1)) * float(VOLCLIP_CLIP_BLOCK_VOXELS);
-    const vec3 high = vec3(block + distance) * float(VOLCLIP_CLIP_BLOCK_VOXELS);
-    const vec3 direction = texels * (mat3(clipTextureFromVoxel[i]) * directionVoxel);
-    const vec3 bound = mix(low, high, greaterThan(direction, vec3(0.0)));
-    // Axes the ray runs parallel to never end the cube (and would give 0 * inf).
-    const vec3 tCube = mix(vec3(NO_CROSSING), (bound - texel) / direction, notEqual(direction, vec3(0.0)));
-    return max(min(min(tCube.x, tCube.y), tCube.z), 0.0);
-}
-#endif
 
 // Whether object i holds the sample at t (on a ray along directionVoxel); for voxel objects
 // also how far (ray parameter) the ray goes on at least before it can leave or enter the
-// object: sphere tracing (Hart 1996) on distance volumes, the rest of a block of one state on
-// binary ones.
+// object, by its technique's hook.
 bool insideObject(ClipState state, int i, float t, vec3 voxel, vec3 directionVoxel, inout float safeT)
 {
     if (!isVoxelObject(i)) return state.inside[i];
     if (!(t >= state.boxIn[i] && t < state.boxOut[i])) return false;
     const vec3 coordinate = (clipTextureFromVoxel[i] * vec4(voxel, 1.0)).xyz;
     const float value = texture(clipVolumes[i], coordinate).r;
-#ifdef CLIP_ANY_BINARY
-    if (clipTechnique[i] == VOLCLIP_TECHNIQUE_VOXEL_BINARY) {
-        safeT = min(safeT, uniformBlockT(i, coordinate, directionVoxel));
-        return value > 0.5;
-    }
-#endif
-    // Less one quantization level of the 8-bit field.
-    safeT = min(safeT, max(abs(value - 0.5) - 1.0 / 255.0, 0.0) * clipSafeTPerValue[i]);
+#define CLIP_VOXEL_SAFE_T(NAME)                                                                 \
+    if (clipTechnique[i] == VOLCLIP_TECHNIQUE_##NAME)                                           \
+        safeT = min(safeT, clipVoxelSafeT_##NAME(i, coordinate, value, directionVoxel));
+    CLIP_VOXEL_TECHNIQUES(CLIP_VOXEL_SAFE_T)
+#undef CLIP_VOXEL_SAFE_T
     return value > 0.5;
 }
 
@@ -256,8 +236,8 @@ bool clipVisible(ClipState state, float t, vec3 voxel)
 // pending crossing of a depth object, box entry or exit of a voxel object, or, while a voxel
 // object's box holds t, half a step before the first later sample whose visibility differs,
 // found by looking up the clip volumes alone (much cheaper than marching sample by sample),
-// with sphere tracing on distance volumes and blocks of one state on binary ones. One call site
-// of the lookups keeps the shader small.
+// skipping as far as the voxel techniques' hooks allow. One call site of the lookups keeps the
+// shader small.
 float nextClipChange(ClipState state, VoxelRay ray, int k, float t, float step, out bool visible)
 {
     float change = NO_CROSSING;
@@ -285,7 +265,7 @@ float nextClipChange(ClipState state, VoxelRay ray, int k, float t, float step, 
         } else if (v != visible) {
             return tj - 0.5 * step;
         }
-#if defined(CLIP_ANY_DISTANCE) || defined(CLIP_ANY_BINARY)
+#ifdef CLIP_VOXEL_SKIPS
         // Every sample before t + safeT looks as sample j does.
         j += max(1, int(safeT / step));
 #else

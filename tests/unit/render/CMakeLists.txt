@@ -17,7 +17,10 @@ volclip_add_test(RayCasterGLTest
 
 volclip_add_test(ClipGLTest
     ClipGLTest.cpp
+    ClipTechniquesTest.cpp
     LIBS volclip::render volclip::reference volclip::segmentation)
+# ClipTechniquesTest reads the technique table of the render library's own sources.
+target_include_directories(ClipGLTest PRIVATE ${PROJECT_SOURCE_DIR}/render/src)
 
 volclip_add_test(TagGLTest
     TagGLTest.cpp

@@ -37,9 +37,14 @@ ShaderSource preprocessShader(const std::string& name, const std::vector<std::st
                               const ShaderFileProvider& files);
 
 /// The shader files built into the binary (or read from the source tree when built with
-/// VOLCLIP_SHADERS_FROM_SOURCE).
+/// VOLCLIP_SHADERS_FROM_SOURCE), and the one made from the clip technique names:
+/// clip_techniques.glsl includes clip_<name>.glsl for each technique of ClipTechnique.
 ShaderFileProvider builtinShaderFiles();
 /// The names of those files ("raycast.frag", "clip.glsl"), as builtinShaderFiles takes them.
 std::vector<std::string> builtinShaderNames();
+
+/// The stored files alone, without the made one (EmbedShaders.cmake, ShaderFilesFromSource.cpp).
+ShaderFileProvider storedShaderFiles();
+std::vector<std::string> storedShaderNames();
 
 } // namespace volclip::render
