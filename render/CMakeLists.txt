@@ -85,6 +85,10 @@ target_link_libraries(volclip_gl PUBLIC PkgConfig::EPOXY volclip::render_core
 # render: the GPU ray caster.
 add_library(volclip_render
     src/RayCaster.cpp
+    src/DrawRects.cpp
+    src/stages/TagStage.cpp
+    src/stages/FadeStage.cpp
+    src/stages/SliceCompositor.cpp
     src/ClipRenderer.cpp
     src/clip/ClipTechniques.cpp
     src/clip/ScreenRect.cpp

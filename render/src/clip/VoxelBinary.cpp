@@ -14,8 +14,8 @@ namespace {
 /// block's state counts a voxel of border, so that any lookup in the block agrees with it however
 /// its coordinates round, and so that two neighbouring blocks of one state each share it: all
 /// blocks less than the distance away are of this block's state, and a march through the clip
-/// volume jumps over that cube of blocks (clip.glsl, uniformBlockT). Voxels past the grid count
-/// as outside (the texture's border).
+/// volume jumps over that cube of blocks (clip_voxel_binary.glsl, uniformBlockT). Voxels past
+/// the grid count as outside (the texture's border).
 std::vector<std::uint8_t> binaryClipBlocks(const ClipVolume& volume, glm::ivec3& blockDims)
 {
     const glm::ivec3 dims = volume.grid.dims;

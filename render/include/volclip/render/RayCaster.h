@@ -1,13 +1,15 @@
 #pragma once
 
+// GlObject.h, BlockGrid.h and RayGeometry.h are not needed here; they stay for the code that
+// has long taken GL and those types through this header.
 #include "volclip/gl/GlObject.h"
 #include "volclip/io/Image.h"
 #include "volclip/io/Volume.h"
 #include "volclip/render/BlockGrid.h"
 #include "volclip/render/Camera.h"
 #include "volclip/render/ClipObject.h"
-#include "volclip/render/RayGeometry.h"
 #include "volclip/render/Fade.h"
+#include "volclip/render/RayGeometry.h"
 #include "volclip/render/RenderSettings.h"
 #include "volclip/render/Tags.h"
 #include "volclip/render/TransferFunction.h"
@@ -15,14 +17,11 @@
 #include <glm/glm.hpp>
 
 #include <cstddef>
-#include <map>
 #include <memory>
 #include <string>
 #include <vector>
 
 namespace volclip::render {
-
-class ClipRenderer;
 
 /// The GPU ray caster (OpenGL 4.5 core): entry and exit from the volume box, a fixed step in
 /// voxel units, front-to-back compositing with early ray termination, empty-space skipping
@@ -50,23 +49,23 @@ public:
     /// tag volume, 2 bytes per voxel). Empty: no tags. MIP ignores tags.
     void setTagSet(const TagSet& tags);
     /// Render with or without the tags, keeping them uploaded (default: with).
-    void setTagsEnabled(bool enabled) { tagsEnabled_ = enabled; }
+    void setTagsEnabled(bool enabled);
 
     /// Smooth fading (paper §7): every sample's opacity scaled by the fade field's weight
     /// (uploads it, 1 byte per voxel of its own grid). Empty: no fading. MIP ignores it.
     void setFade(const FadeField& fade);
-    void setFadeEnabled(bool enabled) { fadeEnabled_ = enabled; }
+    void setFadeEnabled(bool enabled);
 
     /// Render with or without the clip set, keeping it uploaded (default: with). For side by
     /// side timings, and for a viewer's "clipping off" switch.
-    void setClipEnabled(bool enabled) { clipEnabled_ = enabled; }
+    void setClipEnabled(bool enabled);
     /// Pixels whose rays miss every clip object (outside the screen rectangles of their boxes)
     /// are drawn, in a cut, by the program without clipping, and in a probe not at all (they
     /// show the background), unless tags exempt from clipping or MIP need them. Default on; the
     /// pictures are the same, and off is for checking that.
-    void setClipFootprintEnabled(bool enabled) { clipFootprintEnabled_ = enabled; }
+    void setClipFootprintEnabled(bool enabled);
     /// The pixels (x0, y0, x1, y1) of the last frame's viewport that took the clip program.
-    glm::ivec4 lastClipFootprint() const { return lastClipFootprint_; }
+    glm::ivec4 lastClipFootprint() const;
     /// Probe or cut, and the clip surface overlay, without re-uploading anything.
     void setClipAppearance(ClipMode mode, float overlayOpacity, bool overlayWireframe);
     /// Move one clip object without re-uploading anything (§6 affine clip transform).
@@ -88,65 +87,10 @@ public:
     std::size_t gpuBytes() const;
 
 private:
-    void bindOffscreenTarget(glm::ivec2 size);
-    /// The slicing compositor: `program` inside `footprint`, `unclipped` (when given) outside.
-    void drawSlices(const gl::Program& program, const gl::Program* unclipped, glm::ivec4 footprint,
-                    const OrbitCamera& camera, const glm::dmat4& clipFromWorld,
-                    const RenderSettings& settings, glm::ivec4 viewport);
-    const gl::Program& programFor(const RenderSettings& settings, bool withClip);
-    void setFrameUniforms(const gl::Program& program, const RayGeometry& geometry,
-                          const RenderSettings& settings, glm::ivec4 shaderViewport);
-    static void drawInRects(const gl::Program& program, const std::vector<glm::ivec4>& rects,
-                            glm::ivec4 viewport, GLsizei vertices, GLsizei instances);
-
-    io::Grid grid_;
-    double scale_ = 1.0;
-    double offset_ = 0.0;
-    BlockGrid blocks_;
-    TransferFunction tf_;
-    TransferTable table_;
-    float tableStep_ = -1.0f;
-    gl::Texture volumeTexture_;
-    gl::Texture transferTexture_;
-    gl::Texture occupancyTexture_;
-    gl::VertexArray emptyVertexArray_;
-    gl::Framebuffer framebuffer_;
-    gl::Renderbuffer colourBuffer_;
-    // The slicing compositor's front-to-back sum (RGBA16F: hundreds of slices blend into it).
-    gl::Framebuffer slicesFramebuffer_;
-    gl::Texture slicesTexture_;
-    glm::ivec2 slicesSize_{0};
-    gl::Program slicesCompose_;
-    glm::ivec2 framebufferSize_{0};
-    std::map<std::vector<std::string>, gl::Program> programs_; // by #defines
-    std::unique_ptr<ClipRenderer> clip_;
-    ClipSet clipSet_;
-    bool clipEnabled_ = true;
-    bool clipFootprintEnabled_ = true;
-    glm::ivec4 lastClipFootprint_{0};
-    bool clipping() const;
-
-    void updateOccupancy();
-    void uploadTagTables(float step);
-    bool tagging() const;
-    /// Some tags show where clip objects cut the volume away (TAG_CLIP_EXEMPT).
-    bool exemptTags() const;
-    TagSet tagSet_;
-    bool tagsEnabled_ = true;
-    std::vector<std::uint16_t> gpuTagOf_; // tag -> its row on the GPU: clip-exempt tags last
-    std::uint16_t firstUnclippedRow_ = 0;
-    bool slicePairs() const; // texels hold two slices' tags (tags.glsl)
-    std::vector<std::vector<std::uint16_t>> tagsPerBlock_;
-    gl::Texture tagTexture_;
-    gl::Texture tagTablesTexture_;
-    glm::dvec2 tagMapping_{0.0};
-    float tagTablesStep_ = -1.0f;
-
-    bool fading() const;
-    gl::Texture fadeTexture_;
-    glm::ivec3 fadeDims_{0};
-    glm::mat4 fadeTextureFromVoxel_{1.0f};
-    bool fadeEnabled_ = true;
+    /// The volume's textures, the stages (clip objects, tags, fading, slicing) and the programs
+    /// (RayCaster.cpp).
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
 };
 
 } // namespace volclip::render
