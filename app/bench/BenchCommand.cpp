@@ -60,9 +60,9 @@ struct VersusRow {
 
 nlohmann::json toJson(const Row& row)
 {
-    nlohmann::json json = {{"scene", row.scene},       {"renderer", row.renderer},
+    nlohmann::json json = {{"scene", row.scene},           {"renderer", row.renderer},
                            {"compositor", row.compositor}, {"size", {row.size.x, row.size.y}},
-                           {"frames", row.frames},     {"fps", row.fps}};
+                           {"frames", row.frames},         {"fps", row.fps}};
     if (row.ratio > 0.0) json["ratio"] = row.ratio;
     if (row.buildSeconds > 0.0) json["build_s"] = row.buildSeconds;
     if (row.clipPixels > 0.0) json["clip_pixels"] = row.clipPixels;
@@ -137,7 +137,8 @@ struct BenchLabels {
     scene::LabelInput input() const { return {map.get(), name}; }
 };
 
-BenchLabels readBenchLabels(const std::filesystem::path& path, const std::filesystem::path& table = {})
+BenchLabels readBenchLabels(const std::filesystem::path& path,
+                            const std::filesystem::path& table = {})
 {
     BenchLabels labels;
     labels.map = std::make_shared<const io::LabelMap>(io::readLabelMap(path));
@@ -188,22 +189,24 @@ BenchClip benchClip(const scene::SceneSpec& spec, const Scene& scene)
         bench.labels = readBenchLabels(kAal);
         bench.clip.objects = {scene::ClipObjectSpec::ofLabels({37, 38})};
     } else {
-        bench.clip.objects = {scene::ClipObjectSpec::ofShape(segmentation::Shape::parse("sphere:-20,-5,-12,9"))};
+        bench.clip.objects = {
+            scene::ClipObjectSpec::ofShape(segmentation::Shape::parse("sphere:-20,-5,-12,9"))};
     }
     return bench;
 }
 
 void printRows(const std::vector<Row>& rows)
 {
-    std::printf("\n%-20s %-9s %-10s %-11s %7s %9s %7s %9s %8s\n", "scene", "renderer",
-                "compositor", "size", "frames", "fps", "ratio", "build s", "clip px");
+    std::printf("\n%-20s %-9s %-10s %-11s %7s %9s %7s %9s %8s\n", "scene", "renderer", "compositor",
+                "size", "frames", "fps", "ratio", "build s", "clip px");
     for (const Row& row : rows) {
         char ratio[32] = "";
         if (row.ratio > 0.0) std::snprintf(ratio, sizeof ratio, "%.2fx", row.ratio);
         char build[32] = "";
         if (row.buildSeconds > 0.0) std::snprintf(build, sizeof build, "%.3f", row.buildSeconds);
         char pixels[32] = "";
-        if (row.clipPixels > 0.0) std::snprintf(pixels, sizeof pixels, "%.0f%%", 100.0 * row.clipPixels);
+        if (row.clipPixels > 0.0)
+            std::snprintf(pixels, sizeof pixels, "%.0f%%", 100.0 * row.clipPixels);
         std::printf("%-20s %-9s %-10s %-11s %7d %9.2f %7s %9s %8s\n", row.scene.c_str(),
                     row.renderer.c_str(), row.compositor.c_str(),
                     (std::to_string(row.size.x) + "x" + std::to_string(row.size.y)).c_str(),
@@ -252,7 +255,8 @@ std::vector<Row> table1Rows(const Scene& scene, const BenchClip& clip, int frame
                             const std::vector<std::string>& compositors)
 {
     Scene paper;
-    paper.volume = std::make_shared<const io::Volume>(resampledVolume(*scene.volume, {256, 256, 256}));
+    paper.volume =
+        std::make_shared<const io::Volume>(resampledVolume(*scene.volume, {256, 256, 256}));
     paper.volumeName = scene.volumeName + " at 256^3";
     paper.tf = scene.tf;
     paper.camera = scene.camera;
@@ -278,24 +282,25 @@ std::vector<Row> table1Rows(const Scene& scene, const BenchClip& clip, int frame
     }
     std::vector<Row> rows;
     for (const std::string& compositor : compositors)
-    for (const glm::ivec2 size : sizes) {
-        paper.settings.size = size;
-        paper.settings.compositor =
-            compositor == "slices" ? render::Compositor::Slices : render::Compositor::RayCast;
-        rayCaster.setClipSet({});
-        rayCaster.renderAndWait(paper.camera, paper.settings); // shaders, framebuffer
-        rows.push_back({"no-clip", "volclip", compositor, paper.settings.size, frames,
-                        medianFps(rayCaster, paper, frames, stepDeg)});
-        for (std::size_t i = 0; i < clipSets.size(); ++i) {
-            const auto& [technique, mode] = clipRows[i];
-            rayCaster.setClipSet(clipSets[i]);
-            const PairedFps paired = interleavedFps(rayCaster, paper, frames, stepDeg,
-                                                    [&](bool on) { rayCaster.setClipEnabled(on); });
-            rows.push_back({std::string(nameOf(technique)) + "-" + nameOf(mode), "volclip", compositor,
-                            paper.settings.size, frames, paired.fps, paired.ratio, buildSeconds[i],
-                            paired.clipPixels});
+        for (const glm::ivec2 size : sizes) {
+            paper.settings.size = size;
+            paper.settings.compositor =
+                compositor == "slices" ? render::Compositor::Slices : render::Compositor::RayCast;
+            rayCaster.setClipSet({});
+            rayCaster.renderAndWait(paper.camera, paper.settings); // shaders, framebuffer
+            rows.push_back({"no-clip", "volclip", compositor, paper.settings.size, frames,
+                            medianFps(rayCaster, paper, frames, stepDeg)});
+            for (std::size_t i = 0; i < clipSets.size(); ++i) {
+                const auto& [technique, mode] = clipRows[i];
+                rayCaster.setClipSet(clipSets[i]);
+                const PairedFps paired =
+                    interleavedFps(rayCaster, paper, frames, stepDeg,
+                                   [&](bool on) { rayCaster.setClipEnabled(on); });
+                rows.push_back({std::string(nameOf(technique)) + "-" + nameOf(mode), "volclip",
+                                compositor, paper.settings.size, frames, paired.fps, paired.ratio,
+                                buildSeconds[i], paired.clipPixels});
+            }
         }
-    }
     return rows;
 }
 
@@ -327,9 +332,10 @@ CommandRunner addBenchCommand(CLI::App& root)
     command->add_flag("--table1", options->table1,
                       "the rows of the paper's Table 1 and depth-peel on the volume resampled to "
                       "256^3, at 512x512 and 1024x1024 (or --size), both compositors");
-    command->add_option("--compositor", options->compositor,
-                        "raycast (default) or slices (the paper's view-aligned 3D-texture "
-                        "slicing); --table1 runs both unless given")
+    command
+        ->add_option("--compositor", options->compositor,
+                     "raycast (default) or slices (the paper's view-aligned 3D-texture "
+                     "slicing); --table1 runs both unless given")
         ->check(CLI::IsMember({"raycast", "slices"}));
     command->add_flag("--vs-vtk", options->vsVtk,
                       "with VTK, also one clip plane and every label with its own transfer "
@@ -343,20 +349,24 @@ CommandRunner addBenchCommand(CLI::App& root)
                         "with --clip, only these rows, e.g. voxel-binary-cut depth-pair-probe");
     command->add_flag("--segmentation", options->segmentation,
                       "time label map -> mesh and -> distance field instead of rendering");
-    command->add_option("--save-frames", options->saveFrames,
-                        "folder for the last frame of each renderer (to check they agree)")
+    command
+        ->add_option("--save-frames", options->saveFrames,
+                     "folder for the last frame of each renderer (to check they agree)")
         ->check(CLI::ExistingDirectory);
 
     return [options, command] {
         if (!options->json.empty()) checkOutputPath(options->json, {".json"}, "--json");
-        if (options->vsVtk && options->noVtk) throw Error("--vs-vtk and --no-vtk exclude each other");
+        if (options->vsVtk && options->noVtk)
+            throw Error("--vs-vtk and --no-vtk exclude each other");
         if (options->segmentation) return runSegmentationBench(options->json);
         std::vector<std::string> clipRowNames;
         for (const std::string& technique : namesOf<render::ClipTechnique>())
-            for (const std::string& mode : namesOf<render::ClipMode>()) clipRowNames.push_back(technique + "-" + mode);
+            for (const std::string& mode : namesOf<render::ClipMode>())
+                clipRowNames.push_back(technique + "-" + mode);
         for (const std::string& row : options->clipRows) {
             if (std::find(clipRowNames.begin(), clipRowNames.end(), row) == clipRowNames.end())
-                throw Error("--clip-rows " + row + ": not a clip row (TECHNIQUE-probe or "
+                throw Error("--clip-rows " + row +
+                            ": not a clip row (TECHNIQUE-probe or "
                             "TECHNIQUE-cut, e.g. voxel-binary-cut)");
         }
         if (!options->clipRows.empty() && !options->clip) throw Error("--clip-rows needs --clip");
@@ -368,8 +378,8 @@ CommandRunner addBenchCommand(CLI::App& root)
         sceneSpec.tags = {};
         sceneSpec.fade = {};
         Scene scene = buildScene(sceneSpec);
-        scene.settings.compositor =
-            options->compositor == "slices" ? render::Compositor::Slices : render::Compositor::RayCast;
+        scene.settings.compositor = options->compositor == "slices" ? render::Compositor::Slices
+                                                                    : render::Compositor::RayCast;
         const double loadSeconds = secondsSince(loadStart);
 
         const auto context = gl::createHeadlessContext();
@@ -388,17 +398,18 @@ CommandRunner addBenchCommand(CLI::App& root)
             const std::vector<std::string> compositors =
                 command->count("--compositor") > 0 ? std::vector<std::string>{options->compositor}
                                                    : std::vector<std::string>{"slices", "raycast"};
-            const std::vector<Row> rows = table1Rows(scene, benchClip(spec, scene),
-                                                     options->frames, options->azimuthStepDeg,
-                                                     sizes, compositors);
+            const std::vector<Row> rows = table1Rows(scene, benchClip(spec, scene), options->frames,
+                                                     options->azimuthStepDeg, sizes, compositors);
             std::printf("volume     %s (%d x %d x %d) resampled to 256 x 256 x 256\n",
                         scene.volumeName.c_str(), scene.volume->grid.dims.x,
                         scene.volume->grid.dims.y, scene.volume->grid.dims.z);
-            std::printf("machine    %s, %u CPUs\n", glRenderer.c_str(), std::thread::hardware_concurrency());
+            std::printf("machine    %s, %u CPUs\n", glRenderer.c_str(),
+                        std::thread::hardware_concurrency());
             printRows(rows);
             if (!options->json.empty()) {
                 nlohmann::json json = {
-                    {"machine", {{"gl_renderer", glRenderer}, {"cpus", std::thread::hardware_concurrency()}}},
+                    {"machine",
+                     {{"gl_renderer", glRenderer}, {"cpus", std::thread::hardware_concurrency()}}},
                     {"volume", scene.volumeName},
                     {"table1", true},
                     {"rows", nlohmann::json::array()},
@@ -413,9 +424,10 @@ CommandRunner addBenchCommand(CLI::App& root)
         const double firstFrameSeconds = secondsSince(firstStart);
 
         std::vector<Row> rows;
-        const double noClipFps = medianFps(rayCaster, scene, options->frames, options->azimuthStepDeg);
-        rows.push_back({"no-clip", "volclip", options->compositor, scene.settings.size, options->frames,
-                        noClipFps});
+        const double noClipFps =
+            medianFps(rayCaster, scene, options->frames, options->azimuthStepDeg);
+        rows.push_back({"no-clip", "volclip", options->compositor, scene.settings.size,
+                        options->frames, noClipFps});
         if (!options->saveFrames.empty())
             io::writePng(rayCaster.render(scene.camera, scene.settings),
                          std::filesystem::path(options->saveFrames) / "volclip-last-frame.png");
@@ -432,7 +444,8 @@ CommandRunner addBenchCommand(CLI::App& root)
                     bench.clip.mode = mode;
                     // The ratio is over no-clip frames interleaved with the clip frames.
                     const auto buildStart = Clock::now();
-                    rayCaster.setClipSet(scene::buildClipSet(bench.clip, *scene.volume, bench.labels.input()));
+                    rayCaster.setClipSet(
+                        scene::buildClipSet(bench.clip, *scene.volume, bench.labels.input()));
                     glFinish();
                     const double buildSeconds = secondsSince(buildStart);
                     const PairedFps paired =
@@ -450,8 +463,9 @@ CommandRunner addBenchCommand(CLI::App& root)
             const PairedFps paired =
                 interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,
                                [&](bool on) { rayCaster.setTagsEnabled(on); });
-            rows.push_back({"tags-" + std::to_string(tags.styles.size()), "volclip", options->compositor,
-                            scene.settings.size, options->frames, paired.fps, paired.ratio});
+            rows.push_back({"tags-" + std::to_string(tags.styles.size()), "volclip",
+                            options->compositor, scene.settings.size, options->frames, paired.fps,
+                            paired.ratio});
             rayCaster.setTagSet({});
         }
         if (!spec.fade.labels.empty()) {
@@ -460,8 +474,8 @@ CommandRunner addBenchCommand(CLI::App& root)
             const PairedFps paired =
                 interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,
                                [&](bool on) { rayCaster.setFadeEnabled(on); });
-            rows.push_back({"fade", "volclip", options->compositor, scene.settings.size, options->frames,
-                            paired.fps, paired.ratio});
+            rows.push_back({"fade", "volclip", options->compositor, scene.settings.size,
+                            options->frames, paired.fps, paired.ratio});
             rayCaster.setFade({});
         }
 
@@ -469,8 +483,9 @@ CommandRunner addBenchCommand(CLI::App& root)
         if (!options->noVtk) {
             // One thread cannot hold an EGL and a GLX context at once.
             context->releaseCurrent();
-            const PeerRun peer = renderWithVtk(*scene.volume, scene.tf, scene.camera, scene.settings,
-                                               options->frames, options->azimuthStepDeg);
+            const PeerRun peer =
+                renderWithVtk(*scene.volume, scene.tf, scene.camera, scene.settings,
+                              options->frames, options->azimuthStepDeg);
             context->makeCurrent();
             vtkRenderer = peer.glRenderer;
             if (!options->saveFrames.empty())
@@ -482,19 +497,19 @@ CommandRunner addBenchCommand(CLI::App& root)
         // --vs-vtk: two more scenes both ways, volclip's rows with their ratios over no clipping
         // and each scene's fps over VTK's.
         std::vector<VersusRow> versus;
-        if (!vtkRenderer.empty())
-            versus.push_back({"no-clip", rows.front().fps, rows.back().fps});
+        if (!vtkRenderer.empty()) versus.push_back({"no-clip", rows.front().fps, rows.back().fps});
         if (options->vsVtk) {
             const auto vtkRow = [&](const std::string& name, const PeerClipping& clipping) {
                 context->releaseCurrent();
-                const PeerRun peer = renderWithVtk(*scene.volume, scene.tf, scene.camera, scene.settings,
-                                                   options->frames, options->azimuthStepDeg, clipping);
+                const PeerRun peer =
+                    renderWithVtk(*scene.volume, scene.tf, scene.camera, scene.settings,
+                                  options->frames, options->azimuthStepDeg, clipping);
                 context->makeCurrent();
                 if (!options->saveFrames.empty())
                     io::writePng(peer.lastFrame, std::filesystem::path(options->saveFrames) /
                                                      ("vtk-" + name + "-last-frame.png"));
-                rows.push_back({"vtk-" + name, "vtk", "raycast", scene.settings.size, options->frames,
-                                1.0 / median(peer.frameSeconds)});
+                rows.push_back({"vtk-" + name, "vtk", "raycast", scene.settings.size,
+                                options->frames, 1.0 / median(peer.frameSeconds)});
                 return rows.back().fps;
             };
             const auto saveVolclipFrame = [&](const std::string& name) {
@@ -514,8 +529,8 @@ CommandRunner addBenchCommand(CLI::App& root)
                                [&](bool on) { rayCaster.setClipEnabled(on); });
             saveVolclipFrame("clip-plane");
             rayCaster.setClipSet({});
-            rows.push_back({"clip-plane", "volclip", options->compositor, scene.settings.size, options->frames,
-                            planeFps.fps, planeFps.ratio});
+            rows.push_back({"clip-plane", "volclip", options->compositor, scene.settings.size,
+                            options->frames, planeFps.fps, planeFps.ratio});
             PeerClipping vtkPlane;
             vtkPlane.planeOriginMm = centre;
             vtkPlane.planeNormal = {-1.0, 0.0, 0.0};
@@ -532,8 +547,8 @@ CommandRunner addBenchCommand(CLI::App& root)
             saveVolclipFrame("tags");
             rayCaster.setTagSet({});
             const std::string tagScene = "tags-" + std::to_string(tags.styles.size());
-            rows.push_back({tagScene, "volclip", options->compositor, scene.settings.size, options->frames,
-                            tagFps.fps, tagFps.ratio});
+            rows.push_back({tagScene, "volclip", options->compositor, scene.settings.size,
+                            options->frames, tagFps.fps, tagFps.ratio});
             PeerClipping vtkMask;
             vtkMask.labels = tags.tags.get();
             for (const render::TagStyle& style : tags.styles)
@@ -542,36 +557,43 @@ CommandRunner addBenchCommand(CLI::App& root)
         }
 
         std::printf("volume     %s (%d x %d x %d)\n", scene.volumeName.c_str(),
-                    scene.volume->grid.dims.x, scene.volume->grid.dims.y, scene.volume->grid.dims.z);
+                    scene.volume->grid.dims.x, scene.volume->grid.dims.y,
+                    scene.volume->grid.dims.z);
         std::printf("machine    %s, %u CPUs%s%s\n", glRenderer.c_str(),
                     std::thread::hardware_concurrency(), vtkRenderer.empty() ? "" : "; VTK on ",
                     vtkRenderer.c_str());
         std::printf("settings   tf %s, step %.2f voxels, shading %s, orbit %.1f deg/frame\n",
                     (spec.tf.points ? "custom" : nameOf(spec.tf.preset)), scene.settings.stepVoxels,
                     scene.settings.shading ? "on" : "off", options->azimuthStepDeg);
-        std::printf("pipeline   load %.3f s, upload %.3f s, first frame %.3f s, GPU memory %.1f MiB\n",
-                    loadSeconds, uploadSeconds, firstFrameSeconds,
-                    double(rayCaster.gpuBytes()) / (1024.0 * 1024.0));
+        std::printf(
+            "pipeline   load %.3f s, upload %.3f s, first frame %.3f s, GPU memory %.1f MiB\n",
+            loadSeconds, uploadSeconds, firstFrameSeconds,
+            double(rayCaster.gpuBytes()) / (1024.0 * 1024.0));
         printRows(rows);
-        if (!versus.empty()) std::printf("\n%-20s %12s %9s %9s\n", "volclip / vtk", "volclip fps", "vtk fps", "ratio");
+        if (!versus.empty())
+            std::printf("\n%-20s %12s %9s %9s\n", "volclip / vtk", "volclip fps", "vtk fps",
+                        "ratio");
         for (const VersusRow& row : versus)
-            std::printf("%-20s %12.2f %9.2f %8.2fx\n", row.scene.c_str(), row.volclipFps, row.vtkFps,
-                        row.volclipFps / row.vtkFps);
+            std::printf("%-20s %12.2f %9.2f %8.2fx\n", row.scene.c_str(), row.volclipFps,
+                        row.vtkFps, row.volclipFps / row.vtkFps);
 
         if (!options->json.empty()) {
             nlohmann::json json = {
-                {"machine", {{"gl_renderer", glRenderer},
-                             {"vtk_gl_renderer", vtkRenderer},
-                             {"cpus", std::thread::hardware_concurrency()}}},
+                {"machine",
+                 {{"gl_renderer", glRenderer},
+                  {"vtk_gl_renderer", vtkRenderer},
+                  {"cpus", std::thread::hardware_concurrency()}}},
                 {"volume", scene.volumeName},
-                {"pipeline", {{"load_s", loadSeconds},
-                              {"upload_s", uploadSeconds},
-                              {"first_frame_s", firstFrameSeconds},
-                              {"gpu_bytes", rayCaster.gpuBytes()}}},
+                {"pipeline",
+                 {{"load_s", loadSeconds},
+                  {"upload_s", uploadSeconds},
+                  {"first_frame_s", firstFrameSeconds},
+                  {"gpu_bytes", rayCaster.gpuBytes()}}},
                 {"rows", nlohmann::json::array()},
             };
             for (const Row& row : rows) json["rows"].push_back(toJson(row));
-            if (!versus.empty()) json["volclip_over_vtk"] = versus.front().volclipFps / versus.front().vtkFps;
+            if (!versus.empty())
+                json["volclip_over_vtk"] = versus.front().volclipFps / versus.front().vtkFps;
             json["vs_vtk"] = nlohmann::json::array();
             for (const VersusRow& row : versus)
                 json["vs_vtk"].push_back({{"scene", row.scene},

@@ -35,7 +35,8 @@ double bestSeconds(int repeats, const std::function<void()>& work)
     for (int r = 0; r < repeats; ++r) {
         const auto start = std::chrono::steady_clock::now();
         work();
-        best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+        best = std::min(
+            best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     }
     return best;
 }
@@ -78,21 +79,23 @@ int runSegmentationBench(const std::string& jsonPath)
     timeMesh(pair, " labels");
     const io::Mesh allMesh = timeMesh(all, " labels (union)");
 
-    const double keep = std::min(1.0, 100000.0 / double(std::max<std::size_t>(1, allMesh.triangles.size())));
+    const double keep =
+        std::min(1.0, 100000.0 / double(std::max<std::size_t>(1, allMesh.triangles.size())));
     const io::Mesh mesh100k = segmentation::decimateMesh(allMesh, keep);
     const float band = 4.0f;
-    timings.push_back({"distance from mesh",
-                       std::to_string(mesh100k.triangles.size()) + " triangles on " +
-                           std::to_string(labels.grid.dims.x) + "x" +
-                           std::to_string(labels.grid.dims.y) + "x" +
-                           std::to_string(labels.grid.dims.z) + ", band 4 mm",
-                       bestSeconds(repeats, [&] {
-                           segmentation::distanceFromMesh(mesh100k, labels.grid, band);
-                       })});
-    timings.push_back({"distance from labels", std::to_string(pair.size()) + " labels, EDT",
-                       bestSeconds(repeats, [&] { segmentation::distanceFromMask(pairMask, band); })});
-    timings.push_back({"distance from labels", std::to_string(all.size()) + " labels (union), EDT",
-                       bestSeconds(repeats, [&] { segmentation::distanceFromMask(allMask, band); })});
+    timings.push_back(
+        {"distance from mesh",
+         std::to_string(mesh100k.triangles.size()) + " triangles on " +
+             std::to_string(labels.grid.dims.x) + "x" + std::to_string(labels.grid.dims.y) + "x" +
+             std::to_string(labels.grid.dims.z) + ", band 4 mm",
+         bestSeconds(repeats,
+                     [&] { segmentation::distanceFromMesh(mesh100k, labels.grid, band); })});
+    timings.push_back(
+        {"distance from labels", std::to_string(pair.size()) + " labels, EDT",
+         bestSeconds(repeats, [&] { segmentation::distanceFromMask(pairMask, band); })});
+    timings.push_back(
+        {"distance from labels", std::to_string(all.size()) + " labels (union), EDT",
+         bestSeconds(repeats, [&] { segmentation::distanceFromMask(allMask, band); })});
 
     std::printf("labels     %s\nmachine    %u CPUs; best of %d runs\n\n", source.c_str(),
                 std::thread::hardware_concurrency(), repeats);

@@ -271,10 +271,12 @@ private:
 /// `Array` (vtkUnsignedShortArray, vtkUnsignedCharArray) converted from `values`. `share`: VTK
 /// reads `values` in place, which must then outlive the image (no copy of a big volume).
 template <class Array, class T>
-vtkSmartPointer<vtkImageData> imageOnGrid(const io::Grid& grid, const std::vector<T>& values, bool share)
+vtkSmartPointer<vtkImageData> imageOnGrid(const io::Grid& grid, const std::vector<T>& values,
+                                          bool share)
 {
     using Stored = typename Array::ValueType;
-    if (grid.dims.x <= 0 || grid.dims.y <= 0 || grid.dims.z <= 0 || values.size() != grid.voxelCount())
+    if (grid.dims.x <= 0 || grid.dims.y <= 0 || grid.dims.z <= 0 ||
+        values.size() != grid.voxelCount())
         throw Error("VTK peer: the voxel count does not match the grid");
     const glm::dvec3 spacing = grid.spacingMm();
     if (spacing.x <= 0.0 || spacing.y <= 0.0 || spacing.z <= 0.0)
@@ -425,7 +427,8 @@ PeerRun renderWithVtk(const io::Volume& volume, const render::TransferFunction& 
 
     if (clipping.planeOriginMm) {
         vtkNew<vtkPlane> plane;
-        plane->SetOrigin(clipping.planeOriginMm->x, clipping.planeOriginMm->y, clipping.planeOriginMm->z);
+        plane->SetOrigin(clipping.planeOriginMm->x, clipping.planeOriginMm->y,
+                         clipping.planeOriginMm->z);
         plane->SetNormal(clipping.planeNormal.x, clipping.planeNormal.y, clipping.planeNormal.z);
         mapper->AddClippingPlane(plane);
     }
@@ -446,7 +449,8 @@ PeerRun renderWithVtk(const io::Volume& volume, const render::TransferFunction& 
         for (std::size_t i = 0; i < clipping.labelTfs.size(); ++i) {
             labelColours.push_back(vtkSmartPointer<vtkColorTransferFunction>::New());
             labelOpacities.push_back(vtkSmartPointer<vtkPiecewiseFunction>::New());
-            addTransferFunction(volume, clipping.labelTfs[i], *labelColours.back(), *labelOpacities.back());
+            addTransferFunction(volume, clipping.labelTfs[i], *labelColours.back(),
+                                *labelOpacities.back());
             property->SetLabelColor(int(i + 1), labelColours.back());
             property->SetLabelScalarOpacity(int(i + 1), labelOpacities.back());
         }

@@ -38,8 +38,8 @@ int renderDemoPictures(const std::filesystem::path& folder)
 {
     std::filesystem::create_directories(folder);
     const Scene base = buildScene({});
-    std::fprintf(stderr, "volclip demo: no display; rendering %s to %s/\n",
-                 base.volumeName.c_str(), folder.string().c_str());
+    std::fprintf(stderr, "volclip demo: no display; rendering %s to %s/\n", base.volumeName.c_str(),
+                 folder.string().c_str());
     const auto context = gl::createHeadlessContext();
     render::RayCaster rayCaster(*base.volume);
     for (const DemoView& view : kDemoViews) {
@@ -95,7 +95,8 @@ scene::SceneSpec demoSceneSpec()
 {
     const std::vector<std::string> names = scene::shippedPresetNames();
     const bool shipped = std::find(names.begin(), names.end(), kViewerPreset) != names.end();
-    if (!scene::demoVolumePath().empty() && shipped) return scene::loadPreset(scene::findPreset(kViewerPreset));
+    if (!scene::demoVolumePath().empty() && shipped)
+        return scene::loadPreset(scene::findPreset(kViewerPreset));
     return {};
 }
 

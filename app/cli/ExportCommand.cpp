@@ -27,7 +27,8 @@ namespace {
 
 bool endsWith(const std::string& text, const std::string& end)
 {
-    return text.size() >= end.size() && text.compare(text.size() - end.size(), end.size(), end) == 0;
+    return text.size() >= end.size() &&
+           text.compare(text.size() - end.size(), end.size(), end) == 0;
 }
 
 /// X.nii.gz, X.nii, X.nrrd, X.nhdr -> X.ctbl: where io::findLabelTableBeside looks.
@@ -128,8 +129,9 @@ CommandRunner addExportLabels(CLI::App& parent)
     addLabelOptions(*command, options->labels, true);
     command->add_option("--like", options->like,
                         "image whose grid the labels take (default: the label map's own)");
-    command->add_option("--resolution", options->resolution,
-                        "voxels along the longest side of the grid (of --like, or the label map's)")
+    command
+        ->add_option("--resolution", options->resolution,
+                     "voxels along the longest side of the grid (of --like, or the label map's)")
         ->check(CLI::Range(2, 2048));
     command
         ->add_option("--output", options->output,
@@ -154,7 +156,8 @@ CommandRunner addExportLabels(CLI::App& parent)
                 if (label != 0 && !keep.count(label)) label = 0;
         }
         io::Grid grid = options->like.empty() ? labels.grid : gridOfImage(options->like);
-        if (options->resolution > 0) grid = segmentation::gridWithResolution(grid, options->resolution);
+        if (options->resolution > 0)
+            grid = segmentation::gridWithResolution(grid, options->resolution);
         if (!segmentation::sameGrid(grid, labels.grid))
             labels = segmentation::resampleNearest(labels, grid);
 
@@ -194,9 +197,10 @@ CommandRunner addExportTags(CLI::App& parent)
                 "untagged or the tag index i, tag i's name and colour in X.ctbl beside it");
     addSceneFlags(*command, options->scene);
     command->add_option("--output", options->output, kOutputHelp)->required();
-    command->footer("Takes render's scene flags (--volume, --labels, --label-table, --tag-labels, "
-                    "--tag-colour, --preset, ...); --tags is on. The grid is the rendered "
-                    "volume's (downsampled as render does for a volume too large for a 3D texture).");
+    command->footer(
+        "Takes render's scene flags (--volume, --labels, --label-table, --tag-labels, "
+        "--tag-colour, --preset, ...); --tags is on. The grid is the rendered "
+        "volume's (downsampled as render does for a volume too large for a 3D texture).");
     return [options] {
         const fs::path output = options->output;
         checkOutputPath(output, {".nii", ".nii.gz", ".nrrd", ".nhdr"}, "--output");

@@ -32,7 +32,8 @@ struct ImageSummary {
 
 ImageSummary summarize(const std::filesystem::path& path, const std::string& series)
 {
-    ImageSummary summary{io::readImage(path, io::ImageReadOptions{0, series}), 0.0, 0.0, {}, std::nullopt};
+    ImageSummary summary{
+        io::readImage(path, io::ImageReadOptions{0, series}), 0.0, 0.0, {}, std::nullopt};
     const io::RawImage& image = summary.image;
     const std::size_t count = image.grid.voxelCount();
     double lo = std::numeric_limits<double>::infinity();
@@ -58,23 +59,29 @@ ImageSummary summarize(const std::filesystem::path& path, const std::string& ser
 
 nlohmann::json seriesJson(const io::DicomSeries& series)
 {
-    return {{"number", series.number},           {"uid", series.uid},
-            {"description", series.description}, {"modality", series.modality},
-            {"series_number", series.seriesNumber}, {"slices", series.slices}};
+    return {{"number", series.number},
+            {"uid", series.uid},
+            {"description", series.description},
+            {"modality", series.modality},
+            {"series_number", series.seriesNumber},
+            {"slices", series.slices}};
 }
 
 /// A DICOM folder with several series: the list, for --series to choose from.
-void printSeriesList(const std::filesystem::path& path, const std::vector<io::DicomSeries>& list, bool json)
+void printSeriesList(const std::filesystem::path& path, const std::vector<io::DicomSeries>& list,
+                     bool json)
 {
     if (json) {
         nlohmann::json all = nlohmann::json::array();
         for (const io::DicomSeries& series : list) all.push_back(seriesJson(series));
-        std::cout << dumpJson({{"file", path.string()}, {"format", "DICOM"}, {"series", all}}) << '\n';
+        std::cout << dumpJson({{"file", path.string()}, {"format", "DICOM"}, {"series", all}})
+                  << '\n';
         return;
     }
-    std::printf("%s\n  format      DICOM, %zu series (pick one with --series N or UID)\n", path.string().c_str(),
-                list.size());
-    for (const io::DicomSeries& series : list) std::printf("    %s\n", io::describeSeries(series).c_str());
+    std::printf("%s\n  format      DICOM, %zu series (pick one with --series N or UID)\n",
+                path.string().c_str(), list.size());
+    for (const io::DicomSeries& series : list)
+        std::printf("    %s\n", io::describeSeries(series).c_str());
 }
 
 nlohmann::json toJson(const std::filesystem::path& path, const ImageSummary& summary)
@@ -111,7 +118,10 @@ nlohmann::json toJson(const std::filesystem::path& path, const ImageSummary& sum
 
 /// A value as "%.4f" shows it, without "-0.0000" for the negative zeros (and round-offs) that
 /// an LPS to RAS flip of a zero leaves.
-double shownFixed4(double value) { return std::abs(value) < 5e-5 ? 0.0 : value; }
+double shownFixed4(double value)
+{
+    return std::abs(value) < 5e-5 ? 0.0 : value;
+}
 
 void printText(const std::filesystem::path& path, const ImageSummary& summary)
 {
@@ -120,16 +130,17 @@ void printText(const std::filesystem::path& path, const ImageSummary& summary)
     std::printf("%s\n", path.string().c_str());
     std::printf("  format      %s\n", io::imageFormatName(image.format));
     if (image.series) std::printf("  series      %s\n", io::describeSeries(*image.series).c_str());
-    std::printf("  dims        %d x %d x %d%s\n", image.grid.dims.x, image.grid.dims.y,
-                image.grid.dims.z,
-                image.frames > 1 ? (" (" + std::to_string(image.frames) + " frames, first shown)").c_str()
-                                 : "");
+    std::printf(
+        "  dims        %d x %d x %d%s\n", image.grid.dims.x, image.grid.dims.y, image.grid.dims.z,
+        image.frames > 1 ? (" (" + std::to_string(image.frames) + " frames, first shown)").c_str()
+                         : "");
     std::printf("  spacing     %.4g x %.4g x %.4g mm\n", spacing.x, spacing.y, spacing.z);
     std::printf("  type        %s\n", io::scalarTypeName(image.type));
     std::printf("  range       %.6g .. %.6g\n", summary.minValue, summary.maxValue);
     std::printf("  worldFromVoxel (from %s)\n", image.geometrySource.c_str());
     for (int row = 0; row < 4; ++row)
-        std::printf("    %10.4f %10.4f %10.4f %10.4f\n", shownFixed4(image.grid.worldFromVoxel[0][row]),
+        std::printf("    %10.4f %10.4f %10.4f %10.4f\n",
+                    shownFixed4(image.grid.worldFromVoxel[0][row]),
                     shownFixed4(image.grid.worldFromVoxel[1][row]),
                     shownFixed4(image.grid.worldFromVoxel[2][row]),
                     shownFixed4(image.grid.worldFromVoxel[3][row]));
@@ -184,16 +195,15 @@ void describeSegmentation(const std::filesystem::path& path, bool json)
     printText(path, summary);
     std::printf("  segments    %zu in %d layer(s)%s\n", segmentation.segments.size(),
                 segmentation.layers,
-                segmentation.overlapVoxels
-                    ? (", " + std::to_string(segmentation.overlapVoxels) +
-                       " voxels in several (the last segment wins)")
-                          .c_str()
-                    : "");
+                segmentation.overlapVoxels ? (", " + std::to_string(segmentation.overlapVoxels) +
+                                              " voxels in several (the last segment wins)")
+                                                 .c_str()
+                                           : "");
     for (const io::SlicerSegment& segment : segmentation.segments) {
         const glm::u8vec3 colour = summary.table->entries.at(segment.label).colour;
-        std::printf("    %5u %-24s #%02x%02x%02x  layer %d value %d (%s)\n", unsigned(segment.label),
-                    segment.name.c_str(), colour.r, colour.g, colour.b, segment.layer,
-                    segment.labelValue, segment.id.c_str());
+        std::printf("    %5u %-24s #%02x%02x%02x  layer %d value %d (%s)\n",
+                    unsigned(segment.label), segment.name.c_str(), colour.r, colour.g, colour.b,
+                    segment.layer, segment.labelValue, segment.id.c_str());
     }
 }
 
@@ -208,8 +218,9 @@ CommandRunner addInfoCommand(CLI::App& root)
     };
     auto options = std::make_shared<Options>();
     CLI::App* command = root.add_subcommand("info", "Print grid, type, range and labels of images");
-    command->add_option("FILE", options->files,
-                        "images (NIfTI, NRRD, MetaImage, 3D Slicer .seg.nrrd, DICOM file or folder)")
+    command
+        ->add_option("FILE", options->files,
+                     "images (NIfTI, NRRD, MetaImage, 3D Slicer .seg.nrrd, DICOM file or folder)")
         ->required();
     command->add_option("--series", options->series,
                         "of a DICOM folder with several series (listed without it), the one to "

@@ -11,7 +11,8 @@ namespace volclip::app {
 
 void addLabelOptions(CLI::App& command, LabelOptions& options, bool required)
 {
-    auto* labels = command.add_option("--labels", options.labelsPath, "label map (NIfTI, NRRD, MetaImage, 3D Slicer .seg.nrrd)");
+    auto* labels = command.add_option("--labels", options.labelsPath,
+                                      "label map (NIfTI, NRRD, MetaImage, 3D Slicer .seg.nrrd)");
     if (required) labels->required();
     command.add_option("--ids", options.ids, "label IDs and ranges, e.g. 37,38,41-44");
     command.add_option("--names", options.names, "label names, e.g. Hippocampus_L,Hippocampus_R");

@@ -60,19 +60,20 @@ CommandRunner addMeshCommand(CLI::App& root)
         std::string colours = "on";
     };
     auto options = std::make_shared<Options>();
-    CLI::App* command = root.add_subcommand(
-        "mesh", "Closed, outward surface of the union of labels, in world mm");
+    CLI::App* command =
+        root.add_subcommand("mesh", "Closed, outward surface of the union of labels, in world mm");
     addLabelOptions(*command, options->labels, true);
-    command->add_option("--output", options->output, "mesh file (.stl, .obj, .ply, .off)")->required();
+    command->add_option("--output", options->output, "mesh file (.stl, .obj, .ply, .off)")
+        ->required();
     command->add_option("--smooth", options->smooth, "smoothing iterations (default 20)")
         ->check(CLI::Range(0, 1000));
-    command->add_option("--decimate", options->decimate,
-                        "fraction of triangles kept (default 1)")
+    command->add_option("--decimate", options->decimate, "fraction of triangles kept (default 1)")
         ->check(CLI::Range(0.001, 1.0));
-    command->add_option("--colours", options->colours,
-                        "per-label colours from the label table (or a palette) where the format "
-                        "has them: PLY vertex and face colours, STL facet colours (VisCAM/SolidView), "
-                        "OBJ materials in FILE.mtl, OFF as COFF (on|off, default on)")
+    command
+        ->add_option("--colours", options->colours,
+                     "per-label colours from the label table (or a palette) where the format "
+                     "has them: PLY vertex and face colours, STL facet colours (VisCAM/SolidView), "
+                     "OBJ materials in FILE.mtl, OFF as COFF (on|off, default on)")
         ->check(CLI::IsMember({"on", "off"}));
     return [options] {
         checkOutputPath(options->output, {".stl", ".obj", ".ply", ".off"}, "--output");
@@ -80,8 +81,7 @@ CommandRunner addMeshCommand(CLI::App& root)
         const std::filesystem::path output = options->output;
         std::string extension = output.extension().string();
         for (char& c : extension) c = char(std::tolower(static_cast<unsigned char>(c)));
-        if (extension == ".obj")
-            outputs.push_back(io::objMaterialsPath(output));
+        if (extension == ".obj") outputs.push_back(io::objMaterialsPath(output));
         refuseOverwritingInputs(outputs, labelInputs(options->labels));
         const auto start = std::chrono::steady_clock::now();
         const SelectedLabels selected = loadSelectedLabels(options->labels);

@@ -38,9 +38,10 @@ CommandRunner addRenderCommand(CLI::App& root)
     command->add_option("--output", options->output, "PNG file to write")->required();
     command->add_option("--renderer", options->renderer, "gpu (default) or reference (CPU)")
         ->check(CLI::IsMember({"gpu", "reference"}));
-    command->add_option("--compositor", options->compositor,
-                        "raycast (default) or slices: the paper's view-aligned 3D-texture slicing "
-                        "(GPU only; MIP is always ray cast)")
+    command
+        ->add_option("--compositor", options->compositor,
+                     "raycast (default) or slices: the paper's view-aligned 3D-texture slicing "
+                     "(GPU only; MIP is always ray cast)")
         ->check(CLI::IsMember({"raycast", "slices"}));
     command->add_option("--stats", options->stats, "JSON file with timings and settings");
     command->add_option("--save-preset", options->savePreset,
@@ -82,22 +83,21 @@ CommandRunner addRenderCommand(CLI::App& root)
                              scene.clips.maxPeelLayers);
         } else {
             const auto renderStart = Clock::now();
-            image = reference::renderReference(*scene.volume, scene.tf, scene.camera, scene.settings,
-                                               scene.clips, scene.tags, scene.fade);
+            image = reference::renderReference(*scene.volume, scene.tf, scene.camera,
+                                               scene.settings, scene.clips, scene.tags, scene.fade);
             renderSeconds = secondsSince(renderStart);
         }
         io::writePng(image, options->output);
         std::cout << options->output << '\n';
         if (!options->savePreset.empty())
-            writeJsonFile(options->savePreset,
-                          scene::presetJson(spec, options->savePreset));
+            writeJsonFile(options->savePreset, scene::presetJson(spec, options->savePreset));
 
         if (!options->stats.empty()) {
             nlohmann::json stats = {
                 {"volume", scene.volumeName},
                 {"preset", options->scene.presetPath},
-                {"dims", {scene.volume->grid.dims.x, scene.volume->grid.dims.y,
-                          scene.volume->grid.dims.z}},
+                {"dims",
+                 {scene.volume->grid.dims.x, scene.volume->grid.dims.y, scene.volume->grid.dims.z}},
                 {"renderer", rendererName},
                 {"compositor", options->compositor},
                 {"tf", spec.tf.points ? "custom" : nameOf(spec.tf.preset)},
@@ -105,8 +105,9 @@ CommandRunner addRenderCommand(CLI::App& root)
                 {"size", {scene.settings.size.x, scene.settings.size.y}},
                 {"step_voxels", scene.settings.stepVoxels},
                 {"shading", scene.settings.shading},
-                {"background", {scene.settings.background.r, scene.settings.background.g,
-                                scene.settings.background.b}},
+                {"background",
+                 {scene.settings.background.r, scene.settings.background.g,
+                  scene.settings.background.b}},
                 {"azimuth", scene.camera.azimuthDeg},
                 {"elevation", scene.camera.elevationDeg},
                 {"zoom", scene.camera.zoom},
@@ -123,14 +124,16 @@ CommandRunner addRenderCommand(CLI::App& root)
                 };
             }
             if (!scene.tags.empty())
-                stats["tags"] = {{"count", scene.tags.styles.size()},
-                                 {"boundaries", scene.tags.smoothBoundaries ? "smooth" : "nearest"}};
+                stats["tags"] = {
+                    {"count", scene.tags.styles.size()},
+                    {"boundaries", scene.tags.smoothBoundaries ? "smooth" : "nearest"}};
             if (!scene.fade.empty())
-                stats["fade"] = {{"labels", segmentation::formatLabelIds(spec.fade.labels)},
-                                 {"width_mm", spec.fade.widthMm},
-                                 {"context", spec.fade.context},
-                                 {"dims", {scene.fade.grid.dims.x, scene.fade.grid.dims.y,
-                                           scene.fade.grid.dims.z}}};
+                stats["fade"] = {
+                    {"labels", segmentation::formatLabelIds(spec.fade.labels)},
+                    {"width_mm", spec.fade.widthMm},
+                    {"context", spec.fade.context},
+                    {"dims",
+                     {scene.fade.grid.dims.x, scene.fade.grid.dims.y, scene.fade.grid.dims.z}}};
             writeJsonFile(options->stats, stats);
         }
         return 0;

@@ -15,28 +15,34 @@ namespace {
 using scene::parseNamed;
 
 /// "37,38=mr-brain" -> ("37,38", "mr-brain"); throws Error naming `flag`.
-std::pair<std::string, std::string> splitAssignment(const std::string& text, const std::string& flag,
-                                                    const char* valueName, const char* example)
+std::pair<std::string, std::string> splitAssignment(const std::string& text,
+                                                    const std::string& flag, const char* valueName,
+                                                    const char* example)
 {
     const auto equals = text.find('=');
     if (equals == std::string::npos || equals == 0 || equals + 1 == text.size())
-        throw Error(flag + " " + text + ": expected IDS=" + valueName + ", for example 37,38=" + example);
+        throw Error(flag + " " + text + ": expected IDS=" + valueName +
+                    ", for example 37,38=" + example);
     return {text.substr(0, equals), text.substr(equals + 1)};
 }
 
 /// A flag of the CLI whose text value is parsed into the spec when the flag is given.
 template <class Parse>
-CLI::Option* addParsed(CLI::App& command, const std::string& name, Parse parse, const std::string& help)
+CLI::Option* addParsed(CLI::App& command, const std::string& name, Parse parse,
+                       const std::string& help)
 {
     return command.add_option_function<std::string>(name, parse, help);
 }
 
 template <class Enum>
-CLI::Option* addNamed(CLI::App& command, const std::string& name, Enum& target, const std::string& help)
+CLI::Option* addNamed(CLI::App& command, const std::string& name, Enum& target,
+                      const std::string& help)
 {
     return command
         .add_option_function<std::string>(
-            name, [&target, name](const std::string& text) { target = parseNamed<Enum>(text, name); }, help)
+            name,
+            [&target, name](const std::string& text) { target = parseNamed<Enum>(text, name); },
+            help)
         ->check(CLI::IsMember(namesOf<Enum>()));
 }
 
@@ -46,14 +52,16 @@ void addClipFlags(CLI::App& command, SceneFlags& flags)
     command.add_option_function<std::string>(
         "--labels", [&flags](const std::string& path) { flags.spec.labels = path; },
         "label map, or a 3D Slicer .seg.nrrd (for --clip-labels and --tags)");
-    command.add_option("--clip-labels", flags.clipLabels, "clip object from these labels, e.g. 37,38 or 41-44");
+    command.add_option("--clip-labels", flags.clipLabels,
+                       "clip object from these labels, e.g. 37,38 or 41-44");
     command.add_option("--clip-mesh", flags.clipMeshes,
                        "clip object from a closed mesh in world mm (.stl .obj .ply .off)");
     command.add_option("--clip-shape", flags.clipShapes,
                        "sphere:CX,CY,CZ,R | box:X0,Y0,Z0,X1,Y1,Z1 | cylinder:CX,CY,CZ,R,AXIS");
-    command.add_option("--clip-op", flags.clipOperations,
-                       "union|intersection|difference: how each further clip object joins the "
-                       "region (CSG; default union)")
+    command
+        .add_option("--clip-op", flags.clipOperations,
+                    "union|intersection|difference: how each further clip object joins the "
+                    "region (CSG; default union)")
         ->check(CLI::IsMember(namesOf<render::ClipOperation>()));
     command
         .add_option_function<std::string>(
@@ -67,31 +75,40 @@ void addClipFlags(CLI::App& command, SceneFlags& flags)
     addNamed(command, "--clip-mode", clip.mode, "probe keeps the inside, cut removes it");
     addParsed(
         command, "--clip-translate",
-        [&clip](const std::string& text) { clip.translateMm = scene::parseVector(text, "--clip-translate"); },
+        [&clip](const std::string& text) {
+            clip.translateMm = scene::parseVector(text, "--clip-translate");
+        },
         "move the clip object, mm X,Y,Z");
     addParsed(
         command, "--clip-rotate",
-        [&clip](const std::string& text) { clip.rotateDeg = scene::parseVector(text, "--clip-rotate"); },
+        [&clip](const std::string& text) {
+            clip.rotateDeg = scene::parseVector(text, "--clip-rotate");
+        },
         "turn the clip object, degrees AX,AY,AZ");
     command.add_option_function<std::vector<std::string>>(
         "--clip-plane",
         [&clip](const std::vector<std::string>& texts) {
             clip.planes.clear();
-            for (const std::string& text : texts) clip.planes.push_back(scene::parseClipPlane(text, "--clip-plane"));
+            for (const std::string& text : texts)
+                clip.planes.push_back(scene::parseClipPlane(text, "--clip-plane"));
         },
         "X,Y,Z,NX,NY,NZ: a clip plane through the point (mm) keeping the side the normal points to "
         "(repeatable, on top of the clip objects)");
     command.add_option("--clip-scale", clip.scale, "scale the clip object about its centre")
         ->check(CLI::PositiveNumber);
-    command.add_option("--clip-resolution", clip.resolution,
-                       "voxel techniques: voxels along the clip volume's longest side")
+    command
+        .add_option("--clip-resolution", clip.resolution,
+                    "voxel techniques: voxels along the clip volume's longest side")
         ->check(CLI::Range(4, 1024));
-    command.add_option("--clip-decimate", clip.decimate,
-                       "fraction of a label surface's triangles kept for clipping (default: automatic)")
+    command
+        .add_option(
+            "--clip-decimate", clip.decimate,
+            "fraction of a label surface's triangles kept for clipping (default: automatic)")
         ->check(CLI::Range(0.001, 1.0));
     command
         .add_option_function<std::string>(
-            "--clip-shading", [&clip](const std::string& text) { clip.surfaceShading = text == "on"; },
+            "--clip-shading",
+            [&clip](const std::string& text) { clip.surfaceShading = text == "on"; },
             "light the cut face with the clip surface's normal (on, default) or the volume "
             "gradient (off)")
         ->check(CLI::IsMember({"on", "off"}));
@@ -100,14 +117,19 @@ void addClipFlags(CLI::App& command, SceneFlags& flags)
             "--clip-overlay",
             [&clip](const std::string& text) {
                 // "on": translucent, as the viewer's checkbox says.
-                clip.overlay = text == "on" ? scene::OverlayStyle::Translucent
-                                            : parseNamed<scene::OverlayStyle>(text, "--clip-overlay");
+                clip.overlay = text == "on"
+                                   ? scene::OverlayStyle::Translucent
+                                   : parseNamed<scene::OverlayStyle>(text, "--clip-overlay");
             },
             "draw the clip mesh: translucent (or on), wireframe, or off (default)")
         ->check(CLI::IsMember({"on", "off", "translucent", "wireframe"}));
-    command.add_option("--clip-overlay-opacity", clip.overlayOpacity, "opacity of the clip overlay (default 0.3)")
+    command
+        .add_option("--clip-overlay-opacity", clip.overlayOpacity,
+                    "opacity of the clip overlay (default 0.3)")
         ->check(CLI::Range(0.01, 1.0));
-    command.add_option("--clip-peel-layers", clip.peelLayers, "depth-peel: most layers per pixel (default 16)")
+    command
+        .add_option("--clip-peel-layers", clip.peelLayers,
+                    "depth-peel: most layers per pixel (default 16)")
         ->check(CLI::Range(2, 64));
 }
 
@@ -127,7 +149,8 @@ void addTagFlags(CLI::App& command, SceneFlags& flags)
             flags.tagLabelsGiven = true;
         },
         "labels to tag, e.g. 37,38,41-44 (default: every label in the map)");
-    addNamed(command, "--untagged", tags.untagged, "voxels of no tag: shown with the base transfer function, or hidden");
+    addNamed(command, "--untagged", tags.untagged,
+             "voxels of no tag: shown with the base transfer function, or hidden");
     addNamed(command, "--tag-boundaries", tags.boundaries,
              "smooth (trilinear vote of the 8 neighbours, default) or nearest");
     addParsed(
@@ -154,17 +177,22 @@ void addFadeFlags(CLI::App& command, SceneFlags& flags)
     scene::FadeSpec& fade = flags.spec.fade;
     addParsed(
         command, "--fade-labels",
-        [&fade](const std::string& text) { fade.labels = segmentation::parseLabelIds(text, "--fade-labels"); },
+        [&fade](const std::string& text) {
+            fade.labels = segmentation::parseLabelIds(text, "--fade-labels");
+        },
         "focus + context: labels of --labels that keep their opacity while the rest fades with "
         "distance from them, e.g. 37,38");
-    command.add_option("--fade-width", fade.widthMm,
-                       "distance (mm) over which the opacity falls to the context (default 15)")
+    command
+        .add_option("--fade-width", fade.widthMm,
+                    "distance (mm) over which the opacity falls to the context (default 15)")
         ->check(CLI::Range(0.1, 500.0));
-    command.add_option("--fade-context", fade.context,
-                       "opacity weight of the context far from the focus (default 0.15)")
+    command
+        .add_option("--fade-context", fade.context,
+                    "opacity weight of the context far from the focus (default 0.15)")
         ->check(CLI::Range(0.0, 1.0));
-    command.add_option("--fade-resolution", fade.resolution,
-                       "voxels along the fade field's longest side (default 128)")
+    command
+        .add_option("--fade-resolution", fade.resolution,
+                    "voxels along the fade field's longest side (default 128)")
         ->check(CLI::Range(4, 1024));
 }
 
@@ -185,9 +213,10 @@ void addSceneFlags(CLI::App& command, SceneFlags& flags)
     command.add_option_function<std::string>(
         "--volume", [&spec](const std::string& path) { spec.volume = path; },
         "MR volume (NIfTI, NRRD, MetaImage, DICOM file or folder); default: the demo volume");
-    command.add_option("--frame", spec.frame,
-                       "of a 4D volume (time series, diffusion), the frame to show, from 0 (default "
-                       "0, with a warning)")
+    command
+        .add_option("--frame", spec.frame,
+                    "of a 4D volume (time series, diffusion), the frame to show, from 0 (default "
+                    "0, with a warning)")
         ->check(CLI::NonNegativeNumber);
     command.add_option("--series", spec.series,
                        "of a DICOM folder with several series, the one to show: N (from 1, as "
@@ -205,12 +234,14 @@ void addSceneFlags(CLI::App& command, SceneFlags& flags)
         ->check(CLI::PositiveNumber);
     command.add_option("--level", spec.tf.level, "intensity window centre, scanner units");
     addParsed(
-        command, "--size", [&spec](const std::string& text) { spec.render.size = scene::parseSize(text, "--size"); },
+        command, "--size",
+        [&spec](const std::string& text) { spec.render.size = scene::parseSize(text, "--size"); },
         "image size WxH (default 512x512)");
     command.add_option("--azimuth", spec.camera.azimuthDeg, "camera azimuth, degrees");
     command.add_option("--elevation", spec.camera.elevationDeg, "camera elevation, degrees")
         ->check(CLI::Range(-90.0, 90.0));
-    command.add_option("--zoom", spec.camera.zoom, "camera zoom factor")->check(CLI::PositiveNumber);
+    command.add_option("--zoom", spec.camera.zoom, "camera zoom factor")
+        ->check(CLI::PositiveNumber);
     command.add_option("--step", spec.render.stepVoxels, "sample distance in voxels (default 0.5)")
         ->check(CLI::Range(0.01, 8.0));
     command
@@ -220,15 +251,21 @@ void addSceneFlags(CLI::App& command, SceneFlags& flags)
         ->check(CLI::IsMember({"on", "off"}));
     addParsed(
         command, "--background",
-        [&spec](const std::string& text) { spec.render.background = scene::parseColour(text, "--background"); },
+        [&spec](const std::string& text) {
+            spec.render.background = scene::parseColour(text, "--background");
+        },
         "background colour R,G,B in 0..1 or #rrggbb (default black)");
     addParsed(
         command, "--camera-target",
-        [&spec](const std::string& text) { spec.camera.targetMm = scene::parseVector(text, "--camera-target"); },
+        [&spec](const std::string& text) {
+            spec.camera.targetMm = scene::parseVector(text, "--camera-target");
+        },
         "the point the camera orbits and looks at, X,Y,Z world mm (default: the volume's centre)");
     addParsed(
         command, "--view-up",
-        [&spec](const std::string& text) { spec.camera.viewUp = scene::parseVector(text, "--view-up"); },
+        [&spec](const std::string& text) {
+            spec.camera.viewUp = scene::parseVector(text, "--view-up");
+        },
         "world direction shown up, X,Y,Z (default 0,0,1: superior)");
     addClipFlags(command, flags);
     addTagFlags(command, flags);
@@ -241,29 +278,35 @@ scene::SceneSpec SceneFlags::finish() const
     // Clip objects of the flags replace the preset's: labels, then meshes, then shapes.
     std::vector<scene::ClipObjectSpec> objects;
     if (!clipLabels.empty())
-        objects.push_back(scene::ClipObjectSpec::ofLabels(segmentation::parseLabelIds(clipLabels, "--clip-labels")));
-    for (const std::string& path : clipMeshes) objects.push_back(scene::ClipObjectSpec::ofMesh(path));
+        objects.push_back(scene::ClipObjectSpec::ofLabels(
+            segmentation::parseLabelIds(clipLabels, "--clip-labels")));
+    for (const std::string& path : clipMeshes)
+        objects.push_back(scene::ClipObjectSpec::ofMesh(path));
     for (const std::string& text : clipShapes)
-        objects.push_back(scene::ClipObjectSpec::ofShape(segmentation::Shape::parse(text, "--clip-shape")));
+        objects.push_back(
+            scene::ClipObjectSpec::ofShape(segmentation::Shape::parse(text, "--clip-shape")));
     if (objects.empty()) {
         if (!clipOperations.empty())
-            throw Error("--clip-op needs --clip-labels, --clip-mesh or --clip-shape (a preset's clip "
-                        "objects carry their own operations)");
+            throw Error(
+                "--clip-op needs --clip-labels, --clip-mesh or --clip-shape (a preset's clip "
+                "objects carry their own operations)");
     } else {
         if (!clipOperations.empty() && clipOperations.size() + 1 != objects.size())
             throw Error("--clip-op: give one operation for each clip object after the first (" +
                         std::to_string(objects.size() - 1) + ")");
         for (std::size_t i = 0; i < clipOperations.size(); ++i)
-            objects[i + 1].operation = parseNamed<render::ClipOperation>(clipOperations[i], "--clip-op");
+            objects[i + 1].operation =
+                parseNamed<render::ClipOperation>(clipOperations[i], "--clip-op");
         out.clip.objects = objects;
     }
     if (int(out.clip.objects.size()) > render::kMaxClipObjects)
         throw Error("at most " + std::to_string(render::kMaxClipObjects) + " clip objects");
     if (int(out.clip.planes.size()) > render::kMaxClipPlanes)
-        throw Error("--clip-plane: at most " + std::to_string(render::kMaxClipPlanes) + " clip planes");
-    const bool labelObjects = std::any_of(out.clip.objects.begin(), out.clip.objects.end(), [](const auto& o) {
-        return o.source == scene::ClipSource::Labels;
-    });
+        throw Error("--clip-plane: at most " + std::to_string(render::kMaxClipPlanes) +
+                    " clip planes");
+    const bool labelObjects =
+        std::any_of(out.clip.objects.begin(), out.clip.objects.end(),
+                    [](const auto& o) { return o.source == scene::ClipSource::Labels; });
     if (labelObjects && out.labels.empty()) throw Error("--clip-labels needs --labels FILE");
 
     // Styles of the flags after the preset's: every --tag-tf, then every --tag-colour.
@@ -273,8 +316,8 @@ scene::SceneSpec SceneFlags::finish() const
         style.labels = segmentation::parseLabelIds(which, "--tag-tf");
         const auto preset = valueNamed<render::TfPreset>(name);
         if (!preset)
-            throw Error("--tag-tf " + text + ": unknown transfer function " + name + " (known: " +
-                        nameList<render::TfPreset>() + ")");
+            throw Error("--tag-tf " + text + ": unknown transfer function " + name +
+                        " (known: " + nameList<render::TfPreset>() + ")");
         style.tf.emplace();
         style.tf->preset = *preset;
         out.tags.styles.push_back(style);

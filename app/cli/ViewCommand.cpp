@@ -18,16 +18,19 @@ CommandRunner addViewCommand(CLI::App& root)
         std::string script;
     };
     auto options = std::make_shared<Options>();
-    CLI::App* command = root.add_subcommand("view", "Open the interactive viewer (needs a display)");
-    command->add_option("FILE", options->file, "MR volume (a file, or a DICOM folder); default: the demo volume");
+    CLI::App* command =
+        root.add_subcommand("view", "Open the interactive viewer (needs a display)");
+    command->add_option("FILE", options->file,
+                        "MR volume (a file, or a DICOM folder); default: the demo volume");
     addSceneFlags(*command, options->scene);
     command->add_option("--frames", options->frames, "quit after N frames (scripted runs)")
         ->check(CLI::NonNegativeNumber);
     command->add_option("--screenshot", options->screenshot, "save the last frame as PNG on quit");
     command->add_option("--save-preset", options->savePreset,
                         "save the scene, with the camera as left, as a preset on quit");
-    command->add_option("--script", options->script,
-                        "run the viewer actions in FILE, one per line, then quit (docs/viewer.md)")
+    command
+        ->add_option("--script", options->script,
+                     "run the viewer actions in FILE, one per line, then quit (docs/viewer.md)")
         ->check(CLI::ExistingFile);
     return [options] {
         if (!options->file.empty()) options->scene.spec.volume = options->file;

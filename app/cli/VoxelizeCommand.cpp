@@ -35,15 +35,19 @@ CommandRunner addVoxelizeCommand(CLI::App& root)
     command->add_option("--mesh", options->mesh, "closed mesh in world mm (.stl .obj .ply .off)");
     addLabelOptions(*command, options->labels, false);
     command->add_option("--like", options->like, "image whose grid the field takes")->required();
-    command->add_option("--resolution", options->resolution,
-                        "voxels along the longest side instead of --like's own grid")
+    command
+        ->add_option("--resolution", options->resolution,
+                     "voxels along the longest side instead of --like's own grid")
         ->check(CLI::Range(2, 2048));
     command->add_option("--kind", options->kind, "binary or distance (default)")
         ->check(CLI::IsMember({"binary", "distance"}));
-    command->add_option("--band", options->bandMm,
-                        "distance band in mm (default: 4 voxels of the output grid)")
+    command
+        ->add_option("--band", options->bandMm,
+                     "distance band in mm (default: 4 voxels of the output grid)")
         ->check(CLI::PositiveNumber);
-    command->add_option("--output", options->output, "NIfTI or NRRD file (.nii, .nii.gz, .nrrd, .nhdr)")
+    command
+        ->add_option("--output", options->output,
+                     "NIfTI or NRRD file (.nii, .nii.gz, .nrrd, .nhdr)")
         ->required();
     return [options] {
         const std::string output = options->output;
@@ -56,7 +60,8 @@ CommandRunner addVoxelizeCommand(CLI::App& root)
         refuseOverwritingInputs(io::imageFilesWritten(output), inputs);
         const auto start = std::chrono::steady_clock::now();
         io::Grid grid = gridOfImage(options->like);
-        if (options->resolution > 0) grid = segmentation::gridWithResolution(grid, options->resolution);
+        if (options->resolution > 0)
+            grid = segmentation::gridWithResolution(grid, options->resolution);
         const glm::dvec3 spacing = grid.spacingMm();
         const float band = options->bandMm > 0.0f
                                ? options->bandMm

@@ -15,12 +15,14 @@ void checkOutputPath(const std::filesystem::path& path, const std::vector<std::s
     std::string list;
     for (const std::string& extension : extensions) {
         const std::string name = path.filename().string();
-        known = known || (name.size() > extension.size() &&
-                          name.compare(name.size() - extension.size(), extension.size(), extension) == 0);
+        known = known ||
+                (name.size() > extension.size() &&
+                 name.compare(name.size() - extension.size(), extension.size(), extension) == 0);
         list += (list.empty() ? "" : ", ") + extension;
     }
     if (!known) throw Error(flag + " " + path.string() + ": must end in " + list);
-    const auto folder = path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
+    const auto folder =
+        path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
     std::error_code error;
     const auto status = std::filesystem::status(folder, error);
     if (status.type() == std::filesystem::file_type::not_found)

@@ -183,7 +183,8 @@ std::vector<glm::u8vec4> labelColours(const io::LabelTable* table,
     // Every ID gets its colour, alpha 0, so a viewer can show a hidden label by its alpha alone.
     std::vector<glm::u8vec4> colours(65536);
     for (std::size_t id = 0; id < colours.size(); ++id)
-        colours[id] = glm::u8vec4(glm::u8vec3(glm::round(io::paletteColour(std::uint16_t(id)) * 255.0f)), 0);
+        colours[id] =
+            glm::u8vec4(glm::u8vec3(glm::round(io::paletteColour(std::uint16_t(id)) * 255.0f)), 0);
     if (table) {
         for (const auto& [id, entry] : table->entries)
             if (entry.hasColour) colours[id] = glm::u8vec4(entry.colour, 0);

@@ -46,7 +46,8 @@ public:
             size_ = size;
         }
         glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-        glTextureSubImage2D(texture_.id(), 0, 0, 0, size.x, size.y, GL_RGBA, GL_UNSIGNED_BYTE, rgba);
+        glTextureSubImage2D(texture_.id(), 0, 0, 0, size.x, size.y, GL_RGBA, GL_UNSIGNED_BYTE,
+                            rgba);
     }
     ImTextureID id() const { return reinterpret_cast<ImTextureID>(std::uintptr_t(texture_.id())); }
     glm::ivec2 size() const { return size_; }
@@ -128,7 +129,8 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
         else if (ImGui::IsMouseDown(ImGuiMouseButton_Right))
             session.zoomBy(std::exp(-0.005 * delta.y));
     }
-    if (ImGui::IsItemHovered() && io.MouseWheel != 0.0f) session.zoomBy(std::pow(1.1, io.MouseWheel));
+    if (ImGui::IsItemHovered() && io.MouseWheel != 0.0f)
+        session.zoomBy(std::pow(1.1, io.MouseWheel));
 
     // Full quality when still; half the samples while the mouse moves the scene.
     if (session.version() != viewer.drawnVersion || viewer.viewSize != viewer.drawnSize ||
@@ -145,7 +147,8 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
     // The crosshair of the slice views, projected.
     const render::OrbitCamera& camera = session.camera();
     const glm::dmat4 clipFromWorld =
-        camera.clipFromView(double(size.x) / size.y, render::boundingRadiusMm(session.scene().volume->grid)) *
+        camera.clipFromView(double(size.x) / size.y,
+                            render::boundingRadiusMm(session.scene().volume->grid)) *
         camera.viewFromWorld();
     const glm::dvec4 p = clipFromWorld * glm::dvec4(session.crosshairWorld, 1.0);
     if (p.w > 0.0) {
@@ -183,7 +186,8 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
         // The scene builder reports how far it is; a build that reports nothing sweeps, to show
         // the worker is alive.
         const double fraction = session.busyFraction();
-        const float shown = fraction >= 0.0 ? float(fraction) : float(std::fmod(ImGui::GetTime() * 0.5, 1.0));
+        const float shown =
+            fraction >= 0.0 ? float(fraction) : float(std::fmod(ImGui::GetTime() * 0.5, 1.0));
         ImGui::ProgressBar(shown, ImVec2(std::min(size.x - 16.0f, 420.0f), 0), label);
     }
     if (!session.lastError().empty())
@@ -200,7 +204,9 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
 {
     ViewerSession& session = viewer.session;
     const scene::Scene& scene = session.scene();
-    const int axisIndex = view.axis == SliceAxis::Sagittal ? 0 : view.axis == SliceAxis::Coronal ? 1 : 2;
+    const int axisIndex = view.axis == SliceAxis::Sagittal  ? 0
+                          : view.axis == SliceAxis::Coronal ? 1
+                                                            : 2;
     ImGui::SetNextWindowPos(origin);
     ImGui::SetNextWindowSize(size);
     ImGui::PushStyleVar(ImGuiStyleVar_WindowPadding, ImVec2(0, 0));
@@ -211,7 +217,8 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
     char key[256];
     std::snprintf(key, sizeof key, "%d %.4f %.6g %.6g %d %d %.3f", session.sceneVersion(),
                   view.frame.positionMm, session.sliceWindow.low, session.sliceWindow.high,
-                  session.sliceVersion(), viewer.panel.overlayOn ? (session.overlayOutline ? 2 : 1) : 0,
+                  session.sliceVersion(),
+                  viewer.panel.overlayOn ? (session.overlayOutline ? 2 : 1) : 0,
                   double(session.overlayOpacity));
     if (key != view.drawnKey || view.texture.empty()) {
         LabelOverlay overlay;
@@ -223,8 +230,8 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
             overlay.opacity = session.overlayOpacity;
             overlay.outline = session.overlayOutline;
         }
-        const SliceImage image =
-            renderSlice(*scene.volume, view.frame, session.sliceWindow, overlay.labels ? &overlay : nullptr);
+        const SliceImage image = renderSlice(*scene.volume, view.frame, session.sliceWindow,
+                                             overlay.labels ? &overlay : nullptr);
         view.texture.upload(image.size, image.rgba.data());
         view.drawnKey = key;
     }
@@ -238,7 +245,8 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
         return ImVec2(imageOrigin.x + float((pixel.x + 0.5) * scale),
                       imageOrigin.y + float((pixel.y + 0.5) * scale));
     };
-    ImGui::InvisibleButton("slice", size, ImGuiButtonFlags_MouseButtonLeft | ImGuiButtonFlags_MouseButtonRight);
+    ImGui::InvisibleButton("slice", size,
+                           ImGuiButtonFlags_MouseButtonLeft | ImGuiButtonFlags_MouseButtonRight);
     const ImGuiIO& io = ImGui::GetIO();
     if (ImGui::IsItemActive() && ImGui::IsMouseDown(ImGuiMouseButton_Left)) {
         const glm::dvec2 pixel((io.MousePos.x - imageOrigin.x) / scale - 0.5,
@@ -253,32 +261,40 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
         session.sliceWindow = render::Window::fromWidthLevel(width, level);
     }
     if (ImGui::IsItemHovered() && io.MouseWheel != 0.0f)
-        session.crosshairWorld[axisIndex] = std::clamp(
-            view.frame.positionMm + io.MouseWheel * view.frame.pixelMm, view.frame.minPositionMm,
-            view.frame.maxPositionMm);
+        session.crosshairWorld[axisIndex] =
+            std::clamp(view.frame.positionMm + io.MouseWheel * view.frame.pixelMm,
+                       view.frame.minPositionMm, view.frame.maxPositionMm);
 
     ImDrawList* draw = ImGui::GetWindowDrawList();
     draw->PushClipRect(topLeft, ImVec2(topLeft.x + size.x, topLeft.y + size.y), true);
-    draw->AddImage(view.texture.id(), imageOrigin,
-                   ImVec2(imageOrigin.x + float(scale * picture.x), imageOrigin.y + float(scale * picture.y)));
+    draw->AddImage(
+        view.texture.id(), imageOrigin,
+        ImVec2(imageOrigin.x + float(scale * picture.x), imageOrigin.y + float(scale * picture.y)));
     if (viewer.panel.clipOutline && session.clipEnabled())
         for (const render::ClipObject& object : scene.clips.objects) {
             if (!object.mesh) continue;
-            for (const Segment2& segment : meshCrossSection(*object.mesh, object.worldFromObject, view.frame))
-                draw->AddLine(screenOf(segment.a), screenOf(segment.b), IM_COL32(80, 200, 255, 255), 1.5f);
+            for (const Segment2& segment :
+                 meshCrossSection(*object.mesh, object.worldFromObject, view.frame))
+                draw->AddLine(screenOf(segment.a), screenOf(segment.b), IM_COL32(80, 200, 255, 255),
+                              1.5f);
         }
     const ImVec2 cross = screenOf(pixelOfWorld(view.frame, session.crosshairWorld));
     const ImU32 yellow = IM_COL32(255, 220, 0, 160);
     draw->AddLine(ImVec2(topLeft.x, cross.y), ImVec2(topLeft.x + size.x, cross.y), yellow);
     draw->AddLine(ImVec2(cross.x, topLeft.y), ImVec2(cross.x, topLeft.y + size.y), yellow);
     const ImU32 letters = IM_COL32(255, 255, 120, 255);
-    const auto letter = [&](int i) { return std::string(1, view.frame.orientation[std::size_t(i)]); };
+    const auto letter = [&](int i) {
+        return std::string(1, view.frame.orientation[std::size_t(i)]);
+    };
     draw->AddText(ImVec2(topLeft.x + 4, topLeft.y + 0.5f * size.y - 7), letters, letter(0).c_str());
-    draw->AddText(ImVec2(topLeft.x + size.x - 12, topLeft.y + 0.5f * size.y - 7), letters, letter(1).c_str());
+    draw->AddText(ImVec2(topLeft.x + size.x - 12, topLeft.y + 0.5f * size.y - 7), letters,
+                  letter(1).c_str());
     draw->AddText(ImVec2(topLeft.x + 0.5f * size.x - 4, topLeft.y + 2), letters, letter(2).c_str());
-    draw->AddText(ImVec2(topLeft.x + 0.5f * size.x - 4, topLeft.y + size.y - 16), letters, letter(3).c_str());
+    draw->AddText(ImVec2(topLeft.x + 0.5f * size.x - 4, topLeft.y + size.y - 16), letters,
+                  letter(3).c_str());
     char title[64];
-    std::snprintf(title, sizeof title, "%s %.1f mm", sliceAxisName(view.axis), view.frame.positionMm);
+    std::snprintf(title, sizeof title, "%s %.1f mm", sliceAxisName(view.axis),
+                  view.frame.positionMm);
     // Below the top letter's line, clear of the letters at the edges' middles.
     draw->AddText(ImVec2(topLeft.x + 4, topLeft.y + 18), IM_COL32(255, 255, 255, 200), title);
     draw->PopClipRect();
@@ -289,7 +305,8 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
 /// A file the user asked for from the window; a refusal (a folder that cannot be written) is
 /// shown in the panel, and the session goes on.
 template <class Save>
-void saveFromWindow(Viewer& viewer, const std::string& stem, const std::string& extension, Save&& save)
+void saveFromWindow(Viewer& viewer, const std::string& stem, const std::string& extension,
+                    Save&& save)
 {
     try {
         const std::filesystem::path path = nextFreePath(stem, extension);
@@ -361,26 +378,45 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
             throw Error(script.where(step) + e.what());
         }
     };
-    const auto delta = [&] { return glm::dvec2(number(script, step, a[0]), number(script, step, a[1])); };
+    const auto delta = [&] {
+        return glm::dvec2(number(script, step, a[0]), number(script, step, a[1]));
+    };
     try {
-        if (verb == "preset") session.loadPreset(a[0]);
-        else if (verb == "technique") session.setTechnique(a[0]);
-        else if (verb == "mode") session.setMode(a[0]);
-        else if (verb == "clipping") session.setClipEnabled(onOff(script, step, a[0]));
+        if (verb == "preset")
+            session.loadPreset(a[0]);
+        else if (verb == "technique")
+            session.setTechnique(a[0]);
+        else if (verb == "mode")
+            session.setMode(a[0]);
+        else if (verb == "clipping")
+            session.setClipEnabled(onOff(script, step, a[0]));
         else if (verb == "clip-label")
-            session.setLabelClips(std::uint16_t(number(script, step, a[0])), onOff(script, step, a[1]));
-        else if (verb == "clip-translate") session.setClipTranslate(vec(a[0]));
-        else if (verb == "clip-rotate") session.setClipRotate(vec(a[0]));
-        else if (verb == "clip-scale") session.setClipScale(number(script, step, a[0]));
-        else if (verb == "drag-clip") session.dragClip(delta(), viewer.viewSize.y);
-        else if (verb == "orbit") session.orbit(delta());
-        else if (verb == "pan") session.pan(delta(), viewer.viewSize.y);
-        else if (verb == "zoom") session.zoomBy(number(script, step, a[0]));
-        else if (verb == "view") session.showStandardView(parseStandardView(a[0]));
-        else if (verb == "reset") session.resetCamera();
-        else if (verb == "tf") session.setTfPreset(a[0]);
-        else if (verb == "window") session.setWindow(number(script, step, a[0]), number(script, step, a[1]));
-        else if (verb == "tags") session.setTagsOn(onOff(script, step, a[0]));
+            session.setLabelClips(std::uint16_t(number(script, step, a[0])),
+                                  onOff(script, step, a[1]));
+        else if (verb == "clip-translate")
+            session.setClipTranslate(vec(a[0]));
+        else if (verb == "clip-rotate")
+            session.setClipRotate(vec(a[0]));
+        else if (verb == "clip-scale")
+            session.setClipScale(number(script, step, a[0]));
+        else if (verb == "drag-clip")
+            session.dragClip(delta(), viewer.viewSize.y);
+        else if (verb == "orbit")
+            session.orbit(delta());
+        else if (verb == "pan")
+            session.pan(delta(), viewer.viewSize.y);
+        else if (verb == "zoom")
+            session.zoomBy(number(script, step, a[0]));
+        else if (verb == "view")
+            session.showStandardView(parseStandardView(a[0]));
+        else if (verb == "reset")
+            session.resetCamera();
+        else if (verb == "tf")
+            session.setTfPreset(a[0]);
+        else if (verb == "window")
+            session.setWindow(number(script, step, a[0]), number(script, step, a[1]));
+        else if (verb == "tags")
+            session.setTagsOn(onOff(script, step, a[0]));
         else if (verb == "label") {
             const double id = number(script, step, a[0]);
             auto label = std::find_if(session.labels().begin(), session.labels().end(),
@@ -389,12 +425,19 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
                 throw Error("label " + a[0] + ": not in the label map");
             LabelState state = *label;
             const std::string& what = a[1];
-            if (what == "shown" || what == "hidden") state.shown = what == "shown";
-            else if (what == "tagged" || what == "untagged") state.tagged = what == "tagged";
-            else if (what == "kept" || what == "clipped") state.keptInCut = what == "kept";
-            else throw Error("label: expected shown, hidden, tagged, untagged, kept or clipped, got " + what);
+            if (what == "shown" || what == "hidden")
+                state.shown = what == "shown";
+            else if (what == "tagged" || what == "untagged")
+                state.tagged = what == "tagged";
+            else if (what == "kept" || what == "clipped")
+                state.keptInCut = what == "kept";
+            else
+                throw Error(
+                    "label: expected shown, hidden, tagged, untagged, kept or clipped, got " +
+                    what);
             session.setLabel(state);
-        } else if (verb == "crosshair") session.crosshairWorld = vec(a[0]);
+        } else if (verb == "crosshair")
+            session.crosshairWorld = vec(a[0]);
         else if (verb == "screenshot") {
             const int multiplier = a.size() > 1 ? int(number(script, step, a[1])) : 1;
             session.waitIdle();
@@ -406,8 +449,10 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
         } else if (verb == "save-preset") {
             checkOutputPath(a[0], {".json"}, "save-preset");
             session.savePreset(a[0]);
-        } else if (verb == "frames") return std::max(int(number(script, step, a[0])), 0);
-        else if (verb == "quit") viewer.quit = true;
+        } else if (verb == "frames")
+            return std::max(int(number(script, step, a[0])), 0);
+        else if (verb == "quit")
+            viewer.quit = true;
     } catch (const Error& e) {
         const std::string message = e.what();
         if (message.rfind(script.file.string() + ":", 0) == 0) throw;
@@ -428,7 +473,8 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
     // The window fits the 3D view at --size, the slice column beside it and the panel.
     const glm::ivec2 viewSize = scene.settings.size;
     const int sliceColumn = std::max(viewSize.y / 3, 120);
-    const glm::ivec2 windowSize(int(kPanelWidth) + viewSize.x + sliceColumn, std::max(viewSize.y, 360));
+    const glm::ivec2 windowSize(int(kPanelWidth) + viewSize.x + sliceColumn,
+                                std::max(viewSize.y, 360));
     gl::WindowContext context(windowSize, "volclip — " + scene.volumeName);
     std::fprintf(stderr, "volclip: viewer on %s\n", context.description().c_str());
     ViewerSession session(options.spec, std::move(scene));
@@ -447,7 +493,8 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
     int status = 0;
     try {
         while (!context.shouldClose() && !viewer.quit) {
-            const bool animate = session.busy() || viewer.interacting || script || options.maxFrames > 0;
+            const bool animate =
+                session.busy() || viewer.interacting || script || options.maxFrames > 0;
             if (animate)
                 glfwPollEvents();
             else
@@ -459,13 +506,15 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
             ImGui::NewFrame();
             const glm::ivec2 framebuffer = context.framebufferSize();
             const float width = float(framebuffer.x), height = float(framebuffer.y);
-            const float slice = std::min(height / 3.0f, std::max(120.0f, (width - kPanelWidth) * 0.3f));
-            drawPanels(session, viewer.panel, ImVec2(0, 0), ImVec2(kPanelWidth, height), viewer.viewSize);
+            const float slice =
+                std::min(height / 3.0f, std::max(120.0f, (width - kPanelWidth) * 0.3f));
+            drawPanels(session, viewer.panel, ImVec2(0, 0), ImVec2(kPanelWidth, height),
+                       viewer.viewSize);
             draw3DView(viewer, ImVec2(kPanelWidth, 0),
                        ImVec2(std::max(width - kPanelWidth - slice, 1.0f), height));
             for (int i = 0; i < 3; ++i)
-                drawSliceView(viewer, viewer.slices[std::size_t(i)], ImVec2(width - slice, slice * float(i)),
-                              ImVec2(slice, slice));
+                drawSliceView(viewer, viewer.slices[std::size_t(i)],
+                              ImVec2(width - slice, slice * float(i)), ImVec2(slice, slice));
             handleKeys(viewer);
             if (viewer.panel.screenshotRequested) {
                 viewer.panel.screenshotRequested = false;

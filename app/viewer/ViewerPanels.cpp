@@ -61,7 +61,8 @@ void buildHistogram(const scene::Scene& scene, int sceneVersion, PanelState& pan
     double top = 1.0;
     for (double& c : counts) top = std::max(top, c = std::log1p(c));
     panel.histogram.assign(kBins, 0.0f);
-    for (int i = 0; i < kBins; ++i) panel.histogram[std::size_t(i)] = float(counts[std::size_t(i)] / top);
+    for (int i = 0; i < kBins; ++i)
+        panel.histogram[std::size_t(i)] = float(counts[std::size_t(i)] / top);
     panel.histogramScene = sceneVersion;
     panel.curveMaxOpacity = 0.0;
 }
@@ -71,7 +72,8 @@ void buildHistogram(const scene::Scene& scene, int sceneVersion, PanelState& pan
 void opacityCurve(ViewerSession& session, PanelState& panel)
 {
     const scene::Scene& scene = session.scene();
-    if (panel.histogramScene != session.sceneVersion()) buildHistogram(scene, session.sceneVersion(), panel);
+    if (panel.histogramScene != session.sceneVersion())
+        buildHistogram(scene, session.sceneVersion(), panel);
     std::vector<render::TfPoint> points = scene.tf.points;
     if (points.size() < 2 || scene.tf.mode != render::RenderMode::Composite) {
         ImGui::TextDisabled("(no opacity curve for this transfer function)");
@@ -80,31 +82,37 @@ void opacityCurve(ViewerSession& session, PanelState& panel)
     const double low = scene.volume->minValue;
     const double high = std::max(scene.volume->maxValue, low + 1e-6);
     if (panel.curveMaxOpacity <= 0.0) {
-        for (const render::TfPoint& p : points) panel.curveMaxOpacity = std::max(panel.curveMaxOpacity, p.opacity);
+        for (const render::TfPoint& p : points)
+            panel.curveMaxOpacity = std::max(panel.curveMaxOpacity, p.opacity);
         panel.curveMaxOpacity = std::max(panel.curveMaxOpacity * 1.5, 0.01);
     }
     const double maxOpacity = panel.curveMaxOpacity;
     const ImVec2 size(ImGui::GetContentRegionAvail().x, 120.0f);
     const ImVec2 origin = ImGui::GetCursorScreenPos();
-    ImGui::InvisibleButton("curve", size, ImGuiButtonFlags_MouseButtonLeft | ImGuiButtonFlags_MouseButtonRight);
+    ImGui::InvisibleButton("curve", size,
+                           ImGuiButtonFlags_MouseButtonLeft | ImGuiButtonFlags_MouseButtonRight);
     ImDrawList* draw = ImGui::GetWindowDrawList();
-    draw->AddRectFilled(origin, ImVec2(origin.x + size.x, origin.y + size.y), IM_COL32(25, 25, 30, 255));
+    draw->AddRectFilled(origin, ImVec2(origin.x + size.x, origin.y + size.y),
+                        IM_COL32(25, 25, 30, 255));
     const float bar = size.x / float(panel.histogram.size());
     for (std::size_t i = 0; i < panel.histogram.size(); ++i)
-        draw->AddRectFilled(ImVec2(origin.x + bar * float(i), origin.y + size.y * (1.0f - panel.histogram[i])),
-                            ImVec2(origin.x + bar * float(i + 1), origin.y + size.y), IM_COL32(90, 90, 100, 255));
+        draw->AddRectFilled(
+            ImVec2(origin.x + bar * float(i), origin.y + size.y * (1.0f - panel.histogram[i])),
+            ImVec2(origin.x + bar * float(i + 1), origin.y + size.y), IM_COL32(90, 90, 100, 255));
     const auto screenOf = [&](const render::TfPoint& p) {
         return ImVec2(origin.x + float((p.value - low) / (high - low)) * size.x,
                       origin.y + size.y * (1.0f - float(std::min(p.opacity / maxOpacity, 1.0))));
     };
     for (std::size_t i = 0; i + 1 < points.size(); ++i)
-        draw->AddLine(screenOf(points[i]), screenOf(points[i + 1]), IM_COL32(255, 255, 255, 220), 1.5f);
+        draw->AddLine(screenOf(points[i]), screenOf(points[i + 1]), IM_COL32(255, 255, 255, 220),
+                      1.5f);
     const ImGuiIO& io = ImGui::GetIO();
     int hovered = -1;
     for (std::size_t i = 0; i < points.size(); ++i) {
         const ImVec2 at = screenOf(points[i]);
         const glm::dvec3 c = glm::clamp(points[i].colour, 0.0, 1.0);
-        draw->AddCircleFilled(at, 5.0f, IM_COL32(int(c.r * 255), int(c.g * 255), int(c.b * 255), 255));
+        draw->AddCircleFilled(at, 5.0f,
+                              IM_COL32(int(c.r * 255), int(c.g * 255), int(c.b * 255), 255));
         draw->AddCircle(at, 5.0f, IM_COL32(255, 255, 255, 255));
         if (std::hypot(io.MousePos.x - at.x, io.MousePos.y - at.y) < 7.0f) hovered = int(i);
     }
@@ -112,13 +120,16 @@ void opacityCurve(ViewerSession& session, PanelState& panel)
     const double opacityAtMouse =
         std::clamp(double(1.0f - (io.MousePos.y - origin.y) / size.y), 0.0, 1.0) * maxOpacity;
     bool edited = false;
-    if (ImGui::IsItemActivated() && ImGui::IsMouseDown(ImGuiMouseButton_Left)) panel.draggedPoint = hovered;
+    if (ImGui::IsItemActivated() && ImGui::IsMouseDown(ImGuiMouseButton_Left))
+        panel.draggedPoint = hovered;
     if (!ImGui::IsItemActive()) panel.draggedPoint = -1;
     if (panel.draggedPoint >= 0 && panel.draggedPoint < int(points.size()) &&
         (io.MouseDelta.x != 0.0f || io.MouseDelta.y != 0.0f)) {
         render::TfPoint& p = points[std::size_t(panel.draggedPoint)];
         // A point stays between its neighbours, so dragging never reorders the curve.
-        const double left = panel.draggedPoint > 0 ? points[std::size_t(panel.draggedPoint - 1)].value : low - (high - low);
+        const double left = panel.draggedPoint > 0
+                                ? points[std::size_t(panel.draggedPoint - 1)].value
+                                : low - (high - low);
         const double right = panel.draggedPoint + 1 < int(points.size())
                                  ? points[std::size_t(panel.draggedPoint + 1)].value
                                  : high + (high - low);
@@ -126,12 +137,14 @@ void opacityCurve(ViewerSession& session, PanelState& panel)
         p.opacity = opacityAtMouse;
         edited = true;
     }
-    if (ImGui::IsItemHovered() && ImGui::IsMouseDoubleClicked(ImGuiMouseButton_Left) && hovered < 0) {
+    if (ImGui::IsItemHovered() && ImGui::IsMouseDoubleClicked(ImGuiMouseButton_Left) &&
+        hovered < 0) {
         const glm::dvec4 colour = scene.tf.evaluate(valueAtMouse);
         points.push_back({valueAtMouse, glm::dvec3(colour), opacityAtMouse});
         edited = true;
     }
-    if (ImGui::IsItemHovered() && ImGui::IsMouseClicked(ImGuiMouseButton_Right) && hovered >= 0 && points.size() > 2) {
+    if (ImGui::IsItemHovered() && ImGui::IsMouseClicked(ImGuiMouseButton_Right) && hovered >= 0 &&
+        points.size() > 2) {
         points.erase(points.begin() + hovered);
         edited = true;
     }
@@ -172,7 +185,8 @@ void labelsPanel(ViewerSession& session, PanelState& panel)
     ImGui::Checkbox("outline", &session.overlayOutline);
     ImGui::SliderFloat("overlay opacity", &session.overlayOpacity, 0.0f, 1.0f);
     panel.labelFilter.Draw("search");
-    const ImGuiTableFlags flags = ImGuiTableFlags_ScrollY | ImGuiTableFlags_RowBg | ImGuiTableFlags_BordersInnerV;
+    const ImGuiTableFlags flags =
+        ImGuiTableFlags_ScrollY | ImGuiTableFlags_RowBg | ImGuiTableFlags_BordersInnerV;
     if (!ImGui::BeginTable("labels", 6, flags, ImVec2(0, 260))) return;
     ImGui::TableSetupScrollFreeze(0, 1);
     ImGui::TableSetupColumn("label", ImGuiTableColumnFlags_WidthStretch);
@@ -194,7 +208,8 @@ void labelsPanel(ViewerSession& session, PanelState& panel)
             ImGui::PushID(label.id);
             ImGui::TableNextRow();
             ImGui::TableNextColumn();
-            const ImVec4 colour(label.colour.r / 255.0f, label.colour.g / 255.0f, label.colour.b / 255.0f, 1.0f);
+            const ImVec4 colour(label.colour.r / 255.0f, label.colour.g / 255.0f,
+                                label.colour.b / 255.0f, 1.0f);
             ImGui::ColorButton("##colour", colour, ImGuiColorEditFlags_NoTooltip, ImVec2(12, 12));
             ImGui::SameLine();
             ImGui::Text("%u %s", unsigned(label.id), label.name.c_str());
@@ -246,7 +261,8 @@ void clipPanel(ViewerSession& session, PanelState& panel)
     ImGui::SameLine();
     modeChanged = ImGui::RadioButton("probe", &probe, 1) || modeChanged;
     if (modeChanged)
-        attempt(panel, [&] { session.setMode(probe ? render::ClipMode::Probe : render::ClipMode::Cut); });
+        attempt(panel,
+                [&] { session.setMode(probe ? render::ClipMode::Probe : render::ClipMode::Cut); });
     bool shading = clip.surfaceShading;
     bool overlay = clip.overlay != scene::OverlayStyle::Off;
     bool surfaceChanged = ImGui::Checkbox("shade clip surface", &shading);
@@ -299,7 +315,8 @@ void clipPanel(ViewerSession& session, PanelState& panel)
     ImGui::SameLine();
     if (ImGui::Button("add")) {
         attempt(panel, [&] {
-            objects.push_back(scene::ClipObjectSpec::ofShape(segmentation::Shape::parse(panel.shape, "shape")));
+            objects.push_back(
+                scene::ClipObjectSpec::ofShape(segmentation::Shape::parse(panel.shape, "shape")));
             session.setClipObjects(objects);
         });
     }
@@ -309,7 +326,8 @@ void clipPanel(ViewerSession& session, PanelState& panel)
 void presetsPanel(ViewerSession& session, PanelState& panel)
 {
     for (const std::string& name : scene::shippedPresetNames())
-        if (ImGui::Button(name.c_str(), ImVec2(-1, 0))) attempt(panel, [&] { session.loadPreset(name); });
+        if (ImGui::Button(name.c_str(), ImVec2(-1, 0)))
+            attempt(panel, [&] { session.loadPreset(name); });
     ImGui::InputText("file##load", panel.presetFile, sizeof panel.presetFile);
     ImGui::SameLine();
     if (ImGui::Button("load")) attempt(panel, [&] { session.loadPreset(panel.presetFile); });
@@ -329,7 +347,8 @@ void screenshotPanel(PanelState& panel, glm::ivec2 viewSize)
     ImGui::Text("%d x %d pixels", viewSize.x * panel.screenshotMultiplier,
                 viewSize.y * panel.screenshotMultiplier);
     if (ImGui::Button("save screenshot (S)")) panel.screenshotRequested = true;
-    if (!panel.lastScreenshot.empty()) ImGui::TextWrapped("%s (+ .json)", panel.lastScreenshot.c_str());
+    if (!panel.lastScreenshot.empty())
+        ImGui::TextWrapped("%s (+ .json)", panel.lastScreenshot.c_str());
 }
 
 void viewPanel(ViewerSession& session)
@@ -337,7 +356,8 @@ void viewPanel(ViewerSession& session)
     const auto& names = standardViewNames();
     for (std::size_t i = 0; i < names.size(); ++i) {
         if (i % 3) ImGui::SameLine();
-        if (ImGui::Button(names[i].c_str(), ImVec2(100, 0))) session.showStandardView(StandardView(i));
+        if (ImGui::Button(names[i].c_str(), ImVec2(100, 0)))
+            session.showStandardView(StandardView(i));
     }
     if (ImGui::Button("reset (R)")) session.resetCamera();
     ImGui::TextDisabled("left drag orbits, Shift/middle drag pans, right drag or wheel zooms");
@@ -345,19 +365,24 @@ void viewPanel(ViewerSession& session)
 
 } // namespace
 
-void drawPanels(ViewerSession& session, PanelState& panel, ImVec2 origin, ImVec2 size, glm::ivec2 viewSize)
+void drawPanels(ViewerSession& session, PanelState& panel, ImVec2 origin, ImVec2 size,
+                glm::ivec2 viewSize)
 {
     ImGui::SetNextWindowPos(origin);
     ImGui::SetNextWindowSize(size);
-    ImGui::Begin("volclip", nullptr, ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse);
-    if (!panel.message.empty()) ImGui::TextColored(ImVec4(1.0f, 0.5f, 0.4f, 1.0f), "%s", panel.message.c_str());
+    ImGui::Begin("volclip", nullptr,
+                 ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse);
+    if (!panel.message.empty())
+        ImGui::TextColored(ImVec4(1.0f, 0.5f, 0.4f, 1.0f), "%s", panel.message.c_str());
     if (ImGui::CollapsingHeader("Data")) dataPanel(session);
     if (ImGui::CollapsingHeader("View", ImGuiTreeNodeFlags_DefaultOpen)) viewPanel(session);
     if (ImGui::CollapsingHeader("Transfer function")) transferFunctionPanel(session, panel);
-    if (ImGui::CollapsingHeader("Labels", ImGuiTreeNodeFlags_DefaultOpen)) labelsPanel(session, panel);
+    if (ImGui::CollapsingHeader("Labels", ImGuiTreeNodeFlags_DefaultOpen))
+        labelsPanel(session, panel);
     if (ImGui::CollapsingHeader("Clip", ImGuiTreeNodeFlags_DefaultOpen)) clipPanel(session, panel);
     if (ImGui::CollapsingHeader("Presets")) presetsPanel(session, panel);
-    if (ImGui::CollapsingHeader("Screenshot", ImGuiTreeNodeFlags_DefaultOpen)) screenshotPanel(panel, viewSize);
+    if (ImGui::CollapsingHeader("Screenshot", ImGuiTreeNodeFlags_DefaultOpen))
+        screenshotPanel(panel, viewSize);
     ImGui::End();
 }
 

@@ -24,7 +24,7 @@ struct PanelState {
     ImGuiTextFilter labelFilter;
     std::string message;
     // Opacity curve editor.
-    int histogramScene = -1; // the session's sceneVersion() it was made for
+    int histogramScene = -1;      // the session's sceneVersion() it was made for
     std::vector<float> histogram; // log counts, 0..1
     double curveMaxOpacity = 0.0;
     int draggedPoint = -1;

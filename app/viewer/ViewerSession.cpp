@@ -49,7 +49,8 @@ StandardView parseStandardView(const std::string& name)
     const auto& names = standardViewNames();
     const auto found = std::find(names.begin(), names.end(), name);
     if (found == names.end())
-        throw Error("view " + name + ": expected anterior, posterior, left, right, superior or "
+        throw Error("view " + name +
+                    ": expected anterior, posterior, left, right, superior or "
                     "inferior");
     return StandardView(found - names.begin());
 }
@@ -345,7 +346,9 @@ void ViewerSession::setLabelClips(std::uint16_t id, bool clips)
     if (spec_.labels.empty()) throw Error("no label map: give --labels");
     if (clips == labelClips(id)) return;
     std::vector<scene::ClipObjectSpec> objects = spec_.clip.objects;
-    const auto isLabels = [](const scene::ClipObjectSpec& o) { return o.source == scene::ClipSource::Labels; };
+    const auto isLabels = [](const scene::ClipObjectSpec& o) {
+        return o.source == scene::ClipSource::Labels;
+    };
     if (clips) {
         auto labelObject = std::find_if(objects.begin(), objects.end(), isLabels);
         if (labelObject == objects.end()) {
@@ -381,7 +384,8 @@ void ViewerSession::rebuildClips()
     Work work;
     work.label = "building the clip objects";
     work.run = [clip, scene, labels](const scene::Progress& progress) -> Apply {
-        auto clips = std::make_shared<render::ClipSet>(scene::buildClipSet(clip, *scene->volume, labels, progress));
+        auto clips = std::make_shared<render::ClipSet>(
+            scene::buildClipSet(clip, *scene->volume, labels, progress));
         return [clip, clips](ViewerSession& session) {
             // Asked for other geometry meanwhile (a fast technique switch): build that.
             if (!clip.sameGeometry(session.spec_.clip)) {
@@ -491,7 +495,8 @@ void ViewerSession::setLabel(const LabelState& changedLabel)
 {
     auto at = std::find_if(labels_.begin(), labels_.end(),
                            [&](const LabelState& l) { return l.id == changedLabel.id; });
-    if (at == labels_.end()) throw Error("label " + std::to_string(changedLabel.id) + ": not in the label map");
+    if (at == labels_.end())
+        throw Error("label " + std::to_string(changedLabel.id) + ": not in the label map");
     const LabelState before = *at;
     *at = changedLabel;
     if (before.tagged && !at->tagged) {
@@ -637,24 +642,25 @@ void ViewerSession::startNext()
     runningSceneVersion_ = work.sceneVersion;
     runningSince_ = Clock::now();
     runningProgress_ = std::make_shared<BuildProgress>();
-    running_ = std::async(std::launch::async, [run = std::move(work.run), state = runningProgress_]() -> Result {
-        scene::Progress progress;
-        progress.cancel = &state->cancel;
-        progress.report = [&state](std::string_view stage, double fraction) {
-            {
-                const std::lock_guard lock(state->mutex);
-                state->stage = stage;
-            }
-            state->fraction = fraction;
-        };
-        try {
-            return {run(progress), ""};
-        } catch (const scene::Cancelled&) {
-            return {nullptr, "", true};
-        } catch (const std::exception& e) {
-            return {nullptr, e.what()};
-        }
-    });
+    running_ = std::async(std::launch::async,
+                          [run = std::move(work.run), state = runningProgress_]() -> Result {
+                              scene::Progress progress;
+                              progress.cancel = &state->cancel;
+                              progress.report = [&state](std::string_view stage, double fraction) {
+                                  {
+                                      const std::lock_guard lock(state->mutex);
+                                      state->stage = stage;
+                                  }
+                                  state->fraction = fraction;
+                              };
+                              try {
+                                  return {run(progress), ""};
+                              } catch (const scene::Cancelled&) {
+                                  return {nullptr, "", true};
+                              } catch (const std::exception& e) {
+                                  return {nullptr, e.what()};
+                              }
+                          });
 }
 
 double ViewerSession::busySeconds() const

@@ -27,7 +27,7 @@ namespace volclip::app {
 
 /// The six views radiology and 3D Slicer offer: the camera looks at the patient from that side.
 enum class StandardView { Anterior, Posterior, Left, Right, Superior, Inferior };
-const std::vector<std::string>& standardViewNames(); ///< "anterior", ... in enum order
+const std::vector<std::string>& standardViewNames();     ///< "anterior", ... in enum order
 StandardView parseStandardView(const std::string& name); ///< throws Error
 
 /// What the viewer shows of one label: in the slices' overlay and, when tagged, in 3D with its
@@ -153,8 +153,8 @@ private:
         // On the worker, reporting to the progress it is given; what it returns is applied by
         // poll(). A build cancelled through that progress applies and rolls back nothing.
         std::function<Apply(const scene::Progress&)> run;
-        Apply rollback;             // on the main thread when `run` fails: the spec back
-        int sceneVersion = 0;       // the scene it was asked for; results for another are dropped
+        Apply rollback;       // on the main thread when `run` fails: the spec back
+        int sceneVersion = 0; // the scene it was asked for; results for another are dropped
     };
     struct Result {
         Apply apply;

@@ -72,13 +72,13 @@ fs::path createTemporary(const fs::path& path)
 void writeAtomically(const fs::path& path,
                      const std::function<void(const fs::path& temporary)>& write)
 {
-    writeAtomicallyTogether({path}, [&](const std::vector<fs::path>& temporaries) {
-        write(temporaries.front());
-    });
+    writeAtomicallyTogether(
+        {path}, [&](const std::vector<fs::path>& temporaries) { write(temporaries.front()); });
 }
 
-void writeAtomicallyTogether(const std::vector<fs::path>& paths,
-                             const std::function<void(const std::vector<fs::path>& temporaries)>& write)
+void writeAtomicallyTogether(
+    const std::vector<fs::path>& paths,
+    const std::function<void(const std::vector<fs::path>& temporaries)>& write)
 {
     for (const fs::path& path : paths) requireWritablePlace(path);
     std::vector<fs::path> temporaries;

@@ -53,8 +53,8 @@ struct SliceHeader {
     int bitsStored = 0;
     int highBit = 0;
     int pixelRepresentation = 0;
-    std::optional<glm::dvec3> position;    // ImagePositionPatient, LPS mm
-    std::optional<glm::dvec3> rowCosine;   // first half of ImageOrientationPatient
+    std::optional<glm::dvec3> position;  // ImagePositionPatient, LPS mm
+    std::optional<glm::dvec3> rowCosine; // first half of ImageOrientationPatient
     std::optional<glm::dvec3> columnCosine;
     std::optional<glm::dvec2> pixelSpacing; // (between rows, between columns), mm
     double sliceThickness = 0.0;
@@ -85,7 +85,8 @@ std::string stringValue(const gdcm::DataSet& dataSet, const gdcm::Tag& tag)
 std::string tagName(const gdcm::Tag& tag)
 {
     char text[16];
-    std::snprintf(text, sizeof text, "(%04x,%04x)", unsigned(tag.GetGroup()), unsigned(tag.GetElement()));
+    std::snprintf(text, sizeof text, "(%04x,%04x)", unsigned(tag.GetGroup()),
+                  unsigned(tag.GetElement()));
     return text;
 }
 
@@ -107,14 +108,16 @@ std::vector<double> numbersValue(const fs::path& path, const gdcm::DataSet& data
         const auto result = std::from_chars(first, part.data() + part.size(), value);
         if (part.empty() || result.ec != std::errc() || result.ptr != part.data() + part.size() ||
             !std::isfinite(value))
-            detail::fail(path, std::string("invalid ") + name + " " + tagName(tag) + " '" + text + "'");
+            detail::fail(path,
+                         std::string("invalid ") + name + " " + tagName(tag) + " '" + text + "'");
         numbers.push_back(value);
         if (end == text.size()) break;
         start = end + 1;
     }
     if (count != 0 && numbers.size() != count)
-        detail::fail(path, std::string(name) + " " + tagName(tag) + " has " + std::to_string(numbers.size()) +
-                               " values, expected " + std::to_string(count));
+        detail::fail(path, std::string(name) + " " + tagName(tag) + " has " +
+                               std::to_string(numbers.size()) + " values, expected " +
+                               std::to_string(count));
     return numbers;
 }
 
@@ -124,19 +127,20 @@ std::optional<double> numberValue(const fs::path& path, const gdcm::DataSet& dat
     const auto numbers = numbersValue(path, dataSet, tag, name, 0);
     if (numbers.empty()) return std::nullopt;
     if (numbers.size() != 1)
-        detail::fail(path, std::string(name) + " " + tagName(tag) + " has " + std::to_string(numbers.size()) +
-                               " values, expected 1");
+        detail::fail(path, std::string(name) + " " + tagName(tag) + " has " +
+                               std::to_string(numbers.size()) + " values, expected 1");
     return numbers[0];
 }
 
 /// An IS value as an int; Error when it does not fit.
-std::optional<int> integerValue(const fs::path& path, const gdcm::DataSet& dataSet, const gdcm::Tag& tag,
-                                const char* name)
+std::optional<int> integerValue(const fs::path& path, const gdcm::DataSet& dataSet,
+                                const gdcm::Tag& tag, const char* name)
 {
     const std::optional<double> value = numberValue(path, dataSet, tag, name);
     if (!value) return std::nullopt;
     if (!(std::abs(*value) < 2e9) || *value != std::floor(*value))
-        detail::fail(path, std::string("invalid ") + name + " " + tagName(tag) + " " + detail::numberText(*value));
+        detail::fail(path, std::string("invalid ") + name + " " + tagName(tag) + " " +
+                               detail::numberText(*value));
     return int(*value);
 }
 
@@ -202,7 +206,8 @@ public:
             // File meta information: group 0002, always explicit VR little endian.
             while (at + 8 <= size_ && number(at, 2, false) == 0x0002) {
                 const Element e = element(at, true, false);
-                if (e.undefinedLength) damaged(e, "has an undefined length in the file meta information");
+                if (e.undefinedLength)
+                    damaged(e, "has an undefined length in the file meta information");
                 if (e.group == 0x0002 && e.element == 0x0010) syntax = text(e.valueAt, e.length);
                 at = e.valueAt + e.length;
             }
@@ -274,7 +279,7 @@ private:
             if (!isVr(vr)) damaged(e, "has no value representation");
             const std::string code(vr, 2);
             static const std::set<std::string> longForm = {"OB", "OD", "OF", "OL", "OV", "OW", "SQ",
-                                                            "SV", "UC", "UN", "UR", "UT", "UV"};
+                                                           "SV", "UC", "UN", "UR", "UT", "UV"};
             if (longForm.count(code)) {
                 if (at + 12 > size_) truncated(at);
                 length = number(at + 8, 4, bigEndian);
@@ -314,8 +319,8 @@ private:
             if (e.undefinedLength) {
                 if (!e.sequenceLike && !pixelData) damaged(e, "has an undefined length");
                 // An undefined-length UN holds implicit VR little endian (PS3.5 §6.2.2).
-                at = walkItems(e.valueAt, explicitVr && !e.unknownVr, bigEndian && !e.unknownVr, depth + 1,
-                               pixelData);
+                at = walkItems(e.valueAt, explicitVr && !e.unknownVr, bigEndian && !e.unknownVr,
+                               depth + 1, pixelData);
             } else {
                 at = e.valueAt + e.length;
             }
@@ -327,7 +332,8 @@ private:
 
     /// The items of an undefined-length sequence (or encapsulated pixel data's fragments) up to
     /// the sequence delimitation item; returns the position after it.
-    std::uint64_t walkItems(std::uint64_t at, bool explicitVr, bool bigEndian, int depth, bool fragments)
+    std::uint64_t walkItems(std::uint64_t at, bool explicitVr, bool bigEndian, int depth,
+                            bool fragments)
     {
         if (depth > 32) detail::fail(path_, "damaged DICOM: sequences nested more than 32 deep");
         while (true) {
@@ -367,7 +373,8 @@ bool hasDicmMarker(const fs::path& path)
     std::FILE* file = std::fopen(path.c_str(), "rb");
     if (!file) return false;
     char marker[4] = {};
-    const bool found = std::fseek(file, 128, SEEK_SET) == 0 && std::fread(marker, 1, 4, file) == 4 &&
+    const bool found = std::fseek(file, 128, SEEK_SET) == 0 &&
+                       std::fread(marker, 1, 4, file) == 4 &&
                        std::equal(marker, marker + 4, "DICM");
     std::fclose(file);
     return found;
@@ -384,8 +391,9 @@ bool hasDicomExtension(const fs::path& path)
 bool mayBeDicomFile(const fs::path& path)
 {
     if (hasDicomExtension(path)) return true;
-    static const std::set<std::string> others = {".nii", ".nii.gz", ".hdr", ".hdr.gz", ".img", ".img.gz",
-                                                 ".nrrd", ".nhdr", ".mha", ".mhd", ".raw", ".gz"};
+    static const std::set<std::string> others = {".nii", ".nii.gz", ".hdr",  ".hdr.gz",
+                                                 ".img", ".img.gz", ".nrrd", ".nhdr",
+                                                 ".mha", ".mhd",    ".raw",  ".gz"};
     return !others.count(detail::lowerExtension(path)) && hasDicmMarker(path);
 }
 
@@ -397,10 +405,12 @@ std::optional<SliceHeader> readHeader(const fs::path& path)
     StructureWalk(path).run();
     gdcm::Reader reader;
     reader.SetFileName(path.c_str());
-    if (!reader.ReadUpToTag(kPixelData)) detail::fail(path, "not a readable DICOM file (damaged or truncated header)");
+    if (!reader.ReadUpToTag(kPixelData))
+        detail::fail(path, "not a readable DICOM file (damaged or truncated header)");
     const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
     if (!ds.FindDataElement(kPixelData)) {
-        if (ds.FindDataElement(gdcm::Tag(0x7fe0, 0x0008)) || ds.FindDataElement(gdcm::Tag(0x7fe0, 0x0009)))
+        if (ds.FindDataElement(gdcm::Tag(0x7fe0, 0x0008)) ||
+            ds.FindDataElement(gdcm::Tag(0x7fe0, 0x0009)))
             detail::fail(path, "float pixel data (7fe0,0008/0009) is not supported");
         return std::nullopt;
     }
@@ -410,7 +420,8 @@ std::optional<SliceHeader> readHeader(const fs::path& path)
     // GDCM's image reader asserts (aborts) on pydicom's single-frame RT Dose files; a dose grid
     // is no MR or CT volume either.
     if (h.sopClass == "1.2.840.10008.5.1.4.1.1.481.2")
-        detail::fail(path, "RT Dose (SOP class 1.2.840.10008.5.1.4.1.1.481.2) is not supported: MR, CT and other greyscale images are");
+        detail::fail(path, "RT Dose (SOP class 1.2.840.10008.5.1.4.1.1.481.2) is not supported: "
+                           "MR, CT and other greyscale images are");
     h.modality = stringValue(ds, gdcm::Tag(0x0008, 0x0060));
     h.seriesUid = stringValue(ds, gdcm::Tag(0x0020, 0x000e));
     h.seriesDescription = stringValue(ds, gdcm::Tag(0x0008, 0x103e));
@@ -422,12 +433,16 @@ std::optional<SliceHeader> readHeader(const fs::path& path)
     h.frames = integerValue(path, ds, gdcm::Tag(0x0028, 0x0008), "NumberOfFrames").value_or(1);
     if (h.frames < 1) detail::fail(path, "invalid NumberOfFrames " + std::to_string(h.frames));
     h.bitsAllocated = unsignedShort(path, ds, gdcm::Tag(0x0028, 0x0100), "BitsAllocated", 0);
-    h.bitsStored = unsignedShort(path, ds, gdcm::Tag(0x0028, 0x0101), "BitsStored", h.bitsAllocated);
+    h.bitsStored =
+        unsignedShort(path, ds, gdcm::Tag(0x0028, 0x0101), "BitsStored", h.bitsAllocated);
     h.highBit = unsignedShort(path, ds, gdcm::Tag(0x0028, 0x0102), "HighBit", h.bitsStored - 1);
-    h.pixelRepresentation = unsignedShort(path, ds, gdcm::Tag(0x0028, 0x0103), "PixelRepresentation", 0);
-    const auto position = numbersValue(path, ds, gdcm::Tag(0x0020, 0x0032), "ImagePositionPatient", 3);
+    h.pixelRepresentation =
+        unsignedShort(path, ds, gdcm::Tag(0x0028, 0x0103), "PixelRepresentation", 0);
+    const auto position =
+        numbersValue(path, ds, gdcm::Tag(0x0020, 0x0032), "ImagePositionPatient", 3);
     if (!position.empty()) h.position = glm::dvec3(position[0], position[1], position[2]);
-    const auto orientation = numbersValue(path, ds, gdcm::Tag(0x0020, 0x0037), "ImageOrientationPatient", 6);
+    const auto orientation =
+        numbersValue(path, ds, gdcm::Tag(0x0020, 0x0037), "ImageOrientationPatient", 6);
     if (!orientation.empty()) {
         h.rowCosine = glm::dvec3(orientation[0], orientation[1], orientation[2]);
         h.columnCosine = glm::dvec3(orientation[3], orientation[4], orientation[5]);
@@ -439,10 +454,13 @@ std::optional<SliceHeader> readHeader(const fs::path& path)
                                    detail::numberText(spacing[1]) + " (each must be positive)");
         h.pixelSpacing = glm::dvec2(spacing[0], spacing[1]);
     }
-    h.sliceThickness = numberValue(path, ds, gdcm::Tag(0x0018, 0x0050), "SliceThickness").value_or(0.0);
-    h.spacingBetweenSlices = numberValue(path, ds, gdcm::Tag(0x0018, 0x0088), "SpacingBetweenSlices").value_or(0.0);
+    h.sliceThickness =
+        numberValue(path, ds, gdcm::Tag(0x0018, 0x0050), "SliceThickness").value_or(0.0);
+    h.spacingBetweenSlices =
+        numberValue(path, ds, gdcm::Tag(0x0018, 0x0088), "SpacingBetweenSlices").value_or(0.0);
     h.slope = numberValue(path, ds, gdcm::Tag(0x0028, 0x1053), "RescaleSlope").value_or(1.0);
-    h.intercept = numberValue(path, ds, gdcm::Tag(0x0028, 0x1052), "RescaleIntercept").value_or(0.0);
+    h.intercept =
+        numberValue(path, ds, gdcm::Tag(0x0028, 0x1052), "RescaleIntercept").value_or(0.0);
     if (h.slope == 0.0) detail::fail(path, "invalid RescaleSlope 0");
     return h;
 }
@@ -451,11 +469,11 @@ std::optional<SliceHeader> readHeader(const fs::path& path)
 bool isEnhancedStorage(const std::string& sopClass)
 {
     static const std::set<std::string> kEnhanced = {
-        "1.2.840.10008.5.1.4.1.1.2.1",  // Enhanced CT
-        "1.2.840.10008.5.1.4.1.1.2.2",  // Legacy Converted Enhanced CT
-        "1.2.840.10008.5.1.4.1.1.4.1",  // Enhanced MR
-        "1.2.840.10008.5.1.4.1.1.4.3",  // Enhanced MR Color
-        "1.2.840.10008.5.1.4.1.1.4.4",  // Legacy Converted Enhanced MR
+        "1.2.840.10008.5.1.4.1.1.2.1", // Enhanced CT
+        "1.2.840.10008.5.1.4.1.1.2.2", // Legacy Converted Enhanced CT
+        "1.2.840.10008.5.1.4.1.1.4.1", // Enhanced MR
+        "1.2.840.10008.5.1.4.1.1.4.3", // Enhanced MR Color
+        "1.2.840.10008.5.1.4.1.1.4.4", // Legacy Converted Enhanced MR
     };
     return kEnhanced.count(sopClass) > 0;
 }
@@ -467,24 +485,30 @@ void requireSupported(const SliceHeader& h)
         detail::fail(h.path, "enhanced multi-frame storage (SOP class " + h.sopClass +
                                  ") is not supported; single-frame files of a series are");
     if (h.frames > 1)
-        detail::fail(h.path, "multi-frame image (" + std::to_string(h.frames) +
-                                 " frames in one file) is not supported; single-frame files of a series are");
-    if (h.samplesPerPixel != 1 || (h.photometric != "MONOCHROME1" && h.photometric != "MONOCHROME2"))
-        detail::fail(h.path, "colour image (PhotometricInterpretation " +
-                                 (h.photometric.empty() ? std::string("absent") : h.photometric) + ", " +
-                                 std::to_string(h.samplesPerPixel) +
-                                 " samples per pixel): only greyscale (MONOCHROME1/2) is supported");
+        detail::fail(
+            h.path,
+            "multi-frame image (" + std::to_string(h.frames) +
+                " frames in one file) is not supported; single-frame files of a series are");
+    if (h.samplesPerPixel != 1 ||
+        (h.photometric != "MONOCHROME1" && h.photometric != "MONOCHROME2"))
+        detail::fail(h.path,
+                     "colour image (PhotometricInterpretation " +
+                         (h.photometric.empty() ? std::string("absent") : h.photometric) + ", " +
+                         std::to_string(h.samplesPerPixel) +
+                         " samples per pixel): only greyscale (MONOCHROME1/2) is supported");
     if (h.rows <= 0 || h.columns <= 0)
-        detail::fail(h.path, "invalid image size " + std::to_string(h.columns) + "x" + std::to_string(h.rows) +
-                                 " (Columns x Rows)");
+        detail::fail(h.path, "invalid image size " + std::to_string(h.columns) + "x" +
+                                 std::to_string(h.rows) + " (Columns x Rows)");
     if (h.bitsAllocated != 8 && h.bitsAllocated != 16 && h.bitsAllocated != 32)
-        detail::fail(h.path, "unsupported BitsAllocated " + std::to_string(h.bitsAllocated) + " (8, 16 or 32 are)");
+        detail::fail(h.path, "unsupported BitsAllocated " + std::to_string(h.bitsAllocated) +
+                                 " (8, 16 or 32 are)");
     if (h.bitsStored < 1 || h.bitsStored > h.bitsAllocated || h.highBit != h.bitsStored - 1)
         detail::fail(h.path, "unsupported bit layout: BitsStored " + std::to_string(h.bitsStored) +
                                  ", HighBit " + std::to_string(h.highBit) + " of BitsAllocated " +
                                  std::to_string(h.bitsAllocated));
     if (h.pixelRepresentation != 0 && h.pixelRepresentation != 1)
-        detail::fail(h.path, "invalid PixelRepresentation " + std::to_string(h.pixelRepresentation));
+        detail::fail(h.path,
+                     "invalid PixelRepresentation " + std::to_string(h.pixelRepresentation));
 }
 
 ScalarType storedType(const SliceHeader& h)
@@ -551,10 +575,12 @@ std::vector<SeriesFiles> scanSeries(const fs::path& path)
     }
     if (byUid.empty()) {
         std::error_code error;
-        if (!fs::is_directory(path, error)) detail::fail(path, "DICOM file without pixel data (not an image)");
+        if (!fs::is_directory(path, error))
+            detail::fail(path, "DICOM file without pixel data (not an image)");
         if (files.empty())
-            detail::fail(path, "a directory without DICOM files (" + std::to_string(others) +
-                                   " other files; DICOM files have the DICM marker or a .dcm name)");
+            detail::fail(path,
+                         "a directory without DICOM files (" + std::to_string(others) +
+                             " other files; DICOM files have the DICM marker or a .dcm name)");
         detail::fail(path, "a directory without DICOM images (" + std::to_string(withoutPixels) +
                                " DICOM files without pixel data)");
     }
@@ -565,7 +591,9 @@ std::vector<SeriesFiles> scanSeries(const fs::path& path)
     }
     // Absent series numbers last.
     std::stable_sort(list.begin(), list.end(), [](const SeriesFiles& a, const SeriesFiles& b) {
-        const auto key = [](const SeriesFiles& s) { return s.info.seriesNumber < 0 ? INT32_MAX : s.info.seriesNumber; };
+        const auto key = [](const SeriesFiles& s) {
+            return s.info.seriesNumber < 0 ? INT32_MAX : s.info.seriesNumber;
+        };
         return key(a) < key(b);
     });
     for (std::size_t i = 0; i < list.size(); ++i) list[i].info.number = int(i) + 1;
@@ -575,23 +603,28 @@ std::vector<SeriesFiles> scanSeries(const fs::path& path)
 std::string seriesListText(const std::vector<SeriesFiles>& list)
 {
     std::string text;
-    for (const SeriesFiles& series : list) text += (text.empty() ? "" : "; ") + describeSeries(series.info);
+    for (const SeriesFiles& series : list)
+        text += (text.empty() ? "" : "; ") + describeSeries(series.info);
     return text;
 }
 
-SeriesFiles& chooseSeries(const fs::path& path, std::vector<SeriesFiles>& list, const std::string& choice)
+SeriesFiles& chooseSeries(const fs::path& path, std::vector<SeriesFiles>& list,
+                          const std::string& choice)
 {
     const std::size_t count = list.size();
     if (choice.empty()) {
         if (count == 1) return list.front();
-        detail::fail(path, std::to_string(count) + " DICOM series here, choose one with --series N or --series UID: " +
+        detail::fail(path, std::to_string(count) +
+                               " DICOM series here, choose one with --series N or --series UID: " +
                                seriesListText(list));
     }
-    const bool isNumber = std::all_of(choice.begin(), choice.end(), [](char c) { return c >= '0' && c <= '9'; });
+    const bool isNumber =
+        std::all_of(choice.begin(), choice.end(), [](char c) { return c >= '0' && c <= '9'; });
     if (isNumber) {
         const std::size_t n = choice.size() <= 9 ? std::size_t(std::stoul(choice)) : 0;
         if (n < 1 || n > count)
-            detail::fail(path, "series " + choice + " asked for, there " + (count == 1 ? "is 1" : "are " + std::to_string(count)) +
+            detail::fail(path, "series " + choice + " asked for, there " +
+                                   (count == 1 ? "is 1" : "are " + std::to_string(count)) +
                                    " (numbered from 1): " + seriesListText(list));
         return list[n - 1];
     }
@@ -623,14 +656,16 @@ void requireConsistent(const std::vector<SliceHeader>& slices)
                     std::to_string(h.bitsStored) + " bits stored)");
         if (slices.size() > 1) {
             if (!h.position || !h.rowCosine)
-                detail::fail(h.path, "no ImagePositionPatient/ImageOrientationPatient: the slices of the "
-                                     "series cannot be ordered");
+                detail::fail(h.path,
+                             "no ImagePositionPatient/ImageOrientationPatient: the slices of the "
+                             "series cannot be ordered");
             if (!nearlyEqual(*h.rowCosine, *first.rowCosine, 1e-4) ||
                 !nearlyEqual(*h.columnCosine, *first.columnCosine, 1e-4))
                 differs("ImageOrientationPatient");
             if (h.pixelSpacing.has_value() != first.pixelSpacing.has_value() ||
-                (h.pixelSpacing && glm::any(glm::greaterThan(glm::abs(*h.pixelSpacing - *first.pixelSpacing),
-                                                             glm::dvec2(1e-4)))))
+                (h.pixelSpacing &&
+                 glm::any(glm::greaterThan(glm::abs(*h.pixelSpacing - *first.pixelSpacing),
+                                           glm::dvec2(1e-4)))))
                 differs("PixelSpacing");
         }
     }
@@ -650,17 +685,20 @@ void requireWholePixelData(const fs::path& path, std::size_t bytes)
     gdcm::Reader probe;
     probe.SetFileName(path.c_str());
     // Stops where the pixel data's value starts.
-    if (!probe.ReadUpToTag(kPixelData, {kPixelData})) detail::fail(path, "not a readable DICOM file (damaged header)");
+    if (!probe.ReadUpToTag(kPixelData, {kPixelData}))
+        detail::fail(path, "not a readable DICOM file (damaged header)");
     const gdcm::TransferSyntax& syntax = probe.GetFile().GetHeader().GetDataSetTransferSyntax();
-    // Compressed data: the decoder finds a truncation; deflated: positions are in the inflated stream.
-    if (syntax.IsEncapsulated() || syntax == gdcm::TransferSyntax::DeflatedExplicitVRLittleEndian) return;
+    // Compressed data: the decoder finds a truncation; deflated: positions are in the inflated
+    // stream.
+    if (syntax.IsEncapsulated() || syntax == gdcm::TransferSyntax::DeflatedExplicitVRLittleEndian)
+        return;
     std::error_code error;
     const std::uint64_t size = fs::file_size(path, error);
     const std::uint64_t start = probe.GetStreamCurrentPosition();
     if (error || start > size) detail::fail(path, "cannot read the file's size");
     if (size - start < bytes)
-        detail::fail(path, "truncated: expected " + std::to_string(bytes) + " bytes of pixel data, got " +
-                               std::to_string(size - start));
+        detail::fail(path, "truncated: expected " + std::to_string(bytes) +
+                               " bytes of pixel data, got " + std::to_string(size - start));
 }
 
 /// Read one file's pixels (decoded) into `destination`, `bytes` long; integers with BitsStored
@@ -670,17 +708,20 @@ void readPixels(const SliceHeader& h, std::uint8_t* destination, std::size_t byt
     requireWholePixelData(h.path, bytes);
     gdcm::ImageReader reader;
     reader.SetFileName(h.path.c_str());
-    if (!reader.Read()) detail::fail(h.path, "cannot read the DICOM image (damaged or truncated file)");
+    if (!reader.Read())
+        detail::fail(h.path, "cannot read the DICOM image (damaged or truncated file)");
     const gdcm::Image& image = reader.GetImage();
     const gdcm::TransferSyntax& syntax = image.GetTransferSyntax();
     const std::string syntaxName =
         std::string(syntax.GetString() ? syntax.GetString() : "unknown transfer syntax");
     if (image.GetBufferLength() != bytes)
-        detail::fail(h.path, "pixel data of " + std::to_string(image.GetBufferLength()) + " bytes, expected " +
-                                 std::to_string(bytes) + " (" + std::to_string(h.columns) + "x" +
-                                 std::to_string(h.rows) + ", " + std::to_string(h.bitsAllocated) + " bits)");
+        detail::fail(h.path, "pixel data of " + std::to_string(image.GetBufferLength()) +
+                                 " bytes, expected " + std::to_string(bytes) + " (" +
+                                 std::to_string(h.columns) + "x" + std::to_string(h.rows) + ", " +
+                                 std::to_string(h.bitsAllocated) + " bits)");
     if (!image.GetBuffer(reinterpret_cast<char*>(destination)))
-        detail::fail(h.path, "cannot decode the pixel data (" + syntaxName + "; truncated or damaged?)");
+        detail::fail(h.path,
+                     "cannot decode the pixel data (" + syntaxName + "; truncated or damaged?)");
     // MONOCHROME1 shows its minimum white: inverted within the BitsStored range, so that a
     // larger value means brighter as in MONOCHROME2 (unsigned: (2^BitsStored - 1) - stored;
     // signed: -1 - stored, i.e. min + max - stored). The rescale then applies to these values.
@@ -731,7 +772,8 @@ std::vector<DicomSeries> listDicomSeries(const fs::path& path)
 
 std::string describeSeries(const DicomSeries& series)
 {
-    std::string text = std::to_string(series.number) + ": " + (series.uid.empty() ? "(no UID)" : series.uid);
+    std::string text =
+        std::to_string(series.number) + ": " + (series.uid.empty() ? "(no UID)" : series.uid);
     if (!series.description.empty()) text += " \"" + series.description + "\"";
     text += " (" + (series.modality.empty() ? std::string("no modality") : series.modality) + ", " +
             std::to_string(series.slices) + (series.slices == 1 ? " slice)" : " slices)");
@@ -753,7 +795,8 @@ RawImage readDicom(const fs::path& path, const std::string& seriesChoice)
     if (first.rowCosine) {
         rowCosine = *first.rowCosine;
         columnCosine = *first.columnCosine;
-        if (std::abs(glm::length(rowCosine) - 1.0) > 1e-3 || std::abs(glm::length(columnCosine) - 1.0) > 1e-3 ||
+        if (std::abs(glm::length(rowCosine) - 1.0) > 1e-3 ||
+            std::abs(glm::length(columnCosine) - 1.0) > 1e-3 ||
             std::abs(glm::dot(rowCosine, columnCosine)) > 1e-3)
             fail(first.path, "ImageOrientationPatient is not two perpendicular unit vectors");
         rowCosine = glm::normalize(rowCosine);
@@ -764,21 +807,23 @@ RawImage readDicom(const fs::path& path, const std::string& seriesChoice)
     // Slices in order along the normal, whatever the file names and instance numbers say.
     // (requireConsistent made sure that each slice of several has a position.)
     if (slices.size() > 1)
-        std::stable_sort(slices.begin(), slices.end(), [&](const SliceHeader& a, const SliceHeader& b) {
-            return glm::dot(*a.position, normal) < glm::dot(*b.position, normal);
-        });
+        std::stable_sort(slices.begin(), slices.end(),
+                         [&](const SliceHeader& a, const SliceHeader& b) {
+                             return glm::dot(*a.position, normal) < glm::dot(*b.position, normal);
+                         });
     glm::dvec3 step = normal * (first.spacingBetweenSlices > 0.0 ? first.spacingBetweenSlices
-                                : first.sliceThickness > 0.0    ? first.sliceThickness
-                                                                : 1.0);
+                                : first.sliceThickness > 0.0     ? first.sliceThickness
+                                                                 : 1.0);
     const std::size_t count = slices.size();
     if (count > 1) {
         std::vector<glm::dvec3> gaps;
         for (std::size_t k = 1; k < count; ++k) {
             gaps.push_back(*slices[k].position - *slices[k - 1].position);
             if (glm::dot(gaps.back(), normal) < 1e-3)
-                fail(slices[k].path, "at the same position as " + slices[k - 1].path.filename().string() +
-                                         " along the slice normal (duplicate slice, or several acquisitions in "
-                                         "one series)");
+                fail(slices[k].path,
+                     "at the same position as " + slices[k - 1].path.filename().string() +
+                         " along the slice normal (duplicate slice, or several acquisitions in "
+                         "one series)");
         }
         // The gap most slices have: the median; a missing slice shows as one gap twice as long.
         std::vector<glm::dvec3> sorted = gaps;
@@ -790,9 +835,11 @@ RawImage readDicom(const fs::path& path, const std::string& seriesChoice)
         const double tolerance = std::max(0.01, 0.01 * glm::length(typical));
         for (std::size_t k = 1; k < count; ++k) {
             if (glm::length(gaps[k - 1] - typical) > tolerance)
-                fail(path, "slices are not evenly spaced: " + mmText(glm::length(gaps[k - 1])) + " between " +
-                               slices[k - 1].path.filename().string() + " and " + slices[k].path.filename().string() +
-                               ", " + mmText(glm::length(typical)) + " between most (missing slice?); not supported");
+                fail(path, "slices are not evenly spaced: " + mmText(glm::length(gaps[k - 1])) +
+                               " between " + slices[k - 1].path.filename().string() + " and " +
+                               slices[k].path.filename().string() + ", " +
+                               mmText(glm::length(typical)) +
+                               " between most (missing slice?); not supported");
         }
         step = (*slices.back().position - *slices.front().position) / double(count - 1);
     }
@@ -800,15 +847,19 @@ RawImage readDicom(const fs::path& path, const std::string& seriesChoice)
     RawImage raw;
     raw.format = ImageFormat::Dicom;
     raw.grid.dims = glm::ivec3(first.columns, first.rows, int(count));
-    const std::uint64_t voxels = checkedVoxelCount(path, {first.columns, first.rows, std::int64_t(count)});
+    const std::uint64_t voxels =
+        checkedVoxelCount(path, {first.columns, first.rows, std::int64_t(count)});
     const ScalarType stored = storedType(first);
-    const std::size_t sliceBytes = std::size_t(first.columns) * std::size_t(first.rows) * scalarTypeSize(stored);
+    const std::size_t sliceBytes =
+        std::size_t(first.columns) * std::size_t(first.rows) * scalarTypeSize(stored);
     const std::uint64_t totalBytes = voxels * scalarTypeSize(stored);
     if (totalBytes > memoryLimitBytes())
-        fail(path, "the voxel data needs " + std::to_string(totalBytes) + " bytes, more than this process may use");
+        fail(path, "the voxel data needs " + std::to_string(totalBytes) +
+                       " bytes, more than this process may use");
     std::vector<std::uint8_t> bytes(std::size_t(voxels) * scalarTypeSize(stored));
     for (std::size_t k = 0; k < count; ++k)
-        guardGdcm(slices[k].path, [&] { readPixels(slices[k], bytes.data() + k * sliceBytes, sliceBytes); });
+        guardGdcm(slices[k].path,
+                  [&] { readPixels(slices[k], bytes.data() + k * sliceBytes, sliceBytes); });
 
     const bool sameRescale = std::all_of(slices.begin(), slices.end(), [&](const SliceHeader& h) {
         return h.slope == first.slope && h.intercept == first.intercept;
@@ -823,9 +874,10 @@ RawImage readDicom(const fs::path& path, const std::string& seriesChoice)
         // stored values until they are converted.
         const std::uint64_t floatBytes = voxels * sizeof(float);
         if (totalBytes + floatBytes > memoryLimitBytes())
-            fail(path, "the voxel data needs " + std::to_string(totalBytes + floatBytes) +
-                           " bytes (stored, and as float32 for the per-slice rescale), more than this "
-                           "process may use");
+            fail(path,
+                 "the voxel data needs " + std::to_string(totalBytes + floatBytes) +
+                     " bytes (stored, and as float32 for the per-slice rescale), more than this "
+                     "process may use");
         RawImage storedImage;
         storedImage.type = stored;
         storedImage.bytes = std::move(bytes);
@@ -851,8 +903,10 @@ RawImage readDicom(const fs::path& path, const std::string& seriesChoice)
     if (first.position && first.rowCosine)
         raw.geometrySource = "ImagePositionPatient/ImageOrientationPatient";
     else
-        raw.geometrySource = first.pixelSpacing ? "PixelSpacing (no ImagePositionPatient/ImageOrientationPatient)"
-                                                : "none (no ImagePositionPatient/ImageOrientationPatient/PixelSpacing)";
+        raw.geometrySource =
+            first.pixelSpacing
+                ? "PixelSpacing (no ImagePositionPatient/ImageOrientationPatient)"
+                : "none (no ImagePositionPatient/ImageOrientationPatient/PixelSpacing)";
     raw.series = chosen.info;
     return raw;
 }

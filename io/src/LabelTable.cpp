@@ -22,12 +22,14 @@ glm::vec3 paletteColour(std::uint16_t id)
 {
     const double hue = std::fmod(double(id) * 0.618033988749895, 1.0) * 6.0;
     const double x = 1.0 - std::abs(std::fmod(hue, 2.0) - 1.0);
-    const glm::dvec3 rgb = hue < 1 ? glm::dvec3(1, x, 0) : hue < 2 ? glm::dvec3(x, 1, 0)
-                         : hue < 3 ? glm::dvec3(0, 1, x) : hue < 4 ? glm::dvec3(0, x, 1)
-                         : hue < 5 ? glm::dvec3(x, 0, 1) : glm::dvec3(1, 0, x);
+    const glm::dvec3 rgb = hue < 1   ? glm::dvec3(1, x, 0)
+                           : hue < 2 ? glm::dvec3(x, 1, 0)
+                           : hue < 3 ? glm::dvec3(0, 1, x)
+                           : hue < 4 ? glm::dvec3(0, x, 1)
+                           : hue < 5 ? glm::dvec3(x, 0, 1)
+                                     : glm::dvec3(1, 0, x);
     return glm::vec3(0.35 + 0.65 * rgb);
 }
-
 
 namespace {
 
@@ -84,7 +86,8 @@ void addEntry(LabelTable& table, long id, LabelEntry entry, const fs::path& path
 }
 
 /// ITK-SNAP label description: IDX R G B A VIS MSH "LABEL" (A in 0..1, the name quoted).
-void readItkSnapLine(LabelTable& table, const fs::path& path, std::size_t n, const std::string& line)
+void readItkSnapLine(LabelTable& table, const fs::path& path, std::size_t n,
+                     const std::string& line)
 {
     const std::size_t open = line.find('"');
     const std::size_t close = line.find('"', open + 1);
@@ -262,8 +265,9 @@ void writeColourTable(const LabelTable& table, const fs::path& path)
                 const auto u = static_cast<unsigned char>(c);
                 if (std::isspace(u) || u < 0x20 || u == 0x7f || c == '"') c = '_';
             }
-            const glm::u8vec3 colour =
-                entry.hasColour ? entry.colour : glm::u8vec3(glm::round(paletteColour(id) * 255.0f));
+            const glm::u8vec3 colour = entry.hasColour
+                                           ? entry.colour
+                                           : glm::u8vec3(glm::round(paletteColour(id) * 255.0f));
             out << id << ' ' << name << ' ' << int(colour.r) << ' ' << int(colour.g) << ' '
                 << int(colour.b) << " 255\n";
         }

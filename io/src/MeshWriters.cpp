@@ -75,7 +75,8 @@ public:
         unsigned char bytes[sizeof(T)];
         std::memcpy(bytes, &value, sizeof(T));
         if constexpr (std::endian::native == std::endian::big)
-            for (std::size_t i = 0; i < sizeof(T) / 2; ++i) std::swap(bytes[i], bytes[sizeof(T) - 1 - i]);
+            for (std::size_t i = 0; i < sizeof(T) / 2; ++i)
+                std::swap(bytes[i], bytes[sizeof(T) - 1 - i]);
         out_.write(reinterpret_cast<const char*>(bytes), sizeof(T));
     }
     void text(const std::string& text) { out_.write(text.data(), std::streamsize(text.size())); }
@@ -110,7 +111,8 @@ std::vector<std::string> materialNames(const Mesh& mesh)
     std::vector<std::string> names;
     std::set<std::string> used;
     for (std::size_t p = 0; p < mesh.parts.size(); ++p) {
-        std::string name = mesh.parts[p].name.empty() ? "part_" + std::to_string(p) : mesh.parts[p].name;
+        std::string name =
+            mesh.parts[p].name.empty() ? "part_" + std::to_string(p) : mesh.parts[p].name;
         for (char& c : name)
             if (std::isspace(static_cast<unsigned char>(c)) || c == '#') c = '_';
         if (used.count(name)) name += "_" + std::to_string(p);
@@ -127,10 +129,12 @@ void writeColouredPly(const Mesh& mesh, const fs::path& target, const fs::path& 
     const CompleteColours colours = completeColours(mesh);
     BinaryOut out(target, temporary);
     out.text("ply\nformat binary_little_endian 1.0\ncomment volclip: colours of the labels\n"
-             "element vertex " + std::to_string(mesh.positions.size()) +
+             "element vertex " +
+             std::to_string(mesh.positions.size()) +
              "\nproperty float x\nproperty float y\nproperty float z\n"
              "property uchar red\nproperty uchar green\nproperty uchar blue\n"
-             "element face " + std::to_string(mesh.triangles.size()) +
+             "element face " +
+             std::to_string(mesh.triangles.size()) +
              "\nproperty list uchar int vertex_indices\n"
              "property uchar red\nproperty uchar green\nproperty uchar blue\nend_header\n");
     for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
@@ -156,16 +160,19 @@ void writeColouredStl(const Mesh& mesh, const fs::path& target, const fs::path& 
     out.put<std::uint32_t>(std::uint32_t(mesh.triangles.size()));
     for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
         const glm::uvec3& tri = mesh.triangles[t];
-        const glm::vec3 a = mesh.positions[tri.x], b = mesh.positions[tri.y], c = mesh.positions[tri.z];
+        const glm::vec3 a = mesh.positions[tri.x], b = mesh.positions[tri.y],
+                        c = mesh.positions[tri.z];
         glm::vec3 normal = glm::cross(b - a, c - a);
         const float length = glm::length(normal);
         normal = length > 0.0f ? normal / length : glm::vec3(0.0f);
         for (const glm::vec3& p : {normal, a, b, c})
             for (int axis = 0; axis < 3; ++axis) out.put<float>(p[axis]);
         const glm::u8vec3 colour = colours.triangle[t];
-        const auto five = [](std::uint8_t channel) { return std::uint16_t((channel * 31 + 127) / 255); };
-        out.put<std::uint16_t>(std::uint16_t(0x8000u | (five(colour.r) << 10) | (five(colour.g) << 5) |
-                                             five(colour.b)));
+        const auto five = [](std::uint8_t channel) {
+            return std::uint16_t((channel * 31 + 127) / 255);
+        };
+        out.put<std::uint16_t>(std::uint16_t(0x8000u | (five(colour.r) << 10) |
+                                             (five(colour.g) << 5) | five(colour.b)));
     }
     out.finish();
 }
@@ -181,7 +188,8 @@ void writeColouredOff(const Mesh& mesh, const fs::path& target, const fs::path& 
         out << p.x << ' ' << p.y << ' ' << p.z << ' ' << int(c.r) << ' ' << int(c.g) << ' '
             << int(c.b) << " 255\n";
     }
-    for (const glm::uvec3& t : mesh.triangles) out << "3 " << t.x << ' ' << t.y << ' ' << t.z << '\n';
+    for (const glm::uvec3& t : mesh.triangles)
+        out << "3 " << t.x << ' ' << t.y << ' ' << t.z << '\n';
     finishText(out, target);
 }
 
@@ -205,11 +213,13 @@ void writeColouredObj(const Mesh& mesh, const fs::path& target, const fs::path& 
     VOLCLIP_CHECK(mesh.trianglePart.size() == mesh.triangles.size());
     std::ofstream out = openText(target, temporary);
     out << "# volclip\nmtllib " << mtlName << '\n';
-    for (const glm::vec3& p : mesh.positions) out << "v " << p.x << ' ' << p.y << ' ' << p.z << '\n';
+    for (const glm::vec3& p : mesh.positions)
+        out << "v " << p.x << ' ' << p.y << ' ' << p.z << '\n';
     const std::vector<std::string> names = materialNames(mesh);
     // Faces grouped by part, each group under its material.
     std::map<std::uint32_t, std::vector<std::size_t>> byPart;
-    for (std::size_t t = 0; t < mesh.triangles.size(); ++t) byPart[mesh.trianglePart[t]].push_back(t);
+    for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+        byPart[mesh.trianglePart[t]].push_back(t);
     for (const auto& [part, triangles] : byPart) {
         out << "g " << names[part] << "\nusemtl " << names[part] << '\n';
         for (std::size_t t : triangles) {

@@ -304,8 +304,10 @@ RawImage readNifti(const fs::path& path, int frame)
     if (frames < 1 || frames > std::numeric_limits<int>::max())
         fail(path, "invalid number of frames dim[4] = " + std::to_string(frames));
     if (frame >= frames)
-        fail(path, "frame " + std::to_string(frame) + " asked for, the file has " + std::to_string(frames) +
-                       (frames == 1 ? " frame" : " frames (0 to " + std::to_string(frames - 1) + ")"));
+        fail(path,
+             "frame " + std::to_string(frame) + " asked for, the file has " +
+                 std::to_string(frames) +
+                 (frames == 1 ? " frame" : " frames (0 to " + std::to_string(frames - 1) + ")"));
 
     const auto type = scalarTypeOf(header.datatype);
     if (!type) {
@@ -348,7 +350,8 @@ RawImage readNifti(const fs::path& path, int frame)
             fail(path, "invalid vox_offset " + std::to_string(voxOffset) + " (inside the header)");
         }
         input.skip(std::uint64_t(voxOffset) - std::uint64_t(sizeofHdr), "header extensions");
-        if (frameOffset > 0) input.skip(frameOffset, "frames before frame " + std::to_string(frame));
+        if (frameOffset > 0)
+            input.skip(frameOffset, "frames before frame " + std::to_string(frame));
         raw.bytes = readVoxelBytes(input, dataBytes, path);
     } else {
         const fs::path imagePath = pairedImageFile(path);
@@ -356,7 +359,8 @@ RawImage readNifti(const fs::path& path, int frame)
             hasGzipMagic(imagePath) ? Compression::Deflate : Compression::None;
         // Inflated data cannot be seeked into: skip the offset by reading through it.
         const std::uint64_t start = std::uint64_t(voxOffset) + frameOffset;
-        FileInput image(imagePath, imageCompression == Compression::None ? start : 0, imageCompression);
+        FileInput image(imagePath, imageCompression == Compression::None ? start : 0,
+                        imageCompression);
         if (imageCompression == Compression::Deflate) image.skip(start, "offset");
         raw.bytes = readVoxelBytes(image, dataBytes, imagePath);
     }

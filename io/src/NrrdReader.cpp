@@ -183,10 +183,10 @@ NrrdContents readNrrdContents(const fs::path& path, const NrrdReadOptions& optio
     std::vector<int> spatial;
     for (int axis = 0; axis < int(dimension); ++axis) {
         const bool leadingList = options.allowLeadingList && axis == 0 && dimension == 4;
-        const bool isList = directions.empty()
-                                ? (dimension == 4 && (sizes[std::size_t(axis)] == 1 || leadingList) &&
-                                   spatial.size() == std::size_t(axis))
-                                : !directions[std::size_t(axis)].has_value();
+        const bool isList = directions.empty() ? (dimension == 4 &&
+                                                  (sizes[std::size_t(axis)] == 1 || leadingList) &&
+                                                  spatial.size() == std::size_t(axis))
+                                               : !directions[std::size_t(axis)].has_value();
         if (!isList) {
             spatial.push_back(axis);
         } else if (leadingList) {

@@ -81,20 +81,26 @@ RawImage readImage(const fs::path& path, int frame)
 RawImage readImage(const fs::path& path, const ImageReadOptions& options)
 {
     const int frame = options.frame;
-    if (frame < 0) detail::fail(path, "frame " + std::to_string(frame) + " asked for (frames count from 0)");
+    if (frame < 0)
+        detail::fail(path, "frame " + std::to_string(frame) + " asked for (frames count from 0)");
     // DICOM first: a folder is a series, and a DICOM file may have any name but that of another
     // format (isDicomPath).
     if (isDicomPath(path)) {
-        if (frame > 0) detail::fail(path, "frame " + std::to_string(frame) + " asked for, DICOM images here have 1 frame");
+        if (frame > 0)
+            detail::fail(path, "frame " + std::to_string(frame) +
+                                   " asked for, DICOM images here have 1 frame");
         return detail::readDicom(path, options.series);
     }
     detail::requireRegularFile(path);
     if (!options.series.empty())
-        detail::fail(path, "series " + options.series + " asked for, but this is not a DICOM folder or file");
+        detail::fail(path, "series " + options.series +
+                               " asked for, but this is not a DICOM folder or file");
     const std::string extension = detail::lowerExtension(path);
     const auto singleFrame = [&](RawImage raw) {
         // NRRD and MetaImage volumes here are 3D (their readers refuse more axes).
-        if (frame > 0) detail::fail(path, "frame " + std::to_string(frame) + " asked for, the file has 1 frame");
+        if (frame > 0)
+            detail::fail(path,
+                         "frame " + std::to_string(frame) + " asked for, the file has 1 frame");
         return raw;
     };
     if (extension == ".nii" || extension == ".nii.gz" || extension == ".hdr" ||
@@ -105,7 +111,8 @@ RawImage readImage(const fs::path& path, const ImageReadOptions& options)
     detail::fail(path,
                  "unsupported file type " +
                      (extension.empty() ? std::string("(no extension)") : "'" + extension + "'") +
-                     " (supported: .nii, .nii.gz, .hdr/.img, .nrrd, .nhdr, .mha, .mhd, DICOM .dcm files and folders)");
+                     " (supported: .nii, .nii.gz, .hdr/.img, .nrrd, .nhdr, .mha, .mhd, DICOM .dcm "
+                     "files and folders)");
 }
 
 } // namespace volclip::io

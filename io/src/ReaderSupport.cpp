@@ -277,9 +277,10 @@ std::vector<std::uint8_t> readVoxelBytes(FileInput& input, std::uint64_t bytes,
     if (bytes > limit) {
         const double gib = 1024.0 * 1024.0 * 1024.0;
         char text[160];
-        std::snprintf(text, sizeof text,
-                      "the voxel data needs %.1f GiB, more than the %.1f GiB of memory this process may use",
-                      double(bytes) / gib, double(limit) / gib);
+        std::snprintf(
+            text, sizeof text,
+            "the voxel data needs %.1f GiB, more than the %.1f GiB of memory this process may use",
+            double(bytes) / gib, double(limit) / gib);
         fail(path, text);
     }
     std::vector<std::uint8_t> data;

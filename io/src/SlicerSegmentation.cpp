@@ -46,12 +46,15 @@ long parseWhole(const fs::path& path, const std::string& key, const std::string&
 
 void checkKinds(const fs::path& path, const detail::NrrdContents& contents, int dimension)
 {
-    const auto isSpatial = [](const std::string& kind) { return kind == "domain" || kind == "space"; };
+    const auto isSpatial = [](const std::string& kind) {
+        return kind == "domain" || kind == "space";
+    };
     if (dimension == 4) {
         if (contents.kinds.size() != 4 || contents.kinds[0] != "list" ||
             !std::all_of(contents.kinds.begin() + 1, contents.kinds.end(), isSpatial)) {
             std::string given;
-            for (const std::string& kind : contents.kinds) given += (given.empty() ? "" : " ") + kind;
+            for (const std::string& kind : contents.kinds)
+                given += (given.empty() ? "" : " ") + kind;
             fail(path, "a 4D segmentation needs axis kinds 'list domain domain domain', got '" +
                            (given.empty() ? std::string("none") : given) + "'");
         }
@@ -100,7 +103,8 @@ ParsedHeader parseHeader(const fs::path& path, bool readVoxels)
                        "_ID): at most 65535 are supported");
     int withLabelValue = 0;
     for (int i = 0; i < count; ++i)
-        withLabelValue += keyValue(contents, "Segment" + std::to_string(i) + "_LabelValue").has_value();
+        withLabelValue +=
+            keyValue(contents, "Segment" + std::to_string(i) + "_LabelValue").has_value();
     const bool legacy = withLabelValue == 0;
     if (legacy && parsed.layers != count)
         fail(path, "no Segment<i>_LabelValue keys, and " + std::to_string(parsed.layers) +
@@ -131,8 +135,7 @@ ParsedHeader parseHeader(const fs::path& path, bool readVoxels)
             segment.labelValue = 1;
         } else {
             const auto value = keyValue(contents, prefix + "LabelValue");
-            if (!value)
-                fail(path, prefix + "LabelValue is missing (other segments have one)");
+            if (!value) fail(path, prefix + "LabelValue is missing (other segments have one)");
             segment.labelValue = int(parseWhole(path, prefix + "LabelValue", *value, 1, 65535));
             const auto layer = keyValue(contents, prefix + "Layer");
             if (!layer && parsed.layers > 1)
@@ -178,8 +181,9 @@ LabelTable SlicerSegmentation::table() const
     for (const SlicerSegment& segment : segments) {
         LabelEntry entry;
         entry.name = segment.name;
-        entry.colour = segment.hasColour ? segment.colour
-                                         : glm::u8vec3(glm::round(paletteColour(segment.label) * 255.0f));
+        entry.colour = segment.hasColour
+                           ? segment.colour
+                           : glm::u8vec3(glm::round(paletteColour(segment.label) * 255.0f));
         entry.hasColour = true;
         result.entries[segment.label] = entry;
     }
@@ -219,11 +223,13 @@ SlicerSegmentation readSlicerSegmentation(const fs::path& path)
     const std::size_t layers = std::size_t(parsed.layers);
     std::vector<std::vector<std::pair<int, int>>> byLayer(layers);
     for (std::size_t i = 0; i < parsed.segments.size(); ++i)
-        byLayer[std::size_t(parsed.segments[i].layer)].emplace_back(parsed.segments[i].labelValue, int(i));
+        byLayer[std::size_t(parsed.segments[i].layer)].emplace_back(parsed.segments[i].labelValue,
+                                                                    int(i));
     for (auto& entries : byLayer) std::sort(entries.begin(), entries.end());
     const auto segmentOf = [&](std::size_t layer, double stored) {
         const auto& entries = byLayer[layer];
-        const auto found = std::lower_bound(entries.begin(), entries.end(), std::pair<int, int>(int(stored), -1));
+        const auto found =
+            std::lower_bound(entries.begin(), entries.end(), std::pair<int, int>(int(stored), -1));
         return found != entries.end() && double(found->first) == stored ? found->second : -1;
     };
     const std::size_t voxels = raw.grid.voxelCount();
@@ -237,10 +243,10 @@ SlicerSegmentation readSlicerSegmentation(const fs::path& path)
         const int segment = stored > 0.0 && stored <= 65535.0 ? segmentOf(layer, stored) : -1;
         if (segment < 0) {
             const std::size_t nx = std::size_t(raw.grid.dims.x), ny = std::size_t(raw.grid.dims.y);
-            fail(path, "value " + detail::numberText(stored) + " in layer " + std::to_string(layer) +
-                           " at voxel (" + std::to_string(voxel % nx) + ", " +
-                           std::to_string((voxel / nx) % ny) + ", " + std::to_string(voxel / (nx * ny)) +
-                           ") is no segment's LabelValue");
+            fail(path, "value " + detail::numberText(stored) + " in layer " +
+                           std::to_string(layer) + " at voxel (" + std::to_string(voxel % nx) +
+                           ", " + std::to_string((voxel / nx) % ny) + ", " +
+                           std::to_string(voxel / (nx * ny)) + ") is no segment's LabelValue");
         }
         int& current = winner[voxel];
         if (current >= 0) ++overlaps;

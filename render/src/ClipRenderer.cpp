@@ -102,8 +102,9 @@ glm::ivec4 ClipRenderer::footprint(const glm::dmat4& clipFromWorld, glm::ivec2 s
     for (std::size_t i = 0; i < parts_.size(); ++i) {
         const glm::ivec4 rect = parts_[i]->footprint(clips_.objects[i], clipFromWorld, size);
         if (rect.z <= rect.x || rect.w <= rect.y) continue;
-        footprint = glm::ivec4(glm::min(glm::ivec2(footprint), glm::ivec2(rect)),
-                               glm::max(glm::ivec2(footprint.z, footprint.w), glm::ivec2(rect.z, rect.w)));
+        footprint =
+            glm::ivec4(glm::min(glm::ivec2(footprint), glm::ivec2(rect)),
+                       glm::max(glm::ivec2(footprint.z, footprint.w), glm::ivec2(rect.z, rect.w)));
     }
     return footprint;
 }

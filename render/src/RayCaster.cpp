@@ -127,10 +127,10 @@ const gl::Program& RayCaster::Impl::programFor(const RenderSettings& settings, b
     slices.addDefines(shape, defines);
     auto& program = programs[defines];
     if (!program) {
-        program = gl::buildProgram(
-            {{GL_VERTEX_SHADER, shape.slices ? "slices.vert" : "fullscreen.vert"},
-             {GL_FRAGMENT_SHADER, shape.slices ? "slices.frag" : "raycast.frag"}},
-            defines);
+        program =
+            gl::buildProgram({{GL_VERTEX_SHADER, shape.slices ? "slices.vert" : "fullscreen.vert"},
+                              {GL_FRAGMENT_SHADER, shape.slices ? "slices.frag" : "raycast.frag"}},
+                             defines);
     }
     return program;
 }
@@ -280,17 +280,35 @@ void RayCaster::setTagSet(const TagSet& tags)
     impl_->updateOccupancy();
 }
 
-void RayCaster::setTagsEnabled(bool enabled) { impl_->tags.setEnabled(enabled); }
+void RayCaster::setTagsEnabled(bool enabled)
+{
+    impl_->tags.setEnabled(enabled);
+}
 
-void RayCaster::setFade(const FadeField& fade) { impl_->fade.set(fade, impl_->grid); }
+void RayCaster::setFade(const FadeField& fade)
+{
+    impl_->fade.set(fade, impl_->grid);
+}
 
-void RayCaster::setFadeEnabled(bool enabled) { impl_->fade.setEnabled(enabled); }
+void RayCaster::setFadeEnabled(bool enabled)
+{
+    impl_->fade.setEnabled(enabled);
+}
 
-void RayCaster::setClipEnabled(bool enabled) { impl_->clipEnabled = enabled; }
+void RayCaster::setClipEnabled(bool enabled)
+{
+    impl_->clipEnabled = enabled;
+}
 
-void RayCaster::setClipFootprintEnabled(bool enabled) { impl_->clipFootprintEnabled = enabled; }
+void RayCaster::setClipFootprintEnabled(bool enabled)
+{
+    impl_->clipFootprintEnabled = enabled;
+}
 
-glm::ivec4 RayCaster::lastClipFootprint() const { return impl_->lastClipFootprint; }
+glm::ivec4 RayCaster::lastClipFootprint() const
+{
+    return impl_->lastClipFootprint;
+}
 
 void RayCaster::setClipAppearance(ClipMode mode, float overlayOpacity, bool overlayWireframe)
 {
@@ -307,9 +325,15 @@ void RayCaster::setClipTransform(std::size_t object, const glm::dmat4& worldFrom
     impl_->clip.setTransform(object, worldFromObject);
 }
 
-std::vector<int> RayCaster::clipLayerCounts() const { return impl_->clip.layerCounts(); }
+std::vector<int> RayCaster::clipLayerCounts() const
+{
+    return impl_->clip.layerCounts();
+}
 
-bool RayCaster::clipPeelCapReached() const { return impl_->clip.peelCapReached(); }
+bool RayCaster::clipPeelCapReached() const
+{
+    return impl_->clip.peelCapReached();
+}
 
 void RayCaster::draw(const OrbitCamera& camera, const RenderSettings& settings, glm::ivec4 viewport)
 {

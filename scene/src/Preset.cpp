@@ -36,9 +36,13 @@ public:
     }
     [[noreturn]] void failHere(const std::string& problem) const
     {
-        throw Error(file_.string() + ": " + (path_.empty() ? "the preset" : path_) + ": " + problem);
+        throw Error(file_.string() + ": " + (path_.empty() ? "the preset" : path_) + ": " +
+                    problem);
     }
-    std::string pathOf(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+    std::string pathOf(const std::string& key) const
+    {
+        return path_.empty() ? key : path_ + "." + key;
+    }
 
     const json& take(const char* key)
     {
@@ -148,7 +152,8 @@ public:
         }
         std::error_code error;
         for (const fs::path& candidate : candidates)
-            if (fs::is_regular_file(candidate, error) || (folderAllowed && fs::is_directory(candidate, error)))
+            if (fs::is_regular_file(candidate, error) ||
+                (folderAllowed && fs::is_directory(candidate, error)))
                 return candidate.lexically_normal().string();
         std::string looked;
         for (const fs::path& candidate : candidates)
@@ -199,15 +204,17 @@ TransferFunctionSpec readTransferFunction(Reader r)
         }
         if (points.points.empty()) r.fail("points", "needs at least one point");
         if (r.has("mode"))
-            points.mode = r.choice("mode", {"composite", "mip"}) == "mip" ? render::RenderMode::MaximumIntensity
-                                                                          : render::RenderMode::Composite;
+            points.mode = r.choice("mode", {"composite", "mip"}) == "mip"
+                              ? render::RenderMode::MaximumIntensity
+                              : render::RenderMode::Composite;
         tf.points = points;
     } else {
         if (r.has("mode")) r.fail("mode", "only with points (a preset has its own mode)");
         if (r.has("preset")) tf.preset = r.named<render::TfPreset>("preset");
     }
     for (const char* key : {"window", "level"})
-        if (tf.points && r.has(key)) r.fail(key, "only with a preset (points are in scanner units)");
+        if (tf.points && r.has(key))
+            r.fail(key, "only with a preset (points are in scanner units)");
     if (r.has("window")) tf.window = r.number("window", 1e-9, 1e30);
     if (r.has("level")) tf.level = r.number("level", -1e30, 1e30);
     r.finish();
@@ -259,7 +266,8 @@ void readClip(Reader r, ClipSpec& clip)
             if (o.has("mesh")) object = ClipObjectSpec::ofMesh(o.file("mesh")), ++sources;
             if (o.has("shape")) {
                 try {
-                    object = ClipObjectSpec::ofShape(segmentation::Shape::parse(o.string("shape"), o.pathOf("shape")));
+                    object = ClipObjectSpec::ofShape(
+                        segmentation::Shape::parse(o.string("shape"), o.pathOf("shape")));
                 } catch (const Error& e) {
                     throw Error(o.presetFile().string() + ": " + e.what());
                 }
@@ -271,7 +279,8 @@ void readClip(Reader r, ClipSpec& clip)
             o.finish();
             clip.objects.push_back(object);
         }
-    if (clip.objects.empty() && clip.planes.empty()) r.fail("objects", "needs at least one clip object");
+    if (clip.objects.empty() && clip.planes.empty())
+        r.fail("objects", "needs at least one clip object");
     if (int(clip.objects.size()) > render::kMaxClipObjects)
         r.fail("objects", "at most " + std::to_string(render::kMaxClipObjects) + " clip objects");
     if (r.has("transform")) {
@@ -283,7 +292,8 @@ void readClip(Reader r, ClipSpec& clip)
     }
     if (r.has("surface_shading")) clip.surfaceShading = r.boolean("surface_shading");
     if (r.has("overlay")) clip.overlay = r.named<OverlayStyle>("overlay");
-    if (r.has("overlay_opacity")) clip.overlayOpacity = float(r.number("overlay_opacity", 0.01, 1.0));
+    if (r.has("overlay_opacity"))
+        clip.overlayOpacity = float(r.number("overlay_opacity", 0.01, 1.0));
     if (r.has("resolution")) clip.resolution = r.integer("resolution", 0, 1024);
     if (r.has("peel_layers")) clip.peelLayers = r.integer("peel_layers", 2, 64);
     if (r.has("decimate")) {
@@ -312,7 +322,8 @@ void readTags(Reader r, TagSpec& tags)
             if (s.has("opacity")) style.opacity = float(s.number("opacity", 0.0, 10.0));
             if (s.has("visible")) style.visible = s.boolean("visible");
             if (s.has("clipped")) style.clipped = s.boolean("clipped");
-            if (s.has("transfer_function")) style.tf = readTransferFunction(s.object("transfer_function"));
+            if (s.has("transfer_function"))
+                style.tf = readTransferFunction(s.object("transfer_function"));
             s.finish();
             tags.styles.push_back(style);
         }
@@ -345,7 +356,6 @@ std::string pathForPreset(const std::string& path, const fs::path& presetFile)
     return relative.empty() ? file.string() : relative.generic_string();
 }
 
-
 } // namespace
 
 std::vector<std::string> shippedPresetNames()
@@ -375,10 +385,12 @@ fs::path findPreset(const std::string& fileOrName, const std::string& what)
             if (fs::is_regular_file(folder / (fileOrName + ".json"), error))
                 return folder / (fileOrName + ".json");
     std::string names;
-    for (const std::string& name : shippedPresetNames()) names += (names.empty() ? "" : ", ") + name;
-    throw Error(what + " " + fileOrName + ": no such file" +
-                (isName ? " or shipped preset (shipped: " + (names.empty() ? "none found" : names) + ")"
-                        : ""));
+    for (const std::string& name : shippedPresetNames())
+        names += (names.empty() ? "" : ", ") + name;
+    throw Error(
+        what + " " + fileOrName + ": no such file" +
+        (isName ? " or shipped preset (shipped: " + (names.empty() ? "none found" : names) + ")"
+                : ""));
 }
 
 void applyPreset(const fs::path& file, SceneSpec& spec)
@@ -393,8 +405,8 @@ void applyPreset(const fs::path& file, SceneSpec& spec)
     }
     Reader r(root, "", file);
     if (!r.has("volclip_preset"))
-        r.failHere("not a volclip preset (no \"volclip_preset\": " + std::to_string(kPresetVersion) +
-                   " key)");
+        r.failHere("not a volclip preset (no \"volclip_preset\": " +
+                   std::to_string(kPresetVersion) + " key)");
     const int version = r.integer("volclip_preset", 1, 1 << 20);
     if (version > kPresetVersion)
         r.fail("volclip_preset", "version " + std::to_string(version) +
@@ -459,12 +471,14 @@ json presetJson(const SceneSpec& spec, const fs::path& presetFile)
     if (spec.frame) preset["volume_frame"] = *spec.frame;
     if (!spec.series.empty()) preset["volume_series"] = spec.series;
     if (!spec.labels.empty()) preset["labels"] = pathForPreset(spec.labels.string(), presetFile);
-    if (!spec.labelTable.empty()) preset["label_table"] = pathForPreset(spec.labelTable.string(), presetFile);
+    if (!spec.labelTable.empty())
+        preset["label_table"] = pathForPreset(spec.labelTable.string(), presetFile);
     preset["transfer_function"] = transferFunctionJson(spec.tf);
     const RenderSpec& render = spec.render;
-    preset["render"] = {{"size", {render.size.x, render.size.y}},
-                        {"step", render.stepVoxels},
-                        {"background", {render.background.r, render.background.g, render.background.b}}};
+    preset["render"] = {
+        {"size", {render.size.x, render.size.y}},
+        {"step", render.stepVoxels},
+        {"background", {render.background.r, render.background.g, render.background.b}}};
     if (render.shading) preset["render"]["shading"] = *render.shading;
     const CameraSpec& camera = spec.camera;
     preset["camera"] = {{"azimuth", camera.azimuthDeg},
@@ -479,8 +493,12 @@ json presetJson(const SceneSpec& spec, const fs::path& presetFile)
         for (const ClipObjectSpec& o : clip.objects) {
             json object = json::object();
             switch (o.source) {
-            case ClipSource::Labels: object["labels"] = segmentation::formatLabelIds(o.labels); break;
-            case ClipSource::Mesh: object["mesh"] = pathForPreset(o.mesh.string(), presetFile); break;
+            case ClipSource::Labels:
+                object["labels"] = segmentation::formatLabelIds(o.labels);
+                break;
+            case ClipSource::Mesh:
+                object["mesh"] = pathForPreset(o.mesh.string(), presetFile);
+                break;
             case ClipSource::Shape: object["shape"] = o.shape.text(); break;
             }
             object["operation"] = nameOf(o.operation);
@@ -491,9 +509,10 @@ json presetJson(const SceneSpec& spec, const fs::path& presetFile)
             {"technique", nameOf(clip.technique)},
             {"mode", nameOf(clip.mode)},
             {"objects", objects},
-            {"transform", {{"translate", {clip.translateMm.x, clip.translateMm.y, clip.translateMm.z}},
-                           {"rotate", {clip.rotateDeg.x, clip.rotateDeg.y, clip.rotateDeg.z}},
-                           {"scale", clip.scale}}},
+            {"transform",
+             {{"translate", {clip.translateMm.x, clip.translateMm.y, clip.translateMm.z}},
+              {"rotate", {clip.rotateDeg.x, clip.rotateDeg.y, clip.rotateDeg.z}},
+              {"scale", clip.scale}}},
             {"surface_shading", clip.surfaceShading},
             {"overlay", nameOf(clip.overlay)},
             {"overlay_opacity", clip.overlayOpacity},

@@ -85,7 +85,8 @@ void requireOverlap(const io::Grid& volume, const io::Grid& labels, const fs::pa
 void checkPlanes(const std::vector<render::ClipPlane>& planes)
 {
     if (int(planes.size()) > render::kMaxClipPlanes)
-        throw SpecError("clip.planes", "at most " + std::to_string(render::kMaxClipPlanes) + " clip planes");
+        throw SpecError("clip.planes",
+                        "at most " + std::to_string(render::kMaxClipPlanes) + " clip planes");
     for (std::size_t i = 0; i < planes.size(); ++i)
         if (glm::length(planes[i].normalWorld) == 0.0)
             throw SpecError("clip.planes[" + std::to_string(i) + "]", "the normal is zero");
@@ -108,7 +109,8 @@ LoadedVolume loadVolume(const SceneSpec& spec)
         loaded.name = "phantom";
         return loaded;
     }
-    const io::RawImage raw = io::readImage(path, io::ImageReadOptions{spec.frame.value_or(0), spec.series});
+    const io::RawImage raw =
+        io::readImage(path, io::ImageReadOptions{spec.frame.value_or(0), spec.series});
     if (raw.frames > 1 && !spec.frame)
         loaded.warnings.push_back(path.string() + " has " + std::to_string(raw.frames) +
                                   " frames (4D); showing frame 0");
@@ -223,7 +225,8 @@ render::OrbitCamera cameraFor(const CameraSpec& spec, const io::Grid& grid)
     camera.zoom = spec.zoom;
     const glm::dvec3 up = spec.viewUp;
     // The view direction at azimuth 0 is anterior; an up along it leaves no picture plane.
-    if (glm::length(up) == 0.0 || glm::length(glm::cross(up, camera.front)) < 1e-6 * glm::length(up))
+    if (glm::length(up) == 0.0 ||
+        glm::length(glm::cross(up, camera.front)) < 1e-6 * glm::length(up))
         throw SpecError("camera.view_up", formatNumbers({up.x, up.y, up.z}) +
                                               ": must not be zero or point along the view "
                                               "direction (0,1,0)");
@@ -239,7 +242,8 @@ glm::dmat4 clipTransform(const ClipSpec& clip, const render::ClipSet& clips)
     for (const render::ClipObject& object : clips.objects)
         if (object.mesh) boundsOf(*object.mesh, lo, hi);
     if (!(lo.x <= hi.x)) return glm::dmat4(1.0);
-    return render::transformAboutCentre(0.5 * (lo + hi), clip.translateMm, clip.rotateDeg, clip.scale);
+    return render::transformAboutCentre(0.5 * (lo + hi), clip.translateMm, clip.rotateDeg,
+                                        clip.scale);
 }
 
 void applyClipAppearance(const ClipSpec& clip, render::ClipSet& clips)
@@ -255,13 +259,15 @@ void applyClipAppearance(const ClipSpec& clip, render::ClipSet& clips)
     for (render::ClipObject& object : clips.objects) object.worldFromObject = worldFromObject;
 }
 
-render::ClipSet buildClipSet(const ClipSpec& spec, const io::Volume& volume, const LabelInput& labelInput,
-                             const Progress& progress, std::vector<std::string>* warnings)
+render::ClipSet buildClipSet(const ClipSpec& spec, const io::Volume& volume,
+                             const LabelInput& labelInput, const Progress& progress,
+                             std::vector<std::string>* warnings)
 {
     render::ClipSet clips;
     checkPlanes(spec.planes);
     if (int(spec.objects.size()) > render::kMaxClipObjects)
-        throw SpecError("clip.objects", "at most " + std::to_string(render::kMaxClipObjects) + " clip objects");
+        throw SpecError("clip.objects",
+                        "at most " + std::to_string(render::kMaxClipObjects) + " clip objects");
     const io::Grid clipGrid = spec.resolution > 0
                                   ? segmentation::gridWithResolution(volume.grid, spec.resolution)
                                   : volume.grid;
@@ -273,7 +279,9 @@ render::ClipSet buildClipSet(const ClipSpec& spec, const io::Volume& volume, con
     for (std::size_t i = 0; i < spec.objects.size(); ++i) {
         const ClipObjectSpec& object = spec.objects[i];
         const std::string field = "clip.objects[" + std::to_string(i) + "]";
-        stages.begin("clip object " + std::to_string(i + 1) + " of " + std::to_string(spec.objects.size()), share);
+        stages.begin("clip object " + std::to_string(i + 1) + " of " +
+                         std::to_string(spec.objects.size()),
+                     share);
         render::ClipObject clip;
         clip.technique = object.technique.value_or(spec.technique);
         clip.operation = object.operation;
@@ -281,23 +289,26 @@ render::ClipSet buildClipSet(const ClipSpec& spec, const io::Volume& volume, con
         std::optional<segmentation::Mask> maskOnClipGrid;
         switch (object.source) {
         case ClipSource::Labels: {
-            const io::LabelMap& labels = requireLabels(labelInput, field + ".labels", "clip objects of labels");
+            const io::LabelMap& labels =
+                requireLabels(labelInput, field + ".labels", "clip objects of labels");
             if (object.labels.empty()) throw SpecError(field + ".labels", "no labels given");
             segmentation::requirePresent(object.labels, labels, labelInput.name);
             segmentation::SurfaceOptions surface;
             surface.smoothIterations = spec.smoothIterations;
             // The mesh comes from the label map's own grid; the field from the labels resampled
             // onto the clip grid, so both sit where the labels are in the world.
-            io::Mesh mesh = segmentation::surfaceFromMask(segmentation::maskOfLabels(labels, object.labels), surface);
+            io::Mesh mesh = segmentation::surfaceFromMask(
+                segmentation::maskOfLabels(labels, object.labels), surface);
             double keep = spec.decimate;
             const std::size_t triangles = mesh.triangles.size();
-            if (keep == 0.0 && triangles > kAutomaticClipTriangles && triangles <= kLargestAutomaticDecimation)
+            if (keep == 0.0 && triangles > kAutomaticClipTriangles &&
+                triangles <= kLargestAutomaticDecimation)
                 keep = double(kAutomaticClipTriangles) / double(triangles);
             if (keep > 0.0 && keep < 1.0) mesh = segmentation::decimateMesh(mesh, keep);
             clip.mesh = std::make_shared<io::Mesh>(std::move(mesh));
             if (voxel)
-                maskOnClipGrid = segmentation::maskOfLabels(segmentation::resampleNearest(labels, clipGrid),
-                                                            object.labels);
+                maskOnClipGrid = segmentation::maskOfLabels(
+                    segmentation::resampleNearest(labels, clipGrid), object.labels);
             break;
         }
         case ClipSource::Mesh: {
@@ -306,7 +317,9 @@ render::ClipSet buildClipSet(const ClipSpec& spec, const io::Volume& volume, con
             clip.mesh = std::move(mesh);
             break;
         }
-        case ClipSource::Shape: clip.mesh = std::make_shared<io::Mesh>(object.shape.mesh(96)); break;
+        case ClipSource::Shape:
+            clip.mesh = std::make_shared<io::Mesh>(object.shape.mesh(96));
+            break;
         }
         if (voxel) {
             segmentation::DistanceField distances;
@@ -318,7 +331,8 @@ render::ClipSet buildClipSet(const ClipSpec& spec, const io::Volume& volume, con
                 distances = segmentation::distanceFromMesh(*clip.mesh, clipGrid, band);
             const bool distance = clip.technique == render::ClipTechnique::VoxelDistance;
             clip.volume = std::make_shared<io::ClipVolume>(segmentation::clipFieldFrom(
-                distances, distance ? segmentation::ClipFieldKind::Distance : segmentation::ClipFieldKind::Binary));
+                distances, distance ? segmentation::ClipFieldKind::Distance
+                                    : segmentation::ClipFieldKind::Binary));
         }
         clips.objects.push_back(std::move(clip));
     }
@@ -331,19 +345,22 @@ render::ClipSet buildClipSet(const ClipSpec& spec, const io::Volume& volume, con
         glm::dvec3 lo(std::numeric_limits<double>::infinity());
         glm::dvec3 hi(-std::numeric_limits<double>::infinity());
         for (const glm::vec3& p : clip.mesh->positions) {
-            const glm::dvec3 v(voxelFromWorld * clip.worldFromObject * glm::dvec4(glm::dvec3(p), 1.0));
+            const glm::dvec3 v(voxelFromWorld * clip.worldFromObject *
+                               glm::dvec4(glm::dvec3(p), 1.0));
             lo = glm::min(lo, v);
             hi = glm::max(hi, v);
         }
         const glm::dvec3 boxHi = glm::dvec3(volume.grid.dims) - 0.5;
         if (glm::any(glm::lessThan(hi, glm::dvec3(-0.5))) || glm::any(glm::greaterThan(lo, boxHi)))
-            warnings->push_back("clip object " + spec.objects[i].describe() + " lies outside the volume");
+            warnings->push_back("clip object " + spec.objects[i].describe() +
+                                " lies outside the volume");
     }
     return clips;
 }
 
-render::TagSet buildTagSet(const TagSpec& spec, const io::Volume& volume, const LabelInput& labelInput,
-                           const std::optional<io::LabelTable>& table, const render::Window& window)
+render::TagSet buildTagSet(const TagSpec& spec, const io::Volume& volume,
+                           const LabelInput& labelInput, const std::optional<io::LabelTable>& table,
+                           const render::Window& window)
 {
     render::TagSet set;
     if (!spec.enabled) return set;
@@ -378,7 +395,8 @@ render::TagSet buildTagSet(const TagSpec& spec, const io::Volume& volume, const 
             const auto entry = table->entries.find(ids[i]);
             if (entry != table->entries.end()) {
                 style.name = entry->second.name;
-                if (entry->second.hasColour) style.colour = glm::vec3(entry->second.colour) / 255.0f;
+                if (entry->second.hasColour)
+                    style.colour = glm::vec3(entry->second.colour) / 255.0f;
             }
         }
         if (style.name.empty()) style.name = "label " + std::to_string(ids[i]);
@@ -404,13 +422,15 @@ render::TagSet buildTagSet(const TagSpec& spec, const io::Volume& volume, const 
             if (style.tf) target.tf = tf;
         }
     }
-    set.tags = std::make_shared<io::LabelMap>(segmentation::makeTagVolume(map, volume.grid, groupOf));
+    set.tags =
+        std::make_shared<io::LabelMap>(segmentation::makeTagVolume(map, volume.grid, groupOf));
     set.untagged.visible = spec.untagged == Untagged::Shown;
     set.smoothBoundaries = spec.boundaries == TagBoundaries::Smooth;
     return set;
 }
 
-render::FadeField buildFadeField(const FadeSpec& spec, const io::Volume& volume, const LabelInput& labelInput)
+render::FadeField buildFadeField(const FadeSpec& spec, const io::Volume& volume,
+                                 const LabelInput& labelInput)
 {
     render::FadeField fade;
     if (spec.labels.empty()) return fade;
@@ -418,14 +438,16 @@ render::FadeField buildFadeField(const FadeSpec& spec, const io::Volume& volume,
     segmentation::requirePresent(spec.labels, labels, labelInput.name);
     // Fading is smooth by nature: a coarser grid than the volume's is enough (and small).
     const int longest = std::max({volume.grid.dims.x, volume.grid.dims.y, volume.grid.dims.z});
-    const io::Grid grid = segmentation::gridWithResolution(volume.grid, std::min(spec.resolution, longest));
+    const io::Grid grid =
+        segmentation::gridWithResolution(volume.grid, std::min(spec.resolution, longest));
     const segmentation::Mask focus =
         segmentation::maskOfLabels(segmentation::resampleNearest(labels, grid), spec.labels);
     if (focus.count() == 0)
         throw SpecError("fade.labels", segmentation::formatLabelIds(spec.labels) +
                                            ": the labels vanish on the fade grid; raise the fade "
                                            "resolution");
-    const segmentation::DistanceField distance = segmentation::distanceFromMask(focus, spec.widthMm);
+    const segmentation::DistanceField distance =
+        segmentation::distanceFromMask(focus, spec.widthMm);
     fade.grid = grid;
     fade.weights = segmentation::fadeWeights(distance, spec.widthMm, spec.context);
     return fade;

@@ -55,11 +55,13 @@ render::ClipPlane parseClipPlane(const std::string& text, const std::string& wha
 {
     const auto values = numberList(text);
     if (!values || values->size() != 6)
-        throw Error(what + " " + text + ": expected X,Y,Z,NX,NY,NZ (a point in mm and the normal of "
+        throw Error(what + " " + text +
+                    ": expected X,Y,Z,NX,NY,NZ (a point in mm and the normal of "
                     "the side kept)");
     const std::vector<double>& v = *values;
     render::ClipPlane plane{{v[0], v[1], v[2]}, {v[3], v[4], v[5]}};
-    if (glm::length(plane.normalWorld) == 0.0) throw Error(what + " " + text + ": the normal is zero");
+    if (glm::length(plane.normalWorld) == 0.0)
+        throw Error(what + " " + text + ": the normal is zero");
     return plane;
 }
 

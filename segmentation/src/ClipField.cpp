@@ -38,13 +38,12 @@ std::vector<std::uint8_t> fadeWeights(const DistanceField& field, float widthMm,
     VOLCLIP_CHECK(widthMm > 0.0f && field.bandMm >= widthMm);
     VOLCLIP_CHECK(context >= 0.0f && context <= 1.0f);
     std::vector<std::uint8_t> weights(field.distanceMm.size());
-    std::transform(field.distanceMm.begin(), field.distanceMm.end(), weights.begin(),
-                   [=](float d) {
-                       const double x = std::clamp(double(d) / double(widthMm), 0.0, 1.0);
-                       const double falloff = 1.0 - x * x * (3.0 - 2.0 * x); // 1 - smoothstep
-                       const double w = double(context) + (1.0 - double(context)) * falloff;
-                       return std::uint8_t(std::lround(255.0 * w));
-                   });
+    std::transform(field.distanceMm.begin(), field.distanceMm.end(), weights.begin(), [=](float d) {
+        const double x = std::clamp(double(d) / double(widthMm), 0.0, 1.0);
+        const double falloff = 1.0 - x * x * (3.0 - 2.0 * x); // 1 - smoothstep
+        const double w = double(context) + (1.0 - double(context)) * falloff;
+        return std::uint8_t(std::lround(255.0 * w));
+    });
     return weights;
 }
 

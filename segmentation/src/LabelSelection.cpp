@@ -149,7 +149,8 @@ void requirePresent(const std::vector<std::uint16_t>& ids, const io::LabelMap& l
         if (!std::binary_search(present.begin(), present.end(), id)) absent.push_back(id);
     if (absent.empty()) return;
     std::string absentText;
-    for (std::uint16_t id : absent) absentText += (absentText.empty() ? "" : ",") + std::to_string(id);
+    for (std::uint16_t id : absent)
+        absentText += (absentText.empty() ? "" : ",") + std::to_string(id);
     std::string closest;
     if (present.empty()) {
         closest = "the label map has no labels";

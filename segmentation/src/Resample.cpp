@@ -47,8 +47,7 @@ io::Volume downsampledToFit(const io::Volume& volume, int maxSide)
 {
     const glm::ivec3 dims = volume.grid.dims;
     glm::ivec3 factor(1);
-    for (int axis = 0; axis < 3; ++axis)
-        factor[axis] = (dims[axis] + maxSide - 1) / maxSide;
+    for (int axis = 0; axis < 3; ++axis) factor[axis] = (dims[axis] + maxSide - 1) / maxSide;
     if (factor == glm::ivec3(1)) return volume;
     io::Volume out = volume;
     out.grid.dims = (dims + factor - 1) / factor;
@@ -69,7 +68,8 @@ io::Volume downsampledToFit(const io::Volume& volume, int maxSide)
                 for (int k = 0; k < factor.z; ++k)
                     for (int j = 0; j < factor.y; ++j)
                         for (int i = 0; i < factor.x; ++i) {
-                            const glm::ivec3 v = glm::min(glm::ivec3(x, y, z) * factor + glm::ivec3(i, j, k), last);
+                            const glm::ivec3 v =
+                                glm::min(glm::ivec3(x, y, z) * factor + glm::ivec3(i, j, k), last);
                             sum += volume.stored[volume.grid.index(v.x, v.y, v.z)];
                         }
                 out.stored[out.grid.index(x, y, z)] = std::uint16_t(std::lround(sum / count));

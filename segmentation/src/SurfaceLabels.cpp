@@ -81,7 +81,8 @@ SurfaceLabels labelsInsideSurface(const io::Mesh& mesh, const io::LabelMap& labe
     std::vector<glm::dvec3> vertexNormal(mesh.positions.size(), glm::dvec3(0.0));
     for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
         const glm::uvec3& tri = mesh.triangles[t];
-        const glm::dvec3 a(mesh.positions[tri.x]), b(mesh.positions[tri.y]), c(mesh.positions[tri.z]);
+        const glm::dvec3 a(mesh.positions[tri.x]), b(mesh.positions[tri.y]),
+            c(mesh.positions[tri.z]);
         const glm::dvec3 normal = glm::cross(b - a, c - a);
         for (int corner = 0; corner < 3; ++corner) vertexNormal[tri[corner]] += normal;
         result.triangle[t] = sampler.labelInside((a + b + c) / 3.0, normal);

@@ -16,7 +16,8 @@ io::LabelMap makeTagVolume(const io::LabelMap& labels, const io::Grid& volumeGri
         std::iota(tagOfLabel.begin(), tagOfLabel.end(), std::uint16_t(0));
     else
         for (const auto& [label, tag] : groupOf) tagOfLabel[label] = tag;
-    io::LabelMap tags = sameGrid(labels.grid, volumeGrid) ? labels : resampleNearest(labels, volumeGrid);
+    io::LabelMap tags =
+        sameGrid(labels.grid, volumeGrid) ? labels : resampleNearest(labels, volumeGrid);
     for (std::uint16_t& value : tags.labels) value = tagOfLabel[value];
     return tags;
 }

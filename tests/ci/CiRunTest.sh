@@ -2,9 +2,9 @@
 # The test of .ci/run itself: the failure of any of its steps must make it exit non-zero, and no
 # step after the failed one may run.
 #   1. Each step in turn fails, in a copy of .ci/run whose steps are stand-ins that say they ran
-#      (scripts/setup.sh, ctest, scripts/sanitize.sh, scripts/fuzz.sh); a test run that passes
-#      but skips a test (the README's run or the sanitizer run), finds no tests, or leaves no
-#      report fails it too. With no step failing, every step runs, in order, and the run passes.
+#      (scripts/setup.sh, scripts/format.sh, ctest, scripts/sanitize.sh, scripts/fuzz.sh); a test
+#      run that passes but skips a test (the README's run or the sanitizer run), finds no tests,
+#      or leaves no report fails it too. With no step failing, every step runs, in order, and the run passes.
 #   2. A deliberately broken build: a copy of the repository with a compile error in a header
 #      that every library includes, run through the real scripts/setup.sh (which installs
 #      nothing when the README's set-up has run). The build must fail and the run with it; the
@@ -81,7 +81,7 @@ run_stand_in_case() {
     local root=$1
     mkdir -p "$root/.ci" "$root/scripts"
     cp "$source_dir/.ci/run" "$root/.ci/run"
-    for step in setup sanitize fuzz; do write_stand_in "$root/scripts/$step.sh" "$step"; done
+    for step in setup format sanitize fuzz; do write_stand_in "$root/scripts/$step.sh" "$step"; done
     write_fake_ctest "$root"
     # The stand-in for sanitize.sh runs no ctest: its report is put where the real script
     # writes it, with a skipped test when the case asks for one.
@@ -101,6 +101,7 @@ expect_case() {
     mkdir -p "$root"
     case $name in
     setup-fails) echo 1 >"$root/exit-setup" ;;
+    format-fails) echo 1 >"$root/exit-format" ;;
     ctest-fails) echo 8 >"$root/exit-ctest" ;;
     ctest-skips) touch "$root/skip-a-test" ;;
     ctest-finds-no-tests) touch "$root/no-tests" ;;
@@ -125,15 +126,16 @@ expect_case() {
     fi
 }
 
-expect_case all-pass "setup ctest sanitize fuzz" no
+expect_case all-pass "setup format ctest sanitize fuzz" no
 expect_case setup-fails "setup" yes
-expect_case ctest-fails "setup ctest" yes
-expect_case ctest-skips "setup ctest" yes
-expect_case ctest-finds-no-tests "setup ctest" yes
-expect_case ctest-writes-no-report "setup ctest" yes
-expect_case sanitizer-run-skips "setup ctest sanitize" yes
-expect_case sanitize-fails "setup ctest sanitize" yes
-expect_case fuzz-fails "setup ctest sanitize fuzz" yes
+expect_case format-fails "setup format" yes
+expect_case ctest-fails "setup format ctest" yes
+expect_case ctest-skips "setup format ctest" yes
+expect_case ctest-finds-no-tests "setup format ctest" yes
+expect_case ctest-writes-no-report "setup format ctest" yes
+expect_case sanitizer-run-skips "setup format ctest sanitize" yes
+expect_case sanitize-fails "setup format ctest sanitize" yes
+expect_case fuzz-fails "setup format ctest sanitize fuzz" yes
 
 # Part 2: the repository's own files (tracked, and untracked ones git does not ignore), so that
 # the change under test is what is built.
@@ -149,7 +151,7 @@ fi
 header=$broken/io/include/volclip/io/Error.h
 [ -f "$header" ] || { fail "no $header to break"; exit 1; }
 echo '#error "a deliberately broken build (tests/ci/CiRunTest.sh)"' >>"$header"
-for step in sanitize fuzz; do write_stand_in "$broken/scripts/$step.sh" "$step"; done
+for step in format sanitize fuzz; do write_stand_in "$broken/scripts/$step.sh" "$step"; done
 write_fake_ctest "$broken"
 : >"$broken/steps.log"
 start=$SECONDS

@@ -1,6 +1,7 @@
-// The catalogue of bad input (docs/robustness.md), each case through the real binary: a clear message naming
-// the file and the problem, exit code 2, no crash, and nothing written. Cases the program can
-// still show (a 4D file, a volume too long for a 3D texture) render with a warning instead.
+// The catalogue of bad input (docs/robustness.md), each case through the real binary: a clear
+// message naming the file and the problem, exit code 2, no crash, and nothing written. Cases the
+// program can still show (a 4D file, a volume too long for a 3D texture) render with a warning
+// instead.
 
 #include "CliRun.h"
 #include "DicomWriter.h"
@@ -30,23 +31,32 @@ using test::runVolclip;
 std::set<std::string> filesIn(const fs::path& folder)
 {
     std::set<std::string> names;
-    for (const auto& entry : fs::directory_iterator(folder)) names.insert(entry.path().filename().string());
+    for (const auto& entry : fs::directory_iterator(folder))
+        names.insert(entry.path().filename().string());
     return names;
 }
 
-void put16(std::vector<char>& h, std::size_t at, std::int16_t v) { std::memcpy(&h[at], &v, 2); }
-void putFloat(std::vector<char>& h, std::size_t at, float v) { std::memcpy(&h[at], &v, 4); }
+void put16(std::vector<char>& h, std::size_t at, std::int16_t v)
+{
+    std::memcpy(&h[at], &v, 2);
+}
+void putFloat(std::vector<char>& h, std::size_t at, float v)
+{
+    std::memcpy(&h[at], &v, 4);
+}
 
 /// A single-file NIfTI-1 (little endian, pixdim geometry) of `dims` (up to 4) voxels of
 /// `datatype`, then `data` (which may be shorter or longer than the header says).
-void writeNifti(const fs::path& path, std::vector<int> dims, std::int16_t datatype, std::int16_t bitpix,
-                const std::vector<char>& data, std::vector<float> spacing = {1, 1, 1})
+void writeNifti(const fs::path& path, std::vector<int> dims, std::int16_t datatype,
+                std::int16_t bitpix, const std::vector<char>& data,
+                std::vector<float> spacing = {1, 1, 1})
 {
     std::vector<char> h(352, 0);
     const std::int32_t size = 348;
     std::memcpy(&h[0], &size, 4);
     put16(h, 40, std::int16_t(dims.size()));
-    for (std::size_t i = 0; i < 7; ++i) put16(h, 42 + 2 * i, std::int16_t(i < dims.size() ? dims[i] : 1));
+    for (std::size_t i = 0; i < 7; ++i)
+        put16(h, 42 + 2 * i, std::int16_t(i < dims.size() ? dims[i] : 1));
     put16(h, 70, datatype);
     put16(h, 72, bitpix);
     putFloat(h, 76, 1.0f);
@@ -91,8 +101,8 @@ protected:
 
     /// Exit code 2, one line on stderr naming `file` and `problem`, and no file added to the
     /// folder (no output, no temporary left behind); inputs unchanged.
-    void expectRefused(const std::string& arguments, const std::string& file, const std::string& problem,
-                       const std::string& prefix = "")
+    void expectRefused(const std::string& arguments, const std::string& file,
+                       const std::string& problem, const std::string& prefix = "")
     {
         SCOPED_TRACE(arguments);
         const std::set<std::string> before = filesIn(dir_);
@@ -129,7 +139,8 @@ TEST_F(BadInputCatalogueTest, TruncatedGzippedVolume)
     ASSERT_EQ(std::system(("gzip -f '" + (dir_ / "full.nii").string() + "'").c_str()), 0);
     std::ifstream in(dir_ / "full.nii.gz", std::ios::binary);
     const std::string bytes((std::istreambuf_iterator<char>(in)), {});
-    std::ofstream(dir_ / "cut.nii.gz", std::ios::binary).write(bytes.data(), long(bytes.size() / 2));
+    std::ofstream(dir_ / "cut.nii.gz", std::ios::binary)
+        .write(bytes.data(), long(bytes.size() / 2));
     expectRefused("render --volume cut.nii.gz --output out.png", "cut.nii.gz", "truncated");
 }
 
@@ -142,14 +153,16 @@ TEST_F(BadInputCatalogueTest, DimensionsNeedingMoreMemoryThanThereIs)
     // a sparse file, so the size is real and the check is the memory one.
     writeNifti(dir_ / "big.nii", {1024, 1024, 1024}, 64, 64, {});
     fs::resize_file(dir_ / "big.nii", 352 + 1024ull * 1024ull * 1024ull * 8ull);
-    expectRefused("render --volume big.nii --output out.png", "big.nii", "more than the 1.0 GiB of memory",
+    expectRefused("render --volume big.nii --output out.png", "big.nii",
+                  "more than the 1.0 GiB of memory",
                   "sh -c 'ulimit -d 1048576 && exec \"$0\" \"$@\"'");
     fs::remove(dir_ / "big.nii");
 }
 
 TEST_F(BadInputCatalogueTest, NanAndInfIntensities)
 {
-    for (const float bad : {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
+    for (const float bad :
+         {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
         std::vector<float> values(16 * 16 * 16, 100.0f);
         values[1234] = bad;
         writeNifti(dir_ / "float.nii", {16, 16, 16}, 16, 32, bytesOf(values));
@@ -161,14 +174,16 @@ TEST_F(BadInputCatalogueTest, ZeroOrNegativeSpacing)
 {
     for (const float spacing : {0.0f, -1.0f}) {
         writeNifti(dir_ / "flat.nii", {16, 16, 16}, 4, 16, ball(), {1.0f, spacing, 1.0f});
-        expectRefused("render --volume flat.nii --output out.png", "flat.nii", "each must be positive");
+        expectRefused("render --volume flat.nii --output out.png", "flat.nii",
+                      "each must be positive");
     }
 }
 
 TEST_F(BadInputCatalogueTest, FourDimensionalVolumes)
 {
     writeNifti(dir_ / "series.nii", {16, 16, 16, 3}, 4, 16, ball(16, 3));
-    expectShownWithWarning("render --volume series.nii", "series.nii", "has 3 frames (4D); showing frame 0");
+    expectShownWithWarning("render --volume series.nii", "series.nii",
+                           "has 3 frames (4D); showing frame 0");
     // A frame asked for: no warning; one the file lacks: refused.
     const CliRun run = runVolclip(dir_, "render --volume series.nii --frame 2 --output out.png");
     EXPECT_EQ(run.exitCode, 0) << run.err;
@@ -192,40 +207,49 @@ TEST_F(BadInputCatalogueTest, LabelMapOutsideTheVolume)
         file.seekp(0);
         file.write(h.data(), 352);
     }
-    expectRefused("render --volume head.nii --labels far.nii --clip-labels 1 --output out.png", "far.nii",
-                  "does not overlap the volume's");
+    expectRefused("render --volume head.nii --labels far.nii --clip-labels 1 --output out.png",
+                  "far.nii", "does not overlap the volume's");
 }
 
 TEST_F(BadInputCatalogueTest, LabelTableWithDuplicateIds)
 {
     writeNifti(dir_ / "labels.nii", {16, 16, 16}, 4, 16, ball());
     std::ofstream(dir_ / "table.txt") << "1 Left\n2 Right\n1 Again\n";
-    expectRefused("render --volume head.nii --labels labels.nii --label-table table.txt --tags on --output out.png",
+    expectRefused("render --volume head.nii --labels labels.nii --label-table table.txt --tags on "
+                  "--output out.png",
                   "table.txt", "label 1 is listed twice");
 }
 
 TEST_F(BadInputCatalogueTest, MeshWithHolesAndEmptyMesh)
 {
-    std::ofstream(dir_ / "open.obj") << "v 0 0 0\nv 10 0 0\nv 0 10 0\nv 0 0 10\nf 1 3 2\nf 1 2 4\nf 1 4 3\n";
-    expectRefused("render --volume head.nii --clip-mesh open.obj --output out.png", "open.obj", "not closed");
+    std::ofstream(dir_ / "open.obj")
+        << "v 0 0 0\nv 10 0 0\nv 0 10 0\nv 0 0 10\nf 1 3 2\nf 1 2 4\nf 1 4 3\n";
+    expectRefused("render --volume head.nii --clip-mesh open.obj --output out.png", "open.obj",
+                  "not closed");
     std::ofstream(dir_ / "empty.obj") << "";
-    expectRefused("render --volume head.nii --clip-mesh empty.obj --output out.png", "empty.obj", "no triangles");
+    expectRefused("render --volume head.nii --clip-mesh empty.obj --output out.png", "empty.obj",
+                  "no triangles");
 }
 
 TEST_F(BadInputCatalogueTest, PresetPointingToMissingFiles)
 {
     std::ofstream(dir_ / "scene.json") << R"({"volclip_preset": 1, "volume": "gone.nii.gz"})";
-    expectRefused("render --preset scene.json --output out.png", "gone.nii.gz", "volume: gone.nii.gz not found");
-    std::ofstream(dir_ / "scene.json") << R"({"volclip_preset": 1, "volume": "head.nii", "labels": "gone.nii"})";
-    expectRefused("render --preset scene.json --output out.png", "gone.nii", "labels: gone.nii not found");
+    expectRefused("render --preset scene.json --output out.png", "gone.nii.gz",
+                  "volume: gone.nii.gz not found");
+    std::ofstream(dir_ / "scene.json")
+        << R"({"volclip_preset": 1, "volume": "head.nii", "labels": "gone.nii"})";
+    expectRefused("render --preset scene.json --output out.png", "gone.nii",
+                  "labels: gone.nii not found");
 }
 
 TEST_F(BadInputCatalogueTest, OutputPathsThatCannotBeWritten)
 {
     expectRefused("render --volume head.nii --output missing/out.png", "missing", "does not exist");
     std::ofstream(dir_ / "plain.txt") << "a file, not a folder\n";
-    expectRefused("render --volume head.nii --output plain.txt/out.png", "plain.txt", "not a folder");
-    expectRefused("render --volume head.nii --output /proc/out.png", "/proc/out.png", "cannot write");
+    expectRefused("render --volume head.nii --output plain.txt/out.png", "plain.txt",
+                  "not a folder");
+    expectRefused("render --volume head.nii --output /proc/out.png", "/proc/out.png",
+                  "cannot write");
 }
 
 TEST_F(BadInputCatalogueTest, VolumeLongerThanA3DTexture)
@@ -234,7 +258,8 @@ TEST_F(BadInputCatalogueTest, VolumeLongerThanA3DTexture)
     std::vector<std::int16_t> values(3000 * 8 * 8);
     for (std::size_t i = 0; i < values.size(); ++i) values[i] = std::int16_t(100 + i % 3000 / 10);
     writeNifti(dir_ / "long.nii", {3000, 8, 8}, 4, 16, bytesOf(values));
-    expectShownWithWarning("render --volume long.nii --zoom 8", "long.nii", "downsampled to 1500x8x8");
+    expectShownWithWarning("render --volume long.nii --zoom 8", "long.nii",
+                           "downsampled to 1500x8x8");
 }
 
 TEST_F(BadInputCatalogueTest, NoOpenGlContext)
@@ -258,7 +283,8 @@ TEST_F(BadInputCatalogueTest, DicomThatIsNotOneGreyscaleVolume)
     wider.stored.assign(72, 500);
     wider.worldFromVoxel[3] = glm::dvec4(0, 0, 4, 1);
     test::writeDicomSeries(dir_ / "mixed", wider, "b");
-    expectRefused("render --volume mixed --output out.png", "b000.dcm", "image size 9x8 differs from a000.dcm's");
+    expectRefused("render --volume mixed --output out.png", "b000.dcm",
+                  "image size 9x8 differs from a000.dcm's");
     // A slice cut short.
     fs::create_directories(dir_ / "cut");
     const auto files = test::writeDicomSeries(dir_ / "cut", spec);
@@ -267,9 +293,11 @@ TEST_F(BadInputCatalogueTest, DicomThatIsNotOneGreyscaleVolume)
     // A folder without DICOM files.
     fs::create_directories(dir_ / "notes");
     std::ofstream(dir_ / "notes" / "readme.txt") << "no images";
-    expectRefused("render --volume notes --output out.png", "notes", "a directory without DICOM files");
+    expectRefused("render --volume notes --output out.png", "notes",
+                  "a directory without DICOM files");
     // A colour image (pydicom's test data).
-    const fs::path rgb = "/usr/lib/python3/dist-packages/pydicom/data/test_files/SC_rgb_small_odd.dcm";
+    const fs::path rgb =
+        "/usr/lib/python3/dist-packages/pydicom/data/test_files/SC_rgb_small_odd.dcm";
     VOLCLIP_REQUIRE_FILE(rgb, "python3-pydicom");
     fs::copy_file(rgb, dir_ / "rgb.dcm");
     expectRefused("render --volume rgb.dcm --output out.png", "rgb.dcm", "colour image");

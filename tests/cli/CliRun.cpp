@@ -21,8 +21,9 @@ CliRun runVolclip(const fs::path& folder, const std::string& arguments, const st
 {
     const fs::path out = folder / ".volclip-test-stdout";
     const fs::path err = folder / ".volclip-test-stderr";
-    const std::string command = "cd '" + folder.string() + "' && env -u DISPLAY -u WAYLAND_DISPLAY " +
-                                prefix + " '" VOLCLIP_BINARY "' " + arguments + " >'" +
+    const std::string command = "cd '" + folder.string() +
+                                "' && env -u DISPLAY -u WAYLAND_DISPLAY " + prefix +
+                                " '" VOLCLIP_BINARY "' " + arguments + " >'" +
                                 out.filename().string() + "' 2>'" + err.filename().string() + "'";
     const int status = std::system(command.c_str());
     CliRun run;

@@ -57,7 +57,8 @@ TEST(CliTest, TruncatedVolumeIsExit2AndWritesNothing)
     {
         std::ifstream in(ch2, std::ios::binary);
         std::string bytes((std::istreambuf_iterator<char>(in)), {});
-        std::ofstream(dir / "cut.nii.gz", std::ios::binary).write(bytes.data(), long(bytes.size() / 2));
+        std::ofstream(dir / "cut.nii.gz", std::ios::binary)
+            .write(bytes.data(), long(bytes.size() / 2));
     }
     const CliRun run = runVolclip(dir, "render --volume cut.nii.gz --output out.png");
     expectCleanError(run, "cut.nii.gz");
@@ -85,7 +86,8 @@ TEST(CliTest, BadFlagsAreExit2WithTheFlagNamed)
     expectCleanError(runVolclip(dir, "render --output a.png --shading maybe"), "--shading");
     expectCleanError(runVolclip(dir, "render --output a.png --step -1"), "--step");
     expectCleanError(runVolclip(dir, "render --output a.png --background 1,2"), "--background");
-    expectCleanError(runVolclip(dir, "render --output a.png --background '#12345z'"), "--background");
+    expectCleanError(runVolclip(dir, "render --output a.png --background '#12345z'"),
+                     "--background");
     expectCleanError(runVolclip(dir, "render --output a.png --view-up 0,2,0"), "--view-up");
     expectCleanError(runVolclip(dir, "render --output a.jpg"), "a.jpg");
     expectCleanError(runVolclip(dir, "render --output nofolder/a.png"), "nofolder");
@@ -135,8 +137,8 @@ TEST(CliTest, RenderWritesAHeadWithoutADisplay)
     VOLCLIP_REQUIRE_MRICRON(ch2, "ch2.nii.gz");
     const fs::path dir = test::scratchDir("cli-render");
     const CliRun run = runVolclip(dir, "render --volume " + ch2.string() +
-                                        " --size 96x80 --azimuth 30 --background '#336699'"
-                                        " --output head.png --stats stats.json");
+                                           " --size 96x80 --azimuth 30 --background '#336699'"
+                                           " --output head.png --stats stats.json");
     ASSERT_EQ(run.exitCode, 0) << run.err;
     const io::Image image = io::readPng(dir / "head.png");
     EXPECT_EQ(image.width, 96);
@@ -222,29 +224,35 @@ TEST(CliTest, BenchTable1HasThePapersRowsForBothCompositors)
         }
     }
     for (const char* compositor : {"slices", "raycast"})
-        for (const char* scene : {"no-clip", "voxel-binary-cut", "depth-pair-probe", "depth-pair-cut", "depth-peel-cut"})
+        for (const char* scene : {"no-clip", "voxel-binary-cut", "depth-pair-probe",
+                                  "depth-pair-cut", "depth-peel-cut"})
             EXPECT_EQ(rows[std::string(compositor) + " " + scene], 1) << compositor << " " << scene;
-    expectCleanError(runVolclip(dir, "render --compositor slices --renderer reference --output a.png"),
-                     "--compositor slices");
+    expectCleanError(
+        runVolclip(dir, "render --compositor slices --renderer reference --output a.png"),
+        "--compositor slices");
 }
 
 TEST(CliTest, BenchVsVtkRendersEachSceneBothWays)
 {
-    VOLCLIP_REQUIRE(std::system("command -v Xvfb >/dev/null 2>&1") == 0, "Xvfb (Debian package xvfb)");
+    VOLCLIP_REQUIRE(std::system("command -v Xvfb >/dev/null 2>&1") == 0,
+                    "Xvfb (Debian package xvfb)");
     VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
     const fs::path dir = test::scratchDir("cli-bench-vs-vtk");
     fs::create_directories(dir / "frames");
-    const CliRun run = runVolclip(dir, "bench --vs-vtk --frames 1 --size 64x64 --json vs.json --save-frames frames");
+    const CliRun run = runVolclip(
+        dir, "bench --vs-vtk --frames 1 --size 64x64 --json vs.json --save-frames frames");
     ASSERT_EQ(run.exitCode, 0) << run.err;
     const auto json = nlohmann::json::parse(readText(dir / "vs.json"));
     std::set<std::string> scenes;
     for (const auto& row : json["rows"]) scenes.insert(row["scene"].get<std::string>());
-    for (const char* scene : {"no-clip", "vtk-no-clip", "clip-plane", "vtk-clip-plane", "tags-116", "vtk-tags-116"})
+    for (const char* scene :
+         {"no-clip", "vtk-no-clip", "clip-plane", "vtk-clip-plane", "tags-116", "vtk-tags-116"})
         EXPECT_TRUE(scenes.count(scene)) << scene;
     ASSERT_EQ(json["vs_vtk"].size(), 3u);
     for (const auto& row : json["vs_vtk"]) {
         EXPECT_GT(row["ratio"].get<double>(), 0.0) << row.dump();
-        EXPECT_NEAR(row["ratio"].get<double>(), row["volclip_fps"].get<double>() / row["vtk_fps"].get<double>(), 1e-9);
+        EXPECT_NEAR(row["ratio"].get<double>(),
+                    row["volclip_fps"].get<double>() / row["vtk_fps"].get<double>(), 1e-9);
     }
     // Both cut the same half away: from the front, the patient's right (the picture's left).
     const auto covered = [](const io::Image& image, int x0, int x1) {
@@ -256,7 +264,8 @@ TEST(CliTest, BenchVsVtkRendersEachSceneBothWays)
             }
         return double(count) / double((x1 - x0) * image.height);
     };
-    for (const char* frame : {"volclip-clip-plane-last-frame.png", "vtk-clip-plane-last-frame.png"}) {
+    for (const char* frame :
+         {"volclip-clip-plane-last-frame.png", "vtk-clip-plane-last-frame.png"}) {
         const io::Image image = io::readPng(dir / "frames" / frame);
         EXPECT_LT(covered(image, 0, 28), 0.01) << frame;
         EXPECT_GT(covered(image, 34, 64), 0.15) << frame; // the kept half of the head
@@ -265,19 +274,22 @@ TEST(CliTest, BenchVsVtkRendersEachSceneBothWays)
 
 TEST(CliTest, ViewerOpensAWindowUnderXvfbAndSavesAScreenshot)
 {
-    VOLCLIP_REQUIRE(std::system("command -v xvfb-run >/dev/null 2>&1") == 0, "xvfb-run (Debian package xvfb)");
+    VOLCLIP_REQUIRE(std::system("command -v xvfb-run >/dev/null 2>&1") == 0,
+                    "xvfb-run (Debian package xvfb)");
     const fs::path dir = test::scratchDir("cli-view");
     const CliRun run = runVolclip(dir, "view --size 96x96 --frames 3 --screenshot shot.png",
-                            "xvfb-run -a -s '-screen 0 640x480x24'");
+                                  "xvfb-run -a -s '-screen 0 640x480x24'");
     ASSERT_EQ(run.exitCode, 0) << run.err;
     const io::Image image = io::readPng(dir / "shot.png");
     EXPECT_EQ(image.width, 96);
     EXPECT_GT(test::coverage(image), 0.1);
     VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
     // The viewer loads a preset and saves the scene as one on quit; it renders the same.
-    const CliRun presetRun = runVolclip(dir, "view --preset left-hemisphere-cut --size 64x64 --frames 2 "
-                                             "--azimuth 75 --screenshot viewed.png --save-preset viewed.json",
-                                        "xvfb-run -a -s '-screen 0 640x480x24'");
+    const CliRun presetRun =
+        runVolclip(dir,
+                   "view --preset left-hemisphere-cut --size 64x64 --frames 2 "
+                   "--azimuth 75 --screenshot viewed.png --save-preset viewed.json",
+                   "xvfb-run -a -s '-screen 0 640x480x24'");
     ASSERT_EQ(presetRun.exitCode, 0) << presetRun.err;
     const auto saved = nlohmann::json::parse(readText(dir / "viewed.json"));
     EXPECT_EQ(saved["camera"]["azimuth"], 75.0);
@@ -289,7 +301,8 @@ TEST(CliTest, ViewerOpensAWindowUnderXvfbAndSavesAScreenshot)
 
 TEST(CliTest, AScriptedViewerSessionUnderXvfbSwitchesDragsAndSavesScreenshots)
 {
-    VOLCLIP_REQUIRE(std::system("command -v xvfb-run >/dev/null 2>&1") == 0, "xvfb-run (Debian package xvfb)");
+    VOLCLIP_REQUIRE(std::system("command -v xvfb-run >/dev/null 2>&1") == 0,
+                    "xvfb-run (Debian package xvfb)");
     VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
     const fs::path dir = test::scratchDir("cli-view-script");
     std::ofstream(dir / "session.txt") << "# a clinician's session, as the viewer's own actions\n"
@@ -306,7 +319,8 @@ TEST(CliTest, AScriptedViewerSessionUnderXvfbSwitchesDragsAndSavesScreenshots)
                                           "window-screenshot window.png\n"
                                           "quit\n";
     const std::string display = "xvfb-run -a -s '-screen 0 1280x800x24'";
-    const CliRun run = runVolclip(dir, "view --preset left-hemisphere-cut --size 200x200 --script session.txt", display);
+    const CliRun run = runVolclip(
+        dir, "view --preset left-hemisphere-cut --size 200x200 --script session.txt", display);
     ASSERT_EQ(run.exitCode, 0) << run.err;
     EXPECT_FALSE(contains(run.err, "warning")) << run.err;
     std::map<std::string, io::Image> shots;
@@ -332,10 +346,12 @@ TEST(CliTest, AScriptedViewerSessionUnderXvfbSwitchesDragsAndSavesScreenshots)
     // edges). Measured: overlap 0.993; max delta 117, 0.73 % of the object's pixels off by more
     // than 24, 34.1 dB.
     EXPECT_GT(test::coverageOverlap(shots["2-voxel"], shots["1-peel"]), 0.97);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-script-technique", shots["2-voxel"], shots["1-peel"],
-                                {.maxChannelDelta = 160, .maxFailingFraction = 0.015, .minPsnrDb = 31.0, .pixelDelta = 24});
+    VOLCLIP_EXPECT_IMAGES_CLOSE(
+        "viewer-script-technique", shots["2-voxel"], shots["1-peel"],
+        {.maxChannelDelta = 160, .maxFailingFraction = 0.015, .minPsnrDb = 31.0, .pixelDelta = 24});
     // The drag moved the cut: the picture and the clip translation change.
-    EXPECT_GT(test::compareImages(shots["3-dragged"], shots["2-voxel"], 16).failingFraction, 0.5); // measured 0.79
+    EXPECT_GT(test::compareImages(shots["3-dragged"], shots["2-voxel"], 16).failingFraction,
+              0.5); // measured 0.79
     EXPECT_NE(scene("3-dragged")["clip"]["transform"]["translate"],
               scene("2-voxel")["clip"]["transform"]["translate"]);
     // The preset replaced the scene; the standard view turned the camera.
@@ -350,9 +366,11 @@ TEST(CliTest, AScriptedViewerSessionUnderXvfbSwitchesDragsAndSavesScreenshots)
 
     // A bad script is refused before any window opens: file, line and what is wrong.
     std::ofstream(dir / "bad.txt") << "frames 1\ntechnique\n";
-    expectCleanError(runVolclip(dir, "view --script bad.txt"), "bad.txt:2: technique: expected 1 values, got 0");
+    expectCleanError(runVolclip(dir, "view --script bad.txt"),
+                     "bad.txt:2: technique: expected 1 values, got 0");
     std::ofstream(dir / "bad2.txt") << "fly-to 3\n";
-    expectCleanError(runVolclip(dir, "view --script bad2.txt"), "bad2.txt:1: unknown action 'fly-to'");
+    expectCleanError(runVolclip(dir, "view --script bad2.txt"),
+                     "bad2.txt:1: unknown action 'fly-to'");
     // An action the session refuses names its line, and exits 2.
     std::ofstream(dir / "bad3.txt") << "frames 1\ntechnique voxel-magic\nscreenshot never.png\n";
     const CliRun refused = runVolclip(dir, "view --size 64x64 --script bad3.txt", display);
@@ -363,9 +381,11 @@ TEST(CliTest, AScriptedViewerSessionUnderXvfbSwitchesDragsAndSavesScreenshots)
 
 TEST(CliTest, TheViewerAnswersRealMouseAndKeysUnderXvfb)
 {
-    VOLCLIP_REQUIRE(std::string(VOLCLIP_XINPUT) != "",
-                    "tests/volclip-xinput, built when CMake finds XTest (Debian package libxtst-dev)");
-    VOLCLIP_REQUIRE(std::system("command -v xvfb-run >/dev/null 2>&1") == 0, "xvfb-run (Debian package xvfb)");
+    VOLCLIP_REQUIRE(
+        std::string(VOLCLIP_XINPUT) != "",
+        "tests/volclip-xinput, built when CMake finds XTest (Debian package libxtst-dev)");
+    VOLCLIP_REQUIRE(std::system("command -v xvfb-run >/dev/null 2>&1") == 0,
+                    "xvfb-run (Debian package xvfb)");
     const fs::path dir = test::scratchDir("cli-view-input");
     // Window: the panel (360 px), the 3D view (200 x 360) from x = 360, the slices (120 px)
     // from x = 560, axial on top. A user drags the 3D view, clicks the axial slice, saves a
@@ -373,18 +393,22 @@ TEST(CliTest, TheViewerAnswersRealMouseAndKeysUnderXvfb)
     // appears: with 3 s, a run that started beside other tests on 2 cores had its drag land
     // before the viewer's first frame had laid the window out, and it moved a panel slider.
     std::ofstream(dir / "session.sh")
-        << "timeout 300 '" VOLCLIP_BINARY "' view --size 200x200 --azimuth 0 >viewer.out 2>viewer.err &\n"
+        << "timeout 300 '" VOLCLIP_BINARY
+           "' view --size 200x200 --azimuth 0 >viewer.out 2>viewer.err &\n"
            "viewer=$!\n"
-           "'" VOLCLIP_XINPUT "' wait-window volclip 120 sleep 8000 drag 400 180 480 180 1 8 sleep 3000 "
+           "'" VOLCLIP_XINPUT
+           "' wait-window volclip 120 sleep 8000 drag 400 180 480 180 1 8 sleep 3000 "
            "click 590 30 1 sleep 1500 key s sleep 3000 key p sleep 1500 key q >xinput.out 2>&1\n"
            "injected=$?\n"
            "if [ $injected -ne 0 ]; then kill $viewer; fi\n"
            "wait $viewer\n"
            "echo \"$? $injected\" >codes.txt\n";
-    const std::string command = "cd '" + dir.string() +
-                                "' && env -u DISPLAY xvfb-run -a -s '-screen 0 1280x800x24' sh session.sh";
+    const std::string command =
+        "cd '" + dir.string() +
+        "' && env -u DISPLAY xvfb-run -a -s '-screen 0 1280x800x24' sh session.sh";
     ASSERT_EQ(std::system(command.c_str()), 0);
-    EXPECT_EQ(readText(dir / "codes.txt"), "0 0\n") << readText(dir / "viewer.err") << readText(dir / "xinput.out");
+    EXPECT_EQ(readText(dir / "codes.txt"), "0 0\n")
+        << readText(dir / "viewer.err") << readText(dir / "xinput.out");
     // The drag orbited the camera: half a degree per pixel, 80 px to the right, -40 degrees.
     ASSERT_TRUE(fs::exists(dir / "volclip-preset-1.json")) << readText(dir / "viewer.err");
     const auto preset = nlohmann::json::parse(readText(dir / "volclip-preset-1.json"));
@@ -408,8 +432,9 @@ TEST(CliTest, MeshOfTheHippocampiIsClosedAndMatchesTheVoxelVolume)
 {
     VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
     const fs::path dir = test::scratchDir("cli-mesh");
-    const CliRun run = runVolclip(dir, "mesh --labels " + aal.string() +
-                                           " --names Hippocampus_L,Hippocampus_R --output hippo.stl");
+    const CliRun run =
+        runVolclip(dir, "mesh --labels " + aal.string() +
+                            " --names Hippocampus_L,Hippocampus_R --output hippo.stl");
     ASSERT_EQ(run.exitCode, 0) << run.err;
     EXPECT_TRUE(contains(run.out, "closed      yes")) << run.out;
     EXPECT_TRUE(contains(run.out, "manifold    yes")) << run.out;
@@ -428,9 +453,9 @@ TEST(CliTest, MeshAndVoxelizeRejectBadSelections)
     expectCleanError(runVolclip(dir, "mesh --labels " + aal.string() + " --output a.stl"), "--ids");
     expectCleanError(runVolclip(dir, "mesh --labels " + aal.string() + " --ids 3-1 --output a.stl"),
                      "--ids");
-    expectCleanError(runVolclip(dir, "mesh --labels " + aal.string() +
-                                         " --names Hipocampus_L --output a.stl"),
-                     "Hippocampus_L");
+    expectCleanError(
+        runVolclip(dir, "mesh --labels " + aal.string() + " --names Hipocampus_L --output a.stl"),
+        "Hippocampus_L");
     // A float MR image is no label map.
     expectCleanError(runVolclip(dir, "mesh --labels " + inia.string() + " --ids 1 --output a.stl"),
                      "inia19-t1-brain.nii.gz");
@@ -451,7 +476,8 @@ TEST(CliTest, VoxelizeWritesADistanceFieldOnTheVolumeGrid)
     VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
     VOLCLIP_REQUIRE_MRICRON(ch2, "ch2.nii.gz");
     const fs::path dir = test::scratchDir("cli-voxelize");
-    const CliRun mesh = runVolclip(dir, "mesh --labels " + aal.string() + " --ids 37 --output h.ply");
+    const CliRun mesh =
+        runVolclip(dir, "mesh --labels " + aal.string() + " --ids 37 --output h.ply");
     ASSERT_EQ(mesh.exitCode, 0) << mesh.err;
     for (const std::string& source :
          {std::string("--mesh h.ply"), "--labels " + aal.string() + " --ids 37"}) {
@@ -503,16 +529,17 @@ TEST(CliTest, ProbingTheHippocampiShowsOnlyThem)
 {
     VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
     const fs::path dir = test::scratchDir("cli-clip-probe");
-    expectCleanError(runVolclip(dir, "render --labels " + aal.string() +
-                                         " --clip-labels 500 --output p.png"),
-                     "500 not present");
+    expectCleanError(
+        runVolclip(dir, "render --labels " + aal.string() + " --clip-labels 500 --output p.png"),
+        "500 not present");
     const std::string scene = "render --size 96x96 --azimuth 60 --elevation 20 ";
     ASSERT_EQ(runVolclip(dir, scene + "--output head.png").exitCode, 0);
     for (const std::string technique : {"depth-peel", "voxel-distance"}) {
-        const CliRun run = runVolclip(dir, scene + "--labels " + aal.string() +
-                                               " --clip-labels 37,38 --clip-mode probe "
-                                               "--clip-technique " + technique +
-                                               " --output probe.png --stats probe.json");
+        const CliRun run =
+            runVolclip(dir, scene + "--labels " + aal.string() +
+                                " --clip-labels 37,38 --clip-mode probe "
+                                "--clip-technique " +
+                                technique + " --output probe.png --stats probe.json");
         ASSERT_EQ(run.exitCode, 0) << run.err;
         const double head = test::coverage(io::readPng(dir / "head.png"));
         const double probe = test::coverage(io::readPng(dir / "probe.png"));
@@ -534,14 +561,16 @@ TEST(CliTest, TagsColourTheLabelsOfAalAndOfInia19)
     expectCleanError(runVolclip(dir, "render --size 32x32 --tags on --output t.png"), "--labels");
     expectCleanError(runVolclip(dir, "render --size 32x32 --tag-labels 37 --output t.png"),
                      "--tags on");
-    expectCleanError(runVolclip(dir, "render --size 32x32 --labels " + aal.string() +
-                                         " --tags on --tag-labels 37 --tag-unclipped 38 --output t.png"),
-                     "not tagged");
+    expectCleanError(
+        runVolclip(dir, "render --size 32x32 --labels " + aal.string() +
+                            " --tags on --tag-labels 37 --tag-unclipped 38 --output t.png"),
+        "not tagged");
     EXPECT_FALSE(fs::exists(dir / "t.png"));
     // The brain in AAL's colours, skin and everything untagged hidden.
     const std::string scene = "render --size 96x96 --azimuth 60 --elevation 20 --untagged hidden ";
     ASSERT_EQ(runVolclip(dir, scene + "--output head.png").exitCode, 0);
-    const CliRun aalRun = runVolclip(dir, scene + "--labels " + aal.string() + " --tags on --output aal.png");
+    const CliRun aalRun =
+        runVolclip(dir, scene + "--labels " + aal.string() + " --tags on --output aal.png");
     ASSERT_EQ(aalRun.exitCode, 0) << aalRun.err;
     const io::Image head = io::readPng(dir / "head.png");
     const io::Image brain = io::readPng(dir / "aal.png");
@@ -558,7 +587,8 @@ TEST(CliTest, TagsColourTheLabelsOfAalAndOfInia19)
     // Many distinct colours: the labels are told apart.
     std::set<std::uint32_t> colours;
     for (std::size_t p = 0; p < monkey.rgba.size(); p += 4)
-        colours.insert(std::uint32_t(monkey.rgba[p] >> 4) << 8 | std::uint32_t(monkey.rgba[p + 1] >> 4) << 4 |
+        colours.insert(std::uint32_t(monkey.rgba[p] >> 4) << 8 |
+                       std::uint32_t(monkey.rgba[p + 1] >> 4) << 4 |
                        std::uint32_t(monkey.rgba[p + 2] >> 4));
     EXPECT_GT(colours.size(), 100u);
     const auto stats = nlohmann::json::parse(readText(dir / "inia.json"));
@@ -612,21 +642,24 @@ TEST(CliTest, ShippedPresetsRenderWhatTheySay)
         EXPECT_EQ(preset["volclip_preset"], 1);
         EXPECT_TRUE(preset.contains("description"));
         // By name, as users call them; the size made small for the test.
-        const CliRun run = runVolclip(dir, "render --preset " + name + " --size 96x96 --output " +
-                                               name + ".png");
+        const CliRun run =
+            runVolclip(dir, "render --preset " + name + " --size 96x96 --output " + name + ".png");
         ASSERT_EQ(run.exitCode, 0) << run.err;
         EXPECT_EQ(run.err, ""); // no warnings: every clip object lies in the volume
         // The same volume and camera without clip objects, tags or fading.
         nlohmann::json plain = preset;
         for (const char* key : {"clip", "tags", "fade"}) plain.erase(key);
         writeText(dir / "plain.json", plain.dump());
-        ASSERT_EQ(runVolclip(dir, "render --preset plain.json --size 96x96 --output plain.png").exitCode, 0);
+        ASSERT_EQ(
+            runVolclip(dir, "render --preset plain.json --size 96x96 --output plain.png").exitCode,
+            0);
         const io::Image image = io::readPng(dir / (name + ".png"));
         const io::Image reference = io::readPng(dir / "plain.png");
         EXPECT_EQ(image.width, 96);
         EXPECT_GT(test::coverage(image), 0.01);
         // Measured 5.9-12.1 dB over the four presets.
-        EXPECT_LT(test::compareImages(image, reference, 8).psnrDb, 20.0) << "looks as without the preset";
+        EXPECT_LT(test::compareImages(image, reference, 8).psnrDb, 20.0)
+            << "looks as without the preset";
         if (name == "hippocampi-probe") { // only the hippocampi are left
             EXPECT_LT(test::coverage(image), 0.3 * test::coverage(reference));
         } else if (name == "left-hemisphere-cut") { // the deep grey matter in atlas colours
@@ -644,8 +677,9 @@ TEST(CliTest, ClipPlanesCutAndTravelThroughPresets)
     // The demo volume (Colin27, or the phantom without mricron-data), centred near x = 0: the
     // right half cut away, seen from the front.
     ASSERT_EQ(runVolclip(dir, "render --size 96x96 --output whole.png").exitCode, 0);
-    const CliRun run = runVolclip(dir, "render --size 96x96 --clip-plane 0,0,0,-1,0,0 --output cut.png "
-                                       "--save-preset cut.json");
+    const CliRun run =
+        runVolclip(dir, "render --size 96x96 --clip-plane 0,0,0,-1,0,0 --output cut.png "
+                        "--save-preset cut.json");
     ASSERT_EQ(run.exitCode, 0) << run.err;
     const io::Image whole = io::readPng(dir / "whole.png");
     const io::Image cut = io::readPng(dir / "cut.png");
@@ -662,9 +696,12 @@ TEST(CliTest, ClipPlanesCutAndTravelThroughPresets)
     const auto preset = nlohmann::json::parse(readText(dir / "cut.json"));
     EXPECT_EQ(preset["clip"]["planes"][0]["normal"][0], -1.0);
     ASSERT_EQ(runVolclip(dir, "render --preset cut.json --output again.png").exitCode, 0);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("clip-plane-preset", io::readPng(dir / "again.png"), cut, test::kSameScene);
-    expectCleanError(runVolclip(dir, "render --clip-plane 1,2,3 --output bad.png"), "--clip-plane 1,2,3");
-    expectCleanError(runVolclip(dir, "render --clip-plane 0,0,0,0,0,0 --output bad.png"), "normal is zero");
+    VOLCLIP_EXPECT_IMAGES_CLOSE("clip-plane-preset", io::readPng(dir / "again.png"), cut,
+                                test::kSameScene);
+    expectCleanError(runVolclip(dir, "render --clip-plane 1,2,3 --output bad.png"),
+                     "--clip-plane 1,2,3");
+    expectCleanError(runVolclip(dir, "render --clip-plane 0,0,0,0,0,0 --output bad.png"),
+                     "normal is zero");
     EXPECT_FALSE(fs::exists(dir / "bad.png"));
 }
 
@@ -674,15 +711,18 @@ TEST(CliTest, FlagsOverrideAPresetAndASavedPresetRendersTheSame)
     const fs::path dir = test::scratchDir("cli-preset-save");
     const std::string preset = fs::path(VOLCLIP_PRESETS_DIR) / "left-hemisphere-cut.json";
     // Flags win over the preset wherever they stand on the command line.
-    ASSERT_EQ(runVolclip(dir, "render --size 64x48 --preset " + preset + " --output a.png").exitCode, 0);
+    ASSERT_EQ(
+        runVolclip(dir, "render --size 64x48 --preset " + preset + " --output a.png").exitCode, 0);
     EXPECT_EQ(io::readPng(dir / "a.png").width, 64);
     EXPECT_EQ(io::readPng(dir / "a.png").height, 48);
-    ASSERT_EQ(runVolclip(dir, "render --preset " + preset +
-                                  " --size 64x48 --clip-shape box:0,-160,-100,120,120,140 "
-                                  "--tag-colour '71-78=#00ff00' --output b.png --save-preset saved.json")
-                  .exitCode,
-              0);
-    EXPECT_LT(test::compareImages(io::readPng(dir / "a.png"), io::readPng(dir / "b.png"), 8).psnrDb, 15.0); // measured 9.4 dB
+    ASSERT_EQ(
+        runVolclip(dir, "render --preset " + preset +
+                            " --size 64x48 --clip-shape box:0,-160,-100,120,120,140 "
+                            "--tag-colour '71-78=#00ff00' --output b.png --save-preset saved.json")
+            .exitCode,
+        0);
+    EXPECT_LT(test::compareImages(io::readPng(dir / "a.png"), io::readPng(dir / "b.png"), 8).psnrDb,
+              15.0); // measured 9.4 dB
     // The saved preset holds every setting: it renders the same picture again.
     const nlohmann::json saved = readJson(dir / "saved.json");
     EXPECT_EQ(saved["volclip_preset"], 1);
@@ -700,37 +740,52 @@ TEST(CliTest, InvalidPresetsAreExit2NamingTheKey)
     const fs::path dir = test::scratchDir("cli-preset-bad");
     const auto expectRejected = [&](const std::string& json, const std::string& mention) {
         writeText(dir / "bad.json", json);
-        expectCleanError(runVolclip(dir, "render --preset bad.json --size 32x32 --output t.png"), mention);
+        expectCleanError(runVolclip(dir, "render --preset bad.json --size 32x32 --output t.png"),
+                         mention);
         EXPECT_FALSE(fs::exists(dir / "t.png")) << json;
     };
-    expectRejected(R"({"volclip_preset": 1, "camera": {"azimut": 30}})", "camera.azimut: unknown key");
-    expectRejected(R"({"volclip_preset": 1, "clip": {"technique": "depth-foo", "objects": [{"labels": "37"}]}})",
-                   "clip.technique: \"depth-foo\" is not one of");
-    expectRejected(R"({"volclip_preset": 1, "clip": {"objects": [{"labels": "37", "shape": "sphere:0,0,0,5"}]}})",
-                   "clip.objects[0]: give exactly one of");
-    expectRejected(R"({"volclip_preset": 1, "volume": "missing.nii.gz"})", "volume: missing.nii.gz not found");
+    expectRejected(R"({"volclip_preset": 1, "camera": {"azimut": 30}})",
+                   "camera.azimut: unknown key");
+    expectRejected(
+        R"({"volclip_preset": 1, "clip": {"technique": "depth-foo", "objects": [{"labels": "37"}]}})",
+        "clip.technique: \"depth-foo\" is not one of");
+    expectRejected(
+        R"({"volclip_preset": 1, "clip": {"objects": [{"labels": "37", "shape": "sphere:0,0,0,5"}]}})",
+        "clip.objects[0]: give exactly one of");
+    expectRejected(R"({"volclip_preset": 1, "volume": "missing.nii.gz"})",
+                   "volume: missing.nii.gz not found");
     expectRejected(R"({"volclip_preset": 2})", "volclip_preset: version 2 is newer");
     expectRejected(R"({"camera": {}})", "not a volclip preset");
-    expectRejected(R"({"volclip_preset": 1, "render": {"step": "fine"}})", "render.step: expected a number");
-    expectRejected(R"({"volclip_preset": 1, "tags": {"styles": [{"labels": "37", "colour": [2, 0, 0]}]}})",
-                   "tags.styles[0].colour");
-    expectRejected(R"({"volclip_preset": 1, "transfer_function": {"points": [{"value": 5, "opacity": 0.1}, {"value": 1, "opacity": 0.2}]}})",
-                   "transfer_function.points[1]: values must increase");
+    expectRejected(R"({"volclip_preset": 1, "render": {"step": "fine"}})",
+                   "render.step: expected a number");
+    expectRejected(
+        R"({"volclip_preset": 1, "tags": {"styles": [{"labels": "37", "colour": [2, 0, 0]}]}})",
+        "tags.styles[0].colour");
+    expectRejected(
+        R"({"volclip_preset": 1, "transfer_function": {"points": [{"value": 5, "opacity": 0.1}, {"value": 1, "opacity": 0.2}]}})",
+        "transfer_function.points[1]: values must increase");
     expectRejected("{\"volclip_preset\": 1,", "not valid JSON");
     expectRejected(R"({"volclip_preset": 1, "render": {"step": 1e999}})", "not valid JSON");
-    expectRejected(R"({"volclip_preset": 1, "transfer_function": {"points": [{"value": 5, "opacity": 0.1}], "window": 9}})",
-                   "transfer_function.window: only with a preset");
+    expectRejected(
+        R"({"volclip_preset": 1, "transfer_function": {"points": [{"value": 5, "opacity": 0.1}], "window": 9}})",
+        "transfer_function.window: only with a preset");
     // Flags that do not fit the preset's scene are errors too, not silently dropped.
-    writeText(dir / "points.json",
-              R"({"volclip_preset": 1, "transfer_function": {"points": [{"value": 5, "opacity": 0.1}]},
+    writeText(
+        dir / "points.json",
+        R"({"volclip_preset": 1, "transfer_function": {"points": [{"value": 5, "opacity": 0.1}]},
                   "clip": {"objects": [{"shape": "sphere:0,0,0,20"}]}})");
-    expectCleanError(runVolclip(dir, "render --preset points.json --window 50 --output t.png"), "--window");
-    expectCleanError(runVolclip(dir, "render --preset points.json --clip-op union --output t.png"), "--clip-op");
+    expectCleanError(runVolclip(dir, "render --preset points.json --window 50 --output t.png"),
+                     "--window");
+    expectCleanError(runVolclip(dir, "render --preset points.json --clip-op union --output t.png"),
+                     "--clip-op");
     expectCleanError(runVolclip(dir, "render --fade-width 5 --output t.png"), "--fade-labels");
-    expectCleanError(runVolclip(dir, "bench --clip --clip-rows voxel-cut"), "--clip-rows voxel-cut");
+    expectCleanError(runVolclip(dir, "bench --clip --clip-rows voxel-cut"),
+                     "--clip-rows voxel-cut");
     EXPECT_FALSE(fs::exists(dir / "t.png"));
     // --tf NAME replaces the preset's control points.
-    ASSERT_EQ(runVolclip(dir, "render --preset points.json --tf mip --size 32x32 --output mip.png").exitCode, 0);
+    ASSERT_EQ(runVolclip(dir, "render --preset points.json --tf mip --size 32x32 --output mip.png")
+                  .exitCode,
+              0);
     expectCleanError(runVolclip(dir, "render --preset no-such-preset --output t.png"), "shipped:");
 }
 
@@ -738,53 +793,63 @@ TEST(CliTest, FadeAndTagStylesFromFlags)
 {
     VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
     const fs::path dir = test::scratchDir("cli-fade");
-    expectCleanError(runVolclip(dir, "render --size 32x32 --fade-labels 37 --output t.png"), "--labels");
+    expectCleanError(runVolclip(dir, "render --size 32x32 --fade-labels 37 --output t.png"),
+                     "--labels");
     expectCleanError(runVolclip(dir, "render --size 32x32 --labels " + aal.string() +
                                          " --fade-labels 999 --output t.png"),
                      "999");
-    expectCleanError(runVolclip(dir, "render --size 32x32 --labels " + aal.string() +
-                                         " --tags on --tag-labels 37 --tag-tf 37=nope --output t.png"),
-                     "nope");
+    expectCleanError(
+        runVolclip(dir, "render --size 32x32 --labels " + aal.string() +
+                            " --tags on --tag-labels 37 --tag-tf 37=nope --output t.png"),
+        "nope");
     expectCleanError(runVolclip(dir, "render --size 32x32 --labels " + aal.string() +
                                          " --tags on --tag-colour 37 --output t.png"),
                      "IDS=COLOUR");
     EXPECT_FALSE(fs::exists(dir / "t.png"));
     const std::string scene = "render --size 96x96 --azimuth 60 --labels " + aal.string();
     ASSERT_EQ(runVolclip(dir, scene + " --output plain.png").exitCode, 0);
-    const CliRun faded = runVolclip(dir, scene + " --fade-labels 37,38 --fade-width 6 --fade-context 0.02 "
-                                                 "--output faded.png --stats faded.json");
+    const CliRun faded =
+        runVolclip(dir, scene + " --fade-labels 37,38 --fade-width 6 --fade-context 0.02 "
+                                "--output faded.png --stats faded.json");
     ASSERT_EQ(faded.exitCode, 0) << faded.err;
-    EXPECT_LT(brightness(io::readPng(dir / "faded.png")), 0.7 * brightness(io::readPng(dir / "plain.png")));
+    EXPECT_LT(brightness(io::readPng(dir / "faded.png")),
+              0.7 * brightness(io::readPng(dir / "plain.png")));
     EXPECT_EQ(readJson(dir / "faded.json")["fade"]["labels"], "37,38");
     // Deep grey matter through the scalp in green: the colour flag reaches the tags.
     const std::string tagged = scene + " --tags on --tag-labels 71-78 --untagged hidden ";
-    ASSERT_EQ(runVolclip(dir, tagged + "--tag-colour '71-78=#00ff00' --output green.png").exitCode, 0);
-    ASSERT_EQ(runVolclip(dir, tagged + "--tag-tf 71-78=mr-translucent --output own.png").exitCode, 0);
+    ASSERT_EQ(runVolclip(dir, tagged + "--tag-colour '71-78=#00ff00' --output green.png").exitCode,
+              0);
+    ASSERT_EQ(runVolclip(dir, tagged + "--tag-tf 71-78=mr-translucent --output own.png").exitCode,
+              0);
     const io::Image green = io::readPng(dir / "green.png");
     std::size_t greenish = 0;
     for (std::size_t p = 0; p < green.rgba.size(); p += 4)
-        greenish += green.rgba[p + 1] > 40 && green.rgba[p + 1] > 2 * std::max(green.rgba[p], green.rgba[p + 2]);
+        greenish += green.rgba[p + 1] > 40 &&
+                    green.rgba[p + 1] > 2 * std::max(green.rgba[p], green.rgba[p + 2]);
     EXPECT_GT(greenish, 40u);
-    EXPECT_LT(test::compareImages(green, io::readPng(dir / "own.png"), 8).psnrDb, 15.0); // measured 9.9 dB
+    EXPECT_LT(test::compareImages(green, io::readPng(dir / "own.png"), 8).psnrDb,
+              15.0); // measured 9.9 dB
 }
 
 namespace {
 
 /// A DICOM series of a 24^3 ball (800 inside, 0 outside), 1 x 1 x 1.5 mm, slices written in
 /// reverse file order.
-test::DicomSeriesSpec ballSeries(const std::string& uid, const std::string& description, int seriesNumber)
+test::DicomSeriesSpec ballSeries(const std::string& uid, const std::string& description,
+                                 int seriesNumber)
 {
     test::DicomSeriesSpec spec;
     spec.seriesUid = uid;
     spec.description = description;
     spec.seriesNumber = seriesNumber;
     spec.dims = {24, 24, 24};
-    spec.worldFromVoxel = glm::dmat4(glm::dvec4(1, 0, 0, 0), glm::dvec4(0, 1, 0, 0), glm::dvec4(0, 0, 1.5, 0),
-                                     glm::dvec4(-12, -12, -18, 1));
+    spec.worldFromVoxel = glm::dmat4(glm::dvec4(1, 0, 0, 0), glm::dvec4(0, 1, 0, 0),
+                                     glm::dvec4(0, 0, 1.5, 0), glm::dvec4(-12, -12, -18, 1));
     for (int z = 0; z < 24; ++z)
         for (int y = 0; y < 24; ++y)
             for (int x = 0; x < 24; ++x)
-                spec.stored.push_back(std::int16_t(std::hypot(x - 12.0, y - 12.0, z - 12.0) < 9.0 ? 800 : 0));
+                spec.stored.push_back(
+                    std::int16_t(std::hypot(x - 12.0, y - 12.0, z - 12.0) < 9.0 ? 800 : 0));
     for (int k = 0; k < 24; ++k) spec.fileOfSlice.push_back(23 - k);
     return spec;
 }
@@ -818,7 +883,8 @@ TEST(CliTest, SeveralDicomSeriesAreListedAndChosenWithSeries)
 {
     const fs::path dir = test::scratchDir("cli-dicom-series");
     fs::create_directories(dir / "study");
-    const std::string uid1 = "1.2.826.0.1.3680043.9.7433.6.1", uid2 = "1.2.826.0.1.3680043.9.7433.6.2";
+    const std::string uid1 = "1.2.826.0.1.3680043.9.7433.6.1",
+                      uid2 = "1.2.826.0.1.3680043.9.7433.6.2";
     test::writeDicomSeries(dir / "study", ballSeries(uid1, "first", 3), "a");
     test::DicomSeriesSpec second = ballSeries(uid2, "second", 4);
     second.dims.z = 20;
@@ -838,22 +904,29 @@ TEST(CliTest, SeveralDicomSeriesAreListedAndChosenWithSeries)
     const CliRun chosen = runVolclip(dir, "info --json --series 2 study");
     ASSERT_EQ(chosen.exitCode, 0) << chosen.err;
     EXPECT_EQ(nlohmann::json::parse(chosen.out)["dims"], nlohmann::json({24, 24, 20}));
-    EXPECT_EQ(nlohmann::json::parse(runVolclip(dir, "info --json --series " + uid1 + " study").out)["dims"][2], 24);
+    EXPECT_EQ(nlohmann::json::parse(
+                  runVolclip(dir, "info --json --series " + uid1 + " study").out)["dims"][2],
+              24);
 
     // Without a choice, render refuses and lists them; with one it renders.
     const CliRun refused = runVolclip(dir, "render --volume study --size 32x32 --output out.png");
-    expectCleanError(refused, "study: 2 DICOM series here, choose one with --series N or --series UID: 1: " + uid1);
+    expectCleanError(refused,
+                     "study: 2 DICOM series here, choose one with --series N or --series UID: 1: " +
+                         uid1);
     EXPECT_FALSE(fs::exists(dir / "out.png"));
-    const CliRun shown = runVolclip(dir, "render --volume study --series 2 --size 32x32 --output out.png");
+    const CliRun shown =
+        runVolclip(dir, "render --volume study --series 2 --size 32x32 --output out.png");
     EXPECT_EQ(shown.exitCode, 0) << shown.err;
     EXPECT_TRUE(fs::exists(dir / "out.png"));
-    expectCleanError(runVolclip(dir, "render --volume study --series 7 --size 32x32 --output seven.png"),
-                     "series 7 asked for, there are 2");
+    expectCleanError(
+        runVolclip(dir, "render --volume study --series 7 --size 32x32 --output seven.png"),
+        "series 7 asked for, there are 2");
     EXPECT_FALSE(fs::exists(dir / "seven.png"));
     // The preset key, and a folder as the preset's volume.
-    std::ofstream(dir / "scene.json") << R"({"volclip_preset": 1, "volume": "study", "volume_series": ")" << uid1
-                                      << R"("})";
-    const CliRun preset = runVolclip(dir, "render --preset scene.json --size 32x32 --output preset.png");
+    std::ofstream(dir / "scene.json")
+        << R"({"volclip_preset": 1, "volume": "study", "volume_series": ")" << uid1 << R"("})";
+    const CliRun preset =
+        runVolclip(dir, "render --preset scene.json --size 32x32 --output preset.png");
     EXPECT_EQ(preset.exitCode, 0) << preset.err;
     EXPECT_TRUE(fs::exists(dir / "preset.png"));
 }

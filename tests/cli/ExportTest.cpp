@@ -32,7 +32,10 @@ using test::CliRun;
 using test::readText;
 using test::runVolclip;
 
-void expectOk(const CliRun& run) { EXPECT_EQ(run.exitCode, 0) << run.err; }
+void expectOk(const CliRun& run)
+{
+    EXPECT_EQ(run.exitCode, 0) << run.err;
+}
 
 /// Exit 2 and one line on stderr that names `file` and says `problem`.
 void expectOneLineError(const CliRun& run, const std::string& file, const std::string& problem)
@@ -102,7 +105,8 @@ TEST(ExportCliTest, SegmentationIsALabelMapEverywhere)
     const CliRun text = runVolclip(dir, "info s.seg.nrrd");
     expectOk(text);
     EXPECT_NE(text.out.find("segments    " + std::to_string(ids.size()) + " in 1 layer(s)"),
-              std::string::npos) << text.out;
+              std::string::npos)
+        << text.out;
 
     // Tags from the segmentation's own names and colours render as the same labels in NIfTI
     // with their Slicer colour table beside them.
@@ -115,10 +119,11 @@ TEST(ExportCliTest, SegmentationIsALabelMapEverywhere)
     EXPECT_NE(seg.rgba, io::readPng(dir / "plain.png").rgba);
 
     // Selection by segment name, and clipping by segment ID.
-    const CliRun mesh = runVolclip(dir, "mesh --labels s.seg.nrrd --names '" + entry.name + "' --output m.stl");
+    const CliRun mesh =
+        runVolclip(dir, "mesh --labels s.seg.nrrd --names '" + entry.name + "' --output m.stl");
     expectOk(mesh);
     expectOk(runVolclip(dir, "render --volume v.nii.gz --labels s.seg.nrrd --clip-labels " +
-                              std::to_string(ids[0]) + " --size 64x64 --output clip.png"));
+                                 std::to_string(ids[0]) + " --size 64x64 --output clip.png"));
 }
 
 TEST(ExportCliTest, ResampledLabelMapsReadBackOnTheirGridInEveryFormat)
@@ -132,7 +137,8 @@ TEST(ExportCliTest, ResampledLabelMapsReadBackOnTheirGridInEveryFormat)
         SCOPED_TRACE(output);
         fs::remove(dir / "r.ctbl");
         const CliRun run = runVolclip(dir, "export labels --labels s.seg.nrrd --like v.nii.gz "
-                                     "--resolution 20 --output " + output);
+                                           "--resolution 20 --output " +
+                                               output);
         expectOk(run);
         const io::LabelMap back = io::readLabelMap(dir / output);
         EXPECT_EQ(back.grid.dims, grid.dims);
@@ -144,14 +150,15 @@ TEST(ExportCliTest, ResampledLabelMapsReadBackOnTheirGridInEveryFormat)
         const auto table = io::findLabelTableBeside(dir / output);
         ASSERT_TRUE(table);
         const std::uint16_t id = expected.distinctLabels().back();
-        EXPECT_EQ(ctblName(table->entries.at(id).name), ctblName(phantom.table.entries.at(id).name));
+        EXPECT_EQ(ctblName(table->entries.at(id).name),
+                  ctblName(phantom.table.entries.at(id).name));
         EXPECT_EQ(table->entries.at(id).colour, phantom.table.entries.at(id).colour);
         EXPECT_EQ(fs::exists(dir / "r.ctbl"), output != "r.seg.nrrd");
     }
     // --ids keeps those labels only; without --like the label map's own grid.
     const std::uint16_t keep = phantom.labels.distinctLabels().front();
     expectOk(runVolclip(dir, "export labels --labels l.nii.gz --ids " + std::to_string(keep) +
-                              " --output one.nrrd"));
+                                 " --output one.nrrd"));
     const io::LabelMap one = io::readLabelMap(dir / "one.nrrd");
     ASSERT_EQ(one.labels.size(), phantom.labels.labels.size());
     for (std::size_t i = 0; i < one.labels.size(); ++i)
@@ -165,9 +172,10 @@ TEST(ExportCliTest, TagVolumeHoldsTheRenderersTagsAndTheirColours)
     const std::vector<std::uint16_t> ids = phantom.labels.distinctLabels();
     ASSERT_GE(ids.size(), 3u);
     const std::uint16_t a = ids[1], b = ids[2];
-    const CliRun run = runVolclip(dir, "export tags --volume v.nii.gz --labels s.seg.nrrd --tag-labels " +
-                                     std::to_string(a) + "," + std::to_string(b) + " --tag-colour " +
-                                     std::to_string(b) + "=#ff0000 --output t.nii.gz");
+    const CliRun run =
+        runVolclip(dir, "export tags --volume v.nii.gz --labels s.seg.nrrd --tag-labels " +
+                            std::to_string(a) + "," + std::to_string(b) + " --tag-colour " +
+                            std::to_string(b) + "=#ff0000 --output t.nii.gz");
     expectOk(run);
     const io::LabelMap tags = io::readLabelMap(dir / "t.nii.gz");
     EXPECT_EQ(tags.grid.dims, phantom.volume.grid.dims);
@@ -198,7 +206,7 @@ TEST(ExportCliTest, VoxelizeWritesNrrdWithTheNiftisValues)
     const std::string id = std::to_string(phantom.labels.distinctLabels().back());
     for (const std::string output : {"c.nii.gz", "c.nrrd"})
         expectOk(runVolclip(dir, "voxelize --labels s.seg.nrrd --ids " + id +
-                                  " --like v.nii.gz --kind distance --output " + output));
+                                     " --like v.nii.gz --kind distance --output " + output));
     const io::RawImage nifti = io::readImage(dir / "c.nii.gz");
     const io::RawImage nrrd = io::readImage(dir / "c.nrrd");
     EXPECT_EQ(nrrd.format, io::ImageFormat::Nrrd);
@@ -206,7 +214,8 @@ TEST(ExportCliTest, VoxelizeWritesNrrdWithTheNiftisValues)
     EXPECT_EQ(nrrd.bytes, nifti.bytes);
     for (int c = 0; c < 4; ++c)
         for (int r = 0; r < 3; ++r)
-            EXPECT_NEAR(nrrd.grid.worldFromVoxel[c][r], phantom.volume.grid.worldFromVoxel[c][r], 1e-9);
+            EXPECT_NEAR(nrrd.grid.worldFromVoxel[c][r], phantom.volume.grid.worldFromVoxel[c][r],
+                        1e-9);
 }
 
 TEST(ExportCliTest, MeshOfTwoLabelsIsColouredByTheLabelItBounds)
@@ -238,7 +247,8 @@ TEST(ExportCliTest, MeshOfTwoLabelsIsColouredByTheLabelItBounds)
     ASSERT_EQ(ply.size(), faces + mesh.triangles.size() * 16);
     for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
         const glm::uvec3 tri = mesh.triangles[t];
-        const float x = (mesh.positions[tri.x].x + mesh.positions[tri.y].x + mesh.positions[tri.z].x) / 3;
+        const float x =
+            (mesh.positions[tri.x].x + mesh.positions[tri.y].x + mesh.positions[tri.z].x) / 3;
         const unsigned char r = static_cast<unsigned char>(ply[faces + 16 * t + 13]);
         const unsigned char bl = static_cast<unsigned char>(ply[faces + 16 * t + 15]);
         if (x < 10.5f) (r == 255 && bl == 0 ? red : wrong) += 1;
@@ -273,7 +283,8 @@ TEST(ExportCliTest, MeshOfTwoLabelsIsColouredByTheLabelItBounds)
     EXPECT_EQ(io::readMesh(dir / "m.off").triangles.size(), mesh.triangles.size());
 
     // --colours off: plain files as before.
-    expectOk(runVolclip(dir, "mesh --labels two.nii.gz --ids 1,2 --colours off --output plain.ply"));
+    expectOk(
+        runVolclip(dir, "mesh --labels two.nii.gz --ids 1,2 --colours off --output plain.ply"));
     EXPECT_EQ(readText(dir / "plain.ply").find("red"), std::string::npos);
 }
 
@@ -281,10 +292,13 @@ TEST(ExportCliTest, BadSegmentationsAndUnwritableOutputsAreExit2AndWriteNothing)
 {
     const fs::path dir = test::scratchDir("export-bad");
     writePhantom(dir);
-    const auto write = [&](const std::string& name, const std::string& kinds, const std::string& keys) {
-        std::string header = "NRRD0004\ntype: unsigned char\ndimension: 4\nspace: left-posterior-superior\n"
-                             "sizes: 2 2 2 2\nspace directions: none (1,0,0) (0,1,0) (0,0,1)\n"
-                             "kinds: " + kinds + "\nencoding: raw\nspace origin: (0,0,0)\n" + keys + "\n";
+    const auto write = [&](const std::string& name, const std::string& kinds,
+                           const std::string& keys) {
+        std::string header =
+            "NRRD0004\ntype: unsigned char\ndimension: 4\nspace: left-posterior-superior\n"
+            "sizes: 2 2 2 2\nspace directions: none (1,0,0) (0,1,0) (0,0,1)\n"
+            "kinds: " +
+            kinds + "\nencoding: raw\nspace origin: (0,0,0)\n" + keys + "\n";
         header += std::string(16, '\0');
         header[header.size() - 16] = 1;
         std::ofstream(dir / name, std::ios::binary) << header;
@@ -295,7 +309,8 @@ TEST(ExportCliTest, BadSegmentationsAndUnwritableOutputsAreExit2AndWriteNothing)
           "Segment0_ID:=a\nSegment0_LabelValue:=1\nSegment0_Layer:=0\n"
           "Segment1_ID:=b\nSegment1_LabelValue:=1\nSegment1_Layer:=0\n");
     write("nolabel.seg.nrrd", "list domain domain domain",
-          "Segment0_ID:=a\nSegment0_LabelValue:=1\nSegment0_Layer:=0\nSegment1_ID:=b\nSegment1_Layer:=1\n");
+          "Segment0_ID:=a\nSegment0_LabelValue:=1\nSegment0_Layer:=0\nSegment1_ID:=b\nSegment1_"
+          "Layer:=1\n");
     write("kinds.seg.nrrd", "domain domain domain domain", twoSegments);
     write("good.seg.nrrd", "list domain domain domain", twoSegments);
     expectOk(runVolclip(dir, "info good.seg.nrrd"));
@@ -307,12 +322,12 @@ TEST(ExportCliTest, BadSegmentationsAndUnwritableOutputsAreExit2AndWriteNothing)
         SCOPED_TRACE(file);
         expectOneLineError(runVolclip(dir, "info " + file), file, problem);
         expectOneLineError(runVolclip(dir, "render --volume v.nii.gz --labels " + file +
-                                            " --tags on --size 32x32 --output r.png"),
+                                               " --tags on --size 32x32 --output r.png"),
                            file, problem);
-        expectOneLineError(runVolclip(dir, "mesh --labels " + file + " --ids 1 --output m.ply"), file,
-                           problem);
-        expectOneLineError(runVolclip(dir, "export labels --labels " + file + " --output o.nrrd"), file,
-                           problem);
+        expectOneLineError(runVolclip(dir, "mesh --labels " + file + " --ids 1 --output m.ply"),
+                           file, problem);
+        expectOneLineError(runVolclip(dir, "export labels --labels " + file + " --output o.nrrd"),
+                           file, problem);
     }
     EXPECT_FALSE(fs::exists(dir / "r.png"));
     EXPECT_FALSE(fs::exists(dir / "m.ply"));
@@ -328,11 +343,14 @@ TEST(ExportCliTest, BadSegmentationsAndUnwritableOutputsAreExit2AndWriteNothing)
         SCOPED_TRACE(command);
         expectOneLineError(runVolclip(dir, command), "/proc/volclip-o", "cannot write");
     }
-    for (const std::string left : {"volclip-o.nrrd", "volclip-o.ctbl", "volclip-o.mtl", "volclip-o.raw.gz"})
+    for (const std::string left :
+         {"volclip-o.nrrd", "volclip-o.ctbl", "volclip-o.mtl", "volclip-o.raw.gz"})
         EXPECT_FALSE(fs::exists(fs::path("/proc") / left)) << left;
-    expectOneLineError(runVolclip(dir, "export labels --labels l.nii.gz --output o.png"), "o.png", "must end in");
-    expectOneLineError(runVolclip(dir, "export tags --labels l.nii.gz --volume v.nii.gz --output t.seg.nrrd"),
-                       "t.seg.nrrd", ".nii");
+    expectOneLineError(runVolclip(dir, "export labels --labels l.nii.gz --output o.png"), "o.png",
+                       "must end in");
+    expectOneLineError(
+        runVolclip(dir, "export tags --labels l.nii.gz --volume v.nii.gz --output t.seg.nrrd"),
+        "t.seg.nrrd", ".nii");
     EXPECT_EQ(runVolclip(dir, "export").exitCode, 2);
     expectOk(runVolclip(dir, "export labels --help"));
     expectOk(runVolclip(dir, "export tags --help"));
@@ -367,23 +385,27 @@ TEST(ExportCliTest, OutputsThatAreInputsAreRefusedAndLeftAlone)
     const std::string volume = readText(dir / "v.nii.gz");
     // The output itself, and the colour table written beside it (l.nrrd -> l.ctbl, read as the
     // table beside l.nii.gz or given with --label-table).
-    expectOneLineError(runVolclip(dir, "export labels --labels l.nii.gz --output l.nii.gz"), "l.nii.gz",
-                       "is an input of this command");
+    expectOneLineError(runVolclip(dir, "export labels --labels l.nii.gz --output l.nii.gz"),
+                       "l.nii.gz", "is an input of this command");
     expectOneLineError(runVolclip(dir, "export labels --labels l.nii.gz --output l.nrrd"), "l.ctbl",
                        "is an input of this command");
     expectOneLineError(runVolclip(dir, "export labels --labels s.seg.nrrd --label-table l.ctbl "
-                                   "--output l.nhdr"),
+                                       "--output l.nhdr"),
                        "l.ctbl", "is an input of this command");
-    expectOneLineError(runVolclip(dir, "export labels --labels l.nii.gz --like v.nii.gz --output v.nii.gz"),
-                       "v.nii.gz", "is an input of this command");
-    expectOneLineError(runVolclip(dir, "export tags --volume v.nii.gz --labels l.nii.gz --output l.nii"),
-                       "l.ctbl", "is an input of this command");
-    expectOneLineError(runVolclip(dir, "voxelize --labels l.nii.gz --ids 1 --like v.nii.gz --output v.nii.gz"),
-                       "v.nii.gz", "is an input of this command");
+    expectOneLineError(
+        runVolclip(dir, "export labels --labels l.nii.gz --like v.nii.gz --output v.nii.gz"),
+        "v.nii.gz", "is an input of this command");
+    expectOneLineError(
+        runVolclip(dir, "export tags --volume v.nii.gz --labels l.nii.gz --output l.nii"), "l.ctbl",
+        "is an input of this command");
+    expectOneLineError(
+        runVolclip(dir, "voxelize --labels l.nii.gz --ids 1 --like v.nii.gz --output v.nii.gz"),
+        "v.nii.gz", "is an input of this command");
     // mesh X.obj writes X.mtl.
     std::ofstream(dir / "l.mtl") << "1 one\n";
-    expectOneLineError(runVolclip(dir, "mesh --labels l.nii.gz --ids 1 --label-table l.mtl --output l.obj"),
-                       "l.mtl", "is an input of this command");
+    expectOneLineError(
+        runVolclip(dir, "mesh --labels l.nii.gz --ids 1 --label-table l.mtl --output l.obj"),
+        "l.mtl", "is an input of this command");
     EXPECT_EQ(readText(dir / "l.nii.gz"), labels);
     EXPECT_EQ(readText(dir / "l.ctbl"), table);
     EXPECT_EQ(readText(dir / "v.nii.gz"), volume);

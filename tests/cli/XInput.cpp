@@ -40,8 +40,8 @@ std::string titleOf(Display* display, Window window)
 Window findWindow(Display* display, Window root, const std::string& title)
 {
     XWindowAttributes attributes;
-    if (titleOf(display, root).rfind(title, 0) == 0 && XGetWindowAttributes(display, root, &attributes) &&
-        attributes.map_state == IsViewable)
+    if (titleOf(display, root).rfind(title, 0) == 0 &&
+        XGetWindowAttributes(display, root, &attributes) && attributes.map_state == IsViewable)
         return root;
     Window parent = 0, rootReturn = 0;
     Window* children = nullptr;
@@ -53,7 +53,10 @@ Window findWindow(Display* display, Window root, const std::string& title)
     return found;
 }
 
-void pause(int milliseconds) { std::this_thread::sleep_for(std::chrono::milliseconds(milliseconds)); }
+void pause(int milliseconds)
+{
+    std::this_thread::sleep_for(std::chrono::milliseconds(milliseconds));
+}
 
 } // namespace
 
@@ -83,7 +86,8 @@ int main(int argc, char** argv)
             const std::string& verb = args[i];
             if (verb == "wait-window") {
                 const std::string title = args.at(i + 1);
-                const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(number(i + 2));
+                const auto deadline =
+                    std::chrono::steady_clock::now() + std::chrono::seconds(number(i + 2));
                 Window window = 0;
                 while (!(window = findWindow(display, root, title))) {
                     if (std::chrono::steady_clock::now() > deadline) {

@@ -50,7 +50,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     try {
         if (io::isSlicerSegmentation(path)) {
             const io::SlicerSegmentation segmentation = io::readSlicerSegmentation(path);
-            VOLCLIP_CHECK(segmentation.labels.labels.size() == segmentation.labels.grid.voxelCount());
+            VOLCLIP_CHECK(segmentation.labels.labels.size() ==
+                          segmentation.labels.grid.voxelCount());
             VOLCLIP_CHECK(!segmentation.table().entries.empty());
         }
     } catch (const Error& error) {

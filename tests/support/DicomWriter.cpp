@@ -14,8 +14,8 @@
 
 namespace volclip::test {
 
-void putDicomElement(gdcm::DataSet& dataSet, std::uint16_t group, std::uint16_t element, gdcm::VR vr,
-                     std::string value)
+void putDicomElement(gdcm::DataSet& dataSet, std::uint16_t group, std::uint16_t element,
+                     gdcm::VR vr, std::string value)
 {
     if (value.size() % 2) value.push_back(vr == gdcm::VR::UI ? '\0' : ' ');
     gdcm::DataElement data(gdcm::Tag(group, element));
@@ -80,9 +80,11 @@ std::vector<std::filesystem::path> writeDicomSeries(const std::filesystem::path&
         file.GetHeader().SetDataSetTransferSyntax(gdcm::TransferSyntax::ExplicitVRLittleEndian);
         gdcm::DataSet& ds = file.GetDataSet();
         const int number = fileOfSlice[std::size_t(k)];
-        putDicomElement(ds, 0x0008, 0x0016, gdcm::VR::UI, spec.modality == "CT" ? "1.2.840.10008.5.1.4.1.1.2"
-                                                                        : "1.2.840.10008.5.1.4.1.1.4");
-        putDicomElement(ds, 0x0008, 0x0018, gdcm::VR::UI, spec.seriesUid + ".9." + std::to_string(number + 1));
+        putDicomElement(ds, 0x0008, 0x0016, gdcm::VR::UI,
+                        spec.modality == "CT" ? "1.2.840.10008.5.1.4.1.1.2"
+                                              : "1.2.840.10008.5.1.4.1.1.4");
+        putDicomElement(ds, 0x0008, 0x0018, gdcm::VR::UI,
+                        spec.seriesUid + ".9." + std::to_string(number + 1));
         putDicomElement(ds, 0x0008, 0x0060, gdcm::VR::CS, spec.modality);
         putDicomElement(ds, 0x0008, 0x103e, gdcm::VR::LO, spec.description);
         putDicomElement(ds, 0x0010, 0x0010, gdcm::VR::PN, "Test^Phantom");
@@ -91,13 +93,16 @@ std::vector<std::filesystem::path> writeDicomSeries(const std::filesystem::path&
         putDicomElement(ds, 0x0020, 0x0011, gdcm::VR::IS, std::to_string(spec.seriesNumber));
         putDicomElement(ds, 0x0020, 0x0013, gdcm::VR::IS, std::to_string(number + 1));
         const glm::dvec3 position(lpsFromVoxel * glm::dvec4(0.0, 0.0, double(k), 1.0));
-        putDicomElement(ds, 0x0020, 0x0032, gdcm::VR::DS, decimals({position.x, position.y, position.z}));
+        putDicomElement(ds, 0x0020, 0x0032, gdcm::VR::DS,
+                        decimals({position.x, position.y, position.z}));
         putDicomElement(ds, 0x0020, 0x0037, gdcm::VR::DS,
-                decimals({rowCosine.x, rowCosine.y, rowCosine.z, columnCosine.x, columnCosine.y,
-                          columnCosine.z}));
+                        decimals({rowCosine.x, rowCosine.y, rowCosine.z, columnCosine.x,
+                                  columnCosine.y, columnCosine.z}));
         // PixelSpacing: between rows (along a column) first.
-        putDicomElement(ds, 0x0028, 0x0030, gdcm::VR::DS, decimals({glm::length(rowStep), glm::length(columnStep)}));
-        putDicomElement(ds, 0x0018, 0x0050, gdcm::VR::DS, decimalString(glm::length(glm::dvec3(lpsFromVoxel[2]))));
+        putDicomElement(ds, 0x0028, 0x0030, gdcm::VR::DS,
+                        decimals({glm::length(rowStep), glm::length(columnStep)}));
+        putDicomElement(ds, 0x0018, 0x0050, gdcm::VR::DS,
+                        decimalString(glm::length(glm::dvec3(lpsFromVoxel[2]))));
         putUnsignedShort(ds, 0x0028, 0x0002, 1);
         putDicomElement(ds, 0x0028, 0x0004, gdcm::VR::CS, "MONOCHROME2");
         putUnsignedShort(ds, 0x0028, 0x0010, std::uint16_t(dims.y));
@@ -107,12 +112,15 @@ std::vector<std::filesystem::path> writeDicomSeries(const std::filesystem::path&
         putUnsignedShort(ds, 0x0028, 0x0102, 15);
         putUnsignedShort(ds, 0x0028, 0x0103, 1);
         const std::size_t which = spec.slopes.size() == 1 ? 0 : std::size_t(k);
-        putDicomElement(ds, 0x0028, 0x1052, gdcm::VR::DS, decimalString(spec.intercepts[spec.intercepts.size() == 1 ? 0 : std::size_t(k)]));
+        putDicomElement(
+            ds, 0x0028, 0x1052, gdcm::VR::DS,
+            decimalString(spec.intercepts[spec.intercepts.size() == 1 ? 0 : std::size_t(k)]));
         putDicomElement(ds, 0x0028, 0x1053, gdcm::VR::DS, decimalString(spec.slopes[which]));
         gdcm::DataElement pixels(gdcm::Tag(0x7fe0, 0x0010));
         pixels.SetVR(gdcm::VR::OW);
-        pixels.SetByteValue(reinterpret_cast<const char*>(spec.stored.data() + std::size_t(k) * sliceVoxels),
-                            std::uint32_t(sliceVoxels * sizeof(std::int16_t)));
+        pixels.SetByteValue(
+            reinterpret_cast<const char*>(spec.stored.data() + std::size_t(k) * sliceVoxels),
+            std::uint32_t(sliceVoxels * sizeof(std::int16_t)));
         ds.Replace(pixels);
 
         char name[32];

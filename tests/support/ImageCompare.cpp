@@ -34,7 +34,8 @@ ImageDifference compareImages(const io::Image& actual, const io::Image& expected
                               int pixelTolerance, std::optional<glm::ivec3> background)
 {
     ImageDifference difference;
-    if (actual.width != expected.width || actual.height != expected.height || expected.rgba.empty()) {
+    if (actual.width != expected.width || actual.height != expected.height ||
+        expected.rgba.empty()) {
         difference.maxChannelDelta = 255;
         difference.failingFraction = 1.0;
         return difference;
@@ -56,7 +57,8 @@ ImageDifference compareImages(const io::Image& actual, const io::Image& expected
             const int delta = std::abs(a - e);
             pixelDelta = std::max(pixelDelta, delta);
             squared += double(delta) * delta;
-            object = object || std::abs(a - bg[c]) > kBackgroundDelta || std::abs(e - bg[c]) > kBackgroundDelta;
+            object = object || std::abs(a - bg[c]) > kBackgroundDelta ||
+                     std::abs(e - bg[c]) > kBackgroundDelta;
         }
         difference.maxChannelDelta = std::max(difference.maxChannelDelta, pixelDelta);
         frameSquared += squared;
@@ -65,7 +67,8 @@ ImageDifference compareImages(const io::Image& actual, const io::Image& expected
         maskSquared += squared;
         if (pixelDelta > pixelTolerance) ++failing;
     }
-    difference.failingFraction = difference.maskPixels ? double(failing) / double(difference.maskPixels) : 0.0;
+    difference.failingFraction =
+        difference.maskPixels ? double(failing) / double(difference.maskPixels) : 0.0;
     difference.psnrDb = psnrOf(maskSquared, difference.maskPixels);
     difference.framePsnrDb = psnrOf(frameSquared, difference.pixels);
     return difference;
@@ -75,26 +78,32 @@ ImageDifference compareImages(const io::Image& actual, const io::Image& expected
                                         const ImageTolerance& tolerance)
 {
     if (actual.width != expected.width || actual.height != expected.height)
-        return ::testing::AssertionFailure() << "sizes differ: " << actual.width << "x" << actual.height
-                                             << " against " << expected.width << "x" << expected.height;
-    const ImageDifference d = compareImages(actual, expected, tolerance.pixelDelta, tolerance.background);
+        return ::testing::AssertionFailure()
+               << "sizes differ: " << actual.width << "x" << actual.height << " against "
+               << expected.width << "x" << expected.height;
+    const ImageDifference d =
+        compareImages(actual, expected, tolerance.pixelDelta, tolerance.background);
     std::ostringstream broken;
-    if (d.maskPixels == 0 && !tolerance.allowEmptyMask) broken << " both pictures are background alone;";
+    if (d.maskPixels == 0 && !tolerance.allowEmptyMask)
+        broken << " both pictures are background alone;";
     if (d.maxChannelDelta > tolerance.maxChannelDelta)
         broken << " max delta " << d.maxChannelDelta << " > " << tolerance.maxChannelDelta << ";";
     if (d.failingFraction > tolerance.maxFailingFraction)
         broken << " failing " << d.failingFraction * 100.0 << " % > "
-               << tolerance.maxFailingFraction * 100.0 << " % (pixel delta > " << tolerance.pixelDelta << ");";
+               << tolerance.maxFailingFraction * 100.0 << " % (pixel delta > "
+               << tolerance.pixelDelta << ");";
     if (!(d.psnrDb >= tolerance.minPsnrDb))
         broken << " object PSNR " << d.psnrDb << " dB < " << tolerance.minPsnrDb << " dB;";
     if (broken.str().empty()) return ::testing::AssertionSuccess() << describe(d);
-    return ::testing::AssertionFailure() << "out of tolerance:" << broken.str() << " (" << describe(d) << ")";
+    return ::testing::AssertionFailure()
+           << "out of tolerance:" << broken.str() << " (" << describe(d) << ")";
 }
 
 ::testing::AssertionResult imagesClose(const std::string& name, const io::Image& actual,
                                        const io::Image& expected, const ImageTolerance& tolerance)
 {
-    const ImageDifference d = compareImages(actual, expected, tolerance.pixelDelta, tolerance.background);
+    const ImageDifference d =
+        compareImages(actual, expected, tolerance.pixelDelta, tolerance.background);
     std::cout << "[ image    ] " << name << ": " << describe(d) << "\n";
     ::testing::AssertionResult result = imagesWithin(actual, expected, tolerance);
     if (!result) result << "; pictures in " << writeComparison(name, actual, expected);
@@ -104,17 +113,18 @@ ImageDifference compareImages(const io::Image& actual, const io::Image& expected
 std::string writeComparison(const std::string& name, const io::Image& actual,
                             const io::Image& expected)
 {
-    const std::filesystem::path folder = std::filesystem::path(VOLCLIP_TEST_OUTPUT_DIR) / "failures";
+    const std::filesystem::path folder =
+        std::filesystem::path(VOLCLIP_TEST_OUTPUT_DIR) / "failures";
     std::filesystem::create_directories(folder);
     io::writePng(actual, folder / (name + "-actual.png"));
     io::writePng(expected, folder / (name + "-expected.png"));
     if (actual.width == expected.width && actual.height == expected.height) {
         io::Image diff(actual.width, actual.height);
         for (std::size_t i = 0; i < diff.rgba.size(); ++i)
-            diff.rgba[i] = (i % 4 == 3) ? 255
-                                        : std::uint8_t(std::min(
-                                              255, 8 * std::abs(int(actual.rgba[i]) -
-                                                                int(expected.rgba[i]))));
+            diff.rgba[i] = (i % 4 == 3)
+                               ? 255
+                               : std::uint8_t(std::min(255, 8 * std::abs(int(actual.rgba[i]) -
+                                                                         int(expected.rgba[i]))));
         io::writePng(diff, folder / (name + "-diff.png"));
     }
     return folder.string();
@@ -166,7 +176,8 @@ io::Image flippedRows(const io::Image& image)
 {
     io::Image flipped(image.width, image.height);
     for (int y = 0; y < image.height; ++y)
-        std::copy_n(image.pixel(0, image.height - 1 - y), std::size_t(image.width) * 4, flipped.pixel(0, y));
+        std::copy_n(image.pixel(0, image.height - 1 - y), std::size_t(image.width) * 4,
+                    flipped.pixel(0, y));
     return flipped;
 }
 

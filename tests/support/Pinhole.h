@@ -37,8 +37,9 @@ struct Pinhole {
         const glm::dvec3 towardsLeft = glm::cross(axis, front);
         const double azimuth = camera.azimuthDeg * M_PI / 180.0;
         const double elevation = camera.elevationDeg * M_PI / 180.0;
-        const glm::dvec3 toEye = std::cos(elevation) * (std::cos(azimuth) * front + std::sin(azimuth) * towardsLeft) +
-                                 std::sin(elevation) * axis;
+        const glm::dvec3 toEye =
+            std::cos(elevation) * (std::cos(azimuth) * front + std::sin(azimuth) * towardsLeft) +
+            std::sin(elevation) * axis;
         Pinhole p;
         p.eye = camera.target + camera.distanceMm * toEye;
         p.forward = -toEye;
@@ -67,7 +68,8 @@ struct Pinhole {
     {
         const double ndcX = (x + 0.5) / width * 2.0 - 1.0;
         const double ndcY = 1.0 - (y + 0.5) / height * 2.0;
-        return glm::normalize(forward + ndcX * tanHalfHeight * aspect() * right + ndcY * tanHalfHeight * up);
+        return glm::normalize(forward + ndcX * tanHalfHeight * aspect() * right +
+                              ndcY * tanHalfHeight * up);
     }
 };
 

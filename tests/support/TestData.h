@@ -25,8 +25,8 @@ bool prerequisitesRequired();
 /// VOLCLIP_TEST_REQUIRE_ALL (CI), else a skip; either way the message says what is missing.
 #define VOLCLIP_REQUIRE(condition, what)                                                           \
     if (condition) {                                                                               \
-    } else if (::volclip::test::prerequisitesRequired())                                          \
-        GTEST_FAIL() << "missing prerequisite (VOLCLIP_TEST_REQUIRE_ALL is set): " << what;       \
+    } else if (::volclip::test::prerequisitesRequired())                                           \
+        GTEST_FAIL() << "missing prerequisite (VOLCLIP_TEST_REQUIRE_ALL is set): " << what;        \
     else                                                                                           \
         GTEST_SKIP() << "missing prerequisite: " << what
 

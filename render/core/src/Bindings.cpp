@@ -60,7 +60,9 @@ std::string shaderToken(const char* name)
 {
     std::string token;
     for (const char* c = name; *c != '\0'; ++c)
-        token += std::isalnum(static_cast<unsigned char>(*c)) ? char(std::toupper(static_cast<unsigned char>(*c))) : '_';
+        token += std::isalnum(static_cast<unsigned char>(*c))
+                     ? char(std::toupper(static_cast<unsigned char>(*c)))
+                     : '_';
     return token;
 }
 

@@ -69,9 +69,9 @@ std::vector<std::vector<std::uint16_t>> BlockGrid::tagsPerBlock(const io::LabelM
     return present;
 }
 
-std::vector<std::uint8_t> BlockGrid::occupancy(double scale, double offset,
-                                               const std::vector<TransferTable>& rows,
-                                               const std::vector<std::vector<std::uint16_t>>& tags) const
+std::vector<std::uint8_t>
+BlockGrid::occupancy(double scale, double offset, const std::vector<TransferTable>& rows,
+                     const std::vector<std::vector<std::uint16_t>>& tags) const
 {
     VOLCLIP_CHECK(tags.size() == minStored.size());
     std::vector<std::uint8_t> occupied(minStored.size());

@@ -37,9 +37,15 @@ OrbitCamera OrbitCamera::framing(const io::Grid& grid)
     return camera;
 }
 
-glm::dvec3 OrbitCamera::eyeWorld() const { return target + distanceMm * orbitFrame(*this).toEye; }
+glm::dvec3 OrbitCamera::eyeWorld() const
+{
+    return target + distanceMm * orbitFrame(*this).toEye;
+}
 
-glm::dvec3 OrbitCamera::upWorld() const { return orbitFrame(*this).up; }
+glm::dvec3 OrbitCamera::upWorld() const
+{
+    return orbitFrame(*this).up;
+}
 
 double OrbitCamera::effectiveViewAngleDeg() const
 {

@@ -38,7 +38,8 @@ float clipVolumeAt(const ClipVolume& volume, const glm::vec3& coordinate, bool n
 {
     const glm::ivec3 dims = volume.grid.dims;
     const auto texel = [&](const glm::ivec3& index) -> float {
-        if (glm::any(glm::lessThan(index, glm::ivec3(0))) || glm::any(glm::greaterThanEqual(index, dims)))
+        if (glm::any(glm::lessThan(index, glm::ivec3(0))) ||
+            glm::any(glm::greaterThanEqual(index, dims)))
             return 0.0f; // GL_CLAMP_TO_BORDER with a zero border
         return volume.values[volume.grid.index(index.x, index.y, index.z)] / 255.0f;
     };
@@ -56,8 +57,8 @@ ClipBoxField clipBoxField(const ClipVolume& volume)
     const glm::ivec3 dims = volume.grid.dims;
     field.first = glm::clamp(glm::ivec3(glm::floor(low * glm::vec3(dims))) - kClipBoxMargin,
                              glm::ivec3(0), dims - 1);
-    const glm::ivec3 last = glm::clamp(glm::ivec3(glm::ceil(high * glm::vec3(dims))) + kClipBoxMargin,
-                                       glm::ivec3(0), dims - 1);
+    const glm::ivec3 last = glm::clamp(
+        glm::ivec3(glm::ceil(high * glm::vec3(dims))) + kClipBoxMargin, glm::ivec3(0), dims - 1);
     field.dims = last - field.first + 1;
     field.scale = glm::vec3(dims) / glm::vec3(field.dims);
     field.offset = -glm::vec3(field.first) / glm::vec3(field.dims);

@@ -10,8 +10,8 @@ RayGeometry RayGeometry::make(const io::Grid& grid, const OrbitCamera& camera, g
     RayGeometry geometry;
     const double aspect = double(size.x) / double(size.y);
     const glm::dmat4 clipFromWorld =
-        camera.clipFromView(aspect, boundingRadiusMm(grid) + glm::length(camera.target -
-                                                                          grid.centreWorld())) *
+        camera.clipFromView(aspect, boundingRadiusMm(grid) +
+                                        glm::length(camera.target - grid.centreWorld())) *
         camera.viewFromWorld();
     geometry.clipFromWorld = clipFromWorld;
     geometry.worldFromClip = glm::mat4(glm::inverse(clipFromWorld));
@@ -61,7 +61,8 @@ std::vector<glm::vec4> voxelPlanes(const std::vector<ClipPlane>& planes, const i
     for (const ClipPlane& plane : planes) {
         const glm::dvec3 n = glm::normalize(plane.normalWorld);
         const glm::dvec3 nVoxel = glm::transpose(linear) * n;
-        result.emplace_back(glm::vec3(nVoxel), float(glm::dot(n, offset) - glm::dot(n, plane.pointWorld)));
+        result.emplace_back(glm::vec3(nVoxel),
+                            float(glm::dot(n, offset) - glm::dot(n, plane.pointWorld)));
     }
     return result;
 }
@@ -95,10 +96,10 @@ double wireCoverage(const glm::dmat4& clipFromObject, glm::ivec2 size,
         const glm::dvec2 edge = window[(i + 1) % 3] - a;
         const glm::dvec2 offset = pixel - a;
         const double length2 = glm::dot(edge, edge);
-        distance = std::min(distance, length2 < 1e-12
-                                          ? glm::length(offset)
-                                          : std::abs(edge.x * offset.y - edge.y * offset.x) /
-                                                std::sqrt(length2));
+        distance =
+            std::min(distance, length2 < 1e-12 ? glm::length(offset)
+                                               : std::abs(edge.x * offset.y - edge.y * offset.x) /
+                                                     std::sqrt(length2));
     }
     // smoothstep(0.5, 1.5, distance), as GLSL's.
     const double x = std::clamp(distance - 0.5, 0.0, 1.0);

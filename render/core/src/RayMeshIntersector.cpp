@@ -48,7 +48,8 @@ std::uint32_t RayMeshIntersector::build(std::uint32_t first, std::uint32_t count
     if (count <= kLeafSize) return index;
     // Median split along the widest spread of triangle centres.
     const glm::dvec3 extent = centreHi - centreLo;
-    const int axis = extent.x >= extent.y && extent.x >= extent.z ? 0 : (extent.y >= extent.z ? 1 : 2);
+    const int axis =
+        extent.x >= extent.y && extent.x >= extent.z ? 0 : (extent.y >= extent.z ? 1 : 2);
     const std::uint32_t half = count / 2;
     std::nth_element(order_.begin() + first, order_.begin() + first + half,
                      order_.begin() + first + count, [&](std::uint32_t p, std::uint32_t q) {
@@ -106,13 +107,16 @@ struct ShearedRay {
 /// the triangle: for one of any two triangles that share the edge and face the same way along
 /// the ray, whose edge runs the other way round. `edge` is the edge's direction in the sheared
 /// plane, in the order of the triangle's corners turned to face the ray.
-bool ownsEdge(const glm::dvec2& edge) { return edge.y < 0.0 || (edge.y == 0.0 && edge.x > 0.0); }
+bool ownsEdge(const glm::dvec2& edge)
+{
+    return edge.y < 0.0 || (edge.y == 0.0 && edge.x > 0.0);
+}
 
 } // namespace
 
-void RayMeshIntersector::intersectWithNormals(const glm::dvec3& origin,
-                                              const glm::dvec3& direction, double tMin,
-                                              double tMax, std::vector<Hit>& crossings) const
+void RayMeshIntersector::intersectWithNormals(const glm::dvec3& origin, const glm::dvec3& direction,
+                                              double tMin, double tMax,
+                                              std::vector<Hit>& crossings) const
 {
     crossings.clear();
     if (nodes_.empty()) return;
@@ -126,7 +130,8 @@ void RayMeshIntersector::intersectWithNormals(const glm::dvec3& origin,
         double enter = tMin, exit = tMax;
         for (int axis = 0; axis < 3; ++axis) {
             if (direction[axis] == 0.0) {
-                if (origin[axis] < node.boxMin[axis] || origin[axis] > node.boxMax[axis]) return false;
+                if (origin[axis] < node.boxMin[axis] || origin[axis] > node.boxMax[axis])
+                    return false;
                 continue;
             }
             const double t0 = (node.boxMin[axis] - origin[axis]) * inverse[axis];
@@ -175,7 +180,8 @@ void RayMeshIntersector::intersectWithNormals(const glm::dvec3& origin,
                 continue;
             const double hit = (u * a.z + v * b.z + w * c.z) / det;
             if (hit >= tMin && hit <= tMax)
-                crossings.push_back({hit, glm::normalize(glm::cross(b_[t] - a_[t], c_[t] - a_[t])), t});
+                crossings.push_back(
+                    {hit, glm::normalize(glm::cross(b_[t] - a_[t], c_[t] - a_[t])), t});
         }
     }
     std::sort(crossings.begin(), crossings.end(),

@@ -25,7 +25,8 @@ std::vector<std::string> storedShaderNames()
 {
     std::vector<std::string> names;
     for (const char* folder : {"", "/include"})
-        for (const auto& entry : std::filesystem::directory_iterator(std::string(VOLCLIP_SHADER_DIR) + folder))
+        for (const auto& entry :
+             std::filesystem::directory_iterator(std::string(VOLCLIP_SHADER_DIR) + folder))
             if (entry.is_regular_file()) names.push_back(entry.path().filename().string());
     std::sort(names.begin(), names.end());
     return names;

@@ -39,7 +39,8 @@ TagTables bakeTagTables(const TransferFunction& base, const TagSet& tags, int si
     tables.rows.reserve(tags.styles.size() + 1);
     for (std::size_t row = 0; row <= tags.styles.size(); ++row) {
         const TagStyle& style = row == 0 ? tags.untagged : tags.styles[row - 1];
-        TransferTable table = row > 0 && style.tf ? bakeOver(*style.tf, size, low, high) : baseTable;
+        TransferTable table =
+            row > 0 && style.tf ? bakeOver(*style.tf, size, low, high) : baseTable;
         const bool tint = row > 0 && !style.tf;
         for (glm::vec4& entry : table.rgba) {
             if (tint) {
@@ -58,7 +59,8 @@ TransferFunction tagTransferFunction(const TransferFunction& base, const TagStyl
     TransferFunction tf = style.tf ? *style.tf : base;
     for (TfPoint& point : tf.points) {
         if (!style.tf) {
-            const double luminance = 0.299 * point.colour.r + 0.587 * point.colour.g + 0.114 * point.colour.b;
+            const double luminance =
+                0.299 * point.colour.r + 0.587 * point.colour.g + 0.114 * point.colour.b;
             point.colour = glm::dvec3(style.colour) * luminance;
         }
         point.opacity = style.visible ? std::min(point.opacity * style.opacity, 1.0) : 0.0;

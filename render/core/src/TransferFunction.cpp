@@ -68,25 +68,29 @@ const std::vector<Preset>& presets()
     // opaque enough to show the face, brighter tissue whiter.
     // In TfPreset's order (NameTable<TfPreset> names them).
     static const std::vector<Preset> kPresets = {
-        {RenderMode::Composite, true,
+        {RenderMode::Composite,
+         true,
          {{0.00, {0.0, 0.0, 0.0}, 0.0},
           {0.15, {0.55, 0.30, 0.22}, 0.0},
           {0.30, {0.88, 0.64, 0.52}, 0.30},
           {0.55, {0.96, 0.86, 0.76}, 0.55},
           {1.00, {1.0, 1.0, 1.0}, 0.80}}},
-        {RenderMode::Composite, true,
+        {RenderMode::Composite,
+         true,
          {{0.00, {0.0, 0.0, 0.0}, 0.0},
           {0.30, {0.45, 0.20, 0.18}, 0.0},
           {0.45, {0.85, 0.50, 0.42}, 0.04},
           {0.65, {0.95, 0.82, 0.72}, 0.25},
           {1.00, {1.0, 1.0, 0.96}, 0.60}}},
-        {RenderMode::Composite, true,
+        {RenderMode::Composite,
+         true,
          {{0.00, {0.0, 0.0, 0.0}, 0.0},
           {0.15, {0.30, 0.35, 0.70}, 0.0},
           {0.35, {0.55, 0.65, 0.95}, 0.02},
           {0.70, {0.95, 0.85, 0.60}, 0.06},
           {1.00, {1.0, 1.0, 1.0}, 0.12}}},
-        {RenderMode::MaximumIntensity, false,
+        {RenderMode::MaximumIntensity,
+         false,
          {{0.00, {1.0, 1.0, 1.0}, 0.0}, {1.00, {1.0, 1.0, 1.0}, 1.0}}},
     };
     return kPresets;
@@ -94,7 +98,10 @@ const std::vector<Preset>& presets()
 
 } // namespace
 
-std::vector<std::string> transferFunctionPresetNames() { return namesOf<TfPreset>(); }
+std::vector<std::string> transferFunctionPresetNames()
+{
+    return namesOf<TfPreset>();
+}
 
 TransferFunction transferFunctionPreset(TfPreset which, const Window& window)
 {
@@ -110,7 +117,8 @@ TransferFunction transferFunctionPreset(TfPreset which, const Window& window)
 
 TransferFunction transferFunctionPreset(const std::string& name, const Window& window)
 {
-    if (const auto preset = valueNamed<TfPreset>(name)) return transferFunctionPreset(*preset, window);
+    if (const auto preset = valueNamed<TfPreset>(name))
+        return transferFunctionPreset(*preset, window);
     throw Error(name + ": unknown transfer function (known: " + nameList<TfPreset>() + ")");
 }
 

@@ -46,10 +46,12 @@ std::size_t allocatedBytes(unsigned maxName)
                 glGetNamedRenderbufferParameteriv(name, parameter, &value);
                 return std::size_t(value > 0 ? value : 0);
             };
-            const std::size_t bits = query(GL_RENDERBUFFER_RED_SIZE) + query(GL_RENDERBUFFER_GREEN_SIZE) +
-                                     query(GL_RENDERBUFFER_BLUE_SIZE) + query(GL_RENDERBUFFER_ALPHA_SIZE) +
-                                     query(GL_RENDERBUFFER_DEPTH_SIZE) + query(GL_RENDERBUFFER_STENCIL_SIZE);
-            bytes += query(GL_RENDERBUFFER_WIDTH) * query(GL_RENDERBUFFER_HEIGHT) * ((bits + 7) / 8);
+            const std::size_t bits =
+                query(GL_RENDERBUFFER_RED_SIZE) + query(GL_RENDERBUFFER_GREEN_SIZE) +
+                query(GL_RENDERBUFFER_BLUE_SIZE) + query(GL_RENDERBUFFER_ALPHA_SIZE) +
+                query(GL_RENDERBUFFER_DEPTH_SIZE) + query(GL_RENDERBUFFER_STENCIL_SIZE);
+            bytes +=
+                query(GL_RENDERBUFFER_WIDTH) * query(GL_RENDERBUFFER_HEIGHT) * ((bits + 7) / 8);
         }
     }
     return bytes;

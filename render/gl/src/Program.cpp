@@ -35,7 +35,8 @@ std::string trimmed(std::string log)
 
 } // namespace
 
-Program buildProgram(const std::vector<ShaderStage>& stages, const std::vector<std::string>& defines)
+Program buildProgram(const std::vector<ShaderStage>& stages,
+                     const std::vector<std::string>& defines)
 {
     return buildProgram(stages, defines, render::builtinShaderFiles());
 }

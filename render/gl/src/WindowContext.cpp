@@ -47,7 +47,10 @@ void WindowContext::makeCurrent()
     if (glfwGetCurrentContext() != window_) glfwMakeContextCurrent(window_);
 }
 
-void WindowContext::releaseCurrent() { glfwMakeContextCurrent(nullptr); }
+void WindowContext::releaseCurrent()
+{
+    glfwMakeContextCurrent(nullptr);
+}
 
 glm::ivec2 WindowContext::framebufferSize() const
 {
@@ -56,8 +59,14 @@ glm::ivec2 WindowContext::framebufferSize() const
     return size;
 }
 
-bool WindowContext::shouldClose() const { return glfwWindowShouldClose(window_) != 0; }
+bool WindowContext::shouldClose() const
+{
+    return glfwWindowShouldClose(window_) != 0;
+}
 
-void WindowContext::swapBuffers() { glfwSwapBuffers(window_); }
+void WindowContext::swapBuffers()
+{
+    glfwSwapBuffers(window_);
+}
 
 } // namespace volclip::gl

@@ -52,7 +52,8 @@ public:
         const glm::dvec3 eyeWorld = camera.eyeWorld();
         for (const render::ClipObject& object : clips.objects) {
             Object o;
-            const render::ClipObjectTransforms transforms = render::clipObjectTransforms(object, volumeGrid);
+            const render::ClipObjectTransforms transforms =
+                render::clipObjectTransforms(object, volumeGrid);
             o.objectFromVoxel = transforms.objectFromVoxel;
             o.worldNormalFromObject =
                 glm::transpose(glm::inverse(glm::dmat3(object.worldFromObject)));
@@ -92,7 +93,8 @@ public:
             s.boxIn = 1e30f;
             s.boxOut = -1e30f;
             if (!o.exact) {
-                const glm::vec3 origin = glm::vec3(o.clipTextureFromVoxel * glm::vec4(ray.originVoxel, 1.0f));
+                const glm::vec3 origin =
+                    glm::vec3(o.clipTextureFromVoxel * glm::vec4(ray.originVoxel, 1.0f));
                 const glm::vec3 direction = glm::mat3(o.clipTextureFromVoxel) * ray.directionVoxel;
                 const glm::vec3 t0 = (o.insideLow - origin) / direction;
                 const glm::vec3 t1 = (o.insideHigh - origin) / direction;
@@ -112,8 +114,10 @@ public:
                 glm::dmat3(o.objectFromVoxel) * glm::dvec3(ray.directionVoxel);
             // From the eye on: surfaces between the eye and the near plane flip the parity
             // before the first sample, as the GPU's unclipped depth layers do.
-            const double tEye = glm::dot(o.eyeObject - origin, direction) / glm::dot(direction, direction);
-            o.intersector->intersectWithNormals(origin, direction, std::min(tEye, 0.0), 1e30, s.hits);
+            const double tEye =
+                glm::dot(o.eyeObject - origin, direction) / glm::dot(direction, direction);
+            o.intersector->intersectWithNormals(origin, direction, std::min(tEye, 0.0), 1e30,
+                                                s.hits);
             s.inside = o.eyeInside;
         }
     }
@@ -129,8 +133,8 @@ public:
             State& s = state_[i];
             while (s.next < s.hits.size() && float(s.hits[s.next].t) <= t) {
                 const float crossing = float(s.hits[s.next].t);
-                const glm::vec3 normal =
-                    glm::vec3(glm::normalize(objects_[i].worldNormalFromObject * s.hits[s.next].normal));
+                const glm::vec3 normal = glm::vec3(
+                    glm::normalize(objects_[i].worldNormalFromObject * s.hits[s.next].normal));
                 if (crossing > lastT_) {
                     lastT_ = crossing;
                     lastNormal_ = normal;
@@ -140,7 +144,8 @@ public:
                     if (clips_->overlayWireframe && clips_->overlayOpacity > 0.0f) {
                         glm::dvec3 corners[3];
                         objects_[i].intersector->corners(s.hits[s.next].triangle, corners);
-                        wire = render::wireCoverage(objects_[i].clipFromObject, size_, corners, pixel_);
+                        wire = render::wireCoverage(objects_[i].clipFromObject, size_, corners,
+                                                    pixel_);
                     }
                     overlay(normal, float(wire));
                 }
@@ -221,7 +226,8 @@ private:
         if (!o.shadeSurface) return glm::vec3(0.0f);
         const glm::vec3 coordinate = glm::vec3(o.clipTextureFromVoxel * glm::vec4(voxel, 1.0f));
         // As clip.glsl: central differences of the trilinear clip volume.
-        return o.worldGradientFromTexture * render::clipVolumeGradient(*clips_->objects[i].volume, coordinate);
+        return o.worldGradientFromTexture *
+               render::clipVolumeGradient(*clips_->objects[i].volume, coordinate);
     }
 
     bool insideObject(std::size_t i, float t, const glm::vec3& voxel) const
@@ -277,7 +283,8 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
                           const render::ClipSet& clips, const render::TagSet& tags,
                           ReferenceClipping clipping)
 {
-    return renderReference(volume, tf, camera, settings, clips, tags, render::FadeField{}, clipping);
+    return renderReference(volume, tf, camera, settings, clips, tags, render::FadeField{},
+                           clipping);
 }
 
 io::Image renderReference(const io::Volume& volume, const render::TransferFunction& tf,
@@ -290,7 +297,8 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
     if (tagged) VOLCLIP_CHECK(tags.tags->grid.dims == volume.grid.dims);
     std::vector<render::TransferTable> tagTables;
     if (tagged)
-        for (const render::TransferTable& row : render::bakeTagTables(tf, tags, kTransferTableSize).rows)
+        for (const render::TransferTable& row :
+             render::bakeTagTables(tf, tags, kTransferTableSize).rows)
             tagTables.push_back(render::correctedForStep(row, settings.stepVoxels));
     const glm::dvec2 tagMapping =
         tagged ? tagTables[0].coordinateMapping(volume.scale, volume.offset) : glm::dvec2(0.0);
@@ -344,7 +352,8 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
                         accumulated += glm::vec4(weight * c, weight);
                     };
                     const auto overlay = [&](const glm::vec3& normal, float wire) {
-                        const float opacity = clips.overlayOpacity * (clips.overlayWireframe ? wire : 1.0f);
+                        const float opacity =
+                            clips.overlayOpacity * (clips.overlayWireframe ? wire : 1.0f);
                         if (opacity > 0.0f)
                             composite(shade(clips.overlayColour, normal, ray.directionWorld,
                                             settings.lighting),
@@ -382,13 +391,14 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
                                 render::tagAt(*tags.tags, voxel, tags.smoothBoundaries);
                             // Clipped away: only tags that clip objects leave alone show.
                             if (!visible && tags.style(tag).clipped) continue;
-                            c = tagTables[tag].lookupAt(double(sample(voxel) * float(tagMapping.x) +
-                                                               float(tagMapping.y)));
+                            c = tagTables[tag].lookupAt(
+                                double(sample(voxel) * float(tagMapping.x) + float(tagMapping.y)));
                         } else {
                             c = classify(sample(voxel));
                         }
                         if (faded)
-                            c.a *= render::fadeWeightAt(fade, glm::vec3(fadeFromVoxel * glm::vec4(voxel, 1.0f)));
+                            c.a *= render::fadeWeightAt(
+                                fade, glm::vec3(fadeFromVoxel * glm::vec4(voxel, 1.0f)));
                         if (!(c.a > 0.0f)) continue;
                         glm::vec3 sampleColour(c);
                         if (settings.shading) {
@@ -403,8 +413,8 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
                                                          sample(voxel - glm::vec3(0, 0, 1)));
                                 normal = geometry.worldGradientFromVoxelGradient * gradientVoxel;
                             }
-                            sampleColour = shade(sampleColour, normal, ray.directionWorld,
-                                                 settings.lighting);
+                            sampleColour =
+                                shade(sampleColour, normal, ray.directionWorld, settings.lighting);
                         }
                         composite(sampleColour, c.a);
                         if (accumulated.a >= settings.earlyTerminationAlpha) break;

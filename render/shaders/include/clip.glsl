@@ -1,4 +1,4 @@
-// Clip objects (DESIGN.md §1): each decides per sample whether it is inside; the region is their
+// Clip objects (docs/clipping.md): each decides per sample whether it is inside; the region is their
 // CSG combination, probe keeps it and cut removes it. Depth objects give sorted crossings along
 // the ray from their depth layers (§3 single, §4/§5 pair, peel beyond the paper), voxel objects
 // look their clip volume up (§6), through a matrix that carries the clip transform for free.

@@ -81,7 +81,10 @@ inline void addDefine(std::vector<std::string>& defines, const std::string& defi
 }
 
 /// "[i]": the element of a uniform array.
-inline std::string uniformIndex(std::size_t index) { return "[" + std::to_string(index) + "]"; }
+inline std::string uniformIndex(std::size_t index)
+{
+    return "[" + std::to_string(index) + "]";
+}
 
 /// A uniform's location by name.
 inline GLint uniformLocation(GLuint program, const std::string& name)

@@ -32,10 +32,8 @@ constexpr ClipTechniqueRow row(ClipTechnique technique)
 }
 
 constexpr ClipTechniqueRow kTable[] = {
-    row<DepthSingle>(ClipTechnique::DepthSingle),
-    row<DepthPair>(ClipTechnique::DepthPair),
-    row<DepthPeel>(ClipTechnique::DepthPeel),
-    row<VoxelBinary>(ClipTechnique::VoxelBinary),
+    row<DepthSingle>(ClipTechnique::DepthSingle),     row<DepthPair>(ClipTechnique::DepthPair),
+    row<DepthPeel>(ClipTechnique::DepthPeel),         row<VoxelBinary>(ClipTechnique::VoxelBinary),
     row<VoxelDistance>(ClipTechnique::VoxelDistance),
 };
 static_assert(std::size(kTable) == NameTable<ClipTechnique>::entries.size(),
@@ -52,7 +50,8 @@ std::unique_ptr<ClipPart> makeClipPart(const ClipObject& object, const ClipSet& 
 {
     for (const ClipTechniqueRow& row : clipTechniqueTable())
         if (row.technique == object.technique) return row.make(object, clips);
-    throw InternalError(std::string("no clip part for technique ") + clipTechniqueName(object.technique));
+    throw InternalError(std::string("no clip part for technique ") +
+                        clipTechniqueName(object.technique));
 }
 
 } // namespace volclip::render

@@ -18,8 +18,7 @@ const io::Mesh& requireMesh(const ClipObject& object)
 
 } // namespace
 
-DepthLayers::DepthLayers(const ClipObject& object)
-    : mesh_(requireMesh(object))
+DepthLayers::DepthLayers(const ClipObject& object) : mesh_(requireMesh(object))
 {
     const io::Mesh& mesh = *object.mesh;
     boxLow_ = glm::dvec3(mesh.positions.front());
@@ -52,8 +51,8 @@ void DepthLayers::prepare(const ClipObject& object, LayerTargets& targets, const
     // A mirroring transform turns counter-clockwise triangles clockwise.
     const bool mirrored = glm::determinant(glm::dmat3(object.worldFromObject)) < 0.0;
     layerFirst_ = nextLayer;
-    layerCount_ = makeLayers(targets, {object, frame, mesh_, glm::mat4(clipFromObject), rect_, mirrored},
-                             nextLayer);
+    layerCount_ = makeLayers(
+        targets, {object, frame, mesh_, glm::mat4(clipFromObject), rect_, mirrored}, nextLayer);
     nextLayer += layerCount_;
 }
 

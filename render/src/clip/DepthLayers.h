@@ -3,7 +3,6 @@
 #include "clip/ClipPart.h"
 #include "clip/LayerTargets.h"
 
-
 namespace volclip::render {
 
 /// The depth-layer family (paper §3-§5, and peeling beyond it): the clip mesh is rasterized into

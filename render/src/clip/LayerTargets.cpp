@@ -33,8 +33,10 @@ ClipMesh::ClipMesh(const io::Mesh& mesh)
 void ClipMesh::bind() const
 {
     // For the wireframe: the layer shaders look up their triangle's corners (wireframe.glsl).
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, bindingNumber(Binding::MeshPositions), positions.id());
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, bindingNumber(Binding::MeshTriangles), triangles.id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, bindingNumber(Binding::MeshPositions),
+                     positions.id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, bindingNumber(Binding::MeshTriangles),
+                     triangles.id());
     glBindVertexArray(vertexArray.id());
 }
 
@@ -43,9 +45,9 @@ void LayerTargets::setClipSet(const ClipSet& clips)
     if (!layerProgram_ && !clips.objects.empty()) {
         layerProgram_ = gl::buildProgram(
             {{GL_VERTEX_SHADER, "clip_layer.vert"}, {GL_FRAGMENT_SHADER, "clip_layer.frag"}}, {});
-        fragmentsProgram_ = gl::buildProgram({{GL_VERTEX_SHADER, "clip_layer.vert"},
-                                              {GL_FRAGMENT_SHADER, "clip_fragments.frag"}},
-                                             {});
+        fragmentsProgram_ = gl::buildProgram(
+            {{GL_VERTEX_SHADER, "clip_layer.vert"}, {GL_FRAGMENT_SHADER, "clip_fragments.frag"}},
+            {});
         depthComplexity_ = gl::createBuffer();
         glNamedBufferStorage(depthComplexity_.id(), sizeof(GLuint), nullptr,
                              GL_DYNAMIC_STORAGE_BIT);
@@ -149,8 +151,10 @@ void LayerTargets::renderNearest(const ClipMesh& mesh, const glm::mat4& clipFrom
     const float noCrossing = 1.0f;
     const float farDepth = 1.0f;
     const float noNormal[4] = {0.0f, 0.0f, 0.0f, 0.0f};
-    glClearNamedFramebufferfv(framebuffer_.id(), GL_COLOR, GLint(bindingNumber(Binding::LayerDepth)), &noCrossing);
-    glClearNamedFramebufferfv(framebuffer_.id(), GL_COLOR, GLint(bindingNumber(Binding::LayerNormal)), noNormal);
+    glClearNamedFramebufferfv(framebuffer_.id(), GL_COLOR,
+                              GLint(bindingNumber(Binding::LayerDepth)), &noCrossing);
+    glClearNamedFramebufferfv(framebuffer_.id(), GL_COLOR,
+                              GLint(bindingNumber(Binding::LayerNormal)), noNormal);
     glClearNamedFramebufferfv(framebuffer_.id(), GL_DEPTH, 0, &farDepth);
     const GLuint program = layerProgram_.id();
     glProgramUniformMatrix4fv(program, uniformLocation(program, "clipFromObject"), 1, GL_FALSE,
@@ -171,17 +175,17 @@ void LayerTargets::keepNearest(const glm::ivec4& rect, int layer)
     glCopyImageSubData(nearest_.id(), GL_TEXTURE_2D, 0, rect.x, rect.y, 0, layers_.id(),
                        GL_TEXTURE_2D_ARRAY, 0, rect.x, rect.y, layer, rect.z - rect.x,
                        rect.w - rect.y, 1);
-    glCopyImageSubData(nearestNormal_.id(), GL_TEXTURE_2D, 0, rect.x, rect.y, 0,
-                       layerNormals_.id(), GL_TEXTURE_2D_ARRAY, 0, rect.x, rect.y, layer,
-                       rect.z - rect.x, rect.w - rect.y, 1);
+    glCopyImageSubData(nearestNormal_.id(), GL_TEXTURE_2D, 0, rect.x, rect.y, 0, layerNormals_.id(),
+                       GL_TEXTURE_2D_ARRAY, 0, rect.x, rect.y, layer, rect.z - rect.x,
+                       rect.w - rect.y, 1);
 }
 
 int LayerTargets::peelInOnePass(const ClipMesh& mesh, const glm::mat4& clipFromObject,
                                 const glm::ivec4& rect, int layerFirst)
 {
     const GLuint zero = 0;
-    glClearTexSubImage(fragmentCounts_.id(), 0, rect.x, rect.y, 0, rect.z - rect.x,
-                       rect.w - rect.y, 1, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+    glClearTexSubImage(fragmentCounts_.id(), 0, rect.x, rect.y, 0, rect.z - rect.x, rect.w - rect.y,
+                       1, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
     glNamedBufferSubData(depthComplexity_.id(), 0, sizeof(GLuint), &zero);
     const GLuint program = fragmentsProgram_.id();
     glUseProgram(program);
@@ -228,7 +232,8 @@ int LayerTargets::peelInOnePass(const ClipMesh& mesh, const glm::mat4& clipFromO
 void LayerTargets::bindLayers() const
 {
     if (layers_) glBindTextureUnit(bindingNumber(Binding::ClipLayers), layers_.id());
-    if (layerNormals_) glBindTextureUnit(bindingNumber(Binding::ClipLayerNormals), layerNormals_.id());
+    if (layerNormals_)
+        glBindTextureUnit(bindingNumber(Binding::ClipLayerNormals), layerNormals_.id());
 }
 
 std::size_t LayerTargets::gpuBytes() const

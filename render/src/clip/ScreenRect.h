@@ -10,6 +10,9 @@ namespace volclip::render {
 glm::ivec4 screenRect(const glm::dmat4& clipFromBox, const glm::dvec3& low, const glm::dvec3& high,
                       glm::ivec2 size);
 
-inline bool isEmptyRect(const glm::ivec4& rect) { return rect.z <= rect.x || rect.w <= rect.y; }
+inline bool isEmptyRect(const glm::ivec4& rect)
+{
+    return rect.z <= rect.x || rect.w <= rect.y;
+}
 
 } // namespace volclip::render

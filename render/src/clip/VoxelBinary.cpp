@@ -37,7 +37,8 @@ std::vector<std::uint8_t> binaryClipBlocks(const ClipVolume& volume, glm::ivec3&
                 for (int z = low.z; z <= high.z && !(inside && outside); ++z)
                     for (int y = low.y; y <= high.y; ++y)
                         for (int x = low.x; x <= high.x; ++x)
-                            (volume.values[volume.grid.index(x, y, z)] > 127 ? inside : outside) = true;
+                            (volume.values[volume.grid.index(x, y, z)] > 127 ? inside : outside) =
+                                true;
                 distance[at(bx, by, bz)] = inside && outside ? 0 : 255;
             }
     // The Chebyshev distance transform in two raster passes, each over the 13 neighbours already
@@ -65,7 +66,6 @@ std::vector<std::uint8_t> binaryClipBlocks(const ClipVolume& volume, glm::ivec3&
     }
     return std::vector<std::uint8_t>(distance.begin(), distance.end());
 }
-
 
 } // namespace
 

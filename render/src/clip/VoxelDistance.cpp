@@ -29,7 +29,6 @@ double safeTPerValue(const ClipObject& object, const glm::dmat4& objectFromVoxel
     return 2.0 * double(object.volume->bandMm) / (std::sqrt(3.0) * sigmaMax);
 }
 
-
 } // namespace
 
 VoxelDistance::VoxelDistance(const ClipObject& object)

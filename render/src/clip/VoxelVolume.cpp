@@ -55,8 +55,9 @@ void VoxelVolume::bind(const ClipObject& object, std::size_t index, GLuint progr
     const glm::mat4 lookupFromVoxel = lookupFromClipTexture * transforms.clipTextureFromVoxel;
     glProgramUniformMatrix4fv(program, uniformLocation(program, "clipTextureFromVoxel" + at), 1,
                               GL_FALSE, glm::value_ptr(lookupFromVoxel));
-    glProgramUniformMatrix3fv(program, uniformLocation(program, "clipWorldGradientFromTexture" + at),
-                              1, GL_FALSE, glm::value_ptr(transforms.worldGradientFromTexture));
+    glProgramUniformMatrix3fv(program,
+                              uniformLocation(program, "clipWorldGradientFromTexture" + at), 1,
+                              GL_FALSE, glm::value_ptr(transforms.worldGradientFromTexture));
     glBindTextureUnit(bindingNumber(Binding::ClipVolumes, index), texture_.id());
     // The same texture, trilinear, for the clip surface normal.
     glBindTextureUnit(bindingNumber(Binding::ClipLinear, index), texture_.id());

@@ -31,8 +31,8 @@ protected:
 
     /// The texture the lookups sample (outside it: outside the object), with GL_NEAREST or
     /// GL_LINEAR; it covers clip texture coordinates c at c * scale + offset.
-    void upload(glm::ivec3 dims, const void* values, GLint filter, glm::vec3 scale = glm::vec3(1.0f),
-                glm::vec3 offset = glm::vec3(0.0f));
+    void upload(glm::ivec3 dims, const void* values, GLint filter,
+                glm::vec3 scale = glm::vec3(1.0f), glm::vec3 offset = glm::vec3(0.0f));
     const gl::Texture& texture() const { return texture_; }
     /// Bytes of the technique's uploads beyond the texture.
     void addGpuBytes(std::size_t bytes) { gpuBytes_ += bytes; }

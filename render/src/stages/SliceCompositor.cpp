@@ -37,7 +37,8 @@ SliceCompositor::Planes SliceCompositor::planes(const StageFrame& frame) const
     bool inFront = true;
     glm::dvec2 cornersLow(1e30), cornersHigh(-1e30);
     for (int corner = 0; corner < 8; ++corner) {
-        const glm::dvec3 voxel(corner & 1 ? grid_.dims.x - 0.5 : -0.5, corner & 2 ? grid_.dims.y - 0.5 : -0.5,
+        const glm::dvec3 voxel(corner & 1 ? grid_.dims.x - 0.5 : -0.5,
+                               corner & 2 ? grid_.dims.y - 0.5 : -0.5,
                                corner & 4 ? grid_.dims.z - 0.5 : -0.5);
         const glm::dvec4 clip = clipFromWorld * grid_.worldFromVoxel * glm::dvec4(voxel, 1.0);
         inFront = inFront && clip.w > 1e-6;
@@ -79,8 +80,9 @@ void SliceCompositor::ensureTarget(glm::ivec2 size)
         size_ = size;
     }
     if (!compose_)
-        compose_ = gl::buildProgram({{GL_VERTEX_SHADER, "fullscreen.vert"},
-                                     {GL_FRAGMENT_SHADER, "slices_compose.frag"}}, {});
+        compose_ = gl::buildProgram(
+            {{GL_VERTEX_SHADER, "fullscreen.vert"}, {GL_FRAGMENT_SHADER, "slices_compose.frag"}},
+            {});
 }
 
 void SliceCompositor::draw(const gl::Program& program, const gl::Program* unclipped,

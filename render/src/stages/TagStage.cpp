@@ -49,7 +49,8 @@ void TagStage::set(const TagSet& tags, const io::Grid& volumeGrid, const BlockGr
                 VOLCLIP_CHECK(tag <= count);
                 std::uint16_t texel = gpuTagOf_[tag];
                 if (pairs) {
-                    const std::uint16_t up = map.labels[grid_.index(x, y, std::min(z + 1, dims.z - 1))];
+                    const std::uint16_t up =
+                        map.labels[grid_.index(x, y, std::min(z + 1, dims.z - 1))];
                     texel = std::uint16_t(texel | gpuTagOf_[up] << kTagPairBits);
                 }
                 texels[grid_.index(x, y, z)] = texel;
@@ -80,8 +81,8 @@ bool TagStage::slicePairs() const
 
 bool TagStage::exemptFromClipping(bool mip) const
 {
-    return active(mip) && (!tags_.untagged.clipped ||
-                           firstUnclippedRow_ <= std::uint16_t(tags_.styles.size()));
+    return active(mip) &&
+           (!tags_.untagged.clipped || firstUnclippedRow_ <= std::uint16_t(tags_.styles.size()));
 }
 
 void TagStage::prepare(const TransferFunction& tf, float step, double scale, double offset)
@@ -91,8 +92,8 @@ void TagStage::prepare(const TransferFunction& tf, float step, double scale, dou
     mapping_ = tables.rows[0].coordinateMapping(scale, offset);
     for (std::size_t tag = 0; tag < tables.rows.size(); ++tag) {
         const TransferTable corrected = correctedForStep(tables.rows[tag], step);
-        glTextureSubImage2D(tablesTexture_.id(), 0, 0, GLint(gpuTagOf_[tag]), kTransferTableSize,
-                            1, GL_RGBA, GL_FLOAT, corrected.rgba.data());
+        glTextureSubImage2D(tablesTexture_.id(), 0, 0, GLint(gpuTagOf_[tag]), kTransferTableSize, 1,
+                            GL_RGBA, GL_FLOAT, corrected.rgba.data());
     }
     tablesStep_ = step;
 }
@@ -102,7 +103,8 @@ void TagStage::addOccupancy(const TransferFunction& tf, const BlockGrid& blocks,
 {
     if (tags_.empty()) return;
     const TagTables tables = bakeTagTables(tf, tags_, kTransferTableSize);
-    const std::vector<std::uint8_t> tagged = blocks.occupancy(scale, offset, tables.rows, tagsPerBlock_);
+    const std::vector<std::uint8_t> tagged =
+        blocks.occupancy(scale, offset, tables.rows, tagsPerBlock_);
     for (std::size_t b = 0; b < occupied.size(); ++b) {
         const std::vector<std::uint16_t>& present = tagsPerBlock_[b];
         const bool anyTag = !present.empty() && present.back() != 0;

@@ -63,7 +63,8 @@ protected:
         io::writeNifti(volume, dir_ / "phantom.nii.gz");
         io::writeNifti(rawOf(phantom.labels.grid, phantom.labels.labels), dir_ / "labels.nii.gz");
         std::ofstream table(dir_ / "labels.nii.txt");
-        for (const auto& [id, entry] : phantom.table.entries) table << id << " " << entry.name << "\n";
+        for (const auto& [id, entry] : phantom.table.entries)
+            table << id << " " << entry.name << "\n";
         options_.volume = dir_ / "phantom.nii.gz";
         options_.labels = dir_ / "labels.nii.gz";
         options_.clip.objects = {ClipObjectSpec::ofLabels({kHippocampusL})};
@@ -73,7 +74,10 @@ protected:
         options_.camera.elevationDeg = 25.0;
     }
 
-    std::unique_ptr<ViewerSession> open() { return std::make_unique<ViewerSession>(options_, scene::build(options_)); }
+    std::unique_ptr<ViewerSession> open()
+    {
+        return std::make_unique<ViewerSession>(options_, scene::build(options_));
+    }
 
     /// What `volclip render` makes of the session's spec: the same picture when the spec is the
     /// truth.
@@ -101,7 +105,8 @@ TEST_F(ViewerSessionGLTest, DraggingTheClipMovesItInThePictureAndReRendersOnly)
     // 30 px to the right of the picture; at azimuth 35 the picture's right is mostly -x.
     const volclip::render::OrbitCamera& camera = session->camera();
     const double mmPerPixel = 2.0 * camera.distanceMm *
-                              std::tan(glm::radians(0.5 * camera.effectiveViewAngleDeg())) / size_.y;
+                              std::tan(glm::radians(0.5 * camera.effectiveViewAngleDeg())) /
+                              size_.y;
     const glm::dvec3 forward = glm::normalize(camera.target - camera.eyeWorld());
     const glm::dvec3 right = glm::normalize(glm::cross(forward, camera.upWorld()));
     const glm::dvec3 moved = session->clipTranslate();
@@ -111,7 +116,8 @@ TEST_F(ViewerSessionGLTest, DraggingTheClipMovesItInThePictureAndReRendersOnly)
     const io::Image after = session->render3D(size_, false);
     EXPECT_GT(test::compareImages(after, before, 8).failingFraction, 0.9); // measured 0.996
     // The moved clip is what the options say: a render of them shows the same.
-    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-drag", after, renderedFromOptions(session->currentSpec()), test::kSameScene);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-drag", after, renderedFromOptions(session->currentSpec()),
+                                test::kSameScene);
 }
 
 TEST_F(ViewerSessionGLTest, NewClipLabelsAreBuiltOnTheWorkerWhileTheOldClipStaysOnScreen)
@@ -130,7 +136,8 @@ TEST_F(ViewerSessionGLTest, NewClipLabelsAreBuiltOnTheWorkerWhileTheOldClipStays
     EXPECT_TRUE(session->labelClips(kHippocampusR));
     const io::Image both = session->render3D(size_, false);
     EXPECT_GT(test::coverage(both), test::coverage(hippocampus) * 1.5);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-labels", both, renderedFromOptions(session->currentSpec()), test::kSameScene);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-labels", both, renderedFromOptions(session->currentSpec()),
+                                test::kSameScene);
     // Taking both out leaves no clip object, and an unclipped phantom.
     session->setLabelClips(kHippocampusL, false);
     session->setLabelClips(kHippocampusR, false);
@@ -145,7 +152,8 @@ TEST_F(ViewerSessionGLTest, DepthTechniquesSwitchAtOnceAndVoxelTechniquesOnTheWo
     const io::Image peel = session->render3D(size_, false);
     session->setTechnique("depth-pair");
     EXPECT_FALSE(session->busy());
-    EXPECT_EQ(session->scene().clips.objects.at(0).technique, volclip::render::ClipTechnique::DepthPair);
+    EXPECT_EQ(session->scene().clips.objects.at(0).technique,
+              volclip::render::ClipTechnique::DepthPair);
     session->setTechnique("voxel-distance");
     EXPECT_TRUE(session->busy());
     session->waitIdle();
@@ -153,9 +161,10 @@ TEST_F(ViewerSessionGLTest, DepthTechniquesSwitchAtOnceAndVoxelTechniquesOnTheWo
     // Same object, another technique: what the options say, and the same pixels covered but for
     // the rim (the distance field rounds the small hippocampus).
     const io::Image voxel = session->render3D(size_, false);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-technique", voxel, renderedFromOptions(session->currentSpec()),
-                                test::kSameScene);
-    std::cout << "[ overlap  ] depth-peel and voxel-distance probes: " << test::coverageOverlap(voxel, peel) << "\n";
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-technique", voxel,
+                                renderedFromOptions(session->currentSpec()), test::kSameScene);
+    std::cout << "[ overlap  ] depth-peel and voxel-distance probes: "
+              << test::coverageOverlap(voxel, peel) << "\n";
     EXPECT_GT(test::coverageOverlap(voxel, peel), 0.85); // measured 0.94
     session->setMode("cut");
     const io::Image cut = session->render3D(size_, false);
@@ -179,7 +188,8 @@ TEST_F(ViewerSessionGLTest, LabelPanelChoicesBecomeTagOptionsThatRenderTheSame)
     EXPECT_EQ(session->spec().tags.labels, (LabelIds{1}));
     const io::Image hidden = session->render3D(size_, false);
     EXPECT_GT(test::compareImages(hidden, plain, 8).failingFraction, 0.8); // measured 0.94
-    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-tags", hidden, renderedFromOptions(session->currentSpec()), test::kSameScene);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-tags", hidden, renderedFromOptions(session->currentSpec()),
+                                test::kSameScene);
     // Kept in a cut: a tag that clipping leaves alone.
     LabelState ventricle = session->labels()[kVentricleL - 1];
     ventricle.keptInCut = true;
@@ -227,9 +237,11 @@ TEST_F(ViewerSessionGLTest, ScreenshotsAtAMultiplierCarryASidecarThatRendersTheS
     scene::SceneSpec options;
     scene::applyPreset(dir_ / "scene.json", options);
     options.render.size = {128, 96};
-    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-sidecar", shot, renderedFromOptions(options), test::kSameScene);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-sidecar", shot, renderedFromOptions(options),
+                                test::kSameScene);
     // A screenshot that cannot be written leaves nothing behind.
-    EXPECT_THROW(session->saveScreenshot(dir_ / "missing" / "shot.png", {64, 48}, 1), volclip::Error);
+    EXPECT_THROW(session->saveScreenshot(dir_ / "missing" / "shot.png", {64, 48}, 1),
+                 volclip::Error);
     EXPECT_THROW(session->saveScreenshot(dir_ / "big.png", {64, 48}, 9), volclip::Error);
     EXPECT_FALSE(fs::exists(dir_ / "big.png"));
 }
@@ -240,7 +252,8 @@ TEST_F(ViewerSessionGLTest, AnUnreadablePresetKeepsTheSceneAndReportsWhy)
     std::ofstream(dir_ / "bad.json") << R"({"volclip_preset": 1, "camera": {"azimut": 3}})";
     session->loadPreset((dir_ / "bad.json").string());
     session->waitIdle();
-    EXPECT_NE(session->lastError().find("camera.azimut"), std::string::npos) << session->lastError();
+    EXPECT_NE(session->lastError().find("camera.azimut"), std::string::npos)
+        << session->lastError();
     EXPECT_EQ(session->spec().volume, options_.volume);
     EXPECT_THROW(session->loadPreset((dir_ / "absent.json").string()), volclip::Error);
 }
@@ -296,7 +309,8 @@ TEST_F(ViewerSessionGLTest, RequestsDuringABuildEndAsTheOptionsSay)
     session->setTechnique("voxel-binary");
     session->setTechnique("depth-single");
     session->waitIdle();
-    EXPECT_EQ(session->scene().clips.objects.at(0).technique, volclip::render::ClipTechnique::DepthSingle);
+    EXPECT_EQ(session->scene().clips.objects.at(0).technique,
+              volclip::render::ClipTechnique::DepthSingle);
     VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-race-technique", session->render3D(size_, false),
                                 renderedFromOptions(session->currentSpec()), test::kSameScene);
     // A clip request made while a preset loads belongs to the old scene and is dropped.
@@ -347,7 +361,8 @@ TEST_F(ViewerSessionGLTest, APresetTheGpuRefusesLeavesTheSceneWorking)
     ASSERT_LT(maxLayers, 65000);
     const io::Phantom phantom = io::makePhantom(64);
     std::vector<std::uint16_t> many(phantom.labels.labels.size());
-    for (std::size_t i = 0; i < many.size(); ++i) many[i] = std::uint16_t(1 + i % std::size_t(maxLayers + 10));
+    for (std::size_t i = 0; i < many.size(); ++i)
+        many[i] = std::uint16_t(1 + i % std::size_t(maxLayers + 10));
     io::writeNifti(rawOf(phantom.labels.grid, many), dir_ / "many.nii.gz");
     std::ofstream(dir_ / "many.json") << R"({"volclip_preset": 1, "volume": "phantom.nii.gz", )"
                                       << R"("labels": "many.nii.gz", "tags": {}})";

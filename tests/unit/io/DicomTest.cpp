@@ -58,7 +58,8 @@ test::DicomSeriesSpec colinSeries(const fs::path& ch2)
     for (int k = 0; k < spec.dims.z; ++k)
         for (int j = 0; j < spec.dims.y; ++j)
             for (int i = 0; i < spec.dims.x; ++i)
-                spec.stored.push_back(std::int16_t(colin.storedValue(colin.grid.index(i, j, 80 + k)) - 100));
+                spec.stored.push_back(
+                    std::int16_t(colin.storedValue(colin.grid.index(i, j, 80 + k)) - 100));
     for (int k = 0; k < spec.dims.z; ++k) spec.fileOfSlice.push_back((k * 7 + 3) % spec.dims.z);
     spec.slopes = {0.5};
     spec.intercepts = {-20.25};
@@ -106,7 +107,8 @@ TEST(DicomTest, ObliqueShuffledSeriesFromColin27ReadsBackWithItsGeometryAndValue
     EXPECT_EQ(raw.series->slices, 20);
     // The volume the renderers get keeps the values exactly (16-bit range).
     const io::Volume volume = io::volumeFromRaw(raw, dir.string());
-    EXPECT_DOUBLE_EQ(volume.minValue, 0.5 * *std::min_element(spec.stored.begin(), spec.stored.end()) - 20.25);
+    EXPECT_DOUBLE_EQ(volume.minValue,
+                     0.5 * *std::min_element(spec.stored.begin(), spec.stored.end()) - 20.25);
 }
 
 TEST(DicomTest, SlicesWithTheirOwnRescaleBecomeFloatValues)
@@ -150,7 +152,8 @@ TEST(DicomTest, AxialSliceOfPydicomGivesTheRasMatrixOfItsPositionAndOrientation)
 
 TEST(DicomTest, ObliqueDicom3toolsExampleGivesTheRasMatrixOfItsTags)
 {
-    VOLCLIP_REQUIRE_FILE(kDicom3toolsExample, "dicom3tools; /usr/share/doc may be stripped on slim images");
+    VOLCLIP_REQUIRE_FILE(kDicom3toolsExample,
+                         "dicom3tools; /usr/share/doc may be stripped on slim images");
     const io::RawImage raw = io::readImage(kDicom3toolsExample);
     EXPECT_EQ(raw.grid.dims, glm::ivec3(360, 360, 1));
     EXPECT_EQ(raw.type, io::ScalarType::UInt16);
@@ -232,7 +235,8 @@ INSTANTIATE_TEST_SUITE_P(PydicomMrSmall, DicomEncodingTest,
                          [](const auto& param) {
                              std::string name = param.param;
                              name = name.substr(9, name.size() - 13);
-                             name.erase(std::remove_if(name.begin(), name.end(), [](char c) { return !std::isalnum(c); }),
+                             name.erase(std::remove_if(name.begin(), name.end(),
+                                                       [](char c) { return !std::isalnum(c); }),
                                         name.end());
                              return name;
                          });
@@ -269,8 +273,16 @@ TEST(DicomTest, AFolderWithTwoSeriesIsRefusedListingThemAndEachCanBeChosen)
     EXPECT_EQ(io::readImage(dir, {0, "2"}).grid.dims.z, 3);
     EXPECT_EQ(io::readImage(dir, {0, t2.seriesUid}).storedValue(0), 9.0);
     EXPECT_EQ(io::readImage(dir, {0, t1.seriesUid}).storedValue(0), 7.0);
-    expectError([&] { io::readImage(dir, {0, "3"}); }, "series 3 asked for, there are 2", t1.seriesUid);
-    expectError([&] { io::readImage(dir, {0, "1.2.3"}); }, "no series with UID 1.2.3", t2.seriesUid);
+    expectError(
+        [&] {
+            io::readImage(dir, {0, "3"});
+        },
+        "series 3 asked for, there are 2", t1.seriesUid);
+    expectError(
+        [&] {
+            io::readImage(dir, {0, "1.2.3"});
+        },
+        "no series with UID 1.2.3", t2.seriesUid);
 }
 
 TEST(DicomTest, AFileWithTheMarkerButNoExtensionIsDicom)
@@ -285,8 +297,16 @@ TEST(DicomTest, AFileWithTheMarkerButNoExtensionIsDicom)
     EXPECT_EQ(io::readImage(dir / "IM0001").bytes, io::readImage(source).bytes);
     // In a folder, too; the text file beside it is not looked at.
     EXPECT_EQ(io::readImage(dir).grid.dims, glm::ivec3(64, 64, 1));
-    expectError([&] { io::readImage(source, {0, "2"}); }, "series 2 asked for, there is 1", "MR_small.dcm");
-    expectError([&] { io::readImage(dir / "notes.txt", {0, "1"}); }, "notes.txt", "not a DICOM folder or file");
+    expectError(
+        [&] {
+            io::readImage(source, {0, "2"});
+        },
+        "series 2 asked for, there is 1", "MR_small.dcm");
+    expectError(
+        [&] {
+            io::readImage(dir / "notes.txt", {0, "1"});
+        },
+        "notes.txt", "not a DICOM folder or file");
 }
 
 namespace {
@@ -314,7 +334,8 @@ TEST(DicomTest, SeriesThatAreNotOneVolumeAreRefusedNamingTheFile)
         other.stored.assign(35, 1);
         other.worldFromVoxel[3] = glm::dvec4(0, 0, 10, 1);
         test::writeDicomSeries(dir, other, "b");
-        expectError([&] { io::readImage(dir); }, "b000.dcm", "image size 7x5 differs from a000.dcm's");
+        expectError([&] { io::readImage(dir); }, "b000.dcm",
+                    "image size 7x5 differs from a000.dcm's");
     }
     {
         const fs::path dir = root / "duplicate";
@@ -330,7 +351,8 @@ TEST(DicomTest, SeriesThatAreNotOneVolumeAreRefusedNamingTheFile)
         fs::create_directories(dir);
         const auto files = test::writeDicomSeries(dir, smallSeries(5));
         fs::remove(files[2]);
-        expectError([&] { io::readImage(dir); }, "slices are not evenly spaced: 4 mm between slice001.dcm and slice003.dcm",
+        expectError([&] { io::readImage(dir); },
+                    "slices are not evenly spaced: 4 mm between slice001.dcm and slice003.dcm",
                     "2 mm between most");
     }
     {
@@ -355,23 +377,28 @@ TEST(DicomTest, SeriesThatAreNotOneVolumeAreRefusedNamingTheFile)
         const fs::path dir = root / "empty";
         fs::create_directories(dir);
         test::writeText(dir / "readme.txt", "no images here");
-        expectError([&] { io::readImage(dir); }, "empty: a directory without DICOM files", "1 other files");
+        expectError([&] { io::readImage(dir); }, "empty: a directory without DICOM files",
+                    "1 other files");
     }
 }
 
 TEST(DicomTest, UnsupportedFilesAreRefusedNamingTheFileAndWhy)
 {
     VOLCLIP_REQUIRE_PYDICOM_FILE(kPydicomFiles / "SC_rgb_small_odd.dcm");
-    expectError([&] { io::readImage(kPydicomFiles / "SC_rgb_small_odd.dcm"); }, "SC_rgb_small_odd.dcm",
+    expectError([&] { io::readImage(kPydicomFiles / "SC_rgb_small_odd.dcm"); },
+                "SC_rgb_small_odd.dcm",
                 "colour image (PhotometricInterpretation RGB, 3 samples per pixel)");
-    expectError([&] { io::readImage(kPydicomFiles / "SC_rgb_rle_2frame.dcm"); }, "SC_rgb_rle_2frame.dcm",
+    expectError([&] { io::readImage(kPydicomFiles / "SC_rgb_rle_2frame.dcm"); },
+                "SC_rgb_rle_2frame.dcm",
                 "multi-frame image (2 frames in one file) is not supported");
     // GDCM's image reader aborts on the single-frame RT Dose files: refused before it reads.
     expectError([&] { io::readImage(kPydicomFiles / "rtdose_1frame.dcm"); }, "rtdose_1frame.dcm",
                 "RT Dose");
-    expectError([&] { io::readImage(kPydicomFiles / "MR_truncated.dcm"); }, "MR_truncated.dcm", "truncated");
+    expectError([&] { io::readImage(kPydicomFiles / "MR_truncated.dcm"); }, "MR_truncated.dcm",
+                "truncated");
     // A DICOM file that is no image.
-    expectError([&] { io::readImage(kPydicomFiles / "rtplan.dcm"); }, "rtplan.dcm", "without pixel data");
+    expectError([&] { io::readImage(kPydicomFiles / "rtplan.dcm"); }, "rtplan.dcm",
+                "without pixel data");
 }
 
 namespace {
@@ -384,7 +411,10 @@ struct HandBuiltSlice {
     std::string rowsBytes = std::string("\x03\x00", 2); // Rows = 3, little-endian US
 };
 
-std::string us(std::uint16_t value) { return std::string{char(value & 0xff), char(value >> 8)}; }
+std::string us(std::uint16_t value)
+{
+    return std::string{char(value & 0xff), char(value >> 8)};
+}
 
 fs::path writeHandBuilt(const fs::path& path, const HandBuiltSlice& slice)
 {
@@ -406,11 +436,13 @@ fs::path writeHandBuilt(const fs::path& path, const HandBuiltSlice& slice)
     test::putDicomElement(ds, 0x0028, 0x0011, gdcm::VR::US, us(5));
     test::putDicomElement(ds, 0x0028, 0x0100, gdcm::VR::US, us(16));
     test::putDicomElement(ds, 0x0028, 0x0101, gdcm::VR::US, us(std::uint16_t(slice.bitsStored)));
-    test::putDicomElement(ds, 0x0028, 0x0102, gdcm::VR::US, us(std::uint16_t(slice.bitsStored - 1)));
+    test::putDicomElement(ds, 0x0028, 0x0102, gdcm::VR::US,
+                          us(std::uint16_t(slice.bitsStored - 1)));
     test::putDicomElement(ds, 0x0028, 0x0103, gdcm::VR::US, us(0));
     std::string pixels;
     for (int y = 0; y < 3; ++y)
-        for (int x = 0; x < 5; ++x) pixels += us(x == 4 && y == 0 ? 1234 : std::uint16_t(10 * y + x));
+        for (int x = 0; x < 5; ++x)
+            pixels += us(x == 4 && y == 0 ? 1234 : std::uint16_t(10 * y + x));
     gdcm::DataElement data(gdcm::Tag(0x7fe0, 0x0010));
     data.SetVR(gdcm::VR::OW);
     data.SetByteValue(pixels.data(), std::uint32_t(pixels.size()));
@@ -442,7 +474,8 @@ TEST(DicomTest, HandBuiltObliqueNonSquareSliceHasTheStandardsGeometryAndMemoryOr
     // (-0.48, 0.36, -0.8) x 2 (between rows, the first); column 2 = row x column cosine
     // (-0.64, 0.48, 0.6) x SliceThickness 3; origin = IPP (10, -20, 30). RAS = diag(-1, -1, 1) LPS.
     const glm::dmat4 expected(glm::dvec4(-0.3, -0.4, 0.0, 0.0), glm::dvec4(0.96, -0.72, -1.6, 0.0),
-                              glm::dvec4(1.92, -1.44, 1.8, 0.0), glm::dvec4(-10.0, 20.0, 30.0, 1.0));
+                              glm::dvec4(1.92, -1.44, 1.8, 0.0),
+                              glm::dvec4(-10.0, 20.0, 30.0, 1.0));
     expectMatrixNear(image.grid.worldFromVoxel, expected, 1e-9);
     // Column x = 4 of row y = 0 is voxel 4 (x fastest); (x = 2, y = 1) is 12.
     EXPECT_EQ(image.value(4), 1234.0);
@@ -491,15 +524,18 @@ TEST(DicomTest, DamagedLengthsAreRefusedAndOtherFormatsKeepTheirReader)
     while (at + 8 <= huge.size() && huge[at] == 0x02 && huge[at + 1] == 0x00) {
         const std::string vr = huge.substr(at + 4, 2);
         const bool longForm = vr == "OB" || vr == "UN" || vr == "SQ" || vr == "UT" || vr == "OW";
-        const std::size_t length = longForm ? std::size_t(std::uint8_t(huge[at + 8])) | std::size_t(std::uint8_t(huge[at + 9])) << 8
-                                            : std::size_t(std::uint8_t(huge[at + 6])) | std::size_t(std::uint8_t(huge[at + 7])) << 8;
+        const std::size_t length = longForm ? std::size_t(std::uint8_t(huge[at + 8])) |
+                                                  std::size_t(std::uint8_t(huge[at + 9])) << 8
+                                            : std::size_t(std::uint8_t(huge[at + 6])) |
+                                                  std::size_t(std::uint8_t(huge[at + 7])) << 8;
         at += (longForm ? 12 : 8) + length;
     }
     ASSERT_LT(at + 8, huge.size());
     huge[at + 6] = char(0xff);
     huge[at + 7] = char(0x7f);
     std::ofstream(dir / "huge.dcm", std::ios::binary) << huge;
-    expectError([&] { io::readImage(dir / "huge.dcm"); }, "huge.dcm", "bytes, the file (truncated?) has");
+    expectError([&] { io::readImage(dir / "huge.dcm"); }, "huge.dcm",
+                "bytes, the file (truncated?) has");
     // The DICM marker in a .mha: a MetaImage error, not a DICOM one.
     std::ofstream(dir / "marker.mha", std::ios::binary) << bytes;
     try {

@@ -118,13 +118,12 @@ TEST(LabelTableTest, BesideMergesNamesWithColours)
 TEST(LabelTableTest, ItkSnapAndSlicerTables)
 {
     const auto dir = scratchDir("LabelItkSnapSlicer");
-    writeText(dir / "labels.txt",
-              "################################################\n"
-              "# ITK-SnAP Label Description File\n"
-              "#    IDX   -R-  -G-  -B-  -A--  VIS MSH  LABEL\n"
-              "    0     0    0    0        0  0  0    \"Clear Label\"\n"
-              "    1   255    0    0        1  1  1    \"Left hippocampus\"\n"
-              "  1605   0  128  255      0.5  1  1    \"Area 1605\"\n");
+    writeText(dir / "labels.txt", "################################################\n"
+                                  "# ITK-SnAP Label Description File\n"
+                                  "#    IDX   -R-  -G-  -B-  -A--  VIS MSH  LABEL\n"
+                                  "    0     0    0    0        0  0  0    \"Clear Label\"\n"
+                                  "    1   255    0    0        1  1  1    \"Left hippocampus\"\n"
+                                  "  1605   0  128  255      0.5  1  1    \"Area 1605\"\n");
     const LabelTable snap = io::readLabelTable(dir / "labels.txt");
     ASSERT_EQ(snap.entries.size(), 3u);
     EXPECT_EQ(snap.entries.at(1).name, "Left hippocampus");

@@ -28,7 +28,8 @@ void expectSameGeometry(const io::Mesh& back, const io::Mesh& mesh)
 {
     ASSERT_EQ(back.positions.size(), mesh.positions.size());
     ASSERT_EQ(back.triangles.size(), mesh.triangles.size());
-    for (std::size_t v = 0; v < mesh.positions.size(); ++v) EXPECT_EQ(back.positions[v], mesh.positions[v]);
+    for (std::size_t v = 0; v < mesh.positions.size(); ++v)
+        EXPECT_EQ(back.positions[v], mesh.positions[v]);
 }
 
 std::string textOf(const fs::path& path)
@@ -109,7 +110,8 @@ TEST(MeshColourTest, OffBecomesCoffAndReadsBack)
 TEST(MeshColourTest, UnwritableObjLeavesNeitherFile)
 {
     io::Mesh mesh = colouredTetrahedron();
-    expectError([&] { io::writeMesh(mesh, "/proc/volclip-t.obj"); }, "/proc/volclip-t", "cannot write");
+    expectError([&] { io::writeMesh(mesh, "/proc/volclip-t.obj"); }, "/proc/volclip-t",
+                "cannot write");
     EXPECT_FALSE(fs::exists("/proc/volclip-t.mtl"));
     EXPECT_FALSE(fs::exists("/proc/volclip-t.obj"));
 }

@@ -209,7 +209,8 @@ TEST(NiftiTest, AFrameOfA4DFileIsReadAsAskedAndAMissingFrameIsNamed)
     writeBytes(dir / "series.nii", file);
     writeBytes(dir / "series.nii.gz", deflateBytes(file, true));
     HeaderWriter pair = nifti1Header(2, 2, 1, 512, false);
-    pair.put<std::int16_t>(40, 4).put<std::int16_t>(48, 3).put<float>(108, 0.0f).text(344, std::string("ni1\0", 4));
+    pair.put<std::int16_t>(40, 4).put<std::int16_t>(48, 3).put<float>(108, 0.0f).text(
+        344, std::string("ni1\0", 4));
     Bytes header = pair.bytes();
     header.resize(348);
     writeBytes(dir / "pair.hdr", header);
@@ -224,10 +225,13 @@ TEST(NiftiTest, AFrameOfA4DFileIsReadAsAskedAndAMissingFrameIsNamed)
             EXPECT_EQ(raw.storedValue(0), 100.0 * frame);
             EXPECT_EQ(raw.storedValue(3), 100.0 * frame + 3);
         }
-        expectError([&] { io::readImage(dir / name, 3); }, name, "frame 3 asked for, the file has 3 frames (0 to 2)");
+        expectError([&] { io::readImage(dir / name, 3); }, name,
+                    "frame 3 asked for, the file has 3 frames (0 to 2)");
     }
     // A frame that the header promises but the file lacks: truncated, not garbage.
-    writeBytes(dir / "short.nii", concat(h.bytes(), bytesOf(std::vector<std::uint16_t>(values.begin(), values.begin() + 6))));
+    writeBytes(
+        dir / "short.nii",
+        concat(h.bytes(), bytesOf(std::vector<std::uint16_t>(values.begin(), values.begin() + 6))));
     expectError([&] { io::readImage(dir / "short.nii", 2); }, "short.nii", "truncated");
 }
 

@@ -22,8 +22,9 @@ io::Grid obliqueGrid(glm::ivec3 dims)
     io::Grid grid;
     grid.dims = dims;
     const double c = std::cos(0.3), s = std::sin(0.3);
-    grid.worldFromVoxel = glm::dmat4(glm::dvec4(0.9 * c, 0.9 * s, 0, 0), glm::dvec4(-1.1 * s, 1.1 * c, 0, 0),
-                                     glm::dvec4(0, 0.1, 2.5, 0), glm::dvec4(-12.25, 30.5, 7.125, 1));
+    grid.worldFromVoxel =
+        glm::dmat4(glm::dvec4(0.9 * c, 0.9 * s, 0, 0), glm::dvec4(-1.1 * s, 1.1 * c, 0, 0),
+                   glm::dvec4(0, 0.1, 2.5, 0), glm::dvec4(-12.25, 30.5, 7.125, 1));
     return grid;
 }
 
@@ -33,7 +34,8 @@ io::RawImage shortImage(const io::Grid& grid)
     image.grid = grid;
     image.type = io::ScalarType::Int16;
     std::vector<std::int16_t> values(grid.voxelCount());
-    for (std::size_t i = 0; i < values.size(); ++i) values[i] = std::int16_t(int(i * 37 % 2001) - 1000);
+    for (std::size_t i = 0; i < values.size(); ++i)
+        values[i] = std::int16_t(int(i * 37 % 2001) - 1000);
     image.bytes = bytesOf(values);
     return image;
 }
@@ -78,7 +80,8 @@ TEST(NrrdWriterTest, WritesSlicersLpsDirectionsAndKeepsRasInMemory)
     image.bytes = {1, 2};
     io::writeNrrd(image, dir / "lps.nrrd");
     const std::string header = headerText(dir / "lps.nrrd");
-    EXPECT_NE(header.find("space directions: (-1,0,0) (0,-1,0) (0,0,1)\n"), std::string::npos) << header;
+    EXPECT_NE(header.find("space directions: (-1,0,0) (0,-1,0) (0,0,1)\n"), std::string::npos)
+        << header;
     EXPECT_NE(header.find("space origin: (-10,-20,30)\n"), std::string::npos) << header;
     EXPECT_NE(header.find("encoding: gzip\n"), std::string::npos) << header;
 }
@@ -95,7 +98,8 @@ TEST(NrrdWriterTest, WriteImageChoosesByExtensionAndUnwritablePathsLeaveNothing)
     // /proc takes no new files, not even from root.
     expectError([&] { io::writeNrrd(image, "/proc/volclip-test.nrrd"); }, "/proc/volclip-test.nrrd",
                 "cannot write");
-    expectError([&] { io::writeNrrd(image, "/proc/volclip-test.nhdr"); }, "volclip-test", "cannot write");
+    expectError([&] { io::writeNrrd(image, "/proc/volclip-test.nhdr"); }, "volclip-test",
+                "cannot write");
     EXPECT_FALSE(fs::exists("/proc/volclip-test.nrrd"));
     EXPECT_FALSE(fs::exists("/proc/volclip-test.raw.gz"));
 }
@@ -156,7 +160,8 @@ TEST(NrrdWriterTest, DetachedHeaderThatCannotBeWrittenLeavesTheOldDataFile)
     expectError([&] { io::writeNrrd(image, dir / "y.nhdr"); }, "y.nhdr", "is a directory");
     EXPECT_FALSE(fs::exists(dir / "y.raw.gz"));
     std::size_t entries = 0;
-    for (const auto& entry : fs::directory_iterator(dir)) entries += bool(entry.path().filename().string()[0] == '.');
+    for (const auto& entry : fs::directory_iterator(dir))
+        entries += bool(entry.path().filename().string()[0] == '.');
     EXPECT_EQ(entries, 0u) << "temporaries left behind";
     // And with room for both, both are written and read back.
     fs::remove(dir / "x.nhdr");
@@ -184,7 +189,8 @@ TEST(SlicerSegmentationTest, Reads3dLayoutWithNamesColoursAndRasGeometry)
     EXPECT_EQ(seg.segments[0].label, 1);
     EXPECT_EQ(seg.segments[1].label, 3);
     ASSERT_EQ(seg.labels.labels.size(), k3dVoxels.size());
-    for (std::size_t i = 0; i < k3dVoxels.size(); ++i) EXPECT_EQ(seg.labels.labels[i], k3dVoxels[i]);
+    for (std::size_t i = 0; i < k3dVoxels.size(); ++i)
+        EXPECT_EQ(seg.labels.labels[i], k3dVoxels[i]);
     // LPS directions and origin become RAS.
     const double rows[3][4] = {{1, 0, 0, -10}, {0, 1, 0, -20}, {0, 0, 2, -30}};
     expectMatrixNear(seg.labels.grid.worldFromVoxel, rowsToMatrix(rows), 0.0);
@@ -205,20 +211,25 @@ Bytes fourD(const std::string& keys, int layers, const Bytes& voxels, const std:
                                "type: unsigned char\n"
                                "dimension: 4\n"
                                "space: right-anterior-superior\n"
-                               "sizes: " + std::to_string(layers) + " 2 2 1\n"
+                               "sizes: " +
+                               std::to_string(layers) +
+                               " 2 2 1\n"
                                "space directions: none (0.5,0,0) (0,0.5,0) (0,0,0.5)\n"
-                               "kinds: " + kinds + "\n"
+                               "kinds: " +
+                               kinds +
+                               "\n"
                                "encoding: gzip\n"
-                               "space origin: (1,2,3)\n" + keys + "\n";
+                               "space origin: (1,2,3)\n" +
+                               keys + "\n";
     return concat(textBytes(header), deflateBytes(voxels, true));
 }
 
 std::string segmentKeys(int index, const std::string& name, int layer, int value)
 {
     const std::string p = "Segment" + std::to_string(index) + "_";
-    return p + "Color:=0 0 1\n" + p + "ID:=" + name + "\n" + p + "LabelValue:=" +
-           std::to_string(value) + "\n" + p + "Layer:=" + std::to_string(layer) + "\n" + p +
-           "Name:=" + name + "\n";
+    return p + "Color:=0 0 1\n" + p + "ID:=" + name + "\n" + p +
+           "LabelValue:=" + std::to_string(value) + "\n" + p + "Layer:=" + std::to_string(layer) +
+           "\n" + p + "Name:=" + name + "\n";
 }
 
 TEST(SlicerSegmentationTest, Reads4dLayersAndFlattensOverlapsLaterSegmentWins)
@@ -228,7 +239,8 @@ TEST(SlicerSegmentationTest, Reads4dLayersAndFlattensOverlapsLaterSegmentWins)
     // Segments a (layer 0, value 1), b (layer 1, value 1), c (layer 0, value 2): label values
     // repeat, so IDs are index + 1. Voxel 1 is in a and b (b wins), voxel 2 in c and b (c wins).
     const std::string keys = segmentKeys(0, "a", 0, 1) + segmentKeys(1, "b", 1, 1) +
-                             segmentKeys(2, "c", 0, 2) + "Segmentation_MasterRepresentation:=Binary labelmap\n";
+                             segmentKeys(2, "c", 0, 2) +
+                             "Segmentation_MasterRepresentation:=Binary labelmap\n";
     writeBytes(path, fourD(keys, 2, {1, 0, 1, 1, 2, 1, 0, 0}, "list domain domain domain"));
     const io::SlicerSegmentation seg = io::readSlicerSegmentation(path);
     EXPECT_EQ(seg.layers, 2);
@@ -261,7 +273,8 @@ TEST(SlicerSegmentationTest, BadHeadersAreErrorsNamingTheFileAndProblem)
 {
     const auto dir = scratchDir("SegBad");
     const Bytes voxels{1, 0, 0, 1, 0, 0, 0, 0};
-    const auto expectBad = [&](const std::string& name, const Bytes& bytes, const std::string& problem) {
+    const auto expectBad = [&](const std::string& name, const Bytes& bytes,
+                               const std::string& problem) {
         const fs::path path = dir / name;
         writeBytes(path, bytes);
         SCOPED_TRACE(name);
@@ -324,7 +337,8 @@ TEST(SlicerSegmentationTest, WrittenSegmentationReadsBackWithItsTable)
     EXPECT_EQ(back.segments[2].labelValue, 300);
     const std::string header = headerText(path);
     EXPECT_NE(header.find("Segment2_Extent:=3 3 2 2 1 1\n"), std::string::npos) << header;
-    EXPECT_NE(header.find("Segmentation_MasterRepresentation:=Binary labelmap\n"), std::string::npos);
+    EXPECT_NE(header.find("Segmentation_MasterRepresentation:=Binary labelmap\n"),
+              std::string::npos);
     EXPECT_NE(header.find("type: unsigned short\n"), std::string::npos);
 }
 
@@ -340,10 +354,10 @@ TEST(SlicerSegmentationTest, ColourTablesBesideNrrdLabelMapsInSlicersNaming)
     EXPECT_EQ(back.entries.at(4).colour, glm::u8vec3(0, 128, 0));
 
     const io::RawImage image = shortImage(obliqueGrid({2, 2, 2}));
-    for (const auto& [map, ctbl] :
-         std::vector<std::pair<std::string, std::string>>{{"Seg-label.nrrd", "Seg-label_ColorTable.ctbl"},
-                                                          {"plain.nrrd", "plain.ctbl"},
-                                                          {"other.nii.gz", "other.nii.ctbl"}}) {
+    for (const auto& [map, ctbl] : std::vector<std::pair<std::string, std::string>>{
+             {"Seg-label.nrrd", "Seg-label_ColorTable.ctbl"},
+             {"plain.nrrd", "plain.ctbl"},
+             {"other.nii.gz", "other.nii.ctbl"}}) {
         io::writeImage(image, dir / map);
         EXPECT_FALSE(io::findLabelTableBeside(dir / map)) << map;
         fs::copy_file(dir / "written.ctbl", dir / ctbl);

@@ -60,8 +60,9 @@ public:
         callback_->SetClientData(&messages_);
         callback_->SetCallback([](vtkObject*, unsigned long event, void* client, void* data) {
             auto* messages = static_cast<std::vector<std::string>*>(client);
-            messages->push_back(std::string(event == vtkCommand::ErrorEvent ? "error: " : "warning: ") +
-                                (data ? static_cast<const char*>(data) : ""));
+            messages->push_back(
+                std::string(event == vtkCommand::ErrorEvent ? "error: " : "warning: ") +
+                (data ? static_cast<const char*>(data) : ""));
         });
         object->AddObserver(vtkCommand::ErrorEvent, callback_);
         object->AddObserver(vtkCommand::WarningEvent, callback_);
@@ -198,7 +199,8 @@ void expectPatternValues(vtkImageData* image, ScalarType type, glm::ivec3 dims, 
         for (int j = 0; j < dims.y; ++j)
             for (int i = 0; i < dims.x; ++i) {
                 const int fileK = slicesReversed ? dims.z - 1 - k : k;
-                ASSERT_EQ(image->GetScalarComponentAsDouble(i, j, k, 0), storedAt(type, i, j, fileK))
+                ASSERT_EQ(image->GetScalarComponentAsDouble(i, j, k, 0),
+                          storedAt(type, i, j, fileK))
                     << "VTK point (" << i << ", " << j << ", " << k << ")";
             }
 }
@@ -267,11 +269,13 @@ TEST_P(VtkReadsNifti, SameValuesAndTheSformBehindVtksSliceOrder)
             // The header holds floats: 1e-5 mm over coordinates of about 30 mm.
             {
                 SCOPED_TRACE("sform");
-                expectMatrixNear(toGlm(reader->GetSFormMatrix()) * vtkDataFromIndex, expected, 1e-5);
+                expectMatrixNear(toGlm(reader->GetSFormMatrix()) * vtkDataFromIndex, expected,
+                                 1e-5);
             }
             {
                 SCOPED_TRACE("qform");
-                expectMatrixNear(toGlm(reader->GetQFormMatrix()) * vtkDataFromIndex, expected, 1e-5);
+                expectMatrixNear(toGlm(reader->GetQFormMatrix()) * vtkDataFromIndex, expected,
+                                 1e-5);
             }
             EXPECT_GT(reader->GetSFormMatrix()->Determinant(), 0.0);
             EXPECT_GT(reader->GetQFormMatrix()->Determinant(), 0.0);
@@ -371,7 +375,8 @@ TEST_P(VtkReadsNrrd, ObliqueImageKeepsValuesSpacingAndOriginButNotDirections)
         SCOPED_TRACE(flipped ? "flipped" : "rotated");
         const ScalarType type = flipped ? ScalarType::Float32 : ScalarType::Int16;
         const RawImage written = patternImage(kNrrdDims, obliqueGrid(flipped), type);
-        const fs::path path = dir / (std::string(flipped ? "flipped" : "rotated") + variant.extension);
+        const fs::path path =
+            dir / (std::string(flipped ? "flipped" : "rotated") + variant.extension);
         io::writeNrrd(written, path, {.gzip = variant.gzip});
 
         vtkNew<vtkNrrdReader> reader;
@@ -414,7 +419,8 @@ TEST(VtkReadsNrrdTest, FirstAxisOfNineOrFewerBecomesComponents)
     for (int k = 0; k < dims.z; ++k)
         for (int j = 0; j < dims.y; ++j)
             for (int i = 0; i < dims.x; ++i)
-                ASSERT_EQ(image->GetScalarComponentAsDouble(j, k, 0, i), storedAt(ScalarType::Int16, i, j, k))
+                ASSERT_EQ(image->GetScalarComponentAsDouble(j, k, 0, i),
+                          storedAt(ScalarType::Int16, i, j, k))
                     << "voxel (" << i << ", " << j << ", " << k << ")";
 }
 
@@ -442,7 +448,8 @@ io::Mesh testMesh(bool colours)
         // A blank in a name: the OBJ material is "upper_half".
         mesh.parts = {{"upper half", {230, 25, 75}}, {"lower", {0, 130, 200}}};
         mesh.trianglePart = {0, 0, 0, 0, 1, 1, 1, 1};
-        mesh.vertexColours = {{255, 0, 0}, {0, 255, 0}, {0, 0, 255}, {255, 255, 0}, {0, 255, 255}, {128, 64, 32}};
+        mesh.vertexColours = {{255, 0, 0},   {0, 255, 0},   {0, 0, 255},
+                              {255, 255, 0}, {0, 255, 255}, {128, 64, 32}};
     }
     return mesh;
 }
@@ -505,9 +512,10 @@ std::vector<int> expectSameTriangles(const std::vector<Triangle>& read, const io
             }
         }
         const Triangle& t = read[r];
-        EXPECT_GE(matched[r], 0) << "VTK's triangle " << r << " (" << t[0].x << ", " << t[0].y << ", " << t[0].z
-                                 << ") (" << t[1].x << ", " << t[1].y << ", " << t[1].z << ") (" << t[2].x
-                                 << ", " << t[2].y << ", " << t[2].z << ") is none of the mesh's";
+        EXPECT_GE(matched[r], 0) << "VTK's triangle " << r << " (" << t[0].x << ", " << t[0].y
+                                 << ", " << t[0].z << ") (" << t[1].x << ", " << t[1].y << ", "
+                                 << t[1].z << ") (" << t[2].x << ", " << t[2].y << ", " << t[2].z
+                                 << ") is none of the mesh's";
     }
     return matched;
 }
@@ -531,8 +539,10 @@ int vertexAt(const io::Mesh& mesh, const glm::dvec3& p)
 void expectObjMaterials(vtkPolyData* poly, const io::Mesh& mesh, const std::vector<int>& matched)
 {
     vtkDataArray* ids = poly->GetCellData()->GetArray("MaterialIds");
-    auto* names = vtkStringArray::SafeDownCast(poly->GetFieldData()->GetAbstractArray("MaterialNames"));
-    auto* libraries = vtkStringArray::SafeDownCast(poly->GetFieldData()->GetAbstractArray("MaterialLibraries"));
+    auto* names =
+        vtkStringArray::SafeDownCast(poly->GetFieldData()->GetAbstractArray("MaterialNames"));
+    auto* libraries =
+        vtkStringArray::SafeDownCast(poly->GetFieldData()->GetAbstractArray("MaterialLibraries"));
     ASSERT_NE(ids, nullptr);
     ASSERT_NE(names, nullptr);
     ASSERT_NE(libraries, nullptr);
@@ -595,7 +605,8 @@ TEST_P(VtkReadsMesh, SameTrianglesAndWindingAsWritten)
     for (vtkIdType p = 0; p < poly->GetNumberOfPoints(); ++p) {
         double point[3];
         poly->GetPoint(p, point);
-        EXPECT_GE(vertexAt(mesh, glm::dvec3(point[0], point[1], point[2])), 0) << "VTK's point " << p;
+        EXPECT_GE(vertexAt(mesh, glm::dvec3(point[0], point[1], point[2])), 0)
+            << "VTK's point " << p;
     }
     const std::vector<Triangle> triangles = vtkTriangles(poly);
     const std::vector<int> matched = expectSameTriangles(triangles, mesh);
@@ -624,7 +635,8 @@ TEST_P(VtkReadsMesh, SameTrianglesAndWindingAsWritten)
         const int v = vertexAt(mesh, glm::dvec3(point[0], point[1], point[2]));
         if (v < 0) continue;
         for (int ch = 0; ch < 3; ++ch)
-            EXPECT_EQ(pointColours->GetComponent(p, ch), int(mesh.vertexColours[std::size_t(v)][ch]))
+            EXPECT_EQ(pointColours->GetComponent(p, ch),
+                      int(mesh.vertexColours[std::size_t(v)][ch]))
                 << "vertex " << v << " channel " << ch;
     }
     ASSERT_NE(cellColours, nullptr);
@@ -644,7 +656,8 @@ INSTANTIATE_TEST_SUITE_P(Formats, VtkReadsMesh,
                                            MeshCase{".obj", false}, MeshCase{".obj", true},
                                            MeshCase{".ply", false}, MeshCase{".ply", true}),
                          [](const auto& test) {
-                             return test.param.extension.substr(1) + (test.param.colours ? "Colours" : "Plain");
+                             return test.param.extension.substr(1) +
+                                    (test.param.colours ? "Colours" : "Plain");
                          });
 
 } // namespace

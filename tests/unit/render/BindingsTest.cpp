@@ -93,7 +93,8 @@ TEST(BindingsTest, NoTwoBindingsOfOneProgramShareANumberHoweverManyClipObjects)
     }
     // Today's numbers, as the shaders see them.
     EXPECT_EQ(bindingNumber(Binding::Volume), 0u);
-    EXPECT_EQ(bindingNumber(Binding::ClipVolumes, std::size_t(1)), bindingNumber(Binding::ClipVolumes) + 1);
+    EXPECT_EQ(bindingNumber(Binding::ClipVolumes, std::size_t(1)),
+              bindingNumber(Binding::ClipVolumes) + 1);
 }
 
 TEST(BindingsTest, ThePreludeDefinesEveryLimitBindingTechniqueAndOperation)
@@ -137,7 +138,8 @@ TEST(BindingsTest, EveryVolclipNameTheShadersUseIsInThePrelude)
                 EXPECT_TRUE(next != defines.end() && next->first.rfind(name, 0) == 0)
                     << file << " pastes onto " << name << ", which no prelude name starts with";
             } else {
-                EXPECT_TRUE(defines.count(name)) << file << " uses " << name << ", not in the prelude";
+                EXPECT_TRUE(defines.count(name))
+                    << file << " uses " << name << ", not in the prelude";
             }
         }
     EXPECT_GT(uses, 20);

@@ -24,7 +24,8 @@ TEST(BlockGridTest, RangesCoverEveryVoxelATrilinearSampleInTheBlockCanTouch)
                 for (int dz = 0; dz <= 1; ++dz)
                     for (int dy = 0; dy <= 1; ++dy)
                         for (int dx = 0; dx <= 1; ++dx) {
-                            const glm::ivec3 b = glm::max(glm::ivec3(i - dx, j - dy, k - dz), 0) / 8;
+                            const glm::ivec3 b =
+                                glm::max(glm::ivec3(i - dx, j - dy, k - dz), 0) / 8;
                             const std::size_t index =
                                 (std::size_t(b.z) * blocks.blockDims.y + b.y) * blocks.blockDims.x +
                                 b.x;
@@ -49,7 +50,9 @@ TEST(BlockGridTest, OccupancyMarksAirEmptyAndTissueOccupied)
     EXPECT_LT(count, std::ptrdiff_t(occupied.size()));
     EXPECT_EQ(occupied.front(), 0);
     const glm::ivec3 mid = blocks.blockDims / 2;
-    EXPECT_EQ(occupied[(std::size_t(mid.z) * blocks.blockDims.y + mid.y) * blocks.blockDims.x + mid.x], 1);
+    EXPECT_EQ(
+        occupied[(std::size_t(mid.z) * blocks.blockDims.y + mid.y) * blocks.blockDims.x + mid.x],
+        1);
 }
 
 TEST(BlockGridTest, TagsPerBlockIncludeTheTrilinearMarginAndDriveTaggedOccupancy)
@@ -75,7 +78,8 @@ TEST(BlockGridTest, TagsPerBlockIncludeTheTrilinearMarginAndDriveTaggedOccupancy
     clear.rgba.assign(16, glm::vec4(0.0f));
     TransferTable opaque;
     opaque.rgba.assign(16, glm::vec4(1.0f));
-    const auto occupied = blocks.occupancy(volume.scale, volume.offset, {clear, opaque, opaque}, present);
+    const auto occupied =
+        blocks.occupancy(volume.scale, volume.offset, {clear, opaque, opaque}, present);
     EXPECT_EQ(std::count(occupied.begin(), occupied.end(), std::uint8_t(1)), 2);
     EXPECT_EQ(occupied[blockIndex(0, 0, 0)], 1);
     EXPECT_EQ(occupied[blockIndex(1, 0, 0)], 1);

@@ -62,8 +62,8 @@ TEST(CameraTest, CentralRayHitsTheVolumeCentreAndCornerRaysMissIt)
     const VoxelRay centre = geometry.ray(32, 32);
     ASSERT_TRUE(centre.hitsVolume());
     // It passes through the middle of the box and enters through the anterior face (y = 216.5).
-    const glm::vec3 mid = centre.originVoxel +
-                          0.5f * (centre.tEnter + centre.tExit) * centre.directionVoxel;
+    const glm::vec3 mid =
+        centre.originVoxel + 0.5f * (centre.tEnter + centre.tExit) * centre.directionVoxel;
     EXPECT_NEAR(mid.x, 90.0f, 1e-2f);
     EXPECT_NEAR(mid.z, 90.0f, 1e-2f);
     const glm::vec3 entry = centre.originVoxel + centre.tEnter * centre.directionVoxel;

@@ -34,8 +34,8 @@ io::Mesh torus(const glm::dvec3& centre, double major, double minor, int segment
             const double u = 2.0 * glm::pi<double>() * i / segments;
             const double v = 2.0 * glm::pi<double>() * j / rings;
             const double r = major + minor * std::cos(v);
-            mesh.positions.push_back(
-                glm::vec3(centre + glm::dvec3(r * std::cos(u), r * std::sin(u), minor * std::sin(v))));
+            mesh.positions.push_back(glm::vec3(
+                centre + glm::dvec3(r * std::cos(u), r * std::sin(u), minor * std::sin(v))));
         }
     for (int i = 0; i < segments; ++i)
         for (int j = 0; j < rings; ++j) {
@@ -50,14 +50,15 @@ io::Mesh torus(const glm::dvec3& centre, double major, double minor, int segment
     return mesh;
 }
 
-std::shared_ptr<const ClipVolume> clipVolumeOf(const segmentation::Shape& shape, const io::Grid& like,
-                                               int resolution, bool distance)
+std::shared_ptr<const ClipVolume> clipVolumeOf(const segmentation::Shape& shape,
+                                               const io::Grid& like, int resolution, bool distance)
 {
     const io::Grid grid = segmentation::gridWithResolution(like, resolution);
     const glm::dvec3 spacing = grid.spacingMm();
     const auto field = segmentation::distanceFromShape(shape, grid, float(4.0 * spacing.x));
-    const auto clip = segmentation::clipFieldFrom(
-        field, distance ? segmentation::ClipFieldKind::Distance : segmentation::ClipFieldKind::Binary);
+    const auto clip =
+        segmentation::clipFieldFrom(field, distance ? segmentation::ClipFieldKind::Distance
+                                                    : segmentation::ClipFieldKind::Binary);
     return std::make_shared<ClipVolume>(ClipVolume{clip.grid, clip.values, distance, clip.bandMm});
 }
 
@@ -79,12 +80,14 @@ ClipSet single(ClipTechnique technique, ClipMode mode, std::shared_ptr<const io:
 /// changes there. Measured: max delta 8-20, 0-0.52 % of the object's pixels off by more than 8,
 /// object PSNR 48.5-61.8 dB (sphere probes and cuts, CSG with a distance object, a skewed
 /// clip grid).
-const test::ImageTolerance kVoxelLookups{.maxChannelDelta = 32, .maxFailingFraction = 0.01, .minPsnrDb = 45.0};
+const test::ImageTolerance kVoxelLookups{
+    .maxChannelDelta = 32, .maxFailingFraction = 0.01, .minPsnrDb = 45.0};
 
 /// A concave mesh whose silhouette rays graze it: the GPU's depth layers are rasterized at
 /// pixel centres in float, the reference intersects in double. Measured on the torus probe:
 /// max delta 15, 0.16 % of the object's pixels off by more than 8, 53.5 dB.
-const test::ImageTolerance kGrazingMesh{.maxChannelDelta = 32, .maxFailingFraction = 0.005, .minPsnrDb = 49.0};
+const test::ImageTolerance kGrazingMesh{
+    .maxChannelDelta = 32, .maxFailingFraction = 0.005, .minPsnrDb = 49.0};
 
 /// The slicing compositor against the ray-cast reference: a slice meets each ray at other
 /// depths than the ray's own samples, and slices are not lit at the clip surface, so where the
@@ -95,7 +98,10 @@ const test::ImageTolerance kSlicesAgainstRays{
 
 class ClipGLTest : public test::PhantomSceneTest {
 protected:
-    double psnr(const io::Image& a, const io::Image& b) { return test::compareImages(a, b, 8).psnrDb; }
+    double psnr(const io::Image& a, const io::Image& b)
+    {
+        return test::compareImages(a, b, 8).psnrDb;
+    }
 
     // The phantom's head is centred on the world origin, 32 mm in radius; both objects reach
     // out of it, so cutting them away shows.
@@ -109,7 +115,8 @@ TEST_F(ClipGLTest, DepthPeelIsExactForConvexAndConcaveMeshes)
 {
     const auto sphereMesh = std::make_shared<io::Mesh>(sphere_.mesh(48));
     const auto torusMesh = std::make_shared<io::Mesh>(torus({0, 0, 4}, 16.0, 7.0));
-    for (const auto& [name, mesh] : {std::pair{"sphere", sphereMesh}, std::pair{"torus", torusMesh}})
+    for (const auto& [name, mesh] :
+         {std::pair{"sphere", sphereMesh}, std::pair{"torus", torusMesh}})
         for (ClipMode mode : {ClipMode::Probe, ClipMode::Cut}) {
             const ClipSet clips = single(ClipTechnique::DepthPeel, mode, mesh);
             const io::Image expected = reference(clips);
@@ -118,7 +125,8 @@ TEST_F(ClipGLTest, DepthPeelIsExactForConvexAndConcaveMeshes)
                 std::string("peel-") + name + (mode == ClipMode::Probe ? "-probe" : "-cut");
             EXPECT_GT(test::coverage(expected), 0.05) << label;
             VOLCLIP_EXPECT_IMAGES_CLOSE(label, actual, expected,
-                                        label == "peel-torus-probe" ? kGrazingMesh : test::kRoundingOnly);
+                                        label == "peel-torus-probe" ? kGrazingMesh
+                                                                    : test::kRoundingOnly);
         }
 }
 
@@ -140,7 +148,8 @@ TEST_F(ClipGLTest, DepthPairIsExactForConvexMeshesButNotForATorus)
     const ClipSet peel = single(ClipTechnique::DepthPeel, ClipMode::Probe, torusMesh);
     const io::Image exact = reference(peel);
     const double pairPsnr = psnr(gpu(pair), exact);
-    std::cout << "[ artefact ] torus probe, translucent: depth-pair " << pairPsnr << " dB against the exact picture\n";
+    std::cout << "[ artefact ] torus probe, translucent: depth-pair " << pairPsnr
+              << " dB against the exact picture\n";
     // Measured 25.5 dB; depth-peel draws the same picture (measured: identical).
     EXPECT_LT(pairPsnr, 30.0);
     VOLCLIP_EXPECT_IMAGES_CLOSE("peel-torus-translucent", gpu(peel), exact, test::kRoundingOnly);
@@ -167,8 +176,9 @@ TEST_F(ClipGLTest, VoxelTechniquesMatchTheirReferenceLookups)
 {
     for (bool distance : {false, true})
         for (ClipMode mode : {ClipMode::Probe, ClipMode::Cut}) {
-            const ClipSet clips = single(distance ? ClipTechnique::VoxelDistance : ClipTechnique::VoxelBinary,
-                                         mode, nullptr, clipVolumeOf(sphere_, volume_.grid, 48, distance));
+            const ClipSet clips =
+                single(distance ? ClipTechnique::VoxelDistance : ClipTechnique::VoxelBinary, mode,
+                       nullptr, clipVolumeOf(sphere_, volume_.grid, 48, distance));
             const std::string label = std::string(distance ? "voxel-distance" : "voxel-binary") +
                                       (mode == ClipMode::Probe ? "-probe" : "-cut");
             VOLCLIP_EXPECT_IMAGES_CLOSE(label, gpu(clips), reference(clips), kVoxelLookups);
@@ -179,7 +189,8 @@ TEST_F(ClipGLTest, TheImageChecksFailForAClipObjectShiftedByOneVoxel)
 {
     // A seeded defect: the GPU's clip object one volume voxel off along x (its transform), the
     // reference's where it belongs. Each comparison above, with its own tolerance, must fail.
-    const glm::dmat4 shift = glm::translate(glm::dmat4(1.0), glm::dvec3(volume_.grid.spacingMm().x, 0.0, 0.0));
+    const glm::dmat4 shift =
+        glm::translate(glm::dmat4(1.0), glm::dvec3(volume_.grid.spacingMm().x, 0.0, 0.0));
     const auto sphereMesh = std::make_shared<io::Mesh>(sphere_.mesh(48));
     const auto torusMesh = std::make_shared<io::Mesh>(torus({0, 0, 4}, 16.0, 7.0));
     struct Case {
@@ -190,15 +201,18 @@ TEST_F(ClipGLTest, TheImageChecksFailForAClipObjectShiftedByOneVoxel)
     std::vector<Case> cases;
     for (ClipMode mode : {ClipMode::Probe, ClipMode::Cut}) {
         const std::string suffix = mode == ClipMode::Probe ? "-probe" : "-cut";
-        cases.push_back({"peel-sphere" + suffix, single(ClipTechnique::DepthPeel, mode, sphereMesh), test::kRoundingOnly});
+        cases.push_back({"peel-sphere" + suffix, single(ClipTechnique::DepthPeel, mode, sphereMesh),
+                         test::kRoundingOnly});
         cases.push_back({"peel-torus" + suffix, single(ClipTechnique::DepthPeel, mode, torusMesh),
                          mode == ClipMode::Probe ? kGrazingMesh : test::kRoundingOnly});
-        cases.push_back({"pair-sphere" + suffix, single(ClipTechnique::DepthPair, mode, sphereMesh), test::kRoundingOnly});
+        cases.push_back({"pair-sphere" + suffix, single(ClipTechnique::DepthPair, mode, sphereMesh),
+                         test::kRoundingOnly});
         for (bool distance : {false, true})
-            cases.push_back({std::string(distance ? "voxel-distance" : "voxel-binary") + suffix,
-                             single(distance ? ClipTechnique::VoxelDistance : ClipTechnique::VoxelBinary, mode, nullptr,
-                                    clipVolumeOf(sphere_, volume_.grid, 48, distance)),
-                             kVoxelLookups});
+            cases.push_back(
+                {std::string(distance ? "voxel-distance" : "voxel-binary") + suffix,
+                 single(distance ? ClipTechnique::VoxelDistance : ClipTechnique::VoxelBinary, mode,
+                        nullptr, clipVolumeOf(sphere_, volume_.grid, 48, distance)),
+                 kVoxelLookups});
     }
     for (const Case& c : cases) {
         const io::Image expected = reference(c.clips);
@@ -206,7 +220,8 @@ TEST_F(ClipGLTest, TheImageChecksFailForAClipObjectShiftedByOneVoxel)
         ClipSet shifted = c.clips;
         shifted.objects[0].worldFromObject = shift;
         const auto result = test::imagesWithin(gpu(shifted), expected, c.tolerance);
-        std::cout << "[ mutation ] " << c.name << " shifted by one voxel: " << result.message() << "\n";
+        std::cout << "[ mutation ] " << c.name << " shifted by one voxel: " << result.message()
+                  << "\n";
         EXPECT_FALSE(result) << c.name;
     }
 }
@@ -235,8 +250,8 @@ TEST_F(ClipGLTest, DistanceFieldRoundsTheCornersOfACube)
     // lies inside the corner, while across a face it is where the face is.
     const io::Grid grid = segmentation::gridWithResolution(volume_.grid, 24);
     const float band = float(4.0 * grid.spacingMm().x);
-    const auto clip = segmentation::clipFieldFrom(segmentation::distanceFromShape(cube_, grid, band),
-                                                  segmentation::ClipFieldKind::Distance);
+    const auto clip = segmentation::clipFieldFrom(
+        segmentation::distanceFromShape(cube_, grid, band), segmentation::ClipFieldKind::Distance);
     const auto field = [&](const glm::dvec3& world) {
         // Trilinear at a world point, as GL_LINEAR samples it.
         const glm::dvec3 u = glm::dvec3(grid.voxelFromWorld() * glm::dvec4(world, 1.0));
@@ -260,10 +275,15 @@ TEST_F(ClipGLTest, DistanceFieldRoundsTheCornersOfACube)
     const glm::dvec3 corner = cube_.boxMax;
     const glm::dvec3 diagonal = glm::normalize(glm::dvec3(1.0));
     const double h = grid.spacingMm().x;
-    const double cornerInset = crossing(corner - 2.0 * h * diagonal, corner + 2.0 * h * diagonal) - 2.0 * h;
-    const glm::dvec3 faceCentre{0.5 * (cube_.boxMin.x + cube_.boxMax.x), 0.5 * (cube_.boxMin.y + cube_.boxMax.y), cube_.boxMax.z};
-    const double faceInset = crossing(faceCentre - glm::dvec3(0, 0, 2 * h), faceCentre + glm::dvec3(0, 0, 2 * h)) - 2.0 * h;
-    std::cout << "[ artefact ] cube corner inset " << cornerInset / h << " voxels, face " << faceInset / h << "\n";
+    const double cornerInset =
+        crossing(corner - 2.0 * h * diagonal, corner + 2.0 * h * diagonal) - 2.0 * h;
+    const glm::dvec3 faceCentre{0.5 * (cube_.boxMin.x + cube_.boxMax.x),
+                                0.5 * (cube_.boxMin.y + cube_.boxMax.y), cube_.boxMax.z};
+    const double faceInset =
+        crossing(faceCentre - glm::dvec3(0, 0, 2 * h), faceCentre + glm::dvec3(0, 0, 2 * h)) -
+        2.0 * h;
+    std::cout << "[ artefact ] cube corner inset " << cornerInset / h << " voxels, face "
+              << faceInset / h << "\n";
     // Measured 0.0004 voxel off the face and 0.58 voxel inside the corner.
     EXPECT_LT(std::abs(faceInset), 0.05 * h);
     EXPECT_GT(cornerInset, 0.45 * h);
@@ -275,26 +295,32 @@ TEST_F(ClipGLTest, MovingTheClipObjectNeedsNoNewGeometry)
     // §6: the affine transform moves the clip object; rendering it equals clipping with a
     // mesh or field built at the new place.
     const auto mesh = std::make_shared<io::Mesh>(sphere_.mesh(48));
-    const glm::dmat4 move = transformAboutCentre(sphere_.centre, {-9.0, 5.0, -6.0}, {10, 20, 30}, 0.8);
+    const glm::dmat4 move =
+        transformAboutCentre(sphere_.centre, {-9.0, 5.0, -6.0}, {10, 20, 30}, 0.8);
     const segmentation::Shape moved = segmentation::Shape::parse("sphere:1,19,6,14.4");
     for (ClipTechnique technique : {ClipTechnique::DepthPeel, ClipTechnique::VoxelDistance}) {
-        ClipSet clips = single(technique, ClipMode::Cut, mesh, clipVolumeOf(sphere_, volume_.grid, 48, true));
+        ClipSet clips =
+            single(technique, ClipMode::Cut, mesh, clipVolumeOf(sphere_, volume_.grid, 48, true));
         RayCaster rayCaster(volume_);
         rayCaster.setTransferFunction(tf_);
         rayCaster.setClipSet(clips);
         const io::Image before = rayCaster.render(camera_, settings_);
         rayCaster.setClipTransform(0, move);
         const io::Image after = rayCaster.render(camera_, settings_);
-        const ClipSet rebuilt = single(technique, ClipMode::Cut, std::make_shared<io::Mesh>(moved.mesh(48)),
-                                       clipVolumeOf(moved, volume_.grid, 48, true));
-        const io::Image expected = reference(rebuilt, {}, reference::ReferenceClipping::ExactMeshes);
-        EXPECT_LT(psnr(before, expected), 24.0) << "the move must change the picture"; // measured 18.6 dB
+        const ClipSet rebuilt =
+            single(technique, ClipMode::Cut, std::make_shared<io::Mesh>(moved.mesh(48)),
+                   clipVolumeOf(moved, volume_.grid, 48, true));
+        const io::Image expected =
+            reference(rebuilt, {}, reference::ReferenceClipping::ExactMeshes);
+        EXPECT_LT(psnr(before, expected), 24.0)
+            << "the move must change the picture"; // measured 18.6 dB
         // `expected` clips with a mesh tessellated at the new place, exactly: the moved mesh's
         // facets, or the moved field's voxels, lie elsewhere along the rim. Measured: max delta
         // 20 (depth-peel) and 30 (voxel-distance), 3.6 % and 2.0 % of the object's pixels off
         // by more than 8, 39.9 and 41.3 dB.
-        VOLCLIP_EXPECT_IMAGES_CLOSE(std::string("moved-") + clipTechniqueName(technique), after, expected,
-                                    {.maxChannelDelta = 40, .maxFailingFraction = 0.05, .minPsnrDb = 37.0});
+        VOLCLIP_EXPECT_IMAGES_CLOSE(
+            std::string("moved-") + clipTechniqueName(technique), after, expected,
+            {.maxChannelDelta = 40, .maxFailingFraction = 0.05, .minPsnrDb = 37.0});
     }
 }
 
@@ -302,7 +328,8 @@ TEST_F(ClipGLTest, CsgCombinesClipObjects)
 {
     const auto sphereMesh = std::make_shared<io::Mesh>(sphere_.mesh(48));
     const auto cubeMesh = std::make_shared<io::Mesh>(cube_.mesh());
-    for (ClipOperation operation : {ClipOperation::Union, ClipOperation::Intersection, ClipOperation::Difference}) {
+    for (ClipOperation operation :
+         {ClipOperation::Union, ClipOperation::Intersection, ClipOperation::Difference}) {
         ClipSet clips = single(ClipTechnique::DepthPeel, ClipMode::Probe, cubeMesh);
         ClipObject second;
         second.technique = ClipTechnique::VoxelDistance;
@@ -312,7 +339,8 @@ TEST_F(ClipGLTest, CsgCombinesClipObjects)
         clips.objects.push_back(second);
         const io::Image expected = reference(clips);
         EXPECT_GT(test::coverage(expected), 0.01);
-        VOLCLIP_EXPECT_IMAGES_CLOSE("csg-" + std::to_string(int(operation)), gpu(clips), expected, kVoxelLookups);
+        VOLCLIP_EXPECT_IMAGES_CLOSE("csg-" + std::to_string(int(operation)), gpu(clips), expected,
+                                    kVoxelLookups);
     }
 }
 
@@ -352,7 +380,8 @@ TEST_F(ClipGLTest, ClipSurfaceShadingCalmsTheCutFace)
     VOLCLIP_EXPECT_IMAGES_CLOSE("surface-shading-on", calm, reference(clips), test::kRoundingOnly);
     clips.surfaceShadingVoxels = 0.0f;
     const io::Image noisy = gpu(clips);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("surface-shading-off", noisy, reference(clips), test::kRoundingOnly);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("surface-shading-off", noisy, reference(clips),
+                                test::kRoundingOnly);
     const double calmRoughness = roughness(calm, calm, uncut);
     const double noisyRoughness = roughness(noisy, noisy, uncut);
     std::cout << "[ shading  ] cut face roughness: gradient " << noisyRoughness
@@ -388,16 +417,17 @@ TEST_F(ClipGLTest, PixelsThatMissEveryObjectAreDrawnWithoutTheClipProgram)
         rayCaster.setClipSet({});
         const io::Image uncut = rayCaster.render(camera_, settings_);
         for (const ClipMode mode : {ClipMode::Cut, ClipMode::Probe})
-            for (ClipTechnique technique : {ClipTechnique::DepthSingle, ClipTechnique::DepthPair,
-                                            ClipTechnique::DepthPeel, ClipTechnique::VoxelBinary,
-                                            ClipTechnique::VoxelDistance}) {
+            for (ClipTechnique technique :
+                 {ClipTechnique::DepthSingle, ClipTechnique::DepthPair, ClipTechnique::DepthPeel,
+                  ClipTechnique::VoxelBinary, ClipTechnique::VoxelDistance}) {
                 const bool voxel = !isDepthTechnique(technique);
                 const bool distance = technique == ClipTechnique::VoxelDistance;
-                ClipSet clips = single(technique, mode, sphereMesh,
-                                       voxel ? clipVolumeOf(sphere_, volume_.grid, 64, distance) : nullptr);
-                const std::string label = std::string(compositor == Compositor::Slices ? "slices " : "") +
-                                          clipTechniqueName(technique) +
-                                          (mode == ClipMode::Cut ? " cut" : " probe");
+                ClipSet clips =
+                    single(technique, mode, sphereMesh,
+                           voxel ? clipVolumeOf(sphere_, volume_.grid, 64, distance) : nullptr);
+                const std::string label =
+                    std::string(compositor == Compositor::Slices ? "slices " : "") +
+                    clipTechniqueName(technique) + (mode == ClipMode::Cut ? " cut" : " probe");
                 const auto [footprint, picture] = bothWays(clips, label);
                 EXPECT_FALSE(picture.rgba == uncut.rgba) << label << ": the clip shows";
                 const int area = (footprint.z - footprint.x) * (footprint.w - footprint.y);
@@ -406,7 +436,8 @@ TEST_F(ClipGLTest, PixelsThatMissEveryObjectAreDrawnWithoutTheClipProgram)
                 // Two objects: the footprint holds both. The second is the sphere moved down
                 // and left.
                 ClipObject moved = clips.objects[0];
-                moved.worldFromObject = glm::translate(glm::dmat4(1.0), glm::dvec3(-24.0, -6.0, -14.0));
+                moved.worldFromObject =
+                    glm::translate(glm::dmat4(1.0), glm::dvec3(-24.0, -6.0, -14.0));
                 moved.operation = ClipOperation::Union;
                 clips.objects.push_back(moved);
                 const glm::ivec4 both = bothWays(clips, label + " and another").first;
@@ -433,19 +464,22 @@ TEST_F(ClipGLTest, PixelsThatMissEveryObjectAreDrawnWithoutTheClipProgram)
         const std::string label = std::string("box, ") + clipTechniqueName(technique);
         const auto [footprint, cut] = bothWays(
             single(technique, ClipMode::Cut, boxMesh,
-                   isDepthTechnique(technique) ? nullptr : clipVolumeOf(box, volume_.grid, 64, false)),
+                   isDepthTechnique(technique) ? nullptr
+                                               : clipVolumeOf(box, volume_.grid, 64, false)),
             label);
         glm::ivec4 changed(settings_.size.x, settings_.size.y, 0, 0);
         for (int y = 0; y < settings_.size.y; ++y)
             for (int x = 0; x < settings_.size.x; ++x) {
                 const std::size_t p = 4 * std::size_t(y * settings_.size.x + x);
                 if (std::equal(&cut.rgba[p], &cut.rgba[p] + 3, &translucent.rgba[p])) continue;
-                changed = glm::ivec4(glm::min(glm::ivec2(changed), glm::ivec2(x, y)),
-                                     glm::max(glm::ivec2(changed.z, changed.w), glm::ivec2(x + 1, y + 1)));
+                changed = glm::ivec4(
+                    glm::min(glm::ivec2(changed), glm::ivec2(x, y)),
+                    glm::max(glm::ivec2(changed.z, changed.w), glm::ivec2(x + 1, y + 1)));
             }
-        std::cout << "[ footprint] " << label << ": changed pixels " << changed.x << ".." << changed.z
-                  << " x " << changed.y << ".." << changed.w << ", footprint " << footprint.x << ".."
-                  << footprint.z << " x " << footprint.y << ".." << footprint.w << "\n";
+        std::cout << "[ footprint] " << label << ": changed pixels " << changed.x << ".."
+                  << changed.z << " x " << changed.y << ".." << changed.w << ", footprint "
+                  << footprint.x << ".." << footprint.z << " x " << footprint.y << ".."
+                  << footprint.w << "\n";
         for (int side = 0; side < 2; ++side) {
             EXPECT_LE(footprint[side], changed[side]) << label;
             EXPECT_GE(footprint[side], changed[side] - 6) << label;
@@ -460,14 +494,16 @@ TEST_F(ClipGLTest, PixelsThatMissEveryObjectAreDrawnWithoutTheClipProgram)
     const ClipSet probe = single(ClipTechnique::DepthPeel, ClipMode::Probe, sphereMesh);
     TagSet exempt;
     exempt.tags = std::make_shared<io::LabelMap>(phantom_.labels);
-    exempt.styles.resize(*std::max_element(phantom_.labels.labels.begin(), phantom_.labels.labels.end()));
+    exempt.styles.resize(
+        *std::max_element(phantom_.labels.labels.begin(), phantom_.labels.labels.end()));
     exempt.untagged.clipped = false;
     rayCaster.setTagSet(exempt);
     rayCaster.setClipSet(probe);
     rayCaster.render(camera_, settings_);
     EXPECT_EQ(rayCaster.lastClipFootprint(), whole) << "exempt tags";
     rayCaster.setTagSet({});
-    rayCaster.setTransferFunction(transferFunctionPreset("mip", {volume_.minValue, volume_.maxValue}));
+    rayCaster.setTransferFunction(
+        transferFunctionPreset("mip", {volume_.minValue, volume_.maxValue}));
     rayCaster.render(camera_, settings_);
     EXPECT_EQ(rayCaster.lastClipFootprint(), whole) << "MIP";
     rayCaster.setTransferFunction(tf_);
@@ -476,8 +512,9 @@ TEST_F(ClipGLTest, PixelsThatMissEveryObjectAreDrawnWithoutTheClipProgram)
     camera_.distanceMm = 6.0;
     for (ClipTechnique technique : {ClipTechnique::DepthPeel, ClipTechnique::VoxelBinary}) {
         rayCaster.setClipSet(single(technique, ClipMode::Cut, sphereMesh,
-                                    isDepthTechnique(technique) ? nullptr
-                                                                : clipVolumeOf(sphere_, volume_.grid, 64, false)));
+                                    isDepthTechnique(technique)
+                                        ? nullptr
+                                        : clipVolumeOf(sphere_, volume_.grid, 64, false)));
         rayCaster.render(camera_, settings_);
         EXPECT_EQ(rayCaster.lastClipFootprint(), whole) << clipTechniqueName(technique);
     }
@@ -538,16 +575,20 @@ TEST_F(ClipGLTest, VoxelClipSurfaceNormalsAreSmooth)
         skewed.worldFromVoxel[axis] *= double(volume_.grid.dims[axis]) / skewed.dims[axis];
     skewed.worldFromVoxel[3] = glm::dvec4(0.0, 0.0, 0.0, 1.0);
     skewed.worldFromVoxel[3] = corner - skewed.worldFromVoxel * glm::dvec4(-0.5, -0.5, -0.5, 0.0);
-    const double band = 4.0 * std::max({skewed.spacingMm().x, skewed.spacingMm().y, skewed.spacingMm().z});
-    const auto field = segmentation::clipFieldFrom(segmentation::distanceFromShape(sphere_, skewed, float(band)),
-                                                   segmentation::ClipFieldKind::Distance);
-    ClipSet clips = single(ClipTechnique::VoxelDistance, ClipMode::Cut, sphereMesh,
-                           std::make_shared<ClipVolume>(ClipVolume{field.grid, field.values, true, field.bandMm}));
+    const double band =
+        4.0 * std::max({skewed.spacingMm().x, skewed.spacingMm().y, skewed.spacingMm().z});
+    const auto field =
+        segmentation::clipFieldFrom(segmentation::distanceFromShape(sphere_, skewed, float(band)),
+                                    segmentation::ClipFieldKind::Distance);
+    ClipSet clips = single(
+        ClipTechnique::VoxelDistance, ClipMode::Cut, sphereMesh,
+        std::make_shared<ClipVolume>(ClipVolume{field.grid, field.values, true, field.bandMm}));
     const double lit = faceError(render(clips));
     std::cout << "[ shading  ] voxel-distance on a 40 x 64 x 24 clip grid: " << lit << " levels\n";
     EXPECT_LT(lit, 8.0); // coarser on two axes than the 64^3 grid above
-    VOLCLIP_EXPECT_IMAGES_CLOSE("voxel-distance-skewed-grid", render(clips), reference::renderReference(
-        flat, tf_, camera_, settings_, clips), kVoxelLookups);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("voxel-distance-skewed-grid", render(clips),
+                                reference::renderReference(flat, tf_, camera_, settings_, clips),
+                                kVoxelLookups);
 }
 
 TEST_F(ClipGLTest, OverlayDrawsTheClipMeshTranslucently)
@@ -607,14 +648,16 @@ TEST_F(ClipGLTest, SlicingCompositorMatchesTheRayCastReference)
                            clipVolumeOf(sphere_, volume_.grid, 48, true));
     peel.surfaceShadingVoxels = 0.0f;
     voxel.surfaceShadingVoxels = 0.0f;
-    const std::pair<const char*, ClipSet> cases[] = {{"none", {}}, {"peel-torus-cut", peel}, {"voxel-sphere-probe", voxel}};
+    const std::pair<const char*, ClipSet> cases[] = {
+        {"none", {}}, {"peel-torus-cut", peel}, {"voxel-sphere-probe", voxel}};
     for (const auto& [name, clips] : cases) {
         const io::Image expected = reference(clips);
         settings_.compositor = Compositor::Slices;
         const io::Image sliced = gpu(clips);
         settings_.compositor = Compositor::RayCast;
         EXPECT_GT(test::coverage(expected), 0.05) << name;
-        VOLCLIP_EXPECT_IMAGES_CLOSE(std::string("slices-") + name, sliced, expected, kSlicesAgainstRays);
+        VOLCLIP_EXPECT_IMAGES_CLOSE(std::string("slices-") + name, sliced, expected,
+                                    kSlicesAgainstRays);
     }
 }
 
@@ -626,27 +669,30 @@ TEST_F(ClipGLTest, ClipPlanesNarrowEveryRayAsTheReferenceDoes)
     const io::Image expected = reference(planes);
     const io::Image unclipped = reference({});
     // Measured: 25.7 % of the object's pixels change.
-    EXPECT_GT(test::compareImages(expected, unclipped, 8).failingFraction, 0.2) << "the planes must cut";
+    EXPECT_GT(test::compareImages(expected, unclipped, 8).failingFraction, 0.2)
+        << "the planes must cut";
     VOLCLIP_EXPECT_IMAGES_CLOSE("planes", gpu(planes), expected, test::kRoundingOnly);
     settings_.compositor = Compositor::Slices;
     VOLCLIP_EXPECT_IMAGES_CLOSE("planes-slices", gpu(planes), expected, kSlicesAgainstRays);
     settings_.compositor = Compositor::RayCast;
     // The same half-space as a box's depth layers (the paper's way) gives nearly the same picture.
     ClipSet box = single(ClipTechnique::DepthPair, ClipMode::Cut,
-                         std::make_shared<io::Mesh>(segmentation::Shape::parse("box:4,-200,-200,200,200,200").mesh(2)));
+                         std::make_shared<io::Mesh>(
+                             segmentation::Shape::parse("box:4,-200,-200,200,200,200").mesh(2)));
     box.surfaceShadingVoxels = 0.0f;
     ClipSet plane;
     plane.planes = {{{4.0, 0.0, 0.0}, {-1.0, 0.0, 0.0}}};
     // The box's faces are rasterized into depth layers at pixel centres, the plane is met
     // analytically: along the cut edge some pixels differ. Measured: max delta 47, 0.037 % of
     // the object's pixels off by more than 8, 50.1 dB.
-    VOLCLIP_EXPECT_IMAGES_CLOSE("plane-vs-box", gpu(plane), gpu(box),
-                                {.maxChannelDelta = 64, .maxFailingFraction = 0.002, .minPsnrDb = 46.0});
+    VOLCLIP_EXPECT_IMAGES_CLOSE(
+        "plane-vs-box", gpu(plane), gpu(box),
+        {.maxChannelDelta = 64, .maxFailingFraction = 0.002, .minPsnrDb = 46.0});
 }
 
 TEST(GpuMemoryGLTest, VolumeAndLabelsTakeTwoBytesPerVoxelAndAClipFieldOne)
 {
-    // The budget: volume 2 bytes per voxel, labels 2, a clip field 1, and nothing else
+    // The memory budget: volume 2 bytes per voxel, labels 2, a clip field 1, and nothing else
     // that grows with the volume but the block grid. Measured by what the GL reports for every
     // live texture and buffer (gl::allocatedBytes), and held against the ray caster's own
     // account (RayCaster::gpuBytes, printed by the bench).
@@ -668,7 +714,8 @@ TEST(GpuMemoryGLTest, VolumeAndLabelsTakeTwoBytesPerVoxelAndAClipFieldOne)
 
     TagSet tags;
     tags.tags = std::make_shared<io::LabelMap>(phantom.labels);
-    const int maxLabel = *std::max_element(phantom.labels.labels.begin(), phantom.labels.labels.end());
+    const int maxLabel =
+        *std::max_element(phantom.labels.labels.begin(), phantom.labels.labels.end());
     tags.styles.resize(std::size_t(maxLabel));
     rayCaster.setTagSet(tags);
     rayCaster.render(camera, settings);
@@ -684,7 +731,8 @@ TEST(GpuMemoryGLTest, VolumeAndLabelsTakeTwoBytesPerVoxelAndAClipFieldOne)
     for (const bool distance : {false, true}) {
         SCOPED_TRACE(distance ? "voxel-distance" : "voxel-binary");
         ClipSet clips = single(distance ? ClipTechnique::VoxelDistance : ClipTechnique::VoxelBinary,
-                               ClipMode::Cut, nullptr, clipVolumeOf(sphere, phantom.volume.grid, 160, distance));
+                               ClipMode::Cut, nullptr,
+                               clipVolumeOf(sphere, phantom.volume.grid, 160, distance));
         const double clipVoxels = double(clips.objects[0].volume->grid.voxelCount());
         rayCaster.setClipSet(clips);
         rayCaster.render(camera, settings);
@@ -695,8 +743,8 @@ TEST(GpuMemoryGLTest, VolumeAndLabelsTakeTwoBytesPerVoxelAndAClipFieldOne)
         EXPECT_GT(clipped - plain, (distance ? 0.4 : 1.0) * clipVoxels); // the box, or all of it
         EXPECT_NEAR(double(rayCaster.gpuBytes()), clipped, 0.005 * clipped);
         std::cout << "[ memory   ] " << (distance ? "voxel-distance" : "voxel-binary") << ": "
-                  << (clipped - plain) / clipVoxels << " bytes per clip voxel, "
-                  << clipped / voxels << " bytes per volume voxel in all\n";
+                  << (clipped - plain) / clipVoxels << " bytes per clip voxel, " << clipped / voxels
+                  << " bytes per volume voxel in all\n";
     }
 }
 
@@ -743,8 +791,9 @@ TEST(GpuMemoryGLTest, AThousandFramesWithAMovingClipObjectHoldMemorySteady)
         if (frame % 100 == 0) rayCaster.setClipSet(clipSet());
         const double t = frame * 0.05;
         for (std::size_t object = 0; object < 2; ++object)
-            rayCaster.setClipTransform(object, glm::translate(glm::dmat4(1.0),
-                                                              glm::dvec3(8.0 * std::sin(t), 6.0 * std::cos(t), 0.0)));
+            rayCaster.setClipTransform(
+                object, glm::translate(glm::dmat4(1.0),
+                                       glm::dvec3(8.0 * std::sin(t), 6.0 * std::cos(t), 0.0)));
         camera.azimuthDeg = frame * 0.36;
         const io::Image image = rayCaster.render(camera, settings);
         if (frame == 0) first = image;

@@ -37,8 +37,8 @@ TEST(ClipTechniquesTest, EveryTechniqueHasItsGlslWithItsFamilysHooks)
         const auto text = files(file);
         ASSERT_TRUE(text.has_value());
         EXPECT_NE(text->find("#ifdef CLIP_HAS_" + token), std::string::npos);
-        const std::string hook = row.family == ClipFamily::DepthLayers ? "clipDepthBegin_"
-                                                                       : "clipVoxelSafeT_";
+        const std::string hook =
+            row.family == ClipFamily::DepthLayers ? "clipDepthBegin_" : "clipVoxelSafeT_";
         EXPECT_NE(text->find(hook + token + "("), std::string::npos);
     }
     // The whole ray caster expands with them.

@@ -27,7 +27,8 @@ void fillBlock(ClipVolume& volume, glm::ivec3 first, glm::ivec3 last, std::uint8
 {
     for (int z = first.z; z <= last.z; ++z)
         for (int y = first.y; y <= last.y; ++y)
-            for (int x = first.x; x <= last.x; ++x) volume.values[volume.grid.index(x, y, z)] = value;
+            for (int x = first.x; x <= last.x; ++x)
+                volume.values[volume.grid.index(x, y, z)] = value;
 }
 
 void set(ClipVolume& volume, int x, int y, int z, std::uint8_t value)
@@ -54,7 +55,10 @@ void expectBox(const ClipVolume& volume, const glm::vec3& low, const glm::vec3& 
 }
 
 /// The texture coordinate of the centre of texel i of n: GL puts texel centres at (i + 0.5) / n.
-float centre(int i, int n) { return (float(i) + 0.5f) / float(n); }
+float centre(int i, int n)
+{
+    return (float(i) + 0.5f) / float(n);
+}
 
 glm::vec3 centreOf(int x, int y, int z)
 {
@@ -153,7 +157,8 @@ TEST(ClipVolumeTest, OutsideTheInsideBoxEveryLookupIsOutside)
         for (int j = -8; j <= 64; ++j)
             for (int i = -8; i <= 88; ++i) {
                 const glm::vec3 c{i / 80.0f, j / 56.0f, k / 40.0f};
-                if (glm::all(glm::greaterThanEqual(c, low)) && glm::all(glm::lessThanEqual(c, high)))
+                if (glm::all(glm::greaterThanEqual(c, low)) &&
+                    glm::all(glm::lessThanEqual(c, high)))
                     continue;
                 ++outsideSamples;
                 ASSERT_LT(tentOracle(volume, glm::dvec3(c)), 0.5) << i << " " << j << " " << k;
@@ -174,9 +179,11 @@ TEST(ClipVolumeTest, LookupsAtTexelCentresReturnTheTexel)
             for (int x = 0; x < kDims.x; ++x) {
                 const float expected = volume.values[volume.grid.index(x, y, z)] / 255.0f;
                 const glm::vec3 c = centreOf(x, y, z);
-                ASSERT_FLOAT_EQ(clipVolumeAt(volume, c, true), expected) << x << " " << y << " " << z;
+                ASSERT_FLOAT_EQ(clipVolumeAt(volume, c, true), expected)
+                    << x << " " << y << " " << z;
                 // Trilinear at a centre: the weight of the neighbours is float rounding only.
-                ASSERT_NEAR(clipVolumeAt(volume, c, false), expected, 1e-5f) << x << " " << y << " " << z;
+                ASSERT_NEAR(clipVolumeAt(volume, c, false), expected, 1e-5f)
+                    << x << " " << y << " " << z;
             }
 }
 
@@ -259,7 +266,8 @@ TEST(ClipVolumeTest, OutsideTheGridTheBorderIsZero)
 TEST(ClipVolumeTest, LinearMatchesTheTentFilterEverywhere)
 {
     ClipVolume volume = emptyVolume();
-    for (std::size_t i = 0; i < volume.values.size(); ++i) volume.values[i] = std::uint8_t((i * 97 + 13) % 256);
+    for (std::size_t i = 0; i < volume.values.size(); ++i)
+        volume.values[i] = std::uint8_t((i * 97 + 13) % 256);
     std::mt19937 random(7);
     std::uniform_real_distribution<float> coordinate(-0.25f, 1.25f);
     for (int sample = 0; sample < 2000; ++sample) {

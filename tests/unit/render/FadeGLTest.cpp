@@ -23,8 +23,8 @@ protected:
     FadeField focusOnHippocampi(float widthMm, float context) const
     {
         const io::Grid grid = segmentation::gridWithResolution(volume_.grid, 40);
-        const segmentation::Mask focus =
-            segmentation::maskOfLabels(segmentation::resampleNearest(phantom_.labels, grid), {8, 9});
+        const segmentation::Mask focus = segmentation::maskOfLabels(
+            segmentation::resampleNearest(phantom_.labels, grid), {8, 9});
         FadeField fade;
         fade.grid = grid;
         fade.weights = segmentation::fadeWeights(segmentation::distanceFromMask(focus, widthMm),
@@ -53,7 +53,8 @@ TEST_F(FadeGLTest, ContextFadesAwayAndTheWidthBringsItBack)
     const double narrow = coverage(gpu({}));
     fade_ = focusOnHippocampi(15.0f, 0.0f);
     const double wide = coverage(gpu({}));
-    std::cout << "coverage: no fade " << full << ", width 3 mm " << narrow << ", 15 mm " << wide << "\n";
+    std::cout << "coverage: no fade " << full << ", width 3 mm " << narrow << ", 15 mm " << wide
+              << "\n";
     EXPECT_GT(narrow, 0.005); // the hippocampi themselves
     EXPECT_LT(narrow, 0.5 * full);
     EXPECT_GT(wide, 1.5 * narrow);
@@ -72,10 +73,12 @@ TEST_F(FadeGLTest, FadesTagsAndClippedScenesToo)
     tags.styles[7].colour = {1.0f, 0.8f, 0.1f};
     ClipSet clips;
     ClipObject object;
-    object.mesh = std::make_shared<io::Mesh>(segmentation::Shape::parse("box:-40,-40,10,40,40,40").mesh());
+    object.mesh =
+        std::make_shared<io::Mesh>(segmentation::Shape::parse("box:-40,-40,10,40,40,40").mesh());
     clips.objects.push_back(object);
     fade_ = focusOnHippocampi(10.0f, 0.1f);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("fade-tags-clip", gpu(clips, tags), reference(clips, tags), test::kRoundingOnly);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("fade-tags-clip", gpu(clips, tags), reference(clips, tags),
+                                test::kRoundingOnly);
 }
 
 } // namespace

@@ -44,7 +44,8 @@ io::Volume volumeOf(const io::Grid& grid, const std::function<std::uint16_t(glm:
 }
 
 /// Two control points: colour and opacity per voxel length linear in between.
-TransferFunction linearTf(glm::dvec3 colourAt0, double opacityAt0, glm::dvec3 colourAt1000, double opacityAt1000)
+TransferFunction linearTf(glm::dvec3 colourAt0, double opacityAt0, glm::dvec3 colourAt1000,
+                          double opacityAt1000)
 {
     TransferFunction tf;
     tf.points = {{0.0, colourAt0, opacityAt0}, {1000.0, colourAt1000, opacityAt1000}};
@@ -96,7 +97,8 @@ std::vector<glm::dvec2> brightSpots(const io::Image& image, int threshold)
     std::vector<glm::dvec2> spots;
     for (int y0 = 0; y0 < image.height; ++y0)
         for (int x0 = 0; x0 < image.width; ++x0) {
-            if (seen[std::size_t(y0) * image.width + x0] || brightness(x0, y0) <= threshold) continue;
+            if (seen[std::size_t(y0) * image.width + x0] || brightness(x0, y0) <= threshold)
+                continue;
             glm::dvec2 sum(0.0);
             double weight = 0.0;
             std::vector<glm::ivec2> stack{{x0, y0}};
@@ -110,7 +112,8 @@ std::vector<glm::dvec2> brightSpots(const io::Image& image, int threshold)
                 for (int dy = -1; dy <= 1; ++dy)
                     for (int dx = -1; dx <= 1; ++dx) {
                         const glm::ivec2 q = p + glm::ivec2(dx, dy);
-                        if (q.x < 0 || q.y < 0 || q.x >= image.width || q.y >= image.height) continue;
+                        if (q.x < 0 || q.y < 0 || q.x >= image.width || q.y >= image.height)
+                            continue;
                         char& visited = seen[std::size_t(q.y) * image.width + q.x];
                         if (visited || brightness(q.x, q.y) <= threshold) continue;
                         visited = 1;
@@ -141,7 +144,8 @@ std::vector<glm::dvec2> brightSpots(const io::Image& image, int threshold)
         text << " (" << place.x << ", " << place.y << ") -> " << nearest << " px;";
         ok = ok && nearest <= maxPixels;
     }
-    return ok ? ::testing::AssertionSuccess() << text.str() : ::testing::AssertionFailure() << text.str();
+    return ok ? ::testing::AssertionSuccess() << text.str()
+              : ::testing::AssertionFailure() << text.str();
 }
 
 struct ProjectionCase {
@@ -154,7 +158,8 @@ struct ProjectionCase {
 
 /// Single bright voxels (intensity 1000 on 0) at index positions that no view lines up, on a
 /// grid of 28 x 24 x 20 voxels with the given world transform.
-const std::array<glm::ivec3, 5> kBrightVoxels{{{4, 5, 3}, {23, 6, 15}, {7, 19, 13}, {20, 18, 5}, {13, 11, 9}}};
+const std::array<glm::ivec3, 5> kBrightVoxels{
+    {{4, 5, 3}, {23, 6, 15}, {7, 19, 13}, {20, 18, 5}, {13, 11, 9}}};
 
 std::vector<ProjectionCase> projectionCases()
 {
@@ -177,9 +182,23 @@ std::vector<ProjectionCase> projectionCases()
     };
     const View views[] = {
         {"front", 0.0, 0.0, 1.0, {0, 0, 0}, {0, 0, 1}, {0, 1, 0}, {160, 96}},
-        {"turned-zoomed-panned", 35.0, 20.0, 1.25, {4.0, -3.0, 2.0}, {0, 0, 1}, {0, 1, 0}, {120, 144}},
+        {"turned-zoomed-panned",
+         35.0,
+         20.0,
+         1.25,
+         {4.0, -3.0, 2.0},
+         {0, 0, 1},
+         {0, 1, 0},
+         {120, 144}},
         {"behind-below", -160.0, -20.0, 0.9, {0, 0, 0}, {0, 0, 1}, {0, 1, 0}, {128, 128}},
-        {"other-up-and-front", 55.0, 55.0, 1.2, {-3.0, 2.0, 5.0}, {0.2, 1.0, 0.3}, {1.0, 0.0, 0.2}, {144, 96}},
+        {"other-up-and-front",
+         55.0,
+         55.0,
+         1.2,
+         {-3.0, 2.0, 5.0},
+         {0.2, 1.0, 0.3},
+         {1.0, 0.0, 0.2},
+         {144, 96}},
     };
     std::vector<ProjectionCase> cases;
     for (const auto& [gridName, worldFromVoxel] : grids)
@@ -190,7 +209,10 @@ std::vector<ProjectionCase> projectionCases()
             grid.dims = {28, 24, 20};
             grid.worldFromVoxel = worldFromVoxel;
             c.volume = volumeOf(grid, [](glm::ivec3 v) {
-                return std::uint16_t(std::find(kBrightVoxels.begin(), kBrightVoxels.end(), v) != kBrightVoxels.end() ? 1000 : 0);
+                return std::uint16_t(std::find(kBrightVoxels.begin(), kBrightVoxels.end(), v) !=
+                                             kBrightVoxels.end()
+                                         ? 1000
+                                         : 0);
             });
             c.camera = OrbitCamera::framing(grid);
             c.camera.azimuthDeg = view.azimuth;
@@ -203,7 +225,8 @@ std::vector<ProjectionCase> projectionCases()
             c.settings.shading = false;
             const Pinhole pinhole = Pinhole::of(c.camera, view.size);
             for (const glm::ivec3& voxel : kBrightVoxels)
-                c.expected.push_back(pinhole.project(glm::dvec3(worldFromVoxel * glm::dvec4(glm::dvec3(voxel), 1.0))));
+                c.expected.push_back(pinhole.project(
+                    glm::dvec3(worldFromVoxel * glm::dvec4(glm::dvec3(voxel), 1.0))));
             cases.push_back(std::move(c));
         }
     return cases;
@@ -231,7 +254,8 @@ TEST_F(OracleGLTest, BrightVoxelsAppearWhereAPinholeCameraPutsThem)
             ASSERT_GT(std::min(c.expected[i].x, c.expected[i].y), 4.0);
             ASSERT_LT(c.expected[i].x, c.settings.size.x - 4.0);
             ASSERT_LT(c.expected[i].y, c.settings.size.y - 4.0);
-            for (std::size_t j = 0; j < i; ++j) ASSERT_GT(glm::distance(c.expected[i], c.expected[j]), 9.0);
+            for (std::size_t j = 0; j < i; ++j)
+                ASSERT_GT(glm::distance(c.expected[i], c.expected[j]), 9.0);
         }
         const TransferFunction tf = brightVoxelTf();
         const io::Image onGpu = gpu(c.volume, tf, c.camera, c.settings);
@@ -241,9 +265,11 @@ TEST_F(OracleGLTest, BrightVoxelsAppearWhereAPinholeCameraPutsThem)
         for (const io::Image* image : {&onGpu, &onCpu})
             for (const glm::dvec2& place : c.expected)
                 for (const glm::dvec2& spot : brightSpots(*image, 40))
-                    if (glm::distance(spot, place) < 3.0) worst = std::max(worst, glm::distance(spot, place));
+                    if (glm::distance(spot, place) < 3.0)
+                        worst = std::max(worst, glm::distance(spot, place));
     }
-    std::cout << "[ oracle   ] bright voxels: largest distance to the pinhole's place " << worst << " px\n";
+    std::cout << "[ oracle   ] bright voxels: largest distance to the pinhole's place " << worst
+              << " px\n";
 }
 
 TEST_F(OracleGLTest, TheProjectionCheckFailsOnAFlippedOrMirroredPicture)
@@ -268,7 +294,8 @@ TEST_F(OracleGLTest, TheProjectionCheckFailsOnAFlippedOrMirroredPicture)
 /// picture crosses exactly dims[axis] voxels.
 struct ConstantMedium {
     io::Volume volume;
-    TransferFunction tf = linearTf({0.1, 0.3, 0.9}, 0.0, {0.9, 0.5, 0.1}, 0.06); // at 500: alpha 0.03
+    TransferFunction tf =
+        linearTf({0.1, 0.3, 0.9}, 0.0, {0.9, 0.5, 0.1}, 0.06); // at 500: alpha 0.03
     glm::dvec3 background{0.2, 0.1, 0.05};
 
     ConstantMedium()
@@ -309,15 +336,16 @@ struct ConstantMedium {
     }
 };
 
-::testing::AssertionResult pixelNear(const io::Image& image, int x, int y, const glm::dvec3& expected,
-                                     double levels)
+::testing::AssertionResult pixelNear(const io::Image& image, int x, int y,
+                                     const glm::dvec3& expected, double levels)
 {
     const glm::dvec3 actual = rgbAt(image, x, y);
     const glm::dvec3 delta = glm::abs(actual - expected);
     const double off = std::max({delta.r, delta.g, delta.b});
     std::ostringstream text;
-    text << "pixel (" << x << ", " << y << ") is (" << actual.r << ", " << actual.g << ", " << actual.b
-         << "), expected (" << expected.r << ", " << expected.g << ", " << expected.b << "), off by " << off;
+    text << "pixel (" << x << ", " << y << ") is (" << actual.r << ", " << actual.g << ", "
+         << actual.b << "), expected (" << expected.r << ", " << expected.g << ", " << expected.b
+         << "), off by " << off;
     return off <= levels ? ::testing::AssertionSuccess() << text.str()
                          : ::testing::AssertionFailure() << text.str();
 }
@@ -333,11 +361,13 @@ TEST_F(OracleGLTest, CompositingThroughAConstantMediumFollowsEmissionAbsorption)
             const glm::dvec3 expected = medium.expected(medium.volume.grid.dims[axis]);
             // The rounding to 8 bits alone, and a little float arithmetic: measured at most 0.43
             // level.
-            const auto onGpu = pixelNear(gpu(medium.volume, medium.tf, camera, settings), 16, 16, expected, 0.6);
-            const auto onCpu = pixelNear(reference::renderReference(medium.volume, medium.tf, camera, settings), 16,
-                                         16, expected, 0.6);
-            std::cout << "[ oracle   ] axis " << axis << ", step " << step << ": GPU " << onGpu.message()
-                      << "; reference " << onCpu.message() << "\n";
+            const auto onGpu =
+                pixelNear(gpu(medium.volume, medium.tf, camera, settings), 16, 16, expected, 0.6);
+            const auto onCpu =
+                pixelNear(reference::renderReference(medium.volume, medium.tf, camera, settings),
+                          16, 16, expected, 0.6);
+            std::cout << "[ oracle   ] axis " << axis << ", step " << step << ": GPU "
+                      << onGpu.message() << "; reference " << onCpu.message() << "\n";
             EXPECT_TRUE(onGpu) << "GPU";
             EXPECT_TRUE(onCpu) << "reference";
         }
@@ -352,10 +382,14 @@ TEST_F(OracleGLTest, TheClosedFormCheckFailsWithoutOpacityCorrection)
         SCOPED_TRACE("step " + std::to_string(step));
         TransferFunction uncorrected = medium.tf;
         const double perSample = linearTfAt(medium.tf, 500.0).a;
-        uncorrected.points[1].opacity = 2.0 * (1.0 - std::pow(1.0 - perSample, 1.0 / step)); // at 500: half of it
-        const io::Image picture = gpu(medium.volume, uncorrected, medium.cameraAlong(1), medium.settings(step));
-        const auto result = pixelNear(picture, 16, 16, medium.expected(medium.volume.grid.dims[1]), 0.6);
-        std::cout << "[ mutation ] no opacity correction at step " << step << ": " << result.message() << "\n";
+        uncorrected.points[1].opacity =
+            2.0 * (1.0 - std::pow(1.0 - perSample, 1.0 / step)); // at 500: half of it
+        const io::Image picture =
+            gpu(medium.volume, uncorrected, medium.cameraAlong(1), medium.settings(step));
+        const auto result =
+            pixelNear(picture, 16, 16, medium.expected(medium.volume.grid.dims[1]), 0.6);
+        std::cout << "[ mutation ] no opacity correction at step " << step << ": "
+                  << result.message() << "\n";
         EXPECT_FALSE(result);
     }
 }
@@ -379,7 +413,9 @@ struct KnownMaxima {
         grid.worldFromVoxel = glm::translate(glm::dmat4(1.0), glm::dvec3(-15.0, 8.0, 2.0)) *
                               glm::scale(glm::dmat4(1.0), glm::dvec3(1.2, 1.0, 1.4));
         volume = volumeOf(grid, [&](glm::ivec3 v) {
-            return std::uint16_t(inBlock(v, lowA, highA) ? 900 : inBlock(v, lowB, highB) ? 650 : 200);
+            return std::uint16_t(inBlock(v, lowA, highA)   ? 900
+                                 : inBlock(v, lowB, highB) ? 650
+                                                           : 200);
         });
         tf.mode = RenderMode::MaximumIntensity;
         camera = OrbitCamera::framing(grid);
@@ -418,7 +454,8 @@ struct KnownMaxima {
         for (int y = 0; y < settings.size.y; ++y)
             for (int x = 0; x < settings.size.x; ++x) {
                 // The ray in voxel units.
-                const glm::dvec3 direction = glm::normalize(glm::dmat3(voxelFromWorld) * pinhole.direction(x, y));
+                const glm::dvec3 direction =
+                    glm::normalize(glm::dmat3(voxelFromWorld) * pinhole.direction(x, y));
                 const auto through = [&](glm::dvec3 low, glm::dvec3 high) {
                     const auto stretch = boxInterval(eyeVoxel, direction, low, high);
                     return stretch ? stretch->length() : 0.0;
@@ -427,7 +464,8 @@ struct KnownMaxima {
                 const double nearA = through(glm::dvec3(lowA) - 1.0, glm::dvec3(highA) + 1.0);
                 const double coreB = through(glm::dvec3(lowB) + 0.25, glm::dvec3(highB) - 0.25);
                 const double nearB = through(glm::dvec3(lowB) - 1.0, glm::dvec3(highB) + 1.0);
-                const double inVolume = through(glm::dvec3(-0.5), glm::dvec3(volume.grid.dims) - 0.5);
+                const double inVolume =
+                    through(glm::dvec3(-0.5), glm::dvec3(volume.grid.dims) - 0.5);
                 // A stretch of 0.6 voxel holds a sample of the lattice, 0.5 voxel apart.
                 int kind = -1;
                 if (coreA >= 0.6)
@@ -440,10 +478,13 @@ struct KnownMaxima {
                 ++known[kind];
                 const double maximum = kind == 0 ? 900.0 : kind == 1 ? 650.0 : 200.0;
                 const auto near = pixelNear(image, x, y, shown(maximum), kMipLevels);
-                if (!near && wrong++ == 0) first = std::string(near.message()) + " (maximum " + std::to_string(maximum) + ")";
+                if (!near && wrong++ == 0)
+                    first =
+                        std::string(near.message()) + " (maximum " + std::to_string(maximum) + ")";
             }
         std::ostringstream text;
-        text << wrong << " of " << known[0] + known[1] + known[2] << " pixels with a known maximum wrong";
+        text << wrong << " of " << known[0] + known[1] + known[2]
+             << " pixels with a known maximum wrong";
         if (wrong) return ::testing::AssertionFailure() << text.str() << "; the first: " << first;
         return ::testing::AssertionSuccess() << text.str();
     }
@@ -453,15 +494,17 @@ TEST_F(OracleGLTest, MaximumIntensityProjectionShowsTheKnownMaximumAlongEachRay)
 {
     const KnownMaxima scene;
     std::array<int, 3> known{};
-    EXPECT_TRUE(scene.check(gpu(scene.volume, scene.tf, scene.camera, scene.settings), known)) << "GPU";
+    EXPECT_TRUE(scene.check(gpu(scene.volume, scene.tf, scene.camera, scene.settings), known))
+        << "GPU";
     // Each kind of ray is there to check.
     EXPECT_GT(known[0], 20);   // measured 26
     EXPECT_GT(known[1], 20);   // measured 25
     EXPECT_GT(known[2], 2000); // measured 2860
-    EXPECT_TRUE(scene.check(reference::renderReference(scene.volume, scene.tf, scene.camera, scene.settings), known))
+    EXPECT_TRUE(scene.check(
+        reference::renderReference(scene.volume, scene.tf, scene.camera, scene.settings), known))
         << "reference";
-    std::cout << "[ oracle   ] MIP: pixels of known maximum 900, 650, 200: " << known[0] << ", " << known[1] << ", "
-              << known[2] << "\n";
+    std::cout << "[ oracle   ] MIP: pixels of known maximum 900, 650, 200: " << known[0] << ", "
+              << known[1] << ", " << known[2] << "\n";
 }
 
 TEST_F(OracleGLTest, TheMipCheckFailsOnAMirroredPictureAndOnCompositing)
@@ -494,9 +537,11 @@ struct AnalyticShape {
     double radius = 0.0;
     glm::dvec3 low{0.0}, high{0.0};
 
-    std::optional<Interval> interval(const glm::dvec3& origin, const glm::dvec3& direction, double growMm) const
+    std::optional<Interval> interval(const glm::dvec3& origin, const glm::dvec3& direction,
+                                     double growMm) const
     {
-        if (sphere) return sphereInterval(origin, direction, centre, std::max(radius + growMm, 0.0));
+        if (sphere)
+            return sphereInterval(origin, direction, centre, std::max(radius + growMm, 0.0));
         return boxInterval(origin, direction, low - growMm, high + growMm);
     }
 };
@@ -506,7 +551,8 @@ struct AnalyticShape {
 /// What a clip object leaves of it follows from the visible path length alone.
 struct ClippedMedium {
     io::Volume volume;
-    TransferFunction tf = linearTf({0.3, 0.2, 0.8}, 0.0, {0.9, 0.8, 0.3}, 0.08); // at 500: alpha 0.04
+    TransferFunction tf =
+        linearTf({0.3, 0.2, 0.8}, 0.0, {0.9, 0.8, 0.3}, 0.08); // at 500: alpha 0.04
     glm::dvec3 background{0.05, 0.1, 0.15};
     OrbitCamera camera;
     RenderSettings settings;
@@ -517,8 +563,9 @@ struct ClippedMedium {
     {
         io::Grid grid;
         grid.dims = {40, 36, 32};
-        grid.worldFromVoxel = glm::translate(glm::dmat4(1.0), glm::dvec3(34.25, -33.25, -11.25)) *
-                              glm::scale(glm::dmat4(1.0), glm::dvec3(-kVoxelMm, kVoxelMm, kVoxelMm));
+        grid.worldFromVoxel =
+            glm::translate(glm::dmat4(1.0), glm::dvec3(34.25, -33.25, -11.25)) *
+            glm::scale(glm::dmat4(1.0), glm::dvec3(-kVoxelMm, kVoxelMm, kVoxelMm));
         volume = volumeOf(grid, [](glm::ivec3) { return std::uint16_t(500); });
         // Voxel -0.5 to dims - 0.5 along each axis, x mirrored.
         const glm::dvec3 a(grid.worldFromVoxel * glm::dvec4(-0.5, -0.5, -0.5, 1.0));
@@ -548,9 +595,11 @@ struct ClippedMedium {
 /// grown and shrunk by it, widened by `samples` samples of path (the sample lattice can gain or
 /// lose one at each end of a visible stretch) and one level of rounding. The pixels outside
 /// may number at most `maxOutside` of those whose rays meet the shape.
-::testing::AssertionResult clippedAsTheShapeSays(const io::Image& image, const ClippedMedium& medium,
-                                                 const AnalyticShape& shape, ClipMode mode, double toleranceMm,
-                                                 double samples, double maxOutside)
+::testing::AssertionResult clippedAsTheShapeSays(const io::Image& image,
+                                                 const ClippedMedium& medium,
+                                                 const AnalyticShape& shape, ClipMode mode,
+                                                 double toleranceMm, double samples,
+                                                 double maxOutside)
 {
     const Pinhole pinhole = Pinhole::of(medium.camera, medium.settings.size);
     const double sampleVoxels = medium.settings.stepVoxels;
@@ -561,11 +610,14 @@ struct ClippedMedium {
         for (int x = 0; x < image.width; ++x) {
             const glm::dvec3 direction = pinhole.direction(x, y);
             const auto inVolume = boxInterval(pinhole.eye, direction, medium.low, medium.high);
-            const double volumeVoxels = inVolume ? inVolume->length() / ClippedMedium::kVoxelMm : 0.0;
+            const double volumeVoxels =
+                inVolume ? inVolume->length() / ClippedMedium::kVoxelMm : 0.0;
             const auto visibleVoxels = [&](double growMm) {
                 const auto object = shape.interval(pinhole.eye, direction, growMm);
                 const double inside =
-                    inVolume && object ? intersected(*inVolume, *object).length() / ClippedMedium::kVoxelMm : 0.0;
+                    inVolume && object
+                        ? intersected(*inVolume, *object).length() / ClippedMedium::kVoxelMm
+                        : 0.0;
                 return mode == ClipMode::Probe ? inside : volumeVoxels - inside;
             };
             const auto reach = shape.interval(pinhole.eye, direction, toleranceMm);
@@ -588,9 +640,9 @@ struct ClippedMedium {
     const double fraction = changed ? double(outside) / changed : 1.0;
     std::ostringstream text;
     text << outside << " pixels, " << fraction * 100.0 << " % of the " << changed
-         << " whose rays meet the shape, outside the colours of the shape +-"
-         << toleranceMm << " mm, at most " << maxOutside * 100.0 << " % allowed; worst " << worst
-         << " levels at (" << worstPixel.x << ", " << worstPixel.y << ")";
+         << " whose rays meet the shape, outside the colours of the shape +-" << toleranceMm
+         << " mm, at most " << maxOutside * 100.0 << " % allowed; worst " << worst << " levels at ("
+         << worstPixel.x << ", " << worstPixel.y << ")";
     return fraction <= maxOutside ? ::testing::AssertionSuccess() << text.str()
                                   : ::testing::AssertionFailure() << text.str();
 }
@@ -629,8 +681,8 @@ double toleranceMm(ClipTechnique technique, double clipVoxelMm)
 
 /// The clip set of one technique for a shape; clip volumes on a grid of `resolution` voxels
 /// along the volume's longest side.
-ClipSet clipSetOf(const segmentation::Shape& shape, ClipTechnique technique, ClipMode mode, const io::Grid& like,
-                  int resolution)
+ClipSet clipSetOf(const segmentation::Shape& shape, ClipTechnique technique, ClipMode mode,
+                  const io::Grid& like, int resolution)
 {
     ClipObject object;
     object.technique = technique;
@@ -642,7 +694,8 @@ ClipSet clipSetOf(const segmentation::Shape& shape, ClipTechnique technique, Cli
         const auto field = segmentation::clipFieldFrom(
             segmentation::distanceFromShape(shape, grid, float(4.0 * grid.spacingMm().x)),
             distance ? segmentation::ClipFieldKind::Distance : segmentation::ClipFieldKind::Binary);
-        object.volume = std::make_shared<ClipVolume>(ClipVolume{field.grid, field.values, distance, field.bandMm});
+        object.volume = std::make_shared<ClipVolume>(
+            ClipVolume{field.grid, field.values, distance, field.bandMm});
     }
     ClipSet clips;
     clips.mode = mode;
@@ -665,31 +718,43 @@ double clipVoxelMm(const ClipSet& clips)
 /// Pixels outside the shape's colours, at most. Measured on llvmpipe, GPU and reference alike:
 /// none for every technique and shape, but for the distance field's box probe, 0.31 % (8
 /// pixels at the box's rounded edges, by at most 1.9 levels).
-double maxOutsideFor(ClipTechnique technique) { return technique == ClipTechnique::DepthPeel ? 0.002 : 0.01; }
+double maxOutsideFor(ClipTechnique technique)
+{
+    return technique == ClipTechnique::DepthPeel ? 0.002 : 0.01;
+}
 
 TEST_F(OracleGLTest, ClipObjectsLeaveWhatTheirExactGeometryLeaves)
 {
     const ClippedMedium medium;
     for (const ClipCase& c : clipCases())
-        for (const ClipTechnique technique : {ClipTechnique::VoxelBinary, ClipTechnique::VoxelDistance, ClipTechnique::DepthPeel})
+        for (const ClipTechnique technique :
+             {ClipTechnique::VoxelBinary, ClipTechnique::VoxelDistance, ClipTechnique::DepthPeel})
             for (const ClipMode mode : {ClipMode::Probe, ClipMode::Cut}) {
-                const std::string name = c.name + "/" + clipTechniqueName(technique) + (mode == ClipMode::Probe ? "/probe" : "/cut");
+                const std::string name = c.name + "/" + clipTechniqueName(technique) +
+                                         (mode == ClipMode::Probe ? "/probe" : "/cut");
                 SCOPED_TRACE(name);
-                const ClipSet clips = clipSetOf(c.shape, technique, mode, medium.volume.grid, kClipResolution);
+                const ClipSet clips =
+                    clipSetOf(c.shape, technique, mode, medium.volume.grid, kClipResolution);
                 const double tolerance = toleranceMm(technique, clipVoxelMm(clips));
                 // One sample at each end of a visible stretch; a cut has two stretches.
                 const double samples = mode == ClipMode::Probe ? 1.0 : 2.0;
-                const io::Image onGpu = gpu(medium.volume, medium.tf, medium.camera, medium.settings, clips);
-                const io::Image onCpu = reference::renderReference(medium.volume, medium.tf, medium.camera, medium.settings, clips);
-                const auto gpuResult = clippedAsTheShapeSays(onGpu, medium, c.analytic, mode, tolerance, samples, maxOutsideFor(technique));
-                const auto cpuResult = clippedAsTheShapeSays(onCpu, medium, c.analytic, mode, tolerance, samples, maxOutsideFor(technique));
-                std::cout << "[ oracle   ] " << name << ": GPU " << gpuResult.message() << "; reference " << cpuResult.message() << "\n";
+                const io::Image onGpu =
+                    gpu(medium.volume, medium.tf, medium.camera, medium.settings, clips);
+                const io::Image onCpu = reference::renderReference(
+                    medium.volume, medium.tf, medium.camera, medium.settings, clips);
+                const auto gpuResult = clippedAsTheShapeSays(
+                    onGpu, medium, c.analytic, mode, tolerance, samples, maxOutsideFor(technique));
+                const auto cpuResult = clippedAsTheShapeSays(
+                    onCpu, medium, c.analytic, mode, tolerance, samples, maxOutsideFor(technique));
+                std::cout << "[ oracle   ] " << name << ": GPU " << gpuResult.message()
+                          << "; reference " << cpuResult.message() << "\n";
                 EXPECT_TRUE(gpuResult) << "GPU";
                 EXPECT_TRUE(cpuResult) << "reference";
                 if (!gpuResult || !cpuResult) {
                     std::string file = "oracle-" + name;
                     std::replace(file.begin(), file.end(), '/', '-');
-                    std::cout << "[ oracle   ] GPU and reference pictures in " << writeComparison(file, onGpu, onCpu) << "\n";
+                    std::cout << "[ oracle   ] GPU and reference pictures in "
+                              << writeComparison(file, onGpu, onCpu) << "\n";
                 }
             }
 }
@@ -705,19 +770,23 @@ TEST_F(OracleGLTest, ASphereCentredInTheViewClipsExactlyAtAnOddSize)
     medium.settings.size = {65, 49};
     const glm::dvec3 centre = medium.camera.target;
     const segmentation::Shape shape = segmentation::Shape::parse(
-        "sphere:" + std::to_string(centre.x) + "," + std::to_string(centre.y) + "," + std::to_string(centre.z) + ",12");
+        "sphere:" + std::to_string(centre.x) + "," + std::to_string(centre.y) + "," +
+        std::to_string(centre.z) + ",12");
     const AnalyticShape analytic{true, centre, 12.0, {}, {}};
     for (const ClipMode mode : {ClipMode::Probe, ClipMode::Cut}) {
         SCOPED_TRACE(mode == ClipMode::Probe ? "probe" : "cut");
-        const ClipSet clips = clipSetOf(shape, ClipTechnique::DepthPeel, mode, medium.volume.grid, kClipResolution);
+        const ClipSet clips =
+            clipSetOf(shape, ClipTechnique::DepthPeel, mode, medium.volume.grid, kClipResolution);
         const double samples = mode == ClipMode::Probe ? 1.0 : 2.0;
         const double tolerance = toleranceMm(ClipTechnique::DepthPeel, 0.0);
-        EXPECT_TRUE(clippedAsTheShapeSays(gpu(medium.volume, medium.tf, medium.camera, medium.settings, clips), medium,
-                                          analytic, mode, tolerance, samples, maxOutsideFor(ClipTechnique::DepthPeel)))
+        EXPECT_TRUE(clippedAsTheShapeSays(
+            gpu(medium.volume, medium.tf, medium.camera, medium.settings, clips), medium, analytic,
+            mode, tolerance, samples, maxOutsideFor(ClipTechnique::DepthPeel)))
             << "GPU";
         EXPECT_TRUE(clippedAsTheShapeSays(
-            reference::renderReference(medium.volume, medium.tf, medium.camera, medium.settings, clips), medium, analytic,
-            mode, tolerance, samples, maxOutsideFor(ClipTechnique::DepthPeel)))
+            reference::renderReference(medium.volume, medium.tf, medium.camera, medium.settings,
+                                       clips),
+            medium, analytic, mode, tolerance, samples, maxOutsideFor(ClipTechnique::DepthPeel)))
             << "reference";
     }
 }
@@ -726,19 +795,25 @@ TEST_F(OracleGLTest, TheClipCheckFailsForAClipObjectShiftedByOneVoxel)
 {
     const ClippedMedium medium;
     for (const ClipCase& c : clipCases())
-        for (const ClipTechnique technique : {ClipTechnique::VoxelBinary, ClipTechnique::VoxelDistance, ClipTechnique::DepthPeel})
+        for (const ClipTechnique technique :
+             {ClipTechnique::VoxelBinary, ClipTechnique::VoxelDistance, ClipTechnique::DepthPeel})
             for (const ClipMode mode : {ClipMode::Probe, ClipMode::Cut}) {
-                SCOPED_TRACE(c.name + "/" + clipTechniqueName(technique) + (mode == ClipMode::Probe ? "/probe" : "/cut"));
-                ClipSet clips = clipSetOf(c.shape, technique, mode, medium.volume.grid, kClipResolution);
+                SCOPED_TRACE(c.name + "/" + clipTechniqueName(technique) +
+                             (mode == ClipMode::Probe ? "/probe" : "/cut"));
+                ClipSet clips =
+                    clipSetOf(c.shape, technique, mode, medium.volume.grid, kClipResolution);
                 // One of the volume's voxels along x.
-                clips.objects[0].worldFromObject = glm::translate(glm::dmat4(1.0), glm::dvec3(ClippedMedium::kVoxelMm, 0.0, 0.0));
-                const io::Image shifted = gpu(medium.volume, medium.tf, medium.camera, medium.settings, clips);
+                clips.objects[0].worldFromObject =
+                    glm::translate(glm::dmat4(1.0), glm::dvec3(ClippedMedium::kVoxelMm, 0.0, 0.0));
+                const io::Image shifted =
+                    gpu(medium.volume, medium.tf, medium.camera, medium.settings, clips);
                 const double samples = mode == ClipMode::Probe ? 1.0 : 2.0;
-                const auto result = clippedAsTheShapeSays(shifted, medium, c.analytic, mode,
-                                                          toleranceMm(technique, clipVoxelMm(clips)), samples,
-                                                          maxOutsideFor(technique));
+                const auto result = clippedAsTheShapeSays(
+                    shifted, medium, c.analytic, mode, toleranceMm(technique, clipVoxelMm(clips)),
+                    samples, maxOutsideFor(technique));
                 std::cout << "[ mutation ] " << c.name << "/" << clipTechniqueName(technique)
-                          << (mode == ClipMode::Probe ? "/probe" : "/cut") << " shifted: " << result.message() << "\n";
+                          << (mode == ClipMode::Probe ? "/probe" : "/cut")
+                          << " shifted: " << result.message() << "\n";
                 EXPECT_FALSE(result);
             }
 }

@@ -108,7 +108,8 @@ TEST_F(RayCasterGLTest, ObliqueAnisotropicGridMatchesTheReference)
     io::Volume volume = scene.phantom.volume;
     // Rotated, mirrored and anisotropic, as scanner grids are: the world transform must be
     // honoured by sampling, gradients and the box.
-    glm::dmat4 rotation = glm::rotate(glm::dmat4(1.0), glm::radians(25.0), glm::dvec3(0.3, 1.0, 0.2));
+    glm::dmat4 rotation =
+        glm::rotate(glm::dmat4(1.0), glm::radians(25.0), glm::dvec3(0.3, 1.0, 0.2));
     volume.grid.worldFromVoxel = glm::translate(glm::dmat4(1.0), glm::dvec3(10.0, -20.0, 5.0)) *
                                  rotation * glm::scale(glm::dmat4(1.0), glm::dvec3(-1.3, 0.9, 1.6));
     const OrbitCamera camera = OrbitCamera::framing(volume.grid);
@@ -136,7 +137,8 @@ TEST_F(RayCasterGLTest, Colin27MatchesTheReference)
 {
     VOLCLIP_REQUIRE_MRICRON(path, "ch2.nii.gz");
     const io::Volume volume = io::readVolume(path);
-    const auto tf = transferFunctionPreset("mr-default", {volume.minValue, volume.percentile(0.999)});
+    const auto tf =
+        transferFunctionPreset("mr-default", {volume.minValue, volume.percentile(0.999)});
     OrbitCamera camera = OrbitCamera::framing(volume.grid);
     camera.azimuthDeg = 40.0;
     RenderSettings settings;
@@ -159,8 +161,9 @@ TEST_F(RayCasterGLTest, SmallerStepsKeepTheSameOpacity)
     const io::Image quarter = rayCaster.render(scene.camera, scene.settings);
     // Measured: max delta 1, object PSNR 56.7 dB; without the opacity correction the quarter
     // step's picture is far more opaque (OracleGLTest checks the correction in closed form).
-    VOLCLIP_EXPECT_IMAGES_CLOSE("step-invariance", quarter, half,
-                                {.maxChannelDelta = 3, .maxFailingFraction = 0.0, .minPsnrDb = 52.0});
+    VOLCLIP_EXPECT_IMAGES_CLOSE(
+        "step-invariance", quarter, half,
+        {.maxChannelDelta = 3, .maxFailingFraction = 0.0, .minPsnrDb = 52.0});
 }
 
 namespace {
@@ -171,7 +174,8 @@ TEST(RayCasterBigVolumeGLTest, A512CubedVolumeRendersInTwoBytesPerVoxel)
     const io::Volume volume = io::makePhantom(512).volume; // 256 MiB of voxels
     const std::size_t idle = gl::allocatedBytes();
     RayCaster rayCaster(volume);
-    rayCaster.setTransferFunction(transferFunctionPreset("mr-default", {volume.minValue, volume.maxValue}));
+    rayCaster.setTransferFunction(
+        transferFunctionPreset("mr-default", {volume.minValue, volume.maxValue}));
     RenderSettings settings;
     settings.size = {96, 96};
     const io::Image image = rayCaster.render(OrbitCamera::framing(volume.grid), settings);

@@ -86,7 +86,8 @@ VoxelRay voxelRay(const glm::dvec3& fromVoxel, const glm::dvec3& toVoxel, float 
 
 /// The ray parameter where the ray's world point crosses the plane, solved in world mm: the
 /// world point moves linearly with t, so is its signed distance.
-double worldCrossing(const io::Grid& grid, const ClipPlane& plane, const VoxelRay& ray, double& slope)
+double worldCrossing(const io::Grid& grid, const ClipPlane& plane, const VoxelRay& ray,
+                     double& slope)
 {
     const glm::dvec3 o = glm::dvec3(ray.originVoxel);
     const glm::dvec3 d = glm::dvec3(ray.directionVoxel);
@@ -156,7 +157,8 @@ std::vector<glm::ivec2> pixelsOf(glm::ivec2 size)
     return pixels;
 }
 
-double distanceToLine(const glm::dvec3& point, const glm::dvec3& origin, const glm::dvec3& unitDirection)
+double distanceToLine(const glm::dvec3& point, const glm::dvec3& origin,
+                      const glm::dvec3& unitDirection)
 {
     return glm::length(glm::cross(point - origin, unitDirection));
 }
@@ -175,7 +177,8 @@ TEST(RayGeometryTest, VoxelPlanesHaveTheWorldSideSignAndTheWorldDistance)
     for (std::size_t p = 0; p < planes.size(); ++p) {
         int kept = 0, cut = 0;
         for (int sample = 0; sample < 400; ++sample) {
-            const glm::dvec3 v = glm::dvec3(unit(random), unit(random), unit(random)) * glm::dvec3(grid.dims);
+            const glm::dvec3 v =
+                glm::dvec3(unit(random), unit(random), unit(random)) * glm::dvec3(grid.dims);
             const double world = signedDistanceMm(planes[p], worldOf(grid, v));
             const double value = planeValue(voxel[p], v);
             // (A^T n) . v + n . b - n . point = n . (A v + b - point) with a unit n: the value is
@@ -209,7 +212,8 @@ TEST(RayGeometryTest, VoxelPlaneNormalIsTheVoxelSpacePlanesNormalScaledByMmPerVo
         const glm::dvec3 p2 = voxelOf(grid, planes[p].pointWorld + 10.0 * w);
         glm::dvec3 normalVoxel = glm::normalize(glm::cross(p1 - p0, p2 - p0));
         // Orient it towards the kept side: the world normal's end point, mapped.
-        if (glm::dot(normalVoxel, voxelOf(grid, planes[p].pointWorld + planes[p].normalWorld) - p0) < 0.0)
+        if (glm::dot(normalVoxel,
+                     voxelOf(grid, planes[p].pointWorld + planes[p].normalWorld) - p0) < 0.0)
             normalVoxel = -normalVoxel;
         const glm::dvec3 probeVoxel = p0 + 3.0 * normalVoxel; // 3 voxels off the plane
         const double worldPerVoxel = signedDistanceMm(planes[p], worldOf(grid, probeVoxel)) / 3.0;
@@ -234,7 +238,8 @@ TEST(RayGeometryTest, PointsOnAWorldPlaneAreOnItsVoxelPlane)
         for (double a = -20.0; a <= 20.0; a += 5.0)
             for (double b = -20.0; b <= 20.0; b += 5.0) {
                 const glm::dvec3 v = voxelOf(grid, planes[p].pointWorld + a * u + b * w);
-                ASSERT_NEAR(planeValue(voxel[p], v), 0.0, 1e-4) << "plane " << p << " at " << a << ", " << b;
+                ASSERT_NEAR(planeValue(voxel[p], v), 0.0, 1e-4)
+                    << "plane " << p << " at " << a << ", " << b;
             }
     }
 }
@@ -263,17 +268,20 @@ TEST(RayGeometryTest, ClipRayToPlanesCutsTheRayWhereItsWorldPointCrossesThePlane
             if (slope > 0.0) {
                 // Moving towards the kept side: the part before the crossing is cut.
                 ASSERT_FLOAT_EQ(ray.tExit, before.tExit);
-                ASSERT_NEAR(ray.tEnter, std::max(crossing, double(before.tEnter)), tolerance) << "plane " << p;
+                ASSERT_NEAR(ray.tEnter, std::max(crossing, double(before.tEnter)), tolerance)
+                    << "plane " << p;
                 entering += crossing > before.tEnter && crossing < before.tExit;
             } else {
                 ASSERT_FLOAT_EQ(ray.tEnter, before.tEnter);
-                ASSERT_NEAR(ray.tExit, std::min(crossing, double(before.tExit)), tolerance) << "plane " << p;
+                ASSERT_NEAR(ray.tExit, std::min(crossing, double(before.tExit)), tolerance)
+                    << "plane " << p;
                 leaving += crossing > before.tEnter && crossing < before.tExit;
             }
             // The kept stretch is on the kept side: its middle has a non-negative world distance.
             if (ray.hitsVolume()) {
                 const double mid = 0.5 * (ray.tEnter + ray.tExit);
-                const glm::dvec3 at = glm::dvec3(ray.originVoxel) + mid * glm::dvec3(ray.directionVoxel);
+                const glm::dvec3 at =
+                    glm::dvec3(ray.originVoxel) + mid * glm::dvec3(ray.directionVoxel);
                 ASSERT_GE(signedDistanceMm(planes[p], worldOf(grid, at)), -1e-3) << "plane " << p;
             }
         }
@@ -290,7 +298,8 @@ TEST(RayGeometryTest, TwoOppositePlanesKeepTheSlabBetweenThem)
     // A ray through the centre at an angle to the slab: it is kept where the world distance to
     // the centre plane lies in [-3, 2] mm.
     const glm::dvec3 centreVoxel = voxelOf(grid, c);
-    const glm::dvec3 towards = voxelOf(grid, c + 40.0 * glm::normalize(n + glm::dvec3(0.5, 0.5, -0.2)));
+    const glm::dvec3 towards =
+        voxelOf(grid, c + 40.0 * glm::normalize(n + glm::dvec3(0.5, 0.5, -0.2)));
     VoxelRay ray = voxelRay(2.0 * centreVoxel - towards, towards, 0.0f, 1e4f);
     clipRayToPlanes(ray, voxelPlanes(planes, grid));
     ASSERT_TRUE(ray.hitsVolume());
@@ -345,7 +354,8 @@ TEST(RayGeometryTest, RaysFollowAPinholeCameraOffAxisOnAnObliqueGrid)
         const Pinhole pinhole = Pinhole::of(c.camera, c.size);
         // The eye outside the grid, so every ray enters the box after the near plane.
         const glm::dvec3 eyeVoxel = voxelOf(grid, pinhole.eye);
-        ASSERT_FALSE(glm::all(glm::greaterThan(eyeVoxel, low)) && glm::all(glm::lessThan(eyeVoxel, high)));
+        ASSERT_FALSE(glm::all(glm::greaterThan(eyeVoxel, low)) &&
+                     glm::all(glm::lessThan(eyeVoxel, high)));
         const RayGeometry geometry = RayGeometry::make(grid, c.camera, c.size);
         EXPECT_EQ(geometry.size, c.size);
         EXPECT_EQ(geometry.dims, grid.dims);
@@ -378,7 +388,8 @@ TEST(RayGeometryTest, RaysFollowAPinholeCameraOffAxisOnAnObliqueGrid)
             }
             ASSERT_TRUE(ray.hitsVolume());
             ++hits;
-            cornerHits += (pixel.x == 0 || pixel.x == c.size.x - 1) && (pixel.y == 0 || pixel.y == c.size.y - 1);
+            cornerHits += (pixel.x == 0 || pixel.x == c.size.x - 1) &&
+                          (pixel.y == 0 || pixel.y == c.size.y - 1);
             const glm::dvec3 entry = eyeVoxel + stretch->near * direction;
             const glm::dvec3 exit = eyeVoxel + stretch->far * direction;
             const glm::dvec3 rayEntry = origin + double(ray.tEnter) * d;
@@ -419,7 +430,8 @@ TEST(RayGeometryTest, PlanesNarrowEveryPixelsRayToTheWorldHalfSpaces)
         // box is axis-aligned) met with each half-space n . (eye + s w - point) >= 0.
         const glm::dvec3 world = pinhole.direction(pixel.x, pixel.y);
         const glm::dvec3 direction = voxelFromWorldLinear * world; // voxels per mm along it
-        const auto box = volclip::test::boxInterval(voxelOf(grid, pinhole.eye), direction, low, high);
+        const auto box =
+            volclip::test::boxInterval(voxelOf(grid, pinhole.eye), direction, low, high);
         if (!box) continue;
         double near = box->near, far = box->far;
         for (const ClipPlane& plane : planes) {

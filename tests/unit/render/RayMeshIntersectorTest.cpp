@@ -100,7 +100,8 @@ struct Torus {
                 const double theta = 2.0 * std::numbers::pi * (i + 0.5) / around;
                 const double phi = 2.0 * std::numbers::pi * (j + 0.5) / tube;
                 const double rho = major + minor * std::cos(phi);
-                mesh.positions.emplace_back(centre + glm::dvec3(rho * std::cos(theta), rho * std::sin(theta),
+                mesh.positions.emplace_back(centre + glm::dvec3(rho * std::cos(theta),
+                                                                rho * std::sin(theta),
                                                                 minor * std::sin(phi)));
             }
         const auto at = [&](int i, int j) { return unsigned((i % around) * tube + (j % tube)); };
@@ -122,7 +123,8 @@ struct Torus {
 };
 
 std::vector<double> crossings(const RayMeshIntersector& intersector, const glm::dvec3& origin,
-                              const glm::dvec3& direction, double tMin = -kInfinity, double tMax = kInfinity)
+                              const glm::dvec3& direction, double tMin = -kInfinity,
+                              double tMax = kInfinity)
 {
     std::vector<double> result{-123.0}; // intersect must clear what was there
     intersector.intersect(origin, direction, tMin, tMax, result);
@@ -149,8 +151,10 @@ TEST(RayMeshIntersectorTest, EveryTriangleIsHitWithItsOutwardNormal)
             const glm::uvec3& t = mesh->triangles[i];
             const glm::dvec3 normal = triangleNormal(*mesh, t);
             const glm::dvec3 centre = triangleCentre(*mesh, t);
-            const glm::dvec3 away = mesh == &cube ? centre - middle : centre - torus.coreNear(centre);
-            ASSERT_GT(glm::dot(normal, away), 0.0) << "the test mesh's triangle " << i << " faces inward";
+            const glm::dvec3 away =
+                mesh == &cube ? centre - middle : centre - torus.coreNear(centre);
+            ASSERT_GT(glm::dot(normal, away), 0.0)
+                << "the test mesh's triangle " << i << " faces inward";
             intersector.intersectWithNormals(centre + 0.25 * normal, -normal, 0.0, kInfinity, hits);
             ASSERT_FALSE(hits.empty()) << "triangle " << i;
             EXPECT_EQ(hits[0].triangle, i);
@@ -210,8 +214,10 @@ TEST(RayMeshIntersectorTest, CubeHitsHaveTheFacesOutwardUnitNormals)
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     std::vector<RayMeshIntersector::Hit> hits{{-1.0, {}, 99}};
     for (int sample = 0; sample < 300; ++sample) {
-        const glm::dvec3 target = kLow + glm::dvec3(unit(random), unit(random), unit(random)) * (kHigh - kLow);
-        const glm::dvec3 direction = glm::normalize(glm::dvec3(unit(random), unit(random), unit(random)) - 0.5);
+        const glm::dvec3 target =
+            kLow + glm::dvec3(unit(random), unit(random), unit(random)) * (kHigh - kLow);
+        const glm::dvec3 direction =
+            glm::normalize(glm::dvec3(unit(random), unit(random), unit(random)) - 0.5);
         const glm::dvec3 origin = target - 20.0 * direction;
         outward.intersectWithNormals(origin, direction, -kInfinity, kInfinity, hits);
         ASSERT_EQ(hits.size(), 2u) << "sample " << sample;
@@ -234,7 +240,8 @@ TEST(RayMeshIntersectorTest, CubeHitsHaveTheFacesOutwardUnitNormals)
             ASSERT_LT(hit.triangle, mesh.triangles.size());
             glm::dvec3 corners[3];
             outward.corners(hit.triangle, corners);
-            for (const glm::dvec3& corner : corners) EXPECT_NEAR(glm::dot(corner - point, expected), 0.0, 1e-9);
+            for (const glm::dvec3& corner : corners)
+                EXPECT_NEAR(glm::dot(corner - point, expected), 0.0, 1e-9);
         }
         // The same cube wound the other way: the same crossings (no culling), normals inward.
         std::vector<RayMeshIntersector::Hit> flipped;
@@ -267,7 +274,8 @@ TEST(RayMeshIntersectorTest, SphereCrossingsAreTheSpheresWithinTheTessellation)
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     std::vector<RayMeshIntersector::Hit> hits;
     for (int sample = 0; sample < 500; ++sample) {
-        const glm::dvec3 direction = glm::normalize(glm::dvec3(gauss(random), gauss(random), gauss(random)));
+        const glm::dvec3 direction =
+            glm::normalize(glm::dvec3(gauss(random), gauss(random), gauss(random)));
         const glm::dvec3 other{gauss(random), gauss(random), gauss(random)};
         const glm::dvec3 side = glm::normalize(glm::cross(direction, other));
         const double impact = 0.6 * radius * std::sqrt(unit(random));
@@ -287,7 +295,8 @@ TEST(RayMeshIntersectorTest, SphereCrossingsAreTheSpheresWithinTheTessellation)
             EXPECT_GT(glm::dot(hit.normal, radial), std::cos(step)) << "sample " << sample;
         }
         // A parallel ray that passes outside the sphere crosses nothing.
-        EXPECT_TRUE(crossings(sphere, centre + (radius + 0.05) * side - 10.0 * direction, direction).empty());
+        EXPECT_TRUE(crossings(sphere, centre + (radius + 0.05) * side - 10.0 * direction, direction)
+                        .empty());
     }
 }
 
@@ -301,7 +310,8 @@ TEST(RayMeshIntersectorTest, SphereContainsThePointsWellInsideIt)
     std::uniform_real_distribution<double> coordinate(-6.0, 6.0);
     int in = 0, out = 0;
     for (int sample = 0; sample < 3000; ++sample) {
-        const glm::dvec3 p = centre + glm::dvec3(coordinate(random), coordinate(random), coordinate(random));
+        const glm::dvec3 p =
+            centre + glm::dvec3(coordinate(random), coordinate(random), coordinate(random));
         const double r = glm::distance(p, centre);
         if (r < 4.0 - deviation - 1e-4) {
             ASSERT_TRUE(sphere.contains(p)) << p.x << " " << p.y << " " << p.z;
@@ -346,7 +356,8 @@ TEST(RayMeshIntersectorTest, TorusHasFourSortedCrossingsAcrossItsHole)
     ASSERT_EQ(through.size(), 2u);
     EXPECT_NEAR(through[0], 5.0 - torus.minor, tolerance);
     EXPECT_NEAR(through[1], 5.0 + torus.minor, tolerance);
-    EXPECT_TRUE(crossings(ring, torus.centre + glm::dvec3(0.0, 0.0, -5.0), {0.0, 0.0, 1.0}).empty());
+    EXPECT_TRUE(
+        crossings(ring, torus.centre + glm::dvec3(0.0, 0.0, -5.0), {0.0, 0.0, 1.0}).empty());
 }
 
 TEST(RayMeshIntersectorTest, TorusContainsItsTubeButNotItsHole)
@@ -385,7 +396,8 @@ TEST(RayMeshIntersectorTest, NestedCubesHaveFourCrossingsAndAHollowInside)
     EXPECT_NEAR(t[2], 14.0, 1e-12);
     EXPECT_NEAR(t[3], 16.0, 1e-12);
     std::vector<RayMeshIntersector::Hit> hits;
-    intersector.intersectWithNormals({-5.0, 0.25, 1.75}, {1.0, 0.0, 0.0}, -kInfinity, kInfinity, hits);
+    intersector.intersectWithNormals({-5.0, 0.25, 1.75}, {1.0, 0.0, 0.0}, -kInfinity, kInfinity,
+                                     hits);
     ASSERT_EQ(hits.size(), 4u);
     // Normals point out of the solid shell: against the ray where it enters solid, along it
     // where it leaves.
@@ -487,13 +499,16 @@ TEST(RayMeshIntersectorTest, RaysOfAnAxisAlignedViewCrossABoxShapeTwice)
     for (int y = 0; y < 33; ++y)
         for (int x = 0; x < 33; ++x) {
             const VoxelRay ray = geometry.ray(x, y);
-            const glm::dvec3 origin(grid.worldFromVoxel * glm::dvec4(glm::dvec3(ray.originVoxel), 1.0));
-            const glm::dvec3 direction = glm::dmat3(grid.worldFromVoxel) * glm::dvec3(ray.directionVoxel);
+            const glm::dvec3 origin(grid.worldFromVoxel *
+                                    glm::dvec4(glm::dvec3(ray.originVoxel), 1.0));
+            const glm::dvec3 direction =
+                glm::dmat3(grid.worldFromVoxel) * glm::dvec3(ray.directionVoxel);
             box.intersect(origin, direction, -kInfinity, kInfinity, t);
             hitting += !t.empty();
             const bool ok = t.empty() || (t.size() == 2 && t[0] < t[1]);
             if (!ok && wrong++ == 0)
-                first = "pixel " + std::to_string(x) + ", " + std::to_string(y) + ": " + testing::PrintToString(t);
+                first = "pixel " + std::to_string(x) + ", " + std::to_string(y) + ": " +
+                        testing::PrintToString(t);
         }
     EXPECT_GT(hitting, 100);
     EXPECT_EQ(wrong, 0) << "first: " << first;
@@ -516,8 +531,8 @@ TEST(RayMeshIntersectorTest, AxisAlignedRaysThroughThePolesOfASphereCrossItTwice
                 direction[axis] = sign;
                 const std::vector<double> t =
                     crossings(sphere, centre - 30.0 * direction, direction);
-                ASSERT_EQ(t.size(), 2u) << segments << " segments, axis " << axis << ", sign " << sign
-                                        << ": " << testing::PrintToString(t);
+                ASSERT_EQ(t.size(), 2u) << segments << " segments, axis " << axis << ", sign "
+                                        << sign << ": " << testing::PrintToString(t);
                 // The surface is within the tessellation's chord error of the sphere.
                 EXPECT_NEAR(t[0], 30.0 - radius, 0.2) << segments;
                 EXPECT_NEAR(t[1], 30.0 + radius, 0.2) << segments;
@@ -546,15 +561,22 @@ TEST(RayMeshIntersectorTest, RaysOfAnOddSizedFrontViewCrossACentredSphereWhereTh
     for (int y = 0; y < 49; ++y)
         for (int x = 0; x < 65; ++x) {
             const VoxelRay ray = geometry.ray(x, y);
-            const glm::dvec3 origin(grid.worldFromVoxel * glm::dvec4(glm::dvec3(ray.originVoxel), 1.0));
-            const glm::dvec3 direction = glm::normalize(glm::dmat3(grid.worldFromVoxel) * glm::dvec3(ray.directionVoxel));
+            const glm::dvec3 origin(grid.worldFromVoxel *
+                                    glm::dvec4(glm::dvec3(ray.originVoxel), 1.0));
+            const glm::dvec3 direction =
+                glm::normalize(glm::dmat3(grid.worldFromVoxel) * glm::dvec3(ray.directionVoxel));
             sphere.intersect(origin, direction, -kInfinity, kInfinity, t);
-            const bool meetsInner = test::sphereInterval(origin, direction, centre, radius - inset).has_value();
-            const bool meetsOuter = test::sphereInterval(origin, direction, centre, radius).has_value();
+            const bool meetsInner =
+                test::sphereInterval(origin, direction, centre, radius - inset).has_value();
+            const bool meetsOuter =
+                test::sphereInterval(origin, direction, centre, radius).has_value();
             inside += meetsInner;
-            const bool ok = meetsInner ? (t.size() == 2 && t[0] < t[1]) : !meetsOuter ? t.empty() : t.size() % 2 == 0;
+            const bool ok = meetsInner    ? (t.size() == 2 && t[0] < t[1])
+                            : !meetsOuter ? t.empty()
+                                          : t.size() % 2 == 0;
             if (!ok && wrong++ == 0)
-                first = "pixel " + std::to_string(x) + ", " + std::to_string(y) + ": " + testing::PrintToString(t);
+                first = "pixel " + std::to_string(x) + ", " + std::to_string(y) + ": " +
+                        testing::PrintToString(t);
         }
     EXPECT_GT(inside, 200); // measured 221 rays that must cross
     EXPECT_EQ(wrong, 0) << "first: " << first;

@@ -35,7 +35,8 @@ int main()
     const auto context = gl::createHeadlessContext();
     const io::Volume volume = io::makePhantom(32).volume;
     render::RayCaster rayCaster(volume);
-    rayCaster.setTransferFunction(render::transferFunctionPreset("mr-default", {volume.minValue, volume.maxValue}));
+    rayCaster.setTransferFunction(
+        render::transferFunctionPreset("mr-default", {volume.minValue, volume.maxValue}));
     render::RenderSettings settings;
     settings.size = {32, 32};
     const io::Image image = rayCaster.render(render::OrbitCamera::framing(volume.grid), settings);

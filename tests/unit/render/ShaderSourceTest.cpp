@@ -23,13 +23,15 @@ ShaderFileProvider filesFrom(std::map<std::string, std::string> files)
 TEST(ShaderSourceTest, ExpandsIncludesOnceAndPutsDefinesAfterVersion)
 {
     const auto files = filesFrom({
-        {"main.frag", "#version 450 core\n#include \"a.glsl\"\n#include \"b.glsl\"\nvoid main() {}\n"},
+        {"main.frag",
+         "#version 450 core\n#include \"a.glsl\"\n#include \"b.glsl\"\nvoid main() {}\n"},
         {"a.glsl", "float a;\n#include \"b.glsl\"\n"},
         {"b.glsl", "float b;\n"},
     });
     const ShaderSource source = preprocessShader("main.frag", {"MIP", "STEPS 4"}, files);
-    EXPECT_EQ(source.text,
-              "#version 450 core\n#define MIP\n#define STEPS 4\nfloat a;\nfloat b;\nvoid main() {}\n");
+    EXPECT_EQ(
+        source.text,
+        "#version 450 core\n#define MIP\n#define STEPS 4\nfloat a;\nfloat b;\nvoid main() {}\n");
     ASSERT_EQ(source.lineMap.size(), 6u);
     EXPECT_EQ(source.locate(4).file, "a.glsl");
     EXPECT_EQ(source.locate(4).line, 1);

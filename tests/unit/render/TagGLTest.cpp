@@ -48,7 +48,8 @@ TEST_F(TagGLTest, TaggedRenderMatchesTheReference)
 {
     tags_.styles[2].visible = false;
     tags_.styles[4].opacity = 0.3f;
-    tags_.styles[6].tf = transferFunctionPreset("mr-translucent", {volume_.minValue, volume_.maxValue});
+    tags_.styles[6].tf =
+        transferFunctionPreset("mr-translucent", {volume_.minValue, volume_.maxValue});
     for (bool smooth : {true, false}) {
         tags_.smoothBoundaries = smooth;
         const io::Image expected = reference({}, tags_);
@@ -100,8 +101,8 @@ TEST_F(TagGLTest, UntaggedWithTheBaseTransferFunctionLooksAsWithoutTags)
     TagSet plain = tags_;
     plain.untagged.visible = true;
     plain.styles.clear();
-    plain.tags = std::make_shared<io::LabelMap>(io::LabelMap{volume_.grid, std::vector<std::uint16_t>(
-                                                                               volume_.stored.size(), 0)});
+    plain.tags = std::make_shared<io::LabelMap>(
+        io::LabelMap{volume_.grid, std::vector<std::uint16_t>(volume_.stored.size(), 0)});
     // One table row over the base domain: the same picture as without tags.
     VOLCLIP_EXPECT_IMAGES_CLOSE("tags-none", gpu({}, plain), gpu({}, {}), test::kSameScene);
 }
@@ -113,10 +114,12 @@ TEST_F(TagGLTest, ClipObjectsLeaveUnclippedTagsAlone)
     tags_.untagged.visible = true;
     const ClipSet clips = cutBox("box:-40,-40,0,40,40,40");
     const io::Image allCut = gpu(clips, tags_);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-all-clipped", allCut, reference(clips, tags_), test::kRoundingOnly);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-all-clipped", allCut, reference(clips, tags_),
+                                test::kRoundingOnly);
     tags_.styles[3].clipped = false;
     const io::Image kept = gpu(clips, tags_);
-    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-one-unclipped", kept, reference(clips, tags_), test::kRoundingOnly);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-one-unclipped", kept, reference(clips, tags_),
+                                test::kRoundingOnly);
     EXPECT_LT(compareImages(kept, allCut, 8).psnrDb, 22.0); // measured 16.0 dB
 }
 
@@ -138,7 +141,8 @@ TEST_F(TagGLTest, SmoothVoteMatchesTheReferenceWithFewAndManyTags)
     const io::Image few = gpu({}, tags_);
     TagSet smooth = tags_;
     smooth.tags = std::make_shared<io::LabelMap>(phantom_.labels);
-    EXPECT_LT(compareImages(few, gpu({}, smooth), 8).psnrDb, 25.0); // the noise shows: measured 19.0 dB
+    EXPECT_LT(compareImages(few, gpu({}, smooth), 8).psnrDb,
+              25.0); // the noise shows: measured 19.0 dB
     VOLCLIP_EXPECT_IMAGES_CLOSE("tags-vote-9", few, reference({}, tags_), test::kRoundingOnly);
     // The same picture with 200 and 300 tags, most of them unused: up to 255 tags take the
     // texture layout with two slices per texel, more than that one tag per texel and two
@@ -171,7 +175,8 @@ TEST_F(TagGLTest, SmoothTagsBelowTheFirstSliceClampToIt)
     TransferFunction opaque;
     opaque.points = {{0.0, {1, 1, 1}, 0.0}, {1000.0, {1, 1, 1}, 0.9}};
     TagSet tags;
-    auto map = std::make_shared<io::LabelMap>(io::LabelMap{block.grid, std::vector<std::uint16_t>(block.stored.size(), 2)});
+    auto map = std::make_shared<io::LabelMap>(
+        io::LabelMap{block.grid, std::vector<std::uint16_t>(block.stored.size(), 2)});
     for (int y = 0; y < 16; ++y)
         for (int x = 0; x < 16; ++x) map->labels[block.grid.index(x, y, 0)] = 1;
     tags.tags = map;
@@ -185,7 +190,8 @@ TEST_F(TagGLTest, SmoothTagsBelowTheFirstSliceClampToIt)
     rayCaster.setTransferFunction(opaque);
     rayCaster.setTagSet(tags);
     const io::Image image = rayCaster.render(below, settings_);
-    const io::Image expected = reference::renderReference(block, opaque, below, settings_, {}, tags);
+    const io::Image expected =
+        reference::renderReference(block, opaque, below, settings_, {}, tags);
     VOLCLIP_EXPECT_IMAGES_CLOSE("tags-first-slice", image, expected, test::kRoundingOnly);
     const std::uint8_t* centre = image.pixel(settings_.size.x / 2, settings_.size.y / 2);
     EXPECT_GT(int(centre[0]), 2 * int(centre[1])); // red: slice 0 seen first
@@ -203,9 +209,11 @@ TEST_F(TagGLTest, ATransferFunctionChangedAfterTheTagsTakesEffect)
         transferFunctionPreset("mr-translucent", {volume_.minValue, volume_.maxValue});
     rayCaster.setTransferFunction(other);
     const io::Image changed = rayCaster.render(camera_, settings_);
-    const io::Image expected = reference::renderReference(volume_, other, camera_, settings_, {}, tags_);
+    const io::Image expected =
+        reference::renderReference(volume_, other, camera_, settings_, {}, tags_);
     VOLCLIP_EXPECT_IMAGES_CLOSE("tags-new-tf", changed, expected, test::kRoundingOnly);
-    EXPECT_LT(compareImages(changed, gpu({}, tags_), 8).psnrDb, 20.0); // a different picture: measured 14.3 dB
+    EXPECT_LT(compareImages(changed, gpu({}, tags_), 8).psnrDb,
+              20.0); // a different picture: measured 14.3 dB
 }
 
 } // namespace

@@ -39,14 +39,16 @@ TEST(TagsTest, SmoothBoundariesFollowTheSurfaceBetterThanNearest)
         // Points within 1.5 voxels of the sphere: where the two can differ.
         const float z = height(random);
         const float a = angle(random);
-        const glm::vec3 direction(std::sqrt(1 - z * z) * std::cos(a), std::sqrt(1 - z * z) * std::sin(a), z);
+        const glm::vec3 direction(std::sqrt(1 - z * z) * std::cos(a),
+                                  std::sqrt(1 - z * z) * std::sin(a), z);
         const glm::vec3 p = centre + direction * (radius + offset(random));
         const std::uint16_t truth = glm::length(p - centre) < radius ? 1 : 0;
         wrongNearest += tagAt(map, p, false) != truth;
         wrongSmooth += tagAt(map, p, true) != truth;
     }
     std::cout << "[ tags     ] misclassified near a sphere: nearest "
-              << 100.0 * wrongNearest / samples << " %, smooth " << 100.0 * wrongSmooth / samples << " %\n";
+              << 100.0 * wrongNearest / samples << " %, smooth " << 100.0 * wrongSmooth / samples
+              << " %\n";
     EXPECT_LT(wrongSmooth, wrongNearest * 3 / 4);
 }
 
@@ -56,10 +58,10 @@ TEST(TagsTest, VotePicksTheHeaviestTagAndNearestTheClosestVoxel)
     map.grid.dims = {2, 2, 2};
     // Corner x=0 (four voxels) tag 3, x=1 tags 5, 5, 5, 7.
     map.labels = {3, 5, 3, 5, 3, 5, 3, 7};
-    EXPECT_EQ(tagAt(map, {0.3f, 0.5f, 0.5f}, true), 3);  // weight 0.7 for tag 3
-    EXPECT_EQ(tagAt(map, {0.6f, 0.5f, 0.5f}, true), 5);  // 0.45 for 5 beats 0.4 for 3
+    EXPECT_EQ(tagAt(map, {0.3f, 0.5f, 0.5f}, true), 3); // weight 0.7 for tag 3
+    EXPECT_EQ(tagAt(map, {0.6f, 0.5f, 0.5f}, true), 5); // 0.45 for 5 beats 0.4 for 3
     EXPECT_EQ(tagAt(map, {0.95f, 0.95f, 0.95f}, true), 7);
-    EXPECT_EQ(tagAt(map, {0.6f, 0.9f, 0.9f}, false), 7); // nearest: voxel (1, 1, 1)
+    EXPECT_EQ(tagAt(map, {0.6f, 0.9f, 0.9f}, false), 7);  // nearest: voxel (1, 1, 1)
     EXPECT_EQ(tagAt(map, {-3.0f, 0.0f, 0.0f}, false), 3); // clamped to the volume
 }
 

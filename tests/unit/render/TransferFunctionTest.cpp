@@ -20,7 +20,8 @@ TEST(TransferFunctionTest, EvaluatesPiecewiseLinearAndClampsOutside)
 TEST(TransferFunctionTest, TableLookupReproducesTheFunctionInScannerUnits)
 {
     TransferFunction tf;
-    tf.points = {{-500.0, {0.0, 0.0, 0.0}, 0.0}, {0.0, {1.0, 1.0, 1.0}, 0.2},
+    tf.points = {{-500.0, {0.0, 0.0, 0.0}, 0.0},
+                 {0.0, {1.0, 1.0, 1.0}, 0.2},
                  {1500.0, {0.2, 0.4, 1.0}, 1.0}};
     const TransferTable table = bakeTransferFunction(tf, 1024);
     EXPECT_DOUBLE_EQ(table.domainMin, -500.0);
@@ -57,8 +58,10 @@ TEST(TransferFunctionTest, OpacityCorrectionComposesToTheSameOpacityPerVoxel)
 TEST(TransferFunctionTest, MaxOpacityOverARangeIsConservative)
 {
     TransferFunction tf;
-    tf.points = {{0.0, {1.0, 1.0, 1.0}, 0.0}, {50.0, {1.0, 1.0, 1.0}, 0.0},
-                 {51.0, {1.0, 1.0, 1.0}, 0.5}, {100.0, {1.0, 1.0, 1.0}, 0.5}};
+    tf.points = {{0.0, {1.0, 1.0, 1.0}, 0.0},
+                 {50.0, {1.0, 1.0, 1.0}, 0.0},
+                 {51.0, {1.0, 1.0, 1.0}, 0.5},
+                 {100.0, {1.0, 1.0, 1.0}, 0.5}};
     const TransferTable table = bakeTransferFunction(tf, 100);
     EXPECT_EQ(maxOpacityOver(table, 0.0, 40.0), 0.0f);
     EXPECT_GT(maxOpacityOver(table, 0.0, 50.9), 0.0f);

@@ -46,8 +46,9 @@ scene::SceneSpec everyFieldSet(const fs::path& dir)
     spec.render = {{320, 200}, 0.25f, false, {0.5f, 0.25f, 0.125f}};
     spec.camera = {35.5, -20.0, 1.75, {0.0, 1.0, 1.0}, glm::dvec3(1.0, -2.0, 3.5)};
     scene::ClipSpec& clip = spec.clip;
-    clip.objects = {scene::ClipObjectSpec::ofLabels({8, 9}), scene::ClipObjectSpec::ofMesh(dir / "cube.stl"),
-                    scene::ClipObjectSpec::ofShape(segmentation::Shape::parse("cylinder:1,2,3,4.5,x"))};
+    clip.objects = {
+        scene::ClipObjectSpec::ofLabels({8, 9}), scene::ClipObjectSpec::ofMesh(dir / "cube.stl"),
+        scene::ClipObjectSpec::ofShape(segmentation::Shape::parse("cylinder:1,2,3,4.5,x"))};
     clip.objects[1].operation = render::ClipOperation::Difference;
     clip.objects[1].technique = render::ClipTechnique::VoxelBinary;
     clip.objects[2].operation = render::ClipOperation::Intersection;
@@ -77,8 +78,9 @@ scene::SceneSpec everyFieldSet(const fs::path& dir)
     style.visible = false;
     style.clipped = false;
     style.tf.emplace();
-    style.tf->points = render::TransferFunction{
-        {{100.0, {1.0, 0.5, 0.25}, 0.0}, {900.0, {0.5, 0.5, 1.0}, 0.5}}, render::RenderMode::MaximumIntensity};
+    style.tf->points =
+        render::TransferFunction{{{100.0, {1.0, 0.5, 0.25}, 0.0}, {900.0, {0.5, 0.5, 1.0}, 0.5}},
+                                 render::RenderMode::MaximumIntensity};
     tags.styles = {style, scene::TagStyleSpec{{9}, glm::vec3(1.0f, 0.0f, 0.0f)}};
     spec.fade = {{8, 9}, 6.5f, 0.25f, 64};
     return spec;
@@ -99,7 +101,8 @@ TEST(PresetSpecTest, ASpecWithEveryFieldSetSurvivesSaveAndLoad)
     EXPECT_EQ(loaded, spec);
     // A preset of control points instead of a preset name, and the defaults.
     scene::SceneSpec points;
-    points.tf.points = render::TransferFunction{{{0.0, {0.0, 0.0, 0.0}, 0.0}, {500.0, {1.0, 1.0, 1.0}, 0.25}}};
+    points.tf.points =
+        render::TransferFunction{{{0.0, {0.0, 0.0, 0.0}, 0.0}, {500.0, {1.0, 1.0, 1.0}, 0.25}}};
     EXPECT_EQ(savedAndLoaded(points, dir / "points.json"), points);
     EXPECT_EQ(savedAndLoaded(scene::SceneSpec{}, dir / "defaults.json"), scene::SceneSpec{});
 }
@@ -146,8 +149,9 @@ TEST(PresetSpecTest, AnEnumKeyOfAnotherNameListsTheNames)
         scene::loadPreset(dir / "bad.json");
         FAIL() << "accepted";
     } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find("tags.untagged: \"dimmed\" is not one of shown, hidden"),
-                  std::string::npos)
+        EXPECT_NE(
+            std::string(e.what()).find("tags.untagged: \"dimmed\" is not one of shown, hidden"),
+            std::string::npos)
             << e.what();
     }
 }

@@ -28,8 +28,9 @@ protected:
         spec_.volume = files_.volume;
         spec_.labels = files_.labels;
         spec_.render.size = {64, 64};
-        spec_.clip.objects = {scene::ClipObjectSpec::ofLabels({8}),
-                              scene::ClipObjectSpec::ofShape(segmentation::Shape::parse("sphere:0,0,0,12"))};
+        spec_.clip.objects = {
+            scene::ClipObjectSpec::ofLabels({8}),
+            scene::ClipObjectSpec::ofShape(segmentation::Shape::parse("sphere:0,0,0,12"))};
         spec_.clip.technique = render::ClipTechnique::VoxelDistance;
         spec_.tags.enabled = true;
         spec_.tags.labels = {1, 8, 9};
@@ -62,7 +63,8 @@ TEST_F(SceneBuilderTest, ASpecBuildsWhatItSays)
     }
     ASSERT_TRUE(built.tags.tags);
     EXPECT_EQ(built.tags.styles.size(), 3u);
-    EXPECT_EQ(built.tags.styles[1].name, "Hippocampus_L") << "names from the table beside the labels";
+    EXPECT_EQ(built.tags.styles[1].name, "Hippocampus_L")
+        << "names from the table beside the labels";
     EXPECT_FALSE(built.fade.empty());
     ASSERT_TRUE(built.labelMap);
     ASSERT_TRUE(built.labelTable);
@@ -91,12 +93,14 @@ TEST_F(SceneBuilderTest, ProgressGrowsFromZeroToOneThroughNamedStages)
         }
         EXPECT_LE(reports[i].fraction, 1.0);
     }
-    for (const std::string stage : {"reading the label map", "clip object 1 of 2", "clip object 2 of 2",
-                                    "tagging the labels", "fading"})
+    for (const std::string stage : {"reading the label map", "clip object 1 of 2",
+                                    "clip object 2 of 2", "tagging the labels", "fading"})
         EXPECT_NE(std::find(stages.begin(), stages.end(), stage), stages.end()) << stage;
     // The clip objects' stages lie inside the clip stage's share, after the label map.
     const auto at = [&](const std::string& stage) {
-        return std::find_if(reports.begin(), reports.end(), [&](const Report& r) { return r.stage == stage; })->fraction;
+        return std::find_if(reports.begin(), reports.end(),
+                            [&](const Report& r) { return r.stage == stage; })
+            ->fraction;
     };
     EXPECT_GT(at("clip object 2 of 2"), at("clip object 1 of 2"));
     EXPECT_GT(at("clip object 1 of 2"), at("reading the label map"));
@@ -251,7 +255,8 @@ TEST_F(SceneBuilderTest, ErrorsNameThePartOfTheSpec)
 
 TEST_F(SceneBuilderTest, AClipObjectOutsideTheVolumeIsAWarning)
 {
-    spec_.clip.objects = {scene::ClipObjectSpec::ofShape(segmentation::Shape::parse("sphere:900,900,900,5"))};
+    spec_.clip.objects = {
+        scene::ClipObjectSpec::ofShape(segmentation::Shape::parse("sphere:900,900,900,5"))};
     const scene::Scene built = scene::build(spec_);
     ASSERT_EQ(built.warnings.size(), 1u);
     EXPECT_EQ(built.warnings[0], "clip object shape sphere:900,900,900,5 lies outside the volume");

@@ -105,7 +105,8 @@ TEST(ResampleTest, DownsampledToFitAveragesBlocksAndKeepsTheWorldBox)
     volume.stored.resize(volume.grid.voxelCount());
     for (int z = 0; z < 2; ++z)
         for (int y = 0; y < 3; ++y)
-            for (int x = 0; x < 10; ++x) volume.stored[volume.grid.index(x, y, z)] = std::uint16_t(10 * x + 1000 * z + y);
+            for (int x = 0; x < 10; ++x)
+                volume.stored[volume.grid.index(x, y, z)] = std::uint16_t(10 * x + 1000 * z + y);
     // Nothing to do when every axis fits.
     EXPECT_EQ(segmentation::downsampledToFit(volume, 10).stored, volume.stored);
     // x in blocks of 3 (the last one, voxel 9 alone, repeats it); y and z fit and are kept.

@@ -35,8 +35,7 @@ io::LabelTable smallTable()
 
 TEST(SelectionTest, ParsesIdsAndRanges)
 {
-    EXPECT_EQ(parseLabelIds("37,38,41-44"),
-              (std::vector<std::uint16_t>{37, 38, 41, 42, 43, 44}));
+    EXPECT_EQ(parseLabelIds("37,38,41-44"), (std::vector<std::uint16_t>{37, 38, 41, 42, 43, 44}));
     EXPECT_EQ(parseLabelIds(" 5 , 3-4,4 "), (std::vector<std::uint16_t>{3, 4, 5}));
     EXPECT_EQ(parseLabelIds("65535"), (std::vector<std::uint16_t>{65535}));
 }
@@ -45,7 +44,8 @@ TEST(SelectionTest, MalformedIdsNameTheFlag)
 {
     for (const std::string bad : {"", "abc", "3,,4", "0", "65536", "9-2", "-3", "4-", "1.5"}) {
         const std::string message = errorOf([&] { parseLabelIds(bad, "--clip-labels"); });
-        EXPECT_NE(message.find("--clip-labels"), std::string::npos) << "'" << bad << "': " << message;
+        EXPECT_NE(message.find("--clip-labels"), std::string::npos)
+            << "'" << bad << "': " << message;
     }
 }
 

@@ -10,7 +10,8 @@ TEST(TagVolumeTest, GroupsLabelsIntoTagsAndDropsTheRest)
     io::LabelMap labels;
     labels.grid.dims = {6, 1, 1};
     labels.labels = {0, 37, 38, 71, 1605, 9};
-    const io::LabelMap grouped = makeTagVolume(labels, labels.grid, {{37, 1}, {38, 1}, {71, 2}, {1605, 3}});
+    const io::LabelMap grouped =
+        makeTagVolume(labels, labels.grid, {{37, 1}, {38, 1}, {71, 2}, {1605, 3}});
     EXPECT_EQ(grouped.labels, (std::vector<std::uint16_t>{0, 1, 1, 2, 3, 0}));
     EXPECT_EQ(grouped.grid.dims, labels.grid.dims);
     const io::LabelMap identity = makeTagVolume(labels, labels.grid);

@@ -31,7 +31,8 @@ TEST(ImageCompareTest, IdenticalPicturesHaveNoDifference)
     EXPECT_EQ(d.failingFraction, 0.0);
     EXPECT_TRUE(std::isinf(d.psnrDb));
     EXPECT_EQ(d.maskPixels, 144u);
-    EXPECT_TRUE(imagesWithin(a, a, {.maxChannelDelta = 0, .maxFailingFraction = 0.0, .minPsnrDb = 100.0}));
+    EXPECT_TRUE(
+        imagesWithin(a, a, {.maxChannelDelta = 0, .maxFailingFraction = 0.0, .minPsnrDb = 100.0}));
 }
 
 TEST(ImageCompareTest, TheMaskIsTheObjectOfEitherPictureAndNotTheBackground)
@@ -65,10 +66,13 @@ TEST(ImageCompareTest, AOnePixelShiftOfASmallObjectFailsThoughTheWholeFrameLooks
     EXPECT_LT(d.psnrDb, d.framePsnrDb - 15.0);
     EXPECT_GT(d.maxChannelDelta, 100);
     EXPECT_NEAR(d.failingFraction, 16.0 / 72.0, 1e-12); // the two edge columns of 8 pixels
-    EXPECT_FALSE(imagesWithin(shifted, expected, {.maxChannelDelta = 255, .maxFailingFraction = 1.0, .minPsnrDb = 30.0}));
+    EXPECT_FALSE(imagesWithin(
+        shifted, expected, {.maxChannelDelta = 255, .maxFailingFraction = 1.0, .minPsnrDb = 30.0}));
     EXPECT_FALSE(imagesWithin(shifted, expected, {.maxChannelDelta = 8}));
     EXPECT_FALSE(imagesWithin(shifted, expected, {.maxFailingFraction = 0.2}));
-    EXPECT_TRUE(imagesWithin(shifted, expected, {.maxChannelDelta = 255, .maxFailingFraction = 0.25, .minPsnrDb = 10.0}));
+    EXPECT_TRUE(
+        imagesWithin(shifted, expected,
+                     {.maxChannelDelta = 255, .maxFailingFraction = 0.25, .minPsnrDb = 10.0}));
 }
 
 TEST(ImageCompareTest, TheFailingFractionCountsPixelsBeyondThePixelTolerance)

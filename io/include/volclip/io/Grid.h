@@ -40,7 +40,8 @@ struct Grid {
         low = glm::dvec3(1e300);
         high = glm::dvec3(-1e300);
         for (int corner = 0; corner < 8; ++corner) {
-            const glm::dvec3 voxel((corner & 1) ? dims.x - 0.5 : -0.5, (corner & 2) ? dims.y - 0.5 : -0.5,
+            const glm::dvec3 voxel((corner & 1) ? dims.x - 0.5 : -0.5,
+                                   (corner & 2) ? dims.y - 0.5 : -0.5,
                                    (corner & 4) ? dims.z - 0.5 : -0.5);
             const glm::dvec3 world(worldFromVoxel * glm::dvec4(voxel, 1.0));
             low = glm::min(low, world);

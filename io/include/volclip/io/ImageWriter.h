@@ -31,8 +31,7 @@ std::vector<std::filesystem::path> imageFilesWritten(const std::filesystem::path
                                                      bool gzip = true);
 
 /// The image extensions writeImage takes.
-inline const std::vector<std::string> kImageWriteExtensions = {".nii", ".nii.gz", ".nrrd",
-                                                               ".nhdr"};
+inline const std::vector<std::string> kImageWriteExtensions = {".nii", ".nii.gz", ".nrrd", ".nhdr"};
 
 /// writeNifti or writeNrrd by the path's extension (.nii, .nii.gz, .nrrd, .nhdr). Throws Error
 /// for another extension or when the path cannot be written.

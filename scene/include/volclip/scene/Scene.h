@@ -127,10 +127,12 @@ struct LabelInput {
 
 /// The parts of a scene, for front ends that rebuild one of them (the viewer's worker). A clip
 /// object that misses the volume adds a warning to `warnings` when given.
-render::ClipSet buildClipSet(const ClipSpec& clip, const io::Volume& volume, const LabelInput& labels,
-                             const Progress& progress = {}, std::vector<std::string>* warnings = nullptr);
+render::ClipSet buildClipSet(const ClipSpec& clip, const io::Volume& volume,
+                             const LabelInput& labels, const Progress& progress = {},
+                             std::vector<std::string>* warnings = nullptr);
 render::TagSet buildTagSet(const TagSpec& tags, const io::Volume& volume, const LabelInput& labels,
-                           const std::optional<io::LabelTable>& table, const render::Window& window);
+                           const std::optional<io::LabelTable>& table,
+                           const render::Window& window);
 render::FadeField buildFadeField(const FadeSpec& fade, const io::Volume& volume,
                                  const LabelInput& labels);
 

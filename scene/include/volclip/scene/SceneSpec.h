@@ -38,8 +38,8 @@ enum class OverlayStyle { Off, Translucent, Wireframe };
 /// points in scanner units.
 struct TransferFunctionSpec {
     render::TfPreset preset = render::TfPreset::MrDefault;
-    std::optional<double> window; ///< width, scanner units
-    std::optional<double> level;  ///< centre
+    std::optional<double> window;                   ///< width, scanner units
+    std::optional<double> level;                    ///< centre
     std::optional<render::TransferFunction> points; ///< when set, preset and window are unused
 
     /// The transfer function over `volumeWindow` for a preset without a window of its own.
@@ -79,7 +79,8 @@ struct ClipSpec {
     glm::dvec3 translateMm{0.0};
     glm::dvec3 rotateDeg{0.0};
     double scale = 1.0;
-    int resolution = 0; ///< voxel techniques: voxels along the clip volume's longest side; 0: the volume's grid
+    int resolution =
+        0; ///< voxel techniques: voxels along the clip volume's longest side; 0: the volume's grid
     int peelLayers = render::kDefaultPeelLayers;
     int smoothIterations = 20; ///< of label surfaces
     bool surfaceShading = true;
@@ -149,10 +150,10 @@ struct RenderSpec {
 
 /// A whole scene.
 struct SceneSpec {
-    std::filesystem::path volume;    ///< empty: the demo volume (Colin27, else a phantom)
-    std::optional<int> frame;        ///< of a 4D volume (default 0, with a warning)
-    std::string series;              ///< of a DICOM folder with several: "N" (from 1) or a UID
-    std::filesystem::path labels;    ///< the label map clip objects, tags and fading read
+    std::filesystem::path volume;     ///< empty: the demo volume (Colin27, else a phantom)
+    std::optional<int> frame;         ///< of a 4D volume (default 0, with a warning)
+    std::string series;               ///< of a DICOM folder with several: "N" (from 1) or a UID
+    std::filesystem::path labels;     ///< the label map clip objects, tags and fading read
     std::filesystem::path labelTable; ///< default: the table beside the label map
     TransferFunctionSpec tf;
     RenderSpec render;

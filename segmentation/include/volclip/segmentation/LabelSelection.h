@@ -11,7 +11,8 @@ namespace volclip::segmentation {
 
 /// "37,38,41-44" -> {37, 38, 41, 42, 43, 44}, sorted and unique. Throws volclip::Error naming
 /// `flag` for malformed text, IDs outside 1..65535, or reversed ranges.
-std::vector<std::uint16_t> parseLabelIds(const std::string& text, const std::string& flag = "--ids");
+std::vector<std::uint16_t> parseLabelIds(const std::string& text,
+                                         const std::string& flag = "--ids");
 
 /// {1, 2, 3, 5, 6} -> "1-3,5,6": what parseLabelIds reads back (sorted; runs of three or
 /// more as ranges).

@@ -14,11 +14,11 @@ namespace volclip::segmentation {
 struct Shape {
     enum class Kind { Sphere, Box, Cylinder };
     Kind kind = Kind::Sphere;
-    glm::dvec3 centre{0.0};   // sphere, cylinder
-    double radiusMm = 1.0;    // sphere, cylinder
-    glm::dvec3 boxMin{0.0};   // box
-    glm::dvec3 boxMax{1.0};   // box
-    int axis = 2;             // cylinder axis: 0 x, 1 y, 2 z; the cylinder spans the whole scene
+    glm::dvec3 centre{0.0}; // sphere, cylinder
+    double radiusMm = 1.0;  // sphere, cylinder
+    glm::dvec3 boxMin{0.0}; // box
+    glm::dvec3 boxMax{1.0}; // box
+    int axis = 2;           // cylinder axis: 0 x, 1 y, 2 z; the cylinder spans the whole scene
     double halfLengthMm = 1e4;
     bool operator==(const Shape&) const = default;
 

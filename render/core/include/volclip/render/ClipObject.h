@@ -37,7 +37,6 @@ using ClipVolume = io::ClipVolume;
 /// region is ((o0 op1 o1) op2 o2) ...; the first object's operation is ignored.
 enum class ClipOperation { Union, Intersection, Difference };
 
-
 // kMaxClipObjects, kMaxClipPlanes and kDefaultPeelLayers: Bindings.h, the table of limits.
 
 /// The box, in the volume's texture coordinates, outside which a clip volume is outside
@@ -156,6 +155,9 @@ struct NameTable<render::ClipOperation> {
 namespace volclip::render {
 
 /// The technique's name (NameTable<ClipTechnique>).
-inline const char* clipTechniqueName(ClipTechnique technique) { return nameOf(technique); }
+inline const char* clipTechniqueName(ClipTechnique technique)
+{
+    return nameOf(technique);
+}
 
 } // namespace volclip::render

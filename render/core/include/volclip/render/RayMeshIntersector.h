@@ -18,8 +18,8 @@ public:
 
     /// Ray parameters t (origin + t * direction) of all crossings with t in [tMin, tMax],
     /// sorted ascending, appended to `crossings` after clearing it.
-    void intersect(const glm::dvec3& origin, const glm::dvec3& direction, double tMin,
-                   double tMax, std::vector<double>& crossings) const;
+    void intersect(const glm::dvec3& origin, const glm::dvec3& direction, double tMin, double tMax,
+                   std::vector<double>& crossings) const;
 
     /// A crossing and the (unit) normal of the triangle crossed, in the mesh's space.
     struct Hit {

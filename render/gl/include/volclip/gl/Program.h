@@ -20,7 +20,8 @@ struct ShaderStage {
 /// stage. A compile or link error is a bug in volclip or a limit of the driver, never bad input:
 /// it throws volclip::InternalError whose message names the stage's file and has the driver's
 /// log, its lines as `file:line` of the original source. Requires a current context.
-Program buildProgram(const std::vector<ShaderStage>& stages, const std::vector<std::string>& defines);
+Program buildProgram(const std::vector<ShaderStage>& stages,
+                     const std::vector<std::string>& defines);
 
 /// The same from the shader files that `files` provides (tests build broken shaders with it).
 Program buildProgram(const std::vector<ShaderStage>& stages,

@@ -17,7 +17,7 @@ struct Sampling3D {
 /// A one-level 3D texture of `internalFormat` holding `data` (tightly packed texels of
 /// `pixelFormat` and `pixelType`). Throws volclip::InternalError when the GL cannot allocate it
 /// (GL_OUT_OF_MEMORY) or reports any other error. Requires a current context.
-Texture createTexture3D(glm::ivec3 dims, GLenum internalFormat, GLenum pixelFormat, GLenum pixelType,
-                        const void* data, const Sampling3D& sampling);
+Texture createTexture3D(glm::ivec3 dims, GLenum internalFormat, GLenum pixelFormat,
+                        GLenum pixelType, const void* data, const Sampling3D& sampling);
 
 } // namespace volclip::gl
