@@ -7,8 +7,11 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 source scripts/packages.sh
-install_missing clang-format
+install_missing clang-format-14
 
 mode=(-i)
 if [ "${1:-}" = --check ]; then mode=(--dry-run -Werror); fi
-git ls-files -z '*.cpp' '*.h' '*.hpp' | xargs -0 clang-format --style=file "${mode[@]}"
+# Tracked files and new ones git does not ignore; the version is pinned, since another formats
+# differently.
+git ls-files -z -co --exclude-standard '*.cpp' '*.h' '*.hpp' |
+    xargs -0 clang-format-14 --style=file "${mode[@]}"

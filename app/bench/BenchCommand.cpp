@@ -372,7 +372,7 @@ CommandRunner addBenchCommand(CLI::App& root)
         if (!options->clipRows.empty() && !options->clip) throw Error("--clip-rows needs --clip");
         const auto loadStart = Clock::now();
         // The tags are a row of their own (against the same render without them).
-        const scene::SceneSpec spec = options->scene.finish();
+        const scene::SceneSpec spec = options->scene.finish(SceneFlags::Checks::AllButTags);
         scene::SceneSpec sceneSpec = spec;
         const bool tagRow = sceneSpec.tags.enabled;
         sceneSpec.tags = {};

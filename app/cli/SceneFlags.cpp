@@ -272,7 +272,7 @@ void addSceneFlags(CLI::App& command, SceneFlags& flags)
     addFadeFlags(command, flags);
 }
 
-scene::SceneSpec SceneFlags::finish() const
+scene::SceneSpec SceneFlags::finish(Checks checks) const
 {
     scene::SceneSpec out = spec;
     // Clip objects of the flags replace the preset's: labels, then meshes, then shapes.
@@ -286,7 +286,8 @@ scene::SceneSpec SceneFlags::finish() const
         objects.push_back(
             scene::ClipObjectSpec::ofShape(segmentation::Shape::parse(text, "--clip-shape")));
     if (objects.empty()) {
-        if (!clipOperations.empty())
+        // With no clip object at all, --clip-op has nothing to join and is ignored.
+        if (!clipOperations.empty() && !out.clip.objects.empty())
             throw Error(
                 "--clip-op needs --clip-labels, --clip-mesh or --clip-shape (a preset's clip "
                 "objects carry their own operations)");
@@ -329,7 +330,9 @@ scene::SceneSpec SceneFlags::finish() const
         style.colour = scene::parseColour(colour, "--tag-colour " + which + "=");
         out.tags.styles.push_back(style);
     }
-    if (!out.tags.enabled) {
+    if (checks == Checks::AllButTags) {
+        // bench builds its tag rows itself.
+    } else if (!out.tags.enabled) {
         for (const auto& [given, flag] : {std::pair{tagLabelsGiven, "--tag-labels"},
                                           std::pair{tagUnclippedGiven, "--tag-unclipped"},
                                           std::pair{!tagTfs.empty(), "--tag-tf"},
@@ -386,8 +389,12 @@ Scene buildScene(const scene::SceneSpec& spec)
     } catch (const scene::SpecError& e) {
         throw Error(flagForField(e.field()) + ": " + e.problem());
     }
-    for (const std::string& warning : built.warnings)
-        std::fprintf(stderr, "volclip: warning: %s\n", warning.c_str());
+    for (const std::string& warning : built.warnings) {
+        // The flag that picks another frame of a 4D volume.
+        const bool frame = warning.ends_with("showing frame 0");
+        std::fprintf(stderr, "volclip: warning: %s%s\n", warning.c_str(),
+                     frame ? " (--frame N picks another)" : "");
+    }
     return built;
 }
 

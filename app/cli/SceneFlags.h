@@ -30,9 +30,14 @@ struct SceneFlags {
     bool tagLabelsGiven = false;
     bool tagUnclippedGiven = false;
 
+    /// Which flag combinations finish() refuses: all of them, or (for bench, whose tag rows
+    /// take the tag flags with or without --tags and --labels) all but those of the tags.
+    enum class Checks { All, AllButTags };
+
     /// The spec the flags ask for, the preset's under them. Throws Error naming the flag for
-    /// flags that do not fit (--clip-op without objects, --tag-labels without --tags on, ...).
-    scene::SceneSpec finish() const;
+    /// flags that do not fit (--clip-op with a preset's objects, --tag-labels without --tags on,
+    /// ...).
+    scene::SceneSpec finish(Checks checks = Checks::All) const;
 };
 
 void addSceneFlags(CLI::App& command, SceneFlags& flags);

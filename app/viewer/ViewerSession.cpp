@@ -619,10 +619,12 @@ io::Image ViewerSession::render3D(glm::ivec2 size, bool interacting) const
 
 void ViewerSession::submit(const std::string& kind, Work work)
 {
-    // A new scene makes every other request about the old one moot, and so does newer clip
-    // geometry the one being built: the running build stops at its next stage.
+    // A new scene makes every other request about the old one moot. A newer preset, or newer
+    // clip geometry, also stops the build of its kind that is running (at its next stage):
+    // nothing of that build is applied. A build of another kind runs on, so that a request
+    // that later fails leaves the spec as the last applied build says.
     if (kind == "preset") pending_.clear();
-    if (runningProgress_ && (kind == "preset" || (kind == "clip" && runningKind_ == "clip")))
+    if (runningProgress_ && kind == runningKind_ && (kind == "preset" || kind == "clip"))
         runningProgress_->cancel = true;
     work.sceneVersion = sceneVersion_;
     pending_[kind] = std::move(work);

@@ -265,9 +265,10 @@ void readClip(Reader r, ClipSpec& clip)
             if (o.has("labels")) object = ClipObjectSpec::ofLabels(o.labelIds("labels")), ++sources;
             if (o.has("mesh")) object = ClipObjectSpec::ofMesh(o.file("mesh")), ++sources;
             if (o.has("shape")) {
+                const std::string shape = o.string("shape");
                 try {
                     object = ClipObjectSpec::ofShape(
-                        segmentation::Shape::parse(o.string("shape"), o.pathOf("shape")));
+                        segmentation::Shape::parse(shape, o.pathOf("shape")));
                 } catch (const Error& e) {
                     throw Error(o.presetFile().string() + ": " + e.what());
                 }

@@ -337,10 +337,16 @@ render::ClipSet buildClipSet(const ClipSpec& spec, const io::Volume& volume,
         clips.objects.push_back(std::move(clip));
     }
     applyClipAppearance(spec, clips);
+    if (warnings) addOutsideWarnings(spec, clips, volume, *warnings);
+    return clips;
+}
 
+void addOutsideWarnings(const ClipSpec& spec, const render::ClipSet& clips,
+                        const io::Volume& volume, std::vector<std::string>& warnings)
+{
     // A clip object that misses the volume box is allowed, but almost surely a mistake.
     const glm::dmat4 voxelFromWorld = volume.grid.voxelFromWorld();
-    for (std::size_t i = 0; warnings && i < clips.objects.size(); ++i) {
+    for (std::size_t i = 0; i < clips.objects.size() && i < spec.objects.size(); ++i) {
         const render::ClipObject& clip = clips.objects[i];
         glm::dvec3 lo(std::numeric_limits<double>::infinity());
         glm::dvec3 hi(-std::numeric_limits<double>::infinity());
@@ -352,10 +358,9 @@ render::ClipSet buildClipSet(const ClipSpec& spec, const io::Volume& volume,
         }
         const glm::dvec3 boxHi = glm::dvec3(volume.grid.dims) - 0.5;
         if (glm::any(glm::lessThan(hi, glm::dvec3(-0.5))) || glm::any(glm::greaterThan(lo, boxHi)))
-            warnings->push_back("clip object " + spec.objects[i].describe() +
-                                " lies outside the volume");
+            warnings.push_back("clip object " + spec.objects[i].describe() +
+                               " lies outside the volume");
     }
-    return clips;
 }
 
 render::TagSet buildTagSet(const TagSpec& spec, const io::Volume& volume,
@@ -477,7 +482,6 @@ struct SceneBuilder::Cache {
     int inputsVersion = 0;
     std::optional<std::pair<int, ClipSpec>> clipKey;
     render::ClipSet clips;
-    std::vector<std::string> clipWarnings;
     std::optional<std::tuple<int, int, TagSpec, render::Window>> tagKey;
     render::TagSet tags;
     std::optional<std::pair<int, FadeSpec>> fadeKey;
@@ -521,11 +525,10 @@ Scene SceneBuilder::build(const SceneSpec& spec, const Progress& progress)
     const std::pair tableKey{spec.labels, spec.labelTable};
     if (next.tableKey != tableKey) {
         next.labelTable.reset();
+        // A table names the labels of a label map: without one it is not read.
         if (!spec.labels.empty())
             next.labelTable = spec.labelTable.empty() ? io::findLabelTableBeside(spec.labels)
                                                       : io::readLabelTable(spec.labelTable);
-        else if (!spec.labelTable.empty())
-            next.labelTable = io::readLabelTable(spec.labelTable);
         next.tableKey = tableKey;
         ++next.tableVersion;
     }
@@ -571,8 +574,7 @@ Scene SceneBuilder::build(const SceneSpec& spec, const Progress& progress)
                 progress.report(stage, start + 0.4 * fraction);
             };
         }
-        next.clipWarnings.clear();
-        next.clips = buildClipSet(spec.clip, volume, labelInput, inner, &next.clipWarnings);
+        next.clips = buildClipSet(spec.clip, volume, labelInput, inner);
         next.clipKey = clipKey;
         ++counts.clipBuilds;
     } else {
@@ -580,6 +582,8 @@ Scene SceneBuilder::build(const SceneSpec& spec, const Progress& progress)
     }
     scene.clips = next.clips;
     applyClipAppearance(spec.clip, scene.clips);
+    std::vector<std::string> clipWarnings;
+    addOutsideWarnings(spec.clip, scene.clips, volume, clipWarnings);
 
     const std::tuple tagKey{next.inputsVersion, next.tableVersion, spec.tags, scene.window};
     if (next.tagKey != tagKey) {
@@ -605,7 +609,7 @@ Scene SceneBuilder::build(const SceneSpec& spec, const Progress& progress)
     scene.labelMap = next.labelMap;
     scene.labelTable = next.labelTable;
     scene.warnings = next.volume.warnings;
-    scene.warnings.insert(scene.warnings.end(), next.clipWarnings.begin(), next.clipWarnings.end());
+    scene.warnings.insert(scene.warnings.end(), clipWarnings.begin(), clipWarnings.end());
     stages.finish();
 
     *cache_ = std::move(next);

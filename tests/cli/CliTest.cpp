@@ -188,6 +188,20 @@ TEST(CliTest, DemoWithoutDisplayWritesPictures)
     EXPECT_TRUE(fs::exists(dir / "out"));
 }
 
+TEST(CliTest, BenchHasATagRowWithoutALabelMapOfItsOwn)
+{
+    // bench tags AAL (or the phantom's labels) when --labels is not given, as render cannot.
+    const fs::path dir = test::scratchDir("cli-bench-tags");
+    const CliRun run =
+        runVolclip(dir, "bench --tags on --frames 1 --size 32x32 --no-vtk --json bench.json");
+    ASSERT_EQ(run.exitCode, 0) << run.err;
+    const auto json = nlohmann::json::parse(readText(dir / "bench.json"));
+    ASSERT_EQ(json["rows"].size(), 2u);
+    EXPECT_EQ(json["rows"][1]["scene"].get<std::string>().rfind("tags-", 0), 0u)
+        << json["rows"][1]["scene"];
+    expectCleanError(runVolclip(dir, "render --tags on --size 32x32 --output t.png"), "--labels");
+}
+
 TEST(CliTest, BenchWritesItsJsonTable)
 {
     const fs::path dir = test::scratchDir("cli-bench");

@@ -293,6 +293,17 @@ TEST_F(ViewerSessionGLTest, APresetBuildReportsHowFarItIsAndANewerOneSupersedesI
     EXPECT_EQ(session->spec().clip.resolution, 0);
     VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-superseded", session->render3D(size_, false),
                                 renderedFromOptions(session->currentSpec()), test::kSameScene);
+    // A preset that fails does not stop the clip build before it: the spec says what is shown.
+    std::ofstream(dir_ / "bad.json") << R"({"volclip_preset": 1, "camera": {"azimut": 30}})";
+    session->setTechnique("voxel-distance");
+    session->loadPreset((dir_ / "bad.json").string());
+    session->waitIdle();
+    EXPECT_NE(session->lastError().find("camera.azimut"), std::string::npos)
+        << session->lastError();
+    EXPECT_EQ(session->spec().clip.technique, volclip::render::ClipTechnique::VoxelDistance);
+    ASSERT_FALSE(session->scene().clips.empty());
+    EXPECT_EQ(session->scene().clips.objects[0].technique,
+              volclip::render::ClipTechnique::VoxelDistance);
 }
 
 // Requests racing the worker, and a spec that must keep saying what the viewer shows.

@@ -257,9 +257,16 @@ TEST_F(SceneBuilderTest, AClipObjectOutsideTheVolumeIsAWarning)
 {
     spec_.clip.objects = {
         scene::ClipObjectSpec::ofShape(segmentation::Shape::parse("sphere:900,900,900,5"))};
-    const scene::Scene built = scene::build(spec_);
+    scene::SceneBuilder builder;
+    const scene::Scene built = builder.build(spec_);
     ASSERT_EQ(built.warnings.size(), 1u);
     EXPECT_EQ(built.warnings[0], "clip object shape sphere:900,900,900,5 lies outside the volume");
+    // Moved into the volume without a rebuild: no warning; moved out again: the warning again.
+    spec_.clip.translateMm = glm::dvec3(-900.0);
+    EXPECT_TRUE(builder.build(spec_).warnings.empty());
+    spec_.clip.translateMm = glm::dvec3(0.0);
+    EXPECT_EQ(builder.build(spec_).warnings.size(), 1u);
+    EXPECT_EQ(builder.counts().clipBuilds, 1);
 }
 
 } // namespace

@@ -136,6 +136,11 @@ render::TagSet buildTagSet(const TagSpec& tags, const io::Volume& volume, const 
 render::FadeField buildFadeField(const FadeSpec& fade, const io::Volume& volume,
                                  const LabelInput& labels);
 
+/// A warning for each clip object of `clips` (built from `clip`, its transform applied) that lies
+/// wholly outside the volume's box.
+void addOutsideWarnings(const ClipSpec& clip, const render::ClipSet& clips,
+                        const io::Volume& volume, std::vector<std::string>& warnings);
+
 /// Lay the spec's transform, mode, peel layers, surface shading and overlay over clip geometry
 /// built from a spec of the same geometry (ClipSpec::sameGeometry): no rebuild.
 void applyClipAppearance(const ClipSpec& clip, render::ClipSet& clips);
