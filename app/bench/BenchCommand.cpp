@@ -147,6 +147,12 @@ BenchLabels readBenchLabels(const std::filesystem::path& path,
     return labels;
 }
 
+/// The label map of --labels, as the scene read it.
+BenchLabels sceneLabels(const scene::SceneSpec& spec, const Scene& scene)
+{
+    return {scene.labelMap, spec.labels.string(), scene.labelTable};
+}
+
 const std::filesystem::path kAal = "/usr/share/mricron/templates/aal.nii.gz";
 
 /// The tags of the tag row (`--tags on`): the labels of `--labels`, else every label of AAL (the
@@ -156,7 +162,7 @@ render::TagSet benchTagSet(const scene::SceneSpec& spec, const Scene& scene)
     scene::TagSpec tags = spec.tags;
     tags.enabled = true;
     if (!spec.labels.empty()) {
-        const BenchLabels labels = readBenchLabels(spec.labels, spec.labelTable);
+        const BenchLabels labels = sceneLabels(spec, scene);
         return scene::buildTagSet(tags, *scene.volume, labels.input(), labels.table, scene.window);
     }
     if (scene.volumeName != "phantom" && std::filesystem::exists(kAal)) {
@@ -182,7 +188,7 @@ BenchClip benchClip(const scene::SceneSpec& spec, const Scene& scene)
     BenchClip bench;
     if (spec.clip.any()) {
         bench.clip = spec.clip;
-        if (!spec.labels.empty()) bench.labels = readBenchLabels(spec.labels, spec.labelTable);
+        if (!spec.labels.empty()) bench.labels = sceneLabels(spec, scene);
         return bench;
     }
     if (scene.volumeName != "phantom" && std::filesystem::exists(kAal)) {
@@ -469,7 +475,7 @@ CommandRunner addBenchCommand(CLI::App& root)
             rayCaster.setTagSet({});
         }
         if (!spec.fade.labels.empty()) {
-            const BenchLabels labels = readBenchLabels(spec.labels);
+            const BenchLabels labels = sceneLabels(spec, scene);
             rayCaster.setFade(scene::buildFadeField(spec.fade, *scene.volume, labels.input()));
             const PairedFps paired =
                 interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,

@@ -302,9 +302,6 @@ scene::SceneSpec SceneFlags::finish(Checks checks) const
     }
     if (int(out.clip.objects.size()) > render::kMaxClipObjects)
         throw Error("at most " + std::to_string(render::kMaxClipObjects) + " clip objects");
-    if (int(out.clip.planes.size()) > render::kMaxClipPlanes)
-        throw Error("--clip-plane: at most " + std::to_string(render::kMaxClipPlanes) +
-                    " clip planes");
     const bool labelObjects =
         std::any_of(out.clip.objects.begin(), out.clip.objects.end(),
                     [](const auto& o) { return o.source == scene::ClipSource::Labels; });

@@ -549,22 +549,9 @@ Scene SceneBuilder::build(const SceneSpec& spec, const Progress& progress)
     scene.settings.shading = spec.render.shading.value_or(scene.tf.shading);
     scene.settings.background = spec.render.background;
 
-    const auto geometryOf = [](ClipSpec clip) {
-        // What applyClipAppearance sets does not key the cache.
-        const ClipSpec defaults;
-        clip.planes = defaults.planes;
-        clip.mode = defaults.mode;
-        clip.translateMm = defaults.translateMm;
-        clip.rotateDeg = defaults.rotateDeg;
-        clip.scale = defaults.scale;
-        clip.peelLayers = defaults.peelLayers;
-        clip.surfaceShading = defaults.surfaceShading;
-        clip.overlay = defaults.overlay;
-        clip.overlayOpacity = defaults.overlayOpacity;
-        return clip;
-    };
-    const std::pair clipKey{next.inputsVersion, geometryOf(spec.clip)};
-    if (next.clipKey != clipKey) {
+    // What applyClipAppearance sets does not key the cache: ClipSpec::sameGeometry says what does.
+    if (!next.clipKey || next.clipKey->first != next.inputsVersion ||
+        !next.clipKey->second.sameGeometry(spec.clip)) {
         stages.begin("building the clip objects", 0.4);
         Progress inner;
         inner.cancel = progress.cancel;
@@ -575,7 +562,7 @@ Scene SceneBuilder::build(const SceneSpec& spec, const Progress& progress)
             };
         }
         next.clips = buildClipSet(spec.clip, volume, labelInput, inner);
-        next.clipKey = clipKey;
+        next.clipKey.emplace(next.inputsVersion, spec.clip);
         ++counts.clipBuilds;
     } else {
         stages.skip(0.4);
