@@ -15,6 +15,8 @@ add_library(volclip_viewer STATIC
     viewer/ViewerPanels.cpp
     viewer/ViewerScript.cpp
     viewer/SliceView.cpp
+    viewer/OpenData.cpp
+    viewer/DataPanel.cpp
 )
 target_include_directories(volclip_viewer PUBLIC viewer)
 target_link_libraries(volclip_viewer
@@ -44,6 +46,7 @@ set(vtkRendering VTK::RenderingCore VTK::RenderingOpenGL2 VTK::RenderingVolume
 add_library(volclip_bench STATIC
     bench/BenchCommand.cpp
     bench/SegmentationBench.cpp
+    bench/DicomScanBench.cpp
     bench/VtkPeer.cpp
 )
 target_include_directories(volclip_bench PUBLIC bench)

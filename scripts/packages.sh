@@ -8,6 +8,7 @@ volclip_packages=(
     nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev
     xvfb xauth libxtst-dev mricron-data
     libgdcm-dev python3-pydicom dicom3tools
+    python3-dev pybind11-dev python3-numpy python3-pytest python3-nibabel python3-matplotlib
 )
 
 install_missing() {

@@ -1,4 +1,5 @@
 #include "Commands.h"
+#include "DicomScanBench.h"
 #include "OutputFiles.h"
 #include "SceneFlags.h"
 #include "SegmentationBench.h"
@@ -325,6 +326,7 @@ CommandRunner addBenchCommand(CLI::App& root)
         double azimuthStepDeg = 5.0;
         std::string saveFrames;
         bool segmentation = false;
+        std::string dicomScan;
         bool clip = false;
         std::vector<std::string> clipRows;
     };
@@ -356,6 +358,10 @@ CommandRunner addBenchCommand(CLI::App& root)
     command->add_flag("--segmentation", options->segmentation,
                       "time label map -> mesh and -> distance field instead of rendering");
     command
+        ->add_option("--dicom-scan", options->dicomScan,
+                     "time the scan of a DICOM folder tree (headers, series) instead of rendering")
+        ->check(CLI::ExistingDirectory);
+    command
         ->add_option("--save-frames", options->saveFrames,
                      "folder for the last frame of each renderer (to check they agree)")
         ->check(CLI::ExistingDirectory);
@@ -365,6 +371,8 @@ CommandRunner addBenchCommand(CLI::App& root)
         if (options->vsVtk && options->noVtk)
             throw Error("--vs-vtk and --no-vtk exclude each other");
         if (options->segmentation) return runSegmentationBench(options->json);
+        if (!options->dicomScan.empty())
+            return runDicomScanBench(options->dicomScan, options->json);
         std::vector<std::string> clipRowNames;
         for (const std::string& technique : namesOf<render::ClipTechnique>())
             for (const std::string& mode : namesOf<render::ClipMode>())

@@ -216,6 +216,11 @@ CommandRunner addExportTags(CLI::App& parent)
         sceneLabels.labelTable = spec.labelTable.string();
         std::vector<CommandInput> inputs = labelInputs(sceneLabels);
         inputs.push_back({"--volume", spec.volume.string()});
+        for (const fs::path& path : spec.moreLabels) {
+            inputs.push_back({"--add-labels", path.string()});
+            for (const fs::path& table : io::labelTableFilesBeside(path))
+                inputs.push_back({"--add-labels", table.string()});
+        }
         inputs.push_back({"--preset", given.presetPath});
         for (const std::string& mesh : given.clipMeshes) inputs.push_back({"--clip-mesh", mesh});
         refuseOverwritingInputs(filesWritten(output), inputs);

@@ -64,10 +64,21 @@ nlohmann::json seriesJson(const io::DicomSeries& series)
             {"description", series.description},
             {"modality", series.modality},
             {"series_number", series.seriesNumber},
-            {"slices", series.slices}};
+            {"slices", series.slices},
+            {"columns", series.columns},
+            {"rows", series.rows},
+            {"series_date", series.seriesDate},
+            {"patient_name", series.patientName},
+            {"patient_id", series.patientId},
+            {"study_uid", series.studyUid},
+            {"study_description", series.studyDescription},
+            {"study_date", series.studyDate},
+            {"not_volume", series.notVolume},
+            {"middle_file", series.middleFile.string()}};
 }
 
-/// A DICOM folder with several series: the list, for --series to choose from.
+/// A DICOM folder with several series, or one that is not one volume: the tree of patients,
+/// studies and series, for --series to choose from.
 void printSeriesList(const std::filesystem::path& path, const std::vector<io::DicomSeries>& list,
                      bool json)
 {
@@ -80,8 +91,13 @@ void printSeriesList(const std::filesystem::path& path, const std::vector<io::Di
     }
     std::printf("%s\n  format      DICOM, %zu series (pick one with --series N or UID)\n",
                 path.string().c_str(), list.size());
-    for (const io::DicomSeries& series : list)
-        std::printf("    %s\n", io::describeSeries(series).c_str());
+    const std::string tree = io::describeSeriesTree(list);
+    std::size_t start = 0;
+    while (start < tree.size()) {
+        const std::size_t end = tree.find('\n', start);
+        std::printf("  %s\n", tree.substr(start, end - start).c_str());
+        start = end == std::string::npos ? tree.size() : end + 1;
+    }
 }
 
 nlohmann::json toJson(const std::filesystem::path& path, const ImageSummary& summary)
@@ -219,21 +235,26 @@ CommandRunner addInfoCommand(CLI::App& root)
     auto options = std::make_shared<Options>();
     CLI::App* command = root.add_subcommand("info", "Print grid, type, range and labels of images");
     command
-        ->add_option("FILE", options->files,
-                     "images (NIfTI, NRRD, MetaImage, 3D Slicer .seg.nrrd, DICOM file or folder)")
+        ->add_option(
+            "FILE", options->files,
+            "images (NIfTI, NRRD, MetaImage, 3D Slicer .seg.nrrd, DICOM file, folder tree or "
+            "DICOMDIR)")
         ->required();
     command->add_option("--series", options->series,
                         "of a DICOM folder with several series (listed without it), the one to "
-                        "show: N (from 1) or its SeriesInstanceUID");
+                        "show: N (from 1, as the listing numbers them over the whole tree) or its "
+                        "SeriesInstanceUID");
     command->add_flag("--json", options->json, "one JSON object per file");
     return [options] {
         int exitCode = 0;
         for (const auto& file : options->files) {
             try {
-                std::error_code error;
-                if (options->series.empty() && std::filesystem::is_directory(file, error)) {
+                if (options->series.empty() && io::isDicomPath(file)) {
                     const std::vector<io::DicomSeries> list = io::listDicomSeries(file);
-                    if (list.size() > 1) {
+                    // One file that is not one volume is refused below, naming its problem.
+                    std::error_code error;
+                    if (list.size() > 1 || (!list.front().notVolume.empty() &&
+                                            std::filesystem::is_directory(file, error))) {
                         printSeriesList(file, list, options->json);
                         continue;
                     }

@@ -52,6 +52,13 @@ void addClipFlags(CLI::App& command, SceneFlags& flags)
     command.add_option_function<std::string>(
         "--labels", [&flags](const std::string& path) { flags.spec.labels = path; },
         "label map, or a 3D Slicer .seg.nrrd (for --clip-labels and --tags)");
+    command.add_option_function<std::vector<std::string>>(
+        "--add-labels",
+        [&flags](const std::vector<std::string>& paths) {
+            flags.spec.moreLabels.assign(paths.begin(), paths.end());
+        },
+        "a further label map merged into --labels' (repeatable): later maps over earlier ones, "
+        "ids an earlier map has renumbered (a warning says to what)");
     command.add_option("--clip-labels", flags.clipLabels,
                        "clip object from these labels, e.g. 37,38 or 41-44");
     command.add_option("--clip-mesh", flags.clipMeshes,
@@ -306,6 +313,9 @@ scene::SceneSpec SceneFlags::finish(Checks checks) const
         std::any_of(out.clip.objects.begin(), out.clip.objects.end(),
                     [](const auto& o) { return o.source == scene::ClipSource::Labels; });
     if (labelObjects && out.labels.empty()) throw Error("--clip-labels needs --labels FILE");
+    if (!out.moreLabels.empty() && out.labels.empty())
+        throw Error("--add-labels needs --labels FILE (the first label map, on whose grid the "
+                    "others are merged)");
 
     // Styles of the flags after the preset's: every --tag-tf, then every --tag-colour.
     for (const std::string& text : tagTfs) {
@@ -358,6 +368,7 @@ std::string flagForField(const std::string& field)
     static const std::pair<const char*, const char*> kFlags[] = {
         {"labels", "--labels"},
         {"label_table", "--label-table"},
+        {"more_labels", "--add-labels"},
         {"transfer_function.window", "--window/--level"},
         {"camera.view_up", "--view-up"},
         {"camera.target", "--camera-target"},

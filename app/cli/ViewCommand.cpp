@@ -3,6 +3,9 @@
 #include "OutputFiles.h"
 #include "Viewer.h"
 
+#include "volclip/io/DicomSeries.h"
+
+#include <filesystem>
 #include <memory>
 
 namespace volclip::app {
@@ -33,8 +36,15 @@ CommandRunner addViewCommand(CLI::App& root)
                      "run the viewer actions in FILE, one per line, then quit (docs/viewer.md)")
         ->check(CLI::ExistingFile);
     return [options] {
-        if (!options->file.empty()) options->scene.spec.volume = options->file;
         ViewerOptions viewer;
+        // A DICOM folder of several series, none chosen: the viewer lists them (the Data
+        // panel) over the demo volume, and the user picks one. A bad folder is refused here.
+        const std::filesystem::path file = options->file;
+        if (!file.empty() && options->scene.spec.series.empty() &&
+            std::filesystem::is_directory(file) && io::listDicomSeries(file).size() > 1)
+            viewer.openAtStart = {file};
+        else if (!file.empty())
+            options->scene.spec.volume = file;
         viewer.maxFrames = options->frames;
         if (!options->screenshot.empty()) viewer.screenshotOnExit = options->screenshot;
         if (!options->savePreset.empty()) {

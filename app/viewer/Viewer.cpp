@@ -31,33 +31,6 @@ namespace {
 
 constexpr float kPanelWidth = 360.0f;
 
-/// A GL texture showing an RGBA8 picture (row 0 = top) through ImGui::Image.
-class PictureTexture {
-public:
-    void upload(glm::ivec2 size, const void* rgba)
-    {
-        if (size != size_) {
-            texture_ = gl::createTexture(GL_TEXTURE_2D);
-            glTextureStorage2D(texture_.id(), 1, GL_RGBA8, size.x, size.y);
-            glTextureParameteri(texture_.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-            glTextureParameteri(texture_.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-            glTextureParameteri(texture_.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-            glTextureParameteri(texture_.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-            size_ = size;
-        }
-        glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-        glTextureSubImage2D(texture_.id(), 0, 0, 0, size.x, size.y, GL_RGBA, GL_UNSIGNED_BYTE,
-                            rgba);
-    }
-    ImTextureID id() const { return reinterpret_cast<ImTextureID>(std::uintptr_t(texture_.id())); }
-    glm::ivec2 size() const { return size_; }
-    bool empty() const { return size_.x == 0; }
-
-private:
-    gl::Texture texture_;
-    glm::ivec2 size_{0};
-};
-
 /// One of the three slice views: what it last drew, so it redraws only on change.
 struct SliceViewState {
     SliceAxis axis = SliceAxis::Axial;
@@ -76,9 +49,13 @@ std::array<SliceViewState, 3> sliceViews()
 }
 
 struct Viewer {
-    Viewer(ViewerSession& s, const ViewerOptions& o) : session(s), options(o) {}
+    Viewer(ViewerSession& s, const ViewerOptions& o, GLFWwindow* w)
+        : session(s), options(o), window(w)
+    {
+    }
     ViewerSession& session;
     const ViewerOptions& options;
+    GLFWwindow* window;
     PanelState panel;
     PictureTexture view3D;
     int drawnVersion = -1;
@@ -89,6 +66,15 @@ struct Viewer {
     std::array<SliceViewState, 3> slices = sliceViews();
     bool quit = false;
 };
+
+/// GLFW's drop callback: files and folders dropped on the window open in the session. The
+/// `drop` script verb calls it too, so that a script drops as the desktop does.
+void onDrop(GLFWwindow* window, int count, const char** paths)
+{
+    auto* viewer = static_cast<Viewer*>(glfwGetWindowUserPointer(window));
+    if (!viewer || count <= 0) return;
+    viewer->session.open(std::vector<std::filesystem::path>(paths, paths + count));
+}
 
 void saveWindowScreenshot(const glm::ivec2 size, const std::filesystem::path& path)
 {
@@ -449,6 +435,18 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
         } else if (verb == "save-preset") {
             checkOutputPath(a[0], {".json"}, "save-preset");
             session.savePreset(a[0]);
+        } else if (verb == "drop") {
+            std::vector<const char*> paths;
+            for (const std::string& path : a) paths.push_back(path.c_str());
+            onDrop(viewer.window, int(paths.size()), paths.data());
+        } else if (verb == "open-series") {
+            session.openSeries(int(number(script, step, a[0])));
+        } else if (verb == "panel-state") {
+            checkOutputPath(a[0], {".json"}, "panel-state");
+            session.waitIdle();
+            writeJsonFile(a[0], dataPanelState(session));
+        } else if (verb == "hold-worker") {
+            session.holdWorker(onOff(script, step, a[0]));
         } else if (verb == "frames")
             return std::max(int(number(script, step, a[0])), 0);
         else if (verb == "quit")
@@ -486,7 +484,11 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
     ImGui_ImplGlfw_InitForOpenGL(context.window(), true);
     ImGui_ImplOpenGL3_Init("#version 450");
 
-    Viewer viewer(session, options);
+    Viewer viewer(session, options, context.window());
+    // ImGui's GLFW backend keeps its state elsewhere: the window's user pointer is free.
+    glfwSetWindowUserPointer(context.window(), &viewer);
+    glfwSetDropCallback(context.window(), onDrop);
+    if (!options.openAtStart.empty()) session.open(options.openAtStart);
     int frames = 0;
     std::size_t nextStep = 0;
     int waitFrames = 0;

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <optional>
+#include <vector>
 
 namespace volclip::app {
 
@@ -20,6 +21,8 @@ struct ViewerOptions {
     /// A script of viewer actions (ViewerScript.h) run one per frame; the viewer quits after
     /// its last step.
     std::optional<std::filesystem::path> script;
+    /// Files and folders to open once the window is up, as if dropped on it.
+    std::vector<std::filesystem::path> openAtStart;
 };
 
 /// The interactive viewer: a GLFW window with Dear ImGui panels (data, transfer function,

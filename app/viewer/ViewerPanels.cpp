@@ -27,25 +27,6 @@ void attempt(PanelState& panel, Action&& action)
     }
 }
 
-void dataPanel(const ViewerSession& session)
-{
-    const scene::Scene& scene = session.scene();
-    const io::Grid& grid = scene.volume->grid;
-    const glm::dvec3 spacing = grid.spacingMm();
-    ImGui::TextWrapped("Volume: %s", scene.volumeName.c_str());
-    ImGui::Text("Dims %d x %d x %d", grid.dims.x, grid.dims.y, grid.dims.z);
-    ImGui::Text("Spacing %.3g x %.3g x %.3g mm", spacing.x, spacing.y, spacing.z);
-    ImGui::Text("Range %.6g .. %.6g", scene.volume->minValue, scene.volume->maxValue);
-    const std::string labels = session.spec().labels.string();
-    if (labels.empty()) {
-        ImGui::TextDisabled("No label map (--labels)");
-    } else {
-        ImGui::TextWrapped("Labels: %s", labels.c_str());
-        ImGui::Text("%zu labels%s", session.labels().size(),
-                    scene.labelTable ? ", with a label table" : "");
-    }
-}
-
 void buildHistogram(const scene::Scene& scene, int sceneVersion, PanelState& panel)
 {
     constexpr int kBins = 128;
@@ -374,7 +355,12 @@ void drawPanels(ViewerSession& session, PanelState& panel, ImVec2 origin, ImVec2
                  ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse);
     if (!panel.message.empty())
         ImGui::TextColored(ImVec4(1.0f, 0.5f, 0.4f, 1.0f), "%s", panel.message.c_str());
-    if (ImGui::CollapsingHeader("Data")) dataPanel(session);
+    // Opening data shows what opened, or why it did not.
+    if (panel.seenOpenVersion != session.openVersion()) {
+        ImGui::SetNextItemOpen(true);
+        panel.seenOpenVersion = session.openVersion();
+    }
+    if (ImGui::CollapsingHeader("Data")) dataPanel(session, panel);
     if (ImGui::CollapsingHeader("View", ImGuiTreeNodeFlags_DefaultOpen)) viewPanel(session);
     if (ImGui::CollapsingHeader("Transfer function")) transferFunctionPanel(session, panel);
     if (ImGui::CollapsingHeader("Labels", ImGuiTreeNodeFlags_DefaultOpen))

@@ -2,12 +2,44 @@
 
 #include "ViewerSession.h"
 
-#include <imgui.h>
+#include "volclip/gl/GlObject.h"
 
+#include <epoxy/gl.h>
+#include <imgui.h>
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
 #include <string>
 #include <vector>
 
 namespace volclip::app {
+
+/// A GL texture showing an RGBA8 picture (row 0 = top) through ImGui::Image.
+class PictureTexture {
+public:
+    void upload(glm::ivec2 size, const void* rgba)
+    {
+        if (size != size_) {
+            texture_ = gl::createTexture(GL_TEXTURE_2D);
+            glTextureStorage2D(texture_.id(), 1, GL_RGBA8, size.x, size.y);
+            glTextureParameteri(texture_.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+            glTextureParameteri(texture_.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+            glTextureParameteri(texture_.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+            glTextureParameteri(texture_.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+            size_ = size;
+        }
+        glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+        glTextureSubImage2D(texture_.id(), 0, 0, 0, size.x, size.y, GL_RGBA, GL_UNSIGNED_BYTE,
+                            rgba);
+    }
+    ImTextureID id() const { return reinterpret_cast<ImTextureID>(std::uintptr_t(texture_.id())); }
+    glm::ivec2 size() const { return size_; }
+    bool empty() const { return size_.x == 0; }
+
+private:
+    gl::Texture texture_;
+    glm::ivec2 size_{0};
+};
 
 /// What the side panel keeps between frames: the choices that are not scene options, text
 /// being typed, and requests the viewer carries out after the panel is drawn.
@@ -28,7 +60,24 @@ struct PanelState {
     std::vector<float> histogram; // log counts, 0..1
     double curveMaxOpacity = 0.0;
     int draggedPoint = -1;
+    // Data panel: the file browser, and the thumbnails of the DICOM listing.
+    std::string browseFolder; // empty: the current folder
+    char typedPath[1024] = "";
+    int browseFilter = 0;       // index into the filters of the browser
+    int seenOpenVersion = 0;    // the session's openVersion() the panel last showed itself for
+    int thumbnailsVersion = -1; // the session's dicomListingVersion() they were made for
+    std::vector<PictureTexture> thumbnails;
+    // The browser's folder as last listed (listed again when it or the filter changes).
+    std::filesystem::path listedFolder;
+    int listedFilter = -1;
+    std::vector<std::pair<std::filesystem::path, bool>> listedEntries; // path, is a folder
 };
+
+/// The Data panel (DataPanel.cpp): what is open, the file browser, a DICOM folder's series.
+void dataPanel(ViewerSession& session, PanelState& panel);
+/// What the Data panel shows, as JSON (the `panel-state` script verb): the volume, label maps,
+/// clip meshes, the open error, whether the worker is busy, recent files, the DICOM listing.
+nlohmann::json dataPanelState(const ViewerSession& session);
 
 /// The side panel (data, transfer function, labels, clip, presets, screenshot) at `origin`.
 /// Every change goes through `session`.

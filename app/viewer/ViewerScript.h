@@ -20,7 +20,9 @@ struct ScriptStep {
 ///   Ctrl+left drag in the 3D view), orbit DX DY, pan DX DY, zoom F, view SIDE, reset,
 ///   tf NAME, window WIDTH LEVEL, tags on|off, label ID shown|hidden|tagged|untagged|kept|clipped,
 ///   crosshair X,Y,Z, screenshot FILE.png [MULTIPLIER], window-screenshot FILE.png,
-///   save-preset FILE.json, frames N, quit.
+///   save-preset FILE.json, frames N, quit; opening data: drop PATH... (as a drop on the
+///   window), open-series N (of the DICOM folder listed), panel-state FILE.json (what the Data
+///   panel shows), hold-worker on|off (the worker waits: what the viewer shows while it loads).
 struct ViewerScript {
     std::filesystem::path file;
     std::vector<ScriptStep> steps;

@@ -63,10 +63,11 @@ ViewerSession::ViewerSession(scene::SceneSpec spec, scene::Scene scene)
 ViewerSession::~ViewerSession()
 {
     // A running build holds no GL objects; it only has to end before the scene it reads.
+    holdWorker(false);
     if (running_.valid()) running_.wait();
 }
 
-void ViewerSession::applyScene(scene::SceneSpec spec, scene::Scene scene)
+void ViewerSession::applyScene(scene::SceneSpec spec, scene::Scene scene, bool keepView)
 {
     // Everything that can fail first: a scene the GPU refuses leaves the old one as it was.
     auto next = std::make_shared<scene::Scene>(std::move(scene));
@@ -80,10 +81,12 @@ void ViewerSession::applyScene(scene::SceneSpec spec, scene::Scene scene)
     builtClip_ = spec_.clip;
     builtTags_ = spec_.tags;
     builtGivenTagStyles_ = givenTagStyles_;
-    camera_ = scene_->camera;
-    home_ = scene_->camera;
-    crosshairWorld = scene_->volume->grid.centreWorld();
-    sliceWindow = scene_->window;
+    if (!keepView) {
+        camera_ = scene_->camera;
+        home_ = scene_->camera;
+        crosshairWorld = scene_->volume->grid.centreWorld();
+        sliceWindow = scene_->window;
+    }
     labelsFromSpec();
     // Requests about the old scene are moot.
     pending_.clear();
@@ -573,7 +576,173 @@ void ViewerSession::loadPreset(const std::string& fileOrName)
         };
     };
     work.rollback = [](ViewerSession&) {}; // the spec changes only with the new scene
-    submit("preset", std::move(work));
+    submit("scene", std::move(work));
+}
+
+// Opening data -------------------------------------------------------------------------------
+
+namespace {
+
+/// What the worker makes of a DICOM folder: the listing, and the series to open when there is
+/// exactly one and it is one volume.
+struct ScannedDicom {
+    ViewerSession::DicomListing listing;
+    std::optional<int> onlySeries;
+};
+
+ScannedDicom scanDicom(const std::filesystem::path& folder, const scene::Progress& progress)
+{
+    io::DicomScanProgress scan;
+    scan.report = [&](std::size_t done, std::size_t total) {
+        if (progress.report)
+            progress.report("reading DICOM headers (" + std::to_string(done) + " of " +
+                                std::to_string(total) + " files)",
+                            total ? 0.8 * double(done) / double(total) : 0.0);
+    };
+    scan.cancelled = [&] { return progress.cancel && progress.cancel->load(); };
+    ScannedDicom scanned;
+    scanned.listing.folder = folder;
+    try {
+        scanned.listing.series = io::listDicomSeries(folder, scan);
+    } catch (const io::DicomScanCancelled&) {
+        throw scene::Cancelled{};
+    }
+    const std::vector<io::DicomSeries>& series = scanned.listing.series;
+    for (std::size_t i = 0; i < series.size(); ++i) {
+        if (progress.cancel && progress.cancel->load()) throw scene::Cancelled{};
+        if (progress.report)
+            progress.report("thumbnails", 0.8 + 0.2 * double(i) / double(series.size()));
+        io::Image thumbnail;
+        try {
+            thumbnail = io::dicomThumbnail(series[i], 96);
+        } catch (const std::exception& e) { // listed without a picture; loading says more
+            std::fprintf(stderr, "volclip: warning: %s\n", e.what());
+        }
+        scanned.listing.thumbnails.push_back(std::move(thumbnail));
+    }
+    if (series.size() == 1 && series.front().notVolume.empty())
+        scanned.onlySeries = series.front().number;
+    return scanned;
+}
+
+std::string namesOf(const std::vector<std::filesystem::path>& paths)
+{
+    std::string text;
+    for (const std::filesystem::path& path : paths)
+        text += (text.empty() ? "" : ", ") + path.filename().string();
+    return text;
+}
+
+} // namespace
+
+void ViewerSession::open(const std::vector<std::filesystem::path>& paths)
+{
+    submitOpen(paths, {});
+}
+
+void ViewerSession::openAs(const std::filesystem::path& path, DataKind kind)
+{
+    submitOpen({}, {DataFile{path, kind}});
+}
+
+void ViewerSession::openSeries(int number)
+{
+    const auto refuse = [&](const std::string& problem) {
+        openError_ = problem;
+        ++openVersion_;
+        std::fprintf(stderr, "volclip: warning: %s\n", problem.c_str());
+    };
+    if (!dicomListing_) return refuse("open-series: no DICOM folder is listed (open one first)");
+    const DicomListing& listing = *dicomListing_;
+    const auto found =
+        std::find_if(listing.series.begin(), listing.series.end(),
+                     [&](const io::DicomSeries& series) { return series.number == number; });
+    if (found == listing.series.end())
+        return refuse(listing.folder.string() + ": no series " + std::to_string(number) +
+                      " (there are " + std::to_string(listing.series.size()) + ")");
+    if (!found->notVolume.empty())
+        return refuse(listing.folder.string() + ": series " + std::to_string(number) +
+                      " is not one volume: " + found->notVolume);
+    submitOpen({}, {DataFile{listing.folder, DataKind::Volume, std::to_string(number)}});
+}
+
+std::vector<std::filesystem::path> ViewerSession::labelMapFiles() const
+{
+    std::vector<std::filesystem::path> files;
+    if (!spec_.labels.empty()) files.push_back(spec_.labels);
+    files.insert(files.end(), spec_.moreLabels.begin(), spec_.moreLabels.end());
+    return files;
+}
+
+void ViewerSession::holdWorker(bool hold)
+{
+    {
+        const std::lock_guard lock(gate_->mutex);
+        gate_->held = hold;
+    }
+    gate_->changed.notify_all();
+}
+
+void ViewerSession::submitOpen(std::vector<std::filesystem::path> paths,
+                               std::vector<DataFile> given)
+{
+    scene::SceneSpec shown = spec_;
+    shown.camera = currentSpec().camera;
+    std::vector<std::filesystem::path> named = paths;
+    for (const DataFile& file : given) named.push_back(file.path);
+    Work work;
+    work.label = "opening " + namesOf(named);
+    work.opens = true;
+    work.run = [paths, given, shown, named](const scene::Progress& progress) -> Apply {
+        std::vector<DataFile> files = given;
+        for (const std::filesystem::path& path : paths) {
+            if (progress.report) progress.report("reading " + path.filename().string(), -1.0);
+            files.push_back(classifyData(path));
+        }
+        std::vector<DataFile> dicom;
+        std::erase_if(files, [&](const DataFile& file) {
+            if (file.kind != DataKind::Dicom) return false;
+            dicom.push_back(file);
+            return true;
+        });
+        if (dicom.size() > 1)
+            throw Error("several DICOM folders at once (" + dicom[0].path.string() + ", " +
+                        dicom[1].path.string() + "): open one");
+        auto listing = std::make_shared<std::optional<DicomListing>>();
+        if (!dicom.empty()) {
+            ScannedDicom scanned = scanDicom(dicom.front().path, progress);
+            if (scanned.onlySeries)
+                files.push_back(DataFile{dicom.front().path, DataKind::Volume,
+                                         std::to_string(*scanned.onlySeries)});
+            *listing = std::move(scanned.listing);
+        }
+        const bool opensData = !files.empty();
+        std::shared_ptr<scene::SceneSpec> spec;
+        std::shared_ptr<scene::Scene> built;
+        if (opensData) {
+            spec = std::make_shared<scene::SceneSpec>(specWithData(shown, files));
+            built = std::make_shared<scene::Scene>(scene::build(*spec, progress));
+            for (const std::string& warning : built->warnings)
+                std::fprintf(stderr, "volclip: warning: %s\n", warning.c_str());
+        }
+        // More data on the same volume keeps the view; a new volume or a preset brings its own.
+        const bool keepView =
+            spec && spec->volume == shown.volume && spec->series == shown.series &&
+            std::none_of(files.begin(), files.end(),
+                         [](const DataFile& file) { return file.kind == DataKind::Preset; });
+        return [spec, built, listing, keepView, named](ViewerSession& session) {
+            if (spec) session.applyScene(std::move(*spec), std::move(*built), keepView);
+            if (listing->has_value()) {
+                session.dicomListing_ = std::move(**listing);
+                ++session.dicomListingVersion_;
+            }
+            session.openError_.clear();
+            ++session.openVersion_;
+            session.recentFiles_ = rememberRecentFiles(named);
+        };
+    };
+    work.rollback = [](ViewerSession& session) { ++session.openVersion_; };
+    submit("scene", std::move(work));
 }
 
 void ViewerSession::savePreset(const std::filesystem::path& path) const
@@ -619,12 +788,13 @@ io::Image ViewerSession::render3D(glm::ivec2 size, bool interacting) const
 
 void ViewerSession::submit(const std::string& kind, Work work)
 {
-    // A new scene makes every other request about the old one moot. A newer preset, or newer
-    // clip geometry, also stops the build of its kind that is running (at its next stage):
+    // A new scene (a preset, opened data) makes every other request about the old one moot. A
+    // newer scene, or newer clip geometry, also stops the build of its kind that is running (at
+    // its next stage):
     // nothing of that build is applied. A build of another kind runs on, so that a request
     // that later fails leaves the spec as the last applied build says.
-    if (kind == "preset") pending_.clear();
-    if (runningProgress_ && kind == runningKind_ && (kind == "preset" || kind == "clip"))
+    if (kind == "scene") pending_.clear();
+    if (runningProgress_ && kind == runningKind_ && (kind == "scene" || kind == "clip"))
         runningProgress_->cancel = true;
     work.sceneVersion = sceneVersion_;
     pending_[kind] = std::move(work);
@@ -634,35 +804,41 @@ void ViewerSession::submit(const std::string& kind, Work work)
 void ViewerSession::startNext()
 {
     if (pending_.empty()) return;
-    auto next = pending_.find("preset");
+    auto next = pending_.find("scene");
     if (next == pending_.end()) next = pending_.begin();
     runningKind_ = next->first;
     Work work = std::move(next->second);
     pending_.erase(next);
     runningLabel_ = work.label;
     runningRollback_ = std::move(work.rollback);
+    runningOpens_ = work.opens;
     runningSceneVersion_ = work.sceneVersion;
     runningSince_ = Clock::now();
     runningProgress_ = std::make_shared<BuildProgress>();
-    running_ = std::async(std::launch::async,
-                          [run = std::move(work.run), state = runningProgress_]() -> Result {
-                              scene::Progress progress;
-                              progress.cancel = &state->cancel;
-                              progress.report = [&state](std::string_view stage, double fraction) {
-                                  {
-                                      const std::lock_guard lock(state->mutex);
-                                      state->stage = stage;
-                                  }
-                                  state->fraction = fraction;
-                              };
-                              try {
-                                  return {run(progress), ""};
-                              } catch (const scene::Cancelled&) {
-                                  return {nullptr, "", true};
-                              } catch (const std::exception& e) {
-                                  return {nullptr, e.what()};
-                              }
-                          });
+    running_ =
+        std::async(std::launch::async,
+                   [run = std::move(work.run), state = runningProgress_, gate = gate_]() -> Result {
+                       {
+                           std::unique_lock lock(gate->mutex);
+                           gate->changed.wait(lock, [&] { return !gate->held; });
+                       }
+                       scene::Progress progress;
+                       progress.cancel = &state->cancel;
+                       progress.report = [&state](std::string_view stage, double fraction) {
+                           {
+                               const std::lock_guard lock(state->mutex);
+                               state->stage = stage;
+                           }
+                           state->fraction = fraction;
+                       };
+                       try {
+                           return {run(progress), ""};
+                       } catch (const scene::Cancelled&) {
+                           return {nullptr, "", true};
+                       } catch (const std::exception& e) {
+                           return {nullptr, e.what()};
+                       }
+                   });
 }
 
 double ViewerSession::busySeconds() const
@@ -693,6 +869,7 @@ bool ViewerSession::poll()
     const bool current = runningSceneVersion_ == sceneVersion_;
     // Cleared before applying: applying may start the next build.
     const Apply rollback = std::move(runningRollback_);
+    const bool opens = runningOpens_;
     runningKind_.clear();
     runningLabel_.clear();
     runningRollback_ = nullptr;
@@ -702,14 +879,14 @@ bool ViewerSession::poll()
         if (result.cancelled) {
             // Superseded by a newer request, which is pending: nothing to apply or undo.
         } else if (!result.error.empty()) {
-            lastError_ = result.error;
+            (opens ? openError_ : lastError_) = result.error;
             std::fprintf(stderr, "volclip: warning: %s\n", result.error.c_str());
             if (current && rollback) rollback(*this);
         } else if (current) {
             result.apply(*this); // results for a scene since replaced are dropped
         }
     } catch (const std::exception& e) { // an upload the GPU refuses: the old state stays
-        lastError_ = e.what();
+        (opens ? openError_ : lastError_) = e.what();
         std::fprintf(stderr, "volclip: warning: %s\n", e.what());
         if (current && rollback) rollback(*this);
     }
@@ -719,7 +896,8 @@ bool ViewerSession::poll()
 
 void ViewerSession::waitIdle()
 {
-    while (busy()) {
+    // A held worker finishes nothing.
+    while (busy() && !gate_->held) {
         if (running_.valid()) running_.wait();
         poll();
     }

@@ -1,17 +1,20 @@
 #pragma once
 
+#include "OpenData.h"
 #include "OutputFiles.h"
 
 #include "volclip/scene/Scene.h"
 #include "volclip/scene/SceneSpec.h"
 
+#include "volclip/io/DicomSeries.h"
 #include "volclip/io/Image.h"
 
+#include <atomic>
+#include <condition_variable>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <future>
-#include <atomic>
 #include <map>
 #include <mutex>
 #include <memory>
@@ -114,6 +117,38 @@ public:
     /// Bumped whatever the slices show changes (labels, clip), so the views know to redraw.
     int sliceVersion() const { return sliceVersion_; }
 
+    // Opening data (OpenData.h): files and folders dropped on the window or chosen in the Data
+    // panel. Never throws: what goes wrong is openError(), and the scene on screen stays.
+    /// The series of the DICOM folder scanned last, with a thumbnail of each (empty when it
+    /// could not be read).
+    struct DicomListing {
+        std::filesystem::path folder;
+        std::vector<io::DicomSeries> series;
+        std::vector<io::Image> thumbnails;
+    };
+    /// Open `paths` on the worker, each as classifyData says, together (a volume and its label
+    /// map). The scene on screen stays until the new one is built. A DICOM folder is scanned
+    /// and listed (dicomListing()); it opens at once when it holds one series, and that series
+    /// is one volume.
+    void open(const std::vector<std::filesystem::path>& paths);
+    /// Open one file as `kind`, whatever its content (the Data panel's "open as" buttons).
+    void openAs(const std::filesystem::path& path, DataKind kind);
+    /// Open series `number` (DicomSeries::number) of the listed DICOM folder.
+    void openSeries(int number);
+    const DicomListing* dicomListing() const { return dicomListing_ ? &*dicomListing_ : nullptr; }
+    /// Bumped whenever the listing changes.
+    int dicomListingVersion() const { return dicomListingVersion_; }
+    /// Why the last open failed ("PATH: problem"); empty after one that succeeded.
+    const std::string& openError() const { return openError_; }
+    /// Bumped by every open that ends, opened or failed: the Data panel shows itself.
+    int openVersion() const { return openVersion_; }
+    const std::vector<std::filesystem::path>& recentFiles() const { return recentFiles_; }
+    /// The label maps of the scene: `labels` first, then those added.
+    std::vector<std::filesystem::path> labelMapFiles() const;
+    /// While held, the worker starts no work it has taken (tests of what the viewer shows while
+    /// it loads); releasing lets it go on.
+    void holdWorker(bool hold);
+
     // Presets and screenshots.
     /// Load a preset (file or shipped name) on the worker; the scene is replaced when it is done.
     void loadPreset(const std::string& fileOrName);
@@ -155,6 +190,7 @@ private:
         std::function<Apply(const scene::Progress&)> run;
         Apply rollback;       // on the main thread when `run` fails: the spec back
         int sceneVersion = 0; // the scene it was asked for; results for another are dropped
+        bool opens = false;   // opening data: a failure is openError(), not lastError()
     };
     struct Result {
         Apply apply;
@@ -162,6 +198,12 @@ private:
         bool cancelled = false;
     };
     /// What the running build last reported, written by the worker, read by the main thread.
+    /// holdWorker's gate, shared with the worker thread.
+    struct WorkerGate {
+        std::mutex mutex;
+        std::condition_variable changed;
+        bool held = false;
+    };
     struct BuildProgress {
         std::atomic<double> fraction{-1.0};
         std::atomic<bool> cancel{false};
@@ -171,9 +213,13 @@ private:
     void submit(const std::string& kind, Work work);
     bool clipBuildActive() const;
     void startNext();
+    /// Classify `paths` (unless `given` says what they are), scan a DICOM folder, and build the
+    /// scene of the result on the worker.
+    void submitOpen(std::vector<std::filesystem::path> paths, std::vector<DataFile> given);
     void rebuildClips();
     void rebuildTags();
-    void applyScene(scene::SceneSpec spec, scene::Scene scene);
+    /// `keepView`: the same volume with more data: the camera and crosshair stay.
+    void applyScene(scene::SceneSpec spec, scene::Scene scene, bool keepView = false);
     void updateTransferFunction();
     void applyClipTransform();
     void labelsFromSpec();
@@ -200,6 +246,7 @@ private:
     std::string runningKind_;
     std::string runningLabel_;
     Apply runningRollback_;
+    bool runningOpens_ = false;
     int runningSceneVersion_ = 0;
     // The spec the scene's clip objects and tags were last built from, restored when a build
     // from a newer one fails.
@@ -209,6 +256,13 @@ private:
     Clock::time_point runningSince_;
     std::map<std::string, Work> pending_; // by kind: the newest request of each kind
     std::string lastError_;
+    std::shared_ptr<WorkerGate> gate_ = std::make_shared<WorkerGate>();
+
+    std::optional<DicomListing> dicomListing_;
+    int dicomListingVersion_ = 0;
+    std::string openError_;
+    int openVersion_ = 0;
+    std::vector<std::filesystem::path> recentFiles_ = readRecentFiles();
 };
 
 } // namespace volclip::app

@@ -1,8 +1,11 @@
-// DICOM through GDCM: single-frame greyscale images, one file or a folder holding one or more
-// series. Geometry from ImagePositionPatient / ImageOrientationPatient / PixelSpacing, in LPS,
-// converted to the project's RAS world.
+// DICOM through GDCM: single-frame greyscale images, one file or a folder tree (with or without
+// a DICOMDIR) holding one or more series of one or more patients and studies. Geometry from
+// ImagePositionPatient / ImageOrientationPatient / PixelSpacing, in LPS, converted to the project's
+// RAS world.
 
 #include "volclip/io/DicomSeries.h"
+
+#include "volclip/io/ParallelFor.h"
 
 #include "ReaderSupport.h"
 
@@ -11,6 +14,7 @@
 #include <gdcmImage.h>
 #include <gdcmImageReader.h>
 #include <gdcmReader.h>
+#include <gdcmSequenceOfItems.h>
 #include <gdcmTrace.h>
 #include <gdcmTransferSyntax.h>
 
@@ -21,12 +25,14 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <exception>
 #include <fstream>
 #include <map>
 #include <new>
 #include <optional>
 #include <set>
 #include <system_error>
+#include <tuple>
 
 namespace fs = std::filesystem;
 
@@ -44,6 +50,12 @@ struct SliceHeader {
     std::string seriesUid;
     std::string seriesDescription;
     int seriesNumber = -1;
+    std::string seriesDate;
+    std::string patientName;
+    std::string patientId;
+    std::string studyUid;
+    std::string studyDescription;
+    std::string studyDate;
     int rows = 0;
     int columns = 0;
     int samplesPerPixel = 1;
@@ -61,6 +73,9 @@ struct SliceHeader {
     double spacingBetweenSlices = 0.0;
     double slope = 1.0;
     double intercept = 0.0;
+    /// Why the file's pixels are not read at all (RT Dose, float pixel data); empty for images
+    /// that requireSupported judges.
+    std::string unsupported;
 };
 
 /// GDCM reports problems on std::cerr by default; volclip reports its own, on one line.
@@ -229,10 +244,28 @@ private:
         bool undefinedLength = false;
         bool sequenceLike = false; // SQ, UN or an item: an undefined length holds items
         bool unknownVr = false;    // UN
+        bool sequence = false;     // SQ in explicit VR: a defined length holds items too
     };
 
+    /// Reads through a window of kWindowBytes: element by element, a seek and a read each,
+    /// the walk cost more system calls than the rest of a folder's scan.
     bool readAt(std::uint64_t at, char* out, std::size_t count)
     {
+        const auto inWindow = [&] {
+            return at >= windowAt_ && at + count <= windowAt_ + window_.size();
+        };
+        if (!inWindow() && count <= kWindowBytes) {
+            window_.resize(kWindowBytes);
+            in_.clear();
+            in_.seekg(std::streamoff(at));
+            in_.read(window_.data(), std::streamsize(window_.size()));
+            window_.resize(std::size_t(in_.gcount()));
+            windowAt_ = at;
+        }
+        if (inWindow()) {
+            std::memcpy(out, window_.data() + (at - windowAt_), count);
+            return true;
+        }
         in_.clear();
         in_.seekg(std::streamoff(at));
         in_.read(out, std::streamsize(count));
@@ -290,6 +323,7 @@ private:
             }
             e.sequenceLike = code == "SQ" || code == "UN";
             e.unknownVr = code == "UN";
+            e.sequence = code == "SQ";
         } else {
             length = number(at + 4, 4, bigEndian);
             e.valueAt = at + 8;
@@ -322,12 +356,40 @@ private:
                 at = walkItems(e.valueAt, explicitVr && !e.unknownVr, bigEndian && !e.unknownVr,
                                depth + 1, pixelData);
             } else {
+                // Inside a defined-length item or sequence the element must end where it does
+                // (GDCM asserts on one that runs past it).
+                if (e.valueAt + e.length > end) damaged(e, "runs past the end of its item");
+                if (e.sequence)
+                    walkDefinedItems(e.valueAt, e.valueAt + e.length, explicitVr, bigEndian,
+                                     depth + 1);
                 at = e.valueAt + e.length;
             }
             if (pixelData) return at;
         }
         if (untilDelimiter) truncated(at);
         return at;
+    }
+
+    /// The items of an explicit VR sequence of defined length, each inside it, from `at` to
+    /// `end`.
+    void walkDefinedItems(std::uint64_t at, std::uint64_t end, bool explicitVr, bool bigEndian,
+                          int depth)
+    {
+        if (depth > 32) detail::fail(path_, "damaged DICOM: sequences nested more than 32 deep");
+        while (at < end) {
+            const Element item = element(at, explicitVr, bigEndian);
+            if (item.group != 0xfffe || item.element != 0xe000)
+                damaged(item, "stands where a sequence item belongs");
+            if (item.undefinedLength) {
+                at = walkDataSet(item.valueAt, end, explicitVr, bigEndian, depth + 1, true);
+            } else {
+                if (item.valueAt + item.length > end)
+                    damaged(item, "runs past the end of its sequence");
+                walkDataSet(item.valueAt, item.valueAt + item.length, explicitVr, bigEndian,
+                            depth + 1, false);
+                at = item.valueAt + item.length;
+            }
+        }
     }
 
     /// The items of an undefined-length sequence (or encapsulated pixel data's fragments) up to
@@ -364,8 +426,12 @@ private:
     }
 
     const fs::path& path_;
+    static constexpr std::size_t kWindowBytes = 16384;
+
     std::ifstream in_;
     std::uint64_t size_ = 0;
+    std::vector<char> window_; // the file's bytes from windowAt_ on
+    std::uint64_t windowAt_ = 0;
 };
 
 bool hasDicmMarker(const fs::path& path)
@@ -386,15 +452,21 @@ bool hasDicomExtension(const fs::path& path)
     return extension == ".dcm" || extension == ".dicom" || extension == ".ima";
 }
 
-/// A DICOM name, or the DICM marker in a file whose name is not that of another image format (a
-/// .nii, .nrrd or .mha file is read as what its name says, whatever its byte 128 holds).
-bool mayBeDicomFile(const fs::path& path)
+/// A name of another image format: such a file (.nii, .nrrd, .mha, ...) is read as what its name
+/// says, whatever its byte 128 holds.
+bool hasOtherFormatName(const fs::path& path)
 {
-    if (hasDicomExtension(path)) return true;
     static const std::set<std::string> others = {".nii", ".nii.gz", ".hdr",  ".hdr.gz",
                                                  ".img", ".img.gz", ".nrrd", ".nhdr",
                                                  ".mha", ".mhd",    ".raw",  ".gz"};
-    return !others.count(detail::lowerExtension(path)) && hasDicmMarker(path);
+    return others.count(detail::lowerExtension(path)) > 0;
+}
+
+/// A DICOM name, or the DICM marker in a file whose name is not that of another image format.
+bool mayBeDicomFile(const fs::path& path)
+{
+    if (hasDicomExtension(path)) return true;
+    return !hasOtherFormatName(path) && hasDicmMarker(path);
 }
 
 /// The header of one file, read up to the pixel data; nullopt for a DICOM file without pixel
@@ -408,24 +480,30 @@ std::optional<SliceHeader> readHeader(const fs::path& path)
     if (!reader.ReadUpToTag(kPixelData))
         detail::fail(path, "not a readable DICOM file (damaged or truncated header)");
     const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
-    if (!ds.FindDataElement(kPixelData)) {
-        if (ds.FindDataElement(gdcm::Tag(0x7fe0, 0x0008)) ||
-            ds.FindDataElement(gdcm::Tag(0x7fe0, 0x0009)))
-            detail::fail(path, "float pixel data (7fe0,0008/0009) is not supported");
-        return std::nullopt;
-    }
     SliceHeader h;
     h.path = path;
+    if (!ds.FindDataElement(kPixelData)) {
+        if (!ds.FindDataElement(gdcm::Tag(0x7fe0, 0x0008)) &&
+            !ds.FindDataElement(gdcm::Tag(0x7fe0, 0x0009)))
+            return std::nullopt;
+        h.unsupported = "float pixel data (7fe0,0008/0009) is not supported";
+    }
     h.sopClass = stringValue(ds, gdcm::Tag(0x0008, 0x0016));
     // GDCM's image reader asserts (aborts) on pydicom's single-frame RT Dose files; a dose grid
     // is no MR or CT volume either.
     if (h.sopClass == "1.2.840.10008.5.1.4.1.1.481.2")
-        detail::fail(path, "RT Dose (SOP class 1.2.840.10008.5.1.4.1.1.481.2) is not supported: "
-                           "MR, CT and other greyscale images are");
+        h.unsupported = "RT Dose (SOP class 1.2.840.10008.5.1.4.1.1.481.2) is not supported: "
+                        "MR, CT and other greyscale images are";
     h.modality = stringValue(ds, gdcm::Tag(0x0008, 0x0060));
     h.seriesUid = stringValue(ds, gdcm::Tag(0x0020, 0x000e));
     h.seriesDescription = stringValue(ds, gdcm::Tag(0x0008, 0x103e));
     h.seriesNumber = integerValue(path, ds, gdcm::Tag(0x0020, 0x0011), "SeriesNumber").value_or(-1);
+    h.seriesDate = stringValue(ds, gdcm::Tag(0x0008, 0x0021));
+    h.patientName = stringValue(ds, gdcm::Tag(0x0010, 0x0010));
+    h.patientId = stringValue(ds, gdcm::Tag(0x0010, 0x0020));
+    h.studyUid = stringValue(ds, gdcm::Tag(0x0020, 0x000d));
+    h.studyDescription = stringValue(ds, gdcm::Tag(0x0008, 0x1030));
+    h.studyDate = stringValue(ds, gdcm::Tag(0x0008, 0x0020));
     h.rows = unsignedShort(path, ds, gdcm::Tag(0x0028, 0x0010), "Rows", 0);
     h.columns = unsignedShort(path, ds, gdcm::Tag(0x0028, 0x0011), "Columns", 0);
     h.samplesPerPixel = unsignedShort(path, ds, gdcm::Tag(0x0028, 0x0002), "SamplesPerPixel", 1);
@@ -478,37 +556,48 @@ bool isEnhancedStorage(const std::string& sopClass)
     return kEnhanced.count(sopClass) > 0;
 }
 
+/// Why the slices of a series do not make one volume: `file` the slice at fault (empty: the
+/// series as a whole), `problem` what is wrong with it. Thrown by the checks below and caught
+/// by the scan, which lists the series with it, and by readDicom, which refuses the series.
+struct SeriesRefusal {
+    fs::path file;
+    std::string problem;
+};
+
+[[noreturn]] void refuse(const fs::path& file, const std::string& problem)
+{
+    throw SeriesRefusal{file, problem};
+}
+
 /// What volclip can load: single-frame greyscale integer images.
 void requireSupported(const SliceHeader& h)
 {
+    if (!h.unsupported.empty()) refuse(h.path, h.unsupported);
     if (isEnhancedStorage(h.sopClass))
-        detail::fail(h.path, "enhanced multi-frame storage (SOP class " + h.sopClass +
-                                 ") is not supported; single-frame files of a series are");
+        refuse(h.path, "enhanced multi-frame storage (SOP class " + h.sopClass +
+                           ") is not supported; single-frame files of a series are");
     if (h.frames > 1)
-        detail::fail(
-            h.path,
-            "multi-frame image (" + std::to_string(h.frames) +
-                " frames in one file) is not supported; single-frame files of a series are");
+        refuse(h.path,
+               "multi-frame image (" + std::to_string(h.frames) +
+                   " frames in one file) is not supported; single-frame files of a series are");
     if (h.samplesPerPixel != 1 ||
         (h.photometric != "MONOCHROME1" && h.photometric != "MONOCHROME2"))
-        detail::fail(h.path,
-                     "colour image (PhotometricInterpretation " +
-                         (h.photometric.empty() ? std::string("absent") : h.photometric) + ", " +
-                         std::to_string(h.samplesPerPixel) +
-                         " samples per pixel): only greyscale (MONOCHROME1/2) is supported");
+        refuse(h.path, "colour image (PhotometricInterpretation " +
+                           (h.photometric.empty() ? std::string("absent") : h.photometric) + ", " +
+                           std::to_string(h.samplesPerPixel) +
+                           " samples per pixel): only greyscale (MONOCHROME1/2) is supported");
     if (h.rows <= 0 || h.columns <= 0)
-        detail::fail(h.path, "invalid image size " + std::to_string(h.columns) + "x" +
-                                 std::to_string(h.rows) + " (Columns x Rows)");
+        refuse(h.path, "invalid image size " + std::to_string(h.columns) + "x" +
+                           std::to_string(h.rows) + " (Columns x Rows)");
     if (h.bitsAllocated != 8 && h.bitsAllocated != 16 && h.bitsAllocated != 32)
-        detail::fail(h.path, "unsupported BitsAllocated " + std::to_string(h.bitsAllocated) +
-                                 " (8, 16 or 32 are)");
+        refuse(h.path, "unsupported BitsAllocated " + std::to_string(h.bitsAllocated) +
+                           " (8, 16 or 32 are)");
     if (h.bitsStored < 1 || h.bitsStored > h.bitsAllocated || h.highBit != h.bitsStored - 1)
-        detail::fail(h.path, "unsupported bit layout: BitsStored " + std::to_string(h.bitsStored) +
-                                 ", HighBit " + std::to_string(h.highBit) + " of BitsAllocated " +
-                                 std::to_string(h.bitsAllocated));
+        refuse(h.path, "unsupported bit layout: BitsStored " + std::to_string(h.bitsStored) +
+                           ", HighBit " + std::to_string(h.highBit) + " of BitsAllocated " +
+                           std::to_string(h.bitsAllocated));
     if (h.pixelRepresentation != 0 && h.pixelRepresentation != 1)
-        detail::fail(h.path,
-                     "invalid PixelRepresentation " + std::to_string(h.pixelRepresentation));
+        refuse(h.path, "invalid PixelRepresentation " + std::to_string(h.pixelRepresentation));
 }
 
 ScalarType storedType(const SliceHeader& h)
@@ -521,80 +610,450 @@ ScalarType storedType(const SliceHeader& h)
     }
 }
 
-/// The files of `path` that may be DICOM: every regular file with the DICM marker or a DICOM
-/// extension, by name. Of a file, the file itself.
-std::vector<fs::path> candidateFiles(const fs::path& path, std::size_t& othersSeen)
+bool nearlyEqual(const glm::dvec3& a, const glm::dvec3& b, double tolerance)
 {
-    othersSeen = 0;
-    std::error_code error;
-    if (!fs::is_directory(path, error)) return {path};
+    return glm::all(glm::lessThanEqual(glm::abs(a - b), glm::dvec3(tolerance)));
+}
+
+std::string mmText(double value)
+{
+    char text[32];
+    std::snprintf(text, sizeof text, "%.4g mm", value);
+    return text;
+}
+
+/// The slice normal of a header's ImageOrientationPatient (not normalised: it orders alike).
+glm::dvec3 sliceNormal(const SliceHeader& h)
+{
+    return glm::cross(*h.rowCosine, *h.columnCosine);
+}
+
+/// Slices in order along the normal of the first one's orientation, whatever the file names and
+/// instance numbers say, when every slice has a position and an orientation; otherwise as they
+/// are (by path).
+void orderSlices(std::vector<SliceHeader>& slices)
+{
+    const bool placed = std::all_of(slices.begin(), slices.end(),
+                                    [](const SliceHeader& h) { return h.position && h.rowCosine; });
+    if (slices.size() < 2 || !placed) return;
+    const glm::dvec3 normal = sliceNormal(slices.front());
+    std::stable_sort(slices.begin(), slices.end(), [&](const SliceHeader& a, const SliceHeader& b) {
+        return glm::dot(*a.position, normal) < glm::dot(*b.position, normal);
+    });
+}
+
+/// Slices in orientations that differ by more than 45 degrees, as a localizer (scout) series
+/// has them: its three orthogonal planes. A smaller difference is a mixed series, which
+/// requireConsistent names.
+void refuseLocalizer(const std::vector<SliceHeader>& slices)
+{
+    std::vector<glm::dvec3> normals; // one per distinct orientation
+    std::vector<const SliceHeader*> firsts;
+    for (const SliceHeader& h : slices) {
+        if (!h.rowCosine) continue;
+        const bool known = std::any_of(firsts.begin(), firsts.end(), [&](const SliceHeader* f) {
+            return nearlyEqual(*h.rowCosine, *f->rowCosine, 1e-4) &&
+                   nearlyEqual(*h.columnCosine, *f->columnCosine, 1e-4);
+        });
+        if (known) continue;
+        firsts.push_back(&h);
+        const glm::dvec3 normal = sliceNormal(h);
+        if (glm::length(normal) > 1e-6) normals.push_back(glm::normalize(normal));
+    }
+    for (std::size_t a = 0; a < normals.size(); ++a)
+        for (std::size_t b = a + 1; b < normals.size(); ++b)
+            if (std::abs(glm::dot(normals[a], normals[b])) < std::cos(glm::radians(45.0)))
+                refuse({},
+                       "localizer (slices in " + std::to_string(firsts.size()) + " orientations)");
+}
+
+/// Every slice alike in what makes one volume of them; SeriesRefusal naming the first that
+/// differs.
+void requireConsistent(const std::vector<SliceHeader>& slices)
+{
+    const SliceHeader& first = slices.front();
+    for (const SliceHeader& h : slices) {
+        const auto differs = [&](const std::string& what) {
+            refuse(h.path, what + " differs from " + first.path.filename().string() +
+                               "'s in the same series (mixed series?)");
+        };
+        if (h.rows != first.rows || h.columns != first.columns)
+            differs("image size " + std::to_string(h.columns) + "x" + std::to_string(h.rows));
+        if (h.bitsAllocated != first.bitsAllocated || h.bitsStored != first.bitsStored ||
+            h.pixelRepresentation != first.pixelRepresentation)
+            differs(std::string("pixel type ") + scalarTypeName(storedType(h)) + " (" +
+                    std::to_string(h.bitsStored) + " bits stored)");
+        if (slices.size() > 1) {
+            if (!h.position || !h.rowCosine)
+                refuse(h.path, "no ImagePositionPatient/ImageOrientationPatient: the slices of the "
+                               "series cannot be ordered");
+            if (!nearlyEqual(*h.rowCosine, *first.rowCosine, 1e-4) ||
+                !nearlyEqual(*h.columnCosine, *first.columnCosine, 1e-4))
+                differs("ImageOrientationPatient");
+            if (h.pixelSpacing.has_value() != first.pixelSpacing.has_value() ||
+                (h.pixelSpacing &&
+                 glm::any(glm::greaterThan(glm::abs(*h.pixelSpacing - *first.pixelSpacing),
+                                           glm::dvec2(1e-4)))))
+                differs("PixelSpacing");
+        }
+    }
+}
+
+/// Whether the slices of a series, in orderSlices' order, make one volume: each loadable,
+/// alike, at distinct, evenly spaced positions. Reads nothing but the headers; SeriesRefusal
+/// when they do not.
+void checkVolume(const std::vector<SliceHeader>& slices)
+{
+    for (const SliceHeader& h : slices) requireSupported(h);
+    refuseLocalizer(slices);
+    requireConsistent(slices);
+    const SliceHeader& first = slices.front();
+    glm::dvec3 normal(0.0, 0.0, 1.0);
+    if (first.rowCosine) {
+        const glm::dvec3 row = *first.rowCosine, column = *first.columnCosine;
+        if (std::abs(glm::length(row) - 1.0) > 1e-3 || std::abs(glm::length(column) - 1.0) > 1e-3 ||
+            std::abs(glm::dot(row, column)) > 1e-3)
+            refuse(first.path, "ImageOrientationPatient is not two perpendicular unit vectors");
+        normal = glm::normalize(glm::cross(row, column));
+    }
+    const std::size_t count = slices.size();
+    if (count < 2) return;
+    // requireConsistent made sure that each slice of several has a position.
+    std::vector<glm::dvec3> gaps;
+    for (std::size_t k = 1; k < count; ++k) {
+        gaps.push_back(*slices[k].position - *slices[k - 1].position);
+        if (glm::dot(gaps.back(), normal) < 1e-3)
+            refuse(slices[k].path,
+                   "at the same position as " + slices[k - 1].path.filename().string() +
+                       " along the slice normal (duplicate slice, or several acquisitions in "
+                       "one series)");
+    }
+    // The gap most slices have: the median; a missing slice shows as one gap twice as long.
+    std::vector<glm::dvec3> sorted = gaps;
+    std::sort(sorted.begin(), sorted.end(), [](const glm::dvec3& a, const glm::dvec3& b) {
+        return glm::length(a) < glm::length(b);
+    });
+    const glm::dvec3 typical = sorted[sorted.size() / 2];
+    // Positions are decimal strings of at most 16 characters: allow for their rounding.
+    const double tolerance = std::max(0.01, 0.01 * glm::length(typical));
+    for (std::size_t k = 1; k < count; ++k) {
+        if (glm::length(gaps[k - 1] - typical) > tolerance)
+            refuse({}, "slices are not evenly spaced: " + mmText(glm::length(gaps[k - 1])) +
+                           " between " + slices[k - 1].path.filename().string() + " and " +
+                           slices[k].path.filename().string() + ", " +
+                           mmText(glm::length(typical)) +
+                           " between most (missing slice?); not supported");
+    }
+}
+
+/// A file's name as a tree's listing shows it: its path below the scanned folder.
+std::string shownName(const fs::path& root, const fs::path& file)
+{
+    const fs::path relative = file.lexically_relative(root);
+    return relative.empty() || *relative.begin() == ".." ? file.filename().string()
+                                                         : relative.generic_string();
+}
+
+void reportProgress(const DicomScanProgress& progress, std::size_t done, std::size_t total)
+{
+    if (progress.report) progress.report(done, total);
+}
+
+void stopWhenCancelled(const DicomScanProgress& progress)
+{
+    if (progress.cancelled && progress.cancelled()) throw DicomScanCancelled{};
+}
+
+/// The files to read of a folder, and where they come from.
+struct Candidates {
     std::vector<fs::path> files;
-    fs::directory_iterator it(path, error);
+    fs::path dicomdir;      // the DICOMDIR that named the files; empty when scanned
+    std::size_t others = 0; // files of another format's name, seen by the scan
+};
+
+/// A file named DICOMDIR (any case, as CDs write it) at the top of `folder`.
+std::optional<fs::path> findDicomdir(const fs::path& folder)
+{
+    std::error_code error;
+    const fs::path exact = folder / "DICOMDIR";
+    if (fs::is_regular_file(exact, error)) return exact;
+    fs::directory_iterator it(folder, error);
+    for (; !error && it != fs::directory_iterator(); it.increment(error))
+        if (detail::toLower(it->path().filename().string()) == "dicomdir" &&
+            it->is_regular_file(error))
+            return it->path();
+    return std::nullopt;
+}
+
+/// Paths of a DICOMDIR's ReferencedFileIDs: components below the DICOMDIR's folder, matched
+/// case-insensitively where the exact name does not exist (ISO 9660 CDs have upper-case names,
+/// copies of them often lower-case ones). Lists each folder it has to look into once.
+class FileIdResolver {
+public:
+    explicit FileIdResolver(fs::path root) : root_(std::move(root)) {}
+
+    std::optional<fs::path> resolve(const std::vector<std::string>& components)
+    {
+        fs::path at = root_;
+        std::error_code error;
+        for (const std::string& component : components) {
+            if (fs::exists(at / component, error)) {
+                at /= component;
+                continue;
+            }
+            const auto& names = listing(at);
+            const auto it = names.find(detail::toLower(component));
+            if (it == names.end()) return std::nullopt;
+            at /= it->second;
+        }
+        if (!fs::is_regular_file(at, error)) return std::nullopt;
+        return at;
+    }
+
+private:
+    const std::map<std::string, std::string>& listing(const fs::path& folder)
+    {
+        const auto found = listings_.find(folder);
+        if (found != listings_.end()) return found->second;
+        std::map<std::string, std::string>& names = listings_[folder];
+        std::error_code error;
+        fs::directory_iterator it(folder, error);
+        for (; !error && it != fs::directory_iterator(); it.increment(error)) {
+            const std::string name = it->path().filename().string();
+            names.emplace(detail::toLower(name), name);
+        }
+        return names;
+    }
+
+    fs::path root_;
+    std::map<fs::path, std::map<std::string, std::string>> listings_;
+};
+
+/// The image files a DICOMDIR names: the ReferencedFileID (0004,1500) of each IMAGE record of
+/// its DirectoryRecordSequence (0004,1220), in the DICOMDIR's order. Error naming the DICOMDIR
+/// when it cannot be read or a file it names does not exist.
+std::vector<fs::path> dicomdirFiles(const fs::path& dicomdir)
+{
+    return guardGdcm(dicomdir, [&] {
+        StructureWalk(dicomdir).run();
+        gdcm::Reader reader;
+        reader.SetFileName(dicomdir.c_str());
+        if (!reader.Read())
+            detail::fail(dicomdir, "not a readable DICOMDIR (damaged or truncated file)");
+        const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
+        const gdcm::Tag recordsTag(0x0004, 0x1220);
+        if (!ds.FindDataElement(recordsTag))
+            detail::fail(dicomdir, "a DICOMDIR without DirectoryRecordSequence (0004,1220)");
+        const gdcm::SmartPointer<gdcm::SequenceOfItems> records =
+            ds.GetDataElement(recordsTag).GetValueAsSQ();
+        if (!records)
+            detail::fail(dicomdir, "DirectoryRecordSequence (0004,1220) is not a sequence");
+        FileIdResolver resolver(dicomdir.parent_path());
+        std::vector<fs::path> files;
+        std::set<fs::path> seen;
+        std::size_t missing = 0;
+        std::string firstMissing;
+        for (gdcm::SequenceOfItems::SizeType i = 1; i <= records->GetNumberOfItems(); ++i) {
+            const gdcm::DataSet& record = records->GetItem(i).GetNestedDataSet();
+            if (stringValue(record, gdcm::Tag(0x0004, 0x1430)) != "IMAGE") continue;
+            const std::string id = stringValue(record, gdcm::Tag(0x0004, 0x1500));
+            if (id.empty()) continue;
+            std::vector<std::string> components;
+            for (std::size_t start = 0;;) {
+                const std::size_t end = std::min(id.find('\\', start), id.size());
+                components.push_back(detail::trim(id.substr(start, end - start)));
+                if (end == id.size()) break;
+                start = end + 1;
+            }
+            for (const std::string& component : components)
+                if (component.empty() || component == "." || component == ".." ||
+                    component.find('/') != std::string::npos)
+                    detail::fail(dicomdir, "invalid ReferencedFileID (0004,1500) '" + id + "'");
+            const std::optional<fs::path> file = resolver.resolve(components);
+            if (!file) {
+                if (missing++ == 0) firstMissing = id;
+                continue;
+            }
+            if (seen.insert(*file).second) files.push_back(*file);
+        }
+        if (missing > 0)
+            detail::fail(dicomdir, (missing == 1 ? std::string("names a file that does not exist: ")
+                                                 : "names " + std::to_string(missing) +
+                                                       " files that do not exist, the first ") +
+                                       firstMissing + " (" + std::to_string(missing) + " of " +
+                                       std::to_string(missing + files.size()) +
+                                       " image files it names)");
+        if (files.empty()) detail::fail(dicomdir, "a DICOMDIR that names no image (IMAGE record)");
+        return files;
+    });
+}
+
+/// The files of `path` to read: of a folder with a DICOMDIR at its top, those it names; of any
+/// other folder, every regular file in it and its subfolders but those named as another image
+/// format (whether they are DICOM, the DICM marker decides as they are read); of a file, the
+/// file itself (of a DICOMDIR, the files it names).
+Candidates candidateFiles(const fs::path& path, const DicomScanProgress& progress)
+{
+    Candidates candidates;
+    std::error_code error;
+    if (!fs::is_directory(path, error)) {
+        if (detail::toLower(path.filename().string()) == "dicomdir" &&
+            fs::is_regular_file(path, error)) {
+            candidates.dicomdir = path;
+            candidates.files = dicomdirFiles(path);
+        } else {
+            candidates.files = {path};
+        }
+        return candidates;
+    }
+    if (const std::optional<fs::path> dicomdir = findDicomdir(path)) {
+        candidates.dicomdir = *dicomdir;
+        candidates.files = dicomdirFiles(*dicomdir);
+        return candidates;
+    }
+    fs::recursive_directory_iterator it(path, fs::directory_options::skip_permission_denied, error);
     if (error) detail::fail(path, "cannot list the folder: " + error.message());
     // increment(error), not a range-for: the iterator's operator++ throws on a failed read.
-    for (; it != fs::directory_iterator(); it.increment(error)) {
+    std::size_t seen = 0;
+    for (; it != fs::recursive_directory_iterator(); it.increment(error)) {
         if (error) break;
+        if (++seen % 1024 == 0) stopWhenCancelled(progress);
         const fs::directory_entry& entry = *it;
         if (!entry.is_regular_file(error)) continue;
-        if (mayBeDicomFile(entry.path()))
-            files.push_back(entry.path());
+        if (hasOtherFormatName(entry.path()))
+            ++candidates.others;
         else
-            ++othersSeen;
+            candidates.files.push_back(entry.path());
     }
     if (error) detail::fail(path, "cannot list the folder: " + error.message());
-    std::sort(files.begin(), files.end());
-    return files;
+    std::sort(candidates.files.begin(), candidates.files.end());
+    return candidates;
 }
 
 struct SeriesFiles {
     DicomSeries info;
     std::vector<SliceHeader> slices;
+    std::optional<SeriesRefusal> refusal; // why the slices are not one volume
 };
 
-std::vector<SeriesFiles> scanSeries(const fs::path& path)
+/// What reading one candidate gave.
+struct ScannedFile {
+    enum class Kind { NotDicom, NoPixels, Image } kind = Kind::NotDicom;
+    std::optional<SliceHeader> header;
+    std::exception_ptr error;
+};
+
+/// The headers of `files`, several at a time; progress reported and cancellation checked on
+/// this thread between batches. Error: the first file (in `files`' order) that failed.
+std::vector<ScannedFile> readHeaders(const std::vector<fs::path>& files, bool markerDecides,
+                                     const DicomScanProgress& progress)
+{
+    std::vector<ScannedFile> scanned(files.size());
+    // Batches keep the callbacks on the caller's thread and a cancel prompt (a batch of small
+    // files takes some tens of milliseconds).
+    constexpr std::size_t kBatch = 64;
+    reportProgress(progress, 0, files.size());
+    for (std::size_t begin = 0; begin < files.size(); begin += kBatch) {
+        stopWhenCancelled(progress);
+        const std::size_t end = std::min(files.size(), begin + kBatch);
+        parallelForChunks(int(end - begin), 4, [&](int from, int to) {
+            for (int i = from; i < to; ++i) {
+                const fs::path& file = files[begin + std::size_t(i)];
+                ScannedFile& out = scanned[begin + std::size_t(i)];
+                try {
+                    if (markerDecides && !hasDicomExtension(file) && !hasDicmMarker(file)) continue;
+                    out.header = guardGdcm(file, [&] { return readHeader(file); });
+                    out.kind = out.header ? ScannedFile::Kind::Image : ScannedFile::Kind::NoPixels;
+                } catch (...) {
+                    out.error = std::current_exception();
+                }
+            }
+        });
+        for (std::size_t i = begin; i < end; ++i)
+            if (scanned[i].error) std::rethrow_exception(scanned[i].error);
+        reportProgress(progress, end, files.size());
+    }
+    return scanned;
+}
+
+std::vector<SeriesFiles> scanSeries(const fs::path& path, const DicomScanProgress& progress = {})
 {
     silenceGdcm();
-    std::size_t others = 0;
-    const std::vector<fs::path> files = candidateFiles(path, others);
+    Candidates candidates = candidateFiles(path, progress);
+    std::error_code error;
+    const bool isFolder = fs::is_directory(path, error);
+    // A folder's files are DICOM by their marker (or name); a file given, or named by a
+    // DICOMDIR, is read as DICOM whatever its name.
+    std::vector<ScannedFile> scanned =
+        readHeaders(candidates.files, isFolder && candidates.dicomdir.empty(), progress);
     std::map<std::string, SeriesFiles> byUid;
     std::size_t withoutPixels = 0;
-    for (const fs::path& file : files) {
-        std::optional<SliceHeader> header = guardGdcm(file, [&] { return readHeader(file); });
-        if (!header) {
-            ++withoutPixels;
-            continue;
-        }
-        SeriesFiles& series = byUid[header->seriesUid];
+    std::size_t others = candidates.others;
+    for (ScannedFile& file : scanned) {
+        if (file.kind == ScannedFile::Kind::NotDicom) ++others;
+        if (file.kind == ScannedFile::Kind::NoPixels) ++withoutPixels;
+        if (!file.header) continue;
+        const SliceHeader& header = *file.header;
+        SeriesFiles& series = byUid[header.seriesUid];
         if (series.slices.empty()) {
-            series.info.uid = header->seriesUid;
-            series.info.description = header->seriesDescription;
-            series.info.modality = header->modality;
-            series.info.seriesNumber = header->seriesNumber;
+            DicomSeries& info = series.info;
+            info.uid = header.seriesUid;
+            info.description = header.seriesDescription;
+            info.modality = header.modality;
+            info.seriesNumber = header.seriesNumber;
+            info.patientName = header.patientName;
+            info.patientId = header.patientId;
+            info.studyUid = header.studyUid;
+            info.studyDescription = header.studyDescription;
+            info.studyDate = header.studyDate;
+            info.seriesDate = header.seriesDate;
         }
-        series.slices.push_back(std::move(*header));
+        series.slices.push_back(std::move(*file.header));
     }
     if (byUid.empty()) {
-        std::error_code error;
-        if (!fs::is_directory(path, error))
+        if (!isFolder && candidates.dicomdir.empty())
             detail::fail(path, "DICOM file without pixel data (not an image)");
-        if (files.empty())
+        if (!candidates.dicomdir.empty())
+            detail::fail(candidates.dicomdir, "the DICOMDIR names no DICOM image (" +
+                                                  std::to_string(withoutPixels) +
+                                                  " of its files have no pixel data)");
+        if (withoutPixels == 0)
             detail::fail(path,
                          "a directory without DICOM files (" + std::to_string(others) +
                              " other files; DICOM files have the DICM marker or a .dcm name)");
         detail::fail(path, "a directory without DICOM images (" + std::to_string(withoutPixels) +
                                " DICOM files without pixel data)");
     }
+    const fs::path root = isFolder ? path : path.parent_path();
     std::vector<SeriesFiles> list;
     for (auto& [uid, series] : byUid) {
+        orderSlices(series.slices);
+        try {
+            checkVolume(series.slices);
+        } catch (const SeriesRefusal& refusal) {
+            series.info.notVolume =
+                (refusal.file.empty() ? std::string() : shownName(root, refusal.file) + ": ") +
+                refusal.problem;
+            series.refusal = refusal;
+        }
+        const SliceHeader& middle = series.slices[series.slices.size() / 2];
         series.info.slices = int(series.slices.size());
+        series.info.middleFile = middle.path;
+        series.info.columns = middle.columns;
+        series.info.rows = middle.rows;
         list.push_back(std::move(series));
     }
-    // Absent series numbers last.
+    // byUid gave them in UID order; absent series numbers last.
     std::stable_sort(list.begin(), list.end(), [](const SeriesFiles& a, const SeriesFiles& b) {
         const auto key = [](const SeriesFiles& s) {
+            const DicomSeries& i = s.info;
+            return std::tie(i.patientName, i.patientId, i.studyDate, i.studyUid);
+        };
+        const auto number = [](const SeriesFiles& s) {
             return s.info.seriesNumber < 0 ? INT32_MAX : s.info.seriesNumber;
         };
-        return key(a) < key(b);
+        if (key(a) != key(b)) return key(a) < key(b);
+        return number(a) < number(b);
     });
     for (std::size_t i = 0; i < list.size(); ++i) list[i].info.number = int(i) + 1;
     return list;
@@ -631,51 +1090,6 @@ SeriesFiles& chooseSeries(const fs::path& path, std::vector<SeriesFiles>& list,
     for (SeriesFiles& series : list)
         if (series.info.uid == choice) return series;
     detail::fail(path, "no series with UID " + choice + " here: " + seriesListText(list));
-}
-
-bool nearlyEqual(const glm::dvec3& a, const glm::dvec3& b, double tolerance)
-{
-    return glm::all(glm::lessThanEqual(glm::abs(a - b), glm::dvec3(tolerance)));
-}
-
-/// Every slice alike in what makes one volume of them; Error naming the first that differs.
-void requireConsistent(const std::vector<SliceHeader>& slices)
-{
-    const SliceHeader& first = slices.front();
-    for (const SliceHeader& h : slices) {
-        requireSupported(h);
-        const auto differs = [&](const std::string& what) {
-            detail::fail(h.path, what + " differs from " + first.path.filename().string() +
-                                     "'s in the same series (mixed series?)");
-        };
-        if (h.rows != first.rows || h.columns != first.columns)
-            differs("image size " + std::to_string(h.columns) + "x" + std::to_string(h.rows));
-        if (h.bitsAllocated != first.bitsAllocated || h.bitsStored != first.bitsStored ||
-            h.pixelRepresentation != first.pixelRepresentation)
-            differs(std::string("pixel type ") + scalarTypeName(storedType(h)) + " (" +
-                    std::to_string(h.bitsStored) + " bits stored)");
-        if (slices.size() > 1) {
-            if (!h.position || !h.rowCosine)
-                detail::fail(h.path,
-                             "no ImagePositionPatient/ImageOrientationPatient: the slices of the "
-                             "series cannot be ordered");
-            if (!nearlyEqual(*h.rowCosine, *first.rowCosine, 1e-4) ||
-                !nearlyEqual(*h.columnCosine, *first.columnCosine, 1e-4))
-                differs("ImageOrientationPatient");
-            if (h.pixelSpacing.has_value() != first.pixelSpacing.has_value() ||
-                (h.pixelSpacing &&
-                 glm::any(glm::greaterThan(glm::abs(*h.pixelSpacing - *first.pixelSpacing),
-                                           glm::dvec2(1e-4)))))
-                differs("PixelSpacing");
-        }
-    }
-}
-
-std::string mmText(double value)
-{
-    char text[32];
-    std::snprintf(text, sizeof text, "%.4g mm", value);
-    return text;
 }
 
 /// GDCM reads a file cut short in its uncompressed pixel data without complaint (padding the
@@ -763,10 +1177,10 @@ bool isDicomPath(const fs::path& path)
     return status.type() == fs::file_type::regular && mayBeDicomFile(path);
 }
 
-std::vector<DicomSeries> listDicomSeries(const fs::path& path)
+std::vector<DicomSeries> listDicomSeries(const fs::path& path, const DicomScanProgress& progress)
 {
     std::vector<DicomSeries> list;
-    for (const SeriesFiles& series : scanSeries(path)) list.push_back(series.info);
+    for (const SeriesFiles& series : scanSeries(path, progress)) list.push_back(series.info);
     return list;
 }
 
@@ -780,69 +1194,160 @@ std::string describeSeries(const DicomSeries& series)
     return text;
 }
 
+namespace {
+
+/// "2024-03-01" of a DICOM date "20240301"; any other text as it is.
+std::string dateText(const std::string& date)
+{
+    const bool digits = date.size() == 8 && std::all_of(date.begin(), date.end(), [](char c) {
+                            return c >= '0' && c <= '9';
+                        });
+    return digits ? date.substr(0, 4) + "-" + date.substr(4, 2) + "-" + date.substr(6, 2) : date;
+}
+
+} // namespace
+
+std::string describeSeriesTree(const std::vector<DicomSeries>& list)
+{
+    std::string text;
+    for (std::size_t i = 0; i < list.size(); ++i) {
+        const DicomSeries& series = list[i];
+        const bool newPatient = i == 0 || series.patientName != list[i - 1].patientName ||
+                                series.patientId != list[i - 1].patientId;
+        if (newPatient)
+            text += "Patient " +
+                    (series.patientName.empty() ? std::string("(no name)") : series.patientName) +
+                    " (ID " + (series.patientId.empty() ? std::string("none") : series.patientId) +
+                    ")\n";
+        if (newPatient || series.studyUid != list[i - 1].studyUid) {
+            std::size_t count = 0;
+            for (std::size_t j = i;
+                 j < list.size() && list[j].studyUid == series.studyUid &&
+                 list[j].patientName == series.patientName && list[j].patientId == series.patientId;
+                 ++j)
+                ++count;
+            text +=
+                "  Study " +
+                (series.studyDate.empty() ? std::string("(no date)") : dateText(series.studyDate)) +
+                (series.studyDescription.empty() ? "" : " \"" + series.studyDescription + "\"") +
+                " (" + std::to_string(count) + (count == 1 ? " series)" : " series)") + "\n";
+        }
+        text += "    " + std::to_string(series.number) + ": " +
+                (series.modality.empty() ? std::string("(no modality)") : series.modality);
+        if (!series.description.empty()) text += " \"" + series.description + "\"";
+        text += " " + std::to_string(series.slices) + (series.slices == 1 ? " slice" : " slices") +
+                ", " + std::to_string(series.columns) + "x" + std::to_string(series.rows);
+        if (!series.seriesDate.empty()) text += ", " + dateText(series.seriesDate);
+        text += ", UID " + (series.uid.empty() ? std::string("none") : series.uid);
+        if (!series.notVolume.empty()) text += " - not one volume: " + series.notVolume;
+        text += "\n";
+    }
+    return text;
+}
+
+Image dicomThumbnail(const DicomSeries& series, int maxSide)
+{
+    const fs::path& file = series.middleFile;
+    silenceGdcm();
+    const std::optional<SliceHeader> header = guardGdcm(file, [&] { return readHeader(file); });
+    if (!header) detail::fail(file, "DICOM file without pixel data (not an image)");
+    const SliceHeader& h = *header;
+    // A multi-frame or enhanced file shows its middle frame; the other checks of what volclip
+    // loads hold for a thumbnail too.
+    SliceHeader oneFrame = h;
+    oneFrame.frames = 1;
+    oneFrame.sopClass.clear();
+    try {
+        requireSupported(oneFrame);
+    } catch (const SeriesRefusal& refusal) {
+        detail::fail(file, refusal.problem);
+    }
+    const ScalarType type = storedType(h);
+    const std::size_t frameVoxels = std::size_t(h.columns) * std::size_t(h.rows);
+    const std::size_t frameBytes = frameVoxels * scalarTypeSize(type);
+    const std::uint64_t bytes = std::uint64_t(frameBytes) * std::uint64_t(h.frames);
+    if (bytes > detail::memoryLimitBytes())
+        detail::fail(file, "the pixel data needs " + std::to_string(bytes) +
+                               " bytes, more than this process may use");
+    std::vector<std::uint8_t> pixels(bytes);
+    guardGdcm(file, [&] { readPixels(h, pixels.data(), pixels.size()); });
+    RawImage frame;
+    frame.type = type;
+    frame.bytes.assign(pixels.begin() + std::ptrdiff_t(frameBytes * std::size_t(h.frames / 2)),
+                       pixels.begin() + std::ptrdiff_t(frameBytes * std::size_t(h.frames / 2 + 1)));
+    std::vector<double> values(frameVoxels);
+    detail::forEachStored(frame,
+                          [&](std::size_t i, double v) { values[i] = h.slope * v + h.intercept; });
+    const auto [lo, hi] = std::minmax_element(values.begin(), values.end());
+    const double low = *lo, range = *hi - *lo;
+
+    // Physical width and height; the longer side gets min(maxSide, its pixels) pixels.
+    const glm::dvec2 spacing = h.pixelSpacing.value_or(glm::dvec2(1.0));
+    const double width = h.columns * spacing[1], height = h.rows * spacing[0];
+    const int longer = std::max(1, std::min(maxSide, std::max(h.columns, h.rows)));
+    const int outWidth = std::max(1, int(std::lround(longer * width / std::max(width, height))));
+    const int outHeight = std::max(1, int(std::lround(longer * height / std::max(width, height))));
+    // Each picture pixel averages the image pixels it covers (at least the nearest one).
+    Image picture(outWidth, outHeight);
+    for (int y = 0; y < outHeight; ++y) {
+        const int y0 = std::min(h.rows - 1, int(std::floor(double(y) * h.rows / outHeight)));
+        const int y1 = std::max(y0 + 1, int(std::floor(double(y + 1) * h.rows / outHeight)));
+        for (int x = 0; x < outWidth; ++x) {
+            const int x0 =
+                std::min(h.columns - 1, int(std::floor(double(x) * h.columns / outWidth)));
+            const int x1 = std::max(x0 + 1, int(std::floor(double(x + 1) * h.columns / outWidth)));
+            double sum = 0.0;
+            int count = 0;
+            for (int j = y0; j < std::min(y1, h.rows); ++j)
+                for (int i = x0; i < std::min(x1, h.columns); ++i, ++count)
+                    sum += values[std::size_t(j) * std::size_t(h.columns) + std::size_t(i)];
+            const double level = range > 0.0 ? (sum / count - low) / range : 0.0;
+            const auto grey = std::uint8_t(std::lround(std::clamp(level, 0.0, 1.0) * 255.0));
+            std::uint8_t* out = picture.pixel(x, y);
+            out[0] = out[1] = out[2] = grey;
+            out[3] = 255;
+        }
+    }
+    return picture;
+}
+
 namespace detail {
 
 RawImage readDicom(const fs::path& path, const std::string& seriesChoice)
 {
     std::vector<SeriesFiles> list = scanSeries(path);
     SeriesFiles& chosen = chooseSeries(path, list, seriesChoice);
+    if (chosen.refusal) {
+        const SeriesRefusal& refusal = *chosen.refusal;
+        std::error_code error;
+        // One file: the file and its problem, as it has always been refused.
+        if (!fs::is_directory(path, error) && list.size() == 1 && list.front().slices.size() == 1)
+            fail(refusal.file.empty() ? path : refusal.file, refusal.problem);
+        const DicomSeries& info = chosen.info;
+        fail(path, "series " + std::to_string(info.number) + " (" +
+                       (info.description.empty() ? "" : "\"" + info.description + "\", ") +
+                       (info.modality.empty() ? "no modality" : info.modality) + ", " +
+                       std::to_string(info.slices) + (info.slices == 1 ? " slice" : " slices") +
+                       ") is not one volume: " + info.notVolume);
+    }
+    // The scan put the slices in order along the normal, and checkVolume made sure that they
+    // are alike, at distinct positions, evenly spaced, and their orientation two perpendicular
+    // unit vectors.
     std::vector<SliceHeader>& slices = chosen.slices;
-    requireConsistent(slices);
     const SliceHeader& first = slices.front();
 
     const glm::dvec2 pixelSpacing = first.pixelSpacing.value_or(glm::dvec2(1.0));
     glm::dvec3 rowCosine(1.0, 0.0, 0.0), columnCosine(0.0, 1.0, 0.0);
     if (first.rowCosine) {
-        rowCosine = *first.rowCosine;
-        columnCosine = *first.columnCosine;
-        if (std::abs(glm::length(rowCosine) - 1.0) > 1e-3 ||
-            std::abs(glm::length(columnCosine) - 1.0) > 1e-3 ||
-            std::abs(glm::dot(rowCosine, columnCosine)) > 1e-3)
-            fail(first.path, "ImageOrientationPatient is not two perpendicular unit vectors");
-        rowCosine = glm::normalize(rowCosine);
-        columnCosine = glm::normalize(columnCosine);
+        rowCosine = glm::normalize(*first.rowCosine);
+        columnCosine = glm::normalize(*first.columnCosine);
     }
     const glm::dvec3 normal = glm::cross(rowCosine, columnCosine);
-
-    // Slices in order along the normal, whatever the file names and instance numbers say.
-    // (requireConsistent made sure that each slice of several has a position.)
-    if (slices.size() > 1)
-        std::stable_sort(slices.begin(), slices.end(),
-                         [&](const SliceHeader& a, const SliceHeader& b) {
-                             return glm::dot(*a.position, normal) < glm::dot(*b.position, normal);
-                         });
     glm::dvec3 step = normal * (first.spacingBetweenSlices > 0.0 ? first.spacingBetweenSlices
                                 : first.sliceThickness > 0.0     ? first.sliceThickness
                                                                  : 1.0);
     const std::size_t count = slices.size();
-    if (count > 1) {
-        std::vector<glm::dvec3> gaps;
-        for (std::size_t k = 1; k < count; ++k) {
-            gaps.push_back(*slices[k].position - *slices[k - 1].position);
-            if (glm::dot(gaps.back(), normal) < 1e-3)
-                fail(slices[k].path,
-                     "at the same position as " + slices[k - 1].path.filename().string() +
-                         " along the slice normal (duplicate slice, or several acquisitions in "
-                         "one series)");
-        }
-        // The gap most slices have: the median; a missing slice shows as one gap twice as long.
-        std::vector<glm::dvec3> sorted = gaps;
-        std::sort(sorted.begin(), sorted.end(), [](const glm::dvec3& a, const glm::dvec3& b) {
-            return glm::length(a) < glm::length(b);
-        });
-        const glm::dvec3 typical = sorted[sorted.size() / 2];
-        // Positions are decimal strings of at most 16 characters: allow for their rounding.
-        const double tolerance = std::max(0.01, 0.01 * glm::length(typical));
-        for (std::size_t k = 1; k < count; ++k) {
-            if (glm::length(gaps[k - 1] - typical) > tolerance)
-                fail(path, "slices are not evenly spaced: " + mmText(glm::length(gaps[k - 1])) +
-                               " between " + slices[k - 1].path.filename().string() + " and " +
-                               slices[k].path.filename().string() + ", " +
-                               mmText(glm::length(typical)) +
-                               " between most (missing slice?); not supported");
-        }
-        step = (*slices.back().position - *slices.front().position) / double(count - 1);
-    }
+    if (count > 1) step = (*slices.back().position - *slices.front().position) / double(count - 1);
 
     RawImage raw;
     raw.format = ImageFormat::Dicom;

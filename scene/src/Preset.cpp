@@ -142,23 +142,20 @@ public:
     /// An existing file: absolute, beside the preset, or in a data folder.
     std::string file(const char* key, bool folderAllowed = false)
     {
-        const fs::path given = string(key);
-        std::vector<fs::path> candidates;
-        if (given.is_absolute()) {
-            candidates.push_back(given);
-        } else {
-            candidates.push_back(file_.parent_path() / given);
-            for (const fs::path& folder : io::dataFolders()) candidates.push_back(folder / given);
+        return existingFile(string(key), key, folderAllowed);
+    }
+    /// A list of existing files, each found as file() finds one.
+    std::vector<std::string> files(const char* key)
+    {
+        const json& v = take(key);
+        if (!v.is_array()) fail(key, "expected a list of paths [\"...\", ...]");
+        std::vector<std::string> out;
+        for (std::size_t i = 0; i < v.size(); ++i) {
+            const std::string item = std::string(key) + "[" + std::to_string(i) + "]";
+            if (!v[i].is_string()) fail(item, "expected a path (a string)");
+            out.push_back(existingFile(v[i].get<std::string>(), item, false));
         }
-        std::error_code error;
-        for (const fs::path& candidate : candidates)
-            if (fs::is_regular_file(candidate, error) ||
-                (folderAllowed && fs::is_directory(candidate, error)))
-                return candidate.lexically_normal().string();
-        std::string looked;
-        for (const fs::path& candidate : candidates)
-            looked += (looked.empty() ? "" : ", ") + candidate.lexically_normal().string();
-        fail(key, given.string() + " not found (looked for " + looked + ")");
+        return out;
     }
     Reader object(const char* key) { return Reader(take(key), pathOf(key), file_); }
     std::vector<Reader> objects(const char* key)
@@ -180,6 +177,28 @@ public:
     const fs::path& presetFile() const { return file_; }
 
 private:
+    /// `given` found as file() finds it; `key` (a key, or "key[i]") names it in messages.
+    std::string existingFile(const fs::path& given, const std::string& key,
+                             bool folderAllowed) const
+    {
+        std::vector<fs::path> candidates;
+        if (given.is_absolute()) {
+            candidates.push_back(given);
+        } else {
+            candidates.push_back(file_.parent_path() / given);
+            for (const fs::path& folder : io::dataFolders()) candidates.push_back(folder / given);
+        }
+        std::error_code error;
+        for (const fs::path& candidate : candidates)
+            if (fs::is_regular_file(candidate, error) ||
+                (folderAllowed && fs::is_directory(candidate, error)))
+                return candidate.lexically_normal().string();
+        std::string looked;
+        for (const fs::path& candidate : candidates)
+            looked += (looked.empty() ? "" : ", ") + candidate.lexically_normal().string();
+        fail(key, given.string() + " not found (looked for " + looked + ")");
+    }
+
     const json& value_;
     std::string path_;
     fs::path file_;
@@ -421,6 +440,10 @@ void applyPreset(const fs::path& file, SceneSpec& spec)
     if (r.has("volume_series")) spec.series = r.string("volume_series");
     if (r.has("labels")) spec.labels = r.file("labels");
     if (r.has("label_table")) spec.labelTable = r.file("label_table");
+    if (r.has("more_labels")) {
+        spec.moreLabels.clear();
+        for (const std::string& path : r.files("more_labels")) spec.moreLabels.push_back(path);
+    }
     if (r.has("transfer_function")) spec.tf = readTransferFunction(r.object("transfer_function"));
     if (r.has("render")) {
         Reader s = r.object("render");
@@ -474,6 +497,12 @@ json presetJson(const SceneSpec& spec, const fs::path& presetFile)
     if (!spec.labels.empty()) preset["labels"] = pathForPreset(spec.labels.string(), presetFile);
     if (!spec.labelTable.empty())
         preset["label_table"] = pathForPreset(spec.labelTable.string(), presetFile);
+    if (!spec.moreLabels.empty()) {
+        json paths = json::array();
+        for (const fs::path& path : spec.moreLabels)
+            paths.push_back(pathForPreset(path.string(), presetFile));
+        preset["more_labels"] = paths;
+    }
     preset["transfer_function"] = transferFunctionJson(spec.tf);
     const RenderSpec& render = spec.render;
     preset["render"] = {
@@ -498,6 +527,10 @@ json presetJson(const SceneSpec& spec, const fs::path& presetFile)
                 object["labels"] = segmentation::formatLabelIds(o.labels);
                 break;
             case ClipSource::Mesh:
+                if (o.meshData)
+                    throw Error(presetFile.string() + ": clip object " + o.describe() +
+                                " is a mesh in memory, with no file for a preset to name; write "
+                                "it to a mesh file and clip with that");
                 object["mesh"] = pathForPreset(o.mesh.string(), presetFile);
                 break;
             case ClipSource::Shape: object["shape"] = o.shape.text(); break;

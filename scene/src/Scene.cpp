@@ -13,6 +13,7 @@
 #include "volclip/segmentation/TagVolume.h"
 
 #include <algorithm>
+#include <cctype>
 #include <limits>
 #include <map>
 #include <set>
@@ -63,23 +64,184 @@ private:
     double done_ = 0.0;
 };
 
-/// A label map that lies wholly outside the volume cannot clip, tag or fade any of it: most
-/// likely a map of another subject or space, so it is refused rather than ignored.
-void requireOverlap(const io::Grid& volume, const io::Grid& labels, const fs::path& labelsPath)
+/// Why a label map cannot go with the volume, or "" when it can. A label map that lies wholly
+/// outside the volume cannot clip, tag or fade any of it: most likely a map of another subject or
+/// space, so it is refused rather than ignored.
+std::string overlapProblem(const io::Grid& volume, const io::Grid& labels)
 {
     glm::dvec3 volumeLow, volumeHigh, labelsLow, labelsHigh;
     volume.worldBox(volumeLow, volumeHigh);
     labels.worldBox(labelsLow, labelsHigh);
     if (glm::all(glm::lessThan(labelsLow, volumeHigh)) &&
         glm::all(glm::lessThan(volumeLow, labelsHigh)))
-        return;
-    throw Error(labelsPath.string() + ": the label map's grid (world box " +
-                formatNumbers({labelsLow.x, labelsLow.y, labelsLow.z}) + " to " +
-                formatNumbers({labelsHigh.x, labelsHigh.y, labelsHigh.z}) +
-                " mm) does not overlap the volume's (" +
-                formatNumbers({volumeLow.x, volumeLow.y, volumeLow.z}) + " to " +
-                formatNumbers({volumeHigh.x, volumeHigh.y, volumeHigh.z}) +
-                " mm): is it of another subject or space?");
+        return "";
+    return "the label map's grid (world box " +
+           formatNumbers({labelsLow.x, labelsLow.y, labelsLow.z}) + " to " +
+           formatNumbers({labelsHigh.x, labelsHigh.y, labelsHigh.z}) +
+           " mm) does not overlap the volume's (" +
+           formatNumbers({volumeLow.x, volumeLow.y, volumeLow.z}) + " to " +
+           formatNumbers({volumeHigh.x, volumeHigh.y, volumeHigh.z}) +
+           " mm): is it of another subject or space?";
+}
+
+void requireOverlap(const io::Grid& volume, const io::Grid& labels, const fs::path& labelsPath)
+{
+    const std::string problem = overlapProblem(volume, labels);
+    if (!problem.empty()) throw Error(labelsPath.string() + ": " + problem);
+}
+
+/// A further label map (SceneSpec::moreLabels) as read, with the table beside it.
+struct AddedLabels {
+    fs::path path;
+    std::shared_ptr<const io::LabelMap> map;
+    std::optional<io::LabelTable> table;
+};
+
+/// The label maps of a spec merged into one.
+struct MergedLabels {
+    std::shared_ptr<const io::LabelMap> map;
+    std::vector<LabelSource> sources;
+    std::vector<std::string> warnings;
+};
+
+/// "lesions" of lesions.nii.gz or lesions.seg.nrrd: what names a label map in label names.
+std::string fileStem(const fs::path& path)
+{
+    fs::path name = path.filename();
+    if (name.extension() == ".gz") name = name.stem();
+    if (name.extension() == ".nrrd" && name.stem().extension() == ".seg") name = name.stem();
+    return name.stem().string();
+}
+
+std::string joinIds(const std::vector<std::uint16_t>& ids)
+{
+    std::string text;
+    for (std::uint16_t id : ids) {
+        if (!text.empty()) text += ',';
+        text += std::to_string(id);
+    }
+    return text;
+}
+
+/// The first map with the further ones laid over it on its grid (docs/formats.md): each resampled
+/// through its own transform (nearest voxel), a non-zero label over whatever lies below, an id
+/// an earlier map has renumbered to the next id above every id of every map.
+MergedLabels mergeLabelMaps(const fs::path& firstPath,
+                            const std::shared_ptr<const io::LabelMap>& first,
+                            const std::vector<AddedLabels>& added)
+{
+    MergedLabels merged;
+    std::vector<std::vector<std::uint16_t>> idsOf{first->distinctLabels()};
+    for (const AddedLabels& map : added) idsOf.push_back(map.map->distinctLabels());
+    int highest = 0;
+    for (const auto& ids : idsOf)
+        if (!ids.empty()) highest = std::max(highest, int(ids.back()));
+
+    // ownerOf[id]: the map whose label has `id` in the merged map, -1 for none yet.
+    std::vector<int> ownerOf(65536, -1);
+    const auto sourceOf = [&](std::size_t m) -> const fs::path& {
+        return m == 0 ? firstPath : added[m - 1].path;
+    };
+    std::vector<std::vector<std::uint16_t>> mergedIdOf;
+    for (std::size_t m = 0; m < idsOf.size(); ++m) {
+        LabelSource source{sourceOf(m), idsOf[m].size(), {}};
+        std::vector<std::uint16_t> mergedId(65536, 0);
+        std::vector<std::uint16_t> renumbered, renumberedTo;
+        std::set<int> takenFrom;
+        for (std::uint16_t id : idsOf[m]) {
+            int to = id;
+            if (ownerOf[id] >= 0) {
+                if (highest == 65535)
+                    throw Error(sourceOf(m).string() +
+                                ": the label maps have more labels than ids up to 65535");
+                to = ++highest;
+                renumbered.push_back(id);
+                renumberedTo.push_back(std::uint16_t(to));
+                takenFrom.insert(ownerOf[id]);
+            }
+            ownerOf[to] = int(m);
+            mergedId[id] = std::uint16_t(to);
+            source.mergedIds[id] = std::uint16_t(to);
+        }
+        if (!renumbered.empty()) {
+            std::string owners;
+            for (int owner : takenFrom) {
+                if (!owners.empty()) owners += ", ";
+                owners += sourceOf(std::size_t(owner)).string();
+            }
+            merged.warnings.push_back(
+                sourceOf(m).string() + ": label" + (renumbered.size() > 1 ? "s " : " ") +
+                joinIds(renumbered) + (renumbered.size() > 1 ? " are " : " is ") +
+                joinIds(renumberedTo) + " here (ids already used by " + owners + ")");
+        }
+        merged.sources.push_back(std::move(source));
+        mergedIdOf.push_back(std::move(mergedId));
+    }
+    if (added.empty()) {
+        merged.map = first;
+        return merged;
+    }
+
+    auto map = std::make_shared<io::LabelMap>(*first);
+    for (std::size_t a = 0; a < added.size(); ++a) {
+        const io::LabelMap onGrid = segmentation::resampleNearest(*added[a].map, map->grid);
+        const std::vector<std::uint16_t>& mergedId = mergedIdOf[a + 1];
+        std::size_t voxels = 0;
+        for (std::size_t v = 0; v < onGrid.labels.size(); ++v)
+            if (const std::uint16_t label = onGrid.labels[v]) {
+                map->labels[v] = mergedId[label];
+                ++voxels;
+            }
+        if (voxels == 0 && !idsOf[a + 1].empty())
+            merged.warnings.push_back(added[a].path.string() +
+                                      ": none of its labels lies on the grid of " +
+                                      firstPath.string() + " (the first label map)");
+    }
+    merged.map = std::move(map);
+    return merged;
+}
+
+std::string lowerCase(std::string text)
+{
+    for (char& c : text) c = char(std::tolower(static_cast<unsigned char>(c)));
+    return text;
+}
+
+/// The table of merged labels: the first map's table, then each further map's names and colours
+/// under the labels' merged ids. A name an earlier label has (ignoring case) is prefixed with the
+/// map's file stem ("lesions: Lesion"), and so is "label N" for a renumbered label its table
+/// names not, N its id in its own file.
+std::optional<io::LabelTable> mergeLabelTables(const std::optional<io::LabelTable>& firstTable,
+                                               const std::vector<AddedLabels>& added,
+                                               const std::vector<LabelSource>& sources)
+{
+    if (added.empty()) return firstTable;
+    io::LabelTable table = firstTable.value_or(io::LabelTable{});
+    std::multiset<std::string> names; // of the table's entries, lower case
+    for (const auto& [id, entry] : table.entries) names.insert(lowerCase(entry.name));
+    for (std::size_t a = 0; a < added.size(); ++a) {
+        const std::string stem = fileStem(added[a].path);
+        for (const auto& [id, mergedId] : sources[a + 1].mergedIds) {
+            // The voxels of mergedId are this label's now, whatever the first table said of it.
+            if (const auto old = table.entries.find(mergedId); old != table.entries.end()) {
+                names.erase(names.find(lowerCase(old->second.name)));
+                table.entries.erase(old);
+            }
+            io::LabelEntry entry;
+            if (added[a].table) {
+                const auto found = added[a].table->entries.find(id);
+                if (found != added[a].table->entries.end()) entry = found->second;
+            }
+            if (entry.name.empty() && mergedId != id)
+                entry.name = stem + ": label " + std::to_string(id);
+            else if (!entry.name.empty() && names.count(lowerCase(entry.name)))
+                entry.name = stem + ": " + entry.name;
+            if (entry.name.empty() && !entry.hasColour) continue;
+            names.insert(lowerCase(entry.name));
+            table.entries[mergedId] = entry;
+        }
+    }
+    return table;
 }
 
 void checkPlanes(const std::vector<render::ClipPlane>& planes)
@@ -173,6 +335,16 @@ ClipObjectSpec ClipObjectSpec::ofMesh(fs::path file)
     ClipObjectSpec object;
     object.source = ClipSource::Mesh;
     object.mesh = std::move(file);
+    return object;
+}
+
+ClipObjectSpec ClipObjectSpec::ofMesh(std::shared_ptr<const io::Mesh> data, std::string name)
+{
+    VOLCLIP_CHECK(data != nullptr);
+    ClipObjectSpec object;
+    object.source = ClipSource::Mesh;
+    object.mesh = std::move(name);
+    object.meshData = std::move(data);
     return object;
 }
 
@@ -312,7 +484,11 @@ render::ClipSet buildClipSet(const ClipSpec& spec, const io::Volume& volume,
             break;
         }
         case ClipSource::Mesh: {
-            auto mesh = std::make_shared<io::Mesh>(io::readMesh(object.mesh));
+            std::shared_ptr<const io::Mesh> mesh =
+                object.meshData ? object.meshData
+                                : std::make_shared<const io::Mesh>(io::readMesh(object.mesh));
+            if (mesh->triangles.empty())
+                throw SpecError(field + ".mesh", object.mesh.string() + ": holds no triangles");
             segmentation::requireClosedManifold(*mesh, object.mesh.string());
             clip.mesh = std::move(mesh);
             break;
@@ -467,14 +643,25 @@ struct SceneBuilder::Cache {
         fs::path path;
         std::optional<int> frame;
         std::string series;
+        const io::Volume* inMemory = nullptr;
         bool operator==(const VolumeKey&) const = default;
     };
     std::optional<VolumeKey> volumeKey;
     LoadedVolume volume;
 
-    std::optional<fs::path> labelsKey;
-    std::shared_ptr<const io::LabelMap> labelMap;
+    std::optional<std::pair<fs::path, const io::LabelMap*>> labelsKey;
+    std::shared_ptr<const io::LabelMap> firstLabels; ///< of `labels`, as read
+    int labelsVersion = 0;
     std::optional<std::pair<fs::path, fs::path>> tableKey;
+    std::optional<io::LabelTable> firstTable;
+    int firstTableVersion = 0;
+    std::vector<AddedLabels> added; ///< of more_labels, as read
+
+    // The maps merged: what the scene's parts read.
+    std::optional<std::pair<int, std::vector<fs::path>>> mergeKey;
+    MergedLabels merged;
+    int mergeVersion = 0;
+    std::optional<std::pair<int, int>> mergedTableKey;
     std::optional<io::LabelTable> labelTable;
     int tableVersion = 0;
 
@@ -493,46 +680,121 @@ SceneBuilder::~SceneBuilder() = default;
 
 Scene SceneBuilder::build(const SceneSpec& spec, const Progress& progress)
 {
+    return build(spec, SceneInputs{}, progress);
+}
+
+Scene SceneBuilder::build(const SceneSpec& spec, const SceneInputs& inputs,
+                          const Progress& progress)
+{
     // Work on a copy, so a failed or cancelled build leaves the cache as it was.
     Cache next = *cache_;
     Counts counts = counts_;
     Stages stages(progress);
 
-    const Cache::VolumeKey volumeKey{spec.volume, spec.frame, spec.series};
+    const Cache::VolumeKey volumeKey = inputs.volume
+                                           ? Cache::VolumeKey{{}, {}, {}, inputs.volume.get()}
+                                           : Cache::VolumeKey{spec.volume, spec.frame, spec.series};
     if (next.volumeKey != volumeKey) {
         stages.begin("reading the volume", 0.3);
-        next.volume = loadVolume(spec);
+        if (inputs.volume)
+            next.volume = LoadedVolume{inputs.volume, inputs.volumeName, {}};
+        else
+            next.volume = loadVolume(spec);
         next.volumeKey = volumeKey;
         ++next.inputsVersion;
-        ++counts.volumeReads;
+        if (!inputs.volume) ++counts.volumeReads;
     } else {
         stages.skip(0.3);
     }
     const io::Volume& volume = *next.volume.volume;
 
-    if (next.labelsKey != spec.labels) {
-        stages.begin("reading the label map", 0.1);
-        next.labelMap = spec.labels.empty()
-                            ? nullptr
-                            : std::make_shared<const io::LabelMap>(io::readLabelMap(spec.labels));
-        next.labelsKey = spec.labels;
-        ++next.inputsVersion;
-        if (next.labelMap) ++counts.labelReads;
+    // The first label map: the one in memory, or the spec's file.
+    const fs::path firstLabelsName = inputs.labels ? fs::path(inputs.labelsName) : spec.labels;
+    if (!spec.moreLabels.empty() && firstLabelsName.empty())
+        throw SpecError("more_labels", "further label maps need a first one (labels), whose grid "
+                                       "they are merged on");
+    const std::pair labelsKey{inputs.labels ? fs::path() : spec.labels, inputs.labels.get()};
+    if (next.labelsKey != labelsKey) {
+        stages.begin("reading the label map", 0.06);
+        next.firstLabels =
+            inputs.labels ? inputs.labels
+            : spec.labels.empty()
+                ? nullptr
+                : std::make_shared<const io::LabelMap>(io::readLabelMap(spec.labels));
+        next.labelsKey = labelsKey;
+        ++next.labelsVersion;
+        if (next.firstLabels && !inputs.labels) ++counts.labelReads;
+        if (inputs.labels) {
+            // Given with the labels (the same object, the same names): no file to key it by.
+            next.firstTable = inputs.labelTable;
+            next.tableKey.reset();
+            ++next.firstTableVersion;
+        }
     } else {
-        stages.skip(0.1);
+        stages.skip(0.06);
     }
-    if (next.labelMap) requireOverlap(volume.grid, next.labelMap->grid, spec.labels);
-    const std::pair tableKey{spec.labels, spec.labelTable};
-    if (next.tableKey != tableKey) {
-        next.labelTable.reset();
+    if (next.firstLabels) requireOverlap(volume.grid, next.firstLabels->grid, firstLabelsName);
+    const std::pair tableKey{inputs.labels ? fs::path() : spec.labels,
+                             inputs.labels ? fs::path() : spec.labelTable};
+    if (!inputs.labels && next.tableKey != tableKey) {
+        next.firstTable.reset();
         // A table names the labels of a label map: without one it is not read.
         if (!spec.labels.empty())
-            next.labelTable = spec.labelTable.empty() ? io::findLabelTableBeside(spec.labels)
+            next.firstTable = spec.labelTable.empty() ? io::findLabelTableBeside(spec.labels)
                                                       : io::readLabelTable(spec.labelTable);
         next.tableKey = tableKey;
+        ++next.firstTableVersion;
+    }
+
+    // Further label maps: only those not read before are read.
+    std::vector<AddedLabels> added;
+    for (std::size_t i = 0; i < spec.moreLabels.size(); ++i) {
+        const fs::path& path = spec.moreLabels[i];
+        const auto known = std::find_if(next.added.begin(), next.added.end(),
+                                        [&](const AddedLabels& a) { return a.path == path; });
+        if (known != next.added.end()) {
+            added.push_back(*known);
+            stages.skip(0.02 / double(spec.moreLabels.size()));
+        } else {
+            stages.begin("reading label map " + std::to_string(i + 2) + " of " +
+                             std::to_string(spec.moreLabels.size() + 1),
+                         0.02 / double(spec.moreLabels.size()));
+            added.push_back({path, std::make_shared<const io::LabelMap>(io::readLabelMap(path)),
+                             io::findLabelTableBeside(path)});
+            ++counts.labelReads;
+        }
+        const std::string problem = overlapProblem(volume.grid, added.back().map->grid);
+        if (!problem.empty())
+            throw SpecError("more_labels[" + std::to_string(i) + "]",
+                            path.string() + ": " + problem);
+    }
+    if (spec.moreLabels.empty()) stages.skip(0.02);
+    next.added = added;
+
+    const std::pair mergeKey{next.labelsVersion, spec.moreLabels};
+    if (next.mergeKey != mergeKey) {
+        if (!added.empty())
+            stages.begin("merging the label maps", 0.02);
+        else
+            stages.skip(0.02);
+        next.merged = next.firstLabels ? mergeLabelMaps(firstLabelsName, next.firstLabels, added)
+                                       : MergedLabels{};
+        next.mergeKey = mergeKey;
+        ++next.mergeVersion;
+        ++next.inputsVersion;
+        if (!added.empty()) ++counts.labelMerges;
+    } else {
+        stages.skip(0.02);
+    }
+    const std::pair mergedTableKey{next.mergeVersion, next.firstTableVersion};
+    if (next.mergedTableKey != mergedTableKey) {
+        next.labelTable = mergeLabelTables(next.firstTable, added, next.merged.sources);
+        next.mergedTableKey = mergedTableKey;
         ++next.tableVersion;
     }
-    const LabelInput labelInput{next.labelMap.get(), spec.labels.string()};
+    std::string labelsName = firstLabelsName.string();
+    for (const fs::path& path : spec.moreLabels) labelsName += " + " + path.string();
+    const LabelInput labelInput{next.merged.map.get(), labelsName};
 
     Scene scene;
     scene.volume = next.volume.volume;
@@ -593,9 +855,12 @@ Scene SceneBuilder::build(const SceneSpec& spec, const Progress& progress)
         stages.skip(0.05);
     }
     scene.fade = next.fade;
-    scene.labelMap = next.labelMap;
+    scene.labelMap = next.merged.map;
     scene.labelTable = next.labelTable;
+    scene.labelSources = next.merged.sources;
     scene.warnings = next.volume.warnings;
+    scene.warnings.insert(scene.warnings.end(), next.merged.warnings.begin(),
+                          next.merged.warnings.end());
     scene.warnings.insert(scene.warnings.end(), clipWarnings.begin(), clipWarnings.end());
     stages.finish();
 

@@ -1,8 +1,9 @@
 # The CLI as users script it: the real binary, its exit codes, messages and files.
-volclip_add_test(CliTest CliTest.cpp ExportTest.cpp CliRun.cpp)
+volclip_add_test(CliTest CliTest.cpp ExportTest.cpp DicomTreeCliTest.cpp CliRun.cpp)
 add_dependencies(CliTest volclip)
 target_compile_definitions(CliTest PRIVATE VOLCLIP_BINARY="$<TARGET_FILE:volclip>"
-    VOLCLIP_PRESETS_DIR="${PROJECT_SOURCE_DIR}/presets")
+    VOLCLIP_PRESETS_DIR="${PROJECT_SOURCE_DIR}/presets"
+    VOLCLIP_MAKE_DICOM_TREE="${PROJECT_SOURCE_DIR}/tests/support/make_dicom_tree.py")
 target_link_libraries(CliTest PRIVATE nlohmann_json::nlohmann_json volclip_test_dicom
     volclip::segmentation)
 
@@ -25,3 +26,10 @@ volclip_add_test(BadInputCatalogueTest BadInputCatalogueTest.cpp CliRun.cpp)
 add_dependencies(BadInputCatalogueTest volclip)
 target_compile_definitions(BadInputCatalogueTest PRIVATE VOLCLIP_BINARY="$<TARGET_FILE:volclip>")
 target_link_libraries(BadInputCatalogueTest PRIVATE volclip_test_dicom)
+
+# Opening data in the viewer: drops, the Data panel, DICOM folders (under Xvfb).
+volclip_add_test(ViewerOpenTest ViewerOpenTest.cpp CliRun.cpp)
+add_dependencies(ViewerOpenTest volclip)
+target_compile_definitions(ViewerOpenTest PRIVATE VOLCLIP_BINARY="$<TARGET_FILE:volclip>"
+    VOLCLIP_DICOM_TREE_SCRIPT="${PROJECT_SOURCE_DIR}/tests/support/make_dicom_tree.py")
+target_link_libraries(ViewerOpenTest PRIVATE nlohmann_json::nlohmann_json)

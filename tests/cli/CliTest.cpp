@@ -909,8 +909,11 @@ TEST(CliTest, SeveralDicomSeriesAreListedAndChosenWithSeries)
     const CliRun list = runVolclip(dir, "info study");
     ASSERT_EQ(list.exitCode, 0) << list.err;
     EXPECT_TRUE(contains(list.out, "2 series")) << list.out;
-    EXPECT_TRUE(contains(list.out, "1: " + uid1 + " \"first\" (MR, 24 slices)")) << list.out;
-    EXPECT_TRUE(contains(list.out, "2: " + uid2 + " \"second\" (MR, 20 slices)")) << list.out;
+    // The tree's lines, under the writer's one patient and study.
+    EXPECT_TRUE(contains(list.out, "1: MR \"first\" 24 slices, 24x24, UID " + uid1 + "\n"))
+        << list.out;
+    EXPECT_TRUE(contains(list.out, "2: MR \"second\" 20 slices, 24x24, UID " + uid2 + "\n"))
+        << list.out;
     const auto listJson = nlohmann::json::parse(runVolclip(dir, "info --json study").out);
     ASSERT_EQ(listJson["series"].size(), 2u);
     EXPECT_EQ(listJson["series"][1]["uid"], uid2);

@@ -1,6 +1,8 @@
-// 3D Slicer segmentations, colour tables and the exports, through the binary.
+// 3D Slicer segmentations, colour tables, the exports and further label maps (--add-labels),
+// through the binary.
 
 #include "CliRun.h"
+#include "ImageCompare.h"
 #include "TestData.h"
 
 #include "volclip/io/Image.h"
@@ -439,4 +441,61 @@ TEST(ExportCliTest, ObjWithABlankInItsNameGetsAnMtlWithout)
     EXPECT_TRUE(fs::exists(dir / "my_mesh.mtl"));
     EXPECT_FALSE(fs::exists(dir / "my mesh.mtl"));
     EXPECT_NE(readText(dir / "my mesh.obj").find("mtllib my_mesh.mtl\n"), std::string::npos);
+}
+
+TEST(LabelMapsCliTest, AddedLabelMapsAreMergedAndClipWithTheirNewIds)
+{
+    const fs::path dir = test::scratchDir("cli-add-labels");
+    writePhantom(dir);
+    // lesion.nii.gz: 2 mm voxels, its label 1 a box at world 2 .. 8 mm, where the phantom has
+    // brain; 1 is a phantom id too, so it becomes 10.
+    io::LabelMap lesion;
+    lesion.grid.dims = glm::ivec3(8);
+    lesion.grid.worldFromVoxel = glm::dmat4(2.0);
+    lesion.grid.worldFromVoxel[3] = glm::dvec4(-7.0, -7.0, -7.0, 1.0);
+    lesion.labels.assign(lesion.grid.voxelCount(), 0);
+    for (int k = 5; k < 8; ++k)
+        for (int j = 5; j < 8; ++j)
+            for (int i = 5; i < 8; ++i) lesion.labels[lesion.grid.index(i, j, k)] = 1;
+    io::writeImage(rawOf(lesion), dir / "lesion.nii.gz");
+
+    const std::string scene = "render --volume v.nii.gz --size 64x64 --clip-mode probe "
+                              "--labels l.nii.gz ";
+    const CliRun added =
+        runVolclip(dir, scene + "--add-labels lesion.nii.gz --clip-labels 10 --output lesion.png");
+    expectOk(added);
+    EXPECT_NE(added.err.find("warning: lesion.nii.gz: label 1 is 10 here (ids already used by "
+                             "l.nii.gz)"),
+              std::string::npos)
+        << added.err;
+    // Without the added map there is no label 10.
+    expectOneLineError(runVolclip(dir, scene + "--clip-labels 10 --output none.png"), "10",
+                       "not present");
+    EXPECT_FALSE(fs::exists(dir / "none.png"));
+
+    // The segmentation of the same labels over them: the left hippocampus 8 is its 8, now 17,
+    // and clips as 8 does alone.
+    expectOk(runVolclip(dir, scene + "--clip-labels 8 --output hippocampus.png"));
+    const CliRun seg = runVolclip(
+        dir, scene + "--add-labels s.seg.nrrd --clip-labels 17 --output hippocampus-seg.png");
+    expectOk(seg);
+    EXPECT_NE(seg.err.find("s.seg.nrrd: labels 1,2,3,4,5,6,7,8,9 are 10,11,12,13,14,15,16,17,18"),
+              std::string::npos)
+        << seg.err;
+    const io::Image hippocampus = io::readPng(dir / "hippocampus.png");
+    EXPECT_EQ(io::readPng(dir / "hippocampus-seg.png").rgba, hippocampus.rgba);
+    const io::Image lesionImage = io::readPng(dir / "lesion.png");
+    EXPECT_GT(test::coverage(lesionImage), 0.01);
+    EXPECT_LT(test::coverageOverlap(lesionImage, hippocampus), 0.2)
+        << "the lesion, not the hippocampus";
+
+    expectOneLineError(runVolclip(dir, "render --volume v.nii.gz --add-labels lesion.nii.gz "
+                                       "--size 32x32 --output a.png"),
+                       "--add-labels", "--labels");
+    lesion.grid.worldFromVoxel[3] = glm::dvec4(500.0, 0.0, 0.0, 1.0);
+    io::writeImage(rawOf(lesion), dir / "far.nii.gz");
+    expectOneLineError(
+        runVolclip(dir, scene + "--add-labels far.nii.gz --clip-labels 8 --output a.png"),
+        "--add-labels: far.nii.gz", "does not overlap the volume");
+    EXPECT_FALSE(fs::exists(dir / "a.png"));
 }

@@ -10,3 +10,8 @@ volclip_add_test(ViewerSessionGLTest
 volclip_add_test(PresetTest
     PresetTest.cpp
     LIBS volclip::scene)
+
+# What dropped files open as, and the spec they make (no window).
+volclip_add_test(OpenDataTest
+    OpenDataTest.cpp
+    LIBS volclip_viewer)

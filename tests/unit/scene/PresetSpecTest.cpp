@@ -40,6 +40,10 @@ scene::SceneSpec everyFieldSet(const fs::path& dir)
     spec.series = std::to_string(2);
     spec.labels = files.labels;
     spec.labelTable = dir / "labels.nii.txt";
+    fs::create_directories(dir / "more");
+    fs::copy_file(files.labels, dir / "more" / "lesions.nii.gz",
+                  fs::copy_options::overwrite_existing);
+    spec.moreLabels = {dir / "more" / "lesions.nii.gz", files.labels};
     spec.tf.preset = render::TfPreset::MrBrain;
     spec.tf.window = 640.0;
     spec.tf.level = 310.5;
@@ -105,6 +109,29 @@ TEST(PresetSpecTest, ASpecWithEveryFieldSetSurvivesSaveAndLoad)
         render::TransferFunction{{{0.0, {0.0, 0.0, 0.0}, 0.0}, {500.0, {1.0, 1.0, 1.0}, 0.25}}};
     EXPECT_EQ(savedAndLoaded(points, dir / "points.json"), points);
     EXPECT_EQ(savedAndLoaded(scene::SceneSpec{}, dir / "defaults.json"), scene::SceneSpec{});
+}
+
+TEST(PresetSpecTest, MoreLabelsArePathsRelativeToThePreset)
+{
+    const fs::path dir = test::scratchDir("PresetSpecTest-more-labels");
+    const scene::SceneSpec spec = everyFieldSet(dir);
+    const nlohmann::json saved = scene::presetJson(spec, dir / "saved.json");
+    EXPECT_EQ(saved["more_labels"], nlohmann::json({"more/lesions.nii.gz", "labels.nii.gz"}));
+    EXPECT_FALSE(scene::presetJson(scene::SceneSpec{}, dir / "none.json").contains("more_labels"))
+        << "an optional key, left out when empty";
+    std::ofstream(dir / "missing.json") << R"({"volclip_preset": 1, "labels": "labels.nii.gz",
+              "more_labels": ["more/lesions.nii.gz", "more/absent.nii.gz"]})";
+    try {
+        scene::loadPreset(dir / "missing.json");
+        FAIL() << "accepted";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("more_labels[1]: more/absent.nii.gz not found"),
+                  std::string::npos)
+            << e.what();
+    }
+    std::ofstream(dir / "string.json")
+        << R"({"volclip_preset": 1, "more_labels": "more/lesions.nii.gz"})";
+    EXPECT_THROW(scene::loadPreset(dir / "string.json"), Error);
 }
 
 TEST(PresetSpecTest, EveryShippedPresetSurvivesSaveAndLoad)

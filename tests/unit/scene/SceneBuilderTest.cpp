@@ -3,6 +3,9 @@
 
 #include "SceneTestData.h"
 
+#include "volclip/io/Mesh.h"
+#include "volclip/io/Phantom.h"
+#include "volclip/scene/Preset.h"
 #include "volclip/scene/Scene.h"
 #include "volclip/segmentation/Shape.h"
 
@@ -270,3 +273,85 @@ TEST_F(SceneBuilderTest, AClipObjectOutsideTheVolumeIsAWarning)
 }
 
 } // namespace
+
+TEST_F(SceneBuilderTest, DataInMemoryStandsForTheFilesAndIsReused)
+{
+    // The phantom's volume and labels as objects, the spec's paths pointing nowhere.
+    const io::Phantom phantom = io::makePhantom(48);
+    scene::SceneInputs inputs;
+    inputs.volume = std::make_shared<const io::Volume>(io::readVolume(files_.volume));
+    inputs.volumeName = "my volume";
+    inputs.labels = std::make_shared<const io::LabelMap>(io::readLabelMap(files_.labels));
+    inputs.labelTable = phantom.table;
+    scene::SceneSpec spec = spec_;
+    spec.volume = dir_ / "not-there.nii.gz";
+    spec.labels = dir_ / "not-there-either.nii.gz";
+    scene::SceneBuilder builder;
+    const scene::Scene fromMemory = builder.build(spec, inputs);
+    const scene::Scene fromFiles = scene::build(spec_);
+    EXPECT_EQ(fromMemory.volume, inputs.volume) << "the object itself, not a copy";
+    EXPECT_EQ(fromMemory.volumeName, "my volume");
+    EXPECT_EQ(fromMemory.labelMap, inputs.labels);
+    EXPECT_EQ(fromMemory.window.low, fromFiles.window.low);
+    EXPECT_EQ(fromMemory.window.high, fromFiles.window.high);
+    ASSERT_EQ(fromMemory.clips.objects.size(), fromFiles.clips.objects.size());
+    EXPECT_EQ(fromMemory.clips.objects[0].volume->values,
+              fromFiles.clips.objects[0].volume->values);
+    EXPECT_EQ(fromMemory.tags.styles[1].name, "Hippocampus_L") << "names from the given table";
+    EXPECT_EQ(builder.counts().volumeReads, 0);
+    EXPECT_EQ(builder.counts().labelReads, 0);
+    // The same objects again: nothing rebuilt; another volume object: rebuilt.
+    spec.camera.azimuthDeg = 40.0;
+    builder.build(spec, inputs);
+    EXPECT_EQ(builder.counts().clipBuilds, 1);
+    EXPECT_EQ(builder.counts().tagBuilds, 1);
+    inputs.volume = std::make_shared<const io::Volume>(*inputs.volume);
+    builder.build(spec, inputs);
+    EXPECT_EQ(builder.counts().clipBuilds, 2);
+    // Without the label map in memory, the spec's (missing) file is read: an error naming it.
+    inputs.labels.reset();
+    EXPECT_THROW(builder.build(spec, inputs), Error);
+}
+
+TEST_F(SceneBuilderTest, AMeshInMemoryClipsLikeItsFileAndCannotBeSaved)
+{
+    const segmentation::Shape sphere = segmentation::Shape::parse("sphere:0,0,0,12");
+    const auto mesh = std::make_shared<const io::Mesh>(sphere.mesh(48));
+    const fs::path file = dir_ / "sphere.ply";
+    io::writeMesh(*mesh, file);
+    scene::SceneSpec spec = spec_;
+    spec.clip.objects = {scene::ClipObjectSpec::ofMesh(mesh, "mesh array")};
+    scene::SceneBuilder builder;
+    const scene::Scene fromMemory = builder.build(spec);
+    ASSERT_EQ(fromMemory.clips.objects.size(), 1u);
+    EXPECT_EQ(fromMemory.clips.objects[0].mesh, mesh) << "the object itself, not a copy";
+    EXPECT_EQ(spec.clip.objects[0].describe(), "mesh mesh array");
+
+    spec.clip.objects = {scene::ClipObjectSpec::ofMesh(file)};
+    const scene::Scene fromFile = scene::build(spec);
+    EXPECT_EQ(fromMemory.clips.objects[0].volume->values, fromFile.clips.objects[0].volume->values)
+        << "the same clip volume as the mesh read from its file";
+
+    // The same mesh object again rebuilds nothing; a new one (even equal) rebuilds.
+    spec.clip.objects = {scene::ClipObjectSpec::ofMesh(mesh, "mesh array")};
+    builder.build(spec);
+    EXPECT_EQ(builder.counts().clipBuilds, 1);
+    spec.clip.objects = {
+        scene::ClipObjectSpec::ofMesh(std::make_shared<const io::Mesh>(*mesh), "mesh array")};
+    builder.build(spec);
+    EXPECT_EQ(builder.counts().clipBuilds, 2);
+    EXPECT_THROW(scene::presetJson(spec, dir_ / "saved.json"), Error)
+        << "a preset cannot name a mesh in memory";
+
+    // A mesh with a hole is refused, naming it.
+    io::Mesh open = *mesh;
+    open.triangles.pop_back();
+    spec.clip.objects = {
+        scene::ClipObjectSpec::ofMesh(std::make_shared<const io::Mesh>(open), "open mesh")};
+    try {
+        builder.build(spec);
+        FAIL() << "an open mesh clipped";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("open mesh"), std::string::npos) << e.what();
+    }
+}

@@ -18,17 +18,26 @@ struct PhantomFiles {
     std::filesystem::path labels;
 };
 
+/// 16-bit voxels on `grid` as an image to write.
+inline io::RawImage rawOf(const io::Grid& grid, const std::vector<std::uint16_t>& values)
+{
+    io::RawImage raw;
+    raw.grid = grid;
+    raw.type = io::ScalarType::UInt16;
+    raw.bytes.resize(values.size() * 2);
+    std::memcpy(raw.bytes.data(), values.data(), raw.bytes.size());
+    return raw;
+}
+
+/// A label map written as NIfTI.
+inline void writeLabelMapFile(const io::LabelMap& labels, const std::filesystem::path& file)
+{
+    io::writeNifti(rawOf(labels.grid, labels.labels), file);
+}
+
 inline PhantomFiles writePhantomFiles(const std::filesystem::path& folder)
 {
     const io::Phantom phantom = io::makePhantom(48);
-    const auto rawOf = [](const io::Grid& grid, const std::vector<std::uint16_t>& values) {
-        io::RawImage raw;
-        raw.grid = grid;
-        raw.type = io::ScalarType::UInt16;
-        raw.bytes.resize(values.size() * 2);
-        std::memcpy(raw.bytes.data(), values.data(), raw.bytes.size());
-        return raw;
-    };
     PhantomFiles files{folder / "phantom.nii.gz", folder / "labels.nii.gz"};
     io::RawImage volume = rawOf(phantom.volume.grid, phantom.volume.stored);
     volume.slope = phantom.volume.scale;

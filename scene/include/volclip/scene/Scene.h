@@ -13,9 +13,12 @@
 #include "volclip/scene/SceneSpec.h"
 
 #include <atomic>
+#include <cstddef>
+#include <cstdint>
 #include <exception>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -23,6 +26,14 @@
 #include <vector>
 
 namespace volclip::scene {
+
+/// One of the label maps merged into a scene's label map (SceneSpec::labels, then moreLabels).
+struct LabelSource {
+    std::filesystem::path path;
+    std::size_t labelCount = 0; ///< the distinct non-zero ids of the file
+    /// Each id of the file -> its id in the merged map: the same unless an earlier map has it.
+    std::map<std::uint16_t, std::uint16_t> mergedIds;
+};
 
 /// A scene ready to render: what build() makes of a SceneSpec.
 struct Scene {
@@ -36,8 +47,11 @@ struct Scene {
     render::TagSet tags;
     render::FadeField fade;
     /// The label map and its table, when the spec names a label map: for slices and label lists.
+    /// With more_labels, the maps merged on the grid of the first (docs/formats.md).
     std::shared_ptr<const io::LabelMap> labelMap;
     std::optional<io::LabelTable> labelTable;
+    /// The label maps merged into labelMap, the first first; empty without a label map.
+    std::vector<LabelSource> labelSources;
     /// What the user should hear about (a 4D volume shown at frame 0, a downsampled volume, a
     /// clip object outside the volume), for the front end to show.
     std::vector<std::string> warnings;
@@ -85,6 +99,18 @@ std::filesystem::path demoVolumePath();
 /// The default intensity window of a volume: from its darkest voxels to the 99.9th percentile.
 render::Window defaultWindow(const io::Volume& volume);
 
+/// Data given in memory (the Python module's arrays) instead of the spec's files: a volume
+/// given stands for SceneSpec::volume (frame and series unused), a label map for
+/// SceneSpec::labels (and label_table), whatever the spec's paths say. The names are what
+/// messages and Scene::volumeName call them.
+struct SceneInputs {
+    std::shared_ptr<const io::Volume> volume;
+    std::string volumeName = "array";
+    std::shared_ptr<const io::LabelMap> labels;
+    std::optional<io::LabelTable> labelTable;
+    std::string labelsName = "label array";
+};
+
 /// Builds scenes, keeping what it read and computed for the next build: a spec that differs
 /// only in camera, render settings, clip transform or mode rebuilds nothing but the cheap
 /// parts. Not thread-safe itself; one builder runs on one thread at a time (any thread).
@@ -99,11 +125,15 @@ public:
     /// SpecError) on bad input, Cancelled when asked to stop; a failed or cancelled build keeps
     /// what the builder had.
     Scene build(const SceneSpec& spec, const Progress& progress = {});
+    /// The same, with data in memory standing for the spec's files (SceneInputs); the builder
+    /// re-uses what it made of the same objects (compared by address).
+    Scene build(const SceneSpec& spec, const SceneInputs& inputs, const Progress& progress = {});
 
     /// What the last builds had to compute: for tests of re-use.
     struct Counts {
         int volumeReads = 0;
-        int labelReads = 0;
+        int labelReads = 0; ///< label map files read, more_labels' included
+        int labelMerges = 0;
         int clipBuilds = 0;
         int tagBuilds = 0;
         int fadeBuilds = 0;

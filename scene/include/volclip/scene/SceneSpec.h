@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -50,18 +51,24 @@ struct TransferFunctionSpec {
 /// Where a clip object's geometry comes from.
 enum class ClipSource { Labels, Mesh, Shape };
 
-/// One clip object: labels of the scene's label map, a closed mesh file, or an analytic shape;
-/// how it joins the objects before it (CSG); its own technique, else the clip set's.
+/// One clip object: labels of the scene's label map, a closed mesh file (or a mesh in memory),
+/// or an analytic shape; how it joins the objects before it (CSG); its own technique, else the
+/// clip set's.
 struct ClipObjectSpec {
     ClipSource source = ClipSource::Shape;
     LabelIds labels;
     std::filesystem::path mesh;
+    /// A mesh given in memory (world mm; the Python module's arrays) instead of the file `mesh`,
+    /// which then only names it in messages. Compared by address. A preset cannot name it.
+    std::shared_ptr<const io::Mesh> meshData;
     segmentation::Shape shape;
     render::ClipOperation operation = render::ClipOperation::Union;
     std::optional<render::ClipTechnique> technique;
 
     static ClipObjectSpec ofLabels(LabelIds ids);
     static ClipObjectSpec ofMesh(std::filesystem::path file);
+    /// A mesh in memory; `name` stands for its file in messages ("mesh array").
+    static ClipObjectSpec ofMesh(std::shared_ptr<const io::Mesh> mesh, std::string name);
     static ClipObjectSpec ofShape(const segmentation::Shape& shape);
     /// "labels 37,38", "mesh FILE", "shape sphere:0,0,0,9": for messages.
     std::string describe() const;
@@ -153,8 +160,12 @@ struct SceneSpec {
     std::filesystem::path volume;     ///< empty: the demo volume (Colin27, else a phantom)
     std::optional<int> frame;         ///< of a 4D volume (default 0, with a warning)
     std::string series;               ///< of a DICOM folder with several: "N" (from 1) or a UID
-    std::filesystem::path labels;     ///< the label map clip objects, tags and fading read
+    std::filesystem::path labels;     ///< the (first) label map clip objects, tags, fading read
     std::filesystem::path labelTable; ///< default: the table beside the label map
+    /// Further label maps merged into the one of `labels`, on its grid, later ones over earlier
+    /// ones; ids they share with an earlier map are renumbered (docs/formats.md). Each one's
+    /// names come from the table beside it.
+    std::vector<std::filesystem::path> moreLabels;
     TransferFunctionSpec tf;
     RenderSpec render;
     CameraSpec camera;
