@@ -39,9 +39,13 @@ CommandRunner addViewCommand(CLI::App& root)
         ViewerOptions viewer;
         // A DICOM folder of several series, none chosen: the viewer lists them (the Data
         // panel) over the demo volume, and the user picks one. A bad folder is refused here.
+        // (The scan reads headers only; the viewer's worker reads them again for its listing.)
         const std::filesystem::path file = options->file;
-        if (!file.empty() && options->scene.spec.series.empty() &&
-            std::filesystem::is_directory(file) && io::listDicomSeries(file).size() > 1)
+        std::error_code error;
+        const bool dicomTree = std::filesystem::is_directory(file, error) ||
+                               file.filename() == "DICOMDIR" || file.filename() == "dicomdir";
+        if (!file.empty() && options->scene.spec.series.empty() && dicomTree &&
+            io::listDicomSeries(file).size() > 1)
             viewer.openAtStart = {file};
         else if (!file.empty())
             options->scene.spec.volume = file;

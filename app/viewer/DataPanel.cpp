@@ -167,19 +167,29 @@ void dicomSeriesList(ViewerSession& session, PanelState& panel)
     ImGui::Separator();
     ImGui::TextWrapped("DICOM: %s", listing->folder.c_str());
     std::string patient, study;
+    bool firstOfPatient = true;
     for (std::size_t i = 0; i < listing->series.size(); ++i) {
         const io::DicomSeries& series = listing->series[i];
         const std::string patientKey = series.patientName + "\x1f" + series.patientId;
-        if (patientKey != patient) {
+        if (i == 0 || patientKey != patient) {
             patient = patientKey;
-            study.clear();
+            firstOfPatient = true;
             ImGui::Text("%s (ID %s)",
                         series.patientName.empty() ? "(no name)" : series.patientName.c_str(),
                         series.patientId.empty() ? "none" : series.patientId.c_str());
         }
-        if (series.studyUid != study) {
+        if (firstOfPatient || series.studyUid != study) {
             study = series.studyUid;
-            ImGui::Text("  %s \"%s\"", series.studyDate.c_str(), series.studyDescription.c_str());
+            firstOfPatient = false;
+            const std::string& date = series.studyDate;
+            const std::string shownDate =
+                date.size() == 8
+                    ? date.substr(0, 4) + "-" + date.substr(4, 2) + "-" + date.substr(6)
+                    : (date.empty() ? std::string("(no date)") : date);
+            ImGui::Text("  %s %s", shownDate.c_str(),
+                        series.studyDescription.empty()
+                            ? "(no description)"
+                            : ("\"" + series.studyDescription + "\"").c_str());
         }
         ImGui::PushID(int(i));
         ImGui::Indent(16.0f);

@@ -85,7 +85,8 @@ DataFile classifyData(const fs::path& path)
     if (status.type() != fs::file_type::regular) fail(path, "not a file or a folder");
     const std::string name = lower(path.filename().string());
     // A DICOMDIR, or one file of a series: the folder it is in is what the user means.
-    if (name == "dicomdir") return {path.parent_path(), DataKind::Dicom};
+    const fs::path folder = path.has_parent_path() ? path.parent_path() : fs::path(".");
+    if (name == "dicomdir") return {folder, DataKind::Dicom};
     if (endsWith(name, ".json")) return {path, DataKind::Preset};
     if (endsWithAny(name, {".stl", ".obj", ".ply", ".off"})) return {path, DataKind::Mesh};
     if (endsWithAny(name, {".nrrd", ".nhdr"}) && io::isSlicerSegmentation(path))
@@ -93,8 +94,7 @@ DataFile classifyData(const fs::path& path)
     const bool image =
         endsWithAny(name, {".nii", ".nii.gz", ".hdr", ".hdr.gz", ".nrrd", ".nhdr", ".mha", ".mhd"});
     if (!image) {
-        if (io::isDicomPath(path))
-            return {path.has_parent_path() ? path.parent_path() : fs::path("."), DataKind::Dicom};
+        if (io::isDicomPath(path)) return {folder, DataKind::Dicom};
         fail(path, "unknown kind of file: the viewer opens volumes and label maps (.nii, "
                    ".nii.gz, .hdr, .nrrd, .nhdr, .seg.nrrd, .mha, .mhd), DICOM files and folders, "
                    "meshes (.stl, .obj, .ply, .off) and presets (.json)");
@@ -171,7 +171,8 @@ std::vector<fs::path> rememberRecentFiles(const std::vector<fs::path>& opened)
     for (const fs::path& path : opened) {
         std::error_code error;
         const fs::path absolute = fs::absolute(path, error);
-        paths.push_back(error ? path : absolute.lexically_normal());
+        const fs::path normal = error ? path : absolute.lexically_normal();
+        if (std::find(paths.begin(), paths.end(), normal) == paths.end()) paths.push_back(normal);
     }
     for (const fs::path& path : readRecentFiles())
         if (std::find(paths.begin(), paths.end(), path) == paths.end()) paths.push_back(path);

@@ -709,11 +709,21 @@ void ViewerSession::submitOpen(std::vector<std::filesystem::path> paths,
             throw Error("several DICOM folders at once (" + dicom[0].path.string() + ", " +
                         dicom[1].path.string() + "): open one");
         auto listing = std::make_shared<std::optional<DicomListing>>();
+        std::string note; // what the panel says after an open that opened less than asked
         if (!dicom.empty()) {
             ScannedDicom scanned = scanDicom(dicom.front().path, progress);
-            if (scanned.onlySeries)
+            if (scanned.onlySeries) {
                 files.push_back(DataFile{dicom.front().path, DataKind::Volume,
                                          std::to_string(*scanned.onlySeries)});
+            } else if (!files.empty()) {
+                // Label maps and meshes belong to the series still to be chosen, not to the
+                // volume shown.
+                std::vector<std::filesystem::path> left;
+                for (const DataFile& file : files) left.push_back(file.path);
+                note = dicom.front().path.string() +
+                       ": choose a series first; not opened: " + namesOf(left);
+                files.clear();
+            }
             *listing = std::move(scanned.listing);
         }
         const bool opensData = !files.empty();
@@ -730,13 +740,13 @@ void ViewerSession::submitOpen(std::vector<std::filesystem::path> paths,
             spec && spec->volume == shown.volume && spec->series == shown.series &&
             std::none_of(files.begin(), files.end(),
                          [](const DataFile& file) { return file.kind == DataKind::Preset; });
-        return [spec, built, listing, keepView, named](ViewerSession& session) {
+        return [spec, built, listing, keepView, named, note](ViewerSession& session) {
             if (spec) session.applyScene(std::move(*spec), std::move(*built), keepView);
             if (listing->has_value()) {
                 session.dicomListing_ = std::move(**listing);
                 ++session.dicomListingVersion_;
             }
-            session.openError_.clear();
+            session.openError_ = note;
             ++session.openVersion_;
             session.recentFiles_ = rememberRecentFiles(named);
         };
@@ -788,12 +798,11 @@ io::Image ViewerSession::render3D(glm::ivec2 size, bool interacting) const
 
 void ViewerSession::submit(const std::string& kind, Work work)
 {
-    // A new scene (a preset, opened data) makes every other request about the old one moot. A
-    // newer scene, or newer clip geometry, also stops the build of its kind that is running (at
-    // its next stage):
-    // nothing of that build is applied. A build of another kind runs on, so that a request
-    // that later fails leaves the spec as the last applied build says.
-    if (kind == "scene") pending_.clear();
+    // A newer scene (a preset, opened data), or newer clip geometry, stops the build of its kind
+    // that is running (at its next stage): nothing of that build is applied. A build of another
+    // kind runs on, so that a request that later fails leaves the spec as the last applied build
+    // says. Requests waiting behind a new scene stay: the scene, once applied, drops them
+    // (applyScene); when it fails, they run, so the spec still says what is shown.
     if (runningProgress_ && kind == runningKind_ && (kind == "scene" || kind == "clip"))
         runningProgress_->cancel = true;
     work.sceneVersion = sceneVersion_;

@@ -197,13 +197,13 @@ private:
         std::string error;
         bool cancelled = false;
     };
-    /// What the running build last reported, written by the worker, read by the main thread.
     /// holdWorker's gate, shared with the worker thread.
     struct WorkerGate {
         std::mutex mutex;
         std::condition_variable changed;
         bool held = false;
     };
+    /// What the running build last reported, written by the worker, read by the main thread.
     struct BuildProgress {
         std::atomic<double> fraction{-1.0};
         std::atomic<bool> cancel{false};

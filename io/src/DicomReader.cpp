@@ -848,7 +848,9 @@ std::vector<fs::path> dicomdirFiles(const fs::path& dicomdir)
             ds.GetDataElement(recordsTag).GetValueAsSQ();
         if (!records)
             detail::fail(dicomdir, "DirectoryRecordSequence (0004,1220) is not a sequence");
-        FileIdResolver resolver(dicomdir.parent_path());
+        // A bare "DICOMDIR" lies in the current folder.
+        FileIdResolver resolver(dicomdir.has_parent_path() ? dicomdir.parent_path()
+                                                           : fs::path("."));
         std::vector<fs::path> files;
         std::set<fs::path> seen;
         std::size_t missing = 0;
@@ -1269,6 +1271,14 @@ Image dicomThumbnail(const DicomSeries& series, int maxSide)
     if (bytes > detail::memoryLimitBytes())
         detail::fail(file, "the pixel data needs " + std::to_string(bytes) +
                                " bytes, more than this process may use");
+    // A thumbnail reads the whole file (GDCM decodes all frames at once): a multi-frame file of
+    // more than this gets none, rather than holding up the listing and the memory.
+    constexpr std::uint64_t kThumbnailBytes = std::uint64_t(64) << 20;
+    if (h.frames > 1 && bytes > kThumbnailBytes)
+        detail::fail(file, "no thumbnail of " + std::to_string(h.frames) + " frames (" +
+                               std::to_string(bytes) + " bytes of pixel data)");
+    // Before allocating: a damaged header may claim more than the file holds.
+    requireWholePixelData(file, std::size_t(bytes));
     std::vector<std::uint8_t> pixels(bytes);
     guardGdcm(file, [&] { readPixels(h, pixels.data(), pixels.size()); });
     RawImage frame;
