@@ -15,6 +15,11 @@ option(VOLCLIP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSaniti
 option(VOLCLIP_SHADERS_FROM_SOURCE "Read shaders from the source tree at run time (hot reload)" OFF)
 option(VOLCLIP_BUILD_TESTS "Build the test suite" ON)
 option(VOLCLIP_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang, own build folder)" OFF)
+option(VOLCLIP_PYTHON "Build the volclip Python module (python/, pybind11) into build/python" ON)
+
+# The Python module is a shared object that links the static libraries: all code is
+# position-independent.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
@@ -68,6 +73,9 @@ add_subdirectory(segmentation)
 add_subdirectory(render)
 add_subdirectory(scene)
 add_subdirectory(app)
+if(VOLCLIP_PYTHON AND NOT VOLCLIP_FUZZ)
+    add_subdirectory(python)
+endif()
 
 if(VOLCLIP_BUILD_TESTS)
     enable_testing()

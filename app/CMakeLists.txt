@@ -23,11 +23,18 @@ target_link_libraries(volclip_viewer
     PUBLIC volclip_app_common volclip::scene volclip::render
     PRIVATE PkgConfig::GLFW PkgConfig::IMGUI PkgConfig::EPOXY volclip_warnings)
 
+# `info` on its own, so that the Python module's volclip.info gives the same JSON without the
+# rest of the command line.
+add_library(volclip_image_info STATIC cli/InfoCommand.cpp)
+target_include_directories(volclip_image_info PUBLIC cli)
+target_link_libraries(volclip_image_info
+    PUBLIC volclip_app_common volclip::io CLI11::CLI11 nlohmann_json::nlohmann_json
+    PRIVATE volclip_warnings)
+
 # The commands and the flags they map onto a SceneSpec.
 add_library(volclip_cli STATIC
     cli/SceneFlags.cpp
     cli/LabelOptions.cpp
-    cli/InfoCommand.cpp
     cli/RenderCommand.cpp
     cli/MeshCommand.cpp
     cli/VoxelizeCommand.cpp
@@ -37,7 +44,7 @@ add_library(volclip_cli STATIC
 )
 target_include_directories(volclip_cli PUBLIC cli)
 target_link_libraries(volclip_cli
-    PUBLIC volclip_app_common volclip_viewer volclip::scene volclip::render volclip::reference
+    PUBLIC volclip_image_info volclip_app_common volclip_viewer volclip::scene volclip::render volclip::reference
         volclip::segmentation volclip::io CLI11::CLI11 nlohmann_json::nlohmann_json
     PRIVATE volclip_warnings)
 

@@ -30,7 +30,9 @@ targets=(
     "NiftiFuzzer 4096"
     "NrrdFuzzer 4096"
     "MetaImageFuzzer 4096"
+    "MghFuzzer 4096"
     "MeshFuzzer 4096"
+    "SurfaceFuzzer 4096"
     "LabelTableFuzzer 8192"
     "PresetFuzzer 4096"
 )

@@ -82,6 +82,28 @@ add_subdirectory(unit/scene)
 add_subdirectory(unit/app)
 add_subdirectory(cli)
 
+# The Python module's tests (tests/python, pytest under Debian's /usr/bin/python3): one CTest
+# test per file, PythonTest.NAME for tests/python/test_NAME.py, labelled `python`
+# (ctest -L python). They need the module's target, volclip_python (python/CMakeLists.txt),
+# built into build/python; a missing Python package or data file skips, and fails under
+# VOLCLIP_TEST_REQUIRE_ALL (tests/python/conftest.py).
+if(TARGET volclip_python)
+    if(NOT Python_EXECUTABLE)
+        set(Python_EXECUTABLE /usr/bin/python3)
+    endif()
+    file(GLOB pythonTestFiles CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
+    foreach(testFile ${pythonTestFiles})
+        get_filename_component(testName ${testFile} NAME_WE)
+        string(REGEX REPLACE "^test_" "" testName ${testName})
+        add_test(NAME PythonTest.${testName}
+            COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider -rs
+                --basetemp=${CMAKE_BINARY_DIR}/test-output/python/${testName}
+                --junitxml=${CMAKE_BINARY_DIR}/test-output/python/${testName}.xml ${testFile})
+        set_tests_properties(PythonTest.${testName} PROPERTIES TIMEOUT 300 LABELS python
+            ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;VOLCLIP_BINARY=$<TARGET_FILE:volclip>;VOLCLIP_BUILD_DIR=${CMAKE_BINARY_DIR};MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")
+    endforeach()
+endif()
+
 # .ci/run itself: a failing step, a skipped test and a deliberately broken build must each fail
 # it (tests/ci/CiRunTest.sh; about 10 s, the broken build stops at its first compile).
 add_test(NAME CiRunTest COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/ci/CiRunTest.sh ${PROJECT_SOURCE_DIR}

@@ -31,11 +31,12 @@ bool endsWith(const std::string& text, const std::string& end)
            text.compare(text.size() - end.size(), end.size(), end) == 0;
 }
 
-/// X.nii.gz, X.nii, X.nrrd, X.nhdr -> X.ctbl: where io::findLabelTableBeside looks.
+/// X.nii.gz, X.nii, X.nrrd, X.nhdr, X.mgz, X.mgh -> X.ctbl: where io::findLabelTableBeside
+/// looks.
 fs::path colourTableBeside(const fs::path& image)
 {
     std::string name = image.filename().string();
-    for (const char* extension : {".nii.gz", ".nii", ".nrrd", ".nhdr"})
+    for (const char* extension : {".nii.gz", ".nii", ".nrrd", ".nhdr", ".mgh.gz", ".mgz", ".mgh"})
         if (endsWith(name, extension)) {
             name.resize(name.size() - std::strlen(extension));
             break;
@@ -113,7 +114,8 @@ void printWritten(const fs::path& output, const fs::path& table, const io::Label
 }
 
 const char* kOutputHelp =
-    "output image: .nii, .nii.gz, .nrrd, .nhdr (names and colours in X.ctbl beside it)";
+    "output image: .nii, .nii.gz, .nrrd, .nhdr, .mgz, .mgh (names and colours in X.ctbl beside "
+    "it)";
 
 CommandRunner addExportLabels(CLI::App& parent)
 {
@@ -203,10 +205,10 @@ CommandRunner addExportTags(CLI::App& parent)
         "volume's (downsampled as render does for a volume too large for a 3D texture).");
     return [options] {
         const fs::path output = options->output;
-        checkOutputPath(output, {".nii", ".nii.gz", ".nrrd", ".nhdr"}, "--output");
+        checkOutputPath(output, io::kImageWriteExtensions, "--output");
         if (endsWith(output.filename().string(), ".seg.nrrd"))
             throw Error("--output " + output.string() +
-                        ": a tag volume is written as .nii, .nii.gz, .nrrd or .nhdr");
+                        ": a tag volume is written as .nii, .nii.gz, .nrrd, .nhdr, .mgz or .mgh");
         const SceneFlags& given = options->scene;
         if (!given.spec.tags.enabled)
             throw Error("export tags: --tags off leaves no tag volume to export");

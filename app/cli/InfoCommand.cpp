@@ -1,11 +1,14 @@
 #include "Commands.h"
+#include "ImageInfo.h"
 #include "OutputFiles.h"
 
 #include "volclip/io/DicomSeries.h"
 #include "volclip/io/Error.h"
 #include "volclip/io/LabelTable.h"
+#include "volclip/io/Mesh.h"
 #include "volclip/io/RawImage.h"
 #include "volclip/io/SlicerSegmentation.h"
+#include "volclip/segmentation/MeshCheck.h"
 
 #include <nlohmann/json.hpp>
 
@@ -14,6 +17,7 @@
 #include <cstring>
 #include <cstdio>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <set>
 #include <system_error>
@@ -77,16 +81,21 @@ nlohmann::json seriesJson(const io::DicomSeries& series)
             {"middle_file", series.middleFile.string()}};
 }
 
+nlohmann::json seriesListJson(const std::filesystem::path& path,
+                              const std::vector<io::DicomSeries>& list)
+{
+    nlohmann::json all = nlohmann::json::array();
+    for (const io::DicomSeries& series : list) all.push_back(seriesJson(series));
+    return {{"file", path.string()}, {"format", "DICOM"}, {"series", all}};
+}
+
 /// A DICOM folder with several series, or one that is not one volume: the tree of patients,
 /// studies and series, for --series to choose from.
 void printSeriesList(const std::filesystem::path& path, const std::vector<io::DicomSeries>& list,
                      bool json)
 {
     if (json) {
-        nlohmann::json all = nlohmann::json::array();
-        for (const io::DicomSeries& series : list) all.push_back(seriesJson(series));
-        std::cout << dumpJson({{"file", path.string()}, {"format", "DICOM"}, {"series", all}})
-                  << '\n';
+        std::cout << dumpJson(seriesListJson(path, list)) << '\n';
         return;
     }
     std::printf("%s\n  format      DICOM, %zu series (pick one with --series N or UID)\n",
@@ -173,9 +182,8 @@ void printText(const std::filesystem::path& path, const ImageSummary& summary)
 
 /// A 3D Slicer segmentation: its flattened label map described like any label map, then its
 /// segments (ID in volclip, name, colour, layer and LabelValue in the file).
-void describeSegmentation(const std::filesystem::path& path, bool json)
+ImageSummary summarizeSegmentation(const io::SlicerSegmentation& segmentation)
 {
-    const io::SlicerSegmentation segmentation = io::readSlicerSegmentation(path);
     ImageSummary summary;
     summary.image.format = io::ImageFormat::Nrrd;
     summary.image.grid = segmentation.labels.grid;
@@ -189,23 +197,37 @@ void describeSegmentation(const std::filesystem::path& path, bool json)
     summary.maxValue = labels.empty() ? 0.0 : *std::max_element(labels.begin(), labels.end());
     for (std::uint16_t id : segmentation.labels.distinctLabels()) summary.labels.push_back(id);
     summary.table = segmentation.table();
+    return summary;
+}
+
+nlohmann::json segmentationJson(const std::filesystem::path& path,
+                                const io::SlicerSegmentation& segmentation,
+                                const ImageSummary& summary)
+{
+    nlohmann::json out = toJson(path, summary);
+    out["format"] = "NRRD (3D Slicer segmentation)";
+    out["layers"] = segmentation.layers;
+    out["overlap_voxels"] = segmentation.overlapVoxels;
+    nlohmann::json segments = nlohmann::json::array();
+    for (const io::SlicerSegment& segment : segmentation.segments) {
+        const glm::u8vec3 colour = summary.table->entries.at(segment.label).colour;
+        segments.push_back({{"id", segment.label},
+                            {"segment_id", segment.id},
+                            {"name", segment.name},
+                            {"colour", {colour.r, colour.g, colour.b}},
+                            {"layer", segment.layer},
+                            {"label_value", segment.labelValue}});
+    }
+    out["segments"] = segments;
+    return out;
+}
+
+void describeSegmentation(const std::filesystem::path& path, bool json)
+{
+    const io::SlicerSegmentation segmentation = io::readSlicerSegmentation(path);
+    const ImageSummary summary = summarizeSegmentation(segmentation);
     if (json) {
-        nlohmann::json out = toJson(path, summary);
-        out["format"] = "NRRD (3D Slicer segmentation)";
-        out["layers"] = segmentation.layers;
-        out["overlap_voxels"] = segmentation.overlapVoxels;
-        nlohmann::json segments = nlohmann::json::array();
-        for (const io::SlicerSegment& segment : segmentation.segments) {
-            const glm::u8vec3 colour = summary.table->entries.at(segment.label).colour;
-            segments.push_back({{"id", segment.label},
-                                {"segment_id", segment.id},
-                                {"name", segment.name},
-                                {"colour", {colour.r, colour.g, colour.b}},
-                                {"layer", segment.layer},
-                                {"label_value", segment.labelValue}});
-        }
-        out["segments"] = segments;
-        std::cout << dumpJson(out) << '\n';
+        std::cout << dumpJson(segmentationJson(path, segmentation, summary)) << '\n';
         return;
     }
     printText(path, summary);
@@ -223,7 +245,79 @@ void describeSegmentation(const std::filesystem::path& path, bool json)
     }
 }
 
+/// A mesh or surface: its counts, the checks the clip objects need, its bounds and the space
+/// its coordinates were in.
+nlohmann::json meshJson(const std::filesystem::path& path, const io::Mesh& mesh)
+{
+    const segmentation::MeshReport report = segmentation::checkMesh(mesh);
+    glm::dvec3 lo(std::numeric_limits<double>::infinity());
+    glm::dvec3 hi = -lo;
+    for (const glm::vec3& p : mesh.positions) {
+        lo = glm::min(lo, glm::dvec3(p));
+        hi = glm::max(hi, glm::dvec3(p));
+    }
+    return {{"file", path.string()},
+            {"format", "mesh"},
+            {"vertices", report.vertices},
+            {"triangles", report.triangles},
+            {"closed", report.closed},
+            {"manifold", report.manifold},
+            {"outward", report.outward},
+            {"components", report.components},
+            {"volume_mm3", report.volumeMm3},
+            {"boundary_edges", report.boundaryEdges},
+            {"non_manifold_edges", report.nonManifoldEdges},
+            {"non_manifold_vertices", report.nonManifoldVertices},
+            {"degenerate_triangles", report.degenerateTriangles},
+            {"bounds", {{lo.x, lo.y, lo.z}, {hi.x, hi.y, hi.z}}},
+            {"space", mesh.space.empty() ? "world mm (as stored)" : mesh.space}};
+}
+
+void describeMesh(const std::filesystem::path& path, bool json)
+{
+    const io::Mesh mesh = io::readMesh(path);
+    const nlohmann::json out = meshJson(path, mesh);
+    if (json) {
+        std::cout << dumpJson(out) << '\n';
+        return;
+    }
+    const auto yes = [&](const char* key) { return out[key].get<bool>() ? "yes" : "no"; };
+    std::printf("%s\n  format      mesh\n  vertices    %zu\n  triangles   %zu\n",
+                path.string().c_str(), mesh.positions.size(), mesh.triangles.size());
+    std::printf("  closed      %s (%zu boundary edges)\n  manifold    %s (%zu edges with more than "
+                "two triangles, %zu vertices where sheets touch, %zu degenerate triangles)\n",
+                yes("closed"), out["boundary_edges"].get<std::size_t>(), yes("manifold"),
+                out["non_manifold_edges"].get<std::size_t>(),
+                out["non_manifold_vertices"].get<std::size_t>(),
+                out["degenerate_triangles"].get<std::size_t>());
+    std::printf("  outward     %s\n  components  %d\n  volume      %.6g mm^3\n", yes("outward"),
+                out["components"].get<int>(), out["volume_mm3"].get<double>());
+    const auto& b = out["bounds"];
+    std::printf("  bounds      %.4g %.4g %.4g .. %.4g %.4g %.4g mm\n", b[0][0].get<double>(),
+                b[0][1].get<double>(), b[0][2].get<double>(), b[1][0].get<double>(),
+                b[1][1].get<double>(), b[1][2].get<double>());
+    std::printf("  space       %s\n", out["space"].get<std::string>().c_str());
+    if (!mesh.spaceWarning.empty())
+        std::fprintf(stderr, "volclip: warning: %s\n", mesh.spaceWarning.c_str());
+}
+
 } // namespace
+
+nlohmann::json imageInfoJson(const std::filesystem::path& file, const std::string& series)
+{
+    if (series.empty() && io::isDicomPath(file)) {
+        const std::vector<io::DicomSeries> list = io::listDicomSeries(file);
+        std::error_code error;
+        if (list.size() > 1 ||
+            (!list.front().notVolume.empty() && std::filesystem::is_directory(file, error)))
+            return seriesListJson(file, list);
+    }
+    if (io::isSlicerSegmentation(file)) {
+        const io::SlicerSegmentation segmentation = io::readSlicerSegmentation(file);
+        return segmentationJson(file, segmentation, summarizeSegmentation(segmentation));
+    }
+    return toJson(file, summarize(file, series));
+}
 
 CommandRunner addInfoCommand(CLI::App& root)
 {
@@ -238,7 +332,7 @@ CommandRunner addInfoCommand(CLI::App& root)
         ->add_option(
             "FILE", options->files,
             "images (NIfTI, NRRD, MetaImage, 3D Slicer .seg.nrrd, DICOM file, folder tree or "
-            "DICOMDIR)")
+            "DICOMDIR) and meshes (.stl .obj .ply .off .gii, FreeSurfer surfaces)")
         ->required();
     command->add_option("--series", options->series,
                         "of a DICOM folder with several series (listed without it), the one to "
@@ -261,6 +355,10 @@ CommandRunner addInfoCommand(CLI::App& root)
                 }
                 if (io::isSlicerSegmentation(file)) {
                     describeSegmentation(file, options->json);
+                    continue;
+                }
+                if (io::isMeshFile(file)) {
+                    describeMesh(file, options->json);
                     continue;
                 }
                 const ImageSummary summary = summarize(file, options->series);

@@ -1,6 +1,7 @@
 #include "SceneFlags.h"
 
 #include "volclip/io/Error.h"
+#include "volclip/io/LabelTable.h"
 #include "volclip/scene/Preset.h"
 #include "volclip/scene/Text.h"
 #include "volclip/segmentation/LabelSelection.h"
@@ -60,9 +61,11 @@ void addClipFlags(CLI::App& command, SceneFlags& flags)
         "a further label map merged into --labels' (repeatable): later maps over earlier ones, "
         "ids an earlier map has renumbered (a warning says to what)");
     command.add_option("--clip-labels", flags.clipLabels,
-                       "clip object from these labels, e.g. 37,38 or 41-44");
+                       "clip object from these labels, e.g. 37,38 or 41-44, or names of the label "
+                       "table, e.g. Left-Hippocampus");
     command.add_option("--clip-mesh", flags.clipMeshes,
-                       "clip object from a closed mesh in world mm (.stl .obj .ply .off)");
+                       "clip object from a closed mesh in world mm (.stl .obj .ply .off .gii, "
+                       "FreeSurfer surface)");
     command.add_option("--clip-shape", flags.clipShapes,
                        "sphere:CX,CY,CZ,R | box:X0,Y0,Z0,X1,Y1,Z1 | cylinder:CX,CY,CZ,R,AXIS");
     command
@@ -279,14 +282,34 @@ void addSceneFlags(CLI::App& command, SceneFlags& flags)
     addFadeFlags(command, flags);
 }
 
+namespace {
+
+/// --clip-labels: IDs and ranges ("37,38,41-44"), or names of the label map's table
+/// ("Left-Hippocampus,Right-Hippocampus", FreeSurfer's names having dashes in them).
+std::vector<std::uint16_t> clipLabelIds(const std::string& text, const scene::SceneSpec& spec)
+{
+    const bool numeric = text.find_first_not_of("0123456789,- \t") == std::string::npos;
+    if (numeric || spec.labels.empty()) return segmentation::parseLabelIds(text, "--clip-labels");
+    const std::optional<io::LabelTable> table = spec.labelTable.empty()
+                                                    ? io::findLabelTableBeside(spec.labels)
+                                                    : io::readLabelTable(spec.labelTable);
+    if (!table)
+        throw Error("--clip-labels " + text +
+                    ": names need a label table, and there is none "
+                    "beside " +
+                    spec.labels.filename().string() + "; give one with --label-table");
+    return segmentation::labelIdsByName(text, *table, "--clip-labels");
+}
+
+} // namespace
+
 scene::SceneSpec SceneFlags::finish(Checks checks) const
 {
     scene::SceneSpec out = spec;
     // Clip objects of the flags replace the preset's: labels, then meshes, then shapes.
     std::vector<scene::ClipObjectSpec> objects;
     if (!clipLabels.empty())
-        objects.push_back(scene::ClipObjectSpec::ofLabels(
-            segmentation::parseLabelIds(clipLabels, "--clip-labels")));
+        objects.push_back(scene::ClipObjectSpec::ofLabels(clipLabelIds(clipLabels, out)));
     for (const std::string& path : clipMeshes)
         objects.push_back(scene::ClipObjectSpec::ofMesh(path));
     for (const std::string& text : clipShapes)

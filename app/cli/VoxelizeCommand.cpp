@@ -32,7 +32,8 @@ CommandRunner addVoxelizeCommand(CLI::App& root)
     auto options = std::make_shared<Options>();
     CLI::App* command = root.add_subcommand(
         "voxelize", "Clip field (binary or signed distance) of a mesh or labels on a grid");
-    command->add_option("--mesh", options->mesh, "closed mesh in world mm (.stl .obj .ply .off)");
+    command->add_option("--mesh", options->mesh,
+                        "closed mesh in world mm (.stl .obj .ply .off .gii, FreeSurfer surface)");
     addLabelOptions(*command, options->labels, false);
     command->add_option("--like", options->like, "image whose grid the field takes")->required();
     command
@@ -47,7 +48,7 @@ CommandRunner addVoxelizeCommand(CLI::App& root)
         ->check(CLI::PositiveNumber);
     command
         ->add_option("--output", options->output,
-                     "NIfTI or NRRD file (.nii, .nii.gz, .nrrd, .nhdr)")
+                     "NIfTI, NRRD or MGH file (.nii, .nii.gz, .nrrd, .nhdr, .mgz, .mgh)")
         ->required();
     return [options] {
         const std::string output = options->output;
@@ -60,6 +61,10 @@ CommandRunner addVoxelizeCommand(CLI::App& root)
         refuseOverwritingInputs(io::imageFilesWritten(output), inputs);
         const auto start = std::chrono::steady_clock::now();
         io::Grid grid = gridOfImage(options->like);
+        // An MGH/MGZ --like places a FreeSurfer surface that has no volume-info footer.
+        io::MeshReadOptions meshOptions;
+        if (io::isFreeSurferVolumePath(options->like))
+            meshOptions.surfaceCentreRas = io::freeSurferCentreRas(grid);
         if (options->resolution > 0)
             grid = segmentation::gridWithResolution(grid, options->resolution);
         const glm::dvec3 spacing = grid.spacingMm();
@@ -68,7 +73,9 @@ CommandRunner addVoxelizeCommand(CLI::App& root)
                                : float(4.0 * std::min({spacing.x, spacing.y, spacing.z}));
         segmentation::DistanceField field;
         if (!options->mesh.empty()) {
-            const io::Mesh mesh = io::readMesh(options->mesh);
+            const io::Mesh mesh = io::readMesh(options->mesh, meshOptions);
+            if (!mesh.spaceWarning.empty())
+                std::fprintf(stderr, "volclip: warning: %s\n", mesh.spaceWarning.c_str());
             segmentation::requireClosedManifold(mesh, options->mesh);
             field = segmentation::distanceFromMesh(mesh, grid, band);
         } else {

@@ -24,7 +24,8 @@ const std::array<BrowserFilter, 4>& browserFilters()
     static const std::array<BrowserFilter, 4> filters{{
         {"all files", {}},
         {"images and label maps",
-         {".nii", ".nii.gz", ".hdr", ".hdr.gz", ".nrrd", ".nhdr", ".mha", ".mhd", ".dcm"}},
+         {".nii", ".nii.gz", ".hdr", ".hdr.gz", ".nrrd", ".nhdr", ".mha", ".mhd", ".mgh", ".mgz",
+          ".mgh.gz", ".dcm"}},
         {"meshes", {".stl", ".obj", ".ply", ".off"}},
         {"presets", {".json"}},
     }};

@@ -4,6 +4,7 @@
 #include "volclip/io/DicomSeries.h"
 #include "volclip/io/Error.h"
 #include "volclip/io/LabelTable.h"
+#include "volclip/io/Mesh.h"
 #include "volclip/io/SlicerSegmentation.h"
 #include "volclip/scene/Preset.h"
 
@@ -88,16 +89,21 @@ DataFile classifyData(const fs::path& path)
     const fs::path folder = path.has_parent_path() ? path.parent_path() : fs::path(".");
     if (name == "dicomdir") return {folder, DataKind::Dicom};
     if (endsWith(name, ".json")) return {path, DataKind::Preset};
-    if (endsWithAny(name, {".stl", ".obj", ".ply", ".off"})) return {path, DataKind::Mesh};
+    // .surf.gii ends with .gii; a FreeSurfer surface (lh.pial) goes by its magic bytes.
+    if (endsWithAny(name, {".stl", ".obj", ".ply", ".off", ".gii"}) || io::isMeshFile(path))
+        return {path, DataKind::Mesh};
     if (endsWithAny(name, {".nrrd", ".nhdr"}) && io::isSlicerSegmentation(path))
         return {path, DataKind::LabelMap};
-    const bool image =
-        endsWithAny(name, {".nii", ".nii.gz", ".hdr", ".hdr.gz", ".nrrd", ".nhdr", ".mha", ".mhd"});
+    const bool image = endsWithAny(name, {".nii", ".nii.gz", ".hdr", ".hdr.gz", ".nrrd", ".nhdr",
+                                          ".mha", ".mhd", ".mgh", ".mgz", ".mgh.gz"});
     if (!image) {
         if (io::isDicomPath(path)) return {folder, DataKind::Dicom};
-        fail(path, "unknown kind of file: the viewer opens volumes and label maps (.nii, "
-                   ".nii.gz, .hdr, .nrrd, .nhdr, .seg.nrrd, .mha, .mhd), DICOM files and folders, "
-                   "meshes (.stl, .obj, .ply, .off) and presets (.json)");
+        fail(path,
+             "unknown kind of file: the viewer opens volumes and label maps (.nii, "
+             ".nii.gz, .hdr, .nrrd, .nhdr, .seg.nrrd, .mha, .mhd, .mgh, .mgz), DICOM files and "
+             "folders, "
+             "meshes (.stl, .obj, .ply, .off, .gii, .surf.gii, FreeSurfer surfaces) and "
+             "presets (.json)");
     }
     if (!io::labelTableFilesBeside(path).empty()) return {path, DataKind::LabelMap};
     const io::RawImage raw = io::readImage(path);

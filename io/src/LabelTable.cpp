@@ -7,6 +7,7 @@
 #include "volclip/io/SlicerSegmentation.h"
 
 #include <cctype>
+#include <cstdlib>
 #include <cmath>
 #include <charconv>
 #include <fstream>
@@ -207,7 +208,20 @@ TableFiles tableFilesBeside(const fs::path& labelMapPath)
     return {firstExisting(nameFiles), firstExisting(colourFiles)};
 }
 
+bool isMghPath(const fs::path& path)
+{
+    const std::string extension = detail::lowerExtension(path);
+    return extension == ".mgz" || extension == ".mgh" || extension == ".mgh.gz";
+}
+
 } // namespace
+
+std::optional<fs::path> freeSurferColourLut()
+{
+    const char* home = std::getenv("FREESURFER_HOME");
+    if (!home || !*home) return std::nullopt;
+    return firstExisting({fs::path(home) / "FreeSurferColorLUT.txt"});
+}
 
 std::vector<fs::path> labelTableFilesBeside(const fs::path& labelMapPath)
 {
@@ -236,7 +250,12 @@ std::optional<LabelTable> findLabelTableBeside(const fs::path& labelMapPath)
         return header.table();
     }
     const auto [namesPath, coloursPath] = tableFilesBeside(labelMapPath);
-    if (!namesPath && !coloursPath) return std::nullopt;
+    if (!namesPath && !coloursPath) {
+        // A FreeSurfer label map (aseg.mgz, aparc+aseg.mgz, ...): FreeSurfer's own colour table.
+        if (const auto lut = freeSurferColourLut(); lut && isMghPath(labelMapPath))
+            return readNames(*lut);
+        return std::nullopt;
+    }
     if (!namesPath) return readColours(*coloursPath);
     LabelTable table = readNames(*namesPath);
     if (coloursPath) {

@@ -23,7 +23,7 @@ namespace {
 
 using OmMesh = OpenMesh::TriMesh_ArrayKernelT<>;
 
-enum class MeshFormat { Stl, Obj, Ply, Off };
+enum class MeshFormat { Stl, Obj, Ply, Off, Gifti, FreeSurfer };
 
 /// Enough digits that a float survives the text formats (OBJ, OFF) bit for bit.
 constexpr std::streamsize kTextPrecision = 9;
@@ -41,15 +41,19 @@ std::string lowerExtension(const fs::path& path)
     return extension;
 }
 
-MeshFormat formatOf(const fs::path& path)
+MeshFormat formatOf(const fs::path& path, bool reading)
 {
     const std::string extension = lowerExtension(path);
     if (extension == ".stl") return MeshFormat::Stl;
     if (extension == ".obj") return MeshFormat::Obj;
     if (extension == ".ply") return MeshFormat::Ply;
     if (extension == ".off") return MeshFormat::Off;
+    if (reading && extension == ".gii") return MeshFormat::Gifti;
+    if (!reading)
+        fail(path, "unknown mesh format '" + path.extension().string() +
+                       "' (expected .stl, .obj, .ply or .off)");
     fail(path, "unknown mesh format '" + path.extension().string() +
-                   "' (expected .stl, .obj, .ply or .off)");
+                   "' (expected .stl, .obj, .ply, .off, .gii or a FreeSurfer surface)");
 }
 
 OmMesh toOpenMesh(const Mesh& mesh)
@@ -126,16 +130,40 @@ fs::path objMaterialsPath(const fs::path& objPath)
     return objPath.parent_path() / name;
 }
 
-Mesh readMesh(const fs::path& path)
+glm::dvec3 freeSurferCentreRas(const Grid& grid)
 {
-    // An unknown extension is reported even for a missing file: it is the first thing wrong.
-    const MeshFormat format = formatOf(path);
+    return glm::dvec3(grid.worldFromVoxel * glm::dvec4(0.5 * glm::dvec3(grid.dims), 1.0));
+}
+
+bool isFreeSurferVolumePath(const fs::path& path)
+{
+    const std::string extension = lowerExtension(path);
+    return extension == ".mgz" || extension == ".mgh";
+}
+
+bool isMeshFile(const fs::path& path)
+{
+    const std::string extension = lowerExtension(path);
+    for (const char* known : {".stl", ".obj", ".ply", ".off", ".gii"})
+        if (extension == known) return true;
+    std::error_code error;
+    return fs::is_regular_file(path, error) && detail::hasFreeSurferSurfaceMagic(path);
+}
+
+Mesh readMesh(const fs::path& path, const MeshReadOptions& options)
+{
     std::error_code error;
     const auto status = fs::status(path, error);
+    // A FreeSurfer surface goes by its magic bytes, whatever its name (lh.pial, rh.white).
+    if (status.type() == fs::file_type::regular && detail::hasFreeSurferSurfaceMagic(path))
+        return detail::readFreeSurferSurface(path, options.surfaceCentreRas);
+    // An unknown extension is reported even for a missing file: it is the first thing wrong.
+    const MeshFormat format = formatOf(path, true);
     if (status.type() == fs::file_type::not_found) fail(path, "no such file");
     if (status.type() == fs::file_type::directory) fail(path, "is a directory");
     if (error) fail(path, "cannot read: " + error.message());
 
+    if (format == MeshFormat::Gifti) return detail::readGifti(path);
     if (format != MeshFormat::Stl) {
         // OpenMesh's readers of these cannot take bad input (MeshReaders.cpp).
         Mesh mesh = format == MeshFormat::Ply   ? detail::readPly(path)
@@ -147,8 +175,8 @@ Mesh readMesh(const fs::path& path)
 
     const QuietOpenMesh quiet;
     OmMesh om;
-    OpenMesh::IO::Options options;
-    const bool ok = OpenMesh::IO::read_mesh(om, path.string(), options);
+    OpenMesh::IO::Options readOptions;
+    const bool ok = OpenMesh::IO::read_mesh(om, path.string(), readOptions);
     if (!ok) fail(path, "not a readable " + lowerExtension(path).substr(1) + " mesh");
     if (om.n_faces() == 0) fail(path, "no triangles");
     return fromOpenMesh(om);
@@ -156,7 +184,7 @@ Mesh readMesh(const fs::path& path)
 
 void writeMesh(const Mesh& mesh, const fs::path& path)
 {
-    const MeshFormat format = formatOf(path);
+    const MeshFormat format = formatOf(path, false);
     if (mesh.triangles.empty()) fail(path, "cannot write: the mesh has no triangles");
     // OBJ keeps colours as materials of parts only; vertex colours alone it writes plain.
     if (mesh.hasColours() && (format != MeshFormat::Obj || !mesh.trianglePart.empty())) {

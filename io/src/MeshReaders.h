@@ -5,7 +5,10 @@
 
 #include "volclip/io/Mesh.h"
 
+#include <cstddef>
+#include <cstdint>
 #include <filesystem>
+#include <optional>
 
 namespace volclip::io::detail {
 
@@ -21,6 +24,23 @@ Mesh readObj(const std::filesystem::path& path);
 /// ASCII OFF (and COFF, NOFF, STOFF and their combinations: what follows a vertex's x, y, z or
 /// a face's corners on its line is ignored). Throws Error naming the file on bad input.
 Mesh readOff(const std::filesystem::path& path);
+
+/// Whether the file starts with a FreeSurfer triangle surface's magic bytes FF FF FE.
+bool hasFreeSurferSurfaceMagic(const std::filesystem::path& path);
+
+/// FreeSurfer binary triangle surface (SurfaceReaders.cpp), moved from tkregister RAS to
+/// scanner RAS with its footer's c_ras, else `centreRas`, else left as it is (Mesh::space and
+/// Mesh::spaceWarning say which). The second form reads bytes in memory that stand for `path`
+/// (the fuzz target). Throws Error naming the file on bad input.
+Mesh readFreeSurferSurface(const std::filesystem::path& path,
+                           const std::optional<glm::dvec3>& centreRas);
+Mesh readFreeSurferSurface(const std::filesystem::path& path, const std::uint8_t* data,
+                           std::size_t size, const std::optional<glm::dvec3>& centreRas);
+
+/// GIfTI surface through nifticlib's GIfTI library: the first NIFTI_INTENT_POINTSET and
+/// NIFTI_INTENT_TRIANGLE arrays, the POINTSET's coordinate system transform applied. Throws
+/// Error naming the file on bad input.
+Mesh readGifti(const std::filesystem::path& path);
 
 } // namespace volclip::io::detail
 

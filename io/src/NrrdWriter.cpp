@@ -181,8 +181,10 @@ void writeImage(const RawImage& image, const fs::path& path)
     const std::string name = detail::toLower(path.filename().string());
     if (endsWith(name, ".nii") || endsWith(name, ".nii.gz")) return writeNifti(image, path);
     if (endsWith(name, ".nrrd") || endsWith(name, ".nhdr")) return writeNrrd(image, path);
+    if (endsWith(name, ".mgz") || endsWith(name, ".mgh") || endsWith(name, ".mgh.gz"))
+        return writeMgh(image, path);
     throw Error(path.string() + ": cannot write: unknown image extension (expected .nii, "
-                                ".nii.gz, .nrrd or .nhdr)");
+                                ".nii.gz, .nrrd, .nhdr, .mgz or .mgh)");
 }
 
 } // namespace volclip::io

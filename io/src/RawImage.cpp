@@ -51,6 +51,7 @@ const char* imageFormatName(ImageFormat format)
     case ImageFormat::Nrrd: return "NRRD";
     case ImageFormat::MetaImage: return "MetaImage";
     case ImageFormat::Dicom: return "DICOM";
+    case ImageFormat::Mgh: return "MGH";
     }
     return "unknown";
 }
@@ -106,13 +107,15 @@ RawImage readImage(const fs::path& path, const ImageReadOptions& options)
     if (extension == ".nii" || extension == ".nii.gz" || extension == ".hdr" ||
         extension == ".hdr.gz")
         return detail::readNifti(path, frame);
+    if (extension == ".mgh" || extension == ".mgz" || extension == ".mgh.gz")
+        return detail::readMgh(path, frame);
     if (extension == ".nrrd" || extension == ".nhdr") return singleFrame(detail::readNrrd(path));
     if (extension == ".mha" || extension == ".mhd") return singleFrame(detail::readMetaImage(path));
     detail::fail(path,
                  "unsupported file type " +
                      (extension.empty() ? std::string("(no extension)") : "'" + extension + "'") +
-                     " (supported: .nii, .nii.gz, .hdr/.img, .nrrd, .nhdr, .mha, .mhd, DICOM .dcm "
-                     "files and folders)");
+                     " (supported: .nii, .nii.gz, .hdr/.img, .nrrd, .nhdr, .mha, .mhd, .mgh, .mgz, "
+                     "DICOM .dcm files and folders)");
 }
 
 } // namespace volclip::io

@@ -146,6 +146,8 @@ std::uint64_t memoryLimitBytes();
 
 RawImage readNifti(const std::filesystem::path& path, int frame);
 RawImage readNrrd(const std::filesystem::path& path);
+/// Frame `frame` (>= 0) of a FreeSurfer MGH file (.mgh, or gzipped .mgz / .mgh.gz).
+RawImage readMgh(const std::filesystem::path& path, int frame);
 
 struct NrrdReadOptions {
     /// Accept a leading axis without space direction (kind `list`) of any size in a 4D file: the

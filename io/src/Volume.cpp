@@ -14,6 +14,23 @@ namespace {
 
 constexpr double kStoredMax = 65535.0;
 
+/// Call `run(T{})` with the C++ type of an integer scalar type; false for a float type.
+template <typename Run>
+bool withIntegerType(ScalarType type, Run&& run)
+{
+    switch (type) {
+    case ScalarType::UInt8: run(std::uint8_t{}); return true;
+    case ScalarType::Int8: run(std::int8_t{}); return true;
+    case ScalarType::UInt16: run(std::uint16_t{}); return true;
+    case ScalarType::Int16: run(std::int16_t{}); return true;
+    case ScalarType::UInt32: run(std::uint32_t{}); return true;
+    case ScalarType::Int32: run(std::int32_t{}); return true;
+    case ScalarType::Float32:
+    case ScalarType::Float64: return false;
+    }
+    return false;
+}
+
 } // namespace
 
 double Volume::percentile(double fraction) const
@@ -42,11 +59,25 @@ Volume volumeFromRaw(const RawImage& raw, const std::string& nameForErrors)
     double storedMin = std::numeric_limits<double>::infinity();
     double storedMax = -std::numeric_limits<double>::infinity();
     bool finite = true;
-    detail::forEachStored(raw, [&](std::size_t, double s) {
-        if (!std::isfinite(s)) finite = false;
-        storedMin = std::min(storedMin, s);
-        storedMax = std::max(storedMax, s);
+    // Integers in their own type (several times faster than through doubles), floats checked.
+    const bool integer = withIntegerType(raw.type, [&](auto tag) {
+        using T = decltype(tag);
+        T lo = std::numeric_limits<T>::max(), hi = std::numeric_limits<T>::lowest();
+        const std::uint8_t* data = raw.bytes.data();
+        for (std::size_t i = 0; i < count; ++i) {
+            const T v = detail::loadScalar<T>(data + i * sizeof(T));
+            lo = std::min(lo, v);
+            hi = std::max(hi, v);
+        }
+        storedMin = double(lo);
+        storedMax = double(hi);
     });
+    if (!integer)
+        detail::forEachStored(raw, [&](std::size_t, double s) {
+            if (!std::isfinite(s)) finite = false;
+            storedMin = std::min(storedMin, s);
+            storedMax = std::max(storedMax, s);
+        });
     const double slope = raw.slope;
     const double intercept = raw.intercept;
     const double valueA = slope * storedMin + intercept;
@@ -65,8 +96,16 @@ Volume volumeFromRaw(const RawImage& raw, const std::string& nameForErrors)
         const double base = negative ? storedMax : storedMin;
         volume.scale = std::abs(slope);
         volume.offset = slope * base + intercept;
-        detail::forEachStored(raw, [&](std::size_t i, double s) {
-            volume.stored[i] = std::uint16_t(negative ? base - s : s - base);
+        withIntegerType(raw.type, [&](auto tag) {
+            using T = decltype(tag);
+            // |s - base| <= 65535: exact in 64-bit integers whatever T.
+            const std::int64_t b = std::int64_t(base);
+            const std::uint8_t* data = raw.bytes.data();
+            std::uint16_t* out = volume.stored.data();
+            for (std::size_t i = 0; i < count; ++i) {
+                const std::int64_t v = std::int64_t(detail::loadScalar<T>(data + i * sizeof(T)));
+                out[i] = std::uint16_t(negative ? b - v : v - b);
+            }
         });
         return volume;
     }

@@ -19,6 +19,7 @@ uniform mat4 fadeTextureFromVoxel;
 
 uniform float stepVoxels;
 uniform vec3 background;
+uniform int opacityInAlpha; // RenderSettings::opacityInAlpha: alpha the opacity, else 1
 uniform float earlyTerminationAlpha;
 
 // Empty-space skipping, per block of blockSize^3 voxels: bit 0 set where the transfer function
@@ -158,7 +159,7 @@ void main()
     const vec2 ndc = pixelNdc(gl_FragCoord.xy);
     const VoxelRay ray = pixelRay(ndc);
     if (!(ray.tExit > ray.tEnter)) {
-        fragColour = vec4(background, 1.0);
+        fragColour = vec4(background, opacityInAlpha != 0 ? 0.0 : 1.0);
         return;
     }
 #ifdef CLIP
@@ -179,7 +180,8 @@ void main()
         maximum = max(maximum, sampleVolume(voxel));
     }
     const vec4 sampleColour = classify(maximum);
-    fragColour = vec4(sampleColour.rgb * sampleColour.a + (1.0 - sampleColour.a) * background, 1.0);
+    fragColour = vec4(sampleColour.rgb * sampleColour.a + (1.0 - sampleColour.a) * background,
+                      opacityInAlpha != 0 ? sampleColour.a : 1.0);
 #else
     vec4 accumulated = vec4(0.0);
     int k = 0;
@@ -235,6 +237,7 @@ void main()
 #else
     marchSegment(ray, ray.tExit, k, accumulated, -1e30, 1.0, false);
 #endif
-    fragColour = vec4(accumulated.rgb + (1.0 - accumulated.a) * background, 1.0);
+    fragColour = vec4(accumulated.rgb + (1.0 - accumulated.a) * background,
+                      opacityInAlpha != 0 ? accumulated.a : 1.0);
 #endif
 }

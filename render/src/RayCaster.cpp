@@ -192,7 +192,8 @@ void RayCaster::Impl::draw(const OrbitCamera& camera, const RenderSettings& sett
             drawInRects(*unclipped, outside, viewport, 3, 1);
         } else {
             const float background[4] = {settings.background.r, settings.background.g,
-                                         settings.background.b, 1.0f};
+                                         settings.background.b,
+                                         settings.opacityInAlpha ? 0.0f : 1.0f};
             clearRects(outside, viewport, background);
         }
     }
@@ -230,6 +231,8 @@ void RayCaster::Impl::setFrameUniforms(const gl::Program& program, const StageFr
     glProgramUniform1f(id, stageUniform(program, "stepVoxels"), settings.stepVoxels);
     glProgramUniform3f(id, stageUniform(program, "background"), settings.background.r,
                        settings.background.g, settings.background.b);
+    glProgramUniform1i(id, stageUniform(program, "opacityInAlpha"),
+                       settings.opacityInAlpha ? 1 : 0);
     glProgramUniform1f(id, stageUniform(program, "earlyTerminationAlpha"),
                        settings.earlyTerminationAlpha);
     glProgramUniform1i(id, stageUniform(program, "blockSize"), blocks.blockSize);

@@ -277,6 +277,9 @@ LoadedVolume loadVolume(const SceneSpec& spec)
         loaded.warnings.push_back(path.string() + " has " + std::to_string(raw.frames) +
                                   " frames (4D); showing frame 0");
     io::Volume volume = io::volumeFromRaw(raw, path.string());
+    // Of the grid as the file has it: downsampling below moves the voxel centres.
+    if (io::isFreeSurferVolumePath(path))
+        volume.surfaceCentreRas = io::freeSurferCentreRas(raw.grid);
     const glm::ivec3 dims = volume.grid.dims;
     if (glm::any(glm::greaterThan(dims, glm::ivec3(kMaxVolumeSide)))) {
         volume = segmentation::downsampledToFit(volume, kMaxVolumeSide);
@@ -431,9 +434,13 @@ void applyClipAppearance(const ClipSpec& clip, render::ClipSet& clips)
     for (render::ClipObject& object : clips.objects) object.worldFromObject = worldFromObject;
 }
 
-render::ClipSet buildClipSet(const ClipSpec& spec, const io::Volume& volume,
-                             const LabelInput& labelInput, const Progress& progress,
-                             std::vector<std::string>* warnings)
+namespace {
+
+/// buildClipSet without the warnings about objects outside the volume: `warnings` gets those
+/// of reading the objects (a surface taken as scanner RAS).
+render::ClipSet buildClipObjects(const ClipSpec& spec, const io::Volume& volume,
+                                 const LabelInput& labelInput, const Progress& progress,
+                                 std::vector<std::string>* warnings)
 {
     render::ClipSet clips;
     checkPlanes(spec.planes);
@@ -486,7 +493,9 @@ render::ClipSet buildClipSet(const ClipSpec& spec, const io::Volume& volume,
         case ClipSource::Mesh: {
             std::shared_ptr<const io::Mesh> mesh =
                 object.meshData ? object.meshData
-                                : std::make_shared<const io::Mesh>(io::readMesh(object.mesh));
+                                : std::make_shared<const io::Mesh>(io::readMesh(
+                                      object.mesh, io::MeshReadOptions{volume.surfaceCentreRas}));
+            if (warnings && !mesh->spaceWarning.empty()) warnings->push_back(mesh->spaceWarning);
             if (mesh->triangles.empty())
                 throw SpecError(field + ".mesh", object.mesh.string() + ": holds no triangles");
             segmentation::requireClosedManifold(*mesh, object.mesh.string());
@@ -513,6 +522,16 @@ render::ClipSet buildClipSet(const ClipSpec& spec, const io::Volume& volume,
         clips.objects.push_back(std::move(clip));
     }
     applyClipAppearance(spec, clips);
+    return clips;
+}
+
+} // namespace
+
+render::ClipSet buildClipSet(const ClipSpec& spec, const io::Volume& volume,
+                             const LabelInput& labelInput, const Progress& progress,
+                             std::vector<std::string>* warnings)
+{
+    render::ClipSet clips = buildClipObjects(spec, volume, labelInput, progress, warnings);
     if (warnings) addOutsideWarnings(spec, clips, volume, *warnings);
     return clips;
 }
@@ -669,6 +688,7 @@ struct SceneBuilder::Cache {
     int inputsVersion = 0;
     std::optional<std::pair<int, ClipSpec>> clipKey;
     render::ClipSet clips;
+    std::vector<std::string> clipBuildWarnings; ///< of building `clips` (a surface's space)
     std::optional<std::tuple<int, int, TagSpec, render::Window>> tagKey;
     render::TagSet tags;
     std::optional<std::pair<int, FadeSpec>> fadeKey;
@@ -823,7 +843,9 @@ Scene SceneBuilder::build(const SceneSpec& spec, const SceneInputs& inputs,
                 progress.report(stage, start + 0.4 * fraction);
             };
         }
-        next.clips = buildClipSet(spec.clip, volume, labelInput, inner);
+        next.clipBuildWarnings.clear();
+        next.clips =
+            buildClipObjects(spec.clip, volume, labelInput, inner, &next.clipBuildWarnings);
         next.clipKey.emplace(next.inputsVersion, spec.clip);
         ++counts.clipBuilds;
     } else {
@@ -831,7 +853,7 @@ Scene SceneBuilder::build(const SceneSpec& spec, const SceneInputs& inputs,
     }
     scene.clips = next.clips;
     applyClipAppearance(spec.clip, scene.clips);
-    std::vector<std::string> clipWarnings;
+    std::vector<std::string> clipWarnings = next.clipBuildWarnings;
     addOutsideWarnings(spec.clip, scene.clips, volume, clipWarnings);
 
     const std::tuple tagKey{next.inputsVersion, next.tableVersion, spec.tags, scene.window};

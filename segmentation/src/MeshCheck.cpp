@@ -166,6 +166,10 @@ MeshReport checkMesh(const io::Mesh& mesh)
     report.outward = topology.signedVolumeMm3 > 0.0;
     report.components = topology.components;
     report.volumeMm3 = std::abs(topology.signedVolumeMm3);
+    report.boundaryEdges = topology.boundaryEdges;
+    report.nonManifoldEdges = topology.nonManifoldEdges;
+    report.nonManifoldVertices = topology.nonManifoldVertices;
+    report.degenerateTriangles = topology.degenerateTriangles;
     return report;
 }
 

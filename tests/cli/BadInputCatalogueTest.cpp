@@ -144,6 +144,56 @@ TEST_F(BadInputCatalogueTest, TruncatedGzippedVolume)
     expectRefused("render --volume cut.nii.gz --output out.png", "cut.nii.gz", "truncated");
 }
 
+/// A FreeSurfer MGH header (big-endian, 284 bytes, goodRASflag set, 1 mm LIA) of `dims` voxels
+/// of MGH `type`.
+std::vector<char> mghHeader(std::vector<std::int32_t> dims, std::int32_t type)
+{
+    std::vector<char> h(284, 0);
+    const auto put = [&](std::size_t at, auto value) {
+        char raw[sizeof value];
+        std::memcpy(raw, &value, sizeof value);
+        for (std::size_t i = 0; i < sizeof value; ++i) h[at + i] = raw[sizeof value - 1 - i];
+    };
+    put(0, std::int32_t(1));
+    for (std::size_t i = 0; i < 3; ++i) put(4 + 4 * i, dims[i]);
+    put(16, std::int32_t(1));
+    put(20, type);
+    put(28, std::int16_t(1));
+    const float geometry[12] = {1, 1, 1, -1, 0, 0, 0, 0, -1, 0, 1, 0};
+    for (std::size_t i = 0; i < 12; ++i) put(30 + 4 * i, geometry[i]);
+    return h;
+}
+
+TEST_F(BadInputCatalogueTest, BadMghVolumes)
+{
+    const auto write = [&](const std::string& name, std::vector<char> bytes) {
+        std::ofstream(dir_ / name, std::ios::binary).write(bytes.data(), long(bytes.size()));
+    };
+    std::vector<char> full = mghHeader({16, 16, 16}, 4);
+    std::vector<char> voxels = ball();
+    for (std::size_t i = 0; i < voxels.size(); i += 2) std::swap(voxels[i], voxels[i + 1]);
+    full.insert(full.end(), voxels.begin(), voxels.end());
+    write("full.mgh", full);
+    ASSERT_EQ(std::system(("gzip -f '" + (dir_ / "full.mgh").string() + "'").c_str()), 0);
+    std::ifstream in(dir_ / "full.mgh.gz", std::ios::binary);
+    const std::string gzipped((std::istreambuf_iterator<char>(in)), {});
+    std::ofstream(dir_ / "cut.mgz", std::ios::binary)
+        .write(gzipped.data(), long(gzipped.size() / 2));
+    expectRefused("render --volume cut.mgz --output out.png", "cut.mgz", "truncated");
+    write("short.mgh", std::vector<char>(full.begin(), full.begin() + 200));
+    expectRefused("render --volume short.mgh --output out.png", "short.mgh",
+                  "truncated: expected 284 bytes of MGH header");
+    std::vector<char> tensor = mghHeader({16, 16, 16}, 6);
+    tensor.resize(284 + 16 * 16 * 16 * 4);
+    write("tensor.mgh", tensor);
+    expectRefused("render --volume tensor.mgh --output out.png", "tensor.mgh",
+                  "unsupported MGH data type 6");
+    // 100000^3 voxels: refused from the header, before anything is allocated.
+    write("vast.mgh", mghHeader({100000, 100000, 100000}, 0));
+    expectRefused("render --volume vast.mgh --output out.png", "vast.mgh", "too large");
+    expectRefused("info vast.mgh", "vast.mgh", "too large");
+}
+
 TEST_F(BadInputCatalogueTest, DimensionsNeedingMoreMemoryThanThereIs)
 {
     // 32767^3 int16 voxels (70 TB): refused from the header, before anything is allocated.
@@ -229,6 +279,82 @@ TEST_F(BadInputCatalogueTest, MeshWithHolesAndEmptyMesh)
     std::ofstream(dir_ / "empty.obj") << "";
     expectRefused("render --volume head.nii --clip-mesh empty.obj --output out.png", "empty.obj",
                   "no triangles");
+}
+
+namespace {
+
+/// A FreeSurfer triangle surface of a tetrahedron (big-endian).
+std::string freeSurferTetrahedron()
+{
+    std::string bytes = "\xff\xff\xfe"
+                        "created by test\n\n";
+    const auto int32 = [&](std::uint32_t v) {
+        for (int shift = 24; shift >= 0; shift -= 8) bytes.push_back(char(v >> shift));
+    };
+    int32(4);
+    int32(4);
+    const float corners[4][3] = {{0, 0, 0}, {10, 0, 0}, {0, 10, 0}, {0, 0, 10}};
+    for (const auto& corner : corners)
+        for (float c : corner) {
+            std::uint32_t bits;
+            std::memcpy(&bits, &c, 4);
+            int32(bits);
+        }
+    for (std::uint32_t index : {0u, 2u, 1u, 0u, 1u, 3u, 0u, 3u, 2u, 1u, 2u, 3u}) int32(index);
+    return bytes;
+}
+
+/// An ASCII GIfTI tetrahedron; `pointRows` and `encoding` as its POINTSET array claims.
+std::string giftiTetrahedron(const std::string& pointRows = "4",
+                             const std::string& encoding = "ASCII")
+{
+    const std::string attributes = "ArrayIndexingOrder=\"RowMajorOrder\" Dimensionality=\"2\" "
+                                   "Dim1=\"3\" Endian=\"LittleEndian\" ExternalFileName=\"\" "
+                                   "ExternalFileOffset=\"\"";
+    return "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<GIFTI Version=\"1.0\" "
+           "NumberOfDataArrays=\"2\">\n<DataArray Intent=\"NIFTI_INTENT_POINTSET\" "
+           "DataType=\"NIFTI_TYPE_FLOAT32\" Encoding=\"" +
+           encoding + "\" Dim0=\"" + pointRows + "\" " + attributes +
+           "><Data>0 0 0 10 0 0 0 10 0 0 0 10</Data></DataArray>\n"
+           "<DataArray Intent=\"NIFTI_INTENT_TRIANGLE\" DataType=\"NIFTI_TYPE_INT32\" "
+           "Encoding=\"ASCII\" Dim0=\"4\" " +
+           attributes + "><Data>0 2 1 0 1 3 0 3 2 1 2 3</Data></DataArray>\n</GIFTI>\n";
+}
+
+} // namespace
+
+TEST_F(BadInputCatalogueTest, BadSurfaces)
+{
+    const std::string good = freeSurferTetrahedron();
+    std::ofstream(dir_ / "lh.cut", std::ios::binary) << good.substr(0, good.size() - 7);
+    expectRefused("render --volume head.nii --clip-mesh lh.cut --output out.png", "lh.cut",
+                  "truncated");
+    std::string counts = good;
+    counts[std::string("\xff\xff\xfe"
+                       "created by test\n\n")
+               .size()] = '\x7f';
+    std::ofstream(dir_ / "lh.counts", std::ios::binary) << counts;
+    expectRefused("info lh.counts", "lh.counts", "bytes, the file has");
+
+    const std::string gifti = giftiTetrahedron();
+    std::ofstream(dir_ / "cut.surf.gii") << gifti.substr(0, gifti.size() / 2);
+    expectRefused("info cut.surf.gii", "cut.surf.gii", "not a readable GIfTI file");
+    std::ofstream(dir_ / "encoding.surf.gii") << giftiTetrahedron("4", "Base32");
+    expectRefused("render --volume head.nii --clip-mesh encoding.surf.gii --output out.png",
+                  "encoding.surf.gii", "GIfTI");
+    std::ofstream(dir_ / "counts.surf.gii") << giftiTetrahedron("7");
+    expectRefused("info counts.surf.gii", "counts.surf.gii", "GIfTI");
+    std::ofstream(dir_ / "huge.surf.gii") << giftiTetrahedron("2000000000");
+    expectRefused("voxelize --mesh huge.surf.gii --like head.nii --output field.nii",
+                  "huge.surf.gii", "rows, more than");
+    std::ofstream(dir_ / "big.surf.gii") << giftiTetrahedron("1000000");
+    expectRefused("info big.surf.gii", "big.surf.gii", "bytes, the file has");
+    // The good ones are read.
+    std::ofstream(dir_ / "lh.good", std::ios::binary) << good;
+    std::ofstream(dir_ / "good.surf.gii") << gifti;
+    const CliRun run = runVolclip(dir_, "info lh.good good.surf.gii");
+    EXPECT_EQ(run.exitCode, 0) << run.err;
+    EXPECT_NE(run.out.find("closed      yes"), std::string::npos) << run.out;
 }
 
 TEST_F(BadInputCatalogueTest, PresetPointingToMissingFiles)

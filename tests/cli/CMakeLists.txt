@@ -1,9 +1,11 @@
 # The CLI as users script it: the real binary, its exit codes, messages and files.
-volclip_add_test(CliTest CliTest.cpp ExportTest.cpp DicomTreeCliTest.cpp CliRun.cpp)
+volclip_add_test(CliTest CliTest.cpp ExportTest.cpp DicomTreeCliTest.cpp SurfaceCliTest.cpp MghCliTest.cpp
+    CliRun.cpp)
 add_dependencies(CliTest volclip)
 target_compile_definitions(CliTest PRIVATE VOLCLIP_BINARY="$<TARGET_FILE:volclip>"
     VOLCLIP_PRESETS_DIR="${PROJECT_SOURCE_DIR}/presets"
-    VOLCLIP_MAKE_DICOM_TREE="${PROJECT_SOURCE_DIR}/tests/support/make_dicom_tree.py")
+    VOLCLIP_MAKE_DICOM_TREE="${PROJECT_SOURCE_DIR}/tests/support/make_dicom_tree.py"
+    VOLCLIP_NIBABEL_SURFACES="${PROJECT_SOURCE_DIR}/tests/support/nibabel_surfaces.py")
 target_link_libraries(CliTest PRIVATE nlohmann_json::nlohmann_json volclip_test_dicom
     volclip::segmentation)
 

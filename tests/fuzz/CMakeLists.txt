@@ -34,7 +34,11 @@ volclip_add_fuzzer(NrrdFuzzer SOURCES ImageFuzzer.cpp LIBS volclip::io
     DEFINITIONS VOLCLIP_FUZZ_HEADER_FILE="input.nrrd")
 volclip_add_fuzzer(MetaImageFuzzer SOURCES ImageFuzzer.cpp LIBS volclip::io
     DEFINITIONS VOLCLIP_FUZZ_HEADER_FILE="input.mha")
+# .mgz: the MGH reader takes plain and gzipped data under either name.
+volclip_add_fuzzer(MghFuzzer SOURCES ImageFuzzer.cpp LIBS volclip::io
+    DEFINITIONS VOLCLIP_FUZZ_HEADER_FILE="input.mgz")
 volclip_add_fuzzer(MeshFuzzer SOURCES MeshFuzzer.cpp LIBS volclip::io)
+volclip_add_fuzzer(SurfaceFuzzer SOURCES SurfaceFuzzer.cpp LIBS volclip::io)
 volclip_add_fuzzer(LabelTableFuzzer SOURCES LabelTableFuzzer.cpp LIBS volclip::io)
 
 # The preset reader: the scene library (no GL, no ImGui, no VTK rendering).

@@ -19,6 +19,7 @@
 #include "FuzzInput.h"
 
 #include "volclip/io/Error.h"
+#include "volclip/io/ImageWriter.h"
 #include "volclip/io/Mesh.h"
 #include "volclip/io/NiftiWriter.h"
 #include "volclip/io/RawImage.h"
@@ -27,6 +28,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <bit>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -342,6 +344,46 @@ void writeNiftiSeeds(const fs::path& root, const fs::path& mricron,
     seeds.add("nifti2-float64-qform.nii", concat(nifti2.bytes(), ramp(12 * 8)));
 }
 
+/// A FreeSurfer MGH header (big-endian, 284 bytes) of `dims` x `frames` voxels of MGH `type`,
+/// with goodRASflag set and an oblique Mdc.
+Bytes mghHeader(glm::ivec3 dims, int frames, std::int32_t type)
+{
+    Bytes h(284, 0);
+    const auto put = [&](std::size_t at, auto value) {
+        std::uint8_t raw[sizeof value];
+        std::memcpy(raw, &value, sizeof value);
+        for (std::size_t i = 0; i < sizeof value; ++i) h[at + i] = raw[sizeof value - 1 - i];
+    };
+    put(0, std::int32_t(1));
+    for (int i = 0; i < 3; ++i) put(4 + 4 * std::size_t(i), std::int32_t(dims[i]));
+    put(16, std::int32_t(frames));
+    put(20, type);
+    put(28, std::int16_t(1));
+    const float geometry[15] = {1.0f, 1.2f, 0.9f, 0.94f, 0.34f, 0.0f,  -0.34f, 0.94f,
+                                0.0f, 0.0f, 0.0f, 1.0f,  10.0f, -5.0f, 3.0f};
+    for (std::size_t i = 0; i < 15; ++i) put(30 + 4 * i, geometry[i]);
+    return h;
+}
+
+void writeMghSeeds(const fs::path& root,
+                   const std::vector<std::pair<std::string, io::RawImage>>& crops)
+{
+    SeedWriter seeds(root, "MghFuzzer");
+    for (const auto& [name, crop] : crops) {
+        io::writeMgh(crop, seeds.folder() / (name + "-crop.mgz"));
+        io::writeMgh(crop, seeds.folder() / (name + "-crop.mgh"));
+    }
+    const glm::ivec3 small(3, 4, 2);
+    seeds.add("uchar.mgh", concat(mghHeader(small, 1, 0), ramp(24)));
+    seeds.add("short-two-frames.mgh", concat(mghHeader(small, 2, 4), ramp(24 * 2 * 2)));
+    seeds.add("int.mgz", gzipBytes(concat(mghHeader(small, 1, 1), ramp(24 * 4))));
+    seeds.add("float-tags.mgz",
+              gzipBytes(concat(concat(mghHeader(small, 1, 3), ramp(24 * 4)), ramp(40))));
+    Bytes noRas = concat(mghHeader(small, 1, 0), ramp(24));
+    noRas[28] = noRas[29] = 0;
+    seeds.add("no-goodras.mgh", noRas);
+}
+
 void writeNrrdSeeds(const fs::path& root,
                     const std::vector<std::pair<std::string, io::RawImage>>& crops)
 {
@@ -388,6 +430,43 @@ void writeMetaImageSeeds(const fs::path& root,
     seeds.add("detached-header-size.mhd",
               "ObjectType = Image\nNDims = 3\nDimSize = 2 2 2\nElementType = MET_USHORT\n"
               "Offset = 1 2 3\nHeaderSize = -1\nElementDataFile = input.raw\n");
+}
+
+/// A FreeSurfer triangle surface: magic, "created by" line, big-endian counts, vertices and
+/// faces, and, when `footer`, a volume-info footer with a c_ras.
+Bytes freeSurferSurface(const io::Mesh& mesh, bool footer)
+{
+    Bytes bytes{0xFF, 0xFF, 0xFE};
+    const auto text = [&](const std::string& t) { bytes.insert(bytes.end(), t.begin(), t.end()); };
+    const auto int32 = [&](std::uint32_t v) {
+        for (int shift = 24; shift >= 0; shift -= 8) bytes.push_back(std::uint8_t(v >> shift));
+    };
+    text("created by fuzz seeds\n\n");
+    int32(std::uint32_t(mesh.positions.size()));
+    int32(std::uint32_t(mesh.triangles.size()));
+    for (const glm::vec3& p : mesh.positions)
+        for (int k = 0; k < 3; ++k) int32(std::bit_cast<std::uint32_t>(p[k]));
+    for (const glm::uvec3& t : mesh.triangles)
+        for (int k = 0; k < 3; ++k) int32(t[k]);
+    if (footer) {
+        int32(2);
+        int32(0);
+        int32(20);
+        text("valid = 1  # volume info valid\nfilename = T1.mgz\nvolume = 256 256 256\n"
+             "voxelsize = 1 1 1\nxras   = -1 0 0\nyras   = 0 0 -1\nzras   = 0 1 0\n"
+             "cras   = 5 -10 8\n");
+    }
+    return bytes;
+}
+
+void writeSurfaceSeeds(const fs::path& root)
+{
+    SeedWriter seeds(root, "SurfaceFuzzer");
+    io::Mesh tetrahedron;
+    tetrahedron.positions = {{0, 0, 0}, {10, 0, 0}, {0, 10, 0}, {0, 0, 10}};
+    tetrahedron.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+    seeds.add("tetrahedron-footer.pial", freeSurferSurface(tetrahedron, true));
+    seeds.add("tetrahedron.white", freeSurferSurface(tetrahedron, false));
 }
 
 void writeMeshSeeds(const fs::path& root)
@@ -533,7 +612,9 @@ int main(int argc, char** argv)
         writeNiftiSeeds(root, mricron, crops);
         writeNrrdSeeds(root, crops);
         writeMetaImageSeeds(root, crops);
+        writeMghSeeds(root, crops);
         writeMeshSeeds(root);
+        writeSurfaceSeeds(root);
         writeLabelTableSeeds(root, mricron);
         writePresetSeeds(root, presets);
     } catch (const std::exception& error) {

@@ -1,5 +1,6 @@
 volclip_add_test(IoTest
     NiftiTest.cpp
+    MghTest.cpp
     NrrdTest.cpp
     MetaImageTest.cpp
     LabelTableTest.cpp
@@ -12,10 +13,12 @@ volclip_add_test(IoTest
     DicomTreeTest.cpp
     SlicerSegmentationTest.cpp
     MeshColourTest.cpp
-    LIBS volclip::io ZLIB::ZLIB volclip_test_dicom gdcmMSFF)
+    SurfaceTest.cpp
+    LIBS volclip::io ZLIB::ZLIB volclip_test_dicom gdcmMSFF nlohmann_json::nlohmann_json)
 # DicomTreeTest's trees: written by this script with Debian's pydicom.
 target_compile_definitions(IoTest PRIVATE
-    VOLCLIP_MAKE_DICOM_TREE="${PROJECT_SOURCE_DIR}/tests/support/make_dicom_tree.py")
+    VOLCLIP_MAKE_DICOM_TREE="${PROJECT_SOURCE_DIR}/tests/support/make_dicom_tree.py"
+    VOLCLIP_NIBABEL_SURFACES="${PROJECT_SOURCE_DIR}/tests/support/nibabel_surfaces.py")
 
 # The files volclip writes (NIfTI, NRRD, STL, OBJ, PLY) read back with VTK's own readers.
 volclip_add_test(VtkCrossReadTest

@@ -30,11 +30,20 @@ void writeNrrd(const RawImage& image, const std::filesystem::path& path,
 std::vector<std::filesystem::path> imageFilesWritten(const std::filesystem::path& path,
                                                      bool gzip = true);
 
-/// The image extensions writeImage takes.
-inline const std::vector<std::string> kImageWriteExtensions = {".nii", ".nii.gz", ".nrrd", ".nhdr"};
+/// Write a FreeSurfer MGH file: `.mgz` or `.mgh.gz` gzipped, `.mgh` plain; one frame, big-endian,
+/// with delta, Mdc and c_ras from image.grid.worldFromVoxel so readImage gives back the same
+/// grid. Types MGH lacks are widened (int8 to short, uint16 to int, float64 to float); an image
+/// with slope/intercept is written as float values. Written to a temporary name and renamed when
+/// complete. Throws Error when the grid is sheared (MGH holds perpendicular axes only), a uint32
+/// value does not fit an int, or the path cannot be written.
+void writeMgh(const RawImage& image, const std::filesystem::path& path);
 
-/// writeNifti or writeNrrd by the path's extension (.nii, .nii.gz, .nrrd, .nhdr). Throws Error
-/// for another extension or when the path cannot be written.
+/// The image extensions writeImage takes.
+inline const std::vector<std::string> kImageWriteExtensions = {".nii",  ".nii.gz", ".nrrd",
+                                                               ".nhdr", ".mgz",    ".mgh"};
+
+/// writeNifti, writeNrrd or writeMgh by the path's extension (.nii, .nii.gz, .nrrd, .nhdr, .mgz,
+/// .mgh, .mgh.gz). Throws Error for another extension or when the path cannot be written.
 void writeImage(const RawImage& image, const std::filesystem::path& path);
 
 } // namespace volclip::io

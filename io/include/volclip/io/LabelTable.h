@@ -37,11 +37,16 @@ LabelTable readLabelTable(const std::filesystem::path& path);
 /// The label table that sits beside a label map (aal.nii.gz -> aal.nii.txt names merged with
 /// aal.nii.lut colours; then aal.txt/aal.lut; then 3D Slicer colour tables aal.nii.ctbl,
 /// aal.ctbl, aal_ColorTable.ctbl), if any. For a 3D Slicer segmentation (.seg.nrrd): the
-/// segments' names and colours from its header.
+/// segments' names and colours from its header. For a FreeSurfer label map (.mgz, .mgh,
+/// .mgh.gz) with no table beside it: freeSurferColourLut() when there is one.
 std::optional<LabelTable> findLabelTableBeside(const std::filesystem::path& labelMapPath);
 
+/// $FREESURFER_HOME/FreeSurferColorLUT.txt when FREESURFER_HOME is set and the file exists.
+std::optional<std::filesystem::path> freeSurferColourLut();
+
 /// The files findLabelTableBeside reads for `labelMapPath` (none for a .seg.nrrd, which holds
-/// its own table): what a command must not overwrite while it reads them.
+/// its own table; nor freeSurferColourLut(), which is not beside it): what a command must not
+/// overwrite while it reads them.
 std::vector<std::filesystem::path> labelTableFilesBeside(const std::filesystem::path& labelMapPath);
 
 /// Write a 3D Slicer colour table (.ctbl: "ID Name R G B A" lines, spaces in names as

@@ -1,9 +1,12 @@
 #pragma once
 
+#include "volclip/io/Grid.h"
+
 #include <glm/glm.hpp>
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,13 +30,41 @@ struct Mesh {
     std::vector<glm::u8vec3> vertexColours;
 
     bool hasColours() const { return !trianglePart.empty() || !vertexColours.empty(); }
+
+    /// The space the file's coordinates were in and how they were moved to world mm, for
+    /// `info` ("scanner RAS (tkregister RAS + c_ras of the volume-info footer)"); empty for
+    /// the formats that store world mm (STL, OBJ, PLY, OFF).
+    std::string space;
+    /// Set when the reader had to take the coordinates as they are without knowing their
+    /// space (a FreeSurfer surface with no c_ras): for the front end to show.
+    std::string spaceWarning;
 };
 
-/// Read STL (ASCII or binary), OBJ, PLY (ASCII or binary) or OFF (ASCII), chosen by extension;
-/// polygons become fans of triangles. Throws volclip::Error naming the file when it is missing,
-/// unreadable, malformed (counts the file cannot hold, corners that are not vertices), or holds
-/// no triangles.
-Mesh readMesh(const std::filesystem::path& path);
+/// What readMesh needs to place a surface that does not say where it lies.
+struct MeshReadOptions {
+    /// c_ras of the volume a FreeSurfer surface belongs to (freeSurferCentreRas of an MGH/MGZ
+    /// volume's grid): added to the surface's tkregister RAS when its footer has none.
+    std::optional<glm::dvec3> surfaceCentreRas;
+};
+
+/// FreeSurfer's c_ras of an MGH/MGZ volume: the world position of voxel dims / 2,
+/// worldFromVoxel * (dims / 2); tkregister RAS + c_ras = scanner RAS.
+glm::dvec3 freeSurferCentreRas(const Grid& grid);
+
+/// Whether `path` names a volume whose c_ras places FreeSurfer surfaces (.mgh, .mgz).
+bool isFreeSurferVolumePath(const std::filesystem::path& path);
+
+/// Whether readMesh takes the file: a mesh extension (.stl .obj .ply .off .gii) or a FreeSurfer
+/// surface's magic bytes at the start, whatever its name (lh.pial).
+bool isMeshFile(const std::filesystem::path& path);
+
+/// Read STL (ASCII or binary), OBJ, PLY (ASCII or binary) or OFF (ASCII), chosen by extension,
+/// GIfTI surfaces (.gii, .surf.gii: the POINTSET and TRIANGLE arrays, the POINTSET's transform
+/// applied) and FreeSurfer triangle surfaces (recognised by their magic bytes whatever the
+/// name; moved from tkregister RAS to scanner RAS as docs/formats.md says); polygons become fans
+/// of triangles. Throws volclip::Error naming the file when it is missing, unreadable, malformed
+/// (counts the file cannot hold, corners that are not vertices), or holds no triangles.
+Mesh readMesh(const std::filesystem::path& path, const MeshReadOptions& options = {});
 
 /// Write STL (binary), OBJ, PLY (binary) or OFF by extension, atomically. Throws volclip::Error.
 /// A mesh with colours keeps them where the format can:

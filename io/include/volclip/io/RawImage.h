@@ -17,7 +17,7 @@ const char* scalarTypeName(ScalarType type);
 std::size_t scalarTypeSize(ScalarType type);
 bool isIntegerType(ScalarType type);
 
-enum class ImageFormat { Nifti1, Nifti2, Nrrd, MetaImage, Dicom };
+enum class ImageFormat { Nifti1, Nifti2, Nrrd, MetaImage, Dicom, Mgh };
 const char* imageFormatName(ImageFormat format);
 
 /// An image as stored in its file: one scalar per voxel (the first frame of a 4D file), values
@@ -56,7 +56,8 @@ struct ImageReadOptions {
 };
 
 /// Read any supported image (NIfTI-1/2 .nii/.nii.gz/.hdr, NRRD .nrrd/.nhdr, MetaImage .mha/.mhd,
-/// DICOM: a folder holding a series, or one file, see isDicomPath), chosen by extension and
+/// FreeSurfer MGH .mgh/.mgz/.mgh.gz, DICOM: a folder holding a series, or one file, see
+/// isDicomPath), chosen by extension and
 /// checked by magic. Throws volclip::Error naming the file on bad input, a frame or series the
 /// file does not have included. Never modifies the file.
 RawImage readImage(const std::filesystem::path& path, const ImageReadOptions& options);

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <vector>
 
 namespace volclip::io {
@@ -20,6 +21,10 @@ struct Volume {
     double minValue = 0.0;
     double maxValue = 0.0;
     ScalarType sourceType = ScalarType::UInt16;
+    /// FreeSurfer's c_ras of the volume read from an MGH/MGZ file (io::freeSurferCentreRas of
+    /// its own grid), which places FreeSurfer surfaces without a volume-info footer; empty for
+    /// other volumes.
+    std::optional<glm::dvec3> surfaceCentreRas;
 
     double intensity(std::uint16_t storedValue) const { return offset + scale * storedValue; }
     /// Intensity at a texture value t in [0, 1] (stored / 65535), as the GPU samples it.

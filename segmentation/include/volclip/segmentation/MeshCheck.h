@@ -19,6 +19,12 @@ struct MeshReport {
     int components = 0;
     /// Enclosed volume in mm^3 (absolute value of the signed volume).
     double volumeMm3 = 0.0;
+    /// What makes a mesh not closed or not manifold: edges with one triangle, edges with more
+    /// than two, vertices where separate sheets touch, triangles with a repeated corner.
+    std::size_t boundaryEdges = 0;
+    std::size_t nonManifoldEdges = 0;
+    std::size_t nonManifoldVertices = 0;
+    std::size_t degenerateTriangles = 0;
 };
 
 MeshReport checkMesh(const io::Mesh& mesh);

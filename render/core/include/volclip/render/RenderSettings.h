@@ -28,6 +28,10 @@ struct RenderSettings {
     /// Rays stop once accumulated opacity reaches this.
     float earlyTerminationAlpha = 0.99f;
     Compositor compositor = Compositor::RayCast;
+    /// Alpha of the picture: the accumulated opacity (0 where rays meet nothing; what the Python
+    /// module returns as A) instead of 1 everywhere (the PNGs). The ray-cast compositor and the
+    /// reference; the slicing compositor always writes 1.
+    bool opacityInAlpha = false;
 };
 
 } // namespace volclip::render

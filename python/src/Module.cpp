@@ -1,0 +1,224 @@
+// The volclip Python module: errors, the segmentation functions (mesh, voxelize), info, and
+// the registration of the classes.
+
+#include "Bindings.h"
+
+#include "ImageInfo.h"
+
+#include "volclip/io/ClipVolume.h"
+#include "volclip/segmentation/ClipField.h"
+#include "volclip/segmentation/LabelSelection.h"
+#include "volclip/segmentation/Mask.h"
+#include "volclip/segmentation/MeshCheck.h"
+#include "volclip/segmentation/Resample.h"
+#include "volclip/segmentation/Surface.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+
+namespace volclip::python {
+
+namespace {
+
+/// nlohmann JSON -> Python objects.
+py::object toPython(const nlohmann::json& json)
+{
+    switch (json.type()) {
+    case nlohmann::json::value_t::null: return py::none();
+    case nlohmann::json::value_t::boolean: return py::bool_(json.get<bool>());
+    case nlohmann::json::value_t::number_integer: return py::int_(json.get<std::int64_t>());
+    case nlohmann::json::value_t::number_unsigned: return py::int_(json.get<std::uint64_t>());
+    case nlohmann::json::value_t::number_float: return py::float_(json.get<double>());
+    case nlohmann::json::value_t::string: {
+        const std::string& text = json.get_ref<const std::string&>();
+        // Text from files (a Latin-1 DICOM description): invalid UTF-8 replaced, as dumpJson does.
+        PyObject* decoded = PyUnicode_DecodeUTF8(text.data(), py::ssize_t(text.size()), "replace");
+        if (!decoded) throw py::error_already_set();
+        return py::reinterpret_steal<py::object>(decoded);
+    }
+    case nlohmann::json::value_t::array: {
+        py::list list;
+        for (const auto& item : json) list.append(toPython(item));
+        return list;
+    }
+    case nlohmann::json::value_t::object: {
+        py::dict dict;
+        for (const auto& [key, value] : json.items()) dict[py::str(key)] = toPython(value);
+        return dict;
+    }
+    default: return py::none();
+    }
+}
+
+const PyLabelMap& labelsOf(const py::object& object)
+{
+    if (!py::isinstance<PyLabelMap>(object))
+        throw py::type_error("labels: expected a volclip.LabelMap (load_labels or "
+                             "LabelMap.from_array)");
+    return *object.cast<std::shared_ptr<PyLabelMap>>();
+}
+
+} // namespace
+
+} // namespace volclip::python
+
+using namespace volclip;
+using namespace volclip::python;
+
+PYBIND11_MODULE(_volclip, m)
+{
+    m.doc() = "The C++ extension of the volclip package (see help(volclip)).";
+
+    // Errors: volclip.Error (a ValueError) for bad input, with the command line's message.
+    static py::exception<Error> error(m, "Error", PyExc_ValueError);
+    error.doc() = "Bad input (a file, an array, an argument): the message is the one line the "
+                  "command line prints. A subclass of ValueError.";
+    py::register_exception_translator([](std::exception_ptr p) {
+        try {
+            if (p) std::rethrow_exception(p);
+        } catch (const FileMissing& e) {
+            const py::object exception = py::reinterpret_borrow<py::object>(
+                PyExc_FileNotFoundError)(ENOENT, "No such file or directory", e.path().string());
+            PyErr_SetObject(PyExc_FileNotFoundError, exception.ptr());
+        } catch (const Error& e) {
+            error(e.what());
+        } catch (const InternalError& e) {
+            PyErr_SetString(PyExc_RuntimeError, e.what());
+        } catch (const scene::Cancelled&) {
+            PyErr_SetString(PyExc_RuntimeError, "the build was cancelled");
+        }
+    });
+
+    addData(m);
+    addScene(m);
+
+    m.def(
+        "mesh",
+        [](const py::object& labelsObject, const py::object& idsObject, int smooth, double decimate,
+           const py::object& progress) {
+            const PyLabelMap& labels = labelsOf(labelsObject);
+            if (smooth < 0 || smooth > 1000) throw Error("smooth: must be 0..1000");
+            if (!(decimate >= 0.001 && decimate <= 1.0)) throw Error("decimate: must be 0.001..1");
+            const std::vector<std::uint16_t> ids = resolveLabels(
+                labelChoiceFrom(idsObject, "ids", false), labels.table, labels.name, "ids");
+            ProgressBridge bridge(progress);
+            io::Mesh mesh;
+            try {
+                py::gil_scoped_release release;
+                segmentation::requirePresent(ids, *labels.map, labels.name);
+                bridge.report("mask", 0.0);
+                const segmentation::Mask mask = segmentation::maskOfLabels(*labels.map, ids);
+                bridge.report("surface", 0.1);
+                segmentation::SurfaceOptions options;
+                options.smoothIterations = smooth;
+                mesh = segmentation::surfaceFromMask(mask, options);
+                if (decimate < 1.0) {
+                    bridge.report("decimating", 0.7);
+                    mesh = segmentation::decimateMesh(mesh, decimate);
+                }
+                bridge.report("done", 1.0);
+            } catch (const scene::Cancelled&) {
+                bridge.rethrowIfFailed();
+                throw;
+            }
+            return meshArrays(mesh);
+        },
+        py::arg("labels"), py::arg("ids"), py::arg("smooth") = 20, py::arg("decimate") = 1.0,
+        py::arg("progress") = py::none(), R"doc(
+The closed, outward surface of the union of labels, in world mm: what `volclip mesh` writes.
+
+labels: a LabelMap; ids: label ids or names (of its table).
+smooth: windowed-sinc smoothing iterations (0..1000); decimate: fraction of triangles kept
+    (0.001..1, quadric decimation).
+progress: progress(stage, fraction), as for Scene.
+
+Returns (vertices, faces): float64 (N, 3) world mm and int32 (M, 3) vertex indices,
+counter-clockwise seen from outside. Runs without the GIL.
+)doc");
+
+    m.def(
+        "voxelize",
+        [](const py::object& labelsObject, const py::object& idsObject, const py::object& like,
+           const std::string& kind, int resolution, std::optional<double> band,
+           const py::object& progress) {
+            const PyLabelMap& labels = labelsOf(labelsObject);
+            io::Grid grid;
+            if (py::isinstance<PyVolume>(like))
+                grid = like.cast<std::shared_ptr<PyVolume>>()->volume->grid;
+            else if (py::isinstance<PyLabelMap>(like))
+                grid = like.cast<std::shared_ptr<PyLabelMap>>()->map->grid;
+            else if (like.is_none())
+                grid = labels.map->grid;
+            else
+                throw py::type_error("like: expected a volclip.Volume or LabelMap whose grid the "
+                                     "field takes");
+            if (kind != "distance" && kind != "binary")
+                throw Error("kind " + kind + ": expected one of binary, distance");
+            if (resolution != 0 && (resolution < 2 || resolution > 2048))
+                throw Error("resolution: must be 2..2048 (0: the grid of like)");
+            if (band && !(std::isfinite(*band) && *band > 0.0)) throw Error("band: must be > 0");
+            const std::vector<std::uint16_t> ids = resolveLabels(
+                labelChoiceFrom(idsObject, "ids", false), labels.table, labels.name, "ids");
+            ProgressBridge bridge(progress);
+            std::shared_ptr<io::Volume> out;
+            try {
+                py::gil_scoped_release release;
+                segmentation::requirePresent(ids, *labels.map, labels.name);
+                if (resolution > 0) grid = segmentation::gridWithResolution(grid, resolution);
+                const glm::dvec3 spacing = grid.spacingMm();
+                const float bandMm =
+                    band ? float(*band) : float(4.0 * std::min({spacing.x, spacing.y, spacing.z}));
+                bridge.report("resampling", 0.0);
+                const io::LabelMap onGrid = segmentation::resampleNearest(*labels.map, grid);
+                bridge.report("distance field", 0.2);
+                const segmentation::DistanceField field =
+                    segmentation::distanceFromMask(segmentation::maskOfLabels(onGrid, ids), bandMm);
+                const io::ClipVolume clip = segmentation::clipFieldFrom(
+                    field, kind == "binary" ? segmentation::ClipFieldKind::Binary
+                                            : segmentation::ClipFieldKind::Distance);
+                io::RawImage image;
+                image.grid = clip.grid;
+                image.type = io::ScalarType::UInt8;
+                image.bytes = clip.values;
+                out = std::make_shared<io::Volume>(io::volumeFromRaw(image, "voxelize"));
+                bridge.report("done", 1.0);
+            } catch (const scene::Cancelled&) {
+                bridge.rethrowIfFailed();
+                throw;
+            }
+            return wrapVolume(std::move(out), "voxelize");
+        },
+        py::arg("labels"), py::arg("ids"), py::arg("like") = py::none(),
+        py::arg("kind") = "distance", py::arg("resolution") = 0, py::arg("band") = py::none(),
+        py::arg("progress") = py::none(), R"doc(
+The clip field of labels on a grid: what `volclip voxelize --labels` writes, as a Volume of
+uint8 values (binary: 255 inside, 0 outside; distance: 128 on the surface, growing inwards,
+over a band of `band` mm, default 4 voxels of the grid).
+
+labels: a LabelMap; ids: label ids or names. like: the Volume (or LabelMap) whose grid the
+field takes (default the label map's); resolution: voxels along the longest side instead.
+kind: "distance" or "binary". progress: as for Scene. Runs without the GIL.
+)doc");
+
+    m.def(
+        "info",
+        [](const py::object& pathObject, std::optional<std::string> series) {
+            const fs::path path = pathFrom(pathObject, "info");
+            requireExists(path);
+            nlohmann::json json;
+            {
+                py::gil_scoped_release release;
+                json = app::imageInfoJson(path, series.value_or(""));
+            }
+            return toPython(json);
+        },
+        py::arg("path"), py::arg("series") = py::none(), R"doc(
+What `volclip info --json PATH` prints, as a dict: file, format, dims, spacing,
+world_from_voxel (16 numbers, row by row), geometry_source, type, range, frames, and for
+integer images labels (the count) and label_names; a DICOM folder of several series gives
+{"file", "format", "series": [...]}, a 3D Slicer segmentation its segments.
+)doc");
+}

@@ -1,0 +1,78 @@
+"""Presets round trip: a scene saved from Python renders the same with the CLI and loads back.
+
+The camera and the background are arguments of `render`, not of the scene, so the CLI is given
+the same camera and size as flags (flags override a preset's values).
+"""
+
+import json
+
+import pytest
+
+from conftest import HIPPOCAMPI, assert_rgb_close, object_pixels, read_png, run_cli
+
+SIZE = (128, 128)
+CAMERA = dict(azimuth=60, elevation=20)
+
+
+def scenes(vc, volume, labels):
+    return {
+        "probe-tags": vc.Scene(volume, labels=labels,
+                               clips=[vc.Clip.labels(HIPPOCAMPI, mode="probe")],
+                               tags=vc.Tags(labels=HIPPOCAMPI, colours={38: (0.2, 0.4, 1.0)})),
+        "csg-translucent": vc.Scene(volume, tf="mr-translucent",
+                                    clips=[vc.Clip.box((0, -130, 0), (100, 100, 100)),
+                                           vc.Clip.sphere((-30, 40, 30), 30)],
+                                    csg=["union"]),
+        "fade": vc.Scene(volume, labels=labels, fade=vc.Fade(labels=HIPPOCAMPI, width=10.0, context=0.1)),
+    }
+
+
+@pytest.mark.parametrize("name", ["probe-tags", "csg-translucent", "fade"])
+def test_a_saved_preset_renders_the_same_with_the_cli(name, volclip, ch2_volume, aal_labels, volclip_binary,
+                                                      tmp_path):
+    scene = scenes(volclip, ch2_volume, aal_labels)[name]
+    preset = tmp_path / f"{name}.json"
+    scene.save_preset(str(preset))
+
+    document = json.loads(preset.read_text())
+    assert document["volclip_preset"] == 1
+
+    rgba = scene.render(size=SIZE, **CAMERA)
+    assert object_pixels(rgba) > 0.005 * SIZE[0] * SIZE[1]
+    output = tmp_path / f"{name}.png"
+    run_cli(volclip_binary, "render", "--preset", preset, "--size", f"{SIZE[0]}x{SIZE[1]}",
+            "--azimuth", CAMERA["azimuth"], "--elevation", CAMERA["elevation"], "--output", output)
+    assert_rgb_close(rgba, read_png(output), 60.0, what=f"{name}: scene.render against volclip render --preset")
+
+    # And back into Python.
+    again = volclip.Scene.from_preset(str(preset))
+    assert_rgb_close(again.render(size=SIZE, **CAMERA), rgba, 60.0, what=f"{name}: Scene.from_preset(saved)")
+
+
+def test_a_shipped_preset_by_name_renders_as_the_cli(volclip, ch2, aal, volclip_binary, tmp_path):
+    """`Scene.from_preset("hippocampi-probe")` is the shipped preset the CLI renders by that name
+    (its camera given to both explicitly, as render's arguments and as flags)."""
+    scene = volclip.Scene.from_preset("hippocampi-probe")
+    camera = dict(azimuth=30, elevation=60, zoom=1.4)
+    rgba = scene.render(size=SIZE, **camera)
+    output = tmp_path / "shipped.png"
+    run_cli(volclip_binary, "render", "--preset", "hippocampi-probe", "--size", f"{SIZE[0]}x{SIZE[1]}",
+            "--azimuth", 30, "--elevation", 60, "--zoom", 1.4, "--output", output)
+    assert object_pixels(rgba) > 0.005 * SIZE[0] * SIZE[1]
+    assert_rgb_close(rgba, read_png(output), 60.0, what="hippocampi-probe from Python against the CLI")
+
+
+def test_a_bad_preset_names_the_file_and_key(volclip, tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"volclip_preset": 1, "camera": {"azimut": 3}}))
+    with pytest.raises(volclip.Error) as raised:
+        volclip.Scene.from_preset(str(bad))
+    message = str(raised.value)
+    assert "bad.json" in message and "azimut" in message and "\n" not in message.strip()
+
+
+def test_a_missing_preset_file_is_file_not_found(volclip, tmp_path):
+    missing = tmp_path / "nowhere.json"
+    with pytest.raises(FileNotFoundError) as raised:
+        volclip.Scene.from_preset(str(missing))
+    assert "nowhere" in str(raised.value)
