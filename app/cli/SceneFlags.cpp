@@ -155,10 +155,15 @@ void addTagFlags(CLI::App& command, SceneFlags& flags)
     addParsed(
         command, "--tag-labels",
         [&flags](const std::string& text) {
-            flags.spec.tags.labels = segmentation::parseLabelIds(text, "--tag-labels");
+            // Names wait for the label map's table (finish()).
+            if (text.find_first_not_of("0123456789,- \t") == std::string::npos)
+                flags.spec.tags.labels = segmentation::parseLabelIds(text, "--tag-labels");
+            else
+                flags.tagLabelNames = text;
             flags.tagLabelsGiven = true;
         },
-        "labels to tag, e.g. 37,38,41-44 (default: every label in the map)");
+        "labels to tag, e.g. 37,38,41-44, or names of the label table (default: every label in "
+        "the map)");
     addNamed(command, "--untagged", tags.untagged,
              "voxels of no tag: shown with the base transfer function, or hidden");
     addNamed(command, "--tag-boundaries", tags.boundaries,
@@ -284,21 +289,22 @@ void addSceneFlags(CLI::App& command, SceneFlags& flags)
 
 namespace {
 
-/// --clip-labels: IDs and ranges ("37,38,41-44"), or names of the label map's table
-/// ("Left-Hippocampus,Right-Hippocampus", FreeSurfer's names having dashes in them).
-std::vector<std::uint16_t> clipLabelIds(const std::string& text, const scene::SceneSpec& spec)
+/// --clip-labels and --tag-labels: IDs and ranges ("37,38,41-44"), or names of the label map's
+/// table ("Left-Hippocampus,Right-Hippocampus", FreeSurfer's names having dashes in them).
+std::vector<std::uint16_t> labelIdsOf(const std::string& text, const scene::SceneSpec& spec,
+                                      const std::string& flag)
 {
     const bool numeric = text.find_first_not_of("0123456789,- \t") == std::string::npos;
-    if (numeric || spec.labels.empty()) return segmentation::parseLabelIds(text, "--clip-labels");
+    if (numeric || spec.labels.empty()) return segmentation::parseLabelIds(text, flag);
     const std::optional<io::LabelTable> table = spec.labelTable.empty()
                                                     ? io::findLabelTableBeside(spec.labels)
                                                     : io::readLabelTable(spec.labelTable);
     if (!table)
-        throw Error("--clip-labels " + text +
+        throw Error(flag + " " + text +
                     ": names need a label table, and there is none "
                     "beside " +
                     spec.labels.filename().string() + "; give one with --label-table");
-    return segmentation::labelIdsByName(text, *table, "--clip-labels");
+    return segmentation::labelIdsByName(text, *table, flag);
 }
 
 } // namespace
@@ -309,7 +315,8 @@ scene::SceneSpec SceneFlags::finish(Checks checks) const
     // Clip objects of the flags replace the preset's: labels, then meshes, then shapes.
     std::vector<scene::ClipObjectSpec> objects;
     if (!clipLabels.empty())
-        objects.push_back(scene::ClipObjectSpec::ofLabels(clipLabelIds(clipLabels, out)));
+        objects.push_back(
+            scene::ClipObjectSpec::ofLabels(labelIdsOf(clipLabels, out, "--clip-labels")));
     for (const std::string& path : clipMeshes)
         objects.push_back(scene::ClipObjectSpec::ofMesh(path));
     for (const std::string& text : clipShapes)
@@ -340,6 +347,7 @@ scene::SceneSpec SceneFlags::finish(Checks checks) const
         throw Error("--add-labels needs --labels FILE (the first label map, on whose grid the "
                     "others are merged)");
 
+    if (!tagLabelNames.empty()) out.tags.labels = labelIdsOf(tagLabelNames, out, "--tag-labels");
     // Styles of the flags after the preset's: every --tag-tf, then every --tag-colour.
     for (const std::string& text : tagTfs) {
         const auto [which, name] = splitAssignment(text, "--tag-tf", "NAME", "mr-brain");

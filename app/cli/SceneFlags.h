@@ -28,6 +28,7 @@ struct SceneFlags {
     std::vector<std::string> tagTfs;         ///< --tag-tf IDS=NAME
     std::vector<std::string> tagColours;     ///< --tag-colour IDS=COLOUR
     bool tagLabelsGiven = false;
+    std::string tagLabelNames; ///< --tag-labels given by name: resolved by finish()
     bool tagUnclippedGiven = false;
 
     /// Which flag combinations finish() refuses: all of them, or (for bench, whose tag rows

@@ -187,6 +187,15 @@ TEST(MghCliTest, AsegLikeMgzIsNamedByFreeSurferColorLut)
                         "--output clip.png",
                         withLut));
     EXPECT_TRUE(fs::exists(dir / "clip.png"));
+    // Tags by name: the scene saved tags label 17 alone.
+    expectOk(runVolclip(dir,
+                        "render --size 32x32 --labels aseg.mgz --tags on --tag-labels "
+                        "Left-Hippocampus --save-preset tagged.json --output tagged.png",
+                        withLut));
+    const std::string tagged = test::readText(dir / "tagged.json");
+    const std::size_t tags = tagged.find("\"tags\"");
+    ASSERT_NE(tags, std::string::npos) << tagged;
+    EXPECT_NE(tagged.find("\"labels\": \"17\"", tags), std::string::npos) << tagged;
     // The same LUT given with --label-table, FREESURFER_HOME unset.
     expectOk(runVolclip(dir,
                         "mesh --labels aseg.mgz --label-table fs/FreeSurferColorLUT.txt --names "
