@@ -316,6 +316,7 @@ nlohmann::json imageInfoJson(const std::filesystem::path& file, const std::strin
         const io::SlicerSegmentation segmentation = io::readSlicerSegmentation(file);
         return segmentationJson(file, segmentation, summarizeSegmentation(segmentation));
     }
+    if (io::isMeshFile(file)) return meshJson(file, io::readMesh(file));
     return toJson(file, summarize(file, series));
 }
 

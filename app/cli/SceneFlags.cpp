@@ -6,6 +6,7 @@
 #include "volclip/scene/Text.h"
 #include "volclip/segmentation/LabelSelection.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <utility>
 
@@ -291,20 +292,66 @@ namespace {
 
 /// --clip-labels and --tag-labels: IDs and ranges ("37,38,41-44"), or names of the label map's
 /// table ("Left-Hippocampus,Right-Hippocampus", FreeSurfer's names having dashes in them).
+/// An item of a label list that is an ID or a range: digits, or digits, one dash, digits
+/// (blanks around them allowed).
+bool isNumericLabelItem(const std::string& item)
+{
+    const std::size_t begin = item.find_first_not_of(" \t");
+    if (begin == std::string::npos) return false;
+    const std::size_t end = item.find_last_not_of(" \t") + 1;
+    const std::string core = item.substr(begin, end - begin);
+    const auto digits = [](const std::string& part) {
+        return !part.empty() && part.find_first_not_of("0123456789") == std::string::npos;
+    };
+    const std::size_t dash = core.find('-');
+    if (dash == std::string::npos) return digits(core);
+    const auto trimmed = [](const std::string& part) {
+        const std::size_t b = part.find_first_not_of(" \t");
+        return b == std::string::npos ? std::string()
+                                      : part.substr(b, part.find_last_not_of(" \t") + 1 - b);
+    };
+    return digits(trimmed(core.substr(0, dash))) && digits(trimmed(core.substr(dash + 1)));
+}
+
+/// "41-44,Left-Hippocampus": each comma-separated item an ID or a range when it is numeric,
+/// else a name of the label table.
 std::vector<std::uint16_t> labelIdsOf(const std::string& text, const scene::SceneSpec& spec,
                                       const std::string& flag)
 {
     const bool numeric = text.find_first_not_of("0123456789,- \t") == std::string::npos;
     if (numeric || spec.labels.empty()) return segmentation::parseLabelIds(text, flag);
-    const std::optional<io::LabelTable> table = spec.labelTable.empty()
-                                                    ? io::findLabelTableBeside(spec.labels)
-                                                    : io::readLabelTable(spec.labelTable);
-    if (!table)
-        throw Error(flag + " " + text +
-                    ": names need a label table, and there is none "
-                    "beside " +
-                    spec.labels.filename().string() + "; give one with --label-table");
-    return segmentation::labelIdsByName(text, *table, flag);
+    std::vector<std::uint16_t> ids;
+    std::string names;
+    std::size_t start = 0;
+    while (true) {
+        const std::size_t comma = text.find(',', start);
+        const std::string item =
+            text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+        if (isNumericLabelItem(item)) {
+            for (std::uint16_t id : segmentation::parseLabelIds(item, flag)) ids.push_back(id);
+        } else {
+            if (item.find_first_not_of(" \t") == std::string::npos)
+                throw Error(flag + " " + text + ": empty name");
+            names += (names.empty() ? "" : ",") + item;
+        }
+        if (comma == std::string::npos) break;
+        start = comma + 1;
+    }
+    if (!names.empty()) {
+        const std::optional<io::LabelTable> table = spec.labelTable.empty()
+                                                        ? io::findLabelTableBeside(spec.labels)
+                                                        : io::readLabelTable(spec.labelTable);
+        if (!table)
+            throw Error(flag + " " + text +
+                        ": names need a label table, and there is none "
+                        "beside " +
+                        spec.labels.filename().string() + "; give one with --label-table");
+        for (std::uint16_t id : segmentation::labelIdsByName(names, *table, flag))
+            ids.push_back(id);
+    }
+    std::sort(ids.begin(), ids.end());
+    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+    return ids;
 }
 
 } // namespace

@@ -9,6 +9,7 @@
 
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace volclip::app {
@@ -25,6 +26,11 @@ const char* dataKindName(DataKind kind); ///< "volume", "label map", ...
 
 /// A file to open and what it opens as.
 struct DataFile {
+    DataFile() = default;
+    DataFile(std::filesystem::path p, DataKind k, std::string s = {})
+        : path(std::move(p)), kind(k), series(std::move(s))
+    {
+    }
     std::filesystem::path path; ///< of Dicom: the folder to scan
     DataKind kind = DataKind::Volume;
     std::string series; ///< of a volume in a DICOM folder: the series (SceneSpec::series)

@@ -1,6 +1,7 @@
 #include "volclip/io/Mesh.h"
 
 #include "MeshReaders.h"
+#include "ReaderSupport.h"
 
 #include "volclip/io/QuietOpenMesh.h"
 #include "volclip/io/AtomicFile.h"
@@ -137,8 +138,9 @@ glm::dvec3 freeSurferCentreRas(const Grid& grid)
 
 bool isFreeSurferVolumePath(const fs::path& path)
 {
-    const std::string extension = lowerExtension(path);
-    return extension == ".mgz" || extension == ".mgh";
+    // detail::lowerExtension knows double extensions: ".mgh.gz", not ".gz".
+    const std::string extension = detail::lowerExtension(path);
+    return extension == ".mgz" || extension == ".mgh" || extension == ".mgh.gz";
 }
 
 bool isMeshFile(const fs::path& path)

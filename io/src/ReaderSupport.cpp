@@ -245,21 +245,6 @@ std::uint64_t checkedVoxelCount(const fs::path& path, const std::array<std::int6
     return count;
 }
 
-std::uint64_t memoryLimitBytes()
-{
-    std::uint64_t limit = std::numeric_limits<std::uint64_t>::max();
-    const long pages = sysconf(_SC_PHYS_PAGES);
-    const long pageSize = sysconf(_SC_PAGE_SIZE);
-    if (pages > 0 && pageSize > 0) limit = std::uint64_t(pages) * std::uint64_t(pageSize);
-    // ulimit -d / -v (batch jobs, clusters).
-    for (int resource : {RLIMIT_DATA, RLIMIT_AS}) {
-        rlimit bound{};
-        if (getrlimit(resource, &bound) == 0 && bound.rlim_cur != RLIM_INFINITY)
-            limit = std::min<std::uint64_t>(limit, bound.rlim_cur);
-    }
-    return limit;
-}
-
 std::vector<std::uint8_t> readVoxelBytes(FileInput& input, std::uint64_t bytes,
                                          const fs::path& path)
 {
@@ -384,3 +369,22 @@ std::int64_t parseInteger(const fs::path& path, const std::string& field, std::s
 }
 
 } // namespace volclip::io::detail
+
+namespace volclip::io {
+
+std::uint64_t memoryLimitBytes()
+{
+    std::uint64_t limit = std::numeric_limits<std::uint64_t>::max();
+    const long pages = sysconf(_SC_PHYS_PAGES);
+    const long pageSize = sysconf(_SC_PAGE_SIZE);
+    if (pages > 0 && pageSize > 0) limit = std::uint64_t(pages) * std::uint64_t(pageSize);
+    // ulimit -d / -v (batch jobs, clusters).
+    for (int resource : {RLIMIT_DATA, RLIMIT_AS}) {
+        rlimit bound{};
+        if (getrlimit(resource, &bound) == 0 && bound.rlim_cur != RLIM_INFINITY)
+            limit = std::min<std::uint64_t>(limit, bound.rlim_cur);
+    }
+    return limit;
+}
+
+} // namespace volclip::io

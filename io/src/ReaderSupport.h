@@ -140,9 +140,8 @@ void forEachStored(const RawImage& raw, Visit&& visit)
 }
 
 /// Frame `frame` (>= 0) of a NIfTI file; an Error when the file has fewer.
-/// Bytes of memory this process may have: the machine's physical memory, or less under a
-/// ulimit (RLIMIT_DATA, RLIMIT_AS).
-std::uint64_t memoryLimitBytes();
+/// io::memoryLimitBytes (RawImage.h), as the readers call it.
+using io::memoryLimitBytes;
 
 RawImage readNifti(const std::filesystem::path& path, int frame);
 RawImage readNrrd(const std::filesystem::path& path);

@@ -12,6 +12,7 @@ extern "C" {
 }
 
 #include <expat.h>
+#include <zlib.h>
 #include <sys/mman.h>
 #include <unistd.h>
 
@@ -164,6 +165,73 @@ struct ScannedArray {
     std::uint64_t base64Chars = 0; ///< Base64 alphabet characters in <Data>
     std::uint64_t base64Padding = 0;
     int badBase64 = -1; ///< the first character in Base64 <Data> outside Base64 (-1: none)
+    /// GZipBase64Binary: the bytes its data inflates to, and whether zlib refused it. What
+    /// the library decodes is checked against these: its own complaints go only to stderr.
+    std::uint64_t inflatedBytes = 0;
+    bool inflateFailed = false;
+    struct Inflater;
+    std::shared_ptr<Inflater> inflater;
+};
+
+/// Base64 decoded and inflated as it is scanned, only to count the bytes.
+struct ScannedArray::Inflater {
+    z_stream stream{};
+    bool ready = false;
+    bool ended = false;
+    std::uint32_t bits = 0;
+    int bitCount = 0;
+    std::vector<unsigned char> input;
+    Inflater() { ready = inflateInit(&stream) == Z_OK; }
+    Inflater(const Inflater&) = delete;
+    Inflater& operator=(const Inflater&) = delete;
+    ~Inflater()
+    {
+        if (ready) inflateEnd(&stream);
+    }
+    void add(unsigned char c)
+    {
+        const int value = std::isupper(c)   ? c - 'A'
+                          : std::islower(c) ? c - 'a' + 26
+                          : std::isdigit(c) ? c - '0' + 52
+                          : c == '+'        ? 62
+                                            : 63;
+        bits = (bits << 6) | std::uint32_t(value);
+        bitCount += 6;
+        if (bitCount >= 8) {
+            bitCount -= 8;
+            input.push_back(static_cast<unsigned char>((bits >> bitCount) & 0xff));
+        }
+    }
+    /// The decoded bytes so far through zlib.
+    void flush(ScannedArray& array)
+    {
+        if (input.empty()) return;
+        if (!ready || ended) { // no zlib, or bytes after the end of the stream
+            array.inflateFailed = true;
+            input.clear();
+            return;
+        }
+        unsigned char out[1 << 16];
+        stream.next_in = input.data();
+        stream.avail_in = static_cast<uInt>(input.size());
+        while (stream.avail_in > 0 && !ended) {
+            stream.next_out = out;
+            stream.avail_out = sizeof out;
+            const int status = inflate(&stream, Z_NO_FLUSH);
+            array.inflatedBytes += sizeof out - stream.avail_out;
+            if (status == Z_STREAM_END) {
+                ended = true;
+            } else if (status != Z_OK && status != Z_BUF_ERROR) {
+                array.inflateFailed = true;
+                ended = true;
+            } else if (status == Z_BUF_ERROR && stream.avail_in > 0 && stream.avail_out > 0) {
+                array.inflateFailed = true;
+                ended = true;
+            }
+        }
+        if (ended && stream.avail_in > 0) array.inflateFailed = true; // data after the stream
+        input.clear();
+    }
 };
 
 struct GiftiScan {
@@ -269,8 +337,11 @@ void XMLCALL scanText(void* user, const XML_Char* text, int length)
             }
         }
     } else if (encoding == "Base64Binary" || encoding == "GZipBase64Binary") {
+        const bool gzip = encoding == "GZipBase64Binary";
+        if (gzip && !array.inflater) array.inflater = std::make_shared<ScannedArray::Inflater>();
         for (int i = 0; i < length; ++i) {
             const auto c = static_cast<unsigned char>(text[i]);
+            if (gzip && isBase64Char(c)) array.inflater->add(c);
             if (isBase64Char(c))
                 ++array.base64Chars;
             else if (c == '=')
@@ -278,6 +349,7 @@ void XMLCALL scanText(void* user, const XML_Char* text, int length)
             else if (!std::isspace(c) && array.badBase64 < 0)
                 array.badBase64 = c;
         }
+        if (gzip) array.inflater->flush(array);
     }
 }
 
@@ -342,8 +414,10 @@ public:
     CapturedStderr& operator=(const CapturedStderr&) = delete;
     ~CapturedStderr() { restore(); }
 
-    /// stderr back as it was; the first line the library wrote ("" when none), without its
-    /// "** " and at most 200 characters.
+    /// stderr back as it was; the first line of the library's own form ("** ...") in what was
+    /// written, without its "** " and at most 200 characters ("" when none). Only words for an
+    /// error: other threads' writes to stderr land here too, so what was captured never
+    /// decides whether a file is refused.
     std::string finish()
     {
         if (saved_ < 0) return {};
@@ -351,18 +425,17 @@ public:
         char text[4096];
         const ssize_t got = ::pread(capture_.fd, text, sizeof text, 0);
         if (got <= 0) return {};
-        std::string all(text, std::size_t(got));
-        std::size_t start = 0;
+        const std::string all(text, std::size_t(got));
         std::string line;
-        while (line.empty() && start < all.size()) {
+        for (std::size_t start = 0; line.empty() && start < all.size();) {
             std::size_t stop = all.find('\n', start);
             if (stop == std::string::npos) stop = all.size();
-            line = trim(std::string_view(all).substr(start, stop - start));
+            const std::string candidate = trim(std::string_view(all).substr(start, stop - start));
+            if (candidate.rfind("** ", 0) == 0) line = trim(std::string_view(candidate).substr(3));
             start = stop + 1;
         }
-        while (!line.empty() && (line[0] == '*' || line[0] == ' ')) line.erase(0, 1);
         if (line.size() > 200) line = line.substr(0, 200) + "...";
-        return line.empty() ? "the GIfTI library reported a problem" : line;
+        return line;
     }
 
 private:
@@ -384,7 +457,8 @@ struct GiftiFree {
 };
 using GiftiImage = std::unique_ptr<gifti_image, GiftiFree>;
 
-/// What the library read, and the first thing it said on stderr ("" when nothing).
+/// What the library read, and the first error line it said on stderr ("" when none): the
+/// image decides, the words only explain.
 struct GiftiRead {
     GiftiImage image;
     std::string message;
@@ -505,11 +579,18 @@ giiDataArray* surfaceArray(const fs::path& path, gifti_image* image, int intent,
         fail(path, name + ": data type " + std::to_string(array->datatype) + " (expected " +
                        (points ? "NIFTI_TYPE_FLOAT32 or FLOAT64" : "NIFTI_TYPE_INT32 or UINT32") +
                        ")");
+    // The library counts bytes in int: 2^31 or more of them (2^27 rows of FLOAT64 points are
+    // 3.2 GB) overflow it, and more than this process may have cannot be allocated.
+    const std::uint64_t values = 3 * count;
+    const std::uint64_t bytes = values * (array->datatype == NIFTI_TYPE_FLOAT64 ? 8 : 4);
+    const std::uint64_t limit = std::min<std::uint64_t>(std::uint64_t(1) << 31, memoryLimitBytes());
+    if (bytes >= limit)
+        fail(path, name + ": " + std::to_string(count) + " x 3 values are " +
+                       std::to_string(bytes) + " bytes, more than the " +
+                       std::to_string(limit - 1) + " a GIfTI data array may have");
     // What the file must hold for the dimensions it claims, before the library allocates them:
     // two characters a value as text, 4/3 of the bytes as Base64, and at most deflate's
     // expansion (1032:1) of the Base64 as gzip.
-    const std::uint64_t values = 3 * count;
-    const std::uint64_t bytes = values * (array->datatype == NIFTI_TYPE_FLOAT64 ? 8 : 4);
     const std::uint64_t need = array->encoding == GIFTI_ENCODING_ASCII    ? 2 * values - 1
                                : array->encoding == GIFTI_ENCODING_B64BIN ? (bytes + 2) / 3 * 4
                                                                           : bytes / 1032 * 4 / 3;
@@ -540,6 +621,13 @@ giiDataArray* surfaceArray(const fs::path& path, gifti_image* image, int intent,
         if (array->encoding == GIFTI_ENCODING_B64BIN && decoded != bytes)
             fail(path, counts + std::to_string(bytes) + " bytes; its Base64Binary data has " +
                            std::to_string(decoded));
+        if (array->encoding == GIFTI_ENCODING_B64GZ && scanned.inflateFailed)
+            fail(path, name + ": its GZipBase64Binary GIfTI data is not zlib data (or has more "
+                              "after it)");
+        if (array->encoding == GIFTI_ENCODING_B64GZ && scanned.inflatedBytes != bytes)
+            fail(path, counts + std::to_string(bytes) +
+                           " bytes; its GZipBase64Binary data inflates to " +
+                           std::to_string(scanned.inflatedBytes));
     }
     return array;
 }
@@ -700,11 +788,9 @@ Mesh readGifti(const fs::path& path)
                           fileBytes, scan))
             fail(path, "no NIFTI_INTENT_TRIANGLE data array: points without triangles are not "
                        "a surface");
-        if (!header.message.empty())
-            fail(path, "not a readable GIfTI file (" + header.message + ")");
     }
     const GiftiRead read = readGiftiImage(input.path, true);
-    if (!read.image || !read.message.empty())
+    if (!read.image)
         fail(path, "not a readable GIfTI file (its data cannot be decoded: " +
                        (read.message.empty() ? "truncated, a wrong encoding or counts that do "
                                                "not match the data"

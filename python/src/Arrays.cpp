@@ -8,6 +8,7 @@
 #include "volclip/segmentation/LabelSelection.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -147,6 +148,19 @@ void fill(io::RawImage& raw, io::ScalarType type, const std::uint8_t* base,
 
 } // namespace
 
+void requireMemory(std::uint64_t bytes, const std::string& what)
+{
+    // Linux hands out more memory than it has and kills the process later: ask first.
+    const std::uint64_t limit = io::memoryLimitBytes();
+    if (bytes <= limit) return;
+    const double gib = 1024.0 * 1024.0 * 1024.0;
+    char text[160];
+    std::snprintf(text, sizeof text,
+                  ": needs %.1f GiB, more than the %.1f GiB of memory this process may use",
+                  double(bytes) / gib, double(limit) / gib);
+    throw Error(what + text);
+}
+
 io::RawImage rawFromArray(const py::array& given, const glm::dmat4& worldFromVoxel,
                           const std::string& what, bool labels)
 {
@@ -171,9 +185,21 @@ io::RawImage rawFromArray(const py::array& given, const glm::dmat4& worldFromVox
     if (labels && kind == 'f')
         throw Error(what + ": expected an integer array of label ids, got dtype " + dtypeName +
                     " (convert whole-number values with array.astype(numpy.uint16))");
+    // The readers' caps, checked before anything is allocated: at most kMaxVoxelsFromArray
+    // voxels, and the copies made here (a RawImage of the array's type, converted first for the
+    // dtypes numpy converts, then the 16-bit stored form) within this process's memory.
+    const std::uint64_t voxels = std::uint64_t(array.shape(0)) * std::uint64_t(array.shape(1)) *
+                                 std::uint64_t(array.shape(2));
+    if (voxels > kMaxVoxelsFromArray)
+        throw Error(what + ": the array of shape " + shapeText(array) + " has " +
+                    std::to_string(voxels) + " voxels, more than volclip reads (" +
+                    std::to_string(kMaxVoxelsFromArray) + ")");
     // Half floats, long doubles and byte-swapped data: numpy converts them first (a second copy).
     const bool native = dtype.attr("isnative").cast<bool>();
-    if (!native || (kind == 'f' && size != 4 && size != 8)) {
+    const bool converted = !native || (kind == 'f' && size != 4 && size != 8);
+    const std::uint64_t rawBytes = std::uint64_t(std::max<py::ssize_t>(size, 4));
+    requireMemory(voxels * ((converted ? 2 * rawBytes : rawBytes) + 2), what);
+    if (converted) {
         const py::object target = kind == 'f' ? py::str(size <= 4 ? "float32" : "float64")
                                               : dtype.attr("newbyteorder")("=");
         array = array.attr("astype")(target);
@@ -392,7 +418,12 @@ void addLabelItem(const py::handle& item, LabelChoice& choice, const std::string
         return;
     }
     if (PyIndex_Check(item.ptr()) && !PyBool_Check(item.ptr())) {
-        const long long id = item.cast<long long>();
+        const py::object index = py::reinterpret_steal<py::object>(PyNumber_Index(item.ptr()));
+        if (!index) throw py::error_already_set();
+        int overflow = 0;
+        const long long id = PyLong_AsLongLongAndOverflow(index.ptr(), &overflow);
+        if (overflow)
+            throw Error(what + ": label " + std::string(py::str(index)) + " is not an id 1..65535");
         if (id < 1 || id > 65535)
             throw Error(what + ": label " + std::to_string(id) +
                         (id == 0 ? " is the background" : " is not an id 1..65535"));

@@ -81,6 +81,10 @@ glm::dmat4 affineFrom(const py::handle& object, const std::string& what);
 py::array_t<double> matrixArray(const glm::dmat4& matrix);
 /// A 3-vector (any sequence of 3 finite numbers); Error otherwise.
 glm::dvec3 vectorFrom(const py::handle& object, const std::string& what);
+/// The readers' voxel cap (io's kMaxVoxels), for arrays too.
+inline constexpr std::uint64_t kMaxVoxelsFromArray = std::uint64_t(1) << 31;
+/// Error "WHAT: needs N GiB, more than ..." when `bytes` exceed io::memoryLimitBytes().
+void requireMemory(std::uint64_t bytes, const std::string& what);
 /// A 3D numeric array as a raw image (x fastest) on a grid of that affine; the one copy is made
 /// with the GIL released. Error for other shapes, empty axes; TypeError for non-numeric dtypes.
 io::RawImage rawFromArray(const py::array& array, const glm::dmat4& worldFromVoxel,

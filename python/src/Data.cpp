@@ -84,14 +84,17 @@ array: 3D, shape (X, Y, Z), voxel [i, j, k] at affine @ (i, j, k, 1); any numeri
     scanner units; NaN or Inf is an Error.
 affine: 4x4 voxel -> world matrix, RAS millimetres (nibabel's img.affine).
 
-The array is converted once, in C++ and without the GIL, into volclip's 16-bit stored form (a
-new buffer; the array is not kept or changed): integers spanning at most 65 536 values exactly,
-wider integers and floats quantized linearly over their range. Fortran-ordered arrays are read
-in order; other layouts are transposed while copying. (float16, long double and byte-swapped
-arrays are first converted by numpy, a second copy.)
+In C++ and without the GIL, the array is first copied as it is (same value type, x fastest)
+into an intermediate image, which is then converted into volclip's 16-bit stored form (a new
+buffer) and freed: two passes, and for a while both copies in memory. The array is not kept or
+changed. Integers spanning at most 65 536 values are stored exactly, wider integers and floats
+quantized linearly over their range. Fortran-ordered arrays are read in order; other layouts
+are transposed while copying. (float16, long double and byte-swapped arrays are first converted
+by numpy, one more copy.)
 
-Raises volclip.Error for an array that is not 3D, has an empty axis, holds NaN/Inf, or an
-affine that is not 4x4, not finite or singular; TypeError for a non-numeric dtype.
+Raises volclip.Error for an array that is not 3D, has an empty axis or more than 2^31 voxels,
+needs more memory than the process may use (checked before anything is allocated), holds
+NaN/Inf, or an affine that is not 4x4, not finite or singular; TypeError for a non-numeric dtype.
 )doc")
         .def_property_readonly(
             "dims", [](const PyVolume& v) { return dimsOf(v.volume->grid); },
@@ -148,7 +151,12 @@ here. Values are those of the 16-bit stored form (exact for integer images).
                 const io::RawImage raw = io::readImage(
                     path, io::ImageReadOptions{frame.value_or(0), series.value_or("")});
                 frames = raw.frames;
-                out->volume = std::make_shared<io::Volume>(io::volumeFromRaw(raw, path.string()));
+                io::Volume loaded = io::volumeFromRaw(raw, path.string());
+                // As the CLI does: FreeSurfer surfaces without a footer are placed by the c_ras
+                // of the MGH/MGZ volume they belong to.
+                if (io::isFreeSurferVolumePath(path))
+                    loaded.surfaceCentreRas = io::freeSurferCentreRas(raw.grid);
+                out->volume = std::make_shared<io::Volume>(std::move(loaded));
             }
             out->name = path.string();
             out->path = path;

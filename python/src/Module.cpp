@@ -89,6 +89,9 @@ PYBIND11_MODULE(_volclip, m)
             PyErr_SetString(PyExc_RuntimeError, e.what());
         } catch (const scene::Cancelled&) {
             PyErr_SetString(PyExc_RuntimeError, "the build was cancelled");
+        } catch (const py::cast_error& e) {
+            // A Python value of the wrong type where the C++ side converts it.
+            PyErr_SetString(PyExc_TypeError, e.what());
         }
     });
 
@@ -219,6 +222,7 @@ kind: "distance" or "binary". progress: as for Scene. Runs without the GIL.
 What `volclip info --json PATH` prints, as a dict: file, format, dims, spacing,
 world_from_voxel (16 numbers, row by row), geometry_source, type, range, frames, and for
 integer images labels (the count) and label_names; a DICOM folder of several series gives
-{"file", "format", "series": [...]}, a 3D Slicer segmentation its segments.
+{"file", "format", "series": [...]}, a 3D Slicer segmentation its segments, and a mesh
+(.stl .obj .ply .off .gii, FreeSurfer surfaces) its vertices, triangles, closed, manifold, ...
 )doc");
 }

@@ -20,6 +20,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <sstream>
 #include <thread>
@@ -153,7 +154,7 @@ std::vector<std::pair<LabelChoice, Value>> labelDict(const py::object& object,
 class PyScene {
 public:
     std::mutex mutex;
-    bool closed = false;
+    std::atomic<bool> closed{false};
     scene::SceneSpec spec;
     scene::SceneInputs inputs;
     std::shared_ptr<PyVolume> volume;   ///< null for a preset's scene: its files
@@ -317,6 +318,18 @@ public:
     }
 };
 
+/// Call `read` on the scene with its mutex held, taken with the GIL released (a render holds
+/// the mutex without the GIL while it rebuilds the scene), and return what it copied out: build
+/// Python objects from the copy only after the GIL is back. Error when the scene is closed.
+template <class Read>
+auto lockedRead(PyScene& s, Read read)
+{
+    py::gil_scoped_release release;
+    std::lock_guard lock(s.mutex);
+    s.requireOpen();
+    return read();
+}
+
 /// Rethrow what a build threw, as Python should see it: the progress callback's exception when
 /// it cancelled the build.
 [[noreturn]] void rethrowBuildError(ProgressBridge& bridge)
@@ -415,14 +428,19 @@ void buildFirst(PyScene& s, const py::object& progress)
     warnAll(warnings);
 }
 
+/// Render the views at `azimuths`, under the scene's mutex. With `perFrame`, each frame is
+/// handed to it as soon as it is rendered (with the GIL, the mutex still held: every path takes
+/// the mutex without the GIL, so this cannot deadlock) and none is returned.
 std::vector<io::Image> renderViews(PyScene& s, const View& view,
-                                   const std::vector<double>& azimuths)
+                                   const std::vector<double>& azimuths,
+                                   const std::function<void(const io::Image&)>& perFrame = {})
 {
     s.requireOpen();
     scene::SceneSpec spec = s.currentSpec();
     applyViewToSpec(view, spec);
     std::vector<io::Image> images;
     bool peelCap = false;
+    int maxPeelLayers = 0;
     {
         py::gil_scoped_release release;
         std::lock_guard lock(s.mutex);
@@ -431,13 +449,20 @@ std::vector<io::Image> renderViews(PyScene& s, const View& view,
         for (double azimuth : azimuths) {
             spec.camera.azimuthDeg = azimuth;
             s.applyView(spec);
-            images.push_back(s.renderNow(view.gpu, peelCap));
+            io::Image image = s.renderNow(view.gpu, peelCap);
+            if (perFrame) {
+                py::gil_scoped_acquire acquire;
+                perFrame(image);
+            } else {
+                images.push_back(std::move(image));
+            }
         }
         s.lastSpec = spec;
         s.rendered = true;
+        maxPeelLayers = s.built.clips.maxPeelLayers;
     }
     if (peelCap)
-        warnAll({"depth-peel stopped at its cap of " + std::to_string(s.built.clips.maxPeelLayers) +
+        warnAll({"depth-peel stopped at its cap of " + std::to_string(maxPeelLayers) +
                  " layers; raise peel_layers for exact clipping"});
     return images;
 }
@@ -578,8 +603,10 @@ holes raises volclip.Error (for a file, when the Scene is made).
                     const std::string text = axis.cast<std::string>();
                     a = text == "x" ? 0 : text == "y" ? 1 : text == "z" ? 2 : -1;
                 } else if (PyIndex_Check(axis.ptr())) {
-                    const long long v = axis.cast<long long>();
-                    a = v >= 0 && v <= 2 ? int(v) : -1;
+                    int overflow = 0;
+                    const long long v = PyLong_AsLongLongAndOverflow(axis.ptr(), &overflow);
+                    if (v == -1 && PyErr_Occurred()) throw py::error_already_set();
+                    a = !overflow && v >= 0 && v <= 2 ? int(v) : -1;
                 } else {
                     throw py::type_error("Clip.cylinder axis: expected \"x\", \"y\" or \"z\"");
                 }
@@ -695,6 +722,10 @@ A key of the dicts may also be a name, or a tuple of ids.
                      });
                  t->opacities = labelDict<float>(
                      opacities, "Tags opacities", [](const py::handle& v, const std::string& w) {
+                         if (!PyFloat_Check(v.ptr()) && !PyIndex_Check(v.ptr()) &&
+                             !py::hasattr(v, "__float__"))
+                             throw py::type_error(w + ": expected a number, got " +
+                                                  std::string(py::repr(v)));
                          const double o = v.cast<double>();
                          if (!(std::isfinite(o) && o >= 0.0 && o <= 10.0))
                              throw Error(w + ": must be 0..10");
@@ -857,8 +888,16 @@ a closed scene raises volclip.Error "the scene is closed".
                      std::vector<std::string> csg;
                      if (py::isinstance<py::str>(csgObject))
                          csg = {csgObject.cast<std::string>()};
+                     else if (py::isinstance<py::sequence>(csgObject))
+                         for (const py::handle item : csgObject) {
+                             if (!py::isinstance<py::str>(item))
+                                 throw py::type_error("csg: expected operation names (str), got " +
+                                                      std::string(py::repr(item)));
+                             csg.push_back(item.cast<std::string>());
+                         }
                      else
-                         csg = csgObject.cast<std::vector<std::string>>();
+                         throw py::type_error("csg: expected an operation name (str) or a list "
+                                              "of them");
                      const std::size_t objects = spec.clip.objects.size();
                      if (csg.size() + 1 != objects && !(objects == 0 && csg.empty()))
                          throw Error("csg: give one operation for each clip object after the "
@@ -1000,9 +1039,15 @@ Runs without the GIL; renders from several threads take turns on the one context
                 const View view = viewFrom(size, 0.0, elevation, zoom, background, renderer);
                 std::vector<double> azimuths;
                 for (int k = 0; k < n; ++k) azimuths.push_back(360.0 * k / n);
+                // The frames as numpy arrays, and the one frame rendered, within memory.
+                const std::uint64_t frameBytes =
+                    std::uint64_t(view.size.x) * std::uint64_t(view.size.y) * 4;
+                requireMemory((std::uint64_t(n) + 1) * frameBytes,
+                              "render_turntable of " + std::to_string(n) + " frames of " +
+                                  std::to_string(view.size.x) + "x" + std::to_string(view.size.y));
                 py::list frames;
-                for (const io::Image& image : renderViews(s, view, azimuths))
-                    frames.append(imageArray(image));
+                renderViews(s, view, azimuths,
+                            [&](const io::Image& image) { frames.append(imageArray(image)); });
                 return frames;
             },
             py::arg("n"), py::arg("size") = py::make_tuple(512, 512), py::arg("elevation") = 0.0,
@@ -1014,15 +1059,17 @@ The scene is uploaded once.
         .def(
             "_repr_png_",
             [](PyScene& s) {
-                s.requireOpen();
-                View view;
-                if (s.rendered) {
-                    view.size = s.lastSpec.render.size;
-                    view.background = s.lastSpec.render.background;
-                    view.azimuth = s.lastSpec.camera.azimuthDeg;
-                    view.elevation = s.lastSpec.camera.elevationDeg;
-                    view.zoom = s.lastSpec.camera.zoom;
-                }
+                const View view = lockedRead(s, [&] {
+                    View last;
+                    if (s.rendered) {
+                        last.size = s.lastSpec.render.size;
+                        last.background = s.lastSpec.render.background;
+                        last.azimuth = s.lastSpec.camera.azimuthDeg;
+                        last.elevation = s.lastSpec.camera.elevationDeg;
+                        last.zoom = s.lastSpec.camera.zoom;
+                    }
+                    return last;
+                });
                 const io::Image image = renderViews(s, view, {view.azimuth}).front();
                 std::vector<std::uint8_t> bytes;
                 {
@@ -1047,8 +1094,9 @@ The scene is uploaded once.
                                 "(LabelMap.from_array) and a preset names files; save it as a "
                                 "file and load it with load_labels");
                 app::checkOutputPath(path, {".json"}, "save_preset");
-                scene::SceneSpec spec = s.rendered ? s.lastSpec : s.currentSpec();
                 const scene::SceneSpec current = s.currentSpec();
+                scene::SceneSpec spec =
+                    lockedRead(s, [&] { return s.rendered ? s.lastSpec : current; });
                 spec.clip = current.clip;
                 app::writeJsonFile(path, scene::presetJson(spec, path));
             },
@@ -1063,7 +1111,10 @@ which (nothing is written).
             "volume",
             [](PyScene& s) {
                 s.requireOpen();
-                return s.volume ? s.volume : wrapVolume(s.built.volume, s.built.volumeName);
+                if (s.volume) return s.volume;
+                auto [volume, name] =
+                    lockedRead(s, [&] { return std::pair(s.built.volume, s.built.volumeName); });
+                return wrapVolume(std::move(volume), std::move(name));
             },
             "The scene's Volume.")
         .def_property_readonly(
@@ -1071,12 +1122,16 @@ which (nothing is written).
             [](PyScene& s) -> py::object {
                 s.requireOpen();
                 if (s.labels) return py::cast(s.labels);
-                if (!s.built.labelMap) return py::none();
-                auto l = std::make_shared<PyLabelMap>();
-                l->map = s.built.labelMap;
-                l->table = s.built.labelTable;
-                l->name = s.spec.labels.string();
-                l->path = s.spec.labels;
+                auto l = lockedRead(s, [&]() -> std::shared_ptr<PyLabelMap> {
+                    if (!s.built.labelMap) return nullptr;
+                    auto copy = std::make_shared<PyLabelMap>();
+                    copy->map = s.built.labelMap;
+                    copy->table = s.built.labelTable;
+                    copy->name = s.spec.labels.string();
+                    copy->path = s.spec.labels;
+                    return copy;
+                });
+                if (!l) return py::none();
                 return py::cast(l);
             },
             "The scene's LabelMap, or None.")
@@ -1084,11 +1139,12 @@ which (nothing is written).
             "warnings",
             [](PyScene& s) {
                 s.requireOpen();
-                return s.built.warnings;
+                return lockedRead(s, [&] { return s.built.warnings; });
             },
             "What the build warned about (also issued as UserWarning).")
         .def_property_readonly(
-            "closed", [](const PyScene& s) { return s.closed; }, "Whether close() was called.")
+            "closed", [](const PyScene& s) { return s.closed.load(); },
+            "Whether close() was called.")
         .def(
             "close",
             [](PyScene& s) {
@@ -1112,6 +1168,8 @@ which (nothing is written).
             },
             "Close the scene (see close()).")
         .def("__repr__", [](PyScene& s) {
+            py::gil_scoped_release release;
+            std::lock_guard lock(s.mutex);
             if (s.closed) return std::string("<volclip.Scene (closed)>");
             std::string text = "<volclip.Scene of " + s.built.volumeName;
             if (s.built.labelMap) text += " with labels";

@@ -280,21 +280,30 @@ LoadedVolume loadVolume(const SceneSpec& spec)
     // Of the grid as the file has it: downsampling below moves the voxel centres.
     if (io::isFreeSurferVolumePath(path))
         volume.surfaceCentreRas = io::freeSurferCentreRas(raw.grid);
-    const glm::ivec3 dims = volume.grid.dims;
-    if (glm::any(glm::greaterThan(dims, glm::ivec3(kMaxVolumeSide)))) {
-        volume = segmentation::downsampledToFit(volume, kMaxVolumeSide);
-        const glm::ivec3 fit = volume.grid.dims;
-        loaded.warnings.push_back(
-            path.string() + " has " + std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" +
-            std::to_string(dims.z) + " voxels, more than " + std::to_string(kMaxVolumeSide) +
-            " along an axis (the largest 3D texture every OpenGL 4.5 GPU holds); showing it "
-            "downsampled to " +
-            std::to_string(fit.x) + "x" + std::to_string(fit.y) + "x" + std::to_string(fit.z) +
-            " (blocks of voxels averaged)");
-    }
     loaded.volume = std::make_shared<io::Volume>(std::move(volume));
     loaded.name = path.string();
     return loaded;
+}
+
+/// A volume longer than kMaxVolumeSide along an axis downsampled to fit (a copy; the one given
+/// is kept as it is), with a warning; others as they are.
+void fitToTextures(LoadedVolume& loaded)
+{
+    const glm::ivec3 dims = loaded.volume->grid.dims;
+    if (!glm::any(glm::greaterThan(dims, glm::ivec3(kMaxVolumeSide)))) return;
+    auto fitted = std::make_shared<io::Volume>(
+        segmentation::downsampledToFit(*loaded.volume, kMaxVolumeSide));
+    // Where a FreeSurfer surface's tkregister RAS lies: of the grid as given.
+    fitted->surfaceCentreRas = loaded.volume->surfaceCentreRas;
+    const glm::ivec3 fit = fitted->grid.dims;
+    loaded.warnings.push_back(
+        loaded.name + " has " + std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" +
+        std::to_string(dims.z) + " voxels, more than " + std::to_string(kMaxVolumeSide) +
+        " along an axis (the largest 3D texture every OpenGL 4.5 GPU holds); showing it "
+        "downsampled to " +
+        std::to_string(fit.x) + "x" + std::to_string(fit.y) + "x" + std::to_string(fit.z) +
+        " (blocks of voxels averaged)");
+    loaded.volume = std::move(fitted);
 }
 
 /// The label map an object, tags or fading of the spec needs, or the error saying it is missing.
@@ -720,6 +729,7 @@ Scene SceneBuilder::build(const SceneSpec& spec, const SceneInputs& inputs,
             next.volume = LoadedVolume{inputs.volume, inputs.volumeName, {}};
         else
             next.volume = loadVolume(spec);
+        fitToTextures(next.volume);
         next.volumeKey = volumeKey;
         ++next.inputsVersion;
         if (!inputs.volume) ++counts.volumeReads;

@@ -84,7 +84,7 @@ TEST(MghCliTest, ObliqueMgzFromNibabelRendersAsItsNiftiTwin)
     ASSERT_TRUE(runPython(dir, obliqueScript(ch2, dir / "ch2")));
     ASSERT_TRUE(runPython(dir, obliqueScript(aal, dir / "aal")));
     const std::string common = "render --size 64x64 --clip-shape sphere:0,0,0,40 ";
-    for (const std::string& ext : {".mgz", ".nii.gz"}) {
+    for (const std::string ext : {".mgz", ".nii.gz"}) {
         expectOk(runVolclip(dir, common + "--volume ch2" + ext + " --labels aal" + ext +
                                      " --output both" + ext + ".png"));
         expectOk(runVolclip(dir, "render --size 64x64 --volume ch2" + ext + " --output ch2" + ext +
@@ -187,6 +187,15 @@ TEST(MghCliTest, AsegLikeMgzIsNamedByFreeSurferColorLut)
                         "--output clip.png",
                         withLut));
     EXPECT_TRUE(fs::exists(dir / "clip.png"));
+    // IDs and names mixed in one list: 53 by its ID, 17 by its name; the tags alike.
+    expectOk(runVolclip(dir,
+                        "render --size 32x32 --labels aseg.mgz --clip-labels 53,Left-Hippocampus "
+                        "--tags on --tag-labels 53,Left-Hippocampus --save-preset mixed.json "
+                        "--output mixed.png",
+                        withLut));
+    EXPECT_TRUE(fs::exists(dir / "mixed.png"));
+    const std::string mixed = test::readText(dir / "mixed.json");
+    EXPECT_NE(mixed.find("\"labels\": \"17,53\""), std::string::npos) << mixed;
     // Tags by name: the scene saved tags label 17 alone.
     expectOk(runVolclip(dir,
                         "render --size 32x32 --labels aseg.mgz --tags on --tag-labels "

@@ -107,3 +107,14 @@ def test_labels_by_name_are_labels_by_id(volclip, ch2_volume, aal_labels):
                             clips=[volclip.Clip.labels(["Hippocampus_L", "Hippocampus_R"], mode="probe")]
                             ).render(size=(96, 96), **camera)
     assert_rgb_close(by_name, by_id, float("inf"), what="labels by name against by id")
+
+
+def test_info_of_a_mesh_is_the_cli_json(volclip, volclip_binary, tmp_path):
+    """volclip.info(mesh) is what `volclip info --json mesh` prints, as it is for images."""
+    import json
+    mesh = tmp_path / "tetrahedron.off"
+    mesh.write_text("OFF\n4 4 0\n0 0 0\n10 0 0\n0 10 0\n0 0 10\n"
+                    "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n")
+    expected = json.loads(run_cli(volclip_binary, "info", "--json", mesh).stdout)
+    assert volclip.info(mesh) == expected
+    assert volclip.info(str(mesh))["triangles"] == 4

@@ -274,6 +274,36 @@ CASES = {
         labels = volclip.LabelMap.from_array(lab, far)
         expect_raises(volclip.Error, lambda: volclip.Scene(vol, labels=labels, tags=volclip.Tags()).render(size=(8, 8)))
     """,
+    # --- Python values of the wrong type or too large for C++: TypeError or Error, never the
+    # RuntimeError "Unable to cast Python instance to C++ type"
+    "values-too-large-or-of-the-wrong-type": SMALL + """
+        e = expect_raises(volclip.Error, volclip.Clip.labels, [2**70])
+        assert "not an id 1..65535" in str(e), e
+        expect_raises(volclip.Error, volclip.Tags, labels=2**64)
+        lab = np.ones((8, 8, 8), np.uint8)
+        e = expect_raises(volclip.Error, volclip.LabelMap.from_array, lab, np.eye(4), names={2**70: "x"})
+        assert "not an id 1..65535" in str(e), e
+        expect_raises(volclip.Error, volclip.Clip.cylinder, (0, 0, 0), 1, axis=2**70)
+        expect_raises(TypeError, volclip.Tags, opacities={1: "x"})
+        expect_raises(TypeError, volclip.Tags, opacities={1: None})
+        s1 = volclip.Clip.sphere((12, 10, 8), 3)
+        s2 = volclip.Clip.sphere((14, 10, 8), 3)
+        expect_raises(TypeError, volclip.Scene, vol, clips=[s1, s2], csg=[1])
+        expect_raises(TypeError, volclip.Scene, vol, clips=[s1, s2], csg=42)
+    """,
+    # --- memory exhaustion from small inputs: refused before anything is allocated
+    "huge-arrays-and-turntables": """
+        huge = np.broadcast_to(np.float32(1.0), (100000, 100000, 100000))
+        expect_raises(volclip.Error, volclip.Volume.from_array, huge, np.eye(4))
+        big = np.broadcast_to(np.float32(1.0), (2048, 2048, 1024))   # 2^32 voxels > 2^31
+        expect_raises(volclip.Error, volclip.Volume.from_array, big, np.eye(4))
+        expect_raises(volclip.Error, volclip.LabelMap.from_array,
+                      np.broadcast_to(np.int32(1), (2048, 2048, 1024)), np.eye(4))
+        vol = volclip.Volume.from_array(np.zeros((8, 8, 8), np.float32), np.eye(4))
+        scene = volclip.Scene(vol)
+        e = expect_raises(volclip.Error, scene.render_turntable, 36000, size=(16384, 16384), renderer="reference")
+        assert "memory" in str(e), e
+    """,
 }
 
 

@@ -136,3 +136,51 @@ def test_the_gil_is_released_while_rendering(volclip, ch2_volume):
     assert len(gaps) > 10
     assert gaps.max() < 0.5 * render_s, (f"the other thread paused {gaps.max() * 1000:.0f} ms during "
                                          f"renders of {render_s * 1000:.0f} ms: the GIL was held")
+
+
+def test_reading_a_scene_while_another_thread_rebuilds_it(volclip):
+    """warnings, volume, labels and repr read the scene under its mutex: a thread moving a clip
+    (each render rebuilds the clip) never makes a reader crash or raise. In a fresh interpreter,
+    so that a crash fails this test instead of ending pytest."""
+    from conftest import assert_isolated
+    assert_isolated("""
+        import threading, time
+        a = np.zeros((24, 20, 16), np.float32)
+        a[6:18, 5:15, 4:12] = 100.0
+        vol = volclip.Volume.from_array(a, np.eye(4))
+        clip = volclip.Clip.sphere((12, 10, 8), 4, technique="voxel-binary")
+        scene = volclip.Scene(vol, clips=[clip])
+        errors = []
+        stop = time.monotonic() + 2.0
+
+        def guarded(fn):
+            def run():
+                try:
+                    fn()
+                except BaseException as e:
+                    errors.append(e)
+            return run
+
+        def mover():
+            k = 0
+            while time.monotonic() < stop:
+                clip.translate = (k % 5 * 0.5, 0.0, 0.0)
+                scene.render(size=(8, 8), renderer="reference")
+                k += 1
+
+        def reader():
+            while time.monotonic() < stop:
+                assert isinstance(scene.warnings, list)
+                assert scene.volume is not None
+                assert scene.labels is None
+                assert "volclip.Scene" in repr(scene)
+
+        threads = [threading.Thread(target=guarded(f)) for f in (mover, reader, reader, reader)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(timeout=120)
+        assert not any(t.is_alive() for t in threads), "a thread did not finish (deadlock?)"
+        if errors:
+            raise errors[0]
+    """, timeout=180)

@@ -329,7 +329,7 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
         for (int x = 0; x < settings.size.x; ++x) {
             const render::VoxelRay ray = geometry.ray(x, y);
             glm::vec3 colour = background;
-            float opacity = 0.0f;
+            float pixelOpacity = 0.0f; // alpha, when settings.opacityInAlpha
             if (ray.hitsVolume()) {
                 if (hasClip) clip.begin(ray, x, y);
                 if (mip) {
@@ -346,7 +346,7 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
                     }
                     const glm::vec4 c = classify(maximum);
                     colour = glm::vec3(c) * c.a + (1.0f - c.a) * background;
-                    opacity = c.a;
+                    pixelOpacity = c.a;
                 } else {
                     glm::vec4 accumulated(0.0f);
                     const auto composite = [&](const glm::vec3& c, float alpha) {
@@ -422,14 +422,14 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
                         if (accumulated.a >= settings.earlyTerminationAlpha) break;
                     }
                     colour = glm::vec3(accumulated) + (1.0f - accumulated.a) * background;
-                    opacity = accumulated.a;
+                    pixelOpacity = accumulated.a;
                 }
             }
             std::uint8_t* pixel = image.pixel(x, y);
             pixel[0] = toByte(colour.r);
             pixel[1] = toByte(colour.g);
             pixel[2] = toByte(colour.b);
-            pixel[3] = settings.opacityInAlpha ? toByte(opacity) : 255;
+            pixel[3] = settings.opacityInAlpha ? toByte(pixelOpacity) : 255;
         }
     };
 

@@ -16,6 +16,10 @@
 #include <fstream>
 #include <functional>
 #include <regex>
+#include <thread>
+#include <cstdio>
+#include <chrono>
+#include <atomic>
 #include <string>
 
 namespace fs = std::filesystem;
@@ -165,6 +169,10 @@ TEST(SurfaceTest, FreeSurferSurfaceWithoutFooterTakesTheVolumesCras)
     EXPECT_NEAR(cras.z, -128 - 128, 1e-9);
     EXPECT_TRUE(io::isFreeSurferVolumePath("subject/mri/T1.mgz"));
     EXPECT_TRUE(io::isFreeSurferVolumePath("brain.MGH"));
+    // A gzipped .mgh is a FreeSurfer volume too (not just ".gz").
+    EXPECT_TRUE(io::isFreeSurferVolumePath("subject/mri/orig.mgh.gz"));
+    EXPECT_TRUE(io::isFreeSurferVolumePath("T1.MGH.GZ"));
+    EXPECT_FALSE(io::isFreeSurferVolumePath("T1.gz"));
     EXPECT_FALSE(io::isFreeSurferVolumePath("brain.nii.gz"));
 
     io::MeshReadOptions options;
@@ -253,11 +261,25 @@ TEST(SurfaceTest, BadGiftiSurfacesAreRefusedNamingTheFile)
     test::writeText(bad, std::regex_replace(ascii, std::regex("Dim0=\"1280\""), "Dim0=\"1000\""));
     expectError([&] { io::readMesh(bad); }, bad.string());
 
+    // The same as GZipBase64Binary: the library only complains on stderr, the inflated size
+    // is what refuses them.
+    test::writeText(bad, std::regex_replace(gz, std::regex("Dim0=\"642\""), "Dim0=\"700\""));
+    expectError([&] { io::readMesh(bad); }, bad.string(), "inflates to");
+    test::writeText(bad, std::regex_replace(gz, std::regex("Dim0=\"1280\""), "Dim0=\"1000\""));
+    expectError([&] { io::readMesh(bad); }, bad.string(), "inflates to");
+
     // Huge dimensions: refused from the header, before the library allocates them.
     test::writeText(bad, std::regex_replace(gz, std::regex("Dim0=\"642\""), "Dim0=\"2000000000\""));
     expectError([&] { io::readMesh(bad); }, bad.string(), "more than");
     test::writeText(bad, std::regex_replace(gz, std::regex("Dim0=\"642\""), "Dim0=\"100000000\""));
     expectError([&] { io::readMesh(bad); }, bad.string(), "bytes, the file has");
+    // FLOAT64 points of 2^27 - 1 rows: 3.2 GB, past the int byte counts of the library,
+    // refused by their declared size from a small file.
+    test::writeText(
+        bad,
+        std::regex_replace(std::regex_replace(gz, std::regex("Dim0=\"642\""), "Dim0=\"134217727\""),
+                           std::regex("NIFTI_TYPE_FLOAT32"), "NIFTI_TYPE_FLOAT64"));
+    expectError([&] { io::readMesh(bad); }, bad.string(), "a GIfTI data array may have");
 
     // Points without triangles.
     const std::size_t second = gz.find("<DataArray", gz.find("</DataArray>"));
@@ -270,4 +292,22 @@ TEST(SurfaceTest, BadGiftiSurfacesAreRefusedNamingTheFile)
 
     test::writeText(bad, "<?xml version=\"1.0\"?>\n<GIFTI Version=\"1.0\"><DataArray");
     expectError([&] { io::readMesh(bad); }, bad.string(), "not a readable GIfTI file");
+}
+
+TEST(SurfaceTest, OtherThreadsStderrDoesNotRefuseAGiftiSurface)
+{
+    REQUIRE_NIBABEL();
+    const fs::path dir = writeSpheres("SurfaceGiftiNoise");
+    // What another thread writes to stderr while the library runs lands in the capture: it
+    // words no error, and refuses nothing.
+    std::atomic<bool> done{false};
+    std::thread noise([&] {
+        while (!done) {
+            std::fputs("noise from another thread\n", stderr);
+            std::this_thread::sleep_for(std::chrono::microseconds(200));
+        }
+    });
+    for (int i = 0; i < 10; ++i) EXPECT_NO_THROW(io::readMesh(dir / "sphere.b64gz.surf.gii"));
+    done = true;
+    noise.join();
 }

@@ -355,3 +355,24 @@ TEST_F(SceneBuilderTest, AMeshInMemoryClipsLikeItsFileAndCannotBeSaved)
         EXPECT_NE(std::string(e.what()).find("open mesh"), std::string::npos) << e.what();
     }
 }
+
+TEST(SceneBuilderInputsTest, ALongVolumeInMemoryIsDownsampledAsAFileIs)
+{
+    // 2100 voxels along x: more than the 2048 every GPU's 3D textures hold.
+    auto volume = std::make_shared<io::Volume>();
+    volume->grid.dims = glm::ivec3(2100, 3, 3);
+    volume->stored.assign(std::size_t(2100) * 9, 1000);
+    volume->maxValue = 1000.0;
+    scene::SceneInputs inputs;
+    inputs.volume = volume;
+    inputs.volumeName = "long array";
+    scene::SceneSpec spec;
+    spec.render.size = {8, 8};
+    scene::SceneBuilder builder;
+    const scene::Scene built = builder.build(spec, inputs);
+    EXPECT_LE(built.volume->grid.dims.x, scene::kMaxVolumeSide);
+    EXPECT_EQ(volume->grid.dims.x, 2100) << "the volume given is left as it is";
+    ASSERT_EQ(built.warnings.size(), 1u);
+    EXPECT_NE(built.warnings[0].find("long array has 2100x3x3 voxels"), std::string::npos)
+        << built.warnings[0];
+}

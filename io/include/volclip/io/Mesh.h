@@ -51,7 +51,7 @@ struct MeshReadOptions {
 /// worldFromVoxel * (dims / 2); tkregister RAS + c_ras = scanner RAS.
 glm::dvec3 freeSurferCentreRas(const Grid& grid);
 
-/// Whether `path` names a volume whose c_ras places FreeSurfer surfaces (.mgh, .mgz).
+/// Whether `path` names a volume whose c_ras places FreeSurfer surfaces (.mgh, .mgz, .mgh.gz).
 bool isFreeSurferVolumePath(const std::filesystem::path& path);
 
 /// Whether readMesh takes the file: a mesh extension (.stl .obj .ply .off .gii) or a FreeSurfer

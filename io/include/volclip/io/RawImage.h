@@ -55,6 +55,10 @@ struct ImageReadOptions {
     std::string series;
 };
 
+/// Bytes of memory this process may have: the machine's physical memory, or less under a
+/// ulimit (RLIMIT_DATA, RLIMIT_AS). What the readers check a file's claims against.
+std::uint64_t memoryLimitBytes();
+
 /// Read any supported image (NIfTI-1/2 .nii/.nii.gz/.hdr, NRRD .nrrd/.nhdr, MetaImage .mha/.mhd,
 /// FreeSurfer MGH .mgh/.mgz/.mgh.gz, DICOM: a folder holding a series, or one file, see
 /// isDicomPath), chosen by extension and
