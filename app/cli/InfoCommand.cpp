@@ -269,6 +269,7 @@ nlohmann::json meshJson(const std::filesystem::path& path, const io::Mesh& mesh)
             {"non_manifold_edges", report.nonManifoldEdges},
             {"non_manifold_vertices", report.nonManifoldVertices},
             {"degenerate_triangles", report.degenerateTriangles},
+            {"self_intersections", segmentation::countSelfIntersections(mesh)},
             {"bounds", {{lo.x, lo.y, lo.z}, {hi.x, hi.y, hi.z}}},
             {"space", mesh.space.empty() ? "world mm (as stored)" : mesh.space}};
 }
@@ -290,6 +291,9 @@ void describeMesh(const std::filesystem::path& path, bool json)
                 out["non_manifold_edges"].get<std::size_t>(),
                 out["non_manifold_vertices"].get<std::size_t>(),
                 out["degenerate_triangles"].get<std::size_t>());
+    std::printf("  crossings   %zu pairs of triangles that meet without sharing a corner "
+                "(self-intersections)\n",
+                out["self_intersections"].get<std::size_t>());
     std::printf("  outward     %s\n  components  %d\n  volume      %.6g mm^3\n", yes("outward"),
                 out["components"].get<int>(), out["volume_mm3"].get<double>());
     const auto& b = out["bounds"];

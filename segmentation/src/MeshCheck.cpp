@@ -9,9 +9,13 @@
 #include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numeric>
+#include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 namespace volclip::segmentation {
@@ -151,6 +155,115 @@ Topology topologyOf(const io::Mesh& mesh)
 }
 
 } // namespace
+
+namespace {
+
+using Triangle = std::array<glm::dvec3, 3>;
+
+/// Whether the projections of the two triangles on `axis` overlap (closed intervals, `slack`
+/// wide); a zero axis separates nothing.
+bool overlapOn(const glm::dvec3& axis, const Triangle& a, const Triangle& b, double slack)
+{
+    if (glm::dot(axis, axis) < 1e-24) return true;
+    double aLow = glm::dot(axis, a[0]), aHigh = aLow, bLow = glm::dot(axis, b[0]), bHigh = bLow;
+    for (int i = 1; i < 3; ++i) {
+        const double pa = glm::dot(axis, a[std::size_t(i)]), pb = glm::dot(axis, b[std::size_t(i)]);
+        aLow = std::min(aLow, pa);
+        aHigh = std::max(aHigh, pa);
+        bLow = std::min(bLow, pb);
+        bHigh = std::max(bHigh, pb);
+    }
+    const double scale = slack * std::sqrt(glm::dot(axis, axis));
+    return aLow <= bHigh + scale && bLow <= aHigh + scale;
+}
+
+/// The separating axis theorem for two triangles (Gottschalk, Lin and Manocha, OBBTree,
+/// SIGGRAPH 1996, for the axes of convex polyhedra): they meet unless one axis separates them.
+bool trianglesMeet(const Triangle& a, const Triangle& b, double slack)
+{
+    const std::array<glm::dvec3, 3> ea{a[1] - a[0], a[2] - a[1], a[0] - a[2]};
+    const std::array<glm::dvec3, 3> eb{b[1] - b[0], b[2] - b[1], b[0] - b[2]};
+    const glm::dvec3 na = glm::cross(ea[0], ea[1]), nb = glm::cross(eb[0], eb[1]);
+    if (!overlapOn(na, a, b, slack) || !overlapOn(nb, a, b, slack)) return false;
+    for (const glm::dvec3& u : ea)
+        for (const glm::dvec3& v : eb)
+            if (!overlapOn(glm::cross(u, v), a, b, slack)) return false;
+    // Coplanar pairs: the edges' normals in the plane.
+    for (const glm::dvec3& u : ea)
+        if (!overlapOn(glm::cross(na, u), a, b, slack)) return false;
+    for (const glm::dvec3& v : eb)
+        if (!overlapOn(glm::cross(nb, v), a, b, slack)) return false;
+    return true;
+}
+
+} // namespace
+
+std::size_t countSelfIntersections(const io::Mesh& mesh, std::size_t limit)
+{
+    const std::size_t count = mesh.triangles.size();
+    if (count < 2) return 0;
+    std::vector<Triangle> triangles(count);
+    std::vector<glm::dvec3> lows(count), highs(count);
+    double meanSide = 0.0;
+    glm::dvec3 low(std::numeric_limits<double>::infinity()), high = -low;
+    for (std::size_t t = 0; t < count; ++t) {
+        for (int i = 0; i < 3; ++i) {
+            const std::uint32_t v = mesh.triangles[t][i];
+            if (v >= mesh.positions.size()) return 0; // checkMesh reports such a mesh
+            triangles[t][std::size_t(i)] = glm::dvec3(mesh.positions[v]);
+        }
+        lows[t] = glm::min(glm::min(triangles[t][0], triangles[t][1]), triangles[t][2]);
+        highs[t] = glm::max(glm::max(triangles[t][0], triangles[t][1]), triangles[t][2]);
+        const glm::dvec3 side = highs[t] - lows[t];
+        meanSide += std::max(side.x, std::max(side.y, side.z));
+        low = glm::min(low, lows[t]);
+        high = glm::max(high, highs[t]);
+    }
+    meanSide /= double(count);
+    const double extent = std::max(high.x - low.x, std::max(high.y - low.y, high.z - low.z));
+    if (!std::isfinite(extent) || extent <= 0.0) return 0;
+    // Cells about twice a triangle's size, at most 1024 along an axis.
+    const double cell = std::max(2.0 * meanSide, extent / 1024.0);
+    // Touching within a millionth of the surface's size counts as meeting.
+    const double slack = 1e-6 * extent;
+    const auto cellOf = [&](const glm::dvec3& p) {
+        return glm::ivec3(
+            glm::clamp(glm::floor((p - low) / cell), glm::dvec3(0.0), glm::dvec3(1023.0)));
+    };
+    std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> cells;
+    for (std::size_t t = 0; t < count; ++t) {
+        const glm::ivec3 from = cellOf(lows[t]), to = cellOf(highs[t]);
+        for (int z = from.z; z <= to.z; ++z)
+            for (int y = from.y; y <= to.y; ++y)
+                for (int x = from.x; x <= to.x; ++x)
+                    cells[std::uint32_t(x) | std::uint32_t(y) << 10 | std::uint32_t(z) << 20]
+                        .push_back(std::uint32_t(t));
+    }
+    std::unordered_set<std::uint64_t> found;
+    for (const auto& [key, members] : cells) {
+        for (std::size_t i = 0; i < members.size(); ++i) {
+            const std::uint32_t a = members[i];
+            for (std::size_t j = i + 1; j < members.size(); ++j) {
+                const std::uint32_t b = members[j];
+                const glm::uvec3& ta = mesh.triangles[a];
+                const glm::uvec3& tb = mesh.triangles[b];
+                bool sharesCorner = false;
+                for (int k = 0; k < 3; ++k)
+                    for (int l = 0; l < 3; ++l) sharesCorner = sharesCorner || ta[k] == tb[l];
+                if (sharesCorner) continue;
+                if (glm::any(glm::lessThan(highs[a] + slack, lows[b])) ||
+                    glm::any(glm::lessThan(highs[b] + slack, lows[a])))
+                    continue;
+                const std::uint64_t pair = std::uint64_t(std::min(a, b)) << 32 | std::max(a, b);
+                if (found.count(pair) || !trianglesMeet(triangles[a], triangles[b], slack))
+                    continue;
+                found.insert(pair);
+                if (found.size() >= limit) return found.size();
+            }
+        }
+    }
+    return found.size();
+}
 
 MeshReport checkMesh(const io::Mesh& mesh)
 {

@@ -303,3 +303,33 @@ TEST(MeshTest, NonManifoldMeshIsWrittenWhole)
 
 } // namespace
 } // namespace volclip::test
+
+namespace volclip::test {
+
+TEST(MeshTest, SelfIntersectionsAreCountedAndTouchingNeighboursAreNot)
+{
+    // A closed box: neighbours share corners, nothing crosses.
+    EXPECT_EQ(segmentation::countSelfIntersections(box({0, 0, 0}, {10, 10, 10})), 0u);
+    // Two separate boxes: none either.
+    io::Mesh apart = box({0, 0, 0}, {10, 10, 10});
+    append(apart, box({20, 0, 0}, {30, 10, 10}));
+    EXPECT_EQ(segmentation::countSelfIntersections(apart), 0u);
+    // Two boxes passing through each other, as one mesh (closed, manifold, and still wrong):
+    // the second's faces at x = 5 .. 15 cut the first's face x = 10, and so on.
+    io::Mesh crossing = box({0, 0, 0}, {10, 10, 10});
+    append(crossing, box({5, 2, 2}, {15, 8, 8}));
+    const MeshReport report = checkMesh(crossing);
+    EXPECT_TRUE(report.closed);
+    EXPECT_TRUE(report.manifold);
+    const std::size_t crossings = segmentation::countSelfIntersections(crossing);
+    // The second box's 8 triangles of its y and z faces cross the first's two x = 10 triangles
+    // (each strip of faces meets at least one of them); at least 8 pairs.
+    EXPECT_GE(crossings, 8u);
+    EXPECT_LE(crossings, 12u * 12u);
+    // The limit stops the count.
+    EXPECT_EQ(segmentation::countSelfIntersections(crossing, 3), 3u);
+    // A fine closed surface (an icosphere-like subdivided box) has none.
+    EXPECT_EQ(segmentation::countSelfIntersections(cornerTetrahedron()), 0u);
+}
+
+} // namespace volclip::test

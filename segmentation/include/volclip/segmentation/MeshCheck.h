@@ -29,6 +29,13 @@ struct MeshReport {
 
 MeshReport checkMesh(const io::Mesh& mesh);
 
+/// Pairs of triangles that cross or touch each other without sharing a corner: where a surface
+/// passes through itself (a pial surface's folds may). Triangles are binned on a uniform grid
+/// and the pairs of a cell tested by the separating axis theorem (13 axes: both normals, the 9
+/// cross products of their edges, and the in-plane edge normals for coplanar pairs). Counts at
+/// most `limit` pairs.
+std::size_t countSelfIntersections(const io::Mesh& mesh, std::size_t limit = 1000000);
+
 /// Throw volclip::Error naming `name` and what is wrong when the mesh is not closed and
 /// 2-manifold (the depth and voxel clip techniques need an inside).
 void requireClosedManifold(const io::Mesh& mesh, const std::string& name);
