@@ -91,6 +91,9 @@ if(TARGET volclip_python)
     if(NOT Python_EXECUTABLE)
         set(Python_EXECUTABLE /usr/bin/python3)
     endif()
+    # pytest makes --basetemp itself but not the folder above it: made here, so that the first
+    # test of a fresh build folder finds it.
+    file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/test-output/python)
     file(GLOB pythonTestFiles CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
     foreach(testFile ${pythonTestFiles})
         get_filename_component(testName ${testFile} NAME_WE)
