@@ -456,9 +456,9 @@ bool hasDicomExtension(const fs::path& path)
 /// says, whatever its byte 128 holds.
 bool hasOtherFormatName(const fs::path& path)
 {
-    static const std::set<std::string> others = {".nii", ".nii.gz", ".hdr",  ".hdr.gz",
-                                                 ".img", ".img.gz", ".nrrd", ".nhdr",
-                                                 ".mha", ".mhd",    ".raw",  ".gz"};
+    static const std::set<std::string> others = {".nii",    ".nii.gz", ".hdr",  ".hdr.gz", ".img",
+                                                 ".img.gz", ".nrrd",   ".nhdr", ".mha",    ".mhd",
+                                                 ".raw",    ".gz",     ".mgz",  ".mgh"};
     return others.count(detail::lowerExtension(path)) > 0;
 }
 
