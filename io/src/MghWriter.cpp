@@ -8,7 +8,6 @@
 #include "volclip/io/Error.h"
 
 #include <glm/glm.hpp>
-#include <zlib.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -130,37 +129,6 @@ std::vector<std::uint8_t> mghData(const RawImage& image, MghType type)
     return data;
 }
 
-void writeFile(const fs::path& target, const fs::path& temporary,
-               const std::vector<std::uint8_t>& header, const std::vector<std::uint8_t>& data,
-               bool compressed)
-{
-    if (!compressed) {
-        std::FILE* file = std::fopen(temporary.c_str(), "wb");
-        if (!file) throw Error(target.string() + ": cannot write: " + std::strerror(errno));
-        const bool written = std::fwrite(header.data(), 1, header.size(), file) == header.size() &&
-                             std::fwrite(data.data(), 1, data.size(), file) == data.size();
-        const int error = errno;
-        if (std::fclose(file) != 0 || !written)
-            throw Error(target.string() +
-                        ": cannot write: " + std::strerror(written ? errno : error));
-        return;
-    }
-    gzFile file = gzopen(temporary.c_str(), "wb6");
-    if (!file) throw Error(target.string() + ": cannot write: " + std::strerror(errno));
-    const auto writeAll = [&](const std::vector<std::uint8_t>& bytes) {
-        std::size_t done = 0;
-        while (done < bytes.size()) {
-            const unsigned chunk = unsigned(std::min<std::size_t>(bytes.size() - done, 1u << 30));
-            if (gzwrite(file, bytes.data() + done, chunk) != int(chunk)) return false;
-            done += chunk;
-        }
-        return true;
-    };
-    const bool written = writeAll(header) && writeAll(data);
-    const int closed = gzclose(file);
-    if (!written || closed != Z_OK) throw Error(target.string() + ": cannot write compressed data");
-}
-
 } // namespace
 
 void writeMgh(const RawImage& image, const fs::path& path)
@@ -175,7 +143,7 @@ void writeMgh(const RawImage& image, const fs::path& path)
     const std::string extension = detail::lowerExtension(path);
     const bool compressed = extension == ".mgz" || extension == ".mgh.gz";
     writeAtomically(path, [&](const fs::path& temporary) {
-        writeFile(path, temporary, header, data, compressed);
+        detail::writeHeaderAndData(path, temporary, header, data, compressed);
     });
 }
 

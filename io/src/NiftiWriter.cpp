@@ -1,10 +1,11 @@
 #include "volclip/io/NiftiWriter.h"
 
+#include "ReaderSupport.h"
+
 #include "volclip/io/AtomicFile.h"
 #include "volclip/io/Error.h"
 
 #include <glm/glm.hpp>
-#include <zlib.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -150,38 +151,6 @@ std::vector<std::uint8_t> niftiHeader(const RawImage& image)
     return header;
 }
 
-void writePlain(const fs::path& target, const fs::path& temporary,
-                const std::vector<std::uint8_t>& header, const std::vector<std::uint8_t>& data)
-{
-    std::FILE* file = std::fopen(temporary.c_str(), "wb");
-    if (!file) throw Error(target.string() + ": cannot write: " + std::strerror(errno));
-    const bool written = std::fwrite(header.data(), 1, header.size(), file) == header.size() &&
-                         std::fwrite(data.data(), 1, data.size(), file) == data.size();
-    const int error = errno;
-    if (std::fclose(file) != 0 || !written)
-        throw Error(target.string() + ": cannot write: " + std::strerror(written ? errno : error));
-}
-
-void writeGzip(const fs::path& target, const fs::path& temporary,
-               const std::vector<std::uint8_t>& header, const std::vector<std::uint8_t>& data)
-{
-    gzFile file = gzopen(temporary.c_str(), "wb6");
-    if (!file) throw Error(target.string() + ": cannot write: " + std::strerror(errno));
-    const auto writeAll = [&](const std::vector<std::uint8_t>& bytes) {
-        std::size_t done = 0;
-        while (done < bytes.size()) {
-            // gzwrite takes an unsigned int count.
-            const unsigned chunk = unsigned(std::min<std::size_t>(bytes.size() - done, 1u << 30));
-            if (gzwrite(file, bytes.data() + done, chunk) != int(chunk)) return false;
-            done += chunk;
-        }
-        return true;
-    };
-    const bool written = writeAll(header) && writeAll(data);
-    const int closed = gzclose(file);
-    if (!written || closed != Z_OK) throw Error(target.string() + ": cannot write compressed data");
-}
-
 } // namespace
 
 void writeNifti(const RawImage& image, const fs::path& path)
@@ -196,11 +165,7 @@ void writeNifti(const RawImage& image, const fs::path& path)
     const std::vector<std::uint8_t> header = niftiHeader(image);
     const bool compressed = path.extension() == ".gz" || path.extension() == ".GZ";
     writeAtomically(path, [&](const fs::path& temporary) {
-        if (compressed) {
-            writeGzip(path, temporary, header, image.bytes);
-        } else {
-            writePlain(path, temporary, header, image.bytes);
-        }
+        detail::writeHeaderAndData(path, temporary, header, image.bytes, compressed);
     });
 }
 

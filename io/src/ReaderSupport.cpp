@@ -8,6 +8,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <new>
 #include <sstream>
@@ -366,6 +367,38 @@ std::int64_t parseInteger(const fs::path& path, const std::string& field, std::s
     if (token.empty() || result.ec != std::errc() || result.ptr != token.data() + token.size())
         fail(path, "invalid integer '" + token + "' in " + field);
     return value;
+}
+
+void writeHeaderAndData(const fs::path& target, const fs::path& temporary,
+                        const std::vector<std::uint8_t>& header,
+                        const std::vector<std::uint8_t>& data, bool compressed)
+{
+    if (!compressed) {
+        std::FILE* file = std::fopen(temporary.c_str(), "wb");
+        if (!file) throw Error(target.string() + ": cannot write: " + std::strerror(errno));
+        const bool written = std::fwrite(header.data(), 1, header.size(), file) == header.size() &&
+                             std::fwrite(data.data(), 1, data.size(), file) == data.size();
+        const int error = errno;
+        if (std::fclose(file) != 0 || !written)
+            throw Error(target.string() +
+                        ": cannot write: " + std::strerror(written ? errno : error));
+        return;
+    }
+    gzFile file = gzopen(temporary.c_str(), "wb6");
+    if (!file) throw Error(target.string() + ": cannot write: " + std::strerror(errno));
+    const auto writeAll = [&](const std::vector<std::uint8_t>& bytes) {
+        std::size_t done = 0;
+        while (done < bytes.size()) {
+            // gzwrite takes an unsigned int count.
+            const unsigned chunk = unsigned(std::min<std::size_t>(bytes.size() - done, 1u << 30));
+            if (gzwrite(file, bytes.data() + done, chunk) != int(chunk)) return false;
+            done += chunk;
+        }
+        return true;
+    };
+    const bool written = writeAll(header) && writeAll(data);
+    const int closed = gzclose(file);
+    if (!written || closed != Z_OK) throw Error(target.string() + ": cannot write compressed data");
 }
 
 } // namespace volclip::io::detail

@@ -140,6 +140,12 @@ void forEachStored(const RawImage& raw, Visit&& visit)
 }
 
 /// Frame `frame` (>= 0) of a NIfTI file; an Error when the file has fewer.
+/// Write `header` then `data` to `temporary` (the writers' atomic temporary of `target`),
+/// gzip-compressed or not. Throws Error naming `target` when it cannot be written.
+void writeHeaderAndData(const std::filesystem::path& target, const std::filesystem::path& temporary,
+                        const std::vector<std::uint8_t>& header,
+                        const std::vector<std::uint8_t>& data, bool compressed);
+
 /// io::memoryLimitBytes (RawImage.h), as the readers call it.
 using io::memoryLimitBytes;
 

@@ -26,25 +26,8 @@ namespace io = volclip::io;
 namespace {
 
 using test::CliRun;
+using test::runPython;
 using test::runVolclip;
-
-bool haveNibabel()
-{
-    return std::system("/usr/bin/python3 -c 'import nibabel, numpy' 2>/dev/null") == 0;
-}
-
-#define VOLCLIP_REQUIRE_NIBABEL()                                                                  \
-    VOLCLIP_REQUIRE(haveNibabel(), "nibabel and numpy for /usr/bin/python3 (Debian packages "      \
-                                   "python3-nibabel, python3-numpy)")
-
-bool runPython(const fs::path& dir, const std::string& script)
-{
-    const fs::path file = dir / "script.py";
-    std::ofstream(file) << script;
-    const bool ok = std::system(("/usr/bin/python3 '" + file.string() + "'").c_str()) == 0;
-    fs::remove(file);
-    return ok;
-}
 
 void expectOk(const CliRun& run)
 {

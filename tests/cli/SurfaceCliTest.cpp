@@ -30,15 +30,11 @@ fs::path writeSpheres(const std::string& name)
     return dir;
 }
 
-#define REQUIRE_NIBABEL()                                                                          \
-    VOLCLIP_REQUIRE(std::system("/usr/bin/python3 -c 'import nibabel, numpy' 2>/dev/null") == 0,   \
-                    "nibabel and numpy for /usr/bin/python3 (Debian python3-nibabel)")
-
 } // namespace
 
 TEST(SurfaceCliTest, FreeSurferAndGiftiSpheresClipLikeTheShapeAtTheScannerCentre)
 {
-    REQUIRE_NIBABEL();
+    VOLCLIP_REQUIRE_NIBABEL();
     VOLCLIP_REQUIRE_MRICRON(ch2, "ch2.nii.gz");
     const fs::path dir = writeSpheres("SurfaceCliClip");
     const std::string common = "render --volume '" + ch2.string() +
@@ -63,7 +59,7 @@ TEST(SurfaceCliTest, FreeSurferAndGiftiSpheresClipLikeTheShapeAtTheScannerCentre
 
 TEST(SurfaceCliTest, InfoDescribesSurfacesAndAnOpenPatchIsRefusedAsAClipObject)
 {
-    REQUIRE_NIBABEL();
+    VOLCLIP_REQUIRE_NIBABEL();
     const fs::path dir = writeSpheres("SurfaceCliInfo");
     const test::CliRun info = test::runVolclip(dir, "info --json lh.sphere");
     ASSERT_EQ(info.exitCode, 0) << info.err;

@@ -19,6 +19,14 @@ std::filesystem::path scratchDir(const std::string& testName);
 /// its set-up installs every package the tests use.
 bool prerequisitesRequired();
 
+/// Whether /usr/bin/python3 has nibabel and numpy: the independent reader and writer of NIfTI,
+/// MGH, FreeSurfer surfaces and GIfTI that tests compare with.
+bool haveNibabel();
+
+/// Run `script` with /usr/bin/python3 (written to a file in `dir`, removed afterwards); false
+/// when it fails.
+bool runPython(const std::filesystem::path& dir, const std::string& script);
+
 } // namespace volclip::test
 
 /// End the current test when `condition` does not hold: a failure under
@@ -34,6 +42,12 @@ bool prerequisitesRequired();
 #define VOLCLIP_REQUIRE_FILE(path, package)                                                        \
     VOLCLIP_REQUIRE(::std::filesystem::exists(path),                                               \
                     (path) << " not found (Debian package " << (package) << ")")
+
+/// Require nibabel and numpy for /usr/bin/python3.
+#define VOLCLIP_REQUIRE_NIBABEL()                                                                  \
+    VOLCLIP_REQUIRE(::volclip::test::haveNibabel(),                                                \
+                    "nibabel and numpy for /usr/bin/python3 (Debian packages python3-nibabel, "    \
+                    "python3-numpy)")
 
 /// Require a mricron-data file; `var` is its path.
 #define VOLCLIP_REQUIRE_MRICRON(var, name)                                                         \

@@ -32,23 +32,6 @@ using io::ScalarType;
 
 const fs::path kNibabelTestMgz = "/usr/lib/python3/dist-packages/nibabel/tests/data/test.mgz";
 
-bool haveNibabel()
-{
-    return std::system("/usr/bin/python3 -c 'import nibabel, numpy' 2>/dev/null") == 0;
-}
-
-#define VOLCLIP_REQUIRE_NIBABEL()                                                                  \
-    VOLCLIP_REQUIRE(haveNibabel(), "nibabel and numpy for /usr/bin/python3 (Debian packages "      \
-                                   "python3-nibabel, python3-numpy)")
-
-/// Run a Python script with /usr/bin/python3; false when it fails.
-bool runPython(const fs::path& dir, const std::string& script)
-{
-    const fs::path file = dir / "script.py";
-    writeText(file, script);
-    return std::system(("/usr/bin/python3 '" + file.string() + "'").c_str()) == 0;
-}
-
 /// What nibabel reads of an image, as the dump script below writes it: the shape, the affine
 /// (row-major 4x4) and every value (x fastest, then frames).
 struct NibabelView {

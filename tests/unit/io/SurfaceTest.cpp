@@ -31,10 +31,6 @@ namespace {
 const fs::path kNibabelGifti = "/usr/lib/python3/dist-packages/nibabel/gifti/tests/data";
 const glm::vec3 kCras{5.0f, -10.0f, 8.0f};
 
-#define REQUIRE_NIBABEL()                                                                          \
-    VOLCLIP_REQUIRE(std::system("/usr/bin/python3 -c 'import nibabel, numpy' 2>/dev/null") == 0,   \
-                    "nibabel and numpy for /usr/bin/python3 (Debian python3-nibabel)")
-
 std::string script()
 {
     return VOLCLIP_NIBABEL_SURFACES;
@@ -104,7 +100,7 @@ std::string readText(const fs::path& path)
 
 TEST(SurfaceTest, NibabelGiftiTestFilesReadAsNibabelReadsThem)
 {
-    REQUIRE_NIBABEL();
+    VOLCLIP_REQUIRE_NIBABEL();
     const fs::path scratch = test::scratchDir("SurfaceNibabelFiles");
     VOLCLIP_REQUIRE_FILE(kNibabelGifti / "ascii.gii", "python3-nibabel");
     const io::Mesh mesh = io::readMesh(kNibabelGifti / "ascii.gii");
@@ -132,7 +128,7 @@ TEST(SurfaceTest, NibabelGiftiTestFilesReadAsNibabelReadsThem)
 
 TEST(SurfaceTest, FreeSurferSurfaceMovesToScannerRasByItsFooter)
 {
-    REQUIRE_NIBABEL();
+    VOLCLIP_REQUIRE_NIBABEL();
     const fs::path dir = writeSpheres("SurfaceFooter");
     ASSERT_TRUE(io::isMeshFile(dir / "lh.sphere")); // by its magic bytes, no extension
     const io::Mesh mesh = io::readMesh(dir / "lh.sphere");
@@ -151,7 +147,7 @@ TEST(SurfaceTest, FreeSurferSurfaceMovesToScannerRasByItsFooter)
 
 TEST(SurfaceTest, FreeSurferSurfaceWithoutFooterTakesTheVolumesCras)
 {
-    REQUIRE_NIBABEL();
+    VOLCLIP_REQUIRE_NIBABEL();
     const fs::path dir = writeSpheres("SurfaceNoFooter");
     const io::Mesh asIs = io::readMesh(dir / "nofooter.sphere");
     EXPECT_NE(asIs.spaceWarning.find("nofooter.sphere"), std::string::npos);
@@ -186,7 +182,7 @@ TEST(SurfaceTest, FreeSurferSurfaceWithoutFooterTakesTheVolumesCras)
 
 TEST(SurfaceTest, GiftiEncodingsByteOrdersAndTransformReadTheSameSphere)
 {
-    REQUIRE_NIBABEL();
+    VOLCLIP_REQUIRE_NIBABEL();
     const fs::path dir = writeSpheres("SurfaceGifti");
     const io::Mesh reference = io::readMesh(dir / "lh.sphere");
     for (const char* name : {"sphere.b64gz.surf.gii", "sphere.ascii.surf.gii",
@@ -203,7 +199,7 @@ TEST(SurfaceTest, GiftiEncodingsByteOrdersAndTransformReadTheSameSphere)
 
 TEST(SurfaceTest, BadFreeSurferSurfacesAreRefusedNamingTheFile)
 {
-    REQUIRE_NIBABEL();
+    VOLCLIP_REQUIRE_NIBABEL();
     const fs::path dir = writeSpheres("SurfaceBadFreeSurfer");
     const Bytes good = test::readBytes(dir / "lh.sphere");
     const fs::path bad = dir / "lh.bad";
@@ -238,7 +234,7 @@ TEST(SurfaceTest, BadFreeSurferSurfacesAreRefusedNamingTheFile)
 
 TEST(SurfaceTest, BadGiftiSurfacesAreRefusedNamingTheFile)
 {
-    REQUIRE_NIBABEL();
+    VOLCLIP_REQUIRE_NIBABEL();
     const fs::path dir = writeSpheres("SurfaceBadGifti");
     const std::string gz = readText(dir / "sphere.b64gz.surf.gii");
     const std::string ascii = readText(dir / "sphere.ascii.surf.gii");
@@ -296,7 +292,7 @@ TEST(SurfaceTest, BadGiftiSurfacesAreRefusedNamingTheFile)
 
 TEST(SurfaceTest, OtherThreadsStderrDoesNotRefuseAGiftiSurface)
 {
-    REQUIRE_NIBABEL();
+    VOLCLIP_REQUIRE_NIBABEL();
     const fs::path dir = writeSpheres("SurfaceGiftiNoise");
     // What another thread writes to stderr while the library runs lands in the capture: it
     // words no error, and refuses nothing.
