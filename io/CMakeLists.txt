@@ -1,5 +1,7 @@
 add_library(volclip_io
     src/Error.cpp
+    src/Message.cpp
+    src/ReadLimits.cpp
     src/AtomicFile.cpp
     src/RawImage.cpp
     src/ReaderSupport.cpp

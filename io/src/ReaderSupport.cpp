@@ -13,7 +13,11 @@
 #include <new>
 #include <sstream>
 #include <system_error>
+#include <utility>
 
+#include "volclip/io/ReadLimits.h"
+
+#include <sys/mman.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -258,17 +262,7 @@ std::vector<std::uint8_t> readVoxelBytes(FileInput& input, std::uint64_t bytes,
         fail(path, "truncated: expected " + std::to_string(bytes) + " bytes of voxel data, got " +
                        std::to_string(available));
     }
-    // Linux hands out more memory than it has and kills the process later: ask first.
-    const std::uint64_t limit = memoryLimitBytes();
-    if (bytes > limit) {
-        const double gib = 1024.0 * 1024.0 * 1024.0;
-        char text[160];
-        std::snprintf(
-            text, sizeof text,
-            "the voxel data needs %.1f GiB, more than the %.1f GiB of memory this process may use",
-            double(bytes) / gib, double(limit) / gib);
-        fail(path, text);
-    }
+    requireDecodedSize(path, bytes, "voxel data");
     std::vector<std::uint8_t> data;
     try {
         data.resize(std::size_t(bytes));
@@ -277,6 +271,122 @@ std::vector<std::uint8_t> readVoxelBytes(FileInput& input, std::uint64_t bytes,
     }
     input.readExactly(data.data(), data.size(), "voxel data");
     return data;
+}
+
+void requireDecodedSize(const fs::path& path, std::uint64_t bytes, const std::string& what)
+{
+    const std::uint64_t limit = readLimits().maxDecodedBytes;
+    if (bytes > limit) {
+        // A limit to suggest: the size needed, rounded up to a whole GiB (or MiB below one).
+        const std::uint64_t unit =
+            bytes >= (std::uint64_t(1) << 30) ? std::uint64_t(1) << 30 : std::uint64_t(1) << 20;
+        const std::uint64_t units = (bytes + unit - 1) / unit;
+        const std::string suggestion =
+            std::to_string(units) + (unit == (std::uint64_t(1) << 30) ? "G" : "M");
+        fail(path, "the " + what + " needs " + memorySizeText(bytes) +
+                       " decoded, more than the limit of " + memorySizeText(limit) +
+                       " (raise it with --max-memory " + suggestion + ", " + kMaxMemoryVariable +
+                       "=" + suggestion + " or volclip.set_max_memory)");
+    }
+    // Linux hands out more memory than it has and kills the process later: ask first.
+    const std::uint64_t machine = memoryLimitBytes();
+    if (bytes > machine)
+        fail(path, "the " + what + " needs " + memorySizeText(bytes) + ", more than the " +
+                       memorySizeText(machine) + " of memory this process may use");
+}
+
+bool isInsideFolder(const fs::path& folder, const fs::path& path)
+{
+    std::error_code error;
+    const fs::path root = fs::weakly_canonical(folder.empty() ? fs::path(".") : folder, error);
+    if (error) return false;
+    const fs::path resolved = fs::weakly_canonical(path, error);
+    if (error) return false;
+    // Component by component: /data/a is not inside /data/ab.
+    auto r = root.begin();
+    auto p = resolved.begin();
+    for (; r != root.end(); ++r, ++p) {
+        if (r->empty()) continue; // a trailing separator
+        if (p == resolved.end() || *p != *r) return false;
+    }
+    return true;
+}
+
+fs::path dataFileInside(const fs::path& header, const fs::path& named, const std::string& key)
+{
+    const fs::path folder = header.has_parent_path() ? header.parent_path() : fs::path(".");
+    const fs::path file = named.is_absolute() ? named : folder / named;
+    if (!readLimits().allowOutsideData && !isInsideFolder(folder, file))
+        fail(header, key + " '" + named.string() +
+                         "' lies outside the header's folder (refused without opening it; "
+                         "--allow-outside-data or allow_outside_data=True permits it)");
+    return file;
+}
+
+FileDescriptor::FileDescriptor(FileDescriptor&& other) noexcept : fd(std::exchange(other.fd, -1)) {}
+
+FileDescriptor::~FileDescriptor()
+{
+    if (fd >= 0) ::close(fd);
+}
+
+namespace {
+
+std::mutex& stderrCaptureMutex()
+{
+    static std::mutex mutex;
+    return mutex;
+}
+
+} // namespace
+
+CapturedStderr::CapturedStderr(const char* name) : lock_(stderrCaptureMutex())
+{
+    std::fflush(stderr);
+    capture_.fd = ::memfd_create(name, MFD_CLOEXEC);
+    if (capture_.fd < 0) return; // not captured: the library's words reach stderr
+    saved_ = ::dup(STDERR_FILENO);
+    if (saved_ >= 0 && ::dup2(capture_.fd, STDERR_FILENO) < 0) {
+        ::close(saved_);
+        saved_ = -1;
+    }
+}
+
+CapturedStderr::~CapturedStderr()
+{
+    restore();
+}
+
+std::string CapturedStderr::finish(const std::string& prefix)
+{
+    if (saved_ < 0) return {};
+    restore();
+    char text[4096];
+    const ssize_t got = ::pread(capture_.fd, text, sizeof text, 0);
+    if (got <= 0) return {};
+    const std::string all(text, std::size_t(got));
+    std::string line;
+    for (std::size_t start = 0; line.empty() && start < all.size();) {
+        std::size_t stop = all.find('\n', start);
+        if (stop == std::string::npos) stop = all.size();
+        const std::string candidate = trim(std::string_view(all).substr(start, stop - start));
+        if (prefix.empty())
+            line = candidate;
+        else if (candidate.rfind(prefix, 0) == 0)
+            line = trim(std::string_view(candidate).substr(prefix.size()));
+        start = stop + 1;
+    }
+    if (line.size() > 200) line = line.substr(0, 200) + "...";
+    return line;
+}
+
+void CapturedStderr::restore()
+{
+    if (saved_ < 0) return;
+    std::fflush(stderr);
+    ::dup2(saved_, STDERR_FILENO);
+    ::close(saved_);
+    saved_ = -1;
 }
 
 void swapBytes(std::vector<std::uint8_t>& bytes, std::size_t elementSize)

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -145,6 +146,62 @@ void forEachStored(const RawImage& raw, Visit&& visit)
 void writeHeaderAndData(const std::filesystem::path& target, const std::filesystem::path& temporary,
                         const std::vector<std::uint8_t>& header,
                         const std::vector<std::uint8_t>& data, bool compressed);
+
+/// Error naming `path` when `bytes` of decoded data (`what`: "voxel data", "the vertex and
+/// triangle arrays", ...) exceed readLimits().maxDecodedBytes, saying how much is needed and how
+/// to raise the limit; or exceed the memory this process may have (memoryLimitBytes). Called from
+/// the header's claims, before anything is allocated or inflated.
+void requireDecodedSize(const std::filesystem::path& path, std::uint64_t bytes,
+                        const std::string& what);
+
+/// Whether `path` lies inside `folder` once both are resolved through their symlinks (the part
+/// of `path` that does not exist is taken as written, `..` included). Opens neither.
+bool isInsideFolder(const std::filesystem::path& folder, const std::filesystem::path& path);
+
+/// The data file `named` by the header `header` under its key `key` ("data file",
+/// "ElementDataFile", ...), as it lies beside the header (`named` relative to the header's
+/// folder, or absolute). Error naming the header and what it gave when that lies, after
+/// symlinks, outside the header's folder and readLimits().allowOutsideData is off; the file is
+/// not opened, and nothing of it (its size, whether it exists) reaches the message.
+std::filesystem::path dataFileInside(const std::filesystem::path& header,
+                                     const std::filesystem::path& named, const std::string& key);
+
+/// A file descriptor closed when it goes.
+struct FileDescriptor {
+    int fd = -1;
+    FileDescriptor() = default;
+    explicit FileDescriptor(int f) : fd(f) {}
+    FileDescriptor(const FileDescriptor&) = delete;
+    FileDescriptor& operator=(const FileDescriptor&) = delete;
+    FileDescriptor(FileDescriptor&& other) noexcept;
+    ~FileDescriptor();
+};
+
+/// What a third-party library (libgiftiio, GDCM's decoders, libjpeg, OpenJPEG) writes to stderr
+/// whatever it is told: while one lives, stderr (fd 2) points at an anonymous file, so that bad
+/// input gives volclip's one line and the library's words can go into it, never raw onto the
+/// terminal. One capture at a time in the process (it holds a mutex; the window is the library
+/// call, milliseconds); another thread's writes to stderr in that window land in the capture
+/// too, so what was captured only words an error and never decides one.
+class CapturedStderr {
+public:
+    explicit CapturedStderr(const char* name);
+    ~CapturedStderr();
+    CapturedStderr(const CapturedStderr&) = delete;
+    CapturedStderr& operator=(const CapturedStderr&) = delete;
+
+    /// stderr back as it was; the first non-empty line written (of those starting with
+    /// `prefix`, without it, when a prefix is given), trimmed and at most 200 characters; ""
+    /// when none.
+    std::string finish(const std::string& prefix = {});
+
+private:
+    void restore();
+
+    std::unique_lock<std::mutex> lock_;
+    FileDescriptor capture_;
+    int saved_ = -1;
+};
 
 /// io::memoryLimitBytes (RawImage.h), as the readers call it.
 using io::memoryLimitBytes;

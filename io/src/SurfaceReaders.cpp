@@ -378,80 +378,6 @@ GiftiScan scanGifti(const fs::path& path, const std::vector<std::uint8_t>& bytes
     return scan;
 }
 
-/// A file descriptor closed when it goes.
-struct FileDescriptor {
-    int fd = -1;
-    FileDescriptor() = default;
-    explicit FileDescriptor(int f) : fd(f) {}
-    FileDescriptor(const FileDescriptor&) = delete;
-    FileDescriptor& operator=(const FileDescriptor&) = delete;
-    FileDescriptor(FileDescriptor&& other) noexcept : fd(std::exchange(other.fd, -1)) {}
-    ~FileDescriptor()
-    {
-        if (fd >= 0) ::close(fd);
-    }
-};
-
-/// The library's messages, which it writes to stderr whatever its verbosity (XML errors,
-/// "uncompress fails", "uncompressed buf is N bytes, expected M", ...): stderr (fd 2) points at
-/// an anonymous file while the library runs, so that bad input gives volclip's one line and
-/// the library's words can go into it. Callers hold giftiMutex(); another thread's writes to
-/// stderr in that window (a few milliseconds a file) land in the capture too.
-class CapturedStderr {
-public:
-    CapturedStderr()
-    {
-        std::fflush(stderr);
-        capture_.fd = ::memfd_create("volclip-gifti-messages", MFD_CLOEXEC);
-        if (capture_.fd < 0) return; // not captured: the library's words reach stderr
-        saved_ = ::dup(STDERR_FILENO);
-        if (saved_ >= 0 && ::dup2(capture_.fd, STDERR_FILENO) < 0) {
-            ::close(saved_);
-            saved_ = -1;
-        }
-    }
-    CapturedStderr(const CapturedStderr&) = delete;
-    CapturedStderr& operator=(const CapturedStderr&) = delete;
-    ~CapturedStderr() { restore(); }
-
-    /// stderr back as it was; the first line of the library's own form ("** ...") in what was
-    /// written, without its "** " and at most 200 characters ("" when none). Only words for an
-    /// error: other threads' writes to stderr land here too, so what was captured never
-    /// decides whether a file is refused.
-    std::string finish()
-    {
-        if (saved_ < 0) return {};
-        restore();
-        char text[4096];
-        const ssize_t got = ::pread(capture_.fd, text, sizeof text, 0);
-        if (got <= 0) return {};
-        const std::string all(text, std::size_t(got));
-        std::string line;
-        for (std::size_t start = 0; line.empty() && start < all.size();) {
-            std::size_t stop = all.find('\n', start);
-            if (stop == std::string::npos) stop = all.size();
-            const std::string candidate = trim(std::string_view(all).substr(start, stop - start));
-            if (candidate.rfind("** ", 0) == 0) line = trim(std::string_view(candidate).substr(3));
-            start = stop + 1;
-        }
-        if (line.size() > 200) line = line.substr(0, 200) + "...";
-        return line;
-    }
-
-private:
-    void restore()
-    {
-        if (saved_ < 0) return;
-        std::fflush(stderr);
-        ::dup2(saved_, STDERR_FILENO);
-        ::close(saved_);
-        saved_ = -1;
-    }
-
-    FileDescriptor capture_;
-    int saved_ = -1;
-};
-
 struct GiftiFree {
     void operator()(gifti_image* image) const { gifti_free_image(image); }
 };
@@ -470,9 +396,9 @@ GiftiRead readGiftiImage(const std::string& libraryPath, bool withData)
     // Line breaks in Base64 (nibabel's base64bin.gii has them) skipped without a word: anything
     // else outside Base64 the scan has refused already.
     gifti_set_b64_check(GIFTI_B64_CHECK_SKIP);
-    CapturedStderr capture;
+    CapturedStderr capture("gifti");
     GiftiImage image(gifti_read_image(libraryPath.c_str(), withData ? 1 : 0));
-    std::string message = capture.finish();
+    std::string message = capture.finish("** ");
     return {std::move(image), std::move(message)};
 }
 

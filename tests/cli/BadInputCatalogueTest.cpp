@@ -200,12 +200,13 @@ TEST_F(BadInputCatalogueTest, DimensionsNeedingMoreMemoryThanThereIs)
     writeNifti(dir_ / "vast.nii", {32767, 32767, 32767}, 4, 16, {});
     expectRefused("render --volume vast.nii --output out.png", "vast.nii", "too large");
     // Under the voxel cap, but 8 GiB of float64 with the process allowed 1 GiB (ulimit -d):
-    // a sparse file, so the size is real and the check is the memory one.
+    // a sparse file, so the size is real and the check is the memory one (the decoded-size
+    // limit raised past it).
     writeNifti(dir_ / "big.nii", {1024, 1024, 1024}, 64, 64, {});
     fs::resize_file(dir_ / "big.nii", 352 + 1024ull * 1024ull * 1024ull * 8ull);
     expectRefused("render --volume big.nii --output out.png", "big.nii",
                   "more than the 1.0 GiB of memory",
-                  "sh -c 'ulimit -d 1048576 && exec \"$0\" \"$@\"'");
+                  "VOLCLIP_MAX_MEMORY=100G sh -c 'ulimit -d 1048576 && exec \"$0\" \"$@\"'");
     fs::remove(dir_ / "big.nii");
 }
 

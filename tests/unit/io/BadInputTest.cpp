@@ -5,6 +5,7 @@
 #include "volclip/io/Mesh.h"
 #include "volclip/io/NiftiWriter.h"
 #include "volclip/io/RawImage.h"
+#include "volclip/io/ReadLimits.h"
 #include "volclip/io/Volume.h"
 
 #include <gtest/gtest.h>
@@ -132,6 +133,10 @@ TEST(BadInputTest, DataLargerThanTheMemoryAllowedIsRefusedBeforeAllocating)
     ASSERT_EQ(setrlimit(RLIMIT_DATA, &lowered), 0);
     std::string message;
     try {
+        // Past the decoded-size limit too: raised, so that the machine's limit is what refuses.
+        io::ReadLimits limits;
+        limits.maxDecodedBytes = std::uint64_t(1) << 40;
+        const io::ScopedReadLimits raised(limits);
         io::readImage(path);
     } catch (const volclip::Error& e) {
         message = e.what();

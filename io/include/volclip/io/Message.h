@@ -1,0 +1,28 @@
+#pragma once
+
+#include <string>
+#include <string_view>
+
+namespace volclip {
+
+/// Longest message volclip prints, in characters before escaping is counted: a longer one is cut
+/// and ends in "...".
+inline constexpr std::size_t kMaxMessageChars = 300;
+
+/// A message as volclip prints it, on one line whatever it holds: control characters (a newline
+/// in a file name or a preset key, a library's multi-line text) become `\n`, `\t`, `\r` or
+/// `\xNN`, bytes that are not UTF-8 `\xNN`, and the result is cut at kMaxMessageChars with "...".
+/// Every error and warning the command line, the viewer and Python show goes through it; the
+/// message itself already names the file first.
+std::string oneLine(std::string_view message);
+
+/// A warning for the command line's stderr: held until the command has done its work and
+/// printed by flushWarnings() as "volclip: warning: <oneLine(message)>", so that a warning
+/// never precedes the error that ends a command (the error discards them). Thread-safe.
+void warn(std::string_view message);
+/// Print the warnings held so far (in order) and forget them.
+void flushWarnings();
+/// Forget the warnings held so far without printing them (before printing an error).
+void discardWarnings();
+
+} // namespace volclip
