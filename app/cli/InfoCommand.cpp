@@ -6,6 +6,7 @@
 #include "volclip/io/Error.h"
 #include "volclip/io/LabelTable.h"
 #include "volclip/io/Mesh.h"
+#include "volclip/io/Message.h"
 #include "volclip/io/RawImage.h"
 #include "volclip/io/SlicerSegmentation.h"
 #include "volclip/segmentation/MeshCheck.h"
@@ -30,6 +31,7 @@ struct ImageSummary {
     io::RawImage image;
     double minValue = 0.0;
     double maxValue = 0.0;
+    std::uint64_t nonFinite = 0;       // NaN and Inf voxels, left out of the range
     std::vector<std::uint32_t> labels; // distinct non-zero values of an integer image
     std::optional<io::LabelTable> table;
 };
@@ -37,16 +39,24 @@ struct ImageSummary {
 ImageSummary summarize(const std::filesystem::path& path, const std::string& series)
 {
     ImageSummary summary{
-        io::readImage(path, io::ImageReadOptions{0, series}), 0.0, 0.0, {}, std::nullopt};
+        io::readImage(path, io::ImageReadOptions{0, series}), 0.0, 0.0, 0, {}, std::nullopt};
     const io::RawImage& image = summary.image;
     const std::size_t count = image.grid.voxelCount();
     double lo = std::numeric_limits<double>::infinity();
     double hi = -lo;
     for (std::size_t i = 0; i < count; ++i) {
         const double v = image.value(i);
+        if (!std::isfinite(v)) {
+            ++summary.nonFinite;
+            continue;
+        }
         lo = std::min(lo, v);
         hi = std::max(hi, v);
     }
+    // As render refuses it (io::volumeFromRaw): an image without one finite intensity has no
+    // range to print.
+    if (count > 0 && summary.nonFinite == count)
+        throw Error(path.string() + ": contains NaN or Inf intensities (no voxel is finite)");
     summary.minValue = count ? lo : 0.0;
     summary.maxValue = count ? hi : 0.0;
     if (io::isIntegerType(image.type)) {
@@ -126,6 +136,7 @@ nlohmann::json toJson(const std::filesystem::path& path, const ImageSummary& sum
         {"geometry_source", image.geometrySource},
         {"type", io::scalarTypeName(image.type)},
         {"range", {summary.minValue, summary.maxValue}},
+        {"non_finite", summary.nonFinite},
         {"frames", image.frames},
     };
     if (image.series) json["series"] = seriesJson(*image.series);
@@ -161,7 +172,11 @@ void printText(const std::filesystem::path& path, const ImageSummary& summary)
                          : "");
     std::printf("  spacing     %.4g x %.4g x %.4g mm\n", spacing.x, spacing.y, spacing.z);
     std::printf("  type        %s\n", io::scalarTypeName(image.type));
-    std::printf("  range       %.6g .. %.6g\n", summary.minValue, summary.maxValue);
+    std::printf(
+        "  range       %.6g .. %.6g%s\n", summary.minValue, summary.maxValue,
+        summary.nonFinite
+            ? (" (finite voxels; " + std::to_string(summary.nonFinite) + " NaN or Inf)").c_str()
+            : "");
     std::printf("  worldFromVoxel (from %s)\n", image.geometrySource.c_str());
     for (int row = 0; row < 4; ++row)
         std::printf("    %10.4f %10.4f %10.4f %10.4f\n",
@@ -373,7 +388,7 @@ CommandRunner addInfoCommand(CLI::App& root)
                     printText(file, summary);
             } catch (const Error& e) {
                 std::cout.flush();
-                std::cerr << "volclip: " << e.what() << '\n';
+                std::cerr << "volclip: " << oneLine(e.what()) << '\n';
                 exitCode = 2;
             }
         }

@@ -6,6 +6,7 @@
 #include "volclip/gl/Context.h"
 #include "volclip/io/AtomicFile.h"
 #include "volclip/io/Error.h"
+#include "volclip/io/Message.h"
 #include "volclip/io/Image.h"
 #include "volclip/reference/ReferenceRenderer.h"
 #include "volclip/render/RayCaster.h"
@@ -70,6 +71,7 @@ CommandRunner addRenderCommand(CLI::App& root)
             const auto context = gl::createHeadlessContext();
             rendererName = context->description();
             render::RayCaster rayCaster(*scene.volume);
+            for (const std::string& warning : rayCaster.warnings()) warn(warning);
             uploadScene(rayCaster, scene);
             prepareSeconds = secondsSince(prepareStart);
             const auto renderStart = Clock::now();
@@ -77,10 +79,9 @@ CommandRunner addRenderCommand(CLI::App& root)
             renderSeconds = secondsSince(renderStart);
             clipLayers = rayCaster.clipLayerCounts();
             if (rayCaster.clipPeelCapReached())
-                std::fprintf(stderr,
-                             "volclip: warning: depth-peel stopped at its cap of %d layers; "
-                             "raise --clip-peel-layers for exact clipping\n",
-                             scene.clips.maxPeelLayers);
+                warn("depth-peel stopped at its cap of " +
+                     std::to_string(scene.clips.maxPeelLayers) +
+                     " layers; raise --clip-peel-layers for exact clipping");
         } else {
             const auto renderStart = Clock::now();
             image = reference::renderReference(*scene.volume, scene.tf, scene.camera,

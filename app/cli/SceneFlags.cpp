@@ -1,16 +1,45 @@
 #include "SceneFlags.h"
 
 #include "volclip/io/Error.h"
+#include "volclip/io/Message.h"
 #include "volclip/io/LabelTable.h"
 #include "volclip/scene/Preset.h"
 #include "volclip/scene/Text.h"
 #include "volclip/segmentation/LabelSelection.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <utility>
 
 namespace volclip::app {
+
+namespace {
+
+CLI::Validator numberCheck(const char* requirement, bool (*accepts)(double))
+{
+    return CLI::Validator(
+        [requirement, accepts](std::string& text) -> std::string {
+            double value = 0.0;
+            if (!CLI::detail::lexical_cast(text, value)) return "'" + text + "' is not a number";
+            if (!accepts(value))
+                return std::string("must be ") + requirement + " (got " + text + ")";
+            return {};
+        },
+        requirement == std::string("positive") ? "POSITIVE" : "NONNEGATIVE");
+}
+
+} // namespace
+
+CLI::Validator positiveNumber()
+{
+    return numberCheck("positive", [](double v) { return v > 0.0 && std::isfinite(v); });
+}
+
+CLI::Validator nonNegativeNumber()
+{
+    return numberCheck("0 or more", [](double v) { return v >= 0.0 && std::isfinite(v); });
+}
 
 namespace {
 
@@ -106,7 +135,7 @@ void addClipFlags(CLI::App& command, SceneFlags& flags)
         "X,Y,Z,NX,NY,NZ: a clip plane through the point (mm) keeping the side the normal points to "
         "(repeatable, on top of the clip objects)");
     command.add_option("--clip-scale", clip.scale, "scale the clip object about its centre")
-        ->check(CLI::PositiveNumber);
+        ->check(positiveNumber());
     command
         .add_option("--clip-resolution", clip.resolution,
                     "voxel techniques: voxels along the clip volume's longest side")
@@ -233,7 +262,7 @@ void addSceneFlags(CLI::App& command, SceneFlags& flags)
         .add_option("--frame", spec.frame,
                     "of a 4D volume (time series, diffusion), the frame to show, from 0 (default "
                     "0, with a warning)")
-        ->check(CLI::NonNegativeNumber);
+        ->check(nonNegativeNumber());
     command.add_option("--series", spec.series,
                        "of a DICOM folder with several series, the one to show: N (from 1, as "
                        "`volclip info FOLDER` lists them) or its SeriesInstanceUID");
@@ -247,7 +276,7 @@ void addSceneFlags(CLI::App& command, SceneFlags& flags)
             "transfer function preset")
         ->check(CLI::IsMember(namesOf<render::TfPreset>()));
     command.add_option("--window", spec.tf.window, "intensity window width, scanner units")
-        ->check(CLI::PositiveNumber);
+        ->check(positiveNumber());
     command.add_option("--level", spec.tf.level, "intensity window centre, scanner units");
     addParsed(
         command, "--size",
@@ -256,8 +285,7 @@ void addSceneFlags(CLI::App& command, SceneFlags& flags)
     command.add_option("--azimuth", spec.camera.azimuthDeg, "camera azimuth, degrees");
     command.add_option("--elevation", spec.camera.elevationDeg, "camera elevation, degrees")
         ->check(CLI::Range(-90.0, 90.0));
-    command.add_option("--zoom", spec.camera.zoom, "camera zoom factor")
-        ->check(CLI::PositiveNumber);
+    command.add_option("--zoom", spec.camera.zoom, "camera zoom factor")->check(positiveNumber());
     command.add_option("--step", spec.render.stepVoxels, "sample distance in voxels (default 0.5)")
         ->check(CLI::Range(0.01, 8.0));
     command
@@ -478,8 +506,7 @@ Scene buildScene(const scene::SceneSpec& spec)
     for (const std::string& warning : built.warnings) {
         // The flag that picks another frame of a 4D volume.
         const bool frame = warning.ends_with("showing frame 0");
-        std::fprintf(stderr, "volclip: warning: %s%s\n", warning.c_str(),
-                     frame ? " (--frame N picks another)" : "");
+        warn(warning + (frame ? " (--frame N picks another)" : ""));
     }
     return built;
 }

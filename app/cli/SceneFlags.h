@@ -13,6 +13,11 @@ namespace volclip::app {
 
 using scene::Scene;
 
+/// Checks of a number flag whose refusals read as a person writes them: "must be positive (got
+/// -1)" (CLI11's own validators print the largest double as their bound).
+CLI::Validator positiveNumber();
+CLI::Validator nonNegativeNumber();
+
 /// The scene flags that `render`, `view`, `export tags` and `bench` share (docs/cli.md), mapped
 /// onto a SceneSpec. `--preset` comes first: CLI11 runs option callbacks in the order the options
 /// were added, so the preset is laid over the defaults and the flags given then override it.

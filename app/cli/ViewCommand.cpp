@@ -4,6 +4,7 @@
 #include "Viewer.h"
 
 #include "volclip/io/DicomSeries.h"
+#include "volclip/io/Message.h"
 
 #include <filesystem>
 #include <memory>
@@ -27,7 +28,7 @@ CommandRunner addViewCommand(CLI::App& root)
                         "MR volume (a file, or a DICOM folder); default: the demo volume");
     addSceneFlags(*command, options->scene);
     command->add_option("--frames", options->frames, "quit after N frames (scripted runs)")
-        ->check(CLI::NonNegativeNumber);
+        ->check(nonNegativeNumber());
     command->add_option("--screenshot", options->screenshot, "save the last frame as PNG on quit");
     command->add_option("--save-preset", options->savePreset,
                         "save the scene, with the camera as left, as a preset on quit");
@@ -57,7 +58,10 @@ CommandRunner addViewCommand(CLI::App& root)
         }
         if (!options->script.empty()) viewer.script = options->script;
         viewer.spec = options->scene.finish();
-        return runViewer(buildScene(viewer.spec), viewer);
+        Scene scene = buildScene(viewer.spec);
+        // The scene opened: the viewer's warnings from here on are printed as they come.
+        holdWarnings(false);
+        return runViewer(std::move(scene), viewer);
     };
 }
 

@@ -1,4 +1,5 @@
 #include "Commands.h"
+#include "SceneFlags.h"
 #include "LabelOptions.h"
 #include "OutputFiles.h"
 
@@ -45,7 +46,7 @@ CommandRunner addVoxelizeCommand(CLI::App& root)
     command
         ->add_option("--band", options->bandMm,
                      "distance band in mm (default: 4 voxels of the output grid)")
-        ->check(CLI::PositiveNumber);
+        ->check(positiveNumber());
     command
         ->add_option("--output", options->output,
                      "NIfTI, NRRD or MGH file (.nii, .nii.gz, .nrrd, .nhdr, .mgz, .mgh)")

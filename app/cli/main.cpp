@@ -1,12 +1,77 @@
 #include "Commands.h"
 
 #include "volclip/io/Error.h"
+#include "volclip/io/Message.h"
+#include "volclip/io/ReadLimits.h"
 
-#include <iostream>
+#include <cstdio>
+#include <cstring>
 #include <new>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
+
+namespace {
+
+/// Print a bad-input error (exit code 2): one line, the file first; warnings held until now are
+/// dropped, so that none precedes it.
+int badInput(std::string_view message)
+{
+    volclip::discardWarnings();
+    std::fprintf(stderr, "volclip: %s\n", volclip::oneLine(message).c_str());
+    return 2;
+}
+
+/// A failure that is not the input's fault: its first line as one line, a driver's log after.
+int internalError(std::string_view message, int code)
+{
+    volclip::discardWarnings();
+    const std::size_t end = message.find('\n');
+    std::fprintf(stderr, "volclip: internal error: %s%s\n",
+                 volclip::oneLine(message.substr(0, end)).c_str(),
+                 end == std::string_view::npos ? "" : std::string(message.substr(end)).c_str());
+    return code;
+}
+
+/// --max-memory and --allow-outside-data, which every command takes: they set the limits of the
+/// readers (io::ReadLimits) from the arguments before anything is parsed, since a flag such as
+/// --preset reads files while the command line is parsed.
+void applyReadLimitFlags(int argc, char** argv)
+{
+    volclip::io::checkMaxMemoryVariable();
+    volclip::io::ReadLimits limits = volclip::io::readLimits();
+    for (int i = 1; i < argc; ++i) {
+        const std::string_view argument = argv[i];
+        if (argument == "--") break;
+        if (argument == "--allow-outside-data") limits.allowOutsideData = true;
+        std::string_view value;
+        if (argument == "--max-memory" && i + 1 < argc)
+            value = argv[++i];
+        else if (argument.rfind("--max-memory=", 0) == 0)
+            value = argument.substr(std::strlen("--max-memory="));
+        else
+            continue;
+        const auto bytes = volclip::io::parseMemorySize(value);
+        if (!bytes)
+            throw volclip::Error("--max-memory: '" + std::string(value) +
+                                 "' is not a memory size (examples: 2G, 512M, 1.5GiB, 1073741824)");
+        limits.maxDecodedBytes = *bytes;
+    }
+    volclip::io::setReadLimits(limits);
+}
+
+/// The same flags in each command's --help (their values were applied by applyReadLimitFlags).
+void addReadLimitFlags(CLI::App& command)
+{
+    command.add_option("--max-memory", "largest decoded image a reader allocates (default 1G, "
+                                       "or VOLCLIP_MAX_MEMORY): 2G, 512M, 1.5GiB, bytes");
+    command.add_flag("--allow-outside-data")
+        ->description("let a header (NRRD data file, MetaImage ElementDataFile, Analyze .img, "
+                      "GIfTI external file, DICOMDIR) name data outside its own folder");
+}
+
+} // namespace
 
 int main(int argc, char** argv)
 {
@@ -17,7 +82,9 @@ int main(int argc, char** argv)
     std::vector<std::pair<CLI::App*, CommandRunner>> commands;
     const auto add = [&](CommandRunner (*adder)(CLI::App&)) {
         CommandRunner runner = adder(root);
-        commands.emplace_back(root.get_subcommands({}).back(), std::move(runner));
+        CLI::App* command = root.get_subcommands({}).back();
+        addReadLimitFlags(*command);
+        commands.emplace_back(command, std::move(runner));
     };
     add(addInfoCommand);
     add(addRenderCommand);
@@ -37,40 +104,41 @@ int main(int argc, char** argv)
         std::string known;
         for (const auto& entry : commands)
             known += (known.empty() ? "" : ", ") + entry.first->get_name();
-        std::cerr << "volclip: " << argv[1] << ": unknown command (known: " << known << ")\n";
-        return 2;
+        return badInput(std::string(argv[1]) + ": unknown command (known: " + known + ")");
     }
+    // Warnings wait for the command's end: an error that ends it drops them.
+    volclip::holdWarnings(true);
     try {
+        applyReadLimitFlags(argc, argv);
         root.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         if (e.get_exit_code() == 0) return root.exit(e); // --help
-        std::cerr << "volclip: " << e.what() << '\n';
-        return 2;
+        return badInput(e.what());
     } catch (const volclip::Error& e) { // from a --preset callback
-        std::cerr << "volclip: " << e.what() << '\n';
-        return 2;
+        return badInput(e.what());
     } catch (const volclip::InternalError& e) {
-        std::cerr << "volclip: internal error: " << e.what() << '\n';
-        return 3;
+        return internalError(e.what(), 3);
     } catch (const std::exception& e) {
-        std::cerr << "volclip: internal error: " << e.what() << '\n';
-        return 1;
+        return internalError(e.what(), 1);
     }
     try {
-        for (auto& [command, run] : commands)
-            if (command->parsed()) return run();
+        for (auto& [command, run] : commands) {
+            if (!command->parsed()) continue;
+            const int code = run();
+            volclip::flushWarnings();
+            return code;
+        }
     } catch (const volclip::Error& e) {
-        std::cerr << "volclip: " << e.what() << '\n';
-        return 2;
+        return badInput(e.what());
     } catch (const volclip::InternalError& e) { // a bug or a GPU driver limit, not bad input
-        std::cerr << "volclip: internal error: " << e.what() << '\n';
-        return 3;
+        return internalError(e.what(), 3);
     } catch (const std::bad_alloc&) {
-        std::cerr << "volclip: out of memory (is the input much larger than this machine?)\n";
-        return 2;
+        // The readers turn an allocation that fails into an Error naming their file; this is
+        // what is left (a scene too large for the memory this process may have).
+        return badInput("out of memory (the scene needs more memory than this process may have; "
+                        "a smaller --size, --clip-resolution or volume helps)");
     } catch (const std::exception& e) {
-        std::cerr << "volclip: internal error: " << e.what() << '\n';
-        return 1;
+        return internalError(e.what(), 1);
     }
     return 0;
 }

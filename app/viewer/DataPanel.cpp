@@ -3,6 +3,8 @@
 
 #include "ViewerPanels.h"
 
+#include "volclip/io/Message.h"
+
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -221,7 +223,7 @@ void dataPanel(ViewerSession& session, PanelState& panel)
     loadedData(session);
     if (!session.openError().empty()) {
         ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1.0f, 0.45f, 0.4f, 1.0f));
-        ImGui::TextWrapped("%s", session.openError().c_str());
+        ImGui::TextWrapped("%s", oneLine(session.openError()).c_str());
         ImGui::PopStyleColor();
     }
     ImGui::Separator();

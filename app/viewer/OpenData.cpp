@@ -1,6 +1,7 @@
 #include "OpenData.h"
 
 #include "volclip/io/AtomicFile.h"
+#include "volclip/io/Message.h"
 #include "volclip/io/DicomSeries.h"
 #include "volclip/io/Error.h"
 #include "volclip/io/LabelTable.h"
@@ -193,7 +194,7 @@ std::vector<fs::path> rememberRecentFiles(const std::vector<fs::path>& opened)
             if (!out.flush()) throw Error(file.string() + ": cannot be written");
         });
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "volclip: warning: recent files not kept: %s\n", e.what());
+        warn(std::string("recent files not kept: ") + e.what());
     }
     return paths;
 }

@@ -11,6 +11,7 @@
 #include "volclip/gl/GlObject.h"
 #include "volclip/gl/Readback.h"
 #include "volclip/io/Error.h"
+#include "volclip/io/Message.h"
 #include "volclip/render/Camera.h"
 
 #include <GLFW/glfw3.h>
@@ -302,7 +303,7 @@ void saveFromWindow(Viewer& viewer, const std::string& stem, const std::string& 
         std::fflush(stdout);
     } catch (const std::exception& e) {
         viewer.panel.message = e.what();
-        std::fprintf(stderr, "volclip: warning: %s\n", e.what());
+        warn(e.what());
     }
 }
 

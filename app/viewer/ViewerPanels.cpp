@@ -3,6 +3,7 @@
 #include "volclip/scene/Preset.h"
 
 #include "volclip/io/Error.h"
+#include "volclip/io/Message.h"
 #include "volclip/render/ClipObject.h"
 
 #include <algorithm>
@@ -23,7 +24,7 @@ void attempt(PanelState& panel, Action&& action)
         panel.message.clear();
     } catch (const std::exception& e) { // volclip::Error, and filesystem or JSON errors
         panel.message = e.what();
-        std::fprintf(stderr, "volclip: warning: %s\n", e.what());
+        warn(e.what());
     }
 }
 
@@ -354,7 +355,7 @@ void drawPanels(ViewerSession& session, PanelState& panel, ImVec2 origin, ImVec2
     ImGui::Begin("volclip", nullptr,
                  ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse);
     if (!panel.message.empty())
-        ImGui::TextColored(ImVec4(1.0f, 0.5f, 0.4f, 1.0f), "%s", panel.message.c_str());
+        ImGui::TextColored(ImVec4(1.0f, 0.5f, 0.4f, 1.0f), "%s", oneLine(panel.message).c_str());
     // Opening data shows what opened, or why it did not.
     if (panel.seenOpenVersion != session.openVersion()) {
         ImGui::SetNextItemOpen(true);

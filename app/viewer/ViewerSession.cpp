@@ -5,6 +5,7 @@
 
 #include "volclip/gl/Context.h"
 #include "volclip/io/Error.h"
+#include "volclip/io/Message.h"
 #include "volclip/render/RayCaster.h"
 #include "volclip/scene/Preset.h"
 #include "volclip/scene/Text.h"
@@ -72,6 +73,7 @@ void ViewerSession::applyScene(scene::SceneSpec spec, scene::Scene scene, bool k
     // Everything that can fail first: a scene the GPU refuses leaves the old one as it was.
     auto next = std::make_shared<scene::Scene>(std::move(scene));
     auto rayCaster = std::make_unique<render::RayCaster>(*next->volume);
+    for (const std::string& warning : rayCaster->warnings()) warn(warning);
     uploadScene(*rayCaster, *next);
     rayCaster->setClipEnabled(clipEnabled_);
     rayCaster_ = std::move(rayCaster);
@@ -569,8 +571,7 @@ void ViewerSession::loadPreset(const std::string& fileOrName)
     work.run = [file](const scene::Progress& progress) -> Apply {
         auto spec = std::make_shared<scene::SceneSpec>(scene::loadPreset(file));
         auto built = std::make_shared<scene::Scene>(scene::build(*spec, progress));
-        for (const std::string& warning : built->warnings)
-            std::fprintf(stderr, "volclip: warning: %s\n", warning.c_str());
+        for (const std::string& warning : built->warnings) warn(warning);
         return [spec, built](ViewerSession& session) {
             session.applyScene(std::move(*spec), std::move(*built));
         };
@@ -616,7 +617,7 @@ ScannedDicom scanDicom(const std::filesystem::path& folder, const scene::Progres
         try {
             thumbnail = io::dicomThumbnail(series[i], 96);
         } catch (const std::exception& e) { // listed without a picture; loading says more
-            std::fprintf(stderr, "volclip: warning: %s\n", e.what());
+            warn(e.what());
         }
         scanned.listing.thumbnails.push_back(std::move(thumbnail));
     }
@@ -650,7 +651,7 @@ void ViewerSession::openSeries(int number)
     const auto refuse = [&](const std::string& problem) {
         openError_ = problem;
         ++openVersion_;
-        std::fprintf(stderr, "volclip: warning: %s\n", problem.c_str());
+        warn(problem);
     };
     if (!dicomListing_) return refuse("open-series: no DICOM folder is listed (open one first)");
     const DicomListing& listing = *dicomListing_;
@@ -732,8 +733,7 @@ void ViewerSession::submitOpen(std::vector<std::filesystem::path> paths,
         if (opensData) {
             spec = std::make_shared<scene::SceneSpec>(specWithData(shown, files));
             built = std::make_shared<scene::Scene>(scene::build(*spec, progress));
-            for (const std::string& warning : built->warnings)
-                std::fprintf(stderr, "volclip: warning: %s\n", warning.c_str());
+            for (const std::string& warning : built->warnings) warn(warning);
         }
         // More data on the same volume keeps the view; a new volume or a preset brings its own.
         const bool keepView =
@@ -889,14 +889,14 @@ bool ViewerSession::poll()
             // Superseded by a newer request, which is pending: nothing to apply or undo.
         } else if (!result.error.empty()) {
             (opens ? openError_ : lastError_) = result.error;
-            std::fprintf(stderr, "volclip: warning: %s\n", result.error.c_str());
+            warn(result.error);
             if (current && rollback) rollback(*this);
         } else if (current) {
             result.apply(*this); // results for a scene since replaced are dropped
         }
     } catch (const std::exception& e) { // an upload the GPU refuses: the old state stays
         (opens ? openError_ : lastError_) = e.what();
-        std::fprintf(stderr, "volclip: warning: %s\n", e.what());
+        warn(e.what());
         if (current && rollback) rollback(*this);
     }
     if (!running_.valid()) startNext();

@@ -3,6 +3,7 @@
 #include "ReaderSupport.h"
 
 #include "volclip/io/Error.h"
+#include "volclip/io/Message.h"
 #include "volclip/io/SlicerSegmentation.h"
 
 #include <cmath>
@@ -68,10 +69,9 @@ LabelMap readLabelMap(const std::filesystem::path& path)
     if (isSlicerSegmentation(path)) {
         SlicerSegmentation segmentation = readSlicerSegmentation(path);
         if (segmentation.overlapVoxels > 0)
-            std::fprintf(stderr,
-                         "volclip: warning: %s: %zu voxels lie in more than one segment; each "
-                         "takes the segment that comes last in the file\n",
-                         path.c_str(), segmentation.overlapVoxels);
+            warn(path.string() + ": " + std::to_string(segmentation.overlapVoxels) +
+                 " voxels lie in more than one segment; each takes the segment that comes last "
+                 "in the file");
         return std::move(segmentation.labels);
     }
     return labelMapFromRaw(readImage(path), path.string());

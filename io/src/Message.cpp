@@ -39,8 +39,14 @@ std::size_t utf8Length(std::string_view text, std::size_t at)
 
 struct HeldWarnings {
     std::mutex mutex;
+    bool hold = false;
     std::vector<std::string> messages;
 };
+
+void print(const std::string& message)
+{
+    std::fprintf(stderr, "volclip: warning: %s\n", oneLine(message).c_str());
+}
 
 HeldWarnings& heldWarnings()
 {
@@ -97,7 +103,20 @@ void warn(std::string_view message)
 {
     HeldWarnings& held = heldWarnings();
     const std::lock_guard<std::mutex> lock(held.mutex);
-    held.messages.emplace_back(message);
+    if (held.hold) {
+        held.messages.emplace_back(message);
+        return;
+    }
+    print(std::string(message));
+    std::fflush(stderr);
+}
+
+void holdWarnings(bool hold)
+{
+    if (!hold) flushWarnings();
+    HeldWarnings& held = heldWarnings();
+    const std::lock_guard<std::mutex> lock(held.mutex);
+    held.hold = hold;
 }
 
 void flushWarnings()
@@ -108,8 +127,7 @@ void flushWarnings()
         const std::lock_guard<std::mutex> lock(held.mutex);
         messages.swap(held.messages);
     }
-    for (const std::string& message : messages)
-        std::fprintf(stderr, "volclip: warning: %s\n", oneLine(message).c_str());
+    for (const std::string& message : messages) print(message);
     std::fflush(stderr);
 }
 

@@ -152,8 +152,7 @@ RawImage readMetaImage(const fs::path& path)
     if (toLower(dataFile) != "local") {
         if (toLower(dataFile).rfind("list", 0) == 0 || dataFile.find('%') != std::string::npos)
             fail(path, "multi-file data (ElementDataFile = " + dataFile + ") is not supported");
-        dataPath =
-            fs::path(dataFile).is_absolute() ? fs::path(dataFile) : path.parent_path() / dataFile;
+        dataPath = dataFileInside(path, dataFile, "ElementDataFile");
         offset = 0;
         requireRegularFile(dataPath);
     }

@@ -2,6 +2,8 @@
 
 #include "ReaderSupport.h"
 
+#include "volclip/io/Message.h"
+
 #include <glm/glm.hpp>
 
 #include <algorithm>
@@ -262,6 +264,10 @@ fs::path pairedImageFile(const fs::path& headerPath)
         fs::path candidate = base;
         candidate += extension;
         std::error_code error;
+        // A symlink beside the header that points elsewhere (/etc/passwd) is refused before
+        // anything follows it.
+        if (fs::symlink_status(candidate, error).type() == fs::file_type::not_found) continue;
+        candidate = dataFileInside(headerPath, candidate.filename(), "image file");
         if (fs::is_regular_file(candidate, error)) return candidate;
     }
     fail(headerPath, "image file " + base.filename().string() + ".img not found beside the header");
@@ -327,11 +333,25 @@ RawImage readNifti(const fs::path& path, int frame)
     }
 
     std::optional<glm::dmat4> transform;
+    // A transform the header says it has but that is not finite or not invertible gives way to
+    // the next one (sform, qform, pixdim), with a warning naming the file.
+    std::string unusable;
     if (header.sformCode > 0 && (transform = sformTransform(header))) {
         raw.geometrySource = "sform";
-    } else if (header.qformCode > 0 && (transform = qformTransform(path, header))) {
+    } else if (header.sformCode > 0) {
+        unusable = "sform (sform_code " + std::to_string(header.sformCode) + ")";
+    }
+    if (!transform && header.qformCode > 0 && (transform = qformTransform(path, header))) {
         raw.geometrySource = "qform";
-    } else {
+    } else if (!transform && header.qformCode > 0) {
+        unusable += (unusable.empty() ? "" : " and its ") + std::string("qform (qform_code ") +
+                    std::to_string(header.qformCode) + ")";
+    }
+    if (!unusable.empty())
+        warn(path.string() + ": the header's " + unusable +
+             " is not finite or not invertible; using the " +
+             (transform ? raw.geometrySource : std::string("voxel sizes (pixdim)")) + " instead");
+    if (!transform) {
         transform = pixdimTransform(path, header);
         raw.geometrySource = "pixdim";
     }

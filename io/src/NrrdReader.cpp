@@ -280,8 +280,7 @@ NrrdContents readNrrdContents(const fs::path& path, const NrrdReadOptions& optio
         if (dataFile->find(' ') != std::string::npos || toLower(*dataFile) == "list" ||
             dataFile->find('%') != std::string::npos)
             fail(path, "multi-file data ('data file: " + *dataFile + "') is not supported");
-        dataPath = fs::path(*dataFile).is_absolute() ? fs::path(*dataFile)
-                                                     : path.parent_path() / *dataFile;
+        dataPath = dataFileInside(path, *dataFile, "data file");
         offset = 0;
         requireRegularFile(dataPath);
     } else if (!header.endedByBlankLine) {

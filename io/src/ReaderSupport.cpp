@@ -277,12 +277,12 @@ void requireDecodedSize(const fs::path& path, std::uint64_t bytes, const std::st
 {
     const std::uint64_t limit = readLimits().maxDecodedBytes;
     if (bytes > limit) {
-        // A limit to suggest: the size needed, rounded up to a whole GiB (or MiB below one).
-        const std::uint64_t unit =
-            bytes >= (std::uint64_t(1) << 30) ? std::uint64_t(1) << 30 : std::uint64_t(1) << 20;
-        const std::uint64_t units = (bytes + unit - 1) / unit;
-        const std::string suggestion =
-            std::to_string(units) + (unit == (std::uint64_t(1) << 30) ? "G" : "M");
+        // A limit to suggest: the size needed, rounded up to a whole GiB, MiB or KiB.
+        const auto [unit, suffix] =
+            bytes >= (std::uint64_t(1) << 30)   ? std::pair(std::uint64_t(1) << 30, "G")
+            : bytes >= (std::uint64_t(1) << 20) ? std::pair(std::uint64_t(1) << 20, "M")
+                                                : std::pair(std::uint64_t(1) << 10, "K");
+        const std::string suggestion = std::to_string((bytes + unit - 1) / unit) + suffix;
         fail(path, "the " + what + " needs " + memorySizeText(bytes) +
                        " decoded, more than the limit of " + memorySizeText(limit) +
                        " (raise it with --max-memory " + suggestion + ", " + kMaxMemoryVariable +

@@ -7,6 +7,8 @@
 #include "volclip/io/LabelMap.h"
 #include "volclip/io/LabelTable.h"
 #include "volclip/io/Mesh.h"
+#include "volclip/io/Message.h"
+#include "volclip/io/ReadLimits.h"
 #include "volclip/io/RawImage.h"
 #include "volclip/io/Volume.h"
 #include "volclip/scene/Scene.h"
@@ -44,6 +46,15 @@ public:
 private:
     fs::path path_;
 };
+
+/// The process's read limits, with data outside a header's folder allowed when
+/// `allowOutsideData` (a call's allow_outside_data=True) or already allowed.
+inline io::ReadLimits readLimitsFor(bool allowOutsideData)
+{
+    io::ReadLimits limits = io::readLimits();
+    limits.allowOutsideData = limits.allowOutsideData || allowOutsideData;
+    return limits;
+}
 
 /// Throw FileMissing unless `path` exists (a file or a folder).
 void requireExists(const fs::path& path);

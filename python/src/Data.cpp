@@ -139,15 +139,17 @@ here. Values are those of the 16-bit stored form (exact for integer images).
     m.def(
         "load_volume",
         [](const py::object& pathObject, std::optional<int> frame,
-           std::optional<std::string> series) {
+           std::optional<std::string> series, bool allowOutsideData) {
             const fs::path path = pathFrom(pathObject, "load_volume");
             requireExists(path);
             if (frame && *frame < 0)
-                throw Error("frame " + std::to_string(*frame) + ": must be >= 0");
+                throw Error(path.string() + ": frame=" + std::to_string(*frame) +
+                            ": must be >= 0 (frames count from 0)");
             auto out = std::make_shared<PyVolume>();
             int frames = 1;
             {
                 py::gil_scoped_release release;
+                const io::ScopedReadLimits limits(readLimitsFor(allowOutsideData));
                 const io::RawImage raw = io::readImage(
                     path, io::ImageReadOptions{frame.value_or(0), series.value_or("")});
                 frames = raw.frames;
@@ -167,13 +169,17 @@ here. Values are those of the 16-bit stored form (exact for integer images).
                      " frames (4D); showing frame 0 (frame=N picks another)");
             return out;
         },
-        py::arg("path"), py::arg("frame") = py::none(), py::arg("series") = py::none(), R"doc(
+        py::arg("path"), py::arg("frame") = py::none(), py::arg("series") = py::none(),
+        py::arg("allow_outside_data") = false, R"doc(
 Read a volume: NIfTI-1/2 (.nii, .nii.gz, .hdr), NRRD (.nrrd, .nhdr), MetaImage (.mha, .mhd), a
 DICOM file, or a folder holding a DICOM series.
 
 frame: of a 4D file, the frame to load (default 0, with a warning).
 series: of a DICOM folder with several series, "N" (from 1, as volclip.info lists them) or a
     SeriesInstanceUID.
+allow_outside_data: let a header (NRRD "data file", MetaImage ElementDataFile, an Analyze .img,
+    a DICOMDIR) name data outside its own folder; refused by default, without opening it.
+    Images larger than set_max_memory() are refused before anything is allocated.
 
 The file is read the way `volclip render --volume` reads it, without the GIL. Raises
 FileNotFoundError for a missing path and volclip.Error for a file volclip cannot read (the
@@ -298,7 +304,7 @@ The ids are copied once into volclip's 16-bit form (without the GIL).
 
     m.def(
         "load_labels",
-        [](const py::object& pathObject, const py::object& tableObject) {
+        [](const py::object& pathObject, const py::object& tableObject, bool allowOutsideData) {
             const fs::path path = pathFrom(pathObject, "load_labels");
             requireExists(path);
             fs::path tablePath;
@@ -309,6 +315,7 @@ The ids are copied once into volclip's 16-bit form (without the GIL).
             auto out = std::make_shared<PyLabelMap>();
             {
                 py::gil_scoped_release release;
+                const io::ScopedReadLimits limits(readLimitsFor(allowOutsideData));
                 out->map = std::make_shared<io::LabelMap>(io::readLabelMap(path));
                 out->table = tablePath.empty() ? io::findLabelTableBeside(path)
                                                : io::readLabelTable(tablePath);
@@ -318,12 +325,14 @@ The ids are copied once into volclip's 16-bit form (without the GIL).
             out->tablePath = tablePath;
             return out;
         },
-        py::arg("path"), py::arg("label_table") = py::none(), R"doc(
+        py::arg("path"), py::arg("label_table") = py::none(), py::arg("allow_outside_data") = false,
+        R"doc(
 Read a label map: any image load_volume reads with integer values, or a 3D Slicer
 segmentation (.seg.nrrd).
 
 label_table: names and colours (mricron .txt/.lut, FreeSurfer LUT, 3D Slicer .ctbl, ITK-SNAP);
     default: the table beside the file (aal.nii.gz -> aal.nii.txt, ...), or a .seg.nrrd's own.
+allow_outside_data: as for load_volume.
 
 Raises FileNotFoundError for a missing file, volclip.Error for one volclip cannot read.
 )doc");

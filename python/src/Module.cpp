@@ -84,9 +84,19 @@ PYBIND11_MODULE(_volclip, m)
                 PyExc_FileNotFoundError)(ENOENT, "No such file or directory", e.path().string());
             PyErr_SetObject(PyExc_FileNotFoundError, exception.ptr());
         } catch (const Error& e) {
-            error(e.what());
+            error(oneLine(e.what()).c_str());
         } catch (const InternalError& e) {
-            PyErr_SetString(PyExc_RuntimeError, e.what());
+            const std::string message = e.what();
+            const std::size_t end = message.find('\n');
+            PyErr_SetString(PyExc_RuntimeError,
+                            (oneLine(message.substr(0, end)) +
+                             (end == std::string::npos ? "" : message.substr(end)))
+                                .c_str());
+        } catch (const std::bad_alloc&) {
+            // What no reader's own check caught (they refuse what a header claims first): a
+            // volclip.Error, never a MemoryError, as for every input too large.
+            error("out of memory: the data or the picture needs more memory than this process "
+                  "may have (volclip.set_max_memory limits what a file may ask for)");
         } catch (const scene::Cancelled&) {
             PyErr_SetString(PyExc_RuntimeError, "the build was cancelled");
         } catch (const py::cast_error& e) {
@@ -207,22 +217,62 @@ kind: "distance" or "binary". progress: as for Scene. Runs without the GIL.
 )doc");
 
     m.def(
+        "set_max_memory",
+        [](const py::object& size) {
+            io::ReadLimits limits = io::readLimits();
+            if (size.is_none()) {
+                limits.maxDecodedBytes = io::ReadLimits::kDefaultMaxDecodedBytes;
+            } else if (py::isinstance<py::str>(size)) {
+                const std::string text = size.cast<std::string>();
+                const auto bytes = io::parseMemorySize(text);
+                if (!bytes)
+                    throw Error("set_max_memory: '" + text +
+                                "' is not a memory size (examples: '2G', '512M', 1073741824)");
+                limits.maxDecodedBytes = *bytes;
+            } else if (py::isinstance<py::int_>(size) && !py::isinstance<py::bool_>(size)) {
+                const long long bytes = size.cast<long long>();
+                if (bytes < 1) throw Error("set_max_memory: must be positive");
+                limits.maxDecodedBytes = std::uint64_t(bytes);
+            } else {
+                throw py::type_error(
+                    "set_max_memory: expected a number of bytes (int) or a size "
+                    "such as '2G' (str), got " +
+                    std::string(py::str(py::type::handle_of(size).attr("__name__"))));
+            }
+            io::setReadLimits(limits);
+        },
+        py::arg("size"), R"doc(
+Set the largest decoded image (voxel data of a volume or a DICOM series, a surface's arrays) a
+file may make volclip allocate: bytes (int) or a size such as "2G", "512M", "1.5GiB"; None
+restores the default of 1 GiB. Larger files are refused with volclip.Error before anything is
+allocated. The environment variable VOLCLIP_MAX_MEMORY sets it at import; the command line's
+flag is --max-memory.
+)doc");
+    m.def(
+        "get_max_memory", [] { return io::readLimits().maxDecodedBytes; },
+        "The largest decoded image a file may ask for, in bytes (set_max_memory).");
+
+    m.def(
         "info",
-        [](const py::object& pathObject, std::optional<std::string> series) {
+        [](const py::object& pathObject, std::optional<std::string> series, bool allowOutsideData) {
             const fs::path path = pathFrom(pathObject, "info");
             requireExists(path);
             nlohmann::json json;
             {
                 py::gil_scoped_release release;
+                const io::ScopedReadLimits limits(readLimitsFor(allowOutsideData));
                 json = app::imageInfoJson(path, series.value_or(""));
             }
             return toPython(json);
         },
-        py::arg("path"), py::arg("series") = py::none(), R"doc(
+        py::arg("path"), py::arg("series") = py::none(), py::arg("allow_outside_data") = false,
+        R"doc(
 What `volclip info --json PATH` prints, as a dict: file, format, dims, spacing,
 world_from_voxel (16 numbers, row by row), geometry_source, type, range, frames, and for
 integer images labels (the count) and label_names; a DICOM folder of several series gives
 {"file", "format", "series": [...]}, a 3D Slicer segmentation its segments, and a mesh
 (.stl .obj .ply .off .gii, FreeSurfer surfaces) its vertices, triangles, closed, manifold, ...
+
+allow_outside_data: let a header name data outside its own folder (as load_volume).
 )doc");
 }

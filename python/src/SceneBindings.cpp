@@ -285,7 +285,7 @@ public:
     }
 
     /// Render with the GL context or the reference. Without the GIL, with the scene's mutex.
-    io::Image renderNow(bool gpu, bool& peelCapReached)
+    io::Image renderNow(bool gpu, bool& peelCapReached, std::vector<std::string>& uploadWarnings)
     {
         if (!gpu)
             return reference::renderReference(*built.volume, built.tf, built.camera, built.settings,
@@ -293,6 +293,7 @@ public:
         GlLock gl;
         if (!rayCaster) {
             rayCaster = std::make_unique<render::RayCaster>(*built.volume);
+            uploadWarnings = rayCaster->warnings();
             uploaded = false;
         }
         if (!uploaded) {
@@ -440,6 +441,7 @@ std::vector<io::Image> renderViews(PyScene& s, const View& view,
     applyViewToSpec(view, spec);
     std::vector<io::Image> images;
     bool peelCap = false;
+    std::vector<std::string> uploadWarnings;
     int maxPeelLayers = 0;
     {
         py::gil_scoped_release release;
@@ -449,7 +451,7 @@ std::vector<io::Image> renderViews(PyScene& s, const View& view,
         for (double azimuth : azimuths) {
             spec.camera.azimuthDeg = azimuth;
             s.applyView(spec);
-            io::Image image = s.renderNow(view.gpu, peelCap);
+            io::Image image = s.renderNow(view.gpu, peelCap, uploadWarnings);
             if (perFrame) {
                 py::gil_scoped_acquire acquire;
                 perFrame(image);
@@ -461,6 +463,7 @@ std::vector<io::Image> renderViews(PyScene& s, const View& view,
         s.rendered = true;
         maxPeelLayers = s.built.clips.maxPeelLayers;
     }
+    warnAll(uploadWarnings);
     if (peelCap)
         warnAll({"depth-peel stopped at its cap of " + std::to_string(maxPeelLayers) +
                  " layers; raise peel_layers for exact clipping"});

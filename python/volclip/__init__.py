@@ -25,6 +25,8 @@ Contents:
 - data: load_volume, load_labels, Volume (from_array, from_nibabel), LabelMap (from_array)
 - scenes: Clip, Tags, Fade, Scene (render, render_turntable, from_preset, save_preset)
 - segmentation: mesh, voxelize; files: info
+- limits: set_max_memory, get_max_memory (the largest decoded image a file may ask for, 1 GiB by
+  default); allow_outside_data=True of load_volume, load_labels and info
 - errors: Error (a ValueError) for bad input, with the command line's one-line message;
   FileNotFoundError for a missing file; TypeError for an argument of the wrong type.
 
@@ -42,10 +44,12 @@ from ._volclip import (  # noqa: F401
     Scene,
     Tags,
     Volume,
+    get_max_memory,
     info,
     load_labels,
     load_volume,
     mesh,
+    set_max_memory,
     voxelize,
 )
 
@@ -57,10 +61,12 @@ __all__ = [
     "Scene",
     "Tags",
     "Volume",
+    "get_max_memory",
     "info",
     "load_labels",
     "load_volume",
     "mesh",
+    "set_max_memory",
     "voxelize",
 ]
 

@@ -7,16 +7,20 @@
 #include "stages/TagStage.h"
 
 #include "volclip/gl/Debug.h"
+#include "volclip/gl/Memory.h"
 #include "volclip/gl/Program.h"
 #include "volclip/gl/Readback.h"
 #include "volclip/gl/Texture3D.h"
 #include "volclip/io/Error.h"
+#include "volclip/io/ReadLimits.h"
 #include "volclip/render/BlockGrid.h"
 #include "volclip/render/RayGeometry.h"
 
 #include <glm/gtc/type_ptr.hpp>
 
+#include <algorithm>
 #include <map>
+#include <optional>
 #include <string>
 
 namespace volclip::render {
@@ -35,8 +39,13 @@ struct RayCaster::Impl {
                           glm::ivec4 shaderViewport) const;
     void draw(const OrbitCamera& camera, const RenderSettings& settings, glm::ivec4 viewport);
     void bindOffscreenTarget(glm::ivec2 size);
+    void uploadVolume(const io::Volume& volume);
 
     io::Grid grid;
+    /// Texture coordinates of the volume texture per (voxel + 0.5) / dims: 1, or less where the
+    /// texture is a downsampled copy whose blocks reach past the grid's last voxels.
+    glm::vec3 volumeTexcoordScale{1.0f};
+    std::vector<std::string> warnings;
     double scale = 1.0;
     double offset = 0.0;
     BlockGrid blocks;
@@ -73,9 +82,7 @@ RayCaster::Impl::Impl(const io::Volume& volume)
         throw Error("the volume's " + std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" +
                     std::to_string(dims.z) + " voxels do not fit this GPU's largest 3D texture (" +
                     std::to_string(maxSide) + " per axis); downsample it first");
-    volumeTexture = gl::createTexture3D(dims, GL_R16, GL_RED, GL_UNSIGNED_SHORT,
-                                        volume.stored.data(), {GL_LINEAR, GL_CLAMP_TO_EDGE});
-    gl::throwOnGlError("uploading the volume texture");
+    uploadVolume(volume);
 
     transferTexture = gl::createTexture(GL_TEXTURE_1D);
     glTextureStorage1D(transferTexture.id(), 1, GL_RGBA32F, kTransferTableSize);
@@ -92,6 +99,84 @@ RayCaster::Impl::Impl(const io::Volume& volume)
 
     emptyVertexArray = gl::createVertexArray();
     gl::throwOnGlError("creating the ray caster");
+}
+
+namespace {
+
+/// The volume's stored values averaged over blocks of factor^3 voxels (a block reaching past
+/// the grid's end averages the voxels it has), for a GPU that cannot hold them all.
+std::vector<std::uint16_t> blockAveraged(const io::Volume& volume, int factor,
+                                         glm::ivec3 reducedDims)
+{
+    const glm::ivec3 dims = volume.grid.dims;
+    std::vector<std::uint16_t> reduced(std::size_t(reducedDims.x) * reducedDims.y * reducedDims.z);
+    for (int z = 0; z < reducedDims.z; ++z)
+        for (int y = 0; y < reducedDims.y; ++y)
+            for (int x = 0; x < reducedDims.x; ++x) {
+                std::uint64_t sum = 0, count = 0;
+                for (int k = z * factor; k < std::min(dims.z, (z + 1) * factor); ++k)
+                    for (int j = y * factor; j < std::min(dims.y, (y + 1) * factor); ++j)
+                        for (int i = x * factor; i < std::min(dims.x, (x + 1) * factor); ++i) {
+                            sum += volume.stored[(std::size_t(k) * dims.y + j) * dims.x + i];
+                            ++count;
+                        }
+                reduced[(std::size_t(z) * reducedDims.y + y) * reducedDims.x + x] =
+                    std::uint16_t((sum + count / 2) / count);
+            }
+    return reduced;
+}
+
+std::string dimsText(glm::ivec3 dims)
+{
+    return std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" + std::to_string(dims.z);
+}
+
+} // namespace
+
+void RayCaster::Impl::uploadVolume(const io::Volume& volume)
+{
+    // A volume the GPU cannot hold (more than the memory the driver reports free, or
+    // GL_OUT_OF_MEMORY on allocation) is shown from a copy downsampled by 2, 4 or 8 per axis;
+    // the geometry, block grid, tags and clip objects stay on the full grid.
+    constexpr int kMaxFactor = 8;
+    const glm::ivec3 dims = volume.grid.dims;
+    const std::optional<std::uint64_t> freeBytes = gl::reportedFreeGpuBytes();
+    std::vector<std::uint16_t> reduced;
+    for (int factor = 1;; factor *= 2) {
+        const glm::ivec3 textureDims = (dims + factor - 1) / factor;
+        const std::uint64_t bytes =
+            std::uint64_t(textureDims.x) * textureDims.y * textureDims.z * sizeof(std::uint16_t);
+        if (factor > 1) reduced = blockAveraged(volume, factor, textureDims);
+        const std::uint16_t* data = factor > 1 ? reduced.data() : volume.stored.data();
+        if (!freeBytes || bytes <= *freeBytes) {
+            try {
+                volumeTexture = gl::createTexture3D(textureDims, GL_R16, GL_RED, GL_UNSIGNED_SHORT,
+                                                    data, {GL_LINEAR, GL_CLAMP_TO_EDGE});
+                gl::throwOnGlError("uploading the volume texture");
+                volumeTexcoordScale = glm::vec3(dims) / glm::vec3(textureDims * factor);
+                if (factor > 1)
+                    warnings.push_back(
+                        "the GPU cannot hold the volume's " + dimsText(dims) +
+                        " voxels as a 16-bit texture (" +
+                        io::memorySizeText(2 * volume.stored.size()) +
+                        (freeBytes
+                             ? ", " + io::memorySizeText(*freeBytes) + " free as the driver reports"
+                             : std::string()) +
+                        "); showing it downsampled by " + std::to_string(factor) + " to " +
+                        dimsText(textureDims) + " (blocks of voxels averaged)");
+                return;
+            } catch (const gl::GpuOutOfMemory&) {
+                volumeTexture = {};
+            }
+        }
+        if (factor == kMaxFactor)
+            throw Error(
+                "the GPU cannot hold the volume's " + dimsText(dims) + " voxels (" +
+                io::memorySizeText(2 * volume.stored.size()) +
+                " as a 16-bit texture) even downsampled by " + std::to_string(kMaxFactor) +
+                (freeBytes ? " (" + io::memorySizeText(*freeBytes) + " free as the driver reports)"
+                           : std::string()));
+    }
 }
 
 void RayCaster::Impl::updateOccupancy()
@@ -214,6 +299,8 @@ void RayCaster::Impl::setFrameUniforms(const gl::Program& program, const StageFr
     glProgramUniformMatrix3fv(id, stageUniform(program, "worldGradientFromVoxelGradient"), 1,
                               GL_FALSE, glm::value_ptr(geometry.worldGradientFromVoxelGradient));
     glProgramUniform3i(id, stageUniform(program, "dims"), grid.dims.x, grid.dims.y, grid.dims.z);
+    glProgramUniform3f(id, stageUniform(program, "volumeTexcoordScale"), volumeTexcoordScale.x,
+                       volumeTexcoordScale.y, volumeTexcoordScale.z);
     const std::vector<glm::vec4> planes =
         clipEnabled ? voxelPlanes(clipSet.planes, grid) : std::vector<glm::vec4>{};
     glProgramUniform1i(id, stageUniform(program, "clipPlaneCount"), GLint(planes.size()));
@@ -338,6 +425,11 @@ bool RayCaster::clipPeelCapReached() const
     return impl_->clip.peelCapReached();
 }
 
+const std::vector<std::string>& RayCaster::warnings() const
+{
+    return impl_->warnings;
+}
+
 void RayCaster::draw(const OrbitCamera& camera, const RenderSettings& settings, glm::ivec4 viewport)
 {
     impl_->draw(camera, settings, viewport);
@@ -364,9 +456,12 @@ void RayCaster::renderAndWait(const OrbitCamera& camera, const RenderSettings& s
 std::size_t RayCaster::gpuBytes() const
 {
     const Impl& r = *impl_;
-    const glm::ivec3 dims = r.grid.dims;
     const glm::ivec3 blockDims = r.blocks.blockDims;
-    return std::size_t(dims.x) * dims.y * dims.z * 2 +
+    GLint width = 0, height = 0, depth = 0;
+    glGetTextureLevelParameteriv(r.volumeTexture.id(), 0, GL_TEXTURE_WIDTH, &width);
+    glGetTextureLevelParameteriv(r.volumeTexture.id(), 0, GL_TEXTURE_HEIGHT, &height);
+    glGetTextureLevelParameteriv(r.volumeTexture.id(), 0, GL_TEXTURE_DEPTH, &depth);
+    return std::size_t(width) * std::size_t(height) * std::size_t(depth) * 2 +
            std::size_t(blockDims.x) * blockDims.y * blockDims.z +
            std::size_t(kTransferTableSize) * 16 +
            std::size_t(r.framebufferSize.x) * r.framebufferSize.y * 4 + r.clip.gpuBytes() +

@@ -3,7 +3,7 @@
 // program can still show (a 4D file, a volume too long for a 3D texture) render with a warning
 // instead.
 
-#include "CliRun.h"
+#include "BadInputCatalogue.h"
 #include "DicomWriter.h"
 #include "TestData.h"
 
@@ -23,115 +23,9 @@
 namespace fs = std::filesystem;
 namespace test = volclip::test;
 
-namespace {
-
-using test::CliRun;
-using test::runVolclip;
-
-std::set<std::string> filesIn(const fs::path& folder)
-{
-    std::set<std::string> names;
-    for (const auto& entry : fs::directory_iterator(folder))
-        names.insert(entry.path().filename().string());
-    return names;
-}
-
-void put16(std::vector<char>& h, std::size_t at, std::int16_t v)
-{
-    std::memcpy(&h[at], &v, 2);
-}
-void putFloat(std::vector<char>& h, std::size_t at, float v)
-{
-    std::memcpy(&h[at], &v, 4);
-}
-
-/// A single-file NIfTI-1 (little endian, pixdim geometry) of `dims` (up to 4) voxels of
-/// `datatype`, then `data` (which may be shorter or longer than the header says).
-void writeNifti(const fs::path& path, std::vector<int> dims, std::int16_t datatype,
-                std::int16_t bitpix, const std::vector<char>& data,
-                std::vector<float> spacing = {1, 1, 1})
-{
-    std::vector<char> h(352, 0);
-    const std::int32_t size = 348;
-    std::memcpy(&h[0], &size, 4);
-    put16(h, 40, std::int16_t(dims.size()));
-    for (std::size_t i = 0; i < 7; ++i)
-        put16(h, 42 + 2 * i, std::int16_t(i < dims.size() ? dims[i] : 1));
-    put16(h, 70, datatype);
-    put16(h, 72, bitpix);
-    putFloat(h, 76, 1.0f);
-    for (std::size_t i = 0; i < 3; ++i) putFloat(h, 80 + 4 * i, spacing[i]);
-    putFloat(h, 108, 352.0f);
-    putFloat(h, 112, 1.0f);
-    std::memcpy(&h[344], "n+1\0", 4);
-    std::ofstream out(path, std::ios::binary);
-    out.write(h.data(), long(h.size()));
-    out.write(data.data(), long(data.size()));
-}
-
-template <typename T>
-std::vector<char> bytesOf(const std::vector<T>& values)
-{
-    std::vector<char> bytes(values.size() * sizeof(T));
-    std::memcpy(bytes.data(), values.data(), bytes.size());
-    return bytes;
-}
-
-/// A 16^3 int16 head-like blob: 0 outside a ball, 800 inside.
-std::vector<char> ball(int n = 16, int frames = 1)
-{
-    std::vector<std::int16_t> values;
-    for (int f = 0; f < frames; ++f)
-        for (int z = 0; z < n; ++z)
-            for (int y = 0; y < n; ++y)
-                for (int x = 0; x < n; ++x) {
-                    const double r = std::hypot(x - n / 2.0, y - n / 2.0, z - n / 2.0);
-                    values.push_back(std::int16_t(r < n / 3.0 ? 800 + 50 * f : 0));
-                }
-    return bytesOf(values);
-}
-
-class BadInputCatalogueTest : public ::testing::Test {
-protected:
-    void SetUp() override
-    {
-        dir_ = test::scratchDir(::testing::UnitTest::GetInstance()->current_test_info()->name());
-        writeNifti(dir_ / "head.nii", {16, 16, 16}, 4, 16, ball());
-    }
-
-    /// Exit code 2, one line on stderr naming `file` and `problem`, and no file added to the
-    /// folder (no output, no temporary left behind); inputs unchanged.
-    void expectRefused(const std::string& arguments, const std::string& file,
-                       const std::string& problem, const std::string& prefix = "")
-    {
-        SCOPED_TRACE(arguments);
-        const std::set<std::string> before = filesIn(dir_);
-        const CliRun run = runVolclip(dir_, arguments, prefix);
-        EXPECT_EQ(run.exitCode, 2) << run.err;
-        EXPECT_NE(run.err.find(file), std::string::npos) << run.err;
-        EXPECT_NE(run.err.find(problem), std::string::npos) << run.err;
-        EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
-        EXPECT_EQ(filesIn(dir_), before);
-    }
-
-    /// Exit code 0, a warning naming `file` and `problem`, and the picture written.
-    void expectShownWithWarning(const std::string& arguments, const std::string& file,
-                                const std::string& problem)
-    {
-        SCOPED_TRACE(arguments);
-        fs::remove(dir_ / "out.png");
-        const CliRun run = runVolclip(dir_, arguments + " --output out.png");
-        EXPECT_EQ(run.exitCode, 0) << run.err;
-        EXPECT_NE(run.err.find("warning: " + file), std::string::npos) << run.err;
-        EXPECT_NE(run.err.find(problem), std::string::npos) << run.err;
-        EXPECT_TRUE(fs::exists(dir_ / "out.png"));
-        fs::remove(dir_ / "out.png");
-    }
-
-    fs::path dir_;
-};
-
-} // namespace
+using namespace volclip::test::catalogue;
+using volclip::test::CliRun;
+using volclip::test::runVolclip;
 
 TEST_F(BadInputCatalogueTest, TruncatedGzippedVolume)
 {

@@ -29,6 +29,13 @@ add_dependencies(BadInputCatalogueTest volclip)
 target_compile_definitions(BadInputCatalogueTest PRIVATE VOLCLIP_BINARY="$<TARGET_FILE:volclip>")
 target_link_libraries(BadInputCatalogueTest PRIVATE volclip_test_dicom)
 
+# Hostile input (files made at test time from mricron-data's): sizes, confinement, messages.
+volclip_add_test(HostileInputTest HostileInputTest.cpp CliRun.cpp)
+add_dependencies(HostileInputTest volclip)
+target_compile_definitions(HostileInputTest PRIVATE VOLCLIP_BINARY="$<TARGET_FILE:volclip>"
+    VOLCLIP_HOSTILE_INPUTS="${PROJECT_SOURCE_DIR}/tests/support/make_hostile_inputs.py")
+target_link_libraries(HostileInputTest PRIVATE nlohmann_json::nlohmann_json)
+
 # Opening data in the viewer: drops, the Data panel, DICOM folders (under Xvfb).
 volclip_add_test(ViewerOpenTest ViewerOpenTest.cpp CliRun.cpp)
 add_dependencies(ViewerOpenTest volclip)

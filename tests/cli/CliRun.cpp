@@ -1,9 +1,14 @@
 #include "CliRun.h"
 
-#include <cstdlib>
+#include <chrono>
+#include <csignal>
 #include <fstream>
 #include <sstream>
+#include <thread>
+
+#include <sys/resource.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 namespace fs = std::filesystem;
 
@@ -17,17 +22,44 @@ std::string readText(const fs::path& path)
     return text.str();
 }
 
-CliRun runVolclip(const fs::path& folder, const std::string& arguments, const std::string& prefix)
+CliRun runVolclip(const fs::path& folder, const std::string& arguments, const std::string& prefix,
+                  double timeoutSeconds)
 {
     const fs::path out = folder / ".volclip-test-stdout";
     const fs::path err = folder / ".volclip-test-stderr";
-    const std::string command = "cd '" + folder.string() +
-                                "' && env -u DISPLAY -u WAYLAND_DISPLAY " + prefix +
-                                " '" VOLCLIP_BINARY "' " + arguments + " >'" +
-                                out.filename().string() + "' 2>'" + err.filename().string() + "'";
-    const int status = std::system(command.c_str());
+    // exec all the way down (sh, env, the prefix's own exec), so that the child waited for is
+    // volclip itself and its rusage is volclip's.
+    const std::string command = "cd '" + folder.string() + "' && exec >'" +
+                                out.filename().string() + "' 2>'" + err.filename().string() +
+                                "' && exec env -u DISPLAY -u WAYLAND_DISPLAY " + prefix +
+                                " '" VOLCLIP_BINARY "' " + arguments;
+    const auto start = std::chrono::steady_clock::now();
     CliRun run;
+    const pid_t child = fork();
+    if (child == 0) {
+        setpgid(0, 0); // a group of its own, so that a timeout kills what it started too
+        execl("/bin/sh", "sh", "-c", command.c_str(), static_cast<char*>(nullptr));
+        _exit(127);
+    }
+    if (child < 0) return run;
+    int status = 0;
+    rusage usage{};
+    for (;;) {
+        const pid_t done = wait4(child, &status, WNOHANG, &usage);
+        if (done == child) break;
+        const double seconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        if (done < 0) return run;
+        if (seconds > timeoutSeconds && !run.timedOut) {
+            run.timedOut = true;
+            kill(-child, SIGKILL);
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     run.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    run.signal = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
+    run.peakRssBytes = static_cast<long long>(usage.ru_maxrss) * 1024;
     run.out = readText(out);
     run.err = readText(err);
     fs::remove(out);

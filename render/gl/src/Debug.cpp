@@ -170,7 +170,10 @@ void throwOnGlError(const char* what)
         detail += recorded.describe();
     }
     std::string text = std::string(what) + ": OpenGL error " + errorName(error);
-    if (error == GL_OUT_OF_MEMORY) text += ", the GPU has too little memory for it";
+    if (error == GL_OUT_OF_MEMORY) {
+        text += ", the GPU has too little memory for it";
+        throw GpuOutOfMemory(text, detail);
+    }
     throw InternalError(text, detail);
 }
 

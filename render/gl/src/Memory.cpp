@@ -1,6 +1,10 @@
 #include "volclip/gl/Memory.h"
 
+#include "volclip/io/ReadLimits.h"
+
 #include <epoxy/gl.h>
+
+#include <cstdlib>
 
 namespace volclip::gl {
 
@@ -55,6 +59,24 @@ std::size_t allocatedBytes(unsigned maxName)
         }
     }
     return bytes;
+}
+
+std::optional<std::uint64_t> reportedFreeGpuBytes()
+{
+    if (const char* value = std::getenv("VOLCLIP_GPU_MEMORY"))
+        if (const auto bytes = io::parseMemorySize(value)) return *bytes;
+    const std::uint64_t kib = 1024;
+    if (epoxy_has_gl_extension("GL_NVX_gpu_memory_info")) {
+        GLint available = 0; // GPU_MEMORY_INFO_CURRENT_AVAILABLE_VIDMEM_NVX, in KiB
+        glGetIntegerv(0x9049, &available);
+        if (glGetError() == GL_NO_ERROR && available > 0) return std::uint64_t(available) * kib;
+    }
+    if (epoxy_has_gl_extension("GL_ATI_meminfo")) {
+        GLint free[4] = {}; // TEXTURE_FREE_MEMORY_ATI: total free, largest block, ... in KiB
+        glGetIntegerv(0x87FC, free);
+        if (glGetError() == GL_NO_ERROR && free[0] > 0) return std::uint64_t(free[0]) * kib;
+    }
+    return std::nullopt;
 }
 
 } // namespace volclip::gl

@@ -4,6 +4,8 @@ uniform mat4 worldFromClip;
 uniform mat4 voxelFromWorld;
 uniform mat3 worldGradientFromVoxelGradient;
 uniform ivec3 dims;
+// 1, or less for a downsampled volume texture (RayCaster::Impl::uploadVolume).
+uniform vec3 volumeTexcoordScale;
 uniform vec4 viewport; // x, y, width, height in window pixels
 
 layout(binding = VOLCLIP_UNIT_VOLUME) uniform sampler3D volumeTexture;
@@ -58,7 +60,7 @@ VoxelRay pixelRay(vec2 ndc)
 // Normalized stored intensity (stored / 65535), trilinear, at a position in voxel units.
 float sampleVolume(vec3 voxel)
 {
-    return texture(volumeTexture, (voxel + 0.5) / vec3(dims)).r;
+    return texture(volumeTexture, (voxel + 0.5) / vec3(dims) * volumeTexcoordScale).r;
 }
 
 // Central differences one voxel apart, in world units per normalized intensity.

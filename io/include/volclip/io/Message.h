@@ -16,10 +16,13 @@ inline constexpr std::size_t kMaxMessageChars = 300;
 /// message itself already names the file first.
 std::string oneLine(std::string_view message);
 
-/// A warning for the command line's stderr: held until the command has done its work and
-/// printed by flushWarnings() as "volclip: warning: <oneLine(message)>", so that a warning
+/// A warning on stderr, as "volclip: warning: <oneLine(message)>": printed at once, or, while
+/// warnings are held (the command line holds them), kept until flushWarnings(), so that a warning
 /// never precedes the error that ends a command (the error discards them). Thread-safe.
 void warn(std::string_view message);
+/// Whether warn() holds warnings (off at start; the command line turns it on for its commands,
+/// the viewer off again once its window is open).
+void holdWarnings(bool hold);
 /// Print the warnings held so far (in order) and forget them.
 void flushWarnings();
 /// Forget the warnings held so far without printing them (before printing an error).

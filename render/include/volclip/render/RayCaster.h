@@ -33,7 +33,10 @@ namespace volclip::render {
 /// throws volclip::InternalError (a bug or a driver limit; the CLI's exit code 3).
 class RayCaster {
 public:
-    /// Uploads the volume (16-bit normalized 3D texture) and its block grid.
+    /// Uploads the volume (16-bit normalized 3D texture) and its block grid. A volume larger than
+    /// the GPU memory the driver reports free (gl::reportedFreeGpuBytes), or one whose texture
+    /// allocation fails with GL_OUT_OF_MEMORY, is uploaded downsampled by 2, 4 or 8 per axis with
+    /// a warning (warnings()); past that, volclip::Error.
     explicit RayCaster(const io::Volume& volume);
     ~RayCaster();
     RayCaster(const RayCaster&) = delete;
@@ -73,6 +76,9 @@ public:
     /// Depth-peel layers per object in the last frame, and whether the cap was reached.
     std::vector<int> clipLayerCounts() const;
     bool clipPeelCapReached() const;
+    /// What the user should hear about the upload: a volume the GPU could not hold, shown
+    /// downsampled (a volume it cannot hold even downsampled by 8 throws volclip::Error).
+    const std::vector<std::string>& warnings() const;
 
     /// Render into the bound draw framebuffer, inside `viewport` (x, y, width, height).
     void draw(const OrbitCamera& camera, const RenderSettings& settings, glm::ivec4 viewport);

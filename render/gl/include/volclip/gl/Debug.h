@@ -1,5 +1,7 @@
 #pragma once
 
+#include "volclip/io/Error.h"
+
 #include <epoxy/gl.h>
 
 #include <string>
@@ -42,7 +44,16 @@ void installDebugCallback();
 /// not safe.
 std::vector<DebugError> takeDebugErrors();
 
-/// Throw volclip::InternalError naming `what` and the error when glGetError reports one (after
+/// GL_OUT_OF_MEMORY after an allocation or upload: the GPU (or the driver's share of host memory)
+/// cannot hold what was asked. An InternalError, since volclip's own sizes are bounded; a caller
+/// that can ask for less (the volume texture, downsampled) catches this one.
+class GpuOutOfMemory : public InternalError {
+public:
+    using InternalError::InternalError;
+};
+
+/// Throw volclip::InternalError (GpuOutOfMemory for GL_OUT_OF_MEMORY) naming `what` and the
+/// error when glGetError reports one (after
 /// uploads and allocations, where GL_OUT_OF_MEMORY shows up, and in tests); the errors the
 /// debug output recorded are taken into the message. Drains glGetError. Requires a current
 /// context.

@@ -1,6 +1,8 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
+#include <optional>
 
 namespace volclip::gl {
 
@@ -9,5 +11,12 @@ namespace volclip::gl {
 /// names 1 .. maxName looked at. Requires a current context. For checking a renderer's own
 /// account of its memory against the GL's.
 std::size_t allocatedBytes(unsigned maxName = 4096);
+
+/// Bytes of GPU memory free for textures as the driver reports them, where it reports any
+/// (GL_NVX_gpu_memory_info, GL_ATI_meminfo); nullopt where it does not (Mesa's llvmpipe, Intel).
+/// The environment variable VOLCLIP_GPU_MEMORY ("512M", "2G", bytes) stands for the driver's
+/// figure when set: to keep volclip below a share of a GPU other programs use too, and for
+/// tests. Requires a current context.
+std::optional<std::uint64_t> reportedFreeGpuBytes();
 
 } // namespace volclip::gl
