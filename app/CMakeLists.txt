@@ -17,6 +17,7 @@ add_library(volclip_viewer STATIC
     viewer/SliceView.cpp
     viewer/OpenData.cpp
     viewer/DataPanel.cpp
+    viewer/InputQueue.cpp
 )
 target_include_directories(volclip_viewer PUBLIC viewer)
 target_link_libraries(volclip_viewer

@@ -15,3 +15,8 @@ volclip_add_test(PresetTest
 volclip_add_test(OpenDataTest
     OpenDataTest.cpp
     LIBS volclip_viewer)
+
+# The input queue in front of Dear ImGui (a real ImGui context, no window, no GL).
+volclip_add_test(InputQueueTest
+    InputQueueTest.cpp
+    LIBS volclip_viewer PkgConfig::IMGUI PkgConfig::GLFW)
