@@ -20,6 +20,7 @@ add_library(volclip_io
     src/MeshIo.cpp
     src/MeshReaders.cpp
     src/SurfaceReaders.cpp
+    src/GiftiReader.cpp
     src/MeshWriters.cpp
     src/QuietOpenMesh.cpp
     src/NrrdWriter.cpp

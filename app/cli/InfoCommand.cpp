@@ -6,6 +6,7 @@
 #include "volclip/io/Error.h"
 #include "volclip/io/LabelTable.h"
 #include "volclip/io/Mesh.h"
+#include "volclip/io/Message.h"
 #include "volclip/io/RawImage.h"
 #include "volclip/io/SlicerSegmentation.h"
 #include "volclip/segmentation/MeshCheck.h"
@@ -250,28 +251,37 @@ void describeSegmentation(const std::filesystem::path& path, bool json)
 nlohmann::json meshJson(const std::filesystem::path& path, const io::Mesh& mesh)
 {
     const segmentation::MeshReport report = segmentation::checkMesh(mesh);
+    const segmentation::SelfIntersections crossings = segmentation::countSelfIntersections(mesh);
     glm::dvec3 lo(std::numeric_limits<double>::infinity());
     glm::dvec3 hi = -lo;
     for (const glm::vec3& p : mesh.positions) {
         lo = glm::min(lo, glm::dvec3(p));
         hi = glm::max(hi, glm::dvec3(p));
     }
-    return {{"file", path.string()},
-            {"format", "mesh"},
-            {"vertices", report.vertices},
-            {"triangles", report.triangles},
-            {"closed", report.closed},
-            {"manifold", report.manifold},
-            {"outward", report.outward},
-            {"components", report.components},
-            {"volume_mm3", report.volumeMm3},
-            {"boundary_edges", report.boundaryEdges},
-            {"non_manifold_edges", report.nonManifoldEdges},
-            {"non_manifold_vertices", report.nonManifoldVertices},
-            {"degenerate_triangles", report.degenerateTriangles},
-            {"self_intersections", segmentation::countSelfIntersections(mesh)},
-            {"bounds", {{lo.x, lo.y, lo.z}, {hi.x, hi.y, hi.z}}},
-            {"space", mesh.space.empty() ? "world mm (as stored)" : mesh.space}};
+    nlohmann::json json = {{"file", path.string()},
+                           {"format", "mesh"},
+                           {"vertices", report.vertices},
+                           {"triangles", report.triangles},
+                           {"closed", report.closed},
+                           {"manifold", report.manifold},
+                           {"outward", report.outward},
+                           {"components", report.components},
+                           {"volume_mm3", report.volumeMm3},
+                           {"boundary_edges", report.boundaryEdges},
+                           {"non_manifold_edges", report.nonManifoldEdges},
+                           {"non_manifold_vertices", report.nonManifoldVertices},
+                           {"degenerate_triangles", report.degenerateTriangles},
+                           {"self_intersections", nullptr},
+                           {"self_intersections_checked", crossings.checked},
+                           {"bounds", {{lo.x, lo.y, lo.z}, {hi.x, hi.y, hi.z}}},
+                           {"space", mesh.space.empty() ? "world mm (as stored)" : mesh.space}};
+    // A surface too dense to check within the budget has no count: null, and why, rather than
+    // a number a script could take for the answer.
+    if (crossings.checked)
+        json["self_intersections"] = crossings.pairs;
+    else
+        json["self_intersections_not_checked"] = crossings.whyNotChecked;
+    return json;
 }
 
 void describeMesh(const std::filesystem::path& path, bool json)
@@ -291,9 +301,13 @@ void describeMesh(const std::filesystem::path& path, bool json)
                 out["non_manifold_edges"].get<std::size_t>(),
                 out["non_manifold_vertices"].get<std::size_t>(),
                 out["degenerate_triangles"].get<std::size_t>());
-    std::printf("  crossings   %zu pairs of triangles that meet without sharing a corner "
-                "(self-intersections)\n",
-                out["self_intersections"].get<std::size_t>());
+    if (out["self_intersections_checked"].get<bool>())
+        std::printf("  crossings   %zu pairs of triangles that meet without sharing a corner "
+                    "(self-intersections)\n",
+                    out["self_intersections"].get<std::size_t>());
+    else
+        std::printf("  crossings   self-intersections: not checked (%s)\n",
+                    out["self_intersections_not_checked"].get<std::string>().c_str());
     std::printf("  outward     %s\n  components  %d\n  volume      %.6g mm^3\n", yes("outward"),
                 out["components"].get<int>(), out["volume_mm3"].get<double>());
     const auto& b = out["bounds"];
@@ -301,8 +315,8 @@ void describeMesh(const std::filesystem::path& path, bool json)
                 b[0][1].get<double>(), b[0][2].get<double>(), b[1][0].get<double>(),
                 b[1][1].get<double>(), b[1][2].get<double>());
     std::printf("  space       %s\n", out["space"].get<std::string>().c_str());
-    if (!mesh.spaceWarning.empty())
-        std::fprintf(stderr, "volclip: warning: %s\n", mesh.spaceWarning.c_str());
+    // Held (volclip::warn) until the command has done its work: no warning before an error.
+    if (!mesh.spaceWarning.empty()) warn(mesh.spaceWarning);
 }
 
 } // namespace

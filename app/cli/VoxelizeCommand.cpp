@@ -4,6 +4,7 @@
 
 #include "volclip/io/Error.h"
 #include "volclip/io/Mesh.h"
+#include "volclip/io/Message.h"
 #include "volclip/io/ImageWriter.h"
 #include "volclip/io/RawImage.h"
 #include "volclip/segmentation/ClipField.h"
@@ -74,9 +75,10 @@ CommandRunner addVoxelizeCommand(CLI::App& root)
         segmentation::DistanceField field;
         if (!options->mesh.empty()) {
             const io::Mesh mesh = io::readMesh(options->mesh, meshOptions);
-            if (!mesh.spaceWarning.empty())
-                std::fprintf(stderr, "volclip: warning: %s\n", mesh.spaceWarning.c_str());
+            // The refusal of an open surface first: its space does not matter then, and the
+            // warning is held until the command succeeds.
             segmentation::requireClosedManifold(mesh, options->mesh);
+            if (!mesh.spaceWarning.empty()) warn(mesh.spaceWarning);
             field = segmentation::distanceFromMesh(mesh, grid, band);
         } else {
             const SelectedLabels selected = loadSelectedLabels(options->labels);

@@ -25,6 +25,17 @@ Mesh readObj(const std::filesystem::path& path);
 /// a face's corners on its line is ignored). Throws Error naming the file on bad input.
 Mesh readOff(const std::filesystem::path& path);
 
+/// More vertices or triangles than any cortical surface has (a pial surface has about 150 000
+/// vertices, a high-resolution one a few million); a lying header is refused above it.
+inline constexpr std::uint64_t kMaxSurfaceElements = std::uint64_t(1) << 27;
+
+/// What reading a surface of `vertices` and `triangles` needs beyond the arrays it decodes:
+/// the mesh made of them (float32 x, y, z a vertex, uint32 corners a triangle).
+inline constexpr std::uint64_t meshBytes(std::uint64_t vertices, std::uint64_t triangles)
+{
+    return 12 * (vertices + triangles);
+}
+
 /// Whether the file starts with a FreeSurfer triangle surface's magic bytes FF FF FE.
 bool hasFreeSurferSurfaceMagic(const std::filesystem::path& path);
 
@@ -37,9 +48,10 @@ Mesh readFreeSurferSurface(const std::filesystem::path& path,
 Mesh readFreeSurferSurface(const std::filesystem::path& path, const std::uint8_t* data,
                            std::size_t size, const std::optional<glm::dvec3>& centreRas);
 
-/// GIfTI surface through nifticlib's GIfTI library: the first NIFTI_INTENT_POINTSET and
-/// NIFTI_INTENT_TRIANGLE arrays, the POINTSET's coordinate system transform applied. Throws
-/// Error naming the file on bad input.
+/// GIfTI surface (GiftiReader.cpp) through nifticlib's GIfTI library: the first
+/// NIFTI_INTENT_POINTSET and NIFTI_INTENT_TRIANGLE arrays, the POINTSET's coordinate system
+/// transform applied; ExternalFileBinary data from a file in the GIfTI's folder. Throws Error
+/// naming the file on bad input.
 Mesh readGifti(const std::filesystem::path& path);
 
 } // namespace volclip::io::detail

@@ -15,9 +15,12 @@
 #include <system_error>
 #include <utility>
 
+#include "volclip/io/Message.h"
 #include "volclip/io/ReadLimits.h"
 
+#include <fcntl.h>
 #include <sys/mman.h>
+#include <sys/stat.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -84,6 +87,17 @@ std::string lowerExtension(const fs::path& path)
     return last;
 }
 
+std::string shownText(std::string_view text, std::size_t maxChars)
+{
+    if (text.size() <= maxChars) return oneLine(text);
+    return oneLine(text.substr(0, maxChars)) + "...";
+}
+
+std::string quotedText(std::string_view text, std::size_t maxChars)
+{
+    return "'" + shownText(text, maxChars) + "'";
+}
+
 bool hasGzipMagic(const fs::path& path)
 {
     std::FILE* file = std::fopen(path.c_str(), "rb");
@@ -132,6 +146,29 @@ FileInput::FileInput(const fs::path& path, std::uint64_t offset, Compression com
         }
         inflater_->initialised = true;
     }
+}
+
+MappedFile::MappedFile(const fs::path& path)
+{
+    requireRegularFile(path);
+    // O_NONBLOCK: should the name have become a FIFO since it was looked at, open returns.
+    const FileDescriptor file(::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK));
+    if (file.fd < 0) fail(path, std::string("cannot open: ") + std::strerror(errno));
+    struct stat status {};
+    if (::fstat(file.fd, &status) != 0)
+        fail(path, std::string("cannot read: ") + std::strerror(errno));
+    // What was opened is checked too: the name may have been replaced since it was looked at.
+    if (!S_ISREG(status.st_mode)) fail(path, "not a regular file");
+    size_ = std::size_t(status.st_size);
+    if (size_ == 0) return; // nothing to map; data() stays null with size() 0
+    void* mapped = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, file.fd, 0);
+    if (mapped == MAP_FAILED) fail(path, std::string("cannot read: ") + std::strerror(errno));
+    data_ = static_cast<const std::uint8_t*>(mapped);
+}
+
+MappedFile::~MappedFile()
+{
+    if (data_) ::munmap(const_cast<std::uint8_t*>(data_), size_);
 }
 
 FileInput::~FileInput()
@@ -317,8 +354,8 @@ fs::path dataFileInside(const fs::path& header, const fs::path& named, const std
     const fs::path folder = header.has_parent_path() ? header.parent_path() : fs::path(".");
     const fs::path file = named.is_absolute() ? named : folder / named;
     if (!readLimits().allowOutsideData && !isInsideFolder(folder, file))
-        fail(header, key + " '" + named.string() +
-                         "' lies outside the header's folder (refused without opening it; "
+        fail(header, key + " " + quotedText(named.string(), 200) +
+                         " lies outside the header's folder (refused without opening it; "
                          "--allow-outside-data or allow_outside_data=True permits it)");
     return file;
 }

@@ -43,6 +43,13 @@ std::string trim(std::string_view text);
 /// the last two when the last is ".gz", otherwise the last one.
 std::string lowerExtension(const std::filesystem::path& path);
 
+/// Text of a file as a message quotes it: at most `maxChars` bytes of it (then "..."), control
+/// characters and bytes that are not UTF-8 escaped (volclip::oneLine), between single quotes.
+/// File text never reaches a message raw: a newline in an attribute, a binary footer.
+std::string quotedText(std::string_view text, std::size_t maxChars = 40);
+/// The same without the quotes, for a name shown in a field (a GIfTI coordinate space).
+std::string shownText(std::string_view text, std::size_t maxChars = 40);
+
 /// Whether the file starts with the gzip magic bytes.
 bool hasGzipMagic(const std::filesystem::path& path);
 
@@ -77,6 +84,24 @@ private:
     Compression compression_;
     struct Inflater;
     std::unique_ptr<Inflater> inflater_;
+};
+
+/// A regular file mapped read-only, whole: what a reader that needs all of a file (a surface)
+/// reads without copying it into memory of its own.
+class MappedFile {
+public:
+    /// Throws Error naming `path` when it is not a regular file or cannot be mapped.
+    explicit MappedFile(const std::filesystem::path& path);
+    ~MappedFile();
+    MappedFile(const MappedFile&) = delete;
+    MappedFile& operator=(const MappedFile&) = delete;
+
+    const std::uint8_t* data() const { return data_; }
+    std::size_t size() const { return size_; }
+
+private:
+    const std::uint8_t* data_ = nullptr;
+    std::size_t size_ = 0;
 };
 
 /// Voxel count of `dims`, or Error when a dimension is not positive or the count is absurd.

@@ -14,8 +14,8 @@
 #include <cstdint>
 #include <limits>
 #include <numeric>
-#include <unordered_map>
-#include <unordered_set>
+#include <string>
+#include <utility>
 #include <vector>
 
 namespace volclip::segmentation {
@@ -198,22 +198,79 @@ bool trianglesMeet(const Triangle& a, const Triangle& b, double slack)
 
 } // namespace
 
-std::size_t countSelfIntersections(const io::Mesh& mesh, std::size_t limit)
+namespace {
+
+/// A grid cell's place: 10 bits an axis (at most 1024 cells along each).
+using CellKey = std::uint32_t;
+constexpr int kCellBits = 10;
+constexpr int kMaxCell = (1 << kCellBits) - 1;
+
+CellKey cellKey(const glm::ivec3& cell)
 {
+    return CellKey(cell.x) | CellKey(cell.y) << kCellBits | CellKey(cell.z) << 2 * kCellBits;
+}
+
+/// Stable sort of the (cell << 32 | triangle) entries by cell: two counting passes of 15 bits
+/// (linear, where std::sort of millions of entries would be most of the time spent).
+void sortByCell(std::vector<std::uint64_t>& entries)
+{
+    std::vector<std::uint64_t> other(entries.size());
+    constexpr int kDigitBits = 15;
+    std::vector<std::size_t> start(std::size_t(1) << kDigitBits);
+    for (int pass = 0; pass < 2; ++pass) {
+        const int shift = 32 + pass * kDigitBits;
+        const auto digit = [&](std::uint64_t e) {
+            return std::size_t(e >> shift) & ((std::size_t(1) << kDigitBits) - 1);
+        };
+        std::fill(start.begin(), start.end(), 0);
+        for (const std::uint64_t e : entries) ++start[digit(e)];
+        std::size_t sum = 0;
+        for (std::size_t& s : start) sum += std::exchange(s, sum);
+        for (const std::uint64_t e : entries) other[start[digit(e)]++] = e;
+        entries.swap(other);
+    }
+}
+
+SelfIntersections notChecked(SelfIntersections work, const std::string& why)
+{
+    work.checked = false;
+    work.pairs = 0;
+    work.whyNotChecked = why;
+    return work;
+}
+
+} // namespace
+
+SelfIntersections countSelfIntersections(const io::Mesh& mesh, const SelfIntersectionBudget& budget)
+{
+    SelfIntersections result;
+    result.checked = true;
     const std::size_t count = mesh.triangles.size();
-    if (count < 2) return 0;
-    std::vector<Triangle> triangles(count);
+    if (count < 2) return result;
+    // Every triangle takes at least one cell entry: a mesh over the budget is refused before
+    // anything is allocated for it.
+    if (count > budget.cellEntries)
+        return notChecked(result,
+                          "too dense: " + std::to_string(count) + " triangles, more than the " +
+                              std::to_string(budget.cellEntries) + " grid cell entries made");
+
+    // Boxes widened by half the slack on each side: two boxes that overlap then are two
+    // triangles within the slack of each other, and the cell of the larger of their low corners
+    // is a cell both lie in (the one cell their pair is tested in).
     std::vector<glm::dvec3> lows(count), highs(count);
     double meanSide = 0.0;
     glm::dvec3 low(std::numeric_limits<double>::infinity()), high = -low;
     for (std::size_t t = 0; t < count; ++t) {
+        glm::dvec3 corners[3];
         for (int i = 0; i < 3; ++i) {
             const std::uint32_t v = mesh.triangles[t][i];
-            if (v >= mesh.positions.size()) return 0; // checkMesh reports such a mesh
-            triangles[t][std::size_t(i)] = glm::dvec3(mesh.positions[v]);
+            if (v >= mesh.positions.size())
+                return notChecked(result, "triangle " + std::to_string(t) + " names vertex " +
+                                              std::to_string(v) + ", which is not there");
+            corners[i] = glm::dvec3(mesh.positions[v]);
         }
-        lows[t] = glm::min(glm::min(triangles[t][0], triangles[t][1]), triangles[t][2]);
-        highs[t] = glm::max(glm::max(triangles[t][0], triangles[t][1]), triangles[t][2]);
+        lows[t] = glm::min(glm::min(corners[0], corners[1]), corners[2]);
+        highs[t] = glm::max(glm::max(corners[0], corners[1]), corners[2]);
         const glm::dvec3 side = highs[t] - lows[t];
         meanSide += std::max(side.x, std::max(side.y, side.z));
         low = glm::min(low, lows[t]);
@@ -221,48 +278,108 @@ std::size_t countSelfIntersections(const io::Mesh& mesh, std::size_t limit)
     }
     meanSide /= double(count);
     const double extent = std::max(high.x - low.x, std::max(high.y - low.y, high.z - low.z));
-    if (!std::isfinite(extent) || extent <= 0.0) return 0;
-    // Cells about twice a triangle's size, at most 1024 along an axis.
-    const double cell = std::max(2.0 * meanSide, extent / 1024.0);
+    if (!std::isfinite(extent)) return notChecked(result, "vertices that are not finite");
     // Touching within a millionth of the surface's size counts as meeting.
     const double slack = 1e-6 * extent;
+    for (std::size_t t = 0; t < count; ++t) {
+        lows[t] -= 0.5 * slack;
+        highs[t] += 0.5 * slack;
+    }
+    // Cells about twice a triangle's size, at most 1024 along an axis (one cell when every
+    // corner is the same point).
+    const double cell = extent > 0.0 ? std::max(2.0 * meanSide, extent / 1024.0) : 1.0;
     const auto cellOf = [&](const glm::dvec3& p) {
-        return glm::ivec3(
-            glm::clamp(glm::floor((p - low) / cell), glm::dvec3(0.0), glm::dvec3(1023.0)));
+        return glm::ivec3(glm::clamp(glm::floor((p - low) / cell), glm::dvec3(0.0),
+                                     glm::dvec3(double(kMaxCell))));
     };
-    std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> cells;
+
+    std::uint64_t entryCount = 0;
+    std::vector<glm::u16vec3> firstCell(count);
     for (std::size_t t = 0; t < count; ++t) {
         const glm::ivec3 from = cellOf(lows[t]), to = cellOf(highs[t]);
+        firstCell[t] = glm::u16vec3(from);
+        entryCount += std::uint64_t(to.x - from.x + 1) * std::uint64_t(to.y - from.y + 1) *
+                      std::uint64_t(to.z - from.z + 1);
+    }
+    result.cellEntries = entryCount;
+    if (entryCount > budget.cellEntries)
+        return notChecked(result, "too dense: the triangles' boxes cover " +
+                                      std::to_string(entryCount) + " grid cells, more than the " +
+                                      std::to_string(budget.cellEntries) + " entries made");
+    std::vector<std::uint64_t> entries;
+    entries.reserve(std::size_t(entryCount));
+    for (std::size_t t = 0; t < count; ++t) {
+        const glm::ivec3 from(firstCell[t]), to = cellOf(highs[t]);
         for (int z = from.z; z <= to.z; ++z)
             for (int y = from.y; y <= to.y; ++y)
                 for (int x = from.x; x <= to.x; ++x)
-                    cells[std::uint32_t(x) | std::uint32_t(y) << 10 | std::uint32_t(z) << 20]
-                        .push_back(std::uint32_t(t));
+                    entries.push_back(std::uint64_t(cellKey({x, y, z})) << 32 | t);
     }
-    std::unordered_set<std::uint64_t> found;
-    for (const auto& [key, members] : cells) {
+    sortByCell(entries);
+
+    // The pairs there are to look at, counted before any is.
+    std::uint64_t candidates = 0;
+    for (std::size_t begin = 0; begin < entries.size();) {
+        std::size_t end = begin + 1;
+        while (end < entries.size() && entries[end] >> 32 == entries[begin] >> 32) ++end;
+        const std::uint64_t k = end - begin;
+        candidates += k * (k - 1) / 2;
+        begin = end;
+    }
+    result.candidatePairs = candidates;
+    if (candidates > budget.candidatePairs)
+        return notChecked(result, "too dense: " + std::to_string(candidates) +
+                                      " pairs of triangles share a grid cell, more than the " +
+                                      std::to_string(budget.candidatePairs) + " looked at");
+
+    // A cell's triangles side by side, so that its pairs are read from one small array.
+    struct Member {
+        glm::dvec3 low, high;
+        glm::u16vec3 firstCell;
+        glm::uvec3 corners;
+        std::uint32_t index;
+    };
+    std::vector<Member> members;
+    for (std::size_t begin = 0; begin < entries.size();) {
+        const auto key = CellKey(entries[begin] >> 32);
+        const glm::u16vec3 here(key & kMaxCell, key >> kCellBits & kMaxCell,
+                                key >> 2 * kCellBits & kMaxCell);
+        members.clear();
+        std::size_t end = begin;
+        for (; end < entries.size() && CellKey(entries[end] >> 32) == key; ++end) {
+            const auto t = std::uint32_t(entries[end]);
+            members.push_back({lows[t], highs[t], firstCell[t], mesh.triangles[t], t});
+        }
+        begin = end;
         for (std::size_t i = 0; i < members.size(); ++i) {
-            const std::uint32_t a = members[i];
+            const Member& a = members[i];
             for (std::size_t j = i + 1; j < members.size(); ++j) {
-                const std::uint32_t b = members[j];
-                const glm::uvec3& ta = mesh.triangles[a];
-                const glm::uvec3& tb = mesh.triangles[b];
+                const Member& b = members[j];
+                if (glm::any(glm::lessThan(a.high, b.low)) ||
+                    glm::any(glm::lessThan(b.high, a.low)))
+                    continue;
+                // Tested in the cell of the larger low corner only: once, whatever the number
+                // of cells the two share.
+                if (glm::max(a.firstCell, b.firstCell) != here) continue;
                 bool sharesCorner = false;
                 for (int k = 0; k < 3; ++k)
-                    for (int l = 0; l < 3; ++l) sharesCorner = sharesCorner || ta[k] == tb[l];
+                    for (int l = 0; l < 3; ++l)
+                        sharesCorner = sharesCorner || a.corners[k] == b.corners[l];
                 if (sharesCorner) continue;
-                if (glm::any(glm::lessThan(highs[a] + slack, lows[b])) ||
-                    glm::any(glm::lessThan(highs[b] + slack, lows[a])))
-                    continue;
-                const std::uint64_t pair = std::uint64_t(std::min(a, b)) << 32 | std::max(a, b);
-                if (found.count(pair) || !trianglesMeet(triangles[a], triangles[b], slack))
-                    continue;
-                found.insert(pair);
-                if (found.size() >= limit) return found.size();
+                if (++result.exactTests > budget.exactTests)
+                    return notChecked(
+                        result, "too dense: more than " + std::to_string(budget.exactTests) +
+                                    " pairs of triangles close enough to need the exact test");
+                const auto corners = [&](const glm::uvec3& c) {
+                    return Triangle{glm::dvec3(mesh.positions[c.x]),
+                                    glm::dvec3(mesh.positions[c.y]),
+                                    glm::dvec3(mesh.positions[c.z])};
+                };
+                if (trianglesMeet(corners(a.corners), corners(b.corners), slack)) ++result.pairs;
             }
         }
     }
-    return found.size();
+    return result;
 }
 
 MeshReport checkMesh(const io::Mesh& mesh)

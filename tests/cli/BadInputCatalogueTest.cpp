@@ -284,25 +284,34 @@ TEST_F(BadInputCatalogueTest, MeshWithHolesAndEmptyMesh)
 
 namespace {
 
-/// A FreeSurfer triangle surface of a tetrahedron (big-endian).
-std::string freeSurferTetrahedron()
+/// A FreeSurfer triangle surface (big-endian, no volume-info footer) of `corners` (x, y, z
+/// each) and `faces` (three corners each).
+std::string freeSurferSurface(const std::vector<float>& corners,
+                              const std::vector<std::uint32_t>& faces)
 {
     std::string bytes = "\xff\xff\xfe"
                         "created by test\n\n";
+    bytes.reserve(bytes.size() + 8 + 4 * (corners.size() + faces.size()));
     const auto int32 = [&](std::uint32_t v) {
         for (int shift = 24; shift >= 0; shift -= 8) bytes.push_back(char(v >> shift));
     };
-    int32(4);
-    int32(4);
-    const float corners[4][3] = {{0, 0, 0}, {10, 0, 0}, {0, 10, 0}, {0, 0, 10}};
-    for (const auto& corner : corners)
-        for (float c : corner) {
-            std::uint32_t bits;
-            std::memcpy(&bits, &c, 4);
-            int32(bits);
-        }
-    for (std::uint32_t index : {0u, 2u, 1u, 0u, 1u, 3u, 0u, 3u, 2u, 1u, 2u, 3u}) int32(index);
+    int32(std::uint32_t(corners.size() / 3));
+    int32(std::uint32_t(faces.size() / 3));
+    for (float c : corners) {
+        std::uint32_t bits;
+        std::memcpy(&bits, &c, 4);
+        int32(bits);
+    }
+    for (std::uint32_t index : faces) int32(index);
     return bytes;
+}
+
+const std::vector<float> kTetrahedronCorners = {0, 0, 0, 10, 0, 0, 0, 10, 0, 0, 0, 10};
+
+/// A FreeSurfer triangle surface of a tetrahedron.
+std::string freeSurferTetrahedron()
+{
+    return freeSurferSurface(kTetrahedronCorners, {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3});
 }
 
 /// An ASCII GIfTI tetrahedron; `pointRows` and `encoding` as its POINTSET array claims.
@@ -356,6 +365,80 @@ TEST_F(BadInputCatalogueTest, BadSurfaces)
     const CliRun run = runVolclip(dir_, "info lh.good good.surf.gii");
     EXPECT_EQ(run.exitCode, 0) << run.err;
     EXPECT_NE(run.out.find("closed      yes"), std::string::npos) << run.out;
+}
+
+TEST_F(BadInputCatalogueTest, HostileSurfaces)
+{
+    // 20 MB in an attribute, a comment or metadata text of a GIfTI: refused on one line from
+    // its first megabyte, whichever command reads it.
+    const std::string big(std::size_t(20) << 20, 'x');
+    std::string attribute = giftiTetrahedron();
+    attribute.insert(attribute.find("<DataArray ") + 11, "Foo=\"" + big + "\" ");
+    std::ofstream(dir_ / "attribute.surf.gii") << attribute;
+    expectRefused("info attribute.surf.gii", "attribute.surf.gii",
+                  "the value of attribute 'Foo' of <DataArray> has 20971520 bytes");
+    expectRefused("voxelize --mesh attribute.surf.gii --like head.nii --output field.nii",
+                  "attribute.surf.gii", "at most 1 MiB");
+    std::string comment = giftiTetrahedron();
+    comment.insert(comment.find("<DataArray "), "<!--" + big + "-->");
+    std::ofstream(dir_ / "comment.surf.gii") << comment;
+    expectRefused("info --json comment.surf.gii", "comment.surf.gii",
+                  "a comment of 20971527 bytes");
+    std::string value = giftiTetrahedron();
+    value.insert(value.find("<DataArray "),
+                 "<MetaData><MD><Name>n</Name><Value>" + big + "</Value></MD></MetaData>");
+    std::ofstream(dir_ / "value.surf.gii") << value;
+    expectRefused("info value.surf.gii", "value.surf.gii", "the text of <Value>");
+    // A newline in an attribute (a character reference survives XML's blanking of newlines):
+    // escaped, so the message stays one line.
+    std::ofstream(dir_ / "newline.surf.gii") << giftiTetrahedron("4", "ASCII&#10;x");
+    expectRefused("info newline.surf.gii", "newline.surf.gii",
+                  "Encoding 'ASCII\\nx' is not a GIfTI encoding");
+    // A volume-info footer of binary garbage: shown escaped and cut.
+    std::string garbage = freeSurferTetrahedron();
+    garbage += std::string("\0\0\0\x14", 4);
+    for (int i = 0; i < 60; ++i) garbage += char((i * 37 + 11) % 256);
+    std::ofstream(dir_ / "lh.garbage", std::ios::binary) << garbage << '\n';
+    expectRefused("info lh.garbage", "lh.garbage", "volume-info footer: expected 'valid = ...'");
+    const CliRun footer = runVolclip(dir_, "info lh.garbage");
+    for (const char c : footer.err)
+        EXPECT_TRUE(c == '\n' || (static_cast<unsigned char>(c) >= 0x20 && c != 0x7f))
+            << "raw byte " << int(c) << " in " << footer.err;
+    // An open surface without a footer: the refusal alone, no warning about its space first.
+    std::ofstream(dir_ / "lh.open", std::ios::binary)
+        << freeSurferSurface(kTetrahedronCorners, {0, 2, 1, 0, 1, 3, 0, 3, 2});
+    expectRefused("voxelize --mesh lh.open --like head.nii --output field.nii", "lh.open",
+                  "mesh is not closed");
+}
+
+TEST_F(BadInputCatalogueTest, SurfaceTooDenseToCheckForSelfIntersections)
+{
+    // 300 000 triangles of 10 mm stacked 0.0001 mm apart: described, with its crossings "not
+    // checked" rather than the minutes a pair-by-pair check would take.
+    std::vector<float> corners;
+    std::vector<std::uint32_t> faces;
+    for (std::uint32_t i = 0; i < 300000; ++i) {
+        const float z = 1e-4f * float(i);
+        corners.insert(corners.end(), {0, 0, z, 10, 0, z, 0, 10, z});
+        faces.insert(faces.end(), {3 * i, 3 * i + 1, 3 * i + 2});
+    }
+    std::ofstream(dir_ / "lh.stacked", std::ios::binary) << freeSurferSurface(corners, faces);
+    const CliRun text = runVolclip(dir_, "info lh.stacked");
+    EXPECT_EQ(text.exitCode, 0) << text.err;
+    EXPECT_NE(text.out.find("crossings   self-intersections: not checked (too dense: "),
+              std::string::npos)
+        << text.out;
+    const CliRun json = runVolclip(dir_, "info --json lh.stacked");
+    EXPECT_EQ(json.exitCode, 0) << json.err;
+    EXPECT_NE(json.out.find("\"self_intersections\":null"), std::string::npos) << json.out;
+    EXPECT_NE(json.out.find("\"self_intersections_checked\":false"), std::string::npos) << json.out;
+    EXPECT_NE(json.out.find("\"self_intersections_not_checked\":\"too dense: "), std::string::npos)
+        << json.out;
+    // A surface that can be checked keeps its count under the same key.
+    std::ofstream(dir_ / "lh.good", std::ios::binary) << freeSurferTetrahedron();
+    const CliRun good = runVolclip(dir_, "info --json lh.good");
+    EXPECT_NE(good.out.find("\"self_intersections\":0"), std::string::npos) << good.out;
+    EXPECT_NE(good.out.find("\"self_intersections_checked\":true"), std::string::npos) << good.out;
 }
 
 TEST_F(BadInputCatalogueTest, PresetPointingToMissingFiles)

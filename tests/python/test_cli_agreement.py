@@ -118,3 +118,24 @@ def test_info_of_a_mesh_is_the_cli_json(volclip, volclip_binary, tmp_path):
     expected = json.loads(run_cli(volclip_binary, "info", "--json", mesh).stdout)
     assert volclip.info(mesh) == expected
     assert volclip.info(str(mesh))["triangles"] == 4
+    assert volclip.info(mesh)["self_intersections"] == 0
+    assert volclip.info(mesh)["self_intersections_checked"] is True
+
+
+def test_info_of_a_mesh_too_dense_to_check_has_no_count(volclip, volclip_binary, tmp_path):
+    """20 000 triangles stacked 0.000001 mm apart: no self-intersection count (None), rather
+    than a number to take for the answer; the same as `volclip info --json`."""
+    import json
+    n = 20000
+    mesh = tmp_path / "stacked.off"
+    lines = [f"OFF\n{3 * n} {n} 0"]
+    for i in range(n):
+        z = 1e-6 * i
+        lines += [f"0 0 {z}", f"1 0 {z}", f"0 1 {z}"]
+    lines += [f"3 {3 * i} {3 * i + 1} {3 * i + 2}" for i in range(n)]
+    mesh.write_text("\n".join(lines) + "\n")
+    info = volclip.info(mesh)
+    assert info["self_intersections"] is None
+    assert info["self_intersections_checked"] is False
+    assert info["self_intersections_not_checked"].startswith("too dense: ")
+    assert info == json.loads(run_cli(volclip_binary, "info", "--json", mesh).stdout)

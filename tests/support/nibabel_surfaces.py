@@ -114,9 +114,11 @@ def dump(path, out):
         points = image.get_arrays_from_intent('NIFTI_INTENT_POINTSET')[0]
         triangles = image.get_arrays_from_intent('NIFTI_INTENT_TRIANGLE')[0]
         vertices = points.data.astype(np.float64)
-        if points.coordsys is not None and not np.allclose(points.coordsys.xform, np.eye(4)) \
-                and np.any(points.coordsys.xform):
-            vertices = nib.affines.apply_affine(points.coordsys.xform, vertices)
+        # nibabel leaves a MatrixData written on one line (external.gii's) as 16 values.
+        xform = None if points.coordsys is None else \
+            np.asarray(points.coordsys.xform, float).reshape(4, 4)
+        if xform is not None and not np.allclose(xform, np.eye(4)) and np.any(xform):
+            vertices = nib.affines.apply_affine(xform, vertices)
         faces = triangles.data
     else:
         vertices, faces, info = fsio.read_geometry(path, read_metadata=True)

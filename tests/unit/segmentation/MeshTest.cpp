@@ -9,9 +9,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <random>
 #include <string>
 
@@ -306,14 +308,79 @@ TEST(MeshTest, NonManifoldMeshIsWrittenWhole)
 
 namespace volclip::test {
 
+namespace {
+
+using segmentation::countSelfIntersections;
+using segmentation::SelfIntersections;
+
+/// An icosphere of `subdivisions` (7: fsaverage's 163 842 vertices and 327 680 triangles),
+/// outward.
+io::Mesh icosphere(int subdivisions, float radius, glm::vec3 centre = glm::vec3(0.0f))
+{
+    const float t = (1.0f + std::sqrt(5.0f)) / 2.0f;
+    std::vector<glm::vec3> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0},
+                                {0, -1, t}, {0, 1, t}, {0, -1, -t}, {0, 1, -t},
+                                {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+    for (glm::vec3& p : v) p = glm::normalize(p);
+    std::vector<glm::uvec3> faces = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                                     {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                                     {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                                     {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
+    for (int s = 0; s < subdivisions; ++s) {
+        std::map<std::pair<unsigned, unsigned>, unsigned> middles;
+        const auto middle = [&](unsigned a, unsigned b) {
+            const auto key = std::minmax(a, b);
+            const auto [it, added] = middles.try_emplace(key, unsigned(v.size()));
+            if (added) v.push_back(glm::normalize(v[a] + v[b]));
+            return it->second;
+        };
+        std::vector<glm::uvec3> finer;
+        for (const glm::uvec3& f : faces) {
+            const unsigned ab = middle(f.x, f.y), bc = middle(f.y, f.z), ca = middle(f.z, f.x);
+            finer.insert(finer.end(), {{f.x, ab, ca}, {f.y, bc, ab}, {f.z, ca, bc}, {ab, bc, ca}});
+        }
+        faces.swap(finer);
+    }
+    io::Mesh mesh;
+    for (const glm::vec3& p : v) mesh.positions.push_back(centre + radius * p);
+    mesh.triangles = faces;
+    return mesh;
+}
+
+/// `count` copies of one triangle stacked `step` mm apart along z, each with corners of its own:
+/// every pair shares the grid cells, none shares a corner.
+io::Mesh stackedTriangles(std::size_t count, float step)
+{
+    io::Mesh mesh;
+    mesh.positions.reserve(3 * count);
+    for (std::size_t i = 0; i < count; ++i) {
+        const float z = step * float(i);
+        mesh.positions.insert(mesh.positions.end(), {{0, 0, z}, {1, 0, z}, {0, 1, z}});
+        const auto first = unsigned(3 * i);
+        mesh.triangles.push_back({first, first + 1, first + 2});
+    }
+    return mesh;
+}
+
+void expectTooDense(const SelfIntersections& result, const std::string& why)
+{
+    EXPECT_FALSE(result.checked);
+    EXPECT_EQ(result.whyNotChecked.rfind("too dense: ", 0), 0u) << result.whyNotChecked;
+    EXPECT_NE(result.whyNotChecked.find(why), std::string::npos) << result.whyNotChecked;
+}
+
+} // namespace
+
 TEST(MeshTest, SelfIntersectionsAreCountedAndTouchingNeighboursAreNot)
 {
     // A closed box: neighbours share corners, nothing crosses.
-    EXPECT_EQ(segmentation::countSelfIntersections(box({0, 0, 0}, {10, 10, 10})), 0u);
+    const SelfIntersections closedBox = countSelfIntersections(box({0, 0, 0}, {10, 10, 10}));
+    EXPECT_TRUE(closedBox.checked);
+    EXPECT_EQ(closedBox.pairs, 0u);
     // Two separate boxes: none either.
     io::Mesh apart = box({0, 0, 0}, {10, 10, 10});
     append(apart, box({20, 0, 0}, {30, 10, 10}));
-    EXPECT_EQ(segmentation::countSelfIntersections(apart), 0u);
+    EXPECT_EQ(countSelfIntersections(apart).pairs, 0u);
     // Two boxes passing through each other, as one mesh (closed, manifold, and still wrong):
     // the second's faces at x = 5 .. 15 cut the first's face x = 10, and so on.
     io::Mesh crossing = box({0, 0, 0}, {10, 10, 10});
@@ -321,15 +388,73 @@ TEST(MeshTest, SelfIntersectionsAreCountedAndTouchingNeighboursAreNot)
     const MeshReport report = checkMesh(crossing);
     EXPECT_TRUE(report.closed);
     EXPECT_TRUE(report.manifold);
-    const std::size_t crossings = segmentation::countSelfIntersections(crossing);
+    const SelfIntersections crossings = countSelfIntersections(crossing);
+    ASSERT_TRUE(crossings.checked);
     // The second box's 8 triangles of its y and z faces cross the first's two x = 10 triangles
     // (each strip of faces meets at least one of them); at least 8 pairs.
-    EXPECT_GE(crossings, 8u);
-    EXPECT_LE(crossings, 12u * 12u);
-    // The limit stops the count.
-    EXPECT_EQ(segmentation::countSelfIntersections(crossing, 3), 3u);
-    // A fine closed surface (an icosphere-like subdivided box) has none.
-    EXPECT_EQ(segmentation::countSelfIntersections(cornerTetrahedron()), 0u);
+    EXPECT_GE(crossings.pairs, 8u);
+    EXPECT_LE(crossings.pairs, 12u * 12u);
+    // A budget too small for its exact tests: not checked, rather than a partial count.
+    segmentation::SelfIntersectionBudget small;
+    small.exactTests = 3;
+    expectTooDense(countSelfIntersections(crossing, small), "exact test");
+    EXPECT_EQ(countSelfIntersections(cornerTetrahedron()).pairs, 0u);
+}
+
+TEST(MeshTest, HonestSurfacesAreCountedInFullWithinTheBudget)
+{
+    // fsaverage's size (163 842 vertices, 327 680 triangles): the default budget checks it all,
+    // and a sphere does not cross itself.
+    const io::Mesh fsaverage = icosphere(7, 80.0f);
+    ASSERT_EQ(fsaverage.triangles.size(), 327680u);
+    const SelfIntersections sphere = countSelfIntersections(fsaverage);
+    EXPECT_TRUE(sphere.checked) << sphere.whyNotChecked;
+    EXPECT_EQ(sphere.pairs, 0u);
+    // Two fine spheres through each other: the triangles along the circle where they cross.
+    io::Mesh two = icosphere(5, 30.0f);
+    append(two, icosphere(5, 30.0f, {20.0f, 5.0f, 3.0f}));
+    const SelfIntersections through = countSelfIntersections(two);
+    ASSERT_TRUE(through.checked) << through.whyNotChecked;
+    // The circle of intersection has a radius of about 26 mm; the 1.2 mm triangles of both
+    // spheres along it meet in pairs, each crossing triangle at least once.
+    EXPECT_GT(through.pairs, 2u * 100u);
+    EXPECT_LT(through.pairs, 10000u);
+}
+
+TEST(MeshTest, SelfIntersectionsOfSurfacesTooDenseToCheckAreNotCounted)
+{
+    // 300 000 triangles of 1 mm stacked 0.00001 mm apart (3 mm in all) share two or three
+    // grid cells: tens of billions of pairs, refused by the pair budget before any is tested.
+    expectTooDense(countSelfIntersections(stackedTriangles(300000, 1e-5f)), "pairs of triangles");
+    // 2 million of them, 0.000001 mm apart.
+    expectTooDense(countSelfIntersections(stackedTriangles(2000000, 1e-6f)), "pairs of triangles");
+    // 1 million copies of one face (the same three corners): all in the same cells.
+    io::Mesh copies;
+    copies.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+    copies.triangles.assign(1000000, glm::uvec3(0, 1, 2));
+    expectTooDense(countSelfIntersections(copies), "pairs of triangles");
+    // Tiny triangles scattered through a 10 mm cube make a 1024^3 grid, and one triangle
+    // across the cube's diagonal has a box that covers every cell of it.
+    io::Mesh scattered;
+    std::mt19937 random(7);
+    std::uniform_real_distribution<float> place(0.0f, 10.0f);
+    for (unsigned i = 0; i < 1000; ++i) {
+        const glm::vec3 p(place(random), place(random), place(random));
+        scattered.positions.insert(scattered.positions.end(),
+                                   {p, p + glm::vec3(1e-3f, 0, 0), p + glm::vec3(0, 1e-3f, 0)});
+        scattered.triangles.push_back({3 * i, 3 * i + 1, 3 * i + 2});
+    }
+    const auto first = unsigned(scattered.positions.size());
+    scattered.positions.insert(scattered.positions.end(), {{0, 0, 0}, {10, 10, 0}, {0, 10, 10}});
+    scattered.triangles.push_back({first, first + 1, first + 2});
+    expectTooDense(countSelfIntersections(scattered), "grid cells");
+    // All corners at one point: no grid to speak of, and every pair meets.
+    io::Mesh point;
+    point.positions.assign(3000, glm::vec3(1.0f));
+    for (unsigned i = 0; i < 1000; ++i) point.triangles.push_back({3 * i, 3 * i + 1, 3 * i + 2});
+    const SelfIntersections onePoint = countSelfIntersections(point);
+    ASSERT_TRUE(onePoint.checked);
+    EXPECT_EQ(onePoint.pairs, 1000u * 999u / 2u);
 }
 
 } // namespace volclip::test

@@ -3,6 +3,7 @@
 #include "volclip/io/Mesh.h"
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 
 namespace volclip::segmentation {
@@ -29,12 +30,43 @@ struct MeshReport {
 
 MeshReport checkMesh(const io::Mesh& mesh);
 
+/// What countSelfIntersections may do before it gives a surface up as too dense to check. The
+/// defaults keep any input of up to 2 million triangles (stacked in a few grid cells, copies of
+/// one face, a triangle whose box covers the whole grid, every pair tested in full) under 1.5 s
+/// on one core, and are at least three times what honest surfaces use (an icosphere of
+/// fsaverage's 327 680 triangles, meshes of label maps of up to 500 000: docs/robustness.md).
+struct SelfIntersectionBudget {
+    /// Grid cell entries: a triangle counts once for each cell its bounding box touches.
+    std::uint64_t cellEntries = 8'000'000;
+    /// Pairs of triangles that share a grid cell, each looked at (boxes, shared corners).
+    std::uint64_t candidatePairs = 100'000'000;
+    /// Pairs put through the separating axis test (boxes that overlap, no shared corner).
+    std::uint64_t exactTests = 4'000'000;
+};
+
+/// What countSelfIntersections found.
+struct SelfIntersections {
+    /// Every candidate pair was tested. false when the budget would be or was exceeded first
+    /// (or the mesh has corners that are not vertices, or are not finite): `pairs` then means
+    /// nothing and `whyNotChecked` says why, e.g. "too dense: 499999500000 pairs of triangles
+    /// share a grid cell, more than the 100000000 looked at".
+    bool checked = false;
+    std::size_t pairs = 0;
+    std::string whyNotChecked;
+    /// The work done, against the budget's bounds (the last one reached when too dense).
+    std::uint64_t cellEntries = 0;
+    std::uint64_t candidatePairs = 0;
+    std::uint64_t exactTests = 0;
+};
+
 /// Pairs of triangles that cross or touch each other without sharing a corner: where a surface
 /// passes through itself (a pial surface's folds may). Triangles are binned on a uniform grid
-/// and the pairs of a cell tested by the separating axis theorem (13 axes: both normals, the 9
-/// cross products of their edges, and the in-plane edge normals for coplanar pairs). Counts at
-/// most `limit` pairs.
-std::size_t countSelfIntersections(const io::Mesh& mesh, std::size_t limit = 1000000);
+/// (cells about twice a triangle's size) and the pairs of a cell tested by the separating axis
+/// theorem (13 axes: both normals, the 9 cross products of their edges, and the in-plane edge
+/// normals for coplanar pairs); each pair is tested in one cell only. The work is bounded by
+/// `budget`: past it the answer is "not checked", never a partial count.
+SelfIntersections countSelfIntersections(const io::Mesh& mesh,
+                                         const SelfIntersectionBudget& budget = {});
 
 /// Throw volclip::Error naming `name` and what is wrong when the mesh is not closed and
 /// 2-manifold (the depth and voxel clip techniques need an inside).
