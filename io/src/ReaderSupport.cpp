@@ -15,9 +15,12 @@
 #include <system_error>
 #include <utility>
 
+#include "volclip/io/Message.h"
 #include "volclip/io/ReadLimits.h"
 
+#include <fcntl.h>
 #include <sys/mman.h>
+#include <sys/stat.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -84,6 +87,17 @@ std::string lowerExtension(const fs::path& path)
     return last;
 }
 
+std::string shownText(std::string_view text, std::size_t maxChars)
+{
+    if (text.size() <= maxChars) return oneLine(text);
+    return oneLine(text.substr(0, maxChars)) + "...";
+}
+
+std::string quotedText(std::string_view text, std::size_t maxChars)
+{
+    return "'" + shownText(text, maxChars) + "'";
+}
+
 bool hasGzipMagic(const fs::path& path)
 {
     std::FILE* file = std::fopen(path.c_str(), "rb");
@@ -132,6 +146,35 @@ FileInput::FileInput(const fs::path& path, std::uint64_t offset, Compression com
         }
         inflater_->initialised = true;
     }
+}
+
+WholeFile::WholeFile(const fs::path& path)
+{
+    requireRegularFile(path);
+    // O_NONBLOCK: should the name have become a FIFO since it was looked at, open returns.
+    const FileDescriptor file(::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK));
+    if (file.fd < 0) fail(path, std::string("cannot open: ") + std::strerror(errno));
+    struct stat status {};
+    if (::fstat(file.fd, &status) != 0)
+        fail(path, std::string("cannot read: ") + std::strerror(errno));
+    // What was opened is checked too: the name may have been replaced since it was looked at.
+    if (!S_ISREG(status.st_mode)) fail(path, "not a regular file");
+    // Against the memory the process may have; the decoded-size limit is for what the file
+    // decodes to (a text format is larger than that), which its reader checks.
+    const auto size = std::uint64_t(status.st_size);
+    if (size > memoryLimitBytes())
+        fail(path, "the file has " + memorySizeText(size) + ", more than the " +
+                       memorySizeText(memoryLimitBytes()) + " of memory this process may use");
+    bytes_.resize(std::size_t(size));
+    std::size_t done = 0;
+    while (done < bytes_.size()) {
+        const ssize_t got = ::read(file.fd, bytes_.data() + done, bytes_.size() - done);
+        if (got < 0 && errno == EINTR) continue;
+        if (got < 0) fail(path, std::string("cannot read: ") + std::strerror(errno));
+        if (got == 0) break; // shorter than it was a moment ago: the reader sees what is there
+        done += std::size_t(got);
+    }
+    bytes_.resize(done);
 }
 
 FileInput::~FileInput()
@@ -317,8 +360,8 @@ fs::path dataFileInside(const fs::path& header, const fs::path& named, const std
     const fs::path folder = header.has_parent_path() ? header.parent_path() : fs::path(".");
     const fs::path file = named.is_absolute() ? named : folder / named;
     if (!readLimits().allowOutsideData && !isInsideFolder(folder, file))
-        fail(header, key + " '" + named.string() +
-                         "' lies outside the header's folder (refused without opening it; "
+        fail(header, key + " " + quotedText(named.string(), 200) +
+                         " lies outside the header's folder (refused without opening it; "
                          "--allow-outside-data or allow_outside_data=True permits it)");
     return file;
 }

@@ -43,6 +43,13 @@ std::string trim(std::string_view text);
 /// the last two when the last is ".gz", otherwise the last one.
 std::string lowerExtension(const std::filesystem::path& path);
 
+/// Text of a file as a message quotes it: at most `maxChars` bytes of it (then "..."), control
+/// characters and bytes that are not UTF-8 escaped (volclip::oneLine), between single quotes.
+/// File text never reaches a message raw: a newline in an attribute, a binary footer.
+std::string quotedText(std::string_view text, std::size_t maxChars = 40);
+/// The same without the quotes, for a name shown in a field (a GIfTI coordinate space).
+std::string shownText(std::string_view text, std::size_t maxChars = 40);
+
 /// Whether the file starts with the gzip magic bytes.
 bool hasGzipMagic(const std::filesystem::path& path);
 
@@ -77,6 +84,22 @@ private:
     Compression compression_;
     struct Inflater;
     std::unique_ptr<Inflater> inflater_;
+};
+
+/// A regular file read whole into memory: what a reader that needs all of a file (a surface)
+/// works on. Read rather than mapped: a mapped file that another program truncates while it is
+/// read ends the process with SIGBUS; a read one is only short.
+class WholeFile {
+public:
+    /// Throws Error naming `path` when it is not a regular file, cannot be read, or is larger
+    /// than the memory the process may have.
+    explicit WholeFile(const std::filesystem::path& path);
+
+    const std::uint8_t* data() const { return bytes_.data(); }
+    std::size_t size() const { return bytes_.size(); }
+
+private:
+    std::vector<std::uint8_t> bytes_;
 };
 
 /// Voxel count of `dims`, or Error when a dimension is not positive or the count is absurd.
