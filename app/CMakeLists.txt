@@ -18,6 +18,7 @@ add_library(volclip_viewer STATIC
     viewer/OpenData.cpp
     viewer/DataPanel.cpp
     viewer/InputQueue.cpp
+    viewer/ViewRenderer.cpp
 )
 target_include_directories(volclip_viewer PUBLIC viewer)
 target_link_libraries(volclip_viewer

@@ -20,6 +20,7 @@ CommandRunner addViewCommand(CLI::App& root)
         std::string screenshot;
         std::string savePreset;
         std::string script;
+        std::string stats;
     };
     auto options = std::make_shared<Options>();
     CLI::App* command =
@@ -32,6 +33,8 @@ CommandRunner addViewCommand(CLI::App& root)
     command->add_option("--screenshot", options->screenshot, "save the last frame as PNG on quit");
     command->add_option("--save-preset", options->savePreset,
                         "save the scene, with the camera as left, as a preset on quit");
+    command->add_option("--stats", options->stats,
+                        "write one record per interface frame to FILE.json on quit (docs/cli.md)");
     command
         ->add_option("--script", options->script,
                      "run the viewer actions in FILE, one per line, then quit (docs/viewer.md)")
@@ -57,6 +60,11 @@ CommandRunner addViewCommand(CLI::App& root)
             viewer.presetOnExit = options->savePreset;
         }
         if (!options->script.empty()) viewer.script = options->script;
+        // Before the window opens: a path that cannot be written ends here.
+        if (!options->stats.empty()) {
+            checkOutputPath(options->stats, {".json"}, "--stats");
+            viewer.statsFile = options->stats;
+        }
         viewer.spec = options->scene.finish();
         Scene scene = buildScene(viewer.spec);
         // The scene opened: the viewer's warnings from here on are printed as they come.

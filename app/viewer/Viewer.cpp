@@ -6,6 +6,8 @@
 #include "ViewerPanels.h"
 #include "ViewerScript.h"
 #include "ViewerSession.h"
+#include "InputQueue.h"
+#include "ViewRenderer.h"
 
 #include "volclip/gl/Context.h"
 #include "volclip/gl/GlObject.h"
@@ -20,11 +22,16 @@
 #include <epoxy/gl.h>
 #include <imgui.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <array>
+#include <chrono>
+#include <cstdint>
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <thread>
 
 namespace volclip::app {
 
@@ -49,30 +56,118 @@ std::array<SliceViewState, 3> sliceViews()
     return views;
 }
 
+/// What the 3D view last asked the render thread for.
+struct AskedFrame {
+    int version = -1;
+    glm::ivec2 size{0};
+    bool interacting = false;
+};
+
+/// One interface frame, for --stats (docs/cli.md).
+struct FrameRecord {
+    double tMs = 0.0;
+    double uiMs = 0.0;
+    std::optional<double> viewMs; ///< of the 3D frame this interface frame showed first
+    bool interacting = false;
+    glm::ivec2 viewSize{0};
+    glm::ivec2 renderSize{0};
+};
+
+/// A mouse drag a script makes (the mouse-drag verb): events into the input queue, as GLFW's
+/// callbacks would append them, over the drag's time.
+struct SyntheticDrag {
+    bool active = false;
+    int button = 0;
+    int modifierKey = -1; // GLFW_KEY_LEFT_CONTROL, ..._SHIFT, or none
+    std::string target;   // view, panel, tf-point:N or X,Y: where it starts
+    glm::dvec2 from{0.0}, delta{0.0};
+    double seconds = 1.0;
+    bool started = false;
+    int framesWaited = 0; // for its target to be drawn
+    Clock::time_point start;
+};
+
 struct Viewer {
-    Viewer(ViewerSession& s, const ViewerOptions& o, GLFWwindow* w)
-        : session(s), options(o), window(w)
+    Viewer(ViewerSession& s, const ViewerOptions& o, GLFWwindow* w, ViewRenderer& r)
+        : session(s), options(o), window(w), renderer(r)
     {
     }
     ViewerSession& session;
     const ViewerOptions& options;
     GLFWwindow* window;
+    ViewRenderer& renderer;
+    InputQueue input;
     PanelState panel;
-    PictureTexture view3D;
-    int drawnVersion = -1;
-    glm::ivec2 drawnSize{0};
-    bool drawnInteracting = false;
     glm::ivec2 viewSize{1};
+    /// Anything dragged (the view, a slider, the curve): frames are reduced while it moves.
     bool interacting = false;
+    AskedFrame asked;
+    int seenVersion = -1;
+    Clock::time_point lastChange = Clock::now();
+    /// What a drag frame and a full frame cost per pixel so far (ms; 0 unknown).
+    double dragMsPerPixel = 0.0;
+    double fullMsPerPixel = 0.0;
     std::array<SliceViewState, 3> slices = sliceViews();
+    std::vector<FrameRecord> records;
+    SyntheticDrag drag;
+    /// Where the 3D view and the panel lie in the window (pixels, as drawn last).
+    ImVec2 viewOrigin{0, 0}, panelSize{0, 0};
     bool quit = false;
 };
+
+// GLFW's callbacks append to the input queue (InputQueue.h); ImGui reads it a frame at a time.
+Viewer* viewerOf(GLFWwindow* window)
+{
+    return static_cast<Viewer*>(glfwGetWindowUserPointer(window));
+}
+
+void onKey(GLFWwindow* window, int key, int, int action, int)
+{
+    if (Viewer* viewer = viewerOf(window); viewer && action != GLFW_REPEAT)
+        viewer->input.push({InputEvent::Type::Key, key, action == GLFW_PRESS, 0, 0.0, 0.0});
+}
+
+void onCharacter(GLFWwindow* window, unsigned codepoint)
+{
+    if (Viewer* viewer = viewerOf(window))
+        viewer->input.push({InputEvent::Type::Character, 0, false, codepoint, 0.0, 0.0});
+}
+
+void onMouseButton(GLFWwindow* window, int button, int action, int)
+{
+    if (Viewer* viewer = viewerOf(window)) {
+        // Where the button went down, in case no move was reported before it.
+        double x = 0.0, y = 0.0;
+        glfwGetCursorPos(window, &x, &y);
+        viewer->input.push({InputEvent::Type::MouseMove, 0, false, 0, x, y});
+        viewer->input.push(
+            {InputEvent::Type::MouseButton, button, action == GLFW_PRESS, 0, 0.0, 0.0});
+    }
+}
+
+void onCursor(GLFWwindow* window, double x, double y)
+{
+    if (Viewer* viewer = viewerOf(window))
+        viewer->input.push({InputEvent::Type::MouseMove, 0, false, 0, x, y});
+}
+
+void onScroll(GLFWwindow* window, double x, double y)
+{
+    if (Viewer* viewer = viewerOf(window))
+        viewer->input.push({InputEvent::Type::Scroll, 0, false, 0, x, y});
+}
+
+void onFocus(GLFWwindow* window, int focused)
+{
+    if (Viewer* viewer = viewerOf(window))
+        viewer->input.push({InputEvent::Type::Focus, 0, focused != 0, 0, 0.0, 0.0});
+}
 
 /// GLFW's drop callback: files and folders dropped on the window open in the session. The
 /// `drop` script verb calls it too, so that a script drops as the desktop does.
 void onDrop(GLFWwindow* window, int count, const char** paths)
 {
-    auto* viewer = static_cast<Viewer*>(glfwGetWindowUserPointer(window));
+    Viewer* viewer = viewerOf(window);
     if (!viewer || count <= 0) return;
     viewer->session.open(std::vector<std::filesystem::path>(paths, paths + count));
 }
@@ -97,14 +192,17 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
                  ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove |
                      ImGuiWindowFlags_NoBringToFrontOnFocus | ImGuiWindowFlags_NoScrollWithMouse);
     viewer.viewSize = glm::max(glm::ivec2(int(size.x), int(size.y)), glm::ivec2(1));
+    viewer.viewOrigin = origin;
     const ImVec2 topLeft = ImGui::GetCursorScreenPos();
     ImGui::InvisibleButton("3d", size,
                            ImGuiButtonFlags_MouseButtonLeft | ImGuiButtonFlags_MouseButtonRight |
                                ImGuiButtonFlags_MouseButtonMiddle);
     const ImGuiIO& io = ImGui::GetIO();
-    // Dragging anything (the view, a slider, the curve) previews at half the samples.
-    viewer.interacting = ImGui::IsItemActive() || ImGui::IsAnyItemActive();
-    if (viewer.interacting && (io.MouseDelta.x != 0.0f || io.MouseDelta.y != 0.0f)) {
+    // Only a drag that started on the 3D view moves the camera; a drag of anything else (a
+    // slider, the curve) still renders reduced frames while it moves.
+    const bool viewDragged = ImGui::IsItemActive();
+    viewer.interacting = viewDragged || ImGui::IsAnyItemActive();
+    if (viewDragged && (io.MouseDelta.x != 0.0f || io.MouseDelta.y != 0.0f)) {
         const glm::dvec2 delta(io.MouseDelta.x, io.MouseDelta.y);
         if (ImGui::IsMouseDown(ImGuiMouseButton_Left) && io.KeyCtrl)
             session.dragClip(delta, viewer.viewSize.y);
@@ -119,17 +217,13 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
     if (ImGui::IsItemHovered() && io.MouseWheel != 0.0f)
         session.zoomBy(std::pow(1.1, io.MouseWheel));
 
-    // Full quality when still; half the samples while the mouse moves the scene.
-    if (session.version() != viewer.drawnVersion || viewer.viewSize != viewer.drawnSize ||
-        viewer.drawnInteracting != viewer.interacting) {
-        const io::Image image = session.render3D(viewer.viewSize, viewer.interacting);
-        viewer.view3D.upload({image.width, image.height}, image.rgba.data());
-        viewer.drawnVersion = session.version();
-        viewer.drawnSize = viewer.viewSize;
-        viewer.drawnInteracting = viewer.interacting;
-    }
+    // The newest finished picture, whatever its size: a drag frame is scaled up (linear). GL's
+    // rows go bottom to top.
     ImDrawList* draw = ImGui::GetWindowDrawList();
-    draw->AddImage(viewer.view3D.id(), topLeft, ImVec2(topLeft.x + size.x, topLeft.y + size.y));
+    const ViewFrame& frame = viewer.renderer.shown();
+    if (frame.texture)
+        draw->AddImage(reinterpret_cast<ImTextureID>(std::uintptr_t(frame.texture)), topLeft,
+                       ImVec2(topLeft.x + size.x, topLeft.y + size.y), ImVec2(0, 1), ImVec2(1, 0));
 
     // The crosshair of the slice views, projected.
     const render::OrbitCamera& camera = session.camera();
@@ -161,8 +255,8 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
     }
 
     char readout[128];
-    std::snprintf(readout, sizeof readout, "%.0f ms  %dx%d%s", session.lastFrameMs(),
-                  viewer.viewSize.x, viewer.viewSize.y, viewer.interacting ? "  (preview)" : "");
+    std::snprintf(readout, sizeof readout, "%.0f ms  %dx%d%s", frame.renderMs, frame.size.x,
+                  frame.size.y, frame.interacting ? "  (preview)" : "");
     draw->AddText(ImVec2(topLeft.x + 8, topLeft.y + 6), IM_COL32(255, 255, 255, 200), readout);
     if (session.busy()) {
         ImGui::SetCursorScreenPos(ImVec2(topLeft.x + 8, topLeft.y + size.y - 30));
@@ -177,9 +271,12 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
             fraction >= 0.0 ? float(fraction) : float(std::fmod(ImGui::GetTime() * 0.5, 1.0));
         ImGui::ProgressBar(shown, ImVec2(std::min(size.x - 16.0f, 420.0f), 0), label);
     }
-    if (!session.lastError().empty())
+    // A failed frame (an upload, a GL error) leaves the last good picture, and says why.
+    const std::string error =
+        !session.lastError().empty() ? session.lastError() : viewer.renderer.error();
+    if (!error.empty())
         draw->AddText(ImVec2(topLeft.x + 8, topLeft.y + 24), IM_COL32(255, 90, 90, 255),
-                      session.lastError().c_str());
+                      oneLine(error).c_str());
     ImGui::End();
     ImGui::PopStyleVar();
 }
@@ -351,6 +448,111 @@ double number(const ViewerScript& script, const ScriptStep& step, const std::str
     return value;
 }
 
+/// The mouse-drag verb: TARGET DX,DY SECONDS [ctrl|shift] [left|right|middle]. The drag runs
+/// over the frames of the next SECONDS (feedSyntheticDrag); the step ends when it is released.
+void startDrag(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
+{
+    const auto& a = step.args;
+    SyntheticDrag drag;
+    drag.active = true;
+    drag.target = a[0];
+    drag.delta = glm::dvec2(glm::dvec3(scene::parseVector(a[1] + ",0", "mouse-drag")));
+    drag.seconds = number(script, step, a[2]);
+    if (!(drag.seconds > 0.0 && drag.seconds <= 60.0))
+        throw Error(script.where(step) + "mouse-drag: SECONDS must be in (0, 60], got " + a[2]);
+    for (std::size_t i = 3; i < a.size(); ++i) {
+        if (a[i] == "ctrl")
+            drag.modifierKey = GLFW_KEY_LEFT_CONTROL;
+        else if (a[i] == "shift")
+            drag.modifierKey = GLFW_KEY_LEFT_SHIFT;
+        else if (a[i] == "left")
+            drag.button = GLFW_MOUSE_BUTTON_LEFT;
+        else if (a[i] == "right")
+            drag.button = GLFW_MOUSE_BUTTON_RIGHT;
+        else if (a[i] == "middle")
+            drag.button = GLFW_MOUSE_BUTTON_MIDDLE;
+        else
+            throw Error(script.where(step) +
+                        "mouse-drag: expected ctrl, shift, left, right or "
+                        "middle, got " +
+                        a[i]);
+    }
+    // tf-point:N needs the transfer function panel open: its points are where it draws them.
+    if (drag.target.rfind("tf-point:", 0) == 0) viewer.panel.openTransferFunction = true;
+    viewer.drag = drag;
+}
+
+/// Where a drag's target lies in the window this frame; nullopt while it is not drawn yet.
+std::optional<glm::dvec2> dragStart(Viewer& viewer, const std::string& target)
+{
+    if (target == "view")
+        return glm::dvec2(viewer.viewOrigin.x + 0.5 * viewer.viewSize.x,
+                          viewer.viewOrigin.y + 0.5 * viewer.viewSize.y);
+    if (target == "panel") // the panel's empty space, below its last widget
+        return glm::dvec2(0.5 * viewer.panelSize.x, viewer.panelSize.y - 8.0);
+    if (target.rfind("tf-point:", 0) == 0) {
+        const std::size_t n = std::size_t(std::stoul(target.substr(9)));
+        const auto& points = viewer.panel.curvePointsOnScreen;
+        if (n >= points.size()) return std::nullopt;
+        return glm::dvec2(points[n].x, points[n].y);
+    }
+    const glm::dvec3 at = scene::parseVector(target + ",0", "mouse-drag");
+    return glm::dvec2(at.x, at.y);
+}
+
+/// This frame's events of the script's drag: the cursor to its start and the button down, the
+/// cursor along the way by the time passed, then the button up where it ends.
+void feedSyntheticDrag(Viewer& viewer)
+{
+    SyntheticDrag& drag = viewer.drag;
+    if (!drag.active) return;
+    const auto move = [&](glm::dvec2 at) {
+        viewer.input.push({InputEvent::Type::MouseMove, 0, false, 0, at.x, at.y});
+    };
+    if (!drag.started) {
+        const std::optional<glm::dvec2> from = dragStart(viewer, drag.target);
+        if (!from) {
+            // The panel opens this frame; its points are drawn by the next. A target that never
+            // appears (a curve of fewer points) ends the drag unmade.
+            if (++drag.framesWaited > 100) drag.active = false;
+            return;
+        }
+        drag.from = *from;
+        drag.started = true;
+        drag.start = Clock::now();
+        move(drag.from);
+        if (drag.modifierKey >= 0)
+            viewer.input.push({InputEvent::Type::Key, drag.modifierKey, true, 0, 0.0, 0.0});
+        viewer.input.push({InputEvent::Type::MouseButton, drag.button & 7, true, 0, 0.0, 0.0});
+        return;
+    }
+    const double t = std::min(secondsSince(drag.start) / drag.seconds, 1.0);
+    move(drag.from + t * drag.delta);
+    if (t < 1.0) return;
+    viewer.input.push({InputEvent::Type::MouseButton, drag.button & 7, false, 0, 0.0, 0.0});
+    if (drag.modifierKey >= 0)
+        viewer.input.push({InputEvent::Type::Key, drag.modifierKey, false, 0, 0.0, 0.0});
+    drag.active = false;
+}
+
+/// Whether what a script step asked for is on screen: its drag done and released, the worker
+/// idle, and the full picture of the session's state shown. Throws the render's error when the
+/// picture failed.
+bool scriptStepShown(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
+{
+    // A held worker finishes nothing: what it holds is not waited for (hold-worker).
+    const bool working = viewer.session.busy() && !viewer.session.workerHeld();
+    if (viewer.drag.active || !viewer.input.empty() || working) return false;
+    const ViewFrame& frame = viewer.renderer.shown();
+    const bool shown = frame.stateVersion == std::uint64_t(viewer.session.version()) &&
+                       !frame.interacting && frame.size == viewer.viewSize;
+    if (shown) return true;
+    if (!viewer.renderer.busy() && !viewer.renderer.error().empty() &&
+        viewer.asked.version == viewer.session.version())
+        throw Error(script.where(step) + viewer.renderer.error());
+    return false;
+}
+
 /// One step of a script, through the same session calls the panels and the mouse make.
 /// Returns the frames to wait before the next step.
 int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
@@ -448,6 +650,9 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
             writeJsonFile(a[0], dataPanelState(session));
         } else if (verb == "hold-worker") {
             session.holdWorker(onOff(script, step, a[0]));
+        } else if (verb == "mouse-drag") {
+            startDrag(viewer, script, step);
+            return 1;
         } else if (verb == "frames")
             return std::max(int(number(script, step, a[0])), 0);
         else if (verb == "quit")
@@ -461,6 +666,63 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
     session.waitIdle();
     if (!session.lastError().empty()) throw Error(script.where(step) + session.lastError());
     return 1;
+}
+
+/// Ask the render thread for the frame the 3D view needs now, unless it is what was asked last:
+/// reduced while something is dragged and moving (dragRenderSize), full when it is released or
+/// still for 150 ms.
+void requestFrame(Viewer& viewer)
+{
+    ViewerSession& session = viewer.session;
+    const auto now = Clock::now();
+    if (session.version() != viewer.seenVersion) {
+        viewer.seenVersion = session.version();
+        viewer.lastChange = now;
+    }
+    const bool moving = now - viewer.lastChange < std::chrono::milliseconds(150);
+    const bool reduced = viewer.interacting && moving;
+    // Until a drag frame has been measured, a full frame's cost per pixel at half the samples.
+    const double msPerPixel =
+        viewer.dragMsPerPixel > 0.0 ? viewer.dragMsPerPixel : 0.5 * viewer.fullMsPerPixel;
+    const glm::ivec2 size = reduced ? dragRenderSize(viewer.viewSize, msPerPixel) : viewer.viewSize;
+    const AskedFrame asked{session.version(), size, reduced};
+    if (asked.version == viewer.asked.version && asked.size == viewer.asked.size &&
+        asked.interacting == viewer.asked.interacting)
+        return;
+    viewer.renderer.request(session.frameRequest(size, reduced));
+    viewer.asked = asked;
+}
+
+/// A frame the render thread finished: shown from now on, and measured.
+void showNewestFrame(Viewer& viewer, FrameRecord& record)
+{
+    for (const std::string& warning : viewer.renderer.takeWarnings()) {
+        warn(warning);
+        viewer.panel.message = warning;
+    }
+    if (!viewer.renderer.takeNewest()) return;
+    const ViewFrame& frame = viewer.renderer.shown();
+    record.viewMs = frame.renderMs;
+    viewer.session.setLastFrameMs(frame.renderMs);
+    const double pixels = double(frame.size.x) * double(frame.size.y);
+    // Smoothed over a few frames: one slow frame (a first frame's program compile) does not
+    // shrink every drag after it.
+    double& cost = frame.interacting ? viewer.dragMsPerPixel : viewer.fullMsPerPixel;
+    const double measured = frame.renderMs / std::max(pixels, 1.0);
+    cost = cost > 0.0 ? 0.6 * cost + 0.4 * measured : measured;
+}
+
+void writeStats(const std::filesystem::path& path, const std::vector<FrameRecord>& records)
+{
+    nlohmann::json frames = nlohmann::json::array();
+    for (const FrameRecord& r : records)
+        frames.push_back({{"t_ms", r.tMs},
+                          {"ui_ms", r.uiMs},
+                          {"view_ms", r.viewMs ? nlohmann::json(*r.viewMs) : nlohmann::json()},
+                          {"interacting", r.interacting},
+                          {"view_size", {r.viewSize.x, r.viewSize.y}},
+                          {"render_size", {r.renderSize.x, r.renderSize.y}}});
+    writeJsonFile(path, {{"frames", frames}});
 }
 
 } // namespace
@@ -482,30 +744,51 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
     ImGui::CreateContext();
     ImGui::GetIO().IniFilename = nullptr; // nothing written to the user's folder unasked
     ImGui::StyleColorsDark();
-    ImGui_ImplGlfw_InitForOpenGL(context.window(), true);
+    // The backend's own callbacks are not installed: GLFW's events go to the input queue.
+    ImGui_ImplGlfw_InitForOpenGL(context.window(), false);
     ImGui_ImplOpenGL3_Init("#version 450");
 
-    Viewer viewer(session, options, context.window());
-    // ImGui's GLFW backend keeps its state elsewhere: the window's user pointer is free.
-    glfwSetWindowUserPointer(context.window(), &viewer);
-    glfwSetDropCallback(context.window(), onDrop);
-    if (!options.openAtStart.empty()) session.open(options.openAtStart);
-    int frames = 0;
-    std::size_t nextStep = 0;
-    int waitFrames = 0;
     int status = 0;
     try {
+        ViewRenderer renderer(context.window());
+        // A finished frame wakes the event loop, which may be waiting for input.
+        renderer.onFrameFinished([] { glfwPostEmptyEvent(); });
+        session.setRenderer(
+            [&renderer](const ViewFrameRequest& request) { return renderer.renderImage(request); });
+        Viewer viewer(session, options, context.window(), renderer);
+        // ImGui's GLFW backend keeps its state elsewhere: the window's user pointer is free.
+        glfwSetWindowUserPointer(context.window(), &viewer);
+        glfwSetDropCallback(context.window(), onDrop);
+        glfwSetKeyCallback(context.window(), onKey);
+        glfwSetCharCallback(context.window(), onCharacter);
+        glfwSetMouseButtonCallback(context.window(), onMouseButton);
+        glfwSetCursorPosCallback(context.window(), onCursor);
+        glfwSetScrollCallback(context.window(), onScroll);
+        glfwSetWindowFocusCallback(context.window(), onFocus);
+        if (!options.openAtStart.empty()) session.open(options.openAtStart);
+        int frames = 0;
+        std::size_t nextStep = 0;
+        int waitFrames = 0;
+        const auto start = Clock::now();
         while (!context.shouldClose() && !viewer.quit) {
-            const bool animate =
-                session.busy() || viewer.interacting || script || options.maxFrames > 0;
+            // Frames at the display's rate (or 60 a second without one) while anything moves
+            // or waits; asleep until input, a finished 3D frame or the worker otherwise.
+            const bool animate = session.busy() || viewer.interacting || !viewer.input.empty() ||
+                                 script || options.maxFrames > 0;
             if (animate)
                 glfwPollEvents();
             else
-                glfwWaitEventsTimeout(0.25);
+                glfwWaitEventsTimeout(0.25); // a finished 3D frame posts an event too
+            const auto frameStart = Clock::now();
+            FrameRecord record;
+            record.tMs = std::chrono::duration<double, std::milli>(frameStart - start).count();
             session.poll();
+            showNewestFrame(viewer, record);
 
             ImGui_ImplOpenGL3_NewFrame();
             ImGui_ImplGlfw_NewFrame();
+            feedSyntheticDrag(viewer);
+            viewer.input.feed(ImGui::GetIO());
             ImGui::NewFrame();
             const glm::ivec2 framebuffer = context.framebufferSize();
             const float width = float(framebuffer.x), height = float(framebuffer.y);
@@ -513,6 +796,7 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
                 std::min(height / 3.0f, std::max(120.0f, (width - kPanelWidth) * 0.3f));
             drawPanels(session, viewer.panel, ImVec2(0, 0), ImVec2(kPanelWidth, height),
                        viewer.viewSize);
+            viewer.panelSize = ImVec2(kPanelWidth, height);
             draw3DView(viewer, ImVec2(kPanelWidth, 0),
                        ImVec2(std::max(width - kPanelWidth - slice, 1.0f), height));
             for (int i = 0; i < 3; ++i)
@@ -523,6 +807,7 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
                 viewer.panel.screenshotRequested = false;
                 saveScreenshot(viewer);
             }
+            requestFrame(viewer);
             ImGui::Render();
             glBindFramebuffer(GL_FRAMEBUFFER, 0);
             glViewport(0, 0, framebuffer.x, framebuffer.y);
@@ -535,11 +820,33 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
                 viewer.panel.windowScreenshot.clear();
             }
             context.swapBuffers();
+            // The frame's own time: building it, drawing it and handing it to the display
+            // (which, without a GPU, waits for the rasterizer between two bands of a 3D frame).
+            record.uiMs =
+                std::chrono::duration<double, std::milli>(Clock::now() - frameStart).count();
+            record.interacting = viewer.asked.interacting;
+            record.viewSize = viewer.viewSize;
+            record.renderSize = renderer.shown().size;
+            if (options.statsFile) viewer.records.push_back(record);
             ++frames;
             if (options.maxFrames > 0 && frames >= options.maxFrames) break;
-            if (script && --waitFrames <= 0) {
-                if (nextStep == script->steps.size()) break;
-                waitFrames = runStep(viewer, *script, script->steps[nextStep++]);
+            // Scripts are deterministic: a step runs once the one before it is on screen (its
+            // drag released, the worker idle, the full picture of its state shown); meanwhile
+            // the interface runs on as for a person.
+            if (script &&
+                (nextStep == 0 || scriptStepShown(viewer, *script, script->steps[nextStep - 1]))) {
+                if (--waitFrames <= 0) {
+                    if (nextStep == script->steps.size()) break;
+                    waitFrames = runStep(viewer, *script, script->steps[nextStep++]);
+                }
+            }
+            // Without a display's vertical sync (Xvfb, some remote desktops), at most 60
+            // interface frames a second, and 30 while a 3D frame renders: on a machine without
+            // a GPU the interface's frames share the cores with it.
+            if (animate) {
+                const double left =
+                    (renderer.busy() ? 1.0 / 30.0 : 1.0 / 60.0) - secondsSince(frameStart);
+                if (left > 0.0) std::this_thread::sleep_for(std::chrono::duration<double>(left));
             }
         }
         session.waitIdle();
@@ -548,7 +855,13 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
             std::printf("%s\n", options.screenshotOnExit->string().c_str());
         }
         if (options.presetOnExit) session.savePreset(*options.presetOnExit);
+        if (options.statsFile) writeStats(*options.statsFile, viewer.records);
+        // The render thread ends (after its frame) before the session it was given goes.
+        session.setRenderer({});
+        glfwSetWindowUserPointer(context.window(), nullptr);
     } catch (...) {
+        session.setRenderer({});
+        glfwSetWindowUserPointer(context.window(), nullptr);
         ImGui_ImplOpenGL3_Shutdown();
         ImGui_ImplGlfw_Shutdown();
         ImGui::DestroyContext();

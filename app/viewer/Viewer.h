@@ -23,6 +23,8 @@ struct ViewerOptions {
     std::optional<std::filesystem::path> script;
     /// Files and folders to open once the window is up, as if dropped on it.
     std::vector<std::filesystem::path> openAtStart;
+    /// One record per interface frame, written here on quit (docs/cli.md, `view --stats`).
+    std::optional<std::filesystem::path> statsFile;
 };
 
 /// The interactive viewer: a GLFW window with Dear ImGui panels (data, transfer function,

@@ -92,6 +92,7 @@ void opacityCurve(ViewerSession& session, PanelState& panel)
     int hovered = -1;
     for (std::size_t i = 0; i < points.size(); ++i) {
         const ImVec2 at = screenOf(points[i]);
+        panel.curvePointsOnScreen.push_back(at);
         const glm::dvec3 c = glm::clamp(points[i].colour, 0.0, 1.0);
         draw->AddCircleFilled(at, 5.0f,
                               IM_COL32(int(c.r * 255), int(c.g * 255), int(c.b * 255), 255));
@@ -363,6 +364,9 @@ void drawPanels(ViewerSession& session, PanelState& panel, ImVec2 origin, ImVec2
     }
     if (ImGui::CollapsingHeader("Data")) dataPanel(session, panel);
     if (ImGui::CollapsingHeader("View", ImGuiTreeNodeFlags_DefaultOpen)) viewPanel(session);
+    if (panel.openTransferFunction) ImGui::SetNextItemOpen(true);
+    panel.openTransferFunction = false;
+    panel.curvePointsOnScreen.clear();
     if (ImGui::CollapsingHeader("Transfer function")) transferFunctionPanel(session, panel);
     if (ImGui::CollapsingHeader("Labels", ImGuiTreeNodeFlags_DefaultOpen))
         labelsPanel(session, panel);

@@ -60,6 +60,10 @@ struct PanelState {
     std::vector<float> histogram; // log counts, 0..1
     double curveMaxOpacity = 0.0;
     int draggedPoint = -1;
+    /// Where the curve's points were drawn this frame (window pixels; empty when the panel is
+    /// closed), and a request to open the panel (the script's mouse-drag tf-point:N).
+    std::vector<ImVec2> curvePointsOnScreen;
+    bool openTransferFunction = false;
     // Data panel: the file browser, and the thumbnails of the DICOM listing.
     std::string browseFolder; // empty: the current folder
     char typedPath[1024] = "";

@@ -1,12 +1,10 @@
 #include "ViewerSession.h"
 #include "OutputFiles.h"
-#include "SceneGpu.h"
 #include "SliceView.h"
 
 #include "volclip/gl/Context.h"
 #include "volclip/io/Error.h"
 #include "volclip/io/Message.h"
-#include "volclip/render/RayCaster.h"
 #include "volclip/scene/Preset.h"
 #include "volclip/scene/Text.h"
 #include "volclip/segmentation/LabelSelection.h"
@@ -70,13 +68,12 @@ ViewerSession::~ViewerSession()
 
 void ViewerSession::applyScene(scene::SceneSpec spec, scene::Scene scene, bool keepView)
 {
-    // Everything that can fail first: a scene the GPU refuses leaves the old one as it was.
     auto next = std::make_shared<scene::Scene>(std::move(scene));
-    auto rayCaster = std::make_unique<render::RayCaster>(*next->volume);
-    for (const std::string& warning : rayCaster->warnings()) warn(warning);
-    uploadScene(*rayCaster, *next);
-    rayCaster->setClipEnabled(clipEnabled_);
-    rayCaster_ = std::move(rayCaster);
+    // The renderers upload the new scene at their next frame.
+    renderVersions_.scene = ++renderVersions_.last;
+    renderVersions_.tf = ++renderVersions_.last;
+    renderVersions_.clips = ++renderVersions_.last;
+    renderVersions_.tags = ++renderVersions_.last;
     spec_ = std::move(spec);
     givenTagStyles_ = spec_.tags.styles;
     scene_ = std::move(next);
@@ -170,7 +167,7 @@ void ViewerSession::updateTransferFunction()
 {
     scene_->tf = spec_.tf.resolve(scene_->window);
     scene_->settings.shading = spec_.render.shading.value_or(scene_->tf.shading);
-    rayCaster_->setTransferFunction(scene_->tf);
+    renderVersions_.tf = ++renderVersions_.last;
     changed();
 }
 
@@ -216,7 +213,6 @@ void ViewerSession::setTfPoints(std::vector<render::TfPoint> points)
 void ViewerSession::setClipEnabled(bool enabled)
 {
     clipEnabled_ = enabled;
-    rayCaster_->setClipEnabled(enabled);
     changed();
 }
 
@@ -237,7 +233,7 @@ void ViewerSession::setTechnique(render::ClipTechnique technique)
         builtClip_.technique = technique;
         builtClip_.objects = spec_.clip.objects;
         for (render::ClipObject& object : scene_->clips.objects) object.technique = technique;
-        rayCaster_->setClipSet(scene_->clips);
+        renderVersions_.clips = ++renderVersions_.last;
         changed();
     } else {
         rebuildClips();
@@ -253,8 +249,6 @@ void ViewerSession::setMode(render::ClipMode mode)
 {
     spec_.clip.mode = mode;
     scene_->clips.mode = mode;
-    rayCaster_->setClipAppearance(scene_->clips.mode, scene_->clips.overlayOpacity,
-                                  scene_->clips.overlayWireframe);
     changed();
 }
 
@@ -269,22 +263,19 @@ void ViewerSession::setClipSurface(bool shading, bool overlay)
     clips.surfaceShadingVoxels = shading ? 3.0f : 0.0f;
     clips.overlayOpacity = overlay ? clip.overlayOpacity : 0.0f;
     clips.overlayWireframe = clip.overlay == scene::OverlayStyle::Wireframe;
-    // Shading needs the normal fields of binary clip volumes: a re-upload.
-    if (shadingChanged)
-        rayCaster_->setClipSet(clips);
-    else
-        rayCaster_->setClipAppearance(clips.mode, clips.overlayOpacity, clips.overlayWireframe);
+    // Shading needs the normal fields of binary clip volumes: a re-upload; the overlay applies
+    // at every frame.
+    if (shadingChanged) renderVersions_.clips = ++renderVersions_.last;
     changed();
 }
 
 void ViewerSession::applyClipTransform()
 {
     const glm::dmat4 worldFromObject = scene::clipTransform(spec_.clip, scene_->clips);
-    for (std::size_t i = 0; i < scene_->clips.objects.size(); ++i) {
-        scene_->clips.objects[i].worldFromObject = worldFromObject;
-        rayCaster_->setClipTransform(i, worldFromObject);
-    }
-    ++sliceVersion_;
+    for (render::ClipObject& object : scene_->clips.objects)
+        object.worldFromObject = worldFromObject;
+    // The slices' pictures stay: the clip objects' cross-sections are drawn over them anew at
+    // every frame.
     changed();
 }
 
@@ -399,8 +390,8 @@ void ViewerSession::rebuildClips()
             }
             // The mode and the look as they are now, not as they were asked for.
             scene::applyClipAppearance(session.spec_.clip, *clips);
-            session.rayCaster_->setClipSet(*clips); // may throw: the scene keeps its clip
             session.scene_->clips = std::move(*clips);
+            session.renderVersions_.clips = ++session.renderVersions_.last;
             session.builtClip_ = clip;
             // The transform may have moved on while the objects were built.
             session.applyClipTransform();
@@ -545,8 +536,8 @@ void ViewerSession::rebuildTags()
         auto set = std::make_shared<render::TagSet>(
             scene::buildTagSet(tags, *scene->volume, labels, scene->labelTable, window));
         return [tags, given, set](ViewerSession& session) {
-            session.rayCaster_->setTagSet(*set); // may throw: the scene keeps its tags
             session.scene_->tags = std::move(*set);
+            session.renderVersions_.tags = ++session.renderVersions_.last;
             session.builtTags_ = tags;
             session.builtGivenTagStyles_ = given;
             session.changed();
@@ -767,9 +758,7 @@ void ViewerSession::saveScreenshot(const std::filesystem::path& path, glm::ivec2
         throw Error("screenshot multiplier " + std::to_string(multiplier) + ": expected 1 to 8");
     checkOutputPath(path, {".png"}, "screenshot");
     const glm::ivec2 size = viewSize * multiplier;
-    render::RenderSettings settings = scene_->settings;
-    settings.size = size;
-    const io::Image image = rayCaster_->render(camera_, settings);
+    const io::Image image = renderImage(frameRequest(size, false));
     std::filesystem::path sidecar = path;
     sidecar.replace_extension(".json");
     nlohmann::json facts;
@@ -783,13 +772,47 @@ void ViewerSession::saveScreenshot(const std::filesystem::path& path, glm::ivec2
     writeJsonFile(sidecar, facts);
 }
 
+ViewFrameRequest ViewerSession::frameRequest(glm::ivec2 size, bool interacting) const
+{
+    ViewFrameRequest request;
+    request.scene = scene_;
+    request.sceneVersion = renderVersions_.scene;
+    request.tf = scene_->tf;
+    request.tfVersion = renderVersions_.tf;
+    request.clips = scene_->clips;
+    request.clipVersion = renderVersions_.clips;
+    request.tags = scene_->tags;
+    request.tagVersion = renderVersions_.tags;
+    request.clipEnabled = clipEnabled_;
+    request.camera = camera_;
+    request.settings = scene_->settings;
+    request.settings.size = glm::max(size, glm::ivec2(1));
+    // Half the samples while dragging (docs/viewer.md).
+    if (interacting) request.settings.stepVoxels *= 2.0f;
+    request.interacting = interacting;
+    request.stateVersion = std::uint64_t(version_);
+    return request;
+}
+
+void ViewerSession::setRenderer(std::function<io::Image(const ViewFrameRequest&)> render)
+{
+    render_ = std::move(render);
+}
+
+io::Image ViewerSession::renderImage(const ViewFrameRequest& request) const
+{
+    if (render_) return render_(request);
+    // Without a render thread (tests): on the context current here.
+    if (!ownRenderer_) ownRenderer_ = std::make_unique<FrameRenderer>();
+    io::Image image = ownRenderer_->image(request);
+    for (const std::string& warning : ownRenderer_->takeWarnings()) warn(warning);
+    return image;
+}
+
 io::Image ViewerSession::render3D(glm::ivec2 size, bool interacting) const
 {
-    render::RenderSettings settings = scene_->settings;
-    settings.size = glm::max(size, glm::ivec2(1));
-    if (interacting) settings.stepVoxels *= 2.0f;
     const auto start = Clock::now();
-    io::Image image = rayCaster_->render(camera_, settings);
+    io::Image image = renderImage(frameRequest(size, interacting));
     lastFrameMs_ = 1000.0 * secondsSince(start);
     return image;
 }

@@ -2,6 +2,7 @@
 
 #include "OpenData.h"
 #include "OutputFiles.h"
+#include "ViewRenderer.h"
 
 #include "volclip/scene/Scene.h"
 #include "volclip/scene/SceneSpec.h"
@@ -148,6 +149,7 @@ public:
     /// While held, the worker starts no work it has taken (tests of what the viewer shows while
     /// it loads); releasing lets it go on.
     void holdWorker(bool hold);
+    bool workerHeld() const { return gate_->held; }
 
     // Presets and screenshots.
     /// Load a preset (file or shipped name) on the worker; the scene is replaced when it is done.
@@ -158,13 +160,20 @@ public:
     void saveScreenshot(const std::filesystem::path& path, glm::ivec2 viewSize,
                         int multiplier) const;
 
-    /// The 3D view; `interacting` halves the sampling rate so it follows the mouse.
+    /// What a 3D frame of `size` pixels needs now, for a renderer on another thread;
+    /// `interacting` halves the sampling rate so it follows the mouse.
+    ViewFrameRequest frameRequest(glm::ivec2 size, bool interacting) const;
+    /// Who renders pictures read back (screenshots, render3D): the viewer's render thread. Unset,
+    /// the session renders on the context current in the call (tests without a window).
+    void setRenderer(std::function<io::Image(const ViewFrameRequest&)> render);
+    /// The 3D view read back, rendered as frameRequest(size, interacting) asks.
     io::Image render3D(glm::ivec2 size, bool interacting) const;
     /// Bumped whenever a new scene (a preset) replaces the old one.
     int sceneVersion() const { return sceneVersion_; }
     /// Bumped whenever the 3D view would change.
     int version() const { return version_; }
     double lastFrameMs() const { return lastFrameMs_; }
+    void setLastFrameMs(double ms) { lastFrameMs_ = ms; }
 
     // The worker.
     /// Apply the work the worker has finished (main thread); true when something changed.
@@ -225,13 +234,22 @@ private:
     void labelsFromSpec();
     void specFromLabels();
     void changed() { ++version_; }
+    io::Image renderImage(const ViewFrameRequest& request) const;
 
     scene::SceneSpec spec_;
     /// The tag styles of the preset and the flags, without the label panel's: specFromLabels
     /// lays the panel's choices over them.
     std::vector<scene::TagStyleSpec> givenTagStyles_;
     std::shared_ptr<scene::Scene> scene_;
-    std::unique_ptr<render::RayCaster> rayCaster_;
+    /// Versions of what a renderer uploads, from one counter: a part is uploaded again when its
+    /// version changes (ViewFrameRequest).
+    struct RenderVersions {
+        std::uint64_t last = 0;
+        std::uint64_t scene = 0, tf = 0, clips = 0, tags = 0;
+    };
+    RenderVersions renderVersions_;
+    std::function<io::Image(const ViewFrameRequest&)> render_;
+    mutable std::unique_ptr<FrameRenderer> ownRenderer_;
     render::OrbitCamera camera_;
     render::OrbitCamera home_;
     bool clipEnabled_ = true;

@@ -37,7 +37,8 @@ struct RayCaster::Impl {
     const gl::Program& programFor(const RenderSettings& settings, bool withClip);
     void setFrameUniforms(const gl::Program& program, const StageFrame& frame,
                           glm::ivec4 shaderViewport) const;
-    void draw(const OrbitCamera& camera, const RenderSettings& settings, glm::ivec4 viewport);
+    bool draw(const OrbitCamera& camera, const RenderSettings& settings, glm::ivec4 viewport,
+              const DrawInBands& bands = {});
     void bindOffscreenTarget(glm::ivec2 size);
     void uploadVolume(const io::Volume& volume);
 
@@ -220,8 +221,17 @@ const gl::Program& RayCaster::Impl::programFor(const RenderSettings& settings, b
     return program;
 }
 
-void RayCaster::Impl::draw(const OrbitCamera& camera, const RenderSettings& settings,
-                           glm::ivec4 viewport)
+namespace {
+
+glm::ivec4 intersection(glm::ivec4 a, glm::ivec4 b)
+{
+    return {std::max(a.x, b.x), std::max(a.y, b.y), std::min(a.z, b.z), std::min(a.w, b.w)};
+}
+
+} // namespace
+
+bool RayCaster::Impl::draw(const OrbitCamera& camera, const RenderSettings& settings,
+                           glm::ivec4 viewport, const DrawInBands& bands)
 {
     // MIP classifies the maximum once per ray, so it takes the per-voxel table as it is.
     const float step = mip() ? 1.0f : settings.stepVoxels;
@@ -267,23 +277,36 @@ void RayCaster::Impl::draw(const OrbitCamera& camera, const RenderSettings& sett
         unclipped = &programFor(settings, false);
         setFrameUniforms(*unclipped, frame, shaderViewport);
     }
+    bool completed = true;
     if (slicing) {
         slices.draw(program, unclipped, lastClipFootprint, frame, viewport, volumeTexture.id());
     } else {
         glViewport(viewport.x, viewport.y, viewport.z, viewport.w);
-        drawInRects(program, {lastClipFootprint}, viewport, 3, 1);
         const std::vector<glm::ivec4> outside = complementRects(whole, lastClipFootprint);
-        if (unclipped) {
-            drawInRects(*unclipped, outside, viewport, 3, 1);
-        } else {
-            const float background[4] = {settings.background.r, settings.background.g,
-                                         settings.background.b,
-                                         settings.opacityInAlpha ? 0.0f : 1.0f};
-            clearRects(outside, viewport, background);
+        const float background[4] = {settings.background.r, settings.background.g,
+                                     settings.background.b, settings.opacityInAlpha ? 0.0f : 1.0f};
+        // Bands of rows, bottom to top; one band is the whole viewport.
+        const int count = std::clamp(bands.count, 1, std::max(viewport.w, 1));
+        for (int band = 0; band < count && completed; ++band) {
+            const glm::ivec4 rows(0, viewport.w * band / count, viewport.z,
+                                  viewport.w * (band + 1) / count);
+            const auto within = [&](const std::vector<glm::ivec4>& rects) {
+                if (count == 1) return rects;
+                std::vector<glm::ivec4> parts;
+                for (const glm::ivec4& rect : rects) parts.push_back(intersection(rect, rows));
+                return parts;
+            };
+            drawInRects(program, within({lastClipFootprint}), viewport, 3, 1);
+            if (unclipped)
+                drawInRects(*unclipped, within(outside), viewport, 3, 1);
+            else
+                clearRects(within(outside), viewport, background);
+            if (bands.afterBand && band + 1 < count) completed = bands.afterBand(band);
         }
     }
     glBindVertexArray(0);
     glUseProgram(0);
+    return completed;
 }
 
 void RayCaster::Impl::setFrameUniforms(const gl::Program& program, const StageFrame& frame,
@@ -433,6 +456,12 @@ const std::vector<std::string>& RayCaster::warnings() const
 void RayCaster::draw(const OrbitCamera& camera, const RenderSettings& settings, glm::ivec4 viewport)
 {
     impl_->draw(camera, settings, viewport);
+}
+
+bool RayCaster::draw(const OrbitCamera& camera, const RenderSettings& settings, glm::ivec4 viewport,
+                     const DrawInBands& bands)
+{
+    return impl_->draw(camera, settings, viewport, bands);
 }
 
 io::Image RayCaster::render(const OrbitCamera& camera, const RenderSettings& settings)

@@ -17,11 +17,23 @@
 #include <glm/glm.hpp>
 
 #include <cstddef>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
 namespace volclip::render {
+
+/// A frame drawn as bands of rows, each submitted before the next (RayCaster::draw). Another
+/// context's small frame (the viewer's interface) can then run between the bands: Mesa's
+/// llvmpipe rasterizes the scenes of all contexts in one queue, so one large frame would hold it
+/// up for its whole length. On a GPU a band costs a few more draw calls. Between bands,
+/// `afterBand(band)` may wait for the band (glFinish) and returns false to leave the rest of the
+/// frame undrawn (a newer frame supersedes it).
+struct DrawInBands {
+    int count = 1;
+    std::function<bool(int band)> afterBand;
+};
 
 /// The GPU ray caster (OpenGL 4.5 core): entry and exit from the volume box, a fixed step in
 /// voxel units, front-to-back compositing with early ray termination, empty-space skipping
@@ -82,6 +94,10 @@ public:
 
     /// Render into the bound draw framebuffer, inside `viewport` (x, y, width, height).
     void draw(const OrbitCamera& camera, const RenderSettings& settings, glm::ivec4 viewport);
+    /// The same in bands of rows (the ray-cast compositor; the slicing compositor draws whole);
+    /// false when `bands.afterBand` left the frame unfinished. One band draws what draw() does.
+    bool draw(const OrbitCamera& camera, const RenderSettings& settings, glm::ivec4 viewport,
+              const DrawInBands& bands);
 
     /// Render offscreen at settings.size and read the picture back.
     io::Image render(const OrbitCamera& camera, const RenderSettings& settings);
