@@ -56,6 +56,7 @@ add_library(volclip_bench STATIC
     bench/BenchCommand.cpp
     bench/SegmentationBench.cpp
     bench/DicomScanBench.cpp
+    bench/ViewerBench.cpp
     bench/VtkPeer.cpp
 )
 target_include_directories(volclip_bench PUBLIC bench)

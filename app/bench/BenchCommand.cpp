@@ -1,5 +1,6 @@
 #include "Commands.h"
 #include "DicomScanBench.h"
+#include "ViewerBench.h"
 #include "OutputFiles.h"
 #include "SceneFlags.h"
 #include "SegmentationBench.h"
@@ -329,6 +330,8 @@ CommandRunner addBenchCommand(CLI::App& root)
         std::string dicomScan;
         bool clip = false;
         std::vector<std::string> clipRows;
+        bool viewer = false;
+        double dragSeconds = 3.0;
     };
     auto options = std::make_shared<Options>();
     CLI::App* command = root.add_subcommand(
@@ -361,6 +364,12 @@ CommandRunner addBenchCommand(CLI::App& root)
         ->add_option("--dicom-scan", options->dicomScan,
                      "time the scan of a DICOM folder tree (headers, series) instead of rendering")
         ->check(CLI::ExistingDirectory);
+    command->add_flag("--viewer", options->viewer,
+                      "the viewer under a scripted drag (orbit, clip object, transfer function "
+                      "point) on left-hemisphere-cut at --size (default 512x512), under Xvfb "
+                      "without a display: interface frame times, drag and full frame rates");
+    command->add_option("--drag-seconds", options->dragSeconds, "with --viewer: each drag's time")
+        ->check(CLI::Range(0.5, 60.0));
     command
         ->add_option("--save-frames", options->saveFrames,
                      "folder for the last frame of each renderer (to check they agree)")
@@ -373,6 +382,9 @@ CommandRunner addBenchCommand(CLI::App& root)
         if (options->segmentation) return runSegmentationBench(options->json);
         if (!options->dicomScan.empty())
             return runDicomScanBench(options->dicomScan, options->json);
+        if (options->viewer)
+            return runViewerBench(options->scene.spec.render.size, options->dragSeconds,
+                                  options->json);
         std::vector<std::string> clipRowNames;
         for (const std::string& technique : namesOf<render::ClipTechnique>())
             for (const std::string& mode : namesOf<render::ClipMode>())

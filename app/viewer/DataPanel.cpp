@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
+#include <optional>
 #include <system_error>
 
 namespace fs = std::filesystem;
@@ -100,8 +101,14 @@ void loadedData(const ViewerSession& session)
 void openBox(ViewerSession& session, PanelState& panel)
 {
     ImGui::SetNextItemWidth(-60);
+    if (panel.focusPath) ImGui::SetKeyboardFocusHere();
+    panel.focusPath = false;
     const bool entered = ImGui::InputText("##path", panel.typedPath, sizeof panel.typedPath,
                                           ImGuiInputTextFlags_EnterReturnsTrue);
+    {
+        const ImVec2 low = ImGui::GetItemRectMin(), high = ImGui::GetItemRectMax();
+        panel.pathFieldOnScreen = ImVec2(0.5f * (low.x + high.x), 0.5f * (low.y + high.y));
+    }
     ImGui::SameLine();
     const fs::path typed = panel.typedPath;
     if ((ImGui::Button("open") || entered) && !typed.empty()) session.open({typed});
@@ -131,20 +138,48 @@ void browser(ViewerSession& session, PanelState& panel)
         ImGui::EndCombo();
     }
     ImGui::BeginChild("files", ImVec2(0, 150), true);
+    // A folder is entered and a file opens by a double-click, by Enter on the selected entry,
+    // or by the arrow beside a folder; Backspace goes up. "open" opens a selected (DICOM)
+    // folder as data.
+    const auto enterOrOpen = [&](const fs::path& path, bool isFolder) {
+        if (isFolder)
+            panel.browseFolder = path.string();
+        else
+            session.open({path});
+    };
+    std::optional<std::pair<fs::path, bool>> chosen;
+    std::optional<std::pair<fs::path, bool>> selectedEntry;
+    int row = 0;
     for (const auto& [path, isFolder] : browserEntries(panel, folder, refresh)) {
         const std::string name = path.filename().string() + (isFolder ? "/" : "");
         const bool selected = path.string() == panel.typedPath;
-        if (ImGui::Selectable(name.c_str(), selected, ImGuiSelectableFlags_AllowDoubleClick)) {
+        if (selected) selectedEntry = {path, isFolder};
+        ImGui::PushID(row++);
+        const float arrow = isFolder ? ImGui::GetFrameHeight() : 0.0f;
+        if (ImGui::Selectable(name.c_str(), selected, ImGuiSelectableFlags_AllowDoubleClick,
+                              ImVec2(ImGui::GetContentRegionAvail().x - arrow, 0))) {
             std::snprintf(panel.typedPath, sizeof panel.typedPath, "%s", path.c_str());
-            if (ImGui::IsMouseDoubleClicked(ImGuiMouseButton_Left)) {
-                // A folder is entered, a file opens; "open" opens a selected (DICOM) folder.
-                if (isFolder)
-                    panel.browseFolder = path.string();
-                else
-                    session.open({path});
-            }
+            if (ImGui::IsMouseDoubleClicked(ImGuiMouseButton_Left)) chosen = {path, isFolder};
         }
+        if (ImGui::IsItemVisible()) {
+            const ImVec2 low = ImGui::GetItemRectMin(), high = ImGui::GetItemRectMax();
+            panel.browserRowsOnScreen.emplace_back(
+                name, ImVec2(0.5f * (low.x + high.x), 0.5f * (low.y + high.y)));
+        }
+        if (isFolder) {
+            ImGui::SameLine();
+            if (ImGui::ArrowButton("enter", ImGuiDir_Right)) chosen = {path, true};
+        }
+        ImGui::PopID();
     }
+    const ImGuiIO& io = ImGui::GetIO();
+    if (ImGui::IsWindowFocused() && !io.WantTextInput) {
+        if (selectedEntry && ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Enter), false))
+            chosen = selectedEntry;
+        if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Backspace), false))
+            panel.browseFolder = folder.parent_path().string();
+    }
+    if (chosen) enterOrOpen(chosen->first, chosen->second);
     ImGui::EndChild();
     if (!session.recentFiles().empty() && ImGui::TreeNode("recent files")) {
         for (const fs::path& path : session.recentFiles())

@@ -482,6 +482,27 @@ void startDrag(Viewer& viewer, const ViewerScript& script, const ScriptStep& ste
     viewer.drag = drag;
 }
 
+/// Where the viewer's parts lie in the window, as drawn last (window pixels), and what the panel
+/// holds that the session does not: the `layout` script verb, for tests that send real input.
+nlohmann::json layoutJson(const Viewer& viewer)
+{
+    const PanelState& panel = viewer.panel;
+    nlohmann::json rows = nlohmann::json::array();
+    for (const auto& [name, at] : panel.browserRowsOnScreen)
+        rows.push_back({{"name", name}, {"x", at.x}, {"y", at.y}});
+    nlohmann::json layout = {
+        {"view", {viewer.viewOrigin.x, viewer.viewOrigin.y, viewer.viewSize.x, viewer.viewSize.y}},
+        {"panel", {0.0f, 0.0f, viewer.panelSize.x, viewer.panelSize.y}},
+        {"path_field", {panel.pathFieldOnScreen.x, panel.pathFieldOnScreen.y}},
+        {"browser_rows", rows},
+        {"typed_path", std::string(panel.typedPath)},
+        {"browse_folder", panel.browseFolder},
+        {"camera",
+         {{"azimuth", viewer.session.camera().azimuthDeg},
+          {"elevation", viewer.session.camera().elevationDeg}}}};
+    return layout;
+}
+
 /// Where a drag's target lies in the window this frame; nullopt while it is not drawn yet.
 std::optional<glm::dvec2> dragStart(Viewer& viewer, const std::string& target)
 {
@@ -650,6 +671,20 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
             writeJsonFile(a[0], dataPanelState(session));
         } else if (verb == "hold-worker") {
             session.holdWorker(onOff(script, step, a[0]));
+        } else if (verb == "open-panel") {
+            if (a[0] == "data")
+                viewer.panel.openData = true;
+            else if (a[0] == "transfer-function")
+                viewer.panel.openTransferFunction = true;
+            else
+                throw Error("open-panel: expected data or transfer-function, got " + a[0]);
+            return 2; // opened by the next frame, laid out by the one after
+        } else if (verb == "focus-path") {
+            viewer.panel.focusPath = true;
+            return 2;
+        } else if (verb == "layout") {
+            checkOutputPath(a[0], {".json"}, "layout");
+            writeJsonFile(a[0], layoutJson(viewer));
         } else if (verb == "mouse-drag") {
             startDrag(viewer, script, step);
             return 1;

@@ -362,6 +362,10 @@ void drawPanels(ViewerSession& session, PanelState& panel, ImVec2 origin, ImVec2
         ImGui::SetNextItemOpen(true);
         panel.seenOpenVersion = session.openVersion();
     }
+    if (panel.openData) ImGui::SetNextItemOpen(true);
+    panel.openData = false;
+    panel.pathFieldOnScreen = ImVec2(-1, -1);
+    panel.browserRowsOnScreen.clear();
     if (ImGui::CollapsingHeader("Data")) dataPanel(session, panel);
     if (ImGui::CollapsingHeader("View", ImGuiTreeNodeFlags_DefaultOpen)) viewPanel(session);
     if (panel.openTransferFunction) ImGui::SetNextItemOpen(true);

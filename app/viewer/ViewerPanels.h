@@ -64,6 +64,13 @@ struct PanelState {
     /// closed), and a request to open the panel (the script's mouse-drag tf-point:N).
     std::vector<ImVec2> curvePointsOnScreen;
     bool openTransferFunction = false;
+    /// The Data panel opened, and the path field given the keyboard, at the next frame (script
+    /// verbs open-panel and focus-path); where the path field and the browser's rows were drawn
+    /// (window pixels, centres), for the `layout` verb.
+    bool openData = false;
+    bool focusPath = false;
+    ImVec2 pathFieldOnScreen{-1, -1};
+    std::vector<std::pair<std::string, ImVec2>> browserRowsOnScreen;
     // Data panel: the file browser, and the thumbnails of the DICOM listing.
     std::string browseFolder; // empty: the current folder
     char typedPath[1024] = "";

@@ -285,11 +285,16 @@ bool RayCaster::Impl::draw(const OrbitCamera& camera, const RenderSettings& sett
         const std::vector<glm::ivec4> outside = complementRects(whole, lastClipFootprint);
         const float background[4] = {settings.background.r, settings.background.g,
                                      settings.background.b, settings.opacityInAlpha ? 0.0f : 1.0f};
-        // Bands of rows, bottom to top; one band is the whole viewport.
-        const int count = std::clamp(bands.count, 1, std::max(viewport.w, 1));
+        // Bands of rows, bottom to top, their edges on multiples of 16 rows: a rasterizer shades
+        // blocks of pixels (llvmpipe 4x4, GPUs 2x2 and up), and a block cut by a band's edge
+        // would be shaded by both bands. One band is the whole viewport.
+        const int count = std::clamp(bands.count, 1, std::max((viewport.w + 15) / 16, 1));
+        const auto edge = [&](int band) {
+            return band == count ? viewport.w
+                                 : std::min(16 * ((viewport.w * band / count) / 16), viewport.w);
+        };
         for (int band = 0; band < count && completed; ++band) {
-            const glm::ivec4 rows(0, viewport.w * band / count, viewport.z,
-                                  viewport.w * (band + 1) / count);
+            const glm::ivec4 rows(0, edge(band), viewport.z, edge(band + 1));
             const auto within = [&](const std::vector<glm::ivec4>& rects) {
                 if (count == 1) return rects;
                 std::vector<glm::ivec4> parts;

@@ -23,6 +23,18 @@ else()
     target_compile_definitions(CliTest PRIVATE VOLCLIP_XINPUT="")
 endif()
 
+# Real X input to the viewer (XTest) under Xvfb: typing, drags, the file browser.
+volclip_add_test(ViewerInputTest ViewerInputTest.cpp CliRun.cpp)
+add_dependencies(ViewerInputTest volclip)
+target_compile_definitions(ViewerInputTest PRIVATE VOLCLIP_BINARY="$<TARGET_FILE:volclip>")
+target_link_libraries(ViewerInputTest PRIVATE nlohmann_json::nlohmann_json)
+if(TARGET volclip-xinput)
+    add_dependencies(ViewerInputTest volclip-xinput)
+    target_compile_definitions(ViewerInputTest PRIVATE VOLCLIP_XINPUT="$<TARGET_FILE:volclip-xinput>")
+else()
+    target_compile_definitions(ViewerInputTest PRIVATE VOLCLIP_XINPUT="")
+endif()
+
 # The catalogue of bad input (docs/robustness.md), through the binary.
 volclip_add_test(BadInputCatalogueTest BadInputCatalogueTest.cpp CliRun.cpp)
 add_dependencies(BadInputCatalogueTest volclip)

@@ -2,7 +2,12 @@
 // viewer's tests go through its input handling as a user's hands would.
 //
 //   volclip-xinput wait-window TITLE SECONDS  move X Y  drag X0 Y0 X1 Y1 BUTTON STEPS
-//                  click X Y BUTTON  key NAME  sleep MS ...
+//                  click X Y BUTTON  double-click X Y BUTTON  key NAME
+//                  type TEXT PRESS_MS GAP_MS  wait-file PATH SECONDS  sleep MS ...
+//
+// type presses each character's key for PRESS_MS, then waits GAP_MS (letters and digits);
+// wait-file waits until PATH exists (a viewer script's `layout` step writes it when it is
+// reached).
 //
 // Coordinates are relative to the window found by wait-window (the first whose name starts
 // with TITLE). Exit code 0 when every step ran, 1 otherwise (with the reason on stderr).
@@ -15,6 +20,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -137,6 +143,48 @@ int main(int argc, char** argv)
                 XFlush(display);
                 pause(60);
                 i += 2;
+            } else if (verb == "double-click") {
+                const int button = number(i + 3);
+                moveTo(number(i + 1), number(i + 2));
+                for (int click = 0; click < 2; ++click) {
+                    XTestFakeButtonEvent(display, unsigned(button), True, CurrentTime);
+                    XFlush(display);
+                    pause(40);
+                    XTestFakeButtonEvent(display, unsigned(button), False, CurrentTime);
+                    XFlush(display);
+                    pause(60);
+                }
+                i += 4;
+            } else if (verb == "type") {
+                const std::string& text = args.at(i + 1);
+                const int press = number(i + 2), gap = number(i + 3);
+                for (const char c : text) {
+                    const KeyCode code =
+                        XKeysymToKeycode(display, XStringToKeysym(std::string(1, c).c_str()));
+                    if (code == 0) {
+                        std::fprintf(stderr, "volclip-xinput: cannot type '%c'\n", c);
+                        return 1;
+                    }
+                    XTestFakeKeyEvent(display, code, True, CurrentTime);
+                    XFlush(display);
+                    pause(press);
+                    XTestFakeKeyEvent(display, code, False, CurrentTime);
+                    XFlush(display);
+                    pause(gap);
+                }
+                i += 4;
+            } else if (verb == "wait-file") {
+                const std::string path = args.at(i + 1);
+                const auto deadline =
+                    std::chrono::steady_clock::now() + std::chrono::seconds(number(i + 2));
+                while (!std::ifstream(path)) {
+                    if (std::chrono::steady_clock::now() > deadline) {
+                        std::fprintf(stderr, "volclip-xinput: %s did not appear\n", path.c_str());
+                        return 1;
+                    }
+                    pause(50);
+                }
+                i += 3;
             } else if (verb == "sleep") {
                 pause(number(i + 1));
                 i += 2;

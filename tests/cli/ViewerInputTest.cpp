@@ -1,0 +1,174 @@
+// The viewer's input as a user's hands give it: real X events (XTest, tests/volclip-xinput)
+// under Xvfb, while the viewer runs a script that lays out what the events aim at (`layout`
+// writes where its parts are and what the panel holds). Typing while a full 3D frame renders
+// loses no key and fires no shortcut; a drag that starts on the panel leaves the camera, one on
+// the 3D view turns it; a double-click, Enter and Backspace move through the file browser.
+
+#include "CliRun.h"
+#include "TestData.h"
+
+#include <nlohmann/json.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <string>
+
+namespace fs = std::filesystem;
+namespace test = volclip::test;
+
+namespace {
+
+void requireXInput()
+{
+    VOLCLIP_REQUIRE(
+        std::string(VOLCLIP_XINPUT) != "",
+        "tests/volclip-xinput, built when CMake finds XTest (Debian package libxtst-dev)");
+    VOLCLIP_REQUIRE(std::system("command -v xvfb-run >/dev/null 2>&1") == 0,
+                    "xvfb-run (Debian package xvfb)");
+}
+
+nlohmann::json readJson(const fs::path& path)
+{
+    std::ifstream in(path);
+    if (!in) return nullptr;
+    return nlohmann::json::parse(in, nullptr, false);
+}
+
+/// Run `session.sh` (written by the test into `dir`) under a fresh Xvfb; it starts the viewer
+/// in the background with `viewerArguments`, runs `input` (shell lines using $XINPUT and
+/// `at NAME FILE`, which prints the centre of the browser row NAME in a layout file), and waits
+/// for the viewer. Returns "viewer-exit-code input-exit-code".
+std::string runSession(const fs::path& dir, const std::string& viewerArguments,
+                       const std::string& input, const std::string& screen = "1600x1000x24")
+{
+    std::ofstream(dir / "session.sh")
+        << "XINPUT='" VOLCLIP_XINPUT "'\n"
+           "at() { /usr/bin/python3 -c \"import json,sys; rows=json.load(open(sys.argv[2]))"
+           "['browser_rows']; r=[r for r in rows if r['name']==sys.argv[1]][0]; "
+           "print(int(r['x']), int(r['y']))\" \"$1\" \"$2\"; }\n"
+           "timeout 300 '" VOLCLIP_BINARY "' "
+        << viewerArguments
+        << " >viewer.out 2>viewer.err &\n"
+           "viewer=$!\n"
+           "(\n"
+        << input
+        << "\n) >xinput.out 2>&1\n"
+           "injected=$?\n"
+           "if [ $injected -ne 0 ]; then kill $viewer; fi\n"
+           "wait $viewer\n"
+           "echo \"$? $injected\" >codes.txt\n";
+    const std::string command = "cd '" + dir.string() +
+                                "' && env -u DISPLAY xvfb-run -a -s '-screen 0 " + screen +
+                                "' sh session.sh";
+    EXPECT_EQ(std::system(command.c_str()), 0);
+    return test::readText(dir / "codes.txt");
+}
+
+} // namespace
+
+TEST(ViewerInputTest, FortyKeysPressedFor30MsWhileAFullFrameRendersAreAllTyped)
+{
+    requireXInput();
+    const fs::path dir = test::scratchDir("viewer-input-typing");
+    // 40 characters, among them the shortcuts s (screenshot), p (preset) and q (quit): typed
+    // into the path field, none of them may act.
+    const std::string text = "qspabcdefghijklmnorstuvwxyz0123456789qsp";
+    ASSERT_EQ(text.size(), 40u);
+    // A large view of a clipped, tagged scene: its full frame takes seconds on llvmpipe, and
+    // the orbit after `ready` starts one as the typing starts.
+    std::ofstream(dir / "s.txt") << "open-panel data\n"
+                                    "focus-path\n"
+                                    "layout ready.json\n"
+                                    "orbit 20 0\n"
+                                    "frames 60\n"
+                                    "layout typed.json\n";
+    const std::string codes = runSession(
+        dir, "view --preset left-hemisphere-cut --size 1100x900 --script s.txt --stats stats.json",
+        "$XINPUT wait-window volclip 120 wait-file ready.json 120 type " + text + " 30 30");
+    EXPECT_EQ(codes, "0 0\n") << test::readText(dir / "viewer.err")
+                              << test::readText(dir / "xinput.out");
+    const nlohmann::json typed = readJson(dir / "typed.json");
+    ASSERT_FALSE(typed.is_null()) << test::readText(dir / "viewer.err");
+    EXPECT_EQ(typed["typed_path"], text);
+    // No shortcut acted: no screenshot, no preset (and the viewer ran its script to the end).
+    for (const auto& entry : fs::directory_iterator(dir))
+        EXPECT_EQ(entry.path().filename().string().rfind("volclip-", 0), std::string::npos)
+            << entry.path();
+    // The typing overlapped a full frame: one of them took longer than the typing (2.4 s).
+    const nlohmann::json stats = readJson(dir / "stats.json");
+    ASSERT_FALSE(stats.is_null());
+    double longest = 0.0;
+    for (const auto& frame : stats["frames"])
+        if (!frame["view_ms"].is_null() && frame["render_size"] == frame["view_size"])
+            longest = std::max(longest, frame["view_ms"].get<double>());
+    EXPECT_GT(longest, 2400.0);
+}
+
+TEST(ViewerInputTest, ADragFromThePanelLeavesTheCameraAndADragOnTheViewTurnsIt)
+{
+    requireXInput();
+    const fs::path dir = test::scratchDir("viewer-input-drags");
+    std::ofstream(dir / "s.txt") << "layout start.json\n"
+                                    "frames 400\n"
+                                    "layout middle.json\n"
+                                    "frames 400\n"
+                                    "layout end.json\n";
+    // The panel is 360 px wide: a drag that starts on its "View" header (an item of the panel,
+    // which is active while the drag lasts) and ends in the 3D view (from x = 360), then one
+    // inside the 3D view.
+    const std::string codes =
+        runSession(dir, "view --size 400x400 --azimuth 0 --script s.txt",
+                   "$XINPUT wait-window volclip 120 wait-file start.json 120 "
+                   "drag 180 59 560 200 1 8 && "
+                   "$XINPUT wait-window volclip 120 wait-file middle.json 120 "
+                   "drag 500 200 600 200 1 8",
+                   "1280x800x24");
+    EXPECT_EQ(codes, "0 0\n") << test::readText(dir / "viewer.err")
+                              << test::readText(dir / "xinput.out");
+    const nlohmann::json start = readJson(dir / "start.json");
+    const nlohmann::json middle = readJson(dir / "middle.json");
+    const nlohmann::json end = readJson(dir / "end.json");
+    ASSERT_FALSE(start.is_null() || middle.is_null() || end.is_null());
+    EXPECT_EQ(middle["camera"], start["camera"]) << "a drag from the panel moved the camera";
+    // Half a degree per pixel: 100 px to the right turned the camera by about -50 degrees.
+    const double turned =
+        end["camera"]["azimuth"].get<double>() - middle["camera"]["azimuth"].get<double>();
+    EXPECT_LT(turned, -30.0) << end.dump();
+}
+
+TEST(ViewerInputTest, DoubleClickEnterAndBackspaceMoveThroughTheFileBrowser)
+{
+    requireXInput();
+    const fs::path dir = test::scratchDir("viewer-input-browser");
+    fs::create_directories(dir / "browse" / "alpha" / "inner");
+    fs::create_directories(dir / "browse" / "beta");
+    std::ofstream(dir / "browse" / "s.txt") << "open-panel data\n"
+                                               "layout rows.json\n"
+                                               "frames 300\n"
+                                               "layout double.json\n"
+                                               "frames 300\n"
+                                               "layout enter.json\n"
+                                               "frames 300\n"
+                                               "layout back.json\n";
+    const std::string codes =
+        runSession(dir / "browse", "view --size 300x400 --script s.txt",
+                   "$XINPUT wait-window volclip 120 wait-file rows.json 120 && "
+                   "$XINPUT double-click $(at alpha/ rows.json) 1 && "
+                   "$XINPUT wait-file double.json 120 && "
+                   "$XINPUT click $(at inner/ double.json) 1 key Return && "
+                   "$XINPUT wait-file enter.json 120 && "
+                   // The list keeps the keyboard after Enter: Backspace goes back up.
+                   "$XINPUT key BackSpace",
+                   "1280x800x24");
+    EXPECT_EQ(codes, "0 0\n") << test::readText(dir / "browse" / "viewer.err")
+                              << test::readText(dir / "browse" / "xinput.out");
+    const auto folderOf = [&](const char* name) {
+        const nlohmann::json layout = readJson(dir / "browse" / name);
+        return layout.is_null() ? std::string() : layout["browse_folder"].get<std::string>();
+    };
+    EXPECT_EQ(fs::path(folderOf("double.json")).filename(), "alpha");
+    EXPECT_EQ(fs::path(folderOf("enter.json")).filename(), "inner");
+    EXPECT_EQ(fs::path(folderOf("back.json")).filename(), "alpha");
+}
