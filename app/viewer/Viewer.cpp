@@ -84,6 +84,7 @@ struct SyntheticDrag {
     double seconds = 1.0;
     bool started = false;
     int framesWaited = 0; // for its target to be drawn
+    bool wait = true;     // the next step waits for the release (nowait: runs during the drag)
     Clock::time_point start;
 };
 
@@ -448,8 +449,9 @@ double number(const ViewerScript& script, const ScriptStep& step, const std::str
     return value;
 }
 
-/// The mouse-drag verb: TARGET DX,DY SECONDS [ctrl|shift] [left|right|middle]. The drag runs
-/// over the frames of the next SECONDS (feedSyntheticDrag); the step ends when it is released.
+/// The mouse-drag verb: TARGET DX,DY SECONDS [ctrl|shift] [left|right|middle] [nowait]. The drag
+/// runs over the frames of the next SECONDS (feedSyntheticDrag); the step ends when it is
+/// released, or with nowait at once (the next steps run while it goes on).
 void startDrag(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
 {
     const auto& a = step.args;
@@ -471,11 +473,11 @@ void startDrag(Viewer& viewer, const ViewerScript& script, const ScriptStep& ste
             drag.button = GLFW_MOUSE_BUTTON_RIGHT;
         else if (a[i] == "middle")
             drag.button = GLFW_MOUSE_BUTTON_MIDDLE;
+        else if (a[i] == "nowait")
+            drag.wait = false;
         else
-            throw Error(script.where(step) +
-                        "mouse-drag: expected ctrl, shift, left, right or "
-                        "middle, got " +
-                        a[i]);
+            throw Error(script.where(step) + "mouse-drag: expected ctrl, shift, left, right, " +
+                        "middle or nowait, got " + a[i]);
     }
     // tf-point:N needs the transfer function panel open: its points are where it draws them.
     if (drag.target.rfind("tf-point:", 0) == 0) viewer.panel.openTransferFunction = true;
@@ -496,6 +498,7 @@ nlohmann::json layoutJson(const Viewer& viewer)
         {"path_field", {panel.pathFieldOnScreen.x, panel.pathFieldOnScreen.y}},
         {"browser_rows", rows},
         {"typed_path", std::string(panel.typedPath)},
+        {"view_error", viewer.renderer.error()},
         {"browse_folder", panel.browseFolder},
         {"camera",
          {{"azimuth", viewer.session.camera().azimuthDeg},
@@ -556,22 +559,21 @@ void feedSyntheticDrag(Viewer& viewer)
     drag.active = false;
 }
 
-/// Whether what a script step asked for is on screen: its drag done and released, the worker
-/// idle, and the full picture of the session's state shown. Throws the render's error when the
-/// picture failed.
-bool scriptStepShown(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
+/// Whether what a script step asked for is on screen: its drag done and released (unless it
+/// was given nowait), the worker idle, and the full picture of the session's state shown, or
+/// that picture failed (an upload the GPU refused): the last good picture stays, with the
+/// message on the view and in `layout`, and the session goes on, as for a person.
+bool scriptStepShown(Viewer& viewer)
 {
     // A held worker finishes nothing: what it holds is not waited for (hold-worker).
     const bool working = viewer.session.busy() && !viewer.session.workerHeld();
-    if (viewer.drag.active || !viewer.input.empty() || working) return false;
+    if ((viewer.drag.active && viewer.drag.wait) || !viewer.input.empty() || working) return false;
+    if (viewer.drag.active) return true;
     const ViewFrame& frame = viewer.renderer.shown();
     const bool shown = frame.stateVersion == std::uint64_t(viewer.session.version()) &&
                        !frame.interacting && frame.size == viewer.viewSize;
-    if (shown) return true;
-    if (!viewer.renderer.busy() && !viewer.renderer.error().empty() &&
-        viewer.asked.version == viewer.session.version())
-        throw Error(script.where(step) + viewer.renderer.error());
-    return false;
+    return shown || (!viewer.renderer.busy() && !viewer.renderer.error().empty() &&
+                     viewer.asked.version == viewer.session.version());
 }
 
 /// One step of a script, through the same session calls the panels and the mouse make.
@@ -868,8 +870,7 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
             // Scripts are deterministic: a step runs once the one before it is on screen (its
             // drag released, the worker idle, the full picture of its state shown); meanwhile
             // the interface runs on as for a person.
-            if (script &&
-                (nextStep == 0 || scriptStepShown(viewer, *script, script->steps[nextStep - 1]))) {
+            if (script && (nextStep == 0 || scriptStepShown(viewer))) {
                 if (--waitFrames <= 0) {
                     if (nextStep == script->steps.size()) break;
                     waitFrames = runStep(viewer, *script, script->steps[nextStep++]);

@@ -24,7 +24,7 @@ const std::map<std::string, std::pair<int, int>>& verbArity()
         {"crosshair", {1, 1}},   {"screenshot", {1, 2}},  {"window-screenshot", {1, 1}},
         {"save-preset", {1, 1}}, {"frames", {1, 1}},      {"quit", {0, 0}},
         {"drop", {1, 64}},       {"open-series", {1, 1}}, {"panel-state", {1, 1}},
-        {"hold-worker", {1, 1}}, {"mouse-drag", {3, 5}},  {"open-panel", {1, 1}},
+        {"hold-worker", {1, 1}}, {"mouse-drag", {3, 6}},  {"open-panel", {1, 1}},
         {"focus-path", {0, 0}},  {"layout", {1, 1}},
     };
     return arity;

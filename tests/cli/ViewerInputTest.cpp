@@ -4,6 +4,7 @@
 // loses no key and fires no shortcut; a drag that starts on the panel leaves the camera, one on
 // the 3D view turns it; a double-click, Enter and Backspace move through the file browser.
 
+#include "BadInputCatalogue.h"
 #include "CliRun.h"
 #include "TestData.h"
 
@@ -171,4 +172,115 @@ TEST(ViewerInputTest, DoubleClickEnterAndBackspaceMoveThroughTheFileBrowser)
     EXPECT_EQ(fs::path(folderOf("double.json")).filename(), "alpha");
     EXPECT_EQ(fs::path(folderOf("enter.json")).filename(), "inner");
     EXPECT_EQ(fs::path(folderOf("back.json")).filename(), "alpha");
+}
+
+namespace {
+
+/// A scripted viewer session under Xvfb (no real input): its exit code and stderr.
+test::CliRun runViewerScript(const fs::path& dir, const std::string& script,
+                             const std::string& arguments, const std::string& environment = "")
+{
+    std::ofstream(dir / "s.txt") << script;
+    return test::runVolclip(dir, "view " + arguments + " --script s.txt",
+                            environment + " xvfb-run -a -s '-screen 0 1280x800x24'", 600.0);
+}
+
+} // namespace
+
+TEST(ViewerFramesTest, StatsOfADragShowReducedFramesAndInterfaceFramesWithoutNewOnes)
+{
+    VOLCLIP_REQUIRE(std::system("command -v xvfb-run >/dev/null 2>&1") == 0,
+                    "xvfb-run (Debian package xvfb)");
+    const fs::path dir = test::scratchDir("viewer-frames-stats");
+    const test::CliRun run = runViewerScript(
+        dir, "frames 10\nmouse-drag view 200,0 2.0\nmouse-drag view 80,40 1.5 ctrl\nframes 5\n",
+        "--preset left-hemisphere-cut --size 320x320 --stats stats.json");
+    ASSERT_EQ(run.exitCode, 0) << run.err;
+    const nlohmann::json stats = readJson(dir / "stats.json");
+    ASSERT_FALSE(stats.is_null());
+    int drag = 0, full = 0, withoutNew = 0, interacting = 0;
+    int smallestDrag = 1 << 30, fullPixels = 0;
+    for (const auto& frame : stats["frames"]) {
+        for (const char* key :
+             {"t_ms", "ui_ms", "view_ms", "interacting", "view_size", "render_size"})
+            ASSERT_TRUE(frame.contains(key)) << key << ": " << frame.dump();
+        const int pixels = frame["render_size"][0].get<int>() * frame["render_size"][1].get<int>();
+        interacting += frame["interacting"].get<bool>() ? 1 : 0;
+        if (frame["view_ms"].is_null()) {
+            ++withoutNew;
+        } else if (frame["render_size"] == frame["view_size"]) {
+            ++full;
+            fullPixels = pixels;
+        } else {
+            ++drag;
+            smallestDrag = std::min(smallestDrag, pixels);
+            // At most a quarter of the view's pixels (half its width and height).
+            EXPECT_LE(4 * pixels,
+                      frame["view_size"][0].get<int>() * frame["view_size"][1].get<int>())
+                << frame.dump();
+        }
+    }
+    EXPECT_GT(interacting, 10);
+    EXPECT_GT(drag, 5) << "drag frames";
+    EXPECT_GE(full, 2) << "full frames";
+    EXPECT_GT(withoutNew, 5) << "interface frames that showed no new 3D frame";
+    EXPECT_LT(smallestDrag, fullPixels);
+}
+
+TEST(ViewerFramesTest, AStatsFileThatCannotBeWrittenEndsBeforeTheWindowOpens)
+{
+    const fs::path dir = test::scratchDir("viewer-frames-bad-stats");
+    // No display at all: a refusal that names --stats came before any window was asked for.
+    const test::CliRun run = test::runVolclip(dir, "view --stats missing/stats.json");
+    EXPECT_EQ(run.exitCode, 2) << run.err;
+    EXPECT_NE(run.err.find("--stats"), std::string::npos) << run.err;
+    EXPECT_EQ(run.err.find("window"), std::string::npos) << run.err;
+    const test::CliRun wrong = test::runVolclip(dir, "view --stats stats.txt");
+    EXPECT_EQ(wrong.exitCode, 2) << wrong.err;
+    EXPECT_NE(wrong.err.find("--stats stats.txt: must end in .json"), std::string::npos)
+        << wrong.err;
+}
+
+TEST(ViewerFramesTest, QuittingWhileAFullFrameRendersEndsAtOnceAndCleanly)
+{
+    VOLCLIP_REQUIRE(std::system("command -v xvfb-run >/dev/null 2>&1") == 0,
+                    "xvfb-run (Debian package xvfb)");
+    const fs::path dir = test::scratchDir("viewer-frames-quit");
+    // A large view: its full frame takes seconds on llvmpipe; the quit comes during it. The
+    // render thread leaves the frame at its next band.
+    const test::CliRun run =
+        runViewerScript(dir, "frames 3\nmouse-drag view 100,0 0.5 nowait\nframes 30\nquit\n",
+                        "--preset left-hemisphere-cut --size 1100x700 --stats stats.json");
+    EXPECT_EQ(run.exitCode, 0) << run.err;
+    EXPECT_EQ(run.signal, 0);
+    EXPECT_TRUE(fs::exists(dir / "stats.json"));
+}
+
+TEST(ViewerFramesTest, AVolumeTheGpuRefusesShowsItsMessageAndTheLastGoodPictureStays)
+{
+    VOLCLIP_REQUIRE(std::system("command -v xvfb-run >/dev/null 2>&1") == 0,
+                    "xvfb-run (Debian package xvfb)");
+    VOLCLIP_REQUIRE_MRICRON(ch2, "ch2.nii.gz"); // the volume the viewer opens with
+    const fs::path dir = test::scratchDir("viewer-frames-gpu-refuses");
+    // 64 KiB of GPU memory (VOLCLIP_GPU_MEMORY stands for what the driver reports): Colin27
+    // (13.6 MiB as a texture) fits downsampled by 8, a 512x512x128 volume (64 MiB) not even
+    // so. Dropped on the viewer, that one is refused by the render thread: its message shows,
+    // Colin27's picture stays, and the session goes on to save its layout.
+    // Values that vary voxel to voxel: a volume, not a label map, to the drop's rule.
+    std::vector<char> voxels(512 * 512 * 128);
+    for (std::size_t i = 0; i < voxels.size(); ++i) voxels[i] = char((i * 7) % 251);
+    volclip::test::catalogue::writeNifti(dir / "big.nii", {512, 512, 128}, 2, 8, voxels);
+    const test::CliRun run = runViewerScript(dir,
+                                             "drop " + (dir / "big.nii").string() +
+                                                 "\n"
+                                                 "layout after.json\n"
+                                                 "window-screenshot window.png\n",
+                                             "--size 160x160", "VOLCLIP_GPU_MEMORY=64K");
+    ASSERT_EQ(run.exitCode, 0) << run.err;
+    const nlohmann::json after = readJson(dir / "after.json");
+    ASSERT_FALSE(after.is_null());
+    EXPECT_NE(after["view_error"].get<std::string>().find("cannot hold the volume"),
+              std::string::npos)
+        << after.dump();
+    EXPECT_TRUE(fs::exists(dir / "window.png"));
 }

@@ -3,6 +3,7 @@
 // repeats, characters keep their order, two clicks in one frame are two clicks.
 
 #include "InputQueue.h"
+#include "ViewRenderer.h"
 
 #include <GLFW/glfw3.h>
 #include <imgui.h>
@@ -197,4 +198,23 @@ TEST(InputQueueTest, AButtonIsPressedWhereTheCursorWasAndTheDragFollows)
     float dragged = 0.0f;
     imgui.frame(queue, [&] { dragged = ImGui::GetIO().MouseDelta.x; });
     EXPECT_EQ(dragged, 20.0f);
+}
+
+TEST(DragRenderSizeTest, AtMostAQuarterOfThePixelsAndFewerWhenFramesCostMore)
+{
+    using volclip::app::dragRenderSize;
+    const glm::ivec2 view(512, 512);
+    // Unmeasured: half the width and half the height.
+    EXPECT_EQ(dragRenderSize(view, 0.0), glm::ivec2(256, 256));
+    // Cheap frames are not made larger than a quarter of the pixels.
+    EXPECT_EQ(dragRenderSize(view, 1e-6), glm::ivec2(256, 256));
+    // A frame of 512^2 at 1e-3 ms a pixel costs 262 ms: a 60 ms drag frame has
+    // sqrt(60 / 262) = 0.478 of the width and height.
+    const glm::ivec2 measured = dragRenderSize(view, 1e-3);
+    EXPECT_EQ(measured, glm::ivec2(245, 245));
+    EXPECT_NEAR(1e-3 * measured.x * measured.y, 60.0, 0.5);
+    // Very slow frames: an eighth of the width and height at the least.
+    EXPECT_EQ(dragRenderSize(view, 1.0), glm::ivec2(64, 64));
+    // Tiny views keep 16 pixels a side.
+    EXPECT_EQ(dragRenderSize({20, 20}, 1.0), glm::ivec2(16, 16));
 }
