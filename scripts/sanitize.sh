@@ -19,8 +19,9 @@ cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMP
 # A build folder that git ignores by itself.
 echo '*' >"$build/.gitignore"
 # Every unit test executable, GL tests included (the target unit-tests, tests/CMakeLists.txt);
-# not the CLI tests, which run the release binary, nor CiRunTest.
-cmake --build "$build" --target unit-tests --parallel "$(nproc)"
+# not the CLI tests, which run the release binary, nor CiRunTest. And the program, for a viewer
+# session under Xvfb (below).
+cmake --build "$build" --target unit-tests volclip --parallel "$(nproc)"
 echo "sanitize: built in $((SECONDS - start)) s"
 
 # halt_on_error: the first report ends the test. UBSan is built without recovery already.
@@ -48,3 +49,32 @@ ctest --test-dir "$build" --label-regex '^unit$' \
     --exclude-regex 'DataLargerThanTheMemoryAllowedIsRefusedBeforeAllocating' \
     --no-tests=error --output-on-failure -j2 --output-junit ctest-junit.xml
 echo "sanitize: tested in $((SECONDS - start)) s"
+
+# The viewer's threads (the interface, the render thread, the worker, llvmpipe's): a scripted
+# session with drags, a scene change during a drag and a quit while a frame renders
+# (tests/viewer/threads-session.sh), first under AddressSanitizer and UndefinedBehaviorSanitizer,
+# Mesa's driver kept loaded as for the GL tests (tests/CMakeLists.txt)...
+start=$SECONDS
+driver=$(ls /usr/lib/*/dri/swrast_dri.so 2>/dev/null | head -1)
+LD_PRELOAD="$(g++ -print-file-name=libasan.so)${driver:+:$driver}" \
+    bash tests/viewer/threads-session.sh "$build/bin/volclip" "$build/viewer-session"
+echo "sanitize: viewer session (ASan, UBSan) in $((SECONDS - start)) s"
+
+# ... then under ThreadSanitizer, with the viewer's tests (the session's worker, the input
+# queue): any data race in volclip's code fails. Reports inside the uninstrumented libraries
+# (Mesa's llvmpipe, VTK and TBB) are suppressed (tests/viewer/tsan.supp says why).
+tsan=build-tsan
+start=$SECONDS
+cmake -S . -B "$tsan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=gcc \
+    -DCMAKE_CXX_COMPILER=g++ -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DVOLCLIP_TSAN=ON -DVOLCLIP_PYTHON=OFF \
+    >/dev/null
+echo '*' >"$tsan/.gitignore"
+cmake --build "$tsan" --target volclip ViewerSessionGLTest InputQueueTest --parallel "$(nproc)"
+echo "sanitize: ThreadSanitizer build in $((SECONDS - start)) s"
+start=$SECONDS
+export TSAN_OPTIONS="halt_on_error=1:suppressions=$PWD/tests/viewer/tsan.supp"
+"$tsan/tests/InputQueueTest"
+"$tsan/tests/ViewerSessionGLTest"
+bash tests/viewer/threads-session.sh "$tsan/bin/volclip" "$tsan/viewer-session"
+echo "sanitize: ThreadSanitizer runs in $((SECONDS - start)) s"

@@ -149,6 +149,12 @@ std::string ViewRenderer::error() const
     return error_;
 }
 
+bool ViewRenderer::takeAbandoned()
+{
+    const std::lock_guard lock(mutex_);
+    return std::exchange(abandoned_, false);
+}
+
 std::vector<std::string> ViewRenderer::takeWarnings()
 {
     const std::lock_guard lock(mutex_);
@@ -197,11 +203,24 @@ void ViewRenderer::waitForLastRequest()
     done_.wait(lock, [&] { return !pending_ && !rendering_; });
 }
 
+void ViewRenderer::upload(const ViewFrameRequest& request)
+{
+    runJob([&request](FrameRenderer& renderer) {
+        renderer.prepare(request);
+        return io::Image();
+    });
+}
+
 io::Image ViewRenderer::renderImage(const ViewFrameRequest& request)
+{
+    return runJob([&request](FrameRenderer& renderer) { return renderer.image(request); });
+}
+
+io::Image ViewRenderer::runJob(const std::function<io::Image(FrameRenderer&)>& run)
 {
     std::unique_lock lock(mutex_);
     // One job at a time; the interface thread is the only caller.
-    job_ = [&request](FrameRenderer& renderer) { return renderer.image(request); };
+    job_ = run;
     jobImage_.reset();
     jobError_ = nullptr;
     wake_.notify_all();
@@ -215,8 +234,8 @@ io::Image ViewRenderer::renderImage(const ViewFrameRequest& request)
 bool ViewRenderer::superseded() const
 {
     const std::lock_guard lock(mutex_);
-    // A job (a screenshot) waits for the frame: nothing would ask for it again.
-    return pending_.has_value() || stop_;
+    // A job (an upload, a screenshot) comes first too: the frame is asked for again after it.
+    return pending_.has_value() || stop_ || job_;
 }
 
 bool ViewRenderer::renderInto(Slot& slot, const ViewFrameRequest& request)
@@ -332,9 +351,11 @@ void ViewRenderer::run()
             lock.lock();
             warnings_.insert(warnings_.end(), warnings.begin(), warnings.end());
             if (failure.empty() && !completed) {
-                // Superseded half-way: the newer request renders next.
+                // Superseded half-way: the newer request renders next. Stopped by a job (an
+                // upload of a new scene), the interface asks again for what it shows then.
                 if (slot.rendered) glDeleteSync(std::exchange(slot.rendered, nullptr));
                 slot.state = Slot::State::Free;
+                if (!pending_) abandoned_ = true;
             } else if (failure.empty()) {
                 // A ready picture not yet shown is superseded: nothing drew it.
                 for (Slot& other : slots_)

@@ -130,6 +130,9 @@ public:
     /// succeeds again; the last good picture stays shown meanwhile.
     std::string error() const;
     std::vector<std::string> takeWarnings();
+    /// Whether a frame was left unfinished for a job (an upload) with no request after it: the
+    /// interface asks again for the frame it needs (once; the flag clears).
+    bool takeAbandoned();
 
     /// Block until the frame of the request made last is finished (or failed): scripts, which
     /// see each of their steps' pictures as a person would.
@@ -137,6 +140,9 @@ public:
     /// Render `request` on the render thread after its current frame and read it back (a
     /// screenshot); throws what the render threw.
     io::Image renderImage(const ViewFrameRequest& request);
+    /// Upload what `request` needs on the render thread (at its frame's next band) and wait;
+    /// throws what the upload threw, and then the render thread keeps what it had.
+    void upload(const ViewFrameRequest& request);
     /// Called on the render thread each time a frame finishes (the interface wakes its event
     /// loop with it: glfwPostEmptyEvent).
     void onFrameFinished(std::function<void()> callback);
@@ -152,6 +158,7 @@ private:
         ViewFrame frame;
     };
     void run();
+    io::Image runJob(const std::function<io::Image(FrameRenderer&)>& run);
     /// Render into the slot; false when a newer request superseded it before it was done.
     bool renderInto(Slot& slot, const ViewFrameRequest& request);
     /// Whether a request waits that should take the place of a full frame in progress.
@@ -172,6 +179,7 @@ private:
     std::exception_ptr jobError_;
     std::array<Slot, 3> slots_;
     std::uint64_t frames_ = 0;
+    bool abandoned_ = false;
     std::string error_;
     std::vector<std::string> warnings_;
     std::function<void()> onFinished_;

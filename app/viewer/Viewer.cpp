@@ -723,6 +723,7 @@ void requestFrame(Viewer& viewer)
         viewer.dragMsPerPixel > 0.0 ? viewer.dragMsPerPixel : 0.5 * viewer.fullMsPerPixel;
     const glm::ivec2 size = reduced ? dragRenderSize(viewer.viewSize, msPerPixel) : viewer.viewSize;
     const AskedFrame asked{session.version(), size, reduced};
+    if (viewer.renderer.takeAbandoned()) viewer.asked = {};
     if (asked.version == viewer.asked.version && asked.size == viewer.asked.size &&
         asked.interacting == viewer.asked.interacting)
         return;
@@ -791,7 +792,8 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
         // A finished frame wakes the event loop, which may be waiting for input.
         renderer.onFrameFinished([] { glfwPostEmptyEvent(); });
         session.setRenderer(
-            [&renderer](const ViewFrameRequest& request) { return renderer.renderImage(request); });
+            [&renderer](const ViewFrameRequest& request) { return renderer.renderImage(request); },
+            [&renderer](const ViewFrameRequest& request) { renderer.upload(request); });
         Viewer viewer(session, options, context.window(), renderer);
         // ImGui's GLFW backend keeps its state elsewhere: the window's user pointer is free.
         glfwSetWindowUserPointer(context.window(), &viewer);
@@ -893,10 +895,10 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
         if (options.presetOnExit) session.savePreset(*options.presetOnExit);
         if (options.statsFile) writeStats(*options.statsFile, viewer.records);
         // The render thread ends (after its frame) before the session it was given goes.
-        session.setRenderer({});
+        session.setRenderer({}, {});
         glfwSetWindowUserPointer(context.window(), nullptr);
     } catch (...) {
-        session.setRenderer({});
+        session.setRenderer({}, {});
         glfwSetWindowUserPointer(context.window(), nullptr);
         ImGui_ImplOpenGL3_Shutdown();
         ImGui_ImplGlfw_Shutdown();

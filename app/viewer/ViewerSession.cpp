@@ -56,7 +56,8 @@ StandardView parseStandardView(const std::string& name)
 
 ViewerSession::ViewerSession(scene::SceneSpec spec, scene::Scene scene)
 {
-    applyScene(std::move(spec), std::move(scene));
+    // Nothing to keep on screen yet: the first frame shows whether the GPU takes it.
+    applyScene(std::move(spec), std::move(scene), false, false);
 }
 
 ViewerSession::~ViewerSession()
@@ -66,14 +67,30 @@ ViewerSession::~ViewerSession()
     if (running_.valid()) running_.wait();
 }
 
-void ViewerSession::applyScene(scene::SceneSpec spec, scene::Scene scene, bool keepView)
+void ViewerSession::applyScene(scene::SceneSpec spec, scene::Scene scene, bool keepView,
+                               bool upload)
 {
     auto next = std::make_shared<scene::Scene>(std::move(scene));
-    // The renderers upload the new scene at their next frame.
-    renderVersions_.scene = ++renderVersions_.last;
-    renderVersions_.tf = ++renderVersions_.last;
-    renderVersions_.clips = ++renderVersions_.last;
-    renderVersions_.tags = ++renderVersions_.last;
+    RenderVersions versions = renderVersions_;
+    versions.scene = ++renderVersions_.last;
+    versions.tf = ++renderVersions_.last;
+    versions.clips = ++renderVersions_.last;
+    versions.tags = ++renderVersions_.last;
+    if (upload) {
+        // Everything that can fail first: a scene the GPU refuses leaves the old one as it was.
+        ViewFrameRequest request = frameRequest({1, 1}, false);
+        request.scene = next;
+        request.sceneVersion = versions.scene;
+        request.tf = next->tf;
+        request.tfVersion = versions.tf;
+        request.clips = next->clips;
+        request.clipVersion = versions.clips;
+        request.tags = next->tags;
+        request.tagVersion = versions.tags;
+        uploadNow(request);
+    }
+    versions.last = renderVersions_.last;
+    renderVersions_ = versions;
     spec_ = std::move(spec);
     givenTagStyles_ = spec_.tags.styles;
     scene_ = std::move(next);
@@ -390,8 +407,13 @@ void ViewerSession::rebuildClips()
             }
             // The mode and the look as they are now, not as they were asked for.
             scene::applyClipAppearance(session.spec_.clip, *clips);
+            // The GPU takes it first, or the scene keeps its clip (the rollback).
+            ViewFrameRequest request = session.frameRequest({1, 1}, false);
+            request.clips = *clips;
+            request.clipVersion = ++session.renderVersions_.last;
+            session.uploadNow(request);
             session.scene_->clips = std::move(*clips);
-            session.renderVersions_.clips = ++session.renderVersions_.last;
+            session.renderVersions_.clips = request.clipVersion;
             session.builtClip_ = clip;
             // The transform may have moved on while the objects were built.
             session.applyClipTransform();
@@ -536,8 +558,13 @@ void ViewerSession::rebuildTags()
         auto set = std::make_shared<render::TagSet>(
             scene::buildTagSet(tags, *scene->volume, labels, scene->labelTable, window));
         return [tags, given, set](ViewerSession& session) {
+            // The GPU takes them first, or the scene keeps its tags (the rollback).
+            ViewFrameRequest request = session.frameRequest({1, 1}, false);
+            request.tags = *set;
+            request.tagVersion = ++session.renderVersions_.last;
+            session.uploadNow(request);
             session.scene_->tags = std::move(*set);
-            session.renderVersions_.tags = ++session.renderVersions_.last;
+            session.renderVersions_.tags = request.tagVersion;
             session.builtTags_ = tags;
             session.builtGivenTagStyles_ = given;
             session.changed();
@@ -794,9 +821,22 @@ ViewFrameRequest ViewerSession::frameRequest(glm::ivec2 size, bool interacting) 
     return request;
 }
 
-void ViewerSession::setRenderer(std::function<io::Image(const ViewFrameRequest&)> render)
+void ViewerSession::setRenderer(std::function<io::Image(const ViewFrameRequest&)> render,
+                                std::function<void(const ViewFrameRequest&)> upload)
 {
     render_ = std::move(render);
+    upload_ = std::move(upload);
+}
+
+void ViewerSession::uploadNow(const ViewFrameRequest& request) const
+{
+    if (upload_) {
+        upload_(request);
+        return;
+    }
+    if (!ownRenderer_) ownRenderer_ = std::make_unique<FrameRenderer>();
+    ownRenderer_->prepare(request);
+    for (const std::string& warning : ownRenderer_->takeWarnings()) warn(warning);
 }
 
 io::Image ViewerSession::renderImage(const ViewFrameRequest& request) const

@@ -163,9 +163,12 @@ public:
     /// What a 3D frame of `size` pixels needs now, for a renderer on another thread;
     /// `interacting` halves the sampling rate so it follows the mouse.
     ViewFrameRequest frameRequest(glm::ivec2 size, bool interacting) const;
-    /// Who renders pictures read back (screenshots, render3D): the viewer's render thread. Unset,
-    /// the session renders on the context current in the call (tests without a window).
-    void setRenderer(std::function<io::Image(const ViewFrameRequest&)> render);
+    /// Who renders pictures read back (screenshots, render3D) and uploads what a new scene, clip
+    /// set or tag set needs before the session takes it (`upload`, throwing when the GPU refuses
+    /// it): the viewer's render thread. Unset, the session does both on the context current in
+    /// the call (tests without a window).
+    void setRenderer(std::function<io::Image(const ViewFrameRequest&)> render,
+                     std::function<void(const ViewFrameRequest&)> upload);
     /// The 3D view read back, rendered as frameRequest(size, interacting) asks.
     io::Image render3D(glm::ivec2 size, bool interacting) const;
     /// Bumped whenever a new scene (a preset) replaces the old one.
@@ -227,8 +230,11 @@ private:
     void submitOpen(std::vector<std::filesystem::path> paths, std::vector<DataFile> given);
     void rebuildClips();
     void rebuildTags();
-    /// `keepView`: the same volume with more data: the camera and crosshair stay.
-    void applyScene(scene::SceneSpec spec, scene::Scene scene, bool keepView = false);
+    /// `keepView`: the same volume with more data: the camera and crosshair stay. `upload`: the
+    /// GPU takes the scene first (throws, leaving the old one, when it does not).
+    void applyScene(scene::SceneSpec spec, scene::Scene scene, bool keepView = false,
+                    bool upload = true);
+    void uploadNow(const ViewFrameRequest& request) const;
     void updateTransferFunction();
     void applyClipTransform();
     void labelsFromSpec();
@@ -249,6 +255,7 @@ private:
     };
     RenderVersions renderVersions_;
     std::function<io::Image(const ViewFrameRequest&)> render_;
+    std::function<void(const ViewFrameRequest&)> upload_;
     mutable std::unique_ptr<FrameRenderer> ownRenderer_;
     render::OrbitCamera camera_;
     render::OrbitCamera home_;

@@ -8,6 +8,8 @@
 #include "CliRun.h"
 #include "TestData.h"
 
+#include "volclip/io/Image.h"
+
 #include <nlohmann/json.hpp>
 
 #include <gtest/gtest.h>
@@ -256,7 +258,7 @@ TEST(ViewerFramesTest, QuittingWhileAFullFrameRendersEndsAtOnceAndCleanly)
     EXPECT_TRUE(fs::exists(dir / "stats.json"));
 }
 
-TEST(ViewerFramesTest, AVolumeTheGpuRefusesShowsItsMessageAndTheLastGoodPictureStays)
+TEST(ViewerFramesTest, AVolumeTheGpuRefusesIsNotOpenedAndTheSceneOnScreenStays)
 {
     VOLCLIP_REQUIRE(std::system("command -v xvfb-run >/dev/null 2>&1") == 0,
                     "xvfb-run (Debian package xvfb)");
@@ -264,23 +266,28 @@ TEST(ViewerFramesTest, AVolumeTheGpuRefusesShowsItsMessageAndTheLastGoodPictureS
     const fs::path dir = test::scratchDir("viewer-frames-gpu-refuses");
     // 64 KiB of GPU memory (VOLCLIP_GPU_MEMORY stands for what the driver reports): Colin27
     // (13.6 MiB as a texture) fits downsampled by 8, a 512x512x128 volume (64 MiB) not even
-    // so. Dropped on the viewer, that one is refused by the render thread: its message shows,
-    // Colin27's picture stays, and the session goes on to save its layout.
+    // so. Dropped on the viewer, the render thread's upload refuses it before the session takes
+    // it: the open fails with that message, and Colin27 stays (in 3D and on the slices).
     // Values that vary voxel to voxel: a volume, not a label map, to the drop's rule.
     std::vector<char> voxels(512 * 512 * 128);
     for (std::size_t i = 0; i < voxels.size(); ++i) voxels[i] = char((i * 7) % 251);
     volclip::test::catalogue::writeNifti(dir / "big.nii", {512, 512, 128}, 2, 8, voxels);
     const test::CliRun run = runViewerScript(dir,
-                                             "drop " + (dir / "big.nii").string() +
+                                             "screenshot before.png\n"
+                                             "drop " +
+                                                 (dir / "big.nii").string() +
                                                  "\n"
-                                                 "layout after.json\n"
-                                                 "window-screenshot window.png\n",
+                                                 "panel-state state.json\n"
+                                                 "screenshot after.png\n",
                                              "--size 160x160", "VOLCLIP_GPU_MEMORY=64K");
     ASSERT_EQ(run.exitCode, 0) << run.err;
-    const nlohmann::json after = readJson(dir / "after.json");
+    const nlohmann::json after = readJson(dir / "state.json");
     ASSERT_FALSE(after.is_null());
-    EXPECT_NE(after["view_error"].get<std::string>().find("cannot hold the volume"),
+    EXPECT_NE(after["error"].get<std::string>().find("cannot hold the volume's 512x512x128"),
               std::string::npos)
         << after.dump();
-    EXPECT_TRUE(fs::exists(dir / "window.png"));
+    EXPECT_EQ(after["volume"], ch2.string());
+    const volclip::io::Image before = volclip::io::readPng(dir / "before.png");
+    const volclip::io::Image later = volclip::io::readPng(dir / "after.png");
+    EXPECT_EQ(before.rgba, later.rgba);
 }
