@@ -11,6 +11,7 @@ add_library(volclip_io
     src/MghWriter.cpp
     src/NrrdReader.cpp
     src/MetaImageReader.cpp
+    src/DicomParser.cpp
     src/DicomReader.cpp
     src/Volume.cpp
     src/LabelMap.cpp
@@ -43,9 +44,13 @@ if(NOT GIFTI_INCLUDE_DIR OR NOT NIFTI_INCLUDE_DIR OR NOT GIFTI_LIBRARY OR NOT NI
 endif()
 set_source_files_properties(src/Folders.cpp PROPERTIES
     COMPILE_DEFINITIONS VOLCLIP_SOURCE_PRESETS="${PROJECT_SOURCE_DIR}/presets")
+# JPEG 2000 pixel data: OpenJPEG (libopenjp2-7-dev, which libgdcm-dev depends on), called
+# directly rather than through GDCM's wrapper (DicomReader.cpp says why).
+pkg_check_modules(OPENJPEG REQUIRED IMPORTED_TARGET libopenjp2)
 target_include_directories(volclip_io PUBLIC include PRIVATE src)
 target_link_libraries(volclip_io
     PUBLIC glm::glm
     PRIVATE volclip_warnings ZLIB::ZLIB opencv_core opencv_imgcodecs OpenMeshCore gdcmMSFF
+        PkgConfig::OPENJPEG
         ${GIFTI_LIBRARY} ${NIFTIIO_LIBRARY} ${ZNZ_LIBRARY} EXPAT::EXPAT)
 target_include_directories(volclip_io SYSTEM PRIVATE ${GIFTI_INCLUDE_DIR} ${NIFTI_INCLUDE_DIR})

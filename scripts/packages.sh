@@ -7,7 +7,7 @@ volclip_packages=(
     libepoxy-dev libegl-dev libgl-dev libegl1 libegl-mesa0 libgl1-mesa-dri
     nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev
     xvfb xauth libxtst-dev mricron-data
-    libgdcm-dev python3-pydicom dicom3tools libgiftiio-dev
+    libgdcm-dev libopenjp2-7-dev python3-pydicom dicom3tools libgiftiio-dev
     python3-dev pybind11-dev python3-numpy python3-pytest python3-nibabel python3-matplotlib
 )
 

@@ -9,6 +9,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <sys/wait.h>
 
@@ -46,6 +48,25 @@ inline ScriptRun makeDicomTree(const std::filesystem::path& folder, const std::s
     const int status = ::pclose(pipe);
     run.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
     return run;
+}
+
+/// The ReferencedFileID of the tree's first image, as the script's DICOMDIR names it.
+inline const std::string kFirstImageId = "PT000000\\ST000000\\SE000000\\IM000000";
+
+/// `dicomdir` with the ReferencedFileID `from` made `to`, padded with spaces to the same length
+/// (the element's length stays); false when `from` is not in it or `to` is longer.
+inline bool replaceReferencedFileId(const std::filesystem::path& dicomdir, const std::string& from,
+                                    const std::string& to)
+{
+    std::ifstream in(dicomdir, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::size_t at = bytes.find(from);
+    if (at == std::string::npos || to.size() > from.size()) return false;
+    std::string replacement = to;
+    replacement.resize(from.size(), ' ');
+    bytes.replace(at, from.size(), replacement);
+    std::ofstream(dicomdir, std::ios::binary | std::ios::trunc) << bytes;
+    return true;
 }
 
 } // namespace volclip::test

@@ -11,6 +11,7 @@ volclip_add_test(IoTest
     MeshFileTest.cpp
     DicomTest.cpp
     DicomTreeTest.cpp
+    DicomParserTest.cpp
     SlicerSegmentationTest.cpp
     MeshColourTest.cpp
     SurfaceTest.cpp

@@ -11,12 +11,22 @@
 #include "volclip/io/DicomSeries.h"
 #include "volclip/io/Error.h"
 #include "volclip/io/RawImage.h"
+#include "volclip/io/ReadLimits.h"
 
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cctype>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <future>
 #include <map>
+#include <optional>
 #include <set>
 
 namespace fs = std::filesystem;
@@ -451,4 +461,226 @@ TEST(DicomTreeTest, FilesVolclipDoesNotLoadAreListedAsSeriesWithTheirReason)
     // The one file alone is refused as before, naming it.
     expectError([&] { io::readImage(dir / "a" / "b" / "dose.dcm"); }, "dose.dcm: RT Dose",
                 "not supported");
+}
+
+namespace {
+
+/// A file cut inside its header, and a text file named .dcm: what a folder of real data may hold
+/// beside its series.
+void writeDamagedFiles(const fs::path& dir, const fs::path& aSlice)
+{
+    const test::Bytes bytes = test::readBytes(aSlice);
+    test::writeBytes(dir / "cut.dcm", test::Bytes(bytes.begin(), bytes.begin() + 300));
+    test::writeText(dir / "notes.dcm", "not a DICOM file at all, only named like one");
+}
+
+/// Whether `message` is one line that starts with `file`.
+bool namesFileOnOneLine(const std::string& message, const fs::path& file)
+{
+    return message.rfind(file.string() + ": ", 0) == 0 && message.find('\n') == std::string::npos;
+}
+
+} // namespace
+
+// A scan lists what it cannot read and goes on: the damaged files beside a series are named with
+// their reasons, the series is listed and loads.
+TEST(DicomTreeTest, DamagedFilesAmongGoodOnesAreListedAsUnreadableAndTheScanGoesOn)
+{
+    const fs::path dir = test::scratchDir("dicom-tree-damaged");
+    test::DicomSeriesSpec spec;
+    spec.dims = {6, 5, 3};
+    spec.worldFromVoxel[2] = glm::dvec4(0, 0, 2, 0);
+    spec.stored.assign(90, 40);
+    fs::create_directories(dir / "series");
+    const auto files = test::writeDicomSeries(dir / "series", spec);
+    writeDamagedFiles(dir, files[0]);
+    const io::DicomScan scan = io::scanDicomSeries(dir);
+    ASSERT_EQ(scan.series.size(), 1u);
+    EXPECT_EQ(scan.series[0].slices, 3);
+    EXPECT_EQ(scan.stopped, "");
+    ASSERT_EQ(scan.unreadable.size(), 2u);
+    EXPECT_EQ(scan.unreadable[0].file, dir / "cut.dcm");
+    EXPECT_TRUE(namesFileOnOneLine(scan.unreadable[0].message, dir / "cut.dcm"))
+        << scan.unreadable[0].message;
+    EXPECT_NE(scan.unreadable[0].message.find("damaged DICOM"), std::string::npos)
+        << scan.unreadable[0].message;
+    EXPECT_EQ(scan.unreadable[1].file, dir / "notes.dcm");
+    EXPECT_TRUE(namesFileOnOneLine(scan.unreadable[1].message, dir / "notes.dcm"))
+        << scan.unreadable[1].message;
+    EXPECT_NE(scan.unreadable[1].message.find("not a DICOM file"), std::string::npos)
+        << scan.unreadable[1].message;
+    EXPECT_EQ(io::readImage(dir).grid.dims, glm::ivec3(6, 5, 3));
+    // A slice of the series cut in its pixel data still belongs to it: loading refuses it.
+    fs::resize_file(files[1], fs::file_size(files[1]) - 10);
+    expectError([&] { io::readImage(dir); }, files[1].string() + ": truncated", "pixel data");
+}
+
+TEST(DicomTreeTest, AFolderOfDamagedFilesOnlyIsRefusedNamingItAndTheFirstReason)
+{
+    const fs::path dir = test::scratchDir("dicom-tree-all-damaged");
+    test::DicomSeriesSpec spec;
+    spec.dims = {6, 5, 1};
+    spec.stored.assign(30, 40);
+    const auto files = test::writeDicomSeries(dir, spec);
+    writeDamagedFiles(dir, files[0]);
+    fs::remove(files[0]);
+    expectError([&] { io::listDicomSeries(dir); },
+                dir.string() +
+                    ": a directory without readable DICOM images (2 files could not be "
+                    "read, the first: " +
+                    (dir / "cut.dcm").string() + ": damaged DICOM",
+                "");
+}
+
+namespace {
+
+/// scanDicomSeries(tree), failing the test (and not hanging it) when it takes more than 20 s:
+/// a scan that opens `fifo` blocks until a writer comes, which this then provides.
+std::optional<io::DicomScan> scanWithin20Seconds(const fs::path& tree, const fs::path& fifo)
+{
+    auto scan = std::async(std::launch::async, [&] { return io::scanDicomSeries(tree); });
+    if (scan.wait_for(std::chrono::seconds(20)) != std::future_status::ready) {
+        ADD_FAILURE() << "the scan blocked: it opened " << fifo;
+        const int writer = ::open(fifo.c_str(), O_RDWR | O_NONBLOCK);
+        scan.wait();
+        if (writer >= 0) ::close(writer);
+        return std::nullopt;
+    }
+    return scan.get();
+}
+
+} // namespace
+
+// A DICOMDIR names a file through a symlink that leads out of its folder (ETC -> a folder
+// outside, ETC\PASSWD): the file is refused without being opened (it is a FIFO, which an open
+// would block on) or looked at (the message is the same whether it exists or not), and the scan
+// goes on. readLimits().allowOutsideData lets it be read.
+TEST(DicomTreeTest, ADicomdirFileOutsideItsFolderIsRefusedWithoutBeingOpened)
+{
+    VOLCLIP_REQUIRE_PYDICOM_FILESET();
+    const fs::path dir = writeTree("dicom-tree-outside");
+    ASSERT_FALSE(dir.empty());
+    const fs::path outside = test::scratchDir("dicom-tree-outside-target");
+    ASSERT_EQ(::mkfifo((outside / "PASSWD").c_str(), 0600), 0);
+    fs::create_directory_symlink(outside, dir / "ETC");
+    ASSERT_TRUE(
+        test::replaceReferencedFileId(dir / "DICOMDIR", test::kFirstImageId, "ETC\\PASSWD"));
+    const fs::path replaced = dir / "PT000000" / "ST000000" / "SE000000" / "IM000000";
+
+    const std::optional<io::DicomScan> scan = scanWithin20Seconds(dir, outside / "PASSWD");
+    ASSERT_TRUE(scan);
+    int slices = 0;
+    for (const io::DicomSeries& s : scan->series) slices += s.slices;
+    EXPECT_EQ(slices, 24); // of the tree's 25
+    ASSERT_EQ(scan->unreadable.size(), 1u);
+    const std::string message = scan->unreadable[0].message;
+    EXPECT_EQ(message, (dir / "DICOMDIR").string() +
+                           ": ReferencedFileID 'ETC\\PASSWD' lies outside the DICOMDIR's folder "
+                           "(refused without opening it; --allow-outside-data or "
+                           "allow_outside_data=True permits it)");
+    // Pointing at a folder where nothing of that name exists, or at /etc, changes nothing.
+    fs::remove(dir / "ETC");
+    fs::create_directory_symlink(test::scratchDir("dicom-tree-outside-empty"), dir / "ETC");
+    EXPECT_EQ(io::scanDicomSeries(dir).unreadable.at(0).message, message);
+    fs::remove(dir / "ETC");
+    fs::create_directory_symlink("/etc", dir / "ETC");
+    ASSERT_TRUE(test::replaceReferencedFileId(dir / "DICOMDIR", "ETC\\PASSWD", "ETC\\passwd"));
+    const io::DicomScan etc = io::scanDicomSeries(dir);
+    ASSERT_EQ(etc.unreadable.size(), 1u);
+    EXPECT_EQ(etc.unreadable[0].message.find("does not exist"), std::string::npos);
+
+    // Allowed: the file outside is read like the others (a copy of the image it stands for).
+    const fs::path copy = test::scratchDir("dicom-tree-outside-copy");
+    fs::copy_file(replaced, copy / "passwd");
+    fs::remove(dir / "ETC");
+    fs::create_directory_symlink(copy, dir / "ETC");
+    io::ReadLimits limits = io::readLimits();
+    limits.allowOutsideData = true;
+    const io::ScopedReadLimits allow(limits);
+    const io::DicomScan allowed = io::scanDicomSeries(dir);
+    EXPECT_TRUE(allowed.unreadable.empty());
+    slices = 0;
+    for (const io::DicomSeries& s : allowed.series) slices += s.slices;
+    EXPECT_EQ(slices, 25);
+}
+
+// A folder scan follows symlinks that stay inside the folder (reading each file once) and not
+// those that lead out of it, to a folder or to a file, unless readLimits().allowOutsideData.
+TEST(DicomTreeTest, AFolderScanDoesNotFollowSymlinksOutOfTheFolder)
+{
+    const fs::path root = test::scratchDir("dicom-tree-links") / "scanned";
+    const fs::path outside = test::scratchDir("dicom-tree-links-outside");
+    test::DicomSeriesSpec spec;
+    spec.dims = {4, 4, 2};
+    spec.worldFromVoxel[2] = glm::dvec4(0, 0, 2, 0);
+    spec.stored.assign(32, 3);
+    spec.seriesUid = "1.2.826.0.1.3680043.9.7433.27.1";
+    fs::create_directories(root / "inside");
+    test::writeDicomSeries(root / "inside", spec);
+    spec.seriesUid = "1.2.826.0.1.3680043.9.7433.27.2";
+    fs::create_directories(outside / "folder");
+    test::writeDicomSeries(outside / "folder", spec);
+    spec.seriesUid = "1.2.826.0.1.3680043.9.7433.27.3";
+    spec.dims.z = 1;
+    spec.stored.resize(16);
+    test::writeDicomSeries(outside, spec, "single");
+    fs::create_directory_symlink(outside / "folder", root / "folder-link");
+    fs::create_symlink(outside / "single000.dcm", root / "file-link.dcm");
+    fs::create_directory_symlink(root / "inside", root / "inside-again");
+
+    const io::DicomScan scan = io::scanDicomSeries(root);
+    ASSERT_EQ(scan.series.size(), 1u);
+    EXPECT_EQ(scan.series[0].uid, "1.2.826.0.1.3680043.9.7433.27.1");
+    EXPECT_EQ(scan.series[0].slices, 2); // not 4: the link inside reads the same files
+    EXPECT_TRUE(scan.unreadable.empty());
+
+    io::ReadLimits limits = io::readLimits();
+    limits.allowOutsideData = true;
+    const io::ScopedReadLimits allow(limits);
+    const io::DicomScan all = io::scanDicomSeries(root);
+    ASSERT_EQ(all.series.size(), 3u);
+    std::set<std::string> uids;
+    for (const io::DicomSeries& s : all.series) uids.insert(s.uid);
+    EXPECT_TRUE(uids.count("1.2.826.0.1.3680043.9.7433.27.2"));
+    EXPECT_TRUE(uids.count("1.2.826.0.1.3680043.9.7433.27.3"));
+}
+
+// A scan enters folders at most 10 levels below the one scanned and looks at most at 100 000
+// files, and says so; what it found before is listed.
+TEST(DicomTreeTest, TheScanStopsAtItsDepthAndFileLimitsAndSaysSo)
+{
+    const fs::path root = test::scratchDir("dicom-tree-limits");
+    test::DicomSeriesSpec spec;
+    spec.dims = {4, 4, 1};
+    spec.stored.assign(16, 3);
+    fs::path deep = root;
+    for (int level = 1; level <= io::kMaxDicomScanDepth + 1; ++level) {
+        char name[16];
+        std::snprintf(name, sizeof name, "l%d", level);
+        deep /= name;
+        fs::create_directories(deep);
+        spec.seriesUid = "1.2.826.0.1.3680043.9.7433.28." + std::to_string(level);
+        test::writeDicomSeries(deep, spec);
+    }
+    const io::DicomScan scan = io::scanDicomSeries(root);
+    EXPECT_EQ(scan.series.size(), std::size_t(io::kMaxDicomScanDepth)); // l1 .. l10
+    for (const io::DicomSeries& s : scan.series)
+        EXPECT_NE(s.uid, "1.2.826.0.1.3680043.9.7433.28.11");
+    EXPECT_EQ(scan.stopped, "folders more than 10 levels below it were not scanned");
+
+    // 100 001 files of another format's name (counted, never opened) below one series.
+    const fs::path many = test::scratchDir("dicom-tree-many");
+    test::writeDicomSeries(many, spec);
+    fs::create_directories(many / "raw");
+    for (std::size_t i = 0; i <= io::kMaxDicomScanFiles; ++i) {
+        char name[32];
+        std::snprintf(name, sizeof name, "f%zu.raw", i);
+        std::ofstream(many / "raw" / name);
+    }
+    const io::DicomScan stopped = io::scanDicomSeries(many);
+    EXPECT_EQ(stopped.series.size(), 1u);
+    EXPECT_EQ(stopped.stopped,
+              "the scan stopped at 100000 files (its limit); the rest of the folder was not "
+              "looked at");
+    fs::remove_all(many);
 }

@@ -50,16 +50,50 @@ struct DicomScanProgress {
 /// Thrown by listDicomSeries when progress.cancelled() turns true.
 struct DicomScanCancelled {};
 
-/// The image series of a DICOM folder tree, or of a single DICOM file its series. A folder with
-/// a DICOMDIR at its top (or a DICOMDIR file given) is read as the DICOMDIR says (the files of
-/// its IMAGE records only; Error naming the DICOMDIR when one of them is missing); any other
-/// folder is scanned with its subfolders, every file with a DICOM extension or the DICM marker
-/// read. Files without pixel data are skipped.
+/// A file a scan looked at and could not read: damaged, cut short in its header, not DICOM
+/// though named .dcm, or named by a DICOMDIR outside the DICOMDIR's folder.
+struct UnreadableDicomFile {
+    std::filesystem::path file; // as the scan reached it (below the folder, or as named)
+    std::string message;        // why, on one line naming the file first, as an Error says it
+};
+
+/// Most files a folder scan looks at, and most folder levels below the scanned folder it
+/// enters: `volclip info /` lists what the first 100 000 files hold rather than the machine.
+inline constexpr std::size_t kMaxDicomScanFiles = 100000;
+inline constexpr int kMaxDicomScanDepth = 10;
+
+/// What scanDicomSeries found.
+struct DicomScan {
+    std::vector<DicomSeries> series;
+    /// In the order the scan read them (sorted by path; a DICOMDIR's order).
+    std::vector<UnreadableDicomFile> unreadable;
+    /// Empty when the scan looked at everything; otherwise what it left out ("the scan stopped
+    /// at 100000 files, its limit; ..."), one line.
+    std::string stopped;
+};
+
+/// The image series of a DICOM folder tree, DICOMDIR or single file, and the files that could
+/// not be read. A folder with a DICOMDIR at its top (or a DICOMDIR file given) is read as the
+/// DICOMDIR says (the files of its IMAGE records only; Error naming the DICOMDIR when one of
+/// them is missing; a file that resolves, after symlinks, outside the DICOMDIR's folder is not
+/// opened and is listed as unreadable unless readLimits().allowOutsideData). Any other folder
+/// is scanned with its subfolders, at most kMaxDicomScanFiles files and kMaxDicomScanDepth
+/// levels, every file with a DICOM extension or the DICM marker read; symlinks that lead out of
+/// the folder are not followed unless readLimits().allowOutsideData, nor are pseudo file systems
+/// (/proc, /sys) entered. Files without pixel data are skipped; a damaged file is listed in
+/// `unreadable` and the scan goes on. Ordered and numbered as listDicomSeries says. Reads
+/// headers only, several files at a time. Throws volclip::Error naming the folder or file when
+/// no series at all is found (with the first unreadable file's reason when there is one), or
+/// when a single file given cannot be read; DicomScanCancelled when cancelled.
+DicomScan scanDicomSeries(const std::filesystem::path& path,
+                          const DicomScanProgress& progress = {});
+
+/// The image series of a DICOM folder tree, or of a single DICOM file its series: those of
+/// scanDicomSeries, without the files it could not read.
 /// Ordered patient by patient (PatientName, then PatientID), study by study (StudyDate, then
 /// StudyInstanceUID), then by SeriesNumber (absent last) and SeriesInstanceUID; numbered from 1
 /// in that order. Series that are not one volume are listed with their reason (notVolume).
-/// Reads headers only, several files at a time. Throws volclip::Error naming the folder or file
-/// on bad input, a folder without any DICOM image included; DicomScanCancelled when cancelled.
+/// Throws as scanDicomSeries does.
 std::vector<DicomSeries> listDicomSeries(const std::filesystem::path& path,
                                          const DicomScanProgress& progress = {});
 
