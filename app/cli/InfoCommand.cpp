@@ -6,6 +6,7 @@
 #include "volclip/io/Error.h"
 #include "volclip/io/LabelTable.h"
 #include "volclip/io/Mesh.h"
+#include "volclip/io/Message.h"
 #include "volclip/io/RawImage.h"
 #include "volclip/io/SlicerSegmentation.h"
 #include "volclip/segmentation/MeshCheck.h"
@@ -19,6 +20,7 @@
 #include <iostream>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <set>
 #include <system_error>
 
@@ -81,32 +83,66 @@ nlohmann::json seriesJson(const io::DicomSeries& series)
             {"middle_file", series.middleFile.string()}};
 }
 
-nlohmann::json seriesListJson(const std::filesystem::path& path,
-                              const std::vector<io::DicomSeries>& list)
+/// What a DICOM scan could not read, and where it stopped: "unreadable" [{file, message}] and
+/// "scan_stopped" ("" when it looked at everything).
+void addScanProblems(nlohmann::json& json, const io::DicomScan& scan)
+{
+    nlohmann::json unreadable = nlohmann::json::array();
+    for (const io::UnreadableDicomFile& file : scan.unreadable)
+        unreadable.push_back({{"file", file.file.string()}, {"message", oneLine(file.message)}});
+    json["unreadable"] = unreadable;
+    json["scan_stopped"] = scan.stopped;
+}
+
+nlohmann::json seriesListJson(const std::filesystem::path& path, const io::DicomScan& scan)
 {
     nlohmann::json all = nlohmann::json::array();
-    for (const io::DicomSeries& series : list) all.push_back(seriesJson(series));
-    return {{"file", path.string()}, {"format", "DICOM"}, {"series", all}};
+    for (const io::DicomSeries& series : scan.series) all.push_back(seriesJson(series));
+    nlohmann::json json = {{"file", path.string()}, {"format", "DICOM"}, {"series", all}};
+    addScanProblems(json, scan);
+    return json;
+}
+
+/// The files a scan could not read, one a line under "unreadable", and where it stopped.
+void printScanProblems(const io::DicomScan& scan)
+{
+    const std::size_t count = scan.unreadable.size();
+    if (count > 0) {
+        std::printf("  unreadable  %zu %s (in no series)\n", count, count == 1 ? "file" : "files");
+        for (const io::UnreadableDicomFile& file : scan.unreadable)
+            std::printf("    %s\n", oneLine(file.message).c_str());
+    }
+    if (!scan.stopped.empty()) std::printf("  stopped     %s\n", oneLine(scan.stopped).c_str());
 }
 
 /// A DICOM folder with several series, or one that is not one volume: the tree of patients,
-/// studies and series, for --series to choose from.
-void printSeriesList(const std::filesystem::path& path, const std::vector<io::DicomSeries>& list,
-                     bool json)
+/// studies and series, for --series to choose from, and the files the scan could not read.
+void printSeriesList(const std::filesystem::path& path, const io::DicomScan& scan, bool json)
 {
     if (json) {
-        std::cout << dumpJson(seriesListJson(path, list)) << '\n';
+        std::cout << dumpJson(seriesListJson(path, scan)) << '\n';
         return;
     }
     std::printf("%s\n  format      DICOM, %zu series (pick one with --series N or UID)\n",
-                path.string().c_str(), list.size());
-    const std::string tree = io::describeSeriesTree(list);
+                path.string().c_str(), scan.series.size());
+    const std::string tree = io::describeSeriesTree(scan.series);
     std::size_t start = 0;
     while (start < tree.size()) {
         const std::size_t end = tree.find('\n', start);
         std::printf("  %s\n", tree.substr(start, end - start).c_str());
         start = end == std::string::npos ? tree.size() : end + 1;
     }
+    printScanProblems(scan);
+}
+
+/// Whether `path` is listed as a tree of series rather than shown as one volume: several
+/// series, or a folder whose one series is not one volume (one file that is not is refused,
+/// naming its problem).
+bool listsSeries(const std::filesystem::path& path, const io::DicomScan& scan)
+{
+    std::error_code error;
+    return scan.series.size() > 1 ||
+           (!scan.series.front().notVolume.empty() && std::filesystem::is_directory(path, error));
 }
 
 nlohmann::json toJson(const std::filesystem::path& path, const ImageSummary& summary)
@@ -309,19 +345,19 @@ void describeMesh(const std::filesystem::path& path, bool json)
 
 nlohmann::json imageInfoJson(const std::filesystem::path& file, const std::string& series)
 {
-    if (series.empty() && io::isDicomPath(file)) {
-        const std::vector<io::DicomSeries> list = io::listDicomSeries(file);
-        std::error_code error;
-        if (list.size() > 1 ||
-            (!list.front().notVolume.empty() && std::filesystem::is_directory(file, error)))
-            return seriesListJson(file, list);
+    std::optional<io::DicomScan> scan;
+    if (io::isDicomPath(file)) {
+        scan = io::scanDicomSeries(file);
+        if (series.empty() && listsSeries(file, *scan)) return seriesListJson(file, *scan);
     }
     if (io::isSlicerSegmentation(file)) {
         const io::SlicerSegmentation segmentation = io::readSlicerSegmentation(file);
         return segmentationJson(file, segmentation, summarizeSegmentation(segmentation));
     }
     if (io::isMeshFile(file)) return meshJson(file, io::readMesh(file));
-    return toJson(file, summarize(file, series));
+    nlohmann::json json = toJson(file, summarize(file, series));
+    if (scan && std::filesystem::is_directory(file)) addScanProblems(json, *scan);
+    return json;
 }
 
 CommandRunner addInfoCommand(CLI::App& root)
@@ -348,13 +384,13 @@ CommandRunner addInfoCommand(CLI::App& root)
         int exitCode = 0;
         for (const auto& file : options->files) {
             try {
+                std::optional<io::DicomScan> scan;
+                if (io::isDicomPath(file) && std::filesystem::is_directory(file))
+                    scan = io::scanDicomSeries(file);
                 if (options->series.empty() && io::isDicomPath(file)) {
-                    const std::vector<io::DicomSeries> list = io::listDicomSeries(file);
-                    // One file that is not one volume is refused below, naming its problem.
-                    std::error_code error;
-                    if (list.size() > 1 || (!list.front().notVolume.empty() &&
-                                            std::filesystem::is_directory(file, error))) {
-                        printSeriesList(file, list, options->json);
+                    if (!scan) scan = io::scanDicomSeries(file);
+                    if (listsSeries(file, *scan)) {
+                        printSeriesList(file, *scan, options->json);
                         continue;
                     }
                 }
@@ -367,10 +403,15 @@ CommandRunner addInfoCommand(CLI::App& root)
                     continue;
                 }
                 const ImageSummary summary = summarize(file, options->series);
-                if (options->json)
-                    std::cout << dumpJson(toJson(file, summary)) << '\n';
-                else
+                if (options->json) {
+                    nlohmann::json json = toJson(file, summary);
+                    if (scan && std::filesystem::is_directory(file)) addScanProblems(json, *scan);
+                    std::cout << dumpJson(json) << '\n';
+                } else {
                     printText(file, summary);
+                    // The volume of a folder: what the scan could not read below it.
+                    if (scan) printScanProblems(*scan);
+                }
             } catch (const Error& e) {
                 std::cout.flush();
                 std::cerr << "volclip: " << e.what() << '\n';

@@ -3,6 +3,8 @@
 
 #include "ViewerPanels.h"
 
+#include "volclip/io/Message.h"
+
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -212,6 +214,17 @@ void dicomSeriesList(ViewerSession& session, PanelState& panel)
         ImGui::Unindent(16.0f);
         ImGui::PopID();
     }
+    if (!listing->unreadable.empty()) {
+        const std::string heading = std::to_string(listing->unreadable.size()) +
+                                    (listing->unreadable.size() == 1 ? " file" : " files") +
+                                    " could not be read###unreadable";
+        if (ImGui::TreeNode(heading.c_str())) {
+            for (const io::UnreadableDicomFile& file : listing->unreadable)
+                ImGui::TextWrapped("%s", oneLine(file.message).c_str());
+            ImGui::TreePop();
+        }
+    }
+    if (!listing->stopped.empty()) ImGui::TextWrapped("%s", oneLine(listing->stopped).c_str());
 }
 
 } // namespace
@@ -268,6 +281,11 @@ nlohmann::json dataPanelState(const ViewerSession& session)
                                        {"not_volume", series.notVolume},
                                        {"thumbnail", {thumbnail.width, thumbnail.height}}});
         }
+        dicom["unreadable"] = nlohmann::json::array();
+        for (const io::UnreadableDicomFile& file : listing->unreadable)
+            dicom["unreadable"].push_back(
+                {{"file", file.file.string()}, {"message", oneLine(file.message)}});
+        dicom["stopped"] = listing->stopped;
     }
     return state;
 }

@@ -603,7 +603,10 @@ ScannedDicom scanDicom(const std::filesystem::path& folder, const scene::Progres
     ScannedDicom scanned;
     scanned.listing.folder = folder;
     try {
-        scanned.listing.series = io::listDicomSeries(folder, scan);
+        io::DicomScan found = io::scanDicomSeries(folder, scan);
+        scanned.listing.series = std::move(found.series);
+        scanned.listing.unreadable = std::move(found.unreadable);
+        scanned.listing.stopped = std::move(found.stopped);
     } catch (const io::DicomScanCancelled&) {
         throw scene::Cancelled{};
     }

@@ -125,6 +125,9 @@ public:
         std::filesystem::path folder;
         std::vector<io::DicomSeries> series;
         std::vector<io::Image> thumbnails;
+        /// The files the scan could not read, and where it stopped (io::DicomScan).
+        std::vector<io::UnreadableDicomFile> unreadable;
+        std::string stopped;
     };
     /// Open `paths` on the worker, each as classifyData says, together (a volume and its label
     /// map). The scene on screen stays until the new one is built. A DICOM folder is scanned

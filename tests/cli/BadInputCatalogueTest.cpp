@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <set>
 #include <sstream>
@@ -429,4 +430,37 @@ TEST_F(BadInputCatalogueTest, DicomThatIsNotOneGreyscaleVolume)
     fs::copy_file(rgb, dir_ / "rgb.dcm");
     expectRefused("render --volume rgb.dcm --output out.png", "rgb.dcm", "colour image");
     expectRefused("info rgb.dcm", "rgb.dcm", "only greyscale (MONOCHROME1/2) is supported");
+}
+
+// DICOM files whose headers or compressed pixel data are damaged (issue 27): one line naming the
+// file, exit code 2, no signal (GDCM's parser aborted on the first; its codecs' own words went
+// raw to the terminal on the others, and now only inside the one line).
+TEST_F(BadInputCatalogueTest, DamagedDicomHeadersAndPixelData)
+{
+    const fs::path pydicom = "/usr/lib/python3/dist-packages/pydicom/data/test_files";
+    VOLCLIP_REQUIRE_FILE(pydicom / "ExplVR_LitEndNoMeta.dcm", "python3-pydicom");
+    const auto edited = [&](const std::string& source, const std::string& name,
+                            const std::string& marker, std::size_t offset,
+                            const std::string& bytes) {
+        std::ifstream in(pydicom / source, std::ios::binary);
+        std::string file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+        const std::size_t at = marker.empty() ? 0 : file.find(marker, 132);
+        ASSERT_NE(at, std::string::npos) << source;
+        file.replace(at + offset, bytes.size(), bytes);
+        std::ofstream(dir_ / name, std::ios::binary) << file;
+    };
+    // The first element's length made 0xfff0, in a file without preamble and meta information.
+    edited("ExplVR_LitEndNoMeta.dcm", "x.dcm", "", 6, "\xf0\xff");
+    expectRefused("info x.dcm", "x.dcm", "damaged DICOM: element (0008,0005) says 65520 bytes");
+    expectRefused("render --volume x.dcm --output out.png", "x.dcm", "damaged DICOM");
+    // JPEG 2000 without its COD marker segment (its marker made 0xff99): OpenJPEG's reason.
+    edited("MR_small_jp2klossless.dcm", "j2k.dcm", "\xff\x52", 1, "\x99");
+    expectRefused("info j2k.dcm", "j2k.dcm", "j2k.dcm: cannot decode the JPEG 2000 pixel data (");
+    // A JPEG scan header whose length says 2: libjpeg's reason.
+    edited("JPGExtended.dcm", "jpeg.dcm", "\xff\xda", 2, std::string("\x00\x02", 2));
+    expectRefused("info jpeg.dcm", "jpeg.dcm", "jpeg.dcm: cannot decode the JPEG pixel data (");
+    // A JPEG-LS codestream whose size disagrees with the header's: refused before CharLS runs.
+    edited("MR_small_jpeg_ls_lossless.dcm", "jls.dcm", "\xff\xf7", 8, "\x41");
+    expectRefused("info jls.dcm", "jls.dcm",
+                  "the JPEG-LS pixel data is 65x64, the header says 64x64");
 }

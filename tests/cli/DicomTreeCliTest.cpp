@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <fstream>
 
@@ -157,4 +159,67 @@ TEST(CliTest, BenchTimesTheDicomScanOfATree)
     EXPECT_GT(json["median_s"].get<double>(), 0.0);
     EXPECT_NEAR(json["files_per_s"].get<double>(), 25.0 / json["median_s"].get<double>(), 1e-6);
     EXPECT_TRUE(contains(run.out, "files/s")) << run.out;
+}
+
+// A damaged file in a tree: `info` lists the series and, under "unreadable", the file with its
+// reason, in text and in JSON; a series of the tree still loads.
+TEST(CliTest, InfoListsTheFilesADicomScanCouldNotRead)
+{
+    VOLCLIP_REQUIRE_PYDICOM_FILESET();
+    const fs::path dir = test::scratchDir("cli-dicom-tree-unreadable");
+    ASSERT_TRUE(writeTree(dir, "nested", "--no-dicomdir"));
+    // A slice of the tree cut inside its header, under a name of its own.
+    fs::path slice;
+    for (const auto& entry : fs::recursive_directory_iterator(dir / "nested"))
+        if (entry.is_regular_file() && entry.path().filename() != "README.txt")
+            slice = entry.path();
+    ASSERT_FALSE(slice.empty());
+    std::string bytes = test::readText(slice);
+    std::ofstream(dir / "nested" / "cut.dcm", std::ios::binary) << bytes.substr(0, 300);
+
+    const CliRun run = runVolclip(dir, "info nested");
+    ASSERT_EQ(run.exitCode, 0) << run.err;
+    EXPECT_EQ(run.err, "");
+    EXPECT_TRUE(contains(run.out, "DICOM, 5 series")) << run.out;
+    EXPECT_TRUE(contains(run.out, "\n  unreadable  1 file (in no series)\n    nested/cut.dcm: "
+                                  "damaged DICOM: "))
+        << run.out;
+    const auto json = nlohmann::json::parse(runVolclip(dir, "info --json nested").out);
+    ASSERT_EQ(json["series"].size(), 5u);
+    ASSERT_EQ(json["unreadable"].size(), 1u);
+    EXPECT_EQ(json["unreadable"][0]["file"], "nested/cut.dcm");
+    EXPECT_EQ(json["unreadable"][0]["message"].get<std::string>().rfind("nested/cut.dcm: damaged "
+                                                                        "DICOM: ",
+                                                                        0),
+              0u)
+        << json["unreadable"];
+    EXPECT_EQ(json["scan_stopped"], "");
+    // One series of it, as a volume: the unreadable file is listed beside it.
+    const auto t2 = nlohmann::json::parse(runVolclip(dir, "info --json --series 3 nested").out);
+    EXPECT_EQ(t2["dims"], nlohmann::json({24, 20, 5}));
+    EXPECT_EQ(t2["unreadable"].size(), 1u);
+}
+
+// A DICOMDIR that names a file through a symlink out of its folder (ETC -> a folder whose PASSWD
+// is a FIFO): `info` lists the tree and the refusal, without blocking on the FIFO (run under a
+// 30 s timeout) and without a word about what lies outside.
+TEST(CliTest, ADicomdirFileOutsideItsFolderIsRefusedWithoutBlocking)
+{
+    VOLCLIP_REQUIRE_PYDICOM_FILESET();
+    const fs::path dir = test::scratchDir("cli-dicom-tree-outside");
+    ASSERT_TRUE(writeTree(dir, "cd"));
+    fs::create_directories(dir / "outside");
+    ASSERT_EQ(::mkfifo((dir / "outside" / "PASSWD").c_str(), 0600), 0);
+    fs::create_directory_symlink(dir / "outside", dir / "cd" / "ETC");
+    ASSERT_TRUE(
+        test::replaceReferencedFileId(dir / "cd" / "DICOMDIR", test::kFirstImageId, "ETC\\PASSWD"));
+    const CliRun run = runVolclip(dir, "info cd", "timeout 30");
+    ASSERT_EQ(run.exitCode, 0) << "exit " << run.exitCode << " (124: it blocked): " << run.err;
+    EXPECT_EQ(run.err, "");
+    EXPECT_TRUE(contains(run.out, "\n  unreadable  1 file (in no series)\n    cd/DICOMDIR: "
+                                  "ReferencedFileID 'ETC\\PASSWD' lies outside the DICOMDIR's "
+                                  "folder (refused without opening it;"))
+        << run.out;
+    EXPECT_FALSE(contains(run.out, "outside/PASSWD")) << run.out;
+    EXPECT_FALSE(contains(run.out, "exist")) << run.out;
 }
