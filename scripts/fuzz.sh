@@ -35,6 +35,7 @@ targets=(
     "SurfaceFuzzer 4096"
     "LabelTableFuzzer 8192"
     "PresetFuzzer 4096"
+    "DicomFuzzer 12288"
 )
 
 symbolizer=/usr/lib/llvm-14/bin/llvm-symbolizer

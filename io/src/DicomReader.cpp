@@ -1357,8 +1357,8 @@ int allocatedFor(int precision)
     return precision <= 8 ? 8 : precision <= 16 ? 16 : 32;
 }
 
-/// Before a GDCM codec sees a frame, its codestream must say what the header says: one
-/// component, Columns x Rows, samples of BitsAllocated. GDCM's codecs assert (abort) or write
+/// Before a codec (GDCM's, OpenJPEG) sees a frame, its codestream must say what the header says:
+/// one component, Columns x Rows, samples of BitsAllocated. GDCM's codecs assert (abort) or write
 /// past their output on some codestreams that disagree with the DICOM header.
 void requireMatchingCodestream(const SliceHeader& h, PixelCoding coding,
                                const std::vector<std::uint8_t>& frame)

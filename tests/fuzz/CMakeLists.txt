@@ -4,11 +4,15 @@
 #       -DVOLCLIP_FUZZ=ON -DVOLCLIP_BUILD_TESTS=OFF && cmake --build build-fuzz --target fuzzers
 # The top-level CMakeLists.txt instruments every library for coverage and ASan/UBSan; here each
 # harness gets libFuzzer's main(). The seed corpora are written at build time into
-# build-fuzz/fuzz-seeds/<Fuzzer>/ by MakeFuzzSeeds, from generators, the shipped presets and
-# mricron-data's files.
+# build-fuzz/fuzz-seeds/<Fuzzer>/ by MakeFuzzSeeds, from generators, the shipped presets,
+# mricron-data's files and pydicom's and dicom3tools' DICOM files.
 
 set(VOLCLIP_MRICRON_TEMPLATES "/usr/share/mricron/templates" CACHE PATH
     "mricron-data's templates folder, where the real-file seeds come from")
+set(VOLCLIP_PYDICOM_TEST_FILES "/usr/lib/python3/dist-packages/pydicom/data/test_files" CACHE PATH
+    "python3-pydicom's test files, where the DICOM seeds come from")
+set(VOLCLIP_DICOM3TOOLS_EXAMPLES "/usr/share/doc/dicom3tools/examples" CACHE PATH
+    "dicom3tools' example files, more DICOM seeds where installed")
 
 add_library(volclip_fuzz_input STATIC FuzzInput.cpp)
 target_include_directories(volclip_fuzz_input PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -40,6 +44,8 @@ volclip_add_fuzzer(MghFuzzer SOURCES ImageFuzzer.cpp LIBS volclip::io
 volclip_add_fuzzer(MeshFuzzer SOURCES MeshFuzzer.cpp LIBS volclip::io)
 volclip_add_fuzzer(SurfaceFuzzer SOURCES SurfaceFuzzer.cpp LIBS volclip::io)
 volclip_add_fuzzer(LabelTableFuzzer SOURCES LabelTableFuzzer.cpp LIBS volclip::io)
+# The DICOM reader: volclip's parser, its RLE decoder and GDCM's codecs behind them.
+volclip_add_fuzzer(DicomFuzzer SOURCES DicomFuzzer.cpp LIBS volclip::io)
 
 # The preset reader: the scene library (no GL, no ImGui, no VTK rendering).
 volclip_add_fuzzer(PresetFuzzer SOURCES PresetFuzzer.cpp LIBS volclip::scene)
@@ -51,7 +57,7 @@ file(GLOB presetFiles CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/presets/*.json)
 set(seedsStamp ${CMAKE_CURRENT_BINARY_DIR}/fuzz-seeds.stamp)
 add_custom_command(OUTPUT ${seedsStamp}
     COMMAND MakeFuzzSeeds ${CMAKE_BINARY_DIR}/fuzz-seeds ${PROJECT_SOURCE_DIR}/presets
-        ${VOLCLIP_MRICRON_TEMPLATES}
+        ${VOLCLIP_MRICRON_TEMPLATES} ${VOLCLIP_PYDICOM_TEST_FILES} ${VOLCLIP_DICOM3TOOLS_EXAMPLES}
     COMMAND ${CMAKE_COMMAND} -E touch ${seedsStamp}
     DEPENDS MakeFuzzSeeds ${presetFiles}
     COMMENT "Writing the fuzz seed corpora"

@@ -1,7 +1,8 @@
 // Writes the seed corpora of the fuzzers at build time, so no test file is kept in the
 // repository and none is copied from mricron-data:
 //
-//   MakeFuzzSeeds SEEDS_DIR PRESETS_DIR MRICRON_TEMPLATES_DIR
+//   MakeFuzzSeeds SEEDS_DIR PRESETS_DIR MRICRON_TEMPLATES_DIR PYDICOM_TEST_FILES
+//                 DICOM3TOOLS_EXAMPLES
 //
 // gives SEEDS_DIR/<Fuzzer>/ for each fuzzer, every seed a few hundred bytes to a few KB:
 // - images: small crops of the real volumes (ch2, aal) with their real geometry, written as
@@ -12,9 +13,13 @@
 //   STL and PLY by hand;
 // - label tables: mricron-data's .txt names and .lut colours as shipped, and hand-made
 //   FreeSurfer, Slicer, ITK-SNAP and text colour tables;
-// - presets: the shipped presets/*.json and a few that use the keys those leave out.
+// - presets: the shipped presets/*.json and a few that use the keys those leave out;
+// - DICOM: pydicom's test files (python3-pydicom) and dicom3tools' examples as installed, cut to
+//   12 KB, MR_small's encodings without their meta information, and hand-made slices in each
+//   encoding, RLE, and sequences before the image.
 // Mesh and label table seeds end with the byte that picks their format (FuzzInput.h).
-// Without mricron-data the real-file seeds are left out and the rest still written.
+// Without mricron-data (or pydicom, dicom3tools) the real-file seeds are left out and the rest
+// still written.
 
 #include "FuzzInput.h"
 
@@ -593,17 +598,267 @@ void writePresetSeeds(const fs::path& root, const fs::path& presets)
 })");
 }
 
+/// DICOM elements appended one by one (PS3.5 §7.1), explicit or implicit VR, either byte order:
+/// the hand-made DICOM seeds.
+class DicomElements {
+public:
+    DicomElements(bool explicitVr, bool bigEndian) : explicit_(explicitVr), big_(bigEndian) {}
+
+    DicomElements& header(std::uint16_t group, std::uint16_t element, const std::string& vr,
+                          std::uint32_t length)
+    {
+        number(group, 2);
+        number(element, 2);
+        if (group == 0xfffe || !explicit_) {
+            number(length, 4);
+            return *this;
+        }
+        bytes_.insert(bytes_.end(), vr.begin(), vr.end());
+        if (std::string("OB OD OF OL OV OW SQ SV UC UN UR UT UV").find(vr) != std::string::npos) {
+            number(0, 2);
+            number(length, 4);
+        } else {
+            number(length, 2);
+        }
+        return *this;
+    }
+    DicomElements& value(std::uint16_t group, std::uint16_t element, const std::string& vr,
+                         Bytes data)
+    {
+        if (data.size() % 2) data.push_back(vr == "UI" || vr == "OB" ? 0 : ' ');
+        header(group, element, vr, std::uint32_t(data.size()));
+        bytes_ = concat(bytes_, data);
+        return *this;
+    }
+    DicomElements& text(std::uint16_t group, std::uint16_t element, const std::string& vr,
+                        const std::string& data)
+    {
+        return value(group, element, vr, bytesOf(data));
+    }
+    DicomElements& us(std::uint16_t group, std::uint16_t element, std::uint16_t data)
+    {
+        Bytes raw = {std::uint8_t(data & 0xff), std::uint8_t(data >> 8)};
+        if (big_) std::swap(raw[0], raw[1]);
+        return value(group, element, "US", raw);
+    }
+    DicomElements& raw(const Bytes& data)
+    {
+        bytes_ = concat(bytes_, data);
+        return *this;
+    }
+    /// The image elements of a Columns x Rows greyscale slice, before its pixel data.
+    DicomElements& slice(int columns, int rows, int bits)
+    {
+        return text(0x0008, 0x0016, "UI", "1.2.840.10008.5.1.4.1.1.4")
+            .text(0x0008, 0x0060, "CS", "MR")
+            .text(0x0020, 0x000e, "UI", "1.2.826.0.1.3680043.9.7433.27.9")
+            .text(0x0020, 0x0032, "DS", "0\\0\\0")
+            .text(0x0020, 0x0037, "DS", "1\\0\\0\\0\\1\\0")
+            .us(0x0028, 0x0002, 1)
+            .text(0x0028, 0x0004, "CS", "MONOCHROME2")
+            .us(0x0028, 0x0010, std::uint16_t(rows))
+            .us(0x0028, 0x0011, std::uint16_t(columns))
+            .text(0x0028, 0x0030, "DS", "1\\1")
+            .us(0x0028, 0x0100, std::uint16_t(bits))
+            .us(0x0028, 0x0101, std::uint16_t(bits))
+            .us(0x0028, 0x0102, std::uint16_t(bits - 1))
+            .us(0x0028, 0x0103, 0);
+    }
+    const Bytes& bytes() const { return bytes_; }
+
+private:
+    void number(std::uint32_t data, int size)
+    {
+        for (int i = 0; i < size; ++i)
+            bytes_.push_back(std::uint8_t(data >> (8 * (big_ ? size - 1 - i : i))));
+    }
+
+    bool explicit_;
+    bool big_;
+    Bytes bytes_;
+};
+
+/// Preamble, "DICM", the meta information with transfer syntax `syntax` (PS3.10 §7.1).
+Bytes dicomFile(const std::string& syntax, const Bytes& dataSet)
+{
+    DicomElements meta(true, false);
+    meta.text(0x0002, 0x0010, "UI", syntax);
+    Bytes file(128, 0);
+    file = concat(file, bytesOf("DICM"));
+    return concat(concat(file, meta.bytes()), dataSet);
+}
+
+/// A raw deflate stream (RFC 1951), as a deflated transfer syntax holds the data set.
+Bytes rawDeflate(const Bytes& data)
+{
+    z_stream stream{};
+    if (deflateInit2(&stream, 9, Z_DEFLATED, -15, 9, Z_DEFAULT_STRATEGY) != Z_OK)
+        throw Error("zlib: deflateInit2 failed");
+    Bytes out(deflateBound(&stream, uLong(data.size())) + 32);
+    stream.next_in = const_cast<Bytef*>(data.data());
+    stream.avail_in = uInt(data.size());
+    stream.next_out = out.data();
+    stream.avail_out = uInt(out.size());
+    const int status = deflate(&stream, Z_FINISH);
+    deflateEnd(&stream);
+    if (status != Z_STREAM_END) throw Error("zlib: deflate failed");
+    out.resize(stream.total_out);
+    return out;
+}
+
+/// The data set of a file with preamble and meta information: what follows group 0002.
+Bytes withoutMeta(const Bytes& file)
+{
+    std::size_t at = 132;
+    while (at + 8 <= file.size() && file[at] == 0x02 && file[at + 1] == 0x00) {
+        const std::string vr(file.begin() + std::ptrdiff_t(at + 4),
+                             file.begin() + std::ptrdiff_t(at + 6));
+        const bool longForm = vr == "OB" || vr == "UN" || vr == "SQ" || vr == "UT" || vr == "OW";
+        const std::size_t length =
+            longForm ? std::size_t(file[at + 8]) | std::size_t(file[at + 9]) << 8 |
+                           std::size_t(file[at + 10]) << 16 | std::size_t(file[at + 11]) << 24
+                     : std::size_t(file[at + 6]) | std::size_t(file[at + 7]) << 8;
+        at += (longForm ? 12 : 8) + length;
+    }
+    return Bytes(file.begin() + std::ptrdiff_t(std::min(at, file.size())), file.end());
+}
+
+/// Largest DICOM seed (scripts/fuzz.sh's max_len for DicomFuzzer): longer files are cut, which
+/// keeps their headers and makes their pixel data a truncated one.
+constexpr std::size_t kMaxDicomSeed = 12288;
+
+void writeDicomSeeds(const fs::path& root, const fs::path& pydicom, const fs::path& dicom3tools)
+{
+    SeedWriter seeds(root, "DicomFuzzer");
+    const auto addCut = [&](const std::string& name, Bytes bytes) {
+        if (bytes.size() > kMaxDicomSeed) bytes.resize(kMaxDicomSeed);
+        seeds.add(name, bytes);
+    };
+    std::error_code error;
+    // pydicom's test files (every transfer syntax it has: uncompressed in the three encodings,
+    // deflated, RLE, JPEG, JPEG-LS, JPEG 2000), its DICOMDIRs, and dicom3tools' examples.
+    for (const fs::path& folder : {pydicom, pydicom / "dicomdirtests", dicom3tools}) {
+        fs::directory_iterator it(folder, error);
+        for (; !error && it != fs::directory_iterator(); it.increment(error)) {
+            const fs::path& file = it->path();
+            const std::string name = file.filename().string();
+            const bool dicom = file.extension() == ".dcm" || name.rfind("DICOMDIR", 0) == 0;
+            if (!dicom || !it->is_regular_file(error)) continue;
+            addCut(folder.filename().string() + "-" + name, readFile(file));
+            // Without preamble and meta information: the encoding is guessed.
+            if (name.rfind("MR_small", 0) == 0) addCut("bare-" + name, withoutMeta(readFile(file)));
+        }
+        error.clear();
+    }
+    // Hand-made: a 6x4 slice in each encoding, RLE in one and in two fragments, 8-bit big
+    // endian in OW words, sequences of both lengths before the image.
+    Bytes pixels;
+    for (int i = 0; i < 24; ++i) {
+        pixels.push_back(std::uint8_t(i * 37));
+        pixels.push_back(std::uint8_t(i / 5));
+    }
+    const auto image = [&](bool explicitVr, bool big) {
+        DicomElements ds(explicitVr, big);
+        ds.slice(6, 4, 16);
+        Bytes ordered = pixels;
+        if (big)
+            for (std::size_t i = 0; i + 1 < ordered.size(); i += 2)
+                std::swap(ordered[i], ordered[i + 1]);
+        ds.value(0x7fe0, 0x0010, "OW", ordered);
+        return ds.bytes();
+    };
+    seeds.add("hand-explicit.dcm", dicomFile("1.2.840.10008.1.2.1", image(true, false)));
+    seeds.add("hand-implicit.dcm", dicomFile("1.2.840.10008.1.2", image(false, false)));
+    seeds.add("hand-big.dcm", dicomFile("1.2.840.10008.1.2.2", image(true, true)));
+    seeds.add("hand-deflated.dcm",
+              dicomFile("1.2.840.10008.1.2.1.99", rawDeflate(image(true, false))));
+    seeds.add("hand-bare-implicit.dcm", image(false, false));
+    seeds.add("hand-bare-big.dcm", image(true, true));
+    // RLE (PS3.5 Annex G): two literal segments, most significant bytes first.
+    Bytes high, low;
+    for (std::size_t i = 0; i < pixels.size(); i += 2) {
+        low.push_back(pixels[i]);
+        high.push_back(pixels[i + 1]);
+    }
+    Bytes rle(64, 0);
+    rle[0] = 2;
+    rle[4] = 64;
+    rle[8] = std::uint8_t(64 + 1 + high.size());
+    rle.push_back(std::uint8_t(high.size() - 1));
+    rle = concat(rle, high);
+    rle.push_back(std::uint8_t(low.size() - 1));
+    rle = concat(rle, low);
+    if (rle.size() % 2) rle.push_back(0x80);
+    for (int split : {0, 70}) {
+        DicomElements ds(true, false);
+        ds.slice(6, 4, 16).header(0x7fe0, 0x0010, "OB", 0xffffffffu).header(0xfffe, 0xe000, "", 0);
+        if (split == 0) {
+            ds.header(0xfffe, 0xe000, "", std::uint32_t(rle.size())).raw(rle);
+        } else {
+            ds.header(0xfffe, 0xe000, "", std::uint32_t(split))
+                .raw(Bytes(rle.begin(), rle.begin() + split))
+                .header(0xfffe, 0xe000, "", std::uint32_t(rle.size() - std::size_t(split)))
+                .raw(Bytes(rle.begin() + split, rle.end()));
+        }
+        ds.header(0xfffe, 0xe0dd, "", 0);
+        seeds.add("hand-rle-" + std::to_string(split) + ".dcm",
+                  dicomFile("1.2.840.10008.1.2.5", ds.bytes()));
+    }
+    {
+        DicomElements ds(true, true);
+        ds.slice(6, 4, 8).value(0x7fe0, 0x0010, "OW", Bytes(pixels.begin(), pixels.begin() + 24));
+        seeds.add("hand-big-8bit.dcm", dicomFile("1.2.840.10008.1.2.2", ds.bytes()));
+    }
+    {
+        DicomElements ds(true, false);
+        DicomElements un(false, false);
+        un.header(0xfffe, 0xe000, "", 0xffffffffu)
+            .text(0x0008, 0x0100, "", "X1")
+            .header(0xfffe, 0xe00d, "", 0)
+            .header(0xfffe, 0xe0dd, "", 0);
+        ds.text(0x0008, 0x0016, "UI", "1.2.840.10008.5.1.4.1.1.4")
+            .header(0x0008, 0x1140, "SQ", 0xffffffffu)
+            .header(0xfffe, 0xe000, "", 0xffffffffu)
+            .text(0x0008, 0x1150, "UI", "1.2.3")
+            .header(0x0008, 0x1155, "SQ", 20)
+            .header(0xfffe, 0xe000, "", 12)
+            .text(0x0008, 0x0100, "SH", "CODE")
+            .header(0xfffe, 0xe00d, "", 0)
+            .header(0xfffe, 0xe0dd, "", 0)
+            .header(0x0009, 0x1010, "UN", 0xffffffffu)
+            .raw(un.bytes());
+        DicomElements rest(true, false);
+        rest.text(0x0020, 0x000e, "UI", "1.2.826.0.1.3680043.9.7433.27.9")
+            .us(0x0028, 0x0002, 1)
+            .text(0x0028, 0x0004, "CS", "MONOCHROME1")
+            .us(0x0028, 0x0010, 4)
+            .us(0x0028, 0x0011, 6)
+            .us(0x0028, 0x0100, 16)
+            .us(0x0028, 0x0101, 12)
+            .us(0x0028, 0x0102, 11)
+            .us(0x0028, 0x0103, 1)
+            .value(0x7fe0, 0x0010, "OW", pixels);
+        seeds.add("hand-sequences.dcm",
+                  dicomFile("1.2.840.10008.1.2.1", concat(ds.bytes(), rest.bytes())));
+    }
+}
+
 } // namespace
 
 int main(int argc, char** argv)
 {
-    if (argc != 4) {
-        std::fprintf(stderr, "usage: %s SEEDS_DIR PRESETS_DIR MRICRON_TEMPLATES_DIR\n", argv[0]);
+    if (argc != 6) {
+        std::fprintf(stderr,
+                     "usage: %s SEEDS_DIR PRESETS_DIR MRICRON_TEMPLATES_DIR PYDICOM_TEST_FILES "
+                     "DICOM3TOOLS_EXAMPLES\n",
+                     argv[0]);
         return 2;
     }
     const fs::path root = argv[1];
     const fs::path presets = argv[2];
     const fs::path mricron = argv[3];
+    const fs::path pydicom = argv[4];
+    const fs::path dicom3tools = argv[5];
     try {
         const auto crops = realCrops(mricron);
         if (crops.empty())
@@ -617,6 +872,7 @@ int main(int argc, char** argv)
         writeSurfaceSeeds(root);
         writeLabelTableSeeds(root, mricron);
         writePresetSeeds(root, presets);
+        writeDicomSeeds(root, pydicom, dicom3tools);
     } catch (const std::exception& error) {
         std::fprintf(stderr, "MakeFuzzSeeds: %s\n", error.what());
         return 1;
