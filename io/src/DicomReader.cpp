@@ -564,7 +564,8 @@ std::optional<fs::path> findDicomdir(const fs::path& folder)
 class FileIdResolver {
 public:
     explicit FileIdResolver(fs::path root)
-        : root_(std::move(root)), allowOutside_(readLimits().allowOutsideData)
+        : root_(std::move(root)),
+          allowOutside_(readLimits().allowOutsideData), insideFolders_{root_}
     {
     }
 
@@ -597,6 +598,13 @@ private:
     bool inside(const fs::path& path)
     {
         if (allowOutside_ || insideFolders_.count(path)) return true;
+        // What is not a symlink lies where its folder does: one lstat, not two realpaths.
+        std::error_code linkError;
+        if (insideFolders_.count(path.parent_path()) && !fs::is_symlink(path, linkError) &&
+            !linkError) {
+            if (fs::is_directory(path, linkError)) insideFolders_.insert(path);
+            return true;
+        }
         if (!detail::isInsideFolder(root_, path)) return false;
         std::error_code error;
         if (fs::is_directory(path, error)) insideFolders_.insert(path);
