@@ -87,8 +87,6 @@ struct SliceHeader {
     /// Why the file's pixels are not read at all (RT Dose, float pixel data); empty for images
     /// that requireSupported judges.
     std::string unsupported;
-    /// (0002,0010), or the one the parser guessed for a file without meta information.
-    std::string transferSyntax;
 };
 
 /// GDCM's codecs report problems on std::cerr by default; volclip reports its own, on one line.
@@ -247,7 +245,6 @@ std::optional<SliceHeader> readHeader(const fs::path& path)
     const Values& ds = file.values;
     SliceHeader h;
     h.path = path;
-    h.transferSyntax = file.transferSyntax;
     if (!file.pixelData.found) {
         // An image's header without its pixel data: the file ends before it.
         if (!file.floatPixelData && ds.count(makeTag(0x0028, 0x0010)) &&
