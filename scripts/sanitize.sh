@@ -56,7 +56,7 @@ echo "sanitize: tested in $((SECONDS - start)) s"
 # Mesa's driver kept loaded as for the GL tests (tests/CMakeLists.txt)...
 start=$SECONDS
 driver=$(ls /usr/lib/*/dri/swrast_dri.so 2>/dev/null | head -1)
-LD_PRELOAD="$(g++ -print-file-name=libasan.so)${driver:+:$driver}" \
+VOLCLIP_SESSION_PRELOAD="$(g++ -print-file-name=libasan.so)${driver:+:$driver}" \
     bash tests/viewer/threads-session.sh "$build/bin/volclip" "$build/viewer-session"
 echo "sanitize: viewer session (ASan, UBSan) in $((SECONDS - start)) s"
 

@@ -410,6 +410,11 @@ CommandRunner addInfoCommand(CLI::App& root)
     return [options] {
         int exitCode = 0;
         for (const auto& file : options->files) {
+            // Each file's warnings go out after what is printed of it (those of the files listed
+            // by `continue` below at the next file or the command's end), or, when it is
+            // refused, go with it: none precedes an error.
+            std::cout.flush();
+            flushWarnings();
             try {
                 std::optional<io::DicomScan> scan;
                 if (io::isDicomPath(file) && std::filesystem::is_directory(file))
@@ -439,8 +444,11 @@ CommandRunner addInfoCommand(CLI::App& root)
                     // The volume of a folder: what the scan could not read below it.
                     if (scan) printScanProblems(*scan);
                 }
+                std::cout.flush();
+                flushWarnings();
             } catch (const Error& e) {
                 std::cout.flush();
+                discardWarnings();
                 std::cerr << "volclip: " << oneLine(e.what()) << '\n';
                 exitCode = 2;
             }

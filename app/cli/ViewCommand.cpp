@@ -4,7 +4,6 @@
 #include "Viewer.h"
 
 #include "volclip/io/DicomSeries.h"
-#include "volclip/io/Message.h"
 
 #include <filesystem>
 #include <memory>
@@ -62,14 +61,11 @@ CommandRunner addViewCommand(CLI::App& root)
         if (!options->script.empty()) viewer.script = options->script;
         // Before the window opens: a path that cannot be written ends here.
         if (!options->stats.empty()) {
-            checkOutputPath(options->stats, {".json"}, "--stats");
+            checkWritableOutput(options->stats, {".json"}, "--stats");
             viewer.statsFile = options->stats;
         }
         viewer.spec = options->scene.finish();
-        Scene scene = buildScene(viewer.spec);
-        // The scene opened: the viewer's warnings from here on are printed as they come.
-        holdWarnings(false);
-        return runViewer(std::move(scene), viewer);
+        return runViewer(buildScene(viewer.spec), viewer);
     };
 }
 

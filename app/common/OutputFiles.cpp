@@ -4,6 +4,12 @@
 #include "volclip/io/Error.h"
 
 #include <fstream>
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 #include <system_error>
 
 namespace volclip::app {
@@ -32,6 +38,23 @@ void checkOutputPath(const std::filesystem::path& path, const std::vector<std::s
                     error.message());
     if (status.type() != std::filesystem::file_type::directory)
         throw Error(flag + " " + path.string() + ": " + folder.string() + " is not a folder");
+}
+
+void checkWritableOutput(const std::filesystem::path& path,
+                         const std::vector<std::string>& extensions, const std::string& flag)
+{
+    checkOutputPath(path, extensions, flag);
+    std::error_code error;
+    if (std::filesystem::is_directory(path, error))
+        throw Error(flag + " " + path.string() + ": is a folder");
+    const std::filesystem::path probe =
+        (path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path()) /
+        (".volclip-write-check-" + std::to_string(::getpid()));
+    const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+    if (fd < 0)
+        throw Error(flag + " " + path.string() + ": cannot write there: " + std::strerror(errno));
+    ::close(fd);
+    std::filesystem::remove(probe, error);
 }
 
 void refuseOverwritingInputs(const std::vector<std::filesystem::path>& outputs,

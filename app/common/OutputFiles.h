@@ -21,6 +21,12 @@ inline double secondsSince(Clock::time_point start)
 void checkOutputPath(const std::filesystem::path& path, const std::vector<std::string>& extensions,
                      const std::string& flag);
 
+/// checkOutputPath, and that a file can be written there now: `path` is not a folder and a
+/// temporary file can be made beside it (then removed). For outputs written only at the end of
+/// a long run (the viewer's --stats), so that they fail before it begins.
+void checkWritableOutput(const std::filesystem::path& path,
+                         const std::vector<std::string>& extensions, const std::string& flag);
+
 /// An input of a command: the flag that named it (for the message) and its path.
 struct CommandInput {
     std::string flag;

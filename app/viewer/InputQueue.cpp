@@ -23,19 +23,29 @@ bool validButton(int button)
 
 void InputQueue::feed(ImGuiIO& io)
 {
+    // What newer ImGui versions do with their own queue: after a transition of a key or a
+    // button, a second one of the same waits; a key after text waits, and while a text field
+    // has the keyboard text after a key does too (a field handles a frame's characters before
+    // its keys, so Backspace after a character would take the one before it).
+    const bool textField = io.WantTextInput;
     std::set<int> keysChanged, buttonsChanged;
+    bool text = false;
     while (!events_.empty()) {
         const InputEvent& event = events_.front();
         if (event.type == InputEvent::Type::Key && validKey(event.code) &&
             keysDown_[event.code] != event.down) {
-            if (!keysChanged.insert(event.code).second) break; // its second transition: next frame
+            if (keysChanged.count(event.code) || text || !buttonsChanged.empty()) break;
+            keysChanged.insert(event.code);
             keysDown_[event.code] = event.down;
         } else if (event.type == InputEvent::Type::MouseButton && validButton(event.code) &&
                    buttonsDown_[event.code] != event.down) {
-            if (!buttonsChanged.insert(event.code).second) break;
+            if (buttonsChanged.count(event.code)) break;
+            buttonsChanged.insert(event.code);
             buttonsDown_[event.code] = event.down;
         } else if (event.type == InputEvent::Type::Character) {
+            if ((textField && !keysChanged.empty()) || !buttonsChanged.empty()) break;
             io.AddInputCharacter(event.character);
+            text = true;
         } else if (event.type == InputEvent::Type::MouseMove) {
             // A move after a button's transition this frame waits too: the button is seen where
             // it was pressed, and the drag starts the frame after.
@@ -47,6 +57,8 @@ void InputQueue::feed(ImGuiIO& io)
             io.MouseWheelH += float(event.x);
             io.MouseWheel += float(event.y);
         } else if (event.type == InputEvent::Type::Focus) {
+            // A press just before the focus went is seen first.
+            if (!event.down && (!keysChanged.empty() || !buttonsChanged.empty())) break;
             io.AddFocusEvent(event.down);
             if (!event.down) {
                 // Keys held when the window lost the focus would never be seen released.

@@ -21,7 +21,8 @@ struct InputEvent {
     int code = 0;            ///< key or button
     bool down = false;       ///< key or button pressed; of Focus: gained
     unsigned character = 0;  ///< of Character: the Unicode code point
-    double x = 0.0, y = 0.0; ///< of MouseMove: the position; of Scroll: the offsets
+    double x = 0.0, y = 0.0; ///< of MouseMove: the position (-FLT_MAX: left the window); of
+                             ///< Scroll: the offsets
 };
 
 class InputQueue {

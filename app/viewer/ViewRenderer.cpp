@@ -24,7 +24,9 @@ FrameRenderer::~FrameRenderer() = default;
 void FrameRenderer::prepare(const ViewFrameRequest& request)
 {
     VOLCLIP_CHECK(request.scene && request.scene->volume);
-    if (!rayCaster_ || request.sceneVersion != scene_) {
+    // Versions come from one increasing counter: a part is uploaded when the request's is newer
+    // than what was uploaded, never again for an older request waiting behind an upload job.
+    if (!rayCaster_ || request.sceneVersion > scene_) {
         // Everything that can fail first: a ray caster the GPU refuses leaves the old one.
         auto next = std::make_unique<render::RayCaster>(*request.scene->volume);
         next->setTransferFunction(request.tf);
@@ -39,16 +41,16 @@ void FrameRenderer::prepare(const ViewFrameRequest& request)
         tags_ = request.tagVersion;
         clipObjects_ = request.clips.objects.size();
     }
-    if (request.tfVersion != tf_) {
+    if (request.tfVersion > tf_) {
         rayCaster_->setTransferFunction(request.tf);
         tf_ = request.tfVersion;
     }
-    if (request.clipVersion != clip_) {
+    if (request.clipVersion > clip_) {
         rayCaster_->setClipSet(request.clips);
         clip_ = request.clipVersion;
         clipObjects_ = request.clips.objects.size();
     }
-    if (request.tagVersion != tags_) {
+    if (request.tagVersion > tags_) {
         rayCaster_->setTagSet(request.tags);
         tags_ = request.tagVersion;
     }
@@ -80,18 +82,13 @@ std::vector<std::string> FrameRenderer::takeWarnings()
     return std::exchange(warnings_, {});
 }
 
-bool FrameRenderer::peelCapReached() const
-{
-    return rayCaster_ && rayCaster_->clipPeelCapReached();
-}
-
 glm::ivec2 dragRenderSize(glm::ivec2 viewSize, double msPerPixel, double targetMs)
 {
     const double pixels = double(viewSize.x) * double(viewSize.y);
     double factor = 0.5;
     if (msPerPixel > 0.0 && pixels > 0.0)
         factor = std::clamp(std::sqrt(targetMs / (msPerPixel * pixels)), 0.125, 0.5);
-    return glm::max(glm::ivec2(glm::round(glm::dvec2(viewSize) * factor)),
+    return glm::max(glm::ivec2(glm::floor(glm::dvec2(viewSize) * factor)),
                     glm::min(viewSize, glm::ivec2(16)));
 }
 
@@ -197,12 +194,6 @@ bool ViewRenderer::takeNewest()
     return true;
 }
 
-void ViewRenderer::waitForLastRequest()
-{
-    std::unique_lock lock(mutex_);
-    done_.wait(lock, [&] { return !pending_ && !rendering_; });
-}
-
 void ViewRenderer::upload(const ViewFrameRequest& request)
 {
     runJob([&request](FrameRenderer& renderer) {
@@ -241,11 +232,16 @@ bool ViewRenderer::superseded() const
 bool ViewRenderer::renderInto(Slot& slot, const ViewFrameRequest& request)
 {
     const glm::ivec2 size = glm::max(request.settings.size, glm::ivec2(1));
-    if (slot.size != size) {
+    // A picture of any size up to the texture's is rendered into its corner: the textures grow
+    // with the view, and drag frames of changing sizes allocate nothing.
+    if (glm::any(glm::greaterThan(size, slot.textureSize))) {
+        const glm::ivec2 textureSize = glm::max(size, slot.textureSize);
         glDeleteFramebuffers(1, &slot.framebuffer);
         glDeleteTextures(1, &slot.texture);
+        slot.framebuffer = slot.texture = 0;
+        slot.textureSize = glm::ivec2(0);
         glCreateTextures(GL_TEXTURE_2D, 1, &slot.texture);
-        glTextureStorage2D(slot.texture, 1, GL_RGBA8, size.x, size.y);
+        glTextureStorage2D(slot.texture, 1, GL_RGBA8, textureSize.x, textureSize.y);
         // Shown scaled up while dragging: linear filtering.
         glTextureParameteri(slot.texture, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
         glTextureParameteri(slot.texture, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
@@ -255,25 +251,35 @@ bool ViewRenderer::renderInto(Slot& slot, const ViewFrameRequest& request)
         glCreateFramebuffers(1, &slot.framebuffer);
         glNamedFramebufferTexture(slot.framebuffer, GL_COLOR_ATTACHMENT0, slot.texture, 0);
         gl::throwIfIncomplete(slot.framebuffer, "the 3D view's framebuffer");
-        slot.size = size;
+        slot.textureSize = textureSize;
     }
+    slot.size = size;
     glBindFramebuffer(GL_FRAMEBUFFER, slot.framebuffer);
     ViewFrameRequest sized = request;
     sized.settings.size = size;
-    // A frame in bands of about 8 ms of the last frame's cost, each finished before the next is
-    // given to the GL, so that the interface's frames run between them (llvmpipe rasterizes every
-    // context's work in one queue; on a GPU a band is a few more draw calls). A newer request
-    // takes a full frame's place at its next band; a drag frame is always finished, so that
-    // each one shows the drag's progress.
+    // A frame in bands of about kBandMs each, each finished before the next is given to the
+    // GL, so that the interface's frames run between them (llvmpipe rasterizes every context's
+    // work in one queue; on a GPU a band is a few more draw calls). The first band's rows come
+    // from the last frame's cost per pixel, each next one's from the band before it (the middle
+    // of a head costs more than its edges). A newer request takes a full frame's place at its
+    // next band; a drag frame is always finished, so that each one shows the drag's progress.
+    constexpr double kBandMs = 8.0;
     const double msPerPixel = request.interacting ? dragMsPerPixel_ : msPerPixel_;
-    const double expectedMs = msPerPixel * double(size.x) * double(size.y);
     render::DrawInBands bands;
-    // Unmeasured (the first frame, with its programs to build): sixteen.
-    bands.count = msPerPixel > 0.0 ? std::clamp(int(std::ceil(expectedMs / 8.0)), 1, 96) : 16;
+    // Unmeasured (the first frame, with its programs to build): bands of 8 rows.
+    bands.firstRows = msPerPixel > 0.0 ? int(kBandMs / (msPerPixel * double(size.x))) : 8;
     const bool interacting = request.interacting;
-    bands.afterBand = [this, interacting](int) {
+    auto bandStart = std::chrono::steady_clock::now();
+    int bandStartRow = 0;
+    bands.afterBand = [&, interacting](int rowsDone, int) {
         glFinish();
-        return interacting || !superseded();
+        const auto now = std::chrono::steady_clock::now();
+        const double ms = std::chrono::duration<double, std::milli>(now - bandStart).count();
+        const double msPerRow = ms / double(std::max(rowsDone - bandStartRow, 1));
+        bandStart = now;
+        bandStartRow = rowsDone;
+        if (!interacting && superseded()) return 0;
+        return std::max(int(kBandMs / std::max(msPerRow, 1e-3)), 4);
     };
     const auto start = std::chrono::steady_clock::now();
     const bool completed = renderer_->draw(sized, bands);
@@ -359,11 +365,14 @@ void ViewRenderer::run()
             } else if (failure.empty()) {
                 // A ready picture not yet shown is superseded: nothing drew it.
                 for (Slot& other : slots_)
-                    if (&other != &slot && other.state == Slot::State::Ready)
+                    if (&other != &slot && other.state == Slot::State::Ready) {
+                        if (other.rendered) glDeleteSync(std::exchange(other.rendered, nullptr));
                         other.state = Slot::State::Free;
+                    }
                 slot.state = Slot::State::Ready;
-                slot.frame = {slot.texture,         slot.size, ms, request.interacting,
-                              request.stateVersion, ++frames_};
+                slot.frame = {slot.texture, slot.size,           slot.textureSize,
+                              ms,           request.interacting, request.stateVersion,
+                              ++frames_};
                 error_.clear();
             } else {
                 if (slot.rendered) glDeleteSync(std::exchange(slot.rendered, nullptr));

@@ -81,7 +81,6 @@ public:
     io::Image image(const ViewFrameRequest& request);
     /// Warnings of the last ray caster made (a volume the GPU could not hold, downsampled).
     std::vector<std::string> takeWarnings();
-    bool peelCapReached() const;
 
 private:
     std::unique_ptr<render::RayCaster> rayCaster_;
@@ -92,8 +91,9 @@ private:
 
 /// A finished frame as the interface shows it: a texture of the shared context.
 struct ViewFrame {
-    unsigned texture = 0; ///< GL texture name (0: none yet)
-    glm::ivec2 size{0};   ///< the render size
+    unsigned texture = 0;      ///< GL texture name (0: none yet)
+    glm::ivec2 size{0};        ///< the render size: the picture in the texture's corner
+    glm::ivec2 textureSize{0}; ///< of the whole texture
     double renderMs = 0.0;
     bool interacting = false;
     std::uint64_t stateVersion = 0;
@@ -134,9 +134,6 @@ public:
     /// interface asks again for the frame it needs (once; the flag clears).
     bool takeAbandoned();
 
-    /// Block until the frame of the request made last is finished (or failed): scripts, which
-    /// see each of their steps' pictures as a person would.
-    void waitForLastRequest();
     /// Render `request` on the render thread after its current frame and read it back (a
     /// screenshot); throws what the render threw.
     io::Image renderImage(const ViewFrameRequest& request);
@@ -151,7 +148,8 @@ private:
     struct Slot {
         unsigned texture = 0;
         unsigned framebuffer = 0; // of the render context
-        glm::ivec2 size{0};
+        glm::ivec2 size{0};       // of the picture last rendered into it
+        glm::ivec2 textureSize{0};
         GLsync rendered = nullptr; // rendering done (waited for by the interface)
         GLsync released = nullptr; // the interface done drawing it (waited for by the renderer)
         enum class State { Free, Rendering, Ready, Shown } state = State::Free;

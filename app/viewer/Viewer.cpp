@@ -28,6 +28,7 @@
 #include <array>
 #include <chrono>
 #include <cstdint>
+#include <cfloat>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -82,7 +83,7 @@ struct SyntheticDrag {
     std::string target;   // view, panel, tf-point:N or X,Y: where it starts
     glm::dvec2 from{0.0}, delta{0.0};
     double seconds = 1.0;
-    bool started = false;
+    enum class Phase { ToStart, Press, Move, Release } phase = Phase::ToStart;
     int framesWaited = 0; // for its target to be drawn
     bool wait = true;     // the next step waits for the release (nowait: runs during the drag)
     Clock::time_point start;
@@ -111,6 +112,7 @@ struct Viewer {
     std::array<SliceViewState, 3> slices = sliceViews();
     std::vector<FrameRecord> records;
     SyntheticDrag drag;
+    Clock::time_point lastWheel{};
     /// Where the 3D view and the panel lie in the window (pixels, as drawn last).
     ImVec2 viewOrigin{0, 0}, panelSize{0, 0};
     bool quit = false;
@@ -158,6 +160,13 @@ void onScroll(GLFWwindow* window, double x, double y)
         viewer->input.push({InputEvent::Type::Scroll, 0, false, 0, x, y});
 }
 
+void onCursorEnter(GLFWwindow* window, int entered)
+{
+    // Left: no hover stays on what the cursor was over.
+    if (Viewer* viewer = viewerOf(window); viewer && !entered)
+        viewer->input.push({InputEvent::Type::MouseMove, 0, false, 0, -FLT_MAX, -FLT_MAX});
+}
+
 void onFocus(GLFWwindow* window, int focused)
 {
     if (Viewer* viewer = viewerOf(window))
@@ -202,8 +211,14 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
     // Only a drag that started on the 3D view moves the camera; a drag of anything else (a
     // slider, the curve) still renders reduced frames while it moves.
     const bool viewDragged = ImGui::IsItemActive();
-    viewer.interacting = viewDragged || ImGui::IsAnyItemActive();
-    if (viewDragged && (io.MouseDelta.x != 0.0f || io.MouseDelta.y != 0.0f)) {
+    if (ImGui::IsItemHovered() && io.MouseWheel != 0.0f) viewer.lastWheel = Clock::now();
+    // The wheel zooms in steps: 150 ms after the last one still counts as a drag.
+    viewer.interacting = viewDragged || ImGui::IsAnyItemActive() ||
+                         Clock::now() - viewer.lastWheel < std::chrono::milliseconds(150);
+    // The press itself moves nothing (the cursor may have come from anywhere since the last
+    // frame); the drag does, from the next frame on.
+    if (viewDragged && !ImGui::IsItemActivated() &&
+        (io.MouseDelta.x != 0.0f || io.MouseDelta.y != 0.0f)) {
         const glm::dvec2 delta(io.MouseDelta.x, io.MouseDelta.y);
         if (ImGui::IsMouseDown(ImGuiMouseButton_Left) && io.KeyCtrl)
             session.dragClip(delta, viewer.viewSize.y);
@@ -222,9 +237,14 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
     // rows go bottom to top.
     ImDrawList* draw = ImGui::GetWindowDrawList();
     const ViewFrame& frame = viewer.renderer.shown();
-    if (frame.texture)
+    if (frame.texture) {
+        // The picture fills the texture's lower left corner.
+        const ImVec2 corner(float(frame.size.x) / float(frame.textureSize.x),
+                            float(frame.size.y) / float(frame.textureSize.y));
         draw->AddImage(reinterpret_cast<ImTextureID>(std::uintptr_t(frame.texture)), topLeft,
-                       ImVec2(topLeft.x + size.x, topLeft.y + size.y), ImVec2(0, 1), ImVec2(1, 0));
+                       ImVec2(topLeft.x + size.x, topLeft.y + size.y), ImVec2(0, corner.y),
+                       ImVec2(corner.x, 0));
+    }
 
     // The crosshair of the slice views, projected.
     const render::OrbitCamera& camera = session.camera();
@@ -479,8 +499,22 @@ void startDrag(Viewer& viewer, const ViewerScript& script, const ScriptStep& ste
             throw Error(script.where(step) + "mouse-drag: expected ctrl, shift, left, right, " +
                         "middle or nowait, got " + a[i]);
     }
-    // tf-point:N needs the transfer function panel open: its points are where it draws them.
-    if (drag.target.rfind("tf-point:", 0) == 0) viewer.panel.openTransferFunction = true;
+    // The target as the drag will look for it, checked now: view, panel, tf-point:N or X,Y.
+    const std::string& target = drag.target;
+    if (target.rfind("tf-point:", 0) == 0) {
+        const std::string n = target.substr(9);
+        if (n.empty() || n.size() > 3 || !std::all_of(n.begin(), n.end(), ::isdigit))
+            throw Error(script.where(step) + "mouse-drag: expected tf-point:N, got " + target);
+        // Its points are where the transfer function panel draws them.
+        viewer.panel.openTransferFunction = true;
+    } else if (target != "view" && target != "panel") {
+        try {
+            scene::parseVector(target + ",0", "mouse-drag");
+        } catch (const Error&) {
+            throw Error(script.where(step) +
+                        "mouse-drag: expected view, panel, tf-point:N or X,Y, got " + target);
+        }
+    }
     viewer.drag = drag;
 }
 
@@ -524,16 +558,18 @@ std::optional<glm::dvec2> dragStart(Viewer& viewer, const std::string& target)
     return glm::dvec2(at.x, at.y);
 }
 
-/// This frame's events of the script's drag: the cursor to its start and the button down, the
-/// cursor along the way by the time passed, then the button up where it ends.
+/// This frame's events of the script's drag, a step a frame as a hand makes them: the cursor to
+/// its start (and the modifier down), the button down, the cursor along the way by the time
+/// passed until it ends there, the button up (and the modifier).
 void feedSyntheticDrag(Viewer& viewer)
 {
     SyntheticDrag& drag = viewer.drag;
     if (!drag.active) return;
-    const auto move = [&](glm::dvec2 at) {
-        viewer.input.push({InputEvent::Type::MouseMove, 0, false, 0, at.x, at.y});
+    const auto push = [&](InputEvent::Type type, int code, bool down, glm::dvec2 at = {}) {
+        viewer.input.push({type, code, down, 0, at.x, at.y});
     };
-    if (!drag.started) {
+    switch (drag.phase) {
+    case SyntheticDrag::Phase::ToStart: {
         const std::optional<glm::dvec2> from = dragStart(viewer, drag.target);
         if (!from) {
             // The panel opens this frame; its points are drawn by the next. A target that never
@@ -542,21 +578,28 @@ void feedSyntheticDrag(Viewer& viewer)
             return;
         }
         drag.from = *from;
-        drag.started = true;
-        drag.start = Clock::now();
-        move(drag.from);
-        if (drag.modifierKey >= 0)
-            viewer.input.push({InputEvent::Type::Key, drag.modifierKey, true, 0, 0.0, 0.0});
-        viewer.input.push({InputEvent::Type::MouseButton, drag.button & 7, true, 0, 0.0, 0.0});
+        push(InputEvent::Type::MouseMove, 0, false, drag.from);
+        if (drag.modifierKey >= 0) push(InputEvent::Type::Key, drag.modifierKey, true);
+        drag.phase = SyntheticDrag::Phase::Press;
         return;
     }
-    const double t = std::min(secondsSince(drag.start) / drag.seconds, 1.0);
-    move(drag.from + t * drag.delta);
-    if (t < 1.0) return;
-    viewer.input.push({InputEvent::Type::MouseButton, drag.button & 7, false, 0, 0.0, 0.0});
-    if (drag.modifierKey >= 0)
-        viewer.input.push({InputEvent::Type::Key, drag.modifierKey, false, 0, 0.0, 0.0});
-    drag.active = false;
+    case SyntheticDrag::Phase::Press:
+        push(InputEvent::Type::MouseButton, drag.button, true);
+        drag.start = Clock::now();
+        drag.phase = SyntheticDrag::Phase::Move;
+        return;
+    case SyntheticDrag::Phase::Move: {
+        const double t = std::min(secondsSince(drag.start) / drag.seconds, 1.0);
+        push(InputEvent::Type::MouseMove, 0, false, drag.from + t * drag.delta);
+        if (t >= 1.0) drag.phase = SyntheticDrag::Phase::Release;
+        return;
+    }
+    case SyntheticDrag::Phase::Release:
+        push(InputEvent::Type::MouseButton, drag.button, false);
+        if (drag.modifierKey >= 0) push(InputEvent::Type::Key, drag.modifierKey, false);
+        drag.active = false;
+        return;
+    }
 }
 
 /// Whether what a script step asked for is on screen: its drag done and released (unless it
@@ -775,6 +818,9 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
     const glm::ivec2 windowSize(int(kPanelWidth) + viewSize.x + sliceColumn,
                                 std::max(viewSize.y, 360));
     gl::WindowContext context(windowSize, "volclip — " + scene.volumeName);
+    // The window is open: the warnings held so far (of the scene) are printed, and the
+    // viewer's own from here on as they come.
+    holdWarnings(false);
     std::fprintf(stderr, "volclip: viewer on %s\n", context.description().c_str());
     ViewerSession session(options.spec, std::move(scene));
 
@@ -804,6 +850,7 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
         glfwSetCursorPosCallback(context.window(), onCursor);
         glfwSetScrollCallback(context.window(), onScroll);
         glfwSetWindowFocusCallback(context.window(), onFocus);
+        glfwSetCursorEnterCallback(context.window(), onCursorEnter);
         if (!options.openAtStart.empty()) session.open(options.openAtStart);
         int frames = 0;
         std::size_t nextStep = 0;

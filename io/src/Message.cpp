@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <mutex>
+#include <utility>
 #include <vector>
 
 namespace volclip {
@@ -129,6 +130,13 @@ void flushWarnings()
     }
     for (const std::string& message : messages) print(message);
     std::fflush(stderr);
+}
+
+std::vector<std::string> takeHeldWarnings()
+{
+    HeldWarnings& held = heldWarnings();
+    const std::lock_guard<std::mutex> lock(held.mutex);
+    return std::exchange(held.messages, {});
 }
 
 void discardWarnings()

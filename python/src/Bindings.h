@@ -56,6 +56,11 @@ inline io::ReadLimits readLimitsFor(bool allowOutsideData)
     return limits;
 }
 
+/// The warnings the libraries held (volclip::warn: a NIfTI transform that is not finite, files
+/// a DICOM scan could not read, ...), issued as UserWarning; with the GIL, after a call's work.
+/// The module holds them at import so that they come this way, not as raw stderr.
+void warnHeld();
+
 /// Throw FileMissing unless `path` exists (a file or a folder).
 void requireExists(const fs::path& path);
 

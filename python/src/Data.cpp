@@ -34,7 +34,8 @@ py::array arrayArgument(const py::object& object, const std::string& what)
 
 void warn(const std::string& message)
 {
-    if (PyErr_WarnEx(PyExc_UserWarning, message.c_str(), 2) < 0) throw py::error_already_set();
+    if (PyErr_WarnEx(PyExc_UserWarning, oneLine(message).c_str(), 2) < 0)
+        throw py::error_already_set();
 }
 
 std::string dimsText(const io::Grid& grid)
@@ -164,6 +165,7 @@ here. Values are those of the 16-bit stored form (exact for integer images).
             out->path = path;
             out->frame = frame;
             out->series = series.value_or("");
+            warnHeld();
             if (frames > 1 && !frame)
                 warn(path.string() + " has " + std::to_string(frames) +
                      " frames (4D); showing frame 0 (frame=N picks another)");
@@ -323,6 +325,7 @@ The ids are copied once into volclip's 16-bit form (without the GIL).
             out->name = path.string();
             out->path = path;
             out->tablePath = tablePath;
+            warnHeld();
             return out;
         },
         py::arg("path"), py::arg("label_table") = py::none(), py::arg("allow_outside_data") = false,
@@ -336,6 +339,13 @@ allow_outside_data: as for load_volume.
 
 Raises FileNotFoundError for a missing file, volclip.Error for one volclip cannot read.
 )doc");
+}
+
+void warnHeld()
+{
+    for (const std::string& message : takeHeldWarnings())
+        if (PyErr_WarnEx(PyExc_UserWarning, oneLine(message).c_str(), 2) < 0)
+            throw py::error_already_set();
 }
 
 } // namespace volclip::python

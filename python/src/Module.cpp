@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <limits>
 
 namespace volclip::python {
 
@@ -76,7 +77,11 @@ PYBIND11_MODULE(_volclip, m)
     static py::exception<Error> error(m, "Error", PyExc_ValueError);
     error.doc() = "Bad input (a file, an array, an argument): the message is the one line the "
                   "command line prints. A subclass of ValueError.";
+    // Warnings of the libraries come as UserWarning after a call's work (warnHeld), none of a
+    // call that fails.
+    holdWarnings(true);
     py::register_exception_translator([](std::exception_ptr p) {
+        discardWarnings();
         try {
             if (p) std::rethrow_exception(p);
         } catch (const FileMissing& e) {
@@ -108,6 +113,15 @@ PYBIND11_MODULE(_volclip, m)
     addData(m);
     addScene(m);
 
+    // An unusable VOLCLIP_MAX_MEMORY leaves the default limit, and says so.
+    try {
+        io::checkMaxMemoryVariable();
+    } catch (const Error& e) {
+        if (PyErr_WarnEx(PyExc_UserWarning,
+                         (std::string(e.what()) + "; the limit stays 1 GiB").c_str(), 1) < 0)
+            throw py::error_already_set();
+    }
+
     m.def(
         "mesh",
         [](const py::object& labelsObject, const py::object& idsObject, int smooth, double decimate,
@@ -137,6 +151,7 @@ PYBIND11_MODULE(_volclip, m)
                 bridge.rethrowIfFailed();
                 throw;
             }
+            warnHeld();
             return meshArrays(mesh);
         },
         py::arg("labels"), py::arg("ids"), py::arg("smooth") = 20, py::arg("decimate") = 1.0,
@@ -202,6 +217,7 @@ counter-clockwise seen from outside. Runs without the GIL.
                 bridge.rethrowIfFailed();
                 throw;
             }
+            warnHeld();
             return wrapVolume(std::move(out), "voxelize");
         },
         py::arg("labels"), py::arg("ids"), py::arg("like") = py::none(),
@@ -230,6 +246,11 @@ kind: "distance" or "binary". progress: as for Scene. Runs without the GIL.
                                 "' is not a memory size (examples: '2G', '512M', 1073741824)");
                 limits.maxDecodedBytes = *bytes;
             } else if (py::isinstance<py::int_>(size) && !py::isinstance<py::bool_>(size)) {
+                // Past 2^63 bytes is no memory size (and no C++ integer takes it).
+                if (size.attr("__gt__")(py::int_(std::numeric_limits<long long>::max()))
+                        .cast<bool>())
+                    throw Error("set_max_memory: " + std::string(py::str(size)) +
+                                " bytes is more than any machine has");
                 const long long bytes = size.cast<long long>();
                 if (bytes < 1) throw Error("set_max_memory: must be positive");
                 limits.maxDecodedBytes = std::uint64_t(bytes);
@@ -263,6 +284,7 @@ flag is --max-memory.
                 const io::ScopedReadLimits limits(readLimitsFor(allowOutsideData));
                 json = app::imageInfoJson(path, series.value_or(""));
             }
+            warnHeld();
             return toPython(json);
         },
         py::arg("path"), py::arg("series") = py::none(), py::arg("allow_outside_data") = false,

@@ -407,8 +407,10 @@ void applyViewToSpec(const View& view, scene::SceneSpec& spec)
 
 void warnAll(const std::vector<std::string>& warnings)
 {
+    warnHeld();
     for (const std::string& warning : warnings)
-        if (PyErr_WarnEx(PyExc_UserWarning, warning.c_str(), 2) < 0) throw py::error_already_set();
+        if (PyErr_WarnEx(PyExc_UserWarning, oneLine(warning).c_str(), 2) < 0)
+            throw py::error_already_set();
 }
 
 /// Build a new scene's first scene (with the progress callback), then warn.

@@ -285,20 +285,19 @@ bool RayCaster::Impl::draw(const OrbitCamera& camera, const RenderSettings& sett
         const std::vector<glm::ivec4> outside = complementRects(whole, lastClipFootprint);
         const float background[4] = {settings.background.r, settings.background.g,
                                      settings.background.b, settings.opacityInAlpha ? 0.0f : 1.0f};
-        // Bands of rows, bottom to top, their edges on multiples of 16 rows: a rasterizer shades
-        // blocks of pixels (llvmpipe 4x4, GPUs 2x2 and up), and a block cut by a band's edge
-        // would be shaded by both bands. One band is the whole viewport.
-        const int count = std::clamp(bands.count, 1, std::max((viewport.w + 15) / 16, 1));
-        const auto edge = [&](int band) {
-            return band == count ? viewport.w
-                                 : std::min(16 * ((viewport.w * band / count) / 16), viewport.w);
-        };
-        for (int band = 0; band < count && completed; ++band) {
-            const glm::ivec4 rows(0, edge(band), viewport.z, edge(band + 1));
+        // Bands of rows, bottom to top, their edges on multiples of 4 rows: a rasterizer shades
+        // blocks of pixels (llvmpipe 4x4, GPUs 2x2), and a block cut by a band's edge would be
+        // shaded by both bands. A band of all the rows is the whole viewport.
+        const auto aligned = [](int rows) { return std::max(4, (rows + 3) / 4 * 4); };
+        int rows = bands.firstRows > 0 ? aligned(bands.firstRows) : viewport.w;
+        for (int y = 0; y < viewport.w;) {
+            const int end = std::min(viewport.w, y + rows);
+            const glm::ivec4 band(0, y, viewport.z, end);
+            const bool whole = y == 0 && end == viewport.w;
             const auto within = [&](const std::vector<glm::ivec4>& rects) {
-                if (count == 1) return rects;
+                if (whole) return rects;
                 std::vector<glm::ivec4> parts;
-                for (const glm::ivec4& rect : rects) parts.push_back(intersection(rect, rows));
+                for (const glm::ivec4& rect : rects) parts.push_back(intersection(rect, band));
                 return parts;
             };
             drawInRects(program, within({lastClipFootprint}), viewport, 3, 1);
@@ -306,7 +305,15 @@ bool RayCaster::Impl::draw(const OrbitCamera& camera, const RenderSettings& sett
                 drawInRects(*unclipped, within(outside), viewport, 3, 1);
             else
                 clearRects(within(outside), viewport, background);
-            if (bands.afterBand && band + 1 < count) completed = bands.afterBand(band);
+            y = end;
+            if (y < viewport.w && bands.afterBand) {
+                const int next = bands.afterBand(y, viewport.w);
+                if (next <= 0) {
+                    completed = false;
+                    break;
+                }
+                rows = aligned(next);
+            }
         }
     }
     glBindVertexArray(0);

@@ -27,6 +27,20 @@ std::string quoted(const std::string& text)
     return word + "'";
 }
 
+/// An 8^3 uint8 NIfTI with sform_code 1 and an infinite sform row, 2 mm voxels, and `voxels`
+/// bytes of data (512 is all of them; fewer: truncated).
+void writeInfiniteSform(const fs::path& path, std::size_t voxels)
+{
+    writeNifti(path, {8, 8, 8}, 2, 8, std::vector<char>(voxels, 1), {2.0f, 2.0f, 2.0f});
+    std::fstream file(path, std::ios::in | std::ios::out | std::ios::binary);
+    const std::int16_t sformCode = 1;
+    file.seekp(254);
+    file.write(reinterpret_cast<const char*>(&sformCode), 2);
+    const float row[4] = {std::numeric_limits<float>::infinity(), 0.0f, 0.0f, 0.0f};
+    file.seekp(280);
+    file.write(reinterpret_cast<const char*>(row), sizeof row);
+}
+
 class HostileInputTest : public BadInputCatalogueTest {
 protected:
     /// The cases make_hostile_inputs.py wrote into the scratch folder.
@@ -177,17 +191,7 @@ TEST_F(HostileInputTest, NonFiniteIntensitiesAndTransforms)
     EXPECT_EQ(info["non_finite"], 1);
 
     // sform_code 1 with an infinite row: the pixdim geometry, with a warning naming the file.
-    writeNifti(dir_ / "inf-sform.nii", {8, 8, 8}, 2, 8, std::vector<char>(512, 1),
-               {2.0f, 2.0f, 2.0f});
-    {
-        std::fstream file(dir_ / "inf-sform.nii", std::ios::in | std::ios::out | std::ios::binary);
-        const std::int16_t sformCode = 1;
-        file.seekp(254);
-        file.write(reinterpret_cast<const char*>(&sformCode), 2);
-        const float row[4] = {std::numeric_limits<float>::infinity(), 0.0f, 0.0f, 0.0f};
-        file.seekp(280);
-        file.write(reinterpret_cast<const char*>(row), sizeof row);
-    }
+    writeInfiniteSform(dir_ / "inf-sform.nii", 512);
     const CliRun inf = runVolclip(dir_, "info --json inf-sform.nii");
     ASSERT_EQ(inf.exitCode, 0) << inf.err;
     EXPECT_EQ(nlohmann::json::parse(inf.out)["geometry_source"], "pixdim");

@@ -237,6 +237,10 @@ TEST(ViewerFramesTest, AStatsFileThatCannotBeWrittenEndsBeforeTheWindowOpens)
     EXPECT_EQ(run.exitCode, 2) << run.err;
     EXPECT_NE(run.err.find("--stats"), std::string::npos) << run.err;
     EXPECT_EQ(run.err.find("window"), std::string::npos) << run.err;
+    std::filesystem::create_directories(dir / "folder.json");
+    const test::CliRun folder = test::runVolclip(dir, "view --stats folder.json");
+    EXPECT_EQ(folder.exitCode, 2) << folder.err;
+    EXPECT_NE(folder.err.find("--stats folder.json: is a folder"), std::string::npos) << folder.err;
     const test::CliRun wrong = test::runVolclip(dir, "view --stats stats.txt");
     EXPECT_EQ(wrong.exitCode, 2) << wrong.err;
     EXPECT_NE(wrong.err.find("--stats stats.txt: must end in .json"), std::string::npos)
@@ -248,14 +252,20 @@ TEST(ViewerFramesTest, QuittingWhileAFullFrameRendersEndsAtOnceAndCleanly)
     VOLCLIP_REQUIRE(std::system("command -v xvfb-run >/dev/null 2>&1") == 0,
                     "xvfb-run (Debian package xvfb)");
     const fs::path dir = test::scratchDir("viewer-frames-quit");
-    // A large view: its full frame takes seconds on llvmpipe; the quit comes during it. The
-    // render thread leaves the frame at its next band.
-    const test::CliRun run =
-        runViewerScript(dir, "frames 3\nmouse-drag view 100,0 0.5 nowait\nframes 30\nquit\n",
-                        "--preset left-hemisphere-cut --size 1100x700 --stats stats.json");
+    // A large view: its first full frame takes seconds on llvmpipe, and the viewer quits after
+    // 10 interface frames (a third of a second), in the middle of it. The render thread leaves
+    // the frame at its next band.
+    const test::CliRun run = test::runVolclip(
+        dir, "view --preset left-hemisphere-cut --size 1100x700 --frames 10 --stats stats.json",
+        "xvfb-run -a -s '-screen 0 1600x1000x24'", 600.0);
     EXPECT_EQ(run.exitCode, 0) << run.err;
     EXPECT_EQ(run.signal, 0);
-    EXPECT_TRUE(fs::exists(dir / "stats.json"));
+    const nlohmann::json stats = readJson(dir / "stats.json");
+    ASSERT_FALSE(stats.is_null());
+    ASSERT_EQ(stats["frames"].size(), 10u);
+    // No full frame had been shown when it quit: the quit came during the render.
+    for (const auto& frame : stats["frames"])
+        EXPECT_NE(frame["render_size"], frame["view_size"]) << frame.dump();
 }
 
 TEST(ViewerFramesTest, AVolumeTheGpuRefusesIsNotOpenedAndTheSceneOnScreenStays)

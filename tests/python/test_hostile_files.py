@@ -142,8 +142,48 @@ def test_limits_are_raised_and_outside_data_allowed_per_call(volclip, tmp_path):
             volclip.load_volume(T / "ch2.nii.gz", frame=-3)
         except volclip.Error as e:
             assert "ch2.nii.gz" in str(e), e
+        else:
+            raise AssertionError("frame=-3 accepted")
     """
     # Inputs of its own: this test replaces the FIFO.
     subprocess.run([sys.executable, str(MAKE_INPUTS), str(tmp_path), str(TEMPLATES)], check=True)
     returncode, _, err, _, _ = run_child(code, tmp_path)
     assert returncode == 0, err[-3000:]
+
+
+def test_library_warnings_come_as_user_warnings_and_none_of_a_failed_call(volclip, tmp_path):
+    import struct
+    import warnings
+    # A NIfTI whose sform (sform_code 1) has an infinite row: read with the voxel sizes, and a
+    # warning naming the file.
+    header = bytearray(352)
+    struct.pack_into("<i", header, 0, 348)
+    struct.pack_into("<8h", header, 40, 3, 8, 8, 8, 1, 1, 1, 1)
+    struct.pack_into("<2h", header, 70, 2, 8)  # uint8
+    struct.pack_into("<4f", header, 76, 1.0, 2.0, 2.0, 2.0)
+    struct.pack_into("<f", header, 108, 352.0)
+    struct.pack_into("<h", header, 254, 1)  # sform_code
+    struct.pack_into("<4f", header, 280, float("inf"), 0.0, 0.0, 0.0)
+    header[344:348] = b"n+1\0"
+    path = tmp_path / "inf-sform.nii"
+    path.write_bytes(bytes(header) + bytes(range(256)) * 2)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        vol = volclip.load_volume(path)
+    messages = [str(w.message) for w in caught if issubclass(w.category, UserWarning)]
+    assert any("inf-sform.nii" in m and "not finite" in m for m in messages), messages
+    assert list(vol.spacing) == [2.0, 2.0, 2.0]
+    # A call that fails after a warning raises its error alone; the next call brings none of it.
+    truncated = tmp_path / "inf-sform-cut.nii"
+    truncated.write_bytes(bytes(header) + bytes(100))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            volclip.load_volume(truncated)
+        except volclip.Error as e:
+            assert "truncated" in str(e)
+        else:
+            raise AssertionError("a truncated file loaded")
+        volclip.info(tmp_path / "inf-sform.nii")
+    messages = [str(w.message) for w in caught]
+    assert not any("inf-sform-cut.nii" in m for m in messages), messages

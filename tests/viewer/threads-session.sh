@@ -6,6 +6,9 @@
 # with the AddressSanitizer and ThreadSanitizer builds, where any report fails the viewer.
 #
 #   bash tests/viewer/threads-session.sh BUILD/bin/volclip OUTDIR
+#
+# VOLCLIP_SESSION_PRELOAD, when set, is the viewer's LD_PRELOAD alone (the sanitizer runtime and
+# Mesa's driver for an ASan build), not that of the shell and Xvfb around it.
 set -euo pipefail
 binary=$(realpath "$1")
 out=$2
@@ -25,7 +28,8 @@ frames 4
 quit
 SCRIPT
 status=0
-env -u DISPLAY timeout 600 xvfb-run -a -s '-screen 0 1280x800x24' "$binary" view \
+env -u DISPLAY timeout 600 xvfb-run -a -s '-screen 0 1280x800x24' \
+    env ${VOLCLIP_SESSION_PRELOAD:+LD_PRELOAD="$VOLCLIP_SESSION_PRELOAD"} "$binary" view \
     --preset left-hemisphere-cut --size 320x320 --script session.txt --stats stats.json \
     >viewer.out 2>viewer.err || status=$?
 if [ "$status" -ne 0 ]; then

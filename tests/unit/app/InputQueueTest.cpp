@@ -162,6 +162,40 @@ TEST(InputQueueTest, CharactersTypedBetweenFramesKeepTheirOrderInATextField)
     EXPECT_EQ(std::string(text), typed);
 }
 
+TEST(InputQueueTest, ACharacterTypedRightAfterABackspaceComesAfterIt)
+{
+    ImGuiFrames imgui;
+    InputQueue queue;
+    char text[64] = "";
+    bool focus = true, active = false;
+    const auto field = [&] {
+        if (focus) ImGui::SetKeyboardFocusHere();
+        focus = false;
+        ImGui::InputText("path", text, sizeof text);
+        active = ImGui::IsItemActive();
+    };
+    for (int i = 0; i < 5 && !active; ++i) imgui.frame(queue, field);
+    ASSERT_TRUE(active);
+    for (const char c : {'x', 'y'}) {
+        queue.push(key(GLFW_KEY_A + (c - 'a'), true));
+        queue.push(character(static_cast<unsigned char>(c)));
+        queue.push(key(GLFW_KEY_A + (c - 'a'), false));
+    }
+    for (int i = 0; i < 10 && !queue.empty(); ++i) imgui.frame(queue, field);
+    ASSERT_EQ(std::string(text), "xy");
+    // Rollover typing, all between two frames: Backspace pressed, d pressed and typed before
+    // Backspace is released. ImGui 1.86's field handles a frame's characters before its keys:
+    // given all of it in one frame it would type d, then take it away again.
+    queue.push(key(GLFW_KEY_BACKSPACE, true));
+    queue.push(key(GLFW_KEY_D, true));
+    queue.push(character('d'));
+    queue.push(key(GLFW_KEY_BACKSPACE, false));
+    queue.push(key(GLFW_KEY_D, false));
+    for (int i = 0; i < 10 && !queue.empty(); ++i) imgui.frame(queue, field);
+    imgui.frame(queue, field);
+    EXPECT_EQ(std::string(text), "xd");
+}
+
 TEST(InputQueueTest, TwoClicksInOneFrameAreADoubleClick)
 {
     ImGuiFrames imgui;
@@ -206,12 +240,14 @@ TEST(DragRenderSizeTest, AtMostAQuarterOfThePixelsAndFewerWhenFramesCostMore)
     const glm::ivec2 view(512, 512);
     // Unmeasured: half the width and half the height.
     EXPECT_EQ(dragRenderSize(view, 0.0), glm::ivec2(256, 256));
-    // Cheap frames are not made larger than a quarter of the pixels.
+    // Cheap frames are not made larger than a quarter of the pixels, odd sizes neither.
     EXPECT_EQ(dragRenderSize(view, 1e-6), glm::ivec2(256, 256));
+    const glm::ivec2 odd = dragRenderSize({511, 513}, 1e-6);
+    EXPECT_LE(4 * odd.x * odd.y, 511 * 513);
     // A frame of 512^2 at 1e-3 ms a pixel costs 262 ms: a 60 ms drag frame has
     // sqrt(60 / 262) = 0.478 of the width and height.
     const glm::ivec2 measured = dragRenderSize(view, 1e-3);
-    EXPECT_EQ(measured, glm::ivec2(245, 245));
+    EXPECT_EQ(measured, glm::ivec2(244, 244));
     EXPECT_NEAR(1e-3 * measured.x * measured.y, 60.0, 0.5);
     // Very slow frames: an eighth of the width and height at the least.
     EXPECT_EQ(dragRenderSize(view, 1.0), glm::ivec2(64, 64));

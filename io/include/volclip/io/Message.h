@@ -2,6 +2,7 @@
 
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace volclip {
 
@@ -27,5 +28,8 @@ void holdWarnings(bool hold);
 void flushWarnings();
 /// Forget the warnings held so far without printing them (before printing an error).
 void discardWarnings();
+/// The warnings held so far, in order, forgotten here: for a front end that shows them its own
+/// way (the Python module issues them as UserWarning).
+std::vector<std::string> takeHeldWarnings();
 
 } // namespace volclip

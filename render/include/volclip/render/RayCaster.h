@@ -24,15 +24,16 @@
 
 namespace volclip::render {
 
-/// A frame drawn as bands of rows, each submitted before the next (RayCaster::draw). Another
-/// context's small frame (the viewer's interface) can then run between the bands: Mesa's
-/// llvmpipe rasterizes the scenes of all contexts in one queue, so one large frame would hold it
-/// up for its whole length. On a GPU a band costs a few more draw calls. Between bands,
-/// `afterBand(band)` may wait for the band (glFinish) and returns false to leave the rest of the
-/// frame undrawn (a newer frame supersedes it).
+/// A frame drawn as bands of rows, bottom to top, each submitted before the next (RayCaster::draw),
+/// so that another context's small frame (the viewer's interface) can run between the bands:
+/// Mesa's llvmpipe rasterizes the scenes of all contexts in one queue, and one large frame would
+/// hold it up for its whole length. On a GPU a band costs a few more draw calls. `firstRows`: the
+/// first band's rows (0: one band of all the rows); after each band, `afterBand(rowsDone, rows)`
+/// may wait for it (glFinish) and returns the next band's rows, or 0 to leave the rest of the
+/// frame undrawn (a newer frame supersedes it). Band edges fall on multiples of 4 rows.
 struct DrawInBands {
-    int count = 1;
-    std::function<bool(int band)> afterBand;
+    int firstRows = 0;
+    std::function<int(int rowsDone, int rows)> afterBand;
 };
 
 /// The GPU ray caster (OpenGL 4.5 core): entry and exit from the volume box, a fixed step in
