@@ -133,12 +133,12 @@ void printSeriesList(const std::filesystem::path& path, const io::DicomScan& sca
         return;
     }
     std::printf("%s\n  format      DICOM, %zu series (pick one with --series N or UID)\n",
-                path.string().c_str(), scan.series.size());
+                escapedText(path.string()).c_str(), scan.series.size());
     const std::string tree = io::describeSeriesTree(scan.series);
     std::size_t start = 0;
     while (start < tree.size()) {
         const std::size_t end = tree.find('\n', start);
-        std::printf("  %s\n", tree.substr(start, end - start).c_str());
+        std::printf("  %s\n", escapedText(tree.substr(start, end - start)).c_str());
         start = end == std::string::npos ? tree.size() : end + 1;
     }
     printScanProblems(scan);
@@ -198,9 +198,10 @@ void printText(const std::filesystem::path& path, const ImageSummary& summary)
 {
     const io::RawImage& image = summary.image;
     const glm::dvec3 spacing = image.grid.spacingMm();
-    std::printf("%s\n", path.string().c_str());
+    std::printf("%s\n", escapedText(path.string()).c_str());
     std::printf("  format      %s\n", io::imageFormatName(image.format));
-    if (image.series) std::printf("  series      %s\n", io::describeSeries(*image.series).c_str());
+    if (image.series)
+        std::printf("  series      %s\n", escapedText(io::describeSeries(*image.series)).c_str());
     std::printf(
         "  dims        %d x %d x %d%s\n", image.grid.dims.x, image.grid.dims.y, image.grid.dims.z,
         image.frames > 1 ? (" (" + std::to_string(image.frames) + " frames, first shown)").c_str()
@@ -226,7 +227,7 @@ void printText(const std::filesystem::path& path, const ImageSummary& summary)
     for (std::uint32_t id : summary.labels) {
         const auto it = summary.table->entries.find(std::uint16_t(id));
         if (id <= 65535 && it != summary.table->entries.end())
-            std::printf("    %5u %s\n", id, it->second.name.c_str());
+            std::printf("    %5u %s\n", id, escapedText(it->second.name).c_str());
     }
 }
 
@@ -290,8 +291,8 @@ void describeSegmentation(const std::filesystem::path& path, bool json)
     for (const io::SlicerSegment& segment : segmentation.segments) {
         const glm::u8vec3 colour = summary.table->entries.at(segment.label).colour;
         std::printf("    %5u %-24s #%02x%02x%02x  layer %d value %d (%s)\n",
-                    unsigned(segment.label), segment.name.c_str(), colour.r, colour.g, colour.b,
-                    segment.layer, segment.labelValue, segment.id.c_str());
+                    unsigned(segment.label), escapedText(segment.name).c_str(), colour.r, colour.g,
+                    colour.b, segment.layer, segment.labelValue, escapedText(segment.id).c_str());
     }
 }
 
@@ -343,7 +344,7 @@ void describeMesh(const std::filesystem::path& path, bool json)
     }
     const auto yes = [&](const char* key) { return out[key].get<bool>() ? "yes" : "no"; };
     std::printf("%s\n  format      mesh\n  vertices    %zu\n  triangles   %zu\n",
-                path.string().c_str(), mesh.positions.size(), mesh.triangles.size());
+                escapedText(path.string()).c_str(), mesh.positions.size(), mesh.triangles.size());
     std::printf("  closed      %s (%zu boundary edges)\n  manifold    %s (%zu edges with more than "
                 "two triangles, %zu vertices where sheets touch, %zu degenerate triangles)\n",
                 yes("closed"), out["boundary_edges"].get<std::size_t>(), yes("manifold"),
@@ -363,7 +364,7 @@ void describeMesh(const std::filesystem::path& path, bool json)
     std::printf("  bounds      %.4g %.4g %.4g .. %.4g %.4g %.4g mm\n", b[0][0].get<double>(),
                 b[0][1].get<double>(), b[0][2].get<double>(), b[1][0].get<double>(),
                 b[1][1].get<double>(), b[1][2].get<double>());
-    std::printf("  space       %s\n", out["space"].get<std::string>().c_str());
+    std::printf("  space       %s\n", escapedText(out["space"].get<std::string>()).c_str());
     // Held (volclip::warn) until the command has done its work: no warning before an error.
     if (!mesh.spaceWarning.empty()) warn(mesh.spaceWarning);
 }

@@ -433,11 +433,12 @@ struct FileCloser {
 };
 
 /// The rest of the file from `at`, a deflate stream (PS3.5 §A.5: RFC 1951, without a zlib
-/// wrapper; one with is taken too), inflated: at most readLimits().maxDecodedBytes plus
-/// kInflatedHeaderBytes, checked as it grows.
+/// wrapper; one with is taken too), inflated: its first `cap` bytes at most (all of it when it
+/// is shorter); `capped` says whether it had more.
 std::vector<std::uint8_t> inflateRest(const fs::path& path, std::FILE* file, std::uint64_t at,
-                                      std::uint64_t size)
+                                      std::uint64_t size, std::uint64_t cap, bool& capped)
 {
+    capped = false;
     std::vector<std::uint8_t> input(std::size_t(std::min<std::uint64_t>(size - at, 1 << 18)));
     if (fseeko(file, off_t(at), SEEK_SET) != 0) fail(path, "cannot be read");
     std::uint64_t left = size - at;
@@ -453,7 +454,6 @@ std::vector<std::uint8_t> inflateRest(const fs::path& path, std::FILE* file, std
         z_stream* s;
         ~End() { inflateEnd(s); }
     } end{&stream};
-    const std::uint64_t limit = readLimits().maxDecodedBytes + kInflatedHeaderBytes;
     std::vector<std::uint8_t> out;
     std::vector<std::uint8_t> chunk(1 << 18);
     stream.next_in = input.data();
@@ -463,12 +463,13 @@ std::vector<std::uint8_t> inflateRest(const fs::path& path, std::FILE* file, std
         stream.avail_out = uInt(chunk.size());
         const int status = inflate(&stream, Z_NO_FLUSH);
         const std::size_t produced = chunk.size() - stream.avail_out;
-        if (out.size() + produced > limit)
-            fail(path, "the deflated data set inflates to more than " + memorySizeText(limit) +
-                           " (the decoded-size limit and " + memorySizeText(kInflatedHeaderBytes) +
-                           " for the header; raise it with --max-memory or " + kMaxMemoryVariable +
-                           ")");
-        out.insert(out.end(), chunk.begin(), chunk.begin() + std::ptrdiff_t(produced));
+        const std::size_t kept = std::size_t(std::min<std::uint64_t>(produced, cap - out.size()));
+        out.insert(out.end(), chunk.begin(), chunk.begin() + std::ptrdiff_t(kept));
+        if (out.size() >= cap) {
+            // What is wanted of it: the rest is not inflated.
+            capped = status != Z_STREAM_END || kept < produced;
+            break;
+        }
         if (status == Z_STREAM_END) break;
         if (status == Z_NEED_DICT || status == Z_DATA_ERROR || status == Z_MEM_ERROR)
             fail(path, std::string("damaged DICOM: the deflated data set is corrupt (") +
@@ -576,11 +577,48 @@ DicomFile parseDicomFile(const fs::path& path, const ParseRequest& request)
         parser.dataSet(at, {out.explicitVr, out.bigEndian});
         return out;
     }
-    auto inflated =
-        std::make_shared<std::vector<std::uint8_t>>(inflateRest(path, file.get(), at, size));
-    Source memory(*inflated);
-    Parser inner(path, memory, request, out);
-    inner.dataSet(0, {true, false});
+    // The header first (no real one comes near kHeaderInflateBytes); for the pixel data, the
+    // data set again up to the pixel data's end, within the decoded-size limit: what follows it
+    // (padding, another gigabyte of zeros) is never inflated.
+    const DicomFile before = out;
+    const std::uint64_t limit = readLimits().maxDecodedBytes + kInflatedHeaderBytes;
+    const auto overLimit = [&](const std::string& what) {
+        fail(path, "the deflated data set inflates to more than " + memorySizeText(limit) + what +
+                       " (the decoded-size limit and " + memorySizeText(kInflatedHeaderBytes) +
+                       " for the header; raise it with --max-memory or " + kMaxMemoryVariable +
+                       ")");
+    };
+    const auto parseInflated = [&](std::uint64_t cap, bool& capped) {
+        auto bytes = std::make_shared<std::vector<std::uint8_t>>(
+            inflateRest(path, file.get(), at, size, cap, capped));
+        out = before;
+        Source memory(*bytes);
+        Parser inner(path, memory, request, out);
+        inner.dataSet(0, {true, false});
+        return bytes;
+    };
+    bool capped = false;
+    std::shared_ptr<std::vector<std::uint8_t>> inflated;
+    try {
+        inflated = parseInflated(std::min(kHeaderInflateBytes, limit), capped);
+    } catch (const Error&) {
+        if (!capped) throw;
+        // A header that runs past the first part: a scan says so, a read inflates what the
+        // limit allows and parses it again.
+        if (request.headerOnly && kHeaderInflateBytes < limit)
+            fail(path, "the deflated data set's header runs past its first " +
+                           memorySizeText(kHeaderInflateBytes) + " (no header is so long)");
+        if (request.headerOnly) overLimit("");
+        inflated = parseInflated(limit, capped);
+        if (capped && !out.pixelData.found) overLimit("");
+    }
+    const PixelDataPlace& pixels = out.pixelData;
+    const std::uint64_t pixelsEnd = pixels.value.offset + pixels.value.length;
+    if (!request.headerOnly && capped && pixels.found && !pixels.encapsulated &&
+        pixelsEnd > inflated->size()) {
+        if (pixelsEnd > limit) overLimit(" up to its pixel data's end");
+        inflated = parseInflated(pixelsEnd, capped);
+    }
     out.inflated = std::move(inflated);
     return out;
 }

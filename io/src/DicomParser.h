@@ -78,7 +78,15 @@ struct ParseRequest {
     std::vector<Tag> keep;
     Tag itemsOf = 0;
     std::vector<Tag> keepInItems;
+    /// Only the header is wanted (a scan): of a deflated data set at most kHeaderInflateBytes
+    /// are inflated, so that pixel data (and whatever follows it) is not, in each of the scan's
+    /// threads; the pixel data may then be cut short there, as the parser allows.
+    bool headerOnly = false;
 };
+
+/// What a header read inflates of a deflated data set at most (a scan reads several at once):
+/// no header of a real file comes near it, private blobs before the pixel data included.
+inline constexpr std::uint64_t kHeaderInflateBytes = std::uint64_t(64) << 20;
 
 /// A file's structure as the parser found it.
 struct DicomFile {

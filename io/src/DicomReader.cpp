@@ -231,6 +231,8 @@ const detail::dicom::ParseRequest& headerRequest()
                   makeTag(0x0028, 0x0010), makeTag(0x0028, 0x0011), makeTag(0x0028, 0x0030),
                   makeTag(0x0028, 0x0100), makeTag(0x0028, 0x0101), makeTag(0x0028, 0x0102),
                   makeTag(0x0028, 0x0103), makeTag(0x0028, 0x1052), makeTag(0x0028, 0x1053)};
+        // A scan reads headers only (in several threads): no deflated pixel data is inflated.
+        r.headerOnly = true;
         return r;
     }();
     return request;
@@ -541,14 +543,23 @@ struct Candidates {
 /// A file named DICOMDIR (any case, as CDs write it) at the top of `folder`.
 std::optional<fs::path> findDicomdir(const fs::path& folder)
 {
-    std::error_code error;
+    // A DICOMDIR that is a symlink out of the folder is not followed (it is not opened, and
+    // nothing tells of it): the folder is scanned as one without a DICOMDIR.
+    const auto usable = [&](const fs::path& path) {
+        std::error_code error;
+        if (!fs::is_regular_file(path, error)) return false;
+        return readLimits().allowOutsideData ||
+               fs::symlink_status(path, error).type() != fs::file_type::symlink ||
+               detail::isInsideFolder(folder, path);
+    };
     const fs::path exact = folder / "DICOMDIR";
-    if (fs::is_regular_file(exact, error)) return exact;
+    std::error_code error;
+    if (fs::symlink_status(exact, error).type() != fs::file_type::not_found)
+        return usable(exact) ? std::optional<fs::path>(exact) : std::nullopt;
     fs::directory_iterator it(folder, error);
     for (; !error && it != fs::directory_iterator(); it.increment(error))
-        if (detail::toLower(it->path().filename().string()) == "dicomdir" &&
-            it->is_regular_file(error))
-            return it->path();
+        if (detail::toLower(it->path().filename().string()) == "dicomdir")
+            return usable(it->path()) ? std::optional<fs::path>(it->path()) : std::nullopt;
     return std::nullopt;
 }
 
@@ -1828,6 +1839,12 @@ Image dicomThumbnail(const DicomSeries& series, int maxSide)
     const ScalarType type = storedType(h);
     const std::size_t frameVoxels = std::size_t(h.columns) * std::size_t(h.rows);
     const std::size_t frameBytes = frameVoxels * scalarTypeSize(type);
+    // At most 2^34 bytes a frame and 2^31 frames: more than 64 bits hold. Compared before
+    // multiplying, the product never wraps into a small size that the checks below would pass.
+    const std::uint64_t maxBytes = std::uint64_t(1) << 62;
+    if (frameBytes > 0 && std::uint64_t(h.frames) > maxBytes / frameBytes)
+        detail::fail(file, "no thumbnail of " + std::to_string(h.frames) + " frames of " +
+                               std::to_string(frameBytes) + " bytes each");
     const std::uint64_t bytes = std::uint64_t(frameBytes) * std::uint64_t(h.frames);
     // A thumbnail reads the whole file (the codecs decode all frames at once): a multi-frame
     // file of more than this gets none, rather than holding up the listing and the memory.

@@ -175,11 +175,18 @@ LabelTable readColours(const fs::path& path)
     return table;
 }
 
-std::optional<fs::path> firstExisting(const std::vector<fs::path>& candidates)
+/// The first of the tables beside `labelMapPath` that is there. One that is a symlink leading out
+/// of the label map's folder is refused before anything follows it, as a header's data file is
+/// (whether it exists there or not tells nothing): readLimits().allowOutsideData permits it.
+std::optional<fs::path> firstExisting(const fs::path& labelMapPath,
+                                      const std::vector<fs::path>& candidates)
 {
     for (const fs::path& candidate : candidates) {
         std::error_code error;
-        if (fs::is_regular_file(candidate, error)) return candidate;
+        if (fs::symlink_status(candidate, error).type() == fs::file_type::not_found) continue;
+        const fs::path inside =
+            detail::dataFileInside(labelMapPath, candidate.filename(), "label table", "label map");
+        if (fs::is_regular_file(inside, error)) return inside;
     }
     return std::nullopt;
 }
@@ -205,7 +212,7 @@ TableFiles tableFilesBeside(const fs::path& labelMapPath)
     }
     for (const fs::path& stem : stems) nameFiles.push_back(fs::path(stem) += ".ctbl");
     nameFiles.push_back(fs::path(stems.back()) += "_ColorTable.ctbl");
-    return {firstExisting(nameFiles), firstExisting(colourFiles)};
+    return {firstExisting(labelMapPath, nameFiles), firstExisting(labelMapPath, colourFiles)};
 }
 
 bool isMghPath(const fs::path& path)
@@ -220,7 +227,10 @@ std::optional<fs::path> freeSurferColourLut()
 {
     const char* home = std::getenv("FREESURFER_HOME");
     if (!home || !*home) return std::nullopt;
-    return firstExisting({fs::path(home) / "FreeSurferColorLUT.txt"});
+    // The user's own FreeSurfer: not a file beside anything, taken where it is.
+    const fs::path lut = fs::path(home) / "FreeSurferColorLUT.txt";
+    std::error_code error;
+    return fs::is_regular_file(lut, error) ? std::optional<fs::path>(lut) : std::nullopt;
 }
 
 std::vector<fs::path> labelTableFilesBeside(const fs::path& labelMapPath)

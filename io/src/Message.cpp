@@ -59,6 +59,12 @@ HeldWarnings& heldWarnings()
 
 std::string oneLine(std::string_view message)
 {
+    return escapedText(message, kMaxMessageChars);
+}
+
+std::string escapedText(std::string_view message, std::size_t maxChars)
+{
+    const std::size_t kMaxMessageChars = maxChars;
     std::string line;
     line.reserve(std::min(message.size(), kMaxMessageChars) + 8);
     std::size_t characters = 0;

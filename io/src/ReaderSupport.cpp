@@ -9,7 +9,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <deque>
 #include <limits>
+#include <optional>
 #include <new>
 #include <sstream>
 #include <system_error>
@@ -338,30 +340,70 @@ void requireDecodedSize(const fs::path& path, std::uint64_t bytes, const std::st
                        memorySizeText(machine) + " of memory this process may use");
 }
 
-bool isInsideFolder(const fs::path& folder, const fs::path& path)
+namespace {
+
+/// `path` made absolute with every symlink among its components followed, as the kernel would
+/// follow them (`..` after a link goes up from where the link led), dangling links included:
+/// the part after a name that does not exist is taken as written, but a link there is still
+/// followed, so that whether an outside file exists decides nothing. nullopt after 40 links
+/// (a loop, as ELOOP) or a link that cannot be read.
+std::optional<fs::path> resolvedThroughLinks(const fs::path& path)
 {
     std::error_code error;
-    const fs::path root = fs::weakly_canonical(folder.empty() ? fs::path(".") : folder, error);
-    if (error) return false;
-    const fs::path resolved = fs::weakly_canonical(path, error);
-    if (error) return false;
+    const fs::path absolute = fs::absolute(path, error);
+    if (error) return std::nullopt;
+    const fs::path components = absolute.relative_path();
+    std::deque<fs::path> left(components.begin(), components.end());
+    fs::path done = absolute.root_path();
+    int links = 0;
+    while (!left.empty()) {
+        const fs::path component = left.front();
+        left.pop_front();
+        if (component.empty() || component == ".") continue;
+        if (component == "..") {
+            done = done.parent_path();
+            continue;
+        }
+        const fs::path next = done / component;
+        if (fs::symlink_status(next, error).type() != fs::file_type::symlink) {
+            done = next;
+            continue;
+        }
+        if (++links > 40) return std::nullopt;
+        const fs::path target = fs::read_symlink(next, error);
+        if (error) return std::nullopt;
+        if (target.is_absolute()) done = target.root_path();
+        const fs::path relative = target.relative_path();
+        left.insert(left.begin(), relative.begin(), relative.end());
+    }
+    return done;
+}
+
+} // namespace
+
+bool isInsideFolder(const fs::path& folder, const fs::path& path)
+{
+    const std::optional<fs::path> root = resolvedThroughLinks(folder.empty() ? "." : folder);
+    const std::optional<fs::path> resolved = resolvedThroughLinks(path);
+    if (!root || !resolved) return false;
     // Component by component: /data/a is not inside /data/ab.
-    auto r = root.begin();
-    auto p = resolved.begin();
-    for (; r != root.end(); ++r, ++p) {
+    auto r = root->begin();
+    auto p = resolved->begin();
+    for (; r != root->end(); ++r, ++p) {
         if (r->empty()) continue; // a trailing separator
-        if (p == resolved.end() || *p != *r) return false;
+        if (p == resolved->end() || *p != *r) return false;
     }
     return true;
 }
 
-fs::path dataFileInside(const fs::path& header, const fs::path& named, const std::string& key)
+fs::path dataFileInside(const fs::path& header, const fs::path& named, const std::string& key,
+                        const std::string& holder)
 {
     const fs::path folder = header.has_parent_path() ? header.parent_path() : fs::path(".");
     const fs::path file = named.is_absolute() ? named : folder / named;
     if (!readLimits().allowOutsideData && !isInsideFolder(folder, file))
-        fail(header, key + " " + quotedText(named.string(), 200) +
-                         " lies outside the header's folder (refused without opening it; "
+        fail(header, key + " " + quotedText(named.string(), 200) + " lies outside the " + holder +
+                         "'s folder (refused without opening it; "
                          "--allow-outside-data or allow_outside_data=True permits it)");
     return file;
 }

@@ -187,7 +187,8 @@ bool isInsideFolder(const std::filesystem::path& folder, const std::filesystem::
 /// symlinks, outside the header's folder and readLimits().allowOutsideData is off; the file is
 /// not opened, and nothing of it (its size, whether it exists) reaches the message.
 std::filesystem::path dataFileInside(const std::filesystem::path& header,
-                                     const std::filesystem::path& named, const std::string& key);
+                                     const std::filesystem::path& named, const std::string& key,
+                                     const std::string& holder = "header");
 
 /// A file descriptor closed when it goes.
 struct FileDescriptor {

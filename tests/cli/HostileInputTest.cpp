@@ -91,6 +91,36 @@ TEST_F(HostileInputTest, DataOutsideTheFolderIsNeverOpenedNorDescribed)
             EXPECT_EQ(run.err.find(leak), std::string::npos) << leak << ": " << run.err;
     }
 
+    // A dangling link out of the folder is refused the same way: whether the outside file
+    // exists tells nothing.
+    fs::create_symlink("../outside/none.raw", dir_ / "inside" / "dangling.raw");
+    std::ofstream(dir_ / "inside" / "dangling.nhdr")
+        << "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 8 8 8\nencoding: raw\n"
+           "data file: dangling.raw\n";
+    expectOneLineRefusal(runVolclip(dir_, "info inside/dangling.nhdr", "", 20.0),
+                         "inside/dangling.nhdr", "lies outside the header's folder");
+    // The label table beside a label map, a link to the FIFO: refused without opening it.
+    writeNifti(dir_ / "inside" / "lab.nii", {8, 8, 8}, 2, 8, std::vector<char>(512, 3));
+    fs::create_symlink("../outside/data.raw", dir_ / "inside" / "lab.nii.txt");
+    expectOneLineRefusal(runVolclip(dir_, "info inside/lab.nii", "", 20.0), "inside/lab.nii",
+                         "label table 'lab.nii.txt' lies outside the label map's folder");
+    // A DICOMDIR that links out of its folder is not followed: the folder reads as one without
+    // a DICOMDIR, whatever the link leads to (the FIFO, or nothing).
+    fs::create_directories(dir_ / "inside" / "cd" / "a");
+    fs::create_directories(dir_ / "inside" / "cd" / "b");
+    fs::create_symlink("../../../outside/data.raw", dir_ / "inside" / "cd" / "a" / "DICOMDIR");
+    fs::create_symlink("../../../outside/none", dir_ / "inside" / "cd" / "b" / "DICOMDIR");
+    fs::create_directories(dir_ / "inside" / "cd" / "c");
+    std::ofstream(dir_ / "outside" / "plain.txt") << "not a DICOMDIR\n";
+    fs::create_symlink("../../../outside/plain.txt", dir_ / "inside" / "cd" / "c" / "DICOMDIR");
+    const CliRun toFifo = runVolclip(dir_, "info inside/cd/a", "", 20.0);
+    const CliRun toNothing = runVolclip(dir_, "info inside/cd/b", "", 20.0);
+    const CliRun toFile = runVolclip(dir_, "info inside/cd/c", "", 20.0);
+    expectOneLineRefusal(toFifo, "inside/cd/a", "a directory without DICOM files");
+    const auto problem = [](const std::string& err) { return err.substr(err.find("/cd/") + 5); };
+    EXPECT_EQ(problem(toFifo.err), problem(toNothing.err));
+    EXPECT_EQ(problem(toFile.err), problem(toNothing.err));
+
     // Allowed, the same headers read a regular file outside as their data.
     fs::remove(dir_ / "outside" / "data.raw");
     {

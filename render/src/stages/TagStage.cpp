@@ -1,7 +1,9 @@
 #include "stages/TagStage.h"
 
 #include "volclip/gl/Debug.h"
+#include "volclip/gl/Memory.h"
 #include "volclip/io/Error.h"
+#include "volclip/io/ReadLimits.h"
 #include "volclip/render/Bindings.h"
 
 #include <algorithm>
@@ -55,6 +57,17 @@ void TagStage::set(const TagSet& tags, const io::Grid& volumeGrid, const BlockGr
                 }
                 texels[grid_.index(x, y, z)] = texel;
             }
+    // The tags are not downsampled as the volume may be (a label's voxels are exact): what the
+    // GPU cannot hold is refused as input too large for it, not an internal error.
+    const std::uint64_t bytes = std::uint64_t(texels.size()) * sizeof(std::uint16_t);
+    const auto tooLarge = [&](const std::string& why) {
+        throw Error("the GPU cannot hold the tag volume (" + io::memorySizeText(bytes) + " for " +
+                    std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" +
+                    std::to_string(dims.z) + " voxels" + why +
+                    "); render without tags, or with a smaller volume");
+    };
+    if (const auto free = gl::reportedFreeGpuBytes(); free && bytes > *free)
+        tooLarge(", " + io::memorySizeText(*free) + " free as reported");
     // A 2D array (the slices as layers): the shader gathers 2 x 2 voxels at once (tags.glsl).
     tagTexture_ = gl::createTexture(GL_TEXTURE_2D_ARRAY);
     glTextureStorage3D(tagTexture_.id(), 1, GL_R16UI, dims.x, dims.y, dims.z);
@@ -70,7 +83,13 @@ void TagStage::set(const TagSet& tags, const io::Grid& volumeGrid, const BlockGr
     glTextureParameteri(tablesTexture_.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
     glTextureParameteri(tablesTexture_.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
     glTextureParameteri(tablesTexture_.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-    gl::throwOnGlError("uploading the tag volume");
+    try {
+        gl::throwOnGlError("uploading the tag volume");
+    } catch (const gl::GpuOutOfMemory&) {
+        tagTexture_ = {};
+        tablesTexture_ = {};
+        tooLarge(", GL_OUT_OF_MEMORY");
+    }
     tagsPerBlock_ = blocks.tagsPerBlock(map);
 }
 

@@ -420,6 +420,52 @@ TEST(DicomParserTest, DeflatedDataSetsInflateWithinTheDecodedSizeLimit)
     }
 }
 
+// What follows the pixel data of a deflated data set (padding: 200 MiB of zeros, 200 KB
+// deflated) is never inflated, by a scan or a read: both run under a limit of 100 MiB.
+TEST(DicomParserTest, DeflatedPaddingAfterThePixelDataIsNotInflated)
+{
+    const fs::path dir = test::scratchDir("dicom-parser-deflate-padding");
+    DicomDataSet slice = test::greyscaleSlice(kColumns, kRows, 16);
+    slice.element(0x7fe0, 0x0010, "OW", handPixels(false));
+    slice.header(0xfffc, 0xfffc, "OB", std::uint32_t(200) << 20);
+    slice.raw(Bytes(std::size_t(200) << 20, 0));
+    const Bytes file = test::dicomFile(kDeflated, test::rawDeflate(slice.bytes()));
+    ASSERT_LT(file.size(), 1000000u);
+    fs::create_directories(dir / "folder");
+    test::writeBytes(dir / "folder" / "padded.dcm", file);
+    io::ReadLimits limits = io::readLimits();
+    limits.maxDecodedBytes = std::uint64_t(100) << 20;
+    const io::ScopedReadLimits scoped(limits);
+    expectHandValues(readOrRefusal(dir / "folder" / "padded.dcm"), "deflated with padding");
+    EXPECT_EQ(io::listDicomSeries(dir / "folder").size(), 1u);
+}
+
+// A multi-frame header whose frames times their bytes pass 2^64 (65535 x 65320 x 4 bytes, a
+// billion frames) gets no thumbnail: the product is checked before it is formed, so it never
+// wraps into a small size that passes the other checks.
+TEST(DicomParserTest, AThumbnailOfMoreFramesThanAnyMemoryIsRefused)
+{
+    const fs::path dir = test::scratchDir("dicom-parser-thumbnail-overflow");
+    DicomDataSet ds;
+    ds.text(0x0008, 0x0016, "UI", "1.2.840.10008.5.1.4.1.1.4")
+        .text(0x0008, 0x0060, "CS", "MR")
+        .text(0x0020, 0x000e, "UI", "1.2.826.0.1.3680043.9.7433.27.2")
+        .us(0x0028, 0x0002, 1)
+        .text(0x0028, 0x0004, "CS", "MONOCHROME2")
+        .text(0x0028, 0x0008, "IS", "1077308909")
+        .us(0x0028, 0x0010, 65320)
+        .us(0x0028, 0x0011, 65535)
+        .us(0x0028, 0x0100, 32)
+        .us(0x0028, 0x0101, 32)
+        .us(0x0028, 0x0102, 31)
+        .us(0x0028, 0x0103, 0)
+        .element(0x7fe0, 0x0010, "OW", Bytes(2031584, 0));
+    test::writeBytes(dir / "frames.dcm", test::dicomFile(kExplicitLittle, ds.bytes()));
+    const std::vector<io::DicomSeries> list = io::listDicomSeries(dir / "frames.dcm");
+    ASSERT_EQ(list.size(), 1u);
+    expectError([&] { io::dicomThumbnail(list.front()); }, "frames.dcm", "no thumbnail of");
+}
+
 // A series whose voxel data, all slices together, exceeds readLimits().maxDecodedBytes is refused
 // from its headers, naming the folder and the limit; so is a thumbnail's pixel data.
 TEST(DicomParserTest, ASeriesAboveTheDecodedSizeLimitIsRefusedFromItsHeaders)

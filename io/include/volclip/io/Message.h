@@ -17,6 +17,10 @@ inline constexpr std::size_t kMaxMessageChars = 300;
 /// message itself already names the file first.
 std::string oneLine(std::string_view message);
 
+/// Text from a file (a DICOM patient name, a label's name, a path) as a terminal may be given it:
+/// escaped as oneLine escapes, and cut with "..." only past `maxChars` characters.
+std::string escapedText(std::string_view text, std::size_t maxChars = std::string_view::npos);
+
 /// A warning on stderr, as "volclip: warning: <oneLine(message)>": printed at once, or, while
 /// warnings are held (the command line holds them), kept until flushWarnings(), so that a warning
 /// never precedes the error that ends a command (the error discards them). Thread-safe.
