@@ -204,6 +204,8 @@ const gl::Program& RayCaster::Impl::programFor(const RenderSettings& settings, b
     std::vector<std::string> defines;
     if (shape.mip) defines.emplace_back("MIP");
     if (shading) defines.emplace_back("SHADING");
+    // A downsampled volume texture: a program of its own, so that the usual one does no more.
+    if (volumeTexcoordScale != glm::vec3(1.0f)) defines.emplace_back("VOLUME_REDUCED");
     tags.addDefines(shape, defines);
     fade.addDefines(shape, defines);
     if (withClip) {

@@ -4,8 +4,11 @@ uniform mat4 worldFromClip;
 uniform mat4 voxelFromWorld;
 uniform mat3 worldGradientFromVoxelGradient;
 uniform ivec3 dims;
-// 1, or less for a downsampled volume texture (RayCaster::Impl::uploadVolume).
+#ifdef VOLUME_REDUCED
+// Of a downsampled volume texture (RayCaster::Impl::uploadVolume): what (voxel + 0.5) / dims
+// becomes, its blocks reaching past the grid's last voxels.
 uniform vec3 volumeTexcoordScale;
+#endif
 uniform vec4 viewport; // x, y, width, height in window pixels
 
 layout(binding = VOLCLIP_UNIT_VOLUME) uniform sampler3D volumeTexture;
@@ -60,7 +63,11 @@ VoxelRay pixelRay(vec2 ndc)
 // Normalized stored intensity (stored / 65535), trilinear, at a position in voxel units.
 float sampleVolume(vec3 voxel)
 {
+#ifdef VOLUME_REDUCED
     return texture(volumeTexture, (voxel + 0.5) / vec3(dims) * volumeTexcoordScale).r;
+#else
+    return texture(volumeTexture, (voxel + 0.5) / vec3(dims)).r;
+#endif
 }
 
 // Central differences one voxel apart, in world units per normalized intensity.
