@@ -79,14 +79,7 @@ void ViewerSession::applyScene(scene::SceneSpec spec, scene::Scene scene, bool k
     if (upload) {
         // Everything that can fail first: a scene the GPU refuses leaves the old one as it was.
         ViewFrameRequest request = frameRequest({1, 1}, false);
-        request.scene = next;
-        request.sceneVersion = versions.scene;
-        request.tf = next->tf;
-        request.tfVersion = versions.tf;
-        request.clips = next->clips;
-        request.clipVersion = versions.clips;
-        request.tags = next->tags;
-        request.tagVersion = versions.tags;
+        setSceneParts(request, next, versions);
         uploadNow(request);
     }
     versions.last = renderVersions_.last;
@@ -802,17 +795,24 @@ void ViewerSession::saveScreenshot(const std::filesystem::path& path, glm::ivec2
     writeJsonFile(sidecar, facts);
 }
 
+void ViewerSession::setSceneParts(ViewFrameRequest& request,
+                                  const std::shared_ptr<const scene::Scene>& scene,
+                                  const RenderVersions& versions)
+{
+    request.scene = scene;
+    request.sceneVersion = versions.scene;
+    request.tf = scene->tf;
+    request.tfVersion = versions.tf;
+    request.clips = scene->clips;
+    request.clipVersion = versions.clips;
+    request.tags = scene->tags;
+    request.tagVersion = versions.tags;
+}
+
 ViewFrameRequest ViewerSession::frameRequest(glm::ivec2 size, bool interacting) const
 {
     ViewFrameRequest request;
-    request.scene = scene_;
-    request.sceneVersion = renderVersions_.scene;
-    request.tf = scene_->tf;
-    request.tfVersion = renderVersions_.tf;
-    request.clips = scene_->clips;
-    request.clipVersion = renderVersions_.clips;
-    request.tags = scene_->tags;
-    request.tagVersion = renderVersions_.tags;
+    setSceneParts(request, scene_, renderVersions_);
     request.clipEnabled = clipEnabled_;
     request.camera = camera_;
     request.settings = scene_->settings;

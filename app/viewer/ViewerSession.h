@@ -257,6 +257,10 @@ private:
         std::uint64_t scene = 0, tf = 0, clips = 0, tags = 0;
     };
     RenderVersions renderVersions_;
+    /// The scene's parts of a request (scene, transfer function, clips, tags) and their versions.
+    static void setSceneParts(ViewFrameRequest& request,
+                              const std::shared_ptr<const scene::Scene>& scene,
+                              const RenderVersions& versions);
     std::function<io::Image(const ViewFrameRequest&)> render_;
     std::function<void(const ViewFrameRequest&)> upload_;
     mutable std::unique_ptr<FrameRenderer> ownRenderer_;
