@@ -64,12 +64,11 @@ std::string oneLine(std::string_view message)
 
 std::string escapedText(std::string_view message, std::size_t maxChars)
 {
-    const std::size_t kMaxMessageChars = maxChars;
     std::string line;
-    line.reserve(std::min(message.size(), kMaxMessageChars) + 8);
+    line.reserve(std::min(message.size(), maxChars) + 8);
     std::size_t characters = 0;
     std::size_t at = 0;
-    while (at < message.size() && characters < kMaxMessageChars) {
+    while (at < message.size() && characters < maxChars) {
         const auto c = static_cast<unsigned char>(message[at]);
         if (c >= 0x20 && c < 0x7f) {
             line.push_back(char(c));

@@ -295,9 +295,9 @@ bool RayCaster::Impl::draw(const OrbitCamera& camera, const RenderSettings& sett
         for (int y = 0; y < viewport.w;) {
             const int end = std::min(viewport.w, y + rows);
             const glm::ivec4 band(0, y, viewport.z, end);
-            const bool whole = y == 0 && end == viewport.w;
+            const bool allRows = y == 0 && end == viewport.w;
             const auto within = [&](const std::vector<glm::ivec4>& rects) {
-                if (whole) return rects;
+                if (allRows) return rects;
                 std::vector<glm::ivec4> parts;
                 for (const glm::ivec4& rect : rects) parts.push_back(intersection(rect, band));
                 return parts;
