@@ -4,6 +4,7 @@
 
 #include "volclip/io/DicomSeries.h"
 #include "volclip/io/Error.h"
+#include "volclip/io/LabelMap.h"
 #include "volclip/io/LabelTable.h"
 #include "volclip/io/Mesh.h"
 #include "volclip/io/Message.h"
@@ -273,12 +274,47 @@ nlohmann::json segmentationJson(const std::filesystem::path& path,
     return out;
 }
 
-void describeSegmentation(const std::filesystem::path& path, bool json)
+/// The volume of each label of `labels`, named from `table` where it names them: for
+/// `info --volumes`.
+nlohmann::json volumesJson(const io::LabelMap& labels, const std::optional<io::LabelTable>& table)
+{
+    nlohmann::json rows = nlohmann::json::array();
+    for (const io::LabelVolume& volume : io::labelVolumes(labels)) {
+        std::string name;
+        if (table) {
+            const auto it = table->entries.find(volume.id);
+            if (it != table->entries.end()) name = it->second.name;
+        }
+        rows.push_back({{"id", volume.id},
+                        {"name", name},
+                        {"voxels", volume.voxels},
+                        {"ml", volume.millilitres}});
+    }
+    return rows;
+}
+
+void printVolumes(const io::LabelMap& labels, const nlohmann::json& rows)
+{
+    std::printf("  volumes     %zu labels, %.6g mL a voxel\n", rows.size(),
+                labels.grid.voxelVolumeMm3() / 1000.0);
+    std::printf("    %5s %-28s %12s %12s\n", "id", "name", "voxels", "mL");
+    for (const nlohmann::json& row : rows)
+        std::printf("    %5u %-28s %12llu %12.4f\n", row["id"].get<unsigned>(),
+                    escapedText(row["name"].get<std::string>()).c_str(),
+                    static_cast<unsigned long long>(row["voxels"].get<std::uint64_t>()),
+                    row["ml"].get<double>());
+}
+
+void describeSegmentation(const std::filesystem::path& path, bool json, bool volumes)
 {
     const io::SlicerSegmentation segmentation = io::readSlicerSegmentation(path);
     const ImageSummary summary = summarizeSegmentation(segmentation);
+    const nlohmann::json volumeRows =
+        volumes ? volumesJson(segmentation.labels, summary.table) : nlohmann::json();
     if (json) {
-        std::cout << dumpJson(segmentationJson(path, segmentation, summary)) << '\n';
+        nlohmann::json out = segmentationJson(path, segmentation, summary);
+        if (volumes) out["volumes"] = volumeRows;
+        std::cout << dumpJson(out) << '\n';
         return;
     }
     printText(path, summary);
@@ -294,6 +330,7 @@ void describeSegmentation(const std::filesystem::path& path, bool json)
                     unsigned(segment.label), escapedText(segment.name).c_str(), colour.r, colour.g,
                     colour.b, segment.layer, segment.labelValue, escapedText(segment.id).c_str());
     }
+    if (volumes) printVolumes(segmentation.labels, volumeRows);
 }
 
 /// A mesh or surface: its counts, the checks the clip objects need, its bounds and the space
@@ -392,7 +429,9 @@ CommandRunner addInfoCommand(CLI::App& root)
 {
     struct Options {
         std::vector<std::string> files;
+        std::vector<std::string> labelMaps;
         bool json = false;
+        bool volumes = false;
         std::string series;
     };
     auto options = std::make_shared<Options>();
@@ -401,16 +440,30 @@ CommandRunner addInfoCommand(CLI::App& root)
         ->add_option(
             "FILE", options->files,
             "images (NIfTI, NRRD, MetaImage, 3D Slicer .seg.nrrd, DICOM file, folder tree or "
-            "DICOMDIR) and meshes (.stl .obj .ply .off .gii, FreeSurfer surfaces)")
-        ->required();
+            "DICOMDIR) and meshes (.stl .obj .ply .off .gii, FreeSurfer surfaces)");
+    command->add_option("--labels", options->labelMaps,
+                        "label maps to describe as such (refused when one is not): with "
+                        "--volumes, each label's voxels and millilitres");
+    command->add_flag("--volumes", options->volumes,
+                      "the volume of each label of the label maps (--labels, and FILEs that are "
+                      "label maps): voxels, and millilitres from the voxel volume of its grid");
     command->add_option("--series", options->series,
                         "of a DICOM folder with several series (listed without it), the one to "
                         "show: N (from 1, as the listing numbers them over the whole tree) or its "
                         "SeriesInstanceUID");
     command->add_flag("--json", options->json, "one JSON object per file");
     return [options] {
+        if (options->files.empty() && options->labelMaps.empty())
+            throw Error("info: give a FILE or --labels FILE");
+        struct Item {
+            std::string file;
+            bool labelMap = false;
+        };
+        std::vector<Item> items;
+        for (const std::string& file : options->files) items.push_back({file, false});
+        for (const std::string& file : options->labelMaps) items.push_back({file, true});
         int exitCode = 0;
-        for (const auto& file : options->files) {
+        for (const auto& [file, labelMap] : items) {
             // Each file's warnings go out after what is printed of it (those of the files listed
             // by `continue` below at the next file or the command's end), or, when it is
             // refused, go with it: none precedes an error.
@@ -420,7 +473,7 @@ CommandRunner addInfoCommand(CLI::App& root)
                 std::optional<io::DicomScan> scan;
                 if (io::isDicomPath(file) && std::filesystem::is_directory(file))
                     scan = io::scanDicomSeries(file);
-                if (options->series.empty() && io::isDicomPath(file)) {
+                if (options->series.empty() && io::isDicomPath(file) && !labelMap) {
                     if (!scan) scan = io::scanDicomSeries(file);
                     if (listsSeries(file, *scan)) {
                         printSeriesList(file, *scan, options->json);
@@ -428,22 +481,32 @@ CommandRunner addInfoCommand(CLI::App& root)
                     }
                 }
                 if (io::isSlicerSegmentation(file)) {
-                    describeSegmentation(file, options->json);
+                    describeSegmentation(file, options->json, options->volumes);
                     continue;
                 }
-                if (io::isMeshFile(file)) {
+                if (io::isMeshFile(file) && !labelMap) {
                     describeMesh(file, options->json);
                     continue;
                 }
                 const ImageSummary summary = summarize(file, options->series);
+                // A label map named by --labels, or any map whose volumes are asked for: refused
+                // (as render refuses it) when its values are not labels.
+                std::optional<io::LabelMap> labels;
+                if (labelMap || (options->volumes && io::isIntegerType(summary.image.type)))
+                    labels = io::labelMapFromRaw(summary.image, file);
+                const nlohmann::json volumeRows = labels && options->volumes
+                                                      ? volumesJson(*labels, summary.table)
+                                                      : nlohmann::json();
                 if (options->json) {
                     nlohmann::json json = toJson(file, summary);
                     if (scan && std::filesystem::is_directory(file)) addScanProblems(json, *scan);
+                    if (!volumeRows.is_null()) json["volumes"] = volumeRows;
                     std::cout << dumpJson(json) << '\n';
                 } else {
                     printText(file, summary);
                     // The volume of a folder: what the scan could not read below it.
                     if (scan) printScanProblems(*scan);
+                    if (!volumeRows.is_null()) printVolumes(*labels, volumeRows);
                 }
                 std::cout.flush();
                 flushWarnings();

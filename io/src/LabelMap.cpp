@@ -33,6 +33,18 @@ std::vector<std::uint16_t> LabelMap::distinctLabels() const
     return distinct;
 }
 
+std::vector<LabelVolume> labelVolumes(const LabelMap& labels)
+{
+    std::vector<std::uint64_t> counts(65536, 0);
+    for (std::uint16_t label : labels.labels) ++counts[label];
+    const double millilitresPerVoxel = labels.grid.voxelVolumeMm3() / 1000.0;
+    std::vector<LabelVolume> volumes;
+    for (std::size_t id = 1; id < counts.size(); ++id)
+        if (counts[id] > 0)
+            volumes.push_back({std::uint16_t(id), counts[id], double(counts[id]) * millilitresPerVoxel});
+    return volumes;
+}
+
 LabelMap labelMapFromRaw(const RawImage& raw, const std::string& nameForErrors)
 {
     VOLCLIP_CHECK(raw.bytes.size() == raw.grid.voxelCount() * scalarTypeSize(raw.type));

@@ -259,6 +259,23 @@ The ids are copied once into volclip's 16-bit form (without the GIL).
                 return ids;
             },
             "The distinct non-zero label ids in the map, ascending.")
+        .def(
+            "volumes",
+            [](const PyLabelMap& l) {
+                std::vector<io::LabelVolume> volumes;
+                {
+                    py::gil_scoped_release release;
+                    volumes = io::labelVolumes(*l.map);
+                }
+                py::dict out;
+                for (const io::LabelVolume& each : volumes)
+                    out[py::int_(each.id)] = each.millilitres;
+                return out;
+            },
+            R"doc(
+{id: millilitres} of every label present: its voxel count times the volume of one voxel of
+the map's grid (the determinant of the affine's 3x3 part), as `volclip info --volumes` prints it.
+)doc")
         .def_property_readonly(
             "names",
             [](const PyLabelMap& l) {

@@ -2,6 +2,7 @@
 
 #include <glm/glm.hpp>
 
+#include <cmath>
 #include <cstddef>
 
 namespace volclip::io {
@@ -28,6 +29,8 @@ struct Grid {
                 glm::length(glm::dvec3(worldFromVoxel[1])),
                 glm::length(glm::dvec3(worldFromVoxel[2]))};
     }
+    /// Volume in mm^3 of one voxel: the parallelepiped of the three steps (sheared grids too).
+    double voxelVolumeMm3() const { return std::abs(glm::determinant(glm::dmat3(worldFromVoxel))); }
     glm::dmat4 voxelFromWorld() const { return glm::inverse(worldFromVoxel); }
     /// World position of the centre of the grid's bounding box.
     glm::dvec3 centreWorld() const
