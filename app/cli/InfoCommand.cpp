@@ -436,11 +436,10 @@ CommandRunner addInfoCommand(CLI::App& root)
     };
     auto options = std::make_shared<Options>();
     CLI::App* command = root.add_subcommand("info", "Print grid, type, range and labels of images");
-    command
-        ->add_option(
-            "FILE", options->files,
-            "images (NIfTI, NRRD, MetaImage, 3D Slicer .seg.nrrd, DICOM file, folder tree or "
-            "DICOMDIR) and meshes (.stl .obj .ply .off .gii, FreeSurfer surfaces)");
+    command->add_option(
+        "FILE", options->files,
+        "images (NIfTI, NRRD, MetaImage, 3D Slicer .seg.nrrd, DICOM file, folder tree or "
+        "DICOMDIR) and meshes (.stl .obj .ply .off .gii, FreeSurfer surfaces)");
     command->add_option("--labels", options->labelMaps,
                         "label maps to describe as such (refused when one is not): with "
                         "--volumes, each label's voxels and millilitres");

@@ -442,6 +442,15 @@ void handleKeys(Viewer& viewer)
     if (ImGui::IsKeyPressed('R')) session.resetCamera();
     for (int i = 0; i < 6; ++i)
         if (ImGui::IsKeyPressed('1' + i)) session.showStandardView(StandardView(i));
+    // Undo: Ctrl+Z; redo: Ctrl+Shift+Z or Ctrl+Y (in a text field, the field's own).
+    const ImGuiIO& io = ImGui::GetIO();
+    if (io.KeyCtrl) {
+        if (ImGui::IsKeyPressed(GLFW_KEY_Z))
+            io.KeyShift ? session.redo() : session.undo();
+        else if (ImGui::IsKeyPressed(GLFW_KEY_Y))
+            session.redo();
+        return;
+    }
     if (ImGui::IsKeyPressed('S')) saveScreenshot(viewer);
     if (ImGui::IsKeyPressed('P'))
         saveFromWindow(viewer, "volclip-preset-", ".json",
@@ -666,7 +675,10 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
             session.showStandardView(parseStandardView(a[0]));
         else if (verb == "reset")
             session.resetCamera();
-        else if (verb == "tf")
+        else if (verb == "undo" || verb == "redo") {
+            if (!(verb == "undo" ? session.undo() : session.redo()))
+                throw Error(script.where(step) + verb + ": no step to " + verb);
+        } else if (verb == "tf")
             session.setTfPreset(a[0]);
         else if (verb == "window")
             session.setWindow(number(script, step, a[0]), number(script, step, a[1]));
@@ -889,6 +901,9 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
                 drawSliceView(viewer, viewer.slices[std::size_t(i)],
                               ImVec2(width - slice, slice * float(i)), ImVec2(slice, slice));
             handleKeys(viewer);
+            // A step of undo once nothing is held: a drag, or typing in a field, is one.
+            if (!ImGui::IsAnyMouseDown() && !ImGui::IsAnyItemActive() && !viewer.interacting)
+                session.commitStep();
             if (viewer.panel.screenshotRequested) {
                 viewer.panel.screenshotRequested = false;
                 saveScreenshot(viewer);

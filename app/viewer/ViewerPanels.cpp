@@ -28,6 +28,28 @@ void attempt(PanelState& panel, Action&& action)
     }
 }
 
+/// Run the action of field `id`; a refused value is shown next to that field (fieldNote), and
+/// the field shows the value the session kept.
+template <class Action>
+void attemptField(PanelState& panel, const char* id, Action&& action)
+{
+    try {
+        action();
+        if (panel.fieldId == id) panel.fieldId.clear();
+    } catch (const Error& e) {
+        panel.fieldId = id;
+        panel.fieldMessage = e.what();
+    }
+}
+
+/// Why field `id` refused its last value, under it.
+void fieldNote(const PanelState& panel, const char* id)
+{
+    if (panel.fieldId == id)
+        ImGui::TextColored(ImVec4(1.0f, 0.5f, 0.4f, 1.0f), "%s",
+                           oneLine(panel.fieldMessage).c_str());
+}
+
 void buildHistogram(const scene::Scene& scene, int sceneVersion, PanelState& panel)
 {
     constexpr int kBins = 128;
@@ -261,9 +283,11 @@ void clipPanel(ViewerSession& session, PanelState& panel)
         attempt(panel, [&] { session.setClipTranslate(translate); });
     if (ImGui::DragScalarN("turn deg", ImGuiDataType_Double, &rotate.x, 3, 0.5f))
         attempt(panel, [&] { session.setClipRotate(rotate); });
+    // Dragged within 0.05..10; a typed value (Ctrl+click) the session checks (1e-3..1e3).
     const double minScale = 0.05, maxScale = 10.0;
     if (ImGui::DragScalar("scale", ImGuiDataType_Double, &scale, 0.01f, &minScale, &maxScale))
-        attempt(panel, [&] { session.setClipScale(scale); });
+        attemptField(panel, "scale", [&] { session.setClipScale(scale); });
+    fieldNote(panel, "scale");
     ImGui::TextDisabled("Ctrl + left drag in the 3D view moves the clip");
 
     ImGui::Separator();
@@ -326,7 +350,15 @@ void presetsPanel(ViewerSession& session, PanelState& panel)
 
 void screenshotPanel(PanelState& panel, glm::ivec2 viewSize)
 {
-    ImGui::SliderInt("resolution x", &panel.screenshotMultiplier, 1, 4);
+    // A typed value (Ctrl+click) outside 1..8 is refused, not clamped without a word.
+    int multiplier = panel.screenshotMultiplier;
+    if (ImGui::SliderInt("resolution x", &multiplier, 1, 8))
+        attemptField(panel, "multiplier", [&] {
+            if (multiplier < 1 || multiplier > 8)
+                throw Error("resolution x " + std::to_string(multiplier) + ": expected 1 to 8");
+            panel.screenshotMultiplier = multiplier;
+        });
+    fieldNote(panel, "multiplier");
     ImGui::Text("%d x %d pixels", viewSize.x * panel.screenshotMultiplier,
                 viewSize.y * panel.screenshotMultiplier);
     if (ImGui::Button("save screenshot (S)")) panel.screenshotRequested = true;
@@ -343,6 +375,14 @@ void viewPanel(ViewerSession& session)
             session.showStandardView(StandardView(i));
     }
     if (ImGui::Button("reset (R)")) session.resetCamera();
+    ImGui::SameLine();
+    ImGui::BeginDisabled(session.undoSteps() == 0);
+    if (ImGui::Button("undo (Ctrl+Z)")) session.undo();
+    ImGui::EndDisabled();
+    ImGui::SameLine();
+    ImGui::BeginDisabled(session.redoSteps() == 0);
+    if (ImGui::Button("redo (Ctrl+Y)")) session.redo();
+    ImGui::EndDisabled();
     ImGui::TextDisabled("left drag orbits, Shift/middle drag pans, right drag or wheel zooms");
 }
 

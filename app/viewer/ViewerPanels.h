@@ -55,6 +55,9 @@ struct PanelState {
     char shape[256] = "sphere:0,0,0,30";
     ImGuiTextFilter labelFilter;
     std::string message;
+    // A value a field refused, and why, shown next to that field (fieldId) until it takes one.
+    std::string fieldId;
+    std::string fieldMessage;
     // Opacity curve editor.
     int histogramScene = -1;      // the session's sceneVersion() it was made for
     std::vector<float> histogram; // log counts, 0..1

@@ -303,7 +303,13 @@ void ViewerSession::setClipRotate(const glm::dvec3& degrees)
 
 void ViewerSession::setClipScale(double scale)
 {
-    if (!(scale > 0.0)) throw Error("clip scale " + std::to_string(scale) + ": must be positive");
+    // A scale beyond a thousand either way cannot be meant (1e30 made the head vanish); NaN fails
+    // both comparisons.
+    if (!(scale >= 1e-3 && scale <= 1e3)) {
+        char text[32];
+        std::snprintf(text, sizeof text, "%g", scale);
+        throw Error(std::string("clip scale ") + text + ": expected 0.001 to 1000");
+    }
     spec_.clip.scale = scale;
     applyClipTransform();
 }
@@ -589,6 +595,126 @@ void ViewerSession::loadPreset(const std::string& fileOrName)
     };
     work.rollback = [](ViewerSession&) {}; // the spec changes only with the new scene
     submit("scene", std::move(work));
+}
+
+// Undo and redo ------------------------------------------------------------------------------
+
+bool ViewerSession::UndoState::operator==(const UndoState& other) const
+{
+    const render::OrbitCamera& a = camera;
+    const render::OrbitCamera& b = other.camera;
+    const bool sameCamera = a.target == b.target && a.distanceMm == b.distanceMm &&
+                            a.azimuthDeg == b.azimuthDeg && a.elevationDeg == b.elevationDeg &&
+                            a.zoom == b.zoom && a.viewAngleDeg == b.viewAngleDeg &&
+                            a.viewUp == b.viewUp && a.front == b.front;
+    return sameCamera && spec == other.spec && givenTagStyles == other.givenTagStyles &&
+           clipEnabled == other.clipEnabled && window == other.window &&
+           sliceWindow == other.sliceWindow;
+}
+
+ViewerSession::UndoState ViewerSession::undoState() const
+{
+    return {spec_, givenTagStyles_, camera_, clipEnabled_, scene_->window, sliceWindow};
+}
+
+void ViewerSession::commitStep()
+{
+    UndoState now = undoState();
+    if (!committed_) {
+        committed_ = std::move(now);
+        return;
+    }
+    if (now == *committed_) return;
+    undo_.push_back(std::move(*committed_));
+    if (undo_.size() > kUndoDepth) undo_.erase(undo_.begin());
+    redo_.clear();
+    committed_ = std::move(now);
+}
+
+bool ViewerSession::undo()
+{
+    commitStep();
+    if (undo_.empty()) return false;
+    redo_.push_back(*committed_);
+    committed_ = std::move(undo_.back());
+    undo_.pop_back();
+    restore(*committed_);
+    return true;
+}
+
+bool ViewerSession::redo()
+{
+    commitStep();
+    if (redo_.empty()) return false;
+    undo_.push_back(*committed_);
+    committed_ = std::move(redo_.back());
+    redo_.pop_back();
+    restore(*committed_);
+    return true;
+}
+
+void ViewerSession::restore(const UndoState& state)
+{
+    const scene::SceneSpec& target = state.spec;
+    const bool sameData = target.volume == spec_.volume && target.frame == spec_.frame &&
+                          target.series == spec_.series && target.labels == spec_.labels &&
+                          target.labelTable == spec_.labelTable &&
+                          target.moreLabels == spec_.moreLabels && target.fade == spec_.fade;
+    if (!sameData) {
+        // Other data (or fading, which has no build of its own here): the whole scene, on the
+        // worker, as a preset is loaded; the view as the step left it.
+        Work work;
+        work.label = "building the scene of the step";
+        work.run = [state](const scene::Progress& progress) -> Apply {
+            auto built = std::make_shared<scene::Scene>(scene::build(state.spec, progress));
+            for (const std::string& warning : built->warnings) warn(warning);
+            return [state, built](ViewerSession& session) {
+                session.applyScene(state.spec, std::move(*built));
+                session.givenTagStyles_ = state.givenTagStyles;
+                session.camera_ = state.camera;
+                session.clipEnabled_ = state.clipEnabled;
+                session.sliceWindow = state.sliceWindow;
+                session.scene_->window = state.window;
+                session.updateTransferFunction();
+                session.committed_ = session.undoState();
+            };
+        };
+        // The step's scene could not be built: the session stays, and so does its step.
+        work.rollback = [](ViewerSession& session) { session.committed_ = session.undoState(); };
+        submit("scene", std::move(work));
+        return;
+    }
+    // The same data: each part that differs, as the actions that change it do.
+    const bool geometry = !target.clip.sameGeometry(spec_.clip) || clipBuildActive();
+    const bool tags = target.tags != spec_.tags || state.givenTagStyles != givenTagStyles_;
+    // Tags whose transfer function is a preset lie over the scene's window (setWindow).
+    const bool tagWindow = !(state.window == scene_->window) && target.tags.enabled;
+    spec_.tf = target.tf;
+    spec_.render = target.render;
+    spec_.camera = target.camera;
+    spec_.clip = target.clip;
+    scene_->window = state.window;
+    sliceWindow = state.sliceWindow;
+    camera_ = state.camera;
+    clipEnabled_ = state.clipEnabled;
+    updateTransferFunction();
+    if (geometry) {
+        rebuildClips();
+    } else {
+        // The mode, planes, transform and look: what applies without a build. Shading needs
+        // a re-upload of binary clip volumes' normals (setClipSurface).
+        scene::applyClipAppearance(spec_.clip, scene_->clips);
+        builtClip_ = spec_.clip;
+        renderVersions_.clips = ++renderVersions_.last;
+    }
+    if (tags || tagWindow) {
+        spec_.tags = target.tags;
+        givenTagStyles_ = state.givenTagStyles;
+        labelsFromSpec();
+        rebuildTags();
+    }
+    ++sliceVersion_;
+    changed();
 }
 
 // Opening data -------------------------------------------------------------------------------

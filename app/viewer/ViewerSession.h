@@ -181,6 +181,24 @@ public:
     double lastFrameMs() const { return lastFrameMs_; }
     void setLastFrameMs(double ms) { lastFrameMs_ = ms; }
 
+    // Undo and redo. A step is the scene as it stood at one commitStep(): the spec (clip
+    /// objects, tags, transfer function, camera, the data files), whether clipping is on and
+    /// the windows of the volume and the slices.
+    /// Record the state as a step when it differs from the one recorded last. The viewer calls
+    /// it whenever nothing is being dragged or typed, so that a drag is one step; a new step
+    /// drops what could have been redone.
+    void commitStep();
+    /// Back to the step before (after committing what changed since the last one); false when
+    /// there is none. What needs building (clip geometry, tags, other data) is built on the
+    /// worker, the spec is that step's at once.
+    bool undo();
+    /// Forward to the step undo() left; false when there is none.
+    bool redo();
+    std::size_t undoSteps() const { return undo_.size(); }
+    std::size_t redoSteps() const { return redo_.size(); }
+    /// How many steps back undo() goes at most; older ones are forgotten.
+    static constexpr std::size_t kUndoDepth = 200;
+
     // The worker.
     /// Apply the work the worker has finished (main thread); true when something changed.
     bool poll();
@@ -243,6 +261,19 @@ private:
     void labelsFromSpec();
     void specFromLabels();
     void changed() { ++version_; }
+    /// What undo() restores (commitStep's steps).
+    struct UndoState {
+        scene::SceneSpec spec;
+        std::vector<scene::TagStyleSpec> givenTagStyles;
+        render::OrbitCamera camera;
+        bool clipEnabled = true;
+        render::Window window;
+        render::Window sliceWindow;
+        bool operator==(const UndoState& other) const;
+    };
+    UndoState undoState() const;
+    /// Make `state` the session's: the parts that differ, rebuilt where they need a build.
+    void restore(const UndoState& state);
     io::Image renderImage(const ViewFrameRequest& request) const;
 
     scene::SceneSpec spec_;
@@ -289,6 +320,10 @@ private:
     std::map<std::string, Work> pending_; // by kind: the newest request of each kind
     std::string lastError_;
     std::shared_ptr<WorkerGate> gate_ = std::make_shared<WorkerGate>();
+
+    std::vector<UndoState> undo_;
+    std::vector<UndoState> redo_;
+    std::optional<UndoState> committed_; // the state at the last commitStep()
 
     std::optional<DicomListing> dicomListing_;
     int dicomListingVersion_ = 0;

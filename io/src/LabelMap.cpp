@@ -41,7 +41,8 @@ std::vector<LabelVolume> labelVolumes(const LabelMap& labels)
     std::vector<LabelVolume> volumes;
     for (std::size_t id = 1; id < counts.size(); ++id)
         if (counts[id] > 0)
-            volumes.push_back({std::uint16_t(id), counts[id], double(counts[id]) * millilitresPerVoxel});
+            volumes.push_back(
+                {std::uint16_t(id), counts[id], double(counts[id]) * millilitresPerVoxel});
     return volumes;
 }
 

@@ -17,6 +17,9 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <cmath>
+#include <functional>
+#include <random>
 #include <cstring>
 #include <fstream>
 #include <set>
@@ -411,3 +414,163 @@ TEST_F(ViewerSessionGLTest, PanClippingOffAndUntaggingAreWhatASavedPresetShows)
 }
 
 } // namespace
+
+// Undo and redo ---------------------------------------------------------------------------------
+
+TEST_F(ViewerSessionGLTest, TwentyRandomEditsUndoToEachEarlierSpecAndPictureAndRedoBack)
+{
+    auto session = open();
+    std::mt19937 random(29);
+    const auto uniform = [&](double low, double high) {
+        return std::uniform_real_distribution<double>(low, high)(random);
+    };
+    const std::vector<std::string> presets = volclip::render::transferFunctionPresetNames();
+    const std::vector<std::function<void()>> edits = {
+        [&] {
+            session->orbit({uniform(-80, 80), uniform(-40, 40)});
+        },
+        [&] { session->zoomBy(uniform(0.7, 1.4)); },
+        [&] { session->setTfPreset(presets[random() % presets.size()]); },
+        [&] { session->setWindow(uniform(200, 900), uniform(100, 600)); },
+        [&] {
+            session->setClipTranslate({uniform(-10, 10), uniform(-10, 10), uniform(-5, 5)});
+        },
+        [&] { session->setClipScale(uniform(0.6, 1.6)); },
+        [&] {
+            session->setMode(session->spec().clip.mode == volclip::render::ClipMode::Cut
+                                 ? volclip::render::ClipMode::Probe
+                                 : volclip::render::ClipMode::Cut);
+        },
+        [&] {
+            static const volclip::render::ClipTechnique techniques[] = {
+                volclip::render::ClipTechnique::DepthPeel,
+                volclip::render::ClipTechnique::DepthPair,
+                volclip::render::ClipTechnique::VoxelDistance};
+            session->setTechnique(techniques[random() % 3]);
+        },
+        [&] {
+            LabelState label = session->labels().at(random() % session->labels().size());
+            label.tagged = !label.tagged;
+            label.opacity = label.tagged ? float(uniform(0.2, 1.0)) : 1.0f;
+            session->setLabel(label);
+        },
+        [&] {
+            session->setClipObjects(
+                {ClipObjectSpec::ofLabels({kHippocampusL}),
+                 ClipObjectSpec::ofShape(Shape::parse("sphere:" + std::to_string(uniform(-10, 10)) +
+                                                      ",0,0," + std::to_string(uniform(8, 16))))});
+        },
+        [&] { session->setClipEnabled(!session->clipEnabled()); },
+    };
+    session->commitStep();
+    std::vector<scene::SceneSpec> specs{session->currentSpec()};
+    std::vector<io::Image> pictures{session->render3D(size_, false)};
+    while (specs.size() < 21) {
+        edits[random() % edits.size()]();
+        session->waitIdle();
+        ASSERT_TRUE(session->lastError().empty()) << session->lastError();
+        const std::size_t before = session->undoSteps();
+        session->commitStep();
+        if (session->undoSteps() == before) continue; // an edit that changed nothing
+        specs.push_back(session->currentSpec());
+        pictures.push_back(session->render3D(size_, false));
+    }
+    ASSERT_EQ(session->undoSteps(), 20u);
+    for (std::size_t step = 20; step > 0; --step) {
+        ASSERT_TRUE(session->undo());
+        // The spec at once, the picture once the worker has built what the step needs.
+        EXPECT_TRUE(session->currentSpec() == specs[step - 1]) << "undo to step " << step - 1;
+        session->waitIdle();
+        ASSERT_TRUE(session->lastError().empty()) << session->lastError();
+        EXPECT_TRUE(session->currentSpec() == specs[step - 1]) << "undo to step " << step - 1;
+        EXPECT_EQ(test::compareImages(session->render3D(size_, false), pictures[step - 1], 0)
+                      .maxChannelDelta,
+                  0)
+            << "undo to step " << step - 1;
+    }
+    EXPECT_FALSE(session->undo()) << "nothing before the first step";
+    for (std::size_t step = 1; step <= 20; ++step) {
+        ASSERT_TRUE(session->redo());
+        session->waitIdle();
+        EXPECT_TRUE(session->currentSpec() == specs[step]) << "redo to step " << step;
+        EXPECT_EQ(
+            test::compareImages(session->render3D(size_, false), pictures[step], 0).maxChannelDelta,
+            0)
+            << "redo to step " << step;
+    }
+    EXPECT_FALSE(session->redo());
+    // A new edit after undoing drops what could have been redone.
+    ASSERT_TRUE(session->undo());
+    session->waitIdle();
+    session->zoomBy(1.3);
+    session->commitStep();
+    EXPECT_EQ(session->redoSteps(), 0u);
+}
+
+TEST_F(ViewerSessionGLTest, ADragIsOneStepAndUndoRestoresThePictureByteForByte)
+{
+    auto session = open();
+    session->commitStep();
+    const io::Image before = session->render3D(size_, false);
+    const scene::SceneSpec spec = session->currentSpec();
+    // A drag: one call a frame, committed when the button is released.
+    for (int frame = 0; frame < 30; ++frame) session->orbit({3.0, 1.0});
+    std::vector<volclip::render::TfPoint> points = session->scene().tf.points;
+    ASSERT_GE(points.size(), 2u);
+    for (int frame = 0; frame < 10; ++frame) {
+        points.back().opacity = std::max(0.0, points.back().opacity - 0.05);
+        session->setTfPoints(points);
+    }
+    session->commitStep();
+    EXPECT_EQ(session->undoSteps(), 1u);
+    EXPECT_GT(test::compareImages(session->render3D(size_, false), before, 8).failingFraction, 0.1);
+    ASSERT_TRUE(session->undo());
+    EXPECT_FALSE(session->busy()) << "a camera and transfer function step needs no build";
+    EXPECT_TRUE(session->currentSpec() == spec);
+    EXPECT_EQ(test::compareImages(session->render3D(size_, false), before, 0).maxChannelDelta, 0);
+}
+
+TEST_F(ViewerSessionGLTest, OpeningOtherDataIsAStepThatUndoReopensTheDataBefore)
+{
+    const io::Phantom small = io::makePhantom(32);
+    io::RawImage volume = rawOf(small.volume.grid, small.volume.stored);
+    volume.slope = small.volume.scale;
+    volume.intercept = small.volume.offset;
+    io::writeNifti(volume, dir_ / "small.nii.gz");
+    auto session = open();
+    session->commitStep();
+    const scene::SceneSpec spec = session->currentSpec();
+    const io::Image before = session->render3D(size_, false);
+    session->open({dir_ / "small.nii.gz"});
+    session->waitIdle();
+    ASSERT_TRUE(session->openError().empty()) << session->openError();
+    session->commitStep();
+    ASSERT_EQ(session->spec().volume, dir_ / "small.nii.gz");
+    ASSERT_TRUE(session->undo());
+    session->waitIdle();
+    ASSERT_TRUE(session->lastError().empty()) << session->lastError();
+    EXPECT_EQ(session->spec().volume, options_.volume);
+    EXPECT_TRUE(session->currentSpec() == spec);
+    EXPECT_EQ(test::compareImages(session->render3D(size_, false), before, 0).maxChannelDelta, 0);
+    EXPECT_EQ(session->undoSteps(), 0u);
+    EXPECT_EQ(session->redoSteps(), 1u);
+}
+
+TEST_F(ViewerSessionGLTest, AClipScaleThatCannotBeMeantIsRefusedAndTheSceneStays)
+{
+    auto session = open();
+    const scene::SceneSpec spec = session->currentSpec();
+    for (double scale : {1e30, 0.0, -1.0, 1e-4, 2000.0, std::nan("")}) {
+        try {
+            session->setClipScale(scale);
+            ADD_FAILURE() << "clip scale " << scale << " accepted";
+        } catch (const volclip::Error& e) {
+            EXPECT_NE(std::string(e.what()).find("expected 0.001 to 1000"), std::string::npos)
+                << e.what();
+        }
+    }
+    EXPECT_TRUE(session->currentSpec() == spec);
+    session->setClipScale(1e3);
+    session->setClipScale(1e-3);
+    EXPECT_EQ(session->spec().clip.scale, 1e-3);
+}
