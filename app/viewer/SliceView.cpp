@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 namespace volclip::app {
@@ -175,6 +176,64 @@ glm::dvec2 pixelOfWorld(const SliceFrame& frame, const glm::dvec3& world)
     const glm::dvec3 u(frame.worldFromPixel[0]);
     const glm::dvec3 v(frame.worldFromPixel[1]);
     return {glm::dot(fromOrigin, u) / glm::dot(u, u), glm::dot(fromOrigin, v) / glm::dot(v, v)};
+}
+
+namespace {
+
+/// The voxel of `grid` nearest to `world`, and whether it is one of the grid's (the point within
+/// the box of voxel cubes).
+bool nearestVoxel(const io::Grid& grid, const glm::dvec3& world, glm::ivec3& voxel)
+{
+    const glm::dvec3 position(grid.voxelFromWorld() * glm::dvec4(world, 1.0));
+    voxel = glm::ivec3(glm::floor(position + 0.5));
+    return glm::all(glm::greaterThanEqual(voxel, glm::ivec3(0))) &&
+           glm::all(glm::lessThan(voxel, grid.dims));
+}
+
+} // namespace
+
+PointReadout readPoint(const io::Volume& volume, const io::LabelMap* labels,
+                       const io::LabelTable* table, const glm::dvec3& world)
+{
+    PointReadout readout;
+    readout.worldMm = world;
+    readout.insideVolume = nearestVoxel(volume.grid, world, readout.voxel);
+    if (readout.insideVolume) {
+        const glm::ivec3& v = readout.voxel;
+        readout.intensity = volume.intensity(volume.stored[volume.grid.index(v.x, v.y, v.z)]);
+    }
+    if (!labels) return readout;
+    readout.hasLabelMap = true;
+    glm::ivec3 voxel;
+    readout.insideLabels = nearestVoxel(labels->grid, world, voxel);
+    if (!readout.insideLabels) return readout;
+    readout.label = labels->labels[labels->grid.index(voxel.x, voxel.y, voxel.z)];
+    if (readout.label == 0) return readout;
+    readout.labelName = "label " + std::to_string(readout.label);
+    if (table) {
+        const auto entry = table->entries.find(readout.label);
+        if (entry != table->entries.end() && !entry->second.name.empty())
+            readout.labelName = entry->second.name;
+    }
+    return readout;
+}
+
+std::string readoutText(const PointReadout& readout)
+{
+    // RAS mm with the side each coordinate points to, as PACS viewers write them.
+    const glm::dvec3& p = readout.worldMm;
+    char text[160];
+    std::snprintf(text, sizeof text, "%c %.1f  %c %.1f  %c %.1f mm", p.x < 0 ? 'L' : 'R',
+                  std::abs(p.x), p.y < 0 ? 'P' : 'A', std::abs(p.y), p.z < 0 ? 'I' : 'S',
+                  std::abs(p.z));
+    std::string line = text;
+    if (!readout.insideVolume) return line + "  outside the volume";
+    std::snprintf(text, sizeof text, "  voxel %d,%d,%d  value %.6g", readout.voxel.x,
+                  readout.voxel.y, readout.voxel.z, readout.intensity);
+    line += text;
+    if (readout.label != 0)
+        line += "  " + readout.labelName + " (" + std::to_string(readout.label) + ")";
+    return line;
 }
 
 std::vector<glm::u8vec4> labelColours(const io::LabelTable* table,

@@ -11,6 +11,7 @@
 
 #include <array>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace volclip::app {
@@ -84,6 +85,29 @@ struct SliceImage {
 /// null.
 SliceImage renderSlice(const io::Volume& volume, const SliceFrame& frame,
                        const render::Window& window, const LabelOverlay* overlay);
+
+/// What lies at a world point, as a radiologist's cursor readout shows it: the point, the
+/// volume's voxel nearest to it and that voxel's intensity in scanner units (the file's
+/// rescale applied: DICOM rescale, NIfTI scl_slope; a float volume to within its 16-bit
+/// quantization, 1/65535 of its range), and the label of the label map's voxel nearest to it.
+struct PointReadout {
+    glm::dvec3 worldMm{0.0};
+    glm::ivec3 voxel{0}; // of the volume (i, j, k)
+    bool insideVolume = false;
+    double intensity = 0.0; // of `voxel`, when inside
+    bool hasLabelMap = false;
+    bool insideLabels = false;
+    std::uint16_t label = 0; // 0: background, or outside the label map
+    std::string labelName;   // the table's name, "label N" without one; empty for 0
+};
+
+/// The readout at `world` (labels and table may be null).
+PointReadout readPoint(const io::Volume& volume, const io::LabelMap* labels,
+                       const io::LabelTable* table, const glm::dvec3& world);
+
+/// The readout on one line: "R -12.0 A 30.5 S 4.0 mm  voxel 78,155,75  value 92  Hippocampus_L
+/// (37)"; outside the volume, "outside the volume".
+std::string readoutText(const PointReadout& readout);
 
 /// A line segment in pixel coordinates.
 struct Segment2 {

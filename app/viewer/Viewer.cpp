@@ -46,6 +46,21 @@ struct SliceViewState {
     SliceFrame frame;
     PictureTexture texture;
     std::string drawnKey;
+    // Where it was drawn last: the view's rectangle, and its picture's origin and pixels per
+    // slice pixel (window pixels).
+    ImVec2 topLeft{0, 0}, size{0, 0}, imageOrigin{0, 0};
+    double scale = 1.0;
+
+    /// The slice pixel under window pixel `at`.
+    glm::dvec2 pixelAt(glm::dvec2 at) const
+    {
+        return {(at.x - imageOrigin.x) / scale - 0.5, (at.y - imageOrigin.y) / scale - 0.5};
+    }
+    bool contains(glm::dvec2 at) const
+    {
+        return at.x >= topLeft.x && at.y >= topLeft.y && at.x < topLeft.x + size.x &&
+               at.y < topLeft.y + size.y;
+    }
 };
 
 std::array<SliceViewState, 3> sliceViews()
@@ -115,6 +130,9 @@ struct Viewer {
     Clock::time_point lastWheel{};
     /// Where the 3D view and the panel lie in the window (pixels, as drawn last).
     ImVec2 viewOrigin{0, 0}, panelSize{0, 0};
+    /// What lies under the cursor on a slice this frame, and on which.
+    std::optional<PointReadout> hover;
+    SliceAxis hoverAxis = SliceAxis::Axial;
     bool quit = false;
 };
 
@@ -305,6 +323,46 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
 /// One slice view: the picture with the label overlay, the clip objects' cross-sections, the
 /// crosshair and orientation letters. Left drag moves the crosshair, right drag sets the window
 /// (horizontal: width, vertical: level) as radiology viewers do, the wheel steps through slices.
+/// The readout at window pixel `at` of a slice view, as drawn last.
+PointReadout readSlicePoint(const ViewerSession& session, const SliceViewState& view, glm::dvec2 at)
+{
+    const scene::Scene& scene = session.scene();
+    return readPoint(*scene.volume, scene.labelMap.get(),
+                     scene.labelTable ? &*scene.labelTable : nullptr,
+                     worldOfPixel(view.frame, view.pixelAt(at)));
+}
+
+nlohmann::json readoutJson(const PointReadout& readout)
+{
+    nlohmann::json json = {{"ras_mm", {readout.worldMm.x, readout.worldMm.y, readout.worldMm.z}},
+                           {"inside", readout.insideVolume},
+                           {"voxel", nullptr},
+                           {"intensity", nullptr},
+                           {"label", nullptr},
+                           {"text", readoutText(readout)}};
+    if (readout.insideVolume) {
+        json["voxel"] = {readout.voxel.x, readout.voxel.y, readout.voxel.z};
+        json["intensity"] = readout.intensity;
+    }
+    if (readout.hasLabelMap) json["label"] = {{"id", readout.label}, {"name", readout.labelName}};
+    return json;
+}
+
+/// The cursor's readout along the 3D view's foot, on a dark band, while it is over a slice.
+void drawHoverReadout(const Viewer& viewer)
+{
+    if (!viewer.hover) return;
+    const std::string text =
+        std::string(sliceAxisName(viewer.hoverAxis)) + "  " + readoutText(*viewer.hover);
+    ImDrawList* draw = ImGui::GetForegroundDrawList();
+    const ImVec2 extent = ImGui::CalcTextSize(text.c_str());
+    const ImVec2 at(viewer.viewOrigin.x + 6.0f,
+                    viewer.viewOrigin.y + float(viewer.viewSize.y) - extent.y - 6.0f);
+    draw->AddRectFilled(ImVec2(at.x - 3, at.y - 2),
+                        ImVec2(at.x + extent.x + 3, at.y + extent.y + 2), IM_COL32(0, 0, 0, 170));
+    draw->AddText(at, IM_COL32(255, 255, 255, 255), text.c_str());
+}
+
 void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 size)
 {
     ViewerSession& session = viewer.session;
@@ -350,13 +408,20 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
         return ImVec2(imageOrigin.x + float((pixel.x + 0.5) * scale),
                       imageOrigin.y + float((pixel.y + 0.5) * scale));
     };
+    view.topLeft = topLeft;
+    view.size = size;
+    view.imageOrigin = imageOrigin;
+    view.scale = scale;
     ImGui::InvisibleButton("slice", size,
                            ImGuiButtonFlags_MouseButtonLeft | ImGuiButtonFlags_MouseButtonRight);
     const ImGuiIO& io = ImGui::GetIO();
+    const glm::dvec2 mouse(io.MousePos.x, io.MousePos.y);
+    if (ImGui::IsItemHovered()) {
+        viewer.hover = readSlicePoint(session, view, mouse);
+        viewer.hoverAxis = view.axis;
+    }
     if (ImGui::IsItemActive() && ImGui::IsMouseDown(ImGuiMouseButton_Left)) {
-        const glm::dvec2 pixel((io.MousePos.x - imageOrigin.x) / scale - 0.5,
-                               (io.MousePos.y - imageOrigin.y) / scale - 0.5);
-        session.crosshairWorld = worldOfPixel(view.frame, pixel);
+        session.crosshairWorld = worldOfPixel(view.frame, view.pixelAt(mouse));
     } else if (ImGui::IsItemActive() && ImGui::IsMouseDown(ImGuiMouseButton_Right)) {
         const render::Window& window = session.sliceWindow;
         const double range = std::max(scene.volume->maxValue - scene.volume->minValue, 1e-6);
@@ -545,7 +610,24 @@ nlohmann::json layoutJson(const Viewer& viewer)
         {"browse_folder", panel.browseFolder},
         {"camera",
          {{"azimuth", viewer.session.camera().azimuthDeg},
-          {"elevation", viewer.session.camera().elevationDeg}}}};
+          {"elevation", viewer.session.camera().elevationDeg}}},
+        {"hover", viewer.hover ? readoutJson(*viewer.hover) : nlohmann::json()},
+        {"hover_view", viewer.hover ? sliceAxisName(viewer.hoverAxis) : ""}};
+    const scene::Scene& scene = viewer.session.scene();
+    layout["crosshair"] = readoutJson(readPoint(*scene.volume, scene.labelMap.get(),
+                                                scene.labelTable ? &*scene.labelTable : nullptr,
+                                                viewer.session.crosshairWorld));
+    // Each slice view's rectangle, and where the crosshair lies on it (window pixels).
+    nlohmann::json slices = nlohmann::json::object();
+    for (const SliceViewState& view : viewer.slices) {
+        const glm::dvec2 pixel = pixelOfWorld(view.frame, viewer.session.crosshairWorld);
+        slices[sliceAxisName(view.axis)] = {
+            {"rect", {view.topLeft.x, view.topLeft.y, view.size.x, view.size.y}},
+            {"crosshair_at",
+             {view.imageOrigin.x + (pixel.x + 0.5) * view.scale,
+              view.imageOrigin.y + (pixel.y + 0.5) * view.scale}}};
+    }
+    layout["slices"] = slices;
     return layout;
 }
 
@@ -675,7 +757,23 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
             session.showStandardView(parseStandardView(a[0]));
         else if (verb == "reset")
             session.resetCamera();
-        else if (verb == "undo" || verb == "redo") {
+        else if (verb == "probe-point") {
+            // X Y in window pixels on the slice view VIEW: what hovering there reads.
+            const glm::dvec2 at(number(script, step, a[0]), number(script, step, a[1]));
+            const auto view = std::find_if(
+                viewer.slices.begin(), viewer.slices.end(),
+                [&](const SliceViewState& v) { return sliceAxisName(v.axis) == a[2]; });
+            if (view == viewer.slices.end())
+                throw Error("probe-point: unknown view " + a[2] +
+                            " (expected axial, coronal or sagittal)");
+            if (!view->contains(at))
+                throw Error("probe-point: " + a[0] + "," + a[1] + " is outside the " + a[2] +
+                            " view");
+            nlohmann::json readout = readoutJson(readSlicePoint(session, *view, at));
+            readout["view"] = a[2];
+            std::printf("%s\n", readout.dump().c_str());
+            std::fflush(stdout);
+        } else if (verb == "undo" || verb == "redo") {
             if (!(verb == "undo" ? session.undo() : session.redo()))
                 throw Error(script.where(step) + verb + ": no step to " + verb);
         } else if (verb == "tf")
@@ -897,9 +995,11 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
             viewer.panelSize = ImVec2(kPanelWidth, height);
             draw3DView(viewer, ImVec2(kPanelWidth, 0),
                        ImVec2(std::max(width - kPanelWidth - slice, 1.0f), height));
+            viewer.hover.reset();
             for (int i = 0; i < 3; ++i)
                 drawSliceView(viewer, viewer.slices[std::size_t(i)],
                               ImVec2(width - slice, slice * float(i)), ImVec2(slice, slice));
+            drawHoverReadout(viewer);
             handleKeys(viewer);
             // A step of undo once nothing is held: a drag, or typing in a field, is one.
             if (!ImGui::IsAnyMouseDown() && !ImGui::IsAnyItemActive() && !viewer.interacting)

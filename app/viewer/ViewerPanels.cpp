@@ -1,4 +1,5 @@
 #include "ViewerPanels.h"
+#include "SliceView.h"
 #include "OutputFiles.h"
 #include "volclip/scene/Preset.h"
 
@@ -384,6 +385,13 @@ void viewPanel(ViewerSession& session)
     if (ImGui::Button("redo (Ctrl+Y)")) session.redo();
     ImGui::EndDisabled();
     ImGui::TextDisabled("left drag orbits, Shift/middle drag pans, right drag or wheel zooms");
+    // The crosshair's readout (the cursor's, over a slice, is at the 3D view's foot).
+    const scene::Scene& scene = session.scene();
+    ImGui::TextWrapped("crosshair %s",
+                       readoutText(readPoint(*scene.volume, scene.labelMap.get(),
+                                             scene.labelTable ? &*scene.labelTable : nullptr,
+                                             session.crosshairWorld))
+                           .c_str());
 }
 
 } // namespace

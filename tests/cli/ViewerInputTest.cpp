@@ -20,6 +20,7 @@
 
 namespace fs = std::filesystem;
 namespace test = volclip::test;
+namespace io = volclip::io;
 
 namespace {
 
@@ -302,4 +303,143 @@ TEST(ViewerFramesTest, AVolumeTheGpuRefusesIsNotOpenedAndTheSceneOnScreenStays)
     const volclip::io::Image before = volclip::io::readPng(dir / "before.png");
     const volclip::io::Image later = volclip::io::readPng(dir / "after.png");
     EXPECT_EQ(before.rgba, later.rgba);
+}
+
+// Readouts and undo (issue: what a radiologist expects) ----------------------------------------
+
+namespace {
+
+/// A voxel of AAL's left hippocampus nearest its centroid, and its centre in world mm, as nibabel
+/// reads the atlas: written to `dir`/truth.json as {"voxel": [i, j, k], "world": [x, y, z]}.
+bool hippocampusTruth(const fs::path& dir, const fs::path& aal)
+{
+    return test::runPython(dir, "import json, numpy as np, nibabel as nib\n"
+                                "image = nib.load('" +
+                                    aal.string() +
+                                    "')\n"
+                                    "ids = np.asarray(image.dataobj)\n"
+                                    "voxels = np.argwhere(ids == 37)\n"
+                                    "centre = voxels.mean(axis=0)\n"
+                                    "best = voxels[np.argmin(((voxels - centre) ** 2).sum(1))]\n"
+                                    "world = image.affine @ np.r_[best, 1]\n"
+                                    "json.dump({'voxel': best.tolist(), 'world': "
+                                    "world[:3].tolist()}, open('" +
+                                    (dir / "truth.json").string() + "', 'w'))\n");
+}
+
+} // namespace
+
+TEST(ViewerInputTest, HoveringOverTheHippocampusOnTheAxialSliceReadsItsNameAndNibabelsIntensity)
+{
+    requireXInput();
+    VOLCLIP_REQUIRE_NIBABEL();
+    VOLCLIP_REQUIRE_MRICRON(ch2, "ch2.nii.gz");
+    VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
+    const fs::path dir = test::scratchDir("viewer-input-hover");
+    ASSERT_TRUE(hippocampusTruth(dir, aal));
+    const nlohmann::json truth = readJson(dir / "truth.json");
+    ASSERT_FALSE(truth.is_null());
+    const auto& w = truth["world"];
+    std::ofstream(dir / "s.txt") << "crosshair " << w[0].get<double>() << "," << w[1].get<double>()
+                                 << "," << w[2].get<double>()
+                                 << "\nframes 5\nlayout ready.json\nframes 400\n"
+                                    "layout hover.json\n";
+    // The cursor onto the crosshair on the axial view, where ready.json says it is drawn.
+    const std::string codes = runSession(
+        dir,
+        "view --volume " + ch2.string() + " --labels " + aal.string() +
+            " --size 400x400 --script s.txt",
+        "$XINPUT wait-window volclip 120 wait-file ready.json 120 && "
+        "$XINPUT move $(/usr/bin/python3 -c \"import json; a = json.load(open('ready.json'))"
+        "['slices']['axial']['crosshair_at']; print(round(a[0]), round(a[1]))\") sleep 200",
+        "1280x800x24");
+    EXPECT_EQ(codes, "0 0\n") << test::readText(dir / "viewer.err")
+                              << test::readText(dir / "xinput.out");
+    const nlohmann::json layout = readJson(dir / "hover.json");
+    ASSERT_FALSE(layout.is_null());
+    ASSERT_FALSE(layout["hover"].is_null()) << layout.dump();
+    EXPECT_EQ(layout["hover_view"], "axial");
+    const nlohmann::json& hover = layout["hover"];
+    EXPECT_EQ(hover["label"]["name"], "Hippocampus_L") << hover.dump();
+    EXPECT_EQ(hover["label"]["id"], 37);
+    // Within half a screen pixel of the crosshair: its voxel or a neighbour.
+    for (int axis = 0; axis < 3; ++axis)
+        EXPECT_LE(std::abs(hover["voxel"][axis].get<int>() - truth["voxel"][axis].get<int>()), 1)
+            << hover.dump();
+    // The intensity nibabel reads at the voxel the readout names (scl_slope applied).
+    const auto& v = hover["voxel"];
+    ASSERT_TRUE(test::runPython(
+        dir, "import numpy as np, nibabel as nib\n"
+             "value = np.asanyarray(nib.load('" +
+                 ch2.string() + "').dataobj)[" + std::to_string(v[0].get<int>()) + ", " +
+                 std::to_string(v[1].get<int>()) + ", " + std::to_string(v[2].get<int>()) +
+                 "]\nopen('" + (dir / "value.txt").string() +
+                 "', 'w').write(repr(float(value)))\n"));
+    EXPECT_DOUBLE_EQ(hover["intensity"].get<double>(),
+                     std::stod(test::readText(dir / "value.txt")));
+    // The crosshair's own readout names the voxel nibabel chose.
+    EXPECT_EQ(layout["crosshair"]["voxel"], truth["voxel"]);
+    EXPECT_EQ(layout["crosshair"]["label"]["name"], "Hippocampus_L");
+}
+
+TEST(ViewerInputTest, CtrlZAfterATransferFunctionDragRestoresThePictureByteForByte)
+{
+    requireXInput();
+    const fs::path dir = test::scratchDir("viewer-input-undo");
+    std::ofstream(dir / "s.txt") << "screenshot before.png\n"
+                                    "mouse-drag tf-point:2 40,-30 0.6\n"
+                                    "screenshot dragged.png\n"
+                                    "layout ready.json\n"
+                                    "frames 400\n"
+                                    "screenshot undone.png\n"
+                                    "layout end.json\n";
+    const std::string codes = runSession(dir, "view --size 400x400 --script s.txt",
+                                         "$XINPUT wait-window volclip 120 wait-file ready.json "
+                                         "120 move 700 100 chord Control_L+z",
+                                         "1280x800x24");
+    EXPECT_EQ(codes, "0 0\n") << test::readText(dir / "viewer.err")
+                              << test::readText(dir / "xinput.out");
+    const io::Image before = io::readPng(dir / "before.png");
+    const io::Image dragged = io::readPng(dir / "dragged.png");
+    const io::Image undone = io::readPng(dir / "undone.png");
+    ASSERT_EQ(before.rgba.size(), undone.rgba.size());
+    EXPECT_NE(before.rgba, dragged.rgba) << "the drag changed nothing";
+    EXPECT_EQ(before.rgba, undone.rgba) << "Ctrl+Z did not restore the picture";
+}
+
+TEST(ViewerFramesTest, ProbePointReadsWhatHoveringThereShowsAndRefusesAPointOffItsView)
+{
+    VOLCLIP_REQUIRE(std::system("command -v xvfb-run >/dev/null 2>&1") == 0,
+                    "xvfb-run (Debian package xvfb)");
+    VOLCLIP_REQUIRE_MRICRON(ch2, "ch2.nii.gz");
+    VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
+    const fs::path dir = test::scratchDir("viewer-probe-point");
+    const std::string arguments =
+        "--volume " + ch2.string() + " --labels " + aal.string() + " --size 400x400";
+    // Where the crosshair (in the left hippocampus) is drawn on the coronal view...
+    test::CliRun run =
+        runViewerScript(dir, "crosshair -26,-21,-10\nframes 3\nlayout l.json\n", arguments);
+    ASSERT_EQ(run.exitCode, 0) << run.err;
+    const nlohmann::json layout = readJson(dir / "l.json");
+    ASSERT_FALSE(layout.is_null());
+    const auto& at = layout["slices"]["coronal"]["crosshair_at"];
+    // ... and the readout there, from a script.
+    run = runViewerScript(dir,
+                          "crosshair -26,-21,-10\nframes 3\nprobe-point " +
+                              std::to_string(at[0].get<double>()) + " " +
+                              std::to_string(at[1].get<double>()) + " coronal\n",
+                          arguments);
+    ASSERT_EQ(run.exitCode, 0) << run.err;
+    const nlohmann::json probe = nlohmann::json::parse(run.out, nullptr, false);
+    ASSERT_FALSE(probe.is_discarded()) << run.out;
+    EXPECT_EQ(probe["view"], "coronal");
+    EXPECT_EQ(probe["voxel"], layout["crosshair"]["voxel"]) << probe.dump();
+    EXPECT_EQ(probe["label"]["name"], "Hippocampus_L");
+    EXPECT_EQ(probe["intensity"], layout["crosshair"]["intensity"]);
+    // A point off the view, or a view that is not one, is the script's error.
+    for (const std::string bad : {"probe-point 1 1 coronal", "probe-point 900 100 3d"}) {
+        run = runViewerScript(dir, bad + "\n", arguments);
+        EXPECT_EQ(run.exitCode, 2) << bad;
+        EXPECT_NE(run.err.find("s.txt:1: probe-point"), std::string::npos) << run.err;
+    }
 }

@@ -2,7 +2,7 @@
 // viewer's tests go through its input handling as a user's hands would.
 //
 //   volclip-xinput wait-window TITLE SECONDS  move X Y  drag X0 Y0 X1 Y1 BUTTON STEPS
-//                  click X Y BUTTON  double-click X Y BUTTON  key NAME
+//                  click X Y BUTTON  double-click X Y BUTTON  key NAME  chord NAME+NAME...
 //                  type TEXT PRESS_MS GAP_MS  wait-file PATH SECONDS  sleep MS ...
 //
 // type presses each character's key for PRESS_MS, then waits GAP_MS (letters and digits);
@@ -142,6 +142,35 @@ int main(int argc, char** argv)
                 XTestFakeKeyEvent(display, code, False, CurrentTime);
                 XFlush(display);
                 pause(60);
+                i += 2;
+            } else if (verb == "chord") {
+                // MODIFIER+KEY (Control_L+z, Control_L+Shift_L+z): each key down in order, then
+                // up in reverse.
+                std::vector<KeyCode> codes;
+                const std::string& chord = args.at(i + 1);
+                for (std::size_t start = 0; start <= chord.size();) {
+                    std::size_t end = chord.find('+', start);
+                    if (end == std::string::npos) end = chord.size();
+                    const std::string name = chord.substr(start, end - start);
+                    const KeySym symbol = XStringToKeysym(name.c_str());
+                    const KeyCode code = symbol == NoSymbol ? 0 : XKeysymToKeycode(display, symbol);
+                    if (code == 0) {
+                        std::fprintf(stderr, "volclip-xinput: unknown key %s\n", name.c_str());
+                        return 1;
+                    }
+                    codes.push_back(code);
+                    start = end + 1;
+                }
+                for (KeyCode code : codes) {
+                    XTestFakeKeyEvent(display, code, True, CurrentTime);
+                    XFlush(display);
+                    pause(80);
+                }
+                for (auto code = codes.rbegin(); code != codes.rend(); ++code) {
+                    XTestFakeKeyEvent(display, *code, False, CurrentTime);
+                    XFlush(display);
+                    pause(80);
+                }
                 i += 2;
             } else if (verb == "double-click") {
                 const int button = number(i + 3);
