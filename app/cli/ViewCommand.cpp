@@ -41,16 +41,17 @@ CommandRunner addViewCommand(CLI::App& root)
     return [options] {
         ViewerOptions viewer;
         // A DICOM folder of several series, none chosen: the viewer lists them (the Data
-        // panel) over the demo volume, and the user picks one. A bad folder is refused here.
+        // panel) with empty views until the user picks one. A bad folder is refused here.
         // (The scan reads headers only; the viewer's worker reads them again for its listing.)
         const std::filesystem::path file = options->file;
         std::error_code error;
         const bool dicomTree = std::filesystem::is_directory(file, error) ||
                                file.filename() == "DICOMDIR" || file.filename() == "dicomdir";
         if (!file.empty() && options->scene.spec.series.empty() && dicomTree &&
-            io::listDicomSeries(file).size() > 1)
+            io::listDicomSeries(file).size() > 1) {
             viewer.openAtStart = {file};
-        else if (!file.empty())
+            viewer.chooseSeries = true;
+        } else if (!file.empty())
             options->scene.spec.volume = file;
         viewer.maxFrames = options->frames;
         if (!options->screenshot.empty()) viewer.screenshotOnExit = options->screenshot;

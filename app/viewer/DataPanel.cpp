@@ -266,7 +266,10 @@ void dicomSeriesList(ViewerSession& session, PanelState& panel)
 
 void dataPanel(ViewerSession& session, PanelState& panel)
 {
-    loadedData(session);
+    if (panel.chooseSeries)
+        ImGui::TextWrapped("No series open: choose one of the folder below.");
+    else
+        loadedData(session);
     if (!session.openError().empty()) {
         ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1.0f, 0.45f, 0.4f, 1.0f));
         ImGui::TextWrapped("%s", oneLine(session.openError()).c_str());
@@ -292,6 +295,10 @@ nlohmann::json dataPanelState(const ViewerSession& session)
     for (const fs::path& file : session.labelMapFiles())
         state["label_maps"].push_back(file.string());
     state["labels"] = session.labels().size();
+    state["label_volumes"] = nlohmann::json::array();
+    for (const LabelState& label : session.labels())
+        state["label_volumes"].push_back(
+            {{"id", label.id}, {"name", label.name}, {"ml", label.millilitres}});
     state["clip_objects"] = nlohmann::json::array();
     for (const scene::ClipObjectSpec& object : session.clipObjects())
         state["clip_objects"].push_back(object.describe());

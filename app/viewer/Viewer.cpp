@@ -130,6 +130,15 @@ struct Viewer {
     Clock::time_point lastWheel{};
     /// Where the 3D view and the panel lie in the window (pixels, as drawn last).
     ImVec2 viewOrigin{0, 0}, panelSize{0, 0};
+    /// The session's openVersion() seen last: an open that ends well clears the panel's message.
+    int seenOpenVersion = 0;
+    /// The views are empty until a series of the folder listed at start opens
+    /// (ViewerOptions::chooseSeries); the scene they would show is a placeholder.
+    bool chooseSeries = false;
+    int placeholderScene = 0;
+    /// The scene whose names the window's title shows.
+    int titledScene = -1;
+    std::string title;
     /// What lies under the cursor on a slice this frame, and on which.
     std::optional<PointReadout> hover;
     SliceAxis hoverAxis = SliceAxis::Axial;
@@ -210,6 +219,15 @@ void saveWindowScreenshot(const glm::ivec2 size, const std::filesystem::path& pa
 
 /// The 3D view: the ray caster's picture, mouse camera and clip dragging, the crosshair, the
 /// frame time and the worker's progress.
+/// A view with nothing to show: its note in the middle.
+void emptyViewNote(ImDrawList* draw, ImVec2 topLeft, ImVec2 size, const char* note)
+{
+    const ImVec2 extent = ImGui::CalcTextSize(note);
+    draw->AddText(
+        ImVec2(topLeft.x + 0.5f * (size.x - extent.x), topLeft.y + 0.5f * (size.y - extent.y)),
+        IM_COL32(200, 200, 200, 255), note);
+}
+
 void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
 {
     ViewerSession& session = viewer.session;
@@ -254,6 +272,12 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
     // The newest finished picture, whatever its size: a drag frame is scaled up (linear). GL's
     // rows go bottom to top.
     ImDrawList* draw = ImGui::GetWindowDrawList();
+    if (viewer.chooseSeries) {
+        emptyViewNote(draw, topLeft, size, "Choose a series\nin the Data panel");
+        ImGui::End();
+        ImGui::PopStyleVar();
+        return;
+    }
     const ViewFrame& frame = viewer.renderer.shown();
     if (frame.texture) {
         // The picture fills the texture's lower left corner.
@@ -376,6 +400,13 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
     ImGui::Begin(sliceAxisName(view.axis), nullptr,
                  ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove |
                      ImGuiWindowFlags_NoBringToFrontOnFocus | ImGuiWindowFlags_NoScrollWithMouse);
+    if (viewer.chooseSeries) {
+        emptyViewNote(ImGui::GetWindowDrawList(), ImGui::GetCursorScreenPos(), size,
+                      sliceAxisName(view.axis));
+        ImGui::End();
+        ImGui::PopStyleVar();
+        return;
+    }
     view.frame = sliceFrame(scene.volume->grid, view.axis, session.crosshairWorld[axisIndex]);
     char key[256];
     std::snprintf(key, sizeof key, "%d %.4f %.6g %.6g %d %d %.3f", session.sceneVersion(),
@@ -612,7 +643,9 @@ nlohmann::json layoutJson(const Viewer& viewer)
          {{"azimuth", viewer.session.camera().azimuthDeg},
           {"elevation", viewer.session.camera().elevationDeg}}},
         {"hover", viewer.hover ? readoutJson(*viewer.hover) : nlohmann::json()},
-        {"hover_view", viewer.hover ? sliceAxisName(viewer.hoverAxis) : ""}};
+        {"hover_view", viewer.hover ? sliceAxisName(viewer.hoverAxis) : ""},
+        {"title", viewer.title},
+        {"empty_view", viewer.chooseSeries}};
     const scene::Scene& scene = viewer.session.scene();
     layout["crosshair"] = readoutJson(readPoint(*scene.volume, scene.labelMap.get(),
                                                 scene.labelTable ? &*scene.labelTable : nullptr,
@@ -823,7 +856,9 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
         } else if (verb == "panel-state") {
             checkOutputPath(a[0], {".json"}, "panel-state");
             session.waitIdle();
-            writeJsonFile(a[0], dataPanelState(session));
+            nlohmann::json state = dataPanelState(session);
+            state["message"] = viewer.panel.message; // the line at the panel's top
+            writeJsonFile(a[0], state);
         } else if (verb == "hold-worker") {
             session.holdWorker(onOff(script, step, a[0]));
         } else if (verb == "open-panel") {
@@ -882,6 +917,61 @@ void requestFrame(Viewer& viewer)
         return;
     viewer.renderer.request(session.frameRequest(size, reduced));
     viewer.asked = asked;
+}
+
+/// "DOE, JANE" of a DICOM person name ("DOE^JANE": family, given, middle, prefix, suffix).
+std::string personName(const std::string& dicom)
+{
+    std::string name;
+    int part = 0;
+    for (char c : dicom) {
+        if (c != '^') {
+            name += c;
+            continue;
+        }
+        name += part++ == 0 ? ", " : " ";
+    }
+    while (!name.empty() && (name.back() == ' ' || name.back() == ',')) name.pop_back();
+    return name;
+}
+
+/// The window's title: the patient (name, ID) and series of a DICOM volume, else the file.
+std::string windowTitle(const scene::Scene& scene)
+{
+    const std::optional<io::DicomSeries>& series = scene.volume->series;
+    if (!series) return "volclip - " + std::filesystem::path(scene.volumeName).filename().string();
+    std::string title = "volclip - " + personName(series->patientName);
+    if (!series->patientId.empty()) title += " (" + series->patientId + ")";
+    const std::string description =
+        !series->description.empty()
+            ? series->description
+            : series->modality + " series " + std::to_string(series->seriesNumber);
+    return title + " - " + description;
+}
+
+/// What follows from the session's news of this frame: a new scene's names in the title; an
+/// open that ended well takes the message of what failed before it off the panel.
+void afterSessionChanges(Viewer& viewer)
+{
+    ViewerSession& session = viewer.session;
+    if (viewer.chooseSeries && session.sceneVersion() != viewer.placeholderScene)
+        viewer.chooseSeries = false;
+    viewer.panel.chooseSeries = viewer.chooseSeries;
+    if (viewer.titledScene != session.sceneVersion()) {
+        viewer.titledScene = session.sceneVersion();
+        viewer.title = oneLine(viewer.chooseSeries
+                                   ? "volclip - " + viewer.options.openAtStart.front().string() +
+                                         ": choose a series"
+                                   : windowTitle(session.scene()));
+        glfwSetWindowTitle(viewer.window, viewer.title.c_str());
+    }
+    if (viewer.seenOpenVersion != session.openVersion()) {
+        viewer.seenOpenVersion = session.openVersion();
+        if (session.openError().empty()) {
+            viewer.panel.message.clear();
+            viewer.panel.fieldId.clear();
+        }
+    }
 }
 
 /// A frame the render thread finished: shown from now on, and measured.
@@ -951,6 +1041,8 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
             [&renderer](const ViewFrameRequest& request) { return renderer.renderImage(request); },
             [&renderer](const ViewFrameRequest& request) { renderer.upload(request); });
         Viewer viewer(session, options, context.window(), renderer);
+        viewer.chooseSeries = options.chooseSeries && !options.openAtStart.empty();
+        viewer.placeholderScene = session.sceneVersion();
         // ImGui's GLFW backend keeps its state elsewhere: the window's user pointer is free.
         glfwSetWindowUserPointer(context.window(), &viewer);
         glfwSetDropCallback(context.window(), onDrop);
@@ -979,6 +1071,7 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
             FrameRecord record;
             record.tMs = std::chrono::duration<double, std::milli>(frameStart - start).count();
             session.poll();
+            afterSessionChanges(viewer);
             showNewestFrame(viewer, record);
 
             ImGui_ImplOpenGL3_NewFrame();

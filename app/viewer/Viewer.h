@@ -23,6 +23,9 @@ struct ViewerOptions {
     std::optional<std::filesystem::path> script;
     /// Files and folders to open once the window is up, as if dropped on it.
     std::vector<std::filesystem::path> openAtStart;
+    /// openAtStart is a DICOM folder of several series: the views stay empty, saying "choose a
+    /// series", until one opens (the scene given is only a placeholder).
+    bool chooseSeries = false;
     /// One record per interface frame, written here on quit (docs/cli.md, `view --stats`).
     std::optional<std::filesystem::path> statsFile;
 };

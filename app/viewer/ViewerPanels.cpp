@@ -191,14 +191,23 @@ void labelsPanel(ViewerSession& session, PanelState& panel)
     ImGui::Checkbox("outline", &session.overlayOutline);
     ImGui::SliderFloat("overlay opacity", &session.overlayOpacity, 0.0f, 1.0f);
     panel.labelFilter.Draw("search");
-    const ImGuiTableFlags flags =
-        ImGuiTableFlags_ScrollY | ImGuiTableFlags_RowBg | ImGuiTableFlags_BordersInnerV;
-    if (!ImGui::BeginTable("labels", 6, flags, ImVec2(0, 260))) return;
-    ImGui::TableSetupScrollFreeze(0, 1);
-    ImGui::TableSetupColumn("label", ImGuiTableColumnFlags_WidthStretch);
+    // The name column as wide as the longest name, never cut: the table scrolls sideways, its
+    // columns can be widened, and a row's tooltip holds the full name and volume.
+    const ImGuiTableFlags flags = ImGuiTableFlags_ScrollY | ImGuiTableFlags_ScrollX |
+                                  ImGuiTableFlags_Resizable | ImGuiTableFlags_RowBg |
+                                  ImGuiTableFlags_BordersInnerV;
+    if (!ImGui::BeginTable("labels", 7, flags, ImVec2(0, 260))) return;
+    float nameWidth = ImGui::CalcTextSize("label").x;
+    for (const LabelState& label : session.labels())
+        nameWidth =
+            std::max(nameWidth,
+                     ImGui::CalcTextSize((std::to_string(label.id) + " " + label.name).c_str()).x);
+    ImGui::TableSetupScrollFreeze(1, 1);
+    ImGui::TableSetupColumn("label", ImGuiTableColumnFlags_WidthFixed, nameWidth + 24.0f);
     for (const char* column : {"show", "tag", "keep", "clip"})
         ImGui::TableSetupColumn(column, ImGuiTableColumnFlags_WidthFixed);
     ImGui::TableSetupColumn("opacity", ImGuiTableColumnFlags_WidthFixed, 60.0f);
+    ImGui::TableSetupColumn("mL", ImGuiTableColumnFlags_WidthFixed, 56.0f);
     ImGui::TableHeadersRow();
     std::vector<std::size_t> rows;
     for (std::size_t i = 0; i < session.labels().size(); ++i) {
@@ -219,6 +228,9 @@ void labelsPanel(ViewerSession& session, PanelState& panel)
             ImGui::ColorButton("##colour", colour, ImGuiColorEditFlags_NoTooltip, ImVec2(12, 12));
             ImGui::SameLine();
             ImGui::Text("%u %s", unsigned(label.id), label.name.c_str());
+            if (ImGui::IsItemHovered())
+                ImGui::SetTooltip("%u %s\n%.3f mL", unsigned(label.id), label.name.c_str(),
+                                  label.millilitres);
             bool edited = false;
             ImGui::TableNextColumn();
             edited = ImGui::Checkbox("##show", &label.shown) || edited;
@@ -239,6 +251,8 @@ void labelsPanel(ViewerSession& session, PanelState& panel)
             // the tag builds it asks for coalesce on the worker.
             edited = ImGui::SliderFloat("##opacity", &label.opacity, 0.0f, 4.0f, "%.2f") || edited;
             if (edited) attempt(panel, [&] { session.setLabel(label); });
+            ImGui::TableNextColumn();
+            ImGui::Text("%.2f", label.millilitres);
             ImGui::PopID();
         }
     ImGui::EndTable();
@@ -309,7 +323,14 @@ void clipPanel(ViewerSession& session, PanelState& panel)
             }
             ImGui::SameLine();
         }
-        ImGui::TextWrapped("%s", describe(objects[i]).c_str());
+        std::string text = describe(objects[i]);
+        if (objects[i].source == scene::ClipSource::Labels) {
+            char volume[32];
+            std::snprintf(volume, sizeof volume, " (%.2f mL)",
+                          session.labelsMillilitres(objects[i].labels));
+            text += volume;
+        }
+        ImGui::TextWrapped("%s", text.c_str());
         ImGui::SameLine();
         if (ImGui::SmallButton("remove")) {
             objects.erase(objects.begin() + std::ptrdiff_t(i));

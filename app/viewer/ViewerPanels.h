@@ -55,6 +55,8 @@ struct PanelState {
     char shape[256] = "sphere:0,0,0,30";
     ImGuiTextFilter labelFilter;
     std::string message;
+    /// The views wait for a series of the DICOM folder listed to be chosen (Viewer).
+    bool chooseSeries = false;
     // A value a field refused, and why, shown next to that field (fieldId) until it takes one.
     std::string fieldId;
     std::string fieldMessage;

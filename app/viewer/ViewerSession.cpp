@@ -451,6 +451,9 @@ void ViewerSession::labelsFromSpec()
     }
     const std::set<std::uint16_t> unclipped(tags.unclipped.begin(), tags.unclipped.end());
     std::map<std::uint16_t, std::size_t> indexOf;
+    std::map<std::uint16_t, double> millilitres;
+    for (const io::LabelVolume& volume : io::labelVolumes(*scene_->labelMap))
+        millilitres[volume.id] = volume.millilitres;
     for (std::uint16_t id : ids) {
         LabelState state;
         state.id = id;
@@ -462,6 +465,7 @@ void ViewerSession::labelsFromSpec()
         state.colour = glm::u8vec3(colours[id]);
         state.tagged = tagged.count(id) > 0;
         state.keptInCut = unclipped.count(id) > 0;
+        state.millilitres = millilitres[id];
         indexOf[id] = labels_.size();
         labels_.push_back(state);
     }
@@ -508,6 +512,15 @@ void ViewerSession::specFromLabels()
     }
 }
 
+double ViewerSession::labelsMillilitres(const std::vector<std::uint16_t>& ids) const
+{
+    const std::set<std::uint16_t> wanted(ids.begin(), ids.end());
+    double sum = 0.0;
+    for (const LabelState& label : labels_)
+        if (wanted.count(label.id)) sum += label.millilitres;
+    return sum;
+}
+
 void ViewerSession::setLabel(const LabelState& changedLabel)
 {
     auto at = std::find_if(labels_.begin(), labels_.end(),
@@ -537,7 +550,14 @@ void ViewerSession::setTagsOn(bool on)
 {
     for (LabelState& label : labels_) {
         label.tagged = on;
-        if (!on) label = LabelState{label.id, label.name, label.colour};
+        if (!on) {
+            LabelState reset;
+            reset.id = label.id;
+            reset.name = label.name;
+            reset.colour = label.colour;
+            reset.millilitres = label.millilitres;
+            label = reset;
+        }
     }
     if (on && labels_.empty()) throw Error("no label map: give --labels");
     specFromLabels();

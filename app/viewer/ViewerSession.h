@@ -44,6 +44,7 @@ struct LabelState {
     float opacity = 1.0f;
     bool tagged = false;
     bool keptInCut = false; // clipping leaves it alone ("keep the tumour while cutting the skull")
+    double millilitres = 0.0; // its voxels times the label map's voxel volume
 };
 
 /// The interactive viewer's state and every action its panels, mouse and script take, without
@@ -105,6 +106,8 @@ public:
 
     // Labels and tags.
     const std::vector<LabelState>& labels() const { return labels_; }
+    /// The volume in mL of the labels `ids` together (a clip object's), from the label map.
+    double labelsMillilitres(const std::vector<std::uint16_t>& ids) const;
     /// Per-label state from the panel; re-tags on the worker when tags change.
     void setLabel(const LabelState& state);
     void setTagsOn(bool on);

@@ -53,6 +53,7 @@ Volume volumeFromRaw(const RawImage& raw, const std::string& nameForErrors)
     Volume volume;
     volume.grid = raw.grid;
     volume.sourceType = raw.type;
+    volume.series = raw.series;
     const std::size_t count = raw.grid.voxelCount();
     if (count == 0) return volume;
 

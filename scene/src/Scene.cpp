@@ -745,7 +745,11 @@ Scene SceneBuilder::build(const SceneSpec& spec, const SceneInputs& inputs,
                                        "they are merged on");
     const std::pair labelsKey{inputs.labels ? fs::path() : spec.labels, inputs.labels.get()};
     if (next.labelsKey != labelsKey) {
-        stages.begin("reading the label map", 0.06);
+        // Named only when there is a map to read: the bar says what the build waits for.
+        if (inputs.labels || !spec.labels.empty())
+            stages.begin("reading the label map", 0.06);
+        else
+            stages.skip(0.06);
         next.firstLabels =
             inputs.labels ? inputs.labels
             : spec.labels.empty()

@@ -19,6 +19,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <map>
 #include <random>
 #include <cstring>
 #include <fstream>
@@ -573,4 +574,19 @@ TEST_F(ViewerSessionGLTest, AClipScaleThatCannotBeMeantIsRefusedAndTheSceneStays
     session->setClipScale(1e3);
     session->setClipScale(1e-3);
     EXPECT_EQ(session->spec().clip.scale, 1e-3);
+}
+
+TEST_F(ViewerSessionGLTest, EachLabelShowsItsVolumeAndALabelClipObjectTheirSum)
+{
+    auto session = open();
+    const io::Phantom phantom = io::makePhantom(64);
+    const double voxelMl = phantom.labels.grid.voxelVolumeMm3() / 1000.0;
+    std::map<std::uint16_t, std::size_t> counts;
+    for (std::uint16_t id : phantom.labels.labels) ++counts[id];
+    ASSERT_FALSE(session->labels().empty());
+    for (const LabelState& label : session->labels())
+        EXPECT_NEAR(label.millilitres, double(counts[label.id]) * voxelMl, 1e-9) << label.name;
+    EXPECT_NEAR(session->labelsMillilitres({kHippocampusL, kHippocampusR}),
+                double(counts[kHippocampusL] + counts[kHippocampusR]) * voxelMl, 1e-9);
+    EXPECT_GT(counts[kHippocampusL], 0u);
 }

@@ -75,6 +75,20 @@ TEST_F(SceneBuilderTest, ASpecBuildsWhatItSays)
     EXPECT_TRUE(built.warnings.empty());
 }
 
+TEST_F(SceneBuilderTest, AVolumeWithoutLabelsReportsNoStageOfReadingALabelMap)
+{
+    std::vector<std::string> stages;
+    scene::Progress progress;
+    progress.report = [&](std::string_view stage, double) { stages.emplace_back(stage); };
+    scene::SceneSpec spec;
+    spec.volume = spec_.volume;
+    scene::build(spec, progress);
+    ASSERT_FALSE(stages.empty());
+    EXPECT_EQ(stages.front(), "reading the volume");
+    EXPECT_EQ(std::find(stages.begin(), stages.end(), "reading the label map"), stages.end());
+    EXPECT_EQ(stages.back(), "done");
+}
+
 TEST_F(SceneBuilderTest, ProgressGrowsFromZeroToOneThroughNamedStages)
 {
     std::vector<Report> reports;

@@ -25,6 +25,9 @@ struct Volume {
     /// its own grid), which places FreeSurfer surfaces without a volume-info footer; empty for
     /// other volumes.
     std::optional<glm::dvec3> surfaceCentreRas;
+    /// Of a DICOM volume: its series, patient and study (names, IDs, dates, descriptions), for
+    /// window titles and annotations.
+    std::optional<DicomSeries> series;
 
     double intensity(std::uint16_t storedValue) const { return offset + scale * storedValue; }
     /// Intensity at a texture value t in [0, 1] (stored / 65535), as the GPU samples it.
