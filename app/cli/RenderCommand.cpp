@@ -57,7 +57,7 @@ CommandRunner addRenderCommand(CLI::App& root)
         if (options->compositor == "slices" && options->renderer == "reference")
             throw Error("--compositor slices: the reference renderer casts rays only");
         const scene::SceneSpec spec = options->scene.finish();
-        Scene scene = buildScene(spec);
+        Scene scene = buildScene(spec, options->scene.presetPath);
         if (options->compositor == "slices") scene.settings.compositor = render::Compositor::Slices;
         const double loadSeconds = secondsSince(loadStart);
 

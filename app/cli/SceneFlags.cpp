@@ -495,13 +495,17 @@ std::string flagForField(const std::string& field)
     return field;
 }
 
-Scene buildScene(const scene::SceneSpec& spec)
+Scene buildScene(const scene::SceneSpec& spec, const std::string& presetPath)
 {
     Scene built;
     try {
         built = scene::build(spec);
     } catch (const scene::SpecError& e) {
-        throw Error(flagForField(e.field()) + ": " + e.problem());
+        // A part no flag sets (measurements) came from the preset: its file and key.
+        const std::string flag = flagForField(e.field());
+        if (flag == e.field() && !presetPath.empty())
+            throw Error(presetPath + ": " + e.field() + ": " + e.problem());
+        throw Error(flag + ": " + e.problem());
     }
     for (const std::string& warning : built.warnings) {
         // The flag that picks another frame of a 4D volume.

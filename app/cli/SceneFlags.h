@@ -50,7 +50,7 @@ void addSceneFlags(CLI::App& command, SceneFlags& flags);
 
 /// Build the scene of `spec` (finish()'s), printing its warnings; an error about a part of the
 /// spec names the flag that sets it.
-Scene buildScene(const scene::SceneSpec& spec);
+Scene buildScene(const scene::SceneSpec& spec, const std::string& presetPath = "");
 
 /// The flag that sets the spec field of a SpecError ("tags.unclipped" -> "--tag-unclipped"), or
 /// the field itself when no flag does.

@@ -66,7 +66,7 @@ CommandRunner addViewCommand(CLI::App& root)
             viewer.statsFile = options->stats;
         }
         viewer.spec = options->scene.finish();
-        return runViewer(buildScene(viewer.spec), viewer);
+        return runViewer(buildScene(viewer.spec, options->scene.presetPath), viewer);
     };
 }
 

@@ -219,6 +219,69 @@ void saveWindowScreenshot(const glm::ivec2 size, const std::filesystem::path& pa
 
 /// The 3D view: the ray caster's picture, mouse camera and clip dragging, the crosshair, the
 /// frame time and the worker's progress.
+/// "23.4 mm", "87.2 deg".
+std::string measurementText(const scene::MeasurementSpec& measurement)
+{
+    char text[32];
+    std::snprintf(text, sizeof text, "%.1f %s", measurement.value(),
+                  measurement.kind == scene::MeasurementKind::Distance ? "mm" : "deg");
+    return text;
+}
+
+/// Lines through `points` (screen), a dot at each, and `text` beside the last.
+void drawPolyline(ImDrawList* draw, const std::vector<ImVec2>& points, const std::string& text)
+{
+    const ImU32 colour = IM_COL32(120, 255, 160, 255);
+    for (std::size_t i = 0; i + 1 < points.size(); ++i)
+        draw->AddLine(points[i], points[i + 1], colour, 1.5f);
+    for (const ImVec2& p : points) draw->AddCircleFilled(p, 2.5f, colour);
+    if (!text.empty() && !points.empty())
+        draw->AddText(ImVec2(points.back().x + 5, points.back().y - 14), colour, text.c_str());
+}
+
+/// The measurements that lie in a slice's plane (each point within half a pixel of it), and the
+/// one being placed, with a line on to the cursor.
+template <class ScreenOf>
+void drawSliceMeasurements(const Viewer& viewer, const SliceViewState& view, ImDrawList* draw,
+                           const ScreenOf& screenOf, glm::dvec2 mouse)
+{
+    const int axis = view.axis == SliceAxis::Sagittal ? 0 : view.axis == SliceAxis::Coronal ? 1 : 2;
+    const auto inPlane = [&](const std::vector<glm::dvec3>& points) {
+        return std::all_of(points.begin(), points.end(), [&](const glm::dvec3& p) {
+            return std::abs(p[axis] - view.frame.positionMm) <= 0.5 * view.frame.pixelMm;
+        });
+    };
+    const auto onScreen = [&](const std::vector<glm::dvec3>& points) {
+        std::vector<ImVec2> screen;
+        for (const glm::dvec3& p : points) screen.push_back(screenOf(pixelOfWorld(view.frame, p)));
+        return screen;
+    };
+    for (const scene::MeasurementSpec& m : viewer.session.measurements())
+        if (inPlane(m.pointsMm)) drawPolyline(draw, onScreen(m.pointsMm), measurementText(m));
+    const std::vector<glm::dvec3>& pending = viewer.panel.pendingPoints;
+    if (!pending.empty() && inPlane(pending)) {
+        std::vector<ImVec2> screen = onScreen(pending);
+        if (view.contains(mouse)) screen.push_back(ImVec2(float(mouse.x), float(mouse.y)));
+        drawPolyline(draw, screen, "");
+    }
+}
+
+/// The measurements over the 3D view, projected by `clipFromWorld`.
+void draw3DMeasurements(const Viewer& viewer, ImDrawList* draw, ImVec2 topLeft, ImVec2 size,
+                        const glm::dmat4& clipFromWorld)
+{
+    for (const scene::MeasurementSpec& m : viewer.session.measurements()) {
+        std::vector<ImVec2> screen;
+        for (const glm::dvec3& p : m.pointsMm) {
+            const glm::dvec4 c = clipFromWorld * glm::dvec4(p, 1.0);
+            if (c.w <= 0.0) return;
+            screen.push_back(ImVec2(topLeft.x + float((c.x / c.w * 0.5 + 0.5) * size.x),
+                                    topLeft.y + float((0.5 - c.y / c.w * 0.5) * size.y)));
+        }
+        drawPolyline(draw, screen, measurementText(m));
+    }
+}
+
 /// A view with nothing to show: its note in the middle.
 void emptyViewNote(ImDrawList* draw, ImVec2 topLeft, ImVec2 size, const char* note)
 {
@@ -302,6 +365,8 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
         draw->AddLine(ImVec2(at.x - 8, at.y), ImVec2(at.x + 8, at.y), yellow, 1.5f);
         draw->AddLine(ImVec2(at.x, at.y - 8), ImVec2(at.x, at.y + 8), yellow, 1.5f);
     }
+
+    draw3DMeasurements(viewer, draw, topLeft, size, clipFromWorld);
 
     // Orientation: the patient axes as seen from the camera, lettered at their tips.
     const glm::dmat3 viewRotation(camera.viewFromWorld());
@@ -451,7 +516,27 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
         viewer.hover = readSlicePoint(session, view, mouse);
         viewer.hoverAxis = view.axis;
     }
-    if (ImGui::IsItemActive() && ImGui::IsMouseDown(ImGuiMouseButton_Left)) {
+    PanelState& panel = viewer.panel;
+    if (panel.tool != SliceTool::Crosshair) {
+        // A click places the measurement's next point; its last point adds it.
+        if (ImGui::IsItemClicked(ImGuiMouseButton_Left)) {
+            panel.pendingPoints.push_back(worldOfPixel(view.frame, view.pixelAt(mouse)));
+            const std::size_t wanted = panel.tool == SliceTool::Distance ? 2 : 3;
+            if (panel.pendingPoints.size() == wanted) {
+                scene::MeasurementSpec measurement;
+                measurement.kind = panel.tool == SliceTool::Distance
+                                       ? scene::MeasurementKind::Distance
+                                       : scene::MeasurementKind::Angle;
+                measurement.pointsMm = panel.pendingPoints;
+                panel.pendingPoints.clear();
+                try {
+                    session.addMeasurement(measurement);
+                } catch (const Error& e) {
+                    panel.message = e.what();
+                }
+            }
+        }
+    } else if (ImGui::IsItemActive() && ImGui::IsMouseDown(ImGuiMouseButton_Left)) {
         session.crosshairWorld = worldOfPixel(view.frame, view.pixelAt(mouse));
     } else if (ImGui::IsItemActive() && ImGui::IsMouseDown(ImGuiMouseButton_Right)) {
         const render::Window& window = session.sliceWindow;
@@ -483,6 +568,7 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
     const ImU32 yellow = IM_COL32(255, 220, 0, 160);
     draw->AddLine(ImVec2(topLeft.x, cross.y), ImVec2(topLeft.x + size.x, cross.y), yellow);
     draw->AddLine(ImVec2(cross.x, topLeft.y), ImVec2(cross.x, topLeft.y + size.y), yellow);
+    drawSliceMeasurements(viewer, view, draw, screenOf, mouse);
     const ImU32 letters = IM_COL32(255, 255, 120, 255);
     const auto letter = [&](int i) {
         return std::string(1, view.frame.orientation[std::size_t(i)]);
@@ -654,13 +740,29 @@ nlohmann::json layoutJson(const Viewer& viewer)
     nlohmann::json slices = nlohmann::json::object();
     for (const SliceViewState& view : viewer.slices) {
         const glm::dvec2 pixel = pixelOfWorld(view.frame, viewer.session.crosshairWorld);
+        // World mm of window pixel (x, y): origin + x * x_step + y * y_step.
+        const glm::dvec3 origin = worldOfPixel(view.frame, view.pixelAt({0.0, 0.0}));
+        const glm::dvec3 xStep = worldOfPixel(view.frame, view.pixelAt({1.0, 0.0})) - origin;
+        const glm::dvec3 yStep = worldOfPixel(view.frame, view.pixelAt({0.0, 1.0})) - origin;
         slices[sliceAxisName(view.axis)] = {
             {"rect", {view.topLeft.x, view.topLeft.y, view.size.x, view.size.y}},
+            {"world_of_window",
+             {{"origin", {origin.x, origin.y, origin.z}},
+              {"x_step", {xStep.x, xStep.y, xStep.z}},
+              {"y_step", {yStep.x, yStep.y, yStep.z}}}},
             {"crosshair_at",
              {view.imageOrigin.x + (pixel.x + 0.5) * view.scale,
               view.imageOrigin.y + (pixel.y + 0.5) * view.scale}}};
     }
     layout["slices"] = slices;
+    nlohmann::json measurements = nlohmann::json::array();
+    for (const scene::MeasurementSpec& m : viewer.session.measurements()) {
+        nlohmann::json points = nlohmann::json::array();
+        for (const glm::dvec3& p : m.pointsMm) points.push_back({p.x, p.y, p.z});
+        measurements.push_back(
+            {{"type", nameOf(m.kind)}, {"points", points}, {"value", m.value()}});
+    }
+    layout["measurements"] = measurements;
     return layout;
 }
 
@@ -790,7 +892,16 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
             session.showStandardView(parseStandardView(a[0]));
         else if (verb == "reset")
             session.resetCamera();
-        else if (verb == "probe-point") {
+        else if (verb == "tool") {
+            const std::map<std::string, SliceTool> tools = {{"crosshair", SliceTool::Crosshair},
+                                                            {"distance", SliceTool::Distance},
+                                                            {"angle", SliceTool::Angle}};
+            const auto tool = tools.find(a[0]);
+            if (tool == tools.end())
+                throw Error("tool: expected crosshair, distance or angle, got " + a[0]);
+            viewer.panel.tool = tool->second;
+            viewer.panel.pendingPoints.clear();
+        } else if (verb == "probe-point") {
             // X Y in window pixels on the slice view VIEW: what hovering there reads.
             const glm::dvec2 at(number(script, step, a[0]), number(script, step, a[1]));
             const auto view = std::find_if(

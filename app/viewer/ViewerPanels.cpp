@@ -388,6 +388,38 @@ void screenshotPanel(PanelState& panel, glm::ivec2 viewSize)
         ImGui::TextWrapped("%s (+ .json)", panel.lastScreenshot.c_str());
 }
 
+void measurementsPanel(ViewerSession& session, PanelState& panel)
+{
+    int tool = int(panel.tool);
+    bool changed = ImGui::RadioButton("crosshair", &tool, int(SliceTool::Crosshair));
+    ImGui::SameLine();
+    changed = ImGui::RadioButton("distance", &tool, int(SliceTool::Distance)) || changed;
+    ImGui::SameLine();
+    changed = ImGui::RadioButton("angle", &tool, int(SliceTool::Angle)) || changed;
+    if (changed) {
+        panel.tool = SliceTool(tool);
+        panel.pendingPoints.clear();
+    }
+    if (panel.tool != SliceTool::Crosshair)
+        ImGui::TextDisabled(panel.tool == SliceTool::Distance
+                                ? "click two points on a slice"
+                                : "click three points on a slice, the angle's corner second");
+    const std::vector<scene::MeasurementSpec>& measurements = session.measurements();
+    for (std::size_t i = 0; i < measurements.size(); ++i) {
+        ImGui::PushID(int(i));
+        const scene::MeasurementSpec& m = measurements[i];
+        ImGui::Text("%zu  %s %.1f %s", i + 1, nameOf(m.kind), m.value(),
+                    m.kind == scene::MeasurementKind::Distance ? "mm" : "deg");
+        ImGui::SameLine();
+        if (ImGui::SmallButton("delete")) {
+            attempt(panel, [&] { session.removeMeasurement(i); });
+            ImGui::PopID();
+            break;
+        }
+        ImGui::PopID();
+    }
+}
+
 void viewPanel(ViewerSession& session)
 {
     const auto& names = standardViewNames();
@@ -444,6 +476,8 @@ void drawPanels(ViewerSession& session, PanelState& panel, ImVec2 origin, ImVec2
     if (ImGui::CollapsingHeader("Labels", ImGuiTreeNodeFlags_DefaultOpen))
         labelsPanel(session, panel);
     if (ImGui::CollapsingHeader("Clip", ImGuiTreeNodeFlags_DefaultOpen)) clipPanel(session, panel);
+    if (ImGui::CollapsingHeader("Measurements", ImGuiTreeNodeFlags_DefaultOpen))
+        measurementsPanel(session, panel);
     if (ImGui::CollapsingHeader("Presets")) presetsPanel(session, panel);
     if (ImGui::CollapsingHeader("Screenshot", ImGuiTreeNodeFlags_DefaultOpen))
         screenshotPanel(panel, viewSize);

@@ -41,9 +41,15 @@ private:
     glm::ivec2 size_{0};
 };
 
+/// What a left click on a slice does: move the crosshair, or place a measurement's point.
+enum class SliceTool { Crosshair, Distance, Angle };
+
 /// What the side panel keeps between frames: the choices that are not scene options, text
 /// being typed, and requests the viewer carries out after the panel is drawn.
 struct PanelState {
+    SliceTool tool = SliceTool::Crosshair;
+    /// The points of the measurement being placed (world mm), before its last.
+    std::vector<glm::dvec3> pendingPoints;
     bool overlayOn = true;   // label overlay on the slices
     bool clipOutline = true; // clip objects' cross-sections on the slices
     int screenshotMultiplier = 1;

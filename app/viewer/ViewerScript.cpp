@@ -26,7 +26,7 @@ const std::map<std::string, std::pair<int, int>>& verbArity()
         {"drop", {1, 64}},       {"open-series", {1, 1}}, {"panel-state", {1, 1}},
         {"hold-worker", {1, 1}}, {"mouse-drag", {3, 6}},  {"open-panel", {1, 1}},
         {"focus-path", {0, 0}},  {"layout", {1, 1}},      {"undo", {0, 0}},
-        {"redo", {0, 0}},        {"probe-point", {3, 3}},
+        {"redo", {0, 0}},        {"probe-point", {3, 3}}, {"tool", {1, 1}},
     };
     return arity;
 }

@@ -93,9 +93,14 @@ void ViewerSession::applyScene(scene::SceneSpec spec, scene::Scene scene, bool k
     if (!keepView) {
         camera_ = scene_->camera;
         home_ = scene_->camera;
-        crosshairWorld = scene_->volume->grid.centreWorld();
-        sliceWindow = scene_->window;
+        crosshairWorld = spec_.viewer.crosshairMm.value_or(scene_->volume->grid.centreWorld());
+        sliceWindow = spec_.viewer.sliceWindow && spec_.viewer.sliceLevel
+                          ? render::Window::fromWidthLevel(*spec_.viewer.sliceWindow,
+                                                           *spec_.viewer.sliceLevel)
+                          : scene_->window;
     }
+    // What the session keeps of them is crosshairWorld and sliceWindow (currentSpec).
+    spec_.viewer = {};
     labelsFromSpec();
     // Requests about the old scene are moot.
     pending_.clear();
@@ -119,6 +124,10 @@ scene::SceneSpec ViewerSession::currentSpec() const
         camera.targetMm = camera_.target;
     else
         camera.targetMm.reset();
+    // The slices as they are shown.
+    spec.viewer.sliceWindow = sliceWindow.high - sliceWindow.low;
+    spec.viewer.sliceLevel = 0.5 * (sliceWindow.high + sliceWindow.low);
+    spec.viewer.crosshairMm = crosshairWorld;
     // Clipping switched off: the scene shown has no clip objects.
     if (!clipEnabled_) {
         spec.clip.objects.clear();
@@ -617,6 +626,30 @@ void ViewerSession::loadPreset(const std::string& fileOrName)
     submit("scene", std::move(work));
 }
 
+// Measurements -------------------------------------------------------------------------------
+
+void ViewerSession::addMeasurement(scene::MeasurementSpec measurement)
+{
+    std::vector<scene::MeasurementSpec> measurements = spec_.measurements;
+    measurements.push_back(std::move(measurement));
+    try {
+        scene::checkMeasurements(measurements, scene_->volume->grid);
+    } catch (const scene::SpecError& e) {
+        throw Error(std::string("measurement: ") + e.what());
+    }
+    spec_.measurements = std::move(measurements);
+    changed();
+}
+
+void ViewerSession::removeMeasurement(std::size_t index)
+{
+    if (index >= spec_.measurements.size())
+        throw Error("measurement " + std::to_string(index + 1) + ": there are " +
+                    std::to_string(spec_.measurements.size()));
+    spec_.measurements.erase(spec_.measurements.begin() + std::ptrdiff_t(index));
+    changed();
+}
+
 // Undo and redo ------------------------------------------------------------------------------
 
 bool ViewerSession::UndoState::operator==(const UndoState& other) const
@@ -711,6 +744,7 @@ void ViewerSession::restore(const UndoState& state)
     const bool tagWindow = !(state.window == scene_->window) && target.tags.enabled;
     spec_.tf = target.tf;
     spec_.render = target.render;
+    spec_.measurements = target.measurements;
     spec_.camera = target.camera;
     spec_.clip = target.clip;
     scene_->window = state.window;

@@ -113,6 +113,13 @@ public:
     void setTagsOn(bool on);
     bool tagsOn() const { return spec_.tags.enabled; }
 
+    // Measurements (world mm), in the spec: saved in presets and screenshot sidecars.
+    const std::vector<scene::MeasurementSpec>& measurements() const { return spec_.measurements; }
+    /// Throws Error (naming the point) when it has the wrong number of points or one lies
+    /// outside the volume.
+    void addMeasurement(scene::MeasurementSpec measurement);
+    void removeMeasurement(std::size_t index);
+
     // Slices: the crosshair (world mm) the three slice views go through, their window.
     glm::dvec3 crosshairWorld{0.0};
     render::Window sliceWindow;

@@ -157,6 +157,24 @@ public:
         }
         return out;
     }
+    /// A list of points [[x, y, z], ...] (mm).
+    std::vector<glm::dvec3> points(const char* key)
+    {
+        const json& v = take(key);
+        const std::string problem = "expected a list of points [[x, y, z], ...]";
+        if (!v.is_array()) fail(key, problem);
+        std::vector<glm::dvec3> out;
+        for (const json& p : v) {
+            if (!p.is_array() || p.size() != 3) fail(key, problem);
+            glm::dvec3 point;
+            for (int i = 0; i < 3; ++i) {
+                if (!p[std::size_t(i)].is_number()) fail(key, problem);
+                point[i] = p[std::size_t(i)].get<double>();
+            }
+            out.push_back(point);
+        }
+        return out;
+    }
     Reader object(const char* key) { return Reader(take(key), pathOf(key), file_); }
     std::vector<Reader> objects(const char* key)
     {
@@ -350,6 +368,40 @@ void readTags(Reader r, TagSpec& tags)
     r.finish();
 }
 
+std::vector<MeasurementSpec> readMeasurements(Reader& r)
+{
+    std::vector<MeasurementSpec> measurements;
+    for (Reader m : r.objects("measurements")) {
+        MeasurementSpec measurement;
+        measurement.kind = m.named<MeasurementKind>("type");
+        measurement.pointsMm = m.points("points");
+        const std::size_t wanted = measurement.kind == MeasurementKind::Distance ? 2 : 3;
+        if (measurement.pointsMm.size() != wanted)
+            m.fail("points",
+                   std::string(measurement.kind == MeasurementKind::Angle ? "an " : "a ") +
+                       nameOf(measurement.kind) + " has " + std::to_string(wanted) +
+                       " points, not " + std::to_string(measurement.pointsMm.size()));
+        // Written for a reader of the file; recomputed from the points.
+        if (m.has("value")) m.number("value", -1e300, 1e300);
+        m.finish();
+        measurements.push_back(std::move(measurement));
+    }
+    return measurements;
+}
+
+void readViewer(Reader r, ViewerSpec& viewer)
+{
+    if (r.has("slice_window")) {
+        const std::vector<double> window = r.numbers("slice_window", 2);
+        if (!(window[0] > 0.0) || !std::isfinite(window[0]) || !std::isfinite(window[1]))
+            r.fail("slice_window", "expected [width, level], the width above 0");
+        viewer.sliceWindow = window[0];
+        viewer.sliceLevel = window[1];
+    }
+    if (r.has("crosshair")) viewer.crosshairMm = r.vector("crosshair");
+    r.finish();
+}
+
 void readFade(Reader r, FadeSpec& fade)
 {
     if (!r.has("labels")) r.failHere("needs \"labels\": the focus labels");
@@ -477,6 +529,8 @@ void applyPreset(const fs::path& file, SceneSpec& spec)
     if (r.has("clip")) readClip(r.object("clip"), spec.clip);
     if (r.has("tags")) readTags(r.object("tags"), spec.tags);
     if (r.has("fade")) readFade(r.object("fade"), spec.fade);
+    if (r.has("measurements")) spec.measurements = readMeasurements(r);
+    if (r.has("viewer")) readViewer(r.object("viewer"), spec.viewer);
     r.finish();
 }
 
@@ -589,6 +643,25 @@ json presetJson(const SceneSpec& spec, const fs::path& presetFile)
                           {"width_mm", spec.fade.widthMm},
                           {"context", spec.fade.context},
                           {"resolution", spec.fade.resolution}};
+    if (!spec.measurements.empty()) {
+        json measurements = json::array();
+        for (const MeasurementSpec& m : spec.measurements) {
+            json points = json::array();
+            for (const glm::dvec3& p : m.pointsMm) points.push_back({p.x, p.y, p.z});
+            measurements.push_back(
+                {{"type", nameOf(m.kind)}, {"points", points}, {"value", m.value()}});
+        }
+        preset["measurements"] = measurements;
+    }
+    const ViewerSpec& viewer = spec.viewer;
+    if (viewer != ViewerSpec{}) {
+        json v = json::object();
+        if (viewer.sliceWindow && viewer.sliceLevel)
+            v["slice_window"] = {*viewer.sliceWindow, *viewer.sliceLevel};
+        if (viewer.crosshairMm)
+            v["crosshair"] = {viewer.crosshairMm->x, viewer.crosshairMm->y, viewer.crosshairMm->z};
+        preset["viewer"] = v;
+    }
     return preset;
 }
 

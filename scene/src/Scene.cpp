@@ -378,6 +378,49 @@ std::string ClipObjectSpec::describe() const
     return "?";
 }
 
+double MeasurementSpec::value() const
+{
+    if (kind == MeasurementKind::Distance)
+        return pointsMm.size() == 2 ? glm::length(pointsMm[1] - pointsMm[0]) : 0.0;
+    if (pointsMm.size() != 3) return 0.0;
+    const glm::dvec3 a = pointsMm[0] - pointsMm[1];
+    const glm::dvec3 b = pointsMm[2] - pointsMm[1];
+    const double lengths = glm::length(a) * glm::length(b);
+    if (lengths == 0.0) return 0.0;
+    return glm::degrees(std::acos(std::clamp(glm::dot(a, b) / lengths, -1.0, 1.0)));
+}
+
+/// Measurements of the right shape, inside the volume's box (half a voxel of slack, so a point
+/// picked on the box's face is in): a SpecError naming the one that is not.
+void checkMeasurements(const std::vector<MeasurementSpec>& measurements, const io::Grid& grid)
+{
+    glm::dvec3 low, high;
+    grid.worldBox(low, high);
+    const double slack =
+        0.5 * std::max({grid.spacingMm().x, grid.spacingMm().y, grid.spacingMm().z});
+    for (std::size_t i = 0; i < measurements.size(); ++i) {
+        const MeasurementSpec& m = measurements[i];
+        const std::string field = "measurements[" + std::to_string(i) + "]";
+        const std::size_t wanted = m.kind == MeasurementKind::Distance ? 2 : 3;
+        if (m.pointsMm.size() != wanted)
+            throw SpecError(field + ".points",
+                            std::string(m.kind == MeasurementKind::Angle ? "an " : "a ") +
+                                nameOf(m.kind) + " has " + std::to_string(wanted) +
+                                " points, not " + std::to_string(m.pointsMm.size()));
+        for (std::size_t p = 0; p < m.pointsMm.size(); ++p) {
+            const glm::dvec3& point = m.pointsMm[p];
+            if (!glm::all(glm::greaterThanEqual(point, low - slack)) ||
+                !glm::all(glm::lessThanEqual(point, high + slack)) ||
+                !glm::all(glm::equal(point, point)))
+                throw SpecError(field + ".points[" + std::to_string(p) + "]",
+                                formatNumbers({point.x, point.y, point.z}) +
+                                    " mm is outside the volume (" +
+                                    formatNumbers({low.x, low.y, low.z}) + " .. " +
+                                    formatNumbers({high.x, high.y, high.z}) + " mm)");
+        }
+    }
+}
+
 bool ClipSpec::sameGeometry(const ClipSpec& other) const
 {
     return objects == other.objects && technique == other.technique &&
@@ -737,6 +780,7 @@ Scene SceneBuilder::build(const SceneSpec& spec, const SceneInputs& inputs,
         stages.skip(0.3);
     }
     const io::Volume& volume = *next.volume.volume;
+    checkMeasurements(spec.measurements, volume.grid);
 
     // The first label map: the one in memory, or the spec's file.
     const fs::path firstLabelsName = inputs.labels ? fs::path(inputs.labelsName) : spec.labels;

@@ -10,12 +10,15 @@
 
 #include "volclip/io/Image.h"
 
+#include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 namespace fs = std::filesystem;
@@ -442,4 +445,59 @@ TEST(ViewerFramesTest, ProbePointReadsWhatHoveringThereShowsAndRefusesAPointOffI
         EXPECT_EQ(run.exitCode, 2) << bad;
         EXPECT_NE(run.err.find("s.txt:1: probe-point"), std::string::npos) << run.err;
     }
+}
+
+TEST(ViewerInputTest, ADistanceOfTwoClicksOnTheAxialSliceIsTheTrueOneWithinHalfAVoxel)
+{
+    requireXInput();
+    VOLCLIP_REQUIRE_MRICRON(ch2, "ch2.nii.gz");
+    const fs::path dir = test::scratchDir("viewer-input-distance");
+    // Two points on the axial plane z = 10 mm, clicked where ready.json says they are drawn.
+    std::ofstream(dir / "clicks.py")
+        << "import json, numpy as np\n"
+           "w = json.load(open('ready.json'))['slices']['axial']['world_of_window']\n"
+           "o, ex, ey = (np.array(w[k]) for k in ('origin', 'x_step', 'y_step'))\n"
+           "m = np.array([ex[:2], ey[:2]]).T\n"
+           "out = []\n"
+           "for p in ([-40.0, -20.0], [30.0, 25.0]):\n"
+           "    x, y = np.linalg.solve(m, np.array(p) - o[:2])\n"
+           "    out += [round(x), round(y)]\n"
+           "print(*out)\n";
+    std::ofstream(dir / "s.txt") << "crosshair 0,0,10\ntool distance\nframes 3\n"
+                                    "layout ready.json\nframes 600\nlayout measured.json\n"
+                                    "save-preset measured-preset.json\n";
+    const std::string codes = runSession(
+        dir, "view --volume " + ch2.string() + " --size 900x900 --script s.txt",
+        "$XINPUT wait-window volclip 120 wait-file ready.json 120 && "
+        "set -- $(/usr/bin/python3 clicks.py) && "
+        "$XINPUT wait-window volclip 120 click $1 $2 1 click $3 $4 1 && echo \"$@\" >clicked.txt");
+    EXPECT_EQ(codes, "0 0\n") << test::readText(dir / "viewer.err")
+                              << test::readText(dir / "xinput.out");
+    const nlohmann::json ready = readJson(dir / "ready.json");
+    const nlohmann::json measured = readJson(dir / "measured.json");
+    ASSERT_FALSE(ready.is_null() || measured.is_null());
+    ASSERT_EQ(measured["measurements"].size(), 1u) << measured.dump();
+    const nlohmann::json& m = measured["measurements"][0];
+    EXPECT_EQ(m["type"], "distance");
+    // The exact distance between the world points under the two clicked window pixels.
+    std::istringstream clicked(test::readText(dir / "clicked.txt"));
+    double x1, y1, x2, y2;
+    ASSERT_TRUE(clicked >> x1 >> y1 >> x2 >> y2);
+    const auto& w = ready["slices"]["axial"]["world_of_window"];
+    const auto world = [&](double x, double y) {
+        glm::dvec3 p;
+        for (int i = 0; i < 3; ++i)
+            p[i] = w["origin"][i].get<double>() + x * w["x_step"][i].get<double>() +
+                   y * w["y_step"][i].get<double>();
+        return p;
+    };
+    const double exact = glm::length(world(x2, y2) - world(x1, y1));
+    EXPECT_NEAR(m["value"].get<double>(), exact, 0.5) << "half a voxel of ch2 (1 mm)";
+    // And the points meant, to within the rounding to whole window pixels.
+    EXPECT_NEAR(m["value"].get<double>(), std::hypot(70.0, 45.0), 2.0);
+    for (const auto& point : m["points"]) EXPECT_NEAR(point[2].get<double>(), 10.0, 0.5);
+    // Saved in the preset.
+    const nlohmann::json preset = readJson(dir / "measured-preset.json");
+    ASSERT_EQ(preset["measurements"].size(), 1u);
+    EXPECT_EQ(preset["measurements"][0]["points"], m["points"]);
 }

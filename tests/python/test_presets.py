@@ -5,6 +5,7 @@ the same camera and size as flags (flags override a preset's values).
 """
 
 import json
+import subprocess
 
 import pytest
 
@@ -76,3 +77,42 @@ def test_a_missing_preset_file_is_file_not_found(volclip, tmp_path):
     with pytest.raises(FileNotFoundError) as raised:
         volclip.Scene.from_preset(str(missing))
     assert "nowhere" in str(raised.value)
+
+
+def write_preset(path, ch2, **keys):
+    path.write_text(json.dumps({"volclip_preset": 1, "volume": str(ch2), **keys}))
+    return path
+
+
+def test_measurements_and_the_viewers_slices_are_kept_and_render_ignores_them(ch2, volclip_binary,
+                                                                             tmp_path):
+    preset = write_preset(tmp_path / "measured.json", ch2,
+                          measurements=[{"type": "distance", "points": [[-40, -20, 10], [30, 25, 10]]},
+                                        {"type": "angle",
+                                         "points": [[0, 50, 0], [0, 0, 0], [50, 0, 0]]}],
+                          viewer={"slice_window": [120.0, 80.0], "crosshair": [1.0, -2.0, 3.0]})
+    output = tmp_path / "measured.png"
+    run_cli(volclip_binary, "render", "--preset", preset, "--size", "64x64", "--output", output)
+    plain = tmp_path / "plain.png"
+    run_cli(volclip_binary, "render", "--preset", write_preset(tmp_path / "plain.json", ch2),
+            "--size", "64x64", "--output", plain)
+    assert (read_png(output) == read_png(plain)).all()
+
+
+@pytest.mark.parametrize("measurement, key", [
+    ({"type": "distance", "points": [[0, 0, 0], [0, 0, 500]]}, "measurements[0].points[1]"),
+    ({"type": "area", "points": [[0, 0, 0], [1, 1, 1]]}, "measurements[0].type"),
+    ({"type": "angle", "points": [[0, 0, 0], [1, 1, 1]]}, "measurements[0].points"),
+    ({"type": "distance", "points": [[0, 0], [1, 1]]}, "measurements[0].points"),
+    ({"type": "distance", "points": [[0, 0, 0], [1, 1, 1]], "colour": "red"},
+     "measurements[0].colour"),
+])
+def test_a_bad_measurement_is_refused_naming_its_key(measurement, key, ch2, volclip_binary, tmp_path):
+    preset = write_preset(tmp_path / "bad.json", ch2, measurements=[measurement])
+    output = tmp_path / "bad.png"
+    result = subprocess.run([str(volclip_binary), "render", "--preset", str(preset), "--size", "32x32",
+                             "--output", str(output)], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2, result.stderr
+    assert key in result.stderr and "bad.json" in result.stderr, result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1, result.stderr
+    assert not output.exists()

@@ -590,3 +590,56 @@ TEST_F(ViewerSessionGLTest, EachLabelShowsItsVolumeAndALabelClipObjectTheirSum)
                 double(counts[kHippocampusL] + counts[kHippocampusR]) * voxelMl, 1e-9);
     EXPECT_GT(counts[kHippocampusL], 0u);
 }
+
+TEST_F(ViewerSessionGLTest,
+       MeasurementsAreCheckedKeptInTheSpecAndAPresetOutsideTheVolumeKeepsTheScene)
+{
+    auto session = open();
+    scene::MeasurementSpec distance;
+    distance.pointsMm = {{-15.0, -10.0, 0.0}, {15.0, 30.0, 0.0}};
+    session->addMeasurement(distance);
+    ASSERT_EQ(session->measurements().size(), 1u);
+    EXPECT_DOUBLE_EQ(session->measurements()[0].value(), 50.0);
+    scene::MeasurementSpec angle;
+    angle.kind = scene::MeasurementKind::Angle;
+    angle.pointsMm = {{10.0, 0.0, 0.0}, {0.0, 0.0, 0.0}, {0.0, 10.0, 0.0}};
+    session->addMeasurement(angle);
+    EXPECT_NEAR(session->measurements()[1].value(), 90.0, 1e-12);
+    // A point outside the volume's box, or too few points: refused, the list as it was.
+    scene::MeasurementSpec outside = distance;
+    outside.pointsMm[1].z = 1000.0;
+    EXPECT_THROW(session->addMeasurement(outside), volclip::Error);
+    scene::MeasurementSpec short_ = angle;
+    short_.pointsMm.pop_back();
+    EXPECT_THROW(session->addMeasurement(short_), volclip::Error);
+    EXPECT_EQ(session->measurements().size(), 2u);
+    // Saved with the slices' window and crosshair, and loaded back.
+    session->crosshairWorld = {3.0, -4.0, 5.0};
+    session->sliceWindow = volclip::render::Window::fromWidthLevel(300.0, 500.0);
+    session->savePreset(dir_ / "measured.json");
+    auto again = open();
+    again->loadPreset((dir_ / "measured.json").string());
+    again->waitIdle();
+    ASSERT_TRUE(again->lastError().empty()) << again->lastError();
+    EXPECT_EQ(again->measurements(), session->measurements());
+    EXPECT_EQ(again->crosshairWorld, glm::dvec3(3.0, -4.0, 5.0));
+    EXPECT_NEAR(again->sliceWindow.low, 350.0, 1e-9);
+    EXPECT_NEAR(again->sliceWindow.high, 650.0, 1e-9);
+    // Undone, a measurement goes; redone, it comes back.
+    session->commitStep();
+    session->removeMeasurement(0);
+    ASSERT_TRUE(session->undo());
+    EXPECT_EQ(session->measurements().size(), 2u);
+    // A preset whose measurement lies outside the volume: the message names the key, the scene
+    // stays.
+    std::ifstream saved(dir_ / "measured.json");
+    nlohmann::json preset = nlohmann::json::parse(saved);
+    preset["measurements"][0]["points"][1] = {0.0, 0.0, 900.0};
+    std::ofstream(dir_ / "outside.json") << preset.dump();
+    const scene::SceneSpec before = again->currentSpec();
+    again->loadPreset((dir_ / "outside.json").string());
+    again->waitIdle();
+    EXPECT_NE(again->lastError().find("measurements[0].points[1]"), std::string::npos)
+        << again->lastError();
+    EXPECT_TRUE(again->currentSpec() == before);
+}

@@ -73,6 +73,10 @@ private:
     std::string problem_;
 };
 
+/// Throws SpecError (`measurements[i].points...`) unless each measurement has the points its
+/// kind needs, all inside `grid`'s box (half a voxel of slack). build() calls it.
+void checkMeasurements(const std::vector<MeasurementSpec>& measurements, const io::Grid& grid);
+
 /// Thrown by build() when its Progress asks it to stop. Not bad input: no Error.
 class Cancelled : public std::exception {
 public:

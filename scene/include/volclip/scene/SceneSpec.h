@@ -155,6 +155,29 @@ struct RenderSpec {
     bool operator==(const RenderSpec&) const = default;
 };
 
+/// What a measurement measures.
+enum class MeasurementKind {
+    Distance, ///< between two points
+    Angle,    ///< at the second of three points, between the lines to the other two
+};
+
+/// A measurement made on the slices or in the 3D view: its points in world (RAS) mm.
+struct MeasurementSpec {
+    MeasurementKind kind = MeasurementKind::Distance;
+    std::vector<glm::dvec3> pointsMm; ///< 2 for a distance, 3 for an angle
+    /// The length in mm, or the angle in degrees.
+    double value() const;
+    bool operator==(const MeasurementSpec&) const = default;
+};
+
+/// What the viewer shows beside the 3D picture, kept in presets: `volclip render` leaves it.
+struct ViewerSpec {
+    std::optional<double> sliceWindow; ///< the slices' window width, scanner units
+    std::optional<double> sliceLevel;  ///< its centre
+    std::optional<glm::dvec3> crosshairMm;
+    bool operator==(const ViewerSpec&) const = default;
+};
+
 /// A whole scene.
 struct SceneSpec {
     std::filesystem::path volume;     ///< empty: the demo volume (Colin27, else a phantom)
@@ -172,12 +195,23 @@ struct SceneSpec {
     ClipSpec clip;
     TagSpec tags;
     FadeSpec fade;
+    /// Measurements, each inside the volume's box (build() checks them).
+    std::vector<MeasurementSpec> measurements;
+    ViewerSpec viewer;
     bool operator==(const SceneSpec&) const = default;
 };
 
 } // namespace volclip::scene
 
 namespace volclip {
+
+template <>
+struct NameTable<scene::MeasurementKind> {
+    static constexpr std::array<NamedValue<scene::MeasurementKind>, 2> entries{{
+        {scene::MeasurementKind::Distance, "distance"},
+        {scene::MeasurementKind::Angle, "angle"},
+    }};
+};
 
 template <>
 struct NameTable<scene::TagBoundaries> {
