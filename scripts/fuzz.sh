@@ -40,6 +40,8 @@ targets=(
 
 symbolizer=/usr/lib/llvm-14/bin/llvm-symbolizer
 if [ -x "$symbolizer" ]; then export ASAN_SYMBOLIZER_PATH=$symbolizer; fi
+# Leaks inside GDCM's JPEG codecs on damaged streams are the library's (tests/fuzz/lsan.supp).
+export LSAN_OPTIONS="suppressions=$PWD/tests/fuzz/lsan.supp:print_suppressions=0"
 # A harness's input is at most a few KB: no reader needs 512 MB for one, so a single allocation
 # above that is a header that was believed (libFuzzer reports it as a crash, malloc-limit).
 # -timeout: one input taking 10 s is a hang. Leaks are reported too (LeakSanitizer).
