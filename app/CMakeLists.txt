@@ -19,6 +19,7 @@ add_library(volclip_viewer STATIC
     viewer/DataPanel.cpp
     viewer/InputQueue.cpp
     viewer/ViewRenderer.cpp
+    viewer/ViewLayout.cpp
 )
 target_include_directories(volclip_viewer PUBLIC viewer)
 target_link_libraries(volclip_viewer

@@ -490,9 +490,22 @@ CommandRunner addInfoCommand(CLI::App& root)
                 const ImageSummary summary = summarize(file, options->series);
                 // A label map named by --labels, or any map whose volumes are asked for: refused
                 // (as render refuses it) when its values are not labels.
+                // A FILE whose values are not labels (a CT's negative HU) has no volumes: said
+                // so, not refused.
                 std::optional<io::LabelMap> labels;
-                if (labelMap || (options->volumes && io::isIntegerType(summary.image.type)))
+                std::string notLabels;
+                if (labelMap) {
                     labels = io::labelMapFromRaw(summary.image, file);
+                } else if (options->volumes && io::isIntegerType(summary.image.type)) {
+                    try {
+                        labels = io::labelMapFromRaw(summary.image, file);
+                    } catch (const Error& e) {
+                        notLabels = oneLine(e.what());
+                    }
+                } else if (options->volumes) {
+                    notLabels = file + ": not a label map (" +
+                                io::scalarTypeName(summary.image.type) + " values)";
+                }
                 const nlohmann::json volumeRows = labels && options->volumes
                                                       ? volumesJson(*labels, summary.table)
                                                       : nlohmann::json();
@@ -500,12 +513,15 @@ CommandRunner addInfoCommand(CLI::App& root)
                     nlohmann::json json = toJson(file, summary);
                     if (scan && std::filesystem::is_directory(file)) addScanProblems(json, *scan);
                     if (!volumeRows.is_null()) json["volumes"] = volumeRows;
+                    if (!notLabels.empty()) json["volumes_not_measured"] = notLabels;
                     std::cout << dumpJson(json) << '\n';
                 } else {
                     printText(file, summary);
                     // The volume of a folder: what the scan could not read below it.
                     if (scan) printScanProblems(*scan);
                     if (!volumeRows.is_null()) printVolumes(*labels, volumeRows);
+                    if (!notLabels.empty())
+                        std::printf("  volumes     none: %s\n", escapedText(notLabels).c_str());
                 }
                 std::cout.flush();
                 flushWarnings();

@@ -185,6 +185,13 @@ namespace {
 bool nearestVoxel(const io::Grid& grid, const glm::dvec3& world, glm::ivec3& voxel)
 {
     const glm::dvec3 position(grid.voxelFromWorld() * glm::dvec4(world, 1.0));
+    // Far outside (or not a number): no voxel, and no conversion of a huge value to int.
+    const glm::dvec3 limit(grid.dims);
+    if (!glm::all(glm::greaterThan(position, glm::dvec3(-1.0))) ||
+        !glm::all(glm::lessThan(position, limit + 1.0))) {
+        voxel = glm::ivec3(-1);
+        return false;
+    }
     voxel = glm::ivec3(glm::floor(position + 0.5));
     return glm::all(glm::greaterThanEqual(voxel, glm::ivec3(0))) &&
            glm::all(glm::lessThan(voxel, grid.dims));

@@ -130,6 +130,8 @@ struct Viewer {
     Clock::time_point lastWheel{};
     /// Where the 3D view and the panel lie in the window (pixels, as drawn last).
     ImVec2 viewOrigin{0, 0}, panelSize{0, 0};
+    /// Whether the layout shows the 3D view (frames are asked for only then).
+    bool show3D = true;
     /// The session's openVersion() seen last: an open that ends well clears the panel's message.
     int seenOpenVersion = 0;
     /// The views are empty until a series of the folder listed at start opens
@@ -274,12 +276,40 @@ void draw3DMeasurements(const Viewer& viewer, ImDrawList* draw, ImVec2 topLeft, 
         std::vector<ImVec2> screen;
         for (const glm::dvec3& p : m.pointsMm) {
             const glm::dvec4 c = clipFromWorld * glm::dvec4(p, 1.0);
-            if (c.w <= 0.0) return;
+            if (c.w <= 0.0) break; // behind the camera: not drawn
             screen.push_back(ImVec2(topLeft.x + float((c.x / c.w * 0.5 + 0.5) * size.x),
                                     topLeft.y + float((0.5 - c.y / c.w * 0.5) * size.y)));
         }
-        drawPolyline(draw, screen, measurementText(m));
+        if (screen.size() == m.pointsMm.size()) drawPolyline(draw, screen, measurementText(m));
     }
+}
+
+/// The worker's progress at the foot of the 3D view while it builds.
+void drawBusyBar(const ViewerSession& session, ImVec2 topLeft, ImVec2 size)
+{
+    if (!session.busy()) return;
+    ImGui::SetCursorScreenPos(ImVec2(topLeft.x + 8, topLeft.y + size.y - 30));
+    char label[200];
+    const std::string stage = session.busyStage();
+    std::snprintf(label, sizeof label, "%s%s%s ... %.1f s", session.busyLabel().c_str(),
+                  stage.empty() ? "" : ": ", stage.c_str(), session.busySeconds());
+    // The scene builder reports how far it is; a build that reports nothing sweeps, to show the
+    // worker is alive.
+    const double fraction = session.busyFraction();
+    const float shown =
+        fraction >= 0.0 ? float(fraction) : float(std::fmod(ImGui::GetTime() * 0.5, 1.0));
+    ImGui::ProgressBar(shown, ImVec2(std::min(size.x - 16.0f, 420.0f), 0), label);
+}
+
+/// A double click on view `id` makes it the large one (from any layout: the large layout; the
+/// single view goes back to it). Not while a measurement tool takes the clicks.
+void focusOnDoubleClick(Viewer& viewer, ViewId id)
+{
+    if (viewer.panel.tool != SliceTool::Crosshair && id != ViewId::ThreeD) return;
+    if (!ImGui::IsItemHovered() || !ImGui::IsMouseDoubleClicked(ImGuiMouseButton_Left)) return;
+    ViewerSession& session = viewer.session;
+    session.focus = id;
+    session.layout = ViewLayout::Large;
 }
 
 /// A view with nothing to show: its note in the middle.
@@ -306,6 +336,7 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
     ImGui::InvisibleButton("3d", size,
                            ImGuiButtonFlags_MouseButtonLeft | ImGuiButtonFlags_MouseButtonRight |
                                ImGuiButtonFlags_MouseButtonMiddle);
+    focusOnDoubleClick(viewer, ViewId::ThreeD);
     const ImGuiIO& io = ImGui::GetIO();
     // Only a drag that started on the 3D view moves the camera; a drag of anything else (a
     // slider, the curve) still renders reduced frames while it moves.
@@ -337,6 +368,7 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
     ImDrawList* draw = ImGui::GetWindowDrawList();
     if (viewer.chooseSeries) {
         emptyViewNote(draw, topLeft, size, "Choose a series\nin the Data panel");
+        drawBusyBar(session, topLeft, size);
         ImGui::End();
         ImGui::PopStyleVar();
         return;
@@ -386,19 +418,7 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
     std::snprintf(readout, sizeof readout, "%.0f ms  %dx%d%s", frame.renderMs, frame.size.x,
                   frame.size.y, frame.interacting ? "  (preview)" : "");
     draw->AddText(ImVec2(topLeft.x + 8, topLeft.y + 6), IM_COL32(255, 255, 255, 200), readout);
-    if (session.busy()) {
-        ImGui::SetCursorScreenPos(ImVec2(topLeft.x + 8, topLeft.y + size.y - 30));
-        char label[200];
-        const std::string stage = session.busyStage();
-        std::snprintf(label, sizeof label, "%s%s%s ... %.1f s", session.busyLabel().c_str(),
-                      stage.empty() ? "" : ": ", stage.c_str(), session.busySeconds());
-        // The scene builder reports how far it is; a build that reports nothing sweeps, to show
-        // the worker is alive.
-        const double fraction = session.busyFraction();
-        const float shown =
-            fraction >= 0.0 ? float(fraction) : float(std::fmod(ImGui::GetTime() * 0.5, 1.0));
-        ImGui::ProgressBar(shown, ImVec2(std::min(size.x - 16.0f, 420.0f), 0), label);
-    }
+    drawBusyBar(session, topLeft, size);
     // A failed frame (an upload, a GL error) leaves the last good picture, and says why.
     const std::string error =
         !session.lastError().empty() ? session.lastError() : viewer.renderer.error();
@@ -510,6 +530,9 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
     view.scale = scale;
     ImGui::InvisibleButton("slice", size,
                            ImGuiButtonFlags_MouseButtonLeft | ImGuiButtonFlags_MouseButtonRight);
+    focusOnDoubleClick(viewer, view.axis == SliceAxis::Axial     ? ViewId::Axial
+                               : view.axis == SliceAxis::Coronal ? ViewId::Coronal
+                                                                 : ViewId::Sagittal);
     const ImGuiIO& io = ImGui::GetIO();
     const glm::dvec2 mouse(io.MousePos.x, io.MousePos.y);
     if (ImGui::IsItemHovered()) {
@@ -517,9 +540,10 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
         viewer.hoverAxis = view.axis;
     }
     PanelState& panel = viewer.panel;
-    if (panel.tool != SliceTool::Crosshair) {
+    const bool measuring = panel.tool != SliceTool::Crosshair;
+    if (measuring && ImGui::IsItemClicked(ImGuiMouseButton_Left)) {
         // A click places the measurement's next point; its last point adds it.
-        if (ImGui::IsItemClicked(ImGuiMouseButton_Left)) {
+        {
             panel.pendingPoints.push_back(worldOfPixel(view.frame, view.pixelAt(mouse)));
             const std::size_t wanted = panel.tool == SliceTool::Distance ? 2 : 3;
             if (panel.pendingPoints.size() == wanted) {
@@ -536,7 +560,7 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
                 }
             }
         }
-    } else if (ImGui::IsItemActive() && ImGui::IsMouseDown(ImGuiMouseButton_Left)) {
+    } else if (!measuring && ImGui::IsItemActive() && ImGui::IsMouseDown(ImGuiMouseButton_Left)) {
         session.crosshairWorld = worldOfPixel(view.frame, view.pixelAt(mouse));
     } else if (ImGui::IsItemActive() && ImGui::IsMouseDown(ImGuiMouseButton_Right)) {
         const render::Window& window = session.sliceWindow;
@@ -579,6 +603,17 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
     draw->AddText(ImVec2(topLeft.x + 0.5f * size.x - 4, topLeft.y + 2), letters, letter(2).c_str());
     draw->AddText(ImVec2(topLeft.x + 0.5f * size.x - 4, topLeft.y + size.y - 16), letters,
                   letter(3).c_str());
+    // The window at the foot; while a right drag sets it, larger beside the cursor.
+    const render::Window& window = session.sliceWindow;
+    char windowText[64];
+    std::snprintf(windowText, sizeof windowText, "W %.4g  L %.4g", window.high - window.low,
+                  0.5 * (window.high + window.low));
+    draw->AddText(ImVec2(topLeft.x + 4, topLeft.y + size.y - 32), IM_COL32(255, 255, 255, 200),
+                  windowText);
+    if (ImGui::IsItemActive() && ImGui::IsMouseDown(ImGuiMouseButton_Right))
+        draw->AddText(ImGui::GetFont(), ImGui::GetFontSize() * 1.5f,
+                      ImVec2(float(mouse.x) + 12, float(mouse.y) + 12),
+                      IM_COL32(255, 255, 120, 255), windowText);
     char title[64];
     std::snprintf(title, sizeof title, "%s %.1f mm", sliceAxisName(view.axis),
                   view.frame.positionMm);
@@ -634,6 +669,8 @@ void handleKeys(Viewer& viewer)
         return;
     }
     if (ImGui::IsKeyPressed('S')) saveScreenshot(viewer);
+    if (ImGui::IsKeyPressed('L')) // the next layout
+        session.layout = ViewLayout((int(session.layout) + 1) % int(viewLayoutNames().size()));
     if (ImGui::IsKeyPressed('P'))
         saveFromWindow(viewer, "volclip-preset-", ".json",
                        [&](const std::filesystem::path& path) { session.savePreset(path); });
@@ -731,6 +768,9 @@ nlohmann::json layoutJson(const Viewer& viewer)
         {"hover", viewer.hover ? readoutJson(*viewer.hover) : nlohmann::json()},
         {"hover_view", viewer.hover ? sliceAxisName(viewer.hoverAxis) : ""},
         {"title", viewer.title},
+        {"view_layout", viewLayoutNames()[std::size_t(viewer.session.layout)]},
+        {"focus", viewNames()[std::size_t(viewer.session.focus)]},
+        {"view_shown", viewer.show3D},
         {"empty_view", viewer.chooseSeries}};
     const scene::Scene& scene = viewer.session.scene();
     layout["crosshair"] = readoutJson(readPoint(*scene.volume, scene.labelMap.get(),
@@ -837,7 +877,7 @@ bool scriptStepShown(Viewer& viewer)
     // A held worker finishes nothing: what it holds is not waited for (hold-worker).
     const bool working = viewer.session.busy() && !viewer.session.workerHeld();
     if ((viewer.drag.active && viewer.drag.wait) || !viewer.input.empty() || working) return false;
-    if (viewer.drag.active) return true;
+    if (viewer.drag.active || !viewer.show3D) return true; // no 3D frame to wait for
     const ViewFrame& frame = viewer.renderer.shown();
     const bool shown = frame.stateVersion == std::uint64_t(viewer.session.version()) &&
                        !frame.interacting && frame.size == viewer.viewSize;
@@ -892,7 +932,18 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
             session.showStandardView(parseStandardView(a[0]));
         else if (verb == "reset")
             session.resetCamera();
-        else if (verb == "tool") {
+        else if (verb == "slice-window") {
+            if (a.size() == 1)
+                session.setSliceWindowPreset(a[0]);
+            else if (const double width = number(script, step, a[0]); width > 0.0)
+                session.sliceWindow =
+                    render::Window::fromWidthLevel(width, number(script, step, a[1]));
+            else
+                throw Error("slice-window: the width must be above 0");
+        } else if (verb == "view-layout") {
+            session.layout = parseViewLayout(a[0]);
+            if (a.size() > 1) session.focus = parseViewName(a[1]);
+        } else if (verb == "tool") {
             const std::map<std::string, SliceTool> tools = {{"crosshair", SliceTool::Crosshair},
                                                             {"distance", SliceTool::Distance},
                                                             {"angle", SliceTool::Angle}};
@@ -1010,6 +1061,7 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
 void requestFrame(Viewer& viewer)
 {
     ViewerSession& session = viewer.session;
+    if (!viewer.show3D) return;
     const auto now = Clock::now();
     if (session.version() != viewer.seenVersion) {
         viewer.seenVersion = session.version();
@@ -1051,8 +1103,10 @@ std::string windowTitle(const scene::Scene& scene)
 {
     const std::optional<io::DicomSeries>& series = scene.volume->series;
     if (!series) return "volclip - " + std::filesystem::path(scene.volumeName).filename().string();
-    std::string title = "volclip - " + personName(series->patientName);
-    if (!series->patientId.empty()) title += " (" + series->patientId + ")";
+    std::string patient = personName(series->patientName);
+    if (!series->patientId.empty())
+        patient += (patient.empty() ? "" : " ") + ("(" + series->patientId + ")");
+    std::string title = "volclip - " + (patient.empty() ? "unnamed patient" : patient);
     const std::string description =
         !series->description.empty()
             ? series->description
@@ -1065,11 +1119,15 @@ std::string windowTitle(const scene::Scene& scene)
 void afterSessionChanges(Viewer& viewer)
 {
     ViewerSession& session = viewer.session;
-    if (viewer.chooseSeries && session.sceneVersion() != viewer.placeholderScene)
+    if (viewer.chooseSeries && session.sceneVersion() != viewer.placeholderScene) {
+        // The placeholder was never the user's: no step back to it.
         viewer.chooseSeries = false;
+        session.clearHistory();
+    }
     viewer.panel.chooseSeries = viewer.chooseSeries;
     if (viewer.titledScene != session.sceneVersion()) {
         viewer.titledScene = session.sceneVersion();
+        viewer.panel.pendingPoints.clear(); // of a measurement on the scene before
         viewer.title = oneLine(viewer.chooseSeries
                                    ? "volclip - " + viewer.options.openAtStart.front().string() +
                                          ": choose a series"
@@ -1192,17 +1250,27 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
             ImGui::NewFrame();
             const glm::ivec2 framebuffer = context.framebufferSize();
             const float width = float(framebuffer.x), height = float(framebuffer.y);
-            const float slice =
-                std::min(height / 3.0f, std::max(120.0f, (width - kPanelWidth) * 0.3f));
             drawPanels(session, viewer.panel, ImVec2(0, 0), ImVec2(kPanelWidth, height),
                        viewer.viewSize);
             viewer.panelSize = ImVec2(kPanelWidth, height);
-            draw3DView(viewer, ImVec2(kPanelWidth, 0),
-                       ImVec2(std::max(width - kPanelWidth - slice, 1.0f), height));
+            const std::array<ViewRect, 4> views =
+                layoutViews(session.layout, session.focus,
+                            {{kPanelWidth, 0.0f}, {std::max(width - kPanelWidth, 1.0f), height}});
+            const auto imVec = [](glm::vec2 v) { return ImVec2(v.x, v.y); };
+            viewer.show3D = views[0].shown();
+            if (viewer.show3D)
+                draw3DView(viewer, imVec(views[0].origin), imVec(views[0].size));
+            else
+                viewer.interacting = ImGui::IsAnyItemActive();
             viewer.hover.reset();
-            for (int i = 0; i < 3; ++i)
-                drawSliceView(viewer, viewer.slices[std::size_t(i)],
-                              ImVec2(width - slice, slice * float(i)), ImVec2(slice, slice));
+            for (std::size_t i = 0; i < 3; ++i) {
+                SliceViewState& view = viewer.slices[i];
+                if (views[i + 1].shown())
+                    drawSliceView(viewer, view, imVec(views[i + 1].origin),
+                                  imVec(views[i + 1].size));
+                else
+                    view.size = ImVec2(0, 0);
+            }
             drawHoverReadout(viewer);
             handleKeys(viewer);
             // A step of undo once nothing is held: a drag, or typing in a field, is one.

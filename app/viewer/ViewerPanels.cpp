@@ -420,6 +420,48 @@ void measurementsPanel(ViewerSession& session, PanelState& panel)
     }
 }
 
+void slicesPanel(ViewerSession& session, PanelState& panel)
+{
+    // The slices' window: typed, or a preset; a right drag on a slice sets it too.
+    const render::Window& window = session.sliceWindow;
+    double width = window.high - window.low, level = 0.5 * (window.high + window.low);
+    ImGui::SetNextItemWidth(90);
+    bool typed = ImGui::InputDouble("W##slices", &width, 0.0, 0.0, "%.6g",
+                                    ImGuiInputTextFlags_EnterReturnsTrue);
+    ImGui::SameLine();
+    ImGui::SetNextItemWidth(90);
+    typed = ImGui::InputDouble("L##slices", &level, 0.0, 0.0, "%.6g",
+                               ImGuiInputTextFlags_EnterReturnsTrue) ||
+            typed;
+    if (typed)
+        attemptField(panel, "slice-window", [&] {
+            if (!(width > 0.0) || !std::isfinite(width) || !std::isfinite(level))
+                throw Error("slice window: the width must be above 0");
+            session.sliceWindow = render::Window::fromWidthLevel(width, level);
+        });
+    fieldNote(panel, "slice-window");
+    for (const char* preset : {"auto", "mr-brain", "full"}) {
+        ImGui::SameLine();
+        if (ImGui::SmallButton(preset))
+            attemptField(panel, "slice-window", [&] { session.setSliceWindowPreset(preset); });
+    }
+    // The layout of the views (L cycles them; a double click makes a view the large one).
+    int layout = int(session.layout);
+    const std::vector<std::string>& layouts = viewLayoutNames();
+    for (std::size_t i = 0; i < layouts.size(); ++i) {
+        if (i) ImGui::SameLine();
+        if (ImGui::RadioButton(layouts[i].c_str(), &layout, int(i)))
+            session.layout = ViewLayout(layout);
+    }
+    // The crosshair's readout (the cursor's, over a slice, is at the 3D view's foot).
+    const scene::Scene& scene = session.scene();
+    ImGui::TextWrapped("crosshair %s",
+                       readoutText(readPoint(*scene.volume, scene.labelMap.get(),
+                                             scene.labelTable ? &*scene.labelTable : nullptr,
+                                             session.crosshairWorld))
+                           .c_str());
+}
+
 void viewPanel(ViewerSession& session)
 {
     const auto& names = standardViewNames();
@@ -438,13 +480,6 @@ void viewPanel(ViewerSession& session)
     if (ImGui::Button("redo (Ctrl+Y)")) session.redo();
     ImGui::EndDisabled();
     ImGui::TextDisabled("left drag orbits, Shift/middle drag pans, right drag or wheel zooms");
-    // The crosshair's readout (the cursor's, over a slice, is at the 3D view's foot).
-    const scene::Scene& scene = session.scene();
-    ImGui::TextWrapped("crosshair %s",
-                       readoutText(readPoint(*scene.volume, scene.labelMap.get(),
-                                             scene.labelTable ? &*scene.labelTable : nullptr,
-                                             session.crosshairWorld))
-                           .c_str());
 }
 
 } // namespace
@@ -469,6 +504,8 @@ void drawPanels(ViewerSession& session, PanelState& panel, ImVec2 origin, ImVec2
     panel.browserRowsOnScreen.clear();
     if (ImGui::CollapsingHeader("Data")) dataPanel(session, panel);
     if (ImGui::CollapsingHeader("View", ImGuiTreeNodeFlags_DefaultOpen)) viewPanel(session);
+    // Closed at first: the panels below stay where they were.
+    if (ImGui::CollapsingHeader("Slices")) slicesPanel(session, panel);
     if (panel.openTransferFunction) ImGui::SetNextItemOpen(true);
     panel.openTransferFunction = false;
     panel.curvePointsOnScreen.clear();

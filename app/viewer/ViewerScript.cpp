@@ -15,18 +15,19 @@ namespace {
 const std::map<std::string, std::pair<int, int>>& verbArity()
 {
     static const std::map<std::string, std::pair<int, int>> arity{
-        {"preset", {1, 1}},      {"technique", {1, 1}},   {"mode", {1, 1}},
-        {"clipping", {1, 1}},    {"clip-label", {2, 2}},  {"clip-translate", {1, 1}},
-        {"clip-rotate", {1, 1}}, {"clip-scale", {1, 1}},  {"drag-clip", {2, 2}},
-        {"orbit", {2, 2}},       {"pan", {2, 2}},         {"zoom", {1, 1}},
-        {"view", {1, 1}},        {"reset", {0, 0}},       {"tf", {1, 1}},
-        {"window", {2, 2}},      {"tags", {1, 1}},        {"label", {2, 2}},
-        {"crosshair", {1, 1}},   {"screenshot", {1, 2}},  {"window-screenshot", {1, 1}},
-        {"save-preset", {1, 1}}, {"frames", {1, 1}},      {"quit", {0, 0}},
-        {"drop", {1, 64}},       {"open-series", {1, 1}}, {"panel-state", {1, 1}},
-        {"hold-worker", {1, 1}}, {"mouse-drag", {3, 6}},  {"open-panel", {1, 1}},
-        {"focus-path", {0, 0}},  {"layout", {1, 1}},      {"undo", {0, 0}},
-        {"redo", {0, 0}},        {"probe-point", {3, 3}}, {"tool", {1, 1}},
+        {"preset", {1, 1}},      {"technique", {1, 1}},    {"mode", {1, 1}},
+        {"clipping", {1, 1}},    {"clip-label", {2, 2}},   {"clip-translate", {1, 1}},
+        {"clip-rotate", {1, 1}}, {"clip-scale", {1, 1}},   {"drag-clip", {2, 2}},
+        {"orbit", {2, 2}},       {"pan", {2, 2}},          {"zoom", {1, 1}},
+        {"view", {1, 1}},        {"reset", {0, 0}},        {"tf", {1, 1}},
+        {"window", {2, 2}},      {"tags", {1, 1}},         {"label", {2, 2}},
+        {"crosshair", {1, 1}},   {"screenshot", {1, 2}},   {"window-screenshot", {1, 1}},
+        {"save-preset", {1, 1}}, {"frames", {1, 1}},       {"quit", {0, 0}},
+        {"drop", {1, 64}},       {"open-series", {1, 1}},  {"panel-state", {1, 1}},
+        {"hold-worker", {1, 1}}, {"mouse-drag", {3, 6}},   {"open-panel", {1, 1}},
+        {"focus-path", {0, 0}},  {"layout", {1, 1}},       {"undo", {0, 0}},
+        {"redo", {0, 0}},        {"probe-point", {3, 3}},  {"tool", {1, 1}},
+        {"view-layout", {1, 2}}, {"slice-window", {1, 2}},
     };
     return arity;
 }

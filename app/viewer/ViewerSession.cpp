@@ -99,8 +99,14 @@ void ViewerSession::applyScene(scene::SceneSpec spec, scene::Scene scene, bool k
                                                            *spec_.viewer.sliceLevel)
                           : scene_->window;
     }
-    // What the session keeps of them is crosshairWorld and sliceWindow (currentSpec).
+    if (!spec_.viewer.layout.empty()) layout = parseViewLayout(spec_.viewer.layout);
+    if (!spec_.viewer.focus.empty()) focus = parseViewName(spec_.viewer.focus);
+    // What the session keeps of them is in its members (currentSpec).
     spec_.viewer = {};
+    labelMillilitres_.clear();
+    if (scene_->labelMap)
+        for (const io::LabelVolume& volume : io::labelVolumes(*scene_->labelMap))
+            labelMillilitres_[volume.id] = volume.millilitres;
     labelsFromSpec();
     // Requests about the old scene are moot.
     pending_.clear();
@@ -128,6 +134,8 @@ scene::SceneSpec ViewerSession::currentSpec() const
     spec.viewer.sliceWindow = sliceWindow.high - sliceWindow.low;
     spec.viewer.sliceLevel = 0.5 * (sliceWindow.high + sliceWindow.low);
     spec.viewer.crosshairMm = crosshairWorld;
+    spec.viewer.layout = viewLayoutNames()[std::size_t(layout)];
+    spec.viewer.focus = viewNames()[std::size_t(focus)];
     // Clipping switched off: the scene shown has no clip objects.
     if (!clipEnabled_) {
         spec.clip.objects.clear();
@@ -202,8 +210,20 @@ void ViewerSession::setTfPreset(const std::string& name)
     setTfPreset(scene::parseNamed<render::TfPreset>(name, "tf"));
 }
 
+namespace {
+
+/// Throw Error unless every component of `value` is a finite number (a typed "nan" or "inf").
+void requireFinite(std::initializer_list<double> values, const std::string& what)
+{
+    for (double value : values)
+        if (!std::isfinite(value)) throw Error(what + ": expected finite numbers");
+}
+
+} // namespace
+
 void ViewerSession::setWindow(double width, double level)
 {
+    requireFinite({width, level}, "window");
     width = std::max(width, 1e-6);
     spec_.tf.window = width;
     spec_.tf.level = level;
@@ -300,12 +320,14 @@ void ViewerSession::applyClipTransform()
 
 void ViewerSession::setClipTranslate(const glm::dvec3& mm)
 {
+    requireFinite({mm.x, mm.y, mm.z}, "clip translation");
     spec_.clip.translateMm = mm;
     applyClipTransform();
 }
 
 void ViewerSession::setClipRotate(const glm::dvec3& degrees)
 {
+    requireFinite({degrees.x, degrees.y, degrees.z}, "clip rotation");
     spec_.clip.rotateDeg = degrees;
     applyClipTransform();
 }
@@ -437,6 +459,7 @@ void ViewerSession::rebuildClips()
         restored.mode = now.mode;
         restored.overlay = now.overlay;
         session.spec_.clip = restored;
+        session.afterRollback();
     };
     submit("clip", std::move(work));
 }
@@ -460,9 +483,6 @@ void ViewerSession::labelsFromSpec()
     }
     const std::set<std::uint16_t> unclipped(tags.unclipped.begin(), tags.unclipped.end());
     std::map<std::uint16_t, std::size_t> indexOf;
-    std::map<std::uint16_t, double> millilitres;
-    for (const io::LabelVolume& volume : io::labelVolumes(*scene_->labelMap))
-        millilitres[volume.id] = volume.millilitres;
     for (std::uint16_t id : ids) {
         LabelState state;
         state.id = id;
@@ -474,7 +494,8 @@ void ViewerSession::labelsFromSpec()
         state.colour = glm::u8vec3(colours[id]);
         state.tagged = tagged.count(id) > 0;
         state.keptInCut = unclipped.count(id) > 0;
-        state.millilitres = millilitres[id];
+        const auto volume = labelMillilitres_.find(id);
+        state.millilitres = volume == labelMillilitres_.end() ? 0.0 : volume->second;
         indexOf[id] = labels_.size();
         labels_.push_back(state);
     }
@@ -603,6 +624,7 @@ void ViewerSession::rebuildTags()
         session.givenTagStyles_ = session.builtGivenTagStyles_;
         session.labelsFromSpec();
         ++session.sliceVersion_;
+        session.afterRollback();
     };
     submit("tags", std::move(work));
 }
@@ -624,6 +646,22 @@ void ViewerSession::loadPreset(const std::string& fileOrName)
     };
     work.rollback = [](ViewerSession&) {}; // the spec changes only with the new scene
     submit("scene", std::move(work));
+}
+
+void ViewerSession::setSliceWindowPreset(const std::string& name)
+{
+    const io::Volume& volume = *scene_->volume;
+    if (name == "auto")
+        sliceWindow = {volume.percentile(0.01), volume.percentile(0.99)};
+    else if (name == "mr-brain")
+        sliceWindow = {volume.minValue, volume.percentile(0.999)};
+    else if (name == "full")
+        sliceWindow = {volume.minValue, volume.maxValue};
+    else
+        throw Error("slice window " + name + ": expected auto, mr-brain, full or WIDTH LEVEL");
+    // A volume of one value has no width: the slices show it mid-grey.
+    if (!(sliceWindow.high > sliceWindow.low))
+        sliceWindow = render::Window::fromWidthLevel(1.0, sliceWindow.low);
 }
 
 // Measurements -------------------------------------------------------------------------------
@@ -660,18 +698,40 @@ bool ViewerSession::UndoState::operator==(const UndoState& other) const
                             a.azimuthDeg == b.azimuthDeg && a.elevationDeg == b.elevationDeg &&
                             a.zoom == b.zoom && a.viewAngleDeg == b.viewAngleDeg &&
                             a.viewUp == b.viewUp && a.front == b.front;
-    return sameCamera && spec == other.spec && givenTagStyles == other.givenTagStyles &&
+    const render::OrbitCamera& h = home;
+    const render::OrbitCamera& k = other.home;
+    const bool sameHome = h.target == k.target && h.distanceMm == k.distanceMm &&
+                          h.azimuthDeg == k.azimuthDeg && h.elevationDeg == k.elevationDeg &&
+                          h.zoom == k.zoom;
+    return sameCamera && sameHome && spec == other.spec && givenTagStyles == other.givenTagStyles &&
            clipEnabled == other.clipEnabled && window == other.window &&
            sliceWindow == other.sliceWindow;
 }
 
 ViewerSession::UndoState ViewerSession::undoState() const
 {
-    return {spec_, givenTagStyles_, camera_, clipEnabled_, scene_->window, sliceWindow};
+    return {spec_, givenTagStyles_, camera_, home_, clipEnabled_, scene_->window, sliceWindow};
+}
+
+void ViewerSession::clearHistory()
+{
+    if (restoring_ != Restoring::None) return;
+    undo_.clear();
+    redo_.clear();
+    committed_ = undoState();
+}
+
+void ViewerSession::afterRollback()
+{
+    if (restoring_ != Restoring::None || !committed_) return;
+    const UndoState now = undoState();
+    if (!undo_.empty() && undo_.back() == now) undo_.pop_back();
+    committed_ = now;
 }
 
 void ViewerSession::commitStep()
 {
+    if (restoring_ != Restoring::None) return;
     UndoState now = undoState();
     if (!committed_) {
         committed_ = std::move(now);
@@ -686,27 +746,29 @@ void ViewerSession::commitStep()
 
 bool ViewerSession::undo()
 {
+    if (restoring_ != Restoring::None) return false;
     commitStep();
     if (undo_.empty()) return false;
     redo_.push_back(*committed_);
     committed_ = std::move(undo_.back());
     undo_.pop_back();
-    restore(*committed_);
+    restore(*committed_, Restoring::Undo);
     return true;
 }
 
 bool ViewerSession::redo()
 {
+    if (restoring_ != Restoring::None) return false;
     commitStep();
     if (redo_.empty()) return false;
     undo_.push_back(*committed_);
     committed_ = std::move(redo_.back());
     redo_.pop_back();
-    restore(*committed_);
+    restore(*committed_, Restoring::Redo);
     return true;
 }
 
-void ViewerSession::restore(const UndoState& state)
+void ViewerSession::restore(const UndoState& state, Restoring direction)
 {
     const scene::SceneSpec& target = state.spec;
     const bool sameData = target.volume == spec_.volume && target.frame == spec_.frame &&
@@ -722,18 +784,32 @@ void ViewerSession::restore(const UndoState& state)
             auto built = std::make_shared<scene::Scene>(scene::build(state.spec, progress));
             for (const std::string& warning : built->warnings) warn(warning);
             return [state, built](ViewerSession& session) {
+                // The crosshair stays where it is: moving it is no step.
+                const glm::dvec3 crosshair = session.crosshairWorld;
                 session.applyScene(state.spec, std::move(*built));
+                session.crosshairWorld = crosshair;
                 session.givenTagStyles_ = state.givenTagStyles;
                 session.camera_ = state.camera;
+                session.home_ = state.home;
                 session.clipEnabled_ = state.clipEnabled;
                 session.sliceWindow = state.sliceWindow;
                 session.scene_->window = state.window;
                 session.updateTransferFunction();
+                session.restoring_ = Restoring::None;
                 session.committed_ = session.undoState();
             };
         };
-        // The step's scene could not be built: the session stays, and so does its step.
-        work.rollback = [](ViewerSession& session) { session.committed_ = session.undoState(); };
+        // The step's scene could not be built: the session stays as it is, and the step goes
+        // back to the stack it came from.
+        work.rollback = [](ViewerSession& session) {
+            const Restoring from = std::exchange(session.restoring_, Restoring::None);
+            std::vector<UndoState>& back = from == Restoring::Undo ? session.undo_ : session.redo_;
+            std::vector<UndoState>& forth = from == Restoring::Undo ? session.redo_ : session.undo_;
+            back.push_back(*session.committed_);
+            if (!forth.empty()) forth.pop_back();
+            session.committed_ = session.undoState();
+        };
+        restoring_ = direction;
         submit("scene", std::move(work));
         return;
     }
@@ -744,7 +820,10 @@ void ViewerSession::restore(const UndoState& state)
     const bool tagWindow = !(state.window == scene_->window) && target.tags.enabled;
     spec_.tf = target.tf;
     spec_.render = target.render;
+    scene_->settings.stepVoxels = target.render.stepVoxels;
+    scene_->settings.background = target.render.background;
     spec_.measurements = target.measurements;
+    home_ = state.home;
     spec_.camera = target.camera;
     spec_.clip = target.clip;
     scene_->window = state.window;

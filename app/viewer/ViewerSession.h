@@ -2,6 +2,7 @@
 
 #include "OpenData.h"
 #include "OutputFiles.h"
+#include "ViewLayout.h"
 #include "ViewRenderer.h"
 
 #include "volclip/scene/Scene.h"
@@ -123,6 +124,13 @@ public:
     // Slices: the crosshair (world mm) the three slice views go through, their window.
     glm::dvec3 crosshairWorld{0.0};
     render::Window sliceWindow;
+    /// The slices' window from a preset: "auto" (the 1st to 99th percentile of the volume's
+    /// intensities), "mr-brain" (what the 3D MR presets lie over: the lowest intensity to the
+    /// 99.9th percentile), "full" (the whole range). Throws Error for another name.
+    void setSliceWindowPreset(const std::string& name);
+    /// How the views are laid out, and which is the large one (ViewLayout.h).
+    ViewLayout layout = ViewLayout::Large;
+    ViewId focus = ViewId::ThreeD;
     bool overlayOutline = false;
     float overlayOpacity = 0.4f;
     /// Bumped whatever the slices show changes (labels, clip), so the views know to redraw.
@@ -204,6 +212,8 @@ public:
     bool undo();
     /// Forward to the step undo() left; false when there is none.
     bool redo();
+    /// Forget every step (the scene on screen becomes the first): after a placeholder scene.
+    void clearHistory();
     std::size_t undoSteps() const { return undo_.size(); }
     std::size_t redoSteps() const { return redo_.size(); }
     /// How many steps back undo() goes at most; older ones are forgotten.
@@ -276,6 +286,7 @@ private:
         scene::SceneSpec spec;
         std::vector<scene::TagStyleSpec> givenTagStyles;
         render::OrbitCamera camera;
+        render::OrbitCamera home; // where R goes
         bool clipEnabled = true;
         render::Window window;
         render::Window sliceWindow;
@@ -283,7 +294,11 @@ private:
     };
     UndoState undoState() const;
     /// Make `state` the session's: the parts that differ, rebuilt where they need a build.
-    void restore(const UndoState& state);
+    enum class Restoring;
+    void restore(const UndoState& state, Restoring direction);
+    /// After a build failed and its rollback put the spec back: the step it was asked in is
+    /// the state now, not one to undo to.
+    void afterRollback();
     io::Image renderImage(const ViewFrameRequest& request) const;
 
     scene::SceneSpec spec_;
@@ -334,6 +349,12 @@ private:
     std::vector<UndoState> undo_;
     std::vector<UndoState> redo_;
     std::optional<UndoState> committed_; // the state at the last commitStep()
+    /// A step of other data is being built on the worker: no steps are made or moved until it
+    /// is applied (or fails, and goes back to the stack it came from).
+    enum class Restoring { None, Undo, Redo };
+    Restoring restoring_ = Restoring::None;
+    /// The volume of each label of the scene's label map, counted once per scene.
+    std::map<std::uint16_t, double> labelMillilitres_;
 
     std::optional<DicomListing> dicomListing_;
     int dicomListingVersion_ = 0;

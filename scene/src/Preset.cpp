@@ -398,7 +398,14 @@ void readViewer(Reader r, ViewerSpec& viewer)
         viewer.sliceWindow = window[0];
         viewer.sliceLevel = window[1];
     }
-    if (r.has("crosshair")) viewer.crosshairMm = r.vector("crosshair");
+    if (r.has("crosshair")) {
+        viewer.crosshairMm = r.vector("crosshair");
+        const glm::dvec3& c = *viewer.crosshairMm;
+        if (!std::isfinite(c.x) || !std::isfinite(c.y) || !std::isfinite(c.z))
+            r.fail("crosshair", "expected finite numbers [x, y, z]");
+    }
+    if (r.has("layout")) viewer.layout = r.choice("layout", viewerLayoutNames());
+    if (r.has("focus")) viewer.focus = r.choice("focus", viewerViewNames());
     r.finish();
 }
 
@@ -660,6 +667,8 @@ json presetJson(const SceneSpec& spec, const fs::path& presetFile)
             v["slice_window"] = {*viewer.sliceWindow, *viewer.sliceLevel};
         if (viewer.crosshairMm)
             v["crosshair"] = {viewer.crosshairMm->x, viewer.crosshairMm->y, viewer.crosshairMm->z};
+        if (!viewer.layout.empty()) v["layout"] = viewer.layout;
+        if (!viewer.focus.empty()) v["focus"] = viewer.focus;
         preset["viewer"] = v;
     }
     return preset;

@@ -378,6 +378,18 @@ std::string ClipObjectSpec::describe() const
     return "?";
 }
 
+const std::vector<std::string>& viewerLayoutNames()
+{
+    static const std::vector<std::string> names{"large", "2x2", "1x3", "single"};
+    return names;
+}
+
+const std::vector<std::string>& viewerViewNames()
+{
+    static const std::vector<std::string> names{"3d", "axial", "coronal", "sagittal"};
+    return names;
+}
+
 double MeasurementSpec::value() const
 {
     if (kind == MeasurementKind::Distance)

@@ -20,3 +20,8 @@ volclip_add_test(OpenDataTest
 volclip_add_test(InputQueueTest
     InputQueueTest.cpp
     LIBS volclip_viewer PkgConfig::IMGUI PkgConfig::GLFW)
+
+# Where the layouts put the four views (no window).
+volclip_add_test(ViewLayoutTest
+    ViewLayoutTest.cpp
+    LIBS volclip_viewer)

@@ -548,6 +548,11 @@ TEST_F(ViewerSessionGLTest, OpeningOtherDataIsAStepThatUndoReopensTheDataBefore)
     session->commitStep();
     ASSERT_EQ(session->spec().volume, dir_ / "small.nii.gz");
     ASSERT_TRUE(session->undo());
+    // The viewer commits every idle frame, also while the step's data is being built: that
+    // makes no step, and a second undo meanwhile waits for it.
+    session->commitStep();
+    EXPECT_FALSE(session->undo());
+    session->commitStep();
     session->waitIdle();
     ASSERT_TRUE(session->lastError().empty()) << session->lastError();
     EXPECT_EQ(session->spec().volume, options_.volume);
@@ -555,6 +560,13 @@ TEST_F(ViewerSessionGLTest, OpeningOtherDataIsAStepThatUndoReopensTheDataBefore)
     EXPECT_EQ(test::compareImages(session->render3D(size_, false), before, 0).maxChannelDelta, 0);
     EXPECT_EQ(session->undoSteps(), 0u);
     EXPECT_EQ(session->redoSteps(), 1u);
+    // And back to the small volume.
+    ASSERT_TRUE(session->redo());
+    session->commitStep();
+    session->waitIdle();
+    EXPECT_EQ(session->spec().volume, dir_ / "small.nii.gz");
+    EXPECT_EQ(session->undoSteps(), 1u);
+    EXPECT_EQ(session->redoSteps(), 0u);
 }
 
 TEST_F(ViewerSessionGLTest, AClipScaleThatCannotBeMeantIsRefusedAndTheSceneStays)

@@ -170,11 +170,18 @@ struct MeasurementSpec {
     bool operator==(const MeasurementSpec&) const = default;
 };
 
+/// The viewer's layouts: "large", "2x2", "1x3", "single" (docs/viewer.md).
+const std::vector<std::string>& viewerLayoutNames();
+/// The viewer's views: "3d", "axial", "coronal", "sagittal".
+const std::vector<std::string>& viewerViewNames();
+
 /// What the viewer shows beside the 3D picture, kept in presets: `volclip render` leaves it.
 struct ViewerSpec {
     std::optional<double> sliceWindow; ///< the slices' window width, scanner units
     std::optional<double> sliceLevel;  ///< its centre
     std::optional<glm::dvec3> crosshairMm;
+    std::string layout; ///< one of viewerLayoutNames(); empty: the viewer's default
+    std::string focus;  ///< the large view, one of viewerViewNames(); empty: the 3D view
     bool operator==(const ViewerSpec&) const = default;
 };
 
