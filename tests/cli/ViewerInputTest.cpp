@@ -501,3 +501,44 @@ TEST(ViewerInputTest, ADistanceOfTwoClicksOnTheAxialSliceIsTheTrueOneWithinHalfA
     ASSERT_EQ(preset["measurements"].size(), 1u);
     EXPECT_EQ(preset["measurements"][0]["points"], m["points"]);
 }
+
+TEST(ViewerInputTest, ADoubleClickMakesTheCoronalViewTheLargeOneAndAPresetKeepsTheLayout)
+{
+    requireXInput();
+    VOLCLIP_REQUIRE_MRICRON(ch2, "ch2.nii.gz");
+    const fs::path dir = test::scratchDir("viewer-input-layout");
+    std::ofstream(dir / "s.txt") << "slice-window auto\nframes 3\nlayout ready.json\nframes 400\n"
+                                    "layout clicked.json\nsave-preset laid-out.json\n";
+    const std::string codes = runSession(
+        dir, "view --volume " + ch2.string() + " --size 400x400 --script s.txt",
+        "$XINPUT wait-window volclip 120 wait-file ready.json 120 && "
+        "$XINPUT wait-window volclip 120 double-click $(/usr/bin/python3 -c \"import json; "
+        "r = json.load(open('ready.json'))['slices']['coronal']['rect']; "
+        "print(round(r[0] + r[2] / 2), round(r[1] + r[3] / 2))\") 1",
+        "1280x800x24");
+    EXPECT_EQ(codes, "0 0\n") << test::readText(dir / "viewer.err")
+                              << test::readText(dir / "xinput.out");
+    const nlohmann::json ready = readJson(dir / "ready.json");
+    const nlohmann::json clicked = readJson(dir / "clicked.json");
+    ASSERT_FALSE(ready.is_null() || clicked.is_null());
+    EXPECT_EQ(ready["focus"], "3d");
+    EXPECT_EQ(clicked["view_layout"], "large");
+    EXPECT_EQ(clicked["focus"], "coronal");
+    // The coronal view is now the large one, the 3D view one of the column's.
+    const auto& coronal = clicked["slices"]["coronal"]["rect"];
+    const auto& view = clicked["view"];
+    EXPECT_GT(coronal[2].get<double>(), 2.0 * view[2].get<double>()) << clicked.dump();
+    // Saved in the preset, and laid out so again from it.
+    const nlohmann::json preset = readJson(dir / "laid-out.json");
+    EXPECT_EQ(preset["viewer"]["layout"], "large");
+    EXPECT_EQ(preset["viewer"]["focus"], "coronal");
+    ASSERT_TRUE(preset["viewer"]["slice_window"].is_array());
+    std::ofstream(dir / "again.txt") << "frames 3\nlayout again.json\n";
+    const test::CliRun again = test::runVolclip(
+        dir, "view --preset laid-out.json --script again.txt",
+        "xvfb-run -a -s '-screen 0 1280x800x24'", 300.0);
+    ASSERT_EQ(again.exitCode, 0) << again.err;
+    const nlohmann::json laidOut = readJson(dir / "again.json");
+    EXPECT_EQ(laidOut["focus"], "coronal");
+    EXPECT_EQ(laidOut["crosshair"]["ras_mm"], clicked["crosshair"]["ras_mm"]);
+}
