@@ -20,6 +20,7 @@ CommandRunner addViewCommand(CLI::App& root)
         std::string savePreset;
         std::string script;
         std::string stats;
+        std::string annotate = "on";
     };
     auto options = std::make_shared<Options>();
     CLI::App* command =
@@ -27,6 +28,11 @@ CommandRunner addViewCommand(CLI::App& root)
     command->add_option("FILE", options->file,
                         "MR volume (a file, or a DICOM folder); default: the demo volume");
     addSceneFlags(*command, options->scene);
+    command
+        ->add_option("--annotate", options->annotate,
+                     "on: patient, study, series, window and slice text on the views (default); "
+                     "off: none; anonymous: without the patient's name, ID and dates")
+        ->check(CLI::IsMember({"on", "off", "anonymous"}));
     command->add_option("--frames", options->frames, "quit after N frames (scripted runs)")
         ->check(nonNegativeNumber());
     command->add_option("--screenshot", options->screenshot, "save the last frame as PNG on quit");
@@ -54,6 +60,9 @@ CommandRunner addViewCommand(CLI::App& root)
         } else if (!file.empty())
             options->scene.spec.volume = file;
         viewer.maxFrames = options->frames;
+        viewer.annotate = options->annotate == "off"         ? ViewerOptions::Annotate::Off
+                          : options->annotate == "anonymous" ? ViewerOptions::Annotate::Anonymous
+                                                             : ViewerOptions::Annotate::On;
         if (!options->screenshot.empty()) viewer.screenshotOnExit = options->screenshot;
         if (!options->savePreset.empty()) {
             checkOutputPath(options->savePreset, {".json"}, "--save-preset");

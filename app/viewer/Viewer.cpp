@@ -13,6 +13,7 @@
 #include "volclip/gl/GlObject.h"
 #include "volclip/gl/Readback.h"
 #include "volclip/io/Error.h"
+#include "volclip/segmentation/LabelSelection.h"
 #include "volclip/io/Message.h"
 #include "volclip/render/Camera.h"
 
@@ -221,6 +222,70 @@ void saveWindowScreenshot(const glm::ivec2 size, const std::filesystem::path& pa
 
 /// The 3D view: the ray caster's picture, mouse camera and clip dragging, the crosshair, the
 /// frame time and the worker's progress.
+/// "DOE, JANE" of a DICOM person name ("DOE^JANE": family, given, middle, prefix, suffix).
+std::string personName(const std::string& dicom)
+{
+    std::string name;
+    int part = 0;
+    for (char c : dicom) {
+        if (c != '^') {
+            name += c;
+            continue;
+        }
+        name += part++ == 0 ? ", " : " ";
+    }
+    while (!name.empty() && (name.back() == ' ' || name.back() == ',')) name.pop_back();
+    return name;
+}
+
+/// "T1 axial", or "MR series 3" without a description.
+std::string seriesDescription(const io::DicomSeries& series)
+{
+    return !series.description.empty()
+               ? series.description
+               : series.modality + " series " + std::to_string(series.seriesNumber);
+}
+
+/// "2024-03-01" of a DICOM date "20240301" (as it is when it is not 8 digits).
+std::string dicomDate(const std::string& date)
+{
+    if (date.size() != 8) return date;
+    return date.substr(0, 4) + "-" + date.substr(4, 2) + "-" + date.substr(6, 2);
+}
+
+/// The lines at the 3D view's top right, as PACS viewers show them: patient (name, ID), study
+/// (date, description), series; for a file that is not DICOM, its name. Anonymous: no name, ID
+/// or date.
+std::vector<std::string> cornerLines(const scene::Scene& scene, bool anonymous)
+{
+    const std::optional<io::DicomSeries>& series = scene.volume->series;
+    if (!series) return {std::filesystem::path(scene.volumeName).filename().string()};
+    std::vector<std::string> lines;
+    if (!anonymous) {
+        lines.push_back(personName(series->patientName));
+        if (!series->patientId.empty()) lines.push_back("ID " + series->patientId);
+        if (!series->studyDate.empty()) lines.push_back(dicomDate(series->studyDate));
+    }
+    if (!series->studyDescription.empty()) lines.push_back(series->studyDescription);
+    lines.push_back(seriesDescription(*series));
+    std::erase_if(lines, [](const std::string& line) { return line.empty(); });
+    for (std::string& line : lines) line = oneLine(line);
+    return lines;
+}
+
+/// The window's title: the patient (name, ID) and series of a DICOM volume, else the file.
+std::string windowTitle(const scene::Scene& scene, bool anonymous)
+{
+    const std::optional<io::DicomSeries>& series = scene.volume->series;
+    if (!series) return "volclip - " + std::filesystem::path(scene.volumeName).filename().string();
+    if (anonymous) return "volclip - " + seriesDescription(*series);
+    std::string patient = personName(series->patientName);
+    if (!series->patientId.empty())
+        patient += (patient.empty() ? "" : " ") + ("(" + series->patientId + ")");
+    std::string title = "volclip - " + (patient.empty() ? "unnamed patient" : patient);
+    return title + " - " + seriesDescription(*series);
+}
+
 /// "23.4 mm", "87.2 deg".
 std::string measurementText(const scene::MeasurementSpec& measurement)
 {
@@ -418,6 +483,16 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
     std::snprintf(readout, sizeof readout, "%.0f ms  %dx%d%s", frame.renderMs, frame.size.x,
                   frame.size.y, frame.interacting ? "  (preview)" : "");
     draw->AddText(ImVec2(topLeft.x + 8, topLeft.y + 6), IM_COL32(255, 255, 255, 200), readout);
+    if (viewer.options.annotate != ViewerOptions::Annotate::Off) {
+        float y = topLeft.y + 6;
+        for (const std::string& line : cornerLines(
+                 session.scene(), viewer.options.annotate == ViewerOptions::Annotate::Anonymous)) {
+            const float width = ImGui::CalcTextSize(line.c_str()).x;
+            draw->AddText(ImVec2(topLeft.x + size.x - width - 8, y), IM_COL32(255, 255, 255, 220),
+                          line.c_str());
+            y += ImGui::GetTextLineHeight();
+        }
+    }
     drawBusyBar(session, topLeft, size);
     // A failed frame (an upload, a GL error) leaves the last good picture, and says why.
     const std::string error =
@@ -608,8 +683,9 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
     char windowText[64];
     std::snprintf(windowText, sizeof windowText, "W %.4g  L %.4g", window.high - window.low,
                   0.5 * (window.high + window.low));
-    draw->AddText(ImVec2(topLeft.x + 4, topLeft.y + size.y - 32), IM_COL32(255, 255, 255, 200),
-                  windowText);
+    if (viewer.options.annotate != ViewerOptions::Annotate::Off)
+        draw->AddText(ImVec2(topLeft.x + 4, topLeft.y + size.y - 32), IM_COL32(255, 255, 255, 200),
+                      windowText);
     if (ImGui::IsItemActive() && ImGui::IsMouseDown(ImGuiMouseButton_Right))
         draw->AddText(ImGui::GetFont(), ImGui::GetFontSize() * 1.5f,
                       ImVec2(float(mouse.x) + 12, float(mouse.y) + 12),
@@ -768,6 +844,11 @@ nlohmann::json layoutJson(const Viewer& viewer)
         {"hover", viewer.hover ? readoutJson(*viewer.hover) : nlohmann::json()},
         {"hover_view", viewer.hover ? sliceAxisName(viewer.hoverAxis) : ""},
         {"title", viewer.title},
+        {"corner_text",
+         viewer.options.annotate == ViewerOptions::Annotate::Off
+             ? std::vector<std::string>{}
+             : cornerLines(viewer.session.scene(),
+                           viewer.options.annotate == ViewerOptions::Annotate::Anonymous)},
         {"view_layout", viewLayoutNames()[std::size_t(viewer.session.layout)]},
         {"focus", viewNames()[std::size_t(viewer.session.focus)]},
         {"view_shown", viewer.show3D},
@@ -932,7 +1013,11 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
             session.showStandardView(parseStandardView(a[0]));
         else if (verb == "reset")
             session.resetCamera();
-        else if (verb == "slice-window") {
+        else if (verb == "box-around-labels") {
+            // IDS [MARGIN_MM]: "37,38" or "37-40".
+            const std::vector<std::uint16_t> ids = segmentation::parseLabelIds(a[0], verb);
+            session.addBoxAroundLabels(ids, a.size() > 1 ? number(script, step, a[1]) : 5.0);
+        } else if (verb == "slice-window") {
             if (a.size() == 1)
                 session.setSliceWindowPreset(a[0]);
             else if (const double width = number(script, step, a[0]); width > 0.0)
@@ -1082,38 +1167,6 @@ void requestFrame(Viewer& viewer)
     viewer.asked = asked;
 }
 
-/// "DOE, JANE" of a DICOM person name ("DOE^JANE": family, given, middle, prefix, suffix).
-std::string personName(const std::string& dicom)
-{
-    std::string name;
-    int part = 0;
-    for (char c : dicom) {
-        if (c != '^') {
-            name += c;
-            continue;
-        }
-        name += part++ == 0 ? ", " : " ";
-    }
-    while (!name.empty() && (name.back() == ' ' || name.back() == ',')) name.pop_back();
-    return name;
-}
-
-/// The window's title: the patient (name, ID) and series of a DICOM volume, else the file.
-std::string windowTitle(const scene::Scene& scene)
-{
-    const std::optional<io::DicomSeries>& series = scene.volume->series;
-    if (!series) return "volclip - " + std::filesystem::path(scene.volumeName).filename().string();
-    std::string patient = personName(series->patientName);
-    if (!series->patientId.empty())
-        patient += (patient.empty() ? "" : " ") + ("(" + series->patientId + ")");
-    std::string title = "volclip - " + (patient.empty() ? "unnamed patient" : patient);
-    const std::string description =
-        !series->description.empty()
-            ? series->description
-            : series->modality + " series " + std::to_string(series->seriesNumber);
-    return title + " - " + description;
-}
-
 /// What follows from the session's news of this frame: a new scene's names in the title; an
 /// open that ended well takes the message of what failed before it off the panel.
 void afterSessionChanges(Viewer& viewer)
@@ -1128,10 +1181,11 @@ void afterSessionChanges(Viewer& viewer)
     if (viewer.titledScene != session.sceneVersion()) {
         viewer.titledScene = session.sceneVersion();
         viewer.panel.pendingPoints.clear(); // of a measurement on the scene before
-        viewer.title = oneLine(viewer.chooseSeries
-                                   ? "volclip - " + viewer.options.openAtStart.front().string() +
-                                         ": choose a series"
-                                   : windowTitle(session.scene()));
+        viewer.title = oneLine(
+            viewer.chooseSeries
+                ? "volclip - " + viewer.options.openAtStart.front().string() + ": choose a series"
+                : windowTitle(session.scene(),
+                              viewer.options.annotate == ViewerOptions::Annotate::Anonymous));
         glfwSetWindowTitle(viewer.window, viewer.title.c_str());
     }
     if (viewer.seenOpenVersion != session.openVersion()) {

@@ -26,6 +26,10 @@ struct ViewerOptions {
     /// openAtStart is a DICOM folder of several series: the views stay empty, saying "choose a
     /// series", until one opens (the scene given is only a placeholder).
     bool chooseSeries = false;
+    /// What the views carry beside the pictures (`view --annotate`): the patient, study and
+    /// series text, window and slice position ("on"); none of it ("off"); or all but the
+    /// patient's name, ID and the dates, for teaching ("anonymous"). The title follows it.
+    enum class Annotate { On, Off, Anonymous } annotate = Annotate::On;
     /// One record per interface frame, written here on quit (docs/cli.md, `view --stats`).
     std::optional<std::filesystem::path> statsFile;
 };

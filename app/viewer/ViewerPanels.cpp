@@ -340,6 +340,15 @@ void clipPanel(ViewerSession& session, PanelState& panel)
         }
         ImGui::PopID();
     }
+    // A box around the tagged labels (or those that clip), 5 mm beyond them.
+    if (ImGui::Button("add box around tagged labels")) {
+        attempt(panel, [&] {
+            std::vector<std::uint16_t> ids;
+            for (const LabelState& label : session.labels())
+                if (label.tagged || session.labelClips(label.id)) ids.push_back(label.id);
+            session.addBoxAroundLabels(ids, 5.0);
+        });
+    }
     ImGui::InputText("shape", panel.shape, sizeof panel.shape);
     ImGui::SameLine();
     if (ImGui::Button("add")) {

@@ -27,7 +27,7 @@ const std::map<std::string, std::pair<int, int>>& verbArity()
         {"hold-worker", {1, 1}}, {"mouse-drag", {3, 6}},   {"open-panel", {1, 1}},
         {"focus-path", {0, 0}},  {"layout", {1, 1}},       {"undo", {0, 0}},
         {"redo", {0, 0}},        {"probe-point", {3, 3}},  {"tool", {1, 1}},
-        {"view-layout", {1, 2}}, {"slice-window", {1, 2}},
+        {"view-layout", {1, 2}}, {"slice-window", {1, 2}}, {"box-around-labels", {1, 2}},
     };
     return arity;
 }

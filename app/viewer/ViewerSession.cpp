@@ -10,10 +10,13 @@
 #include "volclip/segmentation/LabelSelection.h"
 #include "volclip/segmentation/Shape.h"
 
+#include <glm/gtc/matrix_transform.hpp>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <set>
 
 namespace volclip::app {
@@ -373,6 +376,40 @@ void ViewerSession::setClipObjects(std::vector<scene::ClipObjectSpec> objects)
     }
     spec_.clip.objects = std::move(objects);
     rebuildClips();
+}
+
+void ViewerSession::addBoxAroundLabels(const std::vector<std::uint16_t>& ids, double marginMm)
+{
+    if (!scene_->labelMap) throw Error("no label map: give --labels");
+    if (ids.empty()) throw Error("box around labels: no label chosen");
+    if (!(marginMm >= 0.0 && marginMm <= 1000.0))
+        throw Error("box around labels: a margin of 0 to 1000 mm");
+    const io::LabelMap& labels = *scene_->labelMap;
+    std::vector<bool> wanted(65536, false);
+    for (std::uint16_t id : ids) wanted[id] = true;
+    glm::ivec3 low(std::numeric_limits<int>::max()), high(std::numeric_limits<int>::min());
+    const glm::ivec3 dims = labels.grid.dims;
+    for (int k = 0; k < dims.z; ++k)
+        for (int j = 0; j < dims.y; ++j)
+            for (int i = 0; i < dims.x; ++i)
+                if (wanted[labels.labels[labels.grid.index(i, j, k)]]) {
+                    low = glm::min(low, glm::ivec3(i, j, k));
+                    high = glm::max(high, glm::ivec3(i, j, k));
+                }
+    if (low.x > high.x) throw Error("box around labels: none of them is in the label map");
+    // The world box of the voxels' cubes (an oblique grid's too), grown by the margin.
+    io::Grid box = labels.grid;
+    box.dims = high - low + 1;
+    box.worldFromVoxel =
+        labels.grid.worldFromVoxel * glm::translate(glm::dmat4(1.0), glm::dvec3(low));
+    segmentation::Shape shape;
+    shape.kind = segmentation::Shape::Kind::Box;
+    box.worldBox(shape.boxMin, shape.boxMax);
+    shape.boxMin -= marginMm;
+    shape.boxMax += marginMm;
+    std::vector<scene::ClipObjectSpec> objects = spec_.clip.objects;
+    objects.push_back(scene::ClipObjectSpec::ofShape(shape));
+    setClipObjects(std::move(objects));
 }
 
 bool ViewerSession::labelClips(std::uint16_t id) const

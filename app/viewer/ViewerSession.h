@@ -100,6 +100,9 @@ public:
     /// The clip objects in CSG order (rebuilt on the worker).
     const std::vector<scene::ClipObjectSpec>& clipObjects() const { return spec_.clip.objects; }
     void setClipObjects(std::vector<scene::ClipObjectSpec> objects);
+    /// Add a box clip object around the labels `ids` (their voxels' world box, each side moved
+    /// out by `marginMm`). Throws Error without a label map or when none of them is present.
+    void addBoxAroundLabels(const std::vector<std::uint16_t>& ids, double marginMm);
     /// Add the label to the clip object of labels (making one) or take it out.
     void setLabelClips(std::uint16_t id, bool clips);
     bool labelClips(std::uint16_t id) const;

@@ -534,9 +534,9 @@ TEST(ViewerInputTest, ADoubleClickMakesTheCoronalViewTheLargeOneAndAPresetKeepsT
     EXPECT_EQ(preset["viewer"]["focus"], "coronal");
     ASSERT_TRUE(preset["viewer"]["slice_window"].is_array());
     std::ofstream(dir / "again.txt") << "frames 3\nlayout again.json\n";
-    const test::CliRun again = test::runVolclip(
-        dir, "view --preset laid-out.json --script again.txt",
-        "xvfb-run -a -s '-screen 0 1280x800x24'", 300.0);
+    const test::CliRun again =
+        test::runVolclip(dir, "view --preset laid-out.json --script again.txt",
+                         "xvfb-run -a -s '-screen 0 1280x800x24'", 300.0);
     ASSERT_EQ(again.exitCode, 0) << again.err;
     const nlohmann::json laidOut = readJson(dir / "again.json");
     EXPECT_EQ(laidOut["focus"], "coronal");

@@ -655,3 +655,42 @@ TEST_F(ViewerSessionGLTest,
         << again->lastError();
     EXPECT_TRUE(again->currentSpec() == before);
 }
+
+TEST_F(ViewerSessionGLTest, ABoxAroundLabelsHoldsTheirVoxelsWithTheMarginAndClipsLikeATypedOne)
+{
+    auto session = open();
+    const std::size_t before = session->clipObjects().size();
+    session->addBoxAroundLabels({kHippocampusL, kHippocampusR}, 5.0);
+    session->waitIdle();
+    ASSERT_TRUE(session->lastError().empty()) << session->lastError();
+    ASSERT_EQ(session->clipObjects().size(), before + 1);
+    const scene::ClipObjectSpec& added = session->clipObjects().back();
+    ASSERT_EQ(added.source, scene::ClipSource::Shape);
+    ASSERT_EQ(added.shape.kind, Shape::Kind::Box);
+    // The truth: the voxel cubes of both hippocampi, counted here, 5 mm beyond on every side.
+    const io::Phantom phantom = io::makePhantom(64);
+    const io::Grid& grid = phantom.labels.grid;
+    glm::dvec3 low(1e300), high(-1e300);
+    for (int k = 0; k < grid.dims.z; ++k)
+        for (int j = 0; j < grid.dims.y; ++j)
+            for (int i = 0; i < grid.dims.x; ++i) {
+                const std::uint16_t id = phantom.labels.labels[grid.index(i, j, k)];
+                if (id != kHippocampusL && id != kHippocampusR) continue;
+                for (int corner = 0; corner < 8; ++corner) {
+                    const glm::dvec3 voxel(i + ((corner & 1) ? 0.5 : -0.5),
+                                           j + ((corner & 2) ? 0.5 : -0.5),
+                                           k + ((corner & 4) ? 0.5 : -0.5));
+                    const glm::dvec3 world(grid.worldFromVoxel * glm::dvec4(voxel, 1.0));
+                    low = glm::min(low, world);
+                    high = glm::max(high, world);
+                }
+            }
+    for (int axis = 0; axis < 3; ++axis) {
+        EXPECT_NEAR(added.shape.boxMin[axis], low[axis] - 5.0, 1e-9) << axis;
+        EXPECT_NEAR(added.shape.boxMax[axis], high[axis] + 5.0, 1e-9) << axis;
+    }
+    // Labels that are not there, or no label at all: refused, the clip objects as they were.
+    EXPECT_THROW(session->addBoxAroundLabels({999}, 5.0), volclip::Error);
+    EXPECT_THROW(session->addBoxAroundLabels({}, 5.0), volclip::Error);
+    EXPECT_EQ(session->clipObjects().size(), before + 1);
+}
