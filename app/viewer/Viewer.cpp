@@ -286,6 +286,44 @@ std::string windowTitle(const scene::Scene& scene, bool anonymous)
     return title + " - " + seriesDescription(*series);
 }
 
+/// A slice's scale bar: a round length (1, 2 or 5 times a power of ten mm), the largest not over
+/// a fifth of the view's width, and its length in window pixels; 0 for a view too small.
+struct ScaleBar {
+    double lengthMm = 0.0;
+    double pixels = 0.0;
+};
+
+ScaleBar scaleBarFor(const SliceViewState& view)
+{
+    const double pixelsPerMm = view.scale / view.frame.pixelMm;
+    if (!(pixelsPerMm > 0.0) || view.size.x < 60.0f) return {};
+    const double wanted = 0.2 * view.size.x / pixelsPerMm;
+    double length = std::pow(10.0, std::floor(std::log10(wanted)));
+    if (length * 5.0 <= wanted)
+        length *= 5.0;
+    else if (length * 2.0 <= wanted)
+        length *= 2.0;
+    return {length, length * pixelsPerMm};
+}
+
+/// The scale bar at a slice view's lower right, with its length.
+void drawScaleBar(ImDrawList* draw, const SliceViewState& view)
+{
+    const ScaleBar scaleBar = scaleBarFor(view);
+    if (scaleBar.pixels <= 0.0) return;
+    const float bar = float(scaleBar.pixels);
+    const float right = view.topLeft.x + view.size.x - 20.0f;
+    const float y = view.topLeft.y + view.size.y - 24.0f;
+    const ImU32 white = IM_COL32(255, 255, 255, 210);
+    draw->AddLine(ImVec2(right - bar, y), ImVec2(right, y), white, 2.0f);
+    draw->AddLine(ImVec2(right - bar, y - 4), ImVec2(right - bar, y + 4), white, 1.0f);
+    draw->AddLine(ImVec2(right, y - 4), ImVec2(right, y + 4), white, 1.0f);
+    char text[32];
+    std::snprintf(text, sizeof text, "%g mm", scaleBar.lengthMm);
+    const ImVec2 extent = ImGui::CalcTextSize(text);
+    draw->AddText(ImVec2(right - 0.5f * (bar + extent.x), y - extent.y - 3), white, text);
+}
+
 /// "23.4 mm", "87.2 deg".
 std::string measurementText(const scene::MeasurementSpec& measurement)
 {
@@ -678,6 +716,7 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
     draw->AddText(ImVec2(topLeft.x + 0.5f * size.x - 4, topLeft.y + 2), letters, letter(2).c_str());
     draw->AddText(ImVec2(topLeft.x + 0.5f * size.x - 4, topLeft.y + size.y - 16), letters,
                   letter(3).c_str());
+    if (viewer.options.annotate != ViewerOptions::Annotate::Off) drawScaleBar(draw, view);
     // The window at the foot; while a right drag sets it, larger beside the cursor.
     const render::Window& window = session.sliceWindow;
     char windowText[64];
@@ -867,6 +906,8 @@ nlohmann::json layoutJson(const Viewer& viewer)
         const glm::dvec3 yStep = worldOfPixel(view.frame, view.pixelAt({0.0, 1.0})) - origin;
         slices[sliceAxisName(view.axis)] = {
             {"rect", {view.topLeft.x, view.topLeft.y, view.size.x, view.size.y}},
+            {"scale_bar",
+             {{"mm", scaleBarFor(view).lengthMm}, {"pixels", scaleBarFor(view).pixels}}},
             {"world_of_window",
              {{"origin", {origin.x, origin.y, origin.z}},
               {"x_step", {xStep.x, xStep.y, xStep.z}},

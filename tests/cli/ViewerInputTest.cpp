@@ -542,3 +542,35 @@ TEST(ViewerInputTest, ADoubleClickMakesTheCoronalViewTheLargeOneAndAPresetKeepsT
     EXPECT_EQ(laidOut["focus"], "coronal");
     EXPECT_EQ(laidOut["crosshair"]["ras_mm"], clicked["crosshair"]["ras_mm"]);
 }
+
+TEST(ViewerFramesTest, EachSliceHasAScaleBarOfARoundLengthTrueToItsPixels)
+{
+    VOLCLIP_REQUIRE(std::system("command -v xvfb-run >/dev/null 2>&1") == 0,
+                    "xvfb-run (Debian package xvfb)");
+    const fs::path dir = test::scratchDir("viewer-scale-bar");
+    for (const std::string layout : {"large", "single axial"}) {
+        const test::CliRun run = runViewerScript(
+            dir, "view-layout " + layout + "\nframes 3\nlayout bar.json\n", "--size 512x512");
+        ASSERT_EQ(run.exitCode, 0) << run.err;
+        const nlohmann::json bars = readJson(dir / "bar.json");
+        ASSERT_FALSE(bars.is_null());
+        for (const auto& [axis, slice] : bars["slices"].items()) {
+            const double width = slice["rect"][2].get<double>();
+            if (width < 1.0) continue; // not shown in this layout
+            const double mm = slice["scale_bar"]["mm"].get<double>();
+            const double pixels = slice["scale_bar"]["pixels"].get<double>();
+            // Window pixels per mm as the slice maps them (its step along the window's x).
+            const auto& step = slice["world_of_window"]["x_step"];
+            const double mmPerPixel =
+                std::hypot(step[0].get<double>(), step[1].get<double>(), step[2].get<double>());
+            EXPECT_NEAR(pixels * mmPerPixel, mm, 1e-6 * mm) << layout << " " << axis;
+            const double decade = std::pow(10.0, std::floor(std::log10(mm)));
+            const double mantissa = mm / decade;
+            EXPECT_TRUE(std::abs(mantissa - 1.0) < 1e-9 || std::abs(mantissa - 2.0) < 1e-9 ||
+                        std::abs(mantissa - 5.0) < 1e-9)
+                << mm;
+            EXPECT_LE(pixels, 0.2 * width + 1e-9) << layout << " " << axis;
+            EXPECT_GT(pixels, 0.08 * width) << layout << " " << axis;
+        }
+    }
+}
