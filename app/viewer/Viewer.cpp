@@ -324,6 +324,108 @@ void drawScaleBar(ImDrawList* draw, const SliceViewState& view)
     draw->AddText(ImVec2(right - 0.5f * (bar + extent.x), y - extent.y - 3), white, text);
 }
 
+/// The faces of the orientation cube: outward normal in world (RAS) axes, and its letter.
+struct CubeFace {
+    glm::dvec3 normal;
+    const char* letter;
+    ImU32 colour;
+};
+const std::array<CubeFace, 6>& cubeFaces()
+{
+    static const std::array<CubeFace, 6> faces{{
+        {{1, 0, 0}, "R", IM_COL32(200, 70, 70, 200)},
+        {{-1, 0, 0}, "L", IM_COL32(200, 70, 70, 200)},
+        {{0, 1, 0}, "A", IM_COL32(70, 180, 70, 200)},
+        {{0, -1, 0}, "P", IM_COL32(70, 180, 70, 200)},
+        {{0, 0, 1}, "S", IM_COL32(80, 110, 220, 200)},
+        {{0, 0, -1}, "I", IM_COL32(80, 110, 220, 200)},
+    }};
+    return faces;
+}
+
+/// The letters of the cube's faces turned to the camera, the most frontal first.
+std::vector<std::string> cubeFacesTowardCamera(const glm::dmat3& viewRotation)
+{
+    std::vector<std::pair<double, std::string>> facing;
+    for (const CubeFace& face : cubeFaces()) {
+        const double towards = (viewRotation * face.normal).z; // the camera looks down -z
+        if (towards > 1e-6) facing.emplace_back(towards, face.letter);
+    }
+    std::sort(facing.begin(), facing.end(),
+              [](const auto& a, const auto& b) { return a.first > b.first; });
+    std::vector<std::string> letters;
+    for (const auto& [towards, letter] : facing) letters.push_back(letter);
+    return letters;
+}
+
+/// The orientation cube at `centre`, `half` pixels from centre to face: the faces turned to the
+/// camera, back to front, each lettered at its middle.
+void drawOrientationCube(ImDrawList* draw, ImVec2 centre, float half,
+                         const glm::dmat3& viewRotation)
+{
+    const auto screen = [&](const glm::dvec3& world) {
+        const glm::dvec3 v = viewRotation * world;
+        return ImVec2(centre.x + half * float(v.x), centre.y - half * float(v.y));
+    };
+    std::vector<std::pair<double, const CubeFace*>> facing;
+    for (const CubeFace& face : cubeFaces()) {
+        const double towards = (viewRotation * face.normal).z;
+        if (towards > 1e-6) facing.emplace_back(towards, &face);
+    }
+    std::sort(facing.begin(), facing.end(),
+              [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (const auto& [towards, face] : facing) {
+        // The face's corners: its centre plus and minus two axes orthogonal to its normal.
+        const glm::dvec3 n = face->normal;
+        const glm::dvec3 u = std::abs(n.x) > 0.5 ? glm::dvec3(0, 1, 0) : glm::dvec3(1, 0, 0);
+        const glm::dvec3 w = glm::cross(n, u);
+        const ImVec2 corners[4] = {screen(n - u - w), screen(n + u - w), screen(n + u + w),
+                                   screen(n - u + w)};
+        draw->AddConvexPolyFilled(corners, 4, face->colour);
+        draw->AddPolyline(corners, 4, IM_COL32(255, 255, 255, 160), ImDrawFlags_Closed, 1.0f);
+        if (towards > 0.3) {
+            const ImVec2 middle = screen(n);
+            draw->AddText(ImVec2(middle.x - 3.5f, middle.y - 7.0f), IM_COL32(255, 255, 255, 255),
+                          face->letter);
+        }
+    }
+}
+
+/// The tagged labels shown in 3D, as the legend lists them (at most `most`, then "+N more").
+std::vector<const LabelState*> legendLabels(const ViewerSession& session)
+{
+    std::vector<const LabelState*> labels;
+    if (!session.tagsOn()) return labels;
+    for (const LabelState& label : session.labels())
+        if (label.tagged && label.shown && label.opacity > 0.0f) labels.push_back(&label);
+    return labels;
+}
+
+/// The legend of the tagged structures at the 3D view's lower right: a swatch of each one's
+/// colour and its name.
+void drawTagLegend(const Viewer& viewer, ImDrawList* draw, ImVec2 topLeft, ImVec2 size)
+{
+    const std::vector<const LabelState*> labels = legendLabels(viewer.session);
+    if (labels.empty()) return;
+    constexpr std::size_t kMost = 12;
+    const float line = ImGui::GetTextLineHeight() + 2.0f;
+    const std::size_t rows = std::min(labels.size(), kMost) + (labels.size() > kMost ? 1 : 0);
+    float y = topLeft.y + size.y - 8.0f - line * float(rows);
+    float width = 0.0f;
+    for (std::size_t i = 0; i < std::min(labels.size(), kMost); ++i)
+        width = std::max(width, ImGui::CalcTextSize(labels[i]->name.c_str()).x);
+    const float x = topLeft.x + size.x - width - 26.0f;
+    for (std::size_t i = 0; i < std::min(labels.size(), kMost); ++i, y += line) {
+        const glm::u8vec3 c = labels[i]->colour;
+        draw->AddRectFilled(ImVec2(x, y + 2), ImVec2(x + 10, y + 12), IM_COL32(c.r, c.g, c.b, 255));
+        draw->AddText(ImVec2(x + 16, y), IM_COL32(255, 255, 255, 230), labels[i]->name.c_str());
+    }
+    if (labels.size() > kMost) {
+        const std::string more = "+" + std::to_string(labels.size() - kMost) + " more";
+        draw->AddText(ImVec2(x + 16, y), IM_COL32(200, 200, 200, 230), more.c_str());
+    }
+}
+
 /// "23.4 mm", "87.2 deg".
 std::string measurementText(const scene::MeasurementSpec& measurement)
 {
@@ -503,19 +605,12 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
 
     draw3DMeasurements(viewer, draw, topLeft, size, clipFromWorld);
 
-    // Orientation: the patient axes as seen from the camera, lettered at their tips.
-    const glm::dmat3 viewRotation(camera.viewFromWorld());
-    const ImVec2 base(topLeft.x + 36, topLeft.y + size.y - 36);
-    const std::pair<glm::dvec3, const char*> axes[] = {
-        {{1, 0, 0}, "R"}, {{0, 1, 0}, "A"}, {{0, 0, 1}, "S"}};
-    const ImU32 axisColours[] = {IM_COL32(255, 90, 90, 255), IM_COL32(90, 255, 90, 255),
-                                 IM_COL32(110, 140, 255, 255)};
-    for (int i = 0; i < 3; ++i) {
-        const glm::dvec3 v = viewRotation * axes[i].first;
-        const ImVec2 tip(base.x + float(24.0 * v.x), base.y - float(24.0 * v.y));
-        draw->AddLine(base, tip, axisColours[i], 2.0f);
-        draw->AddText(ImVec2(tip.x - 4, tip.y - 7), axisColours[i], axes[i].second);
-    }
+    // Orientation: a cube lettered on its faces as the patient's sides, turned as the camera sees
+    // the patient.
+    drawOrientationCube(draw, ImVec2(topLeft.x + 40, topLeft.y + size.y - 40), 18.0f,
+                        glm::dmat3(camera.viewFromWorld()));
+    if (viewer.options.annotate != ViewerOptions::Annotate::Off)
+        drawTagLegend(viewer, draw, topLeft, size);
 
     char readout[128];
     std::snprintf(readout, sizeof readout, "%.0f ms  %dx%d%s", frame.renderMs, frame.size.x,
@@ -883,6 +978,7 @@ nlohmann::json layoutJson(const Viewer& viewer)
         {"hover", viewer.hover ? readoutJson(*viewer.hover) : nlohmann::json()},
         {"hover_view", viewer.hover ? sliceAxisName(viewer.hoverAxis) : ""},
         {"title", viewer.title},
+        {"cube_faces", cubeFacesTowardCamera(glm::dmat3(viewer.session.camera().viewFromWorld()))},
         {"corner_text",
          viewer.options.annotate == ViewerOptions::Annotate::Off
              ? std::vector<std::string>{}
@@ -925,6 +1021,10 @@ nlohmann::json layoutJson(const Viewer& viewer)
             {{"type", nameOf(m.kind)}, {"points", points}, {"value", m.value()}});
     }
     layout["measurements"] = measurements;
+    nlohmann::json legend = nlohmann::json::array();
+    if (viewer.options.annotate != ViewerOptions::Annotate::Off)
+        for (const LabelState* label : legendLabels(viewer.session)) legend.push_back(label->name);
+    layout["legend"] = legend;
     return layout;
 }
 

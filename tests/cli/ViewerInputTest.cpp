@@ -574,3 +574,30 @@ TEST(ViewerFramesTest, EachSliceHasAScaleBarOfARoundLengthTrueToItsPixels)
         }
     }
 }
+
+TEST(ViewerFramesTest, TheOrientationCubeTurnsTheSideLookedAtToTheCameraAndTheLegendListsTheTags)
+{
+    VOLCLIP_REQUIRE(std::system("command -v xvfb-run >/dev/null 2>&1") == 0,
+                    "xvfb-run (Debian package xvfb)");
+    VOLCLIP_REQUIRE_MRICRON(ch2, "ch2.nii.gz");
+    VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
+    const fs::path dir = test::scratchDir("viewer-cube-legend");
+    const test::CliRun run = runViewerScript(
+        dir,
+        "view anterior\nframes 2\nlayout anterior.json\nview left\nframes 2\nlayout left.json\n"
+        "view inferior\nframes 2\nlayout inferior.json\nlabel 38 tagged\nlabel 37 tagged\n"
+        "frames 2\nlayout tagged.json\n",
+        "--volume " + ch2.string() + " --labels " + aal.string() + " --size 256x256");
+    ASSERT_EQ(run.exitCode, 0) << run.err;
+    // Looking at the patient from a side shows that side's face of the cube, and only it.
+    for (const auto& [view, face] : std::vector<std::pair<std::string, std::string>>{
+             {"anterior", "A"}, {"left", "L"}, {"inferior", "I"}}) {
+        const nlohmann::json layout = readJson(dir / (view + ".json"));
+        ASSERT_FALSE(layout.is_null()) << view;
+        EXPECT_EQ(layout["cube_faces"], nlohmann::json::array({face})) << view;
+        EXPECT_TRUE(layout["legend"].empty()) << "no tags yet";
+    }
+    // The tagged structures, in the label list's order.
+    EXPECT_EQ(readJson(dir / "tagged.json")["legend"],
+              nlohmann::json::array({"Hippocampus_L", "Hippocampus_R"}));
+}
