@@ -22,8 +22,36 @@ std::string readText(const fs::path& path)
     return text.str();
 }
 
+namespace {
+
+CliRun runVolclipOnce(const fs::path& folder, const std::string& arguments,
+                      const std::string& prefix, double timeoutSeconds);
+
+} // namespace
+
 CliRun runVolclip(const fs::path& folder, const std::string& arguments, const std::string& prefix,
                   double timeoutSeconds)
+{
+    // Debian's xvfb-run now and then fails to remove its own temporary folder after the command
+    // ended, and then exits 5 in place of the command's exit code ("xvfb-run: error: problem
+    // while cleaning up temporary directory"; seen in CI under load). That run says nothing of
+    // volclip: it runs again (the scripts are deterministic), twice at most.
+    CliRun run;
+    for (int attempt = 0; attempt < 3; ++attempt) {
+        run = runVolclipOnce(folder, arguments, prefix, timeoutSeconds);
+        const bool xvfbCleanup =
+            run.exitCode == 5 &&
+            run.err.find("xvfb-run: error: problem while cleaning up temporary directory") !=
+                std::string::npos;
+        if (!xvfbCleanup) break;
+    }
+    return run;
+}
+
+namespace {
+
+CliRun runVolclipOnce(const fs::path& folder, const std::string& arguments,
+                      const std::string& prefix, double timeoutSeconds)
 {
     const fs::path out = folder / ".volclip-test-stdout";
     const fs::path err = folder / ".volclip-test-stderr";
@@ -66,5 +94,7 @@ CliRun runVolclip(const fs::path& folder, const std::string& arguments, const st
     fs::remove(err);
     return run;
 }
+
+} // namespace
 
 } // namespace volclip::test

@@ -21,6 +21,8 @@
 #include <sstream>
 #include <string>
 
+#include <sys/wait.h>
+
 namespace fs = std::filesystem;
 namespace test = volclip::test;
 namespace io = volclip::io;
@@ -68,8 +70,18 @@ std::string runSession(const fs::path& dir, const std::string& viewerArguments,
            "echo \"$? $injected\" >codes.txt\n";
     const std::string command = "cd '" + dir.string() +
                                 "' && env -u DISPLAY xvfb-run -a -s '-screen 0 " + screen +
-                                "' sh session.sh";
-    EXPECT_EQ(std::system(command.c_str()), 0);
+                                "' sh session.sh 2>xvfb-run.err";
+    const int status = std::system(command.c_str());
+    // The session's own codes are in codes.txt. xvfb-run exits 5 when it fails to remove its
+    // temporary folder after the session ended (seen in CI under load); that is not the
+    // viewer's failure.
+    const bool xvfbCleanup =
+        WIFEXITED(status) && WEXITSTATUS(status) == 5 &&
+        test::readText(dir / "xvfb-run.err")
+                .find("problem while cleaning up temporary directory") != std::string::npos;
+    if (!xvfbCleanup) {
+        EXPECT_EQ(status, 0) << test::readText(dir / "xvfb-run.err");
+    }
     return test::readText(dir / "codes.txt");
 }
 
