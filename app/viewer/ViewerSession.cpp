@@ -727,22 +727,22 @@ void ViewerSession::removeMeasurement(std::size_t index)
 
 // Undo and redo ------------------------------------------------------------------------------
 
+namespace {
+
+bool sameCamera(const render::OrbitCamera& a, const render::OrbitCamera& b)
+{
+    return a.target == b.target && a.distanceMm == b.distanceMm && a.azimuthDeg == b.azimuthDeg &&
+           a.elevationDeg == b.elevationDeg && a.zoom == b.zoom &&
+           a.viewAngleDeg == b.viewAngleDeg && a.viewUp == b.viewUp && a.front == b.front;
+}
+
+} // namespace
+
 bool ViewerSession::UndoState::operator==(const UndoState& other) const
 {
-    const render::OrbitCamera& a = camera;
-    const render::OrbitCamera& b = other.camera;
-    const bool sameCamera = a.target == b.target && a.distanceMm == b.distanceMm &&
-                            a.azimuthDeg == b.azimuthDeg && a.elevationDeg == b.elevationDeg &&
-                            a.zoom == b.zoom && a.viewAngleDeg == b.viewAngleDeg &&
-                            a.viewUp == b.viewUp && a.front == b.front;
-    const render::OrbitCamera& h = home;
-    const render::OrbitCamera& k = other.home;
-    const bool sameHome = h.target == k.target && h.distanceMm == k.distanceMm &&
-                          h.azimuthDeg == k.azimuthDeg && h.elevationDeg == k.elevationDeg &&
-                          h.zoom == k.zoom;
-    return sameCamera && sameHome && spec == other.spec && givenTagStyles == other.givenTagStyles &&
-           clipEnabled == other.clipEnabled && window == other.window &&
-           sliceWindow == other.sliceWindow;
+    return sameCamera(camera, other.camera) && sameCamera(home, other.home) && spec == other.spec &&
+           givenTagStyles == other.givenTagStyles && clipEnabled == other.clipEnabled &&
+           window == other.window && sliceWindow == other.sliceWindow;
 }
 
 ViewerSession::UndoState ViewerSession::undoState() const
@@ -783,25 +783,24 @@ void ViewerSession::commitStep()
 
 bool ViewerSession::undo()
 {
-    if (restoring_ != Restoring::None) return false;
-    commitStep();
-    if (undo_.empty()) return false;
-    redo_.push_back(*committed_);
-    committed_ = std::move(undo_.back());
-    undo_.pop_back();
-    restore(*committed_, Restoring::Undo);
-    return true;
+    return moveStep(undo_, redo_, Restoring::Undo);
 }
 
 bool ViewerSession::redo()
 {
+    return moveStep(redo_, undo_, Restoring::Redo);
+}
+
+bool ViewerSession::moveStep(std::vector<UndoState>& from, std::vector<UndoState>& to,
+                             Restoring direction)
+{
     if (restoring_ != Restoring::None) return false;
     commitStep();
-    if (redo_.empty()) return false;
-    undo_.push_back(*committed_);
-    committed_ = std::move(redo_.back());
-    redo_.pop_back();
-    restore(*committed_, Restoring::Redo);
+    if (from.empty()) return false;
+    to.push_back(*committed_);
+    committed_ = std::move(from.back());
+    from.pop_back();
+    restore(*committed_, direction);
     return true;
 }
 

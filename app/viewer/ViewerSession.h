@@ -299,6 +299,9 @@ private:
     /// Make `state` the session's: the parts that differ, rebuilt where they need a build.
     enum class Restoring;
     void restore(const UndoState& state, Restoring direction);
+    /// undo() and redo(): the step on top of `from` becomes the session's, the one it leaves
+    /// goes onto `to`.
+    bool moveStep(std::vector<UndoState>& from, std::vector<UndoState>& to, Restoring direction);
     /// After a build failed and its rollback put the spec back: the step it was asked in is
     /// the state now, not one to undo to.
     void afterRollback();
