@@ -9,6 +9,14 @@ target_link_libraries(volclip_app_common
     PUBLIC volclip::scene volclip::render volclip::io nlohmann_json::nlohmann_json
     PRIVATE volclip_warnings)
 
+# The annotations of 3D views and annotated screenshots (Dear ImGui's drawing, rasterised on the
+# CPU for pictures), for the viewer and `render --annotate`.
+add_library(volclip_annotation STATIC common/Annotation.cpp)
+target_include_directories(volclip_annotation PUBLIC common)
+target_link_libraries(volclip_annotation
+    PUBLIC volclip::scene volclip::render volclip::io PkgConfig::IMGUI nlohmann_json::nlohmann_json
+    PRIVATE volclip_warnings)
+
 add_library(volclip_viewer STATIC
     viewer/Viewer.cpp
     viewer/ViewerSession.cpp
@@ -20,10 +28,11 @@ add_library(volclip_viewer STATIC
     viewer/InputQueue.cpp
     viewer/ViewRenderer.cpp
     viewer/ViewLayout.cpp
+    viewer/ClipHandles.cpp
 )
 target_include_directories(volclip_viewer PUBLIC viewer)
 target_link_libraries(volclip_viewer
-    PUBLIC volclip_app_common volclip::scene volclip::render
+    PUBLIC volclip_app_common volclip_annotation volclip::scene volclip::render volclip::reference
     PRIVATE PkgConfig::GLFW PkgConfig::IMGUI PkgConfig::EPOXY volclip_warnings)
 
 # `info` on its own, so that the Python module's volclip.info gives the same JSON without the
@@ -47,7 +56,7 @@ add_library(volclip_cli STATIC
 )
 target_include_directories(volclip_cli PUBLIC cli)
 target_link_libraries(volclip_cli
-    PUBLIC volclip_image_info volclip_app_common volclip_viewer volclip::scene volclip::render volclip::reference
+    PUBLIC volclip_image_info volclip_app_common volclip_annotation volclip_viewer volclip::scene volclip::render volclip::reference
         volclip::segmentation volclip::io CLI11::CLI11 nlohmann_json::nlohmann_json
     PRIVATE volclip_warnings)
 

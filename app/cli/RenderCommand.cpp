@@ -1,4 +1,5 @@
 #include "Commands.h"
+#include "Annotation.h"
 #include "OutputFiles.h"
 #include "SceneFlags.h"
 #include "SceneGpu.h"
@@ -32,6 +33,7 @@ CommandRunner addRenderCommand(CLI::App& root)
         std::string compositor = "raycast";
         std::string stats;
         std::string savePreset;
+        std::string annotate = "off";
     };
     auto options = std::make_shared<Options>();
     CLI::App* command = root.add_subcommand("render", "Render a volume to a PNG, headless");
@@ -47,6 +49,12 @@ CommandRunner addRenderCommand(CLI::App& root)
     command->add_option("--stats", options->stats, "JSON file with timings and settings");
     command->add_option("--save-preset", options->savePreset,
                         "also write the scene as a preset (JSON) to load with --preset");
+    command
+        ->add_option("--annotate", options->annotate,
+                     "off (default): the picture alone; on: the orientation cube, the legend of "
+                     "the tags and the patient, study and series text burnt in; anonymous: the "
+                     "same without the patient's name, ID and dates")
+        ->check(CLI::IsMember({"on", "off", "anonymous"}));
 
     return [options] {
         checkOutputPath(options->output, {".png"}, "--output");
@@ -88,6 +96,9 @@ CommandRunner addRenderCommand(CLI::App& root)
                                                scene.settings, scene.clips, scene.tags, scene.fade);
             renderSeconds = secondsSince(renderStart);
         }
+        const AnnotateMode annotate = annotateModeNamed(options->annotate, "--annotate");
+        const ViewAnnotations annotations = sceneAnnotations(scene, scene.camera, annotate);
+        if (annotate != AnnotateMode::Off) annotateImage(image, annotations);
         io::writePng(image, options->output);
         std::cout << options->output << '\n';
         if (!options->savePreset.empty())
@@ -116,6 +127,7 @@ CommandRunner addRenderCommand(CLI::App& root)
                 {"prepare_s", prepareSeconds},
                 {"render_s", renderSeconds},
             };
+            if (annotate != AnnotateMode::Off) stats["annotations"] = annotationsJson(annotations);
             if (!scene.clips.empty()) {
                 stats["clip"] = {
                     {"objects", scene.clips.objects.size()},

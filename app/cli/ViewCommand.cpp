@@ -60,9 +60,7 @@ CommandRunner addViewCommand(CLI::App& root)
         } else if (!file.empty())
             options->scene.spec.volume = file;
         viewer.maxFrames = options->frames;
-        viewer.annotate = options->annotate == "off"         ? ViewerOptions::Annotate::Off
-                          : options->annotate == "anonymous" ? ViewerOptions::Annotate::Anonymous
-                                                             : ViewerOptions::Annotate::On;
+        viewer.annotate = annotateModeNamed(options->annotate, "--annotate");
         if (!options->screenshot.empty()) viewer.screenshotOnExit = options->screenshot;
         if (!options->savePreset.empty()) {
             checkOutputPath(options->savePreset, {".json"}, "--save-preset");

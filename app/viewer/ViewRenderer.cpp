@@ -40,6 +40,7 @@ void FrameRenderer::prepare(const ViewFrameRequest& request)
         clip_ = request.clipVersion;
         tags_ = request.tagVersion;
         clipObjects_ = request.clips.objects.size();
+        clipPlanes_ = request.clips.planes.size();
     }
     if (request.tfVersion > tf_) {
         rayCaster_->setTransferFunction(request.tf);
@@ -49,6 +50,7 @@ void FrameRenderer::prepare(const ViewFrameRequest& request)
         rayCaster_->setClipSet(request.clips);
         clip_ = request.clipVersion;
         clipObjects_ = request.clips.objects.size();
+        clipPlanes_ = request.clips.planes.size();
     }
     if (request.tagVersion > tags_) {
         rayCaster_->setTagSet(request.tags);
@@ -62,6 +64,7 @@ void FrameRenderer::prepare(const ViewFrameRequest& request)
         for (std::size_t i = 0; i < clipObjects_; ++i)
             rayCaster_->setClipTransform(i, request.clips.objects[i].worldFromObject);
     }
+    if (clipPlanes_ == request.clips.planes.size()) rayCaster_->setClipPlanes(request.clips.planes);
 }
 
 bool FrameRenderer::draw(const ViewFrameRequest& request, const render::DrawInBands& bands)

@@ -86,6 +86,7 @@ private:
     std::unique_ptr<render::RayCaster> rayCaster_;
     std::uint64_t scene_ = 0, tf_ = 0, clip_ = 0, tags_ = 0;
     std::size_t clipObjects_ = 0;
+    std::size_t clipPlanes_ = 0;
     std::vector<std::string> warnings_;
 };
 

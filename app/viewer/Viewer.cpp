@@ -1,4 +1,6 @@
 #include "Viewer.h"
+#include "Annotation.h"
+#include "ClipHandles.h"
 #include "OutputFiles.h"
 #include "volclip/scene/Preset.h"
 #include "volclip/scene/Text.h"
@@ -145,6 +147,23 @@ struct Viewer {
     /// What lies under the cursor on a slice this frame, and on which.
     std::optional<PointReadout> hover;
     SliceAxis hoverAxis = SliceAxis::Axial;
+    /// The hover is over the 3D view, at the first visible sample this deep (mm) into the volume.
+    bool hoverIn3D = false;
+    double hoverDepthMm = 0.0;
+    /// A clip handle held by the left button: what it grabbed, on which view (3 for the 3D
+    /// view, else the slice's index), and the shape, plane and transform at the press, the
+    /// world point pressed (on a slice; in 3D, the handle's point) and the window point.
+    std::optional<ClipGrab> grab;
+    int grabView = -1;
+    segmentation::Shape grabShape;
+    render::ClipPlane grabPlane;
+    glm::dmat4 grabWorldFromObject{1.0};
+    glm::dvec3 grabFrom{0.0}, grabDirection{0.0};
+    glm::dvec2 grabMouse{0.0}, grabLastMouse{0.0};
+    /// The last 3D pick, kept while the cursor, the view and the session stay as they were.
+    reference::RayPick picked;
+    glm::ivec2 pickedSize{0};
+    int pickedVersion = -1;
     bool quit = false;
 };
 
@@ -222,70 +241,6 @@ void saveWindowScreenshot(const glm::ivec2 size, const std::filesystem::path& pa
 
 /// The 3D view: the ray caster's picture, mouse camera and clip dragging, the crosshair, the
 /// frame time and the worker's progress.
-/// "DOE, JANE" of a DICOM person name ("DOE^JANE": family, given, middle, prefix, suffix).
-std::string personName(const std::string& dicom)
-{
-    std::string name;
-    int part = 0;
-    for (char c : dicom) {
-        if (c != '^') {
-            name += c;
-            continue;
-        }
-        name += part++ == 0 ? ", " : " ";
-    }
-    while (!name.empty() && (name.back() == ' ' || name.back() == ',')) name.pop_back();
-    return name;
-}
-
-/// "T1 axial", or "MR series 3" without a description.
-std::string seriesDescription(const io::DicomSeries& series)
-{
-    return !series.description.empty()
-               ? series.description
-               : series.modality + " series " + std::to_string(series.seriesNumber);
-}
-
-/// "2024-03-01" of a DICOM date "20240301" (as it is when it is not 8 digits).
-std::string dicomDate(const std::string& date)
-{
-    if (date.size() != 8) return date;
-    return date.substr(0, 4) + "-" + date.substr(4, 2) + "-" + date.substr(6, 2);
-}
-
-/// The lines at the 3D view's top right, as PACS viewers show them: patient (name, ID), study
-/// (date, description), series; for a file that is not DICOM, its name. Anonymous: no name, ID
-/// or date.
-std::vector<std::string> cornerLines(const scene::Scene& scene, bool anonymous)
-{
-    const std::optional<io::DicomSeries>& series = scene.volume->series;
-    if (!series) return {std::filesystem::path(scene.volumeName).filename().string()};
-    std::vector<std::string> lines;
-    if (!anonymous) {
-        lines.push_back(personName(series->patientName));
-        if (!series->patientId.empty()) lines.push_back("ID " + series->patientId);
-        if (!series->studyDate.empty()) lines.push_back(dicomDate(series->studyDate));
-    }
-    if (!series->studyDescription.empty()) lines.push_back(series->studyDescription);
-    lines.push_back(seriesDescription(*series));
-    std::erase_if(lines, [](const std::string& line) { return line.empty(); });
-    for (std::string& line : lines) line = oneLine(line);
-    return lines;
-}
-
-/// The window's title: the patient (name, ID) and series of a DICOM volume, else the file.
-std::string windowTitle(const scene::Scene& scene, bool anonymous)
-{
-    const std::optional<io::DicomSeries>& series = scene.volume->series;
-    if (!series) return "volclip - " + std::filesystem::path(scene.volumeName).filename().string();
-    if (anonymous) return "volclip - " + seriesDescription(*series);
-    std::string patient = personName(series->patientName);
-    if (!series->patientId.empty())
-        patient += (patient.empty() ? "" : " ") + ("(" + series->patientId + ")");
-    std::string title = "volclip - " + (patient.empty() ? "unnamed patient" : patient);
-    return title + " - " + seriesDescription(*series);
-}
-
 /// A slice's scale bar: a round length (1, 2 or 5 times a power of ten mm), the largest not over
 /// a fifth of the view's width, and its length in window pixels; 0 for a view too small.
 struct ScaleBar {
@@ -324,73 +279,6 @@ void drawScaleBar(ImDrawList* draw, const SliceViewState& view)
     draw->AddText(ImVec2(right - 0.5f * (bar + extent.x), y - extent.y - 3), white, text);
 }
 
-/// The faces of the orientation cube: outward normal in world (RAS) axes, and its letter.
-struct CubeFace {
-    glm::dvec3 normal;
-    const char* letter;
-    ImU32 colour;
-};
-const std::array<CubeFace, 6>& cubeFaces()
-{
-    static const std::array<CubeFace, 6> faces{{
-        {{1, 0, 0}, "R", IM_COL32(200, 70, 70, 200)},
-        {{-1, 0, 0}, "L", IM_COL32(200, 70, 70, 200)},
-        {{0, 1, 0}, "A", IM_COL32(70, 180, 70, 200)},
-        {{0, -1, 0}, "P", IM_COL32(70, 180, 70, 200)},
-        {{0, 0, 1}, "S", IM_COL32(80, 110, 220, 200)},
-        {{0, 0, -1}, "I", IM_COL32(80, 110, 220, 200)},
-    }};
-    return faces;
-}
-
-/// The letters of the cube's faces turned to the camera, the most frontal first.
-std::vector<std::string> cubeFacesTowardCamera(const glm::dmat3& viewRotation)
-{
-    std::vector<std::pair<double, std::string>> facing;
-    for (const CubeFace& face : cubeFaces()) {
-        const double towards = (viewRotation * face.normal).z; // the camera looks down -z
-        if (towards > 1e-6) facing.emplace_back(towards, face.letter);
-    }
-    std::sort(facing.begin(), facing.end(),
-              [](const auto& a, const auto& b) { return a.first > b.first; });
-    std::vector<std::string> letters;
-    for (const auto& [towards, letter] : facing) letters.push_back(letter);
-    return letters;
-}
-
-/// The orientation cube at `centre`, `half` pixels from centre to face: the faces turned to the
-/// camera, back to front, each lettered at its middle.
-void drawOrientationCube(ImDrawList* draw, ImVec2 centre, float half,
-                         const glm::dmat3& viewRotation)
-{
-    const auto screen = [&](const glm::dvec3& world) {
-        const glm::dvec3 v = viewRotation * world;
-        return ImVec2(centre.x + half * float(v.x), centre.y - half * float(v.y));
-    };
-    std::vector<std::pair<double, const CubeFace*>> facing;
-    for (const CubeFace& face : cubeFaces()) {
-        const double towards = (viewRotation * face.normal).z;
-        if (towards > 1e-6) facing.emplace_back(towards, &face);
-    }
-    std::sort(facing.begin(), facing.end(),
-              [](const auto& a, const auto& b) { return a.first < b.first; });
-    for (const auto& [towards, face] : facing) {
-        // The face's corners: its centre plus and minus two axes orthogonal to its normal.
-        const glm::dvec3 n = face->normal;
-        const glm::dvec3 u = std::abs(n.x) > 0.5 ? glm::dvec3(0, 1, 0) : glm::dvec3(1, 0, 0);
-        const glm::dvec3 w = glm::cross(n, u);
-        const ImVec2 corners[4] = {screen(n - u - w), screen(n + u - w), screen(n + u + w),
-                                   screen(n - u + w)};
-        draw->AddConvexPolyFilled(corners, 4, face->colour);
-        draw->AddPolyline(corners, 4, IM_COL32(255, 255, 255, 160), ImDrawFlags_Closed, 1.0f);
-        if (towards > 0.3) {
-            const ImVec2 middle = screen(n);
-            draw->AddText(ImVec2(middle.x - 3.5f, middle.y - 7.0f), IM_COL32(255, 255, 255, 255),
-                          face->letter);
-        }
-    }
-}
-
 /// The tagged labels shown in 3D, as the legend lists them (at most `most`, then "+N more").
 std::vector<const LabelState*> legendLabels(const ViewerSession& session)
 {
@@ -401,29 +289,31 @@ std::vector<const LabelState*> legendLabels(const ViewerSession& session)
     return labels;
 }
 
-/// The legend of the tagged structures at the 3D view's lower right: a swatch of each one's
-/// colour and its name.
-void drawTagLegend(const Viewer& viewer, ImDrawList* draw, ImVec2 topLeft, ImVec2 size)
+/// The annotations of the 3D view as the viewer shows them (`view --annotate`): the orientation
+/// cube always on screen, and in screenshots unless annotations are off; the legend lists the
+/// tagged labels the label list shows.
+ViewAnnotations viewerAnnotations(const Viewer& viewer, bool screenshot)
 {
-    const std::vector<const LabelState*> labels = legendLabels(viewer.session);
-    if (labels.empty()) return;
-    constexpr std::size_t kMost = 12;
-    const float line = ImGui::GetTextLineHeight() + 2.0f;
-    const std::size_t rows = std::min(labels.size(), kMost) + (labels.size() > kMost ? 1 : 0);
-    float y = topLeft.y + size.y - 8.0f - line * float(rows);
-    float width = 0.0f;
-    for (std::size_t i = 0; i < std::min(labels.size(), kMost); ++i)
-        width = std::max(width, ImGui::CalcTextSize(labels[i]->name.c_str()).x);
-    const float x = topLeft.x + size.x - width - 26.0f;
-    for (std::size_t i = 0; i < std::min(labels.size(), kMost); ++i, y += line) {
-        const glm::u8vec3 c = labels[i]->colour;
-        draw->AddRectFilled(ImVec2(x, y + 2), ImVec2(x + 10, y + 12), IM_COL32(c.r, c.g, c.b, 255));
-        draw->AddText(ImVec2(x + 16, y), IM_COL32(255, 255, 255, 230), labels[i]->name.c_str());
-    }
-    if (labels.size() > kMost) {
-        const std::string more = "+" + std::to_string(labels.size() - kMost) + " more";
-        draw->AddText(ImVec2(x + 16, y), IM_COL32(200, 200, 200, 230), more.c_str());
-    }
+    const ViewerSession& session = viewer.session;
+    const AnnotateMode mode = viewer.options.annotate;
+    ViewAnnotations annotations;
+    annotations.viewRotation = glm::dmat3(session.camera().viewFromWorld());
+    annotations.cube = !screenshot || mode != AnnotateMode::Off;
+    if (mode == AnnotateMode::Off) return annotations;
+    annotations.cornerLines = cornerLines(session.scene(), mode == AnnotateMode::Anonymous);
+    for (const LabelState* label : legendLabels(session))
+        annotations.legend.push_back({label->name, label->colour});
+    return annotations;
+}
+
+/// The 3D view's screenshot with the annotations of `view --annotate` burnt in (none when off).
+void saveAnnotatedScreenshot(const Viewer& viewer, const std::filesystem::path& path,
+                             glm::ivec2 size, int multiplier)
+{
+    const ViewAnnotations annotations = viewerAnnotations(viewer, true);
+    viewer.session.saveScreenshot(path, size, multiplier,
+                                  viewer.options.annotate == AnnotateMode::Off ? nullptr
+                                                                               : &annotations);
 }
 
 /// "23.4 mm", "87.2 deg".
@@ -526,6 +416,173 @@ void emptyViewNote(ImDrawList* draw, ImVec2 topLeft, ImVec2 size, const char* no
         IM_COL32(200, 200, 200, 255), note);
 }
 
+/// How a slice view maps world points to window pixels and back, as it was last drawn.
+SliceProjection projectionOf(const SliceViewState& view)
+{
+    SliceProjection projection;
+    projection.axis = view.axis == SliceAxis::Sagittal  ? 0
+                      : view.axis == SliceAxis::Coronal ? 1
+                                                        : 2;
+    projection.positionMm = view.frame.positionMm;
+    projection.windowOf = [&view](const glm::dvec3& world) {
+        const glm::dvec2 pixel = pixelOfWorld(view.frame, world);
+        return glm::dvec2(view.imageOrigin.x + (pixel.x + 0.5) * view.scale,
+                          view.imageOrigin.y + (pixel.y + 0.5) * view.scale);
+    };
+    projection.worldOf = [&view](const glm::dvec2& at) {
+        return worldOfPixel(view.frame, view.pixelAt(at));
+    };
+    return projection;
+}
+
+/// The clip objects and planes handles are drawn for: the boxes and spheres among the objects,
+/// as the clip transform places them.
+ClipGeometry clipGeometry(const ViewerSession& session)
+{
+    ClipGeometry geometry;
+    geometry.worldFromObject = session.clipWorldFromObject();
+    const std::vector<scene::ClipObjectSpec>& objects = session.clipObjects();
+    for (std::size_t i = 0; i < objects.size(); ++i)
+        if (objects[i].source == scene::ClipSource::Shape &&
+            objects[i].shape.kind != segmentation::Shape::Kind::Cylinder)
+            geometry.shapes.emplace_back(i, objects[i].shape);
+    geometry.planes = session.clipPlanes();
+    return geometry;
+}
+
+/// Whether the views offer clip handles now: clipping on, the crosshair tool (a measurement
+/// tool takes the clicks), a scene shown.
+bool handlesOffered(const Viewer& viewer)
+{
+    return viewer.session.clipEnabled() && viewer.panel.tool == SliceTool::Crosshair &&
+           !viewer.chooseSeries;
+}
+
+/// A press on a handle: remember what it holds as it was.
+void startGrab(Viewer& viewer, const ClipGrab& grab, int view, const glm::dvec3& from,
+               const glm::dvec3& direction, glm::dvec2 mouse)
+{
+    const ViewerSession& session = viewer.session;
+    viewer.grab = grab;
+    viewer.grabView = view;
+    if (grab.kind == ClipGrab::Kind::Plane)
+        viewer.grabPlane = session.clipPlanes()[grab.index];
+    else
+        viewer.grabShape = session.clipObjects()[grab.index].shape;
+    viewer.grabWorldFromObject = session.clipWorldFromObject();
+    viewer.grabFrom = from;
+    viewer.grabDirection = direction;
+    viewer.grabMouse = viewer.grabLastMouse = mouse;
+}
+
+/// The held handle dragged to world point `to`: the shape or plane changed from how it was at
+/// the press (the clip updates at the drag's rate; the whole drag is one step of undo).
+void dragGrab(Viewer& viewer, const glm::dvec3& to, glm::dvec2 mouse)
+{
+    if (!viewer.grab || mouse == viewer.grabLastMouse) return;
+    viewer.grabLastMouse = mouse;
+    const ClipGrab& grab = *viewer.grab;
+    try {
+        if (grab.kind == ClipGrab::Kind::Plane)
+            viewer.session.setClipPlane(grab.index,
+                                        draggedPlane(viewer.grabPlane, viewer.grabFrom, to));
+        else
+            viewer.session.setClipShape(grab.index, draggedShape(viewer.grabShape, grab,
+                                                                 viewer.grabWorldFromObject,
+                                                                 viewer.grabFrom, to));
+    } catch (const Error& e) {
+        viewer.panel.message = e.what();
+        viewer.grab.reset();
+    }
+}
+
+/// "x+" for the face at boxMax.x, "x-" at boxMin.x: the faces a grab holds.
+std::vector<std::string> faceNames(unsigned faces)
+{
+    std::vector<std::string> names;
+    for (int bit = 0; bit < 6; ++bit)
+        if (faces & (1u << bit))
+            names.push_back(std::string(1, "xyz"[bit / 2]) + (bit % 2 ? "+" : "-"));
+    return names;
+}
+
+nlohmann::json grabJson(const ClipGrab& grab)
+{
+    static const char* const kinds[] = {"faces", "move", "radius", "plane"};
+    nlohmann::json json = {{"kind", kinds[int(grab.kind)]}};
+    if (grab.kind == ClipGrab::Kind::Plane)
+        json["plane"] = grab.index;
+    else
+        json["object"] = grab.index;
+    if (grab.kind == ClipGrab::Kind::Faces) json["faces"] = faceNames(grab.faces);
+    return json;
+}
+
+/// The 3D view's handles on screen: where each is drawn (window pixels), or nothing behind the
+/// camera.
+struct ScreenHandle {
+    Handle3D handle;
+    glm::dvec2 at{0.0};
+};
+
+std::vector<ScreenHandle> screenHandles(const Viewer& viewer, const glm::dmat4& clipFromWorld,
+                                        ImVec2 topLeft, ImVec2 size)
+{
+    std::vector<ScreenHandle> shown;
+    const glm::dvec3 right = glm::transpose(glm::dmat3(viewer.session.camera().viewFromWorld()))[0];
+    for (const Handle3D& handle : handles3D(clipGeometry(viewer.session), right)) {
+        const glm::dvec4 c = clipFromWorld * glm::dvec4(handle.world, 1.0);
+        if (c.w <= 0.0) continue;
+        shown.push_back({handle, glm::dvec2(topLeft.x + (c.x / c.w * 0.5 + 0.5) * size.x,
+                                            topLeft.y + (0.5 - c.y / c.w * 0.5) * size.y)});
+    }
+    return shown;
+}
+
+/// A click of a measurement tool at `world`: the measurement's next point; its last point adds
+/// the measurement.
+void placeMeasurementPoint(Viewer& viewer, const glm::dvec3& world)
+{
+    PanelState& panel = viewer.panel;
+    panel.pendingPoints.push_back(world);
+    const std::size_t wanted = panel.tool == SliceTool::Distance ? 2 : 3;
+    if (panel.pendingPoints.size() < wanted) return;
+    scene::MeasurementSpec measurement;
+    measurement.kind = panel.tool == SliceTool::Distance ? scene::MeasurementKind::Distance
+                                                         : scene::MeasurementKind::Angle;
+    measurement.pointsMm = panel.pendingPoints;
+    panel.pendingPoints.clear();
+    try {
+        viewer.session.addMeasurement(measurement);
+    } catch (const Error& e) {
+        panel.message = e.what();
+    }
+}
+
+/// What the 3D view shows at window point `at` (ViewerSession::pick3D), computed again only
+/// when the pixel, the view or the session changed.
+const reference::RayPick& pick3DAt(Viewer& viewer, glm::dvec2 at)
+{
+    const glm::ivec2 pixel(int(std::floor(at.x - viewer.viewOrigin.x)),
+                           int(std::floor(at.y - viewer.viewOrigin.y)));
+    if (pixel != viewer.picked.pixel || viewer.viewSize != viewer.pickedSize ||
+        viewer.session.version() != viewer.pickedVersion) {
+        viewer.picked = viewer.session.pick3D(pixel, viewer.viewSize);
+        viewer.picked.pixel = pixel;
+        viewer.pickedSize = viewer.viewSize;
+        viewer.pickedVersion = viewer.session.version();
+    }
+    return viewer.picked;
+}
+
+/// The readout of a 3D pick.
+PointReadout readPick(const ViewerSession& session, const reference::RayPick& pick)
+{
+    const scene::Scene& scene = session.scene();
+    return readPoint(*scene.volume, scene.labelMap.get(),
+                     scene.labelTable ? &*scene.labelTable : nullptr, pick.worldMm);
+}
+
 void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
 {
     ViewerSession& session = viewer.session;
@@ -546,13 +603,56 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
     // Only a drag that started on the 3D view moves the camera; a drag of anything else (a
     // slider, the curve) still renders reduced frames while it moves.
     const bool viewDragged = ImGui::IsItemActive();
+    const bool viewHovered = ImGui::IsItemHovered();
+    const render::OrbitCamera& camera = session.camera();
+    const glm::dmat4 clipFromWorld =
+        camera.clipFromView(double(size.x) / size.y,
+                            render::boundingRadiusMm(session.scene().volume->grid)) *
+        camera.viewFromWorld();
+    // Clip handles: a press on one holds it (and moves no camera) until the release.
+    const glm::dvec2 mouse(io.MousePos.x, io.MousePos.y);
+    std::vector<ScreenHandle> handles;
+    if (handlesOffered(viewer)) handles = screenHandles(viewer, clipFromWorld, topLeft, size);
+    const ScreenHandle* nearHandle = nullptr;
+    for (const ScreenHandle& handle : handles)
+        if (glm::length(handle.at - mouse) <= 7.0 &&
+            (!nearHandle || glm::length(handle.at - mouse) < glm::length(nearHandle->at - mouse)))
+            nearHandle = &handle;
+    if (ImGui::IsItemActivated() && ImGui::IsMouseDown(ImGuiMouseButton_Left) && !io.KeyCtrl &&
+        !io.KeyShift && nearHandle)
+        startGrab(viewer, nearHandle->handle.grab, 3, nearHandle->handle.world,
+                  nearHandle->handle.direction, mouse);
+    const bool grabbed3D = viewer.grab && viewer.grabView == 3;
+    if (grabbed3D && viewDragged) {
+        const glm::dvec2 moved = mouse - viewer.grabMouse;
+        const glm::dvec4 a = clipFromWorld * glm::dvec4(viewer.grabFrom, 1.0);
+        glm::dvec3 to = viewer.grabFrom;
+        if (viewer.grabDirection != glm::dvec3(0.0)) {
+            // Along the handle's direction: the drag's share along its picture on screen.
+            const glm::dvec4 b =
+                clipFromWorld * glm::dvec4(viewer.grabFrom + viewer.grabDirection, 1.0);
+            const glm::dvec2 perMm(0.5 * size.x * (b.x / b.w - a.x / a.w),
+                                   -0.5 * size.y * (b.y / b.w - a.y / a.w));
+            if (glm::dot(perMm, perMm) > 1e-6)
+                to += glm::dot(moved, perMm) / glm::dot(perMm, perMm) * viewer.grabDirection;
+        } else {
+            // In the view plane, at the handle's depth.
+            const glm::dmat3 rotation(camera.viewFromWorld());
+            const glm::dvec3 right = glm::transpose(rotation)[0], up = glm::transpose(rotation)[1];
+            const double depth = a.w; // the eye's distance along the view axis
+            const double mmPerPixel =
+                2.0 * depth * std::tan(0.5 * glm::radians(camera.effectiveViewAngleDeg())) / size.y;
+            to += mmPerPixel * (moved.x * right - moved.y * up);
+        }
+        dragGrab(viewer, to, mouse);
+    }
     if (ImGui::IsItemHovered() && io.MouseWheel != 0.0f) viewer.lastWheel = Clock::now();
     // The wheel zooms in steps: 150 ms after the last one still counts as a drag.
     viewer.interacting = viewDragged || ImGui::IsAnyItemActive() ||
                          Clock::now() - viewer.lastWheel < std::chrono::milliseconds(150);
     // The press itself moves nothing (the cursor may have come from anywhere since the last
     // frame); the drag does, from the next frame on.
-    if (viewDragged && !ImGui::IsItemActivated() &&
+    if (viewDragged && !ImGui::IsItemActivated() && !grabbed3D &&
         (io.MouseDelta.x != 0.0f || io.MouseDelta.y != 0.0f)) {
         const glm::dvec2 delta(io.MouseDelta.x, io.MouseDelta.y);
         if (ImGui::IsMouseDown(ImGuiMouseButton_Left) && io.KeyCtrl)
@@ -567,6 +667,24 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
     }
     if (ImGui::IsItemHovered() && io.MouseWheel != 0.0f)
         session.zoomBy(std::pow(1.1, io.MouseWheel));
+    // The point under the cursor: read out while it rests over the view, and with a measurement
+    // tool, a click there is the measurement's next point (on the surface seen, not behind it).
+    if (ImGui::IsItemHovered() && !viewDragged && !viewer.chooseSeries) {
+        const reference::RayPick& pick = pick3DAt(viewer, mouse);
+        if (pick.hit) {
+            viewer.hover = readPick(session, pick);
+            viewer.hoverIn3D = true;
+            viewer.hoverDepthMm = pick.depthMm;
+        }
+    }
+    if (viewer.panel.tool != SliceTool::Crosshair && ImGui::IsItemClicked(ImGuiMouseButton_Left) &&
+        !io.KeyCtrl && !io.KeyShift && !viewer.chooseSeries) {
+        const reference::RayPick& pick = pick3DAt(viewer, glm::dvec2(io.MousePos.x, io.MousePos.y));
+        if (pick.hit)
+            placeMeasurementPoint(viewer, pick.worldMm);
+        else
+            viewer.panel.message = "no surface under the cursor to measure on";
+    }
 
     // The newest finished picture, whatever its size: a drag frame is scaled up (linear). GL's
     // rows go bottom to top.
@@ -589,11 +707,6 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
     }
 
     // The crosshair of the slice views, projected.
-    const render::OrbitCamera& camera = session.camera();
-    const glm::dmat4 clipFromWorld =
-        camera.clipFromView(double(size.x) / size.y,
-                            render::boundingRadiusMm(session.scene().volume->grid)) *
-        camera.viewFromWorld();
     const glm::dvec4 p = clipFromWorld * glm::dvec4(session.crosshairWorld, 1.0);
     if (p.w > 0.0) {
         const ImVec2 at(topLeft.x + float((p.x / p.w * 0.5 + 0.5) * size.x),
@@ -604,28 +717,30 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
     }
 
     draw3DMeasurements(viewer, draw, topLeft, size, clipFromWorld);
+    // The clip handles while the cursor is over the view: face centres to pull, the centre to
+    // move the whole; the one under the cursor, or held, larger.
+    if (viewHovered || grabbed3D)
+        for (const ScreenHandle& handle : handles) {
+            const bool active =
+                grabbed3D ? handle.handle.grab == *viewer.grab : &handle == nearHandle;
+            const ImVec2 at(float(handle.at.x), float(handle.at.y));
+            const ImU32 colour = active ? IM_COL32(255, 220, 0, 255) : IM_COL32(80, 200, 255, 230);
+            const float r = active ? 6.0f : 4.0f;
+            if (handle.handle.grab.kind == ClipGrab::Kind::Move)
+                draw->AddRectFilled(ImVec2(at.x - r, at.y - r), ImVec2(at.x + r, at.y + r), colour);
+            else
+                draw->AddCircleFilled(at, r, colour);
+            draw->AddCircle(at, r + 1.0f, IM_COL32(0, 0, 0, 200));
+        }
 
     // Orientation: a cube lettered on its faces as the patient's sides, turned as the camera sees
-    // the patient.
-    drawOrientationCube(draw, ImVec2(topLeft.x + 40, topLeft.y + size.y - 40), 18.0f,
-                        glm::dmat3(camera.viewFromWorld()));
-    if (viewer.options.annotate != ViewerOptions::Annotate::Off)
-        drawTagLegend(viewer, draw, topLeft, size);
+    // the patient; the legend of the tags and the corner text.
+    drawAnnotations(draw, topLeft, size, viewerAnnotations(viewer, false));
 
     char readout[128];
     std::snprintf(readout, sizeof readout, "%.0f ms  %dx%d%s", frame.renderMs, frame.size.x,
                   frame.size.y, frame.interacting ? "  (preview)" : "");
     draw->AddText(ImVec2(topLeft.x + 8, topLeft.y + 6), IM_COL32(255, 255, 255, 200), readout);
-    if (viewer.options.annotate != ViewerOptions::Annotate::Off) {
-        float y = topLeft.y + 6;
-        for (const std::string& line : cornerLines(
-                 session.scene(), viewer.options.annotate == ViewerOptions::Annotate::Anonymous)) {
-            const float width = ImGui::CalcTextSize(line.c_str()).x;
-            draw->AddText(ImVec2(topLeft.x + size.x - width - 8, y), IM_COL32(255, 255, 255, 220),
-                          line.c_str());
-            y += ImGui::GetTextLineHeight();
-        }
-    }
     drawBusyBar(session, topLeft, size);
     // A failed frame (an upload, a GL error) leaves the last good picture, and says why.
     const std::string error =
@@ -669,8 +784,12 @@ nlohmann::json readoutJson(const PointReadout& readout)
 void drawHoverReadout(const Viewer& viewer)
 {
     if (!viewer.hover) return;
+    char depth[48] = "";
+    if (viewer.hoverIn3D)
+        std::snprintf(depth, sizeof depth, "  depth %.1f mm", viewer.hoverDepthMm);
     const std::string text =
-        std::string(sliceAxisName(viewer.hoverAxis)) + "  " + readoutText(*viewer.hover);
+        std::string(viewer.hoverIn3D ? "3d" : sliceAxisName(viewer.hoverAxis)) + "  " +
+        readoutText(*viewer.hover) + depth;
     ImDrawList* draw = ImGui::GetForegroundDrawList();
     const ImVec2 extent = ImGui::CalcTextSize(text.c_str());
     const ImVec2 at(viewer.viewOrigin.x + 6.0f,
@@ -749,26 +868,24 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
     }
     PanelState& panel = viewer.panel;
     const bool measuring = panel.tool != SliceTool::Crosshair;
-    if (measuring && ImGui::IsItemClicked(ImGuiMouseButton_Left)) {
-        // A click places the measurement's next point; its last point adds it.
-        {
-            panel.pendingPoints.push_back(worldOfPixel(view.frame, view.pixelAt(mouse)));
-            const std::size_t wanted = panel.tool == SliceTool::Distance ? 2 : 3;
-            if (panel.pendingPoints.size() == wanted) {
-                scene::MeasurementSpec measurement;
-                measurement.kind = panel.tool == SliceTool::Distance
-                                       ? scene::MeasurementKind::Distance
-                                       : scene::MeasurementKind::Angle;
-                measurement.pointsMm = panel.pendingPoints;
-                panel.pendingPoints.clear();
-                try {
-                    session.addMeasurement(measurement);
-                } catch (const Error& e) {
-                    panel.message = e.what();
-                }
-            }
-        }
-    } else if (!measuring && ImGui::IsItemActive() && ImGui::IsMouseDown(ImGuiMouseButton_Left)) {
+    // Clip handles: the edges of a box's faces, a sphere's outline, a plane's line; a press on
+    // one (or inside a box or sphere) holds it until the release, instead of the crosshair.
+    const int viewIndex = int(&view - viewer.slices.data());
+    const SliceProjection projection = projectionOf(view);
+    const ClipGeometry clipShapes = handlesOffered(viewer) ? clipGeometry(session) : ClipGeometry{};
+    const std::optional<ClipGrab> underCursor = handlesOffered(viewer) && ImGui::IsItemHovered()
+                                                    ? grabOnSlice(clipShapes, projection, mouse)
+                                                    : std::nullopt;
+    if (underCursor && ImGui::IsItemClicked(ImGuiMouseButton_Left))
+        startGrab(viewer, *underCursor, viewIndex, projection.worldOf(mouse), glm::dvec3(0.0),
+                  mouse);
+    const bool grabbedHere = viewer.grab && viewer.grabView == viewIndex;
+    if (grabbedHere && ImGui::IsItemActive()) {
+        dragGrab(viewer, projection.worldOf(mouse), mouse);
+    } else if (measuring && ImGui::IsItemClicked(ImGuiMouseButton_Left)) {
+        placeMeasurementPoint(viewer, worldOfPixel(view.frame, view.pixelAt(mouse)));
+    } else if (!measuring && !grabbedHere && ImGui::IsItemActive() &&
+               ImGui::IsMouseDown(ImGuiMouseButton_Left)) {
         session.crosshairWorld = worldOfPixel(view.frame, view.pixelAt(mouse));
     } else if (ImGui::IsItemActive() && ImGui::IsMouseDown(ImGuiMouseButton_Right)) {
         const render::Window& window = session.sliceWindow;
@@ -796,6 +913,37 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
                 draw->AddLine(screenOf(segment.a), screenOf(segment.b), IM_COL32(80, 200, 255, 255),
                               1.5f);
         }
+    // The clip planes' lines, and the handles while the cursor is over the view: the part under
+    // the cursor (or held) bright and thick, knobs at the middle of each edge and the centres.
+    if (handlesOffered(viewer)) {
+        const bool showKnobs = ImGui::IsItemHovered() || grabbedHere;
+        const std::optional<ClipGrab> lit = grabbedHere ? viewer.grab : underCursor;
+        for (const SliceMark& mark :
+             sliceMarks(clipShapes, projection, glm::dvec2(topLeft.x, topLeft.y),
+                        glm::dvec2(topLeft.x + size.x, topLeft.y + size.y))) {
+            const bool active =
+                lit && mark.grab.kind == lit->kind && mark.grab.index == lit->index &&
+                (mark.grab.kind != ClipGrab::Kind::Faces || (mark.grab.faces & lit->faces) != 0);
+            const ImU32 colour = active ? IM_COL32(255, 220, 0, 255)
+                                 : mark.grab.kind == ClipGrab::Kind::Plane
+                                     ? IM_COL32(255, 150, 60, 220)
+                                     : IM_COL32(80, 200, 255, 255);
+            const ImVec2 a(float(mark.a.x), float(mark.a.y)), b(float(mark.b.x), float(mark.b.y));
+            if (mark.circle) {
+                if (active) draw->AddCircle(a, float(mark.b.x), colour, 64, 3.0f);
+            } else if (mark.a == mark.b) {
+                if (showKnobs)
+                    draw->AddRectFilled(ImVec2(a.x - 4, a.y - 4), ImVec2(a.x + 4, a.y + 4), colour);
+            } else {
+                if (active || mark.grab.kind == ClipGrab::Kind::Plane)
+                    draw->AddLine(a, b, colour, active ? 3.0f : 1.5f);
+                if (showKnobs && mark.grab.kind == ClipGrab::Kind::Faces) {
+                    const ImVec2 middle(0.5f * (a.x + b.x), 0.5f * (a.y + b.y));
+                    draw->AddCircleFilled(middle, active ? 5.0f : 3.5f, colour);
+                }
+            }
+        }
+    }
     const ImVec2 cross = screenOf(pixelOfWorld(view.frame, session.crosshairWorld));
     const ImU32 yellow = IM_COL32(255, 220, 0, 160);
     draw->AddLine(ImVec2(topLeft.x, cross.y), ImVec2(topLeft.x + size.x, cross.y), yellow);
@@ -811,13 +959,13 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
     draw->AddText(ImVec2(topLeft.x + 0.5f * size.x - 4, topLeft.y + 2), letters, letter(2).c_str());
     draw->AddText(ImVec2(topLeft.x + 0.5f * size.x - 4, topLeft.y + size.y - 16), letters,
                   letter(3).c_str());
-    if (viewer.options.annotate != ViewerOptions::Annotate::Off) drawScaleBar(draw, view);
+    if (viewer.options.annotate != AnnotateMode::Off) drawScaleBar(draw, view);
     // The window at the foot; while a right drag sets it, larger beside the cursor.
     const render::Window& window = session.sliceWindow;
     char windowText[64];
     std::snprintf(windowText, sizeof windowText, "W %.4g  L %.4g", window.high - window.low,
                   0.5 * (window.high + window.low));
-    if (viewer.options.annotate != ViewerOptions::Annotate::Off)
+    if (viewer.options.annotate != AnnotateMode::Off)
         draw->AddText(ImVec2(topLeft.x + 4, topLeft.y + size.y - 32), IM_COL32(255, 255, 255, 200),
                       windowText);
     if (ImGui::IsItemActive() && ImGui::IsMouseDown(ImGuiMouseButton_Right))
@@ -855,7 +1003,7 @@ void saveFromWindow(Viewer& viewer, const std::string& stem, const std::string& 
 void saveScreenshot(Viewer& viewer)
 {
     saveFromWindow(viewer, "volclip-screenshot-", ".png", [&](const std::filesystem::path& path) {
-        viewer.session.saveScreenshot(path, viewer.viewSize, viewer.panel.screenshotMultiplier);
+        saveAnnotatedScreenshot(viewer, path, viewer.viewSize, viewer.panel.screenshotMultiplier);
         viewer.panel.lastScreenshot = path.string();
     });
 }
@@ -976,14 +1124,14 @@ nlohmann::json layoutJson(const Viewer& viewer)
          {{"azimuth", viewer.session.camera().azimuthDeg},
           {"elevation", viewer.session.camera().elevationDeg}}},
         {"hover", viewer.hover ? readoutJson(*viewer.hover) : nlohmann::json()},
-        {"hover_view", viewer.hover ? sliceAxisName(viewer.hoverAxis) : ""},
+        {"hover_view", !viewer.hover      ? ""
+                       : viewer.hoverIn3D ? "3d"
+                                          : sliceAxisName(viewer.hoverAxis)},
+        {"hover_depth_mm",
+         viewer.hover && viewer.hoverIn3D ? nlohmann::json(viewer.hoverDepthMm) : nlohmann::json()},
         {"title", viewer.title},
         {"cube_faces", cubeFacesTowardCamera(glm::dmat3(viewer.session.camera().viewFromWorld()))},
-        {"corner_text",
-         viewer.options.annotate == ViewerOptions::Annotate::Off
-             ? std::vector<std::string>{}
-             : cornerLines(viewer.session.scene(),
-                           viewer.options.annotate == ViewerOptions::Annotate::Anonymous)},
+        {"corner_text", viewerAnnotations(viewer, false).cornerLines},
         {"view_layout", viewLayoutNames()[std::size_t(viewer.session.layout)]},
         {"focus", viewNames()[std::size_t(viewer.session.focus)]},
         {"view_shown", viewer.show3D},
@@ -1013,6 +1161,48 @@ nlohmann::json layoutJson(const Viewer& viewer)
               view.imageOrigin.y + (pixel.y + 0.5) * view.scale}}};
     }
     layout["slices"] = slices;
+    // The clip handles on each view: what a press there grabs, and where (window pixels): the
+    // middle of a face's edge or a plane's line inside the view, a knob, a point of a sphere's
+    // outline; in 3D, each handle's point.
+    nlohmann::json handles = nlohmann::json::array();
+    if (handlesOffered(viewer)) {
+        const ClipGeometry geometry = clipGeometry(viewer.session);
+        for (const SliceViewState& view : viewer.slices) {
+            if (view.size.x <= 0.0f) continue;
+            const glm::dvec2 low(view.topLeft.x, view.topLeft.y);
+            const glm::dvec2 high = low + glm::dvec2(view.size.x, view.size.y);
+            for (const SliceMark& mark : sliceMarks(geometry, projectionOf(view), low, high)) {
+                glm::dvec2 at =
+                    mark.circle ? mark.a + glm::dvec2(mark.b.x, 0.0) : 0.5 * (mark.a + mark.b);
+                if (mark.grab.kind == ClipGrab::Kind::Plane) // the line's point nearest the middle
+                    at =
+                        mark.a + glm::clamp(glm::dot(0.5 * (low + high) - mark.a, mark.b - mark.a) /
+                                                glm::dot(mark.b - mark.a, mark.b - mark.a),
+                                            0.0, 1.0) *
+                                     (mark.b - mark.a);
+                nlohmann::json entry = grabJson(mark.grab);
+                entry["view"] = sliceAxisName(view.axis);
+                entry["at"] = {at.x, at.y};
+                handles.push_back(entry);
+            }
+        }
+        if (viewer.show3D) {
+            const render::OrbitCamera& camera = viewer.session.camera();
+            const ImVec2 origin = viewer.viewOrigin;
+            const ImVec2 size(float(viewer.viewSize.x), float(viewer.viewSize.y));
+            const glm::dmat4 clipFromWorld =
+                camera.clipFromView(double(size.x) / size.y,
+                                    render::boundingRadiusMm(viewer.session.scene().volume->grid)) *
+                camera.viewFromWorld();
+            for (const ScreenHandle& handle : screenHandles(viewer, clipFromWorld, origin, size)) {
+                nlohmann::json entry = grabJson(handle.handle.grab);
+                entry["view"] = "3d";
+                entry["at"] = {handle.at.x, handle.at.y};
+                handles.push_back(entry);
+            }
+        }
+    }
+    layout["clip_handles"] = handles;
     nlohmann::json measurements = nlohmann::json::array();
     for (const scene::MeasurementSpec& m : viewer.session.measurements()) {
         nlohmann::json points = nlohmann::json::array();
@@ -1022,8 +1212,8 @@ nlohmann::json layoutJson(const Viewer& viewer)
     }
     layout["measurements"] = measurements;
     nlohmann::json legend = nlohmann::json::array();
-    if (viewer.options.annotate != ViewerOptions::Annotate::Off)
-        for (const LabelState* label : legendLabels(viewer.session)) legend.push_back(label->name);
+    for (const LegendEntry& entry : viewerAnnotations(viewer, false).legend)
+        legend.push_back(entry.name);
     layout["legend"] = legend;
     return layout;
 }
@@ -1178,6 +1368,24 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
                 throw Error("tool: expected crosshair, distance or angle, got " + a[0]);
             viewer.panel.tool = tool->second;
             viewer.panel.pendingPoints.clear();
+        } else if (verb == "probe-point" && a[2] == "3d") {
+            // X Y in window pixels on the 3D view: what hovering there reads, at the first
+            // visible sample; "hit" false over the background.
+            const glm::dvec2 at(number(script, step, a[0]), number(script, step, a[1]));
+            const glm::dvec2 inView = at - glm::dvec2(viewer.viewOrigin.x, viewer.viewOrigin.y);
+            if (!viewer.show3D || inView.x < 0 || inView.y < 0 || inView.x >= viewer.viewSize.x ||
+                inView.y >= viewer.viewSize.y)
+                throw Error("probe-point: " + a[0] + "," + a[1] + " is outside the 3d view");
+            session.waitIdle();
+            const reference::RayPick& pick = pick3DAt(viewer, at);
+            nlohmann::json readout =
+                pick.hit ? readoutJson(readPick(session, pick)) : nlohmann::json::object();
+            readout["hit"] = pick.hit;
+            readout["depth_mm"] = pick.hit ? nlohmann::json(pick.depthMm) : nlohmann::json();
+            readout["pixel"] = {pick.pixel.x, pick.pixel.y};
+            readout["view"] = "3d";
+            std::printf("%s\n", readout.dump().c_str());
+            std::fflush(stdout);
         } else if (verb == "probe-point") {
             // X Y in window pixels on the slice view VIEW: what hovering there reads.
             const glm::dvec2 at(number(script, step, a[0]), number(script, step, a[1]));
@@ -1227,7 +1435,7 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
         else if (verb == "screenshot") {
             const int multiplier = a.size() > 1 ? int(number(script, step, a[1])) : 1;
             session.waitIdle();
-            session.saveScreenshot(a[0], viewer.viewSize, multiplier);
+            saveAnnotatedScreenshot(viewer, a[0], viewer.viewSize, multiplier);
             std::printf("%s\n", a[0].c_str());
         } else if (verb == "window-screenshot") {
             viewer.panel.windowScreenshot = a[0];
@@ -1325,8 +1533,7 @@ void afterSessionChanges(Viewer& viewer)
         viewer.title = oneLine(
             viewer.chooseSeries
                 ? "volclip - " + viewer.options.openAtStart.front().string() + ": choose a series"
-                : windowTitle(session.scene(),
-                              viewer.options.annotate == ViewerOptions::Annotate::Anonymous));
+                : windowTitle(session.scene(), viewer.options.annotate == AnnotateMode::Anonymous));
         glfwSetWindowTitle(viewer.window, viewer.title.c_str());
     }
     if (viewer.seenOpenVersion != session.openVersion()) {
@@ -1453,11 +1660,13 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
                             {{kPanelWidth, 0.0f}, {std::max(width - kPanelWidth, 1.0f), height}});
             const auto imVec = [](glm::vec2 v) { return ImVec2(v.x, v.y); };
             viewer.show3D = views[0].shown();
+            if (!ImGui::IsMouseDown(ImGuiMouseButton_Left)) viewer.grab.reset();
+            viewer.hover.reset();
+            viewer.hoverIn3D = false;
             if (viewer.show3D)
                 draw3DView(viewer, imVec(views[0].origin), imVec(views[0].size));
             else
                 viewer.interacting = ImGui::IsAnyItemActive();
-            viewer.hover.reset();
             for (std::size_t i = 0; i < 3; ++i) {
                 SliceViewState& view = viewer.slices[i];
                 if (views[i + 1].shown())
@@ -1518,7 +1727,8 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
         }
         session.waitIdle();
         if (options.screenshotOnExit) {
-            session.saveScreenshot(*options.screenshotOnExit, session.scene().settings.size, 1);
+            saveAnnotatedScreenshot(viewer, *options.screenshotOnExit,
+                                    session.scene().settings.size, 1);
             std::printf("%s\n", options.screenshotOnExit->string().c_str());
         }
         if (options.presetOnExit) session.savePreset(*options.presetOnExit);

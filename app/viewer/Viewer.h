@@ -1,5 +1,6 @@
 #pragma once
 
+#include "Annotation.h"
 #include "volclip/scene/Scene.h"
 
 #include <filesystem>
@@ -29,7 +30,7 @@ struct ViewerOptions {
     /// What the views carry beside the pictures (`view --annotate`): the patient, study and
     /// series text, window and slice position ("on"); none of it ("off"); or all but the
     /// patient's name, ID and the dates, for teaching ("anonymous"). The title follows it.
-    enum class Annotate { On, Off, Anonymous } annotate = Annotate::On;
+    AnnotateMode annotate = AnnotateMode::On;
     /// One record per interface frame, written here on quit (docs/cli.md, `view --stats`).
     std::optional<std::filesystem::path> statsFile;
 };

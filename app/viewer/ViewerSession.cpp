@@ -356,6 +356,106 @@ void ViewerSession::dragClip(glm::dvec2 deltaPixels, int viewHeightPixels)
     setClipTranslate(clipTranslate() + mm * (deltaPixels.x * right - deltaPixels.y * up));
 }
 
+namespace {
+
+bool allFinite(const glm::dvec3& v)
+{
+    return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
+
+/// The world box of a shape as its mesh spans it (a cylinder capped at its half length).
+void growByShape(const segmentation::Shape& shape, glm::dvec3& lo, glm::dvec3& hi)
+{
+    using Kind = segmentation::Shape::Kind;
+    glm::dvec3 low = shape.boxMin, high = shape.boxMax;
+    if (shape.kind != Kind::Box) {
+        glm::dvec3 extent(shape.radiusMm);
+        if (shape.kind == Kind::Cylinder) extent[shape.axis] = shape.halfLengthMm;
+        low = shape.centre - extent;
+        high = shape.centre + extent;
+    }
+    lo = glm::min(lo, low);
+    hi = glm::max(hi, high);
+}
+
+} // namespace
+
+std::optional<glm::dvec3>
+ViewerSession::clipPivot(const std::vector<scene::ClipObjectSpec>& objects) const
+{
+    glm::dvec3 lo(std::numeric_limits<double>::infinity());
+    glm::dvec3 hi(-std::numeric_limits<double>::infinity());
+    for (std::size_t i = 0; i < objects.size(); ++i) {
+        if (objects[i].source == scene::ClipSource::Shape) {
+            growByShape(objects[i].shape, lo, hi);
+        } else if (i < scene_->clips.objects.size() && scene_->clips.objects[i].mesh) {
+            for (const glm::vec3& p : scene_->clips.objects[i].mesh->positions) {
+                lo = glm::min(lo, glm::dvec3(p));
+                hi = glm::max(hi, glm::dvec3(p));
+            }
+        }
+    }
+    if (!(lo.x <= hi.x)) return std::nullopt;
+    return 0.5 * (lo + hi);
+}
+
+glm::dmat4 ViewerSession::clipWorldFromObject() const
+{
+    const std::optional<glm::dvec3> pivot = clipPivot(spec_.clip.objects);
+    const scene::ClipSpec& clip = spec_.clip;
+    return pivot
+               ? render::transformAboutCentre(*pivot, clip.translateMm, clip.rotateDeg, clip.scale)
+               : glm::dmat4(1.0);
+}
+
+void ViewerSession::setClipShape(std::size_t index, const segmentation::Shape& shape)
+{
+    if (index >= spec_.clip.objects.size() ||
+        spec_.clip.objects[index].source != scene::ClipSource::Shape)
+        throw Error("clip object " + std::to_string(index + 1) + ": not a shape");
+    using Kind = segmentation::Shape::Kind;
+    const bool finite = allFinite(shape.boxMin) && allFinite(shape.boxMax) &&
+                        allFinite(shape.centre) && std::isfinite(shape.radiusMm);
+    const bool extent = shape.kind == Kind::Box
+                            ? glm::all(glm::lessThan(shape.boxMin, shape.boxMax))
+                            : shape.radiusMm > 0.0;
+    if (!finite || !extent)
+        throw Error("clip object " + std::to_string(index + 1) + ": shape " + shape.text() +
+                    " has no extent");
+    std::vector<scene::ClipObjectSpec> objects = spec_.clip.objects;
+    objects[index].shape = shape;
+    const std::optional<glm::dvec3> before = clipPivot(spec_.clip.objects);
+    const std::optional<glm::dvec3> after = clipPivot(objects);
+    scene::ClipSpec& clip = spec_.clip;
+    if (before && after) {
+        // The same linear part about either centre: only the image of the origin differs.
+        const glm::dmat4 was =
+            render::transformAboutCentre(*before, clip.translateMm, clip.rotateDeg, clip.scale);
+        const glm::dmat4 now =
+            render::transformAboutCentre(*after, clip.translateMm, clip.rotateDeg, clip.scale);
+        clip.translateMm += glm::dvec3(was[3]) - glm::dvec3(now[3]);
+    }
+    clip.objects = std::move(objects);
+    rebuildClips();
+}
+
+void ViewerSession::setClipPlane(std::size_t index, const render::ClipPlane& plane)
+{
+    if (index >= spec_.clip.planes.size())
+        throw Error("clip plane " + std::to_string(index + 1) + ": no such plane");
+    if (!allFinite(plane.pointWorld) || !allFinite(plane.normalWorld) ||
+        glm::length(plane.normalWorld) == 0.0)
+        throw Error("clip plane " + std::to_string(index + 1) + ": not a plane");
+    spec_.clip.planes[index] = plane;
+    if (scene_->clips.planes.size() == spec_.clip.planes.size()) {
+        scene_->clips.planes = spec_.clip.planes; // a uniform of the ray caster: no upload
+    } else {
+        scene::applyClipAppearance(spec_.clip, scene_->clips);
+        renderVersions_.clips = ++renderVersions_.last;
+    }
+    changed();
+}
+
 void ViewerSession::setClipObjects(std::vector<scene::ClipObjectSpec> objects)
 {
     if (int(objects.size()) > render::kMaxClipObjects)
@@ -1070,13 +1170,14 @@ void ViewerSession::savePreset(const std::filesystem::path& path) const
 }
 
 void ViewerSession::saveScreenshot(const std::filesystem::path& path, glm::ivec2 viewSize,
-                                   int multiplier) const
+                                   int multiplier, const ViewAnnotations* annotations) const
 {
     if (multiplier < 1 || multiplier > 8)
         throw Error("screenshot multiplier " + std::to_string(multiplier) + ": expected 1 to 8");
     checkOutputPath(path, {".png"}, "screenshot");
     const glm::ivec2 size = viewSize * multiplier;
-    const io::Image image = renderImage(frameRequest(size, false));
+    io::Image image = renderImage(frameRequest(size, false));
+    if (annotations) annotateImage(image, *annotations, float(multiplier));
     std::filesystem::path sidecar = path;
     sidecar.replace_extension(".json");
     nlohmann::json facts;
@@ -1086,6 +1187,7 @@ void ViewerSession::saveScreenshot(const std::filesystem::path& path, glm::ivec2
     facts["clipping"] = clipEnabled_;
     facts["crosshair_mm"] = {crosshairWorld.x, crosshairWorld.y, crosshairWorld.z};
     facts["scene"] = scene::presetJson(currentSpec(), sidecar);
+    if (annotations) facts["annotations"] = annotationsJson(*annotations);
     io::writePng(image, path);
     writeJsonFile(sidecar, facts);
 }
@@ -1102,6 +1204,14 @@ void ViewerSession::setSceneParts(ViewFrameRequest& request,
     request.clipVersion = versions.clips;
     request.tags = scene->tags;
     request.tagVersion = versions.tags;
+}
+
+reference::RayPick ViewerSession::pick3D(glm::ivec2 pixel, glm::ivec2 viewSize) const
+{
+    const ViewFrameRequest request = frameRequest(viewSize, false);
+    return reference::pickReference(*scene_->volume, request.tf, request.camera, request.settings,
+                                    request.clipEnabled ? request.clips : render::ClipSet{},
+                                    request.tags, scene_->fade, pixel);
 }
 
 ViewFrameRequest ViewerSession::frameRequest(glm::ivec2 size, bool interacting) const

@@ -1,5 +1,7 @@
 #pragma once
 
+#include "Annotation.h"
+
 #include "OpenData.h"
 #include "OutputFiles.h"
 #include "ViewLayout.h"
@@ -10,6 +12,7 @@
 
 #include "volclip/io/DicomSeries.h"
 #include "volclip/io/Image.h"
+#include "volclip/reference/ReferenceRenderer.h"
 
 #include <atomic>
 #include <condition_variable>
@@ -97,6 +100,16 @@ public:
     /// Move the clip objects in the view plane by a mouse drag (pixels, y down) in a 3D view of
     /// that height: the object follows the cursor at the depth of the camera's target.
     void dragClip(glm::dvec2 deltaPixels, int viewHeightPixels);
+    /// A new shape for clip object `index` (a handle's drag), rebuilt on the worker. The clip
+    /// transform turns and scales about the objects' centre, which the new shape may move: the
+    /// translation makes up for it, so that nothing else moves. Throws Error for an object that
+    /// is not a shape, or a shape of no extent.
+    void setClipShape(std::size_t index, const segmentation::Shape& shape);
+    /// Move clip plane `index` (a handle's drag): applies at once, without a build.
+    void setClipPlane(std::size_t index, const render::ClipPlane& plane);
+    const std::vector<render::ClipPlane>& clipPlanes() const { return spec_.clip.planes; }
+    /// The clip transform as it applies to the objects' shapes (object to world mm).
+    glm::dmat4 clipWorldFromObject() const;
     /// The clip objects in CSG order (rebuilt on the worker).
     const std::vector<scene::ClipObjectSpec>& clipObjects() const { return spec_.clip.objects; }
     void setClipObjects(std::vector<scene::ClipObjectSpec> objects);
@@ -122,6 +135,11 @@ public:
     /// Throws Error (naming the point) when it has the wrong number of points or one lies
     /// outside the volume.
     void addMeasurement(scene::MeasurementSpec measurement);
+    /// What the 3D view shows at `pixel` of its picture at `viewSize` (rows top to bottom): the
+    /// first sample along that pixel's ray that adds to the picture, as the reference renderer
+    /// classifies, clips, tags and fades it (the point a person looks at there). One ray on the
+    /// CPU, so that a pick needs neither the render thread nor a read-back.
+    reference::RayPick pick3D(glm::ivec2 pixel, glm::ivec2 viewSize) const;
     void removeMeasurement(std::size_t index);
 
     // Slices: the crosshair (world mm) the three slice views go through, their window.
@@ -181,8 +199,10 @@ public:
     void savePreset(const std::filesystem::path& path) const;
     /// The 3D view at `viewSize` times `multiplier`, full quality, as PNG, and beside it
     /// (same name, .json) the scene as a preset plus the image facts. Returns the PNG's path.
-    void saveScreenshot(const std::filesystem::path& path, glm::ivec2 viewSize,
-                        int multiplier) const;
+    /// With `annotations`, they are burnt in (at `multiplier` times their size) and listed in
+    /// the sidecar's "annotations".
+    void saveScreenshot(const std::filesystem::path& path, glm::ivec2 viewSize, int multiplier,
+                        const ViewAnnotations* annotations = nullptr) const;
 
     /// What a 3D frame of `size` pixels needs now, for a renderer on another thread;
     /// `interacting` halves the sampling rate so it follows the mouse.
@@ -281,6 +301,9 @@ private:
     void uploadNow(const ViewFrameRequest& request) const;
     void updateTransferFunction();
     void applyClipTransform();
+    /// The centre the clip transform turns about for these objects: the middle of their shapes'
+    /// boxes and of the built meshes of the others; nullopt when there is none.
+    std::optional<glm::dvec3> clipPivot(const std::vector<scene::ClipObjectSpec>& objects) const;
     void labelsFromSpec();
     void specFromLabels();
     void changed() { ++version_; }

@@ -445,6 +445,12 @@ void RayCaster::setClipAppearance(ClipMode mode, float overlayOpacity, bool over
     impl_->clip.setAppearance(mode, overlayOpacity, overlayWireframe);
 }
 
+void RayCaster::setClipPlanes(const std::vector<ClipPlane>& planes)
+{
+    VOLCLIP_CHECK(planes.size() == impl_->clipSet.planes.size());
+    impl_->clipSet.planes = planes;
+}
+
 void RayCaster::setClipTransform(std::size_t object, const glm::dmat4& worldFromObject)
 {
     VOLCLIP_CHECK(object < impl_->clipSet.objects.size());

@@ -308,7 +308,10 @@ TEST(CliTest, ViewerOpensAWindowUnderXvfbAndSavesAScreenshot)
     const auto saved = nlohmann::json::parse(readText(dir / "viewed.json"));
     EXPECT_EQ(saved["camera"]["azimuth"], 75.0);
     EXPECT_EQ(saved["clip"]["objects"][0]["shape"], "box:-120,-160,-100,0,120,140");
-    ASSERT_EQ(runVolclip(dir, "render --preset viewed.json --output rendered.png").exitCode, 0);
+    // The viewer's screenshots carry its annotations (on by default), as render --annotate on.
+    ASSERT_EQ(
+        runVolclip(dir, "render --preset viewed.json --annotate on --output rendered.png").exitCode,
+        0);
     VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-preset", io::readPng(dir / "viewed.png"),
                                 io::readPng(dir / "rendered.png"), test::kSameScene);
 }
@@ -683,6 +686,72 @@ TEST(CliTest, ShippedPresetsRenderWhatTheySay)
             EXPECT_LT(brightness(image), 0.7 * brightness(reference));
         }
     }
+}
+
+TEST(CliTest, RenderAnnotateBurnsInTheLegendOfTheTagsAndTheOrientationCube)
+{
+    VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
+    const fs::path dir = test::scratchDir("cli-annotate");
+    const std::string flags = "render --preset left-hemisphere-cut --size 320x320 ";
+    for (const std::string mode : {"default", "off", "on"}) {
+        const std::string annotate = mode == "default" ? "" : "--annotate " + mode + " ";
+        const CliRun run = runVolclip(dir, flags + annotate + "--output " + mode + ".png --stats " +
+                                               mode + ".json");
+        ASSERT_EQ(run.exitCode, 0) << mode << ": " << run.err;
+    }
+    const io::Image plain = io::readPng(dir / "default.png");
+    const io::Image off = io::readPng(dir / "off.png");
+    const io::Image on = io::readPng(dir / "on.png");
+    EXPECT_EQ(plain.rgba, off.rgba) << "annotations are off by default";
+    EXPECT_FALSE(readJson(dir / "off.json").contains("annotations"));
+
+    // The legend names the tagged labels (71-78), as the atlas's own table names them.
+    const CliRun info = runVolclip(dir, "info --json --labels " + aal.string());
+    ASSERT_EQ(info.exitCode, 0) << info.err;
+    const auto names = nlohmann::json::parse(info.out)["label_names"];
+    std::vector<std::string> expected;
+    for (int id = 71; id <= 78; ++id) expected.push_back(names[std::to_string(id)]);
+    const auto annotations = readJson(dir / "on.json")["annotations"];
+    std::vector<std::string> legend;
+    for (const auto& entry : annotations["legend"]) legend.push_back(entry["name"]);
+    EXPECT_EQ(legend, expected);
+    EXPECT_EQ(annotations["corner_text"], nlohmann::json({"ch2.nii.gz"}));
+    // Azimuth 60: the camera looks at the patient's left and front, and from above.
+    EXPECT_EQ(annotations["orientation"], nlohmann::json({"L", "A", "S"}));
+
+    // The pixels: the cube at the lower left, the legend at the lower right, the volume's name
+    // at the top right; the middle of the picture untouched.
+    const auto differing = [&](int x0, int y0, int x1, int y1) {
+        int count = 0;
+        for (int y = y0; y < y1; ++y)
+            for (int x = x0; x < x1; ++x)
+                for (int c = 0; c < 3; ++c) count += on.pixel(x, y)[c] != off.pixel(x, y)[c];
+        return count;
+    };
+    EXPECT_GT(differing(0, 260, 80, 320), 500) << "no orientation cube";
+    EXPECT_GT(differing(200, 180, 320, 320), 300) << "no legend";
+    EXPECT_GT(differing(220, 0, 320, 24), 50) << "no corner text";
+    EXPECT_EQ(differing(80, 40, 200, 180), 0) << "annotations over the volume's middle";
+    // Each legend swatch is its tag's colour, in the row of its name.
+    const int swatches = [&] {
+        int found = 0;
+        for (const auto& entry : annotations["legend"]) {
+            const glm::ivec3 colour(entry["colour"][0], entry["colour"][1], entry["colour"][2]);
+            for (int y = 180; y < 320; ++y)
+                for (int x = 200; x < 320; ++x) {
+                    const std::uint8_t* p = on.pixel(x, y);
+                    if (glm::ivec3(p[0], p[1], p[2]) == colour) {
+                        ++found;
+                        y = 320;
+                        break;
+                    }
+                }
+        }
+        return found;
+    }();
+    EXPECT_EQ(swatches, int(expected.size()));
+    expectCleanError(runVolclip(dir, flags + "--annotate loud --output x.png"), "--annotate");
+    EXPECT_FALSE(fs::exists(dir / "x.png"));
 }
 
 TEST(CliTest, ClipPlanesCutAndTravelThroughPresets)

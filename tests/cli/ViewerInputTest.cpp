@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
 
@@ -612,4 +613,127 @@ TEST(ViewerFramesTest, TheOrientationCubeTurnsTheSideLookedAtToTheCameraAndTheLe
     // The tagged structures, in the label list's order.
     EXPECT_EQ(readJson(dir / "tagged.json")["legend"],
               nlohmann::json::array({"Hippocampus_L", "Hippocampus_R"}));
+}
+
+TEST(ViewerInputTest, ADistanceOfTwoClicksOnThe3DViewJoinsTheSurfacePointsSeenThere)
+{
+    requireXInput();
+    VOLCLIP_REQUIRE_MRICRON(aal, "aal.nii.gz");
+    const fs::path dir = test::scratchDir("viewer-input-distance-3d");
+    const std::string arguments = "--preset left-hemisphere-cut --size 500x500";
+    // Two points on the cut face (the left half of the head is cut away), clicked on the 3D
+    // view at fractions of its size.
+    std::ofstream(dir / "clicks.py")
+        << "import json\n"
+           "x, y, w, h = json.load(open('ready.json'))['view']\n"
+           "print(*[round(v) for v in (x + 0.40 * w, y + 0.30 * h, x + 0.52 * w, y + 0.55 * h)])\n";
+    std::ofstream(dir / "s.txt") << "tool distance\nframes 3\nlayout ready.json\nframes 600\n"
+                                    "layout measured.json\n";
+    const std::string codes = runSession(
+        dir, "view " + arguments + " --script s.txt",
+        "$XINPUT wait-window volclip 120 wait-file ready.json 120 && "
+        "set -- $(/usr/bin/python3 clicks.py) && "
+        "$XINPUT wait-window volclip 120 click $1 $2 1 click $3 $4 1 && echo \"$@\" >clicked.txt");
+    EXPECT_EQ(codes, "0 0\n") << test::readText(dir / "viewer.err")
+                              << test::readText(dir / "xinput.out");
+    const nlohmann::json measured = readJson(dir / "measured.json");
+    ASSERT_FALSE(measured.is_null());
+    ASSERT_EQ(measured["measurements"].size(), 1u) << measured.dump();
+    const nlohmann::json& m = measured["measurements"][0];
+    EXPECT_EQ(m["type"], "distance");
+
+    // What the 3D view reads at the clicked pixels, from a script: the same points.
+    std::istringstream clicked(test::readText(dir / "clicked.txt"));
+    int x1, y1, x2, y2;
+    ASSERT_TRUE(clicked >> x1 >> y1 >> x2 >> y2);
+    const test::CliRun probes = runViewerScript(
+        dir,
+        "frames 3\nprobe-point " + std::to_string(x1) + " " + std::to_string(y1) +
+            " 3d\nprobe-point " + std::to_string(x2) + " " + std::to_string(y2) + " 3d\n",
+        arguments);
+    ASSERT_EQ(probes.exitCode, 0) << probes.err;
+    std::istringstream lines(probes.out);
+    std::vector<glm::dvec3> seen;
+    for (std::string line; std::getline(lines, line);) {
+        const nlohmann::json probe = nlohmann::json::parse(line, nullptr, false);
+        ASSERT_FALSE(probe.is_discarded()) << line;
+        ASSERT_TRUE(probe["hit"].get<bool>()) << line;
+        EXPECT_EQ(probe["view"], "3d");
+        EXPECT_GT(probe["depth_mm"].get<double>(), 0.0);
+        EXPECT_TRUE(probe["intensity"].is_number()) << line;
+        seen.push_back({probe["ras_mm"][0], probe["ras_mm"][1], probe["ras_mm"][2]});
+    }
+    ASSERT_EQ(seen.size(), 2u) << probes.out;
+    for (int i = 0; i < 2; ++i)
+        for (int k = 0; k < 3; ++k)
+            EXPECT_NEAR(m["points"][i][k].get<double>(), seen[std::size_t(i)][k], 1e-6);
+    EXPECT_NEAR(m["value"].get<double>(), glm::length(seen[1] - seen[0]), 1e-6);
+    // The upper point is on the cut face, not in the half cut away (x < 0).
+    EXPECT_GE(seen[0].x, -0.01);
+    EXPECT_GT(m["value"].get<double>(), 10.0) << "two distinct points";
+}
+
+TEST(ViewerInputTest, DraggingBoxHandlesOnTheCoronalSliceAndIn3DMovesThoseFacesAsDragged)
+{
+    requireXInput();
+    VOLCLIP_REQUIRE_MRICRON(ch2, "ch2.nii.gz");
+    const fs::path dir = test::scratchDir("viewer-input-box-handle");
+    // The right face (x+) of a box cut out of the head, grabbed at the middle of its edge on the
+    // coronal slice and dragged 40 pixels to the image's left: towards the patient's right.
+    std::ofstream(dir / "drag.py")
+        << "import json\n"
+           "h = [h for h in json.load(open('ready.json'))['clip_handles']\n"
+           "     if h['view'] == 'coronal' and h.get('faces') == ['x+']][0]\n"
+           "x, y = (round(v) for v in h['at'])\n"
+           "g = [h for h in json.load(open('ready.json'))['clip_handles']\n"
+           "     if h['view'] == '3d' and h.get('faces') == ['x-']][0]\n"
+           "u, v = (round(c) for c in g['at'])\n"
+           "print(x, y, x - 40, y, u, v, u + 30, v)\n";
+    std::ofstream(dir / "s.txt") << "frames 3\nscreenshot before.png\nlayout ready.json\n"
+                                    "frames 600\nlayout dragged.json\nscreenshot after.png\n"
+                                    "save-preset dragged-preset.json\n";
+    const std::string codes =
+        runSession(dir,
+                   "view --volume " + ch2.string() +
+                       " --clip-shape box:-30,-40,-20,30,40,40 --size 500x500 --script s.txt",
+                   "$XINPUT wait-window volclip 120 wait-file ready.json 120 && "
+                   "set -- $(/usr/bin/python3 drag.py) && "
+                   "$XINPUT wait-window volclip 120 drag $1 $2 $3 $4 1 8 drag $5 $6 $7 $8 1 8 && "
+                   "echo \"$@\" >dragged.txt");
+    EXPECT_EQ(codes, "0 0\n") << test::readText(dir / "viewer.err")
+                              << test::readText(dir / "xinput.out");
+    const nlohmann::json ready = readJson(dir / "ready.json");
+    const nlohmann::json preset = readJson(dir / "dragged-preset.json");
+    ASSERT_FALSE(ready.is_null() || preset.is_null());
+    // 40 window pixels of the coronal view in mm along x.
+    const double dragged =
+        -40.0 * ready["slices"]["coronal"]["world_of_window"]["x_step"][0].get<double>();
+    const std::string shape = preset["clip"]["objects"][0]["shape"];
+    double box[6];
+    ASSERT_EQ(std::sscanf(shape.c_str(), "box:%lf,%lf,%lf,%lf,%lf,%lf", &box[0], &box[1], &box[2],
+                          &box[3], &box[4], &box[5]),
+              6)
+        << shape;
+    EXPECT_NEAR(box[3], 30.0 + dragged, 1.0) << shape << ": the face dragged, within a voxel";
+    for (const auto& [index, value] : {std::pair{1, -40.0}, {2, -20.0}, {4, 40.0}, {5, 40.0}})
+        EXPECT_DOUBLE_EQ(box[index], value) << shape << ": the other faces stay";
+    // In 3D, the left face (x-) pulled 30 pixels to the right (the patient's left, seen from
+    // the front): the face went out, and its handle is where the cursor let go of it.
+    EXPECT_LT(box[0], -40.0) << shape;
+    std::istringstream drags(test::readText(dir / "dragged.txt"));
+    std::vector<double> at((std::istream_iterator<double>(drags)), std::istream_iterator<double>());
+    ASSERT_EQ(at.size(), 8u);
+    bool found = false;
+    const nlohmann::json after = readJson(dir / "dragged.json");
+    for (const auto& handle : after["clip_handles"])
+        if (handle["view"] == "3d" && handle.contains("faces") &&
+            handle["faces"].dump() == R"(["x-"])") {
+            found = true;
+            EXPECT_NEAR(handle["at"][0].get<double>(), at[6], 1.5) << handle.dump();
+            EXPECT_NEAR(handle["at"][1].get<double>(), at[7], 1.5) << handle.dump();
+        }
+    EXPECT_TRUE(found);
+    EXPECT_NE(io::readPng(dir / "before.png").rgba, io::readPng(dir / "after.png").rgba);
+    // The drag was the clip's, not the crosshair's.
+    EXPECT_EQ(ready["crosshair"]["ras_mm"], after["crosshair"]["ras_mm"]);
 }

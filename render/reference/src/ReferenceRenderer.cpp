@@ -287,10 +287,28 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
                            clipping);
 }
 
-io::Image renderReference(const io::Volume& volume, const render::TransferFunction& tf,
-                          const render::OrbitCamera& camera, const render::RenderSettings& settings,
-                          const render::ClipSet& clips, const render::TagSet& tags,
-                          const render::FadeField& fade, ReferenceClipping clipping)
+namespace {
+
+/// Where `ray` enters the box of voxel faces of a `dims` grid (its ray parameter).
+float boxEntry(const render::VoxelRay& ray, glm::ivec3 dims)
+{
+    float entry = -1e30f;
+    for (int axis = 0; axis < 3; ++axis) {
+        if (std::abs(ray.directionVoxel[axis]) < 1e-12f) continue;
+        const float t0 = (-0.5f - ray.originVoxel[axis]) / ray.directionVoxel[axis];
+        const float t1 =
+            (float(dims[axis]) - 0.5f - ray.originVoxel[axis]) / ray.directionVoxel[axis];
+        entry = std::max(entry, std::min(t0, t1));
+    }
+    return entry;
+}
+
+/// The renderer itself: every pixel into an image, or with `pick`, only `pick->pixel`, noting
+/// its first sample that adds to the picture.
+io::Image renderOrPick(const io::Volume& volume, const render::TransferFunction& tf,
+                       const render::OrbitCamera& camera, const render::RenderSettings& settings,
+                       const render::ClipSet& clips, const render::TagSet& tags,
+                       const render::FadeField& fade, ReferenceClipping clipping, RayPick* pick)
 {
     const bool mip = tf.mode == render::RenderMode::MaximumIntensity;
     const bool tagged = !tags.empty() && !mip;
@@ -326,8 +344,20 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
     const ClipEvaluator clipPrototype(clips, volume.grid, camera, geometry, clipping);
     const auto renderRow = [&](int y) {
         ClipEvaluator clip = clipPrototype;
-        for (int x = 0; x < settings.size.x; ++x) {
+        const int xBegin = pick ? pick->pixel.x : 0;
+        const int xEnd = pick ? pick->pixel.x + 1 : settings.size.x;
+        for (int x = xBegin; x < xEnd; ++x) {
             const render::VoxelRay ray = geometry.ray(x, y);
+            const auto notePick = [&](const glm::vec3& voxel) {
+                pick->hit = true;
+                pick->voxel = glm::dvec3(voxel);
+                pick->worldMm = glm::dvec3(volume.grid.worldFromVoxel * glm::dvec4(voxel, 1.0));
+                // The volume box's own entry: tEnter is past any clip plane already.
+                const glm::dvec3 entry(ray.originVoxel +
+                                       boxEntry(ray, volume.grid.dims) * ray.directionVoxel);
+                pick->depthMm = glm::length(pick->worldMm - glm::dvec3(volume.grid.worldFromVoxel *
+                                                                       glm::dvec4(entry, 1.0)));
+            };
             glm::vec3 colour = background;
             float pixelOpacity = 0.0f; // alpha, when settings.opacityInAlpha
             if (ray.hitsVolume()) {
@@ -342,7 +372,9 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
                             clip.advance(t, ray, [](const glm::vec3&, float) {});
                             if (!clip.visible(t, voxel)) continue;
                         }
-                        maximum = std::max(maximum, sample(voxel));
+                        const float value = sample(voxel);
+                        if (pick && (!pick->hit || value > maximum)) notePick(voxel);
+                        maximum = std::max(maximum, value);
                     }
                     const glm::vec4 c = classify(maximum);
                     colour = glm::vec3(c) * c.a + (1.0f - c.a) * background;
@@ -402,6 +434,10 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
                             c.a *= render::fadeWeightAt(
                                 fade, glm::vec3(fadeFromVoxel * glm::vec4(voxel, 1.0f)));
                         if (!(c.a > 0.0f)) continue;
+                        if (pick) {
+                            notePick(voxel);
+                            break;
+                        }
                         glm::vec3 sampleColour(c);
                         if (settings.shading) {
                             glm::vec3 normal = surfaceNormal;
@@ -425,6 +461,7 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
                     pixelOpacity = accumulated.a;
                 }
             }
+            if (pick) continue;
             std::uint8_t* pixel = image.pixel(x, y);
             pixel[0] = toByte(colour.r);
             pixel[1] = toByte(colour.g);
@@ -433,11 +470,38 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
         }
     };
 
+    if (pick) {
+        renderRow(pick->pixel.y);
+        return image;
+    }
     // Rows are independent; split them over the cores (the reference must stay quick in tests).
     parallelForChunks(settings.size.y, 1, [&](int begin, int end) {
         for (int y = begin; y < end; ++y) renderRow(y);
     });
     return image;
+}
+
+} // namespace
+
+io::Image renderReference(const io::Volume& volume, const render::TransferFunction& tf,
+                          const render::OrbitCamera& camera, const render::RenderSettings& settings,
+                          const render::ClipSet& clips, const render::TagSet& tags,
+                          const render::FadeField& fade, ReferenceClipping clipping)
+{
+    return renderOrPick(volume, tf, camera, settings, clips, tags, fade, clipping, nullptr);
+}
+
+RayPick pickReference(const io::Volume& volume, const render::TransferFunction& tf,
+                      const render::OrbitCamera& camera, const render::RenderSettings& settings,
+                      const render::ClipSet& clips, const render::TagSet& tags,
+                      const render::FadeField& fade, glm::ivec2 pixel, ReferenceClipping clipping)
+{
+    RayPick pick;
+    pick.pixel = pixel;
+    if (pixel.x < 0 || pixel.y < 0 || pixel.x >= settings.size.x || pixel.y >= settings.size.y)
+        return pick;
+    renderOrPick(volume, tf, camera, settings, clips, tags, fade, clipping, &pick);
+    return pick;
 }
 
 } // namespace volclip::reference

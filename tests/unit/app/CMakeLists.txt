@@ -25,3 +25,8 @@ volclip_add_test(InputQueueTest
 volclip_add_test(ViewLayoutTest
     ViewLayoutTest.cpp
     LIBS volclip_viewer)
+
+# The clip handles' geometry (no window, no GL).
+volclip_add_test(ClipHandlesTest
+    ClipHandlesTest.cpp
+    LIBS volclip_viewer)

@@ -694,3 +694,33 @@ TEST_F(ViewerSessionGLTest, ABoxAroundLabelsHoldsTheirVoxelsWithTheMarginAndClip
     EXPECT_THROW(session->addBoxAroundLabels({}, 5.0), volclip::Error);
     EXPECT_EQ(session->clipObjects().size(), before + 1);
 }
+
+TEST_F(ViewerSessionGLTest, AHandleDragOfOneShapeUnderATurnedAndScaledClipLeavesTheOthersInPlace)
+{
+    // A box and a sphere, turned and scaled about their common centre: pulling the box's right
+    // face moves that centre, and the translation makes up for it.
+    options_.clip.objects = {ClipObjectSpec::ofShape(Shape::parse("box:-20,-15,-10,10,15,20")),
+                             ClipObjectSpec::ofShape(Shape::parse("sphere:15,5,0,8"))};
+    options_.clip.rotateDeg = {10.0, 0.0, 35.0};
+    options_.clip.scale = 1.4;
+    auto session = open();
+    const glm::dmat4 before = session->scene().clips.objects[1].worldFromObject;
+    EXPECT_LT(glm::length(glm::dvec3(session->clipWorldFromObject()[3] - before[3])), 1e-9)
+        << "the handles' transform is the one the objects are drawn with";
+    const glm::dvec3 leftFace = glm::dvec3(before * glm::dvec4(-20.0, 0.0, 5.0, 1.0));
+    Shape box = session->clipObjects()[0].shape;
+    box.boxMax.x = 28.0;
+    session->setClipShape(0, box);
+    session->waitIdle();
+    const glm::dmat4 after = session->scene().clips.objects[1].worldFromObject;
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 3; ++r) EXPECT_NEAR(after[c][r], before[c][r], 1e-9) << c << "," << r;
+    EXPECT_NEAR(glm::length(glm::dvec3(after * glm::dvec4(-20.0, 0.0, 5.0, 1.0)) - leftFace), 0.0,
+                1e-9);
+    EXPECT_EQ(session->currentSpec().clip.objects[0].shape.boxMax.x, 28.0);
+    // A shape of no extent, and an object that is not a shape, are refused.
+    box.boxMin.x = 40.0;
+    EXPECT_THROW(session->setClipShape(0, box), volclip::Error);
+    EXPECT_THROW(session->setClipShape(2, box), volclip::Error);
+    EXPECT_EQ(session->currentSpec().clip.objects[0].shape.boxMax.x, 28.0);
+}

@@ -9,6 +9,7 @@ volclip_add_test(RenderCoreTest
     ClipTransformsTest.cpp
     RayGeometryTest.cpp
     RayMeshIntersectorTest.cpp
+    ReferencePickTest.cpp
     LIBS volclip::render_core volclip::reference volclip::segmentation)
 
 volclip_add_test(RayCasterGLTest

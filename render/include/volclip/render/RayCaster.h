@@ -84,6 +84,9 @@ public:
     glm::ivec4 lastClipFootprint() const;
     /// Probe or cut, and the clip surface overlay, without re-uploading anything.
     void setClipAppearance(ClipMode mode, float overlayOpacity, bool overlayWireframe);
+    /// Move the clip planes without re-uploading anything (they are uniforms); as many as the
+    /// clip set has.
+    void setClipPlanes(const std::vector<ClipPlane>& planes);
     /// Move one clip object without re-uploading anything (§6 affine clip transform).
     void setClipTransform(std::size_t object, const glm::dmat4& worldFromObject);
     /// Depth-peel layers per object in the last frame, and whether the cap was reached.

@@ -49,4 +49,22 @@ io::Image renderReference(const io::Volume& volume, const render::TransferFuncti
                           const render::FadeField& fade,
                           ReferenceClipping clipping = ReferenceClipping::AsTechniques);
 
+/// What a pixel's ray shows first (the point a person looks at there).
+struct RayPick {
+    glm::ivec2 pixel{0}; ///< of the picture, rows top to bottom
+    bool hit = false;    ///< false: the ray shows only background
+    glm::dvec3 voxel{0.0};
+    glm::dvec3 worldMm{0.0};
+    /// From where the ray enters the volume's box to the point, mm.
+    double depthMm = 0.0;
+};
+
+/// The first sample along pixel `pixel`'s ray that adds to the picture, as renderReference
+/// classifies, clips, tags and fades it (for MIP: the sample of the maximum). One ray only.
+RayPick pickReference(const io::Volume& volume, const render::TransferFunction& tf,
+                      const render::OrbitCamera& camera, const render::RenderSettings& settings,
+                      const render::ClipSet& clips, const render::TagSet& tags,
+                      const render::FadeField& fade, glm::ivec2 pixel,
+                      ReferenceClipping clipping = ReferenceClipping::AsTechniques);
+
 } // namespace volclip::reference
