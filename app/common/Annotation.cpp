@@ -7,12 +7,16 @@
 #include <array>
 #include <cfloat>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <utility>
 
 namespace volclip::app {
 
 namespace {
+
+/// Dear ImGui's default font (ProggyClean) is 13 pixels; the annotations' text is that at scale 1.
+constexpr float kFontPixels = 13.0f;
 
 /// "DOE, JANE" of a DICOM person name ("DOE^JANE": family, given, middle, prefix, suffix).
 std::string personName(const std::string& dicom)
@@ -87,7 +91,7 @@ void drawOrientationCube(ImDrawList* draw, ImVec2 centre, float half,
         return ImVec2(centre.x + half * float(v.x), centre.y - half * float(v.y));
     };
     ImFont* font = ImGui::GetFont();
-    const float fontSize = ImGui::GetFontSize() * scale;
+    const float fontSize = kFontPixels * scale;
     std::vector<std::pair<double, const CubeFace*>> facing = facesTowardCamera(viewRotation);
     std::reverse(facing.begin(), facing.end());
     for (const auto& [towards, face] : facing) {
@@ -117,7 +121,7 @@ void drawLegend(ImDrawList* draw, ImVec2 topLeft, ImVec2 size,
     if (legend.empty()) return;
     constexpr std::size_t kMost = 12;
     ImFont* font = ImGui::GetFont();
-    const float fontSize = ImGui::GetFontSize() * scale;
+    const float fontSize = kFontPixels * scale;
     const float line = fontSize + 2.0f * scale;
     const std::size_t shown = std::min(legend.size(), kMost);
     const std::size_t rows = shown + (legend.size() > kMost ? 1 : 0);
@@ -166,9 +170,10 @@ float edge(glm::vec2 a, glm::vec2 b, glm::vec2 c)
     return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
 }
 
-/// A pixel centre on edge a -> b belongs to the triangle when the edge points down, or right on
-/// a horizontal edge: an edge two triangles share runs opposite ways in them, so its pixels are
-/// blended once, not twice (the top-left rule of D3D and GL rasterisers).
+/// A pixel centre exactly on edge a -> b belongs to the triangle when the edge points down, or
+/// right on a horizontal edge: an edge two triangles share runs opposite ways in them, so its
+/// pixels are blended once, not twice (a tie rule in the manner of D3D's and GL's top-left
+/// rule).
 bool ownsTies(glm::vec2 a, glm::vec2 b)
 {
     return b.y > a.y || (b.y == a.y && b.x > a.x);
@@ -189,7 +194,7 @@ struct Texture {
     }
 };
 
-/// Blend one triangle over `image` (premultiplying as GL's SRC_ALPHA, ONE_MINUS_SRC_ALPHA, the
+/// Blend one triangle over `image` (straight alpha, as GL's SRC_ALPHA, ONE_MINUS_SRC_ALPHA: the
 /// blending of ImGui's GL back end), inside the clip rectangle [x0, x1) x [y0, y1).
 void rasterTriangle(io::Image& image, RasterVertex a, RasterVertex b, RasterVertex c,
                     const Texture& texture, glm::ivec4 clip)
@@ -231,6 +236,29 @@ void rasterTriangle(io::Image& image, RasterVertex a, RasterVertex b, RasterVert
                 std::clamp(source.a * 255.0f + float(pixel[3]) * (1.0f - source.a), 0.0f, 255.0f)));
         }
 }
+
+/// Makes a Dear ImGui context of its own current for its lifetime and the caller's again after,
+/// whatever happens in between (annotateImage runs inside the viewer's frame).
+class OwnImGuiContext {
+public:
+    OwnImGuiContext() : previous_(ImGui::GetCurrentContext()), context_(ImGui::CreateContext())
+    {
+        ImGui::SetCurrentContext(context_);
+    }
+    ~OwnImGuiContext()
+    {
+        // Destroyed while current, so that its allocations are counted against itself.
+        ImGui::SetCurrentContext(context_);
+        ImGui::DestroyContext(context_);
+        ImGui::SetCurrentContext(previous_);
+    }
+    OwnImGuiContext(const OwnImGuiContext&) = delete;
+    OwnImGuiContext& operator=(const OwnImGuiContext&) = delete;
+
+private:
+    ImGuiContext* previous_;
+    ImGuiContext* context_;
+};
 
 } // namespace
 
@@ -312,7 +340,7 @@ void drawAnnotations(ImDrawList* draw, ImVec2 topLeft, ImVec2 size,
                             18.0f * scale, annotations.viewRotation, scale);
     drawLegend(draw, topLeft, size, annotations.legend, scale);
     ImFont* font = ImGui::GetFont();
-    const float fontSize = ImGui::GetFontSize() * scale;
+    const float fontSize = kFontPixels * scale;
     float y = topLeft.y + 6.0f * scale;
     for (const std::string& line : annotations.cornerLines) {
         const float width = font->CalcTextSizeA(fontSize, FLT_MAX, 0.0f, line.c_str()).x;
@@ -325,14 +353,17 @@ void drawAnnotations(ImDrawList* draw, ImVec2 topLeft, ImVec2 size,
 void annotateImage(io::Image& image, const ViewAnnotations& annotations, float scale)
 {
     if (image.width <= 0 || image.height <= 0) return;
-    ImGuiContext* const previous = ImGui::GetCurrentContext();
-    ImGuiContext* const context = ImGui::CreateContext();
-    ImGui::SetCurrentContext(context);
+    const OwnImGuiContext context;
     ImGuiIO& io = ImGui::GetIO();
     io.IniFilename = nullptr;
     io.LogFilename = nullptr;
     io.DisplaySize = ImVec2(float(image.width), float(image.height));
     io.DeltaTime = 1.0f / 60.0f;
+    io.BackendFlags |= ImGuiBackendFlags_RendererHasVtxOffset; // the rasteriser honours it
+    // The font rasterised at the size it is drawn, so that text at a multiplier stays sharp.
+    ImFontConfig fontConfig;
+    fontConfig.SizePixels = kFontPixels * std::max(scale, 1.0f);
+    io.Fonts->AddFontDefault(&fontConfig);
     Texture font;
     unsigned char* pixels = nullptr;
     io.Fonts->GetTexDataAsRGBA32(&pixels, &font.width, &font.height);
@@ -361,8 +392,6 @@ void annotateImage(io::Image& image, const ViewAnnotations& annotations, float s
             }
         }
     }
-    ImGui::SetCurrentContext(previous);
-    ImGui::DestroyContext(context);
 }
 
 nlohmann::json annotationsJson(const ViewAnnotations& annotations)

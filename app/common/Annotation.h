@@ -62,7 +62,8 @@ void drawAnnotations(ImDrawList* draw, ImVec2 topLeft, ImVec2 size,
 /// The picture with the annotations burnt in, at `scale` times the interface's lengths: drawn
 /// with Dear ImGui in a context of its own and rasterised on the CPU (no GL), so that the
 /// viewer's screenshots and headless `render --annotate` get the same pixels. The caller's
-/// ImGui context, if any, is current again on return.
+/// ImGui context, if any, is current again on return. Dear ImGui's current context is one for
+/// the process: call it from the thread that runs the interface (the viewer's), or one at a time.
 void annotateImage(io::Image& image, const ViewAnnotations& annotations, float scale = 1.0f);
 
 /// For sidecars: {"corner_text": [...], "orientation": [letters facing the camera],

@@ -1,6 +1,7 @@
 #include "ClipHandles.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace volclip::app {

@@ -261,19 +261,26 @@ bool ViewRenderer::renderInto(Slot& slot, const ViewFrameRequest& request)
     ViewFrameRequest sized = request;
     sized.settings.size = size;
     // A frame in bands of about kBandMs each, each finished before the next is given to the
-    // GL, so that the interface's frames run between them (llvmpipe rasterizes every context's
-    // work in one queue; on a GPU a band is a few more draw calls). The first band's rows come
-    // from the last frame's cost per pixel, each next one's from the band before it (the middle
-    // of a head costs more than its edges). A newer request takes a full frame's place at its
-    // next band; a drag frame is always finished, so that each one shows the drag's progress.
-    constexpr double kBandMs = 8.0;
+    // GL, so that the interface's frames run between them (for llvmpipe, whose rasterizer
+    // threads the interface's context waits behind; on a GPU a band is a few more draw calls).
+    // 12 ms rather than 8: fewer bands cost a full frame less (each band repeats the ray
+    // caster's passes), and the interface frames stay under 40 ms (docs/performance.md).
+    // The first band's rows come from the last frame's cost per pixel, each next one's from
+    // the costlier of the band before it and that average (the middle of a head costs more
+    // than its edges: a band of cheap background rows must not hand the next one the whole
+    // head), and a band has at most twice the rows of the one before. A newer request takes a
+    // full frame's place at its next band; a drag frame is always finished, so that each one
+    // shows the drag's progress.
+    constexpr double kBandMs = 12.0;
     const double msPerPixel = request.interacting ? dragMsPerPixel_ : msPerPixel_;
+    const double averageMsPerRow = msPerPixel * double(size.x); // 0 when unmeasured
     render::DrawInBands bands;
     // Unmeasured (the first frame, with its programs to build): bands of 8 rows.
-    bands.firstRows = msPerPixel > 0.0 ? int(kBandMs / (msPerPixel * double(size.x))) : 8;
+    bands.firstRows = msPerPixel > 0.0 ? std::max(int(kBandMs / averageMsPerRow), 4) : 8;
     const bool interacting = request.interacting;
     auto bandStart = std::chrono::steady_clock::now();
     int bandStartRow = 0;
+    int bandRows = bands.firstRows;
     bands.afterBand = [&, interacting](int rowsDone, int) {
         glFinish();
         const auto now = std::chrono::steady_clock::now();
@@ -282,7 +289,9 @@ bool ViewRenderer::renderInto(Slot& slot, const ViewFrameRequest& request)
         bandStart = now;
         bandStartRow = rowsDone;
         if (!interacting && superseded()) return 0;
-        return std::max(int(kBandMs / std::max(msPerRow, 1e-3)), 4);
+        const double perRow = std::max({msPerRow, averageMsPerRow, 1e-3});
+        bandRows = std::min(std::max(int(kBandMs / perRow), 4), 2 * bandRows);
+        return bandRows;
     };
     const auto start = std::chrono::steady_clock::now();
     const bool completed = renderer_->draw(sized, bands);

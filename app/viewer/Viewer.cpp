@@ -160,6 +160,8 @@ struct Viewer {
     glm::dmat4 grabWorldFromObject{1.0};
     glm::dvec3 grabFrom{0.0}, grabDirection{0.0};
     glm::dvec2 grabMouse{0.0}, grabLastMouse{0.0};
+    /// The cursor at the last frame, for picking in 3D once it rests.
+    glm::dvec2 lastMouse{-1.0};
     /// The last 3D pick, kept while the cursor, the view and the session stay as they were.
     reference::RayPick picked;
     glm::ivec2 pickedSize{0};
@@ -301,6 +303,8 @@ ViewAnnotations viewerAnnotations(const Viewer& viewer, bool screenshot)
     annotations.cube = !screenshot || mode != AnnotateMode::Off;
     if (mode == AnnotateMode::Off) return annotations;
     annotations.cornerLines = cornerLines(session.scene(), mode == AnnotateMode::Anonymous);
+    // MIP shows no tags: no legend of them.
+    if (session.scene().tf.mode == render::RenderMode::MaximumIntensity) return annotations;
     for (const LabelState* label : legendLabels(session))
         annotations.legend.push_back({label->name, label->colour});
     return annotations;
@@ -440,13 +444,13 @@ SliceProjection projectionOf(const SliceViewState& view)
 ClipGeometry clipGeometry(const ViewerSession& session)
 {
     ClipGeometry geometry;
-    geometry.worldFromObject = session.clipWorldFromObject();
     const std::vector<scene::ClipObjectSpec>& objects = session.clipObjects();
     for (std::size_t i = 0; i < objects.size(); ++i)
         if (objects[i].source == scene::ClipSource::Shape &&
             objects[i].shape.kind != segmentation::Shape::Kind::Cylinder)
             geometry.shapes.emplace_back(i, objects[i].shape);
     geometry.planes = session.clipPlanes();
+    if (!geometry.shapes.empty()) geometry.worldFromObject = session.clipWorldFromObject();
     return geometry;
 }
 
@@ -529,8 +533,13 @@ std::vector<ScreenHandle> screenHandles(const Viewer& viewer, const glm::dmat4& 
                                         ImVec2 topLeft, ImVec2 size)
 {
     std::vector<ScreenHandle> shown;
-    const glm::dvec3 right = glm::transpose(glm::dmat3(viewer.session.camera().viewFromWorld()))[0];
+    if (!handlesOffered(viewer) || !viewer.panel.handles3D) return shown;
+    const glm::dmat3 rotation(viewer.session.camera().viewFromWorld());
+    const glm::dvec3 right = glm::transpose(rotation)[0], towardsEye = glm::transpose(rotation)[2];
     for (const Handle3D& handle : handles3D(clipGeometry(viewer.session), right)) {
+        // A handle that moves along the view axis would not follow the cursor (and sits on the
+        // centre's knob): none.
+        if (std::abs(glm::dot(handle.direction, towardsEye)) > 0.95) continue;
         const glm::dvec4 c = clipFromWorld * glm::dvec4(handle.world, 1.0);
         if (c.w <= 0.0) continue;
         shown.push_back({handle, glm::dvec2(topLeft.x + (c.x / c.w * 0.5 + 0.5) * size.x,
@@ -575,6 +584,15 @@ const reference::RayPick& pick3DAt(Viewer& viewer, glm::dvec2 at)
     return viewer.picked;
 }
 
+/// Whether the last 3D pick is of window point `at` as the view and the session are now.
+bool pick3DCurrent(const Viewer& viewer, glm::dvec2 at)
+{
+    const glm::ivec2 pixel(int(std::floor(at.x - viewer.viewOrigin.x)),
+                           int(std::floor(at.y - viewer.viewOrigin.y)));
+    return pixel == viewer.picked.pixel && viewer.viewSize == viewer.pickedSize &&
+           viewer.session.version() == viewer.pickedVersion;
+}
+
 /// The readout of a 3D pick.
 PointReadout readPick(const ViewerSession& session, const reference::RayPick& pick)
 {
@@ -611,8 +629,7 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
         camera.viewFromWorld();
     // Clip handles: a press on one holds it (and moves no camera) until the release.
     const glm::dvec2 mouse(io.MousePos.x, io.MousePos.y);
-    std::vector<ScreenHandle> handles;
-    if (handlesOffered(viewer)) handles = screenHandles(viewer, clipFromWorld, topLeft, size);
+    const std::vector<ScreenHandle> handles = screenHandles(viewer, clipFromWorld, topLeft, size);
     const ScreenHandle* nearHandle = nullptr;
     for (const ScreenHandle& handle : handles)
         if (glm::length(handle.at - mouse) <= 7.0 &&
@@ -623,7 +640,7 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
         startGrab(viewer, nearHandle->handle.grab, 3, nearHandle->handle.world,
                   nearHandle->handle.direction, mouse);
     const bool grabbed3D = viewer.grab && viewer.grabView == 3;
-    if (grabbed3D && viewDragged) {
+    if (grabbed3D && viewDragged && ImGui::IsMouseDragging(ImGuiMouseButton_Left)) {
         const glm::dvec2 moved = mouse - viewer.grabMouse;
         const glm::dvec4 a = clipFromWorld * glm::dvec4(viewer.grabFrom, 1.0);
         glm::dvec3 to = viewer.grabFrom;
@@ -669,7 +686,12 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
         session.zoomBy(std::pow(1.1, io.MouseWheel));
     // The point under the cursor: read out while it rests over the view, and with a measurement
     // tool, a click there is the measurement's next point (on the surface seen, not behind it).
-    if (ImGui::IsItemHovered() && !viewDragged && !viewer.chooseSeries) {
+    // The pick is one ray on the CPU, done once the cursor rests (a frame at the same place),
+    // not at every pixel it passes.
+    const bool resting = mouse == viewer.lastMouse;
+    viewer.lastMouse = mouse;
+    if (viewHovered && !viewDragged && !viewer.chooseSeries &&
+        (resting || pick3DCurrent(viewer, mouse))) {
         const reference::RayPick& pick = pick3DAt(viewer, mouse);
         if (pick.hit) {
             viewer.hover = readPick(session, pick);
@@ -677,8 +699,13 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
             viewer.hoverDepthMm = pick.depthMm;
         }
     }
-    if (viewer.panel.tool != SliceTool::Crosshair && ImGui::IsItemClicked(ImGuiMouseButton_Left) &&
-        !io.KeyCtrl && !io.KeyShift && !viewer.chooseSeries) {
+    // A click, not a drag (which orbits): released where it was pressed.
+    const bool clicked = ImGui::IsItemDeactivated() &&
+                         ImGui::IsMouseReleased(ImGuiMouseButton_Left) &&
+                         io.MouseDragMaxDistanceSqr[ImGuiMouseButton_Left] <
+                             io.MouseDragThreshold * io.MouseDragThreshold;
+    if (viewer.panel.tool != SliceTool::Crosshair && clicked && !io.KeyCtrl && !io.KeyShift &&
+        !viewer.chooseSeries) {
         const reference::RayPick& pick = pick3DAt(viewer, glm::dvec2(io.MousePos.x, io.MousePos.y));
         if (pick.hit)
             placeMeasurementPoint(viewer, pick.worldMm);
@@ -706,8 +733,12 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
                        ImVec2(corner.x, 0));
     }
 
-    // The crosshair of the slice views, projected.
-    const glm::dvec4 p = clipFromWorld * glm::dvec4(session.crosshairWorld, 1.0);
+    // The crosshair of the slice views, projected with the camera as this frame moved it.
+    const glm::dmat4 drawnClipFromWorld =
+        camera.clipFromView(double(size.x) / size.y,
+                            render::boundingRadiusMm(session.scene().volume->grid)) *
+        camera.viewFromWorld();
+    const glm::dvec4 p = drawnClipFromWorld * glm::dvec4(session.crosshairWorld, 1.0);
     if (p.w > 0.0) {
         const ImVec2 at(topLeft.x + float((p.x / p.w * 0.5 + 0.5) * size.x),
                         topLeft.y + float((0.5 - p.y / p.w * 0.5) * size.y));
@@ -716,13 +747,15 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
         draw->AddLine(ImVec2(at.x, at.y - 8), ImVec2(at.x, at.y + 8), yellow, 1.5f);
     }
 
-    draw3DMeasurements(viewer, draw, topLeft, size, clipFromWorld);
+    draw3DMeasurements(viewer, draw, topLeft, size, drawnClipFromWorld);
     // The clip handles while the cursor is over the view: face centres to pull, the centre to
     // move the whole; the one under the cursor, or held, larger.
     if (viewHovered || grabbed3D)
-        for (const ScreenHandle& handle : handles) {
-            const bool active =
-                grabbed3D ? handle.handle.grab == *viewer.grab : &handle == nearHandle;
+        for (const ScreenHandle& handle :
+             screenHandles(viewer, drawnClipFromWorld, topLeft, size)) {
+            const bool active = grabbed3D
+                                    ? handle.handle.grab == *viewer.grab
+                                    : nearHandle && handle.handle.grab == nearHandle->handle.grab;
             const ImVec2 at(float(handle.at.x), float(handle.at.y));
             const ImU32 colour = active ? IM_COL32(255, 220, 0, 255) : IM_COL32(80, 200, 255, 230);
             const float r = active ? 6.0f : 4.0f;
@@ -868,8 +901,8 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
     }
     PanelState& panel = viewer.panel;
     const bool measuring = panel.tool != SliceTool::Crosshair;
-    // Clip handles: the edges of a box's faces, a sphere's outline, a plane's line; a press on
-    // one (or inside a box or sphere) holds it until the release, instead of the crosshair.
+    // Clip handles: the edges of a box's faces, a sphere's outline, a plane's line, the knob at
+    // a box's or sphere's centre; a press on one holds it until the release.
     const int viewIndex = int(&view - viewer.slices.data());
     const SliceProjection projection = projectionOf(view);
     const ClipGeometry clipShapes = handlesOffered(viewer) ? clipGeometry(session) : ClipGeometry{};
@@ -880,8 +913,15 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
         startGrab(viewer, *underCursor, viewIndex, projection.worldOf(mouse), glm::dvec3(0.0),
                   mouse);
     const bool grabbedHere = viewer.grab && viewer.grabView == viewIndex;
-    if (grabbedHere && ImGui::IsItemActive()) {
-        dragGrab(viewer, projection.worldOf(mouse), mouse);
+    if (grabbedHere) {
+        // Past ImGui's drag threshold the handle follows the cursor; a click let go before it
+        // is the crosshair's, as anywhere on the slice.
+        if (ImGui::IsItemActive() && ImGui::IsMouseDragging(ImGuiMouseButton_Left))
+            dragGrab(viewer, projection.worldOf(mouse), mouse);
+        else if (ImGui::IsItemDeactivated() && !measuring &&
+                 io.MouseDragMaxDistanceSqr[ImGuiMouseButton_Left] <
+                     io.MouseDragThreshold * io.MouseDragThreshold)
+            session.crosshairWorld = projection.worldOf(mouse);
     } else if (measuring && ImGui::IsItemClicked(ImGuiMouseButton_Left)) {
         placeMeasurementPoint(viewer, worldOfPixel(view.frame, view.pixelAt(mouse)));
     } else if (!measuring && !grabbedHere && ImGui::IsItemActive() &&
@@ -1020,6 +1060,8 @@ void handleKeys(Viewer& viewer)
     // Undo: Ctrl+Z; redo: Ctrl+Shift+Z or Ctrl+Y (in a text field, the field's own).
     const ImGuiIO& io = ImGui::GetIO();
     if (io.KeyCtrl) {
+        // Not while a handle is held: the drag would carry on from the state undone.
+        if (viewer.grab) return;
         if (ImGui::IsKeyPressed(GLFW_KEY_Z))
             io.KeyShift ? session.redo() : session.undo();
         else if (ImGui::IsKeyPressed(GLFW_KEY_Y))
@@ -1211,6 +1253,7 @@ nlohmann::json layoutJson(const Viewer& viewer)
             {{"type", nameOf(m.kind)}, {"points", points}, {"value", m.value()}});
     }
     layout["measurements"] = measurements;
+    layout["pending_points"] = viewer.panel.pendingPoints.size();
     nlohmann::json legend = nlohmann::json::array();
     for (const LegendEntry& entry : viewerAnnotations(viewer, false).legend)
         legend.push_back(entry.name);
@@ -1394,7 +1437,7 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
                 [&](const SliceViewState& v) { return sliceAxisName(v.axis) == a[2]; });
             if (view == viewer.slices.end())
                 throw Error("probe-point: unknown view " + a[2] +
-                            " (expected axial, coronal or sagittal)");
+                            " (expected axial, coronal, sagittal or 3d)");
             if (!view->contains(at))
                 throw Error("probe-point: " + a[0] + "," + a[1] + " is outside the " + a[2] +
                             " view");
@@ -1402,6 +1445,8 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
             readout["view"] = a[2];
             std::printf("%s\n", readout.dump().c_str());
             std::fflush(stdout);
+        } else if (verb == "handles-3d") {
+            viewer.panel.handles3D = onOff(script, step, a[0]);
         } else if (verb == "undo" || verb == "redo") {
             if (!(verb == "undo" ? session.undo() : session.redo()))
                 throw Error(script.where(step) + verb + ": no step to " + verb);
@@ -1660,7 +1705,6 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
                             {{kPanelWidth, 0.0f}, {std::max(width - kPanelWidth, 1.0f), height}});
             const auto imVec = [](glm::vec2 v) { return ImVec2(v.x, v.y); };
             viewer.show3D = views[0].shown();
-            if (!ImGui::IsMouseDown(ImGuiMouseButton_Left)) viewer.grab.reset();
             viewer.hover.reset();
             viewer.hoverIn3D = false;
             if (viewer.show3D)
@@ -1676,6 +1720,7 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
                     view.size = ImVec2(0, 0);
             }
             drawHoverReadout(viewer);
+            if (!ImGui::IsMouseDown(ImGuiMouseButton_Left)) viewer.grab.reset();
             handleKeys(viewer);
             // A step of undo once nothing is held: a drag, or typing in a field, is one.
             if (!ImGui::IsAnyMouseDown() && !ImGui::IsAnyItemActive() && !viewer.interacting)

@@ -290,6 +290,8 @@ void clipPanel(ViewerSession& session, PanelState& panel)
     surfaceChanged = ImGui::Checkbox("show clip surface", &overlay) || surfaceChanged;
     if (surfaceChanged) attempt(panel, [&] { session.setClipSurface(shading, overlay); });
     ImGui::Checkbox("cross-section on slices", &panel.clipOutline);
+    ImGui::SameLine();
+    ImGui::Checkbox("handles in 3D", &panel.handles3D);
 
     glm::dvec3 translate = session.clipTranslate();
     glm::dvec3 rotate = session.clipRotate();

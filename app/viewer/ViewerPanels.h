@@ -52,6 +52,9 @@ struct PanelState {
     std::vector<glm::dvec3> pendingPoints;
     bool overlayOn = true;   // label overlay on the slices
     bool clipOutline = true; // clip objects' cross-sections on the slices
+    /// The clip handles in the 3D view (off: a left drag there always orbits; the slices have
+    /// theirs either way).
+    bool handles3D = false;
     int screenshotMultiplier = 1;
     std::string lastScreenshot;
     bool screenshotRequested = false;

@@ -383,29 +383,62 @@ void growByShape(const segmentation::Shape& shape, glm::dvec3& lo, glm::dvec3& h
 std::optional<glm::dvec3>
 ViewerSession::clipPivot(const std::vector<scene::ClipObjectSpec>& objects) const
 {
+    const std::pair<std::uint64_t, std::uint64_t> version{renderVersions_.scene,
+                                                          renderVersions_.clips};
+    if (meshBoundsVersion_ != version) {
+        meshBounds_.clear();
+        for (const render::ClipObject& object : scene_->clips.objects) {
+            glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-lo);
+            if (object.mesh)
+                for (const glm::vec3& p : object.mesh->positions) {
+                    lo = glm::min(lo, glm::dvec3(p));
+                    hi = glm::max(hi, glm::dvec3(p));
+                }
+            meshBounds_.emplace_back(lo, hi);
+        }
+        meshBoundsVersion_ = version;
+    }
     glm::dvec3 lo(std::numeric_limits<double>::infinity());
     glm::dvec3 hi(-std::numeric_limits<double>::infinity());
+    const std::vector<scene::ClipObjectSpec>& built = builtClip_.objects;
     for (std::size_t i = 0; i < objects.size(); ++i) {
         if (objects[i].source == scene::ClipSource::Shape) {
             growByShape(objects[i].shape, lo, hi);
-        } else if (i < scene_->clips.objects.size() && scene_->clips.objects[i].mesh) {
-            for (const glm::vec3& p : scene_->clips.objects[i].mesh->positions) {
-                lo = glm::min(lo, glm::dvec3(p));
-                hi = glm::max(hi, glm::dvec3(p));
-            }
+            continue;
         }
+        // Labels and meshes: their built surface, when it is built from this very object.
+        if (i >= built.size() || !(built[i] == objects[i]) || i >= meshBounds_.size())
+            return std::nullopt;
+        lo = glm::min(lo, meshBounds_[i].first);
+        hi = glm::max(hi, meshBounds_[i].second);
     }
     if (!(lo.x <= hi.x)) return std::nullopt;
     return 0.5 * (lo + hi);
+}
+
+glm::dvec3
+ViewerSession::translationKeeping(const scene::ClipSpec& clip,
+                                  const std::vector<scene::ClipObjectSpec>& objects) const
+{
+    const std::optional<glm::dvec3> before = clipPivot(clip.objects);
+    const std::optional<glm::dvec3> after = clipPivot(objects);
+    if (!before || !after) return clip.translateMm;
+    // The same linear part about either centre: only the image of the origin differs.
+    const glm::dmat4 was =
+        render::transformAboutCentre(*before, clip.translateMm, clip.rotateDeg, clip.scale);
+    const glm::dmat4 now =
+        render::transformAboutCentre(*after, clip.translateMm, clip.rotateDeg, clip.scale);
+    return clip.translateMm + glm::dvec3(was[3]) - glm::dvec3(now[3]);
 }
 
 glm::dmat4 ViewerSession::clipWorldFromObject() const
 {
     const std::optional<glm::dvec3> pivot = clipPivot(spec_.clip.objects);
     const scene::ClipSpec& clip = spec_.clip;
+    // While objects are being built, the transform as the built ones have it.
     return pivot
                ? render::transformAboutCentre(*pivot, clip.translateMm, clip.rotateDeg, clip.scale)
-               : glm::dmat4(1.0);
+               : scene::clipTransform(spec_.clip, scene_->clips);
 }
 
 void ViewerSession::setClipShape(std::size_t index, const segmentation::Shape& shape)
@@ -424,18 +457,8 @@ void ViewerSession::setClipShape(std::size_t index, const segmentation::Shape& s
                     " has no extent");
     std::vector<scene::ClipObjectSpec> objects = spec_.clip.objects;
     objects[index].shape = shape;
-    const std::optional<glm::dvec3> before = clipPivot(spec_.clip.objects);
-    const std::optional<glm::dvec3> after = clipPivot(objects);
-    scene::ClipSpec& clip = spec_.clip;
-    if (before && after) {
-        // The same linear part about either centre: only the image of the origin differs.
-        const glm::dmat4 was =
-            render::transformAboutCentre(*before, clip.translateMm, clip.rotateDeg, clip.scale);
-        const glm::dmat4 now =
-            render::transformAboutCentre(*after, clip.translateMm, clip.rotateDeg, clip.scale);
-        clip.translateMm += glm::dvec3(was[3]) - glm::dvec3(now[3]);
-    }
-    clip.objects = std::move(objects);
+    spec_.clip.translateMm = translationKeeping(spec_.clip, objects);
+    spec_.clip.objects = std::move(objects);
     rebuildClips();
 }
 
@@ -590,7 +613,8 @@ void ViewerSession::rebuildClips()
         // The geometry back as it was built; what applies without a build stays.
         scene::ClipSpec restored = session.builtClip_;
         const scene::ClipSpec& now = session.spec_.clip;
-        restored.translateMm = now.translateMm;
+        // A handle's drag made up for a moved centre; back to the objects built, back to it.
+        restored.translateMm = session.translationKeeping(now, restored.objects);
         restored.rotateDeg = now.rotateDeg;
         restored.scale = now.scale;
         restored.mode = now.mode;

@@ -302,8 +302,16 @@ private:
     void updateTransferFunction();
     void applyClipTransform();
     /// The centre the clip transform turns about for these objects: the middle of their shapes'
-    /// boxes and of the built meshes of the others; nullopt when there is none.
+    /// boxes and of the built meshes of the others; nullopt when there is none, or when an
+    /// object that is not a shape is not built as it is given.
     std::optional<glm::dvec3> clipPivot(const std::vector<scene::ClipObjectSpec>& objects) const;
+    /// The clip translation that keeps `clip`'s transform where it is when its objects become
+    /// `objects` (and so their centre moves).
+    glm::dvec3 translationKeeping(const scene::ClipSpec& clip,
+                                  const std::vector<scene::ClipObjectSpec>& objects) const;
+    /// The world boxes of the built clip objects' meshes, for clipPivot (per clip version).
+    mutable std::vector<std::pair<glm::dvec3, glm::dvec3>> meshBounds_;
+    mutable std::pair<std::uint64_t, std::uint64_t> meshBoundsVersion_{~std::uint64_t(0), 0};
     void labelsFromSpec();
     void specFromLabels();
     void changed() { ++version_; }

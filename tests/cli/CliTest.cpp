@@ -291,8 +291,9 @@ TEST(CliTest, ViewerOpensAWindowUnderXvfbAndSavesAScreenshot)
     VOLCLIP_REQUIRE(std::system("command -v xvfb-run >/dev/null 2>&1") == 0,
                     "xvfb-run (Debian package xvfb)");
     const fs::path dir = test::scratchDir("cli-view");
-    const CliRun run = runVolclip(dir, "view --size 96x96 --frames 3 --screenshot shot.png",
-                                  "xvfb-run -a -s '-screen 0 640x480x24'");
+    const CliRun run =
+        runVolclip(dir, "view --size 96x96 --frames 3 --annotate off --screenshot shot.png",
+                   "xvfb-run -a -s '-screen 0 640x480x24'");
     ASSERT_EQ(run.exitCode, 0) << run.err;
     const io::Image image = io::readPng(dir / "shot.png");
     EXPECT_EQ(image.width, 96);
@@ -337,7 +338,8 @@ TEST(CliTest, AScriptedViewerSessionUnderXvfbSwitchesDragsAndSavesScreenshots)
                                           "quit\n";
     const std::string display = "xvfb-run -a -s '-screen 0 1280x800x24'";
     const CliRun run = runVolclip(
-        dir, "view --preset left-hemisphere-cut --size 200x200 --script session.txt", display);
+        dir, "view --preset left-hemisphere-cut --size 200x200 --annotate off --script session.txt",
+        display);
     ASSERT_EQ(run.exitCode, 0) << run.err;
     EXPECT_FALSE(contains(run.err, "warning")) << run.err;
     std::map<std::string, io::Image> shots;
@@ -411,7 +413,7 @@ TEST(CliTest, TheViewerAnswersRealMouseAndKeysUnderXvfb)
     // before the viewer's first frame had laid the window out, and it moved a panel slider.
     std::ofstream(dir / "session.sh")
         << "timeout 300 '" VOLCLIP_BINARY
-           "' view --size 200x200 --azimuth 0 >viewer.out 2>viewer.err &\n"
+           "' view --size 200x200 --azimuth 0 --annotate off >viewer.out 2>viewer.err &\n"
            "viewer=$!\n"
            "'" VOLCLIP_XINPUT
            "' wait-window volclip 120 sleep 8000 drag 400 180 480 180 1 8 sleep 3000 "

@@ -629,15 +629,20 @@ TEST(ViewerInputTest, ADistanceOfTwoClicksOnThe3DViewJoinsTheSurfacePointsSeenTh
            "print(*[round(v) for v in (x + 0.40 * w, y + 0.30 * h, x + 0.52 * w, y + 0.55 * h)])\n";
     std::ofstream(dir / "s.txt") << "tool distance\nframes 3\nlayout ready.json\nframes 600\n"
                                     "layout measured.json\n";
-    const std::string codes = runSession(
-        dir, "view " + arguments + " --script s.txt",
-        "$XINPUT wait-window volclip 120 wait-file ready.json 120 && "
-        "set -- $(/usr/bin/python3 clicks.py) && "
-        "$XINPUT wait-window volclip 120 click $1 $2 1 click $3 $4 1 && echo \"$@\" >clicked.txt");
+    const std::string codes =
+        runSession(dir, "view " + arguments + " --script s.txt",
+                   "$XINPUT wait-window volclip 120 wait-file ready.json 120 && "
+                   "set -- $(/usr/bin/python3 clicks.py) && "
+                   "$XINPUT wait-window volclip 120 click $1 $2 1 click $3 $4 1 && echo \"$@\" "
+                   ">clicked.txt && "
+                   "$XINPUT drag $1 $2 $(($1 + 60)) $2 1 6");
     EXPECT_EQ(codes, "0 0\n") << test::readText(dir / "viewer.err")
                               << test::readText(dir / "xinput.out");
     const nlohmann::json measured = readJson(dir / "measured.json");
     ASSERT_FALSE(measured.is_null());
+    // The drag after the clicks orbited and placed no point.
+    EXPECT_NE(measured["camera"]["azimuth"], readJson(dir / "ready.json")["camera"]["azimuth"]);
+    EXPECT_EQ(measured["pending_points"], 0);
     ASSERT_EQ(measured["measurements"].size(), 1u) << measured.dump();
     const nlohmann::json& m = measured["measurements"][0];
     EXPECT_EQ(m["type"], "distance");
@@ -688,17 +693,22 @@ TEST(ViewerInputTest, DraggingBoxHandlesOnTheCoronalSliceAndIn3DMovesThoseFacesA
            "g = [h for h in json.load(open('ready.json'))['clip_handles']\n"
            "     if h['view'] == '3d' and h.get('faces') == ['x-']][0]\n"
            "u, v = (round(c) for c in g['at'])\n"
-           "print(x, y, x - 40, y, u, v, u + 30, v)\n";
-    std::ofstream(dir / "s.txt") << "frames 3\nscreenshot before.png\nlayout ready.json\n"
-                                    "frames 600\nlayout dragged.json\nscreenshot after.png\n"
-                                    "save-preset dragged-preset.json\n";
+           "k = [h for h in json.load(open('ready.json'))['clip_handles']\n"
+           "     if h['view'] == 'axial' and h.get('faces') == ['y+']][0]\n"
+           "p, q = (round(c) for c in k['at'])\n"
+           "print(x, y, x - 40, y, u, v, u + 30, v, p, q)\n";
+    std::ofstream(dir / "s.txt")
+        << "handles-3d on\nframes 3\nscreenshot before.png\nlayout ready.json\n"
+           "frames 600\nlayout dragged.json\nscreenshot after.png\n"
+           "save-preset dragged-preset.json\n";
     const std::string codes =
         runSession(dir,
                    "view --volume " + ch2.string() +
                        " --clip-shape box:-30,-40,-20,30,40,40 --size 500x500 --script s.txt",
                    "$XINPUT wait-window volclip 120 wait-file ready.json 120 && "
                    "set -- $(/usr/bin/python3 drag.py) && "
-                   "$XINPUT wait-window volclip 120 drag $1 $2 $3 $4 1 8 drag $5 $6 $7 $8 1 8 && "
+                   "$XINPUT wait-window volclip 120 drag $1 $2 $3 $4 1 8 drag $5 $6 $7 $8 1 8 "
+                   "click $9 ${10} 1 && "
                    "echo \"$@\" >dragged.txt");
     EXPECT_EQ(codes, "0 0\n") << test::readText(dir / "viewer.err")
                               << test::readText(dir / "xinput.out");
@@ -722,7 +732,7 @@ TEST(ViewerInputTest, DraggingBoxHandlesOnTheCoronalSliceAndIn3DMovesThoseFacesA
     EXPECT_LT(box[0], -40.0) << shape;
     std::istringstream drags(test::readText(dir / "dragged.txt"));
     std::vector<double> at((std::istream_iterator<double>(drags)), std::istream_iterator<double>());
-    ASSERT_EQ(at.size(), 8u);
+    ASSERT_EQ(at.size(), 10u);
     bool found = false;
     const nlohmann::json after = readJson(dir / "dragged.json");
     for (const auto& handle : after["clip_handles"])
@@ -734,6 +744,9 @@ TEST(ViewerInputTest, DraggingBoxHandlesOnTheCoronalSliceAndIn3DMovesThoseFacesA
         }
     EXPECT_TRUE(found);
     EXPECT_NE(io::readPng(dir / "before.png").rgba, io::readPng(dir / "after.png").rgba);
-    // The drag was the clip's, not the crosshair's.
-    EXPECT_EQ(ready["crosshair"]["ras_mm"], after["crosshair"]["ras_mm"]);
+    // The drags were the clip's, not the crosshair's; the click on the axial slice's y+ edge,
+    // let go where it was pressed, was the crosshair's: it lies on that edge now (y = 40 mm).
+    EXPECT_EQ(ready["crosshair"]["ras_mm"][2], after["crosshair"]["ras_mm"][2]);
+    EXPECT_NEAR(after["crosshair"]["ras_mm"][1].get<double>(), 40.0, 1.0) << after["crosshair"];
+    EXPECT_NE(ready["crosshair"]["ras_mm"][1], after["crosshair"]["ras_mm"][1]);
 }

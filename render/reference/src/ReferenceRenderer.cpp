@@ -300,7 +300,7 @@ float boxEntry(const render::VoxelRay& ray, glm::ivec3 dims)
             (float(dims[axis]) - 0.5f - ray.originVoxel[axis]) / ray.directionVoxel[axis];
         entry = std::max(entry, std::min(t0, t1));
     }
-    return entry;
+    return std::max(entry, 0.0f); // an eye inside the box: from the eye
 }
 
 /// The renderer itself: every pixel into an image, or with `pick`, only `pick->pixel`, noting
@@ -338,7 +338,7 @@ io::Image renderOrPick(const io::Volume& volume, const render::TransferFunction&
     const glm::mat4 fadeFromVoxel =
         faded ? glm::mat4(render::fadeTextureFromVoxel(fade, volume.grid)) : glm::mat4(1.0f);
 
-    io::Image image(settings.size.x, settings.size.y);
+    io::Image image = pick ? io::Image() : io::Image(settings.size.x, settings.size.y);
     const bool hasClip = !clips.empty();
     // Built once (meshes' hierarchies); each row works on its own copy of the per-ray state.
     const ClipEvaluator clipPrototype(clips, volume.grid, camera, geometry, clipping);
@@ -377,6 +377,8 @@ io::Image renderOrPick(const io::Volume& volume, const render::TransferFunction&
                         maximum = std::max(maximum, value);
                     }
                     const glm::vec4 c = classify(maximum);
+                    // A maximum the transfer function leaves out shows only background.
+                    if (pick && !(c.a > 0.0f)) pick->hit = false;
                     colour = glm::vec3(c) * c.a + (1.0f - c.a) * background;
                     pixelOpacity = c.a;
                 } else {

@@ -144,3 +144,45 @@ TEST(ClipHandlesTest, TheThreeDViewHasSixFaceHandlesAndACentrePerBoxPointingOutw
         EXPECT_NEAR(glm::length(handle.direction), 1.0, 1e-12);
     }
 }
+
+TEST(ClipHandlesTest, UnderATurnedAndScaledClipTheMarksAndGrabsFollowTheTurnedShape)
+{
+    // Turned 90 degrees about z and scaled 1.5 about the origin: the box's object +x face
+    // (x = 10) lies at world y = 15, its y faces at world x = -30 and 30.
+    ClipGeometry geometry = boxGeometry();
+    geometry.worldFromObject = volclip::render::transformAboutCentre(
+        glm::dvec3(0.0), glm::dvec3(0.0), glm::dvec3(0.0, 0.0, 90.0), 1.5);
+    const SliceProjection slice = axialAt(0.0);
+    bool found = false;
+    for (const SliceMark& mark : sliceMarks(geometry, slice, glm::dvec2(-200), glm::dvec2(200)))
+        if (mark.grab.kind == ClipGrab::Kind::Faces && mark.grab.faces == 0b10u) {
+            found = true;
+            EXPECT_NEAR(mark.a.y, -30.0, 1e-9) << "world y 15 at 2 px per mm, y down";
+            EXPECT_NEAR(mark.b.y, -30.0, 1e-9);
+            EXPECT_NEAR(std::abs(mark.a.x - mark.b.x), 2.0 * 60.0, 1e-9);
+        }
+    EXPECT_TRUE(found);
+    const std::optional<ClipGrab> grab = grabOnSlice(geometry, slice, glm::dvec2(10.0, -33.0));
+    ASSERT_TRUE(grab);
+    EXPECT_EQ(grab->faces, 0b10u);
+    // Dragged 3 mm along world y: 2 mm along the object's x.
+    const Shape pulled = draggedShape(geometry.shapes[0].second, *grab, geometry.worldFromObject,
+                                      slice.worldOf({10.0, -33.0}), slice.worldOf({10.0, -39.0}));
+    EXPECT_NEAR(pulled.boxMax.x, 12.0, 1e-9);
+}
+
+TEST(ClipHandlesTest, ASphereIn3DHasItsCentreToMoveAndAPointOfItsOutlineForTheRadius)
+{
+    ClipGeometry geometry;
+    geometry.shapes.emplace_back(1, Shape::parse("sphere:5,0,0,10"));
+    geometry.worldFromObject = volclip::render::transformAboutCentre(
+        glm::dvec3(0.0), glm::dvec3(0.0, 0.0, 2.0), glm::dvec3(0.0), 2.0);
+    const glm::dvec3 right = glm::normalize(glm::dvec3(1.0, -1.0, 0.0));
+    const std::vector<Handle3D> handles = handles3D(geometry, right);
+    ASSERT_EQ(handles.size(), 2u);
+    EXPECT_EQ(handles[0].grab.kind, ClipGrab::Kind::Move);
+    EXPECT_NEAR(glm::length(handles[0].world - glm::dvec3(10.0, 0.0, 2.0)), 0.0, 1e-9);
+    EXPECT_EQ(handles[1].grab.kind, ClipGrab::Kind::Radius);
+    EXPECT_NEAR(glm::length(handles[1].world - handles[0].world), 20.0, 1e-9) << "radius x scale";
+    EXPECT_NEAR(glm::length(handles[1].direction - right), 0.0, 1e-12);
+}

@@ -697,10 +697,12 @@ TEST_F(ViewerSessionGLTest, ABoxAroundLabelsHoldsTheirVoxelsWithTheMarginAndClip
 
 TEST_F(ViewerSessionGLTest, AHandleDragOfOneShapeUnderATurnedAndScaledClipLeavesTheOthersInPlace)
 {
-    // A box and a sphere, turned and scaled about their common centre: pulling the box's right
-    // face moves that centre, and the translation makes up for it.
+    // A box, a sphere beside it and a label surface, turned and scaled about their common
+    // centre: pulling the box's right face moves that centre, and the translation makes up for
+    // it.
     options_.clip.objects = {ClipObjectSpec::ofShape(Shape::parse("box:-20,-15,-10,10,15,20")),
-                             ClipObjectSpec::ofShape(Shape::parse("sphere:15,5,0,8"))};
+                             ClipObjectSpec::ofShape(Shape::parse("sphere:25,5,0,8")),
+                             ClipObjectSpec::ofLabels({kHippocampusL})};
     options_.clip.rotateDeg = {10.0, 0.0, 35.0};
     options_.clip.scale = 1.4;
     auto session = open();
@@ -721,6 +723,7 @@ TEST_F(ViewerSessionGLTest, AHandleDragOfOneShapeUnderATurnedAndScaledClipLeaves
     // A shape of no extent, and an object that is not a shape, are refused.
     box.boxMin.x = 40.0;
     EXPECT_THROW(session->setClipShape(0, box), volclip::Error);
-    EXPECT_THROW(session->setClipShape(2, box), volclip::Error);
+    EXPECT_THROW(session->setClipShape(2, box), volclip::Error) << "labels are not a shape";
+    EXPECT_THROW(session->setClipShape(3, box), volclip::Error) << "no such object";
     EXPECT_EQ(session->currentSpec().clip.objects[0].shape.boxMax.x, 28.0);
 }
