@@ -73,6 +73,7 @@ find_package(VTK REQUIRED COMPONENTS
     # Only for tests/unit/io's VtkCrossReadTest: VTK's own readers of the files volclip writes.
     IOImage IOGeometry IOPLY)
 
+add_subdirectory(core)
 add_subdirectory(io)
 add_subdirectory(segmentation)
 add_subdirectory(render)

@@ -1,6 +1,4 @@
 add_library(volclip_io
-    src/Error.cpp
-    src/Message.cpp
     src/ReadLimits.cpp
     src/AtomicFile.cpp
     src/RawImage.cpp
@@ -50,7 +48,7 @@ set_source_files_properties(src/Folders.cpp PROPERTIES
 pkg_check_modules(OPENJPEG REQUIRED IMPORTED_TARGET libopenjp2)
 target_include_directories(volclip_io PUBLIC include PRIVATE src)
 target_link_libraries(volclip_io
-    PUBLIC glm::glm
+    PUBLIC volclip::core glm::glm
     PRIVATE volclip_warnings ZLIB::ZLIB opencv_core opencv_imgcodecs OpenMeshCore gdcmMSFF
         PkgConfig::OPENJPEG
         ${GIFTI_LIBRARY} ${NIFTIIO_LIBRARY} ${ZNZ_LIBRARY} EXPAT::EXPAT)

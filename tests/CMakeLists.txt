@@ -75,6 +75,7 @@ endfunction()
 # The image checks themselves (tests/support/ImageCompare).
 volclip_add_test(ImageCompareTest unit/support/ImageCompareTest.cpp)
 
+add_subdirectory(unit/core)
 add_subdirectory(unit/io)
 add_subdirectory(unit/segmentation)
 add_subdirectory(unit/render)

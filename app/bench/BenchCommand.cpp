@@ -8,7 +8,7 @@
 
 #include "volclip/gl/Context.h"
 #include "volclip/io/AtomicFile.h"
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/Image.h"
 #include "volclip/io/Phantom.h"
 #include "volclip/render/RayCaster.h"

@@ -3,7 +3,7 @@
 #include "OutputFiles.h"
 
 #include "volclip/io/AtomicFile.h"
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/Phantom.h"
 #include "volclip/segmentation/ClipField.h"
 #include "volclip/segmentation/Mask.h"

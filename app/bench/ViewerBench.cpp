@@ -2,7 +2,7 @@
 
 #include "OutputFiles.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <nlohmann/json.hpp>
 

@@ -1,6 +1,6 @@
 #include "VtkPeer.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <vtkAutoInit.h>
 #include <vtkCamera.h>

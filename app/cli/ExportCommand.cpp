@@ -6,7 +6,7 @@
 #include "OutputFiles.h"
 #include "SceneFlags.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/ImageWriter.h"
 #include "volclip/io/LabelTable.h"
 #include "volclip/io/SlicerSegmentation.h"

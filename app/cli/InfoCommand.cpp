@@ -3,11 +3,11 @@
 #include "OutputFiles.h"
 
 #include "volclip/io/DicomSeries.h"
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/LabelMap.h"
 #include "volclip/io/LabelTable.h"
 #include "volclip/io/Mesh.h"
-#include "volclip/io/Message.h"
+#include "volclip/core/Message.h"
 #include "volclip/io/RawImage.h"
 #include "volclip/io/SlicerSegmentation.h"
 #include "volclip/segmentation/MeshCheck.h"

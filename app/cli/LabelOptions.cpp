@@ -1,6 +1,6 @@
 #include "LabelOptions.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/LabelTable.h"
 #include "volclip/io/SlicerSegmentation.h"
 #include "volclip/segmentation/LabelSelection.h"

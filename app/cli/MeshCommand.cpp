@@ -2,7 +2,7 @@
 #include "LabelOptions.h"
 #include "OutputFiles.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/Mesh.h"
 #include "volclip/segmentation/Mask.h"
 #include "volclip/segmentation/MeshCheck.h"

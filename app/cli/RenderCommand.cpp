@@ -6,8 +6,8 @@
 
 #include "volclip/gl/Context.h"
 #include "volclip/io/AtomicFile.h"
-#include "volclip/io/Error.h"
-#include "volclip/io/Message.h"
+#include "volclip/core/Error.h"
+#include "volclip/core/Message.h"
 #include "volclip/io/Image.h"
 #include "volclip/reference/ReferenceRenderer.h"
 #include "volclip/render/RayCaster.h"

@@ -1,7 +1,7 @@
 #include "SceneFlags.h"
 
-#include "volclip/io/Error.h"
-#include "volclip/io/Message.h"
+#include "volclip/core/Error.h"
+#include "volclip/core/Message.h"
 #include "volclip/io/LabelTable.h"
 #include "volclip/scene/Preset.h"
 #include "volclip/scene/Text.h"

@@ -3,9 +3,9 @@
 #include "LabelOptions.h"
 #include "OutputFiles.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/Mesh.h"
-#include "volclip/io/Message.h"
+#include "volclip/core/Message.h"
 #include "volclip/io/ImageWriter.h"
 #include "volclip/io/RawImage.h"
 #include "volclip/segmentation/ClipField.h"

@@ -1,7 +1,7 @@
 #include "Commands.h"
 
-#include "volclip/io/Error.h"
-#include "volclip/io/Message.h"
+#include "volclip/core/Error.h"
+#include "volclip/core/Message.h"
 #include "volclip/io/ReadLimits.h"
 
 #include <cstdio>

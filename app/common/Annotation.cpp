@@ -1,7 +1,7 @@
 #include "Annotation.h"
 
-#include "volclip/io/Error.h"
-#include "volclip/io/Message.h"
+#include "volclip/core/Error.h"
+#include "volclip/core/Message.h"
 
 #include <algorithm>
 #include <array>

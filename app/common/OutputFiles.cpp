@@ -1,7 +1,7 @@
 #include "OutputFiles.h"
 
 #include "volclip/io/AtomicFile.h"
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <fstream>
 

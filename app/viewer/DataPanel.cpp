@@ -3,7 +3,7 @@
 
 #include "ViewerPanels.h"
 
-#include "volclip/io/Message.h"
+#include "volclip/core/Message.h"
 
 #include <algorithm>
 #include <array>

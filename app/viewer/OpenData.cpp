@@ -1,9 +1,9 @@
 #include "OpenData.h"
 
 #include "volclip/io/AtomicFile.h"
-#include "volclip/io/Message.h"
+#include "volclip/core/Message.h"
 #include "volclip/io/DicomSeries.h"
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/LabelTable.h"
 #include "volclip/io/Mesh.h"
 #include "volclip/io/SlicerSegmentation.h"

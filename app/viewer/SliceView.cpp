@@ -1,6 +1,6 @@
 #include "SliceView.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/render/Trilinear.h"
 
 #include <algorithm>

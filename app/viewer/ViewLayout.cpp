@@ -1,6 +1,6 @@
 #include "ViewLayout.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/scene/SceneSpec.h"
 
 #include <algorithm>

@@ -1,8 +1,8 @@
 #include "ViewRenderer.h"
 
 #include "volclip/gl/Debug.h"
-#include "volclip/io/Error.h"
-#include "volclip/io/Message.h"
+#include "volclip/core/Error.h"
+#include "volclip/core/Message.h"
 #include "volclip/render/RayCaster.h"
 
 #include <GLFW/glfw3.h>

@@ -14,9 +14,9 @@
 #include "volclip/gl/Context.h"
 #include "volclip/gl/GlObject.h"
 #include "volclip/gl/Readback.h"
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/segmentation/LabelSelection.h"
-#include "volclip/io/Message.h"
+#include "volclip/core/Message.h"
 #include "volclip/render/Camera.h"
 
 #include <GLFW/glfw3.h>

@@ -3,8 +3,8 @@
 #include "OutputFiles.h"
 #include "volclip/scene/Preset.h"
 
-#include "volclip/io/Error.h"
-#include "volclip/io/Message.h"
+#include "volclip/core/Error.h"
+#include "volclip/core/Message.h"
 #include "volclip/render/ClipObject.h"
 
 #include <algorithm>

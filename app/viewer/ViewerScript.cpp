@@ -1,6 +1,6 @@
 #include "ViewerScript.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <fstream>
 #include <map>

@@ -3,8 +3,8 @@
 #include "SliceView.h"
 
 #include "volclip/gl/Context.h"
-#include "volclip/io/Error.h"
-#include "volclip/io/Message.h"
+#include "volclip/core/Error.h"
+#include "volclip/core/Message.h"
 #include "volclip/scene/Preset.h"
 #include "volclip/scene/Text.h"
 #include "volclip/segmentation/LabelSelection.h"

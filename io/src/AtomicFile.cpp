@@ -1,6 +1,6 @@
 #include "volclip/io/AtomicFile.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <fcntl.h>
 #include <unistd.h>

@@ -8,8 +8,8 @@
 
 #include "volclip/io/DicomSeries.h"
 
-#include "volclip/io/Message.h"
-#include "volclip/io/ParallelFor.h"
+#include "volclip/core/Message.h"
+#include "volclip/core/ParallelFor.h"
 #include "volclip/io/ReadLimits.h"
 
 #include "DicomParser.h"

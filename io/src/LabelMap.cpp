@@ -2,8 +2,8 @@
 
 #include "ReaderSupport.h"
 
-#include "volclip/io/Error.h"
-#include "volclip/io/Message.h"
+#include "volclip/core/Error.h"
+#include "volclip/core/Message.h"
 #include "volclip/io/SlicerSegmentation.h"
 
 #include <cmath>

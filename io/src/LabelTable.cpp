@@ -3,7 +3,7 @@
 #include "ReaderSupport.h"
 
 #include "volclip/io/AtomicFile.h"
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/SlicerSegmentation.h"
 
 #include <cctype>

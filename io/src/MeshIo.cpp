@@ -5,7 +5,7 @@
 
 #include "volclip/io/QuietOpenMesh.h"
 #include "volclip/io/AtomicFile.h"
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 // OpenMesh registers its readers and writers only when MeshIO.hh is seen before the kernel.
 #include <OpenMesh/Core/IO/MeshIO.hh>

@@ -3,7 +3,7 @@
 
 #include "MeshReaders.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <bit>
 #include <cerrno>

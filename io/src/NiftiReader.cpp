@@ -2,7 +2,7 @@
 
 #include "ReaderSupport.h"
 
-#include "volclip/io/Message.h"
+#include "volclip/core/Message.h"
 
 #include <glm/glm.hpp>
 

@@ -5,7 +5,7 @@
 #include "ReaderSupport.h"
 
 #include "volclip/io/AtomicFile.h"
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/NiftiWriter.h"
 
 #include <glm/glm.hpp>

@@ -1,7 +1,7 @@
 #include "volclip/io/Image.h"
 
 #include "volclip/io/AtomicFile.h"
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>

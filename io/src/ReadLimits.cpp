@@ -1,6 +1,6 @@
 #include "volclip/io/ReadLimits.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <cctype>
 #include <charconv>

@@ -17,7 +17,7 @@
 #include <system_error>
 #include <utility>
 
-#include "volclip/io/Message.h"
+#include "volclip/core/Message.h"
 #include "volclip/io/ReadLimits.h"
 
 #include <fcntl.h>

@@ -3,7 +3,7 @@
 // Shared plumbing of the image readers: bounded, read-only file input (plain or deflate), size
 // checks done before any allocation, byte order and scalar conversion. Not public API.
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/RawImage.h"
 
 #include <array>

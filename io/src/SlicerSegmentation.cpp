@@ -6,7 +6,7 @@
 
 #include "ReaderSupport.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/ImageWriter.h"
 
 #include <algorithm>

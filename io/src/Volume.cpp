@@ -2,7 +2,7 @@
 
 #include "ReaderSupport.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <algorithm>
 #include <cmath>

@@ -3,7 +3,7 @@
 
 #include "Bindings.h"
 
-#include "volclip/io/ParallelFor.h"
+#include "volclip/core/ParallelFor.h"
 #include "volclip/scene/Text.h"
 #include "volclip/segmentation/LabelSelection.h"
 

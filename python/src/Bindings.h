@@ -3,11 +3,11 @@
 // What the parts of the volclip Python module share: the Python-side objects for volumes and
 // label maps, array conversion, progress callbacks, the one GL context, and the error types.
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/LabelMap.h"
 #include "volclip/io/LabelTable.h"
 #include "volclip/io/Mesh.h"
-#include "volclip/io/Message.h"
+#include "volclip/core/Message.h"
 #include "volclip/io/ReadLimits.h"
 #include "volclip/io/RawImage.h"
 #include "volclip/io/Volume.h"

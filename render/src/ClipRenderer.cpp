@@ -3,7 +3,7 @@
 #include "clip/ClipTechniques.h"
 
 #include "volclip/gl/Debug.h"
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <string>
 

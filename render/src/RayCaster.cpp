@@ -11,7 +11,7 @@
 #include "volclip/gl/Program.h"
 #include "volclip/gl/Readback.h"
 #include "volclip/gl/Texture3D.h"
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/ReadLimits.h"
 #include "volclip/render/BlockGrid.h"
 #include "volclip/render/RayGeometry.h"

@@ -1,6 +1,6 @@
 #include "volclip/scene/Preset.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/Folders.h"
 #include "volclip/scene/Text.h"
 #include "volclip/segmentation/LabelSelection.h"

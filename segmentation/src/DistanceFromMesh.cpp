@@ -1,7 +1,7 @@
 #include "volclip/segmentation/ClipField.h"
 
-#include "volclip/io/ParallelFor.h"
-#include "volclip/io/Error.h"
+#include "volclip/core/ParallelFor.h"
+#include "volclip/core/Error.h"
 
 #include <algorithm>
 #include <cmath>

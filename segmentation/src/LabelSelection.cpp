@@ -1,6 +1,6 @@
 #include "volclip/segmentation/LabelSelection.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <algorithm>
 #include <cctype>

@@ -1,7 +1,7 @@
 #include "volclip/segmentation/MeshCheck.h"
 
 #include "volclip/io/QuietOpenMesh.h"
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 #include <OpenMesh/Tools/Decimater/DecimaterT.hh>

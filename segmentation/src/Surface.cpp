@@ -1,6 +1,6 @@
 #include "volclip/segmentation/Surface.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <vtkCellArray.h>
 #include <vtkDiscreteFlyingEdges3D.h>

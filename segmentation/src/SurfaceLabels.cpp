@@ -1,6 +1,6 @@
 #include "volclip/segmentation/SurfaceLabels.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <glm/glm.hpp>
 

@@ -148,7 +148,7 @@ if git -C "$source_dir" rev-parse --is-inside-work-tree >/dev/null 2>&1; then
 else
     tar -C "$source_dir" --exclude='./build*' --exclude='./out' -cf - . | tar -C "$broken" -xf -
 fi
-header=$broken/io/include/volclip/io/Error.h
+header=$broken/core/include/volclip/core/Error.h
 [ -f "$header" ] || { fail "no $header to break"; exit 1; }
 echo '#error "a deliberately broken build (tests/ci/CiRunTest.sh)"' >>"$header"
 for step in format sanitize fuzz; do write_stand_in "$broken/scripts/$step.sh" "$step"; done

@@ -8,7 +8,7 @@
 #include "FuzzInput.h"
 
 #include "volclip/io/DicomSeries.h"
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/RawImage.h"
 #include "volclip/io/ReadLimits.h"
 

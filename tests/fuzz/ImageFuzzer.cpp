@@ -4,7 +4,7 @@
 
 #include "FuzzInput.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/LabelMap.h"
 #include "volclip/io/RawImage.h"
 #include "volclip/io/SlicerSegmentation.h"

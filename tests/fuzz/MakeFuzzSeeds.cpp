@@ -23,7 +23,7 @@
 
 #include "FuzzInput.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/ImageWriter.h"
 #include "volclip/io/Mesh.h"
 #include "volclip/io/NiftiWriter.h"

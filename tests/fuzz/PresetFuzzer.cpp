@@ -7,7 +7,7 @@
 
 #include "volclip/scene/Preset.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <cstddef>
 #include <cstdint>

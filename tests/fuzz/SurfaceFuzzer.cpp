@@ -3,7 +3,7 @@
 
 #include "FuzzInput.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/Mesh.h"
 
 #include <cmath>

@@ -1,6 +1,6 @@
 #include "volclip/render/ClipObject.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/render/Trilinear.h"
 
 #include <glm/gtc/matrix_transform.hpp>

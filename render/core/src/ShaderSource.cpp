@@ -1,6 +1,6 @@
 #include "volclip/render/ShaderSource.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <regex>
 #include <set>

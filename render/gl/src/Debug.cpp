@@ -1,6 +1,6 @@
 #include "volclip/gl/Debug.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <atomic>
 #include <cstdio>

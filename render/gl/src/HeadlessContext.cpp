@@ -1,7 +1,7 @@
 #include "volclip/gl/Context.h"
 
 #include "volclip/gl/Debug.h"
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <epoxy/egl.h>
 #include <epoxy/gl.h>

@@ -1,6 +1,6 @@
 #include "volclip/gl/Program.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/render/Bindings.h"
 #include "volclip/render/ShaderSource.h"
 

@@ -1,7 +1,7 @@
 #include "volclip/reference/ReferenceRenderer.h"
 
-#include "volclip/io/Error.h"
-#include "volclip/io/ParallelFor.h"
+#include "volclip/core/Error.h"
+#include "volclip/core/ParallelFor.h"
 #include "volclip/render/ClipTransforms.h"
 #include "volclip/render/RayGeometry.h"
 #include "volclip/render/RayMeshIntersector.h"

@@ -6,7 +6,7 @@
 #include "clip/VoxelBinary.h"
 #include "clip/VoxelDistance.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <type_traits>
 

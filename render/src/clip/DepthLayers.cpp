@@ -2,7 +2,7 @@
 
 #include "clip/ScreenRect.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 namespace volclip::render {
 

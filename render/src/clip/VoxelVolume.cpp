@@ -3,7 +3,7 @@
 #include "clip/ScreenRect.h"
 
 #include "volclip/gl/Texture3D.h"
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>

@@ -2,7 +2,7 @@
 
 #include "volclip/gl/Debug.h"
 #include "volclip/gl/Texture3D.h"
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/render/Bindings.h"
 
 #include <glm/gtc/type_ptr.hpp>

@@ -2,7 +2,7 @@
 
 #include "volclip/gl/Debug.h"
 #include "volclip/gl/Memory.h"
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/ReadLimits.h"
 #include "volclip/render/Bindings.h"
 

@@ -5,7 +5,7 @@
 
 #include "../scene/SceneTestData.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/RawImage.h"
 
 #include <gtest/gtest.h>

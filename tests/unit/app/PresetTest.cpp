@@ -2,7 +2,7 @@
 
 #include "TestData.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <gtest/gtest.h>
 

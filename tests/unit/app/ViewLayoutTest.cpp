@@ -3,7 +3,7 @@
 
 #include "ViewLayout.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <gtest/gtest.h>
 

@@ -6,7 +6,7 @@
 #include "ViewerSession.h"
 
 #include "volclip/gl/Context.h"
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/NiftiWriter.h"
 #include "volclip/io/Phantom.h"
 #include "volclip/render/RayCaster.h"

@@ -9,7 +9,7 @@
 #include "TestData.h"
 
 #include "volclip/io/DicomSeries.h"
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/RawImage.h"
 #include "volclip/io/ReadLimits.h"
 

@@ -2,7 +2,7 @@
 
 // Helpers of the io tests: bytes to and from files, zlib wrappers, hand-made headers.
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <glm/glm.hpp>
 #include <gtest/gtest.h>

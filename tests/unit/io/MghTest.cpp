@@ -6,7 +6,7 @@
 #include "IoTestUtil.h"
 #include "TestData.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/ImageWriter.h"
 #include "volclip/io/LabelMap.h"
 #include "volclip/io/LabelTable.h"

@@ -6,7 +6,7 @@
 #include "IoTestUtil.h"
 #include "TestData.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/Mesh.h"
 #include "volclip/io/ReadLimits.h"
 

@@ -5,7 +5,7 @@
 #include "volclip/gl/Debug.h"
 #include "volclip/gl/Program.h"
 #include "volclip/gl/Texture3D.h"
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <gtest/gtest.h>
 

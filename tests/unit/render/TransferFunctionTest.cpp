@@ -1,4 +1,4 @@
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/render/TransferFunction.h"
 
 #include <gtest/gtest.h>

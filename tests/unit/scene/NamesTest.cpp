@@ -1,7 +1,7 @@
 // The name tables: every enumerator named once, in the enum's order, and read back; the text
 // forms of specs read back to the same values.
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/render/ClipObject.h"
 #include "volclip/render/TransferFunction.h"
 #include "volclip/scene/SceneSpec.h"

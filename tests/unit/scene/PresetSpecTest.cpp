@@ -3,7 +3,7 @@
 
 #include "SceneTestData.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/Mesh.h"
 #include "volclip/scene/Preset.h"
 #include "volclip/segmentation/Shape.h"

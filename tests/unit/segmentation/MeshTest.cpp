@@ -1,6 +1,6 @@
 #include "TestData.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/Mesh.h"
 #include "volclip/segmentation/Mask.h"
 #include "volclip/segmentation/MeshCheck.h"

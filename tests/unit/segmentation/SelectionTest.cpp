@@ -1,6 +1,6 @@
 #include "TestData.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/LabelTable.h"
 #include "volclip/segmentation/LabelSelection.h"
 #include "volclip/segmentation/Mask.h"

@@ -1,6 +1,6 @@
 #include "volclip/segmentation/Shape.h"
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <gtest/gtest.h>
 #include <glm/gtc/matrix_transform.hpp>

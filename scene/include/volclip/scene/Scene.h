@@ -1,6 +1,6 @@
 #pragma once
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/io/LabelMap.h"
 #include "volclip/io/LabelTable.h"
 #include "volclip/io/Volume.h"

@@ -1,7 +1,7 @@
 #pragma once
 
 #include "volclip/render/ClipObject.h"
-#include "volclip/render/Names.h"
+#include "volclip/core/Names.h"
 #include "volclip/render/TransferFunction.h"
 #include "volclip/segmentation/Shape.h"
 

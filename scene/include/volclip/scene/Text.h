@@ -1,8 +1,8 @@
 #pragma once
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 #include "volclip/render/ClipObject.h"
-#include "volclip/render/Names.h"
+#include "volclip/core/Names.h"
 
 #include <glm/glm.hpp>
 

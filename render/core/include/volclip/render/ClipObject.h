@@ -4,7 +4,7 @@
 #include "volclip/io/Grid.h"
 #include "volclip/io/Mesh.h"
 #include "volclip/render/Bindings.h"
-#include "volclip/render/Names.h"
+#include "volclip/core/Names.h"
 
 #include <glm/glm.hpp>
 #include <glm/gtc/type_precision.hpp>

@@ -1,6 +1,6 @@
 #pragma once
 
-#include "volclip/render/Names.h"
+#include "volclip/core/Names.h"
 
 #include <glm/glm.hpp>
 

@@ -1,6 +1,6 @@
 #pragma once
 
-#include "volclip/io/Error.h"
+#include "volclip/core/Error.h"
 
 #include <epoxy/gl.h>
 

@@ -1,4 +1,4 @@
-#include "volclip/io/Message.h"
+#include "volclip/core/Message.h"
 
 #include <algorithm>
 #include <cstdio>
