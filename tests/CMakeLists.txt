@@ -38,10 +38,14 @@ add_custom_target(unit-tests)
 # (one label: gtest_discover_tests passes a property's value on only when it is not a list).
 # Names ending in GLTest need a headless GL context (ctest -R GLTest selects them).
 function(volclip_add_test name)
-    cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+    # NO_SUPPORT: without tests/support (which links io), for the base library's own test, so
+    # that nothing of the other libraries is within its reach.
+    cmake_parse_arguments(ARG "NO_SUPPORT" "" "LIBS" ${ARGN})
     add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
-    target_link_libraries(${name} PRIVATE volclip_test_support GTest::gtest_main volclip_warnings
-        ${ARG_LIBS})
+    if(NOT ARG_NO_SUPPORT)
+        target_link_libraries(${name} PRIVATE volclip_test_support)
+    endif()
+    target_link_libraries(${name} PRIVATE GTest::gtest_main volclip_warnings ${ARG_LIBS})
     # Image tolerances are written with designated initializers that leave the other bounds at
     # their defaults; GCC 12 warns about every such member (-Wextra), which is their point.
     target_compile_options(${name} PRIVATE -Wno-missing-field-initializers)

@@ -363,6 +363,9 @@ void annotateImage(io::Image& image, const ViewAnnotations& annotations, float s
     // The font rasterised at the size it is drawn, so that text at a multiplier stays sharp.
     ImFontConfig fontConfig;
     fontConfig.SizePixels = kFontPixels * std::max(scale, 1.0f);
+    // As AddFontDefault sets them without a config: ProggyClean is a pixel font.
+    fontConfig.OversampleH = fontConfig.OversampleV = 1;
+    fontConfig.PixelSnapH = true;
     io.Fonts->AddFontDefault(&fontConfig);
     Texture font;
     unsigned char* pixels = nullptr;

@@ -584,6 +584,20 @@ const reference::RayPick& pick3DAt(Viewer& viewer, glm::dvec2 at)
     return viewer.picked;
 }
 
+/// Whether the left button was let go this frame where it went down: a click, not a drag. The
+/// cursor's farthest distance from the press counts, and where it is now (ImGui does not count
+/// the moves of the frame that lets go).
+bool clickedInPlace()
+{
+    const ImGuiIO& io = ImGui::GetIO();
+    const float dx = io.MousePos.x - io.MouseClickedPos[ImGuiMouseButton_Left].x;
+    const float dy = io.MousePos.y - io.MouseClickedPos[ImGuiMouseButton_Left].y;
+    const float threshold2 = io.MouseDragThreshold * io.MouseDragThreshold;
+    return ImGui::IsMouseReleased(ImGuiMouseButton_Left) &&
+           io.MouseDragMaxDistanceSqr[ImGuiMouseButton_Left] < threshold2 &&
+           dx * dx + dy * dy < threshold2;
+}
+
 /// Whether the last 3D pick is of window point `at` as the view and the session are now.
 bool pick3DCurrent(const Viewer& viewer, glm::dvec2 at)
 {
@@ -669,7 +683,12 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
                          Clock::now() - viewer.lastWheel < std::chrono::milliseconds(150);
     // The press itself moves nothing (the cursor may have come from anywhere since the last
     // frame); the drag does, from the next frame on.
+    // With a measurement tool, a left drag moves the camera only past the drag threshold, so
+    // that a click picks on the view as it was.
+    const bool measuringIn3D = viewer.panel.tool != SliceTool::Crosshair;
     if (viewDragged && !ImGui::IsItemActivated() && !grabbed3D &&
+        (!measuringIn3D || !ImGui::IsMouseDown(ImGuiMouseButton_Left) ||
+         ImGui::IsMouseDragging(ImGuiMouseButton_Left)) &&
         (io.MouseDelta.x != 0.0f || io.MouseDelta.y != 0.0f)) {
         const glm::dvec2 delta(io.MouseDelta.x, io.MouseDelta.y);
         if (ImGui::IsMouseDown(ImGuiMouseButton_Left) && io.KeyCtrl)
@@ -700,12 +719,8 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
         }
     }
     // A click, not a drag (which orbits): released where it was pressed.
-    const bool clicked = ImGui::IsItemDeactivated() &&
-                         ImGui::IsMouseReleased(ImGuiMouseButton_Left) &&
-                         io.MouseDragMaxDistanceSqr[ImGuiMouseButton_Left] <
-                             io.MouseDragThreshold * io.MouseDragThreshold;
-    if (viewer.panel.tool != SliceTool::Crosshair && clicked && !io.KeyCtrl && !io.KeyShift &&
-        !viewer.chooseSeries) {
+    const bool clicked = ImGui::IsItemDeactivated() && clickedInPlace();
+    if (measuringIn3D && clicked && !io.KeyCtrl && !io.KeyShift && !viewer.chooseSeries) {
         const reference::RayPick& pick = pick3DAt(viewer, glm::dvec2(io.MousePos.x, io.MousePos.y));
         if (pick.hit)
             placeMeasurementPoint(viewer, pick.worldMm);
@@ -918,9 +933,7 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
         // is the crosshair's, as anywhere on the slice.
         if (ImGui::IsItemActive() && ImGui::IsMouseDragging(ImGuiMouseButton_Left))
             dragGrab(viewer, projection.worldOf(mouse), mouse);
-        else if (ImGui::IsItemDeactivated() && !measuring &&
-                 io.MouseDragMaxDistanceSqr[ImGuiMouseButton_Left] <
-                     io.MouseDragThreshold * io.MouseDragThreshold)
+        else if (ImGui::IsItemDeactivated() && !measuring && clickedInPlace())
             session.crosshairWorld = projection.worldOf(mouse);
     } else if (measuring && ImGui::IsItemClicked(ImGuiMouseButton_Left)) {
         placeMeasurementPoint(viewer, worldOfPixel(view.frame, view.pixelAt(mouse)));

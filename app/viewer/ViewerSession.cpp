@@ -615,11 +615,13 @@ void ViewerSession::rebuildClips()
         const scene::ClipSpec& now = session.spec_.clip;
         // A handle's drag made up for a moved centre; back to the objects built, back to it.
         restored.translateMm = session.translationKeeping(now, restored.objects);
+        restored.planes = now.planes; // moved as uniforms, without a build
         restored.rotateDeg = now.rotateDeg;
         restored.scale = now.scale;
         restored.mode = now.mode;
         restored.overlay = now.overlay;
         session.spec_.clip = restored;
+        session.applyClipTransform(); // the objects where the restored translation puts them
         session.afterRollback();
     };
     submit("clip", std::move(work));

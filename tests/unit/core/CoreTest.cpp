@@ -80,5 +80,10 @@ TEST(CoreTest, ErrorsCarryTheirMessage)
     } catch (const std::exception& e) {
         EXPECT_STREQ(e.what(), "file.nii: truncated");
     }
+    try {
+        throw InternalError("a broken invariant");
+    } catch (const std::exception& e) {
+        EXPECT_NE(std::string(e.what()).find("a broken invariant"), std::string::npos);
+    }
     EXPECT_DEATH(VOLCLIP_CHECK(1 + 1 == 3), "CHECK\\(1 \\+ 1 == 3\\) failed");
 }
