@@ -3,6 +3,7 @@ add_library(volclip_scene
     src/Text.cpp
     src/Scene.cpp
     src/Preset.cpp
+    src/LabelSelection.cpp
 )
 add_library(volclip::scene ALIAS volclip_scene)
 target_include_directories(volclip_scene PUBLIC include)

@@ -1,5 +1,7 @@
 #include "LabelOptions.h"
 
+#include "volclip/scene/LabelSelection.h"
+
 #include "volclip/core/Error.h"
 #include "volclip/io/LabelTable.h"
 #include "volclip/io/SlicerSegmentation.h"
@@ -50,19 +52,16 @@ SelectedLabels loadSelectedLabels(const LabelOptions& options)
     if (options.ids.empty() && options.names.empty())
         throw Error("--labels " + options.labelsPath + ": give --ids or --names to select labels");
     SelectedLabels selected{io::readLabelMap(options.labelsPath), {}};
-    std::set<std::uint16_t> ids;
-    if (!options.ids.empty())
-        for (std::uint16_t id : segmentation::parseLabelIds(options.ids, "--ids")) ids.insert(id);
-    if (!options.names.empty()) {
-        const std::optional<io::LabelTable> table =
-            labelTableFor(options.labelsPath, options.labelTable);
-        if (!table)
-            throw Error("--names: no label table beside " + options.labelsPath +
-                        "; give one with --label-table");
-        for (std::uint16_t id : segmentation::labelIdsByName(options.names, *table, "--names"))
-            ids.insert(id);
+    scene::LabelSelection selection;
+    if (!options.names.empty()) selection = scene::parseLabelSelection(options.names, "--names");
+    if (!options.ids.empty()) {
+        const std::vector<std::uint16_t> ids = segmentation::parseLabelIds(options.ids, "--ids");
+        selection.ids.insert(selection.ids.end(), ids.begin(), ids.end());
     }
-    selected.ids.assign(ids.begin(), ids.end());
+    const std::optional<io::LabelTable> table =
+        selection.names.empty() ? std::nullopt
+                                : labelTableFor(options.labelsPath, options.labelTable);
+    selected.ids = scene::resolveLabels(selection, table, "--names", options.labelsPath);
     segmentation::requirePresent(selected.ids, selected.labels, options.labelsPath);
     return selected;
 }

@@ -102,7 +102,7 @@ CommandRunner addRenderCommand(CLI::App& root)
         io::writePng(image, options->output);
         std::cout << options->output << '\n';
         if (!options->savePreset.empty())
-            writeJsonFile(options->savePreset, scene::presetJson(spec, options->savePreset));
+            writeJsonFile(options->savePreset, scene::presetJson(scene.spec, options->savePreset));
 
         if (!options->stats.empty()) {
             nlohmann::json stats = {

@@ -185,11 +185,11 @@ void addTagFlags(CLI::App& command, SceneFlags& flags)
     addParsed(
         command, "--tag-labels",
         [&flags](const std::string& text) {
-            // Names wait for the label map's table (finish()).
-            if (text.find_first_not_of("0123456789,- \t") == std::string::npos)
-                flags.spec.tags.labels = segmentation::parseLabelIds(text, "--tag-labels");
-            else
-                flags.tagLabelNames = text;
+            // Names wait for the label map's table: the scene builder resolves them.
+            const scene::LabelSelection selection =
+                scene::parseLabelSelection(text, "--tag-labels");
+            flags.spec.tags.labels = selection.ids;
+            flags.spec.tags.labelNames = selection.names;
             flags.tagLabelsGiven = true;
         },
         "labels to tag, e.g. 37,38,41-44, or names of the label table (default: every label in "
@@ -318,70 +318,6 @@ void addSceneFlags(CLI::App& command, SceneFlags& flags)
 
 namespace {
 
-/// --clip-labels and --tag-labels: IDs and ranges ("37,38,41-44"), or names of the label map's
-/// table ("Left-Hippocampus,Right-Hippocampus", FreeSurfer's names having dashes in them).
-/// An item of a label list that is an ID or a range: digits, or digits, one dash, digits
-/// (blanks around them allowed).
-bool isNumericLabelItem(const std::string& item)
-{
-    const std::size_t begin = item.find_first_not_of(" \t");
-    if (begin == std::string::npos) return false;
-    const std::size_t end = item.find_last_not_of(" \t") + 1;
-    const std::string core = item.substr(begin, end - begin);
-    const auto digits = [](const std::string& part) {
-        return !part.empty() && part.find_first_not_of("0123456789") == std::string::npos;
-    };
-    const std::size_t dash = core.find('-');
-    if (dash == std::string::npos) return digits(core);
-    const auto trimmed = [](const std::string& part) {
-        const std::size_t b = part.find_first_not_of(" \t");
-        return b == std::string::npos ? std::string()
-                                      : part.substr(b, part.find_last_not_of(" \t") + 1 - b);
-    };
-    return digits(trimmed(core.substr(0, dash))) && digits(trimmed(core.substr(dash + 1)));
-}
-
-/// "41-44,Left-Hippocampus": each comma-separated item an ID or a range when it is numeric,
-/// else a name of the label table.
-std::vector<std::uint16_t> labelIdsOf(const std::string& text, const scene::SceneSpec& spec,
-                                      const std::string& flag)
-{
-    const bool numeric = text.find_first_not_of("0123456789,- \t") == std::string::npos;
-    if (numeric || spec.labels.empty()) return segmentation::parseLabelIds(text, flag);
-    std::vector<std::uint16_t> ids;
-    std::string names;
-    std::size_t start = 0;
-    while (true) {
-        const std::size_t comma = text.find(',', start);
-        const std::string item =
-            text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-        if (isNumericLabelItem(item)) {
-            for (std::uint16_t id : segmentation::parseLabelIds(item, flag)) ids.push_back(id);
-        } else {
-            if (item.find_first_not_of(" \t") == std::string::npos)
-                throw Error(flag + " " + text + ": empty name");
-            names += (names.empty() ? "" : ",") + item;
-        }
-        if (comma == std::string::npos) break;
-        start = comma + 1;
-    }
-    if (!names.empty()) {
-        const std::optional<io::LabelTable> table = spec.labelTable.empty()
-                                                        ? io::findLabelTableBeside(spec.labels)
-                                                        : io::readLabelTable(spec.labelTable);
-        if (!table)
-            throw Error(flag + " " + text +
-                        ": names need a label table, and there is none "
-                        "beside " +
-                        spec.labels.filename().string() + "; give one with --label-table");
-        for (std::uint16_t id : segmentation::labelIdsByName(names, *table, flag))
-            ids.push_back(id);
-    }
-    std::sort(ids.begin(), ids.end());
-    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
-    return ids;
-}
-
 } // namespace
 
 scene::SceneSpec SceneFlags::finish(Checks checks) const
@@ -389,9 +325,14 @@ scene::SceneSpec SceneFlags::finish(Checks checks) const
     scene::SceneSpec out = spec;
     // Clip objects of the flags replace the preset's: labels, then meshes, then shapes.
     std::vector<scene::ClipObjectSpec> objects;
-    if (!clipLabels.empty())
-        objects.push_back(
-            scene::ClipObjectSpec::ofLabels(labelIdsOf(clipLabels, out, "--clip-labels")));
+    if (!clipLabels.empty()) {
+        // IDs, ranges and names of the label table ("41-44,Left-Hippocampus"): the scene builder
+        // resolves the names once it has read the table.
+        const scene::LabelSelection selection =
+            scene::parseLabelSelection(clipLabels, "--clip-labels");
+        objects.push_back(scene::ClipObjectSpec::ofLabels(selection.ids));
+        objects.back().labelNames = selection.names;
+    }
     for (const std::string& path : clipMeshes)
         objects.push_back(scene::ClipObjectSpec::ofMesh(path));
     for (const std::string& text : clipShapes)
@@ -412,17 +353,6 @@ scene::SceneSpec SceneFlags::finish(Checks checks) const
                 parseNamed<render::ClipOperation>(clipOperations[i], "--clip-op");
         out.clip.objects = objects;
     }
-    if (int(out.clip.objects.size()) > render::kMaxClipObjects)
-        throw Error("at most " + std::to_string(render::kMaxClipObjects) + " clip objects");
-    const bool labelObjects =
-        std::any_of(out.clip.objects.begin(), out.clip.objects.end(),
-                    [](const auto& o) { return o.source == scene::ClipSource::Labels; });
-    if (labelObjects && out.labels.empty()) throw Error("--clip-labels needs --labels FILE");
-    if (!out.moreLabels.empty() && out.labels.empty())
-        throw Error("--add-labels needs --labels FILE (the first label map, on whose grid the "
-                    "others are merged)");
-
-    if (!tagLabelNames.empty()) out.tags.labels = labelIdsOf(tagLabelNames, out, "--tag-labels");
     // Styles of the flags after the preset's: every --tag-tf, then every --tag-colour.
     for (const std::string& text : tagTfs) {
         const auto [which, name] = splitAssignment(text, "--tag-tf", "NAME", "mr-brain");
@@ -451,8 +381,6 @@ scene::SceneSpec SceneFlags::finish(Checks checks) const
                                           std::pair{!tagTfs.empty(), "--tag-tf"},
                                           std::pair{!tagColours.empty(), "--tag-colour"}})
             if (given) throw Error(std::string(flag) + " needs --tags on");
-    } else if (out.labels.empty()) {
-        throw Error("--tags on needs --labels FILE");
     }
 
     if (out.fade.labels.empty()) {
@@ -460,18 +388,26 @@ scene::SceneSpec SceneFlags::finish(Checks checks) const
         if (out.fade.widthMm != defaults.widthMm || out.fade.context != defaults.context ||
             out.fade.resolution != defaults.resolution)
             throw Error("--fade-width, --fade-context and --fade-resolution need --fade-labels");
-    } else if (out.labels.empty()) {
-        throw Error("--fade-labels needs --labels FILE");
     }
-    if (out.tf.points && (out.tf.window || out.tf.level))
-        throw Error("--window/--level: the preset's transfer function has control points in "
-                    "scanner units; give --tf NAME too to lay a preset over a window");
+    // What the spec itself must be, checked where every front end's specs are.
+    try {
+        // bench builds its tag rows itself, on a label map of its own.
+        scene::SceneSpec checked = out;
+        if (checks == Checks::AllButTags) checked.tags.enabled = false;
+        scene::validate(checked, !out.labels.empty());
+    } catch (const scene::SpecError& e) {
+        throw flagError(e, presetPath);
+    }
     return out;
 }
 
 std::string flagForField(const std::string& field)
 {
+    // Most specific first; indices ("clip.objects[1]") are left out of the match.
     static const std::pair<const char*, const char*> kFlags[] = {
+        {"clip.objects.labels", "--clip-labels"},
+        {"clip.objects.mesh", "--clip-mesh"},
+        {"clip.objects.shape", "--clip-shape"},
         {"labels", "--labels"},
         {"label_table", "--label-table"},
         {"more_labels", "--add-labels"},
@@ -486,13 +422,29 @@ std::string flagForField(const std::string& field)
         {"tags", "--tags"},
         {"fade.labels", "--fade-labels"},
     };
+    std::string path;
+    for (std::size_t i = 0; i < field.size(); ++i) {
+        if (field[i] == '[')
+            i = std::min(field.find(']', i), field.size() - 1);
+        else
+            path += field[i];
+    }
     for (const auto& [prefix, flag] : kFlags) {
         const std::string p = prefix;
-        if (field.compare(0, p.size(), p) == 0 &&
-            (field.size() == p.size() || field[p.size()] == '.' || field[p.size()] == '['))
+        if (path.compare(0, p.size(), p) == 0 && (path.size() == p.size() || path[p.size()] == '.'))
             return flag;
     }
     return field;
+}
+
+Error flagError(const scene::SpecError& e, const std::string& presetPath)
+{
+    // A part no flag sets (measurements) came from the preset: its file and key.
+    const std::string flag = flagForField(e.field());
+    const std::string needed = e.needed().empty() ? "" : " (" + flagForField(e.needed()) + ")";
+    if (flag == e.field() && !presetPath.empty())
+        return Error(presetPath + ": " + e.field() + ": " + e.problem() + needed);
+    return Error(flag + ": " + e.problem() + needed);
 }
 
 Scene buildScene(const scene::SceneSpec& spec, const std::string& presetPath)
@@ -501,11 +453,7 @@ Scene buildScene(const scene::SceneSpec& spec, const std::string& presetPath)
     try {
         built = scene::build(spec);
     } catch (const scene::SpecError& e) {
-        // A part no flag sets (measurements) came from the preset: its file and key.
-        const std::string flag = flagForField(e.field());
-        if (flag == e.field() && !presetPath.empty())
-            throw Error(presetPath + ": " + e.field() + ": " + e.problem());
-        throw Error(flag + ": " + e.problem());
+        throw flagError(e, presetPath);
     }
     for (const std::string& warning : built.warnings) {
         // The flag that picks another frame of a 4D volume.

@@ -33,7 +33,6 @@ struct SceneFlags {
     std::vector<std::string> tagTfs;         ///< --tag-tf IDS=NAME
     std::vector<std::string> tagColours;     ///< --tag-colour IDS=COLOUR
     bool tagLabelsGiven = false;
-    std::string tagLabelNames; ///< --tag-labels given by name: resolved by finish()
     bool tagUnclippedGiven = false;
 
     /// Which flag combinations finish() refuses: all of them, or (for bench, whose tag rows
@@ -55,5 +54,9 @@ Scene buildScene(const scene::SceneSpec& spec, const std::string& presetPath = "
 /// The flag that sets the spec field of a SpecError ("tags.unclipped" -> "--tag-unclipped"), or
 /// the field itself when no flag does.
 std::string flagForField(const std::string& field);
+
+/// The error a front end of flags gives for a SpecError: the field's flag, or for a field no
+/// flag sets, the preset's file and key.
+Error flagError(const scene::SpecError& e, const std::string& presetPath);
 
 } // namespace volclip::app

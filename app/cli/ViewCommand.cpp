@@ -72,8 +72,9 @@ CommandRunner addViewCommand(CLI::App& root)
             checkWritableOutput(options->stats, {".json"}, "--stats");
             viewer.statsFile = options->stats;
         }
-        viewer.spec = options->scene.finish();
-        return runViewer(buildScene(viewer.spec, options->scene.presetPath), viewer);
+        Scene scene = buildScene(options->scene.finish(), options->scene.presetPath);
+        viewer.spec = scene.spec; // its label names resolved
+        return runViewer(std::move(scene), viewer);
     };
 }
 

@@ -3,6 +3,8 @@
 
 #include "Bindings.h"
 
+#include "volclip/scene/LabelSelection.h"
+
 #include "volclip/core/ParallelFor.h"
 #include "volclip/scene/Text.h"
 #include "volclip/segmentation/LabelSelection.h"
@@ -454,16 +456,7 @@ std::vector<std::uint16_t> resolveLabels(const LabelChoice& choice,
                                          const std::optional<io::LabelTable>& table,
                                          const std::string& labelsName, const std::string& what)
 {
-    std::set<std::uint16_t> ids(choice.ids.begin(), choice.ids.end());
-    if (!choice.names.empty()) {
-        if (!table)
-            throw Error(what + ": label names need a label table, and " + labelsName +
-                        " has none; give label ids");
-        for (const std::string& name : choice.names)
-            for (std::uint16_t id : segmentation::labelIdsByName(name, *table, what))
-                ids.insert(id);
-    }
-    return {ids.begin(), ids.end()};
+    return scene::resolveLabels({choice.ids, choice.names}, table, what, labelsName);
 }
 
 std::uint16_t labelIdFrom(const py::handle& key, const std::optional<io::LabelTable>& table,

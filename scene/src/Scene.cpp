@@ -53,6 +53,8 @@ public:
     }
     /// Skip a stage that has nothing to do.
     void skip(double share) { done_ += share; }
+    /// The fraction of the build the stages so far make up.
+    double done() const { return done_; }
     void finish()
     {
         if (progress_.cancel && progress_.cancel->load()) throw Cancelled();
@@ -310,8 +312,44 @@ void fitToTextures(LoadedVolume& loaded)
 const io::LabelMap& requireLabels(const LabelInput& labels, const std::string& field,
                                   const std::string& what)
 {
-    if (!labels.map) throw SpecError(field, what + " need a label map (labels)");
+    if (!labels.map) throw SpecError(field, what + " need a label map", "labels");
     return *labels.map;
+}
+
+/// The IDs of a selection of a spec, its names looked up in the label input's table.
+LabelIds labelIdsOf(const LabelSelection& selection, const LabelInput& labels,
+                    const std::string& field)
+{
+    if (selection.names.empty()) return selection.ids;
+    std::optional<io::LabelTable> table;
+    if (labels.table) table = *labels.table;
+    return resolveLabels(selection, table, field, labels.name);
+}
+
+void checkClipObjectCount(const std::vector<ClipObjectSpec>& objects)
+{
+    if (int(objects.size()) > render::kMaxClipObjects)
+        throw SpecError("clip.objects",
+                        "at most " + std::to_string(render::kMaxClipObjects) + " clip objects");
+}
+
+/// The spec with the label names of its clip objects and tags resolved to IDs of `table`.
+SceneSpec withLabelNamesResolved(const SceneSpec& spec, const LabelInput& labels)
+{
+    SceneSpec resolved = spec;
+    for (std::size_t i = 0; i < resolved.clip.objects.size(); ++i) {
+        ClipObjectSpec& object = resolved.clip.objects[i];
+        if (object.labelNames.empty()) continue;
+        object.labels = labelIdsOf({object.labels, object.labelNames}, labels,
+                                   "clip.objects[" + std::to_string(i) + "].labels");
+        object.labelNames.clear();
+    }
+    if (!resolved.tags.labelNames.empty()) {
+        resolved.tags.labels =
+            labelIdsOf({resolved.tags.labels, resolved.tags.labelNames}, labels, "tags.labels");
+        resolved.tags.labelNames.clear();
+    }
+    return resolved;
 }
 
 /// The window of the spec's transfer function over the volume's default.
@@ -371,7 +409,11 @@ ClipObjectSpec ClipObjectSpec::ofShape(const segmentation::Shape& shape)
 std::string ClipObjectSpec::describe() const
 {
     switch (source) {
-    case ClipSource::Labels: return "labels " + segmentation::formatLabelIds(labels);
+    case ClipSource::Labels: {
+        std::string text = labels.empty() ? "" : segmentation::formatLabelIds(labels);
+        for (const std::string& name : labelNames) text += (text.empty() ? "" : ",") + name;
+        return "labels " + text;
+    }
     case ClipSource::Mesh: return "mesh " + mesh.string();
     case ClipSource::Shape: return "shape " + shape.text();
     }
@@ -431,6 +473,33 @@ void checkMeasurements(const std::vector<MeasurementSpec>& measurements, const i
                                     formatNumbers({high.x, high.y, high.z}) + " mm)");
         }
     }
+}
+
+void validate(const SceneSpec& spec, bool labelMapGiven)
+{
+    checkClipObjectCount(spec.clip.objects);
+    checkPlanes(spec.clip.planes);
+    const auto needLabels = [&](bool needed, const std::string& field, const std::string& what) {
+        if (needed && !labelMapGiven) throw SpecError(field, what + " need a label map", "labels");
+    };
+    for (std::size_t i = 0; i < spec.clip.objects.size(); ++i) {
+        const ClipObjectSpec& object = spec.clip.objects[i];
+        if (object.source != ClipSource::Labels) continue;
+        const std::string field = "clip.objects[" + std::to_string(i) + "].labels";
+        needLabels(true, field, "clip objects of labels");
+        if (object.labels.empty() && object.labelNames.empty())
+            throw SpecError(field, "no labels given");
+    }
+    needLabels(spec.tags.enabled, "tags", "tags");
+    needLabels(!spec.fade.labels.empty(), "fade.labels", "fading");
+    if (!spec.moreLabels.empty() && !labelMapGiven)
+        throw SpecError("more_labels",
+                        "further label maps need a first one, on whose grid they are merged",
+                        "labels");
+    if (spec.tf.points && (spec.tf.window || spec.tf.level))
+        throw SpecError("transfer_function.window",
+                        "the transfer function has control points in scanner units; give a "
+                        "preset too to lay one over a window");
 }
 
 bool ClipSpec::sameGeometry(const ClipSpec& other) const
@@ -508,9 +577,7 @@ render::ClipSet buildClipObjects(const ClipSpec& spec, const io::Volume& volume,
 {
     render::ClipSet clips;
     checkPlanes(spec.planes);
-    if (int(spec.objects.size()) > render::kMaxClipObjects)
-        throw SpecError("clip.objects",
-                        "at most " + std::to_string(render::kMaxClipObjects) + " clip objects");
+    checkClipObjectCount(spec.objects);
     const io::Grid clipGrid = spec.resolution > 0
                                   ? segmentation::gridWithResolution(volume.grid, spec.resolution)
                                   : volume.grid;
@@ -534,14 +601,16 @@ render::ClipSet buildClipObjects(const ClipSpec& spec, const io::Volume& volume,
         case ClipSource::Labels: {
             const io::LabelMap& labels =
                 requireLabels(labelInput, field + ".labels", "clip objects of labels");
-            if (object.labels.empty()) throw SpecError(field + ".labels", "no labels given");
-            segmentation::requirePresent(object.labels, labels, labelInput.name);
+            const LabelIds ids =
+                labelIdsOf({object.labels, object.labelNames}, labelInput, field + ".labels");
+            if (ids.empty()) throw SpecError(field + ".labels", "no labels given");
+            segmentation::requirePresent(ids, labels, labelInput.name);
             segmentation::SurfaceOptions surface;
             surface.smoothIterations = spec.smoothIterations;
             // The mesh comes from the label map's own grid; the field from the labels resampled
             // onto the clip grid, so both sit where the labels are in the world.
-            io::Mesh mesh = segmentation::surfaceFromMask(
-                segmentation::maskOfLabels(labels, object.labels), surface);
+            io::Mesh mesh =
+                segmentation::surfaceFromMask(segmentation::maskOfLabels(labels, ids), surface);
             double keep = spec.decimate;
             const std::size_t triangles = mesh.triangles.size();
             if (keep == 0.0 && triangles > kAutomaticClipTriangles &&
@@ -551,7 +620,7 @@ render::ClipSet buildClipObjects(const ClipSpec& spec, const io::Volume& volume,
             clip.mesh = std::make_shared<io::Mesh>(std::move(mesh));
             if (voxel)
                 maskOnClipGrid = segmentation::maskOfLabels(
-                    segmentation::resampleNearest(labels, clipGrid), object.labels);
+                    segmentation::resampleNearest(labels, clipGrid), ids);
             break;
         }
         case ClipSource::Mesh: {
@@ -630,7 +699,9 @@ render::TagSet buildTagSet(const TagSpec& spec, const io::Volume& volume,
     if (!spec.enabled) return set;
     const io::LabelMap& map = requireLabels(labelInput, "tags", "tags");
     const std::string& mapName = labelInput.name;
-    std::vector<std::uint16_t> ids = spec.labels;
+    const LabelInput withTable{labelInput.map, labelInput.name, table ? &*table : nullptr};
+    std::vector<std::uint16_t> ids =
+        labelIdsOf({spec.labels, spec.labelNames}, withTable, "tags.labels");
     if (ids.empty()) {
         ids = map.distinctLabels();
         if (ids.empty()) throw Error(mapName + ": no labels to tag");
@@ -720,8 +791,36 @@ render::FadeField buildFadeField(const FadeSpec& spec, const io::Volume& volume,
 // ---------------------------------------------------------------------------------------------
 // The builder
 
+namespace {
+
+// Each stage's share of a build's progress; they add up to 1. Reading and building the clip
+// objects take most of a typical build.
+constexpr double kVolumeShare = 0.3;
+constexpr double kLabelMapShare = 0.06;
+constexpr double kMoreLabelsShare = 0.02; ///< all further label maps together
+constexpr double kMergeShare = 0.02;
+constexpr double kClipShare = 0.4;
+constexpr double kTagShare = 0.15;
+constexpr double kFadeShare = 0.05;
+
+/// A progress that reports a part's own progress as the share `share` of the whole from
+/// `start` on, and cancels with `outer`.
+Progress nestedProgress(const Progress& outer, double start, double share)
+{
+    Progress inner;
+    inner.cancel = outer.cancel;
+    if (outer.report)
+        inner.report = [&outer, start, share](std::string_view stage, double fraction) {
+            outer.report(stage, start + share * fraction);
+        };
+    return inner;
+}
+
+} // namespace
+
+/// What a builder made, each part with the key of what it was made from: a part is made again
+/// only when its key changes. Versions count the changes of the parts that others are made from.
 struct SceneBuilder::Cache {
-    // Each part with the spec it was made from.
     struct VolumeKey {
         fs::path path;
         std::optional<int> frame;
@@ -729,35 +828,234 @@ struct SceneBuilder::Cache {
         const io::Volume* inMemory = nullptr;
         bool operator==(const VolumeKey&) const = default;
     };
+    /// A label map: a file, or one in memory (address).
+    struct LabelsKey {
+        fs::path path;
+        const io::LabelMap* inMemory = nullptr;
+        bool operator==(const LabelsKey&) const = default;
+    };
+    struct TableKey {
+        fs::path labels;
+        fs::path table;
+        bool operator==(const TableKey&) const = default;
+    };
+    struct MergeKey {
+        int labelsVersion = 0;
+        std::vector<fs::path> moreLabels;
+        bool operator==(const MergeKey&) const = default;
+    };
+    struct MergedTableKey {
+        int mergeVersion = 0;
+        int firstTableVersion = 0;
+        bool operator==(const MergedTableKey&) const = default;
+    };
+    // The parts made from the volume and the merged label map (inputsVersion) and their specs.
+    struct ClipKey {
+        int inputsVersion = 0;
+        ClipSpec clip; ///< compared by ClipSpec::sameGeometry: the look keys nothing
+    };
+    struct TagKey {
+        int inputsVersion = 0;
+        int tableVersion = 0;
+        TagSpec tags;
+        render::Window window;
+        bool operator==(const TagKey&) const = default;
+    };
+    struct FadeKey {
+        int inputsVersion = 0;
+        FadeSpec fade;
+        bool operator==(const FadeKey&) const = default;
+    };
+
     std::optional<VolumeKey> volumeKey;
     LoadedVolume volume;
 
-    std::optional<std::pair<fs::path, const io::LabelMap*>> labelsKey;
+    std::optional<LabelsKey> labelsKey;
     std::shared_ptr<const io::LabelMap> firstLabels; ///< of `labels`, as read
     int labelsVersion = 0;
-    std::optional<std::pair<fs::path, fs::path>> tableKey;
+    std::optional<TableKey> tableKey;
     std::optional<io::LabelTable> firstTable;
     int firstTableVersion = 0;
     std::vector<AddedLabels> added; ///< of more_labels, as read
 
     // The maps merged: what the scene's parts read.
-    std::optional<std::pair<int, std::vector<fs::path>>> mergeKey;
+    std::optional<MergeKey> mergeKey;
     MergedLabels merged;
     int mergeVersion = 0;
-    std::optional<std::pair<int, int>> mergedTableKey;
+    std::optional<MergedTableKey> mergedTableKey;
     std::optional<io::LabelTable> labelTable;
     int tableVersion = 0;
 
-    // Valid for the volume and label map above.
     int inputsVersion = 0;
-    std::optional<std::pair<int, ClipSpec>> clipKey;
+    std::optional<ClipKey> clipKey;
     render::ClipSet clips;
     std::vector<std::string> clipBuildWarnings; ///< of building `clips` (a surface's space)
-    std::optional<std::tuple<int, int, TagSpec, render::Window>> tagKey;
+    std::optional<TagKey> tagKey;
     render::TagSet tags;
-    std::optional<std::pair<int, FadeSpec>> fadeKey;
+    std::optional<FadeKey> fadeKey;
     render::FadeField fade;
+
+    void readVolume(const SceneSpec& spec, const SceneInputs& inputs, Stages& stages,
+                    Counts& counts);
+    void readFirstLabels(const SceneSpec& spec, const SceneInputs& inputs,
+                         const fs::path& firstLabelsName, Stages& stages, Counts& counts);
+    void readMoreLabels(const SceneSpec& spec, Stages& stages, Counts& counts);
+    void mergeLabels(const SceneSpec& spec, const fs::path& firstLabelsName, Stages& stages,
+                     Counts& counts);
+    void buildClips(const ClipSpec& clip, const LabelInput& labels, const Progress& progress,
+                    Stages& stages, Counts& counts);
+    void buildTags(const TagSpec& spec, const render::Window& window, const LabelInput& labels,
+                   Stages& stages, Counts& counts);
+    void buildFade(const FadeSpec& spec, const LabelInput& labels, Stages& stages, Counts& counts);
 };
+
+void SceneBuilder::Cache::readVolume(const SceneSpec& spec, const SceneInputs& inputs,
+                                     Stages& stages, Counts& counts)
+{
+    const VolumeKey key = inputs.volume ? VolumeKey{{}, {}, {}, inputs.volume.get()}
+                                        : VolumeKey{spec.volume, spec.frame, spec.series};
+    if (volumeKey == key) return stages.skip(kVolumeShare);
+    stages.begin("reading the volume", kVolumeShare);
+    if (inputs.volume)
+        volume = LoadedVolume{inputs.volume, inputs.volumeName, {}};
+    else
+        volume = loadVolume(spec);
+    fitToTextures(volume);
+    volumeKey = key;
+    ++inputsVersion;
+    if (!inputs.volume) ++counts.volumeReads;
+}
+
+void SceneBuilder::Cache::readFirstLabels(const SceneSpec& spec, const SceneInputs& inputs,
+                                          const fs::path& firstLabelsName, Stages& stages,
+                                          Counts& counts)
+{
+    const LabelsKey key{inputs.labels ? fs::path() : spec.labels, inputs.labels.get()};
+    if (labelsKey != key) {
+        // Named only when there is a map to read: the bar says what the build waits for.
+        if (inputs.labels || !spec.labels.empty())
+            stages.begin("reading the label map", kLabelMapShare);
+        else
+            stages.skip(kLabelMapShare);
+        firstLabels = inputs.labels ? inputs.labels
+                      : spec.labels.empty()
+                          ? nullptr
+                          : std::make_shared<const io::LabelMap>(io::readLabelMap(spec.labels));
+        labelsKey = key;
+        ++labelsVersion;
+        if (firstLabels && !inputs.labels) ++counts.labelReads;
+        if (inputs.labels) {
+            // Given with the labels (the same object, the same names): no file to key it by.
+            firstTable = inputs.labelTable;
+            tableKey.reset();
+            ++firstTableVersion;
+        }
+    } else {
+        stages.skip(kLabelMapShare);
+    }
+    if (firstLabels) requireOverlap(volume.volume->grid, firstLabels->grid, firstLabelsName);
+    const TableKey tableKeyNow{inputs.labels ? fs::path() : spec.labels,
+                               inputs.labels ? fs::path() : spec.labelTable};
+    if (!inputs.labels && tableKey != tableKeyNow) {
+        firstTable.reset();
+        // A table names the labels of a label map: without one it is not read.
+        if (!spec.labels.empty())
+            firstTable = spec.labelTable.empty() ? io::findLabelTableBeside(spec.labels)
+                                                 : io::readLabelTable(spec.labelTable);
+        tableKey = tableKeyNow;
+        ++firstTableVersion;
+    }
+}
+
+void SceneBuilder::Cache::readMoreLabels(const SceneSpec& spec, Stages& stages, Counts& counts)
+{
+    // Only the maps not read before are read.
+    std::vector<AddedLabels> now;
+    const double share =
+        kMoreLabelsShare / double(std::max<std::size_t>(spec.moreLabels.size(), 1));
+    for (std::size_t i = 0; i < spec.moreLabels.size(); ++i) {
+        const fs::path& path = spec.moreLabels[i];
+        const auto known = std::find_if(added.begin(), added.end(),
+                                        [&](const AddedLabels& a) { return a.path == path; });
+        if (known != added.end()) {
+            now.push_back(*known);
+            stages.skip(share);
+        } else {
+            stages.begin("reading label map " + std::to_string(i + 2) + " of " +
+                             std::to_string(spec.moreLabels.size() + 1),
+                         share);
+            now.push_back({path, std::make_shared<const io::LabelMap>(io::readLabelMap(path)),
+                           io::findLabelTableBeside(path)});
+            ++counts.labelReads;
+        }
+        const std::string problem = overlapProblem(volume.volume->grid, now.back().map->grid);
+        if (!problem.empty())
+            throw SpecError("more_labels[" + std::to_string(i) + "]",
+                            path.string() + ": " + problem);
+    }
+    if (spec.moreLabels.empty()) stages.skip(kMoreLabelsShare);
+    added = now;
+}
+
+void SceneBuilder::Cache::mergeLabels(const SceneSpec& spec, const fs::path& firstLabelsName,
+                                      Stages& stages, Counts& counts)
+{
+    const MergeKey key{labelsVersion, spec.moreLabels};
+    if (mergeKey != key) {
+        if (!added.empty())
+            stages.begin("merging the label maps", kMergeShare);
+        else
+            stages.skip(kMergeShare);
+        merged = firstLabels ? mergeLabelMaps(firstLabelsName, firstLabels, added) : MergedLabels{};
+        mergeKey = key;
+        ++mergeVersion;
+        ++inputsVersion;
+        if (!added.empty()) ++counts.labelMerges;
+    } else {
+        stages.skip(kMergeShare);
+    }
+    const MergedTableKey tableKeyNow{mergeVersion, firstTableVersion};
+    if (mergedTableKey != tableKeyNow) {
+        labelTable = mergeLabelTables(firstTable, added, merged.sources);
+        mergedTableKey = tableKeyNow;
+        ++tableVersion;
+    }
+}
+
+void SceneBuilder::Cache::buildClips(const ClipSpec& clip, const LabelInput& labels,
+                                     const Progress& progress, Stages& stages, Counts& counts)
+{
+    if (clipKey && clipKey->inputsVersion == inputsVersion && clipKey->clip.sameGeometry(clip))
+        return stages.skip(kClipShare);
+    const Progress inner = nestedProgress(progress, stages.done(), kClipShare);
+    stages.begin("building the clip objects", kClipShare);
+    clipBuildWarnings.clear();
+    clips = buildClipObjects(clip, *volume.volume, labels, inner, &clipBuildWarnings);
+    clipKey = ClipKey{inputsVersion, clip};
+    ++counts.clipBuilds;
+}
+
+void SceneBuilder::Cache::buildTags(const TagSpec& spec, const render::Window& window,
+                                    const LabelInput& labels, Stages& stages, Counts& counts)
+{
+    const TagKey key{inputsVersion, tableVersion, spec, window};
+    if (tagKey == key) return stages.skip(kTagShare);
+    stages.begin("tagging the labels", kTagShare);
+    tags = buildTagSet(spec, *volume.volume, labels, labelTable, window);
+    tagKey = key;
+    if (spec.enabled) ++counts.tagBuilds;
+}
+
+void SceneBuilder::Cache::buildFade(const FadeSpec& spec, const LabelInput& labels, Stages& stages,
+                                    Counts& counts)
+{
+    const FadeKey key{inputsVersion, spec};
+    if (fadeKey == key) return stages.skip(kFadeShare);
+    stages.begin("fading", kFadeShare);
+    fade = buildFadeField(spec, *volume.volume, labels);
+    fadeKey = key;
+    if (!spec.labels.empty()) ++counts.fadeBuilds;
+}
 
 SceneBuilder::SceneBuilder() : cache_(std::make_unique<Cache>()) {}
 SceneBuilder::~SceneBuilder() = default;
@@ -767,133 +1065,33 @@ Scene SceneBuilder::build(const SceneSpec& spec, const Progress& progress)
     return build(spec, SceneInputs{}, progress);
 }
 
-Scene SceneBuilder::build(const SceneSpec& spec, const SceneInputs& inputs,
+Scene SceneBuilder::build(const SceneSpec& given, const SceneInputs& inputs,
                           const Progress& progress)
 {
+    validate(given, inputs.labels || !given.labels.empty());
     // Work on a copy, so a failed or cancelled build leaves the cache as it was.
     Cache next = *cache_;
     Counts counts = counts_;
     Stages stages(progress);
 
-    const Cache::VolumeKey volumeKey = inputs.volume
-                                           ? Cache::VolumeKey{{}, {}, {}, inputs.volume.get()}
-                                           : Cache::VolumeKey{spec.volume, spec.frame, spec.series};
-    if (next.volumeKey != volumeKey) {
-        stages.begin("reading the volume", 0.3);
-        if (inputs.volume)
-            next.volume = LoadedVolume{inputs.volume, inputs.volumeName, {}};
-        else
-            next.volume = loadVolume(spec);
-        fitToTextures(next.volume);
-        next.volumeKey = volumeKey;
-        ++next.inputsVersion;
-        if (!inputs.volume) ++counts.volumeReads;
-    } else {
-        stages.skip(0.3);
-    }
+    next.readVolume(given, inputs, stages, counts);
     const io::Volume& volume = *next.volume.volume;
-    checkMeasurements(spec.measurements, volume.grid);
-
+    checkMeasurements(given.measurements, volume.grid);
     // The first label map: the one in memory, or the spec's file.
-    const fs::path firstLabelsName = inputs.labels ? fs::path(inputs.labelsName) : spec.labels;
-    if (!spec.moreLabels.empty() && firstLabelsName.empty())
-        throw SpecError("more_labels", "further label maps need a first one (labels), whose grid "
-                                       "they are merged on");
-    const std::pair labelsKey{inputs.labels ? fs::path() : spec.labels, inputs.labels.get()};
-    if (next.labelsKey != labelsKey) {
-        // Named only when there is a map to read: the bar says what the build waits for.
-        if (inputs.labels || !spec.labels.empty())
-            stages.begin("reading the label map", 0.06);
-        else
-            stages.skip(0.06);
-        next.firstLabels =
-            inputs.labels ? inputs.labels
-            : spec.labels.empty()
-                ? nullptr
-                : std::make_shared<const io::LabelMap>(io::readLabelMap(spec.labels));
-        next.labelsKey = labelsKey;
-        ++next.labelsVersion;
-        if (next.firstLabels && !inputs.labels) ++counts.labelReads;
-        if (inputs.labels) {
-            // Given with the labels (the same object, the same names): no file to key it by.
-            next.firstTable = inputs.labelTable;
-            next.tableKey.reset();
-            ++next.firstTableVersion;
-        }
-    } else {
-        stages.skip(0.06);
-    }
-    if (next.firstLabels) requireOverlap(volume.grid, next.firstLabels->grid, firstLabelsName);
-    const std::pair tableKey{inputs.labels ? fs::path() : spec.labels,
-                             inputs.labels ? fs::path() : spec.labelTable};
-    if (!inputs.labels && next.tableKey != tableKey) {
-        next.firstTable.reset();
-        // A table names the labels of a label map: without one it is not read.
-        if (!spec.labels.empty())
-            next.firstTable = spec.labelTable.empty() ? io::findLabelTableBeside(spec.labels)
-                                                      : io::readLabelTable(spec.labelTable);
-        next.tableKey = tableKey;
-        ++next.firstTableVersion;
-    }
-
-    // Further label maps: only those not read before are read.
-    std::vector<AddedLabels> added;
-    for (std::size_t i = 0; i < spec.moreLabels.size(); ++i) {
-        const fs::path& path = spec.moreLabels[i];
-        const auto known = std::find_if(next.added.begin(), next.added.end(),
-                                        [&](const AddedLabels& a) { return a.path == path; });
-        if (known != next.added.end()) {
-            added.push_back(*known);
-            stages.skip(0.02 / double(spec.moreLabels.size()));
-        } else {
-            stages.begin("reading label map " + std::to_string(i + 2) + " of " +
-                             std::to_string(spec.moreLabels.size() + 1),
-                         0.02 / double(spec.moreLabels.size()));
-            added.push_back({path, std::make_shared<const io::LabelMap>(io::readLabelMap(path)),
-                             io::findLabelTableBeside(path)});
-            ++counts.labelReads;
-        }
-        const std::string problem = overlapProblem(volume.grid, added.back().map->grid);
-        if (!problem.empty())
-            throw SpecError("more_labels[" + std::to_string(i) + "]",
-                            path.string() + ": " + problem);
-    }
-    if (spec.moreLabels.empty()) stages.skip(0.02);
-    next.added = added;
-
-    const std::pair mergeKey{next.labelsVersion, spec.moreLabels};
-    if (next.mergeKey != mergeKey) {
-        if (!added.empty())
-            stages.begin("merging the label maps", 0.02);
-        else
-            stages.skip(0.02);
-        next.merged = next.firstLabels ? mergeLabelMaps(firstLabelsName, next.firstLabels, added)
-                                       : MergedLabels{};
-        next.mergeKey = mergeKey;
-        ++next.mergeVersion;
-        ++next.inputsVersion;
-        if (!added.empty()) ++counts.labelMerges;
-    } else {
-        stages.skip(0.02);
-    }
-    const std::pair mergedTableKey{next.mergeVersion, next.firstTableVersion};
-    if (next.mergedTableKey != mergedTableKey) {
-        next.labelTable = mergeLabelTables(next.firstTable, added, next.merged.sources);
-        next.mergedTableKey = mergedTableKey;
-        ++next.tableVersion;
-    }
+    const fs::path firstLabelsName = inputs.labels ? fs::path(inputs.labelsName) : given.labels;
+    next.readFirstLabels(given, inputs, firstLabelsName, stages, counts);
+    next.readMoreLabels(given, stages, counts);
+    next.mergeLabels(given, firstLabelsName, stages, counts);
     std::string labelsName = firstLabelsName.string();
-    for (const fs::path& path : spec.moreLabels) labelsName += " + " + path.string();
-    const LabelInput labelInput{next.merged.map.get(), labelsName};
+    for (const fs::path& path : given.moreLabels) labelsName += " + " + path.string();
+    const LabelInput labelInput{next.merged.map.get(), labelsName,
+                                next.labelTable ? &*next.labelTable : nullptr};
+    const SceneSpec spec = withLabelNamesResolved(given, labelInput);
 
     Scene scene;
     scene.volume = next.volume.volume;
     scene.volumeName = next.volume.name;
     scene.window = windowFor(spec.tf, defaultWindow(volume));
-    if (spec.tf.points && (spec.tf.window || spec.tf.level))
-        throw SpecError("transfer_function.window",
-                        "the transfer function has control points in scanner units; give a "
-                        "preset too to lay one over a window");
     scene.tf = spec.tf.resolve(scene.window);
     scene.camera = cameraFor(spec.camera, volume.grid);
     scene.settings.size = spec.render.size;
@@ -901,52 +1099,16 @@ Scene SceneBuilder::build(const SceneSpec& spec, const SceneInputs& inputs,
     scene.settings.shading = spec.render.shading.value_or(scene.tf.shading);
     scene.settings.background = spec.render.background;
 
-    // What applyClipAppearance sets does not key the cache: ClipSpec::sameGeometry says what does.
-    if (!next.clipKey || next.clipKey->first != next.inputsVersion ||
-        !next.clipKey->second.sameGeometry(spec.clip)) {
-        stages.begin("building the clip objects", 0.4);
-        Progress inner;
-        inner.cancel = progress.cancel;
-        if (progress.report) {
-            const double start = 0.4;
-            inner.report = [&progress, start](std::string_view stage, double fraction) {
-                progress.report(stage, start + 0.4 * fraction);
-            };
-        }
-        next.clipBuildWarnings.clear();
-        next.clips =
-            buildClipObjects(spec.clip, volume, labelInput, inner, &next.clipBuildWarnings);
-        next.clipKey.emplace(next.inputsVersion, spec.clip);
-        ++counts.clipBuilds;
-    } else {
-        stages.skip(0.4);
-    }
+    next.buildClips(spec.clip, labelInput, progress, stages, counts);
     scene.clips = next.clips;
     applyClipAppearance(spec.clip, scene.clips);
     std::vector<std::string> clipWarnings = next.clipBuildWarnings;
     addOutsideWarnings(spec.clip, scene.clips, volume, clipWarnings);
-
-    const std::tuple tagKey{next.inputsVersion, next.tableVersion, spec.tags, scene.window};
-    if (next.tagKey != tagKey) {
-        stages.begin("tagging the labels", 0.15);
-        next.tags = buildTagSet(spec.tags, volume, labelInput, next.labelTable, scene.window);
-        next.tagKey = tagKey;
-        if (spec.tags.enabled) ++counts.tagBuilds;
-    } else {
-        stages.skip(0.15);
-    }
+    next.buildTags(spec.tags, scene.window, labelInput, stages, counts);
     scene.tags = next.tags;
-
-    const std::pair fadeKey{next.inputsVersion, spec.fade};
-    if (next.fadeKey != fadeKey) {
-        stages.begin("fading", 0.05);
-        next.fade = buildFadeField(spec.fade, volume, labelInput);
-        next.fadeKey = fadeKey;
-        if (!spec.fade.labels.empty()) ++counts.fadeBuilds;
-    } else {
-        stages.skip(0.05);
-    }
+    next.buildFade(spec.fade, labelInput, stages, counts);
     scene.fade = next.fade;
+
     scene.labelMap = next.merged.map;
     scene.labelTable = next.labelTable;
     scene.labelSources = next.merged.sources;
@@ -954,6 +1116,7 @@ Scene SceneBuilder::build(const SceneSpec& spec, const SceneInputs& inputs,
     scene.warnings.insert(scene.warnings.end(), next.merged.warnings.begin(),
                           next.merged.warnings.end());
     scene.warnings.insert(scene.warnings.end(), clipWarnings.begin(), clipWarnings.end());
+    scene.spec = spec;
     stages.finish();
 
     *cache_ = std::move(next);

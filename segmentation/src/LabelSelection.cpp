@@ -108,6 +108,32 @@ std::vector<std::uint16_t> parseLabelIds(const std::string& text, const std::str
     return {ids.begin(), ids.end()};
 }
 
+std::optional<std::uint16_t> labelIdNamed(const std::string& name, const io::LabelTable& table)
+{
+    // Of several entries of one name, the last (highest ID).
+    std::optional<std::uint16_t> found;
+    for (const auto& [id, entry] : table.entries)
+        if (entry.name == name) found = id;
+    if (!found)
+        for (const auto& [id, entry] : table.entries)
+            if (lower(entry.name) == lower(name)) found = id;
+    return found;
+}
+
+std::string unknownLabelProblem(const std::string& name, const io::LabelTable& table)
+{
+    std::vector<std::pair<std::size_t, std::string>> candidates;
+    for (const auto& [id, entry] : table.entries)
+        candidates.emplace_back(editDistance(name, entry.name), entry.name);
+    std::sort(candidates.begin(), candidates.end());
+    std::string closest;
+    for (std::size_t c = 0; c < std::min<std::size_t>(5, candidates.size()); ++c)
+        closest += (c ? ", " : "") + candidates[c].second;
+    return name + ": no such label" +
+           (closest.empty() ? std::string(" (the label table is empty)")
+                            : " (closest: " + closest + ")");
+}
+
 std::vector<std::uint16_t> labelIdsByName(const std::string& names, const io::LabelTable& table,
                                           const std::string& flag)
 {
@@ -115,26 +141,9 @@ std::vector<std::uint16_t> labelIdsByName(const std::string& names, const io::La
     for (const std::string& raw : split(names, ',')) {
         const std::string name = trim(raw);
         if (name.empty()) throw Error(flag + " " + names + ": empty name");
-        std::optional<std::uint16_t> found;
-        for (const auto& [id, entry] : table.entries)
-            if (entry.name == name) found = id;
-        if (!found)
-            for (const auto& [id, entry] : table.entries)
-                if (lower(entry.name) == lower(name)) found = id;
-        if (found) {
-            ids.insert(*found);
-            continue;
-        }
-        std::vector<std::pair<std::size_t, std::string>> candidates;
-        for (const auto& [id, entry] : table.entries)
-            candidates.emplace_back(editDistance(name, entry.name), entry.name);
-        std::sort(candidates.begin(), candidates.end());
-        std::string closest;
-        for (std::size_t c = 0; c < std::min<std::size_t>(5, candidates.size()); ++c)
-            closest += (c ? ", " : "") + candidates[c].second;
-        throw Error(flag + " " + name + ": no such label" +
-                    (closest.empty() ? std::string(" (the label table is empty)")
-                                     : " (closest: " + closest + ")"));
+        const std::optional<std::uint16_t> found = labelIdNamed(name, table);
+        if (!found) throw Error(flag + " " + unknownLabelProblem(name, table));
+        ids.insert(*found);
     }
     return {ids.begin(), ids.end()};
 }

@@ -5,4 +5,5 @@ volclip_add_test(SceneTest
     NamesTest.cpp
     PresetSpecTest.cpp
     SceneBuilderTest.cpp
+    SpecLayerTest.cpp
     LIBS volclip::scene)

@@ -55,23 +55,37 @@ struct Scene {
     /// What the user should hear about (a 4D volume shown at frame 0, a downsampled volume, a
     /// clip object outside the volume), for the front end to show.
     std::vector<std::string> warnings;
+    /// The spec built, its label names resolved to IDs: what a front end keeps and saves.
+    SceneSpec spec;
 };
 
 /// Bad input about one part of a spec: `field` is its key path as presets spell it
 /// ("tags.unclipped", "clip.objects[1]"), so a front end can name its own flag for it instead.
 class SpecError : public Error {
 public:
-    SpecError(std::string field, std::string problem)
-        : Error(field + ": " + problem), field_(std::move(field)), problem_(std::move(problem))
+    /// `needed`: the field whose absence is the problem ("labels" for tags without a label
+    /// map), for the front end to name as well; "" when there is none.
+    SpecError(std::string field, std::string problem, std::string needed = {})
+        : Error(field + ": " + problem + (needed.empty() ? "" : " (" + needed + ")")),
+          field_(std::move(field)), problem_(std::move(problem)), needed_(std::move(needed))
     {
     }
     const std::string& field() const { return field_; }
     const std::string& problem() const { return problem_; }
+    const std::string& needed() const { return needed_; }
 
 private:
     std::string field_;
     std::string problem_;
+    std::string needed_;
 };
+
+/// Every check of a spec that needs no file, each naming the spec field: the number of clip
+/// objects and planes, clip objects of labels, tags and fading without a label map
+/// (`labelMapGiven`: the spec names one, or one is given in memory), further label maps without a
+/// first, control points with a window. build() calls it first; front ends call it to refuse a
+/// spec before building, naming their own flag or argument for the field.
+void validate(const SceneSpec& spec, bool labelMapGiven);
 
 /// Throws SpecError (`measurements[i].points...`) unless each measurement has the points its
 /// kind needs, all inside `grid`'s box (half a voxel of slack). build() calls it.
@@ -157,6 +171,8 @@ Scene build(const SceneSpec& spec, const Progress& progress = {});
 struct LabelInput {
     const io::LabelMap* map = nullptr;
     std::string name;
+    /// The table that label names of the specs are looked up in; none: names are refused.
+    const io::LabelTable* table = nullptr;
 };
 
 /// The parts of a scene, for front ends that rebuild one of them (the viewer's worker). A clip

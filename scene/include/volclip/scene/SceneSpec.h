@@ -3,6 +3,7 @@
 #include "volclip/render/ClipObject.h"
 #include "volclip/core/Names.h"
 #include "volclip/render/TransferFunction.h"
+#include "volclip/scene/LabelSelection.h"
 #include "volclip/segmentation/Shape.h"
 
 #include <glm/glm.hpp>
@@ -20,8 +21,6 @@
 /// (Scene.h) turns it into something to render. Fields left at their defaults mean what the
 /// defaults of the command line mean.
 namespace volclip::scene {
-
-using LabelIds = std::vector<std::uint16_t>;
 
 /// Which voxels a tag takes at a boundary between labels.
 enum class TagBoundaries {
@@ -57,6 +56,9 @@ enum class ClipSource { Labels, Mesh, Shape };
 struct ClipObjectSpec {
     ClipSource source = ClipSource::Shape;
     LabelIds labels;
+    /// Names of labels of the label table, beside `labels`: the scene builder resolves them
+    /// (resolveLabels) once it has read the table.
+    std::vector<std::string> labelNames;
     std::filesystem::path mesh;
     /// A mesh given in memory (world mm; the Python module's arrays) instead of the file `mesh`,
     /// which then only names it in messages. Compared by address. A preset cannot name it.
@@ -117,7 +119,9 @@ struct TagStyleSpec {
 /// Volume tagging (paper §7): each tagged label gets a transfer function of its own.
 struct TagSpec {
     bool enabled = false;
-    LabelIds labels; ///< empty: every label of the map
+    LabelIds labels; ///< with labelNames empty too: every label of the map
+    /// Names of the tagged labels, beside `labels`, resolved like ClipObjectSpec::labelNames.
+    std::vector<std::string> labelNames;
     Untagged untagged = Untagged::Shown;
     TagBoundaries boundaries = TagBoundaries::Smooth;
     LabelIds unclipped; ///< tagged labels the clip objects leave alone

@@ -4,6 +4,7 @@
 #include "volclip/io/LabelTable.h"
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,13 @@ std::string formatLabelIds(std::vector<std::uint16_t> ids);
 /// An unknown name throws volclip::Error listing the closest names of the table.
 std::vector<std::uint16_t> labelIdsByName(const std::string& names, const io::LabelTable& table,
                                           const std::string& flag = "--names");
+
+/// The ID of the label `name` in `table`: an exact match, else a case-insensitive one.
+std::optional<std::uint16_t> labelIdNamed(const std::string& name, const io::LabelTable& table);
+
+/// "Hipocampus_L: no such label (closest: Hippocampus_L, ...)": the five closest names of
+/// `table` by edit distance, for a name labelIdNamed does not find.
+std::string unknownLabelProblem(const std::string& name, const io::LabelTable& table);
 
 /// Throw volclip::Error when `ids` is empty or an ID does not occur in `labels` (the message
 /// lists the absent IDs and the closest present ones).

@@ -1,0 +1,80 @@
+#include "volclip/scene/LabelSelection.h"
+
+#include "volclip/core/Error.h"
+#include "volclip/scene/Scene.h"
+#include "volclip/segmentation/LabelSelection.h"
+
+#include <algorithm>
+#include <set>
+
+namespace volclip::scene {
+
+namespace {
+
+std::string trimmed(const std::string& text)
+{
+    const std::size_t begin = text.find_first_not_of(" \t");
+    if (begin == std::string::npos) return {};
+    return text.substr(begin, text.find_last_not_of(" \t") + 1 - begin);
+}
+
+/// An item of a label list that is an ID or a range: digits, or digits, one dash, digits
+/// (blanks around them allowed).
+bool isNumericItem(const std::string& item)
+{
+    const std::string core = trimmed(item);
+    const auto digits = [](const std::string& part) {
+        return !part.empty() && part.find_first_not_of("0123456789") == std::string::npos;
+    };
+    const std::size_t dash = core.find('-');
+    if (dash == std::string::npos) return digits(core);
+    return digits(trimmed(core.substr(0, dash))) && digits(trimmed(core.substr(dash + 1)));
+}
+
+} // namespace
+
+LabelSelection parseLabelSelection(const std::string& text, const std::string& what)
+{
+    LabelSelection selection;
+    // All numeric: parsed as one list, so that its errors quote the whole of it.
+    if (text.find_first_not_of("0123456789,- \t") == std::string::npos) {
+        selection.ids = segmentation::parseLabelIds(text, what);
+        return selection;
+    }
+    std::set<std::uint16_t> ids;
+    std::size_t start = 0;
+    while (true) {
+        const std::size_t comma = text.find(',', start);
+        const std::string item =
+            text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+        if (isNumericItem(item)) {
+            for (std::uint16_t id : segmentation::parseLabelIds(item, what)) ids.insert(id);
+        } else {
+            const std::string name = trimmed(item);
+            if (name.empty()) throw Error(what + " " + text + ": empty name");
+            selection.names.push_back(name);
+        }
+        if (comma == std::string::npos) break;
+        start = comma + 1;
+    }
+    selection.ids.assign(ids.begin(), ids.end());
+    return selection;
+}
+
+LabelIds resolveLabels(const LabelSelection& selection, const std::optional<io::LabelTable>& table,
+                       const std::string& field, const std::string& labelsName)
+{
+    std::set<std::uint16_t> ids(selection.ids.begin(), selection.ids.end());
+    if (!selection.names.empty() && !table)
+        throw SpecError(field, "label names need a label table, and there is no label table "
+                               "beside " +
+                                   labelsName + "; give one, or label IDs");
+    for (const std::string& name : selection.names) {
+        const std::optional<std::uint16_t> id = segmentation::labelIdNamed(name, *table);
+        if (!id) throw SpecError(field, segmentation::unknownLabelProblem(name, *table));
+        ids.insert(*id);
+    }
+    return {ids.begin(), ids.end()};
+}
+
+} // namespace volclip::scene

@@ -1,0 +1,148 @@
+// The spec layer: label selections (IDs, ranges, names) parsed without a file and resolved
+// against the scene's label table, and validate(), which names the spec field of each problem.
+
+#include "SceneTestData.h"
+
+#include "volclip/io/Phantom.h"
+#include "volclip/scene/LabelSelection.h"
+#include "volclip/scene/Scene.h"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+using namespace volclip;
+namespace fs = std::filesystem;
+
+namespace {
+
+// The phantom's labels (labels.nii.txt beside its label map).
+constexpr std::uint16_t kSkin = 1;
+constexpr std::uint16_t kHippocampusL = 8;
+constexpr std::uint16_t kHippocampusR = 9;
+
+io::LabelTable phantomTable()
+{
+    return io::makePhantom(16).table;
+}
+
+/// The SpecError `run` throws.
+template <class Run>
+scene::SpecError specErrorOf(Run run)
+{
+    try {
+        run();
+    } catch (const scene::SpecError& e) {
+        return e;
+    }
+    ADD_FAILURE() << "no SpecError";
+    return scene::SpecError("", "");
+}
+
+TEST(LabelSelectionTest, IdsRangesAndNamesAreToldApartWithoutATable)
+{
+    const scene::LabelSelection selection =
+        scene::parseLabelSelection("41-43, Left-Hippocampus,7,3rd-Ventricle", "--clip-labels");
+    EXPECT_EQ(selection.ids, (scene::LabelIds{7, 41, 42, 43}));
+    EXPECT_EQ(selection.names, (std::vector<std::string>{"Left-Hippocampus", "3rd-Ventricle"}));
+    EXPECT_EQ(scene::parseLabelSelection("37,38", "x").names.size(), 0u);
+    // Malformed IDs and empty names name what was given.
+    try {
+        scene::parseLabelSelection("5-2", "--clip-labels");
+        ADD_FAILURE() << "a backward range parsed";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("--clip-labels 5-2"), std::string::npos) << e.what();
+    }
+    EXPECT_THROW(scene::parseLabelSelection("Skin,,Skull", "--tag-labels"), Error);
+}
+
+TEST(LabelSelectionTest, NamesResolveAgainstTheTableWithSuggestionsForMisspellings)
+{
+    const std::optional<io::LabelTable> table = phantomTable();
+    EXPECT_EQ(scene::resolveLabels({{1}, {"hippocampus_r", "Hippocampus_L"}}, table, "f", "m"),
+              (scene::LabelIds{1, kHippocampusL, kHippocampusR}));
+    const scene::SpecError misspelt = specErrorOf([&] {
+        scene::resolveLabels({{}, {"Hipocampus_L"}}, table, "clip.objects[0].labels", "m");
+    });
+    EXPECT_EQ(misspelt.field(), "clip.objects[0].labels");
+    EXPECT_NE(misspelt.problem().find("closest: Hippocampus_L"), std::string::npos)
+        << misspelt.problem();
+    const scene::SpecError noTable = specErrorOf([&] {
+        scene::resolveLabels({{}, {"Skin"}}, std::nullopt, "tags.labels", "lab.nii.gz");
+    });
+    EXPECT_EQ(noTable.field(), "tags.labels");
+    EXPECT_NE(noTable.problem().find("no label table beside lab.nii.gz"), std::string::npos);
+}
+
+TEST(ValidateTest, EachProblemNamesItsField)
+{
+    scene::SceneSpec spec;
+    spec.clip.objects.push_back(scene::ClipObjectSpec::ofLabels({3}));
+    scene::SpecError e = specErrorOf([&] { scene::validate(spec, false); });
+    EXPECT_EQ(e.field(), "clip.objects[0].labels");
+    EXPECT_EQ(e.needed(), "labels");
+    EXPECT_NO_THROW(scene::validate(spec, true));
+
+    spec.clip.objects.assign(
+        render::kMaxClipObjects + 1,
+        scene::ClipObjectSpec::ofShape(segmentation::Shape::parse("sphere:0,0,0,5")));
+    EXPECT_EQ(specErrorOf([&] { scene::validate(spec, true); }).field(), "clip.objects");
+
+    spec = {};
+    spec.clip.planes.push_back({{0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}});
+    EXPECT_EQ(specErrorOf([&] { scene::validate(spec, true); }).field(), "clip.planes[0]");
+
+    spec = {};
+    spec.tags.enabled = true;
+    EXPECT_EQ(specErrorOf([&] { scene::validate(spec, false); }).field(), "tags");
+    spec = {};
+    spec.fade.labels = {2};
+    EXPECT_EQ(specErrorOf([&] { scene::validate(spec, false); }).field(), "fade.labels");
+    spec = {};
+    spec.moreLabels = {"lesion.nii.gz"};
+    EXPECT_EQ(specErrorOf([&] { scene::validate(spec, false); }).field(), "more_labels");
+    spec = {};
+    spec.tf.points = render::TransferFunction{};
+    spec.tf.window = 100.0;
+    EXPECT_EQ(specErrorOf([&] { scene::validate(spec, true); }).field(),
+              "transfer_function.window");
+}
+
+TEST(SpecLayerBuildTest, TheBuilderResolvesNamesAndKeepsTheResolvedSpec)
+{
+    const fs::path dir = test::scratchDir("SpecLayerBuildTest");
+    const test::PhantomFiles files = test::writePhantomFiles(dir);
+    scene::SceneSpec byName;
+    byName.volume = files.volume;
+    byName.labels = files.labels;
+    byName.render.size = {32, 32};
+    byName.clip.objects.push_back(scene::ClipObjectSpec::ofLabels({}));
+    byName.clip.objects.back().labelNames = {"Hippocampus_L"};
+    byName.tags.enabled = true;
+    byName.tags.labels = {kSkin};
+    byName.tags.labelNames = {"hippocampus_r"};
+
+    scene::SceneBuilder builder;
+    const scene::Scene built = builder.build(byName);
+    EXPECT_EQ(built.spec.clip.objects[0].labels, scene::LabelIds{kHippocampusL});
+    EXPECT_TRUE(built.spec.clip.objects[0].labelNames.empty());
+    EXPECT_EQ(built.spec.tags.labels, (scene::LabelIds{kSkin, kHippocampusR}));
+    ASSERT_EQ(built.tags.styles.size(), 2u);
+    EXPECT_EQ(built.tags.styles[1].name, "Hippocampus_R");
+
+    // The same labels by ID build the same objects, and re-use what was built.
+    const scene::SceneBuilder::Counts before = builder.counts();
+    const scene::Scene byId = builder.build(built.spec);
+    EXPECT_EQ(builder.counts().clipBuilds, before.clipBuilds);
+    EXPECT_EQ(builder.counts().tagBuilds, before.tagBuilds);
+    EXPECT_EQ(byId.clips.objects[0].mesh, built.clips.objects[0].mesh);
+
+    // A name the table lacks: the field and the closest names.
+    scene::SceneSpec misspelt = byName;
+    misspelt.clip.objects[0].labelNames = {"Hipocampus_L"};
+    const scene::SpecError e = specErrorOf([&] { builder.build(misspelt); });
+    EXPECT_EQ(e.field(), "clip.objects[0].labels");
+    EXPECT_NE(e.problem().find("Hippocampus_L"), std::string::npos) << e.problem();
+}
+
+} // namespace
