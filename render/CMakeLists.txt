@@ -12,6 +12,9 @@ set(VOLCLIP_SHADER_FILES
     include/clip.glsl
     include/wireframe.glsl
     include/tags.glsl
+    include/fade.glsl
+    include/occupancy.glsl
+    include/stages.glsl
     include/clip_depth_single.glsl
     include/clip_depth_pair.glsl
     include/clip_depth_peel.glsl
@@ -89,7 +92,7 @@ add_library(volclip_render
     src/stages/TagStage.cpp
     src/stages/FadeStage.cpp
     src/stages/SliceCompositor.cpp
-    src/ClipRenderer.cpp
+    src/stages/ClipStage.cpp
     src/clip/ClipTechniques.cpp
     src/clip/ScreenRect.cpp
     src/clip/LayerTargets.cpp

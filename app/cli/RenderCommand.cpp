@@ -92,8 +92,9 @@ CommandRunner addRenderCommand(CLI::App& root)
                      " layers; raise --clip-peel-layers for exact clipping");
         } else {
             const auto renderStart = Clock::now();
-            image = reference::renderReference(*scene.volume, scene.tf, scene.camera,
-                                               scene.settings, scene.clips, scene.tags, scene.fade);
+            image =
+                reference::renderReference({*scene.volume, scene.tf, scene.camera, scene.settings,
+                                            scene.clips, scene.tags, scene.fade});
             renderSeconds = secondsSince(renderStart);
         }
         const AnnotateMode annotate = annotateModeNamed(options->annotate, "--annotate");

@@ -1235,9 +1235,10 @@ void ViewerSession::setSceneParts(ViewFrameRequest& request,
 reference::RayPick ViewerSession::pick3D(glm::ivec2 pixel, glm::ivec2 viewSize) const
 {
     const ViewFrameRequest request = frameRequest(viewSize, false);
-    return reference::pickReference(*scene_->volume, request.tf, request.camera, request.settings,
-                                    request.clipEnabled ? request.clips : render::ClipSet{},
-                                    request.tags, scene_->fade, pixel);
+    return reference::pickReference({*scene_->volume, request.tf, request.camera, request.settings,
+                                     request.clipEnabled ? request.clips : render::ClipSet{},
+                                     request.tags, scene_->fade},
+                                    pixel);
 }
 
 ViewFrameRequest ViewerSession::frameRequest(glm::ivec2 size, bool interacting) const

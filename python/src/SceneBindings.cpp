@@ -288,8 +288,9 @@ public:
     io::Image renderNow(bool gpu, bool& peelCapReached, std::vector<std::string>& uploadWarnings)
     {
         if (!gpu)
-            return reference::renderReference(*built.volume, built.tf, built.camera, built.settings,
-                                              built.clips, built.tags, built.fade);
+            return reference::renderReference({*built.volume, built.tf, built.camera,
+                                               built.settings, built.clips, built.tags,
+                                               built.fade});
         GlLock gl;
         if (!rayCaster) {
             rayCaster = std::make_unique<render::RayCaster>(*built.volume);

@@ -1,37 +1,12 @@
 #version 450 core
 // Variants: MIP (maximum intensity projection), SHADING (gradient lighting), CLIP (clip objects).
 
-#include "volume.glsl"
-#include "transfer_function.glsl"
-#include "shading.glsl"
-#include "compositing.glsl"
-#ifdef CLIP
-#include "clip.glsl"
-#endif
-#ifdef TAGS
-#include "tags.glsl"
-#endif
-#ifdef FADE
-// Smooth fading (paper §7): a weight per voxel of the fade field scales each sample's opacity.
-layout(binding = VOLCLIP_UNIT_FADE) uniform sampler3D fadeTexture;
-uniform mat4 fadeTextureFromVoxel;
-#endif
+#include "stages.glsl"
 
 uniform float stepVoxels;
 uniform vec3 background;
 uniform int opacityInAlpha; // RenderSettings::opacityInAlpha: alpha the opacity, else 1
 uniform float earlyTerminationAlpha;
-
-// Empty-space skipping, per block of blockSize^3 voxels: bit 0 set where the transfer function
-// can make it visible, bit 1 the same for the tags' transfer functions, bit 2 where it holds a
-// tag other than 0 (RayCaster::updateOccupancy).
-layout(binding = VOLCLIP_UNIT_OCCUPANCY) uniform usampler3D occupancyTexture;
-uniform int blockSize;
-#ifdef TAGS
-#define OCCUPIED VOLCLIP_OCCUPIED_TAGGED
-#else
-#define OCCUPIED VOLCLIP_OCCUPIED_UNTAGGED
-#endif
 
 out vec4 fragColour;
 
@@ -41,14 +16,14 @@ out vec4 fragColour;
 bool nextOccupiedSample(VoxelRay ray, float tEnd, inout int k, out float t, out vec3 voxel,
                         out uint occupancy)
 {
-    const ivec3 lastBlock = textureSize(occupancyTexture, 0) - 1;
+    const ivec3 lastBlock = lastOccupancyBlock();
     const vec3 inverseDirection = 1.0 / ray.directionVoxel;
     while (true) {
         t = ray.tEnter + (float(k) + 0.5) * stepVoxels;
         if (!(t < tEnd)) return false;
         voxel = ray.originVoxel + t * ray.directionVoxel;
-        const ivec3 block = clamp(ivec3(floor(voxel / float(blockSize))), ivec3(0), lastBlock);
-        occupancy = texelFetch(occupancyTexture, block, 0).r;
+        const ivec3 block = occupancyBlockOf(voxel, lastBlock);
+        occupancy = blockOccupancy(block);
         if ((occupancy & OCCUPIED) != 0u) return true;
         // Jump to the first sample of the same lattice past this block: every sample in
         // between is transparent, so the picture is unchanged.
@@ -76,7 +51,7 @@ bool compositeSample(VoxelRay ray, float t, vec3 voxel, vec4 sampleColour, inout
                      float surfaceEnd, float surfaceFacing)
 {
 #ifdef FADE
-    sampleColour.a *= texture(fadeTexture, (fadeTextureFromVoxel * vec4(voxel, 1.0)).xyz).r;
+    sampleColour.a *= fadeWeight(voxel);
 #endif
     if (sampleColour.a > 0.0) {
 #ifdef SHADING

@@ -3,30 +3,7 @@
 // the view direction, front to back, each fragment classified, clipped per fragment (§3-§6)
 // and blended under what is in front of it. Variants: SHADING, CLIP, TAGS, FADE.
 
-#include "volume.glsl"
-#include "transfer_function.glsl"
-#include "shading.glsl"
-#include "compositing.glsl"
-#ifdef CLIP
-#include "clip.glsl"
-#endif
-#ifdef TAGS
-#include "tags.glsl"
-#endif
-#ifdef FADE
-layout(binding = VOLCLIP_UNIT_FADE) uniform sampler3D fadeTexture;
-uniform mat4 fadeTextureFromVoxel;
-#endif
-
-// Empty-space skipping per fragment: blocks the transfer function leaves transparent
-// (RayCaster::updateOccupancy; bit 1 for the tags' transfer functions) are not classified.
-layout(binding = VOLCLIP_UNIT_OCCUPANCY) uniform usampler3D occupancyTexture;
-uniform int blockSize;
-#ifdef TAGS
-#define OCCUPIED VOLCLIP_OCCUPIED_TAGGED
-#else
-#define OCCUPIED VOLCLIP_OCCUPIED_UNTAGGED
-#endif
+#include "stages.glsl"
 
 uniform float stepVoxels;    // the sample distance the transfer table is corrected for
 uniform vec3 eyeWorld;
@@ -46,9 +23,9 @@ void main()
     const vec3 voxel = (voxelFromWorld * vec4(world, 1.0)).xyz;
     const float t = dot(voxel - ray.originVoxel, ray.directionVoxel);
     if (!(t >= ray.tEnter && t < ray.tExit)) discard;
-    const ivec3 block = clamp(ivec3(floor(voxel / float(blockSize))), ivec3(0),
-                              textureSize(occupancyTexture, 0) - 1);
-    if ((texelFetch(occupancyTexture, block, 0).r & OCCUPIED) == 0u) discard;
+    // Empty-space skipping per fragment: a block the transfer functions leave transparent is
+    // not classified.
+    if ((blockOccupancy(occupancyBlockOf(voxel, lastOccupancyBlock())) & OCCUPIED) == 0u) discard;
 #ifdef CLIP
     // Per fragment: the depth objects' layers up to this depth, the voxel objects' volumes here.
     ClipState clip = beginClip(ray, ndc);
@@ -69,7 +46,7 @@ void main()
     vec4 sampleColour = classify(sampleVolume(voxel));
 #endif
 #ifdef FADE
-    sampleColour.a *= texture(fadeTexture, (fadeTextureFromVoxel * vec4(voxel, 1.0)).xyz).r;
+    sampleColour.a *= fadeWeight(voxel);
 #endif
     if (!(sampleColour.a > 0.0)) discard;
     // The slices are sliceSpacingMm apart along the view direction, further along an oblique

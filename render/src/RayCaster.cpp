@@ -1,7 +1,7 @@
 #include "volclip/render/RayCaster.h"
 
-#include "ClipRenderer.h"
 #include "DrawRects.h"
+#include "stages/ClipStage.h"
 #include "stages/FadeStage.h"
 #include "stages/SliceCompositor.h"
 #include "stages/TagStage.h"
@@ -19,6 +19,7 @@
 #include <glm/gtc/type_ptr.hpp>
 
 #include <algorithm>
+#include <array>
 #include <map>
 #include <optional>
 #include <string>
@@ -26,17 +27,20 @@
 namespace volclip::render {
 
 /// The ray caster's state: the volume's textures and block grid, the transfer table, the
-/// stages beside the core march (clip objects, tags, fading, the slicing compositor), the
-/// programs by their #defines, and the offscreen target.
+/// stages beside the core march (tags, fading, clip objects, the slicing compositor) and their
+/// list, the programs by their #defines, and the offscreen target.
 struct RayCaster::Impl {
     explicit Impl(const io::Volume& volume);
 
     bool mip() const { return tf.mode == RenderMode::MaximumIntensity; }
-    bool clipping() const { return clipEnabled && clip.active(); }
+    StageVolume stageVolume() const { return {grid, blocks, tf, scale, offset}; }
     void updateOccupancy();
-    const gl::Program& programFor(const RenderSettings& settings, bool withClip);
-    void setFrameUniforms(const gl::Program& program, const StageFrame& frame,
-                          glm::ivec4 shaderViewport) const;
+    ProgramShape shapeFor(const RenderSettings& settings, bool withClip) const;
+    const gl::Program& programFor(const ProgramShape& shape);
+    void setFrameUniforms(const gl::Program& program, const ProgramShape& shape,
+                          const StageFrame& frame, glm::ivec4 shaderViewport) const;
+    /// Some stage shows samples that clip objects cut away.
+    bool showsClippedAway() const;
     bool draw(const OrbitCamera& camera, const RenderSettings& settings, glm::ivec4 viewport,
               const DrawInBands& bands = {});
     void bindOffscreenTarget(glm::ivec2 size);
@@ -62,14 +66,15 @@ struct RayCaster::Impl {
     glm::ivec2 framebufferSize{0};
     std::map<std::vector<std::string>, gl::Program> programs; // by #defines
 
-    ClipRenderer clip;
-    ClipSet clipSet;
-    bool clipEnabled = true;
     bool clipFootprintEnabled = true;
     glm::ivec4 lastClipFootprint{0};
     TagStage tags;
     FadeStage fade;
+    ClipStage clip;
     SliceCompositor slices;
+    /// The stages in the order their #defines are added. A new stage is a member above and an
+    /// entry here, its GLSL an include of stages.glsl.
+    const std::array<RayCasterStage*, 4> stages{&tags, &fade, &clip, &slices};
 };
 
 RayCaster::Impl::Impl(const io::Volume& volume)
@@ -182,37 +187,36 @@ void RayCaster::Impl::uploadVolume(const io::Volume& volume)
 
 void RayCaster::Impl::updateOccupancy()
 {
-    // kOccupiedUntagged: a block the base table can make visible (rendering without tags);
-    // the tag stage adds kOccupiedTagged (one the tables of the tags present in it can) and
-    // kOccupiedHasTag (it holds a tag other than 0, so its samples look their tag up).
+    // kOccupiedUntagged: a block the base table can make visible (rendering without tags); the
+    // stages add theirs (the tag stage: kOccupiedTagged, one the tables of the tags present in
+    // it can, and kOccupiedHasTag, it holds a tag other than 0, so its samples look it up).
     const std::vector<std::uint8_t> visible =
         blocks.occupancy(scale, offset, bakeTransferFunction(tf, kTransferTableSize));
     std::vector<std::uint8_t> occupied(visible.size());
     for (std::size_t b = 0; b < occupied.size(); ++b)
         occupied[b] = std::uint8_t(visible[b] != 0 ? kOccupiedUntagged : 0u);
-    tags.addOccupancy(tf, blocks, scale, offset, occupied);
+    const StageVolume volume = stageVolume();
+    for (const RayCasterStage* stage : stages) stage->addOccupancy(volume, occupied);
     const glm::ivec3 blockDims = blocks.blockDims;
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
     glTextureSubImage3D(occupancyTexture.id(), 0, 0, 0, 0, blockDims.x, blockDims.y, blockDims.z,
                         GL_RED_INTEGER, GL_UNSIGNED_BYTE, occupied.data());
 }
 
-const gl::Program& RayCaster::Impl::programFor(const RenderSettings& settings, bool withClip)
+ProgramShape RayCaster::Impl::shapeFor(const RenderSettings& settings, bool withClip) const
 {
-    const bool shading = settings.shading && !mip();
-    const ProgramShape shape{mip(), withClip, settings.compositor == Compositor::Slices && !mip()};
+    return {mip(), settings.shading && !mip(), withClip,
+            settings.compositor == Compositor::Slices && !mip()};
+}
+
+const gl::Program& RayCaster::Impl::programFor(const ProgramShape& shape)
+{
     std::vector<std::string> defines;
     if (shape.mip) defines.emplace_back("MIP");
-    if (shading) defines.emplace_back("SHADING");
+    if (shape.shading) defines.emplace_back("SHADING");
     // A downsampled volume texture: a program of its own, so that the usual one does no more.
     if (volumeTexcoordScale != glm::vec3(1.0f)) defines.emplace_back("VOLUME_REDUCED");
-    tags.addDefines(shape, defines);
-    fade.addDefines(shape, defines);
-    if (withClip) {
-        const std::vector<std::string> clipDefines = clip.shaderDefines(shading);
-        defines.insert(defines.end(), clipDefines.begin(), clipDefines.end());
-    }
-    slices.addDefines(shape, defines);
+    for (const RayCasterStage* stage : stages) stage->addDefines(shape, defines);
     auto& program = programs[defines];
     if (!program) {
         program =
@@ -244,19 +248,16 @@ bool RayCaster::Impl::draw(const OrbitCamera& camera, const RenderSettings& sett
         tableStep = step;
     }
 
-    if (tags.active(mip())) tags.prepare(tf, step, scale, offset);
-
     const RayGeometry geometry = RayGeometry::make(grid, camera, {viewport.z, viewport.w});
-    const StageFrame frame{camera, settings, geometry, mip()};
-    const bool slicing = settings.compositor == Compositor::Slices && !mip();
-    const gl::Program& program = programFor(settings, clipping());
-    if (clipping()) {
-        clip.prepare(geometry.clipFromWorld, camera.eyeWorld(), {viewport.z, viewport.w});
-        clip.bind(program.id(), grid);
-    }
+    const StageVolume volume = stageVolume();
+    const StageFrame frame{camera, settings, geometry, volume, mip(), step};
+    for (RayCasterStage* stage : stages) stage->prepare(frame);
+    const ProgramShape shape = shapeFor(settings, clip.active());
+    const gl::Program& program = programFor(shape);
     // Slices are summed in a framebuffer of their own, from its origin.
-    const glm::ivec4 shaderViewport = slicing ? glm::ivec4(0, 0, viewport.z, viewport.w) : viewport;
-    setFrameUniforms(program, frame, shaderViewport);
+    const glm::ivec4 shaderViewport =
+        shape.slices ? glm::ivec4(0, 0, viewport.z, viewport.w) : viewport;
+    setFrameUniforms(program, shape, frame, shaderViewport);
 
     glDisable(GL_DEPTH_TEST);
     glDisable(GL_BLEND);
@@ -270,17 +271,18 @@ bool RayCaster::Impl::draw(const OrbitCamera& camera, const RenderSettings& sett
     // outside for tags exempt from clipping, and MIP shows the transfer function's colour at 0.
     const glm::ivec4 whole(0, 0, viewport.z, viewport.w);
     lastClipFootprint = whole;
-    const bool cut = clipping() && clip.mode() == ClipMode::Cut;
-    const bool emptyOutside = clipping() && !cut && !mip() && !tags.exemptFromClipping(mip());
+    const bool cut = clip.active() && clip.mode() == ClipMode::Cut;
+    const bool emptyOutside = clip.active() && !cut && !mip() && !showsClippedAway();
     if (clipFootprintEnabled && (cut || emptyOutside))
         lastClipFootprint = clip.footprint(geometry.clipFromWorld, {viewport.z, viewport.w});
     const gl::Program* unclipped = nullptr;
     if (cut && lastClipFootprint != whole) {
-        unclipped = &programFor(settings, false);
-        setFrameUniforms(*unclipped, frame, shaderViewport);
+        const ProgramShape unclippedShape = shapeFor(settings, false);
+        unclipped = &programFor(unclippedShape);
+        setFrameUniforms(*unclipped, unclippedShape, frame, shaderViewport);
     }
     bool completed = true;
-    if (slicing) {
+    if (shape.slices) {
         slices.draw(program, unclipped, lastClipFootprint, frame, viewport, volumeTexture.id());
     } else {
         glViewport(viewport.x, viewport.y, viewport.z, viewport.w);
@@ -323,45 +325,45 @@ bool RayCaster::Impl::draw(const OrbitCamera& camera, const RenderSettings& sett
     return completed;
 }
 
-void RayCaster::Impl::setFrameUniforms(const gl::Program& program, const StageFrame& frame,
-                                       glm::ivec4 shaderViewport) const
+bool RayCaster::Impl::showsClippedAway() const
+{
+    return std::any_of(stages.begin(), stages.end(),
+                       [&](const RayCasterStage* stage) { return stage->showsClippedAway(mip()); });
+}
+
+void RayCaster::Impl::setFrameUniforms(const gl::Program& program, const ProgramShape& shape,
+                                       const StageFrame& frame, glm::ivec4 shaderViewport) const
 {
     const RayGeometry& geometry = frame.geometry;
     const RenderSettings& settings = frame.settings;
     const GLuint id = program.id();
-    glProgramUniformMatrix4fv(id, stageUniform(program, "worldFromClip"), 1, GL_FALSE,
+    glProgramUniformMatrix4fv(id, gl::uniformLocation(program, "worldFromClip"), 1, GL_FALSE,
                               glm::value_ptr(geometry.worldFromClip));
-    glProgramUniformMatrix4fv(id, stageUniform(program, "voxelFromWorld"), 1, GL_FALSE,
+    glProgramUniformMatrix4fv(id, gl::uniformLocation(program, "voxelFromWorld"), 1, GL_FALSE,
                               glm::value_ptr(geometry.voxelFromWorld));
-    glProgramUniformMatrix3fv(id, stageUniform(program, "worldGradientFromVoxelGradient"), 1,
+    glProgramUniformMatrix3fv(id, gl::uniformLocation(program, "worldGradientFromVoxelGradient"), 1,
                               GL_FALSE, glm::value_ptr(geometry.worldGradientFromVoxelGradient));
-    glProgramUniform3i(id, stageUniform(program, "dims"), grid.dims.x, grid.dims.y, grid.dims.z);
-    glProgramUniform3f(id, stageUniform(program, "volumeTexcoordScale"), volumeTexcoordScale.x,
-                       volumeTexcoordScale.y, volumeTexcoordScale.z);
-    const std::vector<glm::vec4> planes =
-        clipEnabled ? voxelPlanes(clipSet.planes, grid) : std::vector<glm::vec4>{};
-    glProgramUniform1i(id, stageUniform(program, "clipPlaneCount"), GLint(planes.size()));
-    if (!planes.empty())
-        glProgramUniform4fv(id, stageUniform(program, "clipPlanesVoxel"), GLsizei(planes.size()),
-                            glm::value_ptr(planes[0]));
-    glProgramUniform4f(id, stageUniform(program, "viewport"), float(shaderViewport.x),
+    glProgramUniform3i(id, gl::uniformLocation(program, "dims"), grid.dims.x, grid.dims.y,
+                       grid.dims.z);
+    glProgramUniform3f(id, gl::uniformLocation(program, "volumeTexcoordScale"),
+                       volumeTexcoordScale.x, volumeTexcoordScale.y, volumeTexcoordScale.z);
+    glProgramUniform4f(id, gl::uniformLocation(program, "viewport"), float(shaderViewport.x),
                        float(shaderViewport.y), float(shaderViewport.z), float(shaderViewport.w));
     const glm::dvec2 mapping = table.coordinateMapping(scale, offset);
-    glProgramUniform1f(id, stageUniform(program, "transferScale"), float(mapping.x));
-    glProgramUniform1f(id, stageUniform(program, "transferOffset"), float(mapping.y));
+    glProgramUniform1f(id, gl::uniformLocation(program, "transferScale"), float(mapping.x));
+    glProgramUniform1f(id, gl::uniformLocation(program, "transferOffset"), float(mapping.y));
     const Lighting& light = settings.lighting;
-    glProgramUniform4f(id, stageUniform(program, "lighting"), light.ambient, light.diffuse,
+    glProgramUniform4f(id, gl::uniformLocation(program, "lighting"), light.ambient, light.diffuse,
                        light.specular, light.shininess);
-    glProgramUniform1f(id, stageUniform(program, "stepVoxels"), settings.stepVoxels);
-    glProgramUniform3f(id, stageUniform(program, "background"), settings.background.r,
+    glProgramUniform1f(id, gl::uniformLocation(program, "stepVoxels"), settings.stepVoxels);
+    glProgramUniform3f(id, gl::uniformLocation(program, "background"), settings.background.r,
                        settings.background.g, settings.background.b);
-    glProgramUniform1i(id, stageUniform(program, "opacityInAlpha"),
+    glProgramUniform1i(id, gl::uniformLocation(program, "opacityInAlpha"),
                        settings.opacityInAlpha ? 1 : 0);
-    glProgramUniform1f(id, stageUniform(program, "earlyTerminationAlpha"),
+    glProgramUniform1f(id, gl::uniformLocation(program, "earlyTerminationAlpha"),
                        settings.earlyTerminationAlpha);
-    glProgramUniform1i(id, stageUniform(program, "blockSize"), blocks.blockSize);
-    tags.bind(program, frame);
-    fade.bind(program, frame);
+    glProgramUniform1i(id, gl::uniformLocation(program, "blockSize"), blocks.blockSize);
+    for (const RayCasterStage* stage : stages) stage->bind(program, shape, frame);
 }
 
 void RayCaster::Impl::bindOffscreenTarget(glm::ivec2 size)
@@ -389,7 +391,7 @@ void RayCaster::setTransferFunction(const TransferFunction& tf)
 {
     impl_->tf = tf;
     impl_->tableStep = -1.0f;
-    impl_->tags.transferFunctionChanged();
+    for (RayCasterStage* stage : impl_->stages) stage->transferFunctionChanged();
     impl_->updateOccupancy();
 }
 
@@ -397,7 +399,6 @@ void RayCaster::setClipSet(const ClipSet& clips)
 {
     if (int(clips.planes.size()) > kMaxClipPlanes)
         throw Error("at most " + std::to_string(kMaxClipPlanes) + " clip planes");
-    impl_->clipSet = clips;
     impl_->clip.setClipSet(clips);
 }
 
@@ -424,7 +425,7 @@ void RayCaster::setFadeEnabled(bool enabled)
 
 void RayCaster::setClipEnabled(bool enabled)
 {
-    impl_->clipEnabled = enabled;
+    impl_->clip.setEnabled(enabled);
 }
 
 void RayCaster::setClipFootprintEnabled(bool enabled)
@@ -439,22 +440,16 @@ glm::ivec4 RayCaster::lastClipFootprint() const
 
 void RayCaster::setClipAppearance(ClipMode mode, float overlayOpacity, bool overlayWireframe)
 {
-    impl_->clipSet.mode = mode;
-    impl_->clipSet.overlayOpacity = overlayOpacity;
-    impl_->clipSet.overlayWireframe = overlayWireframe;
     impl_->clip.setAppearance(mode, overlayOpacity, overlayWireframe);
 }
 
 void RayCaster::setClipPlanes(const std::vector<ClipPlane>& planes)
 {
-    VOLCLIP_CHECK(planes.size() == impl_->clipSet.planes.size());
-    impl_->clipSet.planes = planes;
+    impl_->clip.setPlanes(planes);
 }
 
 void RayCaster::setClipTransform(std::size_t object, const glm::dmat4& worldFromObject)
 {
-    VOLCLIP_CHECK(object < impl_->clipSet.objects.size());
-    impl_->clipSet.objects[object].worldFromObject = worldFromObject;
     impl_->clip.setTransform(object, worldFromObject);
 }
 
@@ -510,11 +505,12 @@ std::size_t RayCaster::gpuBytes() const
     glGetTextureLevelParameteriv(r.volumeTexture.id(), 0, GL_TEXTURE_WIDTH, &width);
     glGetTextureLevelParameteriv(r.volumeTexture.id(), 0, GL_TEXTURE_HEIGHT, &height);
     glGetTextureLevelParameteriv(r.volumeTexture.id(), 0, GL_TEXTURE_DEPTH, &depth);
-    return std::size_t(width) * std::size_t(height) * std::size_t(depth) * 2 +
-           std::size_t(blockDims.x) * blockDims.y * blockDims.z +
-           std::size_t(kTransferTableSize) * 16 +
-           std::size_t(r.framebufferSize.x) * r.framebufferSize.y * 4 + r.clip.gpuBytes() +
-           r.tags.gpuBytes() + r.fade.gpuBytes() + r.slices.gpuBytes();
+    std::size_t bytes = std::size_t(width) * std::size_t(height) * std::size_t(depth) * 2 +
+                        std::size_t(blockDims.x) * blockDims.y * blockDims.z +
+                        std::size_t(kTransferTableSize) * 16 +
+                        std::size_t(r.framebufferSize.x) * r.framebufferSize.y * 4;
+    for (const RayCasterStage* stage : r.stages) bytes += stage->gpuBytes();
+    return bytes;
 }
 
 } // namespace volclip::render

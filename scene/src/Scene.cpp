@@ -578,7 +578,7 @@ render::ClipSet buildClipObjects(const ClipSpec& spec, const io::Volume& volume,
                 distances = segmentation::distanceFromShape(object.shape, clipGrid, band);
             else
                 distances = segmentation::distanceFromMesh(*clip.mesh, clipGrid, band);
-            const bool distance = clip.technique == render::ClipTechnique::VoxelDistance;
+            const bool distance = render::clipTechniqueTraits(clip.technique).distanceVolume;
             clip.volume = std::make_shared<io::ClipVolume>(segmentation::clipFieldFrom(
                 distances, distance ? segmentation::ClipFieldKind::Distance
                                     : segmentation::ClipFieldKind::Binary));

@@ -45,8 +45,8 @@ protected:
     reference(const render::ClipSet& clips, const render::TagSet& tags = {},
               reference::ReferenceClipping how = reference::ReferenceClipping::AsTechniques)
     {
-        return reference::renderReference(volume_, tf_, camera_, settings_, clips, tags, fade_,
-                                          how);
+        return reference::renderReference(
+            {volume_, tf_, camera_, settings_, clips, tags, fade_, how});
     }
 
     const io::Phantom phantom_ = io::makePhantom(64);

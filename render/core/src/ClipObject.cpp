@@ -7,12 +7,6 @@
 
 namespace volclip::render {
 
-bool isDepthTechnique(ClipTechnique technique)
-{
-    return technique == ClipTechnique::DepthSingle || technique == ClipTechnique::DepthPair ||
-           technique == ClipTechnique::DepthPeel;
-}
-
 void clipVolumeInsideBox(const ClipVolume& volume, glm::vec3& low, glm::vec3& high)
 {
     const glm::ivec3 dims = volume.grid.dims;

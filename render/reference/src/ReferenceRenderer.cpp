@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <vector>
 
 namespace volclip::reference {
@@ -69,7 +70,7 @@ public:
                 const render::ClipVolume& volume = *object.volume;
                 o.clipTextureFromVoxel = transforms.clipTextureFromVoxel;
                 o.worldGradientFromTexture = transforms.worldGradientFromTexture;
-                o.nearest = object.technique == render::ClipTechnique::VoxelBinary;
+                o.nearest = render::clipTechniqueTraits(object.technique).nearestLookup;
                 render::clipVolumeInsideBox(volume, o.insideLow, o.insideHigh);
                 o.shadeSurface = clips.surfaceShadingVoxels > 0.0f;
             }
@@ -263,31 +264,63 @@ std::uint8_t toByte(float value)
     return std::uint8_t(std::lround(std::clamp(value, 0.0f, 1.0f) * 255.0f));
 }
 
-} // namespace
+/// The reference's stages, as the GPU ray caster's list (render/src RayCaster.cpp): tags,
+/// fading and clip objects (ClipEvaluator above), each made once per picture from its input
+/// and off when that is empty. A new stage of the ray caster has its class here and its call in
+/// Picture::classified (a sample's colour) or Picture::march (the ray).
 
-io::Image renderReference(const io::Volume& volume, const render::TransferFunction& tf,
-                          const render::OrbitCamera& camera, const render::RenderSettings& settings)
-{
-    return renderReference(volume, tf, camera, settings, render::ClipSet{});
-}
+/// Tags (TagStage): each sample's tag picks its transfer table, corrected for the step.
+class TagClasses {
+public:
+    TagClasses(const RenderInputs& in, bool mip) : tags_(in.tags), on_(!in.tags.empty() && !mip)
+    {
+        if (!on_) return;
+        VOLCLIP_CHECK(tags_.tags->grid.dims == in.volume.grid.dims);
+        for (const render::TransferTable& row :
+             render::bakeTagTables(in.tf, tags_, kTransferTableSize).rows)
+            tables_.push_back(render::correctedForStep(row, in.settings.stepVoxels));
+        mapping_ = tables_[0].coordinateMapping(in.volume.scale, in.volume.offset);
+    }
+    bool on() const { return on_; }
 
-io::Image renderReference(const io::Volume& volume, const render::TransferFunction& tf,
-                          const render::OrbitCamera& camera, const render::RenderSettings& settings,
-                          const render::ClipSet& clips, ReferenceClipping clipping)
-{
-    return renderReference(volume, tf, camera, settings, clips, render::TagSet{}, clipping);
-}
+    /// The colour of the sample at `voxel` by its tag's table; none where the sample is
+    /// clipped away (`visible` false) and its tag is clipped too.
+    std::optional<glm::vec4> classify(const Sampler& sample, const glm::vec3& voxel,
+                                      bool visible) const
+    {
+        const std::uint16_t tag = render::tagAt(*tags_.tags, voxel, tags_.smoothBoundaries);
+        if (!visible && tags_.style(tag).clipped) return std::nullopt;
+        return tables_[tag].lookupAt(double(sample(voxel) * float(mapping_.x) + float(mapping_.y)));
+    }
 
-io::Image renderReference(const io::Volume& volume, const render::TransferFunction& tf,
-                          const render::OrbitCamera& camera, const render::RenderSettings& settings,
-                          const render::ClipSet& clips, const render::TagSet& tags,
-                          ReferenceClipping clipping)
-{
-    return renderReference(volume, tf, camera, settings, clips, tags, render::FadeField{},
-                           clipping);
-}
+private:
+    const render::TagSet& tags_;
+    bool on_;
+    std::vector<render::TransferTable> tables_;
+    glm::dvec2 mapping_{0.0};
+};
 
-namespace {
+/// Fading (FadeStage): each sample's opacity scaled by the fade field's weight.
+class FadeWeights {
+public:
+    FadeWeights(const RenderInputs& in, bool mip)
+        : fade_(in.fade), on_(!in.fade.empty() && !mip),
+          // In float, as the GPU's uniform.
+          fadeFromVoxel_(on_ ? glm::mat4(render::fadeTextureFromVoxel(in.fade, in.volume.grid))
+                             : glm::mat4(1.0f))
+    {
+    }
+    bool on() const { return on_; }
+    float weight(const glm::vec3& voxel) const
+    {
+        return render::fadeWeightAt(fade_, glm::vec3(fadeFromVoxel_ * glm::vec4(voxel, 1.0f)));
+    }
+
+private:
+    const render::FadeField& fade_;
+    bool on_;
+    glm::mat4 fadeFromVoxel_;
+};
 
 /// Where `ray` enters the box of voxel faces of a `dims` grid (its ray parameter).
 float boxEntry(const render::VoxelRay& ray, glm::ivec3 dims)
@@ -303,181 +336,216 @@ float boxEntry(const render::VoxelRay& ray, glm::ivec3 dims)
     return std::max(entry, 0.0f); // an eye inside the box: from the eye
 }
 
-/// The renderer itself: every pixel into an image, or with `pick`, only `pick->pixel`, noting
-/// its first sample that adds to the picture.
-io::Image renderOrPick(const io::Volume& volume, const render::TransferFunction& tf,
-                       const render::OrbitCamera& camera, const render::RenderSettings& settings,
-                       const render::ClipSet& clips, const render::TagSet& tags,
-                       const render::FadeField& fade, ReferenceClipping clipping, RayPick* pick)
-{
-    const bool mip = tf.mode == render::RenderMode::MaximumIntensity;
-    const bool tagged = !tags.empty() && !mip;
-    if (tagged) VOLCLIP_CHECK(tags.tags->grid.dims == volume.grid.dims);
-    std::vector<render::TransferTable> tagTables;
-    if (tagged)
-        for (const render::TransferTable& row :
-             render::bakeTagTables(tf, tags, kTransferTableSize).rows)
-            tagTables.push_back(render::correctedForStep(row, settings.stepVoxels));
-    const glm::dvec2 tagMapping =
-        tagged ? tagTables[0].coordinateMapping(volume.scale, volume.offset) : glm::dvec2(0.0);
-    const float step = settings.stepVoxels;
-    const render::TransferTable table = render::correctedForStep(
-        render::bakeTransferFunction(tf, kTransferTableSize), mip ? 1.0f : step);
-    render::RayGeometry geometry = render::RayGeometry::make(volume.grid, camera, settings.size);
-    geometry.planesVoxel = render::voxelPlanes(clips.planes, volume.grid);
-    const Sampler sample(volume);
-    const glm::dvec2 mapping = table.coordinateMapping(volume.scale, volume.offset);
-    const float transferScale = float(mapping.x);
-    const float transferOffset = float(mapping.y);
-    const auto classify = [&](float normalized) {
-        return table.lookupAt(double(normalized * transferScale + transferOffset));
-    };
-    const glm::vec3 background = settings.background;
-    const bool faded = !fade.empty() && !mip;
-    // In float, as the GPU's uniform.
-    const glm::mat4 fadeFromVoxel =
-        faded ? glm::mat4(render::fadeTextureFromVoxel(fade, volume.grid)) : glm::mat4(1.0f);
+/// One picture of the reference: the GPU ray caster's core march with its stages, per pixel.
+class Picture {
+public:
+    explicit Picture(const RenderInputs& in)
+        : in_(in), mip_(in.tf.mode == render::RenderMode::MaximumIntensity),
+          step_(in.settings.stepVoxels),
+          table_(render::correctedForStep(render::bakeTransferFunction(in.tf, kTransferTableSize),
+                                          mip_ ? 1.0f : step_)),
+          geometry_(geometryOf(in)), sample_(in.volume), tags_(in, mip_), fade_(in, mip_),
+          clipPrototype_(in.clips, in.volume.grid, in.camera, geometry_, in.clipping)
+    {
+        const glm::dvec2 mapping = table_.coordinateMapping(in.volume.scale, in.volume.offset);
+        transferScale_ = float(mapping.x);
+        transferOffset_ = float(mapping.y);
+    }
 
-    io::Image image = pick ? io::Image() : io::Image(settings.size.x, settings.size.y);
-    const bool hasClip = !clips.empty();
-    // Built once (meshes' hierarchies); each row works on its own copy of the per-ray state.
-    const ClipEvaluator clipPrototype(clips, volume.grid, camera, geometry, clipping);
-    const auto renderRow = [&](int y) {
-        ClipEvaluator clip = clipPrototype;
-        const int xBegin = pick ? pick->pixel.x : 0;
-        const int xEnd = pick ? pick->pixel.x + 1 : settings.size.x;
-        for (int x = xBegin; x < xEnd; ++x) {
-            const render::VoxelRay ray = geometry.ray(x, y);
-            const auto notePick = [&](const glm::vec3& voxel) {
-                pick->hit = true;
-                pick->voxel = glm::dvec3(voxel);
-                pick->worldMm = glm::dvec3(volume.grid.worldFromVoxel * glm::dvec4(voxel, 1.0));
-                // The volume box's own entry: tEnter is past any clip plane already.
-                const glm::dvec3 entry(ray.originVoxel +
-                                       boxEntry(ray, volume.grid.dims) * ray.directionVoxel);
-                pick->depthMm = glm::length(pick->worldMm - glm::dvec3(volume.grid.worldFromVoxel *
-                                                                       glm::dvec4(entry, 1.0)));
-            };
-            glm::vec3 colour = background;
-            float pixelOpacity = 0.0f; // alpha, when settings.opacityInAlpha
-            if (ray.hitsVolume()) {
-                if (hasClip) clip.begin(ray, x, y);
-                if (mip) {
-                    float maximum = 0.0f;
-                    for (int k = 0;; ++k) {
-                        const float t = ray.tEnter + (float(k) + 0.5f) * step;
-                        if (!(t < ray.tExit)) break;
-                        const glm::vec3 voxel = ray.originVoxel + t * ray.directionVoxel;
-                        if (hasClip) {
-                            clip.advance(t, ray, [](const glm::vec3&, float) {});
-                            if (!clip.visible(t, voxel)) continue;
-                        }
-                        const float value = sample(voxel);
-                        if (pick && (!pick->hit || value > maximum)) notePick(voxel);
-                        maximum = std::max(maximum, value);
-                    }
-                    const glm::vec4 c = classify(maximum);
-                    // A maximum the transfer function leaves out shows only background.
-                    if (pick && !(c.a > 0.0f)) pick->hit = false;
-                    colour = glm::vec3(c) * c.a + (1.0f - c.a) * background;
-                    pixelOpacity = c.a;
+    /// Built once (meshes' hierarchies); each row works on its own copy of the per-ray state.
+    const ClipEvaluator& clipPrototype() const { return clipPrototype_; }
+
+    /// The colour and opacity of pixel (x, y)'s ray, rows from the top; with `pick`, only its
+    /// first sample that adds to the picture is noted there.
+    glm::vec4 pixel(int x, int y, ClipEvaluator& clip, RayPick* pick) const
+    {
+        const render::VoxelRay ray = geometry_.ray(x, y);
+        if (!ray.hitsVolume()) return glm::vec4(in_.settings.background, 0.0f);
+        if (!in_.clips.empty()) clip.begin(ray, x, y);
+        return mip_ ? marchMaximum(ray, clip, pick) : march(ray, clip, pick);
+    }
+
+private:
+    static render::RayGeometry geometryOf(const RenderInputs& in)
+    {
+        render::RayGeometry geometry =
+            render::RayGeometry::make(in.volume.grid, in.camera, in.settings.size);
+        geometry.planesVoxel = render::voxelPlanes(in.clips.planes, in.volume.grid);
+        return geometry;
+    }
+
+    glm::vec4 classify(float normalized) const
+    {
+        return table_.lookupAt(double(normalized * transferScale_ + transferOffset_));
+    }
+
+    /// A sample's colour and opacity from the stages that classify it; none where it does not
+    /// show (clipped away).
+    std::optional<glm::vec4> classified(const glm::vec3& voxel, bool visible) const
+    {
+        std::optional<glm::vec4> c;
+        if (tags_.on()) {
+            c = tags_.classify(sample_, voxel, visible);
+            if (!c) return c;
+        } else {
+            c = classify(sample_(voxel));
+        }
+        if (fade_.on()) c->a *= fade_.weight(voxel);
+        return c;
+    }
+
+    void notePick(RayPick& pick, const render::VoxelRay& ray, const glm::vec3& voxel) const
+    {
+        const io::Grid& grid = in_.volume.grid;
+        pick.hit = true;
+        pick.voxel = glm::dvec3(voxel);
+        pick.worldMm = glm::dvec3(grid.worldFromVoxel * glm::dvec4(voxel, 1.0));
+        // The volume box's own entry: tEnter is past any clip plane already.
+        const glm::dvec3 entry(ray.originVoxel + boxEntry(ray, grid.dims) * ray.directionVoxel);
+        pick.depthMm =
+            glm::length(pick.worldMm - glm::dvec3(grid.worldFromVoxel * glm::dvec4(entry, 1.0)));
+    }
+
+    /// Maximum intensity projection: the maximum of the visible samples, classified once.
+    glm::vec4 marchMaximum(const render::VoxelRay& ray, ClipEvaluator& clip, RayPick* pick) const
+    {
+        const bool hasClip = !in_.clips.empty();
+        float maximum = 0.0f;
+        for (int k = 0;; ++k) {
+            const float t = ray.tEnter + (float(k) + 0.5f) * step_;
+            if (!(t < ray.tExit)) break;
+            const glm::vec3 voxel = ray.originVoxel + t * ray.directionVoxel;
+            if (hasClip) {
+                clip.advance(t, ray, [](const glm::vec3&, float) {});
+                if (!clip.visible(t, voxel)) continue;
+            }
+            const float value = sample_(voxel);
+            if (pick && (!pick->hit || value > maximum)) notePick(*pick, ray, voxel);
+            maximum = std::max(maximum, value);
+        }
+        const glm::vec4 c = classify(maximum);
+        // A maximum the transfer function leaves out shows only background.
+        if (pick && !(c.a > 0.0f)) pick->hit = false;
+        return glm::vec4(glm::vec3(c) * c.a + (1.0f - c.a) * in_.settings.background, c.a);
+    }
+
+    /// A sample's colour lit by the volume gradient, or by `surfaceNormal` as long as it lies
+    /// within clip-surface shading's depth behind the surface at `surfaceT`.
+    glm::vec3 shaded(const glm::vec3& colour, float t, const glm::vec3& voxel,
+                     const render::VoxelRay& ray, float surfaceT,
+                     const glm::vec3& surfaceNormal) const
+    {
+        if (!in_.settings.shading) return colour;
+        glm::vec3 normal = surfaceNormal;
+        if (!(t - surfaceT < in_.clips.surfaceShadingVoxels)) {
+            const glm::vec3 gradientVoxel =
+                0.5f *
+                glm::vec3(sample_(voxel + glm::vec3(1, 0, 0)) - sample_(voxel - glm::vec3(1, 0, 0)),
+                          sample_(voxel + glm::vec3(0, 1, 0)) - sample_(voxel - glm::vec3(0, 1, 0)),
+                          sample_(voxel + glm::vec3(0, 0, 1)) -
+                              sample_(voxel - glm::vec3(0, 0, 1)));
+            normal = geometry_.worldGradientFromVoxelGradient * gradientVoxel;
+        }
+        return shade(colour, normal, ray.directionWorld, in_.settings.lighting);
+    }
+
+    /// Front-to-back compositing of the visible samples, with the clip-surface overlay at
+    /// crossings and clip-surface shading behind them.
+    glm::vec4 march(const render::VoxelRay& ray, ClipEvaluator& clip, RayPick* pick) const
+    {
+        const render::ClipSet& clips = in_.clips;
+        const render::RenderSettings& settings = in_.settings;
+        const bool hasClip = !clips.empty();
+        glm::vec4 accumulated(0.0f);
+        const auto composite = [&](const glm::vec3& c, float alpha) {
+            const float weight = (1.0f - accumulated.a) * alpha;
+            accumulated += glm::vec4(weight * c, weight);
+        };
+        const auto overlay = [&](const glm::vec3& normal, float wire) {
+            const float opacity = clips.overlayOpacity * (clips.overlayWireframe ? wire : 1.0f);
+            if (opacity > 0.0f)
+                composite(shade(clips.overlayColour, normal, ray.directionWorld, settings.lighting),
+                          opacity);
+        };
+        bool wasVisible = true;
+        float tInvisible = ray.tEnter;
+        float surfaceT = -1e30f;
+        glm::vec3 surfaceNormal(0.0f);
+        for (int k = 0;; ++k) {
+            const float t = ray.tEnter + (float(k) + 0.5f) * step_;
+            if (!(t < ray.tExit)) break;
+            const glm::vec3 voxel = ray.originVoxel + t * ray.directionVoxel;
+            bool visible = true;
+            if (hasClip) {
+                clip.advance(t, ray, overlay);
+                if (accumulated.a >= settings.earlyTerminationAlpha) break;
+                visible = clip.visible(t, voxel);
+                if (!visible) {
+                    wasVisible = false;
+                    tInvisible = t;
+                    if (!tags_.on()) continue;
                 } else {
-                    glm::vec4 accumulated(0.0f);
-                    const auto composite = [&](const glm::vec3& c, float alpha) {
-                        const float weight = (1.0f - accumulated.a) * alpha;
-                        accumulated += glm::vec4(weight * c, weight);
-                    };
-                    const auto overlay = [&](const glm::vec3& normal, float wire) {
-                        const float opacity =
-                            clips.overlayOpacity * (clips.overlayWireframe ? wire : 1.0f);
-                        if (opacity > 0.0f)
-                            composite(shade(clips.overlayColour, normal, ray.directionWorld,
-                                            settings.lighting),
-                                      opacity);
-                    };
-                    bool wasVisible = true;
-                    float tInvisible = ray.tEnter;
-                    float surfaceT = -1e30f;
-                    glm::vec3 surfaceNormal(0.0f);
-                    for (int k = 0;; ++k) {
-                        const float t = ray.tEnter + (float(k) + 0.5f) * step;
-                        if (!(t < ray.tExit)) break;
-                        const glm::vec3 voxel = ray.originVoxel + t * ray.directionVoxel;
-                        bool visible = true;
-                        if (hasClip) {
-                            clip.advance(t, ray, overlay);
-                            if (accumulated.a >= settings.earlyTerminationAlpha) break;
-                            visible = clip.visible(t, voxel);
-                            if (!visible) {
-                                wasVisible = false;
-                                tInvisible = t;
-                                if (!tagged) continue;
-                            } else {
-                                if (!wasVisible && clips.surfaceShadingVoxels > 0.0f) {
-                                    surfaceNormal = clip.enteredSurfaceNormal(tInvisible, t, voxel);
-                                    surfaceT = std::max(clip.lastCrossing(), tInvisible);
-                                    if (surfaceNormal == glm::vec3(0.0f)) surfaceT = -1e30f;
-                                }
-                                wasVisible = true;
-                            }
-                        }
-                        glm::vec4 c;
-                        if (tagged) {
-                            const std::uint16_t tag =
-                                render::tagAt(*tags.tags, voxel, tags.smoothBoundaries);
-                            // Clipped away: only tags that clip objects leave alone show.
-                            if (!visible && tags.style(tag).clipped) continue;
-                            c = tagTables[tag].lookupAt(
-                                double(sample(voxel) * float(tagMapping.x) + float(tagMapping.y)));
-                        } else {
-                            c = classify(sample(voxel));
-                        }
-                        if (faded)
-                            c.a *= render::fadeWeightAt(
-                                fade, glm::vec3(fadeFromVoxel * glm::vec4(voxel, 1.0f)));
-                        if (!(c.a > 0.0f)) continue;
-                        if (pick) {
-                            notePick(voxel);
-                            break;
-                        }
-                        glm::vec3 sampleColour(c);
-                        if (settings.shading) {
-                            glm::vec3 normal = surfaceNormal;
-                            if (!(t - surfaceT < clips.surfaceShadingVoxels)) {
-                                const glm::vec3 gradientVoxel =
-                                    0.5f * glm::vec3(sample(voxel + glm::vec3(1, 0, 0)) -
-                                                         sample(voxel - glm::vec3(1, 0, 0)),
-                                                     sample(voxel + glm::vec3(0, 1, 0)) -
-                                                         sample(voxel - glm::vec3(0, 1, 0)),
-                                                     sample(voxel + glm::vec3(0, 0, 1)) -
-                                                         sample(voxel - glm::vec3(0, 0, 1)));
-                                normal = geometry.worldGradientFromVoxelGradient * gradientVoxel;
-                            }
-                            sampleColour =
-                                shade(sampleColour, normal, ray.directionWorld, settings.lighting);
-                        }
-                        composite(sampleColour, c.a);
-                        if (accumulated.a >= settings.earlyTerminationAlpha) break;
+                    if (!wasVisible && clips.surfaceShadingVoxels > 0.0f) {
+                        surfaceNormal = clip.enteredSurfaceNormal(tInvisible, t, voxel);
+                        surfaceT = std::max(clip.lastCrossing(), tInvisible);
+                        if (surfaceNormal == glm::vec3(0.0f)) surfaceT = -1e30f;
                     }
-                    colour = glm::vec3(accumulated) + (1.0f - accumulated.a) * background;
-                    pixelOpacity = accumulated.a;
+                    wasVisible = true;
                 }
             }
+            const std::optional<glm::vec4> c = classified(voxel, visible);
+            if (!c || !(c->a > 0.0f)) continue;
+            if (pick) {
+                notePick(*pick, ray, voxel);
+                break;
+            }
+            composite(shaded(glm::vec3(*c), t, voxel, ray, surfaceT, surfaceNormal), c->a);
+            if (accumulated.a >= settings.earlyTerminationAlpha) break;
+        }
+        return glm::vec4(glm::vec3(accumulated) + (1.0f - accumulated.a) * settings.background,
+                         accumulated.a);
+    }
+
+    const RenderInputs& in_;
+    bool mip_;
+    float step_;
+    render::TransferTable table_;
+    render::RayGeometry geometry_;
+    Sampler sample_;
+    float transferScale_ = 1.0f;
+    float transferOffset_ = 0.0f;
+    TagClasses tags_;
+    FadeWeights fade_;
+    ClipEvaluator clipPrototype_;
+};
+
+/// Every pixel into an image, or with `pick`, only `pick->pixel`, noting its first sample that
+/// adds to the picture.
+io::Image renderOrPick(const RenderInputs& in, RayPick* pick)
+{
+    const Picture picture(in);
+    const glm::ivec2 size = in.settings.size;
+    io::Image image = pick ? io::Image() : io::Image(size.x, size.y);
+    const auto renderRow = [&](int y) {
+        ClipEvaluator clip = picture.clipPrototype();
+        const int xBegin = pick ? pick->pixel.x : 0;
+        const int xEnd = pick ? pick->pixel.x + 1 : size.x;
+        for (int x = xBegin; x < xEnd; ++x) {
+            const glm::vec4 colour = picture.pixel(x, y, clip, pick);
             if (pick) continue;
             std::uint8_t* pixel = image.pixel(x, y);
             pixel[0] = toByte(colour.r);
             pixel[1] = toByte(colour.g);
             pixel[2] = toByte(colour.b);
-            pixel[3] = settings.opacityInAlpha ? toByte(pixelOpacity) : 255;
+            pixel[3] = in.settings.opacityInAlpha ? toByte(colour.a) : 255;
         }
     };
-
     if (pick) {
         renderRow(pick->pixel.y);
         return image;
     }
     // Rows are independent; split them over the cores (the reference must stay quick in tests).
-    parallelForChunks(settings.size.y, 1, [&](int begin, int end) {
+    parallelForChunks(size.y, 1, [&](int begin, int end) {
         for (int y = begin; y < end; ++y) renderRow(y);
     });
     return image;
@@ -485,24 +553,18 @@ io::Image renderOrPick(const io::Volume& volume, const render::TransferFunction&
 
 } // namespace
 
-io::Image renderReference(const io::Volume& volume, const render::TransferFunction& tf,
-                          const render::OrbitCamera& camera, const render::RenderSettings& settings,
-                          const render::ClipSet& clips, const render::TagSet& tags,
-                          const render::FadeField& fade, ReferenceClipping clipping)
+io::Image renderReference(const RenderInputs& inputs)
 {
-    return renderOrPick(volume, tf, camera, settings, clips, tags, fade, clipping, nullptr);
+    return renderOrPick(inputs, nullptr);
 }
 
-RayPick pickReference(const io::Volume& volume, const render::TransferFunction& tf,
-                      const render::OrbitCamera& camera, const render::RenderSettings& settings,
-                      const render::ClipSet& clips, const render::TagSet& tags,
-                      const render::FadeField& fade, glm::ivec2 pixel, ReferenceClipping clipping)
+RayPick pickReference(const RenderInputs& inputs, glm::ivec2 pixel)
 {
     RayPick pick;
     pick.pixel = pixel;
-    if (pixel.x < 0 || pixel.y < 0 || pixel.x >= settings.size.x || pixel.y >= settings.size.y)
-        return pick;
-    renderOrPick(volume, tf, camera, settings, clips, tags, fade, clipping, &pick);
+    const glm::ivec2 size = inputs.settings.size;
+    if (pixel.x < 0 || pixel.y < 0 || pixel.x >= size.x || pixel.y >= size.y) return pick;
+    renderOrPick(inputs, &pick);
     return pick;
 }
 

@@ -9,7 +9,7 @@
 
 // The clip set's shape is compiled in, so the loops below unroll and every branch on a
 // technique folds away (llvmpipe pays for shader code it never runs). Prepended as #defines
-// (render/src ClipRenderer and the clip parts):
+// (render/src ClipStage and the clip parts):
 //   CLIP_COUNT (1..VOLCLIP_MAX_CLIP_OBJECTS), CLIP_TECHNIQUES and CLIP_OPERATIONS (one number
 //   each, comma separated), CLIP_VOXEL_OBJECTS (true for an object of the voxel-volume family,
 //   false for one of the depth-layer family), CLIP_PROBE (0 or 1);

@@ -1,6 +1,7 @@
 #pragma once
 
 #include "volclip/gl/GlObject.h"
+#include "volclip/gl/Program.h"
 #include "volclip/io/Grid.h"
 #include "volclip/render/ClipObject.h"
 
@@ -13,12 +14,6 @@
 namespace volclip::render {
 
 class LayerTargets;
-
-/// The two families of clip techniques. Depth layers: the clip mesh rasterized into depth layers
-/// per frame, whose crossings along each ray flip its inside state (the techniques differ only
-/// in how they make the layers). Voxel volumes: a clip volume looked up per sample (the
-/// techniques differ in its texture and in how far a ray may skip without looking).
-enum class ClipFamily { DepthLayers, VoxelVolume };
 
 /// The macro that lists a family's techniques of the clip set for clip.glsl's hooks.
 inline const char* familyTechniqueList(ClipFamily family)
@@ -60,7 +55,7 @@ public:
     virtual void addDefines(const ClipSet&, std::vector<std::string>&) const {}
     /// Set object `index`'s uniforms of the ray caster `program` and bind its textures, for a
     /// volume on `volumeGrid`.
-    virtual void bind(const ClipObject& object, std::size_t index, GLuint program,
+    virtual void bind(const ClipObject& object, std::size_t index, const gl::Program& program,
                       const io::Grid& volumeGrid, GLuint linearSampler) const = 0;
 
     /// The pixels (x0, y0, x1, y1) of a `size` viewport outside which no ray meets the object;
@@ -84,12 +79,6 @@ inline void addDefine(std::vector<std::string>& defines, const std::string& defi
 inline std::string uniformIndex(std::size_t index)
 {
     return "[" + std::to_string(index) + "]";
-}
-
-/// A uniform's location by name.
-inline GLint uniformLocation(GLuint program, const std::string& name)
-{
-    return glGetUniformLocation(program, name.c_str());
 }
 
 } // namespace volclip::render

@@ -24,17 +24,21 @@ std::unique_ptr<ClipPart> make(const ClipObject& object, const ClipSet& clips)
         return std::make_unique<Part>(object);
 }
 
-/// The row of a technique drawn by class Part.
-template <class Part>
-constexpr ClipTechniqueRow row(ClipTechnique technique)
+/// The row of `technique`, drawn by class Part of the family render/core knows it by.
+template <class Part, ClipTechnique technique>
+constexpr ClipTechniqueRow row()
 {
+    static_assert(Part::kFamily == clipTechniqueTraits(technique).family,
+                  "a technique's class is of the family of its traits (ClipObject.h)");
     return {technique, Part::kFamily, make<Part>};
 }
 
 constexpr ClipTechniqueRow kTable[] = {
-    row<DepthSingle>(ClipTechnique::DepthSingle),     row<DepthPair>(ClipTechnique::DepthPair),
-    row<DepthPeel>(ClipTechnique::DepthPeel),         row<VoxelBinary>(ClipTechnique::VoxelBinary),
-    row<VoxelDistance>(ClipTechnique::VoxelDistance),
+    row<DepthSingle, ClipTechnique::DepthSingle>(),
+    row<DepthPair, ClipTechnique::DepthPair>(),
+    row<DepthPeel, ClipTechnique::DepthPeel>(),
+    row<VoxelBinary, ClipTechnique::VoxelBinary>(),
+    row<VoxelDistance, ClipTechnique::VoxelDistance>(),
 };
 static_assert(std::size(kTable) == NameTable<ClipTechnique>::entries.size(),
               "one row per clip technique");

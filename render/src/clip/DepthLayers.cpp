@@ -66,15 +66,18 @@ void DepthLayers::addDefines(const ClipSet& clips, std::vector<std::string>& def
     }
 }
 
-void DepthLayers::bind(const ClipObject&, std::size_t index, GLuint program, const io::Grid&,
-                       GLuint) const
+void DepthLayers::bind(const ClipObject&, std::size_t index, const gl::Program& program,
+                       const io::Grid&, GLuint) const
 {
     const std::string at = uniformIndex(index);
-    glProgramUniform1i(program, uniformLocation(program, "clipLayerFirst" + at), layerFirst_);
-    glProgramUniform1i(program, uniformLocation(program, "clipLayerCount" + at), layerCount_);
-    glProgramUniform1i(program, uniformLocation(program, "clipEyeInside" + at), eyeInside_ ? 1 : 0);
-    glProgramUniform4i(program, uniformLocation(program, "clipLayerRect" + at), rect_.x, rect_.y,
-                       rect_.z, rect_.w);
+    glProgramUniform1i(program.id(), gl::uniformLocation(program, "clipLayerFirst" + at),
+                       layerFirst_);
+    glProgramUniform1i(program.id(), gl::uniformLocation(program, "clipLayerCount" + at),
+                       layerCount_);
+    glProgramUniform1i(program.id(), gl::uniformLocation(program, "clipEyeInside" + at),
+                       eyeInside_ ? 1 : 0);
+    glProgramUniform4i(program.id(), gl::uniformLocation(program, "clipLayerRect" + at), rect_.x,
+                       rect_.y, rect_.z, rect_.w);
 }
 
 glm::ivec4 DepthLayers::footprint(const ClipObject&, const glm::dmat4&, glm::ivec2 size) const

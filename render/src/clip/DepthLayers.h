@@ -21,7 +21,7 @@ public:
                  int& nextLayer) final;
     int layerCount() const final { return layerCount_; }
     void addDefines(const ClipSet& clips, std::vector<std::string>& defines) const override;
-    void bind(const ClipObject& object, std::size_t index, GLuint program,
+    void bind(const ClipObject& object, std::size_t index, const gl::Program& program,
               const io::Grid& volumeGrid, GLuint linearSampler) const override;
     glm::ivec4 footprint(const ClipObject& object, const glm::dmat4& clipFromWorld,
                          glm::ivec2 size) const final;

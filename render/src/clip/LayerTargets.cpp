@@ -137,10 +137,11 @@ void LayerTargets::setObject(const glm::mat4& worldFromObject, bool wireframe, g
 {
     for (const gl::Program* program : {&layerProgram_, &fragmentsProgram_}) {
         const GLuint id = program->id();
-        glProgramUniformMatrix4fv(id, uniformLocation(id, "worldFromObject"), 1, GL_FALSE,
+        glProgramUniformMatrix4fv(id, gl::uniformLocation(*program, "worldFromObject"), 1, GL_FALSE,
                                   glm::value_ptr(worldFromObject));
-        glProgramUniform1i(id, uniformLocation(id, "wireframe"), wireframe ? 1 : 0);
-        glProgramUniform2f(id, uniformLocation(id, "layerViewport"), float(size.x), float(size.y));
+        glProgramUniform1i(id, gl::uniformLocation(*program, "wireframe"), wireframe ? 1 : 0);
+        glProgramUniform2f(id, gl::uniformLocation(*program, "layerViewport"), float(size.x),
+                           float(size.y));
     }
 }
 
@@ -156,8 +157,8 @@ void LayerTargets::renderNearest(const ClipMesh& mesh, const glm::mat4& clipFrom
     glClearNamedFramebufferfv(framebuffer_.id(), GL_COLOR,
                               GLint(bindingNumber(Binding::LayerNormal)), noNormal);
     glClearNamedFramebufferfv(framebuffer_.id(), GL_DEPTH, 0, &farDepth);
-    const GLuint program = layerProgram_.id();
-    glProgramUniformMatrix4fv(program, uniformLocation(program, "clipFromObject"), 1, GL_FALSE,
+    glProgramUniformMatrix4fv(layerProgram_.id(),
+                              gl::uniformLocation(layerProgram_, "clipFromObject"), 1, GL_FALSE,
                               glm::value_ptr(clipFromObject));
     if (cull == GL_NONE) {
         glDisable(GL_CULL_FACE);
@@ -189,10 +190,10 @@ int LayerTargets::peelInOnePass(const ClipMesh& mesh, const glm::mat4& clipFromO
     glNamedBufferSubData(depthComplexity_.id(), 0, sizeof(GLuint), &zero);
     const GLuint program = fragmentsProgram_.id();
     glUseProgram(program);
-    glProgramUniformMatrix4fv(program, uniformLocation(program, "clipFromObject"), 1, GL_FALSE,
-                              glm::value_ptr(clipFromObject));
-    glProgramUniform1i(program, uniformLocation(program, "layerFirst"), layerFirst);
-    glProgramUniform1i(program, uniformLocation(program, "layerCap"), maxPeelLayers_);
+    glProgramUniformMatrix4fv(program, gl::uniformLocation(fragmentsProgram_, "clipFromObject"), 1,
+                              GL_FALSE, glm::value_ptr(clipFromObject));
+    glProgramUniform1i(program, gl::uniformLocation(fragmentsProgram_, "layerFirst"), layerFirst);
+    glProgramUniform1i(program, gl::uniformLocation(fragmentsProgram_, "layerCap"), maxPeelLayers_);
     glBindImageTexture(bindingNumber(Binding::FragmentCounts), fragmentCounts_.id(), 0, GL_FALSE, 0,
                        GL_READ_WRITE, GL_R32UI);
     glBindImageTexture(bindingNumber(Binding::LayerDepthImage), layers_.id(), 0, GL_TRUE, 0,
@@ -217,9 +218,10 @@ int LayerTargets::peelInOnePass(const ClipMesh& mesh, const glm::mat4& clipFromO
     if (layers > 0) {
         const GLuint sort = sortProgram_.id();
         glUseProgram(sort);
-        glProgramUniform4i(sort, uniformLocation(sort, "rect"), rect.x, rect.y, rect.z, rect.w);
-        glProgramUniform1i(sort, uniformLocation(sort, "layerFirst"), layerFirst);
-        glProgramUniform1i(sort, uniformLocation(sort, "layerCount"), layers);
+        glProgramUniform4i(sort, gl::uniformLocation(sortProgram_, "rect"), rect.x, rect.y, rect.z,
+                           rect.w);
+        glProgramUniform1i(sort, gl::uniformLocation(sortProgram_, "layerFirst"), layerFirst);
+        glProgramUniform1i(sort, gl::uniformLocation(sortProgram_, "layerCount"), layers);
         const int group = kLayerSortGroupSize;
         glDispatchCompute(GLuint((rect.z - rect.x + group - 1) / group),
                           GLuint((rect.w - rect.y + group - 1) / group), 1);

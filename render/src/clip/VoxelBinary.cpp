@@ -87,7 +87,7 @@ void VoxelBinary::addDefines(const ClipSet& clips, std::vector<std::string>& def
     addDefine(defines, "CLIP_VOXEL_SKIPS");
 }
 
-void VoxelBinary::bindTechnique(const ClipObject&, std::size_t index, GLuint,
+void VoxelBinary::bindTechnique(const ClipObject&, std::size_t index, const gl::Program&,
                                 const ClipObjectTransforms&) const
 {
     glBindTextureUnit(bindingNumber(Binding::ClipBlocks, index), blocks_.id());

@@ -13,7 +13,7 @@ public:
     void addDefines(const ClipSet& clips, std::vector<std::string>& defines) const override;
 
 private:
-    void bindTechnique(const ClipObject& object, std::size_t index, GLuint program,
+    void bindTechnique(const ClipObject& object, std::size_t index, const gl::Program& program,
                        const ClipObjectTransforms& transforms) const override;
     gl::Texture blocks_;
 };

@@ -51,10 +51,12 @@ void VoxelDistance::addDefines(const ClipSet& clips, std::vector<std::string>& d
     if (bandMm_ > 0.0f) addDefine(defines, "CLIP_VOXEL_SKIPS");
 }
 
-void VoxelDistance::bindTechnique(const ClipObject& object, std::size_t index, GLuint program,
+void VoxelDistance::bindTechnique(const ClipObject& object, std::size_t index,
+                                  const gl::Program& program,
                                   const ClipObjectTransforms& transforms) const
 {
-    glProgramUniform1f(program, uniformLocation(program, "clipSafeTPerValue" + uniformIndex(index)),
+    glProgramUniform1f(program.id(),
+                       gl::uniformLocation(program, "clipSafeTPerValue" + uniformIndex(index)),
                        float(safeTPerValue(object, transforms.objectFromVoxel)));
 }
 

@@ -42,7 +42,7 @@ void VoxelVolume::addDefines(const ClipSet&, std::vector<std::string>& defines) 
     addDefine(defines, "CLIP_ANY_VOXEL");
 }
 
-void VoxelVolume::bind(const ClipObject& object, std::size_t index, GLuint program,
+void VoxelVolume::bind(const ClipObject& object, std::size_t index, const gl::Program& program,
                        const io::Grid& volumeGrid, GLuint linearSampler) const
 {
     const std::string at = uniformIndex(index);
@@ -53,10 +53,11 @@ void VoxelVolume::bind(const ClipObject& object, std::size_t index, GLuint progr
     const glm::mat4 lookupFromClipTexture =
         glm::translate(glm::mat4(1.0f), offset_) * glm::scale(glm::mat4(1.0f), scale_);
     const glm::mat4 lookupFromVoxel = lookupFromClipTexture * transforms.clipTextureFromVoxel;
-    glProgramUniformMatrix4fv(program, uniformLocation(program, "clipTextureFromVoxel" + at), 1,
+    glProgramUniformMatrix4fv(program.id(),
+                              gl::uniformLocation(program, "clipTextureFromVoxel" + at), 1,
                               GL_FALSE, glm::value_ptr(lookupFromVoxel));
-    glProgramUniformMatrix3fv(program,
-                              uniformLocation(program, "clipWorldGradientFromTexture" + at), 1,
+    glProgramUniformMatrix3fv(program.id(),
+                              gl::uniformLocation(program, "clipWorldGradientFromTexture" + at), 1,
                               GL_FALSE, glm::value_ptr(transforms.worldGradientFromTexture));
     glBindTextureUnit(bindingNumber(Binding::ClipVolumes, index), texture_.id());
     // The same texture, trilinear, for the clip surface normal.
@@ -67,15 +68,15 @@ void VoxelVolume::bind(const ClipObject& object, std::size_t index, GLuint progr
     // and the factor that makes them per clip texture coordinate.
     const glm::vec3 clipDims(clipGrid.dims);
     const glm::vec3 gradientStep = kClipGradientReach / clipDims * scale_;
-    glProgramUniform3fv(program, uniformLocation(program, "clipGradientStep" + at), 1,
+    glProgramUniform3fv(program.id(), gl::uniformLocation(program, "clipGradientStep" + at), 1,
                         glm::value_ptr(gradientStep));
-    glProgramUniform3fv(program, uniformLocation(program, "clipGradientScale" + at), 1,
+    glProgramUniform3fv(program.id(), gl::uniformLocation(program, "clipGradientScale" + at), 1,
                         glm::value_ptr(clipDims));
     const glm::vec3 insideLow = insideLow_ * scale_ + offset_;
     const glm::vec3 insideHigh = insideHigh_ * scale_ + offset_;
-    glProgramUniform3fv(program, uniformLocation(program, "clipInsideLow" + at), 1,
+    glProgramUniform3fv(program.id(), gl::uniformLocation(program, "clipInsideLow" + at), 1,
                         glm::value_ptr(insideLow));
-    glProgramUniform3fv(program, uniformLocation(program, "clipInsideHigh" + at), 1,
+    glProgramUniform3fv(program.id(), gl::uniformLocation(program, "clipInsideHigh" + at), 1,
                         glm::value_ptr(insideHigh));
 }
 

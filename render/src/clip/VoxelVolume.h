@@ -15,7 +15,7 @@ public:
     static constexpr ClipFamily kFamily = ClipFamily::VoxelVolume;
     ClipFamily family() const final { return kFamily; }
     void addDefines(const ClipSet& clips, std::vector<std::string>& defines) const override;
-    void bind(const ClipObject& object, std::size_t index, GLuint program,
+    void bind(const ClipObject& object, std::size_t index, const gl::Program& program,
               const io::Grid& volumeGrid, GLuint linearSampler) const final;
     glm::ivec4 footprint(const ClipObject& object, const glm::dmat4& clipFromWorld,
                          glm::ivec2 size) const final;
@@ -26,7 +26,8 @@ protected:
     explicit VoxelVolume(const ClipObject& object);
 
     /// The technique's own uniforms and textures for object `index`.
-    virtual void bindTechnique(const ClipObject& object, std::size_t index, GLuint program,
+    virtual void bindTechnique(const ClipObject& object, std::size_t index,
+                               const gl::Program& program,
                                const ClipObjectTransforms& transforms) const = 0;
 
     /// The texture the lookups sample (outside it: outside the object), with GL_NEAREST or

@@ -28,10 +28,10 @@ void FadeStage::addDefines(const ProgramShape& shape, std::vector<std::string>& 
     if (active(shape.mip)) defines.emplace_back("FADE");
 }
 
-void FadeStage::bind(const gl::Program& program, const StageFrame& frame) const
+void FadeStage::bind(const gl::Program& program, const ProgramShape&, const StageFrame& frame) const
 {
     if (!active(frame.mip)) return;
-    glProgramUniformMatrix4fv(program.id(), stageUniform(program, "fadeTextureFromVoxel"), 1,
+    glProgramUniformMatrix4fv(program.id(), gl::uniformLocation(program, "fadeTextureFromVoxel"), 1,
                               GL_FALSE, glm::value_ptr(textureFromVoxel_));
     glBindTextureUnit(bindingNumber(Binding::Fade), texture_.id());
 }

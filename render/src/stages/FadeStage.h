@@ -10,7 +10,7 @@
 namespace volclip::render {
 
 /// Smooth fading (paper §7): every sample's opacity scaled by the fade field's weight, looked up
-/// trilinearly on the field's own grid (FADE in raycast.frag and slices.frag). MIP ignores it.
+/// trilinearly on the field's own grid (FADE, fade.glsl). MIP ignores it.
 class FadeStage final : public RayCasterStage {
 public:
     /// Upload the field (1 byte per voxel of its grid) for a volume on `volumeGrid`; empty: none.
@@ -19,7 +19,8 @@ public:
     bool active(bool mip) const { return enabled_ && texture_ && !mip; }
 
     void addDefines(const ProgramShape& shape, std::vector<std::string>& defines) const override;
-    void bind(const gl::Program& program, const StageFrame& frame) const override;
+    void bind(const gl::Program& program, const ProgramShape& shape,
+              const StageFrame& frame) const override;
     std::size_t gpuBytes() const override;
 
 private:

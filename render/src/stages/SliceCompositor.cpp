@@ -52,18 +52,20 @@ SliceCompositor::Planes SliceCompositor::planes(const StageFrame& frame) const
     return p;
 }
 
-void SliceCompositor::bind(const gl::Program& program, const StageFrame& frame) const
+void SliceCompositor::bind(const gl::Program& program, const ProgramShape& shape,
+                           const StageFrame& frame) const
 {
+    if (!shape.slices) return;
     const Planes p = planes(frame);
     const GLuint id = program.id();
-    glProgramUniform3f(id, stageUniform(program, "eyeWorld"), float(p.eye.x), float(p.eye.y),
+    glProgramUniform3f(id, gl::uniformLocation(program, "eyeWorld"), float(p.eye.x), float(p.eye.y),
                        float(p.eye.z));
-    glProgramUniform3f(id, stageUniform(program, "forwardWorld"), float(p.forward.x),
+    glProgramUniform3f(id, gl::uniformLocation(program, "forwardWorld"), float(p.forward.x),
                        float(p.forward.y), float(p.forward.z));
-    glProgramUniform1f(id, stageUniform(program, "firstSliceMm"), float(p.firstMm));
-    glProgramUniform1f(id, stageUniform(program, "sliceSpacingMm"), float(p.spacingMm));
-    glProgramUniform4f(id, stageUniform(program, "proxyRect"), float(p.low.x), float(p.low.y),
-                       float(p.high.x), float(p.high.y));
+    glProgramUniform1f(id, gl::uniformLocation(program, "firstSliceMm"), float(p.firstMm));
+    glProgramUniform1f(id, gl::uniformLocation(program, "sliceSpacingMm"), float(p.spacingMm));
+    glProgramUniform4f(id, gl::uniformLocation(program, "proxyRect"), float(p.low.x),
+                       float(p.low.y), float(p.high.x), float(p.high.y));
 }
 
 void SliceCompositor::ensureTarget(glm::ivec2 size)
@@ -94,8 +96,6 @@ void SliceCompositor::draw(const gl::Program& program, const gl::Program* unclip
     const glm::ivec2 size(viewport.z, viewport.w);
     ensureTarget(size);
     const int count = planes(frame).count;
-    for (const gl::Program* slicing : {&program, unclipped})
-        if (slicing) bind(*slicing, frame);
 
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, framebuffer_.id());
     glViewport(0, 0, size.x, size.y);
@@ -114,9 +114,11 @@ void SliceCompositor::draw(const gl::Program& program, const gl::Program* unclip
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, GLuint(target));
     glViewport(viewport.x, viewport.y, viewport.z, viewport.w);
     const GLuint compose = compose_.id();
-    glProgramUniform3f(compose, stageUniform(compose_, "background"), frame.settings.background.r,
-                       frame.settings.background.g, frame.settings.background.b);
-    glProgramUniform2i(compose, stageUniform(compose_, "viewportOrigin"), viewport.x, viewport.y);
+    glProgramUniform3f(compose, gl::uniformLocation(compose_, "background"),
+                       frame.settings.background.r, frame.settings.background.g,
+                       frame.settings.background.b);
+    glProgramUniform2i(compose, gl::uniformLocation(compose_, "viewportOrigin"), viewport.x,
+                       viewport.y);
     glBindTextureUnit(bindingNumber(Binding::Slices), sum_.id());
     glUseProgram(compose);
     glDrawArrays(GL_TRIANGLES, 0, 3);

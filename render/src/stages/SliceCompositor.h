@@ -18,12 +18,13 @@ public:
 
     void addDefines(const ProgramShape& shape, std::vector<std::string>& defines) const override;
     /// The slice planes' uniforms of a slicing program.
-    void bind(const gl::Program& program, const StageFrame& frame) const override;
+    void bind(const gl::Program& program, const ProgramShape& shape,
+              const StageFrame& frame) const override;
     std::size_t gpuBytes() const override;
 
     /// Draw the slices with `program` inside `footprint` (pixels of the viewport) and with
-    /// `unclipped` (when given) outside it, then compose them into the bound draw framebuffer
-    /// inside `viewport`. Leaves `volumeTexture` on its unit.
+    /// `unclipped` (when given) outside it, both bound for the frame (bind()), then compose them
+    /// into the bound draw framebuffer inside `viewport`. Leaves `volumeTexture` on its unit.
     void draw(const gl::Program& program, const gl::Program* unclipped, glm::ivec4 footprint,
               const StageFrame& frame, glm::ivec4 viewport, GLuint volumeTexture);
 

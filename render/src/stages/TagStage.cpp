@@ -98,17 +98,18 @@ bool TagStage::slicePairs() const
     return tags_.smoothBoundaries && tags_.styles.size() <= std::size_t(kMaxSlicePairTags);
 }
 
-bool TagStage::exemptFromClipping(bool mip) const
+bool TagStage::showsClippedAway(bool mip) const
 {
     return active(mip) &&
            (!tags_.untagged.clipped || firstUnclippedRow_ <= std::uint16_t(tags_.styles.size()));
 }
 
-void TagStage::prepare(const TransferFunction& tf, float step, double scale, double offset)
+void TagStage::prepare(const StageFrame& frame)
 {
-    if (step == tablesStep_) return;
-    const TagTables tables = bakeTagTables(tf, tags_, kTransferTableSize);
-    mapping_ = tables.rows[0].coordinateMapping(scale, offset);
+    const float step = frame.step;
+    if (!active(frame.mip) || step == tablesStep_) return;
+    const TagTables tables = bakeTagTables(frame.volume.tf, tags_, kTransferTableSize);
+    mapping_ = tables.rows[0].coordinateMapping(frame.volume.scale, frame.volume.offset);
     for (std::size_t tag = 0; tag < tables.rows.size(); ++tag) {
         const TransferTable corrected = correctedForStep(tables.rows[tag], step);
         glTextureSubImage2D(tablesTexture_.id(), 0, 0, GLint(gpuTagOf_[tag]), kTransferTableSize, 1,
@@ -117,13 +118,12 @@ void TagStage::prepare(const TransferFunction& tf, float step, double scale, dou
     tablesStep_ = step;
 }
 
-void TagStage::addOccupancy(const TransferFunction& tf, const BlockGrid& blocks, double scale,
-                            double offset, std::vector<std::uint8_t>& occupied) const
+void TagStage::addOccupancy(const StageVolume& volume, std::vector<std::uint8_t>& occupied) const
 {
     if (tags_.empty()) return;
-    const TagTables tables = bakeTagTables(tf, tags_, kTransferTableSize);
+    const TagTables tables = bakeTagTables(volume.tf, tags_, kTransferTableSize);
     const std::vector<std::uint8_t> tagged =
-        blocks.occupancy(scale, offset, tables.rows, tagsPerBlock_);
+        volume.blocks.occupancy(volume.scale, volume.offset, tables.rows, tagsPerBlock_);
     for (std::size_t b = 0; b < occupied.size(); ++b) {
         const std::vector<std::uint16_t>& present = tagsPerBlock_[b];
         const bool anyTag = !present.empty() && present.back() != 0;
@@ -138,17 +138,17 @@ void TagStage::addDefines(const ProgramShape& shape, std::vector<std::string>& d
     defines.emplace_back("TAGS");
     if (tags_.smoothBoundaries) defines.emplace_back("TAG_SMOOTH");
     if (slicePairs()) defines.emplace_back("TAG_SLICE_PAIRS");
-    if (shape.withClip && exemptFromClipping(shape.mip)) defines.emplace_back("TAG_CLIP_EXEMPT");
+    if (shape.withClip && showsClippedAway(shape.mip)) defines.emplace_back("TAG_CLIP_EXEMPT");
 }
 
-void TagStage::bind(const gl::Program& program, const StageFrame& frame) const
+void TagStage::bind(const gl::Program& program, const ProgramShape&, const StageFrame& frame) const
 {
     if (!active(frame.mip)) return;
     const GLuint id = program.id();
-    glProgramUniform1f(id, stageUniform(program, "tagTransferScale"), float(mapping_.x));
-    glProgramUniform1f(id, stageUniform(program, "tagTransferOffset"), float(mapping_.y));
-    glProgramUniform1ui(id, stageUniform(program, "tagFirstUnclipped"), firstUnclippedRow_);
-    glProgramUniform1i(id, stageUniform(program, "tagUntaggedUnclipped"),
+    glProgramUniform1f(id, gl::uniformLocation(program, "tagTransferScale"), float(mapping_.x));
+    glProgramUniform1f(id, gl::uniformLocation(program, "tagTransferOffset"), float(mapping_.y));
+    glProgramUniform1ui(id, gl::uniformLocation(program, "tagFirstUnclipped"), firstUnclippedRow_);
+    glProgramUniform1i(id, gl::uniformLocation(program, "tagUntaggedUnclipped"),
                        tags_.untagged.clipped ? 0 : 1);
     glBindTextureUnit(bindingNumber(Binding::TagVolume), tagTexture_.id());
     glBindTextureUnit(bindingNumber(Binding::TagTransfer), tablesTexture_.id());

@@ -26,18 +26,19 @@ public:
     bool present() const { return !tags_.empty(); }
     bool active(bool mip) const { return enabled_ && !tags_.empty() && !mip; }
     /// Some tags show where clip objects cut the volume away (TAG_CLIP_EXEMPT).
-    bool exemptFromClipping(bool mip) const;
+    bool showsClippedAway(bool mip) const override;
 
-    /// The transfer function changed: the tables are baked again before the next frame.
-    void transferFunctionChanged() { tablesStep_ = -1.0f; }
-    /// Bake and upload the tables for `step` if they are not for it already.
-    void prepare(const TransferFunction& tf, float step, double scale, double offset);
-    /// The tag bits of the block occupancy (kOccupiedTagged, kOccupiedHasTag) added to `occupied`.
-    void addOccupancy(const TransferFunction& tf, const BlockGrid& blocks, double scale,
-                      double offset, std::vector<std::uint8_t>& occupied) const;
+    /// The tables are baked again before the next frame.
+    void transferFunctionChanged() override { tablesStep_ = -1.0f; }
+    /// Bake and upload the tables for the frame's step if they are not for it already.
+    void prepare(const StageFrame& frame) override;
+    /// The tag bits of the block occupancy: kOccupiedTagged, kOccupiedHasTag.
+    void addOccupancy(const StageVolume& volume,
+                      std::vector<std::uint8_t>& occupied) const override;
 
     void addDefines(const ProgramShape& shape, std::vector<std::string>& defines) const override;
-    void bind(const gl::Program& program, const StageFrame& frame) const override;
+    void bind(const gl::Program& program, const ProgramShape& shape,
+              const StageFrame& frame) const override;
     std::size_t gpuBytes() const override;
 
 private:

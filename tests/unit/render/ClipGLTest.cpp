@@ -587,7 +587,7 @@ TEST_F(ClipGLTest, VoxelClipSurfaceNormalsAreSmooth)
     std::cout << "[ shading  ] voxel-distance on a 40 x 64 x 24 clip grid: " << lit << " levels\n";
     EXPECT_LT(lit, 8.0); // coarser on two axes than the 64^3 grid above
     VOLCLIP_EXPECT_IMAGES_CLOSE("voxel-distance-skewed-grid", render(clips),
-                                reference::renderReference(flat, tf_, camera_, settings_, clips),
+                                reference::renderReference({flat, tf_, camera_, settings_, clips}),
                                 kVoxelLookups);
 }
 

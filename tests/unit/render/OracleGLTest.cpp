@@ -259,7 +259,7 @@ TEST_F(OracleGLTest, BrightVoxelsAppearWhereAPinholeCameraPutsThem)
         }
         const TransferFunction tf = brightVoxelTf();
         const io::Image onGpu = gpu(c.volume, tf, c.camera, c.settings);
-        const io::Image onCpu = reference::renderReference(c.volume, tf, c.camera, c.settings);
+        const io::Image onCpu = reference::renderReference({c.volume, tf, c.camera, c.settings});
         EXPECT_TRUE(spotsAt(onGpu, c.expected, kSpotPixels)) << "GPU";
         EXPECT_TRUE(spotsAt(onCpu, c.expected, kSpotPixels)) << "reference";
         for (const io::Image* image : {&onGpu, &onCpu})
@@ -364,7 +364,7 @@ TEST_F(OracleGLTest, CompositingThroughAConstantMediumFollowsEmissionAbsorption)
             const auto onGpu =
                 pixelNear(gpu(medium.volume, medium.tf, camera, settings), 16, 16, expected, 0.6);
             const auto onCpu =
-                pixelNear(reference::renderReference(medium.volume, medium.tf, camera, settings),
+                pixelNear(reference::renderReference({medium.volume, medium.tf, camera, settings}),
                           16, 16, expected, 0.6);
             std::cout << "[ oracle   ] axis " << axis << ", step " << step << ": GPU "
                       << onGpu.message() << "; reference " << onCpu.message() << "\n";
@@ -501,7 +501,7 @@ TEST_F(OracleGLTest, MaximumIntensityProjectionShowsTheKnownMaximumAlongEachRay)
     EXPECT_GT(known[1], 20);   // measured 25
     EXPECT_GT(known[2], 2000); // measured 2860
     EXPECT_TRUE(scene.check(
-        reference::renderReference(scene.volume, scene.tf, scene.camera, scene.settings), known))
+        reference::renderReference({scene.volume, scene.tf, scene.camera, scene.settings}), known))
         << "reference";
     std::cout << "[ oracle   ] MIP: pixels of known maximum 900, 650, 200: " << known[0] << ", "
               << known[1] << ", " << known[2] << "\n";
@@ -741,7 +741,7 @@ TEST_F(OracleGLTest, ClipObjectsLeaveWhatTheirExactGeometryLeaves)
                 const io::Image onGpu =
                     gpu(medium.volume, medium.tf, medium.camera, medium.settings, clips);
                 const io::Image onCpu = reference::renderReference(
-                    medium.volume, medium.tf, medium.camera, medium.settings, clips);
+                    {medium.volume, medium.tf, medium.camera, medium.settings, clips});
                 const auto gpuResult = clippedAsTheShapeSays(
                     onGpu, medium, c.analytic, mode, tolerance, samples, maxOutsideFor(technique));
                 const auto cpuResult = clippedAsTheShapeSays(
@@ -784,8 +784,8 @@ TEST_F(OracleGLTest, ASphereCentredInTheViewClipsExactlyAtAnOddSize)
             mode, tolerance, samples, maxOutsideFor(ClipTechnique::DepthPeel)))
             << "GPU";
         EXPECT_TRUE(clippedAsTheShapeSays(
-            reference::renderReference(medium.volume, medium.tf, medium.camera, medium.settings,
-                                       clips),
+            reference::renderReference(
+                {medium.volume, medium.tf, medium.camera, medium.settings, clips}),
             medium, analytic, mode, tolerance, samples, maxOutsideFor(ClipTechnique::DepthPeel)))
             << "reference";
     }

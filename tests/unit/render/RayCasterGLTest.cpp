@@ -31,7 +31,7 @@ protected:
         RayCaster rayCaster(volume);
         rayCaster.setTransferFunction(tf);
         return {rayCaster.render(camera, settings),
-                reference::renderReference(volume, tf, camera, settings)};
+                reference::renderReference({volume, tf, camera, settings})};
     }
 
     std::unique_ptr<gl::Context> context_;

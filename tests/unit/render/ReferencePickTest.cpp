@@ -65,7 +65,7 @@ struct PickCase {
 
     reference::RayPick pick(glm::ivec2 pixel, const ClipSet& clips = {}) const
     {
-        return reference::pickReference(volume, stepTf(), camera, settings, clips, {}, {}, pixel);
+        return reference::pickReference({volume, stepTf(), camera, settings, clips}, pixel);
     }
 };
 

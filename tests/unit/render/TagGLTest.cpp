@@ -190,8 +190,8 @@ TEST_F(TagGLTest, SmoothTagsBelowTheFirstSliceClampToIt)
     rayCaster.setTransferFunction(opaque);
     rayCaster.setTagSet(tags);
     const io::Image image = rayCaster.render(below, settings_);
-    const io::Image expected =
-        reference::renderReference(block, opaque, below, settings_, {}, tags);
+    const io::Image expected = reference::renderReference(
+        {.volume = block, .tf = opaque, .camera = below, .settings = settings_, .tags = tags});
     VOLCLIP_EXPECT_IMAGES_CLOSE("tags-first-slice", image, expected, test::kRoundingOnly);
     const std::uint8_t* centre = image.pixel(settings_.size.x / 2, settings_.size.y / 2);
     EXPECT_GT(int(centre[0]), 2 * int(centre[1])); // red: slice 0 seen first
@@ -209,8 +209,8 @@ TEST_F(TagGLTest, ATransferFunctionChangedAfterTheTagsTakesEffect)
         transferFunctionPreset("mr-translucent", {volume_.minValue, volume_.maxValue});
     rayCaster.setTransferFunction(other);
     const io::Image changed = rayCaster.render(camera_, settings_);
-    const io::Image expected =
-        reference::renderReference(volume_, other, camera_, settings_, {}, tags_);
+    const io::Image expected = reference::renderReference(
+        {.volume = volume_, .tf = other, .camera = camera_, .settings = settings_, .tags = tags_});
     VOLCLIP_EXPECT_IMAGES_CLOSE("tags-new-tf", changed, expected, test::kRoundingOnly);
     EXPECT_LT(compareImages(changed, gpu({}, tags_), 8).psnrDb,
               20.0); // a different picture: measured 14.3 dB

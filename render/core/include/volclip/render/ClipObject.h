@@ -9,7 +9,9 @@
 #include <glm/glm.hpp>
 #include <glm/gtc/type_precision.hpp>
 
+#include <cstddef>
 #include <cstdint>
+#include <iterator>
 #include <memory>
 #include <string>
 #include <vector>
@@ -28,7 +30,43 @@ enum class ClipTechnique {
 /// Probe keeps the inside of the clip object, cut removes it (paper §6: 1 - v).
 enum class ClipMode { Probe, Cut };
 
-bool isDepthTechnique(ClipTechnique technique);
+/// The two families of clip techniques. Depth layers: the clip mesh rasterized into depth layers
+/// per frame, whose crossings along each ray flip its inside state (the techniques differ only
+/// in how they make the layers). Voxel volumes: a clip volume looked up per sample (the
+/// techniques differ in its texture and in how far a ray may skip without looking).
+enum class ClipFamily { DepthLayers, VoxelVolume };
+
+/// What is known of a technique without GL (the scene, the reference renderer): its family and,
+/// for a voxel technique, the clip volume it takes and how it is looked up. The GPU side of a
+/// technique is its row in render/src clip/ClipTechniques.cpp, whose family is checked against
+/// this one at compile time.
+struct ClipTechniqueTraits {
+    ClipTechnique technique;
+    ClipFamily family;
+    /// The clip volume holds signed distances (else inside or outside).
+    bool distanceVolume = false;
+    /// The clip volume is looked up nearest (else trilinear).
+    bool nearestLookup = false;
+};
+
+/// One row per technique, in the enum's order.
+inline constexpr ClipTechniqueTraits kClipTechniqueTraits[] = {
+    {ClipTechnique::DepthSingle, ClipFamily::DepthLayers},
+    {ClipTechnique::DepthPair, ClipFamily::DepthLayers},
+    {ClipTechnique::DepthPeel, ClipFamily::DepthLayers},
+    {ClipTechnique::VoxelBinary, ClipFamily::VoxelVolume, false, true},
+    {ClipTechnique::VoxelDistance, ClipFamily::VoxelVolume, true, false},
+};
+
+constexpr const ClipTechniqueTraits& clipTechniqueTraits(ClipTechnique technique)
+{
+    return kClipTechniqueTraits[std::size_t(technique)];
+}
+
+constexpr bool isDepthTechnique(ClipTechnique technique)
+{
+    return clipTechniqueTraits(technique).family == ClipFamily::DepthLayers;
+}
 
 /// The clip volume type the segmentation makes (one type for producer and renderer).
 using ClipVolume = io::ClipVolume;
@@ -132,6 +170,17 @@ struct NameTable<render::ClipTechnique> {
         {render::ClipTechnique::VoxelDistance, "voxel-distance"},
     }};
 };
+
+namespace render::detail {
+constexpr bool traitsInEnumOrder()
+{
+    for (std::size_t i = 0; i < std::size(kClipTechniqueTraits); ++i)
+        if (kClipTechniqueTraits[i].technique != NameTable<ClipTechnique>::entries[i].value)
+            return false;
+    return std::size(kClipTechniqueTraits) == NameTable<ClipTechnique>::entries.size();
+}
+static_assert(traitsInEnumOrder(), "one trait row per clip technique, in the enum's order");
+} // namespace render::detail
 
 template <>
 struct NameTable<render::ClipMode> {

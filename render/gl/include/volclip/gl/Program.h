@@ -28,4 +28,15 @@ Program buildProgram(const std::vector<ShaderStage>& stages,
                      const std::vector<std::string>& defines,
                      const render::ShaderFileProvider& files);
 
+/// A uniform's location in `program` by name; -1 where the program has none, which
+/// glProgramUniform* ignores (a variant without the feature). The one lookup of uniforms.
+inline GLint uniformLocation(const Program& program, const char* name)
+{
+    return glGetUniformLocation(program.id(), name);
+}
+inline GLint uniformLocation(const Program& program, const std::string& name)
+{
+    return uniformLocation(program, name.c_str());
+}
+
 } // namespace volclip::gl

@@ -11,13 +11,6 @@
 
 namespace volclip::reference {
 
-/// The CPU reference renderer: the GPU ray caster's sampling (trilinear as GL_LINEAR with
-/// clamp-to-edge), transfer table lookup, shading and front-to-back compositing, computed
-/// plainly per sample with no acceleration, so tests can use it as the oracle. No GL.
-io::Image renderReference(const io::Volume& volume, const render::TransferFunction& tf,
-                          const render::OrbitCamera& camera,
-                          const render::RenderSettings& settings);
-
 /// How the reference decides clip visibility.
 enum class ReferenceClipping {
     /// Mesh objects (depth techniques) exactly, by ray-mesh intersection and parity; voxel
@@ -28,26 +21,35 @@ enum class ReferenceClipping {
     ExactMeshes,
 };
 
-/// The same with clip objects (CSG region, probe or cut).
-io::Image renderReference(const io::Volume& volume, const render::TransferFunction& tf,
-                          const render::OrbitCamera& camera, const render::RenderSettings& settings,
-                          const render::ClipSet& clips,
-                          ReferenceClipping clipping = ReferenceClipping::AsTechniques);
+/// The inputs of a stage that is off.
+inline const render::ClipSet kNoClips{};
+inline const render::TagSet kNoTags{};
+inline const render::FadeField kNoFade{};
 
-/// The same with tags (paper §7): each sample's tag (render::tagAt) picks its transfer table;
-/// clipped-away samples of tags exempt from clipping still show. MIP ignores tags.
-io::Image renderReference(const io::Volume& volume, const render::TransferFunction& tf,
-                          const render::OrbitCamera& camera, const render::RenderSettings& settings,
-                          const render::ClipSet& clips, const render::TagSet& tags,
-                          ReferenceClipping clipping = ReferenceClipping::AsTechniques);
+/// What a picture is made of, as the GPU ray caster takes it: the volume, its transfer function,
+/// the view and the settings, and the inputs of its stages, each off when empty. Referenced,
+/// not copied: they outlive the call.
+struct RenderInputs {
+    const io::Volume& volume;
+    const render::TransferFunction& tf;
+    const render::OrbitCamera& camera;
+    const render::RenderSettings& settings;
+    /// Clip objects (CSG region, probe or cut) and planes.
+    const render::ClipSet& clips = kNoClips;
+    /// Tags (paper §7): each sample's tag (render::tagAt) picks its transfer table;
+    /// clipped-away samples of tags exempt from clipping still show. MIP ignores tags.
+    const render::TagSet& tags = kNoTags;
+    /// Smooth fading: each sample's opacity scaled by the fade field's trilinear weight
+    /// (render::fadeWeightAt). MIP ignores fading.
+    const render::FadeField& fade = kNoFade;
+    ReferenceClipping clipping = ReferenceClipping::AsTechniques;
+};
 
-/// The same with smooth fading: each sample's opacity scaled by the fade field's trilinear
-/// weight (render::fadeWeightAt). MIP ignores fading.
-io::Image renderReference(const io::Volume& volume, const render::TransferFunction& tf,
-                          const render::OrbitCamera& camera, const render::RenderSettings& settings,
-                          const render::ClipSet& clips, const render::TagSet& tags,
-                          const render::FadeField& fade,
-                          ReferenceClipping clipping = ReferenceClipping::AsTechniques);
+/// The CPU reference renderer: the GPU ray caster's sampling (trilinear as GL_LINEAR with
+/// clamp-to-edge), transfer table lookup, its stages (clipping, tags, fading), shading and
+/// front-to-back compositing, computed plainly per sample with no acceleration, so tests can use
+/// it as the oracle. No GL.
+io::Image renderReference(const RenderInputs& inputs);
 
 /// What a pixel's ray shows first (the point a person looks at there).
 struct RayPick {
@@ -61,10 +63,6 @@ struct RayPick {
 
 /// The first sample along pixel `pixel`'s ray that adds to the picture, as renderReference
 /// classifies, clips, tags and fades it (for MIP: the sample of the maximum). One ray only.
-RayPick pickReference(const io::Volume& volume, const render::TransferFunction& tf,
-                      const render::OrbitCamera& camera, const render::RenderSettings& settings,
-                      const render::ClipSet& clips, const render::TagSet& tags,
-                      const render::FadeField& fade, glm::ivec2 pixel,
-                      ReferenceClipping clipping = ReferenceClipping::AsTechniques);
+RayPick pickReference(const RenderInputs& inputs, glm::ivec2 pixel);
 
 } // namespace volclip::reference

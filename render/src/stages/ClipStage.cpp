@@ -1,19 +1,24 @@
-#include "ClipRenderer.h"
+#include "stages/ClipStage.h"
 
 #include "clip/ClipTechniques.h"
 
 #include "volclip/gl/Debug.h"
 #include "volclip/core/Error.h"
+#include "volclip/render/RayGeometry.h"
+
+#include <glm/gtc/type_ptr.hpp>
 
 #include <string>
 
 namespace volclip::render {
 
-void ClipRenderer::setClipSet(const ClipSet& clips)
+void ClipStage::setClipSet(const ClipSet& clips)
 {
     VOLCLIP_CHECK(int(clips.objects.size()) <= kMaxClipObjects);
-    // A technique that lacks its geometry throws: then no clip set is left, not half of one.
+    // A technique that lacks its geometry throws: then no clip objects are left, not half of
+    // them, and the planes.
     clips_ = {};
+    clips_.planes = clips.planes;
     parts_.clear();
     std::vector<std::unique_ptr<ClipPart>> parts;
     for (const ClipObject& object : clips.objects) parts.push_back(makeClipPart(object, clips));
@@ -34,9 +39,23 @@ void ClipRenderer::setClipSet(const ClipSet& clips)
     layerCount_.assign(parts_.size(), 0);
 }
 
-void ClipRenderer::prepare(const glm::dmat4& clipFromWorld, const glm::dvec3& eyeWorld,
-                           glm::ivec2 size)
+void ClipStage::setPlanes(const std::vector<ClipPlane>& planes)
 {
+    VOLCLIP_CHECK(planes.size() == clips_.planes.size());
+    clips_.planes = planes;
+}
+
+void ClipStage::setTransform(std::size_t object, const glm::dmat4& worldFromObject)
+{
+    VOLCLIP_CHECK(object < clips_.objects.size());
+    clips_.objects[object].worldFromObject = worldFromObject;
+}
+
+void ClipStage::prepare(const StageFrame& stageFrame)
+{
+    if (!active()) return;
+    const glm::dmat4 clipFromWorld = stageFrame.geometry.clipFromWorld;
+    const glm::ivec2 size = stageFrame.geometry.size;
     targets_.beginFrame();
     layerCount_.assign(parts_.size(), 0);
     int totalLayers = 0;
@@ -46,7 +65,7 @@ void ClipRenderer::prepare(const glm::dmat4& clipFromWorld, const glm::dvec3& ey
     }
     if (totalLayers == 0) return;
 
-    const ClipFrame frame{clipFromWorld, eyeWorld, size,
+    const ClipFrame frame{clipFromWorld, stageFrame.camera.eyeWorld(), size,
                           clips_.overlayOpacity > 0.0f && clips_.overlayWireframe};
     const GLint previousFramebuffer = targets_.bind(size, totalLayers);
     int nextLayer = 0;
@@ -58,8 +77,9 @@ void ClipRenderer::prepare(const glm::dmat4& clipFromWorld, const glm::dvec3& ey
     targets_.unbind(previousFramebuffer);
 }
 
-std::vector<std::string> ClipRenderer::shaderDefines(bool shading) const
+void ClipStage::addDefines(const ProgramShape& shape, std::vector<std::string>& defines) const
 {
+    if (!shape.withClip) return;
     // The shaders' VOLCLIP_TECHNIQUE_* and VOLCLIP_OPERATION_* are the enums' values.
     std::string techniques;
     std::string operations;
@@ -70,14 +90,15 @@ std::vector<std::string> ClipRenderer::shaderDefines(bool shading) const
         operations += separator + std::to_string(int(clips_.objects[i].operation));
         voxel += separator + (parts_[i]->family() == ClipFamily::VoxelVolume ? "true" : "false");
     }
-    std::vector<std::string> defines = {
-        "CLIP",
-        "CLIP_COUNT " + std::to_string(clips_.objects.size()),
-        "CLIP_TECHNIQUES " + techniques,
-        "CLIP_OPERATIONS " + operations,
-        "CLIP_VOXEL_OBJECTS " + voxel,
-        std::string("CLIP_PROBE ") + (clips_.mode == ClipMode::Probe ? "1" : "0"),
-    };
+    defines.insert(defines.end(),
+                   {
+                       "CLIP",
+                       "CLIP_COUNT " + std::to_string(clips_.objects.size()),
+                       "CLIP_TECHNIQUES " + techniques,
+                       "CLIP_OPERATIONS " + operations,
+                       "CLIP_VOXEL_OBJECTS " + voxel,
+                       std::string("CLIP_PROBE ") + (clips_.mode == ClipMode::Probe ? "1" : "0"),
+                   });
     // Each technique present once, and its family's list of them for clip.glsl's hooks.
     for (const ClipFamily family : {ClipFamily::DepthLayers, ClipFamily::VoxelVolume}) {
         std::vector<std::string> present;
@@ -92,11 +113,11 @@ std::vector<std::string> ClipRenderer::shaderDefines(bool shading) const
         defines.push_back(list);
     }
     for (const auto& part : parts_) part->addDefines(clips_, defines);
-    if (shading && clips_.surfaceShadingVoxels > 0.0f) defines.emplace_back("CLIP_SURFACE_SHADING");
-    return defines;
+    if (shape.shading && clips_.surfaceShadingVoxels > 0.0f)
+        defines.emplace_back("CLIP_SURFACE_SHADING");
 }
 
-glm::ivec4 ClipRenderer::footprint(const glm::dmat4& clipFromWorld, glm::ivec2 size) const
+glm::ivec4 ClipStage::footprint(const glm::dmat4& clipFromWorld, glm::ivec2 size) const
 {
     glm::ivec4 footprint(size.x, size.y, 0, 0); // empty
     for (std::size_t i = 0; i < parts_.size(); ++i) {
@@ -109,18 +130,28 @@ glm::ivec4 ClipRenderer::footprint(const glm::dmat4& clipFromWorld, glm::ivec2 s
     return footprint;
 }
 
-void ClipRenderer::bind(GLuint program, const io::Grid& volumeGrid) const
+void ClipStage::bind(const gl::Program& program, const ProgramShape& shape,
+                     const StageFrame& frame) const
 {
+    const io::Grid& volumeGrid = frame.volume.grid;
+    const GLuint id = program.id();
+    const std::vector<glm::vec4> planes =
+        enabled_ ? voxelPlanes(clips_.planes, volumeGrid) : std::vector<glm::vec4>{};
+    glProgramUniform1i(id, gl::uniformLocation(program, "clipPlaneCount"), GLint(planes.size()));
+    if (!planes.empty())
+        glProgramUniform4fv(id, gl::uniformLocation(program, "clipPlanesVoxel"),
+                            GLsizei(planes.size()), glm::value_ptr(planes[0]));
+    if (!shape.withClip) return;
     for (std::size_t i = 0; i < parts_.size(); ++i)
         parts_[i]->bind(clips_.objects[i], i, program, volumeGrid, linearSampler_.id());
     targets_.bindLayers();
-    glProgramUniform1f(program, uniformLocation(program, "clipSurfaceShading"),
+    glProgramUniform1f(id, gl::uniformLocation(program, "clipSurfaceShading"),
                        clips_.surfaceShadingVoxels);
-    glProgramUniform4f(program, uniformLocation(program, "clipOverlay"), clips_.overlayColour.r,
+    glProgramUniform4f(id, gl::uniformLocation(program, "clipOverlay"), clips_.overlayColour.r,
                        clips_.overlayColour.g, clips_.overlayColour.b, clips_.overlayOpacity);
 }
 
-std::size_t ClipRenderer::gpuBytes() const
+std::size_t ClipStage::gpuBytes() const
 {
     std::size_t bytes = targets_.gpuBytes();
     for (std::size_t i = 0; i < parts_.size(); ++i) bytes += parts_[i]->gpuBytes(clips_.objects[i]);
