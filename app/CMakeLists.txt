@@ -1,13 +1,8 @@
 # The front ends over the libraries: the command line (cli/), the interactive viewer (viewer/),
-# the benchmarks (bench/, the only target that links VTK's rendering), and what they share
-# (common/: output files, giving a scene to the ray caster).
-add_library(volclip_app_common STATIC
-    common/OutputFiles.cpp
-)
-target_include_directories(volclip_app_common PUBLIC common)
-target_link_libraries(volclip_app_common
-    PUBLIC volclip::scene volclip::render volclip::io nlohmann_json::nlohmann_json
-    PRIVATE volclip_warnings)
+# the benchmarks (bench/, the only target that links VTK's rendering), and what only they share
+# (common/: timing, annotations).
+add_library(volclip_app_common INTERFACE)
+target_include_directories(volclip_app_common INTERFACE common)
 
 # The annotations of 3D views and annotated screenshots (Dear ImGui's drawing, rasterised on the
 # CPU for pictures), for the viewer and `render --annotate`.
@@ -35,18 +30,11 @@ target_link_libraries(volclip_viewer
     PUBLIC volclip_app_common volclip_annotation volclip::scene volclip::render volclip::reference
     PRIVATE PkgConfig::GLFW PkgConfig::IMGUI PkgConfig::EPOXY volclip_warnings)
 
-# `info` on its own, so that the Python module's volclip.info gives the same JSON without the
-# rest of the command line.
-add_library(volclip_image_info STATIC cli/InfoCommand.cpp)
-target_include_directories(volclip_image_info PUBLIC cli)
-target_link_libraries(volclip_image_info
-    PUBLIC volclip_app_common volclip::io CLI11::CLI11 nlohmann_json::nlohmann_json
-    PRIVATE volclip_warnings)
-
 # The commands and the flags they map onto a SceneSpec.
 add_library(volclip_cli STATIC
     cli/SceneFlags.cpp
     cli/LabelOptions.cpp
+    cli/InfoCommand.cpp
     cli/RenderCommand.cpp
     cli/MeshCommand.cpp
     cli/VoxelizeCommand.cpp
@@ -56,7 +44,7 @@ add_library(volclip_cli STATIC
 )
 target_include_directories(volclip_cli PUBLIC cli)
 target_link_libraries(volclip_cli
-    PUBLIC volclip_image_info volclip_app_common volclip_annotation volclip_viewer volclip::scene volclip::render volclip::reference
+    PUBLIC volclip_app_common volclip_annotation volclip_viewer volclip::scene_gpu volclip::scene volclip::render volclip::reference
         volclip::segmentation volclip::io CLI11::CLI11 nlohmann_json::nlohmann_json
     PRIVATE volclip_warnings)
 

@@ -1,6 +1,7 @@
 add_library(volclip_io
     src/ReadLimits.cpp
     src/AtomicFile.cpp
+    src/OutputFiles.cpp
     src/RawImage.cpp
     src/ReaderSupport.cpp
     src/NiftiReader.cpp

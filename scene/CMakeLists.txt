@@ -3,9 +3,13 @@ add_library(volclip_scene
     src/Text.cpp
     src/Scene.cpp
     src/Preset.cpp
+    src/ImageInfo.cpp
+    src/JsonFile.cpp
 )
 add_library(volclip::scene ALIAS volclip_scene)
 target_include_directories(volclip_scene PUBLIC include)
 target_link_libraries(volclip_scene
     PUBLIC volclip::render_core volclip::segmentation volclip::io nlohmann_json::nlohmann_json
     PRIVATE volclip_warnings)
+
+add_subdirectory(gpu)

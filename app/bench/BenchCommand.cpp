@@ -1,18 +1,20 @@
 #include "Commands.h"
 #include "DicomScanBench.h"
 #include "ViewerBench.h"
-#include "OutputFiles.h"
 #include "SceneFlags.h"
 #include "SegmentationBench.h"
+#include "Timing.h"
 #include "VtkPeer.h"
 
 #include "volclip/gl/Context.h"
 #include "volclip/io/AtomicFile.h"
 #include "volclip/core/Error.h"
 #include "volclip/io/Image.h"
+#include "volclip/io/OutputFiles.h"
 #include "volclip/io/Phantom.h"
 #include "volclip/render/RayCaster.h"
 #include "volclip/render/Trilinear.h"
+#include "volclip/scene/JsonFile.h"
 #include "volclip/segmentation/LabelSelection.h"
 
 #include <nlohmann/json.hpp>
@@ -376,7 +378,7 @@ CommandRunner addBenchCommand(CLI::App& root)
         ->check(CLI::ExistingDirectory);
 
     return [options, command] {
-        if (!options->json.empty()) checkOutputPath(options->json, {".json"}, "--json");
+        if (!options->json.empty()) io::checkOutputPath(options->json, {".json"}, "--json");
         if (options->vsVtk && options->noVtk)
             throw Error("--vs-vtk and --no-vtk exclude each other");
         if (options->segmentation) return runSegmentationBench(options->json);
@@ -441,7 +443,7 @@ CommandRunner addBenchCommand(CLI::App& root)
                     {"rows", nlohmann::json::array()},
                 };
                 for (const Row& row : rows) json["rows"].push_back(toJson(row));
-                writeJsonFile(options->json, json);
+                scene::writeJsonFile(options->json, json);
             }
             return 0;
         }
@@ -626,7 +628,7 @@ CommandRunner addBenchCommand(CLI::App& root)
                                           {"volclip_fps", row.volclipFps},
                                           {"vtk_fps", row.vtkFps},
                                           {"ratio", row.volclipFps / row.vtkFps}});
-            writeJsonFile(options->json, json);
+            scene::writeJsonFile(options->json, json);
         }
         return 0;
     };

@@ -1,12 +1,12 @@
 #include "Commands.h"
 #include "SceneFlags.h"
-#include "SceneGpu.h"
 #include "Viewer.h"
 
 #include "volclip/gl/Context.h"
 #include "volclip/io/Image.h"
 #include "volclip/render/RayCaster.h"
 #include "volclip/scene/Preset.h"
+#include "volclip/scene/SceneGpu.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -81,7 +81,7 @@ int renderDemoPictures(const std::filesystem::path& folder)
     for (const std::string& name : scene::shippedPresetNames()) {
         const Scene scene = buildScene(scene::loadPreset(scene::findPreset(name)));
         render::RayCaster presetCaster(*scene.volume);
-        uploadScene(presetCaster, scene);
+        scene::uploadScene(presetCaster, scene);
         const auto presetPath = folder / ("preset-" + name + ".png");
         io::writePng(presetCaster.render(scene.camera, scene.settings), presetPath);
         std::printf("%s\n", presetPath.string().c_str());

@@ -3,12 +3,12 @@
 
 #include "Commands.h"
 #include "LabelOptions.h"
-#include "OutputFiles.h"
 #include "SceneFlags.h"
 
 #include "volclip/core/Error.h"
 #include "volclip/io/ImageWriter.h"
 #include "volclip/io/LabelTable.h"
+#include "volclip/io/OutputFiles.h"
 #include "volclip/io/SlicerSegmentation.h"
 #include "volclip/segmentation/ClipField.h"
 #include "volclip/segmentation/Resample.h"
@@ -142,11 +142,11 @@ CommandRunner addExportLabels(CLI::App& parent)
     command->footer("With --ids or --names only those labels are kept (the others become 0).");
     return [options] {
         const fs::path output = options->output;
-        checkOutputPath(output, io::kImageWriteExtensions, "--output");
+        io::checkOutputPath(output, io::kImageWriteExtensions, "--output");
         const LabelOptions& labelOptions = options->labels;
-        std::vector<CommandInput> inputs = labelInputs(labelOptions);
+        std::vector<io::CommandInput> inputs = labelInputs(labelOptions);
         inputs.push_back({"--like", options->like});
-        refuseOverwritingInputs(filesWritten(output), inputs);
+        io::refuseOverwritingInputs(filesWritten(output), inputs);
         io::LabelMap labels;
         if (labelOptions.ids.empty() && labelOptions.names.empty()) {
             labels = io::readLabelMap(labelOptions.labelsPath);
@@ -205,7 +205,7 @@ CommandRunner addExportTags(CLI::App& parent)
         "volume's (downsampled as render does for a volume too large for a 3D texture).");
     return [options] {
         const fs::path output = options->output;
-        checkOutputPath(output, io::kImageWriteExtensions, "--output");
+        io::checkOutputPath(output, io::kImageWriteExtensions, "--output");
         if (endsWith(output.filename().string(), ".seg.nrrd"))
             throw Error("--output " + output.string() +
                         ": a tag volume is written as .nii, .nii.gz, .nrrd, .nhdr, .mgz or .mgh");
@@ -216,7 +216,7 @@ CommandRunner addExportTags(CLI::App& parent)
         LabelOptions sceneLabels;
         sceneLabels.labelsPath = spec.labels.string();
         sceneLabels.labelTable = spec.labelTable.string();
-        std::vector<CommandInput> inputs = labelInputs(sceneLabels);
+        std::vector<io::CommandInput> inputs = labelInputs(sceneLabels);
         inputs.push_back({"--volume", spec.volume.string()});
         for (const fs::path& path : spec.moreLabels) {
             inputs.push_back({"--add-labels", path.string()});
@@ -225,7 +225,7 @@ CommandRunner addExportTags(CLI::App& parent)
         }
         inputs.push_back({"--preset", given.presetPath});
         for (const std::string& mesh : given.clipMeshes) inputs.push_back({"--clip-mesh", mesh});
-        refuseOverwritingInputs(filesWritten(output), inputs);
+        io::refuseOverwritingInputs(filesWritten(output), inputs);
         const Scene scene = buildScene(spec, options->scene.presetPath);
         VOLCLIP_CHECK(!scene.tags.empty());
         io::LabelTable table;

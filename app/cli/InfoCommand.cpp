@@ -1,6 +1,4 @@
 #include "Commands.h"
-#include "ImageInfo.h"
-#include "OutputFiles.h"
 
 #include "volclip/io/DicomSeries.h"
 #include "volclip/core/Error.h"
@@ -10,108 +8,20 @@
 #include "volclip/core/Message.h"
 #include "volclip/io/RawImage.h"
 #include "volclip/io/SlicerSegmentation.h"
-#include "volclip/segmentation/MeshCheck.h"
+#include "volclip/scene/ImageInfo.h"
+#include "volclip/scene/JsonFile.h"
 
 #include <nlohmann/json.hpp>
 
-#include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <cstdio>
 #include <iostream>
-#include <limits>
 #include <memory>
 #include <optional>
-#include <set>
-#include <system_error>
 
 namespace volclip::app {
 
 namespace {
-
-struct ImageSummary {
-    io::RawImage image;
-    double minValue = 0.0;
-    double maxValue = 0.0;
-    std::uint64_t nonFinite = 0;       // NaN and Inf voxels, left out of the range
-    std::vector<std::uint32_t> labels; // distinct non-zero values of an integer image
-    std::optional<io::LabelTable> table;
-};
-
-ImageSummary summarize(const std::filesystem::path& path, const std::string& series)
-{
-    ImageSummary summary{
-        io::readImage(path, io::ImageReadOptions{0, series}), 0.0, 0.0, 0, {}, std::nullopt};
-    const io::RawImage& image = summary.image;
-    const std::size_t count = image.grid.voxelCount();
-    double lo = std::numeric_limits<double>::infinity();
-    double hi = -lo;
-    for (std::size_t i = 0; i < count; ++i) {
-        const double v = image.value(i);
-        if (!std::isfinite(v)) {
-            ++summary.nonFinite;
-            continue;
-        }
-        lo = std::min(lo, v);
-        hi = std::max(hi, v);
-    }
-    // As render refuses it (io::volumeFromRaw): an image without one finite intensity has no
-    // range to print.
-    if (count > 0 && summary.nonFinite == count)
-        throw Error(path.string() + ": contains NaN or Inf intensities (no voxel is finite)");
-    summary.minValue = count ? lo : 0.0;
-    summary.maxValue = count ? hi : 0.0;
-    if (io::isIntegerType(image.type)) {
-        std::set<std::uint32_t> distinct;
-        for (std::size_t i = 0; i < count && distinct.size() <= 65536; ++i) {
-            const double v = image.storedValue(i);
-            if (v != 0.0) distinct.insert(std::uint32_t(std::int64_t(v)));
-        }
-        summary.labels.assign(distinct.begin(), distinct.end());
-        summary.table = io::findLabelTableBeside(path);
-    }
-    return summary;
-}
-
-nlohmann::json seriesJson(const io::DicomSeries& series)
-{
-    return {{"number", series.number},
-            {"uid", series.uid},
-            {"description", series.description},
-            {"modality", series.modality},
-            {"series_number", series.seriesNumber},
-            {"slices", series.slices},
-            {"columns", series.columns},
-            {"rows", series.rows},
-            {"series_date", series.seriesDate},
-            {"patient_name", series.patientName},
-            {"patient_id", series.patientId},
-            {"study_uid", series.studyUid},
-            {"study_description", series.studyDescription},
-            {"study_date", series.studyDate},
-            {"not_volume", series.notVolume},
-            {"middle_file", series.middleFile.string()}};
-}
-
-/// What a DICOM scan could not read, and where it stopped: "unreadable" [{file, message}] and
-/// "scan_stopped" ("" when it looked at everything).
-void addScanProblems(nlohmann::json& json, const io::DicomScan& scan)
-{
-    nlohmann::json unreadable = nlohmann::json::array();
-    for (const io::UnreadableDicomFile& file : scan.unreadable)
-        unreadable.push_back({{"file", file.file.string()}, {"message", oneLine(file.message)}});
-    json["unreadable"] = unreadable;
-    json["scan_stopped"] = scan.stopped;
-}
-
-nlohmann::json seriesListJson(const std::filesystem::path& path, const io::DicomScan& scan)
-{
-    nlohmann::json all = nlohmann::json::array();
-    for (const io::DicomSeries& series : scan.series) all.push_back(seriesJson(series));
-    nlohmann::json json = {{"file", path.string()}, {"format", "DICOM"}, {"series", all}};
-    addScanProblems(json, scan);
-    return json;
-}
 
 /// The files a scan could not read, one a line under "unreadable", and where it stopped.
 void printScanProblems(const io::DicomScan& scan)
@@ -130,7 +40,7 @@ void printScanProblems(const io::DicomScan& scan)
 void printSeriesList(const std::filesystem::path& path, const io::DicomScan& scan, bool json)
 {
     if (json) {
-        std::cout << dumpJson(seriesListJson(path, scan)) << '\n';
+        std::cout << scene::dumpJson(scene::seriesListJson(path, scan)) << '\n';
         return;
     }
     std::printf("%s\n  format      DICOM, %zu series (pick one with --series N or UID)\n",
@@ -145,49 +55,6 @@ void printSeriesList(const std::filesystem::path& path, const io::DicomScan& sca
     printScanProblems(scan);
 }
 
-/// Whether `path` is listed as a tree of series rather than shown as one volume: several
-/// series, or a folder whose one series is not one volume (one file that is not is refused,
-/// naming its problem).
-bool listsSeries(const std::filesystem::path& path, const io::DicomScan& scan)
-{
-    std::error_code error;
-    return scan.series.size() > 1 ||
-           (!scan.series.front().notVolume.empty() && std::filesystem::is_directory(path, error));
-}
-
-nlohmann::json toJson(const std::filesystem::path& path, const ImageSummary& summary)
-{
-    const io::RawImage& image = summary.image;
-    const glm::dvec3 spacing = image.grid.spacingMm();
-    nlohmann::json worldFromVoxel = nlohmann::json::array();
-    for (int row = 0; row < 4; ++row)
-        for (int column = 0; column < 4; ++column)
-            worldFromVoxel.push_back(image.grid.worldFromVoxel[column][row] + 0.0); // no -0
-    nlohmann::json json = {
-        {"file", path.string()},
-        {"format", io::imageFormatName(image.format)},
-        {"dims", {image.grid.dims.x, image.grid.dims.y, image.grid.dims.z}},
-        {"spacing", {spacing.x, spacing.y, spacing.z}},
-        {"world_from_voxel", worldFromVoxel},
-        {"geometry_source", image.geometrySource},
-        {"type", io::scalarTypeName(image.type)},
-        {"range", {summary.minValue, summary.maxValue}},
-        {"non_finite", summary.nonFinite},
-        {"frames", image.frames},
-    };
-    if (image.series) json["series"] = seriesJson(*image.series);
-    if (io::isIntegerType(image.type)) {
-        json["labels"] = summary.labels.size();
-        if (summary.table) {
-            nlohmann::json names = nlohmann::json::object();
-            for (const auto& [id, entry] : summary.table->entries)
-                names[std::to_string(id)] = entry.name;
-            json["label_names"] = names;
-        }
-    }
-    return json;
-}
-
 /// A value as "%.4f" shows it, without "-0.0000" for the negative zeros (and round-offs) that
 /// an LPS to RAS flip of a zero leaves.
 double shownFixed4(double value)
@@ -195,7 +62,7 @@ double shownFixed4(double value)
     return std::abs(value) < 5e-5 ? 0.0 : value;
 }
 
-void printText(const std::filesystem::path& path, const ImageSummary& summary)
+void printText(const std::filesystem::path& path, const scene::ImageSummary& summary)
 {
     const io::RawImage& image = summary.image;
     const glm::dvec3 spacing = image.grid.spacingMm();
@@ -232,67 +99,6 @@ void printText(const std::filesystem::path& path, const ImageSummary& summary)
     }
 }
 
-/// A 3D Slicer segmentation: its flattened label map described like any label map, then its
-/// segments (ID in volclip, name, colour, layer and LabelValue in the file).
-ImageSummary summarizeSegmentation(const io::SlicerSegmentation& segmentation)
-{
-    ImageSummary summary;
-    summary.image.format = io::ImageFormat::Nrrd;
-    summary.image.grid = segmentation.labels.grid;
-    summary.image.type = io::ScalarType::UInt16;
-    summary.image.geometrySource = segmentation.geometrySource;
-    summary.image.bytes.resize(segmentation.labels.labels.size() * 2);
-    std::memcpy(summary.image.bytes.data(), segmentation.labels.labels.data(),
-                summary.image.bytes.size());
-    const auto& labels = segmentation.labels.labels;
-    summary.minValue = labels.empty() ? 0.0 : *std::min_element(labels.begin(), labels.end());
-    summary.maxValue = labels.empty() ? 0.0 : *std::max_element(labels.begin(), labels.end());
-    for (std::uint16_t id : segmentation.labels.distinctLabels()) summary.labels.push_back(id);
-    summary.table = segmentation.table();
-    return summary;
-}
-
-nlohmann::json segmentationJson(const std::filesystem::path& path,
-                                const io::SlicerSegmentation& segmentation,
-                                const ImageSummary& summary)
-{
-    nlohmann::json out = toJson(path, summary);
-    out["format"] = "NRRD (3D Slicer segmentation)";
-    out["layers"] = segmentation.layers;
-    out["overlap_voxels"] = segmentation.overlapVoxels;
-    nlohmann::json segments = nlohmann::json::array();
-    for (const io::SlicerSegment& segment : segmentation.segments) {
-        const glm::u8vec3 colour = summary.table->entries.at(segment.label).colour;
-        segments.push_back({{"id", segment.label},
-                            {"segment_id", segment.id},
-                            {"name", segment.name},
-                            {"colour", {colour.r, colour.g, colour.b}},
-                            {"layer", segment.layer},
-                            {"label_value", segment.labelValue}});
-    }
-    out["segments"] = segments;
-    return out;
-}
-
-/// The volume of each label of `labels`, named from `table` where it names them: for
-/// `info --volumes`.
-nlohmann::json volumesJson(const io::LabelMap& labels, const std::optional<io::LabelTable>& table)
-{
-    nlohmann::json rows = nlohmann::json::array();
-    for (const io::LabelVolume& volume : io::labelVolumes(labels)) {
-        std::string name;
-        if (table) {
-            const auto it = table->entries.find(volume.id);
-            if (it != table->entries.end()) name = it->second.name;
-        }
-        rows.push_back({{"id", volume.id},
-                        {"name", name},
-                        {"voxels", volume.voxels},
-                        {"ml", volume.millilitres}});
-    }
-    return rows;
-}
-
 void printVolumes(const io::LabelMap& labels, const nlohmann::json& rows)
 {
     std::printf("  volumes     %zu labels, %.6g mL a voxel\n", rows.size(),
@@ -308,13 +114,13 @@ void printVolumes(const io::LabelMap& labels, const nlohmann::json& rows)
 void describeSegmentation(const std::filesystem::path& path, bool json, bool volumes)
 {
     const io::SlicerSegmentation segmentation = io::readSlicerSegmentation(path);
-    const ImageSummary summary = summarizeSegmentation(segmentation);
+    const scene::ImageSummary summary = scene::summarizeSegmentation(segmentation);
     const nlohmann::json volumeRows =
-        volumes ? volumesJson(segmentation.labels, summary.table) : nlohmann::json();
+        volumes ? scene::labelVolumesJson(segmentation.labels, summary.table) : nlohmann::json();
     if (json) {
-        nlohmann::json out = segmentationJson(path, segmentation, summary);
+        nlohmann::json out = scene::segmentationJson(path, segmentation, summary);
         if (volumes) out["volumes"] = volumeRows;
-        std::cout << dumpJson(out) << '\n';
+        std::cout << scene::dumpJson(out) << '\n';
         return;
     }
     printText(path, summary);
@@ -333,50 +139,12 @@ void describeSegmentation(const std::filesystem::path& path, bool json, bool vol
     if (volumes) printVolumes(segmentation.labels, volumeRows);
 }
 
-/// A mesh or surface: its counts, the checks the clip objects need, its bounds and the space
-/// its coordinates were in.
-nlohmann::json meshJson(const std::filesystem::path& path, const io::Mesh& mesh)
-{
-    const segmentation::MeshReport report = segmentation::checkMesh(mesh);
-    const segmentation::SelfIntersections crossings = segmentation::countSelfIntersections(mesh);
-    glm::dvec3 lo(std::numeric_limits<double>::infinity());
-    glm::dvec3 hi = -lo;
-    for (const glm::vec3& p : mesh.positions) {
-        lo = glm::min(lo, glm::dvec3(p));
-        hi = glm::max(hi, glm::dvec3(p));
-    }
-    nlohmann::json json = {{"file", path.string()},
-                           {"format", "mesh"},
-                           {"vertices", report.vertices},
-                           {"triangles", report.triangles},
-                           {"closed", report.closed},
-                           {"manifold", report.manifold},
-                           {"outward", report.outward},
-                           {"components", report.components},
-                           {"volume_mm3", report.volumeMm3},
-                           {"boundary_edges", report.boundaryEdges},
-                           {"non_manifold_edges", report.nonManifoldEdges},
-                           {"non_manifold_vertices", report.nonManifoldVertices},
-                           {"degenerate_triangles", report.degenerateTriangles},
-                           {"self_intersections", nullptr},
-                           {"self_intersections_checked", crossings.checked},
-                           {"bounds", {{lo.x, lo.y, lo.z}, {hi.x, hi.y, hi.z}}},
-                           {"space", mesh.space.empty() ? "world mm (as stored)" : mesh.space}};
-    // A surface too dense to check within the budget has no count: null, and why, rather than
-    // a number a script could take for the answer.
-    if (crossings.checked)
-        json["self_intersections"] = crossings.pairs;
-    else
-        json["self_intersections_not_checked"] = crossings.whyNotChecked;
-    return json;
-}
-
 void describeMesh(const std::filesystem::path& path, bool json)
 {
     const io::Mesh mesh = io::readMesh(path);
-    const nlohmann::json out = meshJson(path, mesh);
+    const nlohmann::json out = scene::meshJson(path, mesh);
     if (json) {
-        std::cout << dumpJson(out) << '\n';
+        std::cout << scene::dumpJson(out) << '\n';
         return;
     }
     const auto yes = [&](const char* key) { return out[key].get<bool>() ? "yes" : "no"; };
@@ -407,23 +175,6 @@ void describeMesh(const std::filesystem::path& path, bool json)
 }
 
 } // namespace
-
-nlohmann::json imageInfoJson(const std::filesystem::path& file, const std::string& series)
-{
-    std::optional<io::DicomScan> scan;
-    if (io::isDicomPath(file)) {
-        scan = io::scanDicomSeries(file);
-        if (series.empty() && listsSeries(file, *scan)) return seriesListJson(file, *scan);
-    }
-    if (io::isSlicerSegmentation(file)) {
-        const io::SlicerSegmentation segmentation = io::readSlicerSegmentation(file);
-        return segmentationJson(file, segmentation, summarizeSegmentation(segmentation));
-    }
-    if (io::isMeshFile(file)) return meshJson(file, io::readMesh(file));
-    nlohmann::json json = toJson(file, summarize(file, series));
-    if (scan && std::filesystem::is_directory(file)) addScanProblems(json, *scan);
-    return json;
-}
 
 CommandRunner addInfoCommand(CLI::App& root)
 {
@@ -474,7 +225,7 @@ CommandRunner addInfoCommand(CLI::App& root)
                     scan = io::scanDicomSeries(file);
                 if (options->series.empty() && io::isDicomPath(file) && !labelMap) {
                     if (!scan) scan = io::scanDicomSeries(file);
-                    if (listsSeries(file, *scan)) {
+                    if (scene::listsSeries(file, *scan)) {
                         printSeriesList(file, *scan, options->json);
                         continue;
                     }
@@ -487,7 +238,7 @@ CommandRunner addInfoCommand(CLI::App& root)
                     describeMesh(file, options->json);
                     continue;
                 }
-                const ImageSummary summary = summarize(file, options->series);
+                const scene::ImageSummary summary = scene::summarizeImage(file, options->series);
                 // A label map named by --labels, or any map whose volumes are asked for: refused
                 // (as render refuses it) when its values are not labels.
                 // A FILE whose values are not labels (a CT's negative HU) has no volumes: said
@@ -506,15 +257,16 @@ CommandRunner addInfoCommand(CLI::App& root)
                     notLabels = file + ": not a label map (" +
                                 io::scalarTypeName(summary.image.type) + " values)";
                 }
-                const nlohmann::json volumeRows = labels && options->volumes
-                                                      ? volumesJson(*labels, summary.table)
-                                                      : nlohmann::json();
+                const nlohmann::json volumeRows =
+                    labels && options->volumes ? scene::labelVolumesJson(*labels, summary.table)
+                                               : nlohmann::json();
                 if (options->json) {
-                    nlohmann::json json = toJson(file, summary);
-                    if (scan && std::filesystem::is_directory(file)) addScanProblems(json, *scan);
+                    nlohmann::json json = scene::imageSummaryJson(file, summary);
+                    if (scan && std::filesystem::is_directory(file))
+                        scene::addScanProblems(json, *scan);
                     if (!volumeRows.is_null()) json["volumes"] = volumeRows;
                     if (!notLabels.empty()) json["volumes_not_measured"] = notLabels;
-                    std::cout << dumpJson(json) << '\n';
+                    std::cout << scene::dumpJson(json) << '\n';
                 } else {
                     printText(file, summary);
                     // The volume of a folder: what the scan could not read below it.

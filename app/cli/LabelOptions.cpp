@@ -2,6 +2,7 @@
 
 #include "volclip/core/Error.h"
 #include "volclip/io/LabelTable.h"
+#include "volclip/io/OutputFiles.h"
 #include "volclip/io/SlicerSegmentation.h"
 #include "volclip/segmentation/LabelSelection.h"
 
@@ -27,9 +28,9 @@ std::optional<io::LabelTable> labelTableFor(const std::string& labelsPath,
     return io::findLabelTableBeside(labelsPath);
 }
 
-std::vector<CommandInput> labelInputs(const LabelOptions& options)
+std::vector<io::CommandInput> labelInputs(const LabelOptions& options)
 {
-    std::vector<CommandInput> inputs{{"--labels", options.labelsPath}};
+    std::vector<io::CommandInput> inputs{{"--labels", options.labelsPath}};
     if (!options.labelTable.empty()) {
         inputs.push_back({"--label-table", options.labelTable});
     } else if (!options.labelsPath.empty()) {

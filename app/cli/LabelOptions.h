@@ -1,8 +1,8 @@
 #pragma once
 
-#include "OutputFiles.h"
 #include "volclip/io/LabelMap.h"
 #include "volclip/io/LabelTable.h"
+#include "volclip/io/OutputFiles.h"
 
 #include <CLI/CLI.hpp>
 
@@ -35,8 +35,8 @@ std::optional<io::LabelTable> labelTableFor(const std::string& labelsPath,
                                             const std::string& labelTable);
 
 /// What the label options make a command read: --labels, and --label-table or the table files
-/// beside the label map (for refuseOverwritingInputs).
-std::vector<CommandInput> labelInputs(const LabelOptions& options);
+/// beside the label map (for io::refuseOverwritingInputs).
+std::vector<io::CommandInput> labelInputs(const LabelOptions& options);
 
 /// The grid of an image, or of a 3D Slicer segmentation (whose 4D layout readImage refuses).
 io::Grid gridOfImage(const std::string& path);

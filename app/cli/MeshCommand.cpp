@@ -1,9 +1,9 @@
 #include "Commands.h"
 #include "LabelOptions.h"
-#include "OutputFiles.h"
 
 #include "volclip/core/Error.h"
 #include "volclip/io/Mesh.h"
+#include "volclip/io/OutputFiles.h"
 #include "volclip/segmentation/Mask.h"
 #include "volclip/segmentation/MeshCheck.h"
 #include "volclip/segmentation/Surface.h"
@@ -76,13 +76,13 @@ CommandRunner addMeshCommand(CLI::App& root)
                      "OBJ materials in FILE.mtl, OFF as COFF (on|off, default on)")
         ->check(CLI::IsMember({"on", "off"}));
     return [options] {
-        checkOutputPath(options->output, {".stl", ".obj", ".ply", ".off"}, "--output");
+        io::checkOutputPath(options->output, {".stl", ".obj", ".ply", ".off"}, "--output");
         std::vector<std::filesystem::path> outputs{options->output};
         const std::filesystem::path output = options->output;
         std::string extension = output.extension().string();
         for (char& c : extension) c = char(std::tolower(static_cast<unsigned char>(c)));
         if (extension == ".obj") outputs.push_back(io::objMaterialsPath(output));
-        refuseOverwritingInputs(outputs, labelInputs(options->labels));
+        io::refuseOverwritingInputs(outputs, labelInputs(options->labels));
         const auto start = std::chrono::steady_clock::now();
         const SelectedLabels selected = loadSelectedLabels(options->labels);
         const segmentation::Mask mask = segmentation::maskOfLabels(selected.labels, selected.ids);

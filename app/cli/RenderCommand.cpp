@@ -1,17 +1,19 @@
 #include "Commands.h"
 #include "Annotation.h"
-#include "OutputFiles.h"
 #include "SceneFlags.h"
-#include "SceneGpu.h"
+#include "Timing.h"
 
 #include "volclip/gl/Context.h"
 #include "volclip/io/AtomicFile.h"
 #include "volclip/core/Error.h"
 #include "volclip/core/Message.h"
 #include "volclip/io/Image.h"
+#include "volclip/io/OutputFiles.h"
 #include "volclip/reference/ReferenceRenderer.h"
 #include "volclip/render/RayCaster.h"
+#include "volclip/scene/JsonFile.h"
 #include "volclip/scene/Preset.h"
+#include "volclip/scene/SceneGpu.h"
 #include "volclip/segmentation/LabelSelection.h"
 
 #include <nlohmann/json.hpp>
@@ -57,10 +59,10 @@ CommandRunner addRenderCommand(CLI::App& root)
         ->check(CLI::IsMember({"on", "off", "anonymous"}));
 
     return [options] {
-        checkOutputPath(options->output, {".png"}, "--output");
-        if (!options->stats.empty()) checkOutputPath(options->stats, {".json"}, "--stats");
+        io::checkOutputPath(options->output, {".png"}, "--output");
+        if (!options->stats.empty()) io::checkOutputPath(options->stats, {".json"}, "--stats");
         if (!options->savePreset.empty())
-            checkOutputPath(options->savePreset, {".json"}, "--save-preset");
+            io::checkOutputPath(options->savePreset, {".json"}, "--save-preset");
         const auto loadStart = Clock::now();
         if (options->compositor == "slices" && options->renderer == "reference")
             throw Error("--compositor slices: the reference renderer casts rays only");
@@ -80,7 +82,7 @@ CommandRunner addRenderCommand(CLI::App& root)
             rendererName = context->description();
             render::RayCaster rayCaster(*scene.volume);
             for (const std::string& warning : rayCaster.warnings()) warn(warning);
-            uploadScene(rayCaster, scene);
+            scene::uploadScene(rayCaster, scene);
             prepareSeconds = secondsSince(prepareStart);
             const auto renderStart = Clock::now();
             image = rayCaster.render(scene.camera, scene.settings);
@@ -102,7 +104,7 @@ CommandRunner addRenderCommand(CLI::App& root)
         io::writePng(image, options->output);
         std::cout << options->output << '\n';
         if (!options->savePreset.empty())
-            writeJsonFile(options->savePreset, scene::presetJson(spec, options->savePreset));
+            scene::writeJsonFile(options->savePreset, scene::presetJson(spec, options->savePreset));
 
         if (!options->stats.empty()) {
             nlohmann::json stats = {
@@ -147,7 +149,7 @@ CommandRunner addRenderCommand(CLI::App& root)
                     {"context", spec.fade.context},
                     {"dims",
                      {scene.fade.grid.dims.x, scene.fade.grid.dims.y, scene.fade.grid.dims.z}}};
-            writeJsonFile(options->stats, stats);
+            scene::writeJsonFile(options->stats, stats);
         }
         return 0;
     };

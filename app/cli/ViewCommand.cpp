@@ -1,9 +1,9 @@
 #include "Commands.h"
 #include "SceneFlags.h"
-#include "OutputFiles.h"
 #include "Viewer.h"
 
 #include "volclip/io/DicomSeries.h"
+#include "volclip/io/OutputFiles.h"
 
 #include <filesystem>
 #include <memory>
@@ -63,13 +63,13 @@ CommandRunner addViewCommand(CLI::App& root)
         viewer.annotate = annotateModeNamed(options->annotate, "--annotate");
         if (!options->screenshot.empty()) viewer.screenshotOnExit = options->screenshot;
         if (!options->savePreset.empty()) {
-            checkOutputPath(options->savePreset, {".json"}, "--save-preset");
+            io::checkOutputPath(options->savePreset, {".json"}, "--save-preset");
             viewer.presetOnExit = options->savePreset;
         }
         if (!options->script.empty()) viewer.script = options->script;
         // Before the window opens: a path that cannot be written ends here.
         if (!options->stats.empty()) {
-            checkWritableOutput(options->stats, {".json"}, "--stats");
+            io::checkWritableOutput(options->stats, {".json"}, "--stats");
             viewer.statsFile = options->stats;
         }
         viewer.spec = options->scene.finish();

@@ -1,12 +1,12 @@
 #include "Commands.h"
 #include "SceneFlags.h"
 #include "LabelOptions.h"
-#include "OutputFiles.h"
 
 #include "volclip/core/Error.h"
 #include "volclip/io/Mesh.h"
 #include "volclip/core/Message.h"
 #include "volclip/io/ImageWriter.h"
+#include "volclip/io/OutputFiles.h"
 #include "volclip/io/RawImage.h"
 #include "volclip/segmentation/ClipField.h"
 #include "volclip/segmentation/Mask.h"
@@ -54,13 +54,13 @@ CommandRunner addVoxelizeCommand(CLI::App& root)
         ->required();
     return [options] {
         const std::string output = options->output;
-        checkOutputPath(output, io::kImageWriteExtensions, "--output");
+        io::checkOutputPath(output, io::kImageWriteExtensions, "--output");
         if (options->mesh.empty() == options->labels.labelsPath.empty())
             throw Error("voxelize: give either --mesh or --labels");
-        std::vector<CommandInput> inputs = labelInputs(options->labels);
+        std::vector<io::CommandInput> inputs = labelInputs(options->labels);
         inputs.push_back({"--mesh", options->mesh});
         inputs.push_back({"--like", options->like});
-        refuseOverwritingInputs(io::imageFilesWritten(output), inputs);
+        io::refuseOverwritingInputs(io::imageFilesWritten(output), inputs);
         const auto start = std::chrono::steady_clock::now();
         io::Grid grid = gridOfImage(options->like);
         // An MGH/MGZ --like places a FreeSurfer surface that has no volume-info footer.

@@ -1,10 +1,8 @@
 #include "Viewer.h"
 #include "Annotation.h"
 #include "ClipHandles.h"
-#include "OutputFiles.h"
-#include "volclip/scene/Preset.h"
-#include "volclip/scene/Text.h"
 #include "SliceView.h"
+#include "Timing.h"
 #include "ViewerPanels.h"
 #include "ViewerScript.h"
 #include "ViewerSession.h"
@@ -14,6 +12,10 @@
 #include "volclip/gl/Context.h"
 #include "volclip/gl/GlObject.h"
 #include "volclip/gl/Readback.h"
+#include "volclip/io/OutputFiles.h"
+#include "volclip/scene/JsonFile.h"
+#include "volclip/scene/Preset.h"
+#include "volclip/scene/Text.h"
 #include "volclip/core/Error.h"
 #include "volclip/segmentation/LabelSelection.h"
 #include "volclip/core/Message.h"
@@ -235,7 +237,7 @@ void onDrop(GLFWwindow* window, int count, const char** paths)
 
 void saveWindowScreenshot(const glm::ivec2 size, const std::filesystem::path& path)
 {
-    checkOutputPath(path, {".png"}, "window-screenshot");
+    io::checkOutputPath(path, {".png"}, "window-screenshot");
     glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
     glReadBuffer(GL_BACK);
     io::writePng(gl::readPixels(size), path);
@@ -1042,7 +1044,7 @@ void saveFromWindow(Viewer& viewer, const std::string& stem, const std::string& 
                     Save&& save)
 {
     try {
-        const std::filesystem::path path = nextFreePath(stem, extension);
+        const std::filesystem::path path = io::nextFreePath(stem, extension);
         save(path);
         viewer.panel.message = "saved " + path.string();
         std::printf("%s\n", path.string().c_str());
@@ -1499,7 +1501,7 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
             viewer.panel.windowScreenshot = a[0];
             return 1; // taken after the next frame is drawn
         } else if (verb == "save-preset") {
-            checkOutputPath(a[0], {".json"}, "save-preset");
+            io::checkOutputPath(a[0], {".json"}, "save-preset");
             session.savePreset(a[0]);
         } else if (verb == "drop") {
             std::vector<const char*> paths;
@@ -1508,11 +1510,11 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
         } else if (verb == "open-series") {
             session.openSeries(int(number(script, step, a[0])));
         } else if (verb == "panel-state") {
-            checkOutputPath(a[0], {".json"}, "panel-state");
+            io::checkOutputPath(a[0], {".json"}, "panel-state");
             session.waitIdle();
             nlohmann::json state = dataPanelState(session);
             state["message"] = viewer.panel.message; // the line at the panel's top
-            writeJsonFile(a[0], state);
+            scene::writeJsonFile(a[0], state);
         } else if (verb == "hold-worker") {
             session.holdWorker(onOff(script, step, a[0]));
         } else if (verb == "open-panel") {
@@ -1527,8 +1529,8 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
             viewer.panel.focusPath = true;
             return 2;
         } else if (verb == "layout") {
-            checkOutputPath(a[0], {".json"}, "layout");
-            writeJsonFile(a[0], layoutJson(viewer));
+            io::checkOutputPath(a[0], {".json"}, "layout");
+            scene::writeJsonFile(a[0], layoutJson(viewer));
         } else if (verb == "mouse-drag") {
             startDrag(viewer, script, step);
             return 1;
@@ -1632,7 +1634,7 @@ void writeStats(const std::filesystem::path& path, const std::vector<FrameRecord
                           {"interacting", r.interacting},
                           {"view_size", {r.viewSize.x, r.viewSize.y}},
                           {"render_size", {r.renderSize.x, r.renderSize.y}}});
-    writeJsonFile(path, {{"frames", frames}});
+    scene::writeJsonFile(path, {{"frames", frames}});
 }
 
 } // namespace

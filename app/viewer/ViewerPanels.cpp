@@ -1,6 +1,6 @@
 #include "ViewerPanels.h"
 #include "SliceView.h"
-#include "OutputFiles.h"
+#include "volclip/io/OutputFiles.h"
 #include "volclip/scene/Preset.h"
 
 #include "volclip/core/Error.h"
@@ -375,7 +375,7 @@ void presetsPanel(ViewerSession& session, PanelState& panel)
     ImGui::SameLine();
     if (ImGui::Button("save"))
         attempt(panel, [&] {
-            checkOutputPath(panel.savePresetFile, {".json"}, "preset");
+            io::checkOutputPath(panel.savePresetFile, {".json"}, "preset");
             session.savePreset(panel.savePresetFile);
             panel.message = std::string("saved ") + panel.savePresetFile;
         });

@@ -1,10 +1,11 @@
 #include "ViewerSession.h"
-#include "OutputFiles.h"
 #include "SliceView.h"
 
 #include "volclip/gl/Context.h"
 #include "volclip/core/Error.h"
 #include "volclip/core/Message.h"
+#include "volclip/io/OutputFiles.h"
+#include "volclip/scene/JsonFile.h"
 #include "volclip/scene/Preset.h"
 #include "volclip/scene/Text.h"
 #include "volclip/segmentation/LabelSelection.h"
@@ -1192,7 +1193,7 @@ void ViewerSession::submitOpen(std::vector<std::filesystem::path> paths,
 
 void ViewerSession::savePreset(const std::filesystem::path& path) const
 {
-    writeJsonFile(path, scene::presetJson(currentSpec(), path));
+    scene::writeJsonFile(path, scene::presetJson(currentSpec(), path));
 }
 
 void ViewerSession::saveScreenshot(const std::filesystem::path& path, glm::ivec2 viewSize,
@@ -1200,7 +1201,7 @@ void ViewerSession::saveScreenshot(const std::filesystem::path& path, glm::ivec2
 {
     if (multiplier < 1 || multiplier > 8)
         throw Error("screenshot multiplier " + std::to_string(multiplier) + ": expected 1 to 8");
-    checkOutputPath(path, {".png"}, "screenshot");
+    io::checkOutputPath(path, {".png"}, "screenshot");
     const glm::ivec2 size = viewSize * multiplier;
     io::Image image = renderImage(frameRequest(size, false));
     if (annotations) annotateImage(image, *annotations, float(multiplier));
@@ -1215,7 +1216,7 @@ void ViewerSession::saveScreenshot(const std::filesystem::path& path, glm::ivec2
     facts["scene"] = scene::presetJson(currentSpec(), sidecar);
     if (annotations) facts["annotations"] = annotationsJson(*annotations);
     io::writePng(image, path);
-    writeJsonFile(sidecar, facts);
+    scene::writeJsonFile(sidecar, facts);
 }
 
 void ViewerSession::setSceneParts(ViewFrameRequest& request,

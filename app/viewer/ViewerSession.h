@@ -1,9 +1,9 @@
 #pragma once
 
 #include "Annotation.h"
+#include "Timing.h"
 
 #include "OpenData.h"
-#include "OutputFiles.h"
 #include "ViewLayout.h"
 #include "ViewRenderer.h"
 

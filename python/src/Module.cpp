@@ -3,9 +3,8 @@
 
 #include "Bindings.h"
 
-#include "ImageInfo.h"
-
 #include "volclip/io/ClipVolume.h"
+#include "volclip/scene/ImageInfo.h"
 #include "volclip/segmentation/ClipField.h"
 #include "volclip/segmentation/LabelSelection.h"
 #include "volclip/segmentation/Mask.h"
@@ -282,7 +281,7 @@ flag is --max-memory.
             {
                 py::gil_scoped_release release;
                 const io::ScopedReadLimits limits(readLimitsFor(allowOutsideData));
-                json = app::imageInfoJson(path, series.value_or(""));
+                json = scene::imageInfoJson(path, series.value_or(""));
             }
             warnHeld();
             return toPython(json);

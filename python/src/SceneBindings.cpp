@@ -3,14 +3,14 @@
 
 #include "Bindings.h"
 
-#include "OutputFiles.h"
-#include "SceneGpu.h"
-
 #include "volclip/gl/Context.h"
 #include "volclip/io/Image.h"
+#include "volclip/io/OutputFiles.h"
 #include "volclip/reference/ReferenceRenderer.h"
 #include "volclip/render/RayCaster.h"
+#include "volclip/scene/JsonFile.h"
 #include "volclip/scene/Preset.h"
+#include "volclip/scene/SceneGpu.h"
 #include "volclip/scene/Text.h"
 #include "volclip/segmentation/LabelSelection.h"
 #include "volclip/segmentation/MeshCheck.h"
@@ -297,7 +297,7 @@ public:
             uploaded = false;
         }
         if (!uploaded) {
-            app::uploadScene(*rayCaster, built);
+            scene::uploadScene(*rayCaster, built);
             uploaded = true;
         }
         io::Image image = rayCaster->render(built.camera, built.settings);
@@ -1098,12 +1098,12 @@ The scene is uploaded once.
                     throw Error("save_preset: the label map was given as an array "
                                 "(LabelMap.from_array) and a preset names files; save it as a "
                                 "file and load it with load_labels");
-                app::checkOutputPath(path, {".json"}, "save_preset");
+                io::checkOutputPath(path, {".json"}, "save_preset");
                 const scene::SceneSpec current = s.currentSpec();
                 scene::SceneSpec spec =
                     lockedRead(s, [&] { return s.rendered ? s.lastSpec : current; });
                 spec.clip = current.clip;
-                app::writeJsonFile(path, scene::presetJson(spec, path));
+                scene::writeJsonFile(path, scene::presetJson(spec, path));
             },
             py::arg("path"), R"doc(
 Write the scene as a preset (JSON, docs/presets.md) that `volclip render --preset PATH` and

@@ -5,7 +5,7 @@ volclip_add_test(SliceViewTest
 # The viewer's session without a window: a headless context is enough.
 volclip_add_test(ViewerSessionGLTest
     ViewerSessionGLTest.cpp
-    LIBS volclip_viewer)
+    LIBS volclip_viewer volclip::scene_gpu)
 
 volclip_add_test(PresetTest
     PresetTest.cpp

@@ -2,7 +2,6 @@
 #include "TestData.h"
 #include "Tolerances.h"
 
-#include "SceneGpu.h"
 #include "ViewerSession.h"
 
 #include "volclip/gl/Context.h"
@@ -11,6 +10,7 @@
 #include "volclip/io/Phantom.h"
 #include "volclip/render/RayCaster.h"
 #include "volclip/scene/Preset.h"
+#include "volclip/scene/SceneGpu.h"
 
 #include <epoxy/gl.h>
 #include <gtest/gtest.h>
@@ -89,7 +89,7 @@ protected:
     {
         const scene::Scene scene = scene::build(options);
         volclip::render::RayCaster rayCaster(*scene.volume);
-        uploadScene(rayCaster, scene);
+        scene::uploadScene(rayCaster, scene);
         return rayCaster.render(scene.camera, scene.settings);
     }
 

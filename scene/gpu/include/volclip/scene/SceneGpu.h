@@ -3,10 +3,11 @@
 #include "volclip/render/RayCaster.h"
 #include "volclip/scene/Scene.h"
 
-namespace volclip::app {
+namespace volclip::scene {
 
 /// Give the ray caster the scene's transfer function, clip objects, tags and fade field.
-inline void uploadScene(render::RayCaster& rayCaster, const scene::Scene& scene)
+/// Needs the ray caster's GL context current.
+inline void uploadScene(render::RayCaster& rayCaster, const Scene& scene)
 {
     rayCaster.setTransferFunction(scene.tf);
     rayCaster.setClipSet(scene.clips);
@@ -14,4 +15,4 @@ inline void uploadScene(render::RayCaster& rayCaster, const scene::Scene& scene)
     rayCaster.setFade(scene.fade);
 }
 
-} // namespace volclip::app
+} // namespace volclip::scene

@@ -1,9 +1,6 @@
-#include "OutputFiles.h"
+#include "volclip/io/OutputFiles.h"
 
-#include "volclip/io/AtomicFile.h"
 #include "volclip/core/Error.h"
-
-#include <fstream>
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -12,7 +9,7 @@
 #include <cstring>
 #include <system_error>
 
-namespace volclip::app {
+namespace volclip::io {
 
 void checkOutputPath(const std::filesystem::path& path, const std::vector<std::string>& extensions,
                      const std::string& flag)
@@ -71,20 +68,6 @@ void refuseOverwritingInputs(const std::vector<std::filesystem::path>& outputs,
         }
 }
 
-std::string dumpJson(const nlohmann::json& json, int indent)
-{
-    return json.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace);
-}
-
-void writeJsonFile(const std::filesystem::path& path, const nlohmann::json& json)
-{
-    io::writeAtomically(path, [&](const std::filesystem::path& temporary) {
-        std::ofstream out(temporary);
-        out << dumpJson(json, 2) << '\n';
-        if (!out) throw Error(path.string() + ": cannot write");
-    });
-}
-
 std::filesystem::path nextFreePath(const std::string& stem, const std::string& extension)
 {
     for (int n = 1;; ++n) {
@@ -94,4 +77,4 @@ std::filesystem::path nextFreePath(const std::string& stem, const std::string& e
     }
 }
 
-} // namespace volclip::app
+} // namespace volclip::io

@@ -1,20 +1,10 @@
 #pragma once
 
-#include <nlohmann/json.hpp>
-
-#include <chrono>
 #include <filesystem>
 #include <string>
 #include <vector>
 
-namespace volclip::app {
-
-using Clock = std::chrono::steady_clock;
-
-inline double secondsSince(Clock::time_point start)
-{
-    return std::chrono::duration<double>(Clock::now() - start).count();
-}
+namespace volclip::io {
 
 /// Throw Error naming `flag` unless `path` ends in one of `extensions` and its folder exists:
 /// checked before any work, so bad output paths fail fast and leave nothing behind.
@@ -39,14 +29,7 @@ struct CommandInput {
 void refuseOverwritingInputs(const std::vector<std::filesystem::path>& outputs,
                              const std::vector<CommandInput>& inputs);
 
-/// Dump JSON built from file contents: invalid UTF-8 there (a Latin-1 DICOM description, a
-/// segment name) becomes U+FFFD instead of an exception.
-std::string dumpJson(const nlohmann::json& json, int indent = -1);
-
 /// STEMN.EXTENSION in the current folder for the first N >= 1 that does not exist yet.
 std::filesystem::path nextFreePath(const std::string& stem, const std::string& extension);
 
-/// Write `json` (indented) atomically; throws Error when it cannot be written.
-void writeJsonFile(const std::filesystem::path& path, const nlohmann::json& json);
-
-} // namespace volclip::app
+} // namespace volclip::io
