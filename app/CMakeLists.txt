@@ -39,13 +39,21 @@ add_library(volclip_cli STATIC
     cli/MeshCommand.cpp
     cli/VoxelizeCommand.cpp
     cli/ExportCommand.cpp
-    cli/DemoCommand.cpp
-    cli/ViewCommand.cpp
 )
 target_include_directories(volclip_cli PUBLIC cli)
 target_link_libraries(volclip_cli
-    PUBLIC volclip_app_common volclip_annotation volclip_viewer volclip::scene_gpu volclip::scene volclip::render volclip::reference
+    PUBLIC volclip_app_common volclip_annotation volclip::scene_gpu volclip::scene volclip::render volclip::reference
         volclip::segmentation volclip::io CLI11::CLI11 nlohmann_json::nlohmann_json
+    PRIVATE volclip_warnings)
+
+# The commands that open the viewer (view, and demo with a display): apart from volclip_viewer,
+# which knows no command line, and from volclip_cli, which knows no viewer.
+add_library(volclip_view_commands STATIC
+    viewer/ViewCommand.cpp
+    viewer/DemoCommand.cpp
+)
+target_link_libraries(volclip_view_commands
+    PUBLIC volclip_cli volclip_viewer
     PRIVATE volclip_warnings)
 
 set(vtkRendering VTK::RenderingCore VTK::RenderingOpenGL2 VTK::RenderingVolume
@@ -64,4 +72,4 @@ target_link_libraries(volclip_bench
 vtk_module_autoinit(TARGETS volclip_bench MODULES ${vtkRendering})
 
 add_executable(volclip cli/main.cpp)
-target_link_libraries(volclip PRIVATE volclip_cli volclip_bench volclip_warnings)
+target_link_libraries(volclip PRIVATE volclip_cli volclip_view_commands volclip_bench volclip_warnings)

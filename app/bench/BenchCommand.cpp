@@ -1,4 +1,4 @@
-#include "Commands.h"
+#include "BenchCommand.h"
 #include "DicomScanBench.h"
 #include "ViewerBench.h"
 #include "SceneFlags.h"

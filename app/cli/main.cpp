@@ -1,4 +1,6 @@
+#include "BenchCommand.h"
 #include "Commands.h"
+#include "ViewCommands.h"
 
 #include "volclip/core/Error.h"
 #include "volclip/core/Message.h"
@@ -80,20 +82,17 @@ int main(int argc, char** argv)
     root.name("volclip");
     root.require_subcommand(1);
     std::vector<std::pair<CLI::App*, CommandRunner>> commands;
-    const auto add = [&](CommandRunner (*adder)(CLI::App&)) {
-        CommandRunner runner = adder(root);
+    // The commands of the command line's library, the viewer's and the benchmarks', in the
+    // order --help lists them.
+    const AddCommand registered[] = {addInfoCommand,     addRenderCommand, addMeshCommand,
+                                     addVoxelizeCommand, addExportCommand, addDemoCommand,
+                                     addBenchCommand,    addViewCommand};
+    for (const AddCommand add : registered) {
+        CommandRunner runner = add(root);
         CLI::App* command = root.get_subcommands({}).back();
         addReadLimitFlags(*command);
         commands.emplace_back(command, std::move(runner));
-    };
-    add(addInfoCommand);
-    add(addRenderCommand);
-    add(addMeshCommand);
-    add(addVoxelizeCommand);
-    add(addExportCommand);
-    add(addDemoCommand);
-    add(addBenchCommand);
-    add(addViewCommand);
+    }
 
     const auto isCommand = [&](const std::string& name) {
         for (const auto& entry : commands)

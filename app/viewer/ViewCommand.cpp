@@ -1,4 +1,4 @@
-#include "Commands.h"
+#include "ViewCommands.h"
 #include "SceneFlags.h"
 #include "Viewer.h"
 
