@@ -26,6 +26,9 @@ pybind11_add_module(volclip_python MODULE NO_EXTRAS
     src/Module.cpp
     src/Arrays.cpp
     src/Data.cpp
+    src/ClipBindings.cpp
+    src/TagsBindings.cpp
+    src/PyScene.cpp
     src/SceneBindings.cpp
     src/Gl.cpp
 )

@@ -159,8 +159,11 @@ private:
 // ---------------------------------------------------------------------------------------------
 // Registration
 
-void addData(py::module_& m);
-void addScene(py::module_& m);
+void addData(py::module_& m);  ///< Volume, LabelMap, load_volume, load_labels (Data.cpp)
+void addClip(py::module_& m);  ///< Clip (ClipBindings.cpp)
+void addTags(py::module_& m);  ///< Tags (TagsBindings.cpp)
+void addFade(py::module_& m);  ///< Fade (TagsBindings.cpp)
+void addScene(py::module_& m); ///< Scene (SceneBindings.cpp, PyScene.cpp)
 
 /// A volume as a Python Volume object.
 std::shared_ptr<PyVolume> wrapVolume(std::shared_ptr<const io::Volume> volume, std::string name);

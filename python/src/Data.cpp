@@ -53,8 +53,10 @@ std::shared_ptr<PyVolume> wrapVolume(std::shared_ptr<const io::Volume> volume, s
     out->name = std::move(name);
     return out;
 }
+namespace {
 
-void addData(py::module_& m)
+/// volclip.Volume: from_array, from_nibabel, its grid and values.
+void addVolume(py::module_& m)
 {
     py::class_<PyVolume, std::shared_ptr<PyVolume>> volume(m, "Volume", R"doc(
 A scalar MR (or CT) volume on a voxel grid placed in the world (RAS millimetres).
@@ -136,7 +138,11 @@ here. Values are those of the 16-bit stored form (exact for integer images).
         .def("__repr__", [](const PyVolume& v) {
             return "<volclip.Volume " + dimsText(v.volume->grid) + " from " + v.name + ">";
         });
+}
 
+/// load_volume.
+void addLoadVolume(py::module_& m)
+{
     m.def(
         "load_volume",
         [](const py::object& pathObject, std::optional<int> frame,
@@ -187,7 +193,11 @@ The file is read the way `volclip render --volume` reads it, without the GIL. Ra
 FileNotFoundError for a missing path and volclip.Error for a file volclip cannot read (the
 command line's one-line message).
 )doc");
+}
 
+/// volclip.LabelMap: from_array, its grid, ids and table.
+void addLabelMap(py::module_& m)
+{
     py::class_<PyLabelMap, std::shared_ptr<PyLabelMap>> labels(m, "LabelMap", R"doc(
 A label map (segmentation, atlas): one integer id per voxel, 0 the background, up to 65 535,
 with an optional label table (names and colours). Make one with load_labels(path) or
@@ -320,7 +330,11 @@ the map's grid (the determinant of the affine's 3x3 part), as `volclip info --vo
             return "<volclip.LabelMap " + dimsText(l.map->grid) + ", " +
                    std::to_string(l.map->distinctLabels().size()) + " labels, from " + l.name + ">";
         });
+}
 
+/// load_labels.
+void addLoadLabels(py::module_& m)
+{
     m.def(
         "load_labels",
         [](const py::object& pathObject, const py::object& tableObject, bool allowOutsideData) {
@@ -356,6 +370,16 @@ allow_outside_data: as for load_volume.
 
 Raises FileNotFoundError for a missing file, volclip.Error for one volclip cannot read.
 )doc");
+}
+
+} // namespace
+
+void addData(py::module_& m)
+{
+    addVolume(m);
+    addLoadVolume(m);
+    addLabelMap(m);
+    addLoadLabels(m);
 }
 
 void warnHeld()

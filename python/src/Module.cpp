@@ -61,17 +61,9 @@ const PyLabelMap& labelsOf(const py::object& object)
     return *object.cast<std::shared_ptr<PyLabelMap>>();
 }
 
-} // namespace
-
-} // namespace volclip::python
-
-using namespace volclip;
-using namespace volclip::python;
-
-PYBIND11_MODULE(_volclip, m)
+/// volclip.Error, and how the libraries' exceptions reach Python.
+void addErrors(py::module_& m)
 {
-    m.doc() = "The C++ extension of the volclip package (see help(volclip)).";
-
     // Errors: volclip.Error (a ValueError) for bad input, with the command line's message.
     static py::exception<Error> error(m, "Error", PyExc_ValueError);
     error.doc() = "Bad input (a file, an array, an argument): the message is the one line the "
@@ -108,19 +100,11 @@ PYBIND11_MODULE(_volclip, m)
             PyErr_SetString(PyExc_TypeError, e.what());
         }
     });
+}
 
-    addData(m);
-    addScene(m);
-
-    // An unusable VOLCLIP_MAX_MEMORY leaves the default limit, and says so.
-    try {
-        io::checkMaxMemoryVariable();
-    } catch (const Error& e) {
-        if (PyErr_WarnEx(PyExc_UserWarning,
-                         (std::string(e.what()) + "; the limit stays 1 GiB").c_str(), 1) < 0)
-            throw py::error_already_set();
-    }
-
+/// mesh and voxelize: the segmentation library's label map -> surface and clip volume.
+void addSegmentationFunctions(py::module_& m)
+{
     m.def(
         "mesh",
         [](const py::object& labelsObject, const py::object& idsObject, int smooth, double decimate,
@@ -230,7 +214,11 @@ labels: a LabelMap; ids: label ids or names. like: the Volume (or LabelMap) whos
 field takes (default the label map's); resolution: voxels along the longest side instead.
 kind: "distance" or "binary". progress: as for Scene. Runs without the GIL.
 )doc");
+}
 
+/// set_max_memory and get_max_memory.
+void addReadLimitFunctions(py::module_& m)
+{
     m.def(
         "set_max_memory",
         [](const py::object& size) {
@@ -271,7 +259,11 @@ flag is --max-memory.
     m.def(
         "get_max_memory", [] { return io::readLimits().maxDecodedBytes; },
         "The largest decoded image a file may ask for, in bytes (set_max_memory).");
+}
 
+/// info: what `volclip info --json` prints.
+void addInfo(py::module_& m)
+{
     m.def(
         "info",
         [](const py::object& pathObject, std::optional<std::string> series, bool allowOutsideData) {
@@ -296,4 +288,36 @@ integer images labels (the count) and label_names; a DICOM folder of several ser
 
 allow_outside_data: let a header name data outside its own folder (as load_volume).
 )doc");
+}
+
+} // namespace
+
+} // namespace volclip::python
+
+using namespace volclip;
+using namespace volclip::python;
+
+PYBIND11_MODULE(_volclip, m)
+{
+    m.doc() = "The C++ extension of the volclip package (see help(volclip)).";
+
+    addErrors(m);
+    addData(m);
+    addClip(m);
+    addTags(m);
+    addFade(m);
+    addScene(m);
+
+    // An unusable VOLCLIP_MAX_MEMORY leaves the default limit, and says so.
+    try {
+        io::checkMaxMemoryVariable();
+    } catch (const Error& e) {
+        if (PyErr_WarnEx(PyExc_UserWarning,
+                         (std::string(e.what()) + "; the limit stays 1 GiB").c_str(), 1) < 0)
+            throw py::error_already_set();
+    }
+
+    addSegmentationFunctions(m);
+    addReadLimitFunctions(m);
+    addInfo(m);
 }

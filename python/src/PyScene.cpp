@@ -1,0 +1,295 @@
+#include "PyScene.h"
+
+#include "volclip/reference/ReferenceRenderer.h"
+#include "volclip/scene/SceneGpu.h"
+#include "volclip/scene/Text.h"
+
+#include <cstring>
+#include <fstream>
+#include <iterator>
+
+#include <unistd.h>
+
+namespace volclip::python {
+
+PyScene::~PyScene()
+{
+    // Called with the GIL (a render never waits for it while it holds the GL mutex).
+    if (rayCaster) {
+        GlLock gl;
+        rayCaster.reset();
+    }
+}
+
+scene::SceneSpec PyScene::currentSpec() const
+{
+    scene::SceneSpec out = spec;
+    if (!liveClips) return out;
+    const PyClip* moved = nullptr;
+    std::size_t movedIndex = 0;
+    const PyClip* first = nullptr;
+    std::size_t firstIndex = 0;
+    for (std::size_t i = 0; i < clips.size(); ++i) {
+        const PyClip& clip = *clips[i];
+        if (clip.kind == PyClip::Kind::Plane) continue;
+        if (!first) {
+            first = &clip;
+            firstIndex = i;
+        } else if (clip.mode != first->mode) {
+            throw Error("clips[" + std::to_string(i) + "]: mode " + nameOf(clip.mode) +
+                        " differs from clips[" + std::to_string(firstIndex) + "]'s " +
+                        nameOf(first->mode) + ": one scene clips in one mode");
+        }
+        if (!clip.moved()) continue;
+        if (!moved) {
+            moved = &clip;
+            movedIndex = i;
+        } else if (clip.translate != moved->translate || clip.rotate != moved->rotate ||
+                   clip.scale != moved->scale) {
+            throw Error("clips[" + std::to_string(i) + "]: its transform differs from clips[" +
+                        std::to_string(movedIndex) +
+                        "]'s: the clip objects of a scene move together (one transform about "
+                        "their common centre); set it on one clip, or the same on all");
+        }
+    }
+    if (first) out.clip.mode = first->mode;
+    if (moved) {
+        out.clip.translateMm = moved->translate;
+        out.clip.rotateDeg = moved->rotate;
+        out.clip.scale = moved->scale;
+    } else {
+        out.clip.translateMm = glm::dvec3(0.0);
+        out.clip.rotateDeg = glm::dvec3(0.0);
+        out.clip.scale = 1.0;
+    }
+    return out;
+}
+
+std::string PyScene::pythonField(const std::string& field) const
+{
+    for (const auto& [prefix, map] : {std::pair{std::string("clip.objects"), &objectClip},
+                                      std::pair{std::string("clip.planes"), &planeClip}}) {
+        if (field.compare(0, prefix.size(), prefix) != 0) continue;
+        std::string rest = field.substr(prefix.size());
+        if (liveClips && rest.size() > 2 && rest[0] == '[') {
+            const std::size_t close = rest.find(']');
+            const std::size_t index = std::stoul(rest.substr(1, close - 1));
+            if (index < map->size())
+                return "clips[" + std::to_string((*map)[index]) + "]" + rest.substr(close + 1);
+        }
+        return liveClips ? "clips" + rest : field;
+    }
+    if (field == "transfer_function.window") return "window/level";
+    return field;
+}
+
+void PyScene::ensureBuilt(const scene::SceneSpec& next, const scene::Progress& progress)
+{
+    scene::SceneSpec a = next, b = builtSpec.value_or(scene::SceneSpec{});
+    a.camera = b.camera = {};
+    a.render = b.render = {};
+    if (builtSpec && a == b) return;
+    try {
+        built = builder->build(next, inputs, progress);
+    } catch (const scene::SpecError& e) {
+        throw Error(pythonField(e.field()) + ": " + e.problem());
+    }
+    builtSpec = next;
+    uploaded = false;
+}
+
+void PyScene::applyView(const scene::SceneSpec& next)
+{
+    try {
+        built.camera = scene::cameraFor(next.camera, built.volume->grid);
+    } catch (const scene::SpecError& e) {
+        throw Error(pythonField(e.field()) + ": " + e.problem());
+    }
+    built.settings.size = next.render.size;
+    built.settings.stepVoxels = next.render.stepVoxels;
+    built.settings.shading = next.render.shading.value_or(built.tf.shading);
+    built.settings.background = next.render.background;
+    built.settings.opacityInAlpha = true;
+}
+
+io::Image PyScene::renderNow(bool gpu, bool& peelCapReached,
+                             std::vector<std::string>& uploadWarnings)
+{
+    if (!gpu)
+        return reference::renderReference(*built.volume, built.tf, built.camera, built.settings,
+                                          built.clips, built.tags, built.fade);
+    GlLock gl;
+    if (!rayCaster) {
+        rayCaster = std::make_unique<render::RayCaster>(*built.volume);
+        uploadWarnings = rayCaster->warnings();
+        uploaded = false;
+    }
+    if (!uploaded) {
+        scene::uploadScene(*rayCaster, built);
+        uploaded = true;
+    }
+    io::Image image = rayCaster->render(built.camera, built.settings);
+    peelCapReached = peelCapReached || rayCaster->clipPeelCapReached();
+    return image;
+}
+
+void PyScene::close()
+{
+    std::lock_guard lock(mutex);
+    if (rayCaster) {
+        GlLock gl;
+        rayCaster.reset();
+    }
+    builder.reset();
+    built = {};
+    inputs = {};
+    closed = true;
+}
+
+namespace {
+
+/// Rethrow what a build threw, as Python should see it: the progress callback's exception when
+/// it cancelled the build.
+[[noreturn]] void rethrowBuildError(ProgressBridge& bridge)
+{
+    try {
+        throw;
+    } catch (const scene::Cancelled&) {
+        bridge.rethrowIfFailed();
+        throw std::runtime_error("the build was cancelled");
+    }
+}
+
+void applyViewToSpec(const View& view, scene::SceneSpec& spec)
+{
+    spec.render.size = view.size;
+    spec.render.background = view.background;
+    spec.camera.azimuthDeg = view.azimuth;
+    spec.camera.elevationDeg = view.elevation;
+    spec.camera.zoom = view.zoom;
+}
+
+void warnAll(const std::vector<std::string>& warnings)
+{
+    warnHeld();
+    for (const std::string& warning : warnings)
+        if (PyErr_WarnEx(PyExc_UserWarning, oneLine(warning).c_str(), 2) < 0)
+            throw py::error_already_set();
+}
+
+} // namespace
+
+py::array imageArray(const io::Image& image)
+{
+    py::array_t<std::uint8_t> out(
+        {py::ssize_t(image.height), py::ssize_t(image.width), py::ssize_t(4)});
+    std::memcpy(out.mutable_data(), image.rgba.data(), image.rgba.size());
+    return out;
+}
+
+View viewFrom(const py::object& size, double azimuth, double elevation, double zoom,
+              const py::object& background, const std::string& renderer)
+{
+    View view;
+    if (py::isinstance<py::str>(size)) {
+        view.size = scene::parseSize(size.cast<std::string>(), "size");
+    } else {
+        std::vector<long long> wh;
+        try {
+            wh = size.cast<std::vector<long long>>();
+        } catch (const py::cast_error&) {
+            throw py::type_error("size: expected (width, height)");
+        }
+        if (wh.size() != 2) throw Error("size: expected (width, height)");
+        if (wh[0] < 1 || wh[1] < 1 || wh[0] > 16384 || wh[1] > 16384)
+            throw Error("size (" + std::to_string(wh[0]) + ", " + std::to_string(wh[1]) +
+                        "): width and height must be between 1 and 16384");
+        view.size = {int(wh[0]), int(wh[1])};
+    }
+    view.azimuth = finite(azimuth, "azimuth");
+    view.elevation = finite(elevation, "elevation");
+    if (view.elevation < -90.0 || view.elevation > 90.0)
+        throw Error("elevation " + scene::formatNumbers({elevation}) + ": must be in -90..90");
+    view.zoom = finite(zoom, "zoom");
+    if (!(view.zoom > 0.0)) throw Error("zoom " + scene::formatNumbers({zoom}) + ": must be > 0");
+    view.background = colourFrom(background, "background");
+    if (renderer == "gpu")
+        view.gpu = true;
+    else if (renderer == "reference")
+        view.gpu = false;
+    else
+        throw Error("renderer " + renderer + ": expected one of gpu, reference");
+    return view;
+}
+
+void buildFirst(PyScene& s, const py::object& progress)
+{
+    ProgressBridge bridge(progress);
+    std::vector<std::string> warnings;
+    try {
+        py::gil_scoped_release release;
+        std::lock_guard lock(s.mutex);
+        const scene::SceneSpec spec = s.currentSpec();
+        s.ensureBuilt(spec, bridge.progress());
+        s.lastSpec = spec;
+        warnings = s.built.warnings;
+    } catch (...) {
+        rethrowBuildError(bridge);
+    }
+    warnAll(warnings);
+}
+
+std::vector<io::Image> renderViews(PyScene& s, const View& view,
+                                   const std::vector<double>& azimuths,
+                                   const std::function<void(const io::Image&)>& perFrame)
+{
+    s.requireOpen();
+    scene::SceneSpec spec = s.currentSpec();
+    applyViewToSpec(view, spec);
+    std::vector<io::Image> images;
+    bool peelCap = false;
+    std::vector<std::string> uploadWarnings;
+    int maxPeelLayers = 0;
+    {
+        py::gil_scoped_release release;
+        std::lock_guard lock(s.mutex);
+        s.requireOpen();
+        s.ensureBuilt(spec, {});
+        for (double azimuth : azimuths) {
+            spec.camera.azimuthDeg = azimuth;
+            s.applyView(spec);
+            io::Image image = s.renderNow(view.gpu, peelCap, uploadWarnings);
+            if (perFrame) {
+                py::gil_scoped_acquire acquire;
+                perFrame(image);
+            } else {
+                images.push_back(std::move(image));
+            }
+        }
+        s.lastSpec = spec;
+        s.rendered = true;
+        maxPeelLayers = s.built.clips.maxPeelLayers;
+    }
+    warnAll(uploadWarnings);
+    if (peelCap)
+        warnAll({"depth-peel stopped at its cap of " + std::to_string(maxPeelLayers) +
+                 " layers; raise peel_layers for exact clipping"});
+    return images;
+}
+
+std::vector<std::uint8_t> pngBytes(const io::Image& image)
+{
+    static std::atomic<int> counter{0};
+    const fs::path file =
+        fs::temp_directory_path() / ("volclip-" + std::to_string(::getpid()) + "-" +
+                                     std::to_string(counter.fetch_add(1)) + ".png");
+    io::writePng(image, file);
+    std::ifstream in(file, std::ios::binary);
+    std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                    std::istreambuf_iterator<char>());
+    std::error_code error;
+    fs::remove(file, error);
+    return bytes;
+}
+
+} // namespace volclip::python

@@ -1,0 +1,116 @@
+#pragma once
+
+// volclip.Scene's object (a spec, the data it was given, the scene builder and the ray caster)
+// and what its bindings share: locked reads, the view of a render() call, rendering.
+
+#include "SceneParts.h"
+
+#include "volclip/io/Image.h"
+#include "volclip/render/RayCaster.h"
+#include "volclip/scene/Scene.h"
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace volclip::python {
+
+/// volclip.Scene: a scene::SceneSpec with its data in memory, built by the scene library (the
+/// builder keeps what a later spec can reuse) and rendered by the ray caster or the reference.
+class PyScene {
+public:
+    std::mutex mutex;
+    std::atomic<bool> closed{false};
+    scene::SceneSpec spec;
+    scene::SceneInputs inputs;
+    std::shared_ptr<PyVolume> volume;   ///< null for a preset's scene: its files
+    std::shared_ptr<PyLabelMap> labels; ///< null without one, or for a preset's scene
+    std::vector<std::shared_ptr<PyClip>>
+        clips; ///< live: their transform and mode are read per render
+    bool liveClips = false;
+    std::vector<std::size_t> objectClip; ///< clip.objects[i] is clips[objectClip[i]]
+    std::vector<std::size_t> planeClip;  ///< clip.planes[i] is clips[planeClip[i]]
+
+    std::unique_ptr<scene::SceneBuilder> builder = std::make_unique<scene::SceneBuilder>();
+    std::optional<scene::SceneSpec> builtSpec;
+    scene::Scene built;
+    std::unique_ptr<render::RayCaster> rayCaster;
+    bool uploaded = false;
+    scene::SceneSpec lastSpec; ///< of the last render: what save_preset saves
+    bool rendered = false;
+
+    ~PyScene();
+
+    void requireOpen() const
+    {
+        if (closed) throw Error("the scene is closed");
+    }
+
+    /// The spec with the live clips' transform and mode.
+    scene::SceneSpec currentSpec() const;
+
+    /// "clip.objects[1].labels" -> "clips[2].labels": a spec field as the Python call names it.
+    std::string pythonField(const std::string& field) const;
+
+    /// Build what `next` needs unless the last build made it (camera and render settings
+    /// aside). Without the GIL, with the scene's mutex.
+    void ensureBuilt(const scene::SceneSpec& next, const scene::Progress& progress);
+
+    /// The built scene's camera and settings for a spec of the same build: what the builder
+    /// sets from the camera and render parts.
+    void applyView(const scene::SceneSpec& next);
+
+    /// Render with the GL context or the reference. Without the GIL, with the scene's mutex.
+    io::Image renderNow(bool gpu, bool& peelCapReached, std::vector<std::string>& uploadWarnings);
+
+    void close();
+};
+
+/// Call `read` on the scene with its mutex held, taken with the GIL released (a render holds
+/// the mutex without the GIL while it rebuilds the scene), and return what it copied out: build
+/// Python objects from the copy only after the GIL is back. Error when the scene is closed.
+template <class Read>
+auto lockedRead(PyScene& s, Read read)
+{
+    py::gil_scoped_release release;
+    std::lock_guard lock(s.mutex);
+    s.requireOpen();
+    return read();
+}
+
+/// The camera and render settings of a render() call laid over the scene's spec.
+struct View {
+    glm::ivec2 size{512, 512};
+    double azimuth = 0.0;
+    double elevation = 0.0;
+    double zoom = 1.0;
+    glm::vec3 background{0.0f};
+    bool gpu = true;
+};
+
+/// The view of render()'s arguments; Error (TypeError) for bad values (types).
+View viewFrom(const py::object& size, double azimuth, double elevation, double zoom,
+              const py::object& background, const std::string& renderer);
+
+/// Build a new scene's first scene (with the progress callback), then warn.
+void buildFirst(PyScene& s, const py::object& progress);
+
+/// Render the views at `azimuths`, under the scene's mutex. With `perFrame`, each frame is
+/// handed to it as soon as it is rendered (with the GIL, the mutex still held: every path takes
+/// the mutex without the GIL, so this cannot deadlock) and none is returned.
+std::vector<io::Image> renderViews(PyScene& s, const View& view,
+                                   const std::vector<double>& azimuths,
+                                   const std::function<void(const io::Image&)>& perFrame = {});
+
+/// A new numpy uint8 array (height, width, 4) of the image's RGBA.
+py::array imageArray(const io::Image& image);
+
+/// The image as the bytes of a PNG file.
+std::vector<std::uint8_t> pngBytes(const io::Image& image);
+
+} // namespace volclip::python
