@@ -314,69 +314,368 @@ std::vector<Row> table1Rows(const Scene& scene, const BenchClip& clip, int frame
     return rows;
 }
 
+/// The flags of `bench`.
+struct BenchOptions {
+    SceneFlags scene;
+    int frames = 30;
+    std::string json;
+    bool vsVtk = false;
+    bool table1 = false;
+    std::string compositor = "raycast";
+    bool noVtk = false;
+    double azimuthStepDeg = 5.0;
+    std::string saveFrames;
+    bool segmentation = false;
+    std::string dicomScan;
+    bool clip = false;
+    std::vector<std::string> clipRows;
+    bool viewer = false;
+    double dragSeconds = 3.0;
+};
+
+void addBenchFlags(CLI::App& command, BenchOptions& options)
+{
+    addSceneFlags(command, options.scene);
+    command.add_option("--frames", options.frames, "timed frames per row (default 30)")
+        ->check(CLI::Range(1, 100000));
+    command.add_option("--json", options.json, "write the table as JSON");
+    command.add_flag("--table1", options.table1,
+                     "the rows of the paper's Table 1 and depth-peel on the volume resampled to "
+                     "256^3, at 512x512 and 1024x1024 (or --size), both compositors");
+    command
+        .add_option("--compositor", options.compositor,
+                    "raycast (default) or slices (the paper's view-aligned 3D-texture "
+                    "slicing); --table1 runs both unless given")
+        ->check(CLI::IsMember({"raycast", "slices"}));
+    command.add_flag("--vs-vtk", options.vsVtk,
+                     "with VTK, also one clip plane and every label with its own transfer "
+                     "function (VTK's label-map mask); without it, VTK renders the no-clip scene");
+    command.add_flag("--no-vtk", options.noVtk, "volclip only");
+    command.add_option("--orbit", options.azimuthStepDeg, "azimuth step per frame, degrees");
+    command.add_flag("--clip", options.clip,
+                     "rows for every clip technique, probe and cut (default object: the AAL "
+                     "hippocampi)");
+    command.add_option("--clip-rows", options.clipRows,
+                       "with --clip, only these rows, e.g. voxel-binary-cut depth-pair-probe");
+    command.add_flag("--segmentation", options.segmentation,
+                     "time label map -> mesh and -> distance field instead of rendering");
+    command
+        .add_option("--dicom-scan", options.dicomScan,
+                    "time the scan of a DICOM folder tree (headers, series) instead of rendering")
+        ->check(CLI::ExistingDirectory);
+    command.add_flag("--viewer", options.viewer,
+                     "the viewer under a scripted drag (orbit, clip object, transfer function "
+                     "point) on left-hemisphere-cut at --size (default 512x512), under Xvfb "
+                     "without a display: interface frame times, drag and full frame rates");
+    command.add_option("--drag-seconds", options.dragSeconds, "with --viewer: each drag's time")
+        ->check(CLI::Range(0.5, 60.0));
+    command
+        .add_option("--save-frames", options.saveFrames,
+                    "folder for the last frame of each renderer (to check they agree)")
+        ->check(CLI::ExistingDirectory);
+}
+
+/// --clip-rows names rows of --clip.
+void checkClipRows(const BenchOptions& options)
+{
+    std::vector<std::string> clipRowNames;
+    for (const std::string& technique : namesOf<render::ClipTechnique>())
+        for (const std::string& mode : namesOf<render::ClipMode>())
+            clipRowNames.push_back(technique + "-" + mode);
+    for (const std::string& row : options.clipRows) {
+        if (std::find(clipRowNames.begin(), clipRowNames.end(), row) == clipRowNames.end())
+            throw Error("--clip-rows " + row +
+                        ": not a clip row (TECHNIQUE-probe or "
+                        "TECHNIQUE-cut, e.g. voxel-binary-cut)");
+    }
+    if (!options.clipRows.empty() && !options.clip) throw Error("--clip-rows needs --clip");
+}
+
+/// The seconds of loading the scene, uploading the volume and rendering the first frame.
+struct PipelineSeconds {
+    double load = 0.0;
+    double upload = 0.0;
+    double firstFrame = 0.0;
+};
+
+/// A rendering bench in progress: the scene and its ray caster (on `context`), and the rows
+/// measured so far.
+struct BenchRun {
+    const BenchOptions& options;
+    const scene::SceneSpec& spec; ///< with its tags and fading (the scene has neither)
+    Scene& scene;
+    gl::Context& context;
+    render::RayCaster& rayCaster;
+    std::vector<Row> rows;
+    std::vector<VersusRow> versus;
+    std::string vtkRenderer;
+
+    /// The paired fps of the scene with the part that `enable` switches, interleaved with
+    /// frames without it.
+    PairedFps paired(const std::function<void(bool)>& enable)
+    {
+        return interleavedFps(rayCaster, scene, options.frames, options.azimuthStepDeg, enable);
+    }
+    void addRow(const std::string& name, const PairedFps& fps)
+    {
+        rows.push_back({name, "volclip", options.compositor, scene.settings.size, options.frames,
+                        fps.fps, fps.ratio});
+    }
+    /// The last frame of the ray caster, as --save-frames keeps it.
+    void saveVolclipFrame(const std::string& name)
+    {
+        if (!options.saveFrames.empty())
+            io::writePng(rayCaster.render(scene.camera, scene.settings),
+                         std::filesystem::path(options.saveFrames) / name);
+    }
+};
+
+/// --table1: the paper's rows, printed and written as JSON.
+int runTable1(BenchRun& run, const CLI::App& command, const std::string& glRenderer)
+{
+    const BenchOptions& options = run.options;
+    const Scene& scene = run.scene;
+    // The paper's sizes, and both compositors, unless asked for others.
+    const std::vector<glm::ivec2> sizes = command.count("--size") > 0
+                                              ? std::vector<glm::ivec2>{scene.settings.size}
+                                              : std::vector<glm::ivec2>{{512, 512}, {1024, 1024}};
+    const std::vector<std::string> compositors =
+        command.count("--compositor") > 0 ? std::vector<std::string>{options.compositor}
+                                          : std::vector<std::string>{"slices", "raycast"};
+    const std::vector<Row> rows = table1Rows(scene, benchClip(run.spec, scene), options.frames,
+                                             options.azimuthStepDeg, sizes, compositors);
+    std::printf("volume     %s (%d x %d x %d) resampled to 256 x 256 x 256\n",
+                scene.volumeName.c_str(), scene.volume->grid.dims.x, scene.volume->grid.dims.y,
+                scene.volume->grid.dims.z);
+    std::printf("machine    %s, %u CPUs\n", glRenderer.c_str(),
+                std::thread::hardware_concurrency());
+    printRows(rows);
+    if (!options.json.empty()) {
+        nlohmann::json json = {
+            {"machine",
+             {{"gl_renderer", glRenderer}, {"cpus", std::thread::hardware_concurrency()}}},
+            {"volume", scene.volumeName},
+            {"table1", true},
+            {"rows", nlohmann::json::array()},
+        };
+        for (const Row& row : rows) json["rows"].push_back(toJson(row));
+        scene::writeJsonFile(options.json, json);
+    }
+    return 0;
+}
+
+/// --clip: a row for each technique and mode (or those of --clip-rows).
+void addClipRows(BenchRun& run)
+{
+    const std::vector<std::string>& only = run.options.clipRows;
+    BenchClip bench = benchClip(run.spec, run.scene);
+    for (const auto& [technique, techniqueName] : NameTable<render::ClipTechnique>::entries)
+        for (const auto& [mode, modeName] : NameTable<render::ClipMode>::entries) {
+            const std::string row = std::string(techniqueName) + "-" + modeName;
+            if (!only.empty() && std::find(only.begin(), only.end(), row) == only.end()) continue;
+            bench.clip.technique = technique;
+            bench.clip.mode = mode;
+            // The ratio is over no-clip frames interleaved with the clip frames.
+            const auto buildStart = Clock::now();
+            run.rayCaster.setClipSet(
+                scene::buildClipSet(bench.clip, *run.scene.volume, bench.labels.input()));
+            glFinish();
+            const double buildSeconds = secondsSince(buildStart);
+            const PairedFps paired = run.paired([&](bool on) { run.rayCaster.setClipEnabled(on); });
+            run.rows.push_back({row, "volclip", run.options.compositor, run.scene.settings.size,
+                                run.options.frames, paired.fps, paired.ratio, buildSeconds,
+                                paired.clipPixels});
+        }
+    run.rayCaster.setClipSet({});
+}
+
+/// The scene's tags, a row of their own against the same render without them.
+void addTagRow(BenchRun& run)
+{
+    const render::TagSet tags = benchTagSet(run.spec, run.scene);
+    run.rayCaster.setTagSet(tags);
+    run.addRow("tags-" + std::to_string(tags.styles.size()),
+               run.paired([&](bool on) { run.rayCaster.setTagsEnabled(on); }));
+    run.rayCaster.setTagSet({});
+}
+
+/// The scene's fading, a row of its own against the same render without it.
+void addFadeRow(BenchRun& run)
+{
+    const BenchLabels labels = sceneLabels(run.spec, run.scene);
+    run.rayCaster.setFade(scene::buildFadeField(run.spec.fade, *run.scene.volume, labels.input()));
+    run.addRow("fade", run.paired([&](bool on) { run.rayCaster.setFadeEnabled(on); }));
+    run.rayCaster.setFade({});
+}
+
+/// VTK's row of the scene (`name` "no-clip" for none of `clipping`): its fps.
+double addVtkRow(BenchRun& run, const std::string& name, const PeerClipping& clipping = {})
+{
+    const BenchOptions& options = run.options;
+    const Scene& scene = run.scene;
+    // One thread cannot hold an EGL and a GLX context at once.
+    run.context.releaseCurrent();
+    const PeerRun peer = renderWithVtk(*scene.volume, scene.tf, scene.camera, scene.settings,
+                                       options.frames, options.azimuthStepDeg, clipping);
+    run.context.makeCurrent();
+    // The renderer of VTK's first run (its no-clip row) is the one the table names.
+    if (run.vtkRenderer.empty()) run.vtkRenderer = peer.glRenderer;
+    if (!options.saveFrames.empty())
+        io::writePng(peer.lastFrame,
+                     std::filesystem::path(options.saveFrames) /
+                         ("vtk-" + (name == "no-clip" ? "" : name + "-") + "last-frame.png"));
+    run.rows.push_back({"vtk-" + name, "vtk", "raycast", scene.settings.size, options.frames,
+                        1.0 / median(peer.frameSeconds)});
+    return run.rows.back().fps;
+}
+
+/// --vs-vtk: one clip plane and every label with its own transfer function, both ways.
+void addVersusVtkRows(BenchRun& run)
+{
+    const Scene& scene = run.scene;
+    render::RayCaster& rayCaster = run.rayCaster;
+    // One clip plane through the centre, the patient's right half (x > centre) cut away:
+    // analytic in both (the rays' intervals end at the plane).
+    const glm::dvec3 centre = scene.volume->grid.centreWorld();
+    scene::ClipSpec plane;
+    plane.planes = {render::ClipPlane{centre, {-1.0, 0.0, 0.0}}};
+    rayCaster.setClipSet(scene::buildClipSet(plane, *scene.volume, {}));
+    const PairedFps planeFps = run.paired([&](bool on) { rayCaster.setClipEnabled(on); });
+    run.saveVolclipFrame("volclip-clip-plane-last-frame.png");
+    rayCaster.setClipSet({});
+    run.addRow("clip-plane", planeFps);
+    PeerClipping vtkPlane;
+    vtkPlane.planeOriginMm = centre;
+    vtkPlane.planeNormal = {-1.0, 0.0, 0.0};
+    run.versus.push_back({"clip-plane", planeFps.fps, addVtkRow(run, "clip-plane", vtkPlane)});
+
+    // Every label of the label map with its own transfer function: volclip's tags, VTK's
+    // label-map mask.
+    render::TagSet tags = benchTagSet(run.spec, scene);
+    tags.smoothBoundaries = run.spec.tags.boundaries != scene::TagBoundaries::Nearest;
+    rayCaster.setTagSet(tags);
+    const PairedFps tagFps = run.paired([&](bool on) { rayCaster.setTagsEnabled(on); });
+    run.saveVolclipFrame("volclip-tags-last-frame.png");
+    rayCaster.setTagSet({});
+    const std::string tagScene = "tags-" + std::to_string(tags.styles.size());
+    run.addRow(tagScene, tagFps);
+    PeerClipping vtkMask;
+    vtkMask.labels = tags.tags.get();
+    for (const render::TagStyle& style : tags.styles)
+        vtkMask.labelTfs.push_back(render::tagTransferFunction(scene.tf, style));
+    run.versus.push_back({tagScene, tagFps.fps, addVtkRow(run, tagScene, vtkMask)});
+}
+
+void printBench(const BenchRun& run, const std::string& glRenderer, const PipelineSeconds& seconds)
+{
+    const Scene& scene = run.scene;
+    std::printf("volume     %s (%d x %d x %d)\n", scene.volumeName.c_str(),
+                scene.volume->grid.dims.x, scene.volume->grid.dims.y, scene.volume->grid.dims.z);
+    std::printf("machine    %s, %u CPUs%s%s\n", glRenderer.c_str(),
+                std::thread::hardware_concurrency(), run.vtkRenderer.empty() ? "" : "; VTK on ",
+                run.vtkRenderer.c_str());
+    std::printf("settings   tf %s, step %.2f voxels, shading %s, orbit %.1f deg/frame\n",
+                (run.spec.tf.points ? "custom" : nameOf(run.spec.tf.preset)),
+                scene.settings.stepVoxels, scene.settings.shading ? "on" : "off",
+                run.options.azimuthStepDeg);
+    std::printf("pipeline   load %.3f s, upload %.3f s, first frame %.3f s, GPU memory %.1f MiB\n",
+                seconds.load, seconds.upload, seconds.firstFrame,
+                double(run.rayCaster.gpuBytes()) / (1024.0 * 1024.0));
+    printRows(run.rows);
+    if (!run.versus.empty())
+        std::printf("\n%-20s %12s %9s %9s\n", "volclip / vtk", "volclip fps", "vtk fps", "ratio");
+    for (const VersusRow& row : run.versus)
+        std::printf("%-20s %12.2f %9.2f %8.2fx\n", row.scene.c_str(), row.volclipFps, row.vtkFps,
+                    row.volclipFps / row.vtkFps);
+}
+
+nlohmann::json benchJson(const BenchRun& run, const std::string& glRenderer,
+                         const PipelineSeconds& seconds)
+{
+    nlohmann::json json = {
+        {"machine",
+         {{"gl_renderer", glRenderer},
+          {"vtk_gl_renderer", run.vtkRenderer},
+          {"cpus", std::thread::hardware_concurrency()}}},
+        {"volume", run.scene.volumeName},
+        {"pipeline",
+         {{"load_s", seconds.load},
+          {"upload_s", seconds.upload},
+          {"first_frame_s", seconds.firstFrame},
+          {"gpu_bytes", run.rayCaster.gpuBytes()}}},
+        {"rows", nlohmann::json::array()},
+    };
+    for (const Row& row : run.rows) json["rows"].push_back(toJson(row));
+    if (!run.versus.empty())
+        json["volclip_over_vtk"] = run.versus.front().volclipFps / run.versus.front().vtkFps;
+    json["vs_vtk"] = nlohmann::json::array();
+    for (const VersusRow& row : run.versus)
+        json["vs_vtk"].push_back({{"scene", row.scene},
+                                  {"volclip_fps", row.volclipFps},
+                                  {"vtk_fps", row.vtkFps},
+                                  {"ratio", row.volclipFps / row.vtkFps}});
+    return json;
+}
+
+/// The rendering bench: volclip's rows, VTK's, and their comparison.
+int runRenderBench(const BenchOptions& options, const CLI::App& command)
+{
+    checkClipRows(options);
+    PipelineSeconds seconds;
+    const auto loadStart = Clock::now();
+    // The tags are a row of their own (against the same render without them).
+    const scene::SceneSpec spec = options.scene.finish(SceneFlags::Checks::AllButTags);
+    scene::SceneSpec sceneSpec = spec;
+    const bool tagRow = sceneSpec.tags.enabled;
+    sceneSpec.tags = {};
+    sceneSpec.fade = {};
+    Scene scene = buildScene(sceneSpec);
+    scene.settings.compositor =
+        options.compositor == "slices" ? render::Compositor::Slices : render::Compositor::RayCast;
+    seconds.load = secondsSince(loadStart);
+
+    const auto context = gl::createHeadlessContext();
+    const std::string glRenderer = context->renderer();
+    const auto uploadStart = Clock::now();
+    render::RayCaster rayCaster(*scene.volume);
+    rayCaster.setTransferFunction(scene.tf);
+    glFinish();
+    seconds.upload = secondsSince(uploadStart);
+
+    BenchRun run{options, spec, scene, *context, rayCaster, {}, {}, {}};
+    if (options.table1) return runTable1(run, command, glRenderer);
+    const auto firstStart = Clock::now();
+    rayCaster.renderAndWait(scene.camera, scene.settings); // compiles the shaders too
+    seconds.firstFrame = secondsSince(firstStart);
+
+    run.rows.push_back({"no-clip", "volclip", options.compositor, scene.settings.size,
+                        options.frames,
+                        medianFps(rayCaster, scene, options.frames, options.azimuthStepDeg)});
+    run.saveVolclipFrame("volclip-last-frame.png");
+    if (options.clip) addClipRows(run);
+    if (tagRow) addTagRow(run);
+    if (!spec.fade.labels.empty()) addFadeRow(run);
+    if (!options.noVtk) addVtkRow(run, "no-clip");
+    // --vs-vtk: two more scenes both ways, volclip's rows with their ratios over no clipping
+    // and each scene's fps over VTK's.
+    if (!run.vtkRenderer.empty())
+        run.versus.push_back({"no-clip", run.rows.front().fps, run.rows.back().fps});
+    if (options.vsVtk) addVersusVtkRows(run);
+
+    printBench(run, glRenderer, seconds);
+    if (!options.json.empty())
+        scene::writeJsonFile(options.json, benchJson(run, glRenderer, seconds));
+    return 0;
+}
+
 } // namespace
 
 CommandRunner addBenchCommand(CLI::App& root)
 {
-    struct Options {
-        SceneFlags scene;
-        int frames = 30;
-        std::string json;
-        bool vsVtk = false;
-        bool table1 = false;
-        std::string compositor = "raycast";
-        bool noVtk = false;
-        double azimuthStepDeg = 5.0;
-        std::string saveFrames;
-        bool segmentation = false;
-        std::string dicomScan;
-        bool clip = false;
-        std::vector<std::string> clipRows;
-        bool viewer = false;
-        double dragSeconds = 3.0;
-    };
-    auto options = std::make_shared<Options>();
+    auto options = std::make_shared<BenchOptions>();
     CLI::App* command = root.add_subcommand(
         "bench", "Frames per second of volclip and of VTK's GPU ray caster, side by side");
-    addSceneFlags(*command, options->scene);
-    command->add_option("--frames", options->frames, "timed frames per row (default 30)")
-        ->check(CLI::Range(1, 100000));
-    command->add_option("--json", options->json, "write the table as JSON");
-    command->add_flag("--table1", options->table1,
-                      "the rows of the paper's Table 1 and depth-peel on the volume resampled to "
-                      "256^3, at 512x512 and 1024x1024 (or --size), both compositors");
-    command
-        ->add_option("--compositor", options->compositor,
-                     "raycast (default) or slices (the paper's view-aligned 3D-texture "
-                     "slicing); --table1 runs both unless given")
-        ->check(CLI::IsMember({"raycast", "slices"}));
-    command->add_flag("--vs-vtk", options->vsVtk,
-                      "with VTK, also one clip plane and every label with its own transfer "
-                      "function (VTK's label-map mask); without it, VTK renders the no-clip scene");
-    command->add_flag("--no-vtk", options->noVtk, "volclip only");
-    command->add_option("--orbit", options->azimuthStepDeg, "azimuth step per frame, degrees");
-    command->add_flag("--clip", options->clip,
-                      "rows for every clip technique, probe and cut (default object: the AAL "
-                      "hippocampi)");
-    command->add_option("--clip-rows", options->clipRows,
-                        "with --clip, only these rows, e.g. voxel-binary-cut depth-pair-probe");
-    command->add_flag("--segmentation", options->segmentation,
-                      "time label map -> mesh and -> distance field instead of rendering");
-    command
-        ->add_option("--dicom-scan", options->dicomScan,
-                     "time the scan of a DICOM folder tree (headers, series) instead of rendering")
-        ->check(CLI::ExistingDirectory);
-    command->add_flag("--viewer", options->viewer,
-                      "the viewer under a scripted drag (orbit, clip object, transfer function "
-                      "point) on left-hemisphere-cut at --size (default 512x512), under Xvfb "
-                      "without a display: interface frame times, drag and full frame rates");
-    command->add_option("--drag-seconds", options->dragSeconds, "with --viewer: each drag's time")
-        ->check(CLI::Range(0.5, 60.0));
-    command
-        ->add_option("--save-frames", options->saveFrames,
-                     "folder for the last frame of each renderer (to check they agree)")
-        ->check(CLI::ExistingDirectory);
-
+    addBenchFlags(*command, *options);
     return [options, command] {
         if (!options->json.empty()) io::checkOutputPath(options->json, {".json"}, "--json");
         if (options->vsVtk && options->noVtk)
@@ -387,250 +686,7 @@ CommandRunner addBenchCommand(CLI::App& root)
         if (options->viewer)
             return runViewerBench(options->scene.spec.render.size, options->dragSeconds,
                                   options->json);
-        std::vector<std::string> clipRowNames;
-        for (const std::string& technique : namesOf<render::ClipTechnique>())
-            for (const std::string& mode : namesOf<render::ClipMode>())
-                clipRowNames.push_back(technique + "-" + mode);
-        for (const std::string& row : options->clipRows) {
-            if (std::find(clipRowNames.begin(), clipRowNames.end(), row) == clipRowNames.end())
-                throw Error("--clip-rows " + row +
-                            ": not a clip row (TECHNIQUE-probe or "
-                            "TECHNIQUE-cut, e.g. voxel-binary-cut)");
-        }
-        if (!options->clipRows.empty() && !options->clip) throw Error("--clip-rows needs --clip");
-        const auto loadStart = Clock::now();
-        // The tags are a row of their own (against the same render without them).
-        const scene::SceneSpec spec = options->scene.finish(SceneFlags::Checks::AllButTags);
-        scene::SceneSpec sceneSpec = spec;
-        const bool tagRow = sceneSpec.tags.enabled;
-        sceneSpec.tags = {};
-        sceneSpec.fade = {};
-        Scene scene = buildScene(sceneSpec);
-        scene.settings.compositor = options->compositor == "slices" ? render::Compositor::Slices
-                                                                    : render::Compositor::RayCast;
-        const double loadSeconds = secondsSince(loadStart);
-
-        const auto context = gl::createHeadlessContext();
-        const std::string glRenderer = context->renderer();
-        const auto uploadStart = Clock::now();
-        render::RayCaster rayCaster(*scene.volume);
-        rayCaster.setTransferFunction(scene.tf);
-        glFinish();
-        const double uploadSeconds = secondsSince(uploadStart);
-
-        if (options->table1) {
-            // The paper's sizes, and both compositors, unless asked for others.
-            const std::vector<glm::ivec2> sizes =
-                command->count("--size") > 0 ? std::vector<glm::ivec2>{scene.settings.size}
-                                             : std::vector<glm::ivec2>{{512, 512}, {1024, 1024}};
-            const std::vector<std::string> compositors =
-                command->count("--compositor") > 0 ? std::vector<std::string>{options->compositor}
-                                                   : std::vector<std::string>{"slices", "raycast"};
-            const std::vector<Row> rows = table1Rows(scene, benchClip(spec, scene), options->frames,
-                                                     options->azimuthStepDeg, sizes, compositors);
-            std::printf("volume     %s (%d x %d x %d) resampled to 256 x 256 x 256\n",
-                        scene.volumeName.c_str(), scene.volume->grid.dims.x,
-                        scene.volume->grid.dims.y, scene.volume->grid.dims.z);
-            std::printf("machine    %s, %u CPUs\n", glRenderer.c_str(),
-                        std::thread::hardware_concurrency());
-            printRows(rows);
-            if (!options->json.empty()) {
-                nlohmann::json json = {
-                    {"machine",
-                     {{"gl_renderer", glRenderer}, {"cpus", std::thread::hardware_concurrency()}}},
-                    {"volume", scene.volumeName},
-                    {"table1", true},
-                    {"rows", nlohmann::json::array()},
-                };
-                for (const Row& row : rows) json["rows"].push_back(toJson(row));
-                scene::writeJsonFile(options->json, json);
-            }
-            return 0;
-        }
-        const auto firstStart = Clock::now();
-        rayCaster.renderAndWait(scene.camera, scene.settings); // compiles the shaders too
-        const double firstFrameSeconds = secondsSince(firstStart);
-
-        std::vector<Row> rows;
-        const double noClipFps =
-            medianFps(rayCaster, scene, options->frames, options->azimuthStepDeg);
-        rows.push_back({"no-clip", "volclip", options->compositor, scene.settings.size,
-                        options->frames, noClipFps});
-        if (!options->saveFrames.empty())
-            io::writePng(rayCaster.render(scene.camera, scene.settings),
-                         std::filesystem::path(options->saveFrames) / "volclip-last-frame.png");
-        if (options->clip) {
-            BenchClip bench = benchClip(spec, scene);
-            for (const auto& [technique, techniqueName] : NameTable<render::ClipTechnique>::entries)
-                for (const auto& [mode, modeName] : NameTable<render::ClipMode>::entries) {
-                    const std::string row = std::string(techniqueName) + "-" + modeName;
-                    if (!options->clipRows.empty() &&
-                        std::find(options->clipRows.begin(), options->clipRows.end(), row) ==
-                            options->clipRows.end())
-                        continue;
-                    bench.clip.technique = technique;
-                    bench.clip.mode = mode;
-                    // The ratio is over no-clip frames interleaved with the clip frames.
-                    const auto buildStart = Clock::now();
-                    rayCaster.setClipSet(
-                        scene::buildClipSet(bench.clip, *scene.volume, bench.labels.input()));
-                    glFinish();
-                    const double buildSeconds = secondsSince(buildStart);
-                    const PairedFps paired =
-                        interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,
-                                       [&](bool on) { rayCaster.setClipEnabled(on); });
-                    rows.push_back({row, "volclip", options->compositor, scene.settings.size,
-                                    options->frames, paired.fps, paired.ratio, buildSeconds,
-                                    paired.clipPixels});
-                }
-            rayCaster.setClipSet({});
-        }
-        if (tagRow) {
-            const render::TagSet tags = benchTagSet(spec, scene);
-            rayCaster.setTagSet(tags);
-            const PairedFps paired =
-                interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,
-                               [&](bool on) { rayCaster.setTagsEnabled(on); });
-            rows.push_back({"tags-" + std::to_string(tags.styles.size()), "volclip",
-                            options->compositor, scene.settings.size, options->frames, paired.fps,
-                            paired.ratio});
-            rayCaster.setTagSet({});
-        }
-        if (!spec.fade.labels.empty()) {
-            const BenchLabels labels = sceneLabels(spec, scene);
-            rayCaster.setFade(scene::buildFadeField(spec.fade, *scene.volume, labels.input()));
-            const PairedFps paired =
-                interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,
-                               [&](bool on) { rayCaster.setFadeEnabled(on); });
-            rows.push_back({"fade", "volclip", options->compositor, scene.settings.size,
-                            options->frames, paired.fps, paired.ratio});
-            rayCaster.setFade({});
-        }
-
-        std::string vtkRenderer;
-        if (!options->noVtk) {
-            // One thread cannot hold an EGL and a GLX context at once.
-            context->releaseCurrent();
-            const PeerRun peer =
-                renderWithVtk(*scene.volume, scene.tf, scene.camera, scene.settings,
-                              options->frames, options->azimuthStepDeg);
-            context->makeCurrent();
-            vtkRenderer = peer.glRenderer;
-            if (!options->saveFrames.empty())
-                io::writePng(peer.lastFrame,
-                             std::filesystem::path(options->saveFrames) / "vtk-last-frame.png");
-            rows.push_back({"vtk-no-clip", "vtk", "raycast", scene.settings.size, options->frames,
-                            1.0 / median(peer.frameSeconds)});
-        }
-        // --vs-vtk: two more scenes both ways, volclip's rows with their ratios over no clipping
-        // and each scene's fps over VTK's.
-        std::vector<VersusRow> versus;
-        if (!vtkRenderer.empty()) versus.push_back({"no-clip", rows.front().fps, rows.back().fps});
-        if (options->vsVtk) {
-            const auto vtkRow = [&](const std::string& name, const PeerClipping& clipping) {
-                context->releaseCurrent();
-                const PeerRun peer =
-                    renderWithVtk(*scene.volume, scene.tf, scene.camera, scene.settings,
-                                  options->frames, options->azimuthStepDeg, clipping);
-                context->makeCurrent();
-                if (!options->saveFrames.empty())
-                    io::writePng(peer.lastFrame, std::filesystem::path(options->saveFrames) /
-                                                     ("vtk-" + name + "-last-frame.png"));
-                rows.push_back({"vtk-" + name, "vtk", "raycast", scene.settings.size,
-                                options->frames, 1.0 / median(peer.frameSeconds)});
-                return rows.back().fps;
-            };
-            const auto saveVolclipFrame = [&](const std::string& name) {
-                if (!options->saveFrames.empty())
-                    io::writePng(rayCaster.render(scene.camera, scene.settings),
-                                 std::filesystem::path(options->saveFrames) /
-                                     ("volclip-" + name + "-last-frame.png"));
-            };
-            // One clip plane through the centre, the patient's right half (x > centre) cut
-            // away: analytic in both (the rays' intervals end at the plane).
-            const glm::dvec3 centre = scene.volume->grid.centreWorld();
-            scene::ClipSpec plane;
-            plane.planes = {render::ClipPlane{centre, {-1.0, 0.0, 0.0}}};
-            rayCaster.setClipSet(scene::buildClipSet(plane, *scene.volume, {}));
-            const PairedFps planeFps =
-                interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,
-                               [&](bool on) { rayCaster.setClipEnabled(on); });
-            saveVolclipFrame("clip-plane");
-            rayCaster.setClipSet({});
-            rows.push_back({"clip-plane", "volclip", options->compositor, scene.settings.size,
-                            options->frames, planeFps.fps, planeFps.ratio});
-            PeerClipping vtkPlane;
-            vtkPlane.planeOriginMm = centre;
-            vtkPlane.planeNormal = {-1.0, 0.0, 0.0};
-            versus.push_back({"clip-plane", planeFps.fps, vtkRow("clip-plane", vtkPlane)});
-
-            // Every label of the label map with its own transfer function: volclip's tags,
-            // VTK's label-map mask.
-            render::TagSet tags = benchTagSet(spec, scene);
-            tags.smoothBoundaries = spec.tags.boundaries != scene::TagBoundaries::Nearest;
-            rayCaster.setTagSet(tags);
-            const PairedFps tagFps =
-                interleavedFps(rayCaster, scene, options->frames, options->azimuthStepDeg,
-                               [&](bool on) { rayCaster.setTagsEnabled(on); });
-            saveVolclipFrame("tags");
-            rayCaster.setTagSet({});
-            const std::string tagScene = "tags-" + std::to_string(tags.styles.size());
-            rows.push_back({tagScene, "volclip", options->compositor, scene.settings.size,
-                            options->frames, tagFps.fps, tagFps.ratio});
-            PeerClipping vtkMask;
-            vtkMask.labels = tags.tags.get();
-            for (const render::TagStyle& style : tags.styles)
-                vtkMask.labelTfs.push_back(render::tagTransferFunction(scene.tf, style));
-            versus.push_back({tagScene, tagFps.fps, vtkRow(tagScene, vtkMask)});
-        }
-
-        std::printf("volume     %s (%d x %d x %d)\n", scene.volumeName.c_str(),
-                    scene.volume->grid.dims.x, scene.volume->grid.dims.y,
-                    scene.volume->grid.dims.z);
-        std::printf("machine    %s, %u CPUs%s%s\n", glRenderer.c_str(),
-                    std::thread::hardware_concurrency(), vtkRenderer.empty() ? "" : "; VTK on ",
-                    vtkRenderer.c_str());
-        std::printf("settings   tf %s, step %.2f voxels, shading %s, orbit %.1f deg/frame\n",
-                    (spec.tf.points ? "custom" : nameOf(spec.tf.preset)), scene.settings.stepVoxels,
-                    scene.settings.shading ? "on" : "off", options->azimuthStepDeg);
-        std::printf(
-            "pipeline   load %.3f s, upload %.3f s, first frame %.3f s, GPU memory %.1f MiB\n",
-            loadSeconds, uploadSeconds, firstFrameSeconds,
-            double(rayCaster.gpuBytes()) / (1024.0 * 1024.0));
-        printRows(rows);
-        if (!versus.empty())
-            std::printf("\n%-20s %12s %9s %9s\n", "volclip / vtk", "volclip fps", "vtk fps",
-                        "ratio");
-        for (const VersusRow& row : versus)
-            std::printf("%-20s %12.2f %9.2f %8.2fx\n", row.scene.c_str(), row.volclipFps,
-                        row.vtkFps, row.volclipFps / row.vtkFps);
-
-        if (!options->json.empty()) {
-            nlohmann::json json = {
-                {"machine",
-                 {{"gl_renderer", glRenderer},
-                  {"vtk_gl_renderer", vtkRenderer},
-                  {"cpus", std::thread::hardware_concurrency()}}},
-                {"volume", scene.volumeName},
-                {"pipeline",
-                 {{"load_s", loadSeconds},
-                  {"upload_s", uploadSeconds},
-                  {"first_frame_s", firstFrameSeconds},
-                  {"gpu_bytes", rayCaster.gpuBytes()}}},
-                {"rows", nlohmann::json::array()},
-            };
-            for (const Row& row : rows) json["rows"].push_back(toJson(row));
-            if (!versus.empty())
-                json["volclip_over_vtk"] = versus.front().volclipFps / versus.front().vtkFps;
-            json["vs_vtk"] = nlohmann::json::array();
-            for (const VersusRow& row : versus)
-                json["vs_vtk"].push_back({{"scene", row.scene},
-                                          {"volclip_fps", row.volclipFps},
-                                          {"vtk_fps", row.vtkFps},
-                                          {"ratio", row.volclipFps / row.vtkFps}});
-            scene::writeJsonFile(options->json, json);
-        }
-        return 0;
+        return runRenderBench(*options, *command);
     };
 }
 

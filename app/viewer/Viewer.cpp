@@ -617,6 +617,85 @@ PointReadout readPick(const ViewerSession& session, const reference::RayPick& pi
                      scene.labelTable ? &*scene.labelTable : nullptr, pick.worldMm);
 }
 
+/// A held clip handle dragged on the 3D view: along its direction, or in the view plane at its
+/// depth.
+void drag3DHandle(Viewer& viewer, const glm::dmat4& clipFromWorld, ImVec2 size, glm::dvec2 mouse)
+{
+    const render::OrbitCamera& camera = viewer.session.camera();
+    const glm::dvec2 moved = mouse - viewer.grabMouse;
+    const glm::dvec4 a = clipFromWorld * glm::dvec4(viewer.grabFrom, 1.0);
+    glm::dvec3 to = viewer.grabFrom;
+    if (viewer.grabDirection != glm::dvec3(0.0)) {
+        // Along the handle's direction: the drag's share along its picture on screen.
+        const glm::dvec4 b =
+            clipFromWorld * glm::dvec4(viewer.grabFrom + viewer.grabDirection, 1.0);
+        const glm::dvec2 perMm(0.5 * size.x * (b.x / b.w - a.x / a.w),
+                               -0.5 * size.y * (b.y / b.w - a.y / a.w));
+        if (glm::dot(perMm, perMm) > 1e-6)
+            to += glm::dot(moved, perMm) / glm::dot(perMm, perMm) * viewer.grabDirection;
+    } else {
+        // In the view plane, at the handle's depth.
+        const glm::dmat3 rotation(camera.viewFromWorld());
+        const glm::dvec3 right = glm::transpose(rotation)[0], up = glm::transpose(rotation)[1];
+        const double depth = a.w; // the eye's distance along the view axis
+        const double mmPerPixel =
+            2.0 * depth * std::tan(0.5 * glm::radians(camera.effectiveViewAngleDeg())) / size.y;
+        to += mmPerPixel * (moved.x * right - moved.y * up);
+    }
+    dragGrab(viewer, to, mouse);
+}
+
+/// A drag on the 3D view: Ctrl+left moves the clip objects, middle or Shift+left pans, left
+/// orbits, right zooms.
+void navigate3D(Viewer& viewer)
+{
+    ViewerSession& session = viewer.session;
+    const ImGuiIO& io = ImGui::GetIO();
+    const glm::dvec2 delta(io.MouseDelta.x, io.MouseDelta.y);
+    if (ImGui::IsMouseDown(ImGuiMouseButton_Left) && io.KeyCtrl)
+        session.dragClip(delta, viewer.viewSize.y);
+    else if (ImGui::IsMouseDown(ImGuiMouseButton_Middle) ||
+             (ImGui::IsMouseDown(ImGuiMouseButton_Left) && io.KeyShift))
+        session.pan(delta, viewer.viewSize.y);
+    else if (ImGui::IsMouseDown(ImGuiMouseButton_Left))
+        session.orbit(delta);
+    else if (ImGui::IsMouseDown(ImGuiMouseButton_Right))
+        session.zoomBy(std::exp(-0.005 * delta.y));
+}
+
+/// The crosshair of the slice views, projected into the 3D view.
+void draw3DCrosshair(ImDrawList* draw, ImVec2 topLeft, ImVec2 size,
+                     const glm::dmat4& drawnClipFromWorld, const glm::dvec3& crosshairWorld)
+{
+    const glm::dvec4 p = drawnClipFromWorld * glm::dvec4(crosshairWorld, 1.0);
+    if (p.w > 0.0) {
+        const ImVec2 at(topLeft.x + float((p.x / p.w * 0.5 + 0.5) * size.x),
+                        topLeft.y + float((0.5 - p.y / p.w * 0.5) * size.y));
+        const ImU32 yellow = IM_COL32(255, 220, 0, 220);
+        draw->AddLine(ImVec2(at.x - 8, at.y), ImVec2(at.x + 8, at.y), yellow, 1.5f);
+        draw->AddLine(ImVec2(at.x, at.y - 8), ImVec2(at.x, at.y + 8), yellow, 1.5f);
+    }
+}
+
+/// The clip handles on the 3D view: the one held, or else the one near the cursor, larger.
+void draw3DHandles(const Viewer& viewer, ImDrawList* draw, ImVec2 topLeft, ImVec2 size,
+                   const glm::dmat4& drawnClipFromWorld, bool grabbed3D,
+                   const ScreenHandle* nearHandle)
+{
+    for (const ScreenHandle& handle : screenHandles(viewer, drawnClipFromWorld, topLeft, size)) {
+        const bool active = grabbed3D ? handle.handle.grab == *viewer.grab
+                                      : nearHandle && handle.handle.grab == nearHandle->handle.grab;
+        const ImVec2 at(float(handle.at.x), float(handle.at.y));
+        const ImU32 colour = active ? IM_COL32(255, 220, 0, 255) : IM_COL32(80, 200, 255, 230);
+        const float r = active ? 6.0f : 4.0f;
+        if (handle.handle.grab.kind == ClipGrab::Kind::Move)
+            draw->AddRectFilled(ImVec2(at.x - r, at.y - r), ImVec2(at.x + r, at.y + r), colour);
+        else
+            draw->AddCircleFilled(at, r, colour);
+        draw->AddCircle(at, r + 1.0f, IM_COL32(0, 0, 0, 200));
+    }
+}
+
 void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
 {
     ViewerSession& session = viewer.session;
@@ -656,29 +735,8 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
         startGrab(viewer, nearHandle->handle.grab, 3, nearHandle->handle.world,
                   nearHandle->handle.direction, mouse);
     const bool grabbed3D = viewer.grab && viewer.grabView == 3;
-    if (grabbed3D && viewDragged && ImGui::IsMouseDragging(ImGuiMouseButton_Left)) {
-        const glm::dvec2 moved = mouse - viewer.grabMouse;
-        const glm::dvec4 a = clipFromWorld * glm::dvec4(viewer.grabFrom, 1.0);
-        glm::dvec3 to = viewer.grabFrom;
-        if (viewer.grabDirection != glm::dvec3(0.0)) {
-            // Along the handle's direction: the drag's share along its picture on screen.
-            const glm::dvec4 b =
-                clipFromWorld * glm::dvec4(viewer.grabFrom + viewer.grabDirection, 1.0);
-            const glm::dvec2 perMm(0.5 * size.x * (b.x / b.w - a.x / a.w),
-                                   -0.5 * size.y * (b.y / b.w - a.y / a.w));
-            if (glm::dot(perMm, perMm) > 1e-6)
-                to += glm::dot(moved, perMm) / glm::dot(perMm, perMm) * viewer.grabDirection;
-        } else {
-            // In the view plane, at the handle's depth.
-            const glm::dmat3 rotation(camera.viewFromWorld());
-            const glm::dvec3 right = glm::transpose(rotation)[0], up = glm::transpose(rotation)[1];
-            const double depth = a.w; // the eye's distance along the view axis
-            const double mmPerPixel =
-                2.0 * depth * std::tan(0.5 * glm::radians(camera.effectiveViewAngleDeg())) / size.y;
-            to += mmPerPixel * (moved.x * right - moved.y * up);
-        }
-        dragGrab(viewer, to, mouse);
-    }
+    if (grabbed3D && viewDragged && ImGui::IsMouseDragging(ImGuiMouseButton_Left))
+        drag3DHandle(viewer, clipFromWorld, size, mouse);
     if (ImGui::IsItemHovered() && io.MouseWheel != 0.0f) viewer.lastWheel = Clock::now();
     // The wheel zooms in steps: 150 ms after the last one still counts as a drag.
     viewer.interacting = viewDragged || ImGui::IsAnyItemActive() ||
@@ -691,18 +749,8 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
     if (viewDragged && !ImGui::IsItemActivated() && !grabbed3D &&
         (!measuringIn3D || !ImGui::IsMouseDown(ImGuiMouseButton_Left) ||
          ImGui::IsMouseDragging(ImGuiMouseButton_Left)) &&
-        (io.MouseDelta.x != 0.0f || io.MouseDelta.y != 0.0f)) {
-        const glm::dvec2 delta(io.MouseDelta.x, io.MouseDelta.y);
-        if (ImGui::IsMouseDown(ImGuiMouseButton_Left) && io.KeyCtrl)
-            session.dragClip(delta, viewer.viewSize.y);
-        else if (ImGui::IsMouseDown(ImGuiMouseButton_Middle) ||
-                 (ImGui::IsMouseDown(ImGuiMouseButton_Left) && io.KeyShift))
-            session.pan(delta, viewer.viewSize.y);
-        else if (ImGui::IsMouseDown(ImGuiMouseButton_Left))
-            session.orbit(delta);
-        else if (ImGui::IsMouseDown(ImGuiMouseButton_Right))
-            session.zoomBy(std::exp(-0.005 * delta.y));
-    }
+        (io.MouseDelta.x != 0.0f || io.MouseDelta.y != 0.0f))
+        navigate3D(viewer);
     if (ImGui::IsItemHovered() && io.MouseWheel != 0.0f)
         session.zoomBy(std::pow(1.1, io.MouseWheel));
     // The point under the cursor: read out while it rests over the view, and with a measurement
@@ -755,33 +803,13 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
         camera.clipFromView(double(size.x) / size.y,
                             render::boundingRadiusMm(session.scene().volume->grid)) *
         camera.viewFromWorld();
-    const glm::dvec4 p = drawnClipFromWorld * glm::dvec4(session.crosshairWorld, 1.0);
-    if (p.w > 0.0) {
-        const ImVec2 at(topLeft.x + float((p.x / p.w * 0.5 + 0.5) * size.x),
-                        topLeft.y + float((0.5 - p.y / p.w * 0.5) * size.y));
-        const ImU32 yellow = IM_COL32(255, 220, 0, 220);
-        draw->AddLine(ImVec2(at.x - 8, at.y), ImVec2(at.x + 8, at.y), yellow, 1.5f);
-        draw->AddLine(ImVec2(at.x, at.y - 8), ImVec2(at.x, at.y + 8), yellow, 1.5f);
-    }
+    draw3DCrosshair(draw, topLeft, size, drawnClipFromWorld, session.crosshairWorld);
 
     draw3DMeasurements(viewer, draw, topLeft, size, drawnClipFromWorld);
     // The clip handles while the cursor is over the view: face centres to pull, the centre to
     // move the whole; the one under the cursor, or held, larger.
     if (viewHovered || grabbed3D)
-        for (const ScreenHandle& handle :
-             screenHandles(viewer, drawnClipFromWorld, topLeft, size)) {
-            const bool active = grabbed3D
-                                    ? handle.handle.grab == *viewer.grab
-                                    : nearHandle && handle.handle.grab == nearHandle->handle.grab;
-            const ImVec2 at(float(handle.at.x), float(handle.at.y));
-            const ImU32 colour = active ? IM_COL32(255, 220, 0, 255) : IM_COL32(80, 200, 255, 230);
-            const float r = active ? 6.0f : 4.0f;
-            if (handle.handle.grab.kind == ClipGrab::Kind::Move)
-                draw->AddRectFilled(ImVec2(at.x - r, at.y - r), ImVec2(at.x + r, at.y + r), colour);
-            else
-                draw->AddCircleFilled(at, r, colour);
-            draw->AddCircle(at, r + 1.0f, IM_COL32(0, 0, 0, 200));
-        }
+        draw3DHandles(viewer, draw, topLeft, size, drawnClipFromWorld, grabbed3D, nearHandle);
 
     // Orientation: a cube lettered on its faces as the patient's sides, turned as the camera sees
     // the patient; the legend of the tags and the corner text.
@@ -800,6 +828,83 @@ void draw3DView(Viewer& viewer, ImVec2 origin, ImVec2 size)
                       oneLine(error).c_str());
     ImGui::End();
     ImGui::PopStyleVar();
+}
+
+/// The slice view's picture of the volume and the label overlay, drawn again when what it
+/// shows changed.
+void updateSliceTexture(Viewer& viewer, SliceViewState& view)
+{
+    ViewerSession& session = viewer.session;
+    const scene::Scene& scene = session.scene();
+    char key[256];
+    std::snprintf(key, sizeof key, "%d %.4f %.6g %.6g %d %d %.3f", session.sceneVersion(),
+                  view.frame.positionMm, session.sliceWindow.low, session.sliceWindow.high,
+                  session.sliceVersion(),
+                  viewer.panel.overlayOn ? (session.overlayOutline ? 2 : 1) : 0,
+                  double(session.overlayOpacity));
+    if (key != view.drawnKey || view.texture.empty()) {
+        LabelOverlay overlay;
+        if (scene.labelMap && viewer.panel.overlayOn) {
+            overlay.labels = scene.labelMap.get();
+            overlay.colourOfLabel.assign(65536, glm::u8vec4(0));
+            for (const LabelState& label : session.labels())
+                if (label.shown) overlay.colourOfLabel[label.id] = glm::u8vec4(label.colour, 255);
+            overlay.opacity = session.overlayOpacity;
+            overlay.outline = session.overlayOutline;
+        }
+        const SliceImage image = renderSlice(*scene.volume, view.frame, session.sliceWindow,
+                                             overlay.labels ? &overlay : nullptr);
+        view.texture.upload(image.size, image.rgba.data());
+        view.drawnKey = key;
+    }
+}
+
+/// The clip planes' lines and the clip handles on a slice view: `lit` (under the cursor, or
+/// held) bright and thick, knobs at the middle of each edge and the centres with `showKnobs`.
+void drawSliceMarks(ImDrawList* draw, const ClipGeometry& clipShapes,
+                    const SliceProjection& projection, ImVec2 topLeft, ImVec2 size, bool showKnobs,
+                    const std::optional<ClipGrab>& lit)
+{
+    for (const SliceMark& mark :
+         sliceMarks(clipShapes, projection, glm::dvec2(topLeft.x, topLeft.y),
+                    glm::dvec2(topLeft.x + size.x, topLeft.y + size.y))) {
+        const bool active =
+            lit && mark.grab.kind == lit->kind && mark.grab.index == lit->index &&
+            (mark.grab.kind != ClipGrab::Kind::Faces || (mark.grab.faces & lit->faces) != 0);
+        const ImU32 colour = active ? IM_COL32(255, 220, 0, 255)
+                             : mark.grab.kind == ClipGrab::Kind::Plane
+                                 ? IM_COL32(255, 150, 60, 220)
+                                 : IM_COL32(80, 200, 255, 255);
+        const ImVec2 a(float(mark.a.x), float(mark.a.y)), b(float(mark.b.x), float(mark.b.y));
+        if (mark.circle) {
+            if (active) draw->AddCircle(a, float(mark.b.x), colour, 64, 3.0f);
+        } else if (mark.a == mark.b) {
+            if (showKnobs)
+                draw->AddRectFilled(ImVec2(a.x - 4, a.y - 4), ImVec2(a.x + 4, a.y + 4), colour);
+        } else {
+            if (active || mark.grab.kind == ClipGrab::Kind::Plane)
+                draw->AddLine(a, b, colour, active ? 3.0f : 1.5f);
+            if (showKnobs && mark.grab.kind == ClipGrab::Kind::Faces) {
+                const ImVec2 middle(0.5f * (a.x + b.x), 0.5f * (a.y + b.y));
+                draw->AddCircleFilled(middle, active ? 5.0f : 3.5f, colour);
+            }
+        }
+    }
+}
+
+/// The patient's sides at the edges' middles of a slice view.
+void drawSliceLetters(ImDrawList* draw, const SliceViewState& view, ImVec2 topLeft, ImVec2 size)
+{
+    const ImU32 letters = IM_COL32(255, 255, 120, 255);
+    const auto letter = [&](int i) {
+        return std::string(1, view.frame.orientation[std::size_t(i)]);
+    };
+    draw->AddText(ImVec2(topLeft.x + 4, topLeft.y + 0.5f * size.y - 7), letters, letter(0).c_str());
+    draw->AddText(ImVec2(topLeft.x + size.x - 12, topLeft.y + 0.5f * size.y - 7), letters,
+                  letter(1).c_str());
+    draw->AddText(ImVec2(topLeft.x + 0.5f * size.x - 4, topLeft.y + 2), letters, letter(2).c_str());
+    draw->AddText(ImVec2(topLeft.x + 0.5f * size.x - 4, topLeft.y + size.y - 16), letters,
+                  letter(3).c_str());
 }
 
 /// One slice view: the picture with the label overlay, the clip objects' cross-sections, the
@@ -870,27 +975,7 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
         return;
     }
     view.frame = sliceFrame(scene.volume->grid, view.axis, session.crosshairWorld[axisIndex]);
-    char key[256];
-    std::snprintf(key, sizeof key, "%d %.4f %.6g %.6g %d %d %.3f", session.sceneVersion(),
-                  view.frame.positionMm, session.sliceWindow.low, session.sliceWindow.high,
-                  session.sliceVersion(),
-                  viewer.panel.overlayOn ? (session.overlayOutline ? 2 : 1) : 0,
-                  double(session.overlayOpacity));
-    if (key != view.drawnKey || view.texture.empty()) {
-        LabelOverlay overlay;
-        if (scene.labelMap && viewer.panel.overlayOn) {
-            overlay.labels = scene.labelMap.get();
-            overlay.colourOfLabel.assign(65536, glm::u8vec4(0));
-            for (const LabelState& label : session.labels())
-                if (label.shown) overlay.colourOfLabel[label.id] = glm::u8vec4(label.colour, 255);
-            overlay.opacity = session.overlayOpacity;
-            overlay.outline = session.overlayOutline;
-        }
-        const SliceImage image = renderSlice(*scene.volume, view.frame, session.sliceWindow,
-                                             overlay.labels ? &overlay : nullptr);
-        view.texture.upload(image.size, image.rgba.data());
-        view.drawnKey = key;
-    }
+    updateSliceTexture(viewer, view);
     // Fit the square-pixel picture into the view, centred.
     const ImVec2 topLeft = ImGui::GetCursorScreenPos();
     const glm::dvec2 picture(view.frame.size);
@@ -970,50 +1055,16 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
         }
     // The clip planes' lines, and the handles while the cursor is over the view: the part under
     // the cursor (or held) bright and thick, knobs at the middle of each edge and the centres.
-    if (handlesOffered(viewer)) {
-        const bool showKnobs = ImGui::IsItemHovered() || grabbedHere;
-        const std::optional<ClipGrab> lit = grabbedHere ? viewer.grab : underCursor;
-        for (const SliceMark& mark :
-             sliceMarks(clipShapes, projection, glm::dvec2(topLeft.x, topLeft.y),
-                        glm::dvec2(topLeft.x + size.x, topLeft.y + size.y))) {
-            const bool active =
-                lit && mark.grab.kind == lit->kind && mark.grab.index == lit->index &&
-                (mark.grab.kind != ClipGrab::Kind::Faces || (mark.grab.faces & lit->faces) != 0);
-            const ImU32 colour = active ? IM_COL32(255, 220, 0, 255)
-                                 : mark.grab.kind == ClipGrab::Kind::Plane
-                                     ? IM_COL32(255, 150, 60, 220)
-                                     : IM_COL32(80, 200, 255, 255);
-            const ImVec2 a(float(mark.a.x), float(mark.a.y)), b(float(mark.b.x), float(mark.b.y));
-            if (mark.circle) {
-                if (active) draw->AddCircle(a, float(mark.b.x), colour, 64, 3.0f);
-            } else if (mark.a == mark.b) {
-                if (showKnobs)
-                    draw->AddRectFilled(ImVec2(a.x - 4, a.y - 4), ImVec2(a.x + 4, a.y + 4), colour);
-            } else {
-                if (active || mark.grab.kind == ClipGrab::Kind::Plane)
-                    draw->AddLine(a, b, colour, active ? 3.0f : 1.5f);
-                if (showKnobs && mark.grab.kind == ClipGrab::Kind::Faces) {
-                    const ImVec2 middle(0.5f * (a.x + b.x), 0.5f * (a.y + b.y));
-                    draw->AddCircleFilled(middle, active ? 5.0f : 3.5f, colour);
-                }
-            }
-        }
-    }
+    if (handlesOffered(viewer))
+        drawSliceMarks(draw, clipShapes, projection, topLeft, size,
+                       ImGui::IsItemHovered() || grabbedHere,
+                       grabbedHere ? viewer.grab : underCursor);
     const ImVec2 cross = screenOf(pixelOfWorld(view.frame, session.crosshairWorld));
     const ImU32 yellow = IM_COL32(255, 220, 0, 160);
     draw->AddLine(ImVec2(topLeft.x, cross.y), ImVec2(topLeft.x + size.x, cross.y), yellow);
     draw->AddLine(ImVec2(cross.x, topLeft.y), ImVec2(cross.x, topLeft.y + size.y), yellow);
     drawSliceMeasurements(viewer, view, draw, screenOf, mouse);
-    const ImU32 letters = IM_COL32(255, 255, 120, 255);
-    const auto letter = [&](int i) {
-        return std::string(1, view.frame.orientation[std::size_t(i)]);
-    };
-    draw->AddText(ImVec2(topLeft.x + 4, topLeft.y + 0.5f * size.y - 7), letters, letter(0).c_str());
-    draw->AddText(ImVec2(topLeft.x + size.x - 12, topLeft.y + 0.5f * size.y - 7), letters,
-                  letter(1).c_str());
-    draw->AddText(ImVec2(topLeft.x + 0.5f * size.x - 4, topLeft.y + 2), letters, letter(2).c_str());
-    draw->AddText(ImVec2(topLeft.x + 0.5f * size.x - 4, topLeft.y + size.y - 16), letters,
-                  letter(3).c_str());
+    drawSliceLetters(draw, view, topLeft, size);
     if (viewer.options.annotate != AnnotateMode::Off) drawScaleBar(draw, view);
     // The window at the foot; while a right drag sets it, larger beside the cursor.
     const render::Window& window = session.sliceWindow;
@@ -1355,6 +1406,84 @@ bool scriptStepShown(Viewer& viewer)
                      viewer.asked.version == viewer.session.version());
 }
 
+/// probe-point X Y 3d: X Y in window pixels on the 3D view: what hovering there reads, at the
+/// first visible sample; "hit" false over the background.
+void probe3DStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
+{
+    ViewerSession& session = viewer.session;
+    const auto& a = step.args;
+    const glm::dvec2 at(number(script, step, a[0]), number(script, step, a[1]));
+    const glm::dvec2 inView = at - glm::dvec2(viewer.viewOrigin.x, viewer.viewOrigin.y);
+    if (!viewer.show3D || inView.x < 0 || inView.y < 0 || inView.x >= viewer.viewSize.x ||
+        inView.y >= viewer.viewSize.y)
+        throw Error("probe-point: " + a[0] + "," + a[1] + " is outside the 3d view");
+    session.waitIdle();
+    const reference::RayPick& pick = pick3DAt(viewer, at);
+    nlohmann::json readout =
+        pick.hit ? readoutJson(readPick(session, pick)) : nlohmann::json::object();
+    readout["hit"] = pick.hit;
+    readout["depth_mm"] = pick.hit ? nlohmann::json(pick.depthMm) : nlohmann::json();
+    readout["pixel"] = {pick.pixel.x, pick.pixel.y};
+    readout["view"] = "3d";
+    std::printf("%s\n", readout.dump().c_str());
+    std::fflush(stdout);
+}
+
+/// probe-point X Y VIEW: X Y in window pixels on the slice view VIEW: what hovering there reads.
+void probeSliceStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
+{
+    ViewerSession& session = viewer.session;
+    const auto& a = step.args;
+    const glm::dvec2 at(number(script, step, a[0]), number(script, step, a[1]));
+    const auto view =
+        std::find_if(viewer.slices.begin(), viewer.slices.end(),
+                     [&](const SliceViewState& v) { return sliceAxisName(v.axis) == a[2]; });
+    if (view == viewer.slices.end())
+        throw Error("probe-point: unknown view " + a[2] +
+                    " (expected axial, coronal, sagittal or 3d)");
+    if (!view->contains(at))
+        throw Error("probe-point: " + a[0] + "," + a[1] + " is outside the " + a[2] + " view");
+    nlohmann::json readout = readoutJson(readSlicePoint(session, *view, at));
+    readout["view"] = a[2];
+    std::printf("%s\n", readout.dump().c_str());
+    std::fflush(stdout);
+}
+
+/// tool crosshair|distance|angle.
+void toolStep(Viewer& viewer, const std::vector<std::string>& a)
+{
+    const std::map<std::string, SliceTool> tools = {{"crosshair", SliceTool::Crosshair},
+                                                    {"distance", SliceTool::Distance},
+                                                    {"angle", SliceTool::Angle}};
+    const auto tool = tools.find(a[0]);
+    if (tool == tools.end())
+        throw Error("tool: expected crosshair, distance or angle, got " + a[0]);
+    viewer.panel.tool = tool->second;
+    viewer.panel.pendingPoints.clear();
+}
+
+/// label ID shown|hidden|tagged|untagged|kept|clipped.
+void labelStep(ViewerSession& session, const ViewerScript& script, const ScriptStep& step)
+{
+    const auto& a = step.args;
+    const double id = number(script, step, a[0]);
+    auto label = std::find_if(session.labels().begin(), session.labels().end(),
+                              [&](const LabelState& l) { return l.id == id; });
+    if (label == session.labels().end()) throw Error("label " + a[0] + ": not in the label map");
+    LabelState state = *label;
+    const std::string& what = a[1];
+    if (what == "shown" || what == "hidden")
+        state.shown = what == "shown";
+    else if (what == "tagged" || what == "untagged")
+        state.tagged = what == "tagged";
+    else if (what == "kept" || what == "clipped")
+        state.keptInCut = what == "kept";
+    else
+        throw Error("label: expected shown, hidden, tagged, untagged, kept or clipped, got " +
+                    what);
+    session.setLabel(state);
+}
+
 /// One step of a script, through the same session calls the panels and the mouse make.
 /// Returns the frames to wait before the next step.
 int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
@@ -1418,48 +1547,11 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
             session.layout = parseViewLayout(a[0]);
             if (a.size() > 1) session.focus = parseViewName(a[1]);
         } else if (verb == "tool") {
-            const std::map<std::string, SliceTool> tools = {{"crosshair", SliceTool::Crosshair},
-                                                            {"distance", SliceTool::Distance},
-                                                            {"angle", SliceTool::Angle}};
-            const auto tool = tools.find(a[0]);
-            if (tool == tools.end())
-                throw Error("tool: expected crosshair, distance or angle, got " + a[0]);
-            viewer.panel.tool = tool->second;
-            viewer.panel.pendingPoints.clear();
+            toolStep(viewer, a);
         } else if (verb == "probe-point" && a[2] == "3d") {
-            // X Y in window pixels on the 3D view: what hovering there reads, at the first
-            // visible sample; "hit" false over the background.
-            const glm::dvec2 at(number(script, step, a[0]), number(script, step, a[1]));
-            const glm::dvec2 inView = at - glm::dvec2(viewer.viewOrigin.x, viewer.viewOrigin.y);
-            if (!viewer.show3D || inView.x < 0 || inView.y < 0 || inView.x >= viewer.viewSize.x ||
-                inView.y >= viewer.viewSize.y)
-                throw Error("probe-point: " + a[0] + "," + a[1] + " is outside the 3d view");
-            session.waitIdle();
-            const reference::RayPick& pick = pick3DAt(viewer, at);
-            nlohmann::json readout =
-                pick.hit ? readoutJson(readPick(session, pick)) : nlohmann::json::object();
-            readout["hit"] = pick.hit;
-            readout["depth_mm"] = pick.hit ? nlohmann::json(pick.depthMm) : nlohmann::json();
-            readout["pixel"] = {pick.pixel.x, pick.pixel.y};
-            readout["view"] = "3d";
-            std::printf("%s\n", readout.dump().c_str());
-            std::fflush(stdout);
+            probe3DStep(viewer, script, step);
         } else if (verb == "probe-point") {
-            // X Y in window pixels on the slice view VIEW: what hovering there reads.
-            const glm::dvec2 at(number(script, step, a[0]), number(script, step, a[1]));
-            const auto view = std::find_if(
-                viewer.slices.begin(), viewer.slices.end(),
-                [&](const SliceViewState& v) { return sliceAxisName(v.axis) == a[2]; });
-            if (view == viewer.slices.end())
-                throw Error("probe-point: unknown view " + a[2] +
-                            " (expected axial, coronal, sagittal or 3d)");
-            if (!view->contains(at))
-                throw Error("probe-point: " + a[0] + "," + a[1] + " is outside the " + a[2] +
-                            " view");
-            nlohmann::json readout = readoutJson(readSlicePoint(session, *view, at));
-            readout["view"] = a[2];
-            std::printf("%s\n", readout.dump().c_str());
-            std::fflush(stdout);
+            probeSliceStep(viewer, script, step);
         } else if (verb == "handles-3d") {
             viewer.panel.handles3D = onOff(script, step, a[0]);
         } else if (verb == "undo" || verb == "redo") {
@@ -1472,24 +1564,7 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
         else if (verb == "tags")
             session.setTagsOn(onOff(script, step, a[0]));
         else if (verb == "label") {
-            const double id = number(script, step, a[0]);
-            auto label = std::find_if(session.labels().begin(), session.labels().end(),
-                                      [&](const LabelState& l) { return l.id == id; });
-            if (label == session.labels().end())
-                throw Error("label " + a[0] + ": not in the label map");
-            LabelState state = *label;
-            const std::string& what = a[1];
-            if (what == "shown" || what == "hidden")
-                state.shown = what == "shown";
-            else if (what == "tagged" || what == "untagged")
-                state.tagged = what == "tagged";
-            else if (what == "kept" || what == "clipped")
-                state.keptInCut = what == "kept";
-            else
-                throw Error(
-                    "label: expected shown, hidden, tagged, untagged, kept or clipped, got " +
-                    what);
-            session.setLabel(state);
+            labelStep(session, script, step);
         } else if (verb == "crosshair")
             session.crosshairWorld = vec(a[0]);
         else if (verb == "screenshot") {
@@ -1639,6 +1714,47 @@ void writeStats(const std::filesystem::path& path, const std::vector<FrameRecord
 
 } // namespace
 
+/// GLFW's events of the window go to the viewer (its user pointer) and its input queue.
+void installCallbacks(GLFWwindow* window)
+{
+    glfwSetDropCallback(window, onDrop);
+    glfwSetKeyCallback(window, onKey);
+    glfwSetCharCallback(window, onCharacter);
+    glfwSetMouseButtonCallback(window, onMouseButton);
+    glfwSetCursorPosCallback(window, onCursor);
+    glfwSetScrollCallback(window, onScroll);
+    glfwSetWindowFocusCallback(window, onFocus);
+    glfwSetCursorEnterCallback(window, onCursorEnter);
+}
+
+/// The panel and the views of one interface frame, laid out in the framebuffer.
+void drawViewerFrame(Viewer& viewer, glm::ivec2 framebuffer)
+{
+    ViewerSession& session = viewer.session;
+    const float width = float(framebuffer.x), height = float(framebuffer.y);
+    drawPanels(session, viewer.panel, ImVec2(0, 0), ImVec2(kPanelWidth, height), viewer.viewSize);
+    viewer.panelSize = ImVec2(kPanelWidth, height);
+    const std::array<ViewRect, 4> views =
+        layoutViews(session.layout, session.focus,
+                    {{kPanelWidth, 0.0f}, {std::max(width - kPanelWidth, 1.0f), height}});
+    const auto imVec = [](glm::vec2 v) { return ImVec2(v.x, v.y); };
+    viewer.show3D = views[0].shown();
+    viewer.hover.reset();
+    viewer.hoverIn3D = false;
+    if (viewer.show3D)
+        draw3DView(viewer, imVec(views[0].origin), imVec(views[0].size));
+    else
+        viewer.interacting = ImGui::IsAnyItemActive();
+    for (std::size_t i = 0; i < 3; ++i) {
+        SliceViewState& view = viewer.slices[i];
+        if (views[i + 1].shown())
+            drawSliceView(viewer, view, imVec(views[i + 1].origin), imVec(views[i + 1].size));
+        else
+            view.size = ImVec2(0, 0);
+    }
+    drawHoverReadout(viewer);
+}
+
 int runViewer(scene::Scene scene, const ViewerOptions& options)
 {
     std::optional<ViewerScript> script;
@@ -1676,14 +1792,7 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
         viewer.placeholderScene = session.sceneVersion();
         // ImGui's GLFW backend keeps its state elsewhere: the window's user pointer is free.
         glfwSetWindowUserPointer(context.window(), &viewer);
-        glfwSetDropCallback(context.window(), onDrop);
-        glfwSetKeyCallback(context.window(), onKey);
-        glfwSetCharCallback(context.window(), onCharacter);
-        glfwSetMouseButtonCallback(context.window(), onMouseButton);
-        glfwSetCursorPosCallback(context.window(), onCursor);
-        glfwSetScrollCallback(context.window(), onScroll);
-        glfwSetWindowFocusCallback(context.window(), onFocus);
-        glfwSetCursorEnterCallback(context.window(), onCursorEnter);
+        installCallbacks(context.window());
         if (!options.openAtStart.empty()) session.open(options.openAtStart);
         int frames = 0;
         std::size_t nextStep = 0;
@@ -1711,30 +1820,7 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
             viewer.input.feed(ImGui::GetIO());
             ImGui::NewFrame();
             const glm::ivec2 framebuffer = context.framebufferSize();
-            const float width = float(framebuffer.x), height = float(framebuffer.y);
-            drawPanels(session, viewer.panel, ImVec2(0, 0), ImVec2(kPanelWidth, height),
-                       viewer.viewSize);
-            viewer.panelSize = ImVec2(kPanelWidth, height);
-            const std::array<ViewRect, 4> views =
-                layoutViews(session.layout, session.focus,
-                            {{kPanelWidth, 0.0f}, {std::max(width - kPanelWidth, 1.0f), height}});
-            const auto imVec = [](glm::vec2 v) { return ImVec2(v.x, v.y); };
-            viewer.show3D = views[0].shown();
-            viewer.hover.reset();
-            viewer.hoverIn3D = false;
-            if (viewer.show3D)
-                draw3DView(viewer, imVec(views[0].origin), imVec(views[0].size));
-            else
-                viewer.interacting = ImGui::IsAnyItemActive();
-            for (std::size_t i = 0; i < 3; ++i) {
-                SliceViewState& view = viewer.slices[i];
-                if (views[i + 1].shown())
-                    drawSliceView(viewer, view, imVec(views[i + 1].origin),
-                                  imVec(views[i + 1].size));
-                else
-                    view.size = ImVec2(0, 0);
-            }
-            drawHoverReadout(viewer);
+            drawViewerFrame(viewer, framebuffer);
             if (!ImGui::IsMouseDown(ImGuiMouseButton_Left)) viewer.grab.reset();
             handleKeys(viewer);
             // A step of undo once nothing is held: a drag, or typing in a field, is one.
