@@ -138,7 +138,7 @@ struct BenchLabels {
     std::shared_ptr<const io::LabelMap> map;
     std::string name;
     std::optional<io::LabelTable> table;
-    scene::LabelInput input() const { return {map.get(), name}; }
+    scene::LabelInput input() const { return {map.get(), name, table ? &*table : nullptr}; }
 };
 
 BenchLabels readBenchLabels(const std::filesystem::path& path,

@@ -54,7 +54,7 @@ SelectedLabels loadSelectedLabels(const LabelOptions& options)
         throw Error("--labels " + options.labelsPath + ": give --ids or --names to select labels");
     SelectedLabels selected{io::readLabelMap(options.labelsPath), {}};
     scene::LabelSelection selection;
-    if (!options.names.empty()) selection = scene::parseLabelSelection(options.names, "--names");
+    if (!options.names.empty()) selection = scene::parseLabelNames(options.names, "--names");
     if (!options.ids.empty()) {
         const std::vector<std::uint16_t> ids = segmentation::parseLabelIds(options.ids, "--ids");
         selection.ids.insert(selection.ids.end(), ids.begin(), ids.end());

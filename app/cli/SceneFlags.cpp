@@ -412,6 +412,7 @@ std::string flagForField(const std::string& field)
         {"label_table", "--label-table"},
         {"more_labels", "--add-labels"},
         {"transfer_function.window", "--window/--level"},
+        {"transfer_function.preset", "--tf"},
         {"camera.view_up", "--view-up"},
         {"camera.target", "--camera-target"},
         {"clip.planes", "--clip-plane"},

@@ -584,7 +584,8 @@ void ViewerSession::rebuildClips()
 {
     const scene::ClipSpec clip = spec_.clip;
     const std::shared_ptr<const scene::Scene> scene = scene_;
-    const scene::LabelInput labels{scene->labelMap.get(), spec_.labels.string()};
+    const scene::LabelInput labels{scene->labelMap.get(), spec_.labels.string(),
+                                   scene->labelTable ? &*scene->labelTable : nullptr};
     Work work;
     work.label = "building the clip objects";
     work.run = [clip, scene, labels](const scene::Progress& progress) -> Apply {
@@ -763,7 +764,8 @@ void ViewerSession::rebuildTags()
     const scene::TagSpec tags = spec_.tags;
     const std::vector<scene::TagStyleSpec> given = givenTagStyles_;
     const std::shared_ptr<const scene::Scene> scene = scene_;
-    const scene::LabelInput labels{scene->labelMap.get(), spec_.labels.string()};
+    const scene::LabelInput labels{scene->labelMap.get(), spec_.labels.string(),
+                                   scene->labelTable ? &*scene->labelTable : nullptr};
     const render::Window window = scene_->window;
     Work work;
     work.label = "tagging the labels";
@@ -801,11 +803,12 @@ void ViewerSession::loadPreset(const std::string& fileOrName)
     Work work;
     work.label = "loading " + file.filename().string();
     work.run = [file](const scene::Progress& progress) -> Apply {
-        auto spec = std::make_shared<scene::SceneSpec>(scene::loadPreset(file));
-        auto built = std::make_shared<scene::Scene>(scene::build(*spec, progress));
+        auto built =
+            std::make_shared<scene::Scene>(scene::build(scene::loadPreset(file), progress));
         for (const std::string& warning : built->warnings) warn(warning);
-        return [spec, built](ViewerSession& session) {
-            session.applyScene(std::move(*spec), std::move(*built));
+        return [built](ViewerSession& session) {
+            scene::SceneSpec resolved = built->spec; // its label names resolved
+            session.applyScene(std::move(resolved), std::move(*built));
         };
     };
     work.rollback = [](ViewerSession&) {}; // the spec changes only with the new scene
@@ -1177,7 +1180,10 @@ void ViewerSession::submitOpen(std::vector<std::filesystem::path> paths,
             std::none_of(files.begin(), files.end(),
                          [](const DataFile& file) { return file.kind == DataKind::Preset; });
         return [spec, built, listing, keepView, named, note](ViewerSession& session) {
-            if (spec) session.applyScene(std::move(*spec), std::move(*built), keepView);
+            if (spec) {
+                scene::SceneSpec resolved = built->spec; // its label names resolved
+                session.applyScene(std::move(resolved), std::move(*built), keepView);
+            }
             if (listing->has_value()) {
                 session.dicomListing_ = std::move(**listing);
                 ++session.dicomListingVersion_;

@@ -456,7 +456,13 @@ std::vector<std::uint16_t> resolveLabels(const LabelChoice& choice,
                                          const std::optional<io::LabelTable>& table,
                                          const std::string& labelsName, const std::string& what)
 {
-    return scene::resolveLabels({choice.ids, choice.names}, table, what, labelsName);
+    // A str may list several names ("Hippocampus_L, Hippocampus_R"), as a flag does.
+    scene::LabelSelection selection{choice.ids, {}};
+    for (const std::string& text : choice.names) {
+        const scene::LabelSelection part = scene::parseLabelNames(text, what);
+        selection.names.insert(selection.names.end(), part.names.begin(), part.names.end());
+    }
+    return scene::resolveLabels(selection, table, what, labelsName);
 }
 
 std::uint16_t labelIdFrom(const py::handle& key, const std::optional<io::LabelTable>& table,

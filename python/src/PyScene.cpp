@@ -80,7 +80,14 @@ std::string PyScene::pythonField(const std::string& field) const
         return liveClips ? "clips" + rest : field;
     }
     if (field == "transfer_function.window") return "window/level";
+    if (field == "transfer_function.preset") return "tf";
     return field;
+}
+
+Error PyScene::pythonError(const scene::SpecError& e) const
+{
+    const std::string needed = e.needed().empty() ? "" : " (" + pythonField(e.needed()) + ")";
+    return Error(pythonField(e.field()) + ": " + e.problem() + needed);
 }
 
 void PyScene::ensureBuilt(const scene::SceneSpec& next, const scene::Progress& progress)
@@ -92,7 +99,7 @@ void PyScene::ensureBuilt(const scene::SceneSpec& next, const scene::Progress& p
     try {
         built = builder->build(next, inputs, progress);
     } catch (const scene::SpecError& e) {
-        throw Error(pythonField(e.field()) + ": " + e.problem());
+        throw pythonError(e);
     }
     builtSpec = next;
     uploaded = false;
@@ -103,7 +110,7 @@ void PyScene::applyView(const scene::SceneSpec& next)
     try {
         built.camera = scene::cameraFor(next.camera, built.volume->grid);
     } catch (const scene::SpecError& e) {
-        throw Error(pythonField(e.field()) + ": " + e.problem());
+        throw pythonError(e);
     }
     built.settings.size = next.render.size;
     built.settings.stepVoxels = next.render.stepVoxels;

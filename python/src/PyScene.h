@@ -56,6 +56,8 @@ public:
 
     /// "clip.objects[1].labels" -> "clips[2].labels": a spec field as the Python call names it.
     std::string pythonField(const std::string& field) const;
+    /// The error for a SpecError, naming the Scene's arguments instead of the spec's fields.
+    Error pythonError(const scene::SpecError& e) const;
 
     /// Build what `next` needs unless the last build made it (camera and render settings
     /// aside). Without the GIL, with the scene's mutex.

@@ -61,14 +61,38 @@ LabelSelection parseLabelSelection(const std::string& text, const std::string& w
     return selection;
 }
 
+LabelSelection parseLabelNames(const std::string& text, const std::string& what)
+{
+    LabelSelection selection;
+    std::size_t start = 0;
+    while (true) {
+        const std::size_t comma = text.find(',', start);
+        const std::string name = trimmed(
+            text.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+        if (name.empty()) throw Error(what + " " + text + ": empty name");
+        selection.names.push_back(name);
+        if (comma == std::string::npos) break;
+        start = comma + 1;
+    }
+    return selection;
+}
+
+std::string formatLabelSelection(const LabelSelection& selection)
+{
+    std::string text = selection.ids.empty() ? "" : segmentation::formatLabelIds(selection.ids);
+    for (const std::string& name : selection.names) text += (text.empty() ? "" : ",") + name;
+    return text;
+}
+
 LabelIds resolveLabels(const LabelSelection& selection, const std::optional<io::LabelTable>& table,
                        const std::string& field, const std::string& labelsName)
 {
     std::set<std::uint16_t> ids(selection.ids.begin(), selection.ids.end());
     if (!selection.names.empty() && !table)
-        throw SpecError(field, "label names need a label table, and there is no label table "
-                               "beside " +
-                                   labelsName + "; give one, or label IDs");
+        throw SpecError(field,
+                        "label names need a label table, and there is no label table beside " +
+                            labelsName + "; give one, or label IDs",
+                        "label_table");
     for (const std::string& name : selection.names) {
         const std::optional<std::uint16_t> id = segmentation::labelIdNamed(name, *table);
         if (!id) throw SpecError(field, segmentation::unknownLabelProblem(name, *table));

@@ -124,6 +124,16 @@ public:
             if (!(x >= 0.0 && x <= 1.0)) fail(key, "each of r, g, b must be in 0..1");
         return glm::vec3(glm::dvec3(c[0], c[1], c[2]));
     }
+    /// Label IDs and names of the label table, "37,38,41-44,Left-Hippocampus".
+    LabelSelection labelSelection(const char* key)
+    {
+        const std::string v = string(key);
+        try {
+            return parseLabelSelection(v, pathOf(key));
+        } catch (const Error& e) {
+            throw Error(file_.string() + ": " + e.what());
+        }
+    }
     /// Label IDs, "37,38,41-44".
     LabelIds labelIds(const char* key)
     {
@@ -299,7 +309,12 @@ void readClip(Reader r, ClipSpec& clip)
         for (Reader o : r.objects("objects")) {
             ClipObjectSpec object;
             int sources = 0;
-            if (o.has("labels")) object = ClipObjectSpec::ofLabels(o.labelIds("labels")), ++sources;
+            if (o.has("labels")) {
+                const LabelSelection labels = o.labelSelection("labels");
+                object = ClipObjectSpec::ofLabels(labels.ids);
+                object.labelNames = labels.names;
+                ++sources;
+            }
             if (o.has("mesh")) object = ClipObjectSpec::ofMesh(o.file("mesh")), ++sources;
             if (o.has("shape")) {
                 const std::string shape = o.string("shape");
@@ -345,7 +360,11 @@ void readClip(Reader r, ClipSpec& clip)
 void readTags(Reader r, TagSpec& tags)
 {
     tags.enabled = !r.has("enabled") || r.boolean("enabled");
-    if (r.has("labels")) tags.labels = r.labelIds("labels");
+    if (r.has("labels")) {
+        const LabelSelection labels = r.labelSelection("labels");
+        tags.labels = labels.ids;
+        tags.labelNames = labels.names;
+    }
     if (r.has("untagged")) tags.untagged = r.named<Untagged>("untagged");
     if (r.has("boundaries")) tags.boundaries = r.named<TagBoundaries>("boundaries");
     if (r.has("unclipped")) tags.unclipped = r.labelIds("unclipped");
@@ -585,7 +604,7 @@ json presetJson(const SceneSpec& spec, const fs::path& presetFile)
             json object = json::object();
             switch (o.source) {
             case ClipSource::Labels:
-                object["labels"] = segmentation::formatLabelIds(o.labels);
+                object["labels"] = formatLabelSelection({o.labels, o.labelNames});
                 break;
             case ClipSource::Mesh:
                 if (o.meshData)
@@ -630,7 +649,8 @@ json presetJson(const SceneSpec& spec, const fs::path& presetFile)
                   {"untagged", nameOf(tags.untagged)},
                   {"boundaries", nameOf(tags.boundaries)},
                   {"opacity", tags.opacity}};
-        if (!tags.labels.empty()) t["labels"] = segmentation::formatLabelIds(tags.labels);
+        if (!tags.labels.empty() || !tags.labelNames.empty())
+            t["labels"] = formatLabelSelection({tags.labels, tags.labelNames});
         if (!tags.unclipped.empty()) t["unclipped"] = segmentation::formatLabelIds(tags.unclipped);
         json styles = json::array();
         for (const TagStyleSpec& style : tags.styles) {

@@ -344,7 +344,7 @@ SceneSpec withLabelNamesResolved(const SceneSpec& spec, const LabelInput& labels
                                    "clip.objects[" + std::to_string(i) + "].labels");
         object.labelNames.clear();
     }
-    if (!resolved.tags.labelNames.empty()) {
+    if (resolved.tags.enabled && !resolved.tags.labelNames.empty()) {
         resolved.tags.labels =
             labelIdsOf({resolved.tags.labels, resolved.tags.labelNames}, labels, "tags.labels");
         resolved.tags.labelNames.clear();
@@ -410,9 +410,7 @@ std::string ClipObjectSpec::describe() const
 {
     switch (source) {
     case ClipSource::Labels: {
-        std::string text = labels.empty() ? "" : segmentation::formatLabelIds(labels);
-        for (const std::string& name : labelNames) text += (text.empty() ? "" : ",") + name;
-        return "labels " + text;
+        return "labels " + formatLabelSelection({labels, labelNames});
     }
     case ClipSource::Mesh: return "mesh " + mesh.string();
     case ClipSource::Shape: return "shape " + shape.text();
@@ -499,7 +497,8 @@ void validate(const SceneSpec& spec, bool labelMapGiven)
     if (spec.tf.points && (spec.tf.window || spec.tf.level))
         throw SpecError("transfer_function.window",
                         "the transfer function has control points in scanner units; give a "
-                        "preset too to lay one over a window");
+                        "preset too to lay one over a window",
+                        "transfer_function.preset");
 }
 
 bool ClipSpec::sameGeometry(const ClipSpec& other) const

@@ -16,7 +16,8 @@
 
 namespace volclip::render {
 
-/// What one program of the ray caster is built for: a stage's #defines depend on this alone.
+/// What one program of the ray caster is built for: a stage's #defines depend on this and on
+/// the stage's own inputs (the clip objects' techniques, the tags present).
 struct ProgramShape {
     bool mip = false;      ///< maximum intensity projection
     bool shading = false;  ///< samples are lit (SHADING)
@@ -48,7 +49,8 @@ struct StageFrame {
 /// compositor), one entry of RayCaster's stage list: the #defines it adds to a program (its
 /// GLSL is an include of stages.glsl, under its #define), its work per frame, what it binds to
 /// a program, the blocks it makes visible for empty-space skipping, and the GPU memory it
-/// holds. A stage that is off adds, prepares and binds nothing.
+/// holds. A stage that is off adds and prepares nothing, and binds at most the uniforms that
+/// say it is off (the clip stage's clipPlaneCount of 0).
 class RayCasterStage {
 public:
     virtual ~RayCasterStage() = default;

@@ -4,7 +4,9 @@
 #include "SceneTestData.h"
 
 #include "volclip/io/Phantom.h"
+#include "volclip/scene/JsonFile.h"
 #include "volclip/scene/LabelSelection.h"
+#include "volclip/scene/Preset.h"
 #include "volclip/scene/Scene.h"
 
 #include <gtest/gtest.h>
@@ -143,6 +145,26 @@ TEST(SpecLayerBuildTest, TheBuilderResolvesNamesAndKeepsTheResolvedSpec)
     const scene::SpecError e = specErrorOf([&] { builder.build(misspelt); });
     EXPECT_EQ(e.field(), "clip.objects[0].labels");
     EXPECT_NE(e.problem().find("Hippocampus_L"), std::string::npos) << e.problem();
+}
+
+TEST(SpecLayerPresetTest, LabelNamesRoundTripThroughAPreset)
+{
+    const fs::path dir = test::scratchDir("SpecLayerPresetTest");
+    const test::PhantomFiles files = test::writePhantomFiles(dir);
+    scene::SceneSpec spec;
+    spec.volume = files.volume;
+    spec.labels = files.labels;
+    spec.clip.objects.push_back(scene::ClipObjectSpec::ofLabels({3}));
+    spec.clip.objects.back().labelNames = {"Hippocampus_L", "3rd-Ventricle"};
+    spec.tags.enabled = true;
+    spec.tags.labelNames = {"Skin"};
+    const fs::path preset = dir / "names.json";
+    scene::writeJsonFile(preset, scene::presetJson(spec, preset));
+    EXPECT_EQ(scene::formatLabelSelection({{3}, {"Hippocampus_L", "3rd-Ventricle"}}),
+              "3,Hippocampus_L,3rd-Ventricle");
+    const scene::SceneSpec loaded = scene::loadPreset(preset);
+    EXPECT_EQ(loaded.clip.objects, spec.clip.objects);
+    EXPECT_EQ(loaded.tags, spec.tags);
 }
 
 } // namespace

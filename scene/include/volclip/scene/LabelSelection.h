@@ -26,6 +26,13 @@ struct LabelSelection {
 /// key) for malformed IDs or an empty name.
 LabelSelection parseLabelSelection(const std::string& text, const std::string& what);
 
+/// "Hippocampus_L, Hippocampus_R" -> those names, each trimmed, digits and all (`--names`):
+/// a selection of names alone. Throws volclip::Error naming `what` for an empty name.
+LabelSelection parseLabelNames(const std::string& text, const std::string& what);
+
+/// What parseLabelSelection reads back: "41-44,Left-Hippocampus" (the IDs first).
+std::string formatLabelSelection(const LabelSelection& selection);
+
 /// The IDs of a selection: its own and those its names have in `table` (an exact match, else a
 /// case-insensitive one), sorted and unique. Throws SpecError(`field`) for a name the table
 /// lacks (with the closest names of the table) and for names without a table (`labelsName`
