@@ -593,7 +593,7 @@ void ViewerSession::rebuildClips()
             scene::buildClipSet(clip, *scene->volume, labels, progress));
         return [clip, clips](ViewerSession& session) {
             // Asked for other geometry meanwhile (a fast technique switch): build that.
-            if (!clip.sameGeometry(session.spec_.clip)) {
+            if (clip.geometry() != session.spec_.clip.geometry()) {
                 session.rebuildClips();
                 return;
             }
@@ -613,15 +613,11 @@ void ViewerSession::rebuildClips()
     };
     work.rollback = [](ViewerSession& session) {
         // The geometry back as it was built; what applies without a build stays.
-        scene::ClipSpec restored = session.builtClip_;
         const scene::ClipSpec& now = session.spec_.clip;
+        scene::ClipSpec restored = now;
+        restored.geometry() = session.builtClip_.geometry();
         // A handle's drag made up for a moved centre; back to the objects built, back to it.
         restored.translateMm = session.translationKeeping(now, restored.objects);
-        restored.planes = now.planes; // moved as uniforms, without a build
-        restored.rotateDeg = now.rotateDeg;
-        restored.scale = now.scale;
-        restored.mode = now.mode;
-        restored.overlay = now.overlay;
         session.spec_.clip = restored;
         session.applyClipTransform(); // the objects where the restored translation puts them
         session.afterRollback();
@@ -980,7 +976,7 @@ void ViewerSession::restore(const UndoState& state, Restoring direction)
         return;
     }
     // The same data: each part that differs, as the actions that change it do.
-    const bool geometry = !target.clip.sameGeometry(spec_.clip) || clipBuildActive();
+    const bool geometry = target.clip.geometry() != spec_.clip.geometry() || clipBuildActive();
     const bool tags = target.tags != spec_.tags || state.givenTagStyles != givenTagStyles_;
     // Tags whose transfer function is a preset lie over the scene's window (setWindow).
     const bool tagWindow = !(state.window == scene_->window) && target.tags.enabled;

@@ -501,13 +501,6 @@ void validate(const SceneSpec& spec, bool labelMapGiven)
                         "transfer_function.preset");
 }
 
-bool ClipSpec::sameGeometry(const ClipSpec& other) const
-{
-    return objects == other.objects && technique == other.technique &&
-           resolution == other.resolution && smoothIterations == other.smoothIterations &&
-           decimate == other.decimate;
-}
-
 // ---------------------------------------------------------------------------------------------
 // Parts
 
@@ -542,7 +535,7 @@ render::OrbitCamera cameraFor(const CameraSpec& spec, const io::Grid& grid)
     return camera;
 }
 
-glm::dmat4 clipTransform(const ClipSpec& clip, const render::ClipSet& clips)
+glm::dmat4 clipTransform(const ClipLookSpec& clip, const render::ClipSet& clips)
 {
     glm::dvec3 lo(std::numeric_limits<double>::infinity());
     glm::dvec3 hi(-std::numeric_limits<double>::infinity());
@@ -553,7 +546,7 @@ glm::dmat4 clipTransform(const ClipSpec& clip, const render::ClipSet& clips)
                                         clip.scale);
 }
 
-void applyClipAppearance(const ClipSpec& clip, render::ClipSet& clips)
+void applyClipAppearance(const ClipLookSpec& clip, render::ClipSet& clips)
 {
     checkPlanes(clip.planes);
     clips.planes = clip.planes;
@@ -851,7 +844,8 @@ struct SceneBuilder::Cache {
     // The parts made from the volume and the merged label map (inputsVersion) and their specs.
     struct ClipKey {
         int inputsVersion = 0;
-        ClipSpec clip; ///< compared by ClipSpec::sameGeometry: the look keys nothing
+        ClipGeometrySpec geometry; ///< the look keys nothing
+        bool operator==(const ClipKey&) const = default;
     };
     struct TagKey {
         int inputsVersion = 0;
@@ -1024,13 +1018,13 @@ void SceneBuilder::Cache::mergeLabels(const SceneSpec& spec, const fs::path& fir
 void SceneBuilder::Cache::buildClips(const ClipSpec& clip, const LabelInput& labels,
                                      const Progress& progress, Stages& stages, Counts& counts)
 {
-    if (clipKey && clipKey->inputsVersion == inputsVersion && clipKey->clip.sameGeometry(clip))
-        return stages.skip(kClipShare);
+    const ClipKey key{inputsVersion, clip.geometry()};
+    if (clipKey == key) return stages.skip(kClipShare);
     const Progress inner = nestedProgress(progress, stages.done(), kClipShare);
     stages.begin("building the clip objects", kClipShare);
     clipBuildWarnings.clear();
     clips = buildClipObjects(clip, *volume.volume, labels, inner, &clipBuildWarnings);
-    clipKey = ClipKey{inputsVersion, clip};
+    clipKey = key;
     ++counts.clipBuilds;
 }
 

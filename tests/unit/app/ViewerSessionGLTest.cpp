@@ -362,6 +362,16 @@ TEST_F(ViewerSessionGLTest, ABadClipObjectIsRefusedAndAFailedBuildRollsTheOption
     EXPECT_EQ(session->clipObjects().size(), before.size());
     VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-rollback", session->render3D(size_, false),
                                 renderedFromOptions(session->currentSpec()), test::kSameScene);
+
+    // The geometry goes back; the look, changed while the failing build ran, stays (applied to
+    // the scene without a build, it is what the view shows).
+    ASSERT_TRUE(session->currentSpec().clip.surfaceShading);
+    session->setClipObjects(objects);
+    session->setClipSurface(false, true);
+    session->waitIdle();
+    EXPECT_EQ(session->clipObjects().size(), before.size());
+    EXPECT_FALSE(session->currentSpec().clip.surfaceShading);
+    EXPECT_NE(session->currentSpec().clip.overlay, scene::OverlayStyle::Off);
 }
 
 TEST_F(ViewerSessionGLTest, APresetTheGpuRefusesLeavesTheSceneWorking)

@@ -192,12 +192,12 @@ void addOutsideWarnings(const ClipSpec& clip, const render::ClipSet& clips,
                         const io::Volume& volume, std::vector<std::string>& warnings);
 
 /// Lay the spec's transform, mode, peel layers, surface shading and overlay over clip geometry
-/// built from a spec of the same geometry (ClipSpec::sameGeometry): no rebuild.
-void applyClipAppearance(const ClipSpec& clip, render::ClipSet& clips);
+/// built from a spec of the same geometry (ClipSpec::geometry()): no rebuild.
+void applyClipAppearance(const ClipLookSpec& clip, render::ClipSet& clips);
 
 /// The transform the spec's translate, rotate and scale ask for, about the centre of the clip
 /// objects' meshes (as buildClipSet places them).
-glm::dmat4 clipTransform(const ClipSpec& clip, const render::ClipSet& clips);
+glm::dmat4 clipTransform(const ClipLookSpec& clip, const render::ClipSet& clips);
 
 /// The camera of the spec for a volume grid.
 render::OrbitCamera cameraFor(const CameraSpec& camera, const io::Grid& grid);

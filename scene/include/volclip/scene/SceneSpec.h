@@ -77,31 +77,45 @@ struct ClipObjectSpec {
     bool operator==(const ClipObjectSpec&) const = default;
 };
 
-/// The clip objects (in CSG order), the planes on top of them, and how they clip.
-struct ClipSpec {
-    std::vector<ClipObjectSpec> objects;
-    std::vector<render::ClipPlane> planes;
+/// What makes a clip set's geometry (meshes, clip volumes): a change here means a rebuild.
+struct ClipGeometrySpec {
+    std::vector<ClipObjectSpec> objects; ///< in CSG order
     render::ClipTechnique technique = render::ClipTechnique::DepthPeel;
+    int resolution =
+        0; ///< voxel techniques: voxels along the clip volume's longest side; 0: the volume's grid
+    int smoothIterations = 20; ///< of label surfaces
+    /// Fraction of a label surface's triangles kept for clipping; 0: automatic.
+    double decimate = 0.0;
+    bool operator==(const ClipGeometrySpec&) const = default;
+};
+
+/// How clip geometry clips and looks: the planes on top of the objects, the mode, the transform,
+/// the depth-peel cap, shading and the overlay. A change here applies to geometry already built
+/// (applyClipAppearance).
+struct ClipLookSpec {
+    std::vector<render::ClipPlane> planes;
     render::ClipMode mode = render::ClipMode::Cut;
     /// The affine clip transform about the centre of the objects (paper §6: moved without
     /// re-voxelizing).
     glm::dvec3 translateMm{0.0};
     glm::dvec3 rotateDeg{0.0};
     double scale = 1.0;
-    int resolution =
-        0; ///< voxel techniques: voxels along the clip volume's longest side; 0: the volume's grid
     int peelLayers = render::kDefaultPeelLayers;
-    int smoothIterations = 20; ///< of label surfaces
     bool surfaceShading = true;
     OverlayStyle overlay = OverlayStyle::Off;
     float overlayOpacity = 0.3f;
-    /// Fraction of a label surface's triangles kept for clipping; 0: automatic.
-    double decimate = 0.0;
+    bool operator==(const ClipLookSpec&) const = default;
+};
 
+/// The clip objects, the planes on top of them, and how they clip: its geometry and its look.
+/// Both parts' fields are ClipSpec's own (`clip.objects`, `clip.mode`); geometry() and look()
+/// give each part whole, so "does this need a rebuild" is `a.geometry() != b.geometry()`.
+struct ClipSpec : ClipGeometrySpec, ClipLookSpec {
+    ClipGeometrySpec& geometry() { return *this; }
+    const ClipGeometrySpec& geometry() const { return *this; }
+    ClipLookSpec& look() { return *this; }
+    const ClipLookSpec& look() const { return *this; }
     bool any() const { return !objects.empty(); }
-    /// The parts that make geometry (meshes, clip volumes): what the transform, mode, peel
-    /// layers, shading and overlay leave alone.
-    bool sameGeometry(const ClipSpec& other) const;
     bool operator==(const ClipSpec&) const = default;
 };
 
