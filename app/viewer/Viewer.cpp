@@ -1712,8 +1712,6 @@ void writeStats(const std::filesystem::path& path, const std::vector<FrameRecord
     scene::writeJsonFile(path, {{"frames", frames}});
 }
 
-} // namespace
-
 /// GLFW's events of the window go to the viewer (its user pointer) and its input queue.
 void installCallbacks(GLFWwindow* window)
 {
@@ -1754,6 +1752,8 @@ void drawViewerFrame(Viewer& viewer, glm::ivec2 framebuffer)
     }
     drawHoverReadout(viewer);
 }
+
+} // namespace
 
 int runViewer(scene::Scene scene, const ViewerOptions& options)
 {

@@ -619,7 +619,12 @@ void ViewerSession::rebuildClips()
         // A handle's drag made up for a moved centre; back to the objects built, back to it.
         restored.translateMm = session.translationKeeping(now, restored.objects);
         session.spec_.clip = restored;
-        session.applyClipTransform(); // the objects where the restored translation puts them
+        // The look over the geometry the scene holds (an undo sets the spec's look without
+        // laying it on the scene, which waits for the build), the objects where the restored
+        // translation puts them; peel layers and shading reach the GPU with a new clip version.
+        scene::applyClipAppearance(restored, session.scene_->clips);
+        session.renderVersions_.clips = ++session.renderVersions_.last;
+        session.changed();
         session.afterRollback();
     };
     submit("clip", std::move(work));

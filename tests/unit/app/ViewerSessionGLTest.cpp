@@ -6,6 +6,7 @@
 
 #include "volclip/gl/Context.h"
 #include "volclip/core/Error.h"
+#include "volclip/io/Mesh.h"
 #include "volclip/io/NiftiWriter.h"
 #include "volclip/io/Phantom.h"
 #include "volclip/render/RayCaster.h"
@@ -372,6 +373,38 @@ TEST_F(ViewerSessionGLTest, ABadClipObjectIsRefusedAndAFailedBuildRollsTheOption
     EXPECT_EQ(session->clipObjects().size(), before.size());
     EXPECT_FALSE(session->currentSpec().clip.surfaceShading);
     EXPECT_NE(session->currentSpec().clip.overlay, scene::OverlayStyle::Off);
+}
+
+TEST_F(ViewerSessionGLTest, AnUndoWhoseBuildFailsLeavesTheSceneAsTheSpecSays)
+{
+    auto session = open();
+    session->commitStep();
+    // Step 1: a mesh object more, its surface unshaded. Step 2: without it, shaded again.
+    const fs::path mesh = dir_ / "ball.stl";
+    io::writeMesh(Shape::parse("sphere:0,0,0,15").mesh(48), mesh);
+    std::vector<ClipObjectSpec> objects = session->clipObjects();
+    objects.push_back(ClipObjectSpec::ofMesh(mesh));
+    session->setClipObjects(objects);
+    session->setClipSurface(false, false);
+    session->waitIdle();
+    session->commitStep();
+    objects.pop_back();
+    session->setClipObjects(objects);
+    session->setClipSurface(true, false);
+    session->waitIdle();
+    session->commitStep();
+    ASSERT_TRUE(session->lastError().empty()) << session->lastError();
+    // The mesh file spoilt since: the undo's build of step 1's objects fails. The objects stay
+    // as built; the look is step 1's, in the spec and in the scene alike.
+    std::ofstream(mesh) << "solid nothing\nendsolid\n";
+    ASSERT_TRUE(session->undo());
+    session->waitIdle();
+    EXPECT_FALSE(session->lastError().empty());
+    EXPECT_EQ(session->clipObjects().size(), objects.size());
+    EXPECT_FALSE(session->currentSpec().clip.surfaceShading);
+    EXPECT_EQ(session->scene().clips.surfaceShadingVoxels, 0.0f);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("viewer-undo-rollback", session->render3D(size_, false),
+                                renderedFromOptions(session->currentSpec()), test::kSameScene);
 }
 
 TEST_F(ViewerSessionGLTest, APresetTheGpuRefusesLeavesTheSceneWorking)
