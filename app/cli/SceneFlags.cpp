@@ -448,11 +448,12 @@ Error flagError(const scene::SpecError& e, const std::string& presetPath)
     return Error(flag + ": " + e.problem() + needed);
 }
 
-Scene buildScene(const scene::SceneSpec& spec, const std::string& presetPath)
+Scene buildScene(const scene::SceneSpec& spec, const std::string& presetPath,
+                 scene::SceneBuilder* builder)
 {
     Scene built;
     try {
-        built = scene::build(spec);
+        built = builder ? builder->build(spec) : scene::build(spec);
     } catch (const scene::SpecError& e) {
         throw flagError(e, presetPath);
     }

@@ -48,8 +48,9 @@ struct SceneFlags {
 void addSceneFlags(CLI::App& command, SceneFlags& flags);
 
 /// Build the scene of `spec` (finish()'s), printing its warnings; an error about a part of the
-/// spec names the flag that sets it.
-Scene buildScene(const scene::SceneSpec& spec, const std::string& presetPath = "");
+/// spec names the flag that sets it. Through `builder` when given (the viewer builds on with it).
+Scene buildScene(const scene::SceneSpec& spec, const std::string& presetPath = "",
+                 scene::SceneBuilder* builder = nullptr);
 
 /// The flag that sets the spec field of a SpecError ("tags.unclipped" -> "--tag-unclipped"), or
 /// the field itself when no flag does.

@@ -117,7 +117,8 @@ CommandRunner addDemoCommand(CLI::App& root)
         if (displayAvailable() && !options->headless) {
             ViewerOptions viewer;
             viewer.spec = demoSceneSpec();
-            return runViewer(buildScene(viewer.spec), viewer);
+            viewer.builder = std::make_shared<scene::SceneBuilder>();
+            return runViewer(buildScene(viewer.spec, "", viewer.builder.get()), viewer);
         }
         return renderDemoPictures(options->output);
     };

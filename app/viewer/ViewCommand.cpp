@@ -72,7 +72,9 @@ CommandRunner addViewCommand(CLI::App& root)
             io::checkWritableOutput(options->stats, {".json"}, "--stats");
             viewer.statsFile = options->stats;
         }
-        Scene scene = buildScene(options->scene.finish(), options->scene.presetPath);
+        viewer.builder = std::make_shared<scene::SceneBuilder>();
+        Scene scene =
+            buildScene(options->scene.finish(), options->scene.presetPath, viewer.builder.get());
         viewer.spec = scene.spec; // its label names resolved
         return runViewer(std::move(scene), viewer);
     };

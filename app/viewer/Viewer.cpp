@@ -1769,7 +1769,7 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
     // viewer's own from here on as they come.
     holdWarnings(false);
     std::fprintf(stderr, "volclip: viewer on %s\n", context.description().c_str());
-    ViewerSession session(options.spec, std::move(scene));
+    ViewerSession session(options.spec, std::move(scene), options.builder);
 
     IMGUI_CHECKVERSION();
     ImGui::CreateContext();

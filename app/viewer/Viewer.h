@@ -18,6 +18,9 @@ struct ViewerOptions {
     /// as a preset (volclip-preset-N.json in the current folder), and so does quitting to
     /// `presetOnExit`.
     scene::SceneSpec spec;
+    /// The builder that built the scene, which the viewer's own builds go on with (re-using the
+    /// volume and label maps it read); none: a new one.
+    std::shared_ptr<scene::SceneBuilder> builder;
     std::optional<std::filesystem::path> presetOnExit;
     /// A script of viewer actions (ViewerScript.h) run one per frame; the viewer quits after
     /// its last step.

@@ -58,7 +58,9 @@ StandardView parseStandardView(const std::string& name)
     return StandardView(found - names.begin());
 }
 
-ViewerSession::ViewerSession(scene::SceneSpec spec, scene::Scene scene)
+ViewerSession::ViewerSession(scene::SceneSpec spec, scene::Scene scene,
+                             std::shared_ptr<scene::SceneBuilder> builder)
+    : builder_(builder ? std::move(builder) : std::make_shared<scene::SceneBuilder>())
 {
     // Nothing to keep on screen yet: the first frame shows whether the GPU takes it.
     applyScene(std::move(spec), std::move(scene), false, false);
@@ -580,35 +582,53 @@ bool ViewerSession::clipBuildActive() const
     return runningKind_ == "clip" || pending_.count("clip") > 0;
 }
 
+std::shared_ptr<scene::Scene> ViewerSession::build(scene::SceneBuilder& builder,
+                                                   const scene::SceneSpec& spec,
+                                                   const scene::SceneInputs& inputs,
+                                                   const scene::Progress& progress)
+{
+    auto built = std::make_shared<scene::Scene>(builder.build(spec, inputs, progress));
+    for (const std::string& warning : built->warnings) warn(warning);
+    return built;
+}
+
+scene::SceneInputs ViewerSession::partInputs() const
+{
+    scene::SceneInputs inputs;
+    inputs.window = scene_->window;
+    return inputs;
+}
+
 void ViewerSession::rebuildClips()
 {
-    const scene::ClipSpec clip = spec_.clip;
-    const std::shared_ptr<const scene::Scene> scene = scene_;
-    const scene::LabelInput labels{scene->labelMap.get(), spec_.labels.string(),
-                                   scene->labelTable ? &*scene->labelTable : nullptr};
     Work work;
     work.label = "building the clip objects";
-    work.run = [clip, scene, labels](const scene::Progress& progress) -> Apply {
-        auto clips = std::make_shared<render::ClipSet>(
-            scene::buildClipSet(clip, *scene->volume, labels, progress));
-        return [clip, clips](ViewerSession& session) {
-            // Asked for other geometry meanwhile (a fast technique switch): build that.
-            if (clip.geometry() != session.spec_.clip.geometry()) {
-                session.rebuildClips();
-                return;
-            }
-            // The mode and the look as they are now, not as they were asked for.
-            scene::applyClipAppearance(session.spec_.clip, *clips);
-            // The GPU takes it first, or the scene keeps its clip (the rollback).
-            ViewFrameRequest request = session.frameRequest({1, 1}, false);
-            request.clips = *clips;
-            request.clipVersion = ++session.renderVersions_.last;
-            session.uploadNow(request);
-            session.scene_->clips = std::move(*clips);
-            session.renderVersions_.clips = request.clipVersion;
-            session.builtClip_ = clip;
-            // The transform may have moved on while the objects were built.
-            session.applyClipTransform();
+    work.prepare = [this]() -> Work::Run {
+        scene::SceneSpec spec = spec_;
+        spec.tags = builtTags_;
+        return [builder = builder_, spec,
+                inputs = partInputs()](const scene::Progress& progress) -> Apply {
+            std::shared_ptr<scene::Scene> built = build(*builder, spec, inputs, progress);
+            return [clip = spec.clip, built](ViewerSession& session) {
+                // Asked for other geometry meanwhile (a fast technique switch): build that.
+                if (clip.geometry() != session.spec_.clip.geometry()) {
+                    session.rebuildClips();
+                    return;
+                }
+                render::ClipSet& clips = built->clips;
+                // The mode and the look as they are now, not as they were asked for.
+                scene::applyClipAppearance(session.spec_.clip, clips);
+                // The GPU takes it first, or the scene keeps its clip (the rollback).
+                ViewFrameRequest request = session.frameRequest({1, 1}, false);
+                request.clips = clips;
+                request.clipVersion = ++session.renderVersions_.last;
+                session.uploadNow(request);
+                session.scene_->clips = std::move(clips);
+                session.renderVersions_.clips = request.clipVersion;
+                session.builtClip_ = clip;
+                // The transform may have moved on while the objects were built.
+                session.applyClipTransform();
+            };
         };
     };
     work.rollback = [](ViewerSession& session) {
@@ -762,28 +782,26 @@ void ViewerSession::setTagsOn(bool on)
 
 void ViewerSession::rebuildTags()
 {
-    const scene::TagSpec tags = spec_.tags;
-    const std::vector<scene::TagStyleSpec> given = givenTagStyles_;
-    const std::shared_ptr<const scene::Scene> scene = scene_;
-    const scene::LabelInput labels{scene->labelMap.get(), spec_.labels.string(),
-                                   scene->labelTable ? &*scene->labelTable : nullptr};
-    const render::Window window = scene_->window;
     Work work;
     work.label = "tagging the labels";
-    work.run = [tags, given, scene, labels, window](const scene::Progress&) -> Apply {
-        auto set = std::make_shared<render::TagSet>(
-            scene::buildTagSet(tags, *scene->volume, labels, scene->labelTable, window));
-        return [tags, given, set](ViewerSession& session) {
-            // The GPU takes them first, or the scene keeps its tags (the rollback).
-            ViewFrameRequest request = session.frameRequest({1, 1}, false);
-            request.tags = *set;
-            request.tagVersion = ++session.renderVersions_.last;
-            session.uploadNow(request);
-            session.scene_->tags = std::move(*set);
-            session.renderVersions_.tags = request.tagVersion;
-            session.builtTags_ = tags;
-            session.builtGivenTagStyles_ = given;
-            session.changed();
+    work.prepare = [this]() -> Work::Run {
+        scene::SceneSpec spec = spec_;
+        spec.clip.geometry() = builtClip_.geometry();
+        return [builder = builder_, spec, given = givenTagStyles_,
+                inputs = partInputs()](const scene::Progress& progress) -> Apply {
+            std::shared_ptr<scene::Scene> built = build(*builder, spec, inputs, progress);
+            return [tags = spec.tags, given, built](ViewerSession& session) {
+                // The GPU takes them first, or the scene keeps its tags (the rollback).
+                ViewFrameRequest request = session.frameRequest({1, 1}, false);
+                request.tags = built->tags;
+                request.tagVersion = ++session.renderVersions_.last;
+                session.uploadNow(request);
+                session.scene_->tags = std::move(built->tags);
+                session.renderVersions_.tags = request.tagVersion;
+                session.builtTags_ = tags;
+                session.builtGivenTagStyles_ = given;
+                session.changed();
+            };
         };
     };
     work.rollback = [](ViewerSession& session) {
@@ -803,10 +821,9 @@ void ViewerSession::loadPreset(const std::string& fileOrName)
     const std::filesystem::path file = scene::findPreset(fileOrName);
     Work work;
     work.label = "loading " + file.filename().string();
-    work.run = [file](const scene::Progress& progress) -> Apply {
-        auto built =
-            std::make_shared<scene::Scene>(scene::build(scene::loadPreset(file), progress));
-        for (const std::string& warning : built->warnings) warn(warning);
+    work.run = [builder = builder_, file](const scene::Progress& progress) -> Apply {
+        std::shared_ptr<scene::Scene> built =
+            build(*builder, scene::loadPreset(file), {}, progress);
         return [built](ViewerSession& session) {
             scene::SceneSpec resolved = built->spec; // its label names resolved
             session.applyScene(std::move(resolved), std::move(*built));
@@ -947,9 +964,11 @@ void ViewerSession::restore(const UndoState& state, Restoring direction)
         // worker, as a preset is loaded; the view as the step left it.
         Work work;
         work.label = "building the scene of the step";
-        work.run = [state](const scene::Progress& progress) -> Apply {
-            auto built = std::make_shared<scene::Scene>(scene::build(state.spec, progress));
-            for (const std::string& warning : built->warnings) warn(warning);
+        // Tags lie over the step's window, which the spec may not hold (setTfPoints).
+        scene::SceneInputs inputs;
+        inputs.window = state.window;
+        work.run = [builder = builder_, state, inputs](const scene::Progress& progress) -> Apply {
+            std::shared_ptr<scene::Scene> built = build(*builder, state.spec, inputs, progress);
             return [state, built](ViewerSession& session) {
                 // The crosshair stays where it is: moving it is no step.
                 const glm::dvec3 crosshair = session.crosshairWorld;
@@ -1134,7 +1153,8 @@ void ViewerSession::submitOpen(std::vector<std::filesystem::path> paths,
     Work work;
     work.label = "opening " + namesOf(named);
     work.opens = true;
-    work.run = [paths, given, shown, named](const scene::Progress& progress) -> Apply {
+    work.run = [builder = builder_, paths, given, shown,
+                named](const scene::Progress& progress) -> Apply {
         std::vector<DataFile> files = given;
         for (const std::filesystem::path& path : paths) {
             if (progress.report) progress.report("reading " + path.filename().string(), -1.0);
@@ -1172,8 +1192,7 @@ void ViewerSession::submitOpen(std::vector<std::filesystem::path> paths,
         std::shared_ptr<scene::Scene> built;
         if (opensData) {
             spec = std::make_shared<scene::SceneSpec>(specWithData(shown, files));
-            built = std::make_shared<scene::Scene>(scene::build(*spec, progress));
-            for (const std::string& warning : built->warnings) warn(warning);
+            built = build(*builder, *spec, {}, progress);
         }
         // More data on the same volume keeps the view; a new volume or a preset brings its own.
         const bool keepView =
@@ -1324,6 +1343,7 @@ void ViewerSession::startNext()
     runningKind_ = next->first;
     Work work = std::move(next->second);
     pending_.erase(next);
+    if (work.prepare) work.run = work.prepare();
     runningLabel_ = work.label;
     runningRollback_ = std::move(work.rollback);
     runningOpens_ = work.opens;

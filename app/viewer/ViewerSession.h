@@ -59,7 +59,12 @@ struct LabelState {
 /// was current at construction to be current in every member function.
 class ViewerSession {
 public:
-    ViewerSession(scene::SceneSpec spec, scene::Scene scene);
+    /// `builder`: the builder that built `scene`. Every later build (clip geometry, tags,
+    /// presets, opened data, undo) goes through it on the worker and re-uses what it holds, as
+    /// the CLI's and Python's builds do: a label map opened onto the volume shown does not read
+    /// the volume again. None: a builder of its own, whose first build reads the files again.
+    ViewerSession(scene::SceneSpec spec, scene::Scene scene,
+                  std::shared_ptr<scene::SceneBuilder> builder = nullptr);
     ~ViewerSession();
     ViewerSession(const ViewerSession&) = delete;
     ViewerSession& operator=(const ViewerSession&) = delete;
@@ -263,7 +268,11 @@ private:
         std::string label;
         // On the worker, reporting to the progress it is given; what it returns is applied by
         // poll(). A build cancelled through that progress applies and rolls back nothing.
-        std::function<Apply(const scene::Progress&)> run;
+        using Run = std::function<Apply(const scene::Progress&)>;
+        Run run;
+        /// When set, makes `run` as the work starts (main thread): from the session as it is
+        /// then, not as it was when the work was asked for.
+        std::function<Run()> prepare;
         Apply rollback;       // on the main thread when `run` fails: the spec back
         int sceneVersion = 0; // the scene it was asked for; results for another are dropped
         bool opens = false;   // opening data: a failure is openError(), not lastError()
@@ -292,6 +301,16 @@ private:
     /// Classify `paths` (unless `given` says what they are), scan a DICOM folder, and build the
     /// scene of the result on the worker.
     void submitOpen(std::vector<std::filesystem::path> paths, std::vector<DataFile> given);
+    /// Build on the worker: the builder's build of `spec` (its warnings told), in a form a
+    /// Work's run returns from.
+    static std::shared_ptr<scene::Scene> build(scene::SceneBuilder& builder,
+                                               const scene::SceneSpec& spec,
+                                               const scene::SceneInputs& inputs,
+                                               const scene::Progress& progress);
+    /// The inputs of a build of one part: the window shown, which tags lie over.
+    scene::SceneInputs partInputs() const;
+    /// Clip geometry, or tags: the spec as it is with the other part as last built, so that a
+    /// request of one part that fails does not fail the other's build.
     void rebuildClips();
     void rebuildTags();
     /// `keepView`: the same volume with more data: the camera and crosshair stay. `upload`: the
@@ -339,6 +358,8 @@ private:
     io::Image renderImage(const ViewFrameRequest& request) const;
 
     scene::SceneSpec spec_;
+    /// Used on the worker only (one build at a time), and by tests after waitIdle().
+    std::shared_ptr<scene::SceneBuilder> builder_;
     /// The tag styles of the preset and the flags, without the label panel's: specFromLabels
     /// lays the panel's choices over them.
     std::vector<scene::TagStyleSpec> givenTagStyles_;

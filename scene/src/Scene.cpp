@@ -39,7 +39,9 @@ void boundsOf(const io::Mesh& mesh, glm::dvec3& lo, glm::dvec3& hi)
 }
 
 /// A build's stages in order, each with its share of the whole, so the fraction reported
-/// grows with the work done.
+/// grows with the work done. Stages skipped (their part re-used) count for nothing: a build that
+/// only re-tags reports its tagging from 0 to nearly 1, not from 0.8 to 0.95, so that a front
+/// end's bar fills with the work there is.
 class Stages {
 public:
     explicit Stages(const Progress& progress) : progress_(progress) {}
@@ -48,13 +50,28 @@ public:
     void begin(std::string_view name, double share)
     {
         if (progress_.cancel && progress_.cancel->load()) throw Cancelled();
-        if (progress_.report) progress_.report(name, std::min(done_, 1.0));
+        report(name, done_);
         done_ += share;
     }
     /// Skip a stage that has nothing to do.
-    void skip(double share) { done_ += share; }
-    /// The fraction of the build the stages so far make up.
-    double done() const { return done_; }
+    void skip(double share)
+    {
+        done_ += share;
+        skipped_ += share;
+    }
+    /// The progress of the stage begun last, of `share`: its own fractions (0..1) reported
+    /// as the part of the whole it is, cancelled with the build. Valid while this lives.
+    Progress nested(double share) const
+    {
+        Progress inner;
+        inner.cancel = progress_.cancel;
+        if (progress_.report)
+            inner.report = [this, start = done_ - share, share](std::string_view stage,
+                                                                double fraction) {
+                report(stage, start + share * fraction);
+            };
+        return inner;
+    }
     void finish()
     {
         if (progress_.cancel && progress_.cancel->load()) throw Cancelled();
@@ -62,8 +79,17 @@ public:
     }
 
 private:
+    /// `done` of the whole, the skipped stages taken out.
+    void report(std::string_view stage, double done) const
+    {
+        if (!progress_.report) return;
+        const double toDo = 1.0 - skipped_;
+        progress_.report(stage, toDo > 1e-9 ? std::clamp((done - skipped_) / toDo, 0.0, 1.0) : 1.0);
+    }
+
     const Progress& progress_;
     double done_ = 0.0;
+    double skipped_ = 0.0;
 };
 
 /// Why a label map cannot go with the volume, or "" when it can. A label map that lies wholly
@@ -795,19 +821,6 @@ constexpr double kClipShare = 0.4;
 constexpr double kTagShare = 0.15;
 constexpr double kFadeShare = 0.05;
 
-/// A progress that reports a part's own progress as the share `share` of the whole from
-/// `start` on, and cancels with `outer`.
-Progress nestedProgress(const Progress& outer, double start, double share)
-{
-    Progress inner;
-    inner.cancel = outer.cancel;
-    if (outer.report)
-        inner.report = [&outer, start, share](std::string_view stage, double fraction) {
-            outer.report(stage, start + share * fraction);
-        };
-    return inner;
-}
-
 } // namespace
 
 /// What a builder made, each part with the key of what it was made from: a part is made again
@@ -862,6 +875,7 @@ struct SceneBuilder::Cache {
 
     std::optional<VolumeKey> volumeKey;
     LoadedVolume volume;
+    render::Window volumeWindow; ///< defaultWindow(volume), once per volume
 
     std::optional<LabelsKey> labelsKey;
     std::shared_ptr<const io::LabelMap> firstLabels; ///< of `labels`, as read
@@ -895,8 +909,7 @@ struct SceneBuilder::Cache {
     void readMoreLabels(const SceneSpec& spec, Stages& stages, Counts& counts);
     void mergeLabels(const SceneSpec& spec, const fs::path& firstLabelsName, Stages& stages,
                      Counts& counts);
-    void buildClips(const ClipSpec& clip, const LabelInput& labels, const Progress& progress,
-                    Stages& stages, Counts& counts);
+    void buildClips(const ClipSpec& clip, const LabelInput& labels, Stages& stages, Counts& counts);
     void buildTags(const TagSpec& spec, const render::Window& window, const LabelInput& labels,
                    Stages& stages, Counts& counts);
     void buildFade(const FadeSpec& spec, const LabelInput& labels, Stages& stages, Counts& counts);
@@ -914,6 +927,7 @@ void SceneBuilder::Cache::readVolume(const SceneSpec& spec, const SceneInputs& i
     else
         volume = loadVolume(spec);
     fitToTextures(volume);
+    volumeWindow = defaultWindow(*volume.volume);
     volumeKey = key;
     ++inputsVersion;
     if (!inputs.volume) ++counts.volumeReads;
@@ -1015,13 +1029,13 @@ void SceneBuilder::Cache::mergeLabels(const SceneSpec& spec, const fs::path& fir
     }
 }
 
-void SceneBuilder::Cache::buildClips(const ClipSpec& clip, const LabelInput& labels,
-                                     const Progress& progress, Stages& stages, Counts& counts)
+void SceneBuilder::Cache::buildClips(const ClipSpec& clip, const LabelInput& labels, Stages& stages,
+                                     Counts& counts)
 {
     const ClipKey key{inputsVersion, clip.geometry()};
     if (clipKey == key) return stages.skip(kClipShare);
-    const Progress inner = nestedProgress(progress, stages.done(), kClipShare);
     stages.begin("building the clip objects", kClipShare);
+    const Progress inner = stages.nested(kClipShare);
     clipBuildWarnings.clear();
     clips = buildClipObjects(clip, *volume.volume, labels, inner, &clipBuildWarnings);
     clipKey = key;
@@ -1084,7 +1098,7 @@ Scene SceneBuilder::build(const SceneSpec& given, const SceneInputs& inputs,
     Scene scene;
     scene.volume = next.volume.volume;
     scene.volumeName = next.volume.name;
-    scene.window = windowFor(spec.tf, defaultWindow(volume));
+    scene.window = inputs.window.value_or(windowFor(spec.tf, next.volumeWindow));
     scene.tf = spec.tf.resolve(scene.window);
     scene.camera = cameraFor(spec.camera, volume.grid);
     scene.settings.size = spec.render.size;
@@ -1092,7 +1106,7 @@ Scene SceneBuilder::build(const SceneSpec& given, const SceneInputs& inputs,
     scene.settings.shading = spec.render.shading.value_or(scene.tf.shading);
     scene.settings.background = spec.render.background;
 
-    next.buildClips(spec.clip, labelInput, progress, stages, counts);
+    next.buildClips(spec.clip, labelInput, stages, counts);
     scene.clips = next.clips;
     applyClipAppearance(spec.clip, scene.clips);
     std::vector<std::string> clipWarnings = next.clipBuildWarnings;

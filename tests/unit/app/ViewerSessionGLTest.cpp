@@ -612,6 +612,82 @@ TEST_F(ViewerSessionGLTest, OpeningOtherDataIsAStepThatUndoReopensTheDataBefore)
     EXPECT_EQ(session->redoSteps(), 0u);
 }
 
+TEST_F(ViewerSessionGLTest, EveryBuildGoesThroughTheBuilderOfTheSceneAndReusesWhatItRead)
+{
+    auto builder = std::make_shared<scene::SceneBuilder>();
+    ViewerSession session(options_, builder->build(options_), builder);
+    const auto counts = [&] {
+        session.waitIdle();
+        EXPECT_TRUE(session.lastError().empty()) << session.lastError();
+        return builder->counts();
+    };
+    ASSERT_EQ(counts().volumeReads, 1);
+    // New clip geometry: only the clip objects are built again.
+    session.setTechnique("voxel-distance");
+    EXPECT_EQ(counts().clipBuilds, 2);
+    EXPECT_EQ(counts().volumeReads, 1);
+    EXPECT_EQ(counts().labelReads, 1);
+    // Tags: only the tags, over the clip geometry as built.
+    session.setTagsOn(true);
+    EXPECT_EQ(counts().tagBuilds, 1);
+    EXPECT_EQ(counts().clipBuilds, 2);
+    // A second label map opened onto the volume shown reads that map alone.
+    const io::Phantom phantom = io::makePhantom(64);
+    std::vector<std::uint16_t> more(phantom.labels.labels.size(), 0);
+    std::fill(more.begin(), more.begin() + 64 * 64 * 2, std::uint16_t(40)); // two slices
+    io::writeNifti(rawOf(phantom.labels.grid, more), dir_ / "more.nii.gz");
+    session.commitStep();
+    session.openAs(dir_ / "more.nii.gz", DataKind::LabelMap);
+    session.waitIdle();
+    ASSERT_TRUE(session.openError().empty()) << session.openError();
+    EXPECT_EQ(session.labelMapFiles().size(), 2u);
+    EXPECT_EQ(counts().volumeReads, 1);
+    EXPECT_EQ(counts().labelReads, 2);
+    // Undo to one label map: the builder has both maps already.
+    session.commitStep();
+    ASSERT_TRUE(session.undo());
+    EXPECT_EQ(counts().volumeReads, 1);
+    EXPECT_EQ(counts().labelReads, 2);
+    EXPECT_EQ(session.labelMapFiles().size(), 1u);
+}
+
+TEST_F(ViewerSessionGLTest, ATagBuildLaysTheTagsOverTheWindowShownNotTheSpecs)
+{
+    // A tag whose transfer function is a preset: its points follow the window it lies over.
+    options_.tags.enabled = true;
+    options_.tags.labels = {kHippocampusL};
+    scene::TagStyleSpec style;
+    style.labels = {kHippocampusL};
+    style.tf = scene::TransferFunctionSpec{volclip::render::TfPreset::MrBrain};
+    options_.tags.styles = {style};
+    auto builder = std::make_shared<scene::SceneBuilder>();
+    ViewerSession session(options_, builder->build(options_), builder);
+    const auto tagPoints = [&] {
+        session.waitIdle();
+        EXPECT_TRUE(session.lastError().empty()) << session.lastError();
+        const std::vector<volclip::render::TagStyle>& styles = session.scene().tags.styles;
+        EXPECT_EQ(styles.size(), 1u);
+        return styles.empty() || !styles.front().tf ? std::vector<volclip::render::TfPoint>{}
+                                                    : styles.front().tf->points;
+    };
+    const std::vector<volclip::render::TfPoint> overDefault = tagPoints();
+    session.setWindow(300.0, 400.0);
+    const std::vector<volclip::render::TfPoint> overShown = tagPoints();
+    ASSERT_FALSE(overShown.empty());
+    ASSERT_FALSE(overShown == overDefault);
+    // The opacity curve editor's points replace the spec's window; the window shown stays.
+    session.setTfPoints(session.scene().tf.points);
+    ASSERT_FALSE(session.spec().tf.window.has_value());
+    // A new tag build (the label's opacity) lies over the window shown, as the one before did.
+    LabelState label = session.labels().front();
+    for (const LabelState& l : session.labels())
+        if (l.id == kHippocampusL) label = l;
+    label.opacity = 0.5f;
+    session.setLabel(label);
+    EXPECT_TRUE(tagPoints() == overShown);
+    EXPECT_EQ(builder->counts().tagBuilds, 3);
+}
+
 TEST_F(ViewerSessionGLTest, AClipScaleThatCannotBeMeantIsRefusedAndTheSceneStays)
 {
     auto session = open();

@@ -124,6 +124,51 @@ TEST_F(SceneBuilderTest, ProgressGrowsFromZeroToOneThroughNamedStages)
     EXPECT_LT(at("clip object 2 of 2"), at("tagging the labels"));
 }
 
+TEST_F(SceneBuilderTest, ARebuildOfOnePartReportsItsOwnWorkFromZeroToOne)
+{
+    scene::SceneBuilder builder;
+    builder.build(spec_);
+    spec_.clip.technique = render::ClipTechnique::VoxelBinary;
+    std::vector<Report> reports;
+    scene::Progress progress;
+    progress.report = [&](std::string_view stage, double fraction) {
+        reports.push_back({std::string(stage), fraction});
+    };
+    builder.build(spec_, progress);
+    ASSERT_GE(reports.size(), 3u);
+    // Reading and merging are skipped: the bar starts with the clip objects, at 0.
+    EXPECT_EQ(reports.front().stage, "building the clip objects");
+    EXPECT_EQ(reports.front().fraction, 0.0);
+    EXPECT_EQ(reports.back().stage, "done");
+    EXPECT_EQ(reports.back().fraction, 1.0);
+    for (std::size_t i = 1; i < reports.size(); ++i)
+        EXPECT_GE(reports[i].fraction, reports[i - 1].fraction) << reports[i].stage;
+    // The second clip object starts halfway through the work there is, not after the skipped
+    // reading (0.4 of a whole build) and half the clip share.
+    const auto second = std::find_if(reports.begin(), reports.end(), [](const Report& r) {
+        return r.stage == "clip object 2 of 2";
+    });
+    ASSERT_NE(second, reports.end());
+    EXPECT_LT(second->fraction, 0.5);
+    EXPECT_GT(second->fraction, 0.1);
+}
+
+TEST_F(SceneBuilderTest, AWindowGivenIsTheScenesWindowWhateverTheSpecSays)
+{
+    scene::SceneBuilder builder;
+    spec_.tf.window = 100.0;
+    spec_.tf.level = 50.0;
+    scene::SceneInputs inputs;
+    const scene::Scene ofSpec = builder.build(spec_);
+    EXPECT_DOUBLE_EQ(ofSpec.window.high - ofSpec.window.low, 100.0);
+    inputs.window = render::Window{10.0, 30.0};
+    const scene::Scene given = builder.build(spec_, inputs);
+    EXPECT_TRUE(given.window == *inputs.window);
+    // Tags lie over it: they are built again, the files are not read again.
+    EXPECT_EQ(builder.counts().tagBuilds, 2);
+    EXPECT_EQ(builder.counts().volumeReads, 1);
+}
+
 TEST_F(SceneBuilderTest, ACancelledBuildThrowsAndLeavesTheBuilderAsItWas)
 {
     scene::SceneBuilder builder;

@@ -127,6 +127,10 @@ struct SceneInputs {
     std::shared_ptr<const io::LabelMap> labels;
     std::optional<io::LabelTable> labelTable;
     std::string labelsName = "label array";
+    /// The intensity window presets are laid over (Scene::window), when the front end keeps one
+    /// of its own: the viewer's, which stays when its opacity curve editor replaces the spec's
+    /// window with control points. Unset: the spec's window, else the volume's default.
+    std::optional<render::Window> window;
 };
 
 /// Builds scenes, keeping what it read and computed for the next build: a spec that differs
@@ -175,8 +179,9 @@ struct LabelInput {
     const io::LabelTable* table = nullptr;
 };
 
-/// The parts of a scene, for front ends that rebuild one of them (the viewer's worker). A clip
-/// object that misses the volume adds a warning to `warnings` when given.
+/// The parts of a scene as SceneBuilder builds them, for a front end that needs one alone
+/// (bench times each technique's clip build, the demo cuts its pictures). A clip object that
+/// misses the volume adds a warning to `warnings` when given.
 render::ClipSet buildClipSet(const ClipSpec& clip, const io::Volume& volume,
                              const LabelInput& labels, const Progress& progress = {},
                              std::vector<std::string>* warnings = nullptr);
