@@ -14,6 +14,7 @@ target_link_libraries(volclip_annotation
 
 add_library(volclip_viewer STATIC
     viewer/Viewer.cpp
+    viewer/BuildWorker.cpp
     viewer/ViewerSession.cpp
     viewer/ViewerPanels.cpp
     viewer/ViewerScript.cpp

@@ -66,12 +66,7 @@ ViewerSession::ViewerSession(scene::SceneSpec spec, scene::Scene scene,
     applyScene(std::move(spec), std::move(scene), false, false);
 }
 
-ViewerSession::~ViewerSession()
-{
-    // A running build holds no GL objects; it only has to end before the scene it reads.
-    holdWorker(false);
-    if (running_.valid()) running_.wait();
-}
+ViewerSession::~ViewerSession() = default;
 
 void ViewerSession::applyScene(scene::SceneSpec spec, scene::Scene scene, bool keepView,
                                bool upload)
@@ -115,7 +110,7 @@ void ViewerSession::applyScene(scene::SceneSpec spec, scene::Scene scene, bool k
             labelMillilitres_[volume.id] = volume.millilitres;
     labelsFromSpec();
     // Requests about the old scene are moot.
-    pending_.clear();
+    worker_.dropWaiting();
     ++sceneVersion_;
     ++sliceVersion_;
     changed();
@@ -579,7 +574,7 @@ void ViewerSession::setLabelClips(std::uint16_t id, bool clips)
 
 bool ViewerSession::clipBuildActive() const
 {
-    return runningKind_ == "clip" || pending_.count("clip") > 0;
+    return worker_.active("clip");
 }
 
 std::shared_ptr<scene::Scene> ViewerSession::build(scene::SceneBuilder& builder,
@@ -1136,11 +1131,7 @@ std::vector<std::filesystem::path> ViewerSession::labelMapFiles() const
 
 void ViewerSession::holdWorker(bool hold)
 {
-    {
-        const std::lock_guard lock(gate_->mutex);
-        gate_->held = hold;
-    }
-    gate_->changed.notify_all();
+    worker_.hold(hold);
 }
 
 void ViewerSession::submitOpen(std::vector<std::filesystem::path> paths,
@@ -1323,117 +1314,59 @@ io::Image ViewerSession::render3D(glm::ivec2 size, bool interacting) const
 
 void ViewerSession::submit(const std::string& kind, Work work)
 {
-    // A newer scene (a preset, opened data), or newer clip geometry, stops the build of its kind
-    // that is running (at its next stage): nothing of that build is applied. A build of another
-    // kind runs on, so that a request that later fails leaves the spec as the last applied build
-    // says. Requests waiting behind a new scene stay: the scene, once applied, drops them
-    // (applyScene); when it fails, they run, so the spec still says what is shown.
-    if (runningProgress_ && kind == runningKind_ && (kind == "scene" || kind == "clip"))
-        runningProgress_->cancel = true;
     work.sceneVersion = sceneVersion_;
-    pending_[kind] = std::move(work);
-    if (!running_.valid()) startNext();
-}
-
-void ViewerSession::startNext()
-{
-    if (pending_.empty()) return;
-    auto next = pending_.find("scene");
-    if (next == pending_.end()) next = pending_.begin();
-    runningKind_ = next->first;
-    Work work = std::move(next->second);
-    pending_.erase(next);
-    if (work.prepare) work.run = work.prepare();
-    runningLabel_ = work.label;
-    runningRollback_ = std::move(work.rollback);
-    runningOpens_ = work.opens;
-    runningSceneVersion_ = work.sceneVersion;
-    runningSince_ = Clock::now();
-    runningProgress_ = std::make_shared<BuildProgress>();
-    running_ =
-        std::async(std::launch::async,
-                   [run = std::move(work.run), state = runningProgress_, gate = gate_]() -> Result {
-                       {
-                           std::unique_lock lock(gate->mutex);
-                           gate->changed.wait(lock, [&] { return !gate->held; });
-                       }
-                       scene::Progress progress;
-                       progress.cancel = &state->cancel;
-                       progress.report = [&state](std::string_view stage, double fraction) {
-                           {
-                               const std::lock_guard lock(state->mutex);
-                               state->stage = stage;
-                           }
-                           state->fraction = fraction;
-                       };
-                       try {
-                           return {run(progress), ""};
-                       } catch (const scene::Cancelled&) {
-                           return {nullptr, "", true};
-                       } catch (const std::exception& e) {
-                           return {nullptr, e.what()};
-                       }
-                   });
+    worker_.submit(kind, std::move(work));
 }
 
 double ViewerSession::busySeconds() const
 {
-    return running_.valid() ? secondsSince(runningSince_) : 0.0;
+    return worker_.seconds();
 }
 
 double ViewerSession::busyFraction() const
 {
-    return running_.valid() && runningProgress_ ? runningProgress_->fraction.load() : -1.0;
+    return worker_.fraction();
 }
 
 std::string ViewerSession::busyStage() const
 {
-    if (!running_.valid() || !runningProgress_) return {};
-    const std::lock_guard lock(runningProgress_->mutex);
-    return runningProgress_->stage;
+    return worker_.stage();
 }
 
 bool ViewerSession::poll()
 {
-    if (!running_.valid()) {
-        startNext();
+    std::optional<BuildWorker::Finished> finished = worker_.takeFinished();
+    if (!finished) {
+        worker_.startNext();
         return false;
     }
-    if (running_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return false;
-    Result result = running_.get();
-    const bool current = runningSceneVersion_ == sceneVersion_;
-    // Cleared before applying: applying may start the next build.
-    const Apply rollback = std::move(runningRollback_);
-    const bool opens = runningOpens_;
-    runningKind_.clear();
-    runningLabel_.clear();
-    runningRollback_ = nullptr;
-    runningProgress_.reset();
+    const bool current = finished->sceneVersion == sceneVersion_;
+    const bool opens = finished->opens;
     lastError_.clear();
     try {
-        if (result.cancelled) {
+        if (finished->cancelled) {
             // Superseded by a newer request, which is pending: nothing to apply or undo.
-        } else if (!result.error.empty()) {
-            (opens ? openError_ : lastError_) = result.error;
-            warn(result.error);
-            if (current && rollback) rollback(*this);
+        } else if (!finished->error.empty()) {
+            (opens ? openError_ : lastError_) = finished->error;
+            warn(finished->error);
+            if (current && finished->rollback) finished->rollback(*this);
         } else if (current) {
-            result.apply(*this); // results for a scene since replaced are dropped
+            finished->apply(*this); // results for a scene since replaced are dropped
         }
     } catch (const std::exception& e) { // an upload the GPU refuses: the old state stays
         (opens ? openError_ : lastError_) = e.what();
         warn(e.what());
-        if (current && rollback) rollback(*this);
+        if (current && finished->rollback) finished->rollback(*this);
     }
-    if (!running_.valid()) startNext();
+    worker_.startNext();
     return true;
 }
 
 void ViewerSession::waitIdle()
 {
     // A held worker finishes nothing.
-    while (busy() && !gate_->held) {
-        if (running_.valid()) running_.wait();
+    while (busy() && !worker_.held()) {
+        worker_.waitRunning();
         poll();
     }
 }

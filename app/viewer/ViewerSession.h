@@ -1,6 +1,7 @@
 #pragma once
 
 #include "Annotation.h"
+#include "BuildWorker.h"
 #include "Timing.h"
 
 #include "OpenData.h"
@@ -196,7 +197,7 @@ public:
     /// While held, the worker starts no work it has taken (tests of what the viewer shows while
     /// it loads); releasing lets it go on.
     void holdWorker(bool hold);
-    bool workerHeld() const { return gate_->held; }
+    bool workerHeld() const { return worker_.held(); }
 
     // Presets and screenshots.
     /// Load a preset (file or shipped name) on the worker; the scene is replaced when it is done.
@@ -250,8 +251,8 @@ public:
     // The worker.
     /// Apply the work the worker has finished (main thread); true when something changed.
     bool poll();
-    bool busy() const { return running_.valid() || !pending_.empty(); }
-    std::string busyLabel() const { return runningLabel_; }
+    bool busy() const { return worker_.busy(); }
+    std::string busyLabel() const { return worker_.label(); }
     double busySeconds() const;
     /// How far the running build is (0..1) and its stage, as the scene builder reports them;
     /// a negative fraction when it reports none.
@@ -263,41 +264,11 @@ public:
     const std::string& lastError() const { return lastError_; }
 
 private:
-    using Apply = std::function<void(ViewerSession&)>;
-    struct Work {
-        std::string label;
-        // On the worker, reporting to the progress it is given; what it returns is applied by
-        // poll(). A build cancelled through that progress applies and rolls back nothing.
-        using Run = std::function<Apply(const scene::Progress&)>;
-        Run run;
-        /// When set, makes `run` as the work starts (main thread): from the session as it is
-        /// then, not as it was when the work was asked for.
-        std::function<Run()> prepare;
-        Apply rollback;       // on the main thread when `run` fails: the spec back
-        int sceneVersion = 0; // the scene it was asked for; results for another are dropped
-        bool opens = false;   // opening data: a failure is openError(), not lastError()
-    };
-    struct Result {
-        Apply apply;
-        std::string error;
-        bool cancelled = false;
-    };
-    /// holdWorker's gate, shared with the worker thread.
-    struct WorkerGate {
-        std::mutex mutex;
-        std::condition_variable changed;
-        bool held = false;
-    };
-    /// What the running build last reported, written by the worker, read by the main thread.
-    struct BuildProgress {
-        std::atomic<double> fraction{-1.0};
-        std::atomic<bool> cancel{false};
-        mutable std::mutex mutex;
-        std::string stage;
-    };
+    using Apply = BuildWorker::Apply;
+    using Work = BuildWorker::Work;
+    /// Queue `work` for the scene shown (BuildWorker::submit).
     void submit(const std::string& kind, Work work);
     bool clipBuildActive() const;
-    void startNext();
     /// Classify `paths` (unless `given` says what they are), scan a DICOM folder, and build the
     /// scene of the result on the worker.
     void submitOpen(std::vector<std::filesystem::path> paths, std::vector<DataFile> given);
@@ -387,22 +358,12 @@ private:
     int sceneVersion_ = 0;
     mutable double lastFrameMs_ = 0.0;
 
-    std::future<Result> running_;
-    std::shared_ptr<BuildProgress> runningProgress_;
-    std::string runningKind_;
-    std::string runningLabel_;
-    Apply runningRollback_;
-    bool runningOpens_ = false;
-    int runningSceneVersion_ = 0;
     // The spec the scene's clip objects and tags were last built from, restored when a build
     // from a newer one fails.
     scene::ClipSpec builtClip_;
     scene::TagSpec builtTags_;
     std::vector<scene::TagStyleSpec> builtGivenTagStyles_;
-    Clock::time_point runningSince_;
-    std::map<std::string, Work> pending_; // by kind: the newest request of each kind
     std::string lastError_;
-    std::shared_ptr<WorkerGate> gate_ = std::make_shared<WorkerGate>();
 
     std::vector<UndoState> undo_;
     std::vector<UndoState> redo_;
@@ -419,6 +380,8 @@ private:
     std::string openError_;
     int openVersion_ = 0;
     std::vector<std::filesystem::path> recentFiles_ = readRecentFiles();
+    /// Last, so that it is gone (its running build ended) before the rest of the session.
+    BuildWorker worker_;
 };
 
 } // namespace volclip::app
