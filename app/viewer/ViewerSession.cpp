@@ -814,6 +814,7 @@ void ViewerSession::rebuildTags()
 void ViewerSession::loadPreset(const std::string& fileOrName)
 {
     const std::filesystem::path file = scene::findPreset(fileOrName);
+    abandonRestoring();
     Work work;
     work.label = "loading " + file.filename().string();
     work.run = [builder = builder_, file](const scene::Progress& progress) -> Apply {
@@ -895,59 +896,43 @@ ViewerSession::UndoState ViewerSession::undoState() const
 
 void ViewerSession::clearHistory()
 {
-    if (restoring_ != Restoring::None) return;
-    undo_.clear();
-    redo_.clear();
-    committed_ = undoState();
+    history_.clear(undoState());
 }
 
 void ViewerSession::afterRollback()
 {
-    if (restoring_ != Restoring::None || !committed_) return;
-    const UndoState now = undoState();
-    if (!undo_.empty() && undo_.back() == now) undo_.pop_back();
-    committed_ = now;
+    history_.rolledBack(undoState());
 }
 
 void ViewerSession::commitStep()
 {
-    if (restoring_ != Restoring::None) return;
-    UndoState now = undoState();
-    if (!committed_) {
-        committed_ = std::move(now);
-        return;
-    }
-    if (now == *committed_) return;
-    undo_.push_back(std::move(*committed_));
-    if (undo_.size() > kUndoDepth) undo_.erase(undo_.begin());
-    redo_.clear();
-    committed_ = std::move(now);
+    history_.commit(undoState());
 }
 
 bool ViewerSession::undo()
 {
-    return moveStep(undo_, redo_, Restoring::Undo);
+    return moveStep(History::Direction::Undo);
 }
 
 bool ViewerSession::redo()
 {
-    return moveStep(redo_, undo_, Restoring::Redo);
+    return moveStep(History::Direction::Redo);
 }
 
-bool ViewerSession::moveStep(std::vector<UndoState>& from, std::vector<UndoState>& to,
-                             Restoring direction)
+bool ViewerSession::moveStep(History::Direction direction)
 {
-    if (restoring_ != Restoring::None) return false;
-    commitStep();
-    if (from.empty()) return false;
-    to.push_back(*committed_);
-    committed_ = std::move(from.back());
-    from.pop_back();
-    restore(*committed_, direction);
+    const std::optional<UndoState> step = history_.move(direction, undoState());
+    if (!step) return false;
+    restore(*step, direction);
     return true;
 }
 
-void ViewerSession::restore(const UndoState& state, Restoring direction)
+void ViewerSession::abandonRestoring()
+{
+    history_.restoreFailed(undoState());
+}
+
+void ViewerSession::restore(const UndoState& state, History::Direction direction)
 {
     const scene::SceneSpec& target = state.spec;
     const bool sameData = target.volume == spec_.volume && target.frame == spec_.frame &&
@@ -976,21 +961,14 @@ void ViewerSession::restore(const UndoState& state, Restoring direction)
                 session.sliceWindow = state.sliceWindow;
                 session.scene_->window = state.window;
                 session.updateTransferFunction();
-                session.restoring_ = Restoring::None;
-                session.committed_ = session.undoState();
+                // Unless a newer scene was asked for meanwhile (abandonRestoring).
+                if (session.history_.restoring()) session.history_.restored(session.undoState());
             };
         };
         // The step's scene could not be built: the session stays as it is, and the step goes
         // back to the stack it came from.
-        work.rollback = [](ViewerSession& session) {
-            const Restoring from = std::exchange(session.restoring_, Restoring::None);
-            std::vector<UndoState>& back = from == Restoring::Undo ? session.undo_ : session.redo_;
-            std::vector<UndoState>& forth = from == Restoring::Undo ? session.redo_ : session.undo_;
-            back.push_back(*session.committed_);
-            if (!forth.empty()) forth.pop_back();
-            session.committed_ = session.undoState();
-        };
-        restoring_ = direction;
+        work.rollback = [](ViewerSession& session) { session.abandonRestoring(); };
+        history_.beginRestoring(direction);
         submit("scene", std::move(work));
         return;
     }
@@ -1137,6 +1115,7 @@ void ViewerSession::holdWorker(bool hold)
 void ViewerSession::submitOpen(std::vector<std::filesystem::path> paths,
                                std::vector<DataFile> given)
 {
+    abandonRestoring();
     scene::SceneSpec shown = spec_;
     shown.camera = currentSpec().camera;
     std::vector<std::filesystem::path> named = paths;

@@ -2,6 +2,7 @@
 
 #include "Annotation.h"
 #include "BuildWorker.h"
+#include "UndoHistory.h"
 #include "Timing.h"
 
 #include "OpenData.h"
@@ -243,8 +244,8 @@ public:
     bool redo();
     /// Forget every step (the scene on screen becomes the first): after a placeholder scene.
     void clearHistory();
-    std::size_t undoSteps() const { return undo_.size(); }
-    std::size_t redoSteps() const { return redo_.size(); }
+    std::size_t undoSteps() const { return history_.undoSteps(); }
+    std::size_t redoSteps() const { return history_.redoSteps(); }
     /// How many steps back undo() goes at most; older ones are forgotten.
     static constexpr std::size_t kUndoDepth = 200;
 
@@ -318,11 +319,14 @@ private:
     };
     UndoState undoState() const;
     /// Make `state` the session's: the parts that differ, rebuilt where they need a build.
-    enum class Restoring;
-    void restore(const UndoState& state, Restoring direction);
-    /// undo() and redo(): the step on top of `from` becomes the session's, the one it leaves
-    /// goes onto `to`.
-    bool moveStep(std::vector<UndoState>& from, std::vector<UndoState>& to, Restoring direction);
+    using History = UndoHistory<UndoState>;
+    void restore(const UndoState& state, History::Direction direction);
+    /// undo() and redo(): the step of that direction becomes the session's.
+    bool moveStep(History::Direction direction);
+    /// A step's scene that is being built (other data) will not be shown: it failed, or a new
+    /// scene (a preset, opened data) was asked for meanwhile. The step goes back onto its stack
+    /// and undo goes on from the scene shown.
+    void abandonRestoring();
     /// After a build failed and its rollback put the spec back: the step it was asked in is
     /// the state now, not one to undo to.
     void afterRollback();
@@ -365,13 +369,7 @@ private:
     std::vector<scene::TagStyleSpec> builtGivenTagStyles_;
     std::string lastError_;
 
-    std::vector<UndoState> undo_;
-    std::vector<UndoState> redo_;
-    std::optional<UndoState> committed_; // the state at the last commitStep()
-    /// A step of other data is being built on the worker: no steps are made or moved until it
-    /// is applied (or fails, and goes back to the stack it came from).
-    enum class Restoring { None, Undo, Redo };
-    Restoring restoring_ = Restoring::None;
+    History history_{kUndoDepth};
     /// The volume of each label of the scene's label map, counted once per scene.
     std::map<std::uint16_t, double> labelMillilitres_;
 

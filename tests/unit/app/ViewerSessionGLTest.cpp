@@ -612,6 +612,44 @@ TEST_F(ViewerSessionGLTest, OpeningOtherDataIsAStepThatUndoReopensTheDataBefore)
     EXPECT_EQ(session->redoSteps(), 0u);
 }
 
+TEST_F(ViewerSessionGLTest, DataOpenedWhileAnUndoBuildsItsSceneLeavesUndoAndRedoWorking)
+{
+    const io::Phantom small = io::makePhantom(32);
+    io::RawImage volume = rawOf(small.volume.grid, small.volume.stored);
+    volume.slope = small.volume.scale;
+    volume.intercept = small.volume.offset;
+    io::writeNifti(volume, dir_ / "small.nii.gz");
+    fs::copy_file(dir_ / "small.nii.gz", dir_ / "third.nii.gz");
+    auto session = open();
+    session->commitStep();
+    session->open({dir_ / "small.nii.gz"});
+    session->waitIdle();
+    session->commitStep();
+    // The undo's scene (the first volume) waits on the held worker; the third volume is asked
+    // for meanwhile and replaces it.
+    session->holdWorker(true);
+    ASSERT_TRUE(session->undo());
+    session->open({dir_ / "third.nii.gz"});
+    session->holdWorker(false);
+    session->waitIdle();
+    ASSERT_TRUE(session->openError().empty()) << session->openError();
+    ASSERT_EQ(session->spec().volume, dir_ / "third.nii.gz");
+    // The undo never showed: undo goes on from the third volume, to the small one, then the
+    // first.
+    session->commitStep();
+    EXPECT_EQ(session->undoSteps(), 2u);
+    ASSERT_TRUE(session->undo());
+    session->waitIdle();
+    session->commitStep();
+    EXPECT_EQ(session->spec().volume, dir_ / "small.nii.gz");
+    ASSERT_TRUE(session->undo());
+    session->waitIdle();
+    EXPECT_EQ(session->spec().volume, options_.volume);
+    ASSERT_TRUE(session->redo());
+    session->waitIdle();
+    EXPECT_EQ(session->spec().volume, dir_ / "small.nii.gz");
+}
+
 TEST_F(ViewerSessionGLTest, EveryBuildGoesThroughTheBuilderOfTheSceneAndReusesWhatItRead)
 {
     auto builder = std::make_shared<scene::SceneBuilder>();
