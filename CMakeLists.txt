@@ -70,7 +70,8 @@ find_package(GDCM REQUIRED)
 find_package(VTK REQUIRED COMPONENTS
     CommonCore CommonDataModel FiltersCore FiltersGeneral RenderingCore RenderingOpenGL2
     RenderingVolume RenderingVolumeOpenGL2 InteractionStyle
-    # Only for tests/unit/io's VtkCrossReadTest: VTK's own readers of the files volclip writes.
+    # Only for IoTest's VtkCrossReadTest.cpp (tests/unit/io): VTK's own readers of the files
+    # volclip writes.
     IOImage IOGeometry IOPLY)
 
 add_subdirectory(core)

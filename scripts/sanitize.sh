@@ -60,9 +60,10 @@ VOLCLIP_SESSION_PRELOAD="$(g++ -print-file-name=libasan.so)${driver:+:$driver}" 
     bash tests/viewer/threads-session.sh "$build/bin/volclip" "$build/viewer-session"
 echo "sanitize: viewer session (ASan, UBSan) in $((SECONDS - start)) s"
 
-# ... then under ThreadSanitizer, with the viewer's tests (the session's worker, the input
-# queue): any data race in volclip's code fails. Reports inside the uninstrumented libraries
-# (Mesa's llvmpipe, VTK and TBB) are suppressed (tests/viewer/tsan.supp says why).
+# ... then under ThreadSanitizer, with the viewer's tests (the session's worker: AppGLTest; the
+# input queue: its suites in AppTest, tests/unit/app): any data race in volclip's code fails.
+# Reports inside the uninstrumented libraries (Mesa's llvmpipe, VTK and TBB) are suppressed
+# (tests/viewer/tsan.supp says why).
 tsan=build-tsan
 start=$SECONDS
 cmake -S . -B "$tsan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=gcc \
@@ -70,11 +71,11 @@ cmake -S . -B "$tsan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPI
     -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DVOLCLIP_TSAN=ON -DVOLCLIP_PYTHON=OFF \
     >/dev/null
 echo '*' >"$tsan/.gitignore"
-cmake --build "$tsan" --target volclip ViewerSessionGLTest InputQueueTest --parallel "$(nproc)"
+cmake --build "$tsan" --target volclip AppGLTest AppTest --parallel "$(nproc)"
 echo "sanitize: ThreadSanitizer build in $((SECONDS - start)) s"
 start=$SECONDS
 export TSAN_OPTIONS="halt_on_error=1:suppressions=$PWD/tests/viewer/tsan.supp"
-"$tsan/tests/InputQueueTest"
-"$tsan/tests/ViewerSessionGLTest"
+"$tsan/tests/AppTest" --gtest_filter='InputQueueTest.*:DragRenderSizeTest.*'
+"$tsan/tests/AppGLTest"
 bash tests/viewer/threads-session.sh "$tsan/bin/volclip" "$tsan/viewer-session"
 echo "sanitize: ThreadSanitizer runs in $((SECONDS - start)) s"

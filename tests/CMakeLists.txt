@@ -58,9 +58,9 @@ function(volclip_add_test name)
         set_property(GLOBAL APPEND PROPERTY VOLCLIP_UNIT_TEST_EXECUTABLES ${name})
     endif()
     # GL tests make debug contexts, and each test fails on a GL error their debug output
-    # records (unit/render/GlDebugCheck.cpp).
+    # records (support/GlDebugCheck.cpp).
     if(name MATCHES "GLTest$")
-        target_sources(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit/render/GlDebugCheck.cpp)
+        target_sources(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support/GlDebugCheck.cpp)
         target_link_libraries(${name} PRIVATE volclip::gl)
     endif()
     set(environment "")
@@ -79,12 +79,17 @@ endfunction()
 # The image checks themselves (tests/support/ImageCompare).
 volclip_add_test(ImageCompareTest unit/support/ImageCompareTest.cpp)
 
-add_subdirectory(unit/core)
-add_subdirectory(unit/io)
-add_subdirectory(unit/segmentation)
-add_subdirectory(unit/render)
-add_subdirectory(unit/scene)
-add_subdirectory(unit/app)
+# One folder per library under unit/, with one executable named after it, and a second one
+# for its GL tests where it has both: <Lib>Test needs no GL, <Lib>GLTest makes a headless context.
+add_subdirectory(unit/core)         # CoreTest
+add_subdirectory(unit/io)           # IoTest
+add_subdirectory(unit/segmentation) # SegmentationTest
+add_subdirectory(unit/render_core)  # RenderCoreTest
+add_subdirectory(unit/gl)           # GlGLTest
+add_subdirectory(unit/render)       # RenderTest, RenderGLTest (and SeededLeakGLTest)
+add_subdirectory(unit/reference)    # ReferenceTest
+add_subdirectory(unit/scene)        # SceneTest
+add_subdirectory(unit/app)          # AppTest, AppGLTest
 add_subdirectory(cli)
 
 # The Python module's tests (tests/python, pytest under Debian's /usr/bin/python3): one CTest

@@ -1,32 +1,15 @@
-volclip_add_test(SliceViewTest
+# The viewer's parts without a window and without GL: the slice views, what dropped files open
+# as and the spec they make, the input queue in front of Dear ImGui (a real ImGui context), where
+# the layouts put the four views, the clip handles' geometry.
+volclip_add_test(AppTest
     SliceViewTest.cpp
-    LIBS volclip_viewer)
-
-# The viewer's session without a window: a headless context is enough.
-volclip_add_test(ViewerSessionGLTest
-    ViewerSessionGLTest.cpp
-    LIBS volclip_viewer volclip::scene_gpu)
-
-volclip_add_test(PresetTest
-    PresetTest.cpp
-    LIBS volclip::scene)
-
-# What dropped files open as, and the spec they make (no window).
-volclip_add_test(OpenDataTest
     OpenDataTest.cpp
-    LIBS volclip_viewer)
-
-# The input queue in front of Dear ImGui (a real ImGui context, no window, no GL).
-volclip_add_test(InputQueueTest
     InputQueueTest.cpp
+    ViewLayoutTest.cpp
+    ClipHandlesTest.cpp
     LIBS volclip_viewer PkgConfig::IMGUI PkgConfig::GLFW)
 
-# Where the layouts put the four views (no window).
-volclip_add_test(ViewLayoutTest
-    ViewLayoutTest.cpp
-    LIBS volclip_viewer)
-
-# The clip handles' geometry (no window, no GL).
-volclip_add_test(ClipHandlesTest
-    ClipHandlesTest.cpp
-    LIBS volclip_viewer)
+# The viewer's session without a window: a headless context is enough.
+volclip_add_test(AppGLTest
+    ViewerSessionGLTest.cpp
+    LIBS volclip_viewer volclip::scene_gpu)

@@ -3,7 +3,7 @@
 
 #include "OpenData.h"
 
-#include "../scene/SceneTestData.h"
+#include "SceneTestData.h"
 
 #include "volclip/core/Error.h"
 #include "volclip/io/RawImage.h"

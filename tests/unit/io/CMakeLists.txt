@@ -1,3 +1,5 @@
+# The readers and writers (io), and VtkCrossReadTest.cpp: the files volclip writes (NIfTI, NRRD,
+# STL, OBJ, PLY) read back with VTK's own readers.
 volclip_add_test(IoTest
     NiftiTest.cpp
     MghTest.cpp
@@ -15,13 +17,10 @@ volclip_add_test(IoTest
     SlicerSegmentationTest.cpp
     MeshColourTest.cpp
     SurfaceTest.cpp
-    LIBS volclip::io ZLIB::ZLIB volclip_test_dicom gdcmMSFF nlohmann_json::nlohmann_json)
+    VtkCrossReadTest.cpp
+    LIBS volclip::io ZLIB::ZLIB volclip_test_dicom gdcmMSFF nlohmann_json::nlohmann_json
+        VTK::CommonCore VTK::CommonDataModel VTK::IOImage VTK::IOGeometry VTK::IOPLY)
 # DicomTreeTest's trees: written by this script with Debian's pydicom.
 target_compile_definitions(IoTest PRIVATE
     VOLCLIP_MAKE_DICOM_TREE="${PROJECT_SOURCE_DIR}/tests/support/make_dicom_tree.py"
     VOLCLIP_NIBABEL_SURFACES="${PROJECT_SOURCE_DIR}/tests/support/nibabel_surfaces.py")
-
-# The files volclip writes (NIfTI, NRRD, STL, OBJ, PLY) read back with VTK's own readers.
-volclip_add_test(VtkCrossReadTest
-    VtkCrossReadTest.cpp
-    LIBS volclip::io VTK::CommonCore VTK::CommonDataModel VTK::IOImage VTK::IOGeometry VTK::IOPLY)

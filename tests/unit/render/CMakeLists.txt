@@ -1,41 +1,19 @@
-volclip_add_test(RenderCoreTest
-    ShaderSourceTest.cpp
-    BindingsTest.cpp
-    TransferFunctionTest.cpp
-    CameraTest.cpp
-    BlockGridTest.cpp
-    TagsTest.cpp
-    ClipVolumeTest.cpp
-    ClipTransformsTest.cpp
-    RayGeometryTest.cpp
-    RayMeshIntersectorTest.cpp
-    ReferencePickTest.cpp
-    LIBS volclip::render_core volclip::reference volclip::segmentation)
-
-volclip_add_test(RayCasterGLTest
-    RayCasterGLTest.cpp
-    LIBS volclip::render volclip::reference)
-
-volclip_add_test(ClipGLTest
-    ClipGLTest.cpp
+# The GPU renderer (render), without GL: the clip technique table against the names and shaders.
+volclip_add_test(RenderTest
     ClipTechniquesTest.cpp
-    LIBS volclip::render volclip::reference volclip::segmentation)
+    LIBS volclip::render)
 # ClipTechniquesTest reads the technique table of the render library's own sources.
-target_include_directories(ClipGLTest PRIVATE ${PROJECT_SOURCE_DIR}/render/src)
+target_include_directories(RenderTest PRIVATE ${PROJECT_SOURCE_DIR}/render/src)
 
-volclip_add_test(TagGLTest
+# The GPU ray caster on a headless context, against the CPU reference and the oracles: the ray
+# caster, clip objects, tags, fading, GPU memory.
+volclip_add_test(RenderGLTest
+    RayCasterGLTest.cpp
+    ClipGLTest.cpp
     TagGLTest.cpp
     FadeGLTest.cpp
-    LIBS volclip::render volclip::reference volclip::segmentation)
-
-volclip_add_test(OracleGLTest
     OracleGLTest.cpp
     LIBS volclip::render volclip::reference volclip::segmentation)
-
-# Internal and GL failures (volclip::InternalError), and the debug output check of the GL tests.
-volclip_add_test(GlErrorGLTest
-    GlErrorGLTest.cpp
-    LIBS volclip::gl)
 
 # Under the sanitizers only: leak checking must report a leak of volclip's own in a GL process
 # (SeededLeakGLTest.cpp says why). Passes only on a report that names the leaking file.

@@ -1,8 +1,9 @@
-# The scene model without GL: name tables, specs <-> presets, building, progress, cancellation,
-# merging label maps.
+# The scene model without GL: name tables, presets, specs <-> presets, building, progress,
+# cancellation, merging label maps.
 volclip_add_test(SceneTest
     MoreLabelsTest.cpp
     NamesTest.cpp
+    PresetTest.cpp
     PresetSpecTest.cpp
     SceneBuilderTest.cpp
     SpecLayerTest.cpp

@@ -28,7 +28,7 @@ struct DebugError {
 bool debugContextsWanted();
 
 /// Make every context made from now on a debug context, whatever the build and environment.
-/// The GL tests call it before they make any context (tests/unit/render/GlDebugCheck.cpp).
+/// The GL tests call it before they make any context (tests/support/GlDebugCheck.cpp).
 void requestDebugContexts();
 
 /// Turn on the current context's debug output, synchronous (the message comes on the thread
