@@ -68,6 +68,9 @@ std::optional<BuildWorker::Finished> BuildWorker::takeFinished()
         running_.wait_for(std::chrono::seconds(0)) != std::future_status::ready)
         return std::nullopt;
     Result result = running_.get();
+    // Asked to stop but done before it looked: superseded all the same (a newer work of its
+    // kind waits), so nothing of it is applied.
+    if (runningProgress_->cancel.load()) result = {nullptr, "", true};
     Finished finished{std::move(result.apply),     std::move(result.error), result.cancelled,
                       std::move(runningRollback_), runningOpens_,           runningSceneVersion_};
     runningKind_.clear();

@@ -580,10 +580,12 @@ bool ViewerSession::clipBuildActive() const
 std::shared_ptr<scene::Scene> ViewerSession::build(scene::SceneBuilder& builder,
                                                    const scene::SceneSpec& spec,
                                                    const scene::SceneInputs& inputs,
-                                                   const scene::Progress& progress)
+                                                   const scene::Progress& progress,
+                                                   bool tellWarnings)
 {
     auto built = std::make_shared<scene::Scene>(builder.build(spec, inputs, progress));
-    for (const std::string& warning : built->warnings) warn(warning);
+    if (tellWarnings)
+        for (const std::string& warning : built->warnings) warn(warning);
     return built;
 }
 
@@ -603,7 +605,7 @@ void ViewerSession::rebuildClips()
         spec.tags = builtTags_;
         return [builder = builder_, spec,
                 inputs = partInputs()](const scene::Progress& progress) -> Apply {
-            std::shared_ptr<scene::Scene> built = build(*builder, spec, inputs, progress);
+            std::shared_ptr<scene::Scene> built = build(*builder, spec, inputs, progress, false);
             return [clip = spec.clip, built](ViewerSession& session) {
                 // Asked for other geometry meanwhile (a fast technique switch): build that.
                 if (clip.geometry() != session.spec_.clip.geometry()) {
@@ -784,7 +786,7 @@ void ViewerSession::rebuildTags()
         spec.clip.geometry() = builtClip_.geometry();
         return [builder = builder_, spec, given = givenTagStyles_,
                 inputs = partInputs()](const scene::Progress& progress) -> Apply {
-            std::shared_ptr<scene::Scene> built = build(*builder, spec, inputs, progress);
+            std::shared_ptr<scene::Scene> built = build(*builder, spec, inputs, progress, false);
             return [tags = spec.tags, given, built](ViewerSession& session) {
                 // The GPU takes them first, or the scene keeps its tags (the rollback).
                 ViewFrameRequest request = session.frameRequest({1, 1}, false);
@@ -818,11 +820,13 @@ void ViewerSession::loadPreset(const std::string& fileOrName)
     Work work;
     work.label = "loading " + file.filename().string();
     work.run = [builder = builder_, file](const scene::Progress& progress) -> Apply {
+        auto next = std::make_shared<scene::SceneBuilder>(*builder);
         std::shared_ptr<scene::Scene> built =
-            build(*builder, scene::loadPreset(file), {}, progress);
-        return [built](ViewerSession& session) {
+            build(*next, scene::loadPreset(file), {}, progress, true);
+        return [built, next](ViewerSession& session) {
             scene::SceneSpec resolved = built->spec; // its label names resolved
             session.applyScene(std::move(resolved), std::move(*built));
+            session.builder_ = next;
         };
     };
     work.rollback = [](ViewerSession&) {}; // the spec changes only with the new scene
@@ -948,11 +952,13 @@ void ViewerSession::restore(const UndoState& state, History::Direction direction
         scene::SceneInputs inputs;
         inputs.window = state.window;
         work.run = [builder = builder_, state, inputs](const scene::Progress& progress) -> Apply {
-            std::shared_ptr<scene::Scene> built = build(*builder, state.spec, inputs, progress);
-            return [state, built](ViewerSession& session) {
+            auto next = std::make_shared<scene::SceneBuilder>(*builder);
+            std::shared_ptr<scene::Scene> built = build(*next, state.spec, inputs, progress, true);
+            return [state, built, next](ViewerSession& session) {
                 // The crosshair stays where it is: moving it is no step.
                 const glm::dvec3 crosshair = session.crosshairWorld;
                 session.applyScene(state.spec, std::move(*built));
+                session.builder_ = next;
                 session.crosshairWorld = crosshair;
                 session.givenTagStyles_ = state.givenTagStyles;
                 session.camera_ = state.camera;
@@ -1123,8 +1129,8 @@ void ViewerSession::submitOpen(std::vector<std::filesystem::path> paths,
     Work work;
     work.label = "opening " + namesOf(named);
     work.opens = true;
-    work.run = [builder = builder_, paths, given, shown,
-                named](const scene::Progress& progress) -> Apply {
+    work.run = [builder = builder_, paths, given, shown, named,
+                window = scene_->window](const scene::Progress& progress) -> Apply {
         std::vector<DataFile> files = given;
         for (const std::filesystem::path& path : paths) {
             if (progress.report) progress.report("reading " + path.filename().string(), -1.0);
@@ -1160,19 +1166,26 @@ void ViewerSession::submitOpen(std::vector<std::filesystem::path> paths,
         const bool opensData = !files.empty();
         std::shared_ptr<scene::SceneSpec> spec;
         std::shared_ptr<scene::Scene> built;
+        std::shared_ptr<scene::SceneBuilder> next;
+        // More data on the same volume keeps the view and the window shown; a new volume or a
+        // preset brings its own.
+        bool keepView = false;
         if (opensData) {
             spec = std::make_shared<scene::SceneSpec>(specWithData(shown, files));
-            built = build(*builder, *spec, {}, progress);
+            keepView = spec->volume == shown.volume && spec->series == shown.series &&
+                       std::none_of(files.begin(), files.end(), [](const DataFile& file) {
+                           return file.kind == DataKind::Preset;
+                       });
+            scene::SceneInputs inputs;
+            if (keepView) inputs.window = window;
+            next = std::make_shared<scene::SceneBuilder>(*builder);
+            built = build(*next, *spec, inputs, progress, true);
         }
-        // More data on the same volume keeps the view; a new volume or a preset brings its own.
-        const bool keepView =
-            spec && spec->volume == shown.volume && spec->series == shown.series &&
-            std::none_of(files.begin(), files.end(),
-                         [](const DataFile& file) { return file.kind == DataKind::Preset; });
-        return [spec, built, listing, keepView, named, note](ViewerSession& session) {
+        return [spec, built, next, listing, keepView, named, note](ViewerSession& session) {
             if (spec) {
                 scene::SceneSpec resolved = built->spec; // its label names resolved
                 session.applyScene(std::move(resolved), std::move(*built), keepView);
+                session.builder_ = next;
             }
             if (listing->has_value()) {
                 session.dicomListing_ = std::move(**listing);

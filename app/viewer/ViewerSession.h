@@ -227,6 +227,9 @@ public:
     /// Bumped whenever the 3D view would change.
     int version() const { return version_; }
     double lastFrameMs() const { return lastFrameMs_; }
+    /// What the session's builds have computed (SceneBuilder::counts), for tests of re-use;
+    /// after waitIdle().
+    const scene::SceneBuilder::Counts& buildCounts() const { return builder_->counts(); }
     void setLastFrameMs(double ms) { lastFrameMs_ = ms; }
 
     // Undo and redo. A step is the scene as it stood at one commitStep(): the spec (clip
@@ -273,12 +276,15 @@ private:
     /// Classify `paths` (unless `given` says what they are), scan a DICOM folder, and build the
     /// scene of the result on the worker.
     void submitOpen(std::vector<std::filesystem::path> paths, std::vector<DataFile> given);
-    /// Build on the worker: the builder's build of `spec` (its warnings told), in a form a
-    /// Work's run returns from.
+    /// Build on the worker: the builder's build of `spec`, in a form a Work's run returns
+    /// from; with its warnings told (a new scene's, not a part's, which would repeat those of
+    /// the scene shown). A new scene (a preset, opened data, undo across data) builds on a copy
+    /// of builder_, which the session takes with the scene: a scene that is not shown (the GPU
+    /// refuses it, or a newer one supersedes it) leaves the builder holding the scene shown.
     static std::shared_ptr<scene::Scene> build(scene::SceneBuilder& builder,
                                                const scene::SceneSpec& spec,
                                                const scene::SceneInputs& inputs,
-                                               const scene::Progress& progress);
+                                               const scene::Progress& progress, bool tellWarnings);
     /// The inputs of a build of one part: the window shown, which tags lie over.
     scene::SceneInputs partInputs() const;
     /// Clip geometry, or tags: the spec as it is with the other part as last built, so that a

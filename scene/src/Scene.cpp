@@ -857,7 +857,7 @@ struct SceneBuilder::Cache {
     // The parts made from the volume and the merged label map (inputsVersion) and their specs.
     struct ClipKey {
         int inputsVersion = 0;
-        ClipGeometrySpec geometry; ///< the look keys nothing
+        ClipGeometrySpec geometry; ///< objectsBuiltAlike; the look keys nothing
         bool operator==(const ClipKey&) const = default;
     };
     struct TagKey {
@@ -900,7 +900,8 @@ struct SceneBuilder::Cache {
     std::optional<TagKey> tagKey;
     render::TagSet tags;
     std::optional<FadeKey> fadeKey;
-    render::FadeField fade;
+    /// Shared: a build's copy of the cache does not copy the field (a byte per voxel).
+    std::shared_ptr<const render::FadeField> fade = std::make_shared<render::FadeField>();
 
     void readVolume(const SceneSpec& spec, const SceneInputs& inputs, Stages& stages,
                     Counts& counts);
@@ -1029,11 +1030,33 @@ void SceneBuilder::Cache::mergeLabels(const SceneSpec& spec, const fs::path& fir
     }
 }
 
+namespace {
+
+/// The geometry that builds the same clip objects as `geometry`: when every object has a depth
+/// technique, their meshes are all there is, whichever depth technique each has.
+ClipGeometrySpec objectsBuiltAlike(ClipGeometrySpec geometry)
+{
+    const auto depth = [&](const ClipObjectSpec& object) {
+        return render::isDepthTechnique(object.technique.value_or(geometry.technique));
+    };
+    if (!std::all_of(geometry.objects.begin(), geometry.objects.end(), depth)) return geometry;
+    geometry.technique = render::ClipTechnique::DepthPeel;
+    for (ClipObjectSpec& object : geometry.objects) object.technique.reset();
+    return geometry;
+}
+
+} // namespace
+
 void SceneBuilder::Cache::buildClips(const ClipSpec& clip, const LabelInput& labels, Stages& stages,
                                      Counts& counts)
 {
-    const ClipKey key{inputsVersion, clip.geometry()};
-    if (clipKey == key) return stages.skip(kClipShare);
+    const ClipKey key{inputsVersion, objectsBuiltAlike(clip.geometry())};
+    if (clipKey == key) {
+        // Each object with the technique asked for (the same, or another depth technique).
+        for (std::size_t i = 0; i < clips.objects.size() && i < clip.objects.size(); ++i)
+            clips.objects[i].technique = clip.objects[i].technique.value_or(clip.technique);
+        return stages.skip(kClipShare);
+    }
     stages.begin("building the clip objects", kClipShare);
     const Progress inner = stages.nested(kClipShare);
     clipBuildWarnings.clear();
@@ -1059,12 +1082,16 @@ void SceneBuilder::Cache::buildFade(const FadeSpec& spec, const LabelInput& labe
     const FadeKey key{inputsVersion, spec};
     if (fadeKey == key) return stages.skip(kFadeShare);
     stages.begin("fading", kFadeShare);
-    fade = buildFadeField(spec, *volume.volume, labels);
+    fade = std::make_shared<const render::FadeField>(buildFadeField(spec, *volume.volume, labels));
     fadeKey = key;
     if (!spec.labels.empty()) ++counts.fadeBuilds;
 }
 
 SceneBuilder::SceneBuilder() : cache_(std::make_unique<Cache>()) {}
+SceneBuilder::SceneBuilder(const SceneBuilder& other)
+    : cache_(std::make_unique<Cache>(*other.cache_)), counts_(other.counts_)
+{
+}
 SceneBuilder::~SceneBuilder() = default;
 
 Scene SceneBuilder::build(const SceneSpec& spec, const Progress& progress)
@@ -1099,7 +1126,13 @@ Scene SceneBuilder::build(const SceneSpec& given, const SceneInputs& inputs,
     scene.volume = next.volume.volume;
     scene.volumeName = next.volume.name;
     scene.window = inputs.window.value_or(windowFor(spec.tf, next.volumeWindow));
-    scene.tf = spec.tf.resolve(scene.window);
+    // A window given replaces the spec's: the transfer function's preset lies over it too.
+    TransferFunctionSpec tf = spec.tf;
+    if (inputs.window) {
+        tf.window.reset();
+        tf.level.reset();
+    }
+    scene.tf = tf.resolve(scene.window);
     scene.camera = cameraFor(spec.camera, volume.grid);
     scene.settings.size = spec.render.size;
     scene.settings.stepVoxels = spec.render.stepVoxels;
@@ -1114,7 +1147,7 @@ Scene SceneBuilder::build(const SceneSpec& given, const SceneInputs& inputs,
     next.buildTags(spec.tags, scene.window, labelInput, stages, counts);
     scene.tags = next.tags;
     next.buildFade(spec.fade, labelInput, stages, counts);
-    scene.fade = next.fade;
+    scene.fade = *next.fade;
 
     scene.labelMap = next.merged.map;
     scene.labelTable = next.labelTable;

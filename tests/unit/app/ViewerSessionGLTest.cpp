@@ -657,18 +657,22 @@ TEST_F(ViewerSessionGLTest, EveryBuildGoesThroughTheBuilderOfTheSceneAndReusesWh
     const auto counts = [&] {
         session.waitIdle();
         EXPECT_TRUE(session.lastError().empty()) << session.lastError();
-        return builder->counts();
+        return session.buildCounts();
     };
     ASSERT_EQ(counts().volumeReads, 1);
+    ASSERT_EQ(counts().clipBuilds, 1);
+    // Between depth techniques nothing is built, and a tag build then keeps the meshes.
+    session.setTechnique("depth-pair");
+    EXPECT_FALSE(session.busy());
+    session.setTagsOn(true);
+    EXPECT_EQ(counts().tagBuilds, 1);
+    EXPECT_EQ(counts().clipBuilds, 1);
     // New clip geometry: only the clip objects are built again.
     session.setTechnique("voxel-distance");
     EXPECT_EQ(counts().clipBuilds, 2);
     EXPECT_EQ(counts().volumeReads, 1);
     EXPECT_EQ(counts().labelReads, 1);
-    // Tags: only the tags, over the clip geometry as built.
-    session.setTagsOn(true);
     EXPECT_EQ(counts().tagBuilds, 1);
-    EXPECT_EQ(counts().clipBuilds, 2);
     // A second label map opened onto the volume shown reads that map alone.
     const io::Phantom phantom = io::makePhantom(64);
     std::vector<std::uint16_t> more(phantom.labels.labels.size(), 0);
@@ -687,6 +691,91 @@ TEST_F(ViewerSessionGLTest, EveryBuildGoesThroughTheBuilderOfTheSceneAndReusesWh
     EXPECT_EQ(counts().volumeReads, 1);
     EXPECT_EQ(counts().labelReads, 2);
     EXPECT_EQ(session.labelMapFiles().size(), 1u);
+}
+
+TEST_F(ViewerSessionGLTest, AScenesBuildThatIsNotShownLeavesTheBuilderWithTheSceneShown)
+{
+    const io::Phantom small = io::makePhantom(32);
+    io::RawImage volume = rawOf(small.volume.grid, small.volume.stored);
+    volume.slope = small.volume.scale;
+    volume.intercept = small.volume.offset;
+    io::writeNifti(volume, dir_ / "small.nii.gz");
+    auto builder = std::make_shared<scene::SceneBuilder>();
+    ViewerSession session(options_, builder->build(options_), builder);
+    // The GPU refuses the 32^3 volume's scene.
+    session.setRenderer([](const ViewFrameRequest&) { return io::Image{}; },
+                        [](const ViewFrameRequest& request) {
+                            if (request.scene && request.scene->volume->grid.dims.x == 32)
+                                throw volclip::Error("the GPU refuses it");
+                        });
+    session.open({dir_ / "small.nii.gz"});
+    session.waitIdle();
+    ASSERT_FALSE(session.openError().empty());
+    ASSERT_EQ(session.spec().volume, options_.volume);
+    const int reads = session.buildCounts().volumeReads;
+    // The volume shown is not read again: gone from disk meanwhile, a tag toggle still works.
+    fs::remove(options_.volume);
+    session.setTagsOn(true);
+    session.waitIdle();
+    EXPECT_TRUE(session.lastError().empty()) << session.lastError();
+    EXPECT_EQ(session.buildCounts().volumeReads, reads);
+    EXPECT_TRUE(session.tagsOn());
+}
+
+TEST_F(ViewerSessionGLTest, APresetAskedForJustAfterTheRunningOneEndedIsNotLost)
+{
+    scene::SceneSpec probe = options_;
+    probe.clip.mode = volclip::render::ClipMode::Probe;
+    scene::SceneSpec cut = options_;
+    cut.clip.mode = volclip::render::ClipMode::Cut;
+    ViewerSession(probe, scene::build(probe)).savePreset(dir_ / "probe.json");
+    ViewerSession(cut, scene::build(cut)).savePreset(dir_ / "cut.json");
+    auto session = open();
+    session->loadPreset((dir_ / "probe.json").string());
+    // The first build ends (as it can within a frame of the viewer) before the next poll.
+    for (int i = 0; i < 200 && session->busyFraction() < 1.0; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    session->loadPreset((dir_ / "cut.json").string());
+    session->waitIdle();
+    EXPECT_TRUE(session->lastError().empty()) << session->lastError();
+    EXPECT_EQ(session->spec().clip.mode, volclip::render::ClipMode::Cut);
+}
+
+TEST_F(ViewerSessionGLTest, APartsBuildRepeatsNoWarningOfTheSceneShown)
+{
+    options_.clip.objects = {ClipObjectSpec::ofShape(Shape::parse("sphere:500,0,0,5"))};
+    auto builder = std::make_shared<scene::SceneBuilder>();
+    scene::Scene first = builder->build(options_);
+    ASSERT_FALSE(first.warnings.empty()) << "the sphere lies outside the volume";
+    ViewerSession session(options_, std::move(first), builder);
+    ::testing::internal::CaptureStderr();
+    session.setTagsOn(true);
+    session.waitIdle();
+    const std::string printed = ::testing::internal::GetCapturedStderr();
+    EXPECT_TRUE(session.lastError().empty()) << session.lastError();
+    EXPECT_EQ(printed, "");
+}
+
+TEST_F(ViewerSessionGLTest, OpeningALabelMapOntoTheVolumeShownKeepsTheWindowShown)
+{
+    auto builder = std::make_shared<scene::SceneBuilder>();
+    ViewerSession session(options_, builder->build(options_), builder);
+    session.setWindow(300.0, 400.0);
+    // The opacity curve editor's points replace the spec's window.
+    session.setTfPoints(session.scene().tf.points);
+    session.waitIdle();
+    const volclip::render::Window shown = session.window();
+    const io::Phantom phantom = io::makePhantom(64);
+    std::vector<std::uint16_t> more(phantom.labels.labels.size(), 0);
+    std::fill(more.begin(), more.begin() + 64 * 64 * 2, std::uint16_t(40));
+    io::writeNifti(rawOf(phantom.labels.grid, more), dir_ / "more.nii.gz");
+    session.openAs(dir_ / "more.nii.gz", DataKind::LabelMap);
+    session.waitIdle();
+    ASSERT_TRUE(session.openError().empty()) << session.openError();
+    EXPECT_EQ(session.labelMapFiles().size(), 2u);
+    EXPECT_TRUE(session.window() == shown) << session.window().low << ".." << session.window().high
+                                           << " was " << shown.low << ".." << shown.high;
 }
 
 TEST_F(ViewerSessionGLTest, ATagBuildLaysTheTagsOverTheWindowShownNotTheSpecs)
@@ -723,7 +812,7 @@ TEST_F(ViewerSessionGLTest, ATagBuildLaysTheTagsOverTheWindowShownNotTheSpecs)
     label.opacity = 0.5f;
     session.setLabel(label);
     EXPECT_TRUE(tagPoints() == overShown);
-    EXPECT_EQ(builder->counts().tagBuilds, 3);
+    EXPECT_EQ(session.buildCounts().tagBuilds, 3);
 }
 
 TEST_F(ViewerSessionGLTest, AClipScaleThatCannotBeMeantIsRefusedAndTheSceneStays)

@@ -153,6 +153,27 @@ TEST_F(SceneBuilderTest, ARebuildOfOnePartReportsItsOwnWorkFromZeroToOne)
     EXPECT_GT(second->fraction, 0.1);
 }
 
+TEST_F(SceneBuilderTest, ClipObjectsMovedBetweenDepthTechniquesKeepTheirMeshes)
+{
+    scene::SceneBuilder builder;
+    spec_.clip.technique = render::ClipTechnique::DepthPeel;
+    const scene::Scene peel = builder.build(spec_);
+    spec_.clip.technique = render::ClipTechnique::DepthPair;
+    spec_.clip.objects[1].technique = render::ClipTechnique::DepthSingle;
+    const scene::Scene pair = builder.build(spec_);
+    EXPECT_EQ(builder.counts().clipBuilds, 1);
+    ASSERT_EQ(pair.clips.objects.size(), 2u);
+    EXPECT_EQ(pair.clips.objects[0].technique, render::ClipTechnique::DepthPair);
+    EXPECT_EQ(pair.clips.objects[1].technique, render::ClipTechnique::DepthSingle);
+    EXPECT_EQ(pair.clips.objects[0].mesh, peel.clips.objects[0].mesh);
+    // A voxel technique needs clip volumes: built.
+    spec_.clip.objects[1].technique = render::ClipTechnique::VoxelBinary;
+    const scene::Scene voxel = builder.build(spec_);
+    EXPECT_EQ(builder.counts().clipBuilds, 2);
+    EXPECT_TRUE(voxel.clips.objects[1].volume);
+    EXPECT_FALSE(voxel.clips.objects[0].volume);
+}
+
 TEST_F(SceneBuilderTest, AWindowGivenIsTheScenesWindowWhateverTheSpecSays)
 {
     scene::SceneBuilder builder;
@@ -164,6 +185,9 @@ TEST_F(SceneBuilderTest, AWindowGivenIsTheScenesWindowWhateverTheSpecSays)
     inputs.window = render::Window{10.0, 30.0};
     const scene::Scene given = builder.build(spec_, inputs);
     EXPECT_TRUE(given.window == *inputs.window);
+    // The transfer function's preset lies over it, not over the spec's window.
+    EXPECT_TRUE(given.tf.points ==
+                render::transferFunctionPreset(spec_.tf.preset, *inputs.window).points);
     // Tags lie over it: they are built again, the files are not read again.
     EXPECT_EQ(builder.counts().tagBuilds, 2);
     EXPECT_EQ(builder.counts().volumeReads, 1);

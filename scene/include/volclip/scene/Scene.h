@@ -135,12 +135,16 @@ struct SceneInputs {
 
 /// Builds scenes, keeping what it read and computed for the next build: a spec that differs
 /// only in camera, render settings, clip transform or mode rebuilds nothing but the cheap
-/// parts. Not thread-safe itself; one builder runs on one thread at a time (any thread).
+/// parts, and one that only moves its clip objects between depth techniques keeps their meshes. Not
+/// thread-safe itself; one builder runs on one thread at a time (any thread).
 class SceneBuilder {
 public:
     SceneBuilder();
     ~SceneBuilder();
-    SceneBuilder(const SceneBuilder&) = delete;
+    /// A builder that holds what `other` holds (the same volume and label maps, not copies)
+    /// and goes on from there on its own: for a build that may not be kept (the viewer's new
+    /// scenes, kept only once the GPU takes them).
+    SceneBuilder(const SceneBuilder& other);
     SceneBuilder& operator=(const SceneBuilder&) = delete;
 
     /// Load the files and build the clip set, tags and fade field. Throws Error (often
