@@ -1,5 +1,7 @@
 #include "ReaderSupport.h"
 
+#include "volclip/core/Text.h"
+
 #include <zlib.h>
 
 #include <algorithm>
@@ -76,10 +78,7 @@ std::string toLower(std::string_view text)
 
 std::string trim(std::string_view text)
 {
-    const auto isSpace = [](char c) { return std::isspace(static_cast<unsigned char>(c)) != 0; };
-    while (!text.empty() && isSpace(text.front())) text.remove_prefix(1);
-    while (!text.empty() && isSpace(text.back())) text.remove_suffix(1);
-    return std::string(text);
+    return volclip::trim(text, kWhiteSpace);
 }
 
 std::string lowerExtension(const fs::path& path)

@@ -38,6 +38,8 @@ void requireRegularFile(const std::filesystem::path& path);
 std::string numberText(double value);
 
 std::string toLower(std::string_view text);
+/// `text` without white space of any kind at its ends (volclip::trim with kWhiteSpace): for
+/// header text, where a line may end in "\r".
 std::string trim(std::string_view text);
 /// Lower-case name of the file with all its extensions, e.g. ".nii.gz" for "A.b.nii.gz" gives
 /// the last two when the last is ".gz", otherwise the last one.

@@ -1,6 +1,7 @@
 #include "volclip/scene/LabelSelection.h"
 
 #include "volclip/core/Error.h"
+#include "volclip/core/Text.h"
 #include "volclip/scene/Scene.h"
 #include "volclip/segmentation/LabelSelection.h"
 
@@ -11,24 +12,17 @@ namespace volclip::scene {
 
 namespace {
 
-std::string trimmed(const std::string& text)
-{
-    const std::size_t begin = text.find_first_not_of(" \t");
-    if (begin == std::string::npos) return {};
-    return text.substr(begin, text.find_last_not_of(" \t") + 1 - begin);
-}
-
 /// An item of a label list that is an ID or a range: digits, or digits, one dash, digits
 /// (blanks around them allowed).
 bool isNumericItem(const std::string& item)
 {
-    const std::string core = trimmed(item);
+    const std::string core = trim(item);
     const auto digits = [](const std::string& part) {
         return !part.empty() && part.find_first_not_of("0123456789") == std::string::npos;
     };
     const std::size_t dash = core.find('-');
     if (dash == std::string::npos) return digits(core);
-    return digits(trimmed(core.substr(0, dash))) && digits(trimmed(core.substr(dash + 1)));
+    return digits(trim(core.substr(0, dash))) && digits(trim(core.substr(dash + 1)));
 }
 
 } // namespace
@@ -42,20 +36,14 @@ LabelSelection parseLabelSelection(const std::string& text, const std::string& w
         return selection;
     }
     std::set<std::uint16_t> ids;
-    std::size_t start = 0;
-    while (true) {
-        const std::size_t comma = text.find(',', start);
-        const std::string item =
-            text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    for (const std::string& item : splitAt(text, ',')) {
         if (isNumericItem(item)) {
             for (std::uint16_t id : segmentation::parseLabelIds(item, what)) ids.insert(id);
         } else {
-            const std::string name = trimmed(item);
+            std::string name = trim(item);
             if (name.empty()) throw Error(what + " " + text + ": empty name");
-            selection.names.push_back(name);
+            selection.names.push_back(std::move(name));
         }
-        if (comma == std::string::npos) break;
-        start = comma + 1;
     }
     selection.ids.assign(ids.begin(), ids.end());
     return selection;
@@ -64,15 +52,10 @@ LabelSelection parseLabelSelection(const std::string& text, const std::string& w
 LabelSelection parseLabelNames(const std::string& text, const std::string& what)
 {
     LabelSelection selection;
-    std::size_t start = 0;
-    while (true) {
-        const std::size_t comma = text.find(',', start);
-        const std::string name = trimmed(
-            text.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+    for (const std::string& item : splitAt(text, ',')) {
+        std::string name = trim(item);
         if (name.empty()) throw Error(what + " " + text + ": empty name");
-        selection.names.push_back(name);
-        if (comma == std::string::npos) break;
-        start = comma + 1;
+        selection.names.push_back(std::move(name));
     }
     return selection;
 }

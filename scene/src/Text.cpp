@@ -1,5 +1,7 @@
 #include "volclip/scene/Text.h"
 
+#include "volclip/core/Text.h"
+
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -14,9 +16,7 @@ namespace {
 std::optional<std::vector<double>> numberList(const std::string& text)
 {
     std::vector<double> values;
-    for (std::size_t start = 0; start <= text.size();) {
-        const std::size_t end = std::min(text.find(',', start), text.size());
-        const std::string part = text.substr(start, end - start);
+    for (const std::string& part : splitAt(text, ',')) {
         std::size_t used = 0;
         try {
             values.push_back(std::stod(part, &used));
@@ -24,7 +24,6 @@ std::optional<std::vector<double>> numberList(const std::string& text)
             return std::nullopt;
         }
         if (used != part.size() || !std::isfinite(values.back())) return std::nullopt;
-        start = end + 1;
     }
     return values;
 }
@@ -99,11 +98,10 @@ glm::vec3 parseColour(const std::string& text, const std::string& what)
         }
         return colour;
     }
-    std::size_t start = 0;
+    const std::vector<std::string> parts = splitAt(text, ',');
+    if (parts.size() != 3) throw fail();
     for (int c = 0; c < 3; ++c) {
-        const std::size_t end = c < 2 ? text.find(',', start) : text.size();
-        if (end == std::string::npos) throw fail();
-        const std::string part = text.substr(start, end - start);
+        const std::string& part = parts[std::size_t(c)];
         std::size_t used = 0;
         try {
             colour[c] = std::stof(part, &used);
@@ -111,7 +109,6 @@ glm::vec3 parseColour(const std::string& text, const std::string& what)
             throw fail();
         }
         if (used != part.size() || !(colour[c] >= 0.0f && colour[c] <= 1.0f)) throw fail();
-        start = end + 1;
     }
     return colour;
 }

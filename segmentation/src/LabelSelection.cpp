@@ -1,6 +1,7 @@
 #include "volclip/segmentation/LabelSelection.h"
 
 #include "volclip/core/Error.h"
+#include "volclip/core/Text.h"
 
 #include <algorithm>
 #include <cctype>
@@ -36,25 +37,6 @@ std::size_t editDistance(const std::string& a, const std::string& b)
         std::swap(previous, current);
     }
     return previous[y.size()];
-}
-
-std::vector<std::string> split(const std::string& text, char separator)
-{
-    std::vector<std::string> parts;
-    std::size_t start = 0;
-    while (true) {
-        const std::size_t end = text.find(separator, start);
-        parts.push_back(text.substr(start, end == std::string::npos ? end : end - start));
-        if (end == std::string::npos) return parts;
-        start = end + 1;
-    }
-}
-
-std::string trim(const std::string& text)
-{
-    const auto first = text.find_first_not_of(" \t");
-    if (first == std::string::npos) return "";
-    return text.substr(first, text.find_last_not_of(" \t") - first + 1);
 }
 
 } // namespace
@@ -93,7 +75,7 @@ std::vector<std::uint16_t> parseLabelIds(const std::string& text, const std::str
         return std::uint16_t(value);
     };
     if (trim(text).empty()) throw fail("no IDs");
-    for (const std::string& raw : split(text, ',')) {
+    for (const std::string& raw : splitAt(text, ',')) {
         const std::string part = trim(raw);
         const auto dash = part.find('-', 1);
         if (dash == std::string::npos) {
@@ -138,7 +120,7 @@ std::vector<std::uint16_t> labelIdsByName(const std::string& names, const io::La
                                           const std::string& flag)
 {
     std::set<std::uint16_t> ids;
-    for (const std::string& raw : split(names, ',')) {
+    for (const std::string& raw : splitAt(names, ',')) {
         const std::string name = trim(raw);
         if (name.empty()) throw Error(flag + " " + names + ": empty name");
         const std::optional<std::uint16_t> found = labelIdNamed(name, table);

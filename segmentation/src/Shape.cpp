@@ -1,6 +1,7 @@
 #include "volclip/segmentation/Shape.h"
 
 #include "volclip/core/Error.h"
+#include "volclip/core/Text.h"
 
 #include <cstdio>
 #include <algorithm>
@@ -17,19 +18,6 @@ namespace {
 constexpr std::string_view kSphereForm = "sphere:CX,CY,CZ,R";
 constexpr std::string_view kBoxForm = "box:X0,Y0,Z0,X1,Y1,Z1";
 constexpr std::string_view kCylinderForm = "cylinder:CX,CY,CZ,R,AXIS";
-
-std::vector<std::string_view> splitFields(std::string_view text)
-{
-    std::vector<std::string_view> fields;
-    std::size_t start = 0;
-    while (true) {
-        const std::size_t comma = text.find(',', start);
-        fields.push_back(text.substr(start, comma - start));
-        if (comma == std::string_view::npos) break;
-        start = comma + 1;
-    }
-    return fields;
-}
 
 /// The whole field must be one finite number: "1.5x" or "" is rejected, not read as 1.5 or 0.
 bool parseNumber(std::string_view field, double& value)
@@ -49,7 +37,7 @@ bool parseNumber(std::string_view field, double& value)
     throw Error(flag + " " + text + ": " + std::string(why));
 }
 
-std::vector<double> parseNumbers(const std::vector<std::string_view>& fields, std::size_t count,
+std::vector<double> parseNumbers(const std::vector<std::string>& fields, std::size_t count,
                                  const std::string& flag, const std::string& text,
                                  std::string_view form)
 {
@@ -212,7 +200,7 @@ Shape Shape::parse(const std::string& text, const std::string& flag)
     const std::string_view kind = std::string_view(text).substr(0, colon);
     const std::string_view rest =
         colon == std::string::npos ? std::string_view{} : std::string_view(text).substr(colon + 1);
-    const auto fields = splitFields(rest);
+    const std::vector<std::string> fields = splitAt(rest, ',');
 
     Shape shape;
     if (kind == "sphere") {
@@ -231,13 +219,13 @@ Shape Shape::parse(const std::string& text, const std::string& flag)
         }
     } else if (kind == "cylinder") {
         if (fields.size() != 5) fail(flag, text, "expected " + std::string(kCylinderForm));
-        const std::vector<std::string_view> numbers(fields.begin(), fields.begin() + 4);
+        const std::vector<std::string> numbers(fields.begin(), fields.begin() + 4);
         const auto values = parseNumbers(numbers, 4, flag, text, kCylinderForm);
         shape.kind = Kind::Cylinder;
         shape.centre = {values[0], values[1], values[2]};
         shape.radiusMm = values[3];
         if (!(shape.radiusMm > 0.0)) fail(flag, text, "radius must be > 0");
-        const std::string_view axis = fields[4];
+        const std::string& axis = fields[4];
         if (axis == "x") {
             shape.axis = 0;
         } else if (axis == "y") {

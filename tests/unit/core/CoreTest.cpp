@@ -1,10 +1,11 @@
 // The base library: what every message goes through, the warnings the command line holds, the
-// name tables' lookups, and parallelForChunks' cover of its range.
+// name tables' lookups, trimming and splitting text, and parallelForChunks' cover of its range.
 
 #include "volclip/core/Error.h"
 #include "volclip/core/Message.h"
 #include "volclip/core/Names.h"
 #include "volclip/core/ParallelFor.h"
+#include "volclip/core/Text.h"
 
 #include <gtest/gtest.h>
 
@@ -60,6 +61,32 @@ TEST(CoreTest, NameTablesNameEachValueAndReadNamesBack)
     EXPECT_FALSE(valueNamed<Fruit>("plum").has_value());
     EXPECT_EQ(namesOf<Fruit>(), (std::vector<std::string>{"apple", "pear", "quince"}));
     EXPECT_EQ(nameList<Fruit>(" | "), "apple | pear | quince");
+}
+
+TEST(CoreTest, TrimTakesOffBlanksAtBothEndsOnly)
+{
+    EXPECT_EQ(trim("  Left-Hippocampus\t "), "Left-Hippocampus");
+    EXPECT_EQ(trim("a b"), "a b") << "blanks inside stay";
+    EXPECT_EQ(trim(" \t "), "");
+    EXPECT_EQ(trim(""), "");
+    EXPECT_EQ(trim("x"), "x");
+    // Spaces and tabs by default; other white space only when asked for.
+    EXPECT_EQ(trim(" name\n"), "name\n");
+    EXPECT_EQ(trim("\r\n name\n\v\f", kWhiteSpace), "name");
+    EXPECT_EQ(trim("--x--", "-"), "x");
+}
+
+TEST(CoreTest, SplitAtKeepsEveryPartEmptyOnesIncluded)
+{
+    using Parts = std::vector<std::string>;
+    EXPECT_EQ(splitAt("37,38,41-44", ','), (Parts{"37", "38", "41-44"}));
+    EXPECT_EQ(splitAt("a,,b", ','), (Parts{"a", "", "b"}));
+    EXPECT_EQ(splitAt("", ','), (Parts{""}));
+    EXPECT_EQ(splitAt("a,", ','), (Parts{"a", ""}));
+    EXPECT_EQ(splitAt(",a", ','), (Parts{"", "a"}));
+    EXPECT_EQ(splitAt("no separator", ','), (Parts{"no separator"}));
+    EXPECT_EQ(splitAt(" a , b ", ','), (Parts{" a ", " b "})) << "parts are not trimmed";
+    EXPECT_EQ(splitAt("1x2x3", 'x'), (Parts{"1", "2", "3"}));
 }
 
 TEST(CoreTest, ParallelForChunksVisitsEveryIndexOnce)
