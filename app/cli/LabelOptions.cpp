@@ -62,7 +62,8 @@ SelectedLabels loadSelectedLabels(const LabelOptions& options)
     const std::optional<io::LabelTable> table =
         selection.names.empty() ? std::nullopt
                                 : labelTableFor(options.labelsPath, options.labelTable);
-    selected.ids = scene::resolveLabels(selection, table, "--names", options.labelsPath);
+    selected.ids =
+        scene::resolveLabels(selection, table ? &*table : nullptr, "--names", options.labelsPath);
     segmentation::requirePresent(selected.ids, selected.labels, options.labelsPath);
     return selected;
 }

@@ -452,8 +452,7 @@ LabelChoice labelChoiceFrom(const py::handle& object, const std::string& what, b
     return choice;
 }
 
-std::vector<std::uint16_t> resolveLabels(const LabelChoice& choice,
-                                         const std::optional<io::LabelTable>& table,
+std::vector<std::uint16_t> resolveLabels(const LabelChoice& choice, const io::LabelTable* table,
                                          const std::string& labelsName, const std::string& what)
 {
     // A str may list several names ("Hippocampus_L, Hippocampus_R"), as a flag does.
@@ -465,7 +464,7 @@ std::vector<std::uint16_t> resolveLabels(const LabelChoice& choice,
     return scene::resolveLabels(selection, table, what, labelsName);
 }
 
-std::uint16_t labelIdFrom(const py::handle& key, const std::optional<io::LabelTable>& table,
+std::uint16_t labelIdFrom(const py::handle& key, const io::LabelTable* table,
                           const std::string& labelsName, const std::string& what)
 {
     LabelChoice choice;

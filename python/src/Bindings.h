@@ -84,6 +84,9 @@ struct PyLabelMap {
     std::string name;   ///< the file, or "label array"
     fs::path path;      ///< empty for an array
     fs::path tablePath; ///< the label_table given to load_labels, if any
+
+    /// The table to look label names up in; null without one.
+    const io::LabelTable* tableOrNull() const { return table ? &*table : nullptr; }
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -176,13 +179,12 @@ struct LabelChoice {
 };
 /// An int, a str, or a sequence of them (or "all" when `allowAll`); Error/TypeError otherwise.
 LabelChoice labelChoiceFrom(const py::handle& object, const std::string& what, bool allowAll);
-/// The ids, sorted and unique, names looked up in `table` (Error naming `what` when there is no
-/// table or a name is not in it). "all" gives an empty list.
-std::vector<std::uint16_t> resolveLabels(const LabelChoice& choice,
-                                         const std::optional<io::LabelTable>& table,
+/// The ids, sorted and unique, names looked up in `table` (null: there is none; Error naming
+/// `what` when there is no table or a name is not in it). "all" gives an empty list.
+std::vector<std::uint16_t> resolveLabels(const LabelChoice& choice, const io::LabelTable* table,
                                          const std::string& labelsName, const std::string& what);
-/// One label id from a Python key (an int 1..65535, or a name through the table).
-std::uint16_t labelIdFrom(const py::handle& key, const std::optional<io::LabelTable>& table,
+/// One label id from a Python key (an int 1..65535, or a name through the table, null: none).
+std::uint16_t labelIdFrom(const py::handle& key, const io::LabelTable* table,
                           const std::string& labelsName, const std::string& what);
 
 } // namespace volclip::python

@@ -218,14 +218,13 @@ LabelMap.from_array(int_array, affine, names, colours).
                         std::make_shared<io::LabelMap>(io::labelMapFromRaw(raw, "label array"));
                 }
                 out->name = "label array";
-                const std::optional<io::LabelTable> none;
                 if (!names.is_none() || !colours.is_none()) {
                     io::LabelTable table;
                     if (!names.is_none()) {
                         if (!py::isinstance<py::dict>(names))
                             throw py::type_error("names: expected a dict {id: name}");
                         for (const auto& [key, value] : names.cast<py::dict>()) {
-                            const std::uint16_t id = labelIdFrom(key, none, out->name, "names");
+                            const std::uint16_t id = labelIdFrom(key, nullptr, out->name, "names");
                             if (!py::isinstance<py::str>(value))
                                 throw py::type_error("names: the name of label " +
                                                      std::to_string(id) + " is not a str");
@@ -236,7 +235,8 @@ LabelMap.from_array(int_array, affine, names, colours).
                         if (!py::isinstance<py::dict>(colours))
                             throw py::type_error("colours: expected a dict {id: (r, g, b)}");
                         for (const auto& [key, value] : colours.cast<py::dict>()) {
-                            const std::uint16_t id = labelIdFrom(key, none, out->name, "colours");
+                            const std::uint16_t id =
+                                labelIdFrom(key, nullptr, out->name, "colours");
                             const glm::vec3 c =
                                 colourFrom(value, "colours[" + std::to_string(id) + "]");
                             io::LabelEntry& entry = table.entries[id];

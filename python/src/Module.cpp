@@ -113,7 +113,7 @@ void addSegmentationFunctions(py::module_& m)
             if (smooth < 0 || smooth > 1000) throw Error("smooth: must be 0..1000");
             if (!(decimate >= 0.001 && decimate <= 1.0)) throw Error("decimate: must be 0.001..1");
             const std::vector<std::uint16_t> ids = resolveLabels(
-                labelChoiceFrom(idsObject, "ids", false), labels.table, labels.name, "ids");
+                labelChoiceFrom(idsObject, "ids", false), labels.tableOrNull(), labels.name, "ids");
             ProgressBridge bridge(progress);
             io::Mesh mesh;
             try {
@@ -172,7 +172,7 @@ counter-clockwise seen from outside. Runs without the GIL.
                 throw Error("resolution: must be 2..2048 (0: the grid of like)");
             if (band && !(std::isfinite(*band) && *band > 0.0)) throw Error("band: must be > 0");
             const std::vector<std::uint16_t> ids = resolveLabels(
-                labelChoiceFrom(idsObject, "ids", false), labels.table, labels.name, "ids");
+                labelChoiceFrom(idsObject, "ids", false), labels.tableOrNull(), labels.name, "ids");
             ProgressBridge bridge(progress);
             std::shared_ptr<io::Volume> out;
             try {

@@ -76,7 +76,7 @@ void setLook(scene::SceneSpec& spec, const std::string& tf, std::optional<double
 }
 
 /// clips=: the clip objects and planes, in the spec and live (read again at each render).
-void setClips(PyScene& s, const py::object& clipsObject, const std::optional<io::LabelTable>& table,
+void setClips(PyScene& s, const py::object& clipsObject, const io::LabelTable* table,
               const std::string& labelsName)
 {
     scene::SceneSpec& spec = s.spec;
@@ -169,7 +169,7 @@ void setClipOptions(scene::ClipSpec& clip, int clipResolution, int smooth, doubl
 }
 
 /// tags=: a Tags resolved against the label map.
-void setTags(PyScene& s, const py::object& tagsObject, const std::optional<io::LabelTable>& table,
+void setTags(PyScene& s, const py::object& tagsObject, const io::LabelTable* table,
              const std::string& labelsName)
 {
     scene::SceneSpec& spec = s.spec;
@@ -214,7 +214,7 @@ void setTags(PyScene& s, const py::object& tagsObject, const std::optional<io::L
 }
 
 /// fade=: a Fade resolved against the label map.
-void setFade(PyScene& s, const py::object& fadeObject, const std::optional<io::LabelTable>& table,
+void setFade(PyScene& s, const py::object& fadeObject, const io::LabelTable* table,
              const std::string& labelsName)
 {
     scene::SceneSpec& spec = s.spec;
@@ -243,8 +243,7 @@ void addSceneConstruction(SceneClass& sceneClass)
                          const std::string& overlay, int peelLayers, const py::object& progress) {
                  auto s = std::make_shared<PyScene>();
                  setData(*s, volumeObject, labelsObject);
-                 const std::optional<io::LabelTable> table =
-                     s->labels ? s->labels->table : std::nullopt;
+                 const io::LabelTable* table = s->labels ? s->labels->tableOrNull() : nullptr;
                  const std::string labelsName = s->labels ? s->labels->name : "(no label map)";
                  setLook(s->spec, tf, window, level, step, shading);
                  setClips(*s, clipsObject, table, labelsName);

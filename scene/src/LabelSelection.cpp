@@ -67,7 +67,7 @@ std::string formatLabelSelection(const LabelSelection& selection)
     return text;
 }
 
-LabelIds resolveLabels(const LabelSelection& selection, const std::optional<io::LabelTable>& table,
+LabelIds resolveLabels(const LabelSelection& selection, const io::LabelTable* table,
                        const std::string& field, const std::string& labelsName)
 {
     std::set<std::uint16_t> ids(selection.ids.begin(), selection.ids.end());

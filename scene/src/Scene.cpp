@@ -321,9 +321,7 @@ LabelIds labelIdsOf(const LabelSelection& selection, const LabelInput& labels,
                     const std::string& field)
 {
     if (selection.names.empty()) return selection.ids;
-    std::optional<io::LabelTable> table;
-    if (labels.table) table = *labels.table;
-    return resolveLabels(selection, table, field, labels.name);
+    return resolveLabels(selection, labels.table, field, labels.name);
 }
 
 void checkClipObjectCount(const std::vector<ClipObjectSpec>& objects)

@@ -60,17 +60,17 @@ TEST(LabelSelectionTest, IdsRangesAndNamesAreToldApartWithoutATable)
 
 TEST(LabelSelectionTest, NamesResolveAgainstTheTableWithSuggestionsForMisspellings)
 {
-    const std::optional<io::LabelTable> table = phantomTable();
-    EXPECT_EQ(scene::resolveLabels({{1}, {"hippocampus_r", "Hippocampus_L"}}, table, "f", "m"),
+    const io::LabelTable table = phantomTable();
+    EXPECT_EQ(scene::resolveLabels({{1}, {"hippocampus_r", "Hippocampus_L"}}, &table, "f", "m"),
               (scene::LabelIds{1, kHippocampusL, kHippocampusR}));
     const scene::SpecError misspelt = specErrorOf([&] {
-        scene::resolveLabels({{}, {"Hipocampus_L"}}, table, "clip.objects[0].labels", "m");
+        scene::resolveLabels({{}, {"Hipocampus_L"}}, &table, "clip.objects[0].labels", "m");
     });
     EXPECT_EQ(misspelt.field(), "clip.objects[0].labels");
     EXPECT_NE(misspelt.problem().find("closest: Hippocampus_L"), std::string::npos)
         << misspelt.problem();
     const scene::SpecError noTable = specErrorOf([&] {
-        scene::resolveLabels({{}, {"Skin"}}, std::nullopt, "tags.labels", "lab.nii.gz");
+        scene::resolveLabels({{}, {"Skin"}}, nullptr, "tags.labels", "lab.nii.gz");
     });
     EXPECT_EQ(noTable.field(), "tags.labels");
     EXPECT_NE(noTable.problem().find("no label table beside lab.nii.gz"), std::string::npos);

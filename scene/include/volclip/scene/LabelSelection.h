@@ -3,7 +3,6 @@
 #include "volclip/io/LabelTable.h"
 
 #include <cstdint>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -34,10 +33,10 @@ LabelSelection parseLabelNames(const std::string& text, const std::string& what)
 std::string formatLabelSelection(const LabelSelection& selection);
 
 /// The IDs of a selection: its own and those its names have in `table` (an exact match, else a
-/// case-insensitive one), sorted and unique. Throws SpecError(`field`) for a name the table
-/// lacks (with the closest names of the table) and for names without a table (`labelsName`
-/// names the label map in that message).
-LabelIds resolveLabels(const LabelSelection& selection, const std::optional<io::LabelTable>& table,
+/// case-insensitive one), sorted and unique; `table` null: there is none (it is read, never
+/// copied). Throws SpecError(`field`) for a name the table lacks (with the closest names of the
+/// table) and for names without a table (`labelsName` names the label map in that message).
+LabelIds resolveLabels(const LabelSelection& selection, const io::LabelTable* table,
                        const std::string& field, const std::string& labelsName);
 
 } // namespace volclip::scene
