@@ -1,8 +1,9 @@
 # The front ends over the libraries: the command line (cli/), the interactive viewer (viewer/),
 # the benchmarks (bench/, the only target that links VTK's rendering), and what only they share
-# (common/: timing, annotations).
+# (common/: timing, JSON files, annotations).
 add_library(volclip_app_common INTERFACE)
 target_include_directories(volclip_app_common INTERFACE common)
+target_link_libraries(volclip_app_common INTERFACE volclip::io nlohmann_json::nlohmann_json)
 
 # The annotations of 3D views and annotated screenshots (Dear ImGui's drawing, rasterised on the
 # CPU for pictures), for the viewer and `render --annotate`.

@@ -37,7 +37,7 @@ set_target_properties(volclip_python PROPERTIES
     LIBRARY_OUTPUT_DIRECTORY ${packageDir})
 target_link_libraries(volclip_python PRIVATE
     volclip::scene_gpu volclip::scene volclip::render volclip::reference volclip::segmentation
-    volclip::io nlohmann_json::nlohmann_json volclip_warnings)
+    volclip::io volclip_warnings)
 
 # __init__.py beside the extension, copied at build time (a change to it is picked up by the
 # next build).

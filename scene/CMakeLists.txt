@@ -5,12 +5,12 @@ add_library(volclip_scene
     src/Preset.cpp
     src/LabelSelection.cpp
     src/ImageInfo.cpp
-    src/JsonFile.cpp
 )
 add_library(volclip::scene ALIAS volclip_scene)
 target_include_directories(volclip_scene PUBLIC include)
+# nlohmann JSON is private: the public headers give presets and `info --json` as text.
 target_link_libraries(volclip_scene
-    PUBLIC volclip::render_core volclip::segmentation volclip::io nlohmann_json::nlohmann_json
-    PRIVATE volclip_warnings)
+    PUBLIC volclip::render_core volclip::segmentation volclip::io
+    PRIVATE nlohmann_json::nlohmann_json volclip_warnings)
 
 add_subdirectory(gpu)

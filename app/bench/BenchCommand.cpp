@@ -1,5 +1,6 @@
 #include "BenchCommand.h"
 #include "DicomScanBench.h"
+#include "JsonFile.h"
 #include "ViewerBench.h"
 #include "SceneFlags.h"
 #include "SegmentationBench.h"
@@ -14,7 +15,6 @@
 #include "volclip/io/Phantom.h"
 #include "volclip/render/RayCaster.h"
 #include "volclip/render/Trilinear.h"
-#include "volclip/scene/JsonFile.h"
 #include "volclip/segmentation/LabelSelection.h"
 
 #include <nlohmann/json.hpp>
@@ -459,7 +459,7 @@ int runTable1(BenchRun& run, const CLI::App& command, const std::string& glRende
             {"rows", nlohmann::json::array()},
         };
         for (const Row& row : rows) json["rows"].push_back(toJson(row));
-        scene::writeJsonFile(options.json, json);
+        writeJsonFile(options.json, json);
     }
     return 0;
 }
@@ -663,8 +663,7 @@ int runRenderBench(const BenchOptions& options, const CLI::App& command)
     if (options.vsVtk) addVersusVtkRows(run);
 
     printBench(run, glRenderer, seconds);
-    if (!options.json.empty())
-        scene::writeJsonFile(options.json, benchJson(run, glRenderer, seconds));
+    if (!options.json.empty()) writeJsonFile(options.json, benchJson(run, glRenderer, seconds));
     return 0;
 }
 

@@ -1,7 +1,8 @@
 #include "DicomScanBench.h"
 
+#include "JsonFile.h"
+
 #include "volclip/io/DicomSeries.h"
-#include "volclip/scene/JsonFile.h"
 
 #include <nlohmann/json.hpp>
 
@@ -45,15 +46,14 @@ int runDicomScanBench(const std::filesystem::path& folder, const std::string& js
     std::printf("%8zu %8zu %12.3f %12.3f %10.0f\n", files, series, seconds.front(), median,
                 filesPerSecond);
     if (!jsonPath.empty()) {
-        scene::writeJsonFile(jsonPath,
-                             {{"machine", {{"cpus", std::thread::hardware_concurrency()}}},
-                              {"folder", folder.string()},
-                              {"files", files},
-                              {"series", series},
-                              {"runs", seconds},
-                              {"first_s", seconds.front()},
-                              {"median_s", median},
-                              {"files_per_s", filesPerSecond}});
+        writeJsonFile(jsonPath, {{"machine", {{"cpus", std::thread::hardware_concurrency()}}},
+                                 {"folder", folder.string()},
+                                 {"files", files},
+                                 {"series", series},
+                                 {"runs", seconds},
+                                 {"first_s", seconds.front()},
+                                 {"median_s", median},
+                                 {"files_per_s", filesPerSecond}});
     }
     return 0;
 }

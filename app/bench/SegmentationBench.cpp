@@ -1,9 +1,10 @@
 #include "SegmentationBench.h"
 
+#include "JsonFile.h"
+
 #include "volclip/io/AtomicFile.h"
 #include "volclip/core/Error.h"
 #include "volclip/io/Phantom.h"
-#include "volclip/scene/JsonFile.h"
 #include "volclip/segmentation/ClipField.h"
 #include "volclip/segmentation/Mask.h"
 #include "volclip/segmentation/MeshCheck.h"
@@ -108,7 +109,7 @@ int runSegmentationBench(const std::string& jsonPath)
                                {"rows", nlohmann::json::array()}};
         for (const Timing& t : timings)
             json["rows"].push_back({{"step", t.step}, {"input", t.detail}, {"seconds", t.seconds}});
-        scene::writeJsonFile(jsonPath, json);
+        writeJsonFile(jsonPath, json);
     }
     return 0;
 }

@@ -1,7 +1,8 @@
 #include "ViewerBench.h"
 
+#include "JsonFile.h"
+
 #include "volclip/core/Error.h"
-#include "volclip/scene/JsonFile.h"
 
 #include <nlohmann/json.hpp>
 
@@ -192,11 +193,11 @@ int runViewerBench(glm::ivec2 viewSize, double dragSeconds, const std::string& j
             {"full_frame_ms_median", fullMedian},
             {"release_to_full_ms", releaseToFull},
         };
-        scene::writeJsonFile(jsonPath, {{"machine",
-                                         {{"gl_renderer", renderer},
-                                          {"cpus", std::thread::hardware_concurrency()},
-                                          {"display", xvfb.empty() ? "DISPLAY" : "Xvfb"}}},
-                                        {"rows", nlohmann::json::array({row})}});
+        writeJsonFile(jsonPath, {{"machine",
+                                  {{"gl_renderer", renderer},
+                                   {"cpus", std::thread::hardware_concurrency()},
+                                   {"display", xvfb.empty() ? "DISPLAY" : "Xvfb"}}},
+                                 {"rows", nlohmann::json::array({row})}});
     }
     return 0;
 }

@@ -9,9 +9,6 @@
 #include "volclip/io/RawImage.h"
 #include "volclip/io/SlicerSegmentation.h"
 #include "volclip/scene/ImageInfo.h"
-#include "volclip/scene/JsonFile.h"
-
-#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -40,7 +37,7 @@ void printScanProblems(const io::DicomScan& scan)
 void printSeriesList(const std::filesystem::path& path, const io::DicomScan& scan, bool json)
 {
     if (json) {
-        std::cout << scene::dumpJson(scene::seriesListJson(path, scan)) << '\n';
+        std::cout << scene::seriesListJson(path, scan) << '\n';
         return;
     }
     std::printf("%s\n  format      DICOM, %zu series (pick one with --series N or UID)\n",
@@ -99,28 +96,33 @@ void printText(const std::filesystem::path& path, const scene::ImageSummary& sum
     }
 }
 
-void printVolumes(const io::LabelMap& labels, const nlohmann::json& rows)
+void printVolumes(const io::LabelMap& labels, const std::vector<scene::NamedLabelVolume>& rows)
 {
     std::printf("  volumes     %zu labels, %.6g mL a voxel\n", rows.size(),
                 labels.grid.voxelVolumeMm3() / 1000.0);
     std::printf("    %5s %-28s %12s %12s\n", "id", "name", "voxels", "mL");
-    for (const nlohmann::json& row : rows)
-        std::printf("    %5u %-28s %12llu %12.4f\n", row["id"].get<unsigned>(),
-                    escapedText(row["name"].get<std::string>()).c_str(),
-                    static_cast<unsigned long long>(row["voxels"].get<std::uint64_t>()),
-                    row["ml"].get<double>());
+    for (const scene::NamedLabelVolume& row : rows)
+        std::printf("    %5u %-28s %12llu %12.4f\n", unsigned(row.id),
+                    escapedText(row.name).c_str(), static_cast<unsigned long long>(row.voxels),
+                    row.millilitres);
+}
+
+const io::LabelTable* tableOf(const scene::ImageSummary& summary)
+{
+    return summary.table ? &*summary.table : nullptr;
 }
 
 void describeSegmentation(const std::filesystem::path& path, bool json, bool volumes)
 {
     const io::SlicerSegmentation segmentation = io::readSlicerSegmentation(path);
     const scene::ImageSummary summary = scene::summarizeSegmentation(segmentation);
-    const nlohmann::json volumeRows =
-        volumes ? scene::labelVolumesJson(segmentation.labels, summary.table) : nlohmann::json();
+    const std::vector<scene::NamedLabelVolume> volumeRows =
+        volumes ? scene::namedLabelVolumes(segmentation.labels, tableOf(summary))
+                : std::vector<scene::NamedLabelVolume>{};
     if (json) {
-        nlohmann::json out = scene::segmentationJson(path, segmentation, summary);
-        if (volumes) out["volumes"] = volumeRows;
-        std::cout << scene::dumpJson(out) << '\n';
+        std::cout << scene::segmentationJson(path, segmentation, summary,
+                                             volumes ? &volumeRows : nullptr)
+                  << '\n';
         return;
     }
     printText(path, summary);
@@ -142,34 +144,33 @@ void describeSegmentation(const std::filesystem::path& path, bool json, bool vol
 void describeMesh(const std::filesystem::path& path, bool json)
 {
     const io::Mesh mesh = io::readMesh(path);
-    const nlohmann::json out = scene::meshJson(path, mesh);
+    const scene::MeshSummary summary = scene::summarizeMesh(mesh);
     if (json) {
-        std::cout << scene::dumpJson(out) << '\n';
+        std::cout << scene::meshJson(path, summary) << '\n';
         return;
     }
-    const auto yes = [&](const char* key) { return out[key].get<bool>() ? "yes" : "no"; };
+    const segmentation::MeshReport& report = summary.report;
+    const auto yes = [](bool value) { return value ? "yes" : "no"; };
     std::printf("%s\n  format      mesh\n  vertices    %zu\n  triangles   %zu\n",
                 escapedText(path.string()).c_str(), mesh.positions.size(), mesh.triangles.size());
     std::printf("  closed      %s (%zu boundary edges)\n  manifold    %s (%zu edges with more than "
                 "two triangles, %zu vertices where sheets touch, %zu degenerate triangles)\n",
-                yes("closed"), out["boundary_edges"].get<std::size_t>(), yes("manifold"),
-                out["non_manifold_edges"].get<std::size_t>(),
-                out["non_manifold_vertices"].get<std::size_t>(),
-                out["degenerate_triangles"].get<std::size_t>());
-    if (out["self_intersections_checked"].get<bool>())
+                yes(report.closed), report.boundaryEdges, yes(report.manifold),
+                report.nonManifoldEdges, report.nonManifoldVertices, report.degenerateTriangles);
+    if (summary.crossings.checked)
         std::printf("  crossings   %zu pairs of triangles that meet without sharing a corner "
                     "(self-intersections)\n",
-                    out["self_intersections"].get<std::size_t>());
+                    summary.crossings.pairs);
     else
         std::printf("  crossings   self-intersections: not checked (%s)\n",
-                    out["self_intersections_not_checked"].get<std::string>().c_str());
-    std::printf("  outward     %s\n  components  %d\n  volume      %.6g mm^3\n", yes("outward"),
-                out["components"].get<int>(), out["volume_mm3"].get<double>());
-    const auto& b = out["bounds"];
-    std::printf("  bounds      %.4g %.4g %.4g .. %.4g %.4g %.4g mm\n", b[0][0].get<double>(),
-                b[0][1].get<double>(), b[0][2].get<double>(), b[1][0].get<double>(),
-                b[1][1].get<double>(), b[1][2].get<double>());
-    std::printf("  space       %s\n", escapedText(out["space"].get<std::string>()).c_str());
+                    summary.crossings.whyNotChecked.c_str());
+    std::printf("  outward     %s\n  components  %d\n  volume      %.6g mm^3\n",
+                yes(report.outward), report.components, report.volumeMm3);
+    const glm::dvec3& lo = summary.boundsMin;
+    const glm::dvec3& hi = summary.boundsMax;
+    std::printf("  bounds      %.4g %.4g %.4g .. %.4g %.4g %.4g mm\n", lo.x, lo.y, lo.z, hi.x, hi.y,
+                hi.z);
+    std::printf("  space       %s\n", escapedText(summary.space).c_str());
     // Held (volclip::warn) until the command has done its work: no warning before an error.
     if (!mesh.spaceWarning.empty()) warn(mesh.spaceWarning);
 }
@@ -257,21 +258,21 @@ CommandRunner addInfoCommand(CLI::App& root)
                     notLabels = file + ": not a label map (" +
                                 io::scalarTypeName(summary.image.type) + " values)";
                 }
-                const nlohmann::json volumeRows =
-                    labels && options->volumes ? scene::labelVolumesJson(*labels, summary.table)
-                                               : nlohmann::json();
+                const bool measured = labels && options->volumes;
+                const std::vector<scene::NamedLabelVolume> volumeRows =
+                    measured ? scene::namedLabelVolumes(*labels, tableOf(summary))
+                             : std::vector<scene::NamedLabelVolume>{};
                 if (options->json) {
-                    nlohmann::json json = scene::imageSummaryJson(file, summary);
-                    if (scan && std::filesystem::is_directory(file))
-                        scene::addScanProblems(json, *scan);
-                    if (!volumeRows.is_null()) json["volumes"] = volumeRows;
-                    if (!notLabels.empty()) json["volumes_not_measured"] = notLabels;
-                    std::cout << scene::dumpJson(json) << '\n';
+                    scene::ImageJsonExtras extras;
+                    if (scan && std::filesystem::is_directory(file)) extras.scan = &*scan;
+                    if (measured) extras.volumes = &volumeRows;
+                    extras.volumesNotMeasured = notLabels;
+                    std::cout << scene::imageSummaryJson(file, summary, extras) << '\n';
                 } else {
                     printText(file, summary);
                     // The volume of a folder: what the scan could not read below it.
                     if (scan) printScanProblems(*scan);
-                    if (!volumeRows.is_null()) printVolumes(*labels, volumeRows);
+                    if (measured) printVolumes(*labels, volumeRows);
                     if (!notLabels.empty())
                         std::printf("  volumes     none: %s\n", escapedText(notLabels).c_str());
                 }

@@ -1,5 +1,6 @@
 #include "Commands.h"
 #include "Annotation.h"
+#include "JsonFile.h"
 #include "SceneFlags.h"
 #include "Timing.h"
 
@@ -11,7 +12,6 @@
 #include "volclip/io/OutputFiles.h"
 #include "volclip/reference/ReferenceRenderer.h"
 #include "volclip/render/RayCaster.h"
-#include "volclip/scene/JsonFile.h"
 #include "volclip/scene/Preset.h"
 #include "volclip/scene/SceneGpu.h"
 #include "volclip/segmentation/LabelSelection.h"
@@ -104,9 +104,7 @@ CommandRunner addRenderCommand(CLI::App& root)
         if (annotate != AnnotateMode::Off) annotateImage(image, annotations);
         io::writePng(image, options->output);
         std::cout << options->output << '\n';
-        if (!options->savePreset.empty())
-            scene::writeJsonFile(options->savePreset,
-                                 scene::presetJson(scene.spec, options->savePreset));
+        if (!options->savePreset.empty()) scene::savePreset(scene.spec, options->savePreset);
 
         if (!options->stats.empty()) {
             nlohmann::json stats = {
@@ -151,7 +149,7 @@ CommandRunner addRenderCommand(CLI::App& root)
                     {"context", spec.fade.context},
                     {"dims",
                      {scene.fade.grid.dims.x, scene.fade.grid.dims.y, scene.fade.grid.dims.z}}};
-            scene::writeJsonFile(options->stats, stats);
+            writeJsonFile(options->stats, stats);
         }
         return 0;
     };

@@ -7,13 +7,13 @@
 #include "ViewerScript.h"
 #include "ViewerSession.h"
 #include "InputQueue.h"
+#include "JsonFile.h"
 #include "ViewRenderer.h"
 
 #include "volclip/gl/Context.h"
 #include "volclip/gl/GlObject.h"
 #include "volclip/gl/Readback.h"
 #include "volclip/io/OutputFiles.h"
-#include "volclip/scene/JsonFile.h"
 #include "volclip/scene/Preset.h"
 #include "volclip/scene/Text.h"
 #include "volclip/core/Error.h"
@@ -1589,7 +1589,7 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
             session.waitIdle();
             nlohmann::json state = dataPanelState(session);
             state["message"] = viewer.panel.message; // the line at the panel's top
-            scene::writeJsonFile(a[0], state);
+            writeJsonFile(a[0], state);
         } else if (verb == "hold-worker") {
             session.holdWorker(onOff(script, step, a[0]));
         } else if (verb == "open-panel") {
@@ -1605,7 +1605,7 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
             return 2;
         } else if (verb == "layout") {
             io::checkOutputPath(a[0], {".json"}, "layout");
-            scene::writeJsonFile(a[0], layoutJson(viewer));
+            writeJsonFile(a[0], layoutJson(viewer));
         } else if (verb == "mouse-drag") {
             startDrag(viewer, script, step);
             return 1;
@@ -1709,7 +1709,7 @@ void writeStats(const std::filesystem::path& path, const std::vector<FrameRecord
                           {"interacting", r.interacting},
                           {"view_size", {r.viewSize.x, r.viewSize.y}},
                           {"render_size", {r.renderSize.x, r.renderSize.y}}});
-    scene::writeJsonFile(path, {{"frames", frames}});
+    writeJsonFile(path, {{"frames", frames}});
 }
 
 /// GLFW's events of the window go to the viewer (its user pointer) and its input queue.

@@ -1,11 +1,11 @@
 #include "ViewerSession.h"
 #include "SliceView.h"
+#include "JsonFile.h"
 
 #include "volclip/gl/Context.h"
 #include "volclip/core/Error.h"
 #include "volclip/core/Message.h"
 #include "volclip/io/OutputFiles.h"
-#include "volclip/scene/JsonFile.h"
 #include "volclip/scene/Preset.h"
 #include "volclip/scene/Text.h"
 #include "volclip/segmentation/LabelSelection.h"
@@ -1200,7 +1200,7 @@ void ViewerSession::submitOpen(std::vector<std::filesystem::path> paths,
 
 void ViewerSession::savePreset(const std::filesystem::path& path) const
 {
-    scene::writeJsonFile(path, scene::presetJson(currentSpec(), path));
+    scene::savePreset(currentSpec(), path);
 }
 
 void ViewerSession::saveScreenshot(const std::filesystem::path& path, glm::ivec2 viewSize,
@@ -1220,10 +1220,10 @@ void ViewerSession::saveScreenshot(const std::filesystem::path& path, glm::ivec2
     facts["multiplier"] = multiplier;
     facts["clipping"] = clipEnabled_;
     facts["crosshair_mm"] = {crosshairWorld.x, crosshairWorld.y, crosshairWorld.z};
-    facts["scene"] = scene::presetJson(currentSpec(), sidecar);
+    facts["scene"] = nlohmann::json::parse(scene::presetText(currentSpec(), sidecar));
     if (annotations) facts["annotations"] = annotationsJson(*annotations);
     io::writePng(image, path);
-    scene::writeJsonFile(sidecar, facts);
+    writeJsonFile(sidecar, facts);
 }
 
 void ViewerSession::setSceneParts(ViewFrameRequest& request,

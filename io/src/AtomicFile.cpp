@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cerrno>
 #include <cstring>
+#include <fstream>
 #include <string>
 #include <vector>
 #include <system_error>
@@ -74,6 +75,16 @@ void writeAtomically(const fs::path& path,
 {
     writeAtomicallyTogether(
         {path}, [&](const std::vector<fs::path>& temporaries) { write(temporaries.front()); });
+}
+
+void writeTextAtomically(const fs::path& path, std::string_view text)
+{
+    writeAtomically(path, [&](const fs::path& temporary) {
+        std::ofstream out(temporary, std::ios::binary);
+        out.write(text.data(), std::streamsize(text.size()));
+        out.close();
+        if (!out) throw Error(path.string() + ": cannot write");
+    });
 }
 
 void writeAtomicallyTogether(

@@ -12,8 +12,6 @@
 #include "volclip/segmentation/Resample.h"
 #include "volclip/segmentation/Surface.h"
 
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -22,36 +20,6 @@
 namespace volclip::python {
 
 namespace {
-
-/// nlohmann JSON -> Python objects.
-py::object toPython(const nlohmann::json& json)
-{
-    switch (json.type()) {
-    case nlohmann::json::value_t::null: return py::none();
-    case nlohmann::json::value_t::boolean: return py::bool_(json.get<bool>());
-    case nlohmann::json::value_t::number_integer: return py::int_(json.get<std::int64_t>());
-    case nlohmann::json::value_t::number_unsigned: return py::int_(json.get<std::uint64_t>());
-    case nlohmann::json::value_t::number_float: return py::float_(json.get<double>());
-    case nlohmann::json::value_t::string: {
-        const std::string& text = json.get_ref<const std::string&>();
-        // Text from files (a Latin-1 DICOM description): invalid UTF-8 replaced, as dumpJson does.
-        PyObject* decoded = PyUnicode_DecodeUTF8(text.data(), py::ssize_t(text.size()), "replace");
-        if (!decoded) throw py::error_already_set();
-        return py::reinterpret_steal<py::object>(decoded);
-    }
-    case nlohmann::json::value_t::array: {
-        py::list list;
-        for (const auto& item : json) list.append(toPython(item));
-        return list;
-    }
-    case nlohmann::json::value_t::object: {
-        py::dict dict;
-        for (const auto& [key, value] : json.items()) dict[py::str(key)] = toPython(value);
-        return dict;
-    }
-    default: return py::none();
-    }
-}
 
 const PyLabelMap& labelsOf(const py::object& object)
 {
@@ -269,14 +237,16 @@ void addInfo(py::module_& m)
         [](const py::object& pathObject, std::optional<std::string> series, bool allowOutsideData) {
             const fs::path path = pathFrom(pathObject, "info");
             requireExists(path);
-            nlohmann::json json;
+            std::string json;
             {
                 py::gil_scoped_release release;
                 const io::ScopedReadLimits limits(readLimitsFor(allowOutsideData));
                 json = scene::imageInfoJson(path, series.value_or(""));
             }
             warnHeld();
-            return toPython(json);
+            // Valid UTF-8: text from files that is not (a Latin-1 DICOM description) has U+FFFD
+            // in place of its bad bytes.
+            return py::module_::import("json").attr("loads")(json);
         },
         py::arg("path"), py::arg("series") = py::none(), py::arg("allow_outside_data") = false,
         R"doc(

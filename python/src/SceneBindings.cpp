@@ -4,7 +4,6 @@
 #include "PyScene.h"
 
 #include "volclip/io/OutputFiles.h"
-#include "volclip/scene/JsonFile.h"
 #include "volclip/scene/Preset.h"
 
 #include <cmath>
@@ -384,7 +383,7 @@ The scene is uploaded once.
                 scene::SceneSpec spec =
                     lockedRead(s, [&] { return s.rendered ? s.lastSpec : current; });
                 spec.clip = current.clip;
-                scene::writeJsonFile(path, scene::presetJson(spec, path));
+                scene::savePreset(spec, path);
             },
             py::arg("path"), R"doc(
 Write the scene as a preset (JSON, docs/presets.md) that `volclip render --preset PATH` and

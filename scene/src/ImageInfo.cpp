@@ -1,8 +1,9 @@
 #include "volclip/scene/ImageInfo.h"
 
+#include "JsonText.h"
+
 #include "volclip/core/Error.h"
 #include "volclip/core/Message.h"
-#include "volclip/segmentation/MeshCheck.h"
 
 #include <algorithm>
 #include <cmath>
@@ -33,6 +34,90 @@ nlohmann::json seriesJson(const io::DicomSeries& series)
             {"study_date", series.studyDate},
             {"not_volume", series.notVolume},
             {"middle_file", series.middleFile.string()}};
+}
+
+void addScanProblems(nlohmann::json& json, const io::DicomScan& scan)
+{
+    nlohmann::json unreadable = nlohmann::json::array();
+    for (const io::UnreadableDicomFile& file : scan.unreadable)
+        unreadable.push_back({{"file", file.file.string()}, {"message", oneLine(file.message)}});
+    json["unreadable"] = unreadable;
+    json["scan_stopped"] = scan.stopped;
+}
+
+nlohmann::json volumesJson(const std::vector<NamedLabelVolume>& volumes)
+{
+    nlohmann::json rows = nlohmann::json::array();
+    for (const NamedLabelVolume& volume : volumes)
+        rows.push_back({{"id", volume.id},
+                        {"name", volume.name},
+                        {"voxels", volume.voxels},
+                        {"ml", volume.millilitres}});
+    return rows;
+}
+
+nlohmann::json seriesListObject(const std::filesystem::path& path, const io::DicomScan& scan)
+{
+    nlohmann::json all = nlohmann::json::array();
+    for (const io::DicomSeries& series : scan.series) all.push_back(seriesJson(series));
+    nlohmann::json json = {{"file", path.string()}, {"format", "DICOM"}, {"series", all}};
+    addScanProblems(json, scan);
+    return json;
+}
+
+nlohmann::json imageSummaryObject(const std::filesystem::path& path, const ImageSummary& summary)
+{
+    const io::RawImage& image = summary.image;
+    const glm::dvec3 spacing = image.grid.spacingMm();
+    nlohmann::json worldFromVoxel = nlohmann::json::array();
+    for (int row = 0; row < 4; ++row)
+        for (int column = 0; column < 4; ++column)
+            worldFromVoxel.push_back(image.grid.worldFromVoxel[column][row] + 0.0); // no -0
+    nlohmann::json json = {
+        {"file", path.string()},
+        {"format", io::imageFormatName(image.format)},
+        {"dims", {image.grid.dims.x, image.grid.dims.y, image.grid.dims.z}},
+        {"spacing", {spacing.x, spacing.y, spacing.z}},
+        {"world_from_voxel", worldFromVoxel},
+        {"geometry_source", image.geometrySource},
+        {"type", io::scalarTypeName(image.type)},
+        {"range", {summary.minValue, summary.maxValue}},
+        {"non_finite", summary.nonFinite},
+        {"frames", image.frames},
+    };
+    if (image.series) json["series"] = seriesJson(*image.series);
+    if (io::isIntegerType(image.type)) {
+        json["labels"] = summary.labels.size();
+        if (summary.table) {
+            nlohmann::json names = nlohmann::json::object();
+            for (const auto& [id, entry] : summary.table->entries)
+                names[std::to_string(id)] = entry.name;
+            json["label_names"] = names;
+        }
+    }
+    return json;
+}
+
+nlohmann::json segmentationObject(const std::filesystem::path& path,
+                                  const io::SlicerSegmentation& segmentation,
+                                  const ImageSummary& summary)
+{
+    nlohmann::json out = imageSummaryObject(path, summary);
+    out["format"] = "NRRD (3D Slicer segmentation)";
+    out["layers"] = segmentation.layers;
+    out["overlap_voxels"] = segmentation.overlapVoxels;
+    nlohmann::json segments = nlohmann::json::array();
+    for (const io::SlicerSegment& segment : segmentation.segments) {
+        const glm::u8vec3 colour = summary.table->entries.at(segment.label).colour;
+        segments.push_back({{"id", segment.label},
+                            {"segment_id", segment.id},
+                            {"name", segment.name},
+                            {"colour", {colour.r, colour.g, colour.b}},
+                            {"layer", segment.layer},
+                            {"label_value", segment.labelValue}});
+    }
+    out["segments"] = segments;
+    return out;
 }
 
 } // namespace
@@ -72,22 +157,9 @@ ImageSummary summarizeImage(const std::filesystem::path& path, const std::string
     return summary;
 }
 
-void addScanProblems(nlohmann::json& json, const io::DicomScan& scan)
+std::string seriesListJson(const std::filesystem::path& path, const io::DicomScan& scan)
 {
-    nlohmann::json unreadable = nlohmann::json::array();
-    for (const io::UnreadableDicomFile& file : scan.unreadable)
-        unreadable.push_back({{"file", file.file.string()}, {"message", oneLine(file.message)}});
-    json["unreadable"] = unreadable;
-    json["scan_stopped"] = scan.stopped;
-}
-
-nlohmann::json seriesListJson(const std::filesystem::path& path, const io::DicomScan& scan)
-{
-    nlohmann::json all = nlohmann::json::array();
-    for (const io::DicomSeries& series : scan.series) all.push_back(seriesJson(series));
-    nlohmann::json json = {{"file", path.string()}, {"format", "DICOM"}, {"series", all}};
-    addScanProblems(json, scan);
-    return json;
+    return dumpJson(seriesListObject(path, scan));
 }
 
 bool listsSeries(const std::filesystem::path& path, const io::DicomScan& scan)
@@ -97,37 +169,15 @@ bool listsSeries(const std::filesystem::path& path, const io::DicomScan& scan)
            (!scan.series.front().notVolume.empty() && std::filesystem::is_directory(path, error));
 }
 
-nlohmann::json imageSummaryJson(const std::filesystem::path& path, const ImageSummary& summary)
+std::string imageSummaryJson(const std::filesystem::path& path, const ImageSummary& summary,
+                             const ImageJsonExtras& extras)
 {
-    const io::RawImage& image = summary.image;
-    const glm::dvec3 spacing = image.grid.spacingMm();
-    nlohmann::json worldFromVoxel = nlohmann::json::array();
-    for (int row = 0; row < 4; ++row)
-        for (int column = 0; column < 4; ++column)
-            worldFromVoxel.push_back(image.grid.worldFromVoxel[column][row] + 0.0); // no -0
-    nlohmann::json json = {
-        {"file", path.string()},
-        {"format", io::imageFormatName(image.format)},
-        {"dims", {image.grid.dims.x, image.grid.dims.y, image.grid.dims.z}},
-        {"spacing", {spacing.x, spacing.y, spacing.z}},
-        {"world_from_voxel", worldFromVoxel},
-        {"geometry_source", image.geometrySource},
-        {"type", io::scalarTypeName(image.type)},
-        {"range", {summary.minValue, summary.maxValue}},
-        {"non_finite", summary.nonFinite},
-        {"frames", image.frames},
-    };
-    if (image.series) json["series"] = seriesJson(*image.series);
-    if (io::isIntegerType(image.type)) {
-        json["labels"] = summary.labels.size();
-        if (summary.table) {
-            nlohmann::json names = nlohmann::json::object();
-            for (const auto& [id, entry] : summary.table->entries)
-                names[std::to_string(id)] = entry.name;
-            json["label_names"] = names;
-        }
-    }
-    return json;
+    nlohmann::json json = imageSummaryObject(path, summary);
+    if (extras.scan) addScanProblems(json, *extras.scan);
+    if (extras.volumes) json["volumes"] = volumesJson(*extras.volumes);
+    if (!extras.volumesNotMeasured.empty())
+        json["volumes_not_measured"] = extras.volumesNotMeasured;
+    return dumpJson(json);
 }
 
 ImageSummary summarizeSegmentation(const io::SlicerSegmentation& segmentation)
@@ -148,56 +198,53 @@ ImageSummary summarizeSegmentation(const io::SlicerSegmentation& segmentation)
     return summary;
 }
 
-nlohmann::json segmentationJson(const std::filesystem::path& path,
-                                const io::SlicerSegmentation& segmentation,
-                                const ImageSummary& summary)
+std::string segmentationJson(const std::filesystem::path& path,
+                             const io::SlicerSegmentation& segmentation,
+                             const ImageSummary& summary,
+                             const std::vector<NamedLabelVolume>* volumes)
 {
-    nlohmann::json out = imageSummaryJson(path, summary);
-    out["format"] = "NRRD (3D Slicer segmentation)";
-    out["layers"] = segmentation.layers;
-    out["overlap_voxels"] = segmentation.overlapVoxels;
-    nlohmann::json segments = nlohmann::json::array();
-    for (const io::SlicerSegment& segment : segmentation.segments) {
-        const glm::u8vec3 colour = summary.table->entries.at(segment.label).colour;
-        segments.push_back({{"id", segment.label},
-                            {"segment_id", segment.id},
-                            {"name", segment.name},
-                            {"colour", {colour.r, colour.g, colour.b}},
-                            {"layer", segment.layer},
-                            {"label_value", segment.labelValue}});
-    }
-    out["segments"] = segments;
-    return out;
+    nlohmann::json json = segmentationObject(path, segmentation, summary);
+    if (volumes) json["volumes"] = volumesJson(*volumes);
+    return dumpJson(json);
 }
 
-nlohmann::json labelVolumesJson(const io::LabelMap& labels,
-                                const std::optional<io::LabelTable>& table)
+std::vector<NamedLabelVolume> namedLabelVolumes(const io::LabelMap& labels,
+                                                const io::LabelTable* table)
 {
-    nlohmann::json rows = nlohmann::json::array();
+    std::vector<NamedLabelVolume> rows;
     for (const io::LabelVolume& volume : io::labelVolumes(labels)) {
         std::string name;
         if (table) {
             const auto it = table->entries.find(volume.id);
             if (it != table->entries.end()) name = it->second.name;
         }
-        rows.push_back({{"id", volume.id},
-                        {"name", name},
-                        {"voxels", volume.voxels},
-                        {"ml", volume.millilitres}});
+        rows.push_back({volume.id, name, volume.voxels, volume.millilitres});
     }
     return rows;
 }
 
-nlohmann::json meshJson(const std::filesystem::path& path, const io::Mesh& mesh)
+MeshSummary summarizeMesh(const io::Mesh& mesh)
 {
-    const segmentation::MeshReport report = segmentation::checkMesh(mesh);
-    const segmentation::SelfIntersections crossings = segmentation::countSelfIntersections(mesh);
+    MeshSummary summary;
+    summary.report = segmentation::checkMesh(mesh);
+    summary.crossings = segmentation::countSelfIntersections(mesh);
     glm::dvec3 lo(std::numeric_limits<double>::infinity());
     glm::dvec3 hi = -lo;
     for (const glm::vec3& p : mesh.positions) {
         lo = glm::min(lo, glm::dvec3(p));
         hi = glm::max(hi, glm::dvec3(p));
     }
+    summary.boundsMin = lo;
+    summary.boundsMax = hi;
+    summary.space = mesh.space.empty() ? "world mm (as stored)" : mesh.space;
+    return summary;
+}
+
+std::string meshJson(const std::filesystem::path& path, const MeshSummary& summary)
+{
+    const segmentation::MeshReport& report = summary.report;
+    const glm::dvec3& lo = summary.boundsMin;
+    const glm::dvec3& hi = summary.boundsMax;
     nlohmann::json json = {{"file", path.string()},
                            {"format", "mesh"},
                            {"vertices", report.vertices},
@@ -212,19 +259,19 @@ nlohmann::json meshJson(const std::filesystem::path& path, const io::Mesh& mesh)
                            {"non_manifold_vertices", report.nonManifoldVertices},
                            {"degenerate_triangles", report.degenerateTriangles},
                            {"self_intersections", nullptr},
-                           {"self_intersections_checked", crossings.checked},
+                           {"self_intersections_checked", summary.crossings.checked},
                            {"bounds", {{lo.x, lo.y, lo.z}, {hi.x, hi.y, hi.z}}},
-                           {"space", mesh.space.empty() ? "world mm (as stored)" : mesh.space}};
+                           {"space", summary.space}};
     // A surface too dense to check within the budget has no count: null, and why, rather than
     // a number a script could take for the answer.
-    if (crossings.checked)
-        json["self_intersections"] = crossings.pairs;
+    if (summary.crossings.checked)
+        json["self_intersections"] = summary.crossings.pairs;
     else
-        json["self_intersections_not_checked"] = crossings.whyNotChecked;
-    return json;
+        json["self_intersections_not_checked"] = summary.crossings.whyNotChecked;
+    return dumpJson(json);
 }
 
-nlohmann::json imageInfoJson(const std::filesystem::path& file, const std::string& series)
+std::string imageInfoJson(const std::filesystem::path& file, const std::string& series)
 {
     std::optional<io::DicomScan> scan;
     if (io::isDicomPath(file)) {
@@ -235,10 +282,10 @@ nlohmann::json imageInfoJson(const std::filesystem::path& file, const std::strin
         const io::SlicerSegmentation segmentation = io::readSlicerSegmentation(file);
         return segmentationJson(file, segmentation, summarizeSegmentation(segmentation));
     }
-    if (io::isMeshFile(file)) return meshJson(file, io::readMesh(file));
-    nlohmann::json json = imageSummaryJson(file, summarizeImage(file, series));
-    if (scan && std::filesystem::is_directory(file)) addScanProblems(json, *scan);
-    return json;
+    if (io::isMeshFile(file)) return meshJson(file, summarizeMesh(io::readMesh(file)));
+    ImageJsonExtras extras;
+    if (scan && std::filesystem::is_directory(file)) extras.scan = &*scan;
+    return imageSummaryJson(file, summarizeImage(file, series), extras);
 }
 
 } // namespace volclip::scene

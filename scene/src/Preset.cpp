@@ -1,6 +1,9 @@
 #include "volclip/scene/Preset.h"
 
+#include "JsonText.h"
+
 #include "volclip/core/Error.h"
+#include "volclip/io/AtomicFile.h"
 #include "volclip/io/Folders.h"
 #include "volclip/scene/Text.h"
 #include "volclip/segmentation/LabelSelection.h"
@@ -567,6 +570,9 @@ SceneSpec loadPreset(const fs::path& file)
     return spec;
 }
 
+namespace {
+
+/// The spec as the JSON of a preset at `presetFile` (presetText's).
 json presetJson(const SceneSpec& spec, const fs::path& presetFile)
 {
     json preset = {{"volclip_preset", kPresetVersion}};
@@ -692,6 +698,18 @@ json presetJson(const SceneSpec& spec, const fs::path& presetFile)
         preset["viewer"] = v;
     }
     return preset;
+}
+
+} // namespace
+
+std::string presetText(const SceneSpec& spec, const fs::path& presetFile)
+{
+    return dumpJson(presetJson(spec, presetFile), 2) + "\n";
+}
+
+void savePreset(const SceneSpec& spec, const fs::path& presetFile)
+{
+    io::writeTextAtomically(presetFile, presetText(spec, presetFile));
 }
 
 } // namespace volclip::scene

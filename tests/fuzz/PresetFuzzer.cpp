@@ -1,5 +1,5 @@
 // Preset JSON: scene::applyPreset over the default scene spec. A preset it accepts must also
-// save (the viewer's "save preset" writes scene::presetJson) and load again to the same
+// save (the viewer's "save preset" writes scene::presetText) and load again to the same
 // scene: a saved preset that fails to load, or loads to another scene, is a bug as much as a
 // crash is, so the harness aborts on it.
 
@@ -43,7 +43,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const auto savedPath = fuzz::scratchFolder() / "saved.json";
     std::string saved;
     try {
-        saved = scene::presetJson(options, savedPath).dump(2);
+        saved = scene::presetText(options, savedPath);
     } catch (const Error& error) {
         roundTripFailed(std::string("saving: ") + error.what(), "");
     }
@@ -56,7 +56,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         roundTripFailed(std::string("loading the saved preset: ") + error.what(), saved);
     }
     try {
-        const std::string again = scene::presetJson(reloaded, savedPath).dump(2);
+        const std::string again = scene::presetText(reloaded, savedPath);
         if (again != saved) roundTripFailed("saved again, it reads\n" + again, saved);
     } catch (const Error& error) {
         roundTripFailed(std::string("saving the reloaded preset: ") + error.what(), saved);

@@ -271,9 +271,7 @@ TEST_F(ViewerSessionGLTest, APresetBuildReportsHowFarItIsAndANewerOneSupersedesI
     slow.clip.technique = volclip::render::ClipTechnique::VoxelDistance;
     slow.clip.resolution = 192;
     ViewerSession(options_, scene::build(options_)).savePreset(dir_ / "fast.json");
-    {
-        std::ofstream(dir_ / "slow.json") << scene::presetJson(slow, dir_ / "slow.json").dump();
-    }
+    scene::savePreset(slow, dir_ / "slow.json");
     session->loadPreset((dir_ / "slow.json").string());
     std::vector<double> fractions;
     std::set<std::string> stages;

@@ -70,6 +70,19 @@ TEST(PngTest, FailedWriteRemovesTemporaryAndKeepsOldFile)
     EXPECT_EQ(fileCount(dir), 1u);
 }
 
+TEST(PngTest, TextIsWrittenWholeAndAtomically)
+{
+    const auto dir = scratchDir("AtomicText");
+    const auto path = dir / "preset.json";
+    writeText(path, "old and longer");
+    io::writeTextAtomically(path, "{\n}\n");
+    EXPECT_EQ(readBytes(path), textBytes("{\n}\n"));
+    EXPECT_EQ(fileCount(dir), 1u);
+    expectError([&] { io::writeTextAtomically(dir / "no" / "such.json", "{}"); }, "such.json",
+                "cannot write");
+    EXPECT_EQ(fileCount(dir), 1u);
+}
+
 TEST(PngTest, UnreadableFilesAreNamed)
 {
     const auto dir = scratchDir("PngUnreadable");

@@ -6,4 +6,4 @@ volclip_add_test(SceneTest
     PresetSpecTest.cpp
     SceneBuilderTest.cpp
     SpecLayerTest.cpp
-    LIBS volclip::scene)
+    LIBS volclip::scene nlohmann_json::nlohmann_json)

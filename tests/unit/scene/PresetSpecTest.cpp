@@ -9,6 +9,7 @@
 #include "volclip/segmentation/Shape.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <fstream>
 
@@ -20,7 +21,7 @@ namespace {
 /// `spec` saved at `file` and loaded again.
 scene::SceneSpec savedAndLoaded(const scene::SceneSpec& spec, const fs::path& file)
 {
-    std::ofstream(file) << scene::presetJson(spec, file).dump(2);
+    scene::savePreset(spec, file);
     return scene::loadPreset(file);
 }
 
@@ -115,9 +116,10 @@ TEST(PresetSpecTest, MoreLabelsArePathsRelativeToThePreset)
 {
     const fs::path dir = test::scratchDir("PresetSpecTest-more-labels");
     const scene::SceneSpec spec = everyFieldSet(dir);
-    const nlohmann::json saved = scene::presetJson(spec, dir / "saved.json");
+    const nlohmann::json saved = nlohmann::json::parse(scene::presetText(spec, dir / "saved.json"));
     EXPECT_EQ(saved["more_labels"], nlohmann::json({"more/lesions.nii.gz", "labels.nii.gz"}));
-    EXPECT_FALSE(scene::presetJson(scene::SceneSpec{}, dir / "none.json").contains("more_labels"))
+    EXPECT_FALSE(nlohmann::json::parse(scene::presetText(scene::SceneSpec{}, dir / "none.json"))
+                     .contains("more_labels"))
         << "an optional key, left out when empty";
     std::ofstream(dir / "missing.json") << R"({"volclip_preset": 1, "labels": "labels.nii.gz",
               "more_labels": ["more/lesions.nii.gz", "more/absent.nii.gz"]})";

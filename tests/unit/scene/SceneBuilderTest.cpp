@@ -354,7 +354,7 @@ TEST_F(SceneBuilderTest, AMeshInMemoryClipsLikeItsFileAndCannotBeSaved)
         scene::ClipObjectSpec::ofMesh(std::make_shared<const io::Mesh>(*mesh), "mesh array")};
     builder.build(spec);
     EXPECT_EQ(builder.counts().clipBuilds, 2);
-    EXPECT_THROW(scene::presetJson(spec, dir_ / "saved.json"), Error)
+    EXPECT_THROW(scene::presetText(spec, dir_ / "saved.json"), Error)
         << "a preset cannot name a mesh in memory";
 
     // A mesh with a hole is refused, naming it.

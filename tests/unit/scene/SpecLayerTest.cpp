@@ -4,7 +4,6 @@
 #include "SceneTestData.h"
 
 #include "volclip/io/Phantom.h"
-#include "volclip/scene/JsonFile.h"
 #include "volclip/scene/LabelSelection.h"
 #include "volclip/scene/Preset.h"
 #include "volclip/scene/Scene.h"
@@ -159,7 +158,7 @@ TEST(SpecLayerPresetTest, LabelNamesRoundTripThroughAPreset)
     spec.tags.enabled = true;
     spec.tags.labelNames = {"Skin"};
     const fs::path preset = dir / "names.json";
-    scene::writeJsonFile(preset, scene::presetJson(spec, preset));
+    scene::savePreset(spec, preset);
     EXPECT_EQ(scene::formatLabelSelection({{3}, {"Hippocampus_L", "3rd-Ventricle"}}),
               "3,Hippocampus_L,3rd-Ventricle");
     const scene::SceneSpec loaded = scene::loadPreset(preset);

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <string_view>
 #include <vector>
 
 namespace volclip::io {
@@ -11,6 +12,10 @@ namespace volclip::io {
 /// rethrown. Throws Error when the folder is not writable.
 void writeAtomically(const std::filesystem::path& path,
                      const std::function<void(const std::filesystem::path& temporary)>& write);
+
+/// Write `text` as the whole of `path`, atomically (writeAtomically); throws Error naming `path`
+/// when it cannot be written.
+void writeTextAtomically(const std::filesystem::path& path, std::string_view text);
 
 /// Write several files that belong together (a .nhdr and its data file, an .obj and its .mtl):
 /// `write` gets a temporary beside each of `paths`, in the same order, and fills them; when it

@@ -2,8 +2,6 @@
 
 #include "volclip/scene/SceneSpec.h"
 
-#include <nlohmann/json.hpp>
-
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -31,8 +29,14 @@ void applyPreset(const std::filesystem::path& file, SceneSpec& spec);
 /// The preset in `file` over the default spec.
 SceneSpec loadPreset(const std::filesystem::path& file);
 
-/// The spec as a preset to be saved at `presetFile`: every key explicit, paths relative to the
-/// preset's folder (bare names for files in a data folder).
-nlohmann::json presetJson(const SceneSpec& spec, const std::filesystem::path& presetFile);
+/// The spec as a preset to be saved at `presetFile`: the JSON text of the file (indented, ending
+/// in a newline), every key explicit, paths relative to the preset's folder (bare names for
+/// files in a data folder). Throws Error for what a preset cannot name (a clip mesh in memory).
+std::string presetText(const SceneSpec& spec, const std::filesystem::path& presetFile);
+
+/// Write presetText(spec, presetFile) to `presetFile`, atomically: applyPreset reads it back to
+/// an equal spec. Throws Error when it cannot be written (or presetText throws; nothing is
+/// written then).
+void savePreset(const SceneSpec& spec, const std::filesystem::path& presetFile);
 
 } // namespace volclip::scene
