@@ -316,10 +316,6 @@ void addSceneFlags(CLI::App& command, SceneFlags& flags)
     addFadeFlags(command, flags);
 }
 
-namespace {
-
-} // namespace
-
 scene::SceneSpec SceneFlags::finish(Checks checks) const
 {
     scene::SceneSpec out = spec;
@@ -382,14 +378,8 @@ scene::SceneSpec SceneFlags::finish(Checks checks) const
                                           std::pair{!tagColours.empty(), "--tag-colour"}})
             if (given) throw Error(std::string(flag) + " needs --tags on");
     }
-
-    if (out.fade.labels.empty()) {
-        const scene::FadeSpec defaults;
-        if (out.fade.widthMm != defaults.widthMm || out.fade.context != defaults.context ||
-            out.fade.resolution != defaults.resolution)
-            throw Error("--fade-width, --fade-context and --fade-resolution need --fade-labels");
-    }
-    // What the spec itself must be, checked where every front end's specs are.
+    // What the spec itself must be (its values, and fields that need others: --fade-width needs
+    // --fade-labels), checked where every front end's specs are.
     try {
         // bench builds its tag rows itself, on a label map of its own.
         scene::SceneSpec checked = out;
@@ -411,17 +401,28 @@ std::string flagForField(const std::string& field)
         {"labels", "--labels"},
         {"label_table", "--label-table"},
         {"more_labels", "--add-labels"},
-        {"transfer_function.window", "--window/--level"},
+        {"transfer_function.window", "--window"},
+        {"transfer_function.level", "--level"},
         {"transfer_function.preset", "--tf"},
+        {"render.step", "--step"},
+        {"camera.azimuth", "--azimuth"},
+        {"camera.elevation", "--elevation"},
+        {"camera.zoom", "--zoom"},
         {"camera.view_up", "--view-up"},
         {"camera.target", "--camera-target"},
         {"clip.planes", "--clip-plane"},
+        {"clip.resolution", "--clip-resolution"},
+        {"clip.decimate", "--clip-decimate"},
+        {"clip.peel_layers", "--clip-peel-layers"},
         {"clip.objects", "--clip-labels/--clip-mesh/--clip-shape"},
         {"tags.labels", "--tag-labels"},
         {"tags.unclipped", "--tag-unclipped"},
         {"tags.styles", "--tag-tf/--tag-colour"},
         {"tags", "--tags"},
         {"fade.labels", "--fade-labels"},
+        {"fade.width_mm", "--fade-width"},
+        {"fade.context", "--fade-context"},
+        {"fade.resolution", "--fade-resolution"},
     };
     std::string path;
     for (std::size_t i = 0; i < field.size(); ++i) {

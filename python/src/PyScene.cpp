@@ -79,15 +79,36 @@ std::string PyScene::pythonField(const std::string& field) const
         }
         return liveClips ? "clips" + rest : field;
     }
-    if (field == "transfer_function.window") return "window/level";
-    if (field == "transfer_function.preset") return "tf";
+    // The arguments of Scene(...) and render() that set a field of the spec.
+    static const std::pair<const char*, const char*> kArguments[] = {
+        {"transfer_function.preset", "tf"},
+        {"transfer_function.window", "window"},
+        {"transfer_function.level", "level"},
+        {"render.step", "step"},
+        {"camera.azimuth", "azimuth"},
+        {"camera.elevation", "elevation"},
+        {"camera.zoom", "zoom"},
+        {"clip.resolution", "clip_resolution"},
+        {"clip.smooth_iterations", "smooth"},
+        {"clip.decimate", "decimate"},
+        {"clip.peel_layers", "peel_layers"},
+        {"tags", "tags"},
+        {"fade.labels", "fade"},
+    };
+    for (const auto& [specField, argument] : kArguments)
+        if (field == specField) return argument;
     return field;
 }
 
 Error PyScene::pythonError(const scene::SpecError& e) const
 {
-    const std::string needed = e.needed().empty() ? "" : " (" + pythonField(e.needed()) + ")";
-    return Error(pythonField(e.field()) + ": " + e.problem() + needed);
+    // A missing field is an argument to give: "(labels=)".
+    std::string needed = pythonField(e.needed());
+    if (!needed.empty() &&
+        needed.find_first_not_of("abcdefghijklmnopqrstuvwxyz_") == std::string::npos)
+        needed += "=";
+    return Error(pythonField(e.field()) + ": " + e.problem() +
+                 (needed.empty() ? "" : " (" + needed + ")"));
 }
 
 void PyScene::ensureBuilt(const scene::SceneSpec& next, const scene::Progress& progress)
@@ -213,12 +234,10 @@ View viewFrom(const py::object& size, double azimuth, double elevation, double z
                         "): width and height must be between 1 and 16384");
         view.size = {int(wh[0]), int(wh[1])};
     }
-    view.azimuth = finite(azimuth, "azimuth");
-    view.elevation = finite(elevation, "elevation");
-    if (view.elevation < -90.0 || view.elevation > 90.0)
-        throw Error("elevation " + scene::formatNumbers({elevation}) + ": must be in -90..90");
-    view.zoom = finite(zoom, "zoom");
-    if (!(view.zoom > 0.0)) throw Error("zoom " + scene::formatNumbers({zoom}) + ": must be > 0");
+    // Their values are checked with the rest of the spec (renderViews).
+    view.azimuth = azimuth;
+    view.elevation = elevation;
+    view.zoom = zoom;
     view.background = colourFrom(background, "background");
     if (renderer == "gpu")
         view.gpu = true;
@@ -253,6 +272,13 @@ std::vector<io::Image> renderViews(PyScene& s, const View& view,
     s.requireOpen();
     scene::SceneSpec spec = s.currentSpec();
     applyViewToSpec(view, spec);
+    // The camera of the call, checked with the rest of the spec (the build checked the scene's
+    // own values, and does not run again for another camera).
+    try {
+        scene::validate(spec, s.labels != nullptr || !spec.labels.empty());
+    } catch (const scene::SpecError& e) {
+        throw s.pythonError(e);
+    }
     std::vector<io::Image> images;
     bool peelCap = false;
     std::vector<std::string> uploadWarnings;

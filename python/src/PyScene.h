@@ -54,7 +54,8 @@ public:
     /// The spec with the live clips' transform and mode.
     scene::SceneSpec currentSpec() const;
 
-    /// "clip.objects[1].labels" -> "clips[2].labels": a spec field as the Python call names it.
+    /// "clip.objects[1].labels" -> "clips[2].labels", "render.step" -> "step": a spec field as
+    /// the Python call names it (the argument of Scene or render that sets it).
     std::string pythonField(const std::string& field) const;
     /// The error for a SpecError, naming the Scene's arguments instead of the spec's fields.
     Error pythonError(const scene::SpecError& e) const;

@@ -6,8 +6,6 @@
 #include "volclip/io/OutputFiles.h"
 #include "volclip/scene/Preset.h"
 
-#include <cmath>
-
 namespace volclip::python {
 
 namespace {
@@ -59,17 +57,14 @@ void setData(PyScene& s, const py::object& volumeObject, const py::object& label
     }
 }
 
-/// tf=, window=, level=, step= and shading=.
+/// tf=, window=, level=, step= and shading= (their values checked by scene::validate, at the
+/// build, which PyScene::pythonError names them for).
 void setLook(scene::SceneSpec& spec, const std::string& tf, std::optional<double> window,
              std::optional<double> level, double step, std::optional<bool> shading)
 {
     spec.tf.preset = named<render::TfPreset>(tf, "tf");
-    if (window && !(std::isfinite(*window) && *window > 0.0)) throw Error("window: must be > 0");
-    if (level && !std::isfinite(*level)) throw Error("level: must be finite");
     spec.tf.window = window;
     spec.tf.level = level;
-    if (!(std::isfinite(step) && step >= 0.01 && step <= 8.0))
-        throw Error("step " + scene::formatNumbers({step}) + ": must be 0.01..8");
     spec.render.stepVoxels = float(step);
     spec.render.shading = shading;
 }
@@ -104,9 +99,7 @@ void setClips(PyScene& s, const py::object& clipsObject, const io::LabelTable* t
             s.planeClip.push_back(i);
             continue;
         case PyClip::Kind::Labels:
-            if (!s.labels)
-                throw Error(what + ": clip objects of labels need a label map "
-                                   "(labels=)");
+            // Without a label map, scene::validate refuses the object at the build.
             object =
                 scene::ClipObjectSpec::ofLabels(resolveLabels(c.labels, table, labelsName, what));
             break;
@@ -149,21 +142,16 @@ void setCsg(scene::SceneSpec& spec, const py::object& csgObject)
     }
 }
 
-/// clip_resolution=, smooth=, decimate=, surface_shading=, overlay= and peel_layers=.
+/// clip_resolution=, smooth=, decimate=, surface_shading=, overlay= and peel_layers= (their
+/// ranges checked by scene::validate, at the build).
 void setClipOptions(scene::ClipSpec& clip, int clipResolution, int smooth, double decimate,
                     bool surfaceShading, const std::string& overlay, int peelLayers)
 {
-    if (clipResolution < 0 || clipResolution > 1024)
-        throw Error("clip_resolution: must be 0..1024");
     clip.resolution = clipResolution;
-    if (smooth < 0 || smooth > 1000) throw Error("smooth: must be 0..1000");
     clip.smoothIterations = smooth;
-    if (!(decimate == 0.0 || (decimate >= 0.001 && decimate <= 1.0)))
-        throw Error("decimate: must be 0 (automatic) or 0.001..1");
     clip.decimate = decimate;
     clip.surfaceShading = surfaceShading;
     clip.overlay = named<scene::OverlayStyle>(overlay, "overlay");
-    if (peelLayers < 2 || peelLayers > 64) throw Error("peel_layers: must be 2..64");
     clip.peelLayers = peelLayers;
 }
 
@@ -176,7 +164,7 @@ void setTags(PyScene& s, const py::object& tagsObject, const io::LabelTable* tab
         if (!py::isinstance<PyTags>(tagsObject))
             throw py::type_error("tags: expected a volclip.Tags");
         const PyTags& t = *tagsObject.cast<std::shared_ptr<PyTags>>();
-        if (!s.labels) throw Error("tags: tags need a label map (labels=)");
+        // Without a label map, scene::validate refuses the tags at the build.
         scene::TagSpec& tags = spec.tags;
         tags.enabled = true;
         if (!t.labels.all) tags.labels = resolveLabels(t.labels, table, labelsName, "Tags labels");
@@ -221,7 +209,7 @@ void setFade(PyScene& s, const py::object& fadeObject, const io::LabelTable* tab
         if (!py::isinstance<PyFade>(fadeObject))
             throw py::type_error("fade: expected a volclip.Fade");
         const PyFade& f = *fadeObject.cast<std::shared_ptr<PyFade>>();
-        if (!s.labels) throw Error("fade: fading needs a label map (labels=)");
+        // Without a label map, scene::validate refuses the fading at the build.
         spec.fade.labels = resolveLabels(f.labels, table, labelsName, "Fade labels");
         spec.fade.widthMm = f.width;
         spec.fade.context = f.context;
@@ -243,14 +231,20 @@ void addSceneConstruction(SceneClass& sceneClass)
                  auto s = std::make_shared<PyScene>();
                  setData(*s, volumeObject, labelsObject);
                  const io::LabelTable* table = s->labels ? s->labels->tableOrNull() : nullptr;
-                 const std::string labelsName = s->labels ? s->labels->name : "(no label map)";
+                 // "": no label map, for the message of names without one.
+                 const std::string labelsName = s->labels ? s->labels->name : "";
                  setLook(s->spec, tf, window, level, step, shading);
-                 setClips(*s, clipsObject, table, labelsName);
-                 setCsg(s->spec, csgObject);
-                 setClipOptions(s->spec.clip, clipResolution, smooth, decimate, surfaceShading,
-                                overlay, peelLayers);
-                 setTags(*s, tagsObject, table, labelsName);
-                 setFade(*s, fadeObject, table, labelsName);
+                 try {
+                     setClips(*s, clipsObject, table, labelsName);
+                     setCsg(s->spec, csgObject);
+                     setClipOptions(s->spec.clip, clipResolution, smooth, decimate, surfaceShading,
+                                    overlay, peelLayers);
+                     setTags(*s, tagsObject, table, labelsName);
+                     setFade(*s, fadeObject, table, labelsName);
+                 } catch (const scene::SpecError& e) {
+                     // Label names without a label map or table: "(labels=)".
+                     throw s->pythonError(e);
+                 }
                  buildFirst(*s, progress);
                  return s;
              }),

@@ -27,12 +27,6 @@ Enum named(const std::string& text, const std::string& what)
 }
 
 /// `value`, Error "WHAT: must be a finite number" when it is not.
-inline double finite(double value, const std::string& what)
-{
-    if (!std::isfinite(value)) throw Error(what + ": must be a finite number");
-    return value;
-}
-
 /// "x,y,z", as the parsers read a vector back.
 inline std::string vectorText(const glm::dvec3& v)
 {

@@ -71,6 +71,8 @@ LabelIds resolveLabels(const LabelSelection& selection, const io::LabelTable* ta
                        const std::string& field, const std::string& labelsName)
 {
     std::set<std::uint16_t> ids(selection.ids.begin(), selection.ids.end());
+    if (!selection.names.empty() && !table && labelsName.empty())
+        throw SpecError(field, "label names need a label map with a label table", "labels");
     if (!selection.names.empty() && !table)
         throw SpecError(field,
                         "label names need a label table, and there is no label table beside " +

@@ -14,6 +14,8 @@
 
 #include <algorithm>
 #include <cctype>
+#include <charconv>
+#include <cmath>
 #include <limits>
 #include <map>
 #include <set>
@@ -471,32 +473,122 @@ void checkMeasurements(const std::vector<MeasurementSpec>& measurements, const i
     }
 }
 
+namespace {
+
+// The checks of validate() beside the counts: the values of the fields, each SpecError naming
+// its field as presets spell it.
+
+/// A float as it was written: 0.01f as "0.01", not "0.00999999978".
+std::string floatText(float value)
+{
+    char buffer[32];
+    const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
+    return std::string(buffer, result.ptr);
+}
+
+void requireFinite(double value, const std::string& field)
+{
+    if (!std::isfinite(value)) throw SpecError(field, formatNumbers({value}) + " is not finite");
+}
+
+void requirePositive(double value, const std::string& field)
+{
+    if (!(std::isfinite(value) && value > 0.0))
+        throw SpecError(field, formatNumbers({value}) + " is not a finite number above 0");
+}
+
+void requireRange(double value, double lo, double hi, const std::string& field)
+{
+    if (!(value >= lo && value <= hi))
+        throw SpecError(field, formatNumbers({value}) + " is outside " + formatNumbers({lo}) +
+                                   " .. " + formatNumbers({hi}));
+}
+
+void requireRange(int value, int lo, int hi, const std::string& field)
+{
+    if (value < lo || value > hi)
+        throw SpecError(field, std::to_string(value) + " is outside " + std::to_string(lo) +
+                                   " .. " + std::to_string(hi));
+}
+
+/// The window over a preset, and none over control points (in scanner units).
+void checkTransferFunction(const TransferFunctionSpec& tf)
+{
+    if (tf.points && (tf.window || tf.level))
+        throw SpecError(tf.window ? "transfer_function.window" : "transfer_function.level",
+                        "the transfer function has control points in scanner units; give a "
+                        "preset too to lay one over a window",
+                        "transfer_function.preset");
+    if (tf.window) requirePositive(*tf.window, "transfer_function.window");
+    if (tf.level) requireFinite(*tf.level, "transfer_function.level");
+}
+
+/// The sample step and the orbit camera.
+void checkView(const RenderSpec& render, const CameraSpec& camera)
+{
+    // A float, compared as one: the step 0.01 of a preset or a flag is 0.01f.
+    if (!(render.stepVoxels >= 0.01f && render.stepVoxels <= 8.0f))
+        throw SpecError("render.step", floatText(render.stepVoxels) + " is outside 0.01 .. 8");
+    requireFinite(camera.azimuthDeg, "camera.azimuth");
+    requireRange(camera.elevationDeg, -90.0, 90.0, "camera.elevation");
+    requirePositive(camera.zoom, "camera.zoom");
+}
+
+/// How clip geometry is made: the clip volume's resolution, the smoothing and decimation of
+/// label surfaces, the depth-peel cap.
+void checkClipNumbers(const ClipSpec& clip)
+{
+    requireRange(clip.resolution, 0, 1024, "clip.resolution");
+    requireRange(clip.smoothIterations, 0, 1000, "clip.smooth_iterations");
+    if (!(clip.decimate == 0.0 || (clip.decimate >= 0.001 && clip.decimate <= 1.0)))
+        throw SpecError("clip.decimate", formatNumbers({clip.decimate}) +
+                                             " is neither 0 (automatic) nor a fraction of the "
+                                             "triangles, 0.001 .. 1");
+    requireRange(clip.peelLayers, 2, 64, "clip.peel_layers");
+}
+
+/// Fading's width, context or resolution away from their defaults with no focus labels to fade
+/// around: a SpecError naming the first of them.
+void checkFadeHasLabels(const FadeSpec& fade)
+{
+    if (!fade.labels.empty()) return;
+    const FadeSpec defaults;
+    const char* field = fade.widthMm != defaults.widthMm         ? "fade.width_mm"
+                        : fade.context != defaults.context       ? "fade.context"
+                        : fade.resolution != defaults.resolution ? "fade.resolution"
+                                                                 : nullptr;
+    if (field)
+        throw SpecError(field, "the width, context and resolution of fading need focus labels",
+                        "fade.labels");
+}
+
+} // namespace
+
 void validate(const SceneSpec& spec, bool labelMapGiven)
 {
     checkClipObjectCount(spec.clip.objects);
     checkPlanes(spec.clip.planes);
     const auto needLabels = [&](bool needed, const std::string& field, const std::string& what) {
-        if (needed && !labelMapGiven) throw SpecError(field, what + " need a label map", "labels");
+        if (needed && !labelMapGiven) throw SpecError(field, what + " a label map", "labels");
     };
     for (std::size_t i = 0; i < spec.clip.objects.size(); ++i) {
         const ClipObjectSpec& object = spec.clip.objects[i];
         if (object.source != ClipSource::Labels) continue;
         const std::string field = "clip.objects[" + std::to_string(i) + "].labels";
-        needLabels(true, field, "clip objects of labels");
+        needLabels(true, field, "clip objects of labels need");
         if (object.labels.empty() && object.labelNames.empty())
             throw SpecError(field, "no labels given");
     }
-    needLabels(spec.tags.enabled, "tags", "tags");
-    needLabels(!spec.fade.labels.empty(), "fade.labels", "fading");
+    needLabels(spec.tags.enabled, "tags", "tags need");
+    needLabels(!spec.fade.labels.empty(), "fade.labels", "fading needs");
     if (!spec.moreLabels.empty() && !labelMapGiven)
         throw SpecError("more_labels",
                         "further label maps need a first one, on whose grid they are merged",
                         "labels");
-    if (spec.tf.points && (spec.tf.window || spec.tf.level))
-        throw SpecError("transfer_function.window",
-                        "the transfer function has control points in scanner units; give a "
-                        "preset too to lay one over a window",
-                        "transfer_function.preset");
+    checkFadeHasLabels(spec.fade);
+    checkTransferFunction(spec.tf);
+    checkView(spec.render, spec.camera);
+    checkClipNumbers(spec.clip);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -149,6 +149,35 @@ CASES = {
         # Clip labels without a label map.
         expect_raises(volclip.Error, lambda: volclip.Scene(vol, clips=[volclip.Clip.labels([3])]).render(size=(8, 8)))
     """,
+    # The values of a scene's spec are checked by the scene library (scene::validate), and the
+    # message names the argument that set each, as it names a flag on the command line.
+    "spec-values-name-their-argument": SMALL + """
+        for kwargs, argument in ((dict(window=0), "window"), (dict(window=-5.0), "window"),
+                                 (dict(level=float("nan")), "level"), (dict(step=0.001), "step"),
+                                 (dict(step=9.0), "step"), (dict(clip_resolution=5000), "clip_resolution"),
+                                 (dict(smooth=-1), "smooth"), (dict(decimate=2.0), "decimate"),
+                                 (dict(peel_layers=1), "peel_layers")):
+            e = expect_raises(volclip.Error, volclip.Scene, vol, **kwargs)
+            assert str(e).startswith(argument + ": "), (kwargs, str(e))
+        scene = volclip.Scene(vol)
+        for kwargs, argument in ((dict(elevation=120), "elevation"), (dict(zoom=0), "zoom"),
+                                 (dict(zoom=-1), "zoom"), (dict(azimuth=float("inf")), "azimuth")):
+            e = expect_raises(volclip.Error, scene.render, size=(8, 8), renderer="reference", **kwargs)
+            assert str(e).startswith(argument + ": "), (kwargs, str(e))
+        e = expect_raises(volclip.Error, scene.render_turntable, 2, size=(8, 8), elevation=-91,
+                          renderer="reference")
+        assert str(e).startswith("elevation: "), str(e)
+        # Parts of labels without a label map: the part, and labels= as what it needs.
+        for kwargs, argument in ((dict(clips=[volclip.Clip.labels([3])]), "clips[0]"),
+                                 (dict(clips=[volclip.Clip.labels(["Hippocampus_L"])]), "clips[0]"),
+                                 (dict(tags=volclip.Tags()), "tags: "),
+                                 (dict(fade=volclip.Fade([3])), "fade: ")):
+            e = expect_raises(volclip.Error, volclip.Scene, vol, **kwargs)
+            assert str(e).startswith(argument) and str(e).endswith("(labels=)"), (kwargs, str(e))
+        # The same values in range build and render.
+        assert volclip.Scene(vol, window=50.0, step=0.01, peel_layers=64).render(
+            size=(8, 8), elevation=-90, renderer="reference").shape == (8, 8, 4)
+    """,
     # --- meshes
     "mesh-with-holes": SMALL + """
         # A cube from 4 to 14 mm with its top face (z = 14) missing: an open surface.

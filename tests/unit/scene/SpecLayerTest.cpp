@@ -10,7 +10,11 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+#include <limits>
 #include <string>
+#include <utility>
+#include <vector>
 
 using namespace volclip;
 namespace fs = std::filesystem;
@@ -21,6 +25,9 @@ namespace {
 constexpr std::uint16_t kSkin = 1;
 constexpr std::uint16_t kHippocampusL = 8;
 constexpr std::uint16_t kHippocampusR = 9;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 io::LabelTable phantomTable()
 {
@@ -107,6 +114,83 @@ TEST(ValidateTest, EachProblemNamesItsField)
     spec.tf.window = 100.0;
     EXPECT_EQ(specErrorOf([&] { scene::validate(spec, true); }).field(),
               "transfer_function.window");
+    spec.tf.window.reset();
+    spec.tf.level = 50.0;
+    EXPECT_EQ(specErrorOf([&] { scene::validate(spec, true); }).field(), "transfer_function.level")
+        << "the field given is the one named";
+}
+
+TEST(ValidateTest, ValuesOutOfRangeNameTheirPresetKeys)
+{
+    // Each change of a valid spec, and the field it must be refused for.
+    const std::vector<std::pair<std::string, std::function<void(scene::SceneSpec&)>>> cases = {
+        {"transfer_function.window", [](scene::SceneSpec& s) { s.tf.window = 0.0; }},
+        {"transfer_function.window", [](scene::SceneSpec& s) { s.tf.window = -40.0; }},
+        {"transfer_function.window", [](scene::SceneSpec& s) { s.tf.window = kInfinity; }},
+        {"transfer_function.level", [](scene::SceneSpec& s) { s.tf.level = kNaN; }},
+        {"render.step", [](scene::SceneSpec& s) { s.render.stepVoxels = 0.005f; }},
+        {"render.step", [](scene::SceneSpec& s) { s.render.stepVoxels = 9.0f; }},
+        {"render.step", [](scene::SceneSpec& s) { s.render.stepVoxels = float(kNaN); }},
+        {"camera.azimuth", [](scene::SceneSpec& s) { s.camera.azimuthDeg = kNaN; }},
+        {"camera.elevation", [](scene::SceneSpec& s) { s.camera.elevationDeg = 120.0; }},
+        {"camera.zoom", [](scene::SceneSpec& s) { s.camera.zoom = 0.0; }},
+        {"clip.resolution", [](scene::SceneSpec& s) { s.clip.resolution = 2048; }},
+        {"clip.smooth_iterations", [](scene::SceneSpec& s) { s.clip.smoothIterations = -1; }},
+        {"clip.decimate", [](scene::SceneSpec& s) { s.clip.decimate = 0.0001; }},
+        {"clip.decimate", [](scene::SceneSpec& s) { s.clip.decimate = 1.5; }},
+        {"clip.peel_layers", [](scene::SceneSpec& s) { s.clip.peelLayers = 1; }},
+        {"fade.width_mm", [](scene::SceneSpec& s) { s.fade.widthMm = 5.0f; }},
+        {"fade.context", [](scene::SceneSpec& s) { s.fade.context = 0.5f; }},
+        {"fade.resolution", [](scene::SceneSpec& s) { s.fade.resolution = 64; }},
+    };
+    EXPECT_NO_THROW(scene::validate(scene::SceneSpec{}, false));
+    for (const auto& [field, change] : cases) {
+        scene::SceneSpec spec;
+        change(spec);
+        const scene::SpecError e = specErrorOf([&] { scene::validate(spec, true); });
+        EXPECT_EQ(e.field(), field) << e.what();
+        EXPECT_FALSE(e.problem().empty()) << field;
+    }
+    // Fading's options need its labels, which the error names as needed; with labels they are
+    // fine.
+    scene::SceneSpec fade;
+    fade.fade.widthMm = 5.0f;
+    EXPECT_EQ(specErrorOf([&] { scene::validate(fade, true); }).needed(), "fade.labels");
+    fade.fade.labels = {2};
+    EXPECT_NO_THROW(scene::validate(fade, true));
+
+    // The bounds themselves are in, as a preset or a flag gives them (the step is a float).
+    scene::SceneSpec bounds;
+    bounds.render.stepVoxels = float(0.01);
+    bounds.camera.elevationDeg = -90.0;
+    bounds.clip.resolution = 1024;
+    bounds.clip.decimate = 0.001;
+    bounds.clip.peelLayers = 64;
+    bounds.tf.window = 1e-9;
+    bounds.tf.level = -1e30;
+    EXPECT_NO_THROW(scene::validate(bounds, false));
+    bounds.render.stepVoxels = 8.0f;
+    bounds.clip.smoothIterations = 1000;
+    bounds.clip.decimate = 0.0;
+    bounds.clip.peelLayers = 2;
+    EXPECT_NO_THROW(scene::validate(bounds, false));
+    // The value shows in the message as it was written.
+    scene::SceneSpec step;
+    step.render.stepVoxels = 0.005f;
+    EXPECT_NE(std::string(specErrorOf([&] { scene::validate(step, false); }).what())
+                  .find("0.005 is outside 0.01 .. 8"),
+              std::string::npos);
+}
+
+TEST(ValidateTest, TheBuilderRefusesWhatValidateRefuses)
+{
+    const fs::path dir = test::scratchDir("ValidateBuildTest");
+    const test::PhantomFiles files = test::writePhantomFiles(dir);
+    scene::SceneSpec spec;
+    spec.volume = files.volume;
+    spec.render.size = {16, 16};
+    spec.clip.peelLayers = 100;
+    EXPECT_EQ(specErrorOf([&] { scene::build(spec); }).field(), "clip.peel_layers");
 }
 
 TEST(SpecLayerBuildTest, TheBuilderResolvesNamesAndKeepsTheResolvedSpec)

@@ -35,7 +35,8 @@ std::string formatLabelSelection(const LabelSelection& selection);
 /// The IDs of a selection: its own and those its names have in `table` (an exact match, else a
 /// case-insensitive one), sorted and unique; `table` null: there is none (it is read, never
 /// copied). Throws SpecError(`field`) for a name the table lacks (with the closest names of the
-/// table) and for names without a table (`labelsName` names the label map in that message).
+/// table) and for names without a table (`labelsName` names the label map in that message; ""
+/// when there is no label map, which the error then names as needed).
 LabelIds resolveLabels(const LabelSelection& selection, const io::LabelTable* table,
                        const std::string& field, const std::string& labelsName);
 

@@ -80,11 +80,16 @@ private:
     std::string needed_;
 };
 
-/// Every check of a spec that needs no file, each naming the spec field: the number of clip
-/// objects and planes, clip objects of labels, tags and fading without a label map
-/// (`labelMapGiven`: the spec names one, or one is given in memory), further label maps without a
-/// first, control points with a window. build() calls it first; front ends call it to refuse a
-/// spec before building, naming their own flag or argument for the field.
+/// Every check of a spec that needs no file, each naming the spec field as presets spell it: the
+/// number of clip objects and planes, clip objects of labels, tags and fading without a label
+/// map (`labelMapGiven`: the spec names one, or one is given in memory), further label maps
+/// without a first, control points with a window, fading's width, context or resolution without
+/// its labels, and the ranges of the values (`transfer_function.window` above 0,
+/// `transfer_function.level` finite, `render.step` 0.01..8, `camera.azimuth` finite,
+/// `camera.elevation` -90..90, `camera.zoom` above 0, `clip.resolution` 0..1024,
+/// `clip.smooth_iterations` 0..1000, `clip.decimate` 0 or 0.001..1, `clip.peel_layers` 2..64).
+/// build() calls it first; front ends call it to refuse a spec before building, naming their own
+/// flag or argument for the field, and check no value of it themselves.
 void validate(const SceneSpec& spec, bool labelMapGiven);
 
 /// Throws SpecError (`measurements[i].points...`) unless each measurement has the points its
