@@ -102,11 +102,11 @@ std::string PyScene::pythonField(const std::string& field) const
 
 Error PyScene::pythonError(const scene::SpecError& e) const
 {
-    // A missing field is an argument to give: "(labels=)".
-    std::string needed = pythonField(e.needed());
-    if (!needed.empty() &&
-        needed.find_first_not_of("abcdefghijklmnopqrstuvwxyz_") == std::string::npos)
-        needed += "=";
+    // A missing field that is an argument of Scene() is one to give: "(labels=)". Another
+    // (label_table, which load_labels takes) is named as the spec names it.
+    const std::string neededField = pythonField(e.needed());
+    const bool argument = neededField == "labels" || neededField != e.needed();
+    const std::string needed = neededField + (argument && !neededField.empty() ? "=" : "");
     return Error(pythonField(e.field()) + ": " + e.problem() +
                  (needed.empty() ? "" : " (" + needed + ")"));
 }

@@ -26,7 +26,6 @@ Enum named(const std::string& text, const std::string& what)
     return scene::parseNamed<Enum>(text, what);
 }
 
-/// `value`, Error "WHAT: must be a finite number" when it is not.
 /// "x,y,z", as the parsers read a vector back.
 inline std::string vectorText(const glm::dvec3& v)
 {

@@ -84,6 +84,19 @@ public:
                           formatNumbers({hi}));
         return x;
     }
+    /// A number kept as a float, compared as one: 0.01 saved from a float field reads back
+    /// as 0.009999999776..., which is 0.01f.
+    float floatNumber(const char* key, double lo, double hi)
+    {
+        const json& v = take(key);
+        if (!v.is_number()) fail(key, "expected a number");
+        const double x = v.get<double>();
+        const auto f = float(x);
+        if (!(f >= float(lo) && f <= float(hi)))
+            fail(key, formatNumbers({x}) + " is outside " + formatNumbers({lo}) + " .. " +
+                          formatNumbers({hi}));
+        return f;
+    }
     int integer(const char* key, int lo, int hi)
     {
         const json& v = take(key);
@@ -348,8 +361,7 @@ void readClip(Reader r, ClipSpec& clip)
     }
     if (r.has("surface_shading")) clip.surfaceShading = r.boolean("surface_shading");
     if (r.has("overlay")) clip.overlay = r.named<OverlayStyle>("overlay");
-    if (r.has("overlay_opacity"))
-        clip.overlayOpacity = float(r.number("overlay_opacity", 0.01, 1.0));
+    if (r.has("overlay_opacity")) clip.overlayOpacity = r.floatNumber("overlay_opacity", 0.01, 1.0);
     if (r.has("resolution")) clip.resolution = r.integer("resolution", 0, 1024);
     if (r.has("peel_layers")) clip.peelLayers = r.integer("peel_layers", 2, 64);
     if (r.has("decimate")) {
@@ -371,7 +383,7 @@ void readTags(Reader r, TagSpec& tags)
     if (r.has("untagged")) tags.untagged = r.named<Untagged>("untagged");
     if (r.has("boundaries")) tags.boundaries = r.named<TagBoundaries>("boundaries");
     if (r.has("unclipped")) tags.unclipped = r.labelIds("unclipped");
-    if (r.has("opacity")) tags.opacity = float(r.number("opacity", 0.0, 10.0));
+    if (r.has("opacity")) tags.opacity = r.floatNumber("opacity", 0.0, 10.0);
     tags.styles.clear();
     if (r.has("styles"))
         for (Reader s : r.objects("styles")) {
@@ -379,7 +391,7 @@ void readTags(Reader r, TagSpec& tags)
             if (!s.has("labels")) s.failHere("needs \"labels\": the tagged labels it styles");
             style.labels = s.labelIds("labels");
             if (s.has("colour")) style.colour = s.colour("colour");
-            if (s.has("opacity")) style.opacity = float(s.number("opacity", 0.0, 10.0));
+            if (s.has("opacity")) style.opacity = s.floatNumber("opacity", 0.0, 10.0);
             if (s.has("visible")) style.visible = s.boolean("visible");
             if (s.has("clipped")) style.clipped = s.boolean("clipped");
             if (s.has("transfer_function"))
@@ -435,8 +447,8 @@ void readFade(Reader r, FadeSpec& fade)
 {
     if (!r.has("labels")) r.failHere("needs \"labels\": the focus labels");
     fade.labels = r.labelIds("labels");
-    if (r.has("width_mm")) fade.widthMm = float(r.number("width_mm", 0.1, 500.0));
-    if (r.has("context")) fade.context = float(r.number("context", 0.0, 1.0));
+    if (r.has("width_mm")) fade.widthMm = r.floatNumber("width_mm", 0.1, 500.0);
+    if (r.has("context")) fade.context = r.floatNumber("context", 0.0, 1.0);
     if (r.has("resolution")) fade.resolution = r.integer("resolution", 4, 1024);
     r.finish();
 }
@@ -541,7 +553,7 @@ void applyPreset(const fs::path& file, SceneSpec& spec)
                 throw Error(file.string() + ": " + e.what());
             }
         }
-        if (s.has("step")) spec.render.stepVoxels = float(s.number("step", 0.01, 8.0));
+        if (s.has("step")) spec.render.stepVoxels = s.floatNumber("step", 0.01, 8.0);
         if (s.has("shading")) spec.render.shading = s.boolean("shading");
         if (s.has("background")) spec.render.background = s.colour("background");
         s.finish();

@@ -512,17 +512,6 @@ std::string floatText(float value)
     return std::string(buffer, result.ptr);
 }
 
-void requireFinite(double value, const std::string& field)
-{
-    if (!std::isfinite(value)) throw SpecError(field, formatNumbers({value}) + " is not finite");
-}
-
-void requirePositive(double value, const std::string& field)
-{
-    if (!(std::isfinite(value) && value > 0.0))
-        throw SpecError(field, formatNumbers({value}) + " is not a finite number above 0");
-}
-
 void requireRange(double value, double lo, double hi, const std::string& field)
 {
     if (!(value >= lo && value <= hi))
@@ -545,8 +534,9 @@ void checkTransferFunction(const TransferFunctionSpec& tf)
                         "the transfer function has control points in scanner units; give a "
                         "preset too to lay one over a window",
                         "transfer_function.preset");
-    if (tf.window) requirePositive(*tf.window, "transfer_function.window");
-    if (tf.level) requireFinite(*tf.level, "transfer_function.level");
+    // The ranges a preset may hold (docs/presets.md), so that every spec saved loads back.
+    if (tf.window) requireRange(*tf.window, 1e-9, 1e30, "transfer_function.window");
+    if (tf.level) requireRange(*tf.level, -1e30, 1e30, "transfer_function.level");
 }
 
 /// The sample step and the orbit camera.
@@ -555,9 +545,9 @@ void checkView(const RenderSpec& render, const CameraSpec& camera)
     // A float, compared as one: the step 0.01 of a preset or a flag is 0.01f.
     if (!(render.stepVoxels >= 0.01f && render.stepVoxels <= 8.0f))
         throw SpecError("render.step", floatText(render.stepVoxels) + " is outside 0.01 .. 8");
-    requireFinite(camera.azimuthDeg, "camera.azimuth");
+    requireRange(camera.azimuthDeg, -3600.0, 3600.0, "camera.azimuth");
     requireRange(camera.elevationDeg, -90.0, 90.0, "camera.elevation");
-    requirePositive(camera.zoom, "camera.zoom");
+    requireRange(camera.zoom, 1e-3, 1e3, "camera.zoom");
 }
 
 /// How clip geometry is made: the clip volume's resolution, the smoothing and decimation of

@@ -84,6 +84,25 @@ protected:
         return std::make_unique<ViewerSession>(options_, scene::build(options_));
     }
 
+    /// The 32^3 phantom's volume: other data to open.
+    static void writeSmallVolume(const fs::path& path)
+    {
+        const io::Phantom small = io::makePhantom(32);
+        io::RawImage volume = rawOf(small.volume.grid, small.volume.stored);
+        volume.slope = small.volume.scale;
+        volume.intercept = small.volume.offset;
+        io::writeNifti(volume, path);
+    }
+
+    /// A second label map on the phantom's grid: label 40 in its first two slices.
+    static void writeMoreLabels(const fs::path& path)
+    {
+        const io::Phantom phantom = io::makePhantom(64);
+        std::vector<std::uint16_t> more(phantom.labels.labels.size(), 0);
+        std::fill(more.begin(), more.begin() + 64 * 64 * 2, std::uint16_t(40));
+        io::writeNifti(rawOf(phantom.labels.grid, more), path);
+    }
+
     /// What `volclip render` makes of the session's spec: the same picture when the spec is the
     /// truth.
     io::Image renderedFromOptions(const scene::SceneSpec& options)
@@ -574,11 +593,7 @@ TEST_F(ViewerSessionGLTest, ADragIsOneStepAndUndoRestoresThePictureByteForByte)
 
 TEST_F(ViewerSessionGLTest, OpeningOtherDataIsAStepThatUndoReopensTheDataBefore)
 {
-    const io::Phantom small = io::makePhantom(32);
-    io::RawImage volume = rawOf(small.volume.grid, small.volume.stored);
-    volume.slope = small.volume.scale;
-    volume.intercept = small.volume.offset;
-    io::writeNifti(volume, dir_ / "small.nii.gz");
+    writeSmallVolume(dir_ / "small.nii.gz");
     auto session = open();
     session->commitStep();
     const scene::SceneSpec spec = session->currentSpec();
@@ -612,11 +627,7 @@ TEST_F(ViewerSessionGLTest, OpeningOtherDataIsAStepThatUndoReopensTheDataBefore)
 
 TEST_F(ViewerSessionGLTest, DataOpenedWhileAnUndoBuildsItsSceneLeavesUndoAndRedoWorking)
 {
-    const io::Phantom small = io::makePhantom(32);
-    io::RawImage volume = rawOf(small.volume.grid, small.volume.stored);
-    volume.slope = small.volume.scale;
-    volume.intercept = small.volume.offset;
-    io::writeNifti(volume, dir_ / "small.nii.gz");
+    writeSmallVolume(dir_ / "small.nii.gz");
     fs::copy_file(dir_ / "small.nii.gz", dir_ / "third.nii.gz");
     auto session = open();
     session->commitStep();
@@ -672,10 +683,7 @@ TEST_F(ViewerSessionGLTest, EveryBuildGoesThroughTheBuilderOfTheSceneAndReusesWh
     EXPECT_EQ(counts().labelReads, 1);
     EXPECT_EQ(counts().tagBuilds, 1);
     // A second label map opened onto the volume shown reads that map alone.
-    const io::Phantom phantom = io::makePhantom(64);
-    std::vector<std::uint16_t> more(phantom.labels.labels.size(), 0);
-    std::fill(more.begin(), more.begin() + 64 * 64 * 2, std::uint16_t(40)); // two slices
-    io::writeNifti(rawOf(phantom.labels.grid, more), dir_ / "more.nii.gz");
+    writeMoreLabels(dir_ / "more.nii.gz");
     session.commitStep();
     session.openAs(dir_ / "more.nii.gz", DataKind::LabelMap);
     session.waitIdle();
@@ -693,11 +701,7 @@ TEST_F(ViewerSessionGLTest, EveryBuildGoesThroughTheBuilderOfTheSceneAndReusesWh
 
 TEST_F(ViewerSessionGLTest, AScenesBuildThatIsNotShownLeavesTheBuilderWithTheSceneShown)
 {
-    const io::Phantom small = io::makePhantom(32);
-    io::RawImage volume = rawOf(small.volume.grid, small.volume.stored);
-    volume.slope = small.volume.scale;
-    volume.intercept = small.volume.offset;
-    io::writeNifti(volume, dir_ / "small.nii.gz");
+    writeSmallVolume(dir_ / "small.nii.gz");
     auto builder = std::make_shared<scene::SceneBuilder>();
     ViewerSession session(options_, builder->build(options_), builder);
     // The GPU refuses the 32^3 volume's scene.
@@ -764,10 +768,7 @@ TEST_F(ViewerSessionGLTest, OpeningALabelMapOntoTheVolumeShownKeepsTheWindowShow
     session.setTfPoints(session.scene().tf.points);
     session.waitIdle();
     const volclip::render::Window shown = session.window();
-    const io::Phantom phantom = io::makePhantom(64);
-    std::vector<std::uint16_t> more(phantom.labels.labels.size(), 0);
-    std::fill(more.begin(), more.begin() + 64 * 64 * 2, std::uint16_t(40));
-    io::writeNifti(rawOf(phantom.labels.grid, more), dir_ / "more.nii.gz");
+    writeMoreLabels(dir_ / "more.nii.gz");
     session.openAs(dir_ / "more.nii.gz", DataKind::LabelMap);
     session.waitIdle();
     ASSERT_TRUE(session.openError().empty()) << session.openError();

@@ -120,6 +120,37 @@ TEST(ValidateTest, EachProblemNamesItsField)
         << "the field given is the one named";
 }
 
+TEST(ValidateTest, EverySpecItAcceptsAtTheBoundsSavesAndLoadsBackEqual)
+{
+    // The bounds of validate are a preset's: what a front end accepts, a preset holds.
+    const std::vector<std::function<void(scene::SceneSpec&)>> cases = {
+        [](scene::SceneSpec& s) { s.render.stepVoxels = 0.01f; },
+        [](scene::SceneSpec& s) { s.render.stepVoxels = 8.0f; },
+        [](scene::SceneSpec& s) { s.camera.azimuthDeg = -3600.0; },
+        [](scene::SceneSpec& s) { s.camera.zoom = 1e-3; },
+        [](scene::SceneSpec& s) { s.camera.zoom = 1e3; },
+        [](scene::SceneSpec& s) { s.tf.window = 1e-9; },
+        [](scene::SceneSpec& s) { s.tf.level = -1e30; },
+        [](scene::SceneSpec& s) {
+            s.clip.objects = {scene::ClipObjectSpec::ofShape(
+                volclip::segmentation::Shape::parse("sphere:0,0,0,5"))};
+            s.clip.overlayOpacity = 0.01f;
+        },
+    };
+    const fs::path file = test::scratchDir("SpecBounds") / "bounds.json";
+    for (std::size_t i = 0; i < cases.size(); ++i) {
+        scene::SceneSpec spec;
+        cases[i](spec);
+        ASSERT_NO_THROW(scene::validate(spec, false)) << "case " << i;
+        scene::savePreset(spec, file);
+        scene::SceneSpec loaded;
+        ASSERT_NO_THROW(loaded = scene::loadPreset(file)) << "case " << i;
+        EXPECT_TRUE(loaded.render == spec.render && loaded.camera == spec.camera &&
+                    loaded.tf == spec.tf && loaded.clip.overlayOpacity == spec.clip.overlayOpacity)
+            << "case " << i;
+    }
+}
+
 TEST(ValidateTest, ValuesOutOfRangeNameTheirPresetKeys)
 {
     // Each change of a valid spec, and the field it must be refused for.
@@ -132,8 +163,10 @@ TEST(ValidateTest, ValuesOutOfRangeNameTheirPresetKeys)
         {"render.step", [](scene::SceneSpec& s) { s.render.stepVoxels = 9.0f; }},
         {"render.step", [](scene::SceneSpec& s) { s.render.stepVoxels = float(kNaN); }},
         {"camera.azimuth", [](scene::SceneSpec& s) { s.camera.azimuthDeg = kNaN; }},
+        {"camera.azimuth", [](scene::SceneSpec& s) { s.camera.azimuthDeg = 4000.0; }},
         {"camera.elevation", [](scene::SceneSpec& s) { s.camera.elevationDeg = 120.0; }},
         {"camera.zoom", [](scene::SceneSpec& s) { s.camera.zoom = 0.0; }},
+        {"camera.zoom", [](scene::SceneSpec& s) { s.camera.zoom = 2000.0; }},
         {"clip.resolution", [](scene::SceneSpec& s) { s.clip.resolution = 2048; }},
         {"clip.smooth_iterations", [](scene::SceneSpec& s) { s.clip.smoothIterations = -1; }},
         {"clip.decimate", [](scene::SceneSpec& s) { s.clip.decimate = 0.0001; }},
