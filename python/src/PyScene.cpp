@@ -102,6 +102,10 @@ std::string PyScene::pythonField(const std::string& field) const
 
 Error PyScene::pythonError(const scene::SpecError& e) const
 {
+    // A preset's scene: all but render()'s camera comes from the file (as the CLI names it).
+    if (!presetFile.empty() && e.field().rfind("camera.", 0) != 0)
+        return Error(presetFile.string() + ": " + e.field() + ": " + e.problem() +
+                     (e.needed().empty() ? "" : " (" + e.needed() + ")"));
     // A missing field that is an argument of Scene() is one to give: "(labels=)". Another
     // (label_table, which load_labels takes) is named as the spec names it.
     const std::string neededField = pythonField(e.needed());

@@ -11,6 +11,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -33,6 +34,8 @@ public:
     std::vector<std::shared_ptr<PyClip>>
         clips; ///< live: their transform and mode are read per render
     bool liveClips = false;
+    /// from_preset's file: what it sets is named as the preset's key, with the file.
+    std::filesystem::path presetFile;
     std::vector<std::size_t> objectClip; ///< clip.objects[i] is clips[objectClip[i]]
     std::vector<std::size_t> planeClip;  ///< clip.planes[i] is clips[planeClip[i]]
 

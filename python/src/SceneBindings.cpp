@@ -270,6 +270,7 @@ void addSceneConstruction(SceneClass& sceneClass)
                     throw FileMissing(given);
                 const fs::path file = scene::findPreset(fileOrName, "preset");
                 s->spec = scene::loadPreset(file);
+                s->presetFile = file;
                 s->liveClips = false;
                 buildFirst(*s, progress);
                 return s;

@@ -116,3 +116,14 @@ def test_a_bad_measurement_is_refused_naming_its_key(measurement, key, ch2, volc
     assert key in result.stderr and "bad.json" in result.stderr, result.stderr
     assert len(result.stderr.strip().splitlines()) == 1, result.stderr
     assert not output.exists()
+
+
+def test_a_presets_scene_names_the_file_and_key_of_a_part_it_cannot_build(volclip, ch2, tmp_path):
+    """What Scene.from_preset refuses came from the file: the message names it and the preset's
+    key, as `volclip render --preset` does, not Scene()'s arguments."""
+    preset = write_preset(tmp_path / "fading.json", ch2, fade={"labels": "37"})
+    with pytest.raises(volclip.Error) as raised:
+        volclip.Scene.from_preset(str(preset))
+    message = str(raised.value)
+    assert message.startswith(str(preset) + ": fade"), message
+    assert "(labels)" in message and "=" not in message, message
