@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <csignal>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -35,15 +36,19 @@ CliRun runVolclip(const fs::path& folder, const std::string& arguments, const st
     // Debian's xvfb-run now and then fails to remove its own temporary folder after the command
     // ended, and then exits 5 in place of the command's exit code ("xvfb-run: error: problem
     // while cleaning up temporary directory"; seen in CI under load). That run says nothing of
-    // volclip: it runs again (the scripts are deterministic), twice at most.
+    // volclip: it runs again (the scripts are deterministic), four times at most, after a pause
+    // that lets the load that caused it pass.
     CliRun run;
-    for (int attempt = 0; attempt < 3; ++attempt) {
+    for (int attempt = 0; attempt < 5; ++attempt) {
         run = runVolclipOnce(folder, arguments, prefix, timeoutSeconds);
         const bool xvfbCleanup =
             run.exitCode == 5 &&
             run.err.find("xvfb-run: error: problem while cleaning up temporary directory") !=
                 std::string::npos;
         if (!xvfbCleanup) break;
+        std::fprintf(stderr, "xvfb-run failed to clean up after `%s`: running it again\n",
+                     arguments.c_str());
+        std::this_thread::sleep_for(std::chrono::seconds(1));
     }
     return run;
 }

@@ -455,7 +455,7 @@ TEST(ViewerFramesTest, ProbePointReadsWhatHoveringThereShowsAndRefusesAPointOffI
     // A point off the view, or a view that is not one, is the script's error.
     for (const std::string bad : {"probe-point 1 1 coronal", "probe-point 900 100 3d"}) {
         run = runViewerScript(dir, bad + "\n", arguments);
-        EXPECT_EQ(run.exitCode, 2) << bad;
+        EXPECT_EQ(run.exitCode, 2) << bad << "\n" << run.err;
         EXPECT_NE(run.err.find("s.txt:1: probe-point"), std::string::npos) << run.err;
     }
 }
