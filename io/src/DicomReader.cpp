@@ -1251,8 +1251,8 @@ std::uint32_t bigUint(const std::vector<std::uint8_t>& bytes, std::size_t at, st
 }
 
 /// The frame header of a JPEG (ITU T.81 §B.2.2: SOFn) or JPEG-LS (T.87 §C.2.2: SOF55)
-/// codestream: precision, lines, samples per line, components. Empty when there is none
-/// before the first scan.
+/// codestream: precision, lines, samples per line, components. Empty unless the markers from
+/// the start to the first scan are well formed and hold exactly one frame header.
 struct FrameHeader {
     int marker = 0;
     int precision = 0;
@@ -1264,6 +1264,7 @@ struct FrameHeader {
 std::optional<FrameHeader> jpegFrameHeader(const std::vector<std::uint8_t>& data)
 {
     if (data.size() < 4 || data[0] != 0xff || data[1] != 0xd8) return std::nullopt;
+    std::optional<FrameHeader> found;
     std::size_t at = 2;
     while (at + 4 <= data.size()) {
         if (data[at] != 0xff) return std::nullopt;
@@ -1276,25 +1277,31 @@ std::optional<FrameHeader> jpegFrameHeader(const std::vector<std::uint8_t>& data
             at += 2;
             continue;
         }
-        if (marker == 0xda || marker == 0xd9) return std::nullopt; // a scan or the end first
+        if (marker == 0xda || marker == 0xd9) break; // a scan or the end
+        // 0x02-0xbf are reserved (T.81 Table B.1), and 0x00 only stuffs entropy-coded data:
+        // no marker of a header. libjpeg skips such bytes, and GDCM's codec then asserts.
+        if (marker < 0xc0) return std::nullopt;
         const std::size_t length = bigUint(data, at + 2, 2);
+        if (length < 2 || at + 2 + length > data.size()) return std::nullopt;
         const bool frame = (marker >= 0xc0 && marker <= 0xcf && marker != 0xc4 && marker != 0xc8 &&
                             marker != 0xcc) ||
                            marker == 0xf7;
         if (frame) {
-            if (length < 8 || at + 2 + length > data.size()) return std::nullopt;
+            if (length < 8 || found) return std::nullopt;
             FrameHeader header;
             header.marker = marker;
             header.precision = data[at + 4];
             header.rows = bigUint(data, at + 5, 2);
             header.columns = bigUint(data, at + 7, 2);
             header.components = data[at + 9];
-            return header;
+            found = header;
         }
-        if (length < 2) return std::nullopt;
         at += 2 + length;
     }
-    return std::nullopt;
+    // The frame header, then well-formed marker segments up to the first scan.
+    if (!found || at + 4 > data.size() || data[at] != 0xff || data[at + 1] != 0xda)
+        return std::nullopt;
+    return found;
 }
 
 /// The image and tile size of a JPEG 2000 codestream (ISO 15444-1 §A.5.1: SIZ right after
