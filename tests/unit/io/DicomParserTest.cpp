@@ -531,6 +531,30 @@ TEST(DicomParserTest, CodestreamsUnlikeTheHeaderAreRefusedBeforeTheCodec)
     }
 }
 
+// What DicomFuzzer found: a reserved marker (T.81 Table B.1: 0x02-0xbf) right after a JPEG frame
+// header. libjpeg skips it, and GDCM's 12-bit codec then asserts and aborts the process; the
+// reader refuses the codestream before GDCM sees it.
+TEST(DicomParserTest, AReservedMarkerAfterTheJpegFrameHeaderIsRefusedBeforeTheCodec)
+{
+    VOLCLIP_REQUIRE_PYDICOM_FILE(kPydicomFiles / "JPGExtended.dcm");
+    Bytes bytes = test::readBytes(kPydicomFiles / "JPGExtended.dcm");
+    const std::size_t frame = find(bytes, {0xff, 0xc1}, dataSetStart(bytes)); // SOF1, 12-bit
+    ASSERT_LT(frame + 4, bytes.size());
+    const std::size_t next = frame + 2 + (std::size_t(bytes[frame + 2]) << 8 | bytes[frame + 3]);
+    ASSERT_LT(next + 1, bytes.size());
+    ASSERT_EQ(bytes[next], 0xff) << "the frame header is followed by a marker";
+    const fs::path path = test::scratchDir("dicom-parser-reserved-marker") / "JPGExtended.dcm";
+    for (const std::uint8_t reserved :
+         {std::uint8_t(0x02), std::uint8_t(0x4f), std::uint8_t(0xbf)}) {
+        SCOPED_TRACE(int(reserved));
+        bytes[next + 1] = reserved;
+        test::writeBytes(path, bytes);
+        expectError(
+            [&] { io::readImage(path); }, "JPGExtended.dcm",
+            "cannot decode the JPEG pixel data (no JPEG frame header before its first scan)");
+    }
+}
+
 // Real files edited as damage and fuzzers edit them: one byte inverted at each place of the
 // header and at places of the pixel data, and the file cut at many lengths. Each is read (an
 // image the size its header says) or refused on one line naming the file; none crashes. A file
