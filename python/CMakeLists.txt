@@ -28,6 +28,7 @@ pybind11_add_module(volclip_python MODULE NO_EXTRAS
     src/Data.cpp
     src/ClipBindings.cpp
     src/TagsBindings.cpp
+    src/OverlayBindings.cpp
     src/PyScene.cpp
     src/SceneBindings.cpp
     src/Gl.cpp

@@ -13,6 +13,7 @@ set(VOLCLIP_SHADER_FILES
     include/wireframe.glsl
     include/tags.glsl
     include/fade.glsl
+    include/overlay.glsl
     include/occupancy.glsl
     include/stages.glsl
     include/clip_depth_single.glsl
@@ -50,6 +51,7 @@ add_library(volclip_render_core
     core/src/RayGeometry.cpp
     core/src/Tags.cpp
     core/src/Fade.cpp
+    core/src/Overlay.cpp
     core/src/ClipObject.cpp
     core/src/ClipTransforms.cpp
     core/src/RayMeshIntersector.cpp
@@ -91,6 +93,7 @@ add_library(volclip_render
     src/DrawRects.cpp
     src/stages/TagStage.cpp
     src/stages/FadeStage.cpp
+    src/stages/OverlayStage.cpp
     src/stages/SliceCompositor.cpp
     src/stages/ClipStage.cpp
     src/clip/ClipTechniques.cpp

@@ -2,6 +2,7 @@
 add_library(volclip_scene
     src/Text.cpp
     src/Scene.cpp
+    src/Overlays.cpp
     src/Preset.cpp
     src/LabelSelection.cpp
     src/ImageInfo.cpp

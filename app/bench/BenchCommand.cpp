@@ -508,6 +508,15 @@ void addFadeRow(BenchRun& run)
     run.rayCaster.setFade({});
 }
 
+/// The scene's overlays, a row of their own against the same render without them.
+void addOverlayRow(BenchRun& run)
+{
+    run.rayCaster.setOverlays(run.scene.overlays);
+    run.addRow("overlays-" + std::to_string(run.scene.overlays.overlays.size()),
+               run.paired([&](bool on) { run.rayCaster.setOverlaysEnabled(on); }));
+    run.rayCaster.setOverlays({});
+}
+
 /// VTK's row of the scene (`name` "no-clip" for none of `clipping`): its fps.
 double addVtkRow(BenchRun& run, const std::string& name, const PeerClipping& clipping = {})
 {
@@ -623,7 +632,8 @@ int runRenderBench(const BenchOptions& options, const CLI::App& command)
     checkClipRows(options);
     PipelineSeconds seconds;
     const auto loadStart = Clock::now();
-    // The tags are a row of their own (against the same render without them).
+    // The tags, fading and overlays are rows of their own (against the same render without
+    // them): the scene's overlays reach the ray caster in their row alone.
     const scene::SceneSpec spec = options.scene.finish(SceneFlags::Checks::AllButTags);
     scene::SceneSpec sceneSpec = spec;
     const bool tagRow = sceneSpec.tags.enabled;
@@ -655,6 +665,7 @@ int runRenderBench(const BenchOptions& options, const CLI::App& command)
     if (options.clip) addClipRows(run);
     if (tagRow) addTagRow(run);
     if (!spec.fade.labels.empty()) addFadeRow(run);
+    if (!scene.overlays.empty()) addOverlayRow(run);
     if (!options.noVtk) addVtkRow(run, "no-clip");
     // --vs-vtk: two more scenes both ways, volclip's rows with their ratios over no clipping
     // and each scene's fps over VTK's.

@@ -94,14 +94,16 @@ CommandRunner addRenderCommand(CLI::App& root)
                      " layers; raise --clip-peel-layers for exact clipping");
         } else {
             const auto renderStart = Clock::now();
-            image =
-                reference::renderReference({*scene.volume, scene.tf, scene.camera, scene.settings,
-                                            scene.clips, scene.tags, scene.fade});
+            image = reference::renderReference(
+                {*scene.volume, scene.tf, scene.camera, scene.settings, scene.clips, scene.tags,
+                 scene.fade, reference::ReferenceClipping::AsTechniques, scene.overlays});
             renderSeconds = secondsSince(renderStart);
         }
         const AnnotateMode annotate = annotateModeNamed(options->annotate, "--annotate");
         const ViewAnnotations annotations = sceneAnnotations(scene, scene.camera, annotate);
-        if (annotate != AnnotateMode::Off) annotateImage(image, annotations);
+        // The colour bar is the spec's (--colour-bar), burnt in with --annotate off too.
+        const bool burnIn = annotate != AnnotateMode::Off || !annotations.colourBars.empty();
+        if (burnIn) annotateImage(image, annotations);
         io::writePng(image, options->output);
         std::cout << options->output << '\n';
         if (!options->savePreset.empty()) scene::savePreset(scene.spec, options->savePreset);
@@ -129,7 +131,7 @@ CommandRunner addRenderCommand(CLI::App& root)
                 {"prepare_s", prepareSeconds},
                 {"render_s", renderSeconds},
             };
-            if (annotate != AnnotateMode::Off) stats["annotations"] = annotationsJson(annotations);
+            if (burnIn) stats["annotations"] = annotationsJson(annotations);
             if (!scene.clips.empty()) {
                 stats["clip"] = {
                     {"objects", scene.clips.objects.size()},

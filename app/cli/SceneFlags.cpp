@@ -2,12 +2,14 @@
 
 #include "volclip/core/Error.h"
 #include "volclip/core/Message.h"
+#include "volclip/core/Text.h"
 #include "volclip/io/LabelTable.h"
 #include "volclip/scene/Preset.h"
 #include "volclip/scene/Text.h"
 #include "volclip/segmentation/LabelSelection.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <utility>
@@ -241,6 +243,112 @@ void addFadeFlags(CLI::App& command, SceneFlags& flags)
         ->check(CLI::Range(4, 1024));
 }
 
+void addOverlayFlags(CLI::App& command, SceneFlags& flags)
+{
+    command.add_option("--overlay", flags.overlayFiles,
+                       "an image shown in colour on the volume, on its own grid: a statistical "
+                       "map, a second modality (repeatable, up to " +
+                           std::to_string(render::kMaxOverlays) +
+                           "; NaN voxels have no value). The --overlay-* options below are "
+                           "given once for every overlay, or once for each");
+    command.add_option("--overlay-colours", flags.overlayColours,
+                       nameList<render::ColourMapName>("|") +
+                           " or a colour table file (.lut, .csv): the colours of values at and "
+                           "above 0 (default hot)");
+    command.add_option("--overlay-negative-colours", flags.overlayNegativeColours,
+                       "the same for values below 0 (default blue-green)");
+    command.add_option("--overlay-threshold", flags.overlayThresholds,
+                       "LO[,HI]: |value| below LO is transparent, above HI saturates (default: "
+                       "half the largest |value|, and the largest)");
+    command.add_option("--overlay-opacity", flags.overlayOpacities,
+                       "opacity per voxel's length, 0..1 (default 0.5)");
+    command.add_option("--overlay-frame", flags.overlayFrames,
+                       "of a 4D overlay, the frame to show, from 0 (required there)");
+    command
+        .add_option("--overlay-style", flags.overlayStyles,
+                    "blend (mixed into the volume sample by sample, default) or on-top (seen "
+                    "through the anatomy)")
+        ->check(CLI::IsMember(namesOf<render::OverlayMode>()));
+    command.add_flag("--overlay-unclipped", flags.overlayUnclipped,
+                     "clip objects leave the overlays whole");
+    command
+        .add_option_function<std::string>(
+            "--colour-bar",
+            [&flags](const std::string& text) { flags.spec.render.colourBar = text == "on"; },
+            "a colour bar of the overlays' maps and thresholds on the picture (on|off, default "
+            "off)")
+        ->check(CLI::IsMember({"on", "off"}));
+}
+
+/// `text` as one number (NaN and infinities included: validate names their flag), or an Error.
+double overlayNumber(const std::string& text, const std::string& flag, const char* expected)
+{
+    double value = 0.0;
+    const std::string part = trim(text);
+    const char* end = part.data() + part.size();
+    const auto result = std::from_chars(part.data(), end, value);
+    if (part.empty() || result.ec != std::errc{} || result.ptr != end)
+        throw Error(flag + " " + text + ": expected " + expected);
+    return value;
+}
+
+/// A per-overlay option's values for `count` overlays: none given, one for every overlay, or one
+/// for each; otherwise an Error naming the flag.
+std::vector<std::string> perOverlay(const std::vector<std::string>& given, std::size_t count,
+                                    const std::string& flag)
+{
+    if (given.empty()) return {};
+    if (count == 0) throw Error(flag + " needs --overlay");
+    if (given.size() == 1) return std::vector<std::string>(count, given.front());
+    if (given.size() == count) return given;
+    throw Error(flag + ": given " + std::to_string(given.size()) + " times for " +
+                std::to_string(count) + " overlay" + (count == 1 ? "" : "s") +
+                ": give it once (for every overlay) or once for each overlay");
+}
+
+/// The overlay options laid over `overlays` (the --overlay ones, else a preset's).
+void applyOverlayOptions(const SceneFlags& flags, std::vector<scene::OverlaySpec>& overlays)
+{
+    const std::size_t n = overlays.size();
+    if (flags.overlayUnclipped && n == 0) throw Error("--overlay-unclipped needs --overlay");
+    // Every option is checked for its count before any is applied: the first flag at fault.
+    const auto colours = perOverlay(flags.overlayColours, n, "--overlay-colours");
+    const auto negative = perOverlay(flags.overlayNegativeColours, n, "--overlay-negative-colours");
+    const auto thresholds = perOverlay(flags.overlayThresholds, n, "--overlay-threshold");
+    const auto opacities = perOverlay(flags.overlayOpacities, n, "--overlay-opacity");
+    const auto frames = perOverlay(flags.overlayFrames, n, "--overlay-frame");
+    const auto styles = perOverlay(flags.overlayStyles, n, "--overlay-style");
+    for (std::size_t i = 0; i < n; ++i) {
+        scene::OverlaySpec& overlay = overlays[i];
+        if (!colours.empty()) overlay.colours = colours[i];
+        if (!negative.empty()) overlay.negativeColours = negative[i];
+        if (!thresholds.empty()) {
+            const std::vector<std::string> parts = splitAt(thresholds[i], ',');
+            const char* expected = "LOW or LOW,HIGH, thresholds of |value|";
+            if (parts.size() > 2)
+                throw Error("--overlay-threshold " + thresholds[i] + ": expected " + expected);
+            overlay.low = float(overlayNumber(parts[0], "--overlay-threshold", expected));
+            overlay.high.reset();
+            if (parts.size() == 2)
+                overlay.high = float(overlayNumber(parts[1], "--overlay-threshold", expected));
+        }
+        if (!opacities.empty())
+            overlay.opacity =
+                float(overlayNumber(opacities[i], "--overlay-opacity", "a number 0..1"));
+        if (!frames.empty()) {
+            int frame = 0;
+            const std::string& text = frames[i];
+            const auto result = std::from_chars(text.data(), text.data() + text.size(), frame);
+            if (text.empty() || result.ec != std::errc{} || result.ptr != text.data() + text.size())
+                throw Error("--overlay-frame " + text + ": expected a frame number, from 0");
+            overlay.frame = frame;
+        }
+        if (!styles.empty())
+            overlay.mode = parseNamed<render::OverlayMode>(styles[i], "--overlay-style");
+        if (flags.overlayUnclipped) overlay.clipped = false;
+    }
+}
+
 } // namespace
 
 void addSceneFlags(CLI::App& command, SceneFlags& flags)
@@ -314,6 +422,7 @@ void addSceneFlags(CLI::App& command, SceneFlags& flags)
     addClipFlags(command, flags);
     addTagFlags(command, flags);
     addFadeFlags(command, flags);
+    addOverlayFlags(command, flags);
 }
 
 scene::SceneSpec SceneFlags::finish(Checks checks) const
@@ -378,6 +487,16 @@ scene::SceneSpec SceneFlags::finish(Checks checks) const
                                           std::pair{!tagColours.empty(), "--tag-colour"}})
             if (given) throw Error(std::string(flag) + " needs --tags on");
     }
+    // Overlays of the flags replace the preset's; the options lie over whichever there are.
+    if (!overlayFiles.empty()) {
+        out.overlays.clear();
+        for (const std::string& file : overlayFiles) {
+            scene::OverlaySpec overlay;
+            overlay.file = file;
+            out.overlays.push_back(overlay);
+        }
+    }
+    applyOverlayOptions(*this, out.overlays);
     // What the spec itself must be (its values, and fields that need others: --fade-width needs
     // --fade-labels), checked where every front end's specs are.
     try {
@@ -423,6 +542,17 @@ std::string flagForField(const std::string& field)
         {"fade.width_mm", "--fade-width"},
         {"fade.context", "--fade-context"},
         {"fade.resolution", "--fade-resolution"},
+        {"overlays.file", "--overlay"},
+        {"overlays.data", "--overlay"},
+        {"overlays.frame", "--overlay-frame"},
+        {"overlays.colours", "--overlay-colours"},
+        {"overlays.negative_colours", "--overlay-negative-colours"},
+        {"overlays.threshold", "--overlay-threshold"},
+        {"overlays.opacity", "--overlay-opacity"},
+        {"overlays.style", "--overlay-style"},
+        {"overlays.clipped", "--overlay-unclipped"},
+        {"overlays", "--overlay"},
+        {"render.colour_bar", "--colour-bar"},
     };
     std::string path;
     for (std::size_t i = 0; i < field.size(); ++i) {

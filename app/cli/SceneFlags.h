@@ -34,6 +34,16 @@ struct SceneFlags {
     std::vector<std::string> tagColours;     ///< --tag-colour IDS=COLOUR
     bool tagLabelsGiven = false;
     bool tagUnclippedGiven = false;
+    /// --overlay FILE (repeatable), and each overlay option as given: once (for every overlay)
+    /// or once for each overlay, in order.
+    std::vector<std::string> overlayFiles;
+    std::vector<std::string> overlayColours;
+    std::vector<std::string> overlayNegativeColours;
+    std::vector<std::string> overlayThresholds; ///< LO or LO,HI
+    std::vector<std::string> overlayOpacities;
+    std::vector<std::string> overlayFrames;
+    std::vector<std::string> overlayStyles;
+    bool overlayUnclipped = false; ///< for every overlay
 
     /// Which flag combinations finish() refuses: all of them, or (for bench, whose tag rows
     /// take the tag flags with or without --tags and --labels) all but those of the tags.
@@ -41,7 +51,7 @@ struct SceneFlags {
 
     /// The spec the flags ask for, the preset's under them. Throws Error naming the flag for
     /// flags that do not fit (--clip-op with a preset's objects, --tag-labels without --tags on,
-    /// ...).
+    /// an overlay option without an overlay or given neither once nor once per overlay, ...).
     scene::SceneSpec finish(Checks checks = Checks::All) const;
 };
 

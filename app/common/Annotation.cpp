@@ -8,6 +8,7 @@
 #include <cfloat>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <utility>
 
@@ -143,6 +144,24 @@ void drawLegend(ImDrawList* draw, ImVec2 topLeft, ImVec2 size,
         draw->AddText(font, fontSize, ImVec2(x + 16 * scale, y), IM_COL32(200, 200, 200, 230),
                       more.c_str());
     }
+}
+
+// The colour bars' measures at scale 1 (pixels): a bar's width, the room right of it for its
+// labels (ten characters of the 7-pixel-wide ProggyClean), the line above it for the overlay's
+// name, and the gap between its positive and negative bars.
+constexpr float kBarWidth = 12.0f;
+constexpr float kBarLabelGap = 4.0f;
+constexpr float kBarLabelWidth = 70.0f;
+constexpr float kBarColumn = kBarWidth + kBarLabelGap + kBarLabelWidth + 6.0f;
+constexpr float kBarNameLine = kFontPixels + 3.0f;
+constexpr float kBarGap = 8.0f;
+
+/// "3", "-4.5", "1.2e+03": a threshold as a label.
+std::string thresholdText(float value)
+{
+    char text[32];
+    std::snprintf(text, sizeof text, "%.3g", double(value));
+    return text;
 }
 
 /// A vertex of Dear ImGui's draw data, unpacked.
@@ -319,12 +338,143 @@ std::vector<LegendEntry> tagLegend(const render::TagSet& tags)
     return legend;
 }
 
+std::vector<ColourBar> colourBars(const render::OverlaySet& overlays,
+                                  const std::vector<scene::OverlaySpec>& specs)
+{
+    std::vector<ColourBar> bars;
+    const bool named = specs.size() == overlays.overlays.size();
+    for (std::size_t i = 0; i < overlays.overlays.size(); ++i) {
+        const render::Overlay& overlay = overlays.overlays[i];
+        ColourBar bar;
+        bar.name = named && !specs[i].file.empty() ? specs[i].file.filename().string()
+                                                   : "overlay " + std::to_string(i + 1);
+        bar.low = overlay.low;
+        bar.high = overlay.high;
+        bar.positive = overlay.positive;
+        if (overlay.volume && overlay.volume->hasNegative) bar.negative = overlay.negative;
+        if (named) {
+            bar.colours = specs[i].colours;
+            if (bar.negative) bar.negativeColours = specs[i].negativeColours;
+        }
+        bars.push_back(std::move(bar));
+    }
+    return bars;
+}
+
+ColourBarFrame colourBarFrame3D(glm::vec2 topLeft, glm::vec2 size, float scale)
+{
+    // Below the two lines of frame time and error at the top left, above the orientation cube
+    // (centred 40 pixels above the foot, its letters reaching 60); room for a negative bar too.
+    const float top = 44.0f * scale;
+    const float bottom = 72.0f * scale;
+    const float room =
+        size.y - top - bottom - (kBarNameLine + kBarGap + 0.5f * kFontPixels) * scale;
+    ColourBarFrame frame;
+    frame.origin = glm::round(topLeft + glm::vec2(10.0f * scale, top));
+    frame.length = std::round(std::clamp(0.5f * room, 12.0f * scale, 120.0f * scale));
+    frame.scale = scale;
+    return frame;
+}
+
+std::vector<ColourBarPlace> colourBarPlaces(const std::vector<ColourBar>& bars,
+                                            const ColourBarFrame& frame)
+{
+    const float s = frame.scale;
+    const int length = std::max(1, int(std::lround(frame.length)));
+    const int width = std::max(1, int(std::lround(kBarWidth * s)));
+    const int labelLeft = width + int(std::lround(kBarLabelGap * s));
+    const int labelWidth = int(std::lround(kBarLabelWidth * s));
+    const int labelHeight = int(std::lround(kFontPixels * s)) + 1;
+    // Each label lies inside its bar's length, against the end it names, so that the labels of
+    // the two bars' facing ends (low and -low) stay apart across the gap between them.
+    const auto labelBox = [&](glm::ivec2 barMin, int y, bool atTop) {
+        const int from = atTop ? y : y - labelHeight;
+        return std::pair{glm::ivec2(barMin.x + labelLeft, from),
+                         glm::ivec2(barMin.x + labelLeft + labelWidth, from + labelHeight)};
+    };
+    std::vector<ColourBarPlace> places;
+    for (std::size_t i = 0; i < bars.size(); ++i) {
+        ColourBarPlace place;
+        const int x = int(std::lround(frame.origin.x + float(i) * kBarColumn * s));
+        const int top = int(std::lround(frame.origin.y + kBarNameLine * s));
+        place.positiveMin = {x, top};
+        place.positiveMax = {x + width, top + length};
+        place.labelBoxes.push_back(labelBox(place.positiveMin, top, true));
+        place.labelBoxes.push_back(labelBox(place.positiveMin, top + length, false));
+        if (bars[i].negative) {
+            place.hasNegative = true;
+            const int negativeTop = top + length + int(std::lround(kBarGap * s));
+            place.negativeMin = {x, negativeTop};
+            place.negativeMax = {x + width, negativeTop + length};
+            place.labelBoxes.push_back(labelBox(place.negativeMin, negativeTop, true));
+            place.labelBoxes.push_back(labelBox(place.negativeMin, negativeTop + length, false));
+        }
+        places.push_back(std::move(place));
+    }
+    return places;
+}
+
+glm::vec3 colourBarRowColour(const render::ColourMap& map, int row, int length, bool negative)
+{
+    // The row's centre: the positive bar's top row is its high end, the negative bar's its -low.
+    const float along = (float(row) + 0.5f) / float(std::max(length, 1));
+    return map.at(negative ? along : 1.0f - along);
+}
+
+void drawColourBars(ImDrawList* draw, const std::vector<ColourBar>& bars,
+                    const ColourBarFrame& frame)
+{
+    const std::vector<ColourBarPlace> places = colourBarPlaces(bars, frame);
+    ImFont* font = ImGui::GetFont();
+    const float fontSize = kFontPixels * frame.scale;
+    const ImU32 text = IM_COL32(255, 255, 255, 230);
+    // One rectangle of one colour per pixel row: the bar shows the map as the renderers look it
+    // up, not a linear blend between a few stops.
+    const auto bar = [&](const render::ColourMap& map, glm::ivec2 low, glm::ivec2 high,
+                         bool negative) {
+        const int length = high.y - low.y;
+        for (int row = 0; row < length; ++row) {
+            const glm::ivec3 c(glm::round(
+                glm::clamp(colourBarRowColour(map, row, length, negative), 0.0f, 1.0f) * 255.0f));
+            draw->AddRectFilled(ImVec2(float(low.x), float(low.y + row)),
+                                ImVec2(float(high.x), float(low.y + row + 1)),
+                                IM_COL32(c.r, c.g, c.b, 255));
+        }
+        draw->AddRect(ImVec2(float(low.x - 1), float(low.y - 1)),
+                      ImVec2(float(high.x + 1), float(high.y + 1)), IM_COL32(0, 0, 0, 200));
+    };
+    const auto label = [&](const std::pair<glm::ivec2, glm::ivec2>& box, const std::string& line) {
+        draw->AddText(font, fontSize, ImVec2(float(box.first.x), float(box.first.y)), text,
+                      line.c_str());
+    };
+    for (std::size_t i = 0; i < bars.size(); ++i) {
+        const ColourBar& b = bars[i];
+        const ColourBarPlace& place = places[i];
+        // The name as far as it fits the column.
+        const std::size_t fits = std::size_t(std::max(1.0f, (kBarColumn - 6.0f) / 7.0f));
+        const std::string name = b.name.size() > fits ? b.name.substr(0, fits - 1) + "~" : b.name;
+        draw->AddText(font, fontSize, ImVec2(float(place.positiveMin.x), frame.origin.y), text,
+                      name.c_str());
+        bar(b.positive, place.positiveMin, place.positiveMax, false);
+        label(place.labelBoxes[0], thresholdText(b.high));
+        label(place.labelBoxes[1], thresholdText(b.low));
+        if (place.hasNegative) {
+            bar(*b.negative, place.negativeMin, place.negativeMax, true);
+            label(place.labelBoxes[2], thresholdText(-b.low));
+            label(place.labelBoxes[3], thresholdText(-b.high));
+        }
+    }
+}
+
 ViewAnnotations sceneAnnotations(const scene::Scene& scene, const render::OrbitCamera& camera,
                                  AnnotateMode mode)
 {
     ViewAnnotations annotations;
     annotations.viewRotation = glm::dmat3(camera.viewFromWorld());
     annotations.cube = mode != AnnotateMode::Off;
+    // Asked for by the spec, not by --annotate: a picture of a statistical map needs its scale.
+    if (scene.spec.render.colourBar)
+        annotations.colourBars = colourBars(scene.overlays, scene.spec.overlays);
     if (mode == AnnotateMode::Off) return annotations;
     annotations.cornerLines = cornerLines(scene, mode == AnnotateMode::Anonymous);
     annotations.legend = tagLegend(scene.tags);
@@ -339,6 +489,10 @@ void drawAnnotations(ImDrawList* draw, ImVec2 topLeft, ImVec2 size,
                             ImVec2(topLeft.x + 40.0f * scale, topLeft.y + size.y - 40.0f * scale),
                             18.0f * scale, annotations.viewRotation, scale);
     drawLegend(draw, topLeft, size, annotations.legend, scale);
+    if (!annotations.colourBars.empty())
+        drawColourBars(
+            draw, annotations.colourBars,
+            colourBarFrame3D(glm::vec2(topLeft.x, topLeft.y), glm::vec2(size.x, size.y), scale));
     ImFont* font = ImGui::GetFont();
     const float fontSize = kFontPixels * scale;
     float y = topLeft.y + 6.0f * scale;
@@ -403,12 +557,21 @@ nlohmann::json annotationsJson(const ViewAnnotations& annotations)
     for (const LegendEntry& entry : annotations.legend)
         legend.push_back(
             {{"name", entry.name}, {"colour", {entry.colour.r, entry.colour.g, entry.colour.b}}});
+    nlohmann::json bars = nlohmann::json::array();
+    for (const ColourBar& bar : annotations.colourBars)
+        bars.push_back({{"overlay", bar.name},
+                        {"low", bar.low},
+                        {"high", bar.high},
+                        {"colours", bar.colours},
+                        {"negative_colours", bar.negative ? nlohmann::json(bar.negativeColours)
+                                                          : nlohmann::json(nullptr)}});
     return {{"corner_text", annotations.cornerLines},
             {"orientation", annotations.cube ? cubeFacesTowardCamera(annotations.viewRotation)
                                              : std::vector<std::string>{}},
             {"legend", legend},
             // A perspective view has no one scale: a bar would be true at one depth only.
-            {"scale_bar", false}};
+            {"scale_bar", false},
+            {"colour_bars", bars}};
 }
 
 } // namespace volclip::app

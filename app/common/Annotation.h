@@ -1,6 +1,7 @@
 #pragma once
 
 #include "volclip/io/Image.h"
+#include "volclip/render/Overlay.h"
 #include "volclip/render/Tags.h"
 #include "volclip/scene/Scene.h"
 
@@ -8,7 +9,9 @@
 #include <imgui.h>
 #include <nlohmann/json.hpp>
 
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace volclip::app {
@@ -40,6 +43,58 @@ struct LegendEntry {
 /// The legend of a tag set: each visible tag with some opacity, in tag order.
 std::vector<LegendEntry> tagLegend(const render::TagSet& tags);
 
+/// The colour bar of one overlay: its map from the low threshold (bottom) to the high one (top),
+/// and for an overlay with values below 0 its negative map below that, from -low (top) to -high
+/// (bottom).
+struct ColourBar {
+    std::string name; ///< the overlay's file name, without its folder
+    float low = 0.0f;
+    float high = 1.0f;
+    render::ColourMap positive;
+    std::optional<render::ColourMap> negative; ///< when the overlay has values below 0
+    /// The spec's names of the maps (a built-in name or a colour table file), for sidecars.
+    std::string colours;
+    std::string negativeColours;
+};
+
+/// The colour bars of a scene's overlays, one per overlay in order; `specs` (the scene's spec's
+/// overlays, the same in number) name them, and may be empty.
+std::vector<ColourBar> colourBars(const render::OverlaySet& overlays,
+                                  const std::vector<scene::OverlaySpec>& specs);
+
+/// Where colour bars go: the top left of their first column (window or picture pixels), the
+/// length of one bar, and the interface scale. Each bar is a column of its own, left to right.
+struct ColourBarFrame {
+    glm::vec2 origin{0.0f};
+    float length = 100.0f;
+    float scale = 1.0f;
+};
+
+/// The colour bars' place in a 3D view's rectangle: down its left edge, below the frame time the
+/// viewer writes at the top left and above the orientation cube.
+ColourBarFrame colourBarFrame3D(glm::vec2 topLeft, glm::vec2 size, float scale);
+
+/// Where one colour bar is drawn, in whole pixels: its bars ([min, max), rows of one colour each,
+/// the top row the high end of the positive bar and the -low end of the negative one) and the
+/// boxes its threshold labels are written in (high, low, then -low, -high), right of the bar
+/// within its length, each against the end it names.
+struct ColourBarPlace {
+    glm::ivec2 positiveMin{0}, positiveMax{0};
+    bool hasNegative = false;
+    glm::ivec2 negativeMin{0}, negativeMax{0};
+    std::vector<std::pair<glm::ivec2, glm::ivec2>> labelBoxes;
+};
+std::vector<ColourBarPlace> colourBarPlaces(const std::vector<ColourBar>& bars,
+                                            const ColourBarFrame& frame);
+
+/// The colour of pixel row `row` of a bar `length` rows long whose top row shows t = 1 (the
+/// positive bar; the negative one runs from -low at the top, t = 0, down to -high, t = 1).
+glm::vec3 colourBarRowColour(const render::ColourMap& map, int row, int length, bool negative);
+
+/// Draw the bars with their labels (the thresholds, the overlay's name above each).
+void drawColourBars(ImDrawList* draw, const std::vector<ColourBar>& bars,
+                    const ColourBarFrame& frame);
+
 /// The annotations of a 3D view.
 struct ViewAnnotations {
     std::vector<std::string> cornerLines; ///< top right
@@ -47,10 +102,13 @@ struct ViewAnnotations {
     glm::dmat3 viewRotation{1.0};
     bool cube = true;
     std::vector<LegendEntry> legend; ///< lower right
+    /// The overlays' colour bars, down the left edge (when the spec's render.colourBar is on).
+    std::vector<ColourBar> colourBars;
     // No scale bar: volclip's 3D views are perspective, whose scale differs with depth.
 };
 
-/// The annotations of a rendered scene in `mode` (none when off).
+/// The annotations of a rendered scene in `mode` (none when off), and the colour bars of its
+/// overlays whatever the mode, when its spec's render.colourBar is on.
 ViewAnnotations sceneAnnotations(const scene::Scene& scene, const render::OrbitCamera& camera,
                                  AnnotateMode mode);
 
@@ -67,7 +125,8 @@ void drawAnnotations(ImDrawList* draw, ImVec2 topLeft, ImVec2 size,
 void annotateImage(io::Image& image, const ViewAnnotations& annotations, float scale = 1.0f);
 
 /// For sidecars: {"corner_text": [...], "orientation": [letters facing the camera],
-/// "legend": [names], "scale_bar": false}.
+/// "legend": [names], "scale_bar": false, "colour_bars": [{"overlay": file name, "low", "high",
+/// "colours": name, "negative_colours": name, or null without values below 0}]}.
 nlohmann::json annotationsJson(const ViewAnnotations& annotations);
 
 } // namespace volclip::app

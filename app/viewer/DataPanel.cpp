@@ -117,6 +117,17 @@ void openBox(ViewerSession& session, PanelState& panel)
         ImGui::SameLine();
         if (ImGui::SmallButton(dataKindName(kind)) && !typed.empty()) session.openAs(typed, kind);
     }
+    // An overlay is the volume's, on a grid of its own: added to the scene, never a new one.
+    ImGui::SameLine();
+    if (ImGui::SmallButton("overlay") && !typed.empty()) {
+        try {
+            session.addOverlay(typed);
+            panel.message.clear();
+            panel.addingOverlay = false;
+        } catch (const Error& e) {
+            panel.message = e.what();
+        }
+    }
 }
 
 void browser(ViewerSession& session, PanelState& panel)
@@ -302,6 +313,20 @@ nlohmann::json dataPanelState(const ViewerSession& session)
     state["clip_objects"] = nlohmann::json::array();
     for (const scene::ClipObjectSpec& object : session.clipObjects())
         state["clip_objects"].push_back(object.describe());
+    state["overlays"] = nlohmann::json::array();
+    for (std::size_t i = 0; i < session.overlays().size(); ++i) {
+        const scene::OverlaySpec& overlay = session.overlays()[i];
+        const auto [low, high] = session.overlayThresholds(i);
+        state["overlays"].push_back({{"file", overlay.file.string()},
+                                     {"colours", overlay.colours},
+                                     {"negative_colours", overlay.negativeColours},
+                                     {"low", low},
+                                     {"high", high},
+                                     {"opacity", overlay.opacity},
+                                     {"style", nameOf(overlay.mode)},
+                                     {"clipped", overlay.clipped}});
+    }
+    state["colour_bar"] = session.colourBar();
     state["error"] = session.openError();
     state["busy"] = session.busy();
     state["recent"] = nlohmann::json::array();

@@ -225,6 +225,23 @@ PointReadout readPoint(const io::Volume& volume, const io::LabelMap* labels,
     return readout;
 }
 
+PointReadout readPoint(const scene::Scene& scene, const glm::dvec3& world)
+{
+    PointReadout readout = readPoint(*scene.volume, scene.labelMap.get(),
+                                     scene.labelTable ? &*scene.labelTable : nullptr, world);
+    const std::vector<render::Overlay>& overlays = scene.overlays.overlays;
+    for (std::size_t i = 0; i < overlays.size(); ++i) {
+        PointReadout::OverlayValue entry;
+        entry.name = i < scene.spec.overlays.size()
+                         ? scene.spec.overlays[i].file.filename().string()
+                         : "overlay " + std::to_string(i + 1);
+        const render::OverlaySample sample = overlayValueAt(*overlays[i].volume, world);
+        if (sample.valid) entry.value = sample.value;
+        readout.overlays.push_back(std::move(entry));
+    }
+    return readout;
+}
+
 std::string readoutText(const PointReadout& readout)
 {
     // RAS mm with the side each coordinate points to, as PACS viewers write them.
@@ -240,6 +257,11 @@ std::string readoutText(const PointReadout& readout)
     line += text;
     if (readout.label != 0)
         line += "  " + readout.labelName + " (" + std::to_string(readout.label) + ")";
+    for (const PointReadout::OverlayValue& overlay : readout.overlays) {
+        if (!overlay.value) continue;
+        std::snprintf(text, sizeof text, " %.6g", *overlay.value);
+        line += "  " + overlay.name + text;
+    }
     return line;
 }
 
@@ -260,8 +282,56 @@ std::vector<glm::u8vec4> labelColours(const io::LabelTable* table,
     return colours;
 }
 
+void blendOverlays(SliceImage& image, const SliceFrame& frame, const render::OverlaySet& overlays)
+{
+    VOLCLIP_CHECK(image.size == frame.size);
+    struct Stepper {
+        const render::Overlay* overlay;
+        glm::dvec3 origin, stepU, stepV;
+    };
+    std::vector<Stepper> steppers;
+    for (const render::Overlay& overlay : overlays.overlays) {
+        if (!overlay.volume || !(overlay.opacity > 0.0f)) continue;
+        const render::OverlayVolume& volume = *overlay.volume;
+        VOLCLIP_CHECK(volume.values.size() == volume.grid.voxelCount());
+        // Affine, as for the anatomy: each pixel's overlay voxel is the origin plus whole steps.
+        const glm::dmat4 voxelFromPixel = volume.grid.voxelFromWorld() * frame.worldFromPixel;
+        steppers.push_back({&overlay, glm::dvec3(voxelFromPixel[3]), glm::dvec3(voxelFromPixel[0]),
+                            glm::dvec3(voxelFromPixel[1])});
+    }
+    if (steppers.empty()) return;
+    for (int v = 0; v < frame.size.y; ++v) {
+        for (int u = 0; u < frame.size.x; ++u) {
+            glm::u8vec4& pixel =
+                image.rgba[std::size_t(v) * std::size_t(frame.size.x) + std::size_t(u)];
+            glm::vec3 colour = glm::vec3(glm::u8vec3(pixel));
+            bool touched = false;
+            for (const Stepper& s : steppers) {
+                const glm::dvec3 voxel = s.origin + double(u) * s.stepU + double(v) * s.stepV;
+                const render::OverlaySample sample =
+                    render::overlaySampleAt(*s.overlay->volume, glm::vec3(voxel));
+                if (!sample.valid) continue;
+                const glm::vec4 over = render::overlayColour(*s.overlay, sample.value);
+                const float alpha = std::clamp(over.a, 0.0f, 1.0f);
+                if (!(alpha > 0.0f)) continue;
+                colour = colour * (1.0f - alpha) + glm::vec3(over) * 255.0f * alpha;
+                touched = true;
+            }
+            if (touched)
+                pixel = glm::u8vec4(glm::u8vec3(glm::clamp(glm::round(colour), 0.0f, 255.0f)), 255);
+        }
+    }
+}
+
+render::OverlaySample overlayValueAt(const render::OverlayVolume& volume, const glm::dvec3& world)
+{
+    return render::overlaySampleAt(
+        volume, glm::vec3(volume.grid.voxelFromWorld() * glm::dvec4(world, 1.0)));
+}
+
 SliceImage renderSlice(const io::Volume& volume, const SliceFrame& frame,
-                       const render::Window& window, const LabelOverlay* overlay)
+                       const render::Window& window, const LabelOverlay* overlay,
+                       const render::OverlaySet* overlays)
 {
     const io::Grid& grid = volume.grid;
     VOLCLIP_CHECK(volume.stored.size() == grid.voxelCount());
@@ -297,6 +367,8 @@ SliceImage renderSlice(const io::Volume& volume, const SliceFrame& frame,
         }
     }
 
+    // Labels outline structures: they stay readable over a statistical map, not under it.
+    if (overlays) blendOverlays(image, frame, *overlays);
     if (overlay && overlay->labels) blendLabelOverlay(image, frame, *overlay);
     return image;
 }

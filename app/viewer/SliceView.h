@@ -5,12 +5,15 @@
 #include "volclip/io/LabelTable.h"
 #include "volclip/io/Mesh.h"
 #include "volclip/io/Volume.h"
+#include "volclip/render/Overlay.h"
 #include "volclip/render/TransferFunction.h"
+#include "volclip/scene/Scene.h"
 
 #include <glm/glm.hpp>
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -80,11 +83,24 @@ struct SliceImage {
 
 /// The slice as a picture: intensity by trilinear interpolation of the volume (clamped to the
 /// edge voxels, as GL_CLAMP_TO_EDGE samples) mapped through the window (grey, low -> 0,
-/// high -> 255), black outside the volume's box; the label overlay (nearest label at the pixel's
-/// world position, through labels->grid; 0 outside its box) blended on top. `overlay` may be
-/// null.
+/// high -> 255), black outside the volume's box; then each overlay of `overlays` in order, later
+/// ones over earlier ones (blendOverlays); then the label overlay (nearest label at the pixel's
+/// world position, through labels->grid; 0 outside its box) on top. `overlay` and `overlays` may
+/// be null.
 SliceImage renderSlice(const io::Volume& volume, const SliceFrame& frame,
-                       const render::Window& window, const LabelOverlay* overlay);
+                       const render::Window& window, const LabelOverlay* overlay,
+                       const render::OverlaySet* overlays = nullptr);
+
+/// The overlays over the picture of `frame`, in order: at each pixel the world point goes to
+/// the overlay's voxel through its own grid, is sampled there (render::overlaySampleAt) and
+/// coloured (render::overlayColour); a colour of alpha a (the overlay's opacity, 0..1) is blended
+/// over what lies below as below * (1 - a) + 255 * colour * a, in floating point, rounded once
+/// at the end. No value there (NaN, outside its grid) or |value| below its low threshold leaves
+/// the pixel as it is. Clip objects do not reach the slices, so `clipped` plays no part here.
+void blendOverlays(SliceImage& image, const SliceFrame& frame, const render::OverlaySet& overlays);
+
+/// An overlay's value at a world point (its sample, render::overlaySampleAt), for readouts.
+render::OverlaySample overlayValueAt(const render::OverlayVolume& volume, const glm::dvec3& world);
 
 /// What lies at a world point, as a radiologist's cursor readout shows it: the point, the
 /// volume's voxel nearest to it and that voxel's intensity in scanner units (the file's
@@ -99,14 +115,24 @@ struct PointReadout {
     bool insideLabels = false;
     std::uint16_t label = 0; // 0: background, or outside the label map
     std::string labelName;   // the table's name, "label N" without one; empty for 0
+    /// Each overlay's value at the point (its sample), with its file's name; none where the
+    /// overlay has no value there (NaN, or outside its grid).
+    struct OverlayValue {
+        std::string name;
+        std::optional<double> value;
+    };
+    std::vector<OverlayValue> overlays;
 };
 
 /// The readout at `world` (labels and table may be null).
 PointReadout readPoint(const io::Volume& volume, const io::LabelMap* labels,
                        const io::LabelTable* table, const glm::dvec3& world);
 
+/// The readout at `world` of a scene: its volume, label map and table, and its overlays' values.
+PointReadout readPoint(const scene::Scene& scene, const glm::dvec3& world);
+
 /// The readout on one line: "R -12.0 A 30.5 S 4.0 mm  voxel 78,155,75  value 92  Hippocampus_L
-/// (37)"; outside the volume, "outside the volume".
+/// (37)  zstat1.nii.gz 3.21"; outside the volume, "outside the volume".
 std::string readoutText(const PointReadout& readout);
 
 /// A line segment in pixel coordinates.

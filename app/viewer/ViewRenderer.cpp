@@ -33,12 +33,14 @@ void FrameRenderer::prepare(const ViewFrameRequest& request)
         next->setClipSet(request.clips);
         next->setTagSet(request.tags);
         next->setFade(request.scene->fade);
+        next->setOverlays(request.overlays);
         rayCaster_ = std::move(next);
         for (const std::string& warning : rayCaster_->warnings()) warnings_.push_back(warning);
         scene_ = request.sceneVersion;
         tf_ = request.tfVersion;
         clip_ = request.clipVersion;
         tags_ = request.tagVersion;
+        overlays_ = request.overlayVersion;
         clipObjects_ = request.clips.objects.size();
         clipPlanes_ = request.clips.planes.size();
     }
@@ -55,6 +57,11 @@ void FrameRenderer::prepare(const ViewFrameRequest& request)
     if (request.tagVersion > tags_) {
         rayCaster_->setTagSet(request.tags);
         tags_ = request.tagVersion;
+    }
+    if (request.overlayVersion > overlays_) {
+        // A change of look alone (threshold, maps, opacity) keeps the overlays' textures.
+        rayCaster_->setOverlays(request.overlays);
+        overlays_ = request.overlayVersion;
     }
     // What costs no upload, every frame.
     rayCaster_->setClipEnabled(request.clipEnabled);

@@ -50,6 +50,9 @@ struct ViewFrameRequest {
     std::uint64_t clipVersion = 0;
     render::TagSet tags;
     std::uint64_t tagVersion = 0;
+    /// The overlays, their look included: a new version whenever either changes.
+    render::OverlaySet overlays;
+    std::uint64_t overlayVersion = 0;
     bool clipEnabled = true;
     render::OrbitCamera camera;
     /// Of the picture to render: its size is the render size (smaller than the view while
@@ -84,7 +87,7 @@ public:
 
 private:
     std::unique_ptr<render::RayCaster> rayCaster_;
-    std::uint64_t scene_ = 0, tf_ = 0, clip_ = 0, tags_ = 0;
+    std::uint64_t scene_ = 0, tf_ = 0, clip_ = 0, tags_ = 0, overlays_ = 0;
     std::size_t clipObjects_ = 0;
     std::size_t clipPlanes_ = 0;
     std::vector<std::string> warnings_;

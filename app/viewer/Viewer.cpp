@@ -303,6 +303,9 @@ ViewAnnotations viewerAnnotations(const Viewer& viewer, bool screenshot)
     ViewAnnotations annotations;
     annotations.viewRotation = glm::dmat3(session.camera().viewFromWorld());
     annotations.cube = !screenshot || mode != AnnotateMode::Off;
+    // The spec asks for them (render.colourBar), whatever --annotate says.
+    if (session.colourBar())
+        annotations.colourBars = colourBars(session.scene().overlays, session.overlays());
     if (mode == AnnotateMode::Off) return annotations;
     annotations.cornerLines = cornerLines(session.scene(), mode == AnnotateMode::Anonymous);
     // MIP shows no tags: no legend of them.
@@ -317,9 +320,9 @@ void saveAnnotatedScreenshot(const Viewer& viewer, const std::filesystem::path& 
                              glm::ivec2 size, int multiplier)
 {
     const ViewAnnotations annotations = viewerAnnotations(viewer, true);
-    viewer.session.saveScreenshot(path, size, multiplier,
-                                  viewer.options.annotate == AnnotateMode::Off ? nullptr
-                                                                               : &annotations);
+    const bool burnIn =
+        viewer.options.annotate != AnnotateMode::Off || !annotations.colourBars.empty();
+    viewer.session.saveScreenshot(path, size, multiplier, burnIn ? &annotations : nullptr);
 }
 
 /// "23.4 mm", "87.2 deg".
@@ -613,8 +616,7 @@ bool pick3DCurrent(const Viewer& viewer, glm::dvec2 at)
 PointReadout readPick(const ViewerSession& session, const reference::RayPick& pick)
 {
     const scene::Scene& scene = session.scene();
-    return readPoint(*scene.volume, scene.labelMap.get(),
-                     scene.labelTable ? &*scene.labelTable : nullptr, pick.worldMm);
+    return readPoint(scene, pick.worldMm);
 }
 
 /// A held clip handle dragged on the 3D view: along its direction, or in the view plane at its
@@ -853,7 +855,8 @@ void updateSliceTexture(Viewer& viewer, SliceViewState& view)
             overlay.outline = session.overlayOutline;
         }
         const SliceImage image = renderSlice(*scene.volume, view.frame, session.sliceWindow,
-                                             overlay.labels ? &overlay : nullptr);
+                                             overlay.labels ? &overlay : nullptr,
+                                             scene.overlays.empty() ? nullptr : &scene.overlays);
         view.texture.upload(image.size, image.rgba.data());
         view.drawnKey = key;
     }
@@ -907,6 +910,20 @@ void drawSliceLetters(ImDrawList* draw, const SliceViewState& view, ImVec2 topLe
                   letter(3).c_str());
 }
 
+/// The overlays' colour bars down a slice view's left edge: right of the letter at its middle,
+/// below the view's title and above the window's text at its foot.
+void drawSliceColourBars(const ViewerSession& session, ImDrawList* draw, ImVec2 topLeft,
+                         ImVec2 size)
+{
+    const scene::Scene& scene = session.scene();
+    if (scene.overlays.empty()) return;
+    ColourBarFrame frame;
+    frame.origin = glm::round(glm::vec2(topLeft.x + 18.0f, topLeft.y + 36.0f));
+    // Room for a name line, a positive and a negative bar and the gap between them.
+    frame.length = std::round(std::clamp((size.y - 36.0f - 40.0f - 24.0f) / 2.0f, 12.0f, 100.0f));
+    drawColourBars(draw, colourBars(scene.overlays, session.overlays()), frame);
+}
+
 /// One slice view: the picture with the label overlay, the clip objects' cross-sections, the
 /// crosshair and orientation letters. Left drag moves the crosshair, right drag sets the window
 /// (horizontal: width, vertical: level) as radiology viewers do, the wheel steps through slices.
@@ -914,9 +931,7 @@ void drawSliceLetters(ImDrawList* draw, const SliceViewState& view, ImVec2 topLe
 PointReadout readSlicePoint(const ViewerSession& session, const SliceViewState& view, glm::dvec2 at)
 {
     const scene::Scene& scene = session.scene();
-    return readPoint(*scene.volume, scene.labelMap.get(),
-                     scene.labelTable ? &*scene.labelTable : nullptr,
-                     worldOfPixel(view.frame, view.pixelAt(at)));
+    return readPoint(scene, worldOfPixel(view.frame, view.pixelAt(at)));
 }
 
 nlohmann::json readoutJson(const PointReadout& readout)
@@ -932,6 +947,11 @@ nlohmann::json readoutJson(const PointReadout& readout)
         json["intensity"] = readout.intensity;
     }
     if (readout.hasLabelMap) json["label"] = {{"id", readout.label}, {"name", readout.labelName}};
+    json["overlays"] = nlohmann::json::array();
+    for (const PointReadout::OverlayValue& overlay : readout.overlays)
+        json["overlays"].push_back(
+            {{"name", overlay.name},
+             {"value", overlay.value ? nlohmann::json(*overlay.value) : nlohmann::json()}});
     return json;
 }
 
@@ -1065,6 +1085,7 @@ void drawSliceView(Viewer& viewer, SliceViewState& view, ImVec2 origin, ImVec2 s
     draw->AddLine(ImVec2(cross.x, topLeft.y), ImVec2(cross.x, topLeft.y + size.y), yellow);
     drawSliceMeasurements(viewer, view, draw, screenOf, mouse);
     drawSliceLetters(draw, view, topLeft, size);
+    drawSliceColourBars(session, draw, topLeft, size);
     if (viewer.options.annotate != AnnotateMode::Off) drawScaleBar(draw, view);
     // The window at the foot; while a right drag sets it, larger beside the cursor.
     const render::Window& window = session.sliceWindow;
@@ -1245,9 +1266,7 @@ nlohmann::json layoutJson(const Viewer& viewer)
         {"view_shown", viewer.show3D},
         {"empty_view", viewer.chooseSeries}};
     const scene::Scene& scene = viewer.session.scene();
-    layout["crosshair"] = readoutJson(readPoint(*scene.volume, scene.labelMap.get(),
-                                                scene.labelTable ? &*scene.labelTable : nullptr,
-                                                viewer.session.crosshairWorld));
+    layout["crosshair"] = readoutJson(readPoint(scene, viewer.session.crosshairWorld));
     // Each slice view's rectangle, and where the crosshair lies on it (window pixels).
     nlohmann::json slices = nlohmann::json::object();
     for (const SliceViewState& view : viewer.slices) {
@@ -1484,6 +1503,40 @@ void labelStep(ViewerSession& session, const ViewerScript& script, const ScriptS
     session.setLabel(state);
 }
 
+/// The overlay verbs but `overlay FILE`: overlay-threshold N LOW [HIGH], overlay-colours N MAP
+/// [NEGATIVE], overlay-opacity N A, overlay-style N blend|on-top, overlay-clipped N on|off,
+/// overlay-remove N (N from 1).
+void overlayStep(ViewerSession& session, const ViewerScript& script, const ScriptStep& step)
+{
+    const auto& a = step.args;
+    const double number1 = number(script, step, a[0]);
+    if (!(number1 >= 1.0 && number1 <= double(session.overlays().size())) ||
+        number1 != std::floor(number1))
+        throw Error(step.verb + ": no overlay " + a[0] + " (there are " +
+                    std::to_string(session.overlays().size()) + ")");
+    const std::size_t index = std::size_t(number1) - 1;
+    if (step.verb == "overlay-remove") return session.removeOverlay(index);
+    if (a.size() < 2) throw Error(step.verb + ": expected a value after the overlay's number");
+    scene::OverlaySpec overlay = session.overlays()[index];
+    if (step.verb == "overlay-threshold") {
+        overlay.low = float(number(script, step, a[1]));
+        // A low threshold alone keeps the high one as it applies now.
+        overlay.high = a.size() > 2
+                           ? float(number(script, step, a[2]))
+                           : std::max(*overlay.low, session.overlayThresholds(index).second);
+    } else if (step.verb == "overlay-colours") {
+        overlay.colours = a[1];
+        if (a.size() > 2) overlay.negativeColours = a[2];
+    } else if (step.verb == "overlay-opacity") {
+        overlay.opacity = float(number(script, step, a[1]));
+    } else if (step.verb == "overlay-style") {
+        overlay.mode = scene::parseNamed<render::OverlayMode>(a[1], "overlay-style");
+    } else if (step.verb == "overlay-clipped") {
+        overlay.clipped = onOff(script, step, a[1]);
+    }
+    session.setOverlay(index, std::move(overlay));
+}
+
 /// One step of a script, through the same session calls the panels and the mouse make.
 /// Returns the frames to wait before the next step.
 int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
@@ -1557,6 +1610,12 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
         } else if (verb == "undo" || verb == "redo") {
             if (!(verb == "undo" ? session.undo() : session.redo()))
                 throw Error(script.where(step) + verb + ": no step to " + verb);
+        } else if (verb == "overlay") {
+            session.addOverlay(a[0]);
+        } else if (verb.rfind("overlay-", 0) == 0) {
+            overlayStep(session, script, step);
+        } else if (verb == "colour-bar") {
+            session.setColourBar(onOff(script, step, a[0]));
         } else if (verb == "tf")
             session.setTfPreset(a[0]);
         else if (verb == "window")

@@ -258,6 +258,132 @@ void labelsPanel(ViewerSession& session, PanelState& panel)
     ImGui::EndTable();
 }
 
+/// The histogram of an overlay's |value| over [0, its largest], log counts scaled to 0..1.
+std::vector<float> overlayHistogram(const render::OverlayVolume& volume)
+{
+    constexpr int kBins = 64;
+    std::vector<double> counts(kBins, 0.0);
+    const float perBin = std::max(volume.maxAbs, 1e-30f) / float(kBins);
+    for (const float value : volume.values) {
+        if (!std::isfinite(value)) continue;
+        counts[std::size_t(std::clamp(int(std::abs(value) / perBin), 0, kBins - 1))] += 1.0;
+    }
+    double top = 1.0;
+    for (double& c : counts) top = std::max(top, c = std::log1p(c));
+    std::vector<float> histogram(kBins);
+    for (int i = 0; i < kBins; ++i) histogram[std::size_t(i)] = float(counts[std::size_t(i)] / top);
+    return histogram;
+}
+
+/// A combo of the built-in colour maps; a colour table file shows as its name and stays
+/// unless a built-in one is chosen. True when `name` changed.
+bool colourMapCombo(const char* label, std::string& name)
+{
+    bool changed = false;
+    if (ImGui::BeginCombo(label, std::filesystem::path(name).filename().string().c_str())) {
+        for (const auto& [value, builtin] : NameTable<render::ColourMapName>::entries)
+            if (ImGui::Selectable(builtin, name == builtin) && name != builtin) {
+                name = builtin;
+                changed = true;
+            }
+        ImGui::EndCombo();
+    }
+    return changed;
+}
+
+/// One overlay's row of the Overlay panel; false when it was removed (the list changed).
+bool overlayRow(ViewerSession& session, PanelState& panel, std::size_t index)
+{
+    scene::OverlaySpec overlay = session.overlays()[index];
+    const std::vector<render::Overlay>& built = session.scene().overlays.overlays;
+    const render::OverlayVolume* volume =
+        built.size() == session.overlays().size() ? built[index].volume.get() : nullptr;
+    ImGui::PushID(int(index));
+    ImGui::Text("%zu", index + 1);
+    ImGui::SameLine();
+    ImGui::TextWrapped("%s", overlay.file.filename().c_str());
+    if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s", overlay.file.c_str());
+    ImGui::SameLine();
+    if (ImGui::SmallButton("remove")) {
+        attempt(panel, [&] { session.removeOverlay(index); });
+        ImGui::PopID();
+        return false;
+    }
+    bool edited = colourMapCombo("colours", overlay.colours);
+    if (!volume || volume->hasNegative)
+        edited = colourMapCombo("below 0", overlay.negativeColours) || edited;
+    auto [low, high] = session.overlayThresholds(index);
+    if (volume) {
+        std::vector<float>& histogram = panel.overlayHistograms[volume];
+        if (histogram.empty()) histogram = overlayHistogram(*volume);
+        const float top = std::max(volume->maxAbs, 1e-30f);
+        ImGui::PlotHistogram("##|value|", histogram.data(), int(histogram.size()), 0, nullptr, 0.0f,
+                             1.0f, ImVec2(ImGui::CalcItemWidth(), 50.0f));
+        // The thresholds over the histogram: below `low` is transparent.
+        const ImVec2 a = ImGui::GetItemRectMin(), b = ImGui::GetItemRectMax();
+        ImDrawList* draw = ImGui::GetWindowDrawList();
+        for (const float threshold : {low, high}) {
+            const float x = a.x + (b.x - a.x) * std::clamp(threshold / top, 0.0f, 1.0f);
+            draw->AddLine(ImVec2(x, a.y), ImVec2(x, b.y), IM_COL32(255, 220, 0, 255), 1.5f);
+        }
+        ImGui::SameLine();
+        ImGui::TextDisabled("|value|");
+        const float speed = top / 500.0f;
+        bool moved = ImGui::DragFloat("low", &low, speed, 0.0f, top, "%.3g");
+        moved = ImGui::DragFloat("high", &high, speed, 0.0f, top, "%.3g") || moved;
+        if (moved) {
+            // Dragging one past the other takes the other along.
+            if (ImGui::IsItemEdited()) low = std::min(low, high);
+            high = std::max(low, high);
+            overlay.low = low;
+            overlay.high = high;
+            edited = true;
+        }
+    } else {
+        ImGui::TextDisabled("(reading the overlay)");
+    }
+    edited = ImGui::SliderFloat("opacity", &overlay.opacity, 0.0f, 1.0f, "%.2f") || edited;
+    int onTop = overlay.mode == render::OverlayMode::OnTop ? 1 : 0;
+    bool styled = ImGui::RadioButton("blend", &onTop, 0);
+    ImGui::SameLine();
+    styled = ImGui::RadioButton("on top", &onTop, 1) || styled;
+    if (styled) {
+        overlay.mode = onTop ? render::OverlayMode::OnTop : render::OverlayMode::Blend;
+        edited = true;
+    }
+    ImGui::SameLine();
+    edited = ImGui::Checkbox("clipped", &overlay.clipped) || edited;
+    if (ImGui::IsItemHovered()) ImGui::SetTooltip("clip objects cut it as they cut the anatomy");
+    if (edited)
+        attemptField(panel, "overlay", [&] { session.setOverlay(index, std::move(overlay)); });
+    ImGui::PopID();
+    ImGui::Separator();
+    return true;
+}
+
+void overlayPanel(ViewerSession& session, PanelState& panel)
+{
+    if (session.overlays().empty()) ImGui::TextDisabled("No overlay");
+    for (std::size_t i = 0; i < session.overlays().size(); ++i)
+        if (!overlayRow(session, panel, i)) break;
+    fieldNote(panel, "overlay");
+    ImGui::BeginDisabled(int(session.overlays().size()) >= render::kMaxOverlays);
+    if (ImGui::Button("add overlay...")) {
+        // Through the Data panel's path field and browser: choose the file, then "overlay".
+        panel.openData = true;
+        panel.focusPath = true;
+        panel.addingOverlay = true;
+    }
+    ImGui::EndDisabled();
+    if (panel.addingOverlay)
+        ImGui::TextDisabled("choose the file in the Data panel, then \"as: overlay\"");
+    bool bar = session.colourBar();
+    if (ImGui::Checkbox("colour bar in 3D and screenshots", &bar)) session.setColourBar(bar);
+    // Forget the histograms of overlays no longer open.
+    if (panel.overlayHistograms.size() > std::size_t(2 * render::kMaxOverlays))
+        panel.overlayHistograms.clear();
+}
+
 std::string describe(const scene::ClipObjectSpec& object)
 {
     if (object.source == scene::ClipSource::Mesh) return "mesh " + object.mesh.filename().string();
@@ -467,10 +593,7 @@ void slicesPanel(ViewerSession& session, PanelState& panel)
     // The crosshair's readout (the cursor's, over a slice, is at the 3D view's foot).
     const scene::Scene& scene = session.scene();
     ImGui::TextWrapped("crosshair %s",
-                       readoutText(readPoint(*scene.volume, scene.labelMap.get(),
-                                             scene.labelTable ? &*scene.labelTable : nullptr,
-                                             session.crosshairWorld))
-                           .c_str());
+                       readoutText(readPoint(scene, session.crosshairWorld)).c_str());
 }
 
 void viewPanel(ViewerSession& session)
@@ -524,6 +647,10 @@ void drawPanels(ViewerSession& session, PanelState& panel, ImVec2 origin, ImVec2
     if (ImGui::CollapsingHeader("Labels", ImGuiTreeNodeFlags_DefaultOpen))
         labelsPanel(session, panel);
     if (ImGui::CollapsingHeader("Clip", ImGuiTreeNodeFlags_DefaultOpen)) clipPanel(session, panel);
+    if (ImGui::CollapsingHeader("Overlays", session.overlays().empty()
+                                                ? ImGuiTreeNodeFlags_None
+                                                : ImGuiTreeNodeFlags_DefaultOpen))
+        overlayPanel(session, panel);
     if (ImGui::CollapsingHeader("Measurements", ImGuiTreeNodeFlags_DefaultOpen))
         measurementsPanel(session, panel);
     if (ImGui::CollapsingHeader("Presets")) presetsPanel(session, panel);

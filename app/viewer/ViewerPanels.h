@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -96,12 +97,18 @@ struct PanelState {
     std::filesystem::path listedFolder;
     int listedFilter = -1;
     std::vector<std::pair<std::filesystem::path, bool>> listedEntries; // path, is a folder
+    /// The Overlay panel's histograms of |value| (log counts, 0..1), by the overlay volume they
+    /// were counted from.
+    std::map<const void*, std::vector<float>> overlayHistograms;
+    bool addingOverlay = false; // "add overlay..." pressed: the Data panel's note says how
 };
 
 /// The Data panel (DataPanel.cpp): what is open, the file browser, a DICOM folder's series.
 void dataPanel(ViewerSession& session, PanelState& panel);
 /// What the Data panel shows, as JSON (the `panel-state` script verb): the volume, label maps,
-/// clip meshes, the open error, whether the worker is busy, recent files, the DICOM listing.
+/// clip meshes, the overlays (file, maps, thresholds as they apply, opacity, style, clipped) and
+/// whether the colour bar is on, the open error, whether the worker is busy, recent files, the
+/// DICOM listing.
 nlohmann::json dataPanelState(const ViewerSession& session);
 
 /// The side panel (data, transfer function, labels, clip, presets, screenshot) at `origin`.

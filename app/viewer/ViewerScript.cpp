@@ -55,6 +55,14 @@ const std::map<std::string, std::pair<int, int>>& verbArity()
         {"view-layout", {1, 2}},
         {"slice-window", {1, 2}},
         {"box-around-labels", {1, 2}},
+        {"overlay", {1, 1}},
+        {"overlay-threshold", {2, 3}},
+        {"overlay-colours", {2, 3}},
+        {"overlay-opacity", {2, 2}},
+        {"overlay-style", {2, 2}},
+        {"overlay-clipped", {2, 2}},
+        {"overlay-remove", {1, 1}},
+        {"colour-bar", {1, 1}},
     };
     return arity;
 }

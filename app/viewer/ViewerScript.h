@@ -22,7 +22,10 @@ struct ScriptStep {
 ///   crosshair X,Y,Z, screenshot FILE.png [MULTIPLIER], window-screenshot FILE.png,
 ///   save-preset FILE.json, frames N, quit; opening data: drop PATH... (as a drop on the
 ///   window), open-series N (of the DICOM folder listed), panel-state FILE.json (what the Data
-///   panel shows), hold-worker on|off (the worker waits: what the viewer shows while it loads).
+///   panel shows), hold-worker on|off (the worker waits: what the viewer shows while it loads);
+///   overlays (N counts from 1): overlay FILE, overlay-threshold N LOW [HIGH],
+///   overlay-colours N MAP [NEGATIVE_MAP], overlay-opacity N A, overlay-style N blend|on-top,
+///   overlay-clipped N on|off, overlay-remove N, colour-bar on|off.
 struct ViewerScript {
     std::filesystem::path file;
     std::vector<ScriptStep> steps;

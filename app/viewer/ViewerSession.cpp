@@ -6,6 +6,7 @@
 #include "volclip/core/Error.h"
 #include "volclip/core/Message.h"
 #include "volclip/io/OutputFiles.h"
+#include "volclip/scene/Overlays.h"
 #include "volclip/scene/Preset.h"
 #include "volclip/scene/Text.h"
 #include "volclip/segmentation/LabelSelection.h"
@@ -77,6 +78,7 @@ void ViewerSession::applyScene(scene::SceneSpec spec, scene::Scene scene, bool k
     versions.tf = ++renderVersions_.last;
     versions.clips = ++renderVersions_.last;
     versions.tags = ++renderVersions_.last;
+    versions.overlays = ++renderVersions_.last;
     if (upload) {
         // Everything that can fail first: a scene the GPU refuses leaves the old one as it was.
         ViewFrameRequest request = frameRequest({1, 1}, false);
@@ -91,6 +93,7 @@ void ViewerSession::applyScene(scene::SceneSpec spec, scene::Scene scene, bool k
     builtClip_ = spec_.clip;
     builtTags_ = spec_.tags;
     builtGivenTagStyles_ = givenTagStyles_;
+    builtOverlays_ = spec_.overlays;
     if (!keepView) {
         camera_ = scene_->camera;
         home_ = scene_->camera;
@@ -811,6 +814,177 @@ void ViewerSession::rebuildTags()
     submit("tags", std::move(work));
 }
 
+// Overlays ---------------------------------------------------------------------------------------
+
+namespace {
+
+std::optional<render::ColourMapName> builtinColourMapNamed(const std::string& name)
+{
+    return valueNamed<render::ColourMapName>(name);
+}
+
+/// Whether two overlay lists read the same data: the same files (or arrays), frames and colour
+/// table files, one for one. Built-in colour maps are looks, not data.
+bool overlaySourcesMatch(const std::vector<scene::OverlaySpec>& a,
+                         const std::vector<scene::OverlaySpec>& b)
+{
+    if (a.size() != b.size()) return false;
+    const auto sameMap = [](const std::string& x, const std::string& y) {
+        return x == y || (builtinColourMapNamed(x) && builtinColourMapNamed(y));
+    };
+    for (std::size_t i = 0; i < a.size(); ++i)
+        if (a[i].file != b[i].file || a[i].data != b[i].data || a[i].frame != b[i].frame ||
+            !sameMap(a[i].colours, b[i].colours) ||
+            !sameMap(a[i].negativeColours, b[i].negativeColours))
+            return false;
+    return true;
+}
+
+/// The thresholds an overlay spec asks for over its volume's values (the scene builder's).
+std::pair<float, float> thresholdsOf(const scene::OverlaySpec& spec,
+                                     const render::OverlayVolume* volume)
+{
+    return scene::overlayThresholds(spec, volume ? volume->maxAbs : 1.0f);
+}
+
+std::string overlayName(std::size_t index)
+{
+    return "overlay " + std::to_string(index + 1);
+}
+
+} // namespace
+
+std::pair<float, float> ViewerSession::overlayThresholds(std::size_t index) const
+{
+    if (index >= spec_.overlays.size())
+        throw Error(overlayName(index) + ": there are " + std::to_string(spec_.overlays.size()));
+    const render::OverlayVolume* volume = index < scene_->overlays.overlays.size()
+                                              ? scene_->overlays.overlays[index].volume.get()
+                                              : nullptr;
+    return thresholdsOf(spec_.overlays[index], volume);
+}
+
+void ViewerSession::addOverlay(const std::filesystem::path& file)
+{
+    if (int(spec_.overlays.size()) >= render::kMaxOverlays)
+        throw Error("at most " + std::to_string(render::kMaxOverlays) + " overlays");
+    if (!std::filesystem::is_regular_file(file))
+        throw Error(file.string() + ": no such overlay file");
+    scene::OverlaySpec overlay;
+    overlay.file = file;
+    spec_.overlays.push_back(std::move(overlay));
+    rebuildOverlays();
+}
+
+void ViewerSession::setOverlay(std::size_t index, scene::OverlaySpec overlay)
+{
+    const std::string name = overlayName(index);
+    if (index >= spec_.overlays.size())
+        throw Error(name + ": there are " + std::to_string(spec_.overlays.size()));
+    for (const std::optional<float>& threshold : {overlay.low, overlay.high})
+        if (threshold && !(std::isfinite(*threshold) && *threshold >= 0.0f))
+            throw Error(name + " threshold: expected a finite |value| of 0 or more");
+    if (overlay.low && overlay.high && *overlay.low > *overlay.high)
+        throw Error(name + " threshold: low above high");
+    if (!(overlay.opacity >= 0.0f && overlay.opacity <= 1.0f))
+        throw Error(name + " opacity: expected 0 to 1");
+    for (const std::string& colours : {overlay.colours, overlay.negativeColours})
+        if (!builtinColourMapNamed(colours) && !std::filesystem::is_regular_file(colours))
+            throw Error(name + " colours " + colours + ": expected " +
+                        nameList<render::ColourMapName>() + " or a colour table file");
+    spec_.overlays[index] = std::move(overlay);
+    if (overlaySourcesMatch(spec_.overlays, builtOverlays_) && !worker_.active("overlays"))
+        applyOverlayLook();
+    else
+        rebuildOverlays();
+}
+
+void ViewerSession::removeOverlay(std::size_t index)
+{
+    if (index >= spec_.overlays.size())
+        throw Error(overlayName(index) + ": there are " + std::to_string(spec_.overlays.size()));
+    spec_.overlays.erase(spec_.overlays.begin() + std::ptrdiff_t(index));
+    // The others are built already: the scene drops it at once.
+    std::vector<render::Overlay>& built = scene_->overlays.overlays;
+    if (builtOverlays_.size() == built.size() && index < built.size() &&
+        !worker_.active("overlays")) {
+        built.erase(built.begin() + std::ptrdiff_t(index));
+        builtOverlays_.erase(builtOverlays_.begin() + std::ptrdiff_t(index));
+        applyOverlayLook();
+    } else {
+        rebuildOverlays();
+    }
+}
+
+void ViewerSession::setColourBar(bool on)
+{
+    spec_.render.colourBar = on;
+    changed();
+}
+
+void ViewerSession::applyOverlayLook()
+{
+    std::vector<render::Overlay>& built = scene_->overlays.overlays;
+    // A scene whose overlays are not all built yet (a build failed or runs) keeps its own look.
+    if (built.size() == spec_.overlays.size()) {
+        for (std::size_t i = 0; i < built.size(); ++i) {
+            // A colour table file is data: the build read it, and it stays.
+            scene::OverlaySpec look = spec_.overlays[i];
+            if (!builtinColourMapNamed(look.colours)) look.colours = "hot";
+            if (!builtinColourMapNamed(look.negativeColours)) look.negativeColours = "hot";
+            const render::Overlay before = built[i];
+            built[i] = scene::overlayOf(look, before.volume, "overlays[" + std::to_string(i) + "]");
+            if (!builtinColourMapNamed(spec_.overlays[i].colours))
+                built[i].positive = before.positive;
+            if (!builtinColourMapNamed(spec_.overlays[i].negativeColours))
+                built[i].negative = before.negative;
+        }
+        builtOverlays_ = spec_.overlays;
+    }
+    renderVersions_.overlays = ++renderVersions_.last;
+    ++sliceVersion_;
+    changed();
+}
+
+void ViewerSession::rebuildOverlays()
+{
+    Work work;
+    work.label = "reading the overlays";
+    work.prepare = [this]() -> Work::Run {
+        scene::SceneSpec spec = spec_;
+        spec.clip.geometry() = builtClip_.geometry();
+        spec.tags = builtTags_;
+        return [builder = builder_, spec,
+                inputs = partInputs()](const scene::Progress& progress) -> Apply {
+            std::shared_ptr<scene::Scene> built = build(*builder, spec, inputs, progress, false);
+            return [overlays = spec.overlays, built](ViewerSession& session) {
+                // The GPU takes them first, or the scene keeps its overlays (the rollback).
+                ViewFrameRequest request = session.frameRequest({1, 1}, false);
+                request.overlays = built->overlays;
+                request.overlayVersion = ++session.renderVersions_.last;
+                session.uploadNow(request);
+                session.scene_->overlays = std::move(built->overlays);
+                session.renderVersions_.overlays = request.overlayVersion;
+                session.builtOverlays_ = overlays;
+                ++session.sliceVersion_;
+                session.changed();
+                // Asked for other data meanwhile: build that; a new look: lay it on.
+                if (!overlaySourcesMatch(session.spec_.overlays, overlays))
+                    session.rebuildOverlays();
+                else
+                    session.applyOverlayLook();
+            };
+        };
+    };
+    work.rollback = [](ViewerSession& session) {
+        session.spec_.overlays = session.builtOverlays_;
+        ++session.sliceVersion_;
+        session.changed();
+        session.afterRollback();
+    };
+    submit("overlays", std::move(work));
+}
+
 // Presets and screenshots --------------------------------------------------------------------
 
 void ViewerSession::loadPreset(const std::string& fileOrName)
@@ -1010,6 +1184,13 @@ void ViewerSession::restore(const UndoState& state, History::Direction direction
         givenTagStyles_ = state.givenTagStyles;
         labelsFromSpec();
         rebuildTags();
+    }
+    if (target.overlays != spec_.overlays) {
+        spec_.overlays = target.overlays;
+        if (overlaySourcesMatch(spec_.overlays, builtOverlays_) && !worker_.active("overlays"))
+            applyOverlayLook();
+        else
+            rebuildOverlays();
     }
     ++sliceVersion_;
     changed();
@@ -1240,6 +1421,8 @@ void ViewerSession::setSceneParts(ViewFrameRequest& request,
     request.clipVersion = versions.clips;
     request.tags = scene->tags;
     request.tagVersion = versions.tags;
+    request.overlays = scene->overlays;
+    request.overlayVersion = versions.overlays;
 }
 
 reference::RayPick ViewerSession::pick3D(glm::ivec2 pixel, glm::ivec2 viewSize) const

@@ -137,6 +137,27 @@ public:
     void setTagsOn(bool on);
     bool tagsOn() const { return spec_.tags.enabled; }
 
+    // Overlays (statistical maps, second modalities on grids of their own), in the spec, later
+    // ones drawn over earlier ones. Their look (built-in colour maps, thresholds, opacity, style,
+    // clipped) applies at once; their data (a file, its frame, a colour table file) is built on
+    // the worker, whose builder reads a file once.
+    const std::vector<scene::OverlaySpec>& overlays() const { return spec_.overlays; }
+    /// Add an overlay of `file` with the default look, last. Throws Error past
+    /// render::kMaxOverlays or for a file that does not exist.
+    void addOverlay(const std::filesystem::path& file);
+    /// Overlay `index` as `overlay` says. Throws Error for an index with no overlay, a threshold
+    /// that is not a finite number of 0 or more, low above high, an opacity outside 0..1, or a
+    /// colour map that is neither a built-in name nor a file.
+    void setOverlay(std::size_t index, scene::OverlaySpec overlay);
+    void removeOverlay(std::size_t index);
+    /// The overlays' colour bars in the 3D view and its screenshots (render.colourBar); the
+    /// slices always show them.
+    void setColourBar(bool on);
+    bool colourBar() const { return spec_.render.colourBar; }
+    /// The overlays' thresholds as they apply: the spec's, else its defaults over the overlay's
+    /// values (half the largest |value|, and the largest); 0..1 before its values are read.
+    std::pair<float, float> overlayThresholds(std::size_t index) const;
+
     // Measurements (world mm), in the spec: saved in presets and screenshot sidecars.
     const std::vector<scene::MeasurementSpec>& measurements() const { return spec_.measurements; }
     /// Throws Error (naming the point) when it has the wrong number of points or one lies
@@ -291,6 +312,11 @@ private:
     /// request of one part that fails does not fail the other's build.
     void rebuildClips();
     void rebuildTags();
+    /// The overlays' data, as spec_.overlays asks, with the clip geometry and tags as built.
+    void rebuildOverlays();
+    /// spec_.overlays' look laid over the scene's overlays, when they are built from the same
+    /// data (overlaySourcesMatch): no build.
+    void applyOverlayLook();
     /// `keepView`: the same volume with more data: the camera and crosshair stay. `upload`: the
     /// GPU takes the scene first (throws, leaving the old one, when it does not).
     void applyScene(scene::SceneSpec spec, scene::Scene scene, bool keepView = false,
@@ -349,7 +375,7 @@ private:
     /// version changes (ViewFrameRequest).
     struct RenderVersions {
         std::uint64_t last = 0;
-        std::uint64_t scene = 0, tf = 0, clips = 0, tags = 0;
+        std::uint64_t scene = 0, tf = 0, clips = 0, tags = 0, overlays = 0;
     };
     RenderVersions renderVersions_;
     /// The scene's parts of a request (scene, transfer function, clips, tags) and their versions.
@@ -373,6 +399,7 @@ private:
     scene::ClipSpec builtClip_;
     scene::TagSpec builtTags_;
     std::vector<scene::TagStyleSpec> builtGivenTagStyles_;
+    std::vector<scene::OverlaySpec> builtOverlays_;
     std::string lastError_;
 
     History history_{kUndoDepth};

@@ -74,6 +74,7 @@ struct PyVolume {
     std::string name; ///< the file, or "array"
     fs::path path;    ///< the file it was read from; empty for an array
     std::optional<int> frame;
+    int frames = 1; ///< in its file: an overlay of a 4D file names its frame
     std::string series;
 };
 
@@ -162,11 +163,12 @@ private:
 // ---------------------------------------------------------------------------------------------
 // Registration
 
-void addData(py::module_& m);  ///< Volume, LabelMap, load_volume, load_labels (Data.cpp)
-void addClip(py::module_& m);  ///< Clip (ClipBindings.cpp)
-void addTags(py::module_& m);  ///< Tags (TagsBindings.cpp)
-void addFade(py::module_& m);  ///< Fade (TagsBindings.cpp)
-void addScene(py::module_& m); ///< Scene (SceneBindings.cpp, PyScene.cpp)
+void addData(py::module_& m);    ///< Volume, LabelMap, load_volume, load_labels (Data.cpp)
+void addClip(py::module_& m);    ///< Clip (ClipBindings.cpp)
+void addTags(py::module_& m);    ///< Tags (TagsBindings.cpp)
+void addFade(py::module_& m);    ///< Fade (TagsBindings.cpp)
+void addScene(py::module_& m);   ///< Scene (SceneBindings.cpp, PyScene.cpp)
+void addOverlay(py::module_& m); ///< Overlay (OverlayBindings.cpp)
 
 /// A volume as a Python Volume object.
 std::shared_ptr<PyVolume> wrapVolume(std::shared_ptr<const io::Volume> volume, std::string name);

@@ -170,6 +170,7 @@ void addLoadVolume(py::module_& m)
             out->name = path.string();
             out->path = path;
             out->frame = frame;
+            out->frames = frames;
             out->series = series.value_or("");
             warnHeld();
             if (frames > 1 && !frame)

@@ -276,6 +276,7 @@ PYBIND11_MODULE(_volclip, m)
     addClip(m);
     addTags(m);
     addFade(m);
+    addOverlay(m);
     addScene(m);
 
     // An unusable VOLCLIP_MAX_MEMORY leaves the default limit, and says so.

@@ -79,6 +79,21 @@ std::string PyScene::pythonField(const std::string& field) const
         }
         return liveClips ? "clips" + rest : field;
     }
+    // An overlay's fields as Overlay's arguments: "overlays[1].low" -> "overlays[1].threshold".
+    if (field.rfind("overlays[", 0) == 0) {
+        const std::size_t close = field.find(']');
+        if (close != std::string::npos) {
+            static const std::pair<const char*, const char*> kOverlayArguments[] = {
+                {".low", ".threshold"}, {".high", ".threshold"},
+                {".mode", ".style"},    {".negativeColours", ".negative_colours"},
+                {".file", ""},          {".data", ""},
+            };
+            const std::string rest = field.substr(close + 1);
+            for (const auto& [specField, argument] : kOverlayArguments)
+                if (rest == specField) return field.substr(0, close + 1) + argument;
+        }
+        return field;
+    }
     // The arguments of Scene(...) and render() that set a field of the spec.
     static const std::pair<const char*, const char*> kArguments[] = {
         {"transfer_function.preset", "tf"},
@@ -92,6 +107,9 @@ std::string PyScene::pythonField(const std::string& field) const
         {"clip.smooth_iterations", "smooth"},
         {"clip.decimate", "decimate"},
         {"clip.peel_layers", "peel_layers"},
+        {"clip.overlay", "clip_overlay"},
+        {"render.colour_bar", "colour_bar"},
+        {"render.colourBar", "colour_bar"},
         {"tags", "tags"},
         {"fade.labels", "fade"},
     };
@@ -148,8 +166,9 @@ io::Image PyScene::renderNow(bool gpu, bool& peelCapReached,
                              std::vector<std::string>& uploadWarnings)
 {
     if (!gpu)
-        return reference::renderReference({*built.volume, built.tf, built.camera, built.settings,
-                                           built.clips, built.tags, built.fade});
+        return reference::renderReference(
+            {*built.volume, built.tf, built.camera, built.settings, built.clips, built.tags,
+             built.fade, reference::ReferenceClipping::AsTechniques, built.overlays});
     GlLock gl;
     if (!rayCaster) {
         rayCaster = std::make_unique<render::RayCaster>(*built.volume);

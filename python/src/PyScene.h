@@ -36,6 +36,8 @@ public:
     bool liveClips = false;
     /// from_preset's file: what it sets is named as the preset's key, with the file.
     std::filesystem::path presetFile;
+    /// overlays=: spec.overlays[i] is overlays[i]'s spec (empty for a preset's scene).
+    std::vector<std::shared_ptr<PyOverlay>> overlays;
     std::vector<std::size_t> objectClip; ///< clip.objects[i] is clips[objectClip[i]]
     std::vector<std::size_t> planeClip;  ///< clip.planes[i] is clips[planeClip[i]]
 

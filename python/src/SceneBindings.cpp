@@ -142,17 +142,72 @@ void setCsg(scene::SceneSpec& spec, const py::object& csgObject)
     }
 }
 
-/// clip_resolution=, smooth=, decimate=, surface_shading=, overlay= and peel_layers= (their
+/// The clip mesh style of clip_overlay=, or of the old name overlay= (with a
+/// DeprecationWarning): the first spelling of the CLI's --clip-overlay, before overlays= came.
+std::string clipOverlayArgument(const py::object& clipOverlay, const py::kwargs& kwargs)
+{
+    py::object value = clipOverlay;
+    for (const auto& [key, item] : kwargs) {
+        const std::string name = py::str(key).cast<std::string>();
+        if (name != "overlay")
+            throw py::type_error("Scene() got an unexpected keyword argument '" + name + "'");
+        if (py::isinstance<PyOverlay>(item) ||
+            (py::isinstance<py::list>(item) && py::len(item) > 0 &&
+             py::isinstance<PyOverlay>(item.cast<py::list>()[0])))
+            throw py::type_error("overlay: volclip.Overlay objects go in overlays=[...]; "
+                                 "overlay= is the old name of clip_overlay= (the clip mesh "
+                                 "drawn over the picture)");
+        if (!clipOverlay.is_none())
+            throw py::type_error("Scene() got both clip_overlay= and its deprecated name "
+                                 "overlay=; give clip_overlay= only");
+        if (PyErr_WarnEx(PyExc_DeprecationWarning,
+                         "Scene(overlay=) is deprecated: use clip_overlay= (as the command "
+                         "line's --clip-overlay); overlays= takes volclip.Overlay objects",
+                         1) < 0)
+            throw py::error_already_set();
+        value = py::reinterpret_borrow<py::object>(item);
+    }
+    if (value.is_none()) return "off";
+    if (!py::isinstance<py::str>(value))
+        throw py::type_error("clip_overlay: expected \"off\", \"translucent\" or \"wireframe\"");
+    return value.cast<std::string>();
+}
+
+/// clip_resolution=, smooth=, decimate=, surface_shading=, clip_overlay= and peel_layers= (their
 /// ranges checked by scene::validate, at the build).
 void setClipOptions(scene::ClipSpec& clip, int clipResolution, int smooth, double decimate,
-                    bool surfaceShading, const std::string& overlay, int peelLayers)
+                    bool surfaceShading, const std::string& clipOverlay, int peelLayers)
 {
     clip.resolution = clipResolution;
     clip.smoothIterations = smooth;
     clip.decimate = decimate;
     clip.surfaceShading = surfaceShading;
-    clip.overlay = named<scene::OverlayStyle>(overlay, "overlay");
+    clip.overlay = named<scene::OverlayStyle>(clipOverlay, "clip_overlay");
     clip.peelLayers = peelLayers;
+}
+
+/// overlays=: a list of Overlay (or one), their specs copied in order.
+void setOverlays(PyScene& s, const py::object& overlaysObject)
+{
+    if (overlaysObject.is_none()) return;
+    if (py::isinstance<PyOverlay>(overlaysObject)) {
+        s.overlays.push_back(overlaysObject.cast<std::shared_ptr<PyOverlay>>());
+    } else {
+        if (py::isinstance<py::str>(overlaysObject) ||
+            !py::isinstance<py::iterable>(overlaysObject))
+            throw py::type_error("overlays: expected a list of volclip.Overlay");
+        for (const py::handle item : overlaysObject) {
+            if (!py::isinstance<PyOverlay>(item))
+                throw py::type_error("overlays: expected a list of volclip.Overlay, got " +
+                                     py::repr(item).cast<std::string>() +
+                                     " (volclip.Overlay(file, ...) makes one)");
+            s.overlays.push_back(item.cast<std::shared_ptr<PyOverlay>>());
+        }
+    }
+    if (s.overlays.size() > std::size_t(render::kMaxOverlays))
+        throw Error("overlays: at most " + std::to_string(render::kMaxOverlays) +
+                    " overlays, got " + std::to_string(s.overlays.size()));
+    for (const auto& overlay : s.overlays) s.spec.overlays.push_back(overlay->spec);
 }
 
 /// tags=: a Tags resolved against the label map.
@@ -224,21 +279,25 @@ void addSceneConstruction(SceneClass& sceneClass)
         .def(py::init([](const py::object& volumeObject, const py::object& labelsObject,
                          const std::string& tf, const py::object& clipsObject,
                          const py::object& csgObject, const py::object& tagsObject,
-                         const py::object& fadeObject, std::optional<double> window,
-                         std::optional<double> level, double step, std::optional<bool> shading,
-                         int clipResolution, int smooth, double decimate, bool surfaceShading,
-                         const std::string& overlay, int peelLayers, const py::object& progress) {
+                         const py::object& fadeObject, const py::object& overlaysObject,
+                         std::optional<double> window, std::optional<double> level, double step,
+                         std::optional<bool> shading, int clipResolution, int smooth,
+                         double decimate, bool surfaceShading, const py::object& clipOverlay,
+                         int peelLayers, const py::object& progress, const py::kwargs& kwargs) {
+                 // Before anything is read: a misspelt keyword fails fast.
+                 const std::string clipOverlayStyle = clipOverlayArgument(clipOverlay, kwargs);
                  auto s = std::make_shared<PyScene>();
                  setData(*s, volumeObject, labelsObject);
                  const io::LabelTable* table = s->labels ? s->labels->tableOrNull() : nullptr;
                  // "": no label map, for the message of names without one.
                  const std::string labelsName = s->labels ? s->labels->name : "";
                  setLook(s->spec, tf, window, level, step, shading);
+                 setOverlays(*s, overlaysObject);
                  try {
                      setClips(*s, clipsObject, table, labelsName);
                      setCsg(s->spec, csgObject);
                      setClipOptions(s->spec.clip, clipResolution, smooth, decimate, surfaceShading,
-                                    overlay, peelLayers);
+                                    clipOverlayStyle, peelLayers);
                      setTags(*s, tagsObject, table, labelsName);
                      setFade(*s, fadeObject, table, labelsName);
                  } catch (const scene::SpecError& e) {
@@ -251,11 +310,11 @@ void addSceneConstruction(SceneClass& sceneClass)
              py::arg("volume"), py::arg("labels") = py::none(), py::arg("tf") = "mr-default",
              py::arg("clips") = py::none(), py::arg("csg") = py::none(),
              py::arg("tags") = py::none(), py::arg("fade") = py::none(), py::kw_only(),
-             py::arg("window") = py::none(), py::arg("level") = py::none(), py::arg("step") = 0.5,
-             py::arg("shading") = py::none(), py::arg("clip_resolution") = 0,
-             py::arg("smooth") = 20, py::arg("decimate") = 0.0, py::arg("surface_shading") = true,
-             py::arg("overlay") = "off", py::arg("peel_layers") = render::kDefaultPeelLayers,
-             py::arg("progress") = py::none())
+             py::arg("overlays") = py::none(), py::arg("window") = py::none(),
+             py::arg("level") = py::none(), py::arg("step") = 0.5, py::arg("shading") = py::none(),
+             py::arg("clip_resolution") = 0, py::arg("smooth") = 20, py::arg("decimate") = 0.0,
+             py::arg("surface_shading") = true, py::arg_v("clip_overlay", py::none(), "'off'"),
+             py::arg("peel_layers") = render::kDefaultPeelLayers, py::arg("progress") = py::none())
         .def_static(
             "from_preset",
             [](const py::object& presetObject, const py::object& progress) {
@@ -373,6 +432,12 @@ The scene is uploaded once.
                     throw Error("save_preset: the label map was given as an array "
                                 "(LabelMap.from_array) and a preset names files; save it as a "
                                 "file and load it with load_labels");
+                for (std::size_t i = 0; i < s.overlays.size(); ++i)
+                    if (s.overlays[i]->spec.data)
+                        throw Error("save_preset: overlays[" + std::to_string(i) + "] (" +
+                                    s.overlays[i]->source +
+                                    ") holds its values in memory and a preset names files; "
+                                    "save it as a file and give Overlay the path");
                 io::checkOutputPath(path, {".json"}, "save_preset");
                 const scene::SceneSpec current = s.currentSpec();
                 scene::SceneSpec spec =
@@ -384,8 +449,9 @@ The scene is uploaded once.
 Write the scene as a preset (JSON, docs/presets.md) that `volclip render --preset PATH` and
 Scene.from_preset load, with the camera, size and background of the last render() (else the
 defaults). Written atomically. A preset names files, so a scene whose volume or label map was
-made from an array, or with a clip mesh given as arrays, cannot be saved: volclip.Error says
-which (nothing is written).
+made from an array, with a clip mesh given as arrays, or with an overlay whose values are in
+memory (a nibabel image, an array, a Volume made from an array) cannot be saved: volclip.Error
+says which (nothing is written).
 )doc");
 }
 
@@ -429,6 +495,14 @@ void addSceneAccess(SceneClass& sceneClass)
             },
             "What the build warned about (also issued as UserWarning).")
         .def_property_readonly(
+            "overlays",
+            [](PyScene& s) {
+                s.requireOpen();
+                return s.overlays;
+            },
+            "The Overlay objects of overlays=, in order (a new list; empty for a preset's "
+            "scene, whose overlays are its file's).")
+        .def_property_readonly(
             "closed", [](const PyScene& s) { return s.closed.load(); },
             "Whether close() was called.")
         .def(
@@ -463,6 +537,9 @@ void addSceneAccess(SceneClass& sceneClass)
                 text += ", " + std::to_string(s.built.clips.objects.size()) + " clip object(s)";
             if (!s.built.tags.empty()) text += ", tags";
             if (!s.built.fade.empty()) text += ", fade";
+            // The spec's count: the overlays asked for, whatever the build made of them.
+            if (!s.spec.overlays.empty())
+                text += ", " + std::to_string(s.spec.overlays.size()) + " overlay(s)";
             return text + ">";
         });
 }
@@ -487,11 +564,15 @@ tf: transfer function preset: mr-default, mr-brain, mr-translucent or mip; windo
 clips: a list of Clip (at most 4 objects and 6 planes). csg: for each clip object after the
     first, how it joins those before it: "union" (default), "intersection", "difference".
 tags: a Tags; fade: a Fade.
+overlays: a list of Overlay (at most 4; later ones drawn over earlier ones): statistical maps or
+    second modalities in colour on the anatomy, each on its own grid.
 step: sample distance in voxels; shading: gradient shading (default: the preset's).
 clip_resolution: voxel techniques' clip volume resolution (0: the volume's grid); smooth:
     smoothing iterations of label surfaces; decimate: fraction of a label surface's triangles
     kept (0 automatic); surface_shading: light the cut face with the clip surface normal;
-    overlay: "off", "translucent" or "wireframe" clip meshes; peel_layers: depth-peel cap.
+    clip_overlay: draw the clip meshes over the picture, "off" (default), "translucent" or
+    "wireframe" (the old name overlay= still works, with a DeprecationWarning);
+    peel_layers: depth-peel cap.
 progress: progress(stage: str, fraction: float), called during the build (with the GIL); an
     exception it raises cancels the build and propagates.
 

@@ -77,4 +77,18 @@ struct PyFade {
     int resolution = 128;
 };
 
+/// volclip.Overlay: an overlay as Python gave it, its values in memory or its file named, with
+/// how it looks; a Scene copies its spec when it is made.
+struct PyOverlay {
+    scene::OverlaySpec spec;
+    /// Where the values come from, for __repr__: "FILE", "Volume FILE", "nibabel image FILE",
+    /// "array".
+    std::string source;
+    /// The threshold as given: none, LO, or (LO, HI).
+    enum class Threshold { None, Low, LowHigh } threshold = Threshold::None;
+    /// The frame shown of a 4D source (also when its values are in memory, where the spec
+    /// names none).
+    std::optional<int> frame;
+};
+
 } // namespace volclip::python

@@ -23,7 +23,7 @@ Example::
 Contents:
 
 - data: load_volume, load_labels, Volume (from_array, from_nibabel), LabelMap (from_array)
-- scenes: Clip, Tags, Fade, Scene (render, render_turntable, from_preset, save_preset)
+- scenes: Clip, Tags, Fade, Overlay, Scene (render, render_turntable, from_preset, save_preset)
 - segmentation: mesh, voxelize; files: info
 - limits: set_max_memory, get_max_memory (the largest decoded image a file may ask for, 1 GiB by
   default); allow_outside_data=True of load_volume, load_labels and info
@@ -41,6 +41,7 @@ from ._volclip import (  # noqa: F401
     Error,
     Fade,
     LabelMap,
+    Overlay,
     Scene,
     Tags,
     Volume,
@@ -58,6 +59,7 @@ __all__ = [
     "Error",
     "Fade",
     "LabelMap",
+    "Overlay",
     "Scene",
     "Tags",
     "Volume",
@@ -71,31 +73,41 @@ __all__ = [
 ]
 
 
-def _image_parts(img, frame):
-    """The 3D voxel array and affine of a nibabel spatial image (one frame of a 4D one)."""
+def _image_parts(img, frame, frame_required=False):
+    """The 3D voxel array and affine of a nibabel spatial image (one frame of a 4D one).
+
+    Anything with .affine and .dataobj (nibabel's images) or .get_fdata() is taken. frame: of
+    a 4D image, default 0 with a warning, or an Error with frame_required (an overlay's frame,
+    as `--overlay` asks for one).
+    """
     import numpy as np
 
-    if not hasattr(img, "affine") or not hasattr(img, "dataobj"):
-        raise TypeError("expected a nibabel spatial image (with .dataobj and .affine), got "
-                        + type(img).__name__)
+    if not hasattr(img, "affine") or not (hasattr(img, "dataobj") or hasattr(img, "get_fdata")):
+        raise TypeError("expected a nibabel spatial image (with .dataobj or .get_fdata() and "
+                        ".affine), got " + type(img).__name__)
     affine = img.affine
     if affine is None:
         raise Error("the nibabel image has no affine")
-    shape = tuple(img.shape)
+    # dataobj reads one frame of a 4D image without the others; get_fdata() reads them all.
+    dataobj = img.dataobj if hasattr(img, "dataobj") else np.asanyarray(img.get_fdata())
+    shape = tuple(img.shape) if hasattr(img, "shape") else tuple(dataobj.shape)
     if len(shape) > 3 and all(n == 1 for n in shape[4:]):
         if frame is None:
+            if frame_required and shape[3] > 1:
+                raise Error(f"frame: the image has {shape[3]} frames (4D): give frame=N "
+                            "(from 0)")
             if shape[3] > 1:
                 _warnings.warn(f"the image has {shape[3]} frames (4D); showing frame 0 "
                                "(frame=N picks another)", stacklevel=3)
             frame = 0
         if not 0 <= frame < shape[3]:
             raise Error(f"frame {frame}: the image has {shape[3]} frames")
-        data = np.asanyarray(img.dataobj[..., frame])
+        data = np.asanyarray(dataobj[..., frame])
         data = data.reshape(shape[:3])
     else:
         if frame not in (None, 0):
             raise Error(f"frame {frame}: the image is not 4D")
-        data = np.asanyarray(img.dataobj)
+        data = np.asanyarray(dataobj)
     return data, np.asarray(affine, dtype=np.float64)
 
 

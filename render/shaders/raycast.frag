@@ -1,5 +1,7 @@
 #version 450 core
-// Variants: MIP (maximum intensity projection), SHADING (gradient lighting), CLIP (clip objects).
+// Variants: MIP (maximum intensity projection), SHADING (gradient lighting), CLIP (clip objects),
+// TAGS, FADE, OVERLAYS; OVERLAY_PASS: the overlays shown on top alone, premultiplied, for
+// blending over the anatomy's picture.
 
 #include "stages.glsl"
 
@@ -47,21 +49,41 @@ bool nextOccupiedSample(VoxelRay ray, float tEnd, inout int k, out float t, out 
 // Samples before surfaceEnd are lit as facing the ray by surfaceFacing (the clip surface they
 // lie just behind) instead of by the volume gradient: one float each keeps the loop's registers
 // few.
+// `onlyUnclipped`: the sample is clipped away, and only what clip objects leave alone shows.
+// `occupancy`: the bits of the sample's block; `withOverlays` false (a constant) leaves the
+// overlays out, for the samples of blocks that no overlay colours.
 bool compositeSample(VoxelRay ray, float t, vec3 voxel, vec4 sampleColour, inout vec4 accumulated,
-                     float surfaceEnd, float surfaceFacing)
+                     float surfaceEnd, float surfaceFacing, bool onlyUnclipped, uint occupancy,
+                     bool withOverlays)
 {
+#ifdef OVERLAY_PASS
+    sampleColour = vec4(0.0);
+#elif defined(OVERLAY_CLIP_EXEMPT) && !defined(TAG_CLIP_EXEMPT)
+    // Clipped-away stretches are marched for overlays left whole: the anatomy does not show there.
+    if (onlyUnclipped) sampleColour.a = 0.0;
+#endif
 #ifdef FADE
     sampleColour.a *= fadeWeight(voxel);
 #endif
+#ifdef OVERLAYS
+    const vec4 overlays =
+        withOverlays ? overlaysAt(voxel, stepVoxels, onlyUnclipped, occupancy) : vec4(0.0);
+    if (sampleColour.a > 0.0 || overlays.a > 0.0) {
+#else
     if (sampleColour.a > 0.0) {
+#endif
 #ifdef SHADING
+        // Only the anatomy is lit: an overlay's colour is its map's.
         const float facing = t < surfaceEnd ? surfaceFacing
                                             : facingOf(worldGradient(voxel), ray.directionWorld);
-        const vec3 colour = shadeFacing(sampleColour.rgb, facing);
+        vec4 shaded = vec4(shadeFacing(sampleColour.rgb, facing), sampleColour.a);
 #else
-        const vec3 colour = sampleColour.rgb;
+        vec4 shaded = sampleColour;
 #endif
-        compositeFrontToBack(accumulated, colour, sampleColour.a);
+#ifdef OVERLAYS
+        if (withOverlays) shaded = overlaysOver(overlays, shaded);
+#endif
+        compositeFrontToBack(accumulated, shaded.rgb, shaded.a);
         if (accumulated.a >= earlyTerminationAlpha) return true;
     }
     return false;
@@ -80,6 +102,36 @@ vec4 classifyTagSample(vec3 voxel, uint tag, bool onlyUnclipped)
 }
 #endif
 
+// The blocks whose samples need more than the plain march: tags to look up, overlays to colour.
+#if defined(TAGS) && defined(OVERLAYS)
+#define SPECIAL_BLOCKS (VOLCLIP_OCCUPIED_HAS_TAG | OVERLAY_OCCUPIED)
+#elif defined(TAGS)
+#define SPECIAL_BLOCKS VOLCLIP_OCCUPIED_HAS_TAG
+#elif defined(OVERLAYS)
+#define SPECIAL_BLOCKS OVERLAY_OCCUPIED
+#endif
+
+// A sample's colour in a block without tags (tag 0).
+vec4 classifyPlain(vec3 voxel, bool onlyUnclipped)
+{
+#ifdef TAGS
+    return classifyTagSample(voxel, 0u, onlyUnclipped);
+#else
+    return classify(sampleVolume(voxel));
+#endif
+}
+
+// A sample's colour, its tag looked up where its block holds tags.
+vec4 classifyHere(vec3 voxel, uint occupancy, bool onlyUnclipped)
+{
+#ifdef TAGS
+    const uint tag = (occupancy & VOLCLIP_OCCUPIED_HAS_TAG) != 0u ? sampleTag(voxel) : 0u;
+    return classifyTagSample(voxel, tag, onlyUnclipped);
+#else
+    return classify(sampleVolume(voxel));
+#endif
+}
+
 // March the samples k, k+1, ... with t < tEnd, compositing front to back. Returns true when
 // the ray is opaque (early ray termination).
 // The loops here and in main() test whether to go on at the end of their body, not at its top:
@@ -92,40 +144,31 @@ bool marchSegment(VoxelRay ray, float tEnd, inout int k, inout vec4 accumulated,
     float t;
     vec3 voxel;
     uint occupancy;
-#ifdef TAGS
-    // Samples up to the first block with tags (tag 0, no lookup) march in a loop of their own:
-    // llvmpipe runs both sides of a per-sample branch for all its SIMD lanes, but a loop only
-    // while one of its lanes is still in it, so a ray that meets no tag (the skin stops it) pays
-    // nothing for the tag lookup. Once a ray meets tags it stays in the second loop, which
-    // branches per sample (a GPU skips the lookup there; switching back and forth would cost
-    // llvmpipe more than it saves when rays cross the brain).
     if (!nextOccupiedSample(ray, tEnd, k, t, voxel, occupancy)) return false;
-    while ((occupancy & VOLCLIP_OCCUPIED_HAS_TAG) == 0u) {
-        if (compositeSample(ray, t, voxel, classifyTagSample(voxel, 0u, onlyUnclipped), accumulated,
-                            surfaceEnd, surfaceFacing))
+#ifdef SPECIAL_BLOCKS
+    // Samples up to the first block with tags or overlays (tag 0, no lookups) march in a loop of
+    // their own: llvmpipe runs both sides of a per-sample branch for all its SIMD lanes, but a
+    // loop only while one of its lanes is still in it, so a ray that meets neither (the skin
+    // stops it) pays nothing for the lookups (measured with one overlay at 512 x 512: 0.71x ->
+    // 0.92x of the frame rate without it). Once a ray meets them it stays in the second loop, which branches
+    // per sample (a GPU skips the lookups there; switching back and forth would cost llvmpipe
+    // more than it saves when rays cross the brain).
+    while ((occupancy & SPECIAL_BLOCKS) == 0u) {
+        if (compositeSample(ray, t, voxel, classifyPlain(voxel, onlyUnclipped), accumulated,
+                            surfaceEnd, surfaceFacing, onlyUnclipped, occupancy, false))
             return true;
         ++k;
         if (!nextOccupiedSample(ray, tEnd, k, t, voxel, occupancy)) return false;
-        if ((occupancy & VOLCLIP_OCCUPIED_HAS_TAG) != 0u) break;
-    }
-    while (true) {
-        const uint tag = (occupancy & VOLCLIP_OCCUPIED_HAS_TAG) != 0u ? sampleTag(voxel) : 0u;
-        if (compositeSample(ray, t, voxel, classifyTagSample(voxel, tag, onlyUnclipped), accumulated,
-                            surfaceEnd, surfaceFacing))
-            return true;
-        ++k;
-        if (!nextOccupiedSample(ray, tEnd, k, t, voxel, occupancy)) return false;
-    }
-#else
-    if (!nextOccupiedSample(ray, tEnd, k, t, voxel, occupancy)) return false;
-    while (true) {
-        if (compositeSample(ray, t, voxel, classify(sampleVolume(voxel)), accumulated, surfaceEnd,
-                            surfaceFacing))
-            return true;
-        ++k;
-        if (!nextOccupiedSample(ray, tEnd, k, t, voxel, occupancy)) return false;
+        if ((occupancy & SPECIAL_BLOCKS) != 0u) break;
     }
 #endif
+    while (true) {
+        if (compositeSample(ray, t, voxel, classifyHere(voxel, occupancy, onlyUnclipped),
+                            accumulated, surfaceEnd, surfaceFacing, onlyUnclipped, occupancy, true))
+            return true;
+        ++k;
+        if (!nextOccupiedSample(ray, tEnd, k, t, voxel, occupancy)) return false;
+    }
 }
 #endif
 
@@ -134,7 +177,11 @@ void main()
     const vec2 ndc = pixelNdc(gl_FragCoord.xy);
     const VoxelRay ray = pixelRay(ndc);
     if (!(ray.tExit > ray.tEnter)) {
+#ifdef OVERLAY_PASS
+        fragColour = vec4(0.0);
+#else
         fragColour = vec4(background, opacityInAlpha != 0 ? 0.0 : 1.0);
+#endif
         return;
     }
 #ifdef CLIP
@@ -178,7 +225,7 @@ void main()
         const float change = nextClipChange(clip, ray, k, t, stepVoxels, visible);
         if (!visible) {
             wasVisible = false;
-#ifndef TAG_CLIP_EXEMPT
+#ifndef CLIP_EXEMPT
             if (!(change < ray.tExit)) break;
             k = max(k + 1, int(ceil((change - ray.tEnter) / stepVoxels - 0.5)));
             tInvisible = ray.tEnter + (float(k) - 0.5) * stepVoxels; // the last invisible sample
@@ -195,8 +242,8 @@ void main()
 #endif
             wasVisible = true;
         }
-#ifdef TAG_CLIP_EXEMPT
-        // Clipped-away stretches are marched for the tags that clip objects leave alone.
+#ifdef CLIP_EXEMPT
+        // Clipped-away stretches are marched for the tags and overlays clip objects leave alone.
         if (marchSegment(ray, min(change, ray.tExit), k, accumulated, surfaceEnd, surfaceFacing,
                          !visible))
             break;
@@ -212,7 +259,11 @@ void main()
 #else
     marchSegment(ray, ray.tExit, k, accumulated, -1e30, 1.0, false);
 #endif
+#ifdef OVERLAY_PASS
+    fragColour = accumulated; // premultiplied, blended over the anatomy's picture
+#else
     fragColour = vec4(accumulated.rgb + (1.0 - accumulated.a) * background,
                       opacityInAlpha != 0 ? accumulated.a : 1.0);
+#endif
 #endif
 }

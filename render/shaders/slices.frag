@@ -1,7 +1,8 @@
 #version 450 core
 // View-aligned 3D-texture slicing, the compositor of Weiskopf et al. 2002: planes orthogonal to
 // the view direction, front to back, each fragment classified, clipped per fragment (§3-§6)
-// and blended under what is in front of it. Variants: SHADING, CLIP, TAGS, FADE.
+// and blended under what is in front of it. Variants: SHADING, CLIP, TAGS, FADE, OVERLAYS,
+// OVERLAY_PASS (the overlays on top alone, drawn before the anatomy's slices).
 
 #include "stages.glsl"
 
@@ -25,38 +26,58 @@ void main()
     if (!(t >= ray.tEnter && t < ray.tExit)) discard;
     // Empty-space skipping per fragment: a block the transfer functions leave transparent is
     // not classified.
-    if ((blockOccupancy(occupancyBlockOf(voxel, lastOccupancyBlock())) & OCCUPIED) == 0u) discard;
+    const uint occupancy = blockOccupancy(occupancyBlockOf(voxel, lastOccupancyBlock()));
+    if ((occupancy & OCCUPIED) == 0u) discard;
 #ifdef CLIP
     // Per fragment: the depth objects' layers up to this depth, the voxel objects' volumes here.
     ClipState clip = beginClip(ray, ndc);
     vec4 noOverlay = vec4(0.0); // slices draw no overlay
     advanceClip(clip, ray, ndc, t, noOverlay);
     const bool visible = clipVisible(clip, t, voxel);
-#ifndef TAG_CLIP_EXEMPT
+#ifndef CLIP_EXEMPT
     if (!visible) discard;
 #endif
 #endif
 #ifdef TAGS
     const uint tag = sampleTag(voxel);
     vec4 sampleColour = classifyTagged(sampleVolume(voxel), tag);
-#if defined(CLIP) && defined(TAG_CLIP_EXEMPT)
-    if (!visible && !tagUnclipped(tag)) discard;
-#endif
 #else
     vec4 sampleColour = classify(sampleVolume(voxel));
+#endif
+    bool onlyUnclipped = false;
+#if defined(CLIP) && defined(CLIP_EXEMPT)
+    // Clipped away: only the tags and overlays clip objects leave alone show.
+    onlyUnclipped = !visible;
+#ifdef TAG_CLIP_EXEMPT
+    if (!visible && !tagUnclipped(tag)) sampleColour.a = 0.0;
+#else
+    if (!visible) sampleColour.a = 0.0;
+#endif
+#endif
+#ifdef OVERLAY_PASS
+    sampleColour = vec4(0.0); // the overlays on top alone
 #endif
 #ifdef FADE
     sampleColour.a *= fadeWeight(voxel);
 #endif
-    if (!(sampleColour.a > 0.0)) discard;
     // The slices are sliceSpacingMm apart along the view direction, further along an oblique
     // ray: opacity corrected for this fragment's own sample distance.
     const float stepHere = sliceSpacingMm / cosine * length(mat3(voxelFromWorld) * ray.directionWorld);
-    const float alpha = 1.0 - pow(1.0 - min(sampleColour.a, 0.999999), stepHere / stepVoxels);
+    float alpha = sampleColour.a > 0.0
+                      ? 1.0 - pow(1.0 - min(sampleColour.a, 0.999999), stepHere / stepVoxels)
+                      : 0.0;
 #ifdef SHADING
-    const vec3 colour = shade(sampleColour.rgb, worldGradient(voxel), ray.directionWorld);
+    vec3 colour = alpha > 0.0 ? shade(sampleColour.rgb, worldGradient(voxel), ray.directionWorld)
+                              : sampleColour.rgb;
 #else
-    const vec3 colour = sampleColour.rgb;
+    vec3 colour = sampleColour.rgb;
 #endif
+#ifdef OVERLAYS
+    const vec4 overlays = overlaysAt(voxel, stepHere, onlyUnclipped, occupancy);
+    const vec4 withOverlays = overlaysOver(overlays, vec4(colour, alpha));
+    colour = withOverlays.rgb;
+    alpha = withOverlays.a;
+#endif
+    if (!(alpha > 0.0)) discard;
     fragColour = vec4(colour * alpha, alpha);
 }

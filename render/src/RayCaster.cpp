@@ -3,6 +3,7 @@
 #include "DrawRects.h"
 #include "stages/ClipStage.h"
 #include "stages/FadeStage.h"
+#include "stages/OverlayStage.h"
 #include "stages/SliceCompositor.h"
 #include "stages/TagStage.h"
 
@@ -35,7 +36,8 @@ struct RayCaster::Impl {
     bool mip() const { return tf.mode == RenderMode::MaximumIntensity; }
     StageVolume stageVolume() const { return {grid, blocks, tf, scale, offset}; }
     void updateOccupancy();
-    ProgramShape shapeFor(const RenderSettings& settings, bool withClip) const;
+    ProgramShape shapeFor(const RenderSettings& settings, bool withClip,
+                          bool overlayPass = false) const;
     const gl::Program& programFor(const ProgramShape& shape);
     void setFrameUniforms(const gl::Program& program, const ProgramShape& shape,
                           const StageFrame& frame, glm::ivec4 shaderViewport) const;
@@ -70,11 +72,12 @@ struct RayCaster::Impl {
     glm::ivec4 lastClipFootprint{0};
     TagStage tags;
     FadeStage fade;
+    OverlayStage overlays;
     ClipStage clip;
     SliceCompositor slices;
     /// The stages in the order their #defines are added. A new stage is a member above and an
     /// entry here, its GLSL an include of stages.glsl.
-    const std::array<RayCasterStage*, 4> stages{&tags, &fade, &clip, &slices};
+    const std::array<RayCasterStage*, 5> stages{&tags, &fade, &overlays, &clip, &slices};
 };
 
 RayCaster::Impl::Impl(const io::Volume& volume)
@@ -203,10 +206,12 @@ void RayCaster::Impl::updateOccupancy()
                         GL_RED_INTEGER, GL_UNSIGNED_BYTE, occupied.data());
 }
 
-ProgramShape RayCaster::Impl::shapeFor(const RenderSettings& settings, bool withClip) const
+ProgramShape RayCaster::Impl::shapeFor(const RenderSettings& settings, bool withClip,
+                                       bool overlayPass) const
 {
-    return {mip(), settings.shading && !mip(), withClip,
-            settings.compositor == Compositor::Slices && !mip()};
+    // The overlays' own program is not lit: an overlay's colour is its map's.
+    return {mip(), settings.shading && !mip() && !overlayPass, withClip,
+            settings.compositor == Compositor::Slices && !mip(), overlayPass};
 }
 
 const gl::Program& RayCaster::Impl::programFor(const ProgramShape& shape)
@@ -253,11 +258,9 @@ bool RayCaster::Impl::draw(const OrbitCamera& camera, const RenderSettings& sett
     const StageFrame frame{camera, settings, geometry, volume, mip(), step};
     for (RayCasterStage* stage : stages) stage->prepare(frame);
     const ProgramShape shape = shapeFor(settings, clip.active());
-    const gl::Program& program = programFor(shape);
     // Slices are summed in a framebuffer of their own, from its origin.
     const glm::ivec4 shaderViewport =
         shape.slices ? glm::ivec4(0, 0, viewport.z, viewport.w) : viewport;
-    setFrameUniforms(program, shape, frame, shaderViewport);
 
     glDisable(GL_DEPTH_TEST);
     glDisable(GL_BLEND);
@@ -275,18 +278,34 @@ bool RayCaster::Impl::draw(const OrbitCamera& camera, const RenderSettings& sett
     const bool emptyOutside = clip.active() && !cut && !mip() && !showsClippedAway();
     if (clipFootprintEnabled && (cut || emptyOutside))
         lastClipFootprint = clip.footprint(geometry.clipFromWorld, {viewport.z, viewport.w});
-    const gl::Program* unclipped = nullptr;
-    if (cut && lastClipFootprint != whole) {
-        const ProgramShape unclippedShape = shapeFor(settings, false);
-        unclipped = &programFor(unclippedShape);
-        setFrameUniforms(*unclipped, unclippedShape, frame, shaderViewport);
-    }
+    // The programs of a pass, bound for the frame: inside the footprint, and outside it in a cut.
+    const auto passPrograms = [&](bool overlayPass) {
+        const ProgramShape passShape = shapeFor(settings, clip.active(), overlayPass);
+        SliceCompositor::Pass pass{&programFor(passShape), nullptr};
+        setFrameUniforms(*pass.program, passShape, frame, shaderViewport);
+        if (cut && lastClipFootprint != whole) {
+            const ProgramShape unclippedShape = shapeFor(settings, false, overlayPass);
+            pass.unclipped = &programFor(unclippedShape);
+            setFrameUniforms(*pass.unclipped, unclippedShape, frame, shaderViewport);
+        }
+        return pass;
+    };
+    // Overlays shown on top march a program of their own, whose picture goes over the anatomy's.
+    const std::optional<SliceCompositor::Pass> overlayPass =
+        overlays.needsOverlayPass(mip()) ? std::optional(passPrograms(true)) : std::nullopt;
+    const SliceCompositor::Pass anatomy = passPrograms(false);
     bool completed = true;
     if (shape.slices) {
-        slices.draw(program, unclipped, lastClipFootprint, frame, viewport, volumeTexture.id());
+        std::vector<SliceCompositor::Pass> passes;
+        if (overlayPass) passes.push_back(*overlayPass);
+        passes.push_back(anatomy);
+        slices.draw(passes, lastClipFootprint, frame, viewport, volumeTexture.id());
     } else {
         glViewport(viewport.x, viewport.y, viewport.z, viewport.w);
         const std::vector<glm::ivec4> outside = complementRects(whole, lastClipFootprint);
+        const glm::ivec4 onTopRect =
+            overlayPass ? overlays.onTopFootprint(geometry.clipFromWorld, {viewport.z, viewport.w})
+                        : whole;
         const float background[4] = {settings.background.r, settings.background.g,
                                      settings.background.b, settings.opacityInAlpha ? 0.0f : 1.0f};
         // Bands of rows, bottom to top, their edges on multiples of 4 rows: a rasterizer shades
@@ -304,11 +323,28 @@ bool RayCaster::Impl::draw(const OrbitCamera& camera, const RenderSettings& sett
                 for (const glm::ivec4& rect : rects) parts.push_back(intersection(rect, band));
                 return parts;
             };
-            drawInRects(program, within({lastClipFootprint}), viewport, 3, 1);
-            if (unclipped)
-                drawInRects(*unclipped, within(outside), viewport, 3, 1);
+            drawInRects(*anatomy.program, within({lastClipFootprint}), viewport, 3, 1);
+            if (anatomy.unclipped)
+                drawInRects(*anatomy.unclipped, within(outside), viewport, 3, 1);
             else
                 clearRects(within(outside), viewport, background);
+            if (overlayPass) {
+                // Premultiplied, over what the anatomy's program drew; only where an overlay on
+                // top can show (elsewhere its picture is transparent).
+                const auto onTop = [&](const std::vector<glm::ivec4>& rects) {
+                    std::vector<glm::ivec4> parts;
+                    for (const glm::ivec4& rect : within(rects))
+                        parts.push_back(intersection(rect, onTopRect));
+                    return parts;
+                };
+                glEnable(GL_BLEND);
+                glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+                drawInRects(*overlayPass->program, onTop({lastClipFootprint}), viewport, 3, 1);
+                if (overlayPass->unclipped)
+                    drawInRects(*overlayPass->unclipped, onTop(outside), viewport, 3, 1);
+                glBlendFunc(GL_ONE, GL_ZERO); // GL's default, for whoever draws next
+                glDisable(GL_BLEND);
+            }
             y = end;
             if (y < viewport.w && bands.afterBand) {
                 const int next = bands.afterBand(y, viewport.w);
@@ -411,6 +447,17 @@ void RayCaster::setTagSet(const TagSet& tags)
 void RayCaster::setTagsEnabled(bool enabled)
 {
     impl_->tags.setEnabled(enabled);
+}
+
+void RayCaster::setOverlays(const OverlaySet& overlays)
+{
+    impl_->overlays.set(overlays, impl_->grid, impl_->blocks);
+    impl_->updateOccupancy();
+}
+
+void RayCaster::setOverlaysEnabled(bool enabled)
+{
+    impl_->overlays.setEnabled(enabled);
 }
 
 void RayCaster::setFade(const FadeField& fade)

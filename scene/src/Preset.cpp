@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <set>
 
 namespace volclip::scene {
@@ -169,6 +170,19 @@ public:
     std::string file(const char* key, bool folderAllowed = false)
     {
         return existingFile(string(key), key, folderAllowed);
+    }
+    /// A built-in colour map's name, else an existing colour table file found as file() finds
+    /// one.
+    std::string colourMap(const char* key)
+    {
+        const std::string v = string(key);
+        if (valueNamed<render::ColourMapName>(v)) return v;
+        try {
+            return existingFile(v, key, false);
+        } catch (const Error& e) {
+            throw Error(std::string(e.what()) + "; nor is it a built-in colour map (" +
+                        nameList<render::ColourMapName>() + ")");
+        }
     }
     /// A list of existing files, each found as file() finds one.
     std::vector<std::string> files(const char* key)
@@ -453,6 +467,53 @@ void readFade(Reader r, FadeSpec& fade)
     r.finish();
 }
 
+/// The thresholds of an overlay: low, or [low, high] where null leaves one at its default.
+void readThreshold(Reader& o, OverlaySpec& overlay)
+{
+    const json& v = o.take("threshold");
+    const std::string problem = "expected a threshold LOW or [LOW, HIGH], each 0 .. 1e30";
+    const auto limit = [&](const json& x) -> std::optional<float> {
+        if (x.is_null()) return std::nullopt;
+        if (!x.is_number()) o.fail("threshold", problem);
+        // Kept as floats and compared as floats, as validate bounds them.
+        const auto f = float(x.get<double>());
+        if (!(f >= 0.0f && f <= 1e30f)) o.fail("threshold", problem);
+        return f;
+    };
+    if (v.is_number()) {
+        overlay.low = limit(v);
+    } else if (v.is_array() && v.size() == 2) {
+        overlay.low = limit(v[0]);
+        overlay.high = limit(v[1]);
+    } else {
+        o.fail("threshold", problem);
+    }
+    if (overlay.low && overlay.high && *overlay.low > *overlay.high)
+        o.fail("threshold", "the low threshold is above the high one");
+}
+
+std::vector<OverlaySpec> readOverlays(Reader& r)
+{
+    std::vector<OverlaySpec> overlays;
+    for (Reader o : r.objects("overlays")) {
+        OverlaySpec overlay;
+        if (!o.has("file")) o.failHere("needs \"file\": the image of the overlay");
+        overlay.file = o.file("file");
+        if (o.has("frame")) overlay.frame = o.integer("frame", 0, std::numeric_limits<int>::max());
+        if (o.has("colours")) overlay.colours = o.colourMap("colours");
+        if (o.has("negative_colours")) overlay.negativeColours = o.colourMap("negative_colours");
+        if (o.has("threshold")) readThreshold(o, overlay);
+        if (o.has("opacity")) overlay.opacity = o.floatNumber("opacity", 0.0, 1.0);
+        if (o.has("style")) overlay.mode = o.named<render::OverlayMode>("style");
+        if (o.has("clipped")) overlay.clipped = o.boolean("clipped");
+        o.finish();
+        overlays.push_back(std::move(overlay));
+    }
+    if (overlays.size() > std::size_t(render::kMaxOverlays))
+        r.fail("overlays", "at most " + std::to_string(render::kMaxOverlays) + " overlays");
+    return overlays;
+}
+
 /// `path` as a preset at `presetFile` names it: a bare name for files in a data folder, else
 /// relative to the preset's folder.
 std::string pathForPreset(const std::string& path, const fs::path& presetFile)
@@ -556,6 +617,7 @@ void applyPreset(const fs::path& file, SceneSpec& spec)
         if (s.has("step")) spec.render.stepVoxels = s.floatNumber("step", 0.01, 8.0);
         if (s.has("shading")) spec.render.shading = s.boolean("shading");
         if (s.has("background")) spec.render.background = s.colour("background");
+        if (s.has("colour_bar")) spec.render.colourBar = s.boolean("colour_bar");
         s.finish();
     }
     if (r.has("camera")) {
@@ -570,6 +632,7 @@ void applyPreset(const fs::path& file, SceneSpec& spec)
     if (r.has("clip")) readClip(r.object("clip"), spec.clip);
     if (r.has("tags")) readTags(r.object("tags"), spec.tags);
     if (r.has("fade")) readFade(r.object("fade"), spec.fade);
+    if (r.has("overlays")) spec.overlays = readOverlays(r);
     if (r.has("measurements")) spec.measurements = readMeasurements(r);
     if (r.has("viewer")) readViewer(r.object("viewer"), spec.viewer);
     r.finish();
@@ -606,7 +669,8 @@ json presetJson(const SceneSpec& spec, const fs::path& presetFile)
     preset["render"] = {
         {"size", {render.size.x, render.size.y}},
         {"step", render.stepVoxels},
-        {"background", {render.background.r, render.background.g, render.background.b}}};
+        {"background", {render.background.r, render.background.g, render.background.b}},
+        {"colour_bar", render.colourBar}};
     if (render.shading) preset["render"]["shading"] = *render.shading;
     const CameraSpec& camera = spec.camera;
     preset["camera"] = {{"azimuth", camera.azimuthDeg},
@@ -688,6 +752,36 @@ json presetJson(const SceneSpec& spec, const fs::path& presetFile)
                           {"width_mm", spec.fade.widthMm},
                           {"context", spec.fade.context},
                           {"resolution", spec.fade.resolution}};
+    if (!spec.overlays.empty()) {
+        json overlays = json::array();
+        // A colour table file relative to the preset, as other files are; a built-in name as is.
+        const auto colourMapJson = [&](const std::string& nameOrFile) {
+            return valueNamed<render::ColourMapName>(nameOrFile)
+                       ? nameOrFile
+                       : pathForPreset(nameOrFile, presetFile);
+        };
+        for (const OverlaySpec& o : spec.overlays) {
+            if (o.data)
+                throw Error(presetFile.string() + ": overlay " + o.file.string() +
+                            " is values in memory, with no file for a preset to name; write it "
+                            "to an image file and overlay that");
+            json overlay = {{"file", pathForPreset(o.file.string(), presetFile)},
+                            {"colours", colourMapJson(o.colours)},
+                            {"negative_colours", colourMapJson(o.negativeColours)},
+                            {"opacity", o.opacity},
+                            {"style", nameOf(o.mode)},
+                            {"clipped", o.clipped}};
+            if (o.frame) overlay["frame"] = *o.frame;
+            if (o.low && o.high)
+                overlay["threshold"] = {*o.low, *o.high};
+            else if (o.low)
+                overlay["threshold"] = *o.low;
+            else if (o.high)
+                overlay["threshold"] = {nullptr, *o.high};
+            overlays.push_back(overlay);
+        }
+        preset["overlays"] = overlays;
+    }
     if (!spec.measurements.empty()) {
         json measurements = json::array();
         for (const MeasurementSpec& m : spec.measurements) {

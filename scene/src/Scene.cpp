@@ -3,6 +3,7 @@
 #include "volclip/io/Mesh.h"
 #include "volclip/io/Phantom.h"
 #include "volclip/io/RawImage.h"
+#include "volclip/scene/Overlays.h"
 #include "volclip/scene/Text.h"
 #include "volclip/segmentation/ClipField.h"
 #include "volclip/segmentation/LabelSelection.h"
@@ -97,7 +98,8 @@ private:
 /// Why a label map cannot go with the volume, or "" when it can. A label map that lies wholly
 /// outside the volume cannot clip, tag or fade any of it: most likely a map of another subject or
 /// space, so it is refused rather than ignored.
-std::string overlapProblem(const io::Grid& volume, const io::Grid& labels)
+std::string overlapProblem(const io::Grid& volume, const io::Grid& labels,
+                           const std::string& what = "the label map")
 {
     glm::dvec3 volumeLow, volumeHigh, labelsLow, labelsHigh;
     volume.worldBox(volumeLow, volumeHigh);
@@ -105,9 +107,8 @@ std::string overlapProblem(const io::Grid& volume, const io::Grid& labels)
     if (glm::all(glm::lessThan(labelsLow, volumeHigh)) &&
         glm::all(glm::lessThan(volumeLow, labelsHigh)))
         return "";
-    return "the label map's grid (world box " +
-           formatNumbers({labelsLow.x, labelsLow.y, labelsLow.z}) + " to " +
-           formatNumbers({labelsHigh.x, labelsHigh.y, labelsHigh.z}) +
+    return what + "'s grid (world box " + formatNumbers({labelsLow.x, labelsLow.y, labelsLow.z}) +
+           " to " + formatNumbers({labelsHigh.x, labelsHigh.y, labelsHigh.z}) +
            " mm) does not overlap the volume's (" +
            formatNumbers({volumeLow.x, volumeLow.y, volumeLow.z}) + " to " +
            formatNumbers({volumeHigh.x, volumeHigh.y, volumeHigh.z}) +
@@ -578,6 +579,47 @@ void checkFadeHasLabels(const FadeSpec& fade)
                         "fade.labels");
 }
 
+/// "overlays[i]" and the overlay's file (or its name in memory), for its messages.
+std::string overlayField(std::size_t i)
+{
+    return "overlays[" + std::to_string(i) + "]";
+}
+
+/// The number of overlays, and each one's source, frame, thresholds and opacity. Thresholds are
+/// floats, compared as floats (as a preset reads them back), within a preset's bounds.
+void checkOverlays(const std::vector<OverlaySpec>& overlays)
+{
+    if (overlays.size() > std::size_t(render::kMaxOverlays))
+        throw SpecError("overlays", std::to_string(overlays.size()) + " overlays: at most " +
+                                        std::to_string(render::kMaxOverlays));
+    for (std::size_t i = 0; i < overlays.size(); ++i) {
+        const OverlaySpec& overlay = overlays[i];
+        const std::string field = overlayField(i);
+        if (overlay.file.empty() && !overlay.data)
+            throw SpecError(field + ".file", "no file given");
+        const std::string name = overlay.file.string() + ": ";
+        if (overlay.frame && *overlay.frame < 0)
+            throw SpecError(field + ".frame", name + "frame " + std::to_string(*overlay.frame) +
+                                                  " asked for (frames count from 0)");
+        for (const auto& [value, which] :
+             {std::pair{overlay.low, "low"}, std::pair{overlay.high, "high"}})
+            if (value && !(*value >= 0.0f && *value <= 1e30f))
+                throw SpecError(field + ".threshold",
+                                name + "the " + which + " threshold " + floatText(*value) +
+                                    " is outside 0 .. 1e30 (thresholds are of |value|)");
+        if (overlay.low && overlay.high && *overlay.low > *overlay.high)
+            throw SpecError(field + ".threshold",
+                            name + "the low threshold " + floatText(*overlay.low) +
+                                " is above the high one " + floatText(*overlay.high));
+        if (!(overlay.opacity >= 0.0f && overlay.opacity <= 1.0f))
+            throw SpecError(field + ".opacity",
+                            name + floatText(overlay.opacity) + " is outside 0 .. 1");
+        if (overlay.colours.empty()) throw SpecError(field + ".colours", name + "no colour map");
+        if (overlay.negativeColours.empty())
+            throw SpecError(field + ".negative_colours", name + "no colour map");
+    }
+}
+
 } // namespace
 
 void validate(const SceneSpec& spec, bool labelMapGiven)
@@ -605,6 +647,7 @@ void validate(const SceneSpec& spec, bool labelMapGiven)
     checkTransferFunction(spec.tf);
     checkView(spec.render, spec.camera);
     checkClipNumbers(spec.clip);
+    checkOverlays(spec.overlays);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -893,8 +936,9 @@ namespace {
 
 // Each stage's share of a build's progress; they add up to 1. Reading and building the clip
 // objects take most of a typical build.
-constexpr double kVolumeShare = 0.3;
+constexpr double kVolumeShare = 0.26;
 constexpr double kLabelMapShare = 0.06;
+constexpr double kOverlayShare = 0.04;    ///< all overlays together
 constexpr double kMoreLabelsShare = 0.02; ///< all further label maps together
 constexpr double kMergeShare = 0.02;
 constexpr double kClipShare = 0.4;
@@ -983,6 +1027,21 @@ struct SceneBuilder::Cache {
     /// Shared: a build's copy of the cache does not copy the field (a byte per voxel).
     std::shared_ptr<const render::FadeField> fade = std::make_shared<render::FadeField>();
 
+    /// An overlay's values: a file's frame, or values in memory (address). Its look (colours,
+    /// thresholds, opacity, mode) keys nothing: it is laid over the values at each build.
+    struct OverlayKey {
+        fs::path file;
+        std::optional<int> frame;
+        /// Held, not only its address: a freed object's address may come again with other values.
+        std::shared_ptr<const render::OverlayVolume> inMemory;
+        bool operator==(const OverlayKey&) const = default;
+    };
+    struct ReadOverlay {
+        OverlayKey key;
+        std::shared_ptr<const render::OverlayVolume> volume;
+    };
+    std::vector<ReadOverlay> overlays; ///< of the last build's overlays, in its order
+
     void readVolume(const SceneSpec& spec, const SceneInputs& inputs, Stages& stages,
                     Counts& counts);
     void readFirstLabels(const SceneSpec& spec, const SceneInputs& inputs,
@@ -994,6 +1053,7 @@ struct SceneBuilder::Cache {
     void buildTags(const TagSpec& spec, const render::Window& window, const LabelInput& labels,
                    Stages& stages, Counts& counts);
     void buildFade(const FadeSpec& spec, const LabelInput& labels, Stages& stages, Counts& counts);
+    void readOverlays(const std::vector<OverlaySpec>& specs, Stages& stages, Counts& counts);
 };
 
 void SceneBuilder::Cache::readVolume(const SceneSpec& spec, const SceneInputs& inputs,
@@ -1167,6 +1227,102 @@ void SceneBuilder::Cache::buildFade(const FadeSpec& spec, const LabelInput& labe
     if (!spec.labels.empty()) ++counts.fadeBuilds;
 }
 
+namespace {
+
+/// Frame `spec.frame` of the overlay's file, as an overlay volume. A frame the file lacks, or a
+/// 4D file without a frame, is a SpecError of `field`.frame.
+render::OverlayVolume readOverlayFile(const OverlaySpec& spec, const std::string& field)
+{
+    const std::string name = spec.file.string();
+    io::RawImage raw;
+    try {
+        raw = io::readImage(spec.file, io::ImageReadOptions{spec.frame.value_or(0), {}});
+    } catch (const Error& e) {
+        // Every reader says a frame is out of range so ("frame 3 asked for, the file has 2
+        // frames"): that is the frame's fault, not the file's.
+        if (spec.frame && std::string_view(e.what()).find(" asked for, ") != std::string::npos)
+            throw SpecError(field + ".frame", e.what());
+        throw;
+    }
+    if (raw.frames > 1 && !spec.frame)
+        throw SpecError(field + ".frame", name + " has " + std::to_string(raw.frames) +
+                                              " frames: give its frame (0 to " +
+                                              std::to_string(raw.frames - 1) + ")");
+    if (glm::any(glm::greaterThan(raw.grid.dims, glm::ivec3(kMaxVolumeSide))))
+        throw SpecError(field + ".file",
+                        name + " has " + std::to_string(raw.grid.dims.x) + "x" +
+                            std::to_string(raw.grid.dims.y) + "x" +
+                            std::to_string(raw.grid.dims.z) + " voxels, more than " +
+                            std::to_string(kMaxVolumeSide) +
+                            " along an axis (the largest 3D texture every OpenGL 4.5 GPU holds)");
+    return overlayVolumeFromRaw(raw, name);
+}
+
+/// Values given in memory, summarized: the renderers and the thresholds' defaults read maxAbs.
+std::shared_ptr<const render::OverlayVolume>
+summarizedOverlay(const std::shared_ptr<const render::OverlayVolume>& given,
+                  const std::string& field)
+{
+    if (given->values.size() != given->grid.voxelCount())
+        throw SpecError(field + ".data", std::to_string(given->values.size()) +
+                                             " values for a grid of " +
+                                             std::to_string(given->grid.voxelCount()) + " voxels");
+    render::OverlayVolume summary;
+    summary.values = given->values;
+    render::summarize(summary);
+    if (summary.maxAbs == given->maxAbs && summary.hasNegative == given->hasNegative) return given;
+    summary.grid = given->grid;
+    return std::make_shared<const render::OverlayVolume>(std::move(summary));
+}
+
+} // namespace
+
+void SceneBuilder::Cache::readOverlays(const std::vector<OverlaySpec>& specs, Stages& stages,
+                                       Counts& counts)
+{
+    // Only the overlays not read before are read; those no longer asked for are let go.
+    std::vector<ReadOverlay> now;
+    const double share = kOverlayShare / double(std::max<std::size_t>(specs.size(), 1));
+    for (std::size_t i = 0; i < specs.size(); ++i) {
+        const OverlaySpec& spec = specs[i];
+        const std::string field = overlayField(i);
+        const OverlayKey key =
+            spec.data ? OverlayKey{{}, {}, spec.data} : OverlayKey{spec.file, spec.frame, nullptr};
+        // Read before, or earlier in this build (one file shown twice, in two looks).
+        std::shared_ptr<const render::OverlayVolume> known;
+        for (const std::vector<ReadOverlay>* list : {&overlays, &now})
+            for (const ReadOverlay& read : *list)
+                if (!known && read.key == key) known = read.volume;
+        if (known) {
+            now.push_back({key, known});
+            stages.skip(share);
+        } else {
+            stages.begin("reading overlay " + std::to_string(i + 1) + " of " +
+                             std::to_string(specs.size()),
+                         share);
+            if (spec.data) {
+                now.push_back({key, summarizedOverlay(spec.data, field)});
+            } else {
+                now.push_back({key, std::make_shared<const render::OverlayVolume>(
+                                        readOverlayFile(spec, field))});
+                ++counts.overlayReads;
+            }
+        }
+        const render::OverlayVolume& volumeRead = *now.back().volume;
+        const std::string name = spec.file.string();
+        const std::string problem =
+            overlapProblem(volume.volume->grid, volumeRead.grid, "the overlay");
+        if (!problem.empty()) throw SpecError(field + ".file", name + ": " + problem);
+        if (volumeRead.maxAbs == 0.0f &&
+            std::none_of(volumeRead.values.begin(), volumeRead.values.end(),
+                         [](float v) { return !std::isnan(v); }))
+            throw SpecError(field + ".file",
+                            name + ": has no value at all (every voxel is NaN): nothing to show");
+    }
+    if (specs.empty()) stages.skip(kOverlayShare);
+    overlays = std::move(now);
+}
+
 SceneBuilder::SceneBuilder() : cache_(std::make_unique<Cache>()) {}
 SceneBuilder::SceneBuilder(const SceneBuilder& other)
     : cache_(std::make_unique<Cache>(*other.cache_)), counts_(other.counts_)
@@ -1219,6 +1375,11 @@ Scene SceneBuilder::build(const SceneSpec& given, const SceneInputs& inputs,
     scene.settings.shading = spec.render.shading.value_or(scene.tf.shading);
     scene.settings.background = spec.render.background;
 
+    // Before the clip objects: a bad overlay is refused before the longest stage.
+    next.readOverlays(spec.overlays, stages, counts);
+    for (std::size_t i = 0; i < spec.overlays.size(); ++i)
+        scene.overlays.overlays.push_back(
+            overlayOf(spec.overlays[i], next.overlays[i].volume, overlayField(i)));
     next.buildClips(spec.clip, labelInput, stages, counts);
     scene.clips = next.clips;
     applyClipAppearance(spec.clip, scene.clips);

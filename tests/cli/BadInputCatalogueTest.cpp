@@ -441,3 +441,70 @@ TEST_F(BadInputCatalogueTest, DamagedDicomHeadersAndPixelData)
     expectRefused("info jls.dcm", "jls.dcm",
                   "the JPEG-LS pixel data is 65x64, the header says 64x64");
 }
+
+/// `file` (written by writeNifti) placed by an sform at `offsetMm` along each axis, 1 mm voxels.
+void moveBySform(const fs::path& file, float offsetMm)
+{
+    std::fstream out(file, std::ios::binary | std::ios::in | std::ios::out);
+    const std::int16_t scannerAnatomical = 1;
+    out.seekp(254);
+    out.write(reinterpret_cast<const char*>(&scannerAnatomical), 2);
+    for (int row = 0; row < 3; ++row) {
+        float srow[4] = {0.0f, 0.0f, 0.0f, offsetMm};
+        srow[row] = 1.0f;
+        out.seekp(280 + 16 * row);
+        out.write(reinterpret_cast<const char*>(srow), sizeof srow);
+    }
+}
+
+TEST_F(BadInputCatalogueTest, OverlaysThatCannotBeShown)
+{
+    // The head's ball as an overlay, and as one a metre away; a 4D one; one of NaN alone.
+    writeNifti(dir_ / "overlay.nii", {16, 16, 16}, 4, 16, ball());
+    writeNifti(dir_ / "far.nii", {16, 16, 16}, 4, 16, ball());
+    moveBySform(dir_ / "far.nii", 1000.0f);
+    writeNifti(dir_ / "series.nii", {16, 16, 16, 2}, 4, 16, ball(16, 2));
+    writeNifti(dir_ / "nan.nii", {16, 16, 16}, 16, 32,
+               bytesOf(std::vector<float>(16 * 16 * 16, std::numeric_limits<float>::quiet_NaN())));
+    std::ofstream(dir_ / "short.lut", std::ios::binary) << std::string(700, '\x20');
+    std::ofstream(dir_ / "flat.csv") << "1,#ff0000\n1,#00ff00\n";
+    const std::string render = "render --volume head.nii --size 32x32 --output out.png "
+                               "--save-preset saved.json ";
+    const std::string overlay = render + "--overlay overlay.nii ";
+
+    expectRefused(render + "--overlay far.nii", "--overlay: far.nii",
+                  "the overlay's grid (world box 999.5");
+    expectRefused(render + "--overlay series.nii", "--overlay-frame: series.nii",
+                  "has 2 frames: give its frame (0 to 1)");
+    expectRefused(render + "--overlay series.nii --overlay-frame 2", "--overlay-frame: series.nii",
+                  "frame 2 asked for, the file has 2 frames");
+    expectRefused(render + "--overlay nan.nii", "--overlay: nan.nii", "has no value at all");
+    expectRefused(overlay + "--overlay-threshold 5,3", "--overlay-threshold: overlay.nii",
+                  "the low threshold 5 is above the high one 3");
+    expectRefused(overlay + "--overlay-threshold nan", "--overlay-threshold: overlay.nii",
+                  "the low threshold nan is outside 0 .. 1e30");
+    expectRefused(overlay + "--overlay-threshold 1,nan", "--overlay-threshold",
+                  "the high threshold nan");
+    expectRefused(overlay + "--overlay-threshold 1,2,3", "--overlay-threshold 1,2,3",
+                  "expected LOW or LOW,HIGH");
+    expectRefused(overlay + "--overlay-colours fire", "--overlay-colours",
+                  "\"fire\" is neither a built-in colour map (hot, cool, viridis, red-yellow, "
+                  "blue-green, grey) nor a colour table file");
+    expectRefused(overlay + "--overlay-negative-colours short.lut",
+                  "--overlay-negative-colours: short.lut", "this one has 700 bytes");
+    expectRefused(overlay + "--overlay-colours flat.csv", "--overlay-colours: flat.csv",
+                  "at least two distinct values");
+    expectRefused(overlay + "--overlay-opacity 1.5", "--overlay-opacity: overlay.nii",
+                  "1.5 is outside 0 .. 1");
+    expectRefused(overlay + "--overlay-frame -1", "--overlay-frame: overlay.nii",
+                  "frame -1 asked for");
+    expectRefused(overlay + "--overlay overlay.nii --overlay-opacity 0.1 --overlay-opacity 0.2 "
+                            "--overlay-opacity 0.3",
+                  "--overlay-opacity", "given 3 times for 2 overlays");
+    expectRefused(render + "--overlay-style on-top", "--overlay-style", "needs --overlay");
+    expectRefused(render + "--overlay-unclipped", "--overlay-unclipped", "needs --overlay");
+    expectRefused(overlay + "--overlay overlay.nii --overlay overlay.nii --overlay overlay.nii "
+                            "--overlay overlay.nii",
+                  "--overlay", "5 overlays: at most 4");
+    expectRefused(render + "--overlay absent.nii", "absent.nii", "no such file");
+}

@@ -1,5 +1,6 @@
 # The CLI as users script it: the real binary, its exit codes, messages and files.
 volclip_add_test(CliTest CliTest.cpp ExportTest.cpp DicomTreeCliTest.cpp SurfaceCliTest.cpp MghCliTest.cpp
+    OverlayCliTest.cpp
     CliRun.cpp)
 add_dependencies(CliTest volclip)
 target_compile_definitions(CliTest PRIVATE VOLCLIP_BINARY="$<TARGET_FILE:volclip>"
@@ -48,9 +49,10 @@ target_compile_definitions(HostileInputTest PRIVATE VOLCLIP_BINARY="$<TARGET_FIL
     VOLCLIP_HOSTILE_INPUTS="${PROJECT_SOURCE_DIR}/tests/support/make_hostile_inputs.py")
 target_link_libraries(HostileInputTest PRIVATE nlohmann_json::nlohmann_json)
 
-# Opening data in the viewer: drops, the Data panel, DICOM folders (under Xvfb).
+# Opening data in the viewer: drops, the Data panel, DICOM folders, overlays (under Xvfb); the
+# overlays' test data needs render's Overlay.h.
 volclip_add_test(ViewerOpenTest ViewerOpenTest.cpp CliRun.cpp)
 add_dependencies(ViewerOpenTest volclip)
 target_compile_definitions(ViewerOpenTest PRIVATE VOLCLIP_BINARY="$<TARGET_FILE:volclip>"
     VOLCLIP_DICOM_TREE_SCRIPT="${PROJECT_SOURCE_DIR}/tests/support/make_dicom_tree.py")
-target_link_libraries(ViewerOpenTest PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(ViewerOpenTest PRIVATE nlohmann_json::nlohmann_json volclip::render)

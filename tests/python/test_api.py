@@ -11,23 +11,27 @@ from conftest import HIPPOCAMPI, assert_rgb_close, object_pixels, read_png, run_
 
 # The names of the contract (issue 21); every one must exist and have a docstring.
 FUNCTIONS = ["load_volume", "load_labels", "mesh", "voxelize", "info"]
-CLASSES = ["Volume", "LabelMap", "Clip", "Tags", "Fade", "Scene", "Error"]
+CLASSES = ["Volume", "LabelMap", "Clip", "Tags", "Fade", "Overlay", "Scene", "Error"]
 METHODS = {
     "Volume": ["from_array", "from_nibabel", "array"],
     "LabelMap": ["from_array"],
     "Clip": ["labels", "mesh", "sphere", "box", "cylinder", "plane"],
     "Scene": ["render", "render_turntable", "from_preset", "save_preset", "close", "_repr_png_"],
+    "Overlay": ["array"],
 }
 PROPERTIES = {
     "Volume": ["dims", "spacing", "world_from_voxel"],
     "LabelMap": ["ids", "names"],
     "Clip": ["translate", "rotate", "scale"],
+    "Overlay": ["name", "file", "colours", "negative_colours", "threshold", "opacity", "style",
+                "clipped", "frame", "dims", "world_from_voxel"],
+    "Scene": ["overlays"],
 }
 
 
 def test_every_name_of_the_contract_exists(volclip):
     missing = [n for n in FUNCTIONS + CLASSES if not hasattr(volclip, n)]
-    missing += [f"{c}.{m}" for c, ms in {**METHODS, **PROPERTIES}.items() for m in ms
+    missing += [f"{c}.{m}" for c, ms in [*METHODS.items(), *PROPERTIES.items()] for m in ms
                 if not hasattr(getattr(volclip, c, None), m)]
     assert not missing, f"missing from the module: {missing}"
 
@@ -35,7 +39,7 @@ def test_every_name_of_the_contract_exists(volclip):
 def test_every_public_name_has_a_docstring(volclip):
     assert (volclip.__doc__ or "").strip(), "the module has no docstring"
     undocumented = [n for n in FUNCTIONS + CLASSES if not (getattr(volclip, n).__doc__ or "").strip()]
-    for cls, names in {**METHODS, **PROPERTIES}.items():
+    for cls, names in [*METHODS.items(), *PROPERTIES.items()]:
         for name in names:
             if not (getattr(getattr(volclip, cls), name).__doc__ or "").strip():
                 undocumented.append(f"{cls}.{name}")

@@ -41,6 +41,10 @@ std::vector<std::string> makePrelude()
         "VOLCLIP_OCCUPIED_UNTAGGED " + std::to_string(kOccupiedUntagged) + "u",
         "VOLCLIP_OCCUPIED_TAGGED " + std::to_string(kOccupiedTagged) + "u",
         "VOLCLIP_OCCUPIED_HAS_TAG " + std::to_string(kOccupiedHasTag) + "u",
+        "VOLCLIP_OCCUPIED_OVERLAY " + std::to_string(kOccupiedOverlay) + "u",
+        "VOLCLIP_OCCUPIED_OVERLAY_ON_TOP " + std::to_string(kOccupiedOverlayOnTop) + "u",
+        "VOLCLIP_MAX_OVERLAYS " + std::to_string(kMaxOverlays),
+        "VOLCLIP_COLOUR_MAP_SIZE " + std::to_string(kColourMapSize),
     };
     for (const BindingRow& row : kBindings)
         lines.push_back(bindingDefineName(row) + " " + std::to_string(bindingNumber(row.binding)));

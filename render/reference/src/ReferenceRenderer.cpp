@@ -322,6 +322,58 @@ private:
     glm::mat4 fadeFromVoxel_;
 };
 
+/// Overlays (OverlayStage): each overlay's colour at a sample, those of one mode together, later
+/// ones over earlier ones.
+class OverlayColours {
+public:
+    OverlayColours(const RenderInputs& in, bool mip)
+        : overlays_(in.overlays), on_(!in.overlays.empty() && !mip)
+    {
+        // In float, as the GPU's uniforms.
+        for (const render::Overlay& overlay : overlays_.overlays)
+            overlayFromVoxel_.push_back(glm::mat4(
+                render::overlayVoxelFromVolumeVoxel(overlay.volume->grid, in.volume.grid)));
+    }
+    /// Some overlay of `mode` is shown.
+    bool any(render::OverlayMode mode) const
+    {
+        return on_ && std::any_of(overlays_.overlays.begin(), overlays_.overlays.end(),
+                                  [&](const render::Overlay& o) { return o.mode == mode; });
+    }
+    /// Some overlay of `mode` is left whole by the clip objects.
+    bool anyUnclipped(render::OverlayMode mode) const
+    {
+        return on_ &&
+               std::any_of(overlays_.overlays.begin(), overlays_.overlays.end(),
+                           [&](const render::Overlay& o) { return o.mode == mode && !o.clipped; });
+    }
+    /// The overlays of `mode` at a sample `step` voxels long, premultiplied; `onlyUnclipped`:
+    /// the sample is clipped away.
+    glm::vec4 at(const glm::vec3& voxel, float step, bool onlyUnclipped,
+                 render::OverlayMode mode) const
+    {
+        glm::vec4 sum(0.0f);
+        if (!on_) return sum;
+        for (std::size_t i = 0; i < overlays_.overlays.size(); ++i) {
+            const render::Overlay& overlay = overlays_.overlays[i];
+            if (overlay.mode != mode || (onlyUnclipped && overlay.clipped)) continue;
+            const render::OverlaySample sample = render::overlaySampleAt(
+                *overlay.volume, glm::vec3(overlayFromVoxel_[i] * glm::vec4(voxel, 1.0f)));
+            if (!sample.valid) continue;
+            const glm::vec4 colour = render::overlayColour(overlay, sample.value);
+            if (!(colour.a > 0.0f)) continue;
+            const float alpha = render::overlayStepAlpha(colour.a, step);
+            sum = glm::vec4(glm::vec3(colour) * alpha, alpha) + (1.0f - alpha) * sum;
+        }
+        return sum;
+    }
+
+private:
+    const render::OverlaySet& overlays_;
+    bool on_;
+    std::vector<glm::mat4> overlayFromVoxel_;
+};
+
 /// Where `ray` enters the box of voxel faces of a `dims` grid (its ray parameter).
 float boxEntry(const render::VoxelRay& ray, glm::ivec3 dims)
 {
@@ -345,6 +397,7 @@ public:
           table_(render::correctedForStep(render::bakeTransferFunction(in.tf, kTransferTableSize),
                                           mip_ ? 1.0f : step_)),
           geometry_(geometryOf(in)), sample_(in.volume), tags_(in, mip_), fade_(in, mip_),
+          overlays_(in, mip_),
           clipPrototype_(in.clips, in.volume.grid, in.camera, geometry_, in.clipping)
     {
         const glm::dvec2 mapping = table_.coordinateMapping(in.volume.scale, in.volume.offset);
@@ -362,7 +415,14 @@ public:
         const render::VoxelRay ray = geometry_.ray(x, y);
         if (!ray.hitsVolume()) return glm::vec4(in_.settings.background, 0.0f);
         if (!in_.clips.empty()) clip.begin(ray, x, y);
-        return mip_ ? marchMaximum(ray, clip, pick) : march(ray, clip, pick);
+        if (mip_) return marchMaximum(ray, clip, pick);
+        const glm::vec4 anatomy = march(ray, clip, pick, false);
+        if (pick || !overlays_.any(render::OverlayMode::OnTop)) return anatomy;
+        // The overlays shown on top: their own march, over the anatomy's picture.
+        if (!in_.clips.empty()) clip.begin(ray, x, y);
+        const glm::vec4 onTop = march(ray, clip, nullptr, true);
+        return glm::vec4(glm::vec3(onTop) + (1.0f - onTop.a) * glm::vec3(anatomy),
+                         onTop.a + (1.0f - onTop.a) * anatomy.a);
     }
 
 private:
@@ -384,6 +444,7 @@ private:
     std::optional<glm::vec4> classified(const glm::vec3& voxel, bool visible) const
     {
         std::optional<glm::vec4> c;
+        if (!visible && !tags_.on()) return c;
         if (tags_.on()) {
             c = tags_.classify(sample_, voxel, visible);
             if (!c) return c;
@@ -450,9 +511,14 @@ private:
     }
 
     /// Front-to-back compositing of the visible samples, with the clip-surface overlay at
-    /// crossings and clip-surface shading behind them.
-    glm::vec4 march(const render::VoxelRay& ray, ClipEvaluator& clip, RayPick* pick) const
+    /// crossings and clip-surface shading behind them. `overlayPass`: the overlays shown on top
+    /// alone, premultiplied, without the background.
+    glm::vec4 march(const render::VoxelRay& ray, ClipEvaluator& clip, RayPick* pick,
+                    bool overlayPass) const
     {
+        const render::OverlayMode overlayMode =
+            overlayPass ? render::OverlayMode::OnTop : render::OverlayMode::Blend;
+        const bool exempt = (!overlayPass && tags_.on()) || overlays_.anyUnclipped(overlayMode);
         const render::ClipSet& clips = in_.clips;
         const render::RenderSettings& settings = in_.settings;
         const bool hasClip = !clips.empty();
@@ -462,6 +528,7 @@ private:
             accumulated += glm::vec4(weight * c, weight);
         };
         const auto overlay = [&](const glm::vec3& normal, float wire) {
+            if (overlayPass) return; // drawn once, by the anatomy's march
             const float opacity = clips.overlayOpacity * (clips.overlayWireframe ? wire : 1.0f);
             if (opacity > 0.0f)
                 composite(shade(clips.overlayColour, normal, ray.directionWorld, settings.lighting),
@@ -483,7 +550,7 @@ private:
                 if (!visible) {
                     wasVisible = false;
                     tInvisible = t;
-                    if (!tags_.on()) continue;
+                    if (!exempt) continue;
                 } else {
                     if (!wasVisible && clips.surfaceShadingVoxels > 0.0f) {
                         surfaceNormal = clip.enteredSurfaceNormal(tInvisible, t, voxel);
@@ -493,15 +560,24 @@ private:
                     wasVisible = true;
                 }
             }
-            const std::optional<glm::vec4> c = classified(voxel, visible);
-            if (!c || !(c->a > 0.0f)) continue;
+            std::optional<glm::vec4> c = overlayPass ? std::nullopt : classified(voxel, visible);
+            glm::vec4 sample = c ? *c : glm::vec4(0.0f);
+            if (sample.a > 0.0f)
+                sample = glm::vec4(
+                    shaded(glm::vec3(sample), t, voxel, ray, surfaceT, surfaceNormal), sample.a);
+            const glm::vec4 overlays = overlays_.at(voxel, step_, !visible, overlayMode);
+            if (overlays.a > 0.0f)
+                sample = render::sampleOver(glm::vec4(glm::vec3(overlays) / overlays.a, overlays.a),
+                                            sample);
+            if (!(sample.a > 0.0f)) continue;
             if (pick) {
                 notePick(*pick, ray, voxel);
                 break;
             }
-            composite(shaded(glm::vec3(*c), t, voxel, ray, surfaceT, surfaceNormal), c->a);
+            composite(glm::vec3(sample), sample.a);
             if (accumulated.a >= settings.earlyTerminationAlpha) break;
         }
+        if (overlayPass) return accumulated;
         return glm::vec4(glm::vec3(accumulated) + (1.0f - accumulated.a) * settings.background,
                          accumulated.a);
     }
@@ -516,6 +592,7 @@ private:
     float transferOffset_ = 0.0f;
     TagClasses tags_;
     FadeWeights fade_;
+    OverlayColours overlays_;
     ClipEvaluator clipPrototype_;
 };
 

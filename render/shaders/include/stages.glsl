@@ -16,3 +16,10 @@
 #ifdef FADE
 #include "fade.glsl"
 #endif
+#ifdef OVERLAYS
+#include "overlay.glsl"
+#endif
+// Clipped-away stretches are marched for what clip objects leave alone: some tags, some overlays.
+#if defined(TAG_CLIP_EXEMPT) || defined(OVERLAY_CLIP_EXEMPT)
+#define CLIP_EXEMPT
+#endif

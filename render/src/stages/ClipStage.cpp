@@ -8,6 +8,7 @@
 
 #include <glm/gtc/type_ptr.hpp>
 
+#include <algorithm>
 #include <string>
 
 namespace volclip::render {
@@ -113,6 +114,13 @@ void ClipStage::addDefines(const ProgramShape& shape, std::vector<std::string>& 
         defines.push_back(list);
     }
     for (const auto& part : parts_) part->addDefines(clips_, defines);
+    // The clip surface overlay is drawn once, by the anatomy's program.
+    if (shape.overlayPass)
+        defines.erase(std::remove_if(defines.begin(), defines.end(),
+                                     [](const std::string& d) {
+                                         return d == "CLIP_OVERLAY" || d == "CLIP_WIREFRAME";
+                                     }),
+                      defines.end());
     if (shape.shading && clips_.surfaceShadingVoxels > 0.0f)
         defines.emplace_back("CLIP_SURFACE_SHADING");
 }

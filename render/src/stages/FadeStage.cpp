@@ -25,12 +25,13 @@ void FadeStage::set(const FadeField& fade, const io::Grid& volumeGrid)
 
 void FadeStage::addDefines(const ProgramShape& shape, std::vector<std::string>& defines) const
 {
-    if (active(shape.mip)) defines.emplace_back("FADE");
+    if (active(shape.mip) && !shape.overlayPass) defines.emplace_back("FADE");
 }
 
-void FadeStage::bind(const gl::Program& program, const ProgramShape&, const StageFrame& frame) const
+void FadeStage::bind(const gl::Program& program, const ProgramShape& shape,
+                     const StageFrame& frame) const
 {
-    if (!active(frame.mip)) return;
+    if (!active(frame.mip) || shape.overlayPass) return;
     glProgramUniformMatrix4fv(program.id(), gl::uniformLocation(program, "fadeTextureFromVoxel"), 1,
                               GL_FALSE, glm::value_ptr(textureFromVoxel_));
     glBindTextureUnit(bindingNumber(Binding::Fade), texture_.id());

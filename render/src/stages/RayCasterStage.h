@@ -23,6 +23,9 @@ struct ProgramShape {
     bool shading = false;  ///< samples are lit (SHADING)
     bool withClip = false; ///< the program clips (the clip objects' variant)
     bool slices = false;   ///< the slicing compositor's program
+    /// The program of the overlays shown on top, alone (OVERLAY_PASS): the stages that classify
+    /// the anatomy (tags, fading) add nothing to it, nor does the clip surface overlay.
+    bool overlayPass = false;
 };
 
 /// The volume as the stages see it: its grid and blocks, and the transfer function with the

@@ -87,9 +87,8 @@ void SliceCompositor::ensureTarget(glm::ivec2 size)
             {});
 }
 
-void SliceCompositor::draw(const gl::Program& program, const gl::Program* unclipped,
-                           glm::ivec4 footprint, const StageFrame& frame, glm::ivec4 viewport,
-                           GLuint volumeTexture)
+void SliceCompositor::draw(const std::vector<Pass>& passes, glm::ivec4 footprint,
+                           const StageFrame& frame, glm::ivec4 viewport, GLuint volumeTexture)
 {
     GLint target = 0;
     glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &target);
@@ -104,11 +103,14 @@ void SliceCompositor::draw(const gl::Program& program, const gl::Program* unclip
     // Front to back: each slice goes under what is in front of it (premultiplied colours).
     glEnable(GL_BLEND);
     glBlendFuncSeparate(GL_ONE_MINUS_DST_ALPHA, GL_ONE, GL_ONE_MINUS_DST_ALPHA, GL_ONE);
-    // Every pixel takes one program for all its slices, so the order of the two draws does not
-    // matter.
+    // Every pixel takes one program for all the slices of a pass, so the order of a pass's two
+    // draws does not matter; a later pass goes under an earlier one.
     const glm::ivec4 origin(0, 0, size.x, size.y);
-    drawInRects(program, {footprint}, origin, 6, count);
-    if (unclipped) drawInRects(*unclipped, complementRects(origin, footprint), origin, 6, count);
+    for (const Pass& pass : passes) {
+        drawInRects(*pass.program, {footprint}, origin, 6, count);
+        if (pass.unclipped)
+            drawInRects(*pass.unclipped, complementRects(origin, footprint), origin, 6, count);
+    }
     glDisable(GL_BLEND);
 
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, GLuint(target));

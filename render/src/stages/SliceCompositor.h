@@ -22,11 +22,18 @@ public:
               const StageFrame& frame) const override;
     std::size_t gpuBytes() const override;
 
-    /// Draw the slices with `program` inside `footprint` (pixels of the viewport) and with
-    /// `unclipped` (when given) outside it, both bound for the frame (bind()), then compose them
-    /// into the bound draw framebuffer inside `viewport`. Leaves `volumeTexture` on its unit.
-    void draw(const gl::Program& program, const gl::Program* unclipped, glm::ivec4 footprint,
-              const StageFrame& frame, glm::ivec4 viewport, GLuint volumeTexture);
+    /// The programs of one set of slices: `program` inside the footprint, `unclipped` (when
+    /// given) outside it, both bound for the frame (bind()).
+    struct Pass {
+        const gl::Program* program = nullptr;
+        const gl::Program* unclipped = nullptr;
+    };
+    /// Draw the slices of each pass in turn, each pass under the ones before (the overlays shown
+    /// on top first, then the anatomy), inside `footprint` (pixels of the viewport), then
+    /// compose them into the bound draw framebuffer inside `viewport`. Leaves `volumeTexture` on
+    /// its unit.
+    void draw(const std::vector<Pass>& passes, glm::ivec4 footprint, const StageFrame& frame,
+              glm::ivec4 viewport, GLuint volumeTexture);
 
 private:
     /// The planes of a frame: the first one's distance from the eye and their spacing (mm),

@@ -134,6 +134,7 @@ void TagStage::addOccupancy(const StageVolume& volume, std::vector<std::uint8_t>
 
 void TagStage::addDefines(const ProgramShape& shape, std::vector<std::string>& defines) const
 {
+    if (shape.overlayPass) return;
     if (!active(shape.mip)) return;
     defines.emplace_back("TAGS");
     if (tags_.smoothBoundaries) defines.emplace_back("TAG_SMOOTH");

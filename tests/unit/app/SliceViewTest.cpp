@@ -1,6 +1,9 @@
 #include "SliceView.h"
 
+#include "OverlayTestData.h"
+
 #include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtx/component_wise.hpp>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -735,4 +738,172 @@ TEST(SliceViewTest, VerticesOnThePlaneGiveNoGapsAndNoDegenerateSegments)
         EXPECT_NEAR(totalLength(small), 4.0 * std::sqrt(2.0) / equator.pixelMm, 1e-6);
         expectClosedChain(small);
     }
+}
+
+// Overlays ---------------------------------------------------------------------------------------
+
+namespace {
+
+/// An anatomy of one value on a 1 mm grid whose voxel centres lie on whole millimetres, over both
+/// of the z-map's blobs: slice pixels land on the MNI 2 mm grid's voxel centres at even mm.
+io::Volume anatomyOverTheBlobs()
+{
+    io::Grid grid;
+    grid.dims = {121, 121, 61};
+    grid.worldFromVoxel = glm::translate(glm::dmat4(1.0), glm::dvec3(-60.0, -60.0, 0.0));
+    return volumeOn(grid, 1000);
+}
+
+render::Overlay zMapOverlay(float low, float high, float opacity)
+{
+    render::Overlay overlay;
+    overlay.volume = std::make_shared<const render::OverlayVolume>(test::zMapOverlayVolume());
+    overlay.low = low;
+    overlay.high = high;
+    overlay.opacity = opacity;
+    return overlay;
+}
+
+/// `below` with `colour` (0..1) over it at `alpha`, as the slices blend, worked out apart.
+glm::ivec3 blended(glm::u8vec4 below, glm::vec3 colour, float alpha)
+{
+    return glm::ivec3(
+        glm::round(glm::vec3(glm::u8vec3(below)) * (1.0f - alpha) + colour * 255.0f * alpha));
+}
+
+void expectNear(glm::u8vec4 actual, glm::ivec3 expected, const std::string& where)
+{
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(int(actual[c]), expected[c], 1) << where << " c" << c;
+}
+
+} // namespace
+
+TEST(SliceViewTest, EachBlobsCentreShowsItsMapsColourAtItsValueInEveryView)
+{
+    const io::Volume anatomy = anatomyOverTheBlobs();
+    const render::Window window{0.0, 2000.0};
+    render::OverlaySet overlays;
+    overlays.overlays.push_back(zMapOverlay(2.0f, 8.0f, 0.6f));
+    const render::Overlay& overlay = overlays.overlays[0];
+    for (const test::ZMapBlob& blob : {test::kPositiveBlob, test::kNegativeBlob}) {
+        // The value there from the map's formula, not from its voxels; the map that shows it.
+        const float value = float(test::zMapValueAt(blob.centreMm));
+        ASSERT_GT(std::abs(value), 5.9f);
+        const float t = (std::abs(value) - overlay.low) / (overlay.high - overlay.low);
+        const render::ColourMap& map = value < 0.0f ? overlay.negative : overlay.positive;
+        for (const SliceAxis axis : kAxes) {
+            const SliceFrame frame =
+                sliceFrame(anatomy.grid, axis, blob.centreMm[normalAxisOf(axis)]);
+            const glm::dvec2 pixel = pixelOfWorld(frame, blob.centreMm);
+            ASSERT_EQ(pixel, glm::round(pixel)) << "the centre lies on a pixel centre";
+            const SliceImage plain = renderSlice(anatomy, frame, window, nullptr);
+            const SliceImage shown = renderSlice(anatomy, frame, window, nullptr, &overlays);
+            const glm::u8vec4 below = pixelAt(plain, int(pixel.x), int(pixel.y));
+            EXPECT_EQ(int(below.r), 128);
+            const std::string where =
+                std::string(sliceAxisName(axis)) + " blob " + std::to_string(blob.peak);
+            expectNear(pixelAt(shown, int(pixel.x), int(pixel.y)),
+                       blended(below, map.at(t), overlay.opacity), where);
+            // The other map's colour would be far off: the sign picks the map.
+            const render::ColourMap& other = value < 0.0f ? overlay.positive : overlay.negative;
+            const glm::ivec3 wrong = blended(below, other.at(t), overlay.opacity);
+            const glm::ivec3 got(glm::u8vec3(pixelAt(shown, int(pixel.x), int(pixel.y))));
+            EXPECT_GT(glm::compMax(glm::abs(got - wrong)), 30) << where;
+        }
+    }
+}
+
+TEST(SliceViewTest, BelowTheThresholdAndOutsideTheMaskTheAnatomyShowsAsItIs)
+{
+    const io::Volume anatomy = anatomyOverTheBlobs();
+    const render::Window window{0.0, 2000.0};
+    // Low 0: every voxel with a value is coloured, so a pixel left grey has none (NaN).
+    render::OverlaySet all;
+    all.overlays.push_back(zMapOverlay(0.0f, 6.0f, 0.5f));
+    render::OverlaySet thresholded;
+    thresholded.overlays.push_back(zMapOverlay(2.0f, 6.0f, 0.5f));
+    const SliceFrame frame = sliceFrame(anatomy.grid, SliceAxis::Axial, 50.0);
+    const SliceImage plain = renderSlice(anatomy, frame, window, nullptr);
+    const SliceImage everyValue = renderSlice(anatomy, frame, window, nullptr, &all);
+    const SliceImage aboveTwo = renderSlice(anatomy, frame, window, nullptr, &thresholded);
+    int masked = 0, belowThreshold = 0;
+    for (int v = 0; v < frame.size.y; ++v)
+        for (int u = 0; u < frame.size.x; ++u) {
+            const glm::dvec3 world = worldOfPixel(frame, {u, v});
+            const double value = test::zMapValueAt(world);
+            const std::string where = "pixel " + std::to_string(u) + "," + std::to_string(v);
+            // Half a voxel (1 mm) from the mask's edge either way the sample mixes in NaN
+            // neighbours: only pixels clear of it are judged.
+            const glm::dvec3 d =
+                (world - glm::dvec3(0.0, -18.0, 8.0)) / glm::dvec3(70.0, 95.0, 80.0);
+            const double inside = std::sqrt(glm::dot(d, d));
+            if (inside > 1.05) {
+                ++masked;
+                EXPECT_EQ(pixelAt(everyValue, u, v), pixelAt(plain, u, v)) << where;
+            } else if (inside < 0.95 && std::abs(value) < 1.5) {
+                ++belowThreshold;
+                EXPECT_EQ(pixelAt(aboveTwo, u, v), pixelAt(plain, u, v)) << where;
+                EXPECT_NE(pixelAt(everyValue, u, v), pixelAt(plain, u, v)) << where;
+            }
+        }
+    EXPECT_GT(masked, 500);
+    EXPECT_GT(belowThreshold, 500);
+}
+
+TEST(SliceViewTest, ALaterOverlayLiesOverAnEarlierOne)
+{
+    const io::Volume anatomy = anatomyOverTheBlobs();
+    const render::Window window{0.0, 2000.0};
+    render::OverlaySet overlays;
+    overlays.overlays.push_back(zMapOverlay(2.0f, 8.0f, 0.5f));
+    overlays.overlays.push_back(zMapOverlay(2.0f, 8.0f, 1.0f));
+    overlays.overlays[1].positive = render::builtinColourMap(render::ColourMapName::Viridis);
+    const glm::dvec3 centre = test::kPositiveBlob.centreMm;
+    const SliceFrame frame = sliceFrame(anatomy.grid, SliceAxis::Coronal, centre.y);
+    const glm::dvec2 pixel = pixelOfWorld(frame, centre);
+    const SliceImage shown = renderSlice(anatomy, frame, window, nullptr, &overlays);
+    const float t = (float(test::zMapValueAt(centre)) - 2.0f) / 6.0f;
+    // Opaque, the second hides the first and the anatomy.
+    expectNear(pixelAt(shown, int(pixel.x), int(pixel.y)),
+               glm::ivec3(glm::round(overlays.overlays[1].positive.at(t) * 255.0f)), "second");
+    // Swapped, the half-transparent one lies over the opaque one.
+    std::swap(overlays.overlays[0], overlays.overlays[1]);
+    const SliceImage swapped = renderSlice(anatomy, frame, window, nullptr, &overlays);
+    const glm::u8vec4 opaque(glm::u8vec3(glm::round(overlays.overlays[0].positive.at(t) * 255.0f)),
+                             255);
+    expectNear(pixelAt(swapped, int(pixel.x), int(pixel.y)),
+               blended(opaque, overlays.overlays[1].positive.at(t), 0.5f), "swapped");
+}
+
+TEST(SliceViewTest, AnOverlaysValueAtAWorldPointIsItsSampleThroughItsOwnGrid)
+{
+    const render::OverlayVolume volume = test::zMapOverlayVolume();
+    const render::OverlaySample atBlob = overlayValueAt(volume, test::kNegativeBlob.centreMm);
+    ASSERT_TRUE(atBlob.valid);
+    EXPECT_NEAR(atBlob.value, test::zMapValueAt(test::kNegativeBlob.centreMm), 1e-4);
+    EXPECT_FALSE(overlayValueAt(volume, {0.0, 90.0, 80.0}).valid) << "outside the mask";
+    EXPECT_FALSE(overlayValueAt(volume, {500.0, 0.0, 0.0}).valid) << "outside the grid";
+}
+
+TEST(SliceViewTest, TheReadoutOfASceneGivesEachOverlaysValueWithItsName)
+{
+    scene::Scene scene;
+    scene.volume = std::make_shared<const io::Volume>(anatomyOverTheBlobs());
+    scene.overlays.overlays = {zMapOverlay(2.3f, 6.0f, 0.5f)};
+    scene.spec.overlays.resize(1);
+    scene.spec.overlays[0].file = "/data/zstat1.nii.gz";
+    const glm::dvec3 centre = test::kPositiveBlob.centreMm;
+    const PointReadout atBlob = readPoint(scene, centre);
+    ASSERT_EQ(atBlob.overlays.size(), 1u);
+    EXPECT_EQ(atBlob.overlays[0].name, "zstat1.nii.gz");
+    ASSERT_TRUE(atBlob.overlays[0].value);
+    EXPECT_NEAR(*atBlob.overlays[0].value, test::zMapValueAt(centre), 1e-4);
+    const std::string text = readoutText(atBlob);
+    EXPECT_NE(text.find("zstat1.nii.gz 6"), std::string::npos) << text;
+    // Where the map has no value (NaN outside its mask), the readout names none.
+    const PointReadout outside = readPoint(scene, {0.0, 59.0, 59.0});
+    ASSERT_TRUE(outside.insideVolume);
+    ASSERT_EQ(outside.overlays.size(), 1u);
+    EXPECT_FALSE(outside.overlays[0].value);
+    EXPECT_EQ(readoutText(outside).find("zstat1"), std::string::npos);
 }

@@ -1,4 +1,5 @@
 #include "ImageCompare.h"
+#include "OverlayTestData.h"
 #include "TestData.h"
 #include "Tolerances.h"
 
@@ -971,4 +972,166 @@ TEST_F(ViewerSessionGLTest, AHandleDragOfOneShapeUnderATurnedAndScaledClipLeaves
     EXPECT_THROW(session->setClipShape(2, box), volclip::Error) << "labels are not a shape";
     EXPECT_THROW(session->setClipShape(3, box), volclip::Error) << "no such object";
     EXPECT_EQ(session->currentSpec().clip.objects[0].shape.boxMax.x, 28.0);
+}
+
+// Overlays ---------------------------------------------------------------------------------------
+
+namespace {
+
+/// An overlay on a grid of its own (half the phantom's resolution): x - 16 at voxel x, so
+/// -16..15, with values below 0.
+std::shared_ptr<const volclip::render::OverlayVolume> gradientOverlay()
+{
+    auto volume = std::make_shared<volclip::render::OverlayVolume>();
+    volume->grid.dims = {32, 32, 32};
+    volume->grid.worldFromVoxel =
+        io::makePhantom(64).volume.grid.worldFromVoxel * glm::dmat4(glm::dmat3(2.0));
+    volume->values.resize(volume->grid.voxelCount());
+    for (int z = 0; z < 32; ++z)
+        for (int y = 0; y < 32; ++y)
+            for (int x = 0; x < 32; ++x)
+                volume->values[volume->grid.index(x, y, z)] = float(x - 16);
+    volclip::render::summarize(*volume);
+    return volume;
+}
+
+} // namespace
+
+TEST_F(ViewerSessionGLTest, AnOverlaysLookAppliesAtOnceWithoutABuildAndUndoes)
+{
+    // The scene's overlays made here, as the scene builder would make them of the spec's data.
+    scene::OverlaySpec spec;
+    spec.file = "gradient";
+    spec.data = gradientOverlay();
+    options_.overlays = {spec};
+    scene::Scene built = scene::build(options_);
+    volclip::render::Overlay overlay;
+    overlay.volume = spec.data;
+    overlay.low = 8.0f; // the defaults over |value| up to 16
+    overlay.high = 16.0f;
+    built.overlays.overlays = {overlay};
+    ViewerSession session(options_, std::move(built));
+    session.commitStep();
+    EXPECT_EQ(session.overlayThresholds(0), std::make_pair(8.0f, 16.0f));
+
+    const int slices = session.sliceVersion();
+    const std::uint64_t version = session.frameRequest(size_, false).overlayVersion;
+    scene::OverlaySpec edited = session.overlays()[0];
+    edited.low = 3.0f;
+    edited.high = 9.0f;
+    edited.colours = "viridis";
+    edited.opacity = 0.8f;
+    edited.mode = volclip::render::OverlayMode::OnTop;
+    edited.clipped = false;
+    session.setOverlay(0, edited);
+    EXPECT_FALSE(session.busy()) << "a look needs no build";
+    const volclip::render::Overlay& shown = session.scene().overlays.overlays.at(0);
+    EXPECT_FLOAT_EQ(shown.low, 3.0f);
+    EXPECT_FLOAT_EQ(shown.high, 9.0f);
+    EXPECT_EQ(shown.positive,
+              volclip::render::builtinColourMap(volclip::render::ColourMapName::Viridis));
+    EXPECT_FLOAT_EQ(shown.opacity, 0.8f);
+    EXPECT_EQ(shown.mode, volclip::render::OverlayMode::OnTop);
+    EXPECT_FALSE(shown.clipped);
+    EXPECT_EQ(shown.volume, spec.data) << "the same values, not read again";
+    EXPECT_GT(session.sliceVersion(), slices) << "the slices draw it";
+    const ViewFrameRequest request = session.frameRequest(size_, false);
+    EXPECT_GT(request.overlayVersion, version) << "the 3D view uploads it";
+    ASSERT_EQ(request.overlays.overlays.size(), 1u);
+    EXPECT_FLOAT_EQ(request.overlays.overlays[0].low, 3.0f);
+    EXPECT_EQ(session.currentSpec().overlays[0], edited) << "the spec is the truth";
+
+    session.commitStep();
+    ASSERT_TRUE(session.undo());
+    EXPECT_FALSE(session.busy());
+    EXPECT_FLOAT_EQ(session.scene().overlays.overlays[0].low, 8.0f);
+    EXPECT_EQ(session.scene().overlays.overlays[0].positive,
+              volclip::render::builtinColourMap(volclip::render::ColourMapName::Hot));
+    EXPECT_EQ(session.overlays()[0], spec);
+    ASSERT_TRUE(session.redo());
+    EXPECT_FLOAT_EQ(session.scene().overlays.overlays[0].high, 9.0f);
+}
+
+TEST_F(ViewerSessionGLTest, BadOverlayValuesAreRefusedAndTheOverlayStaysAsItWas)
+{
+    scene::OverlaySpec spec;
+    spec.file = "gradient";
+    spec.data = gradientOverlay();
+    options_.overlays = {spec};
+    scene::Scene built = scene::build(options_);
+    volclip::render::Overlay overlay;
+    overlay.volume = spec.data;
+    built.overlays.overlays = {overlay};
+    ViewerSession session(options_, std::move(built));
+    const auto refused = [&](const std::function<void(scene::OverlaySpec&)>& change,
+                             const std::string& part) {
+        scene::OverlaySpec bad = spec;
+        change(bad);
+        try {
+            session.setOverlay(0, bad);
+            ADD_FAILURE() << "accepted: " << part;
+        } catch (const volclip::Error& e) {
+            EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
+        }
+        EXPECT_EQ(session.overlays()[0], spec);
+    };
+    refused([](scene::OverlaySpec& o) { o.low = 5.0f, o.high = 4.0f; }, "low above high");
+    refused([](scene::OverlaySpec& o) { o.low = std::nanf(""); }, "threshold");
+    refused([](scene::OverlaySpec& o) { o.opacity = 1.5f; }, "opacity");
+    refused([](scene::OverlaySpec& o) { o.colours = "no-such-map"; }, "no-such-map");
+    EXPECT_THROW(session.setOverlay(1, spec), volclip::Error);
+    EXPECT_THROW(session.removeOverlay(3), volclip::Error);
+    EXPECT_THROW(session.addOverlay(dir_ / "missing.nii.gz"), volclip::Error);
+    EXPECT_EQ(session.overlays().size(), 1u);
+}
+
+TEST_F(ViewerSessionGLTest, RemovingAnOverlayDropsItAtOnceAndUndoBringsItBackIntoTheSpec)
+{
+    scene::OverlaySpec first, second;
+    first.file = "first";
+    first.data = gradientOverlay();
+    second.file = "second";
+    second.data = gradientOverlay();
+    second.colours = "cool";
+    options_.overlays = {first, second};
+    scene::Scene built = scene::build(options_);
+    volclip::render::Overlay a, b;
+    a.volume = first.data;
+    b.volume = second.data;
+    b.positive = volclip::render::builtinColourMap(volclip::render::ColourMapName::Cool);
+    built.overlays.overlays = {a, b};
+    ViewerSession session(options_, std::move(built));
+    session.commitStep();
+    session.removeOverlay(0);
+    EXPECT_FALSE(session.busy());
+    ASSERT_EQ(session.scene().overlays.overlays.size(), 1u);
+    EXPECT_EQ(session.scene().overlays.overlays[0].volume, second.data) << "the other stays";
+    EXPECT_EQ(session.overlays(), std::vector<scene::OverlaySpec>{second});
+    session.commitStep();
+    ASSERT_TRUE(session.undo());
+    session.waitIdle();
+    EXPECT_EQ(session.overlays(), (std::vector<scene::OverlaySpec>{first, second}));
+    EXPECT_TRUE(session.lastError().empty()) << session.lastError();
+}
+
+TEST_F(ViewerSessionGLTest, AnAddedOverlayIsInTheSpecAndTheColourBarIsAStep)
+{
+    ViewerSession session(options_, scene::build(options_));
+    session.commitStep();
+    test::writeZMapFile(dir_ / "z.nii.gz");
+    session.addOverlay(dir_ / "z.nii.gz");
+    session.waitIdle();
+    EXPECT_TRUE(session.lastError().empty()) << session.lastError();
+    session.commitStep();
+    ASSERT_EQ(session.overlays().size(), 1u);
+    EXPECT_EQ(session.overlays()[0].file, dir_ / "z.nii.gz");
+    EXPECT_EQ(session.overlays()[0].colours, "hot") << "the default look";
+    session.setColourBar(true);
+    EXPECT_TRUE(session.currentSpec().render.colourBar);
+    session.commitStep();
+    ASSERT_TRUE(session.undo());
+    EXPECT_FALSE(session.colourBar());
+    ASSERT_TRUE(session.undo());
+    session.waitIdle();
+    EXPECT_TRUE(session.overlays().empty());
 }

@@ -6,13 +6,14 @@ volclip_add_test(RenderTest
 target_include_directories(RenderTest PRIVATE ${PROJECT_SOURCE_DIR}/render/src)
 
 # The GPU ray caster on a headless context, against the CPU reference and the oracles: the ray
-# caster, clip objects, tags, fading, GPU memory.
+# caster, clip objects, tags, fading, overlays, GPU memory.
 volclip_add_test(RenderGLTest
     RayCasterGLTest.cpp
     ClipGLTest.cpp
     TagGLTest.cpp
     FadeGLTest.cpp
     OracleGLTest.cpp
+    OverlayGLTest.cpp
     LIBS volclip::render volclip::reference volclip::segmentation)
 
 # Under the sanitizers only: leak checking must report a leak of volclip's own in a GL process

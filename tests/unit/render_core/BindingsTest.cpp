@@ -76,7 +76,10 @@ TEST(BindingsTest, NoTwoBindingsOfOneProgramShareANumberHoweverManyClipObjects)
         for (const BindingRow& row : kBindings) {
             const int first = bindingNumberFor(row.binding, maxObjects);
             const int count = bindingCountFor(row.binding, maxObjects);
-            EXPECT_EQ(count, row.perClipObject ? maxObjects : 1) << row.name;
+            EXPECT_EQ(count, row.perClipObject ? maxObjects
+                             : row.perOverlay  ? kMaxOverlays
+                                               : 1)
+                << row.name;
             std::vector<int>& used = owner[{row.kind, row.programs}];
             for (int number = first; number < first + count; ++number) {
                 if (number >= int(used.size())) used.resize(std::size_t(number) + 1, -1);

@@ -1,6 +1,6 @@
 # The render core (render/core), shared by the GPU renderer and the reference (no GL): shader
 # sources and bindings, transfer functions, cameras, blocks, tags, clip objects and their
-# transforms, rays and ray-mesh intersection.
+# transforms, rays and ray-mesh intersection, overlays' samples and colours.
 volclip_add_test(RenderCoreTest
     ShaderSourceTest.cpp
     BindingsTest.cpp
@@ -12,4 +12,5 @@ volclip_add_test(RenderCoreTest
     ClipTransformsTest.cpp
     RayGeometryTest.cpp
     RayMeshIntersectorTest.cpp
+    OverlayTest.cpp
     LIBS volclip::render_core volclip::segmentation)

@@ -88,6 +88,19 @@ scene::SceneSpec everyFieldSet(const fs::path& dir)
                                  render::RenderMode::MaximumIntensity};
     tags.styles = {style, scene::TagStyleSpec{{9}, glm::vec3(1.0f, 0.0f, 0.0f)}};
     spec.fade = {{8, 9}, 6.5f, 0.25f, 64};
+    spec.render.colourBar = true;
+    std::ofstream(dir / "map.csv") << "0,#000000\n1,#ffffff\n";
+    scene::OverlaySpec overlay;
+    overlay.file = files.volume;
+    overlay.frame = 0;
+    overlay.colours = (dir / "map.csv").string();
+    overlay.negativeColours = "grey";
+    overlay.low = 10.5f;
+    overlay.high = 200.0f;
+    overlay.opacity = 0.75f;
+    overlay.mode = render::OverlayMode::OnTop;
+    overlay.clipped = false;
+    spec.overlays = {overlay, scene::OverlaySpec{files.labels}};
     return spec;
 }
 
@@ -103,6 +116,7 @@ TEST(PresetSpecTest, ASpecWithEveryFieldSetSurvivesSaveAndLoad)
     EXPECT_EQ(loaded.tf, spec.tf);
     EXPECT_EQ(loaded.fade, spec.fade);
     EXPECT_EQ(loaded.volume, spec.volume);
+    EXPECT_EQ(loaded.overlays, spec.overlays);
     EXPECT_EQ(loaded, spec);
     // A preset of control points instead of a preset name, and the defaults.
     scene::SceneSpec points;

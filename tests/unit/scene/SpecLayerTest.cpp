@@ -123,6 +123,14 @@ TEST(ValidateTest, EachProblemNamesItsField)
 TEST(ValidateTest, EverySpecItAcceptsAtTheBoundsSavesAndLoadsBackEqual)
 {
     // The bounds of validate are a preset's: what a front end accepts, a preset holds.
+    const fs::path file = test::scratchDir("SpecBounds") / "bounds.json";
+    // Overlays name a file that a preset finds.
+    const fs::path overlayFile = file.parent_path() / "overlay.nii.gz";
+    test::writeLabelMapFile(io::makePhantom(8).labels, overlayFile);
+    const auto overlay = [&](scene::SceneSpec& s) -> scene::OverlaySpec& {
+        s.overlays.push_back(scene::OverlaySpec{overlayFile});
+        return s.overlays.back();
+    };
     const std::vector<std::function<void(scene::SceneSpec&)>> cases = {
         [](scene::SceneSpec& s) { s.render.stepVoxels = 0.01f; },
         [](scene::SceneSpec& s) { s.render.stepVoxels = 8.0f; },
@@ -136,8 +144,28 @@ TEST(ValidateTest, EverySpecItAcceptsAtTheBoundsSavesAndLoadsBackEqual)
                 volclip::segmentation::Shape::parse("sphere:0,0,0,5"))};
             s.clip.overlayOpacity = 0.01f;
         },
+        [&](scene::SceneSpec& s) {
+            scene::OverlaySpec& o = overlay(s);
+            o.low = 0.0f;
+            o.high = 0.0f;
+        },
+        [&](scene::SceneSpec& s) {
+            scene::OverlaySpec& o = overlay(s);
+            o.low = 1e30f;
+            o.high = 1e30f;
+        },
+        [&](scene::SceneSpec& s) {
+            scene::OverlaySpec& o = overlay(s);
+            o.low = 0.01f;
+            o.high = 0.01f;
+            o.opacity = 0.0f;
+            o.frame = std::numeric_limits<int>::max();
+        },
+        [&](scene::SceneSpec& s) {
+            for (int i = 0; i < render::kMaxOverlays; ++i) overlay(s).opacity = 1.0f;
+            s.render.colourBar = true;
+        },
     };
-    const fs::path file = test::scratchDir("SpecBounds") / "bounds.json";
     for (std::size_t i = 0; i < cases.size(); ++i) {
         scene::SceneSpec spec;
         cases[i](spec);
@@ -146,7 +174,9 @@ TEST(ValidateTest, EverySpecItAcceptsAtTheBoundsSavesAndLoadsBackEqual)
         scene::SceneSpec loaded;
         ASSERT_NO_THROW(loaded = scene::loadPreset(file)) << "case " << i;
         EXPECT_TRUE(loaded.render == spec.render && loaded.camera == spec.camera &&
-                    loaded.tf == spec.tf && loaded.clip.overlayOpacity == spec.clip.overlayOpacity)
+                    loaded.tf == spec.tf &&
+                    loaded.clip.overlayOpacity == spec.clip.overlayOpacity &&
+                    loaded.overlays == spec.overlays)
             << "case " << i;
     }
 }

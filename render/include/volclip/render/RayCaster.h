@@ -9,6 +9,7 @@
 #include "volclip/render/Camera.h"
 #include "volclip/render/ClipObject.h"
 #include "volclip/render/Fade.h"
+#include "volclip/render/Overlay.h"
 #include "volclip/render/RayGeometry.h"
 #include "volclip/render/RenderSettings.h"
 #include "volclip/render/Tags.h"
@@ -71,6 +72,15 @@ public:
     /// (uploads it, 1 byte per voxel of its own grid). Empty: no fading. MIP ignores it.
     void setFade(const FadeField& fade);
     void setFadeEnabled(bool enabled);
+
+    /// Overlays (volumes on grids of their own, in colour): each sampled trilinearly from its own
+    /// texture (8 bytes per voxel of its grid) through its own transform, blended into the
+    /// anatomy's samples or composited over its picture (OverlayMode), clipped with it unless
+    /// left whole. Empty: none. MIP ignores them. Throws volclip::Error for more than
+    /// kMaxOverlays or an overlay the GPU cannot hold.
+    void setOverlays(const OverlaySet& overlays);
+    /// Render with or without the overlays, keeping them uploaded (default: with).
+    void setOverlaysEnabled(bool enabled);
 
     /// Render with or without the clip set, keeping it uploaded (default: with). For side by
     /// side timings, and for a viewer's "clipping off" switch.

@@ -46,6 +46,7 @@ struct Scene {
     render::ClipSet clips;
     render::TagSet tags;
     render::FadeField fade;
+    render::OverlaySet overlays;
     /// The label map and its table, when the spec names a label map: for slices and label lists.
     /// With more_labels, the maps merged on the grid of the first (docs/formats.md).
     std::shared_ptr<const io::LabelMap> labelMap;
@@ -87,7 +88,12 @@ private:
 /// its labels, and the ranges of the values (`transfer_function.window` above 0,
 /// `transfer_function.level` finite, `render.step` 0.01..8, `camera.azimuth` finite,
 /// `camera.elevation` -90..90, `camera.zoom` above 0, `clip.resolution` 0..1024,
-/// `clip.smooth_iterations` 0..1000, `clip.decimate` 0 or 0.001..1, `clip.peel_layers` 2..64).
+/// `clip.smooth_iterations` 0..1000, `clip.decimate` 0 or 0.001..1, `clip.peel_layers` 2..64;
+/// at most render::kMaxOverlays `overlays`, each with a file or data, `overlays[i].frame` 0 or
+/// more, `overlays[i].threshold` low and high 0..1e30 with low <= high, `overlays[i].opacity`
+/// 0..1, colour maps named). The builder checks what needs the overlay's file: that it overlaps
+/// the volume, has the frame asked for (a 4D file needs one), some value, and colour maps that
+/// exist.
 /// build() calls it first; front ends call it to refuse a spec before building, naming their own
 /// flag or argument for the field, and check no value of it themselves.
 void validate(const SceneSpec& spec, bool labelMapGiven);
@@ -139,8 +145,9 @@ struct SceneInputs {
 };
 
 /// Builds scenes, keeping what it read and computed for the next build: a spec that differs
-/// only in camera, render settings, clip transform or mode rebuilds nothing but the cheap
-/// parts, and one that only moves its clip objects between depth techniques keeps their meshes. Not
+/// only in camera, render settings, clip transform or mode, or the look of its overlays (colours,
+/// thresholds, opacity, mode), rebuilds nothing but the cheap parts, and one that only moves its
+/// clip objects between depth techniques keeps their meshes. Not
 /// thread-safe itself; one builder runs on one thread at a time (any thread).
 class SceneBuilder {
 public:
@@ -168,6 +175,7 @@ public:
         int clipBuilds = 0;
         int tagBuilds = 0;
         int fadeBuilds = 0;
+        int overlayReads = 0; ///< overlay files read (frames of them), not values in memory
     };
     const Counts& counts() const { return counts_; }
 

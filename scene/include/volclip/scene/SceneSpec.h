@@ -1,6 +1,7 @@
 #pragma once
 
 #include "volclip/render/ClipObject.h"
+#include "volclip/render/Overlay.h"
 #include "volclip/core/Names.h"
 #include "volclip/render/TransferFunction.h"
 #include "volclip/scene/LabelSelection.h"
@@ -154,6 +155,28 @@ struct FadeSpec {
     bool operator==(const FadeSpec&) const = default;
 };
 
+/// An overlay (a statistical map, a second modality) shown in colour on the anatomy, on its own
+/// grid: sampled through its own worldFromVoxel, never resampled onto the volume's.
+struct OverlaySpec {
+    std::filesystem::path file;
+    /// Values given in memory (the Python module's arrays) instead of `file`, which then only
+    /// names them in messages. Compared by address. A preset cannot name it.
+    std::shared_ptr<const render::OverlayVolume> data;
+    std::optional<int> frame; ///< of a 4D file: required there
+    /// A built-in colour map (render::ColourMapName's names) or a colour table file (.lut, or a
+    /// CSV of value,#rrggbb), for values at and above 0 and for those below 0.
+    std::string colours = "hot";
+    std::string negativeColours = "blue-green";
+    /// |value| below `low` is transparent, above `high` saturates. Default: half the largest
+    /// |value| of the overlay, and the largest.
+    std::optional<float> low;
+    std::optional<float> high;
+    float opacity = 0.5f; ///< per voxel's length of the anatomy, 0..1
+    render::OverlayMode mode = render::OverlayMode::Blend;
+    bool clipped = true; ///< false: clip objects leave it whole
+    bool operator==(const OverlaySpec&) const = default;
+};
+
 /// The orbit camera (render::OrbitCamera) about the volume's centre or a target.
 struct CameraSpec {
     double azimuthDeg = 0.0;
@@ -170,6 +193,8 @@ struct RenderSpec {
     float stepVoxels = 0.5f;
     std::optional<bool> shading; ///< default: the transfer function preset's choice
     glm::vec3 background{0.0f};
+    /// A colour bar of the overlays (their maps and thresholds) drawn onto the picture.
+    bool colourBar = false;
     bool operator==(const RenderSpec&) const = default;
 };
 
@@ -220,6 +245,8 @@ struct SceneSpec {
     ClipSpec clip;
     TagSpec tags;
     FadeSpec fade;
+    /// Up to render::kMaxOverlays, later ones drawn over earlier ones.
+    std::vector<OverlaySpec> overlays;
     /// Measurements, each inside the volume's box (build() checks them).
     std::vector<MeasurementSpec> measurements;
     ViewerSpec viewer;

@@ -31,6 +31,11 @@ inline constexpr int kTagPairBits = 8;
 inline constexpr int kMaxSlicePairTags = (1 << kTagPairBits) - 1;
 /// Side, in clip voxels, of the blocks of one state of a binary clip volume (its skipping).
 inline constexpr int kClipBlockVoxels = 8;
+/// The most overlays one render shows (render::Overlay): the shaders' overlay arrays are this
+/// long.
+inline constexpr int kMaxOverlays = 4;
+/// The entries of an overlay's colour map (render::ColourMap), evenly spaced over [0, 1].
+inline constexpr int kColourMapSize = 256;
 /// Side of the work groups of the depth-peel sort (clip_sort.comp), in pixels.
 inline constexpr int kLayerSortGroupSize = 8;
 
@@ -40,6 +45,10 @@ inline constexpr int kLayerSortGroupSize = 8;
 inline constexpr unsigned kOccupiedUntagged = 1u;
 inline constexpr unsigned kOccupiedTagged = 2u;
 inline constexpr unsigned kOccupiedHasTag = 4u;
+/// An overlay shown by blending (render::OverlayMode::Blend) is visible in the block; one shown
+/// on top is.
+inline constexpr unsigned kOccupiedOverlay = 8u;
+inline constexpr unsigned kOccupiedOverlayOnTop = 16u;
 
 // ---- Bindings ------------------------------------------------------------------------------
 
@@ -67,6 +76,8 @@ enum class Binding {
     TagTransfer,
     Fade,
     ClipBlocks,
+    OverlayValues,
+    OverlayColours,
     Slices,
     FragmentCounts,
     LayerDepthImage,
@@ -87,12 +98,14 @@ struct BindingRow {
     BindingPrograms programs;
     /// One per clip object (kMaxClipObjects consecutive numbers, a GLSL array), else one.
     bool perClipObject = false;
+    /// One per overlay (kMaxOverlays consecutive numbers, a GLSL array).
+    bool perOverlay = false;
 };
 
 /// The table. Numbers are not written in it: each binding takes the next free numbers of its
 /// kind and programs in this order (bindingNumber), so a larger kMaxClipObjects moves the
 /// bindings after a per-object one instead of overlapping them.
-inline constexpr std::array<BindingRow, 21> kBindings{{
+inline constexpr std::array<BindingRow, 23> kBindings{{
     // Ray caster (raycast.frag, slices.frag), texture units.
     {Binding::Volume, "VOLUME", BindingKind::TextureUnit, BindingPrograms::RayCaster},
     {Binding::Transfer, "TRANSFER", BindingKind::TextureUnit, BindingPrograms::RayCaster},
@@ -109,6 +122,10 @@ inline constexpr std::array<BindingRow, 21> kBindings{{
     {Binding::Fade, "FADE", BindingKind::TextureUnit, BindingPrograms::RayCaster},
     {Binding::ClipBlocks, "CLIP_BLOCKS", BindingKind::TextureUnit, BindingPrograms::RayCaster,
      true},
+    {Binding::OverlayValues, "OVERLAY_VALUES", BindingKind::TextureUnit, BindingPrograms::RayCaster,
+     false, true},
+    {Binding::OverlayColours, "OVERLAY_COLOURS", BindingKind::TextureUnit,
+     BindingPrograms::RayCaster},
     // The slicing compositor's last pass.
     {Binding::Slices, "SLICES", BindingKind::TextureUnit, BindingPrograms::SliceCompose},
     // Depth layers of the clip meshes.
@@ -137,7 +154,8 @@ constexpr const BindingRow& bindingRow(Binding binding)
 /// How many numbers `binding` takes with `maxClipObjects` clip objects.
 constexpr int bindingCountFor(Binding binding, int maxClipObjects)
 {
-    return bindingRow(binding).perClipObject ? maxClipObjects : 1;
+    const BindingRow& row = bindingRow(binding);
+    return row.perClipObject ? maxClipObjects : row.perOverlay ? kMaxOverlays : 1;
 }
 
 /// The (first) number of `binding` with `maxClipObjects` clip objects: the numbers the bindings

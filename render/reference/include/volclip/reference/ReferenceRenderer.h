@@ -5,6 +5,7 @@
 #include "volclip/render/Camera.h"
 #include "volclip/render/ClipObject.h"
 #include "volclip/render/Fade.h"
+#include "volclip/render/Overlay.h"
 #include "volclip/render/Tags.h"
 #include "volclip/render/RenderSettings.h"
 #include "volclip/render/TransferFunction.h"
@@ -25,6 +26,7 @@ enum class ReferenceClipping {
 inline const render::ClipSet kNoClips{};
 inline const render::TagSet kNoTags{};
 inline const render::FadeField kNoFade{};
+inline const render::OverlaySet kNoOverlays{};
 
 /// What a picture is made of, as the GPU ray caster takes it: the volume, its transfer function,
 /// the view and the settings, and the inputs of its stages, each off when empty. Referenced,
@@ -43,6 +45,10 @@ struct RenderInputs {
     /// (render::fadeWeightAt). MIP ignores fading.
     const render::FadeField& fade = kNoFade;
     ReferenceClipping clipping = ReferenceClipping::AsTechniques;
+    /// Overlays: each sample's overlay colours (render::overlaySampleAt, overlayColour) over its
+    /// anatomy colour (blend), or the overlays' own march over the picture (on top); clipped
+    /// with the anatomy unless left whole. MIP ignores them.
+    const render::OverlaySet& overlays = kNoOverlays;
 };
 
 /// The CPU reference renderer: the GPU ray caster's sampling (trilinear as GL_LINEAR with

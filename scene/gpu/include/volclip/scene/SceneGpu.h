@@ -5,7 +5,7 @@
 
 namespace volclip::scene {
 
-/// Give the ray caster the scene's transfer function, clip objects, tags and fade field.
+/// Give the ray caster the scene's transfer function, clip objects, tags, fade field and overlays.
 /// Needs the ray caster's GL context current.
 inline void uploadScene(render::RayCaster& rayCaster, const Scene& scene)
 {
@@ -13,6 +13,7 @@ inline void uploadScene(render::RayCaster& rayCaster, const Scene& scene)
     rayCaster.setClipSet(scene.clips);
     rayCaster.setTagSet(scene.tags);
     rayCaster.setFade(scene.fade);
+    rayCaster.setOverlays(scene.overlays);
 }
 
 } // namespace volclip::scene
