@@ -26,10 +26,13 @@ add_library(volclip_viewer STATIC
     viewer/ViewRenderer.cpp
     viewer/ViewLayout.cpp
     viewer/ClipHandles.cpp
+    viewer/MoviePanel.cpp
+    viewer/MovieExport.cpp
 )
 target_include_directories(volclip_viewer PUBLIC viewer)
 target_link_libraries(volclip_viewer
-    PUBLIC volclip_app_common volclip_annotation volclip::scene volclip::render volclip::reference
+    PUBLIC volclip_app_common volclip_annotation volclip::movie volclip::scene volclip::render
+        volclip::reference
     PRIVATE PkgConfig::GLFW PkgConfig::IMGUI PkgConfig::EPOXY volclip_warnings)
 
 # The commands and the flags they map onto a SceneSpec.
@@ -41,11 +44,13 @@ add_library(volclip_cli STATIC
     cli/MeshCommand.cpp
     cli/VoxelizeCommand.cpp
     cli/ExportCommand.cpp
+    cli/MovieCommand.cpp
+    cli/MovieProgressBar.cpp
 )
 target_include_directories(volclip_cli PUBLIC cli)
 target_link_libraries(volclip_cli
-    PUBLIC volclip_app_common volclip_annotation volclip::scene_gpu volclip::scene volclip::render volclip::reference
-        volclip::segmentation volclip::io CLI11::CLI11 nlohmann_json::nlohmann_json
+    PUBLIC volclip_app_common volclip_annotation volclip::movie volclip::scene_gpu volclip::scene
+        volclip::render volclip::reference volclip::segmentation volclip::io CLI11::CLI11 nlohmann_json::nlohmann_json
     PRIVATE volclip_warnings)
 
 # The commands that open the viewer (view, and demo with a display): apart from volclip_viewer,

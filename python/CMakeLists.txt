@@ -31,13 +31,14 @@ pybind11_add_module(volclip_python MODULE NO_EXTRAS
     src/OverlayBindings.cpp
     src/PyScene.cpp
     src/SceneBindings.cpp
+    src/MovieBindings.cpp
     src/Gl.cpp
 )
 set_target_properties(volclip_python PROPERTIES
     OUTPUT_NAME _volclip
     LIBRARY_OUTPUT_DIRECTORY ${packageDir})
 target_link_libraries(volclip_python PRIVATE
-    volclip::scene_gpu volclip::scene volclip::render volclip::reference volclip::segmentation
+    volclip::movie volclip::scene_gpu volclip::scene volclip::render volclip::reference volclip::segmentation
     volclip::io volclip_warnings)
 
 # __init__.py beside the extension, copied at build time (a change to it is picked up by the

@@ -4,6 +4,7 @@ add_library(volclip_scene
     src/Scene.cpp
     src/Overlays.cpp
     src/Preset.cpp
+    src/Movie.cpp
     src/LabelSelection.cpp
     src/ImageInfo.cpp
 )

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The benchmarks on a machine with a GPU, in one run of at most 8 minutes, for
-# docs/performance.md: `bench --clip` and `bench --table1 --compositor raycast` at 1024x1024
+# docs/performance.md: `bench --clip`, `bench --table1 --compositor raycast` and the 360-frame
+# movie (`bench --movie 360`: rendered alone and with H.264 encoding beside it) at 1024x1024
 # (headless EGL on the GPU's device), and `bench --viewer` at 1024x1024 where a display renders
 # on the GPU. Needs nothing beyond the README's set-up (the packages; it builds when needed, and
 # installs nothing: such machines may have no network).
@@ -60,6 +61,7 @@ PY
 
 run clip 150 --clip --size 1024x1024 --no-vtk --frames 60
 run table1 150 --table1 --compositor raycast --size 1024x1024 --no-vtk --frames 60
+run movie 120 --movie 360 --size 1024x1024 --no-vtk --frames 60
 
 # The viewer needs a window: Xvfb renders with Mesa's llvmpipe, not the GPU (the NVIDIA driver
 # draws only on its own X server, and its EGL has no surface on Xvfb's). So bench --viewer runs

@@ -13,11 +13,14 @@
 #include "volclip/io/Image.h"
 #include "volclip/io/OutputFiles.h"
 #include "volclip/io/Phantom.h"
+#include "volclip/movie/MovieFrames.h"
 #include "volclip/render/RayCaster.h"
 #include "volclip/render/Trilinear.h"
 #include "volclip/segmentation/LabelSelection.h"
 
 #include <nlohmann/json.hpp>
+
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -331,6 +334,7 @@ struct BenchOptions {
     std::vector<std::string> clipRows;
     bool viewer = false;
     double dragSeconds = 3.0;
+    int movieFrames = 0; ///< --movie N: a turntable of N frames, rendered and encoded
 };
 
 void addBenchFlags(CLI::App& command, BenchOptions& options)
@@ -351,6 +355,12 @@ void addBenchFlags(CLI::App& command, BenchOptions& options)
                      "with VTK, also one clip plane and every label with its own transfer "
                      "function (VTK's label-map mask); without it, VTK renders the no-clip scene");
     command.add_flag("--no-vtk", options.noVtk, "volclip only");
+    command
+        .add_option("--movie", options.movieFrames,
+                    "rows of a turntable movie of N frames (360 takes a degree a frame): its "
+                    "frames rendered alone (movie-render), and rendered and encoded to H.264 MP4 "
+                    "beside it (movie-mp4), each over the scene's fps turning as the movie does")
+        ->check(CLI::Range(2, 100000));
     command.add_option("--orbit", options.azimuthStepDeg, "azimuth step per frame, degrees");
     command.add_flag("--clip", options.clip,
                      "rows for every clip technique, probe and cut (default object: the AAL "
@@ -517,6 +527,49 @@ void addOverlayRow(BenchRun& run)
     run.rayCaster.setOverlays({});
 }
 
+/// --movie N: the turntable of N frames (one turn) rendered as `volclip movie` renders it, alone
+/// and with MP4 encoding beside it, each against the scene's fps at the movie's cameras.
+void addMovieRows(BenchRun& run)
+{
+    const int frames = run.options.movieFrames;
+    // The scene of the no-clip row: nothing the rows after it add.
+    scene::SceneSpec spec = run.spec;
+    spec.clip = {};
+    spec.tags = {};
+    spec.fade = {};
+    spec.overlays = {};
+    spec.movie = {};
+    spec.movie.fps = 30;
+    spec.movie.durationS = double(frames) / 30.0;
+    spec.movie.turntableDeg = 360.0;
+    Scene scene = run.scene;
+    scene.clips = {};
+    scene.overlays = {};
+    run.rayCaster.setClipSet({});
+    run.rayCaster.setTagSet({});
+    run.rayCaster.setFade({});
+    run.rayCaster.setOverlays({});
+    const double stepDeg = 360.0 / double(frames);
+    const double sceneFps = medianFps(run.rayCaster, scene, frames, stepDeg);
+    const auto add = [&](const std::string& name, double fps) {
+        run.rows.push_back({name, "volclip", run.options.compositor, scene.settings.size, frames,
+                            fps, fps / sceneFps});
+    };
+    movie::MovieFrames movieFrames(spec, scene, run.rayCaster);
+    const auto start = Clock::now();
+    for (int k = 0; k < movieFrames.count(); ++k) movieFrames.render(k);
+    add("movie-render", double(frames) / secondsSince(start));
+    const std::filesystem::path file = std::filesystem::temp_directory_path() /
+                                       ("volclip-bench-" + std::to_string(::getpid()) + ".mp4");
+    const movie::MovieTimings timings = movie::writeMovie(movieFrames, file);
+    std::error_code ignored;
+    std::filesystem::remove(file, ignored);
+    add("movie-mp4", double(timings.frames) / timings.totalS);
+    std::printf("movie      %d frames: scene %.2f fps turning as the movie; encoding took %.2f s "
+                "on its own thread beside %.2f s of rendering\n",
+                frames, sceneFps, timings.encodeS, timings.renderS);
+}
+
 /// VTK's row of the scene (`name` "no-clip" for none of `clipping`): its fps.
 double addVtkRow(BenchRun& run, const std::string& name, const PeerClipping& clipping = {})
 {
@@ -666,6 +719,7 @@ int runRenderBench(const BenchOptions& options, const CLI::App& command)
     if (tagRow) addTagRow(run);
     if (!spec.fade.labels.empty()) addFadeRow(run);
     if (!scene.overlays.empty()) addOverlayRow(run);
+    if (options.movieFrames > 0) addMovieRows(run);
     if (!options.noVtk) addVtkRow(run, "no-clip");
     // --vs-vtk: two more scenes both ways, volclip's rows with their ratios over no clipping
     // and each scene's fps over VTK's.

@@ -260,7 +260,9 @@ void rasterTriangle(io::Image& image, RasterVertex a, RasterVertex b, RasterVert
 /// whatever happens in between (annotateImage runs inside the viewer's frame).
 class OwnImGuiContext {
 public:
-    OwnImGuiContext() : previous_(ImGui::GetCurrentContext()), context_(ImGui::CreateContext())
+    OwnImGuiContext()
+        : lock_(imguiMutex()), previous_(ImGui::GetCurrentContext()),
+          context_(ImGui::CreateContext())
     {
         ImGui::SetCurrentContext(context_);
     }
@@ -275,11 +277,18 @@ public:
     OwnImGuiContext& operator=(const OwnImGuiContext&) = delete;
 
 private:
+    std::lock_guard<std::recursive_mutex> lock_;
     ImGuiContext* previous_;
     ImGuiContext* context_;
 };
 
 } // namespace
+
+std::recursive_mutex& imguiMutex()
+{
+    static std::recursive_mutex mutex;
+    return mutex;
+}
 
 AnnotateMode annotateModeNamed(const std::string& name, const std::string& flag)
 {

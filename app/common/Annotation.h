@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include <optional>
+#include <mutex>
 #include <string>
 #include <utility>
 #include <vector>
@@ -122,6 +123,11 @@ void drawAnnotations(ImDrawList* draw, ImVec2 topLeft, ImVec2 size,
 /// viewer's screenshots and headless `render --annotate` get the same pixels. The caller's
 /// ImGui context, if any, is current again on return. Dear ImGui's current context is one for
 /// the process: call it from the thread that runs the interface (the viewer's), or one at a time.
+/// Dear ImGui's current context is one for the whole process: every use of ImGui, on any thread,
+/// holds this lock (annotateImage takes it; the viewer holds it while it builds and draws its
+/// interface), so that a movie's frames can be annotated beside the viewer's interface.
+std::recursive_mutex& imguiMutex();
+
 void annotateImage(io::Image& image, const ViewAnnotations& annotations, float scale = 1.0f);
 
 /// For sidecars: {"corner_text": [...], "orientation": [letters facing the camera],

@@ -104,7 +104,7 @@ glm::ivec2 dragRenderSize(glm::ivec2 viewSize, double msPerPixel, double targetM
 
 // ViewRenderer ------------------------------------------------------------------------------------
 
-ViewRenderer::ViewRenderer(GLFWwindow* window)
+GLFWwindow* createHiddenContextWindow(GLFWwindow* share, const std::string& what)
 {
     glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 4);
     glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 5);
@@ -112,14 +112,20 @@ ViewRenderer::ViewRenderer(GLFWwindow* window)
     glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
     glfwWindowHint(GLFW_VISIBLE, GLFW_FALSE);
     glfwWindowHint(GLFW_OPENGL_DEBUG_CONTEXT, gl::debugContextsWanted() ? GLFW_TRUE : GLFW_FALSE);
-    window_ = glfwCreateWindow(16, 16, "volclip 3D view", nullptr, window);
+    GLFWwindow* window = glfwCreateWindow(16, 16, what.c_str(), nullptr, share);
     glfwWindowHint(GLFW_VISIBLE, GLFW_TRUE);
-    if (!window_) {
+    if (!window) {
         const char* description = nullptr;
         glfwGetError(&description);
-        throw Error(std::string("cannot make the 3D view's OpenGL context: ") +
-                    (description ? description : "unknown GLFW error"));
+        throw Error("cannot make the " + what +
+                    "'s OpenGL context: " + (description ? description : "unknown GLFW error"));
     }
+    return window;
+}
+
+ViewRenderer::ViewRenderer(GLFWwindow* window)
+{
+    window_ = createHiddenContextWindow(window, "3D view");
     // The interface's context stays current here; the hidden one becomes current there.
     thread_ = std::thread([this] { run(); });
 }

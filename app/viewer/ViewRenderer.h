@@ -111,6 +111,11 @@ struct ViewFrame {
 /// not measured yet, the factor is 1/2).
 glm::ivec2 dragRenderSize(glm::ivec2 viewSize, double msPerPixel, double targetMs = 60.0);
 
+/// A hidden GLFW window of an OpenGL 4.5 core context sharing objects with `share`'s (none:
+/// sharing nothing), for a thread of its own to make current; not made current here. On the
+/// interface thread (GLFW makes windows there). Throws Error naming `what` when none is made.
+GLFWwindow* createHiddenContextWindow(GLFWwindow* share, const std::string& what);
+
 /// The render thread. Construct and destroy on the interface thread (GLFW makes windows there),
 /// with the interface's context current.
 class ViewRenderer {

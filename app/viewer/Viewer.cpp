@@ -8,15 +8,19 @@
 #include "ViewerSession.h"
 #include "InputQueue.h"
 #include "JsonFile.h"
+#include "MovieExport.h"
 #include "ViewRenderer.h"
 
 #include "volclip/gl/Context.h"
 #include "volclip/gl/GlObject.h"
 #include "volclip/gl/Readback.h"
 #include "volclip/io/OutputFiles.h"
+#include "volclip/movie/MovieWriter.h"
+#include "volclip/scene/Movie.h"
 #include "volclip/scene/Preset.h"
 #include "volclip/scene/Text.h"
 #include "volclip/core/Error.h"
+#include "volclip/core/Text.h"
 #include "volclip/segmentation/LabelSelection.h"
 #include "volclip/core/Message.h"
 #include "volclip/render/Camera.h"
@@ -168,6 +172,8 @@ struct Viewer {
     reference::RayPick picked;
     glm::ivec2 pickedSize{0};
     int pickedVersion = -1;
+    /// The movie being written (the Movie panel, the movie verbs).
+    MovieExport movie;
     bool quit = false;
 };
 
@@ -323,6 +329,68 @@ void saveAnnotatedScreenshot(const Viewer& viewer, const std::filesystem::path& 
     const bool burnIn =
         viewer.options.annotate != AnnotateMode::Off || !annotations.colourBars.empty();
     viewer.session.saveScreenshot(path, size, multiplier, burnIn ? &annotations : nullptr);
+}
+
+/// A hidden window's context for a movie's thread (gl::WindowContext would end GLFW with it).
+class HiddenWindowContext final : public gl::Context {
+public:
+    HiddenWindowContext() : window_(createHiddenContextWindow(nullptr, "movie")) {}
+    ~HiddenWindowContext() override { glfwDestroyWindow(window_); }
+    HiddenWindowContext(const HiddenWindowContext&) = delete;
+    HiddenWindowContext& operator=(const HiddenWindowContext&) = delete;
+    void makeCurrent() override { glfwMakeContextCurrent(window_); }
+    void releaseCurrent() override { glfwMakeContextCurrent(nullptr); }
+
+private:
+    GLFWwindow* window_ = nullptr;
+};
+
+/// Start writing the session's movie to `file` (for `seconds` when given) at the Movie panel's
+/// size, on a thread and a hidden window's context of its own; Error for a path or movie that
+/// cannot be written, or while one is.
+void startMovie(Viewer& viewer, const std::string& file, std::optional<double> seconds)
+{
+    ViewerSession& session = viewer.session;
+    if (viewer.movie.running()) throw Error("movie: one is being written");
+    const glm::ivec2 size = movieSizeOf(viewer.panel, viewer.viewSize);
+    movie::checkMovieOutput(file, size, "movie");
+    auto [spec, scene] = session.movieScene(size);
+    // This movie's length, not the scene's: frame 0, which the scene is laid out for, is the
+    // same at any length.
+    if (seconds) {
+        spec.movie.durationS = *seconds;
+        try {
+            scene::validateMovie(spec.movie, spec.tags.enabled);
+        } catch (const scene::SpecError& e) {
+            throw Error("movie " + file + ": " + e.problem());
+        }
+    }
+    // GLFW makes windows on the main thread; the movie's thread makes its context current.
+    // Created without making it current, so the interface's context stays current here.
+    auto context = std::make_unique<HiddenWindowContext>();
+    const AnnotateMode annotate = viewer.options.annotate;
+    viewer.movie.start(std::move(context), std::move(spec), std::move(scene), file,
+                       [annotate](io::Image& image, const scene::Scene& frameScene) {
+                           const ViewAnnotations annotations =
+                               sceneAnnotations(frameScene, frameScene.camera, annotate);
+                           if (annotate != AnnotateMode::Off || !annotations.colourBars.empty())
+                               annotateImage(image, annotations);
+                       });
+    viewer.panel.movieOutcome.clear();
+}
+
+/// The export as the Movie panel shows it, and the outcome of one that ended. Returns that
+/// outcome ("" written), or nothing while none ended since the last call.
+std::optional<std::string> followMovie(Viewer& viewer)
+{
+    PanelState& panel = viewer.panel;
+    const std::optional<std::string> outcome = viewer.movie.takeOutcome();
+    panel.movieRunning = viewer.movie.running();
+    std::tie(panel.movieDone, panel.movieFrames) = viewer.movie.progress();
+    if (outcome)
+        panel.movieOutcome =
+            outcome->empty() ? "wrote " + viewer.movie.output().string() : oneLine(*outcome);
+    return outcome;
 }
 
 /// "23.4 mm", "87.2 deg".
@@ -1537,6 +1605,31 @@ void overlayStep(ViewerSession& session, const ViewerScript& script, const Scrip
     session.setOverlay(index, std::move(overlay));
 }
 
+/// movie-mode turntable [DEGREES] | sweep [X,Y,Z,NX,NY,NZ:A:B] | keyframes.
+void movieModeStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
+{
+    const auto& a = step.args;
+    PanelState& panel = viewer.panel;
+    if (a[0] == "turntable") {
+        if (a.size() > 1) panel.turntableDeg = float(number(script, step, a[1]));
+        setMovieMode(viewer.session, panel, MovieMode::Turntable);
+    } else if (a[0] == "sweep") {
+        if (a.size() > 1) {
+            const std::vector<std::string> parts = splitAt(a[1], ':');
+            if (parts.size() != 3)
+                throw Error("movie-mode sweep: expected X,Y,Z,NX,NY,NZ:A:B, got " + a[1]);
+            panel.sweep.plane = scene::parseClipPlane(parts[0], "movie-mode sweep");
+            panel.sweep.fromMm = scene::parseVector(parts[1] + ",0,0", "movie-mode sweep").x;
+            panel.sweep.toMm = scene::parseVector(parts[2] + ",0,0", "movie-mode sweep").x;
+        }
+        setMovieMode(viewer.session, panel, MovieMode::Sweep);
+    } else if (a[0] == "keyframes") {
+        setMovieMode(viewer.session, panel, MovieMode::Keyframes);
+    } else {
+        throw Error("movie-mode: expected turntable, sweep or keyframes, got " + a[0]);
+    }
+}
+
 /// One step of a script, through the same session calls the panels and the mouse make.
 /// Returns the frames to wait before the next step.
 int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
@@ -1616,6 +1709,48 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
             overlayStep(session, script, step);
         } else if (verb == "colour-bar") {
             session.setColourBar(onOff(script, step, a[0]));
+        } else if (verb == "keyframe") {
+            const std::optional<double> at =
+                a.empty() ? std::nullopt : std::optional<double>(number(script, step, a[0]));
+            // A keyframe makes the movie one of keyframes, as the panel's mode does; that mode
+            // takes the view as it is as its first keyframe.
+            const bool first = movieModeOf(session.movie()) != MovieMode::Keyframes;
+            if (first) setMovieMode(session, viewer.panel, MovieMode::Keyframes);
+            if (!first || at) session.addKeyframe(at);
+        } else if (verb == "keyframe-remove") {
+            session.removeKeyframe(std::size_t(std::max(number(script, step, a[0]), 1.0)) - 1);
+        } else if (verb == "movie-mode") {
+            movieModeStep(viewer, script, step);
+        } else if (verb == "movie-length") {
+            scene::MovieSpec movie = session.movie();
+            movie.durationS = number(script, step, a[0]);
+            if (a.size() > 1) movie.fps = int(number(script, step, a[1]));
+            session.setMovie(std::move(movie));
+        } else if (verb == "movie-size") {
+            viewer.panel.movieSize = scene::parseSize(a[0], "movie-size");
+        } else if (verb == "scrub") {
+            viewer.panel.scrubS = number(script, step, a[0]);
+            session.showMovieFrame(viewer.panel.scrubS);
+        } else if (verb == "movie" || verb == "movie-start") {
+            session.waitIdle();
+            startMovie(viewer, a[0],
+                       a.size() > 1 ? std::optional<double>(number(script, step, a[1]))
+                                    : std::nullopt);
+            if (verb == "movie") {
+                viewer.movie.wait();
+                const std::optional<std::string> outcome = followMovie(viewer);
+                if (outcome && !outcome->empty()) throw Error("movie " + a[0] + ": " + *outcome);
+                std::printf("%s\n", a[0].c_str());
+            }
+        } else if (verb == "movie-cancel") {
+            viewer.movie.cancel();
+        } else if (verb == "movie-wait") {
+            viewer.movie.wait();
+            followMovie(viewer);
+        } else if (verb == "movie-state") {
+            io::checkOutputPath(a[0], {".json"}, "movie-state");
+            followMovie(viewer);
+            writeJsonFile(a[0], moviePanelState(session, viewer.panel));
         } else if (verb == "tf")
             session.setTfPreset(a[0]);
         else if (verb == "window")
@@ -1656,8 +1791,10 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
                 viewer.panel.openData = true;
             else if (a[0] == "transfer-function")
                 viewer.panel.openTransferFunction = true;
+            else if (a[0] == "movie")
+                viewer.panel.openMovie = true;
             else
-                throw Error("open-panel: expected data or transfer-function, got " + a[0]);
+                throw Error("open-panel: expected data, transfer-function or movie, got " + a[0]);
             return 2; // opened by the next frame, laid out by the one after
         } else if (verb == "focus-path") {
             viewer.panel.focusPath = true;
@@ -1873,6 +2010,9 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
             afterSessionChanges(viewer);
             showNewestFrame(viewer, record);
 
+            // ImGui is the interface's until its frame is drawn (a movie annotates frames
+            // with it on its own thread).
+            std::unique_lock imgui(imguiMutex());
             ImGui_ImplOpenGL3_NewFrame();
             ImGui_ImplGlfw_NewFrame();
             feedSyntheticDrag(viewer);
@@ -1889,6 +2029,19 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
                 viewer.panel.screenshotRequested = false;
                 saveScreenshot(viewer);
             }
+            if (viewer.panel.movieExportRequested) {
+                viewer.panel.movieExportRequested = false;
+                try {
+                    startMovie(viewer, viewer.panel.movieFile, std::nullopt);
+                } catch (const std::exception& e) {
+                    viewer.panel.movieOutcome = oneLine(e.what());
+                }
+            }
+            if (viewer.panel.movieCancelRequested) {
+                viewer.panel.movieCancelRequested = false;
+                viewer.movie.cancel();
+            }
+            followMovie(viewer);
             requestFrame(viewer);
             ImGui::Render();
             glBindFramebuffer(GL_FRAMEBUFFER, 0);
@@ -1896,6 +2049,7 @@ int runViewer(scene::Scene scene, const ViewerOptions& options)
             glClearColor(0.08f, 0.08f, 0.09f, 1.0f);
             glClear(GL_COLOR_BUFFER_BIT);
             ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+            imgui.unlock();
             if (!viewer.panel.windowScreenshot.empty()) {
                 saveWindowScreenshot(framebuffer, viewer.panel.windowScreenshot);
                 std::printf("%s\n", viewer.panel.windowScreenshot.c_str());

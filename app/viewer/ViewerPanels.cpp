@@ -1,4 +1,5 @@
 #include "ViewerPanels.h"
+#include "PanelActions.h"
 #include "SliceView.h"
 #include "volclip/io/OutputFiles.h"
 #include "volclip/scene/Preset.h"
@@ -15,41 +16,6 @@
 namespace volclip::app {
 
 namespace {
-
-/// Run a panel action; a refused one (bad value, unwritable file) is shown, not fatal.
-template <class Action>
-void attempt(PanelState& panel, Action&& action)
-{
-    try {
-        action();
-        panel.message.clear();
-    } catch (const std::exception& e) { // volclip::Error, and filesystem or JSON errors
-        panel.message = e.what();
-        warn(e.what());
-    }
-}
-
-/// Run the action of field `id`; a refused value is shown next to that field (fieldNote), and
-/// the field shows the value the session kept.
-template <class Action>
-void attemptField(PanelState& panel, const char* id, Action&& action)
-{
-    try {
-        action();
-        if (panel.fieldId == id) panel.fieldId.clear();
-    } catch (const Error& e) {
-        panel.fieldId = id;
-        panel.fieldMessage = e.what();
-    }
-}
-
-/// Why field `id` refused its last value, under it.
-void fieldNote(const PanelState& panel, const char* id)
-{
-    if (panel.fieldId == id)
-        ImGui::TextColored(ImVec4(1.0f, 0.5f, 0.4f, 1.0f), "%s",
-                           oneLine(panel.fieldMessage).c_str());
-}
 
 void buildHistogram(const scene::Scene& scene, int sceneVersion, PanelState& panel)
 {
@@ -656,6 +622,9 @@ void drawPanels(ViewerSession& session, PanelState& panel, ImVec2 origin, ImVec2
     if (ImGui::CollapsingHeader("Presets")) presetsPanel(session, panel);
     if (ImGui::CollapsingHeader("Screenshot", ImGuiTreeNodeFlags_DefaultOpen))
         screenshotPanel(panel, viewSize);
+    if (panel.openMovie) ImGui::SetNextItemOpen(true);
+    panel.openMovie = false;
+    if (ImGui::CollapsingHeader("Movie")) moviePanel(session, panel, viewSize);
     ImGui::End();
 }
 

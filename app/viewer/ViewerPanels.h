@@ -101,7 +101,40 @@ struct PanelState {
     /// were counted from.
     std::map<const void*, std::vector<float>> overlayHistograms;
     bool addingOverlay = false; // "add overlay..." pressed: the Data panel's note says how
+    // Movie panel (MoviePanel.cpp).
+    /// Keyframes set aside while the movie is a turntable or a sweep, back in keyframes mode.
+    std::vector<scene::KeyframeSpec> keptKeyframes;
+    float turntableDeg = 360.0f;
+    scene::PlaneSweepSpec sweep; ///< the sweep mode's plane; no normal yet: made from the volume
+    double scrubS = 0.0;
+    char movieFile[512] = "volclip-movie.mp4";
+    glm::ivec2 movieSize{0}; ///< 0: the 3D view's size (made even)
+    /// The export, as the viewer tells it before each frame, and what the panel asks of it.
+    bool movieRunning = false;
+    int movieDone = 0;
+    int movieFrames = 0;
+    std::string movieOutcome; ///< of the last export: "wrote FILE", "cancelled", an error
+    bool movieExportRequested = false;
+    bool movieCancelRequested = false;
+    bool openMovie = false; ///< the Movie panel opened at the next frame (open-panel movie)
 };
+
+/// What a movie shows: a turntable, a clip plane sweep or keyframes (the Movie panel's modes).
+enum class MovieMode { Turntable, Sweep, Keyframes };
+/// The mode the session's movie is in: keyframes when it has any, a sweep when it sweeps a
+/// plane, else a turntable.
+MovieMode movieModeOf(const scene::MovieSpec& movie);
+/// Make the session's movie one of `mode` (the panel's turntable degrees or sweep; the
+/// keyframes set aside come back).
+void setMovieMode(ViewerSession& session, PanelState& panel, MovieMode mode);
+/// The Movie panel: mode, length, keyframes with add and remove, the scrub slider, export with
+/// progress and cancel.
+void moviePanel(ViewerSession& session, PanelState& panel, glm::ivec2 viewSize);
+/// What the Movie panel shows, as JSON (the `movie-state` script verb): the mode, duration, fps,
+/// frames, keyframes, and the export (running, frames done, outcome).
+nlohmann::json moviePanelState(const ViewerSession& session, const PanelState& panel);
+/// The size a movie of the panel is written at: its own, else the 3D view's made even.
+glm::ivec2 movieSizeOf(const PanelState& panel, glm::ivec2 viewSize);
 
 /// The Data panel (DataPanel.cpp): what is open, the file browser, a DICOM folder's series.
 void dataPanel(ViewerSession& session, PanelState& panel);

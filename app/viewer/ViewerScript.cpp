@@ -63,6 +63,17 @@ const std::map<std::string, std::pair<int, int>>& verbArity()
         {"overlay-clipped", {2, 2}},
         {"overlay-remove", {1, 1}},
         {"colour-bar", {1, 1}},
+        {"keyframe", {0, 1}},
+        {"keyframe-remove", {1, 1}},
+        {"movie-mode", {1, 2}},
+        {"movie-length", {1, 2}},
+        {"movie-size", {1, 1}},
+        {"scrub", {1, 1}},
+        {"movie", {1, 2}},
+        {"movie-start", {1, 2}},
+        {"movie-cancel", {0, 0}},
+        {"movie-wait", {0, 0}},
+        {"movie-state", {1, 1}},
     };
     return arity;
 }

@@ -25,7 +25,13 @@ struct ScriptStep {
 ///   panel shows), hold-worker on|off (the worker waits: what the viewer shows while it loads);
 ///   overlays (N counts from 1): overlay FILE, overlay-threshold N LOW [HIGH],
 ///   overlay-colours N MAP [NEGATIVE_MAP], overlay-opacity N A, overlay-style N blend|on-top,
-///   overlay-clipped N on|off, overlay-remove N, colour-bar on|off.
+///   overlay-clipped N on|off, overlay-remove N, colour-bar on|off; movies (the Movie panel):
+///   keyframe [T] (the camera and clip transform now, at T seconds; the movie becomes one of
+///   keyframes), keyframe-remove N,
+///   movie-mode turntable [DEGREES]|sweep [X,Y,Z,NX,NY,NZ:A:B]|keyframes, movie-length SECONDS
+///   [FPS], movie-size WxH, scrub T, movie FILE [SECONDS] (written before the next step; SECONDS
+///   for this movie only), movie-start FILE [SECONDS], movie-cancel, movie-wait, movie-state
+///   FILE.json (what the Movie panel shows).
 struct ViewerScript {
     std::filesystem::path file;
     std::vector<ScriptStep> steps;

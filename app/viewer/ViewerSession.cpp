@@ -6,6 +6,7 @@
 #include "volclip/core/Error.h"
 #include "volclip/core/Message.h"
 #include "volclip/io/OutputFiles.h"
+#include "volclip/scene/Movie.h"
 #include "volclip/scene/Overlays.h"
 #include "volclip/scene/Preset.h"
 #include "volclip/scene/Text.h"
@@ -190,6 +191,95 @@ void ViewerSession::resetCamera()
 {
     camera_ = home_;
     changed();
+}
+
+// Movies -------------------------------------------------------------------------------------
+
+void ViewerSession::setMovie(scene::MovieSpec movie)
+{
+    try {
+        scene::validateMovie(movie, spec_.tags.enabled);
+    } catch (const scene::SpecError& e) {
+        throw Error(e.field() + ": " + e.problem());
+    }
+    spec_.movie = std::move(movie);
+}
+
+void ViewerSession::addKeyframe(std::optional<double> timeS)
+{
+    scene::MovieSpec movie = spec_.movie;
+    std::vector<scene::KeyframeSpec>& keys = movie.keyframes;
+    const scene::SceneSpec now = currentSpec();
+    scene::KeyframeSpec key;
+    key.timeS = timeS.value_or(keys.empty() ? 0.0 : keys.back().timeS + 1.0);
+    key.azimuthDeg = now.camera.azimuthDeg;
+    key.elevationDeg = now.camera.elevationDeg;
+    key.zoom = now.camera.zoom;
+    if (now.camera.targetMm) key.targetMm = now.camera.targetMm;
+    if (!spec_.clip.objects.empty()) {
+        key.translateMm = spec_.clip.translateMm;
+        key.rotateDeg = spec_.clip.rotateDeg;
+        key.scale = spec_.clip.scale;
+    }
+    const auto at = std::find_if(keys.begin(), keys.end(), [&](const scene::KeyframeSpec& k) {
+        return k.timeS >= key.timeS;
+    });
+    if (at != keys.end() && at->timeS == key.timeS)
+        *at = key;
+    else
+        keys.insert(at, key);
+    setMovie(std::move(movie));
+}
+
+void ViewerSession::removeKeyframe(std::size_t index)
+{
+    if (index >= spec_.movie.keyframes.size())
+        throw Error("keyframe " + std::to_string(index + 1) + ": there are " +
+                    std::to_string(spec_.movie.keyframes.size()));
+    spec_.movie.keyframes.erase(spec_.movie.keyframes.begin() + std::ptrdiff_t(index));
+}
+
+void ViewerSession::showMovieFrame(double timeS)
+{
+    scene::SceneSpec spec = currentSpec();
+    const int frames = scene::movieFrameCount(spec.movie);
+    const int k = std::clamp(int(std::lround(timeS * spec.movie.fps)), 0, frames - 1);
+    const scene::MovieFrame frame = scene::movieFrame(spec, k);
+    const render::OrbitCamera camera = scene::cameraFor(frame.camera, scene_->volume->grid);
+    camera_.azimuthDeg = camera.azimuthDeg;
+    camera_.elevationDeg = camera.elevationDeg;
+    camera_.zoom = camera.zoom;
+    camera_.target = camera.target;
+    changed();
+    if (!spec_.clip.objects.empty()) {
+        spec_.clip.translateMm = frame.clip.translateMm;
+        spec_.clip.rotateDeg = frame.clip.rotateDeg;
+        spec_.clip.scale = frame.clip.scale;
+        applyClipTransform();
+    }
+}
+
+std::pair<scene::SceneSpec, std::shared_ptr<const scene::Scene>>
+ViewerSession::movieScene(glm::ivec2 size) const
+{
+    if (busy()) throw Error("the scene is being built: export the movie when it is done");
+    scene::SceneSpec spec = currentSpec();
+    spec.render.size = size;
+    try {
+        scene::validateMovie(spec.movie, spec.tags.enabled);
+    } catch (const scene::SpecError& e) {
+        throw Error(e.field() + ": " + e.problem());
+    }
+    const scene::SceneSpec buildSpec = scene::movieBuildSpec(spec);
+    auto built = std::make_shared<scene::Scene>(*scene_);
+    // Clipping switched off: the movie has no clip objects either (currentSpec's).
+    if (!clipEnabled_) built->clips.objects.clear();
+    built->camera = scene::cameraFor(buildSpec.camera, built->volume->grid);
+    scene::applyClipAppearance(buildSpec.clip.look(), built->clips);
+    built->settings.size = size;
+    built->settings.opacityInAlpha = false;
+    built->spec = buildSpec;
+    return {spec, built};
 }
 
 // Transfer function ----------------------------------------------------------------------------

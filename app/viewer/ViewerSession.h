@@ -253,6 +253,24 @@ public:
     const scene::SceneBuilder::Counts& buildCounts() const { return builder_->counts(); }
     void setLastFrameMs(double ms) { lastFrameMs_ = ms; }
 
+    // Movies (the Movie panel; the movie is the spec's, saved in presets).
+    const scene::MovieSpec& movie() const { return spec_.movie; }
+    /// The movie's length and motions. Throws Error naming the field (as scene::validateMovie
+    /// does) for one it refuses; the movie stays as it was then.
+    void setMovie(scene::MovieSpec movie);
+    /// A keyframe of the camera and the clip transform as they are now, at `timeS` (default: a
+    /// second after the last keyframe, or 0 for the first); one at the same time is replaced.
+    void addKeyframe(std::optional<double> timeS = std::nullopt);
+    void removeKeyframe(std::size_t index);
+    /// Show the movie's frame nearest `timeS`: its camera and clip transform (the scrub
+    /// slider). The swept plane and the tags' opacity show in the movie only.
+    void showMovieFrame(double timeS);
+    /// What a movie of the scene shown at `size` renders from: the spec with its movie (the
+    /// camera as it is now) and the scene laid out as scene::movieBuildSpec says, without a
+    /// build. Throws Error while the worker builds, or for a movie the spec refuses.
+    std::pair<scene::SceneSpec, std::shared_ptr<const scene::Scene>>
+    movieScene(glm::ivec2 size) const;
+
     // Undo and redo. A step is the scene as it stood at one commitStep(): the spec (clip
     /// objects, tags, transfer function, camera, the data files), whether clipping is on and
     /// the windows of the volume and the slices.

@@ -170,18 +170,24 @@ io::Image PyScene::renderNow(bool gpu, bool& peelCapReached,
             {*built.volume, built.tf, built.camera, built.settings, built.clips, built.tags,
              built.fade, reference::ReferenceClipping::AsTechniques, built.overlays});
     GlLock gl;
+    readyRayCaster(0, uploadWarnings);
+    io::Image image = rayCaster->render(built.camera, built.settings);
+    peelCapReached = peelCapReached || rayCaster->clipPeelCapReached();
+    return image;
+}
+
+bool PyScene::readyRayCaster(std::uint64_t owner, std::vector<std::string>& uploadWarnings)
+{
     if (!rayCaster) {
         rayCaster = std::make_unique<render::RayCaster>(*built.volume);
         uploadWarnings = rayCaster->warnings();
         uploaded = false;
     }
-    if (!uploaded) {
-        scene::uploadScene(*rayCaster, built);
-        uploaded = true;
-    }
-    io::Image image = rayCaster->render(built.camera, built.settings);
-    peelCapReached = peelCapReached || rayCaster->clipPeelCapReached();
-    return image;
+    if (uploaded && rayCasterOwner == owner) return false;
+    scene::uploadScene(*rayCaster, built);
+    uploaded = true;
+    rayCasterOwner = owner;
+    return true;
 }
 
 void PyScene::close()
@@ -211,6 +217,14 @@ namespace {
     }
 }
 
+} // namespace
+
+std::uint64_t newMovieOwner()
+{
+    static std::atomic<std::uint64_t> next{1};
+    return next.fetch_add(1);
+}
+
 void applyViewToSpec(const View& view, scene::SceneSpec& spec)
 {
     spec.render.size = view.size;
@@ -227,8 +241,6 @@ void warnAll(const std::vector<std::string>& warnings)
         if (PyErr_WarnEx(PyExc_UserWarning, oneLine(warning).c_str(), 2) < 0)
             throw py::error_already_set();
 }
-
-} // namespace
 
 py::array imageArray(const io::Image& image)
 {

@@ -46,6 +46,9 @@ public:
     scene::Scene built;
     std::unique_ptr<render::RayCaster> rayCaster;
     bool uploaded = false;
+    /// What the ray caster's clip set and tags are set for: 0 a render, else a movie's own number
+    /// (newMovieOwner).
+    std::uint64_t rayCasterOwner = 0;
     scene::SceneSpec lastSpec; ///< of the last render: what save_preset saves
     bool rendered = false;
 
@@ -72,6 +75,12 @@ public:
     /// The built scene's camera and settings for a spec of the same build: what the builder
     /// sets from the camera and render parts.
     void applyView(const scene::SceneSpec& next);
+
+    /// The ray caster with the built scene uploaded for `owner` (a render: 0; a movie: its own
+    /// number), uploaded again when the scene changed or another owner moved its clip objects
+    /// and tags since. Returns whether it uploaded. With the GL lock and the scene's mutex,
+    /// without the GIL.
+    bool readyRayCaster(std::uint64_t owner, std::vector<std::string>& uploadWarnings);
 
     /// Render with the GL context or the reference. Without the GIL, with the scene's mutex.
     io::Image renderNow(bool gpu, bool& peelCapReached, std::vector<std::string>& uploadWarnings);
@@ -104,6 +113,18 @@ struct View {
 /// The view of render()'s arguments; Error (TypeError) for bad values (types).
 View viewFrom(const py::object& size, double azimuth, double elevation, double zoom,
               const py::object& background, const std::string& renderer);
+
+/// Scene.render_movie and Scene.frames (MovieBindings.cpp).
+void addSceneMovies(py::class_<PyScene, std::shared_ptr<PyScene>>& sceneClass);
+
+/// A number of its own for a movie's frames (PyScene::readyRayCaster's owner), never 0.
+std::uint64_t newMovieOwner();
+
+/// The view's size, background and camera laid over `spec`.
+void applyViewToSpec(const View& view, scene::SceneSpec& spec);
+
+/// Issue the held warnings and `warnings` as UserWarning (with the GIL).
+void warnAll(const std::vector<std::string>& warnings);
 
 /// Build a new scene's first scene (with the progress callback), then warn.
 void buildFirst(PyScene& s, const py::object& progress);

@@ -583,6 +583,7 @@ a closed scene raises volclip.Error "the scene is closed".
 )doc");
     addSceneConstruction(sceneClass);
     addSceneRendering(sceneClass);
+    addSceneMovies(sceneClass);
     addSceneAccess(sceneClass);
 }
 

@@ -23,7 +23,9 @@ Example::
 Contents:
 
 - data: load_volume, load_labels, Volume (from_array, from_nibabel), LabelMap (from_array)
-- scenes: Clip, Tags, Fade, Overlay, Scene (render, render_turntable, from_preset, save_preset)
+- scenes: Clip, Tags, Fade, Overlay, Scene (render, render_turntable, render_movie, frames,
+  from_preset, save_preset)
+- movies: Movie (what render_movie returns), show_movie (a movie inline in a notebook)
 - segmentation: mesh, voxelize; files: info
 - limits: set_max_memory, get_max_memory (the largest decoded image a file may ask for, 1 GiB by
   default); allow_outside_data=True of load_volume, load_labels and info
@@ -59,6 +61,7 @@ __all__ = [
     "Error",
     "Fade",
     "LabelMap",
+    "Movie",
     "Overlay",
     "Scene",
     "Tags",
@@ -69,8 +72,70 @@ __all__ = [
     "load_volume",
     "mesh",
     "set_max_memory",
+    "show_movie",
     "voxelize",
 ]
+
+
+class Movie:
+    """A movie that Scene.render_movie wrote: its path, frame count and rate.
+
+    In a notebook it shows itself inline (_repr_html_, as show_movie does).
+    """
+
+    def __init__(self, path, frames, fps):
+        self.path = str(path)
+        self.frames = frames
+        self.fps = fps
+
+    def __repr__(self):
+        return f"volclip.Movie({self.path!r}, frames={self.frames}, fps={self.fps})"
+
+    def _repr_html_(self):
+        return show_movie(self.path)._repr_html_()
+
+
+class _MovieView:
+    """What show_movie returns: HTML that a notebook shows."""
+
+    def __init__(self, html):
+        self._html = html
+
+    def _repr_html_(self):
+        return self._html
+
+
+def show_movie(path, width=None):
+    """Show a movie inline in a notebook (Jupyter displays what this returns).
+
+    An MP4 (H.264) plays in a <video> element, its bytes embedded, so the notebook keeps it
+    without the file. A folder of PNG frames shows its first frame. Browsers do not play MJPEG
+    AVI: it is named, with the advice to write an MP4. width: of the picture in pixels (default:
+    the movie's own).
+    """
+    import base64
+    import html
+    import os
+
+    path = os.fspath(path)
+    size = f' width="{int(width)}"' if width else ""
+    if os.path.isdir(path):
+        first = os.path.join(path, "frame-00000.png")
+        if not os.path.exists(first):
+            raise FileNotFoundError(2, "no such file or directory", first)
+        with open(first, "rb") as f:
+            data = base64.b64encode(f.read()).decode("ascii")
+        return _MovieView(f'<img{size} src="data:image/png;base64,{data}" '
+                          f'alt="{html.escape(path)}: first frame">')
+    if not os.path.exists(path):
+        raise FileNotFoundError(2, "no such file or directory", path)
+    if path.lower().endswith(".mp4"):
+        with open(path, "rb") as f:
+            data = base64.b64encode(f.read()).decode("ascii")
+        return _MovieView(f'<video{size} controls loop autoplay muted '
+                          f'src="data:video/mp4;base64,{data}"></video>')
+    return _MovieView(f"<p>{html.escape(path)}: browsers do not play this container; "
+                      "write the movie as FILE.mp4 to see it here.</p>")
 
 
 def _image_parts(img, frame, frame_required=False):

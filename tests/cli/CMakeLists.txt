@@ -10,6 +10,13 @@ target_compile_definitions(CliTest PRIVATE VOLCLIP_BINARY="$<TARGET_FILE:volclip
 target_link_libraries(CliTest PRIVATE nlohmann_json::nlohmann_json volclip_test_dicom
     volclip::segmentation)
 
+# `volclip movie`: its movies decoded again with OpenCV's VideoCapture.
+volclip_add_test(MovieCliTest MovieCliTest.cpp CliRun.cpp)
+add_dependencies(MovieCliTest volclip)
+target_compile_definitions(MovieCliTest PRIVATE VOLCLIP_BINARY="$<TARGET_FILE:volclip>")
+target_link_libraries(MovieCliTest PRIVATE opencv_core opencv_imgproc opencv_videoio
+    nlohmann_json::nlohmann_json)
+
 # Real mouse and key events (XTest) for the viewer's window test.
 find_package(X11 REQUIRED)
 if(X11_XTest_FOUND)

@@ -10,8 +10,32 @@
 
 namespace volclip::render {
 
+namespace {
+
+/// The tag textures of `a` serve `b`: the same tag volume, the same tags clipped, the same
+/// boundaries (what the texels encode). Colours, opacities, visibility and transfer functions
+/// live in the tables alone.
+bool sameTexels(const TagSet& a, const TagSet& b)
+{
+    if (a.tags != b.tags || a.smoothBoundaries != b.smoothBoundaries ||
+        a.styles.size() != b.styles.size() || a.untagged.clipped != b.untagged.clipped)
+        return false;
+    for (std::size_t i = 0; i < a.styles.size(); ++i)
+        if (a.styles[i].clipped != b.styles[i].clipped) return false;
+    return true;
+}
+
+} // namespace
+
 void TagStage::set(const TagSet& tags, const io::Grid& volumeGrid, const BlockGrid& blocks)
 {
+    // A new look of the same tags (a movie fading them in, the viewer's opacity slider): new
+    // tables, and no upload of the tag volume.
+    if (!tags.empty() && tagTexture_ && grid_.dims == volumeGrid.dims && sameTexels(tags_, tags)) {
+        tags_ = tags;
+        tablesStep_ = -1.0f;
+        return;
+    }
     tags_ = tags;
     grid_ = volumeGrid;
     tablesStep_ = -1.0f;

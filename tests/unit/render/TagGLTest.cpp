@@ -216,5 +216,36 @@ TEST_F(TagGLTest, ATransferFunctionChangedAfterTheTagsTakesEffect)
               20.0); // a different picture: measured 14.3 dB
 }
 
+TEST_F(TagGLTest, ANewLookOfTheSameTagsIsTheirPictureWithoutANewTagVolume)
+{
+    // A movie fading tags in sets the same tag volume with other opacities and colours each
+    // frame: the stage keeps its tag texture and bakes new tables. The picture must be what a
+    // ray caster given that look from the start renders, and what the reference renders.
+    render::RayCaster rayCaster(volume_);
+    rayCaster.setTransferFunction(tf_);
+    rayCaster.setTagSet(tags_);
+    const io::Image first = rayCaster.render(camera_, settings_);
+    TagSet faded = tags_;
+    for (TagStyle& style : faded.styles) style.opacity *= 0.4f;
+    faded.styles[3].colour = glm::vec3(0.0f, 1.0f, 0.0f);
+    faded.styles[5].visible = false;
+    rayCaster.setTagSet(faded);
+    const io::Image again = rayCaster.render(camera_, settings_);
+    const io::Image expected = reference({}, faded);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-new-look", again, expected, test::kRoundingOnly);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-new-look-fresh", again, gpu({}, faded), test::kRoundingOnly);
+    EXPECT_LT(compareImages(again, first, 8).psnrDb, 30.0) << "the look changed the picture";
+    // Other tags clipped: the texels change, and so does what the clip objects leave.
+    TagSet unclipped = faded;
+    unclipped.styles[0].clipped = false;
+    const ClipSet cut = cutBox("box:-20,-20,-20,20,20,20");
+    rayCaster.setClipSet(cut);
+    rayCaster.setTagSet(unclipped);
+    const io::Image clipped = rayCaster.render(camera_, settings_);
+    VOLCLIP_EXPECT_IMAGES_CLOSE("tags-new-clipped", clipped, gpu(cut, unclipped),
+                                test::kRoundingOnly);
+    EXPECT_LT(compareImages(clipped, again, 8).psnrDb, 30.0) << "the cut shows";
+}
+
 } // namespace
 } // namespace volclip::test

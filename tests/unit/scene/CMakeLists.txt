@@ -2,6 +2,7 @@
 # cancellation, merging label maps.
 volclip_add_test(SceneTest
     MoreLabelsTest.cpp
+    MovieTest.cpp
     OverlayTest.cpp
     NamesTest.cpp
     PresetTest.cpp

@@ -44,6 +44,7 @@ TEST(NamesTest, EveryEnumHasACompleteTableInItsOrder)
     expectCompleteTable<scene::Untagged>(2);
     expectCompleteTable<scene::OverlayStyle>(3);
     expectCompleteTable<scene::ClipSource>(3);
+    expectCompleteTable<scene::Interpolation>(2);
 }
 
 TEST(NamesTest, TheNamesAreTheOnesUsersWrite)

@@ -101,6 +101,27 @@ scene::SceneSpec everyFieldSet(const fs::path& dir)
     overlay.mode = render::OverlayMode::OnTop;
     overlay.clipped = false;
     spec.overlays = {overlay, scene::OverlaySpec{files.labels}};
+    scene::MovieSpec& movie = spec.movie;
+    movie.durationS = 4.5;
+    movie.fps = 24;
+    movie.turntableDeg = -180.0;
+    movie.sweepPlane = scene::PlaneSweepSpec{{{1.0, 2.0, 3.0}, {0.0, 0.0, -1.0}}, -40.0, 25.5};
+    movie.sweepTranslateMm = glm::dvec3(0.0, 12.0, -3.5);
+    movie.fadeInTags = true;
+    movie.interpolation = scene::Interpolation::Linear;
+    scene::KeyframeSpec first;
+    first.azimuthDeg = 10.0;
+    first.elevationDeg = -15.0;
+    first.zoom = 1.25;
+    first.targetMm = glm::dvec3(1.0, 2.0, 3.0);
+    first.translateMm = glm::dvec3(4.0, 5.0, 6.0);
+    first.rotateDeg = glm::dvec3(0.0, 90.0, 0.0);
+    first.scale = 0.5;
+    first.tagOpacity = 0.25;
+    scene::KeyframeSpec second;
+    second.timeS = 2.5;
+    second.azimuthDeg = 350.0;
+    movie.keyframes = {first, second};
     return spec;
 }
 
@@ -117,6 +138,7 @@ TEST(PresetSpecTest, ASpecWithEveryFieldSetSurvivesSaveAndLoad)
     EXPECT_EQ(loaded.fade, spec.fade);
     EXPECT_EQ(loaded.volume, spec.volume);
     EXPECT_EQ(loaded.overlays, spec.overlays);
+    EXPECT_EQ(loaded.movie, spec.movie);
     EXPECT_EQ(loaded, spec);
     // A preset of control points instead of a preset name, and the defaults.
     scene::SceneSpec points;

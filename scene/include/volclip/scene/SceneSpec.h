@@ -213,6 +213,54 @@ struct MeasurementSpec {
     bool operator==(const MeasurementSpec&) const = default;
 };
 
+/// How a movie's values move between keyframes.
+enum class Interpolation {
+    Linear, ///< straight from each keyframe to the next
+    Smooth, ///< Catmull-Rom: a cubic through the keyframes, its slope at each from its neighbours
+};
+
+/// The scene at one time of a movie: each value given is that of the scene then; what a
+/// keyframe leaves out follows the keyframes that give it (or the scene, when none does).
+struct KeyframeSpec {
+    double timeS = 0.0;
+    std::optional<double> azimuthDeg;
+    std::optional<double> elevationDeg;
+    std::optional<double> zoom;
+    std::optional<glm::dvec3> targetMm;
+    std::optional<glm::dvec3> translateMm; ///< the clip transform (ClipLookSpec's)
+    std::optional<glm::dvec3> rotateDeg;
+    std::optional<double> scale;
+    /// A factor on the opacity of every tag, 0..1.
+    std::optional<double> tagOpacity;
+    bool operator==(const KeyframeSpec&) const = default;
+};
+
+/// A clip plane moved along its normal during a movie, from `fromMm` to `toMm` (the plane's
+/// point moved by that much along the unit normal).
+struct PlaneSweepSpec {
+    render::ClipPlane plane;
+    double fromMm = 0.0;
+    double toMm = 0.0;
+    bool operator==(const PlaneSweepSpec&) const = default;
+};
+
+/// A movie of the scene (Movie.h): its length and the motions, which combine. With none given,
+/// a turntable of 360 degrees.
+struct MovieSpec {
+    /// Seconds; default: 6, or with keyframes up to the last one's time.
+    std::optional<double> durationS;
+    int fps = 30;
+    /// Frame k of N turns the camera by k * degrees / N.
+    std::optional<double> turntableDeg;
+    std::optional<PlaneSweepSpec> sweepPlane;
+    /// The clip objects move from their place by this vector (mm), over the whole movie.
+    std::optional<glm::dvec3> sweepTranslateMm;
+    bool fadeInTags = false;             ///< the tags' opacity rises from 0 to its value
+    std::vector<KeyframeSpec> keyframes; ///< in increasing time
+    Interpolation interpolation = Interpolation::Smooth;
+    bool operator==(const MovieSpec&) const = default;
+};
+
 /// The viewer's layouts: "large", "2x2", "1x3", "single" (docs/viewer.md).
 const std::vector<std::string>& viewerLayoutNames();
 /// The viewer's views: "3d", "axial", "coronal", "sagittal".
@@ -250,6 +298,8 @@ struct SceneSpec {
     /// Measurements, each inside the volume's box (build() checks them).
     std::vector<MeasurementSpec> measurements;
     ViewerSpec viewer;
+    /// What `volclip movie` makes of the scene (presets' `movie` key); `volclip render` leaves it.
+    MovieSpec movie;
     bool operator==(const SceneSpec&) const = default;
 };
 
@@ -262,6 +312,14 @@ struct NameTable<scene::MeasurementKind> {
     static constexpr std::array<NamedValue<scene::MeasurementKind>, 2> entries{{
         {scene::MeasurementKind::Distance, "distance"},
         {scene::MeasurementKind::Angle, "angle"},
+    }};
+};
+
+template <>
+struct NameTable<scene::Interpolation> {
+    static constexpr std::array<NamedValue<scene::Interpolation>, 2> entries{{
+        {scene::Interpolation::Linear, "linear"},
+        {scene::Interpolation::Smooth, "smooth"},
     }};
 };
 
