@@ -79,7 +79,7 @@ std::string movieFlagFor(const std::string& field)
 {
     static const std::pair<const char*, const char*> kFlags[] = {
         {"movie.duration", "--duration"},
-        {"movieFlags.fps", "--fps"},
+        {"movie.fps", "--fps"},
         {"movie.turntable", "--turntable"},
         {"movie.sweep_clip_plane.range", "--sweep-range"},
         {"movie.sweep_clip_plane", "--sweep-clip-plane"},
@@ -162,7 +162,7 @@ CommandRunner addMovieCommand(CLI::App& root)
         ->check(CLI::IsMember({"on", "off", "anonymous"}));
     command->add_flag("--quiet", options->quiet, "no progress on stderr");
 
-    return [options] {
+    return [options, command] {
         scene::SceneSpec spec = options->scene.finish();
         scene::MovieSpec& motions = spec.movie;
         if (!options->sweepPlane.empty() || !options->sweepRange.empty()) {
@@ -182,9 +182,16 @@ CommandRunner addMovieCommand(CLI::App& root)
             if (list.interpolation && !options->interpolationGiven)
                 motions.interpolation = *list.interpolation;
         }
+        // A movie field names its flag when the flag gave it, the keyframes file (and the
+        // keyframe) when that did, else the preset's file and key; other fields as render's.
         const auto specError = [&](const scene::SpecError& e) {
             const std::string flag = movieFlagFor(e.field());
             if (flag.empty()) return flagError(e, options->scene.presetPath);
+            const std::string field = e.field().substr(std::string("movie.").size());
+            if (flag == "--keyframes" && !options->keyframes.empty())
+                return Error(options->keyframes + ": " + field + ": " + e.problem());
+            if (command->count(flag) == 0 && !options->scene.presetPath.empty())
+                return Error(options->scene.presetPath + ": " + e.field() + ": " + e.problem());
             return Error(flag + ": " + e.problem());
         };
         scene::SceneSpec buildSpec;

@@ -103,13 +103,15 @@ glm::ivec2 movieSizeOf(const PanelState& panel, glm::ivec2 viewSize)
 
 void moviePanel(ViewerSession& session, PanelState& panel, glm::ivec2 viewSize)
 {
-    const scene::MovieSpec& movie = session.movie();
-    const MovieMode mode = movieModeOf(movie);
+    const MovieMode shown = movieModeOf(session.movie());
     for (const MovieMode choice : {MovieMode::Turntable, MovieMode::Sweep, MovieMode::Keyframes}) {
         if (choice != MovieMode::Turntable) ImGui::SameLine();
-        if (ImGui::RadioButton(modeName(choice), mode == choice))
+        if (ImGui::RadioButton(modeName(choice), shown == choice))
             attempt(panel, [&] { setMovieMode(session, panel, choice); });
     }
+    // The mode as a button may just have made it.
+    const scene::MovieSpec& movie = session.movie();
+    const MovieMode mode = movieModeOf(movie);
     if (mode == MovieMode::Turntable) {
         float degrees = float(movie.turntableDeg.value_or(360.0));
         if (ImGui::DragFloat("degrees", &degrees, 1.0f, -3600.0f, 3600.0f, "%.0f"))

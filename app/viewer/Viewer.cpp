@@ -1724,7 +1724,12 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
         } else if (verb == "movie-length") {
             scene::MovieSpec movie = session.movie();
             movie.durationS = number(script, step, a[0]);
-            if (a.size() > 1) movie.fps = int(number(script, step, a[1]));
+            if (a.size() > 1) {
+                const double fps = number(script, step, a[1]);
+                if (!(fps >= 1.0 && fps <= 240.0) || fps != std::floor(fps))
+                    throw Error("movie-length: fps " + a[1] + ": expected a whole number 1..240");
+                movie.fps = int(fps);
+            }
             session.setMovie(std::move(movie));
         } else if (verb == "movie-size") {
             viewer.panel.movieSize = scene::parseSize(a[0], "movie-size");

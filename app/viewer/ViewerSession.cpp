@@ -239,9 +239,22 @@ void ViewerSession::removeKeyframe(std::size_t index)
     spec_.movie.keyframes.erase(spec_.movie.keyframes.begin() + std::ptrdiff_t(index));
 }
 
-void ViewerSession::showMovieFrame(double timeS)
+scene::SceneSpec ViewerSession::movieBaseSpec() const
 {
     scene::SceneSpec spec = currentSpec();
+    if (previewBase_ && version_ == previewVersion_) {
+        spec.camera = previewBase_->camera;
+        spec.clip.translateMm = previewBase_->clip.translateMm;
+        spec.clip.rotateDeg = previewBase_->clip.rotateDeg;
+        spec.clip.scale = previewBase_->clip.scale;
+    }
+    return spec;
+}
+
+void ViewerSession::showMovieFrame(double timeS)
+{
+    const scene::SceneSpec spec = movieBaseSpec();
+    previewBase_ = spec;
     const int frames = scene::movieFrameCount(spec.movie);
     const int k = std::clamp(int(std::lround(timeS * spec.movie.fps)), 0, frames - 1);
     const scene::MovieFrame frame = scene::movieFrame(spec, k);
@@ -257,13 +270,14 @@ void ViewerSession::showMovieFrame(double timeS)
         spec_.clip.scale = frame.clip.scale;
         applyClipTransform();
     }
+    previewVersion_ = version_;
 }
 
 std::pair<scene::SceneSpec, std::shared_ptr<const scene::Scene>>
 ViewerSession::movieScene(glm::ivec2 size) const
 {
     if (busy()) throw Error("the scene is being built: export the movie when it is done");
-    scene::SceneSpec spec = currentSpec();
+    scene::SceneSpec spec = movieBaseSpec();
     spec.render.size = size;
     try {
         scene::validateMovie(spec.movie, spec.tags.enabled);
@@ -1252,6 +1266,7 @@ void ViewerSession::restore(const UndoState& state, History::Direction direction
     scene_->settings.stepVoxels = target.render.stepVoxels;
     scene_->settings.background = target.render.background;
     spec_.measurements = target.measurements;
+    spec_.movie = target.movie;
     home_ = state.home;
     spec_.camera = target.camera;
     spec_.clip = target.clip;

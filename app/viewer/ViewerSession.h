@@ -263,13 +263,18 @@ public:
     void addKeyframe(std::optional<double> timeS = std::nullopt);
     void removeKeyframe(std::size_t index);
     /// Show the movie's frame nearest `timeS`: its camera and clip transform (the scrub
-    /// slider). The swept plane and the tags' opacity show in the movie only.
+    /// slider), from the view as it was before the preview began (the movie's start), which
+    /// later previews and the movie keep until the camera or the clip transform is moved
+    /// otherwise. The swept plane and the tags' opacity show in the movie only.
     void showMovieFrame(double timeS);
     /// What a movie of the scene shown at `size` renders from: the spec with its movie (the
     /// camera as it is now) and the scene laid out as scene::movieBuildSpec says, without a
     /// build. Throws Error while the worker builds, or for a movie the spec refuses.
     std::pair<scene::SceneSpec, std::shared_ptr<const scene::Scene>>
     movieScene(glm::ivec2 size) const;
+    /// The spec the movie starts from: currentSpec(), with the camera and clip transform of
+    /// before the preview while the view still shows a preview's frame.
+    scene::SceneSpec movieBaseSpec() const;
 
     // Undo and redo. A step is the scene as it stood at one commitStep(): the spec (clip
     /// objects, tags, transfer function, camera, the data files), whether clipping is on and
@@ -404,6 +409,9 @@ private:
     std::function<void(const ViewFrameRequest&)> upload_;
     mutable std::unique_ptr<FrameRenderer> ownRenderer_;
     render::OrbitCamera camera_;
+    /// The view before the movie preview, and version_ right after its last frame was shown.
+    std::optional<scene::SceneSpec> previewBase_;
+    int previewVersion_ = -1;
     render::OrbitCamera home_;
     bool clipEnabled_ = true;
     std::vector<LabelState> labels_;

@@ -22,6 +22,7 @@
 #include <regex>
 #include <system_error>
 #include <thread>
+#include <vector>
 
 namespace fs = std::filesystem;
 
@@ -179,16 +180,31 @@ struct MovieWriter::Impl {
         if (encoder.joinable()) encoder.join();
     }
 
-    /// The frames of an earlier movie in the folder `into` removed, those of `from` moved in.
+    /// The frames of an earlier movie in the folder `into` set aside, the new ones moved in,
+    /// then the earlier ones removed; a rename that fails puts the earlier frames back.
     void moveFramesInto(const fs::path& into)
     {
         static const std::regex framePattern("frame-[0-9]{5,}\\.png");
-        std::error_code error;
-        for (const fs::directory_entry& entry : fs::directory_iterator(into))
-            if (std::regex_match(entry.path().filename().string(), framePattern))
-                fs::remove(entry.path());
-        for (int k = 0; k < written; ++k) fs::rename(temporary / frameName(k), into / frameName(k));
-        fs::remove(temporary, error);
+        const fs::path aside = temporaryBeside(output);
+        fs::create_directory(aside);
+        std::vector<fs::path> earlier;
+        int movedIn = 0;
+        try {
+            for (const fs::directory_entry& entry : fs::directory_iterator(into))
+                if (std::regex_match(entry.path().filename().string(), framePattern))
+                    earlier.push_back(entry.path().filename());
+            for (const fs::path& name : earlier) fs::rename(into / name, aside / name);
+            for (; movedIn < written; ++movedIn)
+                fs::rename(temporary / frameName(movedIn), into / frameName(movedIn));
+        } catch (...) {
+            std::error_code ignored;
+            for (int k = 0; k < movedIn; ++k) fs::remove(into / frameName(k), ignored);
+            for (const fs::path& name : earlier) fs::rename(aside / name, into / name, ignored);
+            removeQuietly(aside);
+            throw;
+        }
+        removeQuietly(aside);
+        removeQuietly(temporary);
     }
 };
 

@@ -35,7 +35,7 @@ MovieArguments movieArguments(const py::object& turntable, const py::object& dur
                               const py::object& size, const py::object& keyframes,
                               const py::object& sweepPlane, const py::object& sweepRange,
                               const py::object& sweepTranslate, bool fadeInTags,
-                              const std::string& interpolation, double azimuth, double elevation,
+                              const py::object& interpolation, double azimuth, double elevation,
                               double zoom, const py::object& background)
 {
     MovieArguments out;
@@ -45,7 +45,13 @@ MovieArguments movieArguments(const py::object& turntable, const py::object& dur
     movie.durationS = optionalNumber(duration, "duration");
     movie.fps = fps;
     movie.fadeInTags = fadeInTags;
-    movie.interpolation = named<scene::Interpolation>(interpolation, "interpolation");
+    // Given, it wins over a keyframes file's; else the file's, else smooth.
+    std::optional<scene::Interpolation> chosen;
+    if (!interpolation.is_none()) {
+        if (!py::isinstance<py::str>(interpolation))
+            throw py::type_error("interpolation: expected \"smooth\" or \"linear\"");
+        chosen = named<scene::Interpolation>(interpolation.cast<std::string>(), "interpolation");
+    }
     if (!keyframes.is_none()) {
         scene::KeyframeList list;
         if (isPathLike(keyframes)) {
@@ -67,6 +73,7 @@ MovieArguments movieArguments(const py::object& turntable, const py::object& dur
         movie.keyframes = list.keyframes;
         if (list.interpolation) movie.interpolation = *list.interpolation;
     }
+    if (chosen) movie.interpolation = *chosen;
     if (!sweepPlane.is_none() || !sweepRange.is_none()) {
         if (sweepPlane.is_none()) throw Error("sweep_range: needs sweep_clip_plane");
         if (sweepRange.is_none())
@@ -145,27 +152,36 @@ public:
 
     int count() const { return count_; }
 
+    bool done() const { return next_ >= count_; }
+    int framesDone() const { return next_; }
+
+    /// The next frame, rendered with the scene's mutex and the GL lock, taken and given back
+    /// here: without the GIL, and with neither held when it returns (so that Python runs
+    /// between frames without holding a lock a render waits for).
+    io::Image renderNext(std::vector<std::string>& uploadWarnings)
+    {
+        PyScene& s = *scene_;
+        std::lock_guard lock(s.mutex);
+        s.requireOpen();
+        buildForMovie(s, spec_);
+        GlLock gl;
+        // Another render (or movie) in between uploaded the scene afresh: frames go on from it.
+        if (s.readyRayCaster(owner_, uploadWarnings) || !frames_)
+            frames_ = std::make_unique<movie::MovieFrames>(spec_, s.built, *s.rayCaster);
+        return frames_->render(next_++);
+    }
+
     py::object next()
     {
-        if (next_ >= count_) throw py::stop_iteration();
-        PyScene& s = *scene_;
-        s.requireOpen();
+        if (done()) throw py::stop_iteration();
+        scene_->requireOpen();
         io::Image image;
         std::vector<std::string> uploadWarnings;
         {
             py::gil_scoped_release release;
-            std::lock_guard lock(s.mutex);
-            s.requireOpen();
-            buildForMovie(s, spec_);
-            GlLock gl;
-            // Another render (or movie) in between uploaded the scene afresh: frames go on
-            // from it.
-            if (s.readyRayCaster(owner_, uploadWarnings) || !frames_)
-                frames_ = std::make_unique<movie::MovieFrames>(spec_, s.built, *s.rayCaster);
-            image = frames_->render(next_);
+            image = renderNext(uploadWarnings);
         }
         warnAll(uploadWarnings);
-        ++next_;
         return imageArray(image);
     }
 
@@ -178,8 +194,8 @@ private:
     std::unique_ptr<movie::MovieFrames> frames_;
 };
 
-/// render_movie's progress callback, called with the GIL after each frame; Ctrl-C (SIGINT) and
-/// an exception it raises stop the movie.
+/// render_movie's progress callback, called with the GIL after each frame, no lock of the scene
+/// or of GL held; Ctrl-C (SIGINT) and an exception it raises stop the movie.
 class MovieProgressBridge {
 public:
     explicit MovieProgressBridge(py::object callback) : callback_(std::move(callback))
@@ -188,9 +204,9 @@ public:
             throw py::type_error("progress: expected a callable progress(done, frames)");
     }
 
+    /// With the GIL.
     bool report(const movie::MovieProgress& progress)
     {
-        py::gil_scoped_acquire gil;
         try {
             if (PyErr_CheckSignals() != 0) throw py::error_already_set();
             if (!callback_.is_none()) callback_(progress.done, progress.frames);
@@ -223,7 +239,8 @@ size, azimuth, elevation, zoom, background: the view, as render() takes them.
 keyframes: a keyframes file (JSON) or a list of dicts as it holds them:
     [{"t": 0, "camera": {"azimuth": 0, "elevation": 10, "zoom": 1, "target": [x, y, z]},
       "clip": {"translate": [x, y, z], "rotate": [ax, ay, az], "scale": 1},
-      "tag_opacity": 1}, ...]; interpolation between them: "smooth" (Catmull-Rom) or "linear".
+      "tag_opacity": 1}, ...]; interpolation between them: "smooth" (Catmull-Rom) or "linear"
+    (default: the keyframes file's, else smooth).
 sweep_clip_plane=(x, y, z, nx, ny, nz) with sweep_range=(a, b): a clip plane moved along its
     normal from a to b mm. sweep_clip_translate=(x, y, z): the clip objects move by this vector.
 fade_in_tags: the tags' opacity rises from 0 to its value.
@@ -275,7 +292,7 @@ void addSceneMovies(SceneClass& sceneClass)
                const py::object& turntable, const py::object& duration, int fps,
                const py::object& size, const py::object& keyframes, const py::object& sweepPlane,
                const py::object& sweepRange, const py::object& sweepTranslate, bool fadeInTags,
-               const std::string& interpolation, double azimuth, double elevation, double zoom,
+               const py::object& interpolation, double azimuth, double elevation, double zoom,
                const py::object& background, const py::object& progress) {
                 PyScene& s = *self;
                 const fs::path path = pathFrom(pathObject, "path");
@@ -286,38 +303,37 @@ void addSceneMovies(SceneClass& sceneClass)
                 const scene::SceneSpec spec = prepareMovie(s, arguments);
                 movie::checkMovieOutput(path, spec.render.size, "path");
                 MovieProgressBridge bridge(progress);
-                std::vector<std::string> uploadWarnings;
-                movie::MovieTimings timings;
-                bool stopped = false;
+                // Frame by frame, as writeMovie goes, but with the GIL taken for the progress
+                // callback only when no lock of the scene or of GL is held.
+                PyMovieFrames frames(self, spec);
+                std::optional<movie::MovieWriter> writer;
                 {
                     py::gil_scoped_release release;
-                    std::lock_guard lock(s.mutex);
-                    s.requireOpen();
-                    buildForMovie(s, spec);
-                    GlLock gl;
-                    const std::uint64_t owner = newMovieOwner();
-                    s.readyRayCaster(owner, uploadWarnings);
-                    movie::MovieFrames frames(spec, s.built, *s.rayCaster);
-                    movie::MovieOptions options;
-                    options.progress = [&](const movie::MovieProgress& p) {
-                        return bridge.report(p);
-                    };
-                    try {
-                        timings = movie::writeMovie(frames, path, options);
-                    } catch (const scene::Cancelled&) {
-                        stopped = true;
-                    }
+                    writer.emplace(path, fps, spec.render.size);
                 }
-                warnAll(uploadWarnings);
-                if (stopped) bridge.rethrow();
+                while (!frames.done()) {
+                    std::vector<std::string> uploadWarnings;
+                    {
+                        py::gil_scoped_release release;
+                        writer->push(frames.renderNext(uploadWarnings));
+                    }
+                    warnAll(uploadWarnings);
+                    // The writer, destroyed unfinished, leaves no file.
+                    if (!bridge.report({frames.framesDone(), frames.count(), 0.0}))
+                        bridge.rethrow();
+                }
+                {
+                    py::gil_scoped_release release;
+                    writer->finish();
+                }
                 const py::object movieClass = py::module_::import("volclip").attr("Movie");
-                return movieClass(path.string(), timings.frames, fps);
+                return movieClass(path.string(), frames.count(), fps);
             },
             py::arg("path"), py::arg("turntable") = py::none(), py::arg("duration") = py::none(),
             py::arg("fps") = 30, py::arg("size") = py::make_tuple(512, 512),
             py::arg("keyframes") = py::none(), py::arg("sweep_clip_plane") = py::none(),
             py::arg("sweep_range") = py::none(), py::arg("sweep_clip_translate") = py::none(),
-            py::arg("fade_in_tags") = false, py::arg("interpolation") = "smooth",
+            py::arg("fade_in_tags") = false, py::arg("interpolation") = py::none(),
             py::arg("azimuth") = 0.0, py::arg("elevation") = 0.0, py::arg("zoom") = 1.0,
             py::arg("background") = py::make_tuple(0.0, 0.0, 0.0), py::arg("progress") = py::none(),
             renderMovieDoc().c_str())
@@ -327,7 +343,7 @@ void addSceneMovies(SceneClass& sceneClass)
                const py::object& duration, int fps, const py::object& size,
                const py::object& keyframes, const py::object& sweepPlane,
                const py::object& sweepRange, const py::object& sweepTranslate, bool fadeInTags,
-               const std::string& interpolation, double azimuth, double elevation, double zoom,
+               const py::object& interpolation, double azimuth, double elevation, double zoom,
                const py::object& background) {
                 const MovieArguments arguments =
                     movieArguments(turntable, duration, fps, size, keyframes, sweepPlane,
@@ -339,7 +355,7 @@ void addSceneMovies(SceneClass& sceneClass)
             py::arg("fps") = 30, py::arg("size") = py::make_tuple(512, 512),
             py::arg("keyframes") = py::none(), py::arg("sweep_clip_plane") = py::none(),
             py::arg("sweep_range") = py::none(), py::arg("sweep_clip_translate") = py::none(),
-            py::arg("fade_in_tags") = false, py::arg("interpolation") = "smooth",
+            py::arg("fade_in_tags") = false, py::arg("interpolation") = py::none(),
             py::arg("azimuth") = 0.0, py::arg("elevation") = 0.0, py::arg("zoom") = 1.0,
             py::arg("background") = py::make_tuple(0.0, 0.0, 0.0), framesDoc().c_str());
 }

@@ -212,8 +212,13 @@ void validateMovie(const MovieSpec& movie, bool tagsEnabled)
 double movieDuration(const MovieSpec& movie)
 {
     if (movie.durationS) return *movie.durationS;
-    if (!movie.keyframes.empty() && movie.keyframes.back().timeS > 0.0)
-        return movie.keyframes.back().timeS + 1.0 / std::max(movie.fps, 1);
+    if (!movie.keyframes.empty() && movie.keyframes.back().timeS > 0.0) {
+        // Up to the first frame at or after the last keyframe (a time within a millionth of a
+        // frame of one is that frame's), and that frame included.
+        const double fps = double(std::max(movie.fps, 1));
+        const double lastFrame = std::ceil(movie.keyframes.back().timeS * fps - 1e-6);
+        return (lastFrame + 1.0) / fps;
+    }
     return kDefaultDurationS;
 }
 
@@ -429,6 +434,9 @@ KeyframeList parseKeyframes(const std::string& text, const std::string& name)
                                              "numbers JSON holds")
                                : "not valid JSON (" + std::string(e.what()) + ")"));
     }
+    if (!root.is_array() && !root.is_object())
+        throw Error(name + ": expected a list of keyframes [{\"t\": 0, ...}, ...] or an object "
+                           "{\"keyframes\": [...]}");
     KeyframeList list;
     // A bare list is read as the "keyframes" of an object.
     const json wrapped = root.is_array() ? json{{"keyframes", root}} : root;

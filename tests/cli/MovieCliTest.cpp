@@ -210,12 +210,30 @@ TEST(MovieCliTest, TagsFadeInAndAPresetCarriesItsMovie)
     EXPECT_LT(test::coverage(first), 0.001) << "the only tags shown start transparent";
 }
 
+TEST(MovieCliTest, AnnotationsAreOnEveryFrameAsRenderBurnsThemIn)
+{
+    const fs::path dir = test::scratchDir("movie-annotate");
+    const std::string scene = std::string(kScene) + " --annotate on";
+    const CliRun run =
+        runVolclip(dir, "movie " + scene + " --duration 0.1 --fps 20 --quiet --output a/");
+    ASSERT_EQ(run.exitCode, 0) << run.err;
+    const io::Image annotated = rendered(dir, scene + " --azimuth 180", "annotated.png");
+    EXPECT_GE(psnrOver(io::readPng(dir / "a" / frameName(1)), annotated), 60.0);
+    EXPECT_LT(psnrOver(io::readPng(dir / "a" / frameName(1)),
+                       rendered(dir, std::string(kScene) + " --azimuth 180", "bare.png")),
+              40.0)
+        << "the annotations are there";
+}
+
 TEST(MovieCliTest, BadMoviesAreOneLineExit2AndLeaveNoFile)
 {
     const fs::path dir = test::scratchDir("movie-bad");
     std::ofstream(dir / "backwards.json") << R"([{"t": 1}, {"t": 0.5}])";
     std::ofstream(dir / "nan.json") << R"([{"t": 0, "camera": {"azimuth": NaN}}])";
     std::ofstream(dir / "afile") << "x";
+    std::ofstream(dir / "tagged.json") << R"([{"t": 0, "tag_opacity": 0.5}])";
+    std::ofstream(dir / "backwards-preset.json")
+        << R"({"volclip_preset": 1, "movie": {"keyframes": [{"t": 1}, {"t": 0.5}]}})";
     const std::set<std::string> before = namesIn(dir);
     const std::string movie = "movie --quiet ";
     const std::vector<std::pair<std::string, std::string>> cases = {
@@ -230,6 +248,10 @@ TEST(MovieCliTest, BadMoviesAreOneLineExit2AndLeaveNoFile)
          "backwards.json: keyframes[1].t: 0.5 s: keyframe times must increase"},
         {"--keyframes nan.json --output m.mp4", "nan.json: keyframes hold NaN or Infinity"},
         {"--keyframes absent.json --output m.mp4", "absent.json"},
+        {"--keyframes tagged.json --output m.mp4",
+         "tagged.json: keyframes[0].tag_opacity: the scene has no tags"},
+        {"--preset backwards-preset.json --output m.mp4",
+         "backwards-preset.json: movie.keyframes[1].t: 0.5 s: keyframe times must increase"},
         {"--sweep-clip-plane 0,0,0,1,0,0 --sweep-range 5:5 --output m.mp4",
          "--sweep-range: from 5 to 5 mm is empty"},
         {"--sweep-clip-plane 0,0,0,1,0,0 --output m.mp4", "--sweep-clip-plane needs --sweep-range"},
@@ -270,7 +292,11 @@ TEST(MovieCliTest, TheViewersMovieIsTheCommandLinesAndCanBeCancelled)
     std::ofstream(dir / "s.txt") << R"(movie-size 96x96
 movie-mode turntable 90
 movie-length 0.3 10
+scrub 0.2
+scrub 0.2
+movie-state scrubbed-turn.json
 movie turn/
+reset
 keyframe 0
 orbit 60 0
 keyframe 1
@@ -295,6 +321,9 @@ quit
               (std::set<std::string>{"frame-00000.png", "frame-00001.png", "frame-00002.png"}));
     const io::Image turned = rendered(dir, "--size 96x96 --azimuth 30", "turned.png");
     EXPECT_GE(psnrOver(io::readPng(dir / "turn" / frameName(1)), turned), 60.0);
+    // The preview shows a frame of the movie from where it starts, however often it is moved
+    // there, and the movie starts there too (frame 1 above is at 30 degrees, not 90).
+    EXPECT_DOUBLE_EQ(readJson(dir / "scrubbed-turn.json")["camera"]["azimuth"].get<double>(), 60.0);
     // Keyframes of the camera as it was, and the scrub slider between them.
     const nlohmann::json keys = readJson(dir / "keys.json");
     EXPECT_EQ(keys["mode"], "keyframes");

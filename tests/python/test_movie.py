@@ -8,7 +8,7 @@ import subprocess
 
 import pytest
 
-from conftest import HIPPOCAMPI, assert_rgb_close, read_png, run_cli
+from conftest import HIPPOCAMPI, assert_rgb_close, psnr, read_png, run_cli
 
 SIZE = (96, 96)
 
@@ -19,7 +19,7 @@ def frame_files(folder):
 
 @pytest.fixture
 def hippocampi_scene(volclip, ch2_volume, aal_labels):
-    clip = volclip.Clip.labels(HIPPOCAMPI, mode="cut")
+    clip = volclip.Clip.labels(HIPPOCAMPI, mode="probe")
     with volclip.Scene(ch2_volume, aal_labels, clips=[clip],
                        tags=volclip.Tags(HIPPOCAMPI)) as scene:
         yield scene
@@ -28,7 +28,8 @@ def hippocampi_scene(volclip, ch2_volume, aal_labels):
 def test_render_movie_writes_what_volclip_movie_writes(volclip, volclip_binary, ch2, aal,
                                                       hippocampi_scene, tmp_path):
     keyframes = [{"t": 0, "camera": {"azimuth": 0, "elevation": 0}},
-                 {"t": 0.3, "camera": {"azimuth": 120, "elevation": 30}, "tag_opacity": 0.5}]
+                 {"t": 0.3, "camera": {"azimuth": 120, "elevation": 30}, "tag_opacity": 0.2}]
+    before = hippocampi_scene.render(size=SIZE, azimuth=120, elevation=30)
     movie = hippocampi_scene.render_movie(str(tmp_path / "py") + "/", size=SIZE, fps=10,
                                           keyframes=keyframes, interpolation="linear",
                                           sweep_clip_translate=(10, 0, 0))
@@ -36,7 +37,7 @@ def test_render_movie_writes_what_volclip_movie_writes(volclip, volclip_binary, 
     assert movie.frames == 4 and movie.fps == 10
     (tmp_path / "keys.json").write_text(__import__("json").dumps(keyframes))
     run_cli(volclip_binary, "movie", "--volume", ch2, "--labels", aal, "--clip-labels", "37,38",
-            "--clip-mode", "cut", "--tags", "on", "--tag-labels", "37,38", "--size", "96x96",
+            "--clip-mode", "probe", "--tags", "on", "--tag-labels", "37,38", "--size", "96x96",
             "--fps", "10", "--keyframes", tmp_path / "keys.json", "--interpolation", "linear",
             "--sweep-clip-translate", "10,0,0", "--quiet", "--output", str(tmp_path / "cli") + "/")
     names = frame_files(tmp_path / "py")
@@ -55,10 +56,12 @@ def test_render_movie_writes_what_volclip_movie_writes(volclip, volclip_binary, 
         assert (rgba[..., 3] == 255).all(), "opaque, as the PNG frames"
         assert_rgb_close(rgba, read_png(tmp_path / "cli" / names[k]), min_psnr=60.0,
                          what=f"frames()[{k}]")
-    # A render after the movie shows the scene, not the movie's last frame.
-    still = hippocampi_scene.render(size=SIZE, azimuth=0)
-    first = read_png(tmp_path / "cli" / names[0])
-    assert_rgb_close(still, first, min_psnr=60.0, what="render() after the movie")
+    # A render after the movie shows the scene (its tags at their own opacity, the clip objects
+    # where they were), not the movie's last frame at the same camera.
+    after = hippocampi_scene.render(size=SIZE, azimuth=120, elevation=30)
+    assert_rgb_close(after, before, min_psnr=60.0, what="render() after the movie")
+    last = read_png(tmp_path / "cli" / names[-1])
+    assert psnr(last[..., :3], before[..., :3]) < 40.0, "the movie's last frame differs"
 
 
 def test_a_stopped_movie_leaves_no_file(volclip, ch2_volume, tmp_path):
@@ -82,6 +85,18 @@ def test_a_stopped_movie_leaves_no_file(volclip, ch2_volume, tmp_path):
         # The scene renders on after a stopped movie.
         movie = scene.render_movie(tmp_path / "whole.avi", size=SIZE, duration=0.2, fps=10)
         assert os.path.getsize(movie.path) > 0
+
+
+def test_ctrl_c_during_render_movie_stops_it_and_leaves_no_file(volclip, ch2_volume, tmp_path):
+    def interrupt_at_two(done, frames):
+        if done == 2:
+            signal.raise_signal(signal.SIGINT)
+
+    with volclip.Scene(ch2_volume) as scene:
+        with pytest.raises(KeyboardInterrupt):
+            scene.render_movie(tmp_path / "m.mp4", size=SIZE, duration=1, fps=10,
+                               progress=interrupt_at_two)
+    assert os.listdir(tmp_path) == []
 
 
 @pytest.mark.parametrize("kwargs, words", [

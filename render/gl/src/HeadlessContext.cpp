@@ -6,6 +6,8 @@
 #include <epoxy/egl.h>
 #include <epoxy/gl.h>
 
+#include <map>
+#include <mutex>
 #include <vector>
 
 namespace volclip::gl {
@@ -29,14 +31,37 @@ std::string Context::renderer()
 
 namespace {
 
+/// The contexts alive on each display: eglTerminate is not counted (EGL 1.5, 3.2), and would
+/// end the contexts of the same display on other threads (a movie's, beside the viewer's or a
+/// test's), so the last context of a display terminates it.
+std::mutex gDisplaysMutex;
+std::map<EGLDisplay, int> gContextsOfDisplay;
+
+/// Terminate `display` after a failed attempt, unless contexts of it are alive.
+void terminateUnlessUsed(EGLDisplay display)
+{
+    std::lock_guard lock(gDisplaysMutex);
+    if (!gContextsOfDisplay.count(display)) eglTerminate(display);
+}
+
 class EglContext final : public Context {
 public:
-    EglContext(EGLDisplay display, EGLContext context) : display_(display), context_(context) {}
+    EglContext(EGLDisplay display, EGLContext context) : display_(display), context_(context)
+    {
+        std::lock_guard lock(gDisplaysMutex);
+        ++gContextsOfDisplay[display_];
+    }
     ~EglContext() override
     {
-        eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+        // Another context current on this thread stays current.
+        if (eglGetCurrentContext() == context_)
+            eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
         eglDestroyContext(display_, context_);
-        eglTerminate(display_);
+        std::lock_guard lock(gDisplaysMutex);
+        if (--gContextsOfDisplay[display_] == 0) {
+            gContextsOfDisplay.erase(display_);
+            eglTerminate(display_);
+        }
     }
     EglContext(const EglContext&) = delete;
     EglContext& operator=(const EglContext&) = delete;
@@ -70,12 +95,12 @@ std::unique_ptr<Context> contextOn(EGLDisplay display, std::string& why)
     const char* extensions = eglQueryString(display, EGL_EXTENSIONS);
     if (!extensions || !epoxy_has_egl_extension(display, "EGL_KHR_surfaceless_context")) {
         why = "EGL display without EGL_KHR_surfaceless_context";
-        eglTerminate(display);
+        terminateUnlessUsed(display);
         return nullptr;
     }
     if (!eglBindAPI(EGL_OPENGL_API)) {
         why = "EGL display without desktop OpenGL";
-        eglTerminate(display);
+        terminateUnlessUsed(display);
         return nullptr;
     }
     // EGL_SURFACE_TYPE defaults to EGL_WINDOW_BIT, which no headless display has; we draw into
@@ -89,7 +114,7 @@ std::unique_ptr<Context> contextOn(EGLDisplay display, std::string& why)
     }
     if (count < 1) {
         why = "no EGL config for desktop OpenGL";
-        eglTerminate(display);
+        terminateUnlessUsed(display);
         return nullptr;
     }
     // A debug context when asked for (EGL 1.5's attribute, or EGL_KHR_create_context's flag on
@@ -121,13 +146,13 @@ std::unique_ptr<Context> contextOn(EGLDisplay display, std::string& why)
     }
     if (context == EGL_NO_CONTEXT) {
         why = "the EGL driver offers no OpenGL 4.5 core context";
-        eglTerminate(display);
+        terminateUnlessUsed(display);
         return nullptr;
     }
     if (!eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, context)) {
         why = "eglMakeCurrent without a surface failed";
         eglDestroyContext(display, context);
-        eglTerminate(display);
+        terminateUnlessUsed(display);
         return nullptr;
     }
     auto made = std::make_unique<EglContext>(display, context);

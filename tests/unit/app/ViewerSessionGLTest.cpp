@@ -3,6 +3,7 @@
 #include "TestData.h"
 #include "Tolerances.h"
 
+#include "MovieExport.h"
 #include "ViewerSession.h"
 
 #include "volclip/gl/Context.h"
@@ -1134,4 +1135,99 @@ TEST_F(ViewerSessionGLTest, AnAddedOverlayIsInTheSpecAndTheColourBarIsAStep)
     ASSERT_TRUE(session.undo());
     session.waitIdle();
     EXPECT_TRUE(session.overlays().empty());
+}
+
+// Movies ----------------------------------------------------------------------------------------
+
+namespace {
+
+/// A headless context for a movie's thread, released (MovieExport makes it current there), and
+/// the test's own made current again.
+std::unique_ptr<volclip::gl::Context> contextForMovie(volclip::gl::Context& mine)
+{
+    auto context = volclip::gl::createHeadlessContext();
+    context->releaseCurrent();
+    mine.makeCurrent();
+    return context;
+}
+
+} // namespace
+
+TEST_F(ViewerSessionGLTest, KeyframesUndoAndThePreviewStartsWhereTheMovieStarts)
+{
+    auto session = open();
+    scene::MovieSpec movie;
+    movie.turntableDeg = 90.0;
+    movie.durationS = 1.0;
+    movie.fps = 4;
+    session->setMovie(movie);
+    // The preview: frame 2 of 4 is half of the turn from where the view was, however often it
+    // is shown; the movie starts there still.
+    session->showMovieFrame(0.5);
+    EXPECT_DOUBLE_EQ(session->currentSpec().camera.azimuthDeg, 35.0 + 45.0);
+    session->showMovieFrame(0.5);
+    EXPECT_DOUBLE_EQ(session->currentSpec().camera.azimuthDeg, 35.0 + 45.0) << "no drift";
+    EXPECT_DOUBLE_EQ(session->movieScene(size_).first.camera.azimuthDeg, 35.0);
+    // A camera moved otherwise is the movie's new start.
+    session->orbit({40.0, 0.0});
+    const double orbited = session->currentSpec().camera.azimuthDeg;
+    EXPECT_NE(orbited, 35.0 + 45.0);
+    EXPECT_DOUBLE_EQ(session->movieScene(size_).first.camera.azimuthDeg, orbited);
+    session->commitStep();
+    // Keyframes of the view as it is, in time order, one at a time replaced; undo takes them
+    // back.
+    session->addKeyframe(2.0);
+    session->zoomBy(1.5);
+    session->addKeyframe(0.0);
+    session->addKeyframe(2.0);
+    ASSERT_EQ(session->movie().keyframes.size(), 2u);
+    EXPECT_EQ(session->movie().keyframes[0].timeS, 0.0);
+    EXPECT_NEAR(*session->movie().keyframes[1].zoom, 1.5, 1e-12) << "replaced at the same time";
+    session->commitStep();
+    ASSERT_TRUE(session->undo());
+    EXPECT_TRUE(session->movie().keyframes.empty());
+    ASSERT_TRUE(session->redo());
+    EXPECT_EQ(session->movie().keyframes.size(), 2u);
+    // A movie the spec refuses leaves the one before.
+    scene::MovieSpec bad = session->movie();
+    bad.fps = 0;
+    EXPECT_THROW(session->setMovie(bad), volclip::Error);
+    EXPECT_EQ(session->movie().fps, 4);
+}
+
+TEST_F(ViewerSessionGLTest, AnExportedMovieIsTheCommandLinesAndACancelledOneLeavesNothing)
+{
+    options_.clip.mode = volclip::render::ClipMode::Cut; // the head, cut: most of the picture
+    auto session = open();
+    scene::MovieSpec movie;
+    movie.turntableDeg = 90.0;
+    movie.durationS = 0.75;
+    movie.fps = 4; // 3 frames
+    session->setMovie(movie);
+    const auto [spec, built] = session->movieScene({64, 64});
+    volclip::app::MovieExport exporter;
+    exporter.start(contextForMovie(*context_), spec, built, dir_ / "frames/");
+    exporter.wait();
+    EXPECT_EQ(exporter.takeOutcome(), std::optional<std::string>(""));
+    EXPECT_FALSE(exporter.takeOutcome()) << "the outcome is taken once";
+    EXPECT_EQ(exporter.progress(), std::make_pair(3, 3));
+    // Frame 1 is the scene at 30 degrees more, as `volclip render` renders it.
+    scene::SceneSpec still = options_;
+    still.render.size = {64, 64};
+    still.camera.azimuthDeg += 30.0;
+    VOLCLIP_EXPECT_IMAGES_CLOSE("movie-frame-1", io::readPng(dir_ / "frames" / "frame-00001.png"),
+                                renderedFromOptions(still), test::kRoundingOnly);
+    // Cancelled at once: no movie, no temporary.
+    movie.durationS = 60.0;
+    session->setMovie(movie);
+    const auto [longSpec, longBuilt] = session->movieScene({64, 64});
+    exporter.start(contextForMovie(*context_), longSpec, longBuilt, dir_ / "long.avi");
+    EXPECT_THROW(exporter.start(contextForMovie(*context_), longSpec, longBuilt, dir_ / "x.avi"),
+                 volclip::Error)
+        << "one movie at a time";
+    exporter.cancel();
+    exporter.wait();
+    EXPECT_EQ(exporter.takeOutcome(), std::optional<std::string>("cancelled"));
+    for (const auto& entry : fs::directory_iterator(dir_))
+        EXPECT_EQ(entry.path().filename().string().find("long"), std::string::npos) << entry.path();
 }

@@ -48,12 +48,20 @@ TEST(MovieTest, FramesAreTheDurationTimesTheRate)
     EXPECT_EQ(scene::movieFrameCount(movie), 60);
     movie.durationS = 0.01;
     EXPECT_EQ(scene::movieFrameCount(movie), 1) << "at least one frame";
-    // With keyframes and no duration: up to the last keyframe, which is the last frame.
-    scene::MovieSpec keyed;
-    keyed.fps = 10;
-    keyed.keyframes = {keyAt(0.0), keyAt(2.0)};
-    EXPECT_EQ(scene::movieFrameCount(keyed), 21);
-    EXPECT_DOUBLE_EQ(20.0 / keyed.fps, 2.0) << "frame 20 is at the last keyframe";
+    // With keyframes and no duration: up to the last keyframe, which the last frame shows.
+    scene::SceneSpec keyed;
+    keyed.movie.fps = 10;
+    keyed.movie.interpolation = scene::Interpolation::Linear;
+    keyed.movie.keyframes = {keyAt(0.0), keyAt(2.0)};
+    keyed.movie.keyframes[0].zoom = 1.0;
+    keyed.movie.keyframes[1].zoom = 3.0;
+    EXPECT_EQ(scene::movieFrameCount(keyed.movie), 21);
+    EXPECT_DOUBLE_EQ(scene::movieFrame(keyed, 20).camera.zoom, 3.0);
+    EXPECT_LT(scene::movieFrame(keyed, 19).camera.zoom, 3.0);
+    // A last keyframe between two frames: the frame after it is the last.
+    keyed.movie.keyframes[1].timeS = 0.24;
+    EXPECT_EQ(scene::movieFrameCount(keyed.movie), 4) << "frames at 0, 0.1, 0.2 and 0.3 s";
+    EXPECT_DOUBLE_EQ(scene::movieFrame(keyed, 3).camera.zoom, 3.0);
 }
 
 TEST(MovieTest, TheTurntableTurnsByDegreesOverFramesFromTheSpecsAzimuth)
@@ -152,9 +160,21 @@ TEST(MovieTest, KeyframesAreLinearOrPassThroughEveryKeyframeWhenSmooth)
         EXPECT_DOUBLE_EQ(scene::movieFrame(spec, 10).camera.azimuthDeg, 0.0)
             << "no keyframe gives the azimuth: the spec's";
     }
-    // Smooth is not linear between keyframes: the slope at b is the chord from a to c.
+    // Smooth between keyframes at uneven times: the cubic Hermite whose slope at each keyframe
+    // is the chord between its neighbours (one-sided at the ends), written out here.
     spec.movie.interpolation = scene::Interpolation::Smooth;
-    EXPECT_GT(std::abs(scene::movieFrame(spec, 5).camera.zoom - 1.5), 0.01);
+    const double slopeA = (2.0 - 1.0) / (1.0 - 0.0); // one-sided at a
+    const double slopeB = (1.5 - 1.0) / (3.0 - 0.0); // the chord from a to c
+    const double slopeC = (1.5 - 2.0) / (3.0 - 1.0); // one-sided at c
+    const auto hermite = [](double p0, double p1, double m0, double m1, double h, double s) {
+        return (2 * s * s * s - 3 * s * s + 1) * p0 + (s * s * s - 2 * s * s + s) * h * m0 +
+               (-2 * s * s * s + 3 * s * s) * p1 + (s * s * s - s * s) * h * m1;
+    };
+    EXPECT_NEAR(scene::movieFrame(spec, 5).camera.zoom, hermite(1.0, 2.0, slopeA, slopeB, 1.0, 0.5),
+                1e-12);
+    EXPECT_NEAR(scene::movieFrame(spec, 25).camera.zoom,
+                hermite(2.0, 1.5, slopeB, slopeC, 2.0, 0.75), 1e-12);
+    EXPECT_GT(std::abs(scene::movieFrame(spec, 5).camera.zoom - 1.5), 0.01) << "not linear";
 }
 
 TEST(MovieTest, SmoothKeyframesAtEvenTimesAreTheTextbookCatmullRomSpline)
@@ -279,6 +299,8 @@ TEST(MovieTest, KeyframeFilesAreAListOrAnObjectAndNameTheirFileWhenBad)
     EXPECT_EQ(message(R"([{"t": 0, "camera": {"elevation": 120}}])"),
               "keys.json: keyframes[0].camera.elevation: 120 is outside -90 .. 90");
     EXPECT_NE(message("[{"), "accepted");
+    EXPECT_EQ(message("7"), "keys.json: expected a list of keyframes [{\"t\": 0, ...}, ...] or an "
+                            "object {\"keyframes\": [...]}");
 }
 
 TEST(MovieTest, APresetKeepsItsMovieAndPresetsWithoutOneHaveNone)

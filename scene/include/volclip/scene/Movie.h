@@ -27,8 +27,9 @@ namespace volclip::scene {
 /// keyframe's tag opacity needs tags.
 void validateMovie(const MovieSpec& movie, bool tagsEnabled);
 
-/// The movie's length in seconds: its duration, else 6 s, or with keyframes the last one's time
-/// and one frame more (so that the last keyframe is the last frame).
+/// The movie's length in seconds: its duration, else 6 s, or with keyframes up to and with the
+/// first frame at or after the last keyframe's time (so that the last frame shows the last
+/// keyframe).
 double movieDuration(const MovieSpec& movie);
 /// round(duration * fps), at least 1.
 int movieFrameCount(const MovieSpec& movie);
