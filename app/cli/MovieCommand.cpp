@@ -23,11 +23,19 @@ namespace volclip::app {
 
 namespace {
 
+/// The signal that asked the movie to stop, 0 for none.
 volatile std::sig_atomic_t gInterrupted = 0;
 
-void onInterrupt(int)
+void onInterrupt(int signal)
 {
-    gInterrupted = 1;
+    // A second one (the frame rendering takes long): the process ends at once, as it would
+    // without the movie; the temporary is left to the system.
+    if (gInterrupted != 0) {
+        std::signal(signal, SIG_DFL);
+        std::raise(signal);
+        return;
+    }
+    gInterrupted = signal;
 }
 
 /// SIGINT (Ctrl-C) and SIGTERM set gInterrupted while this lives, instead of ending the process:
@@ -230,9 +238,12 @@ CommandRunner addMovieCommand(CLI::App& root)
         } catch (const scene::Cancelled&) {
             bar.end();
             std::fprintf(stderr, "volclip: movie: interrupted; no movie written\n");
-            return 130;
+            return 128 + int(gInterrupted);
         }
         bar.end();
+        // After the last frame the movie is finished rather than thrown away.
+        if (gInterrupted != 0)
+            warn("interrupted while the last frames were encoded: the movie is complete");
         if (rayCaster.clipPeelCapReached())
             warn("depth-peel stopped at its cap of " + std::to_string(built.clips.maxPeelLayers) +
                  " layers; raise --clip-peel-layers for exact clipping");

@@ -1714,9 +1714,14 @@ int runStep(Viewer& viewer, const ViewerScript& script, const ScriptStep& step)
                 a.empty() ? std::nullopt : std::optional<double>(number(script, step, a[0]));
             // A keyframe makes the movie one of keyframes, as the panel's mode does; that mode
             // takes the view as it is as its first keyframe.
-            const bool first = movieModeOf(session.movie()) != MovieMode::Keyframes;
-            if (first) setMovieMode(session, viewer.panel, MovieMode::Keyframes);
-            if (!first || at) session.addKeyframe(at);
+            bool added = false;
+            if (movieModeOf(session.movie()) != MovieMode::Keyframes) {
+                // Keyframes set aside by another mode come back; without any, the mode's own
+                // first keyframe is the view as it is, which is this one unless T is given.
+                added = viewer.panel.keptKeyframes.empty() && !at;
+                setMovieMode(session, viewer.panel, MovieMode::Keyframes);
+            }
+            if (!added) session.addKeyframe(at);
         } else if (verb == "keyframe-remove") {
             session.removeKeyframe(std::size_t(std::max(number(script, step, a[0]), 1.0)) - 1);
         } else if (verb == "movie-mode") {

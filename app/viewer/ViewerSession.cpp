@@ -239,14 +239,25 @@ void ViewerSession::removeKeyframe(std::size_t index)
     spec_.movie.keyframes.erase(spec_.movie.keyframes.begin() + std::ptrdiff_t(index));
 }
 
+bool ViewerSession::previewShown() const
+{
+    if (!preview_) return false;
+    const render::OrbitCamera& shown = preview_->camera;
+    return camera_.azimuthDeg == shown.azimuthDeg && camera_.elevationDeg == shown.elevationDeg &&
+           camera_.zoom == shown.zoom && camera_.target == shown.target &&
+           spec_.clip.translateMm == preview_->translateMm &&
+           spec_.clip.rotateDeg == preview_->rotateDeg && spec_.clip.scale == preview_->scale;
+}
+
 scene::SceneSpec ViewerSession::movieBaseSpec() const
 {
     scene::SceneSpec spec = currentSpec();
-    if (previewBase_ && version_ == previewVersion_) {
-        spec.camera = previewBase_->camera;
-        spec.clip.translateMm = previewBase_->clip.translateMm;
-        spec.clip.rotateDeg = previewBase_->clip.rotateDeg;
-        spec.clip.scale = previewBase_->clip.scale;
+    if (previewShown()) {
+        const scene::SceneSpec& base = preview_->base;
+        spec.camera = base.camera;
+        spec.clip.translateMm = base.clip.translateMm;
+        spec.clip.rotateDeg = base.clip.rotateDeg;
+        spec.clip.scale = base.clip.scale;
     }
     return spec;
 }
@@ -254,7 +265,6 @@ scene::SceneSpec ViewerSession::movieBaseSpec() const
 void ViewerSession::showMovieFrame(double timeS)
 {
     const scene::SceneSpec spec = movieBaseSpec();
-    previewBase_ = spec;
     const int frames = scene::movieFrameCount(spec.movie);
     const int k = std::clamp(int(std::lround(timeS * spec.movie.fps)), 0, frames - 1);
     const scene::MovieFrame frame = scene::movieFrame(spec, k);
@@ -270,7 +280,8 @@ void ViewerSession::showMovieFrame(double timeS)
         spec_.clip.scale = frame.clip.scale;
         applyClipTransform();
     }
-    previewVersion_ = version_;
+    preview_ =
+        MoviePreview{spec, camera_, spec_.clip.translateMm, spec_.clip.rotateDeg, spec_.clip.scale};
 }
 
 std::pair<scene::SceneSpec, std::shared_ptr<const scene::Scene>>

@@ -264,8 +264,9 @@ public:
     void removeKeyframe(std::size_t index);
     /// Show the movie's frame nearest `timeS`: its camera and clip transform (the scrub
     /// slider), from the view as it was before the preview began (the movie's start), which
-    /// later previews and the movie keep until the camera or the clip transform is moved
-    /// otherwise. The swept plane and the tags' opacity show in the movie only.
+    /// later previews and the movie keep while the views show the preview's camera and clip
+    /// transform (other changes, a transfer function, a build, leave it). The swept plane and the
+    /// tags' opacity show in the movie only.
     void showMovieFrame(double timeS);
     /// What a movie of the scene shown at `size` renders from: the spec with its movie (the
     /// camera as it is now) and the scene laid out as scene::movieBuildSpec says, without a
@@ -409,9 +410,19 @@ private:
     std::function<void(const ViewFrameRequest&)> upload_;
     mutable std::unique_ptr<FrameRenderer> ownRenderer_;
     render::OrbitCamera camera_;
-    /// The view before the movie preview, and version_ right after its last frame was shown.
-    std::optional<scene::SceneSpec> previewBase_;
-    int previewVersion_ = -1;
+    /// The view before the movie preview, and the camera and clip transform its last frame set:
+    /// while they are still the session's, the movie starts from the base.
+    struct MoviePreview {
+        scene::SceneSpec base;
+        render::OrbitCamera camera;
+        glm::dvec3 translateMm{0.0};
+        glm::dvec3 rotateDeg{0.0};
+        double scale = 1.0;
+    };
+    std::optional<MoviePreview> preview_;
+    /// Whether the views show the preview's frame still (nothing moved the camera or the clip
+    /// transform since).
+    bool previewShown() const;
     render::OrbitCamera home_;
     bool clipEnabled_ = true;
     std::vector<LabelState> labels_;

@@ -133,7 +133,8 @@ def test_show_movie_embeds_an_mp4_and_shows_a_folders_first_frame(volclip, ch2_v
         volclip.show_movie(tmp_path / "absent.mp4")
 
 
-def test_ctrl_c_stops_volclip_movie_and_leaves_no_file(volclip_binary, tmp_path):
+@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_ctrl_c_stops_volclip_movie_and_leaves_no_file(volclip_binary, tmp_path, sig, code):
     # A long movie, interrupted once it has begun to write frames.
     process = subprocess.Popen(
         [str(volclip_binary), "movie", "--size", "128x128", "--duration", "60", "--fps", "30",
@@ -141,11 +142,11 @@ def test_ctrl_c_stops_volclip_movie_and_leaves_no_file(volclip_binary, tmp_path)
     try:
         line = process.stderr.readline()
         assert line.startswith("movie: "), line
-        process.send_signal(signal.SIGINT)
+        process.send_signal(sig)
         _, err = process.communicate(timeout=60)
     finally:
         if process.poll() is None:
             process.kill()
-    assert process.returncode == 130, err
+    assert process.returncode == code, err
     assert "interrupted; no movie written" in err
     assert os.listdir(tmp_path) == [], "no movie and no temporary"

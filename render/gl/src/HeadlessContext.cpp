@@ -34,13 +34,13 @@ namespace {
 /// The contexts alive on each display: eglTerminate is not counted (EGL 1.5, 3.2), and would
 /// end the contexts of the same display on other threads (a movie's, beside the viewer's or a
 /// test's), so the last context of a display terminates it.
-std::mutex gDisplaysMutex;
+std::recursive_mutex gDisplaysMutex;
 std::map<EGLDisplay, int> gContextsOfDisplay;
 
 /// Terminate `display` after a failed attempt, unless contexts of it are alive.
 void terminateUnlessUsed(EGLDisplay display)
 {
-    std::lock_guard lock(gDisplaysMutex);
+    std::lock_guard<std::recursive_mutex> lock(gDisplaysMutex);
     if (!gContextsOfDisplay.count(display)) eglTerminate(display);
 }
 
@@ -48,7 +48,7 @@ class EglContext final : public Context {
 public:
     EglContext(EGLDisplay display, EGLContext context) : display_(display), context_(context)
     {
-        std::lock_guard lock(gDisplaysMutex);
+        std::lock_guard<std::recursive_mutex> lock(gDisplaysMutex);
         ++gContextsOfDisplay[display_];
     }
     ~EglContext() override
@@ -57,7 +57,7 @@ public:
         if (eglGetCurrentContext() == context_)
             eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
         eglDestroyContext(display_, context_);
-        std::lock_guard lock(gDisplaysMutex);
+        std::lock_guard<std::recursive_mutex> lock(gDisplaysMutex);
         if (--gContextsOfDisplay[display_] == 0) {
             gContextsOfDisplay.erase(display_);
             eglTerminate(display_);
@@ -86,6 +86,9 @@ private:
 std::unique_ptr<Context> contextOn(EGLDisplay display, std::string& why)
 {
     if (display == EGL_NO_DISPLAY) return nullptr;
+    // From eglInitialize until the context is counted: the last context of the display ending
+    // on another thread meanwhile must not terminate it under this one.
+    std::lock_guard<std::recursive_mutex> lock(gDisplaysMutex);
     EGLint major = 0;
     EGLint minor = 0;
     if (!eglInitialize(display, &major, &minor)) {

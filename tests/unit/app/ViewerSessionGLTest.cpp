@@ -1168,6 +1168,12 @@ TEST_F(ViewerSessionGLTest, KeyframesUndoAndThePreviewStartsWhereTheMovieStarts)
     session->showMovieFrame(0.5);
     EXPECT_DOUBLE_EQ(session->currentSpec().camera.azimuthDeg, 35.0 + 45.0) << "no drift";
     EXPECT_DOUBLE_EQ(session->movieScene(size_).first.camera.azimuthDeg, 35.0);
+    // Other changes leave the preview's frame on screen, and the movie's start where it was.
+    session->setTfPreset("mr-brain");
+    session->waitIdle();
+    session->showMovieFrame(0.25);
+    EXPECT_DOUBLE_EQ(session->currentSpec().camera.azimuthDeg, 35.0 + 22.5);
+    EXPECT_DOUBLE_EQ(session->movieScene(size_).first.camera.azimuthDeg, 35.0);
     // A camera moved otherwise is the movie's new start.
     session->orbit({40.0, 0.0});
     const double orbited = session->currentSpec().camera.azimuthDeg;
