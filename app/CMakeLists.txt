@@ -80,3 +80,4 @@ vtk_module_autoinit(TARGETS volclip_bench MODULES ${vtkRendering})
 
 add_executable(volclip cli/main.cpp)
 target_link_libraries(volclip PRIVATE volclip_cli volclip_view_commands volclip_bench volclip_warnings)
+target_compile_definitions(volclip PRIVATE VOLCLIP_VERSION="${PROJECT_VERSION}")

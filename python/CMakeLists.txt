@@ -34,6 +34,8 @@ pybind11_add_module(volclip_python MODULE NO_EXTRAS
     src/MovieBindings.cpp
     src/Gl.cpp
 )
+# volclip.__version__, the project's version (CMakeLists.txt), as `volclip --version` prints it.
+target_compile_definitions(volclip_python PRIVATE VOLCLIP_VERSION="${PROJECT_VERSION}")
 set_target_properties(volclip_python PROPERTIES
     OUTPUT_NAME _volclip
     LIBRARY_OUTPUT_DIRECTORY ${packageDir})

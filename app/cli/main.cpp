@@ -80,6 +80,7 @@ int main(int argc, char** argv)
     using namespace volclip::app;
     CLI::App root{"volclip: MR volume rendering with clip geometry from segmentations"};
     root.name("volclip");
+    root.set_version_flag("--version", std::string("volclip ") + VOLCLIP_VERSION);
     root.require_subcommand(1);
     std::vector<std::pair<CLI::App*, CommandRunner>> commands;
     // The commands of the command line's library, the viewer's and the benchmarks', in the

@@ -270,6 +270,7 @@ using namespace volclip::python;
 PYBIND11_MODULE(_volclip, m)
 {
     m.doc() = "The C++ extension of the volclip package (see help(volclip)).";
+    m.attr("__version__") = VOLCLIP_VERSION;
 
     addErrors(m);
     addData(m);

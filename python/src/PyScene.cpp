@@ -250,6 +250,17 @@ py::array imageArray(const io::Image& image)
     return out;
 }
 
+py::array rgbArray(const io::Image& image)
+{
+    py::array_t<std::uint8_t> out(
+        {py::ssize_t(image.height), py::ssize_t(image.width), py::ssize_t(3)});
+    std::uint8_t* rgb = out.mutable_data();
+    const std::size_t pixels = std::size_t(image.width) * std::size_t(image.height);
+    for (std::size_t i = 0; i < pixels; ++i)
+        for (std::size_t c = 0; c < 3; ++c) rgb[3 * i + c] = image.rgba[4 * i + c];
+    return out;
+}
+
 View viewFrom(const py::object& size, double azimuth, double elevation, double zoom,
               const py::object& background, const std::string& renderer)
 {

@@ -138,6 +138,8 @@ std::vector<io::Image> renderViews(PyScene& s, const View& view,
 
 /// A new numpy uint8 array (height, width, 4) of the image's RGBA.
 py::array imageArray(const io::Image& image);
+/// A new numpy uint8 array (height, width, 3) of the image's RGB.
+py::array rgbArray(const io::Image& image);
 
 /// The image as the bytes of a PNG file.
 std::vector<std::uint8_t> pngBytes(const io::Image& image);

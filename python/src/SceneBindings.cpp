@@ -349,17 +349,20 @@ void addSceneRendering(SceneClass& sceneClass)
         .def(
             "render",
             [](PyScene& s, const py::object& size, double azimuth, double elevation, double zoom,
-               const py::object& background, const std::string& renderer) {
+               const py::object& background, const std::string& renderer, bool alpha) {
                 const View view = viewFrom(size, azimuth, elevation, zoom, background, renderer);
-                return imageArray(renderViews(s, view, {view.azimuth}).front());
+                const io::Image image = renderViews(s, view, {view.azimuth}).front();
+                return alpha ? imageArray(image) : rgbArray(image);
             },
             py::arg("size") = py::make_tuple(512, 512), py::arg("azimuth") = 0.0,
             py::arg("elevation") = 0.0, py::arg("zoom") = 1.0,
             py::arg("background") = py::make_tuple(0.0, 0.0, 0.0), py::arg("renderer") = "gpu",
+            py::arg("alpha") = true,
             R"doc(
 Render the scene; returns a new numpy uint8 array (height, width, 4): RGB as the PNG
 `volclip render` writes for the same scene, background and size, and A the accumulated
-opacity.
+opacity. alpha=False: (height, width, 3), the RGB alone (the picture on its background, as
+plt.imshow should show it).
 
 size: (width, height), each 1..16384 (or "512x512"). azimuth, elevation (-90..90): degrees of
 the orbit camera about the volume's centre (azimuth 0 looks from the front); zoom > 0.
@@ -409,16 +412,19 @@ The scene is uploaded once.
                     }
                     return last;
                 });
-                const io::Image image = renderViews(s, view, {view.azimuth}).front();
+                io::Image image = renderViews(s, view, {view.azimuth}).front();
                 std::vector<std::uint8_t> bytes;
                 {
                     py::gil_scoped_release release;
+                    // Opaque: the notebook shows the rendered background, not what lies
+                    // behind a transparent one.
+                    for (std::size_t i = 3; i < image.rgba.size(); i += 4) image.rgba[i] = 255;
                     bytes = pngBytes(image);
                 }
                 return py::bytes(reinterpret_cast<const char*>(bytes.data()), bytes.size());
             },
-            "PNG bytes of the scene as last rendered (else 512x512 from the front): Jupyter "
-            "shows a Scene as its picture.")
+            "PNG bytes of the scene as last rendered (else 512x512 from the front), opaque on "
+            "the render's background: Jupyter shows a Scene as its picture.")
         .def(
             "save_preset",
             [](PyScene& s, const py::object& pathObject) {

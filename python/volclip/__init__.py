@@ -55,6 +55,7 @@ from ._volclip import (  # noqa: F401
     set_max_memory,
     voxelize,
 )
+from ._volclip import __version__  # noqa: F401  (the project's, as `volclip --version` prints)
 
 __all__ = [
     "Clip",

@@ -10,13 +10,14 @@ import pytest
 from conftest import HIPPOCAMPI, assert_rgb_close, object_pixels, read_png, run_cli
 
 # The names of the contract (issue 21); every one must exist and have a docstring.
-FUNCTIONS = ["load_volume", "load_labels", "mesh", "voxelize", "info"]
+FUNCTIONS = ["load_volume", "load_labels", "mesh", "voxelize", "info", "show_movie"]
 CLASSES = ["Volume", "LabelMap", "Clip", "Tags", "Fade", "Overlay", "Scene", "Error"]
 METHODS = {
     "Volume": ["from_array", "from_nibabel", "array"],
     "LabelMap": ["from_array"],
     "Clip": ["labels", "mesh", "sphere", "box", "cylinder", "plane"],
-    "Scene": ["render", "render_turntable", "from_preset", "save_preset", "close", "_repr_png_"],
+    "Scene": ["render", "render_turntable", "render_movie", "frames", "from_preset", "save_preset",
+              "close", "_repr_png_"],
     "Overlay": ["array"],
 }
 PROPERTIES = {
@@ -144,6 +145,24 @@ def test_repr_png_is_the_render(volclip, ch2_volume):
     rendered = scene.render()
     assert picture.shape[:2] == rendered.shape[:2]
     assert_rgb_close(picture, rendered, 60.0, what="_repr_png_ against render()")
+
+
+def test_repr_png_shows_the_rendered_background_and_alpha_false_gives_rgb(volclip, ch2_volume):
+    scene = volclip.Scene(ch2_volume)
+    rgba = scene.render(size=(64, 48), background=(0.2, 0.4, 0.6))
+    assert (rgba[0, 0, :3] == [51, 102, 153]).all() and rgba[0, 0, 3] == 0, \
+        "render()'s A is the accumulated opacity: 0 on the background"
+    picture = read_png(scene._repr_png_())
+    assert (picture[..., 3] == 255).all(), "the notebook's picture is opaque"
+    assert (picture[..., :3] == rgba[..., :3]).all()
+    rgb = scene.render(size=(64, 48), background=(0.2, 0.4, 0.6), alpha=False)
+    assert rgb.shape == (48, 64, 3) and rgb.dtype.name == "uint8"
+    assert (rgb == rgba[..., :3]).all()
+
+
+def test_version_is_the_programs(volclip, volclip_binary):
+    assert isinstance(volclip.__version__, str) and volclip.__version__.count(".") == 2
+    assert run_cli(volclip_binary, "--version").stdout.strip() == "volclip " + volclip.__version__
 
 
 def test_repr_png_after_a_render_has_its_size(volclip, ch2_volume):
