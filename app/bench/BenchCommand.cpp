@@ -717,7 +717,7 @@ int runRenderBench(const BenchOptions& options, const CLI::App& command)
     run.saveVolclipFrame("volclip-last-frame.png");
     if (options.clip) addClipRows(run);
     if (tagRow) addTagRow(run);
-    if (!spec.fade.labels.empty()) addFadeRow(run);
+    if (spec.fade.any()) addFadeRow(run);
     if (!scene.overlays.empty()) addOverlayRow(run);
     if (options.movieFrames > 0) addMovieRows(run);
     if (!options.noVtk) addVtkRow(run, "no-clip");

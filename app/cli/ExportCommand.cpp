@@ -226,7 +226,7 @@ CommandRunner addExportTags(CLI::App& parent)
         inputs.push_back({"--preset", given.presetPath});
         for (const std::string& mesh : given.clipMeshes) inputs.push_back({"--clip-mesh", mesh});
         io::refuseOverwritingInputs(filesWritten(output), inputs);
-        const Scene scene = buildScene(spec, options->scene.presetPath);
+        const Scene scene = buildScene(spec, &options->scene);
         VOLCLIP_CHECK(!scene.tags.empty());
         io::LabelTable table;
         for (std::size_t i = 0; i < scene.tags.styles.size(); ++i) {

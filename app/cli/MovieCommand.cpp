@@ -194,7 +194,7 @@ CommandRunner addMovieCommand(CLI::App& root)
         // keyframe) when that did, else the preset's file and key; other fields as render's.
         const auto specError = [&](const scene::SpecError& e) {
             const std::string flag = movieFlagFor(e.field());
-            if (flag.empty()) return flagError(e, options->scene.presetPath);
+            if (flag.empty()) return flagError(e, &options->scene);
             const std::string field = e.field().substr(std::string("movie.").size());
             if (flag == "--keyframes" && !options->keyframes.empty())
                 return Error(options->keyframes + ": " + field + ": " + e.problem());
@@ -210,7 +210,7 @@ CommandRunner addMovieCommand(CLI::App& root)
         } catch (const scene::SpecError& e) {
             throw specError(e);
         }
-        Scene built = buildScene(buildSpec, options->scene.presetPath);
+        Scene built = buildScene(buildSpec, &options->scene);
         if (options->compositor == "slices") built.settings.compositor = render::Compositor::Slices;
 
         const auto context = gl::createHeadlessContext();

@@ -26,6 +26,26 @@
 
 namespace volclip::app {
 
+namespace {
+
+/// The scene's spec as --save-preset saves it; portable: its labels named by the label table.
+scene::SceneSpec presetSpecOf(const Scene& scene, bool portable)
+{
+    if (!portable) return scene.spec;
+    if (!scene.labelTable)
+        throw Error("--portable: " +
+                    (scene.spec.labels.empty()
+                         ? std::string("there is no label map")
+                         : scene.spec.labels.string() + " has no label table") +
+                    " to name the labels by (--label-table gives one)");
+    const std::string tableName = scene.spec.labelTable.empty()
+                                      ? "the label table of " + scene.spec.labels.string()
+                                      : scene.spec.labelTable.string();
+    return scene::portableSpec(scene.spec, *scene.labelTable, tableName);
+}
+
+} // namespace
+
 CommandRunner addRenderCommand(CLI::App& root)
 {
     struct Options {
@@ -36,6 +56,7 @@ CommandRunner addRenderCommand(CLI::App& root)
         std::string stats;
         std::string savePreset;
         std::string annotate = "off";
+        bool portable = false;
     };
     auto options = std::make_shared<Options>();
     CLI::App* command = root.add_subcommand("render", "Render a volume to a PNG, headless");
@@ -51,6 +72,10 @@ CommandRunner addRenderCommand(CLI::App& root)
     command->add_option("--stats", options->stats, "JSON file with timings and settings");
     command->add_option("--save-preset", options->savePreset,
                         "also write the scene as a preset (JSON) to load with --preset");
+    command->add_flag("--portable", options->portable,
+                      "with --save-preset: name the labels by their names in the label table "
+                      "instead of their IDs, so that the preset fits any subject whose label "
+                      "table has those names");
     command
         ->add_option("--annotate", options->annotate,
                      "off (default): the picture alone; on: the orientation cube, the legend of "
@@ -63,11 +88,15 @@ CommandRunner addRenderCommand(CLI::App& root)
         if (!options->stats.empty()) io::checkOutputPath(options->stats, {".json"}, "--stats");
         if (!options->savePreset.empty())
             io::checkOutputPath(options->savePreset, {".json"}, "--save-preset");
+        if (options->portable && options->savePreset.empty())
+            throw Error("--portable needs --save-preset");
         const auto loadStart = Clock::now();
         if (options->compositor == "slices" && options->renderer == "reference")
             throw Error("--compositor slices: the reference renderer casts rays only");
         const scene::SceneSpec spec = options->scene.finish();
-        Scene scene = buildScene(spec, options->scene.presetPath);
+        Scene scene = buildScene(spec, &options->scene);
+        // Before anything is written: a label without a name refuses --portable.
+        const scene::SceneSpec presetSpec = presetSpecOf(scene, options->portable);
         if (options->compositor == "slices") scene.settings.compositor = render::Compositor::Slices;
         const double loadSeconds = secondsSince(loadStart);
 
@@ -106,7 +135,7 @@ CommandRunner addRenderCommand(CLI::App& root)
         if (burnIn) annotateImage(image, annotations);
         io::writePng(image, options->output);
         std::cout << options->output << '\n';
-        if (!options->savePreset.empty()) scene::savePreset(scene.spec, options->savePreset);
+        if (!options->savePreset.empty()) scene::savePreset(presetSpec, options->savePreset);
 
         if (!options->stats.empty()) {
             nlohmann::json stats = {
@@ -146,7 +175,7 @@ CommandRunner addRenderCommand(CLI::App& root)
                     {"boundaries", scene.tags.smoothBoundaries ? "smooth" : "nearest"}};
             if (!scene.fade.empty())
                 stats["fade"] = {
-                    {"labels", segmentation::formatLabelIds(spec.fade.labels)},
+                    {"labels", segmentation::formatLabelIds(scene.spec.fade.labels)},
                     {"width_mm", spec.fade.widthMm},
                     {"context", spec.fade.context},
                     {"dims",

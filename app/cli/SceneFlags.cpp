@@ -203,10 +203,13 @@ void addTagFlags(CLI::App& command, SceneFlags& flags)
     addParsed(
         command, "--tag-unclipped",
         [&flags](const std::string& text) {
-            flags.spec.tags.unclipped = segmentation::parseLabelIds(text, "--tag-unclipped");
+            const scene::LabelSelection selection =
+                scene::parseLabelSelection(text, "--tag-unclipped");
+            flags.spec.tags.unclipped = selection.ids;
+            flags.spec.tags.unclippedNames = selection.names;
             flags.tagUnclippedGiven = true;
         },
-        "tagged labels the clip objects leave alone, e.g. 37,38");
+        "tagged labels the clip objects leave alone, e.g. 37,38, or names of the label table");
     command.add_option("--tag-opacity", tags.opacity, "opacity scale of the tags (default 1)")
         ->check(CLI::Range(0.0, 10.0));
     command.add_option("--tag-tf", flags.tagTfs,
@@ -225,10 +228,13 @@ void addFadeFlags(CLI::App& command, SceneFlags& flags)
     addParsed(
         command, "--fade-labels",
         [&fade](const std::string& text) {
-            fade.labels = segmentation::parseLabelIds(text, "--fade-labels");
+            const scene::LabelSelection selection =
+                scene::parseLabelSelection(text, "--fade-labels");
+            fade.labels = selection.ids;
+            fade.labelNames = selection.names;
         },
         "focus + context: labels of --labels that keep their opacity while the rest fades with "
-        "distance from them, e.g. 37,38");
+        "distance from them, e.g. 37,38, or names of the label table");
     command
         .add_option("--fade-width", fade.widthMm,
                     "distance (mm) over which the opacity falls to the context (default 15)")
@@ -354,6 +360,7 @@ void applyOverlayOptions(const SceneFlags& flags, std::vector<scene::OverlaySpec
 void addSceneFlags(CLI::App& command, SceneFlags& flags)
 {
     scene::SceneSpec& spec = flags.spec;
+    flags.command = &command;
     command.add_option_function<std::string>(
         "--preset",
         [&flags](const std::string& value) {
@@ -419,6 +426,30 @@ void addSceneFlags(CLI::App& command, SceneFlags& flags)
             spec.camera.viewUp = scene::parseVector(text, "--view-up");
         },
         "world direction shown up, X,Y,Z (default 0,0,1: superior)");
+    addParsed(
+        command, "--camera-frame",
+        [&spec](const std::string& text) {
+            const double margin = spec.camera.frame ? spec.camera.frame->margin : 1.2;
+            spec.camera.frame.emplace();
+            spec.camera.frame->margin = margin;
+            if (text == "volume") return;
+            const scene::LabelSelection selection =
+                scene::parseLabelSelection(text, "--camera-frame");
+            spec.camera.frame->labels = selection.ids;
+            spec.camera.frame->labelNames = selection.names;
+        },
+        "frame the camera on labels (IDs or names of the label table, a name's alternatives "
+        "separated by |) or on the volume: the target and zoom that make their bounding box fill "
+        "the view, at the azimuth and elevation given");
+    command
+        .add_option_function<double>(
+            "--camera-frame-margin",
+            [&spec](double margin) {
+                if (!spec.camera.frame) spec.camera.frame.emplace();
+                spec.camera.frame->margin = margin;
+            },
+            "of --camera-frame: the bounding box times this fills the view (default 1.2)")
+        ->check(CLI::Range(0.1, 100.0));
     addClipFlags(command, flags);
     addTagFlags(command, flags);
     addFadeFlags(command, flags);
@@ -505,9 +536,19 @@ scene::SceneSpec SceneFlags::finish(Checks checks) const
         if (checks == Checks::AllButTags) checked.tags.enabled = false;
         scene::validate(checked, !out.labels.empty());
     } catch (const scene::SpecError& e) {
-        throw flagError(e, presetPath);
+        throw flagError(e, this);
     }
     return out;
+}
+
+bool SceneFlags::gave(const std::string& flags) const
+{
+    if (!command) return false;
+    for (const std::string& flag : splitAt(flags, '/')) {
+        const CLI::Option* option = command->get_option_no_throw(flag);
+        if (option && option->count() > 0) return true;
+    }
+    return false;
 }
 
 std::string flagForField(const std::string& field)
@@ -529,6 +570,8 @@ std::string flagForField(const std::string& field)
         {"camera.zoom", "--zoom"},
         {"camera.view_up", "--view-up"},
         {"camera.target", "--camera-target"},
+        {"camera.frame.margin", "--camera-frame-margin"},
+        {"camera.frame", "--camera-frame"},
         {"clip.planes", "--clip-plane"},
         {"clip.resolution", "--clip-resolution"},
         {"clip.decimate", "--clip-decimate"},
@@ -569,24 +612,27 @@ std::string flagForField(const std::string& field)
     return field;
 }
 
-Error flagError(const scene::SpecError& e, const std::string& presetPath)
+Error flagError(const scene::SpecError& e, const SceneFlags* flags)
 {
-    // A part no flag sets (measurements) came from the preset: its file and key.
+    // A part no flag sets (measurements), or one whose flag was not given, came from the
+    // preset: its file and key.
     const std::string flag = flagForField(e.field());
     const std::string needed = e.needed().empty() ? "" : " (" + flagForField(e.needed()) + ")";
-    if (flag == e.field() && !presetPath.empty())
-        return Error(presetPath + ": " + e.field() + ": " + e.problem() + needed);
+    const bool fromPreset =
+        flags && !flags->presetPath.empty() && (flag == e.field() || !flags->gave(flag));
+    if (fromPreset)
+        return Error(flags->presetPath + ": " + e.field() + ": " + e.problem() + needed);
     return Error(flag + ": " + e.problem() + needed);
 }
 
-Scene buildScene(const scene::SceneSpec& spec, const std::string& presetPath,
+Scene buildScene(const scene::SceneSpec& spec, const SceneFlags* flags,
                  scene::SceneBuilder* builder)
 {
     Scene built;
     try {
         built = builder ? builder->build(spec) : scene::build(spec);
     } catch (const scene::SpecError& e) {
-        throw flagError(e, presetPath);
+        throw flagError(e, flags);
     }
     for (const std::string& warning : built.warnings) {
         // The flag that picks another frame of a 4D volume.

@@ -24,6 +24,8 @@ CLI::Validator nonNegativeNumber();
 struct SceneFlags {
     scene::SceneSpec spec;
     std::string presetPath; ///< the --preset file laid under the flags, if any
+    /// The command the flags were added to (addSceneFlags): which of them were given.
+    const CLI::App* command = nullptr;
 
     // Flags that combine after parsing (finish()).
     std::string clipLabels; ///< --clip-labels IDS
@@ -53,21 +55,25 @@ struct SceneFlags {
     /// flags that do not fit (--clip-op with a preset's objects, --tag-labels without --tags on,
     /// an overlay option without an overlay or given neither once nor once per overlay, ...).
     scene::SceneSpec finish(Checks checks = Checks::All) const;
+
+    /// Whether any of `flags` ("--clip-labels" or "--clip-labels/--clip-mesh") was given.
+    bool gave(const std::string& flags) const;
 };
 
 void addSceneFlags(CLI::App& command, SceneFlags& flags);
 
-/// Build the scene of `spec` (finish()'s), printing its warnings; an error about a part of the
-/// spec names the flag that sets it. Through `builder` when given (the viewer builds on with it).
-Scene buildScene(const scene::SceneSpec& spec, const std::string& presetPath = "",
+/// Build the scene of `spec` (finish()'s of `flags`), printing its warnings; an error about a
+/// part of the spec names what gave it (flagError). Through `builder` when given (the viewer
+/// builds on with it).
+Scene buildScene(const scene::SceneSpec& spec, const SceneFlags* flags = nullptr,
                  scene::SceneBuilder* builder = nullptr);
 
 /// The flag that sets the spec field of a SpecError ("tags.unclipped" -> "--tag-unclipped"), or
 /// the field itself when no flag does.
 std::string flagForField(const std::string& field);
 
-/// The error a front end of flags gives for a SpecError: the field's flag, or for a field no
-/// flag sets, the preset's file and key.
-Error flagError(const scene::SpecError& e, const std::string& presetPath);
+/// The error a front end of flags gives for a SpecError: the field's flag when the flag was
+/// given (or there is no preset), else the preset's file and key ("P.json: tags.labels: ...").
+Error flagError(const scene::SpecError& e, const SceneFlags* flags);
 
 } // namespace volclip::app

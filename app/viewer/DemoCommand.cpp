@@ -118,7 +118,7 @@ CommandRunner addDemoCommand(CLI::App& root)
             ViewerOptions viewer;
             viewer.spec = demoSceneSpec();
             viewer.builder = std::make_shared<scene::SceneBuilder>();
-            return runViewer(buildScene(viewer.spec, "", viewer.builder.get()), viewer);
+            return runViewer(buildScene(viewer.spec, nullptr, viewer.builder.get()), viewer);
         }
         return renderDemoPictures(options->output);
     };

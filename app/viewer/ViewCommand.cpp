@@ -73,8 +73,7 @@ CommandRunner addViewCommand(CLI::App& root)
             viewer.statsFile = options->stats;
         }
         viewer.builder = std::make_shared<scene::SceneBuilder>();
-        Scene scene =
-            buildScene(options->scene.finish(), options->scene.presetPath, viewer.builder.get());
+        Scene scene = buildScene(options->scene.finish(), &options->scene, viewer.builder.get());
         viewer.spec = scene.spec; // its label names resolved
         return runViewer(std::move(scene), viewer);
     };

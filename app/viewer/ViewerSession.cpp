@@ -129,6 +129,11 @@ scene::SceneSpec ViewerSession::currentSpec() const
     if (camera.azimuthDeg <= -180.0) camera.azimuthDeg += 360.0;
     if (camera.azimuthDeg > 180.0) camera.azimuthDeg -= 360.0;
     camera.elevationDeg = camera_.elevationDeg;
+    // A frame set the zoom and target (the spec holds them): zoomed or panned since, the camera
+    // is the one shown, no longer the frame's.
+    if (camera.frame && (camera_.zoom != spec_.camera.zoom ||
+                         camera_.target != spec_.camera.targetMm.value_or(camera_.target)))
+        camera.frame.reset();
     camera.zoom = camera_.zoom;
     // A panned camera orbits another point.
     if (glm::length(camera_.target - scene_->volume->grid.centreWorld()) > 1e-6)

@@ -158,14 +158,20 @@ void readTags(Reader r, TagSpec& tags)
     }
     if (r.has("untagged")) tags.untagged = r.named<Untagged>("untagged");
     if (r.has("boundaries")) tags.boundaries = r.named<TagBoundaries>("boundaries");
-    if (r.has("unclipped")) tags.unclipped = r.labelIds("unclipped");
+    if (r.has("unclipped")) {
+        const LabelSelection unclipped = r.labelSelection("unclipped");
+        tags.unclipped = unclipped.ids;
+        tags.unclippedNames = unclipped.names;
+    }
     if (r.has("opacity")) tags.opacity = r.floatNumber("opacity", 0.0, 10.0);
     tags.styles.clear();
     if (r.has("styles"))
         for (Reader s : r.objects("styles")) {
             TagStyleSpec style;
             if (!s.has("labels")) s.failHere("needs \"labels\": the tagged labels it styles");
-            style.labels = s.labelIds("labels");
+            const LabelSelection labels = s.labelSelection("labels");
+            style.labels = labels.ids;
+            style.labelNames = labels.names;
             if (s.has("colour")) style.colour = s.colour("colour");
             if (s.has("opacity")) style.opacity = s.floatNumber("opacity", 0.0, 10.0);
             if (s.has("visible")) style.visible = s.boolean("visible");
@@ -176,6 +182,24 @@ void readTags(Reader r, TagSpec& tags)
             tags.styles.push_back(style);
         }
     r.finish();
+}
+
+/// `"frame": "volume"` or `"frame": {"labels": ..., "margin": 1.2}` of a camera.
+CameraFrameSpec readCameraFrame(Reader& c)
+{
+    CameraFrameSpec frame;
+    if (c.take("frame").is_string()) {
+        c.choice("frame", {"volume"});
+        return frame;
+    }
+    Reader f = c.object("frame");
+    if (!f.has("labels")) f.failHere("needs \"labels\": the structures to frame (or \"volume\")");
+    const LabelSelection labels = f.labelSelection("labels");
+    frame.labels = labels.ids;
+    frame.labelNames = labels.names;
+    if (f.has("margin")) frame.margin = f.number("margin", 0.1, 100.0);
+    f.finish();
+    return frame;
 }
 
 std::vector<MeasurementSpec> readMeasurements(Reader& r)
@@ -222,7 +246,9 @@ void readViewer(Reader r, ViewerSpec& viewer)
 void readFade(Reader r, FadeSpec& fade)
 {
     if (!r.has("labels")) r.failHere("needs \"labels\": the focus labels");
-    fade.labels = r.labelIds("labels");
+    const LabelSelection labels = r.labelSelection("labels");
+    fade.labels = labels.ids;
+    fade.labelNames = labels.names;
     if (r.has("width_mm")) fade.widthMm = r.floatNumber("width_mm", 0.1, 500.0);
     if (r.has("context")) fade.context = r.floatNumber("context", 0.0, 1.0);
     if (r.has("resolution")) fade.resolution = r.integer("resolution", 4, 1024);
@@ -389,6 +415,7 @@ void applyPreset(const fs::path& file, SceneSpec& spec)
         if (c.has("zoom")) spec.camera.zoom = c.number("zoom", 1e-3, 1e3);
         if (c.has("view_up")) spec.camera.viewUp = c.vector("view_up");
         if (c.has("target")) spec.camera.targetMm = c.vector("target");
+        if (c.has("frame")) spec.camera.frame = readCameraFrame(c);
         c.finish();
     }
     if (r.has("clip")) readClip(r.object("clip"), spec.clip);
@@ -438,10 +465,21 @@ json presetJson(const SceneSpec& spec, const fs::path& presetFile)
     const CameraSpec& camera = spec.camera;
     preset["camera"] = {{"azimuth", camera.azimuthDeg},
                         {"elevation", camera.elevationDeg},
-                        {"zoom", camera.zoom},
                         {"view_up", {camera.viewUp.x, camera.viewUp.y, camera.viewUp.z}}};
-    if (camera.targetMm)
-        preset["camera"]["target"] = {camera.targetMm->x, camera.targetMm->y, camera.targetMm->z};
+    // A frame sets the target and zoom for each subject: they are not the preset's.
+    if (camera.frame) {
+        const CameraFrameSpec& frame = *camera.frame;
+        preset["camera"]["frame"] =
+            frame.volume()
+                ? json("volume")
+                : json{{"labels", formatLabelSelection({frame.labels, frame.labelNames})},
+                       {"margin", frame.margin}};
+    } else {
+        preset["camera"]["zoom"] = camera.zoom;
+        if (camera.targetMm)
+            preset["camera"]["target"] = {camera.targetMm->x, camera.targetMm->y,
+                                          camera.targetMm->z};
+    }
     const ClipSpec& clip = spec.clip;
     if (clip.any() || !clip.planes.empty()) {
         json objects = json::array();
@@ -496,10 +534,11 @@ json presetJson(const SceneSpec& spec, const fs::path& presetFile)
                   {"opacity", tags.opacity}};
         if (!tags.labels.empty() || !tags.labelNames.empty())
             t["labels"] = formatLabelSelection({tags.labels, tags.labelNames});
-        if (!tags.unclipped.empty()) t["unclipped"] = segmentation::formatLabelIds(tags.unclipped);
+        if (!tags.unclipped.empty() || !tags.unclippedNames.empty())
+            t["unclipped"] = formatLabelSelection({tags.unclipped, tags.unclippedNames});
         json styles = json::array();
         for (const TagStyleSpec& style : tags.styles) {
-            json s = {{"labels", segmentation::formatLabelIds(style.labels)}};
+            json s = {{"labels", formatLabelSelection({style.labels, style.labelNames})}};
             if (style.colour) s["colour"] = {style.colour->r, style.colour->g, style.colour->b};
             if (style.opacity) s["opacity"] = *style.opacity;
             if (style.visible) s["visible"] = *style.visible;
@@ -510,11 +549,12 @@ json presetJson(const SceneSpec& spec, const fs::path& presetFile)
         if (!styles.empty()) t["styles"] = styles;
         preset["tags"] = t;
     }
-    if (!spec.fade.labels.empty())
-        preset["fade"] = {{"labels", segmentation::formatLabelIds(spec.fade.labels)},
-                          {"width_mm", spec.fade.widthMm},
-                          {"context", spec.fade.context},
-                          {"resolution", spec.fade.resolution}};
+    if (spec.fade.any())
+        preset["fade"] = {
+            {"labels", formatLabelSelection({spec.fade.labels, spec.fade.labelNames})},
+            {"width_mm", spec.fade.widthMm},
+            {"context", spec.fade.context},
+            {"resolution", spec.fade.resolution}};
     if (!spec.overlays.empty()) {
         json overlays = json::array();
         // A colour table file relative to the preset, as other files are; a built-in name as is.
@@ -580,6 +620,32 @@ std::string presetText(const SceneSpec& spec, const fs::path& presetFile)
 void savePreset(const SceneSpec& spec, const fs::path& presetFile)
 {
     io::writeTextAtomically(presetFile, presetText(spec, presetFile));
+}
+
+SceneSpec portableSpec(const SceneSpec& spec, const io::LabelTable& table,
+                       const std::string& tableName)
+{
+    SceneSpec portable = spec;
+    const auto byName = [&](LabelIds& ids, std::vector<std::string>& names) {
+        for (std::uint16_t id : ids) {
+            const auto entry = table.entries.find(id);
+            if (entry == table.entries.end() || entry->second.name.empty())
+                throw Error(tableName + ": label " + std::to_string(id) +
+                            " has no name, and a portable preset names its labels");
+            if (std::find(names.begin(), names.end(), entry->second.name) == names.end())
+                names.push_back(entry->second.name);
+        }
+        ids.clear();
+    };
+    for (ClipObjectSpec& object : portable.clip.objects)
+        if (object.source == ClipSource::Labels) byName(object.labels, object.labelNames);
+    byName(portable.tags.labels, portable.tags.labelNames);
+    byName(portable.tags.unclipped, portable.tags.unclippedNames);
+    for (TagStyleSpec& style : portable.tags.styles) byName(style.labels, style.labelNames);
+    byName(portable.fade.labels, portable.fade.labelNames);
+    if (portable.camera.frame)
+        byName(portable.camera.frame->labels, portable.camera.frame->labelNames);
+    return portable;
 }
 
 } // namespace volclip::scene

@@ -145,14 +145,42 @@ public:
         return glm::vec3(glm::dvec3(c[0], c[1], c[2]));
     }
     /// Label IDs and names of the label table, "37,38,41-44,Left-Hippocampus".
+    /// Labels by ID, range or name of the label table, a name with alternatives separated by
+    /// '|': a string "37,38,Left-Hippocampus|Hippocampus_L", or a list of such strings and IDs.
     LabelSelection labelSelection(const char* key)
     {
-        const std::string v = string(key);
-        try {
-            return parseLabelSelection(v, pathOf(key));
-        } catch (const Error& e) {
-            throw Error(file_.string() + ": " + e.what());
+        const json& v = take(key);
+        std::vector<std::string> items;
+        if (v.is_string()) {
+            items.push_back(v.get<std::string>());
+        } else if (v.is_array() && !v.empty()) {
+            for (const json& item : v) {
+                if (item.is_string())
+                    items.push_back(item.get<std::string>());
+                else if (item.is_number_integer())
+                    items.push_back(std::to_string(item.get<long long>()));
+                else
+                    fail(key, "expected label IDs and names: \"37,38\" or [\"Hippocampus_L\", 38]");
+            }
+        } else {
+            fail(key, "expected label IDs and names: \"37,38\" or [\"Hippocampus_L\", 38]");
         }
+        LabelSelection selection;
+        std::set<std::uint16_t> ids;
+        for (const std::string& item : items) {
+            try {
+                const LabelSelection part = parseLabelSelection(item, pathOf(key));
+                ids.insert(part.ids.begin(), part.ids.end());
+                for (const std::string& name : part.names)
+                    if (std::find(selection.names.begin(), selection.names.end(), name) ==
+                        selection.names.end())
+                        selection.names.push_back(name);
+            } catch (const Error& e) {
+                throw Error(file_.string() + ": " + e.what());
+            }
+        }
+        selection.ids.assign(ids.begin(), ids.end());
+        return selection;
     }
     /// Label IDs, "37,38,41-44".
     LabelIds labelIds(const char* key)

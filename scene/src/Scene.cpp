@@ -14,6 +14,7 @@
 #include "volclip/segmentation/TagVolume.h"
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -360,23 +361,119 @@ void checkClipObjectCount(const std::vector<ClipObjectSpec>& objects)
                         "at most " + std::to_string(render::kMaxClipObjects) + " clip objects");
 }
 
-/// The spec with the label names of its clip objects and tags resolved to IDs of `table`.
+/// IDs and names of one field of a spec resolved to IDs of the label input's table: the names
+/// added to the IDs, and cleared.
+void resolveNames(LabelIds& ids, std::vector<std::string>& names, const LabelInput& labels,
+                  const std::string& field)
+{
+    if (names.empty()) return;
+    ids = labelIdsOf({ids, names}, labels, field);
+    names.clear();
+}
+
+/// The spec with the label names of its clip objects, tags, fading and camera frame resolved
+/// to IDs of the label input's table.
 SceneSpec withLabelNamesResolved(const SceneSpec& spec, const LabelInput& labels)
 {
     SceneSpec resolved = spec;
     for (std::size_t i = 0; i < resolved.clip.objects.size(); ++i) {
         ClipObjectSpec& object = resolved.clip.objects[i];
-        if (object.labelNames.empty()) continue;
-        object.labels = labelIdsOf({object.labels, object.labelNames}, labels,
-                                   "clip.objects[" + std::to_string(i) + "].labels");
-        object.labelNames.clear();
+        resolveNames(object.labels, object.labelNames, labels,
+                     "clip.objects[" + std::to_string(i) + "].labels");
     }
-    if (resolved.tags.enabled && !resolved.tags.labelNames.empty()) {
-        resolved.tags.labels =
-            labelIdsOf({resolved.tags.labels, resolved.tags.labelNames}, labels, "tags.labels");
-        resolved.tags.labelNames.clear();
+    TagSpec& tags = resolved.tags;
+    if (tags.enabled) {
+        resolveNames(tags.labels, tags.labelNames, labels, "tags.labels");
+        resolveNames(tags.unclipped, tags.unclippedNames, labels, "tags.unclipped");
+        for (std::size_t i = 0; i < tags.styles.size(); ++i)
+            resolveNames(tags.styles[i].labels, tags.styles[i].labelNames, labels,
+                         "tags.styles[" + std::to_string(i) + "].labels");
     }
+    resolveNames(resolved.fade.labels, resolved.fade.labelNames, labels, "fade.labels");
+    if (resolved.camera.frame)
+        resolveNames(resolved.camera.frame->labels, resolved.camera.frame->labelNames, labels,
+                     "camera.frame.labels");
     return resolved;
+}
+
+/// The corners of the box of the voxels (their faces) of `ids` in `labels`, world mm; none when
+/// no voxel has one of them.
+std::optional<std::array<glm::dvec3, 8>> labelBoxCorners(const io::LabelMap& labels,
+                                                         const LabelIds& ids)
+{
+    std::vector<bool> wanted(65536, false);
+    for (std::uint16_t id : ids) wanted[id] = true;
+    const glm::ivec3 dims = labels.grid.dims;
+    glm::ivec3 lo(std::numeric_limits<int>::max());
+    glm::ivec3 hi(std::numeric_limits<int>::min());
+    std::size_t i = 0;
+    for (int z = 0; z < dims.z; ++z)
+        for (int y = 0; y < dims.y; ++y)
+            for (int x = 0; x < dims.x; ++x, ++i)
+                if (wanted[labels.labels[i]]) {
+                    lo = glm::min(lo, glm::ivec3(x, y, z));
+                    hi = glm::max(hi, glm::ivec3(x, y, z));
+                }
+    if (lo.x > hi.x) return std::nullopt;
+    std::array<glm::dvec3, 8> corners;
+    for (int c = 0; c < 8; ++c) {
+        const glm::dvec3 voxel{(c & 1) ? hi.x + 0.5 : lo.x - 0.5, (c & 2) ? hi.y + 0.5 : lo.y - 0.5,
+                               (c & 4) ? hi.z + 0.5 : lo.z - 0.5};
+        corners[std::size_t(c)] = glm::dvec3(labels.grid.worldFromVoxel * glm::dvec4(voxel, 1.0));
+    }
+    return corners;
+}
+
+/// The corners of a grid's box (voxel faces), world mm.
+std::array<glm::dvec3, 8> gridBoxCorners(const io::Grid& grid)
+{
+    std::array<glm::dvec3, 8> corners;
+    for (int c = 0; c < 8; ++c) {
+        const glm::dvec3 voxel{(c & 1) ? grid.dims.x - 0.5 : -0.5,
+                               (c & 2) ? grid.dims.y - 0.5 : -0.5,
+                               (c & 4) ? grid.dims.z - 0.5 : -0.5};
+        corners[std::size_t(c)] = glm::dvec3(grid.worldFromVoxel * glm::dvec4(voxel, 1.0));
+    }
+    return corners;
+}
+
+/// The camera's target and zoom set from its frame (its labels' IDs resolved): the target at
+/// the centre of the box, the zoom at which the box's projected corners, from the camera's
+/// azimuth and elevation at its usual distance, reach 1/margin of the half width or height of a
+/// picture of `size`.
+void frameCamera(CameraSpec& camera, const io::Grid& volumeGrid, const LabelInput& labels,
+                 glm::ivec2 size)
+{
+    const CameraFrameSpec& frame = *camera.frame;
+    std::array<glm::dvec3, 8> corners = gridBoxCorners(volumeGrid);
+    if (!frame.volume()) {
+        const io::LabelMap& map = requireLabels(labels, "camera.frame.labels", "framing on labels");
+        const auto found = labelBoxCorners(map, frame.labels);
+        if (!found)
+            throw SpecError("camera.frame.labels", "no voxel of label " +
+                                                       segmentation::formatLabelIds(frame.labels) +
+                                                       " in " + labels.name + ": nothing to frame");
+        corners = *found;
+    }
+    glm::dvec3 centre(0.0);
+    for (const glm::dvec3& corner : corners) centre += corner / 8.0;
+    CameraSpec unframed = camera;
+    unframed.frame.reset();
+    unframed.targetMm = centre;
+    unframed.zoom = 1.0;
+    const render::OrbitCamera orbit = cameraFor(unframed, volumeGrid);
+    const glm::dmat4 view = orbit.viewFromWorld();
+    const double tanHalf = std::tan(glm::radians(0.5 * orbit.viewAngleDeg));
+    const double aspect = double(size.x) / double(size.y);
+    double extent = 0.0; // the largest |NDC| over the corners at zoom 1
+    for (const glm::dvec3& corner : corners) {
+        const glm::dvec3 v = glm::dvec3(view * glm::dvec4(corner, 1.0));
+        const double depth = std::max(-v.z, 1e-3 * orbit.distanceMm);
+        extent = std::max({extent, std::abs(v.x) / (depth * tanHalf * aspect),
+                           std::abs(v.y) / (depth * tanHalf)});
+    }
+    camera.targetMm = centre;
+    camera.zoom = std::clamp(extent > 0.0 ? 1.0 / (frame.margin * extent) : 1.0, 1e-3, 1e3);
 }
 
 /// The window of the spec's transfer function over the volume's default.
@@ -549,6 +646,7 @@ void checkView(const RenderSpec& render, const CameraSpec& camera)
     requireRange(camera.azimuthDeg, -3600.0, 3600.0, "camera.azimuth");
     requireRange(camera.elevationDeg, -90.0, 90.0, "camera.elevation");
     requireRange(camera.zoom, 1e-3, 1e3, "camera.zoom");
+    if (camera.frame) requireRange(camera.frame->margin, 0.1, 100.0, "camera.frame.margin");
 }
 
 /// How clip geometry is made: the clip volume's resolution, the smoothing and decimation of
@@ -568,7 +666,7 @@ void checkClipNumbers(const ClipSpec& clip)
 /// around: a SpecError naming the first of them.
 void checkFadeHasLabels(const FadeSpec& fade)
 {
-    if (!fade.labels.empty()) return;
+    if (fade.any()) return;
     const FadeSpec defaults;
     const char* field = fade.widthMm != defaults.widthMm         ? "fade.width_mm"
                         : fade.context != defaults.context       ? "fade.context"
@@ -638,7 +736,9 @@ void validate(const SceneSpec& spec, bool labelMapGiven)
             throw SpecError(field, "no labels given");
     }
     needLabels(spec.tags.enabled, "tags", "tags need");
-    needLabels(!spec.fade.labels.empty(), "fade.labels", "fading needs");
+    needLabels(spec.fade.any(), "fade.labels", "fading needs");
+    if (spec.camera.frame && !spec.camera.frame->volume())
+        needLabels(true, "camera.frame.labels", "framing on labels needs");
     if (!spec.moreLabels.empty() && !labelMapGiven)
         throw SpecError("more_labels",
                         "further label maps need a first one, on whose grid they are merged",
@@ -1224,7 +1324,7 @@ void SceneBuilder::Cache::buildFade(const FadeSpec& spec, const LabelInput& labe
     stages.begin("fading", kFadeShare);
     fade = std::make_shared<const render::FadeField>(buildFadeField(spec, *volume.volume, labels));
     fadeKey = key;
-    if (!spec.labels.empty()) ++counts.fadeBuilds;
+    if (spec.any()) ++counts.fadeBuilds;
 }
 
 namespace {
@@ -1356,7 +1456,8 @@ Scene SceneBuilder::build(const SceneSpec& given, const SceneInputs& inputs,
     for (const fs::path& path : given.moreLabels) labelsName += " + " + path.string();
     const LabelInput labelInput{next.merged.map.get(), labelsName,
                                 next.labelTable ? &*next.labelTable : nullptr};
-    const SceneSpec spec = withLabelNamesResolved(given, labelInput);
+    SceneSpec spec = withLabelNamesResolved(given, labelInput);
+    if (spec.camera.frame) frameCamera(spec.camera, volume.grid, labelInput, spec.render.size);
 
     Scene scene;
     scene.volume = next.volume.volume;

@@ -90,7 +90,20 @@ std::vector<std::uint16_t> parseLabelIds(const std::string& text, const std::str
     return {ids.begin(), ids.end()};
 }
 
-std::optional<std::uint16_t> labelIdNamed(const std::string& name, const io::LabelTable& table)
+namespace {
+
+/// "Left-Hippocampus|Hippocampus_L" -> its alternatives, each trimmed.
+std::vector<std::string> alternativesOf(const std::string& name)
+{
+    std::vector<std::string> alternatives;
+    for (const std::string& alternative : splitAt(name, '|')) {
+        const std::string trimmed = trim(alternative);
+        if (!trimmed.empty()) alternatives.push_back(trimmed);
+    }
+    return alternatives;
+}
+
+std::optional<std::uint16_t> entryNamed(const std::string& name, const io::LabelTable& table)
 {
     // Of several entries of one name, the last (highest ID).
     std::optional<std::uint16_t> found;
@@ -102,11 +115,27 @@ std::optional<std::uint16_t> labelIdNamed(const std::string& name, const io::Lab
     return found;
 }
 
+} // namespace
+
+std::optional<std::uint16_t> labelIdNamed(const std::string& name, const io::LabelTable& table)
+{
+    // A name of the table with a '|' in it is that name; else the first alternative found.
+    if (const auto whole = entryNamed(name, table)) return whole;
+    for (const std::string& alternative : alternativesOf(name))
+        if (const auto found = entryNamed(alternative, table)) return found;
+    return std::nullopt;
+}
+
 std::string unknownLabelProblem(const std::string& name, const io::LabelTable& table)
 {
+    const std::vector<std::string> alternatives = alternativesOf(name);
     std::vector<std::pair<std::size_t, std::string>> candidates;
-    for (const auto& [id, entry] : table.entries)
-        candidates.emplace_back(editDistance(name, entry.name), entry.name);
+    for (const auto& [id, entry] : table.entries) {
+        std::size_t nearest = editDistance(name, entry.name);
+        for (const std::string& alternative : alternatives)
+            nearest = std::min(nearest, editDistance(alternative, entry.name));
+        candidates.emplace_back(nearest, entry.name);
+    }
     std::sort(candidates.begin(), candidates.end());
     std::string closest;
     for (std::size_t c = 0; c < std::min<std::size_t>(5, candidates.size()); ++c)

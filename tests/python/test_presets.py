@@ -9,7 +9,7 @@ import subprocess
 
 import pytest
 
-from conftest import HIPPOCAMPI, assert_rgb_close, object_pixels, read_png, run_cli
+from conftest import HIPPOCAMPI, REPO, assert_rgb_close, object_pixels, read_png, run_cli
 
 SIZE = (128, 128)
 CAMERA = dict(azimuth=60, elevation=20)
@@ -127,3 +127,86 @@ def test_a_presets_scene_names_the_file_and_key_of_a_part_it_cannot_build(volcli
     message = str(raised.value)
     assert message.startswith(str(preset) + ": fade"), message
     assert "(labels)" in message and "=" not in message, message
+
+
+# ---------------------------------------------------------------- portable presets
+
+SHIPPED = ["frontal-lobe-cut", "hippocampi-focus-context", "hippocampi-probe", "left-hemisphere-cut"]
+PRESETS_BY_ID = REPO / "tests" / "data" / "presets-by-id"
+
+
+def label_values(document, top=True):
+    """Every value of a "labels" or "unclipped" key of a preset, but the top level's "labels" (the
+    label map's file)."""
+    if isinstance(document, dict):
+        for key, value in document.items():
+            if key in ("labels", "unclipped") and not (top and key == "labels"):
+                yield value
+            else:
+                yield from label_values(value, top=False)
+    elif isinstance(document, list):
+        for item in document:
+            yield from label_values(item, top=False)
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_a_shipped_preset_names_its_labels_and_renders_byte_for_byte_as_its_form_by_id(name, ch2, aal,
+                                                                                      volclip_binary, tmp_path):
+    """The shipped presets name their labels (AAL's names, FreeSurfer's as alternatives) and render
+    Colin27 + AAL exactly as the same presets by ID (their form before they named labels)."""
+    shipped = REPO / "presets" / f"{name}.json"
+    values = list(label_values(json.loads(shipped.read_text())))
+    assert values, f"{name}: no labels"
+    for value in values:
+        items = value if isinstance(value, list) else value.split(",")
+        assert all(isinstance(item, str) and not item.strip()[:1].isdigit() for item in items), \
+            f"{name}: labels by ID: {value}"
+    pictures = []
+    for preset in (shipped, PRESETS_BY_ID / f"{name}.json"):
+        output = tmp_path / f"{preset.parent.name}-{name}.png"
+        run_cli(volclip_binary, "render", "--preset", preset, "--output", output)
+        pictures.append(output.read_bytes())
+    assert pictures[0] == pictures[1], f"{name}: the preset by name renders another picture than by ID"
+
+
+def test_a_label_name_no_label_has_is_one_line_naming_the_preset_the_key_and_the_closest(ch2, aal,
+                                                                                        volclip_binary,
+                                                                                        tmp_path):
+    preset = tmp_path / "misspelt.json"
+    preset.write_text((REPO / "presets" / "hippocampi-probe.json").read_text()
+                      .replace("Hippocampus_L|Left-Hippocampus", "Hipocampus_L|Left-Hipocampus"))
+    output = tmp_path / "misspelt.png"
+    result = subprocess.run([str(volclip_binary), "render", "--preset", str(preset), "--output", str(output)],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2, result.stderr
+    assert result.stderr.count("\n") == 1, result.stderr
+    assert result.stderr.startswith(f"volclip: {preset}: clip.objects[0].labels: "
+                                    "Hipocampus_L|Left-Hipocampus: no such label (closest: Hippocampus_L"), \
+        result.stderr
+    assert not output.exists()
+    # The same name given as a flag names the flag.
+    result = subprocess.run([str(volclip_binary), "render", "--preset", str(preset), "--clip-labels",
+                             "Hipocampus_L", "--output", str(output)], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2 and result.stderr.startswith("volclip: --clip-labels: Hipocampus_L: no such"), \
+        result.stderr
+
+
+def test_save_preset_portable_writes_names_that_render_the_same(ch2, aal, volclip_binary, tmp_path):
+    by_id = PRESETS_BY_ID / "hippocampi-focus-context.json"
+    first = tmp_path / "first.png"
+    portable = tmp_path / "portable.json"
+    run_cli(volclip_binary, "render", "--preset", by_id, "--size", "128x128", "--output", first,
+            "--save-preset", portable, "--portable")
+    document = json.loads(portable.read_text())
+    assert document["tags"]["labels"] == "Hippocampus_L,Hippocampus_R"
+    assert document["tags"]["styles"][0]["labels"] == "Hippocampus_L,Hippocampus_R"
+    assert document["fade"]["labels"] == "Hippocampus_L,Hippocampus_R"
+    again = tmp_path / "again.png"
+    run_cli(volclip_binary, "render", "--preset", portable, "--output", again)
+    assert again.read_bytes() == first.read_bytes()
+    # Without a label table there is nothing to name labels by; nothing is written.
+    result = subprocess.run([str(volclip_binary), "render", "--size", "64x64", "--output", str(tmp_path / "x.png"),
+                             "--save-preset", str(tmp_path / "x.json"), "--portable"],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2 and "--portable: there is no label map" in result.stderr, result.stderr
+    assert not (tmp_path / "x.png").exists() and not (tmp_path / "x.json").exists()

@@ -7,6 +7,7 @@ volclip_add_test(SceneTest
     NamesTest.cpp
     PresetTest.cpp
     PresetSpecTest.cpp
+    PortablePresetTest.cpp
     SceneBuilderTest.cpp
     SpecLayerTest.cpp
     LIBS volclip::scene nlohmann_json::nlohmann_json)

@@ -1,5 +1,6 @@
 #pragma once
 
+#include "volclip/io/LabelTable.h"
 #include "volclip/scene/SceneSpec.h"
 
 #include <filesystem>
@@ -38,5 +39,12 @@ std::string presetText(const SceneSpec& spec, const std::filesystem::path& prese
 /// an equal spec. Throws Error when it cannot be written (or presetText throws; nothing is
 /// written then).
 void savePreset(const SceneSpec& spec, const std::filesystem::path& presetFile);
+
+/// The spec with each label ID of its clip objects, tags, fading and camera frame given by its
+/// name in `table` instead, so that a preset of it fits any label map whose table has those
+/// names (`--save-preset --portable`). Throws Error naming `tableName` for an ID the table has
+/// no name for.
+SceneSpec portableSpec(const SceneSpec& spec, const io::LabelTable& table,
+                       const std::string& tableName);
 
 } // namespace volclip::scene

@@ -128,6 +128,8 @@ struct TagStyleSpec {
     std::optional<bool> visible;
     std::optional<bool> clipped;
     std::optional<TransferFunctionSpec> tf;
+    /// Names of the styled labels, beside `labels`, resolved like ClipObjectSpec::labelNames.
+    std::vector<std::string> labelNames;
     bool operator==(const TagStyleSpec&) const = default;
 };
 
@@ -139,7 +141,8 @@ struct TagSpec {
     std::vector<std::string> labelNames;
     Untagged untagged = Untagged::Shown;
     TagBoundaries boundaries = TagBoundaries::Smooth;
-    LabelIds unclipped; ///< tagged labels the clip objects leave alone
+    LabelIds unclipped;                      ///< tagged labels the clip objects leave alone
+    std::vector<std::string> unclippedNames; ///< names of more of them
     float opacity = 1.0f;
     std::vector<TagStyleSpec> styles;
     bool operator==(const TagSpec&) const = default;
@@ -148,10 +151,13 @@ struct TagSpec {
 /// Smooth fading (paper §7, focus + context): samples inside the focus labels keep their opacity;
 /// outside, it falls smoothly to the context weight over the width.
 struct FadeSpec {
-    LabelIds labels; ///< empty: no fading
+    LabelIds labels; ///< with labelNames empty too: no fading
     float widthMm = 15.0f;
     float context = 0.15f;
     int resolution = 128; ///< voxels along the fade field's longest side
+    /// Names of the focus labels, beside `labels`, resolved like ClipObjectSpec::labelNames.
+    std::vector<std::string> labelNames;
+    bool any() const { return !labels.empty() || !labelNames.empty(); }
     bool operator==(const FadeSpec&) const = default;
 };
 
@@ -177,6 +183,19 @@ struct OverlaySpec {
     bool operator==(const OverlaySpec&) const = default;
 };
 
+/// A camera framed on structures: the target and zoom that make their bounding box (world mm)
+/// fill the view with a margin, seen from the camera's azimuth and elevation, so that one preset
+/// frames a child's head and an adult's alike.
+struct CameraFrameSpec {
+    /// The structures (IDs and names of the label table); none: the whole volume.
+    LabelIds labels;
+    std::vector<std::string> labelNames;
+    /// The box's extent in the view, times this, fills the view's width or height: 1 touches.
+    double margin = 1.2;
+    bool volume() const { return labels.empty() && labelNames.empty(); }
+    bool operator==(const CameraFrameSpec&) const = default;
+};
+
 /// The orbit camera (render::OrbitCamera) about the volume's centre or a target.
 struct CameraSpec {
     double azimuthDeg = 0.0;
@@ -184,6 +203,8 @@ struct CameraSpec {
     double zoom = 1.0;
     glm::dvec3 viewUp{0.0, 0.0, 1.0};
     std::optional<glm::dvec3> targetMm; ///< world mm; default: the volume's centre
+    /// Sets the target and zoom when given (over targetMm and zoom).
+    std::optional<CameraFrameSpec> frame;
     bool operator==(const CameraSpec&) const = default;
 };
 

@@ -24,11 +24,13 @@ std::string formatLabelIds(std::vector<std::uint16_t> ids);
 std::vector<std::uint16_t> labelIdsByName(const std::string& names, const io::LabelTable& table,
                                           const std::string& flag = "--names");
 
-/// The ID of the label `name` in `table`: an exact match, else a case-insensitive one.
+/// The ID of the label `name` in `table`: an exact match, else a case-insensitive one. A name
+/// may list alternatives separated by '|' ("Left-Hippocampus|Hippocampus_L", FreeSurfer's and
+/// AAL's names): the first one the table has.
 std::optional<std::uint16_t> labelIdNamed(const std::string& name, const io::LabelTable& table);
 
 /// "Hipocampus_L: no such label (closest: Hippocampus_L, ...)": the five closest names of
-/// `table` by edit distance, for a name labelIdNamed does not find.
+/// `table` by edit distance (to the nearest alternative), for a name labelIdNamed does not find.
 std::string unknownLabelProblem(const std::string& name, const io::LabelTable& table);
 
 /// Throw volclip::Error when `ids` is empty or an ID does not occur in `labels` (the message
