@@ -45,11 +45,13 @@ add_library(volclip_cli STATIC
     cli/VoxelizeCommand.cpp
     cli/ExportCommand.cpp
     cli/MovieCommand.cpp
-    cli/MovieProgressBar.cpp
+    cli/ProgressBar.cpp
+    cli/Interrupt.cpp
+    cli/BatchCommand.cpp
 )
 target_include_directories(volclip_cli PUBLIC cli)
 target_link_libraries(volclip_cli
-    PUBLIC volclip_app_common volclip_annotation volclip::movie volclip::scene_gpu volclip::scene
+    PUBLIC volclip_app_common volclip_annotation volclip::movie volclip::batch volclip::scene_gpu volclip::scene
         volclip::render volclip::reference volclip::segmentation volclip::io CLI11::CLI11 nlohmann_json::nlohmann_json
     PRIVATE volclip_warnings)
 

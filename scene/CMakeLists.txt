@@ -7,6 +7,7 @@ add_library(volclip_scene
     src/Movie.cpp
     src/LabelSelection.cpp
     src/ImageInfo.cpp
+    src/StandardViews.cpp
 )
 add_library(volclip::scene ALIAS volclip_scene)
 target_include_directories(volclip_scene PUBLIC include)

@@ -9,6 +9,7 @@ volclip_packages=(
     xvfb xauth libxtst-dev mricron-data
     libgdcm-dev libopenjp2-7-dev python3-pydicom dicom3tools libgiftiio-dev
     python3-dev pybind11-dev python3-numpy python3-pytest python3-nibabel python3-matplotlib
+    python3-dask python3-distributed chromium
 )
 
 install_missing() {

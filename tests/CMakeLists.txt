@@ -89,6 +89,7 @@ add_subdirectory(unit/gl)           # GlGLTest
 add_subdirectory(unit/render)       # RenderTest, RenderGLTest (and SeededLeakGLTest)
 add_subdirectory(unit/reference)    # ReferenceTest
 add_subdirectory(unit/scene)        # SceneTest
+add_subdirectory(unit/batch)        # BatchTest
 add_subdirectory(unit/app)          # AppTest, AppGLTest
 add_subdirectory(cli)
 

@@ -20,6 +20,7 @@ CommandRunner addMeshCommand(CLI::App& root);
 CommandRunner addVoxelizeCommand(CLI::App& root);
 CommandRunner addExportCommand(CLI::App& root);
 CommandRunner addMovieCommand(CLI::App& root);
+CommandRunner addBatchCommand(CLI::App& root);
 
 /// Whether a window can be opened (an X or Wayland display is set).
 bool displayAvailable();

@@ -1,6 +1,7 @@
 #include "Annotation.h"
 #include "Commands.h"
-#include "MovieProgressBar.h"
+#include "Interrupt.h"
+#include "ProgressBar.h"
 #include "SceneFlags.h"
 
 #include "volclip/core/Error.h"
@@ -14,6 +15,7 @@
 #include "volclip/scene/Text.h"
 
 #include <csignal>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -23,43 +25,16 @@ namespace volclip::app {
 
 namespace {
 
-/// The signal that asked the movie to stop, 0 for none.
-volatile std::sig_atomic_t gInterrupted = 0;
-
-void onInterrupt(int signal)
+/// "120/360 frames  28.1 fps  8 s left".
+std::string progressText(const movie::MovieProgress& progress)
 {
-    // A second one (the frame rendering takes long): the process ends at once, as it would
-    // without the movie; the temporary is left to the system.
-    if (gInterrupted != 0) {
-        std::signal(signal, SIG_DFL);
-        std::raise(signal);
-        return;
-    }
-    gInterrupted = signal;
+    const double fps = progress.elapsedS > 0.0 ? progress.done / progress.elapsedS : 0.0;
+    char line[128];
+    std::snprintf(line, sizeof line, "%d/%d frames  %.1f fps  %.0f s left", progress.done,
+                  progress.frames, fps,
+                  std::ceil(secondsLeft(progress.done, progress.frames, progress.elapsedS)));
+    return line;
 }
-
-/// SIGINT (Ctrl-C) and SIGTERM set gInterrupted while this lives, instead of ending the process:
-/// the movie stops after its frame and removes its temporary.
-class InterruptGuard {
-public:
-    InterruptGuard()
-    {
-        gInterrupted = 0;
-        previousInt_ = std::signal(SIGINT, onInterrupt);
-        previousTerm_ = std::signal(SIGTERM, onInterrupt);
-    }
-    ~InterruptGuard()
-    {
-        std::signal(SIGINT, previousInt_);
-        std::signal(SIGTERM, previousTerm_);
-    }
-    InterruptGuard(const InterruptGuard&) = delete;
-    InterruptGuard& operator=(const InterruptGuard&) = delete;
-
-private:
-    void (*previousInt_)(int) = SIG_DFL;
-    void (*previousTerm_)(int) = SIG_DFL;
-};
 
 /// "A:B" (mm) -> (A, B).
 std::pair<double, double> parseRange(const std::string& text, const std::string& flag)
@@ -227,10 +202,10 @@ CommandRunner addMovieCommand(CLI::App& root)
             if (annotate != AnnotateMode::Off || !annotations.colourBars.empty())
                 annotateImage(image, annotations);
         };
-        MovieProgressBar bar(stderr, options->quiet);
+        ProgressBar bar(stderr, "movie", options->quiet);
         writing.progress = [&bar](const movie::MovieProgress& progress) {
-            bar.show(progress);
-            return gInterrupted == 0;
+            bar.show(progress.done, progress.frames, progressText(progress));
+            return interruptSignal() == 0;
         };
         try {
             InterruptGuard guard;
@@ -238,11 +213,11 @@ CommandRunner addMovieCommand(CLI::App& root)
         } catch (const scene::Cancelled&) {
             bar.end();
             std::fprintf(stderr, "volclip: movie: interrupted; no movie written\n");
-            return 128 + int(gInterrupted);
+            return 128 + interruptSignal();
         }
         bar.end();
         // After the last frame the movie is finished rather than thrown away.
-        if (gInterrupted != 0)
+        if (interruptSignal() != 0)
             warn("interrupted while the last frames were encoded: the movie is complete");
         if (rayCaster.clipPeelCapReached())
             warn("depth-peel stopped at its cap of " + std::to_string(built.clips.maxPeelLayers) +

@@ -1,31 +1,35 @@
 #pragma once
 
-#include "volclip/movie/MovieFrames.h"
-
 #include <cstdio>
 #include <string>
 
 namespace volclip::app {
 
-/// A movie's progress on a stream: frames done of all, frames per second and the time left. On
-/// a terminal one line redrawn in place; elsewhere (a log, a pipe) a plain line at each tenth of
-/// the movie. Quiet: nothing.
-class MovieProgressBar {
+/// Progress on a stream: "LABEL [####......] TEXT". On a terminal one line redrawn in place;
+/// elsewhere (a log, a pipe) a plain "LABEL: TEXT" line at each tenth of the work. Quiet:
+/// nothing.
+class ProgressBar {
 public:
-    MovieProgressBar(std::FILE* stream, bool quiet);
-    void show(const movie::MovieProgress& progress);
+    ProgressBar(std::FILE* stream, std::string label, bool quiet);
+    /// `done` of `total` steps; `text` says the rest ("120/360 frames  28.1 fps  8 s left").
+    void show(int done, int total, const std::string& text);
+    /// A line of its own above the bar (a failure to report): the bar is drawn again after it.
+    void print(const std::string& line);
     /// Ends the redrawn line (a terminal's), if one was drawn.
     void end();
 
-    /// "120/360 frames  28.1 fps  8 s left": the text of a progress.
-    static std::string text(const movie::MovieProgress& progress);
-
 private:
     std::FILE* stream_;
+    std::string label_;
     bool quiet_;
     bool terminal_;
     bool drawn_ = false;
     int lastTenth_ = -1;
+    std::string lastBar_;
 };
+
+/// The seconds left at the pace so far: `done` of `total` steps in `elapsedS`; 0 before the
+/// first step.
+double secondsLeft(int done, int total, double elapsedS);
 
 } // namespace volclip::app

@@ -85,9 +85,9 @@ int main(int argc, char** argv)
     std::vector<std::pair<CLI::App*, CommandRunner>> commands;
     // The commands of the command line's library, the viewer's and the benchmarks', in the
     // order --help lists them.
-    const AddCommand registered[] = {addInfoCommand, addRenderCommand,   addMovieCommand,
-                                     addMeshCommand, addVoxelizeCommand, addExportCommand,
-                                     addDemoCommand, addBenchCommand,    addViewCommand};
+    const AddCommand registered[] = {
+        addInfoCommand,     addRenderCommand, addMovieCommand, addBatchCommand, addMeshCommand,
+        addVoxelizeCommand, addExportCommand, addDemoCommand,  addBenchCommand, addViewCommand};
     for (const AddCommand add : registered) {
         CommandRunner runner = add(root);
         CLI::App* command = root.get_subcommands({}).back();

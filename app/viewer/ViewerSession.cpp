@@ -42,24 +42,6 @@ void viewAxes(const render::OrbitCamera& camera, glm::dvec3& right, glm::dvec3& 
 
 } // namespace
 
-const std::vector<std::string>& standardViewNames()
-{
-    static const std::vector<std::string> names{"anterior", "posterior", "left",
-                                                "right",    "superior",  "inferior"};
-    return names;
-}
-
-StandardView parseStandardView(const std::string& name)
-{
-    const auto& names = standardViewNames();
-    const auto found = std::find(names.begin(), names.end(), name);
-    if (found == names.end())
-        throw Error("view " + name +
-                    ": expected anterior, posterior, left, right, superior or "
-                    "inferior");
-    return StandardView(found - names.begin());
-}
-
 ViewerSession::ViewerSession(scene::SceneSpec spec, scene::Scene scene,
                              std::shared_ptr<scene::SceneBuilder> builder)
     : builder_(builder ? std::move(builder) : std::make_shared<scene::SceneBuilder>())
@@ -182,13 +164,11 @@ void ViewerSession::zoomBy(double factor)
 
 void ViewerSession::showStandardView(StandardView view)
 {
-    // Azimuth 0 looks from anterior; +90 from the patient's left (OrbitCamera). From above and
-    // below, anterior is up in the picture, as in 3D Slicer.
-    static constexpr double kAzimuth[] = {0.0, 180.0, 90.0, -90.0, 180.0, 0.0};
-    static constexpr double kElevation[] = {0.0, 0.0, 0.0, 0.0, 90.0, -90.0};
+    scene::CameraSpec side;
+    scene::applyStandardView(side, view);
     camera_.target = home_.target;
-    camera_.azimuthDeg = kAzimuth[int(view)];
-    camera_.elevationDeg = kElevation[int(view)];
+    camera_.azimuthDeg = side.azimuthDeg;
+    camera_.elevationDeg = side.elevationDeg;
     changed();
 }
 

@@ -10,6 +10,7 @@
 #include "ViewRenderer.h"
 
 #include "volclip/scene/Scene.h"
+#include "volclip/scene/StandardViews.h"
 #include "volclip/scene/SceneSpec.h"
 
 #include "volclip/io/DicomSeries.h"
@@ -35,10 +36,9 @@ class RayCaster;
 
 namespace volclip::app {
 
-/// The six views radiology and 3D Slicer offer: the camera looks at the patient from that side.
-enum class StandardView { Anterior, Posterior, Left, Right, Superior, Inferior };
-const std::vector<std::string>& standardViewNames();     ///< "anterior", ... in enum order
-StandardView parseStandardView(const std::string& name); ///< throws Error
+using scene::parseStandardView;
+using scene::StandardView;
+using scene::standardViewNames;
 
 /// What the viewer shows of one label: in the slices' overlay and, when tagged, in 3D with its
 /// own transfer function (paper §7).
