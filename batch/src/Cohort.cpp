@@ -237,6 +237,23 @@ bool naturalLess(const std::string& a, const std::string& b)
     return a < b;
 }
 
+/// A BIDS segmentation's table given once for the dataset, by the inheritance principle: for
+/// sub-01_desc-aseg_dseg.nii.gz with no sub-01_desc-aseg_dseg.tsv beside it, the dataset's
+/// desc-aseg_dseg.tsv (the entities but sub- and ses-). Empty when there is none.
+fs::path inheritedTable(const fs::path& dataset, const fs::path& dseg)
+{
+    std::string name = dseg.filename().string();
+    name = name.substr(0, name.size() - std::string(".nii.gz").size()) + ".tsv";
+    std::error_code error;
+    if (fs::exists(dseg.parent_path() / name, error)) return {}; // beside: found by the reader
+    std::string entities;
+    for (const std::string& part : splitAt(name, '_'))
+        if (part.rfind("sub-", 0) != 0 && part.rfind("ses-", 0) != 0)
+            entities += (entities.empty() ? "" : "_") + part;
+    const fs::path table = dataset / entities;
+    return fs::is_regular_file(table, error) ? table : fs::path{};
+}
+
 } // namespace
 
 std::vector<Subject> readManifest(const fs::path& csv)
@@ -326,9 +343,11 @@ std::vector<Subject> findBidsSubjects(const fs::path& folder)
                     subject.volume.empty())
                     subject.volume = subjectFolder / "mri" / name;
         }
-        if (const auto dseg = inSpace(filesEndingIn(subjectFolder, {"_dseg.nii.gz"}), space))
+        if (const auto dseg = inSpace(filesEndingIn(subjectFolder, {"_dseg.nii.gz"}), space)) {
             subject.labels = *dseg;
-        else if (const auto aseg = filesEndingIn(subjectFolder, {"aparc+aseg.mgz"}); !aseg.empty())
+            subject.labelTable = inheritedTable(folder, *dseg);
+        } else if (const auto aseg = filesEndingIn(subjectFolder, {"aparc+aseg.mgz"});
+                   !aseg.empty())
             subject.labels = aseg.front();
         if (subject.volume.empty())
             subject.problem = subjectFolder.string() +

@@ -9,6 +9,7 @@
 #include <cctype>
 #include <cstdlib>
 #include <cmath>
+#include <algorithm>
 #include <charconv>
 #include <fstream>
 #include <sstream>
@@ -135,6 +136,58 @@ LabelTable readNames(const fs::path& path)
     return table;
 }
 
+/// A BIDS segmentation's table (`*_dseg.tsv`): a header of tab-separated column names with
+/// `index` and `name` among them, `color` (#RRGGBB) optional, then one label per line.
+LabelTable readBidsTable(const fs::path& path)
+{
+    const std::vector<std::string> lines = readLines(path);
+    const auto fields = [](const std::string& line) {
+        std::vector<std::string> out;
+        std::size_t start = 0;
+        for (std::size_t tab = line.find('\t');; tab = line.find('\t', start)) {
+            out.push_back(detail::trim(line.substr(start, tab - start)));
+            if (tab == std::string::npos) break;
+            start = tab + 1;
+        }
+        return out;
+    };
+    std::size_t n = 0;
+    while (n < lines.size() && detail::trim(lines[n]).empty()) ++n;
+    if (n == lines.size()) detail::fail(path, "empty (expected a header: index, name, ...)");
+    const std::vector<std::string> header = fields(lines[n]);
+    const auto column = [&](const char* name) {
+        const auto at = std::find(header.begin(), header.end(), name);
+        return at == header.end() ? std::string::npos : std::size_t(at - header.begin());
+    };
+    const std::size_t index = column("index");
+    const std::size_t nameColumn = column("name");
+    const std::size_t colour = column("color");
+    if (index == std::string::npos || nameColumn == std::string::npos)
+        detail::fail(path, "line " + std::to_string(n + 1) +
+                               ": the header has no index and name columns (a BIDS dseg.tsv)");
+    LabelTable table;
+    for (++n; n < lines.size(); ++n) {
+        if (detail::trim(lines[n]).empty()) continue;
+        const std::vector<std::string> row = fields(lines[n]);
+        long id = 0;
+        if (row.size() != header.size() || !parseUnsigned(row[index], 65535, id) ||
+            row[nameColumn].empty())
+            badLine(path, n + 1, "index<TAB>name ... as the header says", lines[n]);
+        LabelEntry entry;
+        entry.name = row[nameColumn];
+        long rgb = 0;
+        if (colour != std::string::npos && row[colour].size() == 7 && row[colour][0] == '#') {
+            const char* digits = row[colour].data() + 1;
+            if (std::from_chars(digits, digits + 6, rgb, 16).ptr == digits + 6) {
+                entry.colour = glm::u8vec3((rgb >> 16) & 255, (rgb >> 8) & 255, rgb & 255);
+                entry.hasColour = true;
+            }
+        }
+        addEntry(table, id, std::move(entry), path, n + 1);
+    }
+    return table;
+}
+
 LabelTable readColours(const fs::path& path)
 {
     detail::requireRegularFile(path);
@@ -210,6 +263,8 @@ TableFiles tableFilesBeside(const fs::path& labelMapPath)
         nameFiles.push_back(fs::path(stem) += ".txt");
         colourFiles.push_back(fs::path(stem) += ".lut");
     }
+    // BIDS: sub-01_dseg.nii.gz -> sub-01_dseg.tsv.
+    nameFiles.push_back(fs::path(stems.back()) += ".tsv");
     for (const fs::path& stem : stems) nameFiles.push_back(fs::path(stem) += ".ctbl");
     nameFiles.push_back(fs::path(stems.back()) += "_ColorTable.ctbl");
     return {firstExisting(labelMapPath, nameFiles), firstExisting(labelMapPath, colourFiles)};
@@ -248,6 +303,7 @@ LabelTable readLabelTable(const fs::path& path)
     const std::string extension = detail::toLower(path.extension().string());
     if (extension == ".lut") return readColours(path);
     detail::requireRegularFile(path);
+    if (extension == ".tsv") return readBidsTable(path);
     return readNames(path);
 }
 
@@ -267,7 +323,7 @@ std::optional<LabelTable> findLabelTableBeside(const fs::path& labelMapPath)
         return std::nullopt;
     }
     if (!namesPath) return readColours(*coloursPath);
-    LabelTable table = readNames(*namesPath);
+    LabelTable table = readLabelTable(*namesPath);
     if (coloursPath) {
         const LabelTable colours = readColours(*coloursPath);
         for (auto& [id, entry] : table.entries) {

@@ -227,9 +227,12 @@ TEST(CohortTest, ABidsFolderGivesEachSubjectsT1wAndSegmentation)
     touch(dir / "sub-02/mri/T1.mgz");
     touch(dir / "sub-02/mri/aparc+aseg.mgz");
     touch(dir / "sub-10/anat/sub-10_T1w.nii.gz");
+    touch(dir / "sub-11/anat/sub-11_T1w.nii.gz");
+    touch(dir / "sub-11/anat/sub-11_desc-aseg_dseg.nii.gz");
+    touch(dir / "desc-aseg_dseg.tsv", "index\tname\n17\tLeft-Hippocampus\n");
     touch(dir / "dataset_description.json");
     const std::vector<Subject> subjects = batch::findBidsSubjects(dir);
-    ASSERT_EQ(subjects.size(), 3u);
+    ASSERT_EQ(subjects.size(), 4u);
     EXPECT_EQ(subjects[0].id, "sub-01");
     EXPECT_EQ(subjects[0].volume.filename(), "sub-01_desc-preproc_T1w.nii.gz");
     EXPECT_EQ(subjects[0].labels.filename(), "sub-01_dseg.nii.gz");
@@ -238,6 +241,9 @@ TEST(CohortTest, ABidsFolderGivesEachSubjectsT1wAndSegmentation)
     EXPECT_TRUE(subjects[1].problem.empty());
     EXPECT_EQ(subjects[2].id, "sub-10");
     EXPECT_NE(subjects[2].problem.find("no segmentation"), std::string::npos);
+    // The dataset's table for every subject's segmentation of that kind (BIDS inheritance).
+    EXPECT_EQ(subjects[3].labelTable, dir / "desc-aseg_dseg.tsv");
+    EXPECT_TRUE(subjects[0].labelTable.empty());
     EXPECT_THROW(batch::findBidsSubjects(dir / "sub-01"), Error);
 }
 

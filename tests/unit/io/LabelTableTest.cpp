@@ -64,6 +64,26 @@ TEST(LabelTableTest, FreeSurferLinesCarryColours)
     EXPECT_EQ(table.entries.at(17).colour, glm::u8vec3(220, 216, 20));
 }
 
+TEST(LabelTableTest, ABidsSegmentationTableIsFoundBesideItsLabelMapAndRead)
+{
+    const auto dir = scratchDir("LabelBids");
+    writeText(dir / "sub-01_dseg.tsv", "index\tname\tabbreviation\tcolor\n"
+                                       "17\tLeft-Hippocampus\tLHip\t#dcd814\n"
+                                       "53\tRight Hippocampus\tRHip\tn/a\n");
+    writeText(dir / "sub-01_dseg.nii.gz", "");
+    const auto found = io::findLabelTableBeside(dir / "sub-01_dseg.nii.gz");
+    ASSERT_TRUE(found.has_value());
+    ASSERT_EQ(found->entries.size(), 2u);
+    EXPECT_EQ(found->entries.at(17).name, "Left-Hippocampus");
+    EXPECT_EQ(found->entries.at(17).colour, glm::u8vec3(220, 216, 20));
+    EXPECT_EQ(found->entries.at(53).name, "Right Hippocampus"); // a field may hold blanks
+    EXPECT_FALSE(found->entries.at(53).hasColour);
+    writeText(dir / "bad.tsv", "id\tlabel\n1\tA\n");
+    EXPECT_THROW(io::readLabelTable(dir / "bad.tsv"), Error);
+    writeText(dir / "short.tsv", "index\tname\n1\n");
+    EXPECT_THROW(io::readLabelTable(dir / "short.tsv"), Error);
+}
+
 TEST(LabelTableTest, MalformedLineNamesFileAndLine)
 {
     const auto dir = scratchDir("LabelMalformed");

@@ -29,15 +29,16 @@ glm::vec3 paletteColour(std::uint16_t id);
 
 /// Read a label table: mricron names (.txt: "ID Name [group]" lines), FreeSurfer (*LUT.txt) and
 /// 3D Slicer (.ctbl) colour tables ("ID Name R G B A"), ITK-SNAP label descriptions
-/// (IDX R G B A VIS MSH "LABEL"), or a mricron colour lookup table (.lut: binary 768 bytes,
-/// 256 R then 256 G then 256 B; or text "ID R G B"). Throws Error naming the file on bad input,
-/// including an ID listed twice.
+/// (IDX R G B A VIS MSH "LABEL"), a BIDS segmentation table (.tsv: a header naming `index`,
+/// `name` and optionally `color` #RRGGBB, tab-separated), or a mricron colour lookup table
+/// (.lut: binary 768 bytes, 256 R then 256 G then 256 B; or text "ID R G B"). Throws Error naming
+/// the file on bad input, including an ID listed twice.
 LabelTable readLabelTable(const std::filesystem::path& path);
 
 /// The label table that sits beside a label map (aal.nii.gz -> aal.nii.txt names merged with
-/// aal.nii.lut colours; then aal.txt/aal.lut; then 3D Slicer colour tables aal.nii.ctbl,
-/// aal.ctbl, aal_ColorTable.ctbl), if any. For a 3D Slicer segmentation (.seg.nrrd): the
-/// segments' names and colours from its header. For a FreeSurfer label map (.mgz, .mgh,
+/// aal.nii.lut colours; then aal.txt/aal.lut; then BIDS's aal.tsv; then 3D Slicer colour tables
+/// aal.nii.ctbl, aal.ctbl, aal_ColorTable.ctbl), if any. For a 3D Slicer segmentation (.seg.nrrd):
+/// the segments' names and colours from its header. For a FreeSurfer label map (.mgz, .mgh,
 /// .mgh.gz) with no table beside it: freeSurferColourLut() when there is one.
 std::optional<LabelTable> findLabelTableBeside(const std::filesystem::path& labelMapPath);
 
