@@ -476,6 +476,24 @@ std::uint16_t labelIdFrom(const py::handle& key, const io::LabelTable* table,
 // ---------------------------------------------------------------------------------------------
 // Progress
 
+bool SignalCheck::raised()
+{
+    if (error_) return true;
+    py::gil_scoped_acquire gil;
+    if (PyErr_CheckSignals() == 0) return false;
+    error_ = std::make_unique<py::error_already_set>();
+    return true;
+}
+
+void SignalCheck::rethrowIfRaised()
+{
+    if (error_) {
+        py::error_already_set error = std::move(*error_);
+        error_.reset();
+        throw error;
+    }
+}
+
 ProgressBridge::ProgressBridge(py::object callback) : callback_(std::move(callback))
 {
     if (!callback_.is_none() && !PyCallable_Check(callback_.ptr()))
@@ -487,10 +505,11 @@ ProgressBridge::~ProgressBridge() = default;
 void ProgressBridge::report(std::string_view stage, double fraction)
 {
     if (cancel_.load()) throw scene::Cancelled();
-    if (callback_.is_none()) return;
     py::gil_scoped_acquire gil;
     try {
-        callback_(std::string(stage), fraction);
+        // Ctrl-C stops the build at its next report, with or without a callback.
+        if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+        if (!callback_.is_none()) callback_(std::string(stage), fraction);
     } catch (py::error_already_set& e) {
         error_ = std::make_unique<py::error_already_set>(std::move(e));
         cancel_.store(true);
@@ -502,10 +521,7 @@ scene::Progress ProgressBridge::progress()
 {
     scene::Progress progress;
     progress.cancel = &cancel_;
-    if (!callback_.is_none())
-        progress.report = [this](std::string_view stage, double fraction) {
-            report(stage, fraction);
-        };
+    progress.report = [this](std::string_view stage, double fraction) { report(stage, fraction); };
     return progress;
 }
 

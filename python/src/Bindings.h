@@ -122,9 +122,24 @@ py::tuple meshArrays(const io::Mesh& mesh);
 // ---------------------------------------------------------------------------------------------
 // Progress
 
-/// A Python progress callback for a build running without the GIL: each report takes the GIL
-/// and calls it; an exception it raises cancels the build (scene::Cancelled) and is raised again
-/// by rethrowIfFailed() once the GIL is back.
+/// Python's signal handlers (Ctrl-C's KeyboardInterrupt) for work running without the GIL:
+/// raised() takes the GIL and runs the handlers of the signals that arrived; an exception one
+/// raises is kept, and raised again by rethrowIfRaised() once the GIL is back.
+class SignalCheck {
+public:
+    /// Without the GIL: whether a handler raised, now or at an earlier check.
+    bool raised();
+    /// With the GIL: raise the handler's exception, if one raised.
+    void rethrowIfRaised();
+
+private:
+    std::unique_ptr<py::error_already_set> error_;
+};
+
+/// A Python progress callback for a build running without the GIL: each report takes the GIL,
+/// runs the handlers of signals that arrived (Ctrl-C) and calls the callback, if any; an
+/// exception either raises cancels the build (scene::Cancelled) and is raised again by
+/// rethrowIfFailed() once the GIL is back.
 class ProgressBridge {
 public:
     explicit ProgressBridge(py::object callback);

@@ -92,10 +92,16 @@ void addSegmentationFunctions(py::module_& m)
                 bridge.report("surface", 0.1);
                 segmentation::SurfaceOptions options;
                 options.smoothIterations = smooth;
+                // Between its steps too, so that Ctrl-C (checked at each report) stops it soon.
+                options.progress = [&](double fraction) {
+                    bridge.report("surface", 0.1 + 0.6 * fraction);
+                };
                 mesh = segmentation::surfaceFromMask(mask, options);
                 if (decimate < 1.0) {
                     bridge.report("decimating", 0.7);
-                    mesh = segmentation::decimateMesh(mesh, decimate);
+                    mesh = segmentation::decimateMesh(mesh, decimate, [&](double fraction) {
+                        bridge.report("decimating", 0.7 + 0.3 * fraction);
+                    });
                 }
                 bridge.report("done", 1.0);
             } catch (const scene::Cancelled&) {

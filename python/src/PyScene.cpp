@@ -14,11 +14,28 @@ namespace volclip::python {
 
 PyScene::~PyScene()
 {
-    // Called with the GIL (a render never waits for it while it holds the GL mutex).
     if (rayCaster) {
+        // Called with the GIL, which a banded render takes between its bands while it holds
+        // the GL mutex: wait for the mutex without it.
+        std::optional<py::gil_scoped_release> release;
+        if (PyGILState_Check()) release.emplace();
         GlLock gl;
         rayCaster.reset();
     }
+}
+
+std::atomic<int>& lastRenderBands()
+{
+    static std::atomic<int> bands{0};
+    return bands;
+}
+
+std::atomic<std::int64_t>& renderBandPixels()
+{
+    // llvmpipe draws about a million pixels a second on two cores: a band of 2^18 pixels
+    // (64 rows of a 4096-wide picture) takes a quarter of a second or less there.
+    static std::atomic<std::int64_t> pixels{std::int64_t(1) << 18};
+    return pixels;
 }
 
 scene::SceneSpec PyScene::currentSpec() const
@@ -171,9 +188,30 @@ io::Image PyScene::renderNow(bool gpu, bool& peelCapReached,
              built.fade, reference::ReferenceClipping::AsTechniques, built.overlays});
     GlLock gl;
     readyRayCaster(0, uploadWarnings);
-    io::Image image = rayCaster->render(built.camera, built.settings);
+    const glm::ivec2 size = built.settings.size;
+    const std::int64_t bandPixels = renderBandPixels().load();
+    std::optional<io::Image> image;
+    lastRenderBands() = 1;
+    if (bandPixels <= 0 || std::int64_t(size.x) * size.y <= 4 * bandPixels) {
+        image = rayCaster->render(built.camera, built.settings);
+    } else {
+        // A large picture is drawn in bands, each waited for, with Python's signal handlers run
+        // between them, so that Ctrl-C stops it within a band's time. The GIL is taken with the
+        // GL mutex held: nothing waits for that mutex with the GIL (~PyScene gives it up).
+        const int rows = int(std::max<std::int64_t>(4, bandPixels / size.x));
+        render::DrawInBands bands;
+        bands.firstRows = rows;
+        bands.afterBand = [&](int, int) {
+            glFinish();
+            if (signals.raised()) return 0;
+            ++lastRenderBands();
+            return rows;
+        };
+        image = rayCaster->render(built.camera, built.settings, bands);
+        if (!image) throw scene::Cancelled();
+    }
     peelCapReached = peelCapReached || rayCaster->clipPeelCapReached();
-    return image;
+    return std::move(*image);
 }
 
 bool PyScene::readyRayCaster(std::uint64_t owner, std::vector<std::string>& uploadWarnings)
@@ -329,7 +367,7 @@ std::vector<io::Image> renderViews(PyScene& s, const View& view,
     bool peelCap = false;
     std::vector<std::string> uploadWarnings;
     int maxPeelLayers = 0;
-    {
+    try {
         py::gil_scoped_release release;
         std::lock_guard lock(s.mutex);
         s.requireOpen();
@@ -348,6 +386,10 @@ std::vector<io::Image> renderViews(PyScene& s, const View& view,
         s.lastSpec = spec;
         s.rendered = true;
         maxPeelLayers = s.built.clips.maxPeelLayers;
+    } catch (const scene::Cancelled&) {
+        // A signal handler's exception (KeyboardInterrupt) stopped a banded render.
+        s.signals.rethrowIfRaised();
+        throw;
     }
     warnAll(uploadWarnings);
     if (peelCap)

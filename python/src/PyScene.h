@@ -49,6 +49,8 @@ public:
     /// What the ray caster's clip set and tags are set for: 0 a render, else a movie's own number
     /// (newMovieOwner).
     std::uint64_t rayCasterOwner = 0;
+    /// Ctrl-C during a banded render (with the scene's mutex).
+    SignalCheck signals;
     scene::SceneSpec lastSpec; ///< of the last render: what save_preset saves
     bool rendered = false;
 
@@ -99,6 +101,13 @@ auto lockedRead(PyScene& s, Read read)
     s.requireOpen();
     return read();
 }
+
+/// A GPU render of more than 4 times this many pixels is drawn in bands of about this many,
+/// with a check for signals (Ctrl-C) between them; 0 or less: never in bands. A picture drawn in
+/// bands is the picture drawn whole, byte for byte.
+std::atomic<std::int64_t>& renderBandPixels();
+/// The bands the last GPU render drew (1: drawn whole), for the tests.
+std::atomic<int>& lastRenderBands();
 
 /// The camera and render settings of a render() call laid over the scene's spec.
 struct View {

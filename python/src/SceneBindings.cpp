@@ -370,7 +370,10 @@ background: (r, g, b) in 0..1 or "#rrggbb".
 renderer: "gpu" (the ray caster, on the module's one headless EGL context) or "reference"
 (the CPU reference renderer: slow, for checks).
 
-Runs without the GIL; renders from several threads take turns on the one context.
+Runs without the GIL; renders from several threads take turns on the one context. A large
+GPU render is drawn in bands of rows, with Python's signal handlers run between them, so that
+Ctrl-C (KeyboardInterrupt) stops it within a fraction of a second; the bands give the picture
+drawn whole, byte for byte.
 )doc")
         .def(
             "render_turntable",
@@ -587,6 +590,14 @@ are issued as UserWarning. Bad input raises volclip.Error with the command line'
 naming the argument ("clips[1]: ..."). close() (or a `with` block) frees the GPU objects;
 a closed scene raises volclip.Error "the scene is closed".
 )doc");
+    m.def(
+        "_render_band_pixels",
+        [](std::int64_t pixels) { return renderBandPixels().exchange(pixels); }, py::arg("pixels"),
+        "For the tests: GPU renders of more than 4 * pixels are drawn in bands of about that many "
+        "pixels, with a check for Ctrl-C between them (0: never in bands). Returns the old value.");
+    m.def(
+        "_last_render_bands", [] { return lastRenderBands().load(); },
+        "For the tests: the bands of rows the last GPU render drew (1: drawn whole).");
     addSceneConstruction(sceneClass);
     addSceneRendering(sceneClass);
     addSceneMovies(sceneClass);

@@ -536,6 +536,19 @@ io::Image RayCaster::render(const OrbitCamera& camera, const RenderSettings& set
     return image;
 }
 
+std::optional<io::Image> RayCaster::render(const OrbitCamera& camera,
+                                           const RenderSettings& settings, const DrawInBands& bands)
+{
+    impl_->bindOffscreenTarget(settings.size);
+    const bool completed =
+        impl_->draw(camera, settings, {0, 0, settings.size.x, settings.size.y}, bands);
+    std::optional<io::Image> image;
+    if (completed) image = gl::readPixels(settings.size);
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    gl::throwOnGlError("rendering the volume");
+    return image;
+}
+
 void RayCaster::renderAndWait(const OrbitCamera& camera, const RenderSettings& settings)
 {
     impl_->bindOffscreenTarget(settings.size);

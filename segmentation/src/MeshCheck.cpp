@@ -7,11 +7,14 @@
 #include <OpenMesh/Tools/Decimater/DecimaterT.hh>
 #include <OpenMesh/Tools/Decimater/ModNormalFlippingT.hh>
 #include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
+#include <OpenMesh/Tools/Decimater/Observer.hh>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <exception>
+#include <functional>
 #include <limits>
 #include <numeric>
 #include <string>
@@ -419,7 +422,45 @@ void requireClosedManifold(const io::Mesh& mesh, const std::string& name)
             std::to_string(topology.degenerateTriangles) + " degenerate triangles)");
 }
 
-io::Mesh decimateMesh(const io::Mesh& mesh, double keepFraction)
+namespace {
+
+/// The decimater's progress as a fraction of the collapses it has to make; an exception of the
+/// callback asks the decimater to stop (OpenMesh's code is not left by an exception) and is
+/// kept, to be thrown once it has.
+class DecimationProgress : public OpenMesh::Decimater::Observer {
+public:
+    DecimationProgress(const std::function<void(double)>& report, std::size_t collapses)
+        : Observer(2048), report_(report), collapses_(std::max<std::size_t>(1, collapses))
+    {
+    }
+
+    void notify(std::size_t step) override
+    {
+        if (error_) return;
+        try {
+            report_(std::min(1.0, double(step) / double(collapses_)));
+        } catch (...) {
+            error_ = std::current_exception();
+        }
+    }
+
+    bool abort() const override { return error_ != nullptr; }
+
+    void rethrow() const
+    {
+        if (error_) std::rethrow_exception(error_);
+    }
+
+private:
+    const std::function<void(double)>& report_;
+    std::size_t collapses_;
+    std::exception_ptr error_;
+};
+
+} // namespace
+
+io::Mesh decimateMesh(const io::Mesh& mesh, double keepFraction,
+                      const std::function<void(double fraction)>& progress)
 {
     VOLCLIP_CHECK(keepFraction > 0.0);
     if (keepFraction >= 1.0 || mesh.triangles.empty()) return mesh;
@@ -435,6 +476,7 @@ io::Mesh decimateMesh(const io::Mesh& mesh, double keepFraction)
         // Collapsing edges needs a halfedge structure, which only a 2-manifold mesh has.
         if (!face.is_valid()) throw Error("cannot decimate a mesh that is not 2-manifold");
     }
+    if (progress) progress(0.0);
     // The normal flipping module compares face normals before and after each collapse.
     om.request_face_normals();
     om.update_face_normals();
@@ -447,9 +489,17 @@ io::Mesh decimateMesh(const io::Mesh& mesh, double keepFraction)
     // A flipped triangle would fold the surface through itself and spoil the inside test.
     decimater.add(normalFlipping);
     decimater.initialize();
+    if (progress) progress(0.0);
     const auto targetTriangles = std::max<std::size_t>(
         4, std::size_t(std::lround(keepFraction * double(mesh.triangles.size()))));
+    // A collapse of a closed mesh removes two triangles.
+    const std::size_t collapses =
+        mesh.triangles.size() > targetTriangles ? (mesh.triangles.size() - targetTriangles) / 2 : 0;
+    DecimationProgress observer(progress, collapses);
+    if (progress) decimater.set_observer(&observer);
     decimater.decimate_to_faces(0, targetTriangles);
+    decimater.set_observer(nullptr);
+    observer.rethrow();
     om.garbage_collection();
 
     io::Mesh result;

@@ -76,9 +76,16 @@ io::Mesh surfaceFromMask(const Mask& mask, const SurfaceOptions& options)
     if (glm::any(glm::greaterThan(min, max)))
         throw Error("label selection is empty: no voxel to make a surface of");
 
+    const auto report = [&](double fraction) {
+        if (options.progress) options.progress(fraction);
+    };
     glm::ivec3 origin;
     const vtkSmartPointer<vtkImageData> image = croppedImage(mask, min, max, origin);
+    report(0.05);
 
+    // The shares of the whole: about what each part takes of a label map's surface. VTK 9.1's
+    // flying edges and windowed-sinc filters report no progress of their own.
+    const double contoured = options.smoothIterations > 0 ? 0.3 : 0.9;
     vtkNew<vtkDiscreteFlyingEdges3D> contour;
     contour->SetInputData(image);
     contour->SetValue(0, 1.0);
@@ -87,6 +94,7 @@ io::Mesh surfaceFromMask(const Mask& mask, const SurfaceOptions& options)
     contour->ComputeScalarsOff();
     contour->Update();
     vtkSmartPointer<vtkPolyData> surface = contour->GetOutput();
+    report(contoured);
 
     if (options.smoothIterations > 0) {
         vtkNew<vtkWindowedSincPolyDataFilter> smoother;
@@ -101,6 +109,7 @@ io::Mesh surfaceFromMask(const Mask& mask, const SurfaceOptions& options)
         smoother->NonManifoldSmoothingOn();
         smoother->Update();
         surface = smoother->GetOutput();
+        report(0.9);
     }
 
     io::Mesh mesh;

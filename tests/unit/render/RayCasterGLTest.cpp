@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include <iostream>
+#include <optional>
 
 using namespace volclip;
 using namespace volclip::render;
@@ -131,6 +132,39 @@ TEST_F(RayCasterGLTest, EmptySpaceSkippingLeavesThePictureAsItIs)
     const auto [gpu, cpu] = renderBoth(volume, tf, scene.camera, scene.settings);
     EXPECT_GT(test::coverage(cpu), 0.02);
     VOLCLIP_EXPECT_IMAGES_CLOSE("empty-space-skipping", gpu, cpu, test::kRoundingOnly);
+}
+
+TEST_F(RayCasterGLTest, ARenderInBandsIsTheWholeRenderByteForByte)
+{
+    // An odd size, so that the last band is short and the bands' edges (multiples of 4 rows)
+    // fall inside the phantom.
+    PhantomScene scene;
+    scene.settings.size = {131, 101};
+    RayCaster rayCaster(scene.phantom.volume);
+    rayCaster.setTransferFunction(transferFunctionPreset("mr-default", scene.window));
+    const io::Image whole = rayCaster.render(scene.camera, scene.settings);
+    int bands = 1;
+    const std::optional<io::Image> banded =
+        rayCaster.render(scene.camera, scene.settings, DrawInBands{8, [&](int rowsDone, int rows) {
+                                                                       EXPECT_LT(rowsDone, rows);
+                                                                       ++bands;
+                                                                       return 12;
+                                                                   }});
+    ASSERT_TRUE(banded.has_value());
+    EXPECT_GE(bands, 8);
+    EXPECT_GT(test::coverage(whole), 0.12);
+    EXPECT_TRUE(banded->rgba == whole.rgba) << "the bands drew another picture";
+
+    // A band's callback that stops the frame: no picture, and the next render is whole again.
+    int calls = 0;
+    const std::optional<io::Image> stopped =
+        rayCaster.render(scene.camera, scene.settings, DrawInBands{8, [&](int, int) {
+                                                                       ++calls;
+                                                                       return 0;
+                                                                   }});
+    EXPECT_FALSE(stopped.has_value());
+    EXPECT_EQ(calls, 1);
+    EXPECT_TRUE(rayCaster.render(scene.camera, scene.settings).rgba == whole.rgba);
 }
 
 TEST_F(RayCasterGLTest, Colin27MatchesTheReference)

@@ -104,7 +104,7 @@ TEST(SurfaceTest, MirroredGridStillGivesAnOutwardMesh)
         for (int j = 4; j < 12; ++j)
             for (int i = 3; i < 9; ++i) box.inside[grid.index(i, j, k)] = 1;
 
-    for (const segmentation::SurfaceOptions options :
+    for (const segmentation::SurfaceOptions& options :
          {segmentation::SurfaceOptions{0, 0.1}, segmentation::SurfaceOptions{}}) {
         const io::Mesh mesh = segmentation::surfaceFromMask(box, options);
         const segmentation::MeshReport report = segmentation::checkMesh(mesh);

@@ -20,6 +20,7 @@
 #include <cstddef>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -115,6 +116,11 @@ public:
 
     /// Render offscreen at settings.size and read the picture back.
     io::Image render(const OrbitCamera& camera, const RenderSettings& settings);
+    /// The same drawn in bands of rows (draw with DrawInBands), so that a caller can wait for
+    /// each band and stop a long frame between them: the picture render() gives, byte for
+    /// byte, or nothing when `bands.afterBand` left the frame unfinished.
+    std::optional<io::Image> render(const OrbitCamera& camera, const RenderSettings& settings,
+                                    const DrawInBands& bands);
 
     /// Render offscreen without reading back, and wait until the GPU has finished (for timing).
     void renderAndWait(const OrbitCamera& camera, const RenderSettings& settings);

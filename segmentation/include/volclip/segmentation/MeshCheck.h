@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 
 namespace volclip::segmentation {
@@ -73,7 +74,10 @@ SelfIntersections countSelfIntersections(const io::Mesh& mesh,
 void requireClosedManifold(const io::Mesh& mesh, const std::string& name);
 
 /// Quadric decimation (OpenMesh) keeping about `keepFraction` of the triangles, without
-/// opening the mesh. keepFraction >= 1 returns the mesh as it is.
-io::Mesh decimateMesh(const io::Mesh& mesh, double keepFraction);
+/// opening the mesh. keepFraction >= 1 returns the mesh as it is. `progress`, if given, is
+/// called every few thousand collapses with the fraction done (0..1, increasing); what it
+/// throws stops the decimation (at a consistent state of OpenMesh's) and is thrown from here.
+io::Mesh decimateMesh(const io::Mesh& mesh, double keepFraction,
+                      const std::function<void(double fraction)>& progress = {});
 
 } // namespace volclip::segmentation

@@ -3,6 +3,8 @@
 #include "volclip/io/Mesh.h"
 #include "volclip/segmentation/Mask.h"
 
+#include <functional>
+
 namespace volclip::segmentation {
 
 struct SurfaceOptions {
@@ -10,6 +12,10 @@ struct SurfaceOptions {
     int smoothIterations = 20;
     /// Windowed-sinc pass band (smaller smooths more).
     double passBand = 0.1;
+    /// Called between the steps (cropping, contouring, smoothing, the mesh's arrays) with the
+    /// fraction done (0..1, increasing), from the calling thread; what it throws stops the
+    /// surface and comes out of surfaceFromMask.
+    std::function<void(double fraction)> progress;
 };
 
 /// The boundary surface of a mask in world mm: discrete flying edges on the mask padded by two
