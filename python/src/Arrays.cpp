@@ -473,6 +473,54 @@ std::uint16_t labelIdFrom(const py::handle& key, const io::LabelTable* table,
     return ids.front();
 }
 
+void requireLabelsPresent(const std::vector<std::uint16_t>& ids, const PyLabelMap& labels,
+                          const std::string& what)
+{
+    if (ids.empty()) throw Error(what + ": the label selection is empty");
+    std::vector<std::uint16_t> present;
+    {
+        py::gil_scoped_release release;
+        present = labels.map->distinctLabels();
+    }
+    std::vector<std::uint16_t> absent;
+    for (std::uint16_t id : ids)
+        if (!std::binary_search(present.begin(), present.end(), id)) absent.push_back(id);
+    if (absent.empty()) return;
+    const io::LabelTable* table = labels.tableOrNull();
+    const auto named = [&](std::uint16_t id) {
+        std::string text = std::to_string(id);
+        if (table) {
+            const auto entry = table->entries.find(id);
+            if (entry != table->entries.end() && !entry->second.name.empty())
+                text += " " + entry->second.name;
+        }
+        return text;
+    };
+    std::string hint;
+    if (present.empty()) {
+        hint = "it has no labels";
+    } else {
+        std::string ranges = segmentation::formatLabelIds(present);
+        if (ranges.size() > 80) ranges = ranges.substr(0, ranges.rfind(',', 80)) + ",...";
+        hint = "its " + std::to_string(present.size()) + " labels: " + ranges;
+        // Beside an id among the present ones, its neighbours by id, with their names; past
+        // the ends, the ranges say it all.
+        const std::uint16_t first = absent.front();
+        if (first > present.front() && first < present.back()) {
+            const auto above = std::upper_bound(present.begin(), present.end(), first);
+            hint += "; nearest: " + named(*(above - 1)) + ", " + named(*above);
+        }
+        if (table && absent.size() == 1) {
+            const auto entry = table->entries.find(first);
+            if (entry != table->entries.end() && !entry->second.name.empty())
+                hint += "; the label table names " + std::to_string(first) + " " +
+                        entry->second.name + ", but no voxel has it";
+        }
+    }
+    throw Error(what + ": label " + segmentation::formatLabelIds(absent) + " not present in " +
+                labels.name + " (" + hint + ")");
+}
+
 // ---------------------------------------------------------------------------------------------
 // Progress
 

@@ -200,6 +200,11 @@ LabelChoice labelChoiceFrom(const py::handle& object, const std::string& what, b
 /// `what` when there is no table or a name is not in it). "all" gives an empty list.
 std::vector<std::uint16_t> resolveLabels(const LabelChoice& choice, const io::LabelTable* table,
                                          const std::string& labelsName, const std::string& what);
+/// Error "WHAT: label 999 not present in NAME (its 116 labels: 1-116; ...)" unless every id
+/// occurs in the map: the hint gives the ids present as ranges, and for an id among them the
+/// nearest present ids with their names.
+void requireLabelsPresent(const std::vector<std::uint16_t>& ids, const PyLabelMap& labels,
+                          const std::string& what);
 /// One label id from a Python key (an int 1..65535, or a name through the table, null: none).
 std::uint16_t labelIdFrom(const py::handle& key, const io::LabelTable* table,
                           const std::string& labelsName, const std::string& what);

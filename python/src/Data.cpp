@@ -32,6 +32,20 @@ py::array arrayArgument(const py::object& object, const std::string& what)
                          std::string(py::str(py::type::handle_of(object).attr("__name__"))));
 }
 
+/// A key of LabelMap.from_array's names= or colours=: a label id, which the new map's table is
+/// made from (there is no table yet to look a name up in).
+std::uint16_t idKeyFrom(const py::handle& key, const std::string& labelsName,
+                        const std::string& what)
+{
+    if (!PyIndex_Check(key.ptr()) || PyBool_Check(key.ptr()))
+        throw py::type_error(
+            what + ": the keys are label ids (ints 1..65535) of the array, got " +
+            std::string(py::repr(key)) + " (" +
+            py::str(py::type::handle_of(key).attr("__name__")).cast<std::string>() +
+            "): {id: " + (what == "names" ? "name" : "colour") + "}");
+    return labelIdFrom(key, nullptr, labelsName, what);
+}
+
 void warn(const std::string& message)
 {
     if (PyErr_WarnEx(PyExc_UserWarning, oneLine(message).c_str(), 2) < 0)
@@ -225,7 +239,7 @@ LabelMap.from_array(int_array, affine, names, colours).
                         if (!py::isinstance<py::dict>(names))
                             throw py::type_error("names: expected a dict {id: name}");
                         for (const auto& [key, value] : names.cast<py::dict>()) {
-                            const std::uint16_t id = labelIdFrom(key, nullptr, out->name, "names");
+                            const std::uint16_t id = idKeyFrom(key, out->name, "names");
                             if (!py::isinstance<py::str>(value))
                                 throw py::type_error("names: the name of label " +
                                                      std::to_string(id) + " is not a str");
@@ -236,8 +250,7 @@ LabelMap.from_array(int_array, affine, names, colours).
                         if (!py::isinstance<py::dict>(colours))
                             throw py::type_error("colours: expected a dict {id: (r, g, b)}");
                         for (const auto& [key, value] : colours.cast<py::dict>()) {
-                            const std::uint16_t id =
-                                labelIdFrom(key, nullptr, out->name, "colours");
+                            const std::uint16_t id = idKeyFrom(key, out->name, "colours");
                             const glm::vec3 c =
                                 colourFrom(value, "colours[" + std::to_string(id) + "]");
                             io::LabelEntry& entry = table.entries[id];

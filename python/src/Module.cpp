@@ -82,11 +82,11 @@ void addSegmentationFunctions(py::module_& m)
             if (!(decimate >= 0.001 && decimate <= 1.0)) throw Error("decimate: must be 0.001..1");
             const std::vector<std::uint16_t> ids = resolveLabels(
                 labelChoiceFrom(idsObject, "ids", false), labels.tableOrNull(), labels.name, "ids");
+            requireLabelsPresent(ids, labels, "ids");
             ProgressBridge bridge(progress);
             io::Mesh mesh;
             try {
                 py::gil_scoped_release release;
-                segmentation::requirePresent(ids, *labels.map, labels.name);
                 bridge.report("mask", 0.0);
                 const segmentation::Mask mask = segmentation::maskOfLabels(*labels.map, ids);
                 bridge.report("surface", 0.1);
@@ -147,11 +147,11 @@ counter-clockwise seen from outside. Runs without the GIL.
             if (band && !(std::isfinite(*band) && *band > 0.0)) throw Error("band: must be > 0");
             const std::vector<std::uint16_t> ids = resolveLabels(
                 labelChoiceFrom(idsObject, "ids", false), labels.tableOrNull(), labels.name, "ids");
+            requireLabelsPresent(ids, labels, "ids");
             ProgressBridge bridge(progress);
             std::shared_ptr<io::Volume> out;
             try {
                 py::gil_scoped_release release;
-                segmentation::requirePresent(ids, *labels.map, labels.name);
                 if (resolution > 0) grid = segmentation::gridWithResolution(grid, resolution);
                 const glm::dvec3 spacing = grid.spacingMm();
                 const float bandMm =

@@ -96,6 +96,18 @@ std::string PyScene::pythonField(const std::string& field) const
         }
         return liveClips ? "clips" + rest : field;
     }
+    // A tag style as the argument of Tags that made it: "tags.styles[0]" -> "tags.colours".
+    if (field.rfind("tags.styles[", 0) == 0) {
+        const std::size_t close = field.find(']');
+        const std::size_t index = close == std::string::npos
+                                      ? std::string::npos
+                                      : std::stoul(field.substr(12, close - 12));
+        if (index < tagStyleArguments.size()) {
+            const std::string rest = field.substr(close + 1);
+            return tagStyleArguments[index] + (rest == ".labels" ? "" : rest);
+        }
+        return field;
+    }
     // An overlay's fields as Overlay's arguments: "overlays[1].low" -> "overlays[1].threshold".
     if (field.rfind("overlays[", 0) == 0) {
         const std::size_t close = field.find(']');

@@ -40,6 +40,8 @@ public:
     std::vector<std::shared_ptr<PyOverlay>> overlays;
     std::vector<std::size_t> objectClip; ///< clip.objects[i] is clips[objectClip[i]]
     std::vector<std::size_t> planeClip;  ///< clip.planes[i] is clips[planeClip[i]]
+    /// tags.styles[i] came from this argument of Tags ("tags.colours", ...).
+    std::vector<std::string> tagStyleArguments;
 
     std::unique_ptr<scene::SceneBuilder> builder = std::make_unique<scene::SceneBuilder>();
     std::optional<scene::SceneSpec> builtSpec;

@@ -100,9 +100,15 @@ void setClips(PyScene& s, const py::object& clipsObject, const io::LabelTable* t
             continue;
         case PyClip::Kind::Labels:
             // Without a label map, scene::validate refuses the object at the build.
-            object =
-                scene::ClipObjectSpec::ofLabels(resolveLabels(c.labels, table, labelsName, what));
-            break;
+            {
+                const std::vector<std::uint16_t> ids =
+                    resolveLabels(c.labels, table, labelsName, what);
+                // Checked here to name the clip (the build names the label map only); without a
+                // label map, scene::validate refuses the object at the build.
+                if (s.labels) requireLabelsPresent(ids, *s.labels, what);
+                object = scene::ClipObjectSpec::ofLabels(ids);
+                break;
+            }
         case PyClip::Kind::Mesh:
             object = c.mesh ? scene::ClipObjectSpec::ofMesh(c.mesh, "array " + what)
                             : scene::ClipObjectSpec::ofMesh(c.meshPath);
@@ -222,35 +228,42 @@ void setTags(PyScene& s, const py::object& tagsObject, const io::LabelTable* tab
         // Without a label map, scene::validate refuses the tags at the build.
         scene::TagSpec& tags = spec.tags;
         tags.enabled = true;
-        if (!t.labels.all) tags.labels = resolveLabels(t.labels, table, labelsName, "Tags labels");
+        if (!t.labels.all) {
+            tags.labels = resolveLabels(t.labels, table, labelsName, "tags.labels");
+            if (s.labels) requireLabelsPresent(tags.labels, *s.labels, "tags.labels");
+        }
         tags.untagged = t.untagged;
         tags.boundaries = t.boundaries;
-        tags.unclipped = resolveLabels(t.unclipped, table, labelsName, "Tags unclipped");
+        tags.unclipped = resolveLabels(t.unclipped, table, labelsName, "tags.unclipped");
         tags.opacity = t.opacity;
         for (const auto& [which, preset] : t.tfs) {
             scene::TagStyleSpec style;
-            style.labels = resolveLabels(which, table, labelsName, "Tags transfer_functions");
+            style.labels = resolveLabels(which, table, labelsName, "tags.transfer_functions");
             style.tf.emplace();
             style.tf->preset = preset;
             tags.styles.push_back(style);
+            s.tagStyleArguments.push_back("tags.transfer_functions");
         }
         for (const auto& [which, colour] : t.colours) {
             scene::TagStyleSpec style;
-            style.labels = resolveLabels(which, table, labelsName, "Tags colours");
+            style.labels = resolveLabels(which, table, labelsName, "tags.colours");
             style.colour = colour;
             tags.styles.push_back(style);
+            s.tagStyleArguments.push_back("tags.colours");
         }
         for (const auto& [which, opacity] : t.opacities) {
             scene::TagStyleSpec style;
-            style.labels = resolveLabels(which, table, labelsName, "Tags opacities");
+            style.labels = resolveLabels(which, table, labelsName, "tags.opacities");
             style.opacity = opacity;
             tags.styles.push_back(style);
+            s.tagStyleArguments.push_back("tags.opacities");
         }
         if (!t.hidden.empty()) {
             scene::TagStyleSpec style;
-            style.labels = resolveLabels(t.hidden, table, labelsName, "Tags hidden");
+            style.labels = resolveLabels(t.hidden, table, labelsName, "tags.hidden");
             style.visible = false;
             tags.styles.push_back(style);
+            s.tagStyleArguments.push_back("tags.hidden");
         }
     }
 }
@@ -265,7 +278,8 @@ void setFade(PyScene& s, const py::object& fadeObject, const io::LabelTable* tab
             throw py::type_error("fade: expected a volclip.Fade");
         const PyFade& f = *fadeObject.cast<std::shared_ptr<PyFade>>();
         // Without a label map, scene::validate refuses the fading at the build.
-        spec.fade.labels = resolveLabels(f.labels, table, labelsName, "Fade labels");
+        spec.fade.labels = resolveLabels(f.labels, table, labelsName, "fade.labels");
+        if (s.labels) requireLabelsPresent(spec.fade.labels, *s.labels, "fade.labels");
         spec.fade.widthMm = f.width;
         spec.fade.context = f.context;
         spec.fade.resolution = f.resolution;

@@ -1,5 +1,6 @@
 """The module as researchers script it (docs/python.md): Ctrl-C stops long renders and meshes
-within a second, and pictures drawn in bands are the pictures drawn whole."""
+within a second, pictures drawn in bands are the pictures drawn whole, and errors name the
+argument."""
 
 import json
 
@@ -120,3 +121,54 @@ def test_thin_bands_draw_the_same_picture(volclip, ch2_volume, aal_labels, band_
     assert volclip._volclip._last_render_bands() == (157 + 3) // 4
     assert object_pixels(whole) > 200
     assert np.array_equal(banded, whole)
+
+
+# ---------------------------------------------------------------- errors name the argument
+
+
+def test_an_absent_label_names_the_clip_and_what_is_present(volclip, ch2_volume, aal_labels):
+    with pytest.raises(volclip.Error) as e:
+        volclip.Scene(ch2_volume, aal_labels, clips=[volclip.Clip.labels([999])])
+    message = str(e.value)
+    assert message.startswith("clips[0]: label 999 not present"), message
+    assert "1-116" in message and "closest present" not in message, message
+
+    # Between present ids: the nearest, with their names.
+    ids = np.zeros((8, 8, 8), np.uint8)
+    ids[0, 0, :4] = [1, 2, 10, 11]
+    labels = volclip.LabelMap.from_array(ids, np.eye(4),
+                                         names={1: "a", 2: "b", 10: "j", 11: "k", 5: "e"})
+    vol = volclip.Volume.from_array(np.arange(512, dtype=np.float32).reshape(8, 8, 8), np.eye(4))
+    with pytest.raises(volclip.Error) as e:
+        volclip.Scene(vol, labels, clips=[volclip.Clip.sphere((3, 3, 3), 2),
+                                          volclip.Clip.labels([5])])
+    message = str(e.value)
+    assert message.startswith("clips[1]: label 5 not present"), message
+    assert "2 b, 10 j" in message and "names 5 e" in message, message
+
+    with pytest.raises(volclip.Error, match=r"^ids: label 999 not present"):
+        volclip.mesh(aal_labels, [999])
+    with pytest.raises(volclip.Error, match=r"^fade\.labels: label 999 not present"):
+        volclip.Scene(ch2_volume, aal_labels, fade=volclip.Fade([999]))
+
+
+def test_tags_errors_name_the_tags_argument(volclip, ch2_volume, aal_labels):
+    cases = [({"colours": {999: "#ff0000"}}, "tags.colours"),
+             ({"opacities": {999: 0.5}}, "tags.opacities"),
+             ({"transfer_functions": {999: "mr-translucent"}}, "tags.transfer_functions"),
+             ({"labels": [37], "hidden": [38]}, "tags.hidden"),
+             ({"labels": [999]}, "tags.labels")]
+    for arguments, name in cases:
+        with pytest.raises(volclip.Error) as e:
+            volclip.Scene(ch2_volume, aal_labels, tags=volclip.Tags(**arguments))
+        message = str(e.value)
+        assert message.startswith(name + ":") and "styles" not in message, (arguments, message)
+
+
+def test_label_map_names_say_their_keys_are_ids(volclip):
+    with pytest.raises(TypeError) as e:
+        volclip.LabelMap.from_array(np.ones((4, 4, 4), np.uint8), np.eye(4), names={"x": "y"})
+    assert "names: the keys are label ids" in str(e.value) and "'x'" in str(e.value)
+    with pytest.raises(TypeError, match="colours: the keys are label ids"):
+        volclip.LabelMap.from_array(np.ones((4, 4, 4), np.uint8), np.eye(4),
+                                    colours={"x": "#ff0000"})
