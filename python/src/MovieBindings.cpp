@@ -36,10 +36,11 @@ MovieArguments movieArguments(const py::object& turntable, const py::object& dur
                               const py::object& sweepPlane, const py::object& sweepRange,
                               const py::object& sweepTranslate, bool fadeInTags,
                               const py::object& interpolation, double azimuth, double elevation,
-                              double zoom, const py::object& background)
+                              double zoom, const py::object& background, const py::object& target,
+                              const py::object& viewUp)
 {
     MovieArguments out;
-    out.view = viewFrom(size, azimuth, elevation, zoom, background, "gpu");
+    out.view = viewFrom(size, azimuth, elevation, zoom, background, "gpu", target, viewUp);
     scene::MovieSpec& movie = out.movie;
     movie.turntableDeg = optionalNumber(turntable, "turntable");
     movie.durationS = optionalNumber(duration, "duration");
@@ -235,7 +236,7 @@ constexpr const char* kMovieArguments = R"doc(
 turntable: degrees the camera turns over the movie (frame k of N at azimuth + k * turntable / N);
     default 360 when no other motion is given.
 duration: seconds (default 6, or with keyframes up to the last one); fps: frames per second.
-size, azimuth, elevation, zoom, background: the view, as render() takes them.
+size, azimuth, elevation, zoom, background, target, view_up: the view, as render() takes them.
 keyframes: a keyframes file (JSON) or a list of dicts as it holds them:
     [{"t": 0, "camera": {"azimuth": 0, "elevation": 10, "zoom": 1, "target": [x, y, z]},
       "clip": {"translate": [x, y, z], "rotate": [ax, ay, az], "scale": 1},
@@ -293,13 +294,14 @@ void addSceneMovies(SceneClass& sceneClass)
                const py::object& size, const py::object& keyframes, const py::object& sweepPlane,
                const py::object& sweepRange, const py::object& sweepTranslate, bool fadeInTags,
                const py::object& interpolation, double azimuth, double elevation, double zoom,
-               const py::object& background, const py::object& progress) {
+               const py::object& background, const py::object& target, const py::object& viewUp,
+               const py::object& progress) {
                 PyScene& s = *self;
                 const fs::path path = pathFrom(pathObject, "path");
                 const MovieArguments arguments =
                     movieArguments(turntable, duration, fps, size, keyframes, sweepPlane,
                                    sweepRange, sweepTranslate, fadeInTags, interpolation, azimuth,
-                                   elevation, zoom, background);
+                                   elevation, zoom, background, target, viewUp);
                 const scene::SceneSpec spec = prepareMovie(s, arguments);
                 movie::checkMovieOutput(path, spec.render.size, "path");
                 MovieProgressBridge bridge(progress);
@@ -335,7 +337,8 @@ void addSceneMovies(SceneClass& sceneClass)
             py::arg("sweep_range") = py::none(), py::arg("sweep_clip_translate") = py::none(),
             py::arg("fade_in_tags") = false, py::arg("interpolation") = py::none(),
             py::arg("azimuth") = 0.0, py::arg("elevation") = 0.0, py::arg("zoom") = 1.0,
-            py::arg("background") = py::make_tuple(0.0, 0.0, 0.0), py::arg("progress") = py::none(),
+            py::arg("background") = py::make_tuple(0.0, 0.0, 0.0), py::arg("target") = py::none(),
+            py::arg("view_up") = py::none(), py::arg("progress") = py::none(),
             renderMovieDoc().c_str())
         .def(
             "frames",
@@ -344,11 +347,11 @@ void addSceneMovies(SceneClass& sceneClass)
                const py::object& keyframes, const py::object& sweepPlane,
                const py::object& sweepRange, const py::object& sweepTranslate, bool fadeInTags,
                const py::object& interpolation, double azimuth, double elevation, double zoom,
-               const py::object& background) {
+               const py::object& background, const py::object& target, const py::object& viewUp) {
                 const MovieArguments arguments =
                     movieArguments(turntable, duration, fps, size, keyframes, sweepPlane,
                                    sweepRange, sweepTranslate, fadeInTags, interpolation, azimuth,
-                                   elevation, zoom, background);
+                                   elevation, zoom, background, target, viewUp);
                 return PyMovieFrames(self, prepareMovie(*self, arguments));
             },
             py::arg("turntable") = py::none(), py::arg("duration") = py::none(),
@@ -357,7 +360,8 @@ void addSceneMovies(SceneClass& sceneClass)
             py::arg("sweep_range") = py::none(), py::arg("sweep_clip_translate") = py::none(),
             py::arg("fade_in_tags") = false, py::arg("interpolation") = py::none(),
             py::arg("azimuth") = 0.0, py::arg("elevation") = 0.0, py::arg("zoom") = 1.0,
-            py::arg("background") = py::make_tuple(0.0, 0.0, 0.0), framesDoc().c_str());
+            py::arg("background") = py::make_tuple(0.0, 0.0, 0.0), py::arg("target") = py::none(),
+            py::arg("view_up") = py::none(), framesDoc().c_str());
 }
 
 } // namespace volclip::python

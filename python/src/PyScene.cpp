@@ -132,6 +132,9 @@ std::string PyScene::pythonField(const std::string& field) const
         {"camera.azimuth", "azimuth"},
         {"camera.elevation", "elevation"},
         {"camera.zoom", "zoom"},
+        {"camera.view_up", "view_up"},
+        {"camera.viewUp", "view_up"},
+        {"camera.target", "target"},
         {"clip.resolution", "clip_resolution"},
         {"clip.smooth_iterations", "smooth"},
         {"clip.decimate", "decimate"},
@@ -282,6 +285,8 @@ void applyViewToSpec(const View& view, scene::SceneSpec& spec)
     spec.camera.azimuthDeg = view.azimuth;
     spec.camera.elevationDeg = view.elevation;
     spec.camera.zoom = view.zoom;
+    spec.camera.targetMm = view.targetMm;
+    spec.camera.viewUp = view.viewUp;
 }
 
 void warnAll(const std::vector<std::string>& warnings)
@@ -312,7 +317,8 @@ py::array rgbArray(const io::Image& image)
 }
 
 View viewFrom(const py::object& size, double azimuth, double elevation, double zoom,
-              const py::object& background, const std::string& renderer)
+              const py::object& background, const std::string& renderer, const py::object& target,
+              const py::object& viewUp)
 {
     View view;
     if (py::isinstance<py::str>(size)) {
@@ -335,6 +341,9 @@ View viewFrom(const py::object& size, double azimuth, double elevation, double z
     view.elevation = elevation;
     view.zoom = zoom;
     view.background = colourFrom(background, "background");
+    if (!target.is_none()) view.targetMm = vectorFrom(target, "target");
+    // Whether it leaves a picture plane is checked with the camera (PyScene::applyView).
+    if (!viewUp.is_none()) view.viewUp = vectorFrom(viewUp, "view_up");
     if (renderer == "gpu")
         view.gpu = true;
     else if (renderer == "reference")

@@ -363,15 +363,18 @@ void addSceneRendering(SceneClass& sceneClass)
         .def(
             "render",
             [](PyScene& s, const py::object& size, double azimuth, double elevation, double zoom,
-               const py::object& background, const std::string& renderer, bool alpha) {
-                const View view = viewFrom(size, azimuth, elevation, zoom, background, renderer);
+               const py::object& background, const std::string& renderer, bool alpha,
+               const py::object& target, const py::object& viewUp) {
+                const View view =
+                    viewFrom(size, azimuth, elevation, zoom, background, renderer, target, viewUp);
                 const io::Image image = renderViews(s, view, {view.azimuth}).front();
                 return alpha ? imageArray(image) : rgbArray(image);
             },
             py::arg("size") = py::make_tuple(512, 512), py::arg("azimuth") = 0.0,
             py::arg("elevation") = 0.0, py::arg("zoom") = 1.0,
             py::arg("background") = py::make_tuple(0.0, 0.0, 0.0), py::arg("renderer") = "gpu",
-            py::arg("alpha") = true,
+            py::arg("alpha") = true, py::arg("target") = py::none(),
+            py::arg("view_up") = py::none(),
             R"doc(
 Render the scene; returns a new numpy uint8 array (height, width, 4): RGB as the PNG
 `volclip render` writes for the same scene, background and size, and A the accumulated
@@ -379,7 +382,10 @@ opacity. alpha=False: (height, width, 3), the RGB alone (the picture on its back
 plt.imshow should show it).
 
 size: (width, height), each 1..16384 (or "512x512"). azimuth, elevation (-90..90): degrees of
-the orbit camera about the volume's centre (azimuth 0 looks from the front); zoom > 0.
+the orbit camera about its target (azimuth 0 looks from the front); zoom > 0.
+target: (x, y, z) world mm the camera orbits and looks at (default: the volume's centre).
+view_up: (x, y, z), the direction shown upwards at elevation 0 (default (0, 0, 1), superior);
+any direction but the view direction at azimuth 0, (0, 1, 0).
 background: (r, g, b) in 0..1 or "#rrggbb".
 renderer: "gpu" (the ray caster, on the module's one headless EGL context) or "reference"
 (the CPU reference renderer: slow, for checks).
@@ -392,10 +398,12 @@ drawn whole, byte for byte.
         .def(
             "render_turntable",
             [](PyScene& s, int n, const py::object& size, double elevation, double zoom,
-               const py::object& background, const std::string& renderer) {
+               const py::object& background, const std::string& renderer, const py::object& target,
+               const py::object& viewUp) {
                 if (n < 1 || n > 36000)
                     throw Error("n " + std::to_string(n) + ": must be 1..36000");
-                const View view = viewFrom(size, 0.0, elevation, zoom, background, renderer);
+                const View view =
+                    viewFrom(size, 0.0, elevation, zoom, background, renderer, target, viewUp);
                 std::vector<double> azimuths;
                 for (int k = 0; k < n; ++k) azimuths.push_back(360.0 * k / n);
                 // The frames as numpy arrays, and the one frame rendered, within memory.
@@ -411,8 +419,10 @@ drawn whole, byte for byte.
             },
             py::arg("n"), py::arg("size") = py::make_tuple(512, 512), py::arg("elevation") = 0.0,
             py::arg("zoom") = 1.0, py::arg("background") = py::make_tuple(0.0, 0.0, 0.0),
-            py::arg("renderer") = "gpu", R"doc(
-n frames of a turntable, frame k at azimuth k * 360 / n: a list of arrays as render() returns.
+            py::arg("renderer") = "gpu", py::arg("target") = py::none(),
+            py::arg("view_up") = py::none(), R"doc(
+n frames of a turntable, frame k at azimuth k * 360 / n: a list of arrays as render() returns
+(target and view_up as render() takes them).
 The scene is uploaded once.
 )doc")
         .def(
@@ -426,6 +436,8 @@ The scene is uploaded once.
                         last.azimuth = s.lastSpec.camera.azimuthDeg;
                         last.elevation = s.lastSpec.camera.elevationDeg;
                         last.zoom = s.lastSpec.camera.zoom;
+                        last.targetMm = s.lastSpec.camera.targetMm;
+                        last.viewUp = s.lastSpec.camera.viewUp;
                     }
                     return last;
                 });

@@ -1,6 +1,6 @@
 """The module as researchers script it (docs/python.md): Ctrl-C stops long renders and meshes
-within a second, pictures drawn in bands are the pictures drawn whole, and errors name the
-argument."""
+within a second, pictures drawn in bands are the pictures drawn whole, errors name the
+argument, and the camera's target and view-up."""
 
 import json
 
@@ -172,3 +172,32 @@ def test_label_map_names_say_their_keys_are_ids(volclip):
     with pytest.raises(TypeError, match="colours: the keys are label ids"):
         volclip.LabelMap.from_array(np.ones((4, 4, 4), np.uint8), np.eye(4),
                                     colours={"x": "#ff0000"})
+
+
+# ---------------------------------------------------------------- the camera
+
+
+def test_the_camera_target_and_view_up(volclip, ch2_volume):
+    scene = volclip.Scene(ch2_volume)
+    front = scene.render(size=(128, 128))
+    centre = ch2_volume.world_from_voxel @ np.r_[(np.array(ch2_volume.dims) - 1) / 2, 1]
+    assert np.array_equal(scene.render(size=(128, 128), target=tuple(centre[:3])), front)
+    # 30 mm to the patient's right, the picture's left seen from the front: looked at, that
+    # point comes to the middle, and the head moves to the picture's right...
+    moved = scene.render(size=(128, 128), target=tuple(centre[:3] + [30, 0, 0]))
+    columns = lambda p: np.nonzero(p[..., :3].max(axis=(0, 2)) > 2)[0]
+    assert columns(moved).mean() > columns(front).mean() + 10
+    # ... an up of +x (the patient's right, at the picture's left from the front) turns the
+    # picture a quarter clockwise.
+    turned = scene.render(size=(128, 128), view_up=(1, 0, 0))
+    difference = np.abs(turned.astype(int) - np.rot90(front, k=-1).astype(int))
+    assert difference.max() <= 2, difference.max()
+    assert not np.array_equal(turned, front)
+    with pytest.raises(volclip.Error, match="^view_up: "):
+        scene.render(size=(16, 16), view_up=(0, 1, 0))
+    # The movie's frames take the camera as render() does (A is 255 there).
+    frame = next(iter(scene.frames(turntable=90, duration=1, fps=2, size=(128, 128),
+                                   target=tuple(centre[:3] + [30, 0, 0]))))
+    assert np.array_equal(frame[..., :3], moved[..., :3])
+    assert np.array_equal(scene.render_turntable(2, size=(128, 128), view_up=(1, 0, 0))[0],
+                          turned)
