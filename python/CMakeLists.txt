@@ -43,15 +43,20 @@ target_link_libraries(volclip_python PRIVATE
     volclip::movie volclip::scene_gpu volclip::scene volclip::render volclip::reference volclip::segmentation
     volclip::io volclip_warnings)
 
-# __init__.py beside the extension, copied at build time (a change to it is picked up by the
-# next build).
-add_custom_command(OUTPUT ${packageDir}/__init__.py
-    COMMAND ${CMAKE_COMMAND} -E copy ${CMAKE_CURRENT_SOURCE_DIR}/volclip/__init__.py
-        ${packageDir}/__init__.py
-    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/volclip/__init__.py
-    COMMENT "Copying the volclip Python package"
-    VERBATIM)
-add_custom_target(volclip_python_package ALL DEPENDS ${packageDir}/__init__.py)
+# The package's Python files beside the extension, copied at build time (a change to one is
+# picked up by the next build).
+set(packageSources __init__.py _calls.py)
+set(packageCopies)
+foreach(source ${packageSources})
+    add_custom_command(OUTPUT ${packageDir}/${source}
+        COMMAND ${CMAKE_COMMAND} -E copy ${CMAKE_CURRENT_SOURCE_DIR}/volclip/${source}
+            ${packageDir}/${source}
+        DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/volclip/${source}
+        COMMENT "Copying the volclip Python package's ${source}"
+        VERBATIM)
+    list(APPEND packageCopies ${packageDir}/${source})
+endforeach()
+add_custom_target(volclip_python_package ALL DEPENDS ${packageCopies})
 add_dependencies(volclip_python volclip_python_package)
 
 # site-packages relative to the install prefix: Debian's system scheme (lib/python3/dist-packages)
@@ -65,5 +70,6 @@ set(VOLCLIP_PYTHON_INSTALL_DIR "${defaultInstallDir}" CACHE STRING
     "Where `cmake --install` puts the volclip package, relative to the prefix")
 install(TARGETS volclip_python LIBRARY DESTINATION ${VOLCLIP_PYTHON_INSTALL_DIR}/volclip
     COMPONENT python)
-install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/volclip/__init__.py
+list(TRANSFORM packageSources PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/volclip/)
+install(FILES ${packageSources}
     DESTINATION ${VOLCLIP_PYTHON_INSTALL_DIR}/volclip COMPONENT python)

@@ -61,6 +61,10 @@ inline io::ReadLimits readLimitsFor(bool allowOutsideData)
 /// The module holds them at import so that they come this way, not as raw stderr.
 void warnHeld();
 
+/// Issue a warning (with the GIL) at the user's call: the first frame outside the volclip
+/// package, whose entry points call the extension.
+void warnUser(PyObject* category, const std::string& message);
+
 /// Throw FileMissing unless `path` exists (a file or a folder).
 void requireExists(const fs::path& path);
 

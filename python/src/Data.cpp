@@ -48,8 +48,7 @@ std::uint16_t idKeyFrom(const py::handle& key, const std::string& labelsName,
 
 void warn(const std::string& message)
 {
-    if (PyErr_WarnEx(PyExc_UserWarning, oneLine(message).c_str(), 2) < 0)
-        throw py::error_already_set();
+    warnUser(PyExc_UserWarning, message);
 }
 
 std::string dimsText(const io::Grid& grid)
@@ -382,7 +381,9 @@ label_table: names and colours (mricron .txt/.lut, FreeSurfer LUT, 3D Slicer .ct
     default: the table beside the file (aal.nii.gz -> aal.nii.txt, ...), or a .seg.nrrd's own.
 allow_outside_data: as for load_volume.
 
-Raises FileNotFoundError for a missing file, volclip.Error for one volclip cannot read.
+Raises FileNotFoundError for a missing file, volclip.Error for one volclip cannot read. An image
+that does not look like a label map (an MR image given by mistake: many distinct values that
+change between most neighbouring voxels, float data) gives a UserWarning saying why.
 )doc");
 }
 
@@ -398,9 +399,20 @@ void addData(py::module_& m)
 
 void warnHeld()
 {
-    for (const std::string& message : takeHeldWarnings())
-        if (PyErr_WarnEx(PyExc_UserWarning, oneLine(message).c_str(), 2) < 0)
-            throw py::error_already_set();
+    for (const std::string& message : takeHeldWarnings()) warnUser(PyExc_UserWarning, message);
+}
+
+void warnUser(PyObject* category, const std::string& message)
+{
+    py::object warnAtCaller;
+    try {
+        warnAtCaller = py::module_::import("volclip._calls").attr("warn");
+    } catch (py::error_already_set&) {
+        // The extension imported without its package: at the frame that called it.
+        if (PyErr_WarnEx(category, oneLine(message).c_str(), 1) < 0) throw py::error_already_set();
+        return;
+    }
+    warnAtCaller(oneLine(message), py::handle(category));
 }
 
 } // namespace volclip::python

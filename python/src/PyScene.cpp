@@ -292,9 +292,7 @@ void applyViewToSpec(const View& view, scene::SceneSpec& spec)
 void warnAll(const std::vector<std::string>& warnings)
 {
     warnHeld();
-    for (const std::string& warning : warnings)
-        if (PyErr_WarnEx(PyExc_UserWarning, oneLine(warning).c_str(), 2) < 0)
-            throw py::error_already_set();
+    for (const std::string& warning : warnings) warnUser(PyExc_UserWarning, warning);
 }
 
 py::array imageArray(const io::Image& image)

@@ -166,11 +166,9 @@ std::string clipOverlayArgument(const py::object& clipOverlay, const py::kwargs&
         if (!clipOverlay.is_none())
             throw py::type_error("Scene() got both clip_overlay= and its deprecated name "
                                  "overlay=; give clip_overlay= only");
-        if (PyErr_WarnEx(PyExc_DeprecationWarning,
-                         "Scene(overlay=) is deprecated: use clip_overlay= (as the command "
-                         "line's --clip-overlay); overlays= takes volclip.Overlay objects",
-                         1) < 0)
-            throw py::error_already_set();
+        warnUser(PyExc_DeprecationWarning,
+                 "Scene(overlay=) is deprecated: use clip_overlay= (as the command line's "
+                 "--clip-overlay); overlays= takes volclip.Overlay objects");
         value = py::reinterpret_borrow<py::object>(item);
     }
     if (value.is_none()) return "off";
@@ -591,8 +589,10 @@ distance field ...), once: renders with another camera rebuild nothing.
     scene = volclip.Scene(vol, labels, clips=[volclip.Clip.labels([37, 38], mode="probe")])
     rgba = scene.render(size=(512, 512), azimuth=60, elevation=20)
 
-volume: a Volume (or a path, loaded with load_volume).
-labels: a LabelMap (or a path, loaded with load_labels), for label clips, tags and fading.
+volume: a Volume, a nibabel image (read as Volume.from_nibabel reads it) or a path (str or
+    os.PathLike, loaded with load_volume).
+labels: a LabelMap, a nibabel image (LabelMap.from_nibabel) or a path (loaded with
+    load_labels), for label clips, tags and fading.
 tf: transfer function preset: mr-default, mr-brain, mr-translucent or mip; window, level:
     its intensity window (scanner units; default from the darkest voxel to the 99.9th
     percentile).
@@ -616,6 +616,7 @@ are issued as UserWarning. Bad input raises volclip.Error with the command line'
 naming the argument ("clips[1]: ..."). close() (or a `with` block) frees the GPU objects;
 a closed scene raises volclip.Error "the scene is closed".
 )doc");
+    m.attr("_default_peel_layers") = render::kDefaultPeelLayers;
     m.def(
         "_render_band_pixels",
         [](std::int64_t pixels) { return renderBandPixels().exchange(pixels); }, py::arg("pixels"),

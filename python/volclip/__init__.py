@@ -30,14 +30,37 @@ Contents:
 - limits: set_max_memory, get_max_memory (the largest decoded image a file may ask for, 1 GiB by
   default); allow_outside_data=True of load_volume, load_labels and info
 - errors: Error (a ValueError) for bad input, with the command line's one-line message;
-  FileNotFoundError for a missing file; TypeError for an argument of the wrong type.
+  FileNotFoundError for a missing file; TypeError, in one line naming the argument, for an
+  argument of the wrong type.
+- nibabel and numpy: Volume and LabelMap have .affine, .shape, .dtype, np.asarray(them) and
+  .to_nibabel(); Scene takes nibabel images and paths for its volume and labels.
+
+Keywords spelt colour, colours and centre may be spelt color, colors and center. Ctrl-C stops a
+long render (drawn in bands), mesh or voxelize within a fraction of a second.
 
 Renders run on one headless EGL context that the module makes on first use; renders from
 several threads take turns on it. Loading, building and rendering release the GIL.
 """
 
-import warnings as _warnings
+import os as _os
 
+from . import _volclip as _native
+from ._calls import (
+    BOOL as _BOOL,
+    CALLABLE as _CALLABLE,
+    INT as _INT,
+    NONE as _NONE,
+    NUMBER as _NUMBER,
+    PATH as _PATH,
+    STR as _STR,
+    check_property as _check_property,
+    entry_point as _entry_point,
+    image_kind as _image_kind,
+    instance_of as _instance_of,
+    is_image as _is_image,
+    native_doc as _native_doc,
+    warn as _warn,
+)
 from ._volclip import (  # noqa: F401
     Clip,
     Error,
@@ -48,12 +71,6 @@ from ._volclip import (  # noqa: F401
     Tags,
     Volume,
     get_max_memory,
-    info,
-    load_labels,
-    load_volume,
-    mesh,
-    set_max_memory,
-    voxelize,
 )
 from ._volclip import __version__  # noqa: F401  (the project's, as `volclip --version` prints)
 
@@ -163,8 +180,8 @@ def _image_parts(img, frame, frame_required=False):
                 raise Error(f"frame: the image has {shape[3]} frames (4D): give frame=N "
                             "(from 0)")
             if shape[3] > 1:
-                _warnings.warn(f"the image has {shape[3]} frames (4D); showing frame 0 "
-                               "(frame=N picks another)", stacklevel=3)
+                _warn(f"the image has {shape[3]} frames (4D); showing frame 0 "
+                      "(frame=N picks another)")
             frame = 0
         if not 0 <= frame < shape[3]:
             raise Error(f"frame {frame}: the image has {shape[3]} frames")
@@ -207,11 +224,339 @@ def _labels_from_nibabel(img, names=None, colours=None):
     return LabelMap.from_array(data, affine, names=names, colours=colours)
 
 
+# ---------------------------------------------------------------------------------------------
+# The entry points: Python functions with real signatures in front of the extension's (see
+# _calls.py), which check the types the C++ side converts itself and take the American spellings.
+
+_OPTIONAL_INT = _INT | _NONE
+_OPTIONAL_NUMBER = _NUMBER | _NONE
+_OPTIONAL_STR = _STR | _NONE
+_PROGRESS = _CALLABLE | _NONE
+_VOLUME = _instance_of(Volume, "a volclip.Volume") | _image_kind("a nibabel image") | _PATH
+_LABELS = (_instance_of(LabelMap, "a volclip.LabelMap") | _image_kind("a nibabel image") |
+           _PATH | _NONE)
+_TECHNIQUE = {"technique": _STR, "mode": _STR}
+
+
+@_entry_point("load_volume", {"path": _PATH, "frame": _OPTIONAL_INT, "series": _OPTIONAL_STR,
+                              "allow_outside_data": _BOOL}, doc=_native_doc(_native.load_volume))
+def load_volume(path, frame=None, series=None, allow_outside_data=False):
+    return _native.load_volume(path, frame, series, allow_outside_data)
+
+
+def _not_a_label_map(labels, path):
+    """Why a label map read from `path` looks like an image of intensities (a T1), or None.
+
+    A label map is made of regions: its value stays the same between most neighbouring voxels
+    inside it. An MR image's values change between most of them (noise, gradients), whatever
+    its number of distinct values.
+    """
+    import numpy as np
+
+    ids = labels.ids
+    if len(ids) < 32:
+        return None
+    a = labels.array()
+    changes = inside = 0
+    for axis in range(3):
+        lo = np.take(a, range(0, a.shape[axis] - 1), axis=axis)
+        hi = np.take(a, range(1, a.shape[axis]), axis=axis)
+        both = (lo != 0) & (hi != 0)
+        inside += int(np.count_nonzero(both))
+        changes += int(np.count_nonzero((lo != hi) & both))
+    changing = changes / inside if inside else 0.0
+    if changing < 0.5 and len(ids) <= 5000:
+        return None
+    reasons = [f"{len(ids)} distinct values"]
+    if changing >= 0.5:
+        reasons.append(f"which differ between {changing:.0%} of its neighbouring voxels, as an "
+                       "image's intensities do (a label map's regions keep one value)")
+    try:
+        stored = info(path).get("type", "")
+    except (Error, OSError):
+        stored = ""
+    if stored.startswith("float"):
+        reasons.append(f"stored as {stored} data")
+    return ", ".join(reasons)
+
+
+@_entry_point("load_labels", {"path": _PATH, "label_table": _PATH | _NONE,
+                              "allow_outside_data": _BOOL}, doc=_native_doc(_native.load_labels))
+def load_labels(path, label_table=None, allow_outside_data=False):
+    labels = _native.load_labels(path, label_table, allow_outside_data)
+    why = _not_a_label_map(labels, path)
+    if why:
+        _warn(f"{_os.fspath(path)} does not look like a label map: {why}; "
+              "load_volume reads an image")
+    return labels
+
+
+@_entry_point("info", {"path": _PATH, "series": _OPTIONAL_STR, "allow_outside_data": _BOOL},
+              doc=_native_doc(_native.info))
+def info(path, series=None, allow_outside_data=False):
+    return _native.info(path, series, allow_outside_data)
+
+
+@_entry_point("set_max_memory", doc=_native_doc(_native.set_max_memory))
+def set_max_memory(size):
+    return _native.set_max_memory(size)
+
+
+@_entry_point("mesh", {"smooth": _INT, "decimate": _NUMBER, "progress": _PROGRESS},
+              doc=_native_doc(_native.mesh))
+def mesh(labels, ids, smooth=20, decimate=1.0, progress=None):
+    return _native.mesh(labels, ids, smooth, decimate, progress)
+
+
+@_entry_point("voxelize", {"kind": _STR, "resolution": _INT, "band": _OPTIONAL_NUMBER,
+                           "progress": _PROGRESS}, doc=_native_doc(_native.voxelize))
+def voxelize(labels, ids, like=None, kind="distance", resolution=0, band=None, progress=None):
+    return _native.voxelize(labels, ids, like, kind, resolution, band, progress)
+
+
+# The extension's functions that the entry points below replace, kept before they are.
+_natives = {f"{cls.__name__}.{name}": getattr(cls, name) for cls, names in [
+    (Volume, ["from_array"]), (LabelMap, ["from_array"]),
+    (Clip, ["labels", "mesh", "sphere", "box", "cylinder", "plane"]),
+    (Tags, ["__init__"]), (Fade, ["__init__"]), (Overlay, ["__init__"]),
+    (Scene, ["__init__", "from_preset", "render", "render_turntable", "render_movie", "frames",
+             "save_preset"]),
+] for name in names}
+
+
+def _replace(cls, name, checks=None, static=False, hidden=()):
+    """Put the entry point `declared` in place of cls.name (a constructor's message names the
+    class; its docstring is the class's)."""
+    native = _natives.get(f"{cls.__name__}.{name}")
+    constructor = name == "__init__"
+
+    def decorate(declared):
+        wrapped = _entry_point(cls.__name__ if constructor else f"{cls.__name__}.{name}", checks,
+                               doc=cls.__doc__ if constructor or native is None
+                               else _native_doc(native), hidden=hidden)(declared)
+        wrapped.__name__ = name
+        wrapped.__qualname__ = f"{cls.__name__}.{name}"
+        setattr(cls, name, staticmethod(wrapped) if static else wrapped)
+        return wrapped
+
+    return decorate
+
+
+# Volume and LabelMap.
+
+@_replace(Volume, "from_array", static=True)
+def _(array, affine):
+    return _natives["Volume.from_array"](array, affine)
+
+
+@_replace(Volume, "from_nibabel", {"frame": _OPTIONAL_INT}, static=True)
+def _(img, frame=None):
+    """A Volume from any nibabel spatial image (Nifti1Image, Nifti2Image, MGHImage, ...).
+
+    The voxels are img.dataobj as numpy gives them (the file's scaling applied), the geometry
+    img.affine (voxel -> RAS mm, what volclip uses), so load_volume(path) and
+    Volume.from_nibabel(nibabel.load(path)) have the same world_from_voxel. frame: of a 4D image
+    (default 0, with a warning). The voxels are converted once, as by Volume.from_array.
+    """
+    return _volume_from_nibabel(img, frame)
+
+
+@_replace(LabelMap, "from_array", static=True)
+def _(array, affine, names=None, colours=None):
+    return _natives["LabelMap.from_array"](array, affine, names, colours)
+
+
+@_replace(LabelMap, "from_nibabel", static=True)
+def _(img, names=None, colours=None):
+    """A LabelMap from a nibabel image of integer label ids (see LabelMap.from_array).
+
+    Float data whose values are all whole numbers (nibabel's scaled integers) is accepted and
+    converted to uint16; other floats raise Error.
+    """
+    return _labels_from_nibabel(img, names, colours)
+
+
+def _affine(self):
+    return self.world_from_voxel
+
+
+def _to_nibabel(self):
+    """A nibabel.Nifti1Image of the voxels (np.asarray(self)) and the affine, in mm."""
+    import nibabel
+
+    image = nibabel.Nifti1Image(self.array(), self.world_from_voxel)
+    image.header.set_xyzt_units("mm")
+    return image
+
+
+def _as_array(self, dtype=None, copy=None):
+    """The voxels for numpy (np.asarray(self)): self.array(), (X, Y, Z) as nibabel's
+    get_fdata() orders them; a new array each call (so copy= asks for nothing more)."""
+    a = self.array()
+    return a if dtype is None else a.astype(dtype, copy=False)
+
+
+def _numpy_dtype(name):
+    import numpy as np
+
+    return property(lambda self: np.dtype(name),
+                    doc=f"numpy.dtype('{name}'): that of np.asarray(self).")
+
+
+for _cls, _dtype in [(Volume, "float32"), (LabelMap, "uint16")]:
+    _cls.affine = property(_affine, doc="The 4x4 voxel -> world (RAS mm) matrix, float64, as "
+                                        "nibabel's img.affine (the same as world_from_voxel).")
+    _cls.shape = property(lambda self: tuple(self.dims),
+                          doc="(X, Y, Z): voxels along each axis, the shape of np.asarray(self).")
+    _cls.dtype = _numpy_dtype(_dtype)
+    _cls.__array__ = _as_array
+    _cls.to_nibabel = _to_nibabel
+del _cls, _dtype
+LabelMap.colors = LabelMap.colours
+
+
+# Clip, Tags, Fade and Overlay.
+
+@_replace(Clip, "labels", _TECHNIQUE, static=True)
+def _(labels, technique="depth-peel", mode="cut"):
+    return _natives["Clip.labels"](labels, technique, mode)
+
+
+@_replace(Clip, "mesh", _TECHNIQUE, static=True)
+def _(mesh, technique="depth-peel", mode="cut"):
+    return _natives["Clip.mesh"](mesh, technique, mode)
+
+
+@_replace(Clip, "sphere", {"radius": _NUMBER, **_TECHNIQUE}, static=True)
+def _(centre, radius, technique="depth-peel", mode="cut"):
+    return _natives["Clip.sphere"](centre, radius, technique, mode)
+
+
+@_replace(Clip, "box", _TECHNIQUE, static=True)
+def _(lo, hi, technique="depth-peel", mode="cut"):
+    return _natives["Clip.box"](lo, hi, technique, mode)
+
+
+@_replace(Clip, "cylinder", {"radius": _NUMBER, **_TECHNIQUE}, static=True)
+def _(centre, radius, axis="z", technique="depth-peel", mode="cut"):
+    return _natives["Clip.cylinder"](centre, radius, axis, technique, mode)
+
+
+@_replace(Clip, "plane", static=True)
+def _(point, normal):
+    return _natives["Clip.plane"](point, normal)
+
+
+for _name, _kind in [("technique", _STR), ("mode", _STR), ("scale", _NUMBER)]:
+    _check_property(Clip, _name, _kind)
+
+
+@_replace(Tags, "__init__", {"untagged": _STR, "boundaries": _STR, "opacity": _NUMBER})
+def _(self, labels="all", untagged="shown", colours=None, transfer_functions=None,
+      unclipped=None, boundaries="smooth", opacity=1.0, opacities=None, hidden=None):
+    _natives["Tags.__init__"](self, labels, untagged, colours, transfer_functions, unclipped,
+                              boundaries, opacity, opacities, hidden)
+
+
+@_replace(Fade, "__init__", {"width": _NUMBER, "context": _NUMBER, "resolution": _INT})
+def _(self, labels, width=15.0, context=0.15, resolution=128):
+    _natives["Fade.__init__"](self, labels, width, context, resolution)
+
+
+@_replace(Overlay, "__init__")
+def _(self, volume, colours="hot", negative_colours="blue-green", threshold=None, opacity=0.5,
+      style="blend", clipped=True, frame=None, *, affine=None):
+    _natives["Overlay.__init__"](self, volume, colours, negative_colours, threshold, opacity,
+                                 style, clipped, frame, affine=affine)
+
+
+Overlay.colors = Overlay.colours
+Overlay.negative_colors = Overlay.negative_colours
+
+
+# Scene.
+
+_CAMERA = {"azimuth": _NUMBER, "elevation": _NUMBER, "zoom": _NUMBER}
+
+
+def _scene_data(value, convert):
+    # A nibabel image is read as from_nibabel reads it; a Volume, LabelMap or path goes as it is.
+    return convert(value) if _is_image(value) and not isinstance(value, (Volume, LabelMap)) \
+        else value
+
+
+@_replace(Scene, "__init__", {
+    "volume": _VOLUME, "labels": _LABELS, "tf": _STR, "window": _OPTIONAL_NUMBER,
+    "level": _OPTIONAL_NUMBER, "step": _NUMBER, "shading": _BOOL | _NONE,
+    "clip_resolution": _INT, "smooth": _INT, "decimate": _NUMBER, "surface_shading": _BOOL,
+    "peel_layers": _INT, "progress": _PROGRESS}, hidden=("deprecated",))
+def _(self, volume, labels=None, tf="mr-default", clips=None, csg=None, tags=None, fade=None, *,
+      overlays=None, window=None, level=None, step=0.5, shading=None, clip_resolution=0,
+      smooth=20, decimate=0.0, surface_shading=True, clip_overlay=None,
+      peel_layers=_native._default_peel_layers, progress=None, **deprecated):
+    # overlay= (the old name of clip_overlay=) goes on to the extension, which warns; None
+    # there is "off".
+    _natives["Scene.__init__"](
+        self, _scene_data(volume, Volume.from_nibabel), _scene_data(labels, LabelMap.from_nibabel),
+        tf, clips, csg, tags, fade, overlays=overlays, window=window, level=level, step=step,
+        shading=shading, clip_resolution=clip_resolution, smooth=smooth, decimate=decimate,
+        surface_shading=surface_shading, clip_overlay=clip_overlay, peel_layers=peel_layers,
+        progress=progress, **deprecated)
+
+
+@_replace(Scene, "from_preset", {"preset": _PATH, "progress": _PROGRESS}, static=True)
+def _(preset, progress=None):
+    return _natives["Scene.from_preset"](preset, progress)
+
+
+@_replace(Scene, "render", {**_CAMERA, "renderer": _STR, "alpha": _BOOL})
+def _(self, size=(512, 512), azimuth=0.0, elevation=0.0, zoom=1.0, background=(0.0, 0.0, 0.0),
+      renderer="gpu", alpha=True, target=None, view_up=None):
+    return _natives["Scene.render"](self, size, azimuth, elevation, zoom, background, renderer,
+                                    alpha, target, view_up)
+
+
+@_replace(Scene, "render_turntable", {"n": _INT, "elevation": _NUMBER, "zoom": _NUMBER,
+                                      "renderer": _STR})
+def _(self, n, size=(512, 512), elevation=0.0, zoom=1.0, background=(0.0, 0.0, 0.0),
+      renderer="gpu", target=None, view_up=None):
+    return _natives["Scene.render_turntable"](self, n, size, elevation, zoom, background,
+                                              renderer, target, view_up)
+
+
+_MOVIE = {"fps": _INT, "fade_in_tags": _BOOL, **_CAMERA}
+
+
+@_replace(Scene, "render_movie", {**_MOVIE, "path": _PATH, "progress": _PROGRESS})
+def _(self, path, turntable=None, duration=None, fps=30, size=(512, 512), keyframes=None,
+      sweep_clip_plane=None, sweep_range=None, sweep_clip_translate=None, fade_in_tags=False,
+      interpolation=None, azimuth=0.0, elevation=0.0, zoom=1.0, background=(0.0, 0.0, 0.0),
+      target=None, view_up=None, progress=None):
+    return _natives["Scene.render_movie"](
+        self, path, turntable, duration, fps, size, keyframes, sweep_clip_plane, sweep_range,
+        sweep_clip_translate, fade_in_tags, interpolation, azimuth, elevation, zoom, background,
+        target, view_up, progress)
+
+
+@_replace(Scene, "frames", _MOVIE)
+def _(self, turntable=None, duration=None, fps=30, size=(512, 512), keyframes=None,
+      sweep_clip_plane=None, sweep_range=None, sweep_clip_translate=None, fade_in_tags=False,
+      interpolation=None, azimuth=0.0, elevation=0.0, zoom=1.0, background=(0.0, 0.0, 0.0),
+      target=None, view_up=None):
+    return _natives["Scene.frames"](
+        self, turntable, duration, fps, size, keyframes, sweep_clip_plane, sweep_range,
+        sweep_clip_translate, fade_in_tags, interpolation, azimuth, elevation, zoom, background,
+        target, view_up)
+
+
+@_replace(Scene, "save_preset", {"path": _PATH})
+def _(self, path):
+    return _natives["Scene.save_preset"](self, path)
+
+
 for _name in __all__:
     try:
         globals()[_name].__module__ = "volclip"
     except (AttributeError, TypeError):
         pass
-
-Volume.from_nibabel = staticmethod(_volume_from_nibabel)
-LabelMap.from_nibabel = staticmethod(_labels_from_nibabel)
+del _name, _kind

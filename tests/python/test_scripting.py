@@ -1,13 +1,17 @@
 """The module as researchers script it (docs/python.md): Ctrl-C stops long renders and meshes
-within a second, pictures drawn in bands are the pictures drawn whole, errors name the
-argument, and the camera's target and view-up."""
+within a second, pictures drawn in bands are the pictures drawn whole, errors name the argument,
+wrong types give one-line TypeErrors, real signatures, nibabel both ways, a T1 given as labels
+warns, American spellings, and the camera's target and view-up."""
 
+import inspect
 import json
+import pathlib
+import warnings
 
 import numpy as np
 import pytest
 
-from conftest import HIPPOCAMPI, object_pixels, run_python
+from conftest import HIPPOCAMPI, assert_isolated, object_pixels, run_python
 
 
 # ---------------------------------------------------------------- Ctrl-C
@@ -174,6 +178,134 @@ def test_label_map_names_say_their_keys_are_ids(volclip):
                                     colours={"x": "#ff0000"})
 
 
+# ---------------------------------------------------------------- wrong types
+
+
+def test_wrong_types_are_one_line_type_errors_naming_the_argument():
+    assert_isolated("""
+vol = volclip.load_volume(T / "ch2.nii.gz")
+labels = volclip.load_labels(T / "aal.nii.gz")
+scene = volclip.Scene(vol)
+cases = [
+    ("load_volume: frame", volclip.load_volume, (T / "ch2.nii.gz",), {"frame": "0"}),
+    ("load_volume: path", volclip.load_volume, (123,), {}),
+    ("load_labels: allow_outside_data", volclip.load_labels, (T / "aal.nii.gz",),
+     {"allow_outside_data": "yes"}),
+    ("Scene: volume", volclip.Scene, (np.zeros((4, 4, 4)),), {}),
+    ("Scene: step", volclip.Scene, (vol,), {"step": "fine"}),
+    ("Scene: smooth", volclip.Scene, (vol,), {"smooth": 2.5}),
+    ("Scene: tf", volclip.Scene, (vol,), {"tf": 3}),
+    ("Scene.render: azimuth", scene.render, (), {"azimuth": "left"}),
+    ("Scene.render: alpha", scene.render, (), {"alpha": "no"}),
+    ("Scene.render_turntable: n", scene.render_turntable, (2.5,), {}),
+    ("Clip.sphere: radius", volclip.Clip.sphere, ((0, 0, 0), "big"), {}),
+    ("Clip.labels: mode", volclip.Clip.labels, ([37],), {"mode": 1}),
+    ("Tags: opacity", volclip.Tags, (), {"opacity": "opaque"}),
+    ("Fade: resolution", volclip.Fade, ([37],), {"resolution": 64.5}),
+    ("mesh: smooth", volclip.mesh, (labels, [37]), {"smooth": "a lot"}),
+    ("voxelize: kind", volclip.voxelize, (labels, [37]), {"kind": 2}),
+    ("Tags: got an unexpected keyword argument 'colr'", volclip.Tags, (), {"colr": {}}),
+    ("Clip.scale: expected a number", setattr, (volclip.Clip.sphere((0, 0, 0), 5), "scale", "x"),
+     {}),
+]
+for start, fn, args, kwargs in cases:
+    e = expect_raises(TypeError, fn, *args, **kwargs)
+    message = str(e)
+    assert message.startswith(start), (start, message)
+    assert "incompatible function arguments" not in message, message
+    if "unexpected" not in start:
+        assert "expected" in message and "got" in message, message
+""")
+
+
+def test_signatures_show_the_parameters(volclip):
+    def names(fn):
+        return list(inspect.signature(fn).parameters)
+
+    assert names(volclip.load_volume) == ["path", "frame", "series", "allow_outside_data"]
+    assert names(volclip.Scene.render) == ["self", "size", "azimuth", "elevation", "zoom",
+                                           "background", "renderer", "alpha", "target",
+                                           "view_up"]
+    assert names(volclip.Scene)[:3] == ["volume", "labels", "tf"]
+    assert inspect.signature(volclip.Scene.render).parameters["size"].default == (512, 512)
+    assert names(volclip.Clip.sphere) == ["centre", "radius", "technique", "mode"]
+    assert "colours" in names(volclip.Tags) and "width" in names(volclip.Fade)
+    assert names(volclip.mesh) == ["labels", "ids", "smooth", "decimate", "progress"]
+    # The docstring is the extension's, without pybind11's signature line.
+    assert volclip.load_volume.__doc__.lstrip().startswith("Read a volume")
+
+
+# ---------------------------------------------------------------- nibabel
+
+
+def test_volumes_and_label_maps_are_arrays_for_numpy_and_nibabel(volclip, nib, ch2, aal,
+                                                                 ch2_volume, aal_labels):
+    for obj, path, dtype in [(ch2_volume, ch2, np.float32), (aal_labels, aal, np.uint16)]:
+        img = nib.load(str(path))
+        assert obj.affine.dtype == np.float64 and obj.affine.shape == (4, 4)
+        np.testing.assert_allclose(obj.affine, img.affine, atol=1e-4)
+        assert obj.shape == img.shape[:3] and obj.dtype == dtype
+        data = np.asarray(obj)
+        assert data.shape == img.shape[:3] and data.dtype == dtype
+        # Integer files: the stored form is exact.
+        assert np.array_equal(data, img.get_fdata()), path
+        assert np.asarray(obj, dtype=np.float64).dtype == np.float64
+        back = obj.to_nibabel()
+        assert isinstance(back, nib.Nifti1Image)
+        np.testing.assert_allclose(back.affine, img.affine, atol=1e-4)
+        assert np.array_equal(back.get_fdata(), img.get_fdata())
+
+
+def test_scenes_take_nibabel_images_and_paths(volclip, nib, ch2, aal, ch2_volume, aal_labels):
+    clips = [volclip.Clip.labels(HIPPOCAMPI, mode="probe")]
+    expected = volclip.Scene(ch2_volume, aal_labels, clips=clips).render(size=(96, 96))
+    assert object_pixels(expected) > 100
+    for volume, labels in [(nib.load(str(ch2)), nib.load(str(aal))),
+                           (pathlib.Path(ch2), pathlib.Path(aal))]:
+        # A nibabel image has no label table: the clip gives ids.
+        picture = volclip.Scene(volume, labels, clips=clips).render(size=(96, 96))
+        assert np.array_equal(picture, expected), type(volume).__name__
+    zmap = nib.Nifti1Image(np.asarray(nib.load(str(ch2)).dataobj, np.float32) / 50,
+                           nib.load(str(ch2)).affine)
+    with_overlay = volclip.Scene(pathlib.Path(ch2), overlays=[volclip.Overlay(zmap)])
+    assert not np.array_equal(with_overlay.render(size=(96, 96)),
+                              volclip.Scene(ch2).render(size=(96, 96)))
+
+
+def test_a_t1_loaded_as_labels_warns(volclip, ch2, aal):
+    with pytest.warns(UserWarning, match="does not look like a label map") as record:
+        volclip.load_labels(ch2)
+    message = str(record[0].message)
+    assert "distinct values" in message and "neighbouring voxels" in message, message
+    assert record[0].filename == __file__, "the warning does not point at the call"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        volclip.load_labels(aal)
+
+
+# ---------------------------------------------------------------- spellings
+
+
+def test_american_spellings(volclip, ch2_volume, aal_labels):
+    british = volclip.Scene(ch2_volume, aal_labels,
+                            tags=volclip.Tags(labels=HIPPOCAMPI, colours={37: "#00ff00"}))
+    american = volclip.Scene(ch2_volume, aal_labels,
+                             tags=volclip.Tags(labels=HIPPOCAMPI, colors={37: "#00ff00"}))
+    assert np.array_equal(british.render(size=(64, 64), azimuth=90),
+                          american.render(size=(64, 64), azimuth=90))
+    sphere = volclip.Clip.sphere(center=(1, 2, 3), radius=4)
+    assert "1,2,3" in repr(sphere)
+    labels = volclip.LabelMap.from_array(np.ones((4, 4, 4), np.uint8), np.eye(4),
+                                         colors={1: (1, 0, 0)})
+    assert labels.colors == labels.colours == {1: (1.0, 0.0, 0.0)}
+    overlay = volclip.Overlay(ch2_volume, colors="cool", negative_colors="grey")
+    assert (overlay.colours, overlay.negative_colours) == ("cool", "grey")
+    with pytest.raises(TypeError, match="both colours= and colors="):
+        volclip.Tags(colours={37: "#ff0000"}, colors={37: "#ff0000"})
+    with pytest.raises(TypeError, match="both centre= and center="):
+        volclip.Clip.sphere(centre=(0, 0, 0), center=(0, 0, 0), radius=1)
+
+
 # ---------------------------------------------------------------- the camera
 
 
@@ -191,6 +323,8 @@ def test_the_camera_target_and_view_up(volclip, ch2_volume):
     # picture a quarter clockwise.
     turned = scene.render(size=(128, 128), view_up=(1, 0, 0))
     difference = np.abs(turned.astype(int) - np.rot90(front, k=-1).astype(int))
+    # Exact on llvmpipe; the turned camera's matrices round otherwise, which a GPU's arithmetic
+    # may show as a level here and there.
     assert difference.max() <= 2, difference.max()
     assert not np.array_equal(turned, front)
     with pytest.raises(volclip.Error, match="^view_up: "):
