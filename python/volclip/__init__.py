@@ -257,10 +257,10 @@ def _not_a_label_map(labels, path):
     if len(ids) < 32:
         return None
     a = labels.array()
+    # Neighbours along x and y in up to 16 slices across z: enough to tell, and little memory.
+    slices = a[:, :, np.unique(np.linspace(0, a.shape[2] - 1, 16).astype(int))]
     changes = inside = 0
-    for axis in range(3):
-        lo = np.take(a, range(0, a.shape[axis] - 1), axis=axis)
-        hi = np.take(a, range(1, a.shape[axis]), axis=axis)
+    for lo, hi in [(slices[:-1], slices[1:]), (slices[:, :-1], slices[:, 1:])]:
         both = (lo != 0) & (hi != 0)
         inside += int(np.count_nonzero(both))
         changes += int(np.count_nonzero((lo != hi) & both))
@@ -463,7 +463,8 @@ def _(self, labels, width=15.0, context=0.15, resolution=128):
     _natives["Fade.__init__"](self, labels, width, context, resolution)
 
 
-@_replace(Overlay, "__init__")
+@_replace(Overlay, "__init__", {"opacity": _NUMBER, "style": _STR, "clipped": _BOOL,
+                                "frame": _OPTIONAL_INT})
 def _(self, volume, colours="hot", negative_colours="blue-green", threshold=None, opacity=0.5,
       style="blend", clipped=True, frame=None, *, affine=None):
     _natives["Overlay.__init__"](self, volume, colours, negative_colours, threshold, opacity,

@@ -202,6 +202,7 @@ cases = [
     ("Clip.labels: mode", volclip.Clip.labels, ([37],), {"mode": 1}),
     ("Tags: opacity", volclip.Tags, (), {"opacity": "opaque"}),
     ("Fade: resolution", volclip.Fade, ([37],), {"resolution": 64.5}),
+    ("Overlay: opacity", volclip.Overlay, (vol,), {"opacity": "half"}),
     ("mesh: smooth", volclip.mesh, (labels, [37]), {"smooth": "a lot"}),
     ("voxelize: kind", volclip.voxelize, (labels, [37]), {"kind": 2}),
     ("Tags: got an unexpected keyword argument 'colr'", volclip.Tags, (), {"colr": {}}),
@@ -272,12 +273,18 @@ def test_scenes_take_nibabel_images_and_paths(volclip, nib, ch2, aal, ch2_volume
                               volclip.Scene(ch2).render(size=(96, 96)))
 
 
-def test_a_t1_loaded_as_labels_warns(volclip, ch2, aal):
+def test_a_t1_loaded_as_labels_warns(volclip, nib, ch2, aal, tmp_path):
     with pytest.warns(UserWarning, match="does not look like a label map") as record:
         volclip.load_labels(ch2)
     message = str(record[0].message)
-    assert "distinct values" in message and "neighbouring voxels" in message, message
+    assert "248 distinct values" in message and "neighbouring voxels" in message, message
+    assert "float" not in message, message
     assert record[0].filename == __file__, "the warning does not point at the call"
+    img = nib.load(str(ch2))
+    as_float = tmp_path / "ch2-float.nii.gz"
+    nib.save(nib.Nifti1Image(np.asarray(img.dataobj).astype(np.float32), img.affine), as_float)
+    with pytest.warns(UserWarning, match="stored as float32 data"):
+        volclip.load_labels(as_float)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         volclip.load_labels(aal)
