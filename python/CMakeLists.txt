@@ -45,16 +45,16 @@ target_link_libraries(volclip_python PRIVATE
 
 # The package's Python files beside the extension, copied at build time (a change to one is
 # picked up by the next build).
-set(packageSources volclip/__init__.py volclip/batch.py)
+set(packageSources __init__.py _calls.py batch.py)
 set(packageCopies)
 foreach(source ${packageSources})
-    get_filename_component(name ${source} NAME)
-    add_custom_command(OUTPUT ${packageDir}/${name}
-        COMMAND ${CMAKE_COMMAND} -E copy ${CMAKE_CURRENT_SOURCE_DIR}/${source} ${packageDir}/${name}
-        DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${source}
-        COMMENT "Copying ${source} into the volclip Python package"
+    add_custom_command(OUTPUT ${packageDir}/${source}
+        COMMAND ${CMAKE_COMMAND} -E copy ${CMAKE_CURRENT_SOURCE_DIR}/volclip/${source}
+            ${packageDir}/${source}
+        DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/volclip/${source}
+        COMMENT "Copying the volclip Python package's ${source}"
         VERBATIM)
-    list(APPEND packageCopies ${packageDir}/${name})
+    list(APPEND packageCopies ${packageDir}/${source})
 endforeach()
 add_custom_target(volclip_python_package ALL DEPENDS ${packageCopies})
 add_dependencies(volclip_python volclip_python_package)
@@ -70,5 +70,6 @@ set(VOLCLIP_PYTHON_INSTALL_DIR "${defaultInstallDir}" CACHE STRING
     "Where `cmake --install` puts the volclip package, relative to the prefix")
 install(TARGETS volclip_python LIBRARY DESTINATION ${VOLCLIP_PYTHON_INSTALL_DIR}/volclip
     COMPONENT python)
-install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/volclip/__init__.py ${CMAKE_CURRENT_SOURCE_DIR}/volclip/batch.py
+list(TRANSFORM packageSources PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/volclip/)
+install(FILES ${packageSources}
     DESTINATION ${VOLCLIP_PYTHON_INSTALL_DIR}/volclip COMPONENT python)

@@ -473,8 +473,74 @@ std::uint16_t labelIdFrom(const py::handle& key, const io::LabelTable* table,
     return ids.front();
 }
 
+void requireLabelsPresent(const std::vector<std::uint16_t>& ids, const PyLabelMap& labels,
+                          const std::string& what)
+{
+    if (ids.empty()) throw Error(what + ": the label selection is empty");
+    std::vector<std::uint16_t> present;
+    {
+        py::gil_scoped_release release;
+        present = labels.map->distinctLabels();
+    }
+    std::vector<std::uint16_t> absent;
+    for (std::uint16_t id : ids)
+        if (!std::binary_search(present.begin(), present.end(), id)) absent.push_back(id);
+    if (absent.empty()) return;
+    const io::LabelTable* table = labels.tableOrNull();
+    const auto named = [&](std::uint16_t id) {
+        std::string text = std::to_string(id);
+        if (table) {
+            const auto entry = table->entries.find(id);
+            if (entry != table->entries.end() && !entry->second.name.empty())
+                text += " " + entry->second.name;
+        }
+        return text;
+    };
+    std::string hint;
+    if (present.empty()) {
+        hint = "it has no labels";
+    } else {
+        std::string ranges = segmentation::formatLabelIds(present);
+        if (ranges.size() > 80) ranges = ranges.substr(0, ranges.rfind(',', 80)) + ",...";
+        hint = "its " + std::to_string(present.size()) + " labels: " + ranges;
+        // Beside an id among the present ones, its neighbours by id, with their names; past
+        // the ends, the ranges say it all.
+        const std::uint16_t first = absent.front();
+        if (first > present.front() && first < present.back()) {
+            const auto above = std::upper_bound(present.begin(), present.end(), first);
+            hint += "; nearest: " + named(*(above - 1)) + ", " + named(*above);
+        }
+        if (table && absent.size() == 1) {
+            const auto entry = table->entries.find(first);
+            if (entry != table->entries.end() && !entry->second.name.empty())
+                hint += "; the label table names " + std::to_string(first) + " " +
+                        entry->second.name + ", but no voxel has it";
+        }
+    }
+    throw Error(what + ": label " + segmentation::formatLabelIds(absent) + " not present in " +
+                labels.name + " (" + hint + ")");
+}
+
 // ---------------------------------------------------------------------------------------------
 // Progress
+
+bool SignalCheck::raised()
+{
+    if (error_) return true;
+    py::gil_scoped_acquire gil;
+    if (PyErr_CheckSignals() == 0) return false;
+    error_ = std::make_unique<py::error_already_set>();
+    return true;
+}
+
+void SignalCheck::rethrowIfRaised()
+{
+    if (error_) {
+        py::error_already_set error = std::move(*error_);
+        error_.reset();
+        throw error;
+    }
+}
 
 ProgressBridge::ProgressBridge(py::object callback) : callback_(std::move(callback))
 {
@@ -487,10 +553,11 @@ ProgressBridge::~ProgressBridge() = default;
 void ProgressBridge::report(std::string_view stage, double fraction)
 {
     if (cancel_.load()) throw scene::Cancelled();
-    if (callback_.is_none()) return;
     py::gil_scoped_acquire gil;
     try {
-        callback_(std::string(stage), fraction);
+        // Ctrl-C stops the build at its next report, with or without a callback.
+        if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+        if (!callback_.is_none()) callback_(std::string(stage), fraction);
     } catch (py::error_already_set& e) {
         error_ = std::make_unique<py::error_already_set>(std::move(e));
         cancel_.store(true);
@@ -502,10 +569,7 @@ scene::Progress ProgressBridge::progress()
 {
     scene::Progress progress;
     progress.cancel = &cancel_;
-    if (!callback_.is_none())
-        progress.report = [this](std::string_view stage, double fraction) {
-            report(stage, fraction);
-        };
+    progress.report = [this](std::string_view stage, double fraction) { report(stage, fraction); };
     return progress;
 }
 

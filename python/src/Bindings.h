@@ -61,6 +61,10 @@ inline io::ReadLimits readLimitsFor(bool allowOutsideData)
 /// The module holds them at import so that they come this way, not as raw stderr.
 void warnHeld();
 
+/// Issue a warning (with the GIL) at the user's call: the first frame outside the volclip
+/// package, whose entry points call the extension.
+void warnUser(PyObject* category, const std::string& message);
+
 /// Throw FileMissing unless `path` exists (a file or a folder).
 void requireExists(const fs::path& path);
 
@@ -122,9 +126,24 @@ py::tuple meshArrays(const io::Mesh& mesh);
 // ---------------------------------------------------------------------------------------------
 // Progress
 
-/// A Python progress callback for a build running without the GIL: each report takes the GIL
-/// and calls it; an exception it raises cancels the build (scene::Cancelled) and is raised again
-/// by rethrowIfFailed() once the GIL is back.
+/// Python's signal handlers (Ctrl-C's KeyboardInterrupt) for work running without the GIL:
+/// raised() takes the GIL and runs the handlers of the signals that arrived; an exception one
+/// raises is kept, and raised again by rethrowIfRaised() once the GIL is back.
+class SignalCheck {
+public:
+    /// Without the GIL: whether a handler raised, now or at an earlier check.
+    bool raised();
+    /// With the GIL: raise the handler's exception, if one raised.
+    void rethrowIfRaised();
+
+private:
+    std::unique_ptr<py::error_already_set> error_;
+};
+
+/// A Python progress callback for a build running without the GIL: each report takes the GIL,
+/// runs the handlers of signals that arrived (Ctrl-C) and calls the callback, if any; an
+/// exception either raises cancels the build (scene::Cancelled) and is raised again by
+/// rethrowIfFailed() once the GIL is back.
 class ProgressBridge {
 public:
     explicit ProgressBridge(py::object callback);
@@ -185,6 +204,11 @@ LabelChoice labelChoiceFrom(const py::handle& object, const std::string& what, b
 /// `what` when there is no table or a name is not in it). "all" gives an empty list.
 std::vector<std::uint16_t> resolveLabels(const LabelChoice& choice, const io::LabelTable* table,
                                          const std::string& labelsName, const std::string& what);
+/// Error "WHAT: label 999 not present in NAME (its 116 labels: 1-116; ...)" unless every id
+/// occurs in the map: the hint gives the ids present as ranges, and for an id among them the
+/// nearest present ids with their names.
+void requireLabelsPresent(const std::vector<std::uint16_t>& ids, const PyLabelMap& labels,
+                          const std::string& what);
 /// One label id from a Python key (an int 1..65535, or a name through the table, null: none).
 std::uint16_t labelIdFrom(const py::handle& key, const io::LabelTable* table,
                           const std::string& labelsName, const std::string& what);

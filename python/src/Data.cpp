@@ -32,10 +32,23 @@ py::array arrayArgument(const py::object& object, const std::string& what)
                          std::string(py::str(py::type::handle_of(object).attr("__name__"))));
 }
 
+/// A key of LabelMap.from_array's names= or colours=: a label id, which the new map's table is
+/// made from (there is no table yet to look a name up in).
+std::uint16_t idKeyFrom(const py::handle& key, const std::string& labelsName,
+                        const std::string& what)
+{
+    if (!PyIndex_Check(key.ptr()) || PyBool_Check(key.ptr()))
+        throw py::type_error(
+            what + ": the keys are label ids (ints 1..65535) of the array, got " +
+            std::string(py::repr(key)) + " (" +
+            py::str(py::type::handle_of(key).attr("__name__")).cast<std::string>() +
+            "): {id: " + (what == "names" ? "name" : "colour") + "}");
+    return labelIdFrom(key, nullptr, labelsName, what);
+}
+
 void warn(const std::string& message)
 {
-    if (PyErr_WarnEx(PyExc_UserWarning, oneLine(message).c_str(), 2) < 0)
-        throw py::error_already_set();
+    warnUser(PyExc_UserWarning, message);
 }
 
 std::string dimsText(const io::Grid& grid)
@@ -225,7 +238,7 @@ LabelMap.from_array(int_array, affine, names, colours).
                         if (!py::isinstance<py::dict>(names))
                             throw py::type_error("names: expected a dict {id: name}");
                         for (const auto& [key, value] : names.cast<py::dict>()) {
-                            const std::uint16_t id = labelIdFrom(key, nullptr, out->name, "names");
+                            const std::uint16_t id = idKeyFrom(key, out->name, "names");
                             if (!py::isinstance<py::str>(value))
                                 throw py::type_error("names: the name of label " +
                                                      std::to_string(id) + " is not a str");
@@ -236,8 +249,7 @@ LabelMap.from_array(int_array, affine, names, colours).
                         if (!py::isinstance<py::dict>(colours))
                             throw py::type_error("colours: expected a dict {id: (r, g, b)}");
                         for (const auto& [key, value] : colours.cast<py::dict>()) {
-                            const std::uint16_t id =
-                                labelIdFrom(key, nullptr, out->name, "colours");
+                            const std::uint16_t id = idKeyFrom(key, out->name, "colours");
                             const glm::vec3 c =
                                 colourFrom(value, "colours[" + std::to_string(id) + "]");
                             io::LabelEntry& entry = table.entries[id];
@@ -369,7 +381,9 @@ label_table: names and colours (mricron .txt/.lut, FreeSurfer LUT, 3D Slicer .ct
     default: the table beside the file (aal.nii.gz -> aal.nii.txt, ...), or a .seg.nrrd's own.
 allow_outside_data: as for load_volume.
 
-Raises FileNotFoundError for a missing file, volclip.Error for one volclip cannot read.
+Raises FileNotFoundError for a missing file, volclip.Error for one volclip cannot read. An image
+that does not look like a label map (an MR image given by mistake: many distinct values that
+change between most neighbouring voxels, float data) gives a UserWarning saying why.
 )doc");
 }
 
@@ -385,9 +399,20 @@ void addData(py::module_& m)
 
 void warnHeld()
 {
-    for (const std::string& message : takeHeldWarnings())
-        if (PyErr_WarnEx(PyExc_UserWarning, oneLine(message).c_str(), 2) < 0)
-            throw py::error_already_set();
+    for (const std::string& message : takeHeldWarnings()) warnUser(PyExc_UserWarning, message);
+}
+
+void warnUser(PyObject* category, const std::string& message)
+{
+    py::object warnAtCaller;
+    try {
+        warnAtCaller = py::module_::import("volclip._calls").attr("warn");
+    } catch (py::error_already_set&) {
+        // The extension imported without its package: at the frame that called it.
+        if (PyErr_WarnEx(category, oneLine(message).c_str(), 1) < 0) throw py::error_already_set();
+        return;
+    }
+    warnAtCaller(oneLine(message), py::handle(category));
 }
 
 } // namespace volclip::python

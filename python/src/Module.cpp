@@ -82,20 +82,26 @@ void addSegmentationFunctions(py::module_& m)
             if (!(decimate >= 0.001 && decimate <= 1.0)) throw Error("decimate: must be 0.001..1");
             const std::vector<std::uint16_t> ids = resolveLabels(
                 labelChoiceFrom(idsObject, "ids", false), labels.tableOrNull(), labels.name, "ids");
+            requireLabelsPresent(ids, labels, "ids");
             ProgressBridge bridge(progress);
             io::Mesh mesh;
             try {
                 py::gil_scoped_release release;
-                segmentation::requirePresent(ids, *labels.map, labels.name);
                 bridge.report("mask", 0.0);
                 const segmentation::Mask mask = segmentation::maskOfLabels(*labels.map, ids);
                 bridge.report("surface", 0.1);
                 segmentation::SurfaceOptions options;
                 options.smoothIterations = smooth;
+                // Between its steps too, so that Ctrl-C (checked at each report) stops it soon.
+                options.progress = [&](double fraction) {
+                    bridge.report("surface", 0.1 + 0.6 * fraction);
+                };
                 mesh = segmentation::surfaceFromMask(mask, options);
                 if (decimate < 1.0) {
                     bridge.report("decimating", 0.7);
-                    mesh = segmentation::decimateMesh(mesh, decimate);
+                    mesh = segmentation::decimateMesh(mesh, decimate, [&](double fraction) {
+                        bridge.report("decimating", 0.7 + 0.3 * fraction);
+                    });
                 }
                 bridge.report("done", 1.0);
             } catch (const scene::Cancelled&) {
@@ -141,11 +147,11 @@ counter-clockwise seen from outside. Runs without the GIL.
             if (band && !(std::isfinite(*band) && *band > 0.0)) throw Error("band: must be > 0");
             const std::vector<std::uint16_t> ids = resolveLabels(
                 labelChoiceFrom(idsObject, "ids", false), labels.tableOrNull(), labels.name, "ids");
+            requireLabelsPresent(ids, labels, "ids");
             ProgressBridge bridge(progress);
             std::shared_ptr<io::Volume> out;
             try {
                 py::gil_scoped_release release;
-                segmentation::requirePresent(ids, *labels.map, labels.name);
                 if (resolution > 0) grid = segmentation::gridWithResolution(grid, resolution);
                 const glm::dvec3 spacing = grid.spacingMm();
                 const float bandMm =

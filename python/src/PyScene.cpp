@@ -14,11 +14,28 @@ namespace volclip::python {
 
 PyScene::~PyScene()
 {
-    // Called with the GIL (a render never waits for it while it holds the GL mutex).
     if (rayCaster) {
+        // Called with the GIL, which a banded render takes between its bands while it holds
+        // the GL mutex: wait for the mutex without it.
+        std::optional<py::gil_scoped_release> release;
+        if (PyGILState_Check()) release.emplace();
         GlLock gl;
         rayCaster.reset();
     }
+}
+
+std::atomic<int>& lastRenderBands()
+{
+    static std::atomic<int> bands{0};
+    return bands;
+}
+
+std::atomic<std::int64_t>& renderBandPixels()
+{
+    // llvmpipe draws about a million pixels a second on two cores: a band of 2^18 pixels
+    // (64 rows of a 4096-wide picture) takes a quarter of a second or less there.
+    static std::atomic<std::int64_t> pixels{std::int64_t(1) << 18};
+    return pixels;
 }
 
 scene::SceneSpec PyScene::currentSpec() const
@@ -79,6 +96,18 @@ std::string PyScene::pythonField(const std::string& field) const
         }
         return liveClips ? "clips" + rest : field;
     }
+    // A tag style as the argument of Tags that made it: "tags.styles[0]" -> "tags.colours".
+    if (field.rfind("tags.styles[", 0) == 0) {
+        const std::size_t close = field.find(']');
+        const std::size_t index = close == std::string::npos
+                                      ? std::string::npos
+                                      : std::stoul(field.substr(12, close - 12));
+        if (index < tagStyleArguments.size()) {
+            const std::string rest = field.substr(close + 1);
+            return tagStyleArguments[index] + (rest == ".labels" ? "" : rest);
+        }
+        return field;
+    }
     // An overlay's fields as Overlay's arguments: "overlays[1].low" -> "overlays[1].threshold".
     if (field.rfind("overlays[", 0) == 0) {
         const std::size_t close = field.find(']');
@@ -103,6 +132,9 @@ std::string PyScene::pythonField(const std::string& field) const
         {"camera.azimuth", "azimuth"},
         {"camera.elevation", "elevation"},
         {"camera.zoom", "zoom"},
+        {"camera.view_up", "view_up"},
+        {"camera.viewUp", "view_up"},
+        {"camera.target", "target"},
         {"clip.resolution", "clip_resolution"},
         {"clip.smooth_iterations", "smooth"},
         {"clip.decimate", "decimate"},
@@ -171,9 +203,30 @@ io::Image PyScene::renderNow(bool gpu, bool& peelCapReached,
              built.fade, reference::ReferenceClipping::AsTechniques, built.overlays});
     GlLock gl;
     readyRayCaster(0, uploadWarnings);
-    io::Image image = rayCaster->render(built.camera, built.settings);
+    const glm::ivec2 size = built.settings.size;
+    const std::int64_t bandPixels = renderBandPixels().load();
+    std::optional<io::Image> image;
+    lastRenderBands() = 1;
+    if (bandPixels <= 0 || std::int64_t(size.x) * size.y <= 4 * bandPixels) {
+        image = rayCaster->render(built.camera, built.settings);
+    } else {
+        // A large picture is drawn in bands, each waited for, with Python's signal handlers run
+        // between them, so that Ctrl-C stops it within a band's time. The GIL is taken with the
+        // GL mutex held: nothing waits for that mutex with the GIL (~PyScene gives it up).
+        const int rows = int(std::max<std::int64_t>(4, bandPixels / size.x));
+        render::DrawInBands bands;
+        bands.firstRows = rows;
+        bands.afterBand = [&](int, int) {
+            glFinish();
+            if (signals.raised()) return 0;
+            ++lastRenderBands();
+            return rows;
+        };
+        image = rayCaster->render(built.camera, built.settings, bands);
+        if (!image) throw scene::Cancelled();
+    }
     peelCapReached = peelCapReached || rayCaster->clipPeelCapReached();
-    return image;
+    return std::move(*image);
 }
 
 bool PyScene::readyRayCaster(std::uint64_t owner, std::vector<std::string>& uploadWarnings)
@@ -232,14 +285,14 @@ void applyViewToSpec(const View& view, scene::SceneSpec& spec)
     spec.camera.azimuthDeg = view.azimuth;
     spec.camera.elevationDeg = view.elevation;
     spec.camera.zoom = view.zoom;
+    spec.camera.targetMm = view.targetMm;
+    spec.camera.viewUp = view.viewUp;
 }
 
 void warnAll(const std::vector<std::string>& warnings)
 {
     warnHeld();
-    for (const std::string& warning : warnings)
-        if (PyErr_WarnEx(PyExc_UserWarning, oneLine(warning).c_str(), 2) < 0)
-            throw py::error_already_set();
+    for (const std::string& warning : warnings) warnUser(PyExc_UserWarning, warning);
 }
 
 py::array imageArray(const io::Image& image)
@@ -262,7 +315,8 @@ py::array rgbArray(const io::Image& image)
 }
 
 View viewFrom(const py::object& size, double azimuth, double elevation, double zoom,
-              const py::object& background, const std::string& renderer)
+              const py::object& background, const std::string& renderer, const py::object& target,
+              const py::object& viewUp)
 {
     View view;
     if (py::isinstance<py::str>(size)) {
@@ -285,6 +339,9 @@ View viewFrom(const py::object& size, double azimuth, double elevation, double z
     view.elevation = elevation;
     view.zoom = zoom;
     view.background = colourFrom(background, "background");
+    if (!target.is_none()) view.targetMm = vectorFrom(target, "target");
+    // Whether it leaves a picture plane is checked with the camera (PyScene::applyView).
+    if (!viewUp.is_none()) view.viewUp = vectorFrom(viewUp, "view_up");
     if (renderer == "gpu")
         view.gpu = true;
     else if (renderer == "reference")
@@ -329,7 +386,7 @@ std::vector<io::Image> renderViews(PyScene& s, const View& view,
     bool peelCap = false;
     std::vector<std::string> uploadWarnings;
     int maxPeelLayers = 0;
-    {
+    try {
         py::gil_scoped_release release;
         std::lock_guard lock(s.mutex);
         s.requireOpen();
@@ -348,6 +405,10 @@ std::vector<io::Image> renderViews(PyScene& s, const View& view,
         s.lastSpec = spec;
         s.rendered = true;
         maxPeelLayers = s.built.clips.maxPeelLayers;
+    } catch (const scene::Cancelled&) {
+        // A signal handler's exception (KeyboardInterrupt) stopped a banded render.
+        s.signals.rethrowIfRaised();
+        throw;
     }
     warnAll(uploadWarnings);
     if (peelCap)

@@ -40,6 +40,8 @@ public:
     std::vector<std::shared_ptr<PyOverlay>> overlays;
     std::vector<std::size_t> objectClip; ///< clip.objects[i] is clips[objectClip[i]]
     std::vector<std::size_t> planeClip;  ///< clip.planes[i] is clips[planeClip[i]]
+    /// tags.styles[i] came from this argument of Tags ("tags.colours", ...).
+    std::vector<std::string> tagStyleArguments;
 
     std::unique_ptr<scene::SceneBuilder> builder = std::make_unique<scene::SceneBuilder>();
     std::optional<scene::SceneSpec> builtSpec;
@@ -49,6 +51,8 @@ public:
     /// What the ray caster's clip set and tags are set for: 0 a render, else a movie's own number
     /// (newMovieOwner).
     std::uint64_t rayCasterOwner = 0;
+    /// Ctrl-C during a banded render (with the scene's mutex).
+    SignalCheck signals;
     scene::SceneSpec lastSpec; ///< of the last render: what save_preset saves
     bool rendered = false;
 
@@ -100,6 +104,13 @@ auto lockedRead(PyScene& s, Read read)
     return read();
 }
 
+/// A GPU render of more than 4 times this many pixels is drawn in bands of about this many,
+/// with a check for signals (Ctrl-C) between them; 0 or less: never in bands. A picture drawn in
+/// bands is the picture drawn whole, byte for byte.
+std::atomic<std::int64_t>& renderBandPixels();
+/// The bands the last GPU render drew (1: drawn whole), for the tests.
+std::atomic<int>& lastRenderBands();
+
 /// The camera and render settings of a render() call laid over the scene's spec.
 struct View {
     glm::ivec2 size{512, 512};
@@ -108,11 +119,15 @@ struct View {
     double zoom = 1.0;
     glm::vec3 background{0.0f};
     bool gpu = true;
+    std::optional<glm::dvec3> targetMm; ///< default: the volume's centre
+    glm::dvec3 viewUp{0.0, 0.0, 1.0};
 };
 
-/// The view of render()'s arguments; Error (TypeError) for bad values (types).
+/// The view of render()'s arguments; Error (TypeError) for bad values (types). target, view_up:
+/// None or (x, y, z).
 View viewFrom(const py::object& size, double azimuth, double elevation, double zoom,
-              const py::object& background, const std::string& renderer);
+              const py::object& background, const std::string& renderer,
+              const py::object& target = py::none(), const py::object& viewUp = py::none());
 
 /// Scene.render_movie and Scene.frames (MovieBindings.cpp).
 void addSceneMovies(py::class_<PyScene, std::shared_ptr<PyScene>>& sceneClass);

@@ -100,9 +100,15 @@ void setClips(PyScene& s, const py::object& clipsObject, const io::LabelTable* t
             continue;
         case PyClip::Kind::Labels:
             // Without a label map, scene::validate refuses the object at the build.
-            object =
-                scene::ClipObjectSpec::ofLabels(resolveLabels(c.labels, table, labelsName, what));
-            break;
+            {
+                const std::vector<std::uint16_t> ids =
+                    resolveLabels(c.labels, table, labelsName, what);
+                // Checked here to name the clip (the build names the label map only); without a
+                // label map, scene::validate refuses the object at the build.
+                if (s.labels) requireLabelsPresent(ids, *s.labels, what);
+                object = scene::ClipObjectSpec::ofLabels(ids);
+                break;
+            }
         case PyClip::Kind::Mesh:
             object = c.mesh ? scene::ClipObjectSpec::ofMesh(c.mesh, "array " + what)
                             : scene::ClipObjectSpec::ofMesh(c.meshPath);
@@ -160,11 +166,9 @@ std::string clipOverlayArgument(const py::object& clipOverlay, const py::kwargs&
         if (!clipOverlay.is_none())
             throw py::type_error("Scene() got both clip_overlay= and its deprecated name "
                                  "overlay=; give clip_overlay= only");
-        if (PyErr_WarnEx(PyExc_DeprecationWarning,
-                         "Scene(overlay=) is deprecated: use clip_overlay= (as the command "
-                         "line's --clip-overlay); overlays= takes volclip.Overlay objects",
-                         1) < 0)
-            throw py::error_already_set();
+        warnUser(PyExc_DeprecationWarning,
+                 "Scene(overlay=) is deprecated: use clip_overlay= (as the command line's "
+                 "--clip-overlay); overlays= takes volclip.Overlay objects");
         value = py::reinterpret_borrow<py::object>(item);
     }
     if (value.is_none()) return "off";
@@ -222,35 +226,42 @@ void setTags(PyScene& s, const py::object& tagsObject, const io::LabelTable* tab
         // Without a label map, scene::validate refuses the tags at the build.
         scene::TagSpec& tags = spec.tags;
         tags.enabled = true;
-        if (!t.labels.all) tags.labels = resolveLabels(t.labels, table, labelsName, "Tags labels");
+        if (!t.labels.all) {
+            tags.labels = resolveLabels(t.labels, table, labelsName, "tags.labels");
+            if (s.labels) requireLabelsPresent(tags.labels, *s.labels, "tags.labels");
+        }
         tags.untagged = t.untagged;
         tags.boundaries = t.boundaries;
-        tags.unclipped = resolveLabels(t.unclipped, table, labelsName, "Tags unclipped");
+        tags.unclipped = resolveLabels(t.unclipped, table, labelsName, "tags.unclipped");
         tags.opacity = t.opacity;
         for (const auto& [which, preset] : t.tfs) {
             scene::TagStyleSpec style;
-            style.labels = resolveLabels(which, table, labelsName, "Tags transfer_functions");
+            style.labels = resolveLabels(which, table, labelsName, "tags.transfer_functions");
             style.tf.emplace();
             style.tf->preset = preset;
             tags.styles.push_back(style);
+            s.tagStyleArguments.push_back("tags.transfer_functions");
         }
         for (const auto& [which, colour] : t.colours) {
             scene::TagStyleSpec style;
-            style.labels = resolveLabels(which, table, labelsName, "Tags colours");
+            style.labels = resolveLabels(which, table, labelsName, "tags.colours");
             style.colour = colour;
             tags.styles.push_back(style);
+            s.tagStyleArguments.push_back("tags.colours");
         }
         for (const auto& [which, opacity] : t.opacities) {
             scene::TagStyleSpec style;
-            style.labels = resolveLabels(which, table, labelsName, "Tags opacities");
+            style.labels = resolveLabels(which, table, labelsName, "tags.opacities");
             style.opacity = opacity;
             tags.styles.push_back(style);
+            s.tagStyleArguments.push_back("tags.opacities");
         }
         if (!t.hidden.empty()) {
             scene::TagStyleSpec style;
-            style.labels = resolveLabels(t.hidden, table, labelsName, "Tags hidden");
+            style.labels = resolveLabels(t.hidden, table, labelsName, "tags.hidden");
             style.visible = false;
             tags.styles.push_back(style);
+            s.tagStyleArguments.push_back("tags.hidden");
         }
     }
 }
@@ -265,7 +276,8 @@ void setFade(PyScene& s, const py::object& fadeObject, const io::LabelTable* tab
             throw py::type_error("fade: expected a volclip.Fade");
         const PyFade& f = *fadeObject.cast<std::shared_ptr<PyFade>>();
         // Without a label map, scene::validate refuses the fading at the build.
-        spec.fade.labels = resolveLabels(f.labels, table, labelsName, "Fade labels");
+        spec.fade.labels = resolveLabels(f.labels, table, labelsName, "fade.labels");
+        if (s.labels) requireLabelsPresent(spec.fade.labels, *s.labels, "fade.labels");
         spec.fade.widthMm = f.width;
         spec.fade.context = f.context;
         spec.fade.resolution = f.resolution;
@@ -349,15 +361,18 @@ void addSceneRendering(SceneClass& sceneClass)
         .def(
             "render",
             [](PyScene& s, const py::object& size, double azimuth, double elevation, double zoom,
-               const py::object& background, const std::string& renderer, bool alpha) {
-                const View view = viewFrom(size, azimuth, elevation, zoom, background, renderer);
+               const py::object& background, const std::string& renderer, bool alpha,
+               const py::object& target, const py::object& viewUp) {
+                const View view =
+                    viewFrom(size, azimuth, elevation, zoom, background, renderer, target, viewUp);
                 const io::Image image = renderViews(s, view, {view.azimuth}).front();
                 return alpha ? imageArray(image) : rgbArray(image);
             },
             py::arg("size") = py::make_tuple(512, 512), py::arg("azimuth") = 0.0,
             py::arg("elevation") = 0.0, py::arg("zoom") = 1.0,
             py::arg("background") = py::make_tuple(0.0, 0.0, 0.0), py::arg("renderer") = "gpu",
-            py::arg("alpha") = true,
+            py::arg("alpha") = true, py::arg("target") = py::none(),
+            py::arg("view_up") = py::none(),
             R"doc(
 Render the scene; returns a new numpy uint8 array (height, width, 4): RGB as the PNG
 `volclip render` writes for the same scene, background and size, and A the accumulated
@@ -365,20 +380,28 @@ opacity. alpha=False: (height, width, 3), the RGB alone (the picture on its back
 plt.imshow should show it).
 
 size: (width, height), each 1..16384 (or "512x512"). azimuth, elevation (-90..90): degrees of
-the orbit camera about the volume's centre (azimuth 0 looks from the front); zoom > 0.
+the orbit camera about its target (azimuth 0 looks from the front); zoom > 0.
+target: (x, y, z) world mm the camera orbits and looks at (default: the volume's centre).
+view_up: (x, y, z), the direction shown upwards at elevation 0 (default (0, 0, 1), superior);
+any direction but the view direction at azimuth 0, (0, 1, 0).
 background: (r, g, b) in 0..1 or "#rrggbb".
 renderer: "gpu" (the ray caster, on the module's one headless EGL context) or "reference"
 (the CPU reference renderer: slow, for checks).
 
-Runs without the GIL; renders from several threads take turns on the one context.
+Runs without the GIL; renders from several threads take turns on the one context. A large
+GPU render is drawn in bands of rows, with Python's signal handlers run between them, so that
+Ctrl-C (KeyboardInterrupt) stops it within a fraction of a second; the bands give the picture
+drawn whole, byte for byte.
 )doc")
         .def(
             "render_turntable",
             [](PyScene& s, int n, const py::object& size, double elevation, double zoom,
-               const py::object& background, const std::string& renderer) {
+               const py::object& background, const std::string& renderer, const py::object& target,
+               const py::object& viewUp) {
                 if (n < 1 || n > 36000)
                     throw Error("n " + std::to_string(n) + ": must be 1..36000");
-                const View view = viewFrom(size, 0.0, elevation, zoom, background, renderer);
+                const View view =
+                    viewFrom(size, 0.0, elevation, zoom, background, renderer, target, viewUp);
                 std::vector<double> azimuths;
                 for (int k = 0; k < n; ++k) azimuths.push_back(360.0 * k / n);
                 // The frames as numpy arrays, and the one frame rendered, within memory.
@@ -394,8 +417,10 @@ Runs without the GIL; renders from several threads take turns on the one context
             },
             py::arg("n"), py::arg("size") = py::make_tuple(512, 512), py::arg("elevation") = 0.0,
             py::arg("zoom") = 1.0, py::arg("background") = py::make_tuple(0.0, 0.0, 0.0),
-            py::arg("renderer") = "gpu", R"doc(
-n frames of a turntable, frame k at azimuth k * 360 / n: a list of arrays as render() returns.
+            py::arg("renderer") = "gpu", py::arg("target") = py::none(),
+            py::arg("view_up") = py::none(), R"doc(
+n frames of a turntable, frame k at azimuth k * 360 / n: a list of arrays as render() returns
+(target and view_up as render() takes them).
 The scene is uploaded once.
 )doc")
         .def(
@@ -409,6 +434,8 @@ The scene is uploaded once.
                         last.azimuth = s.lastSpec.camera.azimuthDeg;
                         last.elevation = s.lastSpec.camera.elevationDeg;
                         last.zoom = s.lastSpec.camera.zoom;
+                        last.targetMm = s.lastSpec.camera.targetMm;
+                        last.viewUp = s.lastSpec.camera.viewUp;
                     }
                     return last;
                 });
@@ -562,8 +589,10 @@ distance field ...), once: renders with another camera rebuild nothing.
     scene = volclip.Scene(vol, labels, clips=[volclip.Clip.labels([37, 38], mode="probe")])
     rgba = scene.render(size=(512, 512), azimuth=60, elevation=20)
 
-volume: a Volume (or a path, loaded with load_volume).
-labels: a LabelMap (or a path, loaded with load_labels), for label clips, tags and fading.
+volume: a Volume, a nibabel image (read as Volume.from_nibabel reads it) or a path (str or
+    os.PathLike, loaded with load_volume).
+labels: a LabelMap, a nibabel image (LabelMap.from_nibabel) or a path (loaded with
+    load_labels), for label clips, tags and fading.
 tf: transfer function preset: mr-default, mr-brain, mr-translucent or mip; window, level:
     its intensity window (scanner units; default from the darkest voxel to the 99.9th
     percentile).
@@ -587,6 +616,15 @@ are issued as UserWarning. Bad input raises volclip.Error with the command line'
 naming the argument ("clips[1]: ..."). close() (or a `with` block) frees the GPU objects;
 a closed scene raises volclip.Error "the scene is closed".
 )doc");
+    m.attr("_default_peel_layers") = render::kDefaultPeelLayers;
+    m.def(
+        "_render_band_pixels",
+        [](std::int64_t pixels) { return renderBandPixels().exchange(pixels); }, py::arg("pixels"),
+        "For the tests: GPU renders of more than 4 * pixels are drawn in bands of about that many "
+        "pixels, with a check for Ctrl-C between them (0: never in bands). Returns the old value.");
+    m.def(
+        "_last_render_bands", [] { return lastRenderBands().load(); },
+        "For the tests: the bands of rows the last GPU render drew (1: drawn whole).");
     addSceneConstruction(sceneClass);
     addSceneRendering(sceneClass);
     addSceneMovies(sceneClass);
