@@ -47,31 +47,57 @@ struct Batch {
     std::string options; ///< what besides the files changes the pictures (for the hash)
 };
 
-/// The spec of one subject: the preset's, with the subject's files.
+/// The spec of one subject: the preset's, with the subject's files, as `volclip render --preset
+/// P --volume V --labels L [--label-table T] [--overlay O] [--size S]` makes it (renderCommand).
+/// Throws Error when the preset names a label map and the subject gives none: the preset's
+/// labels are another head's.
 scene::SceneSpec subjectSpec(const Batch& run, const Subject& subject, const fs::path& presetFile)
 {
     scene::SceneSpec spec =
         presetFile == run.presetFile ? run.preset : scene::loadPreset(presetFile);
     spec.volume = subject.volume;
-    spec.frame.reset();
-    spec.series.clear();
-    if (!subject.labels.empty()) spec.labels = subject.labels;
+    if (subject.labels.empty() && !spec.labels.empty())
+        throw Error(subject.id + ": no labels (the preset " + presetFile.string() +
+                    " names a label map, " + spec.labels.filename().string() +
+                    ", of another head; give each subject's in the manifest's labels column)");
+    if (!subject.labels.empty()) scene::replaceLabels(spec, subject.labels);
     if (!subject.labelTable.empty()) spec.labelTable = subject.labelTable;
     if (!subject.overlay.empty()) {
+        // The preset's first overlay's look over the subject's file, as --overlay lays the
+        // --overlay-* flags (renderCommand gives them).
         if (spec.overlays.empty()) spec.overlays.emplace_back();
-        spec.overlays.front().file = subject.overlay;
         spec.overlays.resize(1);
+        spec.overlays.front().file = subject.overlay;
     }
     if (run.size) spec.render.size = *run.size;
     return spec;
 }
 
-/// The shortest text that reads back as `value`.
-std::string exactText(double value)
+/// The shortest text that reads back as `value` (a float read as a double, then a float).
+template <class Number>
+std::string exactText(Number value)
 {
     char text[32];
     const auto result = std::to_chars(text, text + sizeof text, value);
     return std::string(text, result.ptr);
+}
+
+/// The --overlay-* flags that give an overlay the look `overlay` has.
+std::vector<std::string> overlayFlags(const scene::OverlaySpec& overlay)
+{
+    std::vector<std::string> flags{
+        "--overlay-colours",     overlay.colours,     "--overlay-negative-colours",
+        overlay.negativeColours, "--overlay-opacity", exactText(overlay.opacity),
+        "--overlay-style",       nameOf(overlay.mode)};
+    if (overlay.low || overlay.high)
+        flags.insert(flags.end(),
+                     {"--overlay-threshold",
+                      (overlay.low ? exactText(*overlay.low) : std::string("0")) +
+                          (overlay.high ? "," + exactText(*overlay.high) : std::string())});
+    if (overlay.frame)
+        flags.insert(flags.end(), {"--overlay-frame", std::to_string(*overlay.frame)});
+    if (!overlay.clipped) flags.push_back("--overlay-unclipped");
+    return flags;
 }
 
 /// `volclip render` of the same picture: for the sidecar, so that a picture can be made again.
@@ -84,8 +110,11 @@ std::vector<std::string> renderCommand(const Subject& subject, const fs::path& p
         command.insert(command.end(), {"--labels", subject.labels.string()});
     if (!subject.labelTable.empty())
         command.insert(command.end(), {"--label-table", subject.labelTable.string()});
-    if (!subject.overlay.empty())
+    if (!subject.overlay.empty()) {
         command.insert(command.end(), {"--overlay", subject.overlay.string()});
+        const std::vector<std::string> flags = overlayFlags(spec.overlays.front());
+        command.insert(command.end(), flags.begin(), flags.end());
+    }
     command.insert(command.end(), {"--size", std::to_string(spec.render.size.x) + "x" +
                                                  std::to_string(spec.render.size.y)});
     if (view.side || view.turnDeg != 0.0)
@@ -171,10 +200,38 @@ SubjectRecord renderSubject(const Batch& run, const Subject& subject, const std:
         record.error = e.what();
     } catch (const std::bad_alloc&) {
         record.error = subject.volume.string() + ": out of memory while rendering it";
+        record.transient = true;
+    } catch (const std::exception& e) {
+        // Not the input's fault (the GPU's memory, a file system): this subject fails, the
+        // cohort goes on, and a later run tries it again.
+        record.error = std::string("internal error: ") + e.what();
+        record.transient = true;
     }
     record.error = oneLine(record.error);
     if (!record.ok) record.views.clear();
     return record;
+}
+
+/// The hash of every file the subject's pictures are made from (the subject's spec's), the
+/// preset, the views and the size; for a spec that cannot be made, of the subject's files.
+std::string subjectHash(const Batch& run, const Subject& subject, const fs::path& presetFile)
+{
+    try {
+        if (subject.problem.empty())
+            return batch::inputsHash(subjectSpec(run, subject, presetFile), presetFile,
+                                     run.options);
+    } catch (const Error&) {
+        // Hashed as the subject's own files below; rendering it reports the problem.
+    }
+    scene::SceneSpec files;
+    files.volume = subject.volume;
+    files.labels = subject.labels;
+    files.labelTable = subject.labelTable;
+    if (!subject.overlay.empty()) {
+        files.overlays.emplace_back();
+        files.overlays.back().file = subject.overlay;
+    }
+    return batch::inputsHash(files, presetFile, run.options + ";problem=" + subject.problem);
 }
 
 /// Whether a record of an earlier run stands for this one: the same inputs, and its pictures
@@ -183,7 +240,7 @@ bool upToDate(const std::optional<SubjectRecord>& record, const std::string& has
               const fs::path& folder)
 {
     if (!record || record->inputsHash != hash) return false;
-    if (!record->ok) return true;
+    if (!record->ok) return !record->transient;
     std::error_code error;
     for (const std::string& view : record->views)
         if (!fs::is_regular_file(folder / (view + ".png"), error)) return false;
@@ -286,6 +343,9 @@ CommandRunner addBatchCommand(CLI::App& root)
         run.structures = batch::structuresOf(run.preset);
         if (!options->size.empty()) run.size = scene::parseSize(options->size, "--size");
         run.output = options->output;
+        std::error_code error;
+        if (fs::exists(run.output, error) && !fs::is_directory(run.output, error))
+            throw Error("--output " + options->output + ": a file, not a folder");
         run.options = "views=" + viewsText(run.views) + ";size=" + options->size;
 
         std::vector<Subject> subjects = options->bids.empty()
@@ -312,7 +372,7 @@ CommandRunner addBatchCommand(CLI::App& root)
         int toRender = 0;
         for (const Subject& subject : subjects) {
             const fs::path preset = subject.preset.empty() ? run.presetFile : subject.preset;
-            hashes.push_back(batch::inputsHash(subject, preset, run.options));
+            hashes.push_back(subjectHash(run, subject, preset));
             current.push_back(!options->force && upToDate(batch::readRecord(run.output, subject.id),
                                                           hashes.back(), run.output / subject.id));
             toRender += current.back() ? 0 : 1;

@@ -28,8 +28,9 @@ namespace volclip::app {
 
 namespace {
 
-/// The scene's spec as --save-preset saves it; portable: its labels named by the label table.
-scene::SceneSpec presetSpecOf(const Scene& scene, bool portable)
+/// The scene's spec as --save-preset saves it; portable: its labels named by the label table,
+/// the names given kept as given (`given`: finish()'s spec).
+scene::SceneSpec presetSpecOf(const Scene& scene, const scene::SceneSpec& given, bool portable)
 {
     if (!portable) return scene.spec;
     if (!scene.labelTable)
@@ -41,7 +42,7 @@ scene::SceneSpec presetSpecOf(const Scene& scene, bool portable)
     const std::string tableName = scene.spec.labelTable.empty()
                                       ? "the label table of " + scene.spec.labels.string()
                                       : scene.spec.labelTable.string();
-    return scene::portableSpec(scene.spec, *scene.labelTable, tableName);
+    return scene::portableSpec(scene.spec, *scene.labelTable, tableName, &given);
 }
 
 } // namespace
@@ -96,7 +97,7 @@ CommandRunner addRenderCommand(CLI::App& root)
         const scene::SceneSpec spec = options->scene.finish();
         Scene scene = buildScene(spec, &options->scene);
         // Before anything is written: a label without a name refuses --portable.
-        const scene::SceneSpec presetSpec = presetSpecOf(scene, options->portable);
+        const scene::SceneSpec presetSpec = presetSpecOf(scene, spec, options->portable);
         if (options->compositor == "slices") scene.settings.compositor = render::Compositor::Slices;
         const double loadSeconds = secondsSince(loadStart);
 

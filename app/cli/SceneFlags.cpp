@@ -12,6 +12,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <utility>
 
 namespace volclip::app {
@@ -83,8 +84,9 @@ void addClipFlags(CLI::App& command, SceneFlags& flags)
 {
     scene::ClipSpec& clip = flags.spec.clip;
     command.add_option_function<std::string>(
-        "--labels", [&flags](const std::string& path) { flags.spec.labels = path; },
-        "label map, or a 3D Slicer .seg.nrrd (for --clip-labels and --tags)");
+        "--labels", [&flags](const std::string& path) { scene::replaceLabels(flags.spec, path); },
+        "label map, or a 3D Slicer .seg.nrrd (for --clip-labels and --tags); over a preset's, it "
+        "replaces the preset's label table and further label maps too");
     command.add_option_function<std::vector<std::string>>(
         "--add-labels",
         [&flags](const std::vector<std::string>& paths) {
@@ -367,6 +369,7 @@ void addSceneFlags(CLI::App& command, SceneFlags& flags)
             const std::filesystem::path file = scene::findPreset(value, "--preset");
             scene::applyPreset(file, flags.spec);
             flags.presetPath = file.string();
+            flags.presetTagStyles = flags.spec.tags.styles.size();
         },
         "a saved scene (JSON, docs/presets.md) or the name of a shipped one; flags given besides "
         "it override its values");
@@ -445,10 +448,14 @@ void addSceneFlags(CLI::App& command, SceneFlags& flags)
         .add_option_function<double>(
             "--camera-frame-margin",
             [&spec](double margin) {
-                if (!spec.camera.frame) spec.camera.frame.emplace();
+                // After --preset and --camera-frame (CLI11 calls back in the order added).
+                if (!spec.camera.frame)
+                    throw Error("--camera-frame-margin needs --camera-frame (or a preset's "
+                                "camera.frame)");
                 spec.camera.frame->margin = margin;
             },
-            "of --camera-frame: the bounding box times this fills the view (default 1.2)")
+            "of --camera-frame or a preset's frame: the bounding box times this fills the view "
+            "(default 1.2)")
         ->check(CLI::Range(0.1, 100.0));
     addClipFlags(command, flags);
     addTagFlags(command, flags);
@@ -618,8 +625,13 @@ Error flagError(const scene::SpecError& e, const SceneFlags* flags)
     // preset: its file and key.
     const std::string flag = flagForField(e.field());
     const std::string needed = e.needed().empty() ? "" : " (" + flagForField(e.needed()) + ")";
-    const bool fromPreset =
-        flags && !flags->presetPath.empty() && (flag == e.field() || !flags->gave(flag));
+    // The flags' tag styles come after the preset's: tags.styles[i] of a lower i is the preset's.
+    const std::string styles = "tags.styles[";
+    const bool presetStyle =
+        flags && e.field().rfind(styles, 0) == 0 &&
+        std::strtoul(e.field().c_str() + styles.size(), nullptr, 10) < flags->presetTagStyles;
+    const bool fromPreset = flags && !flags->presetPath.empty() &&
+                            (flag == e.field() || !flags->gave(flag) || presetStyle);
     if (fromPreset)
         return Error(flags->presetPath + ": " + e.field() + ": " + e.problem() + needed);
     return Error(flag + ": " + e.problem() + needed);

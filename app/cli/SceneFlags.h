@@ -23,7 +23,8 @@ CLI::Validator nonNegativeNumber();
 /// were added, so the preset is laid over the defaults and the flags given then override it.
 struct SceneFlags {
     scene::SceneSpec spec;
-    std::string presetPath; ///< the --preset file laid under the flags, if any
+    std::string presetPath;          ///< the --preset file laid under the flags, if any
+    std::size_t presetTagStyles = 0; ///< the preset's tag styles, before the flags' ones
     /// The command the flags were added to (addSceneFlags): which of them were given.
     const CLI::App* command = nullptr;
 

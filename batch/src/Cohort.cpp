@@ -4,6 +4,7 @@
 #include "volclip/core/Error.h"
 #include "volclip/core/Text.h"
 #include "volclip/io/AtomicFile.h"
+#include "volclip/render/Overlay.h"
 #include "volclip/scene/LabelSelection.h"
 #include "volclip/segmentation/LabelSelection.h"
 
@@ -61,9 +62,14 @@ std::string idProblem(const std::string& id)
 {
     if (id.empty()) return "an empty subject ID";
     if (id == "." || id == "..") return "subject ID " + id + " names no folder";
+    // The output folder's own files, and lists of IDs (--subjects) keep them apart.
+    if (id == "batch.json" || id == "index.html")
+        return "subject ID " + id + " is the name of a file of the output folder";
+    if (id.size() > 200) return "subject ID " + id.substr(0, 40) + "...: longer than 200 bytes";
     for (const char c : id)
-        if (c == '/' || c == '\\' || static_cast<unsigned char>(c) < 0x20)
-            return "subject ID " + id + " has a character a folder name cannot (/, \\, control)";
+        if (c == '/' || c == '\\' || c == ',' || static_cast<unsigned char>(c) < 0x20)
+            return "subject ID " + id +
+                   " has a character a folder name or an ID list cannot (/, \\, comma, control)";
     return {};
 }
 
@@ -483,21 +489,34 @@ std::vector<std::optional<double>> structureVolumes(const std::vector<std::strin
     return out;
 }
 
-std::string inputsHash(const Subject& subject, const fs::path& preset, const std::string& options)
+std::string inputsHash(const scene::SceneSpec& spec, const fs::path& preset,
+                       const std::string& options)
 {
     Fnv hash;
     hash.add(VOLCLIP_VERSION);
     hash.add(options);
     hash.addFile(preset);
-    for (const fs::path& path :
-         {subject.volume, subject.labels, subject.overlay, subject.labelTable})
+    std::vector<fs::path> files{spec.volume, spec.labels, spec.labelTable};
+    files.insert(files.end(), spec.moreLabels.begin(), spec.moreLabels.end());
+    for (const scene::ClipObjectSpec& object : spec.clip.objects)
+        if (object.source == scene::ClipSource::Mesh) files.push_back(object.mesh);
+    for (const scene::OverlaySpec& overlay : spec.overlays) {
+        files.push_back(overlay.file);
+        for (const std::string& colours : {overlay.colours, overlay.negativeColours})
+            if (!valueNamed<render::ColourMapName>(colours)) files.push_back(colours);
+    }
+    for (const fs::path& path : files)
         if (!path.empty()) addPath(hash, path);
-    if (!subject.labels.empty()) {
+    for (const fs::path& labels : [&] {
+             std::vector<fs::path> maps{spec.labels};
+             maps.insert(maps.end(), spec.moreLabels.begin(), spec.moreLabels.end());
+             return maps;
+         }()) {
+        if (labels.empty()) continue;
         // A table the readers refuse (outside the label map's folder) fails the subject when it
         // is rendered; here it is only what it is.
         try {
-            for (const fs::path& table : io::labelTableFilesBeside(subject.labels))
-                hash.addFile(table);
+            for (const fs::path& table : io::labelTableFilesBeside(labels)) hash.addFile(table);
         } catch (const Error& e) {
             hash.add(e.what());
         }
@@ -509,15 +528,11 @@ std::string inputsHash(const Subject& subject, const fs::path& preset, const std
 
 void writeRecord(const fs::path& outputFolder, const SubjectRecord& record)
 {
-    json out = {{"subject", record.subject},
-                {"status", record.ok ? "ok" : "failed"},
-                {"inputs_hash", record.inputsHash},
-                {"views", record.views},
-                {"volumes_ml", optionalNumbers(record.volumesMl)},
-                {"warnings", record.warnings},
-                {"rendered_at", record.renderedAt},
-                {"prepare_s", record.prepareS},
-                {"render_s", record.renderS}};
+    json out = {{"subject", record.subject},     {"status", record.ok ? "ok" : "failed"},
+                {"transient", record.transient}, {"inputs_hash", record.inputsHash},
+                {"views", record.views},         {"volumes_ml", optionalNumbers(record.volumesMl)},
+                {"warnings", record.warnings},   {"rendered_at", record.renderedAt},
+                {"prepare_s", record.prepareS},  {"render_s", record.renderS}};
     if (!record.ok) out["error"] = record.error;
     const fs::path folder = outputFolder / record.subject;
     fs::create_directories(folder);
@@ -534,6 +549,7 @@ std::optional<SubjectRecord> readRecord(const fs::path& outputFolder, const std:
         record.subject = d.at("subject").get<std::string>();
         record.ok = d.at("status").get<std::string>() == "ok";
         record.error = d.value("error", std::string());
+        record.transient = d.value("transient", false);
         record.inputsHash = d.at("inputs_hash").get<std::string>();
         record.views = d.at("views").get<std::vector<std::string>>();
         record.volumesMl = optionalNumbersOf(d.at("volumes_ml"));

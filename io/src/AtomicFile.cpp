@@ -6,6 +6,9 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cstdint>
+#include <cstdio>
+#include <random>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
@@ -30,9 +33,15 @@ std::atomic<unsigned> gTemporaryCounter{0};
 /// choose the encoder from it.
 fs::path temporaryBeside(const fs::path& path)
 {
+    // The process ID alone repeats across the containers of a job array on one shared file
+    // system: a random part per process keeps their temporaries apart.
+    static const std::uint64_t kProcessTag =
+        std::random_device{}() * 0x9e3779b97f4a7c15ull ^ std::uint64_t(::getpid());
     const std::string name = path.filename().string();
-    const std::string temporary = "." + name + ".tmp-" + std::to_string(::getpid()) + "-" +
-                                  std::to_string(gTemporaryCounter.fetch_add(1)) +
+    char tag[17];
+    std::snprintf(tag, sizeof tag, "%016llx", static_cast<unsigned long long>(kProcessTag));
+    const std::string temporary = "." + name + ".tmp-" + std::to_string(::getpid()) + "-" + tag +
+                                  "-" + std::to_string(gTemporaryCounter.fetch_add(1)) +
                                   path.extension().string();
     return path.parent_path() / temporary;
 }

@@ -183,7 +183,13 @@ void PyScene::ensureBuilt(const scene::SceneSpec& next, const scene::Progress& p
 void PyScene::applyView(const scene::SceneSpec& next)
 {
     try {
-        built.camera = scene::cameraFor(next.camera, built.volume->grid);
+        scene::CameraSpec camera = next.camera;
+        const std::string labelsName =
+            labels ? labels->name : built.spec.labels.filename().string();
+        const scene::LabelInput labelInput{built.labelMap.get(), labelsName,
+                                           built.labelTable ? &*built.labelTable : nullptr};
+        scene::frameCamera(camera, built.volume->grid, labelInput, next.render.size);
+        built.camera = scene::cameraFor(camera, built.volume->grid);
     } catch (const scene::SpecError& e) {
         throw pythonError(e);
     }
@@ -287,6 +293,7 @@ void applyViewToSpec(const View& view, scene::SceneSpec& spec)
     spec.camera.zoom = view.zoom;
     spec.camera.targetMm = view.targetMm;
     spec.camera.viewUp = view.viewUp;
+    spec.camera.frame = view.frame;
 }
 
 void warnAll(const std::vector<std::string>& warnings)
@@ -316,7 +323,7 @@ py::array rgbArray(const io::Image& image)
 
 View viewFrom(const py::object& size, double azimuth, double elevation, double zoom,
               const py::object& background, const std::string& renderer, const py::object& target,
-              const py::object& viewUp)
+              const py::object& viewUp, const py::object& frame, double frameMargin)
 {
     View view;
     if (py::isinstance<py::str>(size)) {
@@ -342,6 +349,40 @@ View viewFrom(const py::object& size, double azimuth, double elevation, double z
     if (!target.is_none()) view.targetMm = vectorFrom(target, "target");
     // Whether it leaves a picture plane is checked with the camera (PyScene::applyView).
     if (!viewUp.is_none()) view.viewUp = vectorFrom(viewUp, "view_up");
+    if (!frame.is_none()) {
+        // "volume", labels as text ("Hippocampus_L|Left-Hippocampus,38"), or a list of IDs and
+        // names (each string one name).
+        scene::CameraFrameSpec framing;
+        framing.margin = frameMargin;
+        const auto item = [&](const py::handle& value) {
+            if (py::isinstance<py::bool_>(value) ||
+                !(py::isinstance<py::int_>(value) || py::isinstance<py::str>(value)))
+                throw py::type_error("frame: expected \"volume\", label IDs or names, got " +
+                                     std::string(py::str(py::type::of(value).attr("__name__"))));
+            if (py::isinstance<py::int_>(value)) {
+                const long long id = value.cast<long long>();
+                if (id < 1 || id > 65535)
+                    throw Error("frame: label " + std::to_string(id) + " is outside 1..65535");
+                framing.labels.push_back(std::uint16_t(id));
+            } else {
+                framing.labelNames.push_back(value.cast<std::string>());
+            }
+        };
+        if (py::isinstance<py::str>(frame)) {
+            const std::string text = frame.cast<std::string>();
+            if (text != "volume") {
+                const scene::LabelSelection selection = scene::parseLabelSelection(text, "frame");
+                framing.labels = selection.ids;
+                framing.labelNames = selection.names;
+            }
+        } else if (py::isinstance<py::list>(frame) || py::isinstance<py::tuple>(frame)) {
+            for (const py::handle value : frame) item(value);
+            if (framing.volume()) throw Error("frame: an empty list (give \"volume\" or labels)");
+        } else {
+            item(frame);
+        }
+        view.frame = framing;
+    }
     if (renderer == "gpu")
         view.gpu = true;
     else if (renderer == "reference")

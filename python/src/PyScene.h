@@ -121,13 +121,15 @@ struct View {
     bool gpu = true;
     std::optional<glm::dvec3> targetMm; ///< default: the volume's centre
     glm::dvec3 viewUp{0.0, 0.0, 1.0};
+    std::optional<scene::CameraFrameSpec> frame; ///< over targetMm and zoom
 };
 
 /// The view of render()'s arguments; Error (TypeError) for bad values (types). target, view_up:
 /// None or (x, y, z).
 View viewFrom(const py::object& size, double azimuth, double elevation, double zoom,
               const py::object& background, const std::string& renderer,
-              const py::object& target = py::none(), const py::object& viewUp = py::none());
+              const py::object& target = py::none(), const py::object& viewUp = py::none(),
+              const py::object& frame = py::none(), double frameMargin = 1.2);
 
 /// Scene.render_movie and Scene.frames (MovieBindings.cpp).
 void addSceneMovies(py::class_<PyScene, std::shared_ptr<PyScene>>& sceneClass);

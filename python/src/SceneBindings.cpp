@@ -362,9 +362,10 @@ void addSceneRendering(SceneClass& sceneClass)
             "render",
             [](PyScene& s, const py::object& size, double azimuth, double elevation, double zoom,
                const py::object& background, const std::string& renderer, bool alpha,
-               const py::object& target, const py::object& viewUp) {
-                const View view =
-                    viewFrom(size, azimuth, elevation, zoom, background, renderer, target, viewUp);
+               const py::object& target, const py::object& viewUp, const py::object& frame,
+               double frameMargin) {
+                const View view = viewFrom(size, azimuth, elevation, zoom, background, renderer,
+                                           target, viewUp, frame, frameMargin);
                 const io::Image image = renderViews(s, view, {view.azimuth}).front();
                 return alpha ? imageArray(image) : rgbArray(image);
             },
@@ -372,7 +373,8 @@ void addSceneRendering(SceneClass& sceneClass)
             py::arg("elevation") = 0.0, py::arg("zoom") = 1.0,
             py::arg("background") = py::make_tuple(0.0, 0.0, 0.0), py::arg("renderer") = "gpu",
             py::arg("alpha") = true, py::arg("target") = py::none(),
-            py::arg("view_up") = py::none(),
+            py::arg("view_up") = py::none(), py::arg("frame") = py::none(),
+            py::arg("frame_margin") = 1.2,
             R"doc(
 Render the scene; returns a new numpy uint8 array (height, width, 4): RGB as the PNG
 `volclip render` writes for the same scene, background and size, and A the accumulated
@@ -384,6 +386,10 @@ the orbit camera about its target (azimuth 0 looks from the front); zoom > 0.
 target: (x, y, z) world mm the camera orbits and looks at (default: the volume's centre).
 view_up: (x, y, z), the direction shown upwards at elevation 0 (default (0, 0, 1), superior);
 any direction but the view direction at azimuth 0, (0, 1, 0).
+frame: "volume", or labels (IDs and names of the label table, a name's alternatives separated
+by "|": "Hippocampus_L|Left-Hippocampus"): the target and zoom (over target= and zoom=) at
+which their bounding box, seen from azimuth and elevation, fills the picture's width or height
+divided by frame_margin (0.1..100, default 1.2), as a preset's camera frame does.
 background: (r, g, b) in 0..1 or "#rrggbb".
 renderer: "gpu" (the ray caster, on the module's one headless EGL context) or "reference"
 (the CPU reference renderer: slow, for checks).

@@ -510,11 +510,11 @@ def _(preset, progress=None):
     return _natives["Scene.from_preset"](preset, progress)
 
 
-@_replace(Scene, "render", {**_CAMERA, "renderer": _STR, "alpha": _BOOL})
+@_replace(Scene, "render", {**_CAMERA, "renderer": _STR, "alpha": _BOOL, "frame_margin": _NUMBER})
 def _(self, size=(512, 512), azimuth=0.0, elevation=0.0, zoom=1.0, background=(0.0, 0.0, 0.0),
-      renderer="gpu", alpha=True, target=None, view_up=None):
+      renderer="gpu", alpha=True, target=None, view_up=None, frame=None, frame_margin=1.2):
     return _natives["Scene.render"](self, size, azimuth, elevation, zoom, background, renderer,
-                                    alpha, target, view_up)
+                                    alpha, target, view_up, frame, frame_margin)
 
 
 @_replace(Scene, "render_turntable", {"n": _INT, "elevation": _NUMBER, "zoom": _NUMBER,

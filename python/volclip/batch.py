@@ -159,7 +159,13 @@ def render_cohort(manifest, preset, output, client=None, views=("preset",), turn
             futures = client.map(render_subject, [binary] * len(to_render),
                                  [source] * len(to_render), [options] * len(to_render), to_render,
                                  [threads] * len(to_render), retries=retries, pure=False)
-            for subject, ok, error in client.gather(futures):
+            # A task that still fails after its retries (volclip itself failing on that
+            # subject) fails its subject alone: the others' results and the report stand.
+            for subject, future in zip(to_render, futures):
+                try:
+                    _, ok, error = future.result()
+                except Exception as e:  # the task's own exception, raised here by Dask
+                    ok, error = False, f"the task failed: {' '.join(str(e).split())}"
                 if ok:
                     result.rendered.append(subject)
                 else:

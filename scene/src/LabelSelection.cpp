@@ -49,10 +49,13 @@ LabelSelection parseLabelSelection(const std::string& text, const std::string& w
     return selection;
 }
 
-LabelSelection parseLabelNames(const std::string& text, const std::string& what)
+LabelSelection parseLabelNames(const std::string& text, const std::string& what,
+                               bool commaSeparated)
 {
     LabelSelection selection;
-    for (const std::string& item : splitAt(text, ',')) {
+    const std::vector<std::string> items =
+        commaSeparated ? splitAt(text, ',') : std::vector<std::string>{text};
+    for (const std::string& item : items) {
         std::string name = trim(item);
         if (name.empty()) throw Error(what + " " + text + ": empty name");
         selection.names.push_back(std::move(name));

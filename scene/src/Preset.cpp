@@ -5,6 +5,7 @@
 #include "PresetReader.h"
 
 #include "volclip/core/Error.h"
+#include "volclip/core/Text.h"
 #include "volclip/io/AtomicFile.h"
 #include "volclip/io/Folders.h"
 #include "volclip/scene/Text.h"
@@ -302,6 +303,21 @@ std::vector<OverlaySpec> readOverlays(Reader& r)
     return overlays;
 }
 
+/// Labels as a preset writes them: "37,38,Hippocampus_L", or a list when a name would not read
+/// back from that (a comma in it, digits alone, blanks around it).
+json labelsJson(const LabelIds& ids, const std::vector<std::string>& names)
+{
+    const bool plain = std::all_of(names.begin(), names.end(), [](const std::string& name) {
+        return name.find(',') == std::string::npos && trim(name) == name &&
+               name.find_first_not_of("0123456789- \t") != std::string::npos;
+    });
+    if (plain) return formatLabelSelection({ids, names});
+    json list = json::array();
+    if (!ids.empty()) list.push_back(segmentation::formatLabelIds(ids));
+    for (const std::string& name : names) list.push_back(name);
+    return list;
+}
+
 /// `path` as a preset at `presetFile` names it: a bare name for files in a data folder, else
 /// relative to the preset's folder.
 std::string pathForPreset(const std::string& path, const fs::path& presetFile)
@@ -470,10 +486,9 @@ json presetJson(const SceneSpec& spec, const fs::path& presetFile)
     if (camera.frame) {
         const CameraFrameSpec& frame = *camera.frame;
         preset["camera"]["frame"] =
-            frame.volume()
-                ? json("volume")
-                : json{{"labels", formatLabelSelection({frame.labels, frame.labelNames})},
-                       {"margin", frame.margin}};
+            frame.volume() ? json("volume")
+                           : json{{"labels", labelsJson(frame.labels, frame.labelNames)},
+                                  {"margin", frame.margin}};
     } else {
         preset["camera"]["zoom"] = camera.zoom;
         if (camera.targetMm)
@@ -486,9 +501,7 @@ json presetJson(const SceneSpec& spec, const fs::path& presetFile)
         for (const ClipObjectSpec& o : clip.objects) {
             json object = json::object();
             switch (o.source) {
-            case ClipSource::Labels:
-                object["labels"] = formatLabelSelection({o.labels, o.labelNames});
-                break;
+            case ClipSource::Labels: object["labels"] = labelsJson(o.labels, o.labelNames); break;
             case ClipSource::Mesh:
                 if (o.meshData)
                     throw Error(presetFile.string() + ": clip object " + o.describe() +
@@ -533,12 +546,12 @@ json presetJson(const SceneSpec& spec, const fs::path& presetFile)
                   {"boundaries", nameOf(tags.boundaries)},
                   {"opacity", tags.opacity}};
         if (!tags.labels.empty() || !tags.labelNames.empty())
-            t["labels"] = formatLabelSelection({tags.labels, tags.labelNames});
+            t["labels"] = labelsJson(tags.labels, tags.labelNames);
         if (!tags.unclipped.empty() || !tags.unclippedNames.empty())
-            t["unclipped"] = formatLabelSelection({tags.unclipped, tags.unclippedNames});
+            t["unclipped"] = labelsJson(tags.unclipped, tags.unclippedNames);
         json styles = json::array();
         for (const TagStyleSpec& style : tags.styles) {
-            json s = {{"labels", formatLabelSelection({style.labels, style.labelNames})}};
+            json s = {{"labels", labelsJson(style.labels, style.labelNames)}};
             if (style.colour) s["colour"] = {style.colour->r, style.colour->g, style.colour->b};
             if (style.opacity) s["opacity"] = *style.opacity;
             if (style.visible) s["visible"] = *style.visible;
@@ -550,11 +563,10 @@ json presetJson(const SceneSpec& spec, const fs::path& presetFile)
         preset["tags"] = t;
     }
     if (spec.fade.any())
-        preset["fade"] = {
-            {"labels", formatLabelSelection({spec.fade.labels, spec.fade.labelNames})},
-            {"width_mm", spec.fade.widthMm},
-            {"context", spec.fade.context},
-            {"resolution", spec.fade.resolution}};
+        preset["fade"] = {{"labels", labelsJson(spec.fade.labels, spec.fade.labelNames)},
+                          {"width_mm", spec.fade.widthMm},
+                          {"context", spec.fade.context},
+                          {"resolution", spec.fade.resolution}};
     if (!spec.overlays.empty()) {
         json overlays = json::array();
         // A colour table file relative to the preset, as other files are; a built-in name as is.
@@ -623,17 +635,49 @@ void savePreset(const SceneSpec& spec, const fs::path& presetFile)
 }
 
 SceneSpec portableSpec(const SceneSpec& spec, const io::LabelTable& table,
-                       const std::string& tableName)
+                       const std::string& tableName, const SceneSpec* given)
 {
     SceneSpec portable = spec;
+    // The names as given (with their alternatives) over the IDs they were resolved to.
+    if (given) {
+        for (std::size_t i = 0; i < portable.clip.objects.size() && i < given->clip.objects.size();
+             ++i) {
+            portable.clip.objects[i].labels = given->clip.objects[i].labels;
+            portable.clip.objects[i].labelNames = given->clip.objects[i].labelNames;
+        }
+        TagSpec& tags = portable.tags;
+        tags.labels = given->tags.labels;
+        tags.labelNames = given->tags.labelNames;
+        tags.unclipped = given->tags.unclipped;
+        tags.unclippedNames = given->tags.unclippedNames;
+        for (std::size_t i = 0; i < tags.styles.size() && i < given->tags.styles.size(); ++i) {
+            tags.styles[i].labels = given->tags.styles[i].labels;
+            tags.styles[i].labelNames = given->tags.styles[i].labelNames;
+        }
+        portable.fade.labels = given->fade.labels;
+        portable.fade.labelNames = given->fade.labelNames;
+        if (portable.camera.frame && given->camera.frame) {
+            portable.camera.frame->labels = given->camera.frame->labels;
+            portable.camera.frame->labelNames = given->camera.frame->labelNames;
+        }
+    }
     const auto byName = [&](LabelIds& ids, std::vector<std::string>& names) {
         for (std::uint16_t id : ids) {
             const auto entry = table.entries.find(id);
             if (entry == table.entries.end() || entry->second.name.empty())
                 throw Error(tableName + ": label " + std::to_string(id) +
                             " has no name, and a portable preset names its labels");
-            if (std::find(names.begin(), names.end(), entry->second.name) == names.end())
-                names.push_back(entry->second.name);
+            const std::string& name = entry->second.name;
+            // The name must lead back to this label.
+            const auto named = segmentation::labelIdNamed(name, table);
+            if (named != id)
+                throw Error(tableName + ": label " + std::to_string(id) + " is named " + name +
+                            ", as label " + std::to_string(named.value_or(0)) +
+                            " is: a portable preset cannot tell them apart");
+            if (name.find_first_not_of("0123456789- \t") == std::string::npos)
+                throw Error(tableName + ": label " + std::to_string(id) + " is named " + name +
+                            ", which reads as IDs: a portable preset cannot name it");
+            if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);
         }
         ids.clear();
     };

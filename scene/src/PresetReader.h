@@ -169,7 +169,11 @@ public:
         std::set<std::uint16_t> ids;
         for (const std::string& item : items) {
             try {
-                const LabelSelection part = parseLabelSelection(item, pathOf(key));
+                // A list's string is one name (commas and all) unless it is IDs or a range.
+                const bool numeric = item.find_first_not_of("0123456789,- \t") == std::string::npos;
+                const LabelSelection part = v.is_array() && !numeric
+                                                ? parseLabelNames(item, pathOf(key), false)
+                                                : parseLabelSelection(item, pathOf(key));
                 ids.insert(part.ids.begin(), part.ids.end());
                 for (const std::string& name : part.names)
                     if (std::find(selection.names.begin(), selection.names.end(), name) ==

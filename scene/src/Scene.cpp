@@ -437,45 +437,6 @@ std::array<glm::dvec3, 8> gridBoxCorners(const io::Grid& grid)
     return corners;
 }
 
-/// The camera's target and zoom set from its frame (its labels' IDs resolved): the target at
-/// the centre of the box, the zoom at which the box's projected corners, from the camera's
-/// azimuth and elevation at its usual distance, reach 1/margin of the half width or height of a
-/// picture of `size`.
-void frameCamera(CameraSpec& camera, const io::Grid& volumeGrid, const LabelInput& labels,
-                 glm::ivec2 size)
-{
-    const CameraFrameSpec& frame = *camera.frame;
-    std::array<glm::dvec3, 8> corners = gridBoxCorners(volumeGrid);
-    if (!frame.volume()) {
-        const io::LabelMap& map = requireLabels(labels, "camera.frame.labels", "framing on labels");
-        const auto found = labelBoxCorners(map, frame.labels);
-        if (!found)
-            throw SpecError("camera.frame.labels", "no voxel of label " +
-                                                       segmentation::formatLabelIds(frame.labels) +
-                                                       " in " + labels.name + ": nothing to frame");
-        corners = *found;
-    }
-    glm::dvec3 centre(0.0);
-    for (const glm::dvec3& corner : corners) centre += corner / 8.0;
-    CameraSpec unframed = camera;
-    unframed.frame.reset();
-    unframed.targetMm = centre;
-    unframed.zoom = 1.0;
-    const render::OrbitCamera orbit = cameraFor(unframed, volumeGrid);
-    const glm::dmat4 view = orbit.viewFromWorld();
-    const double tanHalf = std::tan(glm::radians(0.5 * orbit.viewAngleDeg));
-    const double aspect = double(size.x) / double(size.y);
-    double extent = 0.0; // the largest |NDC| over the corners at zoom 1
-    for (const glm::dvec3& corner : corners) {
-        const glm::dvec3 v = glm::dvec3(view * glm::dvec4(corner, 1.0));
-        const double depth = std::max(-v.z, 1e-3 * orbit.distanceMm);
-        extent = std::max({extent, std::abs(v.x) / (depth * tanHalf * aspect),
-                           std::abs(v.y) / (depth * tanHalf)});
-    }
-    camera.targetMm = centre;
-    camera.zoom = std::clamp(extent > 0.0 ? 1.0 / (frame.margin * extent) : 1.0, 1e-3, 1e3);
-}
-
 /// The window of the spec's transfer function over the volume's default.
 render::Window windowFor(const TransferFunctionSpec& tf, const render::Window& volumeWindow)
 {
@@ -782,6 +743,47 @@ render::OrbitCamera cameraFor(const CameraSpec& spec, const io::Grid& grid)
     camera.viewUp = up;
     if (spec.targetMm) camera.target = *spec.targetMm;
     return camera;
+}
+
+// The camera's target and zoom set from its frame: the target at
+/// the centre of the box, the zoom at which the box's projected corners, from the camera's
+/// azimuth and elevation at its usual distance, reach 1/margin of the half width or height of a
+/// picture of `size`.
+void frameCamera(CameraSpec& camera, const io::Grid& volumeGrid, const LabelInput& labels,
+                 glm::ivec2 size)
+{
+    if (!camera.frame) return;
+    resolveNames(camera.frame->labels, camera.frame->labelNames, labels, "camera.frame.labels");
+    const CameraFrameSpec& frame = *camera.frame;
+    std::array<glm::dvec3, 8> corners = gridBoxCorners(volumeGrid);
+    if (!frame.volume()) {
+        const io::LabelMap& map = requireLabels(labels, "camera.frame.labels", "framing on labels");
+        const auto found = labelBoxCorners(map, frame.labels);
+        if (!found)
+            throw SpecError("camera.frame.labels", "no voxel of label " +
+                                                       segmentation::formatLabelIds(frame.labels) +
+                                                       " in " + labels.name + ": nothing to frame");
+        corners = *found;
+    }
+    glm::dvec3 centre(0.0);
+    for (const glm::dvec3& corner : corners) centre += corner / 8.0;
+    CameraSpec unframed = camera;
+    unframed.frame.reset();
+    unframed.targetMm = centre;
+    unframed.zoom = 1.0;
+    const render::OrbitCamera orbit = cameraFor(unframed, volumeGrid);
+    const glm::dmat4 view = orbit.viewFromWorld();
+    const double tanHalf = std::tan(glm::radians(0.5 * orbit.viewAngleDeg));
+    const double aspect = double(size.x) / double(size.y);
+    double extent = 0.0; // the largest |NDC| over the corners at zoom 1
+    for (const glm::dvec3& corner : corners) {
+        const glm::dvec3 v = glm::dvec3(view * glm::dvec4(corner, 1.0));
+        const double depth = std::max(-v.z, 1e-3 * orbit.distanceMm);
+        extent = std::max({extent, std::abs(v.x) / (depth * tanHalf * aspect),
+                           std::abs(v.y) / (depth * tanHalf)});
+    }
+    camera.targetMm = centre;
+    camera.zoom = std::clamp(extent > 0.0 ? 1.0 / (frame.margin * extent) : 1.0, 1e-3, 1e3);
 }
 
 glm::dmat4 clipTransform(const ClipLookSpec& clip, const render::ClipSet& clips)

@@ -333,3 +333,36 @@ def test_a_worker_killed_mid_task_loses_no_subject(one_run, cohort, volclip, das
         for view in VIEWS:
             assert (killed_output / subject / f"{view}.png").read_bytes() == \
                 (output / subject / f"{view}.png").read_bytes(), f"{subject} {view}"
+
+
+def test_an_overlays_look_and_missing_labels_are_as_volclip_render_has_them(cohort, nib, volclip_binary, tmp_path):
+    """A subject's overlay takes the preset's overlay look, and its sidecar's command makes the
+    same picture; a subject without labels, where the preset names a label map, fails alone."""
+    folder = cohort["folder"]
+    rows = ["subject,volume,labels,overlay"]
+    for subject in SUBJECTS[:2]:
+        image = nib.load(folder / f"{subject}_T1w.nii.gz")
+        values = np.asanyarray(image.dataobj).astype(np.float32)
+        stat = (values - values.mean()) / (values.std() + 1e-6)
+        overlay = tmp_path / f"{subject}_zstat.nii.gz"
+        nib.save(nib.Nifti1Image(stat.astype(np.float32), image.affine), overlay)
+        rows.append(f"{subject},{folder / f'{subject}_T1w.nii.gz'},{folder / f'{subject}_dseg.nii.gz'},{overlay}")
+    rows.append(f"no-labels,{folder / 'sub-01_T1w.nii.gz'},,")
+    manifest = tmp_path / "overlays.csv"
+    manifest.write_text("\n".join(rows) + "\n")
+    preset = dict(PRESET, labels=str(folder / "sub-01_dseg.nii.gz"),
+                  overlays=[{"file": str(tmp_path / "sub-01_zstat.nii.gz"), "colours": "viridis",
+                             "threshold": [1.5, 3.0], "opacity": 0.4, "style": "on-top", "clipped": False}])
+    preset_file = tmp_path / "overlay-preset.json"
+    preset_file.write_text(json.dumps(preset))
+    output = tmp_path / "out"
+    batch(volclip_binary, manifest, "--preset", preset_file, "--output", output, "--size", SIZE, expect=4)
+    record = json.loads((output / "no-labels" / "subject.json").read_text())
+    assert record["status"] == "failed" and "no labels" in record["error"], record
+    for subject in SUBJECTS[:2]:
+        command = json.loads((output / subject / "preset.json").read_text())["command"]
+        assert "--overlay-colours" in command and "viridis" in command
+        again = tmp_path / f"{subject}-again.png"
+        command[command.index("--output") + 1] = str(again)
+        run_cli(volclip_binary, *command[1:])
+        assert again.read_bytes() == (output / subject / "preset.png").read_bytes(), subject

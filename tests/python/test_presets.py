@@ -9,7 +9,7 @@ import subprocess
 
 import pytest
 
-from conftest import HIPPOCAMPI, REPO, assert_rgb_close, object_pixels, read_png, run_cli
+from conftest import HIPPOCAMPI, REPO, TEMPLATES, assert_rgb_close, object_pixels, read_png, run_cli
 
 SIZE = (128, 128)
 CAMERA = dict(azimuth=60, elevation=20)
@@ -210,3 +210,73 @@ def test_save_preset_portable_writes_names_that_render_the_same(ch2, aal, volcli
                             capture_output=True, text=True, timeout=120)
     assert result.returncode == 2 and "--portable: there is no label map" in result.stderr, result.stderr
     assert not (tmp_path / "x.png").exists() and not (tmp_path / "x.json").exists()
+
+
+def test_portable_keeps_the_alternatives_given_and_refuses_what_cannot_be_named(ch2, aal, volclip_binary,
+                                                                                 tmp_path):
+    saved = tmp_path / "saved.json"
+    run_cli(volclip_binary, "render", "--preset", "hippocampi-probe", "--size", "64x64", "--output",
+            tmp_path / "p.png", "--save-preset", saved, "--portable")
+    document = json.loads(saved.read_text())
+    assert document["clip"]["objects"][0]["labels"] == \
+        "Hippocampus_L|Left-Hippocampus,Hippocampus_R|Right-Hippocampus"
+    # A name with a comma is written as a list item, and reads back as that one name.
+    table = tmp_path / "odd.txt"
+    table.write_text("\n".join(line.replace("Hippocampus_L", "Hippocampus,left")
+                               for line in (TEMPLATES / "aal.nii.txt").read_text().splitlines()) + "\n")
+    odd = tmp_path / "odd.json"
+    run_cli(volclip_binary, "render", "--labels", aal, "--label-table", table, "--tags", "on", "--tag-labels",
+            "37,38", "--size", "64x64", "--output", tmp_path / "o.png", "--save-preset", odd, "--portable")
+    labels = json.loads(odd.read_text())["tags"]["labels"]
+    assert labels == ["Hippocampus,left", "Hippocampus_R"], labels
+    again = tmp_path / "again.png"
+    run_cli(volclip_binary, "render", "--preset", odd, "--output", again)
+    assert again.read_bytes() == (tmp_path / "o.png").read_bytes()
+
+
+def test_a_preset_part_is_blamed_on_the_preset_and_a_flag_part_on_the_flag(ch2, aal, volclip_binary, tmp_path):
+    preset = tmp_path / "styled.json"
+    preset.write_text(json.dumps({"volclip_preset": 1, "labels": str(aal),
+                                  "tags": {"labels": "37,38", "styles": [{"labels": "Hipocampus_L", "opacity": 2}]}}))
+    result = subprocess.run([str(volclip_binary), "render", "--preset", str(preset), "--tag-colour", "38=#ff0000",
+                             "--output", str(tmp_path / "s.png")], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2
+    assert result.stderr.startswith(f"volclip: {preset}: tags.styles[0].labels: Hipocampus_L: no such label"), \
+        result.stderr
+    # --camera-frame-margin belongs to a frame.
+    result = subprocess.run([str(volclip_binary), "render", "--preset", "hippocampi-probe", "--camera-frame-margin",
+                             "1.5", "--output", str(tmp_path / "m.png")], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2 and "--camera-frame-margin needs --camera-frame" in result.stderr, result.stderr
+
+
+def test_labels_over_a_preset_replace_its_label_table_too(ch2, aal, volclip_binary, tmp_path):
+    """A label table belongs to its label map: --labels over a preset's drops the preset's table."""
+    table = tmp_path / "renamed.txt"
+    table.write_text("37 Left_Hippo\n38 Right_Hippo\n")
+    preset = tmp_path / "renamed.json"
+    preset.write_text(json.dumps({"volclip_preset": 1, "labels": str(aal), "label_table": str(table),
+                                  "tags": {"labels": "Left_Hippo,Right_Hippo"}}))
+    run_cli(volclip_binary, "render", "--preset", preset, "--size", "64x64", "--output", tmp_path / "a.png")
+    result = subprocess.run([str(volclip_binary), "render", "--preset", str(preset), "--labels", str(aal), "--size",
+                             "64x64", "--output", str(tmp_path / "b.png")], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2 and "Left_Hippo: no such label" in result.stderr, result.stderr
+
+
+def test_render_frame_is_the_cameras_frame_of_the_command_line(volclip, ch2_volume, aal_labels, ch2, aal,
+                                                                volclip_binary, tmp_path):
+    scene = volclip.Scene(ch2_volume, labels=aal_labels, tags=volclip.Tags(labels=HIPPOCAMPI))
+    names = "Hippocampus_L|Left-Hippocampus,Hippocampus_R|Right-Hippocampus"
+    for frame, flag in [(["Hippocampus_L|Left-Hippocampus", 38], names), ("volume", "volume")]:
+        rgba = scene.render(size=SIZE, azimuth=30, elevation=20, frame=frame, frame_margin=1.5)
+        output = tmp_path / "framed.png"
+        run_cli(volclip_binary, "render", "--volume", ch2, "--labels", aal, "--tags", "on", "--tag-labels", "37,38",
+                "--size", f"{SIZE[0]}x{SIZE[1]}", "--azimuth", 30, "--elevation", 20, "--camera-frame", flag,
+                "--camera-frame-margin", 1.5, "--output", output)
+        assert_rgb_close(rgba, read_png(output), 60.0, what=f"frame={frame!r} against --camera-frame")
+    unframed = scene.render(size=SIZE, azimuth=30, elevation=20)
+    framed = scene.render(size=SIZE, azimuth=30, elevation=20, frame=HIPPOCAMPI)
+    assert object_pixels(framed) > 2 * object_pixels(unframed)  # the hippocampi fill the view
+    with pytest.raises(TypeError, match="frame"):
+        scene.render(size=SIZE, frame=3.5)
+    with pytest.raises(volclip.Error, match="Hipocampus_L: no such label"):
+        scene.render(size=SIZE, frame="Hipocampus_L")

@@ -45,14 +45,14 @@ TEST(CohortTest, AManifestNamesItsColumnsAndItsPathsAreTheManifestFolders)
     touch(dir / "m.csv", "\xEF\xBB\xBFsubject,labels,volume,overlay\r\n"
                          "# a comment\n"
                          "sub-01,l1.nii.gz,/abs/v1.nii.gz,\n"
-                         "\"sub,02\",\"a \"\"b\"\".nii\",v2.nii,z.nii\n");
+                         "\"sub 02\",\"a \"\"b\"\".nii\",v2.nii,z.nii\n");
     const std::vector<Subject> subjects = batch::readManifest(dir / "m.csv");
     ASSERT_EQ(subjects.size(), 2u);
     EXPECT_EQ(subjects[0].id, "sub-01");
     EXPECT_EQ(subjects[0].volume, fs::path("/abs/v1.nii.gz"));
     EXPECT_EQ(subjects[0].labels, dir / "l1.nii.gz");
     EXPECT_TRUE(subjects[0].overlay.empty());
-    EXPECT_EQ(subjects[1].id, "sub,02");
+    EXPECT_EQ(subjects[1].id, "sub 02");
     EXPECT_EQ(subjects[1].labels, dir / "a \"b\".nii");
     EXPECT_EQ(subjects[1].overlay, dir / "z.nii");
 
@@ -65,9 +65,15 @@ TEST(CohortTest, AManifestNamesItsColumnsAndItsPathsAreTheManifestFolders)
                   "optionally labels, overlay, preset, label_table)");
     EXPECT_EQ(manifestError(dir, "subject,volume\na,v\na,w\n"), m + ":3: subject a given twice");
     EXPECT_EQ(manifestError(dir, "subject,volume\n../x,v\n"),
-              m + ":2: subject ID ../x has a character a folder name cannot (/, \\, control)");
+              m + ":2: subject ID ../x has a character a folder name or an ID list cannot (/, \\, "
+                  "comma, control)");
     EXPECT_EQ(manifestError(dir, "subject,volume\n..,v\n"),
               m + ":2: subject ID .. names no folder");
+    EXPECT_EQ(manifestError(dir, "subject,volume\n\"a,b\",v\n"),
+              m + ":2: subject ID a,b has a character a folder name or an ID list cannot (/, \\, "
+                  "comma, control)");
+    EXPECT_EQ(manifestError(dir, "subject,volume\nindex.html,v\n"),
+              m + ":2: subject ID index.html is the name of a file of the output folder");
     EXPECT_EQ(manifestError(dir, "subject,volume\na,v,w\n"), m + ":2: 3 fields, the header has 2");
     EXPECT_EQ(manifestError(dir, "subject,volume\n"), m + ": no subject after the header");
     EXPECT_EQ(manifestError(dir, "subject,volume\nb,\n"), m + ":2: subject b has no volume");
@@ -156,18 +162,28 @@ TEST(CohortTest, TheHashChangesWithEachInputAndOnlyThen)
     touch(dir / "l.nii", "labels");
     touch(dir / "l.nii.txt", "1 A\n");
     touch(dir / "p.json", "{}");
-    Subject subject{"s", dir / "v.nii", dir / "l.nii", {}, {}, {}, {}};
-    const std::string first = batch::inputsHash(subject, dir / "p.json", "views=preset");
-    EXPECT_EQ(batch::inputsHash(subject, dir / "p.json", "views=preset"), first);
-    EXPECT_NE(batch::inputsHash(subject, dir / "p.json", "views=left"), first);
-    touch(dir / "p.json", "{ }");
-    const std::string second = batch::inputsHash(subject, dir / "p.json", "views=preset");
-    EXPECT_NE(second, first);
-    touch(dir / "l.nii.txt", "1 B\n"); // the table beside the labels
-    const std::string third = batch::inputsHash(subject, dir / "p.json", "views=preset");
-    EXPECT_NE(third, second);
-    touch(dir / "v.nii", "volumE");
-    EXPECT_NE(batch::inputsHash(subject, dir / "p.json", "views=preset"), third);
+    touch(dir / "clip.stl", "solid");
+    touch(dir / "map.csv", "0,#000000");
+    scene::SceneSpec spec;
+    spec.volume = dir / "v.nii";
+    spec.labels = dir / "l.nii";
+    spec.clip.objects = {scene::ClipObjectSpec::ofMesh(dir / "clip.stl")};
+    spec.overlays.emplace_back();
+    spec.overlays.back().file = dir / "v.nii";
+    spec.overlays.back().colours = (dir / "map.csv").string();
+    std::string last = batch::inputsHash(spec, dir / "p.json", "views=preset");
+    EXPECT_EQ(batch::inputsHash(spec, dir / "p.json", "views=preset"), last);
+    EXPECT_NE(batch::inputsHash(spec, dir / "p.json", "views=left"), last);
+    // Each file the pictures are made from: the preset, the table beside the labels, the
+    // volume, a clip mesh the preset names, an overlay's colour table.
+    for (const auto& [file, text] :
+         {std::pair{"p.json", "{ }"}, std::pair{"l.nii.txt", "1 B\n"}, std::pair{"v.nii", "volumE"},
+          std::pair{"clip.stl", "solid x"}, std::pair{"map.csv", "0,#000001"}}) {
+        touch(dir / file, text);
+        const std::string now = batch::inputsHash(spec, dir / "p.json", "views=preset");
+        EXPECT_NE(now, last) << file;
+        last = now;
+    }
 }
 
 TEST(CohortTest, RecordsReadBackAndAReportJoinsThem)

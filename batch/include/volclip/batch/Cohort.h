@@ -77,16 +77,20 @@ std::vector<std::optional<double>> structureVolumes(const std::vector<std::strin
                                                     const io::LabelMap& labels,
                                                     const io::LabelTable* table);
 
-/// A hash (hex) of what a subject's pictures are made from: the bytes of its files and of the
-/// label tables beside its labels, the preset's text, `options` (views, size) and volclip's
-/// version. A file that is missing hashes as missing.
-std::string inputsHash(const Subject& subject, const fs::path& preset, const std::string& options);
+/// A hash (hex) of what a subject's pictures are made from: the bytes of every file its spec
+/// names (volume, labels, label table, further label maps, clip meshes, overlays and their colour
+/// tables) and of the label tables beside its labels, the preset's text, `options` (views, size)
+/// and volclip's version. A file that is missing hashes as missing.
+std::string inputsHash(const scene::SceneSpec& spec, const fs::path& preset,
+                       const std::string& options);
 
 /// What a run records of a subject, in DIR/<subject>/subject.json.
 struct SubjectRecord {
     std::string subject;
     bool ok = false;
     std::string error; ///< one line, when !ok
+    /// The failure was not the input's (memory, the GPU): a later run tries the subject again.
+    bool transient = false;
     std::string inputsHash;
     std::vector<std::string> views;               ///< NAME.png beside the record, in order
     std::vector<std::optional<double>> volumesMl; ///< one per BatchInfo::structures

@@ -26,8 +26,10 @@ struct LabelSelection {
 LabelSelection parseLabelSelection(const std::string& text, const std::string& what);
 
 /// "Hippocampus_L, Hippocampus_R" -> those names, each trimmed, digits and all (`--names`):
-/// a selection of names alone. Throws volclip::Error naming `what` for an empty name.
-LabelSelection parseLabelNames(const std::string& text, const std::string& what);
+/// a selection of names alone; not comma-separated: the one name `text` (a preset's list item).
+/// Throws volclip::Error naming `what` for an empty name.
+LabelSelection parseLabelNames(const std::string& text, const std::string& what,
+                               bool commaSeparated = true);
 
 /// What parseLabelSelection reads back: "41-44,Left-Hippocampus" (the IDs first).
 std::string formatLabelSelection(const LabelSelection& selection);

@@ -42,9 +42,11 @@ void savePreset(const SceneSpec& spec, const std::filesystem::path& presetFile);
 
 /// The spec with each label ID of its clip objects, tags, fading and camera frame given by its
 /// name in `table` instead, so that a preset of it fits any label map whose table has those
-/// names (`--save-preset --portable`). Throws Error naming `tableName` for an ID the table has
-/// no name for.
+/// names (`--save-preset --portable`). `given`: the spec as given before its names were
+/// resolved (Scene::spec holds IDs only), whose names, alternatives and all, are kept. Throws
+/// Error naming `tableName` for an ID the table has no name for, a name two IDs share, or one
+/// that reads as IDs.
 SceneSpec portableSpec(const SceneSpec& spec, const io::LabelTable& table,
-                       const std::string& tableName);
+                       const std::string& tableName, const SceneSpec* given = nullptr);
 
 } // namespace volclip::scene

@@ -221,7 +221,16 @@ void applyClipAppearance(const ClipLookSpec& clip, render::ClipSet& clips);
 /// objects' meshes (as buildClipSet places them).
 glm::dmat4 clipTransform(const ClipLookSpec& clip, const render::ClipSet& clips);
 
-/// The camera of the spec for a volume grid.
+/// The camera of the spec for a volume grid (a frame left aside: frameCamera resolves it).
 render::OrbitCamera cameraFor(const CameraSpec& camera, const io::Grid& grid);
+
+/// The camera's frame, when it has one, made its target and zoom, as build() does: the target
+/// at the centre of the box of the frame's labels' voxels in `labels` (their names looked up in
+/// its table; no labels: the volume's box), the zoom at which the box's corners, from the
+/// camera's azimuth and elevation at its usual distance, reach 1/margin of the half width or
+/// height of a picture of `size`. Throws SpecError (`camera.frame.labels`) for names the table
+/// lacks, no label map, or labels with no voxel.
+void frameCamera(CameraSpec& camera, const io::Grid& volumeGrid, const LabelInput& labels,
+                 glm::ivec2 size);
 
 } // namespace volclip::scene

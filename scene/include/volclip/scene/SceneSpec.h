@@ -324,6 +324,16 @@ struct SceneSpec {
     bool operator==(const SceneSpec&) const = default;
 };
 
+/// The label map replaced by `labels`: the old map's table and further maps go with it (they
+/// belong to that map), as `--labels` over a preset does; a table or further maps given after
+/// this lie over it.
+inline void replaceLabels(SceneSpec& spec, std::filesystem::path labels)
+{
+    spec.labels = std::move(labels);
+    spec.labelTable.clear();
+    spec.moreLabels.clear();
+}
+
 } // namespace volclip::scene
 
 namespace volclip {
