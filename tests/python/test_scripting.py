@@ -226,7 +226,7 @@ def test_signatures_show_the_parameters(volclip):
     assert names(volclip.load_volume) == ["path", "frame", "series", "allow_outside_data"]
     assert names(volclip.Scene.render) == ["self", "size", "azimuth", "elevation", "zoom",
                                            "background", "renderer", "alpha", "target",
-                                           "view_up"]
+                                           "view_up", "frame", "frame_margin"]
     assert names(volclip.Scene)[:3] == ["volume", "labels", "tf"]
     assert inspect.signature(volclip.Scene.render).parameters["size"].default == (512, 512)
     assert names(volclip.Clip.sphere) == ["centre", "radius", "technique", "mode"]
