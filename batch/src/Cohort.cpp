@@ -16,6 +16,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <ctime>
 #include <fstream>
 #include <map>
@@ -130,7 +131,16 @@ struct Fnv {
     std::uint64_t value = 0xcbf29ce484222325ull;
     void add(const char* data, std::size_t size)
     {
-        for (std::size_t i = 0; i < size; ++i) {
+        // Eight bytes a step (FNV-1a over 64-bit words, then the tail's bytes): a cohort's
+        // volumes are hashed on every run, at memory speed rather than a byte at a time.
+        std::size_t i = 0;
+        for (; i + 8 <= size; i += 8) {
+            std::uint64_t word;
+            std::memcpy(&word, data + i, 8);
+            value ^= word;
+            value *= 0x100000001b3ull;
+        }
+        for (; i < size; ++i) {
             value ^= static_cast<unsigned char>(data[i]);
             value *= 0x100000001b3ull;
         }

@@ -1,8 +1,8 @@
 """Cohorts on Dask: ``render_cohort`` renders each subject of a manifest (or a BIDS folder) as
 ``volclip batch`` does, one Dask task per subject, and writes the same HTML report.
 
-Each task runs ``volclip batch ... --subjects ID`` in a process of its own, with a GL context of
-its own, so the pictures are byte for byte those of ``volclip batch`` and ``volclip render``, and
+Each task runs ``volclip batch ... --subjects ID,...`` for a few subjects in a process of its
+own, with a GL context of its own, so the pictures are byte for byte those of ``volclip batch`` and ``volclip render``, and
 a task that dies with its worker is simply run again by Dask elsewhere::
 
     import volclip.batch
@@ -86,20 +86,28 @@ def _run_options(preset, output, views, turntable, size):
     return options
 
 
-def render_subject(binary, source, options, subject, threads):
-    """One Dask task: `volclip batch ... --subjects SUBJECT`; returns (subject, ok, error).
-    A failure of the subject's input is a result (ok False), not an exception: Dask retries only
-    what did not finish (a worker lost, a crash)."""
+def render_subjects(binary, source, options, subjects, threads):
+    """One Dask task: `volclip batch ... --subjects A,B,...`; returns [(subject, ok, error)].
+    A failure of a subject's input is a result (ok False), not an exception: Dask retries only
+    what did not finish (a worker lost, a crash), and a task run again skips the subjects it had
+    finished (their records are up to date)."""
     env = dict(os.environ)
+    # A Dask nanny tunes glibc's malloc for the worker's Python (MALLOC_TRIM_THRESHOLD_); volclip
+    # runs as it does from a shell.
+    env.pop("MALLOC_TRIM_THRESHOLD_", None)
     if threads:
         env["LP_NUM_THREADS"] = str(threads)
-    result = _run([binary, "batch", *source, *options, "--subjects", subject, "--quiet"], env)
+    result = _run([binary, "batch", *source, *options, "--subjects", ",".join(subjects), "--quiet"],
+                  env)
     if result.returncode not in (0, 4):
-        raise RuntimeError(f"volclip batch for subject {subject}: exit code {result.returncode}: "
-                           f"{result.stderr.strip()}")
+        raise RuntimeError(f"volclip batch for {','.join(subjects)}: exit code "
+                           f"{result.returncode}: {result.stderr.strip()}")
     output = Path(options[options.index("--output") + 1])
-    record = json.loads((output / subject / "subject.json").read_text())
-    return subject, record["status"] == "ok", record.get("error", "")
+    outcomes = []
+    for subject in subjects:
+        record = json.loads((output / subject / "subject.json").read_text())
+        outcomes.append((subject, record["status"] == "ok", record.get("error", "")))
+    return outcomes
 
 
 def _plan(binary, source, options, force):
@@ -118,7 +126,7 @@ def _plan(binary, source, options, force):
 
 
 def render_cohort(manifest, preset, output, client=None, views=("preset",), turntable=0,
-                  size=None, force=False, n_workers=None, retries=3):
+                  size=None, force=False, n_workers=None, retries=3, subjects_per_task=None):
     """Render every subject of `manifest` (a CSV of subject,volume,labels[,overlay][,preset], or
     a BIDS derivatives folder) with `preset` into `output`, one Dask task per subject, and write
     ``output/index.html``. The keywords are ``volclip batch``'s options: `views` (``"preset"``,
@@ -129,8 +137,11 @@ def render_cohort(manifest, preset, output, client=None, views=("preset",), turn
     `client`: a ``dask.distributed.Client`` of any cluster; None starts a LocalCluster of
     `n_workers` processes (default: half the cores, at least 1) for this call. Subjects whose
     outputs are up to date are not submitted. A task lost with its worker runs again, up to
-    `retries` times. Returns a CohortResult; a subject that fails is in ``result.failed``, it
-    does not stop the cohort.
+    `retries` times. A task renders `subjects_per_task` subjects (default: the cohort shared
+    between the workers, at most 8 a task), so that starting volclip, its GL context and its
+    shaders, about half a second, is paid once for them; a task run again skips those of its
+    subjects that were finished. Returns a CohortResult; a subject that fails is in
+    ``result.failed``, it does not stop the cohort.
     """
     binary = program()
     views = [views] if isinstance(views, str) else list(views)
@@ -156,20 +167,25 @@ def render_cohort(manifest, preset, output, client=None, views=("preset",), turn
             # llvmpipe gets its share of the cores (with a GPU the variable is ignored). A
             # cluster given keeps its workers' own settings.
             threads = max(1, (os.cpu_count() or 1) // n_workers) if own_cluster else None
-            futures = client.map(render_subject, [binary] * len(to_render),
-                                 [source] * len(to_render), [options] * len(to_render), to_render,
-                                 [threads] * len(to_render), retries=retries, pure=False)
-            # A task that still fails after its retries (volclip itself failing on that
-            # subject) fails its subject alone: the others' results and the report stand.
-            for subject, future in zip(to_render, futures):
+            workers = len(client.scheduler_info()["workers"]) or 1
+            per_task = subjects_per_task or min(8, max(1, -(-len(to_render) // workers)))
+            chunks = [to_render[i:i + per_task] for i in range(0, len(to_render), per_task)]
+            futures = client.map(render_subjects, [binary] * len(chunks), [source] * len(chunks),
+                                 [options] * len(chunks), chunks, [threads] * len(chunks),
+                                 retries=retries, pure=False)
+            # A task that still fails after its retries (volclip itself failing on one of its
+            # subjects) fails its subjects alone: the others' results and the report stand.
+            for chunk, future in zip(chunks, futures):
                 try:
-                    _, ok, error = future.result()
+                    outcomes = future.result()
                 except Exception as e:  # the task's own exception, raised here by Dask
-                    ok, error = False, f"the task failed: {' '.join(str(e).split())}"
-                if ok:
-                    result.rendered.append(subject)
-                else:
-                    result.failed[subject] = error
+                    outcomes = [(s, False, f"the task failed: {' '.join(str(e).split())}")
+                                for s in chunk]
+                for subject, ok, error in outcomes:
+                    if ok:
+                        result.rendered.append(subject)
+                    else:
+                        result.failed[subject] = error
     finally:
         if own_cluster is not None:
             client.close()
