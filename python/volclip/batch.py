@@ -1,5 +1,5 @@
 """Cohorts on Dask: ``render_cohort`` renders each subject of a manifest (or a BIDS folder) as
-``volclip batch`` does, one Dask task per subject, and writes the same HTML report.
+``volclip batch`` does, in Dask tasks of a few subjects each, and writes the same HTML report.
 
 Each task runs ``volclip batch ... --subjects ID,...`` for a few subjects in a process of its
 own, with a GL context of its own, so the pictures are byte for byte those of ``volclip batch`` and ``volclip render``, and
