@@ -92,7 +92,7 @@ std::vector<std::string> overlayFlags(const scene::OverlaySpec& overlay)
     if (overlay.low || overlay.high)
         flags.insert(flags.end(),
                      {"--overlay-threshold",
-                      (overlay.low ? exactText(*overlay.low) : std::string("0")) +
+                      (overlay.low ? exactText(*overlay.low) : std::string()) +
                           (overlay.high ? "," + exactText(*overlay.high) : std::string())});
     if (overlay.frame)
         flags.insert(flags.end(), {"--overlay-frame", std::to_string(*overlay.frame)});

@@ -266,8 +266,8 @@ void addOverlayFlags(CLI::App& command, SceneFlags& flags)
     command.add_option("--overlay-negative-colours", flags.overlayNegativeColours,
                        "the same for values below 0 (default blue-green)");
     command.add_option("--overlay-threshold", flags.overlayThresholds,
-                       "LO[,HI]: |value| below LO is transparent, above HI saturates (default: "
-                       "half the largest |value|, and the largest)");
+                       "LO[,HI] or ,HI: |value| below LO is transparent, above HI saturates "
+                       "(default: half the largest |value|, and the largest)");
     command.add_option("--overlay-opacity", flags.overlayOpacities,
                        "opacity per voxel's length, 0..1 (default 0.5)");
     command.add_option("--overlay-frame", flags.overlayFrames,
@@ -332,10 +332,14 @@ void applyOverlayOptions(const SceneFlags& flags, std::vector<scene::OverlaySpec
         if (!negative.empty()) overlay.negativeColours = negative[i];
         if (!thresholds.empty()) {
             const std::vector<std::string> parts = splitAt(thresholds[i], ',');
-            const char* expected = "LOW or LOW,HIGH, thresholds of |value|";
+            const char* expected = "LOW, LOW,HIGH or ,HIGH, thresholds of |value|";
             if (parts.size() > 2)
                 throw Error("--overlay-threshold " + thresholds[i] + ": expected " + expected);
-            overlay.low = float(overlayNumber(parts[0], "--overlay-threshold", expected));
+            // ",HIGH": the low threshold at its default (half the largest |value|).
+            if (parts.size() == 2 && trim(parts[0]).empty())
+                overlay.low.reset();
+            else
+                overlay.low = float(overlayNumber(parts[0], "--overlay-threshold", expected));
             overlay.high.reset();
             if (parts.size() == 2)
                 overlay.high = float(overlayNumber(parts[1], "--overlay-threshold", expected));

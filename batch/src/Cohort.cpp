@@ -139,6 +139,9 @@ struct Fnv {
             std::memcpy(&word, data + i, 8);
             value ^= word;
             value *= 0x100000001b3ull;
+            // The product carries a word's bits upwards only: its high half is folded back
+            // down, so that a change in a word's top bits (a float's sign) reaches every bit.
+            value ^= value >> 32;
         }
         for (; i < size; ++i) {
             value ^= static_cast<unsigned char>(data[i]);

@@ -23,6 +23,7 @@ import os
 import shutil
 import signal
 import subprocess
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -110,6 +111,19 @@ def render_subjects(binary, source, options, subjects, threads):
     return outcomes
 
 
+def _finished(output, subject, since):
+    """(subject, ok, error) of a record written since `since` (seconds since the epoch), else
+    None."""
+    record_file = Path(output) / subject / "subject.json"
+    try:
+        if record_file.stat().st_mtime < since:
+            return None
+        record = json.loads(record_file.read_text())
+    except (OSError, ValueError):
+        return None
+    return subject, record["status"] == "ok", record.get("error", "")
+
+
 def _plan(binary, source, options, force):
     """(to render, up to date) subject IDs, from `volclip batch --dry-run`, which also checks the
     manifest and the preset (volclip.Error, its one-line message, when they are bad)."""
@@ -128,8 +142,8 @@ def _plan(binary, source, options, force):
 def render_cohort(manifest, preset, output, client=None, views=("preset",), turntable=0,
                   size=None, force=False, n_workers=None, retries=3, subjects_per_task=None):
     """Render every subject of `manifest` (a CSV of subject,volume,labels[,overlay][,preset], or
-    a BIDS derivatives folder) with `preset` into `output`, one Dask task per subject, and write
-    ``output/index.html``. The keywords are ``volclip batch``'s options: `views` (``"preset"``,
+    a BIDS derivatives folder) with `preset` into `output`, in Dask tasks of a few subjects
+    each, and write ``output/index.html``. The keywords are ``volclip batch``'s options: `views` (``"preset"``,
     ``"anterior"``, ``"posterior"``, ``"left"``, ``"right"``, ``"superior"``, ``"inferior"``),
     `turntable` (pictures turning about the subject), `size` ((width, height)), `force` (render
     subjects that are up to date too).
@@ -150,6 +164,7 @@ def render_cohort(manifest, preset, output, client=None, views=("preset",), turn
     options = [str(o) for o in _run_options(preset, output, views, turntable, size)]
     if force:
         options.append("--force")
+    started = time.time()
     to_render, current = _plan(binary, source, options, force)
     result = CohortResult(output=output, index=output / "index.html", up_to_date=current)
 
@@ -179,7 +194,10 @@ def render_cohort(manifest, preset, output, client=None, views=("preset",), turn
                 try:
                     outcomes = future.result()
                 except Exception as e:  # the task's own exception, raised here by Dask
-                    outcomes = [(s, False, f"the task failed: {' '.join(str(e).split())}")
+                    # Its subjects that this call finished (a record written since it began)
+                    # stand; the others fail with the task.
+                    problem = f"the task failed: {' '.join(str(e).split())}"
+                    outcomes = [_finished(output, s, started) or (s, False, problem)
                                 for s in chunk]
                 for subject, ok, error in outcomes:
                     if ok:

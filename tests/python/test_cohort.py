@@ -352,7 +352,7 @@ def test_an_overlays_look_and_missing_labels_are_as_volclip_render_has_them(coho
     manifest.write_text("\n".join(rows) + "\n")
     preset = dict(PRESET, labels=str(folder / "sub-01_dseg.nii.gz"),
                   overlays=[{"file": str(tmp_path / "sub-01_zstat.nii.gz"), "colours": "viridis",
-                             "threshold": [1.5, 3.0], "opacity": 0.4, "style": "on-top", "clipped": False}])
+                             "threshold": [None, 3.0], "opacity": 0.4, "style": "on-top", "clipped": False}])
     preset_file = tmp_path / "overlay-preset.json"
     preset_file.write_text(json.dumps(preset))
     output = tmp_path / "out"

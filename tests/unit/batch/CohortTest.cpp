@@ -184,6 +184,20 @@ TEST(CohortTest, TheHashChangesWithEachInputAndOnlyThen)
         EXPECT_NE(now, last) << file;
         last = now;
     }
+    // Floats whose signs flip at every other place (a statistical map negated in part): the
+    // sign bits are the top bits of 8-byte words.
+    std::vector<float> values(64);
+    for (std::size_t i = 0; i < values.size(); ++i) values[i] = float(i + 1);
+    const auto writeValues = [&] {
+        std::ofstream(dir / "v.nii", std::ios::binary)
+            .write(reinterpret_cast<const char*>(values.data()),
+                   std::streamsize(values.size() * sizeof(float)));
+    };
+    writeValues();
+    const std::string positive = batch::inputsHash(spec, dir / "p.json", "views=preset");
+    for (std::size_t i = 1; i < values.size(); i += 2) values[i] = -values[i];
+    writeValues();
+    EXPECT_NE(batch::inputsHash(spec, dir / "p.json", "views=preset"), positive);
 }
 
 TEST(CohortTest, RecordsReadBackAndAReportJoinsThem)
