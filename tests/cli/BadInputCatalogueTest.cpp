@@ -486,7 +486,7 @@ TEST_F(BadInputCatalogueTest, OverlaysThatCannotBeShown)
     expectRefused(overlay + "--overlay-threshold 1,nan", "--overlay-threshold",
                   "the high threshold nan");
     expectRefused(overlay + "--overlay-threshold 1,2,3", "--overlay-threshold 1,2,3",
-                  "expected LOW or LOW,HIGH");
+                  "expected LOW, LOW,HIGH or ,HIGH");
     expectRefused(overlay + "--overlay-colours fire", "--overlay-colours",
                   "\"fire\" is neither a built-in colour map (hot, cool, viridis, red-yellow, "
                   "blue-green, grey) nor a colour table file");
